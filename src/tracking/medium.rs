@@ -1,0 +1,498 @@
+//! The medium along the ray: extinction as a sum of components (overlapping volumes), albedo, and
+//! the exact optical depth and its inverse.
+//!
+//! The extinction here is one channel. Spectral (RGB) extinction is meant to come in as a medium
+//! per channel sharing one majorant, so nothing below assumes a scalar weight.
+
+use serde::{Deserialize, Serialize};
+
+use super::error::SceneError;
+use super::expression::ExpressionProfile;
+use super::profile::{LinearProfile, ProfilePoint};
+
+/// One extinction component as a scene describes it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ComponentSpec {
+    /// The same extinction everywhere.
+    Homogeneous(f64),
+    /// Linear between points `(t, μ)`, sorted by `t`; a repeated `t` makes a jump. The end values
+    /// hold beyond the first and last points.
+    PiecewiseLinear(Vec<ProfilePoint>),
+    /// An expression in `t`, such as `1 + 0.8*sin(6*t)`.
+    Expression(String),
+}
+
+impl ComponentSpec {
+    /// A short human name of the kind ("homogeneous", "piecewise linear", "expression").
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Self::Homogeneous(_) => "homogeneous",
+            Self::PiecewiseLinear(_) => "piecewise linear",
+            Self::Expression(_) => "expression",
+        }
+    }
+}
+
+/// Albedo as a scene describes it: one value, or one per component.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum AlbedoSpec {
+    /// The same albedo for all matter.
+    Constant(f64),
+    /// One albedo per extinction component, in the same order.
+    PerComponent(Vec<f64>),
+}
+
+impl Default for AlbedoSpec {
+    fn default() -> Self {
+        Self::Constant(1.0)
+    }
+}
+
+/// A validated extinction component on `[0, L]`.
+#[derive(Clone, Debug)]
+pub enum Component {
+    /// Constant extinction.
+    Homogeneous(f64),
+    /// Piecewise-linear extinction.
+    PiecewiseLinear(LinearProfile),
+    /// Extinction from an expression.
+    Expression(Box<ExpressionProfile>),
+}
+
+impl Component {
+    /// `μ(t)` of this component alone.
+    #[inline]
+    pub fn sigma_t(&self, t: f64) -> f64 {
+        match self {
+            Self::Homogeneous(mu) => *mu,
+            Self::PiecewiseLinear(profile) => profile.eval(t),
+            Self::Expression(expression) => expression.eval(t),
+        }
+    }
+}
+
+/// A validated medium: extinction `μt(t) = Σ_k μt,k(t) ≥ 0` on `[0, L]`, and albedo.
+///
+/// The homogeneous and piecewise-linear components are merged at construction into one indexed
+/// piecewise-linear profile, so a lookup costs one indexed segment read plus one evaluation per
+/// expression component, however many components and points there are.
+#[derive(Clone, Debug)]
+pub struct Medium {
+    length: f64,
+    components: Vec<Component>,
+    /// Sum of the homogeneous and piecewise-linear components.
+    linear: LinearProfile,
+    /// Indices into `components` of the expression components.
+    expression_indices: Vec<usize>,
+    albedo: Albedo,
+}
+
+/// A validated albedo.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Albedo {
+    /// One albedo for all matter.
+    Constant(f64),
+    /// One per component.
+    PerComponent(Vec<f64>),
+}
+
+impl Medium {
+    /// Builds and checks a medium. Errors name the offending field (`length`,
+    /// `extinction[k]…`, `albedo…`).
+    pub fn new(
+        length: f64,
+        extinction: &[ComponentSpec],
+        albedo: &AlbedoSpec,
+    ) -> Result<Self, SceneError> {
+        if !length.is_finite() || length <= 0.0 {
+            return Err(SceneError::invalid(
+                "length",
+                format!("must be a finite number greater than 0, got {length}"),
+            ));
+        }
+        if extinction.is_empty() {
+            return Err(SceneError::invalid(
+                "extinction",
+                "needs at least one component",
+            ));
+        }
+        let mut components = Vec::with_capacity(extinction.len());
+        let mut homogeneous_sum = 0.0;
+        let mut linear_points: Vec<&[ProfilePoint]> = Vec::new();
+        let mut expression_indices = Vec::new();
+        for (index, spec) in extinction.iter().enumerate() {
+            let field = format!("extinction[{index}]");
+            let component = match spec {
+                ComponentSpec::Homogeneous(mu) => {
+                    check_extinction(*mu, &format!("{field}.homogeneous"))?;
+                    homogeneous_sum += mu;
+                    Component::Homogeneous(*mu)
+                }
+                ComponentSpec::PiecewiseLinear(points) => {
+                    let field = format!("{field}.piecewise_linear");
+                    check_points(points, &field)?;
+                    linear_points.push(points);
+                    Component::PiecewiseLinear(LinearProfile::sum_of_points(length, &[points], 0.0))
+                }
+                ComponentSpec::Expression(text) => {
+                    expression_indices.push(index);
+                    Component::Expression(Box::new(ExpressionProfile::new(
+                        text,
+                        length,
+                        &format!("{field}.expression"),
+                    )?))
+                }
+            };
+            components.push(component);
+        }
+        let linear = LinearProfile::sum_of_points(length, &linear_points, homogeneous_sum);
+        let albedo = match albedo {
+            AlbedoSpec::Constant(value) => {
+                check_albedo(*value, "albedo")?;
+                Albedo::Constant(*value)
+            }
+            AlbedoSpec::PerComponent(values) => {
+                if values.len() != components.len() {
+                    return Err(SceneError::invalid(
+                        "albedo",
+                        format!(
+                            "has {} values but there are {} extinction components",
+                            values.len(),
+                            components.len()
+                        ),
+                    ));
+                }
+                for (index, value) in values.iter().enumerate() {
+                    check_albedo(*value, &format!("albedo[{index}]"))?;
+                }
+                if values.windows(2).all(|pair| pair[0] == pair[1]) {
+                    Albedo::Constant(values[0])
+                } else {
+                    Albedo::PerComponent(values.clone())
+                }
+            }
+        };
+        Ok(Self {
+            length,
+            components,
+            linear,
+            expression_indices,
+            albedo,
+        })
+    }
+
+    /// A medium made of one of this medium's components, with that component's albedo.
+    pub fn component_medium(&self, index: usize) -> Self {
+        let component = self.components[index].clone();
+        let linear = match &component {
+            Component::Homogeneous(mu) => LinearProfile::constant(self.length, *mu),
+            Component::PiecewiseLinear(profile) => profile.clone(),
+            Component::Expression(_) => LinearProfile::constant(self.length, 0.0),
+        };
+        let expression_indices = match component {
+            Component::Expression(_) => vec![0],
+            _ => Vec::new(),
+        };
+        Self {
+            length: self.length,
+            components: vec![component],
+            linear,
+            expression_indices,
+            albedo: Albedo::Constant(self.component_albedo(index)),
+        }
+    }
+
+    /// The length `L` of the ray through the medium.
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// The validated components.
+    pub fn components(&self) -> &[Component] {
+        &self.components
+    }
+
+    /// The albedo.
+    pub fn albedo(&self) -> &Albedo {
+        &self.albedo
+    }
+
+    /// The albedo of component `index`.
+    pub fn component_albedo(&self, index: usize) -> f64 {
+        match &self.albedo {
+            Albedo::Constant(value) => *value,
+            Albedo::PerComponent(values) => values[index],
+        }
+    }
+
+    /// The sum of the homogeneous and piecewise-linear components.
+    pub fn linear_part(&self) -> &LinearProfile {
+        &self.linear
+    }
+
+    /// Whether `μt` is piecewise linear (no expression component), so that its maxima, optical
+    /// depth and inverse are exact.
+    pub fn is_piecewise_linear(&self) -> bool {
+        self.expression_indices.is_empty()
+    }
+
+    /// Whether `μt` is one constant (only homogeneous components).
+    pub fn homogeneous_value(&self) -> Option<f64> {
+        let only_homogeneous = self
+            .components
+            .iter()
+            .all(|component| matches!(component, Component::Homogeneous(_)));
+        only_homogeneous.then(|| self.linear.segments()[0].mu0)
+    }
+
+    /// `μt(t)`: one lookup.
+    #[inline(always)]
+    pub fn sigma_t(&self, t: f64) -> f64 {
+        let mut sigma_t = self.linear.eval(t);
+        for &index in &self.expression_indices {
+            if let Component::Expression(expression) = &self.components[index] {
+                sigma_t += expression.eval(t);
+            }
+        }
+        sigma_t
+    }
+
+    /// The probability that a real collision at `t`, where the extinction is `sigma_t`, is a
+    /// scattering: `μs(t) / μt(t)`.
+    #[inline]
+    pub fn scattering_probability(&self, t: f64, sigma_t: f64) -> f64 {
+        match &self.albedo {
+            Albedo::Constant(value) => *value,
+            Albedo::PerComponent(values) => {
+                if sigma_t <= 0.0 {
+                    return 0.0;
+                }
+                let sigma_s: f64 = self
+                    .components
+                    .iter()
+                    .zip(values)
+                    .map(|(component, albedo)| albedo * component.sigma_t(t))
+                    .sum();
+                sigma_s / sigma_t
+            }
+        }
+    }
+
+    /// `τ(0, t)`: exact for piecewise-linear parts, adaptive quadrature for expressions.
+    pub fn optical_depth_to(&self, t: f64) -> f64 {
+        let mut tau = self.linear.optical_depth_to(t);
+        for &index in &self.expression_indices {
+            if let Component::Expression(expression) = &self.components[index] {
+                tau += expression.optical_depth_to(t);
+            }
+        }
+        tau
+    }
+
+    /// `τ(a, b)`.
+    pub fn optical_depth(&self, a: f64, b: f64) -> f64 {
+        self.optical_depth_to(b) - self.optical_depth_to(a)
+    }
+
+    /// `τ(0, L)`.
+    pub fn total_optical_depth(&self) -> f64 {
+        let mut tau = self.linear.total_optical_depth();
+        for &index in &self.expression_indices {
+            if let Component::Expression(expression) = &self.components[index] {
+                tau += expression.total_optical_depth();
+            }
+        }
+        tau
+    }
+
+    /// An upper estimate of the absolute error of [`Self::total_optical_depth`]: zero when it is
+    /// exact.
+    pub fn optical_depth_error(&self) -> f64 {
+        self.expression_indices
+            .iter()
+            .map(|&index| match &self.components[index] {
+                Component::Expression(expression) => expression.optical_depth_error(),
+                _ => 0.0,
+            })
+            .sum()
+    }
+
+    /// The inverse of `τ(0, ·)`: the `t` where the optical depth reaches `r`, or `None` when
+    /// `r ≥ τ(0, L)` (the photon escapes). Exact for piecewise-linear media; otherwise bisection
+    /// safeguarded Newton on the quadrature, to `1e-13 · L`.
+    pub fn invert_optical_depth(&self, r: f64) -> Option<f64> {
+        if self.is_piecewise_linear() {
+            return self.linear.invert_optical_depth(r);
+        }
+        if r.is_nan() || r >= self.total_optical_depth() {
+            return None;
+        }
+        let r = r.max(0.0);
+        let (mut lo, mut hi) = (0.0, self.length);
+        let mut t = 0.5 * self.length;
+        for _ in 0..200 {
+            let residual = self.optical_depth_to(t) - r;
+            if residual > 0.0 {
+                hi = t;
+            } else {
+                lo = t;
+            }
+            if hi - lo <= 1e-13 * self.length {
+                break;
+            }
+            let slope = self.sigma_t(t);
+            let newton = t - residual / slope;
+            t = if slope > 0.0 && newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            if residual.abs() <= 1e-15 * (1.0 + r) {
+                return Some(t);
+            }
+        }
+        Some(0.5 * (lo + hi))
+    }
+
+    /// The largest `μt` on `[a, b]`, and whether that value is exact. For expressions it is the
+    /// largest of dense samples plus a margin (the largest change between neighbouring samples),
+    /// which is not guaranteed to bound.
+    pub fn max_on(&self, a: f64, b: f64) -> (f64, bool) {
+        if self.is_piecewise_linear() {
+            return (self.linear.max_on(a, b), true);
+        }
+        let samples = 256;
+        let mut max = f64::NEG_INFINITY;
+        let mut largest_step: f64 = 0.0;
+        let mut previous = self.sigma_t(a);
+        max = max.max(previous);
+        for i in 1..=samples {
+            let t = if i == samples {
+                // Just left of `b`, so that a jump at `b` belongs to the next cell.
+                b - (b - a) * 1e-9
+            } else {
+                a + (b - a) * i as f64 / samples as f64
+            };
+            let mu = self.sigma_t(t);
+            max = max.max(mu);
+            largest_step = largest_step.max((mu - previous).abs());
+            previous = mu;
+        }
+        (max + largest_step.max(0.01 * max), false)
+    }
+
+    /// The smallest `μt` on `[a, b]`: exact for piecewise-linear media, sampled otherwise.
+    pub fn min_on(&self, a: f64, b: f64) -> f64 {
+        if self.is_piecewise_linear() {
+            return self.linear.min_on(a, b);
+        }
+        let samples = 256;
+        (0..=samples)
+            .map(|i| self.sigma_t(a + (b - a) * i as f64 / samples as f64))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+fn check_extinction(mu: f64, field: &str) -> Result<(), SceneError> {
+    if mu.is_nan() {
+        return Err(SceneError::invalid(field, "extinction is NaN"));
+    }
+    if mu.is_infinite() {
+        return Err(SceneError::invalid(field, "extinction is infinite"));
+    }
+    if mu < 0.0 {
+        return Err(SceneError::invalid(
+            field,
+            format!("extinction must be ≥ 0, got {mu}"),
+        ));
+    }
+    Ok(())
+}
+
+fn check_albedo(value: f64, field: &str) -> Result<(), SceneError> {
+    if !(0.0..=1.0).contains(&value) {
+        return Err(SceneError::invalid(
+            field,
+            format!("albedo must be in [0, 1], got {value}"),
+        ));
+    }
+    Ok(())
+}
+
+fn check_points(points: &[ProfilePoint], field: &str) -> Result<(), SceneError> {
+    if points.is_empty() {
+        return Err(SceneError::invalid(field, "the profile is empty"));
+    }
+    if points.len() < 2 {
+        return Err(SceneError::invalid(
+            field,
+            "the profile needs at least 2 points",
+        ));
+    }
+    for (index, point) in points.iter().enumerate() {
+        let [t, mu] = *point;
+        if !t.is_finite() {
+            return Err(SceneError::invalid(
+                format!("{field}[{index}]"),
+                format!("t must be finite, got {t}"),
+            ));
+        }
+        check_extinction(mu, &format!("{field}[{index}]"))?;
+        if index > 0 && t < points[index - 1][0] {
+            return Err(SceneError::invalid(
+                format!("{field}[{index}]"),
+                format!(
+                    "t = {t} comes after t = {}; points must be sorted by t",
+                    points[index - 1][0]
+                ),
+            ));
+        }
+    }
+    if points[points.len() - 1][0] <= points[0][0] {
+        return Err(SceneError::invalid(
+            field,
+            "all points have the same t; the profile needs a nonzero extent",
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sums_components() {
+        let medium = Medium::new(
+            2.0,
+            &[
+                ComponentSpec::Homogeneous(0.5),
+                ComponentSpec::PiecewiseLinear(vec![[0.0, 0.0], [2.0, 2.0]]),
+                ComponentSpec::Expression("t^2".into()),
+            ],
+            &AlbedoSpec::Constant(0.5),
+        )
+        .unwrap();
+        assert!((medium.sigma_t(1.0) - 2.5).abs() < 1e-12);
+        let exact = 0.5 * 2.0 + 2.0 + 8.0 / 3.0;
+        assert!((medium.total_optical_depth() - exact).abs() < 1e-10);
+        let t = medium.invert_optical_depth(2.0).unwrap();
+        assert!((medium.optical_depth_to(t) - 2.0).abs() < 1e-10);
+    }
+
+    #[test]
+    fn per_component_albedo_mixes_by_extinction() {
+        let medium = Medium::new(
+            1.0,
+            &[
+                ComponentSpec::Homogeneous(1.0),
+                ComponentSpec::Homogeneous(3.0),
+            ],
+            &AlbedoSpec::PerComponent(vec![1.0, 0.0]),
+        )
+        .unwrap();
+        assert!((medium.scattering_probability(0.5, 4.0) - 0.25).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,379 @@
+//! Piecewise-linear extinction along `[0, L]`, with O(1) lookups, exact optical depth and its
+//! exact inverse (THEORY.md §2 and §6).
+
+/// A point `(t, μ)` of a piecewise-linear profile as a user gives it.
+pub type ProfilePoint = [f64; 2];
+
+/// One linear piece `μ(t) = mu0 + slope · (t − t0)` on `[t0, t1)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearSegment {
+    /// Start of the piece.
+    pub t0: f64,
+    /// End of the piece (exclusive).
+    pub t1: f64,
+    /// Value just right of `t0`.
+    pub mu0: f64,
+    /// Value just left of `t1`.
+    pub mu1: f64,
+    /// `(mu1 − mu0) / (t1 − t0)`.
+    pub slope: f64,
+}
+
+impl LinearSegment {
+    /// The value at `t`, extrapolating the piece's line.
+    #[inline(always)]
+    pub fn eval(&self, t: f64) -> f64 {
+        self.mu0 + self.slope * (t - self.t0)
+    }
+
+    /// `∫_{t0}^{t} μ`, for `t` inside the piece.
+    #[inline]
+    pub fn optical_depth_to(&self, t: f64) -> f64 {
+        let s = t - self.t0;
+        s * (self.mu0 + 0.5 * self.slope * s)
+    }
+
+    /// The whole piece's optical depth, `(mu0 + mu1)(t1 − t0)/2`.
+    pub fn optical_depth(&self) -> f64 {
+        0.5 * (self.mu0 + self.mu1) * (self.t1 - self.t0)
+    }
+
+    /// The distance `s` from `t0` at which the optical depth reaches `r`, or `None` when the
+    /// piece's whole depth is below `r`. Uses the cancellation-free form of THEORY.md §2.
+    #[inline]
+    pub fn solve_depth(&self, r: f64) -> Option<f64> {
+        if r <= 0.0 {
+            return Some(0.0);
+        }
+        let discriminant = self.mu0 * self.mu0 + 2.0 * self.slope * r;
+        if discriminant < 0.0 {
+            return None;
+        }
+        let denominator = self.mu0 + discriminant.sqrt();
+        if denominator <= 0.0 {
+            return None;
+        }
+        let s = 2.0 * r / denominator;
+        (s <= self.t1 - self.t0).then_some(s)
+    }
+}
+
+/// The value of the function through `points` just left (`side_right = false`) or just right of
+/// `t`. Outside the points the end values hold. `points` is sorted by `t` and non-empty.
+pub fn eval_points(points: &[ProfilePoint], t: f64, side_right: bool) -> f64 {
+    let n = points.len();
+    if side_right {
+        let after = points.partition_point(|p| p[0] <= t);
+        if after == 0 {
+            return points[0][1];
+        }
+        if after == n {
+            return points[n - 1][1];
+        }
+        interpolate(points[after - 1], points[after], t)
+    } else {
+        let at_or_after = points.partition_point(|p| p[0] < t);
+        if at_or_after == 0 {
+            return points[0][1];
+        }
+        if at_or_after == n {
+            return points[n - 1][1];
+        }
+        interpolate(points[at_or_after - 1], points[at_or_after], t)
+    }
+}
+
+fn interpolate(a: ProfilePoint, b: ProfilePoint, t: f64) -> f64 {
+    let width = b[0] - a[0];
+    if width <= 0.0 {
+        return b[1];
+    }
+    let x = (t - a[0]) / width;
+    a[1] + (b[1] - a[1]) * x
+}
+
+/// A piecewise-linear function on `[0, L]` made of contiguous [`LinearSegment`]s.
+///
+/// Lookups go through a bucket index over `t`, so they cost O(1) for any profile whose points are
+/// not wildly clustered, and O(log n) in the worst case.
+#[derive(Clone, Debug)]
+pub struct LinearProfile {
+    length: f64,
+    segments: Vec<LinearSegment>,
+    /// `tau_start[i] = τ(0, segments[i].t0)`; one more entry holds the total.
+    tau_start: Vec<f64>,
+    /// `bucket_first[b]` is the segment that contains the start of bucket `b`; one more entry
+    /// holds the segment count.
+    bucket_first: Vec<u32>,
+    buckets_per_length: f64,
+}
+
+impl LinearProfile {
+    /// The constant `mu` on `[0, length]`.
+    pub fn constant(length: f64, mu: f64) -> Self {
+        Self::from_breaks(length, &[0.0, length], |_, _| (mu, mu))
+    }
+
+    /// The sum over `components` of the functions through each one's points, on `[0, length]`.
+    /// Each `components[k]` is sorted by `t` and non-empty; `offset` is added everywhere.
+    pub fn sum_of_points(length: f64, components: &[&[ProfilePoint]], offset: f64) -> Self {
+        let mut breaks: Vec<f64> = vec![0.0, length];
+        for points in components {
+            breaks.extend(
+                points
+                    .iter()
+                    .map(|p| p[0])
+                    .filter(|&t| t > 0.0 && t < length),
+            );
+        }
+        breaks.sort_by(f64::total_cmp);
+        breaks.dedup();
+        Self::from_breaks(length, &breaks, |a, b| {
+            let mut mu_a = offset;
+            let mut mu_b = offset;
+            for points in components {
+                mu_a += eval_points(points, a, true);
+                mu_b += eval_points(points, b, false);
+            }
+            (mu_a, mu_b)
+        })
+    }
+
+    /// Builds the profile from sorted, distinct break points `0 = b0 < … < bn = length`, with
+    /// `values(a, b)` giving the value just right of `a` and just left of `b`.
+    fn from_breaks(length: f64, breaks: &[f64], values: impl Fn(f64, f64) -> (f64, f64)) -> Self {
+        let mut segments = Vec::with_capacity(breaks.len().saturating_sub(1));
+        for pair in breaks.windows(2) {
+            let (t0, t1) = (pair[0], pair[1]);
+            if t1 <= t0 {
+                continue;
+            }
+            let (mu0, mu1) = values(t0, t1);
+            segments.push(LinearSegment {
+                t0,
+                t1,
+                mu0,
+                mu1,
+                slope: (mu1 - mu0) / (t1 - t0),
+            });
+        }
+        Self::from_segments(length, segments)
+    }
+
+    fn from_segments(length: f64, segments: Vec<LinearSegment>) -> Self {
+        debug_assert!(!segments.is_empty());
+        let mut tau_start = Vec::with_capacity(segments.len() + 1);
+        let mut tau = 0.0;
+        tau_start.push(0.0);
+        for segment in &segments {
+            tau += segment.optical_depth();
+            tau_start.push(tau);
+        }
+        let bucket_count = (2 * segments.len()).clamp(1, 1 << 22);
+        let buckets_per_length = bucket_count as f64 / length;
+        let mut bucket_first = Vec::with_capacity(bucket_count + 1);
+        let mut index = 0usize;
+        for bucket in 0..bucket_count {
+            let bucket_start = bucket as f64 / buckets_per_length;
+            while index + 1 < segments.len() && segments[index].t1 <= bucket_start {
+                index += 1;
+            }
+            bucket_first.push(index as u32);
+        }
+        bucket_first.push((segments.len() - 1) as u32);
+        Self {
+            length,
+            segments,
+            tau_start,
+            bucket_first,
+            buckets_per_length,
+        }
+    }
+
+    /// The length `L` of the domain `[0, L]`.
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// The pieces, in order, covering `[0, L]`.
+    pub fn segments(&self) -> &[LinearSegment] {
+        &self.segments
+    }
+
+    /// The index of the piece that holds `t` (the right one at a jump).
+    #[inline(always)]
+    pub fn locate(&self, t: f64) -> usize {
+        let last_bucket = self.bucket_first.len() - 2;
+        // A negative or NaN `t` saturates to bucket 0.
+        let bucket = ((t * self.buckets_per_length) as usize).min(last_bucket);
+        let mut lo = self.bucket_first[bucket] as usize;
+        let hi = self.bucket_first[bucket + 1] as usize;
+        if hi - lo > 8 {
+            // Dense cluster of points: binary search inside the bucket's range.
+            let range = &self.segments[lo..=hi];
+            lo += range.partition_point(|s| s.t1 <= t).min(hi - lo);
+            return lo;
+        }
+        while lo < hi && self.segments[lo].t1 <= t {
+            lo += 1;
+        }
+        lo
+    }
+
+    /// `μ(t)`; right-continuous at jumps.
+    #[inline(always)]
+    pub fn eval(&self, t: f64) -> f64 {
+        self.segments[self.locate(t)].eval(t)
+    }
+
+    /// `τ(0, t)`, exactly; `t` is clamped to `[0, L]`.
+    pub fn optical_depth_to(&self, t: f64) -> f64 {
+        let t = t.clamp(0.0, self.length);
+        let index = self.locate(t);
+        self.tau_start[index] + self.segments[index].optical_depth_to(t)
+    }
+
+    /// `τ(0, L)`.
+    pub fn total_optical_depth(&self) -> f64 {
+        self.tau_start[self.segments.len()]
+    }
+
+    /// The exact inverse of `τ(0, ·)`: the `t` at which the optical depth reaches `r`, or `None`
+    /// when `r ≥ τ(0, L)`.
+    pub fn invert_optical_depth(&self, r: f64) -> Option<f64> {
+        if r.is_nan() || r >= self.total_optical_depth() {
+            return None;
+        }
+        let r = r.max(0.0);
+        // Last segment whose start depth is ≤ r.
+        let index = self.tau_start[..self.segments.len()]
+            .partition_point(|&tau| tau <= r)
+            .saturating_sub(1);
+        for segment_index in index..self.segments.len() {
+            let segment = &self.segments[segment_index];
+            let remaining = r - self.tau_start[segment_index];
+            if let Some(s) = segment.solve_depth(remaining) {
+                return Some(segment.t0 + s);
+            }
+        }
+        // Rounding left `r` a hair above the last piece: the end of the medium.
+        Some(self.length)
+    }
+
+    /// The largest value on `[a, b]`, exactly (the maximum of a piecewise-linear function is at a
+    /// break point or an end).
+    pub fn max_on(&self, a: f64, b: f64) -> f64 {
+        self.fold_on(a, b, f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The smallest value on `[a, b]`, exactly.
+    pub fn min_on(&self, a: f64, b: f64) -> f64 {
+        self.fold_on(a, b, f64::INFINITY, f64::min)
+    }
+
+    fn fold_on(&self, a: f64, b: f64, init: f64, fold: impl Fn(f64, f64) -> f64) -> f64 {
+        let mut value = init;
+        let first = self.locate(a);
+        for segment in &self.segments[first..] {
+            if segment.t0 >= b && segment.t0 > a {
+                break;
+            }
+            let start = a.max(segment.t0);
+            let end = b.min(segment.t1);
+            value = fold(value, segment.eval(start));
+            // The left limit at the end of the piece, unless the interval stops inside it.
+            let end_value = if end >= segment.t1 {
+                segment.mu1
+            } else {
+                segment.eval(end)
+            };
+            value = fold(value, end_value);
+        }
+        value
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn step() -> LinearProfile {
+        let points = [
+            [0.0, 0.5],
+            [1.0, 0.5],
+            [1.0, 3.0],
+            [2.5, 3.0],
+            [2.5, 0.2],
+            [4.0, 0.2],
+        ];
+        LinearProfile::sum_of_points(4.0, &[&points], 0.1)
+    }
+
+    #[test]
+    fn jumps_are_right_continuous() {
+        let profile = step();
+        assert!((profile.eval(0.999) - 0.6).abs() < 1e-12);
+        assert!((profile.eval(1.0) - 3.1).abs() < 1e-12);
+        assert!((profile.eval(2.5) - 0.3).abs() < 1e-12);
+        assert!((profile.eval(3.99) - 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn optical_depth_is_exact_for_the_step() {
+        let profile = step();
+        let exact = 0.6 * 1.0 + 3.1 * 1.5 + 0.3 * 1.5;
+        assert!((profile.total_optical_depth() - exact).abs() < 1e-12);
+        assert!((profile.optical_depth_to(2.0) - (0.6 + 3.1)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn inverse_round_trips_on_a_ramp() {
+        let points = [[0.0, 0.0], [2.0, 4.0]];
+        let profile = LinearProfile::sum_of_points(2.0, &[&points], 0.0);
+        for &t in &[0.01, 0.5, 1.3, 1.99] {
+            let r = profile.optical_depth_to(t);
+            let back = profile.invert_optical_depth(r).unwrap();
+            assert!((back - t).abs() < 1e-12, "{t} -> {r} -> {back}");
+        }
+        assert_eq!(profile.invert_optical_depth(4.0), None);
+    }
+
+    #[test]
+    fn points_outside_the_ray_are_clipped_and_ends_extend() {
+        let points = [[-1.0, 0.0], [1.0, 2.0], [5.0, 2.0]];
+        let profile = LinearProfile::sum_of_points(2.0, &[&points], 0.0);
+        assert!((profile.eval(0.0) - 1.0).abs() < 1e-12);
+        assert!((profile.eval(1.5) - 2.0).abs() < 1e-12);
+        assert!((profile.max_on(0.0, 0.5) - 1.5).abs() < 1e-12);
+        assert!((profile.min_on(0.0, 2.0) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn max_sees_both_sides_of_a_jump() {
+        let profile = step();
+        // Cells are half open: a jump at the end of [a, b) belongs to the next cell.
+        assert!((profile.max_on(0.0, 1.0) - 0.6).abs() < 1e-12);
+        assert!((profile.max_on(0.0, 1.5) - 3.1).abs() < 1e-12);
+        assert!((profile.max_on(0.0, 0.9) - 0.6).abs() < 1e-12);
+        assert!((profile.max_on(2.5, 4.0) - 0.3).abs() < 1e-12);
+        assert!((profile.max_on(2.0, 2.5) - 3.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn dense_profiles_locate_correctly() {
+        let points: Vec<ProfilePoint> = (0..10_000)
+            .map(|i| {
+                let t = (i as f64 / 9_999.0).powi(4) * 3.0;
+                [t, (t * 7.0).sin() + 1.5]
+            })
+            .collect();
+        let profile = LinearProfile::sum_of_points(3.0, &[&points], 0.0);
+        for k in 0..1000 {
+            let t = k as f64 * 0.003;
+            let index = profile.locate(t);
+            let segment = profile.segments()[index];
+            assert!(segment.t0 <= t && (t < segment.t1 || index + 1 == profile.segments().len()));
+            assert!((profile.eval(t) - eval_points(&points, t, true)).abs() < 1e-9);
+        }
+    }
+}
