@@ -34,6 +34,19 @@ pub enum Command {
     Run(RunArgs),
     /// List the methods, with a line on each.
     Methods,
+    /// Measure the tracker core's throughput (tentative collisions per second) beside the limit.
+    Bench(BenchArgs),
+}
+
+/// Arguments of `nullscope bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Seconds spent measuring each figure.
+    #[arg(long, default_value_t = 1.0)]
+    pub seconds: f64,
+    /// Print exactly one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `nullscope run`.
@@ -103,6 +116,7 @@ pub fn main() -> ExitCode {
             print!("{}", methods_text());
             Ok(())
         }
+        Some(Command::Bench(args)) => bench(&args),
         None => open_app(),
     };
     match result {
@@ -142,6 +156,26 @@ pub fn methods_text() -> String {
         }
     }
     text
+}
+
+/// `nullscope bench`.
+pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
+    if !args.seconds.is_finite() || args.seconds <= 0.0 || args.seconds > 600.0 {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--seconds: must be a number of seconds in (0, 600], got {}",
+            args.seconds
+        )));
+    }
+    let report = crate::bench::run_bench(args.seconds).context("starting the thread pools")?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&report).context("formatting the bench report")?
+        );
+    } else {
+        print!("{}", crate::bench::report_text(&report));
+    }
+    Ok(())
 }
 
 /// `nullscope run`.

@@ -1,0 +1,621 @@
+//! Throughput of the tracker core, in tentative collisions per second, beside the limit of the
+//! hardware: the scenarios that `cargo bench` (criterion) and `nullscope bench` both measure.
+//!
+//! Every figure is measured on the calling thread with [`run_range`], the same loop that
+//! [`crate::tracking::stats::run_parallel`] runs in each chunk, except the parallel-scaling
+//! figure, which runs [`run_parallel`] on rayon pools of 1 and 2 threads.
+//!
+//! The limit is a bare loop that does only the irreducible work of a tentative collision: one
+//! uniform sample from the walk generator, one `−ln(1 − u)` step (the same
+//! [`unit_exponential`] the walker uses) and one add. Each method's figure is also given as a
+//! ratio to it.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+
+use crate::tracking::majorant::{ControlSpec, MajorantSpec};
+use crate::tracking::medium::{AlbedoSpec, ComponentSpec};
+use crate::tracking::methods::{Method, RunOptions, Setup};
+use crate::tracking::scene::{Preset, Scene, SceneFile};
+use crate::tracking::stats::{Accumulator, run_parallel, run_range};
+use crate::tracking::walker::{unit_exponential, walk_rng};
+
+/// Histogram bins of the accumulators of benchmark runs (as in a report).
+pub const BENCH_BINS: usize = 64;
+
+/// The seed of every benchmark walk.
+pub const BENCH_SEED: u64 = 1;
+
+/// Walks of the parallel-scaling figure.
+pub const SCALING_WALKS: u64 = 1_000_000;
+
+/// The scenario whose figure the main targets are about.
+pub const REFERENCE_SCENARIO: &str = "ratio/constant/8-point";
+
+/// The scenario with a long profile, compared with [`REFERENCE_SCENARIO`].
+pub const LONG_PROFILE_SCENARIO: &str = "ratio/constant/100000-point";
+
+/// Points of the long profile.
+pub const LONG_PROFILE_POINTS: usize = 100_000;
+
+/// One benchmark case: a method on a prepared setup.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// A short name, `method/majorant/medium`.
+    pub name: &'static str,
+    /// What is measured, in words.
+    pub description: &'static str,
+    /// The method.
+    pub method: Method,
+    /// The prepared medium, majorant and control.
+    pub setup: Setup,
+}
+
+impl Scenario {
+    /// Runs walks `first .. first + count` on the calling thread and returns what they
+    /// accumulated.
+    #[inline(never)]
+    pub fn run_walks(&self, first: u64, count: u64) -> Accumulator {
+        let mut accumulator = Accumulator::new(self.setup.medium.length(), BENCH_BINS);
+        run_range(
+            self.method,
+            &self.setup,
+            BENCH_SEED,
+            first,
+            count,
+            &mut accumulator,
+            |_, _| {},
+        );
+        accumulator
+    }
+}
+
+/// The bare loop: `steps` unit exponential steps from one walk generator, summed. Returns the sum
+/// so that nothing is optimised away.
+#[inline(never)]
+pub fn bare_loop(steps: u64) -> f64 {
+    let mut rng = walk_rng(BENCH_SEED, 0);
+    let mut t = 0.0;
+    for _ in 0..steps {
+        t += unit_exponential(&mut rng);
+    }
+    t
+}
+
+/// The same loop with the standard library's `f64::ln`, for comparison with a fast logarithm.
+#[inline(never)]
+pub fn bare_loop_std_ln(steps: u64) -> f64 {
+    let mut rng = walk_rng(BENCH_SEED, 0);
+    let mut t = 0.0;
+    for _ in 0..steps {
+        t += -(1.0 - crate::tracking::walker::uniform(&mut rng)).ln();
+    }
+    t
+}
+
+/// The ray length of the synthetic scenarios.
+const LENGTH: f64 = 4.0;
+
+/// The constant majorant of the synthetic scenarios: `∫μ̄ = 8` tentative collisions per walk.
+const MAJORANT: f64 = 2.0;
+
+/// The 8-point profile: a lumpy cloud between 0.2 and 1.8.
+fn eight_points() -> Vec<[f64; 2]> {
+    vec![
+        [0.0, 0.3],
+        [0.5, 0.8],
+        [1.0, 1.6],
+        [1.5, 1.2],
+        [2.0, 1.8],
+        [2.5, 0.9],
+        [3.0, 0.5],
+        [4.0, 0.2],
+    ]
+}
+
+/// A profile of [`LONG_PROFILE_POINTS`] points on `[0, 4]`, between 0.2 and 1.8, with detail at
+/// every scale so that no two neighbouring pieces are alike.
+pub fn long_profile_points() -> Vec<[f64; 2]> {
+    (0..LONG_PROFILE_POINTS)
+        .map(|i| {
+            let t = LENGTH * i as f64 / (LONG_PROFILE_POINTS - 1) as f64;
+            let detail = (i as f64 * 0.618_033_988_75).fract() - 0.5;
+            let mu = 1.0 + 0.5 * (1.7 * t).sin() * (5.3 * t).cos() + 0.5 * detail;
+            [t, mu.clamp(0.2, 1.8)]
+        })
+        .collect()
+}
+
+fn synthetic(
+    name: &str,
+    extinction: ComponentSpec,
+    majorant: MajorantSpec,
+    control: ControlSpec,
+) -> Scene {
+    let file = SceneFile {
+        name: name.to_owned(),
+        length: LENGTH,
+        extinction: vec![extinction],
+        albedo: AlbedoSpec::Constant(0.7),
+        majorant,
+        control,
+    };
+    // The scenarios are fixed and valid: a failure here is a bug in this module.
+    Scene::new(file).unwrap_or_else(|error| panic!("benchmark scene `{name}`: {error}"))
+}
+
+fn prepare(
+    name: &'static str,
+    description: &'static str,
+    method: Method,
+    scene: &Scene,
+) -> Scenario {
+    let setup = scene
+        .setup(&RunOptions::default())
+        .unwrap_or_else(|error| panic!("benchmark scenario `{name}`: {error}"));
+    if let Err(error) = method.check(&setup) {
+        panic!("benchmark scenario `{name}`: {error}");
+    }
+    Scenario {
+        name,
+        description,
+        method,
+        setup,
+    }
+}
+
+/// Every benchmark scenario, in the order they are reported.
+pub fn scenarios() -> Vec<Scenario> {
+    let constant = MajorantSpec::Constant(MAJORANT);
+    let control = ControlSpec::Constant(0.2);
+    let homogeneous = synthetic(
+        "homogeneous",
+        ComponentSpec::Homogeneous(1.0),
+        constant.clone(),
+        control.clone(),
+    );
+    let eight = synthetic(
+        "8-point",
+        ComponentSpec::PiecewiseLinear(eight_points()),
+        constant.clone(),
+        control.clone(),
+    );
+    let long = synthetic(
+        "100000-point",
+        ComponentSpec::PiecewiseLinear(long_profile_points()),
+        constant.clone(),
+        control.clone(),
+    );
+    let expression = synthetic(
+        "expression",
+        ComponentSpec::Expression("1 + 0.8*sin(6*t)".to_owned()),
+        constant,
+        control.clone(),
+    );
+    let grid = synthetic(
+        "8-point, grid",
+        ComponentSpec::PiecewiseLinear(eight_points()),
+        MajorantSpec::Grid {
+            cells: 64,
+            scale: 1.0,
+        },
+        control,
+    );
+    let cloud = Preset::find("smooth-cloud")
+        .and_then(|preset| preset.scene().ok())
+        .unwrap_or_else(|| panic!("the smooth-cloud preset is missing or invalid"));
+    vec![
+        prepare(
+            "ratio/constant/homogeneous",
+            "ratio tracking, μ̄ = 2, homogeneous μt = 1, L = 4",
+            Method::Ratio,
+            &homogeneous,
+        ),
+        prepare(
+            REFERENCE_SCENARIO,
+            "ratio tracking, μ̄ = 2, 8-point piecewise-linear μt, L = 4",
+            Method::Ratio,
+            &eight,
+        ),
+        prepare(
+            LONG_PROFILE_SCENARIO,
+            "ratio tracking, μ̄ = 2, 100 000-point piecewise-linear μt, L = 4",
+            Method::Ratio,
+            &long,
+        ),
+        prepare(
+            "ratio/constant/expression",
+            "ratio tracking, μ̄ = 2, μt = 1 + 0.8 sin(6t), L = 4",
+            Method::Ratio,
+            &expression,
+        ),
+        prepare(
+            "delta/smooth-cloud",
+            "delta tracking on the smooth-cloud preset (expression, μ̄ = 2)",
+            Method::Delta,
+            &cloud,
+        ),
+        prepare(
+            "weighted-delta/smooth-cloud",
+            "weighted delta tracking on the smooth-cloud preset",
+            Method::WeightedDelta,
+            &cloud,
+        ),
+        prepare(
+            "ratio/grid-64/8-point",
+            "ratio tracking, tight 64-cell grid majorant, 8-point profile",
+            Method::Ratio,
+            &grid,
+        ),
+        prepare(
+            "decomposition/constant-control/8-point",
+            "decomposition tracking, μc = 0.2, μ̄ = 2, 8-point profile",
+            Method::Decomposition,
+            &eight,
+        ),
+        prepare(
+            "residual-ratio/constant-control/8-point",
+            "residual ratio tracking, μc = 0.2, μ̄ = 2, 8-point profile",
+            Method::ResidualRatio,
+            &eight,
+        ),
+    ]
+}
+
+/// One measured throughput.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Figure {
+    /// The scenario's name.
+    pub name: String,
+    /// What was measured.
+    pub description: String,
+    /// Median over repetitions of tentative collisions per second, on one core.
+    pub tentative_per_second: f64,
+    /// The best repetition.
+    pub best_tentative_per_second: f64,
+    /// Mean tentative collisions per walk.
+    pub tentative_per_walk: f64,
+    /// Median walks per second.
+    pub walks_per_second: f64,
+    /// `tentative_per_second` over the bare loop's.
+    pub ratio_to_limit: f64,
+    /// Repetitions measured.
+    pub repetitions: usize,
+}
+
+/// The parallel-scaling figure.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Scaling {
+    /// The scenario run.
+    pub scenario: String,
+    /// Walks per run.
+    pub walks: u64,
+    /// Best seconds on a pool of 1 thread.
+    pub seconds_1_thread: f64,
+    /// Best seconds on a pool of 2 threads.
+    pub seconds_2_threads: f64,
+    /// `seconds_1_thread / seconds_2_threads`.
+    pub speedup: f64,
+    /// Whether both runs gave the same accumulator, to the last bit.
+    pub identical: bool,
+}
+
+/// A target of issue 4 beside its measured figure.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Target {
+    /// What is measured.
+    pub what: String,
+    /// The target, in words.
+    pub target: String,
+    /// The measured figure, in the target's unit.
+    pub measured: f64,
+    /// Whether the target is met.
+    pub met: bool,
+}
+
+/// Everything `nullscope bench` measures.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BenchReport {
+    /// Seconds spent on each figure.
+    pub seconds_per_figure: f64,
+    /// The bare loop with the walker's `−ln(1 − u)`: the limit.
+    pub limit_per_second: f64,
+    /// The bare loop with the standard library's `ln`, for comparison.
+    pub std_ln_limit_per_second: f64,
+    /// One figure per scenario.
+    pub figures: Vec<Figure>,
+    /// Parallel scaling.
+    pub scaling: Scaling,
+    /// The targets, each beside its measured figure.
+    pub targets: Vec<Target>,
+    /// Peak resident memory of this process (Linux `VmHWM`), in bytes.
+    pub peak_rss_bytes: Option<u64>,
+}
+
+/// Runs `work(size)` (which does `size` units and returns how many elements it processed)
+/// repeatedly for about `budget`, with `size` grown until one repetition takes at least a
+/// twentieth of the budget. `work(first, size)` starts where the previous call stopped. Returns
+/// the elements per second of each repetition after calibration.
+fn repeat_rates(budget: Duration, mut work: impl FnMut(u64, u64) -> u64) -> Vec<f64> {
+    let min_repetition = (budget / 20).max(Duration::from_millis(2));
+    let mut size: u64 = 256;
+    let mut offset: u64 = 0;
+    // Calibrate (and warm up).
+    loop {
+        let start = Instant::now();
+        let elements = work(offset, size);
+        offset += size;
+        black_box(elements);
+        if start.elapsed() >= min_repetition || size >= 1 << 40 {
+            break;
+        }
+        size *= 2;
+    }
+    let mut rates = Vec::new();
+    let start = Instant::now();
+    while start.elapsed() < budget || rates.len() < 3 {
+        let repetition = Instant::now();
+        let elements = work(offset, size);
+        let seconds = repetition.elapsed().as_secs_f64();
+        offset += size;
+        if seconds > 0.0 {
+            rates.push(elements as f64 / seconds);
+        }
+    }
+    rates
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n == 0 {
+        0.0
+    } else if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// The bare loop's rate: median and best steps per second.
+pub fn measure_bare_loop(budget: Duration, std_ln: bool) -> (f64, f64) {
+    let mut rates = repeat_rates(budget, |_, steps| {
+        let sum = if std_ln {
+            bare_loop_std_ln(steps)
+        } else {
+            bare_loop(steps)
+        };
+        black_box(sum);
+        steps
+    });
+    let best = rates.iter().copied().fold(0.0, f64::max);
+    (median(&mut rates), best)
+}
+
+/// Measures one scenario on the calling thread for about `budget`.
+pub fn measure_scenario(scenario: &Scenario, budget: Duration, limit: f64) -> Figure {
+    let mut walks = 0u64;
+    let mut tentative = 0u64;
+    let mut rates = repeat_rates(budget, |first, count| {
+        let accumulator = scenario.run_walks(first, count);
+        walks += count;
+        tentative += accumulator.tentative;
+        black_box(&accumulator);
+        accumulator.tentative
+    });
+    let best = rates.iter().copied().fold(0.0, f64::max);
+    let rate = median(&mut rates);
+    let tentative_per_walk = tentative as f64 / walks.max(1) as f64;
+    Figure {
+        name: scenario.name.to_owned(),
+        description: scenario.description.to_owned(),
+        tentative_per_second: rate,
+        best_tentative_per_second: best,
+        tentative_per_walk,
+        walks_per_second: if tentative_per_walk > 0.0 {
+            rate / tentative_per_walk
+        } else {
+            0.0
+        },
+        ratio_to_limit: if limit > 0.0 { rate / limit } else { 0.0 },
+        repetitions: rates.len(),
+    }
+}
+
+/// Runs [`SCALING_WALKS`] walks of `scenario` with [`run_parallel`] on a pool of `threads`
+/// threads, `repetitions` times; returns the best seconds and the last accumulator.
+pub fn time_parallel(
+    scenario: &Scenario,
+    threads: usize,
+    walks: u64,
+    repetitions: usize,
+) -> Result<(f64, Accumulator), rayon::ThreadPoolBuildError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let mut best = f64::INFINITY;
+    let mut last = None;
+    for _ in 0..repetitions.max(1) {
+        let start = Instant::now();
+        let accumulator = pool.install(|| {
+            run_parallel(
+                scenario.method,
+                &scenario.setup,
+                BENCH_SEED,
+                walks,
+                BENCH_BINS,
+            )
+        });
+        best = best.min(start.elapsed().as_secs_f64());
+        last = Some(accumulator);
+    }
+    let last = last.unwrap_or_else(|| Accumulator::new(scenario.setup.medium.length(), BENCH_BINS));
+    Ok((best, last))
+}
+
+/// The peak resident memory of this process, from `/proc/self/status` (Linux only).
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|line| line.starts_with("VmHWM:"))?;
+    let kilobytes: u64 = line
+        .trim_start_matches("VmHWM:")
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kilobytes * 1024)
+}
+
+/// Measures everything, spending about `seconds_per_figure` on each figure.
+pub fn run_bench(seconds_per_figure: f64) -> Result<BenchReport, rayon::ThreadPoolBuildError> {
+    let budget = Duration::from_secs_f64(seconds_per_figure.max(0.01));
+    let scenarios = scenarios();
+    let (limit, _) = measure_bare_loop(budget, false);
+    let (std_ln_limit, _) = measure_bare_loop(budget, true);
+    let figures: Vec<Figure> = scenarios
+        .iter()
+        .map(|scenario| measure_scenario(scenario, budget, limit))
+        .collect();
+    let reference = scenarios
+        .iter()
+        .find(|scenario| scenario.name == REFERENCE_SCENARIO)
+        .unwrap_or(&scenarios[0]);
+    let repetitions = ((seconds_per_figure / 0.5).ceil() as usize).clamp(1, 5);
+    let (seconds_1_thread, one) = time_parallel(reference, 1, SCALING_WALKS, repetitions)?;
+    let (seconds_2_threads, two) = time_parallel(reference, 2, SCALING_WALKS, repetitions)?;
+    let scaling = Scaling {
+        scenario: reference.name.to_owned(),
+        walks: SCALING_WALKS,
+        seconds_1_thread,
+        seconds_2_threads,
+        speedup: seconds_1_thread / seconds_2_threads,
+        identical: one == two,
+    };
+    let targets = targets(&figures, limit, &scaling);
+    Ok(BenchReport {
+        seconds_per_figure,
+        limit_per_second: limit,
+        std_ln_limit_per_second: std_ln_limit,
+        figures,
+        scaling,
+        targets,
+        peak_rss_bytes: peak_rss_bytes(),
+    })
+}
+
+fn targets(figures: &[Figure], limit: f64, scaling: &Scaling) -> Vec<Target> {
+    let rate = |name: &str| {
+        figures
+            .iter()
+            .find(|figure| figure.name == name)
+            .map_or(0.0, |figure| figure.tentative_per_second)
+    };
+    let reference = rate(REFERENCE_SCENARIO);
+    let long = rate(LONG_PROFILE_SCENARIO);
+    let slowdown = if long > 0.0 {
+        reference / long
+    } else {
+        f64::INFINITY
+    };
+    let ratio = if limit > 0.0 { reference / limit } else { 0.0 };
+    vec![
+        Target {
+            what: format!("{REFERENCE_SCENARIO}, one core (M tentative/s)"),
+            target: "≥ 50".to_owned(),
+            measured: reference / 1e6,
+            met: reference >= 50e6,
+        },
+        Target {
+            what: format!("{REFERENCE_SCENARIO} / bare loop"),
+            target: "≥ 0.5".to_owned(),
+            measured: ratio,
+            met: ratio >= 0.5,
+        },
+        Target {
+            what: format!("time per collision, {LONG_PROFILE_SCENARIO} / {REFERENCE_SCENARIO}"),
+            target: "≤ 1.3".to_owned(),
+            measured: slowdown,
+            met: slowdown <= 1.3,
+        },
+        Target {
+            what: format!(
+                "speed-up of {} walks on 2 threads over 1 (identical results: {})",
+                scaling.walks, scaling.identical
+            ),
+            target: "≥ 1.8".to_owned(),
+            measured: scaling.speedup,
+            met: scaling.speedup >= 1.8 && scaling.identical,
+        },
+    ]
+}
+
+/// The human-readable form of a bench report.
+pub fn report_text(report: &BenchReport) -> String {
+    let mut text = String::new();
+    text.push_str(&format!(
+        "nullscope bench: tentative collisions per second on one core (median of repetitions, \
+         {:.2} s per figure)\n\n",
+        report.seconds_per_figure
+    ));
+    text.push_str(&format!(
+        "{:<42} {:>10} {:>8} {:>10} {:>11}\n",
+        "scenario", "M tent/s", "× limit", "tent/walk", "M walks/s"
+    ));
+    text.push_str(&format!(
+        "{:<42} {:>10.1} {:>8.2} {:>10} {:>11}\n",
+        "limit: bare loop (u, −ln(1−u), add)",
+        report.limit_per_second / 1e6,
+        1.0,
+        "—",
+        "—"
+    ));
+    text.push_str(&format!(
+        "{:<42} {:>10.1} {:>8.2} {:>10} {:>11}\n",
+        "  (the same loop with std f64::ln)",
+        report.std_ln_limit_per_second / 1e6,
+        report.std_ln_limit_per_second / report.limit_per_second,
+        "—",
+        "—"
+    ));
+    for figure in &report.figures {
+        text.push_str(&format!(
+            "{:<42} {:>10.1} {:>8.2} {:>10.3} {:>11.2}\n",
+            figure.name,
+            figure.tentative_per_second / 1e6,
+            figure.ratio_to_limit,
+            figure.tentative_per_walk,
+            figure.walks_per_second / 1e6
+        ));
+    }
+    let scaling = &report.scaling;
+    text.push_str(&format!(
+        "\nparallel scaling, {} walks of {}: 1 thread {:.3} s, 2 threads {:.3} s, speed-up \
+         {:.2}×, results identical: {}\n",
+        scaling.walks,
+        scaling.scenario,
+        scaling.seconds_1_thread,
+        scaling.seconds_2_threads,
+        scaling.speedup,
+        scaling.identical
+    ));
+    if let Some(bytes) = report.peak_rss_bytes {
+        text.push_str(&format!(
+            "peak resident memory of this run: {:.1} MB\n",
+            bytes as f64 / 1e6
+        ));
+    }
+    text.push_str("\ntargets:\n");
+    for target in &report.targets {
+        text.push_str(&format!(
+            "  {:<4} {:<78} target {:<6} measured {:.3}\n",
+            if target.met { "met" } else { "MISS" },
+            target.what,
+            target.target,
+            target.measured
+        ));
+    }
+    text
+}
