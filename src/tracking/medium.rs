@@ -334,6 +334,9 @@ impl Medium {
         let mut t = 0.5 * self.length;
         for _ in 0..200 {
             let residual = self.optical_depth_to(t) - r;
+            if residual.abs() <= 1e-15 * (1.0 + r) {
+                return Some(t);
+            }
             if residual > 0.0 {
                 hi = t;
             } else {
@@ -349,9 +352,6 @@ impl Medium {
             } else {
                 0.5 * (lo + hi)
             };
-            if residual.abs() <= 1e-15 * (1.0 + r) {
-                return Some(t);
-            }
         }
         Some(0.5 * (lo + hi))
     }

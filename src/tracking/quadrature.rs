@@ -62,8 +62,12 @@ pub struct Quadrature {
     pub error: f64,
 }
 
+/// The most 15-point rules one integration may evaluate; past it, pieces are accepted as they are
+/// (and their error estimates still add up in [`Quadrature::error`]).
+pub const MAX_RULES: usize = 20_000;
+
 /// Integrates `f` over `[a, b]`, bisecting until each piece's error estimate is below its share of
-/// `abs_tol`, or the depth reaches 40 levels.
+/// `abs_tol`, the depth reaches 40 levels, or [`MAX_RULES`] rules have been evaluated.
 pub fn integrate(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, abs_tol: f64) -> Quadrature {
     if b <= a {
         return Quadrature {
@@ -76,10 +80,14 @@ pub fn integrate(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, abs_tol: f64) ->
     // An explicit stack: no recursion, bounded depth.
     let mut stack: Vec<(f64, f64, u32)> = vec![(a, b, 0)];
     let width = b - a;
+    let mut rules = 0usize;
     while let Some((lo, hi, depth)) = stack.pop() {
         let (piece, piece_error) = kronrod_15(&mut f, lo, hi);
+        rules += 1;
         let share = abs_tol * (hi - lo) / width;
-        if piece_error <= share.max(f64::EPSILON * piece.abs()) || depth >= 40 {
+        let converged = piece_error <= share.max(f64::EPSILON * piece.abs());
+        // A NaN estimate never converges: accept it rather than bisect forever.
+        if converged || depth >= 40 || rules >= MAX_RULES || !piece_error.is_finite() {
             value += piece;
             error += piece_error;
         } else {
@@ -107,6 +115,14 @@ mod tests {
         let exact = 3.0 + 0.8 * (1.0 - 18.0_f64.cos()) / 6.0;
         assert!((q.value - exact).abs() < 1e-11, "{} vs {exact}", q.value);
         assert!(q.error < 1e-10);
+    }
+
+    #[test]
+    fn gives_up_gracefully_on_a_singularity() {
+        let q = integrate(|x: f64| 1.0 / x.sqrt().max(1e-300), 0.0, 1.0, 1e-15);
+        assert!((q.value - 2.0).abs() < 1e-3, "{}", q.value);
+        let q = integrate(|_| f64::NAN, 0.0, 1.0, 1e-12);
+        assert!(q.value.is_nan());
     }
 
     #[test]
