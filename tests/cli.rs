@@ -1,0 +1,345 @@
+//! The command line, run as a user would run it.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn nullscope(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_nullscope"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env_remove("RAYON_NUM_THREADS")
+        .output()
+        .expect("the binary runs")
+}
+
+fn stdout(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+fn temp_file(name: &str, contents: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("nullscope-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join(name);
+    std::fs::write(&path, contents).expect("write");
+    path
+}
+
+fn json_report(args: &[&str]) -> serde_json::Value {
+    let output = nullscope(args);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    assert_eq!(
+        text.trim().lines().count(),
+        1,
+        "exactly one JSON object: {text}"
+    );
+    serde_json::from_str(text.trim()).expect("valid JSON")
+}
+
+#[test]
+fn json_report_has_the_documented_keys() {
+    let report = json_report(&[
+        "run",
+        "assets/scenes/step.json",
+        "--method",
+        "delta",
+        "--walks",
+        "20000",
+        "--seed",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(report["scene"], "Step over fog");
+    assert_eq!(report["method"], "delta");
+    assert_eq!(report["walks"], 20000);
+    assert_eq!(report["seed"], 3);
+    let exact = report["transmittance"]["exact"].as_f64().expect("exact T");
+    assert!((exact - (-5.7f64).exp()).abs() < 1e-12);
+    for key in ["estimate", "std_error"] {
+        assert!(report["transmittance"][key].is_f64(), "{key}");
+    }
+    assert!(
+        (report["variance"]["exact"].as_f64().expect("T(1-T)") - exact * (1.0 - exact)).abs()
+            < 1e-12
+    );
+    assert!(report["variance"]["estimate"].is_f64());
+    for key in [
+        "tentative_per_walk",
+        "lookups_per_walk",
+        "expected_tentative_per_walk",
+    ] {
+        assert!(report["cost"][key].is_f64(), "{key}");
+    }
+    assert_eq!(report["majorant"]["bounding"], true);
+    assert_eq!(report["majorant"]["integral"], 14.0);
+    let efficiency = report["majorant"]["efficiency"]
+        .as_f64()
+        .expect("efficiency");
+    assert!((efficiency - 5.7 / 14.0).abs() < 1e-12);
+    assert_eq!(report["warnings"], serde_json::json!([]));
+}
+
+#[test]
+fn exact_fields_are_null_without_a_closed_form() {
+    let report = json_report(&[
+        "run",
+        "assets/scenes/thin-spike.json",
+        "-m",
+        "ray-marching",
+        "-n",
+        "5000",
+        "--json",
+    ]);
+    assert!(report["variance"]["exact"].is_null());
+    assert!(report["cost"]["expected_tentative_per_walk"].is_null());
+    assert!(
+        report["warnings"][0]
+            .as_str()
+            .expect("warning")
+            .contains("biased")
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_numbers_on_any_thread_count() {
+    let base = [
+        "run",
+        "assets/scenes/smooth-cloud.json",
+        "-m",
+        "weighted-delta",
+        "-n",
+        "30000",
+        "--json",
+    ];
+    let one = json_report(&[&base[..], &["--threads", "1"]].concat());
+    let two = json_report(&[&base[..], &["--threads", "2"]].concat());
+    assert_eq!(one["transmittance"], two["transmittance"]);
+    assert_eq!(one["variance"], two["variance"]);
+    assert_eq!(one["cost"], two["cost"]);
+    let output = Command::new(env!("CARGO_BIN_EXE_nullscope"))
+        .args(base)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("RAYON_NUM_THREADS", "1")
+        .output()
+        .expect("runs");
+    let env_one: serde_json::Value = serde_json::from_slice(&output.stdout).expect("json");
+    assert_eq!(env_one["transmittance"], one["transmittance"]);
+}
+
+#[test]
+fn samples_are_written_one_row_per_walk() {
+    let path = std::env::temp_dir().join(format!("nullscope-samples-{}.csv", std::process::id()));
+    let output = nullscope(&[
+        "run",
+        "assets/scenes/non-bounding.json",
+        "-m",
+        "weighted-delta",
+        "-n",
+        "3000",
+        "--samples",
+        path.to_str().expect("utf-8 path"),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = std::fs::read_to_string(&path).expect("samples written");
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("distance,weight,event"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 3000);
+    let mut weighted = 0.0;
+    for row in &rows {
+        let fields: Vec<&str> = row.split(',').collect();
+        assert_eq!(fields.len(), 3, "{row}");
+        let distance: f64 = fields[0].parse().expect("distance");
+        let weight: f64 = fields[1].parse().expect("weight");
+        assert!((0.0..=4.0).contains(&distance));
+        assert!(
+            ["absorption", "scattering", "escape"].contains(&fields[2]),
+            "{row}"
+        );
+        if fields[2] == "escape" {
+            weighted += weight;
+        }
+    }
+    // The weighted escape rows are the report's T(L) estimate.
+    let report = json_report(&[
+        "run",
+        "assets/scenes/non-bounding.json",
+        "-m",
+        "weighted-delta",
+        "-n",
+        "3000",
+        "--json",
+    ]);
+    let estimate = report["transmittance"]["estimate"]
+        .as_f64()
+        .expect("estimate");
+    assert!((weighted / 3000.0 - estimate).abs() < 1e-9);
+    std::fs::remove_file(&path).ok();
+}
+
+#[test]
+fn methods_lists_every_method() {
+    let output = nullscope(&["methods"]);
+    assert!(output.status.success());
+    let text = stdout(&output);
+    for name in [
+        "analytic",
+        "regular",
+        "ray-marching",
+        "delta",
+        "weighted-delta",
+        "decomposition",
+        "overlapping",
+        "ratio",
+        "residual-ratio",
+        "next-flight-delta",
+        "next-flight-ratio",
+    ] {
+        assert!(
+            text.lines().any(|line| line.trim_start().starts_with(name)),
+            "{name} missing:\n{text}"
+        );
+    }
+}
+
+#[test]
+fn ron_scenes_load_like_json() {
+    let ron = r#"(
+        name: "Step over fog",
+        length: 4.0,
+        extinction: [
+            piecewise_linear([(0.0, 0.5), (1.0, 0.5), (1.0, 3.0), (2.5, 3.0), (2.5, 0.2), (4.0, 0.2)]),
+            homogeneous(0.1),
+        ],
+        albedo: 0.8,
+        majorant: constant(3.5),
+        control: constant(0.3),
+    )"#;
+    let path = temp_file("step.ron", ron);
+    let from_ron = json_report(&[
+        "run",
+        path.to_str().expect("path"),
+        "-m",
+        "ratio",
+        "-n",
+        "5000",
+        "--json",
+    ]);
+    let from_json = json_report(&[
+        "run",
+        "assets/scenes/step.json",
+        "-m",
+        "ratio",
+        "-n",
+        "5000",
+        "--json",
+    ]);
+    assert_eq!(from_ron["transmittance"], from_json["transmittance"]);
+}
+
+/// Bad input: exit status 2, and one line on stderr naming the file, the field and the problem.
+fn assert_bad_input(args: &[&str], expected: &[&str]) {
+    let output = nullscope(args);
+    assert_eq!(
+        output.status.code(),
+        Some(2),
+        "{args:?}: {}",
+        stderr(&output)
+    );
+    let message = stderr(&output);
+    assert_eq!(message.trim_end().lines().count(), 1, "one line: {message}");
+    for part in expected {
+        assert!(message.contains(part), "`{message}` lacks `{part}`");
+    }
+}
+
+#[test]
+fn bad_input_exits_with_status_2_and_one_line() {
+    let negative = temp_file(
+        "negative.json",
+        r#"{"length": 1, "extinction": [{"homogeneous": -1}]}"#,
+    );
+    assert_bad_input(
+        &["run", negative.to_str().expect("path"), "-m", "delta"],
+        &["negative.json", "extinction[0].homogeneous", "must be ≥ 0"],
+    );
+    let malformed = temp_file("malformed.json", r#"{"length": 1, "extinction": [}"#);
+    assert_bad_input(
+        &["run", malformed.to_str().expect("path"), "-m", "delta"],
+        &["malformed.json", "line 1"],
+    );
+    let zero = temp_file("zero.ron", "(length: 0.0, extinction: [homogeneous(1.0)])");
+    assert_bad_input(
+        &["run", zero.to_str().expect("path"), "-m", "delta"],
+        &["zero.ron", "length", "greater than 0"],
+    );
+    assert_bad_input(
+        &["run", "assets/scenes/non-bounding.json", "-m", "delta"],
+        &[
+            "non-bounding.json",
+            "needs a bounding majorant",
+            "[1.106, 1.294]",
+        ],
+    );
+    assert_bad_input(
+        &["run", "assets/scenes/step.json", "-m", "woodcock"],
+        &["--method", "unknown method `woodcock`"],
+    );
+    assert_bad_input(
+        &["run", "assets/scenes/step.json", "-m", "analytic"],
+        &["step.json", "analytic", "homogeneous"],
+    );
+    assert_bad_input(
+        &["run", "no/such/scene.json", "-m", "delta"],
+        &["no/such/scene.json"],
+    );
+    assert_bad_input(
+        &["run", "Cargo.toml", "-m", "delta"],
+        &["Cargo.toml", ".json or .ron"],
+    );
+    assert_bad_input(
+        &[
+            "run",
+            "assets/scenes/step.json",
+            "-m",
+            "ratio",
+            "--samples",
+            "x.csv",
+        ],
+        &["--samples", "ratio"],
+    );
+    assert_bad_input(
+        &[
+            "run",
+            "assets/scenes/step.json",
+            "-m",
+            "ray-marching",
+            "--step",
+            "0",
+        ],
+        &["step", "must be > 0"],
+    );
+}
+
+#[test]
+fn allow_bias_runs_with_a_warning() {
+    let output = nullscope(&[
+        "run",
+        "assets/scenes/non-bounding.json",
+        "-m",
+        "delta",
+        "-n",
+        "2000",
+        "--allow-bias",
+    ]);
+    assert!(output.status.success());
+    assert!(
+        stderr(&output)
+            .contains("warning: majorant does not bound on [1.106, 1.294]: delta is biased here")
+    );
+    assert!(stdout(&output).contains("NOT bounding"));
+}
