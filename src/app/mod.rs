@@ -1,20 +1,668 @@
-//! The egui explorer.
+//! The egui explorer: draw an extinction profile, pick a majorant and a method, and watch the
+//! tentative, null and real collisions of one walk at a time, or accumulate millions of walks.
+//!
+//! Every number on screen comes from the tracker core ([`crate::tracking`]); the app only edits
+//! scene descriptions, asks the core, and draws. Each panel is a module with a plain state struct
+//! and a `ui` function; the state they share is the [`Model`].
+
+pub mod animation;
+pub mod document;
+pub mod edit;
+pub mod engine;
+pub mod histogram_panel;
+pub mod io;
+pub mod majorant_panel;
+pub mod method_panel;
+pub mod palette;
+pub mod plot_panel;
+pub mod scene_panel;
+pub mod status_bar;
+
+use std::collections::VecDeque;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+use crate::tracking::{Method, SceneFile};
+use animation::Animation;
+use document::{Analysis, Document};
+use engine::Engine;
+
+/// The default zoom: text readable on a projector from the back of a room.
+pub const DEFAULT_ZOOM: f32 = 1.25;
+
+/// The method the app starts with.
+pub const DEFAULT_METHOD: Method = Method::Delta;
 
 /// Opens the app window.
 pub fn run() -> anyhow::Result<()> {
-    let options = eframe::NativeOptions::default();
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("nullscope: distance sampling along a ray")
+            .with_inner_size([1280.0, 800.0])
+            .with_min_inner_size([900.0, 600.0]),
+        ..Default::default()
+    };
     eframe::run_native(
         "nullscope",
         options,
-        Box::new(|_cc| Ok(Box::new(Placeholder))),
+        Box::new(|cc| Ok(Box::new(NullscopeApp::new(cc)))),
     )
     .map_err(|error| anyhow::anyhow!("the window could not open: {error}"))
 }
 
-struct Placeholder;
+/// What is restored on the next start.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Saved {
+    /// The last scene.
+    pub scene: SceneFile,
+    /// The method.
+    pub method: Method,
+    /// Animation speed, events per second.
+    pub speed: f64,
+}
 
-impl eframe::App for Placeholder {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
-        ui.label("nullscope");
+/// A message for the user: what a load did, or why it failed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Notice {
+    /// The text.
+    pub text: String,
+    /// Whether it reports a failure.
+    pub error: bool,
+}
+
+impl Notice {
+    /// A failure.
+    pub fn error(text: impl Into<String>) -> Self {
+        Self {
+            text: text.into(),
+            error: true,
+        }
     }
+
+    /// News.
+    pub fn info(text: impl Into<String>) -> Self {
+        Self {
+            text: text.into(),
+            error: false,
+        }
+    }
+}
+
+/// Frame timing, for the status bar and the log.
+#[derive(Default)]
+pub struct FrameClock {
+    /// Milliseconds spent in the app's `ui` per frame, the latest last.
+    pub ui_ms: VecDeque<f64>,
+    /// Milliseconds of CPU per frame as eframe measures it (ui, tessellation and rendering).
+    pub cpu_ms: VecDeque<f64>,
+    /// When the log last printed.
+    last_log: Option<Instant>,
+}
+
+impl FrameClock {
+    const WINDOW: usize = 120;
+
+    fn push(queue: &mut VecDeque<f64>, value: f64) {
+        queue.push_back(value);
+        while queue.len() > Self::WINDOW {
+            queue.pop_front();
+        }
+    }
+
+    /// Mean and maximum of a window.
+    pub fn mean_max(queue: &VecDeque<f64>) -> (f64, f64) {
+        if queue.is_empty() {
+            return (0.0, 0.0);
+        }
+        let mean = queue.iter().sum::<f64>() / queue.len() as f64;
+        let max = queue.iter().copied().fold(0.0, f64::max);
+        (mean, max)
+    }
+}
+
+/// The state the panels share.
+pub struct Model {
+    /// The scene under edit.
+    pub doc: Document,
+    /// The method walked.
+    pub method: Method,
+    /// Whether walks are accumulated ("run many").
+    pub accumulate: bool,
+    /// The single-walk animation.
+    pub animation: Animation,
+    /// The accumulation.
+    pub engine: Engine,
+    /// The component that the plot edits.
+    pub active_component: usize,
+    /// The last load's outcome.
+    pub notice: Option<Notice>,
+    /// Frame timing.
+    pub frame: FrameClock,
+    /// A file dialog to open after this frame (never opened by tests).
+    pub file_request: Option<FileRequest>,
+    analysis: Analysis,
+    analysis_key: (u64, Method),
+    engine_key: Option<(u64, Method)>,
+}
+
+impl Model {
+    /// A model on `doc` with `engine`.
+    pub fn new(doc: Document, method: Method, engine: Engine) -> Self {
+        let analysis = doc.analyse(method);
+        let analysis_key = (doc.revision(), method);
+        let mut model = Self {
+            doc,
+            method,
+            accumulate: false,
+            animation: Animation::default(),
+            engine,
+            active_component: 0,
+            notice: None,
+            frame: FrameClock::default(),
+            file_request: None,
+            analysis,
+            analysis_key,
+            engine_key: None,
+        };
+        model.sync();
+        model
+    }
+
+    /// What the core says of the method on the scene.
+    pub fn analysis(&self) -> &Analysis {
+        &self.analysis
+    }
+
+    /// Whether the method can run on the scene.
+    pub fn runnable(&self) -> bool {
+        self.analysis.check.is_ok()
+    }
+
+    /// Brings everything derived up to date with the scene and the method: any edit resets the
+    /// statistics and the animated walk.
+    pub fn sync(&mut self) {
+        let key = (self.doc.revision(), self.method);
+        if self.analysis_key != key {
+            self.analysis = self.doc.analyse(self.method);
+            self.analysis_key = key;
+        }
+        if self.active_component >= self.doc.file().extinction.len() {
+            self.active_component = 0;
+        }
+        let runnable = self.runnable();
+        self.animation
+            .sync(key.0, self.method, self.doc.setup(), runnable);
+        if self.engine_key != Some(key) {
+            self.engine_key = Some(key);
+            self.engine.reset();
+        }
+        let want = self.accumulate && runnable;
+        if want && !self.engine.is_running() {
+            self.engine
+                .resume(self.method, std::sync::Arc::clone(self.doc.setup()));
+        } else if !want && self.engine.is_running() {
+            self.engine.pause();
+        }
+    }
+
+    /// Replaces the scene (one undo step); an invalid scene changes nothing.
+    pub fn edit(&mut self, file: SceneFile) -> Result<(), String> {
+        let result = self.doc.edit(file);
+        self.sync();
+        result
+    }
+
+    /// Replaces the scene within a gesture (a drag, typing in one field): one undo step for all.
+    pub fn edit_in_gesture(&mut self, file: SceneFile, gesture: &str) -> Result<(), String> {
+        let result = self.doc.edit_in_gesture(file, Some(gesture));
+        self.sync();
+        result
+    }
+
+    /// Undoes one edit.
+    pub fn undo(&mut self) {
+        self.doc.undo();
+        self.sync();
+    }
+
+    /// Redoes one edit.
+    pub fn redo(&mut self) {
+        self.doc.redo();
+        self.sync();
+    }
+
+    /// Picks a method.
+    pub fn set_method(&mut self, method: Method) {
+        self.method = method;
+        self.sync();
+    }
+
+    /// Loads a preset.
+    pub fn load_preset(&mut self, id: &str) {
+        let file = crate::tracking::Preset::find(id)
+            .ok_or_else(|| format!("no preset `{id}`"))
+            .and_then(|preset| preset.file().map_err(|error| error.to_string()));
+        self.load_file(file, &format!("preset {id}"));
+    }
+
+    /// Loads a scene file from disk; a failed load changes nothing and says why.
+    pub fn open_path(&mut self, path: &Path) -> bool {
+        let file = crate::tracking::load_scene(path)
+            .map(|scene| scene.file)
+            .map_err(|error| error.to_string());
+        self.load_file(file, &path.display().to_string())
+    }
+
+    /// Loads a CSV of `t,μ` rows as the extinction profile; a failed import changes nothing.
+    pub fn import_csv_path(&mut self, path: &Path) -> bool {
+        let file = std::fs::read_to_string(path)
+            .map_err(|error| format!("{}: {error}", path.display()))
+            .and_then(|text| {
+                io::scene_from_csv(&text, self.doc.file())
+                    .map_err(|error| format!("{}: {error}", path.display()))
+            });
+        self.load_file(file, &path.display().to_string())
+    }
+
+    fn load_file(&mut self, file: Result<SceneFile, String>, what: &str) -> bool {
+        let result = file.and_then(|file| {
+            self.doc
+                .load(file)
+                .map_err(|error| format!("{what}: {error}"))
+        });
+        self.sync();
+        match result {
+            Ok(()) => {
+                self.notice = Some(Notice::info(format!("loaded {what}")));
+                true
+            }
+            Err(error) => {
+                self.notice = Some(Notice::error(format!(
+                    "nothing changed, the load failed: {error}"
+                )));
+                false
+            }
+        }
+    }
+
+    /// Writes the scene to `path` (JSON or RON by extension).
+    pub fn save_path(&mut self, path: &Path) -> bool {
+        match io::save_scene(self.doc.file(), path) {
+            Ok(()) => {
+                self.notice = Some(Notice::info(format!("saved {}", path.display())));
+                true
+            }
+            Err(error) => {
+                self.notice = Some(Notice::error(error));
+                false
+            }
+        }
+    }
+
+    /// Starts the next animated walk.
+    pub fn new_walk(&mut self) {
+        if self.runnable() {
+            self.animation.new_walk(self.method, self.doc.setup());
+        }
+    }
+
+    /// One frame of work: the animation's clock and the accumulation's slice.
+    pub fn tick(&mut self, dt: f64) {
+        self.sync();
+        if self.runnable() {
+            let method = self.method;
+            let setup = std::sync::Arc::clone(self.doc.setup());
+            self.animation.advance(dt, method, &setup);
+        }
+        self.engine.pump(engine::UI_SLICE);
+    }
+
+    /// Whether the app moves on its own and must repaint.
+    pub fn animating(&self) -> bool {
+        (self.animation.playing && self.runnable()) || self.engine.is_running()
+    }
+
+    /// What to save.
+    pub fn saved(&self) -> Saved {
+        Saved {
+            scene: self.doc.file().clone(),
+            method: self.method,
+            speed: self.animation.speed,
+        }
+    }
+}
+
+/// The app: a [`Model`] and one state struct per panel.
+pub struct NullscopeApp {
+    /// The shared state.
+    pub model: Model,
+    /// The side panel's scene section.
+    pub scene_panel: scene_panel::ScenePanel,
+    /// The side panel's majorant section.
+    pub majorant_panel: majorant_panel::MajorantPanel,
+    /// The side panel's method and walk section.
+    pub method_panel: method_panel::MethodPanel,
+    /// The central plot and the particle strip.
+    pub plot_panel: plot_panel::PlotPanel,
+    /// The histogram.
+    pub histogram_panel: histogram_panel::HistogramPanel,
+    /// The status bar.
+    pub status_bar: status_bar::StatusBar,
+    /// Whether frame times are logged to stderr (`NULLSCOPE_FRAME_LOG=1`).
+    log_frames: bool,
+}
+
+impl NullscopeApp {
+    /// The app as eframe creates it: the saved scene if there is a valid one, else the default.
+    pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
+        setup_context(&cc.egui_ctx);
+        let saved = cc
+            .storage
+            .and_then(|storage| eframe::get_value::<Saved>(storage, eframe::APP_KEY));
+        Self::with_saved(saved, Engine::threaded())
+    }
+
+    /// The app on a saved state (or the default scene), with `engine`.
+    pub fn with_saved(saved: Option<Saved>, engine: Engine) -> Self {
+        let (doc, method, speed) = match saved {
+            Some(saved) => match Document::new(saved.scene) {
+                Ok(doc) => (doc, saved.method, saved.speed),
+                Err(_) => (Document::default(), saved.method, saved.speed),
+            },
+            None => (Document::default(), DEFAULT_METHOD, 4.0),
+        };
+        let mut model = Model::new(doc, method, engine);
+        model.animation.speed = speed.clamp(0.1, animation::MAX_SPEED);
+        Self {
+            model,
+            scene_panel: Default::default(),
+            majorant_panel: Default::default(),
+            method_panel: Default::default(),
+            plot_panel: Default::default(),
+            histogram_panel: Default::default(),
+            status_bar: Default::default(),
+            log_frames: std::env::var_os("NULLSCOPE_FRAME_LOG").is_some(),
+        }
+    }
+
+    /// The default app with walks accumulated on the UI thread: deterministic, for tests.
+    pub fn time_sliced() -> Self {
+        Self::with_saved(None, Engine::time_sliced())
+    }
+
+    /// Draws the whole app into `ui` and advances its clocks.
+    pub fn ui_root(&mut self, ui: &mut egui::Ui) {
+        let start = Instant::now();
+        let Self {
+            model,
+            scene_panel,
+            majorant_panel,
+            method_panel,
+            plot_panel,
+            histogram_panel,
+            status_bar,
+            log_frames,
+        } = self;
+        let dt = f64::from(ui.input(|input| input.stable_dt)).min(0.25);
+        shortcuts_ui(ui, model, plot_panel);
+        model.tick(dt);
+
+        egui::Panel::top("toolbar").show(ui, |ui| toolbar_ui(ui, model));
+        egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
+        egui::Panel::left("controls")
+            .resizable(true)
+            .default_size(350.0)
+            .min_size(280.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    scene_panel::preset_ui(ui, model);
+                    ui.separator();
+                    method_panel.ui(ui, model);
+                    ui.separator();
+                    majorant_panel.ui(ui, model);
+                    ui.separator();
+                    scene_panel.ui(ui, model);
+                });
+            });
+        egui::CentralPanel::default().show(ui, |ui| {
+            let histogram_height = (ui.available_height() * 0.32).clamp(130.0, 260.0);
+            egui::Panel::bottom("histogram")
+                .resizable(true)
+                .default_size(histogram_height)
+                .min_size(110.0)
+                .show(ui, |ui| histogram_panel.ui(ui, model));
+            plot_panel.ui(ui, model);
+        });
+
+        model.sync();
+        if model.animating() {
+            ui.request_repaint();
+        }
+        let ui_ms = start.elapsed().as_secs_f64() * 1000.0;
+        FrameClock::push(&mut model.frame.ui_ms, ui_ms);
+        if *log_frames {
+            log_frame(model);
+        }
+    }
+}
+
+impl eframe::App for NullscopeApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        if let Some(cpu) = frame.info().cpu_usage {
+            FrameClock::push(&mut self.model.frame.cpu_ms, f64::from(cpu) * 1000.0);
+        }
+        self.ui_root(ui);
+        if let Some(request) = self.model.file_request.take() {
+            self.file_dialog(request);
+        }
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        eframe::set_value(storage, eframe::APP_KEY, &self.model.saved());
+    }
+}
+
+/// A file operation the toolbar asked for; the native dialog runs outside the panels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileRequest {
+    /// Open a JSON or RON scene.
+    Open,
+    /// Import a CSV of `t,μ` rows.
+    ImportCsv,
+    /// Save as JSON or RON.
+    Save,
+}
+
+impl NullscopeApp {
+    /// Runs the native file dialog (never from tests: it blocks until the user answers).
+    fn file_dialog(&mut self, request: FileRequest) {
+        match request {
+            FileRequest::Open => {
+                if let Some(path) = rfd::FileDialog::new()
+                    .add_filter("Scene", &["json", "ron"])
+                    .set_title("Open a scene")
+                    .pick_file()
+                {
+                    self.model.open_path(&path);
+                }
+            }
+            FileRequest::ImportCsv => {
+                if let Some(path) = rfd::FileDialog::new()
+                    .add_filter("t,μ pairs", &["csv", "txt"])
+                    .set_title("Import an extinction profile (CSV of t,μ)")
+                    .pick_file()
+                {
+                    self.model.import_csv_path(&path);
+                }
+            }
+            FileRequest::Save => {
+                if let Some(path) = rfd::FileDialog::new()
+                    .add_filter("JSON scene", &["json"])
+                    .add_filter("RON scene", &["ron"])
+                    .set_title("Save the scene")
+                    .set_file_name("scene.json")
+                    .save_file()
+                {
+                    self.model.save_path(&path);
+                }
+            }
+        }
+    }
+}
+
+/// The font sizes and theme: light, high contrast, large.
+pub fn setup_context(ctx: &egui::Context) {
+    ctx.set_theme(egui::Theme::Light);
+    ctx.set_zoom_factor(DEFAULT_ZOOM);
+    ctx.all_styles_mut(|style| {
+        use egui::{FontFamily, FontId, TextStyle};
+        style
+            .text_styles
+            .insert(TextStyle::Body, FontId::new(15.0, FontFamily::Proportional));
+        style.text_styles.insert(
+            TextStyle::Button,
+            FontId::new(15.0, FontFamily::Proportional),
+        );
+        style.text_styles.insert(
+            TextStyle::Heading,
+            FontId::new(19.0, FontFamily::Proportional),
+        );
+        style.text_styles.insert(
+            TextStyle::Small,
+            FontId::new(12.0, FontFamily::Proportional),
+        );
+        style.text_styles.insert(
+            TextStyle::Monospace,
+            FontId::new(14.0, FontFamily::Monospace),
+        );
+        style.spacing.item_spacing = egui::vec2(8.0, 5.0);
+    });
+}
+
+const UNDO: egui::KeyboardShortcut =
+    egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Z);
+const REDO: egui::KeyboardShortcut = egui::KeyboardShortcut::new(
+    egui::Modifiers::COMMAND.plus(egui::Modifiers::SHIFT),
+    egui::Key::Z,
+);
+const REDO_Y: egui::KeyboardShortcut =
+    egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Y);
+
+fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot_panel::PlotPanel) {
+    if ui.egui_wants_keyboard_input() {
+        return;
+    }
+    // The more specific shortcut first: Ctrl+Z also matches Ctrl+Shift+Z.
+    if ui.input_mut(|input| input.consume_shortcut(&REDO) || input.consume_shortcut(&REDO_Y)) {
+        model.redo();
+    }
+    if ui.input_mut(|input| input.consume_shortcut(&UNDO)) {
+        model.undo();
+    }
+    let (space, right, new_walk, delete) = ui.input(|input| {
+        let plain = !input.modifiers.command && !input.modifiers.alt;
+        (
+            plain && input.key_pressed(egui::Key::Space),
+            plain && input.key_pressed(egui::Key::ArrowRight),
+            plain && input.key_pressed(egui::Key::N),
+            input.key_pressed(egui::Key::Delete) || input.key_pressed(egui::Key::Backspace),
+        )
+    });
+    if space {
+        model.animation.playing = !model.animation.playing;
+    }
+    if right {
+        model.animation.playing = false;
+        if !model.animation.step() {
+            model.new_walk();
+        }
+    }
+    if new_walk {
+        model.new_walk();
+    }
+    if delete {
+        plot_panel.delete_selected(model);
+    }
+}
+
+fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model) {
+    ui.horizontal(|ui| {
+        ui.heading("nullscope");
+        ui.label(egui::RichText::new(&model.doc.file().name).strong());
+        ui.separator();
+        if ui
+            .button("Open scene...")
+            .on_hover_text("Open a JSON or RON scene file")
+            .clicked()
+        {
+            model.file_request = Some(FileRequest::Open);
+        }
+        if ui
+            .button("Save scene...")
+            .on_hover_text("Save the scene as JSON or RON")
+            .clicked()
+        {
+            model.file_request = Some(FileRequest::Save);
+        }
+        if ui
+            .button("Import CSV...")
+            .on_hover_text(
+                "Load an extinction profile from a CSV of t,μ rows, as a renderer dumps it",
+            )
+            .clicked()
+        {
+            model.file_request = Some(FileRequest::ImportCsv);
+        }
+        ui.separator();
+        if ui
+            .add_enabled(model.doc.can_undo(), egui::Button::new("Undo"))
+            .on_hover_text("Ctrl+Z")
+            .clicked()
+        {
+            model.undo();
+        }
+        if ui
+            .add_enabled(model.doc.can_redo(), egui::Button::new("Redo"))
+            .on_hover_text("Ctrl+Shift+Z")
+            .clicked()
+        {
+            model.redo();
+        }
+        if let Some(notice) = &model.notice {
+            ui.separator();
+            let color = if notice.error {
+                palette::WARNING
+            } else {
+                ui.visuals().weak_text_color()
+            };
+            ui.label(egui::RichText::new(palette::display(&notice.text)).color(color));
+        }
+    });
+}
+
+fn log_frame(model: &mut Model) {
+    let now = Instant::now();
+    let due = model
+        .frame
+        .last_log
+        .is_none_or(|last| now.duration_since(last) >= Duration::from_secs(1));
+    if !due {
+        return;
+    }
+    model.frame.last_log = Some(now);
+    let (ui_mean, ui_max) = FrameClock::mean_max(&model.frame.ui_ms);
+    let (cpu_mean, cpu_max) = FrameClock::mean_max(&model.frame.cpu_ms);
+    let walks = model
+        .engine
+        .total()
+        .map_or(0, crate::tracking::Accumulator::walks);
+    eprintln!(
+        "nullscope frame: ui {ui_mean:.2} ms (max {ui_max:.2}), cpu {cpu_mean:.2} ms (max {cpu_max:.2}); \
+         walks {walks}, {:.3e} walks/s, method {}, threaded {}",
+        model.engine.walks_per_second(),
+        model.method,
+        model.engine.is_threaded()
+    );
 }

@@ -1,0 +1,207 @@
+//! One walk at a time: the events the core recorded, revealed one by one.
+//!
+//! Each event has a slot of `1/speed` seconds. During the first half of its slot it is "being
+//! tested" (the photon flies to it and it is ringed); then it shows its outcome. After the last
+//! event the walk lingers, fades into the past walks, and a new one starts.
+
+use std::collections::VecDeque;
+
+use crate::tracking::{Event, EventKind, Method, Setup, WalkResult, walk_rng};
+
+/// Seed of the animated walks (the accumulation uses another).
+pub const ANIMATION_SEED: u64 = 2018;
+
+/// Past walks kept, fading.
+pub const PAST_WALKS: usize = 4;
+
+/// Slots that a finished walk lingers before the next one starts.
+const LINGER_SLOTS: f64 = 2.0;
+
+/// Events per second, at most.
+pub const MAX_SPEED: f64 = 60.0;
+
+/// The animation of single walks.
+pub struct Animation {
+    /// Whether time runs.
+    pub playing: bool,
+    /// Events per second.
+    pub speed: f64,
+    /// The index of the walk shown (walk `i` draws from `walk_rng(ANIMATION_SEED, i)`).
+    pub walk_index: u64,
+    /// Its events, as the core recorded them.
+    pub trace: Vec<Event>,
+    /// What the walk returned.
+    pub result: Option<WalkResult>,
+    /// How many events are on screen; the last of them is the current one.
+    pub revealed: usize,
+    /// Time into the current event's slot, in slots: below 0.5 it is being tested.
+    pub phase: f64,
+    /// Older walks, newest first.
+    pub past: VecDeque<Vec<Event>>,
+    /// The `(revision, method)` the walk belongs to.
+    key: Option<(u64, Method)>,
+}
+
+impl Default for Animation {
+    fn default() -> Self {
+        Self {
+            playing: true,
+            speed: 4.0,
+            walk_index: 0,
+            trace: Vec::new(),
+            result: None,
+            revealed: 0,
+            phase: 0.0,
+            past: VecDeque::new(),
+            key: None,
+        }
+    }
+}
+
+impl Animation {
+    /// Makes sure the walk shown belongs to this scene revision and method; a stale one is
+    /// dropped, with the past walks, and a new one recorded.
+    pub fn sync(&mut self, revision: u64, method: Method, setup: &Setup, runnable: bool) {
+        let key = Some((revision, method));
+        if self.key == key {
+            return;
+        }
+        self.key = key;
+        self.past.clear();
+        if runnable {
+            self.record(method, setup);
+        } else {
+            self.trace.clear();
+            self.result = None;
+            self.revealed = 0;
+        }
+    }
+
+    fn record(&mut self, method: Method, setup: &Setup) {
+        let mut rng = walk_rng(ANIMATION_SEED, self.walk_index);
+        let mut trace = Vec::new();
+        let result = method.walk(setup, &mut rng, &mut trace);
+        self.trace = trace;
+        self.result = Some(result);
+        self.revealed = 0;
+        self.phase = 0.0;
+    }
+
+    /// Starts the next walk; the current one joins the past walks.
+    pub fn new_walk(&mut self, method: Method, setup: &Setup) {
+        if !self.trace.is_empty() {
+            let trace = std::mem::take(&mut self.trace);
+            self.past.push_front(trace);
+            self.past.truncate(PAST_WALKS);
+        }
+        self.walk_index += 1;
+        self.record(method, setup);
+    }
+
+    /// Whether every event of the walk is on screen.
+    pub fn finished(&self) -> bool {
+        self.revealed >= self.trace.len()
+    }
+
+    /// Shows the next event with its outcome (the → key). Returns false at the end of a walk.
+    pub fn step(&mut self) -> bool {
+        if self.finished() {
+            return false;
+        }
+        self.revealed += 1;
+        self.phase = 0.5;
+        true
+    }
+
+    /// The events on screen, in order.
+    pub fn visible(&self) -> &[Event] {
+        &self.trace[..self.revealed.min(self.trace.len())]
+    }
+
+    /// The current event and whether it is still being tested.
+    pub fn current(&self) -> Option<(&Event, bool)> {
+        let index = self.revealed.checked_sub(1)?;
+        self.trace.get(index).map(|event| (event, self.phase < 0.5))
+    }
+
+    /// Where the photon is: it flies from the previous event to the current one during the
+    /// first half of the slot.
+    pub fn photon_t(&self) -> f64 {
+        let visible = self.visible();
+        let flights: Vec<f64> = visible
+            .iter()
+            .filter(|event| is_flight(event))
+            .map(|event| event.t)
+            .collect();
+        let Some(&target) = flights.last() else {
+            return 0.0;
+        };
+        let from = flights.len().checked_sub(2).map_or(0.0, |i| flights[i]);
+        let progress = if visible.last().is_some_and(is_flight) {
+            (self.phase / 0.5).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        from + (target - from) * progress
+    }
+
+    /// Advances time by `dt` seconds; starts a new walk when the current one has lingered.
+    /// Returns whether anything moved.
+    pub fn advance(&mut self, dt: f64, method: Method, setup: &Setup) -> bool {
+        if !self.playing || self.result.is_none() {
+            return false;
+        }
+        self.phase += dt.max(0.0) * self.speed.clamp(0.1, MAX_SPEED);
+        // At most a handful of events per frame, so that a long stall does not skip a walk.
+        let mut guard = 0;
+        while self.phase >= 1.0 && guard < 8 {
+            guard += 1;
+            if self.finished() {
+                if self.phase >= LINGER_SLOTS {
+                    self.new_walk(method, setup);
+                } else {
+                    break;
+                }
+            } else {
+                self.revealed += 1;
+                self.phase -= 1.0;
+            }
+        }
+        true
+    }
+}
+
+/// Whether the photon goes to an event: control samples and overlapping candidates are
+/// proposals, not places it visits.
+pub fn is_flight(event: &Event) -> bool {
+    !matches!(event.kind, EventKind::ControlSample | EventKind::Candidate)
+}
+
+/// A one-line description of an event, for the event log.
+pub fn describe(index: usize, event: &Event, weighted: bool) -> String {
+    let kind = match event.kind {
+        EventKind::Null => "null",
+        EventKind::Absorption => "absorption",
+        EventKind::Scattering => "scattering",
+        EventKind::Escape => "escape",
+        EventKind::Step => "step",
+        EventKind::ControlSample => "control sample",
+        EventKind::Candidate => "candidate",
+    };
+    let mut text = format!("{}. {kind} at t = {:.3}", index + 1, event.t);
+    if let Some(component) = event.component {
+        text.push_str(&format!(" (component {component})"));
+    }
+    if let (Some(height), Some(sigma_t)) = (event.height, event.sigma_t) {
+        text.push_str(&format!(
+            ", u·{} = {height:.3} vs μt = {sigma_t:.3}",
+            super::palette::MAJ
+        ));
+    } else if let Some(sigma_t) = event.sigma_t {
+        text.push_str(&format!(", μt = {sigma_t:.3}"));
+    }
+    if weighted {
+        text.push_str(&format!(", w = {:.3}", event.weight));
+    }
+    text
+}

@@ -1,0 +1,263 @@
+//! The scene being edited: always a valid [`SceneFile`], with undo and redo, and everything the
+//! core derives from it (the validated scene, the walk setup, the exact references).
+
+use std::sync::Arc;
+
+use crate::tracking::exact::Reference;
+use crate::tracking::methods::Expected;
+use crate::tracking::report::scene_warnings;
+use crate::tracking::{Method, Preset, RunOptions, Scene, SceneFile, Setup};
+
+/// How many undo steps are kept.
+const UNDO_DEPTH: usize = 200;
+
+/// The scene and what the core derives from it. It exists only for valid scenes.
+pub struct Derived {
+    /// The validated scene.
+    pub scene: Scene,
+    /// The walk setup, shared with the accumulation worker.
+    pub setup: Arc<Setup>,
+    /// Exact `T(L)` and the integrals of the closed forms.
+    pub reference: Reference,
+}
+
+/// What the core says of a method on the current scene.
+pub struct Analysis {
+    /// The method.
+    pub method: Method,
+    /// `Ok(warnings)` when it can run, `Err(why not)` otherwise.
+    pub check: Result<Vec<String>, String>,
+    /// Closed forms of its cost and variance.
+    pub expected: Expected,
+}
+
+/// A scene under edit.
+pub struct Document {
+    file: SceneFile,
+    derived: Derived,
+    options: RunOptions,
+    undo: Vec<SceneFile>,
+    redo: Vec<SceneFile>,
+    /// The gesture that the last edit belonged to: edits of one gesture make one undo step.
+    gesture: Option<String>,
+    revision: u64,
+}
+
+/// The options every walk of the app runs with: methods that need a bounding majorant run on
+/// one that does not bound, and the warnings say what that does.
+pub fn app_options() -> RunOptions {
+    RunOptions {
+        allow_bias: true,
+        cap: 1_000_000,
+        ..RunOptions::default()
+    }
+}
+
+impl Default for Document {
+    fn default() -> Self {
+        Self::from_preset("smooth-cloud").unwrap_or_else(Self::fallback)
+    }
+}
+
+impl Document {
+    /// A document on a valid scene file, or why it is not valid.
+    pub fn new(file: SceneFile) -> Result<Self, String> {
+        let options = app_options();
+        let derived = derive(file.clone(), &options)?;
+        Ok(Self {
+            file,
+            derived,
+            options,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            gesture: None,
+            revision: 0,
+        })
+    }
+
+    /// A document on one of the presets.
+    pub fn from_preset(id: &str) -> Option<Self> {
+        let file = Preset::find(id)?.file().ok()?;
+        Self::new(file).ok()
+    }
+
+    /// A homogeneous slab: the scene of last resort if every preset failed to parse.
+    fn fallback() -> Self {
+        let file = SceneFile {
+            name: "Homogeneous slab".into(),
+            length: 2.0,
+            extinction: vec![crate::tracking::ComponentSpec::Homogeneous(0.8)],
+            albedo: crate::tracking::AlbedoSpec::Constant(0.5),
+            majorant: crate::tracking::MajorantSpec::Constant(1.5),
+            control: crate::tracking::ControlSpec::Minimum,
+        };
+        let options = app_options();
+        let scene = Scene::new(file.clone()).unwrap_or_else(|_| unreachable!("a valid slab"));
+        let setup = scene
+            .setup(&options)
+            .unwrap_or_else(|_| unreachable!("valid options"));
+        let reference = Reference::new(&setup);
+        Self {
+            file,
+            derived: Derived {
+                scene,
+                setup: Arc::new(setup),
+                reference,
+            },
+            options,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            gesture: None,
+            revision: 0,
+        }
+    }
+
+    /// The scene file (always valid).
+    pub fn file(&self) -> &SceneFile {
+        &self.file
+    }
+
+    /// What the core derives from it.
+    pub fn derived(&self) -> &Derived {
+        &self.derived
+    }
+
+    /// The walk setup.
+    pub fn setup(&self) -> &Arc<Setup> {
+        &self.derived.setup
+    }
+
+    /// The run options.
+    pub fn options(&self) -> &RunOptions {
+        &self.options
+    }
+
+    /// Increases on every change of the scene or the options: anything derived from an older
+    /// revision (statistics, the walk being animated) is stale.
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// Replaces the scene as one undo step. A scene that is not valid changes nothing, and the
+    /// error says why.
+    pub fn edit(&mut self, file: SceneFile) -> Result<(), String> {
+        self.edit_in_gesture(file, None)
+    }
+
+    /// Replaces the scene; consecutive edits with the same `gesture` (a drag, typing in one
+    /// field) make a single undo step.
+    pub fn edit_in_gesture(
+        &mut self,
+        file: SceneFile,
+        gesture: Option<&str>,
+    ) -> Result<(), String> {
+        if file == self.file {
+            return Ok(());
+        }
+        let derived = derive(file.clone(), &self.options)?;
+        let same_gesture = gesture.is_some() && self.gesture.as_deref() == gesture;
+        if !same_gesture {
+            self.undo.push(self.file.clone());
+            if self.undo.len() > UNDO_DEPTH {
+                self.undo.remove(0);
+            }
+        }
+        self.redo.clear();
+        self.gesture = gesture.map(str::to_owned);
+        self.file = file;
+        self.derived = derived;
+        self.revision += 1;
+        Ok(())
+    }
+
+    /// Ends the current gesture: the next edit is a new undo step.
+    pub fn end_gesture(&mut self) {
+        self.gesture = None;
+    }
+
+    /// Replaces the scene with a loaded one (one undo step).
+    pub fn load(&mut self, file: SceneFile) -> Result<(), String> {
+        self.end_gesture();
+        self.edit(file)
+    }
+
+    /// Changes the run options (not an undo step).
+    pub fn set_options(&mut self, options: RunOptions) -> Result<(), String> {
+        if options == self.options {
+            return Ok(());
+        }
+        let derived = derive(self.file.clone(), &options)?;
+        self.options = options;
+        self.derived = derived;
+        self.revision += 1;
+        Ok(())
+    }
+
+    /// Whether there is something to undo.
+    pub fn can_undo(&self) -> bool {
+        !self.undo.is_empty()
+    }
+
+    /// Whether there is something to redo.
+    pub fn can_redo(&self) -> bool {
+        !self.redo.is_empty()
+    }
+
+    /// Steps back one edit.
+    pub fn undo(&mut self) -> bool {
+        self.end_gesture();
+        while let Some(file) = self.undo.pop() {
+            if let Ok(derived) = derive(file.clone(), &self.options) {
+                let current = std::mem::replace(&mut self.file, file);
+                self.redo.push(current);
+                self.derived = derived;
+                self.revision += 1;
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Steps forward one undone edit.
+    pub fn redo(&mut self) -> bool {
+        self.end_gesture();
+        while let Some(file) = self.redo.pop() {
+            if let Ok(derived) = derive(file.clone(), &self.options) {
+                let current = std::mem::replace(&mut self.file, file);
+                self.undo.push(current);
+                self.derived = derived;
+                self.revision += 1;
+                return true;
+            }
+        }
+        false
+    }
+
+    /// What the core says of `method` on this scene.
+    pub fn analyse(&self, method: Method) -> Analysis {
+        let setup = &self.derived.setup;
+        let check = method
+            .check(setup)
+            .map(|mut warnings| {
+                warnings.extend(scene_warnings(&self.derived.reference));
+                warnings
+            })
+            .map_err(|error| error.to_string());
+        Analysis {
+            method,
+            check,
+            expected: method.expected(setup, &self.derived.reference),
+        }
+    }
+}
+
+fn derive(file: SceneFile, options: &RunOptions) -> Result<Derived, String> {
+    let scene = Scene::new(file).map_err(|error| error.to_string())?;
+    let setup = scene.setup(options).map_err(|error| error.to_string())?;
+    let reference = Reference::new(&setup);
+    Ok(Derived {
+        scene,
+        setup: Arc::new(setup),
+        reference,
+    })
+}

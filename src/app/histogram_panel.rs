@@ -1,0 +1,171 @@
+//! The bottom panel: the histogram of the accumulated free-path distances (weighted where the
+//! method weights them) under the exact density `μt T`, and the escape mass beside `T(L)`.
+
+use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotBounds};
+
+use super::Model;
+use super::palette;
+use crate::tracking::Family;
+use crate::tracking::exact;
+
+/// Samples of the exact density.
+const DENSITY_SAMPLES: usize = 300;
+
+/// The histogram panel's own state: the exact curve, computed once per scene.
+#[derive(Default)]
+pub struct HistogramPanel {
+    /// `(t, μt(t) T(t))` for the scene revision it was computed for.
+    pub density: Option<(u64, Vec<[f64; 2]>)>,
+}
+
+impl HistogramPanel {
+    /// Draws the panel.
+    pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
+        let Self { density } = self;
+        let revision = model.doc.revision();
+        let setup = model.doc.setup();
+        let medium = &setup.medium;
+        let length = medium.length();
+        if density
+            .as_ref()
+            .is_none_or(|(cached, _)| *cached != revision)
+        {
+            let curve = (0..=DENSITY_SAMPLES)
+                .map(|i| {
+                    let t = length * i as f64 / DENSITY_SAMPLES as f64;
+                    [t, exact::density(medium, t)]
+                })
+                .collect();
+            *density = Some((revision, curve));
+        }
+        let curve = density
+            .as_ref()
+            .map(|(_, curve)| curve.clone())
+            .unwrap_or_default();
+        let exact_transmittance = model.doc.derived().reference.transmittance;
+        let info = model.method.info();
+        let total = model.engine.total();
+        let walks = total.map_or(0, crate::tracking::Accumulator::walks);
+
+        ui.horizontal(|ui| {
+            ui.label(egui::RichText::new("Free-path distances").strong());
+            let note = match (info.family, walks) {
+                (Family::Transmittance, _) => {
+                    "this method estimates T(L) only: it samples no distances".to_owned()
+                }
+                (_, 0) => "press \"Run many walks\" to fill the histogram".to_owned(),
+                _ if info.weighted => format!("{walks} walks, each sample counted with its weight"),
+                _ => format!("{walks} walks"),
+            };
+            ui.label(note);
+        });
+
+        let histogram_density = total
+            .filter(|_| info.family == Family::FreePath)
+            .map(|total| total.histogram.density());
+        let escape_mass = total
+            .filter(|_| info.family == Family::FreePath)
+            .map(|total| total.histogram.escape_mass());
+        let top = curve
+            .iter()
+            .map(|point| point[1])
+            .chain(histogram_density.iter().flatten().copied())
+            .fold(0.0, f64::max)
+            .max(1e-6)
+            * 1.2;
+        let available = ui.available_size();
+        let side_width = 190.0_f32.min(available.x * 0.3);
+        ui.horizontal(|ui| {
+            Plot::new("histogram")
+                .width((available.x - side_width - 12.0).max(100.0))
+                .height(available.y.max(60.0))
+                .legend(Legend::default().position(egui_plot::Corner::RightTop))
+                .allow_drag(false)
+                .allow_zoom(false)
+                .allow_scroll(false)
+                .allow_boxed_zoom(false)
+                .x_axis_label("distance t of the real collision")
+                .y_axis_label("density")
+                .show(ui, |plot_ui| {
+                    plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                        [-0.02 * length, 0.0_f64.min(-0.02 * top)],
+                        [1.02 * length, top],
+                    ));
+                    if let Some(bins) = &histogram_density {
+                        let width = length / bins.len().max(1) as f64;
+                        let bars = bins
+                            .iter()
+                            .enumerate()
+                            .map(|(i, value)| {
+                                Bar::new((i as f64 + 0.5) * width, *value).width(width)
+                            })
+                            .collect();
+                        plot_ui.bar_chart(
+                            BarChart::new("histogram of the samples", bars)
+                                .color(palette::HISTOGRAM),
+                        );
+                    }
+                    plot_ui.line(
+                        Line::new("exact density μt·T", curve)
+                            .color(palette::EXACT)
+                            .width(2.0),
+                    );
+                });
+            Plot::new("escape")
+                .width(side_width)
+                .height(available.y.max(60.0))
+                .allow_drag(false)
+                .allow_zoom(false)
+                .allow_scroll(false)
+                .allow_boxed_zoom(false)
+                .show_x(false)
+                .show_axes([false, true])
+                .y_axis_label("probability")
+                .show(ui, |plot_ui| {
+                    let bar_top = escape_mass
+                        .unwrap_or(0.0)
+                        .max(exact_transmittance)
+                        .max(0.05)
+                        * 1.3;
+                    plot_ui.set_plot_bounds(PlotBounds::from_min_max([-0.7, 0.0], [1.7, bar_top]));
+                    let mut bars = vec![
+                        Bar::new(1.0, exact_transmittance)
+                            .width(0.6)
+                            .fill(palette::EXACT.gamma_multiply(0.5))
+                            .name("exact T(L)"),
+                    ];
+                    if let Some(mass) = escape_mass {
+                        bars.push(
+                            Bar::new(0.0, mass)
+                                .width(0.6)
+                                .fill(palette::ESCAPE.gamma_multiply(0.6))
+                                .name("escape mass"),
+                        );
+                    }
+                    plot_ui.bar_chart(BarChart::new("", bars));
+                    let label_y = bar_top * 0.97;
+                    plot_ui.text(
+                        egui_plot::Text::new(
+                            "",
+                            egui_plot::PlotPoint::new(0.0, label_y),
+                            match escape_mass {
+                                Some(mass) => format!("escaped\n{mass:.4}"),
+                                None => "escaped\n-".to_owned(),
+                            },
+                        )
+                        .color(palette::ESCAPE)
+                        .anchor(egui::Align2::CENTER_TOP),
+                    );
+                    plot_ui.text(
+                        egui_plot::Text::new(
+                            "",
+                            egui_plot::PlotPoint::new(1.0, label_y),
+                            format!("exact T(L)\n{exact_transmittance:.4}"),
+                        )
+                        .color(palette::EXACT)
+                        .anchor(egui::Align2::CENTER_TOP),
+                    );
+                });
+        });
+    }
+}

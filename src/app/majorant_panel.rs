@@ -1,0 +1,216 @@
+//! The side panel's majorant section: kind, level, cells, scale, "fit tight", and the control
+//! medium; with the core's diagnostics of the majorant.
+
+use super::palette::{self, MAJ};
+use super::scene_panel::edit_or_notice;
+use super::{Model, edit};
+use crate::tracking::{ControlSpec, MajorantSpec};
+
+/// The majorant section's own state (it has none yet: everything it shows is the scene's).
+#[derive(Default)]
+pub struct MajorantPanel {}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Constant,
+    Grid,
+    Cells,
+}
+
+impl MajorantPanel {
+    /// Draws the section.
+    pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
+        let Self {} = self;
+        ui.heading(format!("Majorant {MAJ}"));
+        let file = model.doc.file().clone();
+        let setup = std::sync::Arc::clone(model.doc.setup());
+        let kind = match &file.majorant {
+            MajorantSpec::Constant(_) => Kind::Constant,
+            MajorantSpec::Grid { .. } => Kind::Grid,
+            MajorantSpec::Cells(_) => Kind::Cells,
+        };
+        let mut new_kind = kind;
+        ui.horizontal(|ui| {
+            ui.radio_value(&mut new_kind, Kind::Constant, "constant");
+            ui.radio_value(&mut new_kind, Kind::Grid, "fitted grid");
+            ui.radio_value(&mut new_kind, Kind::Cells, "cells by hand");
+        });
+        if new_kind != kind {
+            let mut edited = file.clone();
+            edited.majorant = match new_kind {
+                Kind::Constant => MajorantSpec::Constant(
+                    setup
+                        .majorant
+                        .values()
+                        .iter()
+                        .copied()
+                        .fold(edit::MIN_MAJORANT, f64::max),
+                ),
+                Kind::Grid => MajorantSpec::Grid {
+                    cells: 16,
+                    scale: 1.0,
+                },
+                Kind::Cells => {
+                    let fitted = crate::tracking::Majorant::fit(&setup.medium, 16, 1.0);
+                    MajorantSpec::Cells(fitted.function.values().to_vec())
+                }
+            };
+            edit_or_notice(model, edited, None);
+        }
+
+        let mut edited = file.clone();
+        let mut done = false;
+        let mut changed = false;
+        match &mut edited.majorant {
+            MajorantSpec::Constant(value) => {
+                ui.horizontal(|ui| {
+                    let label = ui.label(format!("{MAJ} ="));
+                    let response = ui
+                        .add(
+                            egui::DragValue::new(value)
+                                .speed(0.01)
+                                .range(edit::MIN_MAJORANT..=10_000.0),
+                        )
+                        .labelled_by(label.id)
+                        .on_hover_text("Or drag the orange line in the plot");
+                    changed |= response.changed();
+                    done |= response.drag_stopped() || response.lost_focus();
+                });
+            }
+            MajorantSpec::Grid { cells, scale } => {
+                ui.horizontal(|ui| {
+                    let label = ui.label("cells");
+                    let response = ui
+                        .add(egui::DragValue::new(cells).speed(0.2).range(1..=512))
+                        .labelled_by(label.id);
+                    changed |= response.changed();
+                    done |= response.drag_stopped() || response.lost_focus();
+                    let label = ui.label("scale");
+                    let response = ui
+                        .add(
+                            egui::DragValue::new(scale)
+                                .speed(0.01)
+                                .range(0.05..=20.0)
+                                .max_decimals(2),
+                        )
+                        .labelled_by(label.id)
+                        .on_hover_text("1 is tight, above 1 loose, below 1 does not bound");
+                    changed |= response.changed();
+                    done |= response.drag_stopped() || response.lost_focus();
+                });
+            }
+            MajorantSpec::Cells(values) => {
+                ui.label(
+                    egui::RichText::new(format!(
+                        "{} cells: drag each orange step in the plot",
+                        values.len()
+                    ))
+                    .small(),
+                );
+                ui.horizontal(|ui| {
+                    if ui.small_button("scale × 0.9").clicked() {
+                        values.iter_mut().for_each(|value| *value *= 0.9);
+                        changed = true;
+                    }
+                    if ui.small_button("scale × 1.1").clicked() {
+                        values.iter_mut().for_each(|value| *value *= 1.1);
+                        changed = true;
+                    }
+                });
+            }
+        }
+        if changed {
+            edit_or_notice(model, edited, Some("majorant"));
+        }
+        if done {
+            model.doc.end_gesture();
+        }
+        if ui
+            .button("Fit tight")
+            .on_hover_text("Make the majorant the maximum of μt: as few null collisions as it can")
+            .clicked()
+        {
+            let fitted = edit::fit_tight(model.doc.file(), &setup.medium);
+            edit_or_notice(model, fitted, None);
+        }
+
+        let diagnostics = &model.doc.setup().diagnostics;
+        let bound = &diagnostics.bound;
+        ui.label(format!(
+            "∫{MAJ} = {:.3} tentative collisions per crossing; efficiency ∫μt/∫{MAJ} = {:.3}",
+            diagnostics.integral, diagnostics.efficiency
+        ));
+        if bound.bounding {
+            let note = if diagnostics.fit_guaranteed && bound.guaranteed {
+                "bounds μt everywhere"
+            } else {
+                "bounds μt at every sampled point (not guaranteed)"
+            };
+            ui.label(egui::RichText::new(note).color(palette::ESCAPE));
+        } else {
+            ui.label(
+                egui::RichText::new(format!(
+                    "does NOT bound μt on {} (largest deficit {:.3})",
+                    bound.intervals_text(),
+                    bound.largest_deficit
+                ))
+                .color(palette::WARNING),
+            );
+        }
+
+        let uses_control = model.method.info().uses_control;
+        egui::CollapsingHeader::new("Control μc (decomposition, residual ratio)")
+            .default_open(uses_control)
+            .open(if uses_control { Some(true) } else { None })
+            .show(ui, |ui| control_ui(ui, model));
+    }
+}
+
+fn control_ui(ui: &mut egui::Ui, model: &mut Model) {
+    let file = model.doc.file().clone();
+    let mut edited = file.clone();
+    let mut minimum = matches!(file.control, ControlSpec::Minimum);
+    if ui.checkbox(&mut minimum, "the minimum of μt").changed() {
+        edited.control = if minimum {
+            ControlSpec::Minimum
+        } else {
+            ControlSpec::Constant(model.doc.setup().control.min_value())
+        };
+        edit_or_notice(model, edited.clone(), None);
+        return;
+    }
+    let mut done = false;
+    let mut changed = false;
+    if let ControlSpec::Constant(value) = &mut edited.control {
+        ui.horizontal(|ui| {
+            let label = ui.label("μc =");
+            let response = ui
+                .add(
+                    egui::DragValue::new(value)
+                        .speed(0.01)
+                        .range(0.0..=10_000.0),
+                )
+                .labelled_by(label.id);
+            changed |= response.changed();
+            done |= response.drag_stopped() || response.lost_focus();
+        });
+    } else if let ControlSpec::Cells(values) = &edited.control {
+        ui.label(format!("{} cells, set in the scene file", values.len()));
+    }
+    if changed {
+        edit_or_notice(model, edited, Some("control"));
+    }
+    if done {
+        model.doc.end_gesture();
+    }
+    let check = &model.doc.setup().control_check;
+    if !check.bounding {
+        ui.label(
+            egui::RichText::new(format!(
+                "the control exceeds μt on {}",
+                check.intervals_text()
+            ))
+            .color(palette::WARNING),
+        );
+    }
+}

@@ -1,0 +1,181 @@
+//! The side panel's method and walk section: the method picker with every method of the core,
+//! the walk controls, and the log of the walk being animated.
+
+use super::Model;
+use super::animation::{self, MAX_SPEED};
+use super::palette;
+use crate::tracking::{Family, Method};
+
+/// The method section's own state.
+#[derive(Default)]
+pub struct MethodPanel {
+    /// Whether the event log is shown.
+    pub show_log: bool,
+}
+
+impl MethodPanel {
+    /// Draws the section.
+    pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
+        let Self { show_log } = self;
+        let mut method = model.method;
+        ui.horizontal(|ui| {
+            let label = ui.heading("Method");
+            egui::ComboBox::from_id_salt("method")
+                .selected_text(egui::RichText::new(method.name()).strong())
+                .width(190.0)
+                .height(800.0)
+                .show_ui(ui, |ui| {
+                    for &candidate in Method::ALL {
+                        ui.selectable_value(&mut method, candidate, candidate.name())
+                            .on_hover_text(palette::display(candidate.info().summary));
+                    }
+                })
+                .response
+                .labelled_by(label.id);
+        });
+        if method != model.method {
+            model.set_method(method);
+        }
+        let info = model.method.info();
+        ui.label(egui::RichText::new(palette::display(info.summary)).italics());
+        let mut tags = vec![match info.family {
+            Family::FreePath => "samples free paths",
+            Family::Transmittance => "estimates T(L) only",
+        }];
+        if info.needs_bound {
+            tags.push("needs a bounding majorant");
+        }
+        if info.weighted {
+            tags.push("weighted samples");
+        }
+        if info.uses_control {
+            tags.push("uses the control μc");
+        }
+        if info.biased {
+            tags.push("biased by construction");
+        }
+        ui.label(egui::RichText::new(tags.join(" · ")).small());
+        if let Err(error) = &model.analysis().check {
+            ui.label(
+                egui::RichText::new(palette::display(&format!("cannot run: {error}")))
+                    .color(palette::WARNING),
+            );
+        }
+        if model.method == Method::RayMarching {
+            let mut options = *model.doc.options();
+            let length = model.doc.file().length;
+            let mut step = options.step.unwrap_or(length / 64.0);
+            ui.horizontal(|ui| {
+                let label = ui.label("step h");
+                let response = ui
+                    .add(
+                        egui::DragValue::new(&mut step)
+                            .speed(0.001)
+                            .range(1e-4..=length.max(1e-4)),
+                    )
+                    .labelled_by(label.id);
+                if response.changed() {
+                    options.step = Some(step);
+                    if let Err(error) = model.doc.set_options(options) {
+                        model.notice = Some(super::Notice::error(error));
+                    }
+                    model.sync();
+                }
+            });
+        }
+
+        ui.separator();
+        ui.heading("Walks");
+        walk_controls_ui(ui, model);
+        ui.checkbox(show_log, "show the events of this walk");
+        if *show_log {
+            event_log_ui(ui, model);
+        }
+    }
+}
+
+fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
+    let runnable = model.runnable();
+    ui.horizontal(|ui| {
+        let play = if model.animation.playing {
+            "Pause (Space)"
+        } else {
+            "Play (Space)"
+        };
+        if ui.add_enabled(runnable, egui::Button::new(play)).clicked() {
+            model.animation.playing = !model.animation.playing;
+        }
+        if ui
+            .add_enabled(runnable, egui::Button::new("Step (Right)"))
+            .on_hover_text("Show the next event (right arrow key)")
+            .clicked()
+        {
+            model.animation.playing = false;
+            if !model.animation.step() {
+                model.new_walk();
+            }
+        }
+        if ui
+            .add_enabled(runnable, egui::Button::new("New walk (N)"))
+            .clicked()
+        {
+            model.new_walk();
+        }
+    });
+    ui.add(
+        egui::Slider::new(&mut model.animation.speed, 0.25..=MAX_SPEED)
+            .logarithmic(true)
+            .text("events/s")
+            .max_decimals(2),
+    );
+    let label = if model.accumulate {
+        "Stop running many"
+    } else {
+        "Run many walks"
+    };
+    let button = egui::Button::new(egui::RichText::new(label).strong())
+        .selected(model.accumulate)
+        .min_size(egui::vec2(160.0, 0.0));
+    if ui
+        .add_enabled(runnable, button)
+        .on_hover_text("Accumulate thousands of walks per frame into the histogram and estimates")
+        .clicked()
+    {
+        model.accumulate = !model.accumulate;
+        model.sync();
+    }
+    let walks = model
+        .engine
+        .total()
+        .map_or(0, crate::tracking::Accumulator::walks);
+    ui.horizontal(|ui| {
+        ui.label(format!("{walks} walks accumulated"));
+        if ui.small_button("reset").clicked() {
+            model.engine.reset();
+            model.sync();
+        }
+    });
+    ui.label(
+        egui::RichText::new(format!(
+            "walk #{} of the animation; {} of {} events shown",
+            model.animation.walk_index,
+            model.animation.revealed.min(model.animation.trace.len()),
+            model.animation.trace.len()
+        ))
+        .small(),
+    );
+}
+
+fn event_log_ui(ui: &mut egui::Ui, model: &Model) {
+    let info = model.method.info();
+    let weighted = info.weighted || info.family == Family::Transmittance;
+    let visible = model.animation.visible();
+    let start = visible.len().saturating_sub(30);
+    for (index, event) in visible.iter().enumerate().skip(start) {
+        ui.label(
+            egui::RichText::new(animation::describe(index, event, weighted))
+                .monospace()
+                .size(12.0),
+        );
+    }
+}

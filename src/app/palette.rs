@@ -1,0 +1,56 @@
+//! Colours and symbols shared by every panel, chosen to stay distinct on a projector (light
+//! background, saturated strokes) and for the common forms of colour blindness (shape as well as
+//! colour tells the kinds of collision apart).
+
+use egui::Color32;
+
+/// The summed extinction `μt`.
+pub const SIGMA_T: Color32 = Color32::from_rgb(31, 100, 190);
+/// One component of `μt`, drawn faintly.
+pub const COMPONENT: Color32 = Color32::from_rgb(120, 160, 220);
+/// The majorant `μ̄`.
+pub const MAJORANT: Color32 = Color32::from_rgb(230, 110, 0);
+/// The control medium `μc`.
+pub const CONTROL: Color32 = Color32::from_rgb(0, 150, 140);
+/// Shading where the majorant does not bound `μt`.
+pub const NOT_BOUNDING: Color32 = Color32::from_rgba_premultiplied(150, 20, 20, 70);
+/// Text of warnings and errors.
+pub const WARNING: Color32 = Color32::from_rgb(190, 30, 30);
+/// A null (fictitious) collision.
+pub const NULL: Color32 = Color32::from_rgb(130, 130, 130);
+/// A real collision that absorbs.
+pub const ABSORPTION: Color32 = Color32::from_rgb(200, 0, 90);
+/// A real collision that scatters.
+pub const SCATTERING: Color32 = Color32::from_rgb(110, 50, 200);
+/// The photon leaving the medium at `L`.
+pub const ESCAPE: Color32 = Color32::from_rgb(20, 140, 50);
+/// The ring around the collision being tested.
+pub const TESTING: Color32 = Color32::from_rgb(240, 180, 0);
+/// The free-path histogram.
+pub const HISTOGRAM: Color32 = Color32::from_rgb(31, 100, 190);
+/// The exact density `μt T`.
+pub const EXACT: Color32 = Color32::from_rgb(20, 20, 20);
+/// A painted stroke being drawn.
+pub const STROKE: Color32 = Color32::from_rgb(40, 40, 40);
+
+/// Colours of the components of an overlapping medium, in order.
+pub const COMPONENTS: [Color32; 4] = [
+    Color32::from_rgb(0, 120, 200),
+    Color32::from_rgb(200, 80, 0),
+    Color32::from_rgb(0, 150, 90),
+    Color32::from_rgb(150, 0, 150),
+];
+
+/// The colour of component `index`.
+pub fn component(index: usize) -> Color32 {
+    COMPONENTS[index % COMPONENTS.len()]
+}
+
+/// How the majorant is written in labels. The course writes `μ̄`, but egui draws no combining
+/// macron, so the app writes it as pbrt does (`sigma_maj`).
+pub const MAJ: &str = "μmaj";
+
+/// Text from the core, made drawable: `μ̄` becomes [`MAJ`].
+pub fn display(text: &str) -> String {
+    text.replace("μ\u{304}", MAJ)
+}

@@ -1,0 +1,331 @@
+//! The side panel's scene section: presets, the extinction components, the albedo and the ray
+//! length.
+
+use super::palette;
+use super::{Model, Notice, edit};
+use crate::tracking::{AlbedoSpec, ComponentSpec, PRESETS, SceneFile};
+
+/// A text field being typed into, with the core's verdict on it.
+#[derive(Clone, Debug, Default)]
+pub struct ExpressionField {
+    /// What is typed.
+    pub text: String,
+    /// Why the scene refuses it, if it does.
+    pub error: Option<String>,
+}
+
+/// The scene section's own state.
+#[derive(Default)]
+pub struct ScenePanel {
+    /// One field per expression component, by component index.
+    pub expressions: Vec<ExpressionField>,
+    /// The revision the fields were last filled from.
+    synced: Option<u64>,
+}
+
+impl ScenePanel {
+    /// Draws the section.
+    pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
+        let Self {
+            expressions,
+            synced,
+        } = self;
+        ui.heading("Profile");
+
+        // Fields follow the scene unless one is being typed into and holds an error.
+        let revision = model.doc.revision();
+        if *synced != Some(revision) {
+            let extinction = &model.doc.file().extinction;
+            expressions.resize_with(extinction.len(), ExpressionField::default);
+            for (field, component) in expressions.iter_mut().zip(extinction) {
+                if let ComponentSpec::Expression(text) = component {
+                    if field.error.is_none() {
+                        field.text.clone_from(text);
+                    }
+                } else {
+                    *field = ExpressionField::default();
+                }
+            }
+            *synced = Some(revision);
+        }
+
+        let mut file = model.doc.file().clone();
+        let length_label = ui.horizontal(|ui| {
+            let label = ui.label("Ray length L");
+            let response = ui
+                .add(
+                    egui::DragValue::new(&mut file.length)
+                        .speed(0.02)
+                        .range(0.05..=1000.0)
+                        .max_decimals(3),
+                )
+                .labelled_by(label.id)
+                .on_hover_text("Drag or type the length of the ray");
+            (
+                response.changed(),
+                response.drag_stopped() || response.lost_focus(),
+            )
+        });
+        let (length_changed, length_done) = length_label.inner;
+        if length_changed {
+            edit_or_notice(model, file.clone(), Some("length"));
+        }
+        if length_done {
+            model.doc.end_gesture();
+        }
+
+        ui.label(egui::RichText::new("Extinction components (μt is their sum)").strong());
+        let count = model.doc.file().extinction.len();
+        let mut remove = None;
+        let mut convert = None;
+        for index in 0..count {
+            let selected = model.active_component == index;
+            let component = model.doc.file().extinction[index].clone();
+            ui.horizontal(|ui| {
+                let color = if count > 1 {
+                    palette::component(index)
+                } else {
+                    palette::SIGMA_T
+                };
+                let title =
+                    egui::RichText::new(format!("{index}: {}", component.kind_name())).color(color);
+                if ui
+                    .selectable_label(selected, title)
+                    .on_hover_text("Select it: the plot edits the selected component")
+                    .clicked()
+                {
+                    model.active_component = index;
+                }
+                if !matches!(component, ComponentSpec::PiecewiseLinear(_))
+                    && ui
+                        .small_button("to points")
+                        .on_hover_text("Sample it into draggable points")
+                        .clicked()
+                {
+                    convert = Some(index);
+                }
+                if count > 1
+                    && ui
+                        .small_button("remove")
+                        .on_hover_text("Remove this component")
+                        .clicked()
+                {
+                    remove = Some(index);
+                }
+            });
+            match component {
+                ComponentSpec::Homogeneous(mut level) => {
+                    ui.horizontal(|ui| {
+                        let label = ui.label("    μ =");
+                        let response = ui
+                            .add(
+                                egui::DragValue::new(&mut level)
+                                    .speed(0.01)
+                                    .range(0.0..=1000.0),
+                            )
+                            .labelled_by(label.id);
+                        if response.changed() {
+                            let edited = edit::set_level(model.doc.file(), index, level);
+                            edit_or_notice(model, edited, Some("homogeneous level"));
+                        }
+                        if response.drag_stopped() || response.lost_focus() {
+                            model.doc.end_gesture();
+                        }
+                    });
+                }
+                ComponentSpec::PiecewiseLinear(points) => {
+                    ui.label(
+                        egui::RichText::new(format!(
+                            "    {} points: drag them, double-click adds, right-click or Delete removes",
+                            points.len()
+                        ))
+                        .small(),
+                    );
+                }
+                ComponentSpec::Expression(_) => {
+                    if let Some(field) = expressions.get_mut(index) {
+                        expression_ui(ui, model, index, field);
+                    }
+                }
+            }
+        }
+        if let Some(index) = convert {
+            let edited =
+                edit::to_points(model.doc.file(), &model.doc.derived().scene.medium, index);
+            edit_or_notice(model, edited, None);
+            model.active_component = index;
+        }
+        if let Some(index) = remove {
+            let mut edited = model.doc.file().clone();
+            edited.extinction.remove(index);
+            if let AlbedoSpec::PerComponent(values) = &mut edited.albedo
+                && index < values.len()
+            {
+                values.remove(index);
+            }
+            edit_or_notice(model, edited, None);
+        }
+        ui.horizontal(|ui| {
+            ui.label("Add:");
+            let length = model.doc.file().length;
+            if ui.small_button("points").clicked() {
+                add_component(
+                    model,
+                    ComponentSpec::PiecewiseLinear(vec![[0.0, 0.2], [length, 0.2]]),
+                );
+            }
+            if ui.small_button("constant").clicked() {
+                add_component(model, ComponentSpec::Homogeneous(0.2));
+            }
+            if ui.small_button("expression").clicked() {
+                add_component(
+                    model,
+                    ComponentSpec::Expression(format!("0.5 + 0.4*sin(6*t/{length})")),
+                );
+            }
+        });
+        albedo_ui(ui, model);
+    }
+}
+
+/// The preset menu.
+pub fn preset_ui(ui: &mut egui::Ui, model: &mut Model) {
+    let mut chosen = None;
+    ui.horizontal(|ui| {
+        let label = ui.label(egui::RichText::new("Preset").strong());
+        let width = (ui.available_width() - 8.0).max(120.0);
+        egui::ComboBox::from_id_salt("preset")
+            .selected_text(model.doc.file().name.clone())
+            .truncate()
+            .width(width)
+            .show_ui(ui, |ui| {
+                for preset in PRESETS {
+                    let name = preset
+                        .file()
+                        .map_or_else(|_| preset.id.to_owned(), |file| file.name);
+                    if ui.selectable_label(false, name).clicked() {
+                        chosen = Some(preset.id);
+                    }
+                }
+            })
+            .response
+            .labelled_by(label.id);
+    });
+    if let Some(id) = chosen {
+        model.load_preset(id);
+        model.active_component = 0;
+    }
+}
+
+fn expression_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, field: &mut ExpressionField) {
+    let label = ui.label("    μ(t) =");
+    let mut edit_box = egui::TextEdit::singleline(&mut field.text)
+        .desired_width(f32::INFINITY)
+        .font(egui::TextStyle::Monospace);
+    if field.error.is_some() {
+        edit_box = edit_box.text_color(palette::WARNING);
+    }
+    let response = ui.add(edit_box).labelled_by(label.id);
+    if field.error.is_some() {
+        ui.painter().rect_stroke(
+            response.rect,
+            2.0,
+            egui::Stroke::new(1.5, palette::WARNING),
+            egui::StrokeKind::Outside,
+        );
+    }
+    if response.changed() {
+        let mut edited = model.doc.file().clone();
+        if let Some(component) = edited.extinction.get_mut(index) {
+            *component = ComponentSpec::Expression(field.text.clone());
+        }
+        match model.edit_in_gesture(edited, &format!("expression {index}")) {
+            Ok(()) => field.error = None,
+            Err(error) => field.error = Some(error),
+        }
+    }
+    if response.lost_focus() {
+        model.doc.end_gesture();
+    }
+    if let Some(error) = &field.error {
+        ui.label(
+            egui::RichText::new(format!("not applied: {error}"))
+                .color(palette::WARNING)
+                .small(),
+        );
+    }
+}
+
+fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
+    let mut file = model.doc.file().clone();
+    let count = file.extinction.len();
+    let mut changed = false;
+    let mut done = false;
+    ui.horizontal(|ui| {
+        ui.label(egui::RichText::new("Albedo").strong())
+            .on_hover_text("The probability that a real collision scatters rather than absorbs");
+        let mut per_component = matches!(file.albedo, AlbedoSpec::PerComponent(_));
+        if count > 1 && ui.checkbox(&mut per_component, "per component").changed() {
+            file.albedo = if per_component {
+                let value = match &file.albedo {
+                    AlbedoSpec::Constant(value) => *value,
+                    AlbedoSpec::PerComponent(values) => values.first().copied().unwrap_or(1.0),
+                };
+                AlbedoSpec::PerComponent(vec![value; count])
+            } else {
+                let value = match &file.albedo {
+                    AlbedoSpec::PerComponent(values) => values.first().copied().unwrap_or(1.0),
+                    AlbedoSpec::Constant(value) => *value,
+                };
+                AlbedoSpec::Constant(value)
+            };
+            changed = true;
+        }
+    });
+    match &mut file.albedo {
+        AlbedoSpec::Constant(value) => {
+            let response = ui.add(egui::Slider::new(value, 0.0..=1.0).text("α"));
+            changed |= response.changed();
+            done |= response.drag_stopped() || response.lost_focus();
+        }
+        AlbedoSpec::PerComponent(values) => {
+            values.resize(count, 1.0);
+            for (index, value) in values.iter_mut().enumerate() {
+                let response = ui.add(
+                    egui::Slider::new(value, 0.0..=1.0).text(format!("α of component {index}")),
+                );
+                changed |= response.changed();
+                done |= response.drag_stopped() || response.lost_focus();
+            }
+        }
+    }
+    if changed {
+        edit_or_notice(model, file, Some("albedo"));
+    }
+    if done {
+        model.doc.end_gesture();
+    }
+}
+
+fn add_component(model: &mut Model, component: ComponentSpec) {
+    let mut file = model.doc.file().clone();
+    file.extinction.push(component);
+    if let AlbedoSpec::PerComponent(values) = &mut file.albedo {
+        let last = values.last().copied().unwrap_or(1.0);
+        values.push(last);
+    }
+    let index = file.extinction.len() - 1;
+    edit_or_notice(model, file, None);
+    model.active_component = index;
+}
+
+/// Applies an edit; a refused one leaves the scene as it was and says why.
+pub fn edit_or_notice(model: &mut Model, file: SceneFile, gesture: Option<&str>) {
+    let result = match gesture {
+        Some(gesture) => model.edit_in_gesture(file, gesture),
+        None => model.edit(file),
+    };
+    if let Err(error) = result {
+        model.notice = Some(Notice::error(error));
+    }
+}

@@ -1,0 +1,117 @@
+//! The status bar: walks, walks per second, frame time, `T(L)` against the exact value, cost
+//! against the expected, the majorant's efficiency, and the core's warnings.
+
+use super::palette::{self, MAJ};
+use super::{FrameClock, Model};
+
+/// The status bar's own state (none: it only reads the model).
+#[derive(Default)]
+pub struct StatusBar {}
+
+impl StatusBar {
+    /// Draws the bar.
+    pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
+        let Self {} = self;
+        let reference = &model.doc.derived().reference;
+        let analysis = model.analysis();
+        let total = model.engine.total();
+        let walks = total.map_or(0, crate::tracking::Accumulator::walks);
+        let (ui_ms, _) = FrameClock::mean_max(&model.frame.ui_ms);
+        let (cpu_ms, _) = FrameClock::mean_max(&model.frame.cpu_ms);
+        ui.horizontal_wrapped(|ui| {
+            ui.label(format!("walks {walks}"));
+            ui.separator();
+            ui.label(format!("{} walks/s", si(model.engine.walks_per_second())));
+            ui.separator();
+            if model.frame.cpu_ms.is_empty() {
+                ui.label(format!("frame {ui_ms:.1} ms"));
+            } else {
+                ui.label(format!("frame {cpu_ms:.1} ms (ui {ui_ms:.1})"));
+            }
+            ui.separator();
+            match total.filter(|total| total.walks() > 1) {
+                Some(total) => {
+                    let estimate = total.estimate.mean;
+                    let error = total.estimate.std_error();
+                    let sigmas = if error > 0.0 {
+                        (estimate - reference.transmittance).abs() / error
+                    } else {
+                        0.0
+                    };
+                    let text = format!(
+                        "T(L) = {estimate:.5} ± {error:.5} (exact {:.5}, {sigmas:.1}σ off)",
+                        reference.transmittance
+                    );
+                    let color = if sigmas > 4.0 {
+                        palette::WARNING
+                    } else {
+                        ui.visuals().text_color()
+                    };
+                    ui.label(egui::RichText::new(text).color(color));
+                }
+                None => {
+                    ui.label(format!("T(L) exact {:.5}", reference.transmittance));
+                }
+            }
+            ui.separator();
+            let lookups = total.map(crate::tracking::Accumulator::lookups_per_walk);
+            let text = match (lookups, analysis.expected.lookups) {
+                (Some(measured), Some(expected)) if walks > 0 => {
+                    format!("lookups/walk {measured:.3} (expected {expected:.3})")
+                }
+                (Some(measured), None) if walks > 0 => format!("lookups/walk {measured:.3}"),
+                (_, Some(expected)) => format!("lookups/walk expected {expected:.3}"),
+                _ => "lookups/walk -".to_owned(),
+            };
+            ui.label(text);
+            ui.separator();
+            ui.label(format!(
+                "efficiency ∫μt/∫{MAJ} = {:.3}",
+                model.doc.setup().diagnostics.efficiency
+            ));
+        });
+        let mut warnings: Vec<String> = match &analysis.check {
+            Ok(warnings) => warnings.clone(),
+            Err(error) => vec![format!("cannot run: {error}")],
+        };
+        if let Some(total) = total
+            && total.capped > 0
+        {
+            warnings.push(format!(
+                "{} walk(s) hit the cap of {} tentative collisions: the estimate is biased",
+                total.capped,
+                model.doc.options().cap
+            ));
+        }
+        // One row, always: the layout above must not move while the user drags.
+        let text = match warnings.as_slice() {
+            [] => "no warnings".to_owned(),
+            [only] => format!("warning: {only}"),
+            [first, rest @ ..] => format!("warning: {first} (and {} more: hover)", rest.len()),
+        };
+        let color = if warnings.is_empty() {
+            ui.visuals().weak_text_color()
+        } else {
+            palette::WARNING
+        };
+        let response = ui.add(
+            egui::Label::new(egui::RichText::new(palette::display(&text)).color(color)).truncate(),
+        );
+        if warnings.len() > 1 {
+            response.on_hover_text(palette::display(&warnings.join("\n")));
+        }
+    }
+}
+
+/// `12.3 M`-style numbers.
+fn si(value: f64) -> String {
+    if value >= 1e9 {
+        format!("{:.2} G", value / 1e9)
+    } else if value >= 1e6 {
+        format!("{:.2} M", value / 1e6)
+    } else if value >= 1e3 {
+        format!("{:.1} k", value / 1e3)
+    } else {
+        format!("{value:.0}")
+    }
+}

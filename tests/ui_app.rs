@@ -1,0 +1,417 @@
+//! The app, driven headlessly through its real UI with egui_kittest (no display, no GPU).
+#![cfg(feature = "gui")]
+
+use egui::accesskit::Role;
+use egui::{Key, Modifiers, Pos2};
+use egui_kittest::{Harness, kittest::Queryable};
+use egui_plot::PlotPoint;
+use nullscope::app::{NullscopeApp, animation, edit, setup_context};
+use nullscope::tracking::{ComponentSpec, MajorantSpec};
+
+/// The app on its default scene, with walks accumulated on the UI thread (deterministic).
+fn harness() -> Harness<'static, NullscopeApp> {
+    let mut harness = Harness::builder()
+        .with_size([1280.0, 800.0])
+        .with_step_dt(1.0 / 60.0)
+        .with_context_setup(setup_context)
+        .build_ui_state(
+            |ui, app: &mut NullscopeApp| app.ui_root(ui),
+            NullscopeApp::time_sliced(),
+        );
+    harness.run_steps(3);
+    harness
+}
+
+fn load_preset(harness: &mut Harness<'static, NullscopeApp>, name: &str) {
+    harness
+        .get_by_role_and_label(Role::ComboBox, "Preset")
+        .click();
+    harness.run_steps(2);
+    harness.get_by_label(name).click();
+    harness.run_steps(2);
+}
+
+/// Screen position of a plot point in the central plot, as last drawn.
+fn screen(harness: &Harness<'static, NullscopeApp>, t: f64, mu: f64) -> Pos2 {
+    let transform = harness
+        .state()
+        .plot_panel
+        .last_transform
+        .expect("the plot was drawn");
+    transform.position_from_point(&PlotPoint::new(t, mu))
+}
+
+/// Presses at `from`, moves to `to` in a few steps, and releases there.
+fn drag(harness: &mut Harness<'static, NullscopeApp>, from: Pos2, to: Pos2) {
+    harness.hover_at(from);
+    harness.run_steps(1);
+    harness.drag_at(from);
+    harness.run_steps(1);
+    for k in 1..=6 {
+        harness.hover_at(from + (to - from) * (k as f32 / 6.0));
+        harness.run_steps(1);
+    }
+    harness.drop_at(to);
+    harness.run_steps(2);
+}
+
+fn pause(harness: &mut Harness<'static, NullscopeApp>) {
+    if harness.state().model.animation.playing {
+        harness.key_press(Key::Space);
+        harness.run_steps(1);
+    }
+    assert!(!harness.state().model.animation.playing);
+}
+
+#[test]
+fn starts_on_the_smooth_cloud_animating() {
+    let mut harness = harness();
+    let model = &harness.state().model;
+    assert_eq!(
+        model.doc.file().name,
+        "Smooth cloud, loose constant majorant"
+    );
+    assert_eq!(model.doc.file().majorant, MajorantSpec::Constant(2.0));
+    assert!(model.animation.playing);
+    assert!(!model.animation.trace.is_empty());
+    harness.run_steps(120);
+    assert!(harness.state().model.animation.revealed > 0);
+    // The status bar shows the exact transmittance from the core.
+    let exact = harness.state().model.doc.derived().reference.transmittance;
+    harness.get_by_label_contains(&format!("T(L) exact {exact:.5}"));
+}
+
+#[test]
+fn loads_a_preset() {
+    let mut harness = harness();
+    load_preset(&mut harness, "Step over fog");
+    let model = &harness.state().model;
+    assert_eq!(model.doc.file().name, "Step over fog");
+    assert_eq!(model.doc.file().extinction.len(), 2);
+    assert_eq!(model.doc.file().majorant, MajorantSpec::Constant(3.5));
+    harness.get_by_label_contains("loaded preset step");
+}
+
+#[test]
+fn dragging_a_profile_point_changes_the_scene_and_refits_the_majorant() {
+    let mut harness = harness();
+    load_preset(&mut harness, "Two overlapping volumes");
+    let before = harness.state().model.doc.file().clone();
+    assert!(matches!(before.majorant, MajorantSpec::Grid { .. }));
+    let majorant_before = harness.state().model.doc.setup().majorant.eval(1.5);
+    assert!((majorant_before - 1.6).abs() < 0.2, "{majorant_before}");
+    // Component 0's peak at (1.5, 1.6), dragged up to 2.4.
+    let from = screen(&harness, 1.5, 1.6);
+    let to = screen(&harness, 1.5, 2.2);
+    drag(&mut harness, from, to);
+    let model = &harness.state().model;
+    let points = edit::points(model.doc.file(), 0).expect("component 0 has points");
+    let peak = points[2];
+    assert!((peak[0] - 1.5).abs() < 0.05, "{peak:?}");
+    assert!((peak[1] - 2.2).abs() < 0.05, "{peak:?}");
+    let majorant_after = model.doc.setup().majorant.eval(1.5);
+    assert!(
+        majorant_after > 2.1,
+        "the grid majorant refits to the new peak: {majorant_after}"
+    );
+    assert!(model.doc.setup().diagnostics.bound.bounding);
+    assert!(model.doc.can_undo());
+}
+
+#[test]
+fn dragging_the_majorant_below_the_profile_warns() {
+    let mut harness = harness();
+    assert!(harness.query_by_label_contains("does not bound").is_none());
+    let from = screen(&harness, 0.5, 2.0);
+    let to = screen(&harness, 0.5, 1.0);
+    drag(&mut harness, from, to);
+    let model = &harness.state().model;
+    let MajorantSpec::Constant(value) = model.doc.file().majorant else {
+        panic!("still a constant majorant");
+    };
+    assert!((value - 1.0).abs() < 0.05, "{value}");
+    assert!(!model.doc.setup().diagnostics.bound.bounding);
+    harness.get_by_label_contains("warning: majorant does not bound on [");
+    harness.get_by_label_contains("delta is biased here");
+    // And the majorant section says so too.
+    harness.get_by_label_contains("does NOT bound μt on");
+}
+
+#[test]
+fn stepping_shows_the_events_of_a_walk_in_order() {
+    let mut harness = harness();
+    pause(&mut harness);
+    harness.key_press(Key::N);
+    harness.run_steps(1);
+    harness.get_by_label("show the events of this walk").click();
+    harness.run_steps(1);
+    // A walk with at least three events: walks are seeded, so this is deterministic.
+    while harness.state().model.animation.trace.len() < 3 {
+        harness.key_press(Key::N);
+        harness.run_steps(1);
+    }
+    let trace = harness.state().model.animation.trace.clone();
+    assert_eq!(harness.state().model.animation.revealed, 0);
+    let weighted = false;
+    for step in 1..=trace.len() {
+        harness.key_press(Key::ArrowRight);
+        harness.run_steps(1);
+        assert_eq!(harness.state().model.animation.revealed, step);
+        for (index, event) in trace.iter().enumerate() {
+            let line = animation::describe(index, event, weighted);
+            let shown = harness.query_by_label(&line).is_some();
+            assert_eq!(
+                shown,
+                index < step,
+                "event {index} after {step} steps: {line}"
+            );
+        }
+    }
+    // The last event ends the walk: an escape at L or a real collision.
+    let last = trace.last().expect("events");
+    assert!(last.kind.is_real() || last.kind == nullscope::tracking::EventKind::Escape);
+    // Times are increasing along a delta-tracking walk.
+    assert!(trace.windows(2).all(|pair| pair[0].t <= pair[1].t));
+}
+
+#[test]
+fn running_many_walks_fills_the_histogram_and_an_edit_resets_it() {
+    let mut harness = harness();
+    harness.get_by_label("Run many walks").click();
+    harness.run_steps(1);
+    for _ in 0..200 {
+        harness.run_steps(1);
+        let walks = harness
+            .state()
+            .model
+            .engine
+            .total()
+            .map_or(0, |t| t.walks());
+        if walks >= 20_000 {
+            break;
+        }
+    }
+    let model = &harness.state().model;
+    let total = model.engine.total().expect("statistics");
+    assert!(total.walks() >= 20_000, "{}", total.walks());
+    let histogram = &total.histogram;
+    assert_eq!(histogram.samples, total.walks());
+    assert!(histogram.weights.iter().filter(|&&w| w > 0.0).count() > 40);
+    // The estimate agrees with the exact T(L).
+    let exact = model.doc.derived().reference.transmittance;
+    assert!((total.estimate.mean - exact).abs() < 5.0 * total.estimate.std_error());
+    let walks_before = total.walks();
+
+    // An edit ("Fit tight") resets the statistics.
+    harness.get_by_label("Fit tight").click();
+    harness.run_steps(1);
+    let model = &harness.state().model;
+    let walks_after = model.engine.total().map_or(0, |t| t.walks());
+    assert!(
+        walks_after < walks_before / 2,
+        "{walks_after} vs {walks_before}"
+    );
+    assert!(
+        matches!(model.doc.file().majorant, MajorantSpec::Constant(v) if (1.4..1.5).contains(&v))
+    );
+    assert!(model.engine.is_running());
+}
+
+#[test]
+fn undo_and_redo() {
+    let mut harness = harness();
+    harness.get_by_label("Fit tight").click();
+    harness.run_steps(1);
+    let tight = harness.state().model.doc.file().majorant.clone();
+    // The peak of the cloud is 1.4; the fit of an expression adds a small margin.
+    assert!(matches!(tight, MajorantSpec::Constant(v) if (1.4..1.5).contains(&v)));
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    harness.run_steps(1);
+    assert_eq!(
+        harness.state().model.doc.file().majorant,
+        MajorantSpec::Constant(2.0)
+    );
+    harness.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+    harness.run_steps(1);
+    assert_eq!(harness.state().model.doc.file().majorant, tight);
+    // The toolbar buttons do the same.
+    harness.get_by_label("Undo").click();
+    harness.run_steps(1);
+    assert_eq!(
+        harness.state().model.doc.file().majorant,
+        MajorantSpec::Constant(2.0)
+    );
+    harness.get_by_label("Redo").click();
+    harness.run_steps(1);
+    assert_eq!(harness.state().model.doc.file().majorant, tight);
+}
+
+#[test]
+fn double_click_adds_a_point_and_right_click_removes_it() {
+    let mut harness = harness();
+    load_preset(&mut harness, "Majorant that does not bound");
+    let count = edit::points(harness.state().model.doc.file(), 0)
+        .expect("points")
+        .len();
+    let at = screen(&harness, 2.6, 0.6);
+    harness.hover_at(at);
+    // Let the clicks that loaded the preset age, or egui counts a triple click.
+    harness.run_steps(40);
+    // All four in one frame, so that the two clicks are close enough in time.
+    for pressed in [true, false, true, false] {
+        harness.input_mut().events.push(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Modifiers::NONE,
+        });
+    }
+    harness.step();
+    harness.run_steps(3);
+    let points = edit::points(harness.state().model.doc.file(), 0)
+        .expect("points")
+        .to_vec();
+    assert_eq!(points.len(), count + 1);
+    assert!(
+        points
+            .iter()
+            .any(|p| (p[0] - 2.6).abs() < 0.05 && (p[1] - 0.6).abs() < 0.05)
+    );
+    let at = screen(&harness, 2.6, 0.6);
+    harness.hover_at(at);
+    harness.run_steps(1);
+    for pressed in [true, false] {
+        harness.event(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Secondary,
+            pressed,
+            modifiers: Modifiers::NONE,
+        });
+    }
+    harness.run_steps(3);
+    let after = edit::points(harness.state().model.doc.file(), 0).expect("points");
+    assert_eq!(after.len(), count);
+}
+
+#[test]
+fn a_bad_expression_is_refused_inline_and_changes_nothing() {
+    let mut harness = harness();
+    let before = harness.state().model.doc.file().clone();
+    let field = harness.get_by_label("    μ(t) =");
+    field.focus();
+    harness.run_steps(1);
+    harness.get_by_label("    μ(t) =").type_text(" + (");
+    harness.run_steps(2);
+    assert_eq!(harness.state().model.doc.file(), &before);
+    harness.get_by_label_contains("not applied:");
+}
+
+#[test]
+fn a_failed_load_changes_nothing_and_says_why() {
+    let mut harness = harness();
+    let before = harness.state().model.doc.file().clone();
+    let dir = std::env::temp_dir().join(format!("nullscope-ui-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.json");
+    std::fs::write(
+        &bad,
+        r#"{"length": -1, "extinction": [{"homogeneous": 1}]}"#,
+    )
+    .unwrap();
+    assert!(!harness.state_mut().model.open_path(&bad));
+    harness.run_steps(1);
+    assert_eq!(harness.state().model.doc.file(), &before);
+    harness.get_by_label_contains("nothing changed, the load failed");
+    harness.get_by_label_contains("length: must be");
+
+    // A CSV dump of t,μ pairs becomes the profile.
+    let csv = dir.join("profile.csv");
+    std::fs::write(&csv, "t,mu\n0,0.5\n1,2.0\n2,0.5\n3,0.1\n").unwrap();
+    assert!(harness.state_mut().model.import_csv_path(&csv));
+    harness.run_steps(1);
+    let file = harness.state().model.doc.file().clone();
+    assert_eq!(file.length, 3.0);
+    assert_eq!(
+        file.extinction,
+        vec![ComponentSpec::PiecewiseLinear(vec![
+            [0.0, 0.5],
+            [1.0, 2.0],
+            [2.0, 0.5],
+            [3.0, 0.1]
+        ])]
+    );
+    let bad_csv = dir.join("bad.csv");
+    std::fs::write(&bad_csv, "0,1\n1,oops\n").unwrap();
+    assert!(!harness.state_mut().model.import_csv_path(&bad_csv));
+    assert_eq!(harness.state().model.doc.file(), &file);
+
+    // Save and load round trip, in both formats.
+    for name in ["scene.json", "scene.ron"] {
+        let path = dir.join(name);
+        assert!(harness.state_mut().model.save_path(&path));
+        harness.state_mut().model.load_preset("step");
+        assert!(harness.state_mut().model.open_path(&path));
+        assert_eq!(harness.state().model.doc.file(), &file);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn every_method_is_in_the_picker_and_runs() {
+    let mut harness = harness();
+    load_preset(&mut harness, "Two overlapping volumes");
+    for &method in nullscope::tracking::Method::ALL {
+        harness
+            .get_by_role_and_label(Role::ComboBox, "Method")
+            .click();
+        harness.run_steps(2);
+        harness.get_by_label(method.name()).click();
+        harness.run_steps(2);
+        assert_eq!(harness.state().model.method, method);
+        // Step through a few events of each; none panics.
+        for _ in 0..5 {
+            harness.key_press(Key::ArrowRight);
+            harness.run_steps(1);
+        }
+    }
+}
+
+#[test]
+fn the_scene_and_settings_are_saved() {
+    let mut harness = harness();
+    harness.get_by_label("Fit tight").click();
+    harness.run_steps(1);
+    let saved = harness.state().model.saved();
+    let text = ron::to_string(&saved).unwrap();
+    let restored: nullscope::app::Saved = ron::from_str(&text).unwrap();
+    let app = NullscopeApp::with_saved(
+        Some(restored),
+        nullscope::app::engine::Engine::time_sliced(),
+    );
+    assert_eq!(app.model.doc.file(), harness.state().model.doc.file());
+    assert_eq!(app.model.method, harness.state().model.method);
+}
+
+#[test]
+fn the_worker_thread_accumulates() {
+    use nullscope::app::engine::Engine;
+    let doc = nullscope::app::document::Document::default();
+    let mut engine = Engine::threaded();
+    assert!(engine.is_threaded());
+    engine.start(
+        nullscope::tracking::Method::Delta,
+        std::sync::Arc::clone(doc.setup()),
+    );
+    let start = std::time::Instant::now();
+    while engine.total().map_or(0, |t| t.walks()) < 10_000 {
+        assert!(
+            start.elapsed().as_secs() < 30,
+            "the worker produced nothing"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+        engine.pump(std::time::Duration::ZERO);
+    }
+    assert!(engine.walks_per_second() > 0.0);
+    engine.reset();
+    assert!(engine.total().is_none());
+}
