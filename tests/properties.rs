@@ -8,6 +8,7 @@ use nullscope::tracking::scene::{Scene, SceneFile, SceneFormat};
 use nullscope::tracking::trace::{Event, NoTrace};
 use nullscope::tracking::walker::walk_rng;
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 /// Sorted profile points on roughly `[−0.5, L + 0.5]`, with repeated `t` (jumps) now and then.
 fn profile(length: f64) -> impl Strategy<Value = Vec<[f64; 2]>> {
@@ -59,7 +60,12 @@ fn medium() -> impl Strategy<Value = Medium> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    // Fixed seeds: CI sees the same cases on every run (a failure is then reproducible).
+    #![proptest_config(ProptestConfig {
+        cases: 200,
+        rng_seed: RngSeed::Fixed(2018),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn optical_depth_is_additive(medium in medium(), x in 0.0..1.0f64, y in 0.0..1.0f64, z in 0.0..1.0f64) {
@@ -173,7 +179,11 @@ fn any_scene() -> impl Strategy<Value = SceneFile> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig {
+        cases: 300,
+        rng_seed: RngSeed::Fixed(2014),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn no_scene_makes_anything_panic(file in any_scene(), allow_bias in any::<bool>()) {

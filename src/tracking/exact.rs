@@ -6,7 +6,7 @@ use serde::Serialize;
 use super::majorant::PiecewiseConstant;
 use super::medium::Medium;
 use super::methods::Setup;
-use super::quadrature::integrate;
+use super::quadrature::integrate_within;
 
 /// `T(t) = exp(−τ(0, t))`.
 pub fn transmittance(medium: &Medium, t: f64) -> f64 {
@@ -50,6 +50,11 @@ pub struct Reference {
 /// Relative tolerance of the reference integrals.
 const TOLERANCE: f64 = 1e-11;
 
+/// The 15-point rules that one integral of a reference may take, shared among its pieces. The
+/// integrands are smooth within a piece, where a few rules suffice; the budget bounds the work on
+/// a rough expression, whose reference then has the quadrature's reported error.
+const REFERENCE_RULES: usize = 4096;
+
 impl Reference {
     /// Computes the references of `setup` by exact formulas where the medium is piecewise linear
     /// and adaptive Gauss–Kronrod quadrature on every smooth piece otherwise.
@@ -58,12 +63,16 @@ impl Reference {
         let optical_depth = medium.total_optical_depth();
         let transmittance = (-optical_depth).exp();
         let breaks = breaks(setup);
+        // One budget of rules shared among the pieces, so that the work is bounded however many
+        // pieces there are and however rough the integrand is.
+        let rules_per_piece = (REFERENCE_RULES / breaks.len().max(1)).max(4);
         let over_pieces = |f: &dyn Fn(f64) -> f64| -> f64 {
             breaks
                 .windows(2)
                 .map(|pair| {
                     let scale = f(0.5 * (pair[0] + pair[1])).abs().max(1e-300);
-                    integrate(f, pair[0], pair[1], TOLERANCE * scale * (pair[1] - pair[0])).value
+                    let tolerance = TOLERANCE * scale * (pair[1] - pair[0]);
+                    integrate_within(f, pair[0], pair[1], tolerance, rules_per_piece).value
                 })
                 .sum()
         };

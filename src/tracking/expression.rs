@@ -3,7 +3,7 @@
 use exmex::prelude::*;
 
 use super::error::SceneError;
-use super::quadrature::integrate;
+use super::quadrature::{integrate, integrate_within};
 
 /// Number of sample points used to check an expression for NaN and negative values, and to find
 /// its maximum per majorant cell.
@@ -11,6 +11,11 @@ pub const CHECK_SAMPLES: usize = 4096;
 
 /// Number of pieces in the table of cumulative optical depth.
 const DEPTH_TABLE_PIECES: usize = 256;
+
+/// The most 15-point rules one [`ExpressionProfile::optical_depth_to`] may take, within one
+/// table piece: the exact references integrate `T(t)` over `t`, so this bounds their work on any
+/// expression (a smooth one needs one or two).
+const OPTICAL_DEPTH_RULES: usize = 32;
 
 /// The absolute error asked of the quadrature, per unit of optical depth scale, per table piece.
 pub const QUADRATURE_TOLERANCE: f64 = 1e-12;
@@ -214,7 +219,14 @@ impl ExpressionProfile {
         let piece = self.length / DEPTH_TABLE_PIECES as f64;
         let index = ((t / piece) as usize).min(DEPTH_TABLE_PIECES - 1);
         let start = piece * index as f64;
-        self.depth_table[index] + integrate(|s| self.eval(s), start, t, QUADRATURE_TOLERANCE).value
+        let rest = integrate_within(
+            |s| self.eval(s),
+            start,
+            t,
+            QUADRATURE_TOLERANCE,
+            OPTICAL_DEPTH_RULES,
+        );
+        self.depth_table[index] + rest.value
     }
 
     /// `τ(0, L)`.

@@ -68,7 +68,19 @@ pub const MAX_RULES: usize = 20_000;
 
 /// Integrates `f` over `[a, b]`, bisecting until each piece's error estimate is below its share of
 /// `abs_tol`, the depth reaches 40 levels, or [`MAX_RULES`] rules have been evaluated.
-pub fn integrate(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, abs_tol: f64) -> Quadrature {
+pub fn integrate(f: impl FnMut(f64) -> f64, a: f64, b: f64, abs_tol: f64) -> Quadrature {
+    integrate_within(f, a, b, abs_tol, MAX_RULES)
+}
+
+/// [`integrate`] with at most `max_rules` 15-point rules (at least one), for an integration that
+/// is itself inside an integrand and must stay cheap whatever `f` is.
+pub fn integrate_within(
+    mut f: impl FnMut(f64) -> f64,
+    a: f64,
+    b: f64,
+    abs_tol: f64,
+    max_rules: usize,
+) -> Quadrature {
     if b <= a {
         return Quadrature {
             value: 0.0,
@@ -87,7 +99,7 @@ pub fn integrate(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, abs_tol: f64) ->
         let share = abs_tol * (hi - lo) / width;
         let converged = piece_error <= share.max(f64::EPSILON * piece.abs());
         // A NaN estimate never converges: accept it rather than bisect forever.
-        if converged || depth >= 40 || rules >= MAX_RULES || !piece_error.is_finite() {
+        if converged || depth >= 40 || rules >= max_rules || !piece_error.is_finite() {
             value += piece;
             error += piece_error;
         } else {
