@@ -320,35 +320,79 @@ pub struct Target {
 pub struct BenchReport {
     /// Seconds spent on each figure.
     pub seconds_per_figure: f64,
+    /// What the one-core figures are timed with: "thread CPU time" (Linux) or "wall-clock time".
+    pub clock: String,
     /// The bare loop with the walker's `−ln(1 − u)`: the limit.
     pub limit_per_second: f64,
     /// The bare loop with the standard library's `ln`, for comparison.
     pub std_ln_limit_per_second: f64,
     /// One figure per scenario.
     pub figures: Vec<Figure>,
-    /// Parallel scaling.
-    pub scaling: Scaling,
+    /// Parallel scaling (absent when a filter left out the reference scenario).
+    pub scaling: Option<Scaling>,
     /// The targets, each beside its measured figure.
     pub targets: Vec<Target>,
     /// Peak resident memory of this process (Linux `VmHWM`), in bytes.
     pub peak_rss_bytes: Option<u64>,
 }
 
-/// Runs `work(size)` (which does `size` units and returns how many elements it processed)
-/// repeatedly for about `budget`, with `size` grown until one repetition takes at least a
-/// twentieth of the budget. `work(first, size)` starts where the previous call stopped. Returns
-/// the elements per second of each repetition after calibration.
+/// The CPU time this thread has run, from Linux's `/proc/thread-self/schedstat` (nanoseconds,
+/// not ticks); `None` elsewhere.
+pub fn thread_cpu_seconds() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let nanoseconds: u64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(nanoseconds as f64 * 1e-9)
+}
+
+/// A clock for one thread's work: its CPU time where the system gives it (so that other
+/// processes on a shared machine do not count), else wall-clock time.
+#[derive(Clone, Copy, Debug)]
+struct WorkClock {
+    wall: Instant,
+    cpu: Option<f64>,
+}
+
+impl WorkClock {
+    fn start() -> Self {
+        Self {
+            cpu: thread_cpu_seconds(),
+            wall: Instant::now(),
+        }
+    }
+
+    fn seconds(&self) -> f64 {
+        let wall = self.wall.elapsed().as_secs_f64();
+        match (self.cpu, thread_cpu_seconds()) {
+            (Some(start), Some(now)) if now > start => now - start,
+            _ => wall,
+        }
+    }
+}
+
+/// What the one-core figures are timed with.
+pub fn clock_name() -> &'static str {
+    if thread_cpu_seconds().is_some() {
+        "thread CPU time"
+    } else {
+        "wall-clock time"
+    }
+}
+
+/// Runs `work(first, size)` (which does `size` units from `first` on and returns how many
+/// elements it processed) repeatedly for about `budget`, with `size` grown until one repetition
+/// takes at least a twentieth of the budget. Each call starts where the previous one stopped.
+/// Returns the elements per second of each repetition after calibration.
 fn repeat_rates(budget: Duration, mut work: impl FnMut(u64, u64) -> u64) -> Vec<f64> {
-    let min_repetition = (budget / 20).max(Duration::from_millis(2));
+    let min_repetition = (budget / 20).max(Duration::from_millis(2)).as_secs_f64();
     let mut size: u64 = 256;
     let mut offset: u64 = 0;
     // Calibrate (and warm up).
     loop {
-        let start = Instant::now();
+        let clock = WorkClock::start();
         let elements = work(offset, size);
         offset += size;
         black_box(elements);
-        if start.elapsed() >= min_repetition || size >= 1 << 40 {
+        if clock.seconds() >= min_repetition || size >= 1 << 40 {
             break;
         }
         size *= 2;
@@ -356,9 +400,9 @@ fn repeat_rates(budget: Duration, mut work: impl FnMut(u64, u64) -> u64) -> Vec<
     let mut rates = Vec::new();
     let start = Instant::now();
     while start.elapsed() < budget || rates.len() < 3 {
-        let repetition = Instant::now();
+        let clock = WorkClock::start();
         let elements = work(offset, size);
-        let seconds = repetition.elapsed().as_secs_f64();
+        let seconds = clock.seconds();
         offset += size;
         if seconds > 0.0 {
             rates.push(elements as f64 / seconds);
@@ -469,34 +513,48 @@ pub fn peak_rss_bytes() -> Option<u64> {
     Some(kilobytes * 1024)
 }
 
-/// Measures everything, spending about `seconds_per_figure` on each figure.
-pub fn run_bench(seconds_per_figure: f64) -> Result<BenchReport, rayon::ThreadPoolBuildError> {
+/// Measures everything, spending about `seconds_per_figure` on each figure. With a `filter`, only
+/// the scenarios whose name contains it are measured, and the scaling figure only if the
+/// reference scenario is among them.
+pub fn run_bench(
+    seconds_per_figure: f64,
+    filter: Option<&str>,
+) -> Result<BenchReport, rayon::ThreadPoolBuildError> {
     let budget = Duration::from_secs_f64(seconds_per_figure.max(0.01));
-    let scenarios = scenarios();
+    let all = scenarios();
+    let scenarios: Vec<&Scenario> = all
+        .iter()
+        .filter(|scenario| filter.is_none_or(|text| scenario.name.contains(text)))
+        .collect();
     let (limit, _) = measure_bare_loop(budget, false);
     let (std_ln_limit, _) = measure_bare_loop(budget, true);
     let figures: Vec<Figure> = scenarios
         .iter()
         .map(|scenario| measure_scenario(scenario, budget, limit))
         .collect();
-    let reference = scenarios
+    let scaling = match scenarios
         .iter()
         .find(|scenario| scenario.name == REFERENCE_SCENARIO)
-        .unwrap_or(&scenarios[0]);
-    let repetitions = ((seconds_per_figure / 0.5).ceil() as usize).clamp(1, 5);
-    let (seconds_1_thread, one) = time_parallel(reference, 1, SCALING_WALKS, repetitions)?;
-    let (seconds_2_threads, two) = time_parallel(reference, 2, SCALING_WALKS, repetitions)?;
-    let scaling = Scaling {
-        scenario: reference.name.to_owned(),
-        walks: SCALING_WALKS,
-        seconds_1_thread,
-        seconds_2_threads,
-        speedup: seconds_1_thread / seconds_2_threads,
-        identical: one == two,
+    {
+        Some(reference) => {
+            let repetitions = ((seconds_per_figure / 0.5).ceil() as usize).clamp(1, 5);
+            let (seconds_1_thread, one) = time_parallel(reference, 1, SCALING_WALKS, repetitions)?;
+            let (seconds_2_threads, two) = time_parallel(reference, 2, SCALING_WALKS, repetitions)?;
+            Some(Scaling {
+                scenario: reference.name.to_owned(),
+                walks: SCALING_WALKS,
+                seconds_1_thread,
+                seconds_2_threads,
+                speedup: seconds_1_thread / seconds_2_threads,
+                identical: one == two,
+            })
+        }
+        None => None,
     };
-    let targets = targets(&figures, limit, &scaling);
+    let targets = targets(&figures, limit, scaling.as_ref());
     Ok(BenchReport {
         seconds_per_figure,
+        clock: clock_name().to_owned(),
         limit_per_second: limit,
         std_ln_limit_per_second: std_ln_limit,
         figures,
@@ -506,41 +564,44 @@ pub fn run_bench(seconds_per_figure: f64) -> Result<BenchReport, rayon::ThreadPo
     })
 }
 
-fn targets(figures: &[Figure], limit: f64, scaling: &Scaling) -> Vec<Target> {
+fn targets(figures: &[Figure], limit: f64, scaling: Option<&Scaling>) -> Vec<Target> {
     let rate = |name: &str| {
         figures
             .iter()
             .find(|figure| figure.name == name)
-            .map_or(0.0, |figure| figure.tentative_per_second)
+            .map(|figure| figure.tentative_per_second)
     };
-    let reference = rate(REFERENCE_SCENARIO);
-    let long = rate(LONG_PROFILE_SCENARIO);
-    let slowdown = if long > 0.0 {
-        reference / long
-    } else {
-        f64::INFINITY
-    };
-    let ratio = if limit > 0.0 { reference / limit } else { 0.0 };
-    vec![
-        Target {
+    let mut targets = Vec::new();
+    if let Some(reference) = rate(REFERENCE_SCENARIO) {
+        let ratio = if limit > 0.0 { reference / limit } else { 0.0 };
+        targets.push(Target {
             what: format!("{REFERENCE_SCENARIO}, one core (M tentative/s)"),
             target: "≥ 50".to_owned(),
             measured: reference / 1e6,
             met: reference >= 50e6,
-        },
-        Target {
+        });
+        targets.push(Target {
             what: format!("{REFERENCE_SCENARIO} / bare loop"),
             target: "≥ 0.5".to_owned(),
             measured: ratio,
             met: ratio >= 0.5,
-        },
-        Target {
-            what: format!("time per collision, {LONG_PROFILE_SCENARIO} / {REFERENCE_SCENARIO}"),
-            target: "≤ 1.3".to_owned(),
-            measured: slowdown,
-            met: slowdown <= 1.3,
-        },
-        Target {
+        });
+        if let Some(long) = rate(LONG_PROFILE_SCENARIO) {
+            let slowdown = if long > 0.0 {
+                reference / long
+            } else {
+                f64::INFINITY
+            };
+            targets.push(Target {
+                what: format!("time per collision, {LONG_PROFILE_SCENARIO} / {REFERENCE_SCENARIO}"),
+                target: "≤ 1.3".to_owned(),
+                measured: slowdown,
+                met: slowdown <= 1.3,
+            });
+        }
+    }
+    if let Some(scaling) = scaling {
+        targets.push(Target {
             what: format!(
                 "speed-up of {} walks on 2 threads over 1 (identical results: {})",
                 scaling.walks, scaling.identical
@@ -548,8 +609,9 @@ fn targets(figures: &[Figure], limit: f64, scaling: &Scaling) -> Vec<Target> {
             target: "≥ 1.8".to_owned(),
             measured: scaling.speedup,
             met: scaling.speedup >= 1.8 && scaling.identical,
-        },
-    ]
+        });
+    }
+    targets
 }
 
 /// The human-readable form of a bench report.
@@ -557,8 +619,8 @@ pub fn report_text(report: &BenchReport) -> String {
     let mut text = String::new();
     text.push_str(&format!(
         "nullscope bench: tentative collisions per second on one core (median of repetitions, \
-         {:.2} s per figure)\n\n",
-        report.seconds_per_figure
+         {:.2} s per figure, timed by {}; scaling by wall-clock time)\n\n",
+        report.seconds_per_figure, report.clock
     ));
     text.push_str(&format!(
         "{:<42} {:>10} {:>8} {:>10} {:>11}\n",
@@ -590,17 +652,18 @@ pub fn report_text(report: &BenchReport) -> String {
             figure.walks_per_second / 1e6
         ));
     }
-    let scaling = &report.scaling;
-    text.push_str(&format!(
-        "\nparallel scaling, {} walks of {}: 1 thread {:.3} s, 2 threads {:.3} s, speed-up \
-         {:.2}×, results identical: {}\n",
-        scaling.walks,
-        scaling.scenario,
-        scaling.seconds_1_thread,
-        scaling.seconds_2_threads,
-        scaling.speedup,
-        scaling.identical
-    ));
+    if let Some(scaling) = &report.scaling {
+        text.push_str(&format!(
+            "\nparallel scaling, {} walks of {}: 1 thread {:.3} s, 2 threads {:.3} s, speed-up \
+             {:.2}×, results identical: {}\n",
+            scaling.walks,
+            scaling.scenario,
+            scaling.seconds_1_thread,
+            scaling.seconds_2_threads,
+            scaling.speedup,
+            scaling.identical
+        ));
+    }
     if let Some(bytes) = report.peak_rss_bytes {
         text.push_str(&format!(
             "peak resident memory of this run: {:.1} MB\n",

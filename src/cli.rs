@@ -44,6 +44,10 @@ pub struct BenchArgs {
     /// Seconds spent measuring each figure.
     #[arg(long, default_value_t = 1.0)]
     pub seconds: f64,
+    /// Measure only the scenarios whose name contains this text (and skip the scaling figure
+    /// unless it names the reference scenario).
+    #[arg(long)]
+    pub filter: Option<String>,
     /// Print exactly one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -166,7 +170,8 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             args.seconds
         )));
     }
-    let report = crate::bench::run_bench(args.seconds).context("starting the thread pools")?;
+    let report = crate::bench::run_bench(args.seconds, args.filter.as_deref())
+        .context("starting the thread pools")?;
     if args.json {
         println!(
             "{}",

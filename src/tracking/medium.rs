@@ -250,7 +250,20 @@ impl Medium {
     /// `μt(t)`: one lookup.
     #[inline(always)]
     pub fn sigma_t(&self, t: f64) -> f64 {
-        let mut sigma_t = self.linear.eval(t);
+        let linear = self.linear.eval(t);
+        if self.expression_indices.is_empty() {
+            linear
+        } else {
+            // Out of line, so that the walker's loop holds no call when there is no expression
+            // and keeps its state in registers.
+            linear + self.expression_sigma_t(t)
+        }
+    }
+
+    /// The sum of the expression components at `t`.
+    #[inline(never)]
+    fn expression_sigma_t(&self, t: f64) -> f64 {
+        let mut sigma_t = 0.0;
         for &index in &self.expression_indices {
             if let Component::Expression(expression) = &self.components[index] {
                 sigma_t += expression.eval(t);

@@ -102,10 +102,28 @@ pub struct LinearProfile {
     segments: Vec<LinearSegment>,
     /// `tau_start[i] = τ(0, segments[i].t0)`; one more entry holds the total.
     tau_start: Vec<f64>,
-    /// `bucket_first[b]` is the segment that contains the start of bucket `b`; one more entry
-    /// holds the segment count.
-    bucket_first: Vec<u32>,
+    /// One record per bucket of `t`: the segments that the `t` of bucket `b` can fall in.
+    buckets: Vec<Bucket>,
     buckets_per_length: f64,
+}
+
+/// The segments that the `t` of one bucket can fall in, for a lookup without a data-dependent
+/// branch that reads one cache line.
+///
+/// A `t` belongs to bucket `⌊t · buckets_per_length⌋` (clamped), the very expression a lookup
+/// evaluates, so records and lookups agree even where rounding moves a break across a bucket
+/// edge.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(align(64))]
+struct Bucket {
+    /// The first break inside the bucket (`+∞` if none): `t ≥ split` is in segment `first + 1`.
+    split: f64,
+    /// The lines of segments `first` and `first + 1` (or `first` twice): `(t0, mu0, slope)`.
+    pieces: [[f64; 3]; 2],
+    /// The segment that holds the smallest `t` of the bucket.
+    first: u32,
+    /// Number of breaks inside the bucket; more than one needs a search.
+    breaks: u32,
 }
 
 impl LinearProfile {
@@ -169,23 +187,53 @@ impl LinearProfile {
             tau += segment.optical_depth();
             tau_start.push(tau);
         }
+        // Twice as many buckets as segments: evenly spread points then put at most one break in
+        // each bucket.
         let bucket_count = (2 * segments.len()).clamp(1, 1 << 22);
         let buckets_per_length = bucket_count as f64 / length;
-        let mut bucket_first = Vec::with_capacity(bucket_count + 1);
-        let mut index = 0usize;
-        for bucket in 0..bucket_count {
-            let bucket_start = bucket as f64 / buckets_per_length;
-            while index + 1 < segments.len() && segments[index].t1 <= bucket_start {
-                index += 1;
+        // The same expression as `Self::bucket_of`.
+        let bucket_of = |t: f64| {
+            let last = bucket_count - 1;
+            ((t * buckets_per_length).max(0.0).min(last as f64) as u32 as usize).min(last)
+        };
+        let mut buckets = vec![
+            Bucket {
+                split: f64::INFINITY,
+                pieces: [[0.0; 3]; 2],
+                first: 0,
+                breaks: 0,
+            };
+            bucket_count
+        ];
+        // Break `i` (the end of segment `i`, start of `i + 1`) lies in the bucket of its `t`.
+        let mut next_bucket = 0usize;
+        for (index, segment) in segments[..segments.len() - 1].iter().enumerate() {
+            let bucket = bucket_of(segment.t1);
+            // Buckets before this one that no break reached begin in segment `index`.
+            while next_bucket <= bucket {
+                buckets[next_bucket].first = index as u32;
+                next_bucket += 1;
             }
-            bucket_first.push(index as u32);
+            let record = &mut buckets[bucket];
+            if record.breaks == 0 {
+                record.split = segment.t1;
+            }
+            record.breaks += 1;
         }
-        bucket_first.push((segments.len() - 1) as u32);
+        for record in &mut buckets[next_bucket..] {
+            record.first = (segments.len() - 1) as u32;
+        }
+        let line = |segment: &LinearSegment| [segment.t0, segment.mu0, segment.slope];
+        for record in &mut buckets {
+            let first = record.first as usize;
+            let second = (first + 1).min(segments.len() - 1);
+            record.pieces = [line(&segments[first]), line(&segments[second])];
+        }
         Self {
             length,
             segments,
             tau_start,
-            bucket_first,
+            buckets,
             buckets_per_length,
         }
     }
@@ -200,30 +248,50 @@ impl LinearProfile {
         &self.segments
     }
 
-    /// The index of the piece that holds `t` (the right one at a jump).
+    /// The bucket of `t`: `⌊t · buckets_per_length⌋`, clamped to the buckets (a negative or NaN
+    /// `t` goes to bucket 0). The clamp is done in floating point, which makes the conversion to
+    /// an integer cheap.
     #[inline(always)]
-    pub fn locate(&self, t: f64) -> usize {
-        let last_bucket = self.bucket_first.len() - 2;
-        // A negative or NaN `t` saturates to bucket 0.
-        let bucket = ((t * self.buckets_per_length) as usize).min(last_bucket);
-        let mut lo = self.bucket_first[bucket] as usize;
-        let hi = self.bucket_first[bucket + 1] as usize;
-        if hi - lo > 8 {
-            // Dense cluster of points: binary search inside the bucket's range.
-            let range = &self.segments[lo..=hi];
-            lo += range.partition_point(|s| s.t1 <= t).min(hi - lo);
-            return lo;
-        }
-        while lo < hi && self.segments[lo].t1 <= t {
-            lo += 1;
-        }
-        lo
+    fn bucket_of(&self, t: f64) -> usize {
+        let last = self.buckets.len() - 1;
+        ((t * self.buckets_per_length).max(0.0).min(last as f64) as u32 as usize).min(last)
     }
 
-    /// `μ(t)`; right-continuous at jumps.
+    /// The index of the piece that holds `t` (the right one at a jump).
+    ///
+    /// One bucket read and one comparison, with no branch on the data unless the bucket holds
+    /// more than one break (dense clusters of points), which a binary search then resolves.
+    #[inline(always)]
+    pub fn locate(&self, t: f64) -> usize {
+        let record = &self.buckets[self.bucket_of(t)];
+        if record.breaks > 1 {
+            return self.locate_in_cluster(*record, t);
+        }
+        record.first as usize + usize::from(t >= record.split)
+    }
+
+    /// [`Self::locate`] in a bucket with several breaks.
+    #[cold]
+    #[inline(never)]
+    fn locate_in_cluster(&self, record: Bucket, t: f64) -> usize {
+        let first = record.first as usize;
+        let last = first + record.breaks as usize;
+        first
+            + self.segments[first..last]
+                .partition_point(|segment| segment.t1 <= t)
+                .min(last - first)
+    }
+
+    /// `μ(t)`; right-continuous at jumps. The same value as `segments()[locate(t)].eval(t)`, read
+    /// from the bucket's record.
     #[inline(always)]
     pub fn eval(&self, t: f64) -> f64 {
-        self.segments[self.locate(t)].eval(t)
+        let record = &self.buckets[self.bucket_of(t)];
+        if record.breaks > 1 {
+            return self.segments[self.locate_in_cluster(*record, t)].eval(t);
+        }
+        let [t0, mu0, slope] = record.pieces[usize::from(t >= record.split)];
+        mu0 + slope * (t - t0)
     }
 
     /// `τ(0, t)`, exactly; `t` is clamped to `[0, L]`.
@@ -357,6 +425,51 @@ mod tests {
         assert!((profile.max_on(0.0, 0.9) - 0.6).abs() < 1e-12);
         assert!((profile.max_on(2.5, 4.0) - 0.3).abs() < 1e-12);
         assert!((profile.max_on(2.0, 2.5) - 3.1).abs() < 1e-12);
+    }
+
+    /// The segment that holds `t` by a plain search: the number of breaks at or before `t`.
+    fn locate_by_search(profile: &LinearProfile, t: f64) -> usize {
+        let segments = profile.segments();
+        segments[..segments.len() - 1].partition_point(|segment| segment.t1 <= t)
+    }
+
+    #[test]
+    fn bucket_lookup_agrees_with_search_at_and_around_every_break() {
+        let uniform: Vec<ProfilePoint> = (0..1001)
+            .map(|i| [i as f64 * 0.003, 1.0 + (i % 7) as f64])
+            .collect();
+        let clustered: Vec<ProfilePoint> = (0..2000)
+            .map(|i| [(i as f64 / 1999.0).powi(6) * 5.0, (i % 3) as f64])
+            .collect();
+        let profiles = [
+            step(),
+            LinearProfile::sum_of_points(3.0, &[&uniform], 0.0),
+            LinearProfile::sum_of_points(5.0, &[&clustered], 0.0),
+            LinearProfile::constant(2.0, 1.5),
+        ];
+        for profile in &profiles {
+            let mut probes: Vec<f64> = vec![-1.0, 0.0, profile.length(), 2.0 * profile.length()];
+            for segment in profile.segments() {
+                for t in [segment.t0, segment.t1, 0.5 * (segment.t0 + segment.t1)] {
+                    probes.push(t);
+                    probes.push(f64::from_bits(t.to_bits().saturating_sub(1)));
+                    probes.push(f64::from_bits(t.to_bits() + 1));
+                }
+            }
+            for k in 0..10_000 {
+                probes.push(profile.length() * k as f64 / 10_000.0);
+            }
+            for t in probes {
+                let index = locate_by_search(profile, t);
+                assert_eq!(profile.locate(t), index, "t = {t:e}");
+                let exact = profile.segments()[index].eval(t);
+                assert!(
+                    profile.eval(t).to_bits() == exact.to_bits(),
+                    "t = {t:e}: {} != {exact}",
+                    profile.eval(t)
+                );
+            }
+        }
     }
 
     #[test]

@@ -181,6 +181,12 @@ impl Accumulator {
     #[inline(always)]
     pub fn push(&mut self, result: &WalkResult) {
         self.estimate.push(result.estimate);
+        self.push_all_but_estimate(result);
+    }
+
+    /// Adds one walk's counts, events and sample, but not its estimate.
+    #[inline(always)]
+    fn push_all_but_estimate(&mut self, result: &WalkResult) {
         self.tentative += u64::from(result.tentative);
         self.lookups += u64::from(result.lookups);
         self.capped += u64::from(result.capped);
@@ -234,12 +240,54 @@ pub fn run_range(
     accumulator: &mut Accumulator,
     mut on_sample: impl FnMut(u64, &FreePathSample),
 ) {
+    // The estimates are summed about a shift (the first one) and merged into the Welford
+    // accumulator once at the end: Welford's update divides per value, on the loop's critical
+    // path.
+    let mut shifted = ShiftedSums::default();
     for walk_index in first..first + count {
         let mut rng = walk_rng(seed, walk_index);
         let result = method.walk(setup, &mut rng, &mut NoTrace);
-        accumulator.push(&result);
+        shifted.push(result.estimate);
+        accumulator.push_all_but_estimate(&result);
         if let Some(sample) = &result.sample {
             on_sample(walk_index, sample);
+        }
+    }
+    accumulator.estimate.merge(&shifted.welford());
+}
+
+/// Sums of values less a shift (the first value), for the mean and variance of a few thousand
+/// values without a division per value.
+#[derive(Clone, Copy, Debug, Default)]
+struct ShiftedSums {
+    count: u64,
+    shift: f64,
+    sum: f64,
+    sum_of_squares: f64,
+}
+
+impl ShiftedSums {
+    #[inline(always)]
+    fn push(&mut self, value: f64) {
+        if self.count == 0 {
+            self.shift = value;
+        }
+        self.count += 1;
+        let deviation = value - self.shift;
+        self.sum += deviation;
+        self.sum_of_squares += deviation * deviation;
+    }
+
+    fn welford(&self) -> Welford {
+        if self.count == 0 {
+            return Welford::default();
+        }
+        let n = self.count as f64;
+        let mean_deviation = self.sum / n;
+        Welford {
+            count: self.count,
+            mean: self.shift + mean_deviation,
+            m2: (self.sum_of_squares - self.sum * mean_deviation).max(0.0),
         }
     }
 }
@@ -327,6 +375,35 @@ pub fn run_parallel_with_samples(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn run_range_agrees_with_pushing_every_walk() {
+        let scene = crate::tracking::scene::Preset::find("step")
+            .unwrap()
+            .scene()
+            .unwrap();
+        let setup = scene
+            .setup(&super::super::methods::RunOptions::default())
+            .unwrap();
+        for method in [Method::Ratio, Method::Delta, Method::WeightedDelta] {
+            let mut by_range = Accumulator::new(4.0, 16);
+            run_range(method, &setup, 5, 100, 5000, &mut by_range, |_, _| {});
+            let mut by_push = Accumulator::new(4.0, 16);
+            for walk_index in 100..5100 {
+                let result = method.walk(&setup, &mut walk_rng(5, walk_index), &mut NoTrace);
+                by_push.push(&result);
+            }
+            let (a, b) = (by_range.estimate, by_push.estimate);
+            assert_eq!(a.count, b.count);
+            assert!(
+                (a.mean - b.mean).abs() <= 1e-12 * b.mean.abs().max(1.0),
+                "{method}"
+            );
+            assert!((a.variance() - b.variance()).abs() <= 1e-10 * b.variance().max(1e-300));
+            assert_eq!(by_range.tentative, by_push.tentative);
+            assert_eq!(by_range.histogram, by_push.histogram);
+        }
+    }
 
     #[test]
     fn welford_merge_matches_one_pass() {
