@@ -415,3 +415,48 @@ fn the_worker_thread_accumulates() {
     engine.reset();
     assert!(engine.total().is_none());
 }
+
+#[test]
+fn freehand_paint_draws_the_profile() {
+    let mut harness = harness();
+    // The default cloud is an expression; painting turns it into points.
+    harness.get_by_label("Freehand paint").click();
+    harness.run_steps(1);
+    assert!(harness.state().plot_panel.paint);
+    let from = screen(&harness, 1.0, 0.9);
+    let to = screen(&harness, 3.0, 0.9);
+    drag(&mut harness, from, to);
+    let model = &harness.state().model;
+    let points = edit::points(model.doc.file(), 0).expect("painted into points");
+    let painted: Vec<_> = points
+        .iter()
+        .filter(|p| p[0] > 1.05 && p[0] < 2.95)
+        .collect();
+    assert!(painted.len() >= 10, "{points:?}");
+    assert!(
+        painted.iter().all(|p| (p[1] - 0.9).abs() < 0.05),
+        "{painted:?}"
+    );
+    // Outside the stroke the cloud is kept.
+    let medium = &model.doc.derived().scene.medium;
+    assert!((medium.sigma_t(0.1) - 0.2).abs() < 0.02);
+    assert!((medium.sigma_t(2.0) - 0.9).abs() < 0.05);
+    // One undo step brings the cloud back.
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    harness.run_steps(1);
+    assert!(matches!(
+        harness.state().model.doc.file().extinction[0],
+        ComponentSpec::Expression(_)
+    ));
+}
+
+#[test]
+fn space_toggles_once_even_with_the_play_button_focused() {
+    let mut harness = harness();
+    harness.get_by_label("Pause (Space)").click();
+    harness.run_steps(1);
+    assert!(!harness.state().model.animation.playing);
+    harness.key_press(Key::Space);
+    harness.run_steps(1);
+    assert!(harness.state().model.animation.playing);
+}

@@ -79,7 +79,11 @@ impl HistogramPanel {
             Plot::new("histogram")
                 .width((available.x - side_width - 12.0).max(100.0))
                 .height(available.y.max(60.0))
-                .legend(Legend::default().position(egui_plot::Corner::RightTop))
+                .legend(
+                    Legend::default()
+                        .position(egui_plot::Corner::RightTop)
+                        .text_style(egui::TextStyle::Small),
+                )
                 .allow_drag(false)
                 .allow_zoom(false)
                 .allow_scroll(false)

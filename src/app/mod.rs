@@ -561,13 +561,16 @@ fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot_pane
     if ui.input_mut(|input| input.consume_shortcut(&UNDO)) {
         model.undo();
     }
-    let (space, right, new_walk, delete) = ui.input(|input| {
-        let plain = !input.modifiers.command && !input.modifiers.alt;
+    // Consumed here, before any widget sees them: a focused button would otherwise take Space
+    // as a click too, and toggle the animation back.
+    let (space, right, new_walk, delete) = ui.input_mut(|input| {
+        let none = egui::Modifiers::NONE;
         (
-            plain && input.key_pressed(egui::Key::Space),
-            plain && input.key_pressed(egui::Key::ArrowRight),
-            plain && input.key_pressed(egui::Key::N),
-            input.key_pressed(egui::Key::Delete) || input.key_pressed(egui::Key::Backspace),
+            input.consume_key(none, egui::Key::Space),
+            input.consume_key(none, egui::Key::ArrowRight),
+            input.consume_key(none, egui::Key::N),
+            input.consume_key(none, egui::Key::Delete)
+                || input.consume_key(none, egui::Key::Backspace),
         )
     });
     if space {

@@ -213,6 +213,15 @@ impl PlotPanel {
             remove_point(model, handle, selected);
         }
 
+        // The cursor says what a press would do.
+        if drag.is_some() {
+            ui.set_cursor_icon(egui::CursorIcon::Grabbing);
+        } else if *paint && transform.frame().contains(pointer.unwrap_or_default()) {
+            ui.set_cursor_icon(egui::CursorIcon::Crosshair);
+        } else if hovered.is_some() {
+            ui.set_cursor_icon(egui::CursorIcon::Grab);
+        }
+
         strip_ui(ui, strip_rect, &transform, model, &setup);
         *last_transform = Some(transform);
     }
@@ -340,6 +349,33 @@ fn curve(length: f64, f: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// The majorant: one thick segment per cell, thin risers between them.
+fn majorant_lines(plot_ui: &mut egui_plot::PlotUi<'_>, edges: &[f64], values: &[f64]) {
+    let name = format!("{MAJ}: majorant");
+    if values.len() > 256 {
+        plot_ui.line(
+            Line::new(name, steps(edges, values))
+                .color(palette::MAJORANT)
+                .width(2.0),
+        );
+        return;
+    }
+    for (cell, (pair, value)) in edges.windows(2).zip(values).enumerate() {
+        plot_ui.line(
+            Line::new(name.clone(), vec![[pair[0], *value], [pair[1], *value]])
+                .color(palette::MAJORANT)
+                .width(2.5),
+        );
+        if let Some(next) = values.get(cell + 1) {
+            plot_ui.line(
+                Line::new(name.clone(), vec![[pair[1], *value], [pair[1], *next]])
+                    .color(palette::MAJORANT)
+                    .width(1.0),
+            );
+        }
+    }
+}
+
 /// The steps of a piecewise-constant function.
 fn steps(edges: &[f64], values: &[f64]) -> Vec<[f64; 2]> {
     let mut points = Vec::with_capacity(2 * values.len());
@@ -408,14 +444,9 @@ fn scene_items(
             .color(palette::SIGMA_T)
             .width(3.0),
     );
-    plot_ui.line(
-        Line::new(
-            format!("{MAJ}: majorant"),
-            steps(setup.majorant.edges(), setup.majorant.values()),
-        )
-        .color(palette::MAJORANT)
-        .width(2.5),
-    );
+    // Each cell's level as its own segment: a thick polyline with right-angle corners draws
+    // wedges between them.
+    majorant_lines(plot_ui, setup.majorant.edges(), setup.majorant.values());
     if show_control {
         plot_ui.line(
             Line::new(
@@ -473,7 +504,7 @@ fn scene_items(
         .zip(setup.majorant.values())
         .map(|(pair, value)| [0.5 * (pair[0] + pair[1]), *value])
         .collect();
-    if majorant_handles.len() <= 64 {
+    if majorant_handles.len() <= 32 {
         plot_ui.points(
             Points::new("", majorant_handles)
                 .shape(MarkerShape::Square)
@@ -564,7 +595,7 @@ fn walk_items(
                 Points::new("being tested", vec![point])
                     .filled(true)
                     .radius(7.0)
-                    .color(Color32::WHITE),
+                    .color(Color32::from_rgb(255, 225, 120)),
             );
         } else {
             let (name, radius, filled) = match event.kind {
@@ -700,10 +731,18 @@ fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
 fn outcome_text(index: usize, event: &Event) -> String {
     let rule = match (event.height, event.sigma_t) {
         (Some(height), Some(sigma_t)) if event.kind == EventKind::Null => {
-            format!("u·{MAJ} = {height:.3} ≥ μt = {sigma_t:.3}, so null: fly on")
+            format!(
+                "u·{MAJ} = {} ≥ μt = {}, so null: fly on",
+                number(height),
+                number(sigma_t)
+            )
         }
         (Some(height), Some(sigma_t)) if event.kind.is_real() => {
-            format!("u·{MAJ} = {height:.3} < μt = {sigma_t:.3}, so real")
+            format!(
+                "u·{MAJ} = {} < μt = {}, so real",
+                number(height),
+                number(sigma_t)
+            )
         }
         (None, Some(sigma_t)) if event.kind == EventKind::Null => {
             format!(
@@ -728,6 +767,15 @@ fn outcome_text(index: usize, event: &Event) -> String {
         format!("Event {index} at t = {:.3}: {kind}", event.t)
     } else {
         format!("Event {index} at t = {:.3}: {kind}; {rule}", event.t)
+    }
+}
+
+/// Three significant digits, however small.
+fn number(value: f64) -> String {
+    if value != 0.0 && value.abs() < 0.01 {
+        format!("{value:.2e}")
+    } else {
+        format!("{value:.3}")
     }
 }
 
