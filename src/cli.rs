@@ -36,6 +36,22 @@ pub enum Command {
     Methods,
     /// Measure the tracker core's throughput (tentative collisions per second) beside the limit.
     Bench(BenchArgs),
+    /// Open the app on a scene file, a CSV of `t,μ` rows, or a preset.
+    Open(OpenArgs),
+}
+
+/// Arguments of `nullscope open`.
+#[derive(Debug, clap::Args)]
+pub struct OpenArgs {
+    /// A scene file (.json or .ron), a CSV of `t,μ` rows (.csv), or the name of a preset
+    /// (`nullscope open step`).
+    pub scene: String,
+    /// The method to start with (see `nullscope methods`).
+    #[arg(long, short)]
+    pub method: Option<String>,
+    /// Start accumulating walks ("run many") instead of animating one.
+    #[arg(long)]
+    pub run_many: bool,
 }
 
 /// Arguments of `nullscope bench`.
@@ -121,6 +137,7 @@ pub fn main() -> ExitCode {
             Ok(())
         }
         Some(Command::Bench(args)) => bench(&args),
+        Some(Command::Open(args)) => open_scene(&args),
         None => open_app(),
     };
     match result {
@@ -135,7 +152,53 @@ pub fn main() -> ExitCode {
 
 #[cfg(feature = "gui")]
 fn open_app() -> Result<(), CliError> {
-    crate::app::run().map_err(CliError::from)
+    crate::app::run_with(crate::app::Startup::default()).map_err(CliError::from)
+}
+
+/// `nullscope open`: the app on a scene, after checking the scene and the method here, so that
+/// bad input gets the same one-line error and exit status as `nullscope run`.
+#[cfg(feature = "gui")]
+fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
+    use crate::app::Startup;
+    let method = args
+        .method
+        .as_deref()
+        .map(Method::from_name)
+        .transpose()
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+    let path = std::path::Path::new(&args.scene);
+    let scene = if crate::tracking::Preset::find(&args.scene).is_some() && !path.exists() {
+        crate::app::StartScene::Preset(args.scene.clone())
+    } else {
+        let is_csv = path
+            .extension()
+            .is_some_and(|extension| extension.eq_ignore_ascii_case("csv"));
+        if is_csv {
+            let text = std::fs::read_to_string(path).map_err(|error| {
+                CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display()))
+            })?;
+            crate::app::io::scene_from_csv(&text, crate::app::document::Document::default().file())
+                .map_err(|error| {
+                    CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display()))
+                })?;
+        } else {
+            load_scene(path).map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+        }
+        crate::app::StartScene::Path(path.to_path_buf())
+    };
+    crate::app::run_with(Startup {
+        scene: Some(scene),
+        method,
+        run_many: args.run_many,
+    })
+    .map_err(CliError::from)
+}
+
+#[cfg(not(feature = "gui"))]
+fn open_scene(_args: &OpenArgs) -> Result<(), CliError> {
+    Err(CliError::bad_input(anyhow::anyhow!(
+        "this build has no app (feature `gui` is off); use `nullscope run`"
+    )))
 }
 
 #[cfg(not(feature = "gui"))]

@@ -343,3 +343,24 @@ fn allow_bias_runs_with_a_warning() {
     );
     assert!(stdout(&output).contains("NOT bounding"));
 }
+
+/// `nullscope open` checks its input before any window opens: bad input is the same one-line
+/// error with exit status 2 as for `nullscope run`.
+#[cfg(feature = "gui")]
+#[test]
+fn open_refuses_bad_input_before_opening_a_window() {
+    let output = nullscope(&["open", "no/such/scene.json"]);
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("no/such/scene.json"),
+        "{}",
+        stderr(&output)
+    );
+    let output = nullscope(&["open", "step", "--method", "woodcock"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("woodcock"), "{}", stderr(&output));
+    let bad = temp_file("bad.csv", "t,mu\n0,1\n1,-2\n");
+    let output = nullscope(&["open", bad.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("bad.csv"), "{}", stderr(&output));
+}

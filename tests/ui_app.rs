@@ -460,3 +460,44 @@ fn space_toggles_once_even_with_the_play_button_focused() {
     harness.run_steps(1);
     assert!(harness.state().model.animation.playing);
 }
+
+#[test]
+fn the_command_line_start_loads_a_scene_a_method_and_runs_many() {
+    use nullscope::app::{StartScene, Startup};
+    use nullscope::tracking::Method;
+    let mut app = NullscopeApp::time_sliced();
+    app.start(&Startup {
+        scene: Some(StartScene::Preset("step".into())),
+        method: Some(Method::Ratio),
+        run_many: true,
+    });
+    assert_eq!(app.model.doc.file().name, "Step over fog");
+    assert_eq!(app.model.method, Method::Ratio);
+    assert!(app.model.accumulate && app.model.engine.is_running());
+
+    // A file that does not load keeps the scene and says why.
+    let mut app = NullscopeApp::time_sliced();
+    let before = app.model.doc.file().clone();
+    app.start(&Startup {
+        scene: Some(StartScene::Path("no/such/scene.json".into())),
+        ..Startup::default()
+    });
+    assert_eq!(app.model.doc.file(), &before);
+    let notice = app.model.notice.clone().expect("a notice");
+    assert!(
+        notice.error && notice.text.contains("no/such/scene.json"),
+        "{notice:?}"
+    );
+
+    // A CSV of t,μ rows becomes the profile.
+    let dir = std::env::temp_dir().join(format!("nullscope-start-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("dump.csv");
+    std::fs::write(&csv, "t,mu\n0,0.5\n1,2\n3,0.5\n").unwrap();
+    app.start(&Startup {
+        scene: Some(StartScene::Path(csv)),
+        ..Startup::default()
+    });
+    assert_eq!(app.model.doc.file().length, 3.0);
+    assert!((app.model.doc.derived().scene.medium.sigma_t(1.0) - 2.0).abs() < 1e-12);
+}

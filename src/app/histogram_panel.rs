@@ -63,9 +63,17 @@ impl HistogramPanel {
         let histogram_density = total
             .filter(|_| info.family == Family::FreePath)
             .map(|total| total.histogram.density());
-        let escape_mass = total
-            .filter(|_| info.family == Family::FreePath)
-            .map(|total| total.histogram.escape_mass());
+        // Beside the exact T(L): the escape mass of a free-path method, or the running estimate
+        // (± one standard error) of a transmittance estimator.
+        let free_path = info.family == Family::FreePath;
+        let estimate_bar = total.filter(|total| total.walks() > 0).map(|total| {
+            if free_path {
+                (total.histogram.escape_mass(), None)
+            } else {
+                (total.estimate.mean, Some(total.estimate.std_error()))
+            }
+        });
+        let estimate_name = if free_path { "escaped" } else { "estimate" };
         let top = curve
             .iter()
             .map(|point| point[1])
@@ -77,6 +85,7 @@ impl HistogramPanel {
         let side_width = 190.0_f32.min(available.x * 0.3);
         ui.horizontal(|ui| {
             Plot::new("histogram")
+                .y_grid_spacer(super::plot_panel::nice_grid_spacer())
                 .width((available.x - side_width - 12.0).max(100.0))
                 .height(available.y.max(60.0))
                 .legend(
@@ -126,8 +135,8 @@ impl HistogramPanel {
                 .show_axes([false, true])
                 .y_axis_label("probability")
                 .show(ui, |plot_ui| {
-                    let bar_top = escape_mass
-                        .unwrap_or(0.0)
+                    let bar_top = estimate_bar
+                        .map_or(0.0, |(value, error)| value + error.unwrap_or(0.0))
                         .max(exact_transmittance)
                         .max(0.05)
                         * 1.3;
@@ -138,13 +147,24 @@ impl HistogramPanel {
                             .fill(palette::EXACT.gamma_multiply(0.5))
                             .name("exact T(L)"),
                     ];
-                    if let Some(mass) = escape_mass {
+                    if let Some((value, error)) = estimate_bar {
                         bars.push(
-                            Bar::new(0.0, mass)
+                            Bar::new(0.0, value)
                                 .width(0.6)
                                 .fill(palette::ESCAPE.gamma_multiply(0.6))
-                                .name("escape mass"),
+                                .name(estimate_name),
                         );
+                        if let Some(error) = error {
+                            // ± 2 standard errors: the exact bar's top should fall inside.
+                            plot_ui.line(
+                                Line::new(
+                                    "",
+                                    vec![[0.0, value - 2.0 * error], [0.0, value + 2.0 * error]],
+                                )
+                                .color(palette::EXACT)
+                                .width(2.0),
+                            );
+                        }
                     }
                     plot_ui.bar_chart(BarChart::new("", bars));
                     let label_y = bar_top * 0.97;
@@ -152,9 +172,9 @@ impl HistogramPanel {
                         egui_plot::Text::new(
                             "",
                             egui_plot::PlotPoint::new(0.0, label_y),
-                            match escape_mass {
-                                Some(mass) => format!("escaped\n{mass:.4}"),
-                                None => "escaped\n-".to_owned(),
+                            match estimate_bar {
+                                Some((value, _)) => format!("{estimate_name}\n{value:.4}"),
+                                None => format!("{estimate_name}\n-"),
                             },
                         )
                         .color(palette::ESCAPE)

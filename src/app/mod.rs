@@ -35,8 +35,33 @@ pub const DEFAULT_ZOOM: f32 = 1.25;
 /// The method the app starts with.
 pub const DEFAULT_METHOD: Method = Method::Delta;
 
-/// Opens the app window.
+/// The scene that `nullscope open` starts the app on.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StartScene {
+    /// A preset, by name.
+    Preset(String),
+    /// A scene file (JSON or RON), or a CSV of `t,μ` rows.
+    Path(std::path::PathBuf),
+}
+
+/// How the app starts: on the restored state, or on what the command line asked for.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Startup {
+    /// The scene to load over the restored one.
+    pub scene: Option<StartScene>,
+    /// The method to start with.
+    pub method: Option<Method>,
+    /// Whether to start accumulating walks.
+    pub run_many: bool,
+}
+
+/// Opens the app window on the default or restored scene.
 pub fn run() -> anyhow::Result<()> {
+    run_with(Startup::default())
+}
+
+/// Opens the app window, then applies `startup`.
+pub fn run_with(startup: Startup) -> anyhow::Result<()> {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("nullscope: distance sampling along a ray")
@@ -47,7 +72,11 @@ pub fn run() -> anyhow::Result<()> {
     eframe::run_native(
         "nullscope",
         options,
-        Box::new(|cc| Ok(Box::new(NullscopeApp::new(cc)))),
+        Box::new(|cc| {
+            let mut app = NullscopeApp::new(cc);
+            app.start(&startup);
+            Ok(Box::new(app))
+        }),
     )
     .map_err(|error| anyhow::anyhow!("the window could not open: {error}"))
 }
@@ -387,6 +416,33 @@ impl NullscopeApp {
         }
     }
 
+    /// Applies what the command line asked for: a scene (a failed load keeps the restored scene
+    /// and says why), a method, and "run many".
+    pub fn start(&mut self, startup: &Startup) {
+        let model = &mut self.model;
+        match &startup.scene {
+            Some(StartScene::Preset(name)) => model.load_preset(name),
+            Some(StartScene::Path(path)) => {
+                let is_csv = path
+                    .extension()
+                    .is_some_and(|extension| extension.eq_ignore_ascii_case("csv"));
+                if is_csv {
+                    model.import_csv_path(path);
+                } else {
+                    model.open_path(path);
+                }
+            }
+            None => {}
+        }
+        if let Some(method) = startup.method {
+            model.set_method(method);
+        }
+        if startup.run_many {
+            model.accumulate = true;
+            model.sync();
+        }
+    }
+
     /// The default app with walks accumulated on the UI thread: deterministic, for tests.
     pub fn time_sliced() -> Self {
         Self::with_saved(None, Engine::time_sliced())
@@ -427,7 +483,7 @@ impl NullscopeApp {
                 });
             });
         egui::CentralPanel::default().show(ui, |ui| {
-            let histogram_height = (ui.available_height() * 0.32).clamp(130.0, 260.0);
+            let histogram_height = (ui.available_height() * 0.27).clamp(110.0, 230.0);
             egui::Panel::bottom("histogram")
                 .resizable(true)
                 .default_size(histogram_height)

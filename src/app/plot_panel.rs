@@ -4,8 +4,8 @@
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
 use egui_plot::{
-    Legend, Line, LineStyle, MarkerShape, Plot, PlotBounds, PlotPoint, PlotTransform, Points,
-    Polygon, Text, VLine,
+    Line, LineStyle, MarkerShape, Plot, PlotBounds, PlotPoint, PlotTransform, Points, Polygon,
+    Text, VLine,
 };
 
 use super::animation::Animation;
@@ -17,7 +17,7 @@ use crate::tracking::{ComponentSpec, Event, EventKind, MajorantSpec, Method, Sce
 const GRAB_RADIUS: f32 = 10.0;
 
 /// Height of the particle strip, in points.
-const STRIP_HEIGHT: f32 = 86.0;
+const STRIP_HEIGHT: f32 = 74.0;
 
 /// Height of the strip's legend row.
 const STRIP_LEGEND: f32 = 20.0;
@@ -128,13 +128,11 @@ impl PlotPanel {
         }
 
         let info = model.method.info();
+        // The legend is a row of its own: inside a plot of this height it would hide the
+        // collisions near L.
+        legend_ui(ui, model, &setup);
         let response = Plot::new("extinction")
-            .legend(
-                Legend::default()
-                    .position(egui_plot::Corner::RightTop)
-                    .text_style(egui::TextStyle::Small)
-                    .background_alpha(0.85),
-            )
+            .y_grid_spacer(nice_grid_spacer())
             .x_axis_label("distance t along the ray")
             .y_axis_label("extinction (1/length)")
             .allow_drag(false)
@@ -337,6 +335,36 @@ fn view_top(setup: &Setup, method: Method) -> f64 {
         top = top.max(setup.control.values().iter().copied().fold(0.0, f64::max));
     }
     if top <= 0.0 { 1.0 } else { top * 1.45 }
+}
+
+/// Grid steps from the 1–2–5 series, about four labelled steps over the axis, so that a short
+/// plot of a tall profile still has numbers on its axis (egui_plot's default steps are powers of
+/// ten only).
+pub(crate) fn nice_grid_spacer() -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    egui_plot::uniform_grid_spacer(|input| {
+        let range = (input.bounds.1 - input.bounds.0).abs();
+        let large = nice_step(range / 4.0).max(input.base_step_size);
+        [large / 10.0, large / 2.0, large]
+    })
+}
+
+/// The member of the 1–2–5 series nearest above `raw` (1 for a zero or non-finite `raw`).
+pub(crate) fn nice_step(raw: f64) -> f64 {
+    if !(raw.is_finite() && raw > 0.0) {
+        return 1.0;
+    }
+    let power = 10f64.powf(raw.log10().floor());
+    let mantissa = raw / power;
+    let lead = if mantissa <= 1.0 {
+        1.0
+    } else if mantissa <= 2.0 {
+        2.0
+    } else if mantissa <= 5.0 {
+        5.0
+    } else {
+        10.0
+    };
+    lead * power
 }
 
 /// `(t, f(t))` across the ray.
@@ -561,27 +589,6 @@ fn walk_items(
         }
     }
 
-    // Legend entries for every kind of event the method can record, shown even before the
-    // first one appears.
-    let mut kinds: Vec<(&str, Color32)> = Vec::new();
-    if info.uses_majorant {
-        kinds.push(("null collision", palette::NULL));
-    }
-    if info.family == crate::tracking::Family::FreePath {
-        kinds.push(("absorption", palette::ABSORPTION));
-        kinds.push(("scattering", palette::SCATTERING));
-    }
-    kinds.push(("escape at L", palette::ESCAPE));
-    if method == Method::Decomposition {
-        kinds.push(("control sample tc", palette::CONTROL));
-    }
-    for (name, color) in kinds {
-        // Out of view: only the legend shows it.
-        plot_ui.points(
-            Points::new(name, vec![[-10.0 * length - 1.0, -10.0 * top - 1.0]]).color(color),
-        );
-    }
-
     let visible = animation.visible();
     let current = animation.current();
     let testing = current.is_some_and(|(_, testing)| testing);
@@ -654,7 +661,7 @@ fn walk_items(
                 .anchor(egui::Align2::LEFT_CENTER),
             );
         }
-        let show_weight = weighted && !(is_current && testing) && count - index <= 12;
+        let show_weight = weighted && !(is_current && testing) && count - index <= 4;
         if show_weight {
             plot_ui.text(
                 Text::new(
@@ -676,6 +683,226 @@ fn walk_items(
                 .radius(8.0)
                 .color(Color32::BLACK),
         );
+    }
+}
+
+/// How a legend entry is drawn.
+#[derive(Clone, Copy, Debug)]
+enum Glyph {
+    /// A solid line.
+    Line,
+    /// A dashed line.
+    Dashed,
+    /// A shaded band.
+    Band,
+    /// A filled marker.
+    Filled(MarkerShape),
+    /// A hollow marker.
+    Hollow(MarkerShape),
+}
+
+/// The legend of the plot, on one wrapped row above it: the curves, then every kind of event the
+/// method can record (shown before the first one appears, so that a student knows what to expect).
+fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
+    let info = model.method.info();
+    let components = setup.medium.components().len();
+    let mut entries: Vec<(String, Color32, Glyph)> =
+        vec![("μt: extinction".to_owned(), palette::SIGMA_T, Glyph::Line)];
+    if components > 1 {
+        for index in 0..components {
+            entries.push((
+                format!("component {index}"),
+                palette::component(index),
+                Glyph::Dashed,
+            ));
+        }
+    }
+    entries.push((format!("{MAJ}: majorant"), palette::MAJORANT, Glyph::Line));
+    if info.uses_control {
+        entries.push(("μc: control".to_owned(), palette::CONTROL, Glyph::Dashed));
+    }
+    if !setup.diagnostics.bound.violations.is_empty() {
+        entries.push((
+            format!("{MAJ} < μt: not bounding"),
+            palette::NOT_BOUNDING,
+            Glyph::Band,
+        ));
+    }
+    entries.push((
+        "being tested".to_owned(),
+        palette::TESTING,
+        Glyph::Filled(MarkerShape::Circle),
+    ));
+    if info.uses_majorant {
+        entries.push((
+            "null".to_owned(),
+            palette::NULL,
+            Glyph::Hollow(MarkerShape::Circle),
+        ));
+    } else {
+        entries.push((
+            "step".to_owned(),
+            palette::NULL,
+            Glyph::Hollow(MarkerShape::Plus),
+        ));
+    }
+    if info.family == crate::tracking::Family::FreePath {
+        entries.push((
+            "absorption".to_owned(),
+            palette::ABSORPTION,
+            Glyph::Filled(MarkerShape::Square),
+        ));
+        entries.push((
+            "scattering".to_owned(),
+            palette::SCATTERING,
+            Glyph::Filled(MarkerShape::Diamond),
+        ));
+    }
+    entries.push((
+        "escape at L".to_owned(),
+        palette::ESCAPE,
+        Glyph::Filled(MarkerShape::Right),
+    ));
+    match model.method {
+        Method::Decomposition => entries.push((
+            "control sample tc".to_owned(),
+            palette::CONTROL,
+            Glyph::Filled(MarkerShape::Diamond),
+        )),
+        Method::Overlapping => entries.push((
+            "candidate per component".to_owned(),
+            palette::component(0),
+            Glyph::Filled(MarkerShape::Up),
+        )),
+        _ => {}
+    }
+    // Laid out by hand: each entry (glyph and label) stays whole, and rows break between them.
+    let font = egui::TextStyle::Small.resolve(ui.style());
+    let text_color = ui.visuals().text_color();
+    let glyph_width = 22.0;
+    let gap = 14.0;
+    let row_height = 18.0;
+    let width = ui.available_width();
+    let galleys: Vec<_> = entries
+        .into_iter()
+        .map(|(label, color, glyph)| {
+            let galley = ui.painter().layout_no_wrap(label, font.clone(), text_color);
+            (galley, color, glyph)
+        })
+        .collect();
+    let mut rows: Vec<Vec<usize>> = vec![Vec::new()];
+    let mut x = 0.0;
+    for (index, (galley, _, _)) in galleys.iter().enumerate() {
+        let entry_width = glyph_width + 4.0 + galley.size().x;
+        if x > 0.0 && x + entry_width > width {
+            rows.push(Vec::new());
+            x = 0.0;
+        }
+        if let Some(row) = rows.last_mut() {
+            row.push(index);
+        }
+        x += entry_width + gap;
+    }
+    for row in rows {
+        let (rect, _) = ui.allocate_exact_size(Vec2::new(width, row_height), Sense::hover());
+        let painter = ui.painter_at(rect);
+        let mut x = rect.left();
+        for index in row {
+            let (galley, color, glyph) = &galleys[index];
+            let glyph_rect = egui::Rect::from_min_size(
+                Pos2::new(x, rect.center().y - 7.0),
+                Vec2::new(glyph_width, 14.0),
+            );
+            glyph_ui(&painter, glyph_rect, *color, *glyph);
+            let text_at = Pos2::new(
+                glyph_rect.right() + 4.0,
+                rect.center().y - 0.5 * galley.size().y,
+            );
+            painter.galley(text_at, galley.clone(), text_color);
+            x = text_at.x + galley.size().x + gap;
+        }
+    }
+}
+
+/// One legend glyph in `rect`.
+fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32, glyph: Glyph) {
+    let centre = rect.center();
+    let left = Pos2::new(rect.left() + 1.0, centre.y);
+    let right = Pos2::new(rect.right() - 1.0, centre.y);
+    let radius = 5.0;
+    match glyph {
+        Glyph::Line => {
+            painter.line_segment([left, right], Stroke::new(3.0, color));
+        }
+        Glyph::Dashed => {
+            painter.add(egui::Shape::dashed_line(
+                &[left, right],
+                Stroke::new(2.0, color),
+                4.0,
+                3.0,
+            ));
+        }
+        Glyph::Band => {
+            painter.rect_filled(rect.shrink(1.0), 2.0, color.gamma_multiply(2.0));
+        }
+        Glyph::Filled(shape) | Glyph::Hollow(shape) => {
+            let filled = matches!(glyph, Glyph::Filled(_));
+            let points: Vec<Pos2> = match shape {
+                MarkerShape::Square => vec![
+                    centre + Vec2::new(-radius, -radius),
+                    centre + Vec2::new(radius, -radius),
+                    centre + Vec2::new(radius, radius),
+                    centre + Vec2::new(-radius, radius),
+                ],
+                MarkerShape::Diamond => vec![
+                    centre + Vec2::new(0.0, -radius - 1.0),
+                    centre + Vec2::new(radius + 1.0, 0.0),
+                    centre + Vec2::new(0.0, radius + 1.0),
+                    centre + Vec2::new(-radius - 1.0, 0.0),
+                ],
+                MarkerShape::Right => vec![
+                    centre + Vec2::new(-radius, -radius),
+                    centre + Vec2::new(radius, 0.0),
+                    centre + Vec2::new(-radius, radius),
+                ],
+                MarkerShape::Up => vec![
+                    centre + Vec2::new(0.0, -radius),
+                    centre + Vec2::new(radius, radius),
+                    centre + Vec2::new(-radius, radius),
+                ],
+                MarkerShape::Plus => {
+                    let stroke = Stroke::new(2.0, color);
+                    painter.line_segment(
+                        [
+                            centre - Vec2::new(radius, 0.0),
+                            centre + Vec2::new(radius, 0.0),
+                        ],
+                        stroke,
+                    );
+                    painter.line_segment(
+                        [
+                            centre - Vec2::new(0.0, radius),
+                            centre + Vec2::new(0.0, radius),
+                        ],
+                        stroke,
+                    );
+                    return;
+                }
+                _ => {
+                    if filled {
+                        painter.circle_filled(centre, radius, color);
+                    } else {
+                        painter.circle_stroke(centre, radius - 0.5, Stroke::new(1.5, color));
+                    }
+                    return;
+                }
+            };
+            if filled {
+                painter.add(egui::Shape::convex_polygon(points, color, Stroke::NONE));
+            } else {
+                painter.add(egui::Shape::closed_line(points, Stroke::new(1.5, color)));
+            }
+        }
     }
 }
 

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Screenshots of the app on every preset, under Xvfb: tools/screenshots.sh [OUT_DIR]
+# Needs: xvfb imagemagick (Debian packages) and a release build (cargo build --release).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out="${1:-assets/screenshots}"
+mkdir -p "$out"
+display=":97"
+Xvfb "$display" -screen 0 1280x800x24 -nolisten tcp >/dev/null 2>&1 &
+xvfb=$!
+trap 'kill "$xvfb" 2>/dev/null || true' EXIT
+sleep 1
+runtime="$(mktemp -d)"
+chmod 700 "$runtime"
+shot() {
+  local name="$1" seconds="$2"
+  shift 2
+  # A fresh data folder each time: nothing restored from an earlier run.
+  local data
+  data="$(mktemp -d)"
+  DISPLAY="$display" XDG_RUNTIME_DIR="$runtime" XDG_DATA_HOME="$data" \
+    target/release/nullscope open "$@" >/dev/null 2>&1 &
+  local app=$!
+  sleep "$seconds"
+  DISPLAY="$display" /usr/bin/import -window root "$out/$name.png"
+  kill "$app" 2>/dev/null || true
+  wait "$app" 2>/dev/null || true
+  rm -rf "$data"
+}
+for preset in smooth-cloud homogeneous step thin-spike overlapping loose-majorant non-bounding; do
+  shot "$preset" 9 "$preset"
+done
+shot "step-ratio-run-many" 8 step --method ratio --run-many
+shot "non-bounding-weighted-delta" 8 non-bounding --method weighted-delta --run-many
+shot "overlapping-animation" 12 overlapping --method overlapping
+shot "decomposition-animation" 12 step --method decomposition
