@@ -23,6 +23,8 @@ shot() {
   local app=$!
   sleep "$seconds"
   DISPLAY="$display" /usr/bin/import -window root "$out/$name.png"
+  # 256 colours: a third of the size, and the flat UI loses nothing visible.
+  /usr/bin/convert "$out/$name.png" -colors 256 "PNG8:$out/$name.png"
   kill "$app" 2>/dev/null || true
   wait "$app" 2>/dev/null || true
   rm -rf "$data"

@@ -86,6 +86,9 @@ impl HistogramPanel {
         ui.horizontal(|ui| {
             Plot::new("histogram")
                 .y_grid_spacer(super::plot_panel::nice_grid_spacer())
+                .y_axis_formatter(super::plot_panel::axis_label)
+                .x_grid_spacer(super::plot_panel::nice_grid_spacer())
+                .x_axis_formatter(super::plot_panel::axis_label)
                 .width((available.x - side_width - 12.0).max(100.0))
                 .height(available.y.max(60.0))
                 .legend(

@@ -133,6 +133,9 @@ impl PlotPanel {
         legend_ui(ui, model, &setup);
         let response = Plot::new("extinction")
             .y_grid_spacer(nice_grid_spacer())
+            .y_axis_formatter(axis_label)
+            .x_grid_spacer(nice_grid_spacer())
+            .x_axis_formatter(axis_label)
             .x_axis_label("distance t along the ray")
             .y_axis_label("extinction (1/length)")
             .allow_drag(false)
@@ -346,6 +349,22 @@ pub(crate) fn nice_grid_spacer() -> impl Fn(egui_plot::GridInput) -> Vec<egui_pl
         let large = nice_step(range / 4.0).max(input.base_step_size);
         [large / 10.0, large / 2.0, large]
     })
+}
+
+/// A tick label with as many decimals as its step needs (`0.5` has one, `0.25` two), which
+/// egui_plot's default, made for powers of ten, gets wrong on the 1–2–5 steps.
+pub(crate) fn axis_label(
+    mark: egui_plot::GridMark,
+    _range: &std::ops::RangeInclusive<f64>,
+) -> String {
+    let step = mark.step_size.abs();
+    let decimals = (0..=9)
+        .find(|&decimals| {
+            let scaled = step * 10f64.powi(decimals);
+            (scaled - scaled.round()).abs() <= 1e-6 * scaled.max(1.0)
+        })
+        .unwrap_or(9) as usize;
+    format!("{:.*}", decimals, mark.value)
 }
 
 /// The member of the 1–2–5 series nearest above `raw` (1 for a zero or non-finite `raw`).
