@@ -662,11 +662,11 @@ fn walk_items(
             plot_ui.text(
                 Text::new(
                     "",
-                    PlotPoint::new(event.t, 0.93 * top),
+                    PlotPoint::new(event.t, 0.97 * top),
                     "control sample tc: the shorter wins",
                 )
                 .color(palette::CONTROL)
-                .anchor(egui::Align2::CENTER_BOTTOM),
+                .anchor(label_anchor(event.t, setup.medium.length())),
             );
         }
         if event.kind == EventKind::Candidate {
@@ -922,6 +922,17 @@ fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32, glyph: Gl
                 painter.add(egui::Shape::closed_line(points, Stroke::new(1.5, color)));
             }
         }
+    }
+}
+
+/// Where a label above a point at `t` hangs, so that it stays inside the plot near either end.
+fn label_anchor(t: f64, length: f64) -> egui::Align2 {
+    if t < 0.25 * length {
+        egui::Align2::LEFT_TOP
+    } else if t > 0.75 * length {
+        egui::Align2::RIGHT_TOP
+    } else {
+        egui::Align2::CENTER_TOP
     }
 }
 
