@@ -17,6 +17,9 @@ pub const MAX_CELLS: usize = 1 << 20;
 pub struct PiecewiseConstant {
     edges: Vec<f64>,
     values: Vec<f64>,
+    /// `1 / values[i]` (0 where the value is not positive), so that the walker multiplies where
+    /// it would divide.
+    inverse_values: Vec<f64>,
     /// `prefix[i] = ∫_0^{edges[i]}`; one entry per edge.
     prefix: Vec<f64>,
     /// Set when the edges are equally spaced: cells per unit length, for O(1) lookups.
@@ -51,9 +54,14 @@ impl PiecewiseConstant {
             integral += value * (pair[1] - pair[0]);
             prefix.push(integral);
         }
+        let inverse_values = values
+            .iter()
+            .map(|&value| if value > 0.0 { 1.0 / value } else { 0.0 })
+            .collect();
         Self {
             edges,
             values,
+            inverse_values,
             prefix,
             uniform_cells_per_length: None,
         }
@@ -67,6 +75,11 @@ impl PiecewiseConstant {
     /// The value of each cell.
     pub fn values(&self) -> &[f64] {
         &self.values
+    }
+
+    /// `1 / value` of each cell, 0 where the value is not positive.
+    pub fn inverse_values(&self) -> &[f64] {
+        &self.inverse_values
     }
 
     /// The length of the domain.

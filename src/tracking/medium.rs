@@ -89,6 +89,28 @@ pub struct Medium {
     albedo: Albedo,
 }
 
+/// A lookup of `μt(t)`: the whole [`Medium`], or its [`LinearProfile`] alone when that is all of
+/// it ([`Medium::linear_only`]). Walkers are generic over it, so that the common case compiles to
+/// a loop without a call.
+pub trait SigmaT {
+    /// `μt(t)`.
+    fn sigma_t(&self, t: f64) -> f64;
+}
+
+impl SigmaT for Medium {
+    #[inline(always)]
+    fn sigma_t(&self, t: f64) -> f64 {
+        Medium::sigma_t(self, t)
+    }
+}
+
+impl SigmaT for LinearProfile {
+    #[inline(always)]
+    fn sigma_t(&self, t: f64) -> f64 {
+        self.eval(t)
+    }
+}
+
 /// A validated albedo.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Albedo {
@@ -245,6 +267,13 @@ impl Medium {
             .iter()
             .all(|component| matches!(component, Component::Homogeneous(_)));
         only_homogeneous.then(|| self.linear.segments()[0].mu0)
+    }
+
+    /// The piecewise-linear profile that is all of `μt`, when there is no expression component:
+    /// a lookup through it holds no call, so a walker's loop keeps its state in registers.
+    #[inline(always)]
+    pub fn linear_only(&self) -> Option<&LinearProfile> {
+        self.expression_indices.is_empty().then_some(&self.linear)
     }
 
     /// `μt(t)`: one lookup.

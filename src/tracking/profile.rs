@@ -102,29 +102,25 @@ pub struct LinearProfile {
     segments: Vec<LinearSegment>,
     /// `tau_start[i] = τ(0, segments[i].t0)`; one more entry holds the total.
     tau_start: Vec<f64>,
-    /// One record per bucket of `t`: the segments that the `t` of bucket `b` can fall in.
-    buckets: Vec<Bucket>,
+    /// One word per bucket of `t`, and one more at the end: the segment that holds the smallest
+    /// `t` of the bucket, with [`CLUSTER`] set when the bucket holds more than one break.
+    buckets: Vec<u32>,
+    /// The line of each segment, `(t0, mu0, slope)`, and a last one with `t0 = +∞`: a lookup
+    /// reads the line of its bucket's first segment and the `t0` of the next.
+    lines: Vec<[f64; 3]>,
     buckets_per_length: f64,
+    /// The index of the last bucket, as a float, for the clamp of [`Self::bucket_of`].
+    last_bucket: f64,
 }
 
-/// The segments that the `t` of one bucket can fall in, for a lookup without a data-dependent
-/// branch that reads one cache line.
+/// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
+/// which a binary search then resolves.
 ///
 /// A `t` belongs to bucket `⌊t · buckets_per_length⌋` (clamped), the very expression a lookup
 /// evaluates, so records and lookups agree even where rounding moves a break across a bucket
-/// edge.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(align(64))]
-struct Bucket {
-    /// The first break inside the bucket (`+∞` if none): `t ≥ split` is in segment `first + 1`.
-    split: f64,
-    /// The lines of segments `first` and `first + 1` (or `first` twice): `(t0, mu0, slope)`.
-    pieces: [[f64; 3]; 2],
-    /// The segment that holds the smallest `t` of the bucket.
-    first: u32,
-    /// Number of breaks inside the bucket; more than one needs a search.
-    breaks: u32,
-}
+/// edge. The words are 4 bytes and the lines 24, so that a long profile's lookups touch a small
+/// part of the cache: 3.2 MB for 100 000 points.
+const CLUSTER: u32 = 1 << 31;
 
 impl LinearProfile {
     /// The constant `mu` on `[0, length]`.
@@ -196,45 +192,46 @@ impl LinearProfile {
             let last = bucket_count - 1;
             ((t * buckets_per_length).max(0.0).min(last as f64) as u32 as usize).min(last)
         };
-        let mut buckets = vec![
-            Bucket {
-                split: f64::INFINITY,
-                pieces: [[0.0; 3]; 2],
-                first: 0,
-                breaks: 0,
-            };
-            bucket_count
-        ];
+        let mut first = vec![0u32; bucket_count + 1];
+        let mut breaks = vec![0u32; bucket_count];
         // Break `i` (the end of segment `i`, start of `i + 1`) lies in the bucket of its `t`.
         let mut next_bucket = 0usize;
         for (index, segment) in segments[..segments.len() - 1].iter().enumerate() {
             let bucket = bucket_of(segment.t1);
             // Buckets before this one that no break reached begin in segment `index`.
             while next_bucket <= bucket {
-                buckets[next_bucket].first = index as u32;
+                first[next_bucket] = index as u32;
                 next_bucket += 1;
             }
-            let record = &mut buckets[bucket];
-            if record.breaks == 0 {
-                record.split = segment.t1;
-            }
-            record.breaks += 1;
+            breaks[bucket] += 1;
         }
-        for record in &mut buckets[next_bucket..] {
-            record.first = (segments.len() - 1) as u32;
+        for word in &mut first[next_bucket..] {
+            *word = (segments.len() - 1) as u32;
         }
-        let line = |segment: &LinearSegment| [segment.t0, segment.mu0, segment.slope];
-        for record in &mut buckets {
-            let first = record.first as usize;
-            let second = (first + 1).min(segments.len() - 1);
-            record.pieces = [line(&segments[first]), line(&segments[second])];
-        }
+        let buckets = first
+            .iter()
+            .enumerate()
+            .map(|(bucket, &word)| {
+                if breaks.get(bucket).is_some_and(|&count| count > 1) {
+                    word | CLUSTER
+                } else {
+                    word
+                }
+            })
+            .collect();
+        let lines = segments
+            .iter()
+            .map(|segment| [segment.t0, segment.mu0, segment.slope])
+            .chain(std::iter::once([f64::INFINITY, 0.0, 0.0]))
+            .collect();
         Self {
             length,
             segments,
             tau_start,
             buckets,
+            lines,
             buckets_per_length,
+            last_bucket: (bucket_count - 1) as f64,
         }
     }
 
@@ -253,44 +250,36 @@ impl LinearProfile {
     /// an integer cheap.
     #[inline(always)]
     fn bucket_of(&self, t: f64) -> usize {
-        let last = self.buckets.len() - 1;
-        ((t * self.buckets_per_length).max(0.0).min(last as f64) as u32 as usize).min(last)
+        (t * self.buckets_per_length).max(0.0).min(self.last_bucket) as u32 as usize
     }
 
     /// The index of the piece that holds `t` (the right one at a jump).
     ///
-    /// One bucket read and one comparison, with no branch on the data unless the bucket holds
-    /// more than one break (dense clusters of points), which a binary search then resolves.
+    /// One bucket word and one comparison with the next segment's start, with no branch on the
+    /// data unless the bucket holds more than one break (dense clusters of points), which a
+    /// binary search over the bucket's segments then resolves. No call: a walker's loop that
+    /// looks `μt` up keeps its state in registers.
     #[inline(always)]
     pub fn locate(&self, t: f64) -> usize {
-        let record = &self.buckets[self.bucket_of(t)];
-        if record.breaks > 1 {
-            return self.locate_in_cluster(*record, t);
+        let bucket = self.bucket_of(t);
+        let word = self.buckets[bucket];
+        let first = (word & !CLUSTER) as usize;
+        if word & CLUSTER != 0 {
+            // The bucket's segments run from `first` to the next bucket's first.
+            let last = (self.buckets[bucket + 1] & !CLUSTER) as usize;
+            return first
+                + self.lines[first + 1..=last]
+                    .partition_point(|line| line[0] <= t)
+                    .min(last - first);
         }
-        record.first as usize + usize::from(t >= record.split)
+        first + usize::from(t >= self.lines[first + 1][0])
     }
 
-    /// [`Self::locate`] in a bucket with several breaks.
-    #[cold]
-    #[inline(never)]
-    fn locate_in_cluster(&self, record: Bucket, t: f64) -> usize {
-        let first = record.first as usize;
-        let last = first + record.breaks as usize;
-        first
-            + self.segments[first..last]
-                .partition_point(|segment| segment.t1 <= t)
-                .min(last - first)
-    }
-
-    /// `μ(t)`; right-continuous at jumps. The same value as `segments()[locate(t)].eval(t)`, read
-    /// from the bucket's record.
+    /// `μ(t)`; right-continuous at jumps. The same value, to the bit, as
+    /// `segments()[locate(t)].eval(t)`.
     #[inline(always)]
     pub fn eval(&self, t: f64) -> f64 {
-        let record = &self.buckets[self.bucket_of(t)];
-        if record.breaks > 1 {
-            return self.segments[self.locate_in_cluster(*record, t)].eval(t);
-        }
-        let [t0, mu0, slope] = record.pieces[usize::from(t >= record.split)];
+        let [t0, mu0, slope] = self.lines[self.locate(t)];
         mu0 + slope * (t - t0)
     }
 

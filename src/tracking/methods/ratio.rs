@@ -5,8 +5,9 @@ use std::ops::ControlFlow;
 
 use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult};
 use crate::tracking::error::MethodError;
+use crate::tracking::medium::SigmaT;
 use crate::tracking::trace::{Event, EventKind, Recorder};
-use crate::tracking::walker::{WalkEnd, WalkRng, sample_t_maj};
+use crate::tracking::walker::{Handler, Tentative, WalkEnd, WalkRng, walk_majorant};
 
 /// Transmittance by ratio tracking.
 pub struct Ratio;
@@ -42,36 +43,10 @@ impl Tracker for Ratio {
 
     #[inline]
     fn walk<R: Recorder>(setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let medium = &setup.medium;
-        let mut estimate = 1.0;
-        let mut lookups: u32 = 0;
-        let (end, tentative) = sample_t_maj(
-            &setup.majorant,
-            0.0,
-            medium.length(),
-            rng,
-            setup.cap,
-            |tentative, _| {
-                let sigma_t = medium.sigma_t(tentative.t);
-                lookups += 1;
-                estimate *= 1.0 - sigma_t / tentative.sigma_maj;
-                if R::ENABLED {
-                    recorder.record(Event {
-                        t: tentative.t,
-                        height: None,
-                        sigma_maj: tentative.sigma_maj,
-                        sigma_t: Some(sigma_t),
-                        kind: EventKind::Null,
-                        weight: estimate,
-                        estimate,
-                        lookups,
-                        component: None,
-                    });
-                }
-                ControlFlow::Continue(())
-            },
-        );
-        finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
+        match setup.medium.linear_only() {
+            Some(linear) => walk_with(setup, linear, rng, recorder),
+            None => walk_with(setup, &setup.medium, rng, recorder),
+        }
     }
 
     fn expected(setup: &Setup, reference: &Reference) -> Expected {
@@ -85,6 +60,63 @@ impl Tracker for Ratio {
                     - reference.transmittance * reference.transmittance
             }),
         }
+    }
+}
+
+/// One walk of ratio tracking, with `μt` looked up through `lookup`.
+#[inline(always)]
+fn walk_with<R: Recorder>(
+    setup: &Setup,
+    lookup: &impl SigmaT,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> WalkResult {
+    let length = setup.medium.length();
+    let mut step = RatioStep {
+        lookup,
+        recorder,
+        estimate: 1.0,
+        lookups: 0,
+    };
+    let (end, tentative) = walk_majorant(&setup.majorant, 0.0, length, rng, setup.cap, &mut step);
+    let RatioStep {
+        estimate,
+        lookups,
+        recorder,
+        ..
+    } = step;
+    finish_transmittance(length, estimate, tentative, lookups, end, recorder)
+}
+
+/// The handler of ratio tracking: each tentative collision multiplies the estimate by
+/// `1 − μt/μ̄`.
+struct RatioStep<'a, L, R> {
+    lookup: &'a L,
+    recorder: &'a mut R,
+    estimate: f64,
+    lookups: u32,
+}
+
+impl<L: SigmaT, R: Recorder> Handler for &mut RatioStep<'_, L, R> {
+    #[inline(always)]
+    fn tentative(&mut self, tentative: Tentative, _: &mut WalkRng) -> ControlFlow<()> {
+        let sigma_t = self.lookup.sigma_t(tentative.t);
+        self.lookups += 1;
+        self.estimate *= 1.0 - sigma_t / tentative.sigma_maj;
+        if R::ENABLED {
+            self.recorder.record(Event {
+                t: tentative.t,
+                height: None,
+                sigma_maj: tentative.sigma_maj,
+                sigma_t: Some(sigma_t),
+                kind: EventKind::Null,
+                weight: self.estimate,
+                estimate: self.estimate,
+                lookups: self.lookups,
+                component: None,
+            });
+        }
+        ControlFlow::Continue(())
     }
 }
 

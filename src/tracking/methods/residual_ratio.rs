@@ -6,6 +6,7 @@ use std::ops::ControlFlow;
 use super::ratio::{check_cost, finish_transmittance};
 use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult};
 use crate::tracking::error::MethodError;
+use crate::tracking::medium::SigmaT;
 use crate::tracking::trace::{Event, EventKind, Recorder};
 use crate::tracking::walker::{WalkRng, sample_t_maj};
 
@@ -35,38 +36,10 @@ impl Tracker for ResidualRatio {
 
     #[inline]
     fn walk<R: Recorder>(setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let medium = &setup.medium;
-        let residual_control = &setup.residual_control;
-        let mut estimate = (-setup.control_depth).exp();
-        let mut lookups: u32 = 0;
-        let (end, tentative) = sample_t_maj(
-            &setup.residual_majorant,
-            0.0,
-            medium.length(),
-            rng,
-            setup.cap,
-            |tentative, _| {
-                let sigma_t = medium.sigma_t(tentative.t);
-                lookups += 1;
-                let sigma_r = sigma_t - residual_control[tentative.segment];
-                estimate *= 1.0 - sigma_r / tentative.sigma_maj;
-                if R::ENABLED {
-                    recorder.record(Event {
-                        t: tentative.t,
-                        height: None,
-                        sigma_maj: tentative.sigma_maj,
-                        sigma_t: Some(sigma_t),
-                        kind: EventKind::Null,
-                        weight: estimate,
-                        estimate,
-                        lookups,
-                        component: None,
-                    });
-                }
-                ControlFlow::Continue(())
-            },
-        );
-        finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
+        match setup.medium.linear_only() {
+            Some(linear) => walk_with(setup, linear, rng, recorder),
+            None => walk_with(setup, &setup.medium, rng, recorder),
+        }
     }
 
     fn expected(setup: &Setup, reference: &Reference) -> Expected {
@@ -79,4 +52,46 @@ impl Tracker for ResidualRatio {
                 .map(|depth| (-depth).exp() - reference.transmittance * reference.transmittance),
         }
     }
+}
+
+/// One walk of residual ratio tracking, with `μt` looked up through `lookup`.
+#[inline(always)]
+fn walk_with<R: Recorder>(
+    setup: &Setup,
+    lookup: &impl SigmaT,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> WalkResult {
+    let medium = &setup.medium;
+    let residual_control = &setup.residual_control;
+    let mut estimate = (-setup.control_depth).exp();
+    let mut lookups: u32 = 0;
+    let (end, tentative) = sample_t_maj(
+        &setup.residual_majorant,
+        0.0,
+        medium.length(),
+        rng,
+        setup.cap,
+        |tentative, _| {
+            let sigma_t = lookup.sigma_t(tentative.t);
+            lookups += 1;
+            let sigma_r = sigma_t - residual_control[tentative.segment];
+            estimate *= 1.0 - sigma_r / tentative.sigma_maj;
+            if R::ENABLED {
+                recorder.record(Event {
+                    t: tentative.t,
+                    height: None,
+                    sigma_maj: tentative.sigma_maj,
+                    sigma_t: Some(sigma_t),
+                    kind: EventKind::Null,
+                    weight: estimate,
+                    estimate,
+                    lookups,
+                    component: None,
+                });
+            }
+            ControlFlow::Continue(())
+        },
+    );
+    finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
 }
