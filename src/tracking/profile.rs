@@ -266,11 +266,18 @@ impl LinearProfile {
         let first = (word & !CLUSTER) as usize;
         if word & CLUSTER != 0 {
             // The bucket's segments run from `first` to the next bucket's first.
-            let last = (self.buckets[bucket + 1] & !CLUSTER) as usize;
-            return first
-                + self.lines[first + 1..=last]
-                    .partition_point(|line| line[0] <= t)
-                    .min(last - first);
+            // A binary search for the last of them whose start is at or before `t`, written out
+            // so that it inlines without a call.
+            let (mut low, mut high) = (first, (self.buckets[bucket + 1] & !CLUSTER) as usize);
+            while low < high {
+                let middle = low + (high - low).div_ceil(2);
+                if self.lines[middle][0] <= t {
+                    low = middle;
+                } else {
+                    high = middle - 1;
+                }
+            }
+            return low;
         }
         first + usize::from(t >= self.lines[first + 1][0])
     }

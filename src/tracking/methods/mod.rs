@@ -108,6 +108,8 @@ pub struct Setup {
     pub residual_control: Vec<f64>,
     /// `∫_0^L μc`.
     pub control_depth: f64,
+    /// `exp(−∫_0^L μc)`, the control's transmittance, where residual ratio tracking starts.
+    pub control_transmittance: f64,
     /// `∫_0^L μ̄` as a majorant optical depth, for next-flight estimates.
     pub majorant_depth: f64,
     /// The components, each with its own tight majorant (overlapping volumes).
@@ -166,6 +168,7 @@ impl Setup {
             .collect();
         Ok(Self {
             control_depth: control.integral(),
+            control_transmittance: (-control.integral()).exp(),
             majorant_depth: majorant.function.integral(),
             majorant: majorant.function.clone(),
             diagnostics,

@@ -8,7 +8,7 @@ use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult}
 use crate::tracking::error::MethodError;
 use crate::tracking::medium::SigmaT;
 use crate::tracking::trace::{Event, EventKind, Recorder};
-use crate::tracking::walker::{WalkRng, sample_t_maj};
+use crate::tracking::walker::{Handler, Tentative, WalkRng, walk_majorant};
 
 /// Transmittance by residual ratio tracking.
 pub struct ResidualRatio;
@@ -62,36 +62,61 @@ fn walk_with<R: Recorder>(
     rng: &mut WalkRng,
     recorder: &mut R,
 ) -> WalkResult {
-    let medium = &setup.medium;
-    let residual_control = &setup.residual_control;
-    let mut estimate = (-setup.control_depth).exp();
-    let mut lookups: u32 = 0;
-    let (end, tentative) = sample_t_maj(
+    let length = setup.medium.length();
+    let mut step = ResidualStep {
+        lookup,
+        residual_control: &setup.residual_control,
+        recorder,
+        estimate: setup.control_transmittance,
+        lookups: 0,
+    };
+    let (end, tentative) = walk_majorant(
         &setup.residual_majorant,
         0.0,
-        medium.length(),
+        length,
         rng,
         setup.cap,
-        |tentative, _| {
-            let sigma_t = lookup.sigma_t(tentative.t);
-            lookups += 1;
-            let sigma_r = sigma_t - residual_control[tentative.segment];
-            estimate *= 1.0 - sigma_r / tentative.sigma_maj;
-            if R::ENABLED {
-                recorder.record(Event {
-                    t: tentative.t,
-                    height: None,
-                    sigma_maj: tentative.sigma_maj,
-                    sigma_t: Some(sigma_t),
-                    kind: EventKind::Null,
-                    weight: estimate,
-                    estimate,
-                    lookups,
-                    component: None,
-                });
-            }
-            ControlFlow::Continue(())
-        },
+        &mut step,
     );
-    finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
+    let ResidualStep {
+        estimate,
+        lookups,
+        recorder,
+        ..
+    } = step;
+    finish_transmittance(length, estimate, tentative, lookups, end, recorder)
+}
+
+/// The handler of residual ratio tracking: each tentative collision multiplies the estimate by
+/// `1 − μr/μ̄r`.
+struct ResidualStep<'a, L, R> {
+    lookup: &'a L,
+    residual_control: &'a [f64],
+    recorder: &'a mut R,
+    estimate: f64,
+    lookups: u32,
+}
+
+impl<L: SigmaT, R: Recorder> Handler for &mut ResidualStep<'_, L, R> {
+    #[inline(always)]
+    fn tentative(&mut self, tentative: Tentative, _: &mut WalkRng) -> ControlFlow<()> {
+        let sigma_t = self.lookup.sigma_t(tentative.t);
+        self.lookups += 1;
+        let sigma_r = sigma_t - self.residual_control[tentative.segment];
+        self.estimate *= 1.0 - sigma_r / tentative.sigma_maj;
+        if R::ENABLED {
+            self.recorder.record(Event {
+                t: tentative.t,
+                height: None,
+                sigma_maj: tentative.sigma_maj,
+                sigma_t: Some(sigma_t),
+                kind: EventKind::Null,
+                weight: self.estimate,
+                estimate: self.estimate,
+                lookups: self.lookups,
+                component: None,
+            });
+        }
+        ControlFlow::Continue(())
+    }
 }
