@@ -5,6 +5,7 @@ use std::ops::ControlFlow;
 
 use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult};
 use crate::tracking::error::MethodError;
+use crate::tracking::majorant::PiecewiseConstant;
 use crate::tracking::medium::SigmaT;
 use crate::tracking::trace::{Event, EventKind, Recorder};
 use crate::tracking::walker::{Handler, Tentative, WalkEnd, WalkRng, walk_majorant};
@@ -71,14 +72,63 @@ fn walk_with<R: Recorder>(
     rng: &mut WalkRng,
     recorder: &mut R,
 ) -> WalkResult {
+    ratio_walk(
+        &setup.majorant,
+        &NoControl,
+        1.0,
+        setup,
+        lookup,
+        rng,
+        recorder,
+    )
+}
+
+/// What is taken from `μt` before the ratio: nothing for ratio tracking, the control `μc` of
+/// each majorant segment for residual ratio tracking.
+pub(super) trait Control {
+    /// `μc` in majorant segment `segment`.
+    fn in_segment(&self, segment: usize) -> f64;
+}
+
+/// No control: ratio tracking of `μt` itself.
+pub(super) struct NoControl;
+
+impl Control for NoControl {
+    #[inline(always)]
+    fn in_segment(&self, _: usize) -> f64 {
+        0.0
+    }
+}
+
+/// A control per segment of the majorant walked.
+impl Control for [f64] {
+    #[inline(always)]
+    fn in_segment(&self, segment: usize) -> f64 {
+        self[segment]
+    }
+}
+
+/// One walk of (residual) ratio tracking over `majorant`, from the estimate `start`: each
+/// tentative collision multiplies it by `1 − (μt − μc)/μ̄`.
+#[inline(always)]
+pub(super) fn ratio_walk<R: Recorder, C: Control + ?Sized>(
+    majorant: &PiecewiseConstant,
+    control: &C,
+    start: f64,
+    setup: &Setup,
+    lookup: &impl SigmaT,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> WalkResult {
     let length = setup.medium.length();
     let mut step = RatioStep {
         lookup,
+        control,
         recorder,
-        estimate: 1.0,
+        estimate: start,
         lookups: 0,
     };
-    let (end, tentative) = walk_majorant(&setup.majorant, 0.0, length, rng, setup.cap, &mut step);
+    let (end, tentative) = walk_majorant(majorant, 0.0, length, rng, setup.cap, &mut step);
     let RatioStep {
         estimate,
         lookups,
@@ -88,21 +138,23 @@ fn walk_with<R: Recorder>(
     finish_transmittance(length, estimate, tentative, lookups, end, recorder)
 }
 
-/// The handler of ratio tracking: each tentative collision multiplies the estimate by
-/// `1 − μt/μ̄`.
-struct RatioStep<'a, L, R> {
+/// The handler of (residual) ratio tracking: each tentative collision multiplies the estimate by
+/// `1 − (μt − μc)/μ̄`.
+struct RatioStep<'a, L, C: ?Sized, R> {
     lookup: &'a L,
+    control: &'a C,
     recorder: &'a mut R,
     estimate: f64,
     lookups: u32,
 }
 
-impl<L: SigmaT, R: Recorder> Handler for &mut RatioStep<'_, L, R> {
+impl<L: SigmaT, C: Control + ?Sized, R: Recorder> Handler for &mut RatioStep<'_, L, C, R> {
     #[inline(always)]
     fn tentative(&mut self, tentative: Tentative, _: &mut WalkRng) -> ControlFlow<()> {
         let sigma_t = self.lookup.sigma_t(tentative.t);
         self.lookups += 1;
-        self.estimate *= 1.0 - sigma_t / tentative.sigma_maj;
+        let sigma_r = sigma_t - self.control.in_segment(tentative.segment);
+        self.estimate *= 1.0 - sigma_r / tentative.sigma_maj;
         if R::ENABLED {
             self.recorder.record(Event {
                 t: tentative.t,
