@@ -167,24 +167,19 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
         .transpose()
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
     let path = std::path::Path::new(&args.scene);
+    // Read and checked here, once: bad input is refused before a window opens.
     let scene = if crate::tracking::Preset::find(&args.scene).is_some() && !path.exists() {
         crate::app::StartScene::Preset(args.scene.clone())
     } else {
-        let is_csv = path
-            .extension()
-            .is_some_and(|extension| extension.eq_ignore_ascii_case("csv"));
-        if is_csv {
-            let text = std::fs::read_to_string(path).map_err(|error| {
-                CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display()))
-            })?;
-            crate::app::io::scene_from_csv(&text, crate::app::document::Document::default().file())
-                .map_err(|error| {
-                    CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display()))
-                })?;
-        } else {
-            load_scene(path).map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+        let file = crate::app::io::load_scene_or_csv(
+            path,
+            crate::app::document::Document::default().file(),
+        )
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+        crate::app::StartScene::File {
+            file,
+            source: path.display().to_string(),
         }
-        crate::app::StartScene::Path(path.to_path_buf())
     };
     crate::app::run_with(Startup {
         scene: Some(scene),

@@ -475,29 +475,43 @@ fn the_command_line_start_loads_a_scene_a_method_and_runs_many() {
     assert_eq!(app.model.method, Method::Ratio);
     assert!(app.model.accumulate && app.model.engine.is_running());
 
-    // A file that does not load keeps the scene and says why.
+    // A scene the command line read: loaded, and the notice names its source.
+    let dir = std::env::temp_dir().join(format!("nullscope-start-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("dump.csv");
+    std::fs::write(&csv, "t,mu\n0,0.5\n1,2\n3,0.5\n").unwrap();
     let mut app = NullscopeApp::time_sliced();
-    let before = app.model.doc.file().clone();
+    let file = nullscope::app::io::load_scene_or_csv(&csv, app.model.doc.file()).unwrap();
     app.start(&Startup {
-        scene: Some(StartScene::Path("no/such/scene.json".into())),
+        scene: Some(StartScene::File {
+            file,
+            source: csv.display().to_string(),
+        }),
+        ..Startup::default()
+    });
+    assert_eq!(app.model.doc.file().length, 3.0);
+    assert!((app.model.doc.derived().scene.medium.sigma_t(1.0) - 2.0).abs() < 1e-12);
+    let notice = app.model.notice.clone().expect("a notice");
+    assert!(
+        !notice.error && notice.text.contains("dump.csv"),
+        "{notice:?}"
+    );
+
+    // One that the core refuses (a negative μt) keeps the scene and says why.
+    let before = app.model.doc.file().clone();
+    let mut bad = before.clone();
+    bad.extinction = vec![ComponentSpec::Homogeneous(-1.0)];
+    app.start(&Startup {
+        scene: Some(StartScene::File {
+            file: bad,
+            source: "bad.json".into(),
+        }),
         ..Startup::default()
     });
     assert_eq!(app.model.doc.file(), &before);
     let notice = app.model.notice.clone().expect("a notice");
     assert!(
-        notice.error && notice.text.contains("no/such/scene.json"),
+        notice.error && notice.text.contains("bad.json"),
         "{notice:?}"
     );
-
-    // A CSV of t,μ rows becomes the profile.
-    let dir = std::env::temp_dir().join(format!("nullscope-start-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let csv = dir.join("dump.csv");
-    std::fs::write(&csv, "t,mu\n0,0.5\n1,2\n3,0.5\n").unwrap();
-    app.start(&Startup {
-        scene: Some(StartScene::Path(csv)),
-        ..Startup::default()
-    });
-    assert_eq!(app.model.doc.file().length, 3.0);
-    assert!((app.model.doc.derived().scene.medium.sigma_t(1.0) - 2.0).abs() < 1e-12);
 }

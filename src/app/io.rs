@@ -53,6 +53,24 @@ pub fn parse_profile_csv(text: &str) -> Result<Vec<[f64; 2]>, String> {
     Ok(points)
 }
 
+/// A scene file (JSON or RON) at `path`, or a CSV of `t,μ` rows (by its `.csv` extension) made
+/// into a scene on the settings of `current`; the error names the file.
+pub fn load_scene_or_csv(path: &std::path::Path, current: &SceneFile) -> Result<SceneFile, String> {
+    let is_csv = path
+        .extension()
+        .is_some_and(|extension| extension.eq_ignore_ascii_case("csv"));
+    if is_csv {
+        std::fs::read_to_string(path)
+            .map_err(|error| error.to_string())
+            .and_then(|text| scene_from_csv(&text, current))
+            .map_err(|error| format!("{}: {error}", path.display()))
+    } else {
+        crate::tracking::load_scene(path)
+            .map(|scene| scene.file)
+            .map_err(|error| error.to_string())
+    }
+}
+
 /// The scene `current` with its extinction replaced by the CSV's profile: the ray runs from 0
 /// to the last `t`, and a constant majorant is refitted as a tight grid (a renderer's dump is
 /// rarely under a constant the user picked for another profile).

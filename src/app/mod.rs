@@ -40,8 +40,13 @@ pub const DEFAULT_METHOD: Method = Method::Delta;
 pub enum StartScene {
     /// A preset, by name.
     Preset(String),
-    /// A scene file (JSON or RON), or a CSV of `t,μ` rows.
-    Path(std::path::PathBuf),
+    /// A scene the command line has already read and checked, with where it came from.
+    File {
+        /// The scene.
+        file: SceneFile,
+        /// Its source, for the notice ("loaded …").
+        source: String,
+    },
 }
 
 /// How the app starts: on the restored state, or on what the command line asked for.
@@ -416,21 +421,14 @@ impl NullscopeApp {
         }
     }
 
-    /// Applies what the command line asked for: a scene (a failed load keeps the restored scene
-    /// and says why), a method, and "run many".
+    /// Applies what the command line asked for: a scene (one that fails to load keeps the
+    /// restored scene and says why), a method, and "run many".
     pub fn start(&mut self, startup: &Startup) {
         let model = &mut self.model;
         match &startup.scene {
             Some(StartScene::Preset(name)) => model.load_preset(name),
-            Some(StartScene::Path(path)) => {
-                let is_csv = path
-                    .extension()
-                    .is_some_and(|extension| extension.eq_ignore_ascii_case("csv"));
-                if is_csv {
-                    model.import_csv_path(path);
-                } else {
-                    model.open_path(path);
-                }
+            Some(StartScene::File { file, source }) => {
+                model.load_file(Ok(file.clone()), source);
             }
             None => {}
         }
