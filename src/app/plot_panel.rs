@@ -686,7 +686,7 @@ fn walk_items(
                 Text::new(
                     "",
                     PlotPoint::new(point[0], point[1]),
-                    format!("w={:.2}", event.weight),
+                    format!("w={}", number(event.weight)),
                 )
                 .color(Color32::from_gray(50))
                 .anchor(egui::Align2::CENTER_BOTTOM),
@@ -974,7 +974,7 @@ fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
                 event.t
             )
         } else {
-            outcome_text(index, event)
+            outcome_text(index, event, model.method)
         }
     } else if model.runnable() {
         "The photon starts at t = 0. Space plays or pauses, the right arrow steps, N starts a new walk."
@@ -985,7 +985,7 @@ fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
     ui.add(egui::Label::new(egui::RichText::new(text).size(16.0)).truncate());
 }
 
-fn outcome_text(index: usize, event: &Event) -> String {
+fn outcome_text(index: usize, event: &Event, method: Method) -> String {
     let rule = match (event.height, event.sigma_t) {
         (Some(height), Some(sigma_t)) if event.kind == EventKind::Null => {
             format!(
@@ -1001,10 +1001,24 @@ fn outcome_text(index: usize, event: &Event) -> String {
                 number(sigma_t)
             )
         }
+        // The ratio estimators: the factor each collision applies, with the majorant it was
+        // drawn against (the residual one for residual ratio tracking).
+        (None, Some(sigma_t))
+            if event.kind == EventKind::Null && method == Method::ResidualRatio =>
+        {
+            format!(
+                "μt = {}: weight × (1 − (μt − μc)/{MAJ},r) with {MAJ},r = {}: {}",
+                number(sigma_t),
+                number(event.sigma_maj),
+                number(event.weight)
+            )
+        }
         (None, Some(sigma_t)) if event.kind == EventKind::Null => {
             format!(
-                "μt = {sigma_t:.3}: weight × (1 − μt/{MAJ}) = {:.3}",
-                event.weight
+                "μt = {}: weight × (1 − μt/{MAJ}) with {MAJ} = {}: {}",
+                number(sigma_t),
+                number(event.sigma_maj),
+                number(event.weight)
             )
         }
         _ => String::new(),
@@ -1160,4 +1174,41 @@ fn strip_ui(ui: &egui::Ui, rect: Rect, transform: &PlotTransform, model: &Model,
         "the photon",
         Color32::BLACK,
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn null_event(height: Option<f64>) -> Event {
+        Event {
+            t: 1.5,
+            height,
+            sigma_maj: 3.2,
+            sigma_t: Some(0.5),
+            kind: EventKind::Null,
+            weight: 0.004,
+            estimate: 0.004,
+            lookups: 3,
+            component: None,
+        }
+    }
+
+    #[test]
+    fn the_caption_states_the_rule_of_the_method_walked() {
+        let ratio = outcome_text(3, &null_event(None), Method::Ratio);
+        assert!(
+            ratio.contains("1 − μt/μmaj") && ratio.contains("3.200"),
+            "{ratio}"
+        );
+        let residual = outcome_text(3, &null_event(None), Method::ResidualRatio);
+        assert!(
+            residual.contains("(μt − μc)/μmaj,r") && residual.contains("3.200"),
+            "{residual}"
+        );
+        // Small weights keep their digits.
+        assert!(residual.contains("4.00e-3"), "{residual}");
+        let delta = outcome_text(3, &null_event(Some(2.0)), Method::Delta);
+        assert!(delta.contains("≥ μt") && delta.contains("null"), "{delta}");
+    }
 }
