@@ -336,12 +336,26 @@ pub struct BenchReport {
     pub peak_rss_bytes: Option<u64>,
 }
 
-/// The CPU time this thread has run, from Linux's `/proc/thread-self/schedstat` (nanoseconds,
-/// not ticks); `None` elsewhere.
+/// The CPU time this thread has run, from `clock_gettime(CLOCK_THREAD_CPUTIME_ID)` (exact to the
+/// nanosecond, unlike the scheduler's tick-updated counters); `None` where the system has no such
+/// clock.
+#[cfg(unix)]
+#[allow(unsafe_code)]
 pub fn thread_cpu_seconds() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let nanoseconds: u64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(nanoseconds as f64 * 1e-9)
+    let mut time = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `time` is a valid, writable `timespec`, and the clock id is a constant of the
+    // platform; `clock_gettime` writes only through the pointer it is given.
+    let status = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut time) };
+    (status == 0).then_some(time.tv_sec as f64 + time.tv_nsec as f64 * 1e-9)
+}
+
+/// The CPU time this thread has run; `None`: this system's clock is not read.
+#[cfg(not(unix))]
+pub fn thread_cpu_seconds() -> Option<f64> {
+    None
 }
 
 /// A clock for one thread's work: its CPU time where the system gives it (so that other

@@ -109,7 +109,8 @@ fn ratio_tracking_weights_multiply_along_the_walk() {
     let (events, result) = trace(Method::Ratio, "step", 3);
     let mut weight = 1.0;
     for event in &events[..events.len() - 1] {
-        weight *= 1.0 - event.sigma_t.expect("looked up") / event.sigma_maj;
+        // The walker hands the handler `1/μ̄`, and the handler multiplies by it.
+        weight *= 1.0 - event.sigma_t.expect("looked up") * (1.0 / event.sigma_maj);
         assert!((event.weight - weight).abs() < 1e-15);
     }
     assert_eq!(events.last().expect("escape").kind, EventKind::Escape);

@@ -260,9 +260,13 @@ impl LinearProfile {
     /// binary search over the bucket's segments then resolves. No call: a walker's loop that
     /// looks `μt` up keeps its state in registers.
     #[inline(always)]
+    #[allow(unsafe_code)]
     pub fn locate(&self, t: f64) -> usize {
         let bucket = self.bucket_of(t);
-        let word = self.buckets[bucket];
+        debug_assert!(bucket + 1 < self.buckets.len());
+        // SAFETY: `bucket_of` clamps to `last_bucket`, and `buckets` holds `last_bucket + 2`
+        // words (one per bucket and one at the end).
+        let word = unsafe { *self.buckets.get_unchecked(bucket) };
         let first = (word & !CLUSTER) as usize;
         if word & CLUSTER != 0 {
             // The bucket's segments run from `first` to the next bucket's first.
@@ -279,14 +283,22 @@ impl LinearProfile {
             }
             return low;
         }
-        first + usize::from(t >= self.lines[first + 1][0])
+        debug_assert!(first + 1 < self.lines.len());
+        // SAFETY: every bucket word holds a segment index below `segments.len()` (it is built
+        // from `0..segments.len()`), and `lines` holds `segments.len() + 1` lines.
+        let next_start = unsafe { self.lines.get_unchecked(first + 1)[0] };
+        first + usize::from(t >= next_start)
     }
 
     /// `μ(t)`; right-continuous at jumps. The same value, to the bit, as
     /// `segments()[locate(t)].eval(t)`.
     #[inline(always)]
+    #[allow(unsafe_code)]
     pub fn eval(&self, t: f64) -> f64 {
-        let [t0, mu0, slope] = self.lines[self.locate(t)];
+        let index = self.locate(t);
+        debug_assert!(index < self.lines.len());
+        // SAFETY: `locate` returns a segment index, below `segments.len() < lines.len()`.
+        let [t0, mu0, slope] = unsafe { *self.lines.get_unchecked(index) };
         mu0 + slope * (t - t0)
     }
 

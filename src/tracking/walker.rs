@@ -278,6 +278,8 @@ pub struct Tentative {
     pub t: f64,
     /// The majorant `μ̄(t)` there.
     pub sigma_maj: f64,
+    /// `1/μ̄(t)`, so that a handler multiplies where it would divide.
+    pub inv_sigma_maj: f64,
     /// Index of the majorant segment that holds `t`.
     pub segment: usize,
 }
@@ -287,6 +289,13 @@ pub struct Tentative {
 /// must not hold a call implements it on a type of its own, whose `#[inline(always)]` method the
 /// walker's loop then always inlines.
 pub trait Handler {
+    /// Whether [`Handler::tentative`] draws from the generator. A handler that never does (ratio
+    /// tracking) says `false`, and the walker then draws each step before it calls the handler
+    /// for the collision before: the sequence of numbers is the same, and the step's logarithm
+    /// overlaps the handler's lookup instead of waiting for it. A handler that says `false` and
+    /// stops a walk leaves one more number drawn than it would otherwise.
+    const DRAWS_FROM_RNG: bool = true;
+
     /// Decides at one tentative collision.
     fn tentative(&mut self, tentative: Tentative, rng: &mut WalkRng) -> ControlFlow<()>;
 }
@@ -343,51 +352,134 @@ pub fn walk_majorant<H: Handler>(
     cap: u32,
     mut handler: H,
 ) -> (WalkEnd, u32) {
-    let edges = majorant.edges();
-    let values = majorant.values();
-    let inverse_values = majorant.inverse_values();
-    let mut segment = majorant.segment_at(t_start);
-    let mut t = t_start;
-    let mut count: u32 = 0;
-    if t >= t_end {
+    // The walk draws from a copy held in registers, handed back however the walk ends (a
+    // generator behind a reference would be stored to memory at every draw).
+    let mut local_rng = rng.clone();
+    let result = walk_majorant_with(majorant, t_start, t_end, &mut local_rng, cap, &mut handler);
+    *rng = local_rng;
+    result
+}
+
+/// The body of [`walk_majorant`], on the walk's own generator.
+#[inline(always)]
+fn walk_majorant_with<H: Handler>(
+    majorant: &PiecewiseConstant,
+    t_start: f64,
+    t_end: f64,
+    rng: &mut WalkRng,
+    cap: u32,
+    handler: &mut H,
+) -> (WalkEnd, u32) {
+    let Some(mut cursor) = Cursor::new(majorant, t_start, t_end) else {
         return (WalkEnd::Reached, 0);
-    }
-    // The current segment's majorant and end, read again only when the walk leaves it.
-    let mut sigma_maj = values[segment];
-    let mut inv_sigma_maj = inverse_values[segment];
-    let mut segment_end = edges[segment + 1].min(t_end);
-    loop {
-        let mut tau = unit_exponential(rng);
-        // Advance through segments until the step's optical depth is used up.
+    };
+    let mut count: u32 = 0;
+    if H::DRAWS_FROM_RNG {
         loop {
-            if sigma_maj > 0.0 {
-                let dt = tau * inv_sigma_maj;
-                if t + dt < segment_end {
-                    t += dt;
-                    break;
-                }
-                tau = (tau - (segment_end - t) * sigma_maj).max(0.0);
-            }
-            t = segment_end;
-            if segment_end >= t_end || segment + 1 >= values.len() {
+            if !cursor.advance(unit_exponential(rng)) {
                 return (WalkEnd::Reached, count);
             }
-            segment += 1;
-            sigma_maj = values[segment];
-            inv_sigma_maj = inverse_values[segment];
-            segment_end = edges[segment + 1].min(t_end);
+            if count >= cap {
+                return (WalkEnd::Capped, count);
+            }
+            count += 1;
+            if handler.tentative(cursor.tentative(), rng).is_break() {
+                return (WalkEnd::Stopped, count);
+            }
+        }
+    }
+    // The handler leaves the generator alone: each step is drawn ahead of the handler's call
+    // for the collision before it, so that its logarithm overlaps the handler's lookup.
+    let mut tau = unit_exponential(rng);
+    loop {
+        if !cursor.advance(tau) {
+            return (WalkEnd::Reached, count);
         }
         if count >= cap {
             return (WalkEnd::Capped, count);
         }
         count += 1;
-        let tentative = Tentative {
-            t,
-            sigma_maj,
-            segment,
-        };
-        if handler.tentative(tentative, rng).is_break() {
+        tau = unit_exponential(rng);
+        if handler.tentative(cursor.tentative(), rng).is_break() {
             return (WalkEnd::Stopped, count);
+        }
+    }
+}
+
+/// Where a walk is on the majorant: its `t`, and the segment that holds it with that segment's
+/// majorant and end, read again only when the walk leaves it.
+struct Cursor<'a> {
+    edges: &'a [f64],
+    values: &'a [f64],
+    inverse_values: &'a [f64],
+    t_end: f64,
+    t: f64,
+    segment: usize,
+    sigma_maj: f64,
+    inv_sigma_maj: f64,
+    segment_end: f64,
+}
+
+impl<'a> Cursor<'a> {
+    /// A cursor at `t_start`, or `None` when there is nothing to walk (`t_start ≥ t_end`).
+    #[inline(always)]
+    fn new(majorant: &'a PiecewiseConstant, t_start: f64, t_end: f64) -> Option<Self> {
+        if t_start >= t_end {
+            return None;
+        }
+        let edges = majorant.edges();
+        let values = majorant.values();
+        // Most walks start in the first segment: no search, and no call in the walk's prologue.
+        let segment = if t_start < edges[1] {
+            0
+        } else {
+            majorant.segment_at(t_start)
+        };
+        Some(Self {
+            edges,
+            values,
+            inverse_values: majorant.inverse_values(),
+            t_end,
+            t: t_start,
+            segment,
+            sigma_maj: values[segment],
+            inv_sigma_maj: majorant.inverse_values()[segment],
+            segment_end: edges[segment + 1].min(t_end),
+        })
+    }
+
+    /// Advances by the optical depth `tau` against the majorant, through as many segments as it
+    /// takes: `true` at a tentative collision, `false` when the walk passed `t_end`.
+    #[inline(always)]
+    fn advance(&mut self, mut tau: f64) -> bool {
+        loop {
+            if self.sigma_maj > 0.0 {
+                let dt = tau * self.inv_sigma_maj;
+                if self.t + dt < self.segment_end {
+                    self.t += dt;
+                    return true;
+                }
+                tau = (tau - (self.segment_end - self.t) * self.sigma_maj).max(0.0);
+            }
+            self.t = self.segment_end;
+            if self.segment_end >= self.t_end || self.segment + 1 >= self.values.len() {
+                return false;
+            }
+            self.segment += 1;
+            self.sigma_maj = self.values[self.segment];
+            self.inv_sigma_maj = self.inverse_values[self.segment];
+            self.segment_end = self.edges[self.segment + 1].min(self.t_end);
+        }
+    }
+
+    /// The tentative collision where the cursor is.
+    #[inline(always)]
+    fn tentative(&self) -> Tentative {
+        Tentative {
+            t: self.t,
+            sigma_maj: self.sigma_maj,
+            inv_sigma_maj: self.inv_sigma_maj,
+            segment: self.segment,
         }
     }
 }

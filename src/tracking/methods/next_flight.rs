@@ -127,7 +127,7 @@ impl Tracker for NextFlightRatio {
             |tentative, _| {
                 let sigma_t = medium.sigma_t(tentative.t);
                 lookups += 1;
-                weight *= 1.0 - sigma_t / tentative.sigma_maj;
+                weight *= 1.0 - sigma_t * tentative.inv_sigma_maj;
                 estimate +=
                     weight * setup.majorant_transmittance_to_end(tentative.t, tentative.segment);
                 if R::ENABLED {

@@ -149,12 +149,14 @@ struct RatioStep<'a, L, C: ?Sized, R> {
 }
 
 impl<L: SigmaT, C: Control + ?Sized, R: Recorder> Handler for &mut RatioStep<'_, L, C, R> {
+    const DRAWS_FROM_RNG: bool = false;
+
     #[inline(always)]
     fn tentative(&mut self, tentative: Tentative, _: &mut WalkRng) -> ControlFlow<()> {
         let sigma_t = self.lookup.sigma_t(tentative.t);
         self.lookups += 1;
         let sigma_r = sigma_t - self.control.in_segment(tentative.segment);
-        self.estimate *= 1.0 - sigma_r / tentative.sigma_maj;
+        self.estimate *= 1.0 - sigma_r * tentative.inv_sigma_maj;
         if R::ENABLED {
             self.recorder.record(Event {
                 t: tentative.t,
