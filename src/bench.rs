@@ -128,6 +128,20 @@ pub fn long_profile_points() -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// The long profile's values at unevenly spread points: the spacing varies smoothly by a factor
+/// of 1.9 along the ray (`t = L (x + 0.3 sin(2πx)/(2π))` for evenly spread `x`), so that lookups
+/// take the general bucket index rather than the direct one of evenly spread points.
+pub fn graded_profile_points() -> Vec<[f64; 2]> {
+    let tau = std::f64::consts::TAU;
+    long_profile_points()
+        .into_iter()
+        .map(|[t, mu]| {
+            let x = t / LENGTH;
+            [LENGTH * (x + 0.3 * (tau * x).sin() / tau), mu]
+        })
+        .collect()
+}
+
 fn synthetic(
     name: &str,
     extinction: ComponentSpec,
@@ -188,6 +202,12 @@ pub fn scenarios() -> Vec<Scenario> {
         constant.clone(),
         control.clone(),
     );
+    let graded = synthetic(
+        "100000-point, graded",
+        ComponentSpec::PiecewiseLinear(graded_profile_points()),
+        constant.clone(),
+        control.clone(),
+    );
     let expression = synthetic(
         "expression",
         ComponentSpec::Expression("1 + 0.8*sin(6*t)".to_owned()),
@@ -224,6 +244,12 @@ pub fn scenarios() -> Vec<Scenario> {
             "ratio tracking, μ̄ = 2, 100 000-point piecewise-linear μt, L = 4",
             Method::Ratio,
             &long,
+        ),
+        prepare(
+            "ratio/constant/100000-point-graded",
+            "ratio tracking, μ̄ = 2, 100 000 unevenly spread points (the general index), L = 4",
+            Method::Ratio,
+            &graded,
         ),
         prepare(
             "ratio/constant/expression",

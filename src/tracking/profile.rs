@@ -111,6 +111,11 @@ pub struct LinearProfile {
     buckets_per_length: f64,
     /// The index of the last bucket, as a float, for the clamp of [`Self::bucket_of`].
     last_bucket: f64,
+    /// Whether the points are spread evenly enough (as sampled data are) for a direct index: one
+    /// bucket per segment, no bucket words, and the segment of bucket `b` is `b − 1`, `b` or
+    /// `b + 1`, decided by the starts of lines `b` and `b + 1` (one memory access, not two in a
+    /// row).
+    evenly_spaced: bool,
 }
 
 /// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
@@ -183,6 +188,23 @@ impl LinearProfile {
             tau += segment.optical_depth();
             tau_start.push(tau);
         }
+        let lines: Vec<[f64; 3]> = segments
+            .iter()
+            .map(|segment| [segment.t0, segment.mu0, segment.slope])
+            .chain(std::iter::once([f64::INFINITY, 0.0, 0.0]))
+            .collect();
+        if let Some(buckets_per_length) = Self::evenly_spaced_buckets(length, &segments) {
+            return Self {
+                length,
+                last_bucket: (segments.len() - 1) as f64,
+                segments,
+                tau_start,
+                buckets: Vec::new(),
+                lines,
+                buckets_per_length,
+                evenly_spaced: true,
+            };
+        }
         // Twice as many buckets as segments: evenly spread points then put at most one break in
         // each bucket.
         let bucket_count = (2 * segments.len()).clamp(1, 1 << 22);
@@ -219,11 +241,6 @@ impl LinearProfile {
                 }
             })
             .collect();
-        let lines = segments
-            .iter()
-            .map(|segment| [segment.t0, segment.mu0, segment.slope])
-            .chain(std::iter::once([f64::INFINITY, 0.0, 0.0]))
-            .collect();
         Self {
             length,
             segments,
@@ -232,7 +249,31 @@ impl LinearProfile {
             lines,
             buckets_per_length,
             last_bucket: (bucket_count - 1) as f64,
+            evenly_spaced: false,
         }
+    }
+
+    /// `buckets_per_length` of a one-bucket-per-segment index, when every segment `s` lies in
+    /// buckets `s − 1` to `s + 1` (so that [`Self::locate`] needs no bucket words); `None` when
+    /// the points are not that evenly spread.
+    ///
+    /// The bucket of `t` is the expression of [`Self::bucket_of`], which is monotone in `t`, so
+    /// checking each segment's two ends covers every `t` inside it.
+    fn evenly_spaced_buckets(length: f64, segments: &[LinearSegment]) -> Option<f64> {
+        let count = segments.len();
+        if count < 2 || count > 1 << 22 {
+            return None;
+        }
+        let buckets_per_length = count as f64 / length;
+        let last = (count - 1) as f64;
+        let bucket_of = |t: f64| (t * buckets_per_length).max(0.0).min(last) as u32 as usize;
+        segments
+            .iter()
+            .enumerate()
+            .all(|(index, segment)| {
+                bucket_of(segment.t0) + 1 >= index && bucket_of(segment.t1) <= index + 1
+            })
+            .then_some(buckets_per_length)
     }
 
     /// The length `L` of the domain `[0, L]`.
@@ -263,6 +304,20 @@ impl LinearProfile {
     #[allow(unsafe_code)]
     pub fn locate(&self, t: f64) -> usize {
         let bucket = self.bucket_of(t);
+        if self.evenly_spaced {
+            debug_assert!(bucket + 1 < self.lines.len());
+            // SAFETY: `bucket_of` clamps to `last_bucket = segments.len() − 1`, and `lines`
+            // holds `segments.len() + 1` lines.
+            let (here, next) = unsafe {
+                (
+                    self.lines.get_unchecked(bucket)[0],
+                    self.lines.get_unchecked(bucket + 1)[0],
+                )
+            };
+            // Segment `bucket − 1`, `bucket` or `bucket + 1` (see `evenly_spaced_buckets`); a
+            // negative or NaN `t` is in segment 0, as below.
+            return (bucket + usize::from(t >= next)).saturating_sub(usize::from(t < here));
+        }
         debug_assert!(bucket + 1 < self.buckets.len());
         // SAFETY: `bucket_of` clamps to `last_bucket`, and `buckets` holds `last_bucket + 2`
         // words (one per bucket and one at the end).
@@ -449,14 +504,52 @@ mod tests {
         let clustered: Vec<ProfilePoint> = (0..2000)
             .map(|i| [(i as f64 / 1999.0).powi(6) * 5.0, (i % 3) as f64])
             .collect();
-        let profiles = [
-            step(),
+        // Evenly spread points over awkward lengths, as sampled data come: `t = L i/(n − 1)`.
+        let sampled = |length: f64, count: usize| -> LinearProfile {
+            let points: Vec<ProfilePoint> = (0..count)
+                .map(|i| {
+                    let t = length * i as f64 / (count - 1) as f64;
+                    [t, 1.0 + (i as f64 * 0.618).fract()]
+                })
+                .collect();
+            LinearProfile::sum_of_points(length, &[&points], 0.0)
+        };
+        let evenly = [
             LinearProfile::sum_of_points(3.0, &[&uniform], 0.0),
+            sampled(0.7, 7),
+            sampled(3.7, 1234),
+            sampled(1e-3, 3),
+            sampled(4.0, 100_000),
+            sampled(1e3, 4097),
+        ];
+        for profile in &evenly {
+            assert!(
+                profile.evenly_spaced,
+                "{} segments",
+                profile.segments().len()
+            );
+        }
+        let uneven = [
             LinearProfile::sum_of_points(5.0, &[&clustered], 0.0),
             LinearProfile::constant(2.0, 1.5),
         ];
-        for profile in &profiles {
-            let mut probes: Vec<f64> = vec![-1.0, 0.0, profile.length(), 2.0 * profile.length()];
+        for profile in &uneven {
+            assert!(
+                !profile.evenly_spaced,
+                "{} segments",
+                profile.segments().len()
+            );
+        }
+        // The step's three segments are even enough for the direct index; either way it must
+        // agree with the search.
+        for profile in evenly.iter().chain(&uneven).chain([&step()]) {
+            let mut probes: Vec<f64> = vec![
+                -1.0,
+                0.0,
+                profile.length(),
+                2.0 * profile.length(),
+                f64::NAN,
+            ];
             for segment in profile.segments() {
                 for t in [segment.t0, segment.t1, 0.5 * (segment.t0 + segment.t1)] {
                     probes.push(t);
@@ -468,7 +561,12 @@ mod tests {
                 probes.push(profile.length() * k as f64 / 10_000.0);
             }
             for t in probes {
-                let index = locate_by_search(profile, t);
+                // A NaN `t` is in segment 0, as a negative one.
+                let index = if t.is_nan() {
+                    0
+                } else {
+                    locate_by_search(profile, t)
+                };
                 assert_eq!(profile.locate(t), index, "t = {t:e}");
                 let exact = profile.segments()[index].eval(t);
                 assert!(
