@@ -261,7 +261,7 @@ impl LinearProfile {
     /// checking each segment's two ends covers every `t` inside it.
     fn evenly_spaced_buckets(length: f64, segments: &[LinearSegment]) -> Option<f64> {
         let count = segments.len();
-        if count < 2 || count > 1 << 22 {
+        if !(2..=1 << 22).contains(&count) {
             return None;
         }
         let buckets_per_length = count as f64 / length;
