@@ -290,8 +290,12 @@ impl LinearProfile {
     /// `t` goes to bucket 0). The clamp is done in floating point, which makes the conversion to
     /// an integer cheap.
     #[inline(always)]
+    #[allow(unsafe_code)]
     fn bucket_of(&self, t: f64) -> usize {
-        (t * self.buckets_per_length).max(0.0).min(self.last_bucket) as u32 as usize
+        let clamped = (t * self.buckets_per_length).max(0.0).min(self.last_bucket);
+        // SAFETY: `clamped` is finite and in `[0, last_bucket]` (`max` turns a NaN into 0), and
+        // `last_bucket < 2²²` fits a `u32`: the conversion needs no saturation.
+        (unsafe { clamped.to_int_unchecked::<u32>() }) as usize
     }
 
     /// The index of the piece that holds `t` (the right one at a jump).
