@@ -7,7 +7,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::methods::{FreePathSample, Method, Setup, WalkResult};
+use super::methods::{FreePathSample, Method, Setup, WalkResult, WalkSink};
 use super::trace::{EventKind, NoTrace};
 use super::walker::walk_rng;
 
@@ -243,17 +243,38 @@ pub fn run_range(
     // The estimates are summed about a shift (the first one) and merged into the Welford
     // accumulator once at the end: Welford's update divides per value, on the loop's critical
     // path.
-    let mut shifted = ShiftedSums::default();
-    for walk_index in first..first + count {
-        let mut rng = walk_rng(seed, walk_index);
-        let result = method.walk(setup, &mut rng, &mut NoTrace);
-        shifted.push(result.estimate);
-        accumulator.push_all_but_estimate(&result);
-        if let Some(sample) = &result.sample {
-            on_sample(walk_index, sample);
+    let mut sink = RangeSink {
+        shifted: ShiftedSums::default(),
+        accumulator,
+        on_sample: &mut on_sample,
+    };
+    if !method.run_batch(setup, seed, first..first + count, &mut sink) {
+        for walk_index in first..first + count {
+            let mut rng = walk_rng(seed, walk_index);
+            let result = method.walk(setup, &mut rng, &mut NoTrace);
+            sink.walk_ended(walk_index, &result);
         }
     }
-    accumulator.estimate.merge(&shifted.welford());
+    let welford = sink.shifted.welford();
+    sink.accumulator.estimate.merge(&welford);
+}
+
+/// Where [`run_range`] puts each walk: the sums, the counts and the samples.
+struct RangeSink<'a, S> {
+    shifted: ShiftedSums,
+    accumulator: &'a mut Accumulator,
+    on_sample: &'a mut S,
+}
+
+impl<S: FnMut(u64, &FreePathSample)> WalkSink for RangeSink<'_, S> {
+    #[inline(always)]
+    fn walk_ended(&mut self, walk_index: u64, result: &WalkResult) {
+        self.shifted.push(result.estimate);
+        self.accumulator.push_all_but_estimate(result);
+        if let Some(sample) = &result.sample {
+            (self.on_sample)(walk_index, sample);
+        }
+    }
 }
 
 /// Sums of values less a shift (the first value), for the mean and variance of a few thousand

@@ -250,9 +250,45 @@ static LN_TABLE: [LnCell; 1 << LN_TABLE_BITS] = {
 /// the C library, so the walker keeps its state in registers.
 #[inline(always)]
 pub fn neg_ln(x: f64) -> f64 {
-    // ln 2 split as in fdlibm: the high part ends in 21 zero bits, so `k · LN2_HI` is exact.
-    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
-    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    neg_ln_finish(neg_ln_reduce(x))
+}
+
+/// `−ln x` for each lane, to the bit as [`neg_ln`] of each: the reductions run lane by lane and
+/// the polynomials side by side, so that the compiler can run them in vector registers.
+#[inline(always)]
+pub fn neg_ln_lanes<const LANES: usize>(x: [f64; LANES]) -> [f64; LANES] {
+    // Plain loops over arrays (not `array::from_fn`, which is not always inlined).
+    let mut r = [0.0; LANES];
+    let mut k = [0.0; LANES];
+    let mut ln_centre = [0.0; LANES];
+    for lane in 0..LANES {
+        let reduced = neg_ln_reduce(x[lane]);
+        r[lane] = reduced.r;
+        k[lane] = reduced.k;
+        ln_centre[lane] = reduced.ln_centre;
+    }
+    let mut result = [0.0; LANES];
+    for lane in 0..LANES {
+        result[lane] = neg_ln_finish(Reduced {
+            r: r[lane],
+            k: k[lane],
+            ln_centre: ln_centre[lane],
+        });
+    }
+    result
+}
+
+/// The reduced argument of [`neg_ln`]: `x = 2^k · c · (1 + r)` for a cell centre `c`.
+#[derive(Clone, Copy, Debug)]
+struct Reduced {
+    r: f64,
+    k: f64,
+    ln_centre: f64,
+}
+
+/// The reduction of [`neg_ln`]: the exponent, the table cell and `r = (z − c)/c`.
+#[inline(always)]
+fn neg_ln_reduce(x: f64) -> Reduced {
     let table = &LN_TABLE;
     let bits = x.to_bits();
     let shifted = bits.wrapping_sub(LN_OFFSET_BITS);
@@ -260,7 +296,19 @@ pub fn neg_ln(x: f64) -> f64 {
     let k = ((shifted as i64) >> 52) as f64;
     let z = f64::from_bits(bits.wrapping_sub(shifted & (0xfff << 52)));
     let cell = table[index];
-    let r = (z - cell.centre) * cell.inverse;
+    Reduced {
+        r: (z - cell.centre) * cell.inverse,
+        k,
+        ln_centre: cell.ln_centre,
+    }
+}
+
+/// The polynomial and reconstruction of [`neg_ln`]: `−(k ln 2 + ln c + ln(1 + r))`.
+#[inline(always)]
+fn neg_ln_finish(Reduced { r, k, ln_centre }: Reduced) -> f64 {
+    // ln 2 split as in fdlibm: the high part ends in 21 zero bits, so `k · LN2_HI` is exact.
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
     let r2 = r * r;
     // ln(1 + r) = r − r²/2 + r³/3 − r⁴/4 + r⁵/5 − r⁶/6 + r⁷/7, in Estrin's form.
     let p01 = -0.5 + r * (1.0 / 3.0);
@@ -268,7 +316,7 @@ pub fn neg_ln(x: f64) -> f64 {
     let p45 = (-1.0 / 6.0) + r * (1.0 / 7.0);
     let tail = p01 + r2 * (p23 + r2 * p45);
     let ln_1p_r = r + r2 * tail;
-    -((k * LN2_HI + cell.ln_centre) + (ln_1p_r + k * LN2_LO))
+    -((k * LN2_HI + ln_centre) + (ln_1p_r + k * LN2_LO))
 }
 
 /// A tentative collision, as the walker hands it to a handler.
@@ -407,8 +455,9 @@ fn walk_majorant_with<H: Handler>(
 }
 
 /// Where a walk is on the majorant: its `t`, and the segment that holds it with that segment's
-/// majorant and end, read again only when the walk leaves it.
-struct Cursor<'a> {
+/// majorant and end, read again only when the walk leaves it. Batched kernels that run several
+/// walks side by side keep one per walk.
+pub(crate) struct Cursor<'a> {
     edges: &'a [f64],
     values: &'a [f64],
     inverse_values: &'a [f64],
@@ -423,7 +472,7 @@ struct Cursor<'a> {
 impl<'a> Cursor<'a> {
     /// A cursor at `t_start`, or `None` when there is nothing to walk (`t_start ≥ t_end`).
     #[inline(always)]
-    fn new(majorant: &'a PiecewiseConstant, t_start: f64, t_end: f64) -> Option<Self> {
+    pub(crate) fn new(majorant: &'a PiecewiseConstant, t_start: f64, t_end: f64) -> Option<Self> {
         if t_start >= t_end {
             return None;
         }
@@ -451,7 +500,7 @@ impl<'a> Cursor<'a> {
     /// Advances by the optical depth `tau` against the majorant, through as many segments as it
     /// takes: `true` at a tentative collision, `false` when the walk passed `t_end`.
     #[inline(always)]
-    fn advance(&mut self, mut tau: f64) -> bool {
+    pub(crate) fn advance(&mut self, mut tau: f64) -> bool {
         loop {
             if self.sigma_maj > 0.0 {
                 let dt = tau * self.inv_sigma_maj;
@@ -474,7 +523,7 @@ impl<'a> Cursor<'a> {
 
     /// The tentative collision where the cursor is.
     #[inline(always)]
-    fn tentative(&self) -> Tentative {
+    pub(crate) fn tentative(&self) -> Tentative {
         Tentative {
             t: self.t,
             sigma_maj: self.sigma_maj,

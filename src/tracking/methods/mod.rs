@@ -247,6 +247,12 @@ pub struct Expected {
 /// The exact integrals that the closed forms are made of, computed once per setup.
 pub use super::exact::Reference;
 
+/// What a batched kernel ([`Tracker::run_batch`]) hands each walk's result to, as the walk ends.
+pub trait WalkSink {
+    /// Walk `walk_index` ended with `result`.
+    fn walk_ended(&mut self, walk_index: u64, result: &WalkResult);
+}
+
 /// A method: a handler over the walker.
 pub trait Tracker {
     /// What the registry shows of it.
@@ -259,6 +265,19 @@ pub trait Tracker {
 
     /// One walk.
     fn walk<R: Recorder>(setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult;
+
+    /// Runs `walks` (walk `i` seeded by `(seed, i)`) with traces off in a batched kernel of its
+    /// own, handing each walk's result, the same to the bit as [`Tracker::walk`]'s, to
+    /// `sink` in any order. Returns `false`, having run nothing, when it has no such kernel.
+    #[inline]
+    fn run_batch(
+        _setup: &Setup,
+        _seed: u64,
+        _walks: std::ops::Range<u64>,
+        _sink: &mut impl WalkSink,
+    ) -> bool {
+        false
+    }
 
     /// Its expected cost and variance, where closed forms exist.
     fn expected(_setup: &Setup, _reference: &Reference) -> Expected {
@@ -365,6 +384,20 @@ macro_rules! methods {
             ) -> WalkResult {
                 match self {
                     $(Method::$variant => <$handler as Tracker>::walk(setup, rng, recorder),)*
+                }
+            }
+
+            /// [`Tracker::run_batch`]: `walks` in the method's batched kernel, if it has one.
+            #[inline]
+            pub fn run_batch(
+                self,
+                setup: &Setup,
+                seed: u64,
+                walks: std::ops::Range<u64>,
+                sink: &mut impl WalkSink,
+            ) -> bool {
+                match self {
+                    $(Method::$variant => <$handler as Tracker>::run_batch(setup, seed, walks, sink),)*
                 }
             }
 

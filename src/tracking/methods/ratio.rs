@@ -3,12 +3,14 @@
 
 use std::ops::ControlFlow;
 
-use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult, WalkSink};
 use crate::tracking::error::MethodError;
 use crate::tracking::majorant::PiecewiseConstant;
 use crate::tracking::medium::SigmaT;
 use crate::tracking::trace::{Event, EventKind, Recorder};
-use crate::tracking::walker::{Handler, Tentative, WalkEnd, WalkRng, walk_majorant};
+use crate::tracking::walker::{
+    Handler, Tentative, WalkEnd, WalkRng, neg_ln_lanes, uniform, walk_majorant, walk_rng,
+};
 
 /// Transmittance by ratio tracking.
 pub struct Ratio;
@@ -47,6 +49,37 @@ impl Tracker for Ratio {
         match setup.medium.linear_only() {
             Some(linear) => walk_with(setup, linear, rng, recorder),
             None => walk_with(setup, &setup.medium, rng, recorder),
+        }
+    }
+
+    #[inline]
+    fn run_batch(
+        setup: &Setup,
+        seed: u64,
+        walks: std::ops::Range<u64>,
+        sink: &mut impl WalkSink,
+    ) -> bool {
+        match setup.medium.linear_only() {
+            Some(linear) => ratio_lanes(
+                &setup.majorant,
+                &NoControl,
+                1.0,
+                setup,
+                linear,
+                seed,
+                walks,
+                sink,
+            ),
+            None => ratio_lanes(
+                &setup.majorant,
+                &NoControl,
+                1.0,
+                setup,
+                &setup.medium,
+                seed,
+                walks,
+                sink,
+            ),
         }
     }
 
@@ -171,6 +204,124 @@ impl<L: SigmaT, C: Control + ?Sized, R: Recorder> Handler for &mut RatioStep<'_,
             });
         }
         ControlFlow::Continue(())
+    }
+}
+
+/// Walks run side by side by [`ratio_lanes`].
+const LANES: usize = 8;
+
+/// Walks `walks` of (residual) ratio tracking against a constant majorant with traces off,
+/// [`LANES`] at a time, and hands each walk's result to `on_walk` as it ends (not in order).
+/// Returns `false`, having run nothing, when the majorant is not one constant.
+///
+/// Each walk draws from its own generator, takes the same steps and multiplies the same factors
+/// in the same order as [`ratio_walk`], so its result is the same to the bit. Running walks side
+/// by side lets their logarithms share vector registers and one walk's start overlap the others'
+/// steps; a lane whose walk ends takes the next walk, and once none is left it idles (its
+/// draws and lookups are then unused) until every lane has ended.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn ratio_lanes<C: Control + ?Sized>(
+    majorant: &PiecewiseConstant,
+    control: &C,
+    start: f64,
+    setup: &Setup,
+    lookup: &impl SigmaT,
+    seed: u64,
+    walks: std::ops::Range<u64>,
+    sink: &mut impl WalkSink,
+) -> bool {
+    let (Some(&sigma_maj), Some(&inv_sigma_maj)) =
+        (majorant.values().first(), majorant.inverse_values().first())
+    else {
+        return false;
+    };
+    let length = setup.medium.length();
+    // A zero (or NaN) majorant or an empty ray takes the walker's own handling of them.
+    let walkable = sigma_maj > 0.0 && length > 0.0;
+    if !majorant.is_constant() || !walkable {
+        return false;
+    }
+    let sigma_c = control.in_segment(0);
+    let cap = setup.cap;
+    let mut next_walk = walks.start;
+    let mut walk_index = [0u64; LANES];
+    let mut rng: [WalkRng; LANES] = std::array::from_fn(|_| walk_rng(seed, 0));
+    let mut t = [0.0f64; LANES];
+    let mut estimate = [start; LANES];
+    let mut tentative = [0u32; LANES];
+    // Lanes that have no walk left to take.
+    let mut idle: u32 = 0;
+    for lane in 0..LANES {
+        if next_walk < walks.end {
+            walk_index[lane] = next_walk;
+            rng[lane] = walk_rng(seed, next_walk);
+            next_walk += 1;
+        } else {
+            idle |= 1 << lane;
+        }
+    }
+    let all_idle = (1u32 << LANES) - 1;
+    while idle != all_idle {
+        // One step for every lane, the logarithms side by side.
+        let mut x = [0.0; LANES];
+        for (x, rng) in x.iter_mut().zip(&mut rng) {
+            *x = 1.0 - uniform(rng);
+        }
+        let steps = neg_ln_lanes(x);
+        let mut ended: u32 = 0;
+        let mut capped: u32 = 0;
+        for lane in 0..LANES {
+            // The walker's step in a constant majorant (`Cursor::advance` with one segment).
+            let next_t = t[lane] + steps[lane] * inv_sigma_maj;
+            let inside = next_t < length;
+            if inside && tentative[lane] < cap {
+                t[lane] = next_t;
+                tentative[lane] += 1;
+                let sigma_r = lookup.sigma_t(next_t) - sigma_c;
+                estimate[lane] *= 1.0 - sigma_r * inv_sigma_maj;
+            } else {
+                ended |= 1 << lane;
+                capped |= u32::from(inside) << lane;
+            }
+        }
+        ended &= !idle;
+        while ended != 0 {
+            let lane = ended.trailing_zeros() as usize;
+            ended &= ended - 1;
+            let end = if capped & (1 << lane) != 0 {
+                WalkEnd::Capped
+            } else {
+                WalkEnd::Reached
+            };
+            sink.walk_ended(
+                walk_index[lane],
+                &transmittance_result(estimate[lane], tentative[lane], end),
+            );
+            if next_walk < walks.end {
+                walk_index[lane] = next_walk;
+                rng[lane] = walk_rng(seed, next_walk);
+                next_walk += 1;
+            } else {
+                idle |= 1 << lane;
+            }
+            t[lane] = 0.0;
+            estimate[lane] = start;
+            tentative[lane] = 0;
+        }
+    }
+    true
+}
+
+/// The result of a (residual) ratio walk without a recorder: one lookup per tentative collision.
+#[inline(always)]
+fn transmittance_result(estimate: f64, tentative: u32, end: WalkEnd) -> WalkResult {
+    WalkResult {
+        estimate,
+        sample: None,
+        tentative,
+        lookups: tentative,
+        capped: end == WalkEnd::Capped,
     }
 }
 

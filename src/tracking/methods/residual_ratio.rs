@@ -1,8 +1,8 @@
 //! Residual ratio tracking (Novák et al. 2014): `T = exp(−∫μc) · Π(1 − μr/μ̄r)`, ratio tracking of
 //! the residual `μr = μt − μc` against its own majorant `μ̄r`.
 
-use super::ratio::{check_cost, ratio_walk};
-use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use super::ratio::{check_cost, ratio_lanes, ratio_walk};
+use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult, WalkSink};
 use crate::tracking::error::MethodError;
 use crate::tracking::medium::SigmaT;
 use crate::tracking::trace::Recorder;
@@ -37,6 +37,31 @@ impl Tracker for ResidualRatio {
         match setup.medium.linear_only() {
             Some(linear) => walk_with(setup, linear, rng, recorder),
             None => walk_with(setup, &setup.medium, rng, recorder),
+        }
+    }
+
+    #[inline]
+    fn run_batch(
+        setup: &Setup,
+        seed: u64,
+        walks: std::ops::Range<u64>,
+        sink: &mut impl WalkSink,
+    ) -> bool {
+        let control = setup.residual_control.as_slice();
+        let start = setup.control_transmittance;
+        let majorant = &setup.residual_majorant;
+        match setup.medium.linear_only() {
+            Some(linear) => ratio_lanes(majorant, control, start, setup, linear, seed, walks, sink),
+            None => ratio_lanes(
+                majorant,
+                control,
+                start,
+                setup,
+                &setup.medium,
+                seed,
+                walks,
+                sink,
+            ),
         }
     }
 
