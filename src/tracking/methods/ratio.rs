@@ -208,7 +208,7 @@ impl<L: SigmaT, C: Control + ?Sized, R: Recorder> Handler for &mut RatioStep<'_,
 }
 
 /// Walks run side by side by [`ratio_lanes`].
-const LANES: usize = 8;
+const LANES: usize = 12;
 
 /// Walks `walks` of (residual) ratio tracking against a constant majorant with traces off,
 /// [`LANES`] at a time, and hands each walk's result to `on_walk` as it ends (not in order).
