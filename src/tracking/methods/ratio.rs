@@ -269,8 +269,6 @@ pub(super) fn ratio_lanes<C: Control + ?Sized>(
             *x = 1.0 - uniform(rng);
         }
         let steps = neg_ln_lanes(x);
-        let mut ended: u32 = 0;
-        let mut capped: u32 = 0;
         for lane in 0..LANES {
             // The walker's step in a constant majorant (`Cursor::advance` with one segment).
             let next_t = t[lane] + steps[lane] * inv_sigma_maj;
@@ -280,16 +278,14 @@ pub(super) fn ratio_lanes<C: Control + ?Sized>(
                 tentative[lane] += 1;
                 let sigma_r = lookup.sigma_t(next_t) - sigma_c;
                 estimate[lane] *= 1.0 - sigma_r * inv_sigma_maj;
-            } else {
-                ended |= 1 << lane;
-                capped |= u32::from(inside) << lane;
+                continue;
             }
-        }
-        ended &= !idle;
-        while ended != 0 {
-            let lane = ended.trailing_zeros() as usize;
-            ended &= ended - 1;
-            let end = if capped & (1 << lane) != 0 {
+            // The walk ended (once a walk: the branch the processor cannot foresee), and the
+            // lane takes the next one right here.
+            if idle & (1 << lane) != 0 {
+                continue;
+            }
+            let end = if inside {
                 WalkEnd::Capped
             } else {
                 WalkEnd::Reached
