@@ -116,7 +116,26 @@ pub struct LinearProfile {
     /// `b + 1`, decided by the starts of lines `b` and `b + 1` (one memory access, not two in a
     /// row).
     evenly_spaced: bool,
+    /// For a long, evenly spread profile: one aligned record per segment, its line and the next
+    /// segment's start, so that a lookup reads one cache line (see [`DirectRecord`]); empty
+    /// otherwise.
+    records: Vec<DirectRecord>,
 }
+
+/// A segment's line `(t0, mu0, slope)` and the start `t_next` of the segment after it (`+∞` for
+/// the last), 32 bytes aligned to 32 so that a record never straddles two cache lines.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+struct DirectRecord {
+    t0: f64,
+    mu0: f64,
+    slope: f64,
+    t_next: f64,
+}
+
+/// Evenly spread profiles of at least this many segments get [`DirectRecord`]s: from there on
+/// the lines (24 bytes each, so that a lookup often reads two cache lines) outgrow a core's L2.
+const RECORDS_FROM_SEGMENTS: usize = 8192;
 
 /// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
 /// which a binary search then resolves.
@@ -194,7 +213,21 @@ impl LinearProfile {
             .chain(std::iter::once([f64::INFINITY, 0.0, 0.0]))
             .collect();
         if let Some(buckets_per_length) = Self::evenly_spaced_buckets(length, &segments) {
+            let records = if segments.len() >= RECORDS_FROM_SEGMENTS {
+                lines
+                    .windows(2)
+                    .map(|pair| DirectRecord {
+                        t0: pair[0][0],
+                        mu0: pair[0][1],
+                        slope: pair[0][2],
+                        t_next: pair[1][0],
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
             return Self {
+                records,
                 length,
                 last_bucket: (segments.len() - 1) as f64,
                 segments,
@@ -250,6 +283,7 @@ impl LinearProfile {
             buckets_per_length,
             last_bucket: (bucket_count - 1) as f64,
             evenly_spaced: false,
+            records: Vec::new(),
         }
     }
 
@@ -354,11 +388,42 @@ impl LinearProfile {
     #[inline(always)]
     #[allow(unsafe_code)]
     pub fn eval(&self, t: f64) -> f64 {
+        if !self.records.is_empty() {
+            return self.eval_by_record(t);
+        }
         let index = self.locate(t);
         debug_assert!(index < self.lines.len());
         // SAFETY: `locate` returns a segment index, below `segments.len() < lines.len()`.
         let [t0, mu0, slope] = unsafe { *self.lines.get_unchecked(index) };
         mu0 + slope * (t - t0)
+    }
+
+    /// [`Self::eval`] through the [`DirectRecord`]s: the record of `t`'s bucket holds its
+    /// segment unless rounding put `t` in a neighbour (see `evenly_spaced_buckets`), which is rare
+    /// for evenly spread points, so the branches are foreseen.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    fn eval_by_record(&self, t: f64) -> f64 {
+        let bucket = self.bucket_of(t);
+        debug_assert!(bucket < self.records.len());
+        // SAFETY: `bucket_of` clamps to `last_bucket = segments.len() − 1`, and there is one
+        // record per segment.
+        let record = unsafe { *self.records.get_unchecked(bucket) };
+        let index = if t >= record.t0 {
+            if t < record.t_next {
+                return record.mu0 + record.slope * (t - record.t0);
+            }
+            // Past the bucket's segment: the next one (the last record's `t_next` is `+∞`, so
+            // only `t = +∞` gets here from it, and stays in the last segment).
+            (bucket + 1).min(self.records.len() - 1)
+        } else {
+            // Below the bucket's segment; a negative or NaN `t` is in segment 0, as in `locate`.
+            bucket.saturating_sub(1)
+        };
+        debug_assert!(index < self.records.len());
+        // SAFETY: `index` is `bucket − 1 ≥ 0`, or `bucket + 1` clamped to the last record.
+        let record = unsafe { *self.records.get_unchecked(index) };
+        record.mu0 + record.slope * (t - record.t0)
     }
 
     /// `τ(0, t)`, exactly; `t` is clamped to `[0, L]`.
