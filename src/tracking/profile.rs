@@ -590,8 +590,12 @@ mod tests {
             sampled(1e-3, 3),
             sampled(4.0, 100_000),
             sampled(1e3, 4097),
+            sampled(0.37, 20_001),
         ];
         for profile in &evenly {
+            // Long ones look up through their aligned records.
+            let long = profile.segments().len() >= RECORDS_FROM_SEGMENTS;
+            assert_eq!(!profile.records.is_empty(), long);
             assert!(
                 profile.evenly_spaced,
                 "{} segments",
