@@ -578,8 +578,8 @@ pub fn run_bench(
     {
         Some(reference) => {
             // 10⁶ walks take about 0.1 s on one core: the best of several repetitions (about
-            // 0.2 s each for both pools, at least 3) keeps a shared machine's hiccups out.
-            let repetitions = ((seconds_per_figure / 0.2).ceil() as usize).clamp(3, 20);
+            // 0.2 s each for both pools, at least 5) keeps a shared machine's hiccups out.
+            let repetitions = ((seconds_per_figure / 0.2).ceil() as usize).clamp(5, 20);
             let (seconds_1_thread, one) = time_parallel(reference, 1, SCALING_WALKS, repetitions)?;
             let (seconds_2_threads, two) = time_parallel(reference, 2, SCALING_WALKS, repetitions)?;
             Some(Scaling {
