@@ -211,14 +211,14 @@ impl<L: SigmaT, C: Control + ?Sized, R: Recorder> Handler for &mut RatioStep<'_,
 const LANES: usize = 12;
 
 /// Walks `walks` of (residual) ratio tracking against a constant majorant with traces off,
-/// [`LANES`] at a time, and hands each walk's result to `on_walk` as it ends (not in order).
-/// Returns `false`, having run nothing, when the majorant is not one constant.
+/// [`LANES`] at a time, and hands each walk's result to `sink` as it ends (not in order).
+/// Returns `false`, having run nothing, when the majorant is not one positive constant.
 ///
 /// Each walk draws from its own generator, takes the same steps and multiplies the same factors
 /// in the same order as [`ratio_walk`], so its result is the same to the bit. Running walks side
 /// by side lets their logarithms share vector registers and one walk's start overlap the others'
-/// steps; a lane whose walk ends takes the next walk, and once none is left it idles (its
-/// draws and lookups are then unused) until every lane has ended.
+/// steps; a lane whose walk ends takes the next walk, and once none is left it idles (it still
+/// steps, and nothing of it is used) until every lane has ended.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn ratio_lanes<C: Control + ?Sized>(
