@@ -38,10 +38,7 @@ impl StatusBar {
                     } else {
                         0.0
                     };
-                    let text = format!(
-                        "T(L) = {estimate:.5} ± {error:.5} (exact {:.5}, {sigmas:.1}σ off)",
-                        reference.transmittance
-                    );
+                    let text = transmittance_text(estimate, error, reference.transmittance, sigmas);
                     let color = if sigmas > 4.0 {
                         palette::WARNING
                     } else {
@@ -103,6 +100,21 @@ impl StatusBar {
     }
 }
 
+/// `T(L) = estimate ± error (exact …, … σ off)` with as many decimals as two significant digits of
+/// the error need (at least 5, at most 12), so that a long run's small error does not read
+/// `0.00000`.
+fn transmittance_text(estimate: f64, error: f64, exact: f64, sigmas: f64) -> String {
+    let decimals = if error > 0.0 && error.is_finite() {
+        (1.0 - error.log10().floor()).clamp(5.0, 12.0) as usize
+    } else {
+        5
+    };
+    format!(
+        "T(L) = {estimate:.decimals$} ± {error:.decimals$} (exact {exact:.decimals$}, \
+         {sigmas:.1}σ off)"
+    )
+}
+
 /// `12.3 M`-style numbers.
 fn si(value: f64) -> String {
     if value >= 1e9 {
@@ -113,5 +125,26 @@ fn si(value: f64) -> String {
         format!("{:.1} k", value / 1e3)
     } else {
         format!("{value:.0}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::transmittance_text;
+
+    #[test]
+    fn small_errors_keep_two_significant_digits() {
+        assert_eq!(
+            transmittance_text(0.003_348_12, 2.8e-6, 0.003_345_97, 0.77),
+            "T(L) = 0.0033481 ± 0.0000028 (exact 0.0033460, 0.8σ off)"
+        );
+        assert_eq!(
+            transmittance_text(0.2018, 4.0e-4, 0.201_896, 0.24),
+            "T(L) = 0.20180 ± 0.00040 (exact 0.20190, 0.2σ off)"
+        );
+        assert_eq!(
+            transmittance_text(0.5, 0.0, 0.5, 0.0),
+            "T(L) = 0.50000 ± 0.00000 (exact 0.50000, 0.0σ off)"
+        );
     }
 }
