@@ -455,9 +455,8 @@ fn walk_majorant_with<H: Handler>(
 }
 
 /// Where a walk is on the majorant: its `t`, and the segment that holds it with that segment's
-/// majorant and end, read again only when the walk leaves it. Batched kernels that run several
-/// walks side by side keep one per walk.
-pub(crate) struct Cursor<'a> {
+/// majorant and end, read again only when the walk leaves it.
+struct Cursor<'a> {
     edges: &'a [f64],
     values: &'a [f64],
     inverse_values: &'a [f64],
@@ -472,7 +471,7 @@ pub(crate) struct Cursor<'a> {
 impl<'a> Cursor<'a> {
     /// A cursor at `t_start`, or `None` when there is nothing to walk (`t_start ≥ t_end`).
     #[inline(always)]
-    pub(crate) fn new(majorant: &'a PiecewiseConstant, t_start: f64, t_end: f64) -> Option<Self> {
+    fn new(majorant: &'a PiecewiseConstant, t_start: f64, t_end: f64) -> Option<Self> {
         if t_start >= t_end {
             return None;
         }
@@ -500,7 +499,7 @@ impl<'a> Cursor<'a> {
     /// Advances by the optical depth `tau` against the majorant, through as many segments as it
     /// takes: `true` at a tentative collision, `false` when the walk passed `t_end`.
     #[inline(always)]
-    pub(crate) fn advance(&mut self, mut tau: f64) -> bool {
+    fn advance(&mut self, mut tau: f64) -> bool {
         loop {
             if self.sigma_maj > 0.0 {
                 let dt = tau * self.inv_sigma_maj;
@@ -523,7 +522,7 @@ impl<'a> Cursor<'a> {
 
     /// The tentative collision where the cursor is.
     #[inline(always)]
-    pub(crate) fn tentative(&self) -> Tentative {
+    fn tentative(&self) -> Tentative {
         Tentative {
             t: self.t,
             sigma_maj: self.sigma_maj,
