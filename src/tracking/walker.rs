@@ -620,6 +620,26 @@ mod tests {
     }
 
     #[test]
+    fn neg_ln_lanes_match_neg_ln_to_the_bit() {
+        let mut rng = walk_rng(5, 0);
+        let scale = 1.0 / (1u64 << 53) as f64;
+        for round in 0..20_000 {
+            let mut x = [0.0; 12];
+            for (lane, x) in x.iter_mut().enumerate() {
+                *x = match (round + lane) % 4 {
+                    0 => 1.0,
+                    1 => scale * (1 + round % 1000) as f64,
+                    _ => 1.0 - uniform(&mut rng),
+                };
+            }
+            let lanes = neg_ln_lanes(x);
+            for (x, y) in x.iter().zip(lanes) {
+                assert_eq!(y.to_bits(), neg_ln(*x).to_bits(), "x = {x:e}");
+            }
+        }
+    }
+
+    #[test]
     fn ln_table_holds_the_logarithms_of_the_centres() {
         for (index, cell) in LN_TABLE.iter().enumerate() {
             let exact = cell.centre.ln();
