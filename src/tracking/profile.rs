@@ -105,45 +105,55 @@ pub struct LinearProfile {
     /// One word per bucket of `t`, and one more at the end: the segment that holds the smallest
     /// `t` of the bucket, with [`CLUSTER`] set when the bucket holds more than one break.
     buckets: Vec<u32>,
-    /// The line of each segment, `(t0, mu0, slope)`, and a last one with `t0 = +∞`: a lookup
-    /// reads the line of its bucket's first segment and the `t0` of the next.
-    lines: Vec<[f64; 3]>,
+    /// The line of each segment with the start of the next, and a last one with `t0 = +∞`: a
+    /// lookup reads the line of its bucket's segment and finds in it whether `t` is past it.
+    lines: Vec<Line>,
     buckets_per_length: f64,
     /// The index of the last bucket, as a float, for the clamp of [`Self::bucket_of`].
     last_bucket: f64,
-    /// Whether the points are spread evenly enough (as sampled data are) for a direct index: one
-    /// bucket per segment, no bucket words, and the segment of bucket `b` is `b − 1`, `b` or
-    /// `b + 1`, decided by the starts of lines `b` and `b + 1` (one memory access, not two in a
-    /// row).
-    evenly_spaced: bool,
-    /// For a long, evenly spread profile: one aligned record per segment, its line and the next
-    /// segment's start, so that a lookup reads one cache line (see [`DirectRecord`]); empty
-    /// otherwise.
-    records: Vec<DirectRecord>,
+    /// How a lookup finds the segment of `t`.
+    index: Index,
 }
 
-/// A segment's line `(t0, mu0, slope)` and the start `t_next` of the segment after it (`+∞` for
-/// the last), 32 bytes aligned to 32 so that a record never straddles two cache lines.
+/// How [`LinearProfile::locate`] finds the segment of `t`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Index {
+    /// A bucket word per bucket (two buckets a segment): the bucket's first segment, or a binary
+    /// search where the bucket holds a cluster of breaks.
+    Buckets,
+    /// Points spread evenly enough (as sampled data are) for one bucket per segment and no
+    /// bucket words: the segment of bucket `b` is `b − 1`, `b` or `b + 1`, decided by line `b`
+    /// alone.
+    Direct,
+    /// [`Index::Direct`], where bucket `b` also lies within segment `b` but for a sliver (points
+    /// on a grid, whose breaks rounding moves by an ulp): [`LinearProfile::eval`] then tries
+    /// line `b` first, behind a branch that is foreseen.
+    DirectOnGrid,
+}
+
+/// The share of the ray, at most, over which [`LinearProfile::eval`]'s first guess (the bucket's
+/// own segment) may miss, for it to be tried first: a branch taken this rarely is foreseen.
+const BUCKET_MISS_SHARE: f64 = 1e-3;
+
+/// A segment's line `μ = mu0 + slope (t − t0)` and the start `t_next` of the segment after it,
+/// 32 bytes aligned to 32, so that a line never straddles two cache lines and a lookup that stays
+/// in its bucket's segment reads one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
-struct DirectRecord {
+struct Line {
     t0: f64,
     mu0: f64,
     slope: f64,
     t_next: f64,
 }
 
-/// Evenly spread profiles of at least this many segments get [`DirectRecord`]s: from there on
-/// the lines (24 bytes each, so that a lookup often reads two cache lines) outgrow a core's L2.
-const RECORDS_FROM_SEGMENTS: usize = 8192;
-
 /// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
 /// which a binary search then resolves.
 ///
 /// A `t` belongs to bucket `⌊t · buckets_per_length⌋` (clamped), the very expression a lookup
 /// evaluates, so records and lookups agree even where rounding moves a break across a bucket
-/// edge. The words are 4 bytes and the lines 24, so that a long profile's lookups touch a small
-/// part of the cache: 3.2 MB for 100 000 points.
+/// edge. The words are 4 bytes and the lines 32, so that a long profile's lookups touch a small
+/// part of the cache: 4 MB for 100 000 unevenly spread points, 3.2 MB for evenly spread ones.
 const CLUSTER: u32 = 1 << 31;
 
 impl LinearProfile {
@@ -207,27 +217,35 @@ impl LinearProfile {
             tau += segment.optical_depth();
             tau_start.push(tau);
         }
-        let lines: Vec<[f64; 3]> = segments
+        // The last segment has no next one (`t` is never past it), and the line after it is
+        // reached by `t = +∞` alone.
+        let lines: Vec<Line> = segments
             .iter()
-            .map(|segment| [segment.t0, segment.mu0, segment.slope])
-            .chain(std::iter::once([f64::INFINITY, 0.0, 0.0]))
+            .enumerate()
+            .map(|(index, segment)| Line {
+                t0: segment.t0,
+                mu0: segment.mu0,
+                slope: segment.slope,
+                t_next: segments
+                    .get(index + 1)
+                    .map_or(f64::INFINITY, |next| next.t0),
+            })
+            .chain(std::iter::once(Line {
+                t0: f64::INFINITY,
+                mu0: 0.0,
+                slope: 0.0,
+                t_next: f64::INFINITY,
+            }))
             .collect();
         if let Some(buckets_per_length) = Self::evenly_spaced_buckets(length, &segments) {
-            let records = if segments.len() >= RECORDS_FROM_SEGMENTS {
-                lines
-                    .windows(2)
-                    .map(|pair| DirectRecord {
-                        t0: pair[0][0],
-                        mu0: pair[0][1],
-                        slope: pair[0][2],
-                        t_next: pair[1][0],
-                    })
-                    .collect()
-            } else {
-                Vec::new()
-            };
+            let on_grid =
+                Self::bucket_miss_share(length, &lines[..segments.len()]) <= BUCKET_MISS_SHARE;
             return Self {
-                records,
+                index: if on_grid {
+                    Index::DirectOnGrid
+                } else {
+                    Index::Direct
+                },
                 length,
                 last_bucket: (segments.len() - 1) as f64,
                 segments,
@@ -235,7 +253,6 @@ impl LinearProfile {
                 buckets: Vec::new(),
                 lines,
                 buckets_per_length,
-                evenly_spaced: true,
             };
         }
         // Twice as many buckets as segments: evenly spread points then put at most one break in
@@ -282,9 +299,26 @@ impl LinearProfile {
             lines,
             buckets_per_length,
             last_bucket: (bucket_count - 1) as f64,
-            evenly_spaced: false,
-            records: Vec::new(),
+            index: Index::Buckets,
         }
+    }
+
+    /// The share of `[0, length]` in one-bucket-per-segment buckets that lies outside the
+    /// bucket's own segment (`lines` holds one line per segment, so bucket `b` is `[b w, (b+1) w)`
+    /// with `w = length / lines.len()`).
+    fn bucket_miss_share(length: f64, lines: &[Line]) -> f64 {
+        let width = length / lines.len() as f64;
+        let outside: f64 = lines
+            .iter()
+            .enumerate()
+            .map(|(bucket, line)| {
+                let (start, end) = (bucket as f64 * width, (bucket + 1) as f64 * width);
+                let below = (line.t0.min(end) - start).max(0.0);
+                let above = (end - line.t_next.max(start)).max(0.0);
+                below + above
+            })
+            .sum();
+        outside / length
     }
 
     /// `buckets_per_length` of a one-bucket-per-segment index, when every segment `s` lies in
@@ -342,19 +376,15 @@ impl LinearProfile {
     #[allow(unsafe_code)]
     pub fn locate(&self, t: f64) -> usize {
         let bucket = self.bucket_of(t);
-        if self.evenly_spaced {
-            debug_assert!(bucket + 1 < self.lines.len());
+        if self.index != Index::Buckets {
+            debug_assert!(bucket < self.lines.len());
             // SAFETY: `bucket_of` clamps to `last_bucket = segments.len() − 1`, and `lines`
             // holds `segments.len() + 1` lines.
-            let (here, next) = unsafe {
-                (
-                    self.lines.get_unchecked(bucket)[0],
-                    self.lines.get_unchecked(bucket + 1)[0],
-                )
-            };
+            let line = unsafe { self.lines.get_unchecked(bucket) };
             // Segment `bucket − 1`, `bucket` or `bucket + 1` (see `evenly_spaced_buckets`); a
             // negative or NaN `t` is in segment 0, as below.
-            return (bucket + usize::from(t >= next)).saturating_sub(usize::from(t < here));
+            return (bucket + usize::from(t >= line.t_next))
+                .saturating_sub(usize::from(t < line.t0));
         }
         debug_assert!(bucket + 1 < self.buckets.len());
         // SAFETY: `bucket_of` clamps to `last_bucket`, and `buckets` holds `last_bucket + 2`
@@ -368,7 +398,7 @@ impl LinearProfile {
             let (mut low, mut high) = (first, (self.buckets[bucket + 1] & !CLUSTER) as usize);
             while low < high {
                 let middle = low + (high - low).div_ceil(2);
-                if self.lines[middle][0] <= t {
+                if self.lines[middle].t0 <= t {
                     low = middle;
                 } else {
                     high = middle - 1;
@@ -376,11 +406,11 @@ impl LinearProfile {
             }
             return low;
         }
-        debug_assert!(first + 1 < self.lines.len());
+        debug_assert!(first < self.lines.len());
         // SAFETY: every bucket word holds a segment index below `segments.len()` (it is built
         // from `0..segments.len()`), and `lines` holds `segments.len() + 1` lines.
-        let next_start = unsafe { self.lines.get_unchecked(first + 1)[0] };
-        first + usize::from(t >= next_start)
+        let line = unsafe { self.lines.get_unchecked(first) };
+        first + usize::from(t >= line.t_next)
     }
 
     /// `μ(t)`; right-continuous at jumps. The same value, to the bit, as
@@ -388,42 +418,23 @@ impl LinearProfile {
     #[inline(always)]
     #[allow(unsafe_code)]
     pub fn eval(&self, t: f64) -> f64 {
-        if !self.records.is_empty() {
-            return self.eval_by_record(t);
+        if self.index == Index::DirectOnGrid {
+            // Nearly every `t` lies in its bucket's own segment: one line, and a branch that is
+            // foreseen; `locate` settles the rest.
+            let bucket = self.bucket_of(t);
+            debug_assert!(bucket < self.lines.len());
+            // SAFETY: as in `locate`, `bucket < segments.len() < lines.len()`.
+            let line = unsafe { self.lines.get_unchecked(bucket) };
+            if t >= line.t0 && t < line.t_next {
+                return line.mu0 + line.slope * (t - line.t0);
+            }
         }
         let index = self.locate(t);
         debug_assert!(index < self.lines.len());
-        // SAFETY: `locate` returns a segment index, below `segments.len() < lines.len()`.
-        let [t0, mu0, slope] = unsafe { *self.lines.get_unchecked(index) };
-        mu0 + slope * (t - t0)
-    }
-
-    /// [`Self::eval`] through the [`DirectRecord`]s: the record of `t`'s bucket holds its
-    /// segment unless rounding put `t` in a neighbour (see `evenly_spaced_buckets`), which is rare
-    /// for evenly spread points, so the branches are foreseen.
-    #[inline(always)]
-    #[allow(unsafe_code)]
-    fn eval_by_record(&self, t: f64) -> f64 {
-        let bucket = self.bucket_of(t);
-        debug_assert!(bucket < self.records.len());
-        // SAFETY: `bucket_of` clamps to `last_bucket = segments.len() − 1`, and there is one
-        // record per segment.
-        let record = unsafe { *self.records.get_unchecked(bucket) };
-        let index = if t >= record.t0 {
-            if t < record.t_next {
-                return record.mu0 + record.slope * (t - record.t0);
-            }
-            // Past the bucket's segment: the next one (the last record's `t_next` is `+∞`, so
-            // only `t = +∞` gets here from it, and stays in the last segment).
-            (bucket + 1).min(self.records.len() - 1)
-        } else {
-            // Below the bucket's segment; a negative or NaN `t` is in segment 0, as in `locate`.
-            bucket.saturating_sub(1)
-        };
-        debug_assert!(index < self.records.len());
-        // SAFETY: `index` is `bucket − 1 ≥ 0`, or `bucket + 1` clamped to the last record.
-        let record = unsafe { *self.records.get_unchecked(index) };
-        record.mu0 + record.slope * (t - record.t0)
+        // SAFETY: `locate` returns a segment index, below `segments.len() < lines.len()` (or
+        // `segments.len()` itself, the last line, for `t = +∞` alone).
+        let line = unsafe { self.lines.get_unchecked(index) };
+        line.mu0 + line.slope * (t - line.t0)
     }
 
     /// `τ(0, t)`, exactly; `t` is clamped to `[0, L]`.
@@ -593,11 +604,8 @@ mod tests {
             sampled(0.37, 20_001),
         ];
         for profile in &evenly {
-            // Long ones look up through their aligned records.
-            let long = profile.segments().len() >= RECORDS_FROM_SEGMENTS;
-            assert_eq!(!profile.records.is_empty(), long);
             assert!(
-                profile.evenly_spaced,
+                profile.index != Index::Buckets,
                 "{} segments",
                 profile.segments().len()
             );
@@ -608,13 +616,27 @@ mod tests {
         ];
         for profile in &uneven {
             assert!(
-                !profile.evenly_spaced,
+                profile.index == Index::Buckets,
                 "{} segments",
                 profile.segments().len()
             );
         }
-        // The step's three segments are even enough for the direct index; either way it must
-        // agree with the search.
+        // Points on a grid: each bucket is its own segment but for rounding, so `eval` tries
+        // that segment first. Not so where rounding left a sliver of a segment before `L` (the
+        // seven points over 0.7 end in one of 2e-16, which shifts every bucket), nor for the
+        // step, whose three segments are even enough for the direct index but do not line up
+        // with its buckets.
+        for (index, profile) in evenly.iter().enumerate() {
+            assert_eq!(
+                profile.index == Index::DirectOnGrid,
+                index != 1,
+                "{} segments",
+                profile.segments().len()
+            );
+        }
+        assert_eq!(evenly[1].segments().len(), 7);
+        assert_eq!(step().index, Index::Direct);
+        // Whichever way, every lookup must agree with the search.
         for profile in evenly.iter().chain(&uneven).chain([&step()]) {
             let mut probes: Vec<f64> = vec![
                 -1.0,
