@@ -7,7 +7,7 @@ use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult,
 use crate::tracking::error::MethodError;
 use crate::tracking::majorant::PiecewiseConstant;
 use crate::tracking::medium::SigmaT;
-use crate::tracking::trace::{Event, EventKind, Recorder};
+use crate::tracking::trace::{Event, EventKind, NoTrace, Recorder};
 use crate::tracking::walker::{
     Handler, Tentative, WalkEnd, WalkRng, neg_ln_lanes, uniform, walk_majorant, walk_rng,
 };
@@ -59,28 +59,7 @@ impl Tracker for Ratio {
         walks: std::ops::Range<u64>,
         sink: &mut impl WalkSink,
     ) -> bool {
-        match setup.medium.linear_only() {
-            Some(linear) => ratio_lanes(
-                &setup.majorant,
-                &NoControl,
-                1.0,
-                setup,
-                linear,
-                seed,
-                walks,
-                sink,
-            ),
-            None => ratio_lanes(
-                &setup.majorant,
-                &NoControl,
-                1.0,
-                setup,
-                &setup.medium,
-                seed,
-                walks,
-                sink,
-            ),
-        }
+        ratio_lanes(&setup.majorant, &NoControl, 1.0, setup, seed, walks, sink)
     }
 
     fn expected(setup: &Setup, reference: &Reference) -> Expected {
@@ -219,14 +198,12 @@ const LANES: usize = 12;
 /// by side lets their logarithms share vector registers and one walk's start overlap the others'
 /// steps; a lane whose walk ends takes the next walk, and once none is left it idles (it still
 /// steps, and nothing of it is used) until every lane has ended.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn ratio_lanes<C: Control + ?Sized>(
     majorant: &PiecewiseConstant,
     control: &C,
     start: f64,
     setup: &Setup,
-    lookup: &impl SigmaT,
     seed: u64,
     walks: std::ops::Range<u64>,
     sink: &mut impl WalkSink,
@@ -236,88 +213,133 @@ pub(super) fn ratio_lanes<C: Control + ?Sized>(
     else {
         return false;
     };
-    let length = setup.medium.length();
     // A zero (or NaN) majorant or an empty ray takes the walker's own handling of them.
-    let walkable = sigma_maj > 0.0 && length > 0.0;
+    let walkable = sigma_maj > 0.0 && setup.medium.length() > 0.0;
     if !majorant.is_constant() || !walkable {
         return false;
     }
-    let sigma_c = control.in_segment(0);
-    let cap = setup.cap;
-    let mut next_walk = walks.start;
-    let mut walk_index = [0u64; LANES];
-    let mut rng: [WalkRng; LANES] = std::array::from_fn(|_| walk_rng(seed, 0));
-    let mut t = [0.0f64; LANES];
-    let mut estimate = [start; LANES];
-    let mut tentative = [0u32; LANES];
-    // Lanes that have no walk left to take.
-    let mut idle: u32 = 0;
-    for lane in 0..LANES {
-        if next_walk < walks.end {
-            walk_index[lane] = next_walk;
-            rng[lane] = walk_rng(seed, next_walk);
-            next_walk += 1;
-        } else {
-            idle |= 1 << lane;
-        }
-    }
-    let all_idle = (1u32 << LANES) - 1;
-    while idle != all_idle {
-        // One step for every lane, the logarithms side by side.
-        let mut x = [0.0; LANES];
-        for (x, rng) in x.iter_mut().zip(&mut rng) {
-            *x = 1.0 - uniform(rng);
-        }
-        let steps = neg_ln_lanes(x);
-        for lane in 0..LANES {
-            // The walker's step in a constant majorant (`Cursor::advance` with one segment).
-            let next_t = t[lane] + steps[lane] * inv_sigma_maj;
-            let inside = next_t < length;
-            if inside && tentative[lane] < cap {
-                t[lane] = next_t;
-                tentative[lane] += 1;
-                let sigma_r = lookup.sigma_t(next_t) - sigma_c;
-                estimate[lane] *= 1.0 - sigma_r * inv_sigma_maj;
-                continue;
-            }
-            // The walk ended (once a walk: the branch the processor cannot foresee), and the
-            // lane takes the next one right here.
-            if idle & (1 << lane) != 0 {
-                continue;
-            }
-            let end = if inside {
-                WalkEnd::Capped
-            } else {
-                WalkEnd::Reached
-            };
-            sink.walk_ended(
-                walk_index[lane],
-                &transmittance_result(estimate[lane], tentative[lane], end),
-            );
-            if next_walk < walks.end {
-                walk_index[lane] = next_walk;
-                rng[lane] = walk_rng(seed, next_walk);
-                next_walk += 1;
-            } else {
-                idle |= 1 << lane;
-            }
-            t[lane] = 0.0;
-            estimate[lane] = start;
-            tentative[lane] = 0;
-        }
+    let lanes = Lanes {
+        inv_sigma_maj,
+        sigma_c: control.in_segment(0),
+        start,
+        length: setup.medium.length(),
+        cap: setup.cap,
+        seed,
+    };
+    match setup.medium.linear_only() {
+        Some(linear) => lanes.run(linear, walks, sink),
+        None => lanes.run(&setup.medium, walks, sink),
     }
     true
 }
 
-/// The result of a (residual) ratio walk without a recorder: one lookup per tentative collision.
-#[inline(always)]
-fn transmittance_result(estimate: f64, tentative: u32, end: WalkEnd) -> WalkResult {
-    WalkResult {
-        estimate,
-        sample: None,
-        tentative,
-        lookups: tentative,
-        capped: end == WalkEnd::Capped,
+/// What every lane of [`ratio_lanes`] shares.
+struct Lanes {
+    inv_sigma_maj: f64,
+    /// The control `μc` (0 for ratio tracking).
+    sigma_c: f64,
+    /// The estimate a walk starts from.
+    start: f64,
+    length: f64,
+    cap: u32,
+    seed: u64,
+}
+
+impl Lanes {
+    #[inline(always)]
+    fn run(&self, lookup: &impl SigmaT, walks: std::ops::Range<u64>, sink: &mut impl WalkSink) {
+        let Self {
+            inv_sigma_maj,
+            sigma_c,
+            start,
+            length,
+            cap,
+            seed,
+        } = *self;
+        let mut queue = WalkQueue {
+            next: walks.start,
+            end: walks.end,
+            seed,
+        };
+        let mut walk_index = [0u64; LANES];
+        let mut rng: [WalkRng; LANES] = std::array::from_fn(|_| walk_rng(seed, 0));
+        let mut t = [0.0f64; LANES];
+        let mut estimate = [start; LANES];
+        let mut tentative = [0u32; LANES];
+        // Lanes that have no walk left to take.
+        let mut idle: u32 = 0;
+        for lane in 0..LANES {
+            if !queue.take(&mut walk_index[lane], &mut rng[lane]) {
+                idle |= 1 << lane;
+            }
+        }
+        let all_idle = (1u32 << LANES) - 1;
+        while idle != all_idle {
+            // One step for every lane, the logarithms side by side.
+            let mut x = [0.0; LANES];
+            for (x, rng) in x.iter_mut().zip(&mut rng) {
+                *x = 1.0 - uniform(rng);
+            }
+            let steps = neg_ln_lanes(x);
+            for lane in 0..LANES {
+                // The walker's step in a constant majorant (`Cursor::advance` with one segment).
+                let next_t = t[lane] + steps[lane] * inv_sigma_maj;
+                let inside = next_t < length;
+                if inside && tentative[lane] < cap {
+                    t[lane] = next_t;
+                    tentative[lane] += 1;
+                    let sigma_r = lookup.sigma_t(next_t) - sigma_c;
+                    estimate[lane] *= 1.0 - sigma_r * inv_sigma_maj;
+                    continue;
+                }
+                // The walk ended (once a walk: the branch the processor cannot foresee), and
+                // the lane takes the next one right here.
+                if idle & (1 << lane) != 0 {
+                    continue;
+                }
+                let end = if inside {
+                    WalkEnd::Capped
+                } else {
+                    WalkEnd::Reached
+                };
+                let result = finish_transmittance(
+                    length,
+                    estimate[lane],
+                    tentative[lane],
+                    tentative[lane],
+                    end,
+                    &mut NoTrace,
+                );
+                sink.walk_ended(walk_index[lane], &result);
+                if !queue.take(&mut walk_index[lane], &mut rng[lane]) {
+                    idle |= 1 << lane;
+                }
+                t[lane] = 0.0;
+                estimate[lane] = start;
+                tentative[lane] = 0;
+            }
+        }
+    }
+}
+
+/// The walks [`ratio_lanes`] has yet to start.
+struct WalkQueue {
+    next: u64,
+    end: u64,
+    seed: u64,
+}
+
+impl WalkQueue {
+    /// Puts the next walk's index and generator into a lane's; `false` when none is left.
+    #[inline(always)]
+    fn take(&mut self, walk_index: &mut u64, rng: &mut WalkRng) -> bool {
+        if self.next >= self.end {
+            return false;
+        }
+        *walk_index = self.next;
+        *rng = walk_rng(self.seed, self.next);
+        self.next += 1;
+        true
     }
 }
 

@@ -47,22 +47,15 @@ impl Tracker for ResidualRatio {
         walks: std::ops::Range<u64>,
         sink: &mut impl WalkSink,
     ) -> bool {
-        let control = setup.residual_control.as_slice();
-        let start = setup.control_transmittance;
-        let majorant = &setup.residual_majorant;
-        match setup.medium.linear_only() {
-            Some(linear) => ratio_lanes(majorant, control, start, setup, linear, seed, walks, sink),
-            None => ratio_lanes(
-                majorant,
-                control,
-                start,
-                setup,
-                &setup.medium,
-                seed,
-                walks,
-                sink,
-            ),
-        }
+        ratio_lanes(
+            &setup.residual_majorant,
+            setup.residual_control.as_slice(),
+            setup.control_transmittance,
+            setup,
+            seed,
+            walks,
+            sink,
+        )
     }
 
     fn expected(setup: &Setup, reference: &Reference) -> Expected {
