@@ -422,22 +422,6 @@ fn walk_majorant_with<H: Handler>(
         return (WalkEnd::Reached, 0);
     };
     let mut count: u32 = 0;
-    if H::DRAWS_FROM_RNG {
-        loop {
-            if !cursor.advance(unit_exponential(rng)) {
-                return (WalkEnd::Reached, count);
-            }
-            if count >= cap {
-                return (WalkEnd::Capped, count);
-            }
-            count += 1;
-            if handler.tentative(cursor.tentative(), rng).is_break() {
-                return (WalkEnd::Stopped, count);
-            }
-        }
-    }
-    // The handler leaves the generator alone: each step is drawn ahead of the handler's call
-    // for the collision before it, so that its logarithm overlaps the handler's lookup.
     let mut tau = unit_exponential(rng);
     loop {
         if !cursor.advance(tau) {
@@ -447,9 +431,16 @@ fn walk_majorant_with<H: Handler>(
             return (WalkEnd::Capped, count);
         }
         count += 1;
-        tau = unit_exponential(rng);
+        // A handler that leaves the generator alone has the next step drawn before its call,
+        // so that the step's logarithm overlaps its lookup; the numbers drawn are the same.
+        if !H::DRAWS_FROM_RNG {
+            tau = unit_exponential(rng);
+        }
         if handler.tentative(cursor.tentative(), rng).is_break() {
             return (WalkEnd::Stopped, count);
+        }
+        if H::DRAWS_FROM_RNG {
+            tau = unit_exponential(rng);
         }
     }
 }
@@ -477,6 +468,7 @@ impl<'a> Cursor<'a> {
         }
         let edges = majorant.edges();
         let values = majorant.values();
+        let inverse_values = majorant.inverse_values();
         // Most walks start in the first segment: no search, and no call in the walk's prologue.
         let segment = if t_start < edges[1] {
             0
@@ -486,12 +478,12 @@ impl<'a> Cursor<'a> {
         Some(Self {
             edges,
             values,
-            inverse_values: majorant.inverse_values(),
+            inverse_values,
             t_end,
             t: t_start,
             segment,
             sigma_maj: values[segment],
-            inv_sigma_maj: majorant.inverse_values()[segment],
+            inv_sigma_maj: inverse_values[segment],
             segment_end: edges[segment + 1].min(t_end),
         })
     }
