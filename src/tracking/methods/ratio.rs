@@ -46,10 +46,7 @@ impl Tracker for Ratio {
 
     #[inline]
     fn walk<R: Recorder>(setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        match setup.medium.linear_only() {
-            Some(linear) => walk_with(setup, linear, rng, recorder),
-            None => walk_with(setup, &setup.medium, rng, recorder),
-        }
+        ratio_walk(&setup.majorant, &NoControl, 1.0, setup, rng, recorder)
     }
 
     #[inline]
@@ -74,25 +71,6 @@ impl Tracker for Ratio {
             }),
         }
     }
-}
-
-/// One walk of ratio tracking, with `μt` looked up through `lookup`.
-#[inline(always)]
-fn walk_with<R: Recorder>(
-    setup: &Setup,
-    lookup: &impl SigmaT,
-    rng: &mut WalkRng,
-    recorder: &mut R,
-) -> WalkResult {
-    ratio_walk(
-        &setup.majorant,
-        &NoControl,
-        1.0,
-        setup,
-        lookup,
-        rng,
-        recorder,
-    )
 }
 
 /// What is taken from `μt` before the ratio: nothing for ratio tracking, the control `μc` of
@@ -124,6 +102,31 @@ impl Control for [f64] {
 /// tentative collision multiplies it by `1 − (μt − μc)/μ̄`.
 #[inline(always)]
 pub(super) fn ratio_walk<R: Recorder, C: Control + ?Sized>(
+    majorant: &PiecewiseConstant,
+    control: &C,
+    start: f64,
+    setup: &Setup,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> WalkResult {
+    match setup.medium.linear_only() {
+        Some(linear) => ratio_walk_with(majorant, control, start, setup, linear, rng, recorder),
+        None => ratio_walk_with(
+            majorant,
+            control,
+            start,
+            setup,
+            &setup.medium,
+            rng,
+            recorder,
+        ),
+    }
+}
+
+/// [`ratio_walk`] with `μt` looked up through `lookup` (a piecewise-linear medium's profile
+/// itself, so that the loop holds no call).
+#[inline(always)]
+fn ratio_walk_with<R: Recorder, C: Control + ?Sized>(
     majorant: &PiecewiseConstant,
     control: &C,
     start: f64,

@@ -4,7 +4,6 @@
 use super::ratio::{check_cost, ratio_lanes, ratio_walk};
 use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult, WalkSink};
 use crate::tracking::error::MethodError;
-use crate::tracking::medium::SigmaT;
 use crate::tracking::trace::Recorder;
 use crate::tracking::walker::WalkRng;
 
@@ -34,10 +33,16 @@ impl Tracker for ResidualRatio {
 
     #[inline]
     fn walk<R: Recorder>(setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        match setup.medium.linear_only() {
-            Some(linear) => walk_with(setup, linear, rng, recorder),
-            None => walk_with(setup, &setup.medium, rng, recorder),
-        }
+        // Ratio tracking of `μt − μc` against the residual majorant, from the control's
+        // transmittance.
+        ratio_walk(
+            &setup.residual_majorant,
+            setup.residual_control.as_slice(),
+            setup.control_transmittance,
+            setup,
+            rng,
+            recorder,
+        )
     }
 
     #[inline]
@@ -68,24 +73,4 @@ impl Tracker for ResidualRatio {
                 .map(|depth| (-depth).exp() - reference.transmittance * reference.transmittance),
         }
     }
-}
-
-/// One walk of residual ratio tracking, with `μt` looked up through `lookup`: ratio tracking of
-/// `μt − μc` against the residual majorant, from the control's transmittance.
-#[inline(always)]
-fn walk_with<R: Recorder>(
-    setup: &Setup,
-    lookup: &impl SigmaT,
-    rng: &mut WalkRng,
-    recorder: &mut R,
-) -> WalkResult {
-    ratio_walk(
-        &setup.residual_majorant,
-        setup.residual_control.as_slice(),
-        setup.control_transmittance,
-        setup,
-        lookup,
-        rng,
-        recorder,
-    )
 }
