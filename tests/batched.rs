@@ -107,12 +107,10 @@ fn capped_walks_match_walk_by_walk() {
         cap: 3,
         ..RunOptions::default()
     };
-    let setup = preset("loose-majorant").setup(&options);
-    // The expected cost passes the cap, so the method refuses it; the kernel still has to agree.
-    let setup = match setup {
-        Ok(setup) => setup,
-        Err(error) => panic!("setup: {error}"),
-    };
+    // `Method::check` would refuse this setup (the expected cost passes the cap); the kernel
+    // runs it anyway, as the cap is its last guard, and has to agree.
+    let setup = preset("loose-majorant").setup(&options).expect("setup");
+    assert!(Method::Ratio.check(&setup).is_err());
     let (batched, capped) = compare(Method::Ratio, &setup, 3, 0, 2000);
     assert!(batched);
     assert!(capped > 1000, "only {capped} of 2000 walks were capped");
