@@ -2,7 +2,7 @@
 //! hardware: the scenarios that `cargo bench` (criterion) and `nullscope bench` both measure.
 //!
 //! Every figure is measured on the calling thread with [`run_range`], the same loop that
-//! [`crate::tracking::stats::run_parallel`] runs in each chunk, except the parallel-scaling
+//! [`nullscope_core::stats::run_parallel`] runs in each chunk, except the parallel-scaling
 //! figure, which runs [`run_parallel`] on rayon pools of 1 and 2 threads.
 //!
 //! The limit is a bare loop that does only the irreducible work of a tentative collision: one
@@ -15,12 +15,12 @@ use std::time::{Duration, Instant};
 
 use serde::Serialize;
 
-use crate::tracking::majorant::{ControlSpec, MajorantSpec};
-use crate::tracking::medium::{AlbedoSpec, ComponentSpec};
-use crate::tracking::methods::{Method, RunOptions, Setup};
-use crate::tracking::scene::{Preset, Scene, SceneFile};
-use crate::tracking::stats::{Accumulator, run_parallel, run_range};
-use crate::tracking::walker::{unit_exponential, walk_rng};
+use nullscope_core::majorant::{ControlSpec, MajorantSpec};
+use nullscope_core::medium::{AlbedoSpec, ComponentSpec};
+use nullscope_core::methods::{Method, Prepared, RunOptions};
+use nullscope_core::scene::{Preset, Scene, SceneFile};
+use nullscope_core::stats::{Accumulator, run_parallel, run_range};
+use nullscope_core::walker::{unit_exponential, walk_rng};
 
 /// Histogram bins of the accumulators of benchmark runs (as in a report).
 pub const BENCH_BINS: usize = 64;
@@ -40,17 +40,15 @@ pub const LONG_PROFILE_SCENARIO: &str = "ratio/constant/100000-point";
 /// Points of the long profile.
 pub const LONG_PROFILE_POINTS: usize = 100_000;
 
-/// One benchmark case: a method on a prepared setup.
-#[derive(Clone, Debug)]
+/// One benchmark case: a method prepared on a setup.
+#[derive(Debug)]
 pub struct Scenario {
     /// A short name, `method/majorant/medium`.
     pub name: &'static str,
     /// What is measured, in words.
     pub description: &'static str,
-    /// The method.
-    pub method: Method,
-    /// The prepared medium, majorant and control.
-    pub setup: Setup,
+    /// The method, prepared on its medium, majorant and control.
+    pub prepared: Prepared,
 }
 
 impl Scenario {
@@ -58,10 +56,10 @@ impl Scenario {
     /// accumulated.
     #[inline(never)]
     pub fn run_walks(&self, first: u64, count: u64) -> Accumulator {
-        let mut accumulator = Accumulator::new(self.setup.medium.length(), BENCH_BINS);
+        let length = self.prepared.setup().medium.length();
+        let mut accumulator = Accumulator::new(length, BENCH_BINS);
         run_range(
-            self.method,
-            &self.setup,
+            &self.prepared,
             BENCH_SEED,
             first,
             count,
@@ -90,7 +88,7 @@ pub fn bare_loop_std_ln(steps: u64) -> f64 {
     let mut rng = walk_rng(BENCH_SEED, 0);
     let mut t = 0.0;
     for _ in 0..steps {
-        t += -(1.0 - crate::tracking::walker::uniform(&mut rng)).ln();
+        t += -(1.0 - nullscope_core::walker::uniform(&mut rng)).ln();
     }
     t
 }
@@ -166,17 +164,16 @@ fn prepare(
     method: Method,
     scene: &Scene,
 ) -> Scenario {
-    let setup = scene
-        .setup(&RunOptions::default())
+    let prepared = scene
+        .prepare(method, &RunOptions::default())
         .unwrap_or_else(|error| panic!("benchmark scenario `{name}`: {error}"));
-    if let Err(error) = method.check(&setup) {
+    if let Err(error) = prepared.check() {
         panic!("benchmark scenario `{name}`: {error}");
     }
     Scenario {
         name,
         description,
-        method,
-        setup,
+        prepared,
     }
 }
 
@@ -523,19 +520,13 @@ pub fn time_parallel(
     let mut last = None;
     for _ in 0..repetitions.max(1) {
         let start = Instant::now();
-        let accumulator = pool.install(|| {
-            run_parallel(
-                scenario.method,
-                &scenario.setup,
-                BENCH_SEED,
-                walks,
-                BENCH_BINS,
-            )
-        });
+        let accumulator =
+            pool.install(|| run_parallel(&scenario.prepared, BENCH_SEED, walks, BENCH_BINS));
         best = best.min(start.elapsed().as_secs_f64());
         last = Some(accumulator);
     }
-    let last = last.unwrap_or_else(|| Accumulator::new(scenario.setup.medium.length(), BENCH_BINS));
+    let last = last
+        .unwrap_or_else(|| Accumulator::new(scenario.prepared.setup().medium.length(), BENCH_BINS));
     Ok((best, last))
 }
 

@@ -7,13 +7,14 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context as _;
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
-use crate::tracking::methods::{Family, FreePathSample, Method, RunOptions};
-use crate::tracking::report::{Report, run_report};
-use crate::tracking::scene::load_scene;
-use crate::tracking::stats::SampleSink;
-use crate::tracking::walker::DEFAULT_WALK_CAP;
+use nullscope_core::describe::{MethodSettings, OptionKind};
+use nullscope_core::methods::{Family, FreePathSample, Method, RunOptions};
+use nullscope_core::report::{Report, run_report};
+use nullscope_core::scene::{Preset, Scene, SceneFile};
+use nullscope_core::stats::SampleSink;
+use nullscope_core::walker::DEFAULT_WALK_CAP;
 
 /// Exit status for bad input: a scene, a method or a setting that cannot be used.
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -83,9 +84,10 @@ pub struct RunArgs {
     /// Seed; walk i draws from a generator seeded by (seed, i).
     #[arg(long, short, default_value_t = 1)]
     pub seed: u64,
-    /// Ray-marching step (default L/64).
-    #[arg(long)]
-    pub step: Option<f64>,
+    /// The methods' settings (`--step`, `--component-cells`, …), one flag per setting that a
+    /// method declares; filled in by [`main`] from the flags that [`method_settings_args`] adds.
+    #[arg(skip)]
+    pub settings: MethodSettings,
     /// Worker threads (default: all cores, or RAYON_NUM_THREADS).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -127,9 +129,71 @@ impl From<anyhow::Error> for CliError {
     }
 }
 
+/// The command line, with a flag for every method's every setting on `nullscope run`.
+pub fn command() -> clap::Command {
+    Cli::command().mut_subcommand("run", method_settings_args)
+}
+
+/// Adds to `run` one flag per setting that some method declares ([`nullscope_core::MethodInfo::options`]), such
+/// as `--step` for ray marching: a new method's settings need nothing here.
+pub fn method_settings_args(mut run: clap::Command) -> clap::Command {
+    let mut seen = Vec::new();
+    for method in Method::ALL {
+        for spec in method.info().options {
+            if seen.contains(&spec.key) {
+                continue;
+            }
+            seen.push(spec.key);
+            let users: Vec<&str> = Method::ALL
+                .iter()
+                .filter(|m| m.info().options.iter().any(|o| o.key == spec.key))
+                .map(|m| m.name())
+                .collect();
+            let default = match spec.kind {
+                OptionKind::Distance {
+                    default_per_length, ..
+                } => format!("L × {default_per_length}"),
+                OptionKind::Count { default, .. } => default.to_string(),
+            };
+            run = run.arg(
+                clap::Arg::new(spec.key)
+                    .long(spec.key)
+                    .value_name(if spec.is_count() { "N" } else { "X" })
+                    .value_parser(clap::value_parser!(f64))
+                    .help_heading("Method settings")
+                    .help(format!(
+                        "{} [{}; default {default}]",
+                        spec.help,
+                        users.join(", ")
+                    )),
+            );
+        }
+    }
+    run
+}
+
+/// The settings given on `run`'s command line.
+fn method_settings(matches: &clap::ArgMatches) -> MethodSettings {
+    let mut settings = MethodSettings::default();
+    for method in Method::ALL {
+        for spec in method.info().options {
+            if let Ok(Some(&value)) = matches.try_get_one::<f64>(spec.key) {
+                settings.set(spec, value);
+            }
+        }
+    }
+    settings
+}
+
 /// Parses the process arguments and runs; the binary's `main`.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = command().get_matches();
+    let mut cli = Cli::from_arg_matches(&matches).unwrap_or_else(|error| error.exit());
+    if let (Some(Command::Run(args)), Some(run_matches)) =
+        (cli.command.as_mut(), matches.subcommand_matches("run"))
+    {
+        args.settings = method_settings(run_matches);
+    }
     let result = match cli.command {
         Some(Command::Run(args)) => run(&args),
         Some(Command::Methods) => {
@@ -168,14 +232,10 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
     let path = std::path::Path::new(&args.scene);
     // Read and checked here, once: bad input is refused before a window opens.
-    let scene = if crate::tracking::Preset::find(&args.scene).is_some() && !path.exists() {
+    let scene = if Preset::find(&args.scene).is_some() && !path.exists() {
         crate::app::StartScene::Preset(args.scene.clone())
     } else {
-        let file = crate::app::io::load_scene_or_csv(
-            path,
-            crate::app::document::Document::default().file(),
-        )
-        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+        let file = load_scene_or_csv(path).map_err(CliError::bad_input)?;
         crate::app::StartScene::File {
             file,
             source: path.display().to_string(),
@@ -215,6 +275,9 @@ pub fn methods_text() -> String {
         for method in Method::ALL.iter().filter(|m| m.info().family == family) {
             let info = method.info();
             text.push_str(&format!("  {:<18} {}\n", info.name, info.summary));
+            for spec in info.options {
+                text.push_str(&format!("  {:<18}   --{}: {}\n", "", spec.key, spec.help));
+            }
         }
     }
     text
@@ -241,10 +304,18 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// A scene file (JSON or RON), or a CSV of `t,μ` rows on the default scene's other settings.
+fn load_scene_or_csv(path: &std::path::Path) -> anyhow::Result<SceneFile> {
+    let base = Preset::default_file()?;
+    Ok(nullscope_core::csv::load_scene_or_csv(path, &base)?)
+}
+
 /// `nullscope run`.
 pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let scene_path = args.scene.display().to_string();
-    let scene = load_scene(&args.scene).map_err(CliError::bad_input)?;
+    let scene = load_scene_or_csv(&args.scene)
+        .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
+        .map_err(CliError::bad_input)?;
     let method = Method::from_name(&args.method)
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("--method: {error}")))?;
     if args.walks == 0 {
@@ -259,10 +330,9 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         )));
     }
     let options = RunOptions {
-        step: args.step,
         cap: args.cap,
         allow_bias: args.allow_bias,
-        ..RunOptions::default()
+        settings: args.settings.clone(),
     };
     let mut writer = match &args.samples {
         Some(path) => {

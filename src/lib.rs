@@ -1,14 +1,13 @@
 //! nullscope: an explorer for distance sampling along a single ray.
 //!
-//! The [`tracking`] module is the tracker core: every free-path sampler and transmittance
-//! estimator of the SIGGRAPH 2018 course *Monte Carlo methods for physically based volume
-//! rendering*, with exact references to check them against. It has no UI dependency. The
-//! [`cli`] module is the command line; the `app` module (feature `gui`) is the egui explorer.
-//! The [`bench`] module holds the throughput scenarios of `cargo bench` and `nullscope bench`.
+//! The tracker core is its own crate, [`nullscope_core`]: every free-path sampler and
+//! transmittance estimator, with exact references to check them against, and no UI dependency.
+//! This crate holds what is built on it: the [`cli`] module is the command line, [`bench`] its
+//! throughput scenarios (`nullscope bench`, `cargo bench`), and the `app` module (feature `gui`)
+//! the egui explorer.
 
 pub mod bench;
 pub mod cli;
-pub mod tracking;
 
 #[cfg(feature = "gui")]
 pub mod app;

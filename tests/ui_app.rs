@@ -6,7 +6,7 @@ use egui::{Key, Modifiers, Pos2};
 use egui_kittest::{Harness, kittest::Queryable};
 use egui_plot::PlotPoint;
 use nullscope::app::{NullscopeApp, animation, edit, setup_context};
-use nullscope::tracking::{ComponentSpec, MajorantSpec};
+use nullscope_core::{ComponentSpec, MajorantSpec};
 
 /// The app on its default scene, with walks accumulated on the UI thread (deterministic).
 fn harness() -> Harness<'static, NullscopeApp> {
@@ -152,13 +152,13 @@ fn stepping_shows_the_events_of_a_walk_in_order() {
     }
     let trace = harness.state().model.animation.trace.clone();
     assert_eq!(harness.state().model.animation.revealed, 0);
-    let weighted = false;
+    let method = harness.state().model.method;
     for step in 1..=trace.len() {
         harness.key_press(Key::ArrowRight);
         harness.run_steps(1);
         assert_eq!(harness.state().model.animation.revealed, step);
         for (index, event) in trace.iter().enumerate() {
-            let line = animation::describe(index, event, weighted);
+            let line = animation::log_line(method, index, event);
             let shown = harness.query_by_label(&line).is_some();
             assert_eq!(
                 shown,
@@ -169,7 +169,7 @@ fn stepping_shows_the_events_of_a_walk_in_order() {
     }
     // The last event ends the walk: an escape at L or a real collision.
     let last = trace.last().expect("events");
-    assert!(last.kind.is_real() || last.kind == nullscope::tracking::EventKind::Escape);
+    assert!(last.kind.is_real() || last.kind == nullscope_core::EventKind::Escape);
     // Times are increasing along a delta-tracking walk.
     assert!(trace.windows(2).all(|pair| pair[0].t <= pair[1].t));
 }
@@ -360,7 +360,7 @@ fn a_failed_load_changes_nothing_and_says_why() {
 fn every_method_is_in_the_picker_and_runs() {
     let mut harness = harness();
     load_preset(&mut harness, "Two overlapping volumes");
-    for &method in nullscope::tracking::Method::ALL {
+    for &method in nullscope_core::Method::ALL {
         harness
             .get_by_role_and_label(Role::ComboBox, "Method")
             .click();
@@ -398,10 +398,10 @@ fn the_worker_thread_accumulates() {
     let doc = nullscope::app::document::Document::default();
     let mut engine = Engine::threaded();
     assert!(engine.is_threaded());
-    engine.start(
-        nullscope::tracking::Method::Delta,
-        std::sync::Arc::clone(doc.setup()),
-    );
+    let prepared = nullscope_core::Method::Delta
+        .prepare(doc.setup())
+        .expect("delta runs on the default scene");
+    engine.start(std::sync::Arc::new(prepared));
     let start = std::time::Instant::now();
     while engine.total().map_or(0, |t| t.walks()) < 10_000 {
         assert!(
@@ -464,7 +464,7 @@ fn space_toggles_once_even_with_the_play_button_focused() {
 #[test]
 fn the_command_line_start_loads_a_scene_a_method_and_runs_many() {
     use nullscope::app::{StartScene, Startup};
-    use nullscope::tracking::Method;
+    use nullscope_core::Method;
     let mut app = NullscopeApp::time_sliced();
     app.start(&Startup {
         scene: Some(StartScene::Preset("step".into())),
@@ -481,7 +481,7 @@ fn the_command_line_start_loads_a_scene_a_method_and_runs_many() {
     let csv = dir.join("dump.csv");
     std::fs::write(&csv, "t,mu\n0,0.5\n1,2\n3,0.5\n").unwrap();
     let mut app = NullscopeApp::time_sliced();
-    let file = nullscope::app::io::load_scene_or_csv(&csv, app.model.doc.file()).unwrap();
+    let file = nullscope_core::csv::load_scene_or_csv(&csv, app.model.doc.file()).unwrap();
     app.start(&Startup {
         scene: Some(StartScene::File {
             file,

@@ -6,7 +6,9 @@
 
 use std::collections::VecDeque;
 
-use crate::tracking::{Event, EventKind, Method, Setup, WalkResult, walk_rng};
+use std::sync::Arc;
+
+use nullscope_core::{Event, Method, Prepared, WalkResult, walk_rng};
 
 /// Seed of the animated walks (the accumulation uses another).
 pub const ANIMATION_SEED: u64 = 2018;
@@ -60,16 +62,16 @@ impl Default for Animation {
 
 impl Animation {
     /// Makes sure the walk shown belongs to this scene revision and method; a stale one is
-    /// dropped, with the past walks, and a new one recorded.
-    pub fn sync(&mut self, revision: u64, method: Method, setup: &Setup, runnable: bool) {
+    /// dropped, with the past walks, and a new one recorded (none when the method cannot run).
+    pub fn sync(&mut self, revision: u64, method: Method, runnable: Option<&Arc<Prepared>>) {
         let key = Some((revision, method));
         if self.key == key {
             return;
         }
         self.key = key;
         self.past.clear();
-        if runnable {
-            self.record(method, setup);
+        if let Some(prepared) = runnable {
+            self.record(prepared);
         } else {
             self.trace.clear();
             self.result = None;
@@ -77,10 +79,10 @@ impl Animation {
         }
     }
 
-    fn record(&mut self, method: Method, setup: &Setup) {
+    fn record(&mut self, prepared: &Prepared) {
         let mut rng = walk_rng(ANIMATION_SEED, self.walk_index);
         let mut trace = Vec::new();
-        let result = method.walk(setup, &mut rng, &mut trace);
+        let result = prepared.walk(&mut rng, &mut trace);
         self.trace = trace;
         self.result = Some(result);
         self.revealed = 0;
@@ -88,14 +90,14 @@ impl Animation {
     }
 
     /// Starts the next walk; the current one joins the past walks.
-    pub fn new_walk(&mut self, method: Method, setup: &Setup) {
+    pub fn new_walk(&mut self, prepared: &Prepared) {
         if !self.trace.is_empty() {
             let trace = std::mem::take(&mut self.trace);
             self.past.push_front(trace);
             self.past.truncate(PAST_WALKS);
         }
         self.walk_index += 1;
-        self.record(method, setup);
+        self.record(prepared);
     }
 
     /// Whether every event of the walk is on screen.
@@ -130,14 +132,14 @@ impl Animation {
         let visible = self.visible();
         let flights: Vec<f64> = visible
             .iter()
-            .filter(|event| is_flight(event))
+            .filter(|event| event.kind.is_flight())
             .map(|event| event.t)
             .collect();
         let Some(&target) = flights.last() else {
             return 0.0;
         };
         let from = flights.len().checked_sub(2).map_or(0.0, |i| flights[i]);
-        let progress = if visible.last().is_some_and(is_flight) {
+        let progress = if visible.last().is_some_and(|event| event.kind.is_flight()) {
             (self.phase / 0.5).clamp(0.0, 1.0)
         } else {
             1.0
@@ -147,7 +149,7 @@ impl Animation {
 
     /// Advances time by `dt` seconds; starts a new walk when the current one has lingered.
     /// Returns whether anything moved.
-    pub fn advance(&mut self, dt: f64, method: Method, setup: &Setup) -> bool {
+    pub fn advance(&mut self, dt: f64, prepared: &Prepared) -> bool {
         if !self.playing || self.result.is_none() {
             return false;
         }
@@ -158,7 +160,7 @@ impl Animation {
             guard += 1;
             if self.finished() {
                 if self.phase >= LINGER_SLOTS {
-                    self.new_walk(method, setup);
+                    self.new_walk(prepared);
                 } else {
                     break;
                 }
@@ -171,37 +173,7 @@ impl Animation {
     }
 }
 
-/// Whether the photon goes to an event: control samples and overlapping candidates are
-/// proposals, not places it visits.
-pub fn is_flight(event: &Event) -> bool {
-    !matches!(event.kind, EventKind::ControlSample | EventKind::Candidate)
-}
-
-/// A one-line description of an event, for the event log.
-pub fn describe(index: usize, event: &Event, weighted: bool) -> String {
-    let kind = match event.kind {
-        EventKind::Null => "null",
-        EventKind::Absorption => "absorption",
-        EventKind::Scattering => "scattering",
-        EventKind::Escape => "escape",
-        EventKind::Step => "step",
-        EventKind::ControlSample => "control sample",
-        EventKind::Candidate => "candidate",
-    };
-    let mut text = format!("{}. {kind} at t = {:.3}", index + 1, event.t);
-    if let Some(component) = event.component {
-        text.push_str(&format!(" (component {component})"));
-    }
-    if let (Some(height), Some(sigma_t)) = (event.height, event.sigma_t) {
-        text.push_str(&format!(
-            ", u·{} = {height:.3} vs μt = {sigma_t:.3}",
-            super::palette::MAJ
-        ));
-    } else if let Some(sigma_t) = event.sigma_t {
-        text.push_str(&format!(", μt = {sigma_t:.3}"));
-    }
-    if weighted {
-        text.push_str(&format!(", w = {:.3}", event.weight));
-    }
-    text
+/// The event log's line on event `index` of a walk of `method`, as drawn.
+pub fn log_line(method: Method, index: usize, event: &Event) -> String {
+    super::palette::display(&method.info().log_line(index, event))
 }

@@ -3,10 +3,10 @@
 
 use std::sync::Arc;
 
-use crate::tracking::exact::Reference;
-use crate::tracking::methods::Expected;
-use crate::tracking::report::scene_warnings;
-use crate::tracking::{Method, Preset, RunOptions, Scene, SceneFile, Setup};
+use nullscope_core::exact::Reference;
+use nullscope_core::methods::Expected;
+use nullscope_core::report::scene_warnings;
+use nullscope_core::{Method, Prepared, Preset, RunOptions, Scene, SceneFile, Setup};
 
 /// How many undo steps are kept.
 const UNDO_DEPTH: usize = 200;
@@ -25,10 +25,20 @@ pub struct Derived {
 pub struct Analysis {
     /// The method.
     pub method: Method,
+    /// The method prepared on the scene, shared with the animation and the accumulation; `None`
+    /// when it cannot be prepared (`check` says why).
+    pub prepared: Option<Arc<Prepared>>,
     /// `Ok(warnings)` when it can run, `Err(why not)` otherwise.
     pub check: Result<Vec<String>, String>,
     /// Closed forms of its cost and variance.
     pub expected: Expected,
+}
+
+impl Analysis {
+    /// The prepared method, when it can run.
+    pub fn runnable(&self) -> Option<&Arc<Prepared>> {
+        self.prepared.as_ref().filter(|_| self.check.is_ok())
+    }
 }
 
 /// A scene under edit.
@@ -55,7 +65,7 @@ pub fn app_options() -> RunOptions {
 
 impl Default for Document {
     fn default() -> Self {
-        Self::from_preset("smooth-cloud").unwrap_or_else(Self::fallback)
+        Self::from_preset(nullscope_core::scene::DEFAULT_PRESET).unwrap_or_else(Self::fallback)
     }
 }
 
@@ -86,10 +96,10 @@ impl Document {
         let file = SceneFile {
             name: "Homogeneous slab".into(),
             length: 2.0,
-            extinction: vec![crate::tracking::ComponentSpec::Homogeneous(0.8)],
-            albedo: crate::tracking::AlbedoSpec::Constant(0.5),
-            majorant: crate::tracking::MajorantSpec::Constant(1.5),
-            control: crate::tracking::ControlSpec::Minimum,
+            extinction: vec![nullscope_core::ComponentSpec::Homogeneous(0.8)],
+            albedo: nullscope_core::AlbedoSpec::Constant(0.5),
+            majorant: nullscope_core::MajorantSpec::Constant(1.5),
+            control: nullscope_core::ControlSpec::Minimum,
         };
         let options = app_options();
         let scene = Scene::new(file.clone()).unwrap_or_else(|_| unreachable!("a valid slab"));
@@ -235,9 +245,19 @@ impl Document {
 
     /// What the core says of `method` on this scene.
     pub fn analyse(&self, method: Method) -> Analysis {
-        let setup = &self.derived.setup;
-        let check = method
-            .check(setup)
+        let prepared = match method.prepare(&self.derived.setup) {
+            Ok(prepared) => prepared,
+            Err(error) => {
+                return Analysis {
+                    method,
+                    prepared: None,
+                    check: Err(error.to_string()),
+                    expected: Expected::default(),
+                };
+            }
+        };
+        let check = prepared
+            .check()
             .map(|mut warnings| {
                 warnings.extend(scene_warnings(&self.derived.reference));
                 warnings
@@ -245,8 +265,9 @@ impl Document {
             .map_err(|error| error.to_string());
         Analysis {
             method,
+            expected: prepared.expected(&self.derived.reference),
+            prepared: Some(Arc::new(prepared)),
             check,
-            expected: method.expected(setup, &self.derived.reference),
         }
     }
 }

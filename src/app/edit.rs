@@ -1,7 +1,7 @@
 //! Edits of a scene description, as the plot and the side panel make them. Each returns the
 //! edited [`SceneFile`]; the core then decides whether it is valid.
 
-use crate::tracking::{ComponentSpec, MajorantSpec, Medium, SceneFile};
+use nullscope_core::{ComponentSpec, MajorantSpec, Medium, SceneFile};
 
 /// Points a converted component is sampled at.
 pub const CONVERSION_POINTS: usize = 33;
@@ -207,7 +207,7 @@ pub fn fit_tight(file: &SceneFile, medium: &Medium) -> SceneFile {
     let mut file = file.clone();
     file.majorant = match &file.majorant {
         MajorantSpec::Constant(_) => {
-            let fitted = crate::tracking::Majorant::fit(medium, 1, 1.0);
+            let fitted = nullscope_core::Majorant::fit(medium, 1, 1.0);
             MajorantSpec::Constant(
                 fitted
                     .function
@@ -223,7 +223,7 @@ pub fn fit_tight(file: &SceneFile, medium: &Medium) -> SceneFile {
             scale: 1.0,
         },
         MajorantSpec::Cells(values) => {
-            let fitted = crate::tracking::Majorant::fit(medium, values.len().max(1), 1.0);
+            let fitted = nullscope_core::Majorant::fit(medium, values.len().max(1), 1.0);
             MajorantSpec::Cells(fitted.function.values().to_vec())
         }
     };

@@ -9,8 +9,8 @@ use std::sync::Arc;
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
 use std::time::{Duration, Instant};
 
-use crate::tracking::stats::run_range;
-use crate::tracking::{Accumulator, Method, Setup};
+use nullscope_core::stats::run_range;
+use nullscope_core::{Accumulator, Prepared};
 
 /// Histogram bins of the free-path distances.
 pub const HISTOGRAM_BINS: usize = 64;
@@ -35,10 +35,8 @@ pub const ACCUMULATION_SEED: u64 = 1;
 pub struct Job {
     /// Tags the job; slices of an older job are dropped.
     pub generation: u64,
-    /// The method.
-    pub method: Method,
-    /// The scene, prepared.
-    pub setup: Arc<Setup>,
+    /// The method, prepared on the scene.
+    pub prepared: Arc<Prepared>,
     /// Walk `i` draws from `walk_rng(seed, i)`.
     pub seed: u64,
 }
@@ -58,13 +56,12 @@ pub struct Slice {
 /// Runs walks of `job` from `*next_walk` on, in batches, until `budget` is spent.
 pub fn run_slice(job: &Job, next_walk: &mut u64, budget: Duration) -> Slice {
     let start = Instant::now();
-    let mut accumulator = Accumulator::new(job.setup.medium.length(), HISTOGRAM_BINS);
+    let mut accumulator = Accumulator::new(job.prepared.setup().medium.length(), HISTOGRAM_BINS);
     let mut batch = FIRST_BATCH_WALKS;
     loop {
         let batch_start = Instant::now();
         run_range(
-            job.method,
-            &job.setup,
+            &job.prepared,
             job.seed,
             *next_walk,
             batch,
@@ -163,25 +160,25 @@ impl Engine {
         matches!(self.backend, Backend::Thread { .. })
     }
 
-    /// Starts accumulating `method` on `setup` from zero, dropping anything older.
-    pub fn start(&mut self, method: Method, setup: Arc<Setup>) {
+    /// Starts accumulating the prepared method from zero, dropping anything older.
+    pub fn start(&mut self, prepared: Arc<Prepared>) {
         self.total = None;
-        self.resume(method, setup);
+        self.resume(prepared);
     }
 
-    /// Goes on accumulating `method` on `setup` after the walks already counted (they must be of
-    /// the same method and scene: [`Engine::reset`] on every edit).
-    pub fn resume(&mut self, method: Method, setup: Arc<Setup>) {
+    /// Goes on accumulating the prepared method after the walks already counted (they must be
+    /// of the same method and scene: [`Engine::reset`] on every edit).
+    pub fn resume(&mut self, prepared: Arc<Prepared>) {
         self.generation += 1;
+        let length = prepared.setup().medium.length();
         let job = Job {
             generation: self.generation,
-            method,
-            setup,
+            prepared,
             seed: ACCUMULATION_SEED,
         };
         let total = self
             .total
-            .get_or_insert_with(|| Accumulator::new(job.setup.medium.length(), HISTOGRAM_BINS));
+            .get_or_insert_with(|| Accumulator::new(length, HISTOGRAM_BINS));
         let first_walk = total.walks();
         self.rate = RateMeter::default();
         match &mut self.backend {

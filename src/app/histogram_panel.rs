@@ -5,8 +5,8 @@ use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotBounds};
 
 use super::Model;
 use super::palette;
-use crate::tracking::Family;
-use crate::tracking::exact;
+use nullscope_core::Family;
+use nullscope_core::exact;
 
 /// Samples of the exact density.
 const DENSITY_SAMPLES: usize = 300;
@@ -45,7 +45,7 @@ impl HistogramPanel {
         let exact_transmittance = model.doc.derived().reference.transmittance;
         let info = model.method.info();
         let total = model.engine.total();
-        let walks = total.map_or(0, crate::tracking::Accumulator::walks);
+        let walks = total.map_or(0, nullscope_core::Accumulator::walks);
 
         ui.horizontal(|ui| {
             ui.label(egui::RichText::new("Free-path distances").strong());

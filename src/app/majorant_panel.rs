@@ -4,7 +4,7 @@
 use super::palette::{self, MAJ};
 use super::scene_panel::edit_or_notice;
 use super::{Model, edit};
-use crate::tracking::{ControlSpec, MajorantSpec};
+use nullscope_core::{ControlSpec, MajorantSpec};
 
 /// The majorant section's own state (it has none yet: everything it shows is the scene's).
 #[derive(Default)]
@@ -51,7 +51,7 @@ impl MajorantPanel {
                     scale: 1.0,
                 },
                 Kind::Cells => {
-                    let fitted = crate::tracking::Majorant::fit(&setup.medium, 16, 1.0);
+                    let fitted = nullscope_core::Majorant::fit(&setup.medium, 16, 1.0);
                     MajorantSpec::Cells(fitted.function.values().to_vec())
                 }
             };

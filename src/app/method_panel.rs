@@ -4,7 +4,7 @@
 use super::Model;
 use super::animation::{self, MAX_SPEED};
 use super::palette;
-use crate::tracking::{Family, Method};
+use nullscope_core::{Family, Method, OptionSpec};
 
 /// The method section's own state.
 #[derive(Default)]
@@ -25,7 +25,7 @@ impl MethodPanel {
                 .width(190.0)
                 .height(800.0)
                 .show_ui(ui, |ui| {
-                    for &candidate in Method::ALL {
+                    for &candidate in Method::all() {
                         ui.selectable_value(&mut method, candidate, candidate.name())
                             .on_hover_text(palette::display(candidate.info().summary));
                     }
@@ -61,27 +61,8 @@ impl MethodPanel {
                     .color(palette::WARNING),
             );
         }
-        if model.method == Method::RayMarching {
-            let mut options = *model.doc.options();
-            let length = model.doc.file().length;
-            let mut step = options.step.unwrap_or(length / 64.0);
-            ui.horizontal(|ui| {
-                let label = ui.label("step h");
-                let response = ui
-                    .add(
-                        egui::DragValue::new(&mut step)
-                            .speed(0.001)
-                            .range(1e-4..=length.max(1e-4)),
-                    )
-                    .labelled_by(label.id);
-                if response.changed() {
-                    options.step = Some(step);
-                    if let Err(error) = model.doc.set_options(options) {
-                        model.notice = Some(super::Notice::error(error));
-                    }
-                    model.sync();
-                }
-            });
+        for spec in info.options {
+            option_ui(ui, model, spec);
         }
 
         ui.separator();
@@ -147,7 +128,7 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     let walks = model
         .engine
         .total()
-        .map_or(0, crate::tracking::Accumulator::walks);
+        .map_or(0, nullscope_core::Accumulator::walks);
     ui.horizontal(|ui| {
         ui.label(format!("{walks} walks accumulated"));
         if ui.small_button("reset").clicked() {
@@ -166,14 +147,36 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     );
 }
 
+/// One of the method's settings, as its spec describes it.
+fn option_ui(ui: &mut egui::Ui, model: &mut Model, spec: &OptionSpec) {
+    let length = model.doc.file().length;
+    let mut value = model.doc.setup().setting(spec);
+    ui.horizontal(|ui| {
+        let label = ui.label(spec.label).on_hover_text(spec.help);
+        let drag = egui::DragValue::new(&mut value).range(spec.slider_range(length));
+        let drag = if spec.is_count() {
+            drag.speed(0.25).fixed_decimals(0)
+        } else {
+            drag.speed(0.001)
+        };
+        let response = ui.add(drag).labelled_by(label.id);
+        if response.changed() {
+            let mut options = model.doc.options().clone();
+            options.settings.set(spec, value);
+            if let Err(error) = model.doc.set_options(options) {
+                model.notice = Some(super::Notice::error(error));
+            }
+            model.sync();
+        }
+    });
+}
+
 fn event_log_ui(ui: &mut egui::Ui, model: &Model) {
-    let info = model.method.info();
-    let weighted = info.weighted || info.family == Family::Transmittance;
     let visible = model.animation.visible();
     let start = visible.len().saturating_sub(30);
     for (index, event) in visible.iter().enumerate().skip(start) {
         ui.label(
-            egui::RichText::new(animation::describe(index, event, weighted))
+            egui::RichText::new(animation::log_line(model.method, index, event))
                 .monospace()
                 .size(12.0),
         );

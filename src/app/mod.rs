@@ -1,7 +1,7 @@
 //! The egui explorer: draw an extinction profile, pick a majorant and a method, and watch the
 //! tentative, null and real collisions of one walk at a time, or accumulate millions of walks.
 //!
-//! Every number on screen comes from the tracker core ([`crate::tracking`]); the app only edits
+//! Every number on screen comes from the tracker core ([`nullscope_core`]); the app only edits
 //! scene descriptions, asks the core, and draws. Each panel is a module with a plain state struct
 //! and a `ui` function; the state they share is the [`Model`].
 
@@ -24,16 +24,13 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
-use crate::tracking::{Method, SceneFile};
 use animation::Animation;
 use document::{Analysis, Document};
 use engine::Engine;
+use nullscope_core::{Method, SceneFile};
 
 /// The default zoom: text readable on a projector from the back of a room.
 pub const DEFAULT_ZOOM: f32 = 1.25;
-
-/// The method the app starts with.
-pub const DEFAULT_METHOD: Method = Method::Delta;
 
 /// The scene that `nullscope open` starts the app on.
 #[derive(Clone, Debug, PartialEq)]
@@ -211,7 +208,7 @@ impl Model {
 
     /// Whether the method can run on the scene.
     pub fn runnable(&self) -> bool {
-        self.analysis.check.is_ok()
+        self.analysis.runnable().is_some()
     }
 
     /// Brings everything derived up to date with the scene and the method: any edit resets the
@@ -225,19 +222,18 @@ impl Model {
         if self.active_component >= self.doc.file().extinction.len() {
             self.active_component = 0;
         }
-        let runnable = self.runnable();
-        self.animation
-            .sync(key.0, self.method, self.doc.setup(), runnable);
+        let runnable = self.analysis.runnable();
+        self.animation.sync(key.0, self.method, runnable);
         if self.engine_key != Some(key) {
             self.engine_key = Some(key);
             self.engine.reset();
         }
-        let want = self.accumulate && runnable;
-        if want && !self.engine.is_running() {
-            self.engine
-                .resume(self.method, std::sync::Arc::clone(self.doc.setup()));
-        } else if !want && self.engine.is_running() {
-            self.engine.pause();
+        match runnable.filter(|_| self.accumulate) {
+            Some(prepared) if !self.engine.is_running() => {
+                self.engine.resume(std::sync::Arc::clone(prepared));
+            }
+            None if self.engine.is_running() => self.engine.pause(),
+            _ => {}
         }
     }
 
@@ -275,7 +271,7 @@ impl Model {
 
     /// Loads a preset.
     pub fn load_preset(&mut self, id: &str) {
-        let file = crate::tracking::Preset::find(id)
+        let file = nullscope_core::Preset::find(id)
             .ok_or_else(|| format!("no preset `{id}`"))
             .and_then(|preset| preset.file().map_err(|error| error.to_string()));
         self.load_file(file, &format!("preset {id}"));
@@ -283,7 +279,7 @@ impl Model {
 
     /// Loads a scene file from disk; a failed load changes nothing and says why.
     pub fn open_path(&mut self, path: &Path) -> bool {
-        let file = crate::tracking::load_scene(path)
+        let file = nullscope_core::load_scene(path)
             .map(|scene| scene.file)
             .map_err(|error| error.to_string());
         self.load_file(file, &path.display().to_string())
@@ -294,7 +290,7 @@ impl Model {
         let file = std::fs::read_to_string(path)
             .map_err(|error| format!("{}: {error}", path.display()))
             .and_then(|text| {
-                io::scene_from_csv(&text, self.doc.file())
+                nullscope_core::csv::scene_from_csv(&text, self.doc.file())
                     .map_err(|error| format!("{}: {error}", path.display()))
             });
         self.load_file(file, &path.display().to_string())
@@ -337,18 +333,16 @@ impl Model {
 
     /// Starts the next animated walk.
     pub fn new_walk(&mut self) {
-        if self.runnable() {
-            self.animation.new_walk(self.method, self.doc.setup());
+        if let Some(prepared) = self.analysis.runnable() {
+            self.animation.new_walk(prepared);
         }
     }
 
     /// One frame of work: the animation's clock and the accumulation's slice.
     pub fn tick(&mut self, dt: f64) {
         self.sync();
-        if self.runnable() {
-            let method = self.method;
-            let setup = std::sync::Arc::clone(self.doc.setup());
-            self.animation.advance(dt, method, &setup);
+        if let Some(prepared) = self.analysis.runnable() {
+            self.animation.advance(dt, prepared);
         }
         self.engine.pump(engine::UI_SLICE);
     }
@@ -405,7 +399,7 @@ impl NullscopeApp {
                 Ok(doc) => (doc, saved.method, saved.speed),
                 Err(_) => (Document::default(), saved.method, saved.speed),
             },
-            None => (Document::default(), DEFAULT_METHOD, 4.0),
+            None => (Document::default(), Method::default(), 4.0),
         };
         let mut model = Model::new(doc, method, engine);
         model.animation.speed = speed.clamp(0.1, animation::MAX_SPEED);
@@ -714,7 +708,7 @@ fn log_frame(model: &mut Model) {
     let walks = model
         .engine
         .total()
-        .map_or(0, crate::tracking::Accumulator::walks);
+        .map_or(0, nullscope_core::Accumulator::walks);
     eprintln!(
         "nullscope frame: ui {ui_mean:.2} ms (max {ui_max:.2}), cpu {cpu_mean:.2} ms (max {cpu_max:.2}); \
          walks {walks}, {:.3e} walks/s, method {}, threaded {}",

@@ -11,7 +11,7 @@ use egui_plot::{
 use super::animation::Animation;
 use super::palette::{self, MAJ};
 use super::{Model, Notice, edit};
-use crate::tracking::{ComponentSpec, Event, EventKind, MajorantSpec, Method, SceneFile, Setup};
+use nullscope_core::{ComponentSpec, Event, EventKind, MajorantSpec, MethodInfo, SceneFile, Setup};
 
 /// Pixels within which a handle is grabbed.
 const GRAB_RADIUS: f32 = 10.0;
@@ -95,7 +95,8 @@ impl PlotPanel {
         let file = model.doc.file().clone();
         let length = file.length;
         let active = model.active_component;
-        let top = frozen_top.unwrap_or_else(|| view_top(&setup, model.method));
+        let info = model.method.info();
+        let top = frozen_top.unwrap_or_else(|| view_top(&setup, info.uses_control));
         let bottom = -0.06 * top;
 
         // Decide on the press frame, with last frame's transform: grab a handle, or start a
@@ -127,7 +128,6 @@ impl PlotPanel {
             }
         }
 
-        let info = model.method.info();
         // The legend is a row of its own: inside a plot of this height it would hide the
         // collisions near L.
         legend_ui(ui, model, &setup);
@@ -158,7 +158,7 @@ impl PlotPanel {
                             .style(LineStyle::dashed_dense()),
                     );
                 }
-                walk_items(plot_ui, &model.animation, model.method, &setup, top);
+                walk_items(plot_ui, &model.animation, info, &setup, top);
             });
         let transform = response.transform;
         let plot_response = &response.response;
@@ -327,14 +327,14 @@ fn find_handle(
 }
 
 /// The top of the view: room above the highest curve for the legend.
-fn view_top(setup: &Setup, method: Method) -> f64 {
+fn view_top(setup: &Setup, shows_control: bool) -> f64 {
     let length = setup.medium.length();
     let mut top = setup.majorant.values().iter().copied().fold(0.0, f64::max);
     for i in 0..=CURVE_SAMPLES {
         let t = length * i as f64 / CURVE_SAMPLES as f64;
         top = top.max(setup.medium.sigma_t(t));
     }
-    if method.info().uses_control {
+    if shows_control {
         top = top.max(setup.control.values().iter().copied().fold(0.0, f64::max));
     }
     if top <= 0.0 { 1.0 } else { top * 1.45 }
@@ -567,13 +567,12 @@ fn scene_items(
 fn walk_items(
     plot_ui: &mut egui_plot::PlotUi<'_>,
     animation: &Animation,
-    method: Method,
+    info: &MethodInfo,
     setup: &Setup,
     top: f64,
 ) {
-    let info = method.info();
     let length = setup.medium.length();
-    let weighted = info.weighted || info.family == crate::tracking::Family::Transmittance;
+    let weighted = info.weights_shown();
     let position = |event: &Event| -> [f64; 2] {
         match event.kind {
             EventKind::Escape => [length, 0.04 * top],
@@ -602,7 +601,7 @@ fn walk_items(
                 Points::new("", vec![position(event)])
                     .filled(true)
                     .radius(5.0)
-                    .shape(kind_shape(event.kind))
+                    .shape(event_style(event.kind).shape)
                     .color(kind_color(event).gamma_multiply(fade)),
             );
         }
@@ -624,21 +623,15 @@ fn walk_items(
                     .color(Color32::from_rgb(255, 225, 120)),
             );
         } else {
-            let (name, radius, filled) = match event.kind {
-                EventKind::Null if event.height.is_none() => ("null collision", 5.0, false),
-                EventKind::Null => ("null collision", 5.0, false),
-                EventKind::Absorption => ("absorption", 8.0, true),
-                EventKind::Scattering => ("scattering", 8.0, true),
-                EventKind::Escape => ("escape at L", 10.0, true),
-                EventKind::Step => ("analog step", 6.0, false),
-                EventKind::ControlSample => ("control sample tc", 8.0, true),
-                EventKind::Candidate => ("candidate (per component)", 8.0, true),
-            };
+            let style = event_style(event.kind);
+            let name = info
+                .event(event.kind)
+                .map_or(event.kind.name(), |spec| spec.label);
             plot_ui.points(
                 Points::new(name, vec![point])
-                    .filled(filled)
-                    .radius(radius)
-                    .shape(kind_shape(event.kind))
+                    .filled(style.filled)
+                    .radius(style.radius)
+                    .shape(style.shape)
                     .color(kind_color(event)),
             );
         }
@@ -653,6 +646,9 @@ fn walk_items(
             }
         }
         if event.kind == EventKind::ControlSample {
+            let label = info
+                .event(event.kind)
+                .map_or("control sample", |spec| spec.label);
             plot_ui.vline(
                 VLine::new("", event.t)
                     .color(palette::CONTROL)
@@ -663,7 +659,7 @@ fn walk_items(
                 Text::new(
                     "",
                     PlotPoint::new(event.t, 0.97 * top),
-                    "control sample tc: the shorter wins",
+                    format!("{label}: the shorter wins"),
                 )
                 .color(palette::CONTROL)
                 .anchor(label_anchor(event.t, setup.medium.length())),
@@ -686,7 +682,7 @@ fn walk_items(
                 Text::new(
                     "",
                     PlotPoint::new(point[0], point[1]),
-                    format!("w={}", number(event.weight)),
+                    format!("w={}", nullscope_core::describe::number(event.weight)),
                 )
                 .color(Color32::from_gray(50))
                 .anchor(egui::Align2::CENTER_BOTTOM),
@@ -752,48 +748,15 @@ fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
         palette::TESTING,
         Glyph::Filled(MarkerShape::Circle),
     ));
-    if info.uses_majorant {
-        entries.push((
-            "null".to_owned(),
-            palette::NULL,
-            Glyph::Hollow(MarkerShape::Circle),
-        ));
-    } else {
-        entries.push((
-            "step".to_owned(),
-            palette::NULL,
-            Glyph::Hollow(MarkerShape::Plus),
-        ));
-    }
-    if info.family == crate::tracking::Family::FreePath {
-        entries.push((
-            "absorption".to_owned(),
-            palette::ABSORPTION,
-            Glyph::Filled(MarkerShape::Square),
-        ));
-        entries.push((
-            "scattering".to_owned(),
-            palette::SCATTERING,
-            Glyph::Filled(MarkerShape::Diamond),
-        ));
-    }
-    entries.push((
-        "escape at L".to_owned(),
-        palette::ESCAPE,
-        Glyph::Filled(MarkerShape::Right),
-    ));
-    match model.method {
-        Method::Decomposition => entries.push((
-            "control sample tc".to_owned(),
-            palette::CONTROL,
-            Glyph::Filled(MarkerShape::Diamond),
-        )),
-        Method::Overlapping => entries.push((
-            "candidate per component".to_owned(),
-            palette::component(0),
-            Glyph::Filled(MarkerShape::Up),
-        )),
-        _ => {}
+    // Every kind of event the method records, in its own words.
+    for spec in info.events {
+        let style = event_style(spec.kind);
+        let glyph = if style.filled {
+            Glyph::Filled(style.shape)
+        } else {
+            Glyph::Hollow(style.shape)
+        };
+        entries.push((palette::display(spec.label), role_color(spec.kind), glyph));
     }
     // Laid out by hand: each entry (glyph and label) stays whole, and rows break between them.
     let font = egui::TextStyle::Small.resolve(ui.style());
@@ -936,29 +899,53 @@ fn label_anchor(t: f64, length: f64) -> egui::Align2 {
     }
 }
 
-fn kind_shape(kind: EventKind) -> MarkerShape {
-    match kind {
-        EventKind::Absorption => MarkerShape::Square,
-        EventKind::Scattering => MarkerShape::Diamond,
-        EventKind::Escape => MarkerShape::Right,
-        EventKind::Step => MarkerShape::Plus,
-        EventKind::ControlSample => MarkerShape::Diamond,
-        EventKind::Candidate => MarkerShape::Up,
-        EventKind::Null => MarkerShape::Circle,
+/// How an event of one role is drawn: the one style table of the walk layer and the legend.
+#[derive(Clone, Copy, Debug)]
+struct EventStyle {
+    /// The marker.
+    shape: MarkerShape,
+    /// Its radius, in points.
+    radius: f32,
+    /// Filled (an outcome) or hollow (the walk goes on).
+    filled: bool,
+}
+
+fn event_style(kind: EventKind) -> EventStyle {
+    let (shape, radius, filled) = match kind {
+        EventKind::Null => (MarkerShape::Circle, 5.0, false),
+        EventKind::Absorption => (MarkerShape::Square, 8.0, true),
+        EventKind::Scattering => (MarkerShape::Diamond, 8.0, true),
+        EventKind::Escape => (MarkerShape::Right, 10.0, true),
+        EventKind::Step => (MarkerShape::Plus, 6.0, false),
+        EventKind::ControlSample => (MarkerShape::Diamond, 8.0, true),
+        EventKind::Candidate => (MarkerShape::Up, 8.0, true),
+    };
+    EventStyle {
+        shape,
+        radius,
+        filled,
     }
 }
 
-fn kind_color(event: &Event) -> Color32 {
-    match event.kind {
-        EventKind::Null | EventKind::Step => match event.component {
-            Some(component) => palette::component(component as usize).gamma_multiply(0.7),
-            None => palette::NULL,
-        },
+/// The colour of a role, before an event's component tints it.
+fn role_color(kind: EventKind) -> Color32 {
+    match kind {
+        EventKind::Null | EventKind::Step => palette::NULL,
         EventKind::Absorption => palette::ABSORPTION,
         EventKind::Scattering => palette::SCATTERING,
         EventKind::Escape => palette::ESCAPE,
         EventKind::ControlSample => palette::CONTROL,
-        EventKind::Candidate => palette::component(event.component.unwrap_or(0) as usize),
+        EventKind::Candidate => palette::component(0),
+    }
+}
+
+fn kind_color(event: &Event) -> Color32 {
+    match (event.kind, event.component) {
+        (EventKind::Null | EventKind::Step, Some(component)) => {
+            palette::component(component as usize).gamma_multiply(0.7)
+        }
+        (EventKind::Candidate, Some(component)) => palette::component(component as usize),
+        (kind, _) => role_color(kind),
     }
 }
 
@@ -974,7 +961,7 @@ fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
                 event.t
             )
         } else {
-            outcome_text(index, event, model.method)
+            palette::display(&model.method.info().caption(index, event))
         }
     } else if model.runnable() {
         "The photon starts at t = 0. Space plays or pauses, the right arrow steps, N starts a new walk."
@@ -983,71 +970,6 @@ fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         "This method cannot run on this scene (see the side panel).".to_owned()
     };
     ui.add(egui::Label::new(egui::RichText::new(text).size(16.0)).truncate());
-}
-
-fn outcome_text(index: usize, event: &Event, method: Method) -> String {
-    let rule = match (event.height, event.sigma_t) {
-        (Some(height), Some(sigma_t)) if event.kind == EventKind::Null => {
-            format!(
-                "u·{MAJ} = {} ≥ μt = {}, so null: fly on",
-                number(height),
-                number(sigma_t)
-            )
-        }
-        (Some(height), Some(sigma_t)) if event.kind.is_real() => {
-            format!(
-                "u·{MAJ} = {} < μt = {}, so real",
-                number(height),
-                number(sigma_t)
-            )
-        }
-        // The ratio estimators: the factor each collision applies, with the majorant it was
-        // drawn against (the residual one for residual ratio tracking).
-        (None, Some(sigma_t))
-            if event.kind == EventKind::Null && method == Method::ResidualRatio =>
-        {
-            format!(
-                "μt = {}: weight × (1 − (μt − μc)/{MAJ},r) with {MAJ},r = {}: {}",
-                number(sigma_t),
-                number(event.sigma_maj),
-                number(event.weight)
-            )
-        }
-        (None, Some(sigma_t)) if event.kind == EventKind::Null => {
-            format!(
-                "μt = {}: weight × (1 − μt/{MAJ}) with {MAJ} = {}: {}",
-                number(sigma_t),
-                number(event.sigma_maj),
-                number(event.weight)
-            )
-        }
-        _ => String::new(),
-    };
-    let kind = match event.kind {
-        EventKind::Null => "tentative collision",
-        EventKind::Absorption => "absorbed",
-        EventKind::Scattering => "scattered",
-        EventKind::Escape => "escaped at L",
-        EventKind::Step => "analog step",
-        EventKind::ControlSample => {
-            "control sample tc (the shorter of tc and the residual's collision wins)"
-        }
-        EventKind::Candidate => "a component's candidate (the shortest wins)",
-    };
-    if rule.is_empty() {
-        format!("Event {index} at t = {:.3}: {kind}", event.t)
-    } else {
-        format!("Event {index} at t = {:.3}: {kind}; {rule}", event.t)
-    }
-}
-
-/// Three significant digits, however small.
-fn number(value: f64) -> String {
-    if value != 0.0 && value.abs() < 0.01 {
-        format!("{value:.2e}")
-    } else {
-        format!("{value:.3}")
-    }
 }
 
 /// A fixed pseudo-random number in `[0, 1)` for particle `k`, coordinate `axis`.
@@ -1174,41 +1096,4 @@ fn strip_ui(ui: &egui::Ui, rect: Rect, transform: &PlotTransform, model: &Model,
         "the photon",
         Color32::BLACK,
     );
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn null_event(height: Option<f64>) -> Event {
-        Event {
-            t: 1.5,
-            height,
-            sigma_maj: 3.2,
-            sigma_t: Some(0.5),
-            kind: EventKind::Null,
-            weight: 0.004,
-            estimate: 0.004,
-            lookups: 3,
-            component: None,
-        }
-    }
-
-    #[test]
-    fn the_caption_states_the_rule_of_the_method_walked() {
-        let ratio = outcome_text(3, &null_event(None), Method::Ratio);
-        assert!(
-            ratio.contains("1 − μt/μmaj") && ratio.contains("3.200"),
-            "{ratio}"
-        );
-        let residual = outcome_text(3, &null_event(None), Method::ResidualRatio);
-        assert!(
-            residual.contains("(μt − μc)/μmaj,r") && residual.contains("3.200"),
-            "{residual}"
-        );
-        // Small weights keep their digits.
-        assert!(residual.contains("4.00e-3"), "{residual}");
-        let delta = outcome_text(3, &null_event(Some(2.0)), Method::Delta);
-        assert!(delta.contains("≥ μt") && delta.contains("null"), "{delta}");
-    }
 }

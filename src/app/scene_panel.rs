@@ -3,7 +3,7 @@
 
 use super::palette;
 use super::{Model, Notice, edit};
-use crate::tracking::{AlbedoSpec, ComponentSpec, PRESETS, SceneFile};
+use nullscope_core::{AlbedoSpec, ComponentSpec, PRESETS, SceneFile};
 
 /// A text field being typed into, with the core's verdict on it.
 #[derive(Clone, Debug, Default)]

@@ -15,7 +15,7 @@ impl StatusBar {
         let reference = &model.doc.derived().reference;
         let analysis = model.analysis();
         let total = model.engine.total();
-        let walks = total.map_or(0, crate::tracking::Accumulator::walks);
+        let walks = total.map_or(0, nullscope_core::Accumulator::walks);
         let (ui_ms, _) = FrameClock::mean_max(&model.frame.ui_ms);
         let (cpu_ms, _) = FrameClock::mean_max(&model.frame.cpu_ms);
         ui.horizontal_wrapped(|ui| {
@@ -51,7 +51,7 @@ impl StatusBar {
                 }
             }
             ui.separator();
-            let lookups = total.map(crate::tracking::Accumulator::lookups_per_walk);
+            let lookups = total.map(nullscope_core::Accumulator::lookups_per_walk);
             let text = match (lookups, analysis.expected.lookups) {
                 (Some(measured), Some(expected)) if walks > 0 => {
                     format!("lookups/walk {measured:.3} (expected {expected:.3})")

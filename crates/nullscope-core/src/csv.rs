@@ -1,0 +1,160 @@
+//! Extinction profiles dumped by a renderer: CSV rows of `t,μ`, made into scenes.
+
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+use crate::error::SceneError;
+use crate::majorant::MajorantSpec;
+use crate::medium::{AlbedoSpec, ComponentSpec};
+use crate::scene::{LoadError, Scene, SceneFile, load_scene};
+
+/// What is wrong with a CSV profile.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum CsvError {
+    /// A row is not two finite numbers, or its `μ` is negative.
+    #[error("line {line}: {message}")]
+    Row {
+        /// The line, counted from 1.
+        line: usize,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The profile as a whole cannot make a ray.
+    #[error("{0}")]
+    Profile(String),
+    /// The scene it makes is not valid.
+    #[error("{0}")]
+    Scene(#[from] SceneError),
+}
+
+/// The rows of a CSV of `t,μ` pairs: commas, semicolons, tabs or spaces between the two
+/// numbers; a header line and lines starting with `#` are skipped. Rows are sorted by `t`.
+pub fn parse_profile_csv(text: &str) -> Result<Vec<[f64; 2]>, CsvError> {
+    let mut points = Vec::new();
+    for (line_index, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let row_error = |message: String| CsvError::Row {
+            line: line_index + 1,
+            message,
+        };
+        let fields: Vec<&str> = line
+            .split([',', ';', '\t', ' '])
+            .map(str::trim)
+            .filter(|field| !field.is_empty())
+            .collect();
+        let numbers: Vec<Result<f64, _>> =
+            fields.iter().take(2).map(|f| f.parse::<f64>()).collect();
+        match numbers.as_slice() {
+            [Ok(t), Ok(mu)] => {
+                if !t.is_finite() || !mu.is_finite() {
+                    return Err(row_error("t and μ must be finite".into()));
+                }
+                if *mu < 0.0 {
+                    return Err(row_error(format!(
+                        "μ = {mu} is negative; extinction must be ≥ 0"
+                    )));
+                }
+                points.push([*t, *mu]);
+            }
+            // A header: words where numbers would be, before any data.
+            _ if points.is_empty() && fields.iter().any(|f| f.parse::<f64>().is_err()) => {}
+            _ => {
+                return Err(row_error(format!(
+                    "expected two numbers `t,μ`, got `{line}`"
+                )));
+            }
+        }
+    }
+    if points.len() < 2 {
+        return Err(CsvError::Profile(format!(
+            "a profile needs at least two rows of t,μ; found {}",
+            points.len()
+        )));
+    }
+    points.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    Ok(points)
+}
+
+/// The scene `base` with its extinction replaced by the CSV's profile: the ray runs from 0 to
+/// the last `t`, and a constant majorant is refitted as a tight grid (a renderer's dump is
+/// rarely under a constant picked for another profile).
+pub fn scene_from_csv(text: &str, base: &SceneFile) -> Result<SceneFile, CsvError> {
+    let points = parse_profile_csv(text)?;
+    let length = points.last().map_or(0.0, |point| point[0]);
+    if length <= 0.0 {
+        return Err(CsvError::Profile(format!(
+            "the last t is {length}: the profile must reach t > 0 (the ray is [0, last t])"
+        )));
+    }
+    let mut file = base.clone();
+    file.length = length;
+    file.extinction = vec![ComponentSpec::PiecewiseLinear(points)];
+    file.albedo = match &base.albedo {
+        AlbedoSpec::PerComponent(values) => {
+            AlbedoSpec::Constant(values.first().copied().unwrap_or(1.0))
+        }
+        constant => constant.clone(),
+    };
+    if !matches!(file.majorant, MajorantSpec::Grid { .. }) {
+        file.majorant = MajorantSpec::Grid {
+            cells: 32,
+            scale: 1.0,
+        };
+    }
+    file.name = "Imported profile".into();
+    Scene::new(file.clone())?;
+    Ok(file)
+}
+
+/// A CSV file that could not be made into a scene.
+#[derive(Debug, Error)]
+pub enum CsvLoadError {
+    /// It could not be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Its rows do not make a valid scene.
+    #[error("{path}: {source}")]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and on which line.
+        source: CsvError,
+    },
+    /// A scene file (JSON or RON) that could not be loaded.
+    #[error(transparent)]
+    Scene(#[from] LoadError),
+}
+
+/// Reads a CSV of `t,μ` rows at `path` into a scene on the settings of `base`.
+pub fn load_csv(path: &Path, base: &SceneFile) -> Result<SceneFile, CsvLoadError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CsvLoadError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    scene_from_csv(&text, base).map_err(|source| CsvLoadError::Csv {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// A scene file (JSON or RON) at `path`, or a CSV of `t,μ` rows (by its `.csv` extension) made
+/// into a scene on the settings of `base`; the error names the file.
+pub fn load_scene_or_csv(path: &Path, base: &SceneFile) -> Result<SceneFile, CsvLoadError> {
+    let is_csv = path
+        .extension()
+        .is_some_and(|extension| extension.eq_ignore_ascii_case("csv"));
+    if is_csv {
+        load_csv(path, base)
+    } else {
+        Ok(load_scene(path)?.file)
+    }
+}

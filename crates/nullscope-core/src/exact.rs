@@ -1,0 +1,184 @@
+//! Exact references (docs/theory.md §5 and §6): `T(L)`, `F(t)`, `p(t)`, and the integrals that the
+//! closed forms of cost and variance are made of.
+
+use serde::Serialize;
+
+use super::majorant::PiecewiseConstant;
+use super::medium::Medium;
+use super::methods::{Residual, Setup};
+use super::quadrature::integrate_within;
+
+/// `T(t) = exp(−τ(0, t))`.
+pub fn transmittance(medium: &Medium, t: f64) -> f64 {
+    (-medium.optical_depth_to(t)).exp()
+}
+
+/// The free-path CDF `F(t) = 1 − T(t)`.
+pub fn cdf(medium: &Medium, t: f64) -> f64 {
+    -(-medium.optical_depth_to(t)).exp_m1()
+}
+
+/// The free-path density `p(t) = μt(t) T(t)` on `[0, L)`.
+pub fn density(medium: &Medium, t: f64) -> f64 {
+    medium.sigma_t(t) * transmittance(medium, t)
+}
+
+/// The exact quantities of a setup.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Reference {
+    /// `τ(0, L)`.
+    pub optical_depth: f64,
+    /// The error bound of `optical_depth` (0 when exact).
+    pub optical_depth_error: f64,
+    /// `T(L)`.
+    pub transmittance: f64,
+    /// Whether `T(L)` underflowed to 0 or a subnormal.
+    pub underflow: bool,
+    /// `∫_0^L μ̄ T`: expected tentative collisions of delta tracking.
+    pub majorant_times_transmittance: f64,
+    /// `∫_0^L μc T`: expected control collisions of decomposition tracking.
+    pub control_times_transmittance: f64,
+    /// `∫_0^L μ̄r T`: expected residual lookups of decomposition tracking.
+    pub residual_majorant_times_transmittance: f64,
+    /// `∫_0^L (2μt − μt²/μ̄)`: ratio tracking's `E[X²] = exp(−this)`.
+    pub ratio_second_moment_depth: f64,
+    /// `2∫μc + ∫(2μr − μr²/μ̄r)`: residual ratio tracking's `E[X²] = exp(−this)`; `None` when
+    /// `μ̄r = 0` where `μr ≠ 0`.
+    pub residual_second_moment_depth: Option<f64>,
+}
+
+/// Relative tolerance of the reference integrals.
+const TOLERANCE: f64 = 1e-11;
+
+/// The 15-point rules that one integral of a reference may take, shared among its pieces. The
+/// integrands are smooth within a piece, where a few rules suffice; the budget bounds the work on
+/// a rough expression, whose reference then has the quadrature's reported error.
+const REFERENCE_RULES: usize = 4096;
+
+impl Reference {
+    /// Computes the references of `setup` by exact formulas where the medium is piecewise linear
+    /// and adaptive Gauss–Kronrod quadrature on every smooth piece otherwise.
+    pub fn new(setup: &Setup) -> Self {
+        let medium = &setup.medium;
+        let optical_depth = medium.total_optical_depth();
+        let transmittance = (-optical_depth).exp();
+        let residual = Residual::new(setup);
+        let breaks = breaks(setup, &residual);
+        // One budget of rules shared among the pieces, so that the work is bounded however many
+        // pieces there are and however rough the integrand is.
+        let rules_per_piece = (REFERENCE_RULES / breaks.len().max(1)).max(4);
+        let over_pieces = |f: &dyn Fn(f64) -> f64| -> f64 {
+            breaks
+                .windows(2)
+                .map(|pair| {
+                    let scale = f(0.5 * (pair[0] + pair[1])).abs().max(1e-300);
+                    let tolerance = TOLERANCE * scale * (pair[1] - pair[0]);
+                    integrate_within(f, pair[0], pair[1], tolerance, rules_per_piece).value
+                })
+                .sum()
+        };
+        let t_of = |t: f64| transmittance_at(medium, t);
+        let majorant_times_transmittance = over_pieces(&|t| setup.majorant.eval(t) * t_of(t));
+        let control_times_transmittance = over_pieces(&|t| setup.control.eval(t) * t_of(t));
+        let residual_majorant_times_transmittance =
+            over_pieces(&|t| residual.majorant.eval(t) * t_of(t));
+        let ratio_second_moment_depth =
+            over_pieces(&|t| second_moment_integrand(medium.sigma_t(t), setup.majorant.eval(t)));
+        let residual_empty = residual
+            .majorant
+            .edges()
+            .windows(2)
+            .zip(residual.majorant.values())
+            .any(|(pair, &value)| {
+                value == 0.0
+                    && (medium.max_on(pair[0], pair[1]).0
+                        - setup.control.eval(0.5 * (pair[0] + pair[1])))
+                    .abs()
+                        > 1e-12
+            });
+        let residual_second_moment_depth = (!residual_empty).then(|| {
+            2.0 * setup.control_depth
+                + over_pieces(&|t| {
+                    let control = setup.control.eval(t);
+                    second_moment_integrand(medium.sigma_t(t) - control, residual.majorant.eval(t))
+                })
+        });
+        Self {
+            optical_depth,
+            optical_depth_error: medium.optical_depth_error(),
+            transmittance,
+            underflow: transmittance < f64::MIN_POSITIVE,
+            majorant_times_transmittance,
+            control_times_transmittance,
+            residual_majorant_times_transmittance,
+            ratio_second_moment_depth,
+            residual_second_moment_depth,
+        }
+    }
+}
+
+fn transmittance_at(medium: &Medium, t: f64) -> f64 {
+    (-medium.optical_depth_to(t)).exp()
+}
+
+/// `2μ − μ²/μ̄`, with `0` where `μ̄ = 0` (then `μ` is 0 too, or the setup is flagged).
+fn second_moment_integrand(sigma: f64, sigma_maj: f64) -> f64 {
+    if sigma_maj > 0.0 {
+        2.0 * sigma - sigma * sigma / sigma_maj
+    } else {
+        0.0
+    }
+}
+
+/// Every point where an integrand may have a kink or a jump: the medium's pieces, the cells of the
+/// majorant, control and residual, and for expressions a fine uniform grid.
+fn breaks(setup: &Setup, residual: &Residual) -> Vec<f64> {
+    let length = setup.medium.length();
+    let mut breaks: Vec<f64> = Vec::new();
+    breaks.extend(setup.medium.linear_part().segments().iter().map(|s| s.t0));
+    let cells = |function: &PiecewiseConstant| function.edges().to_vec();
+    breaks.extend(cells(&setup.majorant));
+    breaks.extend(cells(&setup.control));
+    breaks.extend(cells(&residual.majorant));
+    if !setup.medium.is_piecewise_linear() {
+        breaks.extend((0..=256).map(|i| length * f64::from(i) / 256.0));
+    }
+    breaks.push(length);
+    breaks.retain(|t| (0.0..=length).contains(t));
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup();
+    breaks
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::majorant::{Majorant, MajorantSpec};
+    use crate::medium::{AlbedoSpec, ComponentSpec};
+    use crate::methods::RunOptions;
+
+    #[test]
+    fn homogeneous_closed_forms() {
+        let (mu, mu_maj, length) = (0.7, 2.0, 3.0);
+        let medium = Medium::new(
+            length,
+            &[ComponentSpec::Homogeneous(mu)],
+            &AlbedoSpec::Constant(1.0),
+        )
+        .unwrap();
+        let majorant = Majorant::new(&MajorantSpec::Constant(mu_maj), &medium, "majorant").unwrap();
+        let control = PiecewiseConstant::uniform(length, vec![0.3]);
+        let setup = Setup::new(medium, &majorant, control, &RunOptions::default()).unwrap();
+        let reference = Reference::new(&setup);
+        let transmittance = (-mu * length).exp();
+        assert!((reference.transmittance - transmittance).abs() < 1e-15);
+        // ∫ μ̄ e^{−μt} dt = μ̄ (1 − T)/μ
+        let expected = mu_maj * (1.0 - transmittance) / mu;
+        assert!((reference.majorant_times_transmittance - expected).abs() < 1e-12);
+        let depth = (2.0 * mu - mu * mu / mu_maj) * length;
+        assert!((reference.ratio_second_moment_depth - depth).abs() < 1e-12);
+        // residual: μr = 0.4, μ̄r = 1.7
+        let residual_depth = 2.0 * 0.3 * length + (2.0 * 0.4 - 0.16 / 1.7) * length;
+        assert!((reference.residual_second_moment_depth.unwrap() - residual_depth).abs() < 1e-12);
+    }
+}

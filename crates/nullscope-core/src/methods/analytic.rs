@@ -1,0 +1,91 @@
+//! Analytic inversion of the CDF in a homogeneous medium (docs/theory.md §2.1):
+//! `t = −ln(1 − u) / μt`.
+
+use super::{Expected, Family, FreePathSample, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use crate::describe::{ABSORPTION, ESCAPE, SCATTERING};
+use crate::error::MethodError;
+use crate::trace::{Event, EventKind, Recorder};
+use crate::walker::{WalkRng, unit_exponential};
+
+/// Closed-form free-path sampling; homogeneous media only.
+pub struct Analytic;
+
+impl Tracker for Analytic {
+    const INFO: MethodInfo = MethodInfo {
+        name: "analytic",
+        summary: "free path by analytic inversion, t = -ln(1-u)/μt (homogeneous media only)",
+        family: Family::FreePath,
+        needs_bound: false,
+        uses_control: false,
+        uses_majorant: false,
+        weighted: false,
+        biased: false,
+        events: &[ABSORPTION, SCATTERING, ESCAPE],
+        weight_rule: None,
+        options: &[],
+    };
+
+    type Data = ();
+
+    fn check(setup: &Setup, _data: &()) -> Result<Vec<String>, MethodError> {
+        match setup.medium.homogeneous_value() {
+            Some(_) => Ok(Vec::new()),
+            None => Err(MethodError::NotApplicable {
+                method: Self::INFO.name,
+                requirement: "needs a homogeneous medium (only homogeneous components); use \
+                              regular, delta or another tracker for this one"
+                    .into(),
+            }),
+        }
+    }
+
+    #[inline]
+    fn walk<R: Recorder>(
+        setup: &Setup,
+        _data: &(),
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> WalkResult {
+        let length = setup.medium.length();
+        let sigma_t = setup.medium.homogeneous_value().unwrap_or(0.0);
+        let t = if sigma_t > 0.0 {
+            unit_exponential(rng) / sigma_t
+        } else {
+            f64::INFINITY
+        };
+        let (distance, event) = if t < length {
+            (t, setup.real_event(t, sigma_t, rng))
+        } else {
+            (length, EventKind::Escape)
+        };
+        let escaped = event == EventKind::Escape;
+        if R::ENABLED {
+            recorder.record(
+                Event::new(event, distance, 0)
+                    .looked_up(sigma_t, 0.0)
+                    .at_height(Some(sigma_t))
+                    .weighted(1.0, f64::from(u8::from(escaped))),
+            );
+        }
+        WalkResult {
+            estimate: f64::from(u8::from(escaped)),
+            sample: Some(FreePathSample {
+                distance,
+                weight: 1.0,
+                event,
+            }),
+            tentative: u32::from(!escaped),
+            lookups: 0,
+            capped: false,
+        }
+    }
+
+    fn expected(_setup: &Setup, _data: &(), reference: &Reference) -> Expected {
+        let transmittance = reference.transmittance;
+        Expected {
+            tentative: Some(1.0 - transmittance),
+            lookups: Some(0.0),
+            variance: Some(transmittance * (1.0 - transmittance)),
+        }
+    }
+}

@@ -1,0 +1,206 @@
+//! Delta (Woodcock) tracking (docs/theory.md §4.1): tentative collisions against `μ̄`, each real
+//! with probability `μt/μ̄`. Needs a bounding majorant.
+
+use std::ops::ControlFlow;
+
+use super::{Expected, Family, FreePathSample, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use crate::describe::FREE_PATH_EVENTS;
+use crate::majorant::PiecewiseConstant;
+use crate::medium::Medium;
+use crate::trace::{Event, EventKind, Recorder};
+use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
+
+/// Free-path sampling with null collisions.
+pub struct Delta;
+
+/// A real collision found by a walk.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Collision {
+    /// Where.
+    pub t: f64,
+    /// `μt` there.
+    pub sigma_t: f64,
+    /// Its height in the rejection picture, if a uniform number decided it.
+    pub height: Option<f64>,
+    /// The majorant there (0 for the control collision of decomposition tracking).
+    pub sigma_maj: f64,
+    /// The probability that it scatters, when the tracker knows it without a lookup (the
+    /// winning component's albedo for overlapping volumes); `None` asks the medium.
+    pub scattering_probability: Option<f64>,
+}
+
+/// The outcome of a delta-tracking walk over `[0, t_end)`.
+pub(super) struct DeltaOutcome {
+    /// The real collision, if one came before `t_end`.
+    pub collision: Option<Collision>,
+    /// Tentative collisions, the real one included.
+    pub tentative: u32,
+    /// Lookups of `μt`.
+    pub lookups: u32,
+    /// Whether the cap stopped it.
+    pub capped: bool,
+}
+
+/// Delta tracking of `medium` against `majorant` up to `t_end`; null events are tagged
+/// `component`. The real collision is not recorded here: the caller classifies it.
+#[inline(always)]
+pub(super) fn delta_walk<R: Recorder>(
+    medium: &Medium,
+    majorant: &PiecewiseConstant,
+    t_end: f64,
+    cap: u32,
+    component: Option<u32>,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> DeltaOutcome {
+    let mut lookups: u32 = 0;
+    let mut collision = None;
+    let (end, tentative) = sample_t_maj(majorant, 0.0, t_end, rng, cap, |tentative, rng| {
+        let sigma_t = medium.sigma_t(tentative.t);
+        lookups += 1;
+        let u = uniform(rng);
+        let height = u * tentative.sigma_maj;
+        if height < sigma_t {
+            collision = Some(Collision {
+                scattering_probability: None,
+                t: tentative.t,
+                sigma_t,
+                height: Some(height),
+                sigma_maj: tentative.sigma_maj,
+            });
+            return ControlFlow::Break(());
+        }
+        if R::ENABLED {
+            recorder.record(
+                Event::new(EventKind::Null, tentative.t, lookups)
+                    .tested(height, tentative.sigma_maj, sigma_t)
+                    .in_component(component),
+            );
+        }
+        ControlFlow::Continue(())
+    });
+    DeltaOutcome {
+        collision,
+        tentative,
+        lookups,
+        capped: end == WalkEnd::Capped,
+    }
+}
+
+/// Classifies the real collision (or the escape) that ended a free-path walk, records it, and
+/// builds the walk's result.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn finish_free_path<R: Recorder>(
+    setup: &Setup,
+    collision: Option<Collision>,
+    weight: f64,
+    tentative: u32,
+    lookups: u32,
+    capped: bool,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> WalkResult {
+    let length = setup.medium.length();
+    let (distance, event) = match collision {
+        Some(collision) => {
+            let kind = match collision.scattering_probability {
+                Some(probability) => {
+                    if uniform(rng) < probability {
+                        EventKind::Scattering
+                    } else {
+                        EventKind::Absorption
+                    }
+                }
+                None => setup.real_event(collision.t, collision.sigma_t, rng),
+            };
+            (collision.t, kind)
+        }
+        None => (length, EventKind::Escape),
+    };
+    let estimate = if event == EventKind::Escape && !capped {
+        weight
+    } else {
+        0.0
+    };
+    if R::ENABLED {
+        let mut record = Event::new(event, distance, lookups).weighted(weight, estimate);
+        if let Some(collision) = collision {
+            record = record
+                .looked_up(collision.sigma_t, collision.sigma_maj)
+                .at_height(collision.height);
+        }
+        recorder.record(record);
+    }
+    WalkResult {
+        estimate,
+        sample: Some(FreePathSample {
+            distance,
+            weight,
+            event,
+        }),
+        tentative,
+        lookups,
+        capped,
+    }
+}
+
+impl Tracker for Delta {
+    const INFO: MethodInfo = MethodInfo {
+        name: "delta",
+        summary: "delta (Woodcock) tracking: real with probability μt/μ̄ (needs a bounding majorant)",
+        family: Family::FreePath,
+        needs_bound: true,
+        uses_control: false,
+        uses_majorant: true,
+        weighted: false,
+        biased: false,
+        events: FREE_PATH_EVENTS,
+        weight_rule: None,
+        options: &[],
+    };
+
+    type Data = ();
+
+    #[inline]
+    fn walk<R: Recorder>(
+        setup: &Setup,
+        _data: &(),
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> WalkResult {
+        let outcome = delta_walk(
+            &setup.medium,
+            &setup.majorant,
+            setup.medium.length(),
+            setup.cap,
+            None,
+            rng,
+            recorder,
+        );
+        finish_free_path(
+            setup,
+            outcome.collision,
+            1.0,
+            outcome.tentative,
+            outcome.lookups,
+            outcome.capped,
+            rng,
+            recorder,
+        )
+    }
+
+    fn expected(_setup: &Setup, _data: &(), reference: &Reference) -> Expected {
+        delta_expected(reference)
+    }
+}
+
+/// Delta tracking's closed forms: `∫μ̄T` tentative collisions and lookups, variance `T(1 − T)`.
+pub(super) fn delta_expected(reference: &Reference) -> Expected {
+    let transmittance = reference.transmittance;
+    Expected {
+        tentative: Some(reference.majorant_times_transmittance),
+        lookups: Some(reference.majorant_times_transmittance),
+        variance: Some(transmittance * (1.0 - transmittance)),
+    }
+}

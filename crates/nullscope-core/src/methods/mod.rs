@@ -1,0 +1,537 @@
+//! The methods of the course, each a small handler over the tentative-collision walker, and the
+//! registry that names them.
+//!
+//! A new estimator is one file here with a type that implements [`Tracker`], and one line in the
+//! `methods!` registry below. It describes itself in its [`MethodInfo`] (its events, caption and
+//! settings) and prepares what only it needs ([`Tracker::Data`]); the command line and the app
+//! pick it up from [`Method::ALL`] and name no method.
+
+pub mod analytic;
+mod control;
+pub mod decomposition;
+pub mod delta;
+pub mod next_flight;
+pub mod overlapping;
+pub mod ratio;
+pub mod ray_marching;
+pub mod regular;
+pub mod residual_ratio;
+pub mod weighted_delta;
+
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use super::describe::{self, EventSpec, MethodSettings, OptionSpec};
+use super::error::MethodError;
+use super::majorant::{BoundCheck, Majorant, MajorantDiagnostics, PiecewiseConstant, check_bound};
+use super::medium::Medium;
+use super::trace::{Event, EventKind, Recorder};
+use super::walker::{DEFAULT_WALK_CAP, WalkRng, uniform};
+
+/// Which question a method answers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Family {
+    /// It samples a free-path distance (and, as its escape indicator, estimates `T(L)`).
+    FreePath,
+    /// It estimates the transmittance `T(L)` only.
+    Transmittance,
+}
+
+/// What the registry knows of a method: everything the command line and the app show of it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MethodInfo {
+    /// The name used by the command line and the app, such as `weighted-delta`.
+    pub name: &'static str,
+    /// A one-line description.
+    pub summary: &'static str,
+    /// Free-path sampling or transmittance estimation.
+    pub family: Family,
+    /// Whether it is biased unless `μ̄ ≥ μt` everywhere.
+    pub needs_bound: bool,
+    /// Whether it uses the control medium `μc`.
+    pub uses_control: bool,
+    /// Whether it walks tentative collisions against the majorant.
+    pub uses_majorant: bool,
+    /// Whether its free-path samples carry weights other than 1.
+    pub weighted: bool,
+    /// Whether it is biased by construction (ray marching).
+    pub biased: bool,
+    /// The kinds of event its walks record, each with the method's words for it, in the order
+    /// a legend lists them.
+    pub events: &'static [EventSpec],
+    /// How its caption writes the weight update at a tentative collision that no uniform number
+    /// decides (the ratio estimators), up to the majorant's value: `weight × (1 − μt/μ̄) with μ̄`.
+    pub weight_rule: Option<&'static str>,
+    /// Its settings, with their defaults and ranges.
+    pub options: &'static [OptionSpec],
+}
+
+impl MethodInfo {
+    /// Whether the app writes each event's weight: weighted samples, and every transmittance
+    /// estimator's running estimate.
+    pub fn weights_shown(&self) -> bool {
+        self.weighted || self.family == Family::Transmittance
+    }
+
+    /// The caption of event `index` (counted from 1) of one of its walks.
+    pub fn caption(&self, index: usize, event: &Event) -> String {
+        describe::caption(self.events, self.weight_rule, index, event)
+    }
+
+    /// The event log's line on event `index` (counted from 0) of one of its walks.
+    pub fn log_line(&self, index: usize, event: &Event) -> String {
+        describe::log_line(self.events, self.weights_shown(), index, event)
+    }
+
+    /// Its words for events of `kind`, if it records them.
+    pub fn event(&self, kind: EventKind) -> Option<&'static EventSpec> {
+        self.events.iter().find(|spec| spec.kind == kind)
+    }
+}
+
+/// Settings of a run that are not part of the scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Cap on tentative collisions (or steps) per walk.
+    pub cap: u32,
+    /// Run methods that need a bounding majorant on one that does not bound, with a warning.
+    pub allow_bias: bool,
+    /// Values of the methods' settings ([`MethodInfo::options`]); the others take their
+    /// defaults.
+    pub settings: MethodSettings,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            cap: DEFAULT_WALK_CAP,
+            allow_bias: false,
+            settings: MethodSettings::default(),
+        }
+    }
+}
+
+/// Everything a walk of any method needs, prepared once per scene and options. What only one
+/// method needs, it prepares itself ([`Tracker::Data`]).
+#[derive(Clone, Debug)]
+pub struct Setup {
+    /// The medium.
+    pub medium: Medium,
+    /// The majorant `μ̄`.
+    pub majorant: PiecewiseConstant,
+    /// Its diagnostics.
+    pub diagnostics: MajorantDiagnostics,
+    /// The control medium `μc`.
+    pub control: PiecewiseConstant,
+    /// Where the control exceeds `μt` (it must not, for decomposition tracking).
+    pub control_check: BoundCheck,
+    /// `∫_0^L μc`.
+    pub control_depth: f64,
+    /// `∫_0^L μ̄` as a majorant optical depth, for next-flight estimates.
+    pub majorant_depth: f64,
+    /// Cap on tentative collisions per walk.
+    pub cap: u32,
+    /// Whether bias is allowed.
+    pub allow_bias: bool,
+    /// The methods' settings.
+    pub settings: MethodSettings,
+}
+
+impl Setup {
+    /// Prepares a medium, majorant and control for walks. Every setting given must be one of
+    /// some method's, with a valid value.
+    pub fn new(
+        medium: Medium,
+        majorant: &Majorant,
+        control: PiecewiseConstant,
+        options: &RunOptions,
+    ) -> Result<Self, MethodError> {
+        if options.cap == 0 {
+            return Err(MethodError::Setting {
+                field: "cap",
+                message: "the walk cap must be at least 1".into(),
+            });
+        }
+        for (key, value) in options.settings.iter() {
+            let spec = Method::option_spec(key).ok_or(MethodError::Setting {
+                field: key,
+                message: "no method has this setting".into(),
+            })?;
+            spec.check(value)?;
+        }
+        let diagnostics = MajorantDiagnostics::new(&medium, majorant);
+        let control_check = check_bound(&medium, &control, true);
+        Ok(Self {
+            control_check,
+            control_depth: control.integral(),
+            majorant_depth: majorant.function.integral(),
+            majorant: majorant.function.clone(),
+            diagnostics,
+            control,
+            cap: options.cap,
+            allow_bias: options.allow_bias,
+            settings: options.settings.clone(),
+            medium,
+        })
+    }
+
+    /// `T_μ̄(t, L) = exp(−∫_t^L μ̄)`, for `t` in majorant cell `segment`.
+    #[inline(always)]
+    pub fn majorant_transmittance_to_end(&self, t: f64, segment: usize) -> f64 {
+        (-(self.majorant_depth - self.majorant.integral_to_in(t, segment))).exp()
+    }
+
+    /// Draws absorption or scattering for a real collision at `t` where `μt = sigma_t`.
+    #[inline(always)]
+    pub fn real_event(&self, t: f64, sigma_t: f64, rng: &mut WalkRng) -> EventKind {
+        classify(&self.medium, t, sigma_t, rng)
+    }
+
+    /// The value of `spec` on this ray: the one given, or its default.
+    pub fn setting(&self, spec: &OptionSpec) -> f64 {
+        self.settings.value(spec, self.medium.length())
+    }
+}
+
+/// Draws absorption or scattering for a real collision in `medium` at `t` where `μt = sigma_t`.
+#[inline(always)]
+pub fn classify(medium: &Medium, t: f64, sigma_t: f64, rng: &mut WalkRng) -> EventKind {
+    if uniform(rng) < medium.scattering_probability(t, sigma_t) {
+        EventKind::Scattering
+    } else {
+        EventKind::Absorption
+    }
+}
+
+/// A free-path sample: where the walk ended, with its weight.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FreePathSample {
+    /// The distance of the real collision, or `L` on escape.
+    pub distance: f64,
+    /// The sample's weight (1 for unweighted methods).
+    pub weight: f64,
+    /// `Absorption`, `Scattering` or `Escape`.
+    pub event: EventKind,
+}
+
+/// What one walk produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WalkResult {
+    /// The walk's estimate of `T(L)`.
+    pub estimate: f64,
+    /// The free-path sample, for free-path methods.
+    pub sample: Option<FreePathSample>,
+    /// Tentative collisions inside `[0, L)`, the real one included.
+    pub tentative: u32,
+    /// Evaluations of `μt`.
+    pub lookups: u32,
+    /// Whether the walk hit the cap (its estimate is then that of where it stopped).
+    pub capped: bool,
+}
+
+/// Closed forms of a method's cost and variance, where they exist (docs/theory.md §5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Expected {
+    /// Expected tentative collisions per walk.
+    pub tentative: Option<f64>,
+    /// Expected lookups per walk.
+    pub lookups: Option<f64>,
+    /// Exact variance of the per-walk `T(L)` estimate.
+    pub variance: Option<f64>,
+}
+
+/// The exact integrals that the closed forms are made of, computed once per setup.
+pub use super::exact::Reference;
+pub use control::Residual;
+
+/// What a batched kernel ([`Tracker::run_batch`]) hands each walk's result to, as the walk ends.
+pub trait WalkSink {
+    /// Walk `walk_index` ended with `result`.
+    fn walk_ended(&mut self, walk_index: u64, result: &WalkResult);
+}
+
+/// What a method prepares once per setup that no other method needs (the residual majorant,
+/// the components' own grids, the marching step), kept beside the setup in [`Prepared`].
+pub trait MethodData: Sized + Send + Sync + std::fmt::Debug {
+    /// Prepares it; an error says which setting or part of the scene is wrong.
+    fn prepare(setup: &Setup) -> Result<Self, MethodError>;
+}
+
+/// Methods that need nothing of their own.
+impl MethodData for () {
+    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
+        Ok(())
+    }
+}
+
+/// A method: a handler over the walker.
+pub trait Tracker {
+    /// What the registry shows of it.
+    const INFO: MethodInfo;
+
+    /// What it prepares for itself.
+    type Data: MethodData;
+
+    /// Whether it can run on `setup`: `Ok` with warnings, or an error that says why not.
+    fn check(setup: &Setup, _data: &Self::Data) -> Result<Vec<String>, MethodError> {
+        common_check(&Self::INFO, setup)
+    }
+
+    /// One walk.
+    fn walk<R: Recorder>(
+        setup: &Setup,
+        data: &Self::Data,
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> WalkResult;
+
+    /// Runs `walks` (walk `i` seeded by `(seed, i)`) with traces off in a batched kernel of its
+    /// own, handing each walk's result, the same to the bit as [`Tracker::walk`]'s, to
+    /// `sink` in any order. Returns `false`, having run nothing, when it has no such kernel.
+    #[inline]
+    fn run_batch(
+        _setup: &Setup,
+        _data: &Self::Data,
+        _seed: u64,
+        _walks: std::ops::Range<u64>,
+        _sink: &mut impl WalkSink,
+    ) -> bool {
+        false
+    }
+
+    /// Its expected cost and variance, where closed forms exist.
+    fn expected(_setup: &Setup, _data: &Self::Data, _reference: &Reference) -> Expected {
+        Expected::default()
+    }
+}
+
+/// The checks shared by all methods that walk the majorant: bounding, empty cells, sampled fits.
+pub fn common_check(info: &MethodInfo, setup: &Setup) -> Result<Vec<String>, MethodError> {
+    let mut warnings = Vec::new();
+    let bound = &setup.diagnostics.bound;
+    if info.uses_majorant && !bound.bounding {
+        if info.needs_bound {
+            if !setup.allow_bias {
+                return Err(MethodError::NotBounding {
+                    method: info.name,
+                    what: "the majorant".into(),
+                    intervals: bound.intervals_text(),
+                    deficit: bound.largest_deficit,
+                });
+            }
+            warnings.push(format!(
+                "majorant does not bound on {}: {} is biased here",
+                bound.intervals_text(),
+                info.name
+            ));
+        } else {
+            warnings.push(format!(
+                "majorant does not bound on {}: {} stays unbiased, with more variance",
+                bound.intervals_text(),
+                info.name
+            ));
+        }
+    }
+    if info.uses_majorant && !setup.diagnostics.empty_cells.is_empty() {
+        warnings.push(format!(
+            "majorant is zero on {} cell(s) where μt > 0: no collision can be sampled there, so \
+             every estimate is biased",
+            setup.diagnostics.empty_cells.len()
+        ));
+    }
+    if info.uses_majorant && !setup.diagnostics.fit_guaranteed {
+        warnings.push(
+            "the grid majorant was fitted to sampled maxima of an expression: bounding is not \
+             guaranteed"
+                .into(),
+        );
+    }
+    Ok(warnings)
+}
+
+macro_rules! methods {
+    ($($variant:ident => $handler:ty),* $(,)?) => {
+        /// Every method of the course, by name.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
+        pub enum Method {
+            $(
+                #[doc = concat!("See [`", stringify!($handler), "`].")]
+                $variant,
+            )*
+        }
+
+        /// What each method prepared for itself.
+        #[derive(Debug)]
+        enum Data {
+            $($variant(<$handler as Tracker>::Data),)*
+        }
+
+        impl Method {
+            /// All methods, in the order the command line lists them.
+            pub const ALL: &'static [Method] = &[$(Method::$variant),*];
+
+            /// What the registry knows of it.
+            pub fn info(self) -> &'static MethodInfo {
+                match self {
+                    $(Method::$variant => &<$handler as Tracker>::INFO,)*
+                }
+            }
+
+            /// The method prepared on `setup`, ready to walk; an error names a setting or part
+            /// of the scene that it cannot use.
+            pub fn prepare(self, setup: &Arc<Setup>) -> Result<Prepared, MethodError> {
+                let data = match self {
+                    $(Method::$variant => Data::$variant(
+                        <<$handler as Tracker>::Data as MethodData>::prepare(setup)?,
+                    ),)*
+                };
+                Ok(Prepared {
+                    method: self,
+                    setup: Arc::clone(setup),
+                    data,
+                })
+            }
+        }
+
+        impl Prepared {
+            /// Whether it can run: `Ok` with warnings, or an error that says why not.
+            pub fn check(&self) -> Result<Vec<String>, MethodError> {
+                match &self.data {
+                    $(Data::$variant(data) => <$handler as Tracker>::check(&self.setup, data),)*
+                }
+            }
+
+            /// One walk, recording its events into `recorder`.
+            #[inline]
+            pub fn walk<R: Recorder>(&self, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
+                match &self.data {
+                    $(Data::$variant(data) => {
+                        <$handler as Tracker>::walk(&self.setup, data, rng, recorder)
+                    })*
+                }
+            }
+
+            /// [`Tracker::run_batch`]: `walks` in the method's batched kernel, if it has one.
+            #[inline]
+            pub fn run_batch(
+                &self,
+                seed: u64,
+                walks: std::ops::Range<u64>,
+                sink: &mut impl WalkSink,
+            ) -> bool {
+                match &self.data {
+                    $(Data::$variant(data) => {
+                        <$handler as Tracker>::run_batch(&self.setup, data, seed, walks, sink)
+                    })*
+                }
+            }
+
+            /// Closed forms of its cost and variance.
+            pub fn expected(&self, reference: &Reference) -> Expected {
+                match &self.data {
+                    $(Data::$variant(data) => {
+                        <$handler as Tracker>::expected(&self.setup, data, reference)
+                    })*
+                }
+            }
+        }
+    };
+}
+
+/// A method prepared on a setup: the setup, shared, and what the method made of it for itself.
+#[derive(Debug)]
+pub struct Prepared {
+    method: Method,
+    setup: Arc<Setup>,
+    data: Data,
+}
+
+impl Prepared {
+    /// The method.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// What the registry knows of it.
+    pub fn info(&self) -> &'static MethodInfo {
+        self.method.info()
+    }
+
+    /// The setup it walks.
+    pub fn setup(&self) -> &Arc<Setup> {
+        &self.setup
+    }
+}
+
+methods! {
+    Analytic => analytic::Analytic,
+    Regular => regular::Regular,
+    RayMarching => ray_marching::RayMarching,
+    Delta => delta::Delta,
+    WeightedDelta => weighted_delta::WeightedDelta,
+    Decomposition => decomposition::Decomposition,
+    Overlapping => overlapping::Overlapping,
+    Ratio => ratio::Ratio,
+    ResidualRatio => residual_ratio::ResidualRatio,
+    NextFlightDelta => next_flight::NextFlightDelta,
+    NextFlightRatio => next_flight::NextFlightRatio,
+}
+
+impl Method {
+    /// The method's name, such as `next-flight-ratio`.
+    pub fn name(self) -> &'static str {
+        self.info().name
+    }
+
+    /// Every method, in the order the command line lists them ([`Method::ALL`]).
+    pub fn all() -> &'static [Method] {
+        Self::ALL
+    }
+
+    /// The setting `key` of whichever method has it.
+    pub fn option_spec(key: &str) -> Option<&'static OptionSpec> {
+        Self::ALL
+            .iter()
+            .flat_map(|method| method.info().options)
+            .find(|spec| spec.key == key)
+    }
+
+    /// Looks a method up by name.
+    pub fn from_name(name: &str) -> Result<Self, MethodError> {
+        Self::ALL
+            .iter()
+            .copied()
+            .find(|method| method.name() == name)
+            .ok_or_else(|| MethodError::Unknown {
+                name: name.to_owned(),
+                known: Self::ALL
+                    .iter()
+                    .map(|method| method.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+}
+
+/// Delta tracking, where the course starts.
+impl Default for Method {
+    fn default() -> Self {
+        Self::Delta
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = MethodError;
+
+    fn from_str(name: &str) -> Result<Self, Self::Err> {
+        Self::from_name(name)
+    }
+}

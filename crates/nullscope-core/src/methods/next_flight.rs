@@ -1,0 +1,169 @@
+//! Next-flight estimators (docs/theory.md §5.4, §5.5): at the start and at every vertex of the walk, add the
+//! probability `T_μ̄(t, L)` of flying to the end through the combined medium with no tentative
+//! collision at all.
+
+use std::ops::ControlFlow;
+
+use super::delta::delta_expected;
+use super::ratio::{check_cost, finish_transmittance};
+use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use crate::describe::{FREE_PATH_EVENTS, RATIO_EVENTS};
+use crate::error::MethodError;
+use crate::trace::{Event, EventKind, Recorder};
+use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
+
+/// Next-flight estimation over a delta-tracking walk: `Σ T_μ̄(t_i, L)` over the start and each
+/// null collision, until a real collision or the escape.
+pub struct NextFlightDelta;
+
+/// Next-flight estimation over a ratio-tracking walk: `Σ w_i T_μ̄(t_i, L)`.
+pub struct NextFlightRatio;
+
+impl Tracker for NextFlightDelta {
+    const INFO: MethodInfo = MethodInfo {
+        name: "next-flight-delta",
+        summary: "next-flight over delta tracking: T ≈ Σ T_μ̄(t_i, L) at the start and each null collision",
+        family: Family::Transmittance,
+        needs_bound: true,
+        uses_control: false,
+        uses_majorant: true,
+        weighted: false,
+        biased: false,
+        events: FREE_PATH_EVENTS,
+        weight_rule: None,
+        options: &[],
+    };
+
+    type Data = ();
+
+    #[inline]
+    fn walk<R: Recorder>(
+        setup: &Setup,
+        _data: &(),
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> WalkResult {
+        let medium = &setup.medium;
+        let mut estimate = setup.majorant_transmittance_to_end(0.0, 0);
+        let mut lookups: u32 = 0;
+        let (end, tentative) = sample_t_maj(
+            &setup.majorant,
+            0.0,
+            medium.length(),
+            rng,
+            setup.cap,
+            |tentative, rng| {
+                let sigma_t = medium.sigma_t(tentative.t);
+                lookups += 1;
+                let height = uniform(rng) * tentative.sigma_maj;
+                let real = height < sigma_t;
+                if !real {
+                    estimate += setup.majorant_transmittance_to_end(tentative.t, tentative.segment);
+                }
+                if R::ENABLED {
+                    // The walk ends at a real collision, so drawing its kind for the picture
+                    // changes no number the estimate uses.
+                    let kind = if real {
+                        setup.real_event(tentative.t, sigma_t, rng)
+                    } else {
+                        EventKind::Null
+                    };
+                    recorder.record(
+                        Event::new(kind, tentative.t, lookups)
+                            .tested(height, tentative.sigma_maj, sigma_t)
+                            .weighted(1.0, estimate),
+                    );
+                }
+                if real {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            },
+        );
+        if end == WalkEnd::Stopped {
+            return WalkResult {
+                estimate,
+                sample: None,
+                tentative,
+                lookups,
+                capped: false,
+            };
+        }
+        finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
+    }
+
+    fn expected(_setup: &Setup, _data: &(), reference: &Reference) -> Expected {
+        Expected {
+            variance: None,
+            ..delta_expected(reference)
+        }
+    }
+}
+
+impl Tracker for NextFlightRatio {
+    const INFO: MethodInfo = MethodInfo {
+        name: "next-flight-ratio",
+        summary: "next-flight over ratio tracking: T ≈ Σ w_i T_μ̄(t_i, L), w_i the ratio weights",
+        family: Family::Transmittance,
+        needs_bound: false,
+        uses_control: false,
+        uses_majorant: true,
+        weighted: true,
+        biased: false,
+        events: RATIO_EVENTS,
+        weight_rule: Some("weight × (1 − μt/μ̄) with μ̄"),
+        options: &[],
+    };
+
+    type Data = ();
+
+    fn check(setup: &Setup, _data: &()) -> Result<Vec<String>, MethodError> {
+        check_cost(Self::INFO.name, setup.majorant_depth, setup.cap)?;
+        super::common_check(&Self::INFO, setup)
+    }
+
+    #[inline]
+    fn walk<R: Recorder>(
+        setup: &Setup,
+        _data: &(),
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> WalkResult {
+        let medium = &setup.medium;
+        let mut weight = 1.0;
+        let mut estimate = setup.majorant_transmittance_to_end(0.0, 0);
+        let mut lookups: u32 = 0;
+        let (end, tentative) = sample_t_maj(
+            &setup.majorant,
+            0.0,
+            medium.length(),
+            rng,
+            setup.cap,
+            |tentative, _| {
+                let sigma_t = medium.sigma_t(tentative.t);
+                lookups += 1;
+                weight *= 1.0 - sigma_t * tentative.inv_sigma_maj;
+                estimate +=
+                    weight * setup.majorant_transmittance_to_end(tentative.t, tentative.segment);
+                if R::ENABLED {
+                    recorder.record(
+                        Event::new(EventKind::Null, tentative.t, lookups)
+                            .looked_up(sigma_t, tentative.sigma_maj)
+                            .weighted(weight, estimate),
+                    );
+                }
+                ControlFlow::Continue(())
+            },
+        );
+        finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
+    }
+
+    fn expected(setup: &Setup, _data: &(), _reference: &Reference) -> Expected {
+        Expected {
+            tentative: Some(setup.majorant_depth),
+            lookups: Some(setup.majorant_depth),
+            variance: None,
+        }
+    }
+}

@@ -1,0 +1,376 @@
+//! Ratio tracking (docs/theory.md §5.2): every tentative collision in `[0, L)` multiplies the
+//! estimate by `1 − μt/μ̄`; it never stops early.
+
+use std::ops::ControlFlow;
+
+use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult, WalkSink};
+use crate::describe::RATIO_EVENTS;
+use crate::error::MethodError;
+use crate::majorant::PiecewiseConstant;
+use crate::medium::SigmaT;
+use crate::trace::{Event, EventKind, NoTrace, Recorder};
+use crate::walker::{
+    Handler, Tentative, WalkEnd, WalkRng, neg_ln_lanes, uniform, walk_majorant, walk_rng,
+};
+
+/// Transmittance by ratio tracking.
+pub struct Ratio;
+
+/// Refuses a walk whose expected length passes the cap.
+pub(super) fn check_cost(name: &'static str, expected: f64, cap: u32) -> Result<(), MethodError> {
+    if expected > f64::from(cap) {
+        return Err(MethodError::TooCostly {
+            method: name,
+            expected,
+            cap: u64::from(cap),
+        });
+    }
+    Ok(())
+}
+
+impl Tracker for Ratio {
+    const INFO: MethodInfo = MethodInfo {
+        name: "ratio",
+        summary: "ratio tracking: T ≈ Π(1 - μt/μ̄) over all tentative collisions in [0, L)",
+        family: Family::Transmittance,
+        needs_bound: false,
+        uses_control: false,
+        uses_majorant: true,
+        weighted: true,
+        biased: false,
+        events: RATIO_EVENTS,
+        weight_rule: Some("weight × (1 − μt/μ̄) with μ̄"),
+        options: &[],
+    };
+
+    type Data = ();
+
+    fn check(setup: &Setup, _data: &()) -> Result<Vec<String>, MethodError> {
+        check_cost(Self::INFO.name, setup.majorant_depth, setup.cap)?;
+        super::common_check(&Self::INFO, setup)
+    }
+
+    #[inline]
+    fn walk<R: Recorder>(
+        setup: &Setup,
+        _data: &(),
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> WalkResult {
+        ratio_walk(&setup.majorant, &NoControl, 1.0, setup, rng, recorder)
+    }
+
+    #[inline]
+    fn run_batch(
+        setup: &Setup,
+        _data: &(),
+        seed: u64,
+        walks: std::ops::Range<u64>,
+        sink: &mut impl WalkSink,
+    ) -> bool {
+        ratio_lanes(&setup.majorant, &NoControl, 1.0, setup, seed, walks, sink)
+    }
+
+    fn expected(setup: &Setup, _data: &(), reference: &Reference) -> Expected {
+        let bounded_everywhere = setup.diagnostics.empty_cells.is_empty();
+        Expected {
+            tentative: Some(setup.majorant_depth),
+            lookups: Some(setup.majorant_depth),
+            variance: bounded_everywhere.then(|| {
+                // E[X²] = exp(−∫(2μt − μt²/μ̄)) for a Poisson process of rate μ̄.
+                (-reference.ratio_second_moment_depth).exp()
+                    - reference.transmittance * reference.transmittance
+            }),
+        }
+    }
+}
+
+/// What is taken from `μt` before the ratio: nothing for ratio tracking, the control `μc` of
+/// each majorant segment for residual ratio tracking.
+pub(super) trait Control {
+    /// `μc` in majorant segment `segment`.
+    fn in_segment(&self, segment: usize) -> f64;
+}
+
+/// No control: ratio tracking of `μt` itself.
+pub(super) struct NoControl;
+
+impl Control for NoControl {
+    #[inline(always)]
+    fn in_segment(&self, _: usize) -> f64 {
+        0.0
+    }
+}
+
+/// A control per segment of the majorant walked.
+impl Control for [f64] {
+    #[inline(always)]
+    fn in_segment(&self, segment: usize) -> f64 {
+        self[segment]
+    }
+}
+
+/// One walk of (residual) ratio tracking over `majorant`, from the estimate `start`: each
+/// tentative collision multiplies it by `1 − (μt − μc)/μ̄`.
+#[inline(always)]
+pub(super) fn ratio_walk<R: Recorder, C: Control + ?Sized>(
+    majorant: &PiecewiseConstant,
+    control: &C,
+    start: f64,
+    setup: &Setup,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> WalkResult {
+    match setup.medium.linear_only() {
+        Some(linear) => ratio_walk_with(majorant, control, start, setup, linear, rng, recorder),
+        None => ratio_walk_with(
+            majorant,
+            control,
+            start,
+            setup,
+            &setup.medium,
+            rng,
+            recorder,
+        ),
+    }
+}
+
+/// [`ratio_walk`] with `μt` looked up through `lookup` (a piecewise-linear medium's profile
+/// itself, so that the loop holds no call).
+#[inline(always)]
+fn ratio_walk_with<R: Recorder, C: Control + ?Sized>(
+    majorant: &PiecewiseConstant,
+    control: &C,
+    start: f64,
+    setup: &Setup,
+    lookup: &impl SigmaT,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> WalkResult {
+    let length = setup.medium.length();
+    let mut step = RatioStep {
+        lookup,
+        control,
+        recorder,
+        estimate: start,
+        lookups: 0,
+    };
+    let (end, tentative) = walk_majorant(majorant, 0.0, length, rng, setup.cap, &mut step);
+    let RatioStep {
+        estimate,
+        lookups,
+        recorder,
+        ..
+    } = step;
+    finish_transmittance(length, estimate, tentative, lookups, end, recorder)
+}
+
+/// The handler of (residual) ratio tracking: each tentative collision multiplies the estimate by
+/// `1 − (μt − μc)/μ̄`.
+struct RatioStep<'a, L, C: ?Sized, R> {
+    lookup: &'a L,
+    control: &'a C,
+    recorder: &'a mut R,
+    estimate: f64,
+    lookups: u32,
+}
+
+impl<L: SigmaT, C: Control + ?Sized, R: Recorder> Handler for &mut RatioStep<'_, L, C, R> {
+    const DRAWS_FROM_RNG: bool = false;
+
+    #[inline(always)]
+    fn tentative(&mut self, tentative: Tentative, _: &mut WalkRng) -> ControlFlow<()> {
+        let sigma_t = self.lookup.sigma_t(tentative.t);
+        self.lookups += 1;
+        let sigma_r = sigma_t - self.control.in_segment(tentative.segment);
+        self.estimate *= 1.0 - sigma_r * tentative.inv_sigma_maj;
+        if R::ENABLED {
+            self.recorder.record(
+                Event::new(EventKind::Null, tentative.t, self.lookups)
+                    .looked_up(sigma_t, tentative.sigma_maj)
+                    .weighted(self.estimate, self.estimate),
+            );
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// Walks run side by side by [`ratio_lanes`].
+const LANES: usize = 12;
+
+/// Walks `walks` of (residual) ratio tracking against a constant majorant with traces off,
+/// [`LANES`] at a time, and hands each walk's result to `sink` as it ends (not in order).
+/// Returns `false`, having run nothing, when the majorant is not one positive constant.
+///
+/// Each walk draws from its own generator, takes the same steps and multiplies the same factors
+/// in the same order as [`ratio_walk`], so its result is the same to the bit. Running walks side
+/// by side lets their logarithms share vector registers and one walk's start overlap the others'
+/// steps; a lane whose walk ends takes the next walk, and once none is left it idles (it still
+/// steps, and nothing of it is used) until every lane has ended.
+#[inline(always)]
+pub(super) fn ratio_lanes<C: Control + ?Sized>(
+    majorant: &PiecewiseConstant,
+    control: &C,
+    start: f64,
+    setup: &Setup,
+    seed: u64,
+    walks: std::ops::Range<u64>,
+    sink: &mut impl WalkSink,
+) -> bool {
+    let (Some(&sigma_maj), Some(&inv_sigma_maj)) =
+        (majorant.values().first(), majorant.inverse_values().first())
+    else {
+        return false;
+    };
+    // A zero (or NaN) majorant or an empty ray takes the walker's own handling of them.
+    let walkable = sigma_maj > 0.0 && setup.medium.length() > 0.0;
+    if !majorant.is_constant() || !walkable {
+        return false;
+    }
+    let lanes = Lanes {
+        inv_sigma_maj,
+        sigma_c: control.in_segment(0),
+        start,
+        length: setup.medium.length(),
+        cap: setup.cap,
+        seed,
+    };
+    match setup.medium.linear_only() {
+        Some(linear) => lanes.run(linear, walks, sink),
+        None => lanes.run(&setup.medium, walks, sink),
+    }
+    true
+}
+
+/// What every lane of [`ratio_lanes`] shares.
+struct Lanes {
+    inv_sigma_maj: f64,
+    /// The control `μc` (0 for ratio tracking).
+    sigma_c: f64,
+    /// The estimate a walk starts from.
+    start: f64,
+    length: f64,
+    cap: u32,
+    seed: u64,
+}
+
+impl Lanes {
+    #[inline(always)]
+    fn run(&self, lookup: &impl SigmaT, walks: std::ops::Range<u64>, sink: &mut impl WalkSink) {
+        let Self {
+            inv_sigma_maj,
+            sigma_c,
+            start,
+            length,
+            cap,
+            seed,
+        } = *self;
+        let mut queue = WalkQueue {
+            next: walks.start,
+            end: walks.end,
+            seed,
+        };
+        let mut walk_index = [0u64; LANES];
+        let mut rng: [WalkRng; LANES] = std::array::from_fn(|_| walk_rng(seed, 0));
+        let mut t = [0.0f64; LANES];
+        let mut estimate = [start; LANES];
+        let mut tentative = [0u32; LANES];
+        // Lanes that have no walk left to take.
+        let mut idle: u32 = 0;
+        for lane in 0..LANES {
+            if !queue.take(&mut walk_index[lane], &mut rng[lane]) {
+                idle |= 1 << lane;
+            }
+        }
+        let all_idle = (1u32 << LANES) - 1;
+        while idle != all_idle {
+            // One step for every lane, the logarithms side by side.
+            let mut x = [0.0; LANES];
+            for (x, rng) in x.iter_mut().zip(&mut rng) {
+                *x = 1.0 - uniform(rng);
+            }
+            let steps = neg_ln_lanes(x);
+            for lane in 0..LANES {
+                // The walker's step in a constant majorant (`Cursor::advance` with one segment).
+                let next_t = t[lane] + steps[lane] * inv_sigma_maj;
+                let inside = next_t < length;
+                if inside && tentative[lane] < cap {
+                    t[lane] = next_t;
+                    tentative[lane] += 1;
+                    let sigma_r = lookup.sigma_t(next_t) - sigma_c;
+                    estimate[lane] *= 1.0 - sigma_r * inv_sigma_maj;
+                    continue;
+                }
+                // The walk ended (once a walk: the branch the processor cannot foresee), and
+                // the lane takes the next one right here.
+                if idle & (1 << lane) != 0 {
+                    continue;
+                }
+                let end = if inside {
+                    WalkEnd::Capped
+                } else {
+                    WalkEnd::Reached
+                };
+                let result = finish_transmittance(
+                    length,
+                    estimate[lane],
+                    tentative[lane],
+                    tentative[lane],
+                    end,
+                    &mut NoTrace,
+                );
+                sink.walk_ended(walk_index[lane], &result);
+                if !queue.take(&mut walk_index[lane], &mut rng[lane]) {
+                    idle |= 1 << lane;
+                }
+                t[lane] = 0.0;
+                estimate[lane] = start;
+                tentative[lane] = 0;
+            }
+        }
+    }
+}
+
+/// The walks [`ratio_lanes`] has yet to start.
+struct WalkQueue {
+    next: u64,
+    end: u64,
+    seed: u64,
+}
+
+impl WalkQueue {
+    /// Puts the next walk's index and generator into a lane's; `false` when none is left.
+    #[inline(always)]
+    fn take(&mut self, walk_index: &mut u64, rng: &mut WalkRng) -> bool {
+        if self.next >= self.end {
+            return false;
+        }
+        *walk_index = self.next;
+        *rng = walk_rng(self.seed, self.next);
+        self.next += 1;
+        true
+    }
+}
+
+/// Records the escape of a transmittance walk and builds its result.
+#[inline(always)]
+pub(super) fn finish_transmittance<R: Recorder>(
+    length: f64,
+    estimate: f64,
+    tentative: u32,
+    lookups: u32,
+    end: WalkEnd,
+    recorder: &mut R,
+) -> WalkResult {
+    if R::ENABLED {
+        recorder
+            .record(Event::new(EventKind::Escape, length, lookups).weighted(estimate, estimate));
+    }
+    WalkResult {
+        estimate,
+        sample: None,
+        tentative,
+        lookups,
+        capped: end == WalkEnd::Capped,
+    }
+}

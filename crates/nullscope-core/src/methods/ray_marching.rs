@@ -1,0 +1,115 @@
+//! Ray marching: fixed steps with midpoint quadrature of the optical depth, solved inside the last
+//! step as if the extinction were constant there (docs/theory.md §2.3). Biased: features thinner
+//! than the step are missed or smeared.
+
+use super::regular::{analog_collision, analog_escape, analog_event};
+use super::{Family, MethodData, MethodInfo, Setup, Tracker, WalkResult};
+use crate::describe::{ABSORPTION, ESCAPE, EventSpec, OptionKind, OptionSpec, SCATTERING};
+use crate::error::MethodError;
+use crate::trace::{EventKind, Recorder};
+use crate::walker::{WalkRng, unit_exponential};
+
+/// Approximate free-path sampling with a fixed step.
+pub struct RayMarching;
+
+/// The marching step `h`.
+pub const STEP: OptionSpec = OptionSpec {
+    key: "step",
+    label: "step h",
+    help: "the ray-marching step h (default L/64)",
+    kind: OptionKind::Distance {
+        default_per_length: 1.0 / 64.0,
+        slider_min: 1e-4,
+    },
+};
+
+/// Ray marching's own data: its step.
+#[derive(Clone, Copy, Debug)]
+pub struct Marching {
+    /// The step `h`.
+    pub step: f64,
+}
+
+impl MethodData for Marching {
+    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
+        let step = setup.setting(&STEP);
+        STEP.check(step)?;
+        Ok(Self { step })
+    }
+}
+
+impl Tracker for RayMarching {
+    const INFO: MethodInfo = MethodInfo {
+        name: "ray-marching",
+        summary: "free path by fixed steps with midpoint quadrature (biased; step --step, default L/64)",
+        family: Family::FreePath,
+        needs_bound: false,
+        uses_control: false,
+        uses_majorant: false,
+        weighted: false,
+        biased: true,
+        events: &[
+            EventSpec::new(
+                EventKind::Step,
+                "march step h",
+                "marched one step h: μt at its midpoint times h is added",
+            ),
+            ABSORPTION,
+            SCATTERING,
+            ESCAPE,
+        ],
+        weight_rule: None,
+        options: &[STEP],
+    };
+
+    type Data = Marching;
+
+    fn check(setup: &Setup, data: &Marching) -> Result<Vec<String>, MethodError> {
+        let steps = setup.medium.length() / data.step;
+        if steps > f64::from(setup.cap) {
+            return Err(MethodError::TooCostly {
+                method: Self::INFO.name,
+                expected: steps,
+                cap: u64::from(setup.cap),
+            });
+        }
+        Ok(vec![format!(
+            "ray marching is biased: features thinner than its step h = {:.4} are missed",
+            data.step
+        )])
+    }
+
+    #[inline]
+    fn walk<R: Recorder>(
+        setup: &Setup,
+        data: &Marching,
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> WalkResult {
+        let length = setup.medium.length();
+        let step = data.step;
+        let mut remaining = unit_exponential(rng);
+        let mut lookups: u32 = 0;
+        let mut step_index: u32 = 0;
+        loop {
+            let t0 = f64::from(step_index) * step;
+            if t0 >= length {
+                break;
+            }
+            let t1 = (t0 + step).min(length);
+            let sigma_t = setup.medium.sigma_t(0.5 * (t0 + t1));
+            lookups += 1;
+            let depth = sigma_t * (t1 - t0);
+            if depth > remaining {
+                let t = t0 + remaining / sigma_t;
+                return analog_collision(setup, t, sigma_t, lookups, rng, recorder);
+            }
+            remaining -= depth;
+            if R::ENABLED {
+                recorder.record(analog_event(t1, sigma_t, EventKind::Step, lookups));
+            }
+            step_index += 1;
+        }
+        analog_escape(length, 0.0, lookups, recorder)
+    }
+}

@@ -1,0 +1,99 @@
+//! Weighted delta tracking (docs/theory.md §4.2) with the probabilities `Pr = |μt| / (|μt| + |μn|)`.
+//! Unbiased for any positive majorant, bounding or not; with a bounding one it is delta tracking.
+
+use std::ops::ControlFlow;
+
+use super::delta::{Collision, delta_expected, finish_free_path};
+use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use crate::describe::FREE_PATH_EVENTS;
+use crate::trace::{Event, EventKind, Recorder};
+use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
+
+/// Free-path sampling with weights, for any positive majorant.
+pub struct WeightedDelta;
+
+impl Tracker for WeightedDelta {
+    const INFO: MethodInfo = MethodInfo {
+        name: "weighted-delta",
+        summary: "weighted delta tracking, Pr = |μt|/(|μt|+|μn|): unbiased under any positive majorant",
+        family: Family::FreePath,
+        needs_bound: false,
+        uses_control: false,
+        uses_majorant: true,
+        weighted: true,
+        biased: false,
+        events: FREE_PATH_EVENTS,
+        weight_rule: None,
+        options: &[],
+    };
+
+    type Data = ();
+
+    #[inline]
+    fn walk<R: Recorder>(
+        setup: &Setup,
+        _data: &(),
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> WalkResult {
+        let medium = &setup.medium;
+        let mut weight = 1.0;
+        let mut lookups: u32 = 0;
+        let mut collision = None;
+        let (end, tentative) = sample_t_maj(
+            &setup.majorant,
+            0.0,
+            medium.length(),
+            rng,
+            setup.cap,
+            |tentative, rng| {
+                let sigma_maj = tentative.sigma_maj;
+                let sigma_t = medium.sigma_t(tentative.t);
+                lookups += 1;
+                let sigma_n = sigma_maj - sigma_t;
+                let total = sigma_t.abs() + sigma_n.abs();
+                // Both updates have magnitude (|μt| + |μn|)/μ̄: 1 wherever μ̄ bounds μt.
+                let factor = total / sigma_maj;
+                let height = uniform(rng) * total;
+                if height < sigma_t.abs() {
+                    weight *= factor.copysign(sigma_t);
+                    collision = Some(Collision {
+                        scattering_probability: None,
+                        t: tentative.t,
+                        sigma_t,
+                        height: Some(height),
+                        sigma_maj,
+                    });
+                    return ControlFlow::Break(());
+                }
+                weight *= factor.copysign(sigma_n);
+                if R::ENABLED {
+                    recorder.record(
+                        Event::new(EventKind::Null, tentative.t, lookups)
+                            .tested(height, sigma_maj, sigma_t)
+                            .weighted(weight, 0.0),
+                    );
+                }
+                ControlFlow::Continue(())
+            },
+        );
+        finish_free_path(
+            setup,
+            collision,
+            weight,
+            tentative,
+            lookups,
+            end == WalkEnd::Capped,
+            rng,
+            recorder,
+        )
+    }
+
+    fn expected(setup: &Setup, _data: &(), reference: &Reference) -> Expected {
+        if setup.diagnostics.bound.bounding {
+            delta_expected(reference)
+        } else {
+            Expected::default()
+        }
+    }
+}

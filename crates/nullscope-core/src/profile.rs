@@ -1,0 +1,693 @@
+//! Piecewise-linear extinction along `[0, L]`, with O(1) lookups, exact optical depth and its
+//! exact inverse (docs/theory.md §2 and §6).
+
+/// A point `(t, μ)` of a piecewise-linear profile as a user gives it.
+pub type ProfilePoint = [f64; 2];
+
+/// One linear piece `μ(t) = mu0 + slope · (t − t0)` on `[t0, t1)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearSegment {
+    /// Start of the piece.
+    pub t0: f64,
+    /// End of the piece (exclusive).
+    pub t1: f64,
+    /// Value just right of `t0`.
+    pub mu0: f64,
+    /// Value just left of `t1`.
+    pub mu1: f64,
+    /// `(mu1 − mu0) / (t1 − t0)`.
+    pub slope: f64,
+}
+
+impl LinearSegment {
+    /// The value at `t`, extrapolating the piece's line.
+    #[inline(always)]
+    pub fn eval(&self, t: f64) -> f64 {
+        self.mu0 + self.slope * (t - self.t0)
+    }
+
+    /// `∫_{t0}^{t} μ`, for `t` inside the piece.
+    #[inline]
+    pub fn optical_depth_to(&self, t: f64) -> f64 {
+        let s = t - self.t0;
+        s * (self.mu0 + 0.5 * self.slope * s)
+    }
+
+    /// The whole piece's optical depth, `(mu0 + mu1)(t1 − t0)/2`.
+    pub fn optical_depth(&self) -> f64 {
+        0.5 * (self.mu0 + self.mu1) * (self.t1 - self.t0)
+    }
+
+    /// The distance `s` from `t0` at which the optical depth reaches `r`, or `None` when the
+    /// piece's whole depth is below `r`. Uses the cancellation-free form of docs/theory.md §2.
+    #[inline]
+    pub fn solve_depth(&self, r: f64) -> Option<f64> {
+        if r <= 0.0 {
+            return Some(0.0);
+        }
+        let discriminant = self.mu0 * self.mu0 + 2.0 * self.slope * r;
+        if discriminant < 0.0 {
+            return None;
+        }
+        let denominator = self.mu0 + discriminant.sqrt();
+        if denominator <= 0.0 {
+            return None;
+        }
+        let s = 2.0 * r / denominator;
+        (s <= self.t1 - self.t0).then_some(s)
+    }
+}
+
+/// The value of the function through `points` just left (`side_right = false`) or just right of
+/// `t`. Outside the points the end values hold. `points` is sorted by `t` and non-empty.
+pub fn eval_points(points: &[ProfilePoint], t: f64, side_right: bool) -> f64 {
+    let n = points.len();
+    if side_right {
+        let after = points.partition_point(|p| p[0] <= t);
+        if after == 0 {
+            return points[0][1];
+        }
+        if after == n {
+            return points[n - 1][1];
+        }
+        interpolate(points[after - 1], points[after], t)
+    } else {
+        let at_or_after = points.partition_point(|p| p[0] < t);
+        if at_or_after == 0 {
+            return points[0][1];
+        }
+        if at_or_after == n {
+            return points[n - 1][1];
+        }
+        interpolate(points[at_or_after - 1], points[at_or_after], t)
+    }
+}
+
+fn interpolate(a: ProfilePoint, b: ProfilePoint, t: f64) -> f64 {
+    let width = b[0] - a[0];
+    if width <= 0.0 {
+        return b[1];
+    }
+    let x = (t - a[0]) / width;
+    a[1] + (b[1] - a[1]) * x
+}
+
+/// A piecewise-linear function on `[0, L]` made of contiguous [`LinearSegment`]s.
+///
+/// Lookups go through a bucket index over `t`, so they cost O(1) for any profile whose points are
+/// not wildly clustered, and O(log n) in the worst case.
+#[derive(Clone, Debug)]
+pub struct LinearProfile {
+    length: f64,
+    segments: Vec<LinearSegment>,
+    /// `tau_start[i] = τ(0, segments[i].t0)`; one more entry holds the total.
+    tau_start: Vec<f64>,
+    /// One word per bucket of `t`, and one more at the end: the segment that holds the smallest
+    /// `t` of the bucket, with [`CLUSTER`] set when the bucket holds more than one break.
+    buckets: Vec<u32>,
+    /// The line of each segment with the start of the next, and a last one with `t0 = +∞`: a
+    /// lookup reads the line of its bucket's segment and finds in it whether `t` is past it.
+    lines: Vec<Line>,
+    buckets_per_length: f64,
+    /// The index of the last bucket, as a float, for the clamp of [`Self::bucket_of`].
+    last_bucket: f64,
+    /// How a lookup finds the segment of `t`.
+    index: Index,
+}
+
+/// How [`LinearProfile::locate`] finds the segment of `t`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Index {
+    /// A bucket word per bucket (two buckets a segment): the bucket's first segment, or a binary
+    /// search where the bucket holds a cluster of breaks.
+    Buckets,
+    /// Points spread evenly enough (as sampled data are) for one bucket per segment and no
+    /// bucket words: the segment of bucket `b` is `b − 1`, `b` or `b + 1`, decided by line `b`
+    /// alone.
+    Direct,
+    /// [`Index::Direct`], where bucket `b` also lies within segment `b` but for a sliver (points
+    /// on a grid, whose breaks rounding moves by an ulp): [`LinearProfile::eval`] then tries
+    /// line `b` first, behind a branch that is foreseen.
+    DirectOnGrid,
+}
+
+/// The share of the ray, at most, over which [`LinearProfile::eval`]'s first guess (the bucket's
+/// own segment) may miss, for it to be tried first: a branch taken this rarely is foreseen.
+const BUCKET_MISS_SHARE: f64 = 1e-3;
+
+/// A segment's line `μ = mu0 + slope (t − t0)` and the start `t_next` of the segment after it,
+/// 32 bytes aligned to 32, so that a line never straddles two cache lines and a lookup that stays
+/// in its bucket's segment reads one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+struct Line {
+    t0: f64,
+    mu0: f64,
+    slope: f64,
+    t_next: f64,
+}
+
+/// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
+/// which a binary search then resolves.
+///
+/// A `t` belongs to bucket `⌊t · buckets_per_length⌋` (clamped), the very expression a lookup
+/// evaluates, so records and lookups agree even where rounding moves a break across a bucket
+/// edge. The words are 4 bytes and the lines 32, so that a long profile's lookups touch a small
+/// part of the cache: 4 MB for 100 000 unevenly spread points, 3.2 MB for evenly spread ones.
+const CLUSTER: u32 = 1 << 31;
+
+impl LinearProfile {
+    /// The constant `mu` on `[0, length]`.
+    pub fn constant(length: f64, mu: f64) -> Self {
+        Self::from_breaks(length, &[0.0, length], |_, _| (mu, mu))
+    }
+
+    /// The sum over `components` of the functions through each one's points, on `[0, length]`.
+    /// Each `components[k]` is sorted by `t` and non-empty; `offset` is added everywhere.
+    pub fn sum_of_points(length: f64, components: &[&[ProfilePoint]], offset: f64) -> Self {
+        let mut breaks: Vec<f64> = vec![0.0, length];
+        for points in components {
+            breaks.extend(
+                points
+                    .iter()
+                    .map(|p| p[0])
+                    .filter(|&t| t > 0.0 && t < length),
+            );
+        }
+        breaks.sort_by(f64::total_cmp);
+        breaks.dedup();
+        Self::from_breaks(length, &breaks, |a, b| {
+            let mut mu_a = offset;
+            let mut mu_b = offset;
+            for points in components {
+                mu_a += eval_points(points, a, true);
+                mu_b += eval_points(points, b, false);
+            }
+            (mu_a, mu_b)
+        })
+    }
+
+    /// Builds the profile from sorted, distinct break points `0 = b0 < … < bn = length`, with
+    /// `values(a, b)` giving the value just right of `a` and just left of `b`.
+    fn from_breaks(length: f64, breaks: &[f64], values: impl Fn(f64, f64) -> (f64, f64)) -> Self {
+        let mut segments = Vec::with_capacity(breaks.len().saturating_sub(1));
+        for pair in breaks.windows(2) {
+            let (t0, t1) = (pair[0], pair[1]);
+            if t1 <= t0 {
+                continue;
+            }
+            let (mu0, mu1) = values(t0, t1);
+            segments.push(LinearSegment {
+                t0,
+                t1,
+                mu0,
+                mu1,
+                slope: (mu1 - mu0) / (t1 - t0),
+            });
+        }
+        Self::from_segments(length, segments)
+    }
+
+    fn from_segments(length: f64, segments: Vec<LinearSegment>) -> Self {
+        debug_assert!(!segments.is_empty());
+        let mut tau_start = Vec::with_capacity(segments.len() + 1);
+        let mut tau = 0.0;
+        tau_start.push(0.0);
+        for segment in &segments {
+            tau += segment.optical_depth();
+            tau_start.push(tau);
+        }
+        // The last segment has no next one (`t` is never past it), and the line after it is
+        // reached by `t = +∞` alone.
+        let lines: Vec<Line> = segments
+            .iter()
+            .enumerate()
+            .map(|(index, segment)| Line {
+                t0: segment.t0,
+                mu0: segment.mu0,
+                slope: segment.slope,
+                t_next: segments
+                    .get(index + 1)
+                    .map_or(f64::INFINITY, |next| next.t0),
+            })
+            .chain(std::iter::once(Line {
+                t0: f64::INFINITY,
+                mu0: 0.0,
+                slope: 0.0,
+                t_next: f64::INFINITY,
+            }))
+            .collect();
+        if let Some(buckets_per_length) = Self::evenly_spaced_buckets(length, &segments) {
+            let on_grid =
+                Self::bucket_miss_share(length, &lines[..segments.len()]) <= BUCKET_MISS_SHARE;
+            return Self {
+                index: if on_grid {
+                    Index::DirectOnGrid
+                } else {
+                    Index::Direct
+                },
+                length,
+                last_bucket: (segments.len() - 1) as f64,
+                segments,
+                tau_start,
+                buckets: Vec::new(),
+                lines,
+                buckets_per_length,
+            };
+        }
+        // Twice as many buckets as segments: evenly spread points then put at most one break in
+        // each bucket.
+        let bucket_count = (2 * segments.len()).clamp(1, 1 << 22);
+        let buckets_per_length = bucket_count as f64 / length;
+        // The same expression as `Self::bucket_of`.
+        let bucket_of = |t: f64| {
+            let last = bucket_count - 1;
+            ((t * buckets_per_length).max(0.0).min(last as f64) as u32 as usize).min(last)
+        };
+        let mut first = vec![0u32; bucket_count + 1];
+        let mut breaks = vec![0u32; bucket_count];
+        // Break `i` (the end of segment `i`, start of `i + 1`) lies in the bucket of its `t`.
+        let mut next_bucket = 0usize;
+        for (index, segment) in segments[..segments.len() - 1].iter().enumerate() {
+            let bucket = bucket_of(segment.t1);
+            // Buckets before this one that no break reached begin in segment `index`.
+            while next_bucket <= bucket {
+                first[next_bucket] = index as u32;
+                next_bucket += 1;
+            }
+            breaks[bucket] += 1;
+        }
+        for word in &mut first[next_bucket..] {
+            *word = (segments.len() - 1) as u32;
+        }
+        let buckets = first
+            .iter()
+            .enumerate()
+            .map(|(bucket, &word)| {
+                if breaks.get(bucket).is_some_and(|&count| count > 1) {
+                    word | CLUSTER
+                } else {
+                    word
+                }
+            })
+            .collect();
+        Self {
+            length,
+            segments,
+            tau_start,
+            buckets,
+            lines,
+            buckets_per_length,
+            last_bucket: (bucket_count - 1) as f64,
+            index: Index::Buckets,
+        }
+    }
+
+    /// The share of `[0, length]` in one-bucket-per-segment buckets that lies outside the
+    /// bucket's own segment (`lines` holds one line per segment, so bucket `b` is `[b w, (b+1) w)`
+    /// with `w = length / lines.len()`).
+    fn bucket_miss_share(length: f64, lines: &[Line]) -> f64 {
+        let width = length / lines.len() as f64;
+        let outside: f64 = lines
+            .iter()
+            .enumerate()
+            .map(|(bucket, line)| {
+                let (start, end) = (bucket as f64 * width, (bucket + 1) as f64 * width);
+                let below = (line.t0.min(end) - start).max(0.0);
+                let above = (end - line.t_next.max(start)).max(0.0);
+                below + above
+            })
+            .sum();
+        outside / length
+    }
+
+    /// `buckets_per_length` of a one-bucket-per-segment index, when every segment `s` lies in
+    /// buckets `s − 1` to `s + 1` (so that [`Self::locate`] needs no bucket words); `None` when
+    /// the points are not that evenly spread.
+    ///
+    /// The bucket of `t` is the expression of [`Self::bucket_of`], which is monotone in `t`, so
+    /// checking each segment's two ends covers every `t` inside it.
+    fn evenly_spaced_buckets(length: f64, segments: &[LinearSegment]) -> Option<f64> {
+        let count = segments.len();
+        if !(2..=1 << 22).contains(&count) {
+            return None;
+        }
+        let buckets_per_length = count as f64 / length;
+        let last = (count - 1) as f64;
+        let bucket_of = |t: f64| (t * buckets_per_length).max(0.0).min(last) as u32 as usize;
+        segments
+            .iter()
+            .enumerate()
+            .all(|(index, segment)| {
+                bucket_of(segment.t0) + 1 >= index && bucket_of(segment.t1) <= index + 1
+            })
+            .then_some(buckets_per_length)
+    }
+
+    /// The length `L` of the domain `[0, L]`.
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// The pieces, in order, covering `[0, L]`.
+    pub fn segments(&self) -> &[LinearSegment] {
+        &self.segments
+    }
+
+    /// The bucket of `t`: `⌊t · buckets_per_length⌋`, clamped to the buckets (a negative or NaN
+    /// `t` goes to bucket 0). The clamp is done in floating point, which makes the conversion to
+    /// an integer cheap.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    fn bucket_of(&self, t: f64) -> usize {
+        let clamped = (t * self.buckets_per_length).max(0.0).min(self.last_bucket);
+        // SAFETY: `clamped` is finite and in `[0, last_bucket]` (`max` turns a NaN into 0), and
+        // `last_bucket < 2²²` fits a `u32`: the conversion needs no saturation.
+        (unsafe { clamped.to_int_unchecked::<u32>() }) as usize
+    }
+
+    /// The index of the piece that holds `t` (the right one at a jump).
+    ///
+    /// One bucket word and one comparison with the next segment's start, with no branch on the
+    /// data unless the bucket holds more than one break (dense clusters of points), which a
+    /// binary search over the bucket's segments then resolves. No call: a walker's loop that
+    /// looks `μt` up keeps its state in registers.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    pub fn locate(&self, t: f64) -> usize {
+        let bucket = self.bucket_of(t);
+        if self.index != Index::Buckets {
+            debug_assert!(bucket < self.lines.len());
+            // SAFETY: `bucket_of` clamps to `last_bucket = segments.len() − 1`, and `lines`
+            // holds `segments.len() + 1` lines.
+            let line = unsafe { self.lines.get_unchecked(bucket) };
+            // Segment `bucket − 1`, `bucket` or `bucket + 1` (see `evenly_spaced_buckets`); a
+            // negative or NaN `t` is in segment 0, as below.
+            return (bucket + usize::from(t >= line.t_next))
+                .saturating_sub(usize::from(t < line.t0));
+        }
+        debug_assert!(bucket + 1 < self.buckets.len());
+        // SAFETY: `bucket_of` clamps to `last_bucket`, and `buckets` holds `last_bucket + 2`
+        // words (one per bucket and one at the end).
+        let word = unsafe { *self.buckets.get_unchecked(bucket) };
+        let first = (word & !CLUSTER) as usize;
+        if word & CLUSTER != 0 {
+            // The bucket's segments run from `first` to the next bucket's first.
+            // A binary search for the last of them whose start is at or before `t`, written out
+            // so that it inlines without a call.
+            let (mut low, mut high) = (first, (self.buckets[bucket + 1] & !CLUSTER) as usize);
+            while low < high {
+                let middle = low + (high - low).div_ceil(2);
+                if self.lines[middle].t0 <= t {
+                    low = middle;
+                } else {
+                    high = middle - 1;
+                }
+            }
+            return low;
+        }
+        debug_assert!(first < self.lines.len());
+        // SAFETY: every bucket word holds a segment index below `segments.len()` (it is built
+        // from `0..segments.len()`), and `lines` holds `segments.len() + 1` lines.
+        let line = unsafe { self.lines.get_unchecked(first) };
+        first + usize::from(t >= line.t_next)
+    }
+
+    /// `μ(t)`; right-continuous at jumps. The same value, to the bit, as
+    /// `segments()[locate(t)].eval(t)`.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    pub fn eval(&self, t: f64) -> f64 {
+        if self.index == Index::DirectOnGrid {
+            // Nearly every `t` lies in its bucket's own segment: one line, and a branch that is
+            // foreseen; `locate` settles the rest.
+            let bucket = self.bucket_of(t);
+            debug_assert!(bucket < self.lines.len());
+            // SAFETY: as in `locate`, `bucket < segments.len() < lines.len()`.
+            let line = unsafe { self.lines.get_unchecked(bucket) };
+            if t >= line.t0 && t < line.t_next {
+                return line.mu0 + line.slope * (t - line.t0);
+            }
+        }
+        let index = self.locate(t);
+        debug_assert!(index < self.lines.len());
+        // SAFETY: `locate` returns a segment index, below `segments.len() < lines.len()` (or
+        // `segments.len()` itself, the last line, for `t = +∞` alone).
+        let line = unsafe { self.lines.get_unchecked(index) };
+        line.mu0 + line.slope * (t - line.t0)
+    }
+
+    /// `τ(0, t)`, exactly; `t` is clamped to `[0, L]`.
+    pub fn optical_depth_to(&self, t: f64) -> f64 {
+        let t = t.clamp(0.0, self.length);
+        let index = self.locate(t);
+        self.tau_start[index] + self.segments[index].optical_depth_to(t)
+    }
+
+    /// `τ(0, L)`.
+    pub fn total_optical_depth(&self) -> f64 {
+        self.tau_start[self.segments.len()]
+    }
+
+    /// The exact inverse of `τ(0, ·)`: the `t` at which the optical depth reaches `r`, or `None`
+    /// when `r ≥ τ(0, L)`.
+    pub fn invert_optical_depth(&self, r: f64) -> Option<f64> {
+        if r.is_nan() || r >= self.total_optical_depth() {
+            return None;
+        }
+        let r = r.max(0.0);
+        // Last segment whose start depth is ≤ r.
+        let index = self.tau_start[..self.segments.len()]
+            .partition_point(|&tau| tau <= r)
+            .saturating_sub(1);
+        for segment_index in index..self.segments.len() {
+            let segment = &self.segments[segment_index];
+            let remaining = r - self.tau_start[segment_index];
+            if let Some(s) = segment.solve_depth(remaining) {
+                return Some(segment.t0 + s);
+            }
+        }
+        // Rounding left `r` a hair above the last piece: the end of the medium.
+        Some(self.length)
+    }
+
+    /// The largest value on `[a, b]`, exactly (the maximum of a piecewise-linear function is at a
+    /// break point or an end).
+    pub fn max_on(&self, a: f64, b: f64) -> f64 {
+        self.fold_on(a, b, f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The smallest value on `[a, b]`, exactly.
+    pub fn min_on(&self, a: f64, b: f64) -> f64 {
+        self.fold_on(a, b, f64::INFINITY, f64::min)
+    }
+
+    fn fold_on(&self, a: f64, b: f64, init: f64, fold: impl Fn(f64, f64) -> f64) -> f64 {
+        let mut value = init;
+        let first = self.locate(a);
+        for segment in &self.segments[first..] {
+            if segment.t0 >= b && segment.t0 > a {
+                break;
+            }
+            let start = a.max(segment.t0);
+            let end = b.min(segment.t1);
+            value = fold(value, segment.eval(start));
+            // The left limit at the end of the piece, unless the interval stops inside it.
+            let end_value = if end >= segment.t1 {
+                segment.mu1
+            } else {
+                segment.eval(end)
+            };
+            value = fold(value, end_value);
+        }
+        value
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn step() -> LinearProfile {
+        let points = [
+            [0.0, 0.5],
+            [1.0, 0.5],
+            [1.0, 3.0],
+            [2.5, 3.0],
+            [2.5, 0.2],
+            [4.0, 0.2],
+        ];
+        LinearProfile::sum_of_points(4.0, &[&points], 0.1)
+    }
+
+    #[test]
+    fn jumps_are_right_continuous() {
+        let profile = step();
+        assert!((profile.eval(0.999) - 0.6).abs() < 1e-12);
+        assert!((profile.eval(1.0) - 3.1).abs() < 1e-12);
+        assert!((profile.eval(2.5) - 0.3).abs() < 1e-12);
+        assert!((profile.eval(3.99) - 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn optical_depth_is_exact_for_the_step() {
+        let profile = step();
+        let exact = 0.6 * 1.0 + 3.1 * 1.5 + 0.3 * 1.5;
+        assert!((profile.total_optical_depth() - exact).abs() < 1e-12);
+        assert!((profile.optical_depth_to(2.0) - (0.6 + 3.1)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn inverse_round_trips_on_a_ramp() {
+        let points = [[0.0, 0.0], [2.0, 4.0]];
+        let profile = LinearProfile::sum_of_points(2.0, &[&points], 0.0);
+        for &t in &[0.01, 0.5, 1.3, 1.99] {
+            let r = profile.optical_depth_to(t);
+            let back = profile.invert_optical_depth(r).unwrap();
+            assert!((back - t).abs() < 1e-12, "{t} -> {r} -> {back}");
+        }
+        assert_eq!(profile.invert_optical_depth(4.0), None);
+    }
+
+    #[test]
+    fn points_outside_the_ray_are_clipped_and_ends_extend() {
+        let points = [[-1.0, 0.0], [1.0, 2.0], [5.0, 2.0]];
+        let profile = LinearProfile::sum_of_points(2.0, &[&points], 0.0);
+        assert!((profile.eval(0.0) - 1.0).abs() < 1e-12);
+        assert!((profile.eval(1.5) - 2.0).abs() < 1e-12);
+        assert!((profile.max_on(0.0, 0.5) - 1.5).abs() < 1e-12);
+        assert!((profile.min_on(0.0, 2.0) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn max_sees_both_sides_of_a_jump() {
+        let profile = step();
+        // Cells are half open: a jump at the end of [a, b) belongs to the next cell.
+        assert!((profile.max_on(0.0, 1.0) - 0.6).abs() < 1e-12);
+        assert!((profile.max_on(0.0, 1.5) - 3.1).abs() < 1e-12);
+        assert!((profile.max_on(0.0, 0.9) - 0.6).abs() < 1e-12);
+        assert!((profile.max_on(2.5, 4.0) - 0.3).abs() < 1e-12);
+        assert!((profile.max_on(2.0, 2.5) - 3.1).abs() < 1e-12);
+    }
+
+    /// The segment that holds `t` by a plain search: the number of breaks at or before `t`.
+    fn locate_by_search(profile: &LinearProfile, t: f64) -> usize {
+        let segments = profile.segments();
+        segments[..segments.len() - 1].partition_point(|segment| segment.t1 <= t)
+    }
+
+    #[test]
+    fn bucket_lookup_agrees_with_search_at_and_around_every_break() {
+        let uniform: Vec<ProfilePoint> = (0..1001)
+            .map(|i| [i as f64 * 0.003, 1.0 + (i % 7) as f64])
+            .collect();
+        let clustered: Vec<ProfilePoint> = (0..2000)
+            .map(|i| [(i as f64 / 1999.0).powi(6) * 5.0, (i % 3) as f64])
+            .collect();
+        // Evenly spread points over awkward lengths, as sampled data come: `t = L i/(n − 1)`.
+        let sampled = |length: f64, count: usize| -> LinearProfile {
+            let points: Vec<ProfilePoint> = (0..count)
+                .map(|i| {
+                    let t = length * i as f64 / (count - 1) as f64;
+                    [t, 1.0 + (i as f64 * 0.618).fract()]
+                })
+                .collect();
+            LinearProfile::sum_of_points(length, &[&points], 0.0)
+        };
+        let evenly = [
+            LinearProfile::sum_of_points(3.0, &[&uniform], 0.0),
+            sampled(0.7, 7),
+            sampled(3.7, 1234),
+            sampled(1e-3, 3),
+            sampled(4.0, 100_000),
+            sampled(1e3, 4097),
+            sampled(0.37, 20_001),
+        ];
+        for profile in &evenly {
+            assert!(
+                profile.index != Index::Buckets,
+                "{} segments",
+                profile.segments().len()
+            );
+        }
+        let uneven = [
+            LinearProfile::sum_of_points(5.0, &[&clustered], 0.0),
+            LinearProfile::constant(2.0, 1.5),
+        ];
+        for profile in &uneven {
+            assert!(
+                profile.index == Index::Buckets,
+                "{} segments",
+                profile.segments().len()
+            );
+        }
+        // Points on a grid: each bucket is its own segment but for rounding, so `eval` tries
+        // that segment first. Not so where rounding left a sliver of a segment before `L` (the
+        // seven points over 0.7 end in one of 2e-16, which shifts every bucket), nor for the
+        // step, whose three segments are even enough for the direct index but do not line up
+        // with its buckets.
+        for (index, profile) in evenly.iter().enumerate() {
+            assert_eq!(
+                profile.index == Index::DirectOnGrid,
+                index != 1,
+                "{} segments",
+                profile.segments().len()
+            );
+        }
+        assert_eq!(evenly[1].segments().len(), 7);
+        assert_eq!(step().index, Index::Direct);
+        // Whichever way, every lookup must agree with the search.
+        for profile in evenly.iter().chain(&uneven).chain([&step()]) {
+            let mut probes: Vec<f64> = vec![
+                -1.0,
+                0.0,
+                profile.length(),
+                2.0 * profile.length(),
+                f64::NAN,
+            ];
+            for segment in profile.segments() {
+                for t in [segment.t0, segment.t1, 0.5 * (segment.t0 + segment.t1)] {
+                    probes.push(t);
+                    probes.push(f64::from_bits(t.to_bits().saturating_sub(1)));
+                    probes.push(f64::from_bits(t.to_bits() + 1));
+                }
+            }
+            for k in 0..10_000 {
+                probes.push(profile.length() * k as f64 / 10_000.0);
+            }
+            for t in probes {
+                // A NaN `t` is in segment 0, as a negative one.
+                let index = if t.is_nan() {
+                    0
+                } else {
+                    locate_by_search(profile, t)
+                };
+                assert_eq!(profile.locate(t), index, "t = {t:e}");
+                let exact = profile.segments()[index].eval(t);
+                assert!(
+                    profile.eval(t).to_bits() == exact.to_bits(),
+                    "t = {t:e}: {} != {exact}",
+                    profile.eval(t)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn dense_profiles_locate_correctly() {
+        let points: Vec<ProfilePoint> = (0..10_000)
+            .map(|i| {
+                let t = (i as f64 / 9_999.0).powi(4) * 3.0;
+                [t, (t * 7.0).sin() + 1.5]
+            })
+            .collect();
+        let profile = LinearProfile::sum_of_points(3.0, &[&points], 0.0);
+        for k in 0..1000 {
+            let t = k as f64 * 0.003;
+            let index = profile.locate(t);
+            let segment = profile.segments()[index];
+            assert!(segment.t0 <= t && (t < segment.t1 || index + 1 == profile.segments().len()));
+            assert!((profile.eval(t) - eval_points(&points, t, true)).abs() < 1e-9);
+        }
+    }
+}

@@ -1,0 +1,166 @@
+//! A run of many walks of one method on one scene, summarised against the exact answer: what the
+//! command line prints and the app's status bar shows.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::error::MethodError;
+use super::exact::Reference;
+use super::methods::{Method, RunOptions};
+use super::scene::Scene;
+use super::stats::{Accumulator, SampleSink, run_parallel_with_samples};
+
+/// Number of histogram bins of a report.
+pub const REPORT_BINS: usize = 64;
+
+/// `T(L)`: the estimate, its standard error and the exact value.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TransmittanceReport {
+    /// Mean of the per-walk estimates.
+    pub estimate: f64,
+    /// `σ/√N`.
+    pub std_error: f64,
+    /// `exp(−τ(0, L))`.
+    pub exact: Option<f64>,
+}
+
+/// The variance of the per-walk estimate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct VarianceReport {
+    /// The sample variance.
+    pub estimate: f64,
+    /// The closed form, where one exists.
+    pub exact: Option<f64>,
+}
+
+/// Cost per walk.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct CostReport {
+    /// Mean tentative collisions in `[0, L)`, the real one included.
+    pub tentative_per_walk: f64,
+    /// Mean evaluations of `μt`.
+    pub lookups_per_walk: f64,
+    /// The closed form of `tentative_per_walk`, where one exists.
+    pub expected_tentative_per_walk: Option<f64>,
+    /// The closed form of `lookups_per_walk`, where one exists.
+    pub expected_lookups_per_walk: Option<f64>,
+}
+
+/// The majorant's diagnostics.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MajorantReport {
+    /// Whether `μ̄ ≥ μt` everywhere.
+    pub bounding: bool,
+    /// `∫μ̄`.
+    pub integral: f64,
+    /// `∫μt / ∫μ̄`.
+    pub efficiency: f64,
+}
+
+/// The summary of a run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    /// The scene's name.
+    pub scene: String,
+    /// The method's name.
+    pub method: &'static str,
+    /// Number of walks.
+    pub walks: u64,
+    /// The seed.
+    pub seed: u64,
+    /// `T(L)`.
+    pub transmittance: TransmittanceReport,
+    /// Variance of the per-walk estimate.
+    pub variance: VarianceReport,
+    /// Cost.
+    pub cost: CostReport,
+    /// Majorant diagnostics.
+    pub majorant: MajorantReport,
+    /// `τ(0, L)`.
+    pub optical_depth: f64,
+    /// Walks that hit the cap.
+    pub capped_walks: u64,
+    /// Wall-clock seconds of the walks.
+    pub seconds: f64,
+    /// Walks per second.
+    pub walks_per_second: f64,
+    /// What the user should know: non-bounding majorants, bias, underflow, capped walks.
+    pub warnings: Vec<String>,
+}
+
+/// Warnings about the scene itself, for every method: underflow of `T(L)`.
+pub fn scene_warnings(reference: &Reference) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if reference.underflow {
+        warnings.push(format!(
+            "T(L) = exp(-{:.4e}) underflows to {:e}: estimates of it are 0 to double precision",
+            reference.optical_depth, reference.transmittance
+        ));
+    }
+    warnings
+}
+
+/// Runs `walks` walks of `method` on `scene` and summarises them. `samples`, if given, receives
+/// every free-path sample in walk order.
+pub fn run_report(
+    scene: &Scene,
+    method: Method,
+    options: &RunOptions,
+    walks: u64,
+    seed: u64,
+    samples: Option<SampleSink<'_>>,
+) -> Result<(Report, Accumulator), MethodError> {
+    let prepared = scene.prepare(method, options)?;
+    let setup = prepared.setup();
+    let mut warnings = prepared.check()?;
+    let reference = Reference::new(setup);
+    warnings.extend(scene_warnings(&reference));
+    let expected = prepared.expected(&reference);
+    let start = Instant::now();
+    let accumulator = run_parallel_with_samples(&prepared, seed, walks, REPORT_BINS, samples);
+    let seconds = start.elapsed().as_secs_f64();
+    if accumulator.capped > 0 {
+        warnings.push(format!(
+            "{} walk(s) hit the cap of {} tentative collisions: the estimate is biased",
+            accumulator.capped, options.cap
+        ));
+    }
+    let diagnostics = &setup.diagnostics;
+    let report = Report {
+        scene: scene.file.name.clone(),
+        method: method.name(),
+        walks,
+        seed,
+        transmittance: TransmittanceReport {
+            estimate: accumulator.estimate.mean,
+            std_error: accumulator.estimate.std_error(),
+            exact: Some(reference.transmittance),
+        },
+        variance: VarianceReport {
+            estimate: accumulator.estimate.variance(),
+            exact: expected.variance,
+        },
+        cost: CostReport {
+            tentative_per_walk: accumulator.tentative_per_walk(),
+            lookups_per_walk: accumulator.lookups_per_walk(),
+            expected_tentative_per_walk: expected.tentative,
+            expected_lookups_per_walk: expected.lookups,
+        },
+        majorant: MajorantReport {
+            bounding: diagnostics.bound.bounding,
+            integral: diagnostics.integral,
+            efficiency: diagnostics.efficiency,
+        },
+        optical_depth: reference.optical_depth,
+        capped_walks: accumulator.capped,
+        seconds,
+        walks_per_second: if seconds > 0.0 {
+            walks as f64 / seconds
+        } else {
+            0.0
+        },
+        warnings,
+    };
+    Ok((report, accumulator))
+}

@@ -1,0 +1,423 @@
+//! Streaming statistics of many walks: nothing per sample is stored.
+//!
+//! Walk `i` draws from [`walk_rng`]`(seed, i)`. Walks are cut into fixed chunks, chunks run in
+//! parallel, and their accumulators are merged in chunk order, so a result is the same to the last
+//! bit on any number of threads.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::methods::{FreePathSample, Prepared, WalkResult, WalkSink};
+use super::trace::{EventKind, NoTrace};
+use super::walker::walk_rng;
+
+/// Walks per chunk: the unit of parallel work and of deterministic merging.
+pub const CHUNK_WALKS: u64 = 8192;
+
+/// Where free-path samples go, in walk order: `(walk_index, sample)`.
+pub type SampleSink<'a> = &'a mut dyn FnMut(u64, &FreePathSample);
+
+/// Welford's running mean and variance, mergeable (Chan et al.).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Welford {
+    /// Number of values.
+    pub count: u64,
+    /// Their mean.
+    pub mean: f64,
+    /// Sum of squared deviations from the mean.
+    pub m2: f64,
+}
+
+impl Welford {
+    /// Adds one value.
+    #[inline(always)]
+    pub fn push(&mut self, value: f64) {
+        self.count += 1;
+        let delta = value - self.mean;
+        self.mean += delta / self.count as f64;
+        self.m2 += delta * (value - self.mean);
+    }
+
+    /// Adds all the values another accumulator saw.
+    pub fn merge(&mut self, other: &Self) {
+        if other.count == 0 {
+            return;
+        }
+        if self.count == 0 {
+            *self = *other;
+            return;
+        }
+        let count = self.count + other.count;
+        let delta = other.mean - self.mean;
+        self.mean += delta * other.count as f64 / count as f64;
+        self.m2 +=
+            other.m2 + delta * delta * (self.count as f64 * other.count as f64) / count as f64;
+        self.count = count;
+    }
+
+    /// The sample variance (with `n − 1`); 0 for fewer than two values.
+    pub fn variance(&self) -> f64 {
+        if self.count < 2 {
+            0.0
+        } else {
+            self.m2 / (self.count - 1) as f64
+        }
+    }
+
+    /// The standard error of the mean, `σ/√N`.
+    pub fn std_error(&self) -> f64 {
+        if self.count == 0 {
+            0.0
+        } else {
+            (self.variance() / self.count as f64).sqrt()
+        }
+    }
+}
+
+/// A weighted histogram of free-path distances on `[0, L)` with fixed bins, and the escape mass.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Histogram {
+    /// The ray length.
+    pub length: f64,
+    /// Sum of weights per bin.
+    pub weights: Vec<f64>,
+    /// Sum of squared weights per bin (for error bars).
+    pub weights_squared: Vec<f64>,
+    /// Sum of the weights of escaped samples.
+    pub escape: f64,
+    /// Number of samples.
+    pub samples: u64,
+}
+
+impl Histogram {
+    /// An empty histogram of `bins` bins over `[0, length)`.
+    pub fn new(length: f64, bins: usize) -> Self {
+        let bins = bins.max(1);
+        Self {
+            length,
+            weights: vec![0.0; bins],
+            weights_squared: vec![0.0; bins],
+            escape: 0.0,
+            samples: 0,
+        }
+    }
+
+    /// Adds one sample.
+    #[inline(always)]
+    pub fn push(&mut self, sample: &FreePathSample) {
+        self.samples += 1;
+        if sample.event == EventKind::Escape {
+            self.escape += sample.weight;
+            return;
+        }
+        let bins = self.weights.len();
+        let bin = ((sample.distance / self.length * bins as f64) as usize).min(bins - 1);
+        self.weights[bin] += sample.weight;
+        self.weights_squared[bin] += sample.weight * sample.weight;
+    }
+
+    /// Adds another histogram with the same bins.
+    pub fn merge(&mut self, other: &Self) {
+        for (a, b) in self.weights.iter_mut().zip(&other.weights) {
+            *a += b;
+        }
+        for (a, b) in self.weights_squared.iter_mut().zip(&other.weights_squared) {
+            *a += b;
+        }
+        self.escape += other.escape;
+        self.samples += other.samples;
+    }
+
+    /// The estimated density in each bin: weight / (samples · bin width).
+    pub fn density(&self) -> Vec<f64> {
+        let width = self.length / self.weights.len() as f64;
+        let norm = 1.0 / (self.samples.max(1) as f64 * width);
+        self.weights.iter().map(|w| w * norm).collect()
+    }
+
+    /// The estimated escape probability: escape weight / samples.
+    pub fn escape_mass(&self) -> f64 {
+        self.escape / self.samples.max(1) as f64
+    }
+}
+
+/// Everything accumulated over walks of one method.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Accumulator {
+    /// The per-walk `T(L)` estimates.
+    pub estimate: Welford,
+    /// Total tentative collisions.
+    pub tentative: u64,
+    /// Total lookups of `μt`.
+    pub lookups: u64,
+    /// Walks that hit the cap.
+    pub capped: u64,
+    /// Walks that ended in absorption, scattering and escape (free-path methods).
+    pub absorptions: u64,
+    /// See `absorptions`.
+    pub scatterings: u64,
+    /// See `absorptions`.
+    pub escapes: u64,
+    /// The distance histogram (free-path methods).
+    pub histogram: Histogram,
+}
+
+impl Accumulator {
+    /// An empty accumulator for a ray of `length` with `bins` histogram bins.
+    pub fn new(length: f64, bins: usize) -> Self {
+        Self {
+            estimate: Welford::default(),
+            tentative: 0,
+            lookups: 0,
+            capped: 0,
+            absorptions: 0,
+            scatterings: 0,
+            escapes: 0,
+            histogram: Histogram::new(length, bins),
+        }
+    }
+
+    /// Adds one walk.
+    #[inline(always)]
+    pub fn push(&mut self, result: &WalkResult) {
+        self.estimate.push(result.estimate);
+        self.push_all_but_estimate(result);
+    }
+
+    /// Adds one walk's counts, events and sample, but not its estimate.
+    #[inline(always)]
+    fn push_all_but_estimate(&mut self, result: &WalkResult) {
+        self.tentative += u64::from(result.tentative);
+        self.lookups += u64::from(result.lookups);
+        self.capped += u64::from(result.capped);
+        if let Some(sample) = &result.sample {
+            match sample.event {
+                EventKind::Absorption => self.absorptions += 1,
+                EventKind::Scattering => self.scatterings += 1,
+                _ => self.escapes += 1,
+            }
+            self.histogram.push(sample);
+        }
+    }
+
+    /// Adds another accumulator.
+    pub fn merge(&mut self, other: &Self) {
+        self.estimate.merge(&other.estimate);
+        self.tentative += other.tentative;
+        self.lookups += other.lookups;
+        self.capped += other.capped;
+        self.absorptions += other.absorptions;
+        self.scatterings += other.scatterings;
+        self.escapes += other.escapes;
+        self.histogram.merge(&other.histogram);
+    }
+
+    /// Number of walks.
+    pub fn walks(&self) -> u64 {
+        self.estimate.count
+    }
+
+    /// Mean tentative collisions per walk.
+    pub fn tentative_per_walk(&self) -> f64 {
+        self.tentative as f64 / self.walks().max(1) as f64
+    }
+
+    /// Mean lookups per walk.
+    pub fn lookups_per_walk(&self) -> f64 {
+        self.lookups as f64 / self.walks().max(1) as f64
+    }
+}
+
+/// Runs walks `first .. first + count` of `method` on one thread into `accumulator`, calling
+/// `on_sample` with each walk's index and free-path sample. No allocation per walk.
+#[inline]
+pub fn run_range(
+    prepared: &Prepared,
+    seed: u64,
+    first: u64,
+    count: u64,
+    accumulator: &mut Accumulator,
+    mut on_sample: impl FnMut(u64, &FreePathSample),
+) {
+    // The estimates are summed about a shift (the first one) and merged into the Welford
+    // accumulator once at the end: Welford's update divides per value, on the loop's critical
+    // path.
+    let mut sink = RangeSink {
+        shifted: ShiftedSums::default(),
+        accumulator,
+        on_sample: &mut on_sample,
+    };
+    if !prepared.run_batch(seed, first..first + count, &mut sink) {
+        for walk_index in first..first + count {
+            let mut rng = walk_rng(seed, walk_index);
+            let result = prepared.walk(&mut rng, &mut NoTrace);
+            sink.walk_ended(walk_index, &result);
+        }
+    }
+    let welford = sink.shifted.welford();
+    sink.accumulator.estimate.merge(&welford);
+}
+
+/// Where [`run_range`] puts each walk: the sums, the counts and the samples.
+struct RangeSink<'a, S> {
+    shifted: ShiftedSums,
+    accumulator: &'a mut Accumulator,
+    on_sample: &'a mut S,
+}
+
+impl<S: FnMut(u64, &FreePathSample)> WalkSink for RangeSink<'_, S> {
+    #[inline(always)]
+    fn walk_ended(&mut self, walk_index: u64, result: &WalkResult) {
+        self.shifted.push(result.estimate);
+        self.accumulator.push_all_but_estimate(result);
+        if let Some(sample) = &result.sample {
+            (self.on_sample)(walk_index, sample);
+        }
+    }
+}
+
+/// Sums of values less a shift (the first value), for the mean and variance of a few thousand
+/// values without a division per value.
+#[derive(Clone, Copy, Debug, Default)]
+struct ShiftedSums {
+    count: u64,
+    shift: f64,
+    sum: f64,
+    sum_of_squares: f64,
+}
+
+impl ShiftedSums {
+    #[inline(always)]
+    fn push(&mut self, value: f64) {
+        if self.count == 0 {
+            self.shift = value;
+        }
+        self.count += 1;
+        let deviation = value - self.shift;
+        self.sum += deviation;
+        self.sum_of_squares += deviation * deviation;
+    }
+
+    fn welford(&self) -> Welford {
+        if self.count == 0 {
+            return Welford::default();
+        }
+        let n = self.count as f64;
+        let mean_deviation = self.sum / n;
+        Welford {
+            count: self.count,
+            mean: self.shift + mean_deviation,
+            m2: (self.sum_of_squares - self.sum * mean_deviation).max(0.0),
+        }
+    }
+}
+
+/// Runs `walks` walks of a prepared method in parallel on the current rayon pool.
+pub fn run_parallel(prepared: &Prepared, seed: u64, walks: u64, bins: usize) -> Accumulator {
+    run_parallel_with_samples(prepared, seed, walks, bins, None)
+}
+
+/// Like [`run_parallel`], and hands every free-path sample, in walk order, to `samples`.
+pub fn run_parallel_with_samples(
+    prepared: &Prepared,
+    seed: u64,
+    walks: u64,
+    bins: usize,
+    mut samples: Option<SampleSink<'_>>,
+) -> Accumulator {
+    let length = prepared.setup().medium.length();
+    let chunks = walks.div_ceil(CHUNK_WALKS);
+    // Chunks are merged in order, a group at a time, so memory stays bounded for any `walks`.
+    let group = if samples.is_some() {
+        4 * rayon::current_num_threads() as u64
+    } else {
+        256
+    };
+    let mut total = Accumulator::new(length, bins);
+    let mut group_start = 0;
+    while group_start < chunks {
+        let group_end = (group_start + group).min(chunks);
+        let keep_samples = samples.is_some();
+        let parts: Vec<(Accumulator, Vec<(u64, FreePathSample)>)> = (group_start..group_end)
+            .into_par_iter()
+            .map(|chunk| {
+                let first = chunk * CHUNK_WALKS;
+                let count = CHUNK_WALKS.min(walks - first);
+                let mut accumulator = Accumulator::new(length, bins);
+                let mut kept = Vec::new();
+                if keep_samples {
+                    kept.reserve(count as usize);
+                    run_range(prepared, seed, first, count, &mut accumulator, |i, s| {
+                        kept.push((i, *s));
+                    });
+                } else {
+                    run_range(prepared, seed, first, count, &mut accumulator, |_, _| {});
+                }
+                (accumulator, kept)
+            })
+            .collect();
+        for (accumulator, kept) in &parts {
+            total.merge(accumulator);
+            if let Some(sink) = samples.as_mut() {
+                for (walk_index, sample) in kept {
+                    sink(*walk_index, sample);
+                }
+            }
+        }
+        group_start = group_end;
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Method;
+
+    #[test]
+    fn run_range_agrees_with_pushing_every_walk() {
+        let scene = crate::scene::Preset::find("step").unwrap().scene().unwrap();
+        let setup = std::sync::Arc::new(
+            scene
+                .setup(&super::super::methods::RunOptions::default())
+                .unwrap(),
+        );
+        for method in [Method::Ratio, Method::Delta, Method::WeightedDelta] {
+            let prepared = method.prepare(&setup).unwrap();
+            let mut by_range = Accumulator::new(4.0, 16);
+            run_range(&prepared, 5, 100, 5000, &mut by_range, |_, _| {});
+            let mut by_push = Accumulator::new(4.0, 16);
+            for walk_index in 100..5100 {
+                let result = prepared.walk(&mut walk_rng(5, walk_index), &mut NoTrace);
+                by_push.push(&result);
+            }
+            let (a, b) = (by_range.estimate, by_push.estimate);
+            assert_eq!(a.count, b.count);
+            assert!(
+                (a.mean - b.mean).abs() <= 1e-12 * b.mean.abs().max(1.0),
+                "{method}"
+            );
+            assert!((a.variance() - b.variance()).abs() <= 1e-10 * b.variance().max(1e-300));
+            assert_eq!(by_range.tentative, by_push.tentative);
+            assert_eq!(by_range.histogram, by_push.histogram);
+        }
+    }
+
+    #[test]
+    fn welford_merge_matches_one_pass() {
+        let values: Vec<f64> = (0..1000).map(|i| f64::from(i).sin() * 3.0 + 1.0).collect();
+        let mut whole = Welford::default();
+        values.iter().for_each(|&v| whole.push(v));
+        let mut left = Welford::default();
+        let mut right = Welford::default();
+        values[..377].iter().for_each(|&v| left.push(v));
+        values[377..].iter().for_each(|&v| right.push(v));
+        left.merge(&right);
+        assert_eq!(left.count, whole.count);
+        assert!((left.mean - whole.mean).abs() < 1e-12);
+        assert!((left.variance() - whole.variance()).abs() < 1e-10);
+        let mean = values.iter().sum::<f64>() / 1000.0;
+        let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 999.0;
+        assert!((whole.variance() - variance).abs() < 1e-10);
+    }
+}

@@ -1,0 +1,157 @@
+//! Every estimator against the exact transmittance on every preset it applies to:
+//! `|mean − T(L)| ≤ 4σ/√N` with `N = 10⁵` walks and fixed seeds (docs/theory.md §6).
+
+mod common;
+
+use common::{WALKS, assert_within_4_sigma, prepare, preset, run, scene_from_json, setup};
+use nullscope_core::describe::MethodSettings;
+use nullscope_core::exact::Reference;
+use nullscope_core::methods::Method;
+use nullscope_core::methods::ray_marching::STEP;
+use nullscope_core::scene::PRESETS;
+
+#[test]
+fn every_unbiased_method_matches_the_exact_transmittance_on_every_preset() {
+    let mut checked = 0;
+    for (preset_index, entry) in PRESETS.iter().enumerate() {
+        let scene = preset(entry.id);
+        let setup = setup(&scene);
+        let exact = Reference::new(&setup).transmittance;
+        for (method_index, &method) in Method::ALL.iter().enumerate() {
+            if method.info().biased || prepare(method, &setup).check().is_err() {
+                continue;
+            }
+            let seed = 1000 + 100 * preset_index as u64 + method_index as u64;
+            let accumulator = run(method, &setup, seed, WALKS);
+            assert_eq!(accumulator.walks(), WALKS);
+            assert_eq!(accumulator.capped, 0, "{} on {}", method, entry.id);
+            assert_within_4_sigma(
+                &format!("{method} on {}", entry.id),
+                &accumulator.estimate,
+                exact,
+            );
+            checked += 1;
+        }
+    }
+    // 7 presets; analytic applies to one, regular to five, the bounded methods to six.
+    assert!(
+        checked >= 55,
+        "only {checked} method/preset pairs were checked"
+    );
+}
+
+#[test]
+fn the_methods_that_need_no_bound_stay_unbiased_under_a_non_bounding_grid() {
+    // A grid at 0.6 of the tight one fails to bound almost everywhere.
+    let scene = scene_from_json(
+        r#"{"name": "low grid", "length": 3.0,
+            "extinction": [{"piecewise_linear": [[0.0, 0.4], [1.0, 2.0], [2.0, 0.5], [3.0, 1.0]]},
+                           {"expression": "0.3 + 0.2*sin(5*t)"}],
+            "albedo": 0.6,
+            "majorant": {"grid": {"cells": 8, "scale": 0.6}},
+            "control": {"constant": 0.2}}"#,
+    );
+    let setup = setup(&scene);
+    assert!(!setup.diagnostics.bound.bounding);
+    let exact = Reference::new(&setup).transmittance;
+    for (index, method) in [
+        Method::WeightedDelta,
+        Method::Ratio,
+        Method::ResidualRatio,
+        Method::NextFlightRatio,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let warnings = prepare(method, &setup)
+            .check()
+            .expect("runs on a non-bounding majorant");
+        assert!(
+            warnings.iter().any(|w| w.contains("does not bound")),
+            "{method}: {warnings:?}"
+        );
+        let accumulator = run(method, &setup, 77 + index as u64, WALKS);
+        assert_within_4_sigma(
+            &format!("{method} on a low grid"),
+            &accumulator.estimate,
+            exact,
+        );
+    }
+}
+
+#[test]
+fn per_cell_control_and_an_expression_medium() {
+    let scene = scene_from_json(
+        r#"{"name": "cells", "length": 2.0,
+            "extinction": [{"expression": "1 + 0.8*sin(6*t)"}],
+            "albedo": 0.5,
+            "majorant": {"cells": [2.0, 2.0, 1.9, 1.9]},
+            "control": {"cells": [0.3, 0.19, 0.5, 0.15]}}"#,
+    );
+    let setup = setup(&scene);
+    let reference = Reference::new(&setup);
+    for (index, method) in [
+        Method::Delta,
+        Method::Decomposition,
+        Method::ResidualRatio,
+        Method::NextFlightDelta,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        prepare(method, &setup).check().expect("bounding setup");
+        let accumulator = run(method, &setup, 500 + index as u64, WALKS);
+        assert_within_4_sigma(
+            &format!("{method} with a per-cell control"),
+            &accumulator.estimate,
+            reference.transmittance,
+        );
+    }
+}
+
+#[test]
+fn ray_marching_misses_the_thin_spike_while_delta_tracking_does_not() {
+    let scene = preset("thin-spike");
+    let setup = setup(&scene);
+    let exact = Reference::new(&setup).transmittance;
+    let marching = run(Method::RayMarching, &setup, 11, WALKS);
+    let deviation = (marching.estimate.mean - exact).abs() / marching.estimate.std_error();
+    assert!(
+        deviation > 10.0,
+        "ray marching is only {deviation:.1}σ from the exact T(L) = {exact}"
+    );
+    let delta = run(Method::Delta, &setup, 12, WALKS);
+    assert_within_4_sigma("delta on the thin spike", &delta.estimate, exact);
+}
+
+#[test]
+fn ray_marching_with_a_fine_step_converges_on_a_smooth_medium() {
+    // The midpoint rule has error O(h²) in τ: with h = L/4096 on a smooth cloud the bias is far
+    // below the 4σ band of 10⁵ walks.
+    let scene = preset("smooth-cloud");
+    let options = nullscope_core::methods::RunOptions {
+        settings: MethodSettings::default().with(&STEP, 4.0 / 4096.0),
+        ..Default::default()
+    };
+    let setup = std::sync::Arc::new(scene.setup(&options).expect("setup"));
+    let exact = Reference::new(&setup).transmittance;
+    let accumulator = run(Method::RayMarching, &setup, 13, WALKS);
+    assert_within_4_sigma("ray marching, fine step", &accumulator.estimate, exact);
+}
+
+#[test]
+fn results_do_not_depend_on_the_number_of_threads() {
+    let scene = preset("step");
+    let setup = setup(&scene);
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool")
+            .install(|| run(Method::WeightedDelta, &setup, 5, 50_000))
+    };
+    let one = on(1);
+    let two = on(2);
+    assert_eq!(one, two);
+    assert_eq!(one.estimate.mean.to_bits(), two.estimate.mean.to_bits());
+}
