@@ -1,33 +1,28 @@
 //! Analytic inversion of the CDF in a homogeneous medium (docs/theory.md §2.1):
 //! `t = −ln(1 − u) / μt`.
 
-use super::{Expected, Family, FreePathSample, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use super::{Expected, FreePathSample, MethodInfo, Reference, Setup, Tracker, WalkResult};
 use crate::describe::{ABSORPTION, ESCAPE, SCATTERING};
 use crate::error::MethodError;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkRng, unit_exponential};
 
 /// Closed-form free-path sampling; homogeneous media only.
+#[derive(Clone, Copy, Debug)]
 pub struct Analytic;
 
 impl Tracker for Analytic {
-    const INFO: MethodInfo = MethodInfo {
-        name: "analytic",
-        summary: "free path by analytic inversion, t = -ln(1-u)/μt (homogeneous media only)",
-        family: Family::FreePath,
-        needs_bound: false,
-        uses_control: false,
-        uses_majorant: false,
-        weighted: false,
-        biased: false,
-        events: &[ABSORPTION, SCATTERING, ESCAPE],
-        weight_rule: None,
-        options: &[],
-    };
+    const INFO: MethodInfo = MethodInfo::free_path(
+        "analytic",
+        "free path by analytic inversion, t = -ln(1-u)/μt (homogeneous media only)",
+    )
+    .with_events(&[ABSORPTION, SCATTERING, ESCAPE]);
 
-    type Data = ();
+    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self)
+    }
 
-    fn check(setup: &Setup, _data: &()) -> Result<Vec<String>, MethodError> {
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         match setup.medium.homogeneous_value() {
             Some(_) => Ok(Vec::new()),
             None => Err(MethodError::NotApplicable {
@@ -40,12 +35,7 @@ impl Tracker for Analytic {
     }
 
     #[inline]
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        _data: &(),
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult {
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let length = setup.medium.length();
         let sigma_t = setup.medium.homogeneous_value().unwrap_or(0.0);
         let t = if sigma_t > 0.0 {
@@ -80,7 +70,7 @@ impl Tracker for Analytic {
         }
     }
 
-    fn expected(_setup: &Setup, _data: &(), reference: &Reference) -> Expected {
+    fn expected(&self, _setup: &Setup, reference: &Reference) -> Expected {
         let transmittance = reference.transmittance;
         Expected {
             tentative: Some(1.0 - transmittance),

@@ -1,8 +1,7 @@
 //! The residual of a control medium, shared by decomposition tracking and residual ratio
 //! tracking: `μr = μt − μc` under its own majorant `μ̄r = max(μ̄ − μc, 0)` (docs/theory.md §3.5).
 
-use super::{MethodData, Setup};
-use crate::error::MethodError;
+use super::Setup;
 use crate::majorant::PiecewiseConstant;
 
 /// The residual majorant, with the control on each of its cells.
@@ -42,12 +41,5 @@ impl Residual {
              0 there"
                 .to_owned()
         })
-    }
-}
-
-/// Residual ratio tracking's own data is the residual.
-impl MethodData for Residual {
-    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
-        Ok(Self::new(setup))
     }
 }

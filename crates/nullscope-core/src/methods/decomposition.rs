@@ -5,7 +5,7 @@
 use std::ops::ControlFlow;
 
 use super::delta::{Collision, finish_free_path};
-use super::{Expected, Family, MethodInfo, Reference, Residual, Setup, Tracker, WalkResult};
+use super::{Expected, MethodInfo, Reference, Residual, Setup, Tracker, WalkResult};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, SCATTERING};
 use crate::error::MethodError;
 use crate::medium::Albedo;
@@ -13,42 +13,45 @@ use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform, unit_exponential};
 
 /// Free-path sampling with a control medium.
-pub struct Decomposition;
+#[derive(Clone, Debug)]
+pub struct Decomposition {
+    /// The residual `μr = μt − μc` under its own majorant.
+    residual: Residual,
+}
 
 impl Tracker for Decomposition {
-    const INFO: MethodInfo = MethodInfo {
-        name: "decomposition",
-        summary: "decomposition tracking: analytic control μc + delta-tracked residual, the shorter wins",
-        family: Family::FreePath,
-        needs_bound: true,
-        uses_control: true,
-        uses_majorant: true,
-        weighted: false,
-        biased: false,
-        events: &[
-            EventSpec::new(
-                EventKind::ControlSample,
-                "control sample tc",
-                "control sample tc (the shorter of tc and the residual's collision wins)",
-            ),
-            EventSpec::new(
-                EventKind::Null,
-                "null",
-                "tentative collision of the residual μr",
-            ),
-            ABSORPTION,
-            SCATTERING,
-            ESCAPE,
-        ],
-        weight_rule: None,
-        options: &[],
-    };
+    const INFO: MethodInfo = MethodInfo::free_path(
+        "decomposition",
+        "decomposition tracking: analytic control μc + delta-tracked residual, the shorter wins",
+    )
+    .needing_bound()
+    .on_majorant()
+    .with_control()
+    .with_events(&[
+        EventSpec::new(
+            EventKind::ControlSample,
+            "control sample tc",
+            "control sample tc (the shorter of tc and the residual's collision wins)",
+        ),
+        EventSpec::new(
+            EventKind::Null,
+            "null",
+            "tentative collision of the residual μr",
+        ),
+        ABSORPTION,
+        SCATTERING,
+        ESCAPE,
+    ]);
 
-    type Data = Residual;
+    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self {
+            residual: Residual::new(setup),
+        })
+    }
 
-    fn check(setup: &Setup, residual: &Residual) -> Result<Vec<String>, MethodError> {
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         let mut warnings = super::common_check(&Self::INFO, setup)?;
-        warnings.extend(residual.clamped_warning(setup));
+        warnings.extend(self.residual.clamped_warning(setup));
         let check = &setup.control_check;
         if !check.bounding {
             if !setup.allow_bias {
@@ -68,12 +71,7 @@ impl Tracker for Decomposition {
     }
 
     #[inline]
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        residual: &Residual,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult {
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let medium = &setup.medium;
         let length = medium.length();
         let t_control = setup
@@ -88,9 +86,9 @@ impl Tracker for Decomposition {
         }
         let mut lookups: u32 = 0;
         let mut collision = None;
-        let residual_control = &residual.control;
+        let residual_control = &self.residual.control;
         let (end, mut tentative) = sample_t_maj(
-            &residual.majorant,
+            &self.residual.majorant,
             0.0,
             t_control.min(length),
             rng,
@@ -151,7 +149,7 @@ impl Tracker for Decomposition {
         )
     }
 
-    fn expected(setup: &Setup, _residual: &Residual, reference: &Reference) -> Expected {
+    fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
         if !setup.diagnostics.bound.bounding || !setup.control_check.bounding {
             return Expected::default();
         }

@@ -3,14 +3,16 @@
 
 use std::ops::ControlFlow;
 
-use super::{Expected, Family, FreePathSample, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use super::{Expected, FreePathSample, MethodInfo, Reference, Setup, Tracker, WalkResult};
 use crate::describe::FREE_PATH_EVENTS;
+use crate::error::MethodError;
 use crate::majorant::PiecewiseConstant;
 use crate::medium::Medium;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
 
 /// Free-path sampling with null collisions.
+#[derive(Clone, Copy, Debug)]
 pub struct Delta;
 
 /// A real collision found by a walk.
@@ -146,29 +148,20 @@ pub(super) fn finish_free_path<R: Recorder>(
 }
 
 impl Tracker for Delta {
-    const INFO: MethodInfo = MethodInfo {
-        name: "delta",
-        summary: "delta (Woodcock) tracking: real with probability μt/μ̄ (needs a bounding majorant)",
-        family: Family::FreePath,
-        needs_bound: true,
-        uses_control: false,
-        uses_majorant: true,
-        weighted: false,
-        biased: false,
-        events: FREE_PATH_EVENTS,
-        weight_rule: None,
-        options: &[],
-    };
+    const INFO: MethodInfo = MethodInfo::free_path(
+        "delta",
+        "delta (Woodcock) tracking: real with probability μt/μ̄ (needs a bounding majorant)",
+    )
+    .needing_bound()
+    .on_majorant()
+    .with_events(FREE_PATH_EVENTS);
 
-    type Data = ();
+    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self)
+    }
 
     #[inline]
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        _data: &(),
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult {
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let outcome = delta_walk(
             &setup.medium,
             &setup.majorant,
@@ -190,7 +183,7 @@ impl Tracker for Delta {
         )
     }
 
-    fn expected(_setup: &Setup, _data: &(), reference: &Reference) -> Expected {
+    fn expected(&self, _setup: &Setup, reference: &Reference) -> Expected {
         delta_expected(reference)
     }
 }

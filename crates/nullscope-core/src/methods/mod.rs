@@ -69,6 +69,99 @@ pub struct MethodInfo {
 }
 
 impl MethodInfo {
+    /// A free-path sampler named `name`, described by `summary`; the builders below say what
+    /// else is true of it.
+    pub const fn free_path(name: &'static str, summary: &'static str) -> Self {
+        Self::new(name, summary, Family::FreePath)
+    }
+
+    /// A transmittance estimator named `name`, described by `summary`.
+    pub const fn transmittance(name: &'static str, summary: &'static str) -> Self {
+        Self::new(name, summary, Family::Transmittance)
+    }
+
+    const fn new(name: &'static str, summary: &'static str, family: Family) -> Self {
+        Self {
+            name,
+            summary,
+            family,
+            needs_bound: false,
+            uses_control: false,
+            uses_majorant: false,
+            weighted: false,
+            biased: false,
+            events: &[],
+            weight_rule: None,
+            options: &[],
+        }
+    }
+
+    /// It is biased unless the majorant bounds `μt`.
+    #[must_use]
+    pub const fn needing_bound(self) -> Self {
+        Self {
+            needs_bound: true,
+            ..self
+        }
+    }
+
+    /// It walks tentative collisions against the majorant.
+    #[must_use]
+    pub const fn on_majorant(self) -> Self {
+        Self {
+            uses_majorant: true,
+            ..self
+        }
+    }
+
+    /// It uses the control medium `μc`.
+    #[must_use]
+    pub const fn with_control(self) -> Self {
+        Self {
+            uses_control: true,
+            ..self
+        }
+    }
+
+    /// Its samples or estimates carry weights other than 1.
+    #[must_use]
+    pub const fn with_weights(self) -> Self {
+        Self {
+            weighted: true,
+            ..self
+        }
+    }
+
+    /// It is biased by construction.
+    #[must_use]
+    pub const fn biased_by_construction(self) -> Self {
+        Self {
+            biased: true,
+            ..self
+        }
+    }
+
+    /// The kinds of event its walks record, in the order a legend lists them.
+    #[must_use]
+    pub const fn with_events(self, events: &'static [EventSpec]) -> Self {
+        Self { events, ..self }
+    }
+
+    /// How its caption writes the weight update (see [`MethodInfo::weight_rule`]).
+    #[must_use]
+    pub const fn with_weight_rule(self, rule: &'static str) -> Self {
+        Self {
+            weight_rule: Some(rule),
+            ..self
+        }
+    }
+
+    /// Its settings.
+    #[must_use]
+    pub const fn with_options(self, options: &'static [OptionSpec]) -> Self {
+        Self { options, ..self }
+    }
+
     /// Whether the app writes each event's weight: weighted samples, and every transmittance
     /// estimator's running estimate.
     pub fn weights_shown(&self) -> bool {
@@ -252,48 +345,31 @@ pub trait WalkSink {
     fn walk_ended(&mut self, walk_index: u64, result: &WalkResult);
 }
 
-/// What a method prepares once per setup that no other method needs (the residual majorant,
-/// the components' own grids, the marching step), kept beside the setup in [`Prepared`].
-pub trait MethodData: Sized + Send + Sync + std::fmt::Debug {
-    /// Prepares it; an error says which setting or part of the scene is wrong.
-    fn prepare(setup: &Setup) -> Result<Self, MethodError>;
-}
-
-/// Methods that need nothing of their own.
-impl MethodData for () {
-    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
-        Ok(())
-    }
-}
-
-/// A method: a handler over the walker.
-pub trait Tracker {
+/// A method: a small handler over the walker. The type holds what the method prepares once per
+/// setup and that no other method needs (the residual majorant, the components' own grids, the
+/// marching step); [`Prepared`] keeps it beside the shared setup.
+pub trait Tracker: Sized + Send + Sync + std::fmt::Debug {
     /// What the registry shows of it.
     const INFO: MethodInfo;
 
-    /// What it prepares for itself.
-    type Data: MethodData;
+    /// Prepares it on `setup`; an error says which setting or part of the scene is wrong.
+    fn prepare(setup: &Setup) -> Result<Self, MethodError>;
 
     /// Whether it can run on `setup`: `Ok` with warnings, or an error that says why not.
-    fn check(setup: &Setup, _data: &Self::Data) -> Result<Vec<String>, MethodError> {
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         common_check(&Self::INFO, setup)
     }
 
     /// One walk.
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        data: &Self::Data,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult;
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult;
 
     /// Runs `walks` (walk `i` seeded by `(seed, i)`) with traces off in a batched kernel of its
     /// own, handing each walk's result, the same to the bit as [`Tracker::walk`]'s, to
     /// `sink` in any order. Returns `false`, having run nothing, when it has no such kernel.
     #[inline]
     fn run_batch(
+        &self,
         _setup: &Setup,
-        _data: &Self::Data,
         _seed: u64,
         _walks: std::ops::Range<u64>,
         _sink: &mut impl WalkSink,
@@ -302,7 +378,7 @@ pub trait Tracker {
     }
 
     /// Its expected cost and variance, where closed forms exist.
-    fn expected(_setup: &Setup, _data: &Self::Data, _reference: &Reference) -> Expected {
+    fn expected(&self, _setup: &Setup, _reference: &Reference) -> Expected {
         Expected::default()
     }
 }
@@ -362,10 +438,10 @@ macro_rules! methods {
             )*
         }
 
-        /// What each method prepared for itself.
+        /// Each method, prepared.
         #[derive(Debug)]
         enum Data {
-            $($variant(<$handler as Tracker>::Data),)*
+            $($variant($handler),)*
         }
 
         impl Method {
@@ -383,9 +459,7 @@ macro_rules! methods {
             /// of the scene that it cannot use.
             pub fn prepare(self, setup: &Arc<Setup>) -> Result<Prepared, MethodError> {
                 let data = match self {
-                    $(Method::$variant => Data::$variant(
-                        <<$handler as Tracker>::Data as MethodData>::prepare(setup)?,
-                    ),)*
+                    $(Method::$variant => Data::$variant(<$handler as Tracker>::prepare(setup)?),)*
                 };
                 Ok(Prepared {
                     method: self,
@@ -399,7 +473,7 @@ macro_rules! methods {
             /// Whether it can run: `Ok` with warnings, or an error that says why not.
             pub fn check(&self) -> Result<Vec<String>, MethodError> {
                 match &self.data {
-                    $(Data::$variant(data) => <$handler as Tracker>::check(&self.setup, data),)*
+                    $(Data::$variant(method) => method.check(&self.setup),)*
                 }
             }
 
@@ -407,9 +481,7 @@ macro_rules! methods {
             #[inline]
             pub fn walk<R: Recorder>(&self, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
                 match &self.data {
-                    $(Data::$variant(data) => {
-                        <$handler as Tracker>::walk(&self.setup, data, rng, recorder)
-                    })*
+                    $(Data::$variant(method) => method.walk(&self.setup, rng, recorder),)*
                 }
             }
 
@@ -422,18 +494,14 @@ macro_rules! methods {
                 sink: &mut impl WalkSink,
             ) -> bool {
                 match &self.data {
-                    $(Data::$variant(data) => {
-                        <$handler as Tracker>::run_batch(&self.setup, data, seed, walks, sink)
-                    })*
+                    $(Data::$variant(method) => method.run_batch(&self.setup, seed, walks, sink),)*
                 }
             }
 
             /// Closed forms of its cost and variance.
             pub fn expected(&self, reference: &Reference) -> Expected {
                 match &self.data {
-                    $(Data::$variant(data) => {
-                        <$handler as Tracker>::expected(&self.setup, data, reference)
-                    })*
+                    $(Data::$variant(method) => method.expected(&self.setup, reference),)*
                 }
             }
         }

@@ -6,7 +6,7 @@ use std::ops::ControlFlow;
 
 use super::delta::delta_expected;
 use super::ratio::{check_cost, finish_transmittance};
-use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use super::{Expected, MethodInfo, Reference, Setup, Tracker, WalkResult};
 use crate::describe::{FREE_PATH_EVENTS, RATIO_EVENTS};
 use crate::error::MethodError;
 use crate::trace::{Event, EventKind, Recorder};
@@ -14,35 +14,28 @@ use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
 
 /// Next-flight estimation over a delta-tracking walk: `Σ T_μ̄(t_i, L)` over the start and each
 /// null collision, until a real collision or the escape.
+#[derive(Clone, Copy, Debug)]
 pub struct NextFlightDelta;
 
 /// Next-flight estimation over a ratio-tracking walk: `Σ w_i T_μ̄(t_i, L)`.
+#[derive(Clone, Copy, Debug)]
 pub struct NextFlightRatio;
 
 impl Tracker for NextFlightDelta {
-    const INFO: MethodInfo = MethodInfo {
-        name: "next-flight-delta",
-        summary: "next-flight over delta tracking: T ≈ Σ T_μ̄(t_i, L) at the start and each null collision",
-        family: Family::Transmittance,
-        needs_bound: true,
-        uses_control: false,
-        uses_majorant: true,
-        weighted: false,
-        biased: false,
-        events: FREE_PATH_EVENTS,
-        weight_rule: None,
-        options: &[],
-    };
+    const INFO: MethodInfo = MethodInfo::transmittance(
+        "next-flight-delta",
+        "next-flight over delta tracking: T ≈ Σ T_μ̄(t_i, L) at the start and each null collision",
+    )
+    .needing_bound()
+    .on_majorant()
+    .with_events(FREE_PATH_EVENTS);
 
-    type Data = ();
+    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self)
+    }
 
     #[inline]
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        _data: &(),
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult {
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let medium = &setup.medium;
         let mut estimate = setup.majorant_transmittance_to_end(0.0, 0);
         let mut lookups: u32 = 0;
@@ -93,7 +86,7 @@ impl Tracker for NextFlightDelta {
         finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
     }
 
-    fn expected(_setup: &Setup, _data: &(), reference: &Reference) -> Expected {
+    fn expected(&self, _setup: &Setup, reference: &Reference) -> Expected {
         Expected {
             variance: None,
             ..delta_expected(reference)
@@ -102,34 +95,26 @@ impl Tracker for NextFlightDelta {
 }
 
 impl Tracker for NextFlightRatio {
-    const INFO: MethodInfo = MethodInfo {
-        name: "next-flight-ratio",
-        summary: "next-flight over ratio tracking: T ≈ Σ w_i T_μ̄(t_i, L), w_i the ratio weights",
-        family: Family::Transmittance,
-        needs_bound: false,
-        uses_control: false,
-        uses_majorant: true,
-        weighted: true,
-        biased: false,
-        events: RATIO_EVENTS,
-        weight_rule: Some("weight × (1 − μt/μ̄) with μ̄"),
-        options: &[],
-    };
+    const INFO: MethodInfo = MethodInfo::transmittance(
+        "next-flight-ratio",
+        "next-flight over ratio tracking: T ≈ Σ w_i T_μ̄(t_i, L), w_i the ratio weights",
+    )
+    .on_majorant()
+    .with_weights()
+    .with_events(RATIO_EVENTS)
+    .with_weight_rule("weight × (1 − μt/μ̄) with μ̄");
 
-    type Data = ();
+    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self)
+    }
 
-    fn check(setup: &Setup, _data: &()) -> Result<Vec<String>, MethodError> {
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         check_cost(Self::INFO.name, setup.majorant_depth, setup.cap)?;
         super::common_check(&Self::INFO, setup)
     }
 
     #[inline]
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        _data: &(),
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult {
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let medium = &setup.medium;
         let mut weight = 1.0;
         let mut estimate = setup.majorant_transmittance_to_end(0.0, 0);
@@ -159,7 +144,7 @@ impl Tracker for NextFlightRatio {
         finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
     }
 
-    fn expected(setup: &Setup, _data: &(), _reference: &Reference) -> Expected {
+    fn expected(&self, setup: &Setup, _reference: &Reference) -> Expected {
         Expected {
             tentative: Some(setup.majorant_depth),
             lookups: Some(setup.majorant_depth),

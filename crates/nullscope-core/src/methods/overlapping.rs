@@ -2,7 +2,7 @@
 //! tight grid fitted to that component alone; the shortest wins (docs/theory.md §4.5).
 
 use super::delta::{Collision, delta_walk, finish_free_path};
-use super::{Family, MethodData, MethodInfo, Setup, Tracker, WalkResult};
+use super::{MethodInfo, Setup, Tracker, WalkResult};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, OptionKind, OptionSpec, SCATTERING};
 use crate::error::MethodError;
 use crate::majorant::{BoundCheck, DEFAULT_GRID_CELLS, MAX_CELLS, Majorant, check_bound};
@@ -11,7 +11,11 @@ use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::WalkRng;
 
 /// Free-path sampling of a sum of components, one free path each.
-pub struct Overlapping;
+#[derive(Clone, Debug)]
+pub struct Overlapping {
+    /// Every component with its own tight majorant.
+    pub components: Vec<ComponentSetup>,
+}
 
 /// Cells of each component's own tight grid.
 pub const COMPONENT_CELLS: OptionSpec = OptionSpec {
@@ -36,11 +40,29 @@ pub struct ComponentSetup {
     pub bound: BoundCheck,
 }
 
-/// Overlapping volumes' own data: every component with its own majorant.
-#[derive(Clone, Debug)]
-pub struct Components(pub Vec<ComponentSetup>);
+impl Tracker for Overlapping {
+    const INFO: MethodInfo = MethodInfo::free_path(
+        "overlapping",
+        "overlapping volumes: one delta-tracked free path per component, the shortest wins",
+    )
+    .needing_bound()
+    .with_events(&[
+        EventSpec::new(
+            EventKind::Null,
+            "null (per component)",
+            "tentative collision of one component against its own majorant",
+        ),
+        EventSpec::new(
+            EventKind::Candidate,
+            "candidate per component",
+            "a component's candidate (the shortest wins)",
+        ),
+        ABSORPTION,
+        SCATTERING,
+        ESCAPE,
+    ])
+    .with_options(&[COMPONENT_CELLS]);
 
-impl MethodData for Components {
     fn prepare(setup: &Setup) -> Result<Self, MethodError> {
         let cells = setup.setting(&COMPONENT_CELLS);
         COMPONENT_CELLS.check(cells)?;
@@ -57,44 +79,12 @@ impl MethodData for Components {
                 }
             })
             .collect();
-        Ok(Self(components))
+        Ok(Self { components })
     }
-}
 
-impl Tracker for Overlapping {
-    const INFO: MethodInfo = MethodInfo {
-        name: "overlapping",
-        summary: "overlapping volumes: one delta-tracked free path per component, the shortest wins",
-        family: Family::FreePath,
-        needs_bound: true,
-        uses_control: false,
-        uses_majorant: false,
-        weighted: false,
-        biased: false,
-        events: &[
-            EventSpec::new(
-                EventKind::Null,
-                "null (per component)",
-                "tentative collision of one component against its own majorant",
-            ),
-            EventSpec::new(
-                EventKind::Candidate,
-                "candidate per component",
-                "a component's candidate (the shortest wins)",
-            ),
-            ABSORPTION,
-            SCATTERING,
-            ESCAPE,
-        ],
-        weight_rule: None,
-        options: &[COMPONENT_CELLS],
-    };
-
-    type Data = Components;
-
-    fn check(setup: &Setup, data: &Components) -> Result<Vec<String>, MethodError> {
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         let mut warnings = Vec::new();
-        for (index, component) in data.0.iter().enumerate() {
+        for (index, component) in self.components.iter().enumerate() {
             if !component.bound.bounding {
                 if !setup.allow_bias {
                     return Err(MethodError::NotBounding {
@@ -120,18 +110,13 @@ impl Tracker for Overlapping {
     }
 
     #[inline]
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        data: &Components,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult {
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let length = setup.medium.length();
         let mut best: Option<(usize, Collision)> = None;
         let mut tentative: u32 = 0;
         let mut lookups: u32 = 0;
         let mut capped = false;
-        for (index, component) in data.0.iter().enumerate() {
+        for (index, component) in self.components.iter().enumerate() {
             // Only a collision before the best so far can win: walk no further than it.
             let t_end = best.map_or(length, |(_, collision)| collision.t);
             let outcome = delta_walk(

@@ -3,7 +3,7 @@
 
 use std::ops::ControlFlow;
 
-use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult, WalkSink};
+use super::{Expected, MethodInfo, Reference, Setup, Tracker, WalkResult, WalkSink};
 use crate::describe::RATIO_EVENTS;
 use crate::error::MethodError;
 use crate::majorant::PiecewiseConstant;
@@ -14,6 +14,7 @@ use crate::walker::{
 };
 
 /// Transmittance by ratio tracking.
+#[derive(Clone, Copy, Debug)]
 pub struct Ratio;
 
 /// Refuses a walk whose expected length passes the cap.
@@ -29,41 +30,33 @@ pub(super) fn check_cost(name: &'static str, expected: f64, cap: u32) -> Result<
 }
 
 impl Tracker for Ratio {
-    const INFO: MethodInfo = MethodInfo {
-        name: "ratio",
-        summary: "ratio tracking: T ≈ Π(1 - μt/μ̄) over all tentative collisions in [0, L)",
-        family: Family::Transmittance,
-        needs_bound: false,
-        uses_control: false,
-        uses_majorant: true,
-        weighted: true,
-        biased: false,
-        events: RATIO_EVENTS,
-        weight_rule: Some("weight × (1 − μt/μ̄) with μ̄"),
-        options: &[],
-    };
+    const INFO: MethodInfo = MethodInfo::transmittance(
+        "ratio",
+        "ratio tracking: T ≈ Π(1 - μt/μ̄) over all tentative collisions in [0, L)",
+    )
+    .on_majorant()
+    .with_weights()
+    .with_events(RATIO_EVENTS)
+    .with_weight_rule("weight × (1 − μt/μ̄) with μ̄");
 
-    type Data = ();
+    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self)
+    }
 
-    fn check(setup: &Setup, _data: &()) -> Result<Vec<String>, MethodError> {
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         check_cost(Self::INFO.name, setup.majorant_depth, setup.cap)?;
         super::common_check(&Self::INFO, setup)
     }
 
     #[inline]
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        _data: &(),
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult {
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         ratio_walk(&setup.majorant, &NoControl, 1.0, setup, rng, recorder)
     }
 
     #[inline]
     fn run_batch(
+        &self,
         setup: &Setup,
-        _data: &(),
         seed: u64,
         walks: std::ops::Range<u64>,
         sink: &mut impl WalkSink,
@@ -71,7 +64,7 @@ impl Tracker for Ratio {
         ratio_lanes(&setup.majorant, &NoControl, 1.0, setup, seed, walks, sink)
     }
 
-    fn expected(setup: &Setup, _data: &(), reference: &Reference) -> Expected {
+    fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
         let bounded_everywhere = setup.diagnostics.empty_cells.is_empty();
         Expected {
             tentative: Some(setup.majorant_depth),

@@ -3,14 +3,18 @@
 //! than the step are missed or smeared.
 
 use super::regular::{analog_collision, analog_escape, analog_event};
-use super::{Family, MethodData, MethodInfo, Setup, Tracker, WalkResult};
+use super::{MethodInfo, Setup, Tracker, WalkResult};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, OptionKind, OptionSpec, SCATTERING};
 use crate::error::MethodError;
 use crate::trace::{EventKind, Recorder};
 use crate::walker::{WalkRng, unit_exponential};
 
 /// Approximate free-path sampling with a fixed step.
-pub struct RayMarching;
+#[derive(Clone, Copy, Debug)]
+pub struct RayMarching {
+    /// The step `h`.
+    pub step: f64,
+}
 
 /// The marching step `h`.
 pub const STEP: OptionSpec = OptionSpec {
@@ -23,49 +27,32 @@ pub const STEP: OptionSpec = OptionSpec {
     },
 };
 
-/// Ray marching's own data: its step.
-#[derive(Clone, Copy, Debug)]
-pub struct Marching {
-    /// The step `h`.
-    pub step: f64,
-}
+impl Tracker for RayMarching {
+    const INFO: MethodInfo = MethodInfo::free_path(
+        "ray-marching",
+        "free path by fixed steps with midpoint quadrature (biased; step --step, default L/64)",
+    )
+    .biased_by_construction()
+    .with_events(&[
+        EventSpec::new(
+            EventKind::Step,
+            "march step h",
+            "marched one step h: μt at its midpoint times h is added",
+        ),
+        ABSORPTION,
+        SCATTERING,
+        ESCAPE,
+    ])
+    .with_options(&[STEP]);
 
-impl MethodData for Marching {
     fn prepare(setup: &Setup) -> Result<Self, MethodError> {
         let step = setup.setting(&STEP);
         STEP.check(step)?;
         Ok(Self { step })
     }
-}
 
-impl Tracker for RayMarching {
-    const INFO: MethodInfo = MethodInfo {
-        name: "ray-marching",
-        summary: "free path by fixed steps with midpoint quadrature (biased; step --step, default L/64)",
-        family: Family::FreePath,
-        needs_bound: false,
-        uses_control: false,
-        uses_majorant: false,
-        weighted: false,
-        biased: true,
-        events: &[
-            EventSpec::new(
-                EventKind::Step,
-                "march step h",
-                "marched one step h: μt at its midpoint times h is added",
-            ),
-            ABSORPTION,
-            SCATTERING,
-            ESCAPE,
-        ],
-        weight_rule: None,
-        options: &[STEP],
-    };
-
-    type Data = Marching;
-
-    fn check(setup: &Setup, data: &Marching) -> Result<Vec<String>, MethodError> {
-        let steps = setup.medium.length() / data.step;
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
+        let steps = setup.medium.length() / self.step;
         if steps > f64::from(setup.cap) {
             return Err(MethodError::TooCostly {
                 method: Self::INFO.name,
@@ -75,19 +62,14 @@ impl Tracker for RayMarching {
         }
         Ok(vec![format!(
             "ray marching is biased: features thinner than its step h = {:.4} are missed",
-            data.step
+            self.step
         )])
     }
 
     #[inline]
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        data: &Marching,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult {
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let length = setup.medium.length();
-        let step = data.step;
+        let step = self.step;
         let mut remaining = unit_exponential(rng);
         let mut lookups: u32 = 0;
         let mut step_index: u32 = 0;

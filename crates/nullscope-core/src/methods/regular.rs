@@ -1,42 +1,37 @@
 //! Regular tracking: add up the optical depth piece by piece of a piecewise-linear medium until it
 //! passes `−ln(1 − u)`, then solve exactly inside the last piece (docs/theory.md §2.2).
 
-use super::{Expected, Family, FreePathSample, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use super::{Expected, FreePathSample, MethodInfo, Reference, Setup, Tracker, WalkResult};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, SCATTERING};
 use crate::error::MethodError;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkRng, unit_exponential};
 
 /// Exact free-path sampling by walking the pieces of a piecewise-linear medium.
+#[derive(Clone, Copy, Debug)]
 pub struct Regular;
 
 impl Tracker for Regular {
-    const INFO: MethodInfo = MethodInfo {
-        name: "regular",
-        summary: "free path by regular tracking through the pieces of a piecewise-linear medium",
-        family: Family::FreePath,
-        needs_bound: false,
-        uses_control: false,
-        uses_majorant: false,
-        weighted: false,
-        biased: false,
-        events: &[
-            EventSpec::new(
-                EventKind::Step,
-                "piece boundary",
-                "crossed a piece boundary: the piece's optical depth is added",
-            ),
-            ABSORPTION,
-            SCATTERING,
-            ESCAPE,
-        ],
-        weight_rule: None,
-        options: &[],
-    };
+    const INFO: MethodInfo = MethodInfo::free_path(
+        "regular",
+        "free path by regular tracking through the pieces of a piecewise-linear medium",
+    )
+    .with_events(&[
+        EventSpec::new(
+            EventKind::Step,
+            "piece boundary",
+            "crossed a piece boundary: the piece's optical depth is added",
+        ),
+        ABSORPTION,
+        SCATTERING,
+        ESCAPE,
+    ]);
 
-    type Data = ();
+    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self)
+    }
 
-    fn check(setup: &Setup, _data: &()) -> Result<Vec<String>, MethodError> {
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         if setup.medium.is_piecewise_linear() {
             Ok(Vec::new())
         } else {
@@ -50,12 +45,7 @@ impl Tracker for Regular {
     }
 
     #[inline]
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        _data: &(),
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult {
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let profile = setup.medium.linear_part();
         let mut remaining = unit_exponential(rng);
         let mut lookups: u32 = 0;
@@ -82,7 +72,7 @@ impl Tracker for Regular {
         analog_escape(length, profile.eval(length), lookups, recorder)
     }
 
-    fn expected(setup: &Setup, _data: &(), reference: &Reference) -> Expected {
+    fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
         // Piece i is read whenever the free path reaches its start: probability T(t0_i).
         let lookups = setup
             .medium

@@ -2,61 +2,62 @@
 //! of the residual `μr = μt − μc` against its own majorant `μ̄r`.
 
 use super::ratio::{check_cost, ratio_lanes, ratio_walk};
-use super::{
-    Expected, Family, MethodInfo, Reference, Residual, Setup, Tracker, WalkResult, WalkSink,
-};
+use super::{Expected, MethodInfo, Reference, Residual, Setup, Tracker, WalkResult, WalkSink};
 use crate::describe::{ESCAPE, EventSpec};
 use crate::error::MethodError;
 use crate::trace::{EventKind, Recorder};
 use crate::walker::WalkRng;
 
 /// Transmittance by residual ratio tracking.
-pub struct ResidualRatio;
+#[derive(Clone, Debug)]
+pub struct ResidualRatio {
+    /// The residual `μr = μt − μc` under its own majorant.
+    residual: Residual,
+}
 
 impl Tracker for ResidualRatio {
-    const INFO: MethodInfo = MethodInfo {
-        name: "residual-ratio",
-        summary: "residual ratio tracking: T ≈ exp(-∫μc) Π(1 - μr/μ̄r) with control μc",
-        family: Family::Transmittance,
-        needs_bound: false,
-        uses_control: true,
-        uses_majorant: true,
-        weighted: true,
-        biased: false,
-        events: &[
-            EventSpec::new(
-                EventKind::Null,
-                "tentative collision",
-                "tentative collision of the residual μr = μt − μc",
-            ),
-            ESCAPE,
-        ],
-        weight_rule: Some("weight × (1 − (μt − μc)/μ̄r) with μ̄r"),
-        options: &[],
-    };
+    const INFO: MethodInfo = MethodInfo::transmittance(
+        "residual-ratio",
+        "residual ratio tracking: T ≈ exp(-∫μc) Π(1 - μr/μ̄r) with control μc",
+    )
+    .on_majorant()
+    .with_control()
+    .with_weights()
+    .with_events(&[
+        EventSpec::new(
+            EventKind::Null,
+            "tentative collision",
+            "tentative collision of the residual μr = μt − μc",
+        ),
+        ESCAPE,
+    ])
+    .with_weight_rule("weight × (1 − (μt − μc)/μ̄r) with μ̄r");
 
-    type Data = Residual;
+    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self {
+            residual: Residual::new(setup),
+        })
+    }
 
-    fn check(setup: &Setup, residual: &Residual) -> Result<Vec<String>, MethodError> {
-        check_cost(Self::INFO.name, residual.majorant.integral(), setup.cap)?;
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
+        check_cost(
+            Self::INFO.name,
+            self.residual.majorant.integral(),
+            setup.cap,
+        )?;
         let mut warnings = super::common_check(&Self::INFO, setup)?;
-        warnings.extend(residual.clamped_warning(setup));
+        warnings.extend(self.residual.clamped_warning(setup));
         Ok(warnings)
     }
 
     #[inline]
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        residual: &Residual,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult {
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         // Ratio tracking of `μt − μc` against the residual majorant, from the control's
         // transmittance.
         ratio_walk(
-            &residual.majorant,
-            residual.control.as_slice(),
-            residual.control_transmittance,
+            &self.residual.majorant,
+            self.residual.control.as_slice(),
+            self.residual.control_transmittance,
             setup,
             rng,
             recorder,
@@ -65,16 +66,16 @@ impl Tracker for ResidualRatio {
 
     #[inline]
     fn run_batch(
+        &self,
         setup: &Setup,
-        residual: &Residual,
         seed: u64,
         walks: std::ops::Range<u64>,
         sink: &mut impl WalkSink,
     ) -> bool {
         ratio_lanes(
-            &residual.majorant,
-            residual.control.as_slice(),
-            residual.control_transmittance,
+            &self.residual.majorant,
+            self.residual.control.as_slice(),
+            self.residual.control_transmittance,
             setup,
             seed,
             walks,
@@ -82,8 +83,8 @@ impl Tracker for ResidualRatio {
         )
     }
 
-    fn expected(_setup: &Setup, residual: &Residual, reference: &Reference) -> Expected {
-        let residual_depth = residual.majorant.integral();
+    fn expected(&self, _setup: &Setup, reference: &Reference) -> Expected {
+        let residual_depth = self.residual.majorant.integral();
         Expected {
             tentative: Some(residual_depth),
             lookups: Some(residual_depth),

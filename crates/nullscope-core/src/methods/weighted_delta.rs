@@ -4,38 +4,31 @@
 use std::ops::ControlFlow;
 
 use super::delta::{Collision, delta_expected, finish_free_path};
-use super::{Expected, Family, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use super::{Expected, MethodInfo, Reference, Setup, Tracker, WalkResult};
 use crate::describe::FREE_PATH_EVENTS;
+use crate::error::MethodError;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
 
 /// Free-path sampling with weights, for any positive majorant.
+#[derive(Clone, Copy, Debug)]
 pub struct WeightedDelta;
 
 impl Tracker for WeightedDelta {
-    const INFO: MethodInfo = MethodInfo {
-        name: "weighted-delta",
-        summary: "weighted delta tracking, Pr = |μt|/(|μt|+|μn|): unbiased under any positive majorant",
-        family: Family::FreePath,
-        needs_bound: false,
-        uses_control: false,
-        uses_majorant: true,
-        weighted: true,
-        biased: false,
-        events: FREE_PATH_EVENTS,
-        weight_rule: None,
-        options: &[],
-    };
+    const INFO: MethodInfo = MethodInfo::free_path(
+        "weighted-delta",
+        "weighted delta tracking, Pr = |μt|/(|μt|+|μn|): unbiased under any positive majorant",
+    )
+    .on_majorant()
+    .with_weights()
+    .with_events(FREE_PATH_EVENTS);
 
-    type Data = ();
+    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self)
+    }
 
     #[inline]
-    fn walk<R: Recorder>(
-        setup: &Setup,
-        _data: &(),
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> WalkResult {
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let medium = &setup.medium;
         let mut weight = 1.0;
         let mut lookups: u32 = 0;
@@ -89,7 +82,7 @@ impl Tracker for WeightedDelta {
         )
     }
 
-    fn expected(setup: &Setup, _data: &(), reference: &Reference) -> Expected {
+    fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
         if setup.diagnostics.bound.bounding {
             delta_expected(reference)
         } else {
