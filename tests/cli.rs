@@ -364,3 +364,81 @@ fn open_refuses_bad_input_before_opening_a_window() {
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("bad.csv"), "{}", stderr(&output));
 }
+
+#[test]
+fn run_reads_a_renderers_csv_profile() {
+    let csv = temp_file("dump.csv", "t,mu\n0,0.5\n1,2.0\n2,0.5\n3,0.1\n");
+    let report = json_report(&[
+        "run",
+        csv.to_str().expect("utf-8 path"),
+        "-m",
+        "ratio",
+        "-n",
+        "20000",
+        "--json",
+    ]);
+    assert_eq!(report["scene"], "Imported profile");
+    // τ = ∫μt over the three linear pieces: (0.5 + 2)/2 + (2 + 0.5)/2 + (0.5 + 0.1)/2 = 2.8.
+    let exact = report["transmittance"]["exact"].as_f64().expect("exact");
+    assert!((exact - (-2.8f64).exp()).abs() < 1e-12, "{exact}");
+    assert_eq!(report["majorant"]["bounding"], true);
+    assert_bad_input(
+        &[
+            "run",
+            temp_file("bad.csv", "t,mu\n0,1\n1,x\n")
+                .to_str()
+                .expect("utf-8"),
+            "-m",
+            "delta",
+        ],
+        &["bad.csv", "line 3"],
+    );
+}
+
+#[test]
+fn every_method_setting_is_a_flag_of_run() {
+    let help = stdout(&nullscope(&["run", "--help"]));
+    for flag in ["--step", "--component-cells"] {
+        assert!(help.contains(flag), "`run --help` lacks {flag}:\n{help}");
+    }
+    let fine = json_report(&[
+        "run",
+        "assets/scenes/overlapping.json",
+        "-m",
+        "overlapping",
+        "--component-cells",
+        "4",
+        "-n",
+        "20000",
+        "--json",
+    ]);
+    let coarse_cost = fine["cost"]["tentative_per_walk"].as_f64().expect("cost");
+    let default = json_report(&[
+        "run",
+        "assets/scenes/overlapping.json",
+        "-m",
+        "overlapping",
+        "-n",
+        "20000",
+        "--json",
+    ]);
+    let default_cost = default["cost"]["tentative_per_walk"]
+        .as_f64()
+        .expect("cost");
+    // Four cells fit each component more loosely than 32: more null collisions per walk.
+    assert!(
+        coarse_cost > default_cost,
+        "4 cells: {coarse_cost}, default: {default_cost}"
+    );
+    assert_bad_input(
+        &[
+            "run",
+            "assets/scenes/overlapping.json",
+            "-m",
+            "overlapping",
+            "--component-cells",
+            "0",
+        ],
+        &["component-cells", "whole number between 1 and"],
+    );
+}

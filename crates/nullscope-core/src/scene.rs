@@ -221,36 +221,25 @@ pub struct Preset {
 /// profile loaded on its own takes.
 pub const DEFAULT_PRESET: &str = "smooth-cloud";
 
+/// A preset of `assets/scenes/`, by file stem.
+macro_rules! preset {
+    ($id:literal) => {
+        Preset {
+            id: $id,
+            json: include_str!(concat!("../../../assets/scenes/", $id, ".json")),
+        }
+    };
+}
+
 /// The presets, in menu order.
 pub const PRESETS: &[Preset] = &[
-    Preset {
-        id: "smooth-cloud",
-        json: include_str!("../../../assets/scenes/smooth-cloud.json"),
-    },
-    Preset {
-        id: "homogeneous",
-        json: include_str!("../../../assets/scenes/homogeneous.json"),
-    },
-    Preset {
-        id: "step",
-        json: include_str!("../../../assets/scenes/step.json"),
-    },
-    Preset {
-        id: "thin-spike",
-        json: include_str!("../../../assets/scenes/thin-spike.json"),
-    },
-    Preset {
-        id: "overlapping",
-        json: include_str!("../../../assets/scenes/overlapping.json"),
-    },
-    Preset {
-        id: "loose-majorant",
-        json: include_str!("../../../assets/scenes/loose-majorant.json"),
-    },
-    Preset {
-        id: "non-bounding",
-        json: include_str!("../../../assets/scenes/non-bounding.json"),
-    },
+    preset!("smooth-cloud"),
+    preset!("homogeneous"),
+    preset!("step"),
+    preset!("thin-spike"),
+    preset!("overlapping"),
+    preset!("loose-majorant"),
+    preset!("non-bounding"),
 ];
 
 impl Preset {

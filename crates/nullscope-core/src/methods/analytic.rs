@@ -1,15 +1,19 @@
 //! Analytic inversion of the CDF in a homogeneous medium (docs/theory.md §2.1):
 //! `t = −ln(1 − u) / μt`.
 
-use super::{Expected, FreePathSample, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use super::{
+    Expected, FreePathSample, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult,
+};
 use crate::describe::{ABSORPTION, ESCAPE, SCATTERING};
 use crate::error::MethodError;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkRng, unit_exponential};
 
 /// Closed-form free-path sampling; homogeneous media only.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Analytic;
+
+impl Stateless for Analytic {}
 
 impl Tracker for Analytic {
     const INFO: MethodInfo = MethodInfo::free_path(
@@ -17,10 +21,6 @@ impl Tracker for Analytic {
         "free path by analytic inversion, t = -ln(1-u)/μt (homogeneous media only)",
     )
     .with_events(&[ABSORPTION, SCATTERING, ESCAPE]);
-
-    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
-        Ok(Self)
-    }
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         match setup.medium.homogeneous_value() {

@@ -5,7 +5,7 @@
 use std::ops::ControlFlow;
 
 use super::delta::{Collision, finish_free_path};
-use super::{Expected, MethodInfo, Reference, Residual, Setup, Tracker, WalkResult};
+use super::{Expected, MethodInfo, Prepare, Reference, Residual, Setup, Tracker, WalkResult};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, SCATTERING};
 use crate::error::MethodError;
 use crate::medium::Albedo;
@@ -17,6 +17,14 @@ use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform, unit_exponential};
 pub struct Decomposition {
     /// The residual `μr = μt − μc` under its own majorant.
     residual: Residual,
+}
+
+impl Prepare for Decomposition {
+    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self {
+            residual: Residual::new(setup),
+        })
+    }
 }
 
 impl Tracker for Decomposition {
@@ -42,12 +50,6 @@ impl Tracker for Decomposition {
         SCATTERING,
         ESCAPE,
     ]);
-
-    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
-        Ok(Self {
-            residual: Residual::new(setup),
-        })
-    }
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         let mut warnings = super::common_check(&Self::INFO, setup)?;

@@ -3,17 +3,20 @@
 
 use std::ops::ControlFlow;
 
-use super::{Expected, FreePathSample, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use super::{
+    Expected, FreePathSample, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult,
+};
 use crate::describe::FREE_PATH_EVENTS;
-use crate::error::MethodError;
 use crate::majorant::PiecewiseConstant;
 use crate::medium::Medium;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
 
 /// Free-path sampling with null collisions.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Delta;
+
+impl Stateless for Delta {}
 
 /// A real collision found by a walk.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -155,10 +158,6 @@ impl Tracker for Delta {
     .needing_bound()
     .on_majorant()
     .with_events(FREE_PATH_EVENTS);
-
-    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
-        Ok(Self)
-    }
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {

@@ -18,6 +18,7 @@ pub mod regular;
 pub mod residual_ratio;
 pub mod weighted_delta;
 
+use std::ops::ControlFlow;
 use std::sync::Arc;
 
 use serde::Serialize;
@@ -27,7 +28,7 @@ use super::error::MethodError;
 use super::majorant::{BoundCheck, Majorant, MajorantDiagnostics, PiecewiseConstant, check_bound};
 use super::medium::Medium;
 use super::trace::{Event, EventKind, Recorder};
-use super::walker::{DEFAULT_WALK_CAP, WalkRng, uniform};
+use super::walker::{DEFAULT_WALK_CAP, Tentative, WalkEnd, WalkRng, sample_t_maj, uniform};
 
 /// Which question a method answers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -270,6 +271,23 @@ impl Setup {
         })
     }
 
+    /// Walks the tentative collisions of the whole ray `[0, L)` against `μ̄`, at most `cap` of
+    /// them, handing each to `handler` (docs/theory.md §3.2).
+    #[inline(always)]
+    pub fn sample_t_maj<H>(&self, rng: &mut WalkRng, handler: H) -> (WalkEnd, u32)
+    where
+        H: FnMut(Tentative, &mut WalkRng) -> ControlFlow<()>,
+    {
+        sample_t_maj(
+            &self.majorant,
+            0.0,
+            self.medium.length(),
+            rng,
+            self.cap,
+            handler,
+        )
+    }
+
     /// `T_μ̄(t, L) = exp(−∫_t^L μ̄)`, for `t` in majorant cell `segment`.
     #[inline(always)]
     pub fn majorant_transmittance_to_end(&self, t: f64, segment: usize) -> f64 {
@@ -339,21 +357,36 @@ pub struct Expected {
 pub use super::exact::Reference;
 pub use control::Residual;
 
+/// A range of walk indices: walk `i` draws from `walk_rng(seed, i)`.
+pub type Walks = std::ops::Range<u64>;
+
 /// What a batched kernel ([`Tracker::run_batch`]) hands each walk's result to, as the walk ends.
 pub trait WalkSink {
     /// Walk `walk_index` ended with `result`.
     fn walk_ended(&mut self, walk_index: u64, result: &WalkResult);
 }
 
-/// A method: a small handler over the walker. The type holds what the method prepares once per
-/// setup and that no other method needs (the residual majorant, the components' own grids, the
-/// marching step); [`Prepared`] keeps it beside the shared setup.
-pub trait Tracker: Sized + Send + Sync + std::fmt::Debug {
-    /// What the registry shows of it.
-    const INFO: MethodInfo;
-
+/// How a method is made on a setup. Its type holds what it prepares once per setup and that no
+/// other method needs (the residual majorant, the components' own grids, the marching step);
+/// [`Prepared`] keeps it beside the shared setup.
+pub trait Prepare: Sized {
     /// Prepares it on `setup`; an error says which setting or part of the scene is wrong.
     fn prepare(setup: &Setup) -> Result<Self, MethodError>;
+}
+
+/// A method that prepares nothing of its own: a unit type, made by `Default`.
+pub trait Stateless: Default {}
+
+impl<T: Stateless> Prepare for T {
+    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self::default())
+    }
+}
+
+/// A method: a small handler over the walker.
+pub trait Tracker: Prepare + Send + Sync + std::fmt::Debug {
+    /// What the registry shows of it.
+    const INFO: MethodInfo;
 
     /// Whether it can run on `setup`: `Ok` with warnings, or an error that says why not.
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
@@ -371,7 +404,7 @@ pub trait Tracker: Sized + Send + Sync + std::fmt::Debug {
         &self,
         _setup: &Setup,
         _seed: u64,
-        _walks: std::ops::Range<u64>,
+        _walks: Walks,
         _sink: &mut impl WalkSink,
     ) -> bool {
         false
@@ -459,7 +492,7 @@ macro_rules! methods {
             /// of the scene that it cannot use.
             pub fn prepare(self, setup: &Arc<Setup>) -> Result<Prepared, MethodError> {
                 let data = match self {
-                    $(Method::$variant => Data::$variant(<$handler as Tracker>::prepare(setup)?),)*
+                    $(Method::$variant => Data::$variant(<$handler as Prepare>::prepare(setup)?),)*
                 };
                 Ok(Prepared {
                     method: self,

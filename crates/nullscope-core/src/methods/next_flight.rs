@@ -5,21 +5,25 @@
 use std::ops::ControlFlow;
 
 use super::delta::delta_expected;
-use super::ratio::{check_cost, finish_transmittance};
-use super::{Expected, MethodInfo, Reference, Setup, Tracker, WalkResult};
-use crate::describe::{FREE_PATH_EVENTS, RATIO_EVENTS};
+use super::ratio::{check_whole_ray, finish_transmittance, ratio_info};
+use super::{Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult};
+use crate::describe::FREE_PATH_EVENTS;
 use crate::error::MethodError;
 use crate::trace::{Event, EventKind, Recorder};
-use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
+use crate::walker::{WalkEnd, WalkRng, uniform};
 
 /// Next-flight estimation over a delta-tracking walk: `Σ T_μ̄(t_i, L)` over the start and each
 /// null collision, until a real collision or the escape.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct NextFlightDelta;
 
+impl Stateless for NextFlightDelta {}
+
 /// Next-flight estimation over a ratio-tracking walk: `Σ w_i T_μ̄(t_i, L)`.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct NextFlightRatio;
+
+impl Stateless for NextFlightRatio {}
 
 impl Tracker for NextFlightDelta {
     const INFO: MethodInfo = MethodInfo::transmittance(
@@ -30,50 +34,39 @@ impl Tracker for NextFlightDelta {
     .on_majorant()
     .with_events(FREE_PATH_EVENTS);
 
-    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
-        Ok(Self)
-    }
-
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let medium = &setup.medium;
         let mut estimate = setup.majorant_transmittance_to_end(0.0, 0);
         let mut lookups: u32 = 0;
-        let (end, tentative) = sample_t_maj(
-            &setup.majorant,
-            0.0,
-            medium.length(),
-            rng,
-            setup.cap,
-            |tentative, rng| {
-                let sigma_t = medium.sigma_t(tentative.t);
-                lookups += 1;
-                let height = uniform(rng) * tentative.sigma_maj;
-                let real = height < sigma_t;
-                if !real {
-                    estimate += setup.majorant_transmittance_to_end(tentative.t, tentative.segment);
-                }
-                if R::ENABLED {
-                    // The walk ends at a real collision, so drawing its kind for the picture
-                    // changes no number the estimate uses.
-                    let kind = if real {
-                        setup.real_event(tentative.t, sigma_t, rng)
-                    } else {
-                        EventKind::Null
-                    };
-                    recorder.record(
-                        Event::new(kind, tentative.t, lookups)
-                            .tested(height, tentative.sigma_maj, sigma_t)
-                            .weighted(1.0, estimate),
-                    );
-                }
-                if real {
-                    ControlFlow::Break(())
+        let (end, tentative) = setup.sample_t_maj(rng, |tentative, rng| {
+            let sigma_t = medium.sigma_t(tentative.t);
+            lookups += 1;
+            let height = uniform(rng) * tentative.sigma_maj;
+            let real = height < sigma_t;
+            if !real {
+                estimate += setup.majorant_transmittance_to_end(tentative.t, tentative.segment);
+            }
+            if R::ENABLED {
+                // The walk ends at a real collision, so drawing its kind for the picture
+                // changes no number the estimate uses.
+                let kind = if real {
+                    setup.real_event(tentative.t, sigma_t, rng)
                 } else {
-                    ControlFlow::Continue(())
-                }
-            },
-        );
+                    EventKind::Null
+                };
+                recorder.record(
+                    Event::new(kind, tentative.t, lookups)
+                        .tested(height, tentative.sigma_maj, sigma_t)
+                        .weighted(1.0, estimate),
+                );
+            }
+            if real {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        });
         if end == WalkEnd::Stopped {
             return WalkResult {
                 estimate,
@@ -95,22 +88,13 @@ impl Tracker for NextFlightDelta {
 }
 
 impl Tracker for NextFlightRatio {
-    const INFO: MethodInfo = MethodInfo::transmittance(
+    const INFO: MethodInfo = ratio_info(
         "next-flight-ratio",
         "next-flight over ratio tracking: T ≈ Σ w_i T_μ̄(t_i, L), w_i the ratio weights",
-    )
-    .on_majorant()
-    .with_weights()
-    .with_events(RATIO_EVENTS)
-    .with_weight_rule("weight × (1 − μt/μ̄) with μ̄");
-
-    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
-        Ok(Self)
-    }
+    );
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
-        check_cost(Self::INFO.name, setup.majorant_depth, setup.cap)?;
-        super::common_check(&Self::INFO, setup)
+        check_whole_ray(&Self::INFO, setup, setup.majorant_depth)
     }
 
     #[inline]
@@ -119,28 +103,21 @@ impl Tracker for NextFlightRatio {
         let mut weight = 1.0;
         let mut estimate = setup.majorant_transmittance_to_end(0.0, 0);
         let mut lookups: u32 = 0;
-        let (end, tentative) = sample_t_maj(
-            &setup.majorant,
-            0.0,
-            medium.length(),
-            rng,
-            setup.cap,
-            |tentative, _| {
-                let sigma_t = medium.sigma_t(tentative.t);
-                lookups += 1;
-                weight *= 1.0 - sigma_t * tentative.inv_sigma_maj;
-                estimate +=
-                    weight * setup.majorant_transmittance_to_end(tentative.t, tentative.segment);
-                if R::ENABLED {
-                    recorder.record(
-                        Event::new(EventKind::Null, tentative.t, lookups)
-                            .looked_up(sigma_t, tentative.sigma_maj)
-                            .weighted(weight, estimate),
-                    );
-                }
-                ControlFlow::Continue(())
-            },
-        );
+        let (end, tentative) = setup.sample_t_maj(rng, |tentative, _| {
+            let sigma_t = medium.sigma_t(tentative.t);
+            lookups += 1;
+            weight *= 1.0 - sigma_t * tentative.inv_sigma_maj;
+            estimate +=
+                weight * setup.majorant_transmittance_to_end(tentative.t, tentative.segment);
+            if R::ENABLED {
+                recorder.record(
+                    Event::new(EventKind::Null, tentative.t, lookups)
+                        .looked_up(sigma_t, tentative.sigma_maj)
+                        .weighted(weight, estimate),
+                );
+            }
+            ControlFlow::Continue(())
+        });
         finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
     }
 

@@ -2,7 +2,7 @@
 //! tight grid fitted to that component alone; the shortest wins (docs/theory.md §4.5).
 
 use super::delta::{Collision, delta_walk, finish_free_path};
-use super::{MethodInfo, Setup, Tracker, WalkResult};
+use super::{MethodInfo, Prepare, Setup, Tracker, WalkResult};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, OptionKind, OptionSpec, SCATTERING};
 use crate::error::MethodError;
 use crate::majorant::{BoundCheck, DEFAULT_GRID_CELLS, MAX_CELLS, Majorant, check_bound};
@@ -40,6 +40,27 @@ pub struct ComponentSetup {
     pub bound: BoundCheck,
 }
 
+impl Prepare for Overlapping {
+    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
+        let cells = setup.setting(&COMPONENT_CELLS);
+        COMPONENT_CELLS.check(cells)?;
+        let medium = &setup.medium;
+        let components = (0..medium.components().len())
+            .map(|index| {
+                let component = medium.component_medium(index);
+                let majorant = Majorant::fit(&component, cells as usize, 1.0);
+                let bound = check_bound(&component, &majorant.function, false);
+                ComponentSetup {
+                    medium: component,
+                    majorant,
+                    bound,
+                }
+            })
+            .collect();
+        Ok(Self { components })
+    }
+}
+
 impl Tracker for Overlapping {
     const INFO: MethodInfo = MethodInfo::free_path(
         "overlapping",
@@ -62,25 +83,6 @@ impl Tracker for Overlapping {
         ESCAPE,
     ])
     .with_options(&[COMPONENT_CELLS]);
-
-    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
-        let cells = setup.setting(&COMPONENT_CELLS);
-        COMPONENT_CELLS.check(cells)?;
-        let medium = &setup.medium;
-        let components = (0..medium.components().len())
-            .map(|index| {
-                let component = medium.component_medium(index);
-                let majorant = Majorant::fit(&component, cells as usize, 1.0);
-                let bound = check_bound(&component, &majorant.function, false);
-                ComponentSetup {
-                    medium: component,
-                    majorant,
-                    bound,
-                }
-            })
-            .collect();
-        Ok(Self { components })
-    }
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         let mut warnings = Vec::new();

@@ -3,7 +3,9 @@
 
 use std::ops::ControlFlow;
 
-use super::{Expected, MethodInfo, Reference, Setup, Tracker, WalkResult, WalkSink};
+use super::{
+    Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
+};
 use crate::describe::RATIO_EVENTS;
 use crate::error::MethodError;
 use crate::majorant::PiecewiseConstant;
@@ -14,38 +16,46 @@ use crate::walker::{
 };
 
 /// Transmittance by ratio tracking.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Ratio;
 
-/// Refuses a walk whose expected length passes the cap.
-pub(super) fn check_cost(name: &'static str, expected: f64, cap: u32) -> Result<(), MethodError> {
-    if expected > f64::from(cap) {
+impl Stateless for Ratio {}
+
+/// What ratio tracking and next-flight ratio tracking show of themselves: they walk the
+/// majorant and weigh every tentative collision by `1 − μt/μ̄`.
+pub(super) const fn ratio_info(name: &'static str, summary: &'static str) -> MethodInfo {
+    MethodInfo::transmittance(name, summary)
+        .on_majorant()
+        .with_weights()
+        .with_events(RATIO_EVENTS)
+        .with_weight_rule("weight × (1 − μt/μ̄) with μ̄")
+}
+
+/// The checks of an estimator that walks all of `[0, L)` against a majorant of optical depth
+/// `depth`: refused when that many tentative collisions pass the cap, then the common checks.
+pub(super) fn check_whole_ray(
+    info: &MethodInfo,
+    setup: &Setup,
+    depth: f64,
+) -> Result<Vec<String>, MethodError> {
+    if depth > f64::from(setup.cap) {
         return Err(MethodError::TooCostly {
-            method: name,
-            expected,
-            cap: u64::from(cap),
+            method: info.name,
+            expected: depth,
+            cap: u64::from(setup.cap),
         });
     }
-    Ok(())
+    super::common_check(info, setup)
 }
 
 impl Tracker for Ratio {
-    const INFO: MethodInfo = MethodInfo::transmittance(
+    const INFO: MethodInfo = ratio_info(
         "ratio",
         "ratio tracking: T ≈ Π(1 - μt/μ̄) over all tentative collisions in [0, L)",
-    )
-    .on_majorant()
-    .with_weights()
-    .with_events(RATIO_EVENTS)
-    .with_weight_rule("weight × (1 − μt/μ̄) with μ̄");
-
-    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
-        Ok(Self)
-    }
+    );
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
-        check_cost(Self::INFO.name, setup.majorant_depth, setup.cap)?;
-        super::common_check(&Self::INFO, setup)
+        check_whole_ray(&Self::INFO, setup, setup.majorant_depth)
     }
 
     #[inline]
@@ -54,13 +64,7 @@ impl Tracker for Ratio {
     }
 
     #[inline]
-    fn run_batch(
-        &self,
-        setup: &Setup,
-        seed: u64,
-        walks: std::ops::Range<u64>,
-        sink: &mut impl WalkSink,
-    ) -> bool {
+    fn run_batch(&self, setup: &Setup, seed: u64, walks: Walks, sink: &mut impl WalkSink) -> bool {
         ratio_lanes(&setup.majorant, &NoControl, 1.0, setup, seed, walks, sink)
     }
 

@@ -3,7 +3,7 @@
 //! than the step are missed or smeared.
 
 use super::regular::{analog_collision, analog_escape, analog_event};
-use super::{MethodInfo, Setup, Tracker, WalkResult};
+use super::{MethodInfo, Prepare, Setup, Tracker, WalkResult};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, OptionKind, OptionSpec, SCATTERING};
 use crate::error::MethodError;
 use crate::trace::{EventKind, Recorder};
@@ -27,6 +27,14 @@ pub const STEP: OptionSpec = OptionSpec {
     },
 };
 
+impl Prepare for RayMarching {
+    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
+        let step = setup.setting(&STEP);
+        STEP.check(step)?;
+        Ok(Self { step })
+    }
+}
+
 impl Tracker for RayMarching {
     const INFO: MethodInfo = MethodInfo::free_path(
         "ray-marching",
@@ -44,12 +52,6 @@ impl Tracker for RayMarching {
         ESCAPE,
     ])
     .with_options(&[STEP]);
-
-    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
-        let step = setup.setting(&STEP);
-        STEP.check(step)?;
-        Ok(Self { step })
-    }
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         let steps = setup.medium.length() / self.step;

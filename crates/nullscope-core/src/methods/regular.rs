@@ -1,15 +1,19 @@
 //! Regular tracking: add up the optical depth piece by piece of a piecewise-linear medium until it
 //! passes `−ln(1 − u)`, then solve exactly inside the last piece (docs/theory.md §2.2).
 
-use super::{Expected, FreePathSample, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use super::{
+    Expected, FreePathSample, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult,
+};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, SCATTERING};
 use crate::error::MethodError;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkRng, unit_exponential};
 
 /// Exact free-path sampling by walking the pieces of a piecewise-linear medium.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Regular;
+
+impl Stateless for Regular {}
 
 impl Tracker for Regular {
     const INFO: MethodInfo = MethodInfo::free_path(
@@ -26,10 +30,6 @@ impl Tracker for Regular {
         SCATTERING,
         ESCAPE,
     ]);
-
-    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
-        Ok(Self)
-    }
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         if setup.medium.is_piecewise_linear() {

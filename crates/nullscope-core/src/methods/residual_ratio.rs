@@ -1,8 +1,10 @@
 //! Residual ratio tracking (docs/theory.md §5.3): `T = exp(−∫μc) · Π(1 − μr/μ̄r)`, ratio tracking
 //! of the residual `μr = μt − μc` against its own majorant `μ̄r`.
 
-use super::ratio::{check_cost, ratio_lanes, ratio_walk};
-use super::{Expected, MethodInfo, Reference, Residual, Setup, Tracker, WalkResult, WalkSink};
+use super::ratio::{check_whole_ray, ratio_lanes, ratio_walk};
+use super::{
+    Expected, MethodInfo, Prepare, Reference, Residual, Setup, Tracker, WalkResult, WalkSink, Walks,
+};
 use crate::describe::{ESCAPE, EventSpec};
 use crate::error::MethodError;
 use crate::trace::{EventKind, Recorder};
@@ -13,6 +15,14 @@ use crate::walker::WalkRng;
 pub struct ResidualRatio {
     /// The residual `μr = μt − μc` under its own majorant.
     residual: Residual,
+}
+
+impl Prepare for ResidualRatio {
+    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self {
+            residual: Residual::new(setup),
+        })
+    }
 }
 
 impl Tracker for ResidualRatio {
@@ -33,19 +43,9 @@ impl Tracker for ResidualRatio {
     ])
     .with_weight_rule("weight × (1 − (μt − μc)/μ̄r) with μ̄r");
 
-    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
-        Ok(Self {
-            residual: Residual::new(setup),
-        })
-    }
-
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
-        check_cost(
-            Self::INFO.name,
-            self.residual.majorant.integral(),
-            setup.cap,
-        )?;
-        let mut warnings = super::common_check(&Self::INFO, setup)?;
+        let depth = self.residual.majorant.integral();
+        let mut warnings = check_whole_ray(&Self::INFO, setup, depth)?;
         warnings.extend(self.residual.clamped_warning(setup));
         Ok(warnings)
     }
@@ -65,13 +65,7 @@ impl Tracker for ResidualRatio {
     }
 
     #[inline]
-    fn run_batch(
-        &self,
-        setup: &Setup,
-        seed: u64,
-        walks: std::ops::Range<u64>,
-        sink: &mut impl WalkSink,
-    ) -> bool {
+    fn run_batch(&self, setup: &Setup, seed: u64, walks: Walks, sink: &mut impl WalkSink) -> bool {
         ratio_lanes(
             &self.residual.majorant,
             self.residual.control.as_slice(),

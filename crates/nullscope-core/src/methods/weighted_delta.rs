@@ -4,15 +4,16 @@
 use std::ops::ControlFlow;
 
 use super::delta::{Collision, delta_expected, finish_free_path};
-use super::{Expected, MethodInfo, Reference, Setup, Tracker, WalkResult};
+use super::{Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult};
 use crate::describe::FREE_PATH_EVENTS;
-use crate::error::MethodError;
 use crate::trace::{Event, EventKind, Recorder};
-use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
+use crate::walker::{WalkEnd, WalkRng, uniform};
 
 /// Free-path sampling with weights, for any positive majorant.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct WeightedDelta;
+
+impl Stateless for WeightedDelta {}
 
 impl Tracker for WeightedDelta {
     const INFO: MethodInfo = MethodInfo::free_path(
@@ -23,53 +24,42 @@ impl Tracker for WeightedDelta {
     .with_weights()
     .with_events(FREE_PATH_EVENTS);
 
-    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
-        Ok(Self)
-    }
-
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let medium = &setup.medium;
         let mut weight = 1.0;
         let mut lookups: u32 = 0;
         let mut collision = None;
-        let (end, tentative) = sample_t_maj(
-            &setup.majorant,
-            0.0,
-            medium.length(),
-            rng,
-            setup.cap,
-            |tentative, rng| {
-                let sigma_maj = tentative.sigma_maj;
-                let sigma_t = medium.sigma_t(tentative.t);
-                lookups += 1;
-                let sigma_n = sigma_maj - sigma_t;
-                let total = sigma_t.abs() + sigma_n.abs();
-                // Both updates have magnitude (|μt| + |μn|)/μ̄: 1 wherever μ̄ bounds μt.
-                let factor = total / sigma_maj;
-                let height = uniform(rng) * total;
-                if height < sigma_t.abs() {
-                    weight *= factor.copysign(sigma_t);
-                    collision = Some(Collision {
-                        scattering_probability: None,
-                        t: tentative.t,
-                        sigma_t,
-                        height: Some(height),
-                        sigma_maj,
-                    });
-                    return ControlFlow::Break(());
-                }
-                weight *= factor.copysign(sigma_n);
-                if R::ENABLED {
-                    recorder.record(
-                        Event::new(EventKind::Null, tentative.t, lookups)
-                            .tested(height, sigma_maj, sigma_t)
-                            .weighted(weight, 0.0),
-                    );
-                }
-                ControlFlow::Continue(())
-            },
-        );
+        let (end, tentative) = setup.sample_t_maj(rng, |tentative, rng| {
+            let sigma_maj = tentative.sigma_maj;
+            let sigma_t = medium.sigma_t(tentative.t);
+            lookups += 1;
+            let sigma_n = sigma_maj - sigma_t;
+            let total = sigma_t.abs() + sigma_n.abs();
+            // Both updates have magnitude (|μt| + |μn|)/μ̄: 1 wherever μ̄ bounds μt.
+            let factor = total / sigma_maj;
+            let height = uniform(rng) * total;
+            if height < sigma_t.abs() {
+                weight *= factor.copysign(sigma_t);
+                collision = Some(Collision {
+                    scattering_probability: None,
+                    t: tentative.t,
+                    sigma_t,
+                    height: Some(height),
+                    sigma_maj,
+                });
+                return ControlFlow::Break(());
+            }
+            weight *= factor.copysign(sigma_n);
+            if R::ENABLED {
+                recorder.record(
+                    Event::new(EventKind::Null, tentative.t, lookups)
+                        .tested(height, sigma_maj, sigma_t)
+                        .weighted(weight, 0.0),
+                );
+            }
+            ControlFlow::Continue(())
+        });
         finish_free_path(
             setup,
             collision,
