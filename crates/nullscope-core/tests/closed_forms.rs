@@ -271,3 +271,38 @@ fn decomposition_saves_the_control_share_of_lookups() {
     assert!((delta - decomposition - saved).abs() < 1e-9 * delta);
     assert!(decomposition < delta);
 }
+
+#[test]
+fn delta_trackers_give_no_closed_forms_under_a_majorant_that_does_not_bound() {
+    // With --allow-bias, delta tracking follows min(μt, μ̄): ∫μ̄T and T(1 − T) are not its cost
+    // and variance, so none are claimed.
+    let options = nullscope_core::methods::RunOptions {
+        allow_bias: true,
+        ..Default::default()
+    };
+    let setup = std::sync::Arc::new(preset("non-bounding").setup(&options).expect("setup"));
+    assert!(!setup.diagnostics.bound.bounding);
+    let reference = Reference::new(&setup);
+    for method in [
+        Method::Delta,
+        Method::WeightedDelta,
+        Method::NextFlightDelta,
+    ] {
+        let expected = prepare(method, &setup).expected(&reference);
+        assert_eq!(expected.tentative, None, "{method}");
+        assert_eq!(expected.variance, None, "{method}");
+    }
+    // Under the bounding loose majorant the same methods do claim them.
+    let bounding = setup_of("loose-majorant");
+    let reference = Reference::new(&bounding);
+    assert!(
+        prepare(Method::Delta, &bounding)
+            .expected(&reference)
+            .tentative
+            .is_some()
+    );
+}
+
+fn setup_of(id: &str) -> std::sync::Arc<Setup> {
+    setup(&preset(id))
+}

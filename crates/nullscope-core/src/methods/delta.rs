@@ -182,13 +182,18 @@ impl Tracker for Delta {
         )
     }
 
-    fn expected(&self, _setup: &Setup, reference: &Reference) -> Expected {
-        delta_expected(reference)
+    fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
+        delta_expected(setup, reference)
     }
 }
 
-/// Delta tracking's closed forms: `∫μ̄T` tentative collisions and lookups, variance `T(1 − T)`.
-pub(super) fn delta_expected(reference: &Reference) -> Expected {
+/// Delta tracking's closed forms: `∫μ̄T` tentative collisions and lookups, variance `T(1 − T)`
+/// (docs/theory.md §4.1). They hold only where the majorant bounds `μt`: elsewhere the walk
+/// follows `min(μt, μ̄)`, and there are none.
+pub(super) fn delta_expected(setup: &Setup, reference: &Reference) -> Expected {
+    if !setup.diagnostics.bound.bounding {
+        return Expected::default();
+    }
     let transmittance = reference.transmittance;
     Expected {
         tentative: Some(reference.majorant_times_transmittance),

@@ -79,10 +79,10 @@ impl Tracker for NextFlightDelta {
         finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
     }
 
-    fn expected(&self, _setup: &Setup, reference: &Reference) -> Expected {
+    fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
         Expected {
             variance: None,
-            ..delta_expected(reference)
+            ..delta_expected(setup, reference)
         }
     }
 }

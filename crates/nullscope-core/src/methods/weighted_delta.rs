@@ -73,10 +73,7 @@ impl Tracker for WeightedDelta {
     }
 
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
-        if setup.diagnostics.bound.bounding {
-            delta_expected(reference)
-        } else {
-            Expected::default()
-        }
+        // With a bounding majorant, weighted delta tracking is delta tracking with weights 1.
+        delta_expected(setup, reference)
     }
 }
