@@ -19,6 +19,12 @@ use nullscope_core::walker::DEFAULT_WALK_CAP;
 /// Exit status for bad input: a scene, a method or a setting that cannot be used.
 pub const EXIT_BAD_INPUT: u8 = 2;
 
+/// Exit status when a file cannot be written (or another failure that is not the input's).
+pub const EXIT_FAILURE: u8 = 1;
+
+/// The most worker threads `--threads` takes: more only cost the time to start them.
+pub const MAX_THREADS: usize = 1024;
+
 /// nullscope: distance sampling along a single ray, from delta tracking to spectral tracking.
 #[derive(Debug, Parser)]
 #[command(name = "nullscope", version, about, long_about = None)]
@@ -88,7 +94,7 @@ pub struct RunArgs {
     /// method declares; filled in by [`main`] from the flags that [`method_settings_args`] adds.
     #[arg(skip)]
     pub settings: MethodSettings,
-    /// Worker threads (default: all cores, or RAYON_NUM_THREADS).
+    /// Worker threads, 1 to 1024 (default: all cores, or RAYON_NUM_THREADS).
     #[arg(long)]
     pub threads: Option<usize>,
     /// Run methods that need a bounding majorant even when it does not bound.
@@ -125,7 +131,10 @@ impl CliError {
 
 impl From<anyhow::Error> for CliError {
     fn from(error: anyhow::Error) -> Self {
-        Self { status: 1, error }
+        Self {
+            status: EXIT_FAILURE,
+            error,
+        }
     }
 }
 
@@ -367,9 +376,11 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let has_samples = args.samples.is_some();
     let result = match args.threads {
         Some(threads) => {
-            if threads == 0 {
+            if !(1..=MAX_THREADS).contains(&threads) {
+                let cores = std::thread::available_parallelism().map_or(1, usize::from);
                 return Err(CliError::bad_input(anyhow::anyhow!(
-                    "--threads: must be at least 1"
+                    "--threads: must be between 1 and {MAX_THREADS}, got {threads} (this machine \
+                     has {cores} cores)"
                 )));
             }
             let pool = rayon::ThreadPoolBuilder::new()

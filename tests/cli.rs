@@ -442,3 +442,54 @@ fn every_method_setting_is_a_flag_of_run() {
         &["component-cells", "whole number between 1 and"],
     );
 }
+
+#[test]
+fn thread_counts_are_bounded() {
+    let start = std::time::Instant::now();
+    assert_bad_input(
+        &[
+            "run",
+            "assets/scenes/step.json",
+            "-m",
+            "delta",
+            "--threads",
+            "100000",
+        ],
+        &["--threads", "between 1 and 1024", "100000"],
+    );
+    assert!(
+        start.elapsed().as_secs() < 10,
+        "refused only after {:?}",
+        start.elapsed()
+    );
+}
+
+#[test]
+fn unwritable_sample_paths_exit_with_status_1_and_name_the_path() {
+    let folder = std::env::temp_dir();
+    let missing = folder
+        .join(format!("nullscope-missing-{}", std::process::id()))
+        .join("s.csv");
+    for path in [
+        folder.to_str().expect("utf-8"),
+        missing.to_str().expect("utf-8"),
+    ] {
+        let output = nullscope(&[
+            "run",
+            "assets/scenes/step.json",
+            "-m",
+            "delta",
+            "-n",
+            "10",
+            "--samples",
+            path,
+        ]);
+        assert_eq!(output.status.code(), Some(1), "{path}: {}", stderr(&output));
+        let message = stderr(&output);
+        assert_eq!(message.trim().lines().count(), 1, "{message}");
+        assert!(
+            message.contains(path) && message.contains("cannot create"),
+            "{message}"
+        );
+    }
+}
