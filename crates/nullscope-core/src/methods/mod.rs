@@ -3,7 +3,7 @@
 //!
 //! A new estimator is one file here with a type that implements [`Tracker`], and one line in the
 //! `methods!` registry below. It describes itself in its [`MethodInfo`] (its events, caption and
-//! settings) and prepares what only it needs ([`Tracker::Data`]); the command line and the app
+//! settings), and its type holds what only it needs, made by [`Prepare`]; the command line and the app
 //! pick it up from [`Method::ALL`] and name no method.
 
 pub mod analytic;
@@ -208,7 +208,7 @@ impl Default for RunOptions {
 }
 
 /// Everything a walk of any method needs, prepared once per scene and options. What only one
-/// method needs, it prepares itself ([`Tracker::Data`]).
+/// method needs, it prepares itself ([`Prepare`]).
 #[derive(Clone, Debug)]
 pub struct Setup {
     /// The medium.
