@@ -2,9 +2,10 @@
 //! arguments the app.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context as _;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
@@ -13,7 +14,7 @@ use nullscope_core::describe::{MethodSettings, OptionKind};
 use nullscope_core::methods::{Family, FreePathSample, Method, RunOptions};
 use nullscope_core::report::{Report, run_report};
 use nullscope_core::scene::{Preset, Scene, SceneFile};
-use nullscope_core::stats::SampleSink;
+use nullscope_core::stats::{RunControl, SampleSink};
 use nullscope_core::walker::DEFAULT_WALK_CAP;
 
 /// Exit status for bad input: a scene, a method or a setting that cannot be used.
@@ -21,6 +22,9 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 
 /// Exit status when a file cannot be written (or another failure that is not the input's).
 pub const EXIT_FAILURE: u8 = 1;
+
+/// Exit status of a run stopped by Ctrl-C, after its partial result is printed.
+pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// The most worker threads `--threads` takes: more only cost the time to start them.
 pub const MAX_THREADS: usize = 1024;
@@ -370,8 +374,21 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             write_error = Some(error);
         }
     };
+    // Ctrl-C stops the run: the walks done so far are reported, marked interrupted.
+    let stop = interrupt_flag();
+    let progress = Progress::new(args.walks);
+    let show = |done: u64| progress.show(done);
+    let control = RunControl {
+        stop: Some(stop),
+        progress: progress
+            .bar
+            .as_ref()
+            .map(|_| &show as &(dyn Fn(u64) + Sync)),
+    };
     let run_all = |sink: Option<SampleSink<'_>>| {
-        run_report(&scene, method, &options, args.walks, args.seed, sink)
+        run_report(
+            &scene, method, &options, args.walks, args.seed, sink, control,
+        )
     };
     let has_samples = args.samples.is_some();
     let result = match args.threads {
@@ -391,6 +408,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         }
         None => run_all(has_samples.then_some(&mut sink as _)),
     };
+    progress.finish();
     let (report, _accumulator) =
         result.map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error}")))?;
     if let Some(error) = write_error {
@@ -412,7 +430,70 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             eprintln!("warning: {warning}");
         }
     }
+    if report.interrupted {
+        return Err(CliError {
+            status: EXIT_INTERRUPTED,
+            error: anyhow::anyhow!(
+                "interrupted after {} of {} walks; the result above is theirs",
+                report.walks,
+                args.walks
+            ),
+        });
+    }
     Ok(())
+}
+
+/// The flag that Ctrl-C sets, with the handler installed on first use. A second Ctrl-C ends the
+/// process at once.
+fn interrupt_flag() -> &'static AtomicBool {
+    static STOP: AtomicBool = AtomicBool::new(false);
+    static INSTALL: std::sync::Once = std::sync::Once::new();
+    INSTALL.call_once(|| {
+        // Without a handler (a platform that refuses one), Ctrl-C ends the run as it always did.
+        let _ = ctrlc::set_handler(|| {
+            if STOP.swap(true, Ordering::SeqCst) {
+                std::process::exit(i32::from(EXIT_INTERRUPTED));
+            }
+        });
+    });
+    &STOP
+}
+
+/// A progress bar on stderr (walks done, rate, time left), only when stderr is a terminal, so
+/// that `--json` and redirected output stay as they are.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Progress {
+    /// Walks below which no bar is drawn: such runs end before one would be seen.
+    const MIN_WALKS: u64 = 10_000;
+
+    fn new(walks: u64) -> Self {
+        let shown = std::io::stderr().is_terminal() && walks >= Self::MIN_WALKS;
+        let bar = shown.then(|| {
+            let bar = indicatif::ProgressBar::new(walks);
+            let style = indicatif::ProgressStyle::with_template(
+                "{bar:40} {human_pos}/{human_len} walks  {per_sec}  {eta} left  (Ctrl-C stops)",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+            bar.set_style(style);
+            bar
+        });
+        Self { bar }
+    }
+
+    fn show(&self, done: u64) {
+        if let Some(bar) = &self.bar {
+            bar.set_position(done);
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
 }
 
 fn optional(value: Option<f64>) -> String {

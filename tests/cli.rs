@@ -493,3 +493,61 @@ fn unwritable_sample_paths_exit_with_status_1_and_name_the_path() {
         );
     }
 }
+
+#[test]
+fn ctrl_c_ends_a_long_run_with_its_partial_result() {
+    // τ̄ = 2·10⁵ tentative collisions per walk: 10⁵ walks would take minutes.
+    let scene = temp_file(
+        "long.json",
+        r#"{"length": 1000.0, "extinction": [{"homogeneous": 0.001}], "majorant": {"constant": 200.0}}"#,
+    );
+    let child = Command::new(env!("CARGO_BIN_EXE_nullscope"))
+        .args([
+            "run",
+            scene.to_str().expect("utf-8"),
+            "-m",
+            "ratio",
+            "--json",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(sent.success());
+    let start = std::time::Instant::now();
+    let output = child.wait_with_output().expect("the run ends");
+    assert!(
+        start.elapsed().as_secs() < 10,
+        "stopped only after {:?}",
+        start.elapsed()
+    );
+    assert_eq!(output.status.code(), Some(130), "{}", stderr(&output));
+    let text = stdout(&output);
+    assert_eq!(text.trim().lines().count(), 1, "one JSON object: {text}");
+    let report: serde_json::Value = serde_json::from_str(text.trim()).expect("valid JSON");
+    assert_eq!(report["interrupted"], true);
+    let walks = report["walks"].as_u64().expect("walks");
+    assert!(walks > 0 && walks < 100_000, "{walks} walks");
+    // The partial estimate is still an estimate of T(L) = exp(−1).
+    let estimate = report["transmittance"]["estimate"]
+        .as_f64()
+        .expect("estimate");
+    let std_error = report["transmittance"]["std_error"]
+        .as_f64()
+        .expect("error");
+    assert!(
+        (estimate - (-1.0f64).exp()).abs() <= 4.0 * std_error + 1e-12,
+        "{report}"
+    );
+    assert!(
+        stderr(&output).contains("interrupted after"),
+        "{}",
+        stderr(&output)
+    );
+}

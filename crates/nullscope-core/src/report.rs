@@ -9,7 +9,7 @@ use super::error::MethodError;
 use super::exact::Reference;
 use super::methods::{Method, RunOptions};
 use super::scene::Scene;
-use super::stats::{Accumulator, SampleSink, run_parallel_with_samples};
+use super::stats::{Accumulator, RunControl, SampleSink, run_parallel_with_samples};
 
 /// Number of histogram bins of a report.
 pub const REPORT_BINS: usize = 64;
@@ -65,7 +65,7 @@ pub struct Report {
     pub scene: String,
     /// The method's name.
     pub method: &'static str,
-    /// Number of walks.
+    /// Number of walks done (fewer than asked for when the run was interrupted).
     pub walks: u64,
     /// The seed.
     pub seed: u64,
@@ -85,6 +85,8 @@ pub struct Report {
     pub seconds: f64,
     /// Walks per second.
     pub walks_per_second: f64,
+    /// Whether the run was stopped before all the walks asked for were done.
+    pub interrupted: bool,
     /// What the user should know: non-bounding majorants, bias, underflow, capped walks.
     pub warnings: Vec<String>,
 }
@@ -102,7 +104,7 @@ pub fn scene_warnings(reference: &Reference) -> Vec<String> {
 }
 
 /// Runs `walks` walks of `method` on `scene` and summarises them. `samples`, if given, receives
-/// every free-path sample in walk order.
+/// every free-path sample in walk order; `control` shows progress and can stop the run early.
 pub fn run_report(
     scene: &Scene,
     method: Method,
@@ -110,6 +112,7 @@ pub fn run_report(
     walks: u64,
     seed: u64,
     samples: Option<SampleSink<'_>>,
+    control: RunControl<'_>,
 ) -> Result<(Report, Accumulator), MethodError> {
     let prepared = scene.prepare(method, options)?;
     let setup = prepared.setup();
@@ -118,8 +121,16 @@ pub fn run_report(
     warnings.extend(scene_warnings(&reference));
     let expected = prepared.expected(&reference);
     let start = Instant::now();
-    let accumulator = run_parallel_with_samples(&prepared, seed, walks, REPORT_BINS, samples);
+    let accumulator =
+        run_parallel_with_samples(&prepared, seed, walks, REPORT_BINS, samples, control);
+    let interrupted = accumulator.walks() < walks;
     let seconds = start.elapsed().as_secs_f64();
+    let walks = accumulator.walks();
+    if interrupted {
+        warnings.push(format!(
+            "interrupted: {walks} walks done, and the estimate is theirs"
+        ));
+    }
     if accumulator.capped > 0 {
         warnings.push(format!(
             "{} walk(s) hit the cap of {} tentative collisions: the estimate is biased",
@@ -160,6 +171,7 @@ pub fn run_report(
         } else {
             0.0
         },
+        interrupted,
         warnings,
     };
     Ok((report, accumulator))

@@ -4,6 +4,8 @@
 //! parallel, and their accumulators are merged in chunk order, so a result is the same to the last
 //! bit on any number of threads.
 
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -11,8 +13,49 @@ use super::methods::{FreePathSample, Prepared, WalkResult, WalkSink};
 use super::trace::{EventKind, NoTrace};
 use super::walker::walk_rng;
 
-/// Walks per chunk: the unit of parallel work and of deterministic merging.
+/// Walks per chunk, at most: the unit of parallel work and of deterministic merging.
 pub const CHUNK_WALKS: u64 = 8192;
+
+/// Walks per chunk, at least.
+pub const MIN_CHUNK_WALKS: u64 = 16;
+
+/// Tentative collisions a chunk may expect: long walks get shorter chunks, so that progress
+/// moves and a stop takes effect within a fraction of a second.
+const CHUNK_TENTATIVE: f64 = 4_194_304.0;
+
+/// Walks per chunk for `prepared`: [`CHUNK_WALKS`], or fewer (a power of two, at least
+/// [`MIN_CHUNK_WALKS`]) where `∫μ̄` says walks are long. It depends on the setup alone, so a
+/// result is still the same on any number of threads.
+pub fn chunk_walks(prepared: &Prepared) -> u64 {
+    let depth = prepared.setup().majorant_depth;
+    let long = depth * CHUNK_WALKS as f64 > CHUNK_TENTATIVE;
+    if !long {
+        // Short walks (and a NaN depth, which the checks refuse anyway).
+        return CHUNK_WALKS;
+    }
+    let walks = (CHUNK_TENTATIVE / depth).max(MIN_CHUNK_WALKS as f64) as u64;
+    // The largest power of two at most `walks`.
+    1 << (63 - walks.leading_zeros())
+}
+
+/// What one chunk of walks accumulated, with its samples when they are kept.
+type ChunkResult = (Accumulator, Vec<(u64, FreePathSample)>);
+
+/// How a long run shows progress and is stopped before its end.
+#[derive(Clone, Copy, Default)]
+pub struct RunControl<'a> {
+    /// Once set, no new chunk starts: the result is that of the chunks done, in order, before
+    /// the first that did not run.
+    pub stop: Option<&'a AtomicBool>,
+    /// Called, from any thread, with the number of walks done so far.
+    pub progress: Option<&'a (dyn Fn(u64) + Sync)>,
+}
+
+impl RunControl<'_> {
+    fn stopped(&self) -> bool {
+        self.stop.is_some_and(|stop| stop.load(Ordering::Relaxed))
+    }
+}
 
 /// Where free-path samples go, in walk order: `(walk_index, sample)`.
 pub type SampleSink<'a> = &'a mut dyn FnMut(u64, &FreePathSample);
@@ -314,19 +357,23 @@ impl ShiftedSums {
 
 /// Runs `walks` walks of a prepared method in parallel on the current rayon pool.
 pub fn run_parallel(prepared: &Prepared, seed: u64, walks: u64, bins: usize) -> Accumulator {
-    run_parallel_with_samples(prepared, seed, walks, bins, None)
+    run_parallel_with_samples(prepared, seed, walks, bins, None, RunControl::default())
 }
 
-/// Like [`run_parallel`], and hands every free-path sample, in walk order, to `samples`.
+/// Like [`run_parallel`], hands every free-path sample, in walk order, to `samples`, and shows
+/// progress and stops as `control` says. A stopped run's accumulator holds fewer walks.
 pub fn run_parallel_with_samples(
     prepared: &Prepared,
     seed: u64,
     walks: u64,
     bins: usize,
     mut samples: Option<SampleSink<'_>>,
+    control: RunControl<'_>,
 ) -> Accumulator {
     let length = prepared.setup().medium.length();
-    let chunks = walks.div_ceil(CHUNK_WALKS);
+    let chunk_walks = chunk_walks(prepared);
+    let chunks = walks.div_ceil(chunk_walks);
+    let done = AtomicU64::new(0);
     // Chunks are merged in order, a group at a time, so memory stays bounded for any `walks`.
     let group = if samples.is_some() {
         4 * rayon::current_num_threads() as u64
@@ -338,11 +385,14 @@ pub fn run_parallel_with_samples(
     while group_start < chunks {
         let group_end = (group_start + group).min(chunks);
         let keep_samples = samples.is_some();
-        let parts: Vec<(Accumulator, Vec<(u64, FreePathSample)>)> = (group_start..group_end)
+        let parts: Vec<Option<ChunkResult>> = (group_start..group_end)
             .into_par_iter()
             .map(|chunk| {
-                let first = chunk * CHUNK_WALKS;
-                let count = CHUNK_WALKS.min(walks - first);
+                if control.stopped() {
+                    return None;
+                }
+                let first = chunk * chunk_walks;
+                let count = chunk_walks.min(walks - first);
                 let mut accumulator = Accumulator::new(length, bins);
                 let mut kept = Vec::new();
                 if keep_samples {
@@ -353,16 +403,24 @@ pub fn run_parallel_with_samples(
                 } else {
                     run_range(prepared, seed, first, count, &mut accumulator, |_, _| {});
                 }
-                (accumulator, kept)
+                if let Some(progress) = control.progress {
+                    progress(done.fetch_add(count, Ordering::Relaxed) + count);
+                }
+                Some((accumulator, kept))
             })
             .collect();
-        for (accumulator, kept) in &parts {
+        // Chunks are taken in order up to the first that did not run.
+        let ran = parts.iter().take_while(|part| part.is_some()).count();
+        for (accumulator, kept) in parts.iter().flatten().take(ran) {
             total.merge(accumulator);
             if let Some(sink) = samples.as_mut() {
                 for (walk_index, sample) in kept {
                     sink(*walk_index, sample);
                 }
             }
+        }
+        if ran < parts.len() {
+            break;
         }
         group_start = group_end;
     }
@@ -401,6 +459,45 @@ mod tests {
             assert_eq!(by_range.tentative, by_push.tentative);
             assert_eq!(by_range.histogram, by_push.histogram);
         }
+    }
+
+    #[test]
+    fn long_walks_get_short_chunks_and_a_stop_keeps_a_prefix() {
+        let scene = |majorant: f64| {
+            crate::scene::Scene::parse(
+                &format!(
+                    r#"{{"length": 10, "extinction": [{{"homogeneous": 0.01}}],
+                        "majorant": {{"constant": {majorant}}}}}"#
+                ),
+                crate::scene::SceneFormat::Json,
+            )
+            .unwrap()
+        };
+        let options = crate::methods::RunOptions::default();
+        let short = scene(2.0).prepare(Method::Ratio, &options).unwrap();
+        assert_eq!(chunk_walks(&short), CHUNK_WALKS);
+        let long = scene(20_000.0).prepare(Method::Ratio, &options).unwrap();
+        // ∫μ̄ = 2·10⁵: 4 194 304 / 2·10⁵ ≈ 21, so 16 walks a chunk.
+        assert_eq!(chunk_walks(&long), 16);
+        // A stop before the start runs nothing; progress counts what ran.
+        let stop = AtomicBool::new(true);
+        let control = RunControl {
+            stop: Some(&stop),
+            progress: None,
+        };
+        let none = run_parallel_with_samples(&short, 1, 100_000, 8, None, control);
+        assert_eq!(none.walks(), 0);
+        let seen = AtomicU64::new(0);
+        let record = |done: u64| {
+            seen.fetch_max(done, Ordering::Relaxed);
+        };
+        let control = RunControl {
+            stop: None,
+            progress: Some(&record),
+        };
+        let all = run_parallel_with_samples(&short, 1, 20_000, 8, None, control);
+        assert_eq!(all.walks(), 20_000);
+        assert_eq!(seen.load(Ordering::Relaxed), 20_000);
     }
 
     #[test]

@@ -148,7 +148,7 @@ fn a_non_bounding_majorant_for_a_method_that_needs_a_bound() {
         Method::Decomposition,
         Method::NextFlightDelta,
     ] {
-        let error = run_report(&scene, method, &options, 100, 1, None)
+        let error = run_report(&scene, method, &options, 100, 1, None, Default::default())
             .unwrap_err()
             .to_string();
         assert_message(
@@ -165,7 +165,16 @@ fn a_non_bounding_majorant_for_a_method_that_needs_a_bound() {
         allow_bias: true,
         ..options
     };
-    let (report, _) = run_report(&scene, Method::Delta, &allowed, 1000, 1, None).expect("runs");
+    let (report, _) = run_report(
+        &scene,
+        Method::Delta,
+        &allowed,
+        1000,
+        1,
+        None,
+        Default::default(),
+    )
+    .expect("runs");
     assert!(
         report
             .warnings
@@ -294,8 +303,16 @@ fn an_underflowing_transmittance_stays_finite_and_warns() {
         Method::Analytic,
         Method::NextFlightRatio,
     ] {
-        let (report, _) =
-            run_report(&scene, method, &RunOptions::default(), 2_000, 1, None).expect("runs");
+        let (report, _) = run_report(
+            &scene,
+            method,
+            &RunOptions::default(),
+            2_000,
+            1,
+            None,
+            Default::default(),
+        )
+        .expect("runs");
         assert!(report.transmittance.estimate.is_finite(), "{method}");
         assert_eq!(report.transmittance.exact, Some(0.0));
         assert!(report.variance.estimate.is_finite());
@@ -314,9 +331,17 @@ fn a_walk_that_would_outrun_the_cap_is_refused_up_front() {
         SceneFormat::Json,
     )
     .expect("valid");
-    let error = run_report(&scene, Method::Ratio, &RunOptions::default(), 10, 1, None)
-        .unwrap_err()
-        .to_string();
+    let error = run_report(
+        &scene,
+        Method::Ratio,
+        &RunOptions::default(),
+        10,
+        1,
+        None,
+        Default::default(),
+    )
+    .unwrap_err()
+    .to_string();
     assert_message(&error, &["ratio", "tentative collisions per walk", "cap"]);
     // Delta tracking stops at its first real collision: it runs, and walks that hit a small cap
     // are counted and reported.
@@ -324,7 +349,16 @@ fn a_walk_that_would_outrun_the_cap_is_refused_up_front() {
         cap: 3,
         ..RunOptions::default()
     };
-    let (report, _) = run_report(&scene, Method::Delta, &options, 1000, 1, None).expect("runs");
+    let (report, _) = run_report(
+        &scene,
+        Method::Delta,
+        &options,
+        1000,
+        1,
+        None,
+        Default::default(),
+    )
+    .expect("runs");
     assert!(report.capped_walks > 900);
     assert!(report.warnings.iter().any(|w| w.contains("hit the cap")));
 }
