@@ -85,10 +85,10 @@ impl HistogramPanel {
         let side_width = 190.0_f32.min(available.x * 0.3);
         ui.horizontal(|ui| {
             Plot::new("histogram")
-                .y_grid_spacer(super::plot_panel::nice_grid_spacer())
-                .y_axis_formatter(super::plot_panel::axis_label)
-                .x_grid_spacer(super::plot_panel::nice_grid_spacer())
-                .x_axis_formatter(super::plot_panel::axis_label)
+                .y_grid_spacer(super::plot::nice_grid_spacer())
+                .y_axis_formatter(super::plot::axis_label)
+                .x_grid_spacer(super::plot::nice_grid_spacer())
+                .x_axis_formatter(super::plot::axis_label)
                 .width((available.x - side_width - 12.0).max(100.0))
                 .height(available.y.max(60.0))
                 .legend(

@@ -14,7 +14,7 @@ pub mod io;
 pub mod majorant_panel;
 pub mod method_panel;
 pub mod palette;
-pub mod plot_panel;
+pub mod plot;
 pub mod scene_panel;
 pub mod status_bar;
 
@@ -373,7 +373,7 @@ pub struct NullscopeApp {
     /// The side panel's method and walk section.
     pub method_panel: method_panel::MethodPanel,
     /// The central plot and the particle strip.
-    pub plot_panel: plot_panel::PlotPanel,
+    pub plot_panel: plot::PlotPanel,
     /// The histogram.
     pub histogram_panel: histogram_panel::HistogramPanel,
     /// The status bar.
@@ -598,7 +598,7 @@ const REDO: egui::KeyboardShortcut = egui::KeyboardShortcut::new(
 const REDO_Y: egui::KeyboardShortcut =
     egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Y);
 
-fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot_panel::PlotPanel) {
+fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot::PlotPanel) {
     if ui.egui_wants_keyboard_input() {
         return;
     }

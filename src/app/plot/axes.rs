@@ -1,0 +1,47 @@
+//! The plot axes: grid steps from the 1–2–5 series and tick labels with the decimals they need.
+
+/// Grid steps from the 1–2–5 series, about four labelled steps over the axis, so that a short
+/// plot of a tall profile still has numbers on its axis (egui_plot's default steps are powers of
+/// ten only).
+pub(crate) fn nice_grid_spacer() -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    egui_plot::uniform_grid_spacer(|input| {
+        let range = (input.bounds.1 - input.bounds.0).abs();
+        let large = nice_step(range / 4.0).max(input.base_step_size);
+        [large / 10.0, large / 2.0, large]
+    })
+}
+
+/// A tick label with as many decimals as its step needs (`0.5` has one, `0.25` two), which
+/// egui_plot's default, made for powers of ten, gets wrong on the 1–2–5 steps.
+pub(crate) fn axis_label(
+    mark: egui_plot::GridMark,
+    _range: &std::ops::RangeInclusive<f64>,
+) -> String {
+    let step = mark.step_size.abs();
+    let decimals = (0..=9)
+        .find(|&decimals| {
+            let scaled = step * 10f64.powi(decimals);
+            (scaled - scaled.round()).abs() <= 1e-6 * scaled.max(1.0)
+        })
+        .unwrap_or(9) as usize;
+    format!("{:.*}", decimals, mark.value)
+}
+
+/// The member of the 1–2–5 series nearest above `raw` (1 for a zero or non-finite `raw`).
+pub(crate) fn nice_step(raw: f64) -> f64 {
+    if !(raw.is_finite() && raw > 0.0) {
+        return 1.0;
+    }
+    let power = 10f64.powf(raw.log10().floor());
+    let mantissa = raw / power;
+    let lead = if mantissa <= 1.0 {
+        1.0
+    } else if mantissa <= 2.0 {
+        2.0
+    } else if mantissa <= 5.0 {
+        5.0
+    } else {
+        10.0
+    };
+    lead * power
+}

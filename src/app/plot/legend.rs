@@ -1,0 +1,196 @@
+//! The legend of the plot, laid out by hand on wrapped rows above it.
+
+use egui::{Color32, Pos2, Sense, Stroke, Vec2};
+use egui_plot::MarkerShape;
+
+use super::walk_layer::{event_style, role_color};
+use crate::app::Model;
+use crate::app::palette::{self, MAJ};
+use nullscope_core::Setup;
+
+/// How a legend entry is drawn.
+#[derive(Clone, Copy, Debug)]
+enum Glyph {
+    /// A solid line.
+    Line,
+    /// A dashed line.
+    Dashed,
+    /// A shaded band.
+    Band,
+    /// A filled marker.
+    Filled(MarkerShape),
+    /// A hollow marker.
+    Hollow(MarkerShape),
+}
+
+/// The legend of the plot, on one wrapped row above it: the curves, then every kind of event the
+/// method can record (shown before the first one appears, so that a student knows what to expect).
+pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
+    let info = model.method.info();
+    let components = setup.medium.components().len();
+    let mut entries: Vec<(String, Color32, Glyph)> =
+        vec![("μt: extinction".to_owned(), palette::SIGMA_T, Glyph::Line)];
+    if components > 1 {
+        for index in 0..components {
+            entries.push((
+                format!("component {index}"),
+                palette::component(index),
+                Glyph::Dashed,
+            ));
+        }
+    }
+    entries.push((format!("{MAJ}: majorant"), palette::MAJORANT, Glyph::Line));
+    if info.uses_control {
+        entries.push(("μc: control".to_owned(), palette::CONTROL, Glyph::Dashed));
+    }
+    if !setup.diagnostics.bound.violations.is_empty() {
+        entries.push((
+            format!("{MAJ} < μt: not bounding"),
+            palette::NOT_BOUNDING,
+            Glyph::Band,
+        ));
+    }
+    entries.push((
+        "being tested".to_owned(),
+        palette::TESTING,
+        Glyph::Filled(MarkerShape::Circle),
+    ));
+    // Every kind of event the method records, in its own words.
+    for spec in info.events {
+        let style = event_style(spec.kind);
+        let glyph = if style.filled {
+            Glyph::Filled(style.shape)
+        } else {
+            Glyph::Hollow(style.shape)
+        };
+        entries.push((palette::display(spec.label), role_color(spec.kind), glyph));
+    }
+    // Laid out by hand: each entry (glyph and label) stays whole, and rows break between them.
+    let font = egui::TextStyle::Small.resolve(ui.style());
+    let text_color = ui.visuals().text_color();
+    let glyph_width = 22.0;
+    let gap = 14.0;
+    let row_height = 18.0;
+    let width = ui.available_width();
+    let galleys: Vec<_> = entries
+        .into_iter()
+        .map(|(label, color, glyph)| {
+            let galley = ui.painter().layout_no_wrap(label, font.clone(), text_color);
+            (galley, color, glyph)
+        })
+        .collect();
+    let mut rows: Vec<Vec<usize>> = vec![Vec::new()];
+    let mut x = 0.0;
+    for (index, (galley, _, _)) in galleys.iter().enumerate() {
+        let entry_width = glyph_width + 4.0 + galley.size().x;
+        if x > 0.0 && x + entry_width > width {
+            rows.push(Vec::new());
+            x = 0.0;
+        }
+        if let Some(row) = rows.last_mut() {
+            row.push(index);
+        }
+        x += entry_width + gap;
+    }
+    for row in rows {
+        let (rect, _) = ui.allocate_exact_size(Vec2::new(width, row_height), Sense::hover());
+        let painter = ui.painter_at(rect);
+        let mut x = rect.left();
+        for index in row {
+            let (galley, color, glyph) = &galleys[index];
+            let glyph_rect = egui::Rect::from_min_size(
+                Pos2::new(x, rect.center().y - 7.0),
+                Vec2::new(glyph_width, 14.0),
+            );
+            glyph_ui(&painter, glyph_rect, *color, *glyph);
+            let text_at = Pos2::new(
+                glyph_rect.right() + 4.0,
+                rect.center().y - 0.5 * galley.size().y,
+            );
+            painter.galley(text_at, galley.clone(), text_color);
+            x = text_at.x + galley.size().x + gap;
+        }
+    }
+}
+
+/// One legend glyph in `rect`.
+fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32, glyph: Glyph) {
+    let centre = rect.center();
+    let left = Pos2::new(rect.left() + 1.0, centre.y);
+    let right = Pos2::new(rect.right() - 1.0, centre.y);
+    let radius = 5.0;
+    match glyph {
+        Glyph::Line => {
+            painter.line_segment([left, right], Stroke::new(3.0, color));
+        }
+        Glyph::Dashed => {
+            painter.add(egui::Shape::dashed_line(
+                &[left, right],
+                Stroke::new(2.0, color),
+                4.0,
+                3.0,
+            ));
+        }
+        Glyph::Band => {
+            painter.rect_filled(rect.shrink(1.0), 2.0, color.gamma_multiply(2.0));
+        }
+        Glyph::Filled(shape) | Glyph::Hollow(shape) => {
+            let filled = matches!(glyph, Glyph::Filled(_));
+            let points: Vec<Pos2> = match shape {
+                MarkerShape::Square => vec![
+                    centre + Vec2::new(-radius, -radius),
+                    centre + Vec2::new(radius, -radius),
+                    centre + Vec2::new(radius, radius),
+                    centre + Vec2::new(-radius, radius),
+                ],
+                MarkerShape::Diamond => vec![
+                    centre + Vec2::new(0.0, -radius - 1.0),
+                    centre + Vec2::new(radius + 1.0, 0.0),
+                    centre + Vec2::new(0.0, radius + 1.0),
+                    centre + Vec2::new(-radius - 1.0, 0.0),
+                ],
+                MarkerShape::Right => vec![
+                    centre + Vec2::new(-radius, -radius),
+                    centre + Vec2::new(radius, 0.0),
+                    centre + Vec2::new(-radius, radius),
+                ],
+                MarkerShape::Up => vec![
+                    centre + Vec2::new(0.0, -radius),
+                    centre + Vec2::new(radius, radius),
+                    centre + Vec2::new(-radius, radius),
+                ],
+                MarkerShape::Plus => {
+                    let stroke = Stroke::new(2.0, color);
+                    painter.line_segment(
+                        [
+                            centre - Vec2::new(radius, 0.0),
+                            centre + Vec2::new(radius, 0.0),
+                        ],
+                        stroke,
+                    );
+                    painter.line_segment(
+                        [
+                            centre - Vec2::new(0.0, radius),
+                            centre + Vec2::new(0.0, radius),
+                        ],
+                        stroke,
+                    );
+                    return;
+                }
+                _ => {
+                    if filled {
+                        painter.circle_filled(centre, radius, color);
+                    } else {
+                        painter.circle_stroke(centre, radius - 0.5, Stroke::new(1.5, color));
+                    }
+                    return;
+                }
+            };
+            if filled {
+                painter.add(egui::Shape::convex_polygon(points, color, Stroke::NONE));
+            } else {
+                painter.add(egui::Shape::closed_line(points, Stroke::new(1.5, color)));
+            }
+        }
+    }
+}

@@ -1,0 +1,222 @@
+//! The central plot: distance `t` against extinction, with the majorant, the control, the
+//! non-bounding shading and the animated walk; and above it the strip of real and fictitious
+//! particles. Profile points and majorant levels are dragged here.
+//!
+//! The panel orchestrates; each part is a module of its own: the handles and what dragging them
+//! edits, the axes, the scene and walk layers of the plot, the legend, the caption and the strip.
+
+mod axes;
+mod caption;
+mod handles;
+mod legend;
+mod scene_layer;
+mod strip;
+mod walk_layer;
+
+use egui::{Sense, Vec2};
+use egui_plot::{Line, LineStyle, Plot, PlotBounds, PlotTransform};
+
+use super::palette;
+use super::{Model, Notice, edit};
+
+pub(crate) use axes::{axis_label, nice_grid_spacer};
+pub use handles::Handle;
+
+use caption::caption_ui;
+use handles::{add_point, drag_edit, find_handle, remove_point};
+use legend::legend_ui;
+use scene_layer::{scene_items, view_top};
+use strip::strip_ui;
+use walk_layer::walk_items;
+
+/// Height of the particle strip, in points.
+const STRIP_HEIGHT: f32 = 74.0;
+
+/// The central plot's own state.
+#[derive(Default)]
+pub struct PlotPanel {
+    /// Freehand mode: a drag paints the active component's profile.
+    pub paint: bool,
+    /// What is being dragged.
+    pub drag: Option<Handle>,
+    /// What the pointer is over.
+    pub hovered: Option<Handle>,
+    /// The point that Delete removes.
+    pub selected: Option<Handle>,
+    /// The freehand stroke being painted, in plot coordinates.
+    pub stroke: Vec<[f64; 2]>,
+    /// Whether a stroke is being painted.
+    pub painting: bool,
+    /// The plot's transform on the last frame (screen from plot).
+    pub last_transform: Option<PlotTransform>,
+    /// The top of the view, frozen while a drag lasts so the view does not move under it.
+    frozen_top: Option<f64>,
+}
+
+impl PlotPanel {
+    /// Draws the strip and the plot, and handles edits made in them.
+    pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
+        let Self {
+            paint,
+            drag,
+            hovered,
+            selected,
+            stroke,
+            painting,
+            last_transform,
+            frozen_top,
+        } = self;
+
+        ui.horizontal(|ui| {
+            ui.checkbox(paint, "Freehand paint")
+                .on_hover_text("Drag across the plot to draw the selected component's profile");
+            caption_ui(ui, model, *paint);
+        });
+        let (strip_rect, _) = ui.allocate_exact_size(
+            Vec2::new(ui.available_width(), STRIP_HEIGHT),
+            Sense::hover(),
+        );
+
+        let setup = std::sync::Arc::clone(model.doc.setup());
+        let file = model.doc.file().clone();
+        let length = file.length;
+        let active = model.active_component;
+        let info = model.method.info();
+        let top = frozen_top.unwrap_or_else(|| view_top(&setup, info.uses_control));
+        let bottom = -0.06 * top;
+
+        // Decide on the press frame, with last frame's transform: grab a handle, or start a
+        // stroke.
+        let (pressed, pointer, primary_down) = ui.input(|input| {
+            (
+                input.pointer.primary_pressed(),
+                input.pointer.interact_pos(),
+                input.pointer.primary_down(),
+            )
+        });
+        *hovered = None;
+        if let (Some(transform), Some(pointer)) = (last_transform.as_ref(), pointer)
+            && transform.frame().contains(pointer)
+        {
+            *hovered = find_handle(transform, &file, &setup, active, pointer);
+            if pressed && drag.is_none() && !*painting {
+                if *paint {
+                    *painting = true;
+                    stroke.clear();
+                    *frozen_top = Some(top);
+                } else if let Some(handle) = *hovered {
+                    *drag = Some(handle);
+                    *frozen_top = Some(top);
+                    if matches!(handle, Handle::Point { .. }) {
+                        *selected = Some(handle);
+                    }
+                }
+            }
+        }
+
+        // The legend is a row of its own: inside a plot of this height it would hide the
+        // collisions near L.
+        legend_ui(ui, model, &setup);
+        let response = Plot::new("extinction")
+            .y_grid_spacer(nice_grid_spacer())
+            .y_axis_formatter(axis_label)
+            .x_grid_spacer(nice_grid_spacer())
+            .x_axis_formatter(axis_label)
+            .x_axis_label("distance t along the ray")
+            .y_axis_label("extinction (1/length)")
+            .allow_drag(false)
+            .allow_zoom(false)
+            .allow_scroll(false)
+            .allow_boxed_zoom(false)
+            .allow_double_click_reset(false)
+            .show_grid(true)
+            .show(ui, |plot_ui| {
+                plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                    [-0.02 * length, bottom],
+                    [1.02 * length, top],
+                ));
+                scene_items(plot_ui, model, &setup, info.uses_control, active, *hovered);
+                if *painting && stroke.len() > 1 {
+                    plot_ui.line(
+                        Line::new("", stroke.clone())
+                            .color(palette::STROKE)
+                            .width(2.0)
+                            .style(LineStyle::dashed_dense()),
+                    );
+                }
+                walk_items(plot_ui, &model.animation, info, &setup, top);
+            });
+        let transform = response.transform;
+        let plot_response = &response.response;
+
+        // Drags and strokes, mapped with this frame's transform.
+        let position = ui
+            .input(|input| input.pointer.latest_pos())
+            .map(|pos| transform.value_from_position(pos));
+        if let Some(handle) = *drag {
+            if let Some(position) = position {
+                let edited = drag_edit(&file, &setup, handle, position.x, position.y.min(top));
+                if let Err(error) = model.edit_in_gesture(edited, "plot drag") {
+                    model.notice = Some(Notice::error(error));
+                }
+            }
+            if !primary_down {
+                *drag = None;
+                *frozen_top = None;
+                model.doc.end_gesture();
+            }
+        }
+        if *painting {
+            if let Some(position) = position {
+                stroke.push([position.x, position.y.max(0.0)]);
+            }
+            if !primary_down {
+                *painting = false;
+                *frozen_top = None;
+                let painted = edit::paint(&file, &model.doc.derived().scene.medium, active, stroke);
+                stroke.clear();
+                if let Err(error) = model.edit(painted) {
+                    model.notice = Some(Notice::error(error));
+                }
+            }
+        }
+
+        if plot_response.double_clicked()
+            && !*paint
+            && let Some(position) = plot_response
+                .interact_pointer_pos()
+                .or_else(|| ui.input(|input| input.pointer.latest_pos()))
+                .map(|pos| transform.value_from_position(pos))
+        {
+            let at_handle = matches!(*hovered, Some(Handle::Point { .. }));
+            if !at_handle {
+                add_point(model, active, position.x, position.y.max(0.0), selected);
+            }
+        }
+        if plot_response.secondary_clicked()
+            && let Some(handle @ Handle::Point { .. }) = *hovered
+        {
+            *selected = Some(handle);
+            remove_point(model, handle, selected);
+        }
+
+        // The cursor says what a press would do.
+        if drag.is_some() {
+            ui.set_cursor_icon(egui::CursorIcon::Grabbing);
+        } else if *paint && transform.frame().contains(pointer.unwrap_or_default()) {
+            ui.set_cursor_icon(egui::CursorIcon::Crosshair);
+        } else if hovered.is_some() {
+            ui.set_cursor_icon(egui::CursorIcon::Grab);
+        }
+
+        strip_ui(ui, strip_rect, &transform, model, &setup);
+        *last_transform = Some(transform);
+    }
+
+    /// Removes the selected point (the Delete key).
+    pub fn delete_selected(&mut self, model: &mut Model) {
+        if let Some(handle @ Handle::Point { .. }) = self.selected {
+            remove_point(model, handle, &mut self.selected);
+        }
+    }
+}

@@ -1,0 +1,205 @@
+//! The scene layer of the plot: the extinction and its components, the majorant, the control,
+//! the non-bounding shading, and the handles of the active component and the majorant.
+
+use egui::{Color32, Stroke};
+use egui_plot::{Line, LineStyle, MarkerShape, PlotPoint, Points, Polygon, Text, VLine};
+
+use super::Handle;
+use crate::app::palette::{self, MAJ};
+use crate::app::{Model, edit};
+use nullscope_core::Setup;
+
+/// Samples of the curves across the ray.
+const CURVE_SAMPLES: usize = 400;
+
+/// The top of the view: room above the highest curve for the legend.
+pub(super) fn view_top(setup: &Setup, shows_control: bool) -> f64 {
+    let length = setup.medium.length();
+    let mut top = setup.majorant.values().iter().copied().fold(0.0, f64::max);
+    for i in 0..=CURVE_SAMPLES {
+        let t = length * i as f64 / CURVE_SAMPLES as f64;
+        top = top.max(setup.medium.sigma_t(t));
+    }
+    if shows_control {
+        top = top.max(setup.control.values().iter().copied().fold(0.0, f64::max));
+    }
+    if top <= 0.0 { 1.0 } else { top * 1.45 }
+}
+
+/// `(t, f(t))` across the ray.
+fn curve(length: f64, f: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
+    (0..=CURVE_SAMPLES)
+        .map(|i| {
+            let t = length * i as f64 / CURVE_SAMPLES as f64;
+            [t, f(t)]
+        })
+        .collect()
+}
+
+/// The majorant: one thick segment per cell, thin risers between them.
+fn majorant_lines(plot_ui: &mut egui_plot::PlotUi<'_>, edges: &[f64], values: &[f64]) {
+    let name = format!("{MAJ}: majorant");
+    if values.len() > 256 {
+        plot_ui.line(
+            Line::new(name, steps(edges, values))
+                .color(palette::MAJORANT)
+                .width(2.0),
+        );
+        return;
+    }
+    for (cell, (pair, value)) in edges.windows(2).zip(values).enumerate() {
+        plot_ui.line(
+            Line::new(name.clone(), vec![[pair[0], *value], [pair[1], *value]])
+                .color(palette::MAJORANT)
+                .width(2.5),
+        );
+        if let Some(next) = values.get(cell + 1) {
+            plot_ui.line(
+                Line::new(name.clone(), vec![[pair[1], *value], [pair[1], *next]])
+                    .color(palette::MAJORANT)
+                    .width(1.0),
+            );
+        }
+    }
+}
+
+/// The steps of a piecewise-constant function.
+fn steps(edges: &[f64], values: &[f64]) -> Vec<[f64; 2]> {
+    let mut points = Vec::with_capacity(2 * values.len());
+    for (pair, value) in edges.windows(2).zip(values) {
+        points.push([pair[0], *value]);
+        points.push([pair[1], *value]);
+    }
+    points
+}
+
+/// The scene: the curves, the majorant, the control, the shading where the majorant does not
+/// bound, and the handles.
+pub(super) fn scene_items(
+    plot_ui: &mut egui_plot::PlotUi<'_>,
+    model: &Model,
+    setup: &Setup,
+    show_control: bool,
+    active: usize,
+    hovered: Option<Handle>,
+) {
+    let medium = &setup.medium;
+    let length = medium.length();
+    let components = medium.components();
+
+    // Red where the majorant does not bound: thin quads between μ̄ and μt.
+    for violation in &setup.diagnostics.bound.violations {
+        let samples = 48;
+        let ts: Vec<f64> = (0..=samples)
+            .map(|k| {
+                violation.t_min + (violation.t_max - violation.t_min) * k as f64 / samples as f64
+            })
+            .collect();
+        for pair in ts.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            let (ma, mb) = (setup.majorant.eval(a), setup.majorant.eval(b.min(length)));
+            let (sa, sb) = (medium.sigma_t(a), medium.sigma_t(b));
+            if sa <= ma && sb <= mb {
+                continue;
+            }
+            plot_ui.polygon(
+                Polygon::new(
+                    format!("{MAJ} < μt: not bounding"),
+                    vec![[a, ma.min(sa)], [a, sa], [b, sb], [b, mb.min(sb)]],
+                )
+                .fill_color(palette::NOT_BOUNDING)
+                .stroke(Stroke::new(0.0, palette::NOT_BOUNDING)),
+            );
+        }
+    }
+
+    if components.len() > 1 {
+        for (index, component) in components.iter().enumerate() {
+            let color = palette::component(index);
+            let width = if index == active { 2.0 } else { 1.2 };
+            plot_ui.line(
+                Line::new(
+                    format!("component {index}"),
+                    curve(length, |t| component.sigma_t(t)),
+                )
+                .color(color.gamma_multiply(0.8))
+                .width(width)
+                .style(LineStyle::dashed_loose()),
+            );
+        }
+    }
+    plot_ui.line(
+        Line::new("μt: extinction", curve(length, |t| medium.sigma_t(t)))
+            .color(palette::SIGMA_T)
+            .width(3.0),
+    );
+    // Each cell's level as its own segment: a thick polyline with right-angle corners draws
+    // wedges between them.
+    majorant_lines(plot_ui, setup.majorant.edges(), setup.majorant.values());
+    if show_control {
+        plot_ui.line(
+            Line::new(
+                "μc: control",
+                steps(setup.control.edges(), setup.control.values()),
+            )
+            .color(palette::CONTROL)
+            .width(2.0)
+            .style(LineStyle::dashed_dense()),
+        );
+    }
+    plot_ui.vline(
+        VLine::new("", length)
+            .color(Color32::from_gray(90))
+            .width(1.5)
+            .style(LineStyle::dashed_loose()),
+    );
+    plot_ui.text(
+        Text::new("", PlotPoint::new(length, 0.0), "L")
+            .color(Color32::from_gray(60))
+            .anchor(egui::Align2::LEFT_BOTTOM),
+    );
+
+    // Handles of the active component and the majorant.
+    let file = model.doc.file();
+    if let Some(points) = edit::points(file, active) {
+        let color = if components.len() > 1 {
+            palette::component(active)
+        } else {
+            palette::SIGMA_T
+        };
+        plot_ui.points(
+            Points::new("", points.to_vec())
+                .shape(MarkerShape::Circle)
+                .filled(true)
+                .radius(5.0)
+                .color(color),
+        );
+        if let Some(Handle::Point { index, .. }) = hovered
+            && let Some(point) = points.get(index)
+        {
+            plot_ui.points(
+                Points::new("", vec![*point])
+                    .shape(MarkerShape::Circle)
+                    .filled(false)
+                    .radius(9.0)
+                    .color(color),
+            );
+        }
+    }
+    let majorant_handles: Vec<[f64; 2]> = setup
+        .majorant
+        .edges()
+        .windows(2)
+        .zip(setup.majorant.values())
+        .map(|(pair, value)| [0.5 * (pair[0] + pair[1]), *value])
+        .collect();
+    if majorant_handles.len() <= 32 {
+        plot_ui.points(
+            Points::new("", majorant_handles)
+                .shape(MarkerShape::Square)
+                .filled(true)
+                .radius(4.0)
+                .color(palette::MAJORANT),
+        );
+    }
+}

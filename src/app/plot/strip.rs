@@ -1,0 +1,145 @@
+//! The strip of the "physical interpretation" above the plot: real and fictitious particles, and
+//! the photon flying through.
+
+use egui::{Color32, Pos2, Rect, Stroke};
+use egui_plot::PlotTransform;
+
+use super::walk_layer::kind_color;
+use crate::app::Model;
+use crate::app::palette::{self, MAJ};
+use nullscope_core::{EventKind, Setup};
+
+/// Height of the strip's legend row.
+const STRIP_LEGEND: f32 = 20.0;
+
+/// A fixed pseudo-random number in `[0, 1)` for particle `k`, coordinate `axis`.
+fn hash01(k: u64, axis: u64) -> f64 {
+    let mut x = k
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(axis.wrapping_mul(0xBF58_476D_1CE4_E5B9));
+    x ^= x >> 30;
+    x = x.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x ^= x >> 27;
+    x = x.wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^= x >> 31;
+    (x >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// The strip of the "physical interpretation": real particles of density `μt` (filled) and
+/// fictitious ones of density `μn = μ̄ − μt` (hollow), so that together they make the
+/// homogenised medium `μ̄`; and the photon flying through.
+pub(super) fn strip_ui(
+    ui: &egui::Ui,
+    rect: Rect,
+    transform: &PlotTransform,
+    model: &Model,
+    setup: &Setup,
+) {
+    let painter = ui.painter_at(rect);
+    let frame = transform.frame();
+    let inner = Rect::from_x_y_ranges(
+        frame.x_range(),
+        (rect.top() + STRIP_LEGEND)..=(rect.bottom() - 3.0),
+    );
+    painter.rect_filled(inner, 3.0, Color32::from_gray(250));
+    painter.rect_stroke(
+        inner,
+        3.0,
+        Stroke::new(1.0, Color32::from_gray(180)),
+        egui::StrokeKind::Inside,
+    );
+    let medium = &setup.medium;
+    let length = medium.length();
+    let x_of = |t: f64| transform.position_from_point_x(t);
+    for violation in &setup.diagnostics.bound.violations {
+        let band = Rect::from_x_y_ranges(
+            x_of(violation.t_min)..=x_of(violation.t_max),
+            inner.y_range(),
+        );
+        painter.rect_filled(band, 0.0, palette::NOT_BOUNDING);
+    }
+    let top = setup
+        .majorant
+        .values()
+        .iter()
+        .copied()
+        .fold(0.0, f64::max)
+        .max(medium.max_on(0.0, length).0)
+        .max(1e-9);
+    // Candidate sites at a fixed rate; each is real with probability μt/top and fictitious with
+    // probability μn/top, as in the course's figure.
+    let sites = ((inner.width() * inner.height()) / 40.0).clamp(50.0, 1500.0) as u64;
+    let margin = 6.0;
+    for k in 0..sites {
+        let t = hash01(k, 1) * length;
+        let y = inner.top() + margin + hash01(k, 2) as f32 * (inner.height() - 2.0 * margin);
+        let u = hash01(k, 3) * top;
+        let sigma_t = medium.sigma_t(t);
+        let sigma_maj = setup.majorant.eval(t);
+        let center = Pos2::new(x_of(t), y);
+        if u < sigma_t {
+            painter.circle_filled(center, 2.8, palette::SIGMA_T);
+        } else if u < sigma_maj {
+            painter.circle_stroke(center, 2.8, Stroke::new(1.3, palette::MAJORANT));
+        }
+    }
+    // The photon and its path so far.
+    let animation = &model.animation;
+    if !animation.visible().is_empty() || animation.result.is_some() {
+        let y = inner.center().y;
+        let x = x_of(animation.photon_t());
+        painter.line_segment(
+            [Pos2::new(x_of(0.0), y), Pos2::new(x, y)],
+            Stroke::new(2.0, Color32::from_gray(40)),
+        );
+        for event in animation.visible() {
+            let color = kind_color(event);
+            let at = Pos2::new(x_of(event.t), y);
+            if event.kind.is_real() {
+                painter.circle_filled(at, 6.0, color);
+            } else if event.kind == EventKind::Null {
+                painter.circle_stroke(at, 4.0, Stroke::new(1.5, color));
+            }
+        }
+        painter.circle_filled(Pos2::new(x, y), 6.0, Color32::BLACK);
+    }
+    // The strip's legend, on a row above it.
+    let font = egui::FontId::proportional(14.0);
+    let y = rect.top() + STRIP_LEGEND * 0.5;
+    let mut x = inner.left();
+    let entry = |x: &mut f32, marker: &dyn Fn(Pos2), text: &str, color: Color32| {
+        marker(Pos2::new(*x + 5.0, y));
+        let drawn = painter.text(
+            Pos2::new(*x + 13.0, y),
+            egui::Align2::LEFT_CENTER,
+            text,
+            font.clone(),
+            color,
+        );
+        *x = drawn.right() + 18.0;
+    };
+    entry(
+        &mut x,
+        &|at| {
+            painter.circle_filled(at, 3.5, palette::SIGMA_T);
+        },
+        "real particles, density μt",
+        palette::SIGMA_T,
+    );
+    entry(
+        &mut x,
+        &|at| {
+            painter.circle_stroke(at, 3.5, Stroke::new(1.3, palette::MAJORANT));
+        },
+        &format!("fictitious particles, density μn = {MAJ} − μt"),
+        palette::MAJORANT,
+    );
+    entry(
+        &mut x,
+        &|at| {
+            painter.circle_filled(at, 5.0, Color32::BLACK);
+        },
+        "the photon",
+        Color32::BLACK,
+    );
+}

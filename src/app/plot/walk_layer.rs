@@ -1,0 +1,211 @@
+//! The walk layer of the plot: the walk being animated and the fading past ones; and the one style
+//! table of events, shared with the legend and the strip.
+
+use egui::Color32;
+use egui_plot::{LineStyle, MarkerShape, PlotPoint, Points, Text, VLine};
+
+use crate::app::animation::Animation;
+use crate::app::palette;
+use nullscope_core::{Event, EventKind, MethodInfo, Setup};
+
+/// The walk being animated and the fading past walks, in the rejection picture: each
+/// tentative collision at `(t, u·μ̄(t))`.
+pub(super) fn walk_items(
+    plot_ui: &mut egui_plot::PlotUi<'_>,
+    animation: &Animation,
+    info: &MethodInfo,
+    setup: &Setup,
+    top: f64,
+) {
+    let length = setup.medium.length();
+    let weighted = info.weights_shown();
+    let position = |event: &Event| -> [f64; 2] {
+        match event.kind {
+            EventKind::Escape => [length, 0.04 * top],
+            _ => [
+                event.t,
+                event.height.or(event.sigma_t).unwrap_or(0.0).max(0.0),
+            ],
+        }
+    };
+
+    for (age, trace) in animation.past.iter().enumerate() {
+        let fade = 0.45 / (age as f32 + 1.0);
+        let nulls: Vec<[f64; 2]> = trace
+            .iter()
+            .filter(|event| event.kind == EventKind::Null)
+            .map(position)
+            .collect();
+        plot_ui.points(
+            Points::new("", nulls)
+                .filled(false)
+                .radius(4.0)
+                .color(palette::NULL.gamma_multiply(fade)),
+        );
+        for event in trace.iter().filter(|event| event.kind.is_real()) {
+            plot_ui.points(
+                Points::new("", vec![position(event)])
+                    .filled(true)
+                    .radius(5.0)
+                    .shape(event_style(event.kind).shape)
+                    .color(kind_color(event).gamma_multiply(fade)),
+            );
+        }
+    }
+
+    let visible = animation.visible();
+    let current = animation.current();
+    let testing = current.is_some_and(|(_, testing)| testing);
+    let count = visible.len();
+    for (index, event) in visible.iter().enumerate() {
+        let is_current = index + 1 == count;
+        let point = position(event);
+        if is_current && testing {
+            // Being tested: the outcome is not shown yet.
+            plot_ui.points(
+                Points::new("being tested", vec![point])
+                    .filled(true)
+                    .radius(7.0)
+                    .color(Color32::from_rgb(255, 225, 120)),
+            );
+        } else {
+            let style = event_style(event.kind);
+            let name = info
+                .event(event.kind)
+                .map_or(event.kind.name(), |spec| spec.label);
+            plot_ui.points(
+                Points::new(name, vec![point])
+                    .filled(style.filled)
+                    .radius(style.radius)
+                    .shape(style.shape)
+                    .color(kind_color(event)),
+            );
+        }
+        if is_current {
+            for radius in [11.0, 12.0, 13.0] {
+                plot_ui.points(
+                    Points::new("", vec![point])
+                        .filled(false)
+                        .radius(radius)
+                        .color(palette::TESTING),
+                );
+            }
+        }
+        if event.kind == EventKind::ControlSample {
+            let label = info
+                .event(event.kind)
+                .map_or("control sample", |spec| spec.label);
+            plot_ui.vline(
+                VLine::new("", event.t)
+                    .color(palette::CONTROL)
+                    .width(1.5)
+                    .style(LineStyle::dashed_dense()),
+            );
+            plot_ui.text(
+                Text::new(
+                    "",
+                    PlotPoint::new(event.t, 0.97 * top),
+                    format!("{label}: the shorter wins"),
+                )
+                .color(palette::CONTROL)
+                .anchor(label_anchor(event.t, setup.medium.length())),
+            );
+        }
+        if event.kind == EventKind::Candidate {
+            plot_ui.text(
+                Text::new(
+                    "",
+                    PlotPoint::new(point[0], point[1]),
+                    format!("  component {} candidate", event.component.unwrap_or(0)),
+                )
+                .color(kind_color(event))
+                .anchor(egui::Align2::LEFT_CENTER),
+            );
+        }
+        let show_weight = weighted && !(is_current && testing) && count - index <= 4;
+        if show_weight {
+            plot_ui.text(
+                Text::new(
+                    "",
+                    PlotPoint::new(point[0], point[1]),
+                    format!("w={}", nullscope_core::describe::number(event.weight)),
+                )
+                .color(Color32::from_gray(50))
+                .anchor(egui::Align2::CENTER_BOTTOM),
+            );
+        }
+    }
+    // The photon, on the axis.
+    if !visible.is_empty() {
+        plot_ui.points(
+            Points::new("", vec![[animation.photon_t(), 0.0]])
+                .shape(MarkerShape::Up)
+                .filled(true)
+                .radius(8.0)
+                .color(Color32::BLACK),
+        );
+    }
+}
+
+/// Where a label above a point at `t` hangs, so that it stays inside the plot near either end.
+fn label_anchor(t: f64, length: f64) -> egui::Align2 {
+    if t < 0.25 * length {
+        egui::Align2::LEFT_TOP
+    } else if t > 0.75 * length {
+        egui::Align2::RIGHT_TOP
+    } else {
+        egui::Align2::CENTER_TOP
+    }
+}
+
+/// How an event of one role is drawn: the one style table of the walk layer and the legend.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct EventStyle {
+    /// The marker.
+    pub(super) shape: MarkerShape,
+    /// Its radius, in points.
+    pub(super) radius: f32,
+    /// Filled (an outcome) or hollow (the walk goes on).
+    pub(super) filled: bool,
+}
+
+/// The marker of an event of role `kind`.
+pub(super) fn event_style(kind: EventKind) -> EventStyle {
+    let (shape, radius, filled) = match kind {
+        EventKind::Null => (MarkerShape::Circle, 5.0, false),
+        EventKind::Absorption => (MarkerShape::Square, 8.0, true),
+        EventKind::Scattering => (MarkerShape::Diamond, 8.0, true),
+        EventKind::Escape => (MarkerShape::Right, 10.0, true),
+        EventKind::Step => (MarkerShape::Plus, 6.0, false),
+        EventKind::ControlSample => (MarkerShape::Diamond, 8.0, true),
+        EventKind::Candidate => (MarkerShape::Up, 8.0, true),
+    };
+    EventStyle {
+        shape,
+        radius,
+        filled,
+    }
+}
+
+/// The colour of a role, before an event's component tints it.
+pub(super) fn role_color(kind: EventKind) -> Color32 {
+    match kind {
+        EventKind::Null | EventKind::Step => palette::NULL,
+        EventKind::Absorption => palette::ABSORPTION,
+        EventKind::Scattering => palette::SCATTERING,
+        EventKind::Escape => palette::ESCAPE,
+        EventKind::ControlSample => palette::CONTROL,
+        EventKind::Candidate => palette::component(0),
+    }
+}
+
+/// The colour of an event: its role's, tinted by its component.
+pub(super) fn kind_color(event: &Event) -> Color32 {
+    match (event.kind, event.component) {
+        (EventKind::Null | EventKind::Step, Some(component)) => {
+            palette::component(component as usize).gamma_multiply(0.7)
+        }
+        (EventKind::Candidate, Some(component)) => palette::component(component as usize),
+        (kind, _) => role_color(kind),
+    }
+}
