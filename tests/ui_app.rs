@@ -33,12 +33,12 @@ fn load_preset(harness: &mut Harness<'static, NullscopeApp>, name: &str) {
 
 /// Screen position of a plot point in the central plot, as last drawn.
 fn screen(harness: &Harness<'static, NullscopeApp>, t: f64, mu: f64) -> Pos2 {
-    let transform = harness
+    let screen_from_plot = harness
         .state()
         .plot_panel
-        .last_transform
+        .last_screen_from_plot
         .expect("the plot was drawn");
-    transform.position_from_point(&PlotPoint::new(t, mu))
+    screen_from_plot.position_from_point(&PlotPoint::new(t, mu))
 }
 
 /// Presses at `from`, moves to `to` in a few steps, and releases there.

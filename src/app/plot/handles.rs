@@ -92,7 +92,7 @@ pub(super) fn drag_edit(
 
 /// The handle under `pointer`: profile points first, then levels, then the majorant.
 pub(super) fn find_handle(
-    transform: &PlotTransform,
+    screen_from_plot: &PlotTransform,
     file: &SceneFile,
     setup: &Setup,
     active: usize,
@@ -103,7 +103,8 @@ pub(super) fn find_handle(
             .iter()
             .enumerate()
             .map(|(index, point)| {
-                let screen = transform.position_from_point(&PlotPoint::new(point[0], point[1]));
+                let screen =
+                    screen_from_plot.position_from_point(&PlotPoint::new(point[0], point[1]));
                 (index, screen.distance(pointer))
             })
             .min_by(|a, b| a.1.total_cmp(&b.1));
@@ -117,16 +118,16 @@ pub(super) fn find_handle(
         }
     }
     if let Some(ComponentSpec::Homogeneous(level)) = file.extinction.get(active) {
-        let y = transform.position_from_point_y(*level);
+        let y = screen_from_plot.position_from_point_y(*level);
         if (y - pointer.y).abs() < GRAB_RADIUS * 0.7 {
             return Some(Handle::Level { component: active });
         }
     }
-    let t = transform.value_from_position(pointer).x;
+    let t = screen_from_plot.value_from_position(pointer).x;
     let majorant = &setup.majorant;
     let cell = majorant.segment_at(t.clamp(0.0, majorant.length()));
     let level = majorant.values().get(cell).copied()?;
-    let y = transform.position_from_point_y(level);
+    let y = screen_from_plot.position_from_point_y(level);
     if (y - pointer.y).abs() < GRAB_RADIUS * 0.7 {
         return Some(match file.majorant {
             MajorantSpec::Constant(_) => Handle::MajorantConstant,

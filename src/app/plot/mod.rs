@@ -47,8 +47,8 @@ pub struct PlotPanel {
     pub stroke: Vec<[f64; 2]>,
     /// Whether a stroke is being painted.
     pub painting: bool,
-    /// The plot's transform on the last frame (screen from plot).
-    pub last_transform: Option<PlotTransform>,
+    /// The plot's transform on the last frame, from plot coordinates to screen points.
+    pub last_screen_from_plot: Option<PlotTransform>,
     /// The top of the view, frozen while a drag lasts so the view does not move under it.
     frozen_top: Option<f64>,
 }
@@ -63,7 +63,7 @@ impl PlotPanel {
             selected,
             stroke,
             painting,
-            last_transform,
+            last_screen_from_plot,
             frozen_top,
         } = self;
 
@@ -85,7 +85,7 @@ impl PlotPanel {
         let top = frozen_top.unwrap_or_else(|| view_top(&setup, info.uses_control));
         let bottom = -0.06 * top;
 
-        // Decide on the press frame, with last frame's transform: grab a handle, or start a
+        // Decide on the press frame, with last frame's screen_from_plot: grab a handle, or start a
         // stroke.
         let (pressed, pointer, primary_down) = ui.input(|input| {
             (
@@ -95,10 +95,10 @@ impl PlotPanel {
             )
         });
         *hovered = None;
-        if let (Some(transform), Some(pointer)) = (last_transform.as_ref(), pointer)
-            && transform.frame().contains(pointer)
+        if let (Some(screen_from_plot), Some(pointer)) = (last_screen_from_plot.as_ref(), pointer)
+            && screen_from_plot.frame().contains(pointer)
         {
-            *hovered = find_handle(transform, &file, &setup, active, pointer);
+            *hovered = find_handle(screen_from_plot, &file, &setup, active, pointer);
             if pressed && drag.is_none() && !*painting {
                 if *paint {
                     *painting = true;
@@ -146,13 +146,13 @@ impl PlotPanel {
                 }
                 walk_items(plot_ui, &model.animation, info, &setup, top);
             });
-        let transform = response.transform;
+        let screen_from_plot = response.transform;
         let plot_response = &response.response;
 
-        // Drags and strokes, mapped with this frame's transform.
+        // Drags and strokes, mapped with this frame's screen_from_plot.
         let position = ui
             .input(|input| input.pointer.latest_pos())
-            .map(|pos| transform.value_from_position(pos));
+            .map(|pos| screen_from_plot.value_from_position(pos));
         if let Some(handle) = *drag {
             if let Some(position) = position {
                 let edited = drag_edit(&file, &setup, handle, position.x, position.y.min(top));
@@ -186,7 +186,7 @@ impl PlotPanel {
             && let Some(position) = plot_response
                 .interact_pointer_pos()
                 .or_else(|| ui.input(|input| input.pointer.latest_pos()))
-                .map(|pos| transform.value_from_position(pos))
+                .map(|pos| screen_from_plot.value_from_position(pos))
         {
             let at_handle = matches!(*hovered, Some(Handle::Point { .. }));
             if !at_handle {
@@ -203,14 +203,18 @@ impl PlotPanel {
         // The cursor says what a press would do.
         if drag.is_some() {
             ui.set_cursor_icon(egui::CursorIcon::Grabbing);
-        } else if *paint && transform.frame().contains(pointer.unwrap_or_default()) {
+        } else if *paint
+            && screen_from_plot
+                .frame()
+                .contains(pointer.unwrap_or_default())
+        {
             ui.set_cursor_icon(egui::CursorIcon::Crosshair);
         } else if hovered.is_some() {
             ui.set_cursor_icon(egui::CursorIcon::Grab);
         }
 
-        strip_ui(ui, strip_rect, &transform, model, &setup);
-        *last_transform = Some(transform);
+        strip_ui(ui, strip_rect, &screen_from_plot, model, &setup);
+        *last_screen_from_plot = Some(screen_from_plot);
     }
 
     /// Removes the selected point (the Delete key).

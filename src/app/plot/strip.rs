@@ -31,12 +31,12 @@ fn hash01(k: u64, axis: u64) -> f64 {
 pub(super) fn strip_ui(
     ui: &egui::Ui,
     rect: Rect,
-    transform: &PlotTransform,
+    screen_from_plot: &PlotTransform,
     model: &Model,
     setup: &Setup,
 ) {
     let painter = ui.painter_at(rect);
-    let frame = transform.frame();
+    let frame = screen_from_plot.frame();
     let inner = Rect::from_x_y_ranges(
         frame.x_range(),
         (rect.top() + STRIP_LEGEND)..=(rect.bottom() - 3.0),
@@ -50,10 +50,10 @@ pub(super) fn strip_ui(
     );
     let medium = &setup.medium;
     let length = medium.length();
-    let x_of = |t: f64| transform.position_from_point_x(t);
+    let screen_x_from_t = |t: f64| screen_from_plot.position_from_point_x(t);
     for violation in &setup.diagnostics.bound.violations {
         let band = Rect::from_x_y_ranges(
-            x_of(violation.t_min)..=x_of(violation.t_max),
+            screen_x_from_t(violation.t_min)..=screen_x_from_t(violation.t_max),
             inner.y_range(),
         );
         painter.rect_filled(band, 0.0, palette::NOT_BOUNDING);
@@ -76,7 +76,7 @@ pub(super) fn strip_ui(
         let u = hash01(k, 3) * top;
         let sigma_t = medium.sigma_t(t);
         let sigma_maj = setup.majorant.eval(t);
-        let center = Pos2::new(x_of(t), y);
+        let center = Pos2::new(screen_x_from_t(t), y);
         if u < sigma_t {
             painter.circle_filled(center, 2.8, palette::SIGMA_T);
         } else if u < sigma_maj {
@@ -87,14 +87,14 @@ pub(super) fn strip_ui(
     let animation = &model.animation;
     if !animation.visible().is_empty() || animation.result.is_some() {
         let y = inner.center().y;
-        let x = x_of(animation.photon_t());
+        let x = screen_x_from_t(animation.photon_t());
         painter.line_segment(
-            [Pos2::new(x_of(0.0), y), Pos2::new(x, y)],
+            [Pos2::new(screen_x_from_t(0.0), y), Pos2::new(x, y)],
             Stroke::new(2.0, Color32::from_gray(40)),
         );
         for event in animation.visible() {
             let color = kind_color(event);
-            let at = Pos2::new(x_of(event.t), y);
+            let at = Pos2::new(screen_x_from_t(event.t), y);
             if event.kind.is_real() {
                 painter.circle_filled(at, 6.0, color);
             } else if event.kind == EventKind::Null {
