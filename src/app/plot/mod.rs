@@ -25,9 +25,9 @@ pub use handles::Handle;
 use caption::caption_ui;
 use handles::{add_point, drag_edit, find_handle, remove_point};
 use legend::legend_ui;
-use scene_layer::{scene_items, view_top};
+use scene_layer::{scene_layer_ui, view_top};
 use strip::strip_ui;
-use walk_layer::walk_items;
+use walk_layer::walk_layer_ui;
 
 /// Height of the particle strip, in points.
 const STRIP_HEIGHT: f32 = 74.0;
@@ -135,7 +135,7 @@ impl PlotPanel {
                     [-0.02 * length, bottom],
                     [1.02 * length, top],
                 ));
-                scene_items(plot_ui, model, &setup, info.uses_control, active, *hovered);
+                scene_layer_ui(plot_ui, model, &setup, info.uses_control, active, *hovered);
                 if *painting && stroke.len() > 1 {
                     plot_ui.line(
                         Line::new("", stroke.clone())
@@ -144,7 +144,7 @@ impl PlotPanel {
                             .style(LineStyle::dashed_dense()),
                     );
                 }
-                walk_items(plot_ui, &model.animation, info, &setup, top);
+                walk_layer_ui(plot_ui, &model.animation, info, &setup, top);
             });
         let screen_from_plot = response.transform;
         let plot_response = &response.response;

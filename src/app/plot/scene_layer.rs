@@ -37,7 +37,7 @@ fn curve(length: f64, f: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
 }
 
 /// The majorant: one thick segment per cell, thin risers between them.
-fn majorant_lines(plot_ui: &mut egui_plot::PlotUi<'_>, edges: &[f64], values: &[f64]) {
+fn majorant_lines_ui(plot_ui: &mut egui_plot::PlotUi<'_>, edges: &[f64], values: &[f64]) {
     let name = format!("{MAJ}: majorant");
     if values.len() > 256 {
         plot_ui.line(
@@ -75,7 +75,7 @@ fn steps(edges: &[f64], values: &[f64]) -> Vec<[f64; 2]> {
 
 /// The scene: the curves, the majorant, the control, the shading where the majorant does not
 /// bound, and the handles.
-pub(super) fn scene_items(
+pub(super) fn scene_layer_ui(
     plot_ui: &mut egui_plot::PlotUi<'_>,
     model: &Model,
     setup: &Setup,
@@ -135,7 +135,7 @@ pub(super) fn scene_items(
     );
     // Each cell's level as its own segment: a thick polyline with right-angle corners draws
     // wedges between them.
-    majorant_lines(plot_ui, setup.majorant.edges(), setup.majorant.values());
+    majorant_lines_ui(plot_ui, setup.majorant.edges(), setup.majorant.values());
     if show_control {
         plot_ui.line(
             Line::new(

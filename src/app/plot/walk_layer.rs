@@ -10,7 +10,7 @@ use nullscope_core::{Event, EventKind, MethodInfo, Setup};
 
 /// The walk being animated and the fading past walks, in the rejection picture: each
 /// tentative collision at `(t, u·μ̄(t))`.
-pub(super) fn walk_items(
+pub(super) fn walk_layer_ui(
     plot_ui: &mut egui_plot::PlotUi<'_>,
     animation: &Animation,
     info: &MethodInfo,
