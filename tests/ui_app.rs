@@ -68,16 +68,22 @@ fn starts_on_the_smooth_cloud_animating() {
     let mut harness = harness();
     let model = &harness.state().model;
     assert_eq!(
-        model.doc.file().name,
+        model.doc().file().name,
         "Smooth cloud, loose constant majorant"
     );
-    assert_eq!(model.doc.file().majorant, MajorantSpec::Constant(2.0));
+    assert_eq!(model.doc().file().majorant, MajorantSpec::Constant(2.0));
     assert!(model.animation.playing);
     assert!(!model.animation.trace.is_empty());
     harness.run_steps(120);
     assert!(harness.state().model.animation.revealed > 0);
     // The status bar shows the exact transmittance from the core.
-    let exact = harness.state().model.doc.derived().reference.transmittance;
+    let exact = harness
+        .state()
+        .model
+        .doc()
+        .derived()
+        .reference
+        .transmittance;
     harness.get_by_label_contains(&format!("T(L) exact {exact:.5}"));
 }
 
@@ -86,9 +92,9 @@ fn loads_a_preset() {
     let mut harness = harness();
     load_preset(&mut harness, "Step over fog");
     let model = &harness.state().model;
-    assert_eq!(model.doc.file().name, "Step over fog");
-    assert_eq!(model.doc.file().extinction.len(), 2);
-    assert_eq!(model.doc.file().majorant, MajorantSpec::Constant(3.5));
+    assert_eq!(model.doc().file().name, "Step over fog");
+    assert_eq!(model.doc().file().extinction.len(), 2);
+    assert_eq!(model.doc().file().majorant, MajorantSpec::Constant(3.5));
     harness.get_by_label_contains("loaded preset step");
 }
 
@@ -96,26 +102,26 @@ fn loads_a_preset() {
 fn dragging_a_profile_point_changes_the_scene_and_refits_the_majorant() {
     let mut harness = harness();
     load_preset(&mut harness, "Two overlapping volumes");
-    let before = harness.state().model.doc.file().clone();
+    let before = harness.state().model.doc().file().clone();
     assert!(matches!(before.majorant, MajorantSpec::Grid { .. }));
-    let majorant_before = harness.state().model.doc.setup().majorant.eval(1.5);
+    let majorant_before = harness.state().model.doc().setup().majorant.eval(1.5);
     assert!((majorant_before - 1.6).abs() < 0.2, "{majorant_before}");
     // Component 0's peak at (1.5, 1.6), dragged up to 2.4.
     let from = screen(&harness, 1.5, 1.6);
     let to = screen(&harness, 1.5, 2.2);
     drag(&mut harness, from, to);
     let model = &harness.state().model;
-    let points = edit::points(model.doc.file(), 0).expect("component 0 has points");
+    let points = edit::points(model.doc().file(), 0).expect("component 0 has points");
     let peak = points[2];
     assert!((peak[0] - 1.5).abs() < 0.05, "{peak:?}");
     assert!((peak[1] - 2.2).abs() < 0.05, "{peak:?}");
-    let majorant_after = model.doc.setup().majorant.eval(1.5);
+    let majorant_after = model.doc().setup().majorant.eval(1.5);
     assert!(
         majorant_after > 2.1,
         "the grid majorant refits to the new peak: {majorant_after}"
     );
-    assert!(model.doc.setup().diagnostics.bound.bounding);
-    assert!(model.doc.can_undo());
+    assert!(model.doc().setup().diagnostics.bound.bounding);
+    assert!(model.doc().can_undo());
 }
 
 #[test]
@@ -126,11 +132,11 @@ fn dragging_the_majorant_below_the_profile_warns() {
     let to = screen(&harness, 0.5, 1.0);
     drag(&mut harness, from, to);
     let model = &harness.state().model;
-    let MajorantSpec::Constant(value) = model.doc.file().majorant else {
+    let MajorantSpec::Constant(value) = model.doc().file().majorant else {
         panic!("still a constant majorant");
     };
     assert!((value - 1.0).abs() < 0.05, "{value}");
-    assert!(!model.doc.setup().diagnostics.bound.bounding);
+    assert!(!model.doc().setup().diagnostics.bound.bounding);
     harness.get_by_label_contains("warning: majorant does not bound on [");
     harness.get_by_label_contains("delta is biased here");
     // And the majorant section says so too.
@@ -198,7 +204,7 @@ fn running_many_walks_fills_the_histogram_and_an_edit_resets_it() {
     assert_eq!(histogram.samples, total.walks());
     assert!(histogram.weights.iter().filter(|&&w| w > 0.0).count() > 40);
     // The estimate agrees with the exact T(L).
-    let exact = model.doc.derived().reference.transmittance;
+    let exact = model.doc().derived().reference.transmittance;
     assert!((total.estimate.mean - exact).abs() < 5.0 * total.estimate.std_error());
     let walks_before = total.walks();
 
@@ -212,7 +218,7 @@ fn running_many_walks_fills_the_histogram_and_an_edit_resets_it() {
         "{walks_after} vs {walks_before}"
     );
     assert!(
-        matches!(model.doc.file().majorant, MajorantSpec::Constant(v) if (1.4..1.5).contains(&v))
+        matches!(model.doc().file().majorant, MajorantSpec::Constant(v) if (1.4..1.5).contains(&v))
     );
     assert!(model.engine.is_running());
 }
@@ -222,35 +228,35 @@ fn undo_and_redo() {
     let mut harness = harness();
     harness.get_by_label("Fit tight").click();
     harness.run_steps(1);
-    let tight = harness.state().model.doc.file().majorant.clone();
+    let tight = harness.state().model.doc().file().majorant.clone();
     // The peak of the cloud is 1.4; the fit of an expression adds a small margin.
     assert!(matches!(tight, MajorantSpec::Constant(v) if (1.4..1.5).contains(&v)));
     harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     harness.run_steps(1);
     assert_eq!(
-        harness.state().model.doc.file().majorant,
+        harness.state().model.doc().file().majorant,
         MajorantSpec::Constant(2.0)
     );
     harness.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
     harness.run_steps(1);
-    assert_eq!(harness.state().model.doc.file().majorant, tight);
+    assert_eq!(harness.state().model.doc().file().majorant, tight);
     // The toolbar buttons do the same.
     harness.get_by_label("Undo").click();
     harness.run_steps(1);
     assert_eq!(
-        harness.state().model.doc.file().majorant,
+        harness.state().model.doc().file().majorant,
         MajorantSpec::Constant(2.0)
     );
     harness.get_by_label("Redo").click();
     harness.run_steps(1);
-    assert_eq!(harness.state().model.doc.file().majorant, tight);
+    assert_eq!(harness.state().model.doc().file().majorant, tight);
 }
 
 #[test]
 fn double_click_adds_a_point_and_right_click_removes_it() {
     let mut harness = harness();
     load_preset(&mut harness, "Majorant that does not bound");
-    let count = edit::points(harness.state().model.doc.file(), 0)
+    let count = edit::points(harness.state().model.doc().file(), 0)
         .expect("points")
         .len();
     let at = screen(&harness, 2.6, 0.6);
@@ -268,7 +274,7 @@ fn double_click_adds_a_point_and_right_click_removes_it() {
     }
     harness.step();
     harness.run_steps(3);
-    let points = edit::points(harness.state().model.doc.file(), 0)
+    let points = edit::points(harness.state().model.doc().file(), 0)
         .expect("points")
         .to_vec();
     assert_eq!(points.len(), count + 1);
@@ -289,27 +295,27 @@ fn double_click_adds_a_point_and_right_click_removes_it() {
         });
     }
     harness.run_steps(3);
-    let after = edit::points(harness.state().model.doc.file(), 0).expect("points");
+    let after = edit::points(harness.state().model.doc().file(), 0).expect("points");
     assert_eq!(after.len(), count);
 }
 
 #[test]
 fn a_bad_expression_is_refused_inline_and_changes_nothing() {
     let mut harness = harness();
-    let before = harness.state().model.doc.file().clone();
+    let before = harness.state().model.doc().file().clone();
     let field = harness.get_by_label("    μ(t) =");
     field.focus();
     harness.run_steps(1);
     harness.get_by_label("    μ(t) =").type_text(" + (");
     harness.run_steps(2);
-    assert_eq!(harness.state().model.doc.file(), &before);
+    assert_eq!(harness.state().model.doc().file(), &before);
     harness.get_by_label_contains("not applied:");
 }
 
 #[test]
 fn a_failed_load_changes_nothing_and_says_why() {
     let mut harness = harness();
-    let before = harness.state().model.doc.file().clone();
+    let before = harness.state().model.doc().file().clone();
     let dir = std::env::temp_dir().join(format!("nullscope-ui-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.json");
@@ -320,7 +326,7 @@ fn a_failed_load_changes_nothing_and_says_why() {
     .unwrap();
     assert!(!harness.state_mut().model.open_path(&bad));
     harness.run_steps(1);
-    assert_eq!(harness.state().model.doc.file(), &before);
+    assert_eq!(harness.state().model.doc().file(), &before);
     harness.get_by_label_contains("nothing changed, the load failed");
     harness.get_by_label_contains("length: must be");
 
@@ -329,7 +335,7 @@ fn a_failed_load_changes_nothing_and_says_why() {
     std::fs::write(&csv, "t,mu\n0,0.5\n1,2.0\n2,0.5\n3,0.1\n").unwrap();
     assert!(harness.state_mut().model.import_csv_path(&csv));
     harness.run_steps(1);
-    let file = harness.state().model.doc.file().clone();
+    let file = harness.state().model.doc().file().clone();
     assert_eq!(file.length, 3.0);
     assert_eq!(
         file.extinction,
@@ -343,7 +349,7 @@ fn a_failed_load_changes_nothing_and_says_why() {
     let bad_csv = dir.join("bad.csv");
     std::fs::write(&bad_csv, "0,1\n1,oops\n").unwrap();
     assert!(!harness.state_mut().model.import_csv_path(&bad_csv));
-    assert_eq!(harness.state().model.doc.file(), &file);
+    assert_eq!(harness.state().model.doc().file(), &file);
 
     // Save and load round trip, in both formats.
     for name in ["scene.json", "scene.ron"] {
@@ -351,7 +357,7 @@ fn a_failed_load_changes_nothing_and_says_why() {
         assert!(harness.state_mut().model.save_path(&path));
         harness.state_mut().model.load_preset("step");
         assert!(harness.state_mut().model.open_path(&path));
-        assert_eq!(harness.state().model.doc.file(), &file);
+        assert_eq!(harness.state().model.doc().file(), &file);
     }
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -388,7 +394,7 @@ fn the_scene_and_settings_are_saved() {
         Some(restored),
         nullscope::app::engine::Engine::time_sliced(),
     );
-    assert_eq!(app.model.doc.file(), harness.state().model.doc.file());
+    assert_eq!(app.model.doc().file(), harness.state().model.doc().file());
     assert_eq!(app.model.method, harness.state().model.method);
 }
 
@@ -427,7 +433,7 @@ fn freehand_paint_draws_the_profile() {
     let to = screen(&harness, 3.0, 0.9);
     drag(&mut harness, from, to);
     let model = &harness.state().model;
-    let points = edit::points(model.doc.file(), 0).expect("painted into points");
+    let points = edit::points(model.doc().file(), 0).expect("painted into points");
     let painted: Vec<_> = points
         .iter()
         .filter(|p| p[0] > 1.05 && p[0] < 2.95)
@@ -438,14 +444,14 @@ fn freehand_paint_draws_the_profile() {
         "{painted:?}"
     );
     // Outside the stroke the cloud is kept.
-    let medium = &model.doc.derived().scene.medium;
+    let medium = &model.doc().derived().scene.medium;
     assert!((medium.sigma_t(0.1) - 0.2).abs() < 0.02);
     assert!((medium.sigma_t(2.0) - 0.9).abs() < 0.05);
     // One undo step brings the cloud back.
     harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     harness.run_steps(1);
     assert!(matches!(
-        harness.state().model.doc.file().extinction[0],
+        harness.state().model.doc().file().extinction[0],
         ComponentSpec::Expression(_)
     ));
 }
@@ -471,7 +477,7 @@ fn the_command_line_start_loads_a_scene_a_method_and_runs_many() {
         method: Some(Method::Ratio),
         run_many: true,
     });
-    assert_eq!(app.model.doc.file().name, "Step over fog");
+    assert_eq!(app.model.doc().file().name, "Step over fog");
     assert_eq!(app.model.method, Method::Ratio);
     assert!(app.model.accumulate && app.model.engine.is_running());
 
@@ -481,7 +487,7 @@ fn the_command_line_start_loads_a_scene_a_method_and_runs_many() {
     let csv = dir.join("dump.csv");
     std::fs::write(&csv, "t,mu\n0,0.5\n1,2\n3,0.5\n").unwrap();
     let mut app = NullscopeApp::time_sliced();
-    let file = nullscope_core::csv::load_scene_or_csv(&csv, app.model.doc.file()).unwrap();
+    let file = nullscope_core::csv::load_scene_or_csv(&csv, app.model.doc().file()).unwrap();
     app.start(&Startup {
         scene: Some(StartScene::File {
             file,
@@ -489,8 +495,8 @@ fn the_command_line_start_loads_a_scene_a_method_and_runs_many() {
         }),
         ..Startup::default()
     });
-    assert_eq!(app.model.doc.file().length, 3.0);
-    assert!((app.model.doc.derived().scene.medium.sigma_t(1.0) - 2.0).abs() < 1e-12);
+    assert_eq!(app.model.doc().file().length, 3.0);
+    assert!((app.model.doc().derived().scene.medium.sigma_t(1.0) - 2.0).abs() < 1e-12);
     let notice = app.model.notice.clone().expect("a notice");
     assert!(
         !notice.error && notice.text.contains("dump.csv"),
@@ -498,7 +504,7 @@ fn the_command_line_start_loads_a_scene_a_method_and_runs_many() {
     );
 
     // One that the core refuses (a negative μt) keeps the scene and says why.
-    let before = app.model.doc.file().clone();
+    let before = app.model.doc().file().clone();
     let mut bad = before.clone();
     bad.extinction = vec![ComponentSpec::Homogeneous(-1.0)];
     app.start(&Startup {
@@ -508,7 +514,7 @@ fn the_command_line_start_loads_a_scene_a_method_and_runs_many() {
         }),
         ..Startup::default()
     });
-    assert_eq!(app.model.doc.file(), &before);
+    assert_eq!(app.model.doc().file(), &before);
     let notice = app.model.notice.clone().expect("a notice");
     assert!(
         notice.error && notice.text.contains("bad.json"),

@@ -22,8 +22,8 @@ impl HistogramPanel {
     /// Draws the panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
         let Self { density } = self;
-        let revision = model.doc.revision();
-        let setup = model.doc.setup();
+        let revision = model.doc().revision();
+        let setup = model.doc().setup();
         let medium = &setup.medium;
         let length = medium.length();
         if density
@@ -42,7 +42,7 @@ impl HistogramPanel {
             .as_ref()
             .map(|(_, curve)| curve.clone())
             .unwrap_or_default();
-        let exact_transmittance = model.doc.derived().reference.transmittance;
+        let exact_transmittance = model.doc().derived().reference.transmittance;
         let info = model.method.info();
         let total = model.engine.total();
         let walks = total.map_or(0, nullscope_core::Accumulator::walks);

@@ -22,8 +22,8 @@ impl MajorantPanel {
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
         let Self {} = self;
         ui.heading(format!("Majorant {MAJ}"));
-        let file = model.doc.file().clone();
-        let setup = std::sync::Arc::clone(model.doc.setup());
+        let file = model.doc().file().clone();
+        let setup = std::sync::Arc::clone(model.doc().setup());
         let kind = match &file.majorant {
             MajorantSpec::Constant(_) => Kind::Constant,
             MajorantSpec::Grid { .. } => Kind::Grid,
@@ -123,18 +123,18 @@ impl MajorantPanel {
             edit_or_notice(model, edited, Some("majorant"));
         }
         if done {
-            model.doc.end_gesture();
+            model.end_gesture();
         }
         if ui
             .button("Fit tight")
             .on_hover_text("Make the majorant the maximum of μt: as few null collisions as it can")
             .clicked()
         {
-            let fitted = edit::fit_tight(model.doc.file(), &setup.medium);
+            let fitted = edit::fit_tight(model.doc().file(), &setup.medium);
             edit_or_notice(model, fitted, None);
         }
 
-        let diagnostics = &model.doc.setup().diagnostics;
+        let diagnostics = &model.doc().setup().diagnostics;
         let bound = &diagnostics.bound;
         ui.label(format!(
             "∫{MAJ} = {:.3} tentative collisions per crossing; efficiency ∫μt/∫{MAJ} = {:.3}",
@@ -167,14 +167,14 @@ impl MajorantPanel {
 }
 
 fn control_ui(ui: &mut egui::Ui, model: &mut Model) {
-    let file = model.doc.file().clone();
+    let file = model.doc().file().clone();
     let mut edited = file.clone();
     let mut minimum = matches!(file.control, ControlSpec::Minimum);
     if ui.checkbox(&mut minimum, "the minimum of μt").changed() {
         edited.control = if minimum {
             ControlSpec::Minimum
         } else {
-            ControlSpec::Constant(model.doc.setup().control.min_value())
+            ControlSpec::Constant(model.doc().setup().control.min_value())
         };
         edit_or_notice(model, edited.clone(), None);
         return;
@@ -201,9 +201,9 @@ fn control_ui(ui: &mut egui::Ui, model: &mut Model) {
         edit_or_notice(model, edited, Some("control"));
     }
     if done {
-        model.doc.end_gesture();
+        model.end_gesture();
     }
-    let check = &model.doc.setup().control_check;
+    let check = &model.doc().setup().control_check;
     if !check.bounding {
         ui.label(
             egui::RichText::new(format!(

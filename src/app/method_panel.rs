@@ -149,8 +149,8 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
 
 /// One of the method's settings, as its spec describes it.
 fn option_ui(ui: &mut egui::Ui, model: &mut Model, spec: &OptionSpec) {
-    let length = model.doc.file().length;
-    let mut value = model.doc.setup().setting(spec);
+    let length = model.doc().file().length;
+    let mut value = model.doc().setup().setting(spec);
     ui.horizontal(|ui| {
         let label = ui.label(spec.label).on_hover_text(spec.help);
         let drag = egui::DragValue::new(&mut value).range(spec.slider_range(length));
@@ -161,12 +161,11 @@ fn option_ui(ui: &mut egui::Ui, model: &mut Model, spec: &OptionSpec) {
         };
         let response = ui.add(drag).labelled_by(label.id);
         if response.changed() {
-            let mut options = model.doc.options().clone();
+            let mut options = model.doc().options().clone();
             options.settings.set(spec, value);
-            if let Err(error) = model.doc.set_options(options) {
+            if let Err(error) = model.set_options(options) {
                 model.notice = Some(super::Notice::error(error));
             }
-            model.sync();
         }
     });
 }

@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 use animation::Animation;
 use document::{Analysis, Document};
 use engine::Engine;
-use nullscope_core::{Method, SceneFile};
+use nullscope_core::{Method, RunOptions, SceneFile};
 
 /// The default zoom: text readable on a projector from the back of a room.
 pub const DEFAULT_ZOOM: f32 = 1.25;
@@ -155,8 +155,9 @@ impl FrameClock {
 
 /// The state the panels share.
 pub struct Model {
-    /// The scene under edit.
-    pub doc: Document,
+    /// The scene under edit: read through [`Model::doc`], changed only through `Model`'s methods,
+    /// which bring everything derived up to date.
+    doc: Document,
     /// The method walked.
     pub method: Method,
     /// Whether walks are accumulated ("run many").
@@ -199,6 +200,11 @@ impl Model {
         };
         model.sync();
         model
+    }
+
+    /// The scene under edit, its undo history and what the core derives from it.
+    pub fn doc(&self) -> &Document {
+        &self.doc
     }
 
     /// What the core says of the method on the scene.
@@ -247,6 +253,19 @@ impl Model {
     /// Replaces the scene within a gesture (a drag, typing in one field): one undo step for all.
     pub fn edit_in_gesture(&mut self, file: SceneFile, gesture: &str) -> Result<(), String> {
         let result = self.doc.edit_in_gesture(file, Some(gesture));
+        self.sync();
+        result
+    }
+
+    /// Ends the current gesture: the next edit is a new undo step.
+    pub fn end_gesture(&mut self) {
+        self.doc.end_gesture();
+        self.sync();
+    }
+
+    /// Changes the run options (not an undo step); options the core refuses change nothing.
+    pub fn set_options(&mut self, options: RunOptions) -> Result<(), String> {
+        let result = self.doc.set_options(options);
         self.sync();
         result
     }
@@ -641,7 +660,7 @@ fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot::Plo
 fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model) {
     ui.horizontal(|ui| {
         ui.heading("nullscope");
-        ui.label(egui::RichText::new(&model.doc.file().name).strong());
+        ui.label(egui::RichText::new(&model.doc().file().name).strong());
         ui.separator();
         if ui
             .button("Open scene...")
@@ -668,14 +687,14 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model) {
         }
         ui.separator();
         if ui
-            .add_enabled(model.doc.can_undo(), egui::Button::new("Undo"))
+            .add_enabled(model.doc().can_undo(), egui::Button::new("Undo"))
             .on_hover_text("Ctrl+Z")
             .clicked()
         {
             model.undo();
         }
         if ui
-            .add_enabled(model.doc.can_redo(), egui::Button::new("Redo"))
+            .add_enabled(model.doc().can_redo(), egui::Button::new("Redo"))
             .on_hover_text("Ctrl+Shift+Z")
             .clicked()
         {

@@ -33,9 +33,9 @@ impl ScenePanel {
         ui.heading("Profile");
 
         // Fields follow the scene unless one is being typed into and holds an error.
-        let revision = model.doc.revision();
+        let revision = model.doc().revision();
         if *synced != Some(revision) {
-            let extinction = &model.doc.file().extinction;
+            let extinction = &model.doc().file().extinction;
             expressions.resize_with(extinction.len(), ExpressionField::default);
             for (field, component) in expressions.iter_mut().zip(extinction) {
                 if let ComponentSpec::Expression(text) = component {
@@ -49,7 +49,7 @@ impl ScenePanel {
             *synced = Some(revision);
         }
 
-        let mut file = model.doc.file().clone();
+        let mut file = model.doc().file().clone();
         let length_label = ui.horizontal(|ui| {
             let label = ui.label("Ray length L");
             let response = ui
@@ -71,16 +71,16 @@ impl ScenePanel {
             edit_or_notice(model, file.clone(), Some("length"));
         }
         if length_done {
-            model.doc.end_gesture();
+            model.end_gesture();
         }
 
         ui.label(egui::RichText::new("Extinction components (μt is their sum)").strong());
-        let count = model.doc.file().extinction.len();
+        let count = model.doc().file().extinction.len();
         let mut remove = None;
         let mut convert = None;
         for index in 0..count {
             let selected = model.active_component == index;
-            let component = model.doc.file().extinction[index].clone();
+            let component = model.doc().file().extinction[index].clone();
             ui.horizontal(|ui| {
                 let color = if count > 1 {
                     palette::component(index)
@@ -125,11 +125,11 @@ impl ScenePanel {
                             )
                             .labelled_by(label.id);
                         if response.changed() {
-                            let edited = edit::set_level(model.doc.file(), index, level);
+                            let edited = edit::set_level(model.doc().file(), index, level);
                             edit_or_notice(model, edited, Some("homogeneous level"));
                         }
                         if response.drag_stopped() || response.lost_focus() {
-                            model.doc.end_gesture();
+                            model.end_gesture();
                         }
                     });
                 }
@@ -150,13 +150,16 @@ impl ScenePanel {
             }
         }
         if let Some(index) = convert {
-            let edited =
-                edit::to_points(model.doc.file(), &model.doc.derived().scene.medium, index);
+            let edited = edit::to_points(
+                model.doc().file(),
+                &model.doc().derived().scene.medium,
+                index,
+            );
             edit_or_notice(model, edited, None);
             model.active_component = index;
         }
         if let Some(index) = remove {
-            let mut edited = model.doc.file().clone();
+            let mut edited = model.doc().file().clone();
             edited.extinction.remove(index);
             if let AlbedoSpec::PerComponent(values) = &mut edited.albedo
                 && index < values.len()
@@ -167,7 +170,7 @@ impl ScenePanel {
         }
         ui.horizontal(|ui| {
             ui.label("Add:");
-            let length = model.doc.file().length;
+            let length = model.doc().file().length;
             if ui.small_button("points").clicked() {
                 add_component(
                     model,
@@ -195,7 +198,7 @@ pub fn preset_ui(ui: &mut egui::Ui, model: &mut Model) {
         let label = ui.label(egui::RichText::new("Preset").strong());
         let width = (ui.available_width() - 8.0).max(120.0);
         egui::ComboBox::from_id_salt("preset")
-            .selected_text(model.doc.file().name.clone())
+            .selected_text(model.doc().file().name.clone())
             .truncate()
             .width(width)
             .show_ui(ui, |ui| {
@@ -235,7 +238,7 @@ fn expression_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, field: &mut
         );
     }
     if response.changed() {
-        let mut edited = model.doc.file().clone();
+        let mut edited = model.doc().file().clone();
         if let Some(component) = edited.extinction.get_mut(index) {
             *component = ComponentSpec::Expression(field.text.clone());
         }
@@ -245,7 +248,7 @@ fn expression_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, field: &mut
         }
     }
     if response.lost_focus() {
-        model.doc.end_gesture();
+        model.end_gesture();
     }
     if let Some(error) = &field.error {
         ui.label(
@@ -257,7 +260,7 @@ fn expression_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, field: &mut
 }
 
 fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
-    let mut file = model.doc.file().clone();
+    let mut file = model.doc().file().clone();
     let count = file.extinction.len();
     let mut changed = false;
     let mut done = false;
@@ -303,12 +306,12 @@ fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
         edit_or_notice(model, file, Some("albedo"));
     }
     if done {
-        model.doc.end_gesture();
+        model.end_gesture();
     }
 }
 
 fn add_component(model: &mut Model, component: ComponentSpec) {
-    let mut file = model.doc.file().clone();
+    let mut file = model.doc().file().clone();
     file.extinction.push(component);
     if let AlbedoSpec::PerComponent(values) = &mut file.albedo {
         let last = values.last().copied().unwrap_or(1.0);

@@ -12,7 +12,7 @@ impl StatusBar {
     /// Draws the bar.
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
         let Self {} = self;
-        let reference = &model.doc.derived().reference;
+        let reference = &model.doc().derived().reference;
         let analysis = model.analysis();
         let total = model.engine.total();
         let walks = total.map_or(0, nullscope_core::Accumulator::walks);
@@ -64,7 +64,7 @@ impl StatusBar {
             ui.separator();
             ui.label(format!(
                 "efficiency ∫μt/∫{MAJ} = {:.3}",
-                model.doc.setup().diagnostics.efficiency
+                model.doc().setup().diagnostics.efficiency
             ));
         });
         let mut warnings: Vec<String> = match &analysis.check {
@@ -77,7 +77,7 @@ impl StatusBar {
             warnings.push(format!(
                 "{} walk(s) hit the cap of {} tentative collisions: the estimate is biased",
                 total.capped,
-                model.doc.options().cap
+                model.doc().options().cap
             ));
         }
         // One row, always: the layout above must not move while the user drags.

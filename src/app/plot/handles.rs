@@ -39,9 +39,9 @@ pub(super) fn add_point(
     mu: f64,
     selected: &mut Option<Handle>,
 ) {
-    let mut file = model.doc.file().clone();
+    let mut file = model.doc().file().clone();
     if edit::points(&file, component).is_none() {
-        file = edit::to_points(&file, &model.doc.derived().scene.medium, component);
+        file = edit::to_points(&file, &model.doc().derived().scene.medium, component);
         model.notice = Some(Notice::info(format!(
             "component {component} became points, so that it can be edited"
         )));
@@ -59,7 +59,7 @@ pub(super) fn remove_point(model: &mut Model, handle: Handle, selected: &mut Opt
     let Handle::Point { component, index } = handle else {
         return;
     };
-    match edit::remove_point(model.doc.file(), component, index) {
+    match edit::remove_point(model.doc().file(), component, index) {
         Some(edited) => {
             if let Err(error) = model.edit(edited) {
                 model.notice = Some(Notice::error(error));

@@ -77,8 +77,8 @@ impl PlotPanel {
             Sense::hover(),
         );
 
-        let setup = std::sync::Arc::clone(model.doc.setup());
-        let file = model.doc.file().clone();
+        let setup = std::sync::Arc::clone(model.doc().setup());
+        let file = model.doc().file().clone();
         let length = file.length;
         let active = model.active_component;
         let info = model.method.info();
@@ -163,7 +163,7 @@ impl PlotPanel {
             if !primary_down {
                 *drag = None;
                 *frozen_top = None;
-                model.doc.end_gesture();
+                model.end_gesture();
             }
         }
         if *painting {
@@ -173,7 +173,8 @@ impl PlotPanel {
             if !primary_down {
                 *painting = false;
                 *frozen_top = None;
-                let painted = edit::paint(&file, &model.doc.derived().scene.medium, active, stroke);
+                let painted =
+                    edit::paint(&file, &model.doc().derived().scene.medium, active, stroke);
                 stroke.clear();
                 if let Err(error) = model.edit(painted) {
                     model.notice = Some(Notice::error(error));

@@ -160,7 +160,7 @@ pub(super) fn scene_layer_ui(
     );
 
     // Handles of the active component and the majorant.
-    let file = model.doc.file();
+    let file = model.doc().file();
     if let Some(points) = edit::points(file, active) {
         let color = if components.len() > 1 {
             palette::component(active)
