@@ -122,8 +122,7 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
         .on_hover_text("Accumulate thousands of walks per frame into the histogram and estimates")
         .clicked()
     {
-        model.accumulate = !model.accumulate;
-        model.sync();
+        model.set_accumulate(!model.accumulate);
     }
     let walks = model
         .engine
@@ -132,8 +131,7 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     ui.horizontal(|ui| {
         ui.label(format!("{walks} walks accumulated"));
         if ui.small_button("reset").clicked() {
-            model.engine.reset();
-            model.sync();
+            model.reset_walks();
         }
     });
     ui.label(

@@ -350,6 +350,18 @@ impl Model {
         }
     }
 
+    /// Starts or stops accumulating walks ("run many").
+    pub fn set_accumulate(&mut self, accumulate: bool) {
+        self.accumulate = accumulate;
+        self.sync();
+    }
+
+    /// Forgets the accumulated walks; accumulation, if on, starts again from none.
+    pub fn reset_walks(&mut self) {
+        self.engine.reset();
+        self.sync();
+    }
+
     /// Starts the next animated walk.
     pub fn new_walk(&mut self) {
         if let Some(prepared) = self.analysis.runnable() {
@@ -449,8 +461,7 @@ impl NullscopeApp {
             model.set_method(method);
         }
         if startup.run_many {
-            model.accumulate = true;
-            model.sync();
+            model.set_accumulate(true);
         }
     }
 
