@@ -3,7 +3,7 @@
 
 use super::palette::{self, MAJ};
 use super::scene_panel::edit_or_notice;
-use super::{Model, edit};
+use super::{Model, WidgetEdit, edit};
 use nullscope_core::{ControlSpec, MajorantSpec};
 
 /// The majorant section's own state (it has none yet: everything it shows is the scene's).
@@ -55,12 +55,11 @@ impl MajorantPanel {
                     MajorantSpec::Cells(fitted.function.values().to_vec())
                 }
             };
-            edit_or_notice(model, edited, None);
+            edit_or_notice(model, edited);
         }
 
         let mut edited = file.clone();
-        let mut done = false;
-        let mut changed = false;
+        let mut widgets = WidgetEdit::default();
         match &mut edited.majorant {
             MajorantSpec::Constant(value) => {
                 ui.horizontal(|ui| {
@@ -73,8 +72,7 @@ impl MajorantPanel {
                         )
                         .labelled_by(label.id)
                         .on_hover_text("Or drag the orange line in the plot");
-                    changed |= response.changed();
-                    done |= response.drag_stopped() || response.lost_focus();
+                    widgets.add(&response);
                 });
             }
             MajorantSpec::Grid { cells, scale } => {
@@ -83,8 +81,7 @@ impl MajorantPanel {
                     let response = ui
                         .add(egui::DragValue::new(cells).speed(0.2).range(1..=512))
                         .labelled_by(label.id);
-                    changed |= response.changed();
-                    done |= response.drag_stopped() || response.lost_focus();
+                    widgets.add(&response);
                     let label = ui.label("scale");
                     let response = ui
                         .add(
@@ -95,8 +92,7 @@ impl MajorantPanel {
                         )
                         .labelled_by(label.id)
                         .on_hover_text("1 is tight, above 1 loose, below 1 does not bound");
-                    changed |= response.changed();
-                    done |= response.drag_stopped() || response.lost_focus();
+                    widgets.add(&response);
                 });
             }
             MajorantSpec::Cells(values) => {
@@ -110,28 +106,23 @@ impl MajorantPanel {
                 ui.horizontal(|ui| {
                     if ui.small_button("scale × 0.9").clicked() {
                         values.iter_mut().for_each(|value| *value *= 0.9);
-                        changed = true;
+                        widgets.changed = true;
                     }
                     if ui.small_button("scale × 1.1").clicked() {
                         values.iter_mut().for_each(|value| *value *= 1.1);
-                        changed = true;
+                        widgets.changed = true;
                     }
                 });
             }
         }
-        if changed {
-            edit_or_notice(model, edited, Some("majorant"));
-        }
-        if done {
-            model.end_gesture();
-        }
+        model.edit_from_widgets(widgets, edited, "majorant");
         if ui
             .button("Fit tight")
             .on_hover_text("Make the majorant the maximum of μt: as few null collisions as it can")
             .clicked()
         {
             let fitted = edit::fit_tight(model.doc().file(), &setup.medium);
-            edit_or_notice(model, fitted, None);
+            edit_or_notice(model, fitted);
         }
 
         let diagnostics = &model.doc().setup().diagnostics;
@@ -176,11 +167,10 @@ fn control_ui(ui: &mut egui::Ui, model: &mut Model) {
         } else {
             ControlSpec::Constant(model.doc().setup().control.min_value())
         };
-        edit_or_notice(model, edited.clone(), None);
+        edit_or_notice(model, edited.clone());
         return;
     }
-    let mut done = false;
-    let mut changed = false;
+    let mut widgets = WidgetEdit::default();
     if let ControlSpec::Constant(value) = &mut edited.control {
         ui.horizontal(|ui| {
             let label = ui.label("μc =");
@@ -191,18 +181,12 @@ fn control_ui(ui: &mut egui::Ui, model: &mut Model) {
                         .range(0.0..=10_000.0),
                 )
                 .labelled_by(label.id);
-            changed |= response.changed();
-            done |= response.drag_stopped() || response.lost_focus();
+            widgets.add(&response);
         });
     } else if let ControlSpec::Cells(values) = &edited.control {
         ui.label(format!("{} cells, set in the scene file", values.len()));
     }
-    if changed {
-        edit_or_notice(model, edited, Some("control"));
-    }
-    if done {
-        model.end_gesture();
-    }
+    model.edit_from_widgets(widgets, edited, "control");
     let check = &model.doc().setup().control_check;
     if !check.bounding {
         ui.label(

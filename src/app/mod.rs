@@ -153,6 +153,36 @@ impl FrameClock {
     }
 }
 
+/// Whether the gesture of a widget ended this frame: its drag stopped or it lost focus.
+pub fn gesture_ended(response: &egui::Response) -> bool {
+    response.drag_stopped() || response.lost_focus()
+}
+
+/// What the widgets that edit one part of the scene did this frame: whether they changed it, and
+/// whether the gesture that changes it (dragging a value, typing in a field) ended.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WidgetEdit {
+    /// A widget changed the value.
+    pub changed: bool,
+    /// A widget's drag stopped or it lost focus.
+    pub ended: bool,
+}
+
+impl WidgetEdit {
+    /// What one widget did.
+    pub fn of(response: &egui::Response) -> Self {
+        let mut widgets = Self::default();
+        widgets.add(response);
+        widgets
+    }
+
+    /// Adds what one more widget did.
+    pub fn add(&mut self, response: &egui::Response) {
+        self.changed |= response.changed();
+        self.ended |= gesture_ended(response);
+    }
+}
+
 /// The state the panels share.
 pub struct Model {
     /// The scene under edit: read through [`Model::doc`], changed only through `Model`'s methods,
@@ -255,6 +285,20 @@ impl Model {
         let result = self.doc.edit_in_gesture(file, Some(gesture));
         self.sync();
         result
+    }
+
+    /// The edit that `widgets` made: `file` replaces the scene within `gesture` when they changed
+    /// it (a refused edit changes nothing and the notice says why), and the gesture ends when
+    /// their drag stopped or they lost focus.
+    pub fn edit_from_widgets(&mut self, widgets: WidgetEdit, file: SceneFile, gesture: &str) {
+        if widgets.changed
+            && let Err(error) = self.edit_in_gesture(file, gesture)
+        {
+            self.notice = Some(Notice::error(error));
+        }
+        if widgets.ended {
+            self.end_gesture();
+        }
     }
 
     /// Ends the current gesture: the next edit is a new undo step.

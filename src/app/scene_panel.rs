@@ -2,7 +2,7 @@
 //! length.
 
 use super::palette;
-use super::{Model, Notice, edit};
+use super::{Model, Notice, WidgetEdit, edit};
 use nullscope_core::{AlbedoSpec, ComponentSpec, PRESETS, SceneFile};
 
 /// A text field being typed into, with the core's verdict on it.
@@ -50,7 +50,7 @@ impl ScenePanel {
         }
 
         let mut file = model.doc().file().clone();
-        let length_label = ui.horizontal(|ui| {
+        let length = ui.horizontal(|ui| {
             let label = ui.label("Ray length L");
             let response = ui
                 .add(
@@ -61,18 +61,9 @@ impl ScenePanel {
                 )
                 .labelled_by(label.id)
                 .on_hover_text("Drag or type the length of the ray");
-            (
-                response.changed(),
-                response.drag_stopped() || response.lost_focus(),
-            )
+            WidgetEdit::of(&response)
         });
-        let (length_changed, length_done) = length_label.inner;
-        if length_changed {
-            edit_or_notice(model, file.clone(), Some("length"));
-        }
-        if length_done {
-            model.end_gesture();
-        }
+        model.edit_from_widgets(length.inner, file, "length");
 
         ui.label(egui::RichText::new("Extinction components (μt is their sum)").strong());
         let count = model.doc().file().extinction.len();
@@ -124,13 +115,12 @@ impl ScenePanel {
                                     .range(0.0..=1000.0),
                             )
                             .labelled_by(label.id);
-                        if response.changed() {
-                            let edited = edit::set_level(model.doc().file(), index, level);
-                            edit_or_notice(model, edited, Some("homogeneous level"));
-                        }
-                        if response.drag_stopped() || response.lost_focus() {
-                            model.end_gesture();
-                        }
+                        let edited = edit::set_level(model.doc().file(), index, level);
+                        model.edit_from_widgets(
+                            WidgetEdit::of(&response),
+                            edited,
+                            "homogeneous level",
+                        );
                     });
                 }
                 ComponentSpec::PiecewiseLinear(points) => {
@@ -155,7 +145,7 @@ impl ScenePanel {
                 &model.doc().derived().scene.medium,
                 index,
             );
-            edit_or_notice(model, edited, None);
+            edit_or_notice(model, edited);
             model.active_component = index;
         }
         if let Some(index) = remove {
@@ -166,7 +156,7 @@ impl ScenePanel {
             {
                 values.remove(index);
             }
-            edit_or_notice(model, edited, None);
+            edit_or_notice(model, edited);
         }
         ui.horizontal(|ui| {
             ui.label("Add:");
@@ -247,6 +237,8 @@ fn expression_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, field: &mut
             Err(error) => field.error = Some(error),
         }
     }
+    // Typing is the gesture: a drag in the field only selects text, so only losing focus ends
+    // it (not `gesture_ended`, which ends it on a drag too).
     if response.lost_focus() {
         model.end_gesture();
     }
@@ -262,8 +254,7 @@ fn expression_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, field: &mut
 fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
     let mut file = model.doc().file().clone();
     let count = file.extinction.len();
-    let mut changed = false;
-    let mut done = false;
+    let mut widgets = WidgetEdit::default();
     ui.horizontal(|ui| {
         ui.label(egui::RichText::new("Albedo").strong())
             .on_hover_text("The probability that a real collision scatters rather than absorbs");
@@ -282,32 +273,23 @@ fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
                 };
                 AlbedoSpec::Constant(value)
             };
-            changed = true;
+            widgets.changed = true;
         }
     });
     match &mut file.albedo {
         AlbedoSpec::Constant(value) => {
-            let response = ui.add(egui::Slider::new(value, 0.0..=1.0).text("α"));
-            changed |= response.changed();
-            done |= response.drag_stopped() || response.lost_focus();
+            widgets.add(&ui.add(egui::Slider::new(value, 0.0..=1.0).text("α")));
         }
         AlbedoSpec::PerComponent(values) => {
             values.resize(count, 1.0);
             for (index, value) in values.iter_mut().enumerate() {
-                let response = ui.add(
+                widgets.add(&ui.add(
                     egui::Slider::new(value, 0.0..=1.0).text(format!("α of component {index}")),
-                );
-                changed |= response.changed();
-                done |= response.drag_stopped() || response.lost_focus();
+                ));
             }
         }
     }
-    if changed {
-        edit_or_notice(model, file, Some("albedo"));
-    }
-    if done {
-        model.end_gesture();
-    }
+    model.edit_from_widgets(widgets, file, "albedo");
 }
 
 fn add_component(model: &mut Model, component: ComponentSpec) {
@@ -318,17 +300,13 @@ fn add_component(model: &mut Model, component: ComponentSpec) {
         values.push(last);
     }
     let index = file.extinction.len() - 1;
-    edit_or_notice(model, file, None);
+    edit_or_notice(model, file);
     model.active_component = index;
 }
 
-/// Applies an edit; a refused one leaves the scene as it was and says why.
-pub fn edit_or_notice(model: &mut Model, file: SceneFile, gesture: Option<&str>) {
-    let result = match gesture {
-        Some(gesture) => model.edit_in_gesture(file, gesture),
-        None => model.edit(file),
-    };
-    if let Err(error) = result {
+/// Applies an edit (one undo step); a refused one leaves the scene as it was and says why.
+pub fn edit_or_notice(model: &mut Model, file: SceneFile) {
+    if let Err(error) = model.edit(file) {
         model.notice = Some(Notice::error(error));
     }
 }
