@@ -22,8 +22,8 @@ impl HistogramPanel {
     /// Draws the panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
         let Self { density } = self;
-        let revision = model.doc.revision();
-        let setup = model.doc.setup();
+        let revision = model.doc().revision();
+        let setup = model.doc().setup();
         let medium = &setup.medium;
         let length = medium.length();
         if density
@@ -42,7 +42,7 @@ impl HistogramPanel {
             .as_ref()
             .map(|(_, curve)| curve.clone())
             .unwrap_or_default();
-        let exact_transmittance = model.doc.derived().reference.transmittance;
+        let exact_transmittance = model.doc().derived().reference.transmittance;
         let info = model.method.info();
         let total = model.engine.total();
         let walks = total.map_or(0, nullscope_core::Accumulator::walks);
@@ -85,10 +85,10 @@ impl HistogramPanel {
         let side_width = 190.0_f32.min(available.x * 0.3);
         ui.horizontal(|ui| {
             Plot::new("histogram")
-                .y_grid_spacer(super::plot_panel::nice_grid_spacer())
-                .y_axis_formatter(super::plot_panel::axis_label)
-                .x_grid_spacer(super::plot_panel::nice_grid_spacer())
-                .x_axis_formatter(super::plot_panel::axis_label)
+                .y_grid_spacer(super::plot::nice_grid_spacer())
+                .y_axis_formatter(super::plot::axis_label)
+                .x_grid_spacer(super::plot::nice_grid_spacer())
+                .x_axis_formatter(super::plot::axis_label)
                 .width((available.x - side_width - 12.0).max(100.0))
                 .height(available.y.max(60.0))
                 .legend(

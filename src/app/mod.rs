@@ -14,7 +14,7 @@ pub mod io;
 pub mod majorant_panel;
 pub mod method_panel;
 pub mod palette;
-pub mod plot_panel;
+pub mod plot;
 pub mod scene_panel;
 pub mod status_bar;
 
@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 use animation::Animation;
 use document::{Analysis, Document};
 use engine::Engine;
-use nullscope_core::{Method, SceneFile};
+use nullscope_core::{Method, RunOptions, SceneFile};
 
 /// The default zoom: text readable on a projector from the back of a room.
 pub const DEFAULT_ZOOM: f32 = 1.25;
@@ -153,10 +153,41 @@ impl FrameClock {
     }
 }
 
+/// Whether the gesture of a widget ended this frame: its drag stopped or it lost focus.
+pub fn gesture_ended(response: &egui::Response) -> bool {
+    response.drag_stopped() || response.lost_focus()
+}
+
+/// What the widgets that edit one part of the scene did this frame: whether they changed it, and
+/// whether the gesture that changes it (dragging a value, typing in a field) ended.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WidgetEdit {
+    /// A widget changed the value.
+    pub changed: bool,
+    /// A widget's drag stopped or it lost focus.
+    pub ended: bool,
+}
+
+impl WidgetEdit {
+    /// What one widget did.
+    pub fn of(response: &egui::Response) -> Self {
+        let mut widgets = Self::default();
+        widgets.add(response);
+        widgets
+    }
+
+    /// Adds what one more widget did.
+    pub fn add(&mut self, response: &egui::Response) {
+        self.changed |= response.changed();
+        self.ended |= gesture_ended(response);
+    }
+}
+
 /// The state the panels share.
 pub struct Model {
-    /// The scene under edit.
-    pub doc: Document,
+    /// The scene under edit: read through [`Model::doc`], changed only through `Model`'s methods,
+    /// which bring everything derived up to date.
+    doc: Document,
     /// The method walked.
     pub method: Method,
     /// Whether walks are accumulated ("run many").
@@ -199,6 +230,11 @@ impl Model {
         };
         model.sync();
         model
+    }
+
+    /// The scene under edit, its undo history and what the core derives from it.
+    pub fn doc(&self) -> &Document {
+        &self.doc
     }
 
     /// What the core says of the method on the scene.
@@ -247,6 +283,33 @@ impl Model {
     /// Replaces the scene within a gesture (a drag, typing in one field): one undo step for all.
     pub fn edit_in_gesture(&mut self, file: SceneFile, gesture: &str) -> Result<(), String> {
         let result = self.doc.edit_in_gesture(file, Some(gesture));
+        self.sync();
+        result
+    }
+
+    /// The edit that `widgets` made: `file` replaces the scene within `gesture` when they changed
+    /// it (a refused edit changes nothing and the notice says why), and the gesture ends when
+    /// their drag stopped or they lost focus.
+    pub fn edit_from_widgets(&mut self, widgets: WidgetEdit, file: SceneFile, gesture: &str) {
+        if widgets.changed
+            && let Err(error) = self.edit_in_gesture(file, gesture)
+        {
+            self.notice = Some(Notice::error(error));
+        }
+        if widgets.ended {
+            self.end_gesture();
+        }
+    }
+
+    /// Ends the current gesture: the next edit is a new undo step.
+    pub fn end_gesture(&mut self) {
+        self.doc.end_gesture();
+        self.sync();
+    }
+
+    /// Changes the run options (not an undo step); options the core refuses change nothing.
+    pub fn set_options(&mut self, options: RunOptions) -> Result<(), String> {
+        let result = self.doc.set_options(options);
         self.sync();
         result
     }
@@ -331,6 +394,18 @@ impl Model {
         }
     }
 
+    /// Starts or stops accumulating walks ("run many").
+    pub fn set_accumulate(&mut self, accumulate: bool) {
+        self.accumulate = accumulate;
+        self.sync();
+    }
+
+    /// Forgets the accumulated walks; accumulation, if on, starts again from none.
+    pub fn reset_walks(&mut self) {
+        self.engine.reset();
+        self.sync();
+    }
+
     /// Starts the next animated walk.
     pub fn new_walk(&mut self) {
         if let Some(prepared) = self.analysis.runnable() {
@@ -373,7 +448,7 @@ pub struct NullscopeApp {
     /// The side panel's method and walk section.
     pub method_panel: method_panel::MethodPanel,
     /// The central plot and the particle strip.
-    pub plot_panel: plot_panel::PlotPanel,
+    pub plot_panel: plot::PlotPanel,
     /// The histogram.
     pub histogram_panel: histogram_panel::HistogramPanel,
     /// The status bar.
@@ -430,8 +505,7 @@ impl NullscopeApp {
             model.set_method(method);
         }
         if startup.run_many {
-            model.accumulate = true;
-            model.sync();
+            model.set_accumulate(true);
         }
     }
 
@@ -598,7 +672,7 @@ const REDO: egui::KeyboardShortcut = egui::KeyboardShortcut::new(
 const REDO_Y: egui::KeyboardShortcut =
     egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Y);
 
-fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot_panel::PlotPanel) {
+fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot::PlotPanel) {
     if ui.egui_wants_keyboard_input() {
         return;
     }
@@ -641,7 +715,7 @@ fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot_pane
 fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model) {
     ui.horizontal(|ui| {
         ui.heading("nullscope");
-        ui.label(egui::RichText::new(&model.doc.file().name).strong());
+        ui.label(egui::RichText::new(&model.doc().file().name).strong());
         ui.separator();
         if ui
             .button("Open scene...")
@@ -668,14 +742,14 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model) {
         }
         ui.separator();
         if ui
-            .add_enabled(model.doc.can_undo(), egui::Button::new("Undo"))
+            .add_enabled(model.doc().can_undo(), egui::Button::new("Undo"))
             .on_hover_text("Ctrl+Z")
             .clicked()
         {
             model.undo();
         }
         if ui
-            .add_enabled(model.doc.can_redo(), egui::Button::new("Redo"))
+            .add_enabled(model.doc().can_redo(), egui::Button::new("Redo"))
             .on_hover_text("Ctrl+Shift+Z")
             .clicked()
         {

@@ -2,7 +2,7 @@
 //! length.
 
 use super::palette;
-use super::{Model, Notice, edit};
+use super::{Model, Notice, WidgetEdit, edit};
 use nullscope_core::{AlbedoSpec, ComponentSpec, PRESETS, SceneFile};
 
 /// A text field being typed into, with the core's verdict on it.
@@ -33,9 +33,9 @@ impl ScenePanel {
         ui.heading("Profile");
 
         // Fields follow the scene unless one is being typed into and holds an error.
-        let revision = model.doc.revision();
+        let revision = model.doc().revision();
         if *synced != Some(revision) {
-            let extinction = &model.doc.file().extinction;
+            let extinction = &model.doc().file().extinction;
             expressions.resize_with(extinction.len(), ExpressionField::default);
             for (field, component) in expressions.iter_mut().zip(extinction) {
                 if let ComponentSpec::Expression(text) = component {
@@ -49,8 +49,8 @@ impl ScenePanel {
             *synced = Some(revision);
         }
 
-        let mut file = model.doc.file().clone();
-        let length_label = ui.horizontal(|ui| {
+        let mut file = model.doc().file().clone();
+        let length = ui.horizontal(|ui| {
             let label = ui.label("Ray length L");
             let response = ui
                 .add(
@@ -61,26 +61,17 @@ impl ScenePanel {
                 )
                 .labelled_by(label.id)
                 .on_hover_text("Drag or type the length of the ray");
-            (
-                response.changed(),
-                response.drag_stopped() || response.lost_focus(),
-            )
+            WidgetEdit::of(&response)
         });
-        let (length_changed, length_done) = length_label.inner;
-        if length_changed {
-            edit_or_notice(model, file.clone(), Some("length"));
-        }
-        if length_done {
-            model.doc.end_gesture();
-        }
+        model.edit_from_widgets(length.inner, file, "length");
 
         ui.label(egui::RichText::new("Extinction components (μt is their sum)").strong());
-        let count = model.doc.file().extinction.len();
+        let count = model.doc().file().extinction.len();
         let mut remove = None;
         let mut convert = None;
         for index in 0..count {
             let selected = model.active_component == index;
-            let component = model.doc.file().extinction[index].clone();
+            let component = model.doc().file().extinction[index].clone();
             ui.horizontal(|ui| {
                 let color = if count > 1 {
                     palette::component(index)
@@ -124,13 +115,12 @@ impl ScenePanel {
                                     .range(0.0..=1000.0),
                             )
                             .labelled_by(label.id);
-                        if response.changed() {
-                            let edited = edit::set_level(model.doc.file(), index, level);
-                            edit_or_notice(model, edited, Some("homogeneous level"));
-                        }
-                        if response.drag_stopped() || response.lost_focus() {
-                            model.doc.end_gesture();
-                        }
+                        let edited = edit::set_level(model.doc().file(), index, level);
+                        model.edit_from_widgets(
+                            WidgetEdit::of(&response),
+                            edited,
+                            "homogeneous level",
+                        );
                     });
                 }
                 ComponentSpec::PiecewiseLinear(points) => {
@@ -150,24 +140,27 @@ impl ScenePanel {
             }
         }
         if let Some(index) = convert {
-            let edited =
-                edit::to_points(model.doc.file(), &model.doc.derived().scene.medium, index);
-            edit_or_notice(model, edited, None);
+            let edited = edit::to_points(
+                model.doc().file(),
+                &model.doc().derived().scene.medium,
+                index,
+            );
+            edit_or_notice(model, edited);
             model.active_component = index;
         }
         if let Some(index) = remove {
-            let mut edited = model.doc.file().clone();
+            let mut edited = model.doc().file().clone();
             edited.extinction.remove(index);
             if let AlbedoSpec::PerComponent(values) = &mut edited.albedo
                 && index < values.len()
             {
                 values.remove(index);
             }
-            edit_or_notice(model, edited, None);
+            edit_or_notice(model, edited);
         }
         ui.horizontal(|ui| {
             ui.label("Add:");
-            let length = model.doc.file().length;
+            let length = model.doc().file().length;
             if ui.small_button("points").clicked() {
                 add_component(
                     model,
@@ -195,7 +188,7 @@ pub fn preset_ui(ui: &mut egui::Ui, model: &mut Model) {
         let label = ui.label(egui::RichText::new("Preset").strong());
         let width = (ui.available_width() - 8.0).max(120.0);
         egui::ComboBox::from_id_salt("preset")
-            .selected_text(model.doc.file().name.clone())
+            .selected_text(model.doc().file().name.clone())
             .truncate()
             .width(width)
             .show_ui(ui, |ui| {
@@ -235,7 +228,7 @@ fn expression_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, field: &mut
         );
     }
     if response.changed() {
-        let mut edited = model.doc.file().clone();
+        let mut edited = model.doc().file().clone();
         if let Some(component) = edited.extinction.get_mut(index) {
             *component = ComponentSpec::Expression(field.text.clone());
         }
@@ -244,8 +237,10 @@ fn expression_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, field: &mut
             Err(error) => field.error = Some(error),
         }
     }
+    // Typing is the gesture: a drag in the field only selects text, so only losing focus ends
+    // it (not `gesture_ended`, which ends it on a drag too).
     if response.lost_focus() {
-        model.doc.end_gesture();
+        model.end_gesture();
     }
     if let Some(error) = &field.error {
         ui.label(
@@ -257,10 +252,9 @@ fn expression_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, field: &mut
 }
 
 fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
-    let mut file = model.doc.file().clone();
+    let mut file = model.doc().file().clone();
     let count = file.extinction.len();
-    let mut changed = false;
-    let mut done = false;
+    let mut widgets = WidgetEdit::default();
     ui.horizontal(|ui| {
         ui.label(egui::RichText::new("Albedo").strong())
             .on_hover_text("The probability that a real collision scatters rather than absorbs");
@@ -279,53 +273,40 @@ fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
                 };
                 AlbedoSpec::Constant(value)
             };
-            changed = true;
+            widgets.changed = true;
         }
     });
     match &mut file.albedo {
         AlbedoSpec::Constant(value) => {
-            let response = ui.add(egui::Slider::new(value, 0.0..=1.0).text("α"));
-            changed |= response.changed();
-            done |= response.drag_stopped() || response.lost_focus();
+            widgets.add(&ui.add(egui::Slider::new(value, 0.0..=1.0).text("α")));
         }
         AlbedoSpec::PerComponent(values) => {
             values.resize(count, 1.0);
             for (index, value) in values.iter_mut().enumerate() {
-                let response = ui.add(
+                widgets.add(&ui.add(
                     egui::Slider::new(value, 0.0..=1.0).text(format!("α of component {index}")),
-                );
-                changed |= response.changed();
-                done |= response.drag_stopped() || response.lost_focus();
+                ));
             }
         }
     }
-    if changed {
-        edit_or_notice(model, file, Some("albedo"));
-    }
-    if done {
-        model.doc.end_gesture();
-    }
+    model.edit_from_widgets(widgets, file, "albedo");
 }
 
 fn add_component(model: &mut Model, component: ComponentSpec) {
-    let mut file = model.doc.file().clone();
+    let mut file = model.doc().file().clone();
     file.extinction.push(component);
     if let AlbedoSpec::PerComponent(values) = &mut file.albedo {
         let last = values.last().copied().unwrap_or(1.0);
         values.push(last);
     }
     let index = file.extinction.len() - 1;
-    edit_or_notice(model, file, None);
+    edit_or_notice(model, file);
     model.active_component = index;
 }
 
-/// Applies an edit; a refused one leaves the scene as it was and says why.
-pub fn edit_or_notice(model: &mut Model, file: SceneFile, gesture: Option<&str>) {
-    let result = match gesture {
-        Some(gesture) => model.edit_in_gesture(file, gesture),
-        None => model.edit(file),
-    };
-    if let Err(error) = result {
+/// Applies an edit (one undo step); a refused one leaves the scene as it was and says why.
+pub fn edit_or_notice(model: &mut Model, file: SceneFile) {
+    if let Err(error) = model.edit(file) {
         model.notice = Some(Notice::error(error));
     }
 }
