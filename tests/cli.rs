@@ -551,3 +551,24 @@ fn ctrl_c_ends_a_long_run_with_its_partial_result() {
         stderr(&output)
     );
 }
+
+#[test]
+fn the_app_without_a_display_says_so_in_one_line() {
+    if !cfg!(feature = "gui") || cfg!(target_os = "macos") || cfg!(windows) {
+        return;
+    }
+    let output = Command::new(env!("CARGO_BIN_EXE_nullscope"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_SOCKET")
+        .output()
+        .expect("the binary runs");
+    assert_eq!(output.status.code(), Some(1), "{}", stderr(&output));
+    let message = stderr(&output);
+    assert_eq!(message.trim().lines().count(), 1, "{message}");
+    assert!(
+        message.contains("no display") && message.contains("DISPLAY"),
+        "{message}"
+    );
+}

@@ -521,3 +521,26 @@ fn the_command_line_start_loads_a_scene_a_method_and_runs_many() {
         "{notice:?}"
     );
 }
+
+#[test]
+fn values_beyond_a_widgets_range_are_shown_not_changed() {
+    // A ray far longer than the length field's drag range, a level above the level field's, and
+    // a majorant above the majorant field's: the widgets bound what a drag can reach, and leave
+    // a loaded value as it is.
+    let mut harness = harness();
+    let dir = std::env::temp_dir().join(format!("nullscope-ui-range-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("huge.json");
+    std::fs::write(
+        &path,
+        r#"{"name": "huge", "length": 1e308, "extinction": [{"homogeneous": 5000}],
+            "majorant": {"constant": 20000}}"#,
+    )
+    .unwrap();
+    assert!(harness.state_mut().model.open_path(&path));
+    let loaded = harness.state().model.doc().file().clone();
+    harness.run_steps(4);
+    let file = harness.state().model.doc().file();
+    assert_eq!(file, &loaded, "the panels changed the loaded scene");
+    assert_eq!(file.length, 1e308);
+}

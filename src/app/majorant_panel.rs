@@ -67,6 +67,7 @@ impl MajorantPanel {
                     let response = ui
                         .add(
                             egui::DragValue::new(value)
+                                .clamp_existing_to_range(false)
                                 .speed(0.01)
                                 .range(edit::MIN_MAJORANT..=10_000.0),
                         )
@@ -79,13 +80,19 @@ impl MajorantPanel {
                 ui.horizontal(|ui| {
                     let label = ui.label("cells");
                     let response = ui
-                        .add(egui::DragValue::new(cells).speed(0.2).range(1..=512))
+                        .add(
+                            egui::DragValue::new(cells)
+                                .clamp_existing_to_range(false)
+                                .speed(0.2)
+                                .range(1..=512),
+                        )
                         .labelled_by(label.id);
                     widgets.add(&response);
                     let label = ui.label("scale");
                     let response = ui
                         .add(
                             egui::DragValue::new(scale)
+                                .clamp_existing_to_range(false)
                                 .speed(0.01)
                                 .range(0.05..=20.0)
                                 .max_decimals(2),
@@ -177,6 +184,7 @@ fn control_ui(ui: &mut egui::Ui, model: &mut Model) {
             let response = ui
                 .add(
                     egui::DragValue::new(value)
+                        .clamp_existing_to_range(false)
                         .speed(0.01)
                         .range(0.0..=10_000.0),
                 )

@@ -151,7 +151,9 @@ fn option_ui(ui: &mut egui::Ui, model: &mut Model, spec: &OptionSpec) {
     let mut value = model.doc().setup().setting(spec);
     ui.horizontal(|ui| {
         let label = ui.label(spec.label).on_hover_text(spec.help);
-        let drag = egui::DragValue::new(&mut value).range(spec.slider_range(length));
+        let drag = egui::DragValue::new(&mut value)
+            .clamp_existing_to_range(false)
+            .range(spec.slider_range(length));
         let drag = if spec.is_count() {
             drag.speed(0.25).fixed_decimals(0)
         } else {

@@ -64,6 +64,12 @@ pub fn run() -> anyhow::Result<()> {
 
 /// Opens the app window, then applies `startup`.
 pub fn run_with(startup: Startup) -> anyhow::Result<()> {
+    if cfg!(all(unix, not(target_os = "macos"))) && !display_available() {
+        anyhow::bail!(
+            "no display to open the window on: neither DISPLAY nor WAYLAND_DISPLAY is set \
+             (`nullscope run` needs none)"
+        );
+    }
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("nullscope: distance sampling along a ray")
@@ -81,6 +87,13 @@ pub fn run_with(startup: Startup) -> anyhow::Result<()> {
         }),
     )
     .map_err(|error| anyhow::anyhow!("the window could not open: {error}"))
+}
+
+/// Whether an X11 or Wayland display is named in the environment.
+fn display_available() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
+        .iter()
+        .any(|name| std::env::var_os(name).is_some_and(|value| !value.is_empty()))
 }
 
 /// What is restored on the next start.

@@ -55,6 +55,7 @@ impl ScenePanel {
             let response = ui
                 .add(
                     egui::DragValue::new(&mut file.length)
+                        .clamp_existing_to_range(false)
                         .speed(0.02)
                         .range(0.05..=1000.0)
                         .max_decimals(3),
@@ -111,6 +112,7 @@ impl ScenePanel {
                         let response = ui
                             .add(
                                 egui::DragValue::new(&mut level)
+                                    .clamp_existing_to_range(false)
                                     .speed(0.01)
                                     .range(0.0..=1000.0),
                             )
