@@ -544,3 +544,43 @@ fn values_beyond_a_widgets_range_are_shown_not_changed() {
     assert_eq!(file, &loaded, "the panels changed the loaded scene");
     assert_eq!(file.length, 1e308);
 }
+
+#[test]
+fn the_state_is_saved_atomically_and_a_corrupt_one_is_kept_aside() {
+    use nullscope::app::engine::Engine;
+    use nullscope::app::persist::StateFile;
+    let dir = std::env::temp_dir().join(format!("nullscope-state-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("state.ron");
+    let _ = std::fs::remove_file(&path);
+
+    // Saved, then restored on the next start.
+    let mut harness = harness();
+    load_preset(&mut harness, "Step over fog");
+    let state_file = StateFile::at(&path);
+    state_file.save(&harness.state().model.saved()).unwrap();
+    let app = NullscopeApp::with_state_file(Some(state_file.clone()), Engine::time_sliced());
+    assert_eq!(app.model.doc().file().name, "Step over fog");
+    assert!(app.model.notice.is_none());
+
+    // A state cut short by a crash (as a non-atomic write would leave it): the app starts on the
+    // default scene, says so, and keeps the file.
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, &text[..text.len() / 2]).unwrap();
+    let app = NullscopeApp::with_state_file(Some(state_file), Engine::time_sliced());
+    assert_eq!(
+        app.model.doc().file().name,
+        "Smooth cloud, loose constant majorant"
+    );
+    let notice = app.model.notice.as_ref().expect("a notice");
+    assert!(
+        notice.error && notice.text.contains("could not be read"),
+        "{notice:?}"
+    );
+    let kept = dir.join("state.ron.corrupt");
+    assert_eq!(
+        std::fs::read_to_string(&kept).unwrap(),
+        &text[..text.len() / 2]
+    );
+    assert!(!path.exists());
+}

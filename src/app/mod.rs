@@ -14,6 +14,7 @@ pub mod io;
 pub mod majorant_panel;
 pub mod method_panel;
 pub mod palette;
+pub mod persist;
 pub mod plot;
 pub mod scene_panel;
 pub mod status_bar;
@@ -468,28 +469,64 @@ pub struct NullscopeApp {
     pub status_bar: status_bar::StatusBar,
     /// Whether frame times are logged to stderr (`NULLSCOPE_FRAME_LOG=1`).
     log_frames: bool,
+    /// Where the state is saved for the next start (none in tests).
+    state_file: Option<persist::StateFile>,
 }
 
 impl NullscopeApp {
-    /// The app as eframe creates it: the saved scene if there is a valid one, else the default.
+    /// The app as eframe creates it: the saved state if there is a readable one, else the
+    /// default scene.
     pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
         setup_context(&cc.egui_ctx);
-        let saved = cc
-            .storage
-            .and_then(|storage| eframe::get_value::<Saved>(storage, eframe::APP_KEY));
-        Self::with_saved(saved, Engine::threaded())
+        Self::with_state_file(persist::StateFile::default_location(), Engine::threaded())
+    }
+
+    /// The app on the state in `state_file` (saved there again on exit), with `engine`. A state
+    /// that cannot be read is kept aside and the notice says so.
+    pub fn with_state_file(state_file: Option<persist::StateFile>, engine: Engine) -> Self {
+        let restored = state_file
+            .as_ref()
+            .map_or(persist::Restored::Missing, persist::StateFile::load);
+        let (saved, notice) = match restored {
+            persist::Restored::Missing => (None, None),
+            persist::Restored::State(saved) => (Some(saved), None),
+            persist::Restored::Corrupt { error, kept } => {
+                let kept = kept.map_or_else(
+                    || "it could not be moved aside".to_owned(),
+                    |kept| format!("it is kept as {}", kept.display()),
+                );
+                let text = format!(
+                    "the saved state could not be read ({error}); {kept}, and the default scene \
+                     is open"
+                );
+                (None, Some(Notice::error(text)))
+            }
+        };
+        let mut app = Self::with_saved(saved, engine);
+        app.state_file = state_file;
+        if notice.is_some() {
+            app.model.notice = notice;
+        }
+        app
     }
 
     /// The app on a saved state (or the default scene), with `engine`.
     pub fn with_saved(saved: Option<Saved>, engine: Engine) -> Self {
+        let mut notice = None;
         let (doc, method, speed) = match saved {
             Some(saved) => match Document::new(saved.scene) {
                 Ok(doc) => (doc, saved.method, saved.speed),
-                Err(_) => (Document::default(), saved.method, saved.speed),
+                Err(error) => {
+                    notice = Some(Notice::error(format!(
+                        "the saved scene is not valid ({error}); the default scene is open"
+                    )));
+                    (Document::default(), saved.method, saved.speed)
+                }
             },
             None => (Document::default(), Method::default(), 4.0),
         };
         let mut model = Model::new(doc, method, engine);
+        model.notice = notice;
         model.animation.speed = speed.clamp(0.1, animation::MAX_SPEED);
         Self {
             model,
@@ -500,6 +537,7 @@ impl NullscopeApp {
             histogram_panel: Default::default(),
             status_bar: Default::default(),
             log_frames: std::env::var_os("NULLSCOPE_FRAME_LOG").is_some(),
+            state_file: None,
         }
     }
 
@@ -539,6 +577,7 @@ impl NullscopeApp {
             histogram_panel,
             status_bar,
             log_frames,
+            state_file: _,
         } = self;
         let dt = f64::from(ui.input(|input| input.stable_dt)).min(0.25);
         shortcuts_ui(ui, model, plot_panel);
@@ -594,8 +633,14 @@ impl eframe::App for NullscopeApp {
         }
     }
 
-    fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        eframe::set_value(storage, eframe::APP_KEY, &self.model.saved());
+    /// eframe keeps the window's geometry in its own storage; the state goes to the state file,
+    /// written atomically.
+    fn save(&mut self, _storage: &mut dyn eframe::Storage) {
+        if let Some(state_file) = &self.state_file
+            && let Err(error) = state_file.save(&self.model.saved())
+        {
+            self.model.notice = Some(Notice::error(format!("the state was not saved: {error}")));
+        }
     }
 }
 
