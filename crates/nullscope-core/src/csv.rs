@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Extinction profiles dumped by a renderer: CSV rows of `t,μ`, made into scenes.
 
 use std::path::{Path, PathBuf};

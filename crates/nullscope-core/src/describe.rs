@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! What a method says of itself, so that the command line and the app need no knowledge of any
 //! one method: the kinds of event its walks record and how each is named, the rule its caption
 //! states, and its settings with their defaults and ranges.

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Typed errors of the tracker core. Each one names the field it is about.
 
 use thiserror::Error;

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Exact references (docs/theory.md §5 and §6): `T(L)`, `F(t)`, `p(t)`, and the integrals that the
 //! closed forms of cost and variance are made of.
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Extinction given as an expression in `t`, parsed by the `exmex` crate.
 
 use exmex::prelude::*;

@@ -44,6 +44,11 @@ pub mod report;
 pub mod scene;
 pub mod stats;
 pub mod trace;
+// The one module with unsafe code: the bounds-check-free segment lookup of piecewise-linear
+// profiles, whose every invariant its constructor checks. Every other module file starts with
+// `#![forbid(unsafe_code)]`; this crate root cannot (a `forbid` here would bind `unchecked` too),
+// and is held to the workspace's `unsafe_code = "deny"`, as is everything not marked otherwise.
+mod unchecked;
 pub mod walker;
 
 pub use describe::{EventSpec, MethodSettings, OptionKind, OptionSpec};

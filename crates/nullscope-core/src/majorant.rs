@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Majorants `μ̄(t)` and control media `μc(t)`: piecewise-constant functions along the ray, how a
 //! scene describes them, how they are fitted, and the diagnostics a user debugging one wants
 //! (docs/theory.md §3.4).

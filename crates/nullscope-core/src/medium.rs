@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The medium along the ray: extinction as a sum of components (overlapping volumes), albedo, and
 //! the exact optical depth and its inverse.
 //!

@@ -1,5 +1,8 @@
+#![forbid(unsafe_code)]
 //! Piecewise-linear extinction along `[0, L]`, with O(1) lookups, exact optical depth and its
 //! exact inverse (docs/theory.md §2 and §6).
+
+use crate::unchecked::{CLUSTER, Index, Line, SegmentIndex};
 
 /// A point `(t, μ)` of a piecewise-linear profile as a user gives it.
 pub type ProfilePoint = [f64; 2];
@@ -102,59 +105,19 @@ pub struct LinearProfile {
     segments: Vec<LinearSegment>,
     /// `tau_start[i] = τ(0, segments[i].t0)`; one more entry holds the total.
     tau_start: Vec<f64>,
-    /// One word per bucket of `t`, and one more at the end: the segment that holds the smallest
-    /// `t` of the bucket, with [`CLUSTER`] set when the bucket holds more than one break.
-    buckets: Vec<u32>,
-    /// The line of each segment with the start of the next, and a last one with `t0 = +∞`: a
-    /// lookup reads the line of its bucket's segment and finds in it whether `t` is past it.
-    lines: Vec<Line>,
-    buckets_per_length: f64,
-    /// The index of the last bucket, as a float, for the clamp of [`Self::bucket_of`].
-    last_bucket: f64,
-    /// How a lookup finds the segment of `t`.
-    index: Index,
-}
-
-/// How [`LinearProfile::locate`] finds the segment of `t`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Index {
-    /// A bucket word per bucket (two buckets a segment): the bucket's first segment, or a binary
-    /// search where the bucket holds a cluster of breaks.
-    Buckets,
-    /// Points spread evenly enough (as sampled data are) for one bucket per segment and no
-    /// bucket words: the segment of bucket `b` is `b − 1`, `b` or `b + 1`, decided by line `b`
-    /// alone.
-    Direct,
-    /// [`Index::Direct`], where bucket `b` also lies within segment `b` but for a sliver (points
-    /// on a grid, whose breaks rounding moves by an ulp): [`LinearProfile::eval`] then tries
-    /// line `b` first, behind a branch that is foreseen.
-    DirectOnGrid,
+    /// The lines of the segments, the bucket words and the lookups that read them without
+    /// bounds checks (argued once, in [`SegmentIndex::new`]).
+    index: SegmentIndex,
 }
 
 /// The share of the ray, at most, over which [`LinearProfile::eval`]'s first guess (the bucket's
 /// own segment) may miss, for it to be tried first: a branch taken this rarely is foreseen.
 const BUCKET_MISS_SHARE: f64 = 1e-3;
 
-/// A segment's line `μ = mu0 + slope (t − t0)` and the start `t_next` of the segment after it,
-/// 32 bytes aligned to 32, so that a line never straddles two cache lines and a lookup that stays
-/// in its bucket's segment reads one.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(32))]
-struct Line {
-    t0: f64,
-    mu0: f64,
-    slope: f64,
-    t_next: f64,
-}
-
-/// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
-/// which a binary search then resolves.
-///
-/// A `t` belongs to bucket `⌊t · buckets_per_length⌋` (clamped), the very expression a lookup
-/// evaluates, so records and lookups agree even where rounding moves a break across a bucket
-/// edge. The words are 4 bytes and the lines 32, so that a long profile's lookups touch a small
-/// part of the cache: 4 MB for 100 000 unevenly spread points, 3.2 MB for evenly spread ones.
-const CLUSTER: u32 = 1 << 31;
+// A `t` belongs to bucket `⌊t · buckets_per_length⌋` (clamped), the very expression a lookup
+// evaluates, so records and lookups agree even where rounding moves a break across a bucket edge.
+// The words are 4 bytes and the lines 32, so that a long profile's lookups touch a small part of
+// the cache: 4 MB for 100 000 unevenly spread points, 3.2 MB for evenly spread ones.
 
 impl LinearProfile {
     /// The constant `mu` on `[0, length]`.
@@ -240,26 +203,24 @@ impl LinearProfile {
         if let Some(buckets_per_length) = Self::evenly_spaced_buckets(length, &segments) {
             let on_grid =
                 Self::bucket_miss_share(length, &lines[..segments.len()]) <= BUCKET_MISS_SHARE;
+            let kind = if on_grid {
+                Index::DirectOnGrid
+            } else {
+                Index::Direct
+            };
+            let last_bucket = segments.len() - 1;
             return Self {
-                index: if on_grid {
-                    Index::DirectOnGrid
-                } else {
-                    Index::Direct
-                },
+                index: SegmentIndex::new(lines, Vec::new(), buckets_per_length, last_bucket, kind),
                 length,
-                last_bucket: (segments.len() - 1) as f64,
                 segments,
                 tau_start,
-                buckets: Vec::new(),
-                lines,
-                buckets_per_length,
             };
         }
         // Twice as many buckets as segments: evenly spread points then put at most one break in
         // each bucket.
         let bucket_count = (2 * segments.len()).clamp(1, 1 << 22);
         let buckets_per_length = bucket_count as f64 / length;
-        // The same expression as `Self::bucket_of`.
+        // The same expression as `SegmentIndex::bucket_of`.
         let bucket_of = |t: f64| {
             let last = bucket_count - 1;
             ((t * buckets_per_length).max(0.0).min(last as f64) as u32 as usize).min(last)
@@ -295,11 +256,13 @@ impl LinearProfile {
             length,
             segments,
             tau_start,
-            buckets,
-            lines,
-            buckets_per_length,
-            last_bucket: (bucket_count - 1) as f64,
-            index: Index::Buckets,
+            index: SegmentIndex::new(
+                lines,
+                buckets,
+                buckets_per_length,
+                bucket_count - 1,
+                Index::Buckets,
+            ),
         }
     }
 
@@ -325,7 +288,7 @@ impl LinearProfile {
     /// buckets `s − 1` to `s + 1` (so that [`Self::locate`] needs no bucket words); `None` when
     /// the points are not that evenly spread.
     ///
-    /// The bucket of `t` is the expression of [`Self::bucket_of`], which is monotone in `t`, so
+    /// The bucket of `t` is the expression of `SegmentIndex::bucket_of`, which is monotone in `t`, so
     /// checking each segment's two ends covers every `t` inside it.
     fn evenly_spaced_buckets(length: f64, segments: &[LinearSegment]) -> Option<f64> {
         let count = segments.len();
@@ -354,87 +317,18 @@ impl LinearProfile {
         &self.segments
     }
 
-    /// The bucket of `t`: `⌊t · buckets_per_length⌋`, clamped to the buckets (a negative or NaN
-    /// `t` goes to bucket 0). The clamp is done in floating point, which makes the conversion to
-    /// an integer cheap.
+    /// The index of the piece that holds `t` (the right one at a jump), in O(1) for any profile
+    /// whose points are not wildly clustered (see [`SegmentIndex::locate`]).
     #[inline(always)]
-    #[allow(unsafe_code)]
-    fn bucket_of(&self, t: f64) -> usize {
-        let clamped = (t * self.buckets_per_length).max(0.0).min(self.last_bucket);
-        // SAFETY: `clamped` is finite and in `[0, last_bucket]` (`max` turns a NaN into 0), and
-        // `last_bucket < 2²²` fits a `u32`: the conversion needs no saturation.
-        (unsafe { clamped.to_int_unchecked::<u32>() }) as usize
-    }
-
-    /// The index of the piece that holds `t` (the right one at a jump).
-    ///
-    /// One bucket word and one comparison with the next segment's start, with no branch on the
-    /// data unless the bucket holds more than one break (dense clusters of points), which a
-    /// binary search over the bucket's segments then resolves. No call: a walker's loop that
-    /// looks `μt` up keeps its state in registers.
-    #[inline(always)]
-    #[allow(unsafe_code)]
     pub fn locate(&self, t: f64) -> usize {
-        let bucket = self.bucket_of(t);
-        if self.index != Index::Buckets {
-            debug_assert!(bucket < self.lines.len());
-            // SAFETY: `bucket_of` clamps to `last_bucket = segments.len() − 1`, and `lines`
-            // holds `segments.len() + 1` lines.
-            let line = unsafe { self.lines.get_unchecked(bucket) };
-            // Segment `bucket − 1`, `bucket` or `bucket + 1` (see `evenly_spaced_buckets`); a
-            // negative or NaN `t` is in segment 0, as below.
-            return (bucket + usize::from(t >= line.t_next))
-                .saturating_sub(usize::from(t < line.t0));
-        }
-        debug_assert!(bucket + 1 < self.buckets.len());
-        // SAFETY: `bucket_of` clamps to `last_bucket`, and `buckets` holds `last_bucket + 2`
-        // words (one per bucket and one at the end).
-        let word = unsafe { *self.buckets.get_unchecked(bucket) };
-        let first = (word & !CLUSTER) as usize;
-        if word & CLUSTER != 0 {
-            // The bucket's segments run from `first` to the next bucket's first.
-            // A binary search for the last of them whose start is at or before `t`, written out
-            // so that it inlines without a call.
-            let (mut low, mut high) = (first, (self.buckets[bucket + 1] & !CLUSTER) as usize);
-            while low < high {
-                let middle = low + (high - low).div_ceil(2);
-                if self.lines[middle].t0 <= t {
-                    low = middle;
-                } else {
-                    high = middle - 1;
-                }
-            }
-            return low;
-        }
-        debug_assert!(first < self.lines.len());
-        // SAFETY: every bucket word holds a segment index below `segments.len()` (it is built
-        // from `0..segments.len()`), and `lines` holds `segments.len() + 1` lines.
-        let line = unsafe { self.lines.get_unchecked(first) };
-        first + usize::from(t >= line.t_next)
+        self.index.locate(t)
     }
 
     /// `μ(t)`; right-continuous at jumps. The same value, to the bit, as
     /// `segments()[locate(t)].eval(t)`.
     #[inline(always)]
-    #[allow(unsafe_code)]
     pub fn eval(&self, t: f64) -> f64 {
-        if self.index == Index::DirectOnGrid {
-            // Nearly every `t` lies in its bucket's own segment: one line, and a branch that is
-            // foreseen; `locate` settles the rest.
-            let bucket = self.bucket_of(t);
-            debug_assert!(bucket < self.lines.len());
-            // SAFETY: as in `locate`, `bucket < segments.len() < lines.len()`.
-            let line = unsafe { self.lines.get_unchecked(bucket) };
-            if t >= line.t0 && t < line.t_next {
-                return line.mu0 + line.slope * (t - line.t0);
-            }
-        }
-        let index = self.locate(t);
-        debug_assert!(index < self.lines.len());
-        // SAFETY: `locate` returns a segment index, below `segments.len() < lines.len()` (or
-        // `segments.len()` itself, the last line, for `t = +∞` alone).
-        let line = unsafe { self.lines.get_unchecked(index) };
-        line.mu0 + line.slope * (t - line.t0)
+        self.index.eval(t)
     }
 
     /// `τ(0, t)`, exactly; `t` is clamped to `[0, L]`.
@@ -605,7 +499,7 @@ mod tests {
         ];
         for profile in &evenly {
             assert!(
-                profile.index != Index::Buckets,
+                profile.index.kind() != Index::Buckets,
                 "{} segments",
                 profile.segments().len()
             );
@@ -616,7 +510,7 @@ mod tests {
         ];
         for profile in &uneven {
             assert!(
-                profile.index == Index::Buckets,
+                profile.index.kind() == Index::Buckets,
                 "{} segments",
                 profile.segments().len()
             );
@@ -628,14 +522,14 @@ mod tests {
         // with its buckets.
         for (index, profile) in evenly.iter().enumerate() {
             assert_eq!(
-                profile.index == Index::DirectOnGrid,
+                profile.index.kind() == Index::DirectOnGrid,
                 index != 1,
                 "{} segments",
                 profile.segments().len()
             );
         }
         assert_eq!(evenly[1].segments().len(), 7);
-        assert_eq!(step().index, Index::Direct);
+        assert_eq!(step().index.kind(), Index::Direct);
         // Whichever way, every lookup must agree with the search.
         for profile in evenly.iter().chain(&uneven).chain([&step()]) {
             let mut probes: Vec<f64> = vec![

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Adaptive Gauss–Kronrod (7, 15) quadrature, for the optical depth of expression components and
 //! for the exact reference integrals.
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! A run of many walks of one method on one scene, summarised against the exact answer: what the
 //! command line prints and the app's status bar shows.
 

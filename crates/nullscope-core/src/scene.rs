@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Scene files (JSON or RON, chosen by extension) and the validated [`Scene`] they make.
 
 use std::path::{Path, PathBuf};

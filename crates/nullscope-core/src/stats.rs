@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Streaming statistics of many walks: nothing per sample is stored.
 //!
 //! Walk `i` draws from [`walk_rng`]`(seed, i)`. Walks are cut into fixed chunks, chunks run in

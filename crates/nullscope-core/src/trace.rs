@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Traces: the events of one walk, recorded by the same handlers that the fast path runs.
 //!
 //! A handler is generic over a [`Recorder`]. With [`NoTrace`] every `record` call and the event it

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The tentative-collision walker, in the shape of pbrt-v4's `SampleT_maj`: it walks the majorant
 //! segments, draws exponential steps against `μ̄`, and hands each tentative collision to a handler
 //! that decides whether to go on or stop (docs/theory.md §3.2). Every tracker of the course is a

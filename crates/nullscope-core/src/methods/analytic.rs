@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Analytic inversion of the CDF in a homogeneous medium (docs/theory.md §2.1):
 //! `t = −ln(1 − u) / μt`.
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The residual of a control medium, shared by decomposition tracking and residual ratio
 //! tracking: `μr = μt − μc` under its own majorant `μ̄r = max(μ̄ − μc, 0)` (docs/theory.md §3.5).
 

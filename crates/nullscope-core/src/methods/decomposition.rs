@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Decomposition tracking (docs/theory.md §4.3): `μt = μc + μr`. The control part gets an analytic
 //! free path, the residual is delta-tracked against `μ̄r`, and the shorter of the two wins; control
 //! collisions need no lookup.

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Delta (Woodcock) tracking (docs/theory.md §4.1): tentative collisions against `μ̄`, each real
 //! with probability `μt/μ̄`. Needs a bounding majorant.
 

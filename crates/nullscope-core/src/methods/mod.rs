@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The methods of the course, each a small handler over the tentative-collision walker, and the
 //! registry that names them.
 //!

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Next-flight estimators (docs/theory.md §5.4, §5.5): at the start and at every vertex of the walk, add the
 //! probability `T_μ̄(t, L)` of flying to the end through the combined medium with no tentative
 //! collision at all.

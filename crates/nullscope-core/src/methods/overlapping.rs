@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Overlapping volumes: an independent delta-tracking free path in each component, each against a
 //! tight grid fitted to that component alone; the shortest wins (docs/theory.md §4.5).
 

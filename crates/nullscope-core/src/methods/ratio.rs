@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Ratio tracking (docs/theory.md §5.2): every tentative collision in `[0, L)` multiplies the
 //! estimate by `1 − μt/μ̄`; it never stops early.
 

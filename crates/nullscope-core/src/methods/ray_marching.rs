@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Ray marching: fixed steps with midpoint quadrature of the optical depth, solved inside the last
 //! step as if the extinction were constant there (docs/theory.md §2.3). Biased: features thinner
 //! than the step are missed or smeared.

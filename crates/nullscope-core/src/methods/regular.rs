@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Regular tracking: add up the optical depth piece by piece of a piecewise-linear medium until it
 //! passes `−ln(1 − u)`, then solve exactly inside the last piece (docs/theory.md §2.2).
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Residual ratio tracking (docs/theory.md §5.3): `T = exp(−∫μc) · Π(1 − μr/μ̄r)`, ratio tracking
 //! of the residual `μr = μt − μc` against its own majorant `μ̄r`.
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Weighted delta tracking (docs/theory.md §4.2) with the probabilities `Pr = |μt| / (|μt| + |μn|)`.
 //! Unbiased for any positive majorant, bounding or not; with a bounding one it is delta tracking.
 

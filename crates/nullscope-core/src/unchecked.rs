@@ -1,0 +1,220 @@
+// The one module of the workspace with unsafe code (every other module file of both crates starts
+// with `#![forbid(unsafe_code)]`). Why: the segment lookup of a piecewise-linear profile runs once
+// per tentative collision, and with bounds-checked indexing and a saturating float-to-integer
+// conversion ratio tracking ran about 8-10 % slower (`nullscope bench`, best of 7 runs each,
+// homogeneous, 8-point and 100 000-point scenarios alike). What it guarantees: every access made
+// without a check is in bounds for any `t` (NaN and ±∞ included), because `SegmentIndex::new`
+// checks, once, every invariant those accesses rely on, and panics when one fails.
+#![allow(unsafe_code)]
+//! [`SegmentIndex`]: how [`LinearProfile`](crate::profile::LinearProfile) finds the segment of
+//! `t` in O(1), with the bounds checks of its hot lookups proved once, at construction.
+
+/// A segment's line `μ = mu0 + slope (t − t0)` and the start `t_next` of the segment after it,
+/// 32 bytes aligned to 32, so that a line never straddles two cache lines and a lookup that stays
+/// in its bucket's segment reads one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub(crate) struct Line {
+    pub(crate) t0: f64,
+    pub(crate) mu0: f64,
+    pub(crate) slope: f64,
+    pub(crate) t_next: f64,
+}
+
+impl Line {
+    /// The line's value at `t`.
+    #[inline(always)]
+    fn eval(&self, t: f64) -> f64 {
+        self.mu0 + self.slope * (t - self.t0)
+    }
+}
+
+/// How [`SegmentIndex::locate`] finds the segment of `t`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Index {
+    /// A bucket word per bucket (two buckets a segment): the bucket's first segment, or a binary
+    /// search where the bucket holds a cluster of breaks.
+    Buckets,
+    /// Points spread evenly enough (as sampled data are) for one bucket per segment and no
+    /// bucket words: the segment of bucket `b` is `b − 1`, `b` or `b + 1`, decided by line `b`
+    /// alone.
+    Direct,
+    /// [`Index::Direct`], where bucket `b` also lies within segment `b` but for a sliver (points
+    /// on a grid, whose breaks rounding moves by an ulp): [`SegmentIndex::eval`] then tries
+    /// line `b` first, behind a branch that is foreseen.
+    DirectOnGrid,
+}
+
+/// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
+/// which a binary search then resolves.
+pub(crate) const CLUSTER: u32 = 1 << 31;
+
+/// The lines of a profile's segments (and one after the last, with `t0 = +∞`), the bucket words
+/// of [`Index::Buckets`], and the bucket of `t`: `⌊t · buckets_per_length⌋`, clamped to
+/// `[0, last_bucket]`.
+///
+/// Which segment [`Self::locate`] finds is the business of the profile that built the index
+/// (`LinearProfile::from_segments`, checked against a plain search by the profile's tests); that
+/// it reads only what is there is this type's, argued once at [`Self::new`].
+#[derive(Clone, Debug)]
+pub(crate) struct SegmentIndex {
+    lines: Vec<Line>,
+    /// One word per bucket and one at the end for [`Index::Buckets`] (the first segment of the
+    /// bucket, with [`CLUSTER`] set where it holds more than one break); empty otherwise.
+    buckets: Vec<u32>,
+    buckets_per_length: f64,
+    /// The index of the last bucket, as a float, for the clamp of [`Self::bucket_of`].
+    last_bucket: f64,
+    kind: Index,
+}
+
+impl SegmentIndex {
+    /// The index over `lines` with the given bucket words, scale, last bucket and kind.
+    ///
+    /// # Panics
+    ///
+    /// When one of the invariants below fails (a bug in the caller, not a user error).
+    ///
+    /// # Safety argument
+    ///
+    /// This is the only place where the unchecked accesses of this type are argued. It checks:
+    ///
+    /// 1. `last_bucket ≤ u32::MAX`, so that `last_bucket as f64` is exact, and for any `t` the
+    ///    clamp of [`Self::bucket_of`], `(t · buckets_per_length).max(0.0).min(last_bucket)`, is
+    ///    finite and in `[0, last_bucket]` (`max` turns a NaN into 0, `min` a `+∞` into
+    ///    `last_bucket`): its conversion to `u32` needs no saturation, and `bucket_of(t) ≤
+    ///    last_bucket`.
+    /// 2. For [`Index::Direct`] and [`Index::DirectOnGrid`]: `last_bucket + 2 ≤ lines.len()`, so
+    ///    that line `bucket_of(t)` exists, and so does line `bucket_of(t) + 1`, the largest that
+    ///    [`Self::locate`] returns there.
+    /// 3. For [`Index::Buckets`]: `buckets.len() = last_bucket + 2`, so that word
+    ///    `bucket_of(t)` exists (and word `bucket_of(t) + 1`); and every word, without its
+    ///    [`CLUSTER`] flag, is at most `lines.len() − 2`, so that line `first` exists, and
+    ///    [`Self::locate`] returns at most `first + 1 ≤ lines.len() − 1` (its binary search stays
+    ///    between two words).
+    ///
+    /// Nothing changes these fields after `new`: they are private and have no `&mut` accessor.
+    pub(crate) fn new(
+        lines: Vec<Line>,
+        buckets: Vec<u32>,
+        buckets_per_length: f64,
+        last_bucket: usize,
+        kind: Index,
+    ) -> Self {
+        assert!(u32::try_from(last_bucket).is_ok(), "{last_bucket} buckets");
+        match kind {
+            Index::Direct | Index::DirectOnGrid => {
+                assert!(buckets.is_empty(), "bucket words for a direct index");
+                assert!(
+                    last_bucket + 2 <= lines.len(),
+                    "{} lines for bucket {last_bucket}",
+                    lines.len()
+                );
+            }
+            Index::Buckets => {
+                assert_eq!(buckets.len(), last_bucket + 2, "bucket words");
+                let past = lines.len().checked_sub(2);
+                assert!(
+                    buckets
+                        .iter()
+                        .all(|&word| past.is_some_and(|past| (word & !CLUSTER) as usize <= past)),
+                    "a bucket word beyond the {} lines",
+                    lines.len()
+                );
+            }
+        }
+        Self {
+            lines,
+            buckets,
+            buckets_per_length,
+            last_bucket: last_bucket as f64,
+            kind,
+        }
+    }
+
+    /// How lookups find the segment of `t` (for the profile's tests).
+    #[cfg(test)]
+    pub(crate) fn kind(&self) -> Index {
+        self.kind
+    }
+
+    /// The bucket of `t`: `⌊t · buckets_per_length⌋`, clamped to the buckets (a negative or NaN
+    /// `t` goes to bucket 0). The clamp is done in floating point, which makes the conversion to
+    /// an integer cheap. At most `last_bucket`.
+    #[inline(always)]
+    fn bucket_of(&self, t: f64) -> usize {
+        let clamped = (t * self.buckets_per_length).max(0.0).min(self.last_bucket);
+        debug_assert!((0.0..=self.last_bucket).contains(&clamped));
+        // SAFETY: invariant 1 of `Self::new`.
+        (unsafe { clamped.to_int_unchecked::<u32>() }) as usize
+    }
+
+    /// The line of `t`'s bucket, with the bucket, for a direct index.
+    #[inline(always)]
+    fn direct_line(&self, t: f64) -> (usize, &Line) {
+        debug_assert!(self.kind != Index::Buckets);
+        let bucket = self.bucket_of(t);
+        debug_assert!(bucket < self.lines.len());
+        // SAFETY: invariant 2 of `Self::new` (this is only called for a direct index).
+        (bucket, unsafe { self.lines.get_unchecked(bucket) })
+    }
+
+    /// The index of the segment that holds `t` (the right one at a jump), below `lines.len()`.
+    ///
+    /// One bucket word and one comparison with the next segment's start, with no branch on the
+    /// data unless the bucket holds more than one break (dense clusters of points), which a
+    /// binary search over the bucket's segments then resolves. No call: a walker's loop that
+    /// looks `μt` up keeps its state in registers.
+    #[inline(always)]
+    pub(crate) fn locate(&self, t: f64) -> usize {
+        if self.kind != Index::Buckets {
+            let (bucket, line) = self.direct_line(t);
+            // Segment `bucket − 1`, `bucket` or `bucket + 1` (see
+            // `LinearProfile::evenly_spaced_buckets`); a negative or NaN `t` is in segment 0, as
+            // below.
+            return (bucket + usize::from(t >= line.t_next))
+                .saturating_sub(usize::from(t < line.t0));
+        }
+        let bucket = self.bucket_of(t);
+        debug_assert!(bucket + 1 < self.buckets.len());
+        // SAFETY: invariant 3 of `Self::new`.
+        let word = unsafe { *self.buckets.get_unchecked(bucket) };
+        let first = (word & !CLUSTER) as usize;
+        if word & CLUSTER != 0 {
+            // The bucket's segments run from `first` to the next bucket's first.
+            // A binary search for the last of them whose start is at or before `t`, written out
+            // so that it inlines without a call.
+            let (mut low, mut high) = (first, (self.buckets[bucket + 1] & !CLUSTER) as usize);
+            while low < high {
+                let middle = low + (high - low).div_ceil(2);
+                if self.lines[middle].t0 <= t {
+                    low = middle;
+                } else {
+                    high = middle - 1;
+                }
+            }
+            return low;
+        }
+        debug_assert!(first + 1 < self.lines.len());
+        // SAFETY: invariant 3 of `Self::new`.
+        let line = unsafe { self.lines.get_unchecked(first) };
+        first + usize::from(t >= line.t_next)
+    }
+
+    /// The value at `t` of the line of segment [`Self::locate`]`(t)`, to the bit.
+    #[inline(always)]
+    pub(crate) fn eval(&self, t: f64) -> f64 {
+        if self.kind == Index::DirectOnGrid {
+            // Nearly every `t` lies in its bucket's own segment: one line, and a branch that is
+            // foreseen; `locate` settles the rest.
+            let (_, line) = self.direct_line(t);
+            if t >= line.t0 && t < line.t_next {
+                return line.eval(t);
+            }
+        }
+        let index = self.locate(t);
+        debug_assert!(index < self.lines.len());
+        // SAFETY: `locate` returns below `lines.len()`, by invariants 2 and 3 of `Self::new`.
+        unsafe { self.lines.get_unchecked(index) }.eval(t)
+    }
+}
