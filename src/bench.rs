@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Throughput of the tracker core, in tentative collisions per second, beside the limit of the
 //! hardware: the scenarios that `cargo bench` (criterion) and `nullscope bench` both measure.
 //!
@@ -359,20 +360,14 @@ pub struct BenchReport {
     pub peak_rss_bytes: Option<u64>,
 }
 
-/// The CPU time this thread has run, from `clock_gettime(CLOCK_THREAD_CPUTIME_ID)` (exact to the
-/// nanosecond, unlike the scheduler's tick-updated counters); `None` where the system has no such
-/// clock.
+/// The CPU time this thread has run, from [`cpu_time::ThreadTime`]
+/// (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`, exact to the nanosecond, unlike the scheduler's
+/// tick-updated counters); `None` where the system has no such clock.
 #[cfg(unix)]
-#[allow(unsafe_code)]
 pub fn thread_cpu_seconds() -> Option<f64> {
-    let mut time = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `time` is a valid, writable `timespec`, and the clock id is a constant of the
-    // platform; `clock_gettime` writes only through the pointer it is given.
-    let status = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut time) };
-    (status == 0).then_some(time.tv_sec as f64 + time.tv_nsec as f64 * 1e-9)
+    cpu_time::ThreadTime::try_now()
+        .ok()
+        .map(|time| time.as_duration().as_secs_f64())
 }
 
 /// The CPU time this thread has run; `None`: this system's clock is not read.

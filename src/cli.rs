@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The command line: `nullscope run`, `nullscope methods`, `nullscope bench`, and with no
 //! arguments the app.
 

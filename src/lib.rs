@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! nullscope: an explorer for distance sampling along a single ray.
 //!
 //! The tracker core is its own crate, [`nullscope_core`]: every free-path sampler and

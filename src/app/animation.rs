@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! One walk at a time: the events the core recorded, revealed one by one.
 //!
 //! Each event has a slot of `1/speed` seconds. During the first half of its slot it is "being

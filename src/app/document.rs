@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The scene being edited: always a valid [`SceneFile`], with undo and redo, and everything the
 //! core derives from it (the validated scene, the walk setup, the exact references).
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Edits of a scene description, as the plot and the side panel make them. Each returns the
 //! edited [`SceneFile`]; the core then decides whether it is valid.
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Accumulation: many walks into the histogram and the estimates, without stalling the UI.
 //!
 //! There is one code path, [`run_slice`]: it runs batches of walks until a time budget is spent

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The bottom panel: the histogram of the accumulated free-path distances (weighted where the
 //! method weights them) under the exact density `μt T`, and the escape mass beside `T(L)`.
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Writing scenes in JSON or RON (reading them, and CSV profiles, is the core's).
 
 use std::path::Path;

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The side panel's majorant section: kind, level, cells, scale, "fit tight", and the control
 //! medium; with the core's diagnostics of the majorant.
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The side panel's method and walk section: the method picker with every method of the core,
 //! the walk controls, and the log of the walk being animated.
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The egui explorer: draw an extinction profile, pick a majorant and a method, and watch the
 //! tentative, null and real collisions of one walk at a time, or accumulate millions of walks.
 //!

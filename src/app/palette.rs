@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Colours and symbols shared by every panel, chosen to stay distinct on a projector (light
 //! background, saturated strokes) and for the common forms of colour blindness (shape as well as
 //! colour tells the kinds of collision apart).

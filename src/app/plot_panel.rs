@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The central plot: distance `t` against extinction, with the majorant, the control, the
 //! non-bounding shading and the animated walk; and above it the strip of real and fictitious
 //! particles. Profile points and majorant levels are dragged here.

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The side panel's scene section: presets, the extinction components, the albedo and the ray
 //! length.
 

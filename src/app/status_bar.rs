@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The status bar: walks, walks per second, frame time, `T(L)` against the exact value, cost
 //! against the expected, the majorant's efficiency, and the core's warnings.
 
