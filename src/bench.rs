@@ -1,6 +1,11 @@
 #![forbid(unsafe_code)]
-//! Throughput of the tracker core, in tentative collisions per second, beside the limit of the
-//! hardware: the scenarios that `cargo bench` (criterion) and `nullscope bench` both measure.
+//! The command line's benchmark: the scenarios that `nullscope bench` measures (and `cargo bench`,
+//! `benches/throughput.rs`, under criterion), the throughput of the tracker core in tentative
+//! collisions per second beside the limit of the hardware, and the targets they are held to.
+//!
+//! It belongs to this crate, the command line, not to the core: it drives `nullscope_core`
+//! through its ordinary API ([`run_range`], [`run_parallel`], [`walk_rng`],
+//! [`unit_exponential`]), and the core has nothing that exists only for it.
 //!
 //! Every figure is measured on the calling thread with [`run_range`], the same loop that
 //! [`nullscope_core::stats::run_parallel`] runs in each chunk, except the parallel-scaling
@@ -326,7 +331,7 @@ pub struct Scaling {
     pub identical: bool,
 }
 
-/// A target of issue 4 beside its measured figure.
+/// A performance target beside its measured figure.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Target {
     /// What is measured.
@@ -603,13 +608,18 @@ fn targets(figures: &[Figure], limit: f64, scaling: Option<&Scaling>) -> Vec<Tar
     if let Some(reference) = rate(REFERENCE_SCENARIO) {
         let ratio = if limit > 0.0 { reference / limit } else { 0.0 };
         targets.push(Target {
-            what: format!("{REFERENCE_SCENARIO}, one core (M tentative/s)"),
+            what:
+                "ratio tracking, constant μ̄, 8-point profile: M tentative collisions/s on one core"
+                    .to_owned(),
             target: "≥ 50".to_owned(),
             measured: reference / 1e6,
             met: reference >= 50e6,
         });
         targets.push(Target {
-            what: format!("{REFERENCE_SCENARIO} / bare loop"),
+            what:
+                "ratio tracking, constant μ̄, 8-point profile: tentative collisions/s over the bare \
+                   loop's"
+                    .to_owned(),
             target: "≥ 0.5".to_owned(),
             measured: ratio,
             met: ratio >= 0.5,
@@ -621,7 +631,10 @@ fn targets(figures: &[Figure], limit: f64, scaling: Option<&Scaling>) -> Vec<Tar
                 f64::INFINITY
             };
             targets.push(Target {
-                what: format!("time per collision, {LONG_PROFILE_SCENARIO} / {REFERENCE_SCENARIO}"),
+                what:
+                    "ratio tracking, constant μ̄: time per tentative collision, 100 000-point over \
+                       8-point profile"
+                        .to_owned(),
                 target: "≤ 1.3".to_owned(),
                 measured: slowdown,
                 met: slowdown <= 1.3,
@@ -631,7 +644,8 @@ fn targets(figures: &[Figure], limit: f64, scaling: Option<&Scaling>) -> Vec<Tar
     if let Some(scaling) = scaling {
         targets.push(Target {
             what: format!(
-                "speed-up of {} walks on 2 threads over 1 (identical results: {})",
+                "ratio tracking, constant μ̄, 8-point profile: 2-thread speed-up, {} walks, \
+                 identical: {}",
                 scaling.walks, scaling.identical
             ),
             target: "≥ 1.8".to_owned(),
@@ -701,7 +715,7 @@ pub fn report_text(report: &BenchReport) -> String {
     text.push_str("\ntargets:\n");
     for target in &report.targets {
         text.push_str(&format!(
-            "  {:<4} {:<78} target {:<6} measured {:.3}\n",
+            "  {:<4} {:<96} target {:<6} measured {:.3}\n",
             if target.met { "met" } else { "MISS" },
             target.what,
             target.target,
