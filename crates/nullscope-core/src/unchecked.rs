@@ -1,8 +1,10 @@
 // The one module of the workspace with unsafe code (every other module file of both crates starts
 // with `#![forbid(unsafe_code)]`). Why: the segment lookup of a piecewise-linear profile runs once
 // per tentative collision, and with bounds-checked indexing and a saturating float-to-integer
-// conversion ratio tracking ran about 8-10 % slower (`nullscope bench`, best of 7 runs each,
-// homogeneous, 8-point and 100 000-point scenarios alike). What it guarantees: every access made
+// conversion ratio tracking ran 8-10 % slower (`nullscope bench`, best of 10 alternating runs
+// each on a shared 2-vCPU machine: homogeneous, 8-point, 100 000-point and graded scenarios
+// alike; checked indexing with the unchecked conversion alone was no faster than all checked).
+// What it guarantees: every access made
 // without a check is in bounds for any `t` (NaN and ±∞ included), because `SegmentIndex::new`
 // checks, once, every invariant those accesses rely on, and panics when one fails.
 #![allow(unsafe_code)]
