@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! Writing scenes in JSON or RON (reading them, and CSV profiles, is the core's). Every write is
 //! atomic: a crash or a full disk mid-save leaves the old file whole.
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The state restored on the next start (the scene, the method, the animation speed), in a file
 //! of its own: written atomically, and kept aside, not dropped, when it cannot be read.
 

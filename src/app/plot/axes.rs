@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The plot axes: grid steps from the 1–2–5 series and tick labels with the decimals they need.
 
 /// Grid steps from the 1–2–5 series, about four labelled steps over the axis, so that a short

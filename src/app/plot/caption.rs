@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The caption above the plot: what the current event is and how it was decided.
 
 use crate::app::{Model, palette};

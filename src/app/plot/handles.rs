@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! What can be dragged in the plot, what dragging it edits, and adding and removing points.
 
 use egui::Pos2;

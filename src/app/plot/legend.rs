@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The legend of the plot, laid out by hand on wrapped rows above it.
 
 use egui::{Color32, Pos2, Sense, Stroke, Vec2};

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The scene layer of the plot: the extinction and its components, the majorant, the control,
 //! the non-bounding shading, and the handles of the active component and the majorant.
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The strip of the "physical interpretation" above the plot: real and fictitious particles, and
 //! the photon flying through.
 

@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 //! The walk layer of the plot: the walk being animated and the fading past ones; and the one style
 //! table of events, shared with the legend and the strip.
 
