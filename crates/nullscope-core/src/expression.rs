@@ -150,7 +150,7 @@ impl ExpressionProfile {
             depth_error: 0.0,
         };
         for i in 0..=CHECK_SAMPLES {
-            let t = length * i as f64 / CHECK_SAMPLES as f64;
+            let t = length * (i as f64 / CHECK_SAMPLES as f64);
             let mu = profile.eval(t);
             if mu.is_nan() {
                 return Err(SceneError::invalid(

@@ -28,6 +28,18 @@ pub struct PiecewiseConstant {
     uniform_cells_per_length: Option<f64>,
 }
 
+/// Edge `i` of `count` equal cells over `[0, length]`. `length · i / count` where that is finite
+/// (the long-standing rounding); for rays so long that `length · i` overflows, `length · (i /
+/// count)`, which does not.
+fn cell_edge(length: f64, i: usize, count: usize) -> f64 {
+    let edge = length * i as f64 / count as f64;
+    if edge.is_finite() {
+        edge
+    } else {
+        length * (i as f64 / count as f64)
+    }
+}
+
 impl PiecewiseConstant {
     /// `values.len()` equal cells over `[0, length]`.
     pub fn uniform(length: f64, values: Vec<f64>) -> Self {
@@ -37,7 +49,7 @@ impl PiecewiseConstant {
                 if i == count {
                     length
                 } else {
-                    length * i as f64 / count as f64
+                    cell_edge(length, i, count)
                 }
             })
             .collect();
@@ -280,8 +292,8 @@ impl Majorant {
         let mut guaranteed = true;
         let values = (0..cells)
             .map(|i| {
-                let a = length * i as f64 / cells as f64;
-                let b = length * (i + 1) as f64 / cells as f64;
+                let a = cell_edge(length, i, cells);
+                let b = cell_edge(length, i + 1, cells);
                 let (max, exact) = medium.max_on(a, b);
                 guaranteed &= exact;
                 scale * max.max(0.0)

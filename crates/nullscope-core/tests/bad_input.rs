@@ -362,3 +362,45 @@ fn a_walk_that_would_outrun_the_cap_is_refused_up_front() {
     assert!(report.capped_walks > 900);
     assert!(report.warnings.iter().any(|w| w.contains("hit the cap")));
 }
+
+#[test]
+fn a_ray_too_long_for_the_cap_is_refused_up_front_under_a_fitted_grid() {
+    // L = 1e308 with the default tight grid: `length · i` overflowed, the grid's edges became
+    // infinite and ∫μ̄ NaN, which passed the cost check, and every walk ran to the cap.
+    let scene = Scene::parse(
+        r#"{"length": 1e308, "extinction": [{"homogeneous": 1e-300}]}"#,
+        SceneFormat::Json,
+    )
+    .expect("a valid scene");
+    let setup = scene.setup(&RunOptions::default()).expect("setup");
+    assert!(
+        setup.majorant_depth.is_finite(),
+        "∫μ̄ = {}",
+        setup.majorant_depth
+    );
+    assert!(setup.majorant.edges().iter().all(|edge| edge.is_finite()));
+    // (Residual ratio tracking needs no collision here: its control is all of μt.)
+    for method in [Method::Ratio, Method::NextFlightRatio] {
+        let start = std::time::Instant::now();
+        let error = run_report(
+            &scene,
+            method,
+            &RunOptions::default(),
+            2_000,
+            1,
+            None,
+            Default::default(),
+        )
+        .expect_err("refused")
+        .to_string();
+        assert!(
+            error.contains("tentative collisions per walk"),
+            "{method}: {error}"
+        );
+        assert!(
+            start.elapsed().as_secs() < 5,
+            "{method} took {:?}",
+            start.elapsed()
+        );
+    }
+}

@@ -39,7 +39,9 @@ pub(super) fn check_whole_ray(
     setup: &Setup,
     depth: f64,
 ) -> Result<Vec<String>, MethodError> {
-    if depth > f64::from(setup.cap) {
+    // A depth that is not a number (an overflowing ray) is refused too.
+    let affordable = depth <= f64::from(setup.cap);
+    if !affordable {
         return Err(MethodError::TooCostly {
             method: info.name,
             expected: depth,
