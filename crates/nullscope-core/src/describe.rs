@@ -278,7 +278,7 @@ mod tests {
     }
 
     #[test]
-    fn every_method_names_every_kind_of_event_it_records_once() {
+    fn every_method_names_each_kind_of_event_once() {
         for &method in Method::ALL {
             let info = method.info();
             assert!(!info.events.is_empty(), "{method}");

@@ -134,3 +134,33 @@ fn tracing_changes_no_number() {
         }
     }
 }
+
+#[test]
+fn every_event_a_walk_records_is_one_its_method_names() {
+    // The legend and the captions come from `MethodInfo::events`: an event kind missing there
+    // would be drawn unnamed.
+    for preset_entry in nullscope_core::scene::PRESETS {
+        let setup = setup(&preset(preset_entry.id));
+        for &method in Method::ALL {
+            let Ok(prepared) = method.prepare(&setup) else {
+                continue;
+            };
+            if prepared.check().is_err() {
+                continue;
+            }
+            let info = method.info();
+            for walk_index in 0..100 {
+                let mut events = Vec::new();
+                prepared.walk(&mut walk_rng(8, walk_index), &mut events);
+                for event in &events {
+                    assert!(
+                        info.event(event.kind).is_some(),
+                        "{method} on {} records {:?}, which it does not name",
+                        preset_entry.id,
+                        event.kind
+                    );
+                }
+            }
+        }
+    }
+}
