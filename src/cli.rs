@@ -12,10 +12,10 @@ use anyhow::Context as _;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use nullscope_core::describe::{MethodSettings, OptionKind};
-use nullscope_core::methods::{Family, FreePathSample, Method, RunOptions};
-use nullscope_core::report::{Report, run_report};
+use nullscope_core::methods::{Family, Method, RunOptions};
+use nullscope_core::report::{Report, TransmittanceReport, run_report};
 use nullscope_core::scene::{Preset, Scene, SceneFile};
-use nullscope_core::stats::{RunControl, SampleSink};
+use nullscope_core::stats::{RunControl, Sample, SampleSink};
 use nullscope_core::walker::DEFAULT_WALK_CAP;
 
 /// Exit status for bad input: a scene, a method or a setting that cannot be used.
@@ -168,19 +168,27 @@ pub fn method_settings_args(mut run: clap::Command) -> clap::Command {
                     default_per_length, ..
                 } => format!("L × {default_per_length}"),
                 OptionKind::Count { default, .. } => default.to_string(),
+                OptionKind::Choice { default, choices } => {
+                    choices.get(default as usize).copied().unwrap_or("").to_owned()
+                }
             };
-            run = run.arg(
-                clap::Arg::new(spec.key)
-                    .long(spec.key)
+            let arg = clap::Arg::new(spec.key)
+                .long(spec.key)
+                .help_heading("Method settings")
+                .help(format!(
+                    "{} [{}; default {default}]",
+                    spec.help,
+                    users.join(", ")
+                ));
+            let arg = match spec.kind {
+                OptionKind::Choice { choices, .. } => arg
+                    .value_name("NAME")
+                    .value_parser(clap::builder::PossibleValuesParser::new(choices)),
+                _ => arg
                     .value_name(if spec.is_count() { "N" } else { "X" })
-                    .value_parser(clap::value_parser!(f64))
-                    .help_heading("Method settings")
-                    .help(format!(
-                        "{} [{}; default {default}]",
-                        spec.help,
-                        users.join(", ")
-                    )),
-            );
+                    .value_parser(clap::value_parser!(f64)),
+            };
+            run = run.arg(arg);
         }
     }
     run
@@ -192,6 +200,10 @@ fn method_settings(matches: &clap::ArgMatches) -> MethodSettings {
     for method in Method::ALL {
         for spec in method.info().options {
             if let Ok(Some(&value)) = matches.try_get_one::<f64>(spec.key) {
+                settings.set(spec, value);
+            } else if let Ok(Some(name)) = matches.try_get_one::<String>(spec.key)
+                && let Some(value) = spec.choice_value(name)
+            {
                 settings.set(spec, value);
             }
         }
@@ -353,25 +365,45 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             let file = File::create(path)
                 .with_context(|| format!("{}: cannot create the samples file", path.display()))?;
             let mut writer = BufWriter::new(file);
-            writeln!(writer, "distance,weight,event").context("writing samples")?;
+            let header = if scene.is_chromatic() {
+                "walk,distance,weight_r,weight_g,weight_b,event"
+            } else {
+                "distance,weight,event"
+            };
+            writeln!(writer, "{header}").context("writing samples")?;
             Some(writer)
         }
         None => None,
     };
     let mut write_error: Option<std::io::Error> = None;
-    let mut sink = |_walk_index: u64, sample: &FreePathSample| {
+    let mut sink = |walk_index: u64, sample: Sample<'_>| {
         if write_error.is_some() {
             return;
         }
-        if let Some(writer) = writer.as_mut()
-            && let Err(error) = writeln!(
+        let Some(writer) = writer.as_mut() else {
+            return;
+        };
+        let written = match sample {
+            Sample::Grey(sample) => writeln!(
                 writer,
                 "{},{},{}",
                 sample.distance,
                 sample.weight,
                 sample.event.name()
-            )
-        {
+            ),
+            // A method run once per channel gives a sample per channel: the walk column groups
+            // them.
+            Sample::Spectral(sample) => writeln!(
+                writer,
+                "{walk_index},{},{},{},{},{}",
+                sample.distance,
+                sample.weights[0],
+                sample.weights[1],
+                sample.weights[2],
+                sample.event.name()
+            ),
+        };
+        if let Err(error) = written {
             write_error = Some(error);
         }
     };
@@ -501,17 +533,54 @@ fn optional(value: Option<f64>) -> String {
     value.map_or_else(|| "—".to_owned(), |v| format!("{v:.6}"))
 }
 
-/// The human-readable form of a report.
-pub fn report_text(report: &Report) -> String {
-    let t = &report.transmittance;
-    let deviation = t
-        .exact
+/// How far an estimate lies from the exact value, in standard errors: `  (+0.42σ)`.
+fn deviation(t: &TransmittanceReport) -> String {
+    t.exact
         .filter(|_| t.std_error > 0.0)
         .map(|exact| format!("  ({:+.2}σ)", (t.estimate - exact) / t.std_error))
-        .unwrap_or_default();
+        .unwrap_or_default()
+}
+
+/// The human-readable form of a report.
+pub fn report_text(report: &Report) -> String {
+    let mut text = grey_report_text(report);
+    for channel in report.channels.iter().flatten() {
+        let t = &channel.transmittance;
+        text.push_str(&format!(
+            "channel {}  T(L) {:.6} ± {:.6}   exact {}{}   variance {:.6}\n",
+            channel.channel,
+            t.estimate,
+            t.std_error,
+            optional(t.exact),
+            deviation(t),
+            channel.variance,
+        ));
+        if let Some(s) = &channel.scattering {
+            text.push_str(&format!(
+                "           P(scatter) {:.6} ± {:.6}   exact {}{}\n",
+                s.estimate,
+                s.std_error,
+                optional(s.exact),
+                deviation(s),
+            ));
+        }
+    }
+    text
+}
+
+/// The lines of a report that every scene has (for a chromatic one, `T(L)` is the channels'
+/// mean).
+fn grey_report_text(report: &Report) -> String {
+    let t = &report.transmittance;
+    let deviation = deviation(t);
+    let mean = if report.channels.is_some() {
+        " (mean of r, g, b)"
+    } else {
+        ""
+    };
     format!(
         "scene      {}\nmethod     {}   walks {}   seed {}\n\
-         T(L)       {:.6} ± {:.6}   exact {}{deviation}\n\
+         T(L)       {:.6} ± {:.6}   exact {}{deviation}{mean}\n\
          variance   {:.6}   exact {}\n\
          tentative  {:.4} per walk   expected {}\n\
          lookups    {:.4} per walk   expected {}\n\

@@ -18,8 +18,22 @@ pub struct Derived {
     pub scene: Scene,
     /// The walk setup, shared with the accumulation worker.
     pub setup: Arc<Setup>,
-    /// Exact `T(L)` and the integrals of the closed forms.
+    /// Exact `T(L)` and the integrals of the closed forms (of the red channel, for a chromatic
+    /// scene).
     pub reference: Reference,
+    /// Each channel's references, for a chromatic scene.
+    pub channels: Option<[Reference; 3]>,
+}
+
+impl Derived {
+    /// The exact `T(L)` the running estimate is compared with: for a chromatic scene, the mean
+    /// over the channels, as the estimate is.
+    pub fn exact_transmittance(&self) -> f64 {
+        match &self.channels {
+            Some(channels) => channels.iter().map(|r| r.transmittance).sum::<f64>() / 3.0,
+            None => self.reference.transmittance,
+        }
+    }
 }
 
 /// What the core says of a method on the current scene.
@@ -114,6 +128,7 @@ impl Document {
                 scene,
                 setup: Arc::new(setup),
                 reference,
+                channels: None,
             },
             options,
             undo: Vec::new(),
@@ -277,9 +292,11 @@ fn derive(file: SceneFile, options: &RunOptions) -> Result<Derived, String> {
     let scene = Scene::new(file).map_err(|error| error.to_string())?;
     let setup = scene.setup(options).map_err(|error| error.to_string())?;
     let reference = Reference::new(&setup);
+    let channels = Reference::channels(&setup);
     Ok(Derived {
         scene,
         setup: Arc::new(setup),
         reference,
+        channels,
     })
 }

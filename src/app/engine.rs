@@ -10,7 +10,7 @@ use std::sync::Arc;
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
 use std::time::{Duration, Instant};
 
-use nullscope_core::stats::run_range;
+use nullscope_core::stats::{run_range, run_range_spectral};
 use nullscope_core::{Accumulator, Prepared};
 
 /// Histogram bins of the free-path distances.
@@ -57,18 +57,30 @@ pub struct Slice {
 /// Runs walks of `job` from `*next_walk` on, in batches, until `budget` is spent.
 pub fn run_slice(job: &Job, next_walk: &mut u64, budget: Duration) -> Slice {
     let start = Instant::now();
-    let mut accumulator = Accumulator::new(job.prepared.setup().medium.length(), HISTOGRAM_BINS);
+    let setup = job.prepared.setup();
+    let mut accumulator = Accumulator::for_setup(setup, HISTOGRAM_BINS);
     let mut batch = FIRST_BATCH_WALKS;
     loop {
         let batch_start = Instant::now();
-        run_range(
-            &job.prepared,
-            job.seed,
-            *next_walk,
-            batch,
-            &mut accumulator,
-            |_, _| {},
-        );
+        if setup.is_chromatic() {
+            run_range_spectral(
+                &job.prepared,
+                job.seed,
+                *next_walk,
+                batch,
+                &mut accumulator,
+                |_, _| {},
+            );
+        } else {
+            run_range(
+                &job.prepared,
+                job.seed,
+                *next_walk,
+                batch,
+                &mut accumulator,
+                |_, _| {},
+            );
+        }
         *next_walk += batch;
         let elapsed = start.elapsed();
         if elapsed >= budget {
@@ -171,7 +183,7 @@ impl Engine {
     /// of the same method and scene: [`Engine::reset`] on every edit).
     pub fn resume(&mut self, prepared: Arc<Prepared>) {
         self.generation += 1;
-        let length = prepared.setup().medium.length();
+        let empty = Accumulator::for_setup(prepared.setup(), HISTOGRAM_BINS);
         let job = Job {
             generation: self.generation,
             prepared,
@@ -179,7 +191,7 @@ impl Engine {
         };
         let total = self
             .total
-            .get_or_insert_with(|| Accumulator::new(length, HISTOGRAM_BINS));
+            .get_or_insert_with(|| empty);
         let first_walk = total.walks();
         self.rate = RateMeter::default();
         match &mut self.backend {

@@ -6,7 +6,7 @@ use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotBounds};
 
 use super::Model;
 use super::palette;
-use nullscope_core::Family;
+use nullscope_core::{CHANNEL_NAMES, Family};
 use nullscope_core::exact;
 
 /// Samples of the exact density.
@@ -17,14 +17,215 @@ const DENSITY_SAMPLES: usize = 300;
 pub struct HistogramPanel {
     /// `(t, μt(t) T(t))` for the scene revision it was computed for.
     pub density: Option<(u64, Vec<[f64; 2]>)>,
+    /// For a chromatic scene: each channel's exact density, for the revision it was computed for.
+    pub channels: Option<(u64, [Vec<[f64; 2]>; 3])>,
+}
+
+/// The panel for a chromatic scene: each channel's weighted histogram (as steps) over its exact
+/// density `μt,λ T_λ`, and each channel's escape mass or estimate beside its `T_λ(L)`.
+fn chromatic_ui(
+    ui: &mut egui::Ui,
+    model: &Model,
+    cache: &mut Option<(u64, [Vec<[f64; 2]>; 3])>,
+) {
+    let revision = model.doc().revision();
+    let setup = model.doc().setup();
+    let length = setup.medium.length();
+    if cache.as_ref().is_none_or(|(cached, _)| *cached != revision) {
+        let media = setup.channel_media();
+        let curve = |channel: usize| -> Vec<[f64; 2]> {
+            (0..=DENSITY_SAMPLES)
+                .map(|i| {
+                    let t = length * i as f64 / DENSITY_SAMPLES as f64;
+                    [t, exact::density(media[channel], t)]
+                })
+                .collect()
+        };
+        *cache = Some((revision, [curve(0), curve(1), curve(2)]));
+    }
+    let Some((_, curves)) = cache.as_ref() else {
+        return;
+    };
+    let info = model.method.info();
+    let free_path = info.family == Family::FreePath;
+    let total = model.engine.total();
+    let walks = total.map_or(0, nullscope_core::Accumulator::walks);
+    let channels = total.and_then(|total| total.channels.as_deref());
+    ui.horizontal(|ui| {
+        ui.label(egui::RichText::new("Free-path distances, per channel").strong());
+        let note = match (info.family, walks) {
+            (Family::Transmittance, _) => {
+                "this method estimates T(L) per channel only: it samples no distances".to_owned()
+            }
+            (_, 0) => "press \"Run many walks\" to fill the histograms".to_owned(),
+            _ => format!("{walks} walks, samples weighted per channel"),
+        };
+        ui.label(note);
+    });
+    let densities: Option<[Vec<f64>; 3]> = channels
+        .filter(|_| free_path && walks > 0)
+        .map(|channels| std::array::from_fn(|channel| channels.histograms[channel].density()));
+    let top = curves
+        .iter()
+        .flatten()
+        .map(|point| point[1])
+        .chain(densities.iter().flatten().flatten().copied())
+        .fold(0.0, f64::max)
+        .max(1e-6)
+        * 1.2;
+    let exact: [f64; 3] = model
+        .doc()
+        .derived()
+        .channels
+        .as_ref()
+        .map_or([0.0; 3], |references| {
+            std::array::from_fn(|channel| references[channel].transmittance)
+        });
+    let estimates: Option<[(f64, f64); 3]> = channels.filter(|_| walks > 0).map(|channels| {
+        std::array::from_fn(|channel| {
+            if free_path {
+                (channels.histograms[channel].escape_mass(), 0.0)
+            } else {
+                let welford = &channels.estimate[channel];
+                (welford.mean, welford.std_error())
+            }
+        })
+    });
+    let available = ui.available_size();
+    let side_width = 230.0_f32.min(available.x * 0.35);
+    ui.horizontal(|ui| {
+        Plot::new("histogram")
+            .y_grid_spacer(super::plot::nice_grid_spacer())
+            .y_axis_formatter(super::plot::axis_label)
+            .x_grid_spacer(super::plot::nice_grid_spacer())
+            .x_axis_formatter(super::plot::axis_label)
+            .width((available.x - side_width - 12.0).max(100.0))
+            .height(available.y.max(60.0))
+            .legend(
+                Legend::default()
+                    .position(egui_plot::Corner::RightTop)
+                    .text_style(egui::TextStyle::Small),
+            )
+            .allow_drag(false)
+            .allow_zoom(false)
+            .allow_scroll(false)
+            .allow_boxed_zoom(false)
+            .x_axis_label("distance t of the real collision")
+            .y_axis_label("density")
+            .show(ui, |plot_ui| {
+                plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                    [-0.02 * length, 0.0_f64.min(-0.02 * top)],
+                    [1.02 * length, top],
+                ));
+                for (channel, curve) in curves.iter().enumerate() {
+                    let name = super::plot::CHANNEL_WORDS[channel];
+                    let color = palette::channel(channel);
+                    if let Some(densities) = &densities {
+                        let bins = &densities[channel];
+                        let width = length / bins.len().max(1) as f64;
+                        let steps: Vec<[f64; 2]> = bins
+                            .iter()
+                            .enumerate()
+                            .flat_map(|(i, value)| {
+                                [[i as f64 * width, *value], [(i + 1) as f64 * width, *value]]
+                            })
+                            .collect();
+                        plot_ui.line(
+                            Line::new(format!("histogram, {name}"), steps)
+                                .color(color.gamma_multiply(0.8))
+                                .width(1.5),
+                        );
+                    }
+                    plot_ui.line(
+                        Line::new(format!("exact μt·T, {name}"), curve.clone())
+                            .color(color)
+                            .width(2.5)
+                            .style(egui_plot::LineStyle::dashed_loose()),
+                    );
+                }
+            });
+        let estimate_name = if free_path { "escaped" } else { "estimate" };
+        Plot::new("escape")
+            .width(side_width)
+            .height(available.y.max(60.0))
+            .allow_drag(false)
+            .allow_zoom(false)
+            .allow_scroll(false)
+            .allow_boxed_zoom(false)
+            .show_x(false)
+            .show_axes([false, true])
+            .y_axis_label("probability")
+            .show(ui, |plot_ui| {
+                let bar_top = exact
+                    .iter()
+                    .copied()
+                    .chain(estimates.iter().flatten().map(|(value, error)| value + error))
+                    .fold(0.05, f64::max)
+                    * 1.35;
+                plot_ui.set_plot_bounds(PlotBounds::from_min_max([-0.6, 0.0], [5.6, bar_top]));
+                let mut bars = Vec::new();
+                for channel in 0..3 {
+                    let x = 2.0 * channel as f64;
+                    let color = palette::channel(channel);
+                    bars.push(
+                        Bar::new(x + 0.9, exact[channel])
+                            .width(0.8)
+                            .fill(color.gamma_multiply(0.35))
+                            .name(format!("exact T(L), {}", super::plot::CHANNEL_WORDS[channel])),
+                    );
+                    if let Some(estimates) = &estimates {
+                        let (value, error) = estimates[channel];
+                        bars.push(
+                            Bar::new(x, value)
+                                .width(0.8)
+                                .fill(color.gamma_multiply(0.8))
+                                .name(estimate_name),
+                        );
+                        if error > 0.0 {
+                            plot_ui.line(
+                                Line::new(
+                                    "",
+                                    vec![[x, value - 2.0 * error], [x, value + 2.0 * error]],
+                                )
+                                .color(palette::EXACT)
+                                .width(2.0),
+                            );
+                        }
+                    }
+                    plot_ui.text(
+                        egui_plot::Text::new(
+                            "",
+                            egui_plot::PlotPoint::new(x + 0.45, bar_top * 0.97),
+                            CHANNEL_NAMES[channel],
+                        )
+                        .color(color)
+                        .anchor(egui::Align2::CENTER_TOP),
+                    );
+                }
+                plot_ui.bar_chart(BarChart::new("", bars));
+                plot_ui.text(
+                    egui_plot::Text::new(
+                        "",
+                        egui_plot::PlotPoint::new(2.5, bar_top * 0.86),
+                        format!("left: {estimate_name}, right: exact T(L)"),
+                    )
+                    .color(palette::EXACT)
+                    .anchor(egui::Align2::CENTER_TOP),
+                );
+            });
+    });
 }
 
 impl HistogramPanel {
     /// Draws the panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
-        let Self { density } = self;
+        let Self { density, channels } = self;
         let revision = model.doc().revision();
         let setup = model.doc().setup();
+        if setup.is_chromatic() {
+            chromatic_ui(ui, model, channels);
+            return;
+        }
         let medium = &setup.medium;
         let length = medium.length();
         if density

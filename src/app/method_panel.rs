@@ -152,6 +152,29 @@ fn option_ui(ui: &mut egui::Ui, model: &mut Model, spec: &OptionSpec) {
     let mut value = model.doc().setup().setting(spec);
     ui.horizontal(|ui| {
         let label = ui.label(spec.label).on_hover_text(spec.help);
+        if !spec.choices().is_empty() {
+            // A choice: one button per name.
+            let mut chosen = None;
+            for (index, name) in spec.choices().iter().enumerate() {
+                let selected = value == index as f64;
+                if ui
+                    .selectable_label(selected, *name)
+                    .on_hover_text(spec.help)
+                    .clicked()
+                    && !selected
+                {
+                    chosen = Some(index as f64);
+                }
+            }
+            if let Some(value) = chosen {
+                let mut options = model.doc().options().clone();
+                options.settings.set(spec, value);
+                if let Err(error) = model.set_options(options) {
+                    model.notice = Some(super::Notice::error(error));
+                }
+            }
+            return;
+        }
         let drag = egui::DragValue::new(&mut value)
             .clamp_existing_to_range(false)
             .range(spec.slider_range(length));

@@ -47,6 +47,19 @@ pub fn component(index: usize) -> Color32 {
     COMPONENTS[index % COMPONENTS.len()]
 }
 
+/// The channels of a chromatic medium: red, green and blue, dark enough to read on a light
+/// background.
+pub const CHANNELS: [Color32; 3] = [
+    Color32::from_rgb(215, 40, 40),
+    Color32::from_rgb(30, 150, 50),
+    Color32::from_rgb(40, 80, 220),
+];
+
+/// The colour of channel `channel`.
+pub fn channel(channel: usize) -> Color32 {
+    CHANNELS[channel % CHANNELS.len()]
+}
+
 /// How the majorant is written in labels. The course writes `μ̄`, but egui draws no combining
 /// macron, so the app writes it as pbrt does (`sigma_maj`).
 pub const MAJ: &str = "μmaj";

@@ -4,7 +4,8 @@
 
 use super::palette;
 use super::{Model, Notice, WidgetEdit, edit};
-use nullscope_core::{AlbedoSpec, ComponentSpec, PRESETS, SceneFile};
+use nullscope_core::spectrum::ChannelValue;
+use nullscope_core::{AlbedoSpec, CHANNEL_NAMES, ComponentSpec, Preset, SceneFile};
 
 /// A text field being typed into, with the core's verdict on it.
 #[derive(Clone, Debug, Default)]
@@ -89,7 +90,10 @@ impl ScenePanel {
                 {
                     model.active_component = index;
                 }
-                if !matches!(component, ComponentSpec::PiecewiseLinear(_))
+                // A chromatic component has no grey points to sample it into.
+                let convertible = !matches!(component, ComponentSpec::PiecewiseLinear(_))
+                    && !component.is_chromatic();
+                if convertible
                     && ui
                         .small_button("to points")
                         .on_hover_text("Sample it into draggable points")
@@ -140,6 +144,23 @@ impl ScenePanel {
                         expression_ui(ui, model, index, field);
                     }
                 }
+                ComponentSpec::HomogeneousRgb(levels) => {
+                    rgb_level_ui(ui, model, index, levels);
+                }
+                ComponentSpec::PiecewiseLinearRgb(points) => {
+                    ui.label(
+                        egui::RichText::new(format!(
+                            "    {} points, each μ = [r, g, b]: edit them in the scene file",
+                            points.len()
+                        ))
+                        .small(),
+                    );
+                }
+                ComponentSpec::ExpressionRgb(texts) => {
+                    for (name, text) in CHANNEL_NAMES.iter().zip(texts) {
+                        ui.label(egui::RichText::new(format!("    μ{name} = {text}")).small());
+                    }
+                }
             }
         }
         if let Some(index) = convert {
@@ -154,6 +175,11 @@ impl ScenePanel {
         if let Some(index) = remove {
             let mut edited = model.doc().file().clone();
             edited.extinction.remove(index);
+            if let AlbedoSpec::PerComponentRgb(values) = &mut edited.albedo
+                && index < values.len()
+            {
+                values.remove(index);
+            }
             if let AlbedoSpec::PerComponent(values) = &mut edited.albedo
                 && index < values.len()
             {
@@ -195,7 +221,7 @@ pub fn preset_ui(ui: &mut egui::Ui, model: &mut Model) {
             .truncate()
             .width(width)
             .show_ui(ui, |ui| {
-                for preset in PRESETS {
+                for preset in Preset::all() {
                     let name = preset
                         .file()
                         .map_or_else(|_| preset.id.to_owned(), |file| file.name);
@@ -254,6 +280,33 @@ fn expression_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, field: &mut
     }
 }
 
+/// Three levels of a chromatic homogeneous component, one per channel.
+fn rgb_level_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, mut levels: [f64; 3]) {
+    let mut widgets = WidgetEdit::default();
+    ui.horizontal(|ui| {
+        for (channel, level) in levels.iter_mut().enumerate() {
+            let label = ui.colored_label(
+                palette::channel(channel),
+                format!("    μ{} =", CHANNEL_NAMES[channel]),
+            );
+            let response = ui
+                .add(
+                    egui::DragValue::new(level)
+                        .clamp_existing_to_range(false)
+                        .speed(0.01)
+                        .range(0.0..=1000.0),
+                )
+                .labelled_by(label.id);
+            widgets.add(&response);
+        }
+    });
+    let mut edited = model.doc().file().clone();
+    if let Some(component) = edited.extinction.get_mut(index) {
+        *component = ComponentSpec::HomogeneousRgb(levels);
+    }
+    model.edit_from_widgets(widgets, edited, "homogeneous levels");
+}
+
 fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
     let mut file = model.doc().file().clone();
     let count = file.extinction.len();
@@ -261,20 +314,16 @@ fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
     ui.horizontal(|ui| {
         ui.label(egui::RichText::new("Albedo").strong())
             .on_hover_text("The probability that a real collision scatters rather than absorbs");
-        let mut per_component = matches!(file.albedo, AlbedoSpec::PerComponent(_));
+        let mut per_component = matches!(
+            file.albedo,
+            AlbedoSpec::PerComponent(_) | AlbedoSpec::PerComponentRgb(_)
+        );
         if count > 1 && ui.checkbox(&mut per_component, "per component").changed() {
             file.albedo = if per_component {
-                let value = match &file.albedo {
-                    AlbedoSpec::Constant(value) => *value,
-                    AlbedoSpec::PerComponent(values) => values.first().copied().unwrap_or(1.0),
-                };
+                let value = first_albedo(&file.albedo);
                 AlbedoSpec::PerComponent(vec![value; count])
             } else {
-                let value = match &file.albedo {
-                    AlbedoSpec::PerComponent(values) => values.first().copied().unwrap_or(1.0),
-                    AlbedoSpec::Constant(value) => *value,
-                };
-                AlbedoSpec::Constant(value)
+                AlbedoSpec::Constant(first_albedo(&file.albedo))
             };
             widgets.changed = true;
         }
@@ -291,16 +340,55 @@ fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
                 ));
             }
         }
+        AlbedoSpec::PerComponentRgb(values) => {
+            values.resize(count, ChannelValue::Grey(1.0));
+            for (index, value) in values.iter_mut().enumerate() {
+                match value {
+                    ChannelValue::Grey(value) => {
+                        widgets.add(&ui.add(
+                            egui::Slider::new(value, 0.0..=1.0)
+                                .text(format!("α of component {index}")),
+                        ));
+                    }
+                    ChannelValue::Channels(values) => {
+                        for (channel, value) in values.iter_mut().enumerate().take(3) {
+                            let name = CHANNEL_NAMES[channel];
+                            widgets.add(&ui.add(
+                                egui::Slider::new(value, 0.0..=1.0)
+                                    .text(format!("α{name} of component {index}"))
+                                    .text_color(palette::channel(channel)),
+                            ));
+                        }
+                    }
+                }
+            }
+        }
     }
     model.edit_from_widgets(widgets, file, "albedo");
+}
+
+/// The first albedo a spec gives (its red channel, if chromatic).
+fn first_albedo(albedo: &AlbedoSpec) -> f64 {
+    match albedo {
+        AlbedoSpec::Constant(value) => *value,
+        AlbedoSpec::PerComponent(values) => values.first().copied().unwrap_or(1.0),
+        AlbedoSpec::PerComponentRgb(values) => values.first().map_or(1.0, |value| value.channel(0)),
+    }
 }
 
 fn add_component(model: &mut Model, component: ComponentSpec) {
     let mut file = model.doc().file().clone();
     file.extinction.push(component);
-    if let AlbedoSpec::PerComponent(values) = &mut file.albedo {
-        let last = values.last().copied().unwrap_or(1.0);
-        values.push(last);
+    match &mut file.albedo {
+        AlbedoSpec::PerComponent(values) => {
+            let last = values.last().copied().unwrap_or(1.0);
+            values.push(last);
+        }
+        AlbedoSpec::PerComponentRgb(values) => {
+            let last = values.last().cloned().unwrap_or(ChannelValue::Grey(1.0));
+            values.push(last);
+        }
+        AlbedoSpec::Constant(_) => {}
     }
     let index = file.extinction.len() - 1;
     edit_or_notice(model, file);

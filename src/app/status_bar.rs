@@ -4,6 +4,7 @@
 
 use super::palette::{self, MAJ};
 use super::{FrameClock, Model};
+use super::plot::CHANNEL_WORDS;
 
 /// The status bar's own state (none: it only reads the model).
 #[derive(Default)]
@@ -13,7 +14,8 @@ impl StatusBar {
     /// Draws the bar.
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
         let Self {} = self;
-        let reference = &model.doc().derived().reference;
+        let derived = model.doc().derived();
+        let exact = derived.exact_transmittance();
         let analysis = model.analysis();
         let total = model.engine.total();
         let walks = total.map_or(0, nullscope_core::Accumulator::walks);
@@ -31,15 +33,41 @@ impl StatusBar {
             }
             ui.separator();
             match total.filter(|total| total.walks() > 1) {
+                Some(total) if total.channels.is_some() => {
+                    if let (Some(channels), Some(references)) = (&total.channels, &derived.channels)
+                    {
+                        for channel in 0..3 {
+                            let welford = &channels.estimate[channel];
+                            let (estimate, error) = (welford.mean, welford.std_error());
+                            let exact = references[channel].transmittance;
+                            let sigmas = if error > 0.0 {
+                                (estimate - exact).abs() / error
+                            } else {
+                                0.0
+                            };
+                            let text = format!(
+                                "T(L) {} {estimate:.5} ± {error:.5} (exact {exact:.5}, \
+                                 {sigmas:.1}σ)",
+                                CHANNEL_WORDS[channel]
+                            );
+                            let color = if sigmas > 4.0 {
+                                palette::WARNING
+                            } else {
+                                palette::channel(channel)
+                            };
+                            ui.label(egui::RichText::new(text).color(color));
+                        }
+                    }
+                }
                 Some(total) => {
                     let estimate = total.estimate.mean;
                     let error = total.estimate.std_error();
                     let sigmas = if error > 0.0 {
-                        (estimate - reference.transmittance).abs() / error
+                        (estimate - exact).abs() / error
                     } else {
                         0.0
                     };
-                    let text = transmittance_text(estimate, error, reference.transmittance, sigmas);
+                    let text = transmittance_text(estimate, error, exact, sigmas);
                     let color = if sigmas > 4.0 {
                         palette::WARNING
                     } else {
@@ -48,7 +76,7 @@ impl StatusBar {
                     ui.label(egui::RichText::new(text).color(color));
                 }
                 None => {
-                    ui.label(format!("T(L) exact {:.5}", reference.transmittance));
+                    ui.label(format!("T(L) exact {exact:.5}"));
                 }
             }
             ui.separator();

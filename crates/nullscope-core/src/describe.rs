@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::error::MethodError;
+use crate::spectrum::{CHANNEL_NAMES, CHANNELS, Rgb};
 use crate::trace::{Event, EventKind};
 
 /// One kind of event a method records, as the method names it.
@@ -68,6 +69,13 @@ pub enum OptionKind {
         /// The smallest value a slider offers (any value above 0 is valid).
         slider_min: f64,
     },
+    /// One of named choices, stored as its index.
+    Choice {
+        /// The index of the default.
+        default: u32,
+        /// The names, as the command line spells them.
+        choices: &'static [&'static str],
+    },
     /// A whole number in `min..=max`.
     Count {
         /// The default.
@@ -99,8 +107,33 @@ impl OptionSpec {
             OptionKind::Distance {
                 default_per_length, ..
             } => default_per_length * length,
-            OptionKind::Count { default, .. } => f64::from(default),
+            OptionKind::Count { default, .. } | OptionKind::Choice { default, .. } => {
+                f64::from(default)
+            }
         }
+    }
+
+    /// The names of a choice (empty for other kinds).
+    pub fn choices(&self) -> &'static [&'static str] {
+        match self.kind {
+            OptionKind::Choice { choices, .. } => choices,
+            _ => &[],
+        }
+    }
+
+    /// The value of the choice named `name`.
+    pub fn choice_value(&self, name: &str) -> Option<f64> {
+        self.choices()
+            .iter()
+            .position(|choice| *choice == name)
+            .map(|index| index as f64)
+    }
+
+    /// The name of a choice's value.
+    pub fn choice_name(&self, value: f64) -> Option<&'static str> {
+        let choices = self.choices();
+        (value.fract() == 0.0 && value >= 0.0 && (value as usize) < choices.len())
+            .then(|| choices[value as usize])
     }
 
     /// The range a slider offers on a ray of length `length`.
@@ -108,6 +141,7 @@ impl OptionSpec {
         match self.kind {
             OptionKind::Distance { slider_min, .. } => slider_min..=length.max(slider_min),
             OptionKind::Count { min, max, .. } => f64::from(min)..=f64::from(max),
+            OptionKind::Choice { choices, .. } => 0.0..=choices.len().saturating_sub(1) as f64,
         }
     }
 
@@ -123,6 +157,7 @@ impl OptionSpec {
             OptionKind::Count { min, max, .. } => {
                 value.fract() == 0.0 && (f64::from(min)..=f64::from(max)).contains(&value)
             }
+            OptionKind::Choice { .. } => self.choice_name(value).is_some(),
         };
         if valid {
             return Ok(());
@@ -131,6 +166,9 @@ impl OptionSpec {
             OptionKind::Distance { .. } => format!("must be > 0, got {value}"),
             OptionKind::Count { min, max, .. } => {
                 format!("must be a whole number between {min} and {max}, got {value}")
+            }
+            OptionKind::Choice { choices, .. } => {
+                format!("must be one of {}, got {value}", choices.join(", "))
             }
         };
         Err(MethodError::Setting {
@@ -193,6 +231,10 @@ pub fn caption(
     index: usize,
     event: &Event,
 ) -> String {
+    let what = spec_of(events, event.kind).map_or(event.kind.name(), |spec| spec.caption);
+    if let Some(caption) = chromatic_caption(what, index, event) {
+        return caption;
+    }
     let rule = match (event.height, event.sigma_t) {
         (Some(height), Some(sigma_t)) if event.kind == EventKind::Null => format!(
             "u·μ̄ = {} ≥ μt = {}, so null: fly on",
@@ -215,12 +257,68 @@ pub fn caption(
         },
         _ => String::new(),
     };
-    let what = spec_of(events, event.kind).map_or(event.kind.name(), |spec| spec.caption);
+    let channel = event
+        .channel
+        .map(|channel| format!(" (channel {})", CHANNEL_NAMES[usize::from(channel) % CHANNELS]))
+        .unwrap_or_default();
+    let what = format!("{what}{channel}");
     if rule.is_empty() {
         format!("Event {index} at t = {:.3}: {what}", event.t)
     } else {
         format!("Event {index} at t = {:.3}: {what}; {rule}", event.t)
     }
+}
+
+/// `[0.912, 0.520, 0.130]`.
+pub fn rgb_text(values: Rgb) -> String {
+    format!(
+        "[{}, {}, {}]",
+        number(values[0]),
+        number(values[1]),
+        number(values[2])
+    )
+}
+
+/// The caption of an event of a walk that carries every channel: spectral tracking's
+/// probabilities, hero-channel tracking's test in its hero channel, or the ratio estimators'
+/// update of each channel. `None` for other events.
+fn chromatic_caption(what: &str, index: usize, event: &Event) -> Option<String> {
+    let sigma_t = event.sigma_t_rgb?;
+    let head = format!("Event {index} at t = {:.3}: {what}", event.t);
+    if let Some([p_a, p_s, p_n]) = event.probabilities {
+        let drawn = match event.kind {
+            EventKind::Absorption => "a",
+            EventKind::Scattering => "s",
+            _ => "n",
+        };
+        return Some(format!(
+            "{head}; P_a = {}, P_s = {}, P_n = {}: drew {drawn}",
+            number(p_a),
+            number(p_s),
+            number(p_n)
+        ));
+    }
+    if let (Some(channel), Some(height)) = (event.channel, event.height) {
+        let name = CHANNEL_NAMES[usize::from(channel) % CHANNELS];
+        let hero_sigma = sigma_t[usize::from(channel) % CHANNELS];
+        let verdict = if event.kind == EventKind::Null {
+            format!("≥ μt,{name} = {}, so null", number(hero_sigma))
+        } else {
+            format!("< μt,{name} = {}, so real", number(hero_sigma))
+        };
+        return Some(format!(
+            "{head}; in hero channel {name}: u·μ̄ = {} {verdict}",
+            number(height)
+        ));
+    }
+    if event.kind == EventKind::Null {
+        return Some(format!(
+            "{head}; μt = {} with μ̄ = {}: each channel's weight × (1 − μt,λ/μ̄)",
+            rgb_text(sigma_t),
+            number(event.sigma_maj)
+        ));
+    }
+    None
 }
 
 /// One line on event `index` (counted from 0) of a walk, for the event log.
@@ -230,12 +328,26 @@ pub fn log_line(events: &[EventSpec], weights_shown: bool, index: usize, event: 
     if let Some(component) = event.component {
         text.push_str(&format!(" (component {component})"));
     }
-    if let (Some(height), Some(sigma_t)) = (event.height, event.sigma_t) {
+    if let Some(channel) = event.channel {
+        text.push_str(&format!(
+            " (channel {})",
+            CHANNEL_NAMES[usize::from(channel) % CHANNELS]
+        ));
+    }
+    if let Some([p_a, p_s, p_n]) = event.probabilities {
+        text.push_str(&format!(
+            ", P_a {p_a:.2} P_s {p_s:.2} P_n {p_n:.2}"
+        ));
+    } else if let Some(sigma_t) = event.sigma_t_rgb {
+        text.push_str(&format!(", μt = {}", rgb_text(sigma_t)));
+    } else if let (Some(height), Some(sigma_t)) = (event.height, event.sigma_t) {
         text.push_str(&format!(", u·μ̄ = {height:.3} vs μt = {sigma_t:.3}"));
     } else if let Some(sigma_t) = event.sigma_t {
         text.push_str(&format!(", μt = {sigma_t:.3}"));
     }
-    if weights_shown {
+    if let Some(weights) = event.weights {
+        text.push_str(&format!(", w = {}", rgb_text(weights)));
+    } else if weights_shown {
         text.push_str(&format!(", w = {:.3}", event.weight));
     }
     text

@@ -8,6 +8,7 @@ use super::majorant::PiecewiseConstant;
 use super::medium::Medium;
 use super::methods::{Residual, Setup};
 use super::quadrature::integrate_within;
+use super::spectrum::CHANNELS;
 
 /// `T(t) = exp(−τ(0, t))`.
 pub fn transmittance(medium: &Medium, t: f64) -> f64 {
@@ -35,6 +36,8 @@ pub struct Reference {
     pub transmittance: f64,
     /// Whether `T(L)` underflowed to 0 or a subnormal.
     pub underflow: bool,
+    /// `∫_0^L μs T`: the probability that the free path ends in a scattering.
+    pub scattering: f64,
     /// `∫_0^L μ̄ T`: expected tentative collisions of delta tracking.
     pub majorant_times_transmittance: f64,
     /// `∫_0^L μc T`: expected control collisions of decomposition tracking.
@@ -57,6 +60,12 @@ const TOLERANCE: f64 = 1e-11;
 const REFERENCE_RULES: usize = 4096;
 
 impl Reference {
+    /// The references of each channel of a chromatic setup; `None` for a grey one.
+    pub fn channels(setup: &Setup) -> Option<[Self; CHANNELS]> {
+        let [red, green, blue] = setup.channels.as_ref()?;
+        Some([Self::new(red), Self::new(green), Self::new(blue)])
+    }
+
     /// Computes the references of `setup` by exact formulas where the medium is piecewise linear
     /// and adaptive Gauss–Kronrod quadrature on every smooth piece otherwise.
     pub fn new(setup: &Setup) -> Self {
@@ -80,6 +89,10 @@ impl Reference {
         };
         let t_of = |t: f64| transmittance_at(medium, t);
         let majorant_times_transmittance = over_pieces(&|t| setup.majorant.eval(t) * t_of(t));
+        let scattering = over_pieces(&|t| {
+            let sigma_t = medium.sigma_t(t);
+            medium.scattering_probability(t, sigma_t) * sigma_t * t_of(t)
+        });
         let control_times_transmittance = over_pieces(&|t| setup.control.eval(t) * t_of(t));
         let residual_majorant_times_transmittance =
             over_pieces(&|t| residual.majorant.eval(t) * t_of(t));
@@ -109,6 +122,7 @@ impl Reference {
             optical_depth_error: medium.optical_depth_error(),
             transmittance,
             underflow: transmittance < f64::MIN_POSITIVE,
+            scattering,
             majorant_times_transmittance,
             control_times_transmittance,
             residual_majorant_times_transmittance,

@@ -42,6 +42,7 @@ pub mod profile;
 pub mod quadrature;
 pub mod report;
 pub mod scene;
+pub mod spectrum;
 pub mod stats;
 pub mod trace;
 // The one module with unsafe code: the bounds-check-free segment lookup of piecewise-linear
@@ -58,7 +59,8 @@ pub use majorant::{ControlSpec, Majorant, MajorantDiagnostics, MajorantSpec, Pie
 pub use medium::{AlbedoSpec, ComponentSpec, Medium};
 pub use methods::{Family, Method, MethodInfo, Prepared, RunOptions, Setup, WalkResult};
 pub use report::{Report, run_report};
-pub use scene::{PRESETS, Preset, Scene, SceneFile, SceneFormat, load_scene};
+pub use spectrum::{CHANNEL_NAMES, CHANNELS, Rgb, SpectralSample, SpectralWalk};
+pub use scene::{CHROMATIC_PRESETS, PRESETS, Preset, Scene, SceneFile, SceneFormat, load_scene};
 pub use stats::{Accumulator, Histogram, Welford};
 pub use trace::{Event, EventKind, NoTrace, Recorder};
 pub use walker::{WalkRng, walk_rng};

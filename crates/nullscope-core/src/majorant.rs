@@ -250,7 +250,17 @@ pub struct Majorant {
 impl Majorant {
     /// Builds the majorant of `spec` for `medium`. `field` names it in errors.
     pub fn new(spec: &MajorantSpec, medium: &Medium, field: &str) -> Result<Self, SceneError> {
-        let length = medium.length();
+        Self::new_over(spec, std::slice::from_ref(medium), field)
+    }
+
+    /// Builds the one majorant of `spec` for every medium of `media` (the channels of a chromatic
+    /// scene): a fitted grid takes each cell's maximum over all of them.
+    pub fn new_over(
+        spec: &MajorantSpec,
+        media: &[Medium],
+        field: &str,
+    ) -> Result<Self, SceneError> {
+        let length = media[0].length();
         match spec {
             MajorantSpec::Constant(value) => {
                 check_positive(*value, &format!("{field}.constant"))?;
@@ -268,7 +278,7 @@ impl Majorant {
                     ));
                 }
                 check_positive(*scale, &format!("{field}.scale"))?;
-                Ok(Self::fit(medium, *cells, *scale))
+                Ok(Self::fit_over(media, *cells, *scale))
             }
             MajorantSpec::Cells(values) => {
                 let function = cells_function(values, length, &format!("{field}.cells"))?;
@@ -288,15 +298,25 @@ impl Majorant {
 
     /// A grid of `cells` equal cells, each the cell's maximum of `μt` times `scale`.
     pub fn fit(medium: &Medium, cells: usize, scale: f64) -> Self {
-        let length = medium.length();
+        Self::fit_over(std::slice::from_ref(medium), cells, scale)
+    }
+
+    /// A grid of `cells` equal cells, each the cell's maximum of `μt` over every medium of
+    /// `media`, times `scale`.
+    pub fn fit_over(media: &[Medium], cells: usize, scale: f64) -> Self {
+        let length = media[0].length();
         let mut guaranteed = true;
         let values = (0..cells)
             .map(|i| {
                 let a = cell_edge(length, i, cells);
                 let b = cell_edge(length, i + 1, cells);
-                let (max, exact) = medium.max_on(a, b);
-                guaranteed &= exact;
-                scale * max.max(0.0)
+                let mut largest = 0.0f64;
+                for medium in media {
+                    let (max, exact) = medium.max_on(a, b);
+                    guaranteed &= exact;
+                    largest = largest.max(max);
+                }
+                scale * largest
             })
             .collect();
         Self {
@@ -312,11 +332,27 @@ pub fn control(
     medium: &Medium,
     field: &str,
 ) -> Result<PiecewiseConstant, SceneError> {
-    let length = medium.length();
+    control_over(spec, std::slice::from_ref(medium), field)
+}
+
+/// Builds the one control medium of `spec` for every medium of `media`: the default is the
+/// minimum over all of them.
+pub fn control_over(
+    spec: &ControlSpec,
+    media: &[Medium],
+    field: &str,
+) -> Result<PiecewiseConstant, SceneError> {
+    let length = media[0].length();
     match spec {
         ControlSpec::Minimum => Ok(PiecewiseConstant::uniform(
             length,
-            vec![medium.min_on(0.0, length).max(0.0)],
+            vec![
+                media
+                    .iter()
+                    .map(|medium| medium.min_on(0.0, length))
+                    .fold(f64::INFINITY, f64::min)
+                    .max(0.0),
+            ],
         )),
         ControlSpec::Constant(value) => {
             let field = format!("{field}.constant");
@@ -502,6 +538,42 @@ pub fn check_bound(medium: &Medium, bound: &PiecewiseConstant, from_below: bool)
     }
 }
 
+/// [`check_bound`] over every medium of `media` (the channels of a chromatic scene): it bounds
+/// only if it bounds each, and the intervals are those where it fails for any.
+pub fn check_bound_over(
+    media: &[Medium],
+    bound: &PiecewiseConstant,
+    from_below: bool,
+) -> BoundCheck {
+    let mut checks = media
+        .iter()
+        .map(|medium| check_bound(medium, bound, from_below));
+    let Some(mut merged) = checks.next() else {
+        return check_bound(&media[0], bound, from_below);
+    };
+    for check in checks {
+        merged.bounding &= check.bounding;
+        merged.guaranteed &= check.guaranteed;
+        merged.largest_deficit = merged.largest_deficit.max(check.largest_deficit);
+        merged.violations.extend(check.violations);
+    }
+    merged
+        .violations
+        .sort_by(|a, b| a.t_min.total_cmp(&b.t_min));
+    let mut violations: Vec<Violation> = Vec::with_capacity(merged.violations.len());
+    for violation in merged.violations.drain(..) {
+        match violations.last_mut() {
+            Some(last) if violation.t_min <= last.t_max => {
+                last.t_max = last.t_max.max(violation.t_max);
+                last.deficit = last.deficit.max(violation.deficit);
+            }
+            _ => violations.push(violation),
+        }
+    }
+    merged.violations = violations;
+    merged
+}
+
 /// What the app and the command line show about a majorant.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MajorantDiagnostics {
@@ -521,24 +593,33 @@ pub struct MajorantDiagnostics {
 impl MajorantDiagnostics {
     /// Computes the diagnostics of `majorant` over `medium`.
     pub fn new(medium: &Medium, majorant: &Majorant) -> Self {
+        Self::over(std::slice::from_ref(medium), majorant)
+    }
+
+    /// The diagnostics of one `majorant` over every medium of `media` (the channels of a
+    /// chromatic scene); the efficiency is that of the densest channel.
+    pub fn over(media: &[Medium], majorant: &Majorant) -> Self {
         let function = &majorant.function;
-        let bound = check_bound(medium, function, false);
+        let bound = check_bound_over(media, function, false);
         let empty_cells = function
             .values()
             .iter()
             .enumerate()
             .filter(|&(cell, &value)| {
                 let edges = function.edges();
-                value == 0.0 && medium.max_on(edges[cell], edges[cell + 1]).0 > 0.0
+                value == 0.0
+                    && media
+                        .iter()
+                        .any(|medium| medium.max_on(edges[cell], edges[cell + 1]).0 > 0.0)
             })
             .map(|(cell, _)| cell)
             .collect();
         let integral = function.integral();
-        let efficiency = if integral > 0.0 {
-            medium.total_optical_depth() / integral
-        } else {
-            0.0
-        };
+        let depth = media
+            .iter()
+            .map(Medium::total_optical_depth)
+            .fold(0.0, f64::max);
+        let efficiency = if integral > 0.0 { depth / integral } else { 0.0 };
         Self {
             bound,
             empty_cells,

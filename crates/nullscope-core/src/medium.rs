@@ -2,18 +2,20 @@
 //! The medium along the ray: extinction as a sum of components (overlapping volumes), albedo, and
 //! the exact optical depth and its inverse.
 //!
-//! The extinction here is one channel. Spectral (RGB) extinction is meant to come in as a medium
-//! per channel sharing one majorant, so nothing below assumes a scalar weight.
+//! A [`Medium`] is one channel. A chromatic scene is a medium per channel sharing one majorant
+//! ([`Medium::channels`]).
 
 use serde::{Deserialize, Serialize};
 
 use super::error::SceneError;
 use super::expression::ExpressionProfile;
 use super::profile::{LinearProfile, ProfilePoint};
+use super::spectrum::{CHANNEL_NAMES, CHANNELS, ChannelValue, Rgb, rgb_of};
 
-/// One extinction component as a scene describes it.
+/// One extinction component as a scene describes it. Every value may be grey (one number) or
+/// chromatic (`[r, g, b]`, docs/theory.md §4.5): the `*Rgb` variants.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(try_from = "RawComponent", into = "RawComponent")]
 pub enum ComponentSpec {
     /// The same extinction everywhere.
     Homogeneous(f64),
@@ -22,6 +24,118 @@ pub enum ComponentSpec {
     PiecewiseLinear(Vec<ProfilePoint>),
     /// An expression in `t`, such as `1 + 0.8*sin(6*t)`.
     Expression(String),
+    /// The same extinction everywhere, per channel: `{"homogeneous": [r, g, b]}`.
+    HomogeneousRgb(Rgb),
+    /// Linear between points `(t, [r, g, b])`: `{"piecewise_linear": [[0, [1, 2, 3]], …]}`.
+    PiecewiseLinearRgb(Vec<RgbPoint>),
+    /// One expression per channel: `{"expression": ["1 + t", "2 + t", "4 + t"]}`.
+    ExpressionRgb([String; CHANNELS]),
+}
+
+/// A point `(t, [r, g, b])` of a chromatic piecewise-linear profile.
+pub type RgbPoint = (f64, Rgb);
+
+/// A component as a file writes it, before grey and chromatic values are told apart.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum RawComponent {
+    Homogeneous(ChannelValue),
+    PiecewiseLinear(Vec<(f64, ChannelValue)>),
+    Expression(RawExpression),
+}
+
+/// One expression, or one per channel.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+enum RawExpression {
+    Grey(String),
+    Channels(Vec<String>),
+}
+
+impl TryFrom<RawComponent> for ComponentSpec {
+    type Error = String;
+
+    fn try_from(raw: RawComponent) -> Result<Self, String> {
+        Ok(match raw {
+            RawComponent::Homogeneous(ChannelValue::Grey(mu)) => Self::Homogeneous(mu),
+            RawComponent::Homogeneous(ChannelValue::Channels(values)) => {
+                Self::HomogeneousRgb(rgb_of(&values).map_err(|m| format!("homogeneous: {m}"))?)
+            }
+            RawComponent::PiecewiseLinear(points) => {
+                let chromatic = points.first().is_some_and(|(_, value)| value.is_chromatic());
+                for (index, (_, value)) in points.iter().enumerate() {
+                    if value.is_chromatic() != chromatic {
+                        let (this, first) = if chromatic {
+                            ("grey", "RGB")
+                        } else {
+                            ("RGB", "grey")
+                        };
+                        return Err(format!(
+                            "piecewise_linear[{index}]: this point is {this} but the first is \
+                             {first}; give every point of a profile as one number or every \
+                             point as [r, g, b]"
+                        ));
+                    }
+                }
+                if chromatic {
+                    let mut rgb_points = Vec::with_capacity(points.len());
+                    for (index, (t, value)) in points.iter().enumerate() {
+                        let ChannelValue::Channels(values) = value else {
+                            continue;
+                        };
+                        let rgb = rgb_of(values)
+                            .map_err(|m| format!("piecewise_linear[{index}]: {m}"))?;
+                        rgb_points.push((*t, rgb));
+                    }
+                    Self::PiecewiseLinearRgb(rgb_points)
+                } else {
+                    Self::PiecewiseLinear(
+                        points
+                            .iter()
+                            .map(|(t, value)| [*t, value.channel(0)])
+                            .collect(),
+                    )
+                }
+            }
+            RawComponent::Expression(RawExpression::Grey(text)) => Self::Expression(text),
+            RawComponent::Expression(RawExpression::Channels(texts)) => {
+                let count = texts.len();
+                Self::ExpressionRgb(<[String; CHANNELS]>::try_from(texts).map_err(|_| {
+                    format!(
+                        "expression: give one expression, or {CHANNELS} (one per channel r, g, \
+                         b); got {count}"
+                    )
+                })?)
+            }
+        })
+    }
+}
+
+impl From<ComponentSpec> for RawComponent {
+    fn from(spec: ComponentSpec) -> Self {
+        match spec {
+            ComponentSpec::Homogeneous(mu) => Self::Homogeneous(ChannelValue::Grey(mu)),
+            ComponentSpec::PiecewiseLinear(points) => Self::PiecewiseLinear(
+                points
+                    .into_iter()
+                    .map(|[t, mu]| (t, ChannelValue::Grey(mu)))
+                    .collect(),
+            ),
+            ComponentSpec::Expression(text) => Self::Expression(RawExpression::Grey(text)),
+            ComponentSpec::HomogeneousRgb(rgb) => {
+                Self::Homogeneous(ChannelValue::Channels(rgb.to_vec()))
+            }
+            ComponentSpec::PiecewiseLinearRgb(points) => Self::PiecewiseLinear(
+                points
+                    .into_iter()
+                    .map(|(t, rgb)| (t, ChannelValue::Channels(rgb.to_vec())))
+                    .collect(),
+            ),
+            ComponentSpec::ExpressionRgb(texts) => {
+                Self::Expression(RawExpression::Channels(texts.to_vec()))
+            }
+        }
+    }
 }
 
 impl ComponentSpec {
@@ -31,11 +145,34 @@ impl ComponentSpec {
             Self::Homogeneous(_) => "homogeneous",
             Self::PiecewiseLinear(_) => "piecewise linear",
             Self::Expression(_) => "expression",
+            Self::HomogeneousRgb(_) => "homogeneous RGB",
+            Self::PiecewiseLinearRgb(_) => "piecewise linear RGB",
+            Self::ExpressionRgb(_) => "expression RGB",
+        }
+    }
+
+    /// Whether it gives a value per channel.
+    pub fn is_chromatic(&self) -> bool {
+        matches!(
+            self,
+            Self::HomogeneousRgb(_) | Self::PiecewiseLinearRgb(_) | Self::ExpressionRgb(_)
+        )
+    }
+
+    /// The grey component of channel `channel` (a grey component is the same in every one).
+    pub fn channel(&self, channel: usize) -> Self {
+        match self {
+            Self::HomogeneousRgb(rgb) => Self::Homogeneous(rgb[channel]),
+            Self::PiecewiseLinearRgb(points) => Self::PiecewiseLinear(
+                points.iter().map(|(t, rgb)| [*t, rgb[channel]]).collect(),
+            ),
+            Self::ExpressionRgb(texts) => Self::Expression(texts[channel].clone()),
+            grey => grey.clone(),
         }
     }
 }
 
-/// Albedo as a scene describes it: one value, or one per component.
+/// Albedo as a scene describes it: one value, or one per component, each grey or `[r, g, b]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum AlbedoSpec {
@@ -43,11 +180,33 @@ pub enum AlbedoSpec {
     Constant(f64),
     /// One albedo per extinction component, in the same order.
     PerComponent(Vec<f64>),
+    /// One albedo per extinction component, each one number or `[r, g, b]`.
+    PerComponentRgb(Vec<ChannelValue>),
 }
 
 impl Default for AlbedoSpec {
     fn default() -> Self {
         Self::Constant(1.0)
+    }
+}
+
+impl AlbedoSpec {
+    /// Whether some component's albedo differs by channel.
+    pub fn is_chromatic(&self) -> bool {
+        match self {
+            Self::PerComponentRgb(values) => values.iter().any(ChannelValue::is_chromatic),
+            _ => false,
+        }
+    }
+
+    /// The grey albedo of channel `channel`.
+    pub fn channel(&self, channel: usize) -> Self {
+        match self {
+            Self::PerComponentRgb(values) => {
+                Self::PerComponent(values.iter().map(|value| value.channel(channel)).collect())
+            }
+            grey => grey.clone(),
+        }
     }
 }
 
@@ -122,13 +281,81 @@ pub enum Albedo {
 }
 
 impl Medium {
-    /// Builds and checks a medium. Errors name the offending field (`length`,
-    /// `extinction[k]…`, `albedo…`).
+    /// Builds and checks a grey medium. Errors name the offending field (`length`,
+    /// `extinction[k]…`, `albedo…`); a chromatic value is refused (see [`Medium::channels`]).
     pub fn new(
         length: f64,
         extinction: &[ComponentSpec],
         albedo: &AlbedoSpec,
     ) -> Result<Self, SceneError> {
+        if let Some(index) = extinction.iter().position(ComponentSpec::is_chromatic) {
+            return Err(SceneError::invalid(
+                format!("extinction[{index}]"),
+                "gives a value per channel, where one grey medium was expected",
+            ));
+        }
+        if albedo.is_chromatic() {
+            return Err(SceneError::invalid(
+                "albedo",
+                "gives a value per channel, where one grey medium was expected",
+            ));
+        }
+        Self::build(length, extinction, &albedo.channel(0), None)
+    }
+
+    /// Builds and checks the medium of each channel of a scene whose values may be chromatic: a
+    /// grey component or albedo is the same in every channel. Errors name the field and, for a
+    /// chromatic value, the channel (`extinction[0].homogeneous (channel g)`).
+    pub fn channels(
+        length: f64,
+        extinction: &[ComponentSpec],
+        albedo: &AlbedoSpec,
+    ) -> Result<[Self; CHANNELS], SceneError> {
+        if let AlbedoSpec::PerComponentRgb(values) = albedo {
+            for (index, value) in values.iter().enumerate() {
+                value
+                    .rgb()
+                    .map_err(|message| SceneError::invalid(format!("albedo[{index}]"), message))?;
+            }
+        }
+        let build = |channel: usize| {
+            let specs: Vec<ComponentSpec> =
+                extinction.iter().map(|spec| spec.channel(channel)).collect();
+            Self::build(length, &specs, &albedo.channel(channel), Some((channel, extinction, albedo)))
+        };
+        Ok([build(0)?, build(1)?, build(2)?])
+    }
+
+    /// Builds one channel from grey specs. `chromatic`, for a channel of a chromatic scene, gives
+    /// the channel and the scene's own specs, so that an error names the channel of a value that
+    /// has one.
+    fn build(
+        length: f64,
+        extinction: &[ComponentSpec],
+        albedo: &AlbedoSpec,
+        chromatic: Option<(usize, &[ComponentSpec], &AlbedoSpec)>,
+    ) -> Result<Self, SceneError> {
+        let channel_of = |field: String, is_chromatic: bool| match chromatic {
+            Some((channel, ..)) if is_chromatic => {
+                format!("{field} (channel {})", CHANNEL_NAMES[channel])
+            }
+            _ => field,
+        };
+        let component_field = |index: usize, kind: &str| {
+            let is_chromatic = chromatic
+                .and_then(|(_, specs, _)| specs.get(index))
+                .is_some_and(ComponentSpec::is_chromatic);
+            channel_of(format!("extinction[{index}].{kind}"), is_chromatic)
+        };
+        let albedo_field = |field: String, index: Option<usize>| {
+            let is_chromatic = match (chromatic, index) {
+                (Some((_, _, AlbedoSpec::PerComponentRgb(values))), Some(index)) => {
+                    values.get(index).is_some_and(ChannelValue::is_chromatic)
+                }
+                _ => false,
+            };
+            channel_of(field, is_chromatic)
+        };
         if !length.is_finite() || length <= 0.0 {
             return Err(SceneError::invalid(
                 "length",
@@ -147,14 +374,16 @@ impl Medium {
         let mut expression_indices = Vec::new();
         for (index, spec) in extinction.iter().enumerate() {
             let field = format!("extinction[{index}]");
+            // A chromatic component names its channel: `extinction[0].homogeneous (channel g)`.
+            let named = |kind: &str| component_field(index, kind);
             let component = match spec {
                 ComponentSpec::Homogeneous(mu) => {
-                    check_extinction(*mu, &format!("{field}.homogeneous"))?;
+                    check_extinction(*mu, &named("homogeneous"))?;
                     homogeneous_sum += mu;
                     Component::Homogeneous(*mu)
                 }
                 ComponentSpec::PiecewiseLinear(points) => {
-                    let field = format!("{field}.piecewise_linear");
+                    let field = named("piecewise_linear");
                     check_points(points, &field)?;
                     linear_points.push(points);
                     Component::PiecewiseLinear(LinearProfile::sum_of_points(length, &[points], 0.0))
@@ -164,8 +393,14 @@ impl Medium {
                     Component::Expression(Box::new(ExpressionProfile::new(
                         text,
                         length,
-                        &format!("{field}.expression"),
+                        &named("expression"),
                     )?))
+                }
+                chromatic_spec => {
+                    return Err(SceneError::invalid(
+                        field,
+                        format!("a {} component in a grey medium", chromatic_spec.kind_name()),
+                    ));
                 }
             };
             components.push(component);
@@ -176,19 +411,26 @@ impl Medium {
                 check_albedo(*value, "albedo")?;
                 Albedo::Constant(*value)
             }
+            AlbedoSpec::PerComponentRgb(_) => {
+                return Err(SceneError::invalid(
+                    "albedo",
+                    "a value per channel in a grey medium",
+                ));
+            }
             AlbedoSpec::PerComponent(values) => {
                 if values.len() != components.len() {
                     return Err(SceneError::invalid(
                         "albedo",
                         format!(
-                            "has {} values but there are {} extinction components",
+                            "has {} values but there are {} extinction components (one value \
+                             per component; an RGB albedo is [[r, g, b]] for one component)",
                             values.len(),
                             components.len()
                         ),
                     ));
                 }
                 for (index, value) in values.iter().enumerate() {
-                    check_albedo(*value, &format!("albedo[{index}]"))?;
+                    check_albedo(*value, &albedo_field(format!("albedo[{index}]"), Some(index)))?;
                 }
                 if values.windows(2).all(|pair| pair[0] == pair[1]) {
                     Albedo::Constant(values[0])

@@ -8,7 +8,8 @@ use serde::Serialize;
 
 use super::error::MethodError;
 use super::exact::Reference;
-use super::methods::{Method, RunOptions};
+use super::methods::{Family, Method, RunOptions};
+use super::spectrum::{CHANNEL_NAMES, CHANNELS};
 use super::scene::Scene;
 use super::stats::{Accumulator, RunControl, SampleSink, run_parallel_with_samples};
 
@@ -59,6 +60,21 @@ pub struct MajorantReport {
     pub efficiency: f64,
 }
 
+/// One channel of a run through a chromatic medium.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ChannelReport {
+    /// `r`, `g` or `b`.
+    pub channel: &'static str,
+    /// `T_λ(L)`.
+    pub transmittance: TransmittanceReport,
+    /// The variance of the per-walk estimate of `T_λ(L)`.
+    pub variance: f64,
+    /// `∫μs,λ T_λ`, the probability that the free path ends in a scattering (free-path methods).
+    pub scattering: Option<TransmittanceReport>,
+    /// `τ_λ(0, L)`.
+    pub optical_depth: f64,
+}
+
 /// The summary of a run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Report {
@@ -90,6 +106,10 @@ pub struct Report {
     pub interrupted: bool,
     /// What the user should know: non-bounding majorants, bias, underflow, capped walks.
     pub warnings: Vec<String>,
+    /// Per channel, for a chromatic scene (whose `transmittance` is then the mean over the
+    /// channels).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub channels: Option<Vec<ChannelReport>>,
 }
 
 /// Warnings about the scene itself, for every method: underflow of `T(L)`.
@@ -119,7 +139,19 @@ pub fn run_report(
     let setup = prepared.setup();
     let mut warnings = prepared.check()?;
     let reference = Reference::new(setup);
-    warnings.extend(scene_warnings(&reference));
+    let channel_references = Reference::channels(setup);
+    match &channel_references {
+        Some(references) => {
+            for (name, reference) in CHANNEL_NAMES.iter().zip(references) {
+                warnings.extend(
+                    scene_warnings(reference)
+                        .into_iter()
+                        .map(|warning| format!("channel {name}: {warning}")),
+                );
+            }
+        }
+        None => warnings.extend(scene_warnings(&reference)),
+    }
     let expected = prepared.expected(&reference);
     let start = Instant::now();
     let accumulator =
@@ -139,6 +171,36 @@ pub fn run_report(
         ));
     }
     let diagnostics = &setup.diagnostics;
+    let free_path = method.info().family == Family::FreePath;
+    let channels = match (&channel_references, &accumulator.channels) {
+        (Some(references), Some(channels)) => Some(
+            (0..CHANNELS)
+                .map(|channel| ChannelReport {
+                    channel: CHANNEL_NAMES[channel],
+                    transmittance: TransmittanceReport {
+                        estimate: channels.estimate[channel].mean,
+                        std_error: channels.estimate[channel].std_error(),
+                        exact: Some(references[channel].transmittance),
+                    },
+                    variance: channels.estimate[channel].variance(),
+                    scattering: free_path.then(|| TransmittanceReport {
+                        estimate: channels.scattering[channel].mean,
+                        std_error: channels.scattering[channel].std_error(),
+                        exact: Some(references[channel].scattering),
+                    }),
+                    optical_depth: references[channel].optical_depth,
+                })
+                .collect(),
+        ),
+        _ => None,
+    };
+    let (exact_transmittance, optical_depth) = match &channel_references {
+        Some(references) => (
+            references.iter().map(|r| r.transmittance).sum::<f64>() / CHANNELS as f64,
+            references.iter().map(|r| r.optical_depth).fold(0.0, f64::max),
+        ),
+        None => (reference.transmittance, reference.optical_depth),
+    };
     let report = Report {
         scene: scene.file.name.clone(),
         method: method.name(),
@@ -147,7 +209,7 @@ pub fn run_report(
         transmittance: TransmittanceReport {
             estimate: accumulator.estimate.mean,
             std_error: accumulator.estimate.std_error(),
-            exact: Some(reference.transmittance),
+            exact: Some(exact_transmittance),
         },
         variance: VarianceReport {
             estimate: accumulator.estimate.variance(),
@@ -164,7 +226,7 @@ pub fn run_report(
             integral: diagnostics.integral,
             efficiency: diagnostics.efficiency,
         },
-        optical_depth: reference.optical_depth,
+        optical_depth,
         capped_walks: accumulator.capped,
         seconds,
         walks_per_second: if seconds > 0.0 {
@@ -174,6 +236,7 @@ pub fn run_report(
         },
         interrupted,
         warnings,
+        channels,
     };
     Ok((report, accumulator))
 }

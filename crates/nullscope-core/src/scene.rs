@@ -2,14 +2,16 @@
 //! Scene files (JSON or RON, chosen by extension) and the validated [`Scene`] they make.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::error::{MethodError, SceneError};
-use super::majorant::{ControlSpec, Majorant, MajorantSpec, PiecewiseConstant, control};
+use super::majorant::{ControlSpec, Majorant, MajorantSpec, PiecewiseConstant, control_over};
 use super::medium::{AlbedoSpec, ComponentSpec, Medium};
 use super::methods::{Method, Prepared, RunOptions, Setup};
+use super::spectrum::CHANNELS;
 
 /// A scene as it is written in a file: a ray of `length` through a sum of extinction components,
 /// with an albedo, a majorant and a control medium.
@@ -21,9 +23,10 @@ pub struct SceneFile {
     pub name: String,
     /// The length `L` of the ray through the medium.
     pub length: f64,
-    /// The extinction components; `μt` is their sum.
+    /// The extinction components; `μt` is their sum. Each value is one number (grey) or three
+    /// (`[r, g, b]`), which makes the scene chromatic.
     pub extinction: Vec<ComponentSpec>,
-    /// Albedo: one value, or one per component. Default 1.
+    /// Albedo: one value, or one per component (each grey or `[r, g, b]`). Default 1.
     #[serde(default)]
     pub albedo: AlbedoSpec,
     /// The majorant. Default: a tight grid of 32 cells.
@@ -64,6 +67,11 @@ impl SceneFormat {
 }
 
 impl SceneFile {
+    /// Whether some value is given per channel, so that the scene is chromatic.
+    pub fn is_chromatic(&self) -> bool {
+        self.extinction.iter().any(ComponentSpec::is_chromatic) || self.albedo.is_chromatic()
+    }
+
     /// Parses a scene in `format`. Errors give the path to the field and, where the parser knows
     /// it, the line and column.
     pub fn parse(text: &str, format: SceneFormat) -> Result<Self, SceneError> {
@@ -124,26 +132,58 @@ fn syntax_error(path: &str, message: &str) -> SceneError {
 pub struct Scene {
     /// The description it was built from.
     pub file: SceneFile,
-    /// The medium.
+    /// The medium; for a chromatic scene, its red channel (all three are in `channels`).
     pub medium: Medium,
-    /// The majorant.
+    /// The medium of each channel, for a chromatic scene.
+    pub channels: Option<Arc<[Medium; CHANNELS]>>,
+    /// The majorant (one for all channels).
     pub majorant: Majorant,
-    /// The control medium.
+    /// The control medium (one for all channels).
     pub control: PiecewiseConstant,
 }
 
 impl Scene {
     /// Checks a scene description.
     pub fn new(file: SceneFile) -> Result<Self, SceneError> {
-        let medium = Medium::new(file.length, &file.extinction, &file.albedo)?;
-        let majorant = Majorant::new(&file.majorant, &medium, "majorant")?;
-        let control = control(&file.control, &medium, "control")?;
+        let channels = if file.is_chromatic() {
+            Some(Arc::new(Medium::channels(
+                file.length,
+                &file.extinction,
+                &file.albedo,
+            )?))
+        } else {
+            None
+        };
+        let medium = match &channels {
+            Some(channels) => channels[0].clone(),
+            None => Medium::new(file.length, &file.extinction, &file.albedo)?,
+        };
+        let media: &[Medium] = match &channels {
+            Some(channels) => &channels[..],
+            None => std::slice::from_ref(&medium),
+        };
+        let majorant = Majorant::new_over(&file.majorant, media, "majorant")?;
+        let control = control_over(&file.control, media, "control")?;
         Ok(Self {
             file,
             medium,
+            channels,
             majorant,
             control,
         })
+    }
+
+    /// Whether its media differ by channel.
+    pub fn is_chromatic(&self) -> bool {
+        self.channels.is_some()
+    }
+
+    /// Its media: one for a grey scene, one per channel for a chromatic one.
+    pub fn media(&self) -> &[Medium] {
+        match &self.channels {
+            Some(channels) => &channels[..],
+            None => std::slice::from_ref(&self.medium),
+        }
     }
 
     /// Parses and checks a scene.
@@ -153,17 +193,25 @@ impl Scene {
 
     /// Prepares the scene for walks.
     pub fn setup(&self, options: &RunOptions) -> Result<Setup, MethodError> {
-        Setup::new(
-            self.medium.clone(),
-            &self.majorant,
-            self.control.clone(),
-            options,
-        )
+        match &self.channels {
+            Some(channels) => Setup::new_chromatic(
+                channels.as_ref().clone(),
+                &self.majorant,
+                self.control.clone(),
+                options,
+            ),
+            None => Setup::new(
+                self.medium.clone(),
+                &self.majorant,
+                self.control.clone(),
+                options,
+            ),
+        }
     }
 
     /// Prepares the scene for walks of `method`.
     pub fn prepare(&self, method: Method, options: &RunOptions) -> Result<Prepared, MethodError> {
-        method.prepare(&std::sync::Arc::new(self.setup(options)?))
+        method.prepare(&Arc::new(self.setup(options)?))
     }
 }
 
@@ -232,7 +280,7 @@ macro_rules! preset {
     };
 }
 
-/// The presets, in menu order.
+/// The grey presets, in menu order.
 pub const PRESETS: &[Preset] = &[
     preset!("smooth-cloud"),
     preset!("homogeneous"),
@@ -243,10 +291,20 @@ pub const PRESETS: &[Preset] = &[
     preset!("non-bounding"),
 ];
 
+/// The chromatic presets (a value per channel), in menu order after the grey ones.
+pub const CHROMATIC_PRESETS: &[Preset] = &[preset!("rgb-cloud")];
+
+impl Preset {
+    /// Every preset, grey then chromatic, in menu order.
+    pub fn all() -> impl Iterator<Item = Preset> {
+        PRESETS.iter().chain(CHROMATIC_PRESETS).copied()
+    }
+}
+
 impl Preset {
     /// Looks a preset up by id.
     pub fn find(id: &str) -> Option<Self> {
-        PRESETS.iter().copied().find(|preset| preset.id == id)
+        Self::all().find(|preset| preset.id == id)
     }
 
     /// The preset's scene description.

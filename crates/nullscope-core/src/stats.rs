@@ -10,7 +10,8 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::methods::{FreePathSample, Prepared, WalkResult, WalkSink};
+use super::methods::{FreePathSample, Prepared, Setup, WalkResult, WalkSink};
+use super::spectrum::{CHANNELS, SpectralSample, SpectralWalk};
 use super::trace::{EventKind, NoTrace};
 use super::walker::walk_rng;
 
@@ -40,7 +41,22 @@ pub fn chunk_walks(prepared: &Prepared) -> u64 {
 }
 
 /// What one chunk of walks accumulated, with its samples when they are kept.
-type ChunkResult = (Accumulator, Vec<(u64, FreePathSample)>);
+type ChunkResult = (Accumulator, Kept);
+
+/// The samples a chunk kept, in walk order.
+enum Kept {
+    Grey(Vec<(u64, FreePathSample)>),
+    Spectral(Vec<(u64, SpectralSample)>),
+}
+
+/// A free-path sample as a [`SampleSink`] receives it: grey, or with a weight per channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Sample<'a> {
+    /// A sample of a grey walk.
+    Grey(&'a FreePathSample),
+    /// A sample of a walk through a chromatic medium (one walk may give one per channel).
+    Spectral(&'a SpectralSample),
+}
 
 /// How a long run shows progress and is stopped before its end.
 #[derive(Clone, Copy, Default)]
@@ -59,7 +75,7 @@ impl RunControl<'_> {
 }
 
 /// Where free-path samples go, in walk order: `(walk_index, sample)`.
-pub type SampleSink<'a> = &'a mut dyn FnMut(u64, &FreePathSample);
+pub type SampleSink<'a> = &'a mut dyn FnMut(u64, Sample<'_>);
 
 /// Welford's running mean and variance, mergeable (Chan et al.).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -160,6 +176,27 @@ impl Histogram {
         self.weights_squared[bin] += sample.weight * sample.weight;
     }
 
+    /// Adds the samples of a chromatic walk with their weights in `channel`: one sample of the
+    /// histogram, whatever the number of the walk's samples.
+    #[inline]
+    pub fn push_channel(&mut self, walk: &SpectralWalk, channel: usize) {
+        self.samples += 1;
+        for sample in walk.samples.iter().flatten() {
+            let weight = sample.weights[channel];
+            if weight == 0.0 {
+                continue;
+            }
+            if sample.event == EventKind::Escape {
+                self.escape += weight;
+                continue;
+            }
+            let bins = self.weights.len();
+            let bin = ((sample.distance / self.length * bins as f64) as usize).min(bins - 1);
+            self.weights[bin] += weight;
+            self.weights_squared[bin] += weight * weight;
+        }
+    }
+
     /// Adds another histogram with the same bins.
     pub fn merge(&mut self, other: &Self) {
         for (a, b) in self.weights.iter_mut().zip(&other.weights) {
@@ -202,8 +239,51 @@ pub struct Accumulator {
     pub scatterings: u64,
     /// See `absorptions`.
     pub escapes: u64,
-    /// The distance histogram (free-path methods).
+    /// The distance histogram (free-path methods); for a chromatic medium, of the samples'
+    /// mean weights.
     pub histogram: Histogram,
+    /// Per channel, for a chromatic medium.
+    pub channels: Option<Box<ChannelAccumulator>>,
+}
+
+/// What walks through a chromatic medium accumulated in each channel.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ChannelAccumulator {
+    /// The per-walk estimates of `T_λ(L)`.
+    pub estimate: [Welford; CHANNELS],
+    /// The per-walk weight of scattering samples: estimates of `∫μs,λ T_λ`, the probability
+    /// that the free path ends in a scattering.
+    pub scattering: [Welford; CHANNELS],
+    /// The weighted free-path histograms, estimating `μt,λ T_λ`.
+    pub histograms: [Histogram; CHANNELS],
+}
+
+impl ChannelAccumulator {
+    fn new(length: f64, bins: usize) -> Self {
+        Self {
+            estimate: [Welford::default(); CHANNELS],
+            scattering: [Welford::default(); CHANNELS],
+            histograms: std::array::from_fn(|_| Histogram::new(length, bins)),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, walk: &SpectralWalk) {
+        let scattering = walk.scattering();
+        for channel in 0..CHANNELS {
+            self.estimate[channel].push(walk.estimate[channel]);
+            self.scattering[channel].push(scattering[channel]);
+            self.histograms[channel].push_channel(walk, channel);
+        }
+    }
+
+    fn merge(&mut self, other: &Self) {
+        for channel in 0..CHANNELS {
+            self.estimate[channel].merge(&other.estimate[channel]);
+            self.scattering[channel].merge(&other.scattering[channel]);
+            self.histograms[channel].merge(&other.histograms[channel]);
+        }
+    }
 }
 
 impl Accumulator {
@@ -218,6 +298,40 @@ impl Accumulator {
             scatterings: 0,
             escapes: 0,
             histogram: Histogram::new(length, bins),
+            channels: None,
+        }
+    }
+
+    /// An empty accumulator for walks of `setup`, per channel for a chromatic medium.
+    pub fn for_setup(setup: &Setup, bins: usize) -> Self {
+        let length = setup.medium.length();
+        let mut accumulator = Self::new(length, bins);
+        if setup.is_chromatic() {
+            accumulator.channels = Some(Box::new(ChannelAccumulator::new(length, bins)));
+        }
+        accumulator
+    }
+
+    /// Adds one walk through a chromatic medium, but not its grey estimate (the mean over the
+    /// channels), which the caller sums.
+    #[inline]
+    fn push_spectral_all_but_estimate(&mut self, walk: &SpectralWalk) {
+        self.tentative += u64::from(walk.tentative);
+        self.lookups += u64::from(walk.lookups);
+        self.capped += u64::from(walk.capped);
+        let summary = walk.grey_summary();
+        for sample in walk.samples.iter().flatten() {
+            match sample.event {
+                EventKind::Absorption => self.absorptions += 1,
+                EventKind::Scattering => self.scatterings += 1,
+                _ => self.escapes += 1,
+            }
+        }
+        if let Some(sample) = &summary.sample {
+            self.histogram.push(sample);
+        }
+        if let Some(channels) = &mut self.channels {
+            channels.push(walk);
         }
     }
 
@@ -254,6 +368,9 @@ impl Accumulator {
         self.scatterings += other.scatterings;
         self.escapes += other.escapes;
         self.histogram.merge(&other.histogram);
+        if let (Some(mine), Some(theirs)) = (&mut self.channels, &other.channels) {
+            mine.merge(theirs);
+        }
     }
 
     /// Number of walks.
@@ -300,6 +417,30 @@ pub fn run_range(
     }
     let welford = sink.shifted.welford();
     sink.accumulator.estimate.merge(&welford);
+}
+
+/// [`run_range`] through a chromatic medium: every walk carries all channels
+/// ([`Prepared::walk_spectral`]), `accumulator` (made by [`Accumulator::for_setup`]) takes each
+/// channel's estimates and histogram, and `on_sample` each of a walk's samples.
+pub fn run_range_spectral(
+    prepared: &Prepared,
+    seed: u64,
+    first: u64,
+    count: u64,
+    accumulator: &mut Accumulator,
+    mut on_sample: impl FnMut(u64, &SpectralSample),
+) {
+    let mut shifted = ShiftedSums::default();
+    for walk_index in first..first + count {
+        let mut rng = walk_rng(seed, walk_index);
+        let walk = prepared.walk_spectral(&mut rng, &mut NoTrace);
+        shifted.push(walk.mean_estimate());
+        accumulator.push_spectral_all_but_estimate(&walk);
+        for sample in walk.samples.iter().flatten() {
+            on_sample(walk_index, sample);
+        }
+    }
+    accumulator.estimate.merge(&shifted.welford());
 }
 
 /// Where [`run_range`] puts each walk: the sums, the counts and the samples.
@@ -371,7 +512,8 @@ pub fn run_parallel_with_samples(
     mut samples: Option<SampleSink<'_>>,
     control: RunControl<'_>,
 ) -> Accumulator {
-    let length = prepared.setup().medium.length();
+    let setup = prepared.setup();
+    let chromatic = setup.is_chromatic();
     let chunk_walks = chunk_walks(prepared);
     let chunks = walks.div_ceil(chunk_walks);
     let done = AtomicU64::new(0);
@@ -381,7 +523,7 @@ pub fn run_parallel_with_samples(
     } else {
         256
     };
-    let mut total = Accumulator::new(length, bins);
+    let mut total = Accumulator::for_setup(setup, bins);
     let mut group_start = 0;
     while group_start < chunks {
         let group_end = (group_start + group).min(chunks);
@@ -394,16 +536,38 @@ pub fn run_parallel_with_samples(
                 }
                 let first = chunk * chunk_walks;
                 let count = chunk_walks.min(walks - first);
-                let mut accumulator = Accumulator::new(length, bins);
-                let mut kept = Vec::new();
-                if keep_samples {
-                    kept.reserve(count as usize);
-                    run_range(prepared, seed, first, count, &mut accumulator, |i, s| {
-                        kept.push((i, *s));
-                    });
-                } else {
-                    run_range(prepared, seed, first, count, &mut accumulator, |_, _| {});
-                }
+                let mut accumulator = Accumulator::for_setup(setup, bins);
+                let kept = match (chromatic, keep_samples) {
+                    (false, true) => {
+                        let mut kept = Vec::with_capacity(count as usize);
+                        run_range(prepared, seed, first, count, &mut accumulator, |i, s| {
+                            kept.push((i, *s));
+                        });
+                        Kept::Grey(kept)
+                    }
+                    (false, false) => {
+                        run_range(prepared, seed, first, count, &mut accumulator, |_, _| {});
+                        Kept::Grey(Vec::new())
+                    }
+                    (true, true) => {
+                        let mut kept = Vec::with_capacity(count as usize);
+                        run_range_spectral(prepared, seed, first, count, &mut accumulator, |i, s| {
+                            kept.push((i, *s));
+                        });
+                        Kept::Spectral(kept)
+                    }
+                    (true, false) => {
+                        run_range_spectral(
+                            prepared,
+                            seed,
+                            first,
+                            count,
+                            &mut accumulator,
+                            |_, _| {},
+                        );
+                        Kept::Spectral(Vec::new())
+                    }
+                };
                 if let Some(progress) = control.progress {
                     progress(done.fetch_add(count, Ordering::Relaxed) + count);
                 }
@@ -415,8 +579,17 @@ pub fn run_parallel_with_samples(
         for (accumulator, kept) in parts.iter().flatten().take(ran) {
             total.merge(accumulator);
             if let Some(sink) = samples.as_mut() {
-                for (walk_index, sample) in kept {
-                    sink(*walk_index, sample);
+                match kept {
+                    Kept::Grey(kept) => {
+                        for (walk_index, sample) in kept {
+                            sink(*walk_index, Sample::Grey(sample));
+                        }
+                    }
+                    Kept::Spectral(kept) => {
+                        for (walk_index, sample) in kept {
+                            sink(*walk_index, Sample::Spectral(sample));
+                        }
+                    }
                 }
             }
         }

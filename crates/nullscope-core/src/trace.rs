@@ -6,6 +6,8 @@
 
 use serde::Serialize;
 
+use crate::spectrum::Rgb;
+
 /// What happened at an event of a walk: its role, which decides how the app draws it and what
 /// the estimators do with it. Methods name their events in their own words
 /// ([`crate::describe::EventSpec`]).
@@ -77,6 +79,17 @@ pub struct Event {
     pub lookups: u32,
     /// For overlapping volumes: the component the event belongs to.
     pub component: Option<u32>,
+    /// Through a chromatic medium, walked once per channel: the channel of the walk (0 red, 1
+    /// green, 2 blue).
+    pub channel: Option<u8>,
+    /// Through a chromatic medium, walked once for all channels: `μt` of each channel there.
+    pub sigma_t_rgb: Option<Rgb>,
+    /// The walk's weight per channel after the event (its running estimate, for a
+    /// transmittance estimator).
+    pub weights: Option<Rgb>,
+    /// The probabilities of absorption, scattering and a null collision that decided the event
+    /// (`P_a`, `P_s`, `P_n`), for spectral tracking.
+    pub probabilities: Option<Rgb>,
 }
 
 impl Event {
@@ -94,6 +107,10 @@ impl Event {
             estimate: 0.0,
             lookups,
             component: None,
+            channel: None,
+            sigma_t_rgb: None,
+            weights: None,
+            probabilities: None,
         }
     }
 
@@ -134,6 +151,46 @@ impl Event {
         Self {
             weight,
             estimate,
+            ..self
+        }
+    }
+
+    /// Of the walk that carries channel `channel` alone.
+    #[inline(always)]
+    #[must_use]
+    pub const fn in_channel(self, channel: u8) -> Self {
+        Self {
+            channel: Some(channel),
+            ..self
+        }
+    }
+
+    /// With `μt` of each channel looked up there.
+    #[inline(always)]
+    #[must_use]
+    pub const fn looked_up_rgb(self, sigma_t_rgb: Rgb) -> Self {
+        Self {
+            sigma_t_rgb: Some(sigma_t_rgb),
+            ..self
+        }
+    }
+
+    /// With the walk's weight per channel after it.
+    #[inline(always)]
+    #[must_use]
+    pub const fn weighted_rgb(self, weights: Rgb) -> Self {
+        Self {
+            weights: Some(weights),
+            ..self
+        }
+    }
+
+    /// Decided with the probabilities `[P_a, P_s, P_n]`.
+    #[inline(always)]
+    #[must_use]
+    pub const fn with_probabilities(self, probabilities: Rgb) -> Self {
+        Self {
+            probabilities: Some(probabilities),
             ..self
         }
     }

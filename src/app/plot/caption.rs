@@ -25,3 +25,58 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
     };
     ui.add(egui::Label::new(egui::RichText::new(text).size(16.0)).truncate());
 }
+
+/// The row under the caption for a chromatic scene: the current event's weight in each channel,
+/// as a bar and a number, and what the weight is.
+pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
+    let weights = model
+        .animation
+        .current()
+        .filter(|(_, testing)| !testing)
+        .and_then(|(event, _)| event.weights);
+    let (rect, _) = ui.allocate_exact_size(
+        egui::Vec2::new(ui.available_width(), 20.0),
+        egui::Sense::hover(),
+    );
+    let painter = ui.painter_at(rect);
+    let font = egui::FontId::proportional(14.0);
+    let text_color = ui.visuals().text_color();
+    let y = rect.center().y;
+    let label = painter.text(
+        egui::Pos2::new(rect.left(), y),
+        egui::Align2::LEFT_CENTER,
+        "w, the weight per channel (1 at the start):",
+        font.clone(),
+        text_color,
+    );
+    let mut x = label.right() + 10.0;
+    // A bar of 30 points is a weight of 1; longer weights are capped, with their number beside.
+    let unit = 30.0;
+    for channel in 0..3 {
+        let color = palette::channel(channel);
+        let name = nullscope_core::CHANNEL_NAMES[channel];
+        let value = weights.map(|weights| weights[channel]);
+        let length = value.map_or(0.0, |value| (value.abs().min(2.0) * unit) as f32);
+        let bar = egui::Rect::from_min_size(
+            egui::Pos2::new(x + 22.0, y - 6.0),
+            egui::Vec2::new(length.max(1.0), 12.0),
+        );
+        painter.text(
+            egui::Pos2::new(x, y),
+            egui::Align2::LEFT_CENTER,
+            format!("w{name}"),
+            font.clone(),
+            color,
+        );
+        painter.rect_filled(bar, 2.0, color.gamma_multiply(0.8));
+        let number = value.map_or("–".to_owned(), nullscope_core::describe::number);
+        let drawn = painter.text(
+            egui::Pos2::new(bar.right() + 4.0, y),
+            egui::Align2::LEFT_CENTER,
+            number,
+            font.clone(),
+            color,
+        );
+        x = (drawn.right() + 12.0).max(x + 22.0 + 2.0 * unit as f32 + 50.0);
+    }
+}

@@ -4,6 +4,7 @@
 use egui::{Color32, Pos2, Sense, Stroke, Vec2};
 use egui_plot::MarkerShape;
 
+use super::scene_layer::channel_curve_name;
 use super::walk_layer::{event_style, role_color};
 use crate::app::Model;
 use crate::app::palette::{self, MAJ};
@@ -29,9 +30,19 @@ enum Glyph {
 pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
     let info = model.method.info();
     let components = setup.medium.components().len();
-    let mut entries: Vec<(String, Color32, Glyph)> =
-        vec![("μt: extinction".to_owned(), palette::SIGMA_T, Glyph::Line)];
-    if components > 1 {
+    let mut entries: Vec<(String, Color32, Glyph)> = Vec::new();
+    if setup.is_chromatic() {
+        for channel in 0..3 {
+            entries.push((
+                channel_curve_name(channel),
+                palette::channel(channel),
+                Glyph::Line,
+            ));
+        }
+    } else {
+        entries.push(("μt: extinction".to_owned(), palette::SIGMA_T, Glyph::Line));
+    }
+    if components > 1 && !setup.is_chromatic() {
         for index in 0..components {
             entries.push((
                 format!("component {index}"),

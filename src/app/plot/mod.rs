@@ -22,8 +22,9 @@ use super::{Model, Notice, edit};
 
 pub(crate) use axes::{axis_label, nice_grid_spacer};
 pub use handles::Handle;
+pub use scene_layer::CHANNEL_WORDS;
 
-use caption::caption_ui;
+use caption::{caption_ui, weights_row_ui};
 use handles::{add_point, drag_edit, find_handle, remove_point};
 use legend::legend_ui;
 use scene_layer::{scene_layer_ui, view_top};
@@ -73,6 +74,9 @@ impl PlotPanel {
                 .on_hover_text("Drag across the plot to draw the selected component's profile");
             caption_ui(ui, model, *paint);
         });
+        if model.doc().setup().is_chromatic() {
+            weights_row_ui(ui, model);
+        }
         let (strip_rect, _) = ui.allocate_exact_size(
             Vec2::new(ui.available_width(), STRIP_HEIGHT),
             Sense::hover(),

@@ -8,7 +8,7 @@ use egui_plot::{Line, LineStyle, MarkerShape, PlotPoint, Points, Polygon, Text, 
 use super::Handle;
 use crate::app::palette::{self, MAJ};
 use crate::app::{Model, edit};
-use nullscope_core::Setup;
+use nullscope_core::{CHANNEL_NAMES, Medium, Setup};
 
 /// Samples of the curves across the ray.
 const CURVE_SAMPLES: usize = 400;
@@ -17,15 +17,34 @@ const CURVE_SAMPLES: usize = 400;
 pub(super) fn view_top(setup: &Setup, shows_control: bool) -> f64 {
     let length = setup.medium.length();
     let mut top = setup.majorant.values().iter().copied().fold(0.0, f64::max);
-    for i in 0..=CURVE_SAMPLES {
-        let t = length * i as f64 / CURVE_SAMPLES as f64;
-        top = top.max(setup.medium.sigma_t(t));
+    for medium in channel_media(setup) {
+        for i in 0..=CURVE_SAMPLES {
+            let t = length * i as f64 / CURVE_SAMPLES as f64;
+            top = top.max(medium.sigma_t(t));
+        }
     }
     if shows_control {
         top = top.max(setup.control.values().iter().copied().fold(0.0, f64::max));
     }
     if top <= 0.0 { 1.0 } else { top * 1.45 }
 }
+
+/// The media drawn: the one medium of a grey setup, or each channel's.
+fn channel_media(setup: &Setup) -> Vec<&Medium> {
+    if setup.is_chromatic() {
+        setup.channel_media().to_vec()
+    } else {
+        vec![&setup.medium]
+    }
+}
+
+/// The legend's name of channel `channel`'s extinction curve.
+pub(super) fn channel_curve_name(channel: usize) -> String {
+    format!("μt,{}: extinction in {}", CHANNEL_NAMES[channel], CHANNEL_WORDS[channel])
+}
+
+/// The channels' names in words.
+pub const CHANNEL_WORDS: [&str; 3] = ["red", "green", "blue"];
 
 /// `(t, f(t))` across the ray.
 fn curve(length: f64, f: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
@@ -88,7 +107,8 @@ pub(super) fn scene_layer_ui(
     let length = medium.length();
     let components = medium.components();
 
-    // Red where the majorant does not bound: thin quads between μ̄ and μt.
+    // Red where the majorant does not bound: thin quads between μ̄ and μt (of each channel).
+    for medium in channel_media(setup) {
     for violation in &setup.diagnostics.bound.violations {
         let samples = 48;
         let ts: Vec<f64> = (0..=samples)
@@ -113,8 +133,20 @@ pub(super) fn scene_layer_ui(
             );
         }
     }
+    }
 
-    if components.len() > 1 {
+    if setup.is_chromatic() {
+        for (channel, medium) in setup.channel_media().iter().enumerate() {
+            plot_ui.line(
+                Line::new(
+                    channel_curve_name(channel),
+                    curve(length, |t| medium.sigma_t(t)),
+                )
+                .color(palette::channel(channel))
+                .width(2.5),
+            );
+        }
+    } else if components.len() > 1 {
         for (index, component) in components.iter().enumerate() {
             let color = palette::component(index);
             let width = if index == active { 2.0 } else { 1.2 };
@@ -129,11 +161,13 @@ pub(super) fn scene_layer_ui(
             );
         }
     }
-    plot_ui.line(
-        Line::new("μt: extinction", curve(length, |t| medium.sigma_t(t)))
-            .color(palette::SIGMA_T)
-            .width(3.0),
-    );
+    if !setup.is_chromatic() {
+        plot_ui.line(
+            Line::new("μt: extinction", curve(length, |t| medium.sigma_t(t)))
+                .color(palette::SIGMA_T)
+                .width(3.0),
+        );
+    }
     // Each cell's level as its own segment: a thick polyline with right-angle corners draws
     // wedges between them.
     majorant_lines_ui(plot_ui, setup.majorant.edges(), setup.majorant.values());

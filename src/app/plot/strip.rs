@@ -59,13 +59,15 @@ pub(super) fn strip_ui(
         );
         painter.rect_filled(band, 0.0, palette::NOT_BOUNDING);
     }
-    let top = setup
-        .majorant
-        .values()
+    let chromatic = setup.is_chromatic();
+    let media = setup.channel_media();
+    let top = media
         .iter()
-        .copied()
-        .fold(0.0, f64::max)
-        .max(medium.max_on(0.0, length).0)
+        .map(|medium| medium.max_on(0.0, length).0)
+        .fold(
+            setup.majorant.values().iter().copied().fold(0.0, f64::max),
+            f64::max,
+        )
         .max(1e-9);
     // Candidate sites at a fixed rate; each is real with probability μt/top and fictitious with
     // probability μn/top, as in the course's figure.
@@ -75,11 +77,19 @@ pub(super) fn strip_ui(
         let t = hash01(k, 1) * length;
         let y = inner.top() + margin + hash01(k, 2) as f32 * (inner.height() - 2.0 * margin);
         let u = hash01(k, 3) * top;
-        let sigma_t = medium.sigma_t(t);
+        // Through a chromatic medium each site belongs to one channel, and is real at that
+        // channel's density.
+        let channel = (k % 3) as usize;
+        let sigma_t = media[channel].sigma_t(t);
         let sigma_maj = setup.majorant.eval(t);
         let center = Pos2::new(screen_x_from_t(t), y);
         if u < sigma_t {
-            painter.circle_filled(center, 2.8, palette::SIGMA_T);
+            let color = if chromatic {
+                palette::channel(channel)
+            } else {
+                palette::SIGMA_T
+            };
+            painter.circle_filled(center, 2.8, color);
         } else if u < sigma_maj {
             painter.circle_stroke(center, 2.8, Stroke::new(1.3, palette::MAJORANT));
         }
@@ -119,14 +129,28 @@ pub(super) fn strip_ui(
         );
         *x = drawn.right() + 18.0;
     };
-    entry(
-        &mut x,
-        &|at| {
-            painter.circle_filled(at, 3.5, palette::SIGMA_T);
-        },
-        "real particles, density μt",
-        palette::SIGMA_T,
-    );
+    if chromatic {
+        for channel in 0..3 {
+            let color = palette::channel(channel);
+            entry(
+                &mut x,
+                &|at| {
+                    painter.circle_filled(at, 3.5, color);
+                },
+                &format!("real, μt,{}", nullscope_core::CHANNEL_NAMES[channel]),
+                color,
+            );
+        }
+    } else {
+        entry(
+            &mut x,
+            &|at| {
+                painter.circle_filled(at, 3.5, palette::SIGMA_T);
+            },
+            "real particles, density μt",
+            palette::SIGMA_T,
+        );
+    }
     entry(
         &mut x,
         &|at| {

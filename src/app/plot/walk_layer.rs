@@ -123,6 +123,10 @@ pub(super) fn walk_layer_ui(
                 .anchor(egui::Align2::LEFT_CENTER),
             );
         }
+        if event.weights.is_some() {
+            // A chromatic walk: the row under the caption shows the weight per channel.
+            continue;
+        }
         let show_weight = weighted && !(is_current && testing) && count - index <= 4;
         if show_weight {
             plot_ui.text(
@@ -200,8 +204,12 @@ pub(super) fn role_color(kind: EventKind) -> Color32 {
     }
 }
 
-/// The colour of an event: its role's, tinted by its component.
+/// The colour of an event: its role's, tinted by its component; the null collisions of a walk
+/// that carries one channel, or is decided in one (hero-channel tracking), in that channel's.
 pub(super) fn kind_color(event: &Event) -> Color32 {
+    if let (EventKind::Null, Some(channel)) = (event.kind, event.channel) {
+        return palette::channel(usize::from(channel)).gamma_multiply(0.8);
+    }
     match (event.kind, event.component) {
         (EventKind::Null | EventKind::Step, Some(component)) => {
             palette::component(component as usize).gamma_multiply(0.7)

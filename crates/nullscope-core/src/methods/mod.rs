@@ -17,6 +17,7 @@ pub mod ratio;
 pub mod ray_marching;
 pub mod regular;
 pub mod residual_ratio;
+pub mod spectral;
 pub mod weighted_delta;
 
 use std::ops::ControlFlow;
@@ -26,8 +27,11 @@ use serde::Serialize;
 
 use super::describe::{self, EventSpec, MethodSettings, OptionSpec};
 use super::error::MethodError;
-use super::majorant::{BoundCheck, Majorant, MajorantDiagnostics, PiecewiseConstant, check_bound};
+use super::majorant::{
+    BoundCheck, Majorant, MajorantDiagnostics, PiecewiseConstant, check_bound, check_bound_over,
+};
 use super::medium::Medium;
+use super::spectrum::{CHANNEL_NAMES, CHANNELS, Rgb, SpectralSample, SpectralWalk, in_channel};
 use super::trace::{Event, EventKind, Recorder};
 use super::walker::{DEFAULT_WALK_CAP, Tentative, WalkEnd, WalkRng, sample_t_maj, uniform};
 
@@ -232,6 +236,10 @@ pub struct Setup {
     pub allow_bias: bool,
     /// The methods' settings.
     pub settings: MethodSettings,
+    /// For a chromatic medium, the setup of each channel: that channel's medium under the same
+    /// majorant and control. `None` for a grey medium. `medium` is then the red channel's, and
+    /// `diagnostics` and `control_check` are over all three.
+    pub channels: Option<[Arc<Setup>; CHANNELS]>,
 }
 
 impl Setup {
@@ -269,7 +277,42 @@ impl Setup {
             allow_bias: options.allow_bias,
             settings: options.settings.clone(),
             medium,
+            channels: None,
         })
+    }
+
+    /// Prepares a chromatic medium, one [`Medium`] per channel, under one majorant and control.
+    pub fn new_chromatic(
+        channels: [Medium; CHANNELS],
+        majorant: &Majorant,
+        control: PiecewiseConstant,
+        options: &RunOptions,
+    ) -> Result<Self, MethodError> {
+        let [red, green, blue] = channels;
+        let media = [red.clone(), green.clone(), blue.clone()];
+        let channel = |medium: Medium| -> Result<Arc<Self>, MethodError> {
+            Ok(Arc::new(Self::new(medium, majorant, control.clone(), options)?))
+        };
+        let channels = [channel(red)?, channel(green)?, channel(blue)?];
+        let mut setup = Self::new(media[0].clone(), majorant, control, options)?;
+        setup.diagnostics = MajorantDiagnostics::over(&media, majorant);
+        setup.control_check = check_bound_over(&media, &setup.control, true);
+        setup.channels = Some(channels);
+        Ok(setup)
+    }
+
+    /// Whether the medium differs by channel.
+    pub fn is_chromatic(&self) -> bool {
+        self.channels.is_some()
+    }
+
+    /// The medium of each channel: the same grey medium three times for a grey setup.
+    #[inline(always)]
+    pub fn channel_media(&self) -> [&Medium; CHANNELS] {
+        match &self.channels {
+            Some([red, green, blue]) => [&red.medium, &green.medium, &blue.medium],
+            None => [&self.medium; CHANNELS],
+        }
     }
 
     /// Walks the tentative collisions of the whole ray `[0, L)` against `μ̄`, at most `cap` of
@@ -343,6 +386,27 @@ pub struct WalkResult {
     pub capped: bool,
 }
 
+impl WalkResult {
+    /// This grey walk as a chromatic one whose channels are all the same.
+    pub fn broadcast(&self) -> SpectralWalk {
+        SpectralWalk {
+            estimate: [self.estimate; CHANNELS],
+            samples: [
+                self.sample.map(|sample| SpectralSample {
+                    distance: sample.distance,
+                    weights: [sample.weight; CHANNELS],
+                    event: sample.event,
+                }),
+                None,
+                None,
+            ],
+            tentative: self.tentative,
+            lookups: self.lookups,
+            capped: self.capped,
+        }
+    }
+}
+
 /// Closed forms of a method's cost and variance, where they exist (docs/theory.md §5).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Expected {
@@ -394,8 +458,25 @@ pub trait Tracker: Prepare + Send + Sync + std::fmt::Debug {
         common_check(&Self::INFO, setup)
     }
 
+    /// Whether one walk carries every channel of a chromatic medium ([`Tracker::walk_spectral`]).
+    /// A method that does not runs once per channel there, on each channel's setup.
+    const SPECTRAL: bool = false;
+
     /// One walk.
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult;
+
+    /// One walk that carries every channel of `setup`'s medium (docs/theory.md §4.5). Methods
+    /// with [`Tracker::SPECTRAL`] implement it; the default, for a grey setup, is the grey walk
+    /// in every channel.
+    #[inline]
+    fn walk_spectral<R: Recorder>(
+        &self,
+        setup: &Setup,
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> SpectralWalk {
+        self.walk(setup, rng, recorder).broadcast()
+    }
 
     /// Runs `walks` (walk `i` seeded by `(seed, i)`) with traces off in a batched kernel of its
     /// own, handing each walk's result, the same to the bit as [`Tracker::walk`]'s, to
@@ -495,27 +576,86 @@ macro_rules! methods {
                 let data = match self {
                     $(Method::$variant => Data::$variant(<$handler as Prepare>::prepare(setup)?),)*
                 };
+                // A method that carries one channel runs once per channel of a chromatic medium.
+                let channels = match &setup.channels {
+                    Some([red, green, blue]) if !self.is_spectral() => Some(Box::new([
+                        self.prepare(red)?,
+                        self.prepare(green)?,
+                        self.prepare(blue)?,
+                    ])),
+                    _ => None,
+                };
                 Ok(Prepared {
                     method: self,
                     setup: Arc::clone(setup),
                     data,
+                    channels,
                 })
+            }
+
+            /// Whether one walk carries every channel of a chromatic medium
+            /// ([`Tracker::SPECTRAL`]); the others run once per channel.
+            pub fn is_spectral(self) -> bool {
+                match self {
+                    $(Method::$variant => <$handler as Tracker>::SPECTRAL,)*
+                }
             }
         }
 
         impl Prepared {
-            /// Whether it can run: `Ok` with warnings, or an error that says why not.
+            /// Whether it can run: `Ok` with warnings, or an error that says why not. Run once
+            /// per channel, it is checked on each, and a warning names its channel.
             pub fn check(&self) -> Result<Vec<String>, MethodError> {
+                if let Some(channels) = &self.channels {
+                    let mut warnings: Vec<String> = Vec::new();
+                    for (name, prepared) in CHANNEL_NAMES.iter().zip(channels.iter()) {
+                        for warning in prepared.check()? {
+                            let warning = format!("channel {name}: {warning}");
+                            if !warnings.contains(&warning) {
+                                warnings.push(warning);
+                            }
+                        }
+                    }
+                    return Ok(warnings);
+                }
                 match &self.data {
                     $(Data::$variant(method) => method.check(&self.setup),)*
                 }
             }
 
-            /// One walk, recording its events into `recorder`.
+            /// One walk, recording its events into `recorder`. Through a chromatic medium it is
+            /// [`Prepared::walk_spectral`] summarised: the mean of the channels' estimates and
+            /// samples.
             #[inline]
             pub fn walk<R: Recorder>(&self, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
+                if self.setup.channels.is_some() {
+                    return self.walk_spectral(rng, recorder).grey_summary();
+                }
+                self.walk_grey(rng, recorder)
+            }
+
+            /// One walk of the method's own through its setup's `medium`.
+            #[inline]
+            fn walk_grey<R: Recorder>(&self, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
                 match &self.data {
                     $(Data::$variant(method) => method.walk(&self.setup, rng, recorder),)*
+                }
+            }
+
+            /// One walk that carries every channel (docs/theory.md §4.5): a spectral method's
+            /// own, or, for a method of one channel through a chromatic medium, one walk per
+            /// channel, whose events name their channel.
+            #[inline]
+            pub fn walk_spectral<R: Recorder>(
+                &self,
+                rng: &mut WalkRng,
+                recorder: &mut R,
+            ) -> SpectralWalk {
+                if let Some(channels) = &self.channels {
+                    return per_channel_walk(channels, rng, recorder);
+                }
+                match &self.data {
+                    $(Data::$variant(method) => method.walk_spectral(&self.setup, rng, recorder),)*
                 }
             }
 
@@ -527,13 +667,19 @@ macro_rules! methods {
                 walks: std::ops::Range<u64>,
                 sink: &mut impl WalkSink,
             ) -> bool {
+                if self.setup.channels.is_some() {
+                    return false;
+                }
                 match &self.data {
                     $(Data::$variant(method) => method.run_batch(&self.setup, seed, walks, sink),)*
                 }
             }
 
-            /// Closed forms of its cost and variance.
+            /// Closed forms of its cost and variance (none through a chromatic medium).
             pub fn expected(&self, reference: &Reference) -> Expected {
+                if self.setup.channels.is_some() {
+                    return Expected::default();
+                }
                 match &self.data {
                     $(Data::$variant(method) => method.expected(&self.setup, reference),)*
                 }
@@ -548,6 +694,81 @@ pub struct Prepared {
     method: Method,
     setup: Arc<Setup>,
     data: Data,
+    /// For a method of one channel through a chromatic medium: the method on each channel.
+    channels: Option<Box<[Prepared; CHANNELS]>>,
+}
+
+/// One walk per channel of `channels`, one after the other on one generator, into one
+/// chromatic walk; each event names its channel.
+#[inline]
+fn per_channel_walk<R: Recorder>(
+    channels: &[Prepared; CHANNELS],
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> SpectralWalk {
+    let mut walk = SpectralWalk::default();
+    for (channel, prepared) in channels.iter().enumerate() {
+        let result = prepared.walk_grey(
+            rng,
+            &mut InChannel {
+                recorder: &mut *recorder,
+                channel: channel as u8,
+            },
+        );
+        walk.estimate[channel] = result.estimate;
+        walk.samples[channel] = result.sample.map(|sample| SpectralSample {
+            distance: sample.distance,
+            weights: in_channel(channel, sample.weight),
+            event: sample.event,
+        });
+        walk.tentative = walk.tentative.saturating_add(result.tentative);
+        walk.lookups = walk.lookups.saturating_add(result.lookups);
+        walk.capped |= result.capped;
+    }
+    walk
+}
+
+/// A recorder that tags every event with the channel its walk carries.
+struct InChannel<'a, R> {
+    recorder: &'a mut R,
+    channel: u8,
+}
+
+impl<R: Recorder> Recorder for InChannel<'_, R> {
+    const ENABLED: bool = R::ENABLED;
+
+    #[inline(always)]
+    fn record(&mut self, event: Event) {
+        self.recorder.record(event.in_channel(self.channel));
+    }
+}
+
+impl SpectralWalk {
+    /// A grey summary of the walk: the mean of the channels' estimates, and its first sample
+    /// with the mean of its weights.
+    pub fn grey_summary(&self) -> WalkResult {
+        WalkResult {
+            estimate: self.mean_estimate(),
+            sample: self.samples.iter().flatten().next().map(|sample| FreePathSample {
+                distance: sample.distance,
+                weight: super::spectrum::mean(sample.weights),
+                event: sample.event,
+            }),
+            tentative: self.tentative,
+            lookups: self.lookups,
+            capped: self.capped,
+        }
+    }
+}
+
+/// `μt` of every channel at `t`: one lookup.
+#[inline(always)]
+pub fn sigma_t_rgb(media: [&Medium; CHANNELS], t: f64) -> Rgb {
+    [
+        media[0].sigma_t(t),
+        media[1].sigma_t(t),
+        media[2].sigma_t(t),
+    ]
 }
 
 impl Prepared {
@@ -579,6 +800,8 @@ methods! {
     ResidualRatio => residual_ratio::ResidualRatio,
     NextFlightDelta => next_flight::NextFlightDelta,
     NextFlightRatio => next_flight::NextFlightRatio,
+    Spectral => spectral::Spectral,
+    Hero => spectral::Hero,
 }
 
 impl Method {

@@ -6,8 +6,12 @@
 use std::ops::ControlFlow;
 
 use super::delta::delta_expected;
-use super::ratio::{check_whole_ray, finish_transmittance, ratio_info};
-use super::{Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult};
+use super::ratio::{
+    check_whole_ray, finish_transmittance, finish_transmittance_spectral, ratio_info,
+    spectral_weighted,
+};
+use super::{Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, sigma_t_rgb};
+use crate::spectrum::{CHANNELS, SpectralWalk, mean, scaled};
 use crate::describe::FREE_PATH_EVENTS;
 use crate::error::MethodError;
 use crate::trace::{Event, EventKind, Recorder};
@@ -80,6 +84,76 @@ impl Tracker for NextFlightDelta {
         finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
     }
 
+    const SPECTRAL: bool = true;
+
+    /// Through every channel at once, the walk goes on past a tentative collision with
+    /// probability `q = min(1, max_λ |μn,λ|/μ̄)`, and each channel's weight is multiplied by
+    /// `(μn,λ/μ̄)/q`: for a grey medium that is delta tracking, with every weight 1.
+    #[inline]
+    fn walk_spectral<R: Recorder>(
+        &self,
+        setup: &Setup,
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> SpectralWalk {
+        let media = setup.channel_media();
+        let mut weights = [1.0; CHANNELS];
+        let mut estimate = [setup.majorant_transmittance_to_end(0.0, 0); CHANNELS];
+        let mut lookups: u32 = 0;
+        let (end, tentative) = setup.sample_t_maj(rng, |tentative, rng| {
+            let sigma_t = sigma_t_rgb(media, tentative.t);
+            lookups += 1;
+            let null = sigma_t.map(|sigma_t| (tentative.sigma_maj - sigma_t) * tentative.inv_sigma_maj);
+            let go_on = null
+                .iter()
+                .fold(0.0f64, |largest, null| largest.max(null.abs()))
+                .min(1.0);
+            let u = uniform(rng);
+            let real = u >= go_on;
+            if !real {
+                for channel in 0..CHANNELS {
+                    weights[channel] *= null[channel] / go_on;
+                }
+                let to_end = setup.majorant_transmittance_to_end(tentative.t, tentative.segment);
+                let added = scaled(weights, to_end);
+                for channel in 0..CHANNELS {
+                    estimate[channel] += added[channel];
+                }
+            }
+            if R::ENABLED {
+                let kind = if real { EventKind::Absorption } else { EventKind::Null };
+                recorder.record(spectral_weighted(
+                    Event::new(kind, tentative.t, lookups)
+                        .tested(u * tentative.sigma_maj, tentative.sigma_maj, mean(sigma_t))
+                        .looked_up_rgb(sigma_t),
+                    estimate,
+                ));
+            }
+            if real {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        });
+        if end == WalkEnd::Stopped {
+            return SpectralWalk {
+                estimate,
+                samples: [None; CHANNELS],
+                tentative,
+                lookups,
+                capped: false,
+            };
+        }
+        finish_transmittance_spectral(
+            setup.medium.length(),
+            estimate,
+            tentative,
+            lookups,
+            end,
+            recorder,
+        )
+    }
+
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
         Expected {
             variance: None,
@@ -120,6 +194,47 @@ impl Tracker for NextFlightRatio {
             ControlFlow::Continue(())
         });
         finish_transmittance(medium.length(), estimate, tentative, lookups, end, recorder)
+    }
+
+    const SPECTRAL: bool = true;
+
+    #[inline]
+    fn walk_spectral<R: Recorder>(
+        &self,
+        setup: &Setup,
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> SpectralWalk {
+        let media = setup.channel_media();
+        let mut weights = [1.0; CHANNELS];
+        let mut estimate = [setup.majorant_transmittance_to_end(0.0, 0); CHANNELS];
+        let mut lookups: u32 = 0;
+        let (end, tentative) = setup.sample_t_maj(rng, |tentative, _| {
+            let sigma_t = sigma_t_rgb(media, tentative.t);
+            lookups += 1;
+            let to_end = setup.majorant_transmittance_to_end(tentative.t, tentative.segment);
+            for channel in 0..CHANNELS {
+                weights[channel] *= 1.0 - sigma_t[channel] * tentative.inv_sigma_maj;
+                estimate[channel] += weights[channel] * to_end;
+            }
+            if R::ENABLED {
+                recorder.record(spectral_weighted(
+                    Event::new(EventKind::Null, tentative.t, lookups)
+                        .looked_up(mean(sigma_t), tentative.sigma_maj)
+                        .looked_up_rgb(sigma_t),
+                    estimate,
+                ));
+            }
+            ControlFlow::Continue(())
+        });
+        finish_transmittance_spectral(
+            setup.medium.length(),
+            estimate,
+            tentative,
+            lookups,
+            end,
+            recorder,
+        )
     }
 
     fn expected(&self, setup: &Setup, _reference: &Reference) -> Expected {

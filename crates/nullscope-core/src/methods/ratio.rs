@@ -6,7 +6,9 @@ use std::ops::ControlFlow;
 
 use super::{
     Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
+    sigma_t_rgb,
 };
+use crate::spectrum::{CHANNELS, Rgb, SpectralWalk, mean};
 use crate::describe::RATIO_EVENTS;
 use crate::error::MethodError;
 use crate::majorant::PiecewiseConstant;
@@ -64,6 +66,18 @@ impl Tracker for Ratio {
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         ratio_walk(&setup.majorant, &NoControl, 1.0, setup, rng, recorder)
+    }
+
+    const SPECTRAL: bool = true;
+
+    #[inline]
+    fn walk_spectral<R: Recorder>(
+        &self,
+        setup: &Setup,
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> SpectralWalk {
+        ratio_walk_spectral(&setup.majorant, &NoControl, 1.0, setup, rng, recorder)
     }
 
     #[inline]
@@ -163,6 +177,81 @@ fn ratio_walk_with<R: Recorder, C: Control + ?Sized>(
         ..
     } = step;
     finish_transmittance(length, estimate, tentative, lookups, end, recorder)
+}
+
+/// [`ratio_walk`] through every channel at once: one walk, one lookup of all channels per
+/// tentative collision, and a running estimate per channel.
+#[inline(always)]
+pub(super) fn ratio_walk_spectral<R: Recorder, C: Control + ?Sized>(
+    majorant: &PiecewiseConstant,
+    control: &C,
+    start: f64,
+    setup: &Setup,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> SpectralWalk {
+    let media = setup.channel_media();
+    let length = setup.medium.length();
+    let mut estimate = [start; CHANNELS];
+    let mut lookups: u32 = 0;
+    let (end, tentative) = walk_majorant(
+        majorant,
+        0.0,
+        length,
+        rng,
+        setup.cap,
+        |tentative: Tentative, _: &mut WalkRng| {
+            let sigma_t = sigma_t_rgb(media, tentative.t);
+            lookups += 1;
+            let sigma_c = control.in_segment(tentative.segment);
+            for channel in 0..CHANNELS {
+                estimate[channel] *= 1.0 - (sigma_t[channel] - sigma_c) * tentative.inv_sigma_maj;
+            }
+            if R::ENABLED {
+                recorder.record(spectral_weighted(
+                    Event::new(EventKind::Null, tentative.t, lookups)
+                        .looked_up(mean(sigma_t), tentative.sigma_maj)
+                        .looked_up_rgb(sigma_t),
+                    estimate,
+                ));
+            }
+            ControlFlow::Continue(())
+        },
+    );
+    finish_transmittance_spectral(length, estimate, tentative, lookups, end, recorder)
+}
+
+/// `event` with the running estimate per channel as its weights.
+#[inline(always)]
+pub(super) fn spectral_weighted(event: Event, estimate: Rgb) -> Event {
+    event
+        .weighted(mean(estimate), mean(estimate))
+        .weighted_rgb(estimate)
+}
+
+/// [`finish_transmittance`] with an estimate per channel.
+#[inline(always)]
+pub(super) fn finish_transmittance_spectral<R: Recorder>(
+    length: f64,
+    estimate: Rgb,
+    tentative: u32,
+    lookups: u32,
+    end: WalkEnd,
+    recorder: &mut R,
+) -> SpectralWalk {
+    if R::ENABLED {
+        recorder.record(spectral_weighted(
+            Event::new(EventKind::Escape, length, lookups),
+            estimate,
+        ));
+    }
+    SpectralWalk {
+        estimate,
+        samples: [None; CHANNELS],
+        tentative,
+        lookups,
+        capped: end == WalkEnd::Capped,
+    }
 }
 
 /// The handler of (residual) ratio tracking: each tentative collision multiplies the estimate by

@@ -2,7 +2,8 @@
 //! Residual ratio tracking (docs/theory.md §5.3): `T = exp(−∫μc) · Π(1 − μr/μ̄r)`, ratio tracking
 //! of the residual `μr = μt − μc` against its own majorant `μ̄r`.
 
-use super::ratio::{check_whole_ray, ratio_lanes, ratio_walk};
+use super::ratio::{check_whole_ray, ratio_lanes, ratio_walk, ratio_walk_spectral};
+use crate::spectrum::SpectralWalk;
 use super::{
     Expected, MethodInfo, Prepare, Reference, Residual, Setup, Tracker, WalkResult, WalkSink, Walks,
 };
@@ -56,6 +57,25 @@ impl Tracker for ResidualRatio {
         // Ratio tracking of `μt − μc` against the residual majorant, from the control's
         // transmittance.
         ratio_walk(
+            &self.residual.majorant,
+            self.residual.control.as_slice(),
+            self.residual.control_transmittance,
+            setup,
+            rng,
+            recorder,
+        )
+    }
+
+    const SPECTRAL: bool = true;
+
+    #[inline]
+    fn walk_spectral<R: Recorder>(
+        &self,
+        setup: &Setup,
+        rng: &mut WalkRng,
+        recorder: &mut R,
+    ) -> SpectralWalk {
+        ratio_walk_spectral(
             &self.residual.majorant,
             self.residual.control.as_slice(),
             self.residual.control_transmittance,
