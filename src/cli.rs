@@ -168,9 +168,11 @@ pub fn method_settings_args(mut run: clap::Command) -> clap::Command {
                     default_per_length, ..
                 } => format!("L × {default_per_length}"),
                 OptionKind::Count { default, .. } => default.to_string(),
-                OptionKind::Choice { default, choices } => {
-                    choices.get(default as usize).copied().unwrap_or("").to_owned()
-                }
+                OptionKind::Choice { default, choices } => choices
+                    .get(default as usize)
+                    .copied()
+                    .unwrap_or("")
+                    .to_owned(),
             };
             let arg = clap::Arg::new(spec.key)
                 .long(spec.key)

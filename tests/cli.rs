@@ -572,3 +572,110 @@ fn the_app_without_a_display_says_so_in_one_line() {
         "{message}"
     );
 }
+
+#[test]
+fn chromatic_scenes_report_each_channel_next_to_its_exact_value() {
+    let report = json_report(&[
+        "run",
+        "assets/scenes/rgb-cloud.json",
+        "--method",
+        "spectral",
+        "--scheme",
+        "history",
+        "--walks",
+        "100000",
+        "--json",
+    ]);
+    let channels = report["channels"].as_array().expect("channels");
+    assert_eq!(channels.len(), 3);
+    let mut exact_mean = 0.0;
+    for (channel, name) in channels.iter().zip(["r", "g", "b"]) {
+        assert_eq!(channel["channel"], name);
+        let t = &channel["transmittance"];
+        let (estimate, error) = (
+            t["estimate"].as_f64().unwrap(),
+            t["std_error"].as_f64().unwrap(),
+        );
+        let exact = t["exact"].as_f64().expect("exact T per channel");
+        assert!(
+            (estimate - exact).abs() <= 4.0 * error,
+            "{name}: {estimate} ± {error} vs {exact}"
+        );
+        assert!(channel["scattering"]["exact"].is_f64());
+        exact_mean += exact / 3.0;
+    }
+    let mean = report["transmittance"]["exact"].as_f64().unwrap();
+    assert!((mean - exact_mean).abs() < 1e-15);
+    // The text form has a line per channel.
+    let output = nullscope(&[
+        "run",
+        "assets/scenes/rgb-cloud.json",
+        "--method",
+        "hero",
+        "--walks",
+        "2000",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    for name in ["channel r", "channel g", "channel b"] {
+        assert!(text.contains(name), "{text}");
+    }
+    // A grey report has no `channels` key: it stays as it was.
+    let grey = json_report(&[
+        "run",
+        "assets/scenes/step.json",
+        "--method",
+        "ratio",
+        "--walks",
+        "1000",
+        "--json",
+    ]);
+    assert!(grey.get("channels").is_none());
+    // A bad scheme is refused, naming the choices.
+    let output = nullscope(&[
+        "run",
+        "assets/scenes/rgb-cloud.json",
+        "--method",
+        "spectral",
+        "--scheme",
+        "best",
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("history"), "{}", stderr(&output));
+}
+
+#[test]
+fn chromatic_samples_carry_a_weight_per_channel() {
+    let path =
+        std::env::temp_dir().join(format!("nullscope-rgb-samples-{}.csv", std::process::id()));
+    let path_text = path.display().to_string();
+    let output = nullscope(&[
+        "run",
+        "assets/scenes/rgb-cloud.json",
+        "--method",
+        "delta",
+        "--walks",
+        "500",
+        "--samples",
+        &path_text,
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = std::fs::read_to_string(&path).expect("samples written");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("walk,distance,weight_r,weight_g,weight_b,event")
+    );
+    // Per-channel delta tracking: three samples a walk, each weighted in its own channel.
+    let rows: Vec<Vec<&str>> = lines.map(|line| line.split(',').collect()).collect();
+    assert_eq!(rows.len(), 1500);
+    for (index, row) in rows.iter().enumerate() {
+        assert_eq!(row[0], (index / 3).to_string());
+        let weights: Vec<f64> = row[2..5].iter().map(|w| w.parse().unwrap()).collect();
+        let channel = index % 3;
+        for (other, weight) in weights.iter().enumerate() {
+            assert_eq!(*weight, if other == channel { 1.0 } else { 0.0 }, "{row:?}");
+        }
+    }
+    let _ = std::fs::remove_file(&path);
+}

@@ -36,3 +36,6 @@ shot "step-ratio-run-many" 8 step --method ratio --run-many
 shot "non-bounding-weighted-delta" 8 non-bounding --method weighted-delta --run-many
 shot "overlapping-animation" 12 overlapping --method overlapping
 shot "decomposition-animation" 12 step --method decomposition
+shot "rgb-cloud" 9 rgb-cloud
+shot "rgb-cloud-spectral" 15.8 rgb-cloud --method spectral
+shot "rgb-cloud-spectral-run-many" 10 rgb-cloud --method spectral --run-many

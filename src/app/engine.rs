@@ -189,9 +189,7 @@ impl Engine {
             prepared,
             seed: ACCUMULATION_SEED,
         };
-        let total = self
-            .total
-            .get_or_insert_with(|| empty);
+        let total = self.total.get_or_insert(empty);
         let first_walk = total.walks();
         self.rate = RateMeter::default();
         match &mut self.backend {

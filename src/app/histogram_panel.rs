@@ -6,8 +6,8 @@ use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotBounds};
 
 use super::Model;
 use super::palette;
-use nullscope_core::{CHANNEL_NAMES, Family};
 use nullscope_core::exact;
+use nullscope_core::{CHANNEL_NAMES, Family};
 
 /// Samples of the exact density.
 const DENSITY_SAMPLES: usize = 300;
@@ -23,11 +23,7 @@ pub struct HistogramPanel {
 
 /// The panel for a chromatic scene: each channel's weighted histogram (as steps) over its exact
 /// density `μt,λ T_λ`, and each channel's escape mass or estimate beside its `T_λ(L)`.
-fn chromatic_ui(
-    ui: &mut egui::Ui,
-    model: &Model,
-    cache: &mut Option<(u64, [Vec<[f64; 2]>; 3])>,
-) {
+fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<[f64; 2]>; 3])>) {
     let revision = model.doc().revision();
     let setup = model.doc().setup();
     let length = setup.medium.length();
@@ -159,7 +155,12 @@ fn chromatic_ui(
                 let bar_top = exact
                     .iter()
                     .copied()
-                    .chain(estimates.iter().flatten().map(|(value, error)| value + error))
+                    .chain(
+                        estimates
+                            .iter()
+                            .flatten()
+                            .map(|(value, error)| value + error),
+                    )
                     .fold(0.05, f64::max)
                     * 1.35;
                 plot_ui.set_plot_bounds(PlotBounds::from_min_max([-0.6, 0.0], [5.6, bar_top]));
@@ -171,7 +172,10 @@ fn chromatic_ui(
                         Bar::new(x + 0.9, exact[channel])
                             .width(0.8)
                             .fill(color.gamma_multiply(0.35))
-                            .name(format!("exact T(L), {}", super::plot::CHANNEL_WORDS[channel])),
+                            .name(format!(
+                                "exact T(L), {}",
+                                super::plot::CHANNEL_WORDS[channel]
+                            )),
                     );
                     if let Some(estimates) = &estimates {
                         let (value, error) = estimates[channel];

@@ -345,19 +345,23 @@ fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
             for (index, value) in values.iter_mut().enumerate() {
                 match value {
                     ChannelValue::Grey(value) => {
-                        widgets.add(&ui.add(
-                            egui::Slider::new(value, 0.0..=1.0)
-                                .text(format!("α of component {index}")),
-                        ));
+                        widgets.add(
+                            &ui.add(
+                                egui::Slider::new(value, 0.0..=1.0)
+                                    .text(format!("α of component {index}")),
+                            ),
+                        );
                     }
                     ChannelValue::Channels(values) => {
                         for (channel, value) in values.iter_mut().enumerate().take(3) {
                             let name = CHANNEL_NAMES[channel];
-                            widgets.add(&ui.add(
-                                egui::Slider::new(value, 0.0..=1.0)
-                                    .text(format!("α{name} of component {index}"))
-                                    .text_color(palette::channel(channel)),
-                            ));
+                            widgets.add(
+                                &ui.add(
+                                    egui::Slider::new(value, 0.0..=1.0)
+                                        .text(format!("α{name} of component {index}"))
+                                        .text_color(palette::channel(channel)),
+                                ),
+                            );
                         }
                     }
                 }

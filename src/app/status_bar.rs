@@ -3,8 +3,8 @@
 //! against the expected, the majorant's efficiency, and the core's warnings.
 
 use super::palette::{self, MAJ};
-use super::{FrameClock, Model};
 use super::plot::CHANNEL_WORDS;
+use super::{FrameClock, Model};
 
 /// The status bar's own state (none: it only reads the model).
 #[derive(Default)]

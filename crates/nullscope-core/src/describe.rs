@@ -259,7 +259,12 @@ pub fn caption(
     };
     let channel = event
         .channel
-        .map(|channel| format!(" (channel {})", CHANNEL_NAMES[usize::from(channel) % CHANNELS]))
+        .map(|channel| {
+            format!(
+                " (channel {})",
+                CHANNEL_NAMES[usize::from(channel) % CHANNELS]
+            )
+        })
         .unwrap_or_default();
     let what = format!("{what}{channel}");
     if rule.is_empty() {
@@ -335,9 +340,7 @@ pub fn log_line(events: &[EventSpec], weights_shown: bool, index: usize, event: 
         ));
     }
     if let Some([p_a, p_s, p_n]) = event.probabilities {
-        text.push_str(&format!(
-            ", P_a {p_a:.2} P_s {p_s:.2} P_n {p_n:.2}"
-        ));
+        text.push_str(&format!(", P_a {p_a:.2} P_s {p_s:.2} P_n {p_n:.2}"));
     } else if let Some(sigma_t) = event.sigma_t_rgb {
         text.push_str(&format!(", μt = {}", rgb_text(sigma_t)));
     } else if let (Some(height), Some(sigma_t)) = (event.height, event.sigma_t) {

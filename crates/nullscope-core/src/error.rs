@@ -34,6 +34,19 @@ impl SceneError {
         }
     }
 
+    /// The same error with ` (channel {name})` after its field path: a value of one channel of
+    /// a chromatic one.
+    #[must_use]
+    pub fn in_channel(self, name: &str) -> Self {
+        match self {
+            Self::Invalid { field, message } => Self::Invalid {
+                field: format!("{field} (channel {name})"),
+                message,
+            },
+            syntax @ Self::Syntax { .. } => syntax,
+        }
+    }
+
     /// The same error with `prefix.` put in front of its field path.
     #[must_use]
     pub fn within(self, prefix: &str) -> Self {

@@ -59,8 +59,8 @@ pub use majorant::{ControlSpec, Majorant, MajorantDiagnostics, MajorantSpec, Pie
 pub use medium::{AlbedoSpec, ComponentSpec, Medium};
 pub use methods::{Family, Method, MethodInfo, Prepared, RunOptions, Setup, WalkResult};
 pub use report::{Report, run_report};
-pub use spectrum::{CHANNEL_NAMES, CHANNELS, Rgb, SpectralSample, SpectralWalk};
 pub use scene::{CHROMATIC_PRESETS, PRESETS, Preset, Scene, SceneFile, SceneFormat, load_scene};
+pub use spectrum::{CHANNEL_NAMES, CHANNELS, Rgb, SpectralSample, SpectralWalk};
 pub use stats::{Accumulator, Histogram, Welford};
 pub use trace::{Event, EventKind, NoTrace, Recorder};
 pub use walker::{WalkRng, walk_rng};

@@ -619,7 +619,11 @@ impl MajorantDiagnostics {
             .iter()
             .map(Medium::total_optical_depth)
             .fold(0.0, f64::max);
-        let efficiency = if integral > 0.0 { depth / integral } else { 0.0 };
+        let efficiency = if integral > 0.0 {
+            depth / integral
+        } else {
+            0.0
+        };
         Self {
             bound,
             empty_cells,

@@ -13,7 +13,7 @@ use super::profile::{LinearProfile, ProfilePoint};
 use super::spectrum::{CHANNEL_NAMES, CHANNELS, ChannelValue, Rgb, rgb_of};
 
 /// One extinction component as a scene describes it. Every value may be grey (one number) or
-/// chromatic (`[r, g, b]`, docs/theory.md §4.5): the `*Rgb` variants.
+/// chromatic (`[r, g, b]`, docs/theory.md §4.4): the `*Rgb` variants.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawComponent", into = "RawComponent")]
 pub enum ComponentSpec {
@@ -62,7 +62,9 @@ impl TryFrom<RawComponent> for ComponentSpec {
                 Self::HomogeneousRgb(rgb_of(&values).map_err(|m| format!("homogeneous: {m}"))?)
             }
             RawComponent::PiecewiseLinear(points) => {
-                let chromatic = points.first().is_some_and(|(_, value)| value.is_chromatic());
+                let chromatic = points
+                    .first()
+                    .is_some_and(|(_, value)| value.is_chromatic());
                 for (index, (_, value)) in points.iter().enumerate() {
                     if value.is_chromatic() != chromatic {
                         let (this, first) = if chromatic {
@@ -163,9 +165,9 @@ impl ComponentSpec {
     pub fn channel(&self, channel: usize) -> Self {
         match self {
             Self::HomogeneousRgb(rgb) => Self::Homogeneous(rgb[channel]),
-            Self::PiecewiseLinearRgb(points) => Self::PiecewiseLinear(
-                points.iter().map(|(t, rgb)| [*t, rgb[channel]]).collect(),
-            ),
+            Self::PiecewiseLinearRgb(points) => {
+                Self::PiecewiseLinear(points.iter().map(|(t, rgb)| [*t, rgb[channel]]).collect())
+            }
             Self::ExpressionRgb(texts) => Self::Expression(texts[channel].clone()),
             grey => grey.clone(),
         }
@@ -319,9 +321,16 @@ impl Medium {
             }
         }
         let build = |channel: usize| {
-            let specs: Vec<ComponentSpec> =
-                extinction.iter().map(|spec| spec.channel(channel)).collect();
-            Self::build(length, &specs, &albedo.channel(channel), Some((channel, extinction, albedo)))
+            let specs: Vec<ComponentSpec> = extinction
+                .iter()
+                .map(|spec| spec.channel(channel))
+                .collect();
+            Self::build(
+                length,
+                &specs,
+                &albedo.channel(channel),
+                Some((channel, extinction, albedo)),
+            )
         };
         Ok([build(0)?, build(1)?, build(2)?])
     }
@@ -335,26 +344,27 @@ impl Medium {
         albedo: &AlbedoSpec,
         chromatic: Option<(usize, &[ComponentSpec], &AlbedoSpec)>,
     ) -> Result<Self, SceneError> {
-        let channel_of = |field: String, is_chromatic: bool| match chromatic {
-            Some((channel, ..)) if is_chromatic => {
-                format!("{field} (channel {})", CHANNEL_NAMES[channel])
+        // An error about a value given per channel names the channel.
+        let channel_of = |is_chromatic: bool| {
+            move |error: SceneError| match chromatic {
+                Some((channel, ..)) if is_chromatic => error.in_channel(CHANNEL_NAMES[channel]),
+                _ => error,
             }
-            _ => field,
         };
-        let component_field = |index: usize, kind: &str| {
-            let is_chromatic = chromatic
-                .and_then(|(_, specs, _)| specs.get(index))
-                .is_some_and(ComponentSpec::is_chromatic);
-            channel_of(format!("extinction[{index}].{kind}"), is_chromatic)
+        let component_channel = |index: usize| {
+            channel_of(
+                chromatic
+                    .and_then(|(_, specs, _)| specs.get(index))
+                    .is_some_and(ComponentSpec::is_chromatic),
+            )
         };
-        let albedo_field = |field: String, index: Option<usize>| {
-            let is_chromatic = match (chromatic, index) {
-                (Some((_, _, AlbedoSpec::PerComponentRgb(values))), Some(index)) => {
+        let albedo_channel = |index: usize| {
+            channel_of(match chromatic {
+                Some((_, _, AlbedoSpec::PerComponentRgb(values))) => {
                     values.get(index).is_some_and(ChannelValue::is_chromatic)
                 }
                 _ => false,
-            };
-            channel_of(field, is_chromatic)
+            })
         };
         if !length.is_finite() || length <= 0.0 {
             return Err(SceneError::invalid(
@@ -374,32 +384,35 @@ impl Medium {
         let mut expression_indices = Vec::new();
         for (index, spec) in extinction.iter().enumerate() {
             let field = format!("extinction[{index}]");
+            let named = |kind: &str| format!("{field}.{kind}");
             // A chromatic component names its channel: `extinction[0].homogeneous (channel g)`.
-            let named = |kind: &str| component_field(index, kind);
+            let in_channel = component_channel(index);
             let component = match spec {
                 ComponentSpec::Homogeneous(mu) => {
-                    check_extinction(*mu, &named("homogeneous"))?;
+                    check_extinction(*mu, &named("homogeneous")).map_err(in_channel)?;
                     homogeneous_sum += mu;
                     Component::Homogeneous(*mu)
                 }
                 ComponentSpec::PiecewiseLinear(points) => {
                     let field = named("piecewise_linear");
-                    check_points(points, &field)?;
+                    check_points(points, &field).map_err(in_channel)?;
                     linear_points.push(points);
                     Component::PiecewiseLinear(LinearProfile::sum_of_points(length, &[points], 0.0))
                 }
                 ComponentSpec::Expression(text) => {
                     expression_indices.push(index);
-                    Component::Expression(Box::new(ExpressionProfile::new(
-                        text,
-                        length,
-                        &named("expression"),
-                    )?))
+                    Component::Expression(Box::new(
+                        ExpressionProfile::new(text, length, &named("expression"))
+                            .map_err(in_channel)?,
+                    ))
                 }
                 chromatic_spec => {
                     return Err(SceneError::invalid(
                         field,
-                        format!("a {} component in a grey medium", chromatic_spec.kind_name()),
+                        format!(
+                            "a {} component in a grey medium",
+                            chromatic_spec.kind_name()
+                        ),
                     ));
                 }
             };
@@ -430,7 +443,8 @@ impl Medium {
                     ));
                 }
                 for (index, value) in values.iter().enumerate() {
-                    check_albedo(*value, &albedo_field(format!("albedo[{index}]"), Some(index)))?;
+                    check_albedo(*value, &format!("albedo[{index}]"))
+                        .map_err(albedo_channel(index))?;
                 }
                 if values.windows(2).all(|pair| pair[0] == pair[1]) {
                     Albedo::Constant(values[0])

@@ -9,8 +9,8 @@ use serde::Serialize;
 use super::error::MethodError;
 use super::exact::Reference;
 use super::methods::{Family, Method, RunOptions};
-use super::spectrum::{CHANNEL_NAMES, CHANNELS};
 use super::scene::Scene;
+use super::spectrum::{CHANNEL_NAMES, CHANNELS};
 use super::stats::{Accumulator, RunControl, SampleSink, run_parallel_with_samples};
 
 /// Number of histogram bins of a report.
@@ -197,7 +197,10 @@ pub fn run_report(
     let (exact_transmittance, optical_depth) = match &channel_references {
         Some(references) => (
             references.iter().map(|r| r.transmittance).sum::<f64>() / CHANNELS as f64,
-            references.iter().map(|r| r.optical_depth).fold(0.0, f64::max),
+            references
+                .iter()
+                .map(|r| r.optical_depth)
+                .fold(0.0, f64::max),
         ),
         None => (reference.transmittance, reference.optical_depth),
     };

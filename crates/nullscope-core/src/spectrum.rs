@@ -1,6 +1,6 @@
 #![forbid(unsafe_code)]
 //! Chromatic media: three channels (red, green, blue) under one scalar majorant, and what one walk
-//! that carries all three produces (docs/theory.md §4.5).
+//! that carries all three produces (docs/theory.md §4.4).
 //!
 //! A chromatic scene is three grey media, one per channel, built from the same components (a
 //! grey component is the same in every channel). Methods that carry every channel in one walk

@@ -270,10 +270,14 @@ impl ChannelAccumulator {
     #[inline]
     fn push(&mut self, walk: &SpectralWalk) {
         let scattering = walk.scattering();
-        for channel in 0..CHANNELS {
-            self.estimate[channel].push(walk.estimate[channel]);
-            self.scattering[channel].push(scattering[channel]);
-            self.histograms[channel].push_channel(walk, channel);
+        for (channel, histogram) in self.histograms.iter_mut().enumerate() {
+            histogram.push_channel(walk, channel);
+        }
+        for (welford, value) in self.estimate.iter_mut().zip(walk.estimate) {
+            welford.push(value);
+        }
+        for (welford, value) in self.scattering.iter_mut().zip(scattering) {
+            welford.push(value);
         }
     }
 
@@ -551,9 +555,16 @@ pub fn run_parallel_with_samples(
                     }
                     (true, true) => {
                         let mut kept = Vec::with_capacity(count as usize);
-                        run_range_spectral(prepared, seed, first, count, &mut accumulator, |i, s| {
-                            kept.push((i, *s));
-                        });
+                        run_range_spectral(
+                            prepared,
+                            seed,
+                            first,
+                            count,
+                            &mut accumulator,
+                            |i, s| {
+                                kept.push((i, *s));
+                            },
+                        );
                         Kept::Spectral(kept)
                     }
                     (true, false) => {

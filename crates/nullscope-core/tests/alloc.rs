@@ -14,8 +14,8 @@ use std::cell::Cell;
 use std::hint::black_box;
 use std::sync::Arc;
 
-use nullscope_core::stats::{Accumulator, run_range};
-use nullscope_core::{Event, Method, NoTrace, PRESETS, RunOptions, walk_rng};
+use nullscope_core::stats::{Accumulator, run_range, run_range_spectral};
+use nullscope_core::{CHROMATIC_PRESETS, Event, Method, NoTrace, PRESETS, RunOptions, walk_rng};
 
 struct CountingAllocator;
 
@@ -114,6 +114,48 @@ fn walks_of_every_method_allocate_nothing_with_traces_off() {
         }
     }
     assert!(checked >= Method::ALL.len(), "only {checked} cases ran");
+}
+
+#[test]
+fn chromatic_walks_allocate_nothing_with_traces_off() {
+    let mut checked = 0;
+    for preset in CHROMATIC_PRESETS {
+        let scene = preset.scene().unwrap();
+        let setup = Arc::new(scene.setup(&RunOptions::default()).unwrap());
+        for &method in Method::ALL {
+            let prepared = method.prepare(&setup).unwrap();
+            if prepared.check().is_err() {
+                continue;
+            }
+            black_box(prepared.walk_spectral(&mut walk_rng(1, 0), &mut NoTrace));
+            let direct = allocations_in(|| {
+                for walk_index in 0..WALKS {
+                    let mut rng = walk_rng(1, walk_index);
+                    black_box(prepared.walk_spectral(&mut rng, &mut NoTrace));
+                }
+            });
+            assert_eq!(
+                direct, 0,
+                "{method} on {}: {direct} allocation(s)",
+                preset.id
+            );
+            let mut accumulator = Accumulator::for_setup(&setup, 64);
+            let in_range = allocations_in(|| {
+                run_range_spectral(&prepared, 1, 0, WALKS, &mut accumulator, |_, sample| {
+                    black_box(sample);
+                });
+            });
+            assert_eq!(
+                in_range, 0,
+                "{method} on {}: {in_range} allocation(s) in run_range_spectral",
+                preset.id
+            );
+            assert_eq!(accumulator.walks(), WALKS);
+            checked += 1;
+        }
+    }
+    // Every method but analytic sampling (homogeneous media only) runs on the RGB cloud.
+    assert!(checked >= Method::ALL.len() - 1, "only {checked} cases ran");
 }
 
 #[test]

@@ -29,6 +29,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
 /// The row under the caption for a chromatic scene: the current event's weight in each channel,
 /// as a bar and a number, and what the weight is.
 pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
+    let current = model.animation.current().map(|(event, _)| event);
     let weights = model
         .animation
         .current()
@@ -42,6 +43,35 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
     let font = egui::FontId::proportional(14.0);
     let text_color = ui.visuals().text_color();
     let y = rect.center().y;
+    // A method of one channel walks each channel on its own: say which, and that its weight is 1.
+    if !model.method.is_spectral() {
+        let text = match current.and_then(|event| event.channel) {
+            Some(channel) => {
+                let channel = usize::from(channel) % 3;
+                painter.text(
+                    egui::Pos2::new(rect.left(), y),
+                    egui::Align2::LEFT_CENTER,
+                    format!(
+                        "This method carries one channel: it walks red, then green, then blue. \
+                         Now: {}.",
+                        super::CHANNEL_WORDS[channel]
+                    ),
+                    font,
+                    palette::channel(channel),
+                );
+                return;
+            }
+            None => "This method carries one channel: it walks red, then green, then blue.",
+        };
+        painter.text(
+            egui::Pos2::new(rect.left(), y),
+            egui::Align2::LEFT_CENTER,
+            text,
+            font,
+            text_color,
+        );
+        return;
+    }
     let label = painter.text(
         egui::Pos2::new(rect.left(), y),
         egui::Align2::LEFT_CENTER,

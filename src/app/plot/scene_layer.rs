@@ -40,7 +40,10 @@ fn channel_media(setup: &Setup) -> Vec<&Medium> {
 
 /// The legend's name of channel `channel`'s extinction curve.
 pub(super) fn channel_curve_name(channel: usize) -> String {
-    format!("μt,{}: extinction in {}", CHANNEL_NAMES[channel], CHANNEL_WORDS[channel])
+    format!(
+        "μt,{}: extinction in {}",
+        CHANNEL_NAMES[channel], CHANNEL_WORDS[channel]
+    )
 }
 
 /// The channels' names in words.
@@ -109,30 +112,31 @@ pub(super) fn scene_layer_ui(
 
     // Red where the majorant does not bound: thin quads between μ̄ and μt (of each channel).
     for medium in channel_media(setup) {
-    for violation in &setup.diagnostics.bound.violations {
-        let samples = 48;
-        let ts: Vec<f64> = (0..=samples)
-            .map(|k| {
-                violation.t_min + (violation.t_max - violation.t_min) * k as f64 / samples as f64
-            })
-            .collect();
-        for pair in ts.windows(2) {
-            let (a, b) = (pair[0], pair[1]);
-            let (ma, mb) = (setup.majorant.eval(a), setup.majorant.eval(b.min(length)));
-            let (sa, sb) = (medium.sigma_t(a), medium.sigma_t(b));
-            if sa <= ma && sb <= mb {
-                continue;
+        for violation in &setup.diagnostics.bound.violations {
+            let samples = 48;
+            let ts: Vec<f64> = (0..=samples)
+                .map(|k| {
+                    violation.t_min
+                        + (violation.t_max - violation.t_min) * k as f64 / samples as f64
+                })
+                .collect();
+            for pair in ts.windows(2) {
+                let (a, b) = (pair[0], pair[1]);
+                let (ma, mb) = (setup.majorant.eval(a), setup.majorant.eval(b.min(length)));
+                let (sa, sb) = (medium.sigma_t(a), medium.sigma_t(b));
+                if sa <= ma && sb <= mb {
+                    continue;
+                }
+                plot_ui.polygon(
+                    Polygon::new(
+                        format!("{MAJ} < μt: not bounding"),
+                        vec![[a, ma.min(sa)], [a, sa], [b, sb], [b, mb.min(sb)]],
+                    )
+                    .fill_color(palette::NOT_BOUNDING)
+                    .stroke(Stroke::new(0.0, palette::NOT_BOUNDING)),
+                );
             }
-            plot_ui.polygon(
-                Polygon::new(
-                    format!("{MAJ} < μt: not bounding"),
-                    vec![[a, ma.min(sa)], [a, sa], [b, sb], [b, mb.min(sb)]],
-                )
-                .fill_color(palette::NOT_BOUNDING)
-                .stroke(Stroke::new(0.0, palette::NOT_BOUNDING)),
-            );
         }
-    }
     }
 
     if setup.is_chromatic() {

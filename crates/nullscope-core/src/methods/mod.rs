@@ -291,7 +291,12 @@ impl Setup {
         let [red, green, blue] = channels;
         let media = [red.clone(), green.clone(), blue.clone()];
         let channel = |medium: Medium| -> Result<Arc<Self>, MethodError> {
-            Ok(Arc::new(Self::new(medium, majorant, control.clone(), options)?))
+            Ok(Arc::new(Self::new(
+                medium,
+                majorant,
+                control.clone(),
+                options,
+            )?))
         };
         let channels = [channel(red)?, channel(green)?, channel(blue)?];
         let mut setup = Self::new(media[0].clone(), majorant, control, options)?;
@@ -465,7 +470,7 @@ pub trait Tracker: Prepare + Send + Sync + std::fmt::Debug {
     /// One walk.
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult;
 
-    /// One walk that carries every channel of `setup`'s medium (docs/theory.md §4.5). Methods
+    /// One walk that carries every channel of `setup`'s medium (docs/theory.md §4.4). Methods
     /// with [`Tracker::SPECTRAL`] implement it; the default, for a grey setup, is the grey walk
     /// in every channel.
     #[inline]
@@ -642,7 +647,7 @@ macro_rules! methods {
                 }
             }
 
-            /// One walk that carries every channel (docs/theory.md §4.5): a spectral method's
+            /// One walk that carries every channel (docs/theory.md §4.4): a spectral method's
             /// own, or, for a method of one channel through a chromatic medium, one walk per
             /// channel, whose events name their channel.
             #[inline]
@@ -749,11 +754,16 @@ impl SpectralWalk {
     pub fn grey_summary(&self) -> WalkResult {
         WalkResult {
             estimate: self.mean_estimate(),
-            sample: self.samples.iter().flatten().next().map(|sample| FreePathSample {
-                distance: sample.distance,
-                weight: super::spectrum::mean(sample.weights),
-                event: sample.event,
-            }),
+            sample: self
+                .samples
+                .iter()
+                .flatten()
+                .next()
+                .map(|sample| FreePathSample {
+                    distance: sample.distance,
+                    weight: super::spectrum::mean(sample.weights),
+                    event: sample.event,
+                }),
             tentative: self.tentative,
             lookups: self.lookups,
             capped: self.capped,

@@ -11,9 +11,9 @@ use super::ratio::{
     spectral_weighted,
 };
 use super::{Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, sigma_t_rgb};
-use crate::spectrum::{CHANNELS, SpectralWalk, mean, scaled};
 use crate::describe::FREE_PATH_EVENTS;
 use crate::error::MethodError;
+use crate::spectrum::{CHANNELS, SpectralWalk, mean, scaled};
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkEnd, WalkRng, uniform};
 
@@ -103,7 +103,8 @@ impl Tracker for NextFlightDelta {
         let (end, tentative) = setup.sample_t_maj(rng, |tentative, rng| {
             let sigma_t = sigma_t_rgb(media, tentative.t);
             lookups += 1;
-            let null = sigma_t.map(|sigma_t| (tentative.sigma_maj - sigma_t) * tentative.inv_sigma_maj);
+            let null =
+                sigma_t.map(|sigma_t| (tentative.sigma_maj - sigma_t) * tentative.inv_sigma_maj);
             let go_on = null
                 .iter()
                 .fold(0.0f64, |largest, null| largest.max(null.abs()))
@@ -121,7 +122,11 @@ impl Tracker for NextFlightDelta {
                 }
             }
             if R::ENABLED {
-                let kind = if real { EventKind::Absorption } else { EventKind::Null };
+                let kind = if real {
+                    EventKind::Absorption
+                } else {
+                    EventKind::Null
+                };
                 recorder.record(spectral_weighted(
                     Event::new(kind, tentative.t, lookups)
                         .tested(u * tentative.sigma_maj, tentative.sigma_maj, mean(sigma_t))

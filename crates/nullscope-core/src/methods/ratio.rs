@@ -8,11 +8,11 @@ use super::{
     Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
     sigma_t_rgb,
 };
-use crate::spectrum::{CHANNELS, Rgb, SpectralWalk, mean};
 use crate::describe::RATIO_EVENTS;
 use crate::error::MethodError;
 use crate::majorant::PiecewiseConstant;
 use crate::medium::SigmaT;
+use crate::spectrum::{CHANNELS, Rgb, SpectralWalk, mean};
 use crate::trace::{Event, EventKind, NoTrace, Recorder};
 use crate::walker::{
     Handler, Tentative, WalkEnd, WalkRng, neg_ln_lanes, uniform, walk_majorant, walk_rng,

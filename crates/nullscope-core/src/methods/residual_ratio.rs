@@ -3,12 +3,12 @@
 //! of the residual `μr = μt − μc` against its own majorant `μ̄r`.
 
 use super::ratio::{check_whole_ray, ratio_lanes, ratio_walk, ratio_walk_spectral};
-use crate::spectrum::SpectralWalk;
 use super::{
     Expected, MethodInfo, Prepare, Reference, Residual, Setup, Tracker, WalkResult, WalkSink, Walks,
 };
 use crate::describe::{ESCAPE, EventSpec};
 use crate::error::MethodError;
+use crate::spectrum::SpectralWalk;
 use crate::trace::{EventKind, Recorder};
 use crate::walker::WalkRng;
 

@@ -1,6 +1,6 @@
 #![forbid(unsafe_code)]
 //! Free-path sampling through a chromatic medium with one walk for all channels (docs/theory.md
-//! §4.5): spectral tracking, whose collision probabilities mix the channels by a scheme, and
+//! §4.4): spectral tracking, whose collision probabilities mix the channels by a scheme, and
 //! hero-channel tracking, delta tracking in one channel drawn at random with the others weighted
 //! by the balance heuristic.
 //!
@@ -197,11 +197,7 @@ impl Tracker for Spectral {
                 weights[channel] *= sigma[x][channel] * factor;
             }
             if R::ENABLED {
-                let probabilities = [
-                    chances[0] / total,
-                    chances[1] / total,
-                    chances[2] / total,
-                ];
+                let probabilities = [chances[0] / total, chances[1] / total, chances[2] / total];
                 recorder.record(
                     Event::new(event, t, lookups)
                         .looked_up(mean(sigma_t), tentative.sigma_maj)
