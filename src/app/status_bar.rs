@@ -75,9 +75,22 @@ impl StatusBar {
                     };
                     ui.label(egui::RichText::new(text).color(color));
                 }
-                None => {
-                    ui.label(format!("T(L) exact {exact:.5}"));
-                }
+                None => match &derived.channels {
+                    Some(references) => {
+                        for (channel, reference) in references.iter().enumerate() {
+                            ui.label(
+                                egui::RichText::new(format!(
+                                    "T(L) {} exact {:.5}",
+                                    CHANNEL_WORDS[channel], reference.transmittance
+                                ))
+                                .color(palette::channel(channel)),
+                            );
+                        }
+                    }
+                    None => {
+                        ui.label(format!("T(L) exact {exact:.5}"));
+                    }
+                },
             }
             ui.separator();
             let lookups = total.map(nullscope_core::Accumulator::lookups_per_walk);

@@ -75,7 +75,7 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
     let label = painter.text(
         egui::Pos2::new(rect.left(), y),
         egui::Align2::LEFT_CENTER,
-        "w, the weight per channel (1 at the start):",
+        "w per channel (starts at 1, × μx/(μmaj P_x) at each event):",
         font.clone(),
         text_color,
     );
@@ -98,7 +98,9 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
             font.clone(),
             color,
         );
-        painter.rect_filled(bar, 2.0, color.gamma_multiply(0.8));
+        if length > 0.5 {
+            painter.rect_filled(bar, 2.0, color.gamma_multiply(0.8));
+        }
         let number = value.map_or("–".to_owned(), nullscope_core::describe::number);
         let drawn = painter.text(
             egui::Pos2::new(bar.right() + 4.0, y),

@@ -75,7 +75,23 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
         } else {
             Glyph::Hollow(style.shape)
         };
-        entries.push((palette::display(spec.label), role_color(spec.kind), glyph));
+        // Walked once per channel (or decided in one, for hero-channel tracking), a null
+        // collision takes its channel's colour.
+        let by_channel = !model.method.is_spectral()
+            || model
+                .animation
+                .visible()
+                .iter()
+                .any(|event| event.channel.is_some());
+        let label = if spec.kind == nullscope_core::EventKind::Null
+            && setup.is_chromatic()
+            && by_channel
+        {
+            format!("{} (in its channel's colour)", palette::display(spec.label))
+        } else {
+            palette::display(spec.label)
+        };
+        entries.push((label, role_color(spec.kind), glyph));
     }
     // Laid out by hand: each entry (glyph and label) stays whole, and rows break between them.
     let font = egui::TextStyle::Small.resolve(ui.style());
