@@ -159,6 +159,7 @@ fn synthetic(
         albedo: AlbedoSpec::Constant(0.7),
         majorant,
         control,
+        light: None,
     };
     // The scenarios are fixed and valid: a failure here is a bug in this module.
     Scene::new(file).unwrap_or_else(|error| panic!("benchmark scene `{name}`: {error}"))

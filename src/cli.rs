@@ -295,10 +295,13 @@ fn open_app() -> Result<(), CliError> {
 /// The text of `nullscope methods`.
 pub fn methods_text() -> String {
     let mut text = String::new();
-    for family in [Family::FreePath, Family::Transmittance] {
+    for family in [Family::FreePath, Family::Transmittance, Family::Light] {
         text.push_str(match family {
             Family::FreePath => "free-path sampling (each also estimates T(L) by its escape):\n",
             Family::Transmittance => "transmittance estimation:\n",
+            Family::Light => {
+                "single scattering from a point light, L_ss (scenes with a \"light\"):\n"
+            }
         });
         for method in Method::ALL.iter().filter(|m| m.info().family == family) {
             let info = method.info();
@@ -573,16 +576,38 @@ pub fn report_text(report: &Report) -> String {
 /// The lines of a report that every scene has (for a chromatic one, `T(L)` is the channels'
 /// mean).
 fn grey_report_text(report: &Report) -> String {
-    let t = &report.transmittance;
-    let deviation = deviation(t);
     let mean = if report.channels.is_some() {
         " (mean of r, g, b)"
     } else {
         ""
     };
+    let t = &report.transmittance;
+    let quantity = match &report.single_scattering {
+        None => format!(
+            "T(L)       {:.6} ± {:.6}   exact {}{}{mean}",
+            t.estimate,
+            t.std_error,
+            optional(t.exact),
+            deviation(t)
+        ),
+        Some(s) => format!(
+            "L_ss       {:.6e} ± {:.3e}   exact {:.6e} (quadrature error ≤ {:.1e})  ({:+.2}σ)   \
+             relative error per walk {:.3}",
+            s.estimate,
+            s.std_error,
+            s.exact,
+            s.exact_error,
+            if s.std_error > 0.0 {
+                (s.estimate - s.exact) / s.std_error
+            } else {
+                0.0
+            },
+            s.relative_error_per_walk
+        ),
+    };
     format!(
         "scene      {}\nmethod     {}   walks {}   seed {}\n\
-         T(L)       {:.6} ± {:.6}   exact {}{deviation}{mean}\n\
+         {quantity}\n\
          variance   {:.6}   exact {}\n\
          tentative  {:.4} per walk   expected {}\n\
          lookups    {:.4} per walk   expected {}\n\
@@ -592,9 +617,6 @@ fn grey_report_text(report: &Report) -> String {
         report.method,
         report.walks,
         report.seed,
-        t.estimate,
-        t.std_error,
-        optional(t.exact),
         report.variance.estimate,
         optional(report.variance.exact),
         report.cost.tentative_per_walk,

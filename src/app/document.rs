@@ -115,6 +115,7 @@ impl Document {
             albedo: nullscope_core::AlbedoSpec::Constant(0.5),
             majorant: nullscope_core::MajorantSpec::Constant(1.5),
             control: nullscope_core::ControlSpec::Minimum,
+            light: None,
         };
         let options = app_options();
         let scene = Scene::new(file.clone()).unwrap_or_else(|_| unreachable!("a valid slab"));

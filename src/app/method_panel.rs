@@ -24,12 +24,27 @@ impl MethodPanel {
             egui::ComboBox::from_id_salt("method")
                 .selected_text(egui::RichText::new(method.name()).strong())
                 .width(190.0)
-                .height(800.0)
+                .height(f32::INFINITY)
                 .show_ui(ui, |ui| {
-                    for &candidate in Method::all() {
-                        ui.selectable_value(&mut method, candidate, candidate.name())
-                            .on_hover_text(palette::display(candidate.info().summary));
-                    }
+                    // One column per family, so that the list stays short on any screen.
+                    ui.horizontal_top(|ui| {
+                        for (family, title) in [
+                            (Family::FreePath, "free paths"),
+                            (Family::Transmittance, "transmittance T(L)"),
+                            (Family::Light, "single scattering L_ss"),
+                        ] {
+                            ui.vertical(|ui| {
+                                ui.label(egui::RichText::new(title).small().weak());
+                                for &candidate in Method::all()
+                                    .iter()
+                                    .filter(|candidate| candidate.info().family == family)
+                                {
+                                    ui.selectable_value(&mut method, candidate, candidate.name())
+                                        .on_hover_text(palette::display(candidate.info().summary));
+                                }
+                            });
+                        }
+                    });
                 })
                 .response
                 .labelled_by(label.id);
@@ -42,6 +57,7 @@ impl MethodPanel {
         let mut tags = vec![match info.family {
             Family::FreePath => "samples free paths",
             Family::Transmittance => "estimates T(L) only",
+            Family::Light => "estimates L_ss, the light singly scattered toward the eye",
         }];
         if info.needs_bound {
             tags.push("needs a bounding majorant");

@@ -25,6 +25,8 @@ pub const ABSORPTION: Color32 = Color32::from_rgb(200, 0, 90);
 pub const SCATTERING: Color32 = Color32::from_rgb(110, 50, 200);
 /// The photon leaving the medium at `L`.
 pub const ESCAPE: Color32 = Color32::from_rgb(20, 140, 50);
+/// The point light, and the distance `y` scored toward it.
+pub const LIGHT: Color32 = Color32::from_rgb(215, 140, 0);
 /// The ring around the collision being tested.
 pub const TESTING: Color32 = Color32::from_rgb(240, 180, 0);
 /// The free-path histogram.

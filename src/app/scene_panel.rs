@@ -4,6 +4,7 @@
 
 use super::palette;
 use super::{Model, Notice, WidgetEdit, edit};
+use nullscope_core::light::LightSpec;
 use nullscope_core::spectrum::ChannelValue;
 use nullscope_core::{AlbedoSpec, CHANNEL_NAMES, ComponentSpec, Preset, SceneFile};
 
@@ -207,6 +208,7 @@ impl ScenePanel {
             }
         });
         albedo_ui(ui, model);
+        light_ui(ui, model);
     }
 }
 
@@ -305,6 +307,73 @@ fn rgb_level_ui(ui: &mut egui::Ui, model: &mut Model, index: usize, mut levels: 
         *component = ComponentSpec::HomogeneousRgb(levels);
     }
     model.edit_from_widgets(widgets, edited, "homogeneous levels");
+}
+
+/// The point light beside the ray: on or off, its foot `t_l`, distance `D` and intensity `I`.
+fn light_ui(ui: &mut egui::Ui, model: &mut Model) {
+    let mut file = model.doc().file().clone();
+    let length = file.length;
+    let mut widgets = WidgetEdit::default();
+    ui.horizontal(|ui| {
+        let mut on = file.light.is_some();
+        let response = ui
+            .checkbox(&mut on, egui::RichText::new("Point light").strong())
+            .on_hover_text(
+                "A point light beside the ray: the light methods estimate L_ss, the light it \
+                 scatters toward the eye once",
+            );
+        if response.changed() {
+            file.light = on.then_some(LightSpec {
+                at: 0.5 * length,
+                distance: 0.1 * length,
+                intensity: 1.0,
+                pdf: None,
+            });
+            widgets.changed = true;
+        }
+    });
+    if let Some(light) = &mut file.light {
+        ui.horizontal(|ui| {
+            for (name, value, speed, range, help) in [
+                (
+                    "t_l",
+                    &mut light.at,
+                    0.01,
+                    -10.0 * length..=11.0 * length,
+                    "where the light's foot is on the ray's line",
+                ),
+                (
+                    "D",
+                    &mut light.distance,
+                    0.002,
+                    1e-4 * length..=10.0 * length,
+                    "the light's distance from the ray",
+                ),
+                (
+                    "I",
+                    &mut light.intensity,
+                    0.01,
+                    0.0..=1000.0,
+                    "the light's intensity",
+                ),
+            ] {
+                let label = ui.label(name).on_hover_text(help);
+                let response = ui
+                    .add(
+                        egui::DragValue::new(value)
+                            .clamp_existing_to_range(false)
+                            .speed(speed)
+                            .range(range)
+                            .max_decimals(4),
+                    )
+                    .labelled_by(label.id)
+                    .on_hover_text(help);
+                widgets.add(&response);
+            }
+        });
+        ui.label(egui::RichText::new("    drag the light in the strip above the plot").small());
+    }
+    model.edit_from_widgets(widgets, file, "light");
 }
 
 fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {

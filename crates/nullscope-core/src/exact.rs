@@ -4,6 +4,7 @@
 
 use serde::Serialize;
 
+use super::light::Light;
 use super::majorant::PiecewiseConstant;
 use super::medium::Medium;
 use super::methods::{Residual, Setup};
@@ -38,6 +39,11 @@ pub struct Reference {
     pub underflow: bool,
     /// `∫_0^L μs T`: the probability that the free path ends in a scattering.
     pub scattering: f64,
+    /// `L_ss = ∫_0^L T μs f`, the radiance singly scattered from the scene's light (docs/theory.md
+    /// §7), when there is one.
+    pub single_scattering: Option<f64>,
+    /// A bound on the quadrature error of `single_scattering`.
+    pub single_scattering_error: f64,
     /// `∫_0^L μ̄ T`: expected tentative collisions of delta tracking.
     pub majorant_times_transmittance: f64,
     /// `∫_0^L μc T`: expected control collisions of decomposition tracking.
@@ -93,6 +99,13 @@ impl Reference {
             let sigma_t = medium.sigma_t(t);
             medium.scattering_probability(t, sigma_t) * sigma_t * t_of(t)
         });
+        let (single_scattering, single_scattering_error) = match &setup.light {
+            Some(light) => {
+                let (value, error) = single_scattering(setup, light, &breaks);
+                (Some(value), error)
+            }
+            None => (None, 0.0),
+        };
         let control_times_transmittance = over_pieces(&|t| setup.control.eval(t) * t_of(t));
         let residual_majorant_times_transmittance =
             over_pieces(&|t| residual.majorant.eval(t) * t_of(t));
@@ -123,6 +136,8 @@ impl Reference {
             transmittance,
             underflow: transmittance < f64::MIN_POSITIVE,
             scattering,
+            single_scattering,
+            single_scattering_error,
             majorant_times_transmittance,
             control_times_transmittance,
             residual_majorant_times_transmittance,
@@ -130,6 +145,39 @@ impl Reference {
             residual_second_moment_depth,
         }
     }
+}
+
+/// `L_ss = ∫_0^L T μs f` and a bound on its quadrature error. The integrand peaks at the light's
+/// foot with width `D`: the pieces are cut there and at `t_l ± 2^k D`, so that each is smooth.
+fn single_scattering(setup: &Setup, light: &Light, breaks: &[f64]) -> (f64, f64) {
+    let medium = &setup.medium;
+    let length = medium.length();
+    let mut cuts = breaks.to_vec();
+    cuts.push(light.at);
+    for k in 0..40 {
+        let offset = light.distance * f64::from(1u32 << k.min(30)) / 1024.0;
+        cuts.push(light.at - offset);
+        cuts.push(light.at + offset);
+    }
+    cuts.retain(|t| (0.0..=length).contains(t));
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let integrand = |t: f64| {
+        let sigma_t = medium.sigma_t(t);
+        transmittance_at(medium, t)
+            * medium.scattering_probability(t, sigma_t)
+            * sigma_t
+            * light.radiance_factor(t)
+    };
+    let rules = (4 * REFERENCE_RULES / cuts.len().max(1)).max(8);
+    cuts.windows(2)
+        .map(|pair| {
+            let scale = integrand(0.5 * (pair[0] + pair[1])).abs().max(1e-300);
+            let tolerance = TOLERANCE * scale * (pair[1] - pair[0]);
+            let piece = integrate_within(integrand, pair[0], pair[1], tolerance, rules);
+            (piece.value, piece.error)
+        })
+        .fold((0.0, 0.0), |(value, error), (v, e)| (value + v, error + e))
 }
 
 fn transmittance_at(medium: &Medium, t: f64) -> f64 {

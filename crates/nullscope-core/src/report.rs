@@ -60,6 +60,21 @@ pub struct MajorantReport {
     pub efficiency: f64,
 }
 
+/// `L_ss`, the radiance singly scattered from the light: the estimate against the exact value.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SingleScatteringReport {
+    /// Mean of the per-walk estimates.
+    pub estimate: f64,
+    /// `σ/√N`.
+    pub std_error: f64,
+    /// `∫_0^L T μs f` by adaptive quadrature.
+    pub exact: f64,
+    /// A bound on the quadrature error of `exact`.
+    pub exact_error: f64,
+    /// The relative error of one walk, `σ / L_ss`: what the distance pdf changes.
+    pub relative_error_per_walk: f64,
+}
+
 /// One channel of a run through a chromatic medium.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ChannelReport {
@@ -86,8 +101,12 @@ pub struct Report {
     pub walks: u64,
     /// The seed.
     pub seed: u64,
-    /// `T(L)`.
+    /// `T(L)`. A method that estimates `L_ss` has no estimate of it: `estimate` and `std_error`
+    /// are then NaN (`null` in JSON) beside the exact value.
     pub transmittance: TransmittanceReport,
+    /// `L_ss`, for a method that estimates it (docs/theory.md §7).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub single_scattering: Option<SingleScatteringReport>,
     /// Variance of the per-walk estimate.
     pub variance: VarianceReport,
     /// Cost.
@@ -172,6 +191,7 @@ pub fn run_report(
     }
     let diagnostics = &setup.diagnostics;
     let free_path = method.info().family == Family::FreePath;
+    let light = method.info().family == Family::Light;
     let channels = match (&channel_references, &accumulator.channels) {
         (Some(references), Some(channels)) => Some(
             (0..CHANNELS)
@@ -209,11 +229,33 @@ pub fn run_report(
         method: method.name(),
         walks,
         seed,
-        transmittance: TransmittanceReport {
-            estimate: accumulator.estimate.mean,
-            std_error: accumulator.estimate.std_error(),
-            exact: Some(exact_transmittance),
+        transmittance: if light {
+            TransmittanceReport {
+                estimate: f64::NAN,
+                std_error: f64::NAN,
+                exact: Some(exact_transmittance),
+            }
+        } else {
+            TransmittanceReport {
+                estimate: accumulator.estimate.mean,
+                std_error: accumulator.estimate.std_error(),
+                exact: Some(exact_transmittance),
+            }
         },
+        single_scattering: light
+            .then_some(())
+            .and(reference.single_scattering)
+            .map(|exact| SingleScatteringReport {
+                estimate: accumulator.estimate.mean,
+                std_error: accumulator.estimate.std_error(),
+                exact,
+                exact_error: reference.single_scattering_error,
+                relative_error_per_walk: if exact > 0.0 {
+                    accumulator.estimate.variance().sqrt() / exact
+                } else {
+                    f64::NAN
+                },
+            }),
         variance: VarianceReport {
             estimate: accumulator.estimate.variance(),
             exact: expected.variance,

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::error::{MethodError, SceneError};
+use super::light::{Light, LightSpec};
 use super::majorant::{ControlSpec, Majorant, MajorantSpec, PiecewiseConstant, control_over};
 use super::medium::{AlbedoSpec, ComponentSpec, Medium};
 use super::methods::{Method, Prepared, RunOptions, Setup};
@@ -35,6 +36,9 @@ pub struct SceneFile {
     /// The control medium. Default: the minimum of `μt`.
     #[serde(default)]
     pub control: ControlSpec,
+    /// A point light beside the ray, for the single-scattering estimators (docs/theory.md §7).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub light: Option<LightSpec>,
 }
 
 fn default_name() -> String {
@@ -140,6 +144,8 @@ pub struct Scene {
     pub majorant: Majorant,
     /// The control medium (one for all channels).
     pub control: PiecewiseConstant,
+    /// The point light, if any.
+    pub light: Option<Light>,
 }
 
 impl Scene {
@@ -164,12 +170,18 @@ impl Scene {
         };
         let majorant = Majorant::new_over(&file.majorant, media, "majorant")?;
         let control = control_over(&file.control, media, "control")?;
+        let light = file
+            .light
+            .as_ref()
+            .map(|spec| Light::new(spec, file.length))
+            .transpose()?;
         Ok(Self {
             file,
             medium,
             channels,
             majorant,
             control,
+            light,
         })
     }
 
@@ -193,7 +205,7 @@ impl Scene {
 
     /// Prepares the scene for walks.
     pub fn setup(&self, options: &RunOptions) -> Result<Setup, MethodError> {
-        match &self.channels {
+        let mut setup = match &self.channels {
             Some(channels) => Setup::new_chromatic(
                 channels.as_ref().clone(),
                 &self.majorant,
@@ -206,7 +218,9 @@ impl Scene {
                 self.control.clone(),
                 options,
             ),
-        }
+        }?;
+        setup.light = self.light.clone();
+        Ok(setup)
     }
 
     /// Prepares the scene for walks of `method`.
@@ -289,6 +303,7 @@ pub const PRESETS: &[Preset] = &[
     preset!("overlapping"),
     preset!("loose-majorant"),
     preset!("non-bounding"),
+    preset!("point-light"),
 ];
 
 /// The chromatic presets (a value per channel), in menu order after the grey ones.

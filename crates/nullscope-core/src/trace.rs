@@ -28,6 +28,8 @@ pub enum EventKind {
     ControlSample,
     /// A component's own free-path sample (overlapping volumes): the shortest wins.
     Candidate,
+    /// The distance `y` at which a single-scattering estimator scores the light.
+    LightSample,
 }
 
 impl EventKind {
@@ -52,6 +54,7 @@ impl EventKind {
             Self::Step => "step",
             Self::ControlSample => "control_sample",
             Self::Candidate => "candidate",
+            Self::LightSample => "light_sample",
         }
     }
 }

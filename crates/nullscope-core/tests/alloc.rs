@@ -154,8 +154,16 @@ fn chromatic_walks_allocate_nothing_with_traces_off() {
             checked += 1;
         }
     }
-    // Every method but analytic sampling (homogeneous media only) runs on the RGB cloud.
-    assert!(checked >= Method::ALL.len() - 1, "only {checked} cases ran");
+    // Every method but analytic sampling (homogeneous media only) and the light methods (grey
+    // only) runs on the RGB cloud.
+    let light_methods = Method::ALL
+        .iter()
+        .filter(|method| method.info().family == nullscope_core::Family::Light)
+        .count();
+    assert!(
+        checked >= Method::ALL.len() - 1 - light_methods,
+        "only {checked} cases ran"
+    );
 }
 
 #[test]

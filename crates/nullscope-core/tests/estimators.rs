@@ -18,7 +18,9 @@ fn every_unbiased_method_matches_the_exact_transmittance_on_every_preset() {
         let setup = setup(&scene);
         let exact = Reference::new(&setup).transmittance;
         for (method_index, &method) in Method::ALL.iter().enumerate() {
-            if method.info().biased || prepare(method, &setup).check().is_err() {
+            // Light methods estimate L_ss, not T(L): tests/light.rs checks them.
+            let light = method.info().family == nullscope_core::methods::Family::Light;
+            if method.info().biased || light || prepare(method, &setup).check().is_err() {
                 continue;
             }
             let seed = 1000 + 100 * preset_index as u64 + method_index as u64;

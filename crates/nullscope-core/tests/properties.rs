@@ -174,6 +174,7 @@ fn any_scene() -> impl Strategy<Value = SceneFile> {
                 albedo,
                 majorant,
                 control,
+                light: None,
             },
         )
 }

@@ -83,14 +83,12 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
                 .visible()
                 .iter()
                 .any(|event| event.channel.is_some());
-        let label = if spec.kind == nullscope_core::EventKind::Null
-            && setup.is_chromatic()
-            && by_channel
-        {
-            format!("{} (in its channel's colour)", palette::display(spec.label))
-        } else {
-            palette::display(spec.label)
-        };
+        let label =
+            if spec.kind == nullscope_core::EventKind::Null && setup.is_chromatic() && by_channel {
+                format!("{} (in its channel's colour)", palette::display(spec.label))
+            } else {
+                palette::display(spec.label)
+            };
         entries.push((label, role_color(spec.kind), glyph));
     }
     // Laid out by hand: each entry (glyph and label) stays whole, and rows break between them.
@@ -187,6 +185,15 @@ fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32, glyph: Gl
                     centre + Vec2::new(radius, radius),
                     centre + Vec2::new(-radius, radius),
                 ],
+                MarkerShape::Asterisk => {
+                    let stroke = Stroke::new(2.0, color);
+                    for angle in [0.0f32, 60.0, 120.0] {
+                        let (sin, cos) = angle.to_radians().sin_cos();
+                        let arm = Vec2::new(cos, sin) * (radius + 1.0);
+                        painter.line_segment([centre - arm, centre + arm], stroke);
+                    }
+                    return;
+                }
                 MarkerShape::Plus => {
                     let stroke = Stroke::new(2.0, color);
                     painter.line_segment(

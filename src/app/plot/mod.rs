@@ -28,7 +28,7 @@ use caption::{caption_ui, weights_row_ui};
 use handles::{add_point, drag_edit, find_handle, remove_point};
 use legend::legend_ui;
 use scene_layer::{scene_layer_ui, view_top};
-use strip::strip_ui;
+use strip::{light_from_screen, light_screen_position, strip_inner, strip_ui};
 use walk_layer::walk_layer_ui;
 
 /// Height of the particle strip, in points.
@@ -53,6 +53,8 @@ pub struct PlotPanel {
     pub last_screen_from_plot: Option<PlotTransform>,
     /// The top of the view, frozen while a drag lasts so the view does not move under it.
     frozen_top: Option<f64>,
+    /// Whether the light is being dragged in the strip.
+    dragging_light: bool,
 }
 
 impl PlotPanel {
@@ -67,6 +69,7 @@ impl PlotPanel {
             painting,
             last_screen_from_plot,
             frozen_top,
+            dragging_light,
         } = self;
 
         ui.horizontal(|ui| {
@@ -100,8 +103,21 @@ impl PlotPanel {
             )
         });
         *hovered = None;
+        // A press on the light in the strip grabs it.
+        if pressed
+            && let (Some(screen_from_plot), Some(pointer), Some(light)) =
+                (last_screen_from_plot.as_ref(), pointer, &file.light)
+        {
+            let inner = strip_inner(strip_rect, screen_from_plot);
+            let at =
+                light_screen_position(inner, screen_from_plot, light.at, light.distance, length);
+            if at.distance(pointer) < 14.0 {
+                *dragging_light = true;
+            }
+        }
         if let (Some(screen_from_plot), Some(pointer)) = (last_screen_from_plot.as_ref(), pointer)
             && screen_from_plot.frame().contains(pointer)
+            && !*dragging_light
         {
             *hovered = find_handle(screen_from_plot, &file, &setup, active, pointer);
             if pressed && drag.is_none() && !*painting {
@@ -170,6 +186,31 @@ impl PlotPanel {
                 *frozen_top = None;
                 model.end_gesture();
             }
+        }
+        if *dragging_light {
+            let pointer = ui.input(|input| input.pointer.latest_pos());
+            if let (Some(pointer), Some(light)) = (pointer, &file.light) {
+                let inner = strip_inner(strip_rect, &screen_from_plot);
+                let (at, distance) = light_from_screen(inner, &screen_from_plot, pointer, length);
+                let mut edited = file.clone();
+                if let Some(moved) = &mut edited.light {
+                    moved.at = at;
+                    // A light drawn at the strip's top may be farther: keep it unless dragged down.
+                    moved.distance = if distance >= 0.25 * length && light.distance > distance {
+                        light.distance
+                    } else {
+                        distance
+                    };
+                }
+                if let Err(error) = model.edit_in_gesture(edited, "light drag") {
+                    model.notice = Some(Notice::error(error));
+                }
+            }
+            if !primary_down {
+                *dragging_light = false;
+                model.end_gesture();
+            }
+            ui.set_cursor_icon(egui::CursorIcon::Grabbing);
         }
         if *painting {
             if let Some(position) = position {

@@ -26,6 +26,49 @@ fn hash01(k: u64, axis: u64) -> f64 {
     (x >> 11) as f64 / (1u64 << 53) as f64
 }
 
+/// The strip's drawing area, under its legend row.
+pub(super) fn strip_inner(rect: Rect, screen_from_plot: &PlotTransform) -> Rect {
+    Rect::from_x_y_ranges(
+        screen_from_plot.frame().x_range(),
+        (rect.top() + STRIP_LEGEND)..=(rect.bottom() - 3.0),
+    )
+}
+
+/// The distance `D` drawn at the strip's top: a quarter of the ray's length.
+fn strip_distance(length: f64) -> f64 {
+    0.25 * length
+}
+
+/// Where the light is drawn in the strip: above its foot `t_l`, at a height `D` above the ray's
+/// line (the strip's top is `D = L/4`; a farther light is drawn there).
+pub(super) fn light_screen_position(
+    inner: Rect,
+    screen_from_plot: &PlotTransform,
+    at: f64,
+    distance: f64,
+    length: f64,
+) -> Pos2 {
+    let ray = inner.center().y;
+    let room = ray - inner.top() - 6.0;
+    let height = (distance / strip_distance(length)).min(1.0) as f32 * room;
+    Pos2::new(screen_from_plot.position_from_point_x(at), ray - height)
+}
+
+/// The light's foot `t_l` and distance `D` for a screen position in the strip.
+pub(super) fn light_from_screen(
+    inner: Rect,
+    screen_from_plot: &PlotTransform,
+    position: Pos2,
+    length: f64,
+) -> (f64, f64) {
+    let ray = inner.center().y;
+    let room = (ray - inner.top() - 6.0).max(1.0);
+    let at = screen_from_plot.value_from_position(position).x;
+    let distance = (f64::from((ray - position.y) / room) * strip_distance(length))
+        .clamp(1e-3 * length, strip_distance(length));
+    (at, distance)
+}
+
 /// The strip of the "physical interpretation": real particles of density `μt` (filled) and
 /// fictitious ones of density `μn = μ̄ − μt` (hollow), so that together they make the
 /// homogenised medium `μ̄`; and the photon flying through.
@@ -37,11 +80,7 @@ pub(super) fn strip_ui(
     setup: &Setup,
 ) {
     let painter = ui.painter_at(rect);
-    let frame = screen_from_plot.frame();
-    let inner = Rect::from_x_y_ranges(
-        frame.x_range(),
-        (rect.top() + STRIP_LEGEND)..=(rect.bottom() - 3.0),
-    );
+    let inner = strip_inner(rect, screen_from_plot);
     painter.rect_filled(inner, 3.0, Color32::from_gray(250));
     painter.rect_stroke(
         inner,
@@ -114,6 +153,34 @@ pub(super) fn strip_ui(
         }
         painter.circle_filled(Pos2::new(x, y), 6.0, Color32::BLACK);
     }
+    // The light, a star above its foot, with the line to the ray.
+    if let Some(light) = &setup.light {
+        let at = light_screen_position(inner, screen_from_plot, light.at, light.distance, length);
+        let foot = Pos2::new(at.x, inner.center().y);
+        painter.add(egui::Shape::dashed_line(
+            &[at, foot],
+            Stroke::new(1.2, palette::LIGHT),
+            3.0,
+            3.0,
+        ));
+        star(&painter, at, 7.0, palette::LIGHT);
+        let anchor = if at.x > inner.center().x {
+            egui::Align2::RIGHT_CENTER
+        } else {
+            egui::Align2::LEFT_CENTER
+        };
+        let offset = if at.x > inner.center().x { -12.0 } else { 12.0 };
+        painter.text(
+            Pos2::new(at.x + offset, at.y.max(inner.top() + 8.0)),
+            anchor,
+            format!(
+                "light (drag it): t_l = {:.2}, D = {:.3}",
+                light.at, light.distance
+            ),
+            egui::FontId::proportional(13.0),
+            palette::LIGHT,
+        );
+    }
     // The strip's legend, on a row above it.
     let font = egui::FontId::proportional(14.0);
     let y = rect.top() + STRIP_LEGEND * 0.5;
@@ -167,4 +234,23 @@ pub(super) fn strip_ui(
         "the photon",
         Color32::BLACK,
     );
+}
+
+/// A filled five-pointed star.
+pub(super) fn star(painter: &egui::Painter, centre: Pos2, radius: f32, color: Color32) {
+    let points: Vec<Pos2> = (0..10)
+        .map(|k| {
+            let angle = std::f32::consts::PI * (k as f32 / 5.0 - 0.5);
+            let r = if k % 2 == 0 { radius } else { 0.45 * radius };
+            centre + egui::Vec2::new(angle.cos(), angle.sin()) * r
+        })
+        .collect();
+    // Not convex: drawn as the centre's fan of triangles.
+    for k in 0..10 {
+        painter.add(egui::Shape::convex_polygon(
+            vec![centre, points[k], points[(k + 1) % 10]],
+            color,
+            Stroke::NONE,
+        ));
+    }
 }

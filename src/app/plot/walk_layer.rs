@@ -184,6 +184,7 @@ pub(super) fn event_style(kind: EventKind) -> EventStyle {
         EventKind::Step => (MarkerShape::Plus, 6.0, false),
         EventKind::ControlSample => (MarkerShape::Diamond, 8.0, true),
         EventKind::Candidate => (MarkerShape::Up, 8.0, true),
+        EventKind::LightSample => (MarkerShape::Asterisk, 11.0, true),
     };
     EventStyle {
         shape,
@@ -201,6 +202,7 @@ pub(super) fn role_color(kind: EventKind) -> Color32 {
         EventKind::Escape => palette::ESCAPE,
         EventKind::ControlSample => palette::CONTROL,
         EventKind::Candidate => palette::component(0),
+        EventKind::LightSample => palette::LIGHT,
     }
 }
 

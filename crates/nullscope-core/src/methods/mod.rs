@@ -11,6 +11,7 @@ pub mod analytic;
 mod control;
 pub mod decomposition;
 pub mod delta;
+pub mod light;
 pub mod next_flight;
 pub mod overlapping;
 pub mod ratio;
@@ -27,6 +28,7 @@ use serde::Serialize;
 
 use super::describe::{self, EventSpec, MethodSettings, OptionSpec};
 use super::error::MethodError;
+use super::light::Light;
 use super::majorant::{
     BoundCheck, Majorant, MajorantDiagnostics, PiecewiseConstant, check_bound, check_bound_over,
 };
@@ -43,6 +45,8 @@ pub enum Family {
     FreePath,
     /// It estimates the transmittance `T(L)` only.
     Transmittance,
+    /// It estimates the single-scattered radiance `L_ss` from the scene's point light.
+    Light,
 }
 
 /// What the registry knows of a method: everything the command line and the app show of it.
@@ -84,6 +88,11 @@ impl MethodInfo {
     /// A transmittance estimator named `name`, described by `summary`.
     pub const fn transmittance(name: &'static str, summary: &'static str) -> Self {
         Self::new(name, summary, Family::Transmittance)
+    }
+
+    /// An estimator of the single-scattered radiance from the light, named `name`.
+    pub const fn light(name: &'static str, summary: &'static str) -> Self {
+        Self::new(name, summary, Family::Light)
     }
 
     const fn new(name: &'static str, summary: &'static str, family: Family) -> Self {
@@ -171,7 +180,7 @@ impl MethodInfo {
     /// Whether the app writes each event's weight: weighted samples, and every transmittance
     /// estimator's running estimate.
     pub fn weights_shown(&self) -> bool {
-        self.weighted || self.family == Family::Transmittance
+        self.weighted || self.family != Family::FreePath
     }
 
     /// The caption of event `index` (counted from 1) of one of its walks.
@@ -240,6 +249,8 @@ pub struct Setup {
     /// majorant and control. `None` for a grey medium. `medium` is then the red channel's, and
     /// `diagnostics` and `control_check` are over all three.
     pub channels: Option<[Arc<Setup>; CHANNELS]>,
+    /// The point light beside the ray, for the single-scattering estimators.
+    pub light: Option<Light>,
 }
 
 impl Setup {
@@ -278,6 +289,7 @@ impl Setup {
             settings: options.settings.clone(),
             medium,
             channels: None,
+            light: None,
         })
     }
 
@@ -379,7 +391,7 @@ pub struct FreePathSample {
 /// What one walk produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WalkResult {
-    /// The walk's estimate of `T(L)`.
+    /// The walk's estimate of its method's quantity: `T(L)`, or `L_ss` for a light method.
     pub estimate: f64,
     /// The free-path sample, for free-path methods.
     pub sample: Option<FreePathSample>,
@@ -812,6 +824,11 @@ methods! {
     NextFlightRatio => next_flight::NextFlightRatio,
     Spectral => spectral::Spectral,
     Hero => spectral::Hero,
+    LightDelta => light::LightDelta,
+    LightWeightedDelta => light::LightWeightedDelta,
+    Equiangular => light::Equiangular,
+    LightTracking => light::LightTracking,
+    LightMis => light::LightMis,
 }
 
 impl Method {

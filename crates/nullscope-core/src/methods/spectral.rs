@@ -31,8 +31,8 @@ pub enum Scheme {
 pub const SCHEME: OptionSpec = OptionSpec {
     key: "scheme",
     label: "scheme",
-    help: "collision probabilities: max (P ∝ max over channels), average (P ∝ mean), or history \
-           (P ∝ mean of μ·w, the weights so far)",
+    help: "collision probabilities: max (P_x from the largest μx over channels), average (from their \
+           mean), or history (from the mean of μx·w, the weights so far)",
     kind: OptionKind::Choice {
         default: 2,
         choices: &["max", "average", "history"],

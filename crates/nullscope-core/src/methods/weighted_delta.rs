@@ -27,47 +27,14 @@ impl Tracker for WeightedDelta {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let medium = &setup.medium;
-        let mut weight = 1.0;
-        let mut lookups: u32 = 0;
-        let mut collision = None;
-        let (end, tentative) = setup.sample_t_maj(rng, |tentative, rng| {
-            let sigma_maj = tentative.sigma_maj;
-            let sigma_t = medium.sigma_t(tentative.t);
-            lookups += 1;
-            let sigma_n = sigma_maj - sigma_t;
-            let total = sigma_t.abs() + sigma_n.abs();
-            // Both updates have magnitude (|μt| + |μn|)/μ̄: 1 wherever μ̄ bounds μt.
-            let factor = total / sigma_maj;
-            let height = uniform(rng) * total;
-            if height < sigma_t.abs() {
-                weight *= factor.copysign(sigma_t);
-                collision = Some(Collision {
-                    scattering_probability: None,
-                    t: tentative.t,
-                    sigma_t,
-                    height: Some(height),
-                    sigma_maj,
-                });
-                return ControlFlow::Break(());
-            }
-            weight *= factor.copysign(sigma_n);
-            if R::ENABLED {
-                recorder.record(
-                    Event::new(EventKind::Null, tentative.t, lookups)
-                        .tested(height, sigma_maj, sigma_t)
-                        .weighted(weight, 0.0),
-                );
-            }
-            ControlFlow::Continue(())
-        });
+        let walk = weighted_delta_walk(setup, rng, recorder);
         finish_free_path(
             setup,
-            collision,
-            weight,
-            tentative,
-            lookups,
-            end == WalkEnd::Capped,
+            walk.collision,
+            walk.weight,
+            walk.tentative,
+            walk.lookups,
+            walk.end == WalkEnd::Capped,
             rng,
             recorder,
         )
@@ -76,5 +43,70 @@ impl Tracker for WeightedDelta {
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
         // With a bounding majorant, weighted delta tracking is delta tracking with weights 1.
         delta_expected(setup, reference)
+    }
+}
+
+/// Where a weighted delta-tracking walk ended, with its weight.
+pub(super) struct WeightedWalk {
+    /// The real collision, if one came before `L`.
+    pub collision: Option<Collision>,
+    /// The weight, the real collision's update included.
+    pub weight: f64,
+    /// Tentative collisions.
+    pub tentative: u32,
+    /// Lookups of `μt`.
+    pub lookups: u32,
+    /// How the walk ended.
+    pub end: WalkEnd,
+}
+
+/// One walk of weighted delta tracking over `[0, L)`, its null collisions recorded; the real
+/// collision is the caller's to record.
+#[inline(always)]
+pub(super) fn weighted_delta_walk<R: Recorder>(
+    setup: &Setup,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> WeightedWalk {
+    let medium = &setup.medium;
+    let mut weight = 1.0;
+    let mut lookups: u32 = 0;
+    let mut collision = None;
+    let (end, tentative) = setup.sample_t_maj(rng, |tentative, rng| {
+        let sigma_maj = tentative.sigma_maj;
+        let sigma_t = medium.sigma_t(tentative.t);
+        lookups += 1;
+        let sigma_n = sigma_maj - sigma_t;
+        let total = sigma_t.abs() + sigma_n.abs();
+        // Both updates have magnitude (|μt| + |μn|)/μ̄: 1 wherever μ̄ bounds μt.
+        let factor = total / sigma_maj;
+        let height = uniform(rng) * total;
+        if height < sigma_t.abs() {
+            weight *= factor.copysign(sigma_t);
+            collision = Some(Collision {
+                scattering_probability: None,
+                t: tentative.t,
+                sigma_t,
+                height: Some(height),
+                sigma_maj,
+            });
+            return ControlFlow::Break(());
+        }
+        weight *= factor.copysign(sigma_n);
+        if R::ENABLED {
+            recorder.record(
+                Event::new(EventKind::Null, tentative.t, lookups)
+                    .tested(height, sigma_maj, sigma_t)
+                    .weighted(weight, 0.0),
+            );
+        }
+        ControlFlow::Continue(())
+    });
+    WeightedWalk {
+        collision,
+        weight,
+        tentative,
+        lookups,
+        end,
     }
 }

@@ -1,0 +1,624 @@
+#![forbid(unsafe_code)]
+//! Estimators of the radiance singly scattered from a point light beside the ray,
+//! `L_ss = ∫_0^L T μs f` (docs/theory.md §7): the distance pdf as a degree of freedom.
+//!
+//! - free-path sampling (delta and weighted delta tracking), scoring `w (μs/μt) f` at the real
+//!   collision;
+//! - equiangular sampling, with `T(y)` by ratio tracking;
+//! - the weighted-tracking form of the course, `T_μ̄(x, y)/p(y)` times the collision weights, with
+//!   the distance pdf `p` the majorant's, equiangular or drawn;
+//! - one-sample MIS of free-path and equiangular sampling.
+
+use std::ops::ControlFlow;
+
+use super::delta::delta_walk;
+use super::weighted_delta::weighted_delta_walk;
+use super::{MethodInfo, Prepare, Setup, Tracker, WalkResult, common_check};
+use crate::describe::{EventSpec, NULL, OptionKind, OptionSpec, WEIGHTED};
+use crate::error::MethodError;
+use crate::light::{Equiangular as EquiangularPdf, Light};
+use crate::majorant::PiecewiseConstant;
+use crate::medium::Medium;
+use crate::trace::{Event, EventKind, Recorder};
+use crate::walker::{WalkEnd, WalkRng, uniform, unit_exponential, walk_majorant};
+
+/// The distance at which a walk scores the light.
+const LIGHT_SAMPLE: EventSpec = EventSpec::new(
+    EventKind::LightSample,
+    "y: scored toward the light",
+    "the light's contribution scored at y",
+);
+
+/// The events of free-path sampling toward the light: null collisions, then the score at the
+/// real collision.
+const FREE_PATH_LIGHT_EVENTS: &[EventSpec] = &[NULL, LIGHT_SAMPLE];
+
+/// The events of an estimator that draws `y` and estimates `T(y)` by ratio tracking.
+const RATIO_LIGHT_EVENTS: &[EventSpec] = &[WEIGHTED, LIGHT_SAMPLE];
+
+/// The checks of every light method: a light, a grey medium, then the common checks.
+fn light_check(info: &MethodInfo, setup: &Setup) -> Result<Vec<String>, MethodError> {
+    if setup.light.is_none() {
+        return Err(MethodError::NotApplicable {
+            method: info.name,
+            requirement:
+                "needs a point light in the scene: \"light\": {\"at\": t_l, \"distance\": \
+                          D} (the preset point-light has one)"
+                    .into(),
+        });
+    }
+    if setup.is_chromatic() {
+        return Err(MethodError::NotApplicable {
+            method: info.name,
+            requirement: "estimates single scattering in a grey medium, and this scene is \
+                          chromatic (docs/theory.md §7 gives the per-channel form)"
+                .into(),
+        });
+    }
+    let mut warnings = common_check(info, setup)?;
+    if setup.medium.albedo() == &crate::medium::Albedo::Constant(0.0) {
+        warnings.push("the albedo is 0: nothing scatters, so L_ss = 0".into());
+    }
+    Ok(warnings)
+}
+
+/// The light of a checked setup.
+#[inline(always)]
+fn light_of(setup: &Setup) -> Option<&Light> {
+    setup.light.as_ref()
+}
+
+/// `μs(t)` from `μt(t)`.
+#[inline(always)]
+fn sigma_s(medium: &Medium, t: f64, sigma_t: f64) -> f64 {
+    medium.scattering_probability(t, sigma_t) * sigma_t
+}
+
+/// The last event of a light walk: the score at `y`.
+#[inline(always)]
+fn record_score<R: Recorder>(
+    recorder: &mut R,
+    y: f64,
+    lookups: u32,
+    sigma_t: f64,
+    sigma_maj: f64,
+    weight: f64,
+    score: f64,
+) {
+    if R::ENABLED {
+        recorder.record(
+            Event::new(EventKind::LightSample, y, lookups)
+                .looked_up(sigma_t, sigma_maj)
+                .weighted(weight, score),
+        );
+    }
+}
+
+/// A walk that scored nothing (escape, or no light).
+#[inline(always)]
+fn no_score(tentative: u32, lookups: u32, capped: bool) -> WalkResult {
+    WalkResult {
+        estimate: 0.0,
+        sample: None,
+        tentative,
+        lookups,
+        capped,
+    }
+}
+
+/// Free-path sampling by delta tracking: score `(μs/μt) f` at the real collision.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LightDelta;
+
+impl super::Stateless for LightDelta {}
+
+impl Tracker for LightDelta {
+    const INFO: MethodInfo = MethodInfo::light(
+        "light-delta",
+        "single scattering by free-path sampling: delta tracking, scoring (μs/μt)·f at the real \
+         collision (needs a bounding majorant)",
+    )
+    .needing_bound()
+    .on_majorant()
+    .with_events(FREE_PATH_LIGHT_EVENTS);
+
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
+        light_check(&Self::INFO, setup)
+    }
+
+    #[inline]
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
+        let outcome = delta_walk(
+            &setup.medium,
+            &setup.majorant,
+            setup.medium.length(),
+            setup.cap,
+            None,
+            rng,
+            recorder,
+        );
+        let (Some(collision), Some(light)) = (outcome.collision, light_of(setup)) else {
+            return no_score(outcome.tentative, outcome.lookups, outcome.capped);
+        };
+        let t = collision.t;
+        let score =
+            setup.medium.scattering_probability(t, collision.sigma_t) * light.radiance_factor(t);
+        record_score(
+            recorder,
+            t,
+            outcome.lookups,
+            collision.sigma_t,
+            collision.sigma_maj,
+            1.0,
+            score,
+        );
+        WalkResult {
+            estimate: score,
+            sample: None,
+            tentative: outcome.tentative,
+            lookups: outcome.lookups,
+            capped: outcome.capped,
+        }
+    }
+}
+
+/// Free-path sampling by weighted delta tracking: score `w (μs/μt) f` at the real collision.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LightWeightedDelta;
+
+impl super::Stateless for LightWeightedDelta {}
+
+impl Tracker for LightWeightedDelta {
+    const INFO: MethodInfo = MethodInfo::light(
+        "light-weighted-delta",
+        "single scattering by weighted delta tracking: score w·(μs/μt)·f at the real collision; \
+         unbiased under any positive majorant",
+    )
+    .on_majorant()
+    .with_weights()
+    .with_events(FREE_PATH_LIGHT_EVENTS);
+
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
+        light_check(&Self::INFO, setup)
+    }
+
+    #[inline]
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
+        let walk = weighted_delta_walk(setup, rng, recorder);
+        let capped = walk.end == WalkEnd::Capped;
+        let (Some(collision), Some(light)) = (walk.collision, light_of(setup)) else {
+            return no_score(walk.tentative, walk.lookups, capped);
+        };
+        let t = collision.t;
+        let score = walk.weight
+            * setup.medium.scattering_probability(t, collision.sigma_t)
+            * light.radiance_factor(t);
+        record_score(
+            recorder,
+            t,
+            walk.lookups,
+            collision.sigma_t,
+            collision.sigma_maj,
+            walk.weight,
+            score,
+        );
+        WalkResult {
+            estimate: score,
+            sample: None,
+            tentative: walk.tentative,
+            lookups: walk.lookups,
+            capped,
+        }
+    }
+}
+
+/// Ratio tracking of `T(y)` over `[0, y)`: the estimate, tentative collisions, lookups and how
+/// the walk ended. Each tentative collision is recorded with the running estimate.
+#[inline(always)]
+fn ratio_to<R: Recorder>(
+    setup: &Setup,
+    y: f64,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> (f64, u32, u32, WalkEnd) {
+    let medium = &setup.medium;
+    let mut estimate = 1.0;
+    let mut lookups: u32 = 0;
+    let (end, tentative) = walk_majorant(
+        &setup.majorant,
+        0.0,
+        y,
+        rng,
+        setup.cap,
+        |tentative: crate::walker::Tentative, _: &mut WalkRng| {
+            let sigma_t = medium.sigma_t(tentative.t);
+            lookups += 1;
+            estimate *= 1.0 - sigma_t * tentative.inv_sigma_maj;
+            if R::ENABLED {
+                recorder.record(
+                    Event::new(EventKind::Null, tentative.t, lookups)
+                        .looked_up(sigma_t, tentative.sigma_maj)
+                        .weighted(estimate, 0.0),
+                );
+            }
+            ControlFlow::Continue(())
+        },
+    );
+    (estimate, tentative, lookups, end)
+}
+
+/// Equiangular sampling (Kulla and Fajardo 2012): `y` from `p(y) ∝ 1/(D² + (y − t_l)²)`, `T(y)`
+/// by ratio tracking, score `T̂(y) μs(y) f(y) / p(y)`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Equiangular;
+
+impl super::Stateless for Equiangular {}
+
+impl Tracker for Equiangular {
+    const INFO: MethodInfo = MethodInfo::light(
+        "equiangular",
+        "single scattering by equiangular sampling: y with p(y) proportional to 1/d², T(y) by ratio \
+         tracking, score T_est(y)·μs(y)·f(y)/p(y)",
+    )
+    .on_majorant()
+    .with_weights()
+    .with_events(RATIO_LIGHT_EVENTS)
+    .with_weight_rule("T_est × (1 − μt/μ̄) with μ̄");
+
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
+        light_check(&Self::INFO, setup)
+    }
+
+    #[inline]
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
+        let Some(light) = light_of(setup) else {
+            return no_score(0, 0, false);
+        };
+        let pdf = light.equiangular(0.0, setup.medium.length());
+        let y = pdf.sample(uniform(rng));
+        let (transmittance, tentative, lookups, end) = ratio_to(setup, y, rng, recorder);
+        let sigma_t = setup.medium.sigma_t(y);
+        let lookups = lookups + 1;
+        let weight = transmittance / pdf.pdf(y);
+        let score = weight * sigma_s(&setup.medium, y, sigma_t) * light.radiance_factor(y);
+        record_score(
+            recorder,
+            y,
+            lookups,
+            sigma_t,
+            setup.majorant.eval(y),
+            weight,
+            score,
+        );
+        WalkResult {
+            estimate: score,
+            sample: None,
+            tentative,
+            lookups,
+            capped: end == WalkEnd::Capped,
+        }
+    }
+}
+
+/// The distance pdf of [`LightTracking`].
+pub const PDF: OptionSpec = OptionSpec {
+    key: "pdf",
+    label: "distance pdf p(y)",
+    help: "the pdf of each step's distance: majorant (μ̄ T_μ̄, weighted delta tracking), \
+           equiangular (proportional to 1/d² toward the light) or drawn (the scene's light.pdf, uniform by \
+           default)",
+    kind: OptionKind::Choice {
+        default: 1,
+        choices: &["majorant", "equiangular", "drawn"],
+    },
+};
+
+/// Which pdf [`LightTracking`] draws its steps from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum DistancePdf {
+    Majorant,
+    Equiangular,
+    Drawn,
+}
+
+/// The weighted-tracking form of the course: from `x`, draw `y` from a pdf `p`, multiply the
+/// weight by `T_μ̄(x, y)/p(y)`, then pick scattering (score `μs f/P_s` and stop) or a null
+/// collision (weight `× μn/P_n`, go on from `y`), with `P_s = |μs|/(|μs| + |μn|)`.
+#[derive(Clone, Copy, Debug)]
+pub struct LightTracking {
+    pdf: DistancePdf,
+}
+
+impl Prepare for LightTracking {
+    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
+        let pdf = match PDF.choice_name(setup.setting(&PDF)) {
+            Some("majorant") => DistancePdf::Majorant,
+            Some("drawn") => DistancePdf::Drawn,
+            _ => DistancePdf::Equiangular,
+        };
+        Ok(Self { pdf })
+    }
+}
+
+/// `exp(−∫_x^y μ̄)`.
+#[inline(always)]
+fn majorant_transmittance(majorant: &PiecewiseConstant, x: f64, y: f64) -> f64 {
+    (-(majorant.integral_to(y) - majorant.integral_to(x))).exp()
+}
+
+impl LightTracking {
+    /// The next distance from `x` and the factor `T_μ̄(x, y)/p(y)`; `None` when the walk leaves
+    /// the ray. Equiangular and drawn steps leave with the majorant's probability `T_μ̄(x, L)`
+    /// and otherwise land in `[x, L]` with `(1 − T_μ̄(x, L))` times their pdf restricted there:
+    /// every walk ends, and a step never crowds toward `L` without end.
+    #[inline(always)]
+    fn step(&self, setup: &Setup, light: &Light, x: f64, rng: &mut WalkRng) -> Option<(f64, f64)> {
+        let majorant = &setup.majorant;
+        let length = setup.medium.length();
+        match self.pdf {
+            DistancePdf::Majorant => {
+                let y =
+                    majorant.invert_integral(majorant.integral_to(x) + unit_exponential(rng))?;
+                let sigma_maj = majorant.eval(y.min(length));
+                (sigma_maj > 0.0).then(|| (y, 1.0 / sigma_maj))
+            }
+            DistancePdf::Equiangular | DistancePdf::Drawn => {
+                let leave = majorant_transmittance(majorant, x, length);
+                if uniform(rng) < leave {
+                    return None;
+                }
+                let u = uniform(rng);
+                let (y, density) = if self.pdf == DistancePdf::Equiangular {
+                    let pdf: EquiangularPdf = light.equiangular(x, length);
+                    let y = pdf.sample(u);
+                    (y, pdf.pdf(y))
+                } else {
+                    light.sample_drawn(x, u)?
+                };
+                let density = (1.0 - leave) * density;
+                (density > 0.0).then(|| (y, majorant_transmittance(majorant, x, y) / density))
+            }
+        }
+    }
+}
+
+impl Tracker for LightTracking {
+    const INFO: MethodInfo = MethodInfo::light(
+        "light-tracking",
+        "single scattering by the course's weighted tracking: each step's distance y from a pdf \
+         p (--pdf), weight × T_μ̄(x, y)/p(y), then scatter (score μs·f/P_s) or null (× μn/P_n)",
+    )
+    .on_majorant()
+    .with_weights()
+    .with_events(&[
+        EventSpec::new(
+            EventKind::Null,
+            "null at a drawn y",
+            "null collision at a drawn distance: the walk goes on from here",
+        ),
+        LIGHT_SAMPLE,
+    ])
+    .with_options(&[PDF]);
+
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
+        let mut warnings = light_check(&Self::INFO, setup)?;
+        if self.pdf == DistancePdf::Drawn
+            && let Some(light) = light_of(setup)
+        {
+            warnings.extend(drawn_pdf_gaps(setup, light));
+        }
+        Ok(warnings)
+    }
+
+    #[inline]
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
+        let Some(light) = light_of(setup) else {
+            return no_score(0, 0, false);
+        };
+        let medium = &setup.medium;
+        let mut x = 0.0;
+        let mut weight = 1.0;
+        let mut steps: u32 = 0;
+        loop {
+            if steps >= setup.cap {
+                return no_score(steps, steps, true);
+            }
+            let Some((y, factor)) = self.step(setup, light, x, rng) else {
+                return no_score(steps, steps, false);
+            };
+            steps += 1;
+            let sigma_t = medium.sigma_t(y);
+            let sigma_maj = setup.majorant.eval(y);
+            let sigma_s = sigma_s(medium, y, sigma_t);
+            let sigma_n = sigma_maj - sigma_t;
+            let total = sigma_s.abs() + sigma_n.abs();
+            if total.is_nan() || total <= 0.0 {
+                return no_score(steps, steps, false);
+            }
+            weight *= factor;
+            if uniform(rng) * total < sigma_s.abs() {
+                // P_s = |μs|/total: the score is w μs f / P_s.
+                let weight = weight * total.copysign(sigma_s);
+                let score = weight * light.radiance_factor(y);
+                record_score(recorder, y, steps, sigma_t, sigma_maj, weight, score);
+                return WalkResult {
+                    estimate: score,
+                    sample: None,
+                    tentative: steps,
+                    lookups: steps,
+                    capped: false,
+                };
+            }
+            weight *= total.copysign(sigma_n);
+            if R::ENABLED {
+                recorder.record(
+                    Event::new(EventKind::Null, y, steps)
+                        .looked_up(sigma_t, sigma_maj)
+                        .weighted(weight, 0.0),
+                );
+            }
+            x = y;
+        }
+    }
+}
+
+/// Warnings where the drawn pdf is zero on a cell in which the integrand `T μs f` is not: those
+/// cells are never sampled, and the estimate misses their share of `L_ss`.
+fn drawn_pdf_gaps(setup: &Setup, light: &Light) -> Option<String> {
+    let medium = &setup.medium;
+    let drawn = &light.drawn;
+    let gaps: Vec<String> = drawn
+        .edges()
+        .windows(2)
+        .zip(drawn.values())
+        .filter(|&(pair, &value)| {
+            value == 0.0 && {
+                let middle = 0.5 * (pair[0] + pair[1]);
+                let sigma_t = medium.max_on(pair[0], pair[1]).0;
+                sigma_t > 0.0 && medium.scattering_probability(middle, sigma_t) > 0.0
+            }
+        })
+        .map(|(pair, _)| format!("[{:.3}, {:.3}]", pair[0], pair[1]))
+        .collect();
+    (!gaps.is_empty()).then(|| {
+        let shown: Vec<&str> = gaps.iter().take(4).map(String::as_str).collect();
+        format!(
+            "the drawn pdf is 0 on {}{} where the integrand T·μs·f is not: light-tracking is \
+             biased low there (it never samples those distances)",
+            shown.join(", "),
+            if gaps.len() > 4 { " and more" } else { "" }
+        )
+    })
+}
+
+/// The MIS heuristic of [`LightMis`].
+pub const HEURISTIC: OptionSpec = OptionSpec {
+    key: "heuristic",
+    label: "MIS heuristic",
+    help: "how light-mis weighs its two techniques: balance (p_k / Σp) or power (p_k² / Σp²)",
+    kind: OptionKind::Choice {
+        default: 0,
+        choices: &["balance", "power"],
+    },
+};
+
+/// One-sample MIS of free-path (delta tracking) and equiangular sampling.
+#[derive(Clone, Copy, Debug)]
+pub struct LightMis {
+    power: bool,
+}
+
+impl Prepare for LightMis {
+    fn prepare(setup: &Setup) -> Result<Self, MethodError> {
+        Ok(Self {
+            power: HEURISTIC.choice_name(setup.setting(&HEURISTIC)) == Some("power"),
+        })
+    }
+}
+
+impl LightMis {
+    /// The weight of the technique of density `mine` against the other's `other`.
+    #[inline(always)]
+    fn weight(&self, mine: f64, other: f64) -> f64 {
+        let (mine, other) = if self.power {
+            (mine * mine, other * other)
+        } else {
+            (mine, other)
+        };
+        if mine + other > 0.0 {
+            mine / (mine + other)
+        } else {
+            0.0
+        }
+    }
+}
+
+impl Tracker for LightMis {
+    const INFO: MethodInfo = MethodInfo::light(
+        "light-mis",
+        "single scattering by one-sample MIS: free path or equiangular, each with probability ½, \
+         weighted by the balance (or power) heuristic of their densities (needs a bounding \
+         majorant)",
+    )
+    .needing_bound()
+    .on_majorant()
+    .with_weights()
+    .with_events(&[WEIGHTED, LIGHT_SAMPLE])
+    .with_options(&[HEURISTIC]);
+
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
+        light_check(&Self::INFO, setup)
+    }
+
+    #[inline]
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
+        let Some(light) = light_of(setup) else {
+            return no_score(0, 0, false);
+        };
+        let medium = &setup.medium;
+        let length = medium.length();
+        let equiangular = light.equiangular(0.0, length);
+        // The free-path density μt T at y, exact in one dimension (a renderer would estimate it).
+        let free_path_pdf = |y: f64, sigma_t: f64| sigma_t * (-medium.optical_depth_to(y)).exp();
+        if uniform(rng) < 0.5 {
+            let outcome = delta_walk(
+                medium,
+                &setup.majorant,
+                length,
+                setup.cap,
+                None,
+                rng,
+                recorder,
+            );
+            let Some(collision) = outcome.collision else {
+                return no_score(outcome.tentative, outcome.lookups, outcome.capped);
+            };
+            let y = collision.t;
+            let mis = self.weight(free_path_pdf(y, collision.sigma_t), equiangular.pdf(y));
+            let weight = 2.0 * mis;
+            let score = weight
+                * medium.scattering_probability(y, collision.sigma_t)
+                * light.radiance_factor(y);
+            record_score(
+                recorder,
+                y,
+                outcome.lookups,
+                collision.sigma_t,
+                collision.sigma_maj,
+                weight,
+                score,
+            );
+            return WalkResult {
+                estimate: score,
+                sample: None,
+                tentative: outcome.tentative,
+                lookups: outcome.lookups,
+                capped: outcome.capped,
+            };
+        }
+        let y = equiangular.sample(uniform(rng));
+        let (transmittance, tentative, lookups, end) = ratio_to(setup, y, rng, recorder);
+        let sigma_t = medium.sigma_t(y);
+        let lookups = lookups + 1;
+        let pdf = equiangular.pdf(y);
+        let mis = self.weight(pdf, free_path_pdf(y, sigma_t));
+        let weight = 2.0 * mis * transmittance / pdf;
+        let score = weight * sigma_s(medium, y, sigma_t) * light.radiance_factor(y);
+        record_score(
+            recorder,
+            y,
+            lookups,
+            sigma_t,
+            setup.majorant.eval(y),
+            weight,
+            score,
+        );
+        WalkResult {
+            estimate: score,
+            sample: None,
+            tentative,
+            lookups,
+            capped: end == WalkEnd::Capped,
+        }
+    }
+}
