@@ -679,3 +679,54 @@ fn chromatic_samples_carry_a_weight_per_channel() {
     }
     let _ = std::fs::remove_file(&path);
 }
+
+#[test]
+fn a_light_scene_reports_single_scattering_beside_its_exact_value() {
+    let report = json_report(&[
+        "run",
+        "assets/scenes/point-light.json",
+        "--method",
+        "equiangular",
+        "--walks",
+        "100000",
+        "--json",
+    ]);
+    let s = &report["single_scattering"];
+    let (estimate, error, exact) = (
+        s["estimate"].as_f64().expect("estimate"),
+        s["std_error"].as_f64().expect("std_error"),
+        s["exact"].as_f64().expect("exact"),
+    );
+    assert!(
+        (estimate - exact).abs() <= 4.0 * error,
+        "{estimate} ± {error} vs {exact}"
+    );
+    assert!(s["exact_error"].as_f64().expect("exact_error") < 1e-9 * exact);
+    assert!(
+        s["relative_error_per_walk"]
+            .as_f64()
+            .expect("relative error")
+            > 0.0
+    );
+    // No estimate of T(L) from a light method, but its exact value stays.
+    assert!(report["transmittance"]["estimate"].is_null());
+    assert!(report["transmittance"]["exact"].is_f64());
+    // Settings of the light methods are flags; a scene without a light is refused in one line.
+    let output = nullscope(&[
+        "run",
+        "assets/scenes/point-light.json",
+        "--method",
+        "light-tracking",
+        "--pdf",
+        "drawn",
+        "--walks",
+        "2000",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(stdout(&output).contains("L_ss"));
+    let output = nullscope(&["run", "assets/scenes/step.json", "--method", "equiangular"]);
+    assert_eq!(output.status.code(), Some(2));
+    let message = stderr(&output);
+    assert_eq!(message.trim().lines().count(), 1, "{message}");
+    assert!(message.contains("\"light\""), "{message}");
+}

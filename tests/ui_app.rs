@@ -584,3 +584,85 @@ fn the_state_is_saved_atomically_and_a_corrupt_one_is_kept_aside() {
     );
     assert!(!path.exists());
 }
+
+#[test]
+fn the_light_is_dragged_in_the_strip_and_the_pdf_panel_shows_its_estimators() {
+    let mut harness = harness();
+    load_preset(&mut harness, "Point light close to the ray, thin haze");
+    harness
+        .get_by_role_and_label(Role::ComboBox, "Method")
+        .click();
+    harness.run_steps(2);
+    harness.get_by_label("equiangular").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().model.method.name(), "equiangular");
+    harness.get_by_label("Distance pdfs toward the light");
+    harness.get_by_label_contains("L_ss exact");
+    pause(&mut harness);
+    let before = harness
+        .state()
+        .model
+        .doc()
+        .file()
+        .light
+        .clone()
+        .expect("a light");
+    let from = harness
+        .state()
+        .plot_panel
+        .light_position(&harness.state().model)
+        .expect("the light is drawn");
+    // Half a unit along the ray, and away from it.
+    let to_t = screen(&harness, before.at + 0.5, 0.0).x;
+    drag(&mut harness, from, Pos2::new(to_t, from.y - 12.0));
+    let after = harness
+        .state()
+        .model
+        .doc()
+        .file()
+        .light
+        .clone()
+        .expect("a light");
+    assert!((after.at - (before.at + 0.5)).abs() < 0.05, "{after:?}");
+    assert!(after.distance > before.distance, "{after:?}");
+    // The exact L_ss follows the light; undo puts it back.
+    harness.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    harness.run_steps(2);
+    assert_eq!(harness.state().model.doc().file().light, Some(before));
+}
+
+#[test]
+fn a_chromatic_scene_runs_spectral_tracking_with_each_scheme() {
+    let mut harness = harness();
+    load_preset(
+        &mut harness,
+        "RGB cloud: red, green and blue differ by 6.7x",
+    );
+    assert!(
+        harness.state().model.doc().setup().is_chromatic(),
+        "{}",
+        harness.state().model.doc().file().name
+    );
+    harness
+        .get_by_role_and_label(Role::ComboBox, "Method")
+        .click();
+    harness.run_steps(2);
+    harness.get_by_label("spectral").click();
+    harness.run_steps(2);
+    for scheme in ["max", "average", "history"] {
+        harness.get_by_label(scheme).click();
+        harness.run_steps(2);
+        let spec = nullscope_core::methods::spectral::SCHEME;
+        let value = harness.state().model.doc().setup().setting(&spec);
+        assert_eq!(spec.choice_name(value), Some(scheme));
+        for _ in 0..4 {
+            harness.key_press(Key::ArrowRight);
+            harness.run_steps(1);
+        }
+    }
+    // Each channel's exact T(L) is on screen before any walk.
+    for channel in ["red", "green", "blue"] {
+        harness.get_by_label_contains(&format!("T(L) {channel} exact"));
+    }
+    harness.get_by_label_contains("w per channel");
+}

@@ -29,7 +29,7 @@ shot() {
   wait "$app" 2>/dev/null || true
   rm -rf "$data"
 }
-for preset in smooth-cloud homogeneous step thin-spike overlapping loose-majorant non-bounding; do
+for preset in smooth-cloud homogeneous step thin-spike overlapping loose-majorant non-bounding point-light; do
   shot "$preset" 9 "$preset"
 done
 shot "step-ratio-run-many" 8 step --method ratio --run-many
@@ -39,3 +39,4 @@ shot "decomposition-animation" 12 step --method decomposition
 shot "rgb-cloud" 9 rgb-cloud
 shot "rgb-cloud-spectral" 15.8 rgb-cloud --method spectral
 shot "rgb-cloud-spectral-run-many" 10 rgb-cloud --method spectral --run-many
+shot "point-light-pdfs" 10 point-light --method equiangular --run-many

@@ -122,8 +122,10 @@ fn light_panel_ui(
     ui.horizontal(|ui| {
         ui.label(egui::RichText::new("Distance pdfs toward the light").strong());
         ui.label(
-            "each normalised on [0, L]; the closer a pdf follows the integrand, the less the \
-             estimate varies. Drag in the plot to draw the drawn pdf.",
+            egui::RichText::new(
+                "each normalised on [0, L]; drag in the plot to draw the drawn pdf",
+            )
+            .small(),
         );
     });
     let available = ui.available_size();
@@ -140,7 +142,7 @@ fn light_panel_ui(
             .height(available.y.max(60.0))
             .legend(
                 Legend::default()
-                    .position(egui_plot::Corner::RightTop)
+                    .position(egui_plot::Corner::LeftTop)
                     .text_style(egui::TextStyle::Small),
             )
             .allow_drag(false)
@@ -235,13 +237,17 @@ fn light_panel_ui(
                     ui.label("press \"Run many walks\" to estimate it");
                 }
             }
-            ui.label(
-                egui::RichText::new(
-                    "Move the light closer (drag it in the strip above the plot): the integrand \
-                     sharpens, free paths rarely land under it, and their relative error grows; \
-                     equiangular sampling follows it.",
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(
+                        "The closer a pdf follows the integrand, the less the estimate varies. \
+                         Drag the light (in the strip above the plot) toward the ray: the \
+                         integrand sharpens, free paths rarely land under it and their relative \
+                         error grows, while equiangular sampling follows it.",
+                    )
+                    .small(),
                 )
-                .small(),
+                .wrap(),
             );
         });
     });

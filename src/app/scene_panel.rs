@@ -222,6 +222,7 @@ pub fn preset_ui(ui: &mut egui::Ui, model: &mut Model) {
             .selected_text(model.doc().file().name.clone())
             .truncate()
             .width(width)
+            .height(600.0)
             .show_ui(ui, |ui| {
                 for preset in Preset::all() {
                     let name = preset

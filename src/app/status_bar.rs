@@ -32,7 +32,31 @@ impl StatusBar {
                 ui.label(format!("frame {cpu_ms:.1} ms (ui {ui_ms:.1})"));
             }
             ui.separator();
+            let light = analysis.method.info().family == nullscope_core::Family::Light;
             match total.filter(|total| total.walks() > 1) {
+                Some(total) if light => {
+                    let estimate = total.estimate.mean;
+                    let error = total.estimate.std_error();
+                    let exact = derived.reference.single_scattering.unwrap_or(f64::NAN);
+                    let sigmas = if error > 0.0 {
+                        (estimate - exact).abs() / error
+                    } else {
+                        0.0
+                    };
+                    let text = format!(
+                        "L_ss = {estimate:.6} ± {error:.2e} (exact {exact:.6}, {sigmas:.1}σ off)"
+                    );
+                    let color = if sigmas > 4.0 {
+                        palette::WARNING
+                    } else {
+                        ui.visuals().text_color()
+                    };
+                    ui.label(egui::RichText::new(text).color(color));
+                }
+                None if light => {
+                    let exact = derived.reference.single_scattering.unwrap_or(f64::NAN);
+                    ui.label(format!("L_ss exact {exact:.6}"));
+                }
                 Some(total) if total.channels.is_some() => {
                     if let (Some(channels), Some(references)) = (&total.channels, &derived.channels)
                     {

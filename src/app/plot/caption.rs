@@ -35,10 +35,23 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
         .current()
         .filter(|(_, testing)| !testing)
         .and_then(|(event, _)| event.weights);
-    let (rect, _) = ui.allocate_exact_size(
+    let (rect, response) = ui.allocate_exact_size(
         egui::Vec2::new(ui.available_width(), 20.0),
         egui::Sense::hover(),
     );
+    // What the row says, for screen readers (and the UI tests).
+    let spoken = match weights {
+        Some(weights) => format!(
+            "w per channel: r {}, g {}, b {}",
+            nullscope_core::describe::number(weights[0]),
+            nullscope_core::describe::number(weights[1]),
+            nullscope_core::describe::number(weights[2])
+        ),
+        None => "w per channel: none yet".to_owned(),
+    };
+    response.widget_info(|| {
+        egui::WidgetInfo::labeled(egui::accesskit::Role::Label, true, spoken.clone())
+    });
     let painter = ui.painter_at(rect);
     let font = egui::FontId::proportional(14.0);
     let text_color = ui.visuals().text_color();

@@ -55,6 +55,8 @@ pub struct PlotPanel {
     frozen_top: Option<f64>,
     /// Whether the light is being dragged in the strip.
     dragging_light: bool,
+    /// Where the strip was on the last frame.
+    pub last_strip_rect: Option<egui::Rect>,
 }
 
 impl PlotPanel {
@@ -70,6 +72,7 @@ impl PlotPanel {
             last_screen_from_plot,
             frozen_top,
             dragging_light,
+            last_strip_rect,
         } = self;
 
         ui.horizontal(|ui| {
@@ -262,6 +265,21 @@ impl PlotPanel {
 
         strip_ui(ui, strip_rect, &screen_from_plot, model, &setup);
         *last_screen_from_plot = Some(screen_from_plot);
+        *last_strip_rect = Some(strip_rect);
+    }
+
+    /// Where the scene's light was drawn on the last frame, if it has one.
+    pub fn light_position(&self, model: &Model) -> Option<egui::Pos2> {
+        let light = model.doc().file().light.as_ref()?;
+        let screen_from_plot = self.last_screen_from_plot.as_ref()?;
+        let inner = strip_inner(self.last_strip_rect?, screen_from_plot);
+        Some(light_screen_position(
+            inner,
+            screen_from_plot,
+            light.at,
+            light.distance,
+            model.doc().file().length,
+        ))
     }
 
     /// Removes the selected point (the Delete key).

@@ -163,22 +163,40 @@ pub(super) fn strip_ui(
             3.0,
             3.0,
         ));
-        star(&painter, at, 7.0, palette::LIGHT);
-        let anchor = if at.x > inner.center().x {
-            egui::Align2::RIGHT_CENTER
-        } else {
-            egui::Align2::LEFT_CENTER
-        };
-        let offset = if at.x > inner.center().x { -12.0 } else { 12.0 };
-        painter.text(
-            Pos2::new(at.x + offset, at.y.max(inner.top() + 8.0)),
-            anchor,
-            format!(
-                "light (drag it): t_l = {:.2}, D = {:.3}",
-                light.at, light.distance
-            ),
+        star(&painter, at, 10.0, Color32::from_gray(40));
+        star(&painter, at, 8.0, palette::LIGHT);
+        // The label on a plate at the strip's top, on the side away from the light.
+        let right = at.x < inner.center().x;
+        let text = format!(
+            "point light (drag it): foot t_l = {:.2}, distance D = {:.3}",
+            light.at, light.distance
+        );
+        let galley = painter.layout_no_wrap(
+            text,
             egui::FontId::proportional(13.0),
-            palette::LIGHT,
+            Color32::from_gray(20),
+        );
+        let x = if right {
+            (at.x + 16.0).min(inner.right() - galley.size().x - 4.0)
+        } else {
+            (at.x - 16.0 - galley.size().x).max(inner.left() + 4.0)
+        };
+        let plate = Rect::from_min_size(Pos2::new(x, inner.top() + 3.0), galley.size()).expand(2.0);
+        painter.rect_filled(
+            plate,
+            3.0,
+            Color32::from_rgba_unmultiplied(255, 250, 235, 235),
+        );
+        painter.rect_stroke(
+            plate,
+            3.0,
+            Stroke::new(1.0, palette::LIGHT),
+            egui::StrokeKind::Inside,
+        );
+        painter.galley(
+            plate.min + egui::vec2(2.0, 2.0),
+            galley,
+            Color32::from_gray(20),
         );
     }
     // The strip's legend, on a row above it.
