@@ -50,6 +50,8 @@ pub enum Command {
     Bench(BenchArgs),
     /// Open the app on a scene file, a CSV of `t,μ` rows, or a preset.
     Open(OpenArgs),
+    /// Open the app on a lesson: a shipped one by name (`course`), or a lesson file.
+    Lesson(LessonArgs),
 }
 
 /// Arguments of `nullscope open`.
@@ -64,6 +66,16 @@ pub struct OpenArgs {
     /// Start accumulating walks ("run many") instead of animating one.
     #[arg(long)]
     pub run_many: bool,
+}
+
+/// Arguments of `nullscope lesson`.
+#[derive(Debug, clap::Args)]
+pub struct LessonArgs {
+    /// A shipped lesson (`course`) or a lesson file (.json or .ron).
+    pub lesson: String,
+    /// The step to open, from 1.
+    #[arg(long, default_value_t = 1)]
+    pub step: usize,
 }
 
 /// Arguments of `nullscope bench`.
@@ -230,6 +242,7 @@ pub fn main() -> ExitCode {
         }
         Some(Command::Bench(args)) => bench(&args),
         Some(Command::Open(args)) => open_scene(&args),
+        Some(Command::Lesson(args)) => open_lesson(&args),
         None => open_app(),
     };
     match result {
@@ -273,8 +286,40 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
         scene: Some(scene),
         method,
         run_many: args.run_many,
+        ..Startup::default()
     })
     .map_err(CliError::from)
+}
+
+/// `nullscope lesson`: the app on a lesson, checked here first, so that a bad lesson file gets a
+/// one-line error naming the step and the field, and exit status 2.
+#[cfg(feature = "gui")]
+fn open_lesson(args: &LessonArgs) -> Result<(), CliError> {
+    let lesson = nullscope_core::lesson::load_lesson(&args.lesson)
+        .map_err(|error| CliError::bad_input(anyhow::Error::new(error)))?;
+    let steps = lesson.steps.len();
+    if !(1..=steps).contains(&args.step) {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--step: the lesson has steps 1 to {steps}, got {}",
+            args.step
+        )));
+    }
+    crate::app::run_with(crate::app::Startup {
+        lesson: Some(lesson),
+        lesson_step: args.step - 1,
+        ..Default::default()
+    })
+    .map_err(CliError::from)
+}
+
+#[cfg(not(feature = "gui"))]
+fn open_lesson(args: &LessonArgs) -> Result<(), CliError> {
+    // Checked anyway: a lecturer can validate a lesson file with this build.
+    nullscope_core::lesson::load_lesson(&args.lesson)
+        .map_err(|error| CliError::bad_input(anyhow::Error::new(error)))?;
+    Err(CliError::bad_input(anyhow::anyhow!(
+        "this build has no app (feature `gui` is off); the lesson is valid"
+    )))
 }
 
 #[cfg(not(feature = "gui"))]

@@ -19,7 +19,7 @@ shot() {
   local data
   data="$(mktemp -d)"
   DISPLAY="$display" XDG_RUNTIME_DIR="$runtime" XDG_DATA_HOME="$data" \
-    target/release/nullscope open "$@" >/dev/null 2>&1 &
+    target/release/nullscope "${command:-open}" "$@" >/dev/null 2>&1 &
   local app=$!
   sleep "$seconds"
   DISPLAY="$display" /usr/bin/import -window root "$out/$name.png"
@@ -40,3 +40,6 @@ shot "rgb-cloud" 9 rgb-cloud
 shot "rgb-cloud-spectral" 15.8 rgb-cloud --method spectral
 shot "rgb-cloud-spectral-run-many" 10 rgb-cloud --method spectral --run-many
 shot "point-light-pdfs" 10 point-light --method equiangular --run-many
+command=lesson shot "lesson-step-1" 8 course --step 1
+command=lesson shot "lesson-step-5" 10 course --step 5
+command=lesson shot "lesson-step-7" 10 course --step 7

@@ -274,7 +274,7 @@ impl Document {
             }
         };
         let check = prepared
-            .check()
+            .check_with(&self.derived.reference)
             .map(|mut warnings| {
                 warnings.extend(scene_warnings(&self.derived.reference));
                 warnings

@@ -210,14 +210,30 @@ fn option_ui(ui: &mut egui::Ui, model: &mut Model, spec: &OptionSpec) {
     });
 }
 
-fn event_log_ui(ui: &mut egui::Ui, model: &Model) {
-    let visible = model.animation.visible();
-    let start = visible.len().saturating_sub(30);
-    for (index, event) in visible.iter().enumerate().skip(start) {
-        ui.label(
-            egui::RichText::new(animation::log_line(model.method, index, event))
-                .monospace()
-                .size(12.0),
-        );
+/// The walk's events, one row each, in full: where, the uniform number's height `u·μmaj` against
+/// `μt` and `μmaj`, what happened and the weight after it. The current row is highlighted; a
+/// click on a row steps the animation there (and pauses it).
+fn event_log_ui(ui: &mut egui::Ui, model: &mut Model) {
+    let current = model.animation.revealed;
+    let mut jump = None;
+    egui::ScrollArea::vertical()
+        .max_height(260.0)
+        .id_salt("event log")
+        .show(ui, |ui| {
+            let visible = model.animation.visible();
+            for (index, event) in visible.iter().enumerate() {
+                let line = animation::log_line(model.method, index, event);
+                let text = egui::RichText::new(line).monospace().size(12.0);
+                let row = ui
+                    .add(egui::Button::selectable(index + 1 == current, text).wrap())
+                    .on_hover_text("Step the animation back to this event");
+                if row.clicked() {
+                    jump = Some(index + 1);
+                }
+            }
+        });
+    if let Some(revealed) = jump {
+        model.animation.playing = false;
+        model.animation.revealed = revealed;
     }
 }

@@ -12,6 +12,7 @@ pub mod edit;
 pub mod engine;
 pub mod histogram_panel;
 pub mod io;
+pub mod lesson_panel;
 pub mod majorant_panel;
 pub mod method_panel;
 pub mod palette;
@@ -57,6 +58,10 @@ pub struct Startup {
     pub method: Option<Method>,
     /// Whether to start accumulating walks.
     pub run_many: bool,
+    /// A lesson to follow.
+    pub lesson: Option<nullscope_core::lesson::Lesson>,
+    /// The lesson's step to open first, from 0.
+    pub lesson_step: usize,
 }
 
 /// Opens the app window on the default or restored scene.
@@ -468,6 +473,8 @@ pub struct NullscopeApp {
     pub histogram_panel: histogram_panel::HistogramPanel,
     /// The status bar.
     pub status_bar: status_bar::StatusBar,
+    /// The lesson bar, when a lesson is open.
+    pub lesson_panel: lesson_panel::LessonPanel,
     /// Whether frame times are logged to stderr (`NULLSCOPE_FRAME_LOG=1`).
     log_frames: bool,
     /// Where the state is saved for the next start (none in tests).
@@ -537,6 +544,7 @@ impl NullscopeApp {
             plot_panel: Default::default(),
             histogram_panel: Default::default(),
             status_bar: Default::default(),
+            lesson_panel: Default::default(),
             log_frames: std::env::var_os("NULLSCOPE_FRAME_LOG").is_some(),
             state_file: None,
         }
@@ -559,6 +567,10 @@ impl NullscopeApp {
         if startup.run_many {
             model.set_accumulate(true);
         }
+        if let Some(lesson) = &startup.lesson {
+            self.lesson_panel.start(lesson.clone());
+            self.lesson_panel.go_to(startup.lesson_step);
+        }
     }
 
     /// The default app with walks accumulated on the UI thread: deterministic, for tests.
@@ -577,6 +589,7 @@ impl NullscopeApp {
             plot_panel,
             histogram_panel,
             status_bar,
+            lesson_panel,
             log_frames,
             state_file: _,
         } = self;
@@ -585,6 +598,9 @@ impl NullscopeApp {
         model.tick(dt);
 
         egui::Panel::top("toolbar").show(ui, |ui| toolbar_ui(ui, model));
+        if lesson_panel.is_open() {
+            egui::Panel::top("lesson").show(ui, |ui| lesson_panel.ui(ui, model));
+        }
         egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
         egui::Panel::left("controls")
             .resizable(true)

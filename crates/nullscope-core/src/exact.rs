@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use super::light::Light;
-use super::majorant::PiecewiseConstant;
+use super::majorant::{PiecewiseConstant, samples_per_cell};
 use super::medium::Medium;
 use super::methods::{Residual, Setup};
 use super::quadrature::integrate_within;
@@ -111,6 +111,7 @@ impl Reference {
             over_pieces(&|t| residual.majorant.eval(t) * t_of(t));
         let ratio_second_moment_depth =
             over_pieces(&|t| second_moment_integrand(medium.sigma_t(t), setup.majorant.eval(t)));
+        let cells = residual.majorant.values().len();
         let residual_empty = residual
             .majorant
             .edges()
@@ -118,7 +119,9 @@ impl Reference {
             .zip(residual.majorant.values())
             .any(|(pair, &value)| {
                 value == 0.0
-                    && (medium.max_on(pair[0], pair[1]).0
+                    && (medium
+                        .max_on_sampled(pair[0], pair[1], samples_per_cell(cells, 256))
+                        .0
                         - setup.control.eval(0.5 * (pair[0] + pair[1])))
                     .abs()
                         > 1e-12
@@ -206,11 +209,34 @@ fn breaks(setup: &Setup, residual: &Residual) -> Vec<f64> {
     if !setup.medium.is_piecewise_linear() {
         breaks.extend((0..=256).map(|i| length * f64::from(i) / 256.0));
     }
+    // Where the optical depth reaches 2^k: T decays on that scale, which may be far finer than
+    // the ray (μt = 1e-300 over L = 1e308 puts all of ∫μ̄T within the first 1e-7 of it), and a
+    // rule whose nodes all fall where T has vanished would see nothing.
+    breaks.extend((-6..=7).filter_map(|k| setup.medium.invert_optical_depth(2f64.powi(k))));
     breaks.push(length);
     breaks.retain(|t| (0.0..=length).contains(t));
     breaks.sort_by(f64::total_cmp);
     breaks.dedup();
-    breaks
+    thin(breaks)
+}
+
+/// The most pieces a reference integral is cut into.
+const MAX_PIECES: usize = 8192;
+
+/// At most [`MAX_PIECES`] pieces, keeping the ends: on a grid of a million cells, pieces of
+/// many cells each (adaptive quadrature refines where kinks are), so that the references take
+/// a bounded time.
+fn thin(breaks: Vec<f64>) -> Vec<f64> {
+    if breaks.len() <= MAX_PIECES + 1 {
+        return breaks;
+    }
+    let last = breaks[breaks.len() - 1];
+    let step = breaks.len().div_ceil(MAX_PIECES);
+    let mut kept: Vec<f64> = breaks.iter().copied().step_by(step).collect();
+    if kept.last() != Some(&last) {
+        kept.push(last);
+    }
+    kept
 }
 
 #[cfg(test)]

@@ -128,10 +128,43 @@ pub struct ExpressionProfile {
     depth_error: f64,
 }
 
+/// The deepest nesting of parentheses an expression may have.
+pub const MAX_NESTING: usize = 256;
+
+/// Refuses an expression nested deeper than [`MAX_NESTING`], or longer than 10 000 characters:
+/// a parser or evaluator that recurses on it could overflow the stack, and no profile needs it.
+fn check_depth(text: &str) -> Result<(), String> {
+    if text.len() > 10_000 {
+        return Err(format!(
+            "the expression is {} characters long; at most 10000 are allowed",
+            text.len()
+        ));
+    }
+    let mut depth: usize = 0;
+    let mut deepest = 0;
+    for c in text.chars() {
+        match c {
+            '(' => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            ')' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    if deepest > MAX_NESTING {
+        return Err(format!(
+            "parentheses are nested {deepest} deep; at most {MAX_NESTING} are allowed"
+        ));
+    }
+    Ok(())
+}
+
 impl ExpressionProfile {
     /// Parses `text` and checks it on `[0, length]`: it must use no variable but `t`, and it must
     /// be finite and non-negative at every check point. `field` names it in errors.
     pub fn new(text: &str, length: f64, field: &str) -> Result<Self, SceneError> {
+        check_depth(text).map_err(|message| SceneError::invalid(field, message))?;
         check_power_precedence(text).map_err(|message| SceneError::invalid(field, message))?;
         let expression = exmex::parse::<f64>(text).map_err(|error| {
             SceneError::invalid(field, format!("`{text}` does not parse: {error}"))

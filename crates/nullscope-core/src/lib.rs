@@ -35,6 +35,7 @@ pub mod describe;
 pub mod error;
 pub mod exact;
 pub mod expression;
+pub mod lesson;
 pub mod light;
 pub mod majorant;
 pub mod medium;

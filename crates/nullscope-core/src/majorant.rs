@@ -28,6 +28,13 @@ pub struct PiecewiseConstant {
     uniform_cells_per_length: Option<f64>,
 }
 
+/// Samples of an expression per cell, at most `most`, for a function of `cells` cells: about a
+/// million samples in all (at least 2 per cell), so that fitting or checking a grid of 2²⁰
+/// cells takes seconds rather than minutes.
+pub fn samples_per_cell(cells: usize, most: usize) -> usize {
+    (most * 4096 / cells.max(1)).clamp(2, most)
+}
+
 /// Edge `i` of `count` equal cells over `[0, length]`. `length · i / count` where that is finite
 /// (the long-standing rounding); for rays so long that `length · i` overflows, `length · (i /
 /// count)`, which does not.
@@ -312,7 +319,7 @@ impl Majorant {
                 let b = cell_edge(length, i + 1, cells);
                 let mut largest = 0.0f64;
                 for medium in media {
-                    let (max, exact) = medium.max_on(a, b);
+                    let (max, exact) = medium.max_on_sampled(a, b, samples_per_cell(cells, 256));
                     guaranteed &= exact;
                     largest = largest.max(max);
                 }
@@ -514,7 +521,7 @@ pub fn check_bound(medium: &Medium, bound: &PiecewiseConstant, from_below: bool)
                 }
             }
         } else {
-            let samples = 64;
+            let samples = samples_per_cell(edges.len() - 1, 64);
             let step = (b - a) / samples as f64;
             for i in 0..samples {
                 let t0 = a + step * i as f64;

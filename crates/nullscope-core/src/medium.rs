@@ -659,10 +659,16 @@ impl Medium {
     /// largest of dense samples plus a margin (the largest change between neighbouring samples),
     /// which is not guaranteed to bound.
     pub fn max_on(&self, a: f64, b: f64) -> (f64, bool) {
+        self.max_on_sampled(a, b, 256)
+    }
+
+    /// [`Medium::max_on`] with `samples` samples of an expression (at least 2): fits of grids
+    /// with many cells take fewer per cell, so that the work of a fit stays bounded.
+    pub fn max_on_sampled(&self, a: f64, b: f64, samples: usize) -> (f64, bool) {
         if self.is_piecewise_linear() {
             return (self.linear.max_on(a, b), true);
         }
-        let samples = 256;
+        let samples = samples.max(2);
         let mut max = f64::NEG_INFINITY;
         let mut largest_step: f64 = 0.0;
         let mut previous = self.sigma_t(a);

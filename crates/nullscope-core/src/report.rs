@@ -156,8 +156,8 @@ pub fn run_report(
 ) -> Result<(Report, Accumulator), MethodError> {
     let prepared = scene.prepare(method, options)?;
     let setup = prepared.setup();
-    let mut warnings = prepared.check()?;
     let reference = Reference::new(setup);
+    let mut warnings = prepared.check_with(&reference)?;
     let channel_references = Reference::channels(setup);
     match &channel_references {
         Some(references) => {

@@ -343,10 +343,16 @@ fn a_walk_that_would_outrun_the_cap_is_refused_up_front() {
     .unwrap_err()
     .to_string();
     assert_message(&error, &["ratio", "tentative collisions per walk", "cap"]);
-    // Delta tracking stops at its first real collision: it runs, and walks that hit a small cap
-    // are counted and reported.
+    // Delta tracking stops at its first real collision: where its expected walk, ∫μ̄T, fits
+    // under the cap it runs, and the walks that still hit the cap are counted and reported.
+    // (Where even the expected walk passes the cap, it is refused like ratio tracking.)
+    let scene = Scene::parse(
+        r#"{"length": 1.0, "extinction": [{"homogeneous": 1}], "majorant": {"constant": 10}}"#,
+        SceneFormat::Json,
+    )
+    .expect("valid");
     let options = RunOptions {
-        cap: 3,
+        cap: 8,
         ..RunOptions::default()
     };
     let (report, _) = run_report(
@@ -359,8 +365,27 @@ fn a_walk_that_would_outrun_the_cap_is_refused_up_front() {
         Default::default(),
     )
     .expect("runs");
-    assert!(report.capped_walks > 900);
+    // ∫μ̄T = 10 (1 − e⁻¹) ≈ 6.3 tentative collisions on average; more than 8 now and then.
+    assert!(report.capped_walks > 50, "{}", report.capped_walks);
     assert!(report.warnings.iter().any(|w| w.contains("hit the cap")));
+    let refused = run_report(
+        &scene,
+        Method::Delta,
+        &RunOptions {
+            cap: 3,
+            ..RunOptions::default()
+        },
+        1000,
+        1,
+        None,
+        Default::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert_message(
+        &refused,
+        &["delta", "tentative collisions per walk", "cap of 3"],
+    );
 }
 
 #[test]
@@ -402,5 +427,55 @@ fn a_ray_too_long_for_the_cap_is_refused_up_front_under_a_fitted_grid() {
             "{method} took {:?}",
             start.elapsed()
         );
+    }
+}
+
+#[test]
+fn bad_lesson_files_name_the_step_and_the_field() {
+    use nullscope_core::lesson::Lesson;
+    let lesson = |step: &str| {
+        format!(
+            r#"{{"name": "x", "steps": [
+                {{"title": "fine", "preset": "step", "method": "delta",
+                  "text": "One. Two.", "task": "look"}},
+                {step}]}}"#
+        )
+    };
+    for (step, expected) in [
+        (
+            r#"{"title": "t", "preset": "nowhere", "method": "delta", "text": "A. B.", "task": "x"}"#,
+            "steps[1].preset",
+        ),
+        (
+            r#"{"title": "t", "preset": "step", "method": "woodcock", "text": "A. B.", "task": "x"}"#,
+            "steps[1].method",
+        ),
+        (
+            r#"{"title": "t", "preset": "step", "method": "delta", "text": "Only one.", "task": "x"}"#,
+            "steps[1].text",
+        ),
+        (
+            r#"{"title": "t", "preset": "step", "method": "spectral", "settings": {"scheme": "best"}, "text": "A. B.", "task": "x"}"#,
+            "steps[1].settings.scheme",
+        ),
+        (
+            r#"{"title": "t", "scene": {"length": -1, "extinction": [{"homogeneous": 1}]}, "method": "delta", "text": "A. B.", "task": "x"}"#,
+            "steps[1].scene.length",
+        ),
+        (
+            r#"{"title": "t", "preset": "step", "method": "delta", "text": "A. B.", "task": "x", "check": {"method": "nope"}}"#,
+            "steps[1].check.method",
+        ),
+        (
+            r#"{"title": "t", "preset": "step", "method": "delta", "text": "A. B.", "task": "x", "colour": 1}"#,
+            "colour",
+        ),
+    ] {
+        let message = Lesson::parse("test", &lesson(step), SceneFormat::Json)
+            .err()
+            .unwrap_or_else(|| panic!("accepted: {step}"))
+            .to_string();
+        assert!(message.contains(expected), "{step}: `{message}`");
+        assert!(!message.contains('\n'), "{message}");
     }
 }

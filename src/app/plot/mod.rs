@@ -8,6 +8,7 @@
 
 mod axes;
 mod caption;
+mod gauge;
 mod handles;
 mod legend;
 mod scene_layer;
@@ -21,6 +22,7 @@ use super::palette;
 use super::{Model, Notice, edit};
 
 pub(crate) use axes::{axis_label, nice_grid_spacer};
+pub use gauge::{GaugeParts, gauge_parts};
 pub use handles::Handle;
 pub use scene_layer::CHANNEL_WORDS;
 
@@ -141,35 +143,49 @@ impl PlotPanel {
         // The legend is a row of its own: inside a plot of this height it would hide the
         // collisions near L.
         legend_ui(ui, model, &setup);
-        let response = Plot::new("extinction")
-            .y_grid_spacer(nice_grid_spacer())
-            .y_axis_formatter(axis_label)
-            .x_grid_spacer(nice_grid_spacer())
-            .x_axis_formatter(axis_label)
-            .x_axis_label("distance t along the ray")
-            .y_axis_label("extinction (1/length)")
-            .allow_drag(false)
-            .allow_zoom(false)
-            .allow_scroll(false)
-            .allow_boxed_zoom(false)
-            .allow_double_click_reset(false)
-            .show_grid(true)
-            .show(ui, |plot_ui| {
-                plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                    [-0.02 * length, bottom],
-                    [1.02 * length, top],
-                ));
-                scene_layer_ui(plot_ui, model, &setup, info.uses_control, active, *hovered);
-                if *painting && stroke.len() > 1 {
-                    plot_ui.line(
-                        Line::new("", stroke.clone())
-                            .color(palette::STROKE)
-                            .width(2.0)
-                            .style(LineStyle::dashed_dense()),
-                    );
-                }
-                walk_layer_ui(plot_ui, &model.animation, info, &setup, top);
-            });
+        // The decision gauge sits beside the plot, so that the eye goes from the point to the rule.
+        let gauge_width = 96.0;
+        let plot_width = (ui.available_width() - gauge_width - 4.0).max(200.0);
+        let (response, gauge_rect) = ui
+            .horizontal(|ui| {
+                let response = Plot::new("extinction")
+                    .width(plot_width)
+                    .y_grid_spacer(nice_grid_spacer())
+                    .y_axis_formatter(axis_label)
+                    .x_grid_spacer(nice_grid_spacer())
+                    .x_axis_formatter(axis_label)
+                    .x_axis_label("distance t along the ray")
+                    .y_axis_label("extinction (1/length)")
+                    .allow_drag(false)
+                    .allow_zoom(false)
+                    .allow_scroll(false)
+                    .allow_boxed_zoom(false)
+                    .allow_double_click_reset(false)
+                    .show_grid(true)
+                    .show(ui, |plot_ui| {
+                        plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                            [-0.02 * length, bottom],
+                            [1.02 * length, top],
+                        ));
+                        scene_layer_ui(plot_ui, model, &setup, info.uses_control, active, *hovered);
+                        if *painting && stroke.len() > 1 {
+                            plot_ui.line(
+                                Line::new("", stroke.clone())
+                                    .color(palette::STROKE)
+                                    .width(2.0)
+                                    .style(LineStyle::dashed_dense()),
+                            );
+                        }
+                        walk_layer_ui(plot_ui, &model.animation, info, &setup, top);
+                    });
+                let (gauge_rect, _) = ui.allocate_exact_size(
+                    Vec2::new(gauge_width, response.response.rect.height()),
+                    Sense::hover(),
+                );
+                (response, gauge_rect)
+            })
+            .inner;
+        gauge::gauge_ui(ui, gauge_rect, model);
         let screen_from_plot = response.transform;
         let plot_response = &response.response;
 

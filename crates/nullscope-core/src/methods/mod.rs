@@ -794,6 +794,24 @@ pub fn sigma_t_rgb(media: [&Medium; CHANNELS], t: f64) -> Rgb {
 }
 
 impl Prepared {
+    /// [`Prepared::check`], then the cost its closed forms give with `reference`: a method whose
+    /// walks are expected to take more tentative collisions than the cap is refused, for every
+    /// walk would stop at the cap (biased, and each after seconds). Methods that walk the whole
+    /// ray are refused by `check` already, from `∫μ̄`; this catches delta tracking's `∫μ̄T`.
+    pub fn check_with(&self, reference: &Reference) -> Result<Vec<String>, MethodError> {
+        let warnings = self.check()?;
+        if let Some(expected) = self.expected(reference).tentative
+            && (expected.is_nan() || expected > f64::from(self.setup.cap))
+        {
+            return Err(MethodError::TooCostly {
+                method: self.info().name,
+                expected,
+                cap: u64::from(self.setup.cap),
+            });
+        }
+        Ok(warnings)
+    }
+
     /// The method.
     pub fn method(&self) -> Method {
         self.method

@@ -1,0 +1,162 @@
+#![forbid(unsafe_code)]
+//! The lesson bar: a lesson's steps one at a time, above the plot. Each step opens its scene and
+//! method, says a few sentences, gives one thing to do, and says when it is done.
+
+use super::{Model, Notice, palette};
+use nullscope_core::lesson::{Check, Lesson};
+
+/// The lesson being followed, if any, and where in it.
+#[derive(Default)]
+pub struct LessonPanel {
+    /// The lesson.
+    pub lesson: Option<Lesson>,
+    /// The step shown, from 0.
+    pub step: usize,
+    /// The step whose scene and method were last applied.
+    pub applied: Option<usize>,
+}
+
+impl LessonPanel {
+    /// Starts `lesson` at its first step.
+    pub fn start(&mut self, lesson: Lesson) {
+        self.lesson = Some(lesson);
+        self.step = 0;
+        self.applied = None;
+    }
+
+    /// Whether a lesson is open.
+    pub fn is_open(&self) -> bool {
+        self.lesson.is_some()
+    }
+
+    /// Shows step `step`, if the lesson has it.
+    pub fn go_to(&mut self, step: usize) {
+        if let Some(lesson) = &self.lesson
+            && step < lesson.steps.len()
+        {
+            self.step = step;
+        }
+    }
+
+    /// Whether the current step's check holds (`None` when it has none, or no lesson is open).
+    pub fn done(&self, model: &Model) -> Option<bool> {
+        let lesson = self.lesson.as_ref()?;
+        let check = lesson.steps.get(self.step)?.check.as_ref()?;
+        Some(check_holds(check, model))
+    }
+
+    /// Applies the step shown when it changed, then draws the bar.
+    pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
+        let Self {
+            lesson,
+            step,
+            applied,
+        } = self;
+        let Some(current) = lesson.as_ref() else {
+            return;
+        };
+        let count = current.steps.len();
+        *step = (*step).min(count - 1);
+        if *applied != Some(*step) {
+            apply(current, *step, model);
+            *applied = Some(*step);
+        }
+        let Some(shown) = current.steps.get(*step) else {
+            return;
+        };
+        let mut go = None;
+        let mut close = false;
+        ui.horizontal_wrapped(|ui| {
+            ui.label(egui::RichText::new(format!("Lesson: {}", current.name)).strong());
+            ui.separator();
+            if ui
+                .add_enabled(*step > 0, egui::Button::new("< Back"))
+                .clicked()
+            {
+                go = Some(*step - 1);
+            }
+            ui.label(format!("step {} of {count}", *step + 1));
+            if ui
+                .add_enabled(*step + 1 < count, egui::Button::new("Next >"))
+                .clicked()
+            {
+                go = Some(*step + 1);
+            }
+            ui.separator();
+            for index in 0..count {
+                let label = egui::RichText::new(format!("{}", index + 1)).small();
+                if ui
+                    .selectable_label(index == *step, label)
+                    .on_hover_text(&current.steps[index].title)
+                    .clicked()
+                {
+                    go = Some(index);
+                }
+            }
+            ui.separator();
+            if ui.small_button("close the lesson").clicked() {
+                close = true;
+            }
+        });
+        ui.label(egui::RichText::new(format!("{}. {}", *step + 1, shown.title)).heading());
+        ui.add(egui::Label::new(palette::display(&shown.text)).wrap());
+        ui.horizontal_wrapped(|ui| {
+            ui.label(egui::RichText::new("Try:").strong());
+            ui.add(egui::Label::new(palette::display(&shown.task)).wrap());
+        });
+        if let Some(check) = &shown.check {
+            let (mark, color) = if check_holds(check, model) {
+                ("done:", palette::ESCAPE)
+            } else {
+                ("to do:", ui.visuals().weak_text_color())
+            };
+            ui.label(
+                egui::RichText::new(format!("{mark} {}", palette::display(&check.description())))
+                    .color(color),
+            );
+        }
+        if let Some(index) = go {
+            *step = index;
+        }
+        if close {
+            *lesson = None;
+            *applied = None;
+        }
+    }
+}
+
+/// Opens step `index` of `lesson`: its scene (one undo step), its method and settings, and its
+/// walks.
+fn apply(lesson: &Lesson, index: usize, model: &mut Model) {
+    let Some(step) = lesson.steps.get(index) else {
+        return;
+    };
+    model.load_file(
+        Ok(step.scene.clone()),
+        &format!("lesson step {}", index + 1),
+    );
+    let mut options = model.doc().options().clone();
+    options.settings = step.settings.clone();
+    if let Err(error) = model.set_options(options) {
+        model.notice = Some(Notice::error(error));
+    }
+    model.set_method(step.method);
+    model.set_accumulate(step.run_many);
+}
+
+/// Whether `check` holds on the model as it is.
+pub fn check_holds(check: &Check, model: &Model) -> bool {
+    let setup = model.doc().setup();
+    match check {
+        Check::Bounding(bounding) => setup.diagnostics.bound.bounding == *bounding,
+        Check::WalksAtLeast(walks) => {
+            model
+                .engine
+                .total()
+                .map_or(0, nullscope_core::Accumulator::walks)
+                >= *walks
+        }
+        Check::Method(name) => model.method.name() == name.as_str(),
+        Check::EfficiencyAtLeast(value) => setup.diagnostics.efficiency >= *value,
+    }
+}

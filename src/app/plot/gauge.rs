@@ -1,0 +1,156 @@
+#![forbid(unsafe_code)]
+//! The decision, drawn: beside the plot, a gauge of the current tentative collision. It is split
+//! into a real part and a null part (or, for spectral tracking, the probabilities of absorption,
+//! scattering and a null collision), with the uniform number that decided marked on it.
+
+use egui::{Color32, Pos2, Rect, Stroke};
+
+use crate::app::Model;
+use crate::app::palette::{self, MAJ};
+use nullscope_core::{Event, EventKind};
+
+/// What the gauge shows of an event: its parts from the bottom, each a share of the whole with
+/// its label and colour, and where the uniform number fell, as a share too.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GaugeParts {
+    /// `(share, label, colour)`, from the bottom up; the shares sum to 1.
+    pub parts: Vec<(f64, String, Color32)>,
+    /// Where `u` fell, from 0 (bottom) to 1 (top).
+    pub marker: f64,
+    /// The label of the marker.
+    pub marker_label: String,
+}
+
+/// The gauge of `event`, when a uniform number decided it.
+pub fn gauge_parts(event: &Event) -> Option<GaugeParts> {
+    let height = event.height?;
+    if let Some([p_a, p_s, p_n]) = event.probabilities {
+        // Spectral tracking: the height is u·μmaj, so u is height/μmaj.
+        let marker = if event.sigma_maj > 0.0 {
+            height / event.sigma_maj
+        } else {
+            0.0
+        };
+        return Some(GaugeParts {
+            parts: vec![
+                (p_a, format!("P_a {}", short(p_a)), palette::ABSORPTION),
+                (p_s, format!("P_s {}", short(p_s)), palette::SCATTERING),
+                (p_n, format!("P_n {}", short(p_n)), palette::NULL),
+            ],
+            marker: marker.clamp(0.0, 1.0),
+            marker_label: "u".to_owned(),
+        });
+    }
+    let sigma_t = event.sigma_t?;
+    let sigma_maj = event.sigma_maj;
+    if sigma_maj <= 0.0 {
+        return None;
+    }
+    // |μt| + |μn|: μmaj itself wherever it bounds μt; more where it does not (weighted tracking
+    // draws on that sum, and delta tracking finds every collision real there).
+    let real = sigma_t.abs();
+    let null = (sigma_maj - sigma_t).abs();
+    let total = real + null;
+    if total <= 0.0 {
+        return None;
+    }
+    Some(GaugeParts {
+        parts: vec![
+            (
+                real / total,
+                format!("real μt {}", short(sigma_t)),
+                palette::SIGMA_T,
+            ),
+            (
+                null / total,
+                format!("null μn {}", short(sigma_maj - sigma_t)),
+                palette::MAJORANT,
+            ),
+        ],
+        marker: (height / total).clamp(0.0, 1.0),
+        marker_label: format!("u·{MAJ}"),
+    })
+}
+
+fn short(value: f64) -> String {
+    nullscope_core::describe::number(value)
+}
+
+/// Draws the gauge of the current event in `rect`.
+pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
+    let painter = ui.painter_at(rect);
+    let text = ui.visuals().text_color();
+    let font = egui::FontId::proportional(12.0);
+    painter.text(
+        Pos2::new(rect.center().x, rect.top() + 2.0),
+        egui::Align2::CENTER_TOP,
+        "decision",
+        egui::FontId::proportional(13.0),
+        text,
+    );
+    let bar = Rect::from_min_max(
+        Pos2::new(rect.left() + 6.0, rect.top() + 22.0),
+        Pos2::new(rect.left() + 26.0, rect.bottom() - 8.0),
+    );
+    painter.rect_stroke(
+        bar,
+        2.0,
+        Stroke::new(1.0, Color32::from_gray(150)),
+        egui::StrokeKind::Outside,
+    );
+    let Some((event, testing)) = model.animation.current() else {
+        return;
+    };
+    let Some(gauge) = gauge_parts(event) else {
+        let note = if event.kind == EventKind::Null && event.height.is_none() {
+            "no draw:\nthe weight\nis multiplied"
+        } else {
+            "no draw"
+        };
+        painter.text(
+            Pos2::new(bar.right() + 4.0, bar.center().y),
+            egui::Align2::LEFT_CENTER,
+            note,
+            font,
+            text,
+        );
+        return;
+    };
+    let y_of = |share: f64| bar.bottom() - share as f32 * bar.height();
+    let mut below = 0.0;
+    for (share, label, color) in &gauge.parts {
+        let part = Rect::from_min_max(
+            Pos2::new(bar.left(), y_of(below + share)),
+            Pos2::new(bar.right(), y_of(below)),
+        );
+        painter.rect_filled(part, 0.0, color.gamma_multiply(0.55));
+        if *share > 0.06 {
+            painter.text(
+                Pos2::new(bar.right() + 4.0, part.center().y),
+                egui::Align2::LEFT_CENTER,
+                palette::display(label),
+                font.clone(),
+                *color,
+            );
+        }
+        below += share;
+    }
+    // The uniform number, once the outcome is shown.
+    if !testing {
+        let y = y_of(gauge.marker);
+        painter.line_segment(
+            [
+                Pos2::new(bar.left() - 5.0, y),
+                Pos2::new(bar.right() + 2.0, y),
+            ],
+            Stroke::new(2.5, Color32::BLACK),
+        );
+        painter.text(
+            Pos2::new(bar.center().x, bar.bottom() + 1.0),
+            egui::Align2::CENTER_TOP,
+            &gauge.marker_label,
+            font,
+            Color32::BLACK,
+        );
+    }
+}
