@@ -599,7 +599,14 @@ impl NullscopeApp {
 
         egui::Panel::top("toolbar").show(ui, |ui| toolbar_ui(ui, model));
         if lesson_panel.is_open() {
-            egui::Panel::top("lesson").show(ui, |ui| lesson_panel.ui(ui, model));
+            // Beside the plot, so that the plot keeps its height on a projector's screen.
+            egui::Panel::right("lesson")
+                .resizable(true)
+                .default_size(330.0)
+                .min_size(240.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| lesson_panel.ui(ui, model));
+                });
         }
         egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
         egui::Panel::left("controls")

@@ -144,12 +144,14 @@ impl PlotPanel {
         // collisions near L.
         legend_ui(ui, model, &setup);
         // The decision gauge sits beside the plot, so that the eye goes from the point to the rule.
-        let gauge_width = 96.0;
+        let gauge_width = 118.0;
         let plot_width = (ui.available_width() - gauge_width - 4.0).max(200.0);
+        let plot_height = ui.available_height().max(120.0);
         let (response, gauge_rect) = ui
             .horizontal(|ui| {
                 let response = Plot::new("extinction")
                     .width(plot_width)
+                    .height(plot_height)
                     .y_grid_spacer(nice_grid_spacer())
                     .y_axis_formatter(axis_label)
                     .x_grid_spacer(nice_grid_spacer())
