@@ -9,6 +9,49 @@ use super::palette;
 use nullscope_core::exact;
 use nullscope_core::{CHANNEL_NAMES, Family};
 
+/// A fixed plot of densities along the ray, `size` points, with its legend in `corner`.
+fn density_plot(
+    id: &str,
+    size: [f32; 2],
+    corner: egui_plot::Corner,
+    x_label: &str,
+) -> Plot<'static> {
+    Plot::new(id.to_owned())
+        .y_grid_spacer(super::plot::nice_grid_spacer())
+        .y_axis_formatter(super::plot::axis_label)
+        .x_grid_spacer(super::plot::nice_grid_spacer())
+        .x_axis_formatter(super::plot::axis_label)
+        .width(size[0])
+        .height(size[1])
+        .legend(
+            Legend::default()
+                .position(corner)
+                .text_style(egui::TextStyle::Small),
+        )
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .allow_boxed_zoom(false)
+        .allow_double_click_reset(false)
+        .x_axis_label(x_label.to_owned())
+        .y_axis_label("density")
+}
+
+/// The fixed bar plot of probabilities beside a density plot: escape mass or estimate against
+/// the exact value.
+fn probability_plot(size: [f32; 2]) -> Plot<'static> {
+    Plot::new("escape")
+        .width(size[0])
+        .height(size[1])
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .allow_boxed_zoom(false)
+        .show_x(false)
+        .show_axes([false, true])
+        .y_axis_label("probability")
+}
+
 /// Samples of the exact density.
 const DENSITY_SAMPLES: usize = 300;
 
@@ -67,12 +110,10 @@ fn light_curves(model: &Model) -> LightCurves {
     let integrand: Vec<[f64; 2]> = ts
         .iter()
         .map(|&t| {
-            let sigma_t = medium.sigma_t(t);
-            let value = exact::transmittance(medium, t)
-                * medium.scattering_probability(t, sigma_t)
-                * sigma_t
-                * light.radiance_factor(t);
-            [t, value / total]
+            [
+                t,
+                exact::single_scattering_density(medium, light, t) / total,
+            ]
         })
         .collect();
     let free_path: Vec<[f64; 2]> = ts
@@ -133,63 +174,53 @@ fn light_panel_ui(
     let top = curves.top.max(1e-6) * 1.15;
     let mut drawn_at = None;
     ui.horizontal(|ui| {
-        let response = Plot::new("pdfs")
-            .y_grid_spacer(super::plot::nice_grid_spacer())
-            .y_axis_formatter(super::plot::axis_label)
-            .x_grid_spacer(super::plot::nice_grid_spacer())
-            .x_axis_formatter(super::plot::axis_label)
-            .width((available.x - side_width - 12.0).max(100.0))
-            .height(available.y.max(60.0))
-            .legend(
-                Legend::default()
-                    .position(egui_plot::Corner::LeftTop)
-                    .text_style(egui::TextStyle::Small),
-            )
-            .allow_drag(false)
-            .allow_zoom(false)
-            .allow_scroll(false)
-            .allow_boxed_zoom(false)
-            .allow_double_click_reset(false)
-            .x_axis_label("distance y along the ray")
-            .y_axis_label("density")
-            .show(ui, |plot_ui| {
-                plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                    [-0.02 * length, -0.02 * top],
-                    [1.02 * length, top],
-                ));
-                plot_ui.line(
-                    Line::new(
-                        "integrand T·μs·f (what L_ss sums)",
-                        curves.integrand.clone(),
-                    )
-                    .color(palette::EXACT)
-                    .width(3.0),
-                );
-                plot_ui.line(
-                    Line::new("free-path pdf μt·T", curves.free_path.clone())
-                        .color(palette::SIGMA_T)
-                        .width(2.0),
-                );
-                plot_ui.line(
-                    Line::new(
-                        "equiangular pdf, proportional to 1/d²",
-                        curves.equiangular.clone(),
-                    )
-                    .color(palette::LIGHT)
+        let response = density_plot(
+            "pdfs",
+            [
+                (available.x - side_width - 12.0).max(100.0),
+                available.y.max(60.0),
+            ],
+            egui_plot::Corner::LeftTop,
+            "distance y along the ray",
+        )
+        .show(ui, |plot_ui| {
+            plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                [-0.02 * length, -0.02 * top],
+                [1.02 * length, top],
+            ));
+            plot_ui.line(
+                Line::new(
+                    "integrand T·μs·f (what L_ss sums)",
+                    curves.integrand.clone(),
+                )
+                .color(palette::EXACT)
+                .width(3.0),
+            );
+            plot_ui.line(
+                Line::new("free-path pdf μt·T", curves.free_path.clone())
+                    .color(palette::SIGMA_T)
                     .width(2.0),
-                );
-                plot_ui.line(
-                    Line::new("drawn pdf (drag to draw)", curves.drawn.clone())
-                        .color(palette::SCATTERING)
-                        .width(2.0)
-                        .style(egui_plot::LineStyle::dashed_dense()),
-                );
-                let pointer = plot_ui.pointer_coordinate();
-                let down = plot_ui.response().is_pointer_button_down_on();
-                if down && let Some(pointer) = pointer {
-                    drawn_at = Some(pointer);
-                }
-            });
+            );
+            plot_ui.line(
+                Line::new(
+                    "equiangular pdf, proportional to 1/d²",
+                    curves.equiangular.clone(),
+                )
+                .color(palette::LIGHT)
+                .width(2.0),
+            );
+            plot_ui.line(
+                Line::new("drawn pdf (drag to draw)", curves.drawn.clone())
+                    .color(palette::SCATTERING)
+                    .width(2.0)
+                    .style(egui_plot::LineStyle::dashed_dense()),
+            );
+            let pointer = plot_ui.pointer_coordinate();
+            let down = plot_ui.response().is_pointer_button_down_on();
+            if down && let Some(pointer) = pointer {
+                drawn_at = Some(pointer);
+            }
+        });
         if response.response.hovered() {
             ui.set_cursor_icon(egui::CursorIcon::Crosshair);
         }
@@ -356,133 +387,111 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
     let available = ui.available_size();
     let side_width = 230.0_f32.min(available.x * 0.35);
     ui.horizontal(|ui| {
-        Plot::new("histogram")
-            .y_grid_spacer(super::plot::nice_grid_spacer())
-            .y_axis_formatter(super::plot::axis_label)
-            .x_grid_spacer(super::plot::nice_grid_spacer())
-            .x_axis_formatter(super::plot::axis_label)
-            .width((available.x - side_width - 12.0).max(100.0))
-            .height(available.y.max(60.0))
-            .legend(
-                Legend::default()
-                    .position(egui_plot::Corner::RightTop)
-                    .text_style(egui::TextStyle::Small),
-            )
-            .allow_drag(false)
-            .allow_zoom(false)
-            .allow_scroll(false)
-            .allow_boxed_zoom(false)
-            .x_axis_label("distance t of the real collision")
-            .y_axis_label("density")
-            .show(ui, |plot_ui| {
-                plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                    [-0.02 * length, 0.0_f64.min(-0.02 * top)],
-                    [1.02 * length, top],
-                ));
-                for (channel, curve) in curves.iter().enumerate() {
-                    let name = super::plot::CHANNEL_WORDS[channel];
-                    let color = palette::channel(channel);
-                    if let Some(densities) = &densities {
-                        let bins = &densities[channel];
-                        let width = length / bins.len().max(1) as f64;
-                        let steps: Vec<[f64; 2]> = bins
-                            .iter()
-                            .enumerate()
-                            .flat_map(|(i, value)| {
-                                [[i as f64 * width, *value], [(i + 1) as f64 * width, *value]]
-                            })
-                            .collect();
-                        plot_ui.line(
-                            Line::new(format!("histogram, {name}"), steps)
-                                .color(color.gamma_multiply(0.8))
-                                .width(1.5),
-                        );
-                    }
+        density_plot(
+            "histogram",
+            [
+                (available.x - side_width - 12.0).max(100.0),
+                available.y.max(60.0),
+            ],
+            egui_plot::Corner::RightTop,
+            "distance t of the real collision",
+        )
+        .show(ui, |plot_ui| {
+            plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                [-0.02 * length, 0.0_f64.min(-0.02 * top)],
+                [1.02 * length, top],
+            ));
+            for (channel, curve) in curves.iter().enumerate() {
+                let name = super::plot::CHANNEL_WORDS[channel];
+                let color = palette::channel(channel);
+                if let Some(densities) = &densities {
+                    let bins = &densities[channel];
+                    let width = length / bins.len().max(1) as f64;
+                    let steps: Vec<[f64; 2]> = bins
+                        .iter()
+                        .enumerate()
+                        .flat_map(|(i, value)| {
+                            [[i as f64 * width, *value], [(i + 1) as f64 * width, *value]]
+                        })
+                        .collect();
                     plot_ui.line(
-                        Line::new(format!("exact μt·T, {name}"), curve.clone())
-                            .color(color)
-                            .width(2.5)
-                            .style(egui_plot::LineStyle::dashed_loose()),
+                        Line::new(format!("histogram, {name}"), steps)
+                            .color(color.gamma_multiply(0.8))
+                            .width(1.5),
                     );
                 }
-            });
+                plot_ui.line(
+                    Line::new(format!("exact μt·T, {name}"), curve.clone())
+                        .color(color)
+                        .width(2.5)
+                        .style(egui_plot::LineStyle::dashed_loose()),
+                );
+            }
+        });
         let estimate_name = if free_path { "escaped" } else { "estimate" };
-        Plot::new("escape")
-            .width(side_width)
-            .height(available.y.max(60.0))
-            .allow_drag(false)
-            .allow_zoom(false)
-            .allow_scroll(false)
-            .allow_boxed_zoom(false)
-            .show_x(false)
-            .show_axes([false, true])
-            .y_axis_label("probability")
-            .show(ui, |plot_ui| {
-                let bar_top = exact
-                    .iter()
-                    .copied()
-                    .chain(
-                        estimates
-                            .iter()
-                            .flatten()
-                            .map(|(value, error)| value + error),
-                    )
-                    .fold(0.05, f64::max)
-                    * 1.35;
-                plot_ui.set_plot_bounds(PlotBounds::from_min_max([-0.6, 0.0], [5.6, bar_top]));
-                let mut bars = Vec::new();
-                for channel in 0..3 {
-                    let x = 2.0 * channel as f64;
-                    let color = palette::channel(channel);
+        probability_plot([side_width, available.y.max(60.0)]).show(ui, |plot_ui| {
+            let bar_top = exact
+                .iter()
+                .copied()
+                .chain(
+                    estimates
+                        .iter()
+                        .flatten()
+                        .map(|(value, error)| value + error),
+                )
+                .fold(0.05, f64::max)
+                * 1.35;
+            plot_ui.set_plot_bounds(PlotBounds::from_min_max([-0.6, 0.0], [5.6, bar_top]));
+            let mut bars = Vec::new();
+            for channel in 0..3 {
+                let x = 2.0 * channel as f64;
+                let color = palette::channel(channel);
+                bars.push(
+                    Bar::new(x + 0.9, exact[channel])
+                        .width(0.8)
+                        .fill(color.gamma_multiply(0.35))
+                        .name(format!(
+                            "exact T(L), {}",
+                            super::plot::CHANNEL_WORDS[channel]
+                        )),
+                );
+                if let Some(estimates) = &estimates {
+                    let (value, error) = estimates[channel];
                     bars.push(
-                        Bar::new(x + 0.9, exact[channel])
+                        Bar::new(x, value)
                             .width(0.8)
-                            .fill(color.gamma_multiply(0.35))
-                            .name(format!(
-                                "exact T(L), {}",
-                                super::plot::CHANNEL_WORDS[channel]
-                            )),
+                            .fill(color.gamma_multiply(0.8))
+                            .name(estimate_name),
                     );
-                    if let Some(estimates) = &estimates {
-                        let (value, error) = estimates[channel];
-                        bars.push(
-                            Bar::new(x, value)
-                                .width(0.8)
-                                .fill(color.gamma_multiply(0.8))
-                                .name(estimate_name),
-                        );
-                        if error > 0.0 {
-                            plot_ui.line(
-                                Line::new(
-                                    "",
-                                    vec![[x, value - 2.0 * error], [x, value + 2.0 * error]],
-                                )
+                    if error > 0.0 {
+                        plot_ui.line(
+                            Line::new("", vec![[x, value - 2.0 * error], [x, value + 2.0 * error]])
                                 .color(palette::EXACT)
                                 .width(2.0),
-                            );
-                        }
+                        );
                     }
-                    plot_ui.text(
-                        egui_plot::Text::new(
-                            "",
-                            egui_plot::PlotPoint::new(x + 0.45, bar_top * 0.97),
-                            CHANNEL_NAMES[channel],
-                        )
-                        .color(color)
-                        .anchor(egui::Align2::CENTER_TOP),
-                    );
                 }
-                plot_ui.bar_chart(BarChart::new("", bars));
                 plot_ui.text(
                     egui_plot::Text::new(
                         "",
-                        egui_plot::PlotPoint::new(2.5, bar_top * 0.86),
-                        format!("left: {estimate_name}, right: exact T(L)"),
+                        egui_plot::PlotPoint::new(x + 0.45, bar_top * 0.97),
+                        CHANNEL_NAMES[channel],
                     )
-                    .color(palette::EXACT)
+                    .color(color)
                     .anchor(egui::Align2::CENTER_TOP),
                 );
-            });
+            }
+            plot_ui.bar_chart(BarChart::new("", bars));
+            plot_ui.text(
+                egui_plot::Text::new(
+                    "",
+                    egui_plot::PlotPoint::new(2.5, bar_top * 0.86),
+                    format!("left: {estimate_name}, right: exact T(L)"),
+                )
+                .color(palette::EXACT)
+                .anchor(egui::Align2::CENTER_TOP),
+            );
+        });
     });
 }
 
@@ -565,115 +574,93 @@ impl HistogramPanel {
         let available = ui.available_size();
         let side_width = 190.0_f32.min(available.x * 0.3);
         ui.horizontal(|ui| {
-            Plot::new("histogram")
-                .y_grid_spacer(super::plot::nice_grid_spacer())
-                .y_axis_formatter(super::plot::axis_label)
-                .x_grid_spacer(super::plot::nice_grid_spacer())
-                .x_axis_formatter(super::plot::axis_label)
-                .width((available.x - side_width - 12.0).max(100.0))
-                .height(available.y.max(60.0))
-                .legend(
-                    Legend::default()
-                        .position(egui_plot::Corner::RightTop)
-                        .text_style(egui::TextStyle::Small),
-                )
-                .allow_drag(false)
-                .allow_zoom(false)
-                .allow_scroll(false)
-                .allow_boxed_zoom(false)
-                .x_axis_label("distance t of the real collision")
-                .y_axis_label("density")
-                .show(ui, |plot_ui| {
-                    plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                        [-0.02 * length, 0.0_f64.min(-0.02 * top)],
-                        [1.02 * length, top],
-                    ));
-                    if let Some(bins) = &histogram_density {
-                        let width = length / bins.len().max(1) as f64;
-                        let bars = bins
-                            .iter()
-                            .enumerate()
-                            .map(|(i, value)| {
-                                Bar::new((i as f64 + 0.5) * width, *value).width(width)
-                            })
-                            .collect();
-                        plot_ui.bar_chart(
-                            BarChart::new("histogram of the samples", bars)
-                                .color(palette::HISTOGRAM),
-                        );
-                    }
-                    plot_ui.line(
-                        Line::new("exact density μt·T", curve)
+            density_plot(
+                "histogram",
+                [
+                    (available.x - side_width - 12.0).max(100.0),
+                    available.y.max(60.0),
+                ],
+                egui_plot::Corner::RightTop,
+                "distance t of the real collision",
+            )
+            .show(ui, |plot_ui| {
+                plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                    [-0.02 * length, 0.0_f64.min(-0.02 * top)],
+                    [1.02 * length, top],
+                ));
+                if let Some(bins) = &histogram_density {
+                    let width = length / bins.len().max(1) as f64;
+                    let bars = bins
+                        .iter()
+                        .enumerate()
+                        .map(|(i, value)| Bar::new((i as f64 + 0.5) * width, *value).width(width))
+                        .collect();
+                    plot_ui.bar_chart(
+                        BarChart::new("histogram of the samples", bars).color(palette::HISTOGRAM),
+                    );
+                }
+                plot_ui.line(
+                    Line::new("exact density μt·T", curve)
+                        .color(palette::EXACT)
+                        .width(2.0),
+                );
+            });
+            probability_plot([side_width, available.y.max(60.0)]).show(ui, |plot_ui| {
+                let bar_top = estimate_bar
+                    .map_or(0.0, |(value, error)| value + error.unwrap_or(0.0))
+                    .max(exact_transmittance)
+                    .max(0.05)
+                    * 1.3;
+                plot_ui.set_plot_bounds(PlotBounds::from_min_max([-0.7, 0.0], [1.7, bar_top]));
+                let mut bars = vec![
+                    Bar::new(1.0, exact_transmittance)
+                        .width(0.6)
+                        .fill(palette::EXACT.gamma_multiply(0.5))
+                        .name("exact T(L)"),
+                ];
+                if let Some((value, error)) = estimate_bar {
+                    bars.push(
+                        Bar::new(0.0, value)
+                            .width(0.6)
+                            .fill(palette::ESCAPE.gamma_multiply(0.6))
+                            .name(estimate_name),
+                    );
+                    if let Some(error) = error {
+                        // ± 2 standard errors: the exact bar's top should fall inside.
+                        plot_ui.line(
+                            Line::new(
+                                "",
+                                vec![[0.0, value - 2.0 * error], [0.0, value + 2.0 * error]],
+                            )
                             .color(palette::EXACT)
                             .width(2.0),
-                    );
-                });
-            Plot::new("escape")
-                .width(side_width)
-                .height(available.y.max(60.0))
-                .allow_drag(false)
-                .allow_zoom(false)
-                .allow_scroll(false)
-                .allow_boxed_zoom(false)
-                .show_x(false)
-                .show_axes([false, true])
-                .y_axis_label("probability")
-                .show(ui, |plot_ui| {
-                    let bar_top = estimate_bar
-                        .map_or(0.0, |(value, error)| value + error.unwrap_or(0.0))
-                        .max(exact_transmittance)
-                        .max(0.05)
-                        * 1.3;
-                    plot_ui.set_plot_bounds(PlotBounds::from_min_max([-0.7, 0.0], [1.7, bar_top]));
-                    let mut bars = vec![
-                        Bar::new(1.0, exact_transmittance)
-                            .width(0.6)
-                            .fill(palette::EXACT.gamma_multiply(0.5))
-                            .name("exact T(L)"),
-                    ];
-                    if let Some((value, error)) = estimate_bar {
-                        bars.push(
-                            Bar::new(0.0, value)
-                                .width(0.6)
-                                .fill(palette::ESCAPE.gamma_multiply(0.6))
-                                .name(estimate_name),
                         );
-                        if let Some(error) = error {
-                            // ± 2 standard errors: the exact bar's top should fall inside.
-                            plot_ui.line(
-                                Line::new(
-                                    "",
-                                    vec![[0.0, value - 2.0 * error], [0.0, value + 2.0 * error]],
-                                )
-                                .color(palette::EXACT)
-                                .width(2.0),
-                            );
-                        }
                     }
-                    plot_ui.bar_chart(BarChart::new("", bars));
-                    let label_y = bar_top * 0.97;
-                    plot_ui.text(
-                        egui_plot::Text::new(
-                            "",
-                            egui_plot::PlotPoint::new(0.0, label_y),
-                            match estimate_bar {
-                                Some((value, _)) => format!("{estimate_name}\n{value:.4}"),
-                                None => format!("{estimate_name}\n-"),
-                            },
-                        )
-                        .color(palette::ESCAPE)
-                        .anchor(egui::Align2::CENTER_TOP),
-                    );
-                    plot_ui.text(
-                        egui_plot::Text::new(
-                            "",
-                            egui_plot::PlotPoint::new(1.0, label_y),
-                            format!("exact T(L)\n{exact_transmittance:.4}"),
-                        )
-                        .color(palette::EXACT)
-                        .anchor(egui::Align2::CENTER_TOP),
-                    );
-                });
+                }
+                plot_ui.bar_chart(BarChart::new("", bars));
+                let label_y = bar_top * 0.97;
+                plot_ui.text(
+                    egui_plot::Text::new(
+                        "",
+                        egui_plot::PlotPoint::new(0.0, label_y),
+                        match estimate_bar {
+                            Some((value, _)) => format!("{estimate_name}\n{value:.4}"),
+                            None => format!("{estimate_name}\n-"),
+                        },
+                    )
+                    .color(palette::ESCAPE)
+                    .anchor(egui::Align2::CENTER_TOP),
+                );
+                plot_ui.text(
+                    egui_plot::Text::new(
+                        "",
+                        egui_plot::PlotPoint::new(1.0, label_y),
+                        format!("exact T(L)\n{exact_transmittance:.4}"),
+                    )
+                    .color(palette::EXACT)
+                    .anchor(egui::Align2::CENTER_TOP),
+                );
+            });
         });
     }
 }

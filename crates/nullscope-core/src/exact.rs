@@ -26,6 +26,16 @@ pub fn density(medium: &Medium, t: f64) -> f64 {
     medium.sigma_t(t) * transmittance(medium, t)
 }
 
+/// The integrand of `L_ss`, `T(t) μs(t) f(t)`: the light singly scattered toward the eye from
+/// around `t`.
+pub fn single_scattering_density(medium: &Medium, light: &Light, t: f64) -> f64 {
+    let sigma_t = medium.sigma_t(t);
+    transmittance(medium, t)
+        * medium.scattering_probability(t, sigma_t)
+        * sigma_t
+        * light.radiance_factor(t)
+}
+
 /// The exact quantities of a setup.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Reference {
@@ -165,13 +175,7 @@ fn single_scattering(setup: &Setup, light: &Light, breaks: &[f64]) -> (f64, f64)
     cuts.retain(|t| (0.0..=length).contains(t));
     cuts.sort_by(f64::total_cmp);
     cuts.dedup();
-    let integrand = |t: f64| {
-        let sigma_t = medium.sigma_t(t);
-        transmittance_at(medium, t)
-            * medium.scattering_probability(t, sigma_t)
-            * sigma_t
-            * light.radiance_factor(t)
-    };
+    let integrand = |t: f64| single_scattering_density(medium, light, t);
     let rules = (4 * REFERENCE_RULES / cuts.len().max(1)).max(8);
     cuts.windows(2)
         .map(|pair| {

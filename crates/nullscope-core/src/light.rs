@@ -40,8 +40,6 @@ pub struct Light {
     pub intensity: f64,
     /// The drawn pdf, a density on `[0, L]` that integrates to 1.
     pub drawn: PiecewiseConstant,
-    /// `L`.
-    pub length: f64,
 }
 
 impl Light {
@@ -100,7 +98,6 @@ impl Light {
             distance: spec.distance,
             intensity: spec.intensity,
             drawn,
-            length,
         })
     }
 
@@ -133,12 +130,13 @@ impl Light {
         if beyond.is_nan() || beyond <= 1e-15 {
             return None;
         }
+        let length = self.drawn.length();
         let y = self
             .drawn
             .invert_integral(before + u * beyond)
-            .unwrap_or(self.length)
-            .clamp(x, self.length);
-        Some((y, self.drawn.eval(y.min(self.length)) / beyond))
+            .unwrap_or(length)
+            .clamp(x, length);
+        Some((y, self.drawn.eval(y) / beyond))
     }
 }
 

@@ -127,12 +127,6 @@ pub fn mean(values: Rgb) -> f64 {
     (values[0] + values[1] + values[2]) * (1.0 / CHANNELS as f64)
 }
 
-/// The largest channel.
-#[inline(always)]
-pub fn max(values: Rgb) -> f64 {
-    values[0].max(values[1]).max(values[2])
-}
-
 /// One in channel `channel` and zero in the others, times `value`.
 #[inline(always)]
 pub fn in_channel(channel: usize, value: f64) -> Rgb {

@@ -128,37 +128,7 @@ impl Tracker for LightDelta {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let outcome = delta_walk(
-            &setup.medium,
-            &setup.majorant,
-            setup.medium.length(),
-            setup.cap,
-            None,
-            rng,
-            recorder,
-        );
-        let (Some(collision), Some(light)) = (outcome.collision, light_of(setup)) else {
-            return no_score(outcome.tentative, outcome.lookups, outcome.capped);
-        };
-        let t = collision.t;
-        let score =
-            setup.medium.scattering_probability(t, collision.sigma_t) * light.radiance_factor(t);
-        record_score(
-            recorder,
-            t,
-            outcome.lookups,
-            collision.sigma_t,
-            collision.sigma_maj,
-            1.0,
-            score,
-        );
-        WalkResult {
-            estimate: score,
-            sample: None,
-            tentative: outcome.tentative,
-            lookups: outcome.lookups,
-            capped: outcome.capped,
-        }
+        free_path_toward(setup, rng, recorder, |_, _| 1.0)
     }
 }
 
@@ -247,6 +217,87 @@ fn ratio_to<R: Recorder>(
     (estimate, tentative, lookups, end)
 }
 
+/// Free-path sampling toward the light: delta tracking to the real collision at `y`, scoring
+/// `factor(y, μt(y)) · (μs/μt)(y) · f(y)`; an escape scores 0.
+#[inline(always)]
+fn free_path_toward<R: Recorder>(
+    setup: &Setup,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+    factor: impl FnOnce(f64, f64) -> f64,
+) -> WalkResult {
+    let outcome = delta_walk(
+        &setup.medium,
+        &setup.majorant,
+        setup.medium.length(),
+        setup.cap,
+        None,
+        rng,
+        recorder,
+    );
+    let (Some(collision), Some(light)) = (outcome.collision, light_of(setup)) else {
+        return no_score(outcome.tentative, outcome.lookups, outcome.capped);
+    };
+    let y = collision.t;
+    let weight = factor(y, collision.sigma_t);
+    let score = weight
+        * setup.medium.scattering_probability(y, collision.sigma_t)
+        * light.radiance_factor(y);
+    record_score(
+        recorder,
+        y,
+        outcome.lookups,
+        collision.sigma_t,
+        collision.sigma_maj,
+        weight,
+        score,
+    );
+    WalkResult {
+        estimate: score,
+        sample: None,
+        tentative: outcome.tentative,
+        lookups: outcome.lookups,
+        capped: outcome.capped,
+    }
+}
+
+/// Equiangular sampling toward the light: `y` from the equiangular pdf `p` on `[0, L]`, `T(y)`
+/// by ratio tracking, scoring `T̂(y) · factor(y, μt(y), p(y)) · μs(y) · f(y)`.
+#[inline(always)]
+fn equiangular_toward<R: Recorder>(
+    setup: &Setup,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+    factor: impl FnOnce(f64, f64, f64) -> f64,
+) -> WalkResult {
+    let Some(light) = light_of(setup) else {
+        return no_score(0, 0, false);
+    };
+    let pdf = light.equiangular(0.0, setup.medium.length());
+    let y = pdf.sample(uniform(rng));
+    let (transmittance, tentative, lookups, end) = ratio_to(setup, y, rng, recorder);
+    let sigma_t = setup.medium.sigma_t(y);
+    let lookups = lookups + 1;
+    let weight = transmittance * factor(y, sigma_t, pdf.pdf(y));
+    let score = weight * sigma_s(&setup.medium, y, sigma_t) * light.radiance_factor(y);
+    record_score(
+        recorder,
+        y,
+        lookups,
+        sigma_t,
+        setup.majorant.eval(y),
+        weight,
+        score,
+    );
+    WalkResult {
+        estimate: score,
+        sample: None,
+        tentative,
+        lookups,
+        capped: end == WalkEnd::Capped,
+    }
+}
+
 /// Equiangular sampling (Kulla and Fajardo 2012): `y` from `p(y) ∝ 1/(D² + (y − t_l)²)`, `T(y)`
 /// by ratio tracking, score `T̂(y) μs(y) f(y) / p(y)`.
 #[derive(Clone, Copy, Debug, Default)]
@@ -271,32 +322,7 @@ impl Tracker for Equiangular {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let Some(light) = light_of(setup) else {
-            return no_score(0, 0, false);
-        };
-        let pdf = light.equiangular(0.0, setup.medium.length());
-        let y = pdf.sample(uniform(rng));
-        let (transmittance, tentative, lookups, end) = ratio_to(setup, y, rng, recorder);
-        let sigma_t = setup.medium.sigma_t(y);
-        let lookups = lookups + 1;
-        let weight = transmittance / pdf.pdf(y);
-        let score = weight * sigma_s(&setup.medium, y, sigma_t) * light.radiance_factor(y);
-        record_score(
-            recorder,
-            y,
-            lookups,
-            sigma_t,
-            setup.majorant.eval(y),
-            weight,
-            score,
-        );
-        WalkResult {
-            estimate: score,
-            sample: None,
-            tentative,
-            lookups,
-            capped: end == WalkEnd::Capped,
-        }
+        equiangular_toward(setup, rng, recorder, |_, _, pdf| 1.0 / pdf)
     }
 }
 
@@ -556,69 +582,18 @@ impl Tracker for LightMis {
             return no_score(0, 0, false);
         };
         let medium = &setup.medium;
-        let length = medium.length();
-        let equiangular = light.equiangular(0.0, length);
+        let equiangular = light.equiangular(0.0, medium.length());
         // The free-path density μt T at y, exact in one dimension (a renderer would estimate it).
         let free_path_pdf = |y: f64, sigma_t: f64| sigma_t * (-medium.optical_depth_to(y)).exp();
+        // Each technique is picked with probability ½: its weight is 2 × its MIS weight.
         if uniform(rng) < 0.5 {
-            let outcome = delta_walk(
-                medium,
-                &setup.majorant,
-                length,
-                setup.cap,
-                None,
-                rng,
-                recorder,
-            );
-            let Some(collision) = outcome.collision else {
-                return no_score(outcome.tentative, outcome.lookups, outcome.capped);
-            };
-            let y = collision.t;
-            let mis = self.weight(free_path_pdf(y, collision.sigma_t), equiangular.pdf(y));
-            let weight = 2.0 * mis;
-            let score = weight
-                * medium.scattering_probability(y, collision.sigma_t)
-                * light.radiance_factor(y);
-            record_score(
-                recorder,
-                y,
-                outcome.lookups,
-                collision.sigma_t,
-                collision.sigma_maj,
-                weight,
-                score,
-            );
-            return WalkResult {
-                estimate: score,
-                sample: None,
-                tentative: outcome.tentative,
-                lookups: outcome.lookups,
-                capped: outcome.capped,
-            };
-        }
-        let y = equiangular.sample(uniform(rng));
-        let (transmittance, tentative, lookups, end) = ratio_to(setup, y, rng, recorder);
-        let sigma_t = medium.sigma_t(y);
-        let lookups = lookups + 1;
-        let pdf = equiangular.pdf(y);
-        let mis = self.weight(pdf, free_path_pdf(y, sigma_t));
-        let weight = 2.0 * mis * transmittance / pdf;
-        let score = weight * sigma_s(medium, y, sigma_t) * light.radiance_factor(y);
-        record_score(
-            recorder,
-            y,
-            lookups,
-            sigma_t,
-            setup.majorant.eval(y),
-            weight,
-            score,
-        );
-        WalkResult {
-            estimate: score,
-            sample: None,
-            tentative,
-            lookups,
-            capped: end == WalkEnd::Capped,
+            free_path_toward(setup, rng, recorder, |y, sigma_t| {
+                2.0 * self.weight(free_path_pdf(y, sigma_t), equiangular.pdf(y))
+            })
+        } else {
+            equiangular_toward(setup, rng, recorder, |y, sigma_t, pdf| {
+                2.0 * self.weight(pdf, free_path_pdf(y, sigma_t)) / pdf
+            })
         }
     }
 }
