@@ -267,6 +267,15 @@ fn bad_input_exits_with_status_2_and_one_line() {
         &["run", negative.to_str().expect("path"), "-m", "delta"],
         &["negative.json", "extinction[0].homogeneous", "must be ≥ 0"],
     );
+    // The cause is said once: the path's error shows its cause in its own text and does not
+    // hand it on as a source to be printed again.
+    let message = stderr(&nullscope(&[
+        "run",
+        negative.to_str().expect("path"),
+        "-m",
+        "delta",
+    ]));
+    assert_eq!(message.matches("must be ≥ 0").count(), 1, "{message}");
     let malformed = temp_file("malformed.json", r#"{"length": 1, "extinction": [}"#);
     assert_bad_input(
         &["run", malformed.to_str().expect("path"), "-m", "delta"],

@@ -3,7 +3,10 @@
 
 use egui::accesskit::Role;
 use egui::{Key, Modifiers, Pos2};
-use egui_kittest::{Harness, kittest::Queryable};
+use egui_kittest::{
+    Harness,
+    kittest::{NodeT, Queryable},
+};
 use egui_plot::PlotPoint;
 use nullscope::app::{NullscopeApp, animation, edit, setup_context};
 use nullscope_core::{ComponentSpec, MajorantSpec};
@@ -938,4 +941,226 @@ fn the_gauge_splits_at_mu_t_and_the_event_log_steps_to_a_row() {
     harness.run_steps(1);
     assert_eq!(harness.state().model.animation.revealed, 1);
     assert!(!harness.state().model.animation.playing);
+}
+
+/// The descriptions (hover texts) of every widget on screen.
+fn descriptions(harness: &Harness<'static, NullscopeApp>) -> Vec<String> {
+    harness
+        .query_all(egui_kittest::kittest::By::new().predicate(|node| node.description().is_some()))
+        .filter_map(|node| node.accesskit_node().description())
+        .collect()
+}
+
+#[test]
+fn every_glossary_term_has_a_tooltip_on_screen() {
+    use nullscope::app::glossary::Term;
+    let mut harness = harness();
+    let mut seen: Vec<String> = descriptions(&harness);
+    // The terms of other methods show with them: a weighted one, ray marching, decomposition
+    // (its control, its residual and its control sample), overlapping volumes.
+    for (preset, method) in [
+        ("Step over fog", nullscope_core::Method::Ratio),
+        ("Step over fog", nullscope_core::Method::RayMarching),
+        ("Step over fog", nullscope_core::Method::Decomposition),
+        (
+            "Two overlapping volumes",
+            nullscope_core::Method::Overlapping,
+        ),
+    ] {
+        if harness.state().model.doc().file().name != preset {
+            load_preset(&mut harness, preset);
+        }
+        harness.state_mut().model.set_method(method);
+        harness.run_steps(2);
+        // Step until the walk has shown a few events.
+        for _ in 0..6 {
+            harness.key_press(Key::ArrowRight);
+            harness.run_steps(1);
+        }
+        seen.extend(descriptions(&harness));
+    }
+    // σ shows with the estimate, once walks have run.
+    harness.get_by_label("Run many walks").click();
+    harness.run_steps(20);
+    seen.extend(descriptions(&harness));
+    let missing: Vec<&str> = Term::ALL
+        .iter()
+        .filter(|term| !seen.iter().any(|text| text == term.meaning()))
+        .map(|term| term.name())
+        .collect();
+    assert!(missing.is_empty(), "no tooltip on screen for {missing:?}");
+}
+
+#[test]
+fn the_weight_strip_the_residual_strip_and_the_running_estimate_show() {
+    let mut harness = harness();
+    load_preset(&mut harness, "Step over fog");
+    harness
+        .state_mut()
+        .model
+        .set_method(nullscope_core::Method::Ratio);
+    harness.run_steps(2);
+    // A weighted method has the weight strip under the plot.
+    assert!(harness.query_by_label("weight strip").is_some());
+    harness.get_by_label("Run many walks").click();
+    for _ in 0..120 {
+        harness.run_steps(1);
+    }
+    let history = harness.state().model.engine.history().to_vec();
+    assert!(history.len() > 5, "{history:?}");
+    // The history is the running estimate at walk counts growing by a few percent, up to the
+    // total's.
+    assert!(history.windows(2).all(|pair| pair[1].walks > pair[0].walks));
+    let total = harness.state().model.engine.total().expect("walks").clone();
+    let last = history.last().expect("points");
+    assert!(last.walks <= total.walks());
+    assert!(last.walks as f64 * 1.05 >= total.walks() as f64);
+    assert!(harness.query_by_label("convergence plot").is_some());
+    // Delta tracking has no weight strip; its histogram has the residual strip.
+    harness
+        .state_mut()
+        .model
+        .set_method(nullscope_core::Method::Delta);
+    harness.run_steps(30);
+    assert!(harness.query_by_label("weight strip").is_none());
+    let panel = &harness.state().histogram_panel;
+    assert_eq!(
+        panel.exact_bins.len(),
+        nullscope::app::engine::HISTOGRAM_BINS
+    );
+    // The exact bins integrate to 1 − T(L).
+    let length = harness.state().model.doc().file().length;
+    let mass: f64 = panel.exact_bins.iter().sum::<f64>() * length / panel.exact_bins.len() as f64;
+    let exact = harness
+        .state()
+        .model
+        .doc()
+        .derived()
+        .reference
+        .transmittance;
+    assert!(
+        (mass - (1.0 - exact)).abs() < 1e-9,
+        "{mass} vs {}",
+        1.0 - exact
+    );
+}
+
+#[test]
+fn a_thin_spike_is_zoomed_past_and_can_be_shown_whole() {
+    let mut harness = harness();
+    load_preset(
+        &mut harness,
+        "Thin spike (narrower than the ray-marching step)",
+    );
+    harness.run_steps(2);
+    let top_of = |harness: &Harness<'static, NullscopeApp>| {
+        harness
+            .state()
+            .plot_panel
+            .last_screen_from_plot
+            .expect("drawn")
+            .bounds()
+            .max()[1]
+    };
+    let peak = harness
+        .state()
+        .model
+        .doc()
+        .setup()
+        .majorant
+        .values()
+        .iter()
+        .copied()
+        .fold(0.0, f64::max);
+    let zoomed = top_of(&harness);
+    assert!(zoomed < 0.2 * peak, "zoomed top {zoomed}, peak {peak}");
+    harness.get_by_label("zoom").click();
+    harness.run_steps(2);
+    let whole = top_of(&harness);
+    assert!(whole > peak, "whole top {whole}, peak {peak}");
+}
+
+#[test]
+fn a_dense_profile_shows_its_handles_only_near_the_pointer() {
+    let mut harness = harness();
+    // 200 points over the ray: closer than the handles' spacing on screen.
+    let mut file = harness.state().model.doc().file().clone();
+    file.extinction = vec![ComponentSpec::PiecewiseLinear(
+        (0..200)
+            .map(|i| {
+                let t = 4.0 * f64::from(i) / 199.0;
+                [t, 1.0 + 0.5 * (3.0 * t).sin()]
+            })
+            .collect(),
+    )];
+    harness.state_mut().model.edit(file).expect("a valid scene");
+    harness.run_steps(2);
+    let screen_from_plot = harness
+        .state()
+        .plot_panel
+        .last_screen_from_plot
+        .expect("drawn");
+    let points_per_t = screen_from_plot.dpos_dvalue_x().abs();
+    assert!(!nullscope::app::plot::stand_apart(
+        (0..200).map(|i| 4.0 * f64::from(i) / 199.0),
+        points_per_t
+    ));
+    // An eight-point profile's handles stand apart.
+    assert!(nullscope::app::plot::stand_apart(
+        (0..8).map(|i| 4.0 * f64::from(i) / 7.0),
+        points_per_t
+    ));
+    // A handle can still be grabbed and dragged where the pointer is.
+    let from = screen(
+        &harness,
+        4.0 * 100.0 / 199.0,
+        1.0 + 0.5 * (3.0 * 4.0 * 100.0 / 199.0f64).sin(),
+    );
+    let to = from + egui::vec2(0.0, -30.0);
+    drag(&mut harness, from, to);
+    let file = harness.state().model.doc().file().clone();
+    let ComponentSpec::PiecewiseLinear(points) = &file.extinction[0] else {
+        panic!("points")
+    };
+    assert_eq!(points.len(), 200);
+    assert!(points[100][1] > 1.0 + 0.5 * (3.0 * points[100][0]).sin() + 0.05);
+}
+
+#[test]
+fn the_layout_holds_still_from_frame_to_frame() {
+    // A panel whose content is a little shorter or taller than the panel resizes itself every
+    // frame; the plot then moves under a drag. Its frame must not move while walks animate and
+    // accumulate, for a free-path method and a weighted one.
+    let mut harness = harness();
+    for method in [nullscope_core::Method::Delta, nullscope_core::Method::Ratio] {
+        harness.state_mut().model.set_method(method);
+        harness.state_mut().model.set_accumulate(true);
+        harness.run_steps(3);
+        let first = *harness
+            .state()
+            .plot_panel
+            .last_screen_from_plot
+            .expect("drawn")
+            .frame();
+        for step in 0..40 {
+            harness.run_steps(1);
+            let frame = *harness
+                .state()
+                .plot_panel
+                .last_screen_from_plot
+                .expect("drawn")
+                .frame();
+            assert_eq!(frame, first, "{method}: step {step}");
+        }
+    }
+}
+
+#[test]
+fn readme_gives_every_glossary_term_as_the_app_does() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
+        .expect("README.md");
+    for term in nullscope::app::glossary::Term::ALL {
+        let line = format!("- **{}**: {}", term.name(), term.meaning());
+        assert!(readme.contains(&line), "README lacks: {line}");
+    }
 }

@@ -40,6 +40,10 @@ shot "rgb-cloud" 9 rgb-cloud
 shot "rgb-cloud-spectral" 15.8 rgb-cloud --method spectral
 shot "rgb-cloud-spectral-run-many" 10 rgb-cloud --method spectral --run-many
 shot "point-light-pdfs" 10 point-light --method equiangular --run-many
+shot "residual-non-bounding" 12 non-bounding --method delta --run-many
+shot "weight-strip-ratio" 10 step --method ratio --run-many
+shot "thin-spike-zoom" 9 thin-spike --method ray-marching
 command=lesson shot "lesson-step-1" 8 course --step 1
+command=lesson shot "lesson-step-3" 12 course --step 3
 command=lesson shot "lesson-step-5" 10 course --step 5
 command=lesson shot "lesson-step-7" 10 course --step 7

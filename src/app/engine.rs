@@ -116,12 +116,29 @@ enum Backend {
     Sliced { job: Option<Job>, next_walk: u64 },
 }
 
+/// The running estimate after some number of walks: one point of the convergence plot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConvergencePoint {
+    /// Walks so far.
+    pub walks: u64,
+    /// The running mean of the per-walk estimate.
+    pub mean: f64,
+    /// Its standard error.
+    pub std_error: f64,
+}
+
+/// The convergence history keeps a point each time the walks grow by this factor: a few hundred
+/// points from the first slice to 10^12 walks.
+const HISTORY_GROWTH: f64 = 1.04;
+
 /// The accumulation of one method on one scene, restarted on every edit.
 pub struct Engine {
     backend: Backend,
     job: Option<Job>,
     generation: u64,
     total: Option<Accumulator>,
+    /// The running estimate against the walks, since the last reset.
+    history: Vec<ConvergencePoint>,
     /// Walks per second over the last second, measured on the slices' own clock.
     rate: RateMeter,
 }
@@ -164,6 +181,7 @@ impl Engine {
             job: None,
             generation: 0,
             total: None,
+            history: Vec::new(),
             rate: RateMeter::default(),
         }
     }
@@ -176,6 +194,7 @@ impl Engine {
     /// Starts accumulating the prepared method from zero, dropping anything older.
     pub fn start(&mut self, prepared: Arc<Prepared>) {
         self.total = None;
+        self.history.clear();
         self.resume(prepared);
     }
 
@@ -212,6 +231,7 @@ impl Engine {
     pub fn reset(&mut self) {
         self.pause();
         self.total = None;
+        self.history.clear();
     }
 
     /// Stops accumulating, keeping the statistics.
@@ -234,6 +254,12 @@ impl Engine {
     /// The statistics so far, if any walks were asked for since the last reset.
     pub fn total(&self) -> Option<&Accumulator> {
         self.total.as_ref()
+    }
+
+    /// The running estimate against the walks since the last reset, at walk counts spaced
+    /// evenly on a log scale.
+    pub fn history(&self) -> &[ConvergencePoint] {
+        &self.history
     }
 
     /// Walks per second.
@@ -267,6 +293,18 @@ impl Engine {
             self.rate.add(slice.accumulator.walks(), slice.elapsed);
             if let Some(total) = &mut self.total {
                 total.merge(&slice.accumulator);
+                let walks = total.walks();
+                let due = self
+                    .history
+                    .last()
+                    .is_none_or(|last| walks as f64 >= last.walks as f64 * HISTORY_GROWTH);
+                if due && walks > 0 {
+                    self.history.push(ConvergencePoint {
+                        walks,
+                        mean: total.estimate.mean,
+                        std_error: total.estimate.std_error(),
+                    });
+                }
             }
         }
     }

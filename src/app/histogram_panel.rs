@@ -5,6 +5,9 @@
 use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotBounds};
 
 use super::Model;
+use super::engine::HISTOGRAM_BINS;
+use super::estimate_view::{self, EstimateLine};
+use super::glossary::{Term, explained};
 use super::palette;
 use nullscope_core::exact;
 use nullscope_core::{CHANNEL_NAMES, Family};
@@ -52,6 +55,9 @@ fn probability_plot(size: [f32; 2]) -> Plot<'static> {
         .y_axis_label("probability")
 }
 
+/// The width kept for the y axis of the histogram and of the residual strip under it, in points.
+const DENSITY_AXIS_WIDTH: f32 = 44.0;
+
 /// Samples of the exact density.
 const DENSITY_SAMPLES: usize = 300;
 
@@ -60,6 +66,8 @@ const DENSITY_SAMPLES: usize = 300;
 pub struct HistogramPanel {
     /// `(t, μt(t) T(t))` for the scene revision it was computed for.
     pub density: Option<(u64, Vec<[f64; 2]>)>,
+    /// The exact mean density in each histogram bin, for the same revision as `density`.
+    pub exact_bins: Vec<f64>,
     /// For a chromatic scene: each channel's exact density, for the revision it was computed for.
     pub channels: Option<(u64, [Vec<[f64; 2]>; 3])>,
     /// For a light method: the pdfs and the normalised integrand, for the revision they were
@@ -213,6 +221,7 @@ fn light_panel_ui(
                 Line::new("drawn pdf (drag to draw)", curves.drawn.clone())
                     .color(palette::SCATTERING)
                     .width(2.0)
+                    .allow_band(false)
                     .style(egui_plot::LineStyle::dashed_dense()),
             );
             let pointer = plot_ui.pointer_coordinate();
@@ -318,6 +327,104 @@ fn light_panel_ui(
     }
 }
 
+/// The residual strip under the histogram: each bin's histogram minus its exact mean density,
+/// inside the band of ±2 standard errors of the bin. An unbiased method's residuals stay in the
+/// band (about 95% of bins); a biased one's leave it where the bias is.
+fn residual_ui(
+    ui: &mut egui::Ui,
+    size: [f32; 2],
+    length: f64,
+    histogram: Option<&(Vec<f64>, Vec<f64>)>,
+    exact_bins: &[f64],
+) {
+    let bins = exact_bins.len().max(1);
+    let width = length / bins as f64;
+    let (residuals, band): (Vec<[f64; 2]>, Vec<f64>) = match histogram {
+        Some((density, errors)) => (
+            density
+                .iter()
+                .zip(exact_bins)
+                .enumerate()
+                .flat_map(|(i, (measured, exact))| {
+                    let r = measured - exact;
+                    [[i as f64 * width, r], [(i + 1) as f64 * width, r]]
+                })
+                .collect(),
+            errors.clone(),
+        ),
+        None => (Vec::new(), vec![0.0; bins]),
+    };
+    let extent = residuals
+        .iter()
+        .map(|point| point[1].abs())
+        .chain(band.iter().map(|sigma| 2.0 * sigma))
+        .filter(|value| value.is_finite())
+        .fold(1e-9, f64::max)
+        * 1.15;
+    let upper: Vec<[f64; 2]> = band
+        .iter()
+        .enumerate()
+        .flat_map(|(i, sigma)| {
+            [
+                [i as f64 * width, 2.0 * sigma],
+                [(i + 1) as f64 * width, 2.0 * sigma],
+            ]
+        })
+        .collect();
+    let lower: Vec<[f64; 2]> = upper.iter().map(|[t, y]| [*t, -y]).collect();
+    let response = Plot::new("residual")
+        .width(size[0])
+        .height(size[1])
+        .x_grid_spacer(super::plot::nice_grid_spacer())
+        .x_axis_formatter(super::plot::axis_label)
+        .y_grid_spacer(super::plot::nice_grid_spacer())
+        .y_axis_formatter(super::plot::axis_label)
+        .x_axis_label("distance t of the real collision")
+        .y_axis_label("diff")
+        // The same axis width as the histogram above, so that the t axes line up.
+        .y_axis_min_width(DENSITY_AXIS_WIDTH)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .allow_boxed_zoom(false)
+        .allow_double_click_reset(false)
+        .show(ui, |plot_ui| {
+            plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                [-0.02 * length, -extent],
+                [1.02 * length, extent],
+            ));
+
+            plot_ui.line(
+                Line::new("±2σ of each bin", upper)
+                    .color(palette::EXACT.gamma_multiply(0.45))
+                    .width(1.0)
+                    .allow_band(false),
+            );
+            plot_ui.line(
+                Line::new("±2σ of each bin", lower)
+                    .color(palette::EXACT.gamma_multiply(0.45))
+                    .width(1.0)
+                    .allow_band(false),
+            );
+            plot_ui.hline(
+                egui_plot::HLine::new("", 0.0)
+                    .color(palette::EXACT)
+                    .width(1.0),
+            );
+            plot_ui.line(
+                Line::new("histogram − exact", residuals)
+                    .color(palette::HISTOGRAM)
+                    .width(1.5)
+                    .allow_band(false),
+            );
+        });
+    response.response.on_hover_text(
+        "Each bin's histogram minus the exact density there, inside the band of ±2 standard \
+         errors of the bin: an unbiased method stays in the band (about 19 bins in 20), a biased \
+         one leaves it where the bias is.",
+    );
+}
+
 /// The panel for a chromatic scene: each channel's weighted histogram (as steps) over its exact
 /// density `μt,λ T_λ`, and each channel's escape mass or estimate beside its `T_λ(L)`.
 fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<[f64; 2]>; 3])>) {
@@ -417,7 +524,8 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                     plot_ui.line(
                         Line::new(format!("histogram, {name}"), steps)
                             .color(color.gamma_multiply(0.8))
-                            .width(1.5),
+                            .width(1.5)
+                            .allow_band(false),
                     );
                 }
                 plot_ui.line(
@@ -500,10 +608,15 @@ impl HistogramPanel {
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
         let Self {
             density,
+            exact_bins,
             channels,
             pdfs,
             drawing,
         } = self;
+        // The panel keeps the height it was given: its content is laid out a little short of it
+        // (so that rounding never makes it grow) and the rest is claimed (so that it never
+        // shrinks to its content either).
+        ui.set_min_height(ui.available_height());
         if model.method.info().family == Family::Light {
             light_panel_ui(ui, model, pdfs, drawing);
             return;
@@ -527,6 +640,15 @@ impl HistogramPanel {
                 })
                 .collect();
             *density = Some((revision, curve));
+            // The exact mean density of each bin: (T(a) − T(b)) / width.
+            let width = length / HISTOGRAM_BINS as f64;
+            let transmittance = |t: f64| (-medium.optical_depth_to(t)).exp();
+            *exact_bins = (0..HISTOGRAM_BINS)
+                .map(|bin| {
+                    let a = bin as f64 * width;
+                    (transmittance(a) - transmittance(a + width)) / width
+                })
+                .collect();
         }
         let curve = density
             .as_ref()
@@ -534,132 +656,154 @@ impl HistogramPanel {
             .unwrap_or_default();
         let exact_transmittance = model.doc().derived().reference.transmittance;
         let info = model.method.info();
+        let free_path = info.family == Family::FreePath;
         let total = model.engine.total();
         let walks = total.map_or(0, nullscope_core::Accumulator::walks);
+        let exact_variance = model.analysis().expected.variance;
 
         ui.horizontal(|ui| {
-            ui.label(egui::RichText::new("Free-path distances").strong());
-            let note = match (info.family, walks) {
-                (Family::Transmittance, _) => {
-                    "this method estimates T(L) only: it samples no distances".to_owned()
-                }
-                (_, 0) => "press \"Run many walks\" to fill the histogram".to_owned(),
-                _ if info.weighted => format!("{walks} walks, each sample counted with its weight"),
-                _ => format!("{walks} walks"),
+            let title = if free_path {
+                "Free-path distances"
+            } else {
+                "Running estimate of T(L)"
             };
-            ui.label(note);
+            ui.label(egui::RichText::new(title).strong());
+            let note = match (free_path, walks) {
+                (false, 0) => "it estimates T(L) and samples no distances; press \"Run many \
+                     walks\""
+                    .to_owned(),
+                (false, _) => format!("{walks} walks: the estimate against the walk count"),
+                (_, 0) => "press \"Run many walks\" to fill the histogram".to_owned(),
+                _ if info.weighted => format!(
+                    "{walks} walks, each sample counted with its weight; under it, histogram − \
+                     exact inside ±2σ of each bin (grey)"
+                ),
+                _ => format!(
+                    "{walks} walks; under it, histogram − exact inside ±2σ of each bin (grey)"
+                ),
+            };
+            ui.add(egui::Label::new(egui::RichText::new(note).small()).truncate());
         });
 
-        let histogram_density = total
-            .filter(|_| info.family == Family::FreePath)
-            .map(|total| total.histogram.density());
-        // Beside the exact T(L): the escape mass of a free-path method, or the running estimate
-        // (± one standard error) of a transmittance estimator.
-        let free_path = info.family == Family::FreePath;
-        let estimate_bar = total.filter(|total| total.walks() > 0).map(|total| {
+        let histogram = total
+            .filter(|total| free_path && total.walks() > 0)
+            .map(|total| {
+                (
+                    total.histogram.density(),
+                    total.histogram.density_std_error(),
+                )
+            });
+        // Beside the plot: T(L) against its estimate, the escape mass of a free-path method or
+        // the running estimate of a transmittance estimator, each with its standard error.
+        let estimate = total.filter(|total| total.walks() > 1).map(|total| {
+            let error = total.estimate.std_error();
             if free_path {
-                (total.histogram.escape_mass(), None)
+                (total.histogram.escape_mass(), error)
             } else {
-                (total.estimate.mean, Some(total.estimate.std_error()))
+                (total.estimate.mean, error)
             }
         });
-        let estimate_name = if free_path { "escaped" } else { "estimate" };
+        let line = EstimateLine {
+            name: "T(L)",
+            exact: exact_transmittance,
+            estimate,
+            estimate_name: if free_path { "escaped" } else { "estimate" },
+        };
+        let per_walk_sigma = total
+            .filter(|total| total.walks() > 1)
+            .map(|total| total.estimate.variance().sqrt());
+        let exact_sigma = exact_variance.map(f64::sqrt);
         let top = curve
             .iter()
             .map(|point| point[1])
-            .chain(histogram_density.iter().flatten().copied())
+            .chain(histogram.iter().flat_map(|(bins, _)| bins.iter().copied()))
             .fold(0.0, f64::max)
             .max(1e-6)
             * 1.2;
         let available = ui.available_size();
-        let side_width = 190.0_f32.min(available.x * 0.3);
+        let side_width = 270.0_f32.min(available.x * 0.36);
+        let main_width = (available.x - side_width - 12.0).max(100.0);
+        // A little short of the room: a panel whose content fills it exactly grows by a frame's
+        // rounding every frame.
+        let height = (available.y - 6.0).max(80.0);
+        let history = model.engine.history();
         ui.horizontal(|ui| {
-            density_plot(
-                "histogram",
-                [
-                    (available.x - side_width - 12.0).max(100.0),
-                    available.y.max(60.0),
-                ],
-                egui_plot::Corner::RightTop,
-                "distance t of the real collision",
-            )
-            .show(ui, |plot_ui| {
-                plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                    [-0.02 * length, 0.0_f64.min(-0.02 * top)],
-                    [1.02 * length, top],
-                ));
-                if let Some(bins) = &histogram_density {
-                    let width = length / bins.len().max(1) as f64;
-                    let bars = bins
-                        .iter()
-                        .enumerate()
-                        .map(|(i, value)| Bar::new((i as f64 + 0.5) * width, *value).width(width))
-                        .collect();
-                    plot_ui.bar_chart(
-                        BarChart::new("histogram of the samples", bars).color(palette::HISTOGRAM),
+            ui.vertical(|ui| {
+                ui.set_width(main_width);
+                if !free_path {
+                    estimate_view::convergence_ui(
+                        ui,
+                        "convergence",
+                        [main_width, height],
+                        history,
+                        exact_transmittance,
+                        exact_sigma.or(per_walk_sigma),
+                        "T(L)",
                     );
+                    return;
                 }
-                plot_ui.line(
-                    Line::new("exact density μt·T", curve)
-                        .color(palette::EXACT)
-                        .width(2.0),
-                );
-            });
-            probability_plot([side_width, available.y.max(60.0)]).show(ui, |plot_ui| {
-                let bar_top = estimate_bar
-                    .map_or(0.0, |(value, error)| value + error.unwrap_or(0.0))
-                    .max(exact_transmittance)
-                    .max(0.05)
-                    * 1.3;
-                plot_ui.set_plot_bounds(PlotBounds::from_min_max([-0.7, 0.0], [1.7, bar_top]));
-                let mut bars = vec![
-                    Bar::new(1.0, exact_transmittance)
-                        .width(0.6)
-                        .fill(palette::EXACT.gamma_multiply(0.5))
-                        .name("exact T(L)"),
-                ];
-                if let Some((value, error)) = estimate_bar {
-                    bars.push(
-                        Bar::new(0.0, value)
-                            .width(0.6)
-                            .fill(palette::ESCAPE.gamma_multiply(0.6))
-                            .name(estimate_name),
-                    );
-                    if let Some(error) = error {
-                        // ± 2 standard errors: the exact bar's top should fall inside.
-                        plot_ui.line(
-                            Line::new(
-                                "",
-                                vec![[0.0, value - 2.0 * error], [0.0, value + 2.0 * error]],
-                            )
-                            .color(palette::EXACT)
-                            .width(2.0),
+                let residual_height = (height * 0.4).clamp(56.0, 110.0);
+                density_plot(
+                    "histogram",
+                    [main_width, height - residual_height - 4.0],
+                    egui_plot::Corner::RightTop,
+                    "",
+                )
+                .show_axes([false, true])
+                .y_axis_min_width(DENSITY_AXIS_WIDTH)
+                .show(ui, |plot_ui| {
+                    plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                        [-0.02 * length, 0.0_f64.min(-0.02 * top)],
+                        [1.02 * length, top],
+                    ));
+                    if let Some((bins, _)) = &histogram {
+                        let width = length / bins.len().max(1) as f64;
+                        let bars = bins
+                            .iter()
+                            .enumerate()
+                            .map(|(i, value)| {
+                                Bar::new((i as f64 + 0.5) * width, *value).width(width)
+                            })
+                            .collect();
+                        plot_ui.bar_chart(
+                            BarChart::new("histogram of the samples", bars)
+                                .color(palette::HISTOGRAM),
                         );
                     }
+                    plot_ui.line(
+                        Line::new("exact density μt·T", curve)
+                            .color(palette::EXACT)
+                            .width(2.0),
+                    );
+                });
+                residual_ui(
+                    ui,
+                    [main_width, residual_height],
+                    length,
+                    histogram.as_ref(),
+                    exact_bins,
+                );
+            });
+            ui.vertical(|ui| {
+                ui.set_width(side_width);
+                explained(
+                    ui.label(egui::RichText::new("T(L), the transmittance").strong()),
+                    Term::Transmittance,
+                );
+                estimate_view::estimate_line_ui(ui, &line, 66.0);
+                estimate_view::estimate_figures_ui(ui, &line, per_walk_sigma, exact_sigma, walks);
+                let left = ui.available_height();
+                if free_path && left > 60.0 {
+                    estimate_view::convergence_ui(
+                        ui,
+                        "convergence",
+                        [side_width, left],
+                        history,
+                        exact_transmittance,
+                        exact_sigma.or(per_walk_sigma),
+                        "T(L)",
+                    );
                 }
-                plot_ui.bar_chart(BarChart::new("", bars));
-                let label_y = bar_top * 0.97;
-                plot_ui.text(
-                    egui_plot::Text::new(
-                        "",
-                        egui_plot::PlotPoint::new(0.0, label_y),
-                        match estimate_bar {
-                            Some((value, _)) => format!("{estimate_name}\n{value:.4}"),
-                            None => format!("{estimate_name}\n-"),
-                        },
-                    )
-                    .color(palette::ESCAPE)
-                    .anchor(egui::Align2::CENTER_TOP),
-                );
-                plot_ui.text(
-                    egui_plot::Text::new(
-                        "",
-                        egui_plot::PlotPoint::new(1.0, label_y),
-                        format!("exact T(L)\n{exact_transmittance:.4}"),
-                    )
-                    .color(palette::EXACT)
-                    .anchor(egui::Align2::CENTER_TOP),
-                );
             });
         });
     }

@@ -135,10 +135,22 @@ impl MajorantPanel {
 
         let diagnostics = &model.doc().setup().diagnostics;
         let bound = &diagnostics.bound;
-        ui.label(format!(
-            "∫{MAJ} = {:.3} tentative collisions per crossing; efficiency ∫μt/∫{MAJ} = {:.3}",
-            diagnostics.integral, diagnostics.efficiency
-        ));
+        let integral = diagnostics.integral;
+        let efficiency = diagnostics.efficiency;
+        ui.horizontal_wrapped(|ui| {
+            ui.spacing_mut().item_spacing.x = 0.0;
+            super::glossary::term_ui(
+                ui,
+                format!("∫{MAJ} = {integral:.3} tentative collisions per crossing"),
+                super::glossary::Term::PerCrossing,
+            );
+            ui.label("; ");
+            super::glossary::term_ui(
+                ui,
+                format!("efficiency ∫μt/∫{MAJ} = {efficiency:.3}"),
+                super::glossary::Term::Efficiency,
+            );
+        });
         if bound.bounding {
             let note = if diagnostics.fit_guaranteed && bound.guaranteed {
                 "bounds μt everywhere"
@@ -158,10 +170,18 @@ impl MajorantPanel {
         }
 
         let uses_control = model.method.info().uses_control;
-        egui::CollapsingHeader::new("Control μc (decomposition, residual ratio)")
+        let header = egui::CollapsingHeader::new("Control μc (decomposition, residual ratio)")
             .default_open(uses_control)
             .open(if uses_control { Some(true) } else { None })
-            .show(ui, |ui| control_ui(ui, model));
+            .show(ui, |ui| {
+                super::glossary::term_ui(
+                    ui,
+                    "μr = μt − μc, the residual, is what these methods walk",
+                    super::glossary::Term::Residual,
+                );
+                control_ui(ui, model);
+            });
+        super::glossary::explained(header.header_response, super::glossary::Term::Control);
     }
 }
 

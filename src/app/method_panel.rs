@@ -87,6 +87,15 @@ impl MethodPanel {
         walk_controls_ui(ui, model);
         ui.checkbox(show_log, "show the events of this walk");
         if *show_log {
+            super::glossary::term_ui(
+                ui,
+                egui::RichText::new(
+                    "one row per event: where (t), the uniform number u and its test u·μmaj \
+                     against μt, what happened, and the weight w after it",
+                )
+                .small(),
+                super::glossary::Term::U,
+            );
             event_log_ui(ui, model);
         }
     }

@@ -10,6 +10,8 @@ pub mod animation;
 pub mod document;
 pub mod edit;
 pub mod engine;
+pub mod estimate_view;
+pub mod glossary;
 pub mod histogram_panel;
 pub mod io;
 pub mod lesson_panel;
@@ -212,6 +214,8 @@ pub struct Model {
     pub method: Method,
     /// Whether walks are accumulated ("run many").
     pub accumulate: bool,
+    /// Whether the plot shows the faded collisions of earlier walks.
+    pub show_past_walks: bool,
     /// The single-walk animation.
     pub animation: Animation,
     /// The accumulation.
@@ -238,6 +242,7 @@ impl Model {
             doc,
             method,
             accumulate: false,
+            show_past_walks: true,
             animation: Animation::default(),
             engine,
             active_component: 0,
@@ -475,6 +480,8 @@ pub struct NullscopeApp {
     pub status_bar: status_bar::StatusBar,
     /// The lesson bar, when a lesson is open.
     pub lesson_panel: lesson_panel::LessonPanel,
+    /// The glossary window.
+    pub glossary: glossary::GlossaryWindow,
     /// Whether frame times are logged to stderr (`NULLSCOPE_FRAME_LOG=1`).
     log_frames: bool,
     /// Where the state is saved for the next start (none in tests).
@@ -545,6 +552,7 @@ impl NullscopeApp {
             histogram_panel: Default::default(),
             status_bar: Default::default(),
             lesson_panel: Default::default(),
+            glossary: Default::default(),
             log_frames: std::env::var_os("NULLSCOPE_FRAME_LOG").is_some(),
             state_file: None,
         }
@@ -590,6 +598,7 @@ impl NullscopeApp {
             histogram_panel,
             status_bar,
             lesson_panel,
+            glossary,
             log_frames,
             state_file: _,
         } = self;
@@ -597,17 +606,8 @@ impl NullscopeApp {
         shortcuts_ui(ui, model, plot_panel);
         model.tick(dt);
 
-        egui::Panel::top("toolbar").show(ui, |ui| toolbar_ui(ui, model));
-        if lesson_panel.is_open() {
-            // Beside the plot, so that the plot keeps its height on a projector's screen.
-            egui::Panel::right("lesson")
-                .resizable(true)
-                .default_size(330.0)
-                .min_size(240.0)
-                .show(ui, |ui| {
-                    egui::ScrollArea::vertical().show(ui, |ui| lesson_panel.ui(ui, model));
-                });
-        }
+        egui::Panel::top("toolbar").show(ui, |ui| toolbar_ui(ui, model, glossary));
+        glossary.ui(ui.ctx());
         egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
         egui::Panel::left("controls")
             .resizable(true)
@@ -615,6 +615,12 @@ impl NullscopeApp {
             .min_size(280.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
+                    // A lesson leads the side panel: its text, then the controls it names, and
+                    // the plot keeps the whole width and height of the window's centre.
+                    if lesson_panel.is_open() {
+                        lesson_panel.ui(ui, model);
+                        ui.separator();
+                    }
                     scene_panel::preset_ui(ui, model);
                     ui.separator();
                     method_panel.ui(ui, model);
@@ -625,7 +631,7 @@ impl NullscopeApp {
                 });
             });
         egui::CentralPanel::default().show(ui, |ui| {
-            let histogram_height = (ui.available_height() * 0.27).clamp(110.0, 230.0);
+            let histogram_height = (ui.available_height() * 0.3).clamp(120.0, 215.0);
             egui::Panel::bottom("histogram")
                 .resizable(true)
                 .default_size(histogram_height)
@@ -794,7 +800,7 @@ fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot::Plo
     }
 }
 
-fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model) {
+fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, glossary: &mut glossary::GlossaryWindow) {
     ui.horizontal(|ui| {
         ui.heading("nullscope");
         ui.label(egui::RichText::new(&model.doc().file().name).strong());
@@ -836,6 +842,14 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model) {
             .clicked()
         {
             model.redo();
+        }
+        ui.separator();
+        if ui
+            .selectable_label(glossary.open, "Glossary")
+            .on_hover_text("Every symbol and term on the screen, in one sentence each")
+            .clicked()
+        {
+            glossary.open = !glossary.open;
         }
         if let Some(notice) = &model.notice {
             ui.separator();

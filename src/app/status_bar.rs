@@ -2,6 +2,7 @@
 //! The status bar: walks, walks per second, frame time, `T(L)` against the exact value, cost
 //! against the expected, the majorant's efficiency, and the core's warnings.
 
+use super::glossary::{Term, explained};
 use super::palette::{self, MAJ};
 use super::plot::CHANNEL_WORDS;
 use super::{FrameClock, Model};
@@ -26,11 +27,12 @@ impl StatusBar {
             ui.separator();
             ui.label(format!("{} walks/s", si(model.engine.walks_per_second())));
             ui.separator();
-            if model.frame.cpu_ms.is_empty() {
-                ui.label(format!("frame {ui_ms:.1} ms"));
+            let frame = if model.frame.cpu_ms.is_empty() {
+                ui.label(format!("frame {ui_ms:.1} ms"))
             } else {
-                ui.label(format!("frame {cpu_ms:.1} ms (ui {ui_ms:.1})"));
-            }
+                ui.label(format!("frame {cpu_ms:.1} ms (ui {ui_ms:.1})"))
+            };
+            explained(frame, Term::Frame);
             ui.separator();
             let light = analysis.method.info().family == nullscope_core::Family::Light;
             match total.filter(|total| total.walks() > 1) {
@@ -97,7 +99,10 @@ impl StatusBar {
                     } else {
                         ui.visuals().text_color()
                     };
-                    ui.label(egui::RichText::new(text).color(color));
+                    explained(
+                        ui.label(egui::RichText::new(text).color(color)),
+                        Term::Sigma,
+                    );
                 }
                 None => match &derived.channels {
                     Some(references) => {
@@ -112,7 +117,10 @@ impl StatusBar {
                         }
                     }
                     None => {
-                        ui.label(format!("T(L) exact {exact:.5}"));
+                        explained(
+                            ui.label(format!("T(L) exact {exact:.5}")),
+                            Term::Transmittance,
+                        );
                     }
                 },
             }
@@ -126,12 +134,15 @@ impl StatusBar {
                 (_, Some(expected)) => format!("lookups/walk expected {expected:.3}"),
                 _ => "lookups/walk -".to_owned(),
             };
-            ui.label(text);
+            explained(ui.label(text), Term::Lookup);
             ui.separator();
-            ui.label(format!(
-                "efficiency ∫μt/∫{MAJ} = {:.3}",
-                model.doc().setup().diagnostics.efficiency
-            ));
+            explained(
+                ui.label(format!(
+                    "efficiency ∫μt/∫{MAJ} = {:.3}",
+                    model.doc().setup().diagnostics.efficiency
+                )),
+                Term::Efficiency,
+            );
         });
         let mut warnings: Vec<String> = match &analysis.check {
             Ok(warnings) => warnings.clone(),

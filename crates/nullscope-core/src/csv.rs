@@ -115,20 +115,20 @@ pub fn scene_from_csv(text: &str, base: &SceneFile) -> Result<SceneFile, CsvErro
 #[derive(Debug, Error)]
 pub enum CsvLoadError {
     /// It could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {reason}")]
     Io {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// Its rows do not make a valid scene.
-    #[error("{path}: {source}")]
+    #[error("{path}: {reason}")]
     Csv {
         /// The file.
         path: PathBuf,
         /// What is wrong, and on which line.
-        source: CsvError,
+        reason: CsvError,
     },
     /// A scene file (JSON or RON) that could not be loaded.
     #[error(transparent)]
@@ -137,13 +137,13 @@ pub enum CsvLoadError {
 
 /// Reads a CSV of `t,μ` rows at `path` into a scene on the settings of `base`.
 pub fn load_csv(path: &Path, base: &SceneFile) -> Result<SceneFile, CsvLoadError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CsvLoadError::Io {
+    let text = std::fs::read_to_string(path).map_err(|reason| CsvLoadError::Io {
         path: path.to_owned(),
-        source,
+        reason,
     })?;
-    scene_from_csv(&text, base).map_err(|source| CsvLoadError::Csv {
+    scene_from_csv(&text, base).map_err(|reason| CsvLoadError::Csv {
         path: path.to_owned(),
-        source,
+        reason,
     })
 }
 

@@ -344,7 +344,16 @@ pub fn log_line(events: &[EventSpec], weights_shown: bool, index: usize, event: 
     } else if let Some(sigma_t) = event.sigma_t_rgb {
         text.push_str(&format!(", μt = {}", rgb_text(sigma_t)));
     } else if let (Some(height), Some(sigma_t)) = (event.height, event.sigma_t) {
-        text.push_str(&format!(", u·μ̄ = {height:.3} vs μt = {sigma_t:.3}"));
+        // u itself, then the test it took: u·μ̄ against μt, with μ̄ there.
+        if event.sigma_maj > 0.0 {
+            text.push_str(&format!(
+                ", u = {:.3}: u·μ̄ = {height:.3} vs μt = {sigma_t:.3} (μ̄ = {:.3})",
+                height / event.sigma_maj,
+                event.sigma_maj
+            ));
+        } else {
+            text.push_str(&format!(", u·μ̄ = {height:.3} vs μt = {sigma_t:.3}"));
+        }
     } else if let Some(sigma_t) = event.sigma_t {
         text.push_str(&format!(", μt = {sigma_t:.3}"));
     }

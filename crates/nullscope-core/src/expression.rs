@@ -4,7 +4,7 @@
 use exmex::prelude::*;
 
 use super::error::SceneError;
-use super::quadrature::{integrate, integrate_within};
+use super::quadrature::{MAX_RULES, integrate_within};
 
 /// Number of sample points used to check an expression for NaN and negative values, and to find
 /// its maximum per majorant cell.
@@ -17,6 +17,14 @@ const DEPTH_TABLE_PIECES: usize = 256;
 /// table piece: the exact references integrate `T(t)` over `t`, so this bounds their work on any
 /// expression (a smooth one needs one or two).
 const OPTICAL_DEPTH_RULES: usize = 32;
+
+/// The most 15-point rules the whole table of optical depth may take (about half a million
+/// evaluations, a fraction of a second): a smooth expression needs one or two per piece.
+const DEPTH_TABLE_RULES: usize = 32_768;
+
+/// The largest relative error estimate of `τ(0, L)` accepted: past it the exact references would
+/// not be exact, and the expression is refused.
+const DEPTH_RELATIVE_ERROR: f64 = 1e-6;
 
 /// The absolute error asked of the quadrature, per unit of optical depth scale, per table piece.
 pub const QUADRATURE_TOLERANCE: f64 = 1e-12;
@@ -205,10 +213,21 @@ impl ExpressionProfile {
             }
         }
         profile.build_depth_table();
-        if !profile.total_optical_depth().is_finite() {
+        let tau = profile.total_optical_depth();
+        if !tau.is_finite() {
             return Err(SceneError::invalid(
                 field,
                 format!("`{text}` has an infinite optical depth on [0, {length}]"),
+            ));
+        }
+        if profile.depth_error > DEPTH_RELATIVE_ERROR * tau.max(1.0) {
+            return Err(SceneError::invalid(
+                field,
+                format!(
+                    "`{text}` varies too fast to integrate on [0, {length}]: its optical depth \
+                     {tau:.6e} is known only to ± {:.1e}; shorten the ray or smooth the expression",
+                    profile.depth_error
+                ),
             ));
         }
         Ok(profile)
@@ -219,6 +238,7 @@ impl ExpressionProfile {
         let mut table = Vec::with_capacity(DEPTH_TABLE_PIECES + 1);
         let mut tau = 0.0;
         let mut error = 0.0;
+        let mut rules = 0;
         table.push(0.0);
         for i in 0..DEPTH_TABLE_PIECES {
             let a = piece * i as f64;
@@ -227,7 +247,14 @@ impl ExpressionProfile {
             } else {
                 piece * (i + 1) as f64
             };
-            let q = integrate(|t| self.eval(t), a, b, QUADRATURE_TOLERANCE);
+            // Each piece may take what the pieces before it left, up to an even share of the
+            // table's budget and no more than MAX_RULES: an expression that oscillates
+            // thousands of times per piece (sin(6t) on a ray of 1e10) costs a bounded time and
+            // ends with a large error estimate instead of minutes of bisection.
+            let left = DEPTH_TABLE_RULES.saturating_sub(rules);
+            let max_rules = left.clamp(1, MAX_RULES);
+            let q = integrate_within(|t| self.eval(t), a, b, QUADRATURE_TOLERANCE, max_rules);
+            rules += q.rules;
             tau += q.value;
             error += q.error;
             table.push(tau);

@@ -309,22 +309,22 @@ pub const LESSONS: &[(&str, &str)] = &[(
 /// A shipped lesson by id, or a lesson file (`.json` or `.ron`).
 pub fn load_lesson(name: &str) -> Result<Lesson, LoadError> {
     if let Some(lesson) = Lesson::find(name) {
-        return lesson.map_err(|source| LoadError::Scene {
+        return lesson.map_err(|reason| LoadError::Scene {
             path: name.into(),
-            source,
+            reason,
         });
     }
     let path = Path::new(name);
     let format = SceneFormat::from_path(path).ok_or_else(|| LoadError::UnknownFormat {
         path: path.to_owned(),
     })?;
-    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+    let text = std::fs::read_to_string(path).map_err(|reason| LoadError::Io {
         path: path.to_owned(),
-        source,
+        reason,
     })?;
-    Lesson::parse(name, &text, format).map_err(|source| LoadError::Scene {
+    Lesson::parse(name, &text, format).map_err(|reason| LoadError::Scene {
         path: path.to_owned(),
-        source,
+        reason,
     })
 }
 

@@ -153,6 +153,27 @@ impl ComponentSpec {
         }
     }
 
+    /// The number of points of a piecewise-linear profile (0 for any other kind).
+    pub fn point_count(&self) -> usize {
+        match self {
+            Self::PiecewiseLinear(points) => points.len(),
+            Self::PiecewiseLinearRgb(points) => points.len(),
+            _ => 0,
+        }
+    }
+
+    /// The `t` of each point of a piecewise-linear profile (none for any other kind).
+    pub fn point_ts(&self) -> impl Iterator<Item = f64> + '_ {
+        let (grey, rgb): (&[[f64; 2]], &[RgbPoint]) = match self {
+            Self::PiecewiseLinear(points) => (points, &[]),
+            Self::PiecewiseLinearRgb(points) => (&[], points),
+            _ => (&[], &[]),
+        };
+        grey.iter()
+            .map(|point| point[0])
+            .chain(rgb.iter().map(|(t, _)| *t))
+    }
+
     /// Whether it gives a value per channel.
     pub fn is_chromatic(&self) -> bool {
         matches!(

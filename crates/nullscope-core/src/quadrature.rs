@@ -61,6 +61,8 @@ pub struct Quadrature {
     /// The estimated absolute error: the sum over the final sub-intervals of `|K15 − G7|`, which
     /// for smooth integrands is a generous bound.
     pub error: f64,
+    /// How many 15-point rules were evaluated.
+    pub rules: usize,
 }
 
 /// The most 15-point rules one integration may evaluate; past it, pieces are accepted as they are
@@ -86,6 +88,7 @@ pub fn integrate_within(
         return Quadrature {
             value: 0.0,
             error: 0.0,
+            rules: 0,
         };
     }
     let mut value = 0.0;
@@ -109,7 +112,11 @@ pub fn integrate_within(
             stack.push((lo, mid, depth + 1));
         }
     }
-    Quadrature { value, error }
+    Quadrature {
+        value,
+        error,
+        rules,
+    }
 }
 
 #[cfg(test)]

@@ -233,12 +233,12 @@ impl Scene {
 #[derive(Debug, Error)]
 pub enum LoadError {
     /// It could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {reason}")]
     Io {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// Its extension is neither `.json` nor `.ron`.
     #[error("{path}: unknown scene format; use a .json or .ron file")]
@@ -247,12 +247,12 @@ pub enum LoadError {
         path: PathBuf,
     },
     /// It does not describe a valid scene.
-    #[error("{path}: {source}")]
+    #[error("{path}: {reason}")]
     Scene {
         /// The file.
         path: PathBuf,
         /// What is wrong, and where in the file.
-        source: SceneError,
+        reason: SceneError,
     },
 }
 
@@ -261,13 +261,13 @@ pub fn load_scene(path: &Path) -> Result<Scene, LoadError> {
     let format = SceneFormat::from_path(path).ok_or_else(|| LoadError::UnknownFormat {
         path: path.to_owned(),
     })?;
-    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+    let text = std::fs::read_to_string(path).map_err(|reason| LoadError::Io {
         path: path.to_owned(),
-        source,
+        reason,
     })?;
-    Scene::parse(&text, format).map_err(|source| LoadError::Scene {
+    Scene::parse(&text, format).map_err(|reason| LoadError::Scene {
         path: path.to_owned(),
-        source,
+        reason,
     })
 }
 

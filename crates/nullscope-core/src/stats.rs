@@ -216,6 +216,22 @@ impl Histogram {
         self.weights.iter().map(|w| w * norm).collect()
     }
 
+    /// The standard error of each bin's density: from the sample variance of the per-walk
+    /// weight in the bin, `√((Σw²/N − (Σw/N)²) / N)`, over the bin width. (A walk that puts two
+    /// samples in one bin, as a chromatic walk may, counts them as two walks.)
+    pub fn density_std_error(&self) -> Vec<f64> {
+        let width = self.length / self.weights.len() as f64;
+        let n = self.samples.max(1) as f64;
+        self.weights
+            .iter()
+            .zip(&self.weights_squared)
+            .map(|(w, w2)| {
+                let mean = w / n;
+                ((w2 / n - mean * mean).max(0.0) / n).sqrt() / width
+            })
+            .collect()
+    }
+
     /// The estimated escape probability: escape weight / samples.
     pub fn escape_mass(&self) -> f64 {
         self.escape / self.samples.max(1) as f64
@@ -616,6 +632,20 @@ pub fn run_parallel_with_samples(
 mod tests {
     use super::*;
     use crate::Method;
+
+    #[test]
+    fn unweighted_bin_errors_are_the_binomial_ones() {
+        // 1000 walks, 100 of them in bin 0 with weight 1: the bin's mass 0.1 has the binomial
+        // standard error √(0.1 · 0.9 / 1000); bin width 0.5.
+        let mut histogram = Histogram::new(1.0, 2);
+        histogram.samples = 1000;
+        histogram.weights[0] = 100.0;
+        histogram.weights_squared[0] = 100.0;
+        let errors = histogram.density_std_error();
+        let expected = (0.1f64 * 0.9 / 1000.0).sqrt() / 0.5;
+        assert!((errors[0] - expected).abs() < 1e-15, "{errors:?}");
+        assert_eq!(errors[1], 0.0);
+    }
 
     #[test]
     fn run_range_agrees_with_pushing_every_walk() {

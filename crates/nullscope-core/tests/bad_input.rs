@@ -479,3 +479,37 @@ fn bad_lesson_files_name_the_step_and_the_field() {
         assert!(!message.contains('\n'), "{message}");
     }
 }
+
+#[test]
+fn the_cap_bounds_a_walk_of_overlapping_volumes_over_all_its_components() {
+    // Two components, each of which alone would run to the cap: together they stop at it.
+    use nullscope_core::methods::{Method, RunOptions};
+    use nullscope_core::scene::{Scene, SceneFormat};
+    use nullscope_core::trace::NoTrace;
+    use nullscope_core::walker::walk_rng;
+    let scene = Scene::parse(
+        // Each component is almost empty but for a peak of 1e6 at its end: its own grid's last
+        // cell is 1e6 high, and a walk through it meets tens of thousands of null collisions.
+        r#"{"length": 1, "extinction": [{"piecewise_linear": [[0, 0], [0.999, 0], [1, 1e6]]},
+                                         {"piecewise_linear": [[0, 0], [0.999, 0], [1, 1e6]]}]}"#,
+        SceneFormat::Json,
+    )
+    .expect("a valid scene");
+    let options = RunOptions {
+        cap: 500,
+        allow_bias: true,
+        ..RunOptions::default()
+    };
+    let prepared = scene
+        .prepare(Method::Overlapping, &options)
+        .expect("prepared");
+    for walk_index in 0..20 {
+        let walk = prepared.walk(&mut walk_rng(4, walk_index), &mut NoTrace);
+        assert!(walk.capped, "walk {walk_index}");
+        assert!(
+            walk.tentative <= 500,
+            "walk {walk_index}: {}",
+            walk.tentative
+        );
+    }
+}

@@ -145,19 +145,34 @@ fn edge_scene() -> impl Strategy<Value = SceneFile> {
     })
 }
 
-/// Runs one scene as the command line would: build, check every method against the references,
-/// and take a few capped walks of each that runs.
+/// Runs one scene as the command line would, and checks that it ended, `Ok` or `Err`, within
+/// [`CASE_TIME`] (an early `Err` included: a refusal that takes minutes is a hang to the user).
 fn exercise(file: SceneFile) -> Result<(), TestCaseError> {
-    let start = Instant::now();
     let summary = format!(
-        "length {:e}, {} components, majorant {:?}",
+        "length {:e}, majorant {}, extinction {}",
         file.length,
-        file.extinction.len(),
-        match &file.majorant {
-            MajorantSpec::Grid { cells, .. } => format!("grid {cells}"),
-            other => format!("{other:?}").chars().take(40).collect(),
-        }
+        format!("{:?}", file.majorant)
+            .chars()
+            .take(60)
+            .collect::<String>(),
+        format!("{:?}", file.extinction)
+            .chars()
+            .take(120)
+            .collect::<String>(),
     );
+    let start = Instant::now();
+    let result = walk_every_method(file);
+    let elapsed = start.elapsed();
+    if elapsed > Duration::from_secs(2) {
+        eprintln!("slow case: {elapsed:?}: {summary}");
+    }
+    prop_assert!(elapsed < CASE_TIME, "a case took {elapsed:?}: {summary}");
+    result
+}
+
+/// Builds the scene and its setup, checks every method against the references, and takes a few
+/// capped walks of each that runs.
+fn walk_every_method(file: SceneFile) -> Result<(), TestCaseError> {
     let Ok(scene) = Scene::new(file) else {
         return Ok(());
     };
@@ -190,11 +205,6 @@ fn exercise(file: SceneFile) -> Result<(), TestCaseError> {
             prop_assert!(walk.tentative <= 3 * options.cap, "{method}");
         }
     }
-    let elapsed = start.elapsed();
-    if elapsed > Duration::from_secs(2) {
-        eprintln!("slow case: {elapsed:?}: {summary}");
-    }
-    prop_assert!(elapsed < CASE_TIME, "a case took {elapsed:?}: {summary}");
     Ok(())
 }
 
@@ -258,6 +268,22 @@ fn a_hundred_thousand_point_profile_runs() {
     let start = Instant::now();
     exercise(file).expect("runs");
     assert!(start.elapsed() < CASE_TIME);
+}
+
+#[test]
+fn an_expression_too_fast_to_integrate_is_refused_in_bounded_time() {
+    // sin(6t) on a ray of 1e10 turns about 10^10 times: its optical depth table cannot converge,
+    // and bisecting every piece to the end took 21 s before the budget.
+    let start = Instant::now();
+    let error = Scene::parse(
+        r#"{"length": 1e10, "extinction": [{"expression": "1 + 0.8*sin(6*t)"}]}"#,
+        SceneFormat::Json,
+    )
+    .expect_err("refused")
+    .to_string();
+    assert!(error.contains("extinction[0].expression"), "{error}");
+    assert!(error.contains("varies too fast to integrate"), "{error}");
+    assert!(start.elapsed() < CASE_TIME, "{:?}", start.elapsed());
 }
 
 #[test]

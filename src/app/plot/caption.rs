@@ -23,8 +23,17 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
     } else {
         "This method cannot run on this scene (see the side panel).".to_owned()
     };
-    ui.add(egui::Label::new(egui::RichText::new(text).size(16.0)).truncate());
+    // Wrapped, in a row two lines high whatever it says, so that the plot does not jump as the
+    // caption grows and shrinks, and no part of the rule is cut off.
+    let width = ui.available_width();
+    ui.allocate_ui(egui::Vec2::new(width, CAPTION_HEIGHT), |ui| {
+        ui.set_min_size(egui::Vec2::new(width, CAPTION_HEIGHT));
+        ui.add(egui::Label::new(egui::RichText::new(text).size(15.0)).wrap());
+    });
 }
+
+/// The caption's height: two lines.
+const CAPTION_HEIGHT: f32 = 38.0;
 
 /// The row under the caption for a chromatic scene: the current event's weight in each channel,
 /// as a bar and a number, and what the weight is.

@@ -78,6 +78,7 @@ fn short(value: f64) -> String {
 
 /// Draws the gauge of the current event in `rect`.
 pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
+    crate::app::glossary::explain_rect(ui, rect, "decision gauge", crate::app::glossary::Term::U);
     let painter = ui.painter_at(rect);
     let text = ui.visuals().text_color();
     let font = egui::FontId::proportional(12.0);
@@ -90,7 +91,7 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
     );
     let bar = Rect::from_min_max(
         Pos2::new(rect.left() + 6.0, rect.top() + 22.0),
-        Pos2::new(rect.left() + 26.0, rect.bottom() - 8.0),
+        Pos2::new(rect.left() + 26.0, rect.bottom() - 20.0),
     );
     painter.rect_stroke(
         bar,
@@ -146,8 +147,8 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
             Stroke::new(2.5, Color32::BLACK),
         );
         painter.text(
-            Pos2::new(bar.center().x, bar.bottom() + 1.0),
-            egui::Align2::CENTER_TOP,
+            Pos2::new(bar.left() - 4.0, bar.bottom() + 1.0),
+            egui::Align2::LEFT_TOP,
             &gauge.marker_label,
             font,
             Color32::BLACK,

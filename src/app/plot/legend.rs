@@ -7,6 +7,7 @@ use egui_plot::MarkerShape;
 use super::scene_layer::channel_curve_name;
 use super::walk_layer::{event_style, role_color};
 use crate::app::Model;
+use crate::app::glossary::{Term, explain_rect};
 use crate::app::palette::{self, MAJ};
 use nullscope_core::Setup;
 
@@ -30,17 +31,23 @@ enum Glyph {
 pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
     let info = model.method.info();
     let components = setup.medium.components().len();
-    let mut entries: Vec<(String, Color32, Glyph)> = Vec::new();
+    let mut entries: Vec<(String, Color32, Glyph, Term)> = Vec::new();
     if setup.is_chromatic() {
         for channel in 0..3 {
             entries.push((
                 channel_curve_name(channel),
                 palette::channel(channel),
                 Glyph::Line,
+                Term::SigmaT,
             ));
         }
     } else {
-        entries.push(("μt: extinction".to_owned(), palette::SIGMA_T, Glyph::Line));
+        entries.push((
+            "μt: extinction".to_owned(),
+            palette::SIGMA_T,
+            Glyph::Line,
+            Term::SigmaT,
+        ));
     }
     if components > 1 && !setup.is_chromatic() {
         for index in 0..components {
@@ -48,24 +55,37 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
                 format!("component {index}"),
                 palette::component(index),
                 Glyph::Dashed,
+                Term::Component,
             ));
         }
     }
-    entries.push((format!("{MAJ}: majorant"), palette::MAJORANT, Glyph::Line));
+    entries.push((
+        format!("{MAJ}: majorant"),
+        palette::MAJORANT,
+        Glyph::Line,
+        Term::Majorant,
+    ));
     if info.uses_control {
-        entries.push(("μc: control".to_owned(), palette::CONTROL, Glyph::Dashed));
+        entries.push((
+            "μc: control".to_owned(),
+            palette::CONTROL,
+            Glyph::Dashed,
+            Term::Control,
+        ));
     }
     if !setup.diagnostics.bound.violations.is_empty() {
         entries.push((
             format!("{MAJ} < μt: not bounding"),
             palette::NOT_BOUNDING,
             Glyph::Band,
+            Term::Majorant,
         ));
     }
     entries.push((
         "being tested".to_owned(),
         palette::TESTING,
         Glyph::Filled(MarkerShape::Circle),
+        Term::Tentative,
     ));
     // Every kind of event the method records, in its own words.
     for spec in info.events {
@@ -89,7 +109,27 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
             } else {
                 palette::display(spec.label)
             };
-        entries.push((label, role_color(spec.kind), glyph));
+        entries.push((label, role_color(spec.kind), glyph, event_term(spec.kind)));
+    }
+    entries.push((
+        "the photon".to_owned(),
+        Color32::BLACK,
+        Glyph::Filled(MarkerShape::Up),
+        Term::Photon,
+    ));
+    entries.push((
+        "drag handle".to_owned(),
+        palette::MAJORANT,
+        Glyph::Filled(MarkerShape::Square),
+        Term::Handle,
+    ));
+    if model.show_past_walks {
+        entries.push((
+            "earlier walks, faded".to_owned(),
+            palette::NULL.gamma_multiply(0.45),
+            Glyph::Hollow(MarkerShape::Circle),
+            Term::EarlierWalks,
+        ));
     }
     // Laid out by hand: each entry (glyph and label) stays whole, and rows break between them.
     let font = egui::TextStyle::Small.resolve(ui.style());
@@ -100,14 +140,16 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
     let width = ui.available_width();
     let galleys: Vec<_> = entries
         .into_iter()
-        .map(|(label, color, glyph)| {
-            let galley = ui.painter().layout_no_wrap(label, font.clone(), text_color);
-            (galley, color, glyph)
+        .map(|(label, color, glyph, term)| {
+            let galley = ui
+                .painter()
+                .layout_no_wrap(label.clone(), font.clone(), text_color);
+            (galley, color, glyph, term, label)
         })
         .collect();
     let mut rows: Vec<Vec<usize>> = vec![Vec::new()];
     let mut x = 0.0;
-    for (index, (galley, _, _)) in galleys.iter().enumerate() {
+    for (index, (galley, ..)) in galleys.iter().enumerate() {
         let entry_width = glyph_width + 4.0 + galley.size().x;
         if x > 0.0 && x + entry_width > width {
             rows.push(Vec::new());
@@ -123,7 +165,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
         let painter = ui.painter_at(rect);
         let mut x = rect.left();
         for index in row {
-            let (galley, color, glyph) = &galleys[index];
+            let (galley, color, glyph, term, label) = &galleys[index];
             let glyph_rect = egui::Rect::from_min_size(
                 Pos2::new(x, rect.center().y - 7.0),
                 Vec2::new(glyph_width, 14.0),
@@ -134,8 +176,27 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
                 rect.center().y - 0.5 * galley.size().y,
             );
             painter.galley(text_at, galley.clone(), text_color);
+            let entry = egui::Rect::from_min_max(
+                Pos2::new(x, rect.top()),
+                Pos2::new(text_at.x + galley.size().x, rect.bottom()),
+            );
+            explain_rect(ui, entry, label, *term);
             x = text_at.x + galley.size().x + gap;
         }
+    }
+}
+
+/// The glossary term of an event of role `kind`.
+fn event_term(kind: nullscope_core::EventKind) -> Term {
+    use nullscope_core::EventKind;
+    match kind {
+        EventKind::Null => Term::Null,
+        EventKind::Absorption | EventKind::Scattering => Term::Real,
+        EventKind::Escape => Term::Escape,
+        EventKind::Step => Term::Step,
+        EventKind::ControlSample => Term::ControlSample,
+        EventKind::Candidate => Term::Component,
+        EventKind::LightSample => Term::Tentative,
     }
 }
 

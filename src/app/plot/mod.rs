@@ -14,27 +14,29 @@ mod legend;
 mod scene_layer;
 mod strip;
 mod walk_layer;
+mod weight_strip;
 
 use egui::{Sense, Vec2};
 use egui_plot::{Line, LineStyle, Plot, PlotBounds, PlotTransform};
 
+use super::glossary::{self, Term};
 use super::palette;
 use super::{Model, Notice, edit};
 
 pub(crate) use axes::{axis_label, nice_grid_spacer};
 pub use gauge::{GaugeParts, gauge_parts};
 pub use handles::Handle;
-pub use scene_layer::CHANNEL_WORDS;
+pub use scene_layer::{CHANNEL_WORDS, stand_apart};
 
 use caption::{caption_ui, weights_row_ui};
 use handles::{add_point, drag_edit, find_handle, remove_point};
 use legend::legend_ui;
-use scene_layer::{scene_layer_ui, view_top};
+use scene_layer::{scene_layer_ui, spike_cut, view_top};
 use strip::{light_from_screen, light_screen_position, strip_inner, strip_ui};
 use walk_layer::walk_layer_ui;
 
 /// Height of the particle strip, in points.
-const STRIP_HEIGHT: f32 = 74.0;
+const STRIP_HEIGHT: f32 = 62.0;
 
 /// The central plot's own state.
 #[derive(Default)]
@@ -59,6 +61,9 @@ pub struct PlotPanel {
     dragging_light: bool,
     /// Where the strip was on the last frame.
     pub last_strip_rect: Option<egui::Rect>,
+    /// Whether the μt axis shows a thin spike whole, squashing the rest (by default it zooms
+    /// past it, and says so).
+    pub full_height: bool,
 }
 
 impl PlotPanel {
@@ -75,11 +80,32 @@ impl PlotPanel {
             frozen_top,
             dragging_light,
             last_strip_rect,
+            full_height,
         } = self;
 
+        let spike = spike_cut(model.doc().setup(), model.doc().file());
+        // The view's settings in a column on the left, the caption beside them (two lines).
         ui.horizontal(|ui| {
-            ui.checkbox(paint, "Freehand paint")
-                .on_hover_text("Drag across the plot to draw the selected component's profile");
+            ui.vertical(|ui| {
+                ui.spacing_mut().item_spacing.y = 0.0;
+                glossary::explained(ui.checkbox(paint, "Freehand paint"), Term::Paint);
+                ui.horizontal(|ui| {
+                    glossary::explained(
+                        ui.checkbox(&mut model.show_past_walks, "earlier walks"),
+                        Term::EarlierWalks,
+                    );
+                    if spike.is_some() {
+                        let mut zoom = !*full_height;
+                        ui.checkbox(&mut zoom, "zoom").on_hover_text(
+                            "Zoom past the spike: a thin spike far above the rest of μt is cut at \
+                             the top of the view, so that the rest is not squashed to a few \
+                             pixels; untick to see it whole",
+                        );
+                        *full_height = !zoom;
+                    }
+                });
+            });
+            ui.separator();
             caption_ui(ui, model, *paint);
         });
         if model.doc().setup().is_chromatic() {
@@ -95,7 +121,11 @@ impl PlotPanel {
         let length = file.length;
         let active = model.active_component;
         let info = model.method.info();
-        let top = frozen_top.unwrap_or_else(|| view_top(&setup, info.uses_control));
+        let cut = spike.filter(|_| !*full_height);
+        let top = frozen_top.unwrap_or_else(|| match cut {
+            Some((top, _)) => top,
+            None => view_top(&setup, info.uses_control),
+        });
         let bottom = -0.06 * top;
 
         // Decide on the press frame, with last frame's screen_from_plot: grab a handle, or start a
@@ -146,7 +176,10 @@ impl PlotPanel {
         // The decision gauge sits beside the plot, so that the eye goes from the point to the rule.
         let gauge_width = 118.0;
         let plot_width = (ui.available_width() - gauge_width - 4.0).max(200.0);
-        let plot_height = ui.available_height().max(120.0);
+        // A method that carries a weight gets the weight strip under the plot, on the same t axis.
+        let weighted = info.weights_shown() && model.runnable();
+        let strip_height = if weighted { weight_strip::HEIGHT } else { 0.0 };
+        let plot_height = (ui.available_height() - strip_height - 4.0).max(100.0);
         let (response, gauge_rect) = ui
             .horizontal(|ui| {
                 let response = Plot::new("extinction")
@@ -157,7 +190,11 @@ impl PlotPanel {
                     .x_grid_spacer(nice_grid_spacer())
                     .x_axis_formatter(axis_label)
                     .x_axis_label("distance t along the ray")
-                    .y_axis_label("extinction (1/length)")
+                    .y_axis_label(if plot_height < 170.0 {
+                        "extinction"
+                    } else {
+                        "extinction (1/length)"
+                    })
                     .allow_drag(false)
                     .allow_zoom(false)
                     .allow_scroll(false)
@@ -178,7 +215,28 @@ impl PlotPanel {
                                     .style(LineStyle::dashed_dense()),
                             );
                         }
-                        walk_layer_ui(plot_ui, &model.animation, info, &setup, top);
+                        walk_layer_ui(
+                            plot_ui,
+                            &model.animation,
+                            info,
+                            &setup,
+                            top,
+                            model.show_past_walks,
+                        );
+                        if let Some((_, peak)) = cut {
+                            plot_ui.text(
+                                egui_plot::Text::new(
+                                    "",
+                                    egui_plot::PlotPoint::new(0.5 * length, 0.99 * top),
+                                    format!(
+                                        "zoomed: a spike of μt up to {} is cut at the top",
+                                        nullscope_core::describe::number(peak)
+                                    ),
+                                )
+                                .color(palette::SIGMA_T)
+                                .anchor(egui::Align2::CENTER_TOP),
+                            );
+                        }
                     });
                 let (gauge_rect, _) = ui.allocate_exact_size(
                     Vec2::new(gauge_width, response.response.rect.height()),
@@ -188,6 +246,9 @@ impl PlotPanel {
             })
             .inner;
         gauge::gauge_ui(ui, gauge_rect, model);
+        if weighted {
+            weight_strip::weight_strip_ui(ui, model, &setup, plot_width);
+        }
         let screen_from_plot = response.transform;
         let plot_response = &response.response;
 

@@ -8,6 +8,8 @@ use egui_plot::{Line, LineStyle, MarkerShape, PlotPoint, Points, Polygon, Text, 
 use super::Handle;
 use crate::app::palette::{self, MAJ};
 use crate::app::{Model, edit};
+use nullscope_core::medium::ComponentSpec;
+use nullscope_core::scene::SceneFile;
 use nullscope_core::{CHANNEL_NAMES, Medium, Setup};
 
 /// Samples of the curves across the ray.
@@ -28,6 +30,27 @@ pub(super) fn view_top(setup: &Setup, shows_control: bool) -> f64 {
     }
     if top <= 0.0 { 1.0 } else { top * 1.45 }
 }
+
+/// The top of a view that zooms past a thin spike: when the highest value of μt is more than
+/// [`SPIKE_RATIO`] times the 95th percentile of its samples (a peak over less than a twentieth
+/// of the ray), the view is cut at twice that
+/// percentile (so that the rest of the profile is not a few pixels high), and `Some` gives the
+/// top and the peak it cuts. `None` when nothing stands out so.
+pub(super) fn spike_cut(setup: &Setup, file: &SceneFile) -> Option<(f64, f64)> {
+    let ts = curve_ts(file);
+    let mut samples: Vec<f64> = Vec::with_capacity(3 * ts.len());
+    for medium in channel_media(setup) {
+        samples.extend(ts.iter().map(|&t| medium.sigma_t(t)));
+    }
+    samples.retain(|value| value.is_finite());
+    samples.sort_by(f64::total_cmp);
+    let peak = *samples.last()?;
+    let bulk = samples[(samples.len() - 1) * 19 / 20];
+    (bulk > 0.0 && peak > SPIKE_RATIO * bulk).then_some((2.0 * bulk * 1.45, peak))
+}
+
+/// How far a peak must stand above the bulk of μt to be cut from the view.
+const SPIKE_RATIO: f64 = 5.0;
 
 /// The media drawn: the one medium of a grey setup, or each channel's.
 fn channel_media(setup: &Setup) -> Vec<&Medium> {
@@ -50,13 +73,30 @@ pub(super) fn channel_curve_name(channel: usize) -> String {
 pub const CHANNEL_WORDS: [&str; 3] = ["red", "green", "blue"];
 
 /// `(t, f(t))` across the ray.
-fn curve(length: f64, f: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
-    (0..=CURVE_SAMPLES)
-        .map(|i| {
-            let t = length * i as f64 / CURVE_SAMPLES as f64;
-            [t, f(t)]
-        })
-        .collect()
+fn curve(ts: &[f64], f: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
+    ts.iter().map(|&t| [t, f(t)]).collect()
+}
+
+/// The most profile points added to the curves' samples: past it, a profile is drawn from the
+/// even samples alone (its points are then closer than a pixel).
+const MAX_KNOTS_DRAWN: usize = 4096;
+
+/// Where the curves are sampled: evenly across the ray, and at every point of a piecewise-linear
+/// profile, so that a spike narrower than the even spacing is drawn to its true peak.
+pub(super) fn curve_ts(file: &SceneFile) -> Vec<f64> {
+    let length = file.length;
+    let mut ts: Vec<f64> = (0..=CURVE_SAMPLES)
+        .map(|i| length * i as f64 / CURVE_SAMPLES as f64)
+        .collect();
+    let knots: usize = file.extinction.iter().map(ComponentSpec::point_count).sum();
+    if knots <= MAX_KNOTS_DRAWN {
+        for component in &file.extinction {
+            ts.extend(component.point_ts().filter(|t| (0.0..=length).contains(t)));
+        }
+        ts.sort_by(f64::total_cmp);
+        ts.dedup();
+    }
+    ts
 }
 
 /// The majorant: one thick segment per cell, thin risers between them.
@@ -66,7 +106,8 @@ fn majorant_lines_ui(plot_ui: &mut egui_plot::PlotUi<'_>, edges: &[f64], values:
         plot_ui.line(
             Line::new(name, steps(edges, values))
                 .color(palette::MAJORANT)
-                .width(2.0),
+                .width(2.0)
+                .allow_band(false),
         );
         return;
     }
@@ -109,6 +150,7 @@ pub(super) fn scene_layer_ui(
     let medium = &setup.medium;
     let length = medium.length();
     let components = medium.components();
+    let ts = curve_ts(model.doc().file());
 
     // Red where the majorant does not bound: thin quads between μ̄ and μt (of each channel).
     for medium in channel_media(setup) {
@@ -144,7 +186,7 @@ pub(super) fn scene_layer_ui(
             plot_ui.line(
                 Line::new(
                     channel_curve_name(channel),
-                    curve(length, |t| medium.sigma_t(t)),
+                    curve(&ts, |t| medium.sigma_t(t)),
                 )
                 .color(palette::channel(channel))
                 .width(2.5),
@@ -157,7 +199,7 @@ pub(super) fn scene_layer_ui(
             plot_ui.line(
                 Line::new(
                     format!("component {index}"),
-                    curve(length, |t| component.sigma_t(t)),
+                    curve(&ts, |t| component.sigma_t(t)),
                 )
                 .color(color.gamma_multiply(0.8))
                 .width(width)
@@ -167,7 +209,7 @@ pub(super) fn scene_layer_ui(
     }
     if !setup.is_chromatic() {
         plot_ui.line(
-            Line::new("μt: extinction", curve(length, |t| medium.sigma_t(t)))
+            Line::new("μt: extinction", curve(&ts, |t| medium.sigma_t(t)))
                 .color(palette::SIGMA_T)
                 .width(3.0),
         );
@@ -183,6 +225,7 @@ pub(super) fn scene_layer_ui(
             )
             .color(palette::CONTROL)
             .width(2.0)
+            .allow_band(false)
             .style(LineStyle::dashed_dense()),
         );
     }
@@ -198,7 +241,19 @@ pub(super) fn scene_layer_ui(
             .anchor(egui::Align2::LEFT_BOTTOM),
     );
 
-    // Handles of the active component and the majorant.
+    // Handles of the active component and the majorant: all of them where they stand apart on
+    // screen; where they crowd (a renderer's 200-point profile, a 64-cell grid), only those near
+    // the pointer, so that a dense profile reads as a curve.
+    let points_per_t = plot_ui.transform().dpos_dvalue_x().abs();
+    let points_per_y = plot_ui.transform().dpos_dvalue_y().abs();
+    let pointer = plot_ui.pointer_coordinate();
+    let near_pointer = |point: &[f64; 2]| {
+        pointer.is_some_and(|pointer| {
+            let dx = (point[0] - pointer.x) * points_per_t;
+            let dy = (point[1] - pointer.y) * points_per_y;
+            dx.hypot(dy) < HANDLE_REACH
+        })
+    };
     let file = model.doc().file();
     if let Some(points) = edit::points(file, active) {
         let color = if components.len() > 1 {
@@ -206,8 +261,14 @@ pub(super) fn scene_layer_ui(
         } else {
             palette::SIGMA_T
         };
+        let apart = stand_apart(points.iter().map(|point| point[0]), points_per_t);
+        let shown: Vec<[f64; 2]> = points
+            .iter()
+            .filter(|point| apart || near_pointer(point))
+            .copied()
+            .collect();
         plot_ui.points(
-            Points::new("", points.to_vec())
+            Points::new("", shown)
                 .shape(MarkerShape::Circle)
                 .filled(true)
                 .radius(5.0)
@@ -232,13 +293,36 @@ pub(super) fn scene_layer_ui(
         .zip(setup.majorant.values())
         .map(|(pair, value)| [0.5 * (pair[0] + pair[1]), *value])
         .collect();
-    if majorant_handles.len() <= 32 {
-        plot_ui.points(
-            Points::new("", majorant_handles)
-                .shape(MarkerShape::Square)
-                .filled(true)
-                .radius(4.0)
-                .color(palette::MAJORANT),
-        );
+    let apart = stand_apart(majorant_handles.iter().map(|point| point[0]), points_per_t);
+    let shown: Vec<[f64; 2]> = majorant_handles
+        .into_iter()
+        .filter(|point| apart || near_pointer(point))
+        .collect();
+    plot_ui.points(
+        Points::new("", shown)
+            .shape(MarkerShape::Square)
+            .filled(true)
+            .radius(4.0)
+            .color(palette::MAJORANT),
+    );
+}
+
+/// How near the pointer, in points, a crowded handle shows.
+const HANDLE_REACH: f64 = 40.0;
+
+/// The closest two handles may stand, in points, to be all shown.
+const HANDLE_SPACING: f64 = 12.0;
+
+/// Whether handles at `ts` stand at least [`HANDLE_SPACING`] apart on screen.
+pub fn stand_apart(ts: impl Iterator<Item = f64>, points_per_t: f64) -> bool {
+    let mut previous: Option<f64> = None;
+    for t in ts {
+        if let Some(previous) = previous
+            && (t - previous).abs() * points_per_t < HANDLE_SPACING
+        {
+            return false;
+        }
+        previous = Some(t);
     }
+    true
 }

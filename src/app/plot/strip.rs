@@ -7,6 +7,7 @@ use egui_plot::PlotTransform;
 
 use super::walk_layer::kind_color;
 use crate::app::Model;
+use crate::app::glossary::{Term, explain_rect};
 use crate::app::palette::{self, MAJ};
 use nullscope_core::{EventKind, Setup};
 
@@ -203,7 +204,7 @@ pub(super) fn strip_ui(
     let font = egui::FontId::proportional(14.0);
     let y = rect.top() + STRIP_LEGEND * 0.5;
     let mut x = inner.left();
-    let entry = |x: &mut f32, marker: &dyn Fn(Pos2), text: &str, color: Color32| {
+    let entry = |x: &mut f32, marker: &dyn Fn(Pos2), text: &str, color: Color32, term: Term| {
         marker(Pos2::new(*x + 5.0, y));
         let drawn = painter.text(
             Pos2::new(*x + 13.0, y),
@@ -211,6 +212,12 @@ pub(super) fn strip_ui(
             text,
             font.clone(),
             color,
+        );
+        explain_rect(
+            ui,
+            Rect::from_min_max(Pos2::new(*x, drawn.top()), drawn.max),
+            text,
+            term,
         );
         *x = drawn.right() + 18.0;
     };
@@ -224,6 +231,7 @@ pub(super) fn strip_ui(
                 },
                 &format!("real, μt,{}", nullscope_core::CHANNEL_NAMES[channel]),
                 color,
+                Term::Real,
             );
         }
     } else {
@@ -234,6 +242,7 @@ pub(super) fn strip_ui(
             },
             "real particles, density μt",
             palette::SIGMA_T,
+            Term::Real,
         );
     }
     entry(
@@ -241,8 +250,17 @@ pub(super) fn strip_ui(
         &|at| {
             painter.circle_stroke(at, 3.5, Stroke::new(1.3, palette::MAJORANT));
         },
-        &format!("fictitious particles, density μn = {MAJ} − μt"),
+        "fictitious particles,",
         palette::MAJORANT,
+        Term::Fictitious,
+    );
+    x -= 12.0;
+    entry(
+        &mut x,
+        &|_| {},
+        &format!("density μn = {MAJ} − μt"),
+        palette::MAJORANT,
+        Term::SigmaN,
     );
     entry(
         &mut x,
@@ -251,6 +269,7 @@ pub(super) fn strip_ui(
         },
         "the photon",
         Color32::BLACK,
+        Term::Photon,
     );
 }
 

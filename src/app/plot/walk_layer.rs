@@ -17,6 +17,7 @@ pub(super) fn walk_layer_ui(
     info: &MethodInfo,
     setup: &Setup,
     top: f64,
+    show_past: bool,
 ) {
     let length = setup.medium.length();
     let weighted = info.weights_shown();
@@ -30,7 +31,8 @@ pub(super) fn walk_layer_ui(
         }
     };
 
-    for (age, trace) in animation.past.iter().enumerate() {
+    let past = animation.past.iter().filter(|_| show_past);
+    for (age, trace) in past.enumerate() {
         let fade = 0.45 / (age as f32 + 1.0);
         let nulls: Vec<[f64; 2]> = trace
             .iter()
@@ -127,7 +129,9 @@ pub(super) fn walk_layer_ui(
             // A chromatic walk: the row under the caption shows the weight per channel.
             continue;
         }
-        let show_weight = weighted && !(is_current && testing) && count - index <= 4;
+        // One label, on the current event: the weight strip under the plot shows every step,
+        // and labels on neighbouring collisions would overlap.
+        let show_weight = weighted && is_current && !testing;
         if show_weight {
             plot_ui.text(
                 Text::new(
@@ -136,7 +140,7 @@ pub(super) fn walk_layer_ui(
                     format!("w={}", nullscope_core::describe::number(event.weight)),
                 )
                 .color(Color32::from_gray(50))
-                .anchor(egui::Align2::CENTER_BOTTOM),
+                .anchor(egui::Align2::LEFT_BOTTOM),
             );
         }
     }

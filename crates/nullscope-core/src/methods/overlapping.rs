@@ -122,11 +122,17 @@ impl Tracker for Overlapping {
         for (index, component) in self.components.iter().enumerate() {
             // Only a collision before the best so far can win: walk no further than it.
             let t_end = best.map_or(length, |(_, collision)| collision.t);
+            // The cap bounds the whole walk, all components together.
+            let left = setup.cap.saturating_sub(tentative);
+            if left == 0 {
+                capped = true;
+                break;
+            }
             let outcome = delta_walk(
                 &component.medium,
                 &component.majorant.function,
                 t_end,
-                setup.cap,
+                left,
                 Some(index as u32),
                 rng,
                 recorder,

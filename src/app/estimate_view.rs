@@ -1,0 +1,329 @@
+#![forbid(unsafe_code)]
+//! The estimate against the exact answer, readable at any magnitude: a number line centred on
+//! the exact value with the estimate and its ±2σ bar on it (never two slivers on a 0–1 axis), and
+//! the running estimate against the walk count on a log axis, inside the ±2σ/√N band that an
+//! unbiased estimator stays in.
+
+use egui::{Color32, Pos2, Stroke, Vec2};
+use egui_plot::{HLine, Line, Plot, PlotBounds, Polygon};
+
+use super::engine::ConvergencePoint;
+use super::glossary::{Term, explain_rect, explained};
+use super::palette;
+
+/// What the number line shows.
+pub struct EstimateLine<'a> {
+    /// The quantity's name, `T(L)` or `L_ss`.
+    pub name: &'a str,
+    /// The exact value.
+    pub exact: f64,
+    /// The running estimate and its standard error, once walks have run.
+    pub estimate: Option<(f64, f64)>,
+    /// The name of the estimate: "escaped" for a free-path method, "estimate" otherwise.
+    pub estimate_name: &'a str,
+}
+
+/// `value` with the decimals that `scale` needs to show two significant digits of it.
+pub fn with_decimals(value: f64, scale: f64) -> String {
+    if !(scale.is_finite() && scale > 0.0) {
+        return nullscope_core::describe::number(value);
+    }
+    if scale < 1e-6 || value.abs() >= 1e6 {
+        return format!("{value:.3e}");
+    }
+    let decimals = (1.0 - scale.log10().floor()).clamp(2.0, 9.0) as usize;
+    format!("{value:.decimals$}")
+}
+
+/// How many standard errors `estimate` is from `exact` (0 when the error is 0).
+pub fn sigmas_off(estimate: f64, error: f64, exact: f64) -> f64 {
+    if error > 0.0 {
+        (estimate - exact).abs() / error
+    } else {
+        0.0
+    }
+}
+
+/// The number line, `height` points high: the exact value in the middle, the estimate as a dot
+/// with its ±2σ bar, and the span chosen so that both show, whatever their magnitude.
+pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32) {
+    let (rect, _) = ui.allocate_exact_size(
+        Vec2::new(ui.available_width(), height),
+        egui::Sense::hover(),
+    );
+    let painter = ui.painter_at(rect);
+    let text_color = ui.visuals().text_color();
+    let font = egui::FontId::proportional(12.0);
+    let exact = line.exact;
+    // The half-span: room for the estimate and for ±3σ, and never zero.
+    let mut half: f64 = 0.05 * exact.abs().max(1e-300);
+    if let Some((estimate, error)) = line.estimate {
+        half = (3.0 * error).max(1.15 * (estimate - exact).abs() + 2.0 * error);
+        if half <= 0.0 {
+            half = 1e-3 * exact.abs().max(1e-300);
+        }
+    }
+    let (lo, hi) = (exact - half, exact + half);
+    // Three rows: the exact value's name, the axis with its ends, the estimate's name.
+    let axis_y = rect.top() + 30.0;
+    let left = rect.left() + 8.0;
+    let right = rect.right() - 8.0;
+    let x_of =
+        |value: f64| left + ((value - lo) / (hi - lo)).clamp(0.0, 1.0) as f32 * (right - left);
+    painter.line_segment(
+        [Pos2::new(left, axis_y), Pos2::new(right, axis_y)],
+        Stroke::new(1.0, Color32::from_gray(120)),
+    );
+    // Ends of the span, labelled.
+    for (value, align) in [(lo, egui::Align2::LEFT_TOP), (hi, egui::Align2::RIGHT_TOP)] {
+        let x = x_of(value);
+        painter.line_segment(
+            [Pos2::new(x, axis_y - 3.0), Pos2::new(x, axis_y + 3.0)],
+            Stroke::new(1.0, Color32::from_gray(120)),
+        );
+        painter.text(
+            Pos2::new(x, axis_y + 5.0),
+            align,
+            with_decimals(value, half),
+            egui::FontId::proportional(11.0),
+            Color32::from_gray(90),
+        );
+    }
+    // The exact value: a black tick across the axis, named above it.
+    let exact_x = x_of(exact);
+    painter.line_segment(
+        [
+            Pos2::new(exact_x, axis_y - 12.0),
+            Pos2::new(exact_x, axis_y + 12.0),
+        ],
+        Stroke::new(2.5, palette::EXACT),
+    );
+    painter.text(
+        Pos2::new(exact_x, rect.top() + 1.0),
+        egui::Align2::CENTER_TOP,
+        format!("exact {} = {}", line.name, with_decimals(exact, half)),
+        font.clone(),
+        text_color,
+    );
+    let Some((estimate, error)) = line.estimate else {
+        painter.text(
+            Pos2::new(exact_x, axis_y + 20.0),
+            egui::Align2::CENTER_TOP,
+            "no walks yet: press \"Run many walks\"",
+            font,
+            Color32::from_gray(90),
+        );
+        return;
+    };
+    let off = sigmas_off(estimate, error, exact);
+    let color = if off > 4.0 {
+        palette::WARNING
+    } else {
+        palette::ESCAPE
+    };
+    let x = x_of(estimate);
+    let bar = (x_of(estimate - 2.0 * error), x_of(estimate + 2.0 * error));
+    painter.line_segment(
+        [Pos2::new(bar.0, axis_y), Pos2::new(bar.1, axis_y)],
+        Stroke::new(4.0, color.gamma_multiply(0.6)),
+    );
+    for end in [bar.0, bar.1] {
+        painter.line_segment(
+            [Pos2::new(end, axis_y - 5.0), Pos2::new(end, axis_y + 5.0)],
+            Stroke::new(1.5, color),
+        );
+    }
+    painter.circle_filled(Pos2::new(x, axis_y), 5.0, color);
+    painter.text(
+        Pos2::new(
+            x.clamp(rect.left() + 80.0, rect.right() - 80.0),
+            axis_y + 20.0,
+        ),
+        egui::Align2::CENTER_TOP,
+        format!(
+            "{} {} (bar ±2σ)",
+            line.estimate_name,
+            with_decimals(estimate, half)
+        ),
+        font,
+        color,
+    );
+}
+
+/// The figures under the number line: the estimate ± σ, how many σ off, and the standard
+/// deviation of one walk against its closed form.
+pub fn estimate_figures_ui(
+    ui: &mut egui::Ui,
+    line: &EstimateLine<'_>,
+    per_walk_sigma: Option<f64>,
+    exact_per_walk_sigma: Option<f64>,
+    walks: u64,
+) {
+    let Some((estimate, error)) = line.estimate else {
+        return;
+    };
+    let off = sigmas_off(estimate, error, line.exact);
+    let color = if off > 4.0 {
+        palette::WARNING
+    } else {
+        ui.visuals().text_color()
+    };
+    let term = if line.estimate_name == "escaped" {
+        Term::Escape
+    } else {
+        Term::Transmittance
+    };
+    explained(
+        ui.label(
+            egui::RichText::new(format!(
+                "{} {} ± {}",
+                line.estimate_name,
+                with_decimals(estimate, error),
+                with_decimals(error, error)
+            ))
+            .color(color),
+        ),
+        term,
+    );
+    explained(
+        ui.label(egui::RichText::new(format!("{off:.1}σ off, {walks} walks")).color(color)),
+        Term::Sigma,
+    );
+    if let Some(sigma) = per_walk_sigma {
+        let text = match exact_per_walk_sigma {
+            Some(exact) => format!(
+                "σ of one walk {} (closed form {})",
+                with_decimals(sigma, sigma),
+                with_decimals(exact, exact)
+            ),
+            None => format!("σ of one walk {}", with_decimals(sigma, sigma)),
+        };
+        explained(ui.label(egui::RichText::new(text).small()), Term::Sigma);
+    }
+}
+
+/// Walk counts on a log axis: `1`, `10`, `100`, `1k` … at whole powers of ten.
+fn walks_label(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
+    let power = mark.value.round();
+    if (mark.value - power).abs() > 1e-6 || power < 0.0 {
+        return String::new();
+    }
+    match power as i32 {
+        0 => "1".into(),
+        1 => "10".into(),
+        2 => "100".into(),
+        3 => "1k".into(),
+        4 => "10k".into(),
+        5 => "100k".into(),
+        6 => "1M".into(),
+        7 => "10M".into(),
+        8 => "100M".into(),
+        9 => "1G".into(),
+        power => format!("1e{power}"),
+    }
+}
+
+/// The running estimate against the walks (log axis), with the exact value and the band
+/// `exact ± 2σ₁/√N` that an unbiased estimator's running mean stays inside about 95% of the
+/// time; `sigma_one` is one walk's standard deviation (the closed form where there is one).
+pub fn convergence_ui(
+    ui: &mut egui::Ui,
+    id: &str,
+    size: [f32; 2],
+    history: &[ConvergencePoint],
+    exact: f64,
+    sigma_one: Option<f64>,
+    name: &str,
+) {
+    if history.is_empty() {
+        ui.allocate_ui(Vec2::new(size[0], size[1]), |ui| {
+            ui.set_min_size(Vec2::new(size[0], size[1]));
+            ui.label(
+                egui::RichText::new(format!(
+                    "The running estimate of {name} against the walk count shows here once walks \
+                     accumulate, inside the band exact ± 2σ/√N that an unbiased estimator stays in."
+                ))
+                .small(),
+            );
+        });
+        return;
+    }
+    let first = history
+        .first()
+        .map_or(1.0, |point| point.walks.max(1) as f64)
+        .log10();
+    let last = history
+        .last()
+        .map_or(3.0, |point| point.walks.max(10) as f64)
+        .log10()
+        .max(first + 1.0);
+    let running: Vec<[f64; 2]> = history
+        .iter()
+        .map(|point| [(point.walks.max(1) as f64).log10(), point.mean])
+        .collect();
+    let band = |sign: f64| -> Vec<[f64; 2]> {
+        let sigma = sigma_one.unwrap_or(0.0);
+        (0..=64)
+            .map(|k| {
+                let x = first + (last - first) * f64::from(k) / 64.0;
+                [x, exact + sign * 2.0 * sigma / 10f64.powf(x).sqrt()]
+            })
+            .collect()
+    };
+    let (upper, lower) = (band(1.0), band(-1.0));
+    // The view: the running estimate after the first few points, and the band there.
+    let settled = history.len() / 8;
+    let spread =
+        history[settled.min(history.len().saturating_sub(1))..]
+            .iter()
+            .map(|point| (point.mean - exact).abs())
+            .chain(sigma_one.map(|sigma| {
+                2.5 * sigma / 10f64.powf(first.max(0.0) + 0.5 * (last - first)).sqrt()
+            }))
+            .fold(1e-12 * exact.abs().max(1e-300), f64::max)
+            * 1.2;
+    let response = Plot::new(id.to_owned())
+        .width(size[0])
+        .height(size[1])
+        .x_grid_spacer(egui_plot::log_grid_spacer(10))
+        .x_axis_formatter(walks_label)
+        .y_axis_formatter(|mark, _| with_decimals(mark.value, mark.step_size.abs()))
+        .x_axis_label("walks N (log scale)")
+        .y_axis_label(name.to_owned())
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .allow_boxed_zoom(false)
+        .allow_double_click_reset(false)
+        .legend(
+            egui_plot::Legend::default()
+                .position(egui_plot::Corner::RightTop)
+                .text_style(egui::TextStyle::Small),
+        )
+        .show(ui, |plot_ui| {
+            plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                [first - 0.05, exact - spread],
+                [last + 0.05, exact + spread],
+            ));
+            if sigma_one.is_some() {
+                let mut outline = upper.clone();
+                outline.extend(lower.iter().rev());
+                plot_ui.polygon(
+                    Polygon::new("exact ± 2σ/√N", outline)
+                        .fill_color(palette::EXACT.gamma_multiply(0.08))
+                        .stroke(Stroke::new(1.0, palette::EXACT.gamma_multiply(0.3))),
+                );
+            }
+            plot_ui.hline(
+                HLine::new(format!("exact {name}"), exact)
+                    .color(palette::EXACT)
+                    .width(1.5),
+            );
+            plot_ui.line(
+                Line::new("running estimate", running)
+                    .color(palette::ESCAPE)
+                    .width(2.0),
+            );
+        });
+    explain_rect(ui, response.response.rect, "convergence plot", Term::Sigma);
+}

@@ -1,0 +1,282 @@
+#![forbid(unsafe_code)]
+//! The glossary: one sentence for every symbol and term the screen shows, given as the hover
+//! text of wherever it appears, and all together in the glossary window (the toolbar's
+//! "Glossary"). README's glossary says the same.
+
+use egui::{Response, WidgetText};
+
+/// A symbol or term of the screen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Term {
+    /// `u`, the uniform number of a decision.
+    U,
+    /// `μt`, the extinction.
+    SigmaT,
+    /// `μmaj`, the majorant.
+    Majorant,
+    /// `μn`, the density of fictitious particles.
+    SigmaN,
+    /// Fictitious (null) particles.
+    Fictitious,
+    /// A tentative collision.
+    Tentative,
+    /// A null collision.
+    Null,
+    /// A real collision.
+    Real,
+    /// A lookup of `μt`.
+    Lookup,
+    /// `μc`, the control.
+    Control,
+    /// `μr`, the residual.
+    Residual,
+    /// A component of an overlapping medium.
+    Component,
+    /// The walk's weight `w`.
+    Weight,
+    /// `T(L)`, the transmittance.
+    Transmittance,
+    /// The photon leaving at `L`.
+    Escape,
+    /// `σ`, one standard error.
+    Sigma,
+    /// `∫μt / ∫μmaj`.
+    Efficiency,
+    /// `∫μmaj`, tentative collisions per crossing.
+    PerCrossing,
+    /// A control sample `tc` of decomposition tracking.
+    ControlSample,
+    /// A step of ray marching.
+    Step,
+    /// The photon, the black triangle on the axis.
+    Photon,
+    /// A drag handle.
+    Handle,
+    /// Markers of earlier walks.
+    EarlierWalks,
+    /// The frame time.
+    Frame,
+    /// Freehand paint.
+    Paint,
+}
+
+impl Term {
+    /// Every term, in the order the glossary window lists them.
+    pub const ALL: &'static [Self] = &[
+        Self::SigmaT,
+        Self::Majorant,
+        Self::SigmaN,
+        Self::Fictitious,
+        Self::Tentative,
+        Self::U,
+        Self::Real,
+        Self::Null,
+        Self::Escape,
+        Self::Transmittance,
+        Self::Weight,
+        Self::Lookup,
+        Self::PerCrossing,
+        Self::Efficiency,
+        Self::Sigma,
+        Self::Control,
+        Self::Residual,
+        Self::ControlSample,
+        Self::Component,
+        Self::Step,
+        Self::Photon,
+        Self::Handle,
+        Self::EarlierWalks,
+        Self::Paint,
+        Self::Frame,
+    ];
+
+    /// The term as the screen writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::U => "u",
+            Self::SigmaT => "μt, extinction",
+            Self::Majorant => "μmaj, majorant",
+            Self::SigmaN => "μn",
+            Self::Fictitious => "fictitious particles",
+            Self::Tentative => "tentative collision",
+            Self::Null => "null collision",
+            Self::Real => "real collision",
+            Self::Lookup => "lookup",
+            Self::Control => "μc, control",
+            Self::Residual => "μr, residual",
+            Self::Component => "component",
+            Self::Weight => "w, weight",
+            Self::Transmittance => "T(L), transmittance",
+            Self::Escape => "escape",
+            Self::Sigma => "σ, standard error",
+            Self::Efficiency => "efficiency",
+            Self::PerCrossing => "tentative collisions per crossing",
+            Self::ControlSample => "tc, control sample",
+            Self::Step => "+ step",
+            Self::Photon => "the photon (black triangle)",
+            Self::Handle => "drag handle (square)",
+            Self::EarlierWalks => "earlier walks, faded",
+            Self::Frame => "frame (ui)",
+            Self::Paint => "Freehand paint",
+        }
+    }
+
+    /// The term in one sentence.
+    pub fn meaning(self) -> &'static str {
+        match self {
+            Self::U => {
+                "u: a uniform random number in [0, 1), drawn afresh at each tentative collision; \
+                 the collision is real when u·μmaj < μt, null otherwise."
+            }
+            Self::SigmaT => {
+                "μt(t), the extinction coefficient: the chance per unit length that the photon \
+                 hits real matter (absorbing μa plus scattering μs)."
+            }
+            Self::Majorant => {
+                "μmaj(t), the majorant: a simpler extinction, at least μt everywhere when it \
+                 bounds, from which tentative collisions are drawn at distances ~ Exp(μmaj)."
+            }
+            Self::SigmaN => {
+                "μn = μmaj − μt, the density of fictitious particles: added so that real plus \
+                 fictitious matter is the simple μmaj."
+            }
+            Self::Fictitious => {
+                "Fictitious (null) particles change nothing physical: a collision with one leaves \
+                 the photon's direction and energy as they were, so adding them keeps every \
+                 answer exact."
+            }
+            Self::Tentative => {
+                "A tentative collision: a point drawn from the majorant alone (a step ~ Exp(μmaj) \
+                 from the last one), then found real with probability μt/μmaj, else null."
+            }
+            Self::Null => {
+                "A null collision: the tentative collision hit a fictitious particle; the photon \
+                 goes on from there unchanged."
+            }
+            Self::Real => {
+                "A real collision: the photon hit real matter and is absorbed or scattered; its \
+                 free path ends there."
+            }
+            Self::Lookup => {
+                "A lookup: one evaluation of μt(t), the costly part of a renderer's walk (a \
+                 texture or grid fetch); lookups per walk is the cost."
+            }
+            Self::Control => {
+                "μc(t), the control: a simple extinction at most μt whose part of the \
+                 transmittance, exp(−∫μc), is known without sampling (decomposition and residual \
+                 ratio tracking)."
+            }
+            Self::Residual => {
+                "μr = μt − μc, the residual: what is left of μt after the control; residual \
+                 methods walk only it, under its own majorant μmaj − μc."
+            }
+            Self::Component => {
+                "A component: one of several media that overlap on the ray (fog and a cloud, \
+                 say); μt is their sum, and each may have its own majorant."
+            }
+            Self::Weight => {
+                "w, the walk's weight: its running estimate; ratio tracking multiplies it by \
+                 (1 − μt/μmaj) at each tentative collision instead of ending the walk."
+            }
+            Self::Transmittance => {
+                "T(L) = exp(−∫μt over [0, L]), the transmittance: the probability that the photon \
+                 crosses the whole ray with no real collision."
+            }
+            Self::Escape => {
+                "Escape: the photon reached L with no real collision; the weighted fraction of \
+                 walks that escape estimates T(L)."
+            }
+            Self::Sigma => {
+                "σ, one standard error of the mean, √(variance / walks): an estimate more than \
+                 4σ from the exact answer is almost surely biased."
+            }
+            Self::Efficiency => {
+                "Efficiency ∫μt/∫μmaj: the share of tentative collisions that are real; 1 is a \
+                 tight majorant, and lower means lookups spent on null collisions."
+            }
+            Self::PerCrossing => {
+                "∫μmaj: the tentative collisions of a walk that crosses all of [0, L]; a walk that \
+                 ends early at a real collision makes fewer, so lookups per walk is smaller."
+            }
+            Self::ControlSample => {
+                "tc, the control sample: a distance drawn from the control μc alone \
+                 (decomposition tracking); the shorter of tc and the residual walk's collision \
+                 wins."
+            }
+            Self::Step => {
+                "+ step: a step of ray marching or regular tracking, where μt is looked up; ray \
+                 marching sums μt·Δt over them, so a feature between two steps is missed."
+            }
+            Self::Photon => {
+                "The photon: the black triangle on the t axis, where the walk has reached."
+            }
+            Self::Handle => {
+                "A drag handle: a square on the majorant or a dot on μt; drag it to edit. Handles \
+                 show only where they can be told apart (hover, or fewer points)."
+            }
+            Self::EarlierWalks => {
+                "Earlier walks, faded: the collisions of the last few walks, paler with age, so \
+                 that their spread shows; the setting beside the legend turns them off."
+            }
+            Self::Frame => {
+                "frame: the time to draw the last frame; ui: the part of it spent laying out the \
+                 panels. Under 16 ms keeps the app at 60 frames a second."
+            }
+            Self::Paint => {
+                "Freehand paint: when on, a drag across the plot draws the selected component's \
+                 profile as a freehand curve."
+            }
+        }
+    }
+}
+
+/// `response` with `term`'s meaning as its hover text (and its accessible description).
+pub fn explained(response: Response, term: Term) -> Response {
+    response.on_hover_text(term.meaning())
+}
+
+/// A label that explains `term` on hover.
+pub fn term_ui(ui: &mut egui::Ui, text: impl Into<WidgetText>, term: Term) -> Response {
+    explained(
+        ui.add(egui::Label::new(text).sense(egui::Sense::hover())),
+        term,
+    )
+}
+
+/// A hover region over something painted by hand (a legend entry, the gauge): named `label` for
+/// screen readers and the UI tests, and explaining `term` on hover.
+pub fn explain_rect(ui: &egui::Ui, rect: egui::Rect, label: &str, term: Term) -> Response {
+    let id = ui.scope_id().with(("glossary", label));
+    let response = ui.interact(rect, id, egui::Sense::hover());
+    response.widget_info(|| egui::WidgetInfo::labeled(egui::accesskit::Role::Label, true, label));
+    explained(response, term)
+}
+
+/// The glossary window's state.
+#[derive(Default)]
+pub struct GlossaryWindow {
+    /// Whether it is open.
+    pub open: bool,
+}
+
+impl GlossaryWindow {
+    /// Draws the window when it is open.
+    pub fn ui(&mut self, ctx: &egui::Context) {
+        let Self { open } = self;
+        egui::Window::new("Glossary")
+            .open(open)
+            .default_width(520.0)
+            .default_height(460.0)
+            .show(ctx, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    for &term in Term::ALL {
+                        ui.horizontal_wrapped(|ui| {
+                            ui.label(egui::RichText::new(term.name()).strong());
+                            ui.label(term.meaning());
+                        });
+                        ui.add_space(2.0);
+                    }
+                });
+            });
+    }
+}

@@ -1,0 +1,171 @@
+#![forbid(unsafe_code)]
+//! The weight strip under the plot, for every method that carries a weight: the animated walk's
+//! weight `w` against `t` as a step plot, on the plot's own `t` axis. Ratio tracking's weight
+//! falls by `(1 − μt/μmaj)` at each tentative collision; a next-flight estimator's running
+//! estimate, where it differs from the weight, is drawn beside it.
+
+use egui_plot::{Line, LineStyle, Plot, PlotBounds, Points};
+
+use super::{axis_label, nice_grid_spacer};
+use crate::app::Model;
+use crate::app::palette;
+use nullscope_core::{Event, Setup};
+
+/// The strip's height, in points.
+pub(super) const HEIGHT: f32 = 76.0;
+
+/// The steps of one walk's weight (or estimate, by `value`): 1 from `t = 0`, then each event's
+/// value from its `t` on. A walk walked once per channel is split where the channel changes.
+fn steps(events: &[Event], value: impl Fn(&Event) -> f64) -> Vec<(Option<u8>, Vec<[f64; 2]>)> {
+    let mut walks: Vec<(Option<u8>, Vec<[f64; 2]>)> = Vec::new();
+    let mut channel = None;
+    let mut last = 1.0;
+    for event in events {
+        if walks.is_empty() || event.channel != channel {
+            channel = event.channel;
+            last = 1.0;
+            walks.push((channel, vec![[0.0, 1.0]]));
+        }
+        let Some((_, walk)) = walks.last_mut() else {
+            continue;
+        };
+        let now = value(event);
+        walk.push([event.t, last]);
+        walk.push([event.t, now]);
+        last = now;
+    }
+    walks
+}
+
+/// Draws the strip, `width` points wide (the plot's width, so that the `t` axes line up).
+pub(super) fn weight_strip_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, width: f32) {
+    let length = setup.medium.length();
+    let animation = &model.animation;
+    let testing = animation.current().is_some_and(|(_, testing)| testing);
+    let visible = animation.visible();
+    // The event under test has no outcome yet: its weight is not shown.
+    let shown = if testing {
+        &visible[..visible.len().saturating_sub(1)]
+    } else {
+        visible
+    };
+    let chromatic = shown.iter().any(|event| event.weights.is_some());
+    let weight_steps: Vec<(String, egui::Color32, Vec<[f64; 2]>)> = if chromatic {
+        (0..3)
+            .flat_map(|channel| {
+                steps(shown, move |event| {
+                    event.weights.map_or(event.weight, |w| w[channel])
+                })
+                .into_iter()
+                .map(move |(_, walk)| {
+                    (
+                        format!("w{}", nullscope_core::CHANNEL_NAMES[channel]),
+                        palette::channel(channel),
+                        walk,
+                    )
+                })
+            })
+            .collect()
+    } else {
+        steps(shown, |event| event.weight)
+            .into_iter()
+            .map(|(channel, walk)| {
+                let color = channel.map_or(palette::SIGMA_T, |channel| {
+                    palette::channel(usize::from(channel))
+                });
+                ("w, the walk's weight".to_owned(), color, walk)
+            })
+            .collect()
+    };
+    // A running estimate that is not the weight (next-flight estimators add to it).
+    let estimate_differs = !chromatic
+        && shown
+            .iter()
+            .any(|event| (event.estimate - event.weight).abs() > 1e-12 && event.estimate != 0.0);
+    let estimate_steps = if estimate_differs {
+        steps(shown, |event| event.estimate)
+            .into_iter()
+            .map(|(_, walk)| walk)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let top = weight_steps
+        .iter()
+        .map(|(_, _, walk)| walk)
+        .chain(&estimate_steps)
+        .flatten()
+        .map(|point| point[1].abs())
+        .filter(|value| value.is_finite())
+        .fold(1.0, f64::max)
+        * 1.15;
+    let bottom = weight_steps
+        .iter()
+        .flat_map(|(_, _, walk)| walk)
+        .map(|point| point[1])
+        .filter(|value| value.is_finite())
+        .fold(0.0, f64::min)
+        .min(0.0)
+        - 0.08 * top;
+    let response = Plot::new("weight strip")
+        .width(width)
+        .height(HEIGHT)
+        .x_grid_spacer(nice_grid_spacer())
+        .x_axis_formatter(axis_label)
+        .y_grid_spacer(nice_grid_spacer())
+        .y_axis_formatter(axis_label)
+        .y_axis_label("w")
+        .show_x(false)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .allow_boxed_zoom(false)
+        .allow_double_click_reset(false)
+        .legend(
+            egui_plot::Legend::default()
+                .position(egui_plot::Corner::RightTop)
+                .text_style(egui::TextStyle::Small),
+        )
+        .show(ui, |plot_ui| {
+            plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                [-0.02 * length, bottom],
+                [1.02 * length, top],
+            ));
+            for (name, color, walk) in &weight_steps {
+                plot_ui.line(
+                    Line::new(name.clone(), walk.clone())
+                        .color(*color)
+                        .width(2.0)
+                        .allow_band(false),
+                );
+            }
+            for walk in &estimate_steps {
+                plot_ui.line(
+                    Line::new("running estimate", walk.clone())
+                        .color(palette::ESCAPE)
+                        .width(1.5)
+                        .allow_band(false)
+                        .style(LineStyle::dashed_dense()),
+                );
+            }
+            // The current value, ringed as the current event is in the plot above.
+            if let Some((_, _, walk)) = weight_steps.last()
+                && let Some(point) = walk.last()
+                && !testing
+                && !shown.is_empty()
+            {
+                plot_ui.points(
+                    Points::new("", vec![*point])
+                        .radius(6.0)
+                        .filled(false)
+                        .color(palette::TESTING),
+                );
+            }
+        });
+    crate::app::glossary::explain_rect(
+        ui,
+        response.response.rect,
+        "weight strip",
+        crate::app::glossary::Term::Weight,
+    );
+}
