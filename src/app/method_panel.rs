@@ -230,8 +230,21 @@ fn event_log_ui(ui: &mut egui::Ui, model: &mut Model) {
         .id_salt("event log")
         .show(ui, |ui| {
             let visible = model.animation.visible();
+            let testing = model
+                .animation
+                .current()
+                .is_some_and(|(_, testing)| testing);
             for (index, event) in visible.iter().enumerate() {
-                let line = animation::log_line(model.method, index, event);
+                // The event under test keeps its outcome to itself until the plot shows it.
+                let line = if testing && index + 1 == current {
+                    format!(
+                        "{}. tentative collision at t = {:.3}: testing...",
+                        index + 1,
+                        event.t
+                    )
+                } else {
+                    animation::log_line(model.method, index, event)
+                };
                 let text = egui::RichText::new(line).monospace().size(12.0);
                 let row = ui
                     .add(egui::Button::selectable(index + 1 == current, text).wrap())
