@@ -52,6 +52,29 @@ pub enum Command {
     Open(OpenArgs),
     /// Open the app on a lesson: a shipped one by name (`course`), or a lesson file.
     Lesson(LessonArgs),
+    /// Run every method that applies to a scene and set them side by side: estimate, variance,
+    /// cost and efficiency against the closed forms.
+    Compare(CompareArgs),
+}
+
+/// Arguments of `nullscope compare`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// The scene file (.json, .ron or a .csv of `t,μ` rows).
+    pub scene: PathBuf,
+    /// Walks per method.
+    #[arg(long, short = 'n', default_value_t = 100_000)]
+    pub walks: u64,
+    /// Seed; walk i of every method draws from a generator seeded by (seed, i), as `nullscope
+    /// run` does, so that each row is that method's `nullscope run`.
+    #[arg(long, short, default_value_t = 1)]
+    pub seed: u64,
+    /// Cap on tentative collisions per walk.
+    #[arg(long, default_value_t = DEFAULT_WALK_CAP)]
+    pub cap: u32,
+    /// Print exactly one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `nullscope open`.
@@ -66,6 +89,9 @@ pub struct OpenArgs {
     /// Start accumulating walks ("run many") instead of animating one.
     #[arg(long)]
     pub run_many: bool,
+    /// Open the comparison window and run every method on the scene.
+    #[arg(long)]
+    pub compare: bool,
 }
 
 /// Arguments of `nullscope lesson`.
@@ -243,6 +269,7 @@ pub fn main() -> ExitCode {
         Some(Command::Bench(args)) => bench(&args),
         Some(Command::Open(args)) => open_scene(&args),
         Some(Command::Lesson(args)) => open_lesson(&args),
+        Some(Command::Compare(args)) => compare(&args),
         None => open_app(),
     };
     match result {
@@ -286,6 +313,7 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
         scene: Some(scene),
         method,
         run_many: args.run_many,
+        compare: args.compare,
         ..Startup::default()
     })
     .map_err(CliError::from)
@@ -524,6 +552,130 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         });
     }
     Ok(())
+}
+
+/// `nullscope compare`.
+pub fn compare(args: &CompareArgs) -> Result<(), CliError> {
+    let scene_path = args.scene.display().to_string();
+    let scene = load_scene_or_csv(&args.scene)
+        .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error:#}")))?;
+    if args.walks == 0 {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--walks: must be at least 1"
+        )));
+    }
+    let options = RunOptions {
+        cap: args.cap,
+        allow_bias: true,
+        settings: MethodSettings::default(),
+    };
+    let stop = interrupt_flag();
+    let control = RunControl {
+        stop: Some(stop),
+        progress: None,
+    };
+    let shown = std::io::stderr().is_terminal() && !args.json;
+    let comparison =
+        nullscope_core::compare::compare(&scene, &options, args.walks, args.seed, control, |row| {
+            if shown {
+                eprintln!("{}: done", row.method);
+            }
+        });
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&comparison).context("formatting the comparison")?
+        );
+    } else {
+        print!("{}", compare_text(&comparison));
+    }
+    if comparison.interrupted {
+        return Err(CliError {
+            status: EXIT_INTERRUPTED,
+            error: anyhow::anyhow!("interrupted; the rows above are of the methods that ran"),
+        });
+    }
+    Ok(())
+}
+
+/// The human-readable form of a comparison: one row per method, a bar of its efficiency
+/// relative to the baseline (one `#` per doubling above 1/16), and the methods left out.
+pub fn compare_text(comparison: &nullscope_core::compare::Comparison) -> String {
+    let mut text = format!(
+        "{}: {} walks per method, seed {}\n",
+        comparison.scene, comparison.walks, comparison.seed
+    );
+    text.push_str(&format!(
+        "{:<22} {:>4} {:>22} {:>10} {:>8} {:>21} {:>17} {:>17} {:>10} {:>8} {:>8}  {}\n",
+        "method",
+        "of",
+        "estimate ± σ",
+        "exact",
+        "off",
+        "variance (exact)",
+        "lookups (exp.)",
+        "tentative (exp.)",
+        "efficiency",
+        "× base",
+        "ns/walk",
+        "efficiency, relative"
+    ));
+    let exact_or_dash = |value: Option<f64>, width: usize| match value {
+        Some(value) => format!("{value:>width$.4}"),
+        None => format!("{:>width$}", "—"),
+    };
+    for row in &comparison.rows {
+        let relative = row.relative_efficiency;
+        let bar = relative
+            .filter(|value| value.is_finite() && *value > 0.0)
+            .map_or(String::new(), |value| {
+                "#".repeat((value.log2() + 4.0).round().clamp(0.0, 24.0) as usize)
+            });
+        let off = if row.biased {
+            format!("{:.1}σ B", row.sigmas_off)
+        } else {
+            format!("{:.1}σ", row.sigmas_off)
+        };
+        text.push_str(&format!(
+            "{:<22} {:>4} {:>22} {:>10.6} {:>8} {:>10.3e} {} {:>8.3} {} {:>8.3} {} {:>10.3e} {:>8} {:>8.0}  {}\n",
+            row.method,
+            row.quantity.name(),
+            format!("{:.6} ± {:.6}", row.estimate, row.std_error),
+            row.exact,
+            off,
+            row.variance,
+            row.exact_variance
+                .map_or(format!("{:>10}", "—"), |value| format!("{value:>10.3e}")),
+            row.lookups_per_walk,
+            exact_or_dash(row.expected_lookups_per_walk, 8),
+            row.tentative_per_walk,
+            exact_or_dash(row.expected_tentative_per_walk, 8),
+            row.efficiency,
+            relative.map_or("—".to_owned(), |value| format!("{value:.2}")),
+            row.nanoseconds_per_walk,
+            bar
+        ));
+    }
+    let biased: Vec<_> = comparison.rows.iter().filter(|row| row.biased).collect();
+    if !biased.is_empty() {
+        text.push_str("B: biased here\n");
+        for row in biased {
+            text.push_str(&format!(
+                "  {}: {} (bias {:+.3e})\n",
+                row.method,
+                row.why_biased.as_deref().unwrap_or("biased"),
+                row.bias
+            ));
+        }
+    }
+    for skipped in &comparison.skipped {
+        text.push_str(&format!(
+            "not run: {}: {}\n",
+            skipped.method, skipped.reason
+        ));
+    }
+    text
 }
 
 /// The flag that Ctrl-C sets, with the handler installed on first use. A second Ctrl-C ends the

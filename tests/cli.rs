@@ -739,3 +739,41 @@ fn a_light_scene_reports_single_scattering_beside_its_exact_value() {
     assert_eq!(message.trim().lines().count(), 1, "{message}");
     assert!(message.contains("\"light\""), "{message}");
 }
+
+#[test]
+fn compare_prints_every_method_side_by_side() {
+    let output = nullscope(&["compare", "assets/scenes/step.json", "-n", "5000", "--json"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let table: serde_json::Value = serde_json::from_str(&stdout(&output)).expect("one JSON object");
+    let rows = table["rows"].as_array().expect("rows");
+    assert!(rows.len() >= 10, "{} rows", rows.len());
+    let delta = rows
+        .iter()
+        .find(|row| row["method"] == "delta")
+        .expect("delta");
+    assert_eq!(delta["relative_efficiency"], 1.0);
+    // The row is `nullscope run`'s.
+    let run = nullscope(&[
+        "run",
+        "assets/scenes/step.json",
+        "-m",
+        "delta",
+        "-n",
+        "5000",
+        "--json",
+    ]);
+    let run: serde_json::Value = serde_json::from_str(&stdout(&run)).expect("one JSON object");
+    assert_eq!(delta["estimate"], run["transmittance"]["estimate"]);
+    assert_eq!(delta["variance"], run["variance"]["estimate"]);
+    // The text form: a header, a row per method, and the methods left out.
+    let text = stdout(&nullscope(&[
+        "compare",
+        "assets/scenes/step.json",
+        "-n",
+        "2000",
+    ]));
+    assert!(text.contains("residual-ratio"), "{text}");
+    assert!(text.contains("not run: analytic"), "{text}");
+    // Bad input: status 2, one line.
+    assert_bad_input(&["compare", "no/such/scene.json"], &["no/such/scene.json"]);
+}

@@ -1164,3 +1164,65 @@ fn readme_gives_every_glossary_term_as_the_app_does() {
         assert!(readme.contains(&line), "README lacks: {line}");
     }
 }
+
+#[test]
+fn the_comparison_fills_in_and_sorts_by_efficiency() {
+    let mut harness = harness();
+    load_preset(&mut harness, "Step over fog");
+    harness.get_by_label("Compare methods").click();
+    harness.run_steps(2);
+    harness.state_mut().compare_panel.walks = 4000;
+    harness.get_by_label("Run every method").click();
+    harness.run_steps(1);
+    assert!(harness.state().compare_panel.is_running());
+    for _ in 0..3000 {
+        harness.run_steps(1);
+        if !harness.state().compare_panel.is_running() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let panel = &harness.state().compare_panel;
+    assert!(!panel.is_running(), "the comparison ended");
+    assert!(panel.rows.len() >= 10, "{} rows", panel.rows.len());
+    assert!(panel.rows.iter().any(|row| row.method == "delta"));
+    // Each row is its method's run with the same walks and seed.
+    let scene = harness.state().model.doc().derived().scene.clone();
+    let options = nullscope_core::methods::RunOptions {
+        allow_bias: true,
+        ..nullscope::app::document::app_options()
+    };
+    let (report, _) = nullscope_core::report::run_report(
+        &scene,
+        nullscope_core::Method::Ratio,
+        &options,
+        4000,
+        1,
+        None,
+        Default::default(),
+    )
+    .expect("runs");
+    let ratio = panel
+        .rows
+        .iter()
+        .find(|row| row.method == "ratio")
+        .expect("ratio");
+    assert_eq!(ratio.estimate, report.transmittance.estimate);
+    // Sorted by efficiency, the most efficient first.
+    harness.get_by_label("sort by efficiency").click();
+    harness.run_steps(1);
+    let panel = &harness.state().compare_panel;
+    let order = panel.order();
+    let key = |index: usize| {
+        let row = &panel.rows[index];
+        row.relative_efficiency.unwrap_or(row.efficiency)
+    };
+    assert!(
+        order.windows(2).all(|pair| key(pair[0]) >= key(pair[1])),
+        "{order:?}"
+    );
+    // An edit makes the table stale, and says so.
+    harness.get_by_label("Fit tight").click();
+    harness.run_steps(2);
+    harness.get_by_label_contains("The scene changed since this table");
+}

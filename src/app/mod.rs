@@ -7,6 +7,7 @@
 //! and a `ui` function; the state they share is the [`Model`].
 
 pub mod animation;
+pub mod compare_panel;
 pub mod document;
 pub mod edit;
 pub mod engine;
@@ -64,6 +65,8 @@ pub struct Startup {
     pub lesson: Option<nullscope_core::lesson::Lesson>,
     /// The lesson's step to open first, from 0.
     pub lesson_step: usize,
+    /// Whether to open the comparison window and run every method.
+    pub compare: bool,
 }
 
 /// Opens the app window on the default or restored scene.
@@ -482,6 +485,8 @@ pub struct NullscopeApp {
     pub lesson_panel: lesson_panel::LessonPanel,
     /// The glossary window.
     pub glossary: glossary::GlossaryWindow,
+    /// The comparison window.
+    pub compare_panel: compare_panel::ComparePanel,
     /// Whether frame times are logged to stderr (`NULLSCOPE_FRAME_LOG=1`).
     log_frames: bool,
     /// Where the state is saved for the next start (none in tests).
@@ -553,6 +558,7 @@ impl NullscopeApp {
             status_bar: Default::default(),
             lesson_panel: Default::default(),
             glossary: Default::default(),
+            compare_panel: Default::default(),
             log_frames: std::env::var_os("NULLSCOPE_FRAME_LOG").is_some(),
             state_file: None,
         }
@@ -574,6 +580,10 @@ impl NullscopeApp {
         }
         if startup.run_many {
             model.set_accumulate(true);
+        }
+        if startup.compare {
+            self.compare_panel.open = true;
+            self.compare_panel.start(&self.model);
         }
         if let Some(lesson) = &startup.lesson {
             self.lesson_panel.start(lesson.clone());
@@ -599,6 +609,7 @@ impl NullscopeApp {
             status_bar,
             lesson_panel,
             glossary,
+            compare_panel,
             log_frames,
             state_file: _,
         } = self;
@@ -606,8 +617,11 @@ impl NullscopeApp {
         shortcuts_ui(ui, model, plot_panel);
         model.tick(dt);
 
-        egui::Panel::top("toolbar").show(ui, |ui| toolbar_ui(ui, model, glossary));
+        egui::Panel::top("toolbar").show(ui, |ui| {
+            toolbar_ui(ui, model, &mut glossary.open, &mut compare_panel.open);
+        });
         glossary.ui(ui.ctx());
+        compare_panel.ui(ui.ctx(), model);
         egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
         egui::Panel::left("controls")
             .resizable(true)
@@ -800,7 +814,7 @@ fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot::Plo
     }
 }
 
-fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, glossary: &mut glossary::GlossaryWindow) {
+fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, glossary: &mut bool, compare: &mut bool) {
     ui.horizontal(|ui| {
         ui.heading("nullscope");
         ui.label(egui::RichText::new(&model.doc().file().name).strong());
@@ -845,11 +859,20 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, glossary: &mut glossary::Glo
         }
         ui.separator();
         if ui
-            .selectable_label(glossary.open, "Glossary")
+            .selectable_label(*compare, "Compare methods")
+            .on_hover_text(
+                "Every method on this scene side by side: estimate, variance, cost, efficiency",
+            )
+            .clicked()
+        {
+            *compare = !*compare;
+        }
+        if ui
+            .selectable_label(*glossary, "Glossary")
             .on_hover_text("Every symbol and term on the screen, in one sentence each")
             .clicked()
         {
-            glossary.open = !glossary.open;
+            *glossary = !*glossary;
         }
         if let Some(notice) = &model.notice {
             ui.separator();

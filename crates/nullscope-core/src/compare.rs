@@ -1,0 +1,285 @@
+#![forbid(unsafe_code)]
+//! Every method that applies to a scene, side by side: each one's run is exactly what
+//! `nullscope run` gives for it (the same [`run_report`], seed and walks), reduced to one row of
+//! estimate, variance, cost and efficiency `1 / (variance × lookups)` against the closed forms.
+//! A method that needs a bounding majorant on one that does not bound runs anyway and is marked
+//! biased, with its measured bias.
+
+use serde::Serialize;
+
+use crate::error::MethodError;
+use crate::methods::{Family, Method, RunOptions};
+use crate::report::{Report, run_report};
+use crate::scene::Scene;
+use crate::stats::RunControl;
+
+/// What a row estimates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Quantity {
+    /// `T(L)`, the transmittance (free-path and transmittance methods).
+    #[serde(rename = "T(L)")]
+    Transmittance,
+    /// `L_ss`, the radiance singly scattered from the light (light methods).
+    #[serde(rename = "L_ss")]
+    SingleScattering,
+}
+
+impl Quantity {
+    /// How the table writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Transmittance => "T(L)",
+            Self::SingleScattering => "L_ss",
+        }
+    }
+
+    /// The method that the efficiencies of this quantity are relative to.
+    pub fn baseline(self) -> Method {
+        match self {
+            Self::Transmittance => Method::Delta,
+            Self::SingleScattering => Method::LightDelta,
+        }
+    }
+}
+
+/// One method's row.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CompareRow {
+    /// The method's name.
+    pub method: &'static str,
+    /// What it estimates.
+    pub quantity: Quantity,
+    /// The mean of the per-walk estimates.
+    pub estimate: f64,
+    /// Its standard error.
+    pub std_error: f64,
+    /// The exact value.
+    pub exact: f64,
+    /// `estimate − exact`.
+    pub bias: f64,
+    /// `|bias| / std_error`.
+    pub sigmas_off: f64,
+    /// Whether the method is biased here: by construction (ray marching), or because it needs a
+    /// bounding majorant and this one does not bound, or because walks hit the cap.
+    pub biased: bool,
+    /// Why, when it is.
+    pub why_biased: Option<String>,
+    /// The sample variance of one walk's estimate.
+    pub variance: f64,
+    /// Its closed form, where one exists.
+    pub exact_variance: Option<f64>,
+    /// Mean lookups of `μt` per walk.
+    pub lookups_per_walk: f64,
+    /// Its closed form, where one exists.
+    pub expected_lookups_per_walk: Option<f64>,
+    /// Mean tentative collisions per walk.
+    pub tentative_per_walk: f64,
+    /// Its closed form, where one exists.
+    pub expected_tentative_per_walk: Option<f64>,
+    /// `1 / (variance × lookups per walk)`: infinite for a zero-variance method.
+    pub efficiency: f64,
+    /// `efficiency` over the baseline's (delta tracking for `T(L)`, light-delta for `L_ss`), when
+    /// the baseline ran.
+    pub relative_efficiency: Option<f64>,
+    /// Wall-clock time per walk, in nanoseconds, on all the run's threads.
+    pub nanoseconds_per_walk: f64,
+    /// Walks run.
+    pub walks: u64,
+}
+
+/// A method that does not apply to the scene, and why.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Skipped {
+    /// The method's name.
+    pub method: &'static str,
+    /// Why it cannot run here.
+    pub reason: String,
+}
+
+/// The comparison of every method on one scene.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Comparison {
+    /// The scene's name.
+    pub scene: String,
+    /// Walks per method.
+    pub walks: u64,
+    /// The seed of every method's walks.
+    pub seed: u64,
+    /// One row per method that ran, in the registry's order.
+    pub rows: Vec<CompareRow>,
+    /// The methods that do not apply, and why.
+    pub skipped: Vec<Skipped>,
+    /// Whether the comparison was stopped before every method ran.
+    pub interrupted: bool,
+}
+
+/// The options a comparison runs with: every method runs, and one that is biased here says so in
+/// its row instead of being left out.
+pub fn compare_options(options: &RunOptions) -> RunOptions {
+    RunOptions {
+        allow_bias: true,
+        ..options.clone()
+    }
+}
+
+/// One method's row from its report. `why_biased` says why the method is biased on this scene
+/// when it is, before any walk.
+pub fn row_from_report(method: Method, report: &Report, why_biased: Option<String>) -> CompareRow {
+    let (quantity, estimate, std_error, exact) = match &report.single_scattering {
+        Some(single) => (
+            Quantity::SingleScattering,
+            single.estimate,
+            single.std_error,
+            single.exact,
+        ),
+        None => (
+            Quantity::Transmittance,
+            report.transmittance.estimate,
+            report.transmittance.std_error,
+            report.transmittance.exact.unwrap_or(f64::NAN),
+        ),
+    };
+    let bias = estimate - exact;
+    let sigmas_off = if std_error > 0.0 {
+        bias.abs() / std_error
+    } else if bias == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    };
+    // The run's own warnings say it best ("majorant does not bound on [1.106, 1.294]: delta is
+    // biased here"); else what is known of the method, else the cap.
+    let why_biased = report
+        .warnings
+        .iter()
+        .find(|warning| warning.contains(" is biased"))
+        .cloned()
+        .or(why_biased)
+        .or_else(|| {
+            (report.capped_walks > 0).then(|| format!("{} walks hit the cap", report.capped_walks))
+        });
+    let variance = report.variance.estimate;
+    let lookups = report.cost.lookups_per_walk;
+    let efficiency = if variance * lookups > 0.0 {
+        1.0 / (variance * lookups)
+    } else {
+        f64::INFINITY
+    };
+    CompareRow {
+        method: method.name(),
+        quantity,
+        estimate,
+        std_error,
+        exact,
+        bias,
+        sigmas_off,
+        biased: why_biased.is_some(),
+        why_biased,
+        variance,
+        exact_variance: report.variance.exact,
+        lookups_per_walk: lookups,
+        expected_lookups_per_walk: report.cost.expected_lookups_per_walk,
+        tentative_per_walk: report.cost.tentative_per_walk,
+        expected_tentative_per_walk: report.cost.expected_tentative_per_walk,
+        efficiency,
+        relative_efficiency: None,
+        nanoseconds_per_walk: 1e9 * report.seconds / report.walks.max(1) as f64,
+        walks: report.walks,
+    }
+}
+
+/// Why `method` is biased before any walk runs, if it is: by construction, or because it needs
+/// a bounding majorant and the scene's does not bound (`bounding`).
+pub fn known_bias(method: Method, bounding: bool) -> Option<String> {
+    let info = method.info();
+    if info.biased {
+        return Some("biased by construction".to_owned());
+    }
+    (info.needs_bound && !bounding)
+        .then(|| "needs a bounding majorant; this one does not bound".to_owned())
+}
+
+/// Sets each row's efficiency relative to its quantity's baseline.
+pub fn set_relative_efficiencies(rows: &mut [CompareRow]) {
+    let baseline = |quantity: Quantity| {
+        rows.iter()
+            .find(|row| row.method == quantity.baseline().name())
+            .map(|row| row.efficiency)
+    };
+    let baselines = [
+        baseline(Quantity::Transmittance),
+        baseline(Quantity::SingleScattering),
+    ];
+    for row in rows.iter_mut() {
+        let base = match row.quantity {
+            Quantity::Transmittance => baselines[0],
+            Quantity::SingleScattering => baselines[1],
+        };
+        row.relative_efficiency = base
+            .filter(|base| base.is_finite() && *base > 0.0)
+            .map(|base| row.efficiency / base);
+    }
+}
+
+/// Runs every method that applies to `scene`, `walks` walks each from `seed`, as `nullscope run`
+/// would, and sets them side by side. `on_row` sees each row as it is done (the app fills its
+/// table so); `control` can stop the comparison between and within methods.
+pub fn compare(
+    scene: &Scene,
+    options: &RunOptions,
+    walks: u64,
+    seed: u64,
+    control: RunControl<'_>,
+    mut on_row: impl FnMut(&CompareRow),
+) -> Comparison {
+    let options = compare_options(options);
+    let mut rows = Vec::new();
+    let mut skipped = Vec::new();
+    let mut interrupted = false;
+    for &method in Method::ALL {
+        if control
+            .stop
+            .is_some_and(|stop| stop.load(std::sync::atomic::Ordering::Relaxed))
+        {
+            interrupted = true;
+            break;
+        }
+        if method.info().family == Family::Light && scene.light.is_none() {
+            skipped.push(Skipped {
+                method: method.name(),
+                reason: "the scene has no light".to_owned(),
+            });
+            continue;
+        }
+        match run_report(scene, method, &options, walks, seed, None, control) {
+            Ok((report, _)) => {
+                interrupted |= report.interrupted;
+                let row = row_from_report(
+                    method,
+                    &report,
+                    known_bias(method, report.majorant.bounding),
+                );
+                on_row(&row);
+                rows.push(row);
+            }
+            Err(error) => skipped.push(Skipped {
+                method: method.name(),
+                reason: skip_reason(&error),
+            }),
+        }
+    }
+    set_relative_efficiencies(&mut rows);
+    Comparison {
+        scene: scene.file.name.clone(),
+        walks,
+        seed,
+        rows,
+        skipped,
+        interrupted,
+    }
+}
+
+/// Why a method was left out, in one line.
+fn skip_reason(error: &MethodError) -> String {
+    error.to_string()
+}

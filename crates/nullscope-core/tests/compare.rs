@@ -1,0 +1,171 @@
+//! The comparison table: each row is exactly its method's `nullscope run` (the same report, seed
+//! and walks), its closed forms hold within the closed-form tests' tolerances, and a method that
+//! is biased here is shown so, with its bias, not hidden.
+
+mod common;
+
+use common::preset;
+use nullscope_core::compare::{Comparison, Quantity, compare};
+use nullscope_core::methods::{Method, RunOptions};
+use nullscope_core::report::run_report;
+
+const WALKS: u64 = 50_000;
+
+fn comparison(id: &str) -> Comparison {
+    compare(
+        &preset(id),
+        &RunOptions::default(),
+        WALKS,
+        7,
+        Default::default(),
+        |_| {},
+    )
+}
+
+#[test]
+fn each_row_is_its_methods_run() {
+    for id in ["step", "non-bounding"] {
+        let scene = preset(id);
+        let table = comparison(id);
+        assert!(table.rows.len() >= 10, "{id}: {} rows", table.rows.len());
+        for row in &table.rows {
+            let method = Method::from_name(row.method).expect("a method");
+            let options = RunOptions {
+                allow_bias: true,
+                ..RunOptions::default()
+            };
+            let (report, _) =
+                run_report(&scene, method, &options, WALKS, 7, None, Default::default())
+                    .expect("runs");
+            assert_eq!(row.estimate, report.transmittance.estimate, "{id} {method}");
+            assert_eq!(
+                row.std_error, report.transmittance.std_error,
+                "{id} {method}"
+            );
+            assert_eq!(row.variance, report.variance.estimate, "{id} {method}");
+            assert_eq!(row.exact_variance, report.variance.exact, "{id} {method}");
+            assert_eq!(
+                row.lookups_per_walk, report.cost.lookups_per_walk,
+                "{id} {method}"
+            );
+            assert_eq!(
+                row.expected_lookups_per_walk, report.cost.expected_lookups_per_walk,
+                "{id} {method}"
+            );
+            assert_eq!(row.walks, WALKS);
+        }
+    }
+}
+
+#[test]
+fn closed_forms_hold_and_efficiencies_are_relative_to_delta() {
+    let table = comparison("step");
+    let delta = table
+        .rows
+        .iter()
+        .find(|row| row.method == "delta")
+        .expect("delta");
+    assert_eq!(delta.relative_efficiency, Some(1.0));
+    // Delta tracking's estimate is a coin with p = T(L): its variance p(1 − p), within 4 standard
+    // errors of the sample variance (fourth central moment p(1−p)(1 − 3p + 3p²)).
+    let p = delta.exact;
+    let variance = p * (1.0 - p);
+    let fourth = variance * (1.0 - 3.0 * p + 3.0 * p * p);
+    let tolerance = 4.0 * ((fourth - variance * variance) / WALKS as f64).sqrt();
+    assert!(
+        (delta.variance - variance).abs() <= tolerance,
+        "{} vs {variance}",
+        delta.variance
+    );
+    assert_eq!(delta.exact_variance, Some(variance));
+    for row in &table.rows {
+        // Unbiased rows: within 4σ of the exact value.
+        if !row.biased {
+            assert!(
+                row.sigmas_off < 4.0,
+                "{}: {}σ off",
+                row.method,
+                row.sigmas_off
+            );
+        }
+        // Costs within 1% of their closed forms (the standard error of a mean cost at 5·10^4 walks
+        // is about 0.3% here).
+        if let Some(expected) = row.expected_lookups_per_walk {
+            assert!(
+                (row.lookups_per_walk - expected).abs() <= 0.01 * expected,
+                "{}: {} lookups vs {expected}",
+                row.method,
+                row.lookups_per_walk
+            );
+        }
+        let efficiency = 1.0 / (row.variance * row.lookups_per_walk);
+        assert_eq!(row.efficiency, efficiency, "{}", row.method);
+        assert!(row.nanoseconds_per_walk > 0.0);
+    }
+    // Analytic sampling needs a homogeneous medium, and the scene has no light: left out, with
+    // the reason.
+    let skipped: Vec<_> = table.skipped.iter().map(|skip| skip.method).collect();
+    assert!(skipped.contains(&"analytic"), "{skipped:?}");
+    assert!(skipped.contains(&"equiangular"), "{skipped:?}");
+}
+
+#[test]
+fn a_method_biased_here_is_shown_with_its_bias() {
+    let table = comparison("non-bounding");
+    let delta = table
+        .rows
+        .iter()
+        .find(|row| row.method == "delta")
+        .expect("delta is shown");
+    assert!(delta.biased);
+    assert!(
+        delta
+            .why_biased
+            .as_deref()
+            .is_some_and(|why| why.contains("does not bound")),
+        "{:?}",
+        delta.why_biased
+    );
+    // The bias is measured: the shortfall of the majorant makes T(L) too large.
+    assert!(delta.bias > 0.0 && delta.sigmas_off > 4.0, "{delta:?}");
+    // Weighted delta tracking does not need the bound: unbiased, and shown so.
+    let weighted = table
+        .rows
+        .iter()
+        .find(|row| row.method == "weighted-delta")
+        .expect("weighted delta");
+    assert!(
+        !weighted.biased && weighted.sigmas_off < 4.0,
+        "{weighted:?}"
+    );
+}
+
+#[test]
+fn light_methods_compare_their_single_scattering_against_light_delta() {
+    let table = comparison("point-light");
+    let light: Vec<_> = table
+        .rows
+        .iter()
+        .filter(|row| row.quantity == Quantity::SingleScattering)
+        .collect();
+    assert_eq!(light.len(), 5, "{light:?}");
+    let base = light
+        .iter()
+        .find(|row| row.method == "light-delta")
+        .expect("light-delta");
+    assert_eq!(base.relative_efficiency, Some(1.0));
+    // Equiangular sampling follows the integrand: more efficient than free paths here.
+    let equiangular = light
+        .iter()
+        .find(|row| row.method == "equiangular")
+        .expect("equiangular");
+    assert!(
+        equiangular
+            .relative_efficiency
+            .is_some_and(|value| value > 1.0),
+        "{equiangular:?}"
+    );
+    for row in light {
+        assert!(row.sigmas_off < 4.0, "{}: {}σ", row.method, row.sigmas_off);
+    }
+}

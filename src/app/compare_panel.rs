@@ -1,0 +1,380 @@
+#![forbid(unsafe_code)]
+//! The comparison window: every method that applies to the scene on screen, side by side, as
+//! `nullscope compare` prints them. The runs go on a thread of their own, a row at a time, while
+//! the UI stays responsive; each row is exactly that method's `nullscope run`.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver};
+
+use nullscope_core::compare::{CompareRow, Comparison, set_relative_efficiencies};
+use nullscope_core::methods::RunOptions;
+use nullscope_core::scene::Scene;
+
+use super::Model;
+use super::estimate_view::with_decimals;
+use super::palette;
+
+/// Walks per method, at first.
+const DEFAULT_WALKS: u64 = 100_000;
+
+/// What the comparison thread sends.
+enum Message {
+    /// A method's row is done.
+    Row(Box<CompareRow>),
+    /// Every method ran (or the run was stopped): the whole comparison.
+    Done(Box<Comparison>),
+}
+
+/// A comparison running on its thread.
+struct Running {
+    /// The scene revision it runs on.
+    revision: u64,
+    /// Stops it.
+    stop: Arc<AtomicBool>,
+    /// Its rows as they come.
+    messages: Receiver<Message>,
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+}
+
+/// The comparison window's own state.
+pub struct ComparePanel {
+    /// Whether the window is open.
+    pub open: bool,
+    /// Walks per method.
+    pub walks: u64,
+    /// The rows so far.
+    pub rows: Vec<CompareRow>,
+    /// The methods left out, and why, once the run is done.
+    pub skipped: Vec<(String, String)>,
+    /// The scene revision the rows are of.
+    pub revision: Option<u64>,
+    /// Whether the rows are sorted by efficiency (else in the registry's order).
+    pub sort_by_efficiency: bool,
+    running: Option<Running>,
+}
+
+impl Default for ComparePanel {
+    fn default() -> Self {
+        Self {
+            open: false,
+            walks: DEFAULT_WALKS,
+            rows: Vec::new(),
+            skipped: Vec::new(),
+            revision: None,
+            sort_by_efficiency: false,
+            running: None,
+        }
+    }
+}
+
+impl ComparePanel {
+    /// The order the rows are shown in: the registry's, or by relative efficiency, the most
+    /// efficient first.
+    pub fn order(&self) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..self.rows.len()).collect();
+        if self.sort_by_efficiency {
+            let key = |row: &CompareRow| row.relative_efficiency.unwrap_or(row.efficiency);
+            order.sort_by(|&a, &b| key(&self.rows[b]).total_cmp(&key(&self.rows[a])));
+        }
+        order
+    }
+
+    /// Whether a comparison is running.
+    pub fn is_running(&self) -> bool {
+        self.running.is_some()
+    }
+
+    /// Starts comparing every method on the model's scene (dropping a run in progress).
+    pub fn start(&mut self, model: &Model) {
+        let scene: Scene = model.doc().derived().scene.clone();
+        let options = RunOptions {
+            settings: model.doc().options().settings.clone(),
+            ..super::document::app_options()
+        };
+        let walks = self.walks;
+        let stop = Arc::new(AtomicBool::new(false));
+        let (sender, messages) = mpsc::channel();
+        let thread_stop = Arc::clone(&stop);
+        let spawned = std::thread::Builder::new()
+            .name("nullscope-compare".into())
+            .spawn(move || {
+                let control = nullscope_core::stats::RunControl {
+                    stop: Some(&thread_stop),
+                    progress: None,
+                };
+                let rows = sender.clone();
+                let comparison =
+                    nullscope_core::compare::compare(&scene, &options, walks, 1, control, |row| {
+                        let _ = rows.send(Message::Row(Box::new(row.clone())));
+                    });
+                let _ = sender.send(Message::Done(Box::new(comparison)));
+            });
+        self.rows.clear();
+        self.skipped.clear();
+        self.revision = Some(model.doc().revision());
+        self.running = spawned.ok().map(|_| Running {
+            revision: model.doc().revision(),
+            stop,
+            messages,
+        });
+    }
+
+    /// Takes what the thread sent; stops a run whose scene has changed since.
+    pub fn pump(&mut self, model: &Model) {
+        let Some(running) = &self.running else {
+            return;
+        };
+        if running.revision != model.doc().revision() {
+            self.running = None;
+            return;
+        }
+        let mut done = false;
+        while let Ok(message) = running.messages.try_recv() {
+            match message {
+                Message::Row(row) => {
+                    self.rows.push(*row);
+                    set_relative_efficiencies(&mut self.rows);
+                }
+                Message::Done(comparison) => {
+                    self.rows = comparison.rows;
+                    self.skipped = comparison
+                        .skipped
+                        .into_iter()
+                        .map(|skip| (skip.method.to_owned(), skip.reason))
+                        .collect();
+                    done = true;
+                }
+            }
+        }
+        if done {
+            self.running = None;
+        }
+    }
+
+    /// Draws the window when it is open.
+    pub fn ui(&mut self, ctx: &egui::Context, model: &Model) {
+        self.pump(model);
+        if self.is_running() {
+            ctx.request_repaint();
+        }
+        let mut open = self.open;
+        egui::Window::new("Compare methods")
+            .open(&mut open)
+            .default_width(1180.0)
+            .default_height(420.0)
+            .show(ctx, |ui| self.contents_ui(ui, model));
+        self.open = open;
+    }
+
+    fn contents_ui(&mut self, ui: &mut egui::Ui, model: &Model) {
+        let stale = self
+            .revision
+            .is_some_and(|revision| revision != model.doc().revision());
+        ui.horizontal(|ui| {
+            let label = ui.label("walks per method");
+            ui.add(
+                egui::DragValue::new(&mut self.walks)
+                    .range(1_000..=10_000_000)
+                    .speed(1000.0),
+            )
+            .labelled_by(label.id);
+            let run = if self.is_running() {
+                "Running..."
+            } else if self.rows.is_empty() || stale {
+                "Run every method"
+            } else {
+                "Run again"
+            };
+            if ui
+                .add_enabled(!self.is_running(), egui::Button::new(run))
+                .on_hover_text(
+                    "Run every method that applies to the scene on screen, one after another",
+                )
+                .clicked()
+            {
+                self.start(model);
+            }
+            if self.is_running() && ui.button("Stop").clicked() {
+                self.running = None;
+            }
+            ui.checkbox(&mut self.sort_by_efficiency, "sort by efficiency");
+        });
+        ui.label(
+            egui::RichText::new(
+                "Each row is that method's nullscope run on this scene (seed 1). Efficiency is \
+                 1 / (variance × lookups per walk): the walks-per-lookup worth of one unit of \
+                 variance; the bar shows it relative to delta tracking (light-delta for L_ss), one \
+                 step per doubling.",
+            )
+            .small(),
+        );
+        if stale && !self.rows.is_empty() {
+            ui.label(
+                egui::RichText::new("The scene changed since this table: run again.")
+                    .color(palette::WARNING),
+            );
+        }
+        let order = self.order();
+        // The exact values, once: every row of a quantity has the same.
+        let mut exacts: Vec<(&str, f64)> = Vec::new();
+        for row in &self.rows {
+            if !exacts.iter().any(|(name, _)| *name == row.quantity.name()) {
+                exacts.push((row.quantity.name(), row.exact));
+            }
+        }
+        if !exacts.is_empty() {
+            let text = exacts
+                .iter()
+                .map(|(name, exact)| format!("exact {name} = {exact:.6}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            ui.label(egui::RichText::new(text).strong());
+        }
+        egui::ScrollArea::both().show(ui, |ui| {
+            egui::Grid::new("comparison")
+                .striped(true)
+                .spacing([14.0, 4.0])
+                .show(ui, |ui| {
+                    for header in [
+                        "method",
+                        "efficiency, relative",
+                        "estimate ± σ",
+                        "off",
+                        "variance (closed form)",
+                        "lookups/walk (exp.)",
+                        "tentative/walk (exp.)",
+                        "1/(var × lookups)",
+                        "ns/walk",
+                    ] {
+                        ui.label(egui::RichText::new(header).strong());
+                    }
+                    ui.end_row();
+                    for &index in &order {
+                        row_ui(ui, &self.rows[index]);
+                        ui.end_row();
+                    }
+                });
+            for (method, reason) in &self.skipped {
+                ui.label(
+                    egui::RichText::new(format!("not run: {method}: {reason}"))
+                        .small()
+                        .color(ui.visuals().weak_text_color()),
+                );
+            }
+        });
+    }
+}
+
+/// `value (expected)`, or the value alone.
+fn with_expected(value: f64, expected: Option<f64>) -> String {
+    match expected {
+        Some(expected) => format!("{value:.3} ({expected:.3})"),
+        None => format!("{value:.3}"),
+    }
+}
+
+/// One method's row.
+fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
+    let color = if row.biased {
+        palette::WARNING
+    } else {
+        ui.visuals().text_color()
+    };
+    let name = ui.label(egui::RichText::new(row.method).color(color).strong());
+    if let Some(why) = &row.why_biased {
+        name.on_hover_text(format!("biased here: {why}"));
+    }
+    efficiency_bar_ui(ui, row.relative_efficiency, row.biased);
+    let estimate = if row.quantity == nullscope_core::compare::Quantity::SingleScattering {
+        format!(
+            "L_ss {} ± {}",
+            with_decimals(row.estimate, row.std_error),
+            with_decimals(row.std_error, row.std_error)
+        )
+    } else {
+        format!(
+            "{} ± {}",
+            with_decimals(row.estimate, row.std_error),
+            with_decimals(row.std_error, row.std_error)
+        )
+    };
+    ui.label(egui::RichText::new(estimate).color(color));
+    let off = ui.label(
+        egui::RichText::new(if row.biased {
+            format!("{:.1}σ, biased", row.sigmas_off)
+        } else {
+            format!("{:.1}σ", row.sigmas_off)
+        })
+        .color(color),
+    );
+    off.on_hover_text(format!(
+        "estimate − exact = {:+.3e}{}",
+        row.bias,
+        row.why_biased
+            .as_deref()
+            .map_or(String::new(), |why| format!("; biased here: {why}"))
+    ));
+    ui.label(match row.exact_variance {
+        Some(exact) => format!("{:.3e} ({exact:.3e})", row.variance),
+        None => format!("{:.3e}", row.variance),
+    });
+    ui.label(with_expected(
+        row.lookups_per_walk,
+        row.expected_lookups_per_walk,
+    ));
+    ui.label(with_expected(
+        row.tentative_per_walk,
+        row.expected_tentative_per_walk,
+    ));
+    ui.label(if row.efficiency.is_finite() {
+        format!("{:.3e}", row.efficiency)
+    } else {
+        "∞ (no variance)".to_owned()
+    });
+    ui.label(format!("{:.0}", row.nanoseconds_per_walk));
+}
+
+/// The relative efficiency as a number and a bar: 1 (the baseline) is a quarter of the bar's
+/// room, and each doubling adds a step.
+fn efficiency_bar_ui(ui: &mut egui::Ui, relative: Option<f64>, biased: bool) {
+    let (rect, _) = ui.allocate_exact_size(egui::Vec2::new(150.0, 16.0), egui::Sense::hover());
+    let painter = ui.painter_at(rect);
+    let Some(relative) = relative.filter(|value| value.is_finite() && *value > 0.0) else {
+        painter.text(
+            rect.left_center(),
+            egui::Align2::LEFT_CENTER,
+            "—",
+            egui::FontId::proportional(13.0),
+            ui.visuals().text_color(),
+        );
+        return;
+    };
+    let steps = (relative.log2() + 2.0).clamp(0.0, 8.0) as f32;
+    let width = 90.0 * steps / 8.0;
+    let color = if biased {
+        palette::WARNING
+    } else {
+        palette::ESCAPE
+    };
+    painter.rect_filled(
+        egui::Rect::from_min_size(
+            rect.left_top() + egui::vec2(0.0, 3.0),
+            egui::vec2(width.max(1.0), 10.0),
+        ),
+        2.0,
+        color.gamma_multiply(0.7),
+    );
+    painter.text(
+        rect.left_center() + egui::vec2(96.0, 0.0),
+        egui::Align2::LEFT_CENTER,
+        format!("{relative:.2}×"),
+        egui::FontId::proportional(13.0),
+        ui.visuals().text_color(),
+    );
+}
