@@ -55,6 +55,30 @@ pub enum Command {
     /// Run every method that applies to a scene and set them side by side: estimate, variance,
     /// cost and efficiency against the closed forms.
     Compare(CompareArgs),
+    /// One method's variance, cost and efficiency against the majorant's scale and cell count.
+    Sweep(SweepArgs),
+}
+
+/// Arguments of `nullscope sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// The scene file (.json, .ron or a .csv of `t,μ` rows).
+    pub scene: PathBuf,
+    /// The method (see `nullscope methods`).
+    #[arg(long, short)]
+    pub method: String,
+    /// Walks per point.
+    #[arg(long, short = 'n', default_value_t = 20_000)]
+    pub walks: u64,
+    /// The cost of crossing a majorant cell, in lookups (a renderer's DDA step).
+    #[arg(long, default_value_t = 0.0)]
+    pub crossing_weight: f64,
+    /// Cap on tentative collisions per walk.
+    #[arg(long, default_value_t = DEFAULT_WALK_CAP)]
+    pub cap: u32,
+    /// Print exactly one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `nullscope compare`.
@@ -92,6 +116,9 @@ pub struct OpenArgs {
     /// Open the comparison window and run every method on the scene.
     #[arg(long)]
     pub compare: bool,
+    /// Open the majorant sweep window on the method.
+    #[arg(long)]
+    pub sweep: bool,
 }
 
 /// Arguments of `nullscope lesson`.
@@ -270,6 +297,7 @@ pub fn main() -> ExitCode {
         Some(Command::Open(args)) => open_scene(&args),
         Some(Command::Lesson(args)) => open_lesson(&args),
         Some(Command::Compare(args)) => compare(&args),
+        Some(Command::Sweep(args)) => sweep(&args),
         None => open_app(),
     };
     match result {
@@ -314,6 +342,7 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
         method,
         run_many: args.run_many,
         compare: args.compare,
+        sweep: args.sweep,
         ..Startup::default()
     })
     .map_err(CliError::from)
@@ -597,6 +626,119 @@ pub fn compare(args: &CompareArgs) -> Result<(), CliError> {
         });
     }
     Ok(())
+}
+
+/// `nullscope sweep`.
+pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
+    let scene_path = args.scene.display().to_string();
+    let scene = load_scene_or_csv(&args.scene)
+        .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error:#}")))?;
+    let method = Method::from_name(&args.method)
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("--method: {error}")))?;
+    if args.walks == 0 {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--walks: must be at least 1"
+        )));
+    }
+    if !(args.crossing_weight.is_finite() && args.crossing_weight >= 0.0) {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--crossing-weight: must be a finite number ≥ 0, got {}",
+            args.crossing_weight
+        )));
+    }
+    let settings = nullscope_core::sweep::SweepSettings {
+        options: RunOptions {
+            cap: args.cap,
+            allow_bias: true,
+            settings: MethodSettings::default(),
+        },
+        walks: args.walks,
+        crossing_weight: args.crossing_weight,
+    };
+    let control = RunControl {
+        stop: Some(interrupt_flag()),
+        progress: None,
+    };
+    let sweep = nullscope_core::sweep::sweep(&scene, method, &settings, control, |_, _| {})
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error}")))?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&sweep).context("formatting the sweep")?
+        );
+    } else {
+        print!("{}", sweep_text(&sweep));
+    }
+    Ok(())
+}
+
+/// The human-readable form of a sweep: a table per sweep, the tight and the best point marked.
+pub fn sweep_text(sweep: &nullscope_core::sweep::Sweep) -> String {
+    let mut text = format!(
+        "{}, {}: {} walks per point, crossing weight {}\n",
+        sweep.scene, sweep.method, sweep.walks, sweep.crossing_weight
+    );
+    let table = |text: &mut String,
+                 title: &str,
+                 points: &[nullscope_core::sweep::SweepPoint],
+                 best: Option<usize>,
+                 marks_tight: bool| {
+        text.push_str(&format!("\n{title}\n"));
+        text.push_str(&format!(
+            "{:>6} {:>6} {:>10} {:>9} {:>12} {:>10} {:>9} {:>10} {:>11}\n",
+            "scale",
+            "cells",
+            "∫μ̄",
+            "bounds",
+            "variance",
+            "lookups",
+            "crossed",
+            "cost",
+            "efficiency"
+        ));
+        for (index, point) in points.iter().enumerate() {
+            let mark = |exact: bool| if exact { "" } else { "*" };
+            let tight = marks_tight && point.scale == 1.0;
+            let note = match (Some(index) == best, tight, point.biased) {
+                (_, _, true) => format!("  biased ({:.1}σ off)", point.sigmas_off),
+                (true, true, _) => "  <- best, tight".to_owned(),
+                (true, false, _) => "  <- best".to_owned(),
+                (false, true, _) => "  tight".to_owned(),
+                _ => String::new(),
+            };
+            text.push_str(&format!(
+                "{:>6.2} {:>6} {:>10.4} {:>9} {:>11.4e}{:1} {:>9.4}{:1} {:>9.3} {:>10.4} {:>11.4e}{note}\n",
+                point.scale,
+                point.cells,
+                point.majorant_integral,
+                if point.bounding { "yes" } else { "NO" },
+                point.variance,
+                mark(point.variance_exact),
+                point.lookups,
+                mark(point.lookups_exact),
+                point.crossings,
+                point.cost,
+                point.efficiency,
+            ));
+        }
+    };
+    table(
+        &mut text,
+        &format!("majorant scale, at {} cells", sweep.scale_cells),
+        &sweep.scales,
+        sweep.best_scale,
+        true,
+    );
+    table(
+        &mut text,
+        "cell count, at scale 1 (tight)",
+        &sweep.cells,
+        sweep.best_cells,
+        false,
+    );
+    text.push_str("* measured (no closed form); the other figures are closed forms\n");
+    text
 }
 
 /// The human-readable form of a comparison: one row per method, a bar of its efficiency

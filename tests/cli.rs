@@ -777,3 +777,45 @@ fn compare_prints_every_method_side_by_side() {
     // Bad input: status 2, one line.
     assert_bad_input(&["compare", "no/such/scene.json"], &["no/such/scene.json"]);
 }
+
+#[test]
+fn sweep_prints_the_scale_and_the_cell_sweeps() {
+    let output = nullscope(&[
+        "sweep",
+        "assets/scenes/step.json",
+        "--method",
+        "delta",
+        "-n",
+        "2000",
+        "--json",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let sweep: serde_json::Value = serde_json::from_str(&stdout(&output)).expect("one JSON object");
+    assert_eq!(sweep["scales"].as_array().map(Vec::len), Some(13));
+    assert_eq!(sweep["cells"].as_array().map(Vec::len), Some(9));
+    // The best scale is the tight one.
+    let best = sweep["best_scale"].as_u64().expect("a best point") as usize;
+    assert_eq!(sweep["scales"][best]["scale"], 1.0);
+    let text = stdout(&nullscope(&[
+        "sweep",
+        "assets/scenes/step.json",
+        "-m",
+        "ratio",
+        "-n",
+        "2000",
+        "--crossing-weight",
+        "0.5",
+    ]));
+    assert!(text.contains("majorant scale, at 1 cells"), "{text}");
+    assert!(text.contains("<- best"), "{text}");
+    assert_bad_input(
+        &[
+            "sweep",
+            "assets/scenes/step.json",
+            "-m",
+            "delta",
+            "--crossing-weight=-1",
+        ],
+        &["--crossing-weight", "≥ 0"],
+    );
+}

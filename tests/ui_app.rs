@@ -1226,3 +1226,49 @@ fn the_comparison_fills_in_and_sorts_by_efficiency() {
     harness.run_steps(2);
     harness.get_by_label_contains("The scene changed since this table");
 }
+
+#[test]
+fn the_sweep_fills_in_and_follows_the_method() {
+    let mut harness = harness();
+    load_preset(&mut harness, "Step over fog");
+    harness.state_mut().sweep_panel.walks = 2000;
+    harness.get_by_label("Majorant sweep").click();
+    let wait = |harness: &mut Harness<'static, NullscopeApp>| {
+        for _ in 0..3000 {
+            harness.run_steps(1);
+            let panel = &harness.state().sweep_panel;
+            if !panel.is_running() && panel.cells.len() == 9 {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+    };
+    wait(&mut harness);
+    let panel = &harness.state().sweep_panel;
+    assert_eq!(panel.scales.len(), nullscope_core::sweep::SCALES.len());
+    assert_eq!(panel.cells.len(), nullscope_core::sweep::CELLS.len());
+    assert_eq!(
+        panel.key.map(|key| key.1),
+        Some(nullscope_core::Method::Delta)
+    );
+    // Delta tracking: the best scale is the tight one.
+    let best = nullscope_core::sweep::best(&panel.scales).expect("a best point");
+    assert_eq!(panel.scales[best].scale, 1.0);
+    // Another method: the sweep starts again, for it.
+    harness
+        .state_mut()
+        .model
+        .set_method(nullscope_core::Method::Ratio);
+    harness.run_steps(2);
+    assert_eq!(
+        harness.state().sweep_panel.key.map(|key| key.1),
+        Some(nullscope_core::Method::Ratio)
+    );
+    wait(&mut harness);
+    let panel = &harness.state().sweep_panel;
+    assert_eq!(panel.cells.len(), 9);
+    // Ratio tracking's variance falls as the majorant loosens.
+    let tight = panel.scales.iter().find(|p| p.scale == 1.0).expect("tight");
+    let loose = panel.scales.iter().find(|p| p.scale == 4.0).expect("loose");
+    assert!(loose.variance < tight.variance, "{loose:?} vs {tight:?}");
+}

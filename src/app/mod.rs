@@ -23,6 +23,7 @@ pub mod persist;
 pub mod plot;
 pub mod scene_panel;
 pub mod status_bar;
+pub mod sweep_panel;
 
 use std::collections::VecDeque;
 use std::path::Path;
@@ -67,6 +68,8 @@ pub struct Startup {
     pub lesson_step: usize,
     /// Whether to open the comparison window and run every method.
     pub compare: bool,
+    /// Whether to open the majorant sweep window.
+    pub sweep: bool,
 }
 
 /// Opens the app window on the default or restored scene.
@@ -487,6 +490,8 @@ pub struct NullscopeApp {
     pub glossary: glossary::GlossaryWindow,
     /// The comparison window.
     pub compare_panel: compare_panel::ComparePanel,
+    /// The majorant sweep window.
+    pub sweep_panel: sweep_panel::SweepPanel,
     /// Whether frame times are logged to stderr (`NULLSCOPE_FRAME_LOG=1`).
     log_frames: bool,
     /// Where the state is saved for the next start (none in tests).
@@ -559,6 +564,7 @@ impl NullscopeApp {
             lesson_panel: Default::default(),
             glossary: Default::default(),
             compare_panel: Default::default(),
+            sweep_panel: Default::default(),
             log_frames: std::env::var_os("NULLSCOPE_FRAME_LOG").is_some(),
             state_file: None,
         }
@@ -585,6 +591,7 @@ impl NullscopeApp {
             self.compare_panel.open = true;
             self.compare_panel.start(&self.model);
         }
+        self.sweep_panel.open |= startup.sweep;
         if let Some(lesson) = &startup.lesson {
             self.lesson_panel.start(lesson.clone());
             self.lesson_panel.go_to(startup.lesson_step);
@@ -610,6 +617,7 @@ impl NullscopeApp {
             lesson_panel,
             glossary,
             compare_panel,
+            sweep_panel,
             log_frames,
             state_file: _,
         } = self;
@@ -618,10 +626,19 @@ impl NullscopeApp {
         model.tick(dt);
 
         egui::Panel::top("toolbar").show(ui, |ui| {
-            toolbar_ui(ui, model, &mut glossary.open, &mut compare_panel.open);
+            toolbar_ui(
+                ui,
+                model,
+                [
+                    &mut compare_panel.open,
+                    &mut sweep_panel.open,
+                    &mut glossary.open,
+                ],
+            );
         });
         glossary.ui(ui.ctx());
         compare_panel.ui(ui.ctx(), model);
+        sweep_panel.ui(ui.ctx(), model);
         egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
         egui::Panel::left("controls")
             .resizable(true)
@@ -814,7 +831,9 @@ fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot::Plo
     }
 }
 
-fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, glossary: &mut bool, compare: &mut bool) {
+/// The toolbar; `windows` are the open flags of the comparison, the sweep and the glossary.
+fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
+    let [compare, sweep, glossary] = windows;
     ui.horizontal(|ui| {
         ui.heading("nullscope");
         ui.label(egui::RichText::new(&model.doc().file().name).strong());
@@ -866,6 +885,15 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, glossary: &mut bool, compare
             .clicked()
         {
             *compare = !*compare;
+        }
+        if ui
+            .selectable_label(*sweep, "Majorant sweep")
+            .on_hover_text(
+                "The method's variance, cost and efficiency against the majorant's scale and cells",
+            )
+            .clicked()
+        {
+            *sweep = !*sweep;
         }
         if ui
             .selectable_label(*glossary, "Glossary")

@@ -47,6 +47,7 @@ pub mod report;
 pub mod scene;
 pub mod spectrum;
 pub mod stats;
+pub mod sweep;
 pub mod trace;
 // The one module with unsafe code: the bounds-check-free segment lookup of piecewise-linear
 // profiles, whose every invariant its constructor checks. Every other module file starts with

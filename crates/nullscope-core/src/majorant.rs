@@ -103,6 +103,11 @@ impl PiecewiseConstant {
         &self.inverse_values
     }
 
+    /// `∫_0^{edges[i]}`, one entry per edge: the cumulative optical depth at each edge.
+    pub fn prefix(&self) -> &[f64] {
+        &self.prefix
+    }
+
     /// The length of the domain.
     pub fn length(&self) -> f64 {
         self.edges[self.edges.len() - 1]
@@ -608,6 +613,9 @@ impl MajorantDiagnostics {
     pub fn over(media: &[Medium], majorant: &Majorant) -> Self {
         let function = &majorant.function;
         let bound = check_bound_over(media, function, false);
+        // Samples per cell as a fit takes them: a grid of 2^20 empty cells is checked in bounded
+        // time (256 samples in each took minutes).
+        let samples = samples_per_cell(function.values().len(), 256);
         let empty_cells = function
             .values()
             .iter()
@@ -615,9 +623,12 @@ impl MajorantDiagnostics {
             .filter(|&(cell, &value)| {
                 let edges = function.edges();
                 value == 0.0
-                    && media
-                        .iter()
-                        .any(|medium| medium.max_on(edges[cell], edges[cell + 1]).0 > 0.0)
+                    && media.iter().any(|medium| {
+                        medium
+                            .max_on_sampled(edges[cell], edges[cell + 1], samples)
+                            .0
+                            > 0.0
+                    })
             })
             .map(|(cell, _)| cell)
             .collect();

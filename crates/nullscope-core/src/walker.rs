@@ -447,12 +447,16 @@ fn walk_majorant_with<H: Handler>(
     }
 }
 
+/// Segments a step of [`Cursor::advance`] crosses one at a time before it searches for the rest.
+const STEPPED_CROSSINGS: u32 = 16;
+
 /// Where a walk is on the majorant: its `t`, and the segment that holds it with that segment's
 /// majorant and end, read again only when the walk leaves it.
 struct Cursor<'a> {
     edges: &'a [f64],
     values: &'a [f64],
     inverse_values: &'a [f64],
+    prefix: &'a [f64],
     t_end: f64,
     t: f64,
     segment: usize,
@@ -481,6 +485,7 @@ impl<'a> Cursor<'a> {
             edges,
             values,
             inverse_values,
+            prefix: majorant.prefix(),
             t_end,
             t: t_start,
             segment,
@@ -492,9 +497,19 @@ impl<'a> Cursor<'a> {
 
     /// Advances by the optical depth `tau` against the majorant, through as many segments as it
     /// takes: `true` at a tentative collision, `false` when the walk passed `t_end`.
+    ///
+    /// A step that crosses more than [`STEPPED_CROSSINGS`] segments finds the rest by inverting
+    /// the majorant's cumulative optical depth (a binary search in its prefix sums) instead of
+    /// crossing them one at a time: a walk through a million nearly empty cells costs a search,
+    /// not a million steps. Short steps, the usual case, are stepped as before, to the bit.
     #[inline(always)]
     fn advance(&mut self, mut tau: f64) -> bool {
+        let mut crossings = 0u32;
         loop {
+            if crossings == STEPPED_CROSSINGS {
+                return self.jump(tau);
+            }
+            crossings += 1;
             if self.sigma_maj > 0.0 {
                 let dt = tau * self.inv_sigma_maj;
                 if self.t + dt < self.segment_end {
@@ -512,6 +527,41 @@ impl<'a> Cursor<'a> {
             self.inv_sigma_maj = self.inverse_values[self.segment];
             self.segment_end = self.edges[self.segment + 1].min(self.t_end);
         }
+    }
+
+    /// The rest of [`Cursor::advance`] from the start of the current segment (`self.t`), with
+    /// `tau` of optical depth left: the segment where the cumulative depth reaches its target,
+    /// by binary search.
+    #[cold]
+    #[inline(never)]
+    fn jump(&mut self, tau: f64) -> bool {
+        let depth_here = self.prefix[self.segment]
+            + (self.t - self.edges[self.segment]).max(0.0) * self.sigma_maj;
+        let target = depth_here + tau;
+        let cells = self.values.len();
+        // The last segment whose start lies at or below the target depth.
+        let segment = (self.prefix[..cells].partition_point(|&depth| depth <= target))
+            .saturating_sub(1)
+            .max(self.segment);
+        let sigma_maj = self.values[segment];
+        let segment_end = self.edges[segment + 1].min(self.t_end);
+        if sigma_maj <= 0.0 || self.edges[segment] >= self.t_end {
+            self.t = self.t_end;
+            return false;
+        }
+        let t =
+            self.edges[segment] + (target - self.prefix[segment]) * self.inverse_values[segment];
+        // A NaN (from a depth that overflowed) ends the walk too.
+        if t >= segment_end || t.is_nan() {
+            self.t = segment_end;
+            return false;
+        }
+        self.t = t.max(self.edges[segment]);
+        self.segment = segment;
+        self.sigma_maj = sigma_maj;
+        self.inv_sigma_maj = self.inverse_values[segment];
+        self.segment_end = segment_end;
+        true
     }
 
     /// The tentative collision where the cursor is.

@@ -139,3 +139,58 @@ fn weighted_delta_matches_the_exact_cdf_under_a_non_bounding_majorant() {
     );
     check_weighted(&self::setup(&low_grid), 34, "low grid over an expression");
 }
+
+#[test]
+fn a_fine_grid_walked_by_searching_its_prefix_sums_keeps_the_exact_distribution() {
+    // 4096 cells over [0, 4]: a step of mean 1/μ̄ crosses hundreds of cells, which the walker
+    // finds by a binary search in the majorant's cumulative optical depth instead of stepping
+    // through them. Every third cell's majorant is 20× the others', so the search lands in cells
+    // of very different depth.
+    let cells: Vec<String> = (0..4096)
+        .map(|i| if i % 3 == 0 { "20.0" } else { "1.0" }.to_owned())
+        .collect();
+    let scene = scene_from_json(&format!(
+        r#"{{"length": 4, "extinction": [{{"piecewise_linear": [[0, 0.2], [2, 0.9], [4, 0.4]]}}],
+            "albedo": 0.5, "majorant": {{"cells": [{}]}}}}"#,
+        cells.join(", ")
+    ));
+    let setup = setup(&scene);
+    check_free_path(Method::Delta, &setup, 9101, "a 4096-cell grid");
+    // Ratio tracking's T(L) through the same grid: within 4σ.
+    let accumulator = common::run(Method::Ratio, &setup, 9102, WALKS);
+    common::assert_within_4_sigma(
+        "ratio on a 4096-cell grid",
+        &accumulator.estimate,
+        Reference::new(&setup).transmittance,
+    );
+}
+
+#[test]
+fn a_million_nearly_empty_cells_cost_a_search_not_a_million_steps() {
+    // The fuzz's case: 2^20 cells whose majorant underflows to (nearly) nothing. A walk once
+    // stepped through every cell; now it searches, and a thousand walks of every method take a
+    // moment.
+    let scene = scene_from_json(
+        r#"{"length": 4, "extinction": [{"homogeneous": 1e-10}],
+            "majorant": {"grid": {"cells": 1048576, "scale": 5e-324}}}"#,
+    );
+    let setup = setup(&scene);
+    let start = std::time::Instant::now();
+    for method in [Method::Delta, Method::Ratio, Method::WeightedDelta] {
+        let prepared = common::prepare(method, &setup);
+        for walk_index in 0..1000 {
+            let walk = prepared.walk(
+                &mut nullscope_core::walker::walk_rng(5, walk_index),
+                &mut nullscope_core::trace::NoTrace,
+            );
+            assert!(walk.tentative <= 2, "{method}: {}", walk.tentative);
+        }
+    }
+    // Stepping cell by cell took about 3 ms a walk (10 s here); a generous bound for a debug
+    // build on a busy machine.
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(5),
+        "{:?}",
+        start.elapsed()
+    );
+}

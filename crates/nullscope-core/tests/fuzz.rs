@@ -27,8 +27,10 @@ fn cases(default: u32) -> u32 {
 }
 
 /// The longest one case may take (scene, setup, references, checks and a few capped walks of
-/// every method), with a wide margin for a slow, busy machine.
-const CASE_TIME: Duration = Duration::from_secs(20);
+/// every method), with a wide margin for a slow, busy machine: 20 s in a release build, where the
+/// slowest cases (grids of 2^20 cells) take 2–5 s; a debug build runs them about five times
+/// slower.
+const CASE_TIME: Duration = Duration::from_secs(if cfg!(debug_assertions) { 90 } else { 20 });
 
 /// Numbers at the edges of `f64`, and ordinary ones.
 fn edge_number() -> impl Strategy<Value = f64> {
@@ -108,11 +110,13 @@ fn edge_scene() -> impl Strategy<Value = SceneFile> {
             prop_oneof![
                 edge_number().prop_map(MajorantSpec::Constant),
                 (
+                    // Grids of 2^20 cells take seconds to fit and check: one grid in a
+                    // hundred, so that a long run of 10^5 cases takes minutes, not hours.
                     prop_oneof![
-                        4 => Just(1usize),
-                        4 => Just(64),
+                        40 => Just(1usize),
+                        40 => Just(64),
                         1 => Just(1 << 20),
-                        2 => Just(1_000_000_000),
+                        20 => Just(1_000_000_000),
                     ],
                     edge_number()
                 )

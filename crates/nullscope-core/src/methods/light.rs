@@ -493,6 +493,7 @@ impl Tracker for LightTracking {
 fn drawn_pdf_gaps(setup: &Setup, light: &Light) -> Option<String> {
     let medium = &setup.medium;
     let drawn = &light.drawn;
+    let samples = crate::majorant::samples_per_cell(drawn.values().len(), 256);
     let gaps: Vec<String> = drawn
         .edges()
         .windows(2)
@@ -500,7 +501,7 @@ fn drawn_pdf_gaps(setup: &Setup, light: &Light) -> Option<String> {
         .filter(|&(pair, &value)| {
             value == 0.0 && {
                 let middle = 0.5 * (pair[0] + pair[1]);
-                let sigma_t = medium.max_on(pair[0], pair[1]).0;
+                let sigma_t = medium.max_on_sampled(pair[0], pair[1], samples).0;
                 sigma_t > 0.0 && medium.scattering_probability(middle, sigma_t) > 0.0
             }
         })

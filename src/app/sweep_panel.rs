@@ -1,0 +1,310 @@
+#![forbid(unsafe_code)]
+//! The majorant sweep window: the method on screen against the majorant's scale and its cell
+//! count, as `nullscope sweep` prints them. Variance, cost and efficiency are each drawn relative
+//! to the tight fit's, so that "a loose majorant costs this much, a non-bounding one biases" can
+//! be read off; the tight and the best points are marked. It runs on a thread of its own and
+//! starts again when the method, the scene or the crossing weight changes.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver};
+
+use egui_plot::{Legend, Line, MarkerShape, Plot, Points, VLine};
+use nullscope_core::Method;
+use nullscope_core::sweep::{SweepPoint, SweepSettings, best};
+
+use super::Model;
+use super::palette;
+
+/// What the sweep thread sends: a point of the scale sweep (`true`) or of the cell sweep.
+type Message = (bool, SweepPoint);
+
+/// A sweep running on its thread.
+struct Running {
+    stop: Arc<AtomicBool>,
+    messages: Receiver<Message>,
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+}
+
+/// The sweep window's own state.
+pub struct SweepPanel {
+    /// Whether the window is open.
+    pub open: bool,
+    /// Walks per point.
+    pub walks: u64,
+    /// The cost of crossing a cell, in lookups.
+    pub crossing_weight: f64,
+    /// The scale sweep's points so far.
+    pub scales: Vec<SweepPoint>,
+    /// The cell sweep's points so far.
+    pub cells: Vec<SweepPoint>,
+    /// What the points are of: the scene revision, the method and the crossing weight.
+    pub key: Option<(u64, Method, u64)>,
+    running: Option<Running>,
+}
+
+impl Default for SweepPanel {
+    fn default() -> Self {
+        Self {
+            open: false,
+            walks: 20_000,
+            crossing_weight: 0.0,
+            scales: Vec::new(),
+            cells: Vec::new(),
+            key: None,
+            running: None,
+        }
+    }
+}
+
+impl SweepPanel {
+    /// Whether a sweep is running.
+    pub fn is_running(&self) -> bool {
+        self.running.is_some()
+    }
+
+    fn key_of(&self, model: &Model) -> (u64, Method, u64) {
+        (
+            model.doc().revision(),
+            model.method,
+            self.crossing_weight.to_bits(),
+        )
+    }
+
+    /// Starts sweeping the model's method on its scene.
+    pub fn start(&mut self, model: &Model) {
+        let scene = model.doc().derived().scene.clone();
+        let method = model.method;
+        let settings = SweepSettings {
+            options: nullscope_core::methods::RunOptions {
+                settings: model.doc().options().settings.clone(),
+                ..super::document::app_options()
+            },
+            walks: self.walks,
+            crossing_weight: self.crossing_weight,
+        };
+        let stop = Arc::new(AtomicBool::new(false));
+        let (sender, messages) = mpsc::channel();
+        let thread_stop = Arc::clone(&stop);
+        let spawned = std::thread::Builder::new()
+            .name("nullscope-sweep".into())
+            .spawn(move || {
+                let control = nullscope_core::stats::RunControl {
+                    stop: Some(&thread_stop),
+                    progress: None,
+                };
+                let _ = nullscope_core::sweep::sweep(
+                    &scene,
+                    method,
+                    &settings,
+                    control,
+                    |scale, point| {
+                        let _ = sender.send((scale, point.clone()));
+                    },
+                );
+            });
+        self.scales.clear();
+        self.cells.clear();
+        self.key = Some(self.key_of(model));
+        self.running = spawned.ok().map(|_| Running { stop, messages });
+    }
+
+    /// Takes the points the thread sent; starts again when what they are of has changed.
+    pub fn pump(&mut self, model: &Model) {
+        if self.open && self.key != Some(self.key_of(model)) {
+            self.start(model);
+        }
+        let Some(running) = &self.running else {
+            return;
+        };
+        loop {
+            match running.messages.try_recv() {
+                Ok((true, point)) => self.scales.push(point),
+                Ok((false, point)) => self.cells.push(point),
+                Err(mpsc::TryRecvError::Empty) => break,
+                Err(mpsc::TryRecvError::Disconnected) => {
+                    self.running = None;
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Draws the window when it is open.
+    pub fn ui(&mut self, ctx: &egui::Context, model: &Model) {
+        if !self.open {
+            self.running = None;
+            return;
+        }
+        self.pump(model);
+        if self.is_running() {
+            ctx.request_repaint();
+        }
+        let mut open = self.open;
+        egui::Window::new("Majorant sweep")
+            .open(&mut open)
+            .default_width(1000.0)
+            .default_height(400.0)
+            .show(ctx, |ui| self.contents_ui(ui, model));
+        self.open = open;
+    }
+
+    fn contents_ui(&mut self, ui: &mut egui::Ui, model: &Model) {
+        ui.horizontal(|ui| {
+            ui.label(egui::RichText::new(model.method.name()).strong());
+            let label = ui.label("crossing weight");
+            ui.add(
+                egui::DragValue::new(&mut self.crossing_weight)
+                    .range(0.0..=100.0)
+                    .speed(0.05),
+            )
+            .labelled_by(label.id)
+            .on_hover_text(
+                "The cost of stepping into a majorant cell, in lookups: a renderer's DDA pays it \
+                 for every cell a walk crosses",
+            );
+            let label = ui.label("walks per point");
+            ui.add(
+                egui::DragValue::new(&mut self.walks)
+                    .range(1_000..=1_000_000)
+                    .speed(500.0),
+            )
+            .labelled_by(label.id);
+            if ui.button("Run again").clicked() {
+                self.start(model);
+            }
+            if self.is_running() {
+                ui.label("running...");
+            }
+        });
+        ui.label(
+            egui::RichText::new(
+                "Each curve is relative to the tight fit (scale 1): variance of one walk, cost \
+                 (lookups + crossing weight × cells crossed) and efficiency 1/(variance × cost). \
+                 Red points: the majorant does not bound and the method is biased there. The ring \
+                 marks the best unbiased point.",
+            )
+            .small(),
+        );
+        let width = (ui.available_width() - 12.0) / 2.0;
+        let height = (ui.available_height() - 8.0).max(160.0);
+        ui.horizontal(|ui| {
+            sweep_plot_ui(
+                ui,
+                "sweep scale",
+                [width, height],
+                &self.scales,
+                |point| point.scale,
+                "majorant scale on the tight fit",
+                true,
+            );
+            sweep_plot_ui(
+                ui,
+                "sweep cells",
+                [width, height],
+                &self.cells,
+                |point| (point.cells as f64).log2(),
+                "cells (log2: 0 is 1 cell, 8 is 256)",
+                false,
+            );
+        });
+    }
+}
+
+/// One sweep's plot: variance, cost and efficiency relative to the tight point's (for the cell
+/// sweep, the one-cell grid's), against `x`.
+fn sweep_plot_ui(
+    ui: &mut egui::Ui,
+    id: &str,
+    size: [f32; 2],
+    points: &[SweepPoint],
+    x: impl Fn(&SweepPoint) -> f64,
+    x_label: &str,
+    tight_line: bool,
+) {
+    let reference = points
+        .iter()
+        .find(|point| point.scale == 1.0 && !point.biased)
+        .or(points.first());
+    let best_index = best(points);
+    Plot::new(id.to_owned())
+        .width(size[0])
+        .height(size[1])
+        .x_axis_label(x_label.to_owned())
+        .x_grid_spacer(super::plot::nice_grid_spacer())
+        .x_axis_formatter(super::plot::axis_label)
+        .y_grid_spacer(super::plot::nice_grid_spacer())
+        .y_axis_formatter(super::plot::axis_label)
+        .y_axis_label("relative to tight")
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .allow_boxed_zoom(false)
+        .legend(Legend::default().text_style(egui::TextStyle::Small))
+        .show(ui, |plot_ui| {
+            let Some(reference) = reference else {
+                return;
+            };
+            let relative = |value: f64, base: f64| if base > 0.0 { value / base } else { 0.0 };
+            for (name, color, value, base) in [
+                (
+                    "efficiency",
+                    palette::ESCAPE,
+                    (|point: &SweepPoint| point.efficiency) as fn(&SweepPoint) -> f64,
+                    reference.efficiency,
+                ),
+                (
+                    "variance",
+                    palette::ABSORPTION,
+                    |point| point.variance,
+                    reference.variance,
+                ),
+                (
+                    "cost",
+                    palette::MAJORANT,
+                    |point| point.cost,
+                    reference.cost,
+                ),
+            ] {
+                let line: Vec<[f64; 2]> = points
+                    .iter()
+                    .map(|point| [x(point), relative(value(point), base)])
+                    .collect();
+                plot_ui.line(Line::new(name, line.clone()).color(color).width(2.0));
+                let biased: Vec<[f64; 2]> = points
+                    .iter()
+                    .zip(&line)
+                    .filter(|(point, _)| point.biased)
+                    .map(|(_, xy)| *xy)
+                    .collect();
+                plot_ui.points(
+                    Points::new("", biased)
+                        .radius(4.0)
+                        .color(palette::WARNING)
+                        .shape(MarkerShape::Circle),
+                );
+                if name == "efficiency"
+                    && let Some(best) = best_index
+                {
+                    plot_ui.points(
+                        Points::new("best", vec![line[best]])
+                            .radius(9.0)
+                            .filled(false)
+                            .color(palette::ESCAPE),
+                    );
+                }
+            }
+            if tight_line {
+                plot_ui.vline(
+                    VLine::new("tight (scale 1)", x(reference))
+                        .color(palette::EXACT)
+                        .style(egui_plot::LineStyle::dashed_dense()),
+                );
+            }
+        });
+}
