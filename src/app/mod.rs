@@ -211,6 +211,25 @@ impl WidgetEdit {
     }
 }
 
+/// Runs `work` on the one thread that the comparison and the sweep run their walks on: on a
+/// machine of two cores, the UI thread and the accumulation keep the others, so that frames stay
+/// short while the tables fill in. (Where that thread cannot start, `work` runs where it is
+/// called, on rayon's global pool.)
+pub fn in_background<R: Send>(work: impl FnOnce() -> R + Send) -> R {
+    static POOL: std::sync::OnceLock<Option<rayon::ThreadPool>> = std::sync::OnceLock::new();
+    let pool = POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .thread_name(|_| "nullscope-background".to_owned())
+            .build()
+            .ok()
+    });
+    match pool {
+        Some(pool) => pool.install(work),
+        None => work(),
+    }
+}
+
 /// The state the panels share.
 pub struct Model {
     /// The scene under edit: read through [`Model::doc`], changed only through `Model`'s methods,
@@ -222,6 +241,9 @@ pub struct Model {
     pub accumulate: bool,
     /// Whether the plot shows the faded collisions of earlier walks.
     pub show_past_walks: bool,
+    /// Whether the accumulation is held while the comparison or the sweep runs: on two cores,
+    /// all three at once would slow every frame past 16 ms.
+    pub accumulation_held: bool,
     /// The single-walk animation.
     pub animation: Animation,
     /// The accumulation.
@@ -249,6 +271,7 @@ impl Model {
             method,
             accumulate: false,
             show_past_walks: true,
+            accumulation_held: false,
             animation: Animation::default(),
             engine,
             active_component: 0,
@@ -295,7 +318,7 @@ impl Model {
             self.engine_key = Some(key);
             self.engine.reset();
         }
-        match runnable.filter(|_| self.accumulate) {
+        match runnable.filter(|_| self.accumulate && !self.accumulation_held) {
             Some(prepared) if !self.engine.is_running() => {
                 self.engine.resume(std::sync::Arc::clone(prepared));
             }
@@ -639,6 +662,7 @@ impl NullscopeApp {
         glossary.ui(ui.ctx());
         compare_panel.ui(ui.ctx(), model);
         sweep_panel.ui(ui.ctx(), model);
+        model.accumulation_held = compare_panel.is_running() || sweep_panel.is_running();
         egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
         egui::Panel::left("controls")
             .resizable(true)

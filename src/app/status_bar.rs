@@ -23,6 +23,13 @@ impl StatusBar {
         let (ui_ms, _) = FrameClock::mean_max(&model.frame.ui_ms);
         let (cpu_ms, _) = FrameClock::mean_max(&model.frame.cpu_ms);
         ui.horizontal_wrapped(|ui| {
+            if model.accumulate && model.accumulation_held {
+                ui.label(
+                    egui::RichText::new("run-many waits while the comparison or the sweep runs")
+                        .color(ui.visuals().weak_text_color()),
+                );
+                ui.separator();
+            }
             ui.label(format!("walks {walks}"));
             ui.separator();
             ui.label(format!("{} walks/s", si(model.engine.walks_per_second())));

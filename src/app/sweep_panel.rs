@@ -98,15 +98,17 @@ impl SweepPanel {
                     stop: Some(&thread_stop),
                     progress: None,
                 };
-                let _ = nullscope_core::sweep::sweep(
-                    &scene,
-                    method,
-                    &settings,
-                    control,
-                    |scale, point| {
-                        let _ = sender.send((scale, point.clone()));
-                    },
-                );
+                let _ = super::in_background(|| {
+                    nullscope_core::sweep::sweep(
+                        &scene,
+                        method,
+                        &settings,
+                        control,
+                        |scale, point| {
+                            let _ = sender.send((scale, point.clone()));
+                        },
+                    )
+                });
             });
         self.scales.clear();
         self.cells.clear();
