@@ -70,6 +70,11 @@ pub struct SweepArgs {
     /// Walks per point.
     #[arg(long, short = 'n', default_value_t = 20_000)]
     pub walks: u64,
+    /// A renderer's majorant segments (a CSV of `t_min,t_max,sigma_maj` rows) in place of the
+    /// scene's majorant.
+    #[arg(long, value_name = "SEGMENTS.csv")]
+    pub majorant: Option<PathBuf>,
+
     /// The cost of crossing a majorant cell, in lookups (a renderer's DDA step).
     #[arg(long, default_value_t = 0.0)]
     pub crossing_weight: f64,
@@ -89,6 +94,11 @@ pub struct CompareArgs {
     /// Walks per method.
     #[arg(long, short = 'n', default_value_t = 100_000)]
     pub walks: u64,
+    /// A renderer's majorant segments (a CSV of `t_min,t_max,sigma_maj` rows) in place of the
+    /// scene's majorant.
+    #[arg(long, value_name = "SEGMENTS.csv")]
+    pub majorant: Option<PathBuf>,
+
     /// Seed; walk i of every method draws from a generator seeded by (seed, i), as `nullscope
     /// run` does, so that each row is that method's `nullscope run`.
     #[arg(long, short, default_value_t = 1)]
@@ -119,6 +129,10 @@ pub struct OpenArgs {
     /// Open the majorant sweep window on the method.
     #[arg(long)]
     pub sweep: bool,
+    /// A renderer's majorant segments (a CSV of `t_min,t_max,sigma_maj` rows) in place of the
+    /// scene's majorant.
+    #[arg(long, value_name = "SEGMENTS.csv")]
+    pub majorant: Option<PathBuf>,
 }
 
 /// Arguments of `nullscope lesson`.
@@ -179,6 +193,10 @@ pub struct RunArgs {
     /// Write one CSV row per walk, `distance,weight,event` (free-path methods).
     #[arg(long, value_name = "FILE.csv")]
     pub samples: Option<PathBuf>,
+    /// A renderer's majorant segments (a CSV of `t_min,t_max,sigma_maj` rows) in place of the
+    /// scene's majorant.
+    #[arg(long, value_name = "SEGMENTS.csv")]
+    pub majorant: Option<PathBuf>,
 }
 
 /// An error that the command line reports, with its exit status.
@@ -331,7 +349,10 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
     let scene = if Preset::find(&args.scene).is_some() && !path.exists() {
         crate::app::StartScene::Preset(args.scene.clone())
     } else {
-        let file = load_scene_or_csv(path).map_err(CliError::bad_input)?;
+        let file =
+            load_with_majorant(path, args.majorant.as_deref()).map_err(CliError::bad_input)?;
+        Scene::new(file.clone())
+            .map_err(|error| CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display())))?;
         crate::app::StartScene::File {
             file,
             source: path.display().to_string(),
@@ -443,10 +464,27 @@ fn load_scene_or_csv(path: &std::path::Path) -> anyhow::Result<SceneFile> {
     Ok(nullscope_core::csv::load_scene_or_csv(path, &base)?)
 }
 
+/// [`load_scene_or_csv`], with a renderer's majorant segments in place of the scene's majorant
+/// when `majorant` names their CSV.
+fn load_with_majorant(
+    path: &std::path::Path,
+    majorant: Option<&std::path::Path>,
+) -> anyhow::Result<SceneFile> {
+    let mut file = load_scene_or_csv(path)?;
+    if let Some(segments_path) = majorant {
+        let text = std::fs::read_to_string(segments_path)
+            .with_context(|| format!("--majorant: {}", segments_path.display()))?;
+        let segments = nullscope_core::csv::parse_segments_csv(&text, file.length)
+            .with_context(|| format!("--majorant: {}", segments_path.display()))?;
+        file.majorant = nullscope_core::MajorantSpec::Segments(segments);
+    }
+    Ok(file)
+}
+
 /// `nullscope run`.
 pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let scene_path = args.scene.display().to_string();
-    let scene = load_scene_or_csv(&args.scene)
+    let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
         .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
         .map_err(CliError::bad_input)?;
     let method = Method::from_name(&args.method)
@@ -586,7 +624,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
 /// `nullscope compare`.
 pub fn compare(args: &CompareArgs) -> Result<(), CliError> {
     let scene_path = args.scene.display().to_string();
-    let scene = load_scene_or_csv(&args.scene)
+    let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
         .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error:#}")))?;
     if args.walks == 0 {
@@ -631,7 +669,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), CliError> {
 /// `nullscope sweep`.
 pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
     let scene_path = args.scene.display().to_string();
-    let scene = load_scene_or_csv(&args.scene)
+    let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
         .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error:#}")))?;
     let method = Method::from_name(&args.method)

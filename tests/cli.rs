@@ -819,3 +819,46 @@ fn sweep_prints_the_scale_and_the_cell_sweeps() {
         &["--crossing-weight", "≥ 0"],
     );
 }
+
+#[test]
+fn a_renderers_majorant_segments_replace_the_scenes_majorant() {
+    let density = temp_file(
+        "ray-density.csv",
+        "t,mu\n0,0.5\n1,0.5\n1,3\n2.5,3\n2.5,0.2\n4,0.2\n",
+    );
+    let segments = temp_file(
+        "ray-segments.csv",
+        "t_min,t_max,sigma_maj\n0,0.7,0.6\n0.7,1.4,3.2\n1.4,2.6,3.1\n2.6,4,0.3\n",
+    );
+    let report = json_report(&[
+        "run",
+        density.to_str().expect("path"),
+        "-m",
+        "delta",
+        "-n",
+        "5000",
+        "--majorant",
+        segments.to_str().expect("path"),
+        "--json",
+    ]);
+    let integral = 0.7 * 0.6 + 0.7 * 3.2 + 1.2 * 3.1 + 1.4 * 0.3;
+    let measured = report["majorant"]["integral"].as_f64().expect("a number");
+    assert!(
+        (measured - integral).abs() < 1e-9,
+        "{measured} vs {integral}"
+    );
+    assert_eq!(report["majorant"]["bounding"], true);
+    // A gap: status 2, the file and the line named.
+    let gap = temp_file("ray-gap.csv", "0,1,2\n1.5,4,2\n");
+    assert_bad_input(
+        &[
+            "run",
+            density.to_str().expect("path"),
+            "-m",
+            "delta",
+            "--majorant",
+            gap.to_str().expect("path"),
+        ],
+        &["--majorant", "ray-gap.csv", "line 2", "gap [1, 1.5]"],
+    );
+}

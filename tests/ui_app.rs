@@ -1272,3 +1272,32 @@ fn the_sweep_fills_in_and_follows_the_method() {
     let loose = panel.scales.iter().find(|p| p.scale == 4.0).expect("loose");
     assert!(loose.variance < tight.variance, "{loose:?} vs {tight:?}");
 }
+
+#[test]
+fn a_renderers_segments_show_as_their_own_cells_and_keep_their_edges_when_dragged() {
+    let mut harness = harness();
+    let base = harness.state().model.doc().file().clone();
+    let file = nullscope_core::csv::ray_from_csv(
+        "t,mu\n0,0.5\n1,0.5\n1,3\n2.5,3\n2.5,0.2\n4,0.2\n",
+        "t_min,t_max,sigma_maj\n0,0.7,0.6\n0.7,1.4,3.2\n1.4,2.6,3.1\n2.6,4,0.3\n",
+        &base,
+    )
+    .expect("a valid ray");
+    harness.state_mut().model.edit(file).expect("a valid scene");
+    harness.run_steps(2);
+    harness.get_by_label("a renderer's segments");
+    harness.get_by_label_contains("4 segments as the renderer gave them");
+    let setup = harness.state().model.doc().setup().clone();
+    assert_eq!(setup.majorant.edges(), &[0.0, 0.7, 1.4, 2.6, 4.0]);
+    // Drag the last segment's level up: its edges stay, only its value changes.
+    let from = screen(&harness, 3.3, 0.3);
+    let to = screen(&harness, 3.3, 1.0);
+    drag(&mut harness, from, to);
+    let MajorantSpec::Segments(segments) = &harness.state().model.doc().file().majorant else {
+        panic!("still segments")
+    };
+    assert_eq!(segments.len(), 4);
+    assert_eq!([segments[3][0], segments[3][1]], [2.6, 4.0]);
+    assert!((segments[3][2] - 1.0).abs() < 0.1, "{segments:?}");
+    assert_eq!(segments[0], [0.0, 0.7, 0.6]);
+}

@@ -121,6 +121,15 @@ pub fn set_majorant_constant(file: &SceneFile, value: f64) -> SceneFile {
 /// fitted).
 pub fn set_majorant_cell(file: &SceneFile, current: &[f64], cell: usize, value: f64) -> SceneFile {
     let mut file = file.clone();
+    // A renderer's segments keep their edges: only the level changes.
+    if let MajorantSpec::Segments(segments) = &mut file.majorant {
+        if let Some(segment) = segments.get_mut(cell)
+            && value.is_finite()
+        {
+            segment[2] = value.max(0.0);
+        }
+        return file;
+    }
     let mut values = match &file.majorant {
         MajorantSpec::Cells(values) => values.clone(),
         _ => current.to_vec(),
@@ -227,6 +236,13 @@ pub fn fit_tight(file: &SceneFile, medium: &Medium) -> SceneFile {
             let fitted = nullscope_core::Majorant::fit(medium, values.len().max(1), 1.0);
             MajorantSpec::Cells(fitted.function.values().to_vec())
         }
+        // Each segment fitted to the maximum of μt in it, on its own edges.
+        MajorantSpec::Segments(segments) => MajorantSpec::Segments(
+            segments
+                .iter()
+                .map(|&[t_min, t_max, _]| [t_min, t_max, medium.max_on(t_min, t_max).0])
+                .collect(),
+        ),
     };
     file
 }

@@ -16,6 +16,7 @@ enum Kind {
     Constant,
     Grid,
     Cells,
+    Segments,
 }
 
 impl MajorantPanel {
@@ -29,12 +30,16 @@ impl MajorantPanel {
             MajorantSpec::Constant(_) => Kind::Constant,
             MajorantSpec::Grid { .. } => Kind::Grid,
             MajorantSpec::Cells(_) => Kind::Cells,
+            MajorantSpec::Segments(_) => Kind::Segments,
         };
         let mut new_kind = kind;
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.radio_value(&mut new_kind, Kind::Constant, "constant");
             ui.radio_value(&mut new_kind, Kind::Grid, "fitted grid");
             ui.radio_value(&mut new_kind, Kind::Cells, "cells by hand");
+            if kind == Kind::Segments {
+                ui.radio_value(&mut new_kind, Kind::Segments, "a renderer's segments");
+            }
         });
         if new_kind != kind {
             let mut edited = file.clone();
@@ -55,6 +60,7 @@ impl MajorantPanel {
                     let fitted = nullscope_core::Majorant::fit(&setup.medium, 16, 1.0);
                     MajorantSpec::Cells(fitted.function.values().to_vec())
                 }
+                Kind::Segments => file.majorant.clone(),
             };
             edit_or_notice(model, edited);
         }
@@ -102,6 +108,16 @@ impl MajorantPanel {
                         .on_hover_text("1 is tight, above 1 loose, below 1 does not bound");
                     widgets.add(&response);
                 });
+            }
+            MajorantSpec::Segments(segments) => {
+                ui.label(
+                    egui::RichText::new(format!(
+                        "{} segments as the renderer gave them: drag a step in the plot to \
+                         change its level",
+                        segments.len()
+                    ))
+                    .small(),
+                );
             }
             MajorantSpec::Cells(values) => {
                 ui.label(

@@ -29,6 +29,96 @@ pub enum CsvError {
     Scene(#[from] SceneError),
 }
 
+/// The rows of a CSV of majorant segments `t_min,t_max,sigma_maj`, as a renderer dumps them from
+/// its majorant iterator (pbrt-v4's `RayMajorantSegment`): the separators, the header and the
+/// comments of [`parse_profile_csv`]. The segments are checked for a ray of `length`: sorted,
+/// without gaps or overlaps, from 0 to `length`; an error names the line.
+pub fn parse_segments_csv(text: &str, length: f64) -> Result<Vec<[f64; 3]>, CsvError> {
+    let mut segments = Vec::new();
+    let mut lines = Vec::new();
+    for (line_index, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let row_error = |message: String| CsvError::Row {
+            line: line_index + 1,
+            message,
+        };
+        let fields: Vec<&str> = line
+            .split([',', ';', '\t', ' '])
+            .map(str::trim)
+            .filter(|field| !field.is_empty())
+            .collect();
+        let numbers: Vec<Result<f64, _>> =
+            fields.iter().take(3).map(|f| f.parse::<f64>()).collect();
+        match numbers.as_slice() {
+            [Ok(t_min), Ok(t_max), Ok(sigma_maj)] => {
+                segments.push([*t_min, *t_max, *sigma_maj]);
+                lines.push(line_index + 1);
+            }
+            _ if segments.is_empty() && fields.iter().any(|f| f.parse::<f64>().is_err()) => {}
+            _ => {
+                return Err(row_error(format!(
+                    "expected three numbers `t_min,t_max,sigma_maj`, got `{line}`"
+                )));
+            }
+        }
+    }
+    crate::majorant::check_segments(&segments, length).map_err(|error| CsvError::Row {
+        line: lines.get(error.index).copied().unwrap_or(0),
+        message: error.message,
+    })?;
+    Ok(segments)
+}
+
+/// A renderer's ray: the density of `density` (a CSV of `t,μ` rows, as [`scene_from_csv`]
+/// reads it) under the majorant segments of `segments` (a CSV of `t_min,t_max,sigma_maj` rows).
+pub fn ray_from_csv(
+    density: &str,
+    segments: &str,
+    base: &SceneFile,
+) -> Result<SceneFile, CsvError> {
+    let file = scene_from_csv(density, base)?;
+    let segments = parse_segments_csv(segments, file.length)?;
+    ray_from_csv_parts(file, segments)
+}
+
+/// Reads a renderer's ray from its two CSV files; see [`ray_from_csv`].
+pub fn load_ray(
+    density: &Path,
+    segments: &Path,
+    base: &SceneFile,
+) -> Result<SceneFile, CsvLoadError> {
+    let read = |path: &Path| {
+        std::fs::read_to_string(path).map_err(|reason| CsvLoadError::Io {
+            path: path.to_owned(),
+            reason,
+        })
+    };
+    let (density_text, segments_text) = (read(density)?, read(segments)?);
+    let file = scene_from_csv(&density_text, base).map_err(|reason| CsvLoadError::Csv {
+        path: density.to_owned(),
+        reason,
+    })?;
+    let segments =
+        parse_segments_csv(&segments_text, file.length).map_err(|reason| CsvLoadError::Csv {
+            path: segments.to_owned(),
+            reason,
+        })?;
+    ray_from_csv_parts(file, segments).map_err(|reason| CsvLoadError::Csv {
+        path: density.to_owned(),
+        reason,
+    })
+}
+
+fn ray_from_csv_parts(mut file: SceneFile, segments: Vec<[f64; 3]>) -> Result<SceneFile, CsvError> {
+    file.majorant = MajorantSpec::Segments(segments);
+    file.name = "Imported ray".into();
+    Scene::new(file.clone())?;
+    Ok(file)
+}
+
 /// The rows of a CSV of `t,μ` pairs: commas, semicolons, tabs or spaces between the two
 /// numbers; a header line and lines starting with `#` are skipped. Rows are sorted by `t`.
 pub fn parse_profile_csv(text: &str) -> Result<Vec<[f64; 2]>, CsvError> {

@@ -226,6 +226,116 @@ pub enum MajorantSpec {
     },
     /// Explicit per-cell values on equal cells.
     Cells(Vec<f64>),
+    /// Segments `[t_min, t_max, sigma_maj]` of any width, as a renderer dumps them (pbrt-v4's
+    /// `RayMajorantSegment`): sorted, each starting where the one before ends, from 0 to `L`.
+    Segments(Vec<[f64; 3]>),
+}
+
+/// What is wrong with segment `index` of a majorant given as segments.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SegmentError {
+    /// The segment, counted from 0.
+    pub index: usize,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+/// Checks segments `[t_min, t_max, sigma_maj]` for a ray of `length`: finite, non-negative,
+/// sorted, without gaps or overlaps, from 0 to `length` (to a relative 1e-9), not all zero, and
+/// at most [`MAX_CELLS`] of them. On success, the edges and the values.
+pub fn check_segments(
+    segments: &[[f64; 3]],
+    length: f64,
+) -> Result<(Vec<f64>, Vec<f64>), SegmentError> {
+    let error = |index: usize, message: String| SegmentError { index, message };
+    if segments.is_empty() {
+        return Err(error(0, "there are no segments".into()));
+    }
+    if segments.len() > MAX_CELLS {
+        return Err(error(
+            MAX_CELLS,
+            format!(
+                "there are {} segments; at most {MAX_CELLS} are allowed",
+                segments.len()
+            ),
+        ));
+    }
+    let tolerance = 1e-9 * length.abs().max(f64::MIN_POSITIVE);
+    let mut edges = Vec::with_capacity(segments.len() + 1);
+    let mut values = Vec::with_capacity(segments.len());
+    for (index, &[t_min, t_max, sigma_maj]) in segments.iter().enumerate() {
+        if !(t_min.is_finite() && t_max.is_finite() && sigma_maj.is_finite()) {
+            return Err(error(
+                index,
+                "t_min, t_max and sigma_maj must be finite".into(),
+            ));
+        }
+        if sigma_maj < 0.0 {
+            return Err(error(index, format!("sigma_maj = {sigma_maj} is negative")));
+        }
+        if t_max <= t_min {
+            return Err(error(
+                index,
+                format!("t_max = {t_max} is not after t_min = {t_min}"),
+            ));
+        }
+        match edges.last().copied() {
+            None => {
+                if t_min.abs() > tolerance {
+                    return Err(error(
+                        index,
+                        format!("the first segment starts at {t_min}; it must start at 0"),
+                    ));
+                }
+                edges.push(0.0);
+            }
+            Some(end) => {
+                if t_min + tolerance < end {
+                    let what = if t_min < segments[index - 1][0] {
+                        format!(
+                            "starts at {t_min}, before the segment above it ({}): segments must \
+                             be sorted by t_min",
+                            segments[index - 1][0]
+                        )
+                    } else {
+                        format!(
+                            "starts at {t_min}, inside the segment above it, which ends at {end}: \
+                             segments must not overlap"
+                        )
+                    };
+                    return Err(error(index, what));
+                }
+                if t_min > end + tolerance {
+                    return Err(error(
+                        index,
+                        format!(
+                            "starts at {t_min}, leaving a gap [{end}, {t_min}] after the segment \
+                             above it: give the gap a segment (sigma_maj 0 where nothing is there)"
+                        ),
+                    ));
+                }
+            }
+        }
+        edges.push(t_max);
+        values.push(sigma_maj);
+    }
+    let last = segments.len() - 1;
+    let end = edges[edges.len() - 1];
+    if (end - length).abs() > tolerance {
+        return Err(error(
+            last,
+            format!("the last segment ends at {end}; it must end at the ray's length {length}"),
+        ));
+    }
+    let edge_count = edges.len();
+    edges[edge_count - 1] = length;
+    if values.iter().all(|&value| value == 0.0) {
+        return Err(error(
+            0,
+            "every segment is 0: a zero majorant samples no collision".into(),
+        ));
+    }
+    Ok((edges, values))
 }
 
 impl Default for MajorantSpec {
@@ -291,6 +401,15 @@ impl Majorant {
                 }
                 check_positive(*scale, &format!("{field}.scale"))?;
                 Ok(Self::fit_over(media, *cells, *scale))
+            }
+            MajorantSpec::Segments(segments) => {
+                let (edges, values) = check_segments(segments, length).map_err(|error| {
+                    SceneError::invalid(format!("{field}.segments[{}]", error.index), error.message)
+                })?;
+                Ok(Self {
+                    function: PiecewiseConstant::with_edges(edges, values),
+                    fit_guaranteed: true,
+                })
             }
             MajorantSpec::Cells(values) => {
                 let function = cells_function(values, length, &format!("{field}.cells"))?;

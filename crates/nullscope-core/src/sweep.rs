@@ -99,6 +99,7 @@ pub fn scale_cells(scene: &Scene) -> usize {
     match &scene.file.majorant {
         MajorantSpec::Grid { cells, .. } => *cells,
         MajorantSpec::Cells(values) => values.len(),
+        MajorantSpec::Segments(segments) => segments.len(),
         MajorantSpec::Constant(_) => 1,
     }
 }

@@ -108,8 +108,9 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         } else {
             "no draw"
         };
+        // Below the title however short the bar.
         painter.text(
-            Pos2::new(bar.right() + 4.0, bar.center().y),
+            Pos2::new(bar.right() + 4.0, bar.center().y.max(rect.top() + 50.0)),
             egui::Align2::LEFT_CENTER,
             note,
             font,

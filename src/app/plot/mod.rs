@@ -178,8 +178,15 @@ impl PlotPanel {
         let plot_width = (ui.available_width() - gauge_width - 4.0).max(200.0);
         // A method that carries a weight gets the weight strip under the plot, on the same t axis.
         let weighted = info.weights_shown() && model.runnable();
-        let strip_height = if weighted { weight_strip::HEIGHT } else { 0.0 };
-        let plot_height = (ui.available_height() - strip_height - 4.0).max(100.0);
+        // The strip takes what the plot can spare below its 100 points, up to its full height,
+        // leaving room for the rows' spacing.
+        let spacing = 2.0 * ui.spacing().item_spacing.y + 2.0;
+        let strip_height = if weighted {
+            (ui.available_height() - 100.0 - spacing).clamp(36.0, weight_strip::HEIGHT)
+        } else {
+            0.0
+        };
+        let plot_height = (ui.available_height() - strip_height - spacing).max(100.0);
         let (response, gauge_rect) = ui
             .horizontal(|ui| {
                 let response = Plot::new("extinction")
@@ -247,7 +254,7 @@ impl PlotPanel {
             .inner;
         gauge::gauge_ui(ui, gauge_rect, model);
         if weighted {
-            weight_strip::weight_strip_ui(ui, model, &setup, plot_width);
+            weight_strip::weight_strip_ui(ui, model, &setup, plot_width, strip_height);
         }
         let screen_from_plot = response.transform;
         let plot_response = &response.response;

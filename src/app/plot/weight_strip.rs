@@ -38,7 +38,13 @@ fn steps(events: &[Event], value: impl Fn(&Event) -> f64) -> Vec<(Option<u8>, Ve
 }
 
 /// Draws the strip, `width` points wide (the plot's width, so that the `t` axes line up).
-pub(super) fn weight_strip_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, width: f32) {
+pub(super) fn weight_strip_ui(
+    ui: &mut egui::Ui,
+    model: &Model,
+    setup: &Setup,
+    width: f32,
+    height: f32,
+) {
     let length = setup.medium.length();
     let animation = &model.animation;
     let testing = animation.current().is_some_and(|(_, testing)| testing);
@@ -109,12 +115,14 @@ pub(super) fn weight_strip_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, w
         - 0.08 * top;
     let response = Plot::new("weight strip")
         .width(width)
-        .height(HEIGHT)
+        .height(height)
         .x_grid_spacer(nice_grid_spacer())
         .x_axis_formatter(axis_label)
         .y_grid_spacer(nice_grid_spacer())
         .y_axis_formatter(axis_label)
         .y_axis_label("w")
+        // The t axis is the plot's above; its numbers there are enough.
+        .show_axes([false, true])
         .show_x(false)
         .allow_drag(false)
         .allow_zoom(false)

@@ -1,0 +1,135 @@
+//! A renderer's ray: its density as `t,μ` rows and its majorant as segments
+//! `t_min,t_max,sigma_maj` (pbrt-v4's `RayMajorantSegment`). It round-trips through a scene file
+//! with the same figures, and a majorant with gaps, overlaps or unsorted segments is refused with
+//! the line named.
+
+use nullscope_core::csv::{CsvError, parse_segments_csv, ray_from_csv};
+use nullscope_core::methods::{Method, RunOptions};
+use nullscope_core::report::run_report;
+use nullscope_core::scene::{Preset, Scene, SceneFormat};
+use nullscope_core::{Majorant, MajorantSpec};
+
+const DENSITY: &str = "t,mu\n0,0.5\n1,0.5\n1,3\n2.5,3\n2.5,0.2\n4,0.2\n";
+
+/// Segments of uneven width, as a renderer's DDA over a coarse grid gives them.
+const SEGMENTS: &str = "t_min,t_max,sigma_maj\n0,0.7,0.6\n0.7,1.4,3.2\n1.4,2.6,3.1\n2.6,4,0.3\n";
+
+fn base() -> nullscope_core::scene::SceneFile {
+    Preset::default_file().expect("the default scene")
+}
+
+#[test]
+fn a_renderers_ray_round_trips_through_a_scene_file() {
+    let file = ray_from_csv(DENSITY, SEGMENTS, &base()).expect("a valid ray");
+    let MajorantSpec::Segments(segments) = &file.majorant else {
+        panic!("segments: {:?}", file.majorant)
+    };
+    assert_eq!(segments.len(), 4);
+    let scene = Scene::new(file.clone()).expect("valid");
+    // The majorant is exactly the segments: ∫μ̄ = Σ width × sigma_maj.
+    let integral: f64 = segments.iter().map(|[a, b, s]| (b - a) * s).sum();
+    assert!((scene.majorant.function.integral() - integral).abs() < 1e-12);
+    // Saved as JSON and RON and read back, the scene runs to the same figures, to the bit.
+    for format in [SceneFormat::Json, SceneFormat::Ron] {
+        let text = file.to_text(format);
+        let again = Scene::parse(&text, format).expect("reads back");
+        assert_eq!(again.file, file);
+        for method in [Method::Delta, Method::Ratio, Method::WeightedDelta] {
+            let options = RunOptions::default();
+            let (a, _) = run_report(
+                &scene,
+                method,
+                &options,
+                20_000,
+                3,
+                None,
+                Default::default(),
+            )
+            .expect("runs");
+            let (b, _) = run_report(
+                &again,
+                method,
+                &options,
+                20_000,
+                3,
+                None,
+                Default::default(),
+            )
+            .expect("runs");
+            assert_eq!(a.transmittance, b.transmittance, "{method}");
+            assert_eq!(a.cost, b.cost, "{method}");
+        }
+    }
+    // It bounds the step profile: delta tracking is unbiased through it.
+    let (report, _) = run_report(
+        &scene,
+        Method::Delta,
+        &RunOptions::default(),
+        200_000,
+        5,
+        None,
+        Default::default(),
+    )
+    .expect("bounds");
+    let t = report.transmittance;
+    let exact = t.exact.expect("exact");
+    assert!((t.estimate - exact).abs() <= 4.0 * t.std_error, "{t:?}");
+}
+
+fn line_error(segments: &str) -> (usize, String) {
+    match parse_segments_csv(segments, 4.0) {
+        Err(CsvError::Row { line, message }) => (line, message),
+        other => panic!("expected a row error, got {other:?}"),
+    }
+}
+
+#[test]
+fn gaps_overlaps_and_unsorted_segments_are_refused_naming_the_line() {
+    let (line, message) = line_error("t_min,t_max,sigma_maj\n0,1,2\n1.5,4,2\n");
+    assert_eq!(line, 3);
+    assert!(message.contains("gap [1, 1.5]"), "{message}");
+    let (line, message) = line_error("0,2,2\n1.5,4,2\n");
+    assert_eq!(line, 2);
+    assert!(message.contains("must not overlap"), "{message}");
+    let (line, message) = line_error("# a comment\n0,2,2\n2,4,2\n1,2,2\n");
+    assert_eq!(line, 4);
+    assert!(message.contains("sorted by t_min"), "{message}");
+    let (line, message) = line_error("0,1,2\n1,3,2\n");
+    assert_eq!(line, 2);
+    assert!(
+        message.contains("must end at the ray's length 4"),
+        "{message}"
+    );
+    let (line, message) = line_error("0.5,4,2\n");
+    assert_eq!(line, 1);
+    assert!(message.contains("must start at 0"), "{message}");
+    let (line, message) = line_error("0,2,2\n2,4,-1\n");
+    assert_eq!(line, 2);
+    assert!(message.contains("negative"), "{message}");
+    let (line, message) = line_error("0,2,2\n2,4,x\n");
+    assert_eq!(line, 2);
+    assert!(message.contains("three numbers"), "{message}");
+    // In a scene file, the field names the segment.
+    let error = Scene::parse(
+        r#"{"length": 4, "extinction": [{"homogeneous": 1}],
+            "majorant": {"segments": [[0, 1, 2], [1, 2, 2], [2.5, 4, 2]]}}"#,
+        SceneFormat::Json,
+    )
+    .expect_err("a gap")
+    .to_string();
+    assert!(error.contains("majorant.segments[2]"), "{error}");
+    assert!(error.contains("gap [2, 2.5]"), "{error}");
+    // And a majorant that does not bound is reported as any other.
+    let low = Majorant::new(
+        &MajorantSpec::Segments(vec![[0.0, 2.0, 0.5], [2.0, 4.0, 2.0]]),
+        &Scene::parse(
+            r#"{"length": 4, "extinction": [{"homogeneous": 1}]}"#,
+            SceneFormat::Json,
+        )
+        .expect("valid")
+        .medium,
+        "majorant",
+    )
+    .expect("a valid majorant");
+    assert_eq!(low.function.values(), &[0.5, 2.0]);
+}
