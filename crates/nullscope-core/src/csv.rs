@@ -13,7 +13,7 @@ use crate::scene::{LoadError, Scene, SceneFile, load_scene};
 /// What is wrong with a CSV profile.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum CsvError {
-    /// A row is not two finite numbers, or its `μ` is negative.
+    /// A row is not the finite numbers expected, or one of them is out of its range.
     #[error("line {line}: {message}")]
     Row {
         /// The line, counted from 1.
@@ -34,42 +34,50 @@ pub enum CsvError {
 /// comments of [`parse_profile_csv`]. The segments are checked for a ray of `length`: sorted,
 /// without gaps or overlaps, from 0 to `length`; an error names the line.
 pub fn parse_segments_csv(text: &str, length: f64) -> Result<Vec<[f64; 3]>, CsvError> {
-    let mut segments = Vec::new();
-    let mut lines = Vec::new();
+    let rows = numeric_rows::<3>(text, "t_min,t_max,sigma_maj")?;
+    let segments: Vec<[f64; 3]> = rows.iter().map(|(_, row)| *row).collect();
+    crate::majorant::check_segments(&segments, length).map_err(|error| CsvError::Row {
+        line: rows.get(error.index).map_or(0, |(line, _)| *line),
+        message: error.message,
+    })?;
+    Ok(segments)
+}
+
+/// The rows of `N` numbers of a CSV, each with its line (counted from 1): commas, semicolons,
+/// tabs or spaces between the numbers; blank lines, lines starting with `#`, and a header (words
+/// where numbers would be, before any data) are skipped. `columns` names the numbers in errors.
+fn numeric_rows<const N: usize>(
+    text: &str,
+    columns: &str,
+) -> Result<Vec<(usize, [f64; N])>, CsvError> {
+    let mut rows = Vec::new();
     for (line_index, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let row_error = |message: String| CsvError::Row {
-            line: line_index + 1,
-            message,
-        };
         let fields: Vec<&str> = line
             .split([',', ';', '\t', ' '])
             .map(str::trim)
             .filter(|field| !field.is_empty())
             .collect();
-        let numbers: Vec<Result<f64, _>> =
-            fields.iter().take(3).map(|f| f.parse::<f64>()).collect();
-        match numbers.as_slice() {
-            [Ok(t_min), Ok(t_max), Ok(sigma_maj)] => {
-                segments.push([*t_min, *t_max, *sigma_maj]);
-                lines.push(line_index + 1);
-            }
-            _ if segments.is_empty() && fields.iter().any(|f| f.parse::<f64>().is_err()) => {}
-            _ => {
-                return Err(row_error(format!(
-                    "expected three numbers `t_min,t_max,sigma_maj`, got `{line}`"
-                )));
+        let numbers: Vec<f64> = fields
+            .iter()
+            .take(N)
+            .map_while(|field| field.parse::<f64>().ok())
+            .collect();
+        match <[f64; N]>::try_from(numbers) {
+            Ok(row) => rows.push((line_index + 1, row)),
+            Err(_) if rows.is_empty() && fields.iter().any(|f| f.parse::<f64>().is_err()) => {}
+            Err(_) => {
+                return Err(CsvError::Row {
+                    line: line_index + 1,
+                    message: format!("expected {N} numbers `{columns}`, got `{line}`"),
+                });
             }
         }
     }
-    crate::majorant::check_segments(&segments, length).map_err(|error| CsvError::Row {
-        line: lines.get(error.index).copied().unwrap_or(0),
-        message: error.message,
-    })?;
-    Ok(segments)
+    Ok(rows)
 }
 
 /// A renderer's ray: the density of `density` (a CSV of `t,μ` rows, as [`scene_from_csv`]
@@ -123,42 +131,17 @@ fn ray_from_csv_parts(mut file: SceneFile, segments: Vec<[f64; 3]>) -> Result<Sc
 /// numbers; a header line and lines starting with `#` are skipped. Rows are sorted by `t`.
 pub fn parse_profile_csv(text: &str) -> Result<Vec<[f64; 2]>, CsvError> {
     let mut points = Vec::new();
-    for (line_index, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
+    for (line, [t, mu]) in numeric_rows::<2>(text, "t,μ")? {
+        let row_error = |message: String| CsvError::Row { line, message };
+        if !t.is_finite() || !mu.is_finite() {
+            return Err(row_error("t and μ must be finite".into()));
         }
-        let row_error = |message: String| CsvError::Row {
-            line: line_index + 1,
-            message,
-        };
-        let fields: Vec<&str> = line
-            .split([',', ';', '\t', ' '])
-            .map(str::trim)
-            .filter(|field| !field.is_empty())
-            .collect();
-        let numbers: Vec<Result<f64, _>> =
-            fields.iter().take(2).map(|f| f.parse::<f64>()).collect();
-        match numbers.as_slice() {
-            [Ok(t), Ok(mu)] => {
-                if !t.is_finite() || !mu.is_finite() {
-                    return Err(row_error("t and μ must be finite".into()));
-                }
-                if *mu < 0.0 {
-                    return Err(row_error(format!(
-                        "μ = {mu} is negative; extinction must be ≥ 0"
-                    )));
-                }
-                points.push([*t, *mu]);
-            }
-            // A header: words where numbers would be, before any data.
-            _ if points.is_empty() && fields.iter().any(|f| f.parse::<f64>().is_err()) => {}
-            _ => {
-                return Err(row_error(format!(
-                    "expected two numbers `t,μ`, got `{line}`"
-                )));
-            }
+        if mu < 0.0 {
+            return Err(row_error(format!(
+                "μ = {mu} is negative; extinction must be ≥ 0"
+            )));
         }
+        points.push([t, mu]);
     }
     if points.len() < 2 {
         return Err(CsvError::Profile(format!(

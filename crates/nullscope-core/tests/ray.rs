@@ -108,7 +108,10 @@ fn gaps_overlaps_and_unsorted_segments_are_refused_naming_the_line() {
     assert!(message.contains("negative"), "{message}");
     let (line, message) = line_error("0,2,2\n2,4,x\n");
     assert_eq!(line, 2);
-    assert!(message.contains("three numbers"), "{message}");
+    assert!(
+        message.contains("expected 3 numbers `t_min,t_max,sigma_maj`"),
+        "{message}"
+    );
     // In a scene file, the field names the segment.
     let error = Scene::parse(
         r#"{"length": 4, "extinction": [{"homogeneous": 1}],
