@@ -3,15 +3,12 @@
 //! `nullscope compare` prints them. The runs go on a thread of their own, a row at a time, while
 //! the UI stays responsive; each row is exactly that method's `nullscope run`.
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver};
-
 use nullscope_core::compare::{CompareRow, Comparison, set_relative_efficiencies};
 use nullscope_core::methods::RunOptions;
 use nullscope_core::scene::Scene;
 
 use super::Model;
+use super::background::BackgroundJob;
 use super::estimate_view::with_decimals;
 use super::palette;
 
@@ -26,20 +23,12 @@ enum Message {
     Done(Box<Comparison>),
 }
 
-/// A comparison running on its thread.
+/// A comparison running in the background, on one scene revision.
 struct Running {
     /// The scene revision it runs on.
     revision: u64,
-    /// Stops it.
-    stop: Arc<AtomicBool>,
-    /// Its rows as they come.
-    messages: Receiver<Message>,
-}
-
-impl Drop for Running {
-    fn drop(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
-    }
+    /// The job; dropping it stops the comparison.
+    job: BackgroundJob<Message>,
 }
 
 /// The comparison window's own state.
@@ -98,30 +87,19 @@ impl ComparePanel {
             ..super::document::app_options()
         };
         let walks = self.walks;
-        let stop = Arc::new(AtomicBool::new(false));
-        let (sender, messages) = mpsc::channel();
-        let thread_stop = Arc::clone(&stop);
-        let spawned = std::thread::Builder::new()
-            .name("nullscope-compare".into())
-            .spawn(move || {
-                let control = nullscope_core::stats::RunControl {
-                    stop: Some(&thread_stop),
-                    progress: None,
-                };
-                let rows = sender.clone();
-                let comparison =
-                    nullscope_core::compare::compare(&scene, &options, walks, 1, control, |row| {
-                        let _ = rows.send(Message::Row(Box::new(row.clone())));
-                    });
-                let _ = sender.send(Message::Done(Box::new(comparison)));
-            });
+        let job = BackgroundJob::spawn("nullscope-compare", move |control, sender| {
+            let comparison =
+                nullscope_core::compare::compare(&scene, &options, walks, 1, control, |row| {
+                    let _ = sender.send(Message::Row(Box::new(row.clone())));
+                });
+            let _ = sender.send(Message::Done(Box::new(comparison)));
+        });
         self.rows.clear();
         self.skipped.clear();
         self.revision = Some(model.doc().revision());
-        self.running = spawned.ok().map(|_| Running {
+        self.running = job.map(|job| Running {
             revision: model.doc().revision(),
-            stop,
-            messages,
+            job,
         });
     }
 
@@ -135,7 +113,7 @@ impl ComparePanel {
             return;
         }
         let mut done = false;
-        while let Ok(message) = running.messages.try_recv() {
+        while let Ok(message) = running.job.try_recv() {
             match message {
                 Message::Row(row) => {
                     self.rows.push(*row);

@@ -7,6 +7,7 @@
 //! and a `ui` function; the state they share is the [`Model`].
 
 pub mod animation;
+pub mod background;
 pub mod compare_panel;
 pub mod document;
 pub mod edit;
@@ -208,25 +209,6 @@ impl WidgetEdit {
     pub fn add(&mut self, response: &egui::Response) {
         self.changed |= response.changed();
         self.ended |= gesture_ended(response);
-    }
-}
-
-/// Runs `work` on the one thread that the comparison and the sweep run their walks on: on a
-/// machine of two cores, the UI thread and the accumulation keep the others, so that frames stay
-/// short while the tables fill in. (Where that thread cannot start, `work` runs where it is
-/// called, on rayon's global pool.)
-pub fn in_background<R: Send>(work: impl FnOnce() -> R + Send) -> R {
-    static POOL: std::sync::OnceLock<Option<rayon::ThreadPool>> = std::sync::OnceLock::new();
-    let pool = POOL.get_or_init(|| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .thread_name(|_| "nullscope-background".to_owned())
-            .build()
-            .ok()
-    });
-    match pool {
-        Some(pool) => pool.install(work),
-        None => work(),
     }
 }
 

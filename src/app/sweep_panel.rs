@@ -5,31 +5,18 @@
 //! be read off; the tight and the best points are marked. It runs on a thread of its own and
 //! starts again when the method, the scene or the crossing weight changes.
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver};
+use std::sync::mpsc;
 
 use egui_plot::{Legend, Line, MarkerShape, Plot, Points, VLine};
 use nullscope_core::Method;
 use nullscope_core::sweep::{SweepPoint, SweepSettings, best};
 
 use super::Model;
+use super::background::BackgroundJob;
 use super::palette;
 
 /// What the sweep thread sends: a point of the scale sweep (`true`) or of the cell sweep.
 type Message = (bool, SweepPoint);
-
-/// A sweep running on its thread.
-struct Running {
-    stop: Arc<AtomicBool>,
-    messages: Receiver<Message>,
-}
-
-impl Drop for Running {
-    fn drop(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
-    }
-}
 
 /// The sweep window's own state.
 pub struct SweepPanel {
@@ -45,7 +32,7 @@ pub struct SweepPanel {
     pub cells: Vec<SweepPoint>,
     /// What the points are of: the scene revision, the method and the crossing weight.
     pub key: Option<(u64, Method, u64)>,
-    running: Option<Running>,
+    running: Option<BackgroundJob<Message>>,
 }
 
 impl Default for SweepPanel {
@@ -88,32 +75,16 @@ impl SweepPanel {
             walks: self.walks,
             crossing_weight: self.crossing_weight,
         };
-        let stop = Arc::new(AtomicBool::new(false));
-        let (sender, messages) = mpsc::channel();
-        let thread_stop = Arc::clone(&stop);
-        let spawned = std::thread::Builder::new()
-            .name("nullscope-sweep".into())
-            .spawn(move || {
-                let control = nullscope_core::stats::RunControl {
-                    stop: Some(&thread_stop),
-                    progress: None,
-                };
-                let _ = super::in_background(|| {
-                    nullscope_core::sweep::sweep(
-                        &scene,
-                        method,
-                        &settings,
-                        control,
-                        |scale, point| {
-                            let _ = sender.send((scale, point.clone()));
-                        },
-                    )
+        let job = BackgroundJob::spawn("nullscope-sweep", move |control, sender| {
+            let _ =
+                nullscope_core::sweep::sweep(&scene, method, &settings, control, |scale, point| {
+                    let _ = sender.send((scale, point.clone()));
                 });
-            });
+        });
         self.scales.clear();
         self.cells.clear();
         self.key = Some(self.key_of(model));
-        self.running = spawned.ok().map(|_| Running { stop, messages });
+        self.running = job;
     }
 
     /// Takes the points the thread sent; starts again when what they are of has changed.
@@ -125,7 +96,7 @@ impl SweepPanel {
             return;
         };
         loop {
-            match running.messages.try_recv() {
+            match running.try_recv() {
                 Ok((true, point)) => self.scales.push(point),
                 Ok((false, point)) => self.cells.push(point),
                 Err(mpsc::TryRecvError::Empty) => break,
