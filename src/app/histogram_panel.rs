@@ -640,15 +640,7 @@ impl HistogramPanel {
                 })
                 .collect();
             *density = Some((revision, curve));
-            // The exact mean density of each bin: (T(a) − T(b)) / width.
-            let width = length / HISTOGRAM_BINS as f64;
-            let transmittance = |t: f64| (-medium.optical_depth_to(t)).exp();
-            *exact_bins = (0..HISTOGRAM_BINS)
-                .map(|bin| {
-                    let a = bin as f64 * width;
-                    (transmittance(a) - transmittance(a + width)) / width
-                })
-                .collect();
+            *exact_bins = exact::bin_densities(medium, HISTOGRAM_BINS);
         }
         let curve = density
             .as_ref()

@@ -21,6 +21,20 @@ pub fn cdf(medium: &Medium, t: f64) -> f64 {
     -(-medium.optical_depth_to(t)).exp_m1()
 }
 
+/// The mean free-path density in each of `bins` equal bins of `[0, L)`: `(F(b) − F(a)) / width`,
+/// what a histogram of `bins` bins of free-path distances estimates. They sum, times the width,
+/// to `1 − T(L)`.
+pub fn bin_densities(medium: &Medium, bins: usize) -> Vec<f64> {
+    let bins = bins.max(1);
+    let width = medium.length() / bins as f64;
+    (0..bins)
+        .map(|bin| {
+            let a = bin as f64 * width;
+            (cdf(medium, a + width) - cdf(medium, a)) / width
+        })
+        .collect()
+}
+
 /// The free-path density `p(t) = μt(t) T(t)` on `[0, L)`.
 pub fn density(medium: &Medium, t: f64) -> f64 {
     medium.sigma_t(t) * transmittance(medium, t)
@@ -249,6 +263,28 @@ mod tests {
     use crate::majorant::{Majorant, MajorantSpec};
     use crate::medium::{AlbedoSpec, ComponentSpec};
     use crate::methods::RunOptions;
+
+    #[test]
+    fn bin_densities_are_the_exponential_ones_and_sum_to_the_collision_probability() {
+        // Homogeneous μt = 0.7 on [0, 3]: bin k of width 0.75 holds e^{−0.7a} − e^{−0.7b}.
+        let medium = Medium::new(
+            3.0,
+            &[ComponentSpec::Homogeneous(0.7)],
+            &AlbedoSpec::Constant(0.5),
+        )
+        .unwrap();
+        let bins = bin_densities(&medium, 4);
+        for (k, density) in bins.iter().enumerate() {
+            let (a, b) = (0.75 * k as f64, 0.75 * (k + 1) as f64);
+            let exact = ((-0.7 * a).exp() - (-0.7 * b).exp()) / 0.75;
+            assert!(
+                (density - exact).abs() < 1e-14,
+                "bin {k}: {density} vs {exact}"
+            );
+        }
+        let mass: f64 = bins.iter().sum::<f64>() * 0.75;
+        assert!((mass - (1.0 - (-2.1f64).exp())).abs() < 1e-14);
+    }
 
     #[test]
     fn homogeneous_closed_forms() {
