@@ -64,6 +64,9 @@ pub struct PlotPanel {
     /// Whether the μt axis shows a thin spike whole, squashing the rest (by default it zooms
     /// past it, and says so).
     pub full_height: bool,
+    /// The spike cut of the scene revision it was found for: sampling `μt` across the ray is
+    /// not redone every frame.
+    spike: Option<(u64, Option<(f64, f64)>)>,
 }
 
 impl PlotPanel {
@@ -81,9 +84,14 @@ impl PlotPanel {
             dragging_light,
             last_strip_rect,
             full_height,
+            spike,
         } = self;
 
-        let spike = spike_cut(model.doc().setup(), model.doc().file());
+        let revision = model.doc().revision();
+        if spike.is_none_or(|(cached, _)| cached != revision) {
+            *spike = Some((revision, spike_cut(model.doc().setup(), model.doc().file())));
+        }
+        let spike = spike.and_then(|(_, cut)| cut);
         // The view's settings in a column on the left, the caption beside them (two lines).
         ui.horizontal(|ui| {
             ui.vertical(|ui| {
