@@ -1081,7 +1081,7 @@ fn a_thin_spike_is_zoomed_past_and_can_be_shown_whole() {
 }
 
 #[test]
-fn a_dense_profile_shows_its_handles_only_near_the_pointer() {
+fn a_dense_profile_draws_its_handles_only_near_the_pointer_and_still_drags() {
     let mut harness = harness();
     // 200 points over the ray: closer than the handles' spacing on screen.
     let mut file = harness.state().model.doc().file().clone();
@@ -1100,16 +1100,35 @@ fn a_dense_profile_shows_its_handles_only_near_the_pointer() {
         .plot_panel
         .last_screen_from_plot
         .expect("drawn");
-    let points_per_t = screen_from_plot.dpos_dvalue_x().abs();
-    assert!(!nullscope::app::plot::stand_apart(
-        (0..200).map(|i| 4.0 * f64::from(i) / 199.0),
-        points_per_t
-    ));
-    // An eight-point profile's handles stand apart.
-    assert!(nullscope::app::plot::stand_apart(
-        (0..8).map(|i| 4.0 * f64::from(i) / 7.0),
-        points_per_t
-    ));
+    let scale = [
+        screen_from_plot.dpos_dvalue_x().abs(),
+        screen_from_plot.dpos_dvalue_y().abs(),
+    ];
+    let ComponentSpec::PiecewiseLinear(dense) = &harness.state().model.doc().file().extinction[0]
+    else {
+        panic!("points")
+    };
+    // No pointer over the plot: none of the 200 crowded handles is drawn.
+    assert!(nullscope::app::plot::shown_handles(dense, scale, None).is_empty());
+    // The pointer at point 100: only its neighbours within the reach, point 100 among them.
+    let shown = nullscope::app::plot::shown_handles(dense, scale, Some(dense[100]));
+    assert!(shown.contains(&dense[100]), "{shown:?}");
+    assert!(shown.len() < 20, "{} of 200 drawn", shown.len());
+    for handle in &shown {
+        let dx = (handle[0] - dense[100][0]) * scale[0];
+        let dy = (handle[1] - dense[100][1]) * scale[1];
+        assert!(
+            dx.hypot(dy) < 40.0,
+            "{handle:?} is {:.0} points away",
+            dx.hypot(dy)
+        );
+    }
+    // An eight-point profile's handles stand apart: all drawn, pointer or not.
+    let sparse: Vec<[f64; 2]> = (0..8).map(|i| [4.0 * f64::from(i) / 7.0, 1.0]).collect();
+    assert_eq!(
+        nullscope::app::plot::shown_handles(&sparse, scale, None),
+        sparse
+    );
     // A handle can still be grabbed and dragged where the pointer is.
     let from = screen(
         &harness,

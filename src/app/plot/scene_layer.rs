@@ -246,14 +246,10 @@ pub(super) fn scene_layer_ui(
     // the pointer, so that a dense profile reads as a curve.
     let points_per_t = plot_ui.transform().dpos_dvalue_x().abs();
     let points_per_y = plot_ui.transform().dpos_dvalue_y().abs();
-    let pointer = plot_ui.pointer_coordinate();
-    let near_pointer = |point: &[f64; 2]| {
-        pointer.is_some_and(|pointer| {
-            let dx = (point[0] - pointer.x) * points_per_t;
-            let dy = (point[1] - pointer.y) * points_per_y;
-            dx.hypot(dy) < HANDLE_REACH
-        })
-    };
+    let pointer = plot_ui
+        .pointer_coordinate()
+        .map(|pointer| [pointer.x, pointer.y]);
+    let scale = [points_per_t, points_per_y];
     let file = model.doc().file();
     if let Some(points) = edit::points(file, active) {
         let color = if components.len() > 1 {
@@ -261,14 +257,8 @@ pub(super) fn scene_layer_ui(
         } else {
             palette::SIGMA_T
         };
-        let apart = stand_apart(points.iter().map(|point| point[0]), points_per_t);
-        let shown: Vec<[f64; 2]> = points
-            .iter()
-            .filter(|point| apart || near_pointer(point))
-            .copied()
-            .collect();
         plot_ui.points(
-            Points::new("", shown)
+            Points::new("", shown_handles(points, scale, pointer))
                 .shape(MarkerShape::Circle)
                 .filled(true)
                 .radius(5.0)
@@ -293,13 +283,8 @@ pub(super) fn scene_layer_ui(
         .zip(setup.majorant.values())
         .map(|(pair, value)| [0.5 * (pair[0] + pair[1]), *value])
         .collect();
-    let apart = stand_apart(majorant_handles.iter().map(|point| point[0]), points_per_t);
-    let shown: Vec<[f64; 2]> = majorant_handles
-        .into_iter()
-        .filter(|point| apart || near_pointer(point))
-        .collect();
     plot_ui.points(
-        Points::new("", shown)
+        Points::new("", shown_handles(&majorant_handles, scale, pointer))
             .shape(MarkerShape::Square)
             .filled(true)
             .radius(4.0)
@@ -313,8 +298,33 @@ const HANDLE_REACH: f64 = 40.0;
 /// The closest two handles may stand, in points, to be all shown.
 const HANDLE_SPACING: f64 = 12.0;
 
+/// The handles of `handles` (plot coordinates, sorted by `t`) that are drawn, with `scale` the
+/// screen points per unit of `t` and of `μ`: all of them where they stand apart on screen; where
+/// they crowd, only those within [`HANDLE_REACH`] of the pointer (none without one).
+pub fn shown_handles(
+    handles: &[[f64; 2]],
+    scale: [f64; 2],
+    pointer: Option<[f64; 2]>,
+) -> Vec<[f64; 2]> {
+    if stand_apart(handles.iter().map(|handle| handle[0]), scale[0]) {
+        return handles.to_vec();
+    }
+    let Some(pointer) = pointer else {
+        return Vec::new();
+    };
+    handles
+        .iter()
+        .filter(|handle| {
+            let dx = (handle[0] - pointer[0]) * scale[0];
+            let dy = (handle[1] - pointer[1]) * scale[1];
+            dx.hypot(dy) < HANDLE_REACH
+        })
+        .copied()
+        .collect()
+}
+
 /// Whether handles at `ts` stand at least [`HANDLE_SPACING`] apart on screen.
-pub fn stand_apart(ts: impl Iterator<Item = f64>, points_per_t: f64) -> bool {
+fn stand_apart(ts: impl Iterator<Item = f64>, points_per_t: f64) -> bool {
     let mut previous: Option<f64> = None;
     for t in ts {
         if let Some(previous) = previous
