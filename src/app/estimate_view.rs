@@ -5,7 +5,7 @@
 //! unbiased estimator stays in.
 
 use egui::{Color32, Pos2, Stroke, Vec2};
-use egui_plot::{HLine, Line, Plot, PlotBounds, Polygon};
+use egui_plot::{HLine, Line, PlotBounds, Polygon};
 
 use super::engine::ConvergencePoint;
 use super::glossary::{Term, explain_rect, explained};
@@ -282,7 +282,7 @@ pub fn convergence_ui(
             }))
             .fold(1e-12 * exact.abs().max(1e-300), f64::max)
             * 1.2;
-    let response = Plot::new(id.to_owned())
+    let response = super::plot::still_plot(id.to_owned())
         .width(size[0])
         .height(size[1])
         .x_grid_spacer(egui_plot::log_grid_spacer(10))
@@ -290,11 +290,6 @@ pub fn convergence_ui(
         .y_axis_formatter(|mark, _| with_decimals(mark.value, mark.step_size.abs()))
         .x_axis_label("walks N (log scale)")
         .y_axis_label(name.to_owned())
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .allow_boxed_zoom(false)
-        .allow_double_click_reset(false)
         .legend(
             egui_plot::Legend::default()
                 .position(egui_plot::Corner::RightTop)

@@ -19,7 +19,7 @@ fn density_plot(
     corner: egui_plot::Corner,
     x_label: &str,
 ) -> Plot<'static> {
-    Plot::new(id.to_owned())
+    super::plot::still_plot(id.to_owned())
         .y_grid_spacer(super::plot::nice_grid_spacer())
         .y_axis_formatter(super::plot::axis_label)
         .x_grid_spacer(super::plot::nice_grid_spacer())
@@ -31,11 +31,6 @@ fn density_plot(
                 .position(corner)
                 .text_style(egui::TextStyle::Small),
         )
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .allow_boxed_zoom(false)
-        .allow_double_click_reset(false)
         .x_axis_label(x_label.to_owned())
         .y_axis_label("density")
 }
@@ -43,13 +38,9 @@ fn density_plot(
 /// The fixed bar plot of probabilities beside a density plot: escape mass or estimate against
 /// the exact value.
 fn probability_plot(size: [f32; 2]) -> Plot<'static> {
-    Plot::new("escape")
+    super::plot::still_plot("escape")
         .width(size[0])
         .height(size[1])
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .allow_boxed_zoom(false)
         .show_x(false)
         .show_axes([false, true])
         .y_axis_label("probability")
@@ -372,7 +363,7 @@ fn residual_ui(
         })
         .collect();
     let lower: Vec<[f64; 2]> = upper.iter().map(|[t, y]| [*t, -y]).collect();
-    let response = Plot::new("residual")
+    let response = super::plot::still_plot("residual")
         .width(size[0])
         .height(size[1])
         .x_grid_spacer(super::plot::nice_grid_spacer())
@@ -383,11 +374,6 @@ fn residual_ui(
         .y_axis_label("diff")
         // The same axis width as the histogram above, so that the t axes line up.
         .y_axis_min_width(DENSITY_AXIS_WIDTH)
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .allow_boxed_zoom(false)
-        .allow_double_click_reset(false)
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
                 [-0.02 * length, -extent],

@@ -7,7 +7,7 @@
 
 use std::sync::mpsc;
 
-use egui_plot::{Legend, Line, MarkerShape, Plot, Points, VLine};
+use egui_plot::{Legend, Line, MarkerShape, Points, VLine};
 use nullscope_core::Method;
 use nullscope_core::sweep::{SweepPoint, SweepSettings, best};
 
@@ -205,7 +205,7 @@ fn sweep_plot_ui(
         .find(|point| point.scale == 1.0 && !point.biased)
         .or(points.first());
     let best_index = best(points);
-    Plot::new(id.to_owned())
+    super::plot::still_plot(id.to_owned())
         .width(size[0])
         .height(size[1])
         .x_axis_label(x_label.to_owned())
@@ -214,10 +214,6 @@ fn sweep_plot_ui(
         .y_grid_spacer(super::plot::nice_grid_spacer())
         .y_axis_formatter(super::plot::axis_label)
         .y_axis_label("relative to tight")
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .allow_boxed_zoom(false)
         .legend(Legend::default().text_style(egui::TextStyle::Small))
         .show(ui, |plot_ui| {
             let Some(reference) = reference else {

@@ -7,7 +7,6 @@
 
 use serde::Serialize;
 
-use crate::error::MethodError;
 use crate::methods::{Family, Method, RunOptions};
 use crate::report::{Report, run_report};
 use crate::scene::Scene;
@@ -264,7 +263,7 @@ pub fn compare(
             }
             Err(error) => skipped.push(Skipped {
                 method: method.name(),
-                reason: skip_reason(&error),
+                reason: error.to_string(),
             }),
         }
     }
@@ -277,9 +276,4 @@ pub fn compare(
         skipped,
         interrupted,
     }
-}
-
-/// Why a method was left out, in one line.
-fn skip_reason(error: &MethodError) -> String {
-    error.to_string()
 }

@@ -46,3 +46,14 @@ pub(crate) fn nice_step(raw: f64) -> f64 {
     };
     lead * power
 }
+
+/// A plot that the pointer does not move: no drag, zoom, scroll, boxed zoom or double-click
+/// reset, since every plot of the app sets its own bounds (and some are drawn on by dragging).
+pub(crate) fn still_plot(id: impl egui::AsIdSalt) -> egui_plot::Plot<'static> {
+    egui_plot::Plot::new(id)
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .allow_boxed_zoom(false)
+        .allow_double_click_reset(false)
+}

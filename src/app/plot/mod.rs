@@ -17,13 +17,13 @@ mod walk_layer;
 mod weight_strip;
 
 use egui::{Sense, Vec2};
-use egui_plot::{Line, LineStyle, Plot, PlotBounds, PlotTransform};
+use egui_plot::{Line, LineStyle, PlotBounds, PlotTransform};
 
 use super::glossary::{self, Term};
 use super::palette;
 use super::{Model, Notice, edit};
 
-pub(crate) use axes::{axis_label, nice_grid_spacer};
+pub(crate) use axes::{axis_label, nice_grid_spacer, still_plot};
 pub use gauge::{GaugeParts, gauge_parts};
 pub use handles::Handle;
 pub use scene_layer::{CHANNEL_WORDS, shown_handles};
@@ -197,7 +197,7 @@ impl PlotPanel {
         let plot_height = (ui.available_height() - strip_height - spacing).max(100.0);
         let (response, gauge_rect) = ui
             .horizontal(|ui| {
-                let response = Plot::new("extinction")
+                let response = still_plot("extinction")
                     .width(plot_width)
                     .height(plot_height)
                     .y_grid_spacer(nice_grid_spacer())
@@ -210,11 +210,6 @@ impl PlotPanel {
                     } else {
                         "extinction (1/length)"
                     })
-                    .allow_drag(false)
-                    .allow_zoom(false)
-                    .allow_scroll(false)
-                    .allow_boxed_zoom(false)
-                    .allow_double_click_reset(false)
                     .show_grid(true)
                     .show(ui, |plot_ui| {
                         plot_ui.set_plot_bounds(PlotBounds::from_min_max(

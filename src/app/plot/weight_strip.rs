@@ -4,9 +4,9 @@
 //! falls by `(1 − μt/μmaj)` at each tentative collision; a next-flight estimator's running
 //! estimate, where it differs from the weight, is drawn beside it.
 
-use egui_plot::{Line, LineStyle, Plot, PlotBounds, Points};
+use egui_plot::{Line, LineStyle, PlotBounds, Points};
 
-use super::{axis_label, nice_grid_spacer};
+use super::{axis_label, nice_grid_spacer, still_plot};
 use crate::app::Model;
 use crate::app::palette;
 use nullscope_core::{Event, Setup};
@@ -113,7 +113,7 @@ pub(super) fn weight_strip_ui(
         .fold(0.0, f64::min)
         .min(0.0)
         - 0.08 * top;
-    let response = Plot::new("weight strip")
+    let response = still_plot("weight strip")
         .width(width)
         .height(height)
         .x_grid_spacer(nice_grid_spacer())
@@ -124,11 +124,6 @@ pub(super) fn weight_strip_ui(
         // The t axis is the plot's above; its numbers there are enough.
         .show_axes([false, true])
         .show_x(false)
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .allow_boxed_zoom(false)
-        .allow_double_click_reset(false)
         .legend(
             egui_plot::Legend::default()
                 .position(egui_plot::Corner::RightTop)
