@@ -251,6 +251,7 @@ pub fn method_settings_args(mut run: clap::Command) -> clap::Command {
                     default_per_length, ..
                 } => format!("L × {default_per_length}"),
                 OptionKind::Count { default, .. } => default.to_string(),
+                OptionKind::Number { default, .. } => default.to_string(),
                 OptionKind::Choice { default, choices } => choices
                     .get(default as usize)
                     .copied()

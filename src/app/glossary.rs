@@ -48,6 +48,8 @@ pub enum Term {
     ControlSample,
     /// A step of ray marching.
     Step,
+    /// A point where a transmittance estimator looks `μt` up without flying there.
+    Evaluation,
     /// The photon, the black triangle on the axis.
     Photon,
     /// A drag handle.
@@ -83,6 +85,7 @@ impl Term {
         Self::ControlSample,
         Self::Component,
         Self::Step,
+        Self::Evaluation,
         Self::Photon,
         Self::Handle,
         Self::EarlierWalks,
@@ -113,6 +116,7 @@ impl Term {
             Self::PerCrossing => "tentative collisions per crossing",
             Self::ControlSample => "tc, control sample",
             Self::Step => "+ step",
+            Self::Evaluation => "evaluation point",
             Self::Photon => "the photon (black triangle)",
             Self::Handle => "drag handle (square)",
             Self::EarlierWalks => "earlier walks, faded",
@@ -206,6 +210,11 @@ impl Term {
             Self::Step => {
                 "+ step: a step of ray marching or regular tracking, where μt is looked up; ray \
                  marching sums μt·Δt over them, so a feature between two steps is missed."
+            }
+            Self::Evaluation => {
+                "An evaluation point: where a transmittance estimator looks μt up without the \
+                 photon flying there (a power-series term's random point, a tooth of a \
+                 ray-marching comb); drawn on the μt curve."
             }
             Self::Photon => {
                 "The photon: the black triangle on the t axis, where the walk has reached."

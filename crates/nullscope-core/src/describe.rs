@@ -76,6 +76,15 @@ pub enum OptionKind {
         /// The names, as the command line spells them.
         choices: &'static [&'static str],
     },
+    /// A real number in `min..=max`, such as a probability.
+    Number {
+        /// The default.
+        default: f64,
+        /// The smallest valid value.
+        min: f64,
+        /// The largest valid value.
+        max: f64,
+    },
     /// A whole number in `min..=max`.
     Count {
         /// The default.
@@ -110,6 +119,7 @@ impl OptionSpec {
             OptionKind::Count { default, .. } | OptionKind::Choice { default, .. } => {
                 f64::from(default)
             }
+            OptionKind::Number { default, .. } => default,
         }
     }
 
@@ -141,6 +151,7 @@ impl OptionSpec {
         match self.kind {
             OptionKind::Distance { slider_min, .. } => slider_min..=length.max(slider_min),
             OptionKind::Count { min, max, .. } => f64::from(min)..=f64::from(max),
+            OptionKind::Number { min, max, .. } => min..=max,
             OptionKind::Choice { choices, .. } => 0.0..=choices.len().saturating_sub(1) as f64,
         }
     }
@@ -157,6 +168,7 @@ impl OptionSpec {
             OptionKind::Count { min, max, .. } => {
                 value.fract() == 0.0 && (f64::from(min)..=f64::from(max)).contains(&value)
             }
+            OptionKind::Number { min, max, .. } => (min..=max).contains(&value),
             OptionKind::Choice { .. } => self.choice_name(value).is_some(),
         };
         if valid {
@@ -166,6 +178,9 @@ impl OptionSpec {
             OptionKind::Distance { .. } => format!("must be > 0, got {value}"),
             OptionKind::Count { min, max, .. } => {
                 format!("must be a whole number between {min} and {max}, got {value}")
+            }
+            OptionKind::Number { min, max, .. } => {
+                format!("must be a number between {min} and {max}, got {value}")
             }
             OptionKind::Choice { choices, .. } => {
                 format!("must be one of {}, got {value}", choices.join(", "))

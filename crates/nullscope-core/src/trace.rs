@@ -30,6 +30,10 @@ pub enum EventKind {
     Candidate,
     /// The distance `y` at which a single-scattering estimator scores the light.
     LightSample,
+    /// A point where a transmittance estimator looks `μt` up without the photon flying there
+    /// (the power-series terms, the combs of unbiased ray marching): it is drawn on the `μt`
+    /// curve.
+    Evaluation,
 }
 
 impl EventKind {
@@ -41,7 +45,7 @@ impl EventKind {
     /// Whether the photon flies to the event: control samples and overlapping candidates are
     /// proposals, not places it visits.
     pub fn is_flight(self) -> bool {
-        !matches!(self, Self::ControlSample | Self::Candidate)
+        !matches!(self, Self::ControlSample | Self::Candidate | Self::Evaluation)
     }
 
     /// The name used in CSV files and JSON.
@@ -55,6 +59,7 @@ impl EventKind {
             Self::ControlSample => "control_sample",
             Self::Candidate => "candidate",
             Self::LightSample => "light_sample",
+            Self::Evaluation => "evaluation",
         }
     }
 }

@@ -169,6 +169,30 @@ fn ratio_and_residual_ratio_variances_match_the_general_closed_form() {
             variance,
             fourth_central(m),
         );
+        // Power-series ratio tracking (K ~ Poisson(∫μ̄) points drawn from μ̄) is ratio tracking in
+        // distribution: the same moments, under a constant majorant (smooth-cloud) or a grid.
+        let series = run_detailed(Method::PseriesRatio, &setup, 180 + index as u64, WALKS);
+        let pseries_variance = prepare(Method::PseriesRatio, &setup)
+            .expected(&reference)
+            .variance
+            .expect("closed form");
+        assert_eq!(pseries_variance, variance);
+        common::assert_within_4_sigma(
+            &format!("pseries-ratio on {id}"),
+            &series.estimate,
+            reference.transmittance,
+        );
+        assert_variance(
+            &format!("pseries-ratio on {id}"),
+            &series.estimate,
+            variance,
+            fourth_central(m),
+        );
+        assert_cost(
+            &format!("pseries-ratio cost on {id}"),
+            &series.lookups,
+            setup.majorant_depth,
+        );
 
         // Residual ratio: X = exp(−∫μc) Π(1 − μr/μ̄r), so E[X^k] = exp(−k∫μc) · (ratio moments of μr).
         let r = ratio_raw_moments(

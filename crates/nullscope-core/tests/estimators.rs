@@ -61,6 +61,9 @@ fn the_methods_that_need_no_bound_stay_unbiased_under_a_non_bounding_grid() {
         Method::Ratio,
         Method::ResidualRatio,
         Method::NextFlightRatio,
+        Method::PseriesRatio,
+        Method::PseriesCumulative,
+        Method::PseriesCmf,
     ]
     .into_iter()
     .enumerate()

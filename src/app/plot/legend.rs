@@ -197,6 +197,7 @@ fn event_term(kind: nullscope_core::EventKind) -> Term {
         EventKind::ControlSample => Term::ControlSample,
         EventKind::Candidate => Term::Component,
         EventKind::LightSample => Term::Tentative,
+        EventKind::Evaluation => Term::Evaluation,
     }
 }
 

@@ -36,7 +36,7 @@ pub(super) fn walk_layer_ui(
         let fade = 0.45 / (age as f32 + 1.0);
         let nulls: Vec<[f64; 2]> = trace
             .iter()
-            .filter(|event| event.kind == EventKind::Null)
+            .filter(|event| matches!(event.kind, EventKind::Null | EventKind::Evaluation))
             .map(position)
             .collect();
         plot_ui.points(
@@ -189,6 +189,7 @@ pub(super) fn event_style(kind: EventKind) -> EventStyle {
         EventKind::ControlSample => (MarkerShape::Diamond, 8.0, true),
         EventKind::Candidate => (MarkerShape::Up, 8.0, true),
         EventKind::LightSample => (MarkerShape::Asterisk, 11.0, true),
+        EventKind::Evaluation => (MarkerShape::Circle, 5.0, true),
     };
     EventStyle {
         shape,
@@ -200,7 +201,7 @@ pub(super) fn event_style(kind: EventKind) -> EventStyle {
 /// The colour of a role, before an event's component tints it.
 pub(super) fn role_color(kind: EventKind) -> Color32 {
     match kind {
-        EventKind::Null | EventKind::Step => palette::NULL,
+        EventKind::Null | EventKind::Step | EventKind::Evaluation => palette::NULL,
         EventKind::Absorption => palette::ABSORPTION,
         EventKind::Scattering => palette::SCATTERING,
         EventKind::Escape => palette::ESCAPE,
@@ -217,7 +218,7 @@ pub(super) fn kind_color(event: &Event) -> Color32 {
         return palette::channel(usize::from(channel)).gamma_multiply(0.8);
     }
     match (event.kind, event.component) {
-        (EventKind::Null | EventKind::Step, Some(component)) => {
+        (EventKind::Null | EventKind::Step | EventKind::Evaluation, Some(component)) => {
             palette::component(component as usize).gamma_multiply(0.7)
         }
         (EventKind::Candidate, Some(component)) => palette::component(component as usize),

@@ -12,13 +12,18 @@ mod control;
 pub mod decomposition;
 pub mod delta;
 pub mod light;
+pub mod marched_exp;
 pub mod next_flight;
 pub mod overlapping;
+pub mod pseries_cmf;
+pub mod pseries_cumulative;
+pub mod pseries_ratio;
 pub mod ratio;
 pub mod ray_marching;
 pub mod regular;
 pub mod residual_ratio;
 pub mod spectral;
+pub mod unbiased_ray_marching;
 pub mod weighted_delta;
 
 use std::ops::ControlFlow;
@@ -840,6 +845,11 @@ methods! {
     ResidualRatio => residual_ratio::ResidualRatio,
     NextFlightDelta => next_flight::NextFlightDelta,
     NextFlightRatio => next_flight::NextFlightRatio,
+    PseriesRatio => pseries_ratio::PseriesRatio,
+    PseriesCumulative => pseries_cumulative::PseriesCumulative,
+    PseriesCmf => pseries_cmf::PseriesCmf,
+    UnbiasedRayMarching => unbiased_ray_marching::UnbiasedRayMarching,
+    MarchedExp => marched_exp::MarchedExp,
     Spectral => spectral::Spectral,
     Hero => spectral::Hero,
     LightDelta => light::LightDelta,

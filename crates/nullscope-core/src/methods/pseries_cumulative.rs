@@ -1,0 +1,210 @@
+#![forbid(unsafe_code)]
+//! The cumulative power-series estimator (docs/theory.md §8.2): the transmittance written as
+//! `T = e^{−τ̄} Σ_k (∫(μ̄ − μt))^k / k!`, each term estimated by a product of independent random
+//! points, and the sum cut by a Russian roulette on the running term.
+//!
+//! The points `x_j` have density `μ̄/τ̄` (uniform on `[0, L]` under a constant majorant), and
+//! `w_j = τ̄ (1 − μt/μ̄)(x_j) / j`, which is `(μ̄ − μt)(x_j) · L / j` under a constant majorant;
+//! the product `W_k = Π_{j≤k} w_j` has mean `(∫(μ̄ − μt))^k / k!`. The walk adds
+//! `e^{−τ̄} W_k / P(reach k)`, reaching term `k` with probability `min(1, |W_k|)` once term
+//! `k − 1` is in. The series converges whatever the sign of `μ̄ − μt`, so a majorant that does not
+//! bound adds variance and no bias; a cell where `μ̄ = 0` and `μt > 0` is never sampled, and
+//! biases it as it does every tracker.
+
+use super::{MethodInfo, Setup, Stateless, Tracker, WalkResult};
+use crate::describe::{ESCAPE, EventSpec};
+use crate::error::MethodError;
+use crate::majorant::PiecewiseConstant;
+use crate::trace::{Event, EventKind, Recorder};
+use crate::walker::{WalkRng, uniform};
+
+/// Transmittance by the cumulative power series, with a roulette on the running term.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PseriesCumulative;
+
+impl Stateless for PseriesCumulative {}
+
+/// The largest `τ̄ = ∫μ̄` a power-series estimator takes: `e^{−τ̄}` is a normal number up to 708,
+/// and the running products stay finite below this.
+pub const MAX_SERIES_DEPTH: f64 = 700.0;
+
+/// The event of a power-series term: a uniform point where `μt` is looked up.
+pub(super) const TERM: EventSpec = EventSpec::new(
+    EventKind::Evaluation,
+    "term point x_k",
+    "term k: μt looked up at a point x_k drawn with density μ̄/τ̄; the estimate adds \
+     e^(−τ̄)·W_k / P(reach k), with W_k = W_(k−1) · τ̄(1 − μt/μ̄)(x_k)/k",
+);
+
+/// The events of the power-series estimators that sum terms.
+pub(super) const SERIES_EVENTS: &[EventSpec] = &[TERM, ESCAPE];
+
+impl Tracker for PseriesCumulative {
+    const INFO: MethodInfo = MethodInfo::transmittance(
+        "pseries-cumulative",
+        "power series (Georgiev et al. 2019): T ≈ e^(−τ̄) Σ_k W_k / P(reach k), a roulette on |W_k|",
+    )
+    .on_majorant()
+    .with_weights()
+    .with_events(SERIES_EVENTS);
+
+    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
+        check_series(&Self::INFO, setup, setup.majorant_depth)
+    }
+
+    #[inline]
+    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
+        // Term k is reached with probability min(1, |W_k|), known once x_k is looked up.
+        let roulette = |_: u32, term: f64, rng: &mut WalkRng| {
+            let p = term.abs().min(1.0);
+            (p >= 1.0 || uniform(rng) < p).then_some(p)
+        };
+        sum_series(setup, rng, recorder, roulette, Lookup::Before)
+    }
+}
+
+/// When a series' roulette for term `k` is played: after `μt(x_k)` is looked up (the
+/// cumulative estimator's, which needs `W_k`), or before (the CMF estimator's, which does not).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Lookup {
+    /// The roulette sees `W_k`.
+    Before,
+    /// The roulette is played first; a term it ends costs no lookup.
+    After,
+}
+
+/// The checks of a power-series estimator whose expected number of terms is about `depth`:
+/// `0 < τ̄` small enough for `e^{−τ̄}`, the cost under the cap, then the checks of every method
+/// on a majorant (one that does not bound only adds variance: the method needs no bound).
+pub(super) fn check_series(
+    info: &MethodInfo,
+    setup: &Setup,
+    depth: f64,
+) -> Result<Vec<String>, MethodError> {
+    let tau_bar = setup.majorant_depth;
+    if !(tau_bar > 0.0) {
+        return Err(MethodError::NotApplicable {
+            method: info.name,
+            requirement: "needs a majorant with ∫μ̄ > 0: its points are drawn from μ̄".into(),
+        });
+    }
+    if !(tau_bar <= MAX_SERIES_DEPTH) {
+        return Err(MethodError::NotApplicable {
+            method: info.name,
+            requirement: format!(
+                "needs ∫μ̄ ≤ {MAX_SERIES_DEPTH} (it is {tau_bar:.4e}): e^(−∫μ̄) and the series' \
+                 terms leave floating point; lower the majorant"
+            ),
+        });
+    }
+    if !(depth <= f64::from(setup.cap)) {
+        return Err(MethodError::TooCostly {
+            method: info.name,
+            expected: depth,
+            cap: u64::from(setup.cap),
+        });
+    }
+    super::common_check(info, setup)
+}
+
+/// One walk of a power series `e^{−τ̄} Σ_k W_k / P(reach k)`, its points drawn from `μ̄`: `roulette(k,
+/// W_k, rng)` says whether term `k ≥ 1` is reached, with the probability of that given term
+/// `k − 1` (`None` ends the sum). Under [`Lookup::After`] it is called before `x_k` is looked up,
+/// with `W_(k−1)`.
+#[inline(always)]
+pub(super) fn sum_series<R: Recorder>(
+    setup: &Setup,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+    mut roulette: impl FnMut(u32, f64, &mut WalkRng) -> Option<f64>,
+    when: Lookup,
+) -> WalkResult {
+    let length = setup.medium.length();
+    let majorant = &setup.majorant;
+    let tau_bar = setup.majorant_depth;
+    let constant = majorant.is_constant().then(|| majorant.values()[0]);
+    let scale = (-tau_bar).exp();
+    // W_k and P(reach k).
+    let mut term = 1.0;
+    let mut reach = 1.0;
+    let mut estimate = scale;
+    let mut lookups: u32 = 0;
+    let mut capped = false;
+    let mut k: u32 = 1;
+    loop {
+        if when == Lookup::After {
+            match roulette(k, term, rng) {
+                Some(p) => reach *= p,
+                None => break,
+            }
+        }
+        if lookups >= setup.cap {
+            capped = true;
+            break;
+        }
+        let (x, sigma_maj) = point_on_majorant(majorant, constant, tau_bar, length, rng);
+        let sigma_t = setup.medium.sigma_t(x);
+        lookups += 1;
+        term *= tau_bar * (1.0 - sigma_t / sigma_maj) / f64::from(k);
+        if when == Lookup::Before {
+            match roulette(k, term, rng) {
+                Some(p) => reach *= p,
+                None => {
+                    if R::ENABLED {
+                        recorder.record(
+                            Event::new(EventKind::Evaluation, x, lookups)
+                                .looked_up(sigma_t, sigma_maj)
+                                .weighted(0.0, estimate),
+                        );
+                    }
+                    break;
+                }
+            }
+        }
+        let contribution = scale * term / reach;
+        estimate += contribution;
+        if R::ENABLED {
+            recorder.record(
+                Event::new(EventKind::Evaluation, x, lookups)
+                    .looked_up(sigma_t, sigma_maj)
+                    .weighted(contribution, estimate),
+            );
+        }
+        // Every later term is a multiple of this one.
+        if term == 0.0 {
+            break;
+        }
+        k += 1;
+    }
+    if R::ENABLED {
+        recorder.record(Event::new(EventKind::Escape, length, lookups).weighted(estimate, estimate));
+    }
+    WalkResult {
+        estimate,
+        sample: None,
+        tentative: lookups,
+        lookups,
+        capped,
+    }
+}
+
+/// A point `x` with density `μ̄/τ̄`, with `μ̄(x)`: uniform on `[0, L)` under a `constant`
+/// majorant, else by inverting `∫_0^x μ̄`.
+#[inline(always)]
+pub(super) fn point_on_majorant(
+    majorant: &PiecewiseConstant,
+    constant: Option<f64>,
+    tau_bar: f64,
+    length: f64,
+    rng: &mut WalkRng,
+) -> (f64, f64) {
+    match constant {
+        Some(sigma_maj) => (uniform(rng) * length, sigma_maj),
+        None => {
+            let x = majorant
+                .invert_integral(uniform(rng) * tau_bar)
+                .unwrap_or(length);
+            (x, majorant.eval(x))
+        }
+    }
+}
