@@ -115,3 +115,19 @@ impl Tracker for PseriesCmf {
         sum_series(setup, rng, recorder, roulette, Lookup::After)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::poisson_quantile;
+
+    #[test]
+    fn the_poisson_quantile_is_the_first_order_whose_cmf_reaches_the_threshold() {
+        // Poisson(1): CMF 0.3679, 0.7358, 0.9197, 0.9810, 0.9963.
+        assert_eq!(poisson_quantile(1.0, 0.99, 1000), 4);
+        assert_eq!(poisson_quantile(1.0, 0.98, 1000), 3);
+        assert_eq!(poisson_quantile(0.01, 0.99, 1000), 0);
+        // Bounded by `most`, and a threshold the rounded CMF cannot reach ends.
+        assert_eq!(poisson_quantile(50.0, 0.99, 10), 10);
+        assert!(poisson_quantile(3.0, 0.999_999, 1000) < 30);
+    }
+}

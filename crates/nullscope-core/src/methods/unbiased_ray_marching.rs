@@ -155,6 +155,8 @@ pub struct UnbiasedRayMarching {
     term_weights: [f64; MAX_ORDER + 1],
     /// `P(N ≥ k)` for `k = 0…MAX_ORDER`.
     reach: [f64; MAX_ORDER + 1],
+    /// The roulette's `c`.
+    rate: f64,
 }
 
 impl Prepare for UnbiasedRayMarching {
@@ -182,15 +184,15 @@ impl Prepare for UnbiasedRayMarching {
             comb,
             term_weights,
             reach,
+            rate,
         })
     }
 }
 
 impl UnbiasedRayMarching {
-    /// `P(N ≥ k + 1 | N ≥ k)`.
-    #[inline(always)]
-    fn continuation(&self, k: usize) -> f64 {
-        self.reach[k + 1] / self.reach[k]
+    /// `P(N > MAX_ORDER | N ≥ MAX_ORDER)`, the roulette's step past the buffer.
+    fn continuation_past(&self) -> f64 {
+        (self.rate / (MAX_ORDER + 1) as f64).min(1.0)
     }
 
     /// The expected number of combs per walk, `1 + Σ_{k≥1} P(N ≥ k)` (up to [`MAX_ORDER`]).
@@ -252,23 +254,14 @@ impl Tracker for UnbiasedRayMarching {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        // The order N: none with probability p_Z, else at least 2, then on to k w.p. min(1, c/k).
+        // The order N by inversion with one u: the largest k with P(N ≥ k) > u (P(N ≥ 1) = 1 − p_Z).
+        let u = uniform(rng);
         let mut order = 0usize;
-        let mut capped = false;
-        if uniform(rng) < self.reach[1] {
-            order = 2;
-            loop {
-                let p = self.continuation(order);
-                if !(p >= 1.0 || uniform(rng) < p) {
-                    break;
-                }
-                if order == MAX_ORDER {
-                    capped = true;
-                    break;
-                }
-                order += 1;
-            }
+        while order < MAX_ORDER && self.reach[order + 1] > u {
+            order += 1;
         }
+        // The roulette would go on past the buffer (with c ≤ 8, a chance below 10⁻³⁴).
+        let mut capped = order == MAX_ORDER && self.reach[MAX_ORDER] * self.continuation_past() > u;
         // Each comb costs M lookups, and the cap bounds them.
         let affordable = (setup.cap / self.comb.points).max(1) as usize - 1;
         if order > affordable {
@@ -307,5 +300,90 @@ impl Tracker for UnbiasedRayMarching {
             lookups: Some(lookups),
             variance: homogeneous.then_some(0.0),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `e_k / C(n, k)` of `values`, by summing the products of every subset of size `k`.
+    fn symmetric_mean_by_subsets(values: &[f64], k: usize) -> f64 {
+        let n = values.len();
+        let mut sum = 0.0;
+        let mut count = 0.0;
+        for mask in 0u32..(1 << n) {
+            if mask.count_ones() as usize == k {
+                sum += (0..n)
+                    .filter(|i| mask & (1 << i) != 0)
+                    .map(|i| values[i])
+                    .product::<f64>();
+                count += 1.0;
+            }
+        }
+        sum / count
+    }
+
+    #[test]
+    fn the_combination_of_combs_matches_its_formula_written_out() {
+        let method = UnbiasedRayMarching {
+            comb: Comb {
+                points: 1,
+                spacing: 1.0,
+            },
+            term_weights: {
+                // P(N ≥ k) = 0.1 · 0.8^(k−1) for k ≥ 1, a made-up roulette.
+                let mut weights = [0.0; MAX_ORDER + 1];
+                let mut factorial = 1.0;
+                for (k, weight) in weights.iter_mut().enumerate() {
+                    if k > 0 {
+                        factorial *= k as f64;
+                    }
+                    let reach = if k == 0 { 1.0 } else { 0.1 * 0.8f64.powi(k as i32 - 1) };
+                    *weight = 1.0 / (factorial * reach);
+                }
+                weights
+            },
+            reach: [0.0; MAX_ORDER + 1],
+            rate: 2.0,
+        };
+        let depths = [-1.3, -0.7, -1.9, -1.1, -0.4];
+        for order in 0..depths.len() {
+            let depths = &depths[..=order];
+            let mut expected = 0.0;
+            for (pivot, &x_pivot) in depths.iter().enumerate() {
+                let others: Vec<f64> = depths
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != pivot)
+                    .map(|(_, &x)| x - x_pivot)
+                    .collect();
+                let series: f64 = (0..=order)
+                    .map(|k| symmetric_mean_by_subsets(&others, k) * method.term_weights[k])
+                    .sum();
+                expected += x_pivot.exp() * series;
+            }
+            expected /= depths.len() as f64;
+            let combined = method.combine(depths);
+            assert!(
+                (combined - expected).abs() <= 1e-12 * expected.abs(),
+                "order {order}: {combined} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn equal_combs_give_their_exponential_exactly() {
+        let method = UnbiasedRayMarching {
+            comb: Comb {
+                points: 1,
+                spacing: 1.0,
+            },
+            term_weights: [1.0; MAX_ORDER + 1],
+            reach: [1.0; MAX_ORDER + 1],
+            rate: 2.0,
+        };
+        let depths = [-2.5; 7];
+        assert_eq!(method.combine(&depths), (-2.5f64).exp());
     }
 }
