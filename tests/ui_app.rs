@@ -957,10 +957,12 @@ fn every_glossary_term_has_a_tooltip_on_screen() {
     let mut harness = harness();
     let mut seen: Vec<String> = descriptions(&harness);
     // The terms of other methods show with them: a weighted one, ray marching, decomposition
-    // (its control, its residual and its control sample), overlapping volumes.
+    // (its control, its residual and its control sample), overlapping volumes, and the evaluation
+    // points of a power series.
     for (preset, method) in [
         ("Step over fog", nullscope_core::Method::Ratio),
         ("Step over fog", nullscope_core::Method::RayMarching),
+        ("Step over fog", nullscope_core::Method::PseriesCmf),
         ("Step over fog", nullscope_core::Method::Decomposition),
         (
             "Two overlapping volumes",
@@ -1043,6 +1045,45 @@ fn the_weight_strip_the_residual_strip_and_the_running_estimate_show() {
         "{mass} vs {}",
         1.0 - exact
     );
+}
+
+#[test]
+fn an_estimator_of_evaluation_points_animates_them_and_tests_nothing() {
+    use nullscope_core::{EventKind, Method};
+    let mut harness = harness();
+    load_preset(&mut harness, "Step over fog");
+    harness
+        .state_mut()
+        .model
+        .set_method(Method::UnbiasedRayMarching);
+    harness.run_steps(2);
+    for _ in 0..3 {
+        harness.key_press(Key::ArrowRight);
+        harness.run_steps(1);
+    }
+    {
+        let animation = &harness.state().model.animation;
+        let (event, testing) = animation.current().expect("an event shown");
+        // A comb's point: looked up, not tested, and the photon does not fly to it.
+        assert_eq!(event.kind, EventKind::Evaluation);
+        assert!(!testing, "an evaluation point has no outcome to hold back");
+        assert_eq!(event.component, Some(0), "the first comb");
+        assert!(event.sigma_t.is_some());
+        assert_eq!(animation.photon_t(), 0.0);
+        let caption = Method::UnbiasedRayMarching
+            .info()
+            .caption(animation.revealed, event);
+        assert!(caption.contains("comb"), "{caption}");
+        assert!(!caption.contains("testing"), "{caption}");
+    }
+    // Its weights show as dots in the strip; it walks no majorant, so the particle strip has no
+    // fictitious particles.
+    assert!(harness.query_by_label("weight strip").is_some());
+    assert!(harness.query_by_label("fictitious particles,").is_none());
+    // A power series draws its points from the majorant: the fictitious particles are back.
+    harness.state_mut().model.set_method(Method::PseriesRatio);
+    harness.run_steps(2);
+    assert!(harness.query_by_label("fictitious particles,").is_some());
 }
 
 #[test]

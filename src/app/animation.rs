@@ -124,7 +124,9 @@ impl Animation {
     /// The current event and whether it is still being tested.
     pub fn current(&self) -> Option<(&Event, bool)> {
         let index = self.revealed.checked_sub(1)?;
-        self.trace.get(index).map(|event| (event, self.phase < 0.5))
+        self.trace
+            .get(index)
+            .map(|event| (event, self.phase < 0.5 && event.is_tested()))
     }
 
     /// Where the photon is: it flies from the previous event to the current one during the

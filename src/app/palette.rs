@@ -66,7 +66,8 @@ pub fn channel(channel: usize) -> Color32 {
 /// macron, so the app writes it as pbrt does (`sigma_maj`).
 pub const MAJ: &str = "μmaj";
 
-/// Text from the core, made drawable: `μ̄` becomes [`MAJ`].
+/// Text from the core, made drawable: `μ̄` becomes [`MAJ`], and the majorant's optical depth
+/// `τ̄ = ∫μ̄` becomes `τmaj`.
 pub fn display(text: &str) -> String {
-    text.replace("μ\u{304}", MAJ)
+    text.replace("μ\u{304}", MAJ).replace("τ\u{304}", "τmaj")
 }

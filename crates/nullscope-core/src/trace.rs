@@ -45,7 +45,10 @@ impl EventKind {
     /// Whether the photon flies to the event: control samples and overlapping candidates are
     /// proposals, not places it visits.
     pub fn is_flight(self) -> bool {
-        !matches!(self, Self::ControlSample | Self::Candidate | Self::Evaluation)
+        !matches!(
+            self,
+            Self::ControlSample | Self::Candidate | Self::Evaluation
+        )
     }
 
     /// The name used in CSV files and JSON.
@@ -101,6 +104,16 @@ pub struct Event {
 }
 
 impl Event {
+    /// Whether the event is a tentative collision against a majorant, whose outcome (null or
+    /// real, or its weight) the animation holds back for a moment, "testing". Steps, escapes,
+    /// evaluation points and the real collisions of analog methods have nothing to reveal.
+    pub fn is_tested(&self) -> bool {
+        matches!(
+            self.kind,
+            EventKind::Null | EventKind::Absorption | EventKind::Scattering
+        ) && self.sigma_maj > 0.0
+    }
+
     /// An event of `kind` at `t`, after `lookups` lookups in the walk: nothing looked up or
     /// tested, weight 1 and estimate 0 until the builder methods below say otherwise.
     #[inline(always)]

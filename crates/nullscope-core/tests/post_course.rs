@@ -83,7 +83,10 @@ fn unbiased_ray_marching_has_zero_variance_in_a_homogeneous_medium() {
 
 #[test]
 fn the_zeroth_order_is_biased_upwards_and_the_correction_removes_it() {
-    for (index, id) in ["smooth-cloud", "step", "thin-spike"].into_iter().enumerate() {
+    for (index, id) in ["smooth-cloud", "step", "thin-spike"]
+        .into_iter()
+        .enumerate()
+    {
         let setup = setup(&preset(id));
         let exact = Reference::new(&setup).transmittance;
         let zeroth = run(Method::MarchedExp, &setup, 40 + index as u64, WALKS);
@@ -93,7 +96,12 @@ fn the_zeroth_order_is_biased_upwards_and_the_correction_removes_it() {
             "{id}: e^X is {bias:.3e} off, ± {:.3e}: Jensen says it over-estimates",
             zeroth.estimate.std_error()
         );
-        let corrected = run(Method::UnbiasedRayMarching, &setup, 50 + index as u64, WALKS);
+        let corrected = run(
+            Method::UnbiasedRayMarching,
+            &setup,
+            50 + index as u64,
+            WALKS,
+        );
         assert_within_4_sigma(
             &format!("unbiased ray marching on {id}"),
             &corrected.estimate,

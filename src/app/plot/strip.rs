@@ -100,6 +100,9 @@ pub(super) fn strip_ui(
         painter.rect_filled(band, 0.0, palette::NOT_BOUNDING);
     }
     let chromatic = setup.is_chromatic();
+    // A method that walks no majorant (ray marching, the power series' evaluation points, …)
+    // sees no fictitious particles: only the real ones are drawn.
+    let fictitious = model.method.info().uses_majorant;
     let media = setup.channel_media();
     let top = media
         .iter()
@@ -130,7 +133,7 @@ pub(super) fn strip_ui(
                 palette::SIGMA_T
             };
             painter.circle_filled(center, 2.8, color);
-        } else if u < sigma_maj {
+        } else if fictitious && u < sigma_maj {
             painter.circle_stroke(center, 2.8, Stroke::new(1.3, palette::MAJORANT));
         }
     }
@@ -245,23 +248,25 @@ pub(super) fn strip_ui(
             Term::Real,
         );
     }
-    entry(
-        &mut x,
-        &|at| {
-            painter.circle_stroke(at, 3.5, Stroke::new(1.3, palette::MAJORANT));
-        },
-        "fictitious particles,",
-        palette::MAJORANT,
-        Term::Fictitious,
-    );
-    x -= 12.0;
-    entry(
-        &mut x,
-        &|_| {},
-        &format!("density μn = {MAJ} − μt"),
-        palette::MAJORANT,
-        Term::SigmaN,
-    );
+    if fictitious {
+        entry(
+            &mut x,
+            &|at| {
+                painter.circle_stroke(at, 3.5, Stroke::new(1.3, palette::MAJORANT));
+            },
+            "fictitious particles,",
+            palette::MAJORANT,
+            Term::Fictitious,
+        );
+        x -= 12.0;
+        entry(
+            &mut x,
+            &|_| {},
+            &format!("density μn = {MAJ} − μt"),
+            palette::MAJORANT,
+            Term::SigmaN,
+        );
+    }
     entry(
         &mut x,
         &|at| {

@@ -6,10 +6,11 @@
 
 use egui_plot::{Line, LineStyle, PlotBounds, Points};
 
+use super::walk_layer::kind_color;
 use super::{axis_label, nice_grid_spacer, still_plot};
 use crate::app::Model;
 use crate::app::palette;
-use nullscope_core::{Event, Setup};
+use nullscope_core::{Event, EventKind, Setup};
 
 /// The strip's height, in points.
 pub(super) const HEIGHT: f32 = 76.0;
@@ -55,6 +56,13 @@ pub(super) fn weight_strip_ui(
     } else {
         visible
     };
+    if shown
+        .iter()
+        .any(|event| event.kind == EventKind::Evaluation)
+    {
+        scattered_strip_ui(ui, shown, length, width, height);
+        return;
+    }
     let chromatic = shown.iter().any(|event| event.weights.is_some());
     let weight_steps: Vec<(String, egui::Color32, Vec<[f64; 2]>)> = if chromatic {
         (0..3)
@@ -160,6 +168,86 @@ pub(super) fn weight_strip_ui(
                 plot_ui.points(
                     Points::new("", vec![*point])
                         .radius(6.0)
+                        .filled(false)
+                        .color(palette::TESTING),
+                );
+            }
+        });
+    crate::app::glossary::explain_rect(
+        ui,
+        response.response.rect,
+        "weight strip",
+        crate::app::glossary::Term::Weight,
+    );
+}
+
+/// The strip of an estimator that looks `μt` up at points of its choosing, in no order along the
+/// ray (the power series' terms, the combs of unbiased ray marching): each point's `w` (a term's
+/// contribution, a comb's `e^X` so far) as a dot at its `t`, in the colour the plot gives it, and
+/// the running estimate as a line across. A step plot would zigzag back and forth along `t`.
+fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f32, height: f32) {
+    let points: Vec<&Event> = shown
+        .iter()
+        .filter(|event| event.kind == EventKind::Evaluation)
+        .collect();
+    let estimate = shown.last().map_or(0.0, |event| event.estimate);
+    let values = points
+        .iter()
+        .map(|event| event.weight)
+        .chain([estimate, 0.0])
+        .filter(|value| value.is_finite());
+    let (low, high) = values.fold((0.0f64, f64::MIN_POSITIVE), |(low, high), v| {
+        (low.min(v), high.max(v))
+    });
+    let span = (high - low).max(1e-12);
+    let response = still_plot("weight strip")
+        .width(width)
+        .height(height)
+        .x_grid_spacer(nice_grid_spacer())
+        .x_axis_formatter(axis_label)
+        .y_grid_spacer(nice_grid_spacer())
+        .y_axis_formatter(axis_label)
+        .y_axis_label("w")
+        .show_axes([false, true])
+        .show_x(false)
+        .legend(
+            egui_plot::Legend::default()
+                .position(egui_plot::Corner::RightTop)
+                .text_style(egui::TextStyle::Small),
+        )
+        .show(ui, |plot_ui| {
+            plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                [-0.02 * length, low - 0.08 * span],
+                [1.02 * length, high + 0.15 * span],
+            ));
+            plot_ui.line(
+                Line::new(
+                    "running estimate",
+                    vec![[0.0, estimate], [length, estimate]],
+                )
+                .color(palette::ESCAPE)
+                .width(1.5)
+                .allow_band(false)
+                .style(LineStyle::dashed_dense()),
+            );
+            let count = points.len();
+            for (index, event) in points.iter().enumerate() {
+                let name = if index + 1 == count {
+                    "w at each evaluation point"
+                } else {
+                    ""
+                };
+                plot_ui.points(
+                    Points::new(name, vec![[event.t, event.weight]])
+                        .radius(if index + 1 == count { 5.0 } else { 3.5 })
+                        .filled(true)
+                        .color(kind_color(event)),
+                );
+            }
+            if let Some(event) = points.last() {
+                plot_ui.points(
+                    Points::new("", vec![[event.t, event.weight]])
+                        .radius(8.0)
                         .filled(false)
                         .color(palette::TESTING),
                 );

@@ -32,8 +32,8 @@ pub const MAX_SERIES_DEPTH: f64 = 700.0;
 pub(super) const TERM: EventSpec = EventSpec::new(
     EventKind::Evaluation,
     "term point x_k",
-    "term k: μt looked up at a point x_k drawn with density μ̄/τ̄; the estimate adds \
-     e^(−τ̄)·W_k / P(reach k), with W_k = W_(k−1) · τ̄(1 − μt/μ̄)(x_k)/k",
+    "the next term's point x_k, drawn with density μ̄/τ̄ (τ̄ = ∫μ̄): W_k = W_(k−1) · τ̄(1 − μt/μ̄)/k \
+     there, and the estimate adds w = e^(−τ̄)·W_k / P(reach k)",
 );
 
 /// The events of the power-series estimators that sum terms.
@@ -82,13 +82,16 @@ pub(super) fn check_series(
     depth: f64,
 ) -> Result<Vec<String>, MethodError> {
     let tau_bar = setup.majorant_depth;
-    if !(tau_bar > 0.0) {
+    let positive = tau_bar > 0.0;
+    if !positive {
         return Err(MethodError::NotApplicable {
             method: info.name,
             requirement: "needs a majorant with ∫μ̄ > 0: its points are drawn from μ̄".into(),
         });
     }
-    if !(tau_bar <= MAX_SERIES_DEPTH) {
+    // A depth that is not a number is refused too.
+    let representable = tau_bar <= MAX_SERIES_DEPTH;
+    if !representable {
         return Err(MethodError::NotApplicable {
             method: info.name,
             requirement: format!(
@@ -97,7 +100,8 @@ pub(super) fn check_series(
             ),
         });
     }
-    if !(depth <= f64::from(setup.cap)) {
+    let affordable = depth <= f64::from(setup.cap);
+    if !affordable {
         return Err(MethodError::TooCostly {
             method: info.name,
             expected: depth,
@@ -162,6 +166,12 @@ pub(super) fn sum_series<R: Recorder>(
             }
         }
         let contribution = scale * term / reach;
+        // A majorant far below μt makes |w| large and the terms grow like e^(τ̄ |1 − μt/μ̄|) before
+        // they fall: past floating point, the walk stops there and says so.
+        if !(contribution.is_finite() && (estimate + contribution).is_finite()) {
+            capped = true;
+            break;
+        }
         estimate += contribution;
         if R::ENABLED {
             recorder.record(
@@ -177,7 +187,8 @@ pub(super) fn sum_series<R: Recorder>(
         k += 1;
     }
     if R::ENABLED {
-        recorder.record(Event::new(EventKind::Escape, length, lookups).weighted(estimate, estimate));
+        recorder
+            .record(Event::new(EventKind::Escape, length, lookups).weighted(estimate, estimate));
     }
     WalkResult {
         estimate,

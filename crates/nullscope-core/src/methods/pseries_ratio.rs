@@ -39,7 +39,8 @@ impl Tracker for PseriesRatio {
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         let warnings = check_whole_ray(&Self::INFO, setup, setup.majorant_depth)?;
-        if !(setup.majorant_depth <= super::pseries_cumulative::MAX_SERIES_DEPTH) {
+        let representable = setup.majorant_depth <= super::pseries_cumulative::MAX_SERIES_DEPTH;
+        if !representable {
             return Err(MethodError::NotApplicable {
                 method: Self::INFO.name,
                 requirement: format!(
@@ -91,7 +92,8 @@ impl Tracker for PseriesRatio {
             }
         }
         if R::ENABLED {
-            recorder.record(Event::new(EventKind::Escape, length, count).weighted(estimate, estimate));
+            recorder
+                .record(Event::new(EventKind::Escape, length, count).weighted(estimate, estimate));
         }
         WalkResult {
             estimate,

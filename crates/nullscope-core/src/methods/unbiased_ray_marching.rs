@@ -28,7 +28,7 @@ pub const MAX_ORDER: usize = 64;
 /// The number of points per comb, `M`; 0 chooses it from the control optical depth.
 pub const TUPLE: OptionSpec = OptionSpec {
     key: "tuple",
-    label: "comb points M",
+    label: "comb points M (0: from ∫μc)",
     help: "points per comb M of unbiased ray marching (default 0: chosen from ∫μc)",
     kind: OptionKind::Count {
         default: 0,
@@ -66,7 +66,9 @@ pub const RATE: OptionSpec = OptionSpec {
 /// `max(1, round(N_CMF / 1.31945))`, `N_CMF = ⌈((0.015 + τc)(0.65 + τc)(60.3 + τc))^{1/3}⌉`.
 pub fn tuple_size(tau_c: f64) -> u32 {
     let tau_c = tau_c.max(0.0);
-    let n_cmf = ((0.015 + tau_c) * (0.65 + tau_c) * (60.3 + tau_c)).cbrt().ceil();
+    let n_cmf = ((0.015 + tau_c) * (0.65 + tau_c) * (60.3 + tau_c))
+        .cbrt()
+        .ceil();
     (n_cmf / 1.31945).round().clamp(1.0, f64::from(u32::MAX)) as u32
 }
 
@@ -148,13 +150,14 @@ pub(super) const COMB_POINT: EventSpec = EventSpec::new(
 );
 
 /// Transmittance by unbiased ray marching.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct UnbiasedRayMarching {
     comb: Comb,
-    /// `1 / (k! P(N ≥ k))` for `k = 0…MAX_ORDER`.
-    term_weights: [f64; MAX_ORDER + 1],
+    /// `1 / (k! P(N ≥ k))` for `k = 0…MAX_ORDER` (boxed: the registry's enum of prepared methods
+    /// stays small).
+    term_weights: Box<[f64; MAX_ORDER + 1]>,
     /// `P(N ≥ k)` for `k = 0…MAX_ORDER`.
-    reach: [f64; MAX_ORDER + 1],
+    reach: Box<[f64; MAX_ORDER + 1]>,
     /// The roulette's `c`.
     rate: f64,
 }
@@ -182,8 +185,8 @@ impl Prepare for UnbiasedRayMarching {
         }
         Ok(Self {
             comb,
-            term_weights,
-            reach,
+            term_weights: Box::new(term_weights),
+            reach: Box::new(reach),
             rate,
         })
     }
@@ -227,7 +230,7 @@ impl UnbiasedRayMarching {
             }
             let series: f64 = means[..=order]
                 .iter()
-                .zip(&self.term_weights)
+                .zip(self.term_weights.iter())
                 .map(|(m, weight)| m * weight)
                 .sum();
             total += x_pivot.exp() * series;
@@ -278,7 +281,9 @@ impl Tracker for UnbiasedRayMarching {
         let estimate = self.combine(&depths[..=order]);
         let length = setup.medium.length();
         if R::ENABLED {
-            recorder.record(Event::new(EventKind::Escape, length, lookups).weighted(estimate, estimate));
+            recorder.record(
+                Event::new(EventKind::Escape, length, lookups).weighted(estimate, estimate),
+            );
         }
         WalkResult {
             estimate,
@@ -331,7 +336,7 @@ mod tests {
                 points: 1,
                 spacing: 1.0,
             },
-            term_weights: {
+            term_weights: Box::new({
                 // P(N ≥ k) = 0.1 · 0.8^(k−1) for k ≥ 1, a made-up roulette.
                 let mut weights = [0.0; MAX_ORDER + 1];
                 let mut factorial = 1.0;
@@ -339,12 +344,16 @@ mod tests {
                     if k > 0 {
                         factorial *= k as f64;
                     }
-                    let reach = if k == 0 { 1.0 } else { 0.1 * 0.8f64.powi(k as i32 - 1) };
+                    let reach = if k == 0 {
+                        1.0
+                    } else {
+                        0.1 * 0.8f64.powi(k as i32 - 1)
+                    };
                     *weight = 1.0 / (factorial * reach);
                 }
                 weights
-            },
-            reach: [0.0; MAX_ORDER + 1],
+            }),
+            reach: Box::new([0.0; MAX_ORDER + 1]),
             rate: 2.0,
         };
         let depths = [-1.3, -0.7, -1.9, -1.1, -0.4];
@@ -379,8 +388,8 @@ mod tests {
                 points: 1,
                 spacing: 1.0,
             },
-            term_weights: [1.0; MAX_ORDER + 1],
-            reach: [1.0; MAX_ORDER + 1],
+            term_weights: Box::new([1.0; MAX_ORDER + 1]),
+            reach: Box::new([1.0; MAX_ORDER + 1]),
             rate: 2.0,
         };
         let depths = [-2.5; 7];
