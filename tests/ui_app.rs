@@ -1281,8 +1281,71 @@ fn the_comparison_fills_in_and_sorts_by_efficiency() {
         order.windows(2).all(|pair| key(pair[0]) >= key(pair[1])),
         "{order:?}"
     );
-    // An edit makes the table stale, and says so.
+    // The convergence plot follows the table: the default methods' curves, up to the table's
+    // walks, doubling from 16.
+    let wait_for_curves = |harness: &mut Harness<'static, NullscopeApp>| {
+        for _ in 0..3000 {
+            harness.run_steps(1);
+            let convergence = &harness.state().compare_panel.convergence;
+            if !convergence.is_running() && convergence.curves.len() == convergence.picked.len() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+    };
+    wait_for_curves(&mut harness);
+    let convergence = &harness.state().compare_panel.convergence;
+    assert_eq!(
+        convergence.picked,
+        ["delta", "ratio", "residual-ratio", "unbiased-ray-marching"]
+    );
+    assert_eq!(convergence.curves.len(), 4);
+    for curve in &convergence.curves {
+        let walks: Vec<u64> = curve.points.iter().map(|point| point.walks).collect();
+        assert_eq!(walks.first(), Some(&16), "{}", curve.method);
+        assert_eq!(walks.last(), Some(&4000), "{}", curve.method);
+        assert!(walks.windows(2).all(|pair| pair[1] <= 2 * pair[0]));
+    }
+    assert!(
+        harness
+            .query_by_label("convergence of the methods")
+            .is_some()
+    );
+    // Ticking another method adds its curve; unticking drops it.
+    harness
+        .get_by_role_and_label(egui::accesskit::Role::CheckBox, "pseries-cmf")
+        .click();
+    harness.run_steps(1);
+    wait_for_curves(&mut harness);
+    let convergence = &harness.state().compare_panel.convergence;
+    assert_eq!(convergence.picked.last(), Some(&"pseries-cmf"));
+    assert!(
+        convergence
+            .curves
+            .iter()
+            .any(|curve| curve.method == "pseries-cmf")
+    );
+    // (egui may lay the window out twice in a frame: the first node is the one drawn.)
+    harness
+        .query_all_by_role_and_label(egui::accesskit::Role::CheckBox, "residual-ratio")
+        .next()
+        .expect("a checkbox")
+        .click();
+    harness.run_steps(1);
+    let convergence = &harness.state().compare_panel.convergence;
+    assert!(!convergence.picked.contains(&"residual-ratio"));
+    assert!(
+        !convergence
+            .curves
+            .iter()
+            .any(|curve| curve.method == "residual-ratio")
+    );
+    // An edit makes the table stale, and says so (the window, closed for the edit, reopened).
+    harness.state_mut().compare_panel.open = false;
+    harness.run_steps(2);
     harness.get_by_label("Fit tight").click();
+    harness.run_steps(2);
+    harness.state_mut().compare_panel.open = true;
     harness.run_steps(2);
     harness.get_by_label_contains("The scene changed since this table");
 }

@@ -9,6 +9,7 @@ use nullscope_core::scene::Scene;
 
 use super::Model;
 use super::background::BackgroundJob;
+use super::convergence_panel::ConvergencePanel;
 use super::estimate_view::with_decimals;
 use super::palette;
 
@@ -45,6 +46,8 @@ pub struct ComparePanel {
     pub revision: Option<u64>,
     /// Whether the rows are sorted by efficiency (else in the registry's order).
     pub sort_by_efficiency: bool,
+    /// The convergence plot under the table.
+    pub convergence: ConvergencePanel,
     running: Option<Running>,
 }
 
@@ -57,6 +60,7 @@ impl Default for ComparePanel {
             skipped: Vec::new(),
             revision: None,
             sort_by_efficiency: false,
+            convergence: ConvergencePanel::default(),
             running: None,
         }
     }
@@ -96,6 +100,7 @@ impl ComparePanel {
         });
         self.rows.clear();
         self.skipped.clear();
+        self.convergence.clear();
         self.revision = Some(model.doc().revision());
         self.running = job.map(|job| Running {
             revision: model.doc().revision(),
@@ -132,6 +137,9 @@ impl ComparePanel {
         }
         if done {
             self.running = None;
+            // The curves of the picked methods follow the table on the background thread.
+            self.convergence.pick_defaults(&self.rows);
+            self.convergence.start(model, &self.rows, self.walks);
         }
     }
 
@@ -145,7 +153,7 @@ impl ComparePanel {
         egui::Window::new("Compare methods")
             .open(&mut open)
             .default_width(1180.0)
-            .default_height(420.0)
+            .default_height(700.0)
             .show(ctx, |ui| self.contents_ui(ui, model));
         self.open = open;
     }
@@ -214,38 +222,49 @@ impl ComparePanel {
                 .join(", ");
             ui.label(egui::RichText::new(text).strong());
         }
-        egui::ScrollArea::both().show(ui, |ui| {
-            egui::Grid::new("comparison")
-                .striped(true)
-                .spacing([14.0, 4.0])
-                .show(ui, |ui| {
-                    for header in [
-                        "method",
-                        "efficiency, relative",
-                        "estimate ± σ",
-                        "off",
-                        "variance (closed form)",
-                        "lookups/walk (exp.)",
-                        "tentative/walk (exp.)",
-                        "1/(var × lookups)",
-                        "ns/walk",
-                    ] {
-                        ui.label(egui::RichText::new(header).strong());
-                    }
-                    ui.end_row();
-                    for &index in &order {
-                        row_ui(ui, &self.rows[index]);
+        let table_height = (ui.available_height() - 330.0).max(160.0);
+        egui::ScrollArea::both()
+            .max_height(table_height)
+            .show(ui, |ui| {
+                egui::Grid::new("comparison")
+                    .striped(true)
+                    .spacing([14.0, 4.0])
+                    .show(ui, |ui| {
+                        for header in [
+                            "method",
+                            "efficiency, relative",
+                            "estimate ± σ",
+                            "off",
+                            "variance (closed form)",
+                            "lookups/walk (exp.)",
+                            "tentative/walk (exp.)",
+                            "1/(var × lookups)",
+                            "ns/walk",
+                        ] {
+                            ui.label(egui::RichText::new(header).strong());
+                        }
                         ui.end_row();
-                    }
-                });
-            for (method, reason) in &self.skipped {
-                ui.label(
-                    egui::RichText::new(format!("not run: {method}: {reason}"))
-                        .small()
-                        .color(ui.visuals().weak_text_color()),
-                );
-            }
-        });
+                        for &index in &order {
+                            row_ui(ui, &self.rows[index]);
+                            ui.end_row();
+                        }
+                    });
+                for (method, reason) in &self.skipped {
+                    ui.label(
+                        egui::RichText::new(format!("not run: {method}: {reason}"))
+                            .small()
+                            .color(ui.visuals().weak_text_color()),
+                    );
+                }
+            });
+        ui.separator();
+        let Self {
+            convergence,
+            rows,
+            walks,
+            ..
+        } = self;
+        convergence.ui(ui, model, rows, *walks);
     }
 }
 

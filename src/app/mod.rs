@@ -9,6 +9,7 @@
 pub mod animation;
 pub mod background;
 pub mod compare_panel;
+pub mod convergence_panel;
 pub mod document;
 pub mod edit;
 pub mod engine;

@@ -277,3 +277,62 @@ pub fn compare(
         interrupted,
     }
 }
+
+/// One point of a convergence curve: the running estimate after `walks` walks and its absolute
+/// error.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ConvergencePoint {
+    /// Walks so far.
+    pub walks: u64,
+    /// The running estimate.
+    pub estimate: f64,
+    /// `|estimate − exact|`.
+    pub error: f64,
+}
+
+/// The first walk count a convergence curve reports, and the growth of the next: each point
+/// doubles the walks of the last.
+pub const CONVERGENCE_FIRST: u64 = 16;
+
+/// The convergence of `prepared` to `exact`: its running estimate after 16, 32, 64, … walks
+/// (walk `i` seeded by `(seed, i)`), up to `walks`, which is always the last point. Runs on the
+/// calling thread, walk by walk in order; stops early, with the points so far, when `control`
+/// says so.
+pub fn convergence(
+    prepared: &crate::methods::Prepared,
+    exact: f64,
+    walks: u64,
+    seed: u64,
+    control: RunControl<'_>,
+) -> Vec<ConvergencePoint> {
+    let length = prepared.setup().medium.length();
+    let mut accumulator = crate::stats::Accumulator::new(length, 1);
+    let mut points = Vec::new();
+    let mut done = 0;
+    let mut next = CONVERGENCE_FIRST.min(walks);
+    while done < walks {
+        if control
+            .stop
+            .is_some_and(|stop| stop.load(std::sync::atomic::Ordering::Relaxed))
+        {
+            break;
+        }
+        crate::stats::run_range(
+            prepared,
+            seed,
+            done,
+            next - done,
+            &mut accumulator,
+            |_, _| {},
+        );
+        done = next;
+        let estimate = accumulator.estimate.mean;
+        points.push(ConvergencePoint {
+            walks: done,
+            estimate,
+            error: (estimate - exact).abs(),
+        });
+        next = next.saturating_mul(2).min(walks);
+    }
+    points
+}

@@ -169,3 +169,74 @@ fn light_methods_compare_their_single_scattering_against_light_delta() {
         assert!(row.sigmas_off < 4.0, "{}: {}σ", row.method, row.sigmas_off);
     }
 }
+
+#[test]
+fn a_convergence_curve_follows_sigma_over_root_n_and_a_biased_one_levels_off() {
+    use nullscope_core::compare::convergence;
+    // Ratio tracking on the smooth cloud, with its closed-form σ: every point from 256 walks on
+    // within 4σ/√N of the exact T(L).
+    let scene = nullscope_core::scene::PRESETS
+        .iter()
+        .find(|preset| preset.id == "smooth-cloud")
+        .expect("preset")
+        .scene()
+        .expect("scene");
+    let setup = std::sync::Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
+    let reference = nullscope_core::Reference::new(&setup);
+    let prepared = Method::Ratio.prepare(&setup).expect("ratio");
+    let sigma = prepared
+        .expected(&reference)
+        .variance
+        .expect("closed form")
+        .sqrt();
+    let points = convergence(
+        &prepared,
+        reference.transmittance,
+        100_000,
+        7,
+        Default::default(),
+    );
+    let walks: Vec<u64> = points.iter().map(|point| point.walks).collect();
+    assert_eq!(walks.first(), Some(&16));
+    assert_eq!(walks.last(), Some(&100_000));
+    assert!(
+        walks
+            .windows(2)
+            .all(|pair| pair[1] == (2 * pair[0]).min(100_000))
+    );
+    for point in points.iter().filter(|point| point.walks >= 256) {
+        assert!(
+            point.error <= 4.0 * sigma / (point.walks as f64).sqrt(),
+            "{point:?}: more than 4σ/√N off"
+        );
+    }
+    // The last point is the run of the same walks.
+    let accumulator = nullscope_core::stats::run_parallel(&prepared, 7, 100_000, 1);
+    assert!((points[points.len() - 1].estimate - accumulator.estimate.mean).abs() < 1e-12);
+
+    // The zeroth order of unbiased ray marching on the thin spike: its error levels off at its
+    // bias, far above σ/√N at the end.
+    let scene = nullscope_core::scene::PRESETS
+        .iter()
+        .find(|preset| preset.id == "thin-spike")
+        .expect("preset")
+        .scene()
+        .expect("scene");
+    let setup = std::sync::Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
+    let reference = nullscope_core::Reference::new(&setup);
+    let prepared = Method::MarchedExp.prepare(&setup).expect("marched-exp");
+    let points = convergence(
+        &prepared,
+        reference.transmittance,
+        100_000,
+        7,
+        Default::default(),
+    );
+    let last = points.last().expect("points");
+    assert!(last.error > 0.1, "{last:?}: the bias is about 0.19");
+    let middle = points[points.len() / 2];
+    assert!(
+        (last.error - middle.error).abs() < 0.2 * last.error,
+        "{middle:?} → {last:?}: the error does not fall once the bias dominates"
+    );
+}
