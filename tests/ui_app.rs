@@ -1424,3 +1424,69 @@ fn a_renderers_segments_show_as_their_own_cells_and_keep_their_edges_when_dragge
     assert!((segments[3][2] - 1.0).abs() < 0.1, "{segments:?}");
     assert_eq!(segments[0], [0.0, 0.7, 0.6]);
 }
+
+#[test]
+fn a_renderers_grid_shows_its_cells_and_a_better_grid_can_be_suggested_and_used() {
+    use nullscope_core::MajorantSpec;
+    let mut harness = harness();
+    let base = harness.state().model.doc().file().clone();
+    // The last segment (0.15) is below μt = 0.2 there.
+    let file = nullscope_core::csv::ray_from_csv(
+        "t,mu\n0,0.5\n1,0.5\n1,3\n2.5,3\n2.5,0.2\n4,0.2\n",
+        "t_min,t_max,sigma_maj\n0,0.7,0.6\n0.7,1.4,3.2\n1.4,2.6,3.1\n2.6,4,0.15\n",
+        &base,
+    )
+    .expect("a valid ray");
+    harness.state_mut().model.edit(file).expect("a valid scene");
+    harness.run_steps(2);
+    // A renderer's segments show the cell strip at once; the checkbox hides it.
+    harness.get_by_label("cell strip");
+    harness.get_by_label("cells").click();
+    harness.run_steps(2);
+    assert!(harness.query_by_label("cell strip").is_none());
+    harness.get_by_label("cells").click();
+    harness.run_steps(2);
+    harness.get_by_label("cell strip");
+    // Suggest a grid for a crossing weight of 0.5 lookups per cell, and use it.
+    harness.get_by_label("Suggest a grid").click();
+    harness.run_steps(2);
+    harness.state_mut().majorant_panel.crossing_weight = 0.5;
+    harness.get_by_label("Suggest").click();
+    harness.run_steps(2);
+    let (cells, best, current) = {
+        let found = harness
+            .state()
+            .majorant_panel
+            .suggestion
+            .as_ref()
+            .expect("a suggestion");
+        (
+            found.grid.best.cells,
+            found.grid.best.cost_per_efficiency,
+            found.current.clone(),
+        )
+    };
+    assert!(!current.bounding, "the last segment is too low");
+    assert_eq!(current.cells, 4);
+    assert!(best.is_finite());
+    harness
+        .get_by_label(&format!("Use the suggested {cells}-cell grid"))
+        .click_accesskit();
+    harness.run_steps(2);
+    assert_eq!(
+        harness.state().model.doc().file().majorant,
+        MajorantSpec::Grid { cells, scale: 1.0 }
+    );
+    assert!(
+        harness
+            .state()
+            .model
+            .doc()
+            .setup()
+            .diagnostics
+            .bound
+            .bounding
+    );
+    // A suggestion of an earlier scene says so.
+    harness.get_by_label_contains("The scene changed: suggest again.");
+}

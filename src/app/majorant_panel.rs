@@ -5,11 +5,27 @@
 use super::palette::{self, MAJ};
 use super::scene_panel::edit_or_notice;
 use super::{Model, WidgetEdit, edit};
+use nullscope_core::cells::{GridFigures, GridSuggestion, suggest_grid};
 use nullscope_core::{ControlSpec, MajorantSpec};
 
-/// The majorant section's own state (it has none yet: everything it shows is the scene's).
+/// The majorant section's own state: the grid suggestion's crossing weight and its result.
 #[derive(Default)]
-pub struct MajorantPanel {}
+pub struct MajorantPanel {
+    /// The cost of stepping into a cell, in lookups, that the suggestion weighs.
+    pub crossing_weight: f64,
+    /// The last suggestion, with the scene revision and the figures of the grid on screen then.
+    pub suggestion: Option<Suggestion>,
+}
+
+/// A grid suggested for one scene revision.
+pub struct Suggestion {
+    /// The scene revision.
+    pub revision: u64,
+    /// The majorant on screen, for the same crossing weight.
+    pub current: GridFigures,
+    /// The suggestion.
+    pub grid: GridSuggestion,
+}
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Kind {
@@ -22,7 +38,10 @@ enum Kind {
 impl MajorantPanel {
     /// Draws the section.
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
-        let Self {} = self;
+        let Self {
+            crossing_weight,
+            suggestion,
+        } = self;
         ui.heading(format!("Majorant {MAJ}"));
         let file = model.doc().file().clone();
         let setup = std::sync::Arc::clone(model.doc().setup());
@@ -185,6 +204,8 @@ impl MajorantPanel {
             );
         }
 
+        suggestion_ui(ui, model, crossing_weight, suggestion);
+
         let uses_control = model.method.info().uses_control;
         let header = egui::CollapsingHeader::new("Control μc (decomposition, residual ratio)")
             .default_open(uses_control)
@@ -242,4 +263,99 @@ fn control_ui(ui: &mut egui::Ui, model: &mut Model) {
             .color(palette::WARNING),
         );
     }
+}
+
+/// "Suggest a grid": the tight fit of equal cells that costs least per unit of efficiency for a
+/// crossing weight, beside the majorant on screen, and a button that uses it.
+fn suggestion_ui(
+    ui: &mut egui::Ui,
+    model: &mut Model,
+    crossing_weight: &mut f64,
+    suggestion: &mut Option<Suggestion>,
+) {
+    let revision = model.doc().revision();
+    egui::CollapsingHeader::new("Suggest a grid")
+        .default_open(false)
+        .show(ui, |ui| {
+            ui.label(
+                egui::RichText::new(format!(
+                    "One crossing of the ray costs ∫{MAJ} lookups plus w per cell stepped into, as \
+                     a renderer's DDA pays; the suggestion is the tight grid of equal cells with \
+                     the least cost / efficiency."
+                ))
+                .small(),
+            );
+            ui.horizontal(|ui| {
+                let label = ui.label("crossing weight w");
+                ui.add(
+                    egui::DragValue::new(crossing_weight)
+                        .range(0.0..=100.0)
+                        .speed(0.01),
+                )
+                .labelled_by(label.id)
+                .on_hover_text("lookups that stepping into one cell costs (0: cells are free)");
+                if ui.button("Suggest").clicked() {
+                    let setup = model.doc().setup();
+                    let bounding = setup.diagnostics.bound.bounding;
+                    *suggestion = Some(Suggestion {
+                        revision,
+                        current: GridFigures::of(
+                            &setup.medium,
+                            &setup.majorant,
+                            bounding,
+                            *crossing_weight,
+                        ),
+                        grid: suggest_grid(&setup.medium, *crossing_weight),
+                    });
+                }
+            });
+            let Some(found) = suggestion.as_ref() else {
+                return;
+            };
+            if found.revision != revision {
+                ui.label(
+                    egui::RichText::new("The scene changed: suggest again.")
+                        .color(palette::WARNING),
+                );
+                return;
+            }
+            egui::Grid::new("grid suggestion")
+                .striped(true)
+                .show(ui, |ui| {
+                    for header in ["", "cells", &format!("∫{MAJ}"), "efficiency", "cost / eff."] {
+                        ui.label(egui::RichText::new(header).strong());
+                    }
+                    ui.end_row();
+                    for (name, figures) in [
+                        ("on screen", &found.current),
+                        ("suggested", &found.grid.best),
+                    ] {
+                        ui.label(name);
+                        ui.label(figures.cells.to_string());
+                        ui.label(format!("{:.3}", figures.majorant_integral));
+                        ui.label(format!("{:.3}", figures.efficiency));
+                        ui.label(format!("{:.3}", figures.cost_per_efficiency));
+                        ui.end_row();
+                    }
+                });
+            if !found.current.bounding {
+                ui.label(
+                    egui::RichText::new(
+                        "The grid on screen does not bound μt: its figures hide a bias.",
+                    )
+                    .small()
+                    .color(palette::WARNING),
+                );
+            }
+            let cells = found.grid.best.cells;
+            if ui
+                .button(format!("Use the suggested {cells}-cell grid"))
+                .on_hover_text("Make the majorant this tight fit (Undo brings the old one back)")
+                .clicked()
+            {
+                let mut edited = model.doc().file().clone();
+                edited.majorant = MajorantSpec::Grid { cells, scale: 1.0 };
+                edit_or_notice(model, edited);
+            }
+        });
 }

@@ -136,3 +136,61 @@ fn gaps_overlaps_and_unsorted_segments_are_refused_naming_the_line() {
     .expect("a valid majorant");
     assert_eq!(low.function.values(), &[0.5, 2.0]);
 }
+
+#[test]
+fn a_grids_cells_give_their_efficiency_share_and_deficit_exactly() {
+    use nullscope_core::cells::cell_figures;
+    // μt = 2 on [0, 4], under segments 2, 3 and 1 (the last does not bound).
+    let medium = nullscope_core::scene::Scene::new(
+        ray_from_csv(
+            "t,mu\n0,2\n4,2\n",
+            "t_min,t_max,sigma_maj\n0,1,2\n1,3,3\n3,4,1\n",
+            &base(),
+        )
+        .expect("a valid ray"),
+    )
+    .expect("valid");
+    let cells = cell_figures(&medium.medium, &medium.majorant.function).expect("three cells");
+    assert_eq!(cells.len(), 3);
+    let efficiencies: Vec<f64> = cells.iter().map(|cell| cell.efficiency.unwrap()).collect();
+    let shares: Vec<f64> = cells.iter().map(|cell| cell.share).collect();
+    let deficits: Vec<f64> = cells.iter().map(|cell| cell.deficit).collect();
+    for (got, want) in efficiencies.iter().zip([1.0, 2.0 / 3.0, 2.0]) {
+        assert!((got - want).abs() < 1e-12, "{efficiencies:?}");
+    }
+    for (got, want) in shares.iter().zip([2.0 / 9.0, 6.0 / 9.0, 1.0 / 9.0]) {
+        assert!((got - want).abs() < 1e-12, "{shares:?}");
+    }
+    assert_eq!(deficits[..2], [0.0, 0.0]);
+    assert!((deficits[2] - 1.0).abs() < 1e-12, "{deficits:?}");
+}
+
+#[test]
+fn the_suggested_grid_trades_lookups_against_crossings() {
+    use nullscope_core::cells::{SUGGESTED_CELLS, suggest_grid};
+    let scene =
+        Scene::new(ray_from_csv(DENSITY, SEGMENTS, &base()).expect("a valid ray")).expect("valid");
+    let depth = scene.medium.total_optical_depth();
+    // Free crossings: the finest fit that wastes least; its cost is ∫μ̄ and cost/eff ∫μ̄²/∫μt.
+    let free = suggest_grid(&scene.medium, 0.0);
+    assert_eq!(free.tried.len(), SUGGESTED_CELLS.len());
+    assert!(
+        free.tried
+            .iter()
+            .all(|tried| tried.cost_per_efficiency >= free.best.cost_per_efficiency)
+    );
+    let integral = free.best.majorant_integral;
+    assert!((free.best.cost - integral).abs() < 1e-12);
+    assert!((free.best.cost_per_efficiency - integral * integral / depth).abs() < 1e-9);
+    assert_eq!(free.values.len(), free.best.cells);
+    // Costly crossings: one cell.
+    let costly = suggest_grid(&scene.medium, 1e6);
+    assert_eq!(costly.best.cells, 1);
+    // In between, more cells than that and fewer than the finest.
+    let some = suggest_grid(&scene.medium, 0.05);
+    assert!(
+        some.best.cells > 1 && some.best.cells <= free.best.cells,
+        "{}",
+        some.best.cells
+    );
+}

@@ -8,6 +8,7 @@
 
 mod axes;
 mod caption;
+mod cell_strip;
 mod gauge;
 mod handles;
 mod legend;
@@ -67,6 +68,12 @@ pub struct PlotPanel {
     /// The spike cut of the scene revision it was found for: sampling `μt` across the ray is
     /// not redone every frame.
     spike: Option<(u64, Option<(f64, f64)>)>,
+    /// Whether the cell strip shows under the plot: `None` leaves it to the scene (shown for a
+    /// majorant given as a renderer's segments).
+    pub show_cells: Option<bool>,
+    /// The cells' figures of the scene revision they were computed for (`None` inside when the
+    /// majorant has too many cells to draw).
+    cells: Option<(u64, Option<Vec<nullscope_core::cells::CellFigure>>)>,
 }
 
 impl PlotPanel {
@@ -85,6 +92,8 @@ impl PlotPanel {
             last_strip_rect,
             full_height,
             spike,
+            show_cells,
+            cells,
         } = self;
 
         let revision = model.doc().revision();
@@ -92,6 +101,19 @@ impl PlotPanel {
             *spike = Some((revision, spike_cut(model.doc().setup(), model.doc().file())));
         }
         let spike = spike.and_then(|(_, cut)| cut);
+        let several_cells = model.doc().setup().majorant.values().len() > 1;
+        if several_cells && cells.as_ref().is_none_or(|(cached, _)| *cached != revision) {
+            let setup = model.doc().setup();
+            *cells = Some((
+                revision,
+                nullscope_core::cells::cell_figures(&setup.medium, &setup.majorant),
+            ));
+        }
+        let segments = matches!(
+            model.doc().file().majorant,
+            nullscope_core::MajorantSpec::Segments(_)
+        );
+        let mut cells_shown = several_cells && show_cells.unwrap_or(segments);
         // The view's settings in a column on the left, the caption beside them (two lines).
         ui.horizontal(|ui| {
             ui.vertical(|ui| {
@@ -110,6 +132,15 @@ impl PlotPanel {
                              pixels; untick to see it whole",
                         );
                         *full_height = !zoom;
+                    }
+                    if several_cells {
+                        let response = ui.checkbox(&mut cells_shown, "cells").on_hover_text(
+                            "The cell strip under the plot: each majorant cell's local efficiency \
+                             ∫μt/∫μmaj, red where it does not bound",
+                        );
+                        if response.changed() {
+                            *show_cells = Some(cells_shown);
+                        }
                     }
                 });
             });
@@ -189,12 +220,22 @@ impl PlotPanel {
         // The strip takes what the plot can spare below its 100 points, up to its full height,
         // leaving room for the rows' spacing.
         let spacing = 2.0 * ui.spacing().item_spacing.y + 2.0;
-        let strip_height = if weighted {
-            (ui.available_height() - 100.0 - spacing).clamp(36.0, weight_strip::HEIGHT)
+        let cell_figures = cells
+            .as_ref()
+            .and_then(|(_, figures)| figures.as_deref())
+            .filter(|_| cells_shown);
+        let cell_height = if cell_figures.is_some() {
+            cell_strip::HEIGHT + spacing
         } else {
             0.0
         };
-        let plot_height = (ui.available_height() - strip_height - spacing).max(100.0);
+        let strip_height = if weighted {
+            (ui.available_height() - 100.0 - cell_height - spacing)
+                .clamp(36.0, weight_strip::HEIGHT)
+        } else {
+            0.0
+        };
+        let plot_height = (ui.available_height() - strip_height - cell_height - spacing).max(100.0);
         let (response, gauge_rect) = ui
             .horizontal(|ui| {
                 let response = still_plot("extinction")
@@ -258,6 +299,9 @@ impl PlotPanel {
         gauge::gauge_ui(ui, gauge_rect, model);
         if weighted {
             weight_strip::weight_strip_ui(ui, model, &setup, plot_width, strip_height);
+        }
+        if let Some(figures) = cell_figures {
+            cell_strip::cell_strip_ui(ui, figures, &response.transform, plot_width);
         }
         let screen_from_plot = response.transform;
         let plot_response = &response.response;
