@@ -777,6 +777,33 @@ pub fn sweep_text(sweep: &nullscope_core::sweep::Sweep) -> String {
         false,
     );
     text.push_str("* measured (no closed form); the other figures are closed forms\n");
+    text.push_str(&format!(
+        "\ngrid for one crossing at weight {} (cost = ∫μ̄ + w × cells; lower cost/efficiency is \
+         better)\n{:>10} {:>6} {:>10} {:>10} {:>10} {:>14}\n",
+        sweep.crossing_weight, "", "cells", "∫μ̄", "efficiency", "cost", "cost/efficiency"
+    ));
+    for (name, figures) in [
+        ("scene's", &sweep.current),
+        ("suggested", &sweep.suggestion.best),
+    ] {
+        text.push_str(&format!(
+            "{name:>10} {:>6} {:>10.4} {:>10.4} {:>10.4} {:>14.4}{}\n",
+            figures.cells,
+            figures.majorant_integral,
+            figures.efficiency,
+            figures.cost,
+            figures.cost_per_efficiency,
+            if figures.bounding {
+                ""
+            } else {
+                "  (does not bound)"
+            }
+        ));
+    }
+    text.push_str(&format!(
+        "suggested: {{\"grid\": {{\"cells\": {}, \"scale\": 1}}}}, the tight fit of {} equal cells\n",
+        sweep.suggestion.best.cells, sweep.suggestion.best.cells
+    ));
     text
 }
 

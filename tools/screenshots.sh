@@ -47,3 +47,8 @@ command=lesson shot "lesson-step-1" 8 course --step 1
 command=lesson shot "lesson-step-3" 12 course --step 3
 command=lesson shot "lesson-step-5" 10 course --step 5
 command=lesson shot "lesson-step-7" 10 course --step 7
+shot "compare" 45 step --compare
+shot "sweep" 40 step --method ratio --sweep
+shot "renderer-ray" 8 assets/rays/density.csv --majorant assets/rays/segments.csv --method ratio
+shot "unbiased-ray-marching" 7.3 smooth-cloud --method unbiased-ray-marching
+shot "pseries-cumulative" 9 step --method pseries-cumulative

@@ -153,7 +153,7 @@ impl ComparePanel {
         egui::Window::new("Compare methods")
             .open(&mut open)
             .default_width(1180.0)
-            .default_height(700.0)
+            .default_height(600.0)
             .show(ctx, |ui| self.contents_ui(ui, model));
         self.open = open;
     }
@@ -222,7 +222,7 @@ impl ComparePanel {
                 .join(", ");
             ui.label(egui::RichText::new(text).strong());
         }
-        let table_height = (ui.available_height() - 330.0).max(160.0);
+        let table_height = (ui.available_height() - 300.0).clamp(120.0, 420.0);
         egui::ScrollArea::both()
             .max_height(table_height)
             .show(ui, |ui| {

@@ -179,8 +179,17 @@ impl ConvergencePanel {
                     None => egui::RichText::new(row.method),
                 };
                 let full = index.is_none() && self.picked.len() >= MAX_CURVES;
+                let sigma = if row.exact_variance.is_some() {
+                    "the closed form"
+                } else {
+                    "measured (no closed form)"
+                };
                 let response = ui
                     .add_enabled(!full, egui::Checkbox::new(&mut on, text))
+                    .on_hover_text(format!(
+                        "plot {}'s error; its dashed σ/√N line takes σ of one walk {sigma}",
+                        row.method
+                    ))
                     .on_disabled_hover_text(format!("at most {MAX_CURVES} curves at once"));
                 if response.changed() {
                     changed = true;
@@ -209,7 +218,7 @@ impl ConvergencePanel {
     }
 
     fn plot_ui(&self, ui: &mut egui::Ui, rows: &[CompareRow], walks: u64) {
-        let height = 230.0;
+        let height = 190.0;
         let first = (nullscope_core::compare::CONVERGENCE_FIRST as f64).log10();
         let last = (walks.max(100) as f64).log10();
         let mut lines: Vec<(String, egui::Color32, Vec<[f64; 2]>, bool)> = Vec::new();
@@ -227,17 +236,11 @@ impl ConvergencePanel {
                     .collect();
                 lines.push(((*name).to_owned(), color, points, false));
             }
-            let (variance, closed) = match row.exact_variance {
-                Some(variance) => (variance, true),
-                None => (row.variance, false),
-            };
+            let variance = row.exact_variance.unwrap_or(row.variance);
             let sigma = variance.max(0.0).sqrt();
             if sigma > 0.0 && sigma.is_finite() {
-                let label = if closed {
-                    format!("{name}: σ/√N, σ closed form")
-                } else {
-                    format!("{name}: σ/√N, σ measured")
-                };
+                // Unnamed: the legend names the method once; its checkbox says which σ.
+                let label = String::new();
                 let guide = vec![
                     [first, (sigma / 10f64.powf(first).sqrt()).log10()],
                     [last, (sigma / 10f64.powf(last).sqrt()).log10()],

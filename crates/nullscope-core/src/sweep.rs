@@ -12,8 +12,9 @@
 
 use serde::Serialize;
 
+use crate::cells::{GridFigures, GridSuggestion, suggest_grid};
 use crate::error::{MethodError, SceneError};
-use crate::majorant::MajorantSpec;
+use crate::majorant::{MajorantSpec, check_bound};
 use crate::methods::{Family, Method, RunOptions};
 use crate::report::run_report;
 use crate::scene::Scene;
@@ -92,6 +93,11 @@ pub struct Sweep {
     pub best_scale: Option<usize>,
     /// The index of the most efficient unbiased point of `cells`.
     pub best_cells: Option<usize>,
+    /// The scene's own majorant, one crossing of it at the crossing weight (`crate::cells`).
+    pub current: GridFigures,
+    /// The tight grid of equal cells that costs least per unit of efficiency at the crossing
+    /// weight, from the closed forms alone (no walks).
+    pub suggestion: GridSuggestion,
 }
 
 /// The cell count a scene's majorant sweeps its scale at.
@@ -234,7 +240,15 @@ pub fn sweep(
         on_point(false, &point);
         cells.push(point);
     }
+    let current = GridFigures::of(
+        &scene.medium,
+        &scene.majorant.function,
+        check_bound(&scene.medium, &scene.majorant.function, false).bounding,
+        settings.crossing_weight,
+    );
     Ok(Sweep {
+        current,
+        suggestion: suggest_grid(&scene.medium, settings.crossing_weight),
         scene: scene.file.name.clone(),
         method: method.name(),
         walks: settings.walks,
