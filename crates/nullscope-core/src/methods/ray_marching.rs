@@ -39,7 +39,7 @@ impl Prepare for RayMarching {
 impl Tracker for RayMarching {
     const INFO: MethodInfo = MethodInfo::free_path(
         "ray-marching",
-        "free path by fixed steps with midpoint quadrature (biased; step --step, default L/64)",
+        "free path by fixed steps h with midpoint quadrature (biased; h is --step, default L/64)",
     )
     .biased_by_construction()
     .with_events(&[
