@@ -262,6 +262,19 @@ pub fn scenarios() -> Vec<Scenario> {
             &expression,
         ),
         prepare(
+            "delta/constant/8-point",
+            "delta tracking, μ̄ = 2, 8-point piecewise-linear μt, L = 4 (the free-path method \
+             users run most)",
+            Method::Delta,
+            &eight,
+        ),
+        prepare(
+            "unbiased-ray-marching/8-point",
+            "unbiased ray marching (M from the control, p_Z = 0.9, c = 2), 8-point profile",
+            Method::UnbiasedRayMarching,
+            &eight,
+        ),
+        prepare(
             "delta/smooth-cloud",
             "delta tracking on the smooth-cloud preset (expression, μ̄ = 2)",
             Method::Delta,

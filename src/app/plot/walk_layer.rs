@@ -218,7 +218,7 @@ pub(super) fn kind_color(event: &Event) -> Color32 {
         return palette::channel(usize::from(channel)).gamma_multiply(0.8);
     }
     match (event.kind, event.component) {
-        (EventKind::Null | EventKind::Step | EventKind::Evaluation, Some(component)) => {
+        (EventKind::Null | EventKind::Step, Some(component)) => {
             palette::component(component as usize).gamma_multiply(0.7)
         }
         (EventKind::Candidate, Some(component)) => palette::component(component as usize),
