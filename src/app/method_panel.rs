@@ -81,6 +81,14 @@ impl MethodPanel {
         for spec in info.options {
             option_ui(ui, model, spec);
         }
+        if let Some(note) = model
+            .analysis()
+            .prepared
+            .as_ref()
+            .and_then(|prepared| prepared.prepared_note())
+        {
+            ui.label(egui::RichText::new(palette::display(&note)).small());
+        }
 
         ui.separator();
         ui.heading("Walks");

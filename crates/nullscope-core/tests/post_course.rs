@@ -186,6 +186,18 @@ fn the_tuple_size_follows_the_control_optical_depth() {
     assert_eq!(tuple_size(-1.0), 1);
     // τc = 10: ⌈(10.015 · 10.65 · 70.3)^(1/3)⌉ = ⌈19.9⌉ = 20, 20 / 1.31945 = 15.2.
     assert_eq!(tuple_size(10.0), 15);
+    // The method says what it chose, from the scene's control.
+    let setup = setup(&preset("smooth-cloud"));
+    let note = prepare(Method::UnbiasedRayMarching, &setup)
+        .prepared_note()
+        .expect("a note");
+    let expected = format!(
+        "M = {} points per comb (from ∫μc = {:.3})",
+        tuple_size(setup.control_depth),
+        setup.control_depth
+    );
+    assert!(note.starts_with(&expected), "{note}");
+    assert!(note.contains("1.319 combs per walk"), "{note}");
     let mut previous = 0;
     for depth in [0.0, 0.5, 1.0, 2.0, 5.0, 20.0, 100.0] {
         let size = tuple_size(depth);

@@ -65,6 +65,10 @@ impl Tracker for MarchedExp {
         }
     }
 
+    fn prepared_note(&self, setup: &Setup) -> Option<String> {
+        Some(self.comb.note(setup))
+    }
+
     fn expected(&self, _setup: &Setup, _reference: &Reference) -> Expected {
         let lookups = f64::from(self.comb.points);
         Expected {

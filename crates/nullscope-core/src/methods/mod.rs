@@ -518,6 +518,13 @@ pub trait Tracker: Prepare + Send + Sync + std::fmt::Debug {
     fn expected(&self, _setup: &Setup, _reference: &Reference) -> Expected {
         Expected::default()
     }
+
+    /// What it chose for itself on this setup, in one line, where a setting leaves the choice to
+    /// it (unbiased ray marching's comb size from the control, the terms a power series always
+    /// takes): shown beside its settings.
+    fn prepared_note(&self, _setup: &Setup) -> Option<String> {
+        None
+    }
 }
 
 /// The checks shared by all methods that walk the majorant: bounding, empty cells, sampled fits.
@@ -694,6 +701,17 @@ macro_rules! methods {
                 }
                 match &self.data {
                     $(Data::$variant(method) => method.run_batch(&self.setup, seed, walks, sink),)*
+                }
+            }
+
+            /// [`Tracker::prepared_note`]: what it chose for itself on its setup (on a
+            /// chromatic medium walked once per channel, the red channel's).
+            pub fn prepared_note(&self) -> Option<String> {
+                if let Some(channels) = &self.channels {
+                    return channels[0].prepared_note();
+                }
+                match &self.data {
+                    $(Data::$variant(method) => method.prepared_note(&self.setup),)*
                 }
             }
 

@@ -106,6 +106,13 @@ impl Tracker for PseriesCmf {
         check_series(&Self::INFO, setup, f64::from(self.always).max(self.tau_bar))
     }
 
+    fn prepared_note(&self, _setup: &Setup) -> Option<String> {
+        Some(format!(
+            "terms 1…{} always (Poisson(τ̄ = {:.3}) CMF threshold), then a roulette τ̄/k",
+            self.always, self.tau_bar
+        ))
+    }
+
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let roulette = |k: u32, _: f64, rng: &mut WalkRng| {

@@ -97,6 +97,18 @@ impl Comb {
         })
     }
 
+    /// Its size in words: `M = 4 points per comb (from ∫μc = 0.100)`.
+    pub(super) fn note(&self, setup: &Setup) -> String {
+        if setup.setting(&TUPLE) == 0.0 {
+            format!(
+                "M = {} points per comb (from ∫μc = {:.3})",
+                self.points, setup.control_depth
+            )
+        } else {
+            format!("M = {} points per comb", self.points)
+        }
+    }
+
     /// Refuses a comb of more points than the cap allows in one walk.
     pub(super) fn check(&self, info: &MethodInfo, setup: &Setup) -> Result<(), MethodError> {
         if self.points > setup.cap {
@@ -292,6 +304,14 @@ impl Tracker for UnbiasedRayMarching {
             lookups,
             capped,
         }
+    }
+
+    fn prepared_note(&self, setup: &Setup) -> Option<String> {
+        Some(format!(
+            "{}; {:.3} combs per walk on average (1 + E[N])",
+            self.comb.note(setup),
+            self.expected_combs()
+        ))
     }
 
     fn expected(&self, setup: &Setup, _reference: &Reference) -> Expected {
