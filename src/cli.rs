@@ -114,8 +114,8 @@ pub struct CompareArgs {
 /// Arguments of `nullscope open`.
 #[derive(Debug, clap::Args)]
 pub struct OpenArgs {
-    /// A scene file (.json or .ron), a CSV of `t,μ` rows (.csv), or the name of a preset
-    /// (`nullscope open step`).
+    /// A scene file (.json or .ron), a CSV of `t,μ` rows (.csv), the name of a preset
+    /// (`nullscope open step`), or a link the app copied (`nullscope open 'nullscope:#scene=1.…'`).
     pub scene: String,
     /// The method to start with (see `nullscope methods`).
     #[arg(long, short)]
@@ -346,6 +346,26 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
         .transpose()
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
     let path = std::path::Path::new(&args.scene);
+    // A shared link (`nullscope:#scene=1.…`, or a web address with that fragment).
+    if args.scene.contains(nullscope_core::link::LINK_KEY) && !path.exists() {
+        let link = nullscope_core::link::SceneLink::parse(&args.scene)
+            .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+        Scene::new(link.scene.clone())
+            .map_err(|error| CliError::bad_input(anyhow::anyhow!("the link's scene: {error}")))?;
+        if let Some(name) = &link.method {
+            Method::from_name(name)
+                .map_err(|error| CliError::bad_input(anyhow::anyhow!("the link: {error}")))?;
+        }
+        return crate::app::run_with(Startup {
+            link: Some(link),
+            method,
+            run_many: args.run_many,
+            compare: args.compare,
+            sweep: args.sweep,
+            ..Startup::default()
+        })
+        .map_err(CliError::from);
+    }
     // Read and checked here, once: bad input is refused before a window opens.
     let scene = if Preset::find(&args.scene).is_some() && !path.exists() {
         crate::app::StartScene::Preset(args.scene.clone())

@@ -372,6 +372,13 @@ fn open_refuses_bad_input_before_opening_a_window() {
     let output = nullscope(&["open", bad.to_str().unwrap()]);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("bad.csv"), "{}", stderr(&output));
+    // A damaged link, and one of a newer format, are refused saying so.
+    let output = nullscope(&["open", "nullscope:#scene=1.not*base64"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("damaged"), "{}", stderr(&output));
+    let output = nullscope(&["open", "https://example.org/#scene=9.abc"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("format 9"), "{}", stderr(&output));
 }
 
 #[test]

@@ -1490,3 +1490,57 @@ fn a_renderers_grid_shows_its_cells_and_a_better_grid_can_be_suggested_and_used(
     // A suggestion of an earlier scene says so.
     harness.get_by_label_contains("The scene changed: suggest again.");
 }
+
+#[test]
+fn copy_link_restores_the_scene_method_settings_and_view_in_a_fresh_app() {
+    use nullscope_core::link::SceneLink;
+    let mut harness = self::harness();
+    load_preset(
+        &mut harness,
+        "Thin spike (narrower than the ray-marching step)",
+    );
+    harness
+        .state_mut()
+        .model
+        .set_method(nullscope_core::Method::RayMarching);
+    harness.run_steps(2);
+    let mut options = harness.state().model.doc().options().clone();
+    options
+        .settings
+        .set(&nullscope_core::methods::ray_marching::STEP, 0.02);
+    harness
+        .state_mut()
+        .model
+        .set_options(options)
+        .expect("valid");
+    harness.get_by_label("earlier walks").click();
+    harness.run_steps(2);
+    harness.get_by_label("Copy link").click();
+    harness.run_steps(2);
+    let text = harness
+        .state()
+        .last_link
+        .clone()
+        .expect("a link was copied");
+    assert!(text.starts_with("nullscope:#scene=1."), "{text}");
+    harness.get_by_label_contains("link copied");
+
+    // A fresh app opens it: the same scene, method, step and view.
+    let mut fresh = self::harness();
+    let link = SceneLink::parse(&text).expect("reads");
+    fresh.state_mut().apply_link(&link).expect("opens");
+    fresh.run_steps(2);
+    let (before, after) = (harness.state(), fresh.state());
+    assert_eq!(after.model.doc().file(), before.model.doc().file());
+    assert_eq!(after.model.method, nullscope_core::Method::RayMarching);
+    assert_eq!(
+        after.model.doc().options().settings,
+        before.model.doc().options().settings
+    );
+    assert_eq!(after.model.show_past_walks, before.model.show_past_walks);
+    assert!(!after.model.show_past_walks);
+    assert_eq!(
+        after.model.doc().derived().reference.transmittance,
+        before.model.doc().derived().reference.transmittance
+    );
+}

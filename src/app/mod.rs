@@ -72,6 +72,8 @@ pub struct Startup {
     pub compare: bool,
     /// Whether to open the majorant sweep window.
     pub sweep: bool,
+    /// A shared link to restore (scene, method, settings and view), over `scene` and `method`.
+    pub link: Option<nullscope_core::link::SceneLink>,
 }
 
 /// Opens the app window on the default or restored scene.
@@ -239,6 +241,8 @@ pub struct Model {
     pub frame: FrameClock,
     /// A file dialog to open after this frame (never opened by tests).
     pub file_request: Option<FileRequest>,
+    /// "Copy link" was pressed: the link is made and copied at the end of the frame.
+    pub link_request: bool,
     analysis: Analysis,
     analysis_key: (u64, Method),
     engine_key: Option<(u64, Method)>,
@@ -261,6 +265,7 @@ impl Model {
             notice: None,
             frame: FrameClock::default(),
             file_request: None,
+            link_request: false,
             analysis,
             analysis_key,
             engine_key: None,
@@ -502,6 +507,8 @@ pub struct NullscopeApp {
     log_frames: bool,
     /// Where the state is saved for the next start (none in tests).
     state_file: Option<persist::StateFile>,
+    /// The last link copied.
+    pub last_link: Option<String>,
 }
 
 impl NullscopeApp {
@@ -573,6 +580,7 @@ impl NullscopeApp {
             sweep_panel: Default::default(),
             log_frames: std::env::var_os("NULLSCOPE_FRAME_LOG").is_some(),
             state_file: None,
+            last_link: None,
         }
     }
 
@@ -587,6 +595,13 @@ impl NullscopeApp {
             }
             None => {}
         }
+        if let Some(link) = &startup.link
+            && let Err(error) = self.apply_link(link)
+        {
+            self.model.notice = Some(Notice::error(error));
+        }
+        let model = &mut self.model;
+        // A method given beside a link wins over the link's.
         if let Some(method) = startup.method {
             model.set_method(method);
         }
@@ -611,6 +626,9 @@ impl NullscopeApp {
 
     /// Draws the whole app into `ui` and advances its clocks.
     pub fn ui_root(&mut self, ui: &mut egui::Ui) {
+        if std::mem::take(&mut self.model.link_request) {
+            self.copy_link(ui.ctx());
+        }
         let start = Instant::now();
         let Self {
             model,
@@ -626,6 +644,7 @@ impl NullscopeApp {
             sweep_panel,
             log_frames,
             state_file: _,
+            last_link: _,
         } = self;
         let dt = f64::from(ui.input(|input| input.stable_dt)).min(0.25);
         shortcuts_ui(ui, model, plot_panel);
@@ -686,6 +705,100 @@ impl NullscopeApp {
         FrameClock::push(&mut model.frame.ui_ms, ui_ms);
         if *log_frames {
             log_frame(model);
+        }
+    }
+}
+
+/// The text before `#scene=` in a link the native app copies.
+pub const LINK_BASE: &str = "nullscope:";
+
+impl NullscopeApp {
+    /// The link of what is on screen: the scene, the method, its settings and the view.
+    pub fn link(&self) -> Result<nullscope_core::link::SceneLink, nullscope_core::link::LinkError> {
+        let model = &self.model;
+        let settings = model
+            .doc()
+            .options()
+            .settings
+            .iter()
+            .map(|(key, value)| (key.to_owned(), value))
+            .collect();
+        Ok(nullscope_core::link::SceneLink {
+            scene: model.doc().file().clone(),
+            method: Some(model.method.name().to_owned()),
+            settings,
+            view: nullscope_core::link::LinkView {
+                earlier_walks: Some(model.show_past_walks),
+                zoom: Some(!self.plot_panel.full_height),
+                cells: self.plot_panel.show_cells,
+                speed: Some(model.animation.speed),
+            },
+        })
+    }
+
+    /// Restores a link: its scene (one undoable edit), method, settings and view. A setting
+    /// this build does not know is left out, and the notice says so.
+    pub fn apply_link(&mut self, link: &nullscope_core::link::SceneLink) -> Result<(), String> {
+        let model = &mut self.model;
+        if !model.load_file(Ok(link.scene.clone()), "the link") {
+            return Err(model.notice.as_ref().map_or_else(
+                || "the link's scene did not load".to_owned(),
+                |n| n.text.clone(),
+            ));
+        }
+        if let Some(name) = &link.method {
+            let method = Method::from_name(name).map_err(|error| format!("the link: {error}"))?;
+            model.set_method(method);
+        }
+        let mut options = model.doc().options().clone();
+        let mut unknown = Vec::new();
+        for (key, &value) in &link.settings {
+            match Method::option_spec(key) {
+                Some(spec) => {
+                    spec.check(value)
+                        .map_err(|error| format!("the link: {error}"))?;
+                    options.settings.set(spec, value);
+                }
+                None => unknown.push(key.as_str()),
+            }
+        }
+        model.set_options(options)?;
+        let view = &link.view;
+        if let Some(earlier_walks) = view.earlier_walks {
+            model.show_past_walks = earlier_walks;
+        }
+        if let Some(zoom) = view.zoom {
+            self.plot_panel.full_height = !zoom;
+        }
+        if view.cells.is_some() {
+            self.plot_panel.show_cells = view.cells;
+        }
+        if let Some(speed) = view.speed.filter(|speed| speed.is_finite() && *speed > 0.0) {
+            model.animation.speed = speed.clamp(0.1, animation::MAX_SPEED);
+        }
+        model.notice = Some(if unknown.is_empty() {
+            Notice::info("opened the link")
+        } else {
+            Notice::info(format!(
+                "opened the link; left out the settings this nullscope does not know: {}",
+                unknown.join(", ")
+            ))
+        });
+        Ok(())
+    }
+
+    /// Makes the link and copies it, saying so (or why not).
+    fn copy_link(&mut self, ctx: &egui::Context) {
+        match self.link().and_then(|link| link.to_link(LINK_BASE)) {
+            Ok(text) => {
+                self.model.notice = Some(Notice::info(format!(
+                    "link copied ({} characters): nullscope open 'LINK' opens it",
+                    text.len()
+                )));
+                ctx.copy_text(text.clone());
+                self.last_link = Some(text);
+            }
+            Err(error) => self.model.notice = Some(Notice::error(error.to_string())),
         }
     }
 }
@@ -846,18 +959,28 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
         ui.label(egui::RichText::new(&model.doc().file().name).strong());
         ui.separator();
         if ui
-            .button("Open scene...")
+            .button("Open...")
             .on_hover_text("Open a JSON or RON scene file")
             .clicked()
         {
             model.file_request = Some(FileRequest::Open);
         }
         if ui
-            .button("Save scene...")
+            .button("Save...")
             .on_hover_text("Save the scene as JSON or RON")
             .clicked()
         {
             model.file_request = Some(FileRequest::Save);
+        }
+        if ui
+            .button("Copy link")
+            .on_hover_text(
+                "Copy a link that restores this scene, method, settings and view: `nullscope open \
+                 'LINK'` opens it, and so will the web build",
+            )
+            .clicked()
+        {
+            model.link_request = true;
         }
         if ui
             .button("Import CSV...")

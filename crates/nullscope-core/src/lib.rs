@@ -39,6 +39,7 @@ pub mod exact;
 pub mod expression;
 pub mod lesson;
 pub mod light;
+pub mod link;
 pub mod majorant;
 pub mod medium;
 pub mod methods;
