@@ -1515,6 +1515,8 @@ fn copy_link_restores_the_scene_method_settings_and_view_in_a_fresh_app() {
         .expect("valid");
     harness.get_by_label("earlier walks").click();
     harness.run_steps(2);
+    harness.get_by_label("Share").click();
+    harness.run_steps(2);
     harness.get_by_label("Copy link").click();
     harness.run_steps(2);
     let text = harness
@@ -1543,4 +1545,101 @@ fn copy_link_restores_the_scene_method_settings_and_view_in_a_fresh_app() {
         after.model.doc().derived().reference.transmittance,
         before.model.doc().derived().reference.transmittance
     );
+}
+
+#[test]
+fn the_projector_view_zooms_and_the_presenter_layout_leaves_the_plot_alone() {
+    let mut harness = self::harness();
+    let zoom = harness.ctx.zoom_factor();
+    // Ctrl + makes every text and line larger.
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, Key::Plus);
+    harness.run_steps(2);
+    assert!(
+        harness.ctx.zoom_factor() > zoom,
+        "{} → {}",
+        zoom,
+        harness.ctx.zoom_factor()
+    );
+    harness.ctx.set_zoom_factor(2.0);
+    harness.run_steps(2);
+    assert!((harness.ctx.pixels_per_point() - 2.0).abs() < 1e-6);
+    harness.ctx.set_zoom_factor(zoom);
+    harness.run_steps(2);
+    // The presenter layout (F5, or the View menu) hides the editing panels and the histogram,
+    // and leaves the plot.
+    assert!(harness.query_by_label("Fit tight").is_some());
+    assert!(harness.query_by_label("Run many walks").is_some());
+    harness.key_press(Key::F5);
+    harness.run_steps(2);
+    assert!(harness.state().model.presenter);
+    assert!(harness.query_by_label("Fit tight").is_none());
+    assert!(harness.query_by_label("Run many walks").is_none());
+    assert!(
+        harness
+            .query_by_label_contains("Running estimate")
+            .is_none()
+    );
+    assert!(harness.state().plot_panel.last_screen_from_plot.is_some());
+    harness.get_by_label("View").click();
+    harness.run_steps(2);
+    harness.get_by_label("Presenter layout").click();
+    harness.run_steps(2);
+    assert!(!harness.state().model.presenter);
+    assert!(harness.query_by_label("Fit tight").is_some());
+}
+
+#[test]
+fn export_writes_the_figures_and_the_histogram_against_their_exact_values() {
+    let mut harness = self::harness();
+    load_preset(&mut harness, "Homogeneous slab");
+    let dir = std::env::temp_dir().join(format!("nullscope-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("figures.csv");
+    // Nothing accumulated: refused, saying why.
+    harness.state_mut().model.reset_walks();
+    assert!(!harness.state_mut().model.export_csv_path(&path));
+    assert!(!path.exists());
+    harness.get_by_label("Run many walks").click();
+    for _ in 0..40 {
+        harness.run_steps(1);
+    }
+    assert!(harness.state_mut().model.export_csv_path(&path));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    let title = lines.next().unwrap();
+    assert!(
+        title.starts_with("# nullscope: Homogeneous slab, method"),
+        "{title}"
+    );
+    assert_eq!(lines.next(), Some("row,t_min,t_max,value,std_error,exact"));
+    let rows: Vec<Vec<&str>> = lines.map(|line| line.split(',').collect()).collect();
+    assert!(rows.iter().all(|row| row.len() == 6), "{rows:?}");
+    let exact = harness
+        .state()
+        .model
+        .doc()
+        .derived()
+        .reference
+        .transmittance;
+    let transmittance = &rows[0];
+    assert_eq!(transmittance[0], "T(L)");
+    let value: f64 = transmittance[3].parse().unwrap();
+    let error: f64 = transmittance[4].parse().unwrap();
+    assert_eq!(transmittance[5].parse::<f64>().unwrap(), exact);
+    assert!(
+        (value - exact).abs() <= 4.0 * error,
+        "{value} ± {error} vs {exact}"
+    );
+    assert_eq!(rows[1][0], "lookups per walk");
+    let density: Vec<&Vec<&str>> = rows.iter().filter(|row| row[0] == "density").collect();
+    assert_eq!(density.len(), nullscope::app::engine::HISTOGRAM_BINS);
+    // The bins' exact densities integrate to 1 − T(L).
+    let width: f64 = density[0][2].parse::<f64>().unwrap();
+    let mass: f64 = density
+        .iter()
+        .map(|row| row[5].parse::<f64>().unwrap())
+        .sum::<f64>()
+        * width;
+    assert!((mass - (1.0 - exact)).abs() < 1e-9, "{mass}");
+    std::fs::remove_dir_all(&dir).ok();
 }

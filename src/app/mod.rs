@@ -243,6 +243,9 @@ pub struct Model {
     pub file_request: Option<FileRequest>,
     /// "Copy link" was pressed: the link is made and copied at the end of the frame.
     pub link_request: bool,
+    /// The presenter layout: the editing panels and the histogram hidden, the plot, its caption
+    /// and the status line left, for a projector.
+    pub presenter: bool,
     analysis: Analysis,
     analysis_key: (u64, Method),
     engine_key: Option<(u64, Method)>,
@@ -266,6 +269,7 @@ impl Model {
             frame: FrameClock::default(),
             file_request: None,
             link_request: false,
+            presenter: false,
             analysis,
             analysis_key,
             engine_key: None,
@@ -431,6 +435,38 @@ impl Model {
             }
             Err(error) => {
                 self.notice = Some(Notice::error(error));
+                false
+            }
+        }
+    }
+
+    /// Writes the accumulated figures and histogram as CSV to `path`, atomically
+    /// ([`nullscope_core::report::accumulation_csv`]); says so, or why not.
+    pub fn export_csv_path(&mut self, path: &Path) -> bool {
+        let Some(total) = self.engine.total() else {
+            self.notice = Some(Notice::error(
+                "nothing to export yet: press \"Run many walks\" first",
+            ));
+            return false;
+        };
+        let title = format!("{}, method {}", self.doc.file().name, self.method.name());
+        let text = nullscope_core::report::accumulation_csv(
+            &title,
+            total,
+            &self.doc.derived().reference,
+            &self.analysis.expected,
+            &self.doc.setup().medium,
+        );
+        match io::write_atomically(path, text.as_bytes()) {
+            Ok(()) => {
+                self.notice = Some(Notice::info(format!("exported {}", path.display())));
+                true
+            }
+            Err(error) => {
+                self.notice = Some(Notice::error(format!(
+                    "{}: not exported: {error}",
+                    path.display()
+                )));
                 false
             }
         }
@@ -666,34 +702,39 @@ impl NullscopeApp {
         sweep_panel.ui(ui.ctx(), model);
         model.accumulation_held = compare_panel.is_running() || sweep_panel.is_running();
         egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
-        egui::Panel::left("controls")
-            .resizable(true)
-            .default_size(350.0)
-            .min_size(280.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    // A lesson leads the side panel: its text, then the controls it names, and
-                    // the plot keeps the whole width and height of the window's centre.
-                    if lesson_panel.is_open() {
-                        lesson_panel.ui(ui, model);
-                        ui.separator();
-                    }
-                    scene_panel::preset_ui(ui, model);
-                    ui.separator();
-                    method_panel.ui(ui, model);
-                    ui.separator();
-                    majorant_panel.ui(ui, model);
-                    ui.separator();
-                    scene_panel.ui(ui, model);
-                });
-            });
-        egui::CentralPanel::default().show(ui, |ui| {
-            let histogram_height = (ui.available_height() * 0.3).clamp(120.0, 215.0);
-            egui::Panel::bottom("histogram")
+        let presenter = model.presenter;
+        if !presenter {
+            egui::Panel::left("controls")
                 .resizable(true)
-                .default_size(histogram_height)
-                .min_size(110.0)
-                .show(ui, |ui| histogram_panel.ui(ui, model));
+                .default_size(350.0)
+                .min_size(280.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        // A lesson leads the side panel: its text, then the controls it names, and
+                        // the plot keeps the whole width and height of the window's centre.
+                        if lesson_panel.is_open() {
+                            lesson_panel.ui(ui, model);
+                            ui.separator();
+                        }
+                        scene_panel::preset_ui(ui, model);
+                        ui.separator();
+                        method_panel.ui(ui, model);
+                        ui.separator();
+                        majorant_panel.ui(ui, model);
+                        ui.separator();
+                        scene_panel.ui(ui, model);
+                    });
+                });
+        }
+        egui::CentralPanel::default().show(ui, |ui| {
+            if !presenter {
+                let histogram_height = (ui.available_height() * 0.3).clamp(120.0, 215.0);
+                egui::Panel::bottom("histogram")
+                    .resizable(true)
+                    .default_size(histogram_height)
+                    .min_size(110.0)
+                    .show(ui, |ui| histogram_panel.ui(ui, model));
+            }
             plot_panel.ui(ui, model);
         });
 
@@ -834,6 +875,8 @@ pub enum FileRequest {
     ImportCsv,
     /// Save as JSON or RON.
     Save,
+    /// Export the accumulated figures and histogram as CSV.
+    ExportCsv,
 }
 
 impl NullscopeApp {
@@ -867,6 +910,16 @@ impl NullscopeApp {
                     .save_file()
                 {
                     self.model.save_path(&path);
+                }
+            }
+            FileRequest::ExportCsv => {
+                if let Some(path) = rfd::FileDialog::new()
+                    .add_filter("CSV", &["csv"])
+                    .set_title("Export the figures and the histogram")
+                    .set_file_name("nullscope.csv")
+                    .save_file()
+                {
+                    self.model.export_csv_path(&path);
                 }
             }
         }
@@ -934,6 +987,9 @@ fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot::Plo
                 || input.consume_key(none, egui::Key::Backspace),
         )
     });
+    if ui.input_mut(|input| input.consume_key(egui::Modifiers::NONE, egui::Key::F5)) {
+        model.presenter = !model.presenter;
+    }
     if space {
         model.animation.playing = !model.animation.playing;
     }
@@ -972,16 +1028,53 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
         {
             model.file_request = Some(FileRequest::Save);
         }
-        if ui
-            .button("Copy link")
-            .on_hover_text(
-                "Copy a link that restores this scene, method, settings and view: `nullscope open \
-                 'LINK'` opens it, and so will the web build",
-            )
-            .clicked()
-        {
-            model.link_request = true;
-        }
+        ui.menu_button("Share", |ui| {
+            if ui
+                .button("Copy link")
+                .on_hover_text(
+                    "Copy a link that restores this scene, method, settings and view: `nullscope \
+                     open 'LINK'` opens it, and so will the web build",
+                )
+                .clicked()
+            {
+                model.link_request = true;
+                ui.close();
+            }
+            if ui
+                .button("Export CSV...")
+                .on_hover_text(
+                    "The accumulated figures (T(L) ± σ, lookups and tentative collisions per walk, \
+                     with their exact values) and the histogram against its exact density, as CSV",
+                )
+                .clicked()
+            {
+                model.file_request = Some(FileRequest::ExportCsv);
+                ui.close();
+            }
+        });
+        ui.menu_button("View", |ui| {
+            ui.checkbox(&mut model.presenter, "Presenter layout")
+                .on_hover_text(
+                    "Hide the editing panels and the histogram: the plot, its caption and the \
+                     status line fill the screen (F5)",
+                );
+            ui.horizontal(|ui| {
+                let mut zoom = ui.ctx().zoom_factor();
+                let label = ui.label("zoom");
+                let response = ui
+                    .add(
+                        egui::DragValue::new(&mut zoom)
+                            .range(0.5..=3.0)
+                            .speed(0.01)
+                            .custom_formatter(|value, _| format!("{:.0}%", 100.0 * value)),
+                    )
+                    .labelled_by(label.id)
+                    .on_hover_text("Every text and line, larger or smaller (Ctrl + and Ctrl −)");
+                if response.changed() {
+                    ui.ctx().set_zoom_factor(zoom);
+                }
+            });
+        });
         if ui
             .button("Import CSV...")
             .on_hover_text(

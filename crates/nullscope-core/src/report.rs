@@ -285,3 +285,52 @@ pub fn run_report(
     };
     Ok((report, accumulator))
 }
+
+/// The figures of an accumulation as one CSV table, for slides and papers: a header comment,
+/// then rows `row,t_min,t_max,value,std_error,exact`. The first rows are the run's figures
+/// (`T(L)`, lookups and tentative collisions per walk: `t_min` and `t_max` empty), then one
+/// `density` row per histogram bin of the free-path samples, with the exact density of the bin
+/// (`medium`'s, from its CDF). `exact` is the closed form (`expected`), empty where none is known.
+pub fn accumulation_csv(
+    title: &str,
+    accumulator: &Accumulator,
+    reference: &Reference,
+    expected: &crate::methods::Expected,
+    medium: &crate::medium::Medium,
+) -> String {
+    let optional = |value: Option<f64>| value.map_or(String::new(), |value| format!("{value}"));
+    let mut text = format!(
+        "# nullscope: {}; {} walks\nrow,t_min,t_max,value,std_error,exact\n",
+        title.replace(['\n', '\r'], " "),
+        accumulator.walks()
+    );
+    text.push_str(&format!(
+        "T(L),,,{},{},{}\n",
+        accumulator.estimate.mean,
+        accumulator.estimate.std_error(),
+        reference.transmittance
+    ));
+    text.push_str(&format!(
+        "lookups per walk,,,{},,{}\n",
+        accumulator.lookups_per_walk(),
+        optional(expected.lookups)
+    ));
+    text.push_str(&format!(
+        "tentative collisions per walk,,,{},,{}\n",
+        accumulator.tentative_per_walk(),
+        optional(expected.tentative)
+    ));
+    let histogram = &accumulator.histogram;
+    let density = histogram.density();
+    let errors = histogram.density_std_error();
+    let exact = super::exact::bin_densities(medium, density.len());
+    let width = histogram.length / density.len().max(1) as f64;
+    for (bin, ((value, error), exact)) in density.iter().zip(&errors).zip(&exact).enumerate() {
+        text.push_str(&format!(
+            "density,{},{},{value},{error},{exact}\n",
+            bin as f64 * width,
+            (bin + 1) as f64 * width
+        ));
+    }
+    text
+}
