@@ -133,6 +133,13 @@ pub struct OpenArgs {
     /// scene's majorant.
     #[arg(long, value_name = "SEGMENTS.csv")]
     pub majorant: Option<PathBuf>,
+    /// Write the plot and the histogram as a PNG after `--after` seconds, then close: a figure
+    /// for slides from a script.
+    #[arg(long, value_name = "OUT.png")]
+    pub export_png: Option<PathBuf>,
+    /// Seconds before `--export-png` takes its picture.
+    #[arg(long, default_value_t = 3.0, value_name = "SECONDS")]
+    pub after: f64,
 }
 
 /// Arguments of `nullscope lesson`.
@@ -362,6 +369,8 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
             run_many: args.run_many,
             compare: args.compare,
             sweep: args.sweep,
+            export_png: args.export_png.clone(),
+            export_after: args.after,
             ..Startup::default()
         })
         .map_err(CliError::from);
@@ -379,12 +388,20 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
             source: path.display().to_string(),
         }
     };
+    if !(args.after.is_finite() && args.after >= 0.0) {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--after: must be a number of seconds ≥ 0, got {}",
+            args.after
+        )));
+    }
     crate::app::run_with(Startup {
         scene: Some(scene),
         method,
         run_many: args.run_many,
         compare: args.compare,
         sweep: args.sweep,
+        export_png: args.export_png.clone(),
+        export_after: args.after,
         ..Startup::default()
     })
     .map_err(CliError::from)

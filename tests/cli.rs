@@ -376,6 +376,9 @@ fn open_refuses_bad_input_before_opening_a_window() {
     let output = nullscope(&["open", "nullscope:#scene=1.not*base64"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("damaged"), "{}", stderr(&output));
+    let output = nullscope(&["open", "step", "--export-png", "x.png", "--after=-1"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("--after"), "{}", stderr(&output));
     let output = nullscope(&["open", "https://example.org/#scene=9.abc"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("format 9"), "{}", stderr(&output));

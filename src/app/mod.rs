@@ -74,6 +74,10 @@ pub struct Startup {
     pub sweep: bool,
     /// A shared link to restore (scene, method, settings and view), over `scene` and `method`.
     pub link: Option<nullscope_core::link::SceneLink>,
+    /// Write a PNG of the plot and the histogram here after `export_after` seconds, then close.
+    pub export_png: Option<std::path::PathBuf>,
+    /// Seconds to wait before the PNG of `export_png`.
+    pub export_after: f64,
 }
 
 /// Opens the app window on the default or restored scene.
@@ -545,6 +549,13 @@ pub struct NullscopeApp {
     state_file: Option<persist::StateFile>,
     /// The last link copied.
     pub last_link: Option<String>,
+    /// Where the plot and the histogram were on the last frame, in points (for the PNG export).
+    central_rect: Option<egui::Rect>,
+    /// A PNG to write once this many seconds have passed, and then to close (`open
+    /// --export-png`).
+    scripted_png: Option<(std::path::PathBuf, f64)>,
+    /// The outcome of a PNG export, written by the screenshot's callback.
+    png_result: std::sync::Arc<std::sync::Mutex<Option<Result<String, String>>>>,
 }
 
 impl NullscopeApp {
@@ -617,6 +628,9 @@ impl NullscopeApp {
             log_frames: std::env::var_os("NULLSCOPE_FRAME_LOG").is_some(),
             state_file: None,
             last_link: None,
+            central_rect: None,
+            scripted_png: None,
+            png_result: Default::default(),
         }
     }
 
@@ -649,6 +663,9 @@ impl NullscopeApp {
             self.compare_panel.start(&self.model);
         }
         self.sweep_panel.open |= startup.sweep;
+        if let Some(path) = &startup.export_png {
+            self.scripted_png = Some((path.clone(), startup.export_after.max(0.0)));
+        }
         if let Some(lesson) = &startup.lesson {
             self.lesson_panel.start(lesson.clone());
             self.lesson_panel.go_to(startup.lesson_step);
@@ -681,7 +698,36 @@ impl NullscopeApp {
             log_frames,
             state_file: _,
             last_link: _,
+            central_rect,
+            scripted_png,
+            png_result,
         } = self;
+        if let Some(result) = png_result.lock().ok().and_then(|mut result| result.take()) {
+            if scripted_png.is_some() {
+                // `open --export-png`: done; the outcome goes to stderr and the window closes.
+                match &result {
+                    Ok(path) => eprintln!("nullscope: exported {path}"),
+                    Err(error) => eprintln!("nullscope: {error}"),
+                }
+                ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            model.notice = Some(match result {
+                Ok(path) => Notice::info(format!("exported {path}")),
+                Err(error) => Notice::error(error),
+            });
+        }
+        if scripted_png.is_some() {
+            // A figure for slides: no tooltip where the pointer happens to rest.
+            ui.ctx()
+                .all_styles_mut(|style| style.interaction.tooltip_delay = f32::INFINITY);
+        }
+        let png_due = scripted_png.as_mut().and_then(|(path, wait)| {
+            *wait -= f64::from(ui.input(|input| input.stable_dt));
+            (*wait <= 0.0 && *wait > -1e9).then(|| {
+                *wait = -1e10;
+                path.clone()
+            })
+        });
         let dt = f64::from(ui.input(|input| input.stable_dt)).min(0.25);
         shortcuts_ui(ui, model, plot_panel);
         model.tick(dt);
@@ -726,7 +772,7 @@ impl NullscopeApp {
                     });
                 });
         }
-        egui::CentralPanel::default().show(ui, |ui| {
+        let central = egui::CentralPanel::default().show(ui, |ui| {
             if !presenter {
                 let histogram_height = (ui.available_height() * 0.3).clamp(120.0, 215.0);
                 egui::Panel::bottom("histogram")
@@ -737,6 +783,13 @@ impl NullscopeApp {
             }
             plot_panel.ui(ui, model);
         });
+        *central_rect = Some(central.response.rect);
+        if let Some(path) = png_due {
+            request_png(ui.ctx(), path, *central_rect, png_result);
+            ui.ctx().request_repaint();
+        } else if scripted_png.is_some() {
+            ui.ctx().request_repaint();
+        }
 
         model.sync();
         if model.animating() {
@@ -748,6 +801,37 @@ impl NullscopeApp {
             log_frame(model);
         }
     }
+}
+
+/// Asks eframe for a screenshot of the next frame; its callback crops it to `region` (the plot
+/// and the histogram), writes it to `path` as PNG (atomically), and leaves the outcome in
+/// `result` for the next frame's notice.
+fn request_png(
+    ctx: &egui::Context,
+    path: std::path::PathBuf,
+    region: Option<egui::Rect>,
+    result: &std::sync::Arc<std::sync::Mutex<Option<Result<String, String>>>>,
+) {
+    let result = std::sync::Arc::clone(result);
+    let repaint = ctx.clone();
+    let pixels_per_point = ctx.pixels_per_point();
+    let callback = egui::ScreenshotCallback::new(move |image| {
+        let image = match region {
+            Some(rect) => image.region(&rect, Some(pixels_per_point)),
+            None => (*image).clone(),
+        };
+        let outcome = io::png_bytes(&image)
+            .and_then(|bytes| {
+                io::write_atomically(&path, &bytes).map_err(|error| error.to_string())
+            })
+            .map(|()| path.display().to_string())
+            .map_err(|error| format!("{}: not exported: {error}", path.display()));
+        if let Ok(mut slot) = result.lock() {
+            *slot = Some(outcome);
+        }
+        repaint.request_repaint();
+    });
+    ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(callback));
 }
 
 /// The text before `#scene=` in a link the native app copies.
@@ -851,7 +935,7 @@ impl eframe::App for NullscopeApp {
         }
         self.ui_root(ui);
         if let Some(request) = self.model.file_request.take() {
-            self.file_dialog(request);
+            self.file_dialog(request, ui.ctx());
         }
     }
 
@@ -877,11 +961,13 @@ pub enum FileRequest {
     Save,
     /// Export the accumulated figures and histogram as CSV.
     ExportCsv,
+    /// Export the plot and the histogram as a PNG screenshot.
+    ExportPng,
 }
 
 impl NullscopeApp {
     /// Runs the native file dialog (never from tests: it blocks until the user answers).
-    fn file_dialog(&mut self, request: FileRequest) {
+    fn file_dialog(&mut self, request: FileRequest, ctx: &egui::Context) {
         match request {
             FileRequest::Open => {
                 if let Some(path) = rfd::FileDialog::new()
@@ -910,6 +996,16 @@ impl NullscopeApp {
                     .save_file()
                 {
                     self.model.save_path(&path);
+                }
+            }
+            FileRequest::ExportPng => {
+                if let Some(path) = rfd::FileDialog::new()
+                    .add_filter("PNG image", &["png"])
+                    .set_title("Export the plot and the histogram")
+                    .set_file_name("nullscope.png")
+                    .save_file()
+                {
+                    request_png(ctx, path, self.central_rect, &self.png_result);
                 }
             }
             FileRequest::ExportCsv => {
@@ -1038,6 +1134,14 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
                 .clicked()
             {
                 model.link_request = true;
+                ui.close();
+            }
+            if ui
+                .button("Export PNG...")
+                .on_hover_text("The plot and the histogram as they are on screen, as a PNG image")
+                .clicked()
+            {
+                model.file_request = Some(FileRequest::ExportPng);
                 ui.close();
             }
             if ui
