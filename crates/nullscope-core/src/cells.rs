@@ -11,7 +11,7 @@
 
 use serde::Serialize;
 
-use crate::majorant::{Majorant, PiecewiseConstant, samples_per_cell};
+use crate::majorant::{Majorant, PiecewiseConstant, check_bound};
 use crate::medium::Medium;
 
 /// The most cells [`cell_figures`] describes: a strip of more would be finer than a pixel.
@@ -34,7 +34,7 @@ pub struct CellFigure {
     pub efficiency: Option<f64>,
     /// Its share of the tentative collisions of a crossing, `∫μ̄` over the cell / `∫μ̄`.
     pub share: f64,
-    /// `max μt − μ̄` where positive: by how much it fails to bound (0 where it bounds).
+    /// The largest `μt − μ̄` in it where the bound check finds `μt` above `μ̄` (0 where it bounds).
     pub deficit: f64,
 }
 
@@ -47,7 +47,8 @@ pub fn cell_figures(medium: &Medium, majorant: &PiecewiseConstant) -> Option<Vec
     }
     let edges = majorant.edges();
     let total = majorant.integral();
-    let samples = samples_per_cell(values.len(), 256);
+    // Where it fails to bound, as the bound check finds it (its tolerance, unpadded maxima).
+    let bound = check_bound(medium, majorant, false);
     Some(
         values
             .iter()
@@ -56,7 +57,12 @@ pub fn cell_figures(medium: &Medium, majorant: &PiecewiseConstant) -> Option<Vec
                 let (t_min, t_max) = (edges[cell], edges[cell + 1]);
                 let depth = medium.optical_depth(t_min, t_max);
                 let majorant_depth = sigma_maj * (t_max - t_min);
-                let (max, _) = medium.max_on_sampled(t_min, t_max, samples);
+                let deficit = bound
+                    .violations
+                    .iter()
+                    .filter(|violation| violation.t_min < t_max && violation.t_max > t_min)
+                    .map(|violation| violation.deficit)
+                    .fold(0.0, f64::max);
                 CellFigure {
                     t_min,
                     t_max,
@@ -69,7 +75,7 @@ pub fn cell_figures(medium: &Medium, majorant: &PiecewiseConstant) -> Option<Vec
                     } else {
                         0.0
                     },
-                    deficit: (max - sigma_maj).max(0.0),
+                    deficit,
                 }
             })
             .collect(),

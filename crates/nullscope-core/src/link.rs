@@ -1,6 +1,6 @@
 #![forbid(unsafe_code)]
 //! Shareable links: a scene, its method and settings and the view, packed into one line of text
-//! that a browser puts in the URL fragment (`…/#scene=1.eNqr…`) and the native app copies and opens
+//! that a browser puts in the URL fragment (`…/#scene=1.VY_B…`) and the native app copies and opens
 //! (`nullscope open 'LINK'`).
 //!
 //! The payload is the JSON of a [`SceneLink`], deflated and written in URL-safe base64 without
@@ -120,8 +120,13 @@ impl SceneLink {
     /// value ends at the next `&`), or starts with the version.
     pub fn parse(text: &str) -> Result<Self, LinkError> {
         let text = text.trim();
-        let payload = match text.find(LINK_KEY) {
-            Some(at) => &text[at + LINK_KEY.len()..],
+        // The fragment's `scene=` (after the `#`), not a query parameter that ends the same way.
+        let fragment = text.find('#').map_or(text, |at| &text[at + 1..]);
+        let in_fragment = fragment
+            .split('&')
+            .find_map(|parameter| parameter.strip_prefix(LINK_KEY));
+        let payload = match in_fragment {
+            Some(payload) => payload,
             None if text
                 .split('.')
                 .next()

@@ -164,6 +164,13 @@ impl PiecewiseConstant {
     /// in a piecewise-constant medium).
     #[inline]
     pub fn invert_integral(&self, r: f64) -> Option<f64> {
+        self.invert_integral_in(r).map(|(t, _)| t)
+    }
+
+    /// [`PiecewiseConstant::invert_integral`] with the cell that holds the answer (where `t`
+    /// rounds onto a cell's end, the cell it came from, whose value is not 0).
+    #[inline]
+    pub fn invert_integral_in(&self, r: f64) -> Option<(f64, usize)> {
         if r.is_nan() || r >= self.integral() {
             return None;
         }
@@ -179,7 +186,7 @@ impl PiecewiseConstant {
         }
         let value = self.values[segment];
         let t = self.edges[segment] + (r - self.prefix[segment]) / value;
-        Some(t.min(self.edges[segment + 1]))
+        Some((t.min(self.edges[segment + 1]), segment))
     }
 
     /// The smallest cell value.

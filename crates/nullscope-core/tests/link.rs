@@ -43,6 +43,9 @@ fn every_preset_round_trips_through_a_link() {
         let read = SceneLink::parse(&text).expect("reads back");
         assert_eq!(read, link, "{}", preset.id);
         // The fragment alone, and the bare payload, read the same.
+        // A query parameter that ends in `scene=` before the fragment is not taken for it.
+        let decoy = text.replace("#scene=", "?myscene=2.xyz#scene=");
+        assert_eq!(SceneLink::parse(&decoy).unwrap(), link);
         let fragment = &text[text.find('#').unwrap()..];
         assert_eq!(SceneLink::parse(fragment).unwrap(), link);
         assert_eq!(SceneLink::parse(&link.payload().unwrap()).unwrap(), link);

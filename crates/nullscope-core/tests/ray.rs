@@ -194,3 +194,28 @@ fn the_suggested_grid_trades_lookups_against_crossings() {
         some.best.cells
     );
 }
+
+#[test]
+fn a_tight_grid_over_an_expression_has_no_deficit_in_any_cell() {
+    use nullscope_core::cells::cell_figures;
+    // The smooth cloud is an expression: its tight fit is padded to bound, and no cell of it may
+    // show a deficit, as the bound check finds none.
+    let mut file = Preset::find("smooth-cloud").unwrap().scene().unwrap().file;
+    file.majorant = MajorantSpec::Grid {
+        cells: 16,
+        scale: 1.0,
+    };
+    let scene = Scene::new(file).expect("valid");
+    let cells = cell_figures(&scene.medium, &scene.majorant.function).expect("16 cells");
+    assert!(cells.iter().all(|cell| cell.deficit == 0.0), "{cells:?}");
+    assert!(cells.iter().all(|cell| cell.efficiency.unwrap() <= 1.0));
+    // Scaled to 0.8 it fails to bound somewhere, and those cells say by how much.
+    let mut file = scene.file.clone();
+    file.majorant = MajorantSpec::Grid {
+        cells: 16,
+        scale: 0.8,
+    };
+    let low = Scene::new(file).expect("valid");
+    let cells = cell_figures(&low.medium, &low.majorant.function).expect("16 cells");
+    assert!(cells.iter().any(|cell| cell.deficit > 0.0));
+}

@@ -58,7 +58,7 @@ impl Prepare for PseriesCmf {
         CMF_THRESHOLD.check(threshold)?;
         let tau_bar = setup.majorant_depth;
         let always = if tau_bar.is_finite() {
-            poisson_quantile(tau_bar, threshold, setup.cap)
+            poisson_quantile(tau_bar, threshold, setup.cap.saturating_add(1))
         } else {
             0
         };
@@ -80,6 +80,11 @@ impl PseriesCmf {
     /// The expected number of terms past the zeroth, `Σ_{k≥1} P(reach k)`, when no term is 0 (a
     /// term whose `W_k` is 0 ends the sum early, so this bounds the lookups per walk).
     pub fn expected_terms(&self) -> f64 {
+        if !(self.tau_bar.is_finite()
+            && self.tau_bar <= super::pseries_cumulative::MAX_SERIES_DEPTH)
+        {
+            return f64::INFINITY;
+        }
         let mut reach = 1.0;
         let mut sum: f64 = 0.0;
         let mut k: u32 = 1;
@@ -103,7 +108,7 @@ impl Tracker for PseriesCmf {
     .with_options(&[CMF_THRESHOLD]);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
-        check_series(&Self::INFO, setup, f64::from(self.always).max(self.tau_bar))
+        check_series(&Self::INFO, setup, self.expected_terms())
     }
 
     fn prepared_note(&self, _setup: &Setup) -> Option<String> {

@@ -49,7 +49,7 @@ impl Tracker for PseriesCumulative {
     .with_events(SERIES_EVENTS);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
-        check_series(&Self::INFO, setup, setup.majorant_depth)
+        check_series(&Self::INFO, setup, terms_while_large(setup.majorant_depth))
     }
 
     #[inline]
@@ -60,6 +60,25 @@ impl Tracker for PseriesCumulative {
             (p >= 1.0 || uniform(rng) < p).then_some(p)
         };
         sum_series(setup, rng, recorder, roulette, Lookup::Before)
+    }
+}
+
+/// The terms a cumulative series takes with no roulette when every `|w_j|` is `τ̄/j` (a loose
+/// majorant over thin matter): `|W_k| = τ̄^k/k!` stays at least 1 up to about `e·τ̄`; one more
+/// for the tail. Its cost check uses this, not `τ̄`.
+pub(super) fn terms_while_large(tau_bar: f64) -> f64 {
+    if !(tau_bar.is_finite() && tau_bar > 0.0) {
+        return tau_bar;
+    }
+    let mut log_term = 0.0;
+    let mut k = 0.0;
+    loop {
+        let next = log_term + (tau_bar / (k + 1.0)).ln();
+        if next < 0.0 {
+            return k + 1.0;
+        }
+        log_term = next;
+        k += 1.0;
     }
 }
 
@@ -211,11 +230,10 @@ pub(super) fn point_on_majorant(
 ) -> (f64, f64) {
     match constant {
         Some(sigma_maj) => (uniform(rng) * length, sigma_maj),
-        None => {
-            let x = majorant
-                .invert_integral(uniform(rng) * tau_bar)
-                .unwrap_or(length);
-            (x, majorant.eval(x))
-        }
+        None => match majorant.invert_integral_in(uniform(rng) * tau_bar) {
+            Some((x, segment)) => (x, majorant.values()[segment]),
+            // Only at a rounding of u·τ̄ up to τ̄: the last cell with a value.
+            None => (length, majorant.eval(length)),
+        },
     }
 }

@@ -264,6 +264,15 @@ impl Tracker for UnbiasedRayMarching {
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         self.comb.check(&Self::INFO, setup)?;
+        // Its expected lookups, not only one comb's, must fit under the cap.
+        let expected = f64::from(self.comb.points) * self.expected_combs();
+        if expected > f64::from(setup.cap) {
+            return Err(MethodError::TooCostly {
+                method: Self::INFO.name,
+                expected,
+                cap: u64::from(setup.cap),
+            });
+        }
         Ok(Vec::new())
     }
 
