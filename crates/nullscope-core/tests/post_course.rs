@@ -222,3 +222,23 @@ fn bad_settings_of_the_new_methods_are_refused_with_their_names() {
         );
     }
 }
+
+#[test]
+fn a_majorant_too_deep_for_a_series_is_refused_at_once() {
+    // ∫μ̄ = 4·10²⁹⁹: e^(−τ̄) underflows, and counting the terms would never end.
+    let scene = common::scene_from_json(
+        r#"{"name": "deep", "length": 4.0, "extinction": [{"homogeneous": 1.0}],
+            "majorant": {"constant": 1e299}}"#,
+    );
+    let setup = setup(&scene);
+    let started = std::time::Instant::now();
+    for method in [
+        Method::PseriesRatio,
+        Method::PseriesCumulative,
+        Method::PseriesCmf,
+    ] {
+        let error = prepare(method, &setup).check().expect_err("refused");
+        assert!(error.to_string().contains("majorant"), "{method}: {error}");
+    }
+    assert!(started.elapsed() < std::time::Duration::from_secs(5));
+}

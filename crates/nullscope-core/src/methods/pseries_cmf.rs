@@ -57,11 +57,13 @@ impl Prepare for PseriesCmf {
         let threshold = setup.setting(&CMF_THRESHOLD);
         CMF_THRESHOLD.check(threshold)?;
         let tau_bar = setup.majorant_depth;
-        let always = if tau_bar.is_finite() {
-            poisson_quantile(tau_bar, threshold, setup.cap.saturating_add(1))
-        } else {
-            0
-        };
+        // Past the depth a series takes at all, check() refuses: no quantile to count.
+        let always =
+            if tau_bar.is_finite() && tau_bar <= super::pseries_cumulative::MAX_SERIES_DEPTH {
+                poisson_quantile(tau_bar, threshold, setup.cap.saturating_add(1))
+            } else {
+                0
+            };
         Ok(Self { tau_bar, always })
     }
 }

@@ -67,7 +67,9 @@ impl Tracker for PseriesCumulative {
 /// majorant over thin matter): `|W_k| = τ̄^k/k!` stays at least 1 up to about `e·τ̄`; one more
 /// for the tail. Its cost check uses this, not `τ̄`.
 pub(super) fn terms_while_large(tau_bar: f64) -> f64 {
-    if !(tau_bar.is_finite() && tau_bar > 0.0) {
+    // Beyond the depth a series takes at all, the check refuses on τ̄ itself: no count needed
+    // (and none in bounded time: it runs to about e·τ̄).
+    if !(tau_bar.is_finite() && tau_bar > 0.0 && tau_bar <= MAX_SERIES_DEPTH) {
         return tau_bar;
     }
     let mut log_term = 0.0;
