@@ -264,8 +264,8 @@ impl ConvergencePanel {
             .height(height)
             .x_grid_spacer(egui_plot::log_grid_spacer(10))
             .y_grid_spacer(egui_plot::log_grid_spacer(10))
-            .x_axis_formatter(|mark, _| power_label(mark.value))
-            .y_axis_formatter(|mark, _| power_label(mark.value))
+            .x_axis_formatter(|mark, _| super::estimate_view::power_of_ten_label(mark.value))
+            .y_axis_formatter(|mark, _| super::estimate_view::power_of_ten_label(mark.value))
             .x_axis_label("walks N (log scale)")
             .y_axis_label("|estimate − exact| (log)")
             .legend(
@@ -304,24 +304,5 @@ impl ConvergencePanel {
             "convergence of the methods",
             super::glossary::Term::Sigma,
         );
-    }
-}
-
-/// `10^k` as the axis writes it: `1`, `10`, `1k`, … for walk counts; `1e-3` for errors.
-fn power_label(value: f64) -> String {
-    let power = value.round();
-    if (value - power).abs() > 1e-6 {
-        return String::new();
-    }
-    match power as i32 {
-        0 => "1".into(),
-        1 => "10".into(),
-        2 => "100".into(),
-        3 => "1k".into(),
-        4 => "10k".into(),
-        5 => "100k".into(),
-        6 => "1M".into(),
-        7 => "10M".into(),
-        p => format!("1e{p}"),
     }
 }

@@ -204,8 +204,17 @@ pub fn estimate_figures_ui(
 
 /// Walk counts on a log axis: `1`, `10`, `100`, `1k` … at whole powers of ten.
 fn walks_label(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
-    let power = mark.value.round();
-    if (mark.value - power).abs() > 1e-6 || power < 0.0 {
+    if mark.value.round() < 0.0 {
+        return String::new();
+    }
+    power_of_ten_label(mark.value)
+}
+
+/// A whole power of ten on a log axis as the app writes it: `1`, `10`, `100`, `1k` … `1G`, else
+/// `1e-3`; empty between the powers.
+pub(crate) fn power_of_ten_label(value: f64) -> String {
+    let power = value.round();
+    if (value - power).abs() > 1e-6 {
         return String::new();
     }
     match power as i32 {
