@@ -11,11 +11,13 @@
 //! bound adds variance and no bias; a cell where `μ̄ = 0` and `μt > 0` is never sampled, and
 //! biases it as it does every tracker.
 
+use super::ratio::finish_transmittance;
 use super::{MethodInfo, Setup, Stateless, Tracker, WalkResult};
 use crate::describe::{ESCAPE, EventSpec};
 use crate::error::MethodError;
 use crate::majorant::PiecewiseConstant;
 use crate::trace::{Event, EventKind, Recorder};
+use crate::walker::WalkEnd;
 use crate::walker::{WalkRng, uniform};
 
 /// Transmittance by the cumulative power series, with a roulette on the running term.
@@ -207,17 +209,12 @@ pub(super) fn sum_series<R: Recorder>(
         }
         k += 1;
     }
-    if R::ENABLED {
-        recorder
-            .record(Event::new(EventKind::Escape, length, lookups).weighted(estimate, estimate));
-    }
-    WalkResult {
-        estimate,
-        sample: None,
-        tentative: lookups,
-        lookups,
-        capped,
-    }
+    let end = if capped {
+        WalkEnd::Capped
+    } else {
+        WalkEnd::Reached
+    };
+    finish_transmittance(length, estimate, lookups, lookups, end, recorder)
 }
 
 /// A point `x` with density `μ̄/τ̄`, with `μ̄(x)`: uniform on `[0, L)` under a `constant`

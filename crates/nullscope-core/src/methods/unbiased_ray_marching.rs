@@ -16,10 +16,12 @@
 //! allocates nothing; a walk whose roulette draws more combs, or more lookups than the cap,
 //! stops there and is reported capped.
 
+use super::ratio::finish_transmittance;
 use super::{Expected, MethodInfo, Prepare, Reference, Setup, Tracker, WalkResult};
 use crate::describe::{ESCAPE, EventSpec, OptionKind, OptionSpec};
 use crate::error::MethodError;
 use crate::trace::{Event, EventKind, Recorder};
+use crate::walker::WalkEnd;
 use crate::walker::{WalkRng, uniform};
 
 /// The most correction combs `N` a walk takes: with `c ≤ 8`, `P(N ≥ 64)` is below `10⁻³⁴`.
@@ -301,18 +303,12 @@ impl Tracker for UnbiasedRayMarching {
         }
         let estimate = self.combine(&depths[..=order]);
         let length = setup.medium.length();
-        if R::ENABLED {
-            recorder.record(
-                Event::new(EventKind::Escape, length, lookups).weighted(estimate, estimate),
-            );
-        }
-        WalkResult {
-            estimate,
-            sample: None,
-            tentative: lookups,
-            lookups,
-            capped,
-        }
+        let end = if capped {
+            WalkEnd::Capped
+        } else {
+            WalkEnd::Reached
+        };
+        finish_transmittance(length, estimate, lookups, lookups, end, recorder)
     }
 
     fn prepared_note(&self, setup: &Setup) -> Option<String> {
