@@ -5,9 +5,11 @@
 //! transmittance estimator, with exact references to check them against, and no UI dependency.
 //! This crate holds what is built on it: the [`cli`] module is the command line, [`bench`] its
 //! throughput scenarios (`nullscope bench`, `cargo bench`), and the `app` module (feature `gui`)
-//! the egui explorer.
+//! the egui explorer, which also runs in a browser (`wasm32`, without the command line).
 
+#[cfg(not(target_arch = "wasm32"))]
 pub mod bench;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 
 #[cfg(feature = "gui")]

@@ -1643,3 +1643,155 @@ fn export_writes_the_figures_and_the_histogram_against_their_exact_values() {
     assert!((mass - (1.0 - exact)).abs() < 1e-9, "{mass}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_high_contrast_look_thickens_lines_darkens_text_and_is_saved() {
+    use nullscope::app::palette::Look;
+    let mut harness = self::harness();
+    assert!(!Look::of(&harness.ctx).high_contrast);
+    assert_eq!(harness.ctx.global_style().visuals.override_text_color, None);
+    harness.get_by_label("View").click();
+    harness.run_steps(2);
+    harness.get_by_label("High contrast").click();
+    harness.run_steps(2);
+    let look = Look::of(&harness.ctx);
+    assert!(look.high_contrast);
+    assert!(harness.state().model.high_contrast);
+    assert_eq!(look.line(2.0), 4.0);
+    assert_eq!(look.marker(4.0), 6.0);
+    let visuals = harness.ctx.global_style().visuals.clone();
+    assert_eq!(visuals.override_text_color, Some(egui::Color32::BLACK));
+    assert!(visuals.widgets.inactive.fg_stroke.width >= 2.0);
+    // No light grey: the weak text is dark on the white panels.
+    let weak = visuals.weak_text_color();
+    assert!(weak.r() < 80 && weak.g() < 80 && weak.b() < 80, "{weak:?}");
+    assert!(harness.state().model.saved().high_contrast);
+    // A state saved before the look existed reads as off.
+    let saved = harness.state().model.saved();
+    let text = ron::ser::to_string(&saved).unwrap();
+    let old = text.replace(",high_contrast:true", "");
+    assert_ne!(old, text, "{text}");
+    let read: nullscope::app::Saved = ron::from_str(&old).unwrap();
+    assert!(!read.high_contrast);
+    // Off again: the usual look comes back whole.
+    if harness.query_by_label("High contrast").is_none() {
+        harness.get_by_label("View").click();
+        harness.run_steps(2);
+    }
+    harness.get_by_label("High contrast").click();
+    harness.run_steps(2);
+    assert!(!Look::of(&harness.ctx).high_contrast);
+    assert_eq!(
+        harness.ctx.global_style().visuals.weak_text_color(),
+        egui::Visuals::light().weak_text_color()
+    );
+}
+
+#[test]
+fn a_scene_read_by_the_browser_picker_opens_or_is_refused_naming_the_file() {
+    let mut harness = self::harness();
+    let step = nullscope_core::Preset::find("step").unwrap();
+    assert!(harness.state_mut().model.open_text("mine.json", step.json));
+    assert_eq!(harness.state().model.doc().file().name, "Step over fog");
+    assert_eq!(
+        harness.state().model.notice.as_ref().unwrap().text,
+        "loaded mine.json"
+    );
+    // A name with no scene extension, and a broken file: nothing changes, and the notice says
+    // which file and why.
+    let revision = harness.state().model.doc().revision();
+    assert!(!harness.state_mut().model.open_text("mine.txt", step.json));
+    let notice = harness.state().model.notice.clone().unwrap();
+    assert!(
+        notice.error && notice.text.contains("mine.txt"),
+        "{notice:?}"
+    );
+    assert!(
+        !harness
+            .state_mut()
+            .model
+            .open_text("broken.json", "{\"name\": 3")
+    );
+    let notice = harness.state().model.notice.clone().unwrap();
+    assert!(
+        notice.error && notice.text.contains("broken.json"),
+        "{notice:?}"
+    );
+    assert_eq!(harness.state().model.doc().revision(), revision);
+    // A CSV profile read the same way.
+    assert!(
+        harness
+            .state_mut()
+            .model
+            .import_csv_text("dump.csv", "t,mu\n0,1\n0.5,3\n1,2\n")
+    );
+    match &harness.state().model.doc().file().extinction[..] {
+        [ComponentSpec::PiecewiseLinear(points)] => assert_eq!(points.len(), 3),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn plot_data_export_writes_the_curves_as_drawn_and_the_walk_on_screen() {
+    let mut harness = self::harness();
+    load_preset(&mut harness, "Step over fog");
+    pause(&mut harness);
+    // A walk of at least three events (walks are seeded), all of them on screen.
+    harness.key_press(Key::N);
+    harness.run_steps(1);
+    while harness.state().model.animation.trace.len() < 3 {
+        harness.key_press(Key::N);
+        harness.run_steps(1);
+    }
+    for _ in 0..harness.state().model.animation.trace.len() {
+        harness.key_press(Key::ArrowRight);
+        harness.run_steps(1);
+    }
+    let dir = std::env::temp_dir().join(format!("nullscope-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("plot.csv");
+    assert!(harness.state_mut().model.export_plot_csv_path(&path));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    assert!(
+        lines
+            .next()
+            .unwrap()
+            .starts_with("# nullscope plot data: Step over fog")
+    );
+    assert_eq!(lines.next(), Some("curve,t,value,weight"));
+    let rows: Vec<Vec<&str>> = lines.map(|line| line.split(',').collect()).collect();
+    assert!(rows.iter().all(|row| row.len() == 4), "{rows:?}");
+    let number = |text: &str| text.parse::<f64>().unwrap();
+    let model = &harness.state().model;
+    let setup = model.doc().setup();
+    let sigma_t: Vec<&Vec<&str>> = rows.iter().filter(|row| row[0] == "sigma_t").collect();
+    assert_eq!(
+        sigma_t.len(),
+        nullscope::app::plot::curve_ts(model.doc().file()).len()
+    );
+    for row in &sigma_t {
+        assert_eq!(number(row[2]), setup.medium.sigma_t(number(row[1])));
+    }
+    // The step profile's jump at t = 1 is drawn to both of its values.
+    assert!(sigma_t.iter().any(|row| number(row[1]) == 1.0));
+    let majorant: Vec<&Vec<&str>> = rows.iter().filter(|row| row[0] == "sigma_maj").collect();
+    assert_eq!(majorant.len(), 2 * setup.majorant.values().len());
+    assert_eq!(number(majorant[0][1]), 0.0);
+    assert_eq!(
+        number(majorant.last().unwrap()[1]),
+        model.doc().file().length
+    );
+    let visible = model.animation.visible();
+    assert!(visible.len() >= 3, "{}", visible.len());
+    let events: Vec<&Vec<&str>> = rows
+        .iter()
+        .filter(|row| !row[0].starts_with("sigma_"))
+        .collect();
+    assert_eq!(events.len(), visible.len());
+    for (row, event) in events.iter().zip(visible) {
+        assert_eq!(row[0], event.kind.name());
+        assert_eq!(number(row[3]), event.weight);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -8,7 +8,9 @@
 
 use std::sync::Arc;
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+use web_time::Instant;
 
 use nullscope_core::stats::{run_range, run_range_spectral};
 use nullscope_core::{Accumulator, Prepared};

@@ -148,6 +148,7 @@ fn light_panel_ui(
     cache: &mut Option<(u64, LightCurves)>,
     drawing: &mut bool,
 ) {
+    let look = palette::Look::of(ui.ctx());
     let revision = model.doc().revision();
     if cache.as_ref().is_none_or(|(cached, _)| *cached != revision) {
         *cache = Some((revision, light_curves(model)));
@@ -193,12 +194,12 @@ fn light_panel_ui(
                     curves.integrand.clone(),
                 )
                 .color(palette::EXACT)
-                .width(3.0),
+                .width(look.line(3.0)),
             );
             plot_ui.line(
                 Line::new("free-path pdf μt·T", curves.free_path.clone())
                     .color(palette::SIGMA_T)
-                    .width(2.0),
+                    .width(look.line(2.0)),
             );
             plot_ui.line(
                 Line::new(
@@ -206,12 +207,12 @@ fn light_panel_ui(
                     curves.equiangular.clone(),
                 )
                 .color(palette::LIGHT)
-                .width(2.0),
+                .width(look.line(2.0)),
             );
             plot_ui.line(
                 Line::new("drawn pdf (drag to draw)", curves.drawn.clone())
                     .color(palette::SCATTERING)
-                    .width(2.0)
+                    .width(look.line(2.0))
                     .allow_band(false)
                     .style(egui_plot::LineStyle::dashed_dense()),
             );
@@ -328,6 +329,7 @@ fn residual_ui(
     histogram: Option<&(Vec<f64>, Vec<f64>)>,
     exact_bins: &[f64],
 ) {
+    let look = palette::Look::of(ui.ctx());
     let bins = exact_bins.len().max(1);
     let width = length / bins as f64;
     let (residuals, band): (Vec<[f64; 2]>, Vec<f64>) = match histogram {
@@ -383,24 +385,24 @@ fn residual_ui(
             plot_ui.line(
                 Line::new("±2σ of each bin", upper)
                     .color(palette::EXACT.gamma_multiply(0.45))
-                    .width(1.0)
+                    .width(look.line(1.0))
                     .allow_band(false),
             );
             plot_ui.line(
                 Line::new("±2σ of each bin", lower)
                     .color(palette::EXACT.gamma_multiply(0.45))
-                    .width(1.0)
+                    .width(look.line(1.0))
                     .allow_band(false),
             );
             plot_ui.hline(
                 egui_plot::HLine::new("", 0.0)
                     .color(palette::EXACT)
-                    .width(1.0),
+                    .width(look.line(1.0)),
             );
             plot_ui.line(
                 Line::new("histogram − exact", residuals)
                     .color(palette::HISTOGRAM)
-                    .width(1.5)
+                    .width(look.line(1.5))
                     .allow_band(false),
             );
         });
@@ -414,6 +416,7 @@ fn residual_ui(
 /// The panel for a chromatic scene: each channel's weighted histogram (as steps) over its exact
 /// density `μt,λ T_λ`, and each channel's escape mass or estimate beside its `T_λ(L)`.
 fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<[f64; 2]>; 3])>) {
+    let look = palette::Look::of(ui.ctx());
     let revision = model.doc().revision();
     let setup = model.doc().setup();
     let length = setup.medium.length();
@@ -510,14 +513,14 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                     plot_ui.line(
                         Line::new(format!("histogram, {name}"), steps)
                             .color(color.gamma_multiply(0.8))
-                            .width(1.5)
+                            .width(look.line(1.5))
                             .allow_band(false),
                     );
                 }
                 plot_ui.line(
                     Line::new(format!("exact μt·T, {name}"), curve.clone())
                         .color(color)
-                        .width(2.5)
+                        .width(look.line(2.5))
                         .style(egui_plot::LineStyle::dashed_loose()),
                 );
             }
@@ -561,7 +564,7 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                         plot_ui.line(
                             Line::new("", vec![[x, value - 2.0 * error], [x, value + 2.0 * error]])
                                 .color(palette::EXACT)
-                                .width(2.0),
+                                .width(look.line(2.0)),
                         );
                     }
                 }
@@ -599,6 +602,7 @@ impl HistogramPanel {
             pdfs,
             drawing,
         } = self;
+        let look = palette::Look::of(ui.ctx());
         // The panel keeps the height it was given: its content is laid out a little short of it
         // (so that rounding never makes it grow) and the rest is claimed (so that it never
         // shrinks to its content either).
@@ -751,7 +755,7 @@ impl HistogramPanel {
                     plot_ui.line(
                         Line::new("exact density μt·T", curve)
                             .color(palette::EXACT)
-                            .width(2.0),
+                            .width(look.line(2.0)),
                     );
                 });
                 residual_ui(

@@ -26,10 +26,14 @@ pub mod plot;
 pub mod scene_panel;
 pub mod status_bar;
 pub mod sweep_panel;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
 
 use std::collections::VecDeque;
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+use web_time::Instant;
 
 use serde::{Deserialize, Serialize};
 
@@ -81,11 +85,13 @@ pub struct Startup {
 }
 
 /// Opens the app window on the default or restored scene.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn run() -> anyhow::Result<()> {
     run_with(Startup::default())
 }
 
 /// Opens the app window, then applies `startup`.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn run_with(startup: Startup) -> anyhow::Result<()> {
     if cfg!(all(unix, not(target_os = "macos"))) && !display_available() {
         anyhow::bail!(
@@ -113,6 +119,7 @@ pub fn run_with(startup: Startup) -> anyhow::Result<()> {
 }
 
 /// Whether an X11 or Wayland display is named in the environment.
+#[cfg(not(target_arch = "wasm32"))]
 fn display_available() -> bool {
     ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"]
         .iter()
@@ -128,6 +135,9 @@ pub struct Saved {
     pub method: Method,
     /// Animation speed, events per second.
     pub speed: f64,
+    /// Whether the high-contrast look is on (states saved before it existed read as off).
+    #[serde(default)]
+    pub high_contrast: bool,
 }
 
 /// A message for the user: what a load did, or why it failed.
@@ -250,6 +260,9 @@ pub struct Model {
     /// The presenter layout: the editing panels and the histogram hidden, the plot, its caption
     /// and the status line left, for a projector.
     pub presenter: bool,
+    /// The high-contrast look for a projector ([`palette::Look`]): thick lines, large markers,
+    /// black text.
+    pub high_contrast: bool,
     analysis: Analysis,
     analysis_key: (u64, Method),
     engine_key: Option<(u64, Method)>,
@@ -274,6 +287,7 @@ impl Model {
             file_request: None,
             link_request: false,
             presenter: false,
+            high_contrast: false,
             analysis,
             analysis_key,
             engine_key: None,
@@ -398,15 +412,34 @@ impl Model {
         self.load_file(file, &path.display().to_string())
     }
 
+    /// Loads a scene from `text`, a file named `name` (JSON or RON by its extension), as the
+    /// browser's file picker reads it; a failed load changes nothing and says why.
+    pub fn open_text(&mut self, name: &str, text: &str) -> bool {
+        let file = nullscope_core::SceneFormat::from_path(Path::new(name))
+            .ok_or_else(|| format!("{name}: unknown scene format; use a .json or .ron file"))
+            .and_then(|format| {
+                nullscope_core::scene::Scene::parse(text, format)
+                    .map(|scene| scene.file)
+                    .map_err(|error| format!("{name}: {error}"))
+            });
+        self.load_file(file, name)
+    }
+
     /// Loads a CSV of `t,μ` rows as the extinction profile; a failed import changes nothing.
     pub fn import_csv_path(&mut self, path: &Path) -> bool {
-        let file = std::fs::read_to_string(path)
-            .map_err(|error| format!("{}: {error}", path.display()))
-            .and_then(|text| {
-                nullscope_core::csv::scene_from_csv(&text, self.doc.file())
-                    .map_err(|error| format!("{}: {error}", path.display()))
-            });
-        self.load_file(file, &path.display().to_string())
+        let name = path.display().to_string();
+        match std::fs::read_to_string(path) {
+            Ok(text) => self.import_csv_text(&name, &text),
+            Err(error) => self.load_file(Err(format!("{name}: {error}")), &name),
+        }
+    }
+
+    /// Loads `text`, a CSV of `t,μ` rows from a file named `name`, as the extinction profile;
+    /// a failed import changes nothing.
+    pub fn import_csv_text(&mut self, name: &str, text: &str) -> bool {
+        let file = nullscope_core::csv::scene_from_csv(text, self.doc.file())
+            .map_err(|error| format!("{name}: {error}"));
+        self.load_file(file, name)
     }
 
     fn load_file(&mut self, file: Result<SceneFile, String>, what: &str) -> bool {
@@ -447,20 +480,58 @@ impl Model {
     /// Writes the accumulated figures and histogram as CSV to `path`, atomically
     /// ([`nullscope_core::report::accumulation_csv`]); says so, or why not.
     pub fn export_csv_path(&mut self, path: &Path) -> bool {
+        let Some(text) = self.accumulation_csv() else {
+            return false;
+        };
+        self.write_export(path, &text)
+    }
+
+    /// The accumulated figures and histogram as CSV
+    /// ([`nullscope_core::report::accumulation_csv`]); `None`, and the notice says why, before
+    /// any walk was accumulated.
+    pub fn accumulation_csv(&mut self) -> Option<String> {
         let Some(total) = self.engine.total() else {
             self.notice = Some(Notice::error(
                 "nothing to export yet: press \"Run many walks\" first",
             ));
-            return false;
+            return None;
         };
         let title = format!("{}, method {}", self.doc.file().name, self.method.name());
-        let text = nullscope_core::report::accumulation_csv(
+        Some(nullscope_core::report::accumulation_csv(
             &title,
             total,
             &self.doc.derived().reference,
             &self.analysis.expected,
             &self.doc.setup().medium,
+        ))
+    }
+
+    /// The plot's data as CSV ([`nullscope_core::report::plot_csv`]): `μt`, `μ̄` and `μc` as
+    /// drawn, and the events of the walk on screen.
+    pub fn plot_csv(&self) -> String {
+        let file = self.doc.file();
+        let title = format!(
+            "{}, method {}, walk {}",
+            file.name,
+            self.method.name(),
+            self.animation.walk_index
         );
+        nullscope_core::report::plot_csv(
+            &title,
+            self.doc.setup(),
+            &plot::curve_ts(file),
+            self.animation.visible(),
+        )
+    }
+
+    /// Writes [`Model::plot_csv`] to `path`, atomically; says so, or why not.
+    pub fn export_plot_csv_path(&mut self, path: &Path) -> bool {
+        let text = self.plot_csv();
+        self.write_export(path, &text)
+    }
+
+    /// Writes an export to `path` atomically, and the notice says so, or why not.
+    fn write_export(&mut self, path: &Path, text: &str) -> bool {
         match io::write_atomically(path, text.as_bytes()) {
             Ok(()) => {
                 self.notice = Some(Notice::info(format!("exported {}", path.display())));
@@ -515,6 +586,7 @@ impl Model {
             scene: self.doc.file().clone(),
             method: self.method,
             speed: self.animation.speed,
+            high_contrast: self.high_contrast,
         }
     }
 }
@@ -556,14 +628,46 @@ pub struct NullscopeApp {
     scripted_png: Option<(std::path::PathBuf, f64)>,
     /// The outcome of a PNG export, written by the screenshot's callback.
     png_result: std::sync::Arc<std::sync::Mutex<Option<Result<String, String>>>>,
+    /// The browser build's own state: the picked file, the page's fragment and title.
+    #[cfg(target_arch = "wasm32")]
+    web: WebPage,
 }
+
+/// What the browser build tracks of its page.
+#[cfg(target_arch = "wasm32")]
+#[derive(Default)]
+struct WebPage {
+    /// A file the browser's picker read, waiting to be loaded.
+    picked: web::PickedSlot,
+    /// The page's fragment as last seen: a new one (a link pasted into the address bar) is
+    /// opened.
+    fragment: String,
+    /// The page's title as last set.
+    title: String,
+}
+
+/// The key of the saved state in the browser's local storage.
+#[cfg(target_arch = "wasm32")]
+const WEB_STATE_KEY: &str = "nullscope-state";
 
 impl NullscopeApp {
     /// The app as eframe creates it: the saved state if there is a readable one, else the
     /// default scene.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
         setup_context(&cc.egui_ctx);
         Self::with_state_file(persist::StateFile::default_location(), Engine::threaded())
+    }
+
+    /// The app as the browser starts it: the state saved in the page's local storage, if any,
+    /// else the default scene. Walks accumulate on the UI thread, in slices within the frame.
+    #[cfg(target_arch = "wasm32")]
+    pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
+        setup_context(&cc.egui_ctx);
+        let saved = cc
+            .storage
+            .and_then(|storage| eframe::get_value::<Saved>(storage, WEB_STATE_KEY));
+        Self::with_saved(saved, Engine::time_sliced())
     }
 
     /// The app on the state in `state_file` (saved there again on exit), with `engine`. A state
@@ -598,6 +702,7 @@ impl NullscopeApp {
     /// The app on a saved state (or the default scene), with `engine`.
     pub fn with_saved(saved: Option<Saved>, engine: Engine) -> Self {
         let mut notice = None;
+        let high_contrast = saved.as_ref().is_some_and(|saved| saved.high_contrast);
         let (doc, method, speed) = match saved {
             Some(saved) => match Document::new(saved.scene) {
                 Ok(doc) => (doc, saved.method, saved.speed),
@@ -611,6 +716,7 @@ impl NullscopeApp {
             None => (Document::default(), Method::default(), 4.0),
         };
         let mut model = Model::new(doc, method, engine);
+        model.high_contrast = high_contrast;
         model.notice = notice;
         model.animation.speed = speed.clamp(0.1, animation::MAX_SPEED);
         Self {
@@ -631,6 +737,8 @@ impl NullscopeApp {
             central_rect: None,
             scripted_png: None,
             png_result: Default::default(),
+            #[cfg(target_arch = "wasm32")]
+            web: WebPage::default(),
         }
     }
 
@@ -701,6 +809,8 @@ impl NullscopeApp {
             central_rect,
             scripted_png,
             png_result,
+            #[cfg(target_arch = "wasm32")]
+                web: _,
         } = self;
         if let Some(result) = png_result.lock().ok().and_then(|mut result| result.take()) {
             if scripted_png.is_some() {
@@ -728,6 +838,12 @@ impl NullscopeApp {
                 path.clone()
             })
         });
+        let look = palette::Look {
+            high_contrast: model.high_contrast,
+        };
+        if palette::Look::of(ui.ctx()) != look {
+            look.set(ui.ctx());
+        }
         let dt = f64::from(ui.input(|input| input.stable_dt)).min(0.25);
         shortcuts_ui(ui, model, plot_panel);
         model.tick(dt);
@@ -785,7 +901,9 @@ impl NullscopeApp {
         });
         *central_rect = Some(central.response.rect);
         if let Some(path) = png_due {
-            request_png(ui.ctx(), path, *central_rect, png_result);
+            request_png(ui.ctx(), *central_rect, png_result, move |bytes| {
+                write_png(&path, bytes)
+            });
             ui.ctx().request_repaint();
         } else if scripted_png.is_some() {
             ui.ctx().request_repaint();
@@ -803,14 +921,21 @@ impl NullscopeApp {
     }
 }
 
+/// Writes `bytes` to `path` atomically: what was written, or why not.
+fn write_png(path: &Path, bytes: &[u8]) -> Result<String, String> {
+    io::write_atomically(path, bytes)
+        .map(|()| path.display().to_string())
+        .map_err(|error| format!("{}: not exported: {error}", path.display()))
+}
+
 /// Asks eframe for a screenshot of the next frame; its callback crops it to `region` (the plot
-/// and the histogram), writes it to `path` as PNG (atomically), and leaves the outcome in
-/// `result` for the next frame's notice.
+/// and the histogram), encodes it as PNG, hands the bytes to `write` (a file, or the browser's
+/// download), and leaves the outcome in `result` for the next frame's notice.
 fn request_png(
     ctx: &egui::Context,
-    path: std::path::PathBuf,
     region: Option<egui::Rect>,
     result: &std::sync::Arc<std::sync::Mutex<Option<Result<String, String>>>>,
+    write: impl FnOnce(&[u8]) -> Result<String, String> + Send + 'static,
 ) {
     let result = std::sync::Arc::clone(result);
     let repaint = ctx.clone();
@@ -821,11 +946,8 @@ fn request_png(
             None => (*image).clone(),
         };
         let outcome = io::png_bytes(&image)
-            .and_then(|bytes| {
-                io::write_atomically(&path, &bytes).map_err(|error| error.to_string())
-            })
-            .map(|()| path.display().to_string())
-            .map_err(|error| format!("{}: not exported: {error}", path.display()));
+            .map_err(|error| format!("the PNG was not made: {error}"))
+            .and_then(|bytes| write(&bytes));
         if let Ok(mut slot) = result.lock() {
             *slot = Some(outcome);
         }
@@ -912,10 +1034,20 @@ impl NullscopeApp {
         Ok(())
     }
 
-    /// Makes the link and copies it, saying so (or why not).
+    /// Makes the link and copies it, saying so (or why not). In a browser the link is the page's
+    /// address, and the address bar shows it too.
     fn copy_link(&mut self, ctx: &egui::Context) {
-        match self.link().and_then(|link| link.to_link(LINK_BASE)) {
+        #[cfg(not(target_arch = "wasm32"))]
+        let base = LINK_BASE.to_owned();
+        #[cfg(target_arch = "wasm32")]
+        let base = web::page_base();
+        match self.link().and_then(|link| link.to_link(&base)) {
             Ok(text) => {
+                #[cfg(target_arch = "wasm32")]
+                if let Some(at) = text.find('#') {
+                    self.web.fragment = text[at..].to_owned();
+                    web::set_page_fragment(&self.web.fragment);
+                }
                 self.model.notice = Some(Notice::info(format!(
                     "link copied ({} characters): nullscope open 'LINK' opens it",
                     text.len()
@@ -933,6 +1065,8 @@ impl eframe::App for NullscopeApp {
         if let Some(cpu) = frame.info().cpu_usage {
             FrameClock::push(&mut self.model.frame.cpu_ms, f64::from(cpu) * 1000.0);
         }
+        #[cfg(target_arch = "wasm32")]
+        self.web_frame(ui.ctx());
         self.ui_root(ui);
         if let Some(request) = self.model.file_request.take() {
             self.file_dialog(request, ui.ctx());
@@ -940,8 +1074,10 @@ impl eframe::App for NullscopeApp {
     }
 
     /// eframe keeps the window's geometry in its own storage; the state goes to the state file,
-    /// written atomically.
+    /// written atomically (in a browser, to the page's local storage).
     fn save(&mut self, _storage: &mut dyn eframe::Storage) {
+        #[cfg(target_arch = "wasm32")]
+        eframe::set_value(_storage, WEB_STATE_KEY, &self.model.saved());
         if let Some(state_file) = &self.state_file
             && let Err(error) = state_file.save(&self.model.saved())
         {
@@ -961,10 +1097,13 @@ pub enum FileRequest {
     Save,
     /// Export the accumulated figures and histogram as CSV.
     ExportCsv,
+    /// Export the plot's curves and the walk on screen as CSV.
+    ExportPlotCsv,
     /// Export the plot and the histogram as a PNG screenshot.
     ExportPng,
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 impl NullscopeApp {
     /// Runs the native file dialog (never from tests: it blocks until the user answers).
     fn file_dialog(&mut self, request: FileRequest, ctx: &egui::Context) {
@@ -1005,7 +1144,9 @@ impl NullscopeApp {
                     .set_file_name("nullscope.png")
                     .save_file()
                 {
-                    request_png(ctx, path, self.central_rect, &self.png_result);
+                    request_png(ctx, self.central_rect, &self.png_result, move |bytes| {
+                        write_png(&path, bytes)
+                    });
                 }
             }
             FileRequest::ExportCsv => {
@@ -1016,6 +1157,16 @@ impl NullscopeApp {
                     .save_file()
                 {
                     self.model.export_csv_path(&path);
+                }
+            }
+            FileRequest::ExportPlotCsv => {
+                if let Some(path) = rfd::FileDialog::new()
+                    .add_filter("CSV", &["csv"])
+                    .set_title("Export the plot's curves and walk")
+                    .set_file_name("nullscope-plot.csv")
+                    .save_file()
+                {
+                    self.model.export_plot_csv_path(&path);
                 }
             }
         }
@@ -1145,6 +1296,17 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
                 ui.close();
             }
             if ui
+                .button("Export plot data (CSV)...")
+                .on_hover_text(
+                    "The plot's curves (μt, μmaj and μc as drawn) and the events of the walk on \
+                     screen, as CSV rows curve,t,value,weight: for pgfplots, gnuplot or pandas",
+                )
+                .clicked()
+            {
+                model.file_request = Some(FileRequest::ExportPlotCsv);
+                ui.close();
+            }
+            if ui
                 .button("Export CSV...")
                 .on_hover_text(
                     "The accumulated figures (T(L) ± σ, lookups and tentative collisions per walk, \
@@ -1161,6 +1323,11 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
                 .on_hover_text(
                     "Hide the editing panels and the histogram: the plot, its caption and the \
                      status line fill the screen (F5)",
+                );
+            ui.checkbox(&mut model.high_contrast, "High contrast")
+                .on_hover_text(
+                    "For a projector: lines twice as thick, markers half again as large, black \
+                     text on white",
                 );
             ui.horizontal(|ui| {
                 let mut zoom = ui.ctx().zoom_factor();
@@ -1264,4 +1431,114 @@ fn log_frame(model: &mut Model) {
         model.method,
         model.engine.is_threaded()
     );
+}
+
+#[cfg(target_arch = "wasm32")]
+impl NullscopeApp {
+    /// Opens the link in the page's address, if it has one and it is new.
+    pub fn follow_page_link(&mut self) {
+        let fragment = web::page_fragment();
+        if fragment == self.web.fragment {
+            return;
+        }
+        self.web.fragment = fragment.clone();
+        if !fragment.contains(nullscope_core::link::LINK_KEY) {
+            return;
+        }
+        let opened = nullscope_core::link::SceneLink::parse(&fragment)
+            .map_err(|error| format!("the page's link: {error}"))
+            .and_then(|link| self.apply_link(&link));
+        if let Err(error) = opened {
+            self.model.notice = Some(Notice::error(error));
+        }
+    }
+
+    /// What the browser build does each frame, before the panels: a file the picker read is
+    /// loaded, a link pasted into the address bar is opened, and the page's title names the scene.
+    fn web_frame(&mut self, ctx: &egui::Context) {
+        let picked = self.web.picked.lock().ok().and_then(|mut slot| slot.take());
+        if let Some(picked) = picked {
+            let model = &mut self.model;
+            match (&picked.text, picked.request) {
+                (Err(error), _) => model.notice = Some(Notice::error(error.clone())),
+                (Ok(text), FileRequest::ImportCsv) => {
+                    model.import_csv_text(&picked.name, text);
+                }
+                (Ok(text), _) => {
+                    model.open_text(&picked.name, text);
+                }
+            }
+        }
+        self.follow_page_link();
+        let title = format!("nullscope: {}", self.model.doc().file().name);
+        if title != self.web.title {
+            web::set_page_title(&title);
+            self.web.title = title;
+        }
+        let _ = ctx;
+    }
+
+    /// The browser's equivalents of the file dialogs: its file picker to open, a download to
+    /// save and export.
+    fn file_dialog(&mut self, request: FileRequest, ctx: &egui::Context) {
+        let downloaded = |name: &str, outcome: Result<(), String>| match outcome {
+            Ok(()) => Notice::info(format!("downloaded {name}")),
+            Err(error) => Notice::error(error),
+        };
+        match request {
+            FileRequest::Open | FileRequest::ImportCsv => {
+                web::pick_file(request, &self.web.picked, ctx);
+            }
+            FileRequest::Save => {
+                let name = format!("{}.json", file_stem(&self.model.doc().file().name));
+                let text = self
+                    .model
+                    .doc()
+                    .file()
+                    .to_text(nullscope_core::SceneFormat::Json);
+                let outcome = web::download(&name, "application/json", text.as_bytes());
+                self.model.notice = Some(downloaded(&name, outcome));
+            }
+            FileRequest::ExportCsv => {
+                if let Some(text) = self.model.accumulation_csv() {
+                    let name = "nullscope.csv";
+                    let outcome = web::download(name, "text/csv", text.as_bytes());
+                    self.model.notice = Some(downloaded(name, outcome));
+                }
+            }
+            FileRequest::ExportPlotCsv => {
+                let name = "nullscope-plot.csv";
+                let text = self.model.plot_csv();
+                let outcome = web::download(name, "text/csv", text.as_bytes());
+                self.model.notice = Some(downloaded(name, outcome));
+            }
+            FileRequest::ExportPng => {
+                request_png(ctx, self.central_rect, &self.png_result, |bytes| {
+                    web::download("nullscope.png", "image/png", bytes)
+                        .map(|()| "nullscope.png (downloaded)".to_owned())
+                });
+            }
+        }
+    }
+}
+
+/// A file name made of a scene's name: letters, digits, `-` and `_` kept, the rest `-`.
+#[cfg(target_arch = "wasm32")]
+fn file_stem(name: &str) -> String {
+    let stem: String = name
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    let stem = stem.trim_matches('-');
+    if stem.is_empty() {
+        "scene".to_owned()
+    } else {
+        stem.to_owned()
+    }
 }

@@ -71,3 +71,87 @@ pub const MAJ: &str = "μmaj";
 pub fn display(text: &str) -> String {
     text.replace("μ\u{304}", MAJ).replace("τ\u{304}", "τmaj")
 }
+
+/// How thick lines and how large markers are drawn: as usual, or in the high-contrast look for
+/// the back of a room (lines twice as thick, markers half again as large, black text, no light
+/// grey on grey). It lives in the egui context, so that every panel reads the same.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Look {
+    /// Whether the high-contrast look is on.
+    pub high_contrast: bool,
+}
+
+impl Look {
+    fn id() -> egui::Id {
+        egui::Id::unique("nullscope-look")
+    }
+
+    /// The look in `ctx`.
+    pub fn of(ctx: &egui::Context) -> Self {
+        Self {
+            high_contrast: ctx.data(|data| data.get_temp::<bool>(Self::id()).unwrap_or(false)),
+        }
+    }
+
+    /// Sets the look of `ctx`: its own flag, and egui's visuals (text, strokes) to match.
+    pub fn set(self, ctx: &egui::Context) {
+        ctx.data_mut(|data| data.insert_temp(Self::id(), self.high_contrast));
+        let high_contrast = self.high_contrast;
+        ctx.all_styles_mut(|style| {
+            let mut visuals = egui::Visuals::light();
+            if high_contrast {
+                visuals.override_text_color = Some(Color32::BLACK);
+                visuals.weak_text_color = Some(Color32::from_gray(45));
+                let widgets = &mut visuals.widgets;
+                for widget in [
+                    &mut widgets.noninteractive,
+                    &mut widgets.inactive,
+                    &mut widgets.hovered,
+                    &mut widgets.active,
+                    &mut widgets.open,
+                ] {
+                    widget.fg_stroke.width = widget.fg_stroke.width.max(2.0);
+                    widget.bg_stroke.width = widget.bg_stroke.width.max(1.5);
+                    widget.bg_stroke.color = Color32::from_gray(40);
+                }
+                widgets.noninteractive.fg_stroke.color = Color32::BLACK;
+                widgets.inactive.bg_fill = Color32::from_gray(225);
+                widgets.inactive.weak_bg_fill = Color32::from_gray(225);
+                visuals.selection.stroke.width = 2.5;
+                visuals.window_stroke = egui::Stroke::new(2.0, Color32::BLACK);
+                visuals.panel_fill = Color32::WHITE;
+                visuals.window_fill = Color32::WHITE;
+                visuals.extreme_bg_color = Color32::WHITE;
+            }
+            style.visuals = visuals;
+        });
+    }
+
+    /// A line of `width` points in this look.
+    pub fn line(self, width: f32) -> f32 {
+        if self.high_contrast {
+            2.0 * width
+        } else {
+            width
+        }
+    }
+
+    /// A marker of `radius` points in this look.
+    pub fn marker(self, radius: f32) -> f32 {
+        if self.high_contrast {
+            1.5 * radius
+        } else {
+            radius
+        }
+    }
+
+    /// The colour of a null collision (and of other events with no outcome): mid grey, or dark
+    /// grey on the high-contrast white.
+    pub fn null(self) -> Color32 {
+        if self.high_contrast {
+            Color32::from_gray(70)
+        } else {
+            NULL
+        }
+    }
+}

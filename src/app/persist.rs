@@ -37,6 +37,7 @@ impl StateFile {
 
     /// `state.ron` in the app's data folder (on Linux `$XDG_DATA_HOME/nullscope`, else
     /// `~/.local/share/nullscope`), where there is one.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn default_location() -> Option<Self> {
         eframe::storage_dir("nullscope").map(|folder| Self::at(folder.join("state.ron")))
     }

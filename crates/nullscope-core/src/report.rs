@@ -2,7 +2,7 @@
 //! A run of many walks of one method on one scene, summarised against the exact answer: what the
 //! command line prints and the app's status bar shows.
 
-use std::time::Instant;
+use web_time::Instant;
 
 use serde::Serialize;
 
@@ -12,6 +12,7 @@ use super::methods::{Family, Method, RunOptions};
 use super::scene::Scene;
 use super::spectrum::{CHANNEL_NAMES, CHANNELS};
 use super::stats::{Accumulator, RunControl, SampleSink, run_parallel_with_samples};
+use super::trace::{Event, EventKind};
 
 /// Number of histogram bins of a report.
 pub const REPORT_BINS: usize = 64;
@@ -330,6 +331,60 @@ pub fn accumulation_csv(
             "density,{},{},{value},{error},{exact}\n",
             bin as f64 * width,
             (bin + 1) as f64 * width
+        ));
+    }
+    text
+}
+
+/// The plot's data as one long CSV table, for slides and papers (pgfplots, gnuplot, pandas): a
+/// header comment, then rows `curve,t,value,weight`.
+/// - `sigma_t` (or `sigma_t_red`, `_green`, `_blue` for a chromatic medium) at each of `ts`;
+/// - `sigma_maj` and `sigma_c`, two rows per cell (its left and right edge), so that a step plot
+///   of the rows draws the majorant and the control exactly;
+/// - one row per event of `walk` (its kind's name as `curve`, `value` the height it is drawn at,
+///   `weight` the walk's weight after it), for the walk on screen.
+pub fn plot_csv(title: &str, setup: &crate::methods::Setup, ts: &[f64], walk: &[Event]) -> String {
+    let mut text = format!(
+        "# nullscope plot data: {}\ncurve,t,value,weight\n",
+        title.replace(['\n', '\r'], " ")
+    );
+    if setup.is_chromatic() {
+        for (channel, medium) in setup.channel_media().iter().enumerate() {
+            for &t in ts {
+                text.push_str(&format!(
+                    "sigma_t_{},{t},{},\n",
+                    CHANNEL_NAMES[channel],
+                    medium.sigma_t(t)
+                ));
+            }
+        }
+    } else {
+        for &t in ts {
+            text.push_str(&format!("sigma_t,{t},{},\n", setup.medium.sigma_t(t)));
+        }
+    }
+    for (name, steps) in [("sigma_maj", &setup.majorant), ("sigma_c", &setup.control)] {
+        for (cell, value) in steps.values().iter().enumerate() {
+            let edges = &steps.edges()[cell..=cell + 1];
+            text.push_str(&format!("{name},{},{value},\n", edges[0]));
+            text.push_str(&format!("{name},{},{value},\n", edges[1]));
+        }
+    }
+    let length = setup.medium.length();
+    for event in walk {
+        let height = match event.kind {
+            EventKind::Escape => 0.0,
+            _ => event.height.or(event.sigma_t).unwrap_or(0.0),
+        };
+        let t = if event.kind == EventKind::Escape {
+            length
+        } else {
+            event.t
+        };
+        text.push_str(&format!(
+            "{},{t},{height},{}\n",
+            event.kind.name(),
+            event.weight
         ));
     }
     text

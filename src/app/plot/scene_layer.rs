@@ -83,7 +83,7 @@ const MAX_KNOTS_DRAWN: usize = 4096;
 
 /// Where the curves are sampled: evenly across the ray, and at every point of a piecewise-linear
 /// profile, so that a spike narrower than the even spacing is drawn to its true peak.
-pub(super) fn curve_ts(file: &SceneFile) -> Vec<f64> {
+pub fn curve_ts(file: &SceneFile) -> Vec<f64> {
     let length = file.length;
     let mut ts: Vec<f64> = (0..=CURVE_SAMPLES)
         .map(|i| length * i as f64 / CURVE_SAMPLES as f64)
@@ -101,12 +101,13 @@ pub(super) fn curve_ts(file: &SceneFile) -> Vec<f64> {
 
 /// The majorant: one thick segment per cell, thin risers between them.
 fn majorant_lines_ui(plot_ui: &mut egui_plot::PlotUi<'_>, edges: &[f64], values: &[f64]) {
+    let look = palette::Look::of(plot_ui.ctx());
     let name = format!("{MAJ}: majorant");
     if values.len() > 256 {
         plot_ui.line(
             Line::new(name, steps(edges, values))
                 .color(palette::MAJORANT)
-                .width(2.0)
+                .width(look.line(2.0))
                 .allow_band(false),
         );
         return;
@@ -115,13 +116,13 @@ fn majorant_lines_ui(plot_ui: &mut egui_plot::PlotUi<'_>, edges: &[f64], values:
         plot_ui.line(
             Line::new(name.clone(), vec![[pair[0], *value], [pair[1], *value]])
                 .color(palette::MAJORANT)
-                .width(2.5),
+                .width(look.line(2.5)),
         );
         if let Some(next) = values.get(cell + 1) {
             plot_ui.line(
                 Line::new(name.clone(), vec![[pair[1], *value], [pair[1], *next]])
                     .color(palette::MAJORANT)
-                    .width(1.0),
+                    .width(look.line(1.0)),
             );
         }
     }
@@ -147,6 +148,7 @@ pub(super) fn scene_layer_ui(
     active: usize,
     hovered: Option<Handle>,
 ) {
+    let look = palette::Look::of(plot_ui.ctx());
     let medium = &setup.medium;
     let length = medium.length();
     let components = medium.components();
@@ -189,7 +191,7 @@ pub(super) fn scene_layer_ui(
                     curve(&ts, |t| medium.sigma_t(t)),
                 )
                 .color(palette::channel(channel))
-                .width(2.5),
+                .width(look.line(2.5)),
             );
         }
     } else if components.len() > 1 {
@@ -202,7 +204,7 @@ pub(super) fn scene_layer_ui(
                     curve(&ts, |t| component.sigma_t(t)),
                 )
                 .color(color.gamma_multiply(0.8))
-                .width(width)
+                .width(look.line(width))
                 .style(LineStyle::dashed_loose()),
             );
         }
@@ -211,7 +213,7 @@ pub(super) fn scene_layer_ui(
         plot_ui.line(
             Line::new("μt: extinction", curve(&ts, |t| medium.sigma_t(t)))
                 .color(palette::SIGMA_T)
-                .width(3.0),
+                .width(look.line(3.0)),
         );
     }
     // Each cell's level as its own segment: a thick polyline with right-angle corners draws
@@ -224,7 +226,7 @@ pub(super) fn scene_layer_ui(
                 steps(setup.control.edges(), setup.control.values()),
             )
             .color(palette::CONTROL)
-            .width(2.0)
+            .width(look.line(2.0))
             .allow_band(false)
             .style(LineStyle::dashed_dense()),
         );
@@ -232,7 +234,7 @@ pub(super) fn scene_layer_ui(
     plot_ui.vline(
         VLine::new("", length)
             .color(Color32::from_gray(90))
-            .width(1.5)
+            .width(look.line(1.5))
             .style(LineStyle::dashed_loose()),
     );
     plot_ui.text(
@@ -261,7 +263,7 @@ pub(super) fn scene_layer_ui(
             Points::new("", shown_handles(points, scale, pointer))
                 .shape(MarkerShape::Circle)
                 .filled(true)
-                .radius(5.0)
+                .radius(look.marker(5.0))
                 .color(color),
         );
         if let Some(Handle::Point { index, .. }) = hovered
@@ -271,7 +273,7 @@ pub(super) fn scene_layer_ui(
                 Points::new("", vec![*point])
                     .shape(MarkerShape::Circle)
                     .filled(false)
-                    .radius(9.0)
+                    .radius(look.marker(9.0))
                     .color(color),
             );
         }
@@ -287,7 +289,7 @@ pub(super) fn scene_layer_ui(
         Points::new("", shown_handles(&majorant_handles, scale, pointer))
             .shape(MarkerShape::Square)
             .filled(true)
-            .radius(4.0)
+            .radius(look.marker(4.0))
             .color(palette::MAJORANT),
     );
 }

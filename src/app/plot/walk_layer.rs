@@ -19,6 +19,7 @@ pub(super) fn walk_layer_ui(
     top: f64,
     show_past: bool,
 ) {
+    let look = palette::Look::of(plot_ui.ctx());
     let length = setup.medium.length();
     let weighted = info.weights_shown();
     let position = |event: &Event| -> [f64; 2] {
@@ -42,14 +43,14 @@ pub(super) fn walk_layer_ui(
         plot_ui.points(
             Points::new("", nulls)
                 .filled(false)
-                .radius(4.0)
-                .color(palette::NULL.gamma_multiply(fade)),
+                .radius(look.marker(4.0))
+                .color(look.null().gamma_multiply(fade)),
         );
         for event in trace.iter().filter(|event| event.kind.is_real()) {
             plot_ui.points(
                 Points::new("", vec![position(event)])
                     .filled(true)
-                    .radius(5.0)
+                    .radius(look.marker(5.0))
                     .shape(event_style(event.kind).shape)
                     .color(kind_color(event).gamma_multiply(fade)),
             );
@@ -68,7 +69,7 @@ pub(super) fn walk_layer_ui(
             plot_ui.points(
                 Points::new("being tested", vec![point])
                     .filled(true)
-                    .radius(7.0)
+                    .radius(look.marker(7.0))
                     .color(Color32::from_rgb(255, 225, 120)),
             );
         } else {
@@ -79,7 +80,7 @@ pub(super) fn walk_layer_ui(
             plot_ui.points(
                 Points::new(name, vec![point])
                     .filled(style.filled)
-                    .radius(style.radius)
+                    .radius(look.marker(style.radius))
                     .shape(style.shape)
                     .color(kind_color(event)),
             );
@@ -89,7 +90,7 @@ pub(super) fn walk_layer_ui(
                 plot_ui.points(
                     Points::new("", vec![point])
                         .filled(false)
-                        .radius(radius)
+                        .radius(look.marker(radius))
                         .color(palette::TESTING),
                 );
             }
@@ -101,7 +102,7 @@ pub(super) fn walk_layer_ui(
             plot_ui.vline(
                 VLine::new("", event.t)
                     .color(palette::CONTROL)
-                    .width(1.5)
+                    .width(look.line(1.5))
                     .style(LineStyle::dashed_dense()),
             );
             plot_ui.text(
@@ -150,7 +151,7 @@ pub(super) fn walk_layer_ui(
             Points::new("", vec![[animation.photon_t(), 0.0]])
                 .shape(MarkerShape::Up)
                 .filled(true)
-                .radius(8.0)
+                .radius(look.marker(8.0))
                 .color(Color32::BLACK),
         );
     }

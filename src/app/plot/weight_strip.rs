@@ -46,6 +46,7 @@ pub(super) fn weight_strip_ui(
     width: f32,
     height: f32,
 ) {
+    let look = palette::Look::of(ui.ctx());
     let length = setup.medium.length();
     let animation = &model.animation;
     let testing = animation.current().is_some_and(|(_, testing)| testing);
@@ -146,7 +147,7 @@ pub(super) fn weight_strip_ui(
                 plot_ui.line(
                     Line::new(name.clone(), walk.clone())
                         .color(*color)
-                        .width(2.0)
+                        .width(look.line(2.0))
                         .allow_band(false),
                 );
             }
@@ -154,7 +155,7 @@ pub(super) fn weight_strip_ui(
                 plot_ui.line(
                     Line::new("running estimate", walk.clone())
                         .color(palette::ESCAPE)
-                        .width(1.5)
+                        .width(look.line(1.5))
                         .allow_band(false)
                         .style(LineStyle::dashed_dense()),
                 );
@@ -167,7 +168,7 @@ pub(super) fn weight_strip_ui(
             {
                 plot_ui.points(
                     Points::new("", vec![*point])
-                        .radius(6.0)
+                        .radius(look.marker(6.0))
                         .filled(false)
                         .color(palette::TESTING),
                 );
@@ -186,6 +187,7 @@ pub(super) fn weight_strip_ui(
 /// contribution, a comb's `e^X` so far) as a dot at its `t`, in the colour the plot gives it, and
 /// the running estimate as a line across. A step plot would zigzag back and forth along `t`.
 fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f32, height: f32) {
+    let look = palette::Look::of(ui.ctx());
     let points: Vec<&Event> = shown
         .iter()
         .filter(|event| event.kind == EventKind::Evaluation)
@@ -226,7 +228,7 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
                     vec![[0.0, estimate], [length, estimate]],
                 )
                 .color(palette::ESCAPE)
-                .width(1.5)
+                .width(look.line(1.5))
                 .allow_band(false)
                 .style(LineStyle::dashed_dense()),
             );
@@ -239,7 +241,7 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
                 };
                 plot_ui.points(
                     Points::new(name, vec![[event.t, event.weight]])
-                        .radius(if index + 1 == count { 5.0 } else { 3.5 })
+                        .radius(look.marker(if index + 1 == count { 5.0 } else { 3.5 }))
                         .filled(true)
                         .color(kind_color(event)),
                 );
@@ -247,7 +249,7 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
             if let Some(event) = points.last() {
                 plot_ui.points(
                     Points::new("", vec![[event.t, event.weight]])
-                        .radius(8.0)
+                        .radius(look.marker(8.0))
                         .filled(false)
                         .color(palette::TESTING),
                 );
