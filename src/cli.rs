@@ -57,6 +57,9 @@ pub enum Command {
     Compare(CompareArgs),
     /// One method's variance, cost and efficiency against the majorant's scale and cell count.
     Sweep(SweepArgs),
+    /// Print the shareable link of a scene (and a method): `nullscope open 'LINK'` opens it,
+    /// and so does the web build at `--base`.
+    Link(LinkArgs),
 }
 
 /// Arguments of `nullscope sweep`.
@@ -111,6 +114,20 @@ pub struct CompareArgs {
     pub json: bool,
 }
 
+/// Arguments of `nullscope link`.
+#[derive(Debug, clap::Args)]
+pub struct LinkArgs {
+    /// A scene file (.json or .ron), a CSV of `t,μ` rows (.csv), or the name of a preset.
+    pub scene: String,
+    /// The method the link opens on (see `nullscope methods`).
+    #[arg(long, short)]
+    pub method: Option<String>,
+    /// What comes before `#scene=`: the web build's address (`https://HOST/nullscope/`), or
+    /// `nullscope:` for the native app.
+    #[arg(long, default_value = "nullscope:")]
+    pub base: String,
+}
+
 /// Arguments of `nullscope open`.
 #[derive(Debug, clap::Args)]
 pub struct OpenArgs {
@@ -140,6 +157,34 @@ pub struct OpenArgs {
     /// Seconds before `--export-png` takes its picture.
     #[arg(long, default_value_t = 3.0, value_name = "SECONDS")]
     pub after: f64,
+    /// Start in the presenter layout (the plot, its caption and the status line only; F5).
+    #[arg(long)]
+    pub presenter: bool,
+    /// Start in the high-contrast look (thick lines, large markers, black text).
+    #[arg(long)]
+    pub high_contrast: bool,
+    /// Start at this zoom of every text and line, from 0.5 to 3 (Ctrl + and Ctrl − later).
+    #[arg(long, value_name = "FACTOR")]
+    pub zoom: Option<f32>,
+}
+
+#[cfg(feature = "gui")]
+impl OpenArgs {
+    /// The view it asks for, checked: `--presenter`, `--high-contrast` and `--zoom`.
+    fn view(&self) -> Result<crate::app::StartView, CliError> {
+        if let Some(zoom) = self.zoom
+            && !(0.5..=3.0).contains(&zoom)
+        {
+            return Err(CliError::bad_input(anyhow::anyhow!(
+                "--zoom: must be from 0.5 to 3, got {zoom}"
+            )));
+        }
+        Ok(crate::app::StartView {
+            presenter: self.presenter,
+            high_contrast: self.high_contrast,
+            zoom: self.zoom,
+        })
+    }
 }
 
 /// Arguments of `nullscope lesson`.
@@ -324,6 +369,7 @@ pub fn main() -> ExitCode {
         Some(Command::Lesson(args)) => open_lesson(&args),
         Some(Command::Compare(args)) => compare(&args),
         Some(Command::Sweep(args)) => sweep(&args),
+        Some(Command::Link(args)) => link(&args),
         None => open_app(),
     };
     match result {
@@ -339,6 +385,37 @@ pub fn main() -> ExitCode {
 #[cfg(feature = "gui")]
 fn open_app() -> Result<(), CliError> {
     crate::app::run_with(crate::app::Startup::default()).map_err(CliError::from)
+}
+
+/// `nullscope link`: the link of a scene (a file, a CSV or a preset) and a method, on stdout.
+pub fn link(args: &LinkArgs) -> Result<(), CliError> {
+    let path = std::path::Path::new(&args.scene);
+    let file = match Preset::find(&args.scene).filter(|_| !path.exists()) {
+        Some(preset) => preset
+            .file()
+            .map_err(|error| anyhow::anyhow!("{}: {error}", args.scene)),
+        None => load_with_majorant(path, None),
+    }
+    .map_err(CliError::bad_input)?;
+    Scene::new(file.clone())
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{}: {error}", args.scene)))?;
+    let method = args
+        .method
+        .as_deref()
+        .map(Method::from_name)
+        .transpose()
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("--method: {error}")))?;
+    let link = nullscope_core::link::SceneLink {
+        scene: file,
+        method: method.map(|method| method.name().to_owned()),
+        settings: Default::default(),
+        view: Default::default(),
+    };
+    let text = link
+        .to_link(&args.base)
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+    println!("{text}");
+    Ok(())
 }
 
 /// `nullscope open`: the app on a scene, after checking the scene and the method here, so that
@@ -371,6 +448,7 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
             sweep: args.sweep,
             export_png: args.export_png.clone(),
             export_after: args.after,
+            view: args.view()?,
             ..Startup::default()
         })
         .map_err(CliError::from);
@@ -402,6 +480,7 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
         sweep: args.sweep,
         export_png: args.export_png.clone(),
         export_after: args.after,
+        view: args.view()?,
         ..Startup::default()
     })
     .map_err(CliError::from)

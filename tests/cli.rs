@@ -376,6 +376,9 @@ fn open_refuses_bad_input_before_opening_a_window() {
     let output = nullscope(&["open", "nullscope:#scene=1.not*base64"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("damaged"), "{}", stderr(&output));
+    let output = nullscope(&["open", "step", "--zoom", "9"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("--zoom"), "{}", stderr(&output));
     let output = nullscope(&["open", "step", "--export-png", "x.png", "--after=-1"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("--after"), "{}", stderr(&output));
@@ -871,4 +874,57 @@ fn a_renderers_majorant_segments_replace_the_scenes_majorant() {
         ],
         &["--majorant", "ray-gap.csv", "line 2", "gap [1, 1.5]"],
     );
+}
+
+/// `nullscope link` prints a link that decodes to the scene and method it was given, on the
+/// base it was given; bad input is refused with exit status 2.
+#[test]
+fn link_prints_a_link_that_restores_its_scene_and_method() {
+    let output = nullscope(&[
+        "link",
+        "step",
+        "--method",
+        "ratio",
+        "--base",
+        "https://example.org/nullscope/",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    assert_eq!(text.lines().count(), 1, "{text}");
+    assert!(
+        text.starts_with("https://example.org/nullscope/#scene=1."),
+        "{text}"
+    );
+    let link = nullscope_core::link::SceneLink::parse(text.trim()).expect("decodes");
+    let step = nullscope_core::Preset::find("step")
+        .unwrap()
+        .file()
+        .unwrap();
+    assert_eq!(link.scene, step);
+    assert_eq!(link.method.as_deref(), Some("ratio"));
+    // A scene file, on the native app's base.
+    let output = nullscope(&["link", "assets/scenes/thin-spike.json"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let link = nullscope_core::link::SceneLink::parse(stdout(&output).trim()).expect("decodes");
+    assert!(stdout(&output).starts_with("nullscope:#scene=1."));
+    assert_eq!(link.method, None);
+    assert_eq!(
+        link.scene,
+        nullscope_core::load_scene(std::path::Path::new("assets/scenes/thin-spike.json"))
+            .unwrap()
+            .file
+    );
+    for bad in [
+        &["link", "no/such/scene.json"][..],
+        &["link", "step", "--method", "woodcock"],
+    ] {
+        let output = nullscope(bad);
+        assert_eq!(
+            output.status.code(),
+            Some(2),
+            "{bad:?}: {}",
+            stderr(&output)
+        );
+        assert!(stdout(&output).is_empty());
+    }
 }

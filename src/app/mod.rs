@@ -82,6 +82,20 @@ pub struct Startup {
     pub export_png: Option<std::path::PathBuf>,
     /// Seconds to wait before the PNG of `export_png`.
     pub export_after: f64,
+    /// The projector's settings to start with.
+    pub view: StartView,
+}
+
+/// The projector's settings the app starts with (`nullscope open --presenter --high-contrast
+/// --zoom 1.5`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StartView {
+    /// The presenter layout.
+    pub presenter: bool,
+    /// The high-contrast look.
+    pub high_contrast: bool,
+    /// The zoom of every text and line, when not the default.
+    pub zoom: Option<f32>,
 }
 
 /// Opens the app window on the default or restored scene.
@@ -626,6 +640,8 @@ pub struct NullscopeApp {
     /// A PNG to write once this many seconds have passed, and then to close (`open
     /// --export-png`).
     scripted_png: Option<(std::path::PathBuf, f64)>,
+    /// A zoom to set on the first frame (`nullscope open --zoom`).
+    start_zoom: Option<f32>,
     /// The outcome of a PNG export, written by the screenshot's callback.
     png_result: std::sync::Arc<std::sync::Mutex<Option<Result<String, String>>>>,
     /// The browser build's own state: the picked file, the page's fragment and title.
@@ -736,6 +752,7 @@ impl NullscopeApp {
             last_link: None,
             central_rect: None,
             scripted_png: None,
+            start_zoom: None,
             png_result: Default::default(),
             #[cfg(target_arch = "wasm32")]
             web: WebPage::default(),
@@ -771,6 +788,9 @@ impl NullscopeApp {
             self.compare_panel.start(&self.model);
         }
         self.sweep_panel.open |= startup.sweep;
+        self.model.presenter |= startup.view.presenter;
+        self.model.high_contrast |= startup.view.high_contrast;
+        self.start_zoom = startup.view.zoom;
         if let Some(path) = &startup.export_png {
             self.scripted_png = Some((path.clone(), startup.export_after.max(0.0)));
         }
@@ -808,6 +828,7 @@ impl NullscopeApp {
             last_link: _,
             central_rect,
             scripted_png,
+            start_zoom,
             png_result,
             #[cfg(target_arch = "wasm32")]
                 web: _,
@@ -838,6 +859,9 @@ impl NullscopeApp {
                 path.clone()
             })
         });
+        if let Some(zoom) = start_zoom.take() {
+            ui.ctx().set_zoom_factor(zoom);
+        }
         let look = palette::Look {
             high_contrast: model.high_contrast,
         };
@@ -1257,7 +1281,9 @@ fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot::Plo
 /// The toolbar; `windows` are the open flags of the comparison, the sweep and the glossary.
 fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
     let [compare, sweep, glossary] = windows;
-    ui.horizontal(|ui| {
+    // Wrapped: at a projector's zoom, the buttons and the notice take a second row rather than
+    // run off the window.
+    ui.horizontal_wrapped(|ui| {
         ui.heading("nullscope");
         ui.label(egui::RichText::new(&model.doc().file().name).strong());
         ui.separator();
@@ -1454,7 +1480,8 @@ impl NullscopeApp {
     }
 
     /// What the browser build does each frame, before the panels: a file the picker read is
-    /// loaded, a link pasted into the address bar is opened, and the page's title names the scene.
+    /// loaded, a link pasted into the address bar is opened, and the page's title names the scene
+    /// and the method.
     fn web_frame(&mut self, ctx: &egui::Context) {
         let picked = self.web.picked.lock().ok().and_then(|mut slot| slot.take());
         if let Some(picked) = picked {
@@ -1470,7 +1497,11 @@ impl NullscopeApp {
             }
         }
         self.follow_page_link();
-        let title = format!("nullscope: {}", self.model.doc().file().name);
+        let title = format!(
+            "nullscope: {}, {}",
+            self.model.doc().file().name,
+            self.model.method.name()
+        );
         if title != self.web.title {
             web::set_page_title(&title);
             self.web.title = title;
