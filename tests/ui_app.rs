@@ -98,7 +98,7 @@ fn loads_a_preset() {
     assert_eq!(model.doc().file().name, "Step over fog");
     assert_eq!(model.doc().file().extinction.len(), 2);
     assert_eq!(model.doc().file().majorant, MajorantSpec::Constant(3.5));
-    harness.get_by_label_contains("loaded preset step");
+    harness.get_by_label_contains("loaded the preset \"Step over fog\"");
 }
 
 #[test]
@@ -893,7 +893,8 @@ fn a_lesson_advances_sets_its_scene_and_checks_its_task() {
         Some(false)
     );
     harness.get_by_label_contains("to do:");
-    harness.get_by_label("Fit tight").click();
+    // Through accesskit: the button may lie below the side panel's scrolled view.
+    harness.get_by_label("Fit tight").click_accesskit();
     harness.run_steps(3);
     assert_eq!(
         harness.state().lesson_panel.done(&harness.state().model),

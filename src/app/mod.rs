@@ -415,7 +415,11 @@ impl Model {
         let file = nullscope_core::Preset::find(id)
             .ok_or_else(|| format!("no preset `{id}`"))
             .and_then(|preset| preset.file().map_err(|error| error.to_string()));
-        self.load_file(file, &format!("preset {id}"));
+        let what = match &file {
+            Ok(file) => format!("the preset \"{}\"", file.name),
+            Err(_) => format!("the preset `{id}`"),
+        };
+        self.load_file(file, &what);
     }
 
     /// Loads a scene file from disk; a failed load changes nothing and says why.

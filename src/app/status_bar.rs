@@ -42,6 +42,16 @@ impl StatusBar {
             explained(frame, Term::Frame);
             ui.separator();
             let light = analysis.method.info().family == nullscope_core::Family::Light;
+            // In the presenter layout the estimate against the exact answer is the result the
+            // room reads: it is drawn large.
+            let presenter = model.presenter;
+            let emphasis = |text: egui::RichText| {
+                if presenter {
+                    text.heading().strong()
+                } else {
+                    text
+                }
+            };
             match total.filter(|total| total.walks() > 1) {
                 Some(total) if light => {
                     let estimate = total.estimate.mean;
@@ -60,7 +70,7 @@ impl StatusBar {
                     } else {
                         ui.visuals().text_color()
                     };
-                    ui.label(egui::RichText::new(text).color(color));
+                    ui.label(emphasis(egui::RichText::new(text).color(color)));
                 }
                 None if light => {
                     let exact = derived.reference.single_scattering.unwrap_or(f64::NAN);
@@ -88,7 +98,7 @@ impl StatusBar {
                             } else {
                                 palette::channel(channel)
                             };
-                            ui.label(egui::RichText::new(text).color(color));
+                            ui.label(emphasis(egui::RichText::new(text).color(color)));
                         }
                     }
                 }
@@ -107,7 +117,7 @@ impl StatusBar {
                         ui.visuals().text_color()
                     };
                     explained(
-                        ui.label(egui::RichText::new(text).color(color)),
+                        ui.label(emphasis(egui::RichText::new(text).color(color))),
                         Term::Sigma,
                     );
                 }
