@@ -86,11 +86,19 @@ fn scenes() -> Vec<(&'static str, Scene)> {
     ]
 }
 
+/// The methods that run in the lane kernel under a constant majorant.
+const LANE_METHODS: [Method; 4] = [
+    Method::Ratio,
+    Method::ResidualRatio,
+    Method::Delta,
+    Method::WeightedDelta,
+];
+
 #[test]
-fn ratio_lanes_match_walk_by_walk_to_the_bit() {
+fn lanes_match_walk_by_walk_to_the_bit() {
     for (name, scene) in scenes() {
         let setup = Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
-        for method in [Method::Ratio, Method::ResidualRatio] {
+        for method in LANE_METHODS {
             if prepare(method, &setup).check().is_err() {
                 continue;
             }
@@ -117,6 +125,37 @@ fn capped_walks_match_walk_by_walk() {
     let (batched, capped) = compare(Method::Ratio, &setup, 3, 0, 2000);
     assert!(batched);
     assert!(capped > 1000, "only {capped} of 2000 walks were capped");
+    // Free-path walks end early at a real collision: fewer are capped, but some are.
+    for method in [Method::Delta, Method::WeightedDelta] {
+        let (batched, capped) = compare(method, &setup, 3, 0, 2000);
+        assert!(batched, "{method}");
+        assert!(
+            capped > 100,
+            "{method}: only {capped} of 2000 walks were capped"
+        );
+    }
+}
+
+/// Weighted delta tracking under a majorant that does not bound: weights of both signs, in the
+/// kernel as walk by walk (the check warns, and the walks run).
+#[test]
+fn weighted_delta_lanes_match_under_a_non_bounding_majorant() {
+    let setup = Arc::new(
+        preset("non-bounding")
+            .setup(&RunOptions::default())
+            .expect("setup"),
+    );
+    assert!(prepare(Method::WeightedDelta, &setup).check().is_ok());
+    let (batched, _) = compare(Method::WeightedDelta, &setup, 5, 0, 5000);
+    assert!(batched);
+    let prepared = prepare(Method::WeightedDelta, &setup);
+    let negative = (0..5000)
+        .filter(|&walk_index| {
+            let walk = prepared.walk(&mut walk_rng(5, walk_index), &mut NoTrace);
+            walk.sample.is_some_and(|sample| sample.weight < 0.0)
+        })
+        .count();
+    assert!(negative > 0, "no walk carried a negative weight");
 }
 
 #[test]

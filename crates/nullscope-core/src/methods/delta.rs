@@ -4,13 +4,15 @@
 
 use std::ops::ControlFlow;
 
+use super::lanes::{self, LaneHandler};
 use super::{
     Expected, FreePathSample, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult,
+    WalkSink, Walks,
 };
 use crate::describe::FREE_PATH_EVENTS;
 use crate::majorant::PiecewiseConstant;
-use crate::medium::Medium;
-use crate::trace::{Event, EventKind, Recorder};
+use crate::medium::{Medium, SigmaT};
+use crate::trace::{Event, EventKind, NoTrace, Recorder};
 use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
 
 /// Free-path sampling with null collisions.
@@ -183,8 +185,97 @@ impl Tracker for Delta {
         )
     }
 
+    #[inline]
+    fn run_batch(&self, setup: &Setup, seed: u64, walks: Walks, sink: &mut impl WalkSink) -> bool {
+        let length = setup.medium.length();
+        let Some((sigma_maj, inv_sigma_maj)) = lanes::constant_majorant(&setup.majorant, length)
+        else {
+            return false;
+        };
+        let cap = setup.cap;
+        // The profile itself where the medium has no expression: no call in the loop.
+        match setup.medium.linear_only() {
+            Some(lookup) => {
+                let lane = DeltaLane {
+                    lookup,
+                    sigma_maj,
+                    setup,
+                };
+                lanes::run_lanes(&lane, inv_sigma_maj, length, cap, seed, walks, sink);
+            }
+            None => {
+                let lane = DeltaLane {
+                    lookup: &setup.medium,
+                    sigma_maj,
+                    setup,
+                };
+                lanes::run_lanes(&lane, inv_sigma_maj, length, cap, seed, walks, sink);
+            }
+        }
+        true
+    }
+
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
         delta_expected(setup, reference)
+    }
+}
+
+/// Delta tracking in the lane kernel ([`super::lanes`]): at each tentative collision, real when
+/// `u μ̄ < μt`, as [`delta_walk`] decides.
+struct DeltaLane<'a, L> {
+    lookup: &'a L,
+    sigma_maj: f64,
+    setup: &'a Setup,
+}
+
+impl<L: SigmaT> LaneHandler for DeltaLane<'_, L> {
+    type State = Option<Collision>;
+
+    #[inline(always)]
+    fn start(&self) -> Option<Collision> {
+        None
+    }
+
+    #[inline(always)]
+    fn tentative(
+        &self,
+        collision: &mut Option<Collision>,
+        t: f64,
+        rng: &mut WalkRng,
+    ) -> ControlFlow<()> {
+        let sigma_t = self.lookup.sigma_t(t);
+        let height = uniform(rng) * self.sigma_maj;
+        if height < sigma_t {
+            *collision = Some(Collision {
+                scattering_probability: None,
+                t,
+                sigma_t,
+                height: Some(height),
+                sigma_maj: self.sigma_maj,
+            });
+            return ControlFlow::Break(());
+        }
+        ControlFlow::Continue(())
+    }
+
+    #[inline(always)]
+    fn finish(
+        &self,
+        collision: &Option<Collision>,
+        end: WalkEnd,
+        tentative: u32,
+        rng: &mut WalkRng,
+    ) -> WalkResult {
+        finish_free_path(
+            self.setup,
+            *collision,
+            1.0,
+            tentative,
+            tentative,
+            end == WalkEnd::Capped,
+            rng,
+            &mut NoTrace,
+        )
     }
 }
 

@@ -11,6 +11,7 @@ pub mod analytic;
 mod control;
 pub mod decomposition;
 pub mod delta;
+mod lanes;
 pub mod light;
 pub mod marched_exp;
 pub mod next_flight;

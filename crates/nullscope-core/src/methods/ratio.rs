@@ -5,7 +5,7 @@
 use std::ops::ControlFlow;
 
 use super::{
-    Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
+    Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks, lanes,
     sigma_t_rgb,
 };
 use crate::describe::RATIO_EVENTS;
@@ -14,9 +14,7 @@ use crate::majorant::PiecewiseConstant;
 use crate::medium::SigmaT;
 use crate::spectrum::{CHANNELS, Rgb, SpectralWalk, mean};
 use crate::trace::{Event, EventKind, NoTrace, Recorder};
-use crate::walker::{
-    Handler, Tentative, WalkEnd, WalkRng, neg_ln_lanes, uniform, walk_majorant, walk_rng,
-};
+use crate::walker::{Handler, Tentative, WalkEnd, WalkRng, walk_majorant};
 
 /// Transmittance by ratio tracking.
 #[derive(Clone, Copy, Debug, Default)]
@@ -284,18 +282,10 @@ impl<L: SigmaT, C: Control + ?Sized, R: Recorder> Handler for &mut RatioStep<'_,
     }
 }
 
-/// Walks run side by side by [`ratio_lanes`].
-const LANES: usize = 12;
-
-/// Walks `walks` of (residual) ratio tracking against a constant majorant with traces off,
-/// [`LANES`] at a time, and hands each walk's result to `sink` as it ends (not in order).
-/// Returns `false`, having run nothing, when the majorant is not one positive constant.
-///
-/// Each walk draws from its own generator, takes the same steps and multiplies the same factors
-/// in the same order as [`ratio_walk`], so its result is the same to the bit. Running walks side
-/// by side lets their logarithms share vector registers and one walk's start overlap the others'
-/// steps; a lane whose walk ends takes the next walk, and once none is left it idles (it still
-/// steps, and nothing of it is used) until every lane has ended.
+/// Walks `walks` of (residual) ratio tracking against a constant majorant with traces off, in
+/// the lane kernel ([`super::lanes`]), and hands each walk's result to `sink` as it ends (not in
+/// order). Returns `false`, having run nothing, when the majorant is not one positive constant.
+/// Each result is [`ratio_walk`]'s to the bit.
 #[inline(always)]
 pub(super) fn ratio_lanes<C: Control + ?Sized>(
     majorant: &PiecewiseConstant,
@@ -306,138 +296,83 @@ pub(super) fn ratio_lanes<C: Control + ?Sized>(
     walks: std::ops::Range<u64>,
     sink: &mut impl WalkSink,
 ) -> bool {
-    let (Some(&sigma_maj), Some(&inv_sigma_maj)) =
-        (majorant.values().first(), majorant.inverse_values().first())
-    else {
+    let length = setup.medium.length();
+    let Some((_, inv_sigma_maj)) = lanes::constant_majorant(majorant, length) else {
         return false;
     };
-    // A zero (or NaN) majorant or an empty ray takes the walker's own handling of them.
-    let walkable = sigma_maj > 0.0 && setup.medium.length() > 0.0;
-    if !majorant.is_constant() || !walkable {
-        return false;
-    }
-    let lanes = Lanes {
-        inv_sigma_maj,
-        sigma_c: control.in_segment(0),
-        start,
-        length: setup.medium.length(),
-        cap: setup.cap,
-        seed,
-    };
+    let sigma_c = control.in_segment(0);
     match setup.medium.linear_only() {
-        Some(linear) => lanes.run(linear, walks, sink),
-        None => lanes.run(&setup.medium, walks, sink),
+        Some(lookup) => lanes::run_lanes(
+            &RatioLane {
+                lookup,
+                inv_sigma_maj,
+                sigma_c,
+                start,
+                length,
+            },
+            inv_sigma_maj,
+            length,
+            setup.cap,
+            seed,
+            walks,
+            sink,
+        ),
+        None => lanes::run_lanes(
+            &RatioLane {
+                lookup: &setup.medium,
+                inv_sigma_maj,
+                sigma_c,
+                start,
+                length,
+            },
+            inv_sigma_maj,
+            length,
+            setup.cap,
+            seed,
+            walks,
+            sink,
+        ),
     }
     true
 }
 
-/// What every lane of [`ratio_lanes`] shares.
-struct Lanes {
+/// (Residual) ratio tracking in the lane kernel: each tentative collision multiplies the estimate
+/// by `1 − (μt − μc)/μ̄`, as [`RatioStep`] does.
+struct RatioLane<'a, L> {
+    lookup: &'a L,
     inv_sigma_maj: f64,
     /// The control `μc` (0 for ratio tracking).
     sigma_c: f64,
     /// The estimate a walk starts from.
     start: f64,
     length: f64,
-    cap: u32,
-    seed: u64,
 }
 
-impl Lanes {
+impl<L: SigmaT> lanes::LaneHandler for RatioLane<'_, L> {
+    type State = f64;
+
     #[inline(always)]
-    fn run(&self, lookup: &impl SigmaT, walks: std::ops::Range<u64>, sink: &mut impl WalkSink) {
-        let Self {
-            inv_sigma_maj,
-            sigma_c,
-            start,
-            length,
-            cap,
-            seed,
-        } = *self;
-        let mut queue = WalkQueue {
-            next: walks.start,
-            end: walks.end,
-            seed,
-        };
-        let mut walk_index = [0u64; LANES];
-        let mut rng: [WalkRng; LANES] = std::array::from_fn(|_| walk_rng(seed, 0));
-        let mut t = [0.0f64; LANES];
-        let mut estimate = [start; LANES];
-        let mut tentative = [0u32; LANES];
-        // Lanes that have no walk left to take.
-        let mut idle: u32 = 0;
-        for lane in 0..LANES {
-            if !queue.take(&mut walk_index[lane], &mut rng[lane]) {
-                idle |= 1 << lane;
-            }
-        }
-        let all_idle = (1u32 << LANES) - 1;
-        while idle != all_idle {
-            // One step for every lane, the logarithms side by side.
-            let mut x = [0.0; LANES];
-            for (x, rng) in x.iter_mut().zip(&mut rng) {
-                *x = 1.0 - uniform(rng);
-            }
-            let steps = neg_ln_lanes(x);
-            for lane in 0..LANES {
-                // The walker's step in a constant majorant (`Cursor::advance` with one segment).
-                let next_t = t[lane] + steps[lane] * inv_sigma_maj;
-                let inside = next_t < length;
-                if inside && tentative[lane] < cap {
-                    t[lane] = next_t;
-                    tentative[lane] += 1;
-                    let sigma_r = lookup.sigma_t(next_t) - sigma_c;
-                    estimate[lane] *= 1.0 - sigma_r * inv_sigma_maj;
-                    continue;
-                }
-                // The walk ended (once a walk: the branch the processor cannot foresee), and
-                // the lane takes the next one right here.
-                if idle & (1 << lane) != 0 {
-                    continue;
-                }
-                let end = if inside {
-                    WalkEnd::Capped
-                } else {
-                    WalkEnd::Reached
-                };
-                let result = finish_transmittance(
-                    length,
-                    estimate[lane],
-                    tentative[lane],
-                    tentative[lane],
-                    end,
-                    &mut NoTrace,
-                );
-                sink.walk_ended(walk_index[lane], &result);
-                if !queue.take(&mut walk_index[lane], &mut rng[lane]) {
-                    idle |= 1 << lane;
-                }
-                t[lane] = 0.0;
-                estimate[lane] = start;
-                tentative[lane] = 0;
-            }
-        }
+    fn start(&self) -> f64 {
+        self.start
     }
-}
 
-/// The walks [`ratio_lanes`] has yet to start.
-struct WalkQueue {
-    next: u64,
-    end: u64,
-    seed: u64,
-}
-
-impl WalkQueue {
-    /// Puts the next walk's index and generator into a lane's; `false` when none is left.
     #[inline(always)]
-    fn take(&mut self, walk_index: &mut u64, rng: &mut WalkRng) -> bool {
-        if self.next >= self.end {
-            return false;
-        }
-        *walk_index = self.next;
-        *rng = walk_rng(self.seed, self.next);
-        self.next += 1;
-        true
+    fn tentative(&self, estimate: &mut f64, t: f64, _: &mut WalkRng) -> ControlFlow<()> {
+        let sigma_r = self.lookup.sigma_t(t) - self.sigma_c;
+        *estimate *= 1.0 - sigma_r * self.inv_sigma_maj;
+        ControlFlow::Continue(())
+    }
+
+    #[inline(always)]
+    fn finish(&self, estimate: &f64, end: WalkEnd, tentative: u32, _: &mut WalkRng) -> WalkResult {
+        finish_transmittance(
+            self.length,
+            *estimate,
+            tentative,
+            tentative,
+            end,
+            &mut NoTrace,
+        )
     }
 }
 

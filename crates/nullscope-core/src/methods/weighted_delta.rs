@@ -5,9 +5,13 @@
 use std::ops::ControlFlow;
 
 use super::delta::{Collision, delta_expected, finish_free_path};
-use super::{Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult};
+use super::lanes::{self, LaneHandler};
+use super::{
+    Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
+};
 use crate::describe::FREE_PATH_EVENTS;
-use crate::trace::{Event, EventKind, Recorder};
+use crate::medium::SigmaT;
+use crate::trace::{Event, EventKind, NoTrace, Recorder};
 use crate::walker::{WalkEnd, WalkRng, uniform};
 
 /// Free-path sampling with weights, for any positive majorant.
@@ -40,9 +44,104 @@ impl Tracker for WeightedDelta {
         )
     }
 
+    #[inline]
+    fn run_batch(&self, setup: &Setup, seed: u64, walks: Walks, sink: &mut impl WalkSink) -> bool {
+        let length = setup.medium.length();
+        let Some((sigma_maj, inv_sigma_maj)) = lanes::constant_majorant(&setup.majorant, length)
+        else {
+            return false;
+        };
+        let cap = setup.cap;
+        // The profile itself where the medium has no expression: no call in the loop.
+        match setup.medium.linear_only() {
+            Some(lookup) => {
+                let lane = WeightedDeltaLane {
+                    lookup,
+                    sigma_maj,
+                    setup,
+                };
+                lanes::run_lanes(&lane, inv_sigma_maj, length, cap, seed, walks, sink);
+            }
+            None => {
+                let lane = WeightedDeltaLane {
+                    lookup: &setup.medium,
+                    sigma_maj,
+                    setup,
+                };
+                lanes::run_lanes(&lane, inv_sigma_maj, length, cap, seed, walks, sink);
+            }
+        }
+        true
+    }
+
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
         // With a bounding majorant, weighted delta tracking is delta tracking with weights 1.
         delta_expected(setup, reference)
+    }
+}
+
+/// Weighted delta tracking in the lane kernel ([`super::lanes`]): the decision and the weights
+/// of [`weighted_delta_walk`], with the walk's weight and collision as its state.
+struct WeightedDeltaLane<'a, L> {
+    lookup: &'a L,
+    sigma_maj: f64,
+    setup: &'a Setup,
+}
+
+impl<L: SigmaT> LaneHandler for WeightedDeltaLane<'_, L> {
+    type State = (f64, Option<Collision>);
+
+    #[inline(always)]
+    fn start(&self) -> Self::State {
+        (1.0, None)
+    }
+
+    #[inline(always)]
+    fn tentative(
+        &self,
+        (weight, collision): &mut Self::State,
+        t: f64,
+        rng: &mut WalkRng,
+    ) -> ControlFlow<()> {
+        let sigma_maj = self.sigma_maj;
+        let sigma_t = self.lookup.sigma_t(t);
+        let sigma_n = sigma_maj - sigma_t;
+        let total = sigma_t.abs() + sigma_n.abs();
+        let factor = total / sigma_maj;
+        let height = uniform(rng) * total;
+        if height < sigma_t.abs() {
+            *weight *= factor.copysign(sigma_t);
+            *collision = Some(Collision {
+                scattering_probability: None,
+                t,
+                sigma_t,
+                height: Some(height),
+                sigma_maj,
+            });
+            return ControlFlow::Break(());
+        }
+        *weight *= factor.copysign(sigma_n);
+        ControlFlow::Continue(())
+    }
+
+    #[inline(always)]
+    fn finish(
+        &self,
+        (weight, collision): &Self::State,
+        end: WalkEnd,
+        tentative: u32,
+        rng: &mut WalkRng,
+    ) -> WalkResult {
+        finish_free_path(
+            self.setup,
+            *collision,
+            *weight,
+            tentative,
+            tentative,
+            end == WalkEnd::Capped,
+            rng,
+            &mut NoTrace,
+        )
     }
 }
 
