@@ -655,6 +655,68 @@ fn targets(figures: &[Figure], limit: f64, scaling: Option<&Scaling>) -> Vec<Tar
             });
         }
     }
+    // Round two: every path near the limit, not only ratio tracking.
+    let over_limit =
+        |name: &str| rate(name).map(|rate| if limit > 0.0 { rate / limit } else { 0.0 });
+    for (name, what, at_least) in [
+        (
+            "delta/constant/8-point",
+            "delta tracking, constant μ̄, 8-point profile: tentative collisions/s over the bare \
+             loop's",
+            0.35,
+        ),
+        (
+            REFERENCE_SCENARIO,
+            "ratio tracking, constant μ̄, 8-point profile: tentative collisions/s over the bare \
+             loop's (round two)",
+            0.75,
+        ),
+        (
+            "ratio/constant/expression",
+            "ratio tracking on the expression 1 + 0.8 sin(6t): tentative collisions/s over the \
+             bare loop's",
+            0.3,
+        ),
+    ] {
+        if let Some(measured) = over_limit(name) {
+            targets.push(Target {
+                what: what.to_owned(),
+                target: format!("≥ {at_least}"),
+                measured,
+                met: measured >= at_least,
+            });
+        }
+    }
+    if let (Some(grid), Some(constant)) = (rate("ratio/grid-64/8-point"), rate(REFERENCE_SCENARIO))
+    {
+        let share = if constant > 0.0 { grid / constant } else { 0.0 };
+        targets.push(Target {
+            what: "ratio tracking under a 64-cell grid: tentative collisions/s over the same \
+                   profile's under a constant μ̄"
+                .to_owned(),
+            target: "≥ 0.5".to_owned(),
+            measured: share,
+            met: share >= 0.5,
+        });
+    }
+    if let (Some(graded), Some(reference)) = (
+        rate("ratio/constant/100000-point-graded"),
+        rate(REFERENCE_SCENARIO),
+    ) {
+        let slowdown = if graded > 0.0 {
+            reference / graded
+        } else {
+            f64::INFINITY
+        };
+        targets.push(Target {
+            what: "ratio tracking, constant μ̄: time per tentative collision, 100 000 unevenly \
+                   spread points over 8 points"
+                .to_owned(),
+            target: "≤ 1.5".to_owned(),
+            measured: slowdown,
+            met: slowdown <= 1.5,
+        });
+    }
     if let Some(scaling) = scaling {
         targets.push(Target {
             what: format!(

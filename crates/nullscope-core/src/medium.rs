@@ -581,23 +581,28 @@ impl Medium {
 
     /// The probability that a real collision at `t`, where the extinction is `sigma_t`, is a
     /// scattering: `μs(t) / μt(t)`.
-    #[inline]
+    #[inline(always)]
     pub fn scattering_probability(&self, t: f64, sigma_t: f64) -> f64 {
         match &self.albedo {
             Albedo::Constant(value) => *value,
-            Albedo::PerComponent(values) => {
-                if sigma_t <= 0.0 {
-                    return 0.0;
-                }
-                let sigma_s: f64 = self
-                    .components
-                    .iter()
-                    .zip(values)
-                    .map(|(component, albedo)| albedo * component.sigma_t(t))
-                    .sum();
-                sigma_s / sigma_t
-            }
+            // Out of line: the loop over the components would crowd every walk that inlines this.
+            Albedo::PerComponent(values) => self.per_component_scattering(values, t, sigma_t),
         }
+    }
+
+    /// [`Medium::scattering_probability`] with an albedo per component: `Σ αᵢ μᵢ(t) / μt(t)`.
+    #[inline(never)]
+    fn per_component_scattering(&self, values: &[f64], t: f64, sigma_t: f64) -> f64 {
+        if sigma_t <= 0.0 {
+            return 0.0;
+        }
+        let sigma_s: f64 = self
+            .components
+            .iter()
+            .zip(values)
+            .map(|(component, albedo)| albedo * component.sigma_t(t))
+            .sum();
+        sigma_s / sigma_t
     }
 
     /// `τ(0, t)`: exact for piecewise-linear parts, adaptive quadrature for expressions.

@@ -147,6 +147,9 @@ pub struct Histogram {
     pub escape: f64,
     /// Number of samples.
     pub samples: u64,
+    /// Bins per unit of length, `bins / length`: a sample's bin takes a product, not a division.
+    #[serde(skip)]
+    bins_per_length: f64,
 }
 
 impl Histogram {
@@ -159,6 +162,7 @@ impl Histogram {
             weights_squared: vec![0.0; bins],
             escape: 0.0,
             samples: 0,
+            bins_per_length: bins as f64 / length,
         }
     }
 
@@ -166,14 +170,20 @@ impl Histogram {
     #[inline(always)]
     pub fn push(&mut self, sample: &FreePathSample) {
         self.samples += 1;
-        if sample.event == EventKind::Escape {
-            self.escape += sample.weight;
-            return;
-        }
+        // Without a branch on the kind of event (escape or real collision: the processor cannot
+        // foresee it): an escape adds its weight to the escape mass and nothing to its bin.
+        let escaped = sample.event == EventKind::Escape;
+        let weight = sample.weight;
+        let (to_bin, to_escape) = if escaped {
+            (0.0, weight)
+        } else {
+            (weight, 0.0)
+        };
         let bins = self.weights.len();
-        let bin = ((sample.distance / self.length * bins as f64) as usize).min(bins - 1);
-        self.weights[bin] += sample.weight;
-        self.weights_squared[bin] += sample.weight * sample.weight;
+        let bin = ((sample.distance * self.bins_per_length) as usize).min(bins - 1);
+        self.escape += to_escape;
+        self.weights[bin] += to_bin;
+        self.weights_squared[bin] += to_bin * to_bin;
     }
 
     /// Adds the samples of a chromatic walk with their weights in `channel`: one sample of the
@@ -369,11 +379,12 @@ impl Accumulator {
         self.lookups += u64::from(result.lookups);
         self.capped += u64::from(result.capped);
         if let Some(sample) = &result.sample {
-            match sample.event {
-                EventKind::Absorption => self.absorptions += 1,
-                EventKind::Scattering => self.scatterings += 1,
-                _ => self.escapes += 1,
-            }
+            // Counted without a branch on the event, which is random.
+            let absorbed = sample.event == EventKind::Absorption;
+            let scattered = sample.event == EventKind::Scattering;
+            self.absorptions += u64::from(absorbed);
+            self.scatterings += u64::from(scattered);
+            self.escapes += u64::from(!absorbed && !scattered);
             self.histogram.push(sample);
         }
     }

@@ -30,10 +30,33 @@ fn split_mix(mut z: u64) -> u64 {
 /// results do not depend on how walks are spread over threads.
 #[inline]
 pub fn walk_rng(seed: u64, walk_index: u64) -> WalkRng {
-    let high = split_mix(seed ^ 0x6a09_e667_f3bc_c909);
-    let low = split_mix(high ^ split_mix(walk_index));
-    let state = (u128::from(split_mix(high.wrapping_add(walk_index))) << 64) | u128::from(low);
-    WalkRng::new(state)
+    WalkSeed::new(seed).rng(walk_index)
+}
+
+/// A seed made ready for [`walk_rng`]: the part of a walk's generator that depends on the seed
+/// alone, computed once for many walks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WalkSeed {
+    high: u64,
+}
+
+impl WalkSeed {
+    /// The seed `seed`, made ready.
+    #[inline]
+    pub fn new(seed: u64) -> Self {
+        Self {
+            high: split_mix(seed ^ 0x6a09_e667_f3bc_c909),
+        }
+    }
+
+    /// The generator of walk `walk_index`: [`walk_rng`]`(seed, walk_index)`, to the bit.
+    #[inline(always)]
+    pub fn rng(self, walk_index: u64) -> WalkRng {
+        let high = self.high;
+        let low = split_mix(high ^ split_mix(walk_index));
+        let state = (u128::from(split_mix(high.wrapping_add(walk_index))) << 64) | u128::from(low);
+        WalkRng::new(state)
+    }
 }
 
 /// A uniform sample `u` in `[0, 1)` with 53 random bits.

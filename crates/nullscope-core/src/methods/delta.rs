@@ -12,7 +12,7 @@ use super::{
 use crate::describe::FREE_PATH_EVENTS;
 use crate::majorant::PiecewiseConstant;
 use crate::medium::{Medium, SigmaT};
-use crate::trace::{Event, EventKind, NoTrace, Recorder};
+use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
 
 /// Free-path sampling with null collisions.
@@ -228,54 +228,78 @@ struct DeltaLane<'a, L> {
     setup: &'a Setup,
 }
 
+/// The last tentative collision of a walk in [`DeltaLane`]: its place and `μt` there.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct LastTentative {
+    t: f64,
+    sigma_t: f64,
+}
+
 impl<L: SigmaT> LaneHandler for DeltaLane<'_, L> {
-    type State = Option<Collision>;
+    type State = LastTentative;
 
     #[inline(always)]
-    fn start(&self) -> Option<Collision> {
-        None
+    fn start(&self) -> LastTentative {
+        LastTentative::default()
     }
 
     #[inline(always)]
-    fn tentative(
-        &self,
-        collision: &mut Option<Collision>,
-        t: f64,
-        rng: &mut WalkRng,
-    ) -> ControlFlow<()> {
+    fn tentative(&self, last: &mut LastTentative, t: f64, rng: &mut WalkRng) -> bool {
         let sigma_t = self.lookup.sigma_t(t);
         let height = uniform(rng) * self.sigma_maj;
-        if height < sigma_t {
-            *collision = Some(Collision {
-                scattering_probability: None,
-                t,
-                sigma_t,
-                height: Some(height),
-                sigma_maj: self.sigma_maj,
-            });
-            return ControlFlow::Break(());
-        }
-        ControlFlow::Continue(())
+        // Kept whatever the outcome: it is the real collision only if the walk stops here.
+        *last = LastTentative { t, sigma_t };
+        height < sigma_t
     }
 
     #[inline(always)]
     fn finish(
         &self,
-        collision: &Option<Collision>,
+        last: &LastTentative,
         end: WalkEnd,
         tentative: u32,
         rng: &mut WalkRng,
     ) -> WalkResult {
-        finish_free_path(
-            self.setup,
-            *collision,
-            1.0,
-            tentative,
-            tentative,
-            end == WalkEnd::Capped,
-            rng,
-            &mut NoTrace,
-        )
+        finish_free_path_lane(self.setup, end, last.t, last.sigma_t, 1.0, tentative, rng)
+    }
+}
+
+/// [`finish_free_path`] with traces off, for the lane kernel, written without a branch on how
+/// the walk ended: a walk that stopped at `t` (where `μt = sigma_t`) scatters or is absorbed
+/// there, one that escaped or was capped ends at `L`. The draw that tells scattering from
+/// absorption is made either way: after an escape it is never seen, as the lane's generator is
+/// seeded again for its next walk. The result is [`finish_free_path`]'s to the bit.
+#[inline(always)]
+pub(super) fn finish_free_path_lane(
+    setup: &Setup,
+    end: WalkEnd,
+    t: f64,
+    sigma_t: f64,
+    weight: f64,
+    tentative: u32,
+    rng: &mut WalkRng,
+) -> WalkResult {
+    let stopped = end == WalkEnd::Stopped;
+    let capped = end == WalkEnd::Capped;
+    let scatters = uniform(rng) < setup.medium.scattering_probability(t, sigma_t);
+    let real = if scatters {
+        EventKind::Scattering
+    } else {
+        EventKind::Absorption
+    };
+    let event = if stopped { real } else { EventKind::Escape };
+    let distance = if stopped { t } else { setup.medium.length() };
+    let escaped = !stopped && !capped;
+    WalkResult {
+        estimate: if escaped { weight } else { 0.0 },
+        sample: Some(FreePathSample {
+            distance,
+            weight,
+            event,
+        }),
+        tentative,
+        lookups: tentative,
+        capped,
     }
 }
 

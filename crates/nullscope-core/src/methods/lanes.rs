@@ -11,11 +11,9 @@
 //! walk ends takes the next walk, and once none is left it idles (it still steps, and nothing of
 //! it is used) until every lane has ended.
 
-use std::ops::ControlFlow;
-
 use super::{WalkResult, WalkSink, Walks};
 use crate::majorant::PiecewiseConstant;
-use crate::walker::{WalkEnd, WalkRng, neg_ln_lanes, uniform, walk_rng};
+use crate::walker::{WalkEnd, WalkRng, WalkSeed, neg_ln_lanes, uniform, walk_rng};
 
 /// Walks run side by side.
 pub(super) const LANES: usize = 12;
@@ -30,9 +28,11 @@ pub(super) trait LaneHandler {
     /// The state a walk starts from.
     fn start(&self) -> Self::State;
 
-    /// A tentative collision at `t`: go on, or stop the walk (at a real collision). `rng` is the
-    /// walk's own generator.
-    fn tentative(&self, state: &mut Self::State, t: f64, rng: &mut WalkRng) -> ControlFlow<()>;
+    /// A tentative collision at `t`: whether the walk stops here (at a real collision). `rng` is
+    /// the walk's own generator. Best written without a branch on the outcome (the state updated
+    /// either way, the outcome a select): the kernel gathers the lanes that stopped and ends them
+    /// after the step, so that a random decision costs no mispredicted branch.
+    fn tentative(&self, state: &mut Self::State, t: f64, rng: &mut WalkRng) -> bool;
 
     /// The walk's result, once it ended as `end` after `tentative` tentative collisions (each one
     /// looked `μt` up once).
@@ -74,7 +74,7 @@ pub(super) fn run_lanes<H: LaneHandler>(
     let mut queue = WalkQueue {
         next: walks.start,
         end: walks.end,
-        seed,
+        seed: WalkSeed::new(seed),
     };
     let mut walk_index = [0u64; LANES];
     let mut rng: [WalkRng; LANES] = std::array::from_fn(|_| walk_rng(seed, 0));
@@ -96,34 +96,46 @@ pub(super) fn run_lanes<H: LaneHandler>(
             *x = 1.0 - uniform(rng);
         }
         let steps = neg_ln_lanes(x);
+        // Bits of the lanes whose walk ended at this step, and how.
+        let mut ended: u32 = 0;
+        let mut stopped: u32 = 0;
+        let mut capped: u32 = 0;
         for lane in 0..LANES {
             // The walker's step in a constant majorant (`Cursor::advance` with one segment).
             let next_t = t[lane] + steps[lane] * inv_sigma_maj;
             let inside = next_t < length;
-            let end = if inside && tentative[lane] < cap {
+            if inside && tentative[lane] < cap {
                 t[lane] = next_t;
                 tentative[lane] += 1;
-                if handler
-                    .tentative(&mut state[lane], next_t, &mut rng[lane])
-                    .is_continue()
-                {
-                    continue;
-                }
-                WalkEnd::Stopped
-            } else if inside {
-                WalkEnd::Capped
+                let stop = handler.tentative(&mut state[lane], next_t, &mut rng[lane]);
+                ended |= u32::from(stop) << lane;
+                stopped |= u32::from(stop) << lane;
             } else {
-                WalkEnd::Reached
-            };
-            // The walk ended (once a walk: the branch the processor cannot foresee), and the
-            // lane takes the next one right here.
-            if idle & (1 << lane) != 0 {
-                continue;
+                ended |= 1 << lane;
+                capped |= u32::from(inside) << lane;
             }
+        }
+        // The walks that ended (the lanes that idle aside) end here, each lane taking the next
+        // walk: one loop over the set bits, in place of a branch per lane the processor cannot
+        // foresee.
+        let mut ending = ended & !idle;
+        while ending != 0 {
+            let lane = ending.trailing_zeros() as usize;
+            ending &= ending - 1;
+            let bit = 1 << lane;
+            // How it ended, read from the bits without a branch (stopped and capped exclude
+            // each other).
+            const ENDS: [WalkEnd; 4] = [
+                WalkEnd::Reached,
+                WalkEnd::Stopped,
+                WalkEnd::Capped,
+                WalkEnd::Stopped,
+            ];
+            let end = ENDS[((stopped >> lane) & 1 | ((capped >> lane) & 1) << 1) as usize];
             let result = handler.finish(&state[lane], end, tentative[lane], &mut rng[lane]);
             sink.walk_ended(walk_index[lane], &result);
             if !queue.take(&mut walk_index[lane], &mut rng[lane]) {
-                idle |= 1 << lane;
+                idle |= bit;
             }
             t[lane] = 0.0;
             state[lane] = handler.start();
@@ -136,7 +148,7 @@ pub(super) fn run_lanes<H: LaneHandler>(
 struct WalkQueue {
     next: u64,
     end: u64,
-    seed: u64,
+    seed: WalkSeed,
 }
 
 impl WalkQueue {
@@ -147,7 +159,7 @@ impl WalkQueue {
             return false;
         }
         *walk_index = self.next;
-        *rng = walk_rng(self.seed, self.next);
+        *rng = self.seed.rng(self.next);
         self.next += 1;
         true
     }

@@ -357,10 +357,10 @@ impl<L: SigmaT> lanes::LaneHandler for RatioLane<'_, L> {
     }
 
     #[inline(always)]
-    fn tentative(&self, estimate: &mut f64, t: f64, _: &mut WalkRng) -> ControlFlow<()> {
+    fn tentative(&self, estimate: &mut f64, t: f64, _: &mut WalkRng) -> bool {
         let sigma_r = self.lookup.sigma_t(t) - self.sigma_c;
         *estimate *= 1.0 - sigma_r * self.inv_sigma_maj;
-        ControlFlow::Continue(())
+        false
     }
 
     #[inline(always)]

@@ -4,14 +4,14 @@
 
 use std::ops::ControlFlow;
 
-use super::delta::{Collision, delta_expected, finish_free_path};
+use super::delta::{Collision, delta_expected, finish_free_path, finish_free_path_lane};
 use super::lanes::{self, LaneHandler};
 use super::{
     Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
 };
 use crate::describe::FREE_PATH_EVENTS;
 use crate::medium::SigmaT;
-use crate::trace::{Event, EventKind, NoTrace, Recorder};
+use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkEnd, WalkRng, uniform};
 
 /// Free-path sampling with weights, for any positive majorant.
@@ -88,59 +88,59 @@ struct WeightedDeltaLane<'a, L> {
     setup: &'a Setup,
 }
 
+/// A walk of [`WeightedDeltaLane`]: its weight, and its last tentative collision's place and `μt`.
+#[derive(Clone, Copy, Debug)]
+struct WeightedLast {
+    weight: f64,
+    t: f64,
+    sigma_t: f64,
+}
+
 impl<L: SigmaT> LaneHandler for WeightedDeltaLane<'_, L> {
-    type State = (f64, Option<Collision>);
+    type State = WeightedLast;
 
     #[inline(always)]
-    fn start(&self) -> Self::State {
-        (1.0, None)
+    fn start(&self) -> WeightedLast {
+        WeightedLast {
+            weight: 1.0,
+            t: 0.0,
+            sigma_t: 0.0,
+        }
     }
 
     #[inline(always)]
-    fn tentative(
-        &self,
-        (weight, collision): &mut Self::State,
-        t: f64,
-        rng: &mut WalkRng,
-    ) -> ControlFlow<()> {
+    fn tentative(&self, walk: &mut WeightedLast, t: f64, rng: &mut WalkRng) -> bool {
         let sigma_maj = self.sigma_maj;
         let sigma_t = self.lookup.sigma_t(t);
         let sigma_n = sigma_maj - sigma_t;
         let total = sigma_t.abs() + sigma_n.abs();
         let factor = total / sigma_maj;
         let height = uniform(rng) * total;
-        if height < sigma_t.abs() {
-            *weight *= factor.copysign(sigma_t);
-            *collision = Some(Collision {
-                scattering_probability: None,
-                t,
-                sigma_t,
-                height: Some(height),
-                sigma_maj,
-            });
-            return ControlFlow::Break(());
-        }
-        *weight *= factor.copysign(sigma_n);
-        ControlFlow::Continue(())
+        let real = height < sigma_t.abs();
+        // The weight takes the sign of the branch taken; the rest is kept whatever the outcome.
+        let sign = if real { sigma_t } else { sigma_n };
+        walk.weight *= factor.copysign(sign);
+        walk.t = t;
+        walk.sigma_t = sigma_t;
+        real
     }
 
     #[inline(always)]
     fn finish(
         &self,
-        (weight, collision): &Self::State,
+        walk: &WeightedLast,
         end: WalkEnd,
         tentative: u32,
         rng: &mut WalkRng,
     ) -> WalkResult {
-        finish_free_path(
+        finish_free_path_lane(
             self.setup,
-            *collision,
-            *weight,
+            end,
+            walk.t,
+            walk.sigma_t,
+            walk.weight,
             tentative,
-            tentative,
-            end == WalkEnd::Capped,
             rng,
-            &mut NoTrace,
         )
     }
 }
