@@ -26,6 +26,56 @@ pub struct PiecewiseConstant {
     prefix: Vec<f64>,
     /// Set when the edges are equally spaced: cells per unit length, for O(1) lookups.
     uniform_cells_per_length: Option<f64>,
+    /// The cell where each of [`DepthGuide`]'s equal slices of optical depth starts, for grids of
+    /// at most [`GUIDED_CELLS`] cells with a positive depth (empty otherwise).
+    depth_guide: DepthGuide,
+}
+
+/// Grids of at most this many cells get a [`DepthGuide`]: the lane kernel walks them by
+/// inverting their optical depth. Larger grids take the walker.
+pub const GUIDED_CELLS: usize = 4096;
+
+/// Slices of optical depth per cell in a [`DepthGuide`]: enough that the slice's cell is the cell
+/// itself or the next one nearly always, so that one step without a branch finds it.
+const GUIDE_SLICES_PER_CELL: usize = 4;
+
+/// An index into the cumulative optical depth of a grid: `∫μ̄` cut into equal slices, and for
+/// each slice the cell whose depth range holds its start. The cell at depth `D` is then the
+/// slice's cell, or one of the next few: no binary search.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct DepthGuide {
+    /// Slices per unit of optical depth.
+    slices_per_depth: f64,
+    /// The cell holding the start of each slice.
+    cells: Vec<u32>,
+}
+
+impl DepthGuide {
+    /// The guide of cells with cumulative depths `prefix` (one per edge), or an empty one.
+    fn new(prefix: &[f64]) -> Self {
+        let cells = prefix.len().saturating_sub(1);
+        let total = prefix.last().copied().unwrap_or(0.0);
+        if cells == 0 || cells > GUIDED_CELLS || !(total > 0.0 && total.is_finite()) {
+            return Self::default();
+        }
+        let slices = cells * GUIDE_SLICES_PER_CELL;
+        let slices_per_depth = slices as f64 / total;
+        let mut cell = 0usize;
+        let guide = (0..slices)
+            .map(|slice| {
+                let start = slice as f64 / slices_per_depth;
+                // The last cell whose range [prefix[i], prefix[i + 1]) holds `start`.
+                while cell + 1 < cells && prefix[cell + 1] <= start {
+                    cell += 1;
+                }
+                cell as u32
+            })
+            .collect();
+        Self {
+            slices_per_depth,
+            cells: guide,
+        }
+    }
 }
 
 /// Samples of an expression per cell, at most `most`, for a function of `cells` cells: about a
@@ -79,13 +129,44 @@ impl PiecewiseConstant {
             .iter()
             .map(|&value| if value > 0.0 { 1.0 / value } else { 0.0 })
             .collect();
+        let depth_guide = DepthGuide::new(&prefix);
         Self {
             edges,
             values,
             inverse_values,
             prefix,
             uniform_cells_per_length: None,
+            depth_guide,
         }
+    }
+
+    /// Whether [`PiecewiseConstant::segment_at_depth`] can be used: a grid of at most
+    /// [`GUIDED_CELLS`] cells with a positive, finite `∫μ̄`.
+    pub fn is_guided(&self) -> bool {
+        !self.depth_guide.cells.is_empty()
+    }
+
+    /// The cell where the cumulative optical depth reaches `depth`, for `0 ≤ depth < ∫μ̄`: the
+    /// cell `i` with `prefix[i] ≤ depth < prefix[i + 1]` (never a cell of zero majorant, whose
+    /// range is empty). Depths past `∫μ̄` give the last cell with a positive majorant or the
+    /// last cell. Only for a guided grid ([`PiecewiseConstant::is_guided`]).
+    #[inline(always)]
+    pub fn segment_at_depth(&self, depth: f64) -> usize {
+        let guide = &self.depth_guide;
+        let slices = guide.cells.len();
+        let slice = ((depth * guide.slices_per_depth) as usize).min(slices - 1);
+        let mut cell = guide.cells[slice] as usize;
+        let last = self.values.len() - 1;
+        // One step without a branch (`prefix` has an entry past the last cell), then the rare
+        // slice that holds more than one edge.
+        while cell < last && self.prefix[cell + 1] <= depth {
+            cell += 1;
+        }
+        // The slice's start, rounded, may lie past `depth`: never in practice a step back.
+        while cell > 0 && self.prefix[cell] > depth {
+            cell -= 1;
+        }
+        cell
     }
 
     /// The cell edges, `values().len() + 1` of them, from 0 to `L`.
@@ -782,6 +863,48 @@ impl MajorantDiagnostics {
 mod tests {
     use super::*;
     use crate::medium::{AlbedoSpec, ComponentSpec};
+
+    #[test]
+    fn the_depth_guide_finds_the_cell_of_every_depth_skipping_empty_cells() {
+        // Uneven cells, empty ones among them (first, inner and last), and a single cell.
+        let grids = [
+            PiecewiseConstant::with_edges(
+                vec![0.0, 0.3, 0.5, 1.7, 2.0, 2.1, 3.5, 4.0],
+                vec![0.0, 2.0, 0.4, 0.0, 9.0, 0.05, 0.0],
+            ),
+            PiecewiseConstant::uniform(2.0, vec![1.0, 0.0, 0.0, 3.0, 0.5]),
+            PiecewiseConstant::uniform(1.0, vec![2.5]),
+        ];
+        let mut rng = crate::walker::walk_rng(3, 0);
+        for grid in &grids {
+            assert!(grid.is_guided());
+            let prefix = grid.prefix();
+            let total = grid.integral();
+            let brute = |depth: f64| {
+                (0..grid.values().len())
+                    .find(|&cell| prefix[cell] <= depth && depth < prefix[cell + 1])
+                    .expect("a cell holds every depth below the total")
+            };
+            // Random depths, every edge's depth, and the depths just below each edge.
+            let mut depths: Vec<f64> = (0..20_000)
+                .map(|_| crate::walker::uniform(&mut rng) * total)
+                .collect();
+            for &edge_depth in &prefix[..prefix.len() - 1] {
+                depths.push(edge_depth);
+                if edge_depth > 0.0 {
+                    depths.push(f64::from_bits(edge_depth.to_bits() - 1));
+                }
+            }
+            for depth in depths.into_iter().filter(|&depth| depth < total) {
+                let cell = grid.segment_at_depth(depth);
+                assert_eq!(cell, brute(depth), "depth {depth} of {total}");
+                assert!(grid.values()[cell] > 0.0);
+            }
+        }
+        // Too many cells, or no depth at all: no guide, and the walker walks them.
+        assert!(!PiecewiseConstant::uniform(1.0, vec![1.0; GUIDED_CELLS + 1]).is_guided());
+        assert!(!PiecewiseConstant::uniform(1.0, vec![0.0; 4]).is_guided());
+    }
 
     fn step_medium() -> Medium {
         Medium::new(

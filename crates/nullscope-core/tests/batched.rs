@@ -1,13 +1,16 @@
 //! The batched kernels (`Method::run_batch`, walks side by side in lanes) give every walk the
-//! same result, to the bit, as the walk-by-walk path that the app animates and traces.
+//! same result, to the bit, as the walk-by-walk path that the app animates and traces, under a
+//! constant majorant; under a grid they invert the majorant's optical depth, and are held to the
+//! exact answers (4σ and KS).
 
 mod common;
 
 use std::sync::Arc;
 
-use common::{prepare, preset, scene_from_json};
-use nullscope_core::methods::{Method, RunOptions, Setup, WalkResult, WalkSink};
+use common::{assert_within_4_sigma, ks_critical, ks_statistic, prepare, preset, scene_from_json};
+use nullscope_core::methods::{FreePathSample, Method, RunOptions, Setup, WalkResult, WalkSink};
 use nullscope_core::scene::Scene;
+use nullscope_core::stats::Welford;
 use nullscope_core::trace::NoTrace;
 use nullscope_core::walker::walk_rng;
 
@@ -158,17 +161,135 @@ fn weighted_delta_lanes_match_under_a_non_bounding_majorant() {
     assert!(negative > 0, "no walk carried a negative weight");
 }
 
+/// Runs `walks` of `method` from walk 0 in the batched kernel; `None` when it has none for this
+/// setup.
+fn batched(method: Method, setup: &Arc<Setup>, seed: u64, walks: u64) -> Option<Vec<WalkResult>> {
+    let prepared = prepare(method, setup);
+    let mut collect = Collect {
+        first: 0,
+        results: vec![None; walks as usize],
+    };
+    if !prepared.run_batch(seed, 0..walks, &mut collect) {
+        return None;
+    }
+    Some(
+        collect
+            .results
+            .into_iter()
+            .map(|result| result.expect("every walk ended"))
+            .collect(),
+    )
+}
+
+/// A grid with a cell of zero majorant where the medium is empty, an uneven profile and a ray
+/// that the cells cut unevenly: the kernel's inversion of the optical depth is held to the exact
+/// answers, as the walker's crossing of cells is.
+fn grid_scene() -> Scene {
+    scene_from_json(
+        r#"{"name": "grid", "length": 3.0,
+            "extinction": [{"piecewise_linear": [[0, 0.5], [0.9, 2.5], [1.0, 0.0], [2.0, 0.0],
+                [2.0, 1.2], [3, 0.3]]}],
+            "majorant": {"grid": {"cells": 12, "scale": 1.0}}}"#,
+    )
+}
+
+/// A grid over a step with a control below `μt` everywhere, for residual ratio tracking.
+fn controlled_grid_scene() -> Scene {
+    scene_from_json(
+        r#"{"name": "controlled grid", "length": 4.0,
+            "extinction": [{"piecewise_linear": [[0, 0.5], [1, 0.5], [1, 3.0], [2.5, 3.0],
+                [2.5, 0.2], [4, 0.2]]}],
+            "majorant": {"grid": {"cells": 7, "scale": 1.1}},
+            "control": {"constant": 0.15}}"#,
+    )
+}
+
 #[test]
-fn grid_majorants_run_walk_by_walk() {
-    let scene = scene_from_json(
-        r#"{"name": "grid", "length": 2.0,
-            "extinction": [{"piecewise_linear": [[0, 0.5], [1, 2.0], [2, 0.5]]}],
-            "majorant": {"grid": {"cells": 8, "scale": 1.0}}}"#,
-    );
-    let setup = Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
-    let (batched, _) = compare(Method::Ratio, &setup, 1, 0, 100);
+fn grid_majorants_run_in_the_kernel_and_agree_with_the_exact_answers() {
+    let setup = Arc::new(grid_scene().setup(&RunOptions::default()).expect("setup"));
+    assert!(setup.majorant.values().len() == 12);
     assert!(
-        !batched,
-        "a grid majorant took the constant-majorant kernel"
+        setup.majorant.values().contains(&0.0),
+        "no empty cell: {:?}",
+        setup.majorant.values()
     );
+    let reference = nullscope_core::exact::Reference::new(&setup);
+    let exact = reference.transmittance;
+    let depth = setup.majorant.integral();
+    let walks = 200_000;
+    let controlled = Arc::new(
+        controlled_grid_scene()
+            .setup(&RunOptions::default())
+            .expect("setup"),
+    );
+    let controlled_exact = nullscope_core::exact::Reference::new(&controlled).transmittance;
+    let residual = batched(Method::ResidualRatio, &controlled, 29, walks)
+        .expect("residual ratio on a grid takes the kernel");
+    let mut estimate = Welford::default();
+    for result in &residual {
+        estimate.push(result.estimate);
+    }
+    assert_within_4_sigma(
+        "residual-ratio on a grid: T(L)",
+        &estimate,
+        controlled_exact,
+    );
+    for method in LANE_METHODS {
+        if method == Method::ResidualRatio {
+            continue;
+        }
+        assert!(prepare(method, &setup).check().is_ok(), "{method}");
+        let results = batched(method, &setup, 23, walks)
+            .unwrap_or_else(|| panic!("{method}: a grid took the walker"));
+        let mut estimate = Welford::default();
+        let mut tentative = Welford::default();
+        for result in &results {
+            estimate.push(result.estimate);
+            tentative.push(f64::from(result.tentative));
+            assert_eq!(result.lookups, result.tentative, "{method}");
+            assert!(!result.capped, "{method}");
+        }
+        assert_within_4_sigma(&format!("{method} on a grid: T(L)"), &estimate, exact);
+        // Tentative collisions per walk: every one of the majorant for ratio tracking (a
+        // Poisson count of mean ∫μ̄), those before the real collision for delta tracking (∫μ̄T).
+        match method {
+            Method::Ratio => assert_within_4_sigma("ratio: tentative", &tentative, depth),
+            Method::Delta => assert_within_4_sigma(
+                "delta: tentative",
+                &tentative,
+                reference.majorant_times_transmittance,
+            ),
+            _ => {}
+        }
+        if method == Method::Delta {
+            let samples: Vec<FreePathSample> = results
+                .iter()
+                .map(|result| result.sample.expect("a free-path sample"))
+                .collect();
+            // No collision in the empty stretch [1, 2), where the majorant is zero.
+            assert!(
+                samples
+                    .iter()
+                    .filter(|sample| sample.event.is_real())
+                    .all(|sample| !(1.0..2.0).contains(&sample.distance)),
+                "a real collision where μt = 0"
+            );
+            let statistic =
+                ks_statistic(&samples, |t| nullscope_core::exact::cdf(&setup.medium, t));
+            let critical = ks_critical(samples.len());
+            assert!(
+                statistic < critical,
+                "delta on a grid: KS {statistic} ≥ {critical}"
+            );
+        }
+    }
+    // The walker and the kernel see the same setup: a grid too large for the depth guide takes
+    // the walker.
+    let huge = scene_from_json(
+        r#"{"name": "huge grid", "length": 1.0,
+            "extinction": [{"piecewise_linear": [[0, 0.5], [1, 2.0]]}],
+            "majorant": {"grid": {"cells": 5000, "scale": 1.0}}}"#,
+    );
+    let setup = Arc::new(huge.setup(&RunOptions::default()).expect("setup"));
+    assert!(batched(Method::Ratio, &setup, 1, 10).is_none());
 }

@@ -4,7 +4,7 @@
 
 use std::ops::ControlFlow;
 
-use super::lanes::{self, LaneHandler};
+use super::lanes::{self, LaneHandler, LaneMethod};
 use super::{
     Expected, FreePathSample, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult,
     WalkSink, Walks,
@@ -13,7 +13,7 @@ use crate::describe::FREE_PATH_EVENTS;
 use crate::majorant::PiecewiseConstant;
 use crate::medium::{Medium, SigmaT};
 use crate::trace::{Event, EventKind, Recorder};
-use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform};
+use crate::walker::{Tentative, WalkEnd, WalkRng, sample_t_maj, uniform};
 
 /// Free-path sampling with null collisions.
 #[derive(Clone, Copy, Debug, Default)]
@@ -187,32 +187,14 @@ impl Tracker for Delta {
 
     #[inline]
     fn run_batch(&self, setup: &Setup, seed: u64, walks: Walks, sink: &mut impl WalkSink) -> bool {
-        let length = setup.medium.length();
-        let Some((sigma_maj, inv_sigma_maj)) = lanes::constant_majorant(&setup.majorant, length)
-        else {
-            return false;
-        };
-        let cap = setup.cap;
-        // The profile itself where the medium has no expression: no call in the loop.
-        match setup.medium.linear_only() {
-            Some(lookup) => {
-                let lane = DeltaLane {
-                    lookup,
-                    sigma_maj,
-                    setup,
-                };
-                lanes::run_lanes(&lane, inv_sigma_maj, length, cap, seed, walks, sink);
-            }
-            None => {
-                let lane = DeltaLane {
-                    lookup: &setup.medium,
-                    sigma_maj,
-                    setup,
-                };
-                lanes::run_lanes(&lane, inv_sigma_maj, length, cap, seed, walks, sink);
-            }
-        }
-        true
+        lanes::run_method(
+            &DeltaLanes { setup },
+            setup,
+            &setup.majorant,
+            seed,
+            walks,
+            sink,
+        )
     }
 
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
@@ -220,11 +202,30 @@ impl Tracker for Delta {
     }
 }
 
-/// Delta tracking in the lane kernel ([`super::lanes`]): at each tentative collision, real when
+/// Delta tracking in the lane kernel ([`super::lanes`]).
+struct DeltaLanes<'s> {
+    setup: &'s Setup,
+}
+
+impl LaneMethod for DeltaLanes<'_> {
+    type Handler<'a, L: SigmaT + 'a>
+        = DeltaLane<'a, L>
+    where
+        Self: 'a;
+
+    #[inline(always)]
+    fn handler<'a, L: SigmaT>(&'a self, lookup: &'a L) -> DeltaLane<'a, L> {
+        DeltaLane {
+            lookup,
+            setup: self.setup,
+        }
+    }
+}
+
+/// Delta tracking's decision in the lane kernel: at each tentative collision, real when
 /// `u μ̄ < μt`, as [`delta_walk`] decides.
 struct DeltaLane<'a, L> {
     lookup: &'a L,
-    sigma_maj: f64,
     setup: &'a Setup,
 }
 
@@ -244,9 +245,10 @@ impl<L: SigmaT> LaneHandler for DeltaLane<'_, L> {
     }
 
     #[inline(always)]
-    fn tentative(&self, last: &mut LastTentative, t: f64, rng: &mut WalkRng) -> bool {
+    fn tentative(&self, last: &mut LastTentative, tentative: Tentative, rng: &mut WalkRng) -> bool {
+        let t = tentative.t;
         let sigma_t = self.lookup.sigma_t(t);
-        let height = uniform(rng) * self.sigma_maj;
+        let height = uniform(rng) * tentative.sigma_maj;
         // Kept whatever the outcome: it is the real collision only if the walk stops here.
         *last = LastTentative { t, sigma_t };
         height < sigma_t

@@ -1,19 +1,28 @@
 #![forbid(unsafe_code)]
-//! The lane kernel: [`LANES`] walks side by side under a constant majorant, with traces off. The
-//! walker's shape is kept: the kernel walks the tentative collisions, and a method's
+//! The lane kernel: [`LANES`] walks side by side, with traces off. The walker's shape is kept:
+//! the kernel walks the tentative collisions of a majorant ([`LaneMajorant`]), and a method's
 //! [`LaneHandler`] decides at each one whether to go on or stop, then builds the walk's result.
 //! Ratio, residual ratio, delta and weighted delta tracking run their batches through it.
 //!
-//! Each walk draws from its own generator, takes the same steps and draws the same numbers in the
-//! same order as [`crate::walker::walk_majorant`] does for it, so its result is the same to the
-//! bit as the walk the app animates (`tests/batched.rs`). Running walks side by side lets their
-//! logarithms share vector registers and one walk's start overlap the others' steps; a lane whose
-//! walk ends takes the next walk, and once none is left it idles (it still steps, and nothing of
-//! it is used) until every lane has ended.
+//! - Under a **constant** majorant ([`ConstantMajorant`]) each walk draws from its own generator,
+//!   takes the same steps and draws the same numbers in the same order as
+//!   [`crate::walker::walk_majorant`] does for it, so its result is the same to the bit as the
+//!   walk the app animates (`tests/batched.rs`).
+//! - Under a **grid** ([`GridMajorant`]) a walk does not cross the cells one by one: it adds each
+//!   step to its optical depth along the majorant, and the tentative collision is where the
+//!   majorant's cumulative depth reaches it (an index into the depth, then one product). The
+//!   tentative collisions are the same Poisson process as the walker's, but not the same to the
+//!   bit (each crossing rounds differently), so the grid path is held to the exact answers by the
+//!   KS and 4σ suites instead (`tests/batched.rs`).
+//!
+//! Running walks side by side lets their logarithms share vector registers and one walk's start
+//! overlap the others' steps; a lane whose walk ends takes the next walk, and once none is left it
+//! idles (it still steps, and nothing of it is used) until every lane has ended.
 
-use super::{WalkResult, WalkSink, Walks};
+use super::{Setup, WalkResult, WalkSink, Walks};
 use crate::majorant::PiecewiseConstant;
-use crate::walker::{WalkEnd, WalkRng, WalkSeed, neg_ln_lanes, uniform, walk_rng};
+use crate::medium::SigmaT;
+use crate::walker::{Tentative, WalkEnd, WalkRng, WalkSeed, neg_ln_lanes, uniform, walk_rng};
 
 /// Walks run side by side.
 pub(super) const LANES: usize = 12;
@@ -28,11 +37,11 @@ pub(super) trait LaneHandler {
     /// The state a walk starts from.
     fn start(&self) -> Self::State;
 
-    /// A tentative collision at `t`: whether the walk stops here (at a real collision). `rng` is
-    /// the walk's own generator. Best written without a branch on the outcome (the state updated
+    /// A tentative collision: whether the walk stops here (at a real collision). `rng` is the
+    /// walk's own generator. Best written without a branch on the outcome (the state updated
     /// either way, the outcome a select): the kernel gathers the lanes that stopped and ends them
     /// after the step, so that a random decision costs no mispredicted branch.
-    fn tentative(&self, state: &mut Self::State, t: f64, rng: &mut WalkRng) -> bool;
+    fn tentative(&self, state: &mut Self::State, tentative: Tentative, rng: &mut WalkRng) -> bool;
 
     /// The walk's result, once it ended as `end` after `tentative` tentative collisions (each one
     /// looked `μt` up once).
@@ -45,27 +54,116 @@ pub(super) trait LaneHandler {
     ) -> WalkResult;
 }
 
-/// `majorant` as `(μ̄, 1/μ̄)`, when the lane kernel can walk it over a ray of `length`: one
-/// positive value, and a ray of positive length. Anything else takes the walker.
-#[inline(always)]
-pub(super) fn constant_majorant(majorant: &PiecewiseConstant, length: f64) -> Option<(f64, f64)> {
-    let (&sigma_maj, &inv_sigma_maj) = (
-        majorant.values().first()?,
-        majorant.inverse_values().first()?,
-    );
-    // A zero (or NaN) majorant or an empty ray takes the walker's own handling of them.
-    let walkable = sigma_maj > 0.0 && length > 0.0;
-    (majorant.is_constant() && walkable).then_some((sigma_maj, inv_sigma_maj))
+/// How the lane kernel walks a majorant: a walk's position is one number (its `t`, or its optical
+/// depth along the majorant), moved on by each unit exponential step.
+pub(super) trait LaneMajorant: Copy {
+    /// Moves a walk at `at` (0 at its start) on by the optical depth `tau`: whether the tentative
+    /// collision there lies before `L`, and the collision.
+    fn advance(&self, at: &mut f64, tau: f64) -> (bool, Tentative);
 }
 
-/// Runs `walks` of `handler` under the constant majorant `1/μ̄ = inv_sigma_maj` over `[0,
-/// length)`, at most `cap` tentative collisions each, handing each result to `sink` as the walk
-/// ends (not in order).
+/// A constant majorant: the position is `t`, and a step is the walker's step in one segment.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ConstantMajorant {
+    sigma_maj: f64,
+    inv_sigma_maj: f64,
+    length: f64,
+}
+
+impl LaneMajorant for ConstantMajorant {
+    #[inline(always)]
+    fn advance(&self, t: &mut f64, tau: f64) -> (bool, Tentative) {
+        // The walker's step in a constant majorant (`Cursor::advance` with one segment).
+        *t += tau * self.inv_sigma_maj;
+        let tentative = Tentative {
+            t: *t,
+            sigma_maj: self.sigma_maj,
+            inv_sigma_maj: self.inv_sigma_maj,
+            segment: 0,
+        };
+        (*t < self.length, tentative)
+    }
+}
+
+/// A grid of at most [`crate::majorant::GUIDED_CELLS`] cells: the position is the optical depth
+/// along the majorant, and the tentative collision is where the cumulative depth reaches it.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct GridMajorant<'a> {
+    majorant: &'a PiecewiseConstant,
+    /// `∫_0^L μ̄`.
+    depth: f64,
+    length: f64,
+}
+
+impl LaneMajorant for GridMajorant<'_> {
+    #[inline(always)]
+    fn advance(&self, depth: &mut f64, tau: f64) -> (bool, Tentative) {
+        *depth += tau;
+        let majorant = self.majorant;
+        let segment = majorant.segment_at_depth(*depth);
+        let edges = majorant.edges();
+        let inv_sigma_maj = majorant.inverse_values()[segment];
+        // Inside the cell (a rounding could put it on the next cell's edge).
+        let t = (edges[segment] + (*depth - majorant.prefix()[segment]) * inv_sigma_maj)
+            .min(edges[segment + 1]);
+        let tentative = Tentative {
+            t,
+            sigma_maj: majorant.values()[segment],
+            inv_sigma_maj,
+            segment,
+        };
+        (*depth < self.depth && t < self.length, tentative)
+    }
+}
+
+/// The majorants the lane kernel walks.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum LaneMajorants<'a> {
+    /// One positive value.
+    Constant(ConstantMajorant),
+    /// A guided grid.
+    Grid(GridMajorant<'a>),
+}
+
+/// How the lane kernel walks `majorant` over a ray of `length`, or `None` when it cannot and the
+/// walker must: a constant majorant of one positive value, or a guided grid
+/// ([`PiecewiseConstant::is_guided`]) of positive, finite depth. A zero (or NaN) majorant or an
+/// empty ray takes the walker's own handling of them.
+#[inline(always)]
+pub(super) fn lane_majorant(
+    majorant: &PiecewiseConstant,
+    length: f64,
+) -> Option<LaneMajorants<'_>> {
+    if !(length > 0.0) {
+        return None;
+    }
+    if majorant.is_constant() {
+        let (&sigma_maj, &inv_sigma_maj) = (
+            majorant.values().first()?,
+            majorant.inverse_values().first()?,
+        );
+        return (sigma_maj > 0.0).then_some(LaneMajorants::Constant(ConstantMajorant {
+            sigma_maj,
+            inv_sigma_maj,
+            length,
+        }));
+    }
+    let depth = majorant.integral();
+    (majorant.is_guided() && depth > 0.0 && depth.is_finite()).then_some(LaneMajorants::Grid(
+        GridMajorant {
+            majorant,
+            depth,
+            length,
+        },
+    ))
+}
+
+/// Runs `walks` of `handler` under `majorant`, at most `cap` tentative collisions each, handing
+/// each result to `sink` as the walk ends (not in order).
 #[inline(always)]
 pub(super) fn run_lanes<H: LaneHandler>(
     handler: &H,
-    inv_sigma_maj: f64,
-    length: f64,
+    majorant: impl LaneMajorant,
     cap: u32,
     seed: u64,
     walks: Walks,
@@ -78,7 +176,8 @@ pub(super) fn run_lanes<H: LaneHandler>(
     };
     let mut walk_index = [0u64; LANES];
     let mut rng: [WalkRng; LANES] = std::array::from_fn(|_| walk_rng(seed, 0));
-    let mut t = [0.0f64; LANES];
+    // Each walk's position: its `t`, or its optical depth along a grid.
+    let mut position = [0.0f64; LANES];
     let mut state = [handler.start(); LANES];
     let mut tentative = [0u32; LANES];
     // Lanes that have no walk left to take.
@@ -101,13 +200,11 @@ pub(super) fn run_lanes<H: LaneHandler>(
         let mut stopped: u32 = 0;
         let mut capped: u32 = 0;
         for lane in 0..LANES {
-            // The walker's step in a constant majorant (`Cursor::advance` with one segment).
-            let next_t = t[lane] + steps[lane] * inv_sigma_maj;
-            let inside = next_t < length;
+            // The position moves on whatever comes: a lane whose walk ends starts again from 0.
+            let (inside, at) = majorant.advance(&mut position[lane], steps[lane]);
             if inside && tentative[lane] < cap {
-                t[lane] = next_t;
                 tentative[lane] += 1;
-                let stop = handler.tentative(&mut state[lane], next_t, &mut rng[lane]);
+                let stop = handler.tentative(&mut state[lane], at, &mut rng[lane]);
                 ended |= u32::from(stop) << lane;
                 stopped |= u32::from(stop) << lane;
             } else {
@@ -137,7 +234,7 @@ pub(super) fn run_lanes<H: LaneHandler>(
             if !queue.take(&mut walk_index[lane], &mut rng[lane]) {
                 idle |= bit;
             }
-            t[lane] = 0.0;
+            position[lane] = 0.0;
             state[lane] = handler.start();
             tentative[lane] = 0;
         }
@@ -163,4 +260,56 @@ impl WalkQueue {
         self.next += 1;
         true
     }
+}
+
+/// A method that runs in the lane kernel: its [`LaneHandler`] on a lookup of `μt` (the medium,
+/// or its profile alone when it has no expression, so that the loop holds no call).
+pub(super) trait LaneMethod {
+    /// Its handler on the lookup `L`.
+    type Handler<'a, L: SigmaT + 'a>: LaneHandler
+    where
+        Self: 'a;
+
+    /// Its handler, looking `μt` up through `lookup`.
+    fn handler<'a, L: SigmaT>(&'a self, lookup: &'a L) -> Self::Handler<'a, L>;
+}
+
+/// Runs `walks` of `method` over `majorant` on `setup`'s medium in the lane kernel, each result
+/// to `sink`. Returns `false`, having run nothing, when the kernel cannot walk `majorant`
+/// ([`lane_majorant`]).
+#[inline(always)]
+pub(super) fn run_method<M: LaneMethod>(
+    method: &M,
+    setup: &Setup,
+    majorant: &PiecewiseConstant,
+    seed: u64,
+    walks: Walks,
+    sink: &mut impl WalkSink,
+) -> bool {
+    let Some(lane_majorant) = lane_majorant(majorant, setup.medium.length()) else {
+        return false;
+    };
+    let cap = setup.cap;
+    match (setup.medium.linear_only(), lane_majorant) {
+        (Some(linear), LaneMajorants::Constant(constant)) => {
+            run_lanes(&method.handler(linear), constant, cap, seed, walks, sink);
+        }
+        (Some(linear), LaneMajorants::Grid(grid)) => {
+            run_lanes(&method.handler(linear), grid, cap, seed, walks, sink);
+        }
+        (None, LaneMajorants::Constant(constant)) => {
+            run_lanes(
+                &method.handler(&setup.medium),
+                constant,
+                cap,
+                seed,
+                walks,
+                sink,
+            );
+        }
+        (None, LaneMajorants::Grid(grid)) => {
+            run_lanes(&method.handler(&setup.medium), grid, cap, seed, walks, sink);
+        }
+    }
+    true
 }

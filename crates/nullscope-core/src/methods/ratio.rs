@@ -4,8 +4,9 @@
 
 use std::ops::ControlFlow;
 
+use super::lanes::{self, LaneHandler, LaneMethod};
 use super::{
-    Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks, lanes,
+    Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
     sigma_t_rgb,
 };
 use crate::describe::RATIO_EVENTS;
@@ -282,10 +283,10 @@ impl<L: SigmaT, C: Control + ?Sized, R: Recorder> Handler for &mut RatioStep<'_,
     }
 }
 
-/// Walks `walks` of (residual) ratio tracking against a constant majorant with traces off, in
-/// the lane kernel ([`super::lanes`]), and hands each walk's result to `sink` as it ends (not in
-/// order). Returns `false`, having run nothing, when the majorant is not one positive constant.
-/// Each result is [`ratio_walk`]'s to the bit.
+/// Walks `walks` of (residual) ratio tracking over `majorant` with traces off, in the lane
+/// kernel ([`super::lanes`]), and hands each walk's result to `sink` as it ends (not in order).
+/// Returns `false`, having run nothing, when the kernel cannot walk `majorant`. Under a constant
+/// majorant each result is [`ratio_walk`]'s to the bit.
 #[inline(always)]
 pub(super) fn ratio_lanes<C: Control + ?Sized>(
     majorant: &PiecewiseConstant,
@@ -296,77 +297,65 @@ pub(super) fn ratio_lanes<C: Control + ?Sized>(
     walks: std::ops::Range<u64>,
     sink: &mut impl WalkSink,
 ) -> bool {
-    let length = setup.medium.length();
-    let Some((_, inv_sigma_maj)) = lanes::constant_majorant(majorant, length) else {
-        return false;
+    let method = RatioLanes {
+        control,
+        start,
+        length: setup.medium.length(),
     };
-    let sigma_c = control.in_segment(0);
-    match setup.medium.linear_only() {
-        Some(lookup) => lanes::run_lanes(
-            &RatioLane {
-                lookup,
-                inv_sigma_maj,
-                sigma_c,
-                start,
-                length,
-            },
-            inv_sigma_maj,
-            length,
-            setup.cap,
-            seed,
-            walks,
-            sink,
-        ),
-        None => lanes::run_lanes(
-            &RatioLane {
-                lookup: &setup.medium,
-                inv_sigma_maj,
-                sigma_c,
-                start,
-                length,
-            },
-            inv_sigma_maj,
-            length,
-            setup.cap,
-            seed,
-            walks,
-            sink,
-        ),
-    }
-    true
+    lanes::run_method(&method, setup, majorant, seed, walks, sink)
 }
 
-/// (Residual) ratio tracking in the lane kernel: each tentative collision multiplies the estimate
-/// by `1 − (μt − μc)/μ̄`, as [`RatioStep`] does.
-struct RatioLane<'a, L> {
-    lookup: &'a L,
-    inv_sigma_maj: f64,
-    /// The control `μc` (0 for ratio tracking).
-    sigma_c: f64,
+/// (Residual) ratio tracking in the lane kernel.
+struct RatioLanes<'c, C: ?Sized> {
+    /// `μc` per majorant segment (none for ratio tracking).
+    control: &'c C,
     /// The estimate a walk starts from.
     start: f64,
     length: f64,
 }
 
-impl<L: SigmaT> lanes::LaneHandler for RatioLane<'_, L> {
+impl<C: Control + ?Sized> LaneMethod for RatioLanes<'_, C> {
+    type Handler<'a, L: SigmaT + 'a>
+        = RatioLane<'a, L, C>
+    where
+        Self: 'a;
+
+    #[inline(always)]
+    fn handler<'a, L: SigmaT>(&'a self, lookup: &'a L) -> RatioLane<'a, L, C> {
+        RatioLane {
+            lookup,
+            method: self,
+        }
+    }
+}
+
+/// Ratio tracking's step in the lane kernel: each tentative collision multiplies the estimate by
+/// `1 − (μt − μc)/μ̄`, as [`RatioStep`] does.
+struct RatioLane<'a, L, C: ?Sized> {
+    lookup: &'a L,
+    method: &'a RatioLanes<'a, C>,
+}
+
+impl<L: SigmaT, C: Control + ?Sized> LaneHandler for RatioLane<'_, L, C> {
     type State = f64;
 
     #[inline(always)]
     fn start(&self) -> f64 {
-        self.start
+        self.method.start
     }
 
     #[inline(always)]
-    fn tentative(&self, estimate: &mut f64, t: f64, _: &mut WalkRng) -> bool {
-        let sigma_r = self.lookup.sigma_t(t) - self.sigma_c;
-        *estimate *= 1.0 - sigma_r * self.inv_sigma_maj;
+    fn tentative(&self, estimate: &mut f64, tentative: Tentative, _: &mut WalkRng) -> bool {
+        let sigma_r =
+            self.lookup.sigma_t(tentative.t) - self.method.control.in_segment(tentative.segment);
+        *estimate *= 1.0 - sigma_r * tentative.inv_sigma_maj;
         false
     }
 
     #[inline(always)]
     fn finish(&self, estimate: &f64, end: WalkEnd, tentative: u32, _: &mut WalkRng) -> WalkResult {
         finish_transmittance(
-            self.length,
+            self.method.length,
             *estimate,
             tentative,
             tentative,

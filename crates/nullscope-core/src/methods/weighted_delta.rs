@@ -5,14 +5,14 @@
 use std::ops::ControlFlow;
 
 use super::delta::{Collision, delta_expected, finish_free_path, finish_free_path_lane};
-use super::lanes::{self, LaneHandler};
+use super::lanes::{self, LaneHandler, LaneMethod};
 use super::{
     Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
 };
 use crate::describe::FREE_PATH_EVENTS;
 use crate::medium::SigmaT;
 use crate::trace::{Event, EventKind, Recorder};
-use crate::walker::{WalkEnd, WalkRng, uniform};
+use crate::walker::{Tentative, WalkEnd, WalkRng, uniform};
 
 /// Free-path sampling with weights, for any positive majorant.
 #[derive(Clone, Copy, Debug, Default)]
@@ -46,32 +46,8 @@ impl Tracker for WeightedDelta {
 
     #[inline]
     fn run_batch(&self, setup: &Setup, seed: u64, walks: Walks, sink: &mut impl WalkSink) -> bool {
-        let length = setup.medium.length();
-        let Some((sigma_maj, inv_sigma_maj)) = lanes::constant_majorant(&setup.majorant, length)
-        else {
-            return false;
-        };
-        let cap = setup.cap;
-        // The profile itself where the medium has no expression: no call in the loop.
-        match setup.medium.linear_only() {
-            Some(lookup) => {
-                let lane = WeightedDeltaLane {
-                    lookup,
-                    sigma_maj,
-                    setup,
-                };
-                lanes::run_lanes(&lane, inv_sigma_maj, length, cap, seed, walks, sink);
-            }
-            None => {
-                let lane = WeightedDeltaLane {
-                    lookup: &setup.medium,
-                    sigma_maj,
-                    setup,
-                };
-                lanes::run_lanes(&lane, inv_sigma_maj, length, cap, seed, walks, sink);
-            }
-        }
-        true
+        let method = WeightedDeltaLanes { setup };
+        lanes::run_method(&method, setup, &setup.majorant, seed, walks, sink)
     }
 
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
@@ -80,11 +56,30 @@ impl Tracker for WeightedDelta {
     }
 }
 
-/// Weighted delta tracking in the lane kernel ([`super::lanes`]): the decision and the weights
-/// of [`weighted_delta_walk`], with the walk's weight and collision as its state.
+/// Weighted delta tracking in the lane kernel ([`super::lanes`]).
+struct WeightedDeltaLanes<'s> {
+    setup: &'s Setup,
+}
+
+impl LaneMethod for WeightedDeltaLanes<'_> {
+    type Handler<'a, L: SigmaT + 'a>
+        = WeightedDeltaLane<'a, L>
+    where
+        Self: 'a;
+
+    #[inline(always)]
+    fn handler<'a, L: SigmaT>(&'a self, lookup: &'a L) -> WeightedDeltaLane<'a, L> {
+        WeightedDeltaLane {
+            lookup,
+            setup: self.setup,
+        }
+    }
+}
+
+/// Weighted delta tracking's decision and weights in the lane kernel, as
+/// [`weighted_delta_walk`]'s.
 struct WeightedDeltaLane<'a, L> {
     lookup: &'a L,
-    sigma_maj: f64,
     setup: &'a Setup,
 }
 
@@ -109,8 +104,8 @@ impl<L: SigmaT> LaneHandler for WeightedDeltaLane<'_, L> {
     }
 
     #[inline(always)]
-    fn tentative(&self, walk: &mut WeightedLast, t: f64, rng: &mut WalkRng) -> bool {
-        let sigma_maj = self.sigma_maj;
+    fn tentative(&self, walk: &mut WeightedLast, tentative: Tentative, rng: &mut WalkRng) -> bool {
+        let (t, sigma_maj) = (tentative.t, tentative.sigma_maj);
         let sigma_t = self.lookup.sigma_t(t);
         let sigma_n = sigma_maj - sigma_t;
         let total = sigma_t.abs() + sigma_n.abs();
