@@ -134,7 +134,7 @@ pub(super) fn lane_majorant(
     majorant: &PiecewiseConstant,
     length: f64,
 ) -> Option<LaneMajorants<'_>> {
-    if !(length > 0.0) {
+    if length.is_nan() || length <= 0.0 {
         return None;
     }
     if majorant.is_constant() {
