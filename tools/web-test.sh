@@ -5,7 +5,9 @@
 #   1. the app started: the page's title, which the app sets, names the default scene, and a
 #      screenshot of the page is not blank;
 #   2. a `#scene=` link made by `nullscope link` restores its scene and method: the title names
-#      them.
+#      them;
+#   3. the state is kept in the page's local storage: the plain address, opened again in the same
+#      browser profile, comes back on the link's scene and method.
 # It prints the size of the .wasm, raw and gzipped, and how long each part took.
 #
 # Needs: the wasm32-unknown-unknown target, trunk or wasm-bindgen-cli (the version of the
@@ -59,14 +61,19 @@ done
 
 chromium_bin=$(command -v chromium || command -v chromium-browser || command -v google-chrome || true)
 [ -n "$chromium_bin" ] || { echo "no chromium to test in" >&2; exit 1; }
-# One headless page: $1 what to do (--dump-dom or --screenshot=FILE), $2 the address.
+# One headless page in the browser profile $1: $2 what to do (--dump-dom or --screenshot=FILE),
+# $3 the address.
+page_in() {
+  timeout 120 "$chromium_bin" --headless --no-sandbox --disable-gpu --enable-unsafe-swiftshader \
+    --disable-quic --no-first-run --disable-background-networking --disable-component-update \
+    --disable-sync --user-data-dir="$1" --window-size=1280,800 \
+    --virtual-time-budget="${NULLSCOPE_WEB_BUDGET_MS:-20000}" "$2" "$3" 2>>"$out/chromium.log"
+}
+# The same in a fresh profile (nothing saved).
 page() {
   local profile
   profile=$(mktemp -d)
-  timeout 120 "$chromium_bin" --headless --no-sandbox --disable-gpu --enable-unsafe-swiftshader \
-    --disable-quic --no-first-run --disable-background-networking --disable-component-update \
-    --disable-sync --user-data-dir="$profile" --window-size=1280,800 \
-    --virtual-time-budget="${NULLSCOPE_WEB_BUDGET_MS:-20000}" "$1" "$2" 2>>"$out/chromium.log"
+  page_in "$profile" "$1" "$2"
   rm -rf "$profile"
 }
 title_of() { sed -n 's|.*<title>\(.*\)</title>.*|\1|p' | head -n 1; }
@@ -99,4 +106,17 @@ if [ "$title" != "nullscope: Step over fog, ratio" ]; then
   exit 1
 fi
 page --screenshot="$PWD/$out/web-link.png" "$link" >/dev/null
-echo "PASS: the web build starts and restores a link ($(elapsed) in all)"
+
+echo "== 3. the state is kept in the page's local storage"
+# The link's page runs past the app's 10 s save; the plain address, opened again in the same
+# browser profile, then restores that scene and method.
+profile=$(mktemp -d)
+page_in "$profile" --dump-dom "$link" >/dev/null
+title=$(page_in "$profile" --dump-dom "http://127.0.0.1:$port/" | title_of)
+rm -rf "$profile"
+echo "title: $title"
+if [ "$title" != "nullscope: Step over fog, ratio" ]; then
+  echo "FAIL: the saved state was not restored (title \"$title\")" >&2
+  exit 1
+fi
+echo "PASS: the web build starts, restores a link and keeps its state ($(elapsed) in all)"

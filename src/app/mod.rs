@@ -1101,6 +1101,13 @@ impl eframe::App for NullscopeApp {
         }
     }
 
+    /// In a browser the state is saved every 10 s (eframe's default is 30 s): a closed tab does
+    /// not always say so before it goes.
+    #[cfg(target_arch = "wasm32")]
+    fn auto_save_interval(&self) -> std::time::Duration {
+        std::time::Duration::from_secs(10)
+    }
+
     /// eframe keeps the window's geometry in its own storage; the state goes to the state file,
     /// written atomically (in a browser, to the page's local storage).
     fn save(&mut self, _storage: &mut dyn eframe::Storage) {
