@@ -134,6 +134,9 @@ pub struct ExpressionProfile {
     depth_table: Vec<f64>,
     /// The estimated absolute error of `depth_table`'s last entry.
     depth_error: f64,
+    /// The expression compiled for lane vectors, where it compiles and agrees with exmex at
+    /// every check sample ([`crate::program`]).
+    program: Option<crate::program::Program>,
 }
 
 /// The deepest nesting of parentheses an expression may have.
@@ -189,6 +192,7 @@ impl ExpressionProfile {
             length,
             depth_table: Vec::new(),
             depth_error: 0.0,
+            program: None,
         };
         for i in 0..=CHECK_SAMPLES {
             let t = length * (i as f64 / CHECK_SAMPLES as f64);
@@ -212,6 +216,10 @@ impl ExpressionProfile {
                 ));
             }
         }
+        profile.program = crate::program::Program::compile(text).filter(|program| {
+            let samples = (0..=CHECK_SAMPLES).map(|i| length * (i as f64 / CHECK_SAMPLES as f64));
+            program.agrees_with(samples, |t| profile.eval(t))
+        });
         profile.build_depth_table();
         let tau = profile.total_optical_depth();
         if !tau.is_finite() {
@@ -272,6 +280,21 @@ impl ExpressionProfile {
     #[inline]
     pub fn eval(&self, t: f64) -> f64 {
         self.expression.eval_relaxed(&[t]).unwrap_or(f64::NAN)
+    }
+
+    /// `μ` at every `t` of `ts`: through the compiled program where there is one (within
+    /// [`crate::program::PROGRAM_TOLERANCE`] of [`ExpressionProfile::eval`]), else by `eval`.
+    #[inline]
+    pub fn eval_lanes<const N: usize>(&self, ts: &[f64; N]) -> [f64; N] {
+        match &self.program {
+            Some(program) => program.eval_lanes(ts),
+            None => ts.map(|t| self.eval(t)),
+        }
+    }
+
+    /// Whether it evaluates over lane vectors through a compiled program.
+    pub fn is_compiled(&self) -> bool {
+        self.program.is_some()
     }
 
     /// `τ(0, t)` by adaptive Gauss–Kronrod quadrature from the nearest table entry.

@@ -44,6 +44,7 @@ pub mod majorant;
 pub mod medium;
 pub mod methods;
 pub mod profile;
+pub mod program;
 pub mod quadrature;
 pub mod report;
 pub mod scene;

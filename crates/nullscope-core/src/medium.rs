@@ -269,6 +269,8 @@ pub struct Medium {
     linear: LinearProfile,
     /// Indices into `components` of the expression components.
     expression_indices: Vec<usize>,
+    /// Whether every component is an expression, so that the linear part is 0 everywhere.
+    expressions_only: bool,
     albedo: Albedo,
 }
 
@@ -276,14 +278,52 @@ pub struct Medium {
 /// it ([`Medium::linear_only`]). Walkers are generic over it, so that the common case compiles to
 /// a loop without a call.
 pub trait SigmaT {
+    /// Whether [`SigmaT::sigma_t_lanes`] is faster than a lookup per lane (an expression
+    /// evaluated over lane vectors), so that the lane kernel gathers its lookups.
+    const LANES_AT_ONCE: bool = false;
+
     /// `μt(t)`.
     fn sigma_t(&self, t: f64) -> f64;
+
+    /// `μt` at every `t` of `ts`.
+    #[inline(always)]
+    fn sigma_t_lanes<const N: usize>(&self, ts: &[f64; N]) -> [f64; N] {
+        let mut sigma_t = [0.0; N];
+        for lane in 0..N {
+            sigma_t[lane] = self.sigma_t(ts[lane]);
+        }
+        sigma_t
+    }
 }
 
 impl SigmaT for Medium {
+    const LANES_AT_ONCE: bool = true;
+
     #[inline(always)]
     fn sigma_t(&self, t: f64) -> f64 {
         Medium::sigma_t(self, t)
+    }
+
+    /// The linear part lane by lane, and each expression over the lane vector: its compiled
+    /// program where it has one ([`crate::program`]), within [`crate::program::PROGRAM_TOLERANCE`]
+    /// of exmex's value, else exmex's lane by lane.
+    #[inline(always)]
+    fn sigma_t_lanes<const N: usize>(&self, ts: &[f64; N]) -> [f64; N] {
+        let mut sigma_t = [0.0; N];
+        if !self.expressions_only {
+            for lane in 0..N {
+                sigma_t[lane] = self.linear.eval(ts[lane]);
+            }
+        }
+        for &index in &self.expression_indices {
+            if let Component::Expression(expression) = &self.components[index] {
+                let values = expression.eval_lanes(ts);
+                for lane in 0..N {
+                    sigma_t[lane] += values[lane];
+                }
+            }
+        }
+        sigma_t
     }
 }
 
@@ -476,6 +516,7 @@ impl Medium {
         };
         Ok(Self {
             length,
+            expressions_only: expression_indices.len() == components.len(),
             components,
             linear,
             expression_indices,
@@ -499,6 +540,7 @@ impl Medium {
             length: self.length,
             components: vec![component],
             linear,
+            expressions_only: expression_indices.len() == 1,
             expression_indices,
             albedo: Albedo::Constant(self.component_albedo(index)),
         }

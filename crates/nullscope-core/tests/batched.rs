@@ -1,6 +1,6 @@
 //! The batched kernels (`Method::run_batch`, walks side by side in lanes) give every walk the
 //! same result, to the bit, as the walk-by-walk path that the app animates and traces, under a
-//! constant majorant; under a grid they invert the majorant's optical depth, and are held to the
+//! constant majorant (through an expression, within the compiled program's tolerance); under a grid they invert the majorant's optical depth, and are held to the
 //! exact answers (4σ and KS).
 
 mod common;
@@ -13,6 +13,10 @@ use nullscope_core::scene::Scene;
 use nullscope_core::stats::Welford;
 use nullscope_core::trace::NoTrace;
 use nullscope_core::walker::walk_rng;
+
+/// How far a batched walk through an expression medium may be from the walker's, relative: the
+/// compiled program's tolerance, carried through a walk's products.
+const EXPRESSION_TOLERANCE: f64 = 1e-8;
 
 /// Collects every walk a batched kernel hands over, by walk index.
 struct Collect {
@@ -32,6 +36,10 @@ impl WalkSink for Collect {
 /// give the same results. Returns whether the method has a batched kernel for this setup, and
 /// how many walks hit the cap.
 fn compare(method: Method, setup: &Arc<Setup>, seed: u64, first: u64, count: u64) -> (bool, u64) {
+    // A piecewise-linear medium is looked up as the walker looks it up: the same to the bit. An
+    // expression is evaluated over lane vectors by its compiled program, within its tolerance of
+    // exmex's value; a decision could flip only where `u μ̄` falls within that of `μt`.
+    let exact_lookups = setup.medium.is_piecewise_linear();
     let prepared = prepare(method, setup);
     let mut collect = Collect {
         first,
@@ -46,9 +54,15 @@ fn compare(method: Method, setup: &Arc<Setup>, seed: u64, first: u64, count: u64
         let walk_index = first + offset as u64;
         let batched = batched.unwrap_or_else(|| panic!("{method}: walk {walk_index} never ended"));
         let walked = prepared.walk(&mut walk_rng(seed, walk_index), &mut NoTrace);
-        assert_eq!(
-            batched.estimate.to_bits(),
-            walked.estimate.to_bits(),
+        let close = |a: f64, b: f64| {
+            if exact_lookups {
+                a.to_bits() == b.to_bits()
+            } else {
+                (a - b).abs() <= EXPRESSION_TOLERANCE * b.abs().max(1e-12)
+            }
+        };
+        assert!(
+            close(batched.estimate, walked.estimate),
             "{method}, walk {walk_index}: {} against {}",
             batched.estimate,
             walked.estimate
@@ -62,7 +76,14 @@ fn compare(method: Method, setup: &Arc<Setup>, seed: u64, first: u64, count: u64
             "{method}, walk {walk_index}"
         );
         assert_eq!(batched.capped, walked.capped, "{method}, walk {walk_index}");
-        assert_eq!(batched.sample, walked.sample, "{method}, walk {walk_index}");
+        match (batched.sample, walked.sample) {
+            (Some(a), Some(b)) => {
+                assert_eq!(a.event, b.event, "{method}, walk {walk_index}");
+                assert!(close(a.distance, b.distance), "{method}, walk {walk_index}");
+                assert!(close(a.weight, b.weight), "{method}, walk {walk_index}");
+            }
+            (a, b) => assert_eq!(a, b, "{method}, walk {walk_index}"),
+        }
         capped += u64::from(walked.capped);
     }
     (true, capped)
@@ -101,6 +122,12 @@ const LANE_METHODS: [Method; 4] = [
 fn lanes_match_walk_by_walk_to_the_bit() {
     for (name, scene) in scenes() {
         let setup = Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
+        // Every expression of these scenes runs compiled in the kernel.
+        for component in setup.medium.components() {
+            if let nullscope_core::medium::Component::Expression(expression) = component {
+                assert!(expression.is_compiled(), "{name}: {}", expression.text());
+            }
+        }
         for method in LANE_METHODS {
             if prepare(method, &setup).check().is_err() {
                 continue;

@@ -4,14 +4,14 @@
 
 use std::ops::ControlFlow;
 
-use super::lanes::{self, LaneHandler, LaneMethod};
+use super::lanes::{self, LaneHandler};
 use super::{
     Expected, FreePathSample, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult,
     WalkSink, Walks,
 };
 use crate::describe::FREE_PATH_EVENTS;
 use crate::majorant::PiecewiseConstant;
-use crate::medium::{Medium, SigmaT};
+use crate::medium::Medium;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{Tentative, WalkEnd, WalkRng, sample_t_maj, uniform};
 
@@ -188,7 +188,7 @@ impl Tracker for Delta {
     #[inline]
     fn run_batch(&self, setup: &Setup, seed: u64, walks: Walks, sink: &mut impl WalkSink) -> bool {
         lanes::run_method(
-            &DeltaLanes { setup },
+            &DeltaLane { setup },
             setup,
             &setup.majorant,
             seed,
@@ -202,30 +202,9 @@ impl Tracker for Delta {
     }
 }
 
-/// Delta tracking in the lane kernel ([`super::lanes`]).
-struct DeltaLanes<'s> {
-    setup: &'s Setup,
-}
-
-impl LaneMethod for DeltaLanes<'_> {
-    type Handler<'a, L: SigmaT + 'a>
-        = DeltaLane<'a, L>
-    where
-        Self: 'a;
-
-    #[inline(always)]
-    fn handler<'a, L: SigmaT>(&'a self, lookup: &'a L) -> DeltaLane<'a, L> {
-        DeltaLane {
-            lookup,
-            setup: self.setup,
-        }
-    }
-}
-
-/// Delta tracking's decision in the lane kernel: at each tentative collision, real when
-/// `u μ̄ < μt`, as [`delta_walk`] decides.
-struct DeltaLane<'a, L> {
-    lookup: &'a L,
+/// Delta tracking's decision in the lane kernel ([`super::lanes`]): at each tentative collision,
+/// real when `u μ̄ < μt`, as [`delta_walk`] decides.
+struct DeltaLane<'a> {
     setup: &'a Setup,
 }
 
@@ -236,7 +215,7 @@ pub(super) struct LastTentative {
     sigma_t: f64,
 }
 
-impl<L: SigmaT> LaneHandler for DeltaLane<'_, L> {
+impl LaneHandler for DeltaLane<'_> {
     type State = LastTentative;
 
     #[inline(always)]
@@ -245,9 +224,14 @@ impl<L: SigmaT> LaneHandler for DeltaLane<'_, L> {
     }
 
     #[inline(always)]
-    fn tentative(&self, last: &mut LastTentative, tentative: Tentative, rng: &mut WalkRng) -> bool {
+    fn tentative(
+        &self,
+        last: &mut LastTentative,
+        tentative: Tentative,
+        sigma_t: f64,
+        rng: &mut WalkRng,
+    ) -> bool {
         let t = tentative.t;
-        let sigma_t = self.lookup.sigma_t(t);
         let height = uniform(rng) * tentative.sigma_maj;
         // Kept whatever the outcome: it is the real collision only if the walk stops here.
         *last = LastTentative { t, sigma_t };

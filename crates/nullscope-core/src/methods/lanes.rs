@@ -37,11 +37,17 @@ pub(super) trait LaneHandler {
     /// The state a walk starts from.
     fn start(&self) -> Self::State;
 
-    /// A tentative collision: whether the walk stops here (at a real collision). `rng` is the
-    /// walk's own generator. Best written without a branch on the outcome (the state updated
+    /// A tentative collision, where `μt = sigma_t` (the kernel looks it up): whether the walk
+    /// stops here (at a real collision). `rng` is the walk's own generator. Best written without a branch on the outcome (the state updated
     /// either way, the outcome a select): the kernel gathers the lanes that stopped and ends them
     /// after the step, so that a random decision costs no mispredicted branch.
-    fn tentative(&self, state: &mut Self::State, tentative: Tentative, rng: &mut WalkRng) -> bool;
+    fn tentative(
+        &self,
+        state: &mut Self::State,
+        tentative: Tentative,
+        sigma_t: f64,
+        rng: &mut WalkRng,
+    ) -> bool;
 
     /// The walk's result, once it ended as `end` after `tentative` tentative collisions (each one
     /// looked `μt` up once).
@@ -158,11 +164,20 @@ pub(super) fn lane_majorant(
     ))
 }
 
-/// Runs `walks` of `handler` under `majorant`, at most `cap` tentative collisions each, handing
-/// each result to `sink` as the walk ends (not in order).
+/// A tentative collision before any step (a placeholder in the kernel's arrays).
+const NO_TENTATIVE: Tentative = Tentative {
+    t: 0.0,
+    sigma_maj: 0.0,
+    inv_sigma_maj: 0.0,
+    segment: 0,
+};
+
+/// Runs `walks` of `handler` under `majorant`, `μt` looked up through `lookup`, at most `cap`
+/// tentative collisions each, handing each result to `sink` as the walk ends (not in order).
 #[inline(always)]
-pub(super) fn run_lanes<H: LaneHandler>(
+pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
     handler: &H,
+    lookup: &L,
     majorant: impl LaneMajorant,
     cap: u32,
     seed: u64,
@@ -199,17 +214,50 @@ pub(super) fn run_lanes<H: LaneHandler>(
         let mut ended: u32 = 0;
         let mut stopped: u32 = 0;
         let mut capped: u32 = 0;
-        for lane in 0..LANES {
-            // The position moves on whatever comes: a lane whose walk ends starts again from 0.
-            let (inside, at) = majorant.advance(&mut position[lane], steps[lane]);
-            if inside && tentative[lane] < cap {
-                tentative[lane] += 1;
-                let stop = handler.tentative(&mut state[lane], at, &mut rng[lane]);
-                ended |= u32::from(stop) << lane;
-                stopped |= u32::from(stop) << lane;
-            } else {
-                ended |= 1 << lane;
-                capped |= u32::from(inside) << lane;
+        if L::LANES_AT_ONCE {
+            // Every lane's tentative collision first, then `μt` at all of them at once (an
+            // expression over lane vectors), then the decisions.
+            let mut at = [NO_TENTATIVE; LANES];
+            let mut counted: u32 = 0;
+            for lane in 0..LANES {
+                let (inside, tentative_here) = majorant.advance(&mut position[lane], steps[lane]);
+                at[lane] = tentative_here;
+                if inside && tentative[lane] < cap {
+                    counted |= 1 << lane;
+                } else {
+                    ended |= 1 << lane;
+                    capped |= u32::from(inside) << lane;
+                }
+            }
+            let sigma_t = lookup.sigma_t_lanes(&at.map(|tentative| tentative.t));
+            for lane in 0..LANES {
+                if counted & (1 << lane) != 0 {
+                    tentative[lane] += 1;
+                    let stop = handler.tentative(
+                        &mut state[lane],
+                        at[lane],
+                        sigma_t[lane],
+                        &mut rng[lane],
+                    );
+                    ended |= u32::from(stop) << lane;
+                    stopped |= u32::from(stop) << lane;
+                }
+            }
+        } else {
+            for lane in 0..LANES {
+                // The position moves on whatever comes: a lane whose walk ends starts again
+                // from 0.
+                let (inside, at) = majorant.advance(&mut position[lane], steps[lane]);
+                if inside && tentative[lane] < cap {
+                    tentative[lane] += 1;
+                    let sigma_t = lookup.sigma_t(at.t);
+                    let stop = handler.tentative(&mut state[lane], at, sigma_t, &mut rng[lane]);
+                    ended |= u32::from(stop) << lane;
+                    stopped |= u32::from(stop) << lane;
+                } else {
+                    ended |= 1 << lane;
+                    capped |= u32::from(inside) << lane;
+                }
             }
         }
         // The walks that ended (the lanes that idle aside) end here, each lane taking the next
@@ -262,24 +310,14 @@ impl WalkQueue {
     }
 }
 
-/// A method that runs in the lane kernel: its [`LaneHandler`] on a lookup of `μt` (the medium,
-/// or its profile alone when it has no expression, so that the loop holds no call).
-pub(super) trait LaneMethod {
-    /// Its handler on the lookup `L`.
-    type Handler<'a, L: SigmaT + 'a>: LaneHandler
-    where
-        Self: 'a;
-
-    /// Its handler, looking `μt` up through `lookup`.
-    fn handler<'a, L: SigmaT>(&'a self, lookup: &'a L) -> Self::Handler<'a, L>;
-}
-
-/// Runs `walks` of `method` over `majorant` on `setup`'s medium in the lane kernel, each result
-/// to `sink`. Returns `false`, having run nothing, when the kernel cannot walk `majorant`
-/// ([`lane_majorant`]).
+/// Runs `walks` of `handler` over `majorant` on `setup`'s medium in the lane kernel, each
+/// result to `sink`; `μt` is looked up through the medium's profile alone when it has no
+/// expression (so that the loop holds no call), else through the whole medium, whose expressions
+/// are evaluated over lane vectors. Returns `false`, having run nothing, when the kernel cannot
+/// walk `majorant` ([`lane_majorant`]).
 #[inline(always)]
-pub(super) fn run_method<M: LaneMethod>(
-    method: &M,
+pub(super) fn run_method<H: LaneHandler>(
+    handler: &H,
     setup: &Setup,
     majorant: &PiecewiseConstant,
     seed: u64,
@@ -292,23 +330,16 @@ pub(super) fn run_method<M: LaneMethod>(
     let cap = setup.cap;
     match (setup.medium.linear_only(), lane_majorant) {
         (Some(linear), LaneMajorants::Constant(constant)) => {
-            run_lanes(&method.handler(linear), constant, cap, seed, walks, sink);
+            run_lanes(handler, linear, constant, cap, seed, walks, sink);
         }
         (Some(linear), LaneMajorants::Grid(grid)) => {
-            run_lanes(&method.handler(linear), grid, cap, seed, walks, sink);
+            run_lanes(handler, linear, grid, cap, seed, walks, sink);
         }
         (None, LaneMajorants::Constant(constant)) => {
-            run_lanes(
-                &method.handler(&setup.medium),
-                constant,
-                cap,
-                seed,
-                walks,
-                sink,
-            );
+            run_lanes(handler, &setup.medium, constant, cap, seed, walks, sink);
         }
         (None, LaneMajorants::Grid(grid)) => {
-            run_lanes(&method.handler(&setup.medium), grid, cap, seed, walks, sink);
+            run_lanes(handler, &setup.medium, grid, cap, seed, walks, sink);
         }
     }
     true

@@ -4,7 +4,7 @@
 
 use std::ops::ControlFlow;
 
-use super::lanes::{self, LaneHandler, LaneMethod};
+use super::lanes::{self, LaneHandler};
 use super::{
     Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
     sigma_t_rgb,
@@ -297,16 +297,17 @@ pub(super) fn ratio_lanes<C: Control + ?Sized>(
     walks: std::ops::Range<u64>,
     sink: &mut impl WalkSink,
 ) -> bool {
-    let method = RatioLanes {
+    let lane = RatioLane {
         control,
         start,
         length: setup.medium.length(),
     };
-    lanes::run_method(&method, setup, majorant, seed, walks, sink)
+    lanes::run_method(&lane, setup, majorant, seed, walks, sink)
 }
 
-/// (Residual) ratio tracking in the lane kernel.
-struct RatioLanes<'c, C: ?Sized> {
+/// (Residual) ratio tracking's step in the lane kernel ([`super::lanes`]): each tentative
+/// collision multiplies the estimate by `1 − (μt − μc)/μ̄`, as [`RatioStep`] does.
+struct RatioLane<'c, C: ?Sized> {
     /// `μc` per majorant segment (none for ratio tracking).
     control: &'c C,
     /// The estimate a walk starts from.
@@ -314,40 +315,23 @@ struct RatioLanes<'c, C: ?Sized> {
     length: f64,
 }
 
-impl<C: Control + ?Sized> LaneMethod for RatioLanes<'_, C> {
-    type Handler<'a, L: SigmaT + 'a>
-        = RatioLane<'a, L, C>
-    where
-        Self: 'a;
-
-    #[inline(always)]
-    fn handler<'a, L: SigmaT>(&'a self, lookup: &'a L) -> RatioLane<'a, L, C> {
-        RatioLane {
-            lookup,
-            method: self,
-        }
-    }
-}
-
-/// Ratio tracking's step in the lane kernel: each tentative collision multiplies the estimate by
-/// `1 − (μt − μc)/μ̄`, as [`RatioStep`] does.
-struct RatioLane<'a, L, C: ?Sized> {
-    lookup: &'a L,
-    method: &'a RatioLanes<'a, C>,
-}
-
-impl<L: SigmaT, C: Control + ?Sized> LaneHandler for RatioLane<'_, L, C> {
+impl<C: Control + ?Sized> LaneHandler for RatioLane<'_, C> {
     type State = f64;
 
     #[inline(always)]
     fn start(&self) -> f64 {
-        self.method.start
+        self.start
     }
 
     #[inline(always)]
-    fn tentative(&self, estimate: &mut f64, tentative: Tentative, _: &mut WalkRng) -> bool {
-        let sigma_r =
-            self.lookup.sigma_t(tentative.t) - self.method.control.in_segment(tentative.segment);
+    fn tentative(
+        &self,
+        estimate: &mut f64,
+        tentative: Tentative,
+        sigma_t: f64,
+        _: &mut WalkRng,
+    ) -> bool {
+        let sigma_r = sigma_t - self.control.in_segment(tentative.segment);
         *estimate *= 1.0 - sigma_r * tentative.inv_sigma_maj;
         false
     }
@@ -355,7 +339,7 @@ impl<L: SigmaT, C: Control + ?Sized> LaneHandler for RatioLane<'_, L, C> {
     #[inline(always)]
     fn finish(&self, estimate: &f64, end: WalkEnd, tentative: u32, _: &mut WalkRng) -> WalkResult {
         finish_transmittance(
-            self.method.length,
+            self.length,
             *estimate,
             tentative,
             tentative,

@@ -5,12 +5,11 @@
 use std::ops::ControlFlow;
 
 use super::delta::{Collision, delta_expected, finish_free_path, finish_free_path_lane};
-use super::lanes::{self, LaneHandler, LaneMethod};
+use super::lanes::{self, LaneHandler};
 use super::{
     Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
 };
 use crate::describe::FREE_PATH_EVENTS;
-use crate::medium::SigmaT;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{Tentative, WalkEnd, WalkRng, uniform};
 
@@ -46,8 +45,8 @@ impl Tracker for WeightedDelta {
 
     #[inline]
     fn run_batch(&self, setup: &Setup, seed: u64, walks: Walks, sink: &mut impl WalkSink) -> bool {
-        let method = WeightedDeltaLanes { setup };
-        lanes::run_method(&method, setup, &setup.majorant, seed, walks, sink)
+        let lane = WeightedDeltaLane { setup };
+        lanes::run_method(&lane, setup, &setup.majorant, seed, walks, sink)
     }
 
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
@@ -56,30 +55,9 @@ impl Tracker for WeightedDelta {
     }
 }
 
-/// Weighted delta tracking in the lane kernel ([`super::lanes`]).
-struct WeightedDeltaLanes<'s> {
-    setup: &'s Setup,
-}
-
-impl LaneMethod for WeightedDeltaLanes<'_> {
-    type Handler<'a, L: SigmaT + 'a>
-        = WeightedDeltaLane<'a, L>
-    where
-        Self: 'a;
-
-    #[inline(always)]
-    fn handler<'a, L: SigmaT>(&'a self, lookup: &'a L) -> WeightedDeltaLane<'a, L> {
-        WeightedDeltaLane {
-            lookup,
-            setup: self.setup,
-        }
-    }
-}
-
-/// Weighted delta tracking's decision and weights in the lane kernel, as
+/// Weighted delta tracking's decision and weights in the lane kernel ([`super::lanes`]), as
 /// [`weighted_delta_walk`]'s.
-struct WeightedDeltaLane<'a, L> {
-    lookup: &'a L,
+struct WeightedDeltaLane<'a> {
     setup: &'a Setup,
 }
 
@@ -91,7 +69,7 @@ struct WeightedLast {
     sigma_t: f64,
 }
 
-impl<L: SigmaT> LaneHandler for WeightedDeltaLane<'_, L> {
+impl LaneHandler for WeightedDeltaLane<'_> {
     type State = WeightedLast;
 
     #[inline(always)]
@@ -104,9 +82,14 @@ impl<L: SigmaT> LaneHandler for WeightedDeltaLane<'_, L> {
     }
 
     #[inline(always)]
-    fn tentative(&self, walk: &mut WeightedLast, tentative: Tentative, rng: &mut WalkRng) -> bool {
+    fn tentative(
+        &self,
+        walk: &mut WeightedLast,
+        tentative: Tentative,
+        sigma_t: f64,
+        rng: &mut WalkRng,
+    ) -> bool {
         let (t, sigma_maj) = (tentative.t, tentative.sigma_maj);
-        let sigma_t = self.lookup.sigma_t(t);
         let sigma_n = sigma_maj - sigma_t;
         let total = sigma_t.abs() + sigma_n.abs();
         let factor = total / sigma_maj;
