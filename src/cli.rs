@@ -170,6 +170,33 @@ pub struct OpenArgs {
 
 #[cfg(feature = "gui")]
 impl OpenArgs {
+    /// What it asks of the app besides the scene, checked: the method, run many, the comparison
+    /// and the sweep, the scripted PNG, and the view.
+    fn startup(&self) -> Result<crate::app::Startup, CliError> {
+        let method = self
+            .method
+            .as_deref()
+            .map(Method::from_name)
+            .transpose()
+            .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+        if !(self.after.is_finite() && self.after >= 0.0) {
+            return Err(CliError::bad_input(anyhow::anyhow!(
+                "--after: must be a number of seconds ≥ 0, got {}",
+                self.after
+            )));
+        }
+        Ok(crate::app::Startup {
+            method,
+            run_many: self.run_many,
+            compare: self.compare,
+            sweep: self.sweep,
+            export_png: self.export_png.clone(),
+            export_after: self.after,
+            view: self.view()?,
+            ..crate::app::Startup::default()
+        })
+    }
+
     /// The view it asks for, checked: `--presenter`, `--high-contrast` and `--zoom`.
     fn view(&self) -> Result<crate::app::StartView, CliError> {
         if let Some(zoom) = self.zoom
@@ -423,12 +450,7 @@ pub fn link(args: &LinkArgs) -> Result<(), CliError> {
 #[cfg(feature = "gui")]
 fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
     use crate::app::Startup;
-    let method = args
-        .method
-        .as_deref()
-        .map(Method::from_name)
-        .transpose()
-        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+    let startup = args.startup()?;
     let path = std::path::Path::new(&args.scene);
     // A shared link (`nullscope:#scene=1.…`, or a web address with that fragment).
     if args.scene.contains(nullscope_core::link::LINK_KEY) && !path.exists() {
@@ -442,14 +464,7 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
         }
         return crate::app::run_with(Startup {
             link: Some(link),
-            method,
-            run_many: args.run_many,
-            compare: args.compare,
-            sweep: args.sweep,
-            export_png: args.export_png.clone(),
-            export_after: args.after,
-            view: args.view()?,
-            ..Startup::default()
+            ..startup
         })
         .map_err(CliError::from);
     }
@@ -466,22 +481,9 @@ fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
             source: path.display().to_string(),
         }
     };
-    if !(args.after.is_finite() && args.after >= 0.0) {
-        return Err(CliError::bad_input(anyhow::anyhow!(
-            "--after: must be a number of seconds ≥ 0, got {}",
-            args.after
-        )));
-    }
     crate::app::run_with(Startup {
         scene: Some(scene),
-        method,
-        run_many: args.run_many,
-        compare: args.compare,
-        sweep: args.sweep,
-        export_png: args.export_png.clone(),
-        export_after: args.after,
-        view: args.view()?,
-        ..Startup::default()
+        ..startup
     })
     .map_err(CliError::from)
 }

@@ -376,6 +376,11 @@ fn open_refuses_bad_input_before_opening_a_window() {
     let output = nullscope(&["open", "nullscope:#scene=1.not*base64"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("damaged"), "{}", stderr(&output));
+    // A link's options are checked as a file's are.
+    let link = stdout(&nullscope(&["link", "step"]));
+    let output = nullscope(&["open", link.trim(), "--after=-1"]);
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(stderr(&output).contains("--after"), "{}", stderr(&output));
     let output = nullscope(&["open", "step", "--zoom", "9"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("--zoom"), "{}", stderr(&output));
