@@ -1094,7 +1094,7 @@ impl eframe::App for NullscopeApp {
             FrameClock::push(&mut self.model.frame.cpu_ms, f64::from(cpu) * 1000.0);
         }
         #[cfg(target_arch = "wasm32")]
-        self.web_frame(ui.ctx());
+        self.web_frame();
         self.ui_root(ui);
         if let Some(request) = self.model.file_request.take() {
             self.file_dialog(request, ui.ctx());
@@ -1493,7 +1493,7 @@ impl NullscopeApp {
     /// What the browser build does each frame, before the panels: a file the picker read is
     /// loaded, a link pasted into the address bar is opened, and the page's title names the scene
     /// and the method.
-    fn web_frame(&mut self, ctx: &egui::Context) {
+    fn web_frame(&mut self) {
         let picked = self.web.picked.lock().ok().and_then(|mut slot| slot.take());
         if let Some(picked) = picked {
             let model = &mut self.model;
@@ -1517,7 +1517,6 @@ impl NullscopeApp {
             web::set_page_title(&title);
             self.web.title = title;
         }
-        let _ = ctx;
     }
 
     /// The browser's equivalents of the file dialogs: its file picker to open, a download to

@@ -372,14 +372,10 @@ pub fn plot_csv(title: &str, setup: &crate::methods::Setup, ts: &[f64], walk: &[
     }
     let length = setup.medium.length();
     for event in walk {
-        let height = match event.kind {
-            EventKind::Escape => 0.0,
-            _ => event.height.or(event.sigma_t).unwrap_or(0.0),
-        };
-        let t = if event.kind == EventKind::Escape {
-            length
-        } else {
-            event.t
+        // The escape is drawn at `L` on the axis.
+        let (t, height) = match event.kind {
+            EventKind::Escape => (length, 0.0),
+            _ => (event.t, event.height.or(event.sigma_t).unwrap_or(0.0)),
         };
         text.push_str(&format!(
             "{},{t},{height},{}\n",

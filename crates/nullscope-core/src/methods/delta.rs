@@ -208,11 +208,12 @@ struct DeltaLane<'a> {
     setup: &'a Setup,
 }
 
-/// The last tentative collision of a walk in [`DeltaLane`]: its place and `μt` there.
+/// The last tentative collision of a free-path walk in the lane kernel: its place and `μt`
+/// there, kept whatever the outcome (it is the real collision only if the walk stopped there).
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct LastTentative {
-    t: f64,
-    sigma_t: f64,
+    pub t: f64,
+    pub sigma_t: f64,
 }
 
 impl LaneHandler for DeltaLane<'_> {
@@ -246,12 +247,12 @@ impl LaneHandler for DeltaLane<'_> {
         tentative: u32,
         rng: &mut WalkRng,
     ) -> WalkResult {
-        finish_free_path_lane(self.setup, end, last.t, last.sigma_t, 1.0, tentative, rng)
+        finish_free_path_lane(self.setup, end, *last, 1.0, tentative, rng)
     }
 }
 
 /// [`finish_free_path`] with traces off, for the lane kernel, written without a branch on how
-/// the walk ended: a walk that stopped at `t` (where `μt = sigma_t`) scatters or is absorbed
+/// the walk ended: a walk that stopped at its `last` tentative collision scatters or is absorbed
 /// there, one that escaped or was capped ends at `L`. The draw that tells scattering from
 /// absorption is made either way: after an escape it is never seen, as the lane's generator is
 /// seeded again for its next walk. The result is [`finish_free_path`]'s to the bit.
@@ -259,12 +260,12 @@ impl LaneHandler for DeltaLane<'_> {
 pub(super) fn finish_free_path_lane(
     setup: &Setup,
     end: WalkEnd,
-    t: f64,
-    sigma_t: f64,
+    last: LastTentative,
     weight: f64,
     tentative: u32,
     rng: &mut WalkRng,
 ) -> WalkResult {
+    let LastTentative { t, sigma_t } = last;
     let stopped = end == WalkEnd::Stopped;
     let capped = end == WalkEnd::Capped;
     let scatters = uniform(rng) < setup.medium.scattering_probability(t, sigma_t);

@@ -22,7 +22,7 @@
 use super::{Setup, WalkResult, WalkSink, Walks};
 use crate::majorant::PiecewiseConstant;
 use crate::medium::SigmaT;
-use crate::walker::{Tentative, WalkEnd, WalkRng, WalkSeed, neg_ln_lanes, uniform, walk_rng};
+use crate::walker::{Tentative, WalkEnd, WalkRng, WalkSeed, neg_ln_lanes, uniform};
 
 /// Walks run side by side.
 pub(super) const LANES: usize = 12;
@@ -190,7 +190,8 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
         seed: WalkSeed::new(seed),
     };
     let mut walk_index = [0u64; LANES];
-    let mut rng: [WalkRng; LANES] = std::array::from_fn(|_| walk_rng(seed, 0));
+    // Placeholders, each replaced by its walk's generator as the lane takes the walk.
+    let mut rng: [WalkRng; LANES] = std::array::from_fn(|_| queue.seed.rng(0));
     // Each walk's position: its `t`, or its optical depth along a grid.
     let mut position = [0.0f64; LANES];
     let mut state = [handler.start(); LANES];

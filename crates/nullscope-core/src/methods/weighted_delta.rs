@@ -4,7 +4,9 @@
 
 use std::ops::ControlFlow;
 
-use super::delta::{Collision, delta_expected, finish_free_path, finish_free_path_lane};
+use super::delta::{
+    Collision, LastTentative, delta_expected, finish_free_path, finish_free_path_lane,
+};
 use super::lanes::{self, LaneHandler};
 use super::{
     Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
@@ -61,12 +63,11 @@ struct WeightedDeltaLane<'a> {
     setup: &'a Setup,
 }
 
-/// A walk of [`WeightedDeltaLane`]: its weight, and its last tentative collision's place and `μt`.
+/// A walk of [`WeightedDeltaLane`]: its weight, and its last tentative collision.
 #[derive(Clone, Copy, Debug)]
 struct WeightedLast {
     weight: f64,
-    t: f64,
-    sigma_t: f64,
+    last: LastTentative,
 }
 
 impl LaneHandler for WeightedDeltaLane<'_> {
@@ -76,8 +77,7 @@ impl LaneHandler for WeightedDeltaLane<'_> {
     fn start(&self) -> WeightedLast {
         WeightedLast {
             weight: 1.0,
-            t: 0.0,
-            sigma_t: 0.0,
+            last: LastTentative::default(),
         }
     }
 
@@ -95,11 +95,11 @@ impl LaneHandler for WeightedDeltaLane<'_> {
         let factor = total / sigma_maj;
         let height = uniform(rng) * total;
         let real = height < sigma_t.abs();
-        // The weight takes the sign of the branch taken; the rest is kept whatever the outcome.
+        // The weight takes the sign of the branch taken; the collision is kept whatever the
+        // outcome.
         let sign = if real { sigma_t } else { sigma_n };
         walk.weight *= factor.copysign(sign);
-        walk.t = t;
-        walk.sigma_t = sigma_t;
+        walk.last = LastTentative { t, sigma_t };
         real
     }
 
@@ -111,15 +111,7 @@ impl LaneHandler for WeightedDeltaLane<'_> {
         tentative: u32,
         rng: &mut WalkRng,
     ) -> WalkResult {
-        finish_free_path_lane(
-            self.setup,
-            end,
-            walk.t,
-            walk.sigma_t,
-            walk.weight,
-            tentative,
-            rng,
-        )
+        finish_free_path_lane(self.setup, end, walk.last, walk.weight, tentative, rng)
     }
 }
 
