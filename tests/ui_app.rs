@@ -1230,7 +1230,7 @@ fn readme_gives_every_glossary_term_as_the_app_does() {
 fn the_comparison_fills_in_and_sorts_by_efficiency() {
     let mut harness = harness();
     load_preset(&mut harness, "Step over fog");
-    harness.get_by_label("Compare methods").click();
+    harness.get_by_label("Compare").click();
     harness.run_steps(2);
     harness.state_mut().compare_panel.walks = 4000;
     harness.get_by_label("Run every method").click();
@@ -1356,7 +1356,7 @@ fn the_sweep_fills_in_and_follows_the_method() {
     let mut harness = harness();
     load_preset(&mut harness, "Step over fog");
     harness.state_mut().sweep_panel.walks = 2000;
-    harness.get_by_label("Majorant sweep").click();
+    harness.get_by_label("Sweep").click();
     let wait = |harness: &mut Harness<'static, NullscopeApp>| {
         for _ in 0..3000 {
             harness.run_steps(1);

@@ -1292,11 +1292,17 @@ fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut plot::Plo
 /// The toolbar; `windows` are the open flags of the comparison, the sweep and the glossary.
 fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
     let [compare, sweep, glossary] = windows;
-    // Wrapped: at a projector's zoom, the buttons and the notice take a second row rather than
-    // run off the window.
+    // One row at the default zoom on a 1280-point-wide window (the notice is in the status bar);
+    // wrapped at a projector's zoom rather than run off the window.
     ui.horizontal_wrapped(|ui| {
         ui.heading("nullscope");
-        ui.label(egui::RichText::new(&model.doc().file().name).strong());
+        // The scene's name, cut to a width: the preset box and the window's title carry it too.
+        let name = &model.doc().file().name;
+        ui.scope(|ui| {
+            ui.set_max_width(150.0);
+            ui.add(egui::Label::new(egui::RichText::new(name).strong()).truncate())
+                .on_hover_text(name.as_str());
+        });
         ui.separator();
         if ui
             .button("Open...")
@@ -1409,7 +1415,7 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
         }
         ui.separator();
         if ui
-            .selectable_label(*compare, "Compare methods")
+            .selectable_label(*compare, "Compare")
             .on_hover_text(
                 "Every method on this scene side by side: estimate, variance, cost, efficiency",
             )
@@ -1418,7 +1424,7 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
             *compare = !*compare;
         }
         if ui
-            .selectable_label(*sweep, "Majorant sweep")
+            .selectable_label(*sweep, "Sweep")
             .on_hover_text(
                 "The method's variance, cost and efficiency against the majorant's scale and cells",
             )
@@ -1432,15 +1438,6 @@ fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
             .clicked()
         {
             *glossary = !*glossary;
-        }
-        if let Some(notice) = &model.notice {
-            ui.separator();
-            let color = if notice.error {
-                palette::WARNING
-            } else {
-                ui.visuals().weak_text_color()
-            };
-            ui.label(egui::RichText::new(palette::display(&notice.text)).color(color));
         }
     });
 }

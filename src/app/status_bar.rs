@@ -185,12 +185,30 @@ impl StatusBar {
         } else {
             palette::WARNING
         };
-        let response = ui.add(
-            egui::Label::new(egui::RichText::new(palette::display(&text)).color(color)).truncate(),
-        );
-        if warnings.len() > 1 {
-            response.on_hover_text(palette::display(&warnings.join("\n")));
-        }
+        ui.horizontal(|ui| {
+            // The last load's or export's outcome first, cut to half the row, then the warnings.
+            if let Some(notice) = &model.notice {
+                let color = if notice.error {
+                    palette::WARNING
+                } else {
+                    ui.visuals().weak_text_color()
+                };
+                let text = palette::display(&notice.text);
+                ui.scope(|ui| {
+                    ui.set_max_width(0.5 * ui.available_width());
+                    ui.add(egui::Label::new(egui::RichText::new(&text).color(color)).truncate())
+                        .on_hover_text(text.as_str());
+                });
+                ui.separator();
+            }
+            let response = ui.add(
+                egui::Label::new(egui::RichText::new(palette::display(&text)).color(color))
+                    .truncate(),
+            );
+            if warnings.len() > 1 {
+                response.on_hover_text(palette::display(&warnings.join("\n")));
+            }
+        });
     }
 }
 
