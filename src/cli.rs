@@ -166,6 +166,9 @@ pub struct OpenArgs {
     /// Start at this zoom of every text and line, from 0.5 to 3 (Ctrl + and Ctrl − later).
     #[arg(long, value_name = "FACTOR")]
     pub zoom: Option<f32>,
+    /// Run-many on this many worker threads, from 1 to 64 (default: one per core).
+    #[arg(long, value_name = "N")]
+    pub workers: Option<usize>,
 }
 
 #[cfg(feature = "gui")]
@@ -193,8 +196,22 @@ impl OpenArgs {
             export_png: self.export_png.clone(),
             export_after: self.after,
             view: self.view()?,
+            workers: self.workers()?,
             ..crate::app::Startup::default()
         })
+    }
+
+    /// The worker threads it asks for, checked.
+    fn workers(&self) -> Result<Option<usize>, CliError> {
+        match self.workers {
+            Some(workers) if !(1..=crate::app::engine::MAX_WORKERS).contains(&workers) => {
+                Err(CliError::bad_input(anyhow::anyhow!(
+                    "--workers: must be from 1 to {}, got {workers}",
+                    crate::app::engine::MAX_WORKERS
+                )))
+            }
+            workers => Ok(workers),
+        }
     }
 
     /// The view it asks for, checked: `--presenter`, `--high-contrast` and `--zoom`.

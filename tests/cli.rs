@@ -384,6 +384,11 @@ fn open_refuses_bad_input_before_opening_a_window() {
     let output = nullscope(&["open", "step", "--zoom", "9"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("--zoom"), "{}", stderr(&output));
+    for workers in ["0", "65"] {
+        let output = nullscope(&["open", "step", "--workers", workers]);
+        assert_eq!(output.status.code(), Some(2));
+        assert!(stderr(&output).contains("--workers"), "{}", stderr(&output));
+    }
     let output = nullscope(&["open", "step", "--export-png", "x.png", "--after=-1"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("--after"), "{}", stderr(&output));

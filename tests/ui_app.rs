@@ -425,6 +425,74 @@ fn the_worker_thread_accumulates() {
     assert!(engine.total().is_none());
 }
 
+/// Two workers share one walk counter: after a pause the walks counted are exactly `0..n`, the
+/// same walks one `run_range` runs (the integer counts agree exactly, the mean to rounding), and
+/// a resume goes on after them.
+#[test]
+fn two_workers_count_every_walk_once() {
+    use nullscope::app::engine::{ACCUMULATION_SEED, Engine, HISTOGRAM_BINS};
+    let doc = nullscope::app::document::Document::default();
+    let prepared = std::sync::Arc::new(
+        nullscope_core::Method::Delta
+            .prepare(doc.setup())
+            .expect("delta runs on the default scene"),
+    );
+    let mut engine = Engine::with_workers(2);
+    assert_eq!(engine.workers(), 2);
+    let drain = |engine: &mut Engine| {
+        let start = std::time::Instant::now();
+        while engine.has_slices_in_flight() {
+            assert!(start.elapsed().as_secs() < 30, "slices never arrived");
+            std::thread::sleep(std::time::Duration::from_millis(2));
+            engine.pump(std::time::Duration::ZERO);
+        }
+    };
+    for _ in 0..2 {
+        let target = engine.claimed_walks() + 20_000;
+        engine.resume(std::sync::Arc::clone(&prepared));
+        let start = std::time::Instant::now();
+        while engine.total().map_or(0, |t| t.walks()) < target {
+            assert!(
+                start.elapsed().as_secs() < 30,
+                "the workers produced nothing"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(2));
+            engine.pump(std::time::Duration::ZERO);
+        }
+        engine.pause();
+        drain(&mut engine);
+        let total = engine.total().expect("walks were accumulated");
+        let walks = total.walks();
+        assert_eq!(walks, engine.claimed_walks());
+        let mut reference =
+            nullscope_core::Accumulator::for_setup(prepared.setup(), HISTOGRAM_BINS);
+        nullscope_core::stats::run_range(
+            &prepared,
+            ACCUMULATION_SEED,
+            0,
+            walks,
+            &mut reference,
+            |_, _| {},
+        );
+        assert_eq!(total.tentative, reference.tentative);
+        assert_eq!(total.lookups, reference.lookups);
+        assert_eq!(total.absorptions, reference.absorptions);
+        assert_eq!(total.scatterings, reference.scatterings);
+        assert_eq!(total.escapes, reference.escapes);
+        assert!(
+            (total.estimate.mean - reference.estimate.mean).abs() <= 1e-12,
+            "{} against {}",
+            total.estimate.mean,
+            reference.estimate.mean
+        );
+    }
+    assert!(engine.walks_per_second() > 0.0);
+    assert!(engine.walks_per_second_per_core() > 0.0);
+    engine.reset();
+    assert!(engine.total().is_none());
+    assert_eq!(engine.claimed_walks(), 0);
+}
+
 #[test]
 fn freehand_paint_draws_the_profile() {
     let mut harness = harness();

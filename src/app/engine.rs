@@ -2,11 +2,18 @@
 //! Accumulation: many walks into the histogram and the estimates, without stalling the UI.
 //!
 //! There is one code path, [`run_slice`]: it runs batches of walks until a time budget is spent
-//! and returns what they added, as an [`Accumulator`] to merge. A worker thread calls it in a
-//! loop and sends each slice over a channel; where there are no threads (a web build, or a test
-//! that wants to be deterministic), the UI thread calls it once per frame with a small budget.
+//! and returns what they added, as an [`Accumulator`] to merge. Worker threads (one per core)
+//! call it in a loop and send each slice over a channel; where there are no threads (a web
+//! build, or a test that wants to be deterministic), the UI thread calls it once per frame with a
+//! small budget.
+//!
+//! The workers share one counter of walk indices: a batch claims the next indices from it and is
+//! always run to its end, so the walks counted are exactly `0..n` once every slice is in, however
+//! many workers ran them. A pause stops the workers but keeps their last slices; only a reset (or
+//! a new start) drops what is in flight.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
 use std::time::Duration;
 
@@ -33,42 +40,65 @@ pub const UI_SLICE: Duration = Duration::from_millis(6);
 /// Seed of the accumulated walks (the animation uses another).
 pub const ACCUMULATION_SEED: u64 = 1;
 
+/// The most worker threads an engine starts, whatever the machine has.
+pub const MAX_WORKERS: usize = 64;
+
 /// What to accumulate.
 #[derive(Clone)]
 pub struct Job {
-    /// Tags the job; slices of an older job are dropped.
+    /// Tags the accumulation; slices of an older one are dropped.
     pub generation: u64,
     /// The method, prepared on the scene.
     pub prepared: Arc<Prepared>,
     /// Walk `i` draws from `walk_rng(seed, i)`.
     pub seed: u64,
+    /// The index of the next walk to claim, shared by every worker of the accumulation.
+    pub next_walk: Arc<AtomicU64>,
 }
 
 /// What one slice added.
 pub struct Slice {
-    /// The job it belongs to.
+    /// The accumulation it belongs to.
     pub generation: u64,
     /// Its walks.
     pub accumulator: Accumulator,
-    /// The index of the next walk to run.
-    pub next_walk: u64,
     /// How long it ran.
     pub elapsed: Duration,
+    /// The CPU time its thread spent on it, where the system has a per-thread clock; else its
+    /// wall-clock time.
+    pub busy: Duration,
 }
 
-/// Runs walks of `job` from `*next_walk` on, in batches, until `budget` is spent.
-pub fn run_slice(job: &Job, next_walk: &mut u64, budget: Duration) -> Slice {
+/// The calling thread's CPU time, where the system gives it.
+fn thread_cpu_time() -> Option<Duration> {
+    #[cfg(all(unix, not(target_arch = "wasm32")))]
+    {
+        cpu_time::ThreadTime::try_now()
+            .ok()
+            .map(|time| time.as_duration())
+    }
+    #[cfg(not(all(unix, not(target_arch = "wasm32"))))]
+    {
+        None
+    }
+}
+
+/// Runs walks of `job`, each batch claiming the next indices from `job.next_walk`, until
+/// `budget` is spent.
+pub fn run_slice(job: &Job, budget: Duration) -> Slice {
     let start = Instant::now();
+    let cpu_start = thread_cpu_time();
     let setup = job.prepared.setup();
     let mut accumulator = Accumulator::for_setup(setup, HISTOGRAM_BINS);
     let mut batch = FIRST_BATCH_WALKS;
     loop {
         let batch_start = Instant::now();
+        let first = job.next_walk.fetch_add(batch, Ordering::Relaxed);
         if setup.is_chromatic() {
             run_range_spectral(
                 &job.prepared,
                 job.seed,
-                *next_walk,
+                first,
                 batch,
                 &mut accumulator,
                 |_, _| {},
@@ -77,13 +107,12 @@ pub fn run_slice(job: &Job, next_walk: &mut u64, budget: Duration) -> Slice {
             run_range(
                 &job.prepared,
                 job.seed,
-                *next_walk,
+                first,
                 batch,
                 &mut accumulator,
                 |_, _| {},
             );
         }
-        *next_walk += batch;
         let elapsed = start.elapsed();
         if elapsed >= budget {
             break;
@@ -93,29 +122,34 @@ pub fn run_slice(job: &Job, next_walk: &mut u64, budget: Duration) -> Slice {
             batch = (batch * 2).min(MAX_BATCH_WALKS);
         }
     }
+    let elapsed = start.elapsed();
+    let busy = match (cpu_start, thread_cpu_time()) {
+        (Some(before), Some(after)) if after >= before => after - before,
+        _ => elapsed,
+    };
     Slice {
         generation: job.generation,
         accumulator,
-        next_walk: *next_walk,
-        elapsed: start.elapsed(),
+        elapsed,
+        busy,
     }
 }
 
 enum Command {
-    /// Run a job from this walk index on.
-    Start(Job, u64),
+    /// Run a job.
+    Start(Job),
     Stop,
 }
 
 /// Where slices are computed.
 enum Backend {
-    /// A worker thread.
-    Thread {
-        commands: Sender<Command>,
+    /// Worker threads, one command channel each, and one channel for every slice.
+    Threads {
+        commands: Vec<Sender<Command>>,
         slices: Receiver<Slice>,
     },
     /// The UI thread, one slice per frame.
-    Sliced { job: Option<Job>, next_walk: u64 },
+    Sliced { job: Option<Job> },
 }
 
 /// The running estimate after some number of walks: one point of the convergence plot.
@@ -138,11 +172,16 @@ pub struct Engine {
     backend: Backend,
     job: Option<Job>,
     generation: u64,
+    /// The walk counter of the current accumulation (kept across a pause, so that a resume goes
+    /// on after every walk claimed before it).
+    next_walk: Option<Arc<AtomicU64>>,
     total: Option<Accumulator>,
     /// The running estimate against the walks, since the last reset.
     history: Vec<ConvergencePoint>,
     /// Walks per second over the last second, measured on the slices' own clock.
     rate: RateMeter,
+    /// Milliseconds of the UI thread's time per [`Engine::pump`], the latest last.
+    pump_ms: std::collections::VecDeque<f64>,
 }
 
 impl Default for Engine {
@@ -151,30 +190,45 @@ impl Default for Engine {
     }
 }
 
+/// The worker threads for this machine: one per core the system lets the process use.
+pub fn default_workers() -> usize {
+    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+}
+
 impl Engine {
-    /// An engine with a worker thread (or, if the thread cannot start, one on the UI thread).
+    /// An engine with a worker thread per core (or, if no thread can start, one on the UI
+    /// thread).
     pub fn threaded() -> Self {
-        let (commands, command_receiver) = mpsc::channel::<Command>();
+        Self::with_workers(default_workers())
+    }
+
+    /// An engine with `workers` worker threads (at least one, at most [`MAX_WORKERS`]); if none
+    /// can start, it runs on the UI thread. Fewer start if the system refuses more.
+    pub fn with_workers(workers: usize) -> Self {
         let (slice_sender, slices) = mpsc::sync_channel::<Slice>(8);
-        let spawned = std::thread::Builder::new()
-            .name("nullscope-walks".into())
-            .spawn(move || worker(&command_receiver, &slice_sender));
-        let backend = match spawned {
-            Ok(_) => Backend::Thread { commands, slices },
-            Err(_) => Backend::Sliced {
-                job: None,
-                next_walk: 0,
-            },
+        let mut commands = Vec::new();
+        for index in 0..workers.clamp(1, MAX_WORKERS) {
+            let (command_sender, command_receiver) = mpsc::channel::<Command>();
+            let slice_sender = slice_sender.clone();
+            let spawned = std::thread::Builder::new()
+                .name(format!("nullscope-walks-{index}"))
+                .spawn(move || worker(&command_receiver, &slice_sender));
+            if spawned.is_err() {
+                break;
+            }
+            commands.push(command_sender);
+        }
+        let backend = if commands.is_empty() {
+            Backend::Sliced { job: None }
+        } else {
+            Backend::Threads { commands, slices }
         };
         Self::with_backend(backend)
     }
 
     /// An engine that runs on the UI thread, a slice per [`Engine::pump`].
     pub fn time_sliced() -> Self {
-        Self::with_backend(Backend::Sliced {
-            job: None,
-            next_walk: 0,
-        })
+        Self::with_backend(Backend::Sliced { job: None })
     }
 
     fn with_backend(backend: Backend) -> Self {
@@ -182,69 +236,89 @@ impl Engine {
             backend,
             job: None,
             generation: 0,
+            next_walk: None,
             total: None,
             history: Vec::new(),
             rate: RateMeter::default(),
+            pump_ms: std::collections::VecDeque::new(),
         }
     }
 
-    /// Whether the walks run on a worker thread.
+    /// Whether the walks run on worker threads.
     pub fn is_threaded(&self) -> bool {
-        matches!(self.backend, Backend::Thread { .. })
+        matches!(self.backend, Backend::Threads { .. })
+    }
+
+    /// How many threads run walks: the workers, or 1 for the UI thread.
+    pub fn workers(&self) -> usize {
+        match &self.backend {
+            Backend::Threads { commands, .. } => commands.len(),
+            Backend::Sliced { .. } => 1,
+        }
+    }
+
+    /// Walks claimed so far by the current accumulation: every one of them is in
+    /// [`Engine::total`] once its slice has been pumped in.
+    pub fn claimed_walks(&self) -> u64 {
+        self.next_walk
+            .as_ref()
+            .map_or(0, |next| next.load(Ordering::Relaxed))
     }
 
     /// Starts accumulating the prepared method from zero, dropping anything older.
     pub fn start(&mut self, prepared: Arc<Prepared>) {
-        self.total = None;
-        self.history.clear();
+        self.reset();
         self.resume(prepared);
     }
 
-    /// Goes on accumulating the prepared method after the walks already counted (they must be
+    /// Goes on accumulating the prepared method after the walks already claimed (they must be
     /// of the same method and scene: [`Engine::reset`] on every edit).
     pub fn resume(&mut self, prepared: Arc<Prepared>) {
-        self.generation += 1;
         let empty = Accumulator::for_setup(prepared.setup(), HISTOGRAM_BINS);
+        let total = self.total.get_or_insert(empty);
+        let first_walk = total.walks();
+        let next_walk = self
+            .next_walk
+            .get_or_insert_with(|| Arc::new(AtomicU64::new(first_walk)));
         let job = Job {
             generation: self.generation,
             prepared,
             seed: ACCUMULATION_SEED,
+            next_walk: Arc::clone(next_walk),
         };
-        let total = self.total.get_or_insert(empty);
-        let first_walk = total.walks();
         self.rate = RateMeter::default();
         match &mut self.backend {
-            Backend::Thread { commands, .. } => {
-                // A dead worker only means no more slices; the UI stays up.
-                let _ = commands.send(Command::Start(job.clone(), first_walk));
+            Backend::Threads { commands, .. } => {
+                for worker in commands.iter() {
+                    // A dead worker only means fewer slices; the UI stays up.
+                    let _ = worker.send(Command::Start(job.clone()));
+                }
             }
-            Backend::Sliced {
-                job: sliced,
-                next_walk,
-            } => {
-                *sliced = Some(job.clone());
-                *next_walk = first_walk;
-            }
+            Backend::Sliced { job: sliced } => *sliced = Some(job.clone()),
         }
         self.job = Some(job);
     }
 
-    /// Stops accumulating and forgets the statistics.
+    /// Stops accumulating and forgets the statistics (slices in flight are dropped).
     pub fn reset(&mut self) {
         self.pause();
+        self.generation += 1;
+        self.next_walk = None;
         self.total = None;
         self.history.clear();
     }
 
-    /// Stops accumulating, keeping the statistics.
+    /// Stops accumulating, keeping the statistics; the slices the workers are finishing still
+    /// count when they arrive.
     pub fn pause(&mut self) {
-        self.generation += 1;
         self.job = None;
         match &mut self.backend {
-            Backend::Thread { commands, .. } => {
-                let _ = commands.send(Command::Stop);
+            Backend::Threads { commands, .. } => {
+                for worker in commands.iter() {
+                    let _ = worker.send(Command::Stop);
+                }
             }
-            Backend::Sliced { job, .. } => *job = None,
+            Backend::Sliced { job } => *job = None,
         }
     }
 
@@ -264,27 +338,62 @@ impl Engine {
         &self.history
     }
 
-    /// Walks per second.
+    /// Whether walks the workers claimed are not yet in [`Engine::total`] (after a pause, the
+    /// slices they were finishing).
+    pub fn has_slices_in_flight(&self) -> bool {
+        self.is_threaded()
+            && self
+                .total
+                .as_ref()
+                .is_some_and(|total| total.walks() < self.claimed_walks())
+    }
+
+    /// Walks per second of wall-clock time, all workers together.
     pub fn walks_per_second(&self) -> f64 {
         self.rate.rate()
     }
 
-    /// Collects what the worker computed (threaded), or computes one slice of at most `budget`
+    /// Walks per second of a worker's own running time: what one core does.
+    pub fn walks_per_second_per_core(&self) -> f64 {
+        self.rate.rate_per_core()
+    }
+
+    /// The mean of the UI thread's milliseconds per [`Engine::pump`] over the last frames:
+    /// merging the workers' slices, or running the UI thread's own slice.
+    pub fn pump_ms(&self) -> f64 {
+        if self.pump_ms.is_empty() {
+            0.0
+        } else {
+            self.pump_ms.iter().sum::<f64>() / self.pump_ms.len() as f64
+        }
+    }
+
+    /// Collects what the workers computed (threaded), or computes one slice of at most `budget`
     /// (time-sliced). Call once per frame.
     pub fn pump(&mut self, budget: Duration) {
+        let start = Instant::now();
+        self.collect(budget);
+        self.pump_ms
+            .push_back(start.elapsed().as_secs_f64() * 1000.0);
+        while self.pump_ms.len() > PUMP_WINDOW {
+            self.pump_ms.pop_front();
+        }
+    }
+
+    fn collect(&mut self, budget: Duration) {
         let generation = self.generation;
         let mut slices = Vec::new();
         match &mut self.backend {
-            Backend::Thread {
+            Backend::Threads {
                 slices: receiver, ..
             } => {
                 while let Ok(slice) = receiver.try_recv() {
                     slices.push(slice);
                 }
             }
-            Backend::Sliced { job, next_walk } => {
+            Backend::Sliced { job } => {
                 if let Some(job) = job {
-                    slices.push(run_slice(job, next_walk, budget));
+                    slices.push(run_slice(job, budget));
                 }
             }
         }
@@ -292,7 +401,8 @@ impl Engine {
             if slice.generation != generation {
                 continue;
             }
-            self.rate.add(slice.accumulator.walks(), slice.elapsed);
+            self.rate
+                .add(slice.accumulator.walks(), slice.elapsed, slice.busy);
             if let Some(total) = &mut self.total {
                 total.merge(&slice.accumulator);
                 let walks = total.walks();
@@ -312,9 +422,16 @@ impl Engine {
     }
 }
 
+/// Frames over which [`Engine::pump_ms`] is averaged.
+const PUMP_WINDOW: usize = 120;
+
+/// A worker's loop. A slice the channel has no room for (the UI thread draws slowly) is kept, and
+/// the next slices are merged into it: the worker never waits on the UI, and the UI gets fewer,
+/// larger slices. Before it obeys a command it hands over what it kept, so that a pause loses no
+/// walk.
 fn worker(commands: &Receiver<Command>, slices: &SyncSender<Slice>) {
     let mut job: Option<Job> = None;
-    let mut next_walk = 0;
+    let mut kept: Option<Slice> = None;
     loop {
         // Idle: block until told what to do. Running: look for news between slices.
         let command = if job.is_some() {
@@ -329,22 +446,33 @@ fn worker(commands: &Receiver<Command>, slices: &SyncSender<Slice>) {
                 Err(_) => return,
             }
         };
-        match command {
-            Some(Command::Start(new_job, first_walk)) => {
-                job = Some(new_job);
-                next_walk = first_walk;
-                continue;
+        if let Some(command) = command {
+            if let Some(slice) = kept.take()
+                && slices.send(slice).is_err()
+            {
+                return;
             }
-            Some(Command::Stop) => {
-                job = None;
-                continue;
-            }
-            None => {}
+            job = match command {
+                Command::Start(new_job) => Some(new_job),
+                Command::Stop => None,
+            };
+            continue;
         }
         if let Some(current) = &job {
-            let slice = run_slice(current, &mut next_walk, WORKER_SLICE);
-            if slices.send(slice).is_err() {
-                return;
+            let slice = run_slice(current, WORKER_SLICE);
+            let slice = match kept.take() {
+                Some(mut older) => {
+                    older.accumulator.merge(&slice.accumulator);
+                    older.elapsed += slice.elapsed;
+                    older.busy += slice.busy;
+                    older
+                }
+                None => slice,
+            };
+            match slices.try_send(slice) {
+                Ok(()) => {}
+                Err(mpsc::TrySendError::Full(slice)) => kept = Some(slice),
+                Err(mpsc::TrySendError::Disconnected(_)) => return,
             }
         }
     }
@@ -353,19 +481,35 @@ fn worker(commands: &Receiver<Command>, slices: &SyncSender<Slice>) {
 /// Walks per second over a sliding window.
 #[derive(Default)]
 struct RateMeter {
-    samples: std::collections::VecDeque<(Instant, u64, Duration)>,
+    /// When each slice arrived, its walks, its wall-clock time and its thread's CPU time.
+    samples: std::collections::VecDeque<(Instant, u64, Duration, Duration)>,
 }
 
 impl RateMeter {
-    fn add(&mut self, walks: u64, elapsed: Duration) {
+    fn add(&mut self, walks: u64, elapsed: Duration, busy: Duration) {
         let now = Instant::now();
-        self.samples.push_back((now, walks, elapsed));
-        while let Some(&(time, _, _)) = self.samples.front() {
+        self.samples.push_back((now, walks, elapsed, busy));
+        while let Some(&(time, ..)) = self.samples.front() {
             if now.duration_since(time) > Duration::from_secs(1) && self.samples.len() > 1 {
                 self.samples.pop_front();
             } else {
                 break;
             }
+        }
+    }
+
+    /// Walks per second of the slices' own CPU time over the window: one core's rate.
+    fn rate_per_core(&self) -> f64 {
+        let walks: u64 = self.samples.iter().map(|sample| sample.1).sum();
+        let seconds: f64 = self
+            .samples
+            .iter()
+            .map(|sample| sample.3.as_secs_f64())
+            .sum();
+        if seconds > 0.0 {
+            walks as f64 / seconds
+        } else {
+            0.0
         }
     }
 

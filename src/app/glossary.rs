@@ -58,6 +58,8 @@ pub enum Term {
     EarlierWalks,
     /// The frame time.
     Frame,
+    /// The accumulation's rate, in total and per core.
+    WalkRate,
     /// Freehand paint.
     Paint,
 }
@@ -90,6 +92,7 @@ impl Term {
         Self::Handle,
         Self::EarlierWalks,
         Self::Paint,
+        Self::WalkRate,
         Self::Frame,
     ];
 
@@ -121,6 +124,7 @@ impl Term {
             Self::Handle => "drag handle (square)",
             Self::EarlierWalks => "earlier walks, faded",
             Self::Frame => "frame (ui)",
+            Self::WalkRate => "walks/s",
             Self::Paint => "Freehand paint",
         }
     }
@@ -229,7 +233,14 @@ impl Term {
             }
             Self::Frame => {
                 "frame: the time to draw the last frame; ui: the part of it spent laying out the \
-                 panels. Under 16 ms keeps the app at 60 frames a second."
+                 panels; accumulation: the share of the frame the app's own thread spent \
+                 collecting the accumulated walks (or running them, where there are no worker \
+                 threads). Under 16 ms keeps the app at 60 frames a second."
+            }
+            Self::WalkRate => {
+                "walks/s: the walks accumulated per second by every worker thread together; the \
+                 figure per core is what one core does: a worker's walks per second of \
+                 its own CPU time. Run-many starts one worker per core."
             }
             Self::Paint => {
                 "Freehand paint: when on, a drag across the plot draws the selected component's \

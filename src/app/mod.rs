@@ -84,6 +84,8 @@ pub struct Startup {
     pub export_after: f64,
     /// The projector's settings to start with.
     pub view: StartView,
+    /// Worker threads for run-many (`nullscope open --workers`); `None`: one per core.
+    pub workers: Option<usize>,
 }
 
 /// The projector's settings the app starts with (`nullscope open --presenter --high-contrast
@@ -124,7 +126,7 @@ pub fn run_with(startup: Startup) -> anyhow::Result<()> {
         "nullscope",
         options,
         Box::new(|cc| {
-            let mut app = NullscopeApp::new(cc);
+            let mut app = NullscopeApp::new(cc, startup.workers);
             app.start(&startup);
             Ok(Box::new(app))
         }),
@@ -190,6 +192,8 @@ pub struct FrameClock {
     pub cpu_ms: VecDeque<f64>,
     /// When the log last printed.
     last_log: Option<Instant>,
+    /// Frames drawn since the log last printed.
+    frames_since_log: u32,
 }
 
 impl FrameClock {
@@ -593,9 +597,12 @@ impl Model {
         self.engine.pump(engine::UI_SLICE);
     }
 
-    /// Whether the app moves on its own and must repaint.
+    /// Whether the app moves on its own and must repaint (slices that the workers finish after
+    /// a pause count too).
     pub fn animating(&self) -> bool {
-        (self.animation.playing && self.runnable()) || self.engine.is_running()
+        (self.animation.playing && self.runnable())
+            || self.engine.is_running()
+            || self.engine.has_slices_in_flight()
     }
 
     /// What to save.
@@ -672,11 +679,12 @@ const WEB_STATE_KEY: &str = "nullscope-state";
 
 impl NullscopeApp {
     /// The app as eframe creates it: the saved state if there is a readable one, else the
-    /// default scene.
+    /// default scene; run-many on `workers` threads (`None`: one per core).
     #[cfg(not(target_arch = "wasm32"))]
-    pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
+    pub fn new(cc: &eframe::CreationContext<'_>, workers: Option<usize>) -> Self {
         setup_context(&cc.egui_ctx);
-        Self::with_state_file(persist::StateFile::default_location(), Engine::threaded())
+        let engine = workers.map_or_else(Engine::threaded, Engine::with_workers);
+        Self::with_state_file(persist::StateFile::default_location(), engine)
     }
 
     /// The app as the browser starts it: the state saved in the page's local storage, if any,
@@ -1448,9 +1456,17 @@ fn log_frame(model: &mut Model) {
         .frame
         .last_log
         .is_none_or(|last| now.duration_since(last) >= Duration::from_secs(1));
+    model.frame.frames_since_log += 1;
     if !due {
         return;
     }
+    let frames_per_second = match model.frame.last_log {
+        Some(last) => {
+            f64::from(model.frame.frames_since_log) / now.duration_since(last).as_secs_f64()
+        }
+        None => 0.0,
+    };
+    model.frame.frames_since_log = 0;
     model.frame.last_log = Some(now);
     let (ui_mean, ui_max) = FrameClock::mean_max(&model.frame.ui_ms);
     let (cpu_mean, cpu_max) = FrameClock::mean_max(&model.frame.cpu_ms);
@@ -1459,9 +1475,13 @@ fn log_frame(model: &mut Model) {
         .total()
         .map_or(0, nullscope_core::Accumulator::walks);
     eprintln!(
-        "nullscope frame: ui {ui_mean:.2} ms (max {ui_max:.2}), cpu {cpu_mean:.2} ms (max {cpu_max:.2}); \
-         walks {walks}, {:.3e} walks/s, method {}, threaded {}",
+        "nullscope frame: {frames_per_second:.0} frames/s, ui {ui_mean:.2} ms (max {ui_max:.2}), cpu {cpu_mean:.2} ms (max {cpu_max:.2}), \
+         accumulation {:.3} ms; walks {walks}, {:.3e} walks/s, {:.3e} per core, workers {}, \
+         method {}, threaded {}",
+        model.engine.pump_ms(),
         model.engine.walks_per_second(),
+        model.engine.walks_per_second_per_core(),
+        model.engine.workers(),
         model.method,
         model.engine.is_threaded()
     );

@@ -32,12 +32,26 @@ impl StatusBar {
             }
             ui.label(format!("walks {walks}"));
             ui.separator();
-            ui.label(format!("{} walks/s", si(model.engine.walks_per_second())));
+            let rate = ui.label(rate_text(
+                model.engine.walks_per_second(),
+                model.engine.workers(),
+                model.engine.is_threaded(),
+                model.engine.walks_per_second_per_core(),
+            ));
+            explained(rate, Term::WalkRate);
             ui.separator();
-            let frame = if model.frame.cpu_ms.is_empty() {
-                ui.label(format!("frame {ui_ms:.1} ms"))
+            let frame_ms = if model.frame.cpu_ms.is_empty() {
+                ui_ms
             } else {
-                ui.label(format!("frame {cpu_ms:.1} ms (ui {ui_ms:.1})"))
+                cpu_ms
+            };
+            let share = accumulation_share(model.engine.pump_ms(), frame_ms);
+            let frame = if model.frame.cpu_ms.is_empty() {
+                ui.label(format!("frame {ui_ms:.1} ms (accumulation {share})"))
+            } else {
+                ui.label(format!(
+                    "frame {cpu_ms:.1} ms (ui {ui_ms:.1}, accumulation {share})"
+                ))
             };
             explained(frame, Term::Frame);
             ui.separator();
@@ -240,6 +254,35 @@ fn si(value: f64) -> String {
     }
 }
 
+/// The walk rate: all threads together, and, with more than one worker thread, per core.
+pub fn rate_text(walks_per_second: f64, workers: usize, threaded: bool, per_core: f64) -> String {
+    let total = si(walks_per_second);
+    if !threaded {
+        format!("{total} walks/s (on the UI thread)")
+    } else if workers > 1 {
+        format!(
+            "{total} walks/s ({workers} cores, {} per core)",
+            si(per_core)
+        )
+    } else {
+        format!("{total} walks/s (1 core)")
+    }
+}
+
+/// The share of a frame's time that the UI thread spent on the accumulation, as a percentage.
+pub fn accumulation_share(pump_ms: f64, frame_ms: f64) -> String {
+    if frame_ms > 0.0 {
+        let percent = (100.0 * pump_ms / frame_ms).clamp(0.0, 100.0);
+        if percent < 1.0 {
+            format!("{percent:.1}%")
+        } else {
+            format!("{percent:.0}%")
+        }
+    } else {
+        "—".to_owned()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::transmittance_text;
@@ -258,5 +301,21 @@ mod tests {
             transmittance_text(0.5, 0.0, 0.5, 0.0),
             "T(L) = 0.50000 ± 0.00000 (exact 0.50000, 0.0σ off)"
         );
+    }
+
+    #[test]
+    fn the_rate_names_its_threads() {
+        assert_eq!(
+            super::rate_text(4.8e6, 2, true, 2.4e6),
+            "4.80 M walks/s (2 cores, 2.40 M per core)"
+        );
+        assert_eq!(
+            super::rate_text(3e6, 1, true, 3e6),
+            "3.00 M walks/s (1 core)"
+        );
+        assert!(super::rate_text(1e6, 1, false, 1e6).contains("UI thread"));
+        assert_eq!(super::accumulation_share(0.5, 10.0), "5%");
+        assert_eq!(super::accumulation_share(0.02, 10.0), "0.2%");
+        assert_eq!(super::accumulation_share(1.0, 0.0), "—");
     }
 }
