@@ -322,10 +322,13 @@ pub struct Figure {
     pub tentative_per_walk: f64,
     /// Median walks per second.
     pub walks_per_second: f64,
-    /// `tentative_per_second` over the bare loop's.
+    /// The median over rounds of this figure's rate over the bare loop's in the same round.
     pub ratio_to_limit: f64,
-    /// Repetitions measured.
+    /// Repetitions measured (one per round).
     pub repetitions: usize,
+    /// Tentative collisions per second of each round, for ratios taken round by round.
+    #[serde(skip)]
+    pub round_rates: Vec<f64>,
 }
 
 /// The parallel-scaling figure.
@@ -429,37 +432,70 @@ pub fn clock_name() -> &'static str {
     }
 }
 
-/// Runs `work(first, size)` (which does `size` units from `first` on and returns how many
-/// elements it processed) repeatedly for about `budget`, with `size` grown until one repetition
-/// takes at least a twentieth of the budget. Each call starts where the previous one stopped.
-/// Returns the elements per second of each repetition after calibration.
-fn repeat_rates(budget: Duration, mut work: impl FnMut(u64, u64) -> u64) -> Vec<f64> {
-    let min_repetition = (budget / 20).max(Duration::from_millis(2)).as_secs_f64();
-    let mut size: u64 = 256;
-    let mut offset: u64 = 0;
-    // Calibrate (and warm up).
-    loop {
-        let clock = WorkClock::start();
-        let elements = work(offset, size);
-        offset += size;
-        black_box(elements);
-        if clock.seconds() >= min_repetition || size >= 1 << 40 {
-            break;
+/// One thing the bench times: `work(first, size)` does `size` units (steps or walks) from
+/// `first` on and returns how many elements (steps or tentative collisions) it processed.
+struct Timed<'a> {
+    work: Box<dyn FnMut(u64, u64) -> u64 + 'a>,
+    /// Units per repetition, after calibration.
+    size: u64,
+    /// Where the next repetition starts.
+    offset: u64,
+    /// Elements per second of each round's repetition.
+    rates: Vec<f64>,
+}
+
+impl<'a> Timed<'a> {
+    /// Calibrates (and warms up) `work`: its size grows until one repetition takes at least
+    /// `min_repetition`.
+    fn new(min_repetition: Duration, mut work: impl FnMut(u64, u64) -> u64 + 'a) -> Self {
+        let min_repetition = min_repetition.as_secs_f64();
+        let mut size: u64 = 256;
+        let mut offset: u64 = 0;
+        loop {
+            let clock = WorkClock::start();
+            let elements = work(offset, size);
+            offset += size;
+            black_box(elements);
+            if clock.seconds() >= min_repetition || size >= 1 << 40 {
+                break;
+            }
+            size *= 2;
         }
-        size *= 2;
+        Self {
+            work: Box::new(work),
+            size,
+            offset,
+            rates: Vec::new(),
+        }
     }
-    let mut rates = Vec::new();
-    let start = Instant::now();
-    while start.elapsed() < budget || rates.len() < 3 {
+
+    /// Runs one repetition and records its rate.
+    fn repeat(&mut self) {
         let clock = WorkClock::start();
-        let elements = work(offset, size);
+        let elements = (self.work)(self.offset, self.size);
         let seconds = clock.seconds();
-        offset += size;
-        if seconds > 0.0 {
-            rates.push(elements as f64 / seconds);
-        }
+        self.offset += self.size;
+        // A repetition too short for the clock to see counts as none.
+        self.rates.push(if seconds > 0.0 {
+            elements as f64 / seconds
+        } else {
+            f64::NAN
+        });
     }
-    rates
+}
+
+/// Times every `timed` in rounds, a repetition of each per round, until `budget` is spent (and
+/// at least three rounds): a machine whose speed drifts (another guest waking up) then slows
+/// every figure of a round alike, and a ratio taken within each round cancels the drift.
+fn run_rounds(timed: &mut [Timed<'_>], budget: Duration) {
+    let start = Instant::now();
+    let mut rounds = 0;
+    while start.elapsed() < budget || rounds < 3 {
+        for one in timed.iter_mut() {
+            one.repeat();
+        }
+        rounds += 1;
+    }
 }
 
 fn median(values: &mut [f64]) -> f64 {
@@ -474,49 +510,21 @@ fn median(values: &mut [f64]) -> f64 {
     }
 }
 
-/// The bare loop's rate: median and best steps per second.
-pub fn measure_bare_loop(budget: Duration, std_ln: bool) -> (f64, f64) {
-    let mut rates = repeat_rates(budget, |_, steps| {
-        let sum = if std_ln {
-            bare_loop_std_ln(steps)
-        } else {
-            bare_loop(steps)
-        };
-        black_box(sum);
-        steps
-    });
-    let best = rates.iter().copied().fold(0.0, f64::max);
-    (median(&mut rates), best)
+/// The median of the finite values.
+fn finite_median(values: impl IntoIterator<Item = f64>) -> f64 {
+    let mut values: Vec<f64> = values.into_iter().filter(|v| v.is_finite()).collect();
+    median(&mut values)
 }
 
-/// Measures one scenario on the calling thread for about `budget`.
-pub fn measure_scenario(scenario: &Scenario, budget: Duration, limit: f64) -> Figure {
-    let mut walks = 0u64;
-    let mut tentative = 0u64;
-    let mut rates = repeat_rates(budget, |first, count| {
-        let accumulator = scenario.run_walks(first, count);
-        walks += count;
-        tentative += accumulator.tentative;
-        black_box(&accumulator);
-        accumulator.tentative
-    });
-    let best = rates.iter().copied().fold(0.0, f64::max);
-    let rate = median(&mut rates);
-    let tentative_per_walk = tentative as f64 / walks.max(1) as f64;
-    Figure {
-        name: scenario.name.to_owned(),
-        description: scenario.description.to_owned(),
-        tentative_per_second: rate,
-        best_tentative_per_second: best,
-        tentative_per_walk,
-        walks_per_second: if tentative_per_walk > 0.0 {
-            rate / tentative_per_walk
-        } else {
-            0.0
-        },
-        ratio_to_limit: if limit > 0.0 { rate / limit } else { 0.0 },
-        repetitions: rates.len(),
-    }
+/// The median over rounds of `numerator[r] / denominator[r]`: a ratio of two figures measured
+/// side by side, round by round.
+pub fn ratio_of_rounds(numerator: &[f64], denominator: &[f64]) -> f64 {
+    finite_median(
+        numerator
+            .iter()
+            .zip(denominator)
+            .map(|(a, b)| if *b > 0.0 { a / b } else { f64::NAN }),
+    )
 }
 
 /// Runs [`SCALING_WALKS`] walks of `scenario` with [`run_parallel`] on a pool of `threads`
@@ -571,11 +579,65 @@ pub fn run_bench(
         .iter()
         .filter(|scenario| filter.is_none_or(|text| scenario.name.contains(text)))
         .collect();
-    let (limit, _) = measure_bare_loop(budget, false);
-    let (std_ln_limit, _) = measure_bare_loop(budget, true);
+    // Every figure is timed in the same rounds, interleaved, for about `budget` each in all.
+    let min_repetition = (budget / 20).max(Duration::from_millis(2));
+    let mut counts = vec![(0u64, 0u64); scenarios.len()];
+    let (limit_rates, std_ln_rates, scenario_rates) = {
+        let mut timed = vec![
+            Timed::new(min_repetition, |_, steps| {
+                black_box(bare_loop(steps));
+                steps
+            }),
+            Timed::new(min_repetition, |_, steps| {
+                black_box(bare_loop_std_ln(steps));
+                steps
+            }),
+        ];
+        for (scenario, count) in scenarios.iter().zip(counts.iter_mut()) {
+            timed.push(Timed::new(min_repetition, move |first, walks| {
+                let accumulator = scenario.run_walks(first, walks);
+                count.0 += walks;
+                count.1 += accumulator.tentative;
+                black_box(&accumulator);
+                accumulator.tentative
+            }));
+        }
+        run_rounds(&mut timed, budget * (scenarios.len() as u32 + 2));
+        let mut rates = timed.into_iter().map(|one| one.rates);
+        let limit_rates = rates.next().unwrap_or_default();
+        let std_ln_rates = rates.next().unwrap_or_default();
+        (limit_rates, std_ln_rates, rates.collect::<Vec<_>>())
+    };
+    let limit = finite_median(limit_rates.iter().copied());
+    let std_ln_limit = finite_median(std_ln_rates.iter().copied());
     let figures: Vec<Figure> = scenarios
         .iter()
-        .map(|scenario| measure_scenario(scenario, budget, limit))
+        .zip(scenario_rates)
+        .zip(counts)
+        .map(|((scenario, round_rates), (walks, tentative))| {
+            let rate = finite_median(round_rates.iter().copied());
+            let best = round_rates
+                .iter()
+                .copied()
+                .filter(|rate| rate.is_finite())
+                .fold(0.0, f64::max);
+            let tentative_per_walk = tentative as f64 / walks.max(1) as f64;
+            Figure {
+                name: scenario.name.to_owned(),
+                description: scenario.description.to_owned(),
+                tentative_per_second: rate,
+                best_tentative_per_second: best,
+                tentative_per_walk,
+                walks_per_second: if tentative_per_walk > 0.0 {
+                    rate / tentative_per_walk
+                } else {
+                    0.0
+                },
+                ratio_to_limit: ratio_of_rounds(&round_rates, &limit_rates),
+                repetitions: round_rates.len(),
+                round_rates,
+            }
+        })
         .collect();
     let scaling = match scenarios
         .iter()
@@ -598,7 +660,7 @@ pub fn run_bench(
         }
         None => None,
     };
-    let targets = targets(&figures, limit, scaling.as_ref());
+    let targets = targets(&figures, &limit_rates, scaling.as_ref());
     Ok(BenchReport {
         seconds_per_figure,
         clock: clock_name().to_owned(),
@@ -611,39 +673,40 @@ pub fn run_bench(
     })
 }
 
-fn targets(figures: &[Figure], limit: f64, scaling: Option<&Scaling>) -> Vec<Target> {
-    let rate = |name: &str| {
-        figures
-            .iter()
-            .find(|figure| figure.name == name)
-            .map(|figure| figure.tentative_per_second)
+fn targets(figures: &[Figure], limit_rates: &[f64], scaling: Option<&Scaling>) -> Vec<Target> {
+    let figure = |name: &str| figures.iter().find(|figure| figure.name == name);
+    // A ratio of two figures, taken round by round.
+    let ratio = |numerator: &str, denominator: &str| {
+        Some(ratio_of_rounds(
+            &figure(numerator)?.round_rates,
+            &figure(denominator)?.round_rates,
+        ))
     };
+    let over_limit =
+        |name: &str| figure(name).map(|figure| ratio_of_rounds(&figure.round_rates, limit_rates));
     let mut targets = Vec::new();
-    if let Some(reference) = rate(REFERENCE_SCENARIO) {
-        let ratio = if limit > 0.0 { reference / limit } else { 0.0 };
+    if let Some(reference) = figure(REFERENCE_SCENARIO) {
+        let rate = reference.tentative_per_second;
         targets.push(Target {
             what:
                 "ratio tracking, constant μ̄, 8-point profile: M tentative collisions/s on one core"
                     .to_owned(),
             target: "≥ 50".to_owned(),
-            measured: reference / 1e6,
-            met: reference >= 50e6,
+            measured: rate / 1e6,
+            met: rate >= 50e6,
         });
+        let share = over_limit(REFERENCE_SCENARIO).unwrap_or(0.0);
         targets.push(Target {
             what:
                 "ratio tracking, constant μ̄, 8-point profile: tentative collisions/s over the bare \
                    loop's"
                     .to_owned(),
             target: "≥ 0.5".to_owned(),
-            measured: ratio,
-            met: ratio >= 0.5,
+            measured: share,
+            met: share >= 0.5,
         });
-        if let Some(long) = rate(LONG_PROFILE_SCENARIO) {
-            let slowdown = if long > 0.0 {
-                reference / long
-            } else {
-                f64::INFINITY
-            };
+        // Time per collision of the long profile over the short: the short's rate over the long's.
+        if let Some(slowdown) = ratio(REFERENCE_SCENARIO, LONG_PROFILE_SCENARIO) {
             targets.push(Target {
                 what:
                     "ratio tracking, constant μ̄: time per tentative collision, 100 000-point over \
@@ -656,8 +719,6 @@ fn targets(figures: &[Figure], limit: f64, scaling: Option<&Scaling>) -> Vec<Tar
         }
     }
     // Round two: every path near the limit, not only ratio tracking.
-    let over_limit =
-        |name: &str| rate(name).map(|rate| if limit > 0.0 { rate / limit } else { 0.0 });
     for (name, what, at_least) in [
         (
             "delta/constant/8-point",
@@ -687,9 +748,7 @@ fn targets(figures: &[Figure], limit: f64, scaling: Option<&Scaling>) -> Vec<Tar
             });
         }
     }
-    if let (Some(grid), Some(constant)) = (rate("ratio/grid-64/8-point"), rate(REFERENCE_SCENARIO))
-    {
-        let share = if constant > 0.0 { grid / constant } else { 0.0 };
+    if let Some(share) = ratio("ratio/grid-64/8-point", REFERENCE_SCENARIO) {
         targets.push(Target {
             what: "ratio tracking under a 64-cell grid: tentative collisions/s over the same \
                    profile's under a constant μ̄"
@@ -699,15 +758,7 @@ fn targets(figures: &[Figure], limit: f64, scaling: Option<&Scaling>) -> Vec<Tar
             met: share >= 0.5,
         });
     }
-    if let (Some(graded), Some(reference)) = (
-        rate("ratio/constant/100000-point-graded"),
-        rate(REFERENCE_SCENARIO),
-    ) {
-        let slowdown = if graded > 0.0 {
-            reference / graded
-        } else {
-            f64::INFINITY
-        };
+    if let Some(slowdown) = ratio(REFERENCE_SCENARIO, "ratio/constant/100000-point-graded") {
         targets.push(Target {
             what: "ratio tracking, constant μ̄: time per tentative collision, 100 000 unevenly \
                    spread points over 8 points"
@@ -736,8 +787,9 @@ fn targets(figures: &[Figure], limit: f64, scaling: Option<&Scaling>) -> Vec<Tar
 pub fn report_text(report: &BenchReport) -> String {
     let mut text = String::new();
     text.push_str(&format!(
-        "nullscope bench: tentative collisions per second on one core (median of repetitions, \
-         {:.2} s per figure, timed by {}; scaling by wall-clock time)\n\n",
+        "nullscope bench: tentative collisions per second on one core (median of repetitions \
+         interleaved in rounds, {:.2} s per figure; ratios are medians of ratios within a round; \
+         timed by {}; scaling by wall-clock time)\n\n",
         report.seconds_per_figure, report.clock
     ));
     text.push_str(&format!(
