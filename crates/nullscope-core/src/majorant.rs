@@ -35,9 +35,11 @@ pub struct PiecewiseConstant {
 /// inverting their optical depth. Larger grids take the walker.
 pub const GUIDED_CELLS: usize = 4096;
 
-/// Slices of optical depth per cell in a [`DepthGuide`]: enough that the slice's cell is the cell
-/// itself or the next one nearly always, so that one step without a branch finds it.
-const GUIDE_SLICES_PER_CELL: usize = 4;
+/// Slices of optical depth per cell in a [`DepthGuide`]: enough that a slice rarely holds an
+/// edge, so that the step to the next cell is a branch the processor foresees (16 walked the
+/// 64-cell bench grid 11 % faster than 4, 32 only 1 % faster than 16). At most
+/// `16 ·` [`GUIDED_CELLS`] entries of 4 bytes: 256 KB.
+const GUIDE_SLICES_PER_CELL: usize = 16;
 
 /// An index into the cumulative optical depth of a grid: `∫μ̄` cut into equal slices, and for
 /// each slice the cell whose depth range holds its start. The cell at depth `D` is then the

@@ -312,8 +312,8 @@ pub fn cos_approx(x: f64) -> f64 {
 }
 
 /// `sin x` or `cos x`: `x = n π/2 + r` with `|r| ≤ π/4` by a three-part Cody–Waite reduction
-/// (fdlibm's constants, each product exact while `|n| < 2²⁰`), then the Taylor polynomials of
-/// `sin r` (degree 15) and `cos r` (degree 16), whose remainders are below `2⁻⁵⁴`, chosen and
+/// (fdlibm's constants, each product exact while `|n| < 2²⁰`), then fdlibm's minimax polynomials
+/// of `sin r` (degree 13) and `cos r` (degree 14), whose errors are below `2⁻⁵⁸`, chosen and
 /// signed by the quadrant `n mod 4`. No branch: both are computed and one is selected.
 #[inline(always)]
 fn sin_cos(x: f64, cosine: bool) -> f64 {
@@ -325,33 +325,30 @@ fn sin_cos(x: f64, cosine: bool) -> f64 {
     let n = round_to_int(x * TWO_OVER_PI);
     let r = (((x - n * PIO2_1) - n * PIO2_2) - n * PIO2_3) - n * PIO2_3T;
     let r2 = r * r;
-    // sin r = r (1 − r²/3! + r⁴/5! − … − r¹⁴/15!).
-    let mut s = -1.0 / 1_307_674_368_000.0;
+    // The minimax polynomials of fdlibm's kernels on |r| ≤ π/4 (error below 2⁻⁵⁸): sin r =
+    // r + r³ (S1 + r² S2 + … + r¹⁰ S6), cos r = 1 − r²/2 + r⁴ (C1 + r² C2 + … + r¹⁰ C6).
+    let mut s = 1.589_690_995_211_550_1e-10;
     for coefficient in [
-        1.0 / 6_227_020_800.0,
-        -1.0 / 39_916_800.0,
-        1.0 / 362_880.0,
-        -1.0 / 5_040.0,
-        1.0 / 120.0,
-        -1.0 / 6.0,
+        -2.505_076_025_340_686_3e-8,
+        2.755_731_370_707_006_8e-6,
+        -1.984_126_982_985_795e-4,
+        8.333_333_333_322_49e-3,
+        -1.666_666_666_666_663_2e-1,
     ] {
         s = s * r2 + coefficient;
     }
     let sin_r = r + r * r2 * s;
-    // cos r = 1 − r²/2! + r⁴/4! − … + r¹⁶/16!.
-    let mut c = 1.0 / 20_922_789_888_000.0;
+    let mut c = -1.135_964_755_778_819_5e-11;
     for coefficient in [
-        -1.0 / 87_178_291_200.0,
-        1.0 / 479_001_600.0,
-        -1.0 / 3_628_800.0,
-        1.0 / 40_320.0,
-        -1.0 / 720.0,
-        1.0 / 24.0,
-        -0.5,
+        2.087_572_321_298_175e-9,
+        -2.755_731_435_139_066_3e-7,
+        2.480_158_728_947_673e-5,
+        -1.388_888_888_887_411e-3,
+        4.166_666_666_666_660_2e-2,
     ] {
         c = c * r2 + coefficient;
     }
-    let cos_r = 1.0 + r2 * c;
+    let cos_r = 1.0 + r2 * (-0.5 + r2 * c);
     // The quadrant (for cos, one further): odd ones take cos r, the upper two the sign flipped;
     // chosen by bit masks, as the quadrant is random from lane to lane.
     let quadrant = (((n as i64) + i64::from(cosine)) & 3) as u64;
