@@ -34,7 +34,7 @@ impl Line {
 /// How [`SegmentIndex::locate`] finds the segment of `t`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Index {
-    /// A bucket word per bucket (two buckets a segment): the bucket's first segment, or a binary
+    /// A bucket word per bucket (four buckets a segment): the bucket's first segment, or a binary
     /// search where the bucket holds a cluster of breaks.
     Buckets,
     /// Points spread evenly enough (as sampled data are) for one bucket per segment and no
