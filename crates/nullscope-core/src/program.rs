@@ -72,6 +72,8 @@ enum Op {
 #[derive(Clone, Debug)]
 pub struct Program {
     ops: Vec<Op>,
+    /// The deepest the operand stack gets, at most [`MAX_STACK`].
+    max_depth: usize,
 }
 
 impl Program {
@@ -93,7 +95,10 @@ impl Program {
         {
             return None;
         }
-        Some(Self { ops: parser.ops })
+        Some(Self {
+            ops: parser.ops,
+            max_depth: parser.max_depth,
+        })
     }
 
     /// Whether the program agrees with `reference` (exmex's value) at every `t` of `ts`, within
@@ -120,30 +125,53 @@ impl Program {
     /// the others', nor on `N`).
     #[inline]
     pub fn eval_lanes<const N: usize>(&self, ts: &[f64; N]) -> [f64; N] {
-        let mut stack = [[0.0f64; N]; MAX_STACK];
-        let mut top = 0usize;
+        // A shallow program (most are a chain of functions and constant operations) clears a
+        // stack of one vector, not of the deepest a program may need, at each evaluation.
+        if self.max_depth <= SHALLOW {
+            self.eval_lanes_on::<N, SHALLOW>(ts)
+        } else {
+            self.eval_lanes_on::<N, MAX_STACK>(ts)
+        }
+    }
+
+    /// [`Self::eval_lanes`] on a stack of `DEPTH` vectors (at least the program's depth): the
+    /// top of the stack is a vector of its own, `below` holds the rest.
+    #[inline(always)]
+    fn eval_lanes_on<const N: usize, const DEPTH: usize>(&self, ts: &[f64; N]) -> [f64; N] {
+        let mut below = [[0.0f64; N]; DEPTH];
+        let mut top = [0.0f64; N];
+        // Vectors in `below`.
+        let mut depth = 0usize;
+        // Whether `top` holds one (false only before the first push).
+        let mut pushed = false;
         for op in &self.ops {
             match *op {
-                Op::Const(value) => {
-                    stack[top] = [value; N];
-                    top += 1;
-                }
-                Op::T => {
-                    stack[top] = *ts;
-                    top += 1;
+                Op::Const(_) | Op::T => {
+                    if pushed {
+                        below[depth] = top;
+                        depth += 1;
+                    }
+                    pushed = true;
+                    top = match *op {
+                        Op::Const(value) => [value; N],
+                        _ => *ts,
+                    };
                 }
                 Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Pow => {
-                    top -= 1;
-                    let (lower, upper) = stack.split_at_mut(top);
-                    let (a, b) = (&mut lower[top - 1], &upper[0]);
-                    binary(*op, a, b);
+                    depth -= 1;
+                    let mut a = below[depth];
+                    binary(*op, &mut a, &top);
+                    top = a;
                 }
-                unary_op => unary(unary_op, &mut stack[top - 1]),
+                unary_op => unary(unary_op, &mut top),
             }
         }
-        stack[0]
+        top
     }
 }
+
+/// The stack depth below which [`Program::eval_lanes`] clears one vector only.
+const SHALLOW: usize = 2;
 
 /// `a ∘= b`, lane by lane.
 #[inline(always)]
@@ -198,9 +226,11 @@ fn pow_int(x: f64, n: i32) -> f64 {
 /// `round` does not (SSE2 has no rounding instruction); for `|x| < 2⁵¹`.
 #[inline(always)]
 fn round_to_int(x: f64) -> f64 {
-    const SHIFTER: f64 = 6_755_399_441_055_744.0; // 1.5 · 2⁵²
     (x + SHIFTER) - SHIFTER
 }
+
+/// `1.5 · 2⁵²`: a sum with it, below `2⁵¹` in size, is rounded to an integer.
+const SHIFTER: f64 = 6_755_399_441_055_744.0;
 
 /// `2^k` for an integer `k` in `[−1022, 1023]`, from its bits.
 #[inline(always)]
@@ -322,7 +352,11 @@ fn sin_cos(x: f64, cosine: bool) -> f64 {
     const PIO2_2: f64 = f64::from_bits(0x3dd0_b461_1a60_0000);
     const PIO2_3: f64 = f64::from_bits(0x3ba3_198a_2e00_0000);
     const PIO2_3T: f64 = 8.478_427_660_368_9e-32;
-    let n = round_to_int(x * TWO_OVER_PI);
+    // `n` rounded by the 1.5 · 2⁵² trick (as `round_to_int`), whose sum holds `n mod 4` in its
+    // low bits (`2⁵¹ + n` is its significand), read without a conversion to an integer, which
+    // SSE2 has only lane by lane.
+    let shifted = x * TWO_OVER_PI + SHIFTER;
+    let n = shifted - SHIFTER;
     let r = (((x - n * PIO2_1) - n * PIO2_2) - n * PIO2_3) - n * PIO2_3T;
     let r2 = r * r;
     // The minimax polynomials of fdlibm's kernels on |r| ≤ π/4 (error below 2⁻⁵⁸): sin r =
@@ -351,7 +385,7 @@ fn sin_cos(x: f64, cosine: bool) -> f64 {
     let cos_r = 1.0 + r2 * (-0.5 + r2 * c);
     // The quadrant (for cos, one further): odd ones take cos r, the upper two the sign flipped;
     // chosen by bit masks, as the quadrant is random from lane to lane.
-    let quadrant = (((n as i64) + i64::from(cosine)) & 3) as u64;
+    let quadrant = shifted.to_bits().wrapping_add(u64::from(cosine)) & 3;
     let take_cos = 0u64.wrapping_sub(quadrant & 1);
     let bits = (sin_r.to_bits() & !take_cos) | (cos_r.to_bits() & take_cos);
     f64::from_bits(bits ^ ((quadrant & 2) << 62))
@@ -755,6 +789,8 @@ mod tests {
             "-t + 10",
             "PI * t",
             "exp(-t) * (1 + sin(t)^2)",
+            // Four vectors deep: the deep stack's path.
+            "t * (t + 1) * (t * (t - 1) + t^2 / (t + 3))",
         ];
         for text in texts {
             let program = Program::compile(text).unwrap_or_else(|| panic!("{text}: not compiled"));
@@ -771,6 +807,8 @@ mod tests {
                 );
             }
         }
+        let deep = Program::compile(texts[texts.len() - 1]).expect("compiled");
+        assert!(deep.max_depth > SHALLOW, "depth {}", deep.max_depth);
     }
 
     #[test]
