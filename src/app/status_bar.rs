@@ -23,6 +23,9 @@ impl StatusBar {
         let (ui_ms, _) = FrameClock::mean_max(&model.frame.ui_ms);
         let (cpu_ms, _) = FrameClock::mean_max(&model.frame.cpu_ms);
         ui.horizontal_wrapped(|ui| {
+            // Each item whole: one that does not fit starts the next row, rather than breaking
+            // a figure from its error bar.
+            ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
             if model.accumulate && model.accumulation_held {
                 ui.label(
                     egui::RichText::new("run-many waits while the comparison or the sweep runs")

@@ -361,7 +361,7 @@ fn sin_cos(x: f64, cosine: bool) -> f64 {
     let r2 = r * r;
     // The minimax polynomials of fdlibm's kernels on |r| ≤ π/4 (error below 2⁻⁵⁸): sin r =
     // r + r³ (S1 + r² S2 + … + r¹⁰ S6), cos r = 1 − r²/2 + r⁴ (C1 + r² C2 + … + r¹⁰ C6).
-    let mut s = 1.589_690_995_211_550_1e-10;
+    let mut s = 1.589_690_995_211_55e-10;
     for coefficient in [
         -2.505_076_025_340_686_3e-8,
         2.755_731_370_707_006_8e-6,
@@ -378,7 +378,7 @@ fn sin_cos(x: f64, cosine: bool) -> f64 {
         -2.755_731_435_139_066_3e-7,
         2.480_158_728_947_673e-5,
         -1.388_888_888_887_411e-3,
-        4.166_666_666_666_660_2e-2,
+        4.166_666_666_666_66e-2,
     ] {
         c = c * r2 + coefficient;
     }
