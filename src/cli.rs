@@ -176,12 +176,7 @@ impl OpenArgs {
     /// What it asks of the app besides the scene, checked: the method, run many, the comparison
     /// and the sweep, the scripted PNG, and the view.
     fn startup(&self) -> Result<crate::app::Startup, CliError> {
-        let method = self
-            .method
-            .as_deref()
-            .map(Method::from_name)
-            .transpose()
-            .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+        let method = self.method.as_deref().map(method_arg).transpose()?;
         if !(self.after.is_finite() && self.after >= 0.0) {
             return Err(CliError::bad_input(anyhow::anyhow!(
                 "--after: must be a number of seconds ≥ 0, got {}",
@@ -443,12 +438,7 @@ pub fn link(args: &LinkArgs) -> Result<(), CliError> {
     .map_err(CliError::bad_input)?;
     Scene::new(file.clone())
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("{}: {error}", args.scene)))?;
-    let method = args
-        .method
-        .as_deref()
-        .map(Method::from_name)
-        .transpose()
-        .map_err(|error| CliError::bad_input(anyhow::anyhow!("--method: {error}")))?;
+    let method = args.method.as_deref().map(method_arg).transpose()?;
     let link = nullscope_core::link::SceneLink {
         scene: file,
         method: method.map(|method| method.name().to_owned()),
@@ -595,6 +585,12 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
 }
 
 /// A scene file (JSON or RON), or a CSV of `t,μ` rows on the default scene's other settings.
+/// The method `--method` names, or the error that says what it may be.
+fn method_arg(name: &str) -> Result<Method, CliError> {
+    Method::from_name(name)
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("--method: {error}")))
+}
+
 fn load_scene_or_csv(path: &std::path::Path) -> anyhow::Result<SceneFile> {
     let base = Preset::default_file()?;
     Ok(nullscope_core::csv::load_scene_or_csv(path, &base)?)
@@ -623,8 +619,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
         .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
         .map_err(CliError::bad_input)?;
-    let method = Method::from_name(&args.method)
-        .map_err(|error| CliError::bad_input(anyhow::anyhow!("--method: {error}")))?;
+    let method = method_arg(&args.method)?;
     if args.walks == 0 {
         return Err(CliError::bad_input(anyhow::anyhow!(
             "--walks: must be at least 1"
@@ -808,8 +803,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
     let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
         .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error:#}")))?;
-    let method = Method::from_name(&args.method)
-        .map_err(|error| CliError::bad_input(anyhow::anyhow!("--method: {error}")))?;
+    let method = method_arg(&args.method)?;
     if args.walks == 0 {
         return Err(CliError::bad_input(anyhow::anyhow!(
             "--walks: must be at least 1"

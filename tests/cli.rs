@@ -367,7 +367,11 @@ fn open_refuses_bad_input_before_opening_a_window() {
     );
     let output = nullscope(&["open", "step", "--method", "woodcock"]);
     assert_eq!(output.status.code(), Some(2));
-    assert!(stderr(&output).contains("woodcock"), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("--method: unknown method `woodcock`"),
+        "{}",
+        stderr(&output)
+    );
     let bad = temp_file("bad.csv", "t,mu\n0,1\n1,-2\n");
     let output = nullscope(&["open", bad.to_str().unwrap()]);
     assert_eq!(output.status.code(), Some(2));

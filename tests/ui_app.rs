@@ -439,10 +439,11 @@ fn two_workers_count_every_walk_once() {
     );
     let mut engine = Engine::with_workers(2);
     assert_eq!(engine.workers(), 2);
-    let drain = |engine: &mut Engine| {
+    // Pumps until `done`, for at most 30 s.
+    let pump_until = |engine: &mut Engine, done: &dyn Fn(&Engine) -> bool, what: &str| {
         let start = std::time::Instant::now();
-        while engine.has_slices_in_flight() {
-            assert!(start.elapsed().as_secs() < 30, "slices never arrived");
+        while !done(engine) {
+            assert!(start.elapsed().as_secs() < 30, "{what}");
             std::thread::sleep(std::time::Duration::from_millis(2));
             engine.pump(std::time::Duration::ZERO);
         }
@@ -450,17 +451,17 @@ fn two_workers_count_every_walk_once() {
     for _ in 0..2 {
         let target = engine.claimed_walks() + 20_000;
         engine.resume(std::sync::Arc::clone(&prepared));
-        let start = std::time::Instant::now();
-        while engine.total().map_or(0, |t| t.walks()) < target {
-            assert!(
-                start.elapsed().as_secs() < 30,
-                "the workers produced nothing"
-            );
-            std::thread::sleep(std::time::Duration::from_millis(2));
-            engine.pump(std::time::Duration::ZERO);
-        }
+        pump_until(
+            &mut engine,
+            &|engine| engine.total().map_or(0, |t| t.walks()) >= target,
+            "the workers produced nothing",
+        );
         engine.pause();
-        drain(&mut engine);
+        pump_until(
+            &mut engine,
+            &|engine| !engine.has_slices_in_flight(),
+            "slices never arrived",
+        );
         let total = engine.total().expect("walks were accumulated");
         let walks = total.walks();
         assert_eq!(walks, engine.claimed_walks());

@@ -481,16 +481,33 @@ fn worker(commands: &Receiver<Command>, slices: &SyncSender<Slice>) {
 /// Walks per second over a sliding window.
 #[derive(Default)]
 struct RateMeter {
-    /// When each slice arrived, its walks, its wall-clock time and its thread's CPU time.
-    samples: std::collections::VecDeque<(Instant, u64, Duration, Duration)>,
+    samples: std::collections::VecDeque<RateSample>,
+}
+
+/// A slice as [`RateMeter`] counts it.
+#[derive(Clone, Copy)]
+struct RateSample {
+    /// When it arrived.
+    arrived: Instant,
+    walks: u64,
+    /// Its wall-clock time.
+    elapsed: Duration,
+    /// Its thread's CPU time.
+    busy: Duration,
 }
 
 impl RateMeter {
     fn add(&mut self, walks: u64, elapsed: Duration, busy: Duration) {
         let now = Instant::now();
-        self.samples.push_back((now, walks, elapsed, busy));
-        while let Some(&(time, ..)) = self.samples.front() {
-            if now.duration_since(time) > Duration::from_secs(1) && self.samples.len() > 1 {
+        self.samples.push_back(RateSample {
+            arrived: now,
+            walks,
+            elapsed,
+            busy,
+        });
+        while let Some(first) = self.samples.front() {
+            if now.duration_since(first.arrived) > Duration::from_secs(1) && self.samples.len() > 1
+            {
                 self.samples.pop_front();
             } else {
                 break;
@@ -498,16 +515,20 @@ impl RateMeter {
         }
     }
 
+    /// The walks in the window.
+    fn walks(&self) -> u64 {
+        self.samples.iter().map(|sample| sample.walks).sum()
+    }
+
     /// Walks per second of the slices' own CPU time over the window: one core's rate.
     fn rate_per_core(&self) -> f64 {
-        let walks: u64 = self.samples.iter().map(|sample| sample.1).sum();
         let seconds: f64 = self
             .samples
             .iter()
-            .map(|sample| sample.3.as_secs_f64())
+            .map(|sample| sample.busy.as_secs_f64())
             .sum();
         if seconds > 0.0 {
-            walks as f64 / seconds
+            self.walks() as f64 / seconds
         } else {
             0.0
         }
@@ -519,10 +540,10 @@ impl RateMeter {
         let (Some(first), Some(last)) = (self.samples.front(), self.samples.back()) else {
             return 0.0;
         };
-        let walks: u64 = self.samples.iter().map(|sample| sample.1).sum();
-        let seconds = last.0.duration_since(first.0).as_secs_f64() + first.2.as_secs_f64();
+        let seconds =
+            last.arrived.duration_since(first.arrived).as_secs_f64() + first.elapsed.as_secs_f64();
         if seconds > 0.0 {
-            walks as f64 / seconds
+            self.walks() as f64 / seconds
         } else {
             0.0
         }

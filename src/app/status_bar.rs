@@ -43,19 +43,16 @@ impl StatusBar {
             ));
             explained(rate, Term::WalkRate);
             ui.separator();
-            let frame_ms = if model.frame.cpu_ms.is_empty() {
-                ui_ms
+            // The frame's CPU time where the backend gives it, else the layout's alone.
+            let (frame_ms, ui_part) = if model.frame.cpu_ms.is_empty() {
+                (ui_ms, String::new())
             } else {
-                cpu_ms
+                (cpu_ms, format!("ui {ui_ms:.1}, "))
             };
             let share = accumulation_share(model.engine.pump_ms(), frame_ms);
-            let frame = if model.frame.cpu_ms.is_empty() {
-                ui.label(format!("frame {ui_ms:.1} ms (accumulation {share})"))
-            } else {
-                ui.label(format!(
-                    "frame {cpu_ms:.1} ms (ui {ui_ms:.1}, accumulation {share})"
-                ))
-            };
+            let frame = ui.label(format!(
+                "frame {frame_ms:.1} ms ({ui_part}accumulation {share})"
+            ));
             explained(frame, Term::Frame);
             ui.separator();
             let light = analysis.method.info().family == nullscope_core::Family::Light;

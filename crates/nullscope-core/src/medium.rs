@@ -269,8 +269,6 @@ pub struct Medium {
     linear: LinearProfile,
     /// Indices into `components` of the expression components.
     expression_indices: Vec<usize>,
-    /// Whether every component is an expression, so that the linear part is 0 everywhere.
-    expressions_only: bool,
     albedo: Albedo,
 }
 
@@ -310,7 +308,8 @@ impl SigmaT for Medium {
     #[inline(always)]
     fn sigma_t_lanes<const N: usize>(&self, ts: &[f64; N]) -> [f64; N] {
         let mut sigma_t = [0.0; N];
-        if !self.expressions_only {
+        // Where every component is an expression the linear part is 0 everywhere.
+        if self.expression_indices.len() < self.components.len() {
             for lane in 0..N {
                 sigma_t[lane] = self.linear.eval(ts[lane]);
             }
@@ -516,7 +515,6 @@ impl Medium {
         };
         Ok(Self {
             length,
-            expressions_only: expression_indices.len() == components.len(),
             components,
             linear,
             expression_indices,
@@ -540,7 +538,6 @@ impl Medium {
             length: self.length,
             components: vec![component],
             linear,
-            expressions_only: expression_indices.len() == 1,
             expression_indices,
             albedo: Albedo::Constant(self.component_albedo(index)),
         }

@@ -126,7 +126,7 @@ impl Program {
     #[inline]
     pub fn eval_lanes<const N: usize>(&self, ts: &[f64; N]) -> [f64; N] {
         // A shallow program (most are a chain of functions and constant operations) clears a
-        // stack of one vector, not of the deepest a program may need, at each evaluation.
+        // stack of two vectors, not of the deepest a program may need, at each evaluation.
         if self.max_depth <= SHALLOW {
             self.eval_lanes_on::<N, SHALLOW>(ts)
         } else {
@@ -170,7 +170,8 @@ impl Program {
     }
 }
 
-/// The stack depth below which [`Program::eval_lanes`] clears one vector only.
+/// The deepest program for which [`Program::eval_lanes`] clears a stack of this many vectors,
+/// not of [`MAX_STACK`].
 const SHALLOW: usize = 2;
 
 /// `a ∘= b`, lane by lane.
@@ -460,42 +461,36 @@ impl Parser {
         if nesting > 64 {
             return None;
         }
-        self.term(nesting)?;
-        loop {
-            match self.peek() {
-                Some('+') => {
-                    self.at += 1;
-                    self.term(nesting)?;
-                    self.push(Op::Add);
-                }
-                Some('-') => {
-                    self.at += 1;
-                    self.term(nesting)?;
-                    self.push(Op::Sub);
-                }
-                _ => return Some(()),
-            }
-        }
+        self.chain(nesting, Self::term, |c| match c {
+            '+' => Some(Op::Add),
+            '-' => Some(Op::Sub),
+            _ => None,
+        })
     }
 
     /// `power (×÷ power)*`.
     fn term(&mut self, nesting: usize) -> Option<()> {
-        self.power(nesting)?;
-        loop {
-            match self.peek() {
-                Some('*') => {
-                    self.at += 1;
-                    self.power(nesting)?;
-                    self.push(Op::Mul);
-                }
-                Some('/') => {
-                    self.at += 1;
-                    self.power(nesting)?;
-                    self.push(Op::Div);
-                }
-                _ => return Some(()),
-            }
+        self.chain(nesting, Self::power, |c| match c {
+            '*' => Some(Op::Mul),
+            '/' => Some(Op::Div),
+            _ => None,
+        })
+    }
+
+    /// `operand (∘ operand)*`, to the left, for the operators that `operator` reads.
+    fn chain(
+        &mut self,
+        nesting: usize,
+        operand: fn(&mut Self, usize) -> Option<()>,
+        operator: fn(char) -> Option<Op>,
+    ) -> Option<()> {
+        operand(self, nesting)?;
+        while let Some(op) = self.peek().and_then(operator) {
+            self.at += 1;
+            operand(self, nesting)?;
+            self.push(op);
         }
+        Some(())
     }
 
     /// `signed (^ signed)*`, to the left.
