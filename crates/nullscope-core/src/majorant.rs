@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::error::SceneError;
 use super::medium::Medium;
+use super::unchecked::{DepthGuide, GuidedCells};
 
 /// The default number of cells of a fitted grid majorant.
 pub const DEFAULT_GRID_CELLS: usize = 32;
@@ -26,59 +27,14 @@ pub struct PiecewiseConstant {
     prefix: Vec<f64>,
     /// Set when the edges are equally spaced: cells per unit length, for O(1) lookups.
     uniform_cells_per_length: Option<f64>,
-    /// The cell where each of [`DepthGuide`]'s equal slices of optical depth starts, for grids of
-    /// at most [`GUIDED_CELLS`] cells with a positive depth (empty otherwise).
+    /// The lane kernel's lookup of the cell at a depth, for grids of at most [`GUIDED_CELLS`]
+    /// cells with a positive, finite depth (empty otherwise).
     depth_guide: DepthGuide,
 }
 
-/// Grids of at most this many cells get a [`DepthGuide`]: the lane kernel walks them by
+/// Grids of at most this many cells get a depth guide: the lane kernel walks them by
 /// inverting their optical depth. Larger grids take the walker.
 pub const GUIDED_CELLS: usize = 4096;
-
-/// Slices of optical depth per cell in a [`DepthGuide`]: enough that a slice rarely holds an
-/// edge, so that the step to the next cell is a branch the processor foresees (16 walked the
-/// 64-cell bench grid 11 % faster than 4, 32 only 1 % faster than 16). At most
-/// `16 ·` [`GUIDED_CELLS`] entries of 4 bytes: 256 KB.
-const GUIDE_SLICES_PER_CELL: usize = 16;
-
-/// An index into the cumulative optical depth of a grid: `∫μ̄` cut into equal slices, and for
-/// each slice the cell whose depth range holds its start. The cell at depth `D` is then the
-/// slice's cell, or one of the next few: no binary search.
-#[derive(Clone, Debug, Default, PartialEq)]
-struct DepthGuide {
-    /// Slices per unit of optical depth.
-    slices_per_depth: f64,
-    /// The cell holding the start of each slice.
-    cells: Vec<u32>,
-}
-
-impl DepthGuide {
-    /// The guide of cells with cumulative depths `prefix` (one per edge), or an empty one.
-    fn new(prefix: &[f64]) -> Self {
-        let cells = prefix.len().saturating_sub(1);
-        let total = prefix.last().copied().unwrap_or(0.0);
-        if cells == 0 || cells > GUIDED_CELLS || !(total > 0.0 && total.is_finite()) {
-            return Self::default();
-        }
-        let slices = cells * GUIDE_SLICES_PER_CELL;
-        let slices_per_depth = slices as f64 / total;
-        let mut cell = 0usize;
-        let guide = (0..slices)
-            .map(|slice| {
-                let start = slice as f64 / slices_per_depth;
-                // The last cell whose range [prefix[i], prefix[i + 1]) holds `start`.
-                while cell + 1 < cells && prefix[cell + 1] <= start {
-                    cell += 1;
-                }
-                cell as u32
-            })
-            .collect();
-        Self {
-            slices_per_depth,
-            cells: guide,
-        }
-    }
-}
 
 /// Samples of an expression per cell, at most `most`, for a function of `cells` cells: about a
 /// million samples in all (at least 2 per cell), so that fitting or checking a grid of 2²⁰
@@ -127,11 +83,11 @@ impl PiecewiseConstant {
             integral += value * (pair[1] - pair[0]);
             prefix.push(integral);
         }
-        let inverse_values = values
+        let inverse_values: Vec<f64> = values
             .iter()
             .map(|&value| if value > 0.0 { 1.0 / value } else { 0.0 })
             .collect();
-        let depth_guide = DepthGuide::new(&prefix);
+        let depth_guide = DepthGuide::new(&edges, &values, &inverse_values, &prefix, GUIDED_CELLS);
         Self {
             edges,
             values,
@@ -142,33 +98,24 @@ impl PiecewiseConstant {
         }
     }
 
-    /// Whether [`PiecewiseConstant::segment_at_depth`] can be used: a grid of at most
+    /// Whether [`PiecewiseConstant::segment_at_depth`] answers: a grid of at most
     /// [`GUIDED_CELLS`] cells with a positive, finite `∫μ̄`.
     pub fn is_guided(&self) -> bool {
-        !self.depth_guide.cells.is_empty()
+        self.depth_guide.guided().is_some()
     }
 
     /// The cell where the cumulative optical depth reaches `depth`, for `0 ≤ depth < ∫μ̄`: the
     /// cell `i` with `prefix[i] ≤ depth < prefix[i + 1]` (never a cell of zero majorant, whose
     /// range is empty). Depths past `∫μ̄` give the last cell with a positive majorant or the
-    /// last cell. Only for a guided grid ([`PiecewiseConstant::is_guided`]).
+    /// last cell. `None` for a grid that is not guided ([`PiecewiseConstant::is_guided`]).
+    pub fn segment_at_depth(&self, depth: f64) -> Option<usize> {
+        Some(self.guided_cells()?.locate(depth).0)
+    }
+
+    /// The lane kernel's cell lookup, for a guided grid.
     #[inline(always)]
-    pub fn segment_at_depth(&self, depth: f64) -> usize {
-        let guide = &self.depth_guide;
-        let slices = guide.cells.len();
-        let slice = ((depth * guide.slices_per_depth) as usize).min(slices - 1);
-        let mut cell = guide.cells[slice] as usize;
-        let last = self.values.len() - 1;
-        // One step without a branch (`prefix` has an entry past the last cell), then the rare
-        // slice that holds more than one edge.
-        while cell < last && self.prefix[cell + 1] <= depth {
-            cell += 1;
-        }
-        // The slice's start, rounded, may lie past `depth`: never in practice a step back.
-        while cell > 0 && self.prefix[cell] > depth {
-            cell -= 1;
-        }
-        cell
+    pub(crate) fn guided_cells(&self) -> Option<GuidedCells<'_>> {
+        self.depth_guide.guided()
     }
 
     /// The cell edges, `values().len() + 1` of them, from 0 to `L`.
@@ -898,14 +845,34 @@ mod tests {
                 }
             }
             for depth in depths.into_iter().filter(|&depth| depth < total) {
-                let cell = grid.segment_at_depth(depth);
+                let cell = grid.segment_at_depth(depth).expect("a guided grid");
                 assert_eq!(cell, brute(depth), "depth {depth} of {total}");
                 assert!(grid.values()[cell] > 0.0);
+            }
+        }
+        // Any depth at all reads a cell that is there: NaN, the infinities and depths outside
+        // `[0, ∫μ̄)` (the lookup's accesses are unchecked, see `unchecked::DepthGuide::new`).
+        for grid in &grids {
+            let total = grid.integral();
+            for depth in [
+                f64::NAN,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                -1.0,
+                total,
+                2.0 * total,
+            ] {
+                let cell = grid.segment_at_depth(depth).expect("a guided grid");
+                assert!(cell < grid.values().len(), "cell {cell} at depth {depth}");
             }
         }
         // Too many cells, or no depth at all: no guide, and the walker walks them.
         assert!(!PiecewiseConstant::uniform(1.0, vec![1.0; GUIDED_CELLS + 1]).is_guided());
         assert!(!PiecewiseConstant::uniform(1.0, vec![0.0; 4]).is_guided());
+        assert_eq!(
+            PiecewiseConstant::uniform(1.0, vec![0.0; 4]).segment_at_depth(0.5),
+            None
+        );
     }
 
     fn step_medium() -> Medium {

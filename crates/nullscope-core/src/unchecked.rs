@@ -7,9 +7,16 @@
 // What it guarantees: every access made
 // without a check is in bounds for any `t` (NaN and ±∞ included), because `SegmentIndex::new`
 // checks, once, every invariant those accesses rely on, and panics when one fails.
+// The same holds for `DepthGuide`, the cell lookup of a grid majorant in the lane kernel, which
+// runs once per tentative collision too: with bounds checks, a saturating conversion and the cell
+// spread over four arrays, the 64-cell grid scenario of `nullscope bench` ran at 34.4 M tentative
+// collisions/s, against 40.8 without (three interleaved runs each); `DepthGuide::new` builds every
+// array it reads and checks their invariants once.
 #![allow(unsafe_code)]
 //! [`SegmentIndex`]: how [`LinearProfile`](crate::profile::LinearProfile) finds the segment of
-//! `t` in O(1), with the bounds checks of its hot lookups proved once, at construction.
+//! `t` in O(1), and [`DepthGuide`]: how a grid majorant finds the cell where its cumulative
+//! optical depth reaches a value, with the bounds checks of both hot lookups proved once, at
+//! construction.
 
 /// A segment's line `μ = mu0 + slope (t − t0)` and the start `t_next` of the segment after it,
 /// 32 bytes aligned to 32, so that a line never straddles two cache lines and a lookup that stays
@@ -218,5 +225,177 @@ impl SegmentIndex {
         debug_assert!(index < self.lines.len());
         // SAFETY: `locate` returns below `lines.len()`, by invariants 2 and 3 of `Self::new`.
         unsafe { self.lines.get_unchecked(index) }.eval(t)
+    }
+}
+
+/// Slices of optical depth per cell in a [`DepthGuide`]: enough that a slice rarely holds an
+/// edge, so that the step to the next cell is a branch the processor foresees (16 walked the
+/// 64-cell bench grid 11 % faster than 4, 32 only 1 % faster than 16).
+const GUIDE_SLICES_PER_CELL: usize = 16;
+
+/// One cell of a grid majorant as [`DepthGuide::locate`] reads it, 64 bytes aligned to 64: a
+/// lookup reads one cache line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct GridCell {
+    /// Where the cell starts along the ray.
+    pub(crate) t0: f64,
+    /// Where it ends.
+    pub(crate) t_end: f64,
+    /// The cumulative optical depth at `t0`.
+    pub(crate) depth0: f64,
+    /// The cumulative optical depth at `t_end`.
+    pub(crate) depth_end: f64,
+    /// `μ̄` in the cell.
+    pub(crate) sigma_maj: f64,
+    /// `1/μ̄` (0 where `μ̄` is not positive).
+    pub(crate) inv_sigma_maj: f64,
+}
+
+/// An index into the cumulative optical depth of a grid: `∫μ̄` cut into equal slices, and for
+/// each slice the cell whose depth range holds its start. The cell at depth `D` is then the
+/// slice's cell, or one of the next few: no binary search.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct DepthGuide {
+    /// Slices per unit of optical depth.
+    slices_per_depth: f64,
+    /// The index of the last slice, as a float, for the clamp of [`Self::locate`].
+    last_slice: f64,
+    /// The cell holding the start of each slice.
+    slices: Vec<u32>,
+    /// The cells.
+    cells: Vec<GridCell>,
+}
+
+impl DepthGuide {
+    /// The guide of the cells with `edges` (one more than `values`), values `values`, inverse
+    /// values `inverse_values` and cumulative depths `prefix` (one per edge), or an empty one
+    /// when there are no cells, more than `most_cells`, or no positive, finite depth.
+    ///
+    /// # Panics
+    ///
+    /// When the lengths disagree (a bug in the caller).
+    ///
+    /// # Safety argument
+    ///
+    /// This is the only place where the unchecked accesses of [`Self::locate`] are argued. A
+    /// non-empty guide has, by construction here:
+    ///
+    /// 1. `cells.len() ≥ 1` and `slices.len() = cells.len() · GUIDE_SLICES_PER_CELL`, at most
+    ///    `u32::MAX` (checked), with `last_slice = slices.len() − 1` exactly as a float, so that
+    ///    the clamp `(depth · slices_per_depth).max(0.0).min(last_slice)` is finite and in
+    ///    `[0, last_slice]` for any `depth` (NaN and ±∞ included): its conversion to `u32` needs
+    ///    no saturation, and indexes `slices`.
+    /// 2. Every entry of `slices` is below `cells.len()` (each is a `cell` that the loop
+    ///    below keeps below `cells.len()`).
+    /// 3. [`Self::locate`] moves a cell index `c` only to `c + 1` while `c + 1 < cells.len()`,
+    ///    and to `c − 1` while `c > 0`, so that it stays below `cells.len()`.
+    ///
+    /// Nothing changes these fields after `new`: they are private and have no `&mut` accessor.
+    pub(crate) fn new(
+        edges: &[f64],
+        values: &[f64],
+        inverse_values: &[f64],
+        prefix: &[f64],
+        most_cells: usize,
+    ) -> Self {
+        let count = values.len();
+        assert!(
+            edges.len() == count + 1 && prefix.len() == count + 1 && inverse_values.len() == count,
+            "a grid of {count} cells with {} edges, {} depths and {} inverses",
+            edges.len(),
+            prefix.len(),
+            inverse_values.len()
+        );
+        let total = prefix.last().copied().unwrap_or(0.0);
+        if count == 0 || count > most_cells || !(total > 0.0 && total.is_finite()) {
+            return Self::default();
+        }
+        let slice_count = count * GUIDE_SLICES_PER_CELL;
+        assert!(u32::try_from(slice_count).is_ok(), "{slice_count} slices");
+        let slices_per_depth = slice_count as f64 / total;
+        let mut cell = 0usize;
+        let slices = (0..slice_count)
+            .map(|slice| {
+                let start = slice as f64 / slices_per_depth;
+                // The last cell whose range [prefix[i], prefix[i + 1]) holds `start`.
+                while cell + 1 < count && prefix[cell + 1] <= start {
+                    cell += 1;
+                }
+                cell as u32
+            })
+            .collect();
+        let cells = (0..count)
+            .map(|cell| GridCell {
+                t0: edges[cell],
+                t_end: edges[cell + 1],
+                depth0: prefix[cell],
+                depth_end: prefix[cell + 1],
+                sigma_maj: values[cell],
+                inv_sigma_maj: inverse_values[cell],
+            })
+            .collect();
+        Self {
+            slices_per_depth,
+            last_slice: (slice_count - 1) as f64,
+            slices,
+            cells,
+        }
+    }
+
+    /// The guide's lookup, or `None` when it is empty (the grid is not guided).
+    #[inline(always)]
+    pub(crate) fn guided(&self) -> Option<GuidedCells<'_>> {
+        (!self.cells.is_empty()).then_some(GuidedCells {
+            slices_per_depth: self.slices_per_depth,
+            last_slice: self.last_slice,
+            last_cell: self.cells.len() - 1,
+            slices: &self.slices,
+            cells: &self.cells,
+        })
+    }
+}
+
+/// The lookup of a non-empty [`DepthGuide`] (made by [`DepthGuide::guided`] alone, so that its
+/// fields hold the invariants argued at [`DepthGuide::new`]), small enough to live in registers.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct GuidedCells<'a> {
+    slices_per_depth: f64,
+    last_slice: f64,
+    /// `cells.len() − 1`.
+    last_cell: usize,
+    slices: &'a [u32],
+    cells: &'a [GridCell],
+}
+
+impl<'a> GuidedCells<'a> {
+    /// The cell where the cumulative optical depth reaches `depth`, with its index, for
+    /// `0 ≤ depth < ∫μ̄`: the cell `i` with `depth0 ≤ depth < depth_end` (never a cell of zero
+    /// majorant, whose range is empty). Depths past `∫μ̄` give the last cell with a positive
+    /// majorant or the last cell. Any `depth` reads only what is there.
+    #[inline(always)]
+    pub(crate) fn locate(self, depth: f64) -> (usize, &'a GridCell) {
+        let clamped = (depth * self.slices_per_depth)
+            .max(0.0)
+            .min(self.last_slice);
+        debug_assert!((0.0..=self.last_slice).contains(&clamped));
+        // SAFETY: invariant 1 of `DepthGuide::new`.
+        let slice = (unsafe { clamped.to_int_unchecked::<u32>() }) as usize;
+        debug_assert!(slice < self.slices.len());
+        // SAFETY: invariant 1 of `DepthGuide::new`.
+        let mut cell = (unsafe { *self.slices.get_unchecked(slice) }) as usize;
+        let last = self.last_cell;
+        // The step to the next cell, taken where the slice holds an edge; then the rare slice
+        // whose start, rounded, lies past `depth`: a step back.
+        // SAFETY (each access): `cell ≤ last`, by invariants 2 and 3 of `DepthGuide::new`.
+        while cell < last && unsafe { self.cells.get_unchecked(cell) }.depth_end <= depth {
+            cell += 1;
+        }
+        while cell > 0 && unsafe { self.cells.get_unchecked(cell) }.depth0 > depth {
+            cell -= 1;
+        }
+        debug_assert!(cell <= last);
+        // SAFETY: as above.
+        (cell, unsafe { self.cells.get_unchecked(cell) })
     }
 }

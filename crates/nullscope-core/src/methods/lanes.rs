@@ -22,6 +22,7 @@
 use super::{Setup, WalkResult, WalkSink, Walks};
 use crate::majorant::PiecewiseConstant;
 use crate::medium::SigmaT;
+use crate::unchecked::GuidedCells;
 use crate::walker::{Tentative, WalkEnd, WalkRng, WalkSeed, neg_ln_lanes, uniform};
 
 /// Walks run side by side.
@@ -95,7 +96,7 @@ impl LaneMajorant for ConstantMajorant {
 /// along the majorant, and the tentative collision is where the cumulative depth reaches it.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct GridMajorant<'a> {
-    majorant: &'a PiecewiseConstant,
+    cells: GuidedCells<'a>,
     /// `∫_0^L μ̄`.
     depth: f64,
     length: f64,
@@ -105,17 +106,15 @@ impl LaneMajorant for GridMajorant<'_> {
     #[inline(always)]
     fn advance(&self, depth: &mut f64, tau: f64) -> (bool, Tentative) {
         *depth += tau;
-        let majorant = self.majorant;
-        let segment = majorant.segment_at_depth(*depth);
-        let edges = majorant.edges();
-        let inv_sigma_maj = majorant.inverse_values()[segment];
-        // Inside the cell (a rounding could put it on the next cell's edge).
-        let t = (edges[segment] + (*depth - majorant.prefix()[segment]) * inv_sigma_maj)
-            .min(edges[segment + 1]);
+        let (segment, cell) = self.cells.locate(*depth);
+        let t = cell.t0 + (*depth - cell.depth0) * cell.inv_sigma_maj;
+        // Inside the cell (a rounding could put it on the next cell's edge); `t` is a number,
+        // so this is `t.min(cell.t_end)`.
+        let t = if t > cell.t_end { cell.t_end } else { t };
         let tentative = Tentative {
             t,
-            sigma_maj: majorant.values()[segment],
-            inv_sigma_maj,
+            sigma_maj: cell.sigma_maj,
+            inv_sigma_maj: cell.inv_sigma_maj,
             segment,
         };
         (*depth < self.depth && t < self.length, tentative)
@@ -155,13 +154,12 @@ pub(super) fn lane_majorant(
         }));
     }
     let depth = majorant.integral();
-    (majorant.is_guided() && depth > 0.0 && depth.is_finite()).then_some(LaneMajorants::Grid(
-        GridMajorant {
-            majorant,
-            depth,
-            length,
-        },
-    ))
+    let cells = majorant.guided_cells()?;
+    (depth > 0.0 && depth.is_finite()).then_some(LaneMajorants::Grid(GridMajorant {
+        cells,
+        depth,
+        length,
+    }))
 }
 
 /// A tentative collision before any step (a placeholder in the kernel's arrays).
