@@ -333,6 +333,15 @@ impl SigmaT for LinearProfile {
     }
 }
 
+/// A profile lookup of an index kind known ahead ([`LinearProfile::kinded`]): the lane kernel's
+/// loop then holds no branch on the kind.
+impl<const KIND: u8> SigmaT for crate::unchecked::OfKind<'_, KIND> {
+    #[inline(always)]
+    fn sigma_t(&self, t: f64) -> f64 {
+        self.eval(t)
+    }
+}
+
 /// A validated albedo.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Albedo {

@@ -2,7 +2,7 @@
 //! Piecewise-linear extinction along `[0, L]`, with O(1) lookups, exact optical depth and its
 //! exact inverse (docs/theory.md §2 and §6).
 
-use crate::unchecked::{CLUSTER, Index, Line, SegmentIndex};
+use crate::unchecked::{CLUSTER, Index, Line, OfKind, SegmentIndex};
 
 /// A point `(t, μ)` of a piecewise-linear profile as a user gives it.
 pub type ProfilePoint = [f64; 2];
@@ -108,6 +108,17 @@ pub struct LinearProfile {
     /// The lines of the segments, the bucket words and the lookups that read them without
     /// bounds checks (argued once, in [`SegmentIndex::new`]).
     index: SegmentIndex,
+}
+
+/// A profile's lookup by the kind of its index ([`LinearProfile::kinded`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum KindedLookup<'a> {
+    /// [`Index::Buckets`].
+    Buckets(OfKind<'a, { Index::Buckets as u8 }>),
+    /// [`Index::Direct`].
+    Direct(OfKind<'a, { Index::Direct as u8 }>),
+    /// [`Index::DirectOnGrid`].
+    DirectOnGrid(OfKind<'a, { Index::DirectOnGrid as u8 }>),
 }
 
 /// The share of the ray, at most, over which [`LinearProfile::eval`]'s first guess (the bucket's
@@ -331,6 +342,24 @@ impl LinearProfile {
     #[inline(always)]
     pub fn eval(&self, t: f64) -> f64 {
         self.index.eval(t)
+    }
+
+    /// The profile's lookup with the kind of its index known ahead, for a loop of many (the
+    /// lane kernel), so that the loop holds no branch on the kind. Each lookup is
+    /// [`Self::eval`]'s, to the bit.
+    pub(crate) fn kinded(&self) -> KindedLookup<'_> {
+        const BUCKETS: u8 = Index::Buckets as u8;
+        const DIRECT: u8 = Index::Direct as u8;
+        const ON_GRID: u8 = Index::DirectOnGrid as u8;
+        if let Some(lookup) = self.index.of_kind::<DIRECT>() {
+            KindedLookup::Direct(lookup)
+        } else if let Some(lookup) = self.index.of_kind::<ON_GRID>() {
+            KindedLookup::DirectOnGrid(lookup)
+        } else if let Some(lookup) = self.index.of_kind::<BUCKETS>() {
+            KindedLookup::Buckets(lookup)
+        } else {
+            unreachable!("an index of no kind")
+        }
     }
 
     /// `τ(0, t)`, exactly; `t` is clamped to `[0, L]`.
@@ -565,6 +594,13 @@ mod tests {
                     "t = {t:e}: {} != {exact}",
                     profile.eval(t)
                 );
+                // The lane kernel's lookup, of the kind known ahead, is the same to the bit.
+                let kinded = match profile.kinded() {
+                    KindedLookup::Buckets(lookup) => lookup.eval(t),
+                    KindedLookup::Direct(lookup) => lookup.eval(t),
+                    KindedLookup::DirectOnGrid(lookup) => lookup.eval(t),
+                };
+                assert_eq!(kinded.to_bits(), exact.to_bits(), "t = {t:e}");
             }
         }
     }

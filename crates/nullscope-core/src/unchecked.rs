@@ -40,18 +40,19 @@ impl Line {
 
 /// How [`SegmentIndex::locate`] finds the segment of `t`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
 pub(crate) enum Index {
     /// A bucket word per bucket (four buckets a segment): the bucket's first segment, or a binary
     /// search where the bucket holds a cluster of breaks.
-    Buckets,
+    Buckets = 0,
     /// Points spread evenly enough (as sampled data are) for one bucket per segment and no
     /// bucket words: the segment of bucket `b` is `b − 1`, `b` or `b + 1`, decided by line `b`
     /// alone.
-    Direct,
+    Direct = 1,
     /// [`Index::Direct`], where bucket `b` also lies within segment `b` but for a sliver (points
     /// on a grid, whose breaks rounding moves by an ulp): [`SegmentIndex::eval`] then tries
     /// line `b` first, behind a branch that is foreseen.
-    DirectOnGrid,
+    DirectOnGrid = 2,
 }
 
 /// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
@@ -176,7 +177,15 @@ impl SegmentIndex {
     /// looks `μt` up keeps its state in registers.
     #[inline(always)]
     pub(crate) fn locate(&self, t: f64) -> usize {
-        if self.kind != Index::Buckets {
+        self.locate_as(self.kind, t)
+    }
+
+    /// [`Self::locate`] for an index of kind `kind`, which must be its own (so that a caller
+    /// that knows the kind ahead, [`OfKind`], has its branches on it folded away).
+    #[inline(always)]
+    fn locate_as(&self, kind: Index, t: f64) -> usize {
+        debug_assert_eq!(kind, self.kind);
+        if kind != Index::Buckets {
             let (bucket, line) = self.direct_line(t);
             // Segment `bucket − 1`, `bucket` or `bucket + 1` (see
             // `LinearProfile::evenly_spaced_buckets`); a negative or NaN `t` is in segment 0, as
@@ -213,7 +222,15 @@ impl SegmentIndex {
     /// The value at `t` of the line of segment [`Self::locate`]`(t)`, to the bit.
     #[inline(always)]
     pub(crate) fn eval(&self, t: f64) -> f64 {
-        if self.kind == Index::DirectOnGrid {
+        self.eval_as(self.kind, t)
+    }
+
+    /// [`Self::eval`] for an index of kind `kind`, which must be its own (see
+    /// [`Self::locate_as`]).
+    #[inline(always)]
+    fn eval_as(&self, kind: Index, t: f64) -> f64 {
+        debug_assert_eq!(kind, self.kind);
+        if kind == Index::DirectOnGrid {
             // Nearly every `t` lies in its bucket's own segment: one line, and a branch that is
             // foreseen; `locate` settles the rest.
             let (_, line) = self.direct_line(t);
@@ -221,10 +238,39 @@ impl SegmentIndex {
                 return line.eval(t);
             }
         }
-        let index = self.locate(t);
+        let index = self.locate_as(kind, t);
         debug_assert!(index < self.lines.len());
         // SAFETY: `locate` returns below `lines.len()`, by invariants 2 and 3 of `Self::new`.
         unsafe { self.lines.get_unchecked(index) }.eval(t)
+    }
+
+    /// The index as one of kind `KIND` (an [`Index`] as `u8`), or `None` when it is of another.
+    #[inline(always)]
+    pub(crate) fn of_kind<const KIND: u8>(&self) -> Option<OfKind<'_, KIND>> {
+        (self.kind as u8 == KIND).then_some(OfKind { index: self })
+    }
+}
+
+/// A [`SegmentIndex`] of a kind known where it is used, `KIND` (an [`Index`] as `u8`), so that
+/// a loop of lookups holds no branch on the kind. Made by [`SegmentIndex::of_kind`] alone, which
+/// checks the kind: the unchecked accesses of a lookup are those its kind argues.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct OfKind<'a, const KIND: u8> {
+    index: &'a SegmentIndex,
+}
+
+impl<const KIND: u8> OfKind<'_, KIND> {
+    /// The kind.
+    const KIND: Index = match KIND {
+        0 => Index::Buckets,
+        1 => Index::Direct,
+        _ => Index::DirectOnGrid,
+    };
+
+    /// [`SegmentIndex::eval`], to the bit.
+    #[inline(always)]
+    pub(crate) fn eval(self, t: f64) -> f64 {
+        self.index.eval_as(Self::KIND, t)
     }
 }
 

@@ -22,6 +22,7 @@
 use super::{Setup, WalkResult, WalkSink, Walks};
 use crate::majorant::PiecewiseConstant;
 use crate::medium::SigmaT;
+use crate::profile::{KindedLookup, LinearProfile};
 use crate::unchecked::GuidedCells;
 use crate::walker::{Tentative, WalkEnd, WalkRng, WalkSeed, neg_ln_lanes, uniform};
 
@@ -327,19 +328,44 @@ pub(super) fn run_method<H: LaneHandler>(
         return false;
     };
     let cap = setup.cap;
-    match (setup.medium.linear_only(), lane_majorant) {
-        (Some(linear), LaneMajorants::Constant(constant)) => {
-            run_lanes(handler, linear, constant, cap, seed, walks, sink);
-        }
-        (Some(linear), LaneMajorants::Grid(grid)) => {
-            run_lanes(handler, linear, grid, cap, seed, walks, sink);
-        }
-        (None, LaneMajorants::Constant(constant)) => {
-            run_lanes(handler, &setup.medium, constant, cap, seed, walks, sink);
-        }
-        (None, LaneMajorants::Grid(grid)) => {
-            run_lanes(handler, &setup.medium, grid, cap, seed, walks, sink);
-        }
+    let run = Run {
+        majorant: lane_majorant,
+        cap,
+        seed,
+        walks,
+    };
+    match setup.medium.linear_only().map(LinearProfile::kinded) {
+        Some(KindedLookup::Buckets(lookup)) => run.with(handler, &lookup, sink),
+        Some(KindedLookup::Direct(lookup)) => run.with(handler, &lookup, sink),
+        Some(KindedLookup::DirectOnGrid(lookup)) => run.with(handler, &lookup, sink),
+        None => run.with(handler, &setup.medium, sink),
     }
     true
+}
+
+/// What [`run_method`] runs, but for the lookup: the majorant, the cap, the seed and the walks.
+struct Run<'a> {
+    majorant: LaneMajorants<'a>,
+    cap: u32,
+    seed: u64,
+    walks: Walks,
+}
+
+impl Run<'_> {
+    /// Runs the walks of `handler` with `μt` looked up through `lookup`.
+    #[inline(always)]
+    fn with<H: LaneHandler, L: SigmaT>(self, handler: &H, lookup: &L, sink: &mut impl WalkSink) {
+        let Self {
+            majorant,
+            cap,
+            seed,
+            walks,
+        } = self;
+        match majorant {
+            LaneMajorants::Constant(constant) => {
+                run_lanes(handler, lookup, constant, cap, seed, walks, sink);
+            }
+            LaneMajorants::Grid(grid) => run_lanes(handler, lookup, grid, cap, seed, walks, sink),
+        }
+    }
 }
