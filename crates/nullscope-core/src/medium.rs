@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::error::SceneError;
 use super::expression::ExpressionProfile;
-use super::profile::{LinearProfile, ProfilePoint};
+use super::profile::{KindedLookup, LinearProfile, ProfilePoint};
 use super::spectrum::{CHANNEL_NAMES, CHANNELS, ChannelValue, Rgb, rgb_of};
 
 /// One extinction component as a scene describes it. Every value may be grey (one number) or
@@ -310,9 +310,7 @@ impl SigmaT for Medium {
         let mut sigma_t = [0.0; N];
         // Where every component is an expression the linear part is 0 everywhere.
         if self.expression_indices.len() < self.components.len() {
-            for lane in 0..N {
-                sigma_t[lane] = self.linear.eval(ts[lane]);
-            }
+            sigma_t = linear_lanes(&self.linear, ts);
         }
         for &index in &self.expression_indices {
             if let Component::Expression(expression) = &self.components[index] {
@@ -323,6 +321,26 @@ impl SigmaT for Medium {
             }
         }
         sigma_t
+    }
+}
+
+/// `profile` at every `t` of `ts`, the kind of its index dispatched on once: out of line, so that
+/// a lane kernel's loop over expressions does not carry every kind of lookup (inlined, they cost
+/// the expression scenario of `nullscope bench` a sixth of its speed).
+#[inline(never)]
+fn linear_lanes<const N: usize>(profile: &LinearProfile, ts: &[f64; N]) -> [f64; N] {
+    fn each<const N: usize>(ts: &[f64; N], eval: impl Fn(f64) -> f64) -> [f64; N] {
+        let mut values = [0.0; N];
+        for lane in 0..N {
+            values[lane] = eval(ts[lane]);
+        }
+        values
+    }
+    match profile.kinded() {
+        KindedLookup::Buckets(lookup) => each(ts, |t| lookup.eval(t)),
+        KindedLookup::Direct(lookup) => each(ts, |t| lookup.eval(t)),
+        KindedLookup::DirectOnGrid(lookup) => each(ts, |t| lookup.eval(t)),
+        KindedLookup::Warped(lookup) => each(ts, |t| lookup.eval(t)),
     }
 }
 

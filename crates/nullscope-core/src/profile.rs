@@ -119,16 +119,29 @@ pub(crate) enum KindedLookup<'a> {
     Direct(OfKind<'a, { Index::Direct as u8 }>),
     /// [`Index::DirectOnGrid`].
     DirectOnGrid(OfKind<'a, { Index::DirectOnGrid as u8 }>),
+    /// [`Index::Warped`].
+    Warped(OfKind<'a, { Index::Warped as u8 }>),
 }
 
 /// The share of the ray, at most, over which [`LinearProfile::eval`]'s first guess (the bucket's
 /// own segment) may miss, for it to be tried first: a branch taken this rarely is foreseen.
 const BUCKET_MISS_SHARE: f64 = 1e-3;
 
+/// The segments from which a profile whose points are not evenly spread is tried with an
+/// [`Index::Warped`] index: its bucket words and lines then take more than a core's
+/// second-level cache (48 bytes a segment; 512 KiB on the machines this was measured on), and
+/// the warped index reads the lines alone, with a table of knots a small part of their size.
+const WARPED_SEGMENTS: usize = 8192;
+
+/// Segments per knot of the [`Index::Warped`] indices tried, in order: 32 (for 100 000 points,
+/// 25 KB of knots), then 4 and 1 for points whose density changes faster.
+const WARPED_SEGMENTS_PER_KNOT: [usize; 3] = [32, 4, 1];
+
 // A `t` belongs to bucket `⌊t · buckets_per_length⌋` (clamped), the very expression a lookup
 // evaluates, so records and lookups agree even where rounding moves a break across a bucket edge.
 // The words are 4 bytes and the lines 32, so that a long profile's lookups touch a small part of
-// the cache: 4 MB for 100 000 unevenly spread points, 3.2 MB for evenly spread ones.
+// the cache: 3.2 MB for 100 000 evenly spread points, the same and 25 KB of knots for unevenly
+// but smoothly spread ones, 4.8 MB with bucket words for clustered ones.
 
 impl LinearProfile {
     /// The constant `mu` on `[0, length]`.
@@ -221,12 +234,34 @@ impl LinearProfile {
             };
             let last_bucket = segments.len() - 1;
             return Self {
-                index: SegmentIndex::new(lines, Vec::new(), buckets_per_length, last_bucket, kind),
+                index: SegmentIndex::new(
+                    lines,
+                    Vec::new(),
+                    Vec::new(),
+                    buckets_per_length,
+                    last_bucket,
+                    kind,
+                ),
                 length,
                 segments,
                 tau_start,
             };
         }
+        let lines = if segments.len() >= WARPED_SEGMENTS {
+            match Self::warped_index(length, &segments, lines) {
+                Ok(index) => {
+                    return Self {
+                        index,
+                        length,
+                        segments,
+                        tau_start,
+                    };
+                }
+                Err(lines) => lines,
+            }
+        } else {
+            lines
+        };
         // Four buckets a segment: evenly spread points then put at most one break in each
         // bucket, and unevenly spread ones leave fewer buckets with a cluster to search (the
         // graded 100 000-point bench profile ran 5 % faster than with two; eight gained 1 % more
@@ -272,11 +307,84 @@ impl LinearProfile {
             index: SegmentIndex::new(
                 lines,
                 buckets,
+                Vec::new(),
                 buckets_per_length,
                 bucket_count - 1,
                 Index::Buckets,
             ),
         }
+    }
+
+    /// An [`Index::Warped`] index over `lines`, when the guess of the segment from the knots is
+    /// within one segment everywhere: tried with a knot every [`WARPED_SEGMENTS_PER_KNOT`]
+    /// segments on average, then with more knots; `None` when the points are too unevenly
+    /// spread for any (the bucket words then find them), which hands `lines` back.
+    ///
+    /// Knot `j` lies at `t_j = j / knots_per_length` and holds the count of segments before
+    /// `t_j`, fractional within the segment that holds it. Within a knot interval the guess
+    /// ([`SegmentIndex::warped_guess`]) is monotone, so that checking it at both ends of each
+    /// piece where a segment and an interval overlap covers every `t` of the piece.
+    fn warped_index(
+        length: f64,
+        segments: &[LinearSegment],
+        mut lines: Vec<Line>,
+    ) -> Result<SegmentIndex, Vec<Line>> {
+        let count = segments.len();
+        if !((2..=1 << 22).contains(&count) && length > 0.0 && length.is_finite()) {
+            return Err(lines);
+        }
+        for per_knot in WARPED_SEGMENTS_PER_KNOT {
+            let knot_count = (count / per_knot).max(1);
+            let knots_per_length = knot_count as f64 / length;
+            let mut segment = 0;
+            let mut previous: f64 = 0.0;
+            let mut knots: Vec<f64> = (0..=knot_count)
+                .map(|knot| {
+                    let t = knot as f64 / knots_per_length;
+                    while segment + 1 < count && segments[segment + 1].t0 <= t {
+                        segment += 1;
+                    }
+                    let piece = &segments[segment];
+                    let within = ((t - piece.t0) / (piece.t1 - piece.t0)).clamp(0.0, 1.0);
+                    previous = previous.max(segment as f64 + within);
+                    previous
+                })
+                .collect();
+            knots.push(previous);
+            let index = SegmentIndex::new(
+                lines,
+                Vec::new(),
+                knots,
+                knots_per_length,
+                count - 1,
+                Index::Warped,
+            );
+            let fits = segments.iter().enumerate().all(|(position, segment)| {
+                // Every `t` of the segment lies in `[t0, t1]`, and its guess must be within one
+                // of `position` in each knot interval that the segment crosses.
+                let (first, x0) = index.warped_interval(segment.t0);
+                let (last, x1) = index.warped_interval(segment.t1);
+                (first..=last).all(|interval| {
+                    let left = if interval == first {
+                        x0
+                    } else {
+                        interval as f64
+                    };
+                    let right = if interval == last {
+                        x1
+                    } else {
+                        (interval + 1) as f64
+                    };
+                    index.warped_guess(interval, left) + 1 >= position
+                        && index.warped_guess(interval, right) <= position + 1
+                })
+            });
+            if fits {
+                return Ok(index);
+            }
+            lines = index.into_lines();
+        }
+        Err(lines)
     }
 
     /// The share of `[0, length]` in one-bucket-per-segment buckets that lies outside the
@@ -351,12 +459,15 @@ impl LinearProfile {
         const BUCKETS: u8 = Index::Buckets as u8;
         const DIRECT: u8 = Index::Direct as u8;
         const ON_GRID: u8 = Index::DirectOnGrid as u8;
+        const WARPED: u8 = Index::Warped as u8;
         if let Some(lookup) = self.index.of_kind::<DIRECT>() {
             KindedLookup::Direct(lookup)
         } else if let Some(lookup) = self.index.of_kind::<ON_GRID>() {
             KindedLookup::DirectOnGrid(lookup)
         } else if let Some(lookup) = self.index.of_kind::<BUCKETS>() {
             KindedLookup::Buckets(lookup)
+        } else if let Some(lookup) = self.index.of_kind::<WARPED>() {
+            KindedLookup::Warped(lookup)
         } else {
             unreachable!("an index of no kind")
         }
@@ -535,9 +646,38 @@ mod tests {
                 profile.segments().len()
             );
         }
+        // Unevenly but smoothly spread points, many: the spacing changes by a factor of 1.9 or
+        // of 19 along the ray (`t = L (x + a sin(2πx)/(2π))` for evenly spread `x`).
+        let graded = |count: usize, a: f64| -> LinearProfile {
+            let tau = std::f64::consts::TAU;
+            let points: Vec<ProfilePoint> = (0..count)
+                .map(|i| {
+                    let x = i as f64 / (count - 1) as f64;
+                    [
+                        4.0 * (x + a * (tau * x).sin() / tau),
+                        1.0 + (i as f64 * 0.618).fract(),
+                    ]
+                })
+                .collect();
+            LinearProfile::sum_of_points(4.0, &[&points], 0.0)
+        };
+        let smooth = [graded(20_000, 0.3), graded(9000, 0.9)];
+        for profile in &smooth {
+            assert_eq!(
+                profile.index.kind(),
+                Index::Warped,
+                "{} segments",
+                profile.segments().len()
+            );
+        }
+        // Clustered points, many: no knots guess them, and the bucket words find them.
+        let long_clustered: Vec<ProfilePoint> = (0..10_000)
+            .map(|i| [(i as f64 / 9999.0).powi(6) * 5.0, (i % 3) as f64])
+            .collect();
         let uneven = [
             LinearProfile::sum_of_points(5.0, &[&clustered], 0.0),
             LinearProfile::constant(2.0, 1.5),
+            LinearProfile::sum_of_points(5.0, &[&long_clustered], 0.0),
         ];
         for profile in &uneven {
             assert!(
@@ -562,7 +702,7 @@ mod tests {
         assert_eq!(evenly[1].segments().len(), 7);
         assert_eq!(step().index.kind(), Index::Direct);
         // Whichever way, every lookup must agree with the search.
-        for profile in evenly.iter().chain(&uneven).chain([&step()]) {
+        for profile in evenly.iter().chain(&uneven).chain(&smooth).chain([&step()]) {
             let mut probes: Vec<f64> = vec![
                 -1.0,
                 0.0,
@@ -599,6 +739,7 @@ mod tests {
                     KindedLookup::Buckets(lookup) => lookup.eval(t),
                     KindedLookup::Direct(lookup) => lookup.eval(t),
                     KindedLookup::DirectOnGrid(lookup) => lookup.eval(t),
+                    KindedLookup::Warped(lookup) => lookup.eval(t),
                 };
                 assert_eq!(kinded.to_bits(), exact.to_bits(), "t = {t:e}");
             }

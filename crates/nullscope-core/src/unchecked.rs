@@ -53,6 +53,13 @@ pub(crate) enum Index {
     /// on a grid, whose breaks rounding moves by an ulp): [`SegmentIndex::eval`] then tries
     /// line `b` first, behind a branch that is foreseen.
     DirectOnGrid = 2,
+    /// Points spread unevenly but smoothly (their density changes little from one point to the
+    /// next), too many for bucket words to stay in the cache: the segment of `t` is guessed
+    /// from the points' cumulative count, interpolated between knots spread evenly along the ray
+    /// (a table a small part of the lines' size), to within one segment. [`SegmentIndex::eval`]
+    /// tries the guess's line first, as for [`Index::DirectOnGrid`], and the line of the guess
+    /// decides the rest as for [`Index::Direct`]: one read that misses the cache, not two.
+    Warped = 3,
 }
 
 /// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
@@ -72,14 +79,22 @@ pub(crate) struct SegmentIndex {
     /// One word per bucket and one at the end for [`Index::Buckets`] (the first segment of the
     /// bucket, with [`CLUSTER`] set where it holds more than one break); empty otherwise.
     buckets: Vec<u32>,
+    /// For [`Index::Warped`]: the count of segments before each knot, fractional (knot `j`
+    /// lies at `j / buckets_per_length`, `j = 0 ..= knot_count`), and a copy of the last; empty
+    /// otherwise.
+    knots: Vec<f64>,
+    /// `knots.len() − 2`, as a float, for the clamp of [`Self::warped_interval`].
+    knot_count: f64,
+    /// Buckets (for [`Index::Warped`], knot intervals) per unit length.
     buckets_per_length: f64,
-    /// The index of the last bucket, as a float, for the clamp of [`Self::bucket_of`].
+    /// The index of the last bucket, as a float, for the clamp of [`Self::bucket_of`] (for
+    /// [`Index::Warped`], of the last segment, for the clamp of [`Self::warped_guess`]).
     last_bucket: f64,
     kind: Index,
 }
 
 impl SegmentIndex {
-    /// The index over `lines` with the given bucket words, scale, last bucket and kind.
+    /// The index over `lines` with the given bucket words, knots, scale, last bucket and kind.
     ///
     /// # Panics
     ///
@@ -102,17 +117,51 @@ impl SegmentIndex {
     ///    [`CLUSTER`] flag, is at most `lines.len() − 2`, so that line `first` exists, and
     ///    [`Self::locate`] returns at most `first + 1 ≤ lines.len() − 1` (its binary search stays
     ///    between two words).
+    /// 4. For [`Index::Warped`]: `last_bucket + 2 ≤ lines.len()`, as in 2; at least three
+    ///    knots and at most `u32::MAX`, every one finite and ≥ 0, in non-decreasing order, the
+    ///    last two equal. In [`Self::warped_interval`] the clamped `x` is then finite and in
+    ///    `[0, knot_count]` with `knot_count = knots.len() − 2` (exact as a float): its
+    ///    conversion to `u32` needs no saturation, and knots `⌊x⌋` and `⌊x⌋ + 1` exist. In
+    ///    [`Self::warped_guess`] the count is `below + (above − below) · within` with finite
+    ///    knots `0 ≤ below ≤ above` and a finite `within` in `[0, 1]` (for `x` in the interval
+    ///    or at its ends): finite and ≥ 0 (a sum of terms ≥ 0), then clamped to at most
+    ///    `last_bucket`: its conversion to `u32` needs no saturation. Then, as for a direct
+    ///    index, [`Self::locate`] returns at most `last_bucket + 1 ≤ lines.len() − 1`.
     ///
     /// Nothing changes these fields after `new`: they are private and have no `&mut` accessor.
     pub(crate) fn new(
         lines: Vec<Line>,
         buckets: Vec<u32>,
+        knots: Vec<f64>,
         buckets_per_length: f64,
         last_bucket: usize,
         kind: Index,
     ) -> Self {
         assert!(u32::try_from(last_bucket).is_ok(), "{last_bucket} buckets");
+        assert!(
+            knots.is_empty() || kind == Index::Warped,
+            "knots for a {kind:?} index"
+        );
         match kind {
+            Index::Warped => {
+                assert!(buckets.is_empty(), "bucket words for a warped index");
+                assert!(
+                    last_bucket + 2 <= lines.len(),
+                    "{} lines for segment {last_bucket}",
+                    lines.len()
+                );
+                assert!(
+                    knots.len() >= 3 && u32::try_from(knots.len()).is_ok(),
+                    "{} knots",
+                    knots.len()
+                );
+                assert!(
+                    knots.iter().all(|&knot| knot.is_finite() && knot >= 0.0)
+                        && knots.windows(2).all(|pair| pair[0] <= pair[1])
+                        && knots[knots.len() - 1] == knots[knots.len() - 2],
+                    "knots that are negative, not finite, out of order or not closed"
+                );
+            }
             Index::Direct | Index::DirectOnGrid => {
                 assert!(buckets.is_empty(), "bucket words for a direct index");
                 assert!(
@@ -133,13 +182,21 @@ impl SegmentIndex {
                 );
             }
         }
+        let knot_count = knots.len().saturating_sub(2) as f64;
         Self {
             lines,
             buckets,
+            knots,
+            knot_count,
             buckets_per_length,
             last_bucket: last_bucket as f64,
             kind,
         }
+    }
+
+    /// The lines, the index given up (for a profile that tries another kind).
+    pub(crate) fn into_lines(self) -> Vec<Line> {
+        self.lines
     }
 
     /// How lookups find the segment of `t` (for the profile's tests).
@@ -159,13 +216,70 @@ impl SegmentIndex {
         (unsafe { clamped.to_int_unchecked::<u32>() }) as usize
     }
 
-    /// The line of `t`'s bucket, with the bucket, for a direct index.
+    /// Where `t` falls among the knots of [`Index::Warped`]: `x = t · buckets_per_length`,
+    /// clamped to `[0, knot_count]` (a NaN to 0), and the knot interval `⌊x⌋`, at most
+    /// `knot_count` (the interval past the last knot, where `x = knot_count`, holds a copy of
+    /// the last knot at both ends).
     #[inline(always)]
-    fn direct_line(&self, t: f64) -> (usize, &Line) {
-        debug_assert!(self.kind != Index::Buckets);
-        let bucket = self.bucket_of(t);
+    pub(crate) fn warped_interval(&self, t: f64) -> (usize, f64) {
+        debug_assert!(self.kind == Index::Warped);
+        let x = t * self.buckets_per_length;
+        // Comparisons rather than `f64::max` and `f64::min`, so that each is one instruction
+        // (a NaN fails the first and becomes 0).
+        let x = if x > 0.0 { x } else { 0.0 };
+        let x = if x < self.knot_count {
+            x
+        } else {
+            self.knot_count
+        };
+        debug_assert!((0.0..=self.knot_count).contains(&x));
+        // SAFETY: invariant 4 of `Self::new` (this is only called for a warped index).
+        let interval = unsafe { x.to_int_unchecked::<u32>() };
+        (interval as usize, x)
+    }
+
+    /// The guess of [`Index::Warped`] at `x` in knot interval `interval` (as
+    /// [`Self::warped_interval`] gives them, or `x` at either end of the interval): the count of
+    /// segments before it, interpolated between the interval's two knots and rounded down,
+    /// clamped to `[0, last_bucket]`. Monotone in `x` within an interval.
+    #[inline(always)]
+    pub(crate) fn warped_guess(&self, interval: usize, x: f64) -> usize {
+        debug_assert!(self.kind == Index::Warped && interval + 1 < self.knots.len());
+        // SAFETY: invariant 4 of `Self::new`: `interval ≤ knot_count = knots.len() − 2`.
+        let (below, above) = unsafe {
+            (
+                *self.knots.get_unchecked(interval),
+                *self.knots.get_unchecked(interval + 1),
+            )
+        };
+        // (A `u32` converts to a float in one instruction, a `usize` does not; `interval` came
+        // from a `u32`.)
+        let within = x - f64::from(interval as u32);
+        let count = below + (above - below) * within;
+        let count = if count < self.last_bucket {
+            count
+        } else {
+            self.last_bucket
+        };
+        debug_assert!((0.0..=self.last_bucket).contains(&count));
+        // SAFETY: invariant 4 of `Self::new`.
+        (unsafe { count.to_int_unchecked::<u32>() }) as usize
+    }
+
+    /// The line of `t`'s bucket (for [`Index::Warped`], of its guess), with the bucket, for a
+    /// direct or warped index.
+    #[inline(always)]
+    fn direct_line(&self, kind: Index, t: f64) -> (usize, &Line) {
+        debug_assert!(kind == self.kind && kind != Index::Buckets);
+        let bucket = if kind == Index::Warped {
+            let (interval, x) = self.warped_interval(t);
+            self.warped_guess(interval, x)
+        } else {
+            self.bucket_of(t)
+        };
         debug_assert!(bucket < self.lines.len());
-        // SAFETY: invariant 2 of `Self::new` (this is only called for a direct index).
+        // SAFETY: invariants 2 and 4 of `Self::new` (this is only called for a direct or warped
+        // index).
         (bucket, unsafe { self.lines.get_unchecked(bucket) })
     }
 
@@ -186,10 +300,10 @@ impl SegmentIndex {
     fn locate_as(&self, kind: Index, t: f64) -> usize {
         debug_assert_eq!(kind, self.kind);
         if kind != Index::Buckets {
-            let (bucket, line) = self.direct_line(t);
+            let (bucket, line) = self.direct_line(kind, t);
             // Segment `bucket − 1`, `bucket` or `bucket + 1` (see
-            // `LinearProfile::evenly_spaced_buckets`); a negative or NaN `t` is in segment 0, as
-            // below.
+            // `LinearProfile::evenly_spaced_buckets` and `LinearProfile::warped_index`); a
+            // negative or NaN `t` is in segment 0, as below.
             return (bucket + usize::from(t >= line.t_next))
                 .saturating_sub(usize::from(t < line.t0));
         }
@@ -230,10 +344,11 @@ impl SegmentIndex {
     #[inline(always)]
     fn eval_as(&self, kind: Index, t: f64) -> f64 {
         debug_assert_eq!(kind, self.kind);
-        if kind == Index::DirectOnGrid {
-            // Nearly every `t` lies in its bucket's own segment: one line, and a branch that is
-            // foreseen; `locate` settles the rest.
-            let (_, line) = self.direct_line(t);
+        if kind == Index::DirectOnGrid || kind == Index::Warped {
+            // Nearly every `t` lies in its bucket's own segment (its guess's): one line, and a
+            // branch that is foreseen, so that the value does not wait on the comparisons;
+            // `locate` settles the rest.
+            let (_, line) = self.direct_line(kind, t);
             if t >= line.t0 && t < line.t_next {
                 return line.eval(t);
             }
@@ -264,7 +379,8 @@ impl<const KIND: u8> OfKind<'_, KIND> {
     const KIND: Index = match KIND {
         0 => Index::Buckets,
         1 => Index::Direct,
-        _ => Index::DirectOnGrid,
+        2 => Index::DirectOnGrid,
+        _ => Index::Warped,
     };
 
     /// [`SegmentIndex::eval`], to the bit.

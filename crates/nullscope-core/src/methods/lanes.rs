@@ -338,6 +338,7 @@ pub(super) fn run_method<H: LaneHandler>(
         Some(KindedLookup::Buckets(lookup)) => run.with(handler, &lookup, sink),
         Some(KindedLookup::Direct(lookup)) => run.with(handler, &lookup, sink),
         Some(KindedLookup::DirectOnGrid(lookup)) => run.with(handler, &lookup, sink),
+        Some(KindedLookup::Warped(lookup)) => run.with(handler, &lookup, sink),
         None => run.with(handler, &setup.medium, sink),
     }
     true
