@@ -338,7 +338,7 @@ impl LinearProfile {
             let knots_per_length = knot_count as f64 / length;
             let mut segment = 0;
             let mut previous: f64 = 0.0;
-            let mut knots: Vec<f64> = (0..=knot_count)
+            let knots: Vec<f64> = (0..=knot_count)
                 .map(|knot| {
                     let t = knot as f64 / knots_per_length;
                     while segment + 1 < count && segments[segment + 1].t0 <= t {
@@ -350,7 +350,6 @@ impl LinearProfile {
                     previous
                 })
                 .collect();
-            knots.push(previous);
             let index = SegmentIndex::new(
                 lines,
                 Vec::new(),

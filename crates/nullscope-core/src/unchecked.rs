@@ -79,11 +79,11 @@ pub(crate) struct SegmentIndex {
     /// One word per bucket and one at the end for [`Index::Buckets`] (the first segment of the
     /// bucket, with [`CLUSTER`] set where it holds more than one break); empty otherwise.
     buckets: Vec<u32>,
-    /// For [`Index::Warped`]: the count of segments before each knot, fractional (knot `j`
-    /// lies at `j / buckets_per_length`, `j = 0 ..= knot_count`), and a copy of the last; empty
-    /// otherwise.
-    knots: Vec<f64>,
-    /// `knots.len() − 2`, as a float, for the clamp of [`Self::warped_interval`].
+    /// For [`Index::Warped`]: for each knot interval `j` (from knot `j` to knot `j + 1`, and one
+    /// past the last knot), the line `a + b x` through the counts of segments before its two
+    /// knots, in `x = t · buckets_per_length`; empty otherwise.
+    intervals: Vec<[f64; 2]>,
+    /// `intervals.len() − 1`, as a float, for the clamp of [`Self::warped_interval`].
     knot_count: f64,
     /// Buckets (for [`Index::Warped`], knot intervals) per unit length.
     buckets_per_length: f64,
@@ -117,16 +117,14 @@ impl SegmentIndex {
     ///    [`CLUSTER`] flag, is at most `lines.len() − 2`, so that line `first` exists, and
     ///    [`Self::locate`] returns at most `first + 1 ≤ lines.len() − 1` (its binary search stays
     ///    between two words).
-    /// 4. For [`Index::Warped`]: `last_bucket + 2 ≤ lines.len()`, as in 2; at least three
-    ///    knots and at most `u32::MAX`, every one finite and ≥ 0, in non-decreasing order, the
-    ///    last two equal. In [`Self::warped_interval`] the clamped `x` is then finite and in
-    ///    `[0, knot_count]` with `knot_count = knots.len() − 2` (exact as a float): its
-    ///    conversion to `u32` needs no saturation, and knots `⌊x⌋` and `⌊x⌋ + 1` exist. In
-    ///    [`Self::warped_guess`] the count is `below + (above − below) · within` with finite
-    ///    knots `0 ≤ below ≤ above` and a finite `within` in `[0, 1]` (for `x` in the interval
-    ///    or at its ends): finite and ≥ 0 (a sum of terms ≥ 0), then clamped to at most
-    ///    `last_bucket`: its conversion to `u32` needs no saturation. Then, as for a direct
-    ///    index, [`Self::locate`] returns at most `last_bucket + 1 ≤ lines.len() − 1`.
+    /// 4. For [`Index::Warped`]: `last_bucket + 2 ≤ lines.len()`, as in 2; at least two knots
+    ///    and at most `u32::MAX`, each finite, so that every interval's line is finite (checked).
+    ///    In [`Self::warped_interval`] the clamped `x` is then finite and in `[0, knot_count]`
+    ///    with `knot_count = intervals.len() − 1` (exact as a float): its conversion to `u32`
+    ///    needs no saturation, and interval `⌊x⌋` exists. In [`Self::warped_guess`] the count
+    ///    `a + b x` is finite (for a finite `x`), and clamped to `[0, last_bucket]`: its
+    ///    conversion to `u32` needs no saturation. Then, as for a direct index,
+    ///    [`Self::locate`] returns at most `last_bucket + 1 ≤ lines.len() − 1`.
     ///
     /// Nothing changes these fields after `new`: they are private and have no `&mut` accessor.
     pub(crate) fn new(
@@ -151,15 +149,9 @@ impl SegmentIndex {
                     lines.len()
                 );
                 assert!(
-                    knots.len() >= 3 && u32::try_from(knots.len()).is_ok(),
+                    knots.len() >= 2 && u32::try_from(knots.len()).is_ok(),
                     "{} knots",
                     knots.len()
-                );
-                assert!(
-                    knots.iter().all(|&knot| knot.is_finite() && knot >= 0.0)
-                        && knots.windows(2).all(|pair| pair[0] <= pair[1])
-                        && knots[knots.len() - 1] == knots[knots.len() - 2],
-                    "knots that are negative, not finite, out of order or not closed"
                 );
             }
             Index::Direct | Index::DirectOnGrid => {
@@ -182,11 +174,25 @@ impl SegmentIndex {
                 );
             }
         }
-        let knot_count = knots.len().saturating_sub(2) as f64;
+        // Interval `j`'s line through `(j, knots[j])` and `(j + 1, knots[j + 1])`, and one past
+        // the last knot, flat.
+        let intervals: Vec<[f64; 2]> = knots
+            .iter()
+            .enumerate()
+            .map(|(j, &below)| {
+                let slope = knots.get(j + 1).map_or(0.0, |&above| above - below);
+                [below - slope * j as f64, slope]
+            })
+            .collect();
+        assert!(
+            intervals.iter().flatten().all(|value| value.is_finite()),
+            "knots whose lines are not finite"
+        );
+        let knot_count = intervals.len().saturating_sub(1) as f64;
         Self {
             lines,
             buckets,
-            knots,
+            intervals,
             knot_count,
             buckets_per_length,
             last_bucket: last_bucket as f64,
@@ -239,23 +245,18 @@ impl SegmentIndex {
     }
 
     /// The guess of [`Index::Warped`] at `x` in knot interval `interval` (as
-    /// [`Self::warped_interval`] gives them, or `x` at either end of the interval): the count of
-    /// segments before it, interpolated between the interval's two knots and rounded down,
-    /// clamped to `[0, last_bucket]`. Monotone in `x` within an interval.
+    /// [`Self::warped_interval`] gives them, or `x` at either end of the interval, finite): the
+    /// count of segments before it, interpolated between the interval's two knots and rounded
+    /// down, clamped to `[0, last_bucket]`. Monotone in `x` within an interval of
+    /// non-decreasing knots.
     #[inline(always)]
     pub(crate) fn warped_guess(&self, interval: usize, x: f64) -> usize {
-        debug_assert!(self.kind == Index::Warped && interval + 1 < self.knots.len());
-        // SAFETY: invariant 4 of `Self::new`: `interval ≤ knot_count = knots.len() − 2`.
-        let (below, above) = unsafe {
-            (
-                *self.knots.get_unchecked(interval),
-                *self.knots.get_unchecked(interval + 1),
-            )
-        };
-        // (A `u32` converts to a float in one instruction, a `usize` does not; `interval` came
-        // from a `u32`.)
-        let within = x - f64::from(interval as u32);
-        let count = below + (above - below) * within;
+        debug_assert!(self.kind == Index::Warped && interval < self.intervals.len());
+        // SAFETY: invariant 4 of `Self::new`: `interval ≤ knot_count = intervals.len() − 1`.
+        let [a, b] = unsafe { *self.intervals.get_unchecked(interval) };
+        let count = a + b * x;
+        // Comparisons, one instruction each; a count below 0 (by rounding) becomes 0.
+        let count = if count > 0.0 { count } else { 0.0 };
         let count = if count < self.last_bucket {
             count
         } else {
