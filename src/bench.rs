@@ -134,7 +134,8 @@ pub fn long_profile_points() -> Vec<[f64; 2]> {
 
 /// The long profile's values at unevenly spread points: the spacing varies smoothly by a factor
 /// of 1.9 along the ray (`t = L (x + 0.3 sin(2πx)/(2π))` for evenly spread `x`), so that lookups
-/// take the general bucket index rather than the direct one of evenly spread points.
+/// take the warped index of unevenly but smoothly spread points rather than the direct one of
+/// evenly spread points.
 pub fn graded_profile_points() -> Vec<[f64; 2]> {
     let tau = std::f64::consts::TAU;
     long_profile_points()
@@ -251,7 +252,7 @@ pub fn scenarios() -> Vec<Scenario> {
         ),
         prepare(
             "ratio/constant/100000-point-graded",
-            "ratio tracking, μ̄ = 2, 100 000 unevenly spread points (the general index), L = 4",
+            "ratio tracking, μ̄ = 2, 100 000 unevenly spread points (the warped index), L = 4",
             Method::Ratio,
             &graded,
         ),

@@ -74,6 +74,10 @@ impl PiecewiseConstant {
     }
 
     /// Cells with the given edges (sorted, one more than `values`).
+    ///
+    /// # Panics
+    ///
+    /// When there is not one edge more than values (a bug in the caller).
     pub fn with_edges(edges: Vec<f64>, values: Vec<f64>) -> Self {
         debug_assert_eq!(edges.len(), values.len() + 1);
         let mut prefix = Vec::with_capacity(edges.len());
@@ -106,8 +110,8 @@ impl PiecewiseConstant {
 
     /// The cell where the cumulative optical depth reaches `depth`, for `0 ≤ depth < ∫μ̄`: the
     /// cell `i` with `prefix[i] ≤ depth < prefix[i + 1]` (never a cell of zero majorant, whose
-    /// range is empty). Depths past `∫μ̄` give the last cell with a positive majorant or the
-    /// last cell. `None` for a grid that is not guided ([`PiecewiseConstant::is_guided`]).
+    /// range is empty). Depths at or past `∫μ̄` give the last cell (whatever its majorant), and
+    /// negative ones or a NaN one of the first cells. `None` for a grid that is not guided ([`PiecewiseConstant::is_guided`]).
     pub fn segment_at_depth(&self, depth: f64) -> Option<usize> {
         Some(self.guided_cells()?.locate(depth).0)
     }

@@ -128,20 +128,21 @@ pub(crate) enum KindedLookup<'a> {
 const BUCKET_MISS_SHARE: f64 = 1e-3;
 
 /// The segments from which a profile whose points are not evenly spread is tried with an
-/// [`Index::Warped`] index: its bucket words and lines then take more than a core's
-/// second-level cache (48 bytes a segment; 512 KiB on the machines this was measured on), and
-/// the warped index reads the lines alone, with a table of knots a small part of their size.
+/// [`Index::Warped`] index: its bucket words and lines (48 bytes a segment) then take 384 KiB or
+/// more, most of a core's second-level cache (512 KiB on the machines this was measured on),
+/// and the warped index reads the lines alone, with a table of knot intervals an eighth of their
+/// size or less.
 const WARPED_SEGMENTS: usize = 8192;
 
 /// Segments per knot of the [`Index::Warped`] indices tried, in order: 32 (for 100 000 points,
-/// 25 KB of knots), then 4 and 1 for points whose density changes faster.
-const WARPED_SEGMENTS_PER_KNOT: [usize; 3] = [32, 4, 1];
+/// 50 KB of knot intervals, 16 bytes each), then 4 for points whose density changes faster.
+const WARPED_SEGMENTS_PER_KNOT: [usize; 2] = [32, 4];
 
 // A `t` belongs to bucket `⌊t · buckets_per_length⌋` (clamped), the very expression a lookup
 // evaluates, so records and lookups agree even where rounding moves a break across a bucket edge.
 // The words are 4 bytes and the lines 32, so that a long profile's lookups touch a small part of
-// the cache: 3.2 MB for 100 000 evenly spread points, the same and 25 KB of knots for unevenly
-// but smoothly spread ones, 4.8 MB with bucket words for clustered ones.
+// the cache: 3.2 MB for 100 000 evenly spread points, the same and 50 KB of knot intervals for
+// unevenly but smoothly spread ones, 4.8 MB with bucket words for clustered ones.
 
 impl LinearProfile {
     /// The constant `mu` on `[0, length]`.
@@ -264,8 +265,8 @@ impl LinearProfile {
         };
         // Four buckets a segment: evenly spread points then put at most one break in each
         // bucket, and unevenly spread ones leave fewer buckets with a cluster to search (the
-        // graded 100 000-point bench profile ran 5 % faster than with two; eight gained 1 % more
-        // for twice the words).
+        // graded 100 000-point bench profile, before it took the warped index, ran 5 % faster
+        // than with two; eight gained 1 % more for twice the words).
         let bucket_count = (4 * segments.len()).clamp(1, 1 << 22);
         let buckets_per_length = bucket_count as f64 / length;
         // The same expression as `SegmentIndex::bucket_of`.
@@ -318,12 +319,11 @@ impl LinearProfile {
     /// An [`Index::Warped`] index over `lines`, when the guess of the segment from the knots is
     /// within one segment everywhere: tried with a knot every [`WARPED_SEGMENTS_PER_KNOT`]
     /// segments on average, then with more knots; `None` when the points are too unevenly
-    /// spread for any (the bucket words then find them), which hands `lines` back.
+    /// spread for any (the bucket words then find them): `Err(lines)`, the lines handed back.
     ///
     /// Knot `j` lies at `t_j = j / knots_per_length` and holds the count of segments before
-    /// `t_j`, fractional within the segment that holds it. Within a knot interval the guess
-    /// ([`SegmentIndex::warped_guess`]) is monotone, so that checking it at both ends of each
-    /// piece where a segment and an interval overlap covers every `t` of the piece.
+    /// `t_j`, fractional within the segment that holds it (non-decreasing), and the index checks
+    /// its guess against every segment ([`SegmentIndex::warped_within_one`]).
     fn warped_index(
         length: f64,
         segments: &[LinearSegment],
@@ -358,27 +358,7 @@ impl LinearProfile {
                 count - 1,
                 Index::Warped,
             );
-            let fits = segments.iter().enumerate().all(|(position, segment)| {
-                // Every `t` of the segment lies in `[t0, t1]`, and its guess must be within one
-                // of `position` in each knot interval that the segment crosses.
-                let (first, x0) = index.warped_interval(segment.t0);
-                let (last, x1) = index.warped_interval(segment.t1);
-                (first..=last).all(|interval| {
-                    let left = if interval == first {
-                        x0
-                    } else {
-                        interval as f64
-                    };
-                    let right = if interval == last {
-                        x1
-                    } else {
-                        (interval + 1) as f64
-                    };
-                    index.warped_guess(interval, left) + 1 >= position
-                        && index.warped_guess(interval, right) <= position + 1
-                })
-            });
-            if fits {
+            if index.warped_within_one(segments.iter().map(|segment| (segment.t0, segment.t1))) {
                 return Ok(index);
             }
             lines = index.into_lines();
@@ -708,6 +688,7 @@ mod tests {
                 profile.length(),
                 2.0 * profile.length(),
                 f64::NAN,
+                f64::NEG_INFINITY,
             ];
             for segment in profile.segments() {
                 for t in [segment.t0, segment.t1, 0.5 * (segment.t0 + segment.t1)] {
@@ -719,6 +700,18 @@ mod tests {
             for k in 0..10_000 {
                 probes.push(profile.length() * k as f64 / 10_000.0);
             }
+            // `t = +∞` is past every segment's end, the last one's included: it finds the line
+            // after the last (whose value is no number), and reads nothing beyond it, whichever
+            // way it is looked up.
+            assert_eq!(profile.locate(f64::INFINITY), profile.segments().len());
+            assert!(profile.eval(f64::INFINITY).is_nan());
+            let kinded = match profile.kinded() {
+                KindedLookup::Buckets(lookup) => lookup.eval(f64::INFINITY),
+                KindedLookup::Direct(lookup) => lookup.eval(f64::INFINITY),
+                KindedLookup::DirectOnGrid(lookup) => lookup.eval(f64::INFINITY),
+                KindedLookup::Warped(lookup) => lookup.eval(f64::INFINITY),
+            };
+            assert!(kinded.is_nan());
             for t in probes {
                 // A NaN `t` is in segment 0, as a negative one.
                 let index = if t.is_nan() {

@@ -122,8 +122,9 @@ impl SegmentIndex {
     ///    In [`Self::warped_interval`] the clamped `x` is then finite and in `[0, knot_count]`
     ///    with `knot_count = intervals.len() − 1` (exact as a float): its conversion to `u32`
     ///    needs no saturation, and interval `⌊x⌋` exists. In [`Self::warped_guess`] the count
-    ///    `a + b x` is finite (for a finite `x`), and clamped to `[0, last_bucket]`: its
-    ///    conversion to `u32` needs no saturation. Then, as for a direct index,
+    ///    `a + b x` is never a NaN (finite `a`, `b` and `x`), and its clamp by comparisons turns
+    ///    whatever it is (an overflow to ±∞ included) into a finite value in `[0, last_bucket]`:
+    ///    its conversion to `u32` needs no saturation. Then, as for a direct index,
     ///    [`Self::locate`] returns at most `last_bucket + 1 ≤ lines.len() − 1`.
     ///
     /// Nothing changes these fields after `new`: they are private and have no `&mut` accessor.
@@ -144,7 +145,9 @@ impl SegmentIndex {
             Index::Warped => {
                 assert!(buckets.is_empty(), "bucket words for a warped index");
                 assert!(
-                    last_bucket + 2 <= lines.len(),
+                    last_bucket
+                        .checked_add(2)
+                        .is_some_and(|needed| needed <= lines.len()),
                     "{} lines for segment {last_bucket}",
                     lines.len()
                 );
@@ -157,7 +160,9 @@ impl SegmentIndex {
             Index::Direct | Index::DirectOnGrid => {
                 assert!(buckets.is_empty(), "bucket words for a direct index");
                 assert!(
-                    last_bucket + 2 <= lines.len(),
+                    last_bucket
+                        .checked_add(2)
+                        .is_some_and(|needed| needed <= lines.len()),
                     "{} lines for bucket {last_bucket}",
                     lines.len()
                 );
@@ -200,6 +205,44 @@ impl SegmentIndex {
         }
     }
 
+    /// Whether the guess of this warped index is within one segment of the right one for every
+    /// `t` of every segment, given as its ends `(t0, t1)` in order (the `position`-th pair is
+    /// segment `position`); `false` for an index of another kind.
+    ///
+    /// Within a knot interval the guess is monotone in `x` (rounding keeps `a + b x` monotone,
+    /// whatever the sign of `b`), and `x` is monotone in `t`: so
+    /// checking it at both ends of each piece where a segment and an interval overlap covers
+    /// every `t` of the piece, and [`Self::locate`]'s step of one, by the guess's line, is exact.
+    pub(crate) fn warped_within_one(&self, segments: impl Iterator<Item = (f64, f64)>) -> bool {
+        if self.kind != Index::Warped {
+            return false;
+        }
+        segments.enumerate().all(|(position, (t0, t1))| {
+            let (first, x0) = self.warped_interval(t0);
+            let (last, x1) = self.warped_interval(t1);
+            (first..=last).all(|interval| {
+                let left = if interval == first {
+                    x0
+                } else {
+                    interval as f64
+                };
+                let right = if interval == last {
+                    x1
+                } else {
+                    (interval + 1) as f64
+                };
+                // `interval` lies between two results of `warped_interval`: below
+                // `intervals.len()`. Both ends against both bounds, so that the check holds
+                // whichever way the guess runs.
+                let (at_left, at_right) = (
+                    self.warped_guess(interval, left),
+                    self.warped_guess(interval, right),
+                );
+                at_left.min(at_right) + 1 >= position && at_left.max(at_right) <= position + 1
+            })
+        })
+    }
+
     /// The lines, the index given up (for a profile that tries another kind).
     pub(crate) fn into_lines(self) -> Vec<Line> {
         self.lines
@@ -227,7 +270,7 @@ impl SegmentIndex {
     /// `knot_count` (the interval past the last knot, where `x = knot_count`, holds a copy of
     /// the last knot at both ends).
     #[inline(always)]
-    pub(crate) fn warped_interval(&self, t: f64) -> (usize, f64) {
+    fn warped_interval(&self, t: f64) -> (usize, f64) {
         debug_assert!(self.kind == Index::Warped);
         let x = t * self.buckets_per_length;
         // Comparisons rather than `f64::max` and `f64::min`, so that each is one instruction
@@ -250,9 +293,13 @@ impl SegmentIndex {
     /// down, clamped to `[0, last_bucket]`. Monotone in `x` within an interval of
     /// non-decreasing knots.
     #[inline(always)]
-    pub(crate) fn warped_guess(&self, interval: usize, x: f64) -> usize {
+    ///
+    /// Private, because its read is unchecked: `interval` must be below `intervals.len()`,
+    /// which [`Self::warped_interval`] ensures on a warped index (invariant 4 of `Self::new`),
+    /// and which every caller here takes from it or from between two of its results.
+    fn warped_guess(&self, interval: usize, x: f64) -> usize {
         debug_assert!(self.kind == Index::Warped && interval < self.intervals.len());
-        // SAFETY: invariant 4 of `Self::new`: `interval ≤ knot_count = intervals.len() − 1`.
+        // SAFETY: the caller's `interval` is below `intervals.len()` (see above).
         let [a, b] = unsafe { *self.intervals.get_unchecked(interval) };
         let count = a + b * x;
         // Comparisons, one instruction each; a count below 0 (by rounding) becomes 0.
@@ -356,7 +403,7 @@ impl SegmentIndex {
         }
         let index = self.locate_as(kind, t);
         debug_assert!(index < self.lines.len());
-        // SAFETY: `locate` returns below `lines.len()`, by invariants 2 and 3 of `Self::new`.
+        // SAFETY: `locate` returns below `lines.len()`, by invariants 2, 3 and 4 of `Self::new`.
         unsafe { self.lines.get_unchecked(index) }.eval(t)
     }
 
@@ -381,7 +428,10 @@ impl<const KIND: u8> OfKind<'_, KIND> {
         0 => Index::Buckets,
         1 => Index::Direct,
         2 => Index::DirectOnGrid,
-        _ => Index::Warped,
+        3 => Index::Warped,
+        // No `OfKind` of another value can be made (`SegmentIndex::of_kind` compares with the
+        // index's own kind); a use of one fails to compile.
+        _ => panic!("no index kind has this value"),
     };
 
     /// [`SegmentIndex::eval`], to the bit.
@@ -396,7 +446,7 @@ impl<const KIND: u8> OfKind<'_, KIND> {
 /// 64-cell bench grid 11 % faster than 4, 32 only 1 % faster than 16).
 const GUIDE_SLICES_PER_CELL: usize = 16;
 
-/// One cell of a grid majorant as [`DepthGuide::locate`] reads it, 64 bytes aligned to 64: a
+/// One cell of a grid majorant as [`GuidedCells::locate`] reads it, 64 bytes aligned to 64: a
 /// lookup reads one cache line.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
@@ -422,7 +472,7 @@ pub(crate) struct GridCell {
 pub(crate) struct DepthGuide {
     /// Slices per unit of optical depth.
     slices_per_depth: f64,
-    /// The index of the last slice, as a float, for the clamp of [`Self::locate`].
+    /// The index of the last slice, as a float, for the clamp of [`GuidedCells::locate`].
     last_slice: f64,
     /// The cell holding the start of each slice.
     slices: Vec<u32>,
@@ -441,7 +491,7 @@ impl DepthGuide {
     ///
     /// # Safety argument
     ///
-    /// This is the only place where the unchecked accesses of [`Self::locate`] are argued. A
+    /// This is the only place where the unchecked accesses of [`GuidedCells::locate`] are argued. A
     /// non-empty guide has, by construction here:
     ///
     /// 1. `cells.len() ≥ 1` and `slices.len() = cells.len() · GUIDE_SLICES_PER_CELL`, at most
@@ -451,7 +501,7 @@ impl DepthGuide {
     ///    no saturation, and indexes `slices`.
     /// 2. Every entry of `slices` is below `cells.len()` (each is a `cell` that the loop
     ///    below keeps below `cells.len()`).
-    /// 3. [`Self::locate`] moves a cell index `c` only to `c + 1` while `c + 1 < cells.len()`,
+    /// 3. [`GuidedCells::locate`] moves a cell index `c` only to `c + 1` while `c + 1 < cells.len()`,
     ///    and to `c − 1` while `c > 0`, so that it stays below `cells.len()`.
     ///
     /// Nothing changes these fields after `new`: they are private and have no `&mut` accessor.
@@ -534,8 +584,8 @@ pub(crate) struct GuidedCells<'a> {
 impl<'a> GuidedCells<'a> {
     /// The cell where the cumulative optical depth reaches `depth`, with its index, for
     /// `0 ≤ depth < ∫μ̄`: the cell `i` with `depth0 ≤ depth < depth_end` (never a cell of zero
-    /// majorant, whose range is empty). Depths past `∫μ̄` give the last cell with a positive
-    /// majorant or the last cell. Any `depth` reads only what is there.
+    /// majorant, whose range is empty). Depths at or past `∫μ̄` give the last cell (whatever its
+    /// majorant). Any `depth` reads only what is there.
     #[inline(always)]
     pub(crate) fn locate(self, depth: f64) -> (usize, &'a GridCell) {
         let clamped = (depth * self.slices_per_depth)

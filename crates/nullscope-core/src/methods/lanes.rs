@@ -109,9 +109,10 @@ impl LaneMajorant for GridMajorant<'_> {
         *depth += tau;
         let (segment, cell) = self.cells.locate(*depth);
         let t = cell.t0 + (*depth - cell.depth0) * cell.inv_sigma_maj;
-        // Inside the cell (a rounding could put it on the next cell's edge); `t` is a number,
-        // so this is `t.min(cell.t_end)`.
-        let t = if t > cell.t_end { cell.t_end } else { t };
+        // Inside the cell (a rounding could put it on the next cell's edge): `t.min(cell.t_end)`
+        // for the finite `t_end`, a NaN `t` included (a subnormal majorant's `1/μ̄ = ∞` times a
+        // zero step), in one instruction.
+        let t = if t < cell.t_end { t } else { cell.t_end };
         let tentative = Tentative {
             t,
             sigma_maj: cell.sigma_maj,
