@@ -51,6 +51,13 @@ pub(super) trait LaneHandler {
         rng: &mut WalkRng,
     ) -> bool;
 
+    /// Whether the kernel ends a walk of this method where it leaves the ray, in its loop over
+    /// the lanes, rather than gathering the lanes that ended and ending them after the step: for
+    /// a method whose walks are long (ratio tracking), whose end is then rare enough that its
+    /// branch costs less than the gathering (`ratio` 0.60 → 0.62 of the bare loop; `delta`,
+    /// whose walks end after two collisions, is faster gathered).
+    const ENDS_IN_PLACE: bool = false;
+
     /// The walk's result, once it ended as `end` after `tentative` tentative collisions (each one
     /// looked `μt` up once).
     fn finish(
@@ -204,6 +211,21 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
         }
     }
     let all_idle = (1u32 << LANES) - 1;
+    // The end of the walk in `$lane` (not an idle one), as `$end`: its result to the sink, and the
+    // lane takes the next walk or idles.
+    macro_rules! end_walk {
+        ($lane:expr, $end:expr) => {{
+            let lane = $lane;
+            let result = handler.finish(&state[lane], $end, tentative[lane], &mut rng[lane]);
+            sink.walk_ended(walk_index[lane], &result);
+            if !queue.take(&mut walk_index[lane], &mut rng[lane]) {
+                idle |= 1 << lane;
+            }
+            position[lane] = 0.0;
+            state[lane] = handler.start();
+            tentative[lane] = 0;
+        }};
+    }
     while idle != all_idle {
         // One step for every lane, the logarithms side by side.
         let mut x = [0.0; LANES];
@@ -244,6 +266,27 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
                     stopped |= u32::from(stop) << lane;
                 }
             }
+        } else if H::ENDS_IN_PLACE {
+            for lane in 0..LANES {
+                let (inside, at) = majorant.advance(&mut position[lane], steps[lane]);
+                if inside && tentative[lane] < cap {
+                    tentative[lane] += 1;
+                    let sigma_t = lookup.sigma_t(at.t);
+                    if handler.tentative(&mut state[lane], at, sigma_t, &mut rng[lane]) {
+                        ended |= 1 << lane;
+                        stopped |= 1 << lane;
+                    }
+                } else if idle & (1 << lane) == 0 {
+                    end_walk!(
+                        lane,
+                        if inside {
+                            WalkEnd::Capped
+                        } else {
+                            WalkEnd::Reached
+                        }
+                    );
+                }
+            }
         } else {
             for lane in 0..LANES {
                 // The position moves on whatever comes: a lane whose walk ends starts again
@@ -268,7 +311,6 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
         while ending != 0 {
             let lane = ending.trailing_zeros() as usize;
             ending &= ending - 1;
-            let bit = 1 << lane;
             // How it ended, read from the bits without a branch (stopped and capped exclude
             // each other).
             const ENDS: [WalkEnd; 4] = [
@@ -278,14 +320,7 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
                 WalkEnd::Stopped,
             ];
             let end = ENDS[((stopped >> lane) & 1 | ((capped >> lane) & 1) << 1) as usize];
-            let result = handler.finish(&state[lane], end, tentative[lane], &mut rng[lane]);
-            sink.walk_ended(walk_index[lane], &result);
-            if !queue.take(&mut walk_index[lane], &mut rng[lane]) {
-                idle |= bit;
-            }
-            position[lane] = 0.0;
-            state[lane] = handler.start();
-            tentative[lane] = 0;
+            end_walk!(lane, end);
         }
     }
 }

@@ -318,6 +318,8 @@ struct RatioLane<'c, C: ?Sized> {
 impl<C: Control + ?Sized> LaneHandler for RatioLane<'_, C> {
     type State = f64;
 
+    const ENDS_IN_PLACE: bool = true;
+
     #[inline(always)]
     fn start(&self) -> f64 {
         self.start
