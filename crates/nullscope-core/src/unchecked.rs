@@ -559,7 +559,8 @@ impl DepthGuide {
     /// The guide's lookup, or `None` when it is empty (the grid is not guided).
     #[inline(always)]
     pub(crate) fn guided(&self) -> Option<GuidedCells<'_>> {
-        (!self.cells.is_empty()).then_some(GuidedCells {
+        // (`then`, not `then_some`: the last cell exists only in a guide that is not empty.)
+        (!self.cells.is_empty()).then(|| GuidedCells {
             slices_per_depth: self.slices_per_depth,
             last_slice: self.last_slice,
             last_cell: self.cells.len() - 1,

@@ -54,8 +54,8 @@ pub(super) trait LaneHandler {
     /// Whether the kernel ends a walk of this method where it leaves the ray, in its loop over
     /// the lanes, rather than gathering the lanes that ended and ending them after the step: for
     /// a method whose walks are long (ratio tracking), whose end is then rare enough that its
-    /// branch costs less than the gathering (`ratio` 0.60 → 0.62 of the bare loop; `delta`,
-    /// whose walks end after two collisions, is faster gathered).
+    /// branch costs less than the gathering (`ratio` 0.61–0.62 → 0.63–0.64 of the bare loop;
+    /// `delta`, whose walks end after two collisions, is faster gathered).
     const ENDS_IN_PLACE: bool = false;
 
     /// The walk's result, once it ended as `end` after `tentative` tentative collisions (each one
