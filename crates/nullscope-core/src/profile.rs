@@ -127,6 +127,18 @@ pub(crate) enum KindedLookup<'a> {
 /// own segment) may miss, for it to be tried first: a branch taken this rarely is foreseen.
 const BUCKET_MISS_SHARE: f64 = 1e-3;
 
+/// The most segments of a profile whose [`Index::Buckets`] index has replicas in front of its
+/// bucket words (`SegmentIndex::with_replicas`).
+const REPLICATED_SEGMENTS: usize = 16;
+
+/// Replicas for each break, at least: at most one replica in this many holds a break, so that
+/// the first guess misses at most that share of the ray (16, 64 and 128 ran the 8-point bench
+/// profile at the same speed).
+const REPLICAS_PER_BREAK: usize = 64;
+
+/// The most replicas: 32 KiB of lines.
+const MOST_REPLICAS: usize = 1024;
+
 /// The segments from which a profile whose points are not evenly spread is tried with an
 /// [`Index::Warped`] index: its bucket words and lines (48 bytes a segment) then take 384 KiB or
 /// more, most of a core's second-level cache (512 KiB on the machines this was measured on),
@@ -225,14 +237,20 @@ impl LinearProfile {
                 t_next: f64::INFINITY,
             }))
             .collect();
-        if let Some(buckets_per_length) = Self::evenly_spaced_buckets(length, &segments) {
-            let on_grid =
-                Self::bucket_miss_share(length, &lines[..segments.len()]) <= BUCKET_MISS_SHARE;
-            let kind = if on_grid {
-                Index::DirectOnGrid
-            } else {
-                Index::Direct
-            };
+        // Few segments take replicas in front of the bucket words, unless their points lie on
+        // a grid (whose direct index tries the bucket's segment first as well).
+        let replicas = Self::replica_count(&segments);
+        let direct =
+            Self::evenly_spaced_buckets(length, &segments).and_then(|buckets_per_length| {
+                let on_grid =
+                    Self::bucket_miss_share(length, &lines[..segments.len()]) <= BUCKET_MISS_SHARE;
+                match (on_grid, replicas) {
+                    (true, _) => Some((buckets_per_length, Index::DirectOnGrid)),
+                    (false, None) => Some((buckets_per_length, Index::Direct)),
+                    (false, Some(_)) => None,
+                }
+            });
+        if let Some((buckets_per_length, kind)) = direct {
             let last_bucket = segments.len() - 1;
             return Self {
                 index: SegmentIndex::new(
@@ -301,19 +319,35 @@ impl LinearProfile {
                 }
             })
             .collect();
+        let index = SegmentIndex::new(
+            lines,
+            buckets,
+            Vec::new(),
+            buckets_per_length,
+            bucket_count - 1,
+            Index::Buckets,
+        );
         Self {
+            index: match replicas {
+                Some(count) => index.with_replicas(length, count),
+                None => index,
+            },
             length,
             segments,
             tau_start,
-            index: SegmentIndex::new(
-                lines,
-                buckets,
-                Vec::new(),
-                buckets_per_length,
-                bucket_count - 1,
-                Index::Buckets,
-            ),
         }
+    }
+
+    /// The replicas in front of the bucket words for a profile of few segments (at most
+    /// [`REPLICATED_SEGMENTS`]): [`REPLICAS_PER_BREAK`] for each break, a power of two from 64
+    /// to [`MOST_REPLICAS`]; `None` for more segments.
+    fn replica_count(segments: &[LinearSegment]) -> Option<usize> {
+        let breaks = segments.len() - 1;
+        (segments.len() <= REPLICATED_SEGMENTS).then(|| {
+            (breaks * REPLICAS_PER_BREAK)
+                .next_power_of_two()
+                .clamp(64, MOST_REPLICAS)
+        })
     }
 
     /// An [`Index::Warped`] index over `lines`, when the guess of the segment from the knots is
@@ -618,9 +652,10 @@ mod tests {
             sampled(1e3, 4097),
             sampled(0.37, 20_001),
         ];
+        // No bucket words to read first: a direct index, or replicas in front of the words.
         for profile in &evenly {
             assert!(
-                profile.index.kind() != Index::Buckets,
+                profile.index.kind() != Index::Buckets || profile.index.has_replicas(),
                 "{} segments",
                 profile.segments().len()
             );
@@ -655,21 +690,54 @@ mod tests {
             .collect();
         let uneven = [
             LinearProfile::sum_of_points(5.0, &[&clustered], 0.0),
-            LinearProfile::constant(2.0, 1.5),
             LinearProfile::sum_of_points(5.0, &[&long_clustered], 0.0),
         ];
         for profile in &uneven {
             assert!(
-                profile.index.kind() == Index::Buckets,
+                profile.index.kind() == Index::Buckets && !profile.index.has_replicas(),
+                "{} segments",
+                profile.segments().len()
+            );
+        }
+        // Few segments, off any grid: replicas in front of the bucket words, also where
+        // segments are slivers far narrower than a replica, a jump included, and where a break
+        // lies on a replica's start (1 of 1024 replicas over 4, for the sixteen-point profile).
+        let slivers: Vec<ProfilePoint> = vec![
+            [0.0, 1.0],
+            [1e-9, 2.0],
+            [2e-9, 0.5],
+            [1.0, 0.5],
+            [1.0, 3.0],
+            [1.0 + 1e-12, 1.0],
+            [3.5, 2.0],
+        ];
+        let sixteen: Vec<ProfilePoint> = (0..16)
+            .map(|i| {
+                [
+                    0.25 * i as f64 + 0.01 * (i % 3) as f64,
+                    1.0 + (i % 5) as f64,
+                ]
+            })
+            .collect();
+        let few = [
+            LinearProfile::constant(2.0, 1.5),
+            LinearProfile::sum_of_points(4.0, &[&slivers], 0.0),
+            LinearProfile::sum_of_points(4.0, &[&sixteen], 0.0),
+            step(),
+        ];
+        for profile in &few {
+            assert!(
+                profile.index.kind() == Index::Buckets && profile.index.has_replicas(),
                 "{} segments",
                 profile.segments().len()
             );
         }
         // Points on a grid: each bucket is its own segment but for rounding, so `eval` tries
         // that segment first. Not so where rounding left a sliver of a segment before `L` (the
-        // seven points over 0.7 end in one of 2e-16, which shifts every bucket), nor for the
-        // step, whose three segments are even enough for the direct index but do not line up
-        // with its buckets.
+        // seven points over 0.7 end in one of 2e-16, which shifts every bucket): a profile of
+        // so few segments then takes replicas, and one of more the direct index. The step's
+        // three segments are even enough for the direct index too, but do not line up with its
+        // buckets, and take replicas (above).
         for (index, profile) in evenly.iter().enumerate() {
             assert_eq!(
                 profile.index.kind() == Index::DirectOnGrid,
@@ -679,9 +747,9 @@ mod tests {
             );
         }
         assert_eq!(evenly[1].segments().len(), 7);
-        assert_eq!(step().index.kind(), Index::Direct);
+        assert!(evenly[1].index.kind() == Index::Buckets && evenly[1].index.has_replicas());
         // Whichever way, every lookup must agree with the search.
-        for profile in evenly.iter().chain(&uneven).chain(&smooth).chain([&step()]) {
+        for profile in evenly.iter().chain(&uneven).chain(&smooth).chain(&few) {
             let mut probes: Vec<f64> = vec![
                 -1.0,
                 0.0,

@@ -43,7 +43,12 @@ impl Line {
 #[repr(u8)]
 pub(crate) enum Index {
     /// A bucket word per bucket (four buckets a segment): the bucket's first segment, or a binary
-    /// search where the bucket holds a cluster of breaks.
+    /// search where the bucket holds a cluster of breaks. A profile of few segments also has
+    /// replicas in front of the words ([`SegmentIndex::with_replicas`]): many more buckets, each
+    /// a copy of the line of the segment where it starts, of which [`SegmentIndex::eval`] tries
+    /// `t`'s first, behind a branch that is foreseen (only the few replicas that hold a break
+    /// miss), so that the value waits on one read from a table small enough to stay in the
+    /// cache; the words settle the rest.
     Buckets = 0,
     /// Points spread evenly enough (as sampled data are) for one bucket per segment and no
     /// bucket words: the segment of bucket `b` is `b − 1`, `b` or `b + 1`, decided by line `b`
@@ -85,6 +90,14 @@ pub(crate) struct SegmentIndex {
     intervals: Vec<[f64; 2]>,
     /// `intervals.len() − 1`, as a float, for the clamp of [`Self::warped_interval`].
     knot_count: f64,
+    /// For [`Index::Buckets`] with replicas: for each replica (a bucket of width
+    /// `1/replicas_per_length`), a copy of the line of the segment that holds its start; empty
+    /// otherwise.
+    replicas: Vec<Line>,
+    /// Replicas per unit length.
+    replicas_per_length: f64,
+    /// `replicas.len() − 1`, as a float, for the clamp of [`Self::replica`].
+    last_replica: f64,
     /// Buckets (for [`Index::Warped`], knot intervals) per unit length.
     buckets_per_length: f64,
     /// The index of the last bucket, as a float, for the clamp of [`Self::bucket_of`] (for
@@ -199,10 +212,75 @@ impl SegmentIndex {
             buckets,
             intervals,
             knot_count,
+            replicas: Vec::new(),
+            replicas_per_length: 0.0,
+            last_replica: 0.0,
             buckets_per_length,
             last_bucket: last_bucket as f64,
             kind,
         }
+    }
+
+    /// This [`Index::Buckets`] index with `count` replicas in front of its bucket words over
+    /// `[0, length]`: replica `r` holds a copy of line [`Self::locate`]`(r · length / count)`.
+    ///
+    /// # Panics
+    ///
+    /// When the index is not of [`Index::Buckets`] or has replicas already, `count` is 0 or
+    /// above `u32::MAX`, or `length` is not positive and finite (a bug in the caller).
+    ///
+    /// # Safety argument
+    ///
+    /// 5. For [`Index::Buckets`] with replicas, on top of invariant 3: `1 ≤ replicas.len() ≤
+    ///    u32::MAX` with
+    ///    `last_replica = replicas.len() − 1` exactly as a float, so that the clamp of
+    ///    [`Self::replica`] is finite and in `[0, last_replica]` for any `t`: its conversion to
+    ///    `u32` needs no saturation, and indexes `replicas`. Every replica is a copy of one of
+    ///    the lines, made here, so that a lookup that takes it gives that line's value.
+    pub(crate) fn with_replicas(mut self, length: f64, count: usize) -> Self {
+        assert!(
+            self.kind == Index::Buckets && self.replicas.is_empty(),
+            "replicas in front of a {:?} index with {} replicas",
+            self.kind,
+            self.replicas.len()
+        );
+        assert!(
+            count >= 1 && u32::try_from(count).is_ok(),
+            "{count} replicas"
+        );
+        assert!(
+            length > 0.0 && length.is_finite(),
+            "replicas over a length of {length}"
+        );
+        let replicas_per_length = count as f64 / length;
+        self.replicas = (0..count)
+            .map(|replica| self.lines[self.locate(replica as f64 / replicas_per_length)])
+            .collect();
+        self.replicas_per_length = replicas_per_length;
+        self.last_replica = (count - 1) as f64;
+        self
+    }
+
+    /// Whether the index has replicas (for the profile's tests).
+    #[cfg(test)]
+    pub(crate) fn has_replicas(&self) -> bool {
+        !self.replicas.is_empty()
+    }
+
+    /// The replica of `t` for an index with replicas: `⌊t · replicas_per_length⌋`, clamped as
+    /// [`Self::bucket_of`] clamps.
+    #[inline(always)]
+    fn replica(&self, t: f64) -> &Line {
+        debug_assert!(self.kind == Index::Buckets && !self.replicas.is_empty());
+        let clamped = (t * self.replicas_per_length)
+            .max(0.0)
+            .min(self.last_replica);
+        debug_assert!((0.0..=self.last_replica).contains(&clamped));
+        // SAFETY: invariant 5 of `Self::with_replicas`.
+        let replica = (unsafe { clamped.to_int_unchecked::<u32>() }) as usize;
+        debug_assert!(replica < self.replicas.len());
+        // SAFETY: as above.
+        unsafe { self.replicas.get_unchecked(replica) }
     }
 
     /// Whether the guess of this warped index is within one segment of the right one for every
@@ -355,6 +433,12 @@ impl SegmentIndex {
             return (bucket + usize::from(t >= line.t_next))
                 .saturating_sub(usize::from(t < line.t0));
         }
+        if t == f64::INFINITY {
+            // Past every segment, the last one's end included: the line after the last, as a
+            // direct index finds it (the bucket words would stop at the last segment where the
+            // last bucket holds a break).
+            return self.lines.len() - 1;
+        }
         let bucket = self.bucket_of(t);
         debug_assert!(bucket + 1 < self.buckets.len());
         // SAFETY: invariant 3 of `Self::new`.
@@ -392,6 +476,15 @@ impl SegmentIndex {
     #[inline(always)]
     fn eval_as(&self, kind: Index, t: f64) -> f64 {
         debug_assert_eq!(kind, self.kind);
+        if kind == Index::Buckets && !self.replicas.is_empty() {
+            // Nearly every `t` lies in its replica's segment: one read from a table small
+            // enough to stay in the cache, and a branch that is foreseen (whether there are
+            // replicas is one too).
+            let line = self.replica(t);
+            if t >= line.t0 && t < line.t_next {
+                return line.eval(t);
+            }
+        }
         if kind == Index::DirectOnGrid || kind == Index::Warped {
             // Nearly every `t` lies in its bucket's own segment (its guess's): one line, and a
             // branch that is foreseen, so that the value does not wait on the comparisons;
