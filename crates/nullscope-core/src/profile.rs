@@ -106,7 +106,8 @@ pub struct LinearProfile {
     /// `tau_start[i] = τ(0, segments[i].t0)`; one more entry holds the total.
     tau_start: Vec<f64>,
     /// The lines of the segments, the bucket words and the lookups that read them without
-    /// bounds checks (argued once, in [`SegmentIndex::new`]).
+    /// bounds checks (argued once, in [`SegmentIndex::new`] and
+    /// [`SegmentIndex::with_replicas`]).
     index: SegmentIndex,
 }
 
@@ -239,7 +240,7 @@ impl LinearProfile {
             .collect();
         // Few segments take replicas in front of the bucket words, unless their points lie on
         // a grid (whose direct index tries the bucket's segment first as well).
-        let replicas = Self::replica_count(&segments);
+        let replicas = Self::replica_count(length, &segments);
         let direct =
             Self::evenly_spaced_buckets(length, &segments).and_then(|buckets_per_length| {
                 let on_grid =
@@ -339,11 +340,13 @@ impl LinearProfile {
     }
 
     /// The replicas in front of the bucket words for a profile of few segments (at most
-    /// [`REPLICATED_SEGMENTS`]): [`REPLICAS_PER_BREAK`] for each break, a power of two from 64
-    /// to [`MOST_REPLICAS`]; `None` for more segments.
-    fn replica_count(segments: &[LinearSegment]) -> Option<usize> {
+    /// [`REPLICATED_SEGMENTS`]) over a positive, finite `length`: [`REPLICAS_PER_BREAK`] for
+    /// each break, a power of two from 64 (a profile of one segment has 64 copies of its line)
+    /// to [`MOST_REPLICAS`]; `None` for more segments or another length.
+    fn replica_count(length: f64, segments: &[LinearSegment]) -> Option<usize> {
         let breaks = segments.len() - 1;
-        (segments.len() <= REPLICATED_SEGMENTS).then(|| {
+        let fits = segments.len() <= REPLICATED_SEGMENTS && length > 0.0 && length.is_finite();
+        fits.then(|| {
             (breaks * REPLICAS_PER_BREAK)
                 .next_power_of_two()
                 .clamp(64, MOST_REPLICAS)
@@ -452,7 +455,8 @@ impl LinearProfile {
     }
 
     /// The index of the piece that holds `t` (the right one at a jump), in O(1) for any profile
-    /// whose points are not wildly clustered (see [`SegmentIndex::locate`]).
+    /// whose points are not wildly clustered (see [`SegmentIndex::locate`]); `segments().len()`
+    /// for `t = +∞`, which lies past every piece.
     #[inline(always)]
     pub fn locate(&self, t: f64) -> usize {
         self.index.locate(t)
@@ -709,8 +713,22 @@ mod tests {
             [1.0, 0.5],
             [1.0, 3.0],
             [1.0 + 1e-12, 1.0],
+            // A jump strictly inside a replica (1/128 wide here).
+            [1.01, 1.0],
+            [1.01, 2.5],
             [3.5, 2.0],
         ];
+        // Sixteen segments take replicas, seventeen do not (evenly spread enough, they take
+        // the direct index).
+        let off_grid = |count: usize| -> LinearProfile {
+            let points: Vec<ProfilePoint> = (0..count)
+                .map(|i| [4.0 * (i as f64 + 0.3) / count as f64, 1.0 + (i % 4) as f64])
+                .collect();
+            LinearProfile::sum_of_points(4.0, &[&points], 0.0)
+        };
+        assert_eq!(off_grid(15).segments().len(), 16);
+        assert_eq!(off_grid(16).segments().len(), 17);
+        assert!(off_grid(16).index.kind() != Index::Buckets);
         let sixteen: Vec<ProfilePoint> = (0..16)
             .map(|i| {
                 [
@@ -724,6 +742,10 @@ mod tests {
             LinearProfile::sum_of_points(4.0, &[&slivers], 0.0),
             LinearProfile::sum_of_points(4.0, &[&sixteen], 0.0),
             step(),
+            off_grid(15),
+            // A subnormal length (infinitely many replicas per unit length) and a huge one.
+            LinearProfile::sum_of_points(5e-324, &[&[[0.0, 1.0], [5e-324, 2.0]]], 0.0),
+            LinearProfile::sum_of_points(1e300, &[&[[0.0, 1.0], [3e299, 2.0], [1e300, 0.5]]], 0.0),
         ];
         for profile in &few {
             assert!(
@@ -732,6 +754,23 @@ mod tests {
                 profile.segments().len()
             );
         }
+        // The replicas are what a lookup reads first: the middle of every replica that holds
+        // no break is found there (of a profile of finite replicas' width).
+        for profile in &few[..5] {
+            let hits = profile.index.replica_hits();
+            let breaks = profile.segments().len() - 1;
+            assert!(
+                hits + breaks >= profile.index.replica_count(),
+                "{hits} hits of {} replicas with {breaks} breaks",
+                profile.index.replica_count()
+            );
+        }
+        // Infinite rays take no replicas (nor does a scene have one).
+        assert!(
+            !LinearProfile::constant(f64::INFINITY, 1.0)
+                .index
+                .has_replicas()
+        );
         // Points on a grid: each bucket is its own segment but for rounding, so `eval` tries
         // that segment first. Not so where rounding left a sliver of a segment before `L` (the
         // seven points over 0.7 end in one of 2e-16, which shifts every bucket): a profile of
@@ -752,6 +791,8 @@ mod tests {
         for profile in evenly.iter().chain(&uneven).chain(&smooth).chain(&few) {
             let mut probes: Vec<f64> = vec![
                 -1.0,
+                -0.0,
+                -5e-324,
                 0.0,
                 profile.length(),
                 2.0 * profile.length(),

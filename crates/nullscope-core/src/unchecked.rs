@@ -6,7 +6,8 @@
 // alike; checked indexing with the unchecked conversion alone was no faster than all checked).
 // What it guarantees: every access made
 // without a check is in bounds for any `t` (NaN and ±∞ included), because `SegmentIndex::new`
-// checks, once, every invariant those accesses rely on, and panics when one fails.
+// (and `SegmentIndex::with_replicas`, for the replicas) checks, once, every invariant those
+// accesses rely on, and panics when one fails.
 // The same holds for `DepthGuide`, the cell lookup of a grid majorant in the lane kernel, which
 // runs once per tentative collision too: with bounds checks, a saturating conversion and the cell
 // spread over four arrays, the 64-cell grid scenario of `nullscope bench` ran at 34.4 M tentative
@@ -72,12 +73,13 @@ pub(crate) enum Index {
 pub(crate) const CLUSTER: u32 = 1 << 31;
 
 /// The lines of a profile's segments (and one after the last, with `t0 = +∞`), the bucket words
-/// of [`Index::Buckets`], and the bucket of `t`: `⌊t · buckets_per_length⌋`, clamped to
-/// `[0, last_bucket]`.
+/// of [`Index::Buckets`] and their replicas, and the bucket of `t`: `⌊t · buckets_per_length⌋`,
+/// clamped to `[0, last_bucket]`.
 ///
 /// Which segment [`Self::locate`] finds is the business of the profile that built the index
 /// (`LinearProfile::from_segments`, checked against a plain search by the profile's tests); that
-/// it reads only what is there is this type's, argued once at [`Self::new`].
+/// it reads only what is there is this type's, argued once at [`Self::new`] (and, for the
+/// replicas, at [`Self::with_replicas`]).
 #[derive(Clone, Debug)]
 pub(crate) struct SegmentIndex {
     lines: Vec<Line>,
@@ -94,7 +96,7 @@ pub(crate) struct SegmentIndex {
     /// `1/replicas_per_length`), a copy of the line of the segment that holds its start; empty
     /// otherwise.
     replicas: Vec<Line>,
-    /// Replicas per unit length.
+    /// Replicas per unit length (0 without replicas).
     replicas_per_length: f64,
     /// `replicas.len() − 1`, as a float, for the clamp of [`Self::replica`].
     last_replica: f64,
@@ -115,7 +117,8 @@ impl SegmentIndex {
     ///
     /// # Safety argument
     ///
-    /// This is the only place where the unchecked accesses of this type are argued. It checks:
+    /// This is the only place where the unchecked accesses of this type are argued, but for
+    /// those of the replicas (invariant 5, at [`Self::with_replicas`]). It checks:
     ///
     /// 1. `last_bucket ≤ u32::MAX`, so that `last_bucket as f64` is exact, and for any `t` the
     ///    clamp of [`Self::bucket_of`], `(t · buckets_per_length).max(0.0).min(last_bucket)`, is
@@ -140,7 +143,8 @@ impl SegmentIndex {
     ///    its conversion to `u32` needs no saturation. Then, as for a direct index,
     ///    [`Self::locate`] returns at most `last_bucket + 1 ≤ lines.len() − 1`.
     ///
-    /// Nothing changes these fields after `new`: they are private and have no `&mut` accessor.
+    /// Nothing changes these fields after `new` (but for the replicas, set once by
+    /// [`Self::with_replicas`]): they are private and have no `&mut` accessor.
     pub(crate) fn new(
         lines: Vec<Line>,
         buckets: Vec<u32>,
@@ -265,6 +269,25 @@ impl SegmentIndex {
     #[cfg(test)]
     pub(crate) fn has_replicas(&self) -> bool {
         !self.replicas.is_empty()
+    }
+
+    /// The number of replicas (for the profile's tests).
+    #[cfg(test)]
+    pub(crate) fn replica_count(&self) -> usize {
+        self.replicas.len()
+    }
+
+    /// How many replicas hold the middle of their own bucket, so that a lookup there takes the
+    /// replica (for the profile's tests).
+    #[cfg(test)]
+    pub(crate) fn replica_hits(&self) -> usize {
+        (0..self.replicas.len())
+            .filter(|&replica| {
+                let t = (replica as f64 + 0.5) / self.replicas_per_length;
+                let line = &self.replicas[replica];
+                t >= line.t0 && t < line.t_next
+            })
+            .count()
     }
 
     /// The replica of `t` for an index with replicas: `⌊t · replicas_per_length⌋`, clamped as
@@ -409,7 +432,9 @@ impl SegmentIndex {
         (bucket, unsafe { self.lines.get_unchecked(bucket) })
     }
 
-    /// The index of the segment that holds `t` (the right one at a jump), below `lines.len()`.
+    /// The index of the segment that holds `t` (the right one at a jump), below `lines.len()`;
+    /// for `t = +∞`, past every segment, the line after the last (`lines.len() − 1`), whatever
+    /// the kind.
     ///
     /// One bucket word and one comparison with the next segment's start, with no branch on the
     /// data unless the bucket holds more than one break (dense clusters of points), which a
@@ -597,7 +622,8 @@ impl DepthGuide {
     /// 3. [`GuidedCells::locate`] moves a cell index `c` only to `c + 1` while `c + 1 < cells.len()`,
     ///    and to `c − 1` while `c > 0`, so that it stays below `cells.len()`.
     ///
-    /// Nothing changes these fields after `new`: they are private and have no `&mut` accessor.
+    /// Nothing changes these fields after `new` (but for the replicas, set once by
+    /// [`Self::with_replicas`]): they are private and have no `&mut` accessor.
     pub(crate) fn new(
         edges: &[f64],
         values: &[f64],
