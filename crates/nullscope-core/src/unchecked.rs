@@ -159,29 +159,20 @@ impl SegmentIndex {
             "knots for a {kind:?} index"
         );
         match kind {
-            Index::Warped => {
-                assert!(buckets.is_empty(), "bucket words for a warped index");
+            Index::Direct | Index::DirectOnGrid | Index::Warped => {
+                assert!(buckets.is_empty(), "bucket words for a {kind:?} index");
                 assert!(
                     last_bucket
                         .checked_add(2)
                         .is_some_and(|needed| needed <= lines.len()),
-                    "{} lines for segment {last_bucket}",
+                    "{} lines for bucket (or segment) {last_bucket}",
                     lines.len()
                 );
                 assert!(
-                    knots.len() >= 2 && u32::try_from(knots.len()).is_ok(),
+                    kind != Index::Warped
+                        || (knots.len() >= 2 && u32::try_from(knots.len()).is_ok()),
                     "{} knots",
                     knots.len()
-                );
-            }
-            Index::Direct | Index::DirectOnGrid => {
-                assert!(buckets.is_empty(), "bucket words for a direct index");
-                assert!(
-                    last_bucket
-                        .checked_add(2)
-                        .is_some_and(|needed| needed <= lines.len()),
-                    "{} lines for bucket {last_bucket}",
-                    lines.len()
                 );
             }
             Index::Buckets => {
@@ -236,10 +227,9 @@ impl SegmentIndex {
     /// # Safety argument
     ///
     /// 5. For [`Index::Buckets`] with replicas, on top of invariant 3: `1 ≤ replicas.len() ≤
-    ///    u32::MAX` with
-    ///    `last_replica = replicas.len() − 1` exactly as a float, so that the clamp of
-    ///    [`Self::replica`] is finite and in `[0, last_replica]` for any `t`: its conversion to
-    ///    `u32` needs no saturation, and indexes `replicas`. Every replica is a copy of one of
+    ///    u32::MAX` (checked) with `last_replica = replicas.len() − 1` exactly as a float, so
+    ///    that the clamp of [`Self::replica`] is finite and in `[0, last_replica]` for any `t`:
+    ///    its conversion to `u32` needs no saturation, and indexes `replicas`. Every replica is a copy of one of
     ///    the lines, made here, so that a lookup that takes it gives that line's value.
     pub(crate) fn with_replicas(mut self, length: f64, count: usize) -> Self {
         assert!(
@@ -393,11 +383,11 @@ impl SegmentIndex {
     /// count of segments before it, interpolated between the interval's two knots and rounded
     /// down, clamped to `[0, last_bucket]`. Monotone in `x` within an interval of
     /// non-decreasing knots.
-    #[inline(always)]
     ///
     /// Private, because its read is unchecked: `interval` must be below `intervals.len()`,
     /// which [`Self::warped_interval`] ensures on a warped index (invariant 4 of `Self::new`),
     /// and which every caller here takes from it or from between two of its results.
+    #[inline(always)]
     fn warped_guess(&self, interval: usize, x: f64) -> usize {
         debug_assert!(self.kind == Index::Warped && interval < self.intervals.len());
         // SAFETY: the caller's `interval` is below `intervals.len()` (see above).
@@ -622,8 +612,7 @@ impl DepthGuide {
     /// 3. [`GuidedCells::locate`] moves a cell index `c` only to `c + 1` while `c + 1 < cells.len()`,
     ///    and to `c − 1` while `c > 0`, so that it stays below `cells.len()`.
     ///
-    /// Nothing changes these fields after `new` (but for the replicas, set once by
-    /// [`Self::with_replicas`]): they are private and have no `&mut` accessor.
+    /// Nothing changes these fields after `new`: they are private and have no `&mut` accessor.
     pub(crate) fn new(
         edges: &[f64],
         values: &[f64],
