@@ -737,7 +737,36 @@ mod tests {
                 ]
             })
             .collect();
+        // Breaks on a replica's start and an ulp or two either side of it, over a length that
+        // makes the replicas' width inexact, so that rounding decides which replica takes a
+        // `t` next to a start: there the one comparison of a lookup through the replica must
+        // not be trusted. Four breaks take 256 replicas; the points are placed at the starts
+        // that a first profile of as many breaks has.
+        let ulps = |t: f64, by: i64| f64::from_bits((t.to_bits() as i64 + by) as u64);
+        let at_breaks = |breaks: [f64; 4]| -> LinearProfile {
+            // Jumps at the breaks, so that a lookup in the wrong segment gives another value.
+            let mut points: Vec<ProfilePoint> = vec![[0.0, 1.0]];
+            for (k, t) in breaks.into_iter().enumerate() {
+                points.push([t, 1.0 + k as f64]);
+                points.push([t, 2.5 - k as f64 * 0.5]);
+            }
+            points.push([5.0, 1.0]);
+            LinearProfile::sum_of_points(5.0, &[&points], 0.0)
+        };
+        let starts = at_breaks([0.5, 1.0, 1.5, 2.0]).index.replica_starts();
+        // (Over 5, the float just below the start of replicas 3, 10 and 20 goes to them.)
+        let on_replica_starts = at_breaks([
+            starts[3],
+            starts[10],
+            ulps(starts[20], -1),
+            ulps(starts[101], 1),
+        ]);
+        // A jump at 0: the profile starts at the value after it, and negative `t` (which
+        // replica 0 takes) are in segment 0.
+        let jump_at_zero: Vec<ProfilePoint> = vec![[0.0, 3.0], [0.0, 1.0], [1.3, 2.0], [3.0, 1.0]];
         let few = [
+            on_replica_starts,
+            LinearProfile::sum_of_points(3.0, &[&jump_at_zero], 0.0),
             LinearProfile::constant(2.0, 1.5),
             LinearProfile::sum_of_points(4.0, &[&slivers], 0.0),
             LinearProfile::sum_of_points(4.0, &[&sixteen], 0.0),
@@ -756,7 +785,8 @@ mod tests {
         }
         // The replicas are what a lookup reads first: the middle of every replica that holds
         // no break is found there (of a profile of finite replicas' width).
-        for profile in &few[..5] {
+        assert_eq!(few[0].index.replica_count(), 256);
+        for profile in &few[..7] {
             let hits = profile.index.replica_hits();
             let breaks = profile.segments().len() - 1;
             assert!(
@@ -808,6 +838,14 @@ mod tests {
             }
             for k in 0..10_000 {
                 probes.push(profile.length() * k as f64 / 10_000.0);
+            }
+            // Around every replica's start, where rounding decides which replica takes `t`.
+            if profile.index.has_replicas() {
+                for start in profile.index.replica_starts() {
+                    for by in -2..=2 {
+                        probes.push(ulps(start, by));
+                    }
+                }
             }
             // `t = +∞` is past every segment's end, the last one's included: it finds the line
             // after the last (whose value is no number), and reads nothing beyond it, whichever

@@ -150,6 +150,9 @@ pub struct Histogram {
     /// Bins per unit of length, `bins / length`: a sample's bin takes a product, not a division.
     #[serde(skip)]
     bins_per_length: f64,
+    /// The last bin's index, `bins − 1`, as a float.
+    #[serde(skip)]
+    last_bin: f64,
 }
 
 impl Histogram {
@@ -163,6 +166,7 @@ impl Histogram {
             escape: 0.0,
             samples: 0,
             bins_per_length: bins as f64 / length,
+            last_bin: (bins - 1) as f64,
         }
     }
 
@@ -180,7 +184,13 @@ impl Histogram {
             (weight, 0.0)
         };
         let bins = self.weights.len();
-        let bin = ((sample.distance * self.bins_per_length) as usize).min(bins - 1);
+        // Clamped in floating point (a negative or NaN distance to bin 0, one at or past `L` to
+        // the last bin) and converted to 32 bits: fewer instructions than a saturating
+        // conversion to `usize`, whose range needs more than the one the processor converts.
+        let bin = ((sample.distance * self.bins_per_length)
+            .max(0.0)
+            .min(self.last_bin) as u32 as usize)
+            .min(bins - 1);
         self.escape += to_escape;
         self.weights[bin] += to_bin;
         self.weights_squared[bin] += to_bin * to_bin;
@@ -379,12 +389,13 @@ impl Accumulator {
         self.lookups += u64::from(result.lookups);
         self.capped += u64::from(result.capped);
         if let Some(sample) = &result.sample {
-            // Counted without a branch on the event, which is random.
-            let absorbed = sample.event == EventKind::Absorption;
-            let scattered = sample.event == EventKind::Scattering;
-            self.absorptions += u64::from(absorbed);
-            self.scatterings += u64::from(scattered);
-            self.escapes += u64::from(!absorbed && !scattered);
+            // One counter, picked without a branch on the event, which is random.
+            let counter = match sample.event {
+                EventKind::Absorption => &mut self.absorptions,
+                EventKind::Scattering => &mut self.scatterings,
+                _ => &mut self.escapes,
+            };
+            *counter += 1;
             self.histogram.push(sample);
         }
     }
@@ -656,6 +667,44 @@ mod tests {
         let expected = (0.1f64 * 0.9 / 1000.0).sqrt() / 0.5;
         assert!((errors[0] - expected).abs() < 1e-15, "{errors:?}");
         assert_eq!(errors[1], 0.0);
+    }
+
+    #[test]
+    fn samples_fall_in_their_bins_and_the_edges_are_clamped() {
+        // 8 bins over [0, 4): bin `⌊2 d⌋`; a negative or NaN distance in bin 0, one at or past
+        // `L` (or huge) in the last; an escape adds to the escape mass alone.
+        let mut histogram = Histogram::new(4.0, 8);
+        let sample = |distance: f64, event: EventKind| FreePathSample {
+            distance,
+            weight: 1.0,
+            event,
+        };
+        let cases = [
+            (0.0, 0),
+            (0.49, 0),
+            (0.5, 1),
+            (3.99, 7),
+            (-1.0, 0),
+            (-0.0, 0),
+            (f64::NAN, 0),
+            (f64::NEG_INFINITY, 0),
+            (4.0, 7),
+            (1e300, 7),
+            (f64::INFINITY, 7),
+        ];
+        for (distance, bin) in cases {
+            let before = histogram.weights.clone();
+            histogram.push(&sample(distance, EventKind::Absorption));
+            for (index, (after, before)) in histogram.weights.iter().zip(&before).enumerate() {
+                let added = if index == bin { 1.0 } else { 0.0 };
+                assert_eq!(*after, before + added, "distance {distance}, bin {index}");
+            }
+        }
+        histogram.push(&sample(1.0, EventKind::Escape));
+        assert_eq!(histogram.escape, 1.0);
+        assert_eq!(histogram.weights.iter().sum::<f64>(), cases.len() as f64);
+        assert_eq!(histogram.weights_squared, histogram.weights);
+        assert_eq!(histogram.samples, cases.len() as u64 + 1);
     }
 
     #[test]

@@ -93,8 +93,9 @@ pub(crate) struct SegmentIndex {
     /// `intervals.len() − 1`, as a float, for the clamp of [`Self::warped_interval`].
     knot_count: f64,
     /// For [`Index::Buckets`] with replicas: for each replica (a bucket of width
-    /// `1/replicas_per_length`), a copy of the line of the segment that holds its start; empty
-    /// otherwise.
+    /// `1/replicas_per_length`), a copy of the line of the segment that holds its start, its
+    /// `t_next` set to `−∞` where some `t` the replica takes could lie before that segment's
+    /// start (see [`Self::with_replicas`]); empty otherwise.
     replicas: Vec<Line>,
     /// Replicas per unit length (0 without replicas).
     replicas_per_length: f64,
@@ -219,6 +220,15 @@ impl SegmentIndex {
     /// This [`Index::Buckets`] index with `count` replicas in front of its bucket words over
     /// `[0, length]`: replica `r` holds a copy of line [`Self::locate`]`(r · length / count)`.
     ///
+    /// A lookup through a replica then compares `t` with the copy's `t_next` alone. Every `t`
+    /// the replica takes lies at or after the copy's `t0`, by construction: the replica of a
+    /// `t` is `⌊t · replicas_per_length⌋`, clamped, which is monotone in `t`, so where the float
+    /// just below `t0` goes to an earlier replica, so does every `t` before `t0`. Replica 0
+    /// also takes every negative and NaN `t`, which lie in segment 0, so its copy must be of
+    /// line 0 (as it is where segments have width, but it is checked). A replica that fails
+    /// this (a break on its start, within rounding) has its copy's `t_next` set to `−∞`, so
+    /// that every lookup there goes on to the bucket words.
+    ///
     /// # Panics
     ///
     /// When the index is not of [`Index::Buckets`] or has replicas already, `count` is 0 or
@@ -229,8 +239,9 @@ impl SegmentIndex {
     /// 5. For [`Index::Buckets`] with replicas, on top of invariant 3: `1 ≤ replicas.len() ≤
     ///    u32::MAX` (checked) with `last_replica = replicas.len() − 1` exactly as a float, so
     ///    that the clamp of [`Self::replica`] is finite and in `[0, last_replica]` for any `t`:
-    ///    its conversion to `u32` needs no saturation, and indexes `replicas`. Every replica is a copy of one of
-    ///    the lines, made here, so that a lookup that takes it gives that line's value.
+    ///    its conversion to `u32` needs no saturation, and indexes `replicas`. Every replica is
+    ///    a copy of one of the lines, made here (with at most its `t_next` lowered to `−∞`), so
+    ///    that a lookup that takes it gives that line's value.
     pub(crate) fn with_replicas(mut self, length: f64, count: usize) -> Self {
         assert!(
             self.kind == Index::Buckets && self.replicas.is_empty(),
@@ -248,7 +259,22 @@ impl SegmentIndex {
         );
         let replicas_per_length = count as f64 / length;
         self.replicas = (0..count)
-            .map(|replica| self.lines[self.locate(replica as f64 / replicas_per_length)])
+            .map(|replica| {
+                let index = self.locate(replica as f64 / replicas_per_length);
+                let mut line = self.lines[index];
+                // Segment 0 holds every `t` before its end (negative and NaN ones included);
+                // another segment, only the `t` from its start, which the float just below it
+                // must not reach this replica for (see above).
+                let takes_only_from_start = index == 0
+                    || (replica > 0
+                        && line.t0 > 0.0
+                        && f64::from_bits(line.t0.to_bits() - 1) * replicas_per_length
+                            < replica as f64);
+                if !takes_only_from_start {
+                    line.t_next = f64::NEG_INFINITY;
+                }
+                line
+            })
             .collect();
         self.replicas_per_length = replicas_per_length;
         self.last_replica = (count - 1) as f64;
@@ -265,6 +291,14 @@ impl SegmentIndex {
     #[cfg(test)]
     pub(crate) fn replica_count(&self) -> usize {
         self.replicas.len()
+    }
+
+    /// Where each replica starts, `r / replicas_per_length` (for the profile's tests).
+    #[cfg(test)]
+    pub(crate) fn replica_starts(&self) -> Vec<f64> {
+        (0..self.replicas.len())
+            .map(|replica| replica as f64 / self.replicas_per_length)
+            .collect()
     }
 
     /// How many replicas hold the middle of their own bucket, so that a lookup there takes the
@@ -494,9 +528,10 @@ impl SegmentIndex {
         if kind == Index::Buckets && !self.replicas.is_empty() {
             // Nearly every `t` lies in its replica's segment: one read from a table small
             // enough to stay in the cache, and a branch that is foreseen (whether there are
-            // replicas is one too).
+            // replicas is one too). Every `t` a replica takes lies at or after its line's start
+            // (`Self::with_replicas`), so one comparison, with the line's end, settles it.
             let line = self.replica(t);
-            if t >= line.t0 && t < line.t_next {
+            if t < line.t_next {
                 return line.eval(t);
             }
         }
