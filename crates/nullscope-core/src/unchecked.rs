@@ -68,6 +68,15 @@ pub(crate) enum Index {
     Warped = 3,
 }
 
+/// The one replica of an [`Index::Buckets`] index without replicas: its `t_next` of `−∞` sends
+/// every lookup on to the bucket words.
+const NO_REPLICA: Line = Line {
+    t0: f64::INFINITY,
+    mu0: f64::NAN,
+    slope: f64::NAN,
+    t_next: f64::NEG_INFINITY,
+};
+
 /// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
 /// which a binary search then resolves.
 pub(crate) const CLUSTER: u32 = 1 << 31;
@@ -95,9 +104,11 @@ pub(crate) struct SegmentIndex {
     /// For [`Index::Buckets`] with replicas: for each replica (a bucket of width
     /// `1/replicas_per_length`), a copy of the line of the segment that holds its start, its
     /// `t_next` set to `−∞` where some `t` the replica takes could lie before that segment's
-    /// start (see [`Self::with_replicas`]); empty otherwise.
+    /// start (see [`Self::with_replicas`]). For [`Index::Buckets`] without: one replica that
+    /// every lookup passes by ([`NO_REPLICA`]), so that a lookup need not ask whether there
+    /// are replicas. Empty for the other kinds.
     replicas: Vec<Line>,
-    /// Replicas per unit length (0 without replicas).
+    /// Replicas per unit length (0 without replicas, so that every `t` goes to the one).
     replicas_per_length: f64,
     /// `replicas.len() − 1`, as a float, for the clamp of [`Self::replica`].
     last_replica: f64,
@@ -208,7 +219,11 @@ impl SegmentIndex {
             buckets,
             intervals,
             knot_count,
-            replicas: Vec::new(),
+            replicas: if kind == Index::Buckets {
+                vec![NO_REPLICA]
+            } else {
+                Vec::new()
+            },
             replicas_per_length: 0.0,
             last_replica: 0.0,
             buckets_per_length,
@@ -236,15 +251,16 @@ impl SegmentIndex {
     ///
     /// # Safety argument
     ///
-    /// 5. For [`Index::Buckets`] with replicas, on top of invariant 3: `1 ≤ replicas.len() ≤
-    ///    u32::MAX` (checked) with `last_replica = replicas.len() − 1` exactly as a float, so
+    /// 5. For [`Index::Buckets`], on top of invariant 3: `1 ≤ replicas.len() ≤ u32::MAX` (one,
+    ///    [`NO_REPLICA`], from [`Self::new`] and `replicas_per_length = 0`; `count`, checked,
+    ///    from here) with `last_replica = replicas.len() − 1` exactly as a float, so
     ///    that the clamp of [`Self::replica`] is finite and in `[0, last_replica]` for any `t`:
     ///    its conversion to `u32` needs no saturation, and indexes `replicas`. Every replica is
     ///    a copy of one of the lines, made here (with at most its `t_next` lowered to `−∞`), so
     ///    that a lookup that takes it gives that line's value.
     pub(crate) fn with_replicas(mut self, length: f64, count: usize) -> Self {
         assert!(
-            self.kind == Index::Buckets && self.replicas.is_empty(),
+            self.kind == Index::Buckets && self.replicas_per_length == 0.0,
             "replicas in front of a {:?} index with {} replicas",
             self.kind,
             self.replicas.len()
@@ -284,13 +300,17 @@ impl SegmentIndex {
     /// Whether the index has replicas (for the profile's tests).
     #[cfg(test)]
     pub(crate) fn has_replicas(&self) -> bool {
-        !self.replicas.is_empty()
+        self.replicas_per_length > 0.0
     }
 
     /// The number of replicas (for the profile's tests).
     #[cfg(test)]
     pub(crate) fn replica_count(&self) -> usize {
-        self.replicas.len()
+        if self.has_replicas() {
+            self.replicas.len()
+        } else {
+            0
+        }
     }
 
     /// Where each replica starts, `r / replicas_per_length` (for the profile's tests).
@@ -314,8 +334,8 @@ impl SegmentIndex {
             .count()
     }
 
-    /// The replica of `t` for an index with replicas: `⌊t · replicas_per_length⌋`, clamped as
-    /// [`Self::bucket_of`] clamps.
+    /// The replica of `t` for an [`Index::Buckets`] index: `⌊t · replicas_per_length⌋`, clamped
+    /// as [`Self::bucket_of`] clamps (the one replica, for an index without replicas).
     #[inline(always)]
     fn replica(&self, t: f64) -> &Line {
         debug_assert!(self.kind == Index::Buckets && !self.replicas.is_empty());
@@ -525,11 +545,12 @@ impl SegmentIndex {
     #[inline(always)]
     fn eval_as(&self, kind: Index, t: f64) -> f64 {
         debug_assert_eq!(kind, self.kind);
-        if kind == Index::Buckets && !self.replicas.is_empty() {
+        if kind == Index::Buckets {
             // Nearly every `t` lies in its replica's segment: one read from a table small
-            // enough to stay in the cache, and a branch that is foreseen (whether there are
-            // replicas is one too). Every `t` a replica takes lies at or after its line's start
-            // (`Self::with_replicas`), so one comparison, with the line's end, settles it.
+            // enough to stay in the cache, and a branch that is foreseen (without replicas, the
+            // one replica sends every `t` on). Every `t` a replica takes lies at or after its
+            // line's start (`Self::with_replicas`), so one comparison, with the line's end,
+            // settles it.
             let line = self.replica(t);
             if t < line.t_next {
                 return line.eval(t);
