@@ -84,20 +84,16 @@ impl Program {
             chars: text.chars().collect(),
             at: 0,
             ops: Vec::new(),
-            depth: 0,
-            max_depth: 0,
         };
         parser.expression(0)?;
         parser.skip_spaces();
-        if parser.at != parser.chars.len()
-            || parser.ops.len() > MAX_OPS
-            || parser.max_depth > MAX_STACK
-        {
+        let max_depth = stack_depth(&parser.ops);
+        if parser.at != parser.chars.len() || parser.ops.len() > MAX_OPS || max_depth > MAX_STACK {
             return None;
         }
         Some(Self {
             ops: parser.ops,
-            max_depth: parser.max_depth,
+            max_depth,
         })
     }
 
@@ -168,6 +164,22 @@ impl Program {
         }
         top
     }
+}
+
+/// The deepest the operand stack of `ops` gets (the top counted).
+fn stack_depth(ops: &[Op]) -> usize {
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    for op in ops {
+        match op {
+            Op::Const(_) | Op::T => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Pow => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    deepest
 }
 
 /// The deepest program for which [`Program::eval_lanes`] clears a stack of this many vectors,
@@ -398,9 +410,6 @@ struct Parser {
     chars: Vec<char>,
     at: usize,
     ops: Vec<Op>,
-    /// The operand stack's depth after the operations so far, and its most.
-    depth: usize,
-    max_depth: usize,
 }
 
 impl Parser {
@@ -416,8 +425,8 @@ impl Parser {
     }
 
     fn push(&mut self, op: Op) {
-        // A constant right operand folds into the operation; so does a constant left one of a
-        // product or a sum (`6*t` is `t·6`, exactly).
+        // A constant right operand folds into the operation (a constant left one of a sum or a
+        // product, in `Self::chain`).
         let fold = |op: Op, c: f64| match op {
             Op::Add => Some(Op::AddConst(c)),
             Op::Sub => Some(Op::SubConst(c)),
@@ -430,28 +439,8 @@ impl Parser {
             && self.ops.len() >= 2
         {
             self.ops.pop();
-            self.depth -= 1;
             self.ops.push(folded);
             return;
-        }
-        if let [.., Op::Const(c), Op::T] = self.ops[..]
-            && matches!(op, Op::Add | Op::Mul)
-        {
-            let folded = fold(op, c).expect("a sum or a product");
-            let at = self.ops.len() - 2;
-            self.ops.truncate(at);
-            self.ops.push(Op::T);
-            self.ops.push(folded);
-            self.depth -= 1;
-            return;
-        }
-        match op {
-            Op::Const(_) | Op::T => {
-                self.depth += 1;
-                self.max_depth = self.max_depth.max(self.depth);
-            }
-            Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Pow => self.depth -= 1,
-            _ => {}
         }
         self.ops.push(op);
     }
@@ -484,10 +473,27 @@ impl Parser {
         operand: fn(&mut Self, usize) -> Option<()>,
         operator: fn(char) -> Option<Op>,
     ) -> Option<()> {
+        let start = self.ops.len();
         operand(self, nesting)?;
         while let Some(op) = self.peek().and_then(operator) {
             self.at += 1;
+            let right = self.ops.len();
             operand(self, nesting)?;
+            // A lone constant left operand of a sum or a product moves after the right one and
+            // folds into the operation: `c + x` is `x + c` and `c · x` is `x · c`, exactly, and
+            // the right operand then runs on a stack one vector shallower (`1 + 0.8*sin(6*t)`
+            // needs one vector, not four).
+            if let (Op::Add | Op::Mul, true, Op::Const(c)) =
+                (op, right == start + 1, self.ops[start])
+            {
+                self.ops.remove(start);
+                self.ops.push(if matches!(op, Op::Add) {
+                    Op::AddConst(c)
+                } else {
+                    Op::MulConst(c)
+                });
+                continue;
+            }
             self.push(op);
         }
         Some(())
@@ -504,7 +510,6 @@ impl Parser {
             match self.ops[start..] {
                 [Op::Const(n)] if n.fract() == 0.0 && n.abs() <= 16.0 && self.ops.len() > 1 => {
                     self.ops.truncate(start);
-                    self.depth -= 1;
                     self.push(Op::PowInt(n as i32));
                 }
                 _ => self.push(Op::Pow),
@@ -804,6 +809,28 @@ mod tests {
         }
         let deep = Program::compile(texts[texts.len() - 1]).expect("compiled");
         assert!(deep.max_depth > SHALLOW, "depth {}", deep.max_depth);
+        // A lone constant left operand of a sum or a product runs after the right one, to the
+        // bit the same (sums and products commute exactly): one vector deep, not four.
+        let folded = Program::compile("1 + 0.8*sin(6*t)").expect("compiled");
+        assert_eq!(folded.max_depth, 1);
+        for (text, depth) in [
+            ("2 - 3*t", 2),
+            ("(1 + t)*(2 + t)", 2),
+            ("2*3*t", 2),
+            ("2^t", 2),
+        ] {
+            let program = Program::compile(text).unwrap_or_else(|| panic!("{text}"));
+            assert_eq!(program.max_depth, depth, "{text}");
+        }
+        for k in 0..4096 {
+            let t = 4.0 * k as f64 / 4096.0;
+            let [value] = folded.eval_lanes(&[t]);
+            assert_eq!(
+                value.to_bits(),
+                (1.0 + 0.8 * sin_approx(6.0 * t)).to_bits(),
+                "t = {t}"
+            );
+        }
     }
 
     #[test]
