@@ -211,6 +211,10 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
         }
     }
     let all_idle = (1u32 << LANES) - 1;
+    // Every lane's tentative collision and its `t`, for a lookup of all lanes at once: made once
+    // here and written over at each step (made at each step, the kernel cleared them each time).
+    let mut at = [NO_TENTATIVE; LANES];
+    let mut ts = [0.0f64; LANES];
     // The end of the walk in `$lane` (not an idle one), as `$end`: its result to the sink, and the
     // lane takes the next walk or idles.
     macro_rules! end_walk {
@@ -240,11 +244,11 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
         if L::LANES_AT_ONCE {
             // Every lane's tentative collision first, then `μt` at all of them at once (an
             // expression over lane vectors), then the decisions.
-            let mut at = [NO_TENTATIVE; LANES];
             let mut counted: u32 = 0;
             for lane in 0..LANES {
                 let (inside, tentative_here) = majorant.advance(&mut position[lane], steps[lane]);
                 at[lane] = tentative_here;
+                ts[lane] = tentative_here.t;
                 if inside && tentative[lane] < cap {
                     counted |= 1 << lane;
                 } else {
@@ -252,7 +256,7 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
                     capped |= u32::from(inside) << lane;
                 }
             }
-            let sigma_t = lookup.sigma_t_lanes(&at.map(|tentative| tentative.t));
+            let sigma_t = lookup.sigma_t_lanes(&ts);
             for lane in 0..LANES {
                 if counted & (1 << lane) != 0 {
                     tentative[lane] += 1;
