@@ -737,7 +737,7 @@ mod tests {
                 ]
             })
             .collect();
-        // Breaks on a replica's start and an ulp or two either side of it, over a length that
+        // Breaks on a replica's start and an ulp either side of it, over a length that
         // makes the replicas' width inexact, so that rounding decides which replica takes a
         // `t` next to a start: there the one comparison of a lookup through the replica must
         // not be trusted. Four breaks take 256 replicas; the points are placed at the starts
@@ -748,7 +748,7 @@ mod tests {
             let mut points: Vec<ProfilePoint> = vec![[0.0, 1.0]];
             for (k, t) in breaks.into_iter().enumerate() {
                 points.push([t, 1.0 + k as f64]);
-                points.push([t, 2.5 - k as f64 * 0.5]);
+                points.push([t, 2.5 + k as f64]);
             }
             points.push([5.0, 1.0]);
             LinearProfile::sum_of_points(5.0, &[&points], 0.0)
@@ -761,8 +761,9 @@ mod tests {
             ulps(starts[20], -1),
             ulps(starts[101], 1),
         ]);
-        // A jump at 0: the profile starts at the value after it, and negative `t` (which
-        // replica 0 takes) are in segment 0.
+        // A jump at 0: the profile starts at the value after it (its first segment still
+        // starts at 0 and has width, so replica 0 holds line 0), and negative `t`, which
+        // replica 0 takes, are in segment 0.
         let jump_at_zero: Vec<ProfilePoint> = vec![[0.0, 3.0], [0.0, 1.0], [1.3, 2.0], [3.0, 1.0]];
         let few = [
             on_replica_starts,
@@ -839,7 +840,8 @@ mod tests {
             for k in 0..10_000 {
                 probes.push(profile.length() * k as f64 / 10_000.0);
             }
-            // Around every replica's start, where rounding decides which replica takes `t`.
+            // Around every replica's start, where rounding decides which replica takes `t` (at
+            // the start 0, the floats below are NaNs here; `-5e-324` is probed above).
             if profile.index.has_replicas() {
                 for start in profile.index.replica_starts() {
                     for by in -2..=2 {

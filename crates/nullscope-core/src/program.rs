@@ -123,15 +123,15 @@ impl Program {
     pub fn eval_lanes<const N: usize>(&self, ts: &[f64; N]) -> [f64; N] {
         // A shallow program (most are a chain of functions and constant operations) clears a
         // stack of two vectors, not of the deepest a program may need, at each evaluation.
-        if self.max_depth <= SHALLOW {
+        if self.max_depth <= SHALLOW + 1 {
             self.eval_lanes_on::<N, SHALLOW>(ts)
         } else {
             self.eval_lanes_on::<N, MAX_STACK>(ts)
         }
     }
 
-    /// [`Self::eval_lanes`] on a stack of `DEPTH` vectors (at least the program's depth): the
-    /// top of the stack is a vector of its own, `below` holds the rest.
+    /// [`Self::eval_lanes`] on a stack of `DEPTH + 1` vectors (at least the program's depth):
+    /// the top of the stack is a vector of its own, `below` holds the `DEPTH` under it.
     #[inline(always)]
     fn eval_lanes_on<const N: usize, const DEPTH: usize>(&self, ts: &[f64; N]) -> [f64; N] {
         let mut below = [[0.0f64; N]; DEPTH];
@@ -182,8 +182,8 @@ fn stack_depth(ops: &[Op]) -> usize {
     deepest
 }
 
-/// The deepest program for which [`Program::eval_lanes`] clears a stack of this many vectors,
-/// not of [`MAX_STACK`].
+/// The vectors under the top that [`Program::eval_lanes`] clears for a program at most one
+/// deeper than this (most are), rather than [`MAX_STACK`].
 const SHALLOW: usize = 2;
 
 /// `a ∘= b`, lane by lane.
@@ -808,7 +808,7 @@ mod tests {
             }
         }
         let deep = Program::compile(texts[texts.len() - 1]).expect("compiled");
-        assert!(deep.max_depth > SHALLOW, "depth {}", deep.max_depth);
+        assert!(deep.max_depth > SHALLOW + 1, "depth {}", deep.max_depth);
         // A lone constant left operand of a sum or a product runs after the right one, to the
         // bit the same (sums and products commute exactly): one vector deep, not four.
         let folded = Program::compile("1 + 0.8*sin(6*t)").expect("compiled");

@@ -185,8 +185,8 @@ impl Histogram {
         };
         let bins = self.weights.len();
         // Clamped in floating point (a negative or NaN distance to bin 0, one at or past `L` to
-        // the last bin) and converted to 32 bits: fewer instructions than a saturating
-        // conversion to `usize`, whose range needs more than the one the processor converts.
+        // the last bin) and converted to 32 bits: SSE2 converts to a signed 64-bit integer in
+        // one instruction, which covers every `u32`, where a conversion to `usize` needs more.
         let bin = ((sample.distance * self.bins_per_length)
             .max(0.0)
             .min(self.last_bin) as u32 as usize)
@@ -389,7 +389,7 @@ impl Accumulator {
         self.lookups += u64::from(result.lookups);
         self.capped += u64::from(result.capped);
         if let Some(sample) = &result.sample {
-            // One counter, picked without a branch on the event, which is random.
+            // One counter, picked by the event (an address, not three sums of flags).
             let counter = match sample.event {
                 EventKind::Absorption => &mut self.absorptions,
                 EventKind::Scattering => &mut self.scatterings,
@@ -705,6 +705,34 @@ mod tests {
         assert_eq!(histogram.weights.iter().sum::<f64>(), cases.len() as f64);
         assert_eq!(histogram.weights_squared, histogram.weights);
         assert_eq!(histogram.samples, cases.len() as u64 + 1);
+        // Each walk's event goes to its own counter.
+        let mut accumulator = Accumulator::new(4.0, 8);
+        let events = [
+            EventKind::Escape,
+            EventKind::Absorption,
+            EventKind::Scattering,
+            EventKind::Escape,
+            EventKind::Scattering,
+            EventKind::Escape,
+        ];
+        for event in events {
+            accumulator.push(&WalkResult {
+                estimate: 0.0,
+                sample: Some(sample(1.0, event)),
+                tentative: 2,
+                lookups: 3,
+                capped: false,
+            });
+        }
+        assert_eq!(
+            (
+                accumulator.absorptions,
+                accumulator.scatterings,
+                accumulator.escapes
+            ),
+            (1, 2, 3)
+        );
+        assert_eq!((accumulator.tentative, accumulator.lookups), (12, 18));
     }
 
     #[test]

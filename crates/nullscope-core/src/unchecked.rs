@@ -68,15 +68,6 @@ pub(crate) enum Index {
     Warped = 3,
 }
 
-/// The one replica of an [`Index::Buckets`] index without replicas: its `t_next` of `−∞` sends
-/// every lookup on to the bucket words.
-const NO_REPLICA: Line = Line {
-    t0: f64::INFINITY,
-    mu0: f64::NAN,
-    slope: f64::NAN,
-    t_next: f64::NEG_INFINITY,
-};
-
 /// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
 /// which a binary search then resolves.
 pub(crate) const CLUSTER: u32 = 1 << 31;
@@ -104,11 +95,9 @@ pub(crate) struct SegmentIndex {
     /// For [`Index::Buckets`] with replicas: for each replica (a bucket of width
     /// `1/replicas_per_length`), a copy of the line of the segment that holds its start, its
     /// `t_next` set to `−∞` where some `t` the replica takes could lie before that segment's
-    /// start (see [`Self::with_replicas`]). For [`Index::Buckets`] without: one replica that
-    /// every lookup passes by ([`NO_REPLICA`]), so that a lookup need not ask whether there
-    /// are replicas. Empty for the other kinds.
+    /// start (see [`Self::with_replicas`]); empty otherwise.
     replicas: Vec<Line>,
-    /// Replicas per unit length (0 without replicas, so that every `t` goes to the one).
+    /// Replicas per unit length (0 without replicas).
     replicas_per_length: f64,
     /// `replicas.len() − 1`, as a float, for the clamp of [`Self::replica`].
     last_replica: f64,
@@ -219,11 +208,7 @@ impl SegmentIndex {
             buckets,
             intervals,
             knot_count,
-            replicas: if kind == Index::Buckets {
-                vec![NO_REPLICA]
-            } else {
-                Vec::new()
-            },
+            replicas: Vec::new(),
             replicas_per_length: 0.0,
             last_replica: 0.0,
             buckets_per_length,
@@ -233,14 +218,16 @@ impl SegmentIndex {
     }
 
     /// This [`Index::Buckets`] index with `count` replicas in front of its bucket words over
-    /// `[0, length]`: replica `r` holds a copy of line [`Self::locate`]`(r · length / count)`.
+    /// `[0, length]`: replica `r` holds a copy of line [`Self::locate`]`(r / replicas_per_length)`
+    /// with `replicas_per_length = count / length`, both rounded as the code rounds them.
     ///
     /// A lookup through a replica then compares `t` with the copy's `t_next` alone. Every `t`
     /// the replica takes lies at or after the copy's `t0`, by construction: the replica of a
     /// `t` is `⌊t · replicas_per_length⌋`, clamped, which is monotone in `t`, so where the float
     /// just below `t0` goes to an earlier replica, so does every `t` before `t0`. Replica 0
     /// also takes every negative and NaN `t`, which lie in segment 0, so its copy must be of
-    /// line 0 (as it is where segments have width, but it is checked). A replica that fails
+    /// line 0 (as it always is for a `LinearProfile`, whose first segment starts at 0 and has
+    /// width, but the index does not rely on it). A replica that fails
     /// this (a break on its start, within rounding) has its copy's `t_next` set to `−∞`, so
     /// that every lookup there goes on to the bucket words.
     ///
@@ -251,16 +238,15 @@ impl SegmentIndex {
     ///
     /// # Safety argument
     ///
-    /// 5. For [`Index::Buckets`], on top of invariant 3: `1 ≤ replicas.len() ≤ u32::MAX` (one,
-    ///    [`NO_REPLICA`], from [`Self::new`] and `replicas_per_length = 0`; `count`, checked,
-    ///    from here) with `last_replica = replicas.len() − 1` exactly as a float, so
+    /// 5. For [`Index::Buckets`] with replicas, on top of invariant 3: `1 ≤ replicas.len() ≤
+    ///    u32::MAX` (checked) with `last_replica = replicas.len() − 1` exactly as a float, so
     ///    that the clamp of [`Self::replica`] is finite and in `[0, last_replica]` for any `t`:
     ///    its conversion to `u32` needs no saturation, and indexes `replicas`. Every replica is
     ///    a copy of one of the lines, made here (with at most its `t_next` lowered to `−∞`), so
     ///    that a lookup that takes it gives that line's value.
     pub(crate) fn with_replicas(mut self, length: f64, count: usize) -> Self {
         assert!(
-            self.kind == Index::Buckets && self.replicas_per_length == 0.0,
+            self.kind == Index::Buckets && self.replicas.is_empty(),
             "replicas in front of a {:?} index with {} replicas",
             self.kind,
             self.replicas.len()
@@ -300,17 +286,13 @@ impl SegmentIndex {
     /// Whether the index has replicas (for the profile's tests).
     #[cfg(test)]
     pub(crate) fn has_replicas(&self) -> bool {
-        self.replicas_per_length > 0.0
+        !self.replicas.is_empty()
     }
 
     /// The number of replicas (for the profile's tests).
     #[cfg(test)]
     pub(crate) fn replica_count(&self) -> usize {
-        if self.has_replicas() {
-            self.replicas.len()
-        } else {
-            0
-        }
+        self.replicas.len()
     }
 
     /// Where each replica starts, `r / replicas_per_length` (for the profile's tests).
@@ -334,8 +316,8 @@ impl SegmentIndex {
             .count()
     }
 
-    /// The replica of `t` for an [`Index::Buckets`] index: `⌊t · replicas_per_length⌋`, clamped
-    /// as [`Self::bucket_of`] clamps (the one replica, for an index without replicas).
+    /// The replica of `t` for an index with replicas: `⌊t · replicas_per_length⌋`, clamped as
+    /// [`Self::bucket_of`] clamps.
     #[inline(always)]
     fn replica(&self, t: f64) -> &Line {
         debug_assert!(self.kind == Index::Buckets && !self.replicas.is_empty());
@@ -545,12 +527,11 @@ impl SegmentIndex {
     #[inline(always)]
     fn eval_as(&self, kind: Index, t: f64) -> f64 {
         debug_assert_eq!(kind, self.kind);
-        if kind == Index::Buckets {
+        if kind == Index::Buckets && !self.replicas.is_empty() {
             // Nearly every `t` lies in its replica's segment: one read from a table small
-            // enough to stay in the cache, and a branch that is foreseen (without replicas, the
-            // one replica sends every `t` on). Every `t` a replica takes lies at or after its
-            // line's start (`Self::with_replicas`), so one comparison, with the line's end,
-            // settles it.
+            // enough to stay in the cache, and a branch that is foreseen (whether there are
+            // replicas is one too). Every `t` a replica takes lies at or after its line's start
+            // (`Self::with_replicas`), so one comparison, with the line's end, settles it.
             let line = self.replica(t);
             if t < line.t_next {
                 return line.eval(t);
