@@ -424,18 +424,23 @@ impl Parser {
         self.chars.get(self.at).copied()
     }
 
-    fn push(&mut self, op: Op) {
-        // A constant right operand folds into the operation (a constant left one of a sum or a
-        // product, in `Self::chain`).
-        let fold = |op: Op, c: f64| match op {
+    /// `op` with the constant `c` as its right operand, folded into one operation (`x ∘ c`), for
+    /// the four arithmetic operations.
+    fn folded(op: Op, c: f64) -> Option<Op> {
+        match op {
             Op::Add => Some(Op::AddConst(c)),
             Op::Sub => Some(Op::SubConst(c)),
             Op::Mul => Some(Op::MulConst(c)),
             Op::Div => Some(Op::DivConst(c)),
             _ => None,
-        };
+        }
+    }
+
+    fn push(&mut self, op: Op) {
+        // A constant right operand folds into the operation (a constant left one of a sum or a
+        // product, in `Self::chain`).
         if let Some(&Op::Const(c)) = self.ops.last()
-            && let Some(folded) = fold(op, c)
+            && let Some(folded) = Self::folded(op, c)
             && self.ops.len() >= 2
         {
             self.ops.pop();
@@ -483,15 +488,13 @@ impl Parser {
             // folds into the operation: `c + x` is `x + c` and `c · x` is `x · c`, exactly, and
             // the right operand then runs on a stack one vector shallower (`1 + 0.8*sin(6*t)`
             // needs one vector, not four).
-            if let (Op::Add | Op::Mul, true, Op::Const(c)) =
-                (op, right == start + 1, self.ops[start])
+            if matches!(op, Op::Add | Op::Mul)
+                && right == start + 1
+                && let Op::Const(c) = self.ops[start]
+                && let Some(folded) = Self::folded(op, c)
             {
                 self.ops.remove(start);
-                self.ops.push(if matches!(op, Op::Add) {
-                    Op::AddConst(c)
-                } else {
-                    Op::MulConst(c)
-                });
+                self.ops.push(folded);
                 continue;
             }
             self.push(op);
