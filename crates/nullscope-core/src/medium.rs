@@ -283,6 +283,17 @@ pub trait SigmaT {
     /// `μt(t)`.
     fn sigma_t(&self, t: f64) -> f64;
 
+    /// Whether [`SigmaT::prefetch`] is worth calling ahead of lookups: a profile whose table is
+    /// too large for the cache to keep at hand.
+    fn prefetches(&self) -> bool {
+        false
+    }
+
+    /// Starts bringing into the cache what `sigma_t(t)` reads, for a lookup a little later;
+    /// changes no value.
+    #[inline(always)]
+    fn prefetch(&self, _t: f64) {}
+
     /// `μt` at every `t` of `ts`.
     #[inline(always)]
     fn sigma_t_lanes<const N: usize>(&self, ts: &[f64; N]) -> [f64; N] {
@@ -357,6 +368,15 @@ impl<const KIND: u8> SigmaT for crate::unchecked::OfKind<'_, KIND> {
     #[inline(always)]
     fn sigma_t(&self, t: f64) -> f64 {
         self.eval(t)
+    }
+
+    fn prefetches(&self) -> bool {
+        crate::unchecked::OfKind::prefetches(*self)
+    }
+
+    #[inline(always)]
+    fn prefetch(&self, t: f64) {
+        crate::unchecked::OfKind::prefetch(*self, t);
     }
 }
 

@@ -623,6 +623,63 @@ mod tests {
         assert!((profile.max_on(2.0, 2.5) - 3.1).abs() < 1e-12);
     }
 
+    #[test]
+    fn only_long_direct_and_warped_profiles_prefetch_their_lookups() {
+        // `count` points on `[0, 4]`: evenly spread, graded (spacing varying smoothly by a
+        // factor of 1.9) or clustered towards 0.
+        let points = |count: usize, spread: fn(f64) -> f64| -> LinearProfile {
+            let points: Vec<ProfilePoint> = (0..count)
+                .map(|i| {
+                    let x = i as f64 / (count - 1) as f64;
+                    [4.0 * spread(x), 1.0 + (i as f64 * 0.618).fract()]
+                })
+                .collect();
+            LinearProfile::sum_of_points(4.0, &[&points], 0.0)
+        };
+        let even = |x: f64| x;
+        let graded = |x: f64| x + 0.3 * (std::f64::consts::TAU * x).sin() / std::f64::consts::TAU;
+        let clustered = |x: f64| x.powi(6);
+        // 32 bytes a line: 100 000 and 40 000 segments take more than `PREFETCHED_BYTES`, 2 000
+        // and 20 000 less.
+        let cases = [
+            (points(100_000, even), Index::DirectOnGrid, true),
+            (points(40_000, graded), Index::Warped, true),
+            (points(40_000, clustered), Index::Buckets, false),
+            (points(20_000, even), Index::DirectOnGrid, false),
+            (points(2_000, graded), Index::Buckets, false),
+        ];
+        for (profile, kind, prefetches) in &cases {
+            let segments = profile.segments().len();
+            assert_eq!(profile.index.kind(), *kind, "{segments} segments");
+            let kinded = profile.kinded();
+            let (prefetch, kinded_prefetches): (&dyn Fn(f64), bool) = match &kinded {
+                KindedLookup::Buckets(lookup) => (&|t| lookup.prefetch(t), lookup.prefetches()),
+                KindedLookup::Direct(lookup) => (&|t| lookup.prefetch(t), lookup.prefetches()),
+                KindedLookup::DirectOnGrid(lookup) => {
+                    (&|t| lookup.prefetch(t), lookup.prefetches())
+                }
+                KindedLookup::Warped(lookup) => (&|t| lookup.prefetch(t), lookup.prefetches()),
+            };
+            assert_eq!(kinded_prefetches, *prefetches, "{segments} segments");
+            // A prefetch reads nothing out of bounds for any `t`, and changes no value.
+            let probes = [
+                f64::NAN,
+                f64::NEG_INFINITY,
+                -1.0,
+                0.0,
+                1.3,
+                4.0,
+                8.0,
+                f64::INFINITY,
+            ];
+            for t in probes {
+                let before = profile.eval(t);
+                prefetch(t);
+                assert_eq!(profile.eval(t).to_bits(), before.to_bits(), "t = {t:e}");
+            }
+        }
+    }
+
     /// The segment that holds `t` by a plain search: the number of breaks at or before `t`.
     fn locate_by_search(profile: &LinearProfile, t: f64) -> usize {
         let segments = profile.segments();

@@ -13,6 +13,10 @@
 // spread over four arrays, the 64-cell grid scenario of `nullscope bench` ran at 34.4 M tentative
 // collisions/s, against 40.8 without (three interleaved runs each); `DepthGuide::new` builds every
 // array it reads and checks their invariants once.
+// And the prefetch of a long profile's line ahead of its lookup (`SegmentIndex::prefetch_as`), an
+// intrinsic that `core::arch` declares unsafe though it reads nothing and never faults: with it,
+// ratio tracking on the 100 000-point bench profile ran at 78.2-79.2 M tentative collisions/s,
+// against 67.5-69.3 without (three interleaved runs each, on a 2-vCPU AMD EPYC).
 #![allow(unsafe_code)]
 //! [`SegmentIndex`]: how [`LinearProfile`](crate::profile::LinearProfile) finds the segment of
 //! `t` in O(1), and [`DepthGuide`]: how a grid majorant finds the cell where its cumulative
@@ -67,6 +71,15 @@ pub(crate) enum Index {
     /// decides the rest as for [`Index::Direct`]: one read that misses the cache, not two.
     Warped = 3,
 }
+
+/// The size of a profile's lines above which the lane kernel prefetches each lookup's line
+/// ([`OfKind::prefetch`]): a core's second-level cache on the machines this was measured on
+/// (512 KiB to 1 MiB), below which the lines mostly stay in the cache and a prefetch is work for
+/// little. On a 2-vCPU AMD EPYC, prefetching took ratio tracking on an evenly spread profile of
+/// 2 000 points (64 KB of lines) from 93.9 to 85.2-87.8 M tentative collisions/s, on one of
+/// 10 000 (320 KB) from 85.7-87.2 to 82.1-85.3, and on one of 100 000 (3.2 MB) from 67.5-69.3
+/// to 78.2-79.2 (three interleaved runs each).
+pub(crate) const PREFETCHED_BYTES: usize = 1 << 20;
 
 /// The flag of a bucket word whose bucket holds more than one break (a dense cluster of points),
 /// which a binary search then resolves.
@@ -552,6 +565,38 @@ impl SegmentIndex {
         unsafe { self.lines.get_unchecked(index) }.eval(t)
     }
 
+    /// Whether a lookup is worth starting early ([`Self::prefetch_as`]): a direct or warped
+    /// index whose lines take more than [`PREFETCHED_BYTES`], more than a core's caches keep
+    /// at hand.
+    fn prefetches(&self) -> bool {
+        self.kind != Index::Buckets
+            && std::mem::size_of_val(self.lines.as_slice()) > PREFETCHED_BYTES
+    }
+
+    /// Starts bringing into the cache the line that a lookup of `t` reads first, for an index
+    /// of kind `kind` (its own), so that the lookup a little later does not wait on memory; a
+    /// bucket-word index does nothing (its line waits on its word). Changes no value, for any
+    /// `t`.
+    #[inline(always)]
+    fn prefetch_as(&self, kind: Index, t: f64) {
+        debug_assert_eq!(kind, self.kind);
+        if kind == Index::Buckets {
+            return;
+        }
+        let (_, line) = self.direct_line(kind, t);
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: a prefetch reads and writes nothing and never faults, whatever the address
+        // (here that of a line, in bounds by invariants 2 and 4 of `Self::new`); `sse`, which it
+        // needs, is part of every x86_64 target.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                std::ptr::from_ref(line).cast::<i8>(),
+            );
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = line;
+    }
+
     /// The index as one of kind `KIND` (an [`Index`] as `u8`), or `None` when it is of another.
     #[inline(always)]
     pub(crate) fn of_kind<const KIND: u8>(&self) -> Option<OfKind<'_, KIND>> {
@@ -583,6 +628,18 @@ impl<const KIND: u8> OfKind<'_, KIND> {
     #[inline(always)]
     pub(crate) fn eval(self, t: f64) -> f64 {
         self.index.eval_as(Self::KIND, t)
+    }
+
+    /// Whether [`Self::prefetch`] is worth calling ahead of lookups (see
+    /// [`PREFETCHED_BYTES`]).
+    pub(crate) fn prefetches(self) -> bool {
+        self.index.prefetches()
+    }
+
+    /// Starts bringing into the cache what [`Self::eval`]`(t)` reads first; changes no value.
+    #[inline(always)]
+    pub(crate) fn prefetch(self, t: f64) {
+        self.index.prefetch_as(Self::KIND, t);
     }
 }
 

@@ -107,7 +107,37 @@ fn scenes() -> Vec<(&'static str, Scene)> {
                     "majorant": {"constant": 2.5}, "control": {"constant": 0.4}}"#,
             ),
         ),
+        // Profiles whose lines are too large for the cache, so that the kernel prefetches
+        // each step's lookups: evenly spread points (the direct index) and smoothly unevenly
+        // spread ones (the warped index).
+        ("long, even", long_scene(false)),
+        ("long, graded", long_scene(true)),
     ]
+}
+
+/// A profile of 40 000 points on `[0, 4]` between 0.2 and 1.8 under μ̄ = 2: evenly spread, or
+/// `graded` (their spacing varies smoothly by a factor of 1.9).
+fn long_scene(graded: bool) -> Scene {
+    const POINTS: usize = 40_000;
+    let points: Vec<String> = (0..POINTS)
+        .map(|i| {
+            let x = i as f64 / (POINTS - 1) as f64;
+            let x = if graded {
+                x + 0.3 * (std::f64::consts::TAU * x).sin() / std::f64::consts::TAU
+            } else {
+                x
+            };
+            let detail = (i as f64 * 0.618_033_988_75).fract() - 0.5;
+            let mu = (1.0 + 0.5 * (6.8 * x).sin() + 0.5 * detail).clamp(0.2, 1.8);
+            format!("[{:?}, {mu:?}]", 4.0 * x)
+        })
+        .collect();
+    scene_from_json(&format!(
+        r#"{{"name": "long", "length": 4.0,
+            "extinction": [{{"piecewise_linear": [{}]}}],
+            "majorant": {{"constant": 2.0}}, "control": {{"constant": 0.4}}}}"#,
+        points.join(", ")
+    ))
 }
 
 /// The methods that run in the lane kernel under a constant majorant.

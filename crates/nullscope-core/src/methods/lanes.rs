@@ -75,6 +75,14 @@ pub(super) trait LaneMajorant: Copy {
     /// Moves a walk at `at` (0 at its start) on by the optical depth `tau`: whether the tentative
     /// collision there lies before `L`, and the collision.
     fn advance(&self, at: &mut f64, tau: f64) -> (bool, Tentative);
+
+    /// The `t` of the tentative collision that [`LaneMajorant::advance`]`(at, tau)` will find,
+    /// where it costs little to tell ahead (a constant majorant), for a prefetch of its lookup;
+    /// `None` elsewhere.
+    #[inline(always)]
+    fn peek(&self, _at: f64, _tau: f64) -> Option<f64> {
+        None
+    }
 }
 
 /// A constant majorant: the position is `t`, and a step is the walker's step in one segment.
@@ -97,6 +105,11 @@ impl LaneMajorant for ConstantMajorant {
             segment: 0,
         };
         (*t < self.length, tentative)
+    }
+
+    #[inline(always)]
+    fn peek(&self, t: f64, tau: f64) -> Option<f64> {
+        Some(t + tau * self.inv_sigma_maj)
     }
 }
 
@@ -211,6 +224,9 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
         }
     }
     let all_idle = (1u32 << LANES) - 1;
+    // A long profile's lookups of a step are started together, ahead of the step, so that their
+    // reads from memory overlap rather than each waiting at its turn.
+    let prefetch = lookup.prefetches();
     // Every lane's tentative collision and its `t`, for a lookup of all lanes at once: made once
     // here and written over at each step (made at each step, the kernel cleared them each time).
     let mut at = [NO_TENTATIVE; LANES];
@@ -237,6 +253,13 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
             *x = 1.0 - uniform(rng);
         }
         let steps = neg_ln_lanes(x);
+        if prefetch {
+            for lane in 0..LANES {
+                if let Some(t) = majorant.peek(position[lane], steps[lane]) {
+                    lookup.prefetch(t);
+                }
+            }
+        }
         // Bits of the lanes whose walk ended at this step, and how.
         let mut ended: u32 = 0;
         let mut stopped: u32 = 0;
