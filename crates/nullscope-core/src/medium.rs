@@ -290,9 +290,24 @@ pub trait SigmaT {
     }
 
     /// Starts bringing into the cache what `sigma_t(t)` reads, for a lookup a little later;
-    /// changes no value.
+    /// changes no value. Returns a guess for [`SigmaT::sigma_t_guessed`]`(_, t)`, so that the
+    /// lookup does not repeat the work of finding what to fetch.
     #[inline(always)]
-    fn prefetch(&self, _t: f64) {}
+    fn prefetch(&self, _t: f64) -> usize {
+        0
+    }
+
+    /// Whether [`SigmaT::sigma_t_guessed`] is sooner than [`SigmaT::sigma_t`] for the guess of
+    /// [`SigmaT::prefetch`] (a warped index, whose guess takes a read and an interpolation),
+    /// so that the kernel keeps the guesses; elsewhere it lets them go, which costs less.
+    const KEEPS_GUESSES: bool = false;
+
+    /// `sigma_t(t)`, to the bit, for any `guess`; sooner for the one that
+    /// [`SigmaT::prefetch`]`(t)` returned.
+    #[inline(always)]
+    fn sigma_t_guessed(&self, _guess: usize, t: f64) -> f64 {
+        self.sigma_t(t)
+    }
 
     /// `μt` at every `t` of `ts`.
     #[inline(always)]
@@ -370,13 +385,20 @@ impl<const KIND: u8> SigmaT for crate::unchecked::OfKind<'_, KIND> {
         self.eval(t)
     }
 
+    const KEEPS_GUESSES: bool = KIND == crate::unchecked::Index::Warped as u8;
+
     fn prefetches(&self) -> bool {
         crate::unchecked::OfKind::prefetches(*self)
     }
 
     #[inline(always)]
-    fn prefetch(&self, t: f64) {
-        crate::unchecked::OfKind::prefetch(*self, t);
+    fn prefetch(&self, t: f64) -> usize {
+        crate::unchecked::OfKind::prefetch(*self, t)
+    }
+
+    #[inline(always)]
+    fn sigma_t_guessed(&self, guess: usize, t: f64) -> f64 {
+        self.eval_guessed(guess, t)
     }
 }
 

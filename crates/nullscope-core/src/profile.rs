@@ -651,31 +651,72 @@ mod tests {
         for (profile, kind, prefetches) in &cases {
             let segments = profile.segments().len();
             assert_eq!(profile.index.kind(), *kind, "{segments} segments");
+            // What the lane kernel calls: whether to prefetch, the prefetch (which returns a
+            // guess) and the lookup from a guess.
             let kinded = profile.kinded();
-            let (prefetch, kinded_prefetches): (&dyn Fn(f64), bool) = match &kinded {
-                KindedLookup::Buckets(lookup) => (&|t| lookup.prefetch(t), lookup.prefetches()),
-                KindedLookup::Direct(lookup) => (&|t| lookup.prefetch(t), lookup.prefetches()),
-                KindedLookup::DirectOnGrid(lookup) => {
-                    (&|t| lookup.prefetch(t), lookup.prefetches())
+            type Calls<'a> = (
+                bool,
+                &'a dyn Fn(f64) -> usize,
+                &'a dyn Fn(usize, f64) -> f64,
+            );
+            let (kinded_prefetches, prefetch, eval_guessed): Calls<'_> = match &kinded {
+                KindedLookup::Buckets(lookup) => {
+                    (lookup.prefetches(), &|t| lookup.prefetch(t), &|guess, t| {
+                        lookup.eval_guessed(guess, t)
+                    })
                 }
-                KindedLookup::Warped(lookup) => (&|t| lookup.prefetch(t), lookup.prefetches()),
+                KindedLookup::Direct(lookup) => {
+                    (lookup.prefetches(), &|t| lookup.prefetch(t), &|guess, t| {
+                        lookup.eval_guessed(guess, t)
+                    })
+                }
+                KindedLookup::DirectOnGrid(lookup) => {
+                    (lookup.prefetches(), &|t| lookup.prefetch(t), &|guess, t| {
+                        lookup.eval_guessed(guess, t)
+                    })
+                }
+                KindedLookup::Warped(lookup) => {
+                    (lookup.prefetches(), &|t| lookup.prefetch(t), &|guess, t| {
+                        lookup.eval_guessed(guess, t)
+                    })
+                }
             };
             assert_eq!(kinded_prefetches, *prefetches, "{segments} segments");
-            // A prefetch reads nothing out of bounds for any `t`, and changes no value.
-            let probes = [
+            // A prefetch reads nothing out of bounds for any `t` and changes no value; the
+            // lookup from its guess, or from any other, is the lookup's to the bit.
+            let mut probes = vec![
                 f64::NAN,
                 f64::NEG_INFINITY,
                 -1.0,
                 0.0,
-                1.3,
                 4.0,
                 8.0,
                 f64::INFINITY,
             ];
+            let ulps = |t: f64, by: i64| f64::from_bits((t.to_bits() as i64 + by) as u64);
+            for segment in profile.segments().iter().step_by(97) {
+                let t = segment.t0;
+                probes.extend([t, ulps(t, -1), ulps(t, 1), 0.5 * (t + segment.t1)]);
+            }
             for t in probes {
                 let before = profile.eval(t);
-                prefetch(t);
+                let guess = prefetch(t);
                 assert_eq!(profile.eval(t).to_bits(), before.to_bits(), "t = {t:e}");
+                for guess in [guess, guess.wrapping_sub(1), guess + 1, 0, usize::MAX] {
+                    assert_eq!(
+                        eval_guessed(guess, t).to_bits(),
+                        before.to_bits(),
+                        "t = {t:e}, guess {guess}"
+                    );
+                }
+            }
+            // For a prefetching profile the guess is the segment of `t`, but for a sliver.
+            if *prefetches {
+                let right = (0..10_000)
+                    .map(|k| 4.0 * k as f64 / 10_000.0)
+                    .filter(|&t| prefetch(t) == profile.locate(t))
+                    .count();
+                assert!(right >= 9_900, "{right} right guesses of 10 000");
             }
         }
     }

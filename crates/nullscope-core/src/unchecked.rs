@@ -576,14 +576,15 @@ impl SegmentIndex {
     /// Starts bringing into the cache the line that a lookup of `t` reads first, for an index
     /// of kind `kind` (its own), so that the lookup a little later does not wait on memory; a
     /// bucket-word index does nothing (its line waits on its word). Changes no value, for any
-    /// `t`.
+    /// `t`. Returns that line's index, the guess for [`Self::eval_guessed_as`] (0 for a
+    /// bucket-word index).
     #[inline(always)]
-    fn prefetch_as(&self, kind: Index, t: f64) {
+    fn prefetch_as(&self, kind: Index, t: f64) -> usize {
         debug_assert_eq!(kind, self.kind);
         if kind == Index::Buckets {
-            return;
+            return 0;
         }
-        let (_, line) = self.direct_line(kind, t);
+        let (bucket, line) = self.direct_line(kind, t);
         #[cfg(target_arch = "x86_64")]
         // SAFETY: a prefetch reads and writes nothing and never faults, whatever the address
         // (here that of a line, in bounds by invariants 2 and 4 of `Self::new`); `sse`, which it
@@ -595,6 +596,25 @@ impl SegmentIndex {
         }
         #[cfg(not(target_arch = "x86_64"))]
         let _ = line;
+        bucket
+    }
+
+    /// [`Self::eval_as`]`(kind, t)`, to the bit, tried first at the line of index `guess`
+    /// ([`Self::prefetch_as`]`(kind, t)`) for a warped index, so that the guess, its knot
+    /// interval read and interpolated, is not made twice; other kinds ignore it (the bucket of a
+    /// direct index costs less than the check of a guess). Any `guess` gives the same value: a
+    /// line that holds `t` is the line of `t`'s segment, and where line `guess` does not exist
+    /// or hold `t` the lookup starts afresh.
+    #[inline(always)]
+    fn eval_guessed_as(&self, kind: Index, guess: usize, t: f64) -> f64 {
+        if kind == Index::Warped
+            && let Some(line) = self.lines.get(guess)
+            && t >= line.t0
+            && t < line.t_next
+        {
+            return line.eval(t);
+        }
+        self.eval_as(kind, t)
     }
 
     /// The index as one of kind `KIND` (an [`Index`] as `u8`), or `None` when it is of another.
@@ -637,9 +657,17 @@ impl<const KIND: u8> OfKind<'_, KIND> {
     }
 
     /// Starts bringing into the cache what [`Self::eval`]`(t)` reads first; changes no value.
+    /// Returns a guess for [`Self::eval_guessed`]`(_, t)`.
     #[inline(always)]
-    pub(crate) fn prefetch(self, t: f64) {
-        self.index.prefetch_as(Self::KIND, t);
+    pub(crate) fn prefetch(self, t: f64) -> usize {
+        self.index.prefetch_as(Self::KIND, t)
+    }
+
+    /// [`Self::eval`]`(t)`, to the bit, for any `guess`, sooner for the one that
+    /// [`Self::prefetch`]`(t)` returned.
+    #[inline(always)]
+    pub(crate) fn eval_guessed(self, bucket: usize, t: f64) -> f64 {
+        self.index.eval_guessed_as(Self::KIND, bucket, t)
     }
 }
 

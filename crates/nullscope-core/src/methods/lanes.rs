@@ -225,8 +225,10 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
     }
     let all_idle = (1u32 << LANES) - 1;
     // A long profile's lookups of a step are started together, ahead of the step, so that their
-    // reads from memory overlap rather than each waiting at its turn.
+    // reads from memory overlap rather than each waiting at its turn; each lane's lookup then
+    // starts from the guess its prefetch made (written over at each step, as below).
     let prefetch = lookup.prefetches();
+    let mut guesses = [0usize; LANES];
     // Every lane's tentative collision and its `t`, for a lookup of all lanes at once: made once
     // here and written over at each step (made at each step, the kernel cleared them each time).
     let mut at = [NO_TENTATIVE; LANES];
@@ -256,7 +258,10 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
         if prefetch {
             for lane in 0..LANES {
                 if let Some(t) = majorant.peek(position[lane], steps[lane]) {
-                    lookup.prefetch(t);
+                    let guess = lookup.prefetch(t);
+                    if L::KEEPS_GUESSES {
+                        guesses[lane] = guess;
+                    }
                 }
             }
         }
@@ -298,7 +303,11 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
                 let (inside, at) = majorant.advance(&mut position[lane], steps[lane]);
                 if inside && tentative[lane] < cap {
                     tentative[lane] += 1;
-                    let sigma_t = lookup.sigma_t(at.t);
+                    let sigma_t = if L::KEEPS_GUESSES && prefetch {
+                        lookup.sigma_t_guessed(guesses[lane], at.t)
+                    } else {
+                        lookup.sigma_t(at.t)
+                    };
                     if handler.tentative(&mut state[lane], at, sigma_t, &mut rng[lane]) {
                         ended |= 1 << lane;
                         stopped |= 1 << lane;
@@ -321,7 +330,11 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
                 let (inside, at) = majorant.advance(&mut position[lane], steps[lane]);
                 if inside && tentative[lane] < cap {
                     tentative[lane] += 1;
-                    let sigma_t = lookup.sigma_t(at.t);
+                    let sigma_t = if L::KEEPS_GUESSES && prefetch {
+                        lookup.sigma_t_guessed(guesses[lane], at.t)
+                    } else {
+                        lookup.sigma_t(at.t)
+                    };
                     let stop = handler.tentative(&mut state[lane], at, sigma_t, &mut rng[lane]);
                     ended |= u32::from(stop) << lane;
                     stopped |= u32::from(stop) << lane;
