@@ -828,6 +828,12 @@ mod tests {
             ),
             PiecewiseConstant::uniform(2.0, vec![1.0, 0.0, 0.0, 3.0, 0.5]),
             PiecewiseConstant::uniform(1.0, vec![2.5]),
+            // Equal cells: every 16th slice starts on an edge, but for rounding, which here puts
+            // a slice's smallest depth in the cell before the one that holds its rounded start
+            // (at slices 48 and 96: a guide built from the rounded starts fails on these).
+            PiecewiseConstant::uniform(3.0, vec![1.7; 4]),
+            PiecewiseConstant::uniform(1.7, vec![2.3; 6]),
+            PiecewiseConstant::uniform(3.0, vec![0.7; 7]),
         ];
         let mut rng = crate::walker::walk_rng(3, 0);
         for grid in &grids {
@@ -847,6 +853,16 @@ mod tests {
                 depths.push(edge_depth);
                 if edge_depth > 0.0 {
                     depths.push(f64::from_bits(edge_depth.to_bits() - 1));
+                }
+            }
+            // And two ulps either side of every slice's start, where rounding decides which
+            // slice the lookup puts a depth in (`unchecked::DepthGuide::new`).
+            let slices = grid.values().len() * crate::unchecked::GUIDE_SLICES_PER_CELL;
+            let slices_per_depth = slices as f64 / total;
+            for slice in 1..slices {
+                let start = slice as f64 / slices_per_depth;
+                for by in -2i64..=2 {
+                    depths.push(f64::from_bits((start.to_bits() as i64 + by) as u64));
                 }
             }
             for depth in depths.into_iter().filter(|&depth| depth < total) {

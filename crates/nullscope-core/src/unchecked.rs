@@ -674,7 +674,7 @@ impl<const KIND: u8> OfKind<'_, KIND> {
 /// Slices of optical depth per cell in a [`DepthGuide`]: enough that a slice rarely holds an
 /// edge, so that the step to the next cell is a branch the processor foresees (16 walked the
 /// 64-cell bench grid 11 % faster than 4, 32 only 1 % faster than 16).
-const GUIDE_SLICES_PER_CELL: usize = 16;
+pub(crate) const GUIDE_SLICES_PER_CELL: usize = 16;
 
 /// One cell of a grid majorant as [`GuidedCells::locate`] reads it, 64 bytes aligned to 64: a
 /// lookup reads one cache line.
@@ -696,15 +696,15 @@ pub(crate) struct GridCell {
 }
 
 /// An index into the cumulative optical depth of a grid: `∫μ̄` cut into equal slices, and for
-/// each slice the cell whose depth range holds its start. The cell at depth `D` is then the
-/// slice's cell, or one of the next few: no binary search.
+/// each slice the cell whose depth range holds the smallest depth that the lookup puts in it. The
+/// cell at depth `D` is then the slice's cell, or one of the next few: no binary search.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct DepthGuide {
     /// Slices per unit of optical depth.
     slices_per_depth: f64,
     /// The index of the last slice, as a float, for the clamp of [`GuidedCells::locate`].
     last_slice: f64,
-    /// The cell holding the start of each slice.
+    /// The cell holding the smallest depth of each slice.
     slices: Vec<u32>,
     /// The cells.
     cells: Vec<GridCell>,
@@ -732,7 +732,7 @@ impl DepthGuide {
     /// 2. Every entry of `slices` is below `cells.len()` (each is a `cell` that the loop
     ///    below keeps below `cells.len()`).
     /// 3. [`GuidedCells::locate`] moves a cell index `c` only to `c + 1` while `c + 1 < cells.len()`,
-    ///    and to `c − 1` while `c > 0`, so that it stays below `cells.len()`.
+    ///    so that it stays below `cells.len()`.
     ///
     /// Nothing changes these fields after `new`: they are private and have no `&mut` accessor.
     pub(crate) fn new(
@@ -757,11 +757,25 @@ impl DepthGuide {
         let slice_count = count * GUIDE_SLICES_PER_CELL;
         assert!(u32::try_from(slice_count).is_ok(), "{slice_count} slices");
         let slices_per_depth = slice_count as f64 / total;
+        let last_slice = (slice_count - 1) as f64;
+        // The expression of `GuidedCells::locate`, but for the conversion (the value is in
+        // `[0, last_slice]` and integral after `floor`).
+        let slice_of = |depth: f64| (depth * slices_per_depth).max(0.0).min(last_slice).floor();
         let mut cell = 0usize;
         let slices = (0..slice_count)
             .map(|slice| {
-                let start = slice as f64 / slices_per_depth;
-                // The last cell whose range [prefix[i], prefix[i + 1]) holds `start`.
+                // The smallest depth that the lookup puts in this slice (`slice / slices_per_depth`,
+                // rounded, may lie an ulp or two either side of it; `slice_of` is monotone).
+                let mut start = slice as f64 / slices_per_depth;
+                let slice = slice as f64;
+                while start > 0.0 && slice_of(f64::from_bits(start.to_bits() - 1)) >= slice {
+                    start = f64::from_bits(start.to_bits() - 1);
+                }
+                while slice_of(start) < slice {
+                    start = f64::from_bits(start.to_bits() + 1);
+                }
+                // The last cell whose range [prefix[i], prefix[i + 1]) holds `start`: every
+                // depth of the slice lies at or after its start.
                 while cell + 1 < count && prefix[cell + 1] <= start {
                     cell += 1;
                 }
@@ -780,7 +794,7 @@ impl DepthGuide {
             .collect();
         Self {
             slices_per_depth,
-            last_slice: (slice_count - 1) as f64,
+            last_slice,
             slices,
             cells,
         }
@@ -829,14 +843,11 @@ impl<'a> GuidedCells<'a> {
         // SAFETY: invariant 1 of `DepthGuide::new`.
         let mut cell = (unsafe { *self.slices.get_unchecked(slice) }) as usize;
         let last = self.last_cell;
-        // The step to the next cell, taken where the slice holds an edge; then the rare slice
-        // whose start, rounded, lies past `depth`: a step back.
+        // The step to the next cell, taken where the slice holds an edge (the slice's cell
+        // holds the smallest depth of the slice, so that no step goes back).
         // SAFETY (each access): `cell ≤ last`, by invariants 2 and 3 of `DepthGuide::new`.
         while cell < last && unsafe { self.cells.get_unchecked(cell) }.depth_end <= depth {
             cell += 1;
-        }
-        while cell > 0 && unsafe { self.cells.get_unchecked(cell) }.depth0 > depth {
-            cell -= 1;
         }
         debug_assert!(cell <= last);
         // SAFETY: as above.
