@@ -111,7 +111,7 @@ impl PiecewiseConstant {
     /// The cell where the cumulative optical depth reaches `depth`, for `0 ≤ depth < ∫μ̄`: the
     /// cell `i` with `prefix[i] ≤ depth < prefix[i + 1]` (never a cell of zero majorant, whose
     /// range is empty). Depths at or past `∫μ̄` give the last cell (whatever its majorant), and
-    /// a negative or NaN depth the first cell. `None` for a grid that is not guided
+    /// a negative or NaN depth the cell of depth 0 (the first of positive majorant). `None` for a grid that is not guided
     /// ([`PiecewiseConstant::is_guided`]).
     pub fn segment_at_depth(&self, depth: f64) -> Option<usize> {
         Some(self.guided_cells()?.locate(depth).0)
@@ -830,7 +830,8 @@ mod tests {
             PiecewiseConstant::uniform(1.0, vec![2.5]),
             // Equal cells: every 16th slice starts on an edge, but for rounding, which here puts
             // a slice's smallest depth in the cell before the one that holds its rounded start
-            // (at slices 48 and 96: a guide built from the rounded starts fails on these).
+            // (at slice 48 of each, and 96 of the third: a guide built from the rounded starts
+            // fails on these).
             PiecewiseConstant::uniform(3.0, vec![1.7; 4]),
             PiecewiseConstant::uniform(1.7, vec![2.3; 6]),
             PiecewiseConstant::uniform(3.0, vec![0.7; 7]),
@@ -872,9 +873,14 @@ mod tests {
             }
         }
         // Any depth at all reads a cell that is there: NaN, the infinities and depths outside
-        // `[0, ∫μ̄)` (the lookup's accesses are unchecked, see `unchecked::DepthGuide::new`).
+        // `[0, ∫μ̄)` (the lookup's accesses are unchecked, see `unchecked::DepthGuide::new`); a
+        // negative or NaN depth gives the cell of depth 0.
         for grid in &grids {
             let total = grid.integral();
+            let at_zero = grid.segment_at_depth(0.0);
+            for depth in [-1.0, -5e-324, f64::NEG_INFINITY, f64::NAN] {
+                assert_eq!(grid.segment_at_depth(depth), at_zero, "depth {depth}");
+            }
             for depth in [
                 f64::NAN,
                 f64::INFINITY,

@@ -640,10 +640,12 @@ mod tests {
         let graded = |x: f64| x + 0.3 * (std::f64::consts::TAU * x).sin() / std::f64::consts::TAU;
         let clustered = |x: f64| x.powi(6);
         // 32 bytes a line: 100 000 and 40 000 segments take more than `PREFETCHED_BYTES`, 2 000
-        // and 20 000 less.
+        // and 20 000 less (the 40 000 even and graded ones are the sizes of `tests/batched.rs`'s
+        // long scenes).
         let cases = [
             (points(100_000, even), Index::DirectOnGrid, true),
             (points(40_000, graded), Index::Warped, true),
+            (points(40_000, even), Index::DirectOnGrid, true),
             (points(40_000, clustered), Index::Buckets, false),
             (points(20_000, even), Index::DirectOnGrid, false),
             (points(2_000, graded), Index::Buckets, false),

@@ -14,7 +14,8 @@
 // collisions/s, against 40.8 without (three interleaved runs each); `DepthGuide::new` builds every
 // array it reads and checks their invariants once.
 // And the prefetch of a long profile's line ahead of its lookup (`SegmentIndex::prefetch_as`), an
-// intrinsic that `core::arch` declares unsafe though it reads nothing and never faults: with it,
+// intrinsic of a target feature (`sse`), which takes `unsafe` to call though it reads nothing and
+// never faults: with it,
 // ratio tracking on the 100 000-point bench profile ran at 78.2-79.2 M tentative collisions/s,
 // against 67.5-69.3 without (three interleaved runs each, on a 2-vCPU AMD EPYC).
 #![allow(unsafe_code)]
@@ -607,6 +608,7 @@ impl SegmentIndex {
     /// or hold `t` the lookup starts afresh.
     #[inline(always)]
     fn eval_guessed_as(&self, kind: Index, guess: usize, t: f64) -> f64 {
+        debug_assert_eq!(kind, self.kind);
         if kind == Index::Warped
             && let Some(line) = self.lines.get(guess)
             && t >= line.t0
@@ -666,8 +668,8 @@ impl<const KIND: u8> OfKind<'_, KIND> {
     /// [`Self::eval`]`(t)`, to the bit, for any `guess`, sooner for the one that
     /// [`Self::prefetch`]`(t)` returned.
     #[inline(always)]
-    pub(crate) fn eval_guessed(self, bucket: usize, t: f64) -> f64 {
-        self.index.eval_guessed_as(Self::KIND, bucket, t)
+    pub(crate) fn eval_guessed(self, guess: usize, t: f64) -> f64 {
+        self.index.eval_guessed_as(Self::KIND, guess, t)
     }
 }
 
@@ -775,7 +777,8 @@ impl DepthGuide {
                     start = f64::from_bits(start.to_bits() + 1);
                 }
                 // The last cell whose range [prefix[i], prefix[i + 1]) holds `start`: every
-                // depth of the slice lies at or after its start.
+                // depth of the slice lies at or after its start (but the negative and NaN depths
+                // of slice 0, which stay in the cell that holds depth 0).
                 while cell + 1 < count && prefix[cell + 1] <= start {
                     cell += 1;
                 }

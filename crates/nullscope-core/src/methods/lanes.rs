@@ -76,6 +76,10 @@ pub(super) trait LaneMajorant: Copy {
     /// collision there lies before `L`, and the collision.
     fn advance(&self, at: &mut f64, tau: f64) -> (bool, Tentative);
 
+    /// Whether [`LaneMajorant::peek`] tells anything (a constant majorant), so that the kernel
+    /// prefetches lookups only where it knows their `t` ahead.
+    const PEEKS: bool = false;
+
     /// The `t` of the tentative collision that [`LaneMajorant::advance`]`(at, tau)` will find,
     /// where it costs little to tell ahead (a constant majorant), for a prefetch of its lookup;
     /// `None` elsewhere.
@@ -107,8 +111,11 @@ impl LaneMajorant for ConstantMajorant {
         (*t < self.length, tentative)
     }
 
+    const PEEKS: bool = true;
+
     #[inline(always)]
     fn peek(&self, t: f64, tau: f64) -> Option<f64> {
+        // `advance`'s expression: the same `t` to the bit.
         Some(t + tau * self.inv_sigma_maj)
     }
 }
@@ -195,10 +202,10 @@ const NO_TENTATIVE: Tentative = Tentative {
 /// Runs `walks` of `handler` under `majorant`, `μt` looked up through `lookup`, at most `cap`
 /// tentative collisions each, handing each result to `sink` as the walk ends (not in order).
 #[inline(always)]
-pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
+pub(super) fn run_lanes<H: LaneHandler, L: SigmaT, M: LaneMajorant>(
     handler: &H,
     lookup: &L,
-    majorant: impl LaneMajorant,
+    majorant: M,
     cap: u32,
     seed: u64,
     walks: Walks,
@@ -226,8 +233,9 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT>(
     let all_idle = (1u32 << LANES) - 1;
     // A long profile's lookups of a step are started together, ahead of the step, so that their
     // reads from memory overlap rather than each waiting at its turn; each lane's lookup then
-    // starts from the guess its prefetch made (written over at each step, as below).
-    let prefetch = lookup.prefetches();
+    // starts from the guess its prefetch made (written over at each step, as below). Only under
+    // a majorant that tells each lane's next `t` ahead (a constant one).
+    let prefetch = M::PEEKS && lookup.prefetches();
     let mut guesses = [0usize; LANES];
     // Every lane's tentative collision and its `t`, for a lookup of all lanes at once: made once
     // here and written over at each step (made at each step, the kernel cleared them each time).
@@ -444,5 +452,35 @@ impl Run<'_> {
             }
             LaneMajorants::Grid(grid) => run_lanes(handler, lookup, grid, cap, seed, walks, sink),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kernel prefetches the lookup at the `t` that `peek` tells, and looks up the one that
+    /// `advance` finds: they must be the same to the bit, or every prefetch and guess misses.
+    #[test]
+    fn a_constant_majorant_peeks_the_t_it_advances_to_and_a_grid_peeks_nothing() {
+        let Some(LaneMajorants::Constant(constant)) =
+            lane_majorant(&PiecewiseConstant::uniform(4.0, vec![2.7]), 4.0)
+        else {
+            panic!("a constant majorant walks as one in the kernel");
+        };
+        let mut rng = crate::walker::walk_rng(5, 0);
+        for _ in 0..10_000 {
+            let mut at = 4.0 * uniform(&mut rng);
+            let tau = -(1.0 - uniform(&mut rng)).ln();
+            let peeked = constant.peek(at, tau);
+            let (_, tentative) = constant.advance(&mut at, tau);
+            assert_eq!(peeked.map(f64::to_bits), Some(tentative.t.to_bits()));
+        }
+        let cells = PiecewiseConstant::uniform(4.0, vec![1.0, 2.5, 0.5]);
+        let Some(LaneMajorants::Grid(grid)) = lane_majorant(&cells, 4.0) else {
+            panic!("a grid of three cells walks as a grid in the kernel");
+        };
+        const { assert!(ConstantMajorant::PEEKS && !<GridMajorant<'_> as LaneMajorant>::PEEKS) };
+        assert_eq!(grid.peek(0.5, 1.0), None);
     }
 }
