@@ -111,8 +111,8 @@ impl PiecewiseConstant {
     /// The cell where the cumulative optical depth reaches `depth`, for `0 ≤ depth < ∫μ̄`: the
     /// cell `i` with `prefix[i] ≤ depth < prefix[i + 1]` (never a cell of zero majorant, whose
     /// range is empty). Depths at or past `∫μ̄` give the last cell (whatever its majorant), and
-    /// a negative or NaN depth the cell of depth 0 (the first of positive majorant). `None` for a grid that is not guided
-    /// ([`PiecewiseConstant::is_guided`]).
+    /// a negative or NaN depth the cell of depth 0 (the first of positive majorant). `None` for
+    /// a grid that is not guided ([`PiecewiseConstant::is_guided`]).
     pub fn segment_at_depth(&self, depth: f64) -> Option<usize> {
         Some(self.guided_cells()?.locate(depth).0)
     }

@@ -653,73 +653,60 @@ mod tests {
         for (profile, kind, prefetches) in &cases {
             let segments = profile.segments().len();
             assert_eq!(profile.index.kind(), *kind, "{segments} segments");
-            // What the lane kernel calls: whether to prefetch, the prefetch (which returns a
-            // guess) and the lookup from a guess.
-            let kinded = profile.kinded();
-            type Calls<'a> = (
-                bool,
-                &'a dyn Fn(f64) -> usize,
-                &'a dyn Fn(usize, f64) -> f64,
-            );
-            let (kinded_prefetches, prefetch, eval_guessed): Calls<'_> = match &kinded {
-                KindedLookup::Buckets(lookup) => {
-                    (lookup.prefetches(), &|t| lookup.prefetch(t), &|guess, t| {
-                        lookup.eval_guessed(guess, t)
-                    })
-                }
-                KindedLookup::Direct(lookup) => {
-                    (lookup.prefetches(), &|t| lookup.prefetch(t), &|guess, t| {
-                        lookup.eval_guessed(guess, t)
-                    })
-                }
-                KindedLookup::DirectOnGrid(lookup) => {
-                    (lookup.prefetches(), &|t| lookup.prefetch(t), &|guess, t| {
-                        lookup.eval_guessed(guess, t)
-                    })
-                }
-                KindedLookup::Warped(lookup) => {
-                    (lookup.prefetches(), &|t| lookup.prefetch(t), &|guess, t| {
-                        lookup.eval_guessed(guess, t)
-                    })
-                }
-            };
-            assert_eq!(kinded_prefetches, *prefetches, "{segments} segments");
-            // A prefetch reads nothing out of bounds for any `t` and changes no value; the
-            // lookup from its guess, or from any other, is the lookup's to the bit.
-            let mut probes = vec![
-                f64::NAN,
-                f64::NEG_INFINITY,
-                -1.0,
-                0.0,
-                4.0,
-                8.0,
-                f64::INFINITY,
-            ];
-            let ulps = |t: f64, by: i64| f64::from_bits((t.to_bits() as i64 + by) as u64);
-            for segment in profile.segments().iter().step_by(97) {
-                let t = segment.t0;
-                probes.extend([t, ulps(t, -1), ulps(t, 1), 0.5 * (t + segment.t1)]);
+            match profile.kinded() {
+                KindedLookup::Buckets(lookup) => check_prefetch(profile, lookup, *prefetches),
+                KindedLookup::Direct(lookup) => check_prefetch(profile, lookup, *prefetches),
+                KindedLookup::DirectOnGrid(lookup) => check_prefetch(profile, lookup, *prefetches),
+                KindedLookup::Warped(lookup) => check_prefetch(profile, lookup, *prefetches),
             }
-            for t in probes {
-                let before = profile.eval(t);
-                let guess = prefetch(t);
-                assert_eq!(profile.eval(t).to_bits(), before.to_bits(), "t = {t:e}");
-                for guess in [guess, guess.wrapping_sub(1), guess + 1, 0, usize::MAX] {
-                    assert_eq!(
-                        eval_guessed(guess, t).to_bits(),
-                        before.to_bits(),
-                        "t = {t:e}, guess {guess}"
-                    );
-                }
+        }
+    }
+
+    /// What the lane kernel calls on `lookup`, the kinded lookup of `profile`: whether it
+    /// prefetches (as `prefetches` says), the prefetch (which returns a guess) and the lookup
+    /// from a guess.
+    fn check_prefetch<const KIND: u8>(
+        profile: &LinearProfile,
+        lookup: OfKind<'_, KIND>,
+        prefetches: bool,
+    ) {
+        let segments = profile.segments().len();
+        assert_eq!(lookup.prefetches(), prefetches, "{segments} segments");
+        // A prefetch reads nothing out of bounds for any `t` and changes no value; the lookup
+        // from its guess, or from any other, is the lookup's to the bit.
+        let mut probes = vec![
+            f64::NAN,
+            f64::NEG_INFINITY,
+            -1.0,
+            0.0,
+            4.0,
+            8.0,
+            f64::INFINITY,
+        ];
+        let ulps = |t: f64, by: i64| f64::from_bits((t.to_bits() as i64 + by) as u64);
+        for segment in profile.segments().iter().step_by(97) {
+            let t = segment.t0;
+            probes.extend([t, ulps(t, -1), ulps(t, 1), 0.5 * (t + segment.t1)]);
+        }
+        for t in probes {
+            let before = profile.eval(t);
+            let guess = lookup.prefetch(t);
+            assert_eq!(profile.eval(t).to_bits(), before.to_bits(), "t = {t:e}");
+            for guess in [guess, guess.wrapping_sub(1), guess + 1, 0, usize::MAX] {
+                assert_eq!(
+                    lookup.eval_guessed(guess, t).to_bits(),
+                    before.to_bits(),
+                    "t = {t:e}, guess {guess}"
+                );
             }
-            // For a prefetching profile the guess is the segment of `t`, but for a sliver.
-            if *prefetches {
-                let right = (0..10_000)
-                    .map(|k| 4.0 * k as f64 / 10_000.0)
-                    .filter(|&t| prefetch(t) == profile.locate(t))
-                    .count();
-                assert!(right >= 9_900, "{right} right guesses of 10 000");
-            }
+        }
+        // For a prefetching profile the guess is the segment of `t`, but for a sliver.
+        if prefetches {
+            let right = (0..10_000)
+                .map(|k| 4.0 * k as f64 / 10_000.0)
+                .filter(|&t| lookup.prefetch(t) == profile.locate(t))
+                .count();
+            assert!(right >= 9_900, "{right} right guesses of 10 000");
         }
     }
 

@@ -15,9 +15,9 @@
 // array it reads and checks their invariants once.
 // And the prefetch of a long profile's line ahead of its lookup (`SegmentIndex::prefetch_as`), an
 // intrinsic of a target feature (`sse`), which takes `unsafe` to call though it reads nothing and
-// never faults: with it,
-// ratio tracking on the 100 000-point bench profile ran at 78.2-79.2 M tentative collisions/s,
-// against 67.5-69.3 without (three interleaved runs each, on a 2-vCPU AMD EPYC).
+// never faults: with it, ratio tracking on the 100 000-point bench profile ran at 78.2-79.2 M
+// tentative collisions/s, against 67.5-69.3 without (three interleaved runs each, on a 2-vCPU
+// AMD EPYC).
 #![allow(unsafe_code)]
 //! [`SegmentIndex`]: how [`LinearProfile`](crate::profile::LinearProfile) finds the segment of
 //! `t` in O(1), and [`DepthGuide`]: how a grid majorant finds the cell where its cumulative
@@ -760,9 +760,8 @@ impl DepthGuide {
         assert!(u32::try_from(slice_count).is_ok(), "{slice_count} slices");
         let slices_per_depth = slice_count as f64 / total;
         let last_slice = (slice_count - 1) as f64;
-        // The expression of `GuidedCells::locate`, but for the conversion (the value is in
-        // `[0, last_slice]` and integral after `floor`).
-        let slice_of = |depth: f64| (depth * slices_per_depth).max(0.0).min(last_slice).floor();
+        // The slice `GuidedCells::locate` puts a depth in, as a float.
+        let slice_of = |depth: f64| clamped_slice(depth, slices_per_depth, last_slice).floor();
         let mut cell = 0usize;
         let slices = (0..slice_count)
             .map(|slice| {
@@ -817,6 +816,15 @@ impl DepthGuide {
     }
 }
 
+/// `depth · slices_per_depth`, clamped to `[0, last_slice]` (`max` turns a NaN into 0, `min` a
+/// `+∞` into `last_slice`): the slice of `depth`, once rounded down. One expression for
+/// [`GuidedCells::locate`] and for [`DepthGuide::new`], which must put every depth in the same
+/// slice.
+#[inline(always)]
+fn clamped_slice(depth: f64, slices_per_depth: f64, last_slice: f64) -> f64 {
+    (depth * slices_per_depth).max(0.0).min(last_slice)
+}
+
 /// The lookup of a non-empty [`DepthGuide`] (made by [`DepthGuide::guided`] alone, so that its
 /// fields hold the invariants argued at [`DepthGuide::new`]), small enough to live in registers.
 #[derive(Clone, Copy, Debug)]
@@ -836,9 +844,7 @@ impl<'a> GuidedCells<'a> {
     /// majorant). Any `depth` reads only what is there.
     #[inline(always)]
     pub(crate) fn locate(self, depth: f64) -> (usize, &'a GridCell) {
-        let clamped = (depth * self.slices_per_depth)
-            .max(0.0)
-            .min(self.last_slice);
+        let clamped = clamped_slice(depth, self.slices_per_depth, self.last_slice);
         debug_assert!((0.0..=self.last_slice).contains(&clamped));
         // SAFETY: invariant 1 of `DepthGuide::new`.
         let slice = (unsafe { clamped.to_int_unchecked::<u32>() }) as usize;
