@@ -62,19 +62,40 @@ done
 chromium_bin=$(command -v chromium || command -v chromium-browser || command -v google-chrome || true)
 [ -n "$chromium_bin" ] || { echo "no chromium to test in" >&2; exit 1; }
 # One headless page in the browser profile $1: $2 what to do (--dump-dom or --screenshot=FILE),
-# $3 the address.
+# $3 the address, $4 the page's virtual time in ms (default 5000; the save needs more). A page
+# normally takes 4-15 s here, but one in a few dozen runs for a minute or more (seen in CI: a
+# screenshot still running after 120 s), so each page gets three tries of at most 100 s. What the
+# page printed (the DOM) is passed on only from the try that ended; after three failed tries the
+# test fails with the end of chromium's log.
 page_in() {
-  timeout 120 "$chromium_bin" --headless --no-sandbox --disable-gpu --enable-unsafe-swiftshader \
-    --disable-quic --no-first-run --disable-background-networking --disable-component-update \
-    --disable-sync --user-data-dir="$1" --window-size=1280,800 \
-    --virtual-time-budget="${NULLSCOPE_WEB_BUDGET_MS:-20000}" "$2" "$3" 2>>"$out/chromium.log"
+  local try rc printed
+  printed=$(mktemp)
+  for try in 1 2 3; do
+    rc=0
+    timeout 100 "$chromium_bin" --headless --no-sandbox --disable-gpu --enable-unsafe-swiftshader \
+      --disable-quic --no-first-run --disable-background-networking --disable-component-update \
+      --disable-sync --user-data-dir="$1" --window-size=1280,800 \
+      --virtual-time-budget="${4:-${NULLSCOPE_WEB_BUDGET_MS:-5000}}" "$2" "$3" \
+      >"$printed" 2>>"$out/chromium.log" || rc=$?
+    if [ "$rc" = 0 ]; then
+      cat "$printed"
+      rm -f "$printed"
+      return 0
+    fi
+    echo "chromium $2 $3: try $try of 3 ended with exit code $rc after $(elapsed) in all" >&2
+  done
+  rm -f "$printed"
+  echo "FAIL: chromium did not finish the page in three tries; the end of its log:" >&2
+  grep -v 'dbus' "$out/chromium.log" | tail -n 20 >&2
+  return 1
 }
 # The same in a fresh profile (nothing saved).
 page() {
-  local profile
+  local profile rc=0
   profile=$(mktemp -d)
-  page_in "$profile" "$1" "$2"
+  page_in "$profile" "$1" "$2" || rc=$?
   rm -rf "$profile"
+  return "$rc"
 }
 title_of() { sed -n 's|.*<title>\(.*\)</title>.*|\1|p' | head -n 1; }
 
@@ -111,7 +132,7 @@ echo "== 3. the state is kept in the page's local storage"
 # The link's page runs past the app's 10 s save; the plain address, opened again in the same
 # browser profile, then restores that scene and method.
 profile=$(mktemp -d)
-page_in "$profile" --dump-dom "$link" >/dev/null
+page_in "$profile" --dump-dom "$link" 20000 >/dev/null
 title=$(page_in "$profile" --dump-dom "http://127.0.0.1:$port/" | title_of)
 rm -rf "$profile"
 echo "title: $title"
