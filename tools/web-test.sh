@@ -23,6 +23,7 @@ cd "$(dirname "$0")/.."
 port="${NULLSCOPE_WEB_PORT:-8765}"
 out="${NULLSCOPE_WEB_OUT:-target/web-test}"
 mkdir -p "$out"
+: >"$out/chromium.log"
 started=$(date +%s)
 elapsed() { echo "$(( $(date +%s) - started )) s"; }
 
@@ -64,17 +65,17 @@ chromium_bin=$(command -v chromium || command -v chromium-browser || command -v 
 # One headless page in the browser profile $1: $2 what to do (--dump-dom or --screenshot=FILE),
 # $3 the address, $4 the page's virtual time in ms (default 5000; the save needs more). A page
 # normally takes 4-15 s here, but one in a few dozen runs for a minute or more (seen in CI: a
-# screenshot still running after 120 s), so each page gets three tries of at most 100 s. What the
-# page printed (the DOM) is passed on only from the try that ended; after three failed tries the
-# test fails with the end of chromium's log.
+# screenshot still running after 120 s), so each page gets three tries of at most 100 s (and a
+# kill 10 s later, should chromium not stop). What the page printed (the DOM) is passed on only
+# from the try that ended; after three failed tries the test fails with the end of chromium's log.
 page_in() {
   local try rc printed
   printed=$(mktemp)
   for try in 1 2 3; do
     rc=0
-    timeout 100 "$chromium_bin" --headless --no-sandbox --disable-gpu --enable-unsafe-swiftshader \
-      --disable-quic --no-first-run --disable-background-networking --disable-component-update \
-      --disable-sync --user-data-dir="$1" --window-size=1280,800 \
+    timeout -k 10 100 "$chromium_bin" --headless --no-sandbox --disable-gpu \
+      --enable-unsafe-swiftshader --disable-quic --no-first-run --disable-background-networking \
+      --disable-component-update --disable-sync --user-data-dir="$1" --window-size=1280,800 \
       --virtual-time-budget="${4:-${NULLSCOPE_WEB_BUDGET_MS:-5000}}" "$2" "$3" \
       >"$printed" 2>>"$out/chromium.log" || rc=$?
     if [ "$rc" = 0 ]; then
@@ -86,7 +87,7 @@ page_in() {
   done
   rm -f "$printed"
   echo "FAIL: chromium did not finish the page in three tries; the end of its log:" >&2
-  grep -v 'dbus' "$out/chromium.log" | tail -n 20 >&2
+  { grep -av 'dbus' "$out/chromium.log" || true; } | tail -n 20 >&2
   return 1
 }
 # The same in a fresh profile (nothing saved).
