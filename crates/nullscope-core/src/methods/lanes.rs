@@ -311,11 +311,7 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT, M: LaneMajorant>(
                 let (inside, at) = majorant.advance(&mut position[lane], steps[lane]);
                 if inside && tentative[lane] < cap {
                     tentative[lane] += 1;
-                    let sigma_t = if L::KEEPS_GUESSES && prefetch {
-                        lookup.sigma_t_guessed(guesses[lane], at.t)
-                    } else {
-                        lookup.sigma_t(at.t)
-                    };
+                    let sigma_t = sigma_t_at(lookup, prefetch, guesses[lane], at.t);
                     if handler.tentative(&mut state[lane], at, sigma_t, &mut rng[lane]) {
                         ended |= 1 << lane;
                         stopped |= 1 << lane;
@@ -338,11 +334,7 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT, M: LaneMajorant>(
                 let (inside, at) = majorant.advance(&mut position[lane], steps[lane]);
                 if inside && tentative[lane] < cap {
                     tentative[lane] += 1;
-                    let sigma_t = if L::KEEPS_GUESSES && prefetch {
-                        lookup.sigma_t_guessed(guesses[lane], at.t)
-                    } else {
-                        lookup.sigma_t(at.t)
-                    };
+                    let sigma_t = sigma_t_at(lookup, prefetch, guesses[lane], at.t);
                     let stop = handler.tentative(&mut state[lane], at, sigma_t, &mut rng[lane]);
                     ended |= u32::from(stop) << lane;
                     stopped |= u32::from(stop) << lane;
@@ -370,6 +362,18 @@ pub(super) fn run_lanes<H: LaneHandler, L: SigmaT, M: LaneMajorant>(
             let end = ENDS[((stopped >> lane) & 1 | ((capped >> lane) & 1) << 1) as usize];
             end_walk!(lane, end);
         }
+    }
+}
+
+/// `μt` at `t` through `lookup`: from `guess`, the guess of its prefetch, where the kernel keeps
+/// them (`prefetched`, and a lookup that [`SigmaT::KEEPS_GUESSES`]), else afresh; the same value
+/// to the bit either way.
+#[inline(always)]
+fn sigma_t_at<L: SigmaT>(lookup: &L, prefetched: bool, guess: usize, t: f64) -> f64 {
+    if L::KEEPS_GUESSES && prefetched {
+        lookup.sigma_t_guessed(guess, t)
+    } else {
+        lookup.sigma_t(t)
     }
 }
 
