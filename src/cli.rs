@@ -905,7 +905,13 @@ pub fn sweep_text(sweep: &nullscope_core::sweep::Sweep) -> String {
         sweep.best_cells,
         false,
     );
-    text.push_str("* measured (no closed form); the other figures are closed forms\n");
+    text.push_str(
+        "* measured (no closed form); the other figures are closed forms; efficiency NaN: the \
+         sample variance is unreliable and there is no closed form\n",
+    );
+    if let Some(limit) = &sweep.loose_limit {
+        text.push_str(&format!("{}\n", limit.explanation));
+    }
     text.push_str(&format!(
         "\ngrid for one crossing at weight {} (cost = ∫μ̄ + w × cells; lower cost/efficiency is \
          better)\n{:>10} {:>6} {:>10} {:>10} {:>10} {:>14}\n",
@@ -969,13 +975,24 @@ pub fn compare_text(comparison: &nullscope_core::compare::Comparison) -> String 
             .map_or(String::new(), |value| {
                 "#".repeat((value.log2() + 4.0).round().clamp(0.0, 24.0) as usize)
             });
+        let unreliable = row.efficiency_from == nullscope_core::compare::VarianceSource::Unreliable;
+        let efficiency_text = if unreliable {
+            "unreliable".to_owned()
+        } else {
+            format!("{:.3e}", row.efficiency)
+        };
+        let bar = if unreliable {
+            "variance unreliable: not ranked".to_owned()
+        } else {
+            bar
+        };
         let off = if row.biased {
             format!("{:.1}σ B", row.sigmas_off)
         } else {
             format!("{:.1}σ", row.sigmas_off)
         };
         text.push_str(&format!(
-            "{:<22} {:>4} {:>22} {:>10.6} {:>8} {:>10.3e} {} {:>8.3} {} {:>8.3} {} {:>10.3e} {:>8} {:>8.0}  {}\n",
+            "{:<22} {:>4} {:>22} {:>10.6} {:>8} {:>10.3e} {} {:>8.3} {} {:>8.3} {} {:>10} {:>8} {:>8.0}  {}\n",
             row.method,
             row.quantity.name(),
             format!("{:.6} ± {:.6}", row.estimate, row.std_error),
@@ -988,7 +1005,7 @@ pub fn compare_text(comparison: &nullscope_core::compare::Comparison) -> String 
             exact_or_dash(row.expected_lookups_per_walk, 8),
             row.tentative_per_walk,
             exact_or_dash(row.expected_tentative_per_walk, 8),
-            row.efficiency,
+            efficiency_text,
             relative.map_or("—".to_owned(), |value| format!("{value:.2}")),
             row.nanoseconds_per_walk,
             bar
@@ -1004,6 +1021,20 @@ pub fn compare_text(comparison: &nullscope_core::compare::Comparison) -> String 
                 row.why_biased.as_deref().unwrap_or("biased"),
                 row.bias
             ));
+        }
+    }
+    let unreliable: Vec<_> = comparison
+        .rows
+        .iter()
+        .filter_map(|row| row.variance_unreliable.as_ref().map(|why| (row, why)))
+        .collect();
+    if !unreliable.is_empty() {
+        text.push_str(
+            "sample variance unreliable (efficiency from the exact variance where one exists, \
+             else not ranked):\n",
+        );
+        for (row, why) in unreliable {
+            text.push_str(&format!("  {}: {why}\n", row.method));
         }
     }
     for skipped in &comparison.skipped {
@@ -1073,6 +1104,21 @@ fn optional(value: Option<f64>) -> String {
 }
 
 /// How far an estimate lies from the exact value, in standard errors: `  (+0.42σ)`.
+/// `  (+0.52σ; +0.50σ of the exact σ)`: the estimate's distance from the exact answer in units of
+/// its sample standard error and, where the variance has a closed form, of the exact one.
+fn sigmas_text(variance: &nullscope_core::report::VarianceReport) -> String {
+    if !variance.sigmas_off.is_finite() && variance.sigmas_off_exact.is_none() {
+        return String::new();
+    }
+    match variance.sigmas_off_exact {
+        Some(exact) => format!(
+            "  ({:+.2}σ; {exact:+.2}σ of the exact σ)",
+            variance.sigmas_off
+        ),
+        None => format!("  ({:+.2}σ)", variance.sigmas_off),
+    }
+}
+
 fn deviation(t: &TransmittanceReport) -> String {
     t.exact
         .filter(|_| t.std_error > 0.0)
@@ -1122,27 +1168,31 @@ fn grey_report_text(report: &Report) -> String {
             t.estimate,
             t.std_error,
             optional(t.exact),
-            deviation(t)
+            sigmas_text(&report.variance)
         ),
         Some(s) => format!(
-            "L_ss       {:.6e} ± {:.3e}   exact {:.6e} (quadrature error ≤ {:.1e})  ({:+.2}σ)   \
+            "L_ss       {:.6e} ± {:.3e}   exact {:.6e} (quadrature error ≤ {:.1e}){}   \
              relative error per walk {:.3}",
             s.estimate,
             s.std_error,
             s.exact,
             s.exact_error,
-            if s.std_error > 0.0 {
-                (s.estimate - s.exact) / s.std_error
-            } else {
-                0.0
-            },
+            sigmas_text(&report.variance),
             s.relative_error_per_walk
         ),
+    };
+    let reliability = match &report.variance.reason {
+        None => format!(
+            "reliable (VOV {:.2e}, largest walk {:.1} % of Σd²)",
+            report.variance.variance_of_variance,
+            100.0 * report.variance.largest_share
+        ),
+        Some(reason) => format!("UNRELIABLE: {reason}"),
     };
     format!(
         "scene      {}\nmethod     {}   walks {}   seed {}\n\
          {quantity}\n\
-         variance   {:.6}   exact {}\n\
+         variance   {:.6}   exact {}   {reliability}\n\
          tentative  {:.4} per walk   expected {}\n\
          lookups    {:.4} per walk   expected {}\n\
          majorant   ∫μ̄ = {:.4}   efficiency ∫μt/∫μ̄ = {:.4}   {}\n\

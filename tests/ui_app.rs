@@ -1343,12 +1343,17 @@ fn the_comparison_fills_in_and_sorts_by_efficiency() {
     harness.run_steps(1);
     let panel = &harness.state().compare_panel;
     let order = panel.order();
-    let key = |index: usize| {
-        let row = &panel.rows[index];
-        row.relative_efficiency.unwrap_or(row.efficiency)
-    };
+    let key = |index: usize| nullscope::app::compare_panel::rank_key(&panel.rows[index]);
     assert!(
         order.windows(2).all(|pair| key(pair[0]) >= key(pair[1])),
+        "{order:?}"
+    );
+    // A row without a trusted variance has no efficiency and comes after every ranked one.
+    let unranked = |index: usize| panel.rows[index].efficiency.is_nan();
+    assert!(
+        order
+            .windows(2)
+            .all(|pair| !unranked(pair[0]) || unranked(pair[1])),
         "{order:?}"
     );
     // The convergence plot follows the table: the default methods' curves, up to the table's

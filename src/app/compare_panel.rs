@@ -3,7 +3,7 @@
 //! `nullscope compare` prints them. The runs go on a thread of their own, a row at a time, while
 //! the UI stays responsive; each row is exactly that method's `nullscope run`.
 
-use nullscope_core::compare::{CompareRow, Comparison, set_relative_efficiencies};
+use nullscope_core::compare::{CompareRow, Comparison, VarianceSource, set_relative_efficiencies};
 use nullscope_core::methods::RunOptions;
 use nullscope_core::scene::Scene;
 
@@ -11,6 +11,7 @@ use super::Model;
 use super::background::BackgroundJob;
 use super::convergence_panel::ConvergencePanel;
 use super::estimate_view::with_decimals;
+use super::glossary::{Term, explained};
 use super::palette;
 
 /// Walks per method, at first.
@@ -72,8 +73,7 @@ impl ComparePanel {
     pub fn order(&self) -> Vec<usize> {
         let mut order: Vec<usize> = (0..self.rows.len()).collect();
         if self.sort_by_efficiency {
-            let key = |row: &CompareRow| row.relative_efficiency.unwrap_or(row.efficiency);
-            order.sort_by(|&a, &b| key(&self.rows[b]).total_cmp(&key(&self.rows[a])));
+            order.sort_by(|&a, &b| rank_key(&self.rows[b]).total_cmp(&rank_key(&self.rows[a])));
         }
         order
     }
@@ -268,6 +268,13 @@ impl ComparePanel {
     }
 }
 
+/// What the rows sort by, the largest first: the relative efficiency, else the efficiency; a row
+/// whose variance is unreliable (no efficiency) sorts last.
+pub fn rank_key(row: &CompareRow) -> f64 {
+    let key = row.relative_efficiency.unwrap_or(row.efficiency);
+    if key.is_nan() { f64::NEG_INFINITY } else { key }
+}
+
 /// `value (expected)`, or the value alone.
 fn with_expected(value: f64, expected: Option<f64>) -> String {
     match expected {
@@ -287,7 +294,17 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
     if let Some(why) = &row.why_biased {
         name.on_hover_text(format!("biased here: {why}"));
     }
-    efficiency_bar_ui(ui, row.relative_efficiency, row.biased);
+    if row.efficiency_from == VarianceSource::Unreliable {
+        // Not ranked: a sample variance that a few walks carry is no basis for one.
+        let label = ui.label(egui::RichText::new("variance unreliable").color(palette::WARNING));
+        explained(label, Term::VarianceTrust).on_hover_text(palette::display(
+            row.variance_unreliable
+                .as_deref()
+                .unwrap_or("the sample variance cannot be trusted"),
+        ));
+    } else {
+        efficiency_bar_ui(ui, row.relative_efficiency, row.biased);
+    }
     let estimate = if row.quantity == nullscope_core::compare::Quantity::SingleScattering {
         format!(
             "L_ss {} ± {}",
@@ -317,10 +334,27 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
             .as_deref()
             .map_or(String::new(), |why| format!("; biased here: {why}"))
     ));
-    ui.label(match row.exact_variance {
-        Some(exact) => format!("{:.3e} ({exact:.3e})", row.variance),
-        None => format!("{:.3e}", row.variance),
+    let variance = ui.label(match (row.exact_variance, &row.variance_unreliable) {
+        (Some(exact), None) => egui::RichText::new(format!("{:.3e} ({exact:.3e})", row.variance)),
+        (Some(exact), Some(_)) => {
+            egui::RichText::new(format!("{:.3e}? ({exact:.3e})", row.variance))
+                .color(palette::WARNING)
+        }
+        (None, None) => egui::RichText::new(format!("{:.3e}", row.variance)),
+        (None, Some(_)) => {
+            egui::RichText::new(format!("{:.3e}?", row.variance)).color(palette::WARNING)
+        }
     });
+    if let Some(why) = &row.variance_unreliable {
+        variance.on_hover_text(palette::display(&format!(
+            "sample variance unreliable: {why}{}",
+            if row.exact_variance.is_some() {
+                "; the efficiency uses the closed form"
+            } else {
+                ""
+            }
+        )));
+    }
     ui.label(with_expected(
         row.lookups_per_walk,
         row.expected_lookups_per_walk,
@@ -329,7 +363,9 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
         row.tentative_per_walk,
         row.expected_tentative_per_walk,
     ));
-    ui.label(if row.efficiency.is_finite() {
+    ui.label(if row.efficiency.is_nan() {
+        "—".to_owned()
+    } else if row.efficiency.is_finite() {
         format!("{:.3e}", row.efficiency)
     } else {
         "∞ (no variance)".to_owned()

@@ -7,6 +7,8 @@
 use egui::{Color32, Pos2, Stroke, Vec2};
 use egui_plot::{HLine, Line, PlotBounds, Polygon};
 
+use nullscope_core::report::VarianceReport;
+
 use super::engine::ConvergencePoint;
 use super::glossary::{Term, explain_rect, explained};
 use super::palette;
@@ -150,19 +152,20 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
     );
 }
 
-/// The figures under the number line: the estimate ± σ, how many σ off, and the standard
-/// deviation of one walk against its closed form.
+/// The figures under the number line: the estimate ± σ, how many σ off (in the exact σ where
+/// the variance has a closed form), the standard deviation of one walk against its closed form,
+/// and whether the sample variance can be trusted. `variance` is the core's judgement of the
+/// run.
 pub fn estimate_figures_ui(
     ui: &mut egui::Ui,
     line: &EstimateLine<'_>,
-    per_walk_sigma: Option<f64>,
-    exact_per_walk_sigma: Option<f64>,
+    variance: Option<&VarianceReport>,
     walks: u64,
 ) {
     let Some((estimate, error)) = line.estimate else {
         return;
     };
-    let off = sigmas_off(estimate, error, line.exact);
+    let off = variance.map_or_else(|| sigmas_off(estimate, error, line.exact), sigmas_shown);
     let color = if off > 4.0 {
         palette::WARNING
     } else {
@@ -189,16 +192,49 @@ pub fn estimate_figures_ui(
         ui.label(egui::RichText::new(format!("{off:.1}σ off, {walks} walks")).color(color)),
         Term::Sigma,
     );
-    if let Some(sigma) = per_walk_sigma {
-        let text = match exact_per_walk_sigma {
-            Some(exact) => format!(
-                "σ of one walk {} (closed form {})",
-                with_decimals(sigma, sigma),
-                with_decimals(exact, exact)
-            ),
-            None => format!("σ of one walk {}", with_decimals(sigma, sigma)),
-        };
-        explained(ui.label(egui::RichText::new(text).small()), Term::Sigma);
+    let Some(variance) = variance else {
+        return;
+    };
+    let sigma = variance.estimate.sqrt();
+    let text = match variance.exact {
+        Some(exact) => format!(
+            "σ of one walk {} (closed form {})",
+            with_decimals(sigma, sigma),
+            with_decimals(exact.sqrt(), exact.sqrt())
+        ),
+        None => format!("σ of one walk {}", with_decimals(sigma, sigma)),
+    };
+    explained(ui.label(egui::RichText::new(text).small()), Term::Sigma);
+    variance_trust_ui(ui, variance, true);
+}
+
+/// How many σ the estimate is off, as the app shows it: in the exact σ where the variance has a
+/// closed form (a heavy tail cannot shrink it), else in the sample's.
+pub fn sigmas_shown(variance: &VarianceReport) -> f64 {
+    variance
+        .sigmas_off_exact
+        .unwrap_or(variance.sigmas_off)
+        .abs()
+}
+
+/// One line on the sample variance: "variance unreliable" in the warning colour, with the
+/// core's reason on hover, or (when `show_trusted`) a quiet "variance trusted" with its VOV.
+pub fn variance_trust_ui(ui: &mut egui::Ui, variance: &VarianceReport, show_trusted: bool) {
+    if variance.reliable && !show_trusted {
+        return;
+    }
+    let text = match &variance.reason {
+        Some(_) => egui::RichText::new("variance unreliable").color(palette::WARNING),
+        None => egui::RichText::new(format!(
+            "variance trusted (VOV {:.1e})",
+            variance.variance_of_variance
+        ))
+        .small()
+        .color(ui.visuals().weak_text_color()),
+    };
+    let response = explained(ui.label(text), Term::VarianceTrust);
+    if let Some(reason) = &variance.reason {
+        response.on_hover_text(palette::display(reason));
     }
 }
 

@@ -40,6 +40,8 @@ pub enum Term {
     Escape,
     /// `σ`, one standard error.
     Sigma,
+    /// Whether the sample variance can be trusted.
+    VarianceTrust,
     /// `∫μt / ∫μmaj`.
     Efficiency,
     /// `∫μmaj`, tentative collisions per crossing.
@@ -82,6 +84,7 @@ impl Term {
         Self::PerCrossing,
         Self::Efficiency,
         Self::Sigma,
+        Self::VarianceTrust,
         Self::Control,
         Self::Residual,
         Self::ControlSample,
@@ -115,6 +118,7 @@ impl Term {
             Self::Transmittance => "T(L), transmittance",
             Self::Escape => "escape",
             Self::Sigma => "σ, standard error",
+            Self::VarianceTrust => "variance trusted / unreliable",
             Self::Efficiency => "efficiency",
             Self::PerCrossing => "tentative collisions per crossing",
             Self::ControlSample => "tc, control sample",
@@ -195,8 +199,16 @@ impl Term {
                  walks that escape estimates T(L)."
             }
             Self::Sigma => {
-                "σ, one standard error of the mean, √(variance / walks): an estimate more than \
-                 4σ from the exact answer is almost surely biased."
+                "σ, one standard error of the mean, √(variance / walks). \"σ off\" counts it in \
+                 the exact σ where the variance has a closed form, else in the sample's: an \
+                 estimate more than 4σ from the exact answer is almost surely biased."
+            }
+            Self::VarianceTrust => {
+                "Whether the sample variance can be trusted. Unreliable when a few walks carry it: \
+                 VOV = Σd⁴/(Σd²)² − 1/N above 0.1, one walk holding over 20 % of Σd² (d = a walk's \
+                 estimate minus the mean), or every walk alike while the exact answer differs. A \
+                 heavy tail (an infinite variance) or a rare event seen too few times does this: \
+                 σ then means nothing, and the comparison does not rank by it."
             }
             Self::Efficiency => {
                 "Efficiency ∫μt/∫μmaj: the share of tentative collisions that are real; 1 is a \

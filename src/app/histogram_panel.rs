@@ -240,10 +240,16 @@ fn light_panel_ui(
                 Some(total) => {
                     let estimate = &total.estimate;
                     let error = estimate.std_error();
-                    let sigmas = exact
-                        .filter(|_| error > 0.0)
-                        .map(|exact| (estimate.mean - exact).abs() / error)
-                        .unwrap_or(0.0);
+                    let variance = nullscope_core::report::VarianceReport::new(
+                        estimate,
+                        exact.unwrap_or(f64::NAN),
+                        None,
+                    );
+                    let sigmas = if exact.is_some() {
+                        estimate_view::sigmas_shown(&variance)
+                    } else {
+                        0.0
+                    };
                     let color = if sigmas > 4.0 {
                         palette::WARNING
                     } else {
@@ -257,6 +263,7 @@ fn light_panel_ui(
                         .color(color),
                     );
                     ui.label(format!("variance per walk {:.3e}", estimate.variance()));
+                    estimate_view::variance_trust_ui(ui, &variance, true);
                     if let Some(exact) = exact.filter(|exact| *exact > 0.0) {
                         ui.label(format!(
                             "relative error per walk σ/L_ss = {:.3}",
@@ -691,9 +698,16 @@ impl HistogramPanel {
             estimate,
             estimate_name: if free_path { "escaped" } else { "estimate" },
         };
-        let per_walk_sigma = total
-            .filter(|total| total.walks() > 1)
-            .map(|total| total.estimate.variance().sqrt());
+        // The core's judgement of the run: σ off in both units, and whether the sample
+        // variance can be trusted.
+        let variance = total.filter(|total| total.walks() > 1).map(|total| {
+            nullscope_core::report::VarianceReport::new(
+                &total.estimate,
+                exact_transmittance,
+                exact_variance,
+            )
+        });
+        let per_walk_sigma = variance.as_ref().map(|variance| variance.estimate.sqrt());
         let exact_sigma = exact_variance.map(f64::sqrt);
         let top = curve
             .iter()
@@ -773,7 +787,7 @@ impl HistogramPanel {
                     Term::Transmittance,
                 );
                 estimate_view::estimate_line_ui(ui, &line, 66.0);
-                estimate_view::estimate_figures_ui(ui, &line, per_walk_sigma, exact_sigma, walks);
+                estimate_view::estimate_figures_ui(ui, &line, variance.as_ref(), walks);
                 let left = ui.available_height();
                 if free_path && left > 60.0 {
                     estimate_view::convergence_ui(

@@ -2,6 +2,9 @@
 //! The status bar: walks, walks per second, frame time, `T(L)` against the exact value, cost
 //! against the expected, the majorant's efficiency, and the core's warnings.
 
+use nullscope_core::report::VarianceReport;
+
+use super::estimate_view::{sigmas_off, sigmas_shown, variance_trust_ui};
 use super::glossary::{Term, explained};
 use super::palette::{self, MAJ};
 use super::plot::CHANNEL_WORDS;
@@ -71,11 +74,8 @@ impl StatusBar {
                     let estimate = total.estimate.mean;
                     let error = total.estimate.std_error();
                     let exact = derived.reference.single_scattering.unwrap_or(f64::NAN);
-                    let sigmas = if error > 0.0 {
-                        (estimate - exact).abs() / error
-                    } else {
-                        0.0
-                    };
+                    let variance = VarianceReport::new(&total.estimate, exact, None);
+                    let sigmas = sigmas_shown(&variance);
                     let text = format!(
                         "L_ss = {estimate:.6} ± {error:.2e} (exact {exact:.6}, {sigmas:.1}σ off)"
                     );
@@ -85,6 +85,7 @@ impl StatusBar {
                         ui.visuals().text_color()
                     };
                     ui.label(emphasis(egui::RichText::new(text).color(color)));
+                    variance_trust_ui(ui, &variance, false);
                 }
                 None if light => {
                     let exact = derived.reference.single_scattering.unwrap_or(f64::NAN);
@@ -97,11 +98,7 @@ impl StatusBar {
                             let welford = &channels.estimate[channel];
                             let (estimate, error) = (welford.mean, welford.std_error());
                             let exact = references[channel].transmittance;
-                            let sigmas = if error > 0.0 {
-                                (estimate - exact).abs() / error
-                            } else {
-                                0.0
-                            };
+                            let sigmas = sigmas_off(estimate, error, exact);
                             let text = format!(
                                 "T(L) {} {estimate:.5} ± {error:.5} (exact {exact:.5}, \
                                  {sigmas:.1}σ)",
@@ -114,16 +111,26 @@ impl StatusBar {
                             };
                             ui.label(emphasis(egui::RichText::new(text).color(color)));
                         }
+                        // The run's estimate is the mean over the channels: its variance is
+                        // judged once.
+                        let exact = references
+                            .iter()
+                            .map(|reference| reference.transmittance)
+                            .sum::<f64>()
+                            / references.len() as f64;
+                        variance_trust_ui(
+                            ui,
+                            &VarianceReport::new(&total.estimate, exact, None),
+                            false,
+                        );
                     }
                 }
                 Some(total) => {
                     let estimate = total.estimate.mean;
                     let error = total.estimate.std_error();
-                    let sigmas = if error > 0.0 {
-                        (estimate - exact).abs() / error
-                    } else {
-                        0.0
-                    };
+                    let variance =
+                        VarianceReport::new(&total.estimate, exact, analysis.expected.variance);
+                    let sigmas = sigmas_shown(&variance);
                     let text = transmittance_text(estimate, error, exact, sigmas);
                     let color = if sigmas > 4.0 {
                         palette::WARNING
@@ -134,6 +141,7 @@ impl StatusBar {
                         ui.label(emphasis(egui::RichText::new(text).color(color))),
                         Term::Sigma,
                     );
+                    variance_trust_ui(ui, &variance, false);
                 }
                 None => match &derived.channels {
                     Some(references) => {

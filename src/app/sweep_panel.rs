@@ -13,6 +13,7 @@ use nullscope_core::sweep::{SweepPoint, SweepSettings, best};
 
 use super::Model;
 use super::background::BackgroundJob;
+use super::glossary::{Term, explained};
 use super::palette;
 
 /// What the sweep thread sends: a point of the scale sweep (`true`) or of the cell sweep.
@@ -164,6 +165,44 @@ impl SweepPanel {
             )
             .small(),
         );
+        // Why ratio tracking's efficiency rises with the scale, from the core's closed forms
+        // at the tight point: read cold, the rising curve looks like a bug.
+        let tight = self.scales.iter().find(|point| point.scale == 1.0);
+        if let Some(limit) = tight.and_then(|tight| {
+            nullscope_core::sweep::loose_limit(
+                model.method,
+                tight,
+                model.doc().derived().exact_transmittance(),
+            )
+        }) {
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(limit.explanation)
+                        .small()
+                        .color(palette::ESCAPE),
+                )
+                .wrap(),
+            );
+        }
+        let unreliable = self
+            .scales
+            .iter()
+            .chain(&self.cells)
+            .filter(|point| point.efficiency.is_nan())
+            .count();
+        if unreliable > 0 {
+            explained(
+                ui.label(
+                    egui::RichText::new(format!(
+                        "{unreliable} point(s) left out of the efficiency curve: their sample \
+                         variance is unreliable and there is no closed form"
+                    ))
+                    .small()
+                    .color(palette::WARNING),
+                ),
+                Term::VarianceTrust,
+            );
+        }
         let width = (ui.available_width() - 12.0) / 2.0;
         let height = (ui.available_height() - 8.0).max(160.0);
         ui.horizontal(|ui| {
@@ -240,16 +279,18 @@ fn sweep_plot_ui(
                     reference.cost,
                 ),
             ] {
+                // A point whose variance cannot be trusted has no efficiency (NaN): left out.
                 let line: Vec<[f64; 2]> = points
                     .iter()
                     .map(|point| [x(point), relative(value(point), base)])
+                    .filter(|xy| !xy[1].is_nan())
                     .collect();
                 plot_ui.line(Line::new(name, line.clone()).color(color).width(2.0));
                 let biased: Vec<[f64; 2]> = points
                     .iter()
-                    .zip(&line)
-                    .filter(|(point, _)| point.biased)
-                    .map(|(_, xy)| *xy)
+                    .filter(|point| point.biased)
+                    .map(|point| [x(point), relative(value(point), base)])
+                    .filter(|xy| !xy[1].is_nan())
                     .collect();
                 plot_ui.points(
                     Points::new("", biased)
@@ -260,8 +301,9 @@ fn sweep_plot_ui(
                 if name == "efficiency"
                     && let Some(best) = best_index
                 {
+                    let point = &points[best];
                     plot_ui.points(
-                        Points::new("best", vec![line[best]])
+                        Points::new("best", vec![[x(point), relative(value(point), base)]])
                             .radius(9.0)
                             .filled(false)
                             .color(palette::ESCAPE),

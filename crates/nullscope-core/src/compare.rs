@@ -58,6 +58,8 @@ pub struct CompareRow {
     pub bias: f64,
     /// `|bias| / std_error`.
     pub sigmas_off: f64,
+    /// `|bias|` over the exact standard error `σ/√N`, where the exact variance is known.
+    pub sigmas_off_exact: Option<f64>,
     /// Whether the method is biased here: by construction (ray marching), or because it needs a
     /// bounding majorant and this one does not bound, or because walks hit the cap.
     pub biased: bool,
@@ -67,6 +69,12 @@ pub struct CompareRow {
     pub variance: f64,
     /// Its closed form, where one exists.
     pub exact_variance: Option<f64>,
+    /// Which variance `efficiency` is made of: the exact one, the sample's, or none, when the
+    /// sample's cannot be trusted and no closed form exists.
+    pub efficiency_from: VarianceSource,
+    /// Why the sample variance cannot be trusted, where it cannot (whether or not the exact one
+    /// stands in for it).
+    pub variance_unreliable: Option<String>,
     /// Mean lookups of `μt` per walk.
     pub lookups_per_walk: f64,
     /// Its closed form, where one exists.
@@ -75,7 +83,8 @@ pub struct CompareRow {
     pub tentative_per_walk: f64,
     /// Its closed form, where one exists.
     pub expected_tentative_per_walk: Option<f64>,
-    /// `1 / (variance × lookups per walk)`: infinite for a zero-variance method.
+    /// `1 / (variance × lookups per walk)`, with the variance `efficiency_from` says: infinite
+    /// for a zero-variance method, NaN (`null`) where no variance can be trusted.
     pub efficiency: f64,
     /// `efficiency` over the baseline's (delta tracking for `T(L)`, light-delta for `L_ss`), when
     /// the baseline ran.
@@ -84,6 +93,18 @@ pub struct CompareRow {
     pub nanoseconds_per_walk: f64,
     /// Walks run.
     pub walks: u64,
+}
+
+/// Where the variance of an efficiency comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VarianceSource {
+    /// The closed form.
+    Exact,
+    /// The sample's, which passed [`crate::stats::VarianceCheck`].
+    Sample,
+    /// None: the sample's failed the check and there is no closed form. The row is not ranked.
+    Unreliable,
 }
 
 /// A method that does not apply to the scene, and why.
@@ -139,13 +160,8 @@ pub fn row_from_report(method: Method, report: &Report, why_biased: Option<Strin
         ),
     };
     let bias = estimate - exact;
-    let sigmas_off = if std_error > 0.0 {
-        bias.abs() / std_error
-    } else if bias == 0.0 {
-        0.0
-    } else {
-        f64::INFINITY
-    };
+    // The report's, whose standard error is floored at double precision's resolution.
+    let sigmas_off = report.variance.sigmas_off.abs();
     // The run's own warnings say it best ("majorant does not bound on [1.106, 1.294]: delta is
     // biased here"); else what is known of the method, else the cap.
     let why_biased = report
@@ -159,11 +175,17 @@ pub fn row_from_report(method: Method, report: &Report, why_biased: Option<Strin
         });
     let variance = report.variance.estimate;
     let lookups = report.cost.lookups_per_walk;
-    let efficiency = if variance * lookups > 0.0 {
-        1.0 / (variance * lookups)
-    } else {
-        f64::INFINITY
+    let efficiency_from = match (report.variance.exact, report.variance.reliable) {
+        (Some(_), _) => VarianceSource::Exact,
+        (None, true) => VarianceSource::Sample,
+        (None, false) => VarianceSource::Unreliable,
     };
+    let efficiency = match report.variance.trusted() {
+        Some(trusted) if trusted * lookups > 0.0 => 1.0 / (trusted * lookups),
+        Some(_) => f64::INFINITY,
+        None => f64::NAN,
+    };
+    let sigmas_off_exact = report.variance.sigmas_off_exact.map(f64::abs);
     CompareRow {
         method: method.name(),
         quantity,
@@ -172,10 +194,13 @@ pub fn row_from_report(method: Method, report: &Report, why_biased: Option<Strin
         exact,
         bias,
         sigmas_off,
+        sigmas_off_exact,
         biased: why_biased.is_some(),
         why_biased,
         variance,
         exact_variance: report.variance.exact,
+        efficiency_from,
+        variance_unreliable: report.variance.reason.clone(),
         lookups_per_walk: lookups,
         expected_lookups_per_walk: report.cost.expected_lookups_per_walk,
         tentative_per_walk: report.cost.tentative_per_walk,
@@ -216,7 +241,8 @@ pub fn set_relative_efficiencies(rows: &mut [CompareRow]) {
         };
         row.relative_efficiency = base
             .filter(|base| base.is_finite() && *base > 0.0)
-            .map(|base| row.efficiency / base);
+            .map(|base| row.efficiency / base)
+            .filter(|relative| !relative.is_nan());
     }
 }
 

@@ -11,7 +11,9 @@ use super::exact::Reference;
 use super::methods::{Family, Method, RunOptions};
 use super::scene::Scene;
 use super::spectrum::{CHANNEL_NAMES, CHANNELS};
-use super::stats::{Accumulator, RunControl, SampleSink, run_parallel_with_samples};
+use super::stats::{
+    Accumulator, RunControl, SampleSink, VarianceCheck, Welford, run_parallel_with_samples,
+};
 use super::trace::{Event, EventKind};
 
 /// Number of histogram bins of a report.
@@ -28,13 +30,73 @@ pub struct TransmittanceReport {
     pub exact: Option<f64>,
 }
 
-/// The variance of the per-walk estimate.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+/// The relative floor of the standard error in [`VarianceReport::sigmas_off`]: the resolution of a
+/// mean of many walks in double precision.
+pub const Z_RESOLUTION: f64 = 1e-13;
+
+/// The variance of the per-walk estimate, whether the sample's can be trusted, and how far the
+/// estimate lies from the exact answer in units of each.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct VarianceReport {
     /// The sample variance.
     pub estimate: f64,
     /// The closed form, where one exists.
     pub exact: Option<f64>,
+    /// Whether the sample variance can be trusted ([`VarianceCheck`]).
+    pub reliable: bool,
+    /// Why it cannot, where it cannot.
+    pub reason: Option<String>,
+    /// [`crate::stats::Welford::variance_of_variance`], one statistic the verdict rests on
+    /// (`null` when every walk gave the same value).
+    pub variance_of_variance: f64,
+    /// [`crate::stats::Welford::largest_share`], the other.
+    pub largest_share: f64,
+    /// `(estimate − exact) / (s/√N)`, with the sample's standard deviation `s`.
+    pub sigmas_off: f64,
+    /// `(estimate − exact) / (σ/√N)`, with the exact `σ`, where it is known: the distance that a
+    /// heavy tail cannot hide.
+    pub sigmas_off_exact: Option<f64>,
+}
+
+impl VarianceReport {
+    /// The report of the per-walk estimates `estimate` against the exact mean `exact_mean` and,
+    /// where one exists, the exact variance.
+    pub fn new(estimate: &Welford, exact_mean: f64, exact_variance: Option<f64>) -> Self {
+        let check = VarianceCheck::of(estimate, Some(exact_mean), exact_variance);
+        let deviation = estimate.mean - exact_mean;
+        // Double precision resolves a mean of many walks to about 1e-13 of itself: a smaller
+        // standard error would call rounding a bias.
+        let resolution = Z_RESOLUTION * exact_mean.abs();
+        let sigmas = |std_error: f64| {
+            let std_error = std_error.max(resolution);
+            if std_error > 0.0 {
+                deviation / std_error
+            } else if deviation == 0.0 {
+                0.0
+            } else {
+                deviation.signum() * f64::INFINITY
+            }
+        };
+        let walks = estimate.count.max(1) as f64;
+        Self {
+            estimate: estimate.variance(),
+            exact: exact_variance,
+            reliable: check.reliable,
+            reason: check.reason,
+            variance_of_variance: check.variance_of_variance,
+            largest_share: check.largest_share,
+            sigmas_off: sigmas(estimate.std_error()),
+            sigmas_off_exact: exact_variance
+                .filter(|variance| variance.is_finite() && *variance >= 0.0)
+                .map(|variance| sigmas((variance / walks).sqrt())),
+        }
+    }
+
+    /// The variance a comparison ranks by: the exact one where known, else the sample's when it
+    /// is reliable; `None` when neither can be trusted.
+    pub fn trusted(&self) -> Option<f64> {
+        self.exact.or(self.reliable.then_some(self.estimate))
+    }
 }
 
 /// Cost per walk.
@@ -257,10 +319,15 @@ pub fn run_report(
                     f64::NAN
                 },
             }),
-        variance: VarianceReport {
-            estimate: accumulator.estimate.variance(),
-            exact: expected.variance,
-        },
+        variance: VarianceReport::new(
+            &accumulator.estimate,
+            if light {
+                reference.single_scattering.unwrap_or(f64::NAN)
+            } else {
+                exact_transmittance
+            },
+            expected.variance,
+        ),
         cost: CostReport {
             tentative_per_walk: accumulator.tentative_per_walk(),
             lookups_per_walk: accumulator.lookups_per_walk(),

@@ -77,8 +77,10 @@ impl RunControl<'_> {
 /// Where free-path samples go, in walk order: `(walk_index, sample)`.
 pub type SampleSink<'a> = &'a mut dyn FnMut(u64, Sample<'_>);
 
-/// Welford's running mean and variance, mergeable (Chan et al.).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+/// Welford's running mean and variance, mergeable (Chan et al.), with the third and fourth
+/// central sums and the extremes that [`VarianceCheck`] judges the variance by (the updates and
+/// merges of Pébay 2008).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Welford {
     /// Number of values.
     pub count: u64,
@@ -86,16 +88,44 @@ pub struct Welford {
     pub mean: f64,
     /// Sum of squared deviations from the mean.
     pub m2: f64,
+    /// Sum of cubed deviations from the mean.
+    pub m3: f64,
+    /// Sum of fourth powers of the deviations from the mean.
+    pub m4: f64,
+    /// The smallest value (`+∞` for none).
+    pub min: f64,
+    /// The largest value (`−∞` for none).
+    pub max: f64,
+}
+
+impl Default for Welford {
+    fn default() -> Self {
+        Self {
+            count: 0,
+            mean: 0.0,
+            m2: 0.0,
+            m3: 0.0,
+            m4: 0.0,
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+        }
+    }
 }
 
 impl Welford {
     /// Adds one value.
     #[inline(always)]
     pub fn push(&mut self, value: f64) {
-        self.count += 1;
-        let delta = value - self.mean;
-        self.mean += delta / self.count as f64;
-        self.m2 += delta * (value - self.mean);
+        let one = Self {
+            count: 1,
+            mean: value,
+            m2: 0.0,
+            m3: 0.0,
+            m4: 0.0,
+            min: value,
+            max: value,
+        };
+        self.merge(&one);
     }
 
     /// Adds all the values another accumulator saw.
@@ -107,12 +137,27 @@ impl Welford {
             *self = *other;
             return;
         }
-        let count = self.count + other.count;
+        let (na, nb) = (self.count as f64, other.count as f64);
+        let n = na + nb;
         let delta = other.mean - self.mean;
-        self.mean += delta * other.count as f64 / count as f64;
-        self.m2 +=
-            other.m2 + delta * delta * (self.count as f64 * other.count as f64) / count as f64;
-        self.count = count;
+        let delta_n = delta / n;
+        let delta_n2 = delta_n * delta_n;
+        let m4 = self.m4
+            + other.m4
+            + delta * delta_n * delta_n2 * na * nb * (na * na - na * nb + nb * nb)
+            + 6.0 * delta_n2 * (na * na * other.m2 + nb * nb * self.m2)
+            + 4.0 * delta_n * (na * other.m3 - nb * self.m3);
+        let m3 = self.m3
+            + other.m3
+            + delta * delta_n2 * na * nb * (na - nb)
+            + 3.0 * delta_n * (na * other.m2 - nb * self.m2);
+        self.m2 += other.m2 + delta * delta_n * na * nb;
+        self.m3 = m3;
+        self.m4 = m4;
+        self.mean += delta_n * nb;
+        self.count += other.count;
+        self.min = self.min.min(other.min);
+        self.max = self.max.max(other.max);
     }
 
     /// The sample variance (with `n − 1`); 0 for fewer than two values.
@@ -130,6 +175,123 @@ impl Welford {
             0.0
         } else {
             (self.variance() / self.count as f64).sqrt()
+        }
+    }
+
+    /// The variance of the variance (VOV) of MCNP's statistical checks:
+    /// `Σ(x − x̄)⁴ / (Σ(x − x̄)²)² − 1/N`, the estimated relative variance of the estimated
+    /// variance of the mean. About `2/N` for normal values, `1/k` for a rare event seen `k`
+    /// times; NaN when every value is the same.
+    pub fn variance_of_variance(&self) -> f64 {
+        if self.m2 > 0.0 {
+            self.m4 / (self.m2 * self.m2) - 1.0 / self.count as f64
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// The share of the sum of squared deviations carried by the one value farthest from the
+    /// mean: `max (x − x̄)² / Σ(x − x̄)²`. It falls like `log N / N` for values with a finite
+    /// variance, and stays large under a heavy tail; NaN when every value is the same.
+    pub fn largest_share(&self) -> f64 {
+        if self.m2 > 0.0 {
+            let farthest = (self.max - self.mean)
+                .abs()
+                .max((self.mean - self.min).abs());
+            (farthest * farthest / self.m2).min(1.0)
+        } else {
+            f64::NAN
+        }
+    }
+}
+
+/// The largest VOV ([`Welford::variance_of_variance`]) at which a sample variance is trusted:
+/// MCNP's criterion, 0.1 (the variance of the mean known to about ±30 %). Normal values reach it
+/// at 20 walks, a rare event once it is seen 10 times.
+pub const MAX_VARIANCE_OF_VARIANCE: f64 = 0.1;
+
+/// The largest share of the sum of squared deviations that one walk may carry
+/// ([`Welford::largest_share`]) before the sample variance is not trusted: one walk then sets the
+/// error bar. Chosen from measurements (docs/theory.md §6.3): the largest share seen over every
+/// method with a finite variance on every preset and the hostile scenes was 0.07 at 20 000 walks,
+/// while the heavy-tailed estimators give 0.3–1.
+pub const MAX_LARGEST_SHARE: f64 = 0.2;
+
+/// Whether a sample variance can be trusted: the statistics of the per-walk estimates that say
+/// so, and the verdict.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct VarianceCheck {
+    /// Whether the sample variance (and so `σ/√N`) can be trusted.
+    pub reliable: bool,
+    /// Why not, in one sentence; `None` when it can.
+    pub reason: Option<String>,
+    /// [`Welford::variance_of_variance`] (`null` when every walk gave the same value).
+    pub variance_of_variance: f64,
+    /// [`Welford::largest_share`] (`null` when every walk gave the same value).
+    pub largest_share: f64,
+}
+
+impl VarianceCheck {
+    /// Judges the sample variance of `estimate`. The exact mean and the closed-form variance,
+    /// where known, tell a zero-variance estimator from a sample that has not yet seen the walks
+    /// that differ.
+    pub fn of(estimate: &Welford, exact_mean: Option<f64>, exact: Option<f64>) -> Self {
+        let variance_of_variance = estimate.variance_of_variance();
+        let largest_share = estimate.largest_share();
+        let unreliable = |reason: String| Self {
+            reliable: false,
+            reason: Some(reason),
+            variance_of_variance,
+            largest_share,
+        };
+        if estimate.count < 2 {
+            return unreliable("fewer than two walks: no variance yet".into());
+        }
+        if estimate.m2 == 0.0 {
+            if let Some(exact) = exact.filter(|&exact| exact > 0.0) {
+                return unreliable(format!(
+                    "every walk gave {}, but the exact variance is {exact:.3e}: the sample has not \
+                     seen the walks that differ",
+                    estimate.mean
+                ));
+            }
+            if let Some(mean) = exact_mean.filter(|&mean| {
+                (estimate.mean - mean).abs() > 1e-12 * mean.abs().max(f64::MIN_POSITIVE)
+            }) {
+                return unreliable(format!(
+                    "every walk gave {}, but the exact answer is {mean:.6e}: the sample has not \
+                     seen the walks that differ (a rare event)",
+                    estimate.mean
+                ));
+            }
+            // Every walk the same, and nothing says otherwise: a zero-variance estimator.
+            return Self {
+                reliable: true,
+                reason: None,
+                variance_of_variance,
+                largest_share,
+            };
+        }
+        if variance_of_variance > MAX_VARIANCE_OF_VARIANCE {
+            return unreliable(format!(
+                "VOV = Σd⁴/(Σd²)² − 1/N is {variance_of_variance:.3} > {MAX_VARIANCE_OF_VARIANCE}: \
+                 the variance rests on a few walks (a heavy tail, or a rare event seen too few \
+                 times)"
+            ));
+        }
+        if largest_share > MAX_LARGEST_SHARE {
+            return unreliable(format!(
+                "one walk carries {:.0} % of the sum of squared deviations (more than {:.0} %): \
+                 the variance is set by its largest walk, the mark of a heavy tail",
+                100.0 * largest_share,
+                100.0 * MAX_LARGEST_SHARE
+            ));
+        }
+        Self {
+            reliable: true,
+            reason: None,
+            variance_of_variance,
+            largest_share,
         }
     }
 }
@@ -503,14 +665,33 @@ impl<S: FnMut(u64, &FreePathSample)> WalkSink for RangeSink<'_, S> {
     }
 }
 
-/// Sums of values less a shift (the first value), for the mean and variance of a few thousand
+/// Sums of powers of values less a shift (the first value), for the moments of a few thousand
 /// values without a division per value.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 struct ShiftedSums {
     count: u64,
     shift: f64,
     sum: f64,
     sum_of_squares: f64,
+    sum_of_cubes: f64,
+    sum_of_fourths: f64,
+    min: f64,
+    max: f64,
+}
+
+impl Default for ShiftedSums {
+    fn default() -> Self {
+        Self {
+            count: 0,
+            shift: 0.0,
+            sum: 0.0,
+            sum_of_squares: 0.0,
+            sum_of_cubes: 0.0,
+            sum_of_fourths: 0.0,
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+        }
+    }
 }
 
 impl ShiftedSums {
@@ -521,8 +702,13 @@ impl ShiftedSums {
         }
         self.count += 1;
         let deviation = value - self.shift;
+        let square = deviation * deviation;
         self.sum += deviation;
-        self.sum_of_squares += deviation * deviation;
+        self.sum_of_squares += square;
+        self.sum_of_cubes += square * deviation;
+        self.sum_of_fourths += square * square;
+        self.min = self.min.min(value);
+        self.max = self.max.max(value);
     }
 
     fn welford(&self) -> Welford {
@@ -530,11 +716,20 @@ impl ShiftedSums {
             return Welford::default();
         }
         let n = self.count as f64;
-        let mean_deviation = self.sum / n;
+        let d = self.sum / n;
+        let (s2, s3, s4) = (self.sum_of_squares, self.sum_of_cubes, self.sum_of_fourths);
+        // Central sums from the shifted ones.
+        let m2 = (s2 - self.sum * d).max(0.0);
+        let m3 = s3 - 3.0 * d * s2 + 2.0 * n * d * d * d;
+        let m4 = (s4 - 4.0 * d * s3 + 6.0 * d * d * s2 - 3.0 * n * d * d * d * d).max(0.0);
         Welford {
             count: self.count,
-            mean: self.shift + mean_deviation,
-            m2: (self.sum_of_squares - self.sum * mean_deviation).max(0.0),
+            mean: self.shift + d,
+            m2,
+            m3,
+            m4,
+            min: self.min,
+            max: self.max,
         }
     }
 }
@@ -654,6 +849,126 @@ pub fn run_parallel_with_samples(
 mod tests {
     use super::*;
     use crate::Method;
+
+    /// The central sums of `values`, computed directly.
+    fn direct_moments(values: &[f64]) -> (f64, f64, f64, f64) {
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let sum = |power: i32| values.iter().map(|x| (x - mean).powi(power)).sum::<f64>();
+        (mean, sum(2), sum(3), sum(4))
+    }
+
+    #[test]
+    fn pushed_shifted_and_merged_moments_are_the_direct_ones() {
+        // Skewed values of three magnitudes, cut unevenly: every path to the moments agrees.
+        let values: Vec<f64> = (0..1000)
+            .map(|i| {
+                let x = f64::from(i);
+                (x * 0.37).sin().powi(3) * 10.0 + if i % 97 == 0 { 50.0 } else { 0.0 } + 3.0
+            })
+            .collect();
+        let (mean, m2, m3, m4) = direct_moments(&values);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+        let mut pushed = Welford::default();
+        values.iter().for_each(|&x| pushed.push(x));
+        let mut merged = Welford::default();
+        for part in values.chunks(137) {
+            let mut shifted = ShiftedSums::default();
+            part.iter().for_each(|&x| shifted.push(x));
+            merged.merge(&shifted.welford());
+        }
+        for (name, welford) in [("pushed", pushed), ("merged", merged)] {
+            assert_eq!(welford.count, 1000, "{name}");
+            assert!(close(welford.mean, mean), "{name}: mean {}", welford.mean);
+            assert!(
+                close(welford.m2, m2),
+                "{name}: m2 {} against {m2}",
+                welford.m2
+            );
+            assert!(
+                close(welford.m3, m3),
+                "{name}: m3 {} against {m3}",
+                welford.m3
+            );
+            assert!(
+                close(welford.m4, m4),
+                "{name}: m4 {} against {m4}",
+                welford.m4
+            );
+            assert_eq!(
+                welford.min,
+                values.iter().copied().fold(f64::INFINITY, f64::min)
+            );
+            assert_eq!(
+                welford.max,
+                values.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            );
+        }
+        // VOV and the largest share from their definitions.
+        let vov = m4 / (m2 * m2) - 1e-3;
+        assert!(close(pushed.variance_of_variance(), vov));
+        let farthest = values
+            .iter()
+            .map(|x| (x - mean).powi(2))
+            .fold(0.0, f64::max);
+        assert!(close(pushed.largest_share(), farthest / m2));
+    }
+
+    #[test]
+    fn the_variance_check_passes_normal_values_and_fails_heavy_tails_and_unseen_events() {
+        let mut rng = crate::walker::walk_rng(7, 0);
+        let mut uniform = || crate::walker::uniform(&mut rng);
+        // 20 000 uniform values: VOV ≈ 1.8/N, largest share ≈ 3/(N) · ¼ … tiny.
+        let mut flat = Welford::default();
+        (0..20_000).for_each(|_| flat.push(uniform()));
+        let check = VarianceCheck::of(&flat, Some(0.5), Some(1.0 / 12.0));
+        assert!(check.reliable, "{check:?}");
+        assert!(check.variance_of_variance < 1e-3, "{check:?}");
+        // Pareto values of tail index α (a finite mean; an infinite variance for α < 2).
+        let fired = |alpha: f64, values: u32| {
+            (0..20)
+                .filter(|&seed| {
+                    let mut rng = crate::walker::walk_rng(100 + seed, u64::from(values));
+                    let mut pareto = Welford::default();
+                    (0..values).for_each(|_| {
+                        pareto.push((1.0 - crate::walker::uniform(&mut rng)).powf(-1.0 / alpha));
+                    });
+                    !VarianceCheck::of(&pareto, Some(alpha / (alpha - 1.0)), None).reliable
+                })
+                .count()
+        };
+        // An infinite variance is caught in most seeds (18 of 20 here, 14 at 200 000 values);
+        // a tail of index 3 (a finite variance) or 5 (a finite fourth moment) in none.
+        assert!(fired(1.5, 20_000) >= 15, "{}", fired(1.5, 20_000));
+        assert!(fired(1.5, 200_000) >= 12, "{}", fired(1.5, 200_000));
+        assert_eq!(fired(3.0, 200_000), 0);
+        assert_eq!(fired(5.0, 200_000), 0);
+        // A constant that is the exact answer: a zero-variance estimator.
+        let mut constant = Welford::default();
+        (0..100).for_each(|_| constant.push(0.25));
+        assert!(VarianceCheck::of(&constant, Some(0.25), Some(0.0)).reliable);
+        assert!(VarianceCheck::of(&constant, Some(0.25), None).reliable);
+        // Zeros against a positive exact mean or variance: the rare event was not seen.
+        let mut zeros = Welford::default();
+        (0..100).for_each(|_| zeros.push(0.0));
+        let unseen = VarianceCheck::of(&zeros, Some(1e-13), None);
+        assert!(!unseen.reliable && unseen.reason.is_some_and(|r| r.contains("rare")));
+        assert!(!VarianceCheck::of(&zeros, Some(0.0), Some(1e-13)).reliable);
+        // A rare event seen 5 times in 10 000: VOV ≈ 1/5.
+        let mut rare = Welford::default();
+        (0..10_000).for_each(|i| rare.push(if i % 2000 == 0 { 1.0 } else { 0.0 }));
+        let check = VarianceCheck::of(&rare, Some(5e-4), Some(5e-4 * (1.0 - 5e-4)));
+        assert!(!check.reliable, "{check:?}");
+        assert!((check.variance_of_variance - 0.2).abs() < 0.01, "{check:?}");
+        // Seen 50 times: VOV ≈ 1/50, trusted.
+        let mut seen = Welford::default();
+        (0..10_000).for_each(|i| seen.push(if i % 200 == 0 { 1.0 } else { 0.0 }));
+        assert!(VarianceCheck::of(&seen, Some(5e-3), None).reliable);
+        // Fewer than two walks.
+        let mut one = Welford::default();
+        one.push(1.0);
+        assert!(!VarianceCheck::of(&one, None, None).reliable);
+    }
 
     #[test]
     fn unweighted_bin_errors_are_the_binomial_ones() {

@@ -60,6 +60,9 @@ pub struct SweepPoint {
     pub variance: f64,
     /// Whether `variance` is the closed form.
     pub variance_exact: bool,
+    /// Why the sample variance cannot be trusted, where it cannot; with no closed form either,
+    /// the point's efficiency is NaN (`null`) and it is never the best.
+    pub variance_unreliable: Option<String>,
     /// Lookups per walk: the closed form where one exists, else measured.
     pub lookups: f64,
     /// Whether `lookups` is the closed form.
@@ -70,6 +73,16 @@ pub struct SweepPoint {
     pub cost: f64,
     /// `1 / (variance × cost)`.
     pub efficiency: f64,
+}
+
+/// Why ratio tracking's efficiency rises as its majorant loosens, and the bound it rises to.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LooseLimit {
+    /// `1 / (T² ∫m ∫μt²/m)` for the tight fit `m`: the efficiency that scaling the majorant up
+    /// approaches, from below, and never passes.
+    pub efficiency: f64,
+    /// The reason, in words, with the limit.
+    pub explanation: String,
 }
 
 /// Both sweeps of one method on one scene.
@@ -98,6 +111,36 @@ pub struct Sweep {
     /// The tight grid of equal cells that costs least per unit of efficiency at the crossing
     /// weight, from the closed forms alone (no walks).
     pub suggestion: GridSuggestion,
+    /// For ratio tracking (and its power-series twin), why its efficiency rises with the scale.
+    pub loose_limit: Option<LooseLimit>,
+}
+
+/// For a method whose variance is ratio tracking's, `T²(exp(∫μt²/μ̄) − 1)`, the limit of its
+/// efficiency as the majorant is scaled up, from the tight point (scale 1). With `μ̄ = s m`, the
+/// variance is `T²(exp(A/s) − 1)` with `A = ∫μt²/m` and the lookups `s ∫m`, so variance × lookups
+/// is `T² ∫m A (exp(A/s) − 1)/(A/s)`, which falls toward `T² ∫m A` as `s` grows (`(eˣ − 1)/x`
+/// falls toward 1 as `x` does): the efficiency rises to `1/(T² ∫m A)`.
+pub fn loose_limit(method: Method, tight: &SweepPoint, transmittance: f64) -> Option<LooseLimit> {
+    if !matches!(method, Method::Ratio | Method::PseriesRatio) || !tight.variance_exact {
+        return None;
+    }
+    let t2 = transmittance * transmittance;
+    let a = (tight.variance / t2).ln_1p();
+    let product = t2 * tight.majorant_integral * a;
+    if !(product.is_finite() && product > 0.0) {
+        return None;
+    }
+    let efficiency = 1.0 / product;
+    Some(LooseLimit {
+        efficiency,
+        explanation: format!(
+            "why efficiency rises with a looser majorant: ratio tracking's variance \
+             T²(exp(∫μt²/μ̄) − 1) falls like 1/scale while its lookups ∫μ̄ grow like scale, so \
+             variance × lookups falls toward T²·∫μ̄·∫μt²/μ̄ (at scale 1) = {product:.4e}: the \
+             efficiency rises toward 1/that = {efficiency:.4e} and never passes it (the cost of a \
+             walk grows without bound on the way)"
+        ),
+    })
 }
 
 /// The cell count a scene's majorant sweeps its scale at.
@@ -153,8 +196,8 @@ pub fn sweep_point(
             transmittance.exact.unwrap_or(f64::NAN),
         ),
     };
-    let sigmas_off = if std_error > 0.0 {
-        (estimate - exact).abs() / std_error
+    let sigmas_off = if std_error > 0.0 || estimate != exact {
+        report.variance.sigmas_off.abs()
     } else {
         0.0
     };
@@ -164,6 +207,8 @@ pub fn sweep_point(
         Some(exact) => (exact, true),
         None => (report.variance.estimate, false),
     };
+    let variance_unreliable = report.variance.reason.clone();
+    let trusted = variance_exact || report.variance.reliable;
     let (lookups, lookups_exact) = match report.cost.expected_lookups_per_walk {
         Some(expected) => (expected, true),
         None => (report.cost.lookups_per_walk, false),
@@ -180,7 +225,9 @@ pub fn sweep_point(
         cells as f64
     };
     let cost = lookups + crossing_weight * crossings;
-    let efficiency = if variance * cost > 0.0 {
+    let efficiency = if !trusted {
+        f64::NAN
+    } else if variance * cost > 0.0 {
         1.0 / (variance * cost)
     } else {
         f64::INFINITY
@@ -194,6 +241,7 @@ pub fn sweep_point(
         sigmas_off,
         variance,
         variance_exact,
+        variance_unreliable,
         lookups,
         lookups_exact,
         crossings,
@@ -246,7 +294,12 @@ pub fn sweep(
         check_bound(&scene.medium, &scene.majorant.function, false).bounding,
         settings.crossing_weight,
     );
+    let loose_limit = scales
+        .iter()
+        .find(|point| point.scale == 1.0)
+        .and_then(|tight| loose_limit(method, tight, (-scene.medium.total_optical_depth()).exp()));
     Ok(Sweep {
+        loose_limit,
         current,
         suggestion: suggest_grid(&scene.medium, settings.crossing_weight),
         scene: scene.file.name.clone(),

@@ -330,3 +330,113 @@ fn delta_trackers_give_no_closed_forms_under_a_majorant_that_does_not_bound() {
 fn setup_of(id: &str) -> std::sync::Arc<Setup> {
     setup(&preset(id))
 }
+
+/// A homogeneous medium of `sigma_t` over `length` under the constant majorant `sigma_maj`.
+fn homogeneous(sigma_t: f64, length: f64, sigma_maj: f64) -> std::sync::Arc<Setup> {
+    setup(&scene_from_json(&format!(
+        r#"{{"length": {length}, "extinction": [{{"homogeneous": {sigma_t}}}],
+            "albedo": 0.5, "majorant": {{"constant": {sigma_maj}}}}}"#
+    )))
+}
+
+#[test]
+fn pseries_cumulative_moments_match_their_closed_form_in_a_homogeneous_medium() {
+    use nullscope_core::methods::pseries_cumulative::homogeneous_moments;
+    // The preset, a loose majorant, one that does not bound (a < 0: the terms alternate), and a
+    // thick medium.
+    for (what, sigma_t, length, sigma_maj) in [
+        ("homogeneous preset", 0.8, 2.0, 1.5),
+        ("loose", 0.8, 2.0, 8.0),
+        ("not bounding", 0.8, 2.0, 0.5),
+        ("thick", 5.0, 4.0, 6.0),
+    ] {
+        let setup = homogeneous(sigma_t, length, sigma_maj);
+        let moments = homogeneous_moments(&setup).expect("a homogeneous medium");
+        let exact_t = (-sigma_t * length).exp();
+        // The sum over stopping points is the series itself: its mean is T(L).
+        assert!(
+            (moments.raw[0] - 1.0).abs() < 1e-12,
+            "{what}: {:?}",
+            moments.raw
+        );
+        assert!(
+            (moments.raw[1] - exact_t).abs() < 1e-12 * exact_t,
+            "{what}: E = {} against T = {exact_t}",
+            moments.raw[1]
+        );
+        let variance = moments.central[2];
+        let detailed = run_detailed(Method::PseriesCumulative, &setup, 41, WALKS);
+        common::assert_within_4_sigma(what, &detailed.estimate, exact_t);
+        assert_variance(
+            &format!("pseries-cumulative, {what}"),
+            &detailed.estimate,
+            variance,
+            moments.central[4],
+        );
+        assert_cost(
+            &format!("pseries-cumulative lookups, {what}"),
+            &detailed.lookups,
+            moments.lookups,
+        );
+        // The method reports the closed form.
+        let reference = Reference::new(&setup);
+        let expected = prepare(Method::PseriesCumulative, &setup).expected(&reference);
+        assert_eq!(expected.variance, Some(variance), "{what}");
+    }
+    // Anything but one constant μt under one constant μ̄ has no closed form.
+    assert!(homogeneous_moments(&setup_of("step")).is_none());
+    assert!(homogeneous_moments(&setup_of("smooth-cloud")).is_none());
+}
+
+/// One walk of the cumulative series with the roulette of the first version, `q_k = min(1,
+/// |W_k|)`, in a homogeneous medium where every `w_k = a/k`: the estimator whose variance is
+/// infinite (docs/theory.md §8.3), kept as a fixture.
+fn raw_roulette_walk(a: f64, scale: f64, rng: &mut nullscope_core::walker::WalkRng) -> f64 {
+    let (mut term, mut reach, mut estimate) = (1.0_f64, 1.0_f64, scale);
+    for k in 1..10_000 {
+        term *= a / f64::from(k);
+        let q = term.abs().min(1.0);
+        if q < 1.0 && nullscope_core::walker::uniform(rng) >= q {
+            break;
+        }
+        reach *= q;
+        estimate += scale * term / reach;
+        if term == 0.0 {
+            break;
+        }
+    }
+    estimate
+}
+
+#[test]
+fn the_raw_roulette_has_a_variance_no_sample_agrees_on_and_the_diagnostic_says_so() {
+    use nullscope_core::stats::VarianceCheck;
+    let setup = homogeneous(0.8, 2.0, 1.5);
+    let tau_bar = setup.majorant_depth;
+    let a = tau_bar * (1.0 - 0.8 / 1.5);
+    let exact_t = (-1.6f64).exp();
+    let walks = 20_000;
+    let (mut raw_variances, mut raw_fired) = (Vec::new(), 0);
+    let (mut variances, mut fired) = (Vec::new(), 0);
+    for seed in 0..20 {
+        let mut raw = Welford::default();
+        for walk in 0..walks {
+            let mut rng = nullscope_core::walker::walk_rng(500 + seed, walk);
+            raw.push(raw_roulette_walk(a, (-tau_bar).exp(), &mut rng));
+        }
+        raw_variances.push(raw.variance());
+        raw_fired += usize::from(!VarianceCheck::of(&raw, Some(exact_t), None).reliable);
+        let fixed = common::run(Method::PseriesCumulative, &setup, 500 + seed, walks).estimate;
+        variances.push(fixed.variance());
+        fired += usize::from(!VarianceCheck::of(&fixed, Some(exact_t), None).reliable);
+    }
+    let spread = |v: &[f64]| {
+        v.iter().copied().fold(0.0, f64::max) / v.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    // The raw roulette: sample variances a factor of many apart, and the diagnostic fires in
+    // a good share of the seeds; the fixed one: within a few per cent, and quiet.
+    assert!(spread(&raw_variances) > 5.0, "{raw_variances:?}");
+    assert!(raw_fired >= 5, "fired in {raw_fired} of 20");
+    assert!(spread(&variances) < 1.2, "{variances:?}");
+    assert_eq!(fired, 0);
+}

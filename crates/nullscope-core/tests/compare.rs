@@ -5,7 +5,7 @@
 mod common;
 
 use common::preset;
-use nullscope_core::compare::{Comparison, Quantity, compare};
+use nullscope_core::compare::{Comparison, Quantity, VarianceSource, compare};
 use nullscope_core::methods::{Method, RunOptions};
 use nullscope_core::report::run_report;
 
@@ -98,7 +98,15 @@ fn closed_forms_hold_and_efficiencies_are_relative_to_delta() {
                 row.lookups_per_walk
             );
         }
-        let efficiency = 1.0 / (row.variance * row.lookups_per_walk);
+        // Efficiency from the exact variance where one exists, else from the sample's, which
+        // every method here passes at 5·10⁴ walks.
+        let (variance, from) = match row.exact_variance {
+            Some(exact) => (exact, VarianceSource::Exact),
+            None => (row.variance, VarianceSource::Sample),
+        };
+        assert_eq!(row.efficiency_from, from, "{}", row.method);
+        assert!(row.variance_unreliable.is_none(), "{row:?}");
+        let efficiency = 1.0 / (variance * row.lookups_per_walk);
         assert_eq!(row.efficiency, efficiency, "{}", row.method);
         assert!(row.nanoseconds_per_walk > 0.0);
     }
@@ -239,4 +247,44 @@ fn a_convergence_curve_follows_sigma_over_root_n_and_a_biased_one_levels_off() {
         (last.error - middle.error).abs() < 0.2 * last.error,
         "{middle:?} → {last:?}: the error does not fall once the bias dominates"
     );
+}
+
+#[test]
+fn a_row_whose_variance_cannot_be_trusted_is_not_ranked() {
+    use nullscope_core::compare::{CompareRow, row_from_report, set_relative_efficiencies};
+    use nullscope_core::report::run_report;
+    use nullscope_core::stats::RunControl;
+    // Free-path sampling toward a light 10⁻⁶ from the ray: the score peaks where almost no
+    // free path ends, and 20 000 walks cannot see its variance. Equiangular sampling can.
+    let scene = common::scene_from_json(
+        r#"{"length": 4.0,
+            "extinction": [{"piecewise_linear": [[0.0, 0.4], [1.0, 1.2], [2.5, 0.6], [4.0, 0.9]]}],
+            "albedo": 0.9, "majorant": {"constant": 1.5},
+            "light": {"at": 2.0, "distance": 1e-6, "intensity": 1.0}}"#,
+    );
+    let options = RunOptions::default();
+    let row = |method: Method| -> CompareRow {
+        let (report, _) = run_report(
+            &scene,
+            method,
+            &options,
+            20_000,
+            3,
+            None,
+            RunControl::default(),
+        )
+        .expect("runs");
+        row_from_report(method, &report, None)
+    };
+    let mut rows = vec![row(Method::LightDelta), row(Method::Equiangular)];
+    set_relative_efficiencies(&mut rows);
+    let (free_path, equiangular) = (&rows[0], &rows[1]);
+    assert_eq!(free_path.efficiency_from, VarianceSource::Unreliable);
+    assert!(free_path.efficiency.is_nan());
+    assert!(free_path.variance_unreliable.is_some());
+    // The baseline itself is unranked, so nothing is relative to it.
+    assert_eq!(free_path.relative_efficiency, None);
+    assert_eq!(equiangular.efficiency_from, VarianceSource::Sample);
+    assert!(equiangular.efficiency.is_finite() && equiangular.efficiency > 0.0);
+    assert_eq!(equiangular.relative_efficiency, None);
 }

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use common::{WALKS, assert_within_4_sigma, ks_critical, scene_from_json, setup};
 use nullscope_core::describe::MethodSettings;
 use nullscope_core::exact::Reference;
-use nullscope_core::methods::light::{HEURISTIC, PDF};
+use nullscope_core::methods::light::{HEURISTIC, PDF, STEPS};
 use nullscope_core::methods::{Family, Method, RunOptions, Setup};
 use nullscope_core::scene::{Scene, SceneFormat};
 use nullscope_core::stats::{Accumulator, run_parallel};
@@ -57,6 +57,18 @@ fn light_methods() -> Vec<(String, Method, RunOptions)> {
             with(&PDF, pdf),
         ));
     }
+    // The course's one-sample form with the majorant's pdf: weighted delta tracking, whose
+    // variance is finite.
+    methods.push((
+        "light-tracking majorant, every step from p".to_owned(),
+        Method::LightTracking,
+        RunOptions {
+            settings: MethodSettings::default()
+                .with(&PDF, PDF.choice_value("majorant").expect("a choice"))
+                .with(&STEPS, STEPS.choice_value("pdf").expect("a choice")),
+            ..RunOptions::default()
+        },
+    ));
     for heuristic in ["balance", "power"] {
         methods.push((
             format!("light-mis {heuristic}"),
@@ -150,8 +162,8 @@ fn the_weighted_forms_stay_unbiased_under_a_majorant_that_does_not_bound() {
         checked += 1;
     }
     assert_eq!(
-        checked, 5,
-        "weighted delta, equiangular and the three pdfs of light-tracking"
+        checked, 6,
+        "weighted delta, equiangular, the three pdfs of light-tracking and its one-sample form"
     );
 }
 
@@ -336,5 +348,82 @@ fn bad_lights_name_the_field() {
             .unwrap_err()
             .to_string();
         assert!(error.contains("\"light\""), "{method}: {error}");
+    }
+}
+
+#[test]
+fn every_step_from_the_equiangular_pdf_is_heavy_tailed_and_majorant_steps_are_not() {
+    use nullscope_core::report::run_report;
+    use nullscope_core::stats::RunControl;
+    // A light 0.001 from the ray's end over a medium with many null collisions: a null vertex
+    // far from the light has a tiny equiangular density, and its factor T_μ̄/p grows like r²/D.
+    let scene = scene_from_json(
+        r#"{"length": 4.0,
+            "extinction": [{"piecewise_linear": [[0.0, 0.4], [1.0, 1.2], [2.5, 0.6], [4.0, 0.9]]}],
+            "albedo": 0.9, "majorant": {"constant": 1.5},
+            "light": {"at": 4.0, "distance": 0.001, "intensity": 1.0}}"#,
+    );
+    let with_steps = |steps: &str| RunOptions {
+        settings: MethodSettings::default()
+            .with(&STEPS, STEPS.choice_value(steps).expect("a choice")),
+        ..RunOptions::default()
+    };
+    let exact = Reference::new(&setup(&scene))
+        .single_scattering
+        .expect("a light");
+    assert!((exact - 3.847).abs() < 1e-3, "{exact}");
+    // The one-sample form: warned of, and its sample variance is flagged in most seeds.
+    let every_step = with_steps("pdf");
+    let warnings = Method::LightTracking
+        .prepare(&Arc::new(scene.setup(&every_step).expect("setup")))
+        .expect("prepares")
+        .check()
+        .expect("runs");
+    assert!(
+        warnings.iter().any(|w| w.contains("--steps pdf")),
+        "{warnings:?}"
+    );
+    let mut fired = 0;
+    for seed in 0..10 {
+        let (report, _) = run_report(
+            &scene,
+            Method::LightTracking,
+            &every_step,
+            20_000,
+            seed,
+            None,
+            RunControl::default(),
+        )
+        .expect("runs");
+        fired += usize::from(!report.variance.reliable);
+    }
+    assert!(fired >= 8, "the diagnostic fired in {fired} of 10 seeds");
+    // The default, majorant steps: unbiased, quiet, and no warning.
+    let default = RunOptions::default();
+    let prepared = Method::LightTracking
+        .prepare(&Arc::new(scene.setup(&default).expect("setup")))
+        .expect("prepares");
+    assert!(prepared.check().expect("runs").is_empty());
+    for seed in 0..10 {
+        let (report, accumulator) = run_report(
+            &scene,
+            Method::LightTracking,
+            &default,
+            20_000,
+            seed,
+            None,
+            RunControl::default(),
+        )
+        .expect("runs");
+        assert!(
+            report.variance.reliable,
+            "seed {seed}: {:?}",
+            report.variance
+        );
+        assert_within_4_sigma(
+            &format!("light-tracking, majorant steps, seed {seed}"),
+            &accumulator.estimate,
+            exact,
+        );
     }
 }

@@ -6,13 +6,16 @@
 //! The points `x_j` have density `μ̄/τ̄` (uniform on `[0, L]` under a constant majorant), and
 //! `w_j = τ̄ (1 − μt/μ̄)(x_j) / j`, which is `(μ̄ − μt)(x_j) · L / j` under a constant majorant;
 //! the product `W_k = Π_{j≤k} w_j` has mean `(∫(μ̄ − μt))^k / k!`. The walk adds
-//! `e^{−τ̄} W_k / P(reach k)`, reaching term `k` with probability `min(1, |W_k|)` once term
-//! `k − 1` is in. The series converges whatever the sign of `μ̄ − μt`, so a majorant that does not
-//! bound adds variance and no bias; a cell where `μ̄ = 0` and `μt > 0` is never sampled, and
-//! biases it as it does every tracker.
+//! `e^{−τ̄} W_k / P(reach k)`, reaching term `k` with probability
+//! `q_k = min(1, |W_k| / P(reach k − 1))` once term `k − 1` is in: the roulette is played on the
+//! contribution the term would make, so that no kept term adds more than `e^{−τ̄}` once the
+//! roulette has begun, and the variance is finite (docs/theory.md §8.3 derives it for a
+//! homogeneous medium; a roulette on `|W_k|` alone makes it infinite). The series converges
+//! whatever the sign of `μ̄ − μt`, so a majorant that does not bound adds variance and no bias;
+//! a cell where `μ̄ = 0` and `μt > 0` is never sampled, and biases it as it does every tracker.
 
 use super::ratio::finish_transmittance;
-use super::{MethodInfo, Setup, Stateless, Tracker, WalkResult};
+use super::{Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult};
 use crate::describe::{ESCAPE, EventSpec};
 use crate::error::MethodError;
 use crate::majorant::PiecewiseConstant;
@@ -44,7 +47,8 @@ pub(super) const SERIES_EVENTS: &[EventSpec] = &[TERM, ESCAPE];
 impl Tracker for PseriesCumulative {
     const INFO: MethodInfo = MethodInfo::transmittance(
         "pseries-cumulative",
-        "power series (Georgiev et al. 2019): T ≈ e^(−τ̄) Σ_k W_k / P(reach k), a roulette on |W_k|",
+        "power series (Georgiev et al. 2019): T ≈ e^(−τ̄) Σ_k W_k / P(reach k), a roulette on \
+         |W_k| / P(reach k−1)",
     )
     .on_majorant()
     .with_weights()
@@ -56,13 +60,97 @@ impl Tracker for PseriesCumulative {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        // Term k is reached with probability min(1, |W_k|), known once x_k is looked up.
-        let roulette = |_: u32, term: f64, rng: &mut WalkRng| {
-            let p = term.abs().min(1.0);
+        // Term k is reached with probability min(1, |W_k| / P(reach k−1)), known once x_k is
+        // looked up: `running` is that ratio.
+        let roulette = |_: u32, running: f64, rng: &mut WalkRng| {
+            let p = running.abs().min(1.0);
             (p >= 1.0 || uniform(rng) < p).then_some(p)
         };
         sum_series(setup, rng, recorder, roulette, Lookup::Before)
     }
+
+    fn expected(&self, setup: &Setup, _reference: &Reference) -> Expected {
+        let moments = homogeneous_moments(setup);
+        Expected {
+            tentative: moments.map(|m| m.lookups),
+            lookups: moments.map(|m| m.lookups),
+            variance: moments.map(|m| m.central[2]),
+        }
+    }
+}
+
+/// The exact moments of one walk of [`PseriesCumulative`] (docs/theory.md §8.3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SeriesMoments {
+    /// `E[⟨T⟩^k]` for `k = 0 … 4`: `raw[1]` is `T(L)` (a check of the sum).
+    pub raw: [f64; 5],
+    /// `E[(⟨T⟩ − E⟨T⟩)^k]` for `k = 0 … 4`, summed about the mean (no cancellation of the raw
+    /// moments): `central[2]` is the variance.
+    pub central: [f64; 5],
+    /// The expected lookups (terms tried) per walk.
+    pub lookups: f64,
+}
+
+/// The exact moments of the cumulative estimator in a homogeneous medium under a constant
+/// majorant (`None` for any other setup, or where the walk cap would cut the sum). There every
+/// `w_k = a/k` with `a = τ̄ (1 − μt/μ̄)` is a number, so the walk's only randomness is where the
+/// roulette stops it: with `R_k = W_k / P(reach k)` (`R_0 = 1`), term `k + 1` is reached with
+/// `q = min(1, |R_k a/(k + 1)|)`, and a walk stopped after term `k` estimates
+/// `e^{−τ̄} Σ_{j≤k} R_j`. The moments are sums over `k` of `P(reach k)(1 − q_{k+1})` times a
+/// power of that estimate, to the last term whose probability is not below `1e−300`.
+pub fn homogeneous_moments(setup: &Setup) -> Option<SeriesMoments> {
+    let sigma_t = setup.medium.homogeneous_value()?;
+    let majorant = &setup.majorant;
+    if !majorant.is_constant() || setup.is_chromatic() {
+        return None;
+    }
+    let sigma_maj = majorant.values()[0];
+    let tau_bar = setup.majorant_depth;
+    if !(sigma_maj > 0.0 && tau_bar > 0.0 && tau_bar <= MAX_SERIES_DEPTH) {
+        return None;
+    }
+    let a = tau_bar * (1.0 - sigma_t / sigma_maj);
+    let scale = (-tau_bar).exp();
+    let (mut reach, mut running, mut sum) = (1.0_f64, 1.0_f64, 1.0_f64);
+    // Each stopping point: its probability and its estimate.
+    let mut stops = Vec::new();
+    let mut lookups = 0.0;
+    let mut k: u32 = 0;
+    while reach > 1e-300 {
+        // From term k, one lookup tries term k + 1 (the walk makes it whatever the roulette says).
+        if k >= setup.cap {
+            return None;
+        }
+        lookups += reach;
+        let candidate = running * a / f64::from(k + 1);
+        let q = candidate.abs().min(1.0);
+        stops.push((reach * (1.0 - q), scale * sum));
+        if q == 0.0 {
+            break;
+        }
+        reach *= q;
+        running = candidate / q;
+        sum += running;
+        k += 1;
+    }
+    let moments_about = |centre: f64| {
+        let mut moments = [0.0; 5];
+        for &(probability, estimate) in &stops {
+            let mut power = probability;
+            for moment in &mut moments {
+                *moment += power;
+                power *= estimate - centre;
+            }
+        }
+        moments
+    };
+    let raw = moments_about(0.0);
+    let central = moments_about(raw[1]);
+    Some(SeriesMoments {
+        raw,
+        central,
+        lookups,
+    })
 }
 
 /// The terms a cumulative series takes with no roulette when every `|w_j|` is `τ̄/j` (a loose
@@ -134,10 +222,10 @@ pub(super) fn check_series(
     super::common_check(info, setup)
 }
 
-/// One walk of a power series `e^{−τ̄} Σ_k W_k / P(reach k)`, its points drawn from `μ̄`: `roulette(k,
-/// W_k, rng)` says whether term `k ≥ 1` is reached, with the probability of that given term
-/// `k − 1` (`None` ends the sum). Under [`Lookup::After`] it is called before `x_k` is looked up,
-/// with `W_(k−1)`.
+/// One walk of a power series `e^{−τ̄} Σ_k W_k / P(reach k)`, its points drawn from `μ̄`:
+/// `roulette(k, W_k / P(reach k − 1), rng)` says whether term `k ≥ 1` is reached, with the
+/// probability of that given term `k − 1` (`None` ends the sum). Under [`Lookup::After`] it is
+/// called before `x_k` is looked up, with `W_(k−1) / P(reach k − 1)`.
 #[inline(always)]
 pub(super) fn sum_series<R: Recorder>(
     setup: &Setup,
@@ -160,7 +248,7 @@ pub(super) fn sum_series<R: Recorder>(
     let mut k: u32 = 1;
     loop {
         if when == Lookup::After {
-            match roulette(k, term, rng) {
+            match roulette(k, term / reach, rng) {
                 Some(p) => reach *= p,
                 None => break,
             }
@@ -174,7 +262,7 @@ pub(super) fn sum_series<R: Recorder>(
         lookups += 1;
         term *= tau_bar * (1.0 - sigma_t / sigma_maj) / f64::from(k);
         if when == Lookup::Before {
-            match roulette(k, term, rng) {
+            match roulette(k, term / reach, rng) {
                 Some(p) => reach *= p,
                 None => {
                     if R::ENABLED {
