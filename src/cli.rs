@@ -986,10 +986,12 @@ pub fn compare_text(comparison: &nullscope_core::compare::Comparison) -> String 
         } else {
             bar
         };
+        // In the exact σ where the variance has a closed form, else in the sample's.
+        let sigmas = row.sigmas_off_exact.unwrap_or(row.sigmas_off);
         let off = if row.biased {
-            format!("{:.1}σ B", row.sigmas_off)
+            format!("{sigmas:.1}σ B")
         } else {
-            format!("{:.1}σ", row.sigmas_off)
+            format!("{sigmas:.1}σ")
         };
         text.push_str(&format!(
             "{:<22} {:>4} {:>22} {:>10.6} {:>8} {:>10.3e} {} {:>8.3} {} {:>8.3} {} {:>10} {:>8} {:>8.0}  {}\n",
@@ -1103,7 +1105,6 @@ fn optional(value: Option<f64>) -> String {
     value.map_or_else(|| "—".to_owned(), |v| format!("{v:.6}"))
 }
 
-/// How far an estimate lies from the exact value, in standard errors: `  (+0.42σ)`.
 /// `  (+0.52σ; +0.50σ of the exact σ)`: the estimate's distance from the exact answer in units of
 /// its sample standard error and, where the variance has a closed form, of the exact one.
 fn sigmas_text(variance: &nullscope_core::report::VarianceReport) -> String {
@@ -1119,6 +1120,7 @@ fn sigmas_text(variance: &nullscope_core::report::VarianceReport) -> String {
     }
 }
 
+/// How far an estimate lies from the exact value, in standard errors: `  (+0.42σ)`.
 fn deviation(t: &TransmittanceReport) -> String {
     t.exact
         .filter(|_| t.std_error > 0.0)

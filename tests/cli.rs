@@ -67,6 +67,22 @@ fn json_report_has_the_documented_keys() {
             < 1e-12
     );
     assert!(report["variance"]["estimate"].is_f64());
+    // The variance's reliability and the distance from exact in both units.
+    let variance = &report["variance"];
+    assert_eq!(variance["reliable"], true, "{variance}");
+    assert!(variance["reason"].is_null());
+    for key in [
+        "variance_of_variance",
+        "largest_share",
+        "sigmas_off",
+        "sigmas_off_exact",
+    ] {
+        assert!(variance[key].is_f64(), "{key}: {variance}");
+    }
+    let estimate = report["transmittance"]["estimate"].as_f64().expect("T");
+    let exact_sigma = (exact * (1.0 - exact) / 20000.0).sqrt();
+    let z = variance["sigmas_off_exact"].as_f64().expect("z");
+    assert!((z - (estimate - exact) / exact_sigma).abs() < 1e-9, "{z}");
     for key in [
         "tentative_per_walk",
         "lookups_per_walk",
@@ -941,4 +957,111 @@ fn link_prints_a_link_that_restores_its_scene_and_method() {
         );
         assert!(stdout(&output).is_empty());
     }
+}
+
+#[test]
+fn an_unreliable_variance_is_said_in_the_report_and_not_ranked_in_the_comparison() {
+    // Free-path sampling toward a light 10⁻⁶ from the ray: its score peaks where almost no free
+    // path ends, and 20 000 walks cannot see its variance.
+    let scene = temp_file(
+        "light-1e-6.json",
+        r#"{"name": "light 1e-6", "length": 4.0,
+            "extinction": [{"piecewise_linear": [[0.0, 0.4], [1.0, 1.2], [2.5, 0.6], [4.0, 0.9]]}],
+            "albedo": 0.9, "majorant": {"constant": 1.5},
+            "light": {"at": 2.0, "distance": 1e-6, "intensity": 1.0}}"#,
+    );
+    let scene = scene.to_str().expect("a UTF-8 path");
+    let args = [
+        "run",
+        scene,
+        "--method",
+        "light-delta",
+        "--walks",
+        "20000",
+        "--seed",
+        "3",
+    ];
+    let report = json_report(&[&args[..], &["--json"]].concat());
+    assert_eq!(report["variance"]["reliable"], false);
+    let reason = report["variance"]["reason"].as_str().expect("a reason");
+    assert!(
+        reason.contains("VOV") || reason.contains("one walk"),
+        "{reason}"
+    );
+    let text = stdout(&nullscope(&args));
+    assert!(text.contains("UNRELIABLE: "), "{text}");
+    // The comparison: light-delta shows "unreliable" and is not ranked; equiangular is.
+    let output = nullscope(&["compare", scene, "--walks", "20000", "--seed", "3"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    let row = |method: &str| {
+        text.lines()
+            .find(|line| line.starts_with(&format!("{method} ")))
+            .unwrap_or_else(|| panic!("no row {method}: {text}"))
+            .to_owned()
+    };
+    assert!(
+        row("light-delta").contains("variance unreliable: not ranked"),
+        "{text}"
+    );
+    assert!(!row("equiangular").contains("unreliable"), "{text}");
+    assert!(text.contains("sample variance unreliable"), "{text}");
+    let json = json_report(&[
+        "compare", scene, "--walks", "20000", "--seed", "3", "--json",
+    ]);
+    let rows = json["rows"].as_array().expect("rows");
+    let light_delta = rows
+        .iter()
+        .find(|row| row["method"] == "light-delta")
+        .expect("light-delta");
+    assert_eq!(light_delta["efficiency_from"], "unreliable");
+    assert!(light_delta["efficiency"].is_null());
+}
+
+#[test]
+fn the_sweep_of_ratio_tracking_says_why_its_efficiency_rises_with_the_scale() {
+    let output = nullscope(&[
+        "sweep",
+        "assets/scenes/homogeneous.json",
+        "--method",
+        "ratio",
+        "--walks",
+        "2000",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    assert!(
+        text.contains("why efficiency rises with a looser majorant"),
+        "{text}"
+    );
+    let json = json_report(&[
+        "sweep",
+        "assets/scenes/homogeneous.json",
+        "--method",
+        "ratio",
+        "--walks",
+        "2000",
+        "--json",
+    ]);
+    // Homogeneous, μt = 0.8 over L = 2: the limit is 1/(T τ)², and every efficiency of the
+    // scale sweep at or above the tight fit rises toward it, below it.
+    let limit = json["loose_limit"]["efficiency"].as_f64().expect("a limit");
+    let (tau, transmittance) = (1.6f64, (-1.6f64).exp());
+    let expected = 1.0 / (transmittance * tau).powi(2);
+    assert!(
+        (limit - expected).abs() < 1e-9 * expected,
+        "{limit} against {expected}"
+    );
+    let efficiencies: Vec<f64> = json["scales"]
+        .as_array()
+        .expect("scales")
+        .iter()
+        .filter(|point| point["scale"].as_f64().expect("scale") >= 1.0)
+        .map(|point| point["efficiency"].as_f64().expect("efficiency"))
+        .collect();
+    assert!(
+        efficiencies.windows(2).all(|pair| pair[0] < pair[1]),
+        "{efficiencies:?}"
+    );
+    assert!(efficiencies.iter().all(|&e| e < limit), "{efficiencies:?}");
 }

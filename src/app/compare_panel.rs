@@ -68,12 +68,17 @@ impl Default for ComparePanel {
 }
 
 impl ComparePanel {
-    /// The order the rows are shown in: the registry's, or by relative efficiency, the most
-    /// efficient first.
+    /// The order the rows are shown in: the registry's, or each quantity's rows (T(L), then L_ss)
+    /// by relative efficiency, the most efficient first.
     pub fn order(&self) -> Vec<usize> {
         let mut order: Vec<usize> = (0..self.rows.len()).collect();
         if self.sort_by_efficiency {
-            order.sort_by(|&a, &b| rank_key(&self.rows[b]).total_cmp(&rank_key(&self.rows[a])));
+            order.sort_by(|&a, &b| {
+                let (a, b) = (&self.rows[a], &self.rows[b]);
+                (a.quantity as u8)
+                    .cmp(&(b.quantity as u8))
+                    .then(rank_key(b).total_cmp(&rank_key(a)))
+            });
         }
         order
     }
@@ -268,8 +273,9 @@ impl ComparePanel {
     }
 }
 
-/// What the rows sort by, the largest first: the relative efficiency, else the efficiency; a row
-/// whose variance is unreliable (no efficiency) sorts last.
+/// What a quantity's rows sort by, the largest first: the relative efficiency, else (when the
+/// quantity's baseline has none) the efficiency; a row whose variance is unreliable (no
+/// efficiency) sorts last.
 pub fn rank_key(row: &CompareRow) -> f64 {
     let key = row.relative_efficiency.unwrap_or(row.efficiency);
     if key.is_nan() { f64::NEG_INFINITY } else { key }
@@ -319,11 +325,13 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
         )
     };
     ui.label(egui::RichText::new(estimate).color(color));
+    // In the exact σ where the variance has a closed form, else in the sample's.
+    let sigmas = row.sigmas_off_exact.unwrap_or(row.sigmas_off);
     let off = ui.label(
         egui::RichText::new(if row.biased {
-            format!("{:.1}σ, biased", row.sigmas_off)
+            format!("{sigmas:.1}σ, biased")
         } else {
-            format!("{:.1}σ", row.sigmas_off)
+            format!("{sigmas:.1}σ")
         })
         .color(color),
     );
@@ -410,4 +418,86 @@ fn efficiency_bar_ui(ui: &mut egui::Ui, relative: Option<f64>, biased: bool) {
         egui::FontId::proportional(13.0),
         ui.visuals().text_color(),
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use nullscope_core::compare::{CompareRow, Quantity, VarianceSource};
+
+    use super::{ComparePanel, rank_key};
+
+    /// A row of `quantity` with a relative efficiency (None: its baseline is unranked) and an
+    /// efficiency (NaN: its variance cannot be trusted).
+    fn row(
+        method: &'static str,
+        quantity: Quantity,
+        relative: Option<f64>,
+        efficiency: f64,
+    ) -> CompareRow {
+        CompareRow {
+            method,
+            quantity,
+            estimate: 0.5,
+            std_error: 0.01,
+            exact: 0.5,
+            bias: 0.0,
+            sigmas_off: 0.0,
+            sigmas_off_exact: None,
+            biased: false,
+            why_biased: None,
+            variance: 0.1,
+            exact_variance: None,
+            efficiency_from: if efficiency.is_nan() {
+                VarianceSource::Unreliable
+            } else {
+                VarianceSource::Sample
+            },
+            variance_unreliable: efficiency.is_nan().then(|| "a heavy tail".to_owned()),
+            lookups_per_walk: 1.0,
+            expected_lookups_per_walk: None,
+            tentative_per_walk: 1.0,
+            expected_tentative_per_walk: None,
+            efficiency,
+            relative_efficiency: relative,
+            nanoseconds_per_walk: 1.0,
+            walks: 100,
+        }
+    }
+
+    #[test]
+    fn rows_sort_by_quantity_then_efficiency_with_the_unranked_last() {
+        let mut panel = ComparePanel {
+            sort_by_efficiency: true,
+            ..ComparePanel::default()
+        };
+        panel.rows = vec![
+            // L_ss rows whose baseline is unranked: no relative efficiency, sorted by their own.
+            row("light-a", Quantity::SingleScattering, None, 3.0e-9),
+            row("light-unranked", Quantity::SingleScattering, None, f64::NAN),
+            row("light-b", Quantity::SingleScattering, None, 9.0e-9),
+            row("t-slow", Quantity::Transmittance, Some(0.5), 2.0),
+            row("t-unranked", Quantity::Transmittance, None, f64::NAN),
+            row("t-fast", Quantity::Transmittance, Some(4.0), 16.0),
+        ];
+        let names: Vec<&str> = panel
+            .order()
+            .into_iter()
+            .map(|index| panel.rows[index].method)
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "t-fast",
+                "t-slow",
+                "t-unranked",
+                "light-b",
+                "light-a",
+                "light-unranked"
+            ]
+        );
+        assert_eq!(rank_key(&panel.rows[1]), f64::NEG_INFINITY);
+        // Unsorted: the registry's order.
+        panel.sort_by_efficiency = false;
+        assert_eq!(panel.order(), vec![0, 1, 2, 3, 4, 5]);
+    }
 }

@@ -23,6 +23,9 @@ pub struct EstimateLine<'a> {
     pub estimate: Option<(f64, f64)>,
     /// The name of the estimate: "escaped" for a free-path method, "estimate" otherwise.
     pub estimate_name: &'a str,
+    /// The core's judgement of the run (how many σ off, in which σ, and whether the sample
+    /// variance can be trusted), once walks have run.
+    pub variance: Option<&'a VarianceReport>,
 }
 
 /// `value` with the decimals that `scale` needs to show two significant digits of it.
@@ -117,7 +120,9 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
         );
         return;
     };
-    let off = sigmas_off(estimate, error, exact);
+    let off = line
+        .variance
+        .map_or_else(|| sigmas_off(estimate, error, exact), sigmas_shown);
     let color = if off > 4.0 {
         palette::WARNING
     } else {
@@ -154,17 +159,12 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
 
 /// The figures under the number line: the estimate ± σ, how many σ off (in the exact σ where
 /// the variance has a closed form), the standard deviation of one walk against its closed form,
-/// and whether the sample variance can be trusted. `variance` is the core's judgement of the
-/// run.
-pub fn estimate_figures_ui(
-    ui: &mut egui::Ui,
-    line: &EstimateLine<'_>,
-    variance: Option<&VarianceReport>,
-    walks: u64,
-) {
+/// and whether the sample variance can be trusted, from the core's judgement in `line.variance`.
+pub fn estimate_figures_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, walks: u64) {
     let Some((estimate, error)) = line.estimate else {
         return;
     };
+    let variance = line.variance;
     let off = variance.map_or_else(|| sigmas_off(estimate, error, line.exact), sigmas_shown);
     let color = if off > 4.0 {
         palette::WARNING

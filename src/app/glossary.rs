@@ -205,7 +205,7 @@ impl Term {
             }
             Self::VarianceTrust => {
                 "Whether the sample variance can be trusted. Unreliable when a few walks carry it: \
-                 VOV = Σd⁴/(Σd²)² − 1/N above 0.1, one walk holding over 20 % of Σd² (d = a walk's \
+                 VOV = Σd⁴/(Σd²)² − 1/N above 0.1, one walk holding over 25 % of Σd² (d = a walk's \
                  estimate minus the mean), or every walk alike while the exact answer differs. A \
                  heavy tail (an infinite variance) or a rare event seen too few times does this: \
                  σ then means nothing, and the comparison does not rank by it."

@@ -692,12 +692,6 @@ impl HistogramPanel {
                 (total.estimate.mean, error)
             }
         });
-        let line = EstimateLine {
-            name: "T(L)",
-            exact: exact_transmittance,
-            estimate,
-            estimate_name: if free_path { "escaped" } else { "estimate" },
-        };
         // The core's judgement of the run: σ off in both units, and whether the sample
         // variance can be trusted.
         let variance = total.filter(|total| total.walks() > 1).map(|total| {
@@ -707,6 +701,13 @@ impl HistogramPanel {
                 exact_variance,
             )
         });
+        let line = EstimateLine {
+            name: "T(L)",
+            exact: exact_transmittance,
+            estimate,
+            estimate_name: if free_path { "escaped" } else { "estimate" },
+            variance: variance.as_ref(),
+        };
         let per_walk_sigma = variance.as_ref().map(|variance| variance.estimate.sqrt());
         let exact_sigma = exact_variance.map(f64::sqrt);
         let top = curve
@@ -787,7 +788,7 @@ impl HistogramPanel {
                     Term::Transmittance,
                 );
                 estimate_view::estimate_line_ui(ui, &line, 66.0);
-                estimate_view::estimate_figures_ui(ui, &line, variance.as_ref(), walks);
+                estimate_view::estimate_figures_ui(ui, &line, walks);
                 let left = ui.available_height();
                 if free_path && left > 60.0 {
                     estimate_view::convergence_ui(

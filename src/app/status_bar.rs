@@ -113,11 +113,7 @@ impl StatusBar {
                         }
                         // The run's estimate is the mean over the channels: its variance is
                         // judged once.
-                        let exact = references
-                            .iter()
-                            .map(|reference| reference.transmittance)
-                            .sum::<f64>()
-                            / references.len() as f64;
+                        let exact = derived.exact_transmittance();
                         variance_trust_ui(
                             ui,
                             &VarianceReport::new(&total.estimate, exact, None),

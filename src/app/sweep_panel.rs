@@ -177,7 +177,7 @@ impl SweepPanel {
         }) {
             ui.add(
                 egui::Label::new(
-                    egui::RichText::new(limit.explanation)
+                    egui::RichText::new(palette::display(&limit.explanation))
                         .small()
                         .color(palette::ESCAPE),
                 )
@@ -239,10 +239,12 @@ fn sweep_plot_ui(
     x_label: &str,
     tight_line: bool,
 ) {
+    // The tight point, or the first with a trusted variance (a NaN reference would draw every
+    // curve at 0).
     let reference = points
         .iter()
-        .find(|point| point.scale == 1.0 && !point.biased)
-        .or(points.first());
+        .find(|point| point.scale == 1.0 && !point.biased && !point.efficiency.is_nan())
+        .or(points.iter().find(|point| !point.efficiency.is_nan()));
     let best_index = best(points);
     super::plot::still_plot(id.to_owned())
         .width(size[0])
@@ -258,7 +260,13 @@ fn sweep_plot_ui(
             let Some(reference) = reference else {
                 return;
             };
-            let relative = |value: f64, base: f64| if base > 0.0 { value / base } else { 0.0 };
+            let relative = |value: f64, base: f64| {
+                if base > 0.0 && base.is_finite() {
+                    value / base
+                } else {
+                    f64::NAN
+                }
+            };
             for (name, color, value, base) in [
                 (
                     "efficiency",

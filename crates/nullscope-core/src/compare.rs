@@ -56,7 +56,7 @@ pub struct CompareRow {
     pub exact: f64,
     /// `estimate − exact`.
     pub bias: f64,
-    /// `|bias| / std_error`.
+    /// `|bias|` over the standard error (floored at double precision's resolution of the mean).
     pub sigmas_off: f64,
     /// `|bias|` over the exact standard error `σ/√N`, where the exact variance is known.
     pub sigmas_off_exact: Option<f64>,
@@ -182,8 +182,9 @@ pub fn row_from_report(method: Method, report: &Report, why_biased: Option<Strin
     };
     let efficiency = match report.variance.trusted() {
         Some(trusted) if trusted * lookups > 0.0 => 1.0 / (trusted * lookups),
-        Some(_) => f64::INFINITY,
-        None => f64::NAN,
+        // A zero variance (or no lookups): infinitely efficient. A NaN one: none at all.
+        Some(trusted) if trusted * lookups == 0.0 => f64::INFINITY,
+        _ => f64::NAN,
     };
     let sigmas_off_exact = report.variance.sigmas_off_exact.map(f64::abs);
     CompareRow {

@@ -30,10 +30,6 @@ pub struct TransmittanceReport {
     pub exact: Option<f64>,
 }
 
-/// The relative floor of the standard error in [`VarianceReport::sigmas_off`]: the resolution of a
-/// mean of many walks in double precision.
-pub const Z_RESOLUTION: f64 = 1e-13;
-
 /// The variance of the per-walk estimate, whether the sample's can be trusted, and how far the
 /// estimate lies from the exact answer in units of each.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -66,7 +62,7 @@ impl VarianceReport {
         let deviation = estimate.mean - exact_mean;
         // Double precision resolves a mean of many walks to about 1e-13 of itself: a smaller
         // standard error would call rounding a bias.
-        let resolution = Z_RESOLUTION * exact_mean.abs();
+        let resolution = crate::stats::RESOLUTION * exact_mean.abs();
         let sigmas = |std_error: f64| {
             let std_error = std_error.max(resolution);
             if std_error > 0.0 {

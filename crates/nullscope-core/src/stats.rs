@@ -113,19 +113,27 @@ impl Default for Welford {
 }
 
 impl Welford {
-    /// Adds one value.
+    /// Adds one value (Pébay's one-value update of the central sums).
     #[inline(always)]
     pub fn push(&mut self, value: f64) {
-        let one = Self {
-            count: 1,
-            mean: value,
-            m2: 0.0,
-            m3: 0.0,
-            m4: 0.0,
-            min: value,
-            max: value,
-        };
-        self.merge(&one);
+        let before = self.count as f64;
+        self.count += 1;
+        let n = self.count as f64;
+        let delta = value - self.mean;
+        let delta_n = delta / n;
+        let delta_n2 = delta_n * delta_n;
+        let term = delta * delta_n * before;
+        self.mean += delta_n;
+        self.m4 += term * delta_n2 * (n * n - 3.0 * n + 3.0) + 6.0 * delta_n2 * self.m2
+            - 4.0 * delta_n * self.m3;
+        self.m3 += term * delta_n * (n - 2.0) - 3.0 * delta_n * self.m2;
+        self.m2 += term;
+        if value < self.min {
+            self.min = value;
+        }
+        if value > self.max {
+            self.max = value;
+        }
     }
 
     /// Adds all the values another accumulator saw.
@@ -191,8 +199,10 @@ impl Welford {
     }
 
     /// The share of the sum of squared deviations carried by the one value farthest from the
-    /// mean: `max (x − x̄)² / Σ(x − x̄)²`. It falls like `log N / N` for values with a finite
-    /// variance, and stays large under a heavy tail; NaN when every value is the same.
+    /// mean: `max (x − x̄)² / Σ(x − x̄)²`. It falls toward 0 for values with a finite variance
+    /// (like `log N / N` under a light tail, like `N^(1 − 2/α)` under a Pareto tail of index
+    /// `α > 2`), and stays of order 1 under an infinite variance; NaN when every value is the
+    /// same.
     pub fn largest_share(&self) -> f64 {
         if self.m2 > 0.0 {
             let farthest = (self.max - self.mean)
@@ -213,9 +223,14 @@ pub const MAX_VARIANCE_OF_VARIANCE: f64 = 0.1;
 /// The largest share of the sum of squared deviations that one walk may carry
 /// ([`Welford::largest_share`]) before the sample variance is not trusted: one walk then sets the
 /// error bar. Chosen from measurements (docs/theory.md §6.3): the largest share seen over every
-/// method with a finite variance on every preset and the hostile scenes was 0.07 at 20 000 walks,
+/// method with a finite variance on every preset and the hostile scenes, 20 seeds of 20 000 walks,
+/// was 0.195 (next-flight delta tracking on `step`, whose scores are rare), most below 0.06,
 /// while the heavy-tailed estimators give 0.3–1.
-pub const MAX_LARGEST_SHARE: f64 = 0.2;
+pub const MAX_LARGEST_SHARE: f64 = 0.25;
+
+/// The relative resolution of a mean of many walks in double precision: a spread of the walks
+/// below it, or a distance from the exact answer below it, is rounding.
+pub const RESOLUTION: f64 = 1e-13;
 
 /// Whether a sample variance can be trusted: the statistics of the per-walk estimates that say
 /// so, and the verdict.
@@ -247,8 +262,16 @@ impl VarianceCheck {
         if estimate.count < 2 {
             return unreliable("fewer than two walks: no variance yet".into());
         }
-        if estimate.m2 == 0.0 {
-            if let Some(exact) = exact.filter(|&exact| exact > 0.0) {
+        if !(estimate.m2.is_finite() && estimate.mean.is_finite()) {
+            return unreliable(
+                "the walks' estimates overflow or are not numbers: no variance can be formed"
+                    .into(),
+            );
+        }
+        // A spread below double precision's resolution of the mean is rounding: no spread.
+        let resolution = RESOLUTION * estimate.mean.abs();
+        if estimate.m2 <= estimate.count as f64 * resolution * resolution {
+            if let Some(exact) = exact.filter(|&exact| exact > resolution * resolution) {
                 return unreliable(format!(
                     "every walk gave {}, but the exact variance is {exact:.3e}: the sample has not \
                      seen the walks that differ",
@@ -256,7 +279,7 @@ impl VarianceCheck {
                 ));
             }
             if let Some(mean) = exact_mean.filter(|&mean| {
-                (estimate.mean - mean).abs() > 1e-12 * mean.abs().max(f64::MIN_POSITIVE)
+                (estimate.mean - mean).abs() > 4.0 * RESOLUTION * mean.abs().max(f64::MIN_POSITIVE)
             }) {
                 return unreliable(format!(
                     "every walk gave {}, but the exact answer is {mean:.6e}: the sample has not \
@@ -272,14 +295,15 @@ impl VarianceCheck {
                 largest_share,
             };
         }
-        if variance_of_variance > MAX_VARIANCE_OF_VARIANCE {
+        // A NaN statistic fails too (m2 and the mean are finite here, but m4 may not be).
+        if variance_of_variance.is_nan() || variance_of_variance > MAX_VARIANCE_OF_VARIANCE {
             return unreliable(format!(
                 "VOV = Σd⁴/(Σd²)² − 1/N is {variance_of_variance:.3} > {MAX_VARIANCE_OF_VARIANCE}: \
                  the variance rests on a few walks (a heavy tail, or a rare event seen too few \
                  times)"
             ));
         }
-        if largest_share > MAX_LARGEST_SHARE {
+        if largest_share.is_nan() || largest_share > MAX_LARGEST_SHARE {
             return unreliable(format!(
                 "one walk carries {:.0} % of the sum of squared deviations (more than {:.0} %): \
                  the variance is set by its largest walk, the mark of a heavy tail",
@@ -707,8 +731,14 @@ impl ShiftedSums {
         self.sum_of_squares += square;
         self.sum_of_cubes += square * deviation;
         self.sum_of_fourths += square * square;
-        self.min = self.min.min(value);
-        self.max = self.max.max(value);
+        // Plain comparisons: `f64::min` spends instructions on NaN, which a comparison leaves
+        // out of the extremes (and the moments then say NaN).
+        if value < self.min {
+            self.min = value;
+        }
+        if value > self.max {
+            self.max = value;
+        }
     }
 
     fn welford(&self) -> Welford {
@@ -719,9 +749,11 @@ impl ShiftedSums {
         let d = self.sum / n;
         let (s2, s3, s4) = (self.sum_of_squares, self.sum_of_cubes, self.sum_of_fourths);
         // Central sums from the shifted ones.
-        let m2 = (s2 - self.sum * d).max(0.0);
+        // Rounding can take a sum of squares below 0; a NaN stays NaN.
+        let non_negative = |x: f64| if x < 0.0 { 0.0 } else { x };
+        let m2 = non_negative(s2 - self.sum * d);
         let m3 = s3 - 3.0 * d * s2 + 2.0 * n * d * d * d;
-        let m4 = (s4 - 4.0 * d * s3 + 6.0 * d * d * s2 - 3.0 * n * d * d * d * d).max(0.0);
+        let m4 = non_negative(s4 - 4.0 * d * s3 + 6.0 * d * d * s2 - 3.0 * n * d * d * d * d);
         Welford {
             count: self.count,
             mean: self.shift + d,
@@ -918,7 +950,7 @@ mod tests {
     fn the_variance_check_passes_normal_values_and_fails_heavy_tails_and_unseen_events() {
         let mut rng = crate::walker::walk_rng(7, 0);
         let mut uniform = || crate::walker::uniform(&mut rng);
-        // 20 000 uniform values: VOV ≈ 1.8/N, largest share ≈ 3/(N) · ¼ … tiny.
+        // 20 000 uniform values: VOV ≈ 0.8/N, largest share ≈ 3/N.
         let mut flat = Welford::default();
         (0..20_000).for_each(|_| flat.push(uniform()));
         let check = VarianceCheck::of(&flat, Some(0.5), Some(1.0 / 12.0));
@@ -964,6 +996,22 @@ mod tests {
         let mut seen = Welford::default();
         (0..10_000).for_each(|i| seen.push(if i % 200 == 0 { 1.0 } else { 0.0 }));
         assert!(VarianceCheck::of(&seen, Some(5e-3), None).reliable);
+        // A walk that overflowed, or gave NaN: never trusted.
+        for bad in [f64::NAN, f64::INFINITY] {
+            let mut broken = Welford::default();
+            (0..100).for_each(|i| broken.push(f64::from(i)));
+            broken.push(bad);
+            let check = VarianceCheck::of(&broken, Some(50.0), None);
+            assert!(!check.reliable, "{bad}: {check:?}");
+            let mut shifted = ShiftedSums::default();
+            (0..100).for_each(|i| shifted.push(f64::from(i)));
+            shifted.push(bad);
+            assert!(!VarianceCheck::of(&shifted.welford(), Some(50.0), None).reliable);
+        }
+        // A spread of a few ulps (a zero-variance estimator's rounding) is no spread.
+        let mut rounding = Welford::default();
+        (0..1000).for_each(|i| rounding.push(0.3 + f64::from(i % 3) * f64::EPSILON * 0.3));
+        assert!(VarianceCheck::of(&rounding, Some(0.3), Some(0.0)).reliable);
         // Fewer than two walks.
         let mut one = Welford::default();
         one.push(1.0);

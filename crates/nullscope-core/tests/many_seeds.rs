@@ -8,7 +8,8 @@
 //!
 //! The variance diagnostic is held here both ways: it must stay quiet on every run of every
 //! seed, except on the pairs of [`MUST_FIRE`], where the sample cannot see the variance at this
-//! walk count and it must say so in most seeds. A seed whose diagnostic fired is judged by its z
+//! walk count and it must say so in most seeds, and of [`MAY_FIRE`], where the verdict is
+//! borderline at this walk count. A seed whose diagnostic fired is judged by its z
 //! only where the exact variance is known: its sample's error bar means nothing.
 //!
 //! `NULLSCOPE_MANY_SEEDS_PRINT=1` prints every run's z and diagnostic statistics.
@@ -125,20 +126,29 @@ pub const MUST_FIRE: &[(&[&str], &str, &str)] = &[
          high orders' terms grow like ((X_j − X_i)/c)^k, and the sample variance grows with N \
          (42–56 at 2·10⁴ walks, 32–78 at 2·10⁵, 87–102 at 2·10⁶)",
     ),
-    (
-        &["unbiased-ray-marching"],
-        "overlapping",
-        "as on thin-spike: the overlapping volume's narrow component spreads the comb estimates",
-    ),
 ];
+
+/// The pairs where the verdict at [`WALKS`] walks may go either way, and why: a finite variance
+/// with a heavy tail, whose sample settles only at many more walks. The test neither requires
+/// nor forbids the diagnostic there; the seeds it passes are judged by their z as everywhere.
+pub const MAY_FIRE: &[(&[&str], &str, &str)] = &[(
+    &["unbiased-ray-marching"],
+    "overlapping",
+    "the overlapping volume's narrow component spreads the comb estimates: a relative variance \
+     of 10⁵ (98–135 against T = 0.037 from 2·10⁴ to 2·10⁶ walks), VOV 0.03–0.07 at 2·10⁴ and 0.005 \
+     at 2·10⁶",
+)];
 
 /// Of [`SEEDS`], how many at least must fire on a pair of [`MUST_FIRE`].
 const MUST_FIRE_SEEDS: usize = 10;
 
-/// Why the diagnostic must fire on `method` on the scene `label`, if it must.
-fn must_fire(method: Method, label: &str) -> Option<&'static str> {
-    MUST_FIRE
-        .iter()
+/// Why `list` names `method` on the scene `label`, if it does.
+fn listed(
+    list: &[(&[&str], &str, &'static str)],
+    method: Method,
+    label: &str,
+) -> Option<&'static str> {
+    list.iter()
         .find(|(methods, scene, _)| *scene == label && methods.contains(&method.name()))
         .map(|(_, _, why)| *why)
 }
@@ -149,6 +159,8 @@ pub struct Runs {
     pub label: String,
     /// Why the diagnostic must fire here, if it must.
     pub must_fire: Option<&'static str>,
+    /// Whether the diagnostic's verdict may go either way here ([`MAY_FIRE`]).
+    pub may_fire: bool,
     /// Each seed's distance from the exact answer, in the units said above.
     pub z: Vec<f64>,
     /// Whether the units were the exact standard error.
@@ -175,7 +187,8 @@ pub fn runs(label: &str, scene: &Scene, method: Method, walks: u64) -> Option<Ru
     }
     let mut out = Runs {
         label: format!("{method} on {label}"),
-        must_fire: must_fire(method, label),
+        must_fire: listed(MUST_FIRE, method, label),
+        may_fire: listed(MAY_FIRE, method, label).is_some(),
         z: Vec::new(),
         exact_units: false,
         unreliable: Vec::new(),
@@ -190,7 +203,7 @@ pub fn runs(label: &str, scene: &Scene, method: Method, walks: u64) -> Option<Ru
             None,
             RunControl::default(),
         )
-        .ok()?;
+        .unwrap_or_else(|error| panic!("{method} on {label} passed its check, then: {error}"));
         let variance = &report.variance;
         out.exact_units = variance.sigmas_off_exact.is_some();
         let z = variance.sigmas_off_exact.unwrap_or(variance.sigmas_off);
@@ -291,6 +304,7 @@ fn every_method_on_every_scene_stays_within_what_a_normal_distribution_allows_ov
             ));
         }
         match (runs.must_fire, runs.unreliable.len()) {
+            (None, _) if runs.may_fire => {}
             (None, 0) => {}
             (None, fired) => failures.push(format!(
                 "{}: the variance diagnostic fired on a finite-variance estimator in {fired} of \

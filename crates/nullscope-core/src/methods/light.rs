@@ -515,7 +515,8 @@ impl LightTracking {
             capped,
         };
         loop {
-            if lookups >= setup.cap {
+            // The cap counts tentative collisions, as every method's does.
+            if tentative >= setup.cap {
                 return result(score, tentative, lookups, true);
             }
             // The scattering term ∫_x^L T_μ̄(x, y) μs f dy, by one y from p on [x, L].
@@ -581,9 +582,12 @@ fn majorant_step(
     x: f64,
     rng: &mut WalkRng,
 ) -> Option<(f64, f64)> {
-    let y = majorant.invert_integral(majorant.integral_to(x) + unit_exponential(rng))?;
-    let sigma_maj = majorant.eval(y.min(length));
-    (sigma_maj > 0.0).then(|| (y, 1.0 / sigma_maj))
+    // The cell the inversion landed in, whose value is not 0 (on a rounded edge beside an
+    // empty cell, `eval` could give the empty one's).
+    let (y, segment) =
+        majorant.invert_integral_in(majorant.integral_to(x) + unit_exponential(rng))?;
+    let sigma_maj = majorant.values()[segment];
+    (sigma_maj > 0.0 && y <= length).then(|| (y, 1.0 / sigma_maj))
 }
 
 impl Tracker for LightTracking {
@@ -599,7 +603,8 @@ impl Tracker for LightTracking {
         EventSpec::new(
             EventKind::Null,
             "null collision",
-            "null collision: the walk goes on from here, its weight × μn/(μ̄ P_n)",
+            "null collision: the walk goes on from here, its weight × μn/(μ̄ P_n) (majorant \
+             steps) or × μn/P_n (--steps pdf)",
         ),
         LIGHT_SAMPLE,
     ])

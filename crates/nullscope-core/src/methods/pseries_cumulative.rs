@@ -8,9 +8,10 @@
 //! the product `W_k = Π_{j≤k} w_j` has mean `(∫(μ̄ − μt))^k / k!`. The walk adds
 //! `e^{−τ̄} W_k / P(reach k)`, reaching term `k` with probability
 //! `q_k = min(1, |W_k| / P(reach k − 1))` once term `k − 1` is in: the roulette is played on the
-//! contribution the term would make, so that no kept term adds more than `e^{−τ̄}` once the
-//! roulette has begun, and the variance is finite (docs/theory.md §8.3 derives it for a
-//! homogeneous medium; a roulette on `|W_k|` alone makes it infinite). The series converges
+//! contribution the term would make: a term it keeps with `q_k < 1` adds exactly `±e^{−τ̄}`, and
+//! one it keeps surely at most `|w_k|` times the one before, so the variance is finite
+//! (docs/theory.md §8.3 derives it for a homogeneous medium; a roulette on `|W_k|` alone makes it
+//! infinite). The series converges
 //! whatever the sign of `μ̄ − μt`, so a majorant that does not bound adds variance and no bias;
 //! a cell where `μ̄ = 0` and `μt > 0` is never sampled, and biases it as it does every tracker.
 
