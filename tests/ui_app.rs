@@ -1870,3 +1870,90 @@ fn plot_data_export_writes_the_curves_as_drawn_and_the_walk_on_screen() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_estimate_panel_and_the_status_bar_say_when_the_variance_cannot_be_trusted() {
+    use nullscope::app::{StartScene, Startup};
+    use nullscope_core::Method;
+    use nullscope_core::describe::MethodSettings;
+    use nullscope_core::methods::light::STEPS;
+    // Light tracking with every step from the equiangular pdf, a light 0.001 from the ray's end:
+    // a heavy tail that the diagnostic calls out within a few thousand walks.
+    let file = nullscope_core::scene::SceneFile::parse(
+        r#"{"name": "light at the end", "length": 4.0,
+            "extinction": [{"piecewise_linear": [[0.0, 0.4], [1.0, 1.2], [2.5, 0.6], [4.0, 0.9]]}],
+            "albedo": 0.9, "majorant": {"constant": 1.5},
+            "light": {"at": 4.0, "distance": 0.001, "intensity": 1.0}}"#,
+        nullscope_core::scene::SceneFormat::Json,
+    )
+    .expect("parses");
+    let mut harness = harness();
+    harness.state_mut().start(&Startup {
+        scene: Some(StartScene::File {
+            file,
+            source: "light-at-the-end.json".into(),
+        }),
+        method: Some(Method::LightTracking),
+        ..Startup::default()
+    });
+    let mut options = harness.state().model.doc().options().clone();
+    options.settings =
+        MethodSettings::default().with(&STEPS, STEPS.choice_value("pdf").expect("a choice"));
+    harness
+        .state_mut()
+        .model
+        .set_options(options)
+        .expect("valid settings");
+    harness.run_steps(2);
+    harness.get_by_label("Run many walks").click();
+    harness.run_steps(1);
+    assert!(
+        harness.state().model.accumulate,
+        "{:?} {:?}",
+        harness.state().model.analysis().check,
+        descriptions(&harness)
+    );
+    let walks = |harness: &Harness<'static, NullscopeApp>| {
+        harness
+            .state()
+            .model
+            .engine
+            .total()
+            .map_or(0, |total| total.walks())
+    };
+    for _ in 0..400 {
+        harness.run_steps(1);
+        if walks(&harness) >= 20_000 {
+            break;
+        }
+    }
+    assert!(walks(&harness) >= 20_000, "{}", walks(&harness));
+    // Shown both beside L_ss and in the status bar.
+    assert!(
+        harness.query_all_by_label("variance unreliable").count() >= 2,
+        "{:?}",
+        descriptions(&harness)
+    );
+    // The default majorant steps: the same scene, trusted.
+    let mut options = harness.state().model.doc().options().clone();
+    options.settings = MethodSettings::default();
+    harness
+        .state_mut()
+        .model
+        .set_options(options)
+        .expect("valid settings");
+    for _ in 0..400 {
+        harness.run_steps(1);
+        if walks(&harness) >= 20_000 {
+            break;
+        }
+    }
+    assert!(walks(&harness) >= 20_000);
+    assert_eq!(harness.query_all_by_label("variance unreliable").count(), 0);
+    assert!(
+        harness
+            .query_all_by_label_contains("variance trusted")
+            .count()
+            >= 1
+    );
+}
