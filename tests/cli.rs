@@ -200,26 +200,48 @@ fn samples_are_written_one_row_per_walk() {
 #[test]
 fn methods_lists_every_method() {
     let output = nullscope(&["methods"]);
-    assert!(output.status.success());
+    assert!(output.status.success(), "{}", stderr(&output));
     let text = stdout(&output);
-    for name in [
-        "analytic",
-        "regular",
-        "ray-marching",
-        "delta",
-        "weighted-delta",
-        "decomposition",
-        "overlapping",
-        "ratio",
-        "residual-ratio",
-        "next-flight-delta",
-        "next-flight-ratio",
-    ] {
+    // A method's row is `  name  summary`, indented by two spaces; its settings are indented
+    // further, and the headers of the families not at all.
+    let rows: Vec<(&str, &str)> = text
+        .lines()
+        .filter_map(|line| line.strip_prefix("  "))
+        .filter(|row| !row.starts_with(' '))
+        .map(|row| {
+            row.split_once(' ')
+                .map_or((row, ""), |(name, summary)| (name, summary.trim()))
+        })
+        .collect();
+    let listed: Vec<&str> = rows.iter().map(|&(name, _)| name).collect();
+    for &method in nullscope_core::Method::ALL {
+        let name = method.name();
+        let found: Vec<&str> = rows
+            .iter()
+            .filter(|&&(listed, _)| listed == name)
+            .map(|&(_, summary)| summary)
+            .collect();
+        assert_eq!(
+            found.len(),
+            1,
+            "{name} is listed {} times:\n{text}",
+            found.len()
+        );
+        assert_eq!(found[0], method.info().summary, "{name}'s summary:\n{text}");
+    }
+    for name in &listed {
         assert!(
-            text.lines().any(|line| line.trim_start().starts_with(name)),
-            "{name} missing:\n{text}"
+            nullscope_core::Method::ALL
+                .iter()
+                .any(|method| method.name() == *name),
+            "`{name}` is listed but is no method:\n{text}"
         );
     }
+    assert_eq!(
+        listed.len(),
+        nullscope_core::Method::ALL.len(),
+        "{listed:?}"
+    );
 }
 
 #[test]

@@ -1287,11 +1287,11 @@ fn the_layout_holds_still_from_frame_to_frame() {
 
 #[test]
 fn readme_gives_every_glossary_term_as_the_app_does() {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
-        .expect("README.md");
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/app.md"))
+        .expect("docs/app.md");
     for term in nullscope::app::glossary::Term::ALL {
         let line = format!("- **{}**: {}", term.name(), term.meaning());
-        assert!(readme.contains(&line), "README lacks: {line}");
+        assert!(readme.contains(&line), "docs/app.md lacks: {line}");
     }
 }
 

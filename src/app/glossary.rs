@@ -1,7 +1,7 @@
 #![forbid(unsafe_code)]
 //! The glossary: one sentence for every symbol and term the screen shows, given as the hover
 //! text of wherever it appears, and all together in the glossary window (the toolbar's
-//! "Glossary"). README's glossary says the same.
+//! "Glossary"). The glossary of docs/app.md says the same.
 
 use egui::{Response, WidgetText};
 

@@ -7,7 +7,8 @@ use serde::Serialize;
 use super::light::Light;
 use super::majorant::{PiecewiseConstant, samples_per_cell};
 use super::medium::Medium;
-use super::methods::{Residual, Setup};
+use super::methods::control::Residual;
+use super::methods::setup::Setup;
 use super::quadrature::integrate_within;
 use super::spectrum::CHANNELS;
 

@@ -31,12 +31,14 @@
 //! ```
 
 pub mod cells;
+pub mod channels;
 pub mod compare;
 pub mod csv;
 pub mod describe;
 pub mod error;
 pub mod exact;
 pub mod expression;
+pub mod fastmath;
 pub mod lesson;
 pub mod light;
 pub mod link;

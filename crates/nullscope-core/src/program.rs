@@ -298,7 +298,7 @@ pub fn exp_approx(x: f64) -> f64 {
     }
 }
 
-/// `ln x` for each lane: the walker's table-driven [`crate::walker::neg_ln`] (relative error
+/// `ln x` for each lane: the table-driven [`crate::fastmath::neg_ln`] (relative error
 /// below 4 ε) for positive normal arguments, the standard library's for the rest (0, negative,
 /// subnormal, infinite, NaN).
 #[inline(always)]
@@ -310,7 +310,7 @@ fn ln_lanes<const N: usize>(x: &mut [f64; N]) {
         normal[lane] = if is_normal { x[lane] } else { 1.0 };
         any_other |= !is_normal;
     }
-    let negated = crate::walker::neg_ln_lanes(normal);
+    let negated = crate::fastmath::neg_ln_lanes(normal);
     for lane in 0..N {
         let ln = -negated[lane];
         x[lane] = if any_other && !(x[lane] >= f64::MIN_POSITIVE && x[lane] < f64::INFINITY) {

@@ -205,6 +205,7 @@ impl Scene {
 
     /// Prepares the scene for walks.
     pub fn setup(&self, options: &RunOptions) -> Result<Setup, MethodError> {
+        crate::methods::check_settings(&options.settings)?;
         let mut setup = match &self.channels {
             Some(channels) => Setup::new_chromatic(
                 channels.as_ref().clone(),

@@ -11,14 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::trace::EventKind;
 
-/// The number of channels of a chromatic medium.
-pub const CHANNELS: usize = 3;
-
-/// One value per channel: red, green, blue.
-pub type Rgb = [f64; CHANNELS];
-
-/// The channels' names, as the report and the command line write them.
-pub const CHANNEL_NAMES: [&str; CHANNELS] = ["r", "g", "b"];
+pub use crate::channels::{CHANNEL_NAMES, CHANNELS, Rgb};
 
 /// A value of a scene file that may be grey (one number) or chromatic (`[r, g, b]`), as it is
 /// read, before its length is checked.

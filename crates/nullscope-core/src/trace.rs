@@ -6,7 +6,7 @@
 
 use serde::Serialize;
 
-use crate::spectrum::Rgb;
+use crate::channels::Rgb;
 
 /// What happened at an event of a walk: its role, which decides how the app draws it and what
 /// the estimators do with it. Methods name their events in their own words

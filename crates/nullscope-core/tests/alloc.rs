@@ -11,11 +11,14 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use std::collections::BTreeMap;
 use std::hint::black_box;
 use std::sync::Arc;
 
 use nullscope_core::stats::{Accumulator, run_range, run_range_spectral};
-use nullscope_core::{CHROMATIC_PRESETS, Event, Method, NoTrace, PRESETS, RunOptions, walk_rng};
+use nullscope_core::{
+    CHROMATIC_PRESETS, Event, Family, Method, NoTrace, PRESETS, Preset, RunOptions, walk_rng,
+};
 
 struct CountingAllocator;
 
@@ -68,13 +71,29 @@ fn allocations_in(work: impl FnOnce()) -> u64 {
 
 const WALKS: u64 = 2_000;
 
+/// Asserts that every method of `expected` was counted on at least one preset of `presets`.
+fn assert_every_method_ran(
+    counted: &BTreeMap<&str, usize>,
+    expected: impl Iterator<Item = Method>,
+    presets: &[Preset],
+) {
+    for method in expected {
+        assert!(
+            counted.get(method.name()).copied().unwrap_or(0) >= 1,
+            "{method} ran on none of {:?}: its check() refused every one",
+            presets.iter().map(|preset| preset.id).collect::<Vec<_>>()
+        );
+    }
+}
+
 #[test]
 fn walks_of_every_method_allocate_nothing_with_traces_off() {
     let options = RunOptions {
         allow_bias: true,
         ..RunOptions::default()
     };
-    let mut checked = 0;
+    // How many presets each method ran on: a method refused everywhere would otherwise go unseen.
+    let mut checked: BTreeMap<&str, usize> = BTreeMap::new();
     for preset in PRESETS {
         let scene = preset.scene().unwrap();
         let setup = Arc::new(scene.setup(&options).unwrap());
@@ -110,15 +129,17 @@ fn walks_of_every_method_allocate_nothing_with_traces_off() {
                 preset.id
             );
             assert_eq!(accumulator.walks(), WALKS);
-            checked += 1;
+            *checked.entry(method.name()).or_default() += 1;
         }
     }
-    assert!(checked >= Method::ALL.len(), "only {checked} cases ran");
+    // With --allow-bias every method runs somewhere: the light methods on point-light, analytic
+    // on homogeneous, the others on most presets.
+    assert_every_method_ran(&checked, Method::ALL.iter().copied(), PRESETS);
 }
 
 #[test]
 fn chromatic_walks_allocate_nothing_with_traces_off() {
-    let mut checked = 0;
+    let mut checked: BTreeMap<&str, usize> = BTreeMap::new();
     for preset in CHROMATIC_PRESETS {
         let scene = preset.scene().unwrap();
         let setup = Arc::new(scene.setup(&RunOptions::default()).unwrap());
@@ -151,18 +172,18 @@ fn chromatic_walks_allocate_nothing_with_traces_off() {
                 preset.id
             );
             assert_eq!(accumulator.walks(), WALKS);
-            checked += 1;
+            *checked.entry(method.name()).or_default() += 1;
         }
     }
-    // Every method but analytic sampling (homogeneous media only) and the light methods (grey
-    // only) runs on the RGB cloud.
-    let light_methods = Method::ALL
-        .iter()
-        .filter(|method| method.info().family == nullscope_core::Family::Light)
-        .count();
-    assert!(
-        checked >= Method::ALL.len() - 1 - light_methods,
-        "only {checked} cases ran"
+    // Every method but analytic sampling (homogeneous media only) and the light methods (they
+    // need a light, which no chromatic preset has) runs on the RGB cloud.
+    assert_every_method_ran(
+        &checked,
+        Method::ALL
+            .iter()
+            .copied()
+            .filter(|&method| method != Method::Analytic && method.info().family != Family::Light),
+        CHROMATIC_PRESETS,
     );
 }
 

@@ -3,24 +3,26 @@
 
 mod common;
 
+use std::collections::BTreeMap;
+
 use common::{WALKS, assert_within_4_sigma, prepare, preset, run, scene_from_json, setup};
 use nullscope_core::describe::MethodSettings;
 use nullscope_core::exact::Reference;
-use nullscope_core::methods::Method;
 use nullscope_core::methods::ray_marching::STEP;
+use nullscope_core::methods::{Family, Method};
 use nullscope_core::scene::PRESETS;
 
 #[test]
 fn every_unbiased_method_matches_the_exact_transmittance_on_every_preset() {
-    let mut checked = 0;
+    // The presets each method ran on; a method whose `check` refuses every preset would
+    // otherwise drop out unseen.
+    let mut checked: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
     for (preset_index, entry) in PRESETS.iter().enumerate() {
         let scene = preset(entry.id);
         let setup = setup(&scene);
         let exact = Reference::new(&setup).transmittance;
         for (method_index, &method) in Method::ALL.iter().enumerate() {
-            // Light methods estimate L_ss, not T(L): tests/light.rs checks them.
-            let light = method.info().family == nullscope_core::methods::Family::Light;
-            if method.info().biased || light || prepare(method, &setup).check().is_err() {
+            if !estimates_t(method) || prepare(method, &setup).check().is_err() {
                 continue;
             }
             let seed = 1000 + 100 * preset_index as u64 + method_index as u64;
@@ -32,14 +34,28 @@ fn every_unbiased_method_matches_the_exact_transmittance_on_every_preset() {
                 &accumulator.estimate,
                 exact,
             );
-            checked += 1;
+            checked.entry(method.name()).or_default().push(entry.id);
         }
     }
-    // 7 presets; analytic applies to one, regular to five, the bounded methods to six.
-    assert!(
-        checked >= 55,
-        "only {checked} method/preset pairs were checked"
-    );
+    // The 8 grey presets (the chromatic one is chromatic.rs's): analytic applies to one
+    // (homogeneous), regular to all but the expression medium, the methods that need a bounding
+    // majorant to all but non-bounding, and every other method to all 8.
+    for &method in Method::ALL.iter().filter(|&&method| estimates_t(method)) {
+        let presets = checked.get(method.name()).map_or(0, Vec::len);
+        assert!(
+            presets >= 1,
+            "{method} was checked on no preset: its check() refused all of {:?}",
+            PRESETS.iter().map(|entry| entry.id).collect::<Vec<_>>()
+        );
+    }
+}
+
+/// Whether the loop over the presets checks `method`: it estimates `T(L)` and is unbiased by
+/// construction. Ray marching and marched-exp are biased (the tests below show ray marching's
+/// bias); light methods estimate `L_ss`, not `T(L)` (tests/light.rs checks them).
+fn estimates_t(method: Method) -> bool {
+    let info = method.info();
+    !info.biased && info.family != Family::Light
 }
 
 #[test]

@@ -1,17 +1,25 @@
 //! Scenes at the edges of what a file can say: subnormal and huge values, long profiles, deep
 //! expressions, huge grids, rays from 1e-300 to 1e308 long, chromatic values and lights. Every
-//! case must end in `Ok` or a clear `Err`, within a bounded time, and never panic.
+//! case must end in `Ok` or a clear `Err`, within a bounded time, and never panic. A clear error
+//! is one line that says what is wrong and where: the field of the scene (a path that exists in
+//! the file), the line and column of a text, or the method and what it needs. An `Ok` scene must
+//! be usable: it sets up, its exact `T(L)` is a probability, and some method walks it.
+//!
+//! Random texts through both parsers are checked here only (`properties.rs` keeps the scene
+//! properties): `edge_texts_end_in_ok_or_a_clear_error` covers any text of up to 200 characters,
+//! deep nesting, and presets with a typo.
 //!
 //! CI runs a few hundred cases; `NULLSCOPE_FUZZ_CASES=100000 cargo test --release -p
-//! nullscope-core --test fuzz` runs a long fuzz (README, "Tests").
+//! nullscope-core --test fuzz` runs a long fuzz (docs/tests.md).
 
 use std::time::{Duration, Instant};
 
+use nullscope_core::error::{MethodError, SceneError};
 use nullscope_core::light::LightSpec;
 use nullscope_core::medium::{AlbedoSpec, ComponentSpec};
 use nullscope_core::methods::{Method, RunOptions};
-use nullscope_core::scene::{Scene, SceneFile, SceneFormat};
-use nullscope_core::spectrum::ChannelValue;
+use nullscope_core::scene::{Preset, Scene, SceneFile, SceneFormat};
+use nullscope_core::spectrum::{CHANNEL_NAMES, ChannelValue};
 use nullscope_core::trace::NoTrace;
 use nullscope_core::walker::walk_rng;
 use nullscope_core::{ControlSpec, MajorantSpec};
@@ -149,6 +157,231 @@ fn edge_scene() -> impl Strategy<Value = SceneFile> {
     })
 }
 
+/// Checks that `shown`, an error's message, is one line that says something: not empty, no line
+/// break, some words, and not a placeholder.
+fn assert_one_line(shown: &str, what: &str) -> Result<(), TestCaseError> {
+    prop_assert!(!shown.trim().is_empty(), "{what}: an empty error");
+    prop_assert!(
+        !shown.contains(['\n', '\r']),
+        "{what}: an error on more than one line: {shown:?}"
+    );
+    prop_assert!(
+        shown.chars().any(char::is_alphabetic),
+        "{what}: an error without words: {shown:?}"
+    );
+    prop_assert!(
+        !shown.to_lowercase().contains("unknown error"),
+        "{what}: an error that does not say what is wrong: {shown:?}"
+    );
+    Ok(())
+}
+
+fn is_number(text: &str) -> bool {
+    !text.is_empty() && text.bytes().all(|byte| byte.is_ascii_digit())
+}
+
+/// What a parser's message says is wrong, without where: `None` unless it gives a position, as
+/// `… at line 3 column 7` (serde_json, and ron past its lexer) or `3:7-3:9: …` (ron's lexer).
+fn without_position(message: &str) -> Option<&str> {
+    if let Some((what, at)) = message.rsplit_once(" at line ") {
+        let (line, column) = at.split_once(" column ")?;
+        return (is_number(line) && is_number(column)).then_some(what);
+    }
+    let (span, what) = message.split_once(": ")?;
+    span.split('-')
+        .all(|point| {
+            point
+                .split_once(':')
+                .is_some_and(|(line, column)| is_number(line) && is_number(column))
+        })
+        .then_some(what)
+}
+
+/// Whether `field`, an error's path such as `extinction[1].piecewise_linear[3] (channel g)`, names
+/// a value that `file` has: each step of the path is looked up in the file as JSON writes it.
+fn names_a_field(file: &SceneFile, field: &str) -> bool {
+    let path = match field.split_once(" (channel ") {
+        Some((path, channel)) => {
+            if !CHANNEL_NAMES
+                .iter()
+                .any(|name| channel.strip_suffix(')') == Some(*name))
+            {
+                return false;
+            }
+            path
+        }
+        None => field,
+    };
+    let Ok(root) = serde_json::to_value(file) else {
+        return false;
+    };
+    let found = path.split('.').try_fold(&root, |value, step| {
+        let mut parts = step.split('[');
+        let mut value = value.get(parts.next()?)?;
+        for index in parts {
+            value = value.get(index.strip_suffix(']')?.parse::<usize>().ok()?)?;
+        }
+        Some(value)
+    });
+    found.is_some()
+}
+
+/// Checks that `error` is clear: one line that says where the problem is. A value out of range
+/// names its field, which `file` (the scene file the text parsed into, if it did) has; a text
+/// that does not parse into a scene file gets the parser's line and column.
+fn assert_clear_scene_error(
+    error: &SceneError,
+    file: Option<&SceneFile>,
+    what: &str,
+) -> Result<(), TestCaseError> {
+    let shown = error.to_string();
+    assert_one_line(&shown, what)?;
+    match (error, file) {
+        (SceneError::Invalid { field, message }, Some(file)) => {
+            prop_assert!(
+                !message.trim().is_empty(),
+                "{what}: says nothing of {field}"
+            );
+            prop_assert!(
+                shown.starts_with(field.as_str()),
+                "{what}: does not start with its field: {shown}"
+            );
+            prop_assert!(
+                names_a_field(file, field),
+                "{what}: `{field}` is not a field of the scene: {shown}"
+            );
+        }
+        (SceneError::Invalid { .. }, None) => {
+            return Err(TestCaseError::fail(format!(
+                "{what}: a field error from a text that does not parse: {shown}"
+            )));
+        }
+        (SceneError::Syntax { message }, None) => match without_position(message) {
+            Some(wrong) => prop_assert!(
+                wrong.chars().any(char::is_alphabetic),
+                "{what}: a position but not what is wrong: {shown}"
+            ),
+            None => {
+                return Err(TestCaseError::fail(format!(
+                    "{what}: a syntax error without a position: {shown}"
+                )));
+            }
+        },
+        (SceneError::Syntax { .. }, Some(_)) => {
+            return Err(TestCaseError::fail(format!(
+                "{what}: a scene file that parsed is refused naming no field: {shown}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Checks that `error`, `method`'s refusal of a valid scene, is one clear line that names the
+/// method and what it needs, or the setting it is about.
+fn assert_clear_method_error(method: Method, error: &MethodError) -> Result<(), TestCaseError> {
+    let shown = error.to_string();
+    let what = method.name();
+    assert_one_line(&shown, what)?;
+    let named = match error {
+        MethodError::NotApplicable {
+            method: named,
+            requirement,
+        } => {
+            prop_assert!(
+                !requirement.trim().is_empty(),
+                "{what}: needs what? {shown}"
+            );
+            named
+        }
+        MethodError::NotBounding {
+            method: named,
+            what: majorant,
+            intervals,
+            ..
+        } => {
+            prop_assert!(
+                !majorant.is_empty() && !intervals.is_empty(),
+                "{what}: does not say which majorant fails where: {shown}"
+            );
+            named
+        }
+        MethodError::TooCostly { method: named, .. } => named,
+        MethodError::Setting { field, message } => {
+            prop_assert!(
+                !field.is_empty() && !message.trim().is_empty(),
+                "{what}: a setting error that names no setting: {shown}"
+            );
+            return Ok(());
+        }
+        MethodError::Unknown { name, .. } => {
+            return Err(TestCaseError::fail(format!(
+                "{what}: a method of the registry is unknown as `{name}`"
+            )));
+        }
+    };
+    prop_assert_eq!(*named, method.name(), "{}", shown);
+    prop_assert!(
+        shown.contains(&format!("`{}`", method.name())),
+        "{what}: does not name the method: {shown}"
+    );
+    Ok(())
+}
+
+/// Parses `text` as `format` and checks that it ends in a usable scene or a clear error.
+fn parse_clearly(text: &str, format: SceneFormat) -> Result<(), TestCaseError> {
+    let what = format!(
+        "{format:?} text {:?}",
+        text.chars().take(80).collect::<String>()
+    );
+    match Scene::parse(text, format) {
+        Ok(scene) => {
+            let setup = scene.setup(&RunOptions::default());
+            prop_assert!(
+                setup.is_ok(),
+                "{what}: parses but does not set up: {:?}",
+                setup.err()
+            );
+        }
+        Err(error) => {
+            let file = SceneFile::parse(text, format).ok();
+            assert_clear_scene_error(&error, file.as_ref(), &what)?;
+        }
+    }
+    Ok(())
+}
+
+/// A preset's text, as JSON or RON, with a few characters at one place replaced by a few others:
+/// a typo of someone editing a scene file.
+fn edited_preset() -> impl Strategy<Value = String> {
+    let presets: Vec<Preset> = Preset::all().collect();
+    (
+        prop::sample::select(presets),
+        any::<bool>(),
+        0.0..1.0f64,
+        0usize..4,
+        r#"[a-z0-9 ,:.\[\](){}"e-]{0,3}"#,
+    )
+        .prop_map(|(preset, ron, at, removed, inserted)| {
+            let text = if ron {
+                preset
+                    .file()
+                    .expect("a preset parses")
+                    .to_text(SceneFormat::Ron)
+            } else {
+                preset.json.to_owned()
+            };
+            let chars: Vec<char> = text.chars().collect();
+            let start = (chars.len() as f64 * at) as usize;
+            let end = (start + removed).min(chars.len());
+            chars[..start]
+                .iter()
+                .copied()
+                .chain(inserted.chars())
+                .chain(chars[end..].iter().copied())
+                .collect()
+        })
+}
+
 /// Runs one scene as the command line would, and checks that it ended, `Ok` or `Err`, within
 /// [`CASE_TIME`] (an early `Err` included: a refusal that takes minutes is a hang to the user).
 fn exercise(file: SceneFile) -> Result<(), TestCaseError> {
@@ -175,26 +408,40 @@ fn exercise(file: SceneFile) -> Result<(), TestCaseError> {
 }
 
 /// Builds the scene and its setup, checks every method against the references, and takes a few
-/// capped walks of each that runs.
+/// capped walks of each that runs. A refusal must be clear; a valid scene must be usable.
 fn walk_every_method(file: SceneFile) -> Result<(), TestCaseError> {
-    let Ok(scene) = Scene::new(file) else {
-        return Ok(());
+    let scene = match Scene::new(file.clone()) {
+        Ok(scene) => scene,
+        Err(error) => return assert_clear_scene_error(&error, Some(&file), "the scene"),
     };
     let options = RunOptions {
         cap: 2_000,
         allow_bias: true,
         ..RunOptions::default()
     };
-    let Ok(setup) = scene.setup(&options) else {
-        return Ok(());
-    };
+    // Every option here is valid: a valid scene always sets up.
+    let setup = scene
+        .setup(&options)
+        .map_err(|error| TestCaseError::fail(format!("a valid scene does not set up: {error}")))?;
     let setup = std::sync::Arc::new(setup);
     let reference = nullscope_core::Reference::new(&setup);
+    prop_assert!(
+        (0.0..=1.0).contains(&reference.transmittance),
+        "the exact T(L) of a valid scene is {} (τ = {})",
+        reference.transmittance,
+        reference.optical_depth
+    );
+    let mut walked = 0;
     for &method in Method::ALL {
-        let Ok(prepared) = method.prepare(&setup) else {
-            continue;
+        let prepared = match method.prepare(&setup) {
+            Ok(prepared) => prepared,
+            Err(error) => {
+                assert_clear_method_error(method, &error)?;
+                continue;
+            }
         };
-        if prepared.check_with(&reference).is_err() {
+        if let Err(error) = prepared.check_with(&reference) {
+            assert_clear_method_error(method, &error)?;
             continue;
         }
         for walk_index in 0..4 {
@@ -208,7 +455,10 @@ fn walk_every_method(file: SceneFile) -> Result<(), TestCaseError> {
             // A chromatic method of one channel walks three times.
             prop_assert!(walk.tentative <= 3 * options.cap, "{method}");
         }
+        walked += 1;
     }
+    // Ray marching at its default step L/64 takes 64 steps on any ray, so some method always runs.
+    prop_assert!(walked > 0, "no method runs on a valid scene");
     Ok(())
 }
 
@@ -227,20 +477,21 @@ proptest! {
 
     #[test]
     fn edge_texts_end_in_ok_or_a_clear_error(text in prop_oneof![
-        ".{0,200}",
-        (1usize..3000).prop_map(|depth| format!(
+        1 => ".{0,200}",
+        1 => (1usize..3000).prop_map(|depth| format!(
             r#"{{"length": 1, "extinction": [{{"expression": "{}t{}"}}]}}"#,
             "(".repeat(depth),
             ")".repeat(depth)
         )),
-        (1usize..2000).prop_map(|depth| format!(
+        1 => (1usize..2000).prop_map(|depth| format!(
             r#"{{"length": 1, "extinction": [{}{{"homogeneous": 1}}{}]}}"#,
             "[".repeat(depth),
             "]".repeat(depth)
         )),
+        2 => edited_preset(),
     ]) {
-        let _ = Scene::parse(&text, SceneFormat::Json);
-        let _ = Scene::parse(&text, SceneFormat::Ron);
+        parse_clearly(&text, SceneFormat::Json)?;
+        parse_clearly(&text, SceneFormat::Ron)?;
     }
 }
 

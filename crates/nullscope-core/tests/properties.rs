@@ -1,10 +1,11 @@
 //! Property tests: optical depth is additive, its inverse round-trips, tight grids bound, and no
-//! input makes anything panic.
+//! scene makes anything panic. Random texts through the parsers are `fuzz.rs`'s
+//! (`edge_texts_end_in_ok_or_a_clear_error`), which also checks that each error is clear.
 
 use nullscope_core::majorant::{ControlSpec, Majorant, MajorantSpec, check_bound};
 use nullscope_core::medium::{AlbedoSpec, ComponentSpec, Medium};
 use nullscope_core::methods::{Method, RunOptions};
-use nullscope_core::scene::{Scene, SceneFile, SceneFormat};
+use nullscope_core::scene::{Scene, SceneFile};
 use nullscope_core::trace::{Event, NoTrace};
 use nullscope_core::walker::walk_rng;
 use proptest::prelude::*;
@@ -212,11 +213,5 @@ proptest! {
                     || (traced.estimate.is_nan() && result.estimate.is_nan()));
             }
         }
-    }
-
-    #[test]
-    fn no_text_makes_the_parsers_panic(text in ".{0,200}") {
-        let _ = Scene::parse(&text, SceneFormat::Json);
-        let _ = Scene::parse(&text, SceneFormat::Ron);
     }
 }

@@ -2,11 +2,13 @@
 //! Analytic inversion of the CDF in a homogeneous medium (docs/theory.md §2.1):
 //! `t = −ln(1 − u) / μt`.
 
-use super::{
-    Expected, FreePathSample, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult,
-};
+use super::info::MethodInfo;
+use super::result::{Expected, FreePathSample, WalkResult};
+use super::setup::Setup;
+use super::tracker::{Stateless, Tracker};
 use crate::describe::{ABSORPTION, ESCAPE, SCATTERING};
 use crate::error::MethodError;
+use crate::exact::Reference;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkRng, unit_exponential};
 

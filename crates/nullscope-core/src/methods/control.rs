@@ -2,7 +2,7 @@
 //! The residual of a control medium, shared by decomposition tracking and residual ratio
 //! tracking: `μr = μt − μc` under its own majorant `μ̄r = max(μ̄ − μc, 0)` (docs/theory.md §3.5).
 
-use super::Setup;
+use super::setup::Setup;
 use crate::majorant::PiecewiseConstant;
 
 /// The residual majorant, with the control on each of its cells.

@@ -5,10 +5,15 @@
 
 use std::ops::ControlFlow;
 
+use super::control::Residual;
 use super::delta::{Collision, finish_free_path};
-use super::{Expected, MethodInfo, Prepare, Reference, Residual, Setup, Tracker, WalkResult};
+use super::info::MethodInfo;
+use super::result::{Expected, WalkResult};
+use super::setup::Setup;
+use super::tracker::{Prepare, Tracker};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, SCATTERING};
 use crate::error::MethodError;
+use crate::exact::Reference;
 use crate::medium::Albedo;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkEnd, WalkRng, sample_t_maj, uniform, unit_exponential};
@@ -53,7 +58,7 @@ impl Tracker for Decomposition {
     ]);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
-        let mut warnings = super::common_check(&Self::INFO, setup)?;
+        let mut warnings = super::tracker::common_check(&Self::INFO, setup)?;
         warnings.extend(self.residual.clamped_warning(setup));
         let check = &setup.control_check;
         if !check.bounding {

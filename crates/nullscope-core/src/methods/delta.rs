@@ -4,12 +4,13 @@
 
 use std::ops::ControlFlow;
 
+use super::info::MethodInfo;
 use super::lanes::{self, LaneHandler};
-use super::{
-    Expected, FreePathSample, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult,
-    WalkSink, Walks,
-};
+use super::result::{Expected, FreePathSample, WalkResult, WalkSink, Walks};
+use super::setup::Setup;
+use super::tracker::{Stateless, Tracker};
 use crate::describe::FREE_PATH_EVENTS;
+use crate::exact::Reference;
 use crate::majorant::PiecewiseConstant;
 use crate::medium::Medium;
 use crate::trace::{Event, EventKind, Recorder};

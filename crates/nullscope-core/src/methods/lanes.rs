@@ -19,12 +19,14 @@
 //! overlap the others' steps; a lane whose walk ends takes the next walk, and once none is left it
 //! idles (it still steps, and nothing of it is used) until every lane has ended.
 
-use super::{Setup, WalkResult, WalkSink, Walks};
+use super::result::{WalkResult, WalkSink, Walks};
+use super::setup::Setup;
+use crate::fastmath::neg_ln_lanes;
 use crate::majorant::PiecewiseConstant;
 use crate::medium::SigmaT;
 use crate::profile::{KindedLookup, LinearProfile};
 use crate::unchecked::GuidedCells;
-use crate::walker::{Tentative, WalkEnd, WalkRng, WalkSeed, neg_ln_lanes, uniform};
+use crate::walker::{Tentative, WalkEnd, WalkRng, WalkSeed, uniform};
 
 /// Walks run side by side.
 pub(super) const LANES: usize = 12;

@@ -12,8 +12,11 @@
 use std::ops::ControlFlow;
 
 use super::delta::delta_walk;
+use super::info::MethodInfo;
+use super::result::WalkResult;
+use super::setup::Setup;
+use super::tracker::{Prepare, Tracker, common_check};
 use super::weighted_delta::weighted_delta_walk;
-use super::{MethodInfo, Prepare, Setup, Tracker, WalkResult, common_check};
 use crate::describe::{EventSpec, NULL, OptionKind, OptionSpec, WEIGHTED};
 use crate::error::MethodError;
 use crate::light::{Equiangular as EquiangularPdf, Light};
@@ -110,7 +113,7 @@ fn no_score(tentative: u32, lookups: u32, capped: bool) -> WalkResult {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct LightDelta;
 
-impl super::Stateless for LightDelta {}
+impl super::tracker::Stateless for LightDelta {}
 
 impl Tracker for LightDelta {
     const INFO: MethodInfo = MethodInfo::light(
@@ -136,7 +139,7 @@ impl Tracker for LightDelta {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct LightWeightedDelta;
 
-impl super::Stateless for LightWeightedDelta {}
+impl super::tracker::Stateless for LightWeightedDelta {}
 
 impl Tracker for LightWeightedDelta {
     const INFO: MethodInfo = MethodInfo::light(
@@ -303,7 +306,7 @@ fn equiangular_toward<R: Recorder>(
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Equiangular;
 
-impl super::Stateless for Equiangular {}
+impl super::tracker::Stateless for Equiangular {}
 
 impl Tracker for Equiangular {
     const INFO: MethodInfo = MethodInfo::light(

@@ -4,10 +4,14 @@
 //! exponential is convex, so `E[e^X] ≥ e^{−τ}`: this is the bias the correction combs remove,
 //! shown beside them.
 
+use super::info::MethodInfo;
+use super::result::{Expected, WalkResult};
+use super::setup::Setup;
+use super::tracker::{Prepare, Tracker};
 use super::unbiased_ray_marching::{COMB_POINT, Comb, TUPLE};
-use super::{Expected, MethodInfo, Prepare, Reference, Setup, Tracker, WalkResult};
 use crate::describe::ESCAPE;
 use crate::error::MethodError;
+use crate::exact::Reference;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::WalkRng;
 

@@ -8,7 +8,7 @@
 //! pick it up from [`Method::ALL`] and name no method.
 
 pub mod analytic;
-mod control;
+pub(crate) mod control;
 pub mod decomposition;
 pub mod delta;
 mod lanes;
@@ -27,549 +27,43 @@ pub mod spectral;
 pub mod unbiased_ray_marching;
 pub mod weighted_delta;
 
-use std::ops::ControlFlow;
 use std::sync::Arc;
 
 use serde::Serialize;
 
-use super::describe::{self, EventSpec, MethodSettings, OptionSpec};
+use super::describe::{MethodSettings, OptionSpec};
 use super::error::MethodError;
-use super::light::Light;
-use super::majorant::{
-    BoundCheck, Majorant, MajorantDiagnostics, PiecewiseConstant, check_bound, check_bound_over,
-};
-use super::medium::Medium;
-use super::spectrum::{CHANNEL_NAMES, CHANNELS, Rgb, SpectralSample, SpectralWalk, in_channel};
-use super::trace::{Event, EventKind, Recorder};
-use super::walker::{DEFAULT_WALK_CAP, Tentative, WalkEnd, WalkRng, sample_t_maj, uniform};
+use super::spectrum::{CHANNEL_NAMES, CHANNELS, SpectralSample, SpectralWalk, in_channel};
+use super::trace::{Event, Recorder};
+use super::walker::WalkRng;
 
-/// Which question a method answers.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Family {
-    /// It samples a free-path distance (and, as its escape indicator, estimates `T(L)`).
-    FreePath,
-    /// It estimates the transmittance `T(L)` only.
-    Transmittance,
-    /// It estimates the single-scattered radiance `L_ss` from the scene's point light.
-    Light,
-}
+mod info;
+mod result;
+pub(crate) mod setup;
+mod tracker;
 
-/// What the registry knows of a method: everything the command line and the app show of it.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct MethodInfo {
-    /// The name used by the command line and the app, such as `weighted-delta`.
-    pub name: &'static str,
-    /// A one-line description.
-    pub summary: &'static str,
-    /// Free-path sampling or transmittance estimation.
-    pub family: Family,
-    /// Whether it is biased unless `μ̄ ≥ μt` everywhere.
-    pub needs_bound: bool,
-    /// Whether it uses the control medium `μc`.
-    pub uses_control: bool,
-    /// Whether it walks tentative collisions against the majorant.
-    pub uses_majorant: bool,
-    /// Whether its free-path samples carry weights other than 1.
-    pub weighted: bool,
-    /// Whether it is biased by construction (ray marching).
-    pub biased: bool,
-    /// The kinds of event its walks record, each with the method's words for it, in the order
-    /// a legend lists them.
-    pub events: &'static [EventSpec],
-    /// How its caption writes the weight update at a tentative collision that no uniform number
-    /// decides (the ratio estimators), up to the majorant's value: `weight × (1 − μt/μ̄) with μ̄`.
-    pub weight_rule: Option<&'static str>,
-    /// Its settings, with their defaults and ranges.
-    pub options: &'static [OptionSpec],
-}
-
-impl MethodInfo {
-    /// A free-path sampler named `name`, described by `summary`; the builders below say what
-    /// else is true of it.
-    pub const fn free_path(name: &'static str, summary: &'static str) -> Self {
-        Self::new(name, summary, Family::FreePath)
-    }
-
-    /// A transmittance estimator named `name`, described by `summary`.
-    pub const fn transmittance(name: &'static str, summary: &'static str) -> Self {
-        Self::new(name, summary, Family::Transmittance)
-    }
-
-    /// An estimator of the single-scattered radiance from the light, named `name`.
-    pub const fn light(name: &'static str, summary: &'static str) -> Self {
-        Self::new(name, summary, Family::Light)
-    }
-
-    const fn new(name: &'static str, summary: &'static str, family: Family) -> Self {
-        Self {
-            name,
-            summary,
-            family,
-            needs_bound: false,
-            uses_control: false,
-            uses_majorant: false,
-            weighted: false,
-            biased: false,
-            events: &[],
-            weight_rule: None,
-            options: &[],
-        }
-    }
-
-    /// It is biased unless the majorant bounds `μt`.
-    #[must_use]
-    pub const fn needing_bound(self) -> Self {
-        Self {
-            needs_bound: true,
-            ..self
-        }
-    }
-
-    /// It walks tentative collisions against the majorant.
-    #[must_use]
-    pub const fn on_majorant(self) -> Self {
-        Self {
-            uses_majorant: true,
-            ..self
-        }
-    }
-
-    /// It uses the control medium `μc`.
-    #[must_use]
-    pub const fn with_control(self) -> Self {
-        Self {
-            uses_control: true,
-            ..self
-        }
-    }
-
-    /// Its samples or estimates carry weights other than 1.
-    #[must_use]
-    pub const fn with_weights(self) -> Self {
-        Self {
-            weighted: true,
-            ..self
-        }
-    }
-
-    /// It is biased by construction.
-    #[must_use]
-    pub const fn biased_by_construction(self) -> Self {
-        Self {
-            biased: true,
-            ..self
-        }
-    }
-
-    /// The kinds of event its walks record, in the order a legend lists them.
-    #[must_use]
-    pub const fn with_events(self, events: &'static [EventSpec]) -> Self {
-        Self { events, ..self }
-    }
-
-    /// How its caption writes the weight update (see [`MethodInfo::weight_rule`]).
-    #[must_use]
-    pub const fn with_weight_rule(self, rule: &'static str) -> Self {
-        Self {
-            weight_rule: Some(rule),
-            ..self
-        }
-    }
-
-    /// Its settings.
-    #[must_use]
-    pub const fn with_options(self, options: &'static [OptionSpec]) -> Self {
-        Self { options, ..self }
-    }
-
-    /// Whether the app writes each event's weight: weighted samples, and every transmittance
-    /// estimator's running estimate.
-    pub fn weights_shown(&self) -> bool {
-        self.weighted || self.family != Family::FreePath
-    }
-
-    /// The caption of event `index` (counted from 1) of one of its walks.
-    pub fn caption(&self, index: usize, event: &Event) -> String {
-        describe::caption(self.events, self.weight_rule, index, event)
-    }
-
-    /// The event log's line on event `index` (counted from 0) of one of its walks.
-    pub fn log_line(&self, index: usize, event: &Event) -> String {
-        describe::log_line(self.events, self.weights_shown(), index, event)
-    }
-
-    /// Its words for events of `kind`, if it records them.
-    pub fn event(&self, kind: EventKind) -> Option<&'static EventSpec> {
-        self.events.iter().find(|spec| spec.kind == kind)
-    }
-}
-
-/// Settings of a run that are not part of the scene.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RunOptions {
-    /// Cap on tentative collisions (or steps) per walk.
-    pub cap: u32,
-    /// Run methods that need a bounding majorant on one that does not bound, with a warning.
-    pub allow_bias: bool,
-    /// Values of the methods' settings ([`MethodInfo::options`]); the others take their
-    /// defaults.
-    pub settings: MethodSettings,
-}
-
-impl Default for RunOptions {
-    fn default() -> Self {
-        Self {
-            cap: DEFAULT_WALK_CAP,
-            allow_bias: false,
-            settings: MethodSettings::default(),
-        }
-    }
-}
-
-/// Everything a walk of any method needs, prepared once per scene and options. What only one
-/// method needs, it prepares itself ([`Prepare`]).
-#[derive(Clone, Debug)]
-pub struct Setup {
-    /// The medium.
-    pub medium: Medium,
-    /// The majorant `μ̄`.
-    pub majorant: PiecewiseConstant,
-    /// Its diagnostics.
-    pub diagnostics: MajorantDiagnostics,
-    /// The control medium `μc`.
-    pub control: PiecewiseConstant,
-    /// Where the control exceeds `μt` (it must not, for decomposition tracking).
-    pub control_check: BoundCheck,
-    /// `∫_0^L μc`.
-    pub control_depth: f64,
-    /// `∫_0^L μ̄` as a majorant optical depth, for next-flight estimates.
-    pub majorant_depth: f64,
-    /// Cap on tentative collisions per walk.
-    pub cap: u32,
-    /// Whether bias is allowed.
-    pub allow_bias: bool,
-    /// The methods' settings.
-    pub settings: MethodSettings,
-    /// For a chromatic medium, the setup of each channel: that channel's medium under the same
-    /// majorant and control. `None` for a grey medium. `medium` is then the red channel's, and
-    /// `diagnostics` and `control_check` are over all three.
-    pub channels: Option<[Arc<Setup>; CHANNELS]>,
-    /// The point light beside the ray, for the single-scattering estimators.
-    pub light: Option<Light>,
-}
-
-impl Setup {
-    /// Prepares a medium, majorant and control for walks. Every setting given must be one of
-    /// some method's, with a valid value.
-    pub fn new(
-        medium: Medium,
-        majorant: &Majorant,
-        control: PiecewiseConstant,
-        options: &RunOptions,
-    ) -> Result<Self, MethodError> {
-        if options.cap == 0 {
-            return Err(MethodError::Setting {
-                field: "cap",
-                message: "the walk cap must be at least 1".into(),
-            });
-        }
-        for (key, value) in options.settings.iter() {
-            let spec = Method::option_spec(key).ok_or(MethodError::Setting {
-                field: key,
-                message: "no method has this setting".into(),
-            })?;
-            spec.check(value)?;
-        }
-        let diagnostics = MajorantDiagnostics::new(&medium, majorant);
-        let control_check = check_bound(&medium, &control, true);
-        Ok(Self {
-            control_check,
-            control_depth: control.integral(),
-            majorant_depth: majorant.function.integral(),
-            majorant: majorant.function.clone(),
-            diagnostics,
-            control,
-            cap: options.cap,
-            allow_bias: options.allow_bias,
-            settings: options.settings.clone(),
-            medium,
-            channels: None,
-            light: None,
-        })
-    }
-
-    /// Prepares a chromatic medium, one [`Medium`] per channel, under one majorant and control.
-    pub fn new_chromatic(
-        channels: [Medium; CHANNELS],
-        majorant: &Majorant,
-        control: PiecewiseConstant,
-        options: &RunOptions,
-    ) -> Result<Self, MethodError> {
-        let [red, green, blue] = channels;
-        let media = [red.clone(), green.clone(), blue.clone()];
-        let channel = |medium: Medium| -> Result<Arc<Self>, MethodError> {
-            Ok(Arc::new(Self::new(
-                medium,
-                majorant,
-                control.clone(),
-                options,
-            )?))
-        };
-        let channels = [channel(red)?, channel(green)?, channel(blue)?];
-        let mut setup = Self::new(media[0].clone(), majorant, control, options)?;
-        setup.diagnostics = MajorantDiagnostics::over(&media, majorant);
-        setup.control_check = check_bound_over(&media, &setup.control, true);
-        setup.channels = Some(channels);
-        Ok(setup)
-    }
-
-    /// Whether the medium differs by channel.
-    pub fn is_chromatic(&self) -> bool {
-        self.channels.is_some()
-    }
-
-    /// The medium of each channel: the same grey medium three times for a grey setup.
-    #[inline(always)]
-    pub fn channel_media(&self) -> [&Medium; CHANNELS] {
-        match &self.channels {
-            Some([red, green, blue]) => [&red.medium, &green.medium, &blue.medium],
-            None => [&self.medium; CHANNELS],
-        }
-    }
-
-    /// Walks the tentative collisions of the whole ray `[0, L)` against `μ̄`, at most `cap` of
-    /// them, handing each to `handler` (docs/theory.md §3.2).
-    #[inline(always)]
-    pub fn sample_t_maj<H>(&self, rng: &mut WalkRng, handler: H) -> (WalkEnd, u32)
-    where
-        H: FnMut(Tentative, &mut WalkRng) -> ControlFlow<()>,
-    {
-        sample_t_maj(
-            &self.majorant,
-            0.0,
-            self.medium.length(),
-            rng,
-            self.cap,
-            handler,
-        )
-    }
-
-    /// `T_μ̄(t, L) = exp(−∫_t^L μ̄)`, for `t` in majorant cell `segment`.
-    #[inline(always)]
-    pub fn majorant_transmittance_to_end(&self, t: f64, segment: usize) -> f64 {
-        (-(self.majorant_depth - self.majorant.integral_to_in(t, segment))).exp()
-    }
-
-    /// Draws absorption or scattering for a real collision at `t` where `μt = sigma_t`.
-    #[inline(always)]
-    pub fn real_event(&self, t: f64, sigma_t: f64, rng: &mut WalkRng) -> EventKind {
-        classify(&self.medium, t, sigma_t, rng)
-    }
-
-    /// The value of `spec` on this ray: the one given, or its default.
-    pub fn setting(&self, spec: &OptionSpec) -> f64 {
-        self.settings.value(spec, self.medium.length())
-    }
-}
-
-/// Draws absorption or scattering for a real collision in `medium` at `t` where `μt = sigma_t`.
-#[inline(always)]
-pub fn classify(medium: &Medium, t: f64, sigma_t: f64, rng: &mut WalkRng) -> EventKind {
-    if uniform(rng) < medium.scattering_probability(t, sigma_t) {
-        EventKind::Scattering
-    } else {
-        EventKind::Absorption
-    }
-}
-
-/// A free-path sample: where the walk ended, with its weight.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct FreePathSample {
-    /// The distance of the real collision, or `L` on escape.
-    pub distance: f64,
-    /// The sample's weight (1 for unweighted methods).
-    pub weight: f64,
-    /// `Absorption`, `Scattering` or `Escape`.
-    pub event: EventKind,
-}
-
-/// What one walk produced.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WalkResult {
-    /// The walk's estimate of its method's quantity: `T(L)`, or `L_ss` for a light method.
-    pub estimate: f64,
-    /// The free-path sample, for free-path methods.
-    pub sample: Option<FreePathSample>,
-    /// Tentative collisions inside `[0, L)`, the real one included.
-    pub tentative: u32,
-    /// Evaluations of `μt`.
-    pub lookups: u32,
-    /// Whether the walk hit the cap (its estimate is then that of where it stopped).
-    pub capped: bool,
-}
-
-impl WalkResult {
-    /// This grey walk as a chromatic one whose channels are all the same.
-    pub fn broadcast(&self) -> SpectralWalk {
-        SpectralWalk {
-            estimate: [self.estimate; CHANNELS],
-            samples: [
-                self.sample.map(|sample| SpectralSample {
-                    distance: sample.distance,
-                    weights: [sample.weight; CHANNELS],
-                    event: sample.event,
-                }),
-                None,
-                None,
-            ],
-            tentative: self.tentative,
-            lookups: self.lookups,
-            capped: self.capped,
-        }
-    }
-}
-
-/// Closed forms of a method's cost and variance, where they exist (docs/theory.md §5).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct Expected {
-    /// Expected tentative collisions per walk.
-    pub tentative: Option<f64>,
-    /// Expected lookups per walk.
-    pub lookups: Option<f64>,
-    /// Exact variance of the per-walk `T(L)` estimate.
-    pub variance: Option<f64>,
-}
+pub use info::{Family, MethodInfo};
+pub use result::{Expected, FreePathSample, WalkResult, WalkSink, Walks};
+pub use setup::{RunOptions, Setup, classify, sigma_t_rgb};
+pub use tracker::{Prepare, Stateless, Tracker, common_check};
 
 /// The exact integrals that the closed forms are made of, computed once per setup.
 pub use super::exact::Reference;
 pub use control::Residual;
 
-/// A range of walk indices: walk `i` draws from `walk_rng(seed, i)`.
-pub type Walks = std::ops::Range<u64>;
-
-/// What a batched kernel ([`Tracker::run_batch`]) hands each walk's result to, as the walk ends.
-pub trait WalkSink {
-    /// Walk `walk_index` ended with `result`.
-    fn walk_ended(&mut self, walk_index: u64, result: &WalkResult);
-}
-
-/// How a method is made on a setup. Its type holds what it prepares once per setup and that no
-/// other method needs (the residual majorant, the components' own grids, the marching step);
-/// [`Prepared`] keeps it beside the shared setup.
-pub trait Prepare: Sized {
-    /// Prepares it on `setup`; an error says which setting or part of the scene is wrong.
-    fn prepare(setup: &Setup) -> Result<Self, MethodError>;
-}
-
-/// A method that prepares nothing of its own: a unit type, made by `Default`.
-pub trait Stateless: Default {}
-
-impl<T: Stateless> Prepare for T {
-    fn prepare(_setup: &Setup) -> Result<Self, MethodError> {
-        Ok(Self::default())
+/// Checks every setting against the method option that it names: a key that no method has, or a
+/// value out of its option's range, is an error. The registry checks it (the setup cannot: the
+/// options are the methods', above it), before any method is prepared and when a scene makes a
+/// setup.
+pub fn check_settings(settings: &MethodSettings) -> Result<(), MethodError> {
+    for (key, value) in settings.iter() {
+        let spec = Method::option_spec(key).ok_or(MethodError::Setting {
+            field: key,
+            message: "no method has this setting".into(),
+        })?;
+        spec.check(value)?;
     }
-}
-
-/// A method: a small handler over the walker.
-pub trait Tracker: Prepare + Send + Sync + std::fmt::Debug {
-    /// What the registry shows of it.
-    const INFO: MethodInfo;
-
-    /// Whether it can run on `setup`: `Ok` with warnings, or an error that says why not.
-    fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
-        common_check(&Self::INFO, setup)
-    }
-
-    /// Whether one walk carries every channel of a chromatic medium ([`Tracker::walk_spectral`]).
-    /// A method that does not runs once per channel there, on each channel's setup.
-    const SPECTRAL: bool = false;
-
-    /// One walk.
-    fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult;
-
-    /// One walk that carries every channel of `setup`'s medium (docs/theory.md §4.4). Methods
-    /// with [`Tracker::SPECTRAL`] implement it; the default, for a grey setup, is the grey walk
-    /// in every channel.
-    #[inline]
-    fn walk_spectral<R: Recorder>(
-        &self,
-        setup: &Setup,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> SpectralWalk {
-        self.walk(setup, rng, recorder).broadcast()
-    }
-
-    /// Runs `walks` (walk `i` seeded by `(seed, i)`) with traces off in a batched kernel of its
-    /// own, handing each walk's result, the same to the bit as [`Tracker::walk`]'s, to
-    /// `sink` in any order. Returns `false`, having run nothing, when it has no such kernel.
-    #[inline]
-    fn run_batch(
-        &self,
-        _setup: &Setup,
-        _seed: u64,
-        _walks: Walks,
-        _sink: &mut impl WalkSink,
-    ) -> bool {
-        false
-    }
-
-    /// Its expected cost and variance, where closed forms exist.
-    fn expected(&self, _setup: &Setup, _reference: &Reference) -> Expected {
-        Expected::default()
-    }
-
-    /// What it chose for itself on this setup, in one line, where a setting leaves the choice to
-    /// it (unbiased ray marching's comb size from the control, the terms a power series always
-    /// takes): shown beside its settings.
-    fn prepared_note(&self, _setup: &Setup) -> Option<String> {
-        None
-    }
-}
-
-/// The checks shared by all methods that walk the majorant: bounding, empty cells, sampled fits.
-pub fn common_check(info: &MethodInfo, setup: &Setup) -> Result<Vec<String>, MethodError> {
-    let mut warnings = Vec::new();
-    let bound = &setup.diagnostics.bound;
-    if info.uses_majorant && !bound.bounding {
-        if info.needs_bound {
-            if !setup.allow_bias {
-                return Err(MethodError::NotBounding {
-                    method: info.name,
-                    what: "the majorant".into(),
-                    intervals: bound.intervals_text(),
-                    deficit: bound.largest_deficit,
-                });
-            }
-            warnings.push(format!(
-                "majorant does not bound on {}: {} is biased here",
-                bound.intervals_text(),
-                info.name
-            ));
-        } else {
-            warnings.push(format!(
-                "majorant does not bound on {}: {} stays unbiased, with more variance",
-                bound.intervals_text(),
-                info.name
-            ));
-        }
-    }
-    if info.uses_majorant && !setup.diagnostics.empty_cells.is_empty() {
-        warnings.push(format!(
-            "majorant is zero on {} cell(s) where μt > 0: no collision can be sampled there, so \
-             every estimate is biased",
-            setup.diagnostics.empty_cells.len()
-        ));
-    }
-    if info.uses_majorant && !setup.diagnostics.fit_guaranteed {
-        warnings.push(
-            "the grid majorant was fitted to sampled maxima of an expression: bounding is not \
-             guaranteed"
-                .into(),
-        );
-    }
-    Ok(warnings)
+    Ok(())
 }
 
 macro_rules! methods {
@@ -603,6 +97,7 @@ macro_rules! methods {
             /// The method prepared on `setup`, ready to walk; an error names a setting or part
             /// of the scene that it cannot use.
             pub fn prepare(self, setup: &Arc<Setup>) -> Result<Prepared, MethodError> {
+                check_settings(&setup.settings)?;
                 let data = match self {
                     $(Method::$variant => Data::$variant(<$handler as Prepare>::prepare(setup)?),)*
                 };
@@ -805,16 +300,6 @@ impl SpectralWalk {
             capped: self.capped,
         }
     }
-}
-
-/// `μt` of every channel at `t`: one lookup.
-#[inline(always)]
-pub fn sigma_t_rgb(media: [&Medium; CHANNELS], t: f64) -> Rgb {
-    [
-        media[0].sigma_t(t),
-        media[1].sigma_t(t),
-        media[2].sigma_t(t),
-    ]
 }
 
 impl Prepared {

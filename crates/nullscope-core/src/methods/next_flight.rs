@@ -6,13 +6,17 @@
 use std::ops::ControlFlow;
 
 use super::delta::delta_expected;
+use super::info::MethodInfo;
 use super::ratio::{
     check_whole_ray, finish_transmittance, finish_transmittance_spectral, ratio_info,
     spectral_weighted,
 };
-use super::{Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, sigma_t_rgb};
+use super::result::{Expected, WalkResult};
+use super::setup::{Setup, sigma_t_rgb};
+use super::tracker::{Stateless, Tracker};
 use crate::describe::FREE_PATH_EVENTS;
 use crate::error::MethodError;
+use crate::exact::Reference;
 use crate::spectrum::{CHANNELS, SpectralWalk, mean, scaled};
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkEnd, WalkRng, uniform};

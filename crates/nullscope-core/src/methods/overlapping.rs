@@ -3,7 +3,10 @@
 //! tight grid fitted to that component alone; the shortest wins (docs/theory.md §4.5).
 
 use super::delta::{Collision, delta_walk, finish_free_path};
-use super::{MethodInfo, Prepare, Setup, Tracker, WalkResult};
+use super::info::MethodInfo;
+use super::result::WalkResult;
+use super::setup::Setup;
+use super::tracker::{Prepare, Tracker};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, OptionKind, OptionSpec, SCATTERING};
 use crate::error::MethodError;
 use crate::majorant::{BoundCheck, DEFAULT_GRID_CELLS, MAX_CELLS, Majorant, check_bound};

@@ -7,8 +7,11 @@
 //! Past `k*`, `W_k / P(reach k)` gains the factor `τ̄(1 − μt/μ̄)(x_k)/k · k/τ̄ = 1 − μt/μ̄`, ratio
 //! tracking's: the tail of the sum is ratio tracking.
 
+use super::info::MethodInfo;
 use super::pseries_cumulative::{Lookup, SERIES_EVENTS, check_series, sum_series};
-use super::{MethodInfo, Prepare, Setup, Tracker, WalkResult};
+use super::result::WalkResult;
+use super::setup::Setup;
+use super::tracker::{Prepare, Tracker};
 use crate::describe::{OptionKind, OptionSpec};
 use crate::error::MethodError;
 use crate::trace::Recorder;

@@ -15,10 +15,14 @@
 //! whatever the sign of `μ̄ − μt`, so a majorant that does not bound adds variance and no bias;
 //! a cell where `μ̄ = 0` and `μt > 0` is never sampled, and biases it as it does every tracker.
 
+use super::info::MethodInfo;
 use super::ratio::finish_transmittance;
-use super::{Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult};
+use super::result::{Expected, WalkResult};
+use super::setup::Setup;
+use super::tracker::{Stateless, Tracker};
 use crate::describe::{ESCAPE, EventSpec};
 use crate::error::MethodError;
+use crate::exact::Reference;
 use crate::majorant::PiecewiseConstant;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::WalkEnd;
@@ -220,7 +224,7 @@ pub(super) fn check_series(
             cap: u64::from(setup.cap),
         });
     }
-    super::common_check(info, setup)
+    super::tracker::common_check(info, setup)
 }
 
 /// One walk of a power series `e^{−τ̄} Σ_k W_k / P(reach k)`, its points drawn from `μ̄`:

@@ -7,11 +7,15 @@
 //! independent points, so this is ratio tracking in distribution, under any majorant: the same
 //! mean and the same variance `exp(−∫(2μt − μt²/μ̄)) − T²`. The tests hold it to that.
 
+use super::info::MethodInfo;
 use super::pseries_cumulative::point_on_majorant;
 use super::ratio::check_whole_ray;
-use super::{Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult};
+use super::result::{Expected, WalkResult};
+use super::setup::Setup;
+use super::tracker::{Stateless, Tracker};
 use crate::describe::{ESCAPE, EventSpec};
 use crate::error::MethodError;
+use crate::exact::Reference;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkRng, uniform};
 

@@ -4,13 +4,14 @@
 
 use std::ops::ControlFlow;
 
+use super::info::MethodInfo;
 use super::lanes::{self, LaneHandler};
-use super::{
-    Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
-    sigma_t_rgb,
-};
+use super::result::{Expected, WalkResult, WalkSink, Walks};
+use super::setup::{Setup, sigma_t_rgb};
+use super::tracker::{Stateless, Tracker};
 use crate::describe::RATIO_EVENTS;
 use crate::error::MethodError;
+use crate::exact::Reference;
 use crate::majorant::PiecewiseConstant;
 use crate::medium::SigmaT;
 use crate::spectrum::{CHANNELS, Rgb, SpectralWalk, mean};
@@ -49,7 +50,7 @@ pub(super) fn check_whole_ray(
             cap: u64::from(setup.cap),
         });
     }
-    super::common_check(info, setup)
+    super::tracker::common_check(info, setup)
 }
 
 impl Tracker for Ratio {

@@ -3,8 +3,11 @@
 //! step as if the extinction were constant there (docs/theory.md §2.3). Biased: features thinner
 //! than the step are missed or smeared.
 
+use super::info::MethodInfo;
 use super::regular::{analog_collision, analog_escape, analog_event};
-use super::{MethodInfo, Prepare, Setup, Tracker, WalkResult};
+use super::result::WalkResult;
+use super::setup::Setup;
+use super::tracker::{Prepare, Tracker};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, OptionKind, OptionSpec, SCATTERING};
 use crate::error::MethodError;
 use crate::trace::{EventKind, Recorder};

@@ -2,11 +2,13 @@
 //! Regular tracking: add up the optical depth piece by piece of a piecewise-linear medium until it
 //! passes `−ln(1 − u)`, then solve exactly inside the last piece (docs/theory.md §2.2).
 
-use super::{
-    Expected, FreePathSample, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult,
-};
+use super::info::MethodInfo;
+use super::result::{Expected, FreePathSample, WalkResult};
+use super::setup::Setup;
+use super::tracker::{Stateless, Tracker};
 use crate::describe::{ABSORPTION, ESCAPE, EventSpec, SCATTERING};
 use crate::error::MethodError;
+use crate::exact::Reference;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{WalkRng, unit_exponential};
 

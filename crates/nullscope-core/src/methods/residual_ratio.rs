@@ -2,12 +2,15 @@
 //! Residual ratio tracking (docs/theory.md §5.3): `T = exp(−∫μc) · Π(1 − μr/μ̄r)`, ratio tracking
 //! of the residual `μr = μt − μc` against its own majorant `μ̄r`.
 
+use super::control::Residual;
+use super::info::MethodInfo;
 use super::ratio::{check_whole_ray, ratio_lanes, ratio_walk, ratio_walk_spectral};
-use super::{
-    Expected, MethodInfo, Prepare, Reference, Residual, Setup, Tracker, WalkResult, WalkSink, Walks,
-};
+use super::result::{Expected, WalkResult, WalkSink, Walks};
+use super::setup::Setup;
+use super::tracker::{Prepare, Tracker};
 use crate::describe::{ESCAPE, EventSpec};
 use crate::error::MethodError;
+use crate::exact::Reference;
 use crate::spectrum::SpectralWalk;
 use crate::trace::{EventKind, Recorder};
 use crate::walker::WalkRng;

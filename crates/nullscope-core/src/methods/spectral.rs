@@ -8,7 +8,10 @@
 
 use std::ops::ControlFlow;
 
-use super::{MethodInfo, Prepare, Setup, Stateless, Tracker, WalkResult, sigma_t_rgb};
+use super::info::MethodInfo;
+use super::result::WalkResult;
+use super::setup::{Setup, sigma_t_rgb};
+use super::tracker::{Prepare, Stateless, Tracker};
 use crate::describe::{FREE_PATH_EVENTS, OptionKind, OptionSpec};
 use crate::error::MethodError;
 use crate::medium::Medium;

@@ -16,10 +16,14 @@
 //! allocates nothing; a walk whose roulette draws more combs, or more lookups than the cap,
 //! stops there and is reported capped.
 
+use super::info::MethodInfo;
 use super::ratio::finish_transmittance;
-use super::{Expected, MethodInfo, Prepare, Reference, Setup, Tracker, WalkResult};
+use super::result::{Expected, WalkResult};
+use super::setup::Setup;
+use super::tracker::{Prepare, Tracker};
 use crate::describe::{ESCAPE, EventSpec, OptionKind, OptionSpec};
 use crate::error::MethodError;
+use crate::exact::Reference;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::WalkEnd;
 use crate::walker::{WalkRng, uniform};

@@ -7,11 +7,13 @@ use std::ops::ControlFlow;
 use super::delta::{
     Collision, LastTentative, delta_expected, finish_free_path, finish_free_path_lane,
 };
+use super::info::MethodInfo;
 use super::lanes::{self, LaneHandler};
-use super::{
-    Expected, MethodInfo, Reference, Setup, Stateless, Tracker, WalkResult, WalkSink, Walks,
-};
+use super::result::{Expected, WalkResult, WalkSink, Walks};
+use super::setup::Setup;
+use super::tracker::{Stateless, Tracker};
 use crate::describe::FREE_PATH_EVENTS;
+use crate::exact::Reference;
 use crate::trace::{Event, EventKind, Recorder};
 use crate::walker::{Tentative, WalkEnd, WalkRng, uniform};
 

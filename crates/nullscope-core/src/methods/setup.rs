@@ -1,0 +1,199 @@
+#![forbid(unsafe_code)]
+//! What every method runs on: the run's options ([`RunOptions`]) and the setup made once per scene
+//! and options ([`Setup`]: the medium, the majorant, the control and their derived figures).
+
+use std::ops::ControlFlow;
+use std::sync::Arc;
+
+use crate::describe::{MethodSettings, OptionSpec};
+use crate::error::MethodError;
+use crate::light::Light;
+use crate::majorant::{
+    BoundCheck, Majorant, MajorantDiagnostics, PiecewiseConstant, check_bound, check_bound_over,
+};
+use crate::medium::Medium;
+use crate::spectrum::{CHANNELS, Rgb};
+use crate::trace::EventKind;
+use crate::walker::{DEFAULT_WALK_CAP, Tentative, WalkEnd, WalkRng, sample_t_maj, uniform};
+
+/// Settings of a run that are not part of the scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Cap on tentative collisions (or steps) per walk.
+    pub cap: u32,
+    /// Run methods that need a bounding majorant on one that does not bound, with a warning.
+    pub allow_bias: bool,
+    /// Values of the methods' settings ([`MethodInfo::options`]); the others take their
+    /// defaults.
+    pub settings: MethodSettings,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            cap: DEFAULT_WALK_CAP,
+            allow_bias: false,
+            settings: MethodSettings::default(),
+        }
+    }
+}
+
+/// Everything a walk of any method needs, prepared once per scene and options. What only one
+/// method needs, it prepares itself ([`Prepare`]).
+#[derive(Clone, Debug)]
+pub struct Setup {
+    /// The medium.
+    pub medium: Medium,
+    /// The majorant `μ̄`.
+    pub majorant: PiecewiseConstant,
+    /// Its diagnostics.
+    pub diagnostics: MajorantDiagnostics,
+    /// The control medium `μc`.
+    pub control: PiecewiseConstant,
+    /// Where the control exceeds `μt` (it must not, for decomposition tracking).
+    pub control_check: BoundCheck,
+    /// `∫_0^L μc`.
+    pub control_depth: f64,
+    /// `∫_0^L μ̄` as a majorant optical depth, for next-flight estimates.
+    pub majorant_depth: f64,
+    /// Cap on tentative collisions per walk.
+    pub cap: u32,
+    /// Whether bias is allowed.
+    pub allow_bias: bool,
+    /// The methods' settings.
+    pub settings: MethodSettings,
+    /// For a chromatic medium, the setup of each channel: that channel's medium under the same
+    /// majorant and control. `None` for a grey medium. `medium` is then the red channel's, and
+    /// `diagnostics` and `control_check` are over all three.
+    pub channels: Option<[Arc<Setup>; CHANNELS]>,
+    /// The point light beside the ray, for the single-scattering estimators.
+    pub light: Option<Light>,
+}
+
+impl Setup {
+    /// Prepares a medium, majorant and control for walks. Its settings are checked against the
+    /// methods' options where a method is prepared on it ([`crate::methods::check_settings`]),
+    /// and where a scene makes it.
+    pub fn new(
+        medium: Medium,
+        majorant: &Majorant,
+        control: PiecewiseConstant,
+        options: &RunOptions,
+    ) -> Result<Self, MethodError> {
+        if options.cap == 0 {
+            return Err(MethodError::Setting {
+                field: "cap",
+                message: "the walk cap must be at least 1".into(),
+            });
+        }
+        let diagnostics = MajorantDiagnostics::new(&medium, majorant);
+        let control_check = check_bound(&medium, &control, true);
+        Ok(Self {
+            control_check,
+            control_depth: control.integral(),
+            majorant_depth: majorant.function.integral(),
+            majorant: majorant.function.clone(),
+            diagnostics,
+            control,
+            cap: options.cap,
+            allow_bias: options.allow_bias,
+            settings: options.settings.clone(),
+            medium,
+            channels: None,
+            light: None,
+        })
+    }
+
+    /// Prepares a chromatic medium, one [`Medium`] per channel, under one majorant and control.
+    pub fn new_chromatic(
+        channels: [Medium; CHANNELS],
+        majorant: &Majorant,
+        control: PiecewiseConstant,
+        options: &RunOptions,
+    ) -> Result<Self, MethodError> {
+        let [red, green, blue] = channels;
+        let media = [red.clone(), green.clone(), blue.clone()];
+        let channel = |medium: Medium| -> Result<Arc<Self>, MethodError> {
+            Ok(Arc::new(Self::new(
+                medium,
+                majorant,
+                control.clone(),
+                options,
+            )?))
+        };
+        let channels = [channel(red)?, channel(green)?, channel(blue)?];
+        let mut setup = Self::new(media[0].clone(), majorant, control, options)?;
+        setup.diagnostics = MajorantDiagnostics::over(&media, majorant);
+        setup.control_check = check_bound_over(&media, &setup.control, true);
+        setup.channels = Some(channels);
+        Ok(setup)
+    }
+
+    /// Whether the medium differs by channel.
+    pub fn is_chromatic(&self) -> bool {
+        self.channels.is_some()
+    }
+
+    /// The medium of each channel: the same grey medium three times for a grey setup.
+    #[inline(always)]
+    pub fn channel_media(&self) -> [&Medium; CHANNELS] {
+        match &self.channels {
+            Some([red, green, blue]) => [&red.medium, &green.medium, &blue.medium],
+            None => [&self.medium; CHANNELS],
+        }
+    }
+
+    /// Walks the tentative collisions of the whole ray `[0, L)` against `μ̄`, at most `cap` of
+    /// them, handing each to `handler` (docs/theory.md §3.2).
+    #[inline(always)]
+    pub fn sample_t_maj<H>(&self, rng: &mut WalkRng, handler: H) -> (WalkEnd, u32)
+    where
+        H: FnMut(Tentative, &mut WalkRng) -> ControlFlow<()>,
+    {
+        sample_t_maj(
+            &self.majorant,
+            0.0,
+            self.medium.length(),
+            rng,
+            self.cap,
+            handler,
+        )
+    }
+
+    /// `T_μ̄(t, L) = exp(−∫_t^L μ̄)`, for `t` in majorant cell `segment`.
+    #[inline(always)]
+    pub fn majorant_transmittance_to_end(&self, t: f64, segment: usize) -> f64 {
+        (-(self.majorant_depth - self.majorant.integral_to_in(t, segment))).exp()
+    }
+
+    /// Draws absorption or scattering for a real collision at `t` where `μt = sigma_t`.
+    #[inline(always)]
+    pub fn real_event(&self, t: f64, sigma_t: f64, rng: &mut WalkRng) -> EventKind {
+        classify(&self.medium, t, sigma_t, rng)
+    }
+
+    /// The value of `spec` on this ray: the one given, or its default.
+    pub fn setting(&self, spec: &OptionSpec) -> f64 {
+        self.settings.value(spec, self.medium.length())
+    }
+}
+
+/// Draws absorption or scattering for a real collision in `medium` at `t` where `μt = sigma_t`.
+#[inline(always)]
+pub fn classify(medium: &Medium, t: f64, sigma_t: f64, rng: &mut WalkRng) -> EventKind {
+    if uniform(rng) < medium.scattering_probability(t, sigma_t) {
+        EventKind::Scattering
+    } else {
+        EventKind::Absorption
+    }
+}
+
+/// `μt` of every channel at `t`: one lookup.
+#[inline(always)]
+pub fn sigma_t_rgb(media: [&Medium; CHANNELS], t: f64) -> Rgb {
+    [
+        media[0].sigma_t(t),
+        media[1].sigma_t(t),
+        media[2].sigma_t(t),
+    ]
+}
