@@ -9,7 +9,7 @@ fn main() -> std::process::ExitCode {
 
 #[cfg(target_arch = "wasm32")]
 fn main() {
-    nullscope::app::web::start();
+    nullscope::app::start_in_page();
 }
 
 #[cfg(all(target_arch = "wasm32", not(feature = "gui")))]

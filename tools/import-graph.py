@@ -4,7 +4,7 @@ the imports that close them.
 
     tools/import-graph.py crates/nullscope-core/src      # the core
     tools/import-graph.py src --skip bench.rs             # the app and the command line
-    tools/import-graph.py crates/nullscope-core/src --check   # exit 1 on any circle
+    tools/import-graph.py crates/nullscope-core/src --check   # exit 1 on a circle or an import back up
 
 A file is a node (`methods/delta.rs` is `methods::delta`; `mod.rs` and `lib.rs` are their folder's
 module). An edge runs from a file to each file whose items it names through `crate::…`,
@@ -208,7 +208,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("root")
     parser.add_argument("--skip", action="append", default=[], help="a file name to leave out")
-    parser.add_argument("--check", action="store_true", help="exit 1 on any circle")
+    parser.add_argument("--check", action="store_true", help="exit 1 on any circle or import back up")
     args = parser.parse_args()
     modules, edges = graph(args.root, set(args.skip))
     components = circles(edges)
@@ -238,7 +238,15 @@ def main():
             for w in sorted(edges[v]):
                 if w in members:
                     print(f"    {name(v)} → {name(w)}")
-    if args.check and loops:
+    # An import back up: a file that names its own folder's module (`mod.rs`, `lib.rs`) or an
+    # ancestor's, which declares it. Re-exports in the parent make this easy to write by accident.
+    upward = sorted(
+        (v, w) for v in modules for w in edges[v] if len(w) < len(v) and v[: len(w)] == w
+    )
+    print(f"imports back up: {len(upward)}")
+    for v, w in upward:
+        print(f"    {name(v)} → {name(w)}")
+    if args.check and (loops or upward):
         sys.exit(1)
 
 

@@ -7,11 +7,11 @@ use nullscope_core::compare::{CompareRow, Comparison, VarianceSource, set_relati
 use nullscope_core::methods::RunOptions;
 use nullscope_core::scene::Scene;
 
-use super::Model;
 use super::background::BackgroundJob;
 use super::convergence_panel::ConvergencePanel;
 use super::estimate_view::with_decimals;
 use super::glossary::{Term, explained};
+use super::model::Model;
 use super::palette;
 
 /// Walks per method, at first.

@@ -9,8 +9,8 @@ use nullscope_core::compare::{CompareRow, ConvergencePoint, compare_options, con
 use nullscope_core::methods::{Method, RunOptions};
 use nullscope_core::scene::Scene;
 
-use super::Model;
 use super::background::BackgroundJob;
+use super::model::Model;
 use super::palette;
 
 /// The colours of the curves, in the order the methods are picked.
@@ -27,12 +27,12 @@ const COLORS: [egui::Color32; 6] = [
 pub const MAX_CURVES: usize = COLORS.len();
 
 /// The methods plotted at first, those of them that the table has.
-const DEFAULT_PICKS: [&str; 5] = [
-    "delta",
-    "ratio",
-    "residual-ratio",
-    "unbiased-ray-marching",
-    "light-delta",
+const DEFAULT_PICKS: [Method; 5] = [
+    Method::Delta,
+    Method::Ratio,
+    Method::ResidualRatio,
+    Method::UnbiasedRayMarching,
+    Method::LightDelta,
 ];
 
 /// One method's curve.
@@ -80,8 +80,8 @@ impl ConvergencePanel {
         if !self.picked.is_empty() {
             return;
         }
-        for name in DEFAULT_PICKS {
-            if let Some(row) = rows.iter().find(|row| row.method == name) {
+        for method in DEFAULT_PICKS {
+            if let Some(row) = rows.iter().find(|row| row.method == method.name()) {
                 self.picked.push(row.method);
             }
         }
@@ -268,11 +268,7 @@ impl ConvergencePanel {
             .y_axis_formatter(|mark, _| super::estimate_view::power_of_ten_label(mark.value))
             .x_axis_label("walks N (log scale)")
             .y_axis_label("|estimate − exact| (log)")
-            .legend(
-                egui_plot::Legend::default()
-                    .position(egui_plot::Corner::RightTop)
-                    .text_style(egui::TextStyle::Small),
-            )
+            .legend(super::plot::small_legend())
             .show(ui, |plot_ui| {
                 plot_ui.set_plot_bounds(PlotBounds::from_min_max(
                     [first - 0.05, low - 0.1],

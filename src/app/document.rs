@@ -301,3 +301,32 @@ fn derive(file: SceneFile, options: &RunOptions) -> Result<Derived, String> {
         channels,
     })
 }
+
+/// Samples of the curves across the ray.
+pub const CURVE_SAMPLES: usize = 400;
+
+/// The most profile points added to the curves' samples: past it, a profile is drawn from the
+/// even samples alone (its points are then closer than a pixel).
+const MAX_KNOTS_DRAWN: usize = 4096;
+
+/// Where the curves are sampled: evenly across the ray, and at every point of a piecewise-linear
+/// profile, so that a spike narrower than the even spacing is drawn to its true peak.
+pub fn curve_ts(file: &SceneFile) -> Vec<f64> {
+    let length = file.length;
+    let mut ts: Vec<f64> = (0..=CURVE_SAMPLES)
+        .map(|i| length * i as f64 / CURVE_SAMPLES as f64)
+        .collect();
+    let knots: usize = file
+        .extinction
+        .iter()
+        .map(nullscope_core::medium::ComponentSpec::point_count)
+        .sum();
+    if knots <= MAX_KNOTS_DRAWN {
+        for component in &file.extinction {
+            ts.extend(component.point_ts().filter(|t| (0.0..=length).contains(t)));
+        }
+        ts.sort_by(f64::total_cmp);
+        ts.dedup();
+    }
+    ts
+}

@@ -335,11 +335,7 @@ pub fn convergence_ui(
         .y_axis_formatter(|mark, _| with_decimals(mark.value, mark.step_size.abs()))
         .x_axis_label("walks N (log scale)")
         .y_axis_label(name.to_owned())
-        .legend(
-            egui_plot::Legend::default()
-                .position(egui_plot::Corner::RightTop)
-                .text_style(egui::TextStyle::Small),
-        )
+        .legend(super::plot::small_legend())
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
                 [first - 0.05, exact - spread],

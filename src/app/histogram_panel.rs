@@ -4,10 +4,10 @@
 
 use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotBounds};
 
-use super::Model;
 use super::engine::HISTOGRAM_BINS;
 use super::estimate_view::{self, EstimateLine};
 use super::glossary::{Term, explained};
+use super::model::Model;
 use super::palette;
 use nullscope_core::exact;
 use nullscope_core::{CHANNEL_NAMES, Family};
@@ -91,7 +91,7 @@ fn light_curves(model: &Model) -> LightCurves {
     let setup = model.doc().setup();
     let medium = &setup.medium;
     let length = medium.length();
-    let Some(light) = &setup.light else {
+    let Some(light) = &setup.light() else {
         return LightCurves::default();
     };
     let total = model
@@ -297,7 +297,12 @@ fn light_panel_ui(
             if let Some(light) = &mut file.light {
                 let cells = light.pdf.get_or_insert_with(|| {
                     // Start from what is drawn: the current pdf's values.
-                    let drawn = &model.doc().setup().light.as_ref().map(|l| l.drawn.clone());
+                    let drawn = &model
+                        .doc()
+                        .setup()
+                        .light()
+                        .as_ref()
+                        .map(|l| l.drawn.clone());
                     match drawn {
                         Some(drawn) if drawn.values().len() > 1 => drawn.values().to_vec(),
                         _ => vec![1.0 / length; DRAWN_CELLS],
@@ -314,7 +319,7 @@ fn light_panel_ui(
                 }
             }
             if let Err(error) = model.edit_in_gesture(file, "drawn pdf") {
-                model.notice = Some(super::Notice::error(error));
+                model.notice = Some(super::model::Notice::error(error));
             }
             *drawing = true;
         }

@@ -2,7 +2,8 @@
 //! The lesson bar: a lesson's steps one at a time, above the plot. Each step opens its scene and
 //! method, says a few sentences, gives one thing to do, and says when it is done.
 
-use super::{Model, Notice, palette};
+use super::model::{Model, Notice};
+use super::palette;
 use nullscope_core::lesson::{Check, Lesson};
 
 /// The lesson being followed, if any, and where in it.
@@ -148,7 +149,7 @@ fn apply(lesson: &Lesson, index: usize, model: &mut Model) {
 pub fn check_holds(check: &Check, model: &Model) -> bool {
     let setup = model.doc().setup();
     match check {
-        Check::Bounding(bounding) => setup.diagnostics.bound.bounding == *bounding,
+        Check::Bounding(bounding) => setup.diagnostics().bound.bounding == *bounding,
         Check::WalksAtLeast(walks) => {
             model
                 .engine
@@ -157,6 +158,6 @@ pub fn check_holds(check: &Check, model: &Model) -> bool {
                 >= *walks
         }
         Check::Method(name) => model.method.name() == name.as_str(),
-        Check::EfficiencyAtLeast(value) => setup.diagnostics.efficiency >= *value,
+        Check::EfficiencyAtLeast(value) => setup.diagnostics().efficiency >= *value,
     }
 }

@@ -2,9 +2,10 @@
 //! The side panel's majorant section: kind, level, cells, scale, "fit tight", and the control
 //! medium; with the core's diagnostics of the majorant.
 
+use super::edit;
+use super::model::{Model, WidgetEdit};
 use super::palette::{self, MAJ};
 use super::scene_panel::edit_or_notice;
-use super::{Model, WidgetEdit, edit};
 use nullscope_core::cells::{GridFigures, GridSuggestion, suggest_grid};
 use nullscope_core::{ControlSpec, MajorantSpec};
 
@@ -168,7 +169,7 @@ impl MajorantPanel {
             edit_or_notice(model, fitted);
         }
 
-        let diagnostics = &model.doc().setup().diagnostics;
+        let diagnostics = &model.doc().setup().diagnostics();
         let bound = &diagnostics.bound;
         let integral = diagnostics.integral;
         let efficiency = diagnostics.efficiency;
@@ -253,7 +254,7 @@ fn control_ui(ui: &mut egui::Ui, model: &mut Model) {
         ui.label(format!("{} cells, set in the scene file", values.len()));
     }
     model.edit_from_widgets(widgets, edited, "control");
-    let check = &model.doc().setup().control_check;
+    let check = &model.doc().setup().control_check();
     if !check.bounding {
         ui.label(
             egui::RichText::new(format!(
@@ -296,7 +297,7 @@ fn suggestion_ui(
                 .on_hover_text("lookups that stepping into one cell costs (0: cells are free)");
                 if ui.button("Suggest").clicked() {
                     let setup = model.doc().setup();
-                    let bounding = setup.diagnostics.bound.bounding;
+                    let bounding = setup.diagnostics().bound.bounding;
                     *suggestion = Some(Suggestion {
                         revision,
                         current: GridFigures::of(

@@ -2,8 +2,8 @@
 //! The side panel's method and walk section: the method picker with every method of the core,
 //! the walk controls, and the log of the walk being animated.
 
-use super::Model;
 use super::animation::{self, MAX_SPEED};
+use super::model::Model;
 use super::palette;
 use nullscope_core::{Family, Method, OptionSpec};
 
@@ -203,7 +203,7 @@ fn option_ui(ui: &mut egui::Ui, model: &mut Model, spec: &OptionSpec) {
                 let mut options = model.doc().options().clone();
                 options.settings.set(spec, value);
                 if let Err(error) = model.set_options(options) {
-                    model.notice = Some(super::Notice::error(error));
+                    model.notice = Some(super::model::Notice::error(error));
                 }
             }
             return;
@@ -221,7 +221,7 @@ fn option_ui(ui: &mut egui::Ui, model: &mut Model, spec: &OptionSpec) {
             let mut options = model.doc().options().clone();
             options.settings.set(spec, value);
             if let Err(error) = model.set_options(options) {
-                model.notice = Some(super::Notice::error(error));
+                model.notice = Some(super::model::Notice::error(error));
             }
         }
     });

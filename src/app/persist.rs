@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::Saved;
 use super::io::write_atomically;
+use super::model::Saved;
 
 /// Where the state lives.
 #[derive(Clone, Debug, PartialEq, Eq)]

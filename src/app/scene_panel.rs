@@ -2,8 +2,9 @@
 //! The side panel's scene section: presets, the extinction components, the albedo and the ray
 //! length.
 
+use super::edit;
+use super::model::{Model, Notice, WidgetEdit};
 use super::palette;
-use super::{Model, Notice, WidgetEdit, edit};
 use nullscope_core::light::LightSpec;
 use nullscope_core::spectrum::ChannelValue;
 use nullscope_core::{AlbedoSpec, CHANNEL_NAMES, ComponentSpec, Preset, SceneFile};

@@ -6,9 +6,9 @@ use nullscope_core::report::VarianceReport;
 
 use super::estimate_view::{sigmas_off, sigmas_shown, variance_trust_ui};
 use super::glossary::{Term, explained};
+use super::model::{FrameClock, Model};
 use super::palette::{self, MAJ};
 use super::plot::CHANNEL_WORDS;
-use super::{FrameClock, Model};
 
 /// The status bar's own state (none: it only reads the model).
 #[derive(Default)]
@@ -174,7 +174,7 @@ impl StatusBar {
             explained(
                 ui.label(format!(
                     "efficiency ∫μt/∫{MAJ} = {:.3}",
-                    model.doc().setup().diagnostics.efficiency
+                    model.doc().setup().diagnostics().efficiency
                 )),
                 Term::Efficiency,
             );

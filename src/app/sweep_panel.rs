@@ -11,9 +11,9 @@ use egui_plot::{Legend, Line, MarkerShape, Points, VLine};
 use nullscope_core::Method;
 use nullscope_core::sweep::{SweepPoint, SweepSettings, best};
 
-use super::Model;
 use super::background::BackgroundJob;
 use super::glossary::{Term, explained};
+use super::model::Model;
 use super::palette;
 
 /// What the sweep thread sends: a point of the scale sweep (`true`) or of the cell sweep.

@@ -1,25 +1,24 @@
 #![forbid(unsafe_code)]
-//! The browser build (`wasm32`): its entry point, and the web equivalents of what the native app
-//! does with files. Opening uses the browser's file picker, saving and exporting a download, the
-//! saved state the page's local storage (through eframe's storage), and a shared link is the
-//! page's own address with its `#scene=` fragment.
-
-use std::sync::{Arc, Mutex};
+//! The browser build's page (`wasm32`): starting an app in its canvas, its address (a shared link
+//! is the page's own address with its `#scene=` fragment), its title, and downloads. The file
+//! picker and what the app does with files are `files.rs`'s; the saved state goes to the page's
+//! local storage through eframe's storage.
 
 use eframe::wasm_bindgen::{JsCast as _, JsValue};
 use eframe::web_sys;
-
-use super::{FileRequest, NullscopeApp, Startup};
 
 /// The id of the canvas in `index.html` that the app draws into.
 pub const CANVAS_ID: &str = "nullscope_canvas";
 /// The id of the loading message in `index.html`, removed once the app runs.
 const LOADING_ID: &str = "nullscope_loading";
 
-/// Starts the app in the page's canvas, on the link in the page's address when it has one.
-pub fn start() {
+/// Starts the app that `make_app` makes in the page's canvas, and removes the loading message
+/// once it runs (or puts why not in its place).
+pub fn start(
+    make_app: impl FnOnce(&eframe::CreationContext<'_>) -> Box<dyn eframe::App> + 'static,
+) {
     let _ = eframe::WebLogger::init(log::LevelFilter::Warn);
-    wasm_bindgen_futures::spawn_local(async {
+    wasm_bindgen_futures::spawn_local(async move {
         let document = web_sys::window().and_then(|window| window.document());
         let Some(document) = document else {
             log::error!("nullscope: no document to start in");
@@ -39,12 +38,7 @@ pub fn start() {
             .start(
                 canvas,
                 eframe::WebOptions::default(),
-                Box::new(|cc| {
-                    let mut app = NullscopeApp::new(cc);
-                    app.start(&Startup::default());
-                    app.follow_page_link();
-                    Ok(Box::new(app))
-                }),
+                Box::new(move |cc| Ok(make_app(cc))),
             )
             .await;
         match started {
@@ -130,48 +124,4 @@ pub fn download(file_name: &str, mime: &str, bytes: &[u8]) -> Result<(), String>
     anchor.click();
     let _ = web_sys::Url::revoke_object_url(&url);
     Ok(())
-}
-
-/// A file the browser's picker read: what it was asked for, its name and its text.
-pub struct PickedFile {
-    /// What the toolbar asked for ([`FileRequest::Open`] or [`FileRequest::ImportCsv`]).
-    pub request: FileRequest,
-    /// The file's name.
-    pub name: String,
-    /// Its contents, or why they could not be read.
-    pub text: Result<String, String>,
-}
-
-/// Where a picked file waits for the next frame.
-pub type PickedSlot = Arc<Mutex<Option<PickedFile>>>;
-
-/// Opens the browser's file picker for `request`; the file it reads lands in `slot`, and the
-/// next frame loads it.
-pub fn pick_file(request: FileRequest, slot: &PickedSlot, ctx: &egui::Context) {
-    let dialog = match request {
-        FileRequest::ImportCsv => rfd::AsyncFileDialog::new()
-            .add_filter("t,μ pairs", &["csv", "txt"])
-            .set_title("Import an extinction profile (CSV of t,μ)"),
-        _ => rfd::AsyncFileDialog::new()
-            .add_filter("Scene", &["json", "ron"])
-            .set_title("Open a scene"),
-    };
-    let slot = Arc::clone(slot);
-    let ctx = ctx.clone();
-    wasm_bindgen_futures::spawn_local(async move {
-        let Some(handle) = dialog.pick_file().await else {
-            return;
-        };
-        let name = handle.file_name();
-        let bytes = handle.read().await;
-        let text = String::from_utf8(bytes).map_err(|_| format!("{name}: not UTF-8 text"));
-        if let Ok(mut slot) = slot.lock() {
-            *slot = Some(PickedFile {
-                request,
-                name,
-                text,
-            });
-        }
-        ctx.request_repaint();
-    });
 }

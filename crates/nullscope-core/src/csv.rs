@@ -12,6 +12,7 @@ use crate::scene::{LoadError, Scene, SceneFile, load_scene};
 
 /// What is wrong with a CSV profile.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum CsvError {
     /// A row is not the finite numbers expected, or one of them is out of its range.
     #[error("line {line}: {message}")]
@@ -186,6 +187,7 @@ pub fn scene_from_csv(text: &str, base: &SceneFile) -> Result<SceneFile, CsvErro
 
 /// A CSV file that could not be made into a scene.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum CsvLoadError {
     /// It could not be read.
     #[error("{path}: {reason}")]

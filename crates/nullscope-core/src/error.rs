@@ -8,6 +8,7 @@ use thiserror::Error;
 /// `field` is a path into the scene, such as `extinction[0].piecewise_linear[3]`, so that a user
 /// can find the offending value in the file or the panel that made it.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum SceneError {
     /// A value is out of its allowed range or not finite.
     #[error("{field}: {message}")]
@@ -68,6 +69,7 @@ impl SceneError {
 
 /// Why a method cannot run on a given setup.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum MethodError {
     /// No method of that name exists.
     #[error("unknown method `{name}`; the methods are: {known}")]

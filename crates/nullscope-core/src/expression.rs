@@ -33,7 +33,7 @@ pub const QUADRATURE_TOLERANCE: f64 = 1e-12;
 /// a unary minus before a power, `-x^2` (exmex reads `(-x)^2`), and a chain of powers, `a^b^c`
 /// (exmex reads `(a^b)^c`). This is a lexical scan for those two patterns, not a parser; the
 /// expression itself is parsed by `exmex`.
-pub fn check_power_precedence(text: &str) -> Result<(), String> {
+pub fn check_power_precedence(text: &str) -> Result<(), ExpressionError> {
     let chars: Vec<char> = text.chars().collect();
     let skip_spaces = |mut i: usize| {
         while i < chars.len() && chars[i].is_whitespace() {
@@ -100,11 +100,7 @@ pub fn check_power_precedence(text: &str) -> Result<(), String> {
             let next = skip_spaces(end);
             if next < chars.len() && chars[next] == '^' {
                 let operand: String = chars[i..end].iter().collect();
-                return Err(format!(
-                    "`{operand}^…` is ambiguous: write `-({}^…)` for minus a power, or \
-                     `({operand})^…` for a power of a negative",
-                    operand.trim_start_matches('-').trim()
-                ));
+                return Err(ExpressionError::MinusBeforePower { operand });
             }
         }
         if c == '^'
@@ -112,7 +108,7 @@ pub fn check_power_precedence(text: &str) -> Result<(), String> {
         {
             let next = skip_spaces(end);
             if next < chars.len() && chars[next] == '^' {
-                return Err("`a^b^c` is ambiguous: write `a^(b^c)` or `(a^b)^c`".to_owned());
+                return Err(ExpressionError::PowerChain);
             }
         }
         previous = Some(c);
@@ -142,14 +138,47 @@ pub struct ExpressionProfile {
 /// The deepest nesting of parentheses an expression may have.
 pub const MAX_NESTING: usize = 256;
 
+/// The longest expression, in bytes.
+pub const MAX_EXPRESSION_BYTES: usize = 10_000;
+
+/// Why the text of an expression is refused before it is parsed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExpressionError {
+    /// Longer than [`MAX_EXPRESSION_BYTES`].
+    #[error(
+        "the expression is {bytes} characters long; at most {MAX_EXPRESSION_BYTES} are allowed"
+    )]
+    TooLong {
+        /// Its length in bytes.
+        bytes: usize,
+    },
+    /// Parentheses nested deeper than [`MAX_NESTING`].
+    #[error("parentheses are nested {deepest} deep; at most {MAX_NESTING} are allowed")]
+    TooDeep {
+        /// The deepest nesting.
+        deepest: usize,
+    },
+    /// A unary minus before a power, `-x^2`.
+    #[error(
+        "`{operand}^…` is ambiguous: write `-({}^…)` for minus a power, or `({operand})^…` for a \
+         power of a negative",
+        operand.trim_start_matches('-').trim()
+    )]
+    MinusBeforePower {
+        /// The operand with its minus, as written.
+        operand: String,
+    },
+    /// A chain of powers, `a^b^c`.
+    #[error("`a^b^c` is ambiguous: write `a^(b^c)` or `(a^b)^c`")]
+    PowerChain,
+}
+
 /// Refuses an expression nested deeper than [`MAX_NESTING`], or longer than 10 000 characters:
 /// a parser or evaluator that recurses on it could overflow the stack, and no profile needs it.
-fn check_depth(text: &str) -> Result<(), String> {
-    if text.len() > 10_000 {
-        return Err(format!(
-            "the expression is {} characters long; at most 10000 are allowed",
-            text.len()
-        ));
+fn check_depth(text: &str) -> Result<(), ExpressionError> {
+    if text.len() > MAX_EXPRESSION_BYTES {
+        return Err(ExpressionError::TooLong { bytes: text.len() });
     }
     let mut depth: usize = 0;
     let mut deepest = 0;
@@ -164,9 +193,7 @@ fn check_depth(text: &str) -> Result<(), String> {
         }
     }
     if deepest > MAX_NESTING {
-        return Err(format!(
-            "parentheses are nested {deepest} deep; at most {MAX_NESTING} are allowed"
-        ));
+        return Err(ExpressionError::TooDeep { deepest });
     }
     Ok(())
 }
@@ -175,8 +202,9 @@ impl ExpressionProfile {
     /// Parses `text` and checks it on `[0, length]`: it must use no variable but `t`, and it must
     /// be finite and non-negative at every check point. `field` names it in errors.
     pub fn new(text: &str, length: f64, field: &str) -> Result<Self, SceneError> {
-        check_depth(text).map_err(|message| SceneError::invalid(field, message))?;
-        check_power_precedence(text).map_err(|message| SceneError::invalid(field, message))?;
+        check_depth(text).map_err(|error| SceneError::invalid(field, error.to_string()))?;
+        check_power_precedence(text)
+            .map_err(|error| SceneError::invalid(field, error.to_string()))?;
         let expression = exmex::parse::<f64>(text).map_err(|error| {
             SceneError::invalid(field, format!("`{text}` does not parse: {error}"))
         })?;
@@ -282,8 +310,9 @@ impl ExpressionProfile {
         self.expression.eval_relaxed(&[t]).unwrap_or(f64::NAN)
     }
 
-    /// `μ` at every `t` of `ts`: through the compiled program where there is one (within
-    /// [`crate::program::PROGRAM_TOLERANCE`] of [`ExpressionProfile::eval`]), else by `eval`.
+    /// `μ` at every `t` of `ts`: through the compiled program where there is one (within a
+    /// relative tolerance of a few ulps of [`ExpressionProfile::eval`], which its tests bound),
+    /// else by `eval`.
     #[inline]
     pub fn eval_lanes<const N: usize>(&self, ts: &[f64; N]) -> [f64; N] {
         match &self.program {
@@ -357,6 +386,7 @@ mod tests {
             assert!(check_power_precedence(text).is_err(), "{text}");
         }
         let message = check_power_precedence("exp(-((t-2)/0.6)^2)").unwrap_err();
+        let message = message.to_string();
         assert!(message.contains("-(((t-2)/0.6)^…)"), "{message}");
         for text in [
             "-(t^2)",

@@ -6,6 +6,7 @@
 
 /// A bound on the relative error of [`neg_ln`] against the exact `−ln x`, checked by the test
 /// `neg_ln_error_is_bounded` over millions of arguments, the extremes included.
+#[cfg(test)]
 pub const NEG_LN_RELATIVE_ERROR: f64 = 4.0 * f64::EPSILON;
 
 /// Cells of the table of [`neg_ln`]: `log2` of their number.
@@ -194,7 +195,7 @@ static LN_TABLE: [LnCell; 1 << LN_TABLE_BITS] = {
     table
 };
 
-/// `−ln x` for a positive, normal, finite `x` (every `1 − u` of [`uniform`] is one: the smallest
+/// `−ln x` for a positive, normal, finite `x` (every `1 − u` of [`uniform`](crate::walker::uniform) is one: the smallest
 /// is `2⁻⁵³`), with relative error below [`NEG_LN_RELATIVE_ERROR`].
 ///
 /// `x = 2^k z` with `z` in `[0.6875, 1.375)`; `z` falls in one of 128 cells of centre `c`, and

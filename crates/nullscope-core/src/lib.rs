@@ -7,6 +7,35 @@
 //! ([`scene`], [`csv`]). It depends on no UI crate. The estimators, their variances and costs are
 //! written out in `docs/theory.md` at the top of the repository.
 //!
+//! # The public types, from the ground up
+//!
+//! - **A scene** is a [`SceneFile`] (what a JSON or RON file says; [`scene`], with the
+//!   [`PRESETS`]), checked into a [`Scene`] ([`Scene::new`], or [`load_scene`] from a path;
+//!   [`csv`] reads a renderer's `t,μ` rows and majorant segments). A bad value is a
+//!   [`SceneError`] that names its field.
+//! - **A medium** is a [`Medium`]: `μt(t)` as a sum of [`ComponentSpec`]s (homogeneous,
+//!   piecewise-linear, expression), with an albedo ([`AlbedoSpec`]); [`medium`] and [`profile`]
+//!   hold its exact optical depth and its inverse. A chromatic scene has one per channel
+//!   ([`spectrum`], [`Rgb`], [`CHANNELS`]).
+//! - **A majorant** is a [`Majorant`] ([`MajorantSpec`]: a constant, a grid of cells or a
+//!   renderer's segments), a [`PiecewiseConstant`] `μ̄(t)` with its [`MajorantDiagnostics`]
+//!   (where it fails to bound, its efficiency); [`ControlSpec`] gives residual tracking's
+//!   control. [`cells`] gives each cell's figures.
+//! - **A setup** is a [`Setup`]: the medium, the majorant, the control and the [`RunOptions`]
+//!   (walk cap, bias allowed, the methods' settings), shared by every walk.
+//! - **A method** is a [`Method`] of the registry ([`Method::ALL`], [`MethodInfo`]: its family,
+//!   events, rule and settings). [`Method::prepare`] makes a [`Prepared`] tracker for a setup,
+//!   or a [`MethodError`] that says why it cannot run there. One walk gives a [`WalkResult`]
+//!   (a [`SpectralWalk`] on a chromatic scene); a [`Recorder`] sees its [`Event`]s
+//!   ([`NoTrace`] records nothing). Walk `i` of a run draws from [`walk_rng`]`(seed, i)`.
+//! - **Many walks** accumulate in an [`Accumulator`] ([`stats`]: [`Welford`] moments with the
+//!   variance diagnostic, a [`Histogram`] of distances), on every core.
+//! - **The exact answer** is a [`Reference`] ([`exact`]): `T(L)`, the free-path density, `L_ss`
+//!   toward a light ([`light`]), and the closed-form variances of the estimators that have one.
+//! - **On top**: [`run_report`] makes a [`Report`] (estimate, exact value, σ off, the variance's
+//!   trust); [`compare`] sets every method side by side, [`sweep`] runs one under looser and
+//!   finer majorants, [`link`] packs a scene into a shareable link, [`lesson`] holds the lessons.
+//!
 //! Ratio tracking of `T(L)` through a step profile under a constant majorant, against the exact
 //! answer:
 //!
@@ -31,14 +60,14 @@
 //! ```
 
 pub mod cells;
-pub mod channels;
+mod channels;
 pub mod compare;
 pub mod csv;
 pub mod describe;
 pub mod error;
 pub mod exact;
 pub mod expression;
-pub mod fastmath;
+mod fastmath;
 pub mod lesson;
 pub mod light;
 pub mod link;
@@ -46,7 +75,7 @@ pub mod majorant;
 pub mod medium;
 pub mod methods;
 pub mod profile;
-pub mod program;
+mod program;
 pub mod quadrature;
 pub mod report;
 pub mod scene;
@@ -54,8 +83,9 @@ pub mod spectrum;
 pub mod stats;
 pub mod sweep;
 pub mod trace;
-// The one module with unsafe code: the bounds-check-free segment lookup of piecewise-linear
-// profiles, whose every invariant its constructor checks. Every other module file starts with
+// The one module with unsafe code: the bounds-check-free lookups of the hot loop (a
+// piecewise-linear profile's segment, a grid majorant's cell) and a prefetch, whose every
+// invariant their constructors check; its tests run under Miri in CI. Every other module file starts with
 // `#![forbid(unsafe_code)]`; this crate root cannot (a `forbid` here would bind `unchecked` too),
 // and is held to the workspace's `unsafe_code = "deny"`, as is everything not marked otherwise.
 mod unchecked;

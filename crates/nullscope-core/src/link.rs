@@ -63,6 +63,7 @@ pub struct LinkView {
 
 /// Why a text is not a link that this build opens, or a scene cannot be made one.
 #[derive(Debug, thiserror::Error, PartialEq)]
+#[non_exhaustive]
 pub enum LinkError {
     /// No `scene=` in the text.
     #[error("not a nullscope link: it has no `#scene=`")]
@@ -157,58 +158,32 @@ impl SceneLink {
     }
 }
 
-const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_";
+/// URL-safe base64 (RFC 4648 §5), written without padding and read with or without it.
+const BASE64URL: base64::engine::GeneralPurpose = base64::engine::GeneralPurpose::new(
+    &base64::alphabet::URL_SAFE,
+    base64::engine::GeneralPurposeConfig::new()
+        .with_encode_padding(false)
+        .with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent),
+);
 
 /// URL-safe base64 (RFC 4648 §5) without padding.
 pub fn base64url_encode(bytes: &[u8]) -> String {
-    let mut text = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [
-            chunk[0],
-            chunk.get(1).copied().unwrap_or(0),
-            chunk.get(2).copied().unwrap_or(0),
-        ];
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        let digits = chunk.len() + 1;
-        for k in 0..digits {
-            text.push(char::from(ALPHABET[((n >> (18 - 6 * k)) & 63) as usize]));
-        }
-    }
-    text
+    base64::Engine::encode(&BASE64URL, bytes)
 }
 
 /// The inverse of [`base64url_encode`]; an error names the first character that is not in the
-/// alphabet, or a length no encoding has.
+/// alphabet (counted from 1), or a length no encoding has.
 pub fn base64url_decode(text: &str) -> Result<Vec<u8>, String> {
-    let text = text.trim_end_matches('=');
-    if text.len() % 4 == 1 {
-        return Err(format!("a base64 text of {} characters", text.len()));
-    }
-    let mut bytes = Vec::with_capacity(text.len() * 3 / 4);
-    let value = |c: u8, at: usize| -> Result<u32, String> {
-        ALPHABET
-            .iter()
-            .position(|&a| a == c)
-            .map(|p| p as u32)
-            .ok_or_else(|| {
-                format!(
-                    "`{}` at character {} is not base64url",
-                    char::from(c),
-                    at + 1
-                )
-            })
-    };
-    for (index, chunk) in text.as_bytes().chunks(4).enumerate() {
-        let mut n = 0u32;
-        for (k, &c) in chunk.iter().enumerate() {
-            n |= value(c, 4 * index + k)? << (18 - 6 * k);
-        }
-        let count = chunk.len() - 1;
-        for k in 0..count {
-            bytes.push((n >> (16 - 8 * k)) as u8);
-        }
-    }
-    Ok(bytes)
+    use base64::DecodeError;
+    base64::Engine::decode(&BASE64URL, text).map_err(|error| match error {
+        DecodeError::InvalidByte(at, byte) | DecodeError::InvalidLastSymbol(at, byte) => format!(
+            "`{}` at character {} is not base64url",
+            char::from(byte),
+            at + 1
+        ),
+        DecodeError::InvalidLength(_) => format!("a base64 text of {} characters", text.len()),
+        DecodeError::InvalidPadding => "base64 padding where none belongs".to_owned(),
+    })
 }
 
 #[cfg(test)]

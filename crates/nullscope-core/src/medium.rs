@@ -329,8 +329,8 @@ impl SigmaT for Medium {
     }
 
     /// The linear part lane by lane, and each expression over the lane vector: its compiled
-    /// program where it has one ([`crate::program`]), within [`crate::program::PROGRAM_TOLERANCE`]
-    /// of exmex's value, else exmex's lane by lane.
+    /// program where it has one (`program.rs`), within its tolerance of exmex's value, else
+    /// exmex's lane by lane.
     #[inline(always)]
     fn sigma_t_lanes<const N: usize>(&self, ts: &[f64; N]) -> [f64; N] {
         let mut sigma_t = [0.0; N];
@@ -444,9 +444,9 @@ impl Medium {
     ) -> Result<[Self; CHANNELS], SceneError> {
         if let AlbedoSpec::PerComponentRgb(values) = albedo {
             for (index, value) in values.iter().enumerate() {
-                value
-                    .rgb()
-                    .map_err(|message| SceneError::invalid(format!("albedo[{index}]"), message))?;
+                value.rgb().map_err(|error| {
+                    SceneError::invalid(format!("albedo[{index}]"), error.to_string())
+                })?;
             }
         }
         let build = |channel: usize| {

@@ -455,7 +455,7 @@ impl LinearProfile {
     }
 
     /// The index of the piece that holds `t` (the right one at a jump), in O(1) for any profile
-    /// whose points are not wildly clustered (see [`SegmentIndex::locate`]); `segments().len()`
+    /// whose points are not wildly clustered (see `SegmentIndex::locate` in the audited `unchecked` module); `segments().len()`
     /// for `t = +∞`, which lies past every piece.
     #[inline(always)]
     pub fn locate(&self, t: f64) -> usize {

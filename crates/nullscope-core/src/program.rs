@@ -20,10 +20,12 @@ pub const PROGRAM_FLOOR: f64 = 1e-12;
 
 /// A bound on the relative error of [`exp_approx`] against `f64::exp`, checked by the tests over
 /// millions of arguments and at the ends of the range.
+#[cfg(test)]
 pub const EXP_RELATIVE_ERROR: f64 = 4.0 * f64::EPSILON;
 
 /// A bound on the absolute error of [`sin_approx`] and [`cos_approx`] against `f64::sin` and
 /// `f64::cos` for `|x| ≤` [`TRIG_REDUCTION_LIMIT`], checked by the tests.
+#[cfg(test)]
 pub const TRIG_ABSOLUTE_ERROR: f64 = 4.0 * f64::EPSILON;
 
 /// Past this `|x|`, `sin` and `cos` take the standard library's (the three-part reduction by
@@ -344,12 +346,14 @@ fn trig_lanes<const N: usize>(x: &mut [f64; N], cosine: bool) {
 /// `sin x` with absolute error below [`TRIG_ABSOLUTE_ERROR`] for `|x| ≤`
 /// [`TRIG_REDUCTION_LIMIT`] (beyond, use `f64::sin`).
 #[inline(always)]
+#[cfg(test)]
 pub fn sin_approx(x: f64) -> f64 {
     sin_cos(x, false)
 }
 
 /// `cos x`, as [`sin_approx`].
 #[inline(always)]
+#[cfg(test)]
 pub fn cos_approx(x: f64) -> f64 {
     sin_cos(x, true)
 }

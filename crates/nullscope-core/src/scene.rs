@@ -206,7 +206,7 @@ impl Scene {
     /// Prepares the scene for walks.
     pub fn setup(&self, options: &RunOptions) -> Result<Setup, MethodError> {
         crate::methods::check_settings(&options.settings)?;
-        let mut setup = match &self.channels {
+        let setup = match &self.channels {
             Some(channels) => Setup::new_chromatic(
                 channels.as_ref().clone(),
                 &self.majorant,
@@ -220,8 +220,7 @@ impl Scene {
                 options,
             ),
         }?;
-        setup.light = self.light.clone();
-        Ok(setup)
+        Ok(setup.with_light(self.light.clone()))
     }
 
     /// Prepares the scene for walks of `method`.
@@ -232,6 +231,7 @@ impl Scene {
 
 /// A scene file that could not be loaded.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum LoadError {
     /// It could not be read.
     #[error("{path}: {reason}")]

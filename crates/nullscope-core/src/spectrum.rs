@@ -27,7 +27,7 @@ pub enum ChannelValue {
 impl ChannelValue {
     /// The value per channel: `Ok(None)` for a grey value, or an error that says how many
     /// numbers were given.
-    pub fn rgb(&self) -> Result<Option<Rgb>, String> {
+    pub fn rgb(&self) -> Result<Option<Rgb>, RgbLengthError> {
         match self {
             Self::Grey(_) => Ok(None),
             Self::Channels(values) => rgb_of(values).map(Some),
@@ -48,13 +48,18 @@ impl ChannelValue {
     }
 }
 
-/// Three numbers as [`Rgb`], or a message that says how many there were.
-pub fn rgb_of(values: &[f64]) -> Result<Rgb, String> {
-    <Rgb>::try_from(values).map_err(|_| {
-        format!(
-            "an RGB value needs {CHANNELS} numbers [r, g, b], got {}",
-            values.len()
-        )
+/// A list of numbers given where an RGB value needs [`CHANNELS`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("an RGB value needs {CHANNELS} numbers [r, g, b], got {count}")]
+pub struct RgbLengthError {
+    /// How many numbers there were.
+    pub count: usize,
+}
+
+/// Three numbers as [`Rgb`], or an error that says how many there were.
+pub fn rgb_of(values: &[f64]) -> Result<Rgb, RgbLengthError> {
+    <Rgb>::try_from(values).map_err(|_| RgbLengthError {
+        count: values.len(),
     })
 }
 

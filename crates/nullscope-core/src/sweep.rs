@@ -22,6 +22,7 @@ use crate::stats::RunControl;
 
 /// Why a sweep point could not run.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum SweepError {
     /// The scene with the swept majorant is not valid.
     #[error(transparent)]

@@ -1,5 +1,7 @@
-// The one module of the workspace with unsafe code (every other module file of both crates starts
-// with `#![forbid(unsafe_code)]`). Why: the segment lookup of a piecewise-linear profile runs once
+// The one module of the library code with unsafe code (every other module file of both crates
+// starts with `#![forbid(unsafe_code)]`; the only other `unsafe` is the counting allocator of the
+// test `tests/alloc.rs`). Every block says why it is sound (`clippy::undocumented_unsafe_blocks`
+// is denied), and this module's tests run under Miri in CI (`.ci/run`). Why: the segment lookup of a piecewise-linear profile runs once
 // per tentative collision, and with bounds-checked indexing and a saturating float-to-integer
 // conversion ratio tracking ran 8-10 % slower (`nullscope bench`, best of 10 alternating runs
 // each on a shared 2-vCPU machine: homogeneous, 8-point, 100 000-point and graded scenarios
@@ -854,12 +856,194 @@ impl<'a> GuidedCells<'a> {
         let last = self.last_cell;
         // The step to the next cell, taken where the slice holds an edge (the slice's cell
         // holds the smallest depth of the slice, so that no step goes back).
-        // SAFETY (each access): `cell ≤ last`, by invariants 2 and 3 of `DepthGuide::new`.
-        while cell < last && unsafe { self.cells.get_unchecked(cell) }.depth_end <= depth {
-            cell += 1;
+        while cell < last {
+            // SAFETY: `cell < last`, and `last` indexes `cells`, by invariants 2 and 3 of
+            // `DepthGuide::new`.
+            let depth_end = unsafe { self.cells.get_unchecked(cell) }.depth_end;
+            // A NaN depth stays in the slice's cell, as no comparison with it holds.
+            if depth_end <= depth {
+                cell += 1;
+            } else {
+                break;
+            }
         }
         debug_assert!(cell <= last);
         // SAFETY: as above.
         (cell, unsafe { self.cells.get_unchecked(cell) })
+    }
+}
+
+/// Every unchecked access of this module, driven through the types that use it, on inputs small
+/// enough for Miri (`cargo +nightly miri test -p nullscope-core --lib unchecked`, which `.ci/run`
+/// runs): each kind of segment index, replicas, the prefetch and the lookup from any guess, and
+/// the depth guide of a grid, at hostile `t` (NaN, ±∞, ±0, the ends, every break and the floats
+/// beside it). Each lookup is checked against a plain search.
+#[cfg(test)]
+mod tests {
+    use super::Index;
+    use crate::majorant::PiecewiseConstant;
+    use crate::profile::{KindedLookup, LinearProfile, ProfilePoint};
+
+    /// `count` points on `[0, 4]`, placed by `spread` on `[0, 1]`, with values that jump about.
+    fn profile(count: usize, spread: impl Fn(f64) -> f64) -> LinearProfile {
+        let points: Vec<ProfilePoint> = (0..count)
+            .map(|i| {
+                let x = i as f64 / (count - 1) as f64;
+                [4.0 * spread(x), 1.0 + (i as f64 * 0.618).fract()]
+            })
+            .collect();
+        LinearProfile::sum_of_points(4.0, &[&points], 0.0)
+    }
+
+    /// The kind of `profile`'s index.
+    fn kind_of(profile: &LinearProfile) -> Index {
+        match profile.kinded() {
+            KindedLookup::Buckets(_) => Index::Buckets,
+            KindedLookup::Direct(_) => Index::Direct,
+            KindedLookup::DirectOnGrid(_) => Index::DirectOnGrid,
+            KindedLookup::Warped(_) => Index::Warped,
+        }
+    }
+
+    /// The float `by` ulps from `t`.
+    fn ulps(t: f64, by: i64) -> f64 {
+        f64::from_bits((t.to_bits() as i64 + by) as u64)
+    }
+
+    /// Hostile `t`s, and for every `stride`-th segment its start, the floats beside it and its
+    /// middle.
+    fn probes(profile: &LinearProfile, stride: usize) -> Vec<f64> {
+        let mut probes = vec![
+            f64::NAN,
+            -f64::NAN,
+            f64::NEG_INFINITY,
+            f64::MIN,
+            -1.0,
+            -0.0,
+            0.0,
+            f64::MIN_POSITIVE,
+            4.0,
+            ulps(4.0, -1),
+            8.0,
+            f64::MAX,
+            f64::INFINITY,
+        ];
+        for segment in profile.segments().iter().step_by(stride) {
+            let t = segment.t0;
+            probes.extend([t, ulps(t, -1), ulps(t, 1), 0.5 * (t + segment.t1)]);
+        }
+        probes
+    }
+
+    /// Whether two lookups agree: to the bit, or both NaN (Miri, as IEEE 754 allows, gives a NaN
+    /// result any sign and payload).
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    /// Checks `profile`'s lookups at `probes`: the segment and the value of a plain search for
+    /// every finite `t`, and for any `t` the prefetch changes nothing and the lookup from any
+    /// guess is the lookup's, to the bit.
+    fn check(profile: &LinearProfile, probes: &[f64]) {
+        let segments = profile.segments();
+        for &t in probes {
+            let value = profile.eval(t);
+            if t.is_finite() {
+                let searched = segments[..segments.len() - 1].partition_point(|s| s.t1 <= t);
+                assert_eq!(profile.locate(t), searched, "t = {t:e}");
+                let segment = &segments[searched];
+                let expected = segment.mu0 + segment.slope * (t - segment.t0);
+                assert_eq!(value.to_bits(), expected.to_bits(), "t = {t:e}");
+            }
+            let guessed = match profile.kinded() {
+                KindedLookup::Buckets(lookup) => guesses(lookup, t),
+                KindedLookup::Direct(lookup) => guesses(lookup, t),
+                KindedLookup::DirectOnGrid(lookup) => guesses(lookup, t),
+                KindedLookup::Warped(lookup) => guesses(lookup, t),
+            };
+            for (guess, guessed) in guessed {
+                assert!(same(guessed, value), "t = {t:e}, guess {guess}");
+            }
+            assert!(same(profile.eval(t), value), "t = {t:e}");
+        }
+    }
+
+    /// The lookup of `t` from its prefetch's guess and from guesses out of every range.
+    fn guesses<const KIND: u8>(lookup: super::OfKind<'_, KIND>, t: f64) -> Vec<(usize, f64)> {
+        let guess = lookup.prefetch(t);
+        [guess, guess.wrapping_sub(1), guess + 1, 0, usize::MAX]
+            .into_iter()
+            .map(|guess| (guess, lookup.eval_guessed(guess, t)))
+            .collect()
+    }
+
+    #[test]
+    fn every_kind_of_segment_index_reads_in_bounds_at_any_t() {
+        let even = |x: f64| x;
+        let clustered = |x: f64| x.powi(6);
+        let graded = |x: f64| x + 0.3 * (std::f64::consts::TAU * x).sin() / std::f64::consts::TAU;
+        // 65 points evenly spaced but for a jitter of up to 0.3 of the spacing: each segment stays
+        // within one bucket of its own (the direct index), but the bucket's segment misses too
+        // often for the index on a grid.
+        let jittered = |x: f64| x + 0.3 / 64.0 * (x * 64.0 * 2.399).sin();
+        let cases = [
+            (profile(2, even), Index::Buckets, 1),
+            (profile(9, even), Index::DirectOnGrid, 1),
+            (profile(9, clustered), Index::Buckets, 1),
+            (profile(3, clustered), Index::Buckets, 1),
+            (profile(200, clustered), Index::Buckets, 7),
+            (profile(65, jittered), Index::Direct, 3),
+            (profile(8_200, graded), Index::Warped, 997),
+        ];
+        for (profile, kind, stride) in &cases {
+            let segments = profile.segments().len();
+            assert_eq!(kind_of(profile), *kind, "{segments} segments");
+            check(profile, &probes(profile, *stride));
+        }
+    }
+
+    #[test]
+    fn the_depth_guide_reads_in_bounds_at_any_depth() {
+        let grids = [
+            PiecewiseConstant::with_edges(
+                vec![0.0, 0.3, 0.5, 1.7, 2.0, 2.1, 3.5, 4.0],
+                vec![0.0, 2.0, 0.4, 0.0, 9.0, 0.05, 0.0],
+            ),
+            PiecewiseConstant::uniform(1.0, vec![2.5]),
+        ];
+        for grid in &grids {
+            assert!(grid.is_guided());
+            let total = grid.integral();
+            let mut depths = vec![
+                f64::NAN,
+                f64::NEG_INFINITY,
+                -1.0,
+                -0.0,
+                0.0,
+                total,
+                ulps(total, -1),
+                ulps(total, 1),
+                2.0 * total,
+                f64::MAX,
+                f64::INFINITY,
+            ];
+            for &depth in grid.prefix() {
+                depths.extend([depth, ulps(depth, -1), ulps(depth, 1)]);
+            }
+            for depth in depths {
+                let segment = grid.segment_at_depth(depth);
+                if (0.0..total).contains(&depth) {
+                    // The cell that holds the depth, never an empty one.
+                    let cell = segment.expect("a depth on the ray has a cell");
+                    let prefix = grid.prefix();
+                    assert!(
+                        prefix[cell] <= depth && depth < prefix[cell + 1],
+                        "depth {depth:e} in cell {cell} of depths [{:e}, {:e})",
+                        prefix[cell],
+                        prefix[cell + 1]
+                    );
+                }
+            }
+        }
     }
 }

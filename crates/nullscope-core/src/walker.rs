@@ -10,7 +10,6 @@ use rand::Rng;
 use rand_pcg::Pcg64Mcg;
 
 use super::fastmath::neg_ln;
-pub use super::fastmath::{NEG_LN_RELATIVE_ERROR, neg_ln_lanes};
 use super::majorant::PiecewiseConstant;
 
 /// The generator every walk draws from.
@@ -69,8 +68,8 @@ pub fn uniform(rng: &mut WalkRng) -> f64 {
 
 /// An exponential sample of unit rate, `−ln(1 − u)`; always finite and ≥ 0.
 ///
-/// The logarithm is [`neg_ln`], inlined: its relative error is below [`NEG_LN_RELATIVE_ERROR`]
-/// (a few units in the last place), far below any Monte Carlo error.
+/// The logarithm is the core's table-driven `−ln`, inlined: its relative error is below
+/// `4ε` (a few units in the last place, bounded by its tests), far below any Monte Carlo error.
 #[inline(always)]
 pub fn unit_exponential(rng: &mut WalkRng) -> f64 {
     neg_ln(1.0 - uniform(rng))

@@ -74,7 +74,7 @@ fn a_negative_null_density_is_not_an_input_error() {
     )
     .expect("a non-bounding majorant is a valid scene");
     let setup = std::sync::Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
-    assert!(!setup.diagnostics.bound.bounding);
+    assert!(!setup.diagnostics().bound.bounding);
     let prepared = Method::WeightedDelta.prepare(&setup).expect("prepared");
     assert!(prepared.check().is_ok());
 }
@@ -123,7 +123,7 @@ fn a_zero_majorant_cell_under_matter_is_flagged_for_every_estimator() {
     )
     .expect("valid scene");
     let setup = std::sync::Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
-    assert_eq!(setup.diagnostics.empty_cells, vec![1]);
+    assert_eq!(setup.diagnostics().empty_cells, vec![1]);
     let check = |method: Method| method.prepare(&setup).expect("prepared").check();
     let warnings = check(Method::Ratio).expect("ratio runs");
     assert!(
@@ -399,9 +399,9 @@ fn a_ray_too_long_for_the_cap_is_refused_up_front_under_a_fitted_grid() {
     .expect("a valid scene");
     let setup = scene.setup(&RunOptions::default()).expect("setup");
     assert!(
-        setup.majorant_depth.is_finite(),
+        setup.majorant_depth().is_finite(),
         "∫μ̄ = {}",
-        setup.majorant_depth
+        setup.majorant_depth()
     );
     assert!(setup.majorant.edges().iter().all(|edge| edge.is_finite()));
     // (Residual ratio tracking needs no collision here: its control is all of μt.)

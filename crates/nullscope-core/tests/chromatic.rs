@@ -135,7 +135,7 @@ fn spectral_tracking_stays_unbiased_under_a_majorant_that_does_not_bound() {
     let scene = Scene::new(file).expect("valid");
     for (index, name) in ["max", "history"].iter().enumerate() {
         let setup = Arc::new(scene.setup(&scheme(name)).expect("setup"));
-        assert!(!setup.diagnostics.bound.bounding);
+        assert!(!setup.diagnostics().bound.bounding);
         let accumulator = run_setup(Method::Spectral, &setup, 9500 + index as u64, WALKS);
         assert_unbiased(
             &format!("a non-bounding majorant ({name})"),
@@ -357,10 +357,10 @@ fn lookups_count_one_per_point_for_all_channels() {
     );
     let ratio = run_setup(Method::Ratio, &setup, 12, WALKS);
     assert!(
-        (ratio.lookups_per_walk() - setup.majorant_depth).abs() < 0.05 * setup.majorant_depth,
+        (ratio.lookups_per_walk() - setup.majorant_depth()).abs() < 0.05 * setup.majorant_depth(),
         "ratio: {} lookups per walk against ∫μ̄ = {}",
         ratio.lookups_per_walk(),
-        setup.majorant_depth
+        setup.majorant_depth()
     );
 }
 

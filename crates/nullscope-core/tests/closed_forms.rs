@@ -191,7 +191,7 @@ fn ratio_and_residual_ratio_variances_match_the_general_closed_form() {
         assert_cost(
             &format!("pseries-ratio cost on {id}"),
             &series.lookups,
-            setup.majorant_depth,
+            setup.majorant_depth(),
         );
 
         // Residual ratio: X = exp(−∫μc) Π(1 − μr/μ̄r), so E[X^k] = exp(−k∫μc) · (ratio moments of μr).
@@ -202,7 +202,7 @@ fn ratio_and_residual_ratio_variances_match_the_general_closed_form() {
         );
         let mut m = [1.0; 5];
         for k in 1..5 {
-            m[k] = (-(k as f64) * setup.control_depth).exp() * r[k];
+            m[k] = (-(k as f64) * setup.control_depth()).exp() * r[k];
         }
         let variance = prepare(Method::ResidualRatio, &setup)
             .expected(&reference)
@@ -305,7 +305,7 @@ fn delta_trackers_give_no_closed_forms_under_a_majorant_that_does_not_bound() {
         ..Default::default()
     };
     let setup = std::sync::Arc::new(preset("non-bounding").setup(&options).expect("setup"));
-    assert!(!setup.diagnostics.bound.bounding);
+    assert!(!setup.diagnostics().bound.bounding);
     let reference = Reference::new(&setup);
     for method in [
         Method::Delta,
@@ -412,7 +412,7 @@ fn raw_roulette_walk(a: f64, scale: f64, rng: &mut nullscope_core::walker::WalkR
 fn the_raw_roulette_has_a_variance_no_sample_agrees_on_and_the_diagnostic_says_so() {
     use nullscope_core::stats::VarianceCheck;
     let setup = homogeneous(0.8, 2.0, 1.5);
-    let tau_bar = setup.majorant_depth;
+    let tau_bar = setup.majorant_depth();
     let a = tau_bar * (1.0 - 0.8 / 1.5);
     let exact_t = (-1.6f64).exp();
     let walks = 20_000;

@@ -125,7 +125,7 @@ fn weighted_delta_matches_the_exact_cdf_with_a_bounding_majorant() {
 fn weighted_delta_matches_the_exact_cdf_under_a_non_bounding_majorant() {
     let scene = preset("non-bounding");
     let setup = setup(&scene);
-    assert!(!setup.diagnostics.bound.bounding);
+    assert!(!setup.diagnostics().bound.bounding);
     check_weighted(&setup, 33, "non-bounding");
     // The unweighted samples of the same walks do not follow F: weights really matter.
     let detailed = run_detailed(Method::WeightedDelta, &setup, 33, WALKS);

@@ -70,7 +70,7 @@ fn the_methods_that_need_no_bound_stay_unbiased_under_a_non_bounding_grid() {
             "control": {"constant": 0.2}}"#,
     );
     let setup = setup(&scene);
-    assert!(!setup.diagnostics.bound.bounding);
+    assert!(!setup.diagnostics().bound.bounding);
     let exact = Reference::new(&setup).transmittance;
     for (index, method) in [
         Method::WeightedDelta,

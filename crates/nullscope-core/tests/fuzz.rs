@@ -272,6 +272,12 @@ fn assert_clear_scene_error(
                 "{what}: a scene file that parsed is refused naming no field: {shown}"
             )));
         }
+        // A kind of error this test does not know yet: it must be taught it.
+        (other, _) => {
+            return Err(TestCaseError::fail(format!(
+                "{what}: an error of a kind this test does not check: {other:?}"
+            )));
+        }
     }
     Ok(())
 }
@@ -316,6 +322,11 @@ fn assert_clear_method_error(method: Method, error: &MethodError) -> Result<(), 
         MethodError::Unknown { name, .. } => {
             return Err(TestCaseError::fail(format!(
                 "{what}: a method of the registry is unknown as `{name}`"
+            )));
+        }
+        other => {
+            return Err(TestCaseError::fail(format!(
+                "{what}: an error of a kind this test does not check: {other:?}"
             )));
         }
     };

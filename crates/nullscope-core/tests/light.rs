@@ -140,7 +140,7 @@ fn the_weighted_forms_stay_unbiased_under_a_majorant_that_does_not_bound() {
     let mut checked = 0;
     for (method_index, (name, method, options)) in light_methods().into_iter().enumerate() {
         let setup = Arc::new(scene.setup(&options).expect("setup"));
-        assert!(!setup.diagnostics.bound.bounding);
+        assert!(!setup.diagnostics().bound.bounding);
         if method.info().needs_bound {
             // Delta tracking in light-delta and light-mis: refused, naming the interval.
             let error = method

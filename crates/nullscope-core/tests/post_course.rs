@@ -193,8 +193,8 @@ fn the_tuple_size_follows_the_control_optical_depth() {
         .expect("a note");
     let expected = format!(
         "M = {} points per comb (from ∫μc = {:.3})",
-        tuple_size(setup.control_depth),
-        setup.control_depth
+        tuple_size(setup.control_depth()),
+        setup.control_depth()
     );
     assert!(note.starts_with(&expected), "{note}");
     assert!(note.contains("1.319 combs per walk"), "{note}");

@@ -57,3 +57,10 @@ pub(crate) fn still_plot(id: impl egui::AsIdSalt) -> egui_plot::Plot<'static> {
         .allow_boxed_zoom(false)
         .allow_double_click_reset(false)
 }
+
+/// The legend of the app's small plots: in the top right corner, in small text.
+pub(crate) fn small_legend() -> egui_plot::Legend {
+    egui_plot::Legend::default()
+        .position(egui_plot::Corner::RightTop)
+        .text_style(egui::TextStyle::Small)
+}

@@ -1,7 +1,8 @@
 #![forbid(unsafe_code)]
 //! The caption above the plot: what the current event is and how it was decided.
 
-use crate::app::{Model, palette};
+use crate::app::model::Model;
+use crate::app::palette;
 
 /// The line above the strip: what the current event is and how it was decided.
 pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
@@ -76,7 +77,7 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
                     format!(
                         "This method carries one channel: it walks red, then green, then blue. \
                          Now: {}.",
-                        super::CHANNEL_WORDS[channel]
+                        super::scene_layer::CHANNEL_WORDS[channel]
                     ),
                     font,
                     palette::channel(channel),

@@ -5,7 +5,7 @@
 
 use egui::{Color32, Pos2, Rect, Stroke};
 
-use crate::app::Model;
+use crate::app::model::Model;
 use crate::app::palette::{self, MAJ};
 use nullscope_core::{Event, EventKind};
 

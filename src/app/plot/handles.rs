@@ -4,7 +4,8 @@
 use egui::Pos2;
 use egui_plot::{PlotPoint, PlotTransform};
 
-use crate::app::{Model, Notice, edit};
+use crate::app::edit;
+use crate::app::model::{Model, Notice};
 use nullscope_core::{ComponentSpec, MajorantSpec, SceneFile, Setup};
 
 /// Pixels within which a handle is grabbed.

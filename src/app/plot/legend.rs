@@ -6,8 +6,8 @@ use egui_plot::MarkerShape;
 
 use super::scene_layer::channel_curve_name;
 use super::walk_layer::{event_style, role_color};
-use crate::app::Model;
 use crate::app::glossary::{Term, explain_rect};
+use crate::app::model::Model;
 use crate::app::palette::{self, MAJ};
 use nullscope_core::Setup;
 
@@ -73,7 +73,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
             Term::Control,
         ));
     }
-    if !setup.diagnostics.bound.violations.is_empty() {
+    if !setup.diagnostics().bound.violations.is_empty() {
         entries.push((
             format!("{MAJ} < μt: not bounding"),
             palette::NOT_BOUNDING,

@@ -20,14 +20,15 @@ mod weight_strip;
 use egui::{Sense, Vec2};
 use egui_plot::{Line, LineStyle, PlotBounds, PlotTransform};
 
+use super::edit;
 use super::glossary::{self, Term};
+use super::model::{Model, Notice};
 use super::palette;
-use super::{Model, Notice, edit};
 
-pub(crate) use axes::{axis_label, nice_grid_spacer, still_plot};
+pub(crate) use axes::{axis_label, nice_grid_spacer, small_legend, still_plot};
 pub use gauge::{GaugeParts, gauge_parts};
 pub use handles::Handle;
-pub use scene_layer::{CHANNEL_WORDS, curve_ts, shown_handles};
+pub use scene_layer::{CHANNEL_WORDS, shown_handles};
 
 use caption::{caption_ui, weights_row_ui};
 use handles::{add_point, drag_edit, find_handle, remove_point};

@@ -5,23 +5,21 @@
 use egui::{Color32, Stroke};
 use egui_plot::{Line, LineStyle, MarkerShape, PlotPoint, Points, Polygon, Text, VLine};
 
-use super::Handle;
+use super::handles::Handle;
+use crate::app::document;
+use crate::app::edit;
+use crate::app::model::Model;
 use crate::app::palette::{self, MAJ};
-use crate::app::{Model, edit};
-use nullscope_core::medium::ComponentSpec;
 use nullscope_core::scene::SceneFile;
 use nullscope_core::{CHANNEL_NAMES, Medium, Setup};
-
-/// Samples of the curves across the ray.
-const CURVE_SAMPLES: usize = 400;
 
 /// The top of the view: room above the highest curve for the legend.
 pub(super) fn view_top(setup: &Setup, shows_control: bool) -> f64 {
     let length = setup.medium.length();
     let mut top = setup.majorant.values().iter().copied().fold(0.0, f64::max);
     for medium in channel_media(setup) {
-        for i in 0..=CURVE_SAMPLES {
-            let t = length * i as f64 / CURVE_SAMPLES as f64;
+        for i in 0..=document::CURVE_SAMPLES {
+            let t = length * i as f64 / document::CURVE_SAMPLES as f64;
             top = top.max(medium.sigma_t(t));
         }
     }
@@ -37,7 +35,7 @@ pub(super) fn view_top(setup: &Setup, shows_control: bool) -> f64 {
 /// percentile (so that the rest of the profile is not a few pixels high), and `Some` gives the
 /// top and the peak it cuts. `None` when nothing stands out so.
 pub(super) fn spike_cut(setup: &Setup, file: &SceneFile) -> Option<(f64, f64)> {
-    let ts = curve_ts(file);
+    let ts = document::curve_ts(file);
     let mut samples: Vec<f64> = Vec::with_capacity(3 * ts.len());
     for medium in channel_media(setup) {
         samples.extend(ts.iter().map(|&t| medium.sigma_t(t)));
@@ -75,28 +73,6 @@ pub const CHANNEL_WORDS: [&str; 3] = ["red", "green", "blue"];
 /// `(t, f(t))` across the ray.
 fn curve(ts: &[f64], f: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
     ts.iter().map(|&t| [t, f(t)]).collect()
-}
-
-/// The most profile points added to the curves' samples: past it, a profile is drawn from the
-/// even samples alone (its points are then closer than a pixel).
-const MAX_KNOTS_DRAWN: usize = 4096;
-
-/// Where the curves are sampled: evenly across the ray, and at every point of a piecewise-linear
-/// profile, so that a spike narrower than the even spacing is drawn to its true peak.
-pub fn curve_ts(file: &SceneFile) -> Vec<f64> {
-    let length = file.length;
-    let mut ts: Vec<f64> = (0..=CURVE_SAMPLES)
-        .map(|i| length * i as f64 / CURVE_SAMPLES as f64)
-        .collect();
-    let knots: usize = file.extinction.iter().map(ComponentSpec::point_count).sum();
-    if knots <= MAX_KNOTS_DRAWN {
-        for component in &file.extinction {
-            ts.extend(component.point_ts().filter(|t| (0.0..=length).contains(t)));
-        }
-        ts.sort_by(f64::total_cmp);
-        ts.dedup();
-    }
-    ts
 }
 
 /// The majorant: one thick segment per cell, thin risers between them.
@@ -152,11 +128,11 @@ pub(super) fn scene_layer_ui(
     let medium = &setup.medium;
     let length = medium.length();
     let components = medium.components();
-    let ts = curve_ts(model.doc().file());
+    let ts = document::curve_ts(model.doc().file());
 
     // Red where the majorant does not bound: thin quads between μ̄ and μt (of each channel).
     for medium in channel_media(setup) {
-        for violation in &setup.diagnostics.bound.violations {
+        for violation in &setup.diagnostics().bound.violations {
             let samples = 48;
             let ts: Vec<f64> = (0..=samples)
                 .map(|k| {

@@ -6,8 +6,8 @@ use egui::{Color32, Pos2, Rect, Stroke};
 use egui_plot::PlotTransform;
 
 use super::walk_layer::kind_color;
-use crate::app::Model;
 use crate::app::glossary::{Term, explain_rect};
+use crate::app::model::Model;
 use crate::app::palette::{self, MAJ};
 use nullscope_core::{EventKind, Setup};
 
@@ -92,7 +92,7 @@ pub(super) fn strip_ui(
     let medium = &setup.medium;
     let length = medium.length();
     let screen_x_from_t = |t: f64| screen_from_plot.position_from_point_x(t);
-    for violation in &setup.diagnostics.bound.violations {
+    for violation in &setup.diagnostics().bound.violations {
         let band = Rect::from_x_y_ranges(
             screen_x_from_t(violation.t_min)..=screen_x_from_t(violation.t_max),
             inner.y_range(),
@@ -158,7 +158,7 @@ pub(super) fn strip_ui(
         painter.circle_filled(Pos2::new(x, y), 6.0, Color32::BLACK);
     }
     // The light, a star above its foot, with the line to the ray.
-    if let Some(light) = &setup.light {
+    if let Some(light) = &setup.light() {
         let at = light_screen_position(inner, screen_from_plot, light.at, light.distance, length);
         let foot = Pos2::new(at.x, inner.center().y);
         painter.add(egui::Shape::dashed_line(

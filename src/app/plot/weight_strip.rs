@@ -6,9 +6,9 @@
 
 use egui_plot::{Line, LineStyle, PlotBounds, Points};
 
+use super::axes::{axis_label, nice_grid_spacer, small_legend, still_plot};
 use super::walk_layer::kind_color;
-use super::{axis_label, nice_grid_spacer, still_plot};
-use crate::app::Model;
+use crate::app::model::Model;
 use crate::app::palette;
 use nullscope_core::{Event, EventKind, Setup};
 
@@ -122,58 +122,42 @@ pub(super) fn weight_strip_ui(
         .fold(0.0, f64::min)
         .min(0.0)
         - 0.08 * top;
-    let response = still_plot("weight strip")
-        .width(width)
-        .height(height)
-        .x_grid_spacer(nice_grid_spacer())
-        .x_axis_formatter(axis_label)
-        .y_grid_spacer(nice_grid_spacer())
-        .y_axis_formatter(axis_label)
-        .y_axis_label("w")
-        // The t axis is the plot's above; its numbers there are enough.
-        .show_axes([false, true])
-        .show_x(false)
-        .legend(
-            egui_plot::Legend::default()
-                .position(egui_plot::Corner::RightTop)
-                .text_style(egui::TextStyle::Small),
-        )
-        .show(ui, |plot_ui| {
-            plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                [-0.02 * length, bottom],
-                [1.02 * length, top],
-            ));
-            for (name, color, walk) in &weight_steps {
-                plot_ui.line(
-                    Line::new(name.clone(), walk.clone())
-                        .color(*color)
-                        .width(look.line(2.0))
-                        .allow_band(false),
-                );
-            }
-            for walk in &estimate_steps {
-                plot_ui.line(
-                    Line::new("running estimate", walk.clone())
-                        .color(palette::ESCAPE)
-                        .width(look.line(1.5))
-                        .allow_band(false)
-                        .style(LineStyle::dashed_dense()),
-                );
-            }
-            // The current value, ringed as the current event is in the plot above.
-            if let Some((_, _, walk)) = weight_steps.last()
-                && let Some(point) = walk.last()
-                && !testing
-                && !shown.is_empty()
-            {
-                plot_ui.points(
-                    Points::new("", vec![*point])
-                        .radius(look.marker(6.0))
-                        .filled(false)
-                        .color(palette::TESTING),
-                );
-            }
-        });
+    let response = weight_strip_plot(width, height).show(ui, |plot_ui| {
+        plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+            [-0.02 * length, bottom],
+            [1.02 * length, top],
+        ));
+        for (name, color, walk) in &weight_steps {
+            plot_ui.line(
+                Line::new(name.clone(), walk.clone())
+                    .color(*color)
+                    .width(look.line(2.0))
+                    .allow_band(false),
+            );
+        }
+        for walk in &estimate_steps {
+            plot_ui.line(
+                Line::new("running estimate", walk.clone())
+                    .color(palette::ESCAPE)
+                    .width(look.line(1.5))
+                    .allow_band(false)
+                    .style(LineStyle::dashed_dense()),
+            );
+        }
+        // The current value, ringed as the current event is in the plot above.
+        if let Some((_, _, walk)) = weight_steps.last()
+            && let Some(point) = walk.last()
+            && !testing
+            && !shown.is_empty()
+        {
+            plot_ui.points(
+                Points::new("", vec![*point])
+                    .radius(look.marker(6.0))
+                    .filled(false)
+                    .color(palette::TESTING),
+            );
+        }
+    });
     crate::app::glossary::explain_rect(
         ui,
         response.response.rect,
@@ -202,7 +186,56 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
         (low.min(v), high.max(v))
     });
     let span = (high - low).max(1e-12);
-    let response = still_plot("weight strip")
+    let response = weight_strip_plot(width, height).show(ui, |plot_ui| {
+        plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+            [-0.02 * length, low - 0.08 * span],
+            [1.02 * length, high + 0.15 * span],
+        ));
+        plot_ui.line(
+            Line::new(
+                "running estimate",
+                vec![[0.0, estimate], [length, estimate]],
+            )
+            .color(palette::ESCAPE)
+            .width(look.line(1.5))
+            .allow_band(false)
+            .style(LineStyle::dashed_dense()),
+        );
+        let count = points.len();
+        for (index, event) in points.iter().enumerate() {
+            let name = if index + 1 == count {
+                "w at each evaluation point"
+            } else {
+                ""
+            };
+            plot_ui.points(
+                Points::new(name, vec![[event.t, event.weight]])
+                    .radius(look.marker(if index + 1 == count { 5.0 } else { 3.5 }))
+                    .filled(true)
+                    .color(kind_color(event)),
+            );
+        }
+        if let Some(event) = points.last() {
+            plot_ui.points(
+                Points::new("", vec![[event.t, event.weight]])
+                    .radius(look.marker(8.0))
+                    .filled(false)
+                    .color(palette::TESTING),
+            );
+        }
+    });
+    crate::app::glossary::explain_rect(
+        ui,
+        response.response.rect,
+        "weight strip",
+        crate::app::glossary::Term::Weight,
+    );
+}
+
+/// The strip's plot under the central one: `w` on the y axis, the t axis left to the plot above
+/// (its numbers there are enough), and a small legend.
+fn weight_strip_plot(width: f32, height: f32) -> egui_plot::Plot<'static> {
+    still_plot("weight strip")
         .width(width)
         .height(height)
         .x_grid_spacer(nice_grid_spacer())
@@ -212,53 +245,5 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
         .y_axis_label("w")
         .show_axes([false, true])
         .show_x(false)
-        .legend(
-            egui_plot::Legend::default()
-                .position(egui_plot::Corner::RightTop)
-                .text_style(egui::TextStyle::Small),
-        )
-        .show(ui, |plot_ui| {
-            plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                [-0.02 * length, low - 0.08 * span],
-                [1.02 * length, high + 0.15 * span],
-            ));
-            plot_ui.line(
-                Line::new(
-                    "running estimate",
-                    vec![[0.0, estimate], [length, estimate]],
-                )
-                .color(palette::ESCAPE)
-                .width(look.line(1.5))
-                .allow_band(false)
-                .style(LineStyle::dashed_dense()),
-            );
-            let count = points.len();
-            for (index, event) in points.iter().enumerate() {
-                let name = if index + 1 == count {
-                    "w at each evaluation point"
-                } else {
-                    ""
-                };
-                plot_ui.points(
-                    Points::new(name, vec![[event.t, event.weight]])
-                        .radius(look.marker(if index + 1 == count { 5.0 } else { 3.5 }))
-                        .filled(true)
-                        .color(kind_color(event)),
-                );
-            }
-            if let Some(event) = points.last() {
-                plot_ui.points(
-                    Points::new("", vec![[event.t, event.weight]])
-                        .radius(look.marker(8.0))
-                        .filled(false)
-                        .color(palette::TESTING),
-                );
-            }
-        });
-    crate::app::glossary::explain_rect(
-        ui,
-        response.response.rect,
-        "weight strip",
-        crate::app::glossary::Term::Weight,
-    );
+        .legend(small_legend())
 }

@@ -68,7 +68,7 @@ pub struct Expected {
 /// A range of walk indices: walk `i` draws from `walk_rng(seed, i)`.
 pub type Walks = std::ops::Range<u64>;
 
-/// What a batched kernel ([`Tracker::run_batch`]) hands each walk's result to, as the walk ends.
+/// What a batched kernel ([`Tracker::run_batch`](super::Tracker::run_batch)) hands each walk's result to, as the walk ends.
 pub trait WalkSink {
     /// Walk `walk_index` ended with `result`.
     fn walk_ended(&mut self, walk_index: u64, result: &WalkResult);

@@ -23,7 +23,7 @@ pub struct RunOptions {
     pub cap: u32,
     /// Run methods that need a bounding majorant on one that does not bound, with a warning.
     pub allow_bias: bool,
-    /// Values of the methods' settings ([`MethodInfo::options`]); the others take their
+    /// Values of the methods' settings ([`MethodInfo::options`](super::MethodInfo::options)); the others take their
     /// defaults.
     pub settings: MethodSettings,
 }
@@ -39,7 +39,7 @@ impl Default for RunOptions {
 }
 
 /// Everything a walk of any method needs, prepared once per scene and options. What only one
-/// method needs, it prepares itself ([`Prepare`]).
+/// method needs, it prepares itself ([`Prepare`](super::Prepare)).
 #[derive(Clone, Debug)]
 pub struct Setup {
     /// The medium.
@@ -47,15 +47,15 @@ pub struct Setup {
     /// The majorant `μ̄`.
     pub majorant: PiecewiseConstant,
     /// Its diagnostics.
-    pub diagnostics: MajorantDiagnostics,
+    pub(crate) diagnostics: MajorantDiagnostics,
     /// The control medium `μc`.
     pub control: PiecewiseConstant,
     /// Where the control exceeds `μt` (it must not, for decomposition tracking).
-    pub control_check: BoundCheck,
+    pub(crate) control_check: BoundCheck,
     /// `∫_0^L μc`.
-    pub control_depth: f64,
+    pub(crate) control_depth: f64,
     /// `∫_0^L μ̄` as a majorant optical depth, for next-flight estimates.
-    pub majorant_depth: f64,
+    pub(crate) majorant_depth: f64,
     /// Cap on tentative collisions per walk.
     pub cap: u32,
     /// Whether bias is allowed.
@@ -67,10 +67,43 @@ pub struct Setup {
     /// `diagnostics` and `control_check` are over all three.
     pub channels: Option<[Arc<Setup>; CHANNELS]>,
     /// The point light beside the ray, for the single-scattering estimators.
-    pub light: Option<Light>,
+    pub(crate) light: Option<Light>,
 }
 
 impl Setup {
+    /// The majorant's diagnostics: where it fails to bound `μt`, its empty cells, its efficiency
+    /// (over all three channels on a chromatic scene).
+    pub fn diagnostics(&self) -> &MajorantDiagnostics {
+        &self.diagnostics
+    }
+
+    /// Where the control exceeds `μt` (it must not, for decomposition tracking).
+    pub fn control_check(&self) -> &BoundCheck {
+        &self.control_check
+    }
+
+    /// `∫_0^L μc`.
+    pub fn control_depth(&self) -> f64 {
+        self.control_depth
+    }
+
+    /// `∫_0^L μ̄`, the majorant's optical depth.
+    pub fn majorant_depth(&self) -> f64 {
+        self.majorant_depth
+    }
+
+    /// The point light beside the ray, for the single-scattering estimators.
+    pub fn light(&self) -> Option<&Light> {
+        self.light.as_ref()
+    }
+
+    /// The setup with `light` beside the ray (a scene's light, set where the scene makes its
+    /// setup).
+    pub(crate) fn with_light(mut self, light: Option<Light>) -> Self {
+        self.light = light;
+        self
+    }
+
     /// Prepares a medium, majorant and control for walks. Its settings are checked against the
     /// methods' options where a method is prepared on it ([`crate::methods::check_settings`]),
     /// and where a scene makes it.

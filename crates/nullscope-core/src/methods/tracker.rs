@@ -13,7 +13,7 @@ use crate::walker::WalkRng;
 
 /// How a method is made on a setup. Its type holds what it prepares once per setup and that no
 /// other method needs (the residual majorant, the components' own grids, the marching step);
-/// [`Prepared`] keeps it beside the shared setup.
+/// [`Prepared`](super::Prepared) keeps it beside the shared setup.
 pub trait Prepare: Sized {
     /// Prepares it on `setup`; an error says which setting or part of the scene is wrong.
     fn prepare(setup: &Setup) -> Result<Self, MethodError>;

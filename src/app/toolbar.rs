@@ -1,0 +1,212 @@
+#![forbid(unsafe_code)]
+//! The toolbar (files, sharing, the view, undo and the windows) and the keyboard shortcuts.
+
+use super::model::{FileRequest, Model};
+use super::plot::PlotPanel;
+
+const UNDO: egui::KeyboardShortcut =
+    egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Z);
+const REDO: egui::KeyboardShortcut = egui::KeyboardShortcut::new(
+    egui::Modifiers::COMMAND.plus(egui::Modifiers::SHIFT),
+    egui::Key::Z,
+);
+const REDO_Y: egui::KeyboardShortcut =
+    egui::KeyboardShortcut::new(egui::Modifiers::COMMAND, egui::Key::Y);
+
+/// The keyboard shortcuts: undo and redo, Space (play or pause), → (the next event), N (a new
+/// walk), Delete (the selected point) and F5 (the presenter layout).
+pub fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut PlotPanel) {
+    if ui.egui_wants_keyboard_input() {
+        return;
+    }
+    // The more specific shortcut first: Ctrl+Z also matches Ctrl+Shift+Z.
+    if ui.input_mut(|input| input.consume_shortcut(&REDO) || input.consume_shortcut(&REDO_Y)) {
+        model.redo();
+    }
+    if ui.input_mut(|input| input.consume_shortcut(&UNDO)) {
+        model.undo();
+    }
+    // Consumed here, before any widget sees them: a focused button would otherwise take Space
+    // as a click too, and toggle the animation back.
+    let (space, right, new_walk, delete) = ui.input_mut(|input| {
+        let none = egui::Modifiers::NONE;
+        (
+            input.consume_key(none, egui::Key::Space),
+            input.consume_key(none, egui::Key::ArrowRight),
+            input.consume_key(none, egui::Key::N),
+            input.consume_key(none, egui::Key::Delete)
+                || input.consume_key(none, egui::Key::Backspace),
+        )
+    });
+    if ui.input_mut(|input| input.consume_key(egui::Modifiers::NONE, egui::Key::F5)) {
+        model.presenter = !model.presenter;
+    }
+    if space {
+        model.animation.playing = !model.animation.playing;
+    }
+    if right {
+        model.animation.playing = false;
+        if !model.animation.step() {
+            model.new_walk();
+        }
+    }
+    if new_walk {
+        model.new_walk();
+    }
+    if delete {
+        plot_panel.delete_selected(model);
+    }
+}
+
+/// The toolbar; `windows` are the open flags of the comparison, the sweep and the glossary.
+pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
+    let [compare, sweep, glossary] = windows;
+    // One row at the default zoom on a 1280-point-wide window (the notice is in the status bar);
+    // wrapped at a projector's zoom rather than run off the window.
+    ui.horizontal_wrapped(|ui| {
+        ui.heading("nullscope");
+        // The scene's name, cut to a width: the preset box and the window's title carry it too.
+        let name = &model.doc().file().name;
+        ui.scope(|ui| {
+            ui.set_max_width(150.0);
+            ui.add(egui::Label::new(egui::RichText::new(name).strong()).truncate())
+                .on_hover_text(name.as_str());
+        });
+        ui.separator();
+        if ui
+            .button("Open...")
+            .on_hover_text("Open a JSON or RON scene file")
+            .clicked()
+        {
+            model.file_request = Some(FileRequest::Open);
+        }
+        if ui
+            .button("Save...")
+            .on_hover_text("Save the scene as JSON or RON")
+            .clicked()
+        {
+            model.file_request = Some(FileRequest::Save);
+        }
+        ui.menu_button("Share", |ui| {
+            if ui
+                .button("Copy link")
+                .on_hover_text(
+                    "Copy a link that restores this scene, method, settings and view: `nullscope \
+                     open 'LINK'` opens it, and so will the web build",
+                )
+                .clicked()
+            {
+                model.link_request = true;
+                ui.close();
+            }
+            if ui
+                .button("Export PNG...")
+                .on_hover_text("The plot and the histogram as they are on screen, as a PNG image")
+                .clicked()
+            {
+                model.file_request = Some(FileRequest::ExportPng);
+                ui.close();
+            }
+            if ui
+                .button("Export plot data (CSV)...")
+                .on_hover_text(
+                    "The plot's curves (μt, μmaj and μc as drawn) and the events of the walk on \
+                     screen, as CSV rows curve,t,value,weight: for pgfplots, gnuplot or pandas",
+                )
+                .clicked()
+            {
+                model.file_request = Some(FileRequest::ExportPlotCsv);
+                ui.close();
+            }
+            if ui
+                .button("Export CSV...")
+                .on_hover_text(
+                    "The accumulated figures (T(L) ± σ, lookups and tentative collisions per walk, \
+                     with their exact values) and the histogram against its exact density, as CSV",
+                )
+                .clicked()
+            {
+                model.file_request = Some(FileRequest::ExportCsv);
+                ui.close();
+            }
+        });
+        ui.menu_button("View", |ui| {
+            ui.checkbox(&mut model.presenter, "Presenter layout")
+                .on_hover_text(
+                    "Hide the editing panels and the histogram: the plot, its caption and the \
+                     status line fill the screen (F5)",
+                );
+            ui.checkbox(&mut model.high_contrast, "High contrast")
+                .on_hover_text(
+                    "For a projector: lines twice as thick, markers half again as large, black \
+                     text on white",
+                );
+            ui.horizontal(|ui| {
+                let mut zoom = ui.ctx().zoom_factor();
+                let label = ui.label("zoom");
+                let response = ui
+                    .add(
+                        egui::DragValue::new(&mut zoom)
+                            .range(0.5..=3.0)
+                            .speed(0.01)
+                            .custom_formatter(|value, _| format!("{:.0}%", 100.0 * value)),
+                    )
+                    .labelled_by(label.id)
+                    .on_hover_text("Every text and line, larger or smaller (Ctrl + and Ctrl −)");
+                if response.changed() {
+                    ui.ctx().set_zoom_factor(zoom);
+                }
+            });
+        });
+        if ui
+            .button("Import CSV...")
+            .on_hover_text(
+                "Load an extinction profile from a CSV of t,μ rows, as a renderer dumps it",
+            )
+            .clicked()
+        {
+            model.file_request = Some(FileRequest::ImportCsv);
+        }
+        ui.separator();
+        if ui
+            .add_enabled(model.doc().can_undo(), egui::Button::new("Undo"))
+            .on_hover_text("Ctrl+Z")
+            .clicked()
+        {
+            model.undo();
+        }
+        if ui
+            .add_enabled(model.doc().can_redo(), egui::Button::new("Redo"))
+            .on_hover_text("Ctrl+Shift+Z")
+            .clicked()
+        {
+            model.redo();
+        }
+        ui.separator();
+        if ui
+            .selectable_label(*compare, "Compare")
+            .on_hover_text(
+                "Every method on this scene side by side: estimate, variance, cost, efficiency",
+            )
+            .clicked()
+        {
+            *compare = !*compare;
+        }
+        if ui
+            .selectable_label(*sweep, "Sweep")
+            .on_hover_text(
+                "The method's variance, cost and efficiency against the majorant's scale and cells",
+            )
+            .clicked()
+        {
+            *sweep = !*sweep;
+        }
+        if ui
+            .selectable_label(*glossary, "Glossary")
+            .on_hover_text("Every symbol and term on the screen, in one sentence each")
+            .clicked()
+        {
+            *glossary = !*glossary;
+        }
+    });
+}

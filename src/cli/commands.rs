@@ -1,0 +1,416 @@
+#![forbid(unsafe_code)]
+//! The commands: each reads its arguments, asks the core, and prints the result as text or JSON.
+
+use std::fs::File;
+use std::io::{BufWriter, IsTerminal, Write};
+
+use anyhow::Context as _;
+
+use nullscope_core::describe::MethodSettings;
+use nullscope_core::methods::{Family, RunOptions};
+use nullscope_core::report::run_report;
+use nullscope_core::scene::{Preset, Scene, SceneFile};
+use nullscope_core::stats::{RunControl, Sample, SampleSink};
+
+use super::args::{
+    BenchArgs, CompareArgs, LessonArgs, LinkArgs, MAX_THREADS, OpenArgs, RunArgs, SweepArgs,
+    method_arg,
+};
+use super::error::{CliError, EXIT_INTERRUPTED};
+use super::progress::{Progress, interrupt_flag};
+use super::text::{compare_text, report_text, sweep_text};
+
+/// `nullscope` with no command: the app on the restored state.
+#[cfg(feature = "gui")]
+pub fn open_app() -> Result<(), CliError> {
+    crate::app::run_with(crate::app::Startup::default()).map_err(CliError::from)
+}
+
+/// `nullscope link`: the link of a scene (a file, a CSV or a preset) and a method, on stdout.
+pub fn link(args: &LinkArgs) -> Result<(), CliError> {
+    let path = std::path::Path::new(&args.scene);
+    let file = match Preset::find(&args.scene).filter(|_| !path.exists()) {
+        Some(preset) => preset
+            .file()
+            .map_err(|error| anyhow::anyhow!("{}: {error}", args.scene)),
+        None => load_with_majorant(path, None),
+    }
+    .map_err(CliError::bad_input)?;
+    Scene::new(file.clone())
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{}: {error}", args.scene)))?;
+    let method = args.method.as_deref().map(method_arg).transpose()?;
+    let link = nullscope_core::link::SceneLink {
+        scene: file,
+        method: method.map(|method| method.name().to_owned()),
+        settings: Default::default(),
+        view: Default::default(),
+    };
+    let text = link
+        .to_link(&args.base)
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+    println!("{text}");
+    Ok(())
+}
+
+/// `nullscope open`: the app on a scene, after checking the scene and the method here, so that
+/// bad input gets the same one-line error and exit status as `nullscope run`.
+#[cfg(feature = "gui")]
+pub fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
+    use crate::app::Startup;
+    let startup = args.startup()?;
+    let path = std::path::Path::new(&args.scene);
+    // A shared link (`nullscope:#scene=1.…`, or a web address with that fragment).
+    if args.scene.contains(nullscope_core::link::LINK_KEY) && !path.exists() {
+        let link = nullscope_core::link::SceneLink::parse(&args.scene)
+            .map_err(|error| CliError::bad_input(anyhow::anyhow!("{error}")))?;
+        Scene::new(link.scene.clone())
+            .map_err(|error| CliError::bad_input(anyhow::anyhow!("the link's scene: {error}")))?;
+        if let Some(name) = &link.method {
+            nullscope_core::Method::from_name(name)
+                .map_err(|error| CliError::bad_input(anyhow::anyhow!("the link: {error}")))?;
+        }
+        return crate::app::run_with(Startup {
+            link: Some(link),
+            ..startup
+        })
+        .map_err(CliError::from);
+    }
+    // Read and checked here, once: bad input is refused before a window opens.
+    let scene = if Preset::find(&args.scene).is_some() && !path.exists() {
+        crate::app::StartScene::Preset(args.scene.clone())
+    } else {
+        let file =
+            load_with_majorant(path, args.majorant.as_deref()).map_err(CliError::bad_input)?;
+        Scene::new(file.clone())
+            .map_err(|error| CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display())))?;
+        crate::app::StartScene::File {
+            file,
+            source: path.display().to_string(),
+        }
+    };
+    crate::app::run_with(Startup {
+        scene: Some(scene),
+        ..startup
+    })
+    .map_err(CliError::from)
+}
+
+/// `nullscope lesson`: the app on a lesson, checked here first, so that a bad lesson file gets a
+/// one-line error naming the step and the field, and exit status 2.
+#[cfg(feature = "gui")]
+pub fn open_lesson(args: &LessonArgs) -> Result<(), CliError> {
+    let lesson = nullscope_core::lesson::load_lesson(&args.lesson)
+        .map_err(|error| CliError::bad_input(anyhow::Error::new(error)))?;
+    let steps = lesson.steps.len();
+    if !(1..=steps).contains(&args.step) {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--step: the lesson has steps 1 to {steps}, got {}",
+            args.step
+        )));
+    }
+    crate::app::run_with(crate::app::Startup {
+        lesson: Some(lesson),
+        lesson_step: args.step - 1,
+        ..Default::default()
+    })
+    .map_err(CliError::from)
+}
+
+/// `nullscope lesson`, in a build without the app: an error that says so.
+#[cfg(not(feature = "gui"))]
+pub fn open_lesson(args: &LessonArgs) -> Result<(), CliError> {
+    // Checked anyway: a lecturer can validate a lesson file with this build.
+    nullscope_core::lesson::load_lesson(&args.lesson)
+        .map_err(|error| CliError::bad_input(anyhow::Error::new(error)))?;
+    Err(CliError::bad_input(anyhow::anyhow!(
+        "this build has no app (feature `gui` is off); the lesson is valid"
+    )))
+}
+
+/// `nullscope open`, in a build without the app: an error that says so.
+#[cfg(not(feature = "gui"))]
+pub fn open_scene(_args: &OpenArgs) -> Result<(), CliError> {
+    Err(CliError::bad_input(anyhow::anyhow!(
+        "this build has no app (feature `gui` is off); use `nullscope run`"
+    )))
+}
+
+/// `nullscope` with no command, in a build without the app: the help, and why.
+#[cfg(not(feature = "gui"))]
+pub fn open_app() -> Result<(), CliError> {
+    use clap::CommandFactory as _;
+    super::args::Cli::command()
+        .print_help()
+        .context("printing help")?;
+    println!("\n\nThis build has no app (feature `gui` is off); use `nullscope run`.");
+    Ok(())
+}
+
+/// `nullscope bench`.
+pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
+    if !args.seconds.is_finite() || args.seconds <= 0.0 || args.seconds > 600.0 {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--seconds: must be a number of seconds in (0, 600], got {}",
+            args.seconds
+        )));
+    }
+    let report = crate::bench::run_bench(args.seconds, args.filter.as_deref())
+        .context("starting the thread pools")?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&report).context("formatting the bench report")?
+        );
+    } else {
+        print!("{}", crate::bench::report_text(&report));
+    }
+    Ok(())
+}
+
+/// A scene file (JSON or RON), or a CSV of `t,μ` rows on the default scene's other settings.
+fn load_scene_or_csv(path: &std::path::Path) -> anyhow::Result<SceneFile> {
+    let base = Preset::default_file()?;
+    Ok(nullscope_core::csv::load_scene_or_csv(path, &base)?)
+}
+
+/// [`load_scene_or_csv`], with a renderer's majorant segments in place of the scene's majorant
+/// when `majorant` names their CSV.
+fn load_with_majorant(
+    path: &std::path::Path,
+    majorant: Option<&std::path::Path>,
+) -> anyhow::Result<SceneFile> {
+    let mut file = load_scene_or_csv(path)?;
+    if let Some(segments_path) = majorant {
+        let text = std::fs::read_to_string(segments_path)
+            .with_context(|| format!("--majorant: {}", segments_path.display()))?;
+        let segments = nullscope_core::csv::parse_segments_csv(&text, file.length)
+            .with_context(|| format!("--majorant: {}", segments_path.display()))?;
+        file.majorant = nullscope_core::MajorantSpec::Segments(segments);
+    }
+    Ok(file)
+}
+
+/// `nullscope run`.
+pub fn run(args: &RunArgs) -> Result<(), CliError> {
+    let scene_path = args.scene.display().to_string();
+    let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
+        .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
+        .map_err(CliError::bad_input)?;
+    let method = method_arg(&args.method)?;
+    if args.walks == 0 {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--walks: must be at least 1"
+        )));
+    }
+    if args.samples.is_some() && method.info().family != Family::FreePath {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--samples: method `{method}` estimates transmittance and samples no distance; use a \
+             free-path method"
+        )));
+    }
+    let options = RunOptions {
+        cap: args.cap,
+        allow_bias: args.allow_bias,
+        settings: args.settings.clone(),
+    };
+    let mut writer = match &args.samples {
+        Some(path) => {
+            let file = File::create(path)
+                .with_context(|| format!("{}: cannot create the samples file", path.display()))?;
+            let mut writer = BufWriter::new(file);
+            let header = if scene.is_chromatic() {
+                "walk,distance,weight_r,weight_g,weight_b,event"
+            } else {
+                "distance,weight,event"
+            };
+            writeln!(writer, "{header}").context("writing samples")?;
+            Some(writer)
+        }
+        None => None,
+    };
+    let mut write_error: Option<std::io::Error> = None;
+    let mut sink = |walk_index: u64, sample: Sample<'_>| {
+        if write_error.is_some() {
+            return;
+        }
+        let Some(writer) = writer.as_mut() else {
+            return;
+        };
+        let written = match sample {
+            Sample::Grey(sample) => writeln!(
+                writer,
+                "{},{},{}",
+                sample.distance,
+                sample.weight,
+                sample.event.name()
+            ),
+            // A method run once per channel gives a sample per channel: the walk column groups
+            // them.
+            Sample::Spectral(sample) => writeln!(
+                writer,
+                "{walk_index},{},{},{},{},{}",
+                sample.distance,
+                sample.weights[0],
+                sample.weights[1],
+                sample.weights[2],
+                sample.event.name()
+            ),
+        };
+        if let Err(error) = written {
+            write_error = Some(error);
+        }
+    };
+    // Ctrl-C stops the run: the walks done so far are reported, marked interrupted.
+    let stop = interrupt_flag();
+    let progress = Progress::new(args.walks);
+    let show = |done: u64| progress.show(done);
+    let control = RunControl {
+        stop: Some(stop),
+        progress: progress.shown().then_some(&show as &(dyn Fn(u64) + Sync)),
+    };
+    let run_all = |sink: Option<SampleSink<'_>>| {
+        run_report(
+            &scene, method, &options, args.walks, args.seed, sink, control,
+        )
+    };
+    let has_samples = args.samples.is_some();
+    let result = match args.threads {
+        Some(threads) => {
+            if !(1..=MAX_THREADS).contains(&threads) {
+                let cores = std::thread::available_parallelism().map_or(1, usize::from);
+                return Err(CliError::bad_input(anyhow::anyhow!(
+                    "--threads: must be between 1 and {MAX_THREADS}, got {threads} (this machine \
+                     has {cores} cores)"
+                )));
+            }
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .context("starting the thread pool")?;
+            pool.install(|| run_all(has_samples.then_some(&mut sink as _)))
+        }
+        None => run_all(has_samples.then_some(&mut sink as _)),
+    };
+    progress.finish();
+    let (report, _accumulator) =
+        result.map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error}")))?;
+    if let Some(error) = write_error {
+        return Err(anyhow::Error::new(error).context("writing samples").into());
+    }
+    if let Some(mut writer) = writer {
+        writer.flush().context("writing samples")?;
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&report).context("formatting the report")?
+        );
+    } else {
+        print!("{}", report_text(&report));
+    }
+    if !args.json {
+        for warning in &report.warnings {
+            eprintln!("warning: {warning}");
+        }
+    }
+    if report.interrupted {
+        return Err(CliError {
+            status: EXIT_INTERRUPTED,
+            error: anyhow::anyhow!(
+                "interrupted after {} of {} walks; the result above is theirs",
+                report.walks,
+                args.walks
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// `nullscope compare`.
+pub fn compare(args: &CompareArgs) -> Result<(), CliError> {
+    let scene_path = args.scene.display().to_string();
+    let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
+        .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error:#}")))?;
+    if args.walks == 0 {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--walks: must be at least 1"
+        )));
+    }
+    let options = RunOptions {
+        cap: args.cap,
+        allow_bias: true,
+        settings: MethodSettings::default(),
+    };
+    let stop = interrupt_flag();
+    let control = RunControl {
+        stop: Some(stop),
+        progress: None,
+    };
+    let shown = std::io::stderr().is_terminal() && !args.json;
+    let comparison =
+        nullscope_core::compare::compare(&scene, &options, args.walks, args.seed, control, |row| {
+            if shown {
+                eprintln!("{}: done", row.method);
+            }
+        });
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&comparison).context("formatting the comparison")?
+        );
+    } else {
+        print!("{}", compare_text(&comparison));
+    }
+    if comparison.interrupted {
+        return Err(CliError {
+            status: EXIT_INTERRUPTED,
+            error: anyhow::anyhow!("interrupted; the rows above are of the methods that ran"),
+        });
+    }
+    Ok(())
+}
+
+/// `nullscope sweep`.
+pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
+    let scene_path = args.scene.display().to_string();
+    let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
+        .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error:#}")))?;
+    let method = method_arg(&args.method)?;
+    if args.walks == 0 {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--walks: must be at least 1"
+        )));
+    }
+    if !(args.crossing_weight.is_finite() && args.crossing_weight >= 0.0) {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "--crossing-weight: must be a finite number ≥ 0, got {}",
+            args.crossing_weight
+        )));
+    }
+    let settings = nullscope_core::sweep::SweepSettings {
+        options: RunOptions {
+            cap: args.cap,
+            allow_bias: true,
+            settings: MethodSettings::default(),
+        },
+        walks: args.walks,
+        crossing_weight: args.crossing_weight,
+    };
+    let control = RunControl {
+        stop: Some(interrupt_flag()),
+        progress: None,
+    };
+    let sweep = nullscope_core::sweep::sweep(&scene, method, &settings, control, |_, _| {})
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error}")))?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&sweep).context("formatting the sweep")?
+        );
+    } else {
+        print!("{}", sweep_text(&sweep));
+    }
+    Ok(())
+}

@@ -1,0 +1,10 @@
+//! The app, driven headlessly through its real UI with egui_kittest (no display, no GPU): one test
+//! binary, its tests split by area over a shared harness.
+#![cfg(feature = "gui")]
+
+mod editing;
+mod files;
+mod harness;
+mod monkey;
+mod walks;
+mod windows;
