@@ -22,6 +22,7 @@ pub mod glossary;
 pub mod histogram_panel;
 pub mod io;
 pub mod lesson_panel;
+pub mod light_panel;
 pub mod majorant_panel;
 pub mod method_panel;
 pub mod model;

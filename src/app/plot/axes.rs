@@ -64,3 +64,40 @@ pub(crate) fn small_legend() -> egui_plot::Legend {
         .position(egui_plot::Corner::RightTop)
         .text_style(egui::TextStyle::Small)
 }
+
+/// A fixed plot of densities along the ray, `size` points, with its legend in `corner`.
+pub(crate) fn density_plot(
+    id: &str,
+    size: [f32; 2],
+    corner: egui_plot::Corner,
+    x_label: &str,
+) -> egui_plot::Plot<'static> {
+    still_plot(id.to_owned())
+        .y_grid_spacer(nice_grid_spacer())
+        .y_axis_formatter(axis_label)
+        .x_grid_spacer(nice_grid_spacer())
+        .x_axis_formatter(axis_label)
+        .width(size[0])
+        .height(size[1])
+        .legend(
+            egui_plot::Legend::default()
+                .position(corner)
+                .text_style(egui::TextStyle::Small),
+        )
+        .x_axis_label(x_label.to_owned())
+        .y_axis_label("density")
+}
+
+/// The fixed bar plot of probabilities beside a density plot: escape mass or estimate against
+/// the exact value.
+pub(crate) fn probability_plot(size: [f32; 2]) -> egui_plot::Plot<'static> {
+    still_plot("escape")
+        .width(size[0])
+        .height(size[1])
+        .show_x(false)
+        .show_axes([false, true])
+        .y_axis_label("probability")
+}
+
+/// Samples of an exact density along the ray, in the histogram and the light panel.
+pub(crate) const DENSITY_SAMPLES: usize = 300;

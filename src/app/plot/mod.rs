@@ -25,7 +25,10 @@ use super::glossary::{self, Term};
 use super::model::{Model, Notice};
 use super::palette;
 
-pub(crate) use axes::{axis_label, nice_grid_spacer, small_legend, still_plot};
+pub(crate) use axes::{
+    DENSITY_SAMPLES, axis_label, density_plot, nice_grid_spacer, probability_plot, small_legend,
+    still_plot,
+};
 pub use gauge::{GaugeParts, gauge_parts};
 pub use handles::Handle;
 pub use scene_layer::{CHANNEL_WORDS, shown_handles};

@@ -1,0 +1,292 @@
+#![forbid(unsafe_code)]
+//! The panel of a light method, in the histogram's place: the distance pdfs over the integrand
+//! `T μs f`, all normalised on `[0, L]`, with the drawn pdf drawn by dragging; and the running
+//! `L_ss` against the exact value, with its variance and relative error per walk.
+
+use egui_plot::{Line, PlotBounds};
+
+use super::estimate_view::{self};
+use super::model::Model;
+use super::palette;
+use super::plot::{DENSITY_SAMPLES, density_plot};
+use nullscope_core::exact;
+
+/// The light panel's own state: its curves, computed once per scene, and the drawing gesture.
+#[derive(Default)]
+pub struct LightPanel {
+    /// The pdfs and the normalised integrand, for the revision they were computed for.
+    pub pdfs: Option<(u64, LightCurves)>,
+    /// Whether the drawn pdf is being drawn.
+    pub drawing: bool,
+}
+
+impl LightPanel {
+    /// Draws the panel.
+    pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
+        let Self { pdfs, drawing } = self;
+        light_panel_ui(ui, model, pdfs, drawing);
+    }
+}
+
+/// The curves of the pdf panel, each normalised on `[0, L]`.
+#[derive(Clone, Debug, Default)]
+pub struct LightCurves {
+    /// `T μs f / L_ss`.
+    integrand: Vec<[f64; 2]>,
+    /// `μt T / (1 − T(L))`.
+    free_path: Vec<[f64; 2]>,
+    /// The equiangular pdf.
+    equiangular: Vec<[f64; 2]>,
+    /// The drawn pdf, as steps.
+    drawn: Vec<[f64; 2]>,
+    /// The largest value of any curve.
+    top: f64,
+}
+
+/// Cells of a drawn pdf made in the app.
+const DRAWN_CELLS: usize = 16;
+
+/// The curves of the pdf panel for the current scene.
+fn light_curves(model: &Model) -> LightCurves {
+    let setup = model.doc().setup();
+    let medium = &setup.medium;
+    let length = medium.length();
+    let Some(light) = &setup.light() else {
+        return LightCurves::default();
+    };
+    let total = model
+        .doc()
+        .derived()
+        .reference
+        .single_scattering
+        .filter(|value| *value > 0.0)
+        .unwrap_or(1.0);
+    let escape = 1.0 - (-medium.total_optical_depth()).exp();
+    let equiangular = light.equiangular(0.0, length);
+    let ts: Vec<f64> = (0..=DENSITY_SAMPLES)
+        .map(|i| length * i as f64 / DENSITY_SAMPLES as f64)
+        .collect();
+    let integrand: Vec<[f64; 2]> = ts
+        .iter()
+        .map(|&t| {
+            [
+                t,
+                exact::single_scattering_density(medium, light, t) / total,
+            ]
+        })
+        .collect();
+    let free_path: Vec<[f64; 2]> = ts
+        .iter()
+        .map(|&t| [t, exact::density(medium, t) / escape.max(1e-300)])
+        .collect();
+    let equiangular: Vec<[f64; 2]> = ts.iter().map(|&t| [t, equiangular.pdf(t)]).collect();
+    let mut drawn = Vec::new();
+    for (pair, value) in light.drawn.edges().windows(2).zip(light.drawn.values()) {
+        drawn.push([pair[0], *value]);
+        drawn.push([pair[1], *value]);
+    }
+    let top = [&integrand, &free_path, &equiangular, &drawn]
+        .iter()
+        .flat_map(|curve| curve.iter().map(|point| point[1]))
+        .filter(|value| value.is_finite())
+        .fold(0.0, f64::max);
+    LightCurves {
+        integrand,
+        free_path,
+        equiangular,
+        drawn,
+        top,
+    }
+}
+
+/// The panel for a light method: the distance pdfs over the integrand `T μs f`, all normalised
+/// on `[0, L]`, with the drawn pdf drawn by dragging; and the running `L_ss` against the exact
+/// value, with its variance and relative error per walk.
+fn light_panel_ui(
+    ui: &mut egui::Ui,
+    model: &mut Model,
+    cache: &mut Option<(u64, LightCurves)>,
+    drawing: &mut bool,
+) {
+    let look = palette::Look::of(ui.ctx());
+    let revision = model.doc().revision();
+    if cache.as_ref().is_none_or(|(cached, _)| *cached != revision) {
+        *cache = Some((revision, light_curves(model)));
+    }
+    let Some((_, curves)) = cache.as_ref() else {
+        return;
+    };
+    let length = model.doc().setup().medium.length();
+    let exact = model.doc().derived().reference.single_scattering;
+    let total = model.engine.total();
+    let walks = total.map_or(0, nullscope_core::Accumulator::walks);
+    ui.horizontal(|ui| {
+        ui.label(egui::RichText::new("Distance pdfs toward the light").strong());
+        ui.label(
+            egui::RichText::new(
+                "each normalised on [0, L]; drag in the plot to draw the drawn pdf",
+            )
+            .small(),
+        );
+    });
+    let available = ui.available_size();
+    let side_width = 250.0_f32.min(available.x * 0.35);
+    let top = curves.top.max(1e-6) * 1.15;
+    let mut drawn_at = None;
+    ui.horizontal(|ui| {
+        let response = density_plot(
+            "pdfs",
+            [
+                (available.x - side_width - 12.0).max(100.0),
+                available.y.max(60.0),
+            ],
+            egui_plot::Corner::LeftTop,
+            "distance y along the ray",
+        )
+        .show(ui, |plot_ui| {
+            plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                [-0.02 * length, -0.02 * top],
+                [1.02 * length, top],
+            ));
+            plot_ui.line(
+                Line::new(
+                    "integrand T·μs·f (what L_ss sums)",
+                    curves.integrand.clone(),
+                )
+                .color(palette::EXACT)
+                .width(look.line(3.0)),
+            );
+            plot_ui.line(
+                Line::new("free-path pdf μt·T", curves.free_path.clone())
+                    .color(palette::SIGMA_T)
+                    .width(look.line(2.0)),
+            );
+            plot_ui.line(
+                Line::new(
+                    "equiangular pdf, proportional to 1/d²",
+                    curves.equiangular.clone(),
+                )
+                .color(palette::LIGHT)
+                .width(look.line(2.0)),
+            );
+            plot_ui.line(
+                Line::new("drawn pdf (drag to draw)", curves.drawn.clone())
+                    .color(palette::SCATTERING)
+                    .width(look.line(2.0))
+                    .allow_band(false)
+                    .style(egui_plot::LineStyle::dashed_dense()),
+            );
+            let pointer = plot_ui.pointer_coordinate();
+            let down = plot_ui.response().is_pointer_button_down_on();
+            if down && let Some(pointer) = pointer {
+                drawn_at = Some(pointer);
+            }
+        });
+        if response.response.hovered() {
+            ui.set_cursor_icon(egui::CursorIcon::Crosshair);
+        }
+        ui.vertical(|ui| {
+            ui.set_width(side_width);
+            ui.label(egui::RichText::new("L_ss, the light scattered once").strong());
+            match exact {
+                Some(exact) => {
+                    ui.label(format!("exact {exact:.6}"));
+                }
+                None => {
+                    ui.label("no light in the scene");
+                }
+            }
+            match total.filter(|_| walks > 1) {
+                Some(total) => {
+                    let estimate = &total.estimate;
+                    let error = estimate.std_error();
+                    let variance = nullscope_core::report::VarianceReport::new(
+                        estimate,
+                        exact.unwrap_or(f64::NAN),
+                        None,
+                    );
+                    let sigmas = if exact.is_some() {
+                        estimate_view::sigmas_shown(&variance)
+                    } else {
+                        0.0
+                    };
+                    let color = if sigmas > 4.0 {
+                        palette::WARNING
+                    } else {
+                        ui.visuals().text_color()
+                    };
+                    ui.label(
+                        egui::RichText::new(format!(
+                            "estimate {:.6} ± {error:.2e} ({sigmas:.1}σ off)",
+                            estimate.mean
+                        ))
+                        .color(color),
+                    );
+                    ui.label(format!("variance per walk {:.3e}", estimate.variance()));
+                    estimate_view::variance_trust_ui(ui, &variance, true);
+                    if let Some(exact) = exact.filter(|exact| *exact > 0.0) {
+                        ui.label(format!(
+                            "relative error per walk σ/L_ss = {:.3}",
+                            estimate.variance().sqrt() / exact
+                        ));
+                    }
+                    ui.label(format!("{walks} walks"));
+                }
+                None => {
+                    ui.label("press \"Run many walks\" to estimate it");
+                }
+            }
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(
+                        "The closer a pdf follows the integrand, the less the estimate varies. \
+                         Drag the light (in the strip above the plot) toward the ray: the \
+                         integrand sharpens, free paths rarely land under it and their relative \
+                         error grows, while equiangular sampling follows it.",
+                    )
+                    .small(),
+                )
+                .wrap(),
+            );
+        });
+    });
+    // Drawing: the cell under the pointer takes the pointer's height.
+    match drawn_at {
+        Some(pointer) => {
+            let mut file = model.doc().file().clone();
+            if let Some(light) = &mut file.light {
+                let cells = light.pdf.get_or_insert_with(|| {
+                    // Start from what is drawn: the current pdf's values.
+                    let drawn = &model
+                        .doc()
+                        .setup()
+                        .light()
+                        .as_ref()
+                        .map(|l| l.drawn.clone());
+                    match drawn {
+                        Some(drawn) if drawn.values().len() > 1 => drawn.values().to_vec(),
+                        _ => vec![1.0 / length; DRAWN_CELLS],
+                    }
+                });
+                let count = cells.len();
+                let cell =
+                    ((pointer.x / length * count as f64).floor().max(0.0) as usize).min(count - 1);
+                // The heights are in the normalised units shown; normalised again when read.
+                let scale = cells.iter().sum::<f64>() / (count as f64 / length);
+                cells[cell] = (pointer.y.max(0.0)) * scale;
+                if cells.iter().all(|value| *value == 0.0) {
+                    cells[cell] = 1e-6;
+                }
+            }
+            if let Err(error) = model.edit_in_gesture(file, "drawn pdf") {
+                model.notice = Some(super::model::Notice::error(error));
+            }
+            *drawing = true;
+        }
+        None if *drawing => {
+            *drawing = false;
+            model.end_gesture();
+        }
+        None => {}
+    }
+}
