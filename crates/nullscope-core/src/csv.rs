@@ -45,35 +45,85 @@ pub fn parse_segments_csv(text: &str, length: f64) -> Result<Vec<[f64; 3]>, CsvE
 }
 
 /// The rows of `N` numbers of a CSV, each with its line (counted from 1): commas, semicolons,
-/// tabs or spaces between the numbers; blank lines, lines starting with `#`, and a header (words
-/// where numbers would be, before any data) are skipped. `columns` names the numbers in errors.
+/// tabs or spaces between the numbers (the first of `,`, `;` or a tab in the text is the
+/// separator, else spaces are); blank lines, lines starting with `#`, and a header (words where
+/// numbers would be, before any data) are skipped. `columns` names the numbers in errors. The
+/// `csv` crate splits the rows.
 fn numeric_rows<const N: usize>(
     text: &str,
     columns: &str,
 ) -> Result<Vec<(usize, [f64; N])>, CsvError> {
+    let delimiter = text
+        .bytes()
+        .find(|byte| matches!(byte, b',' | b';' | b'\t'))
+        .unwrap_or(b' ');
+    let mut reader = ::csv::ReaderBuilder::new()
+        .delimiter(delimiter)
+        .has_headers(false)
+        .flexible(true)
+        .comment(Some(b'#'))
+        .trim(::csv::Trim::All)
+        // No quoting, as the rows are numbers: a stray `"` stays on its line.
+        .quoting(false)
+        .from_reader(text.as_bytes());
     let mut rows = Vec::new();
-    for (line_index, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
+    let mut record = ::csv::StringRecord::new();
+    loop {
+        let line = reader.position().line() as usize;
+        match reader.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(error) => {
+                return Err(CsvError::Row {
+                    line,
+                    message: error.to_string(),
+                });
+            }
         }
-        let fields: Vec<&str> = line
-            .split([',', ';', '\t', ' '])
+        // The line the record starts on, counted from its byte offset (the reader's own line
+        // count leaves out blank lines).
+        let line = record.position().map_or(line, |position| {
+            let start =
+                usize::try_from(position.byte()).map_or(text.len(), |byte| byte.min(text.len()));
+            // The reader's offset is where it began to read: before the blank lines it passed.
+            let start = start
+                + text.as_bytes()[start..]
+                    .iter()
+                    .take_while(|&&byte| byte == b'\n' || byte == b'\r')
+                    .count();
+            1 + text.as_bytes()[..start]
+                .iter()
+                .filter(|&&byte| byte == b'\n')
+                .count()
+        });
+        // Runs of spaces (or a separator beside spaces) leave empty fields: they are not numbers.
+        let fields: Vec<&str> = record
+            .iter()
+            .flat_map(|field| field.split([',', ';', '\t', ' ']))
             .map(str::trim)
             .filter(|field| !field.is_empty())
             .collect();
+        // A comment indented by spaces is a comment too.
+        if fields.first().is_none_or(|field| field.starts_with('#')) {
+            continue;
+        }
         let numbers: Vec<f64> = fields
             .iter()
             .take(N)
             .map_while(|field| field.parse::<f64>().ok())
             .collect();
         match <[f64; N]>::try_from(numbers) {
-            Ok(row) => rows.push((line_index + 1, row)),
+            Ok(row) => rows.push((line, row)),
             Err(_) if rows.is_empty() && fields.iter().any(|f| f.parse::<f64>().is_err()) => {}
             Err(_) => {
+                let shown = text
+                    .lines()
+                    .nth(line.saturating_sub(1))
+                    .unwrap_or("")
+                    .trim();
                 return Err(CsvError::Row {
-                    line: line_index + 1,
-                    message: format!("expected {N} numbers `{columns}`, got `{line}`"),
+                    line,
+                    message: format!("expected {N} numbers `{columns}`, got `{shown}`"),
                 });
             }
         }
@@ -232,5 +282,35 @@ pub fn load_scene_or_csv(path: &Path, base: &SceneFile) -> Result<SceneFile, Csv
         load_csv(path, base)
     } else {
         Ok(load_scene(path)?.file)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_take_any_separator_skip_headers_and_comments_and_errors_name_their_line() {
+        let text = "# a renderer's dump\nt mu\n0   0.5\n1;0.7\n  # indented\n\n2,\t0.9\n3 1.1\n";
+        assert_eq!(
+            parse_profile_csv(text).unwrap(),
+            vec![[0.0, 0.5], [1.0, 0.7], [2.0, 0.9], [3.0, 1.1]]
+        );
+        let rows = numeric_rows::<2>(text, "t,μ").unwrap();
+        let lines: Vec<usize> = rows.iter().map(|(line, _)| *line).collect();
+        assert_eq!(lines, vec![3, 4, 7, 8]);
+        // A stray quote stays on its line; the error names the line and shows it.
+        let error = parse_profile_csv("t,mu\n0,0.5\n1,\"0.7\n2,0.9\n").unwrap_err();
+        assert_eq!(
+            error.to_string(),
+            "line 3: expected 2 numbers `t,μ`, got `1,\"0.7`"
+        );
+        let error = parse_profile_csv("0,0.5\n1,-2\n").unwrap_err();
+        assert_eq!(
+            error.to_string(),
+            "line 2: μ = -2 is negative; extinction must be ≥ 0"
+        );
+        let error = parse_segments_csv("t_min,t_max,sigma_maj\n0,1,2\n1.5,4,2\n", 4.0).unwrap_err();
+        assert!(error.to_string().starts_with("line 3: "), "{error}");
     }
 }
