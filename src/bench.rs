@@ -62,7 +62,7 @@ impl Scenario {
     /// accumulated.
     #[inline(never)]
     pub fn run_walks(&self, first: u64, count: u64) -> Accumulator {
-        let length = self.prepared.setup().medium.length();
+        let length = self.prepared.setup().length();
         let mut accumulator = Accumulator::new(length, BENCH_BINS);
         run_range(
             &self.prepared,
@@ -548,8 +548,8 @@ pub fn time_parallel(
         best = best.min(start.elapsed().as_secs_f64());
         last = Some(accumulator);
     }
-    let last = last
-        .unwrap_or_else(|| Accumulator::new(scenario.prepared.setup().medium.length(), BENCH_BINS));
+    let last =
+        last.unwrap_or_else(|| Accumulator::new(scenario.prepared.setup().length(), BENCH_BINS));
     Ok((best, last))
 }
 

@@ -4,10 +4,12 @@
 
 use std::sync::Arc;
 
-use nullscope_core::exact::Reference;
+use nullscope_core::exact::{Reference, References};
 use nullscope_core::methods::Expected;
 use nullscope_core::report::scene_warnings;
-use nullscope_core::{Method, Prepared, Preset, RunOptions, Scene, SceneFile, Setup};
+use nullscope_core::{
+    CHANNEL_NAMES, Method, Prepared, Preset, RunOptions, Scene, SceneFile, Setup,
+};
 
 /// How many undo steps are kept.
 const UNDO_DEPTH: usize = 200;
@@ -18,21 +20,21 @@ pub struct Derived {
     pub scene: Scene,
     /// The walk setup, shared with the accumulation worker.
     pub setup: Arc<Setup>,
-    /// Exact `T(L)` and the integrals of the closed forms (of the red channel, for a chromatic
-    /// scene).
-    pub reference: Reference,
-    /// Each channel's references, for a chromatic scene.
-    pub channels: Option<[Reference; 3]>,
+    /// Exact `T(L)` and the integrals of the closed forms: grey, or one per channel.
+    pub references: References,
 }
 
 impl Derived {
     /// The exact `T(L)` the running estimate is compared with: for a chromatic scene, the mean
     /// over the channels, as the estimate is.
     pub fn exact_transmittance(&self) -> f64 {
-        match &self.channels {
-            Some(channels) => channels.iter().map(|r| r.transmittance).sum::<f64>() / 3.0,
-            None => self.reference.transmittance,
-        }
+        self.references.transmittance()
+    }
+
+    /// The grey scene's references; `None` for a chromatic scene, whose channels each have
+    /// theirs.
+    pub fn reference(&self) -> Option<&Reference> {
+        self.references.grey()
     }
 }
 
@@ -122,14 +124,13 @@ impl Document {
         let setup = scene
             .setup(&options)
             .unwrap_or_else(|_| unreachable!("valid options"));
-        let reference = Reference::new(&setup);
+        let references = References::new(&setup);
         Self {
             file,
             derived: Derived {
                 scene,
                 setup: Arc::new(setup),
-                reference,
-                channels: None,
+                references,
             },
             options,
             undo: Vec::new(),
@@ -274,15 +275,26 @@ impl Document {
             }
         };
         let check = prepared
-            .check_with(&self.derived.reference)
+            .check_with(&self.derived.references)
             .map(|mut warnings| {
-                warnings.extend(scene_warnings(&self.derived.reference));
+                match &self.derived.references {
+                    References::Grey(reference) => warnings.extend(scene_warnings(reference)),
+                    References::Rgb(channels) => {
+                        for (name, reference) in CHANNEL_NAMES.iter().zip(channels.iter()) {
+                            warnings.extend(
+                                scene_warnings(reference)
+                                    .into_iter()
+                                    .map(|warning| format!("channel {name}: {warning}")),
+                            );
+                        }
+                    }
+                }
                 warnings
             })
             .map_err(|error| error.to_string());
         Analysis {
             method,
-            expected: prepared.expected(&self.derived.reference),
+            expected: prepared.expected(&self.derived.references),
             prepared: Some(Arc::new(prepared)),
             check,
         }
@@ -292,13 +304,11 @@ impl Document {
 fn derive(file: SceneFile, options: &RunOptions) -> Result<Derived, String> {
     let scene = Scene::new(file).map_err(|error| error.to_string())?;
     let setup = scene.setup(options).map_err(|error| error.to_string())?;
-    let reference = Reference::new(&setup);
-    let channels = Reference::channels(&setup);
+    let references = References::new(&setup);
     Ok(Derived {
         scene,
         setup: Arc::new(setup),
-        reference,
-        channels,
+        references,
     })
 }
 

@@ -2,7 +2,7 @@
 //! Edits of a scene description, as the plot and the side panel make them. Each returns the
 //! edited [`SceneFile`]; the core then decides whether it is valid.
 
-use nullscope_core::{ComponentSpec, MajorantSpec, Medium, SceneFile};
+use nullscope_core::{ComponentSpec, MajorantSpec, Media, Medium, SceneFile};
 
 /// Points a converted component is sampled at.
 pub const CONVERSION_POINTS: usize = 33;
@@ -22,15 +22,18 @@ pub fn sampled_points(medium: &Medium, index: usize, points: usize) -> Vec<[f64;
         .collect()
 }
 
-/// `file` with component `index` turned into points, sampled from `medium` (a no-op for a
-/// component that is already piecewise linear).
-pub fn to_points(file: &SceneFile, medium: &Medium, index: usize) -> SceneFile {
+/// `file` with component `index` turned into points, sampled from `media` (a no-op for a
+/// component that is already piecewise linear, and for a chromatic one, which has no grey points
+/// to become).
+pub fn to_points(file: &SceneFile, media: &Media, index: usize) -> SceneFile {
     let mut file = file.clone();
     if let Some(component) = file.extinction.get_mut(index)
         && !matches!(component, ComponentSpec::PiecewiseLinear(_))
+        && !component.is_chromatic()
     {
-        *component =
-            ComponentSpec::PiecewiseLinear(sampled_points(medium, index, CONVERSION_POINTS));
+        // A grey component is the same in every channel: any channel samples it.
+        let points = sampled_points(media.channel(0), index, CONVERSION_POINTS);
+        *component = ComponentSpec::PiecewiseLinear(points);
     }
     file
 }
@@ -191,14 +194,14 @@ fn stroke_value(sorted: &[[f64; 2]], t: f64, radius: f64) -> f64 {
 
 /// Paints `stroke` into component `index` (converted to points first if need be): the points
 /// under the stroke's span are replaced by the resampled stroke.
-pub fn paint(file: &SceneFile, medium: &Medium, index: usize, stroke: &[[f64; 2]]) -> SceneFile {
+pub fn paint(file: &SceneFile, media: &Media, index: usize, stroke: &[[f64; 2]]) -> SceneFile {
     let length = file.length;
     let painted = resample_stroke(stroke, length, length / 64.0);
     let (Some(first), Some(last)) = (painted.first(), painted.last()) else {
         return file.clone();
     };
     let (t0, t1) = (first[0], last[0]);
-    let mut file = to_points(file, medium, index);
+    let mut file = to_points(file, media, index);
     if let Some(points) = points_mut(&mut file, index) {
         let mut merged: Vec<[f64; 2]> = points
             .iter()
@@ -212,12 +215,13 @@ pub fn paint(file: &SceneFile, medium: &Medium, index: usize, stroke: &[[f64; 2]
     file
 }
 
-/// The majorant made tight, keeping its kind and cell count.
-pub fn fit_tight(file: &SceneFile, medium: &Medium) -> SceneFile {
+/// The majorant made tight over every channel of `media`, keeping its kind and cell count.
+pub fn fit_tight(file: &SceneFile, media: &Media) -> SceneFile {
+    let channels = media.as_slice();
     let mut file = file.clone();
     file.majorant = match &file.majorant {
         MajorantSpec::Constant(_) => {
-            let fitted = nullscope_core::Majorant::fit(medium, 1, 1.0);
+            let fitted = nullscope_core::Majorant::fit_over(channels, 1, 1.0);
             MajorantSpec::Constant(
                 fitted
                     .function
@@ -233,14 +237,20 @@ pub fn fit_tight(file: &SceneFile, medium: &Medium) -> SceneFile {
             scale: 1.0,
         },
         MajorantSpec::Cells(values) => {
-            let fitted = nullscope_core::Majorant::fit(medium, values.len().max(1), 1.0);
+            let fitted = nullscope_core::Majorant::fit_over(channels, values.len().max(1), 1.0);
             MajorantSpec::Cells(fitted.function.values().to_vec())
         }
         // Each segment fitted to the maximum of μt in it, on its own edges.
         MajorantSpec::Segments(segments) => MajorantSpec::Segments(
             segments
                 .iter()
-                .map(|&[t_min, t_max, _]| [t_min, t_max, medium.max_on(t_min, t_max).0])
+                .map(|&[t_min, t_max, _]| {
+                    let top = channels
+                        .iter()
+                        .map(|medium| medium.max_on(t_min, t_max).0)
+                        .fold(0.0, f64::max);
+                    [t_min, t_max, top]
+                })
                 .collect(),
         ),
     };

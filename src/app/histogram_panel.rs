@@ -131,7 +131,7 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
     let look = palette::Look::of(ui.ctx());
     let revision = model.doc().revision();
     let setup = model.doc().setup();
-    let length = setup.medium.length();
+    let length = setup.length();
     if cache.as_ref().is_none_or(|(cached, _)| *cached != revision) {
         let media = setup.channel_media();
         let curve = |channel: usize| -> Vec<[f64; 2]> {
@@ -177,8 +177,8 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
     let exact: [f64; 3] = model
         .doc()
         .derived()
-        .channels
-        .as_ref()
+        .references
+        .channels()
         .map_or([0.0; 3], |references| {
             std::array::from_fn(|channel| references[channel].transmittance)
         });
@@ -324,11 +324,10 @@ impl HistogramPanel {
         }
         let revision = model.doc().revision();
         let setup = model.doc().setup();
-        if setup.is_chromatic() {
+        let Some(medium) = setup.media().grey() else {
             chromatic_ui(ui, model, channels);
             return;
-        }
-        let medium = &setup.medium;
+        };
         let length = medium.length();
         if density
             .as_ref()
@@ -347,7 +346,7 @@ impl HistogramPanel {
             .as_ref()
             .map(|(_, curve)| curve.clone())
             .unwrap_or_default();
-        let exact_transmittance = model.doc().derived().reference.transmittance;
+        let exact_transmittance = model.doc().derived().exact_transmittance();
         let info = model.method.info();
         let free_path = info.family == Family::FreePath;
         let total = model.engine.total();

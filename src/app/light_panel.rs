@@ -49,16 +49,16 @@ const DRAWN_CELLS: usize = 16;
 /// The curves of the pdf panel for the current scene.
 fn light_curves(model: &Model) -> LightCurves {
     let setup = model.doc().setup();
-    let medium = &setup.medium;
-    let length = medium.length();
-    let Some(light) = &setup.light() else {
+    // The light methods need a grey medium (their check says so on a chromatic scene).
+    let (Some(medium), Some(light)) = (setup.media().grey(), setup.light()) else {
         return LightCurves::default();
     };
+    let length = medium.length();
     let total = model
         .doc()
         .derived()
-        .reference
-        .single_scattering
+        .reference()
+        .and_then(|reference| reference.single_scattering)
         .filter(|value| *value > 0.0)
         .unwrap_or(1.0);
     let escape = 1.0 - (-medium.total_optical_depth()).exp();
@@ -116,8 +116,12 @@ fn light_panel_ui(
     let Some((_, curves)) = cache.as_ref() else {
         return;
     };
-    let length = model.doc().setup().medium.length();
-    let exact = model.doc().derived().reference.single_scattering;
+    let length = model.doc().setup().length();
+    let exact = model
+        .doc()
+        .derived()
+        .reference()
+        .and_then(|reference| reference.single_scattering);
     let total = model.engine.total();
     let walks = total.map_or(0, nullscope_core::Accumulator::walks);
     ui.horizontal(|ui| {

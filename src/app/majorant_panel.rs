@@ -77,7 +77,8 @@ impl MajorantPanel {
                     scale: 1.0,
                 },
                 Kind::Cells => {
-                    let fitted = nullscope_core::Majorant::fit(&setup.medium, 16, 1.0);
+                    let fitted =
+                        nullscope_core::Majorant::fit_over(setup.media().as_slice(), 16, 1.0);
                     MajorantSpec::Cells(fitted.function.values().to_vec())
                 }
                 Kind::Segments => file.majorant.clone(),
@@ -165,7 +166,7 @@ impl MajorantPanel {
             .on_hover_text("Make the majorant the maximum of μt: as few null collisions as it can")
             .clicked()
         {
-            let fitted = edit::fit_tight(model.doc().file(), &setup.medium);
+            let fitted = edit::fit_tight(model.doc().file(), setup.media());
             edit_or_notice(model, fitted);
         }
 
@@ -301,12 +302,12 @@ fn suggestion_ui(
                     *suggestion = Some(Suggestion {
                         revision,
                         current: GridFigures::of(
-                            &setup.medium,
+                            setup.media(),
                             &setup.majorant,
                             bounding,
                             *crossing_weight,
                         ),
-                        grid: suggest_grid(&setup.medium, *crossing_weight),
+                        grid: suggest_grid(setup.media(), *crossing_weight),
                     });
                 }
             });

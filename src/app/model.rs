@@ -400,9 +400,9 @@ impl Model {
         Some(nullscope_core::report::accumulation_csv(
             &title,
             total,
-            &self.doc.derived().reference,
+            &self.doc.derived().references,
             &self.analysis.expected,
-            &self.doc.setup().medium,
+            self.doc.setup().media(),
         ))
     }
 

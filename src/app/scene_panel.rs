@@ -168,7 +168,7 @@ impl ScenePanel {
         if let Some(index) = convert {
             let edited = edit::to_points(
                 model.doc().file(),
-                &model.doc().derived().scene.medium,
+                &model.doc().derived().scene.media,
                 index,
             );
             edit_or_notice(model, edited);

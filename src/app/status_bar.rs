@@ -73,7 +73,10 @@ impl StatusBar {
                 Some(total) if light => {
                     let estimate = total.estimate.mean;
                     let error = total.estimate.std_error();
-                    let exact = derived.reference.single_scattering.unwrap_or(f64::NAN);
+                    let exact = derived
+                        .reference()
+                        .and_then(|reference| reference.single_scattering)
+                        .unwrap_or(f64::NAN);
                     let variance = VarianceReport::new(&total.estimate, exact, None);
                     let sigmas = sigmas_shown(&variance);
                     let text = format!(
@@ -88,11 +91,15 @@ impl StatusBar {
                     variance_trust_ui(ui, &variance, false);
                 }
                 None if light => {
-                    let exact = derived.reference.single_scattering.unwrap_or(f64::NAN);
+                    let exact = derived
+                        .reference()
+                        .and_then(|reference| reference.single_scattering)
+                        .unwrap_or(f64::NAN);
                     ui.label(format!("L_ss exact {exact:.6}"));
                 }
                 Some(total) if total.channels.is_some() => {
-                    if let (Some(channels), Some(references)) = (&total.channels, &derived.channels)
+                    if let (Some(channels), Some(references)) =
+                        (&total.channels, derived.references.channels())
                     {
                         for channel in 0..3 {
                             let welford = &channels.estimate[channel];
@@ -139,7 +146,7 @@ impl StatusBar {
                     );
                     variance_trust_ui(ui, &variance, false);
                 }
-                None => match &derived.channels {
+                None => match derived.references.channels() {
                     Some(references) => {
                         for (channel, reference) in references.iter().enumerate() {
                             ui.label(

@@ -225,7 +225,13 @@ fn freehand_paint_draws_the_profile() {
         "{painted:?}"
     );
     // Outside the stroke the cloud is kept.
-    let medium = &model.doc().derived().scene.medium;
+    let medium = &model
+        .doc()
+        .derived()
+        .scene
+        .media
+        .grey()
+        .expect("a grey scene");
     assert!((medium.sigma_t(0.1) - 0.2).abs() < 0.02);
     assert!((medium.sigma_t(2.0) - 0.9).abs() < 0.05);
     // One undo step brings the cloud back.

@@ -54,7 +54,19 @@ fn the_command_line_start_loads_a_scene_a_method_and_runs_many() {
         ..Startup::default()
     });
     assert_eq!(app.model.doc().file().length, 3.0);
-    assert!((app.model.doc().derived().scene.medium.sigma_t(1.0) - 2.0).abs() < 1e-12);
+    assert!(
+        (app.model
+            .doc()
+            .derived()
+            .scene
+            .media
+            .grey()
+            .expect("a grey scene")
+            .sigma_t(1.0)
+            - 2.0)
+            .abs()
+            < 1e-12
+    );
     let notice = app.model.notice.clone().expect("a notice");
     assert!(
         !notice.error && notice.text.contains("dump.csv"),
@@ -171,8 +183,20 @@ fn copy_link_restores_the_scene_method_settings_and_view_in_a_fresh_app() {
     assert_eq!(after.model.show_past_walks, before.model.show_past_walks);
     assert!(!after.model.show_past_walks);
     assert_eq!(
-        after.model.doc().derived().reference.transmittance,
-        before.model.doc().derived().reference.transmittance
+        after
+            .model
+            .doc()
+            .derived()
+            .reference()
+            .expect("a grey scene")
+            .transmittance,
+        before
+            .model
+            .doc()
+            .derived()
+            .reference()
+            .expect("a grey scene")
+            .transmittance
     );
 }
 
@@ -207,7 +231,8 @@ fn export_writes_the_figures_and_the_histogram_against_their_exact_values() {
         .model
         .doc()
         .derived()
-        .reference
+        .reference()
+        .expect("a grey scene")
         .transmittance;
     let transmittance = &rows[0];
     assert_eq!(transmittance[0], "T(L)");
@@ -316,7 +341,14 @@ fn plot_data_export_writes_the_curves_as_drawn_and_the_walk_on_screen() {
         nullscope::app::document::curve_ts(model.doc().file()).len()
     );
     for row in &sigma_t {
-        assert_eq!(number(row[2]), setup.medium.sigma_t(number(row[1])));
+        assert_eq!(
+            number(row[2]),
+            setup
+                .media()
+                .grey()
+                .expect("a grey setup")
+                .sigma_t(number(row[1]))
+        );
     }
     // The step profile's jump at t = 1 is drawn to both of its values.
     assert!(sigma_t.iter().any(|row| number(row[1]) == 1.0));

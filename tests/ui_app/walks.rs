@@ -28,7 +28,8 @@ fn starts_on_the_smooth_cloud_animating() {
         .model
         .doc()
         .derived()
-        .reference
+        .reference()
+        .expect("a grey scene")
         .transmittance;
     harness.get_by_label_contains(&format!("T(L) exact {exact:.5}"));
 }
@@ -94,7 +95,12 @@ fn running_many_walks_fills_the_histogram_and_an_edit_resets_it() {
     assert_eq!(histogram.samples, total.walks());
     assert!(histogram.weights.iter().filter(|&&w| w > 0.0).count() > 40);
     // The estimate agrees with the exact T(L).
-    let exact = model.doc().derived().reference.transmittance;
+    let exact = model
+        .doc()
+        .derived()
+        .reference()
+        .expect("a grey scene")
+        .transmittance;
     assert!((total.estimate.mean - exact).abs() < 5.0 * total.estimate.std_error());
     let walks_before = total.walks();
 
@@ -401,7 +407,8 @@ fn the_weight_strip_the_residual_strip_and_the_running_estimate_show() {
         .model
         .doc()
         .derived()
-        .reference
+        .reference()
+        .expect("a grey scene")
         .transmittance;
     assert!(
         (mass - (1.0 - exact)).abs() < 1e-9,

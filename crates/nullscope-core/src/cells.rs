@@ -8,11 +8,14 @@
 //! a grid of `n` cells costs `∫μ̄ + w n`. Its efficiency is `∫μt/∫μ̄`, the share of tentative
 //! collisions that are real. The suggestion minimises the cost per unit of efficiency,
 //! `(∫μ̄ + w n) · ∫μ̄ / ∫μt`, over tight fits of `n` equal cells.
+//!
+//! Over chromatic media, one majorant bounds every channel: `∫μt` is the densest channel's, and
+//! a cell fails to bound where it fails for any channel.
 
 use serde::Serialize;
 
-use crate::majorant::{Majorant, PiecewiseConstant, check_bound};
-use crate::medium::Medium;
+use crate::majorant::{Majorant, PiecewiseConstant, check_bound_over};
+use crate::medium::{Media, Medium};
 
 /// The most cells [`cell_figures`] describes: a strip of more would be finer than a pixel.
 pub const MAX_DESCRIBED_CELLS: usize = 4096;
@@ -38,9 +41,9 @@ pub struct CellFigure {
     pub deficit: f64,
 }
 
-/// Every cell of `majorant` over `medium`, or `None` when it has more than
+/// Every cell of `majorant` over `media`, or `None` when it has more than
 /// [`MAX_DESCRIBED_CELLS`].
-pub fn cell_figures(medium: &Medium, majorant: &PiecewiseConstant) -> Option<Vec<CellFigure>> {
+pub fn cell_figures(media: &Media, majorant: &PiecewiseConstant) -> Option<Vec<CellFigure>> {
     let values = majorant.values();
     if values.len() > MAX_DESCRIBED_CELLS {
         return None;
@@ -48,14 +51,14 @@ pub fn cell_figures(medium: &Medium, majorant: &PiecewiseConstant) -> Option<Vec
     let edges = majorant.edges();
     let total = majorant.integral();
     // Where it fails to bound, as the bound check finds it (its tolerance, unpadded maxima).
-    let bound = check_bound(medium, majorant, false);
+    let bound = check_bound_over(media.as_slice(), majorant, false);
     Some(
         values
             .iter()
             .enumerate()
             .map(|(cell, &sigma_maj)| {
                 let (t_min, t_max) = (edges[cell], edges[cell + 1]);
-                let depth = medium.optical_depth(t_min, t_max);
+                let depth = largest(media, |medium| medium.optical_depth(t_min, t_max));
                 let majorant_depth = sigma_maj * (t_max - t_min);
                 let deficit = bound
                     .violations
@@ -100,16 +103,16 @@ pub struct GridFigures {
 }
 
 impl GridFigures {
-    /// The figures of `majorant` over `medium` with crossing weight `crossing_weight`.
+    /// The figures of `majorant` over `media` with crossing weight `crossing_weight`.
     pub fn of(
-        medium: &Medium,
+        media: &Media,
         majorant: &PiecewiseConstant,
         bounding: bool,
         crossing_weight: f64,
     ) -> Self {
         let cells = majorant.values().len();
         let majorant_integral = majorant.integral();
-        let depth = medium.total_optical_depth();
+        let depth = media.max_optical_depth();
         let efficiency = if majorant_integral > 0.0 {
             depth / majorant_integral
         } else {
@@ -150,12 +153,12 @@ pub struct GridSuggestion {
 }
 
 /// Suggests a grid for `medium` and a crossing weight (`≥ 0`).
-pub fn suggest_grid(medium: &Medium, crossing_weight: f64) -> GridSuggestion {
+pub fn suggest_grid(media: &Media, crossing_weight: f64) -> GridSuggestion {
     let mut best: Option<(GridFigures, Vec<f64>)> = None;
     let mut tried = Vec::with_capacity(SUGGESTED_CELLS.len());
     for cells in SUGGESTED_CELLS {
-        let fit = Majorant::fit(medium, cells, 1.0);
-        let figures = GridFigures::of(medium, &fit.function, true, crossing_weight);
+        let fit = Majorant::fit_over(media.as_slice(), cells, 1.0);
+        let figures = GridFigures::of(media, &fit.function, true, crossing_weight);
         let better = best
             .as_ref()
             .is_none_or(|(old, _)| figures.cost_per_efficiency < old.cost_per_efficiency);
@@ -165,9 +168,9 @@ pub fn suggest_grid(medium: &Medium, crossing_weight: f64) -> GridSuggestion {
         tried.push(figures);
     }
     let (best, values) = best.unwrap_or_else(|| {
-        let fit = Majorant::fit(medium, 1, 1.0);
+        let fit = Majorant::fit_over(media.as_slice(), 1, 1.0);
         (
-            GridFigures::of(medium, &fit.function, true, crossing_weight),
+            GridFigures::of(media, &fit.function, true, crossing_weight),
             fit.function.values().to_vec(),
         )
     });
@@ -177,4 +180,9 @@ pub fn suggest_grid(medium: &Medium, crossing_weight: f64) -> GridSuggestion {
         values,
         tried,
     }
+}
+
+/// The largest of `quantity` over the channels of `media`.
+fn largest(media: &Media, quantity: impl Fn(&Medium) -> f64) -> f64 {
+    media.as_slice().iter().map(quantity).fold(0.0, f64::max)
 }

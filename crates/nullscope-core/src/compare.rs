@@ -332,7 +332,7 @@ pub fn convergence(
     seed: u64,
     control: RunControl<'_>,
 ) -> Vec<ConvergencePoint> {
-    let length = prepared.setup().medium.length();
+    let length = prepared.setup().length();
     let mut accumulator = crate::stats::Accumulator::new(length, 1);
     let mut points = Vec::new();
     let mut done = 0;

@@ -6,11 +6,78 @@ use serde::Serialize;
 
 use super::light::Light;
 use super::majorant::{PiecewiseConstant, samples_per_cell};
-use super::medium::Medium;
+use super::medium::{Media, Medium};
 use super::methods::control::Residual;
 use super::methods::setup::Setup;
 use super::quadrature::integrate_within;
 use super::spectrum::CHANNELS;
+
+/// The exact answers of a setup: one [`Reference`] for a grey medium, one per channel for
+/// chromatic media.
+#[derive(Clone, Debug, PartialEq)]
+pub enum References {
+    /// A grey setup's.
+    Grey(Reference),
+    /// Each channel's (red, green, blue).
+    Rgb(Box<[Reference; CHANNELS]>),
+}
+
+impl References {
+    /// The references of `setup`, grey or per channel.
+    pub fn new(setup: &Setup) -> Self {
+        match Reference::channels(setup) {
+            Some(channels) => Self::Rgb(Box::new(channels)),
+            None => Self::Grey(Reference::of(setup)),
+        }
+    }
+
+    /// The grey reference; `None` for chromatic media.
+    pub fn grey(&self) -> Option<&Reference> {
+        match self {
+            Self::Grey(reference) => Some(reference),
+            Self::Rgb(_) => None,
+        }
+    }
+
+    /// Each channel's reference; `None` for a grey setup.
+    pub fn channels(&self) -> Option<&[Reference; CHANNELS]> {
+        match self {
+            Self::Grey(_) => None,
+            Self::Rgb(channels) => Some(channels),
+        }
+    }
+
+    /// The references one by one: one for a grey setup, three for chromatic media.
+    pub fn as_slice(&self) -> &[Reference] {
+        match self {
+            Self::Grey(reference) => std::slice::from_ref(reference),
+            Self::Rgb(channels) => &channels[..],
+        }
+    }
+
+    /// `T(L)`; for chromatic media, the mean over the channels, which the grey summary of a
+    /// chromatic walk estimates.
+    pub fn transmittance(&self) -> f64 {
+        mean_of(self.as_slice(), |reference| reference.transmittance)
+    }
+
+    /// `∫_0^L μs T`; for chromatic media, the mean over the channels.
+    pub fn scattering(&self) -> f64 {
+        mean_of(self.as_slice(), |reference| reference.scattering)
+    }
+
+    /// `τ(0, L)`; for chromatic media, the largest over the channels.
+    pub fn optical_depth(&self) -> f64 {
+        self.as_slice()
+            .iter()
+            .map(|reference| reference.optical_depth)
+            .fold(0.0, f64::max)
+    }
+}
+
+fn mean_of(references: &[Reference], quantity: impl Fn(&Reference) -> f64) -> f64 {
+    references.iter().map(quantity).sum::<f64>() / references.len() as f64
+}
 
 /// `T(t) = exp(−τ(0, t))`.
 pub fn transmittance(medium: &Medium, t: f64) -> f64 {
@@ -34,6 +101,21 @@ pub fn bin_densities(medium: &Medium, bins: usize) -> Vec<f64> {
             (cdf(medium, a + width) - cdf(medium, a)) / width
         })
         .collect()
+}
+
+/// [`bin_densities`] of each channel of `media`, averaged: what the histogram of a chromatic
+/// walk's samples, by their mean weight, estimates (the grey medium's own for grey media).
+pub fn mean_bin_densities(media: &Media, bins: usize) -> Vec<f64> {
+    let channels = media.as_slice();
+    let mut mean = bin_densities(&channels[0], bins);
+    for medium in &channels[1..] {
+        for (sum, density) in mean.iter_mut().zip(bin_densities(medium, bins)) {
+            *sum += density;
+        }
+    }
+    let count = channels.len() as f64;
+    mean.iter_mut().for_each(|density| *density /= count);
+    mean
 }
 
 /// The free-path density `p(t) = μt(t) T(t)` on `[0, L)`.
@@ -93,14 +175,20 @@ const REFERENCE_RULES: usize = 4096;
 impl Reference {
     /// The references of each channel of a chromatic setup; `None` for a grey one.
     pub fn channels(setup: &Setup) -> Option<[Self; CHANNELS]> {
-        let [red, green, blue] = setup.channels.as_ref()?;
-        Some([Self::new(red), Self::new(green), Self::new(blue)])
+        let [red, green, blue] = setup.channel_setups()?;
+        Some([Self::of(red), Self::of(green), Self::of(blue)])
     }
 
-    /// Computes the references of `setup` by exact formulas where the medium is piecewise linear
-    /// and adaptive Gauss–Kronrod quadrature on every smooth piece otherwise.
-    pub fn new(setup: &Setup) -> Self {
-        let medium = &setup.medium;
+    /// Computes the references of a grey `setup` by exact formulas where the medium is piecewise
+    /// linear and adaptive Gauss–Kronrod quadrature on every smooth piece otherwise; `None` for
+    /// chromatic media, whose channels each have theirs ([`References`]).
+    pub fn new(setup: &Setup) -> Option<Self> {
+        (!setup.is_chromatic()).then(|| Self::of(setup))
+    }
+
+    /// [`Reference::new`] of a setup known to be grey.
+    fn of(setup: &Setup) -> Self {
+        let medium = setup.medium();
         let optical_depth = medium.total_optical_depth();
         let transmittance = (-optical_depth).exp();
         let residual = Residual::new(setup);
@@ -178,7 +266,7 @@ impl Reference {
 /// `L_ss = ∫_0^L T μs f` and a bound on its quadrature error. The integrand peaks at the light's
 /// foot with width `D`: the pieces are cut there and at `t_l ± 2^k D`, so that each is smooth.
 fn single_scattering(setup: &Setup, light: &Light, breaks: &[f64]) -> (f64, f64) {
-    let medium = &setup.medium;
+    let medium = setup.medium();
     let length = medium.length();
     let mut cuts = breaks.to_vec();
     cuts.push(light.at);
@@ -218,20 +306,20 @@ fn second_moment_integrand(sigma: f64, sigma_maj: f64) -> f64 {
 /// Every point where an integrand may have a kink or a jump: the medium's pieces, the cells of the
 /// majorant, control and residual, and for expressions a fine uniform grid.
 fn breaks(setup: &Setup, residual: &Residual) -> Vec<f64> {
-    let length = setup.medium.length();
+    let length = setup.medium().length();
     let mut breaks: Vec<f64> = Vec::new();
-    breaks.extend(setup.medium.linear_part().segments().iter().map(|s| s.t0));
+    breaks.extend(setup.medium().linear_part().segments().iter().map(|s| s.t0));
     let cells = |function: &PiecewiseConstant| function.edges().to_vec();
     breaks.extend(cells(&setup.majorant));
     breaks.extend(cells(&setup.control));
     breaks.extend(cells(&residual.majorant));
-    if !setup.medium.is_piecewise_linear() {
+    if !setup.medium().is_piecewise_linear() {
         breaks.extend((0..=256).map(|i| length * f64::from(i) / 256.0));
     }
     // Where the optical depth reaches 2^k: T decays on that scale, which may be far finer than
     // the ray (μt = 1e-300 over L = 1e308 puts all of ∫μ̄T within the first 1e-7 of it), and a
     // rule whose nodes all fall where T has vanished would see nothing.
-    breaks.extend((-6..=7).filter_map(|k| setup.medium.invert_optical_depth(2f64.powi(k))));
+    breaks.extend((-6..=7).filter_map(|k| setup.medium().invert_optical_depth(2f64.powi(k))));
     breaks.push(length);
     breaks.retain(|t| (0.0..=length).contains(t));
     breaks.sort_by(f64::total_cmp);
@@ -299,7 +387,7 @@ mod tests {
         let majorant = Majorant::new(&MajorantSpec::Constant(mu_maj), &medium, "majorant").unwrap();
         let control = PiecewiseConstant::uniform(length, vec![0.3]);
         let setup = Setup::new(medium, &majorant, control, &RunOptions::default()).unwrap();
-        let reference = Reference::new(&setup);
+        let reference = Reference::new(&setup).expect("a grey setup");
         let transmittance = (-mu * length).exp();
         assert!((reference.transmittance - transmittance).abs() < 1e-15);
         // ∫ μ̄ e^{−μt} dt = μ̄ (1 − T)/μ

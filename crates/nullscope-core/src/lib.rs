@@ -15,14 +15,16 @@
 //!   [`SceneError`] that names its field.
 //! - **A medium** is a [`Medium`]: `μt(t)` as a sum of [`ComponentSpec`]s (homogeneous,
 //!   piecewise-linear, expression), with an albedo ([`AlbedoSpec`]); [`medium`] and [`profile`]
-//!   hold its exact optical depth and its inverse. A chromatic scene has one per channel
-//!   ([`spectrum`], [`Rgb`], [`CHANNELS`]).
+//!   hold its exact optical depth and its inverse. A scene's [`Media`] say whether it is grey
+//!   (one [`Medium`]) or chromatic (one per channel: [`spectrum`], [`Rgb`], [`CHANNELS`]), so
+//!   that code that means one channel names it.
 //! - **A majorant** is a [`Majorant`] ([`MajorantSpec`]: a constant, a grid of cells or a
 //!   renderer's segments), a [`PiecewiseConstant`] `μ̄(t)` with its [`MajorantDiagnostics`]
 //!   (where it fails to bound, its efficiency); [`ControlSpec`] gives residual tracking's
 //!   control. [`cells`] gives each cell's figures.
-//! - **A setup** is a [`Setup`]: the medium, the majorant, the control and the [`RunOptions`]
-//!   (walk cap, bias allowed, the methods' settings), shared by every walk.
+//! - **A setup** is a [`Setup`]: the media, the majorant, the control and the [`RunOptions`]
+//!   (walk cap, bias allowed, the methods' settings), shared by every walk. Chromatic media have
+//!   a grey setup per channel ([`Setup::channel_setups`]), which methods of one channel walk.
 //! - **A method** is a [`Method`] of the registry ([`Method::ALL`], [`MethodInfo`]: its family,
 //!   events, rule and settings). [`Method::prepare`] makes a [`Prepared`] tracker for a setup,
 //!   or a [`MethodError`] that says why it cannot run there. One walk gives a [`WalkResult`]
@@ -31,7 +33,8 @@
 //! - **Many walks** accumulate in an [`Accumulator`] ([`stats`]: [`Welford`] moments with the
 //!   variance diagnostic, a [`Histogram`] of distances), on every core.
 //! - **The exact answer** is a [`Reference`] ([`exact`]): `T(L)`, the free-path density, `L_ss`
-//!   toward a light ([`light`]), and the closed-form variances of the estimators that have one.
+//!   toward a light ([`light`]), and the closed-form variances of the estimators that have one;
+//!   [`References`] holds one for a grey setup or one per channel.
 //! - **On top**: [`run_report`] makes a [`Report`] (estimate, exact value, σ off, the variance's
 //!   trust); [`compare`] sets every method side by side, [`sweep`] runs one under looser and
 //!   finer majorants, [`link`] packs a scene into a shareable link, [`lesson`] holds the lessons.
@@ -54,7 +57,7 @@
 //! let setup = Arc::new(Setup::new(medium, &majorant, control, &RunOptions::default())?);
 //! let ratio = Method::Ratio.prepare(&setup)?;
 //! let walks = run_parallel(&ratio, 1, 100_000, 64);
-//! let exact = Reference::new(&setup).transmittance; // exp(−0.5 − 3), exactly
+//! let exact = Reference::new(&setup).expect("a grey setup").transmittance; // exp(−0.5 − 3)
 //! assert!((walks.estimate.mean - exact).abs() <= 4.0 * walks.estimate.std_error());
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -93,9 +96,9 @@ pub mod walker;
 
 pub use describe::{EventSpec, MethodSettings, OptionKind, OptionSpec};
 pub use error::{MethodError, SceneError};
-pub use exact::Reference;
+pub use exact::{Reference, References};
 pub use majorant::{ControlSpec, Majorant, MajorantDiagnostics, MajorantSpec, PiecewiseConstant};
-pub use medium::{AlbedoSpec, ComponentSpec, Medium};
+pub use medium::{AlbedoSpec, ComponentSpec, Media, Medium};
 pub use methods::{Family, Method, MethodInfo, Prepared, RunOptions, Setup, WalkResult};
 pub use report::{Report, run_report};
 pub use scene::{CHROMATIC_PRESETS, PRESETS, Preset, Scene, SceneFile, SceneFormat, load_scene};

@@ -718,12 +718,23 @@ pub fn check_bound_over(
     bound: &PiecewiseConstant,
     from_below: bool,
 ) -> BoundCheck {
-    let mut checks = media
+    let (first, rest) = match media {
+        [medium] => return check_bound(medium, bound, from_below),
+        [first, rest @ ..] => (first, rest),
+        // No medium: nothing to bound.
+        [] => {
+            return BoundCheck {
+                bounding: true,
+                guaranteed: true,
+                violations: Vec::new(),
+                largest_deficit: 0.0,
+            };
+        }
+    };
+    let mut merged = check_bound(first, bound, from_below);
+    let checks = rest
         .iter()
         .map(|medium| check_bound(medium, bound, from_below));
-    let Some(mut merged) = checks.next() else {
-        return check_bound(&media[0], bound, from_below);
-    };
     for check in checks {
         merged.bounding &= check.bounding;
         merged.guaranteed &= check.guaranteed;

@@ -2,8 +2,10 @@
 //! The medium along the ray: extinction as a sum of components (overlapping volumes), albedo, and
 //! the exact optical depth and its inverse.
 //!
-//! A [`Medium`] is one channel. A chromatic scene is a medium per channel sharing one majorant
-//! ([`Medium::channels`]).
+//! A [`Medium`] is one channel. A scene's [`Media`] say which it has: one grey medium for every
+//! wavelength, or one per channel sharing one majorant ([`Medium::channels`]).
+
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -399,6 +401,103 @@ impl<const KIND: u8> SigmaT for crate::unchecked::OfKind<'_, KIND> {
     #[inline(always)]
     fn sigma_t_guessed(&self, guess: usize, t: f64) -> f64 {
         self.eval_guessed(guess, t)
+    }
+}
+
+/// The media of a scene or setup: one grey medium for every channel, or one per channel. Code that
+/// means one channel says which: [`Media::grey`], [`Media::channel`], or a `match`.
+#[derive(Clone, Debug)]
+#[expect(
+    clippy::large_enum_variant,
+    reason = "the grey medium stays inline, where every walk reads it, as it was before Media"
+)]
+pub enum Media {
+    /// One medium for every channel.
+    Grey(Medium),
+    /// A medium per channel (red, green, blue), all of one length.
+    Rgb(Arc<[Medium; CHANNELS]>),
+}
+
+impl From<Medium> for Media {
+    fn from(medium: Medium) -> Self {
+        Self::Grey(medium)
+    }
+}
+
+impl From<[Medium; CHANNELS]> for Media {
+    fn from(channels: [Medium; CHANNELS]) -> Self {
+        Self::Rgb(Arc::new(channels))
+    }
+}
+
+impl Media {
+    /// Builds and checks the media a scene's values describe: grey when no value is given per
+    /// channel, else one medium per channel ([`Medium::new`], [`Medium::channels`]).
+    pub fn new(
+        length: f64,
+        extinction: &[ComponentSpec],
+        albedo: &AlbedoSpec,
+    ) -> Result<Self, SceneError> {
+        if extinction.iter().any(ComponentSpec::is_chromatic) || albedo.is_chromatic() {
+            Ok(Self::Rgb(Arc::new(Medium::channels(
+                length, extinction, albedo,
+            )?)))
+        } else {
+            Ok(Self::Grey(Medium::new(length, extinction, albedo)?))
+        }
+    }
+
+    /// Whether the media differ by channel.
+    pub fn is_chromatic(&self) -> bool {
+        matches!(self, Self::Rgb(_))
+    }
+
+    /// The grey medium; `None` for chromatic media.
+    pub fn grey(&self) -> Option<&Medium> {
+        match self {
+            Self::Grey(medium) => Some(medium),
+            Self::Rgb(_) => None,
+        }
+    }
+
+    /// The medium of `channel` (0, 1, 2 for red, green, blue): the grey medium in every channel.
+    /// A channel past the last is the last.
+    pub fn channel(&self, channel: usize) -> &Medium {
+        match self {
+            Self::Grey(medium) => medium,
+            Self::Rgb(channels) => &channels[channel.min(CHANNELS - 1)],
+        }
+    }
+
+    /// The medium of each channel: the grey medium three times for grey media.
+    #[inline(always)]
+    pub fn channels(&self) -> [&Medium; CHANNELS] {
+        match self {
+            Self::Grey(medium) => [medium; CHANNELS],
+            Self::Rgb(channels) => [&channels[0], &channels[1], &channels[2]],
+        }
+    }
+
+    /// The distinct media: one for grey media, three for chromatic ones.
+    pub fn as_slice(&self) -> &[Medium] {
+        match self {
+            Self::Grey(medium) => std::slice::from_ref(medium),
+            Self::Rgb(channels) => &channels[..],
+        }
+    }
+
+    /// The length `L` of the ray (the same in every channel).
+    #[inline(always)]
+    pub fn length(&self) -> f64 {
+        self.channel(0).length()
+    }
+
+    /// The largest optical depth `τ(0, L)` over the channels.
+    pub fn max_optical_depth(&self) -> f64 {
+        self.as_slice()
+            .iter()
+            .map(Medium::total_optical_depth)
+            .fold(0.0, f64::max)
     }
 }
 

@@ -7,7 +7,8 @@ use web_time::Instant;
 use serde::Serialize;
 
 use super::error::MethodError;
-use super::exact::Reference;
+use super::exact::{Reference, References};
+use super::medium::Media;
 use super::methods::{Family, Method, RunOptions};
 use super::scene::Scene;
 use super::spectrum::{CHANNEL_NAMES, CHANNELS};
@@ -215,12 +216,11 @@ pub fn run_report(
 ) -> Result<(Report, Accumulator), MethodError> {
     let prepared = scene.prepare(method, options)?;
     let setup = prepared.setup();
-    let reference = Reference::new(setup);
-    let mut warnings = prepared.check_with(&reference)?;
-    let channel_references = Reference::channels(setup);
-    match &channel_references {
-        Some(references) => {
-            for (name, reference) in CHANNEL_NAMES.iter().zip(references) {
+    let references = References::new(setup);
+    let mut warnings = prepared.check_with(&references)?;
+    match &references {
+        References::Rgb(channels) => {
+            for (name, reference) in CHANNEL_NAMES.iter().zip(channels.iter()) {
                 warnings.extend(
                     scene_warnings(reference)
                         .into_iter()
@@ -228,9 +228,9 @@ pub fn run_report(
                 );
             }
         }
-        None => warnings.extend(scene_warnings(&reference)),
+        References::Grey(reference) => warnings.extend(scene_warnings(reference)),
     }
-    let expected = prepared.expected(&reference);
+    let expected = prepared.expected(&references);
     let start = Instant::now();
     let accumulator =
         run_parallel_with_samples(&prepared, seed, walks, REPORT_BINS, samples, control);
@@ -251,7 +251,7 @@ pub fn run_report(
     let diagnostics = &setup.diagnostics;
     let free_path = method.info().family == Family::FreePath;
     let light = method.info().family == Family::Light;
-    let channels = match (&channel_references, &accumulator.channels) {
+    let channels = match (references.channels(), &accumulator.channels) {
         (Some(references), Some(channels)) => Some(
             (0..CHANNELS)
                 .map(|channel| ChannelReport {
@@ -273,16 +273,12 @@ pub fn run_report(
         ),
         _ => None,
     };
-    let (exact_transmittance, optical_depth) = match &channel_references {
-        Some(references) => (
-            references.iter().map(|r| r.transmittance).sum::<f64>() / CHANNELS as f64,
-            references
-                .iter()
-                .map(|r| r.optical_depth)
-                .fold(0.0, f64::max),
-        ),
-        None => (reference.transmittance, reference.optical_depth),
-    };
+    let (exact_transmittance, optical_depth) =
+        (references.transmittance(), references.optical_depth());
+    // The light methods refuse chromatic media (their check), so their reference is grey.
+    let grey = references.grey();
+    let single_scattering = grey.and_then(|reference| reference.single_scattering);
+    let single_scattering_error = grey.map_or(0.0, |reference| reference.single_scattering_error);
     let report = Report {
         scene: scene.file.name.clone(),
         method: method.name(),
@@ -301,24 +297,23 @@ pub fn run_report(
                 exact: Some(exact_transmittance),
             }
         },
-        single_scattering: light
-            .then_some(())
-            .and(reference.single_scattering)
-            .map(|exact| SingleScatteringReport {
+        single_scattering: light.then_some(()).and(single_scattering).map(|exact| {
+            SingleScatteringReport {
                 estimate: accumulator.estimate.mean,
                 std_error: accumulator.estimate.std_error(),
                 exact,
-                exact_error: reference.single_scattering_error,
+                exact_error: single_scattering_error,
                 relative_error_per_walk: if exact > 0.0 {
                     accumulator.estimate.variance().sqrt() / exact
                 } else {
                     f64::NAN
                 },
-            }),
+            }
+        }),
         variance: VarianceReport::new(
             &accumulator.estimate,
             if light {
-                reference.single_scattering.unwrap_or(f64::NAN)
+                single_scattering.unwrap_or(f64::NAN)
             } else {
                 exact_transmittance
             },
@@ -358,9 +353,9 @@ pub fn run_report(
 pub fn accumulation_csv(
     title: &str,
     accumulator: &Accumulator,
-    reference: &Reference,
+    references: &References,
     expected: &crate::methods::Expected,
-    medium: &crate::medium::Medium,
+    media: &Media,
 ) -> String {
     let optional = |value: Option<f64>| value.map_or(String::new(), |value| format!("{value}"));
     let mut text = format!(
@@ -372,7 +367,7 @@ pub fn accumulation_csv(
         "T(L),,,{},{},{}\n",
         accumulator.estimate.mean,
         accumulator.estimate.std_error(),
-        reference.transmittance
+        references.transmittance()
     ));
     text.push_str(&format!(
         "lookups per walk,,,{},,{}\n",
@@ -387,7 +382,7 @@ pub fn accumulation_csv(
     let histogram = &accumulator.histogram;
     let density = histogram.density();
     let errors = histogram.density_std_error();
-    let exact = super::exact::bin_densities(medium, density.len());
+    let exact = super::exact::mean_bin_densities(media, density.len());
     let width = histogram.length / density.len().max(1) as f64;
     for (bin, ((value, error), exact)) in density.iter().zip(&errors).zip(&exact).enumerate() {
         text.push_str(&format!(
@@ -411,19 +406,18 @@ pub fn plot_csv(title: &str, setup: &crate::methods::Setup, ts: &[f64], walk: &[
         "# nullscope plot data: {}\ncurve,t,value,weight\n",
         title.replace(['\n', '\r'], " ")
     );
-    if setup.is_chromatic() {
-        for (channel, medium) in setup.channel_media().iter().enumerate() {
-            for &t in ts {
-                text.push_str(&format!(
-                    "sigma_t_{},{t},{},\n",
-                    CHANNEL_NAMES[channel],
-                    medium.sigma_t(t)
-                ));
+    match setup.media() {
+        Media::Rgb(channels) => {
+            for (name, medium) in CHANNEL_NAMES.iter().zip(channels.iter()) {
+                for &t in ts {
+                    text.push_str(&format!("sigma_t_{name},{t},{},\n", medium.sigma_t(t)));
+                }
             }
         }
-    } else {
-        for &t in ts {
-            text.push_str(&format!("sigma_t,{t},{},\n", setup.medium.sigma_t(t)));
+        Media::Grey(medium) => {
+            for &t in ts {
+                text.push_str(&format!("sigma_t,{t},{},\n", medium.sigma_t(t)));
+            }
         }
     }
     for (name, steps) in [("sigma_maj", &setup.majorant), ("sigma_c", &setup.control)] {
@@ -433,7 +427,7 @@ pub fn plot_csv(title: &str, setup: &crate::methods::Setup, ts: &[f64], walk: &[
             text.push_str(&format!("{name},{},{value},\n", edges[1]));
         }
     }
-    let length = setup.medium.length();
+    let length = setup.length();
     for event in walk {
         // The escape is drawn at `L` on the axis.
         let (t, height) = match event.kind {

@@ -10,9 +10,8 @@ use thiserror::Error;
 use super::error::{MethodError, SceneError};
 use super::light::{Light, LightSpec};
 use super::majorant::{ControlSpec, Majorant, MajorantSpec, PiecewiseConstant, control_over};
-use super::medium::{AlbedoSpec, ComponentSpec, Medium};
+use super::medium::{AlbedoSpec, ComponentSpec, Media};
 use super::methods::{Method, Prepared, RunOptions, Setup};
-use super::spectrum::CHANNELS;
 
 /// A scene as it is written in a file: a ray of `length` through a sum of extinction components,
 /// with an albedo, a majorant and a control medium.
@@ -136,10 +135,8 @@ fn syntax_error(path: &str, message: &str) -> SceneError {
 pub struct Scene {
     /// The description it was built from.
     pub file: SceneFile,
-    /// The medium; for a chromatic scene, its red channel (all three are in `channels`).
-    pub medium: Medium,
-    /// The medium of each channel, for a chromatic scene.
-    pub channels: Option<Arc<[Medium; CHANNELS]>>,
+    /// Its media: grey, or one medium per channel.
+    pub media: Media,
     /// The majorant (one for all channels).
     pub majorant: Majorant,
     /// The control medium (one for all channels).
@@ -151,25 +148,9 @@ pub struct Scene {
 impl Scene {
     /// Checks a scene description.
     pub fn new(file: SceneFile) -> Result<Self, SceneError> {
-        let channels = if file.is_chromatic() {
-            Some(Arc::new(Medium::channels(
-                file.length,
-                &file.extinction,
-                &file.albedo,
-            )?))
-        } else {
-            None
-        };
-        let medium = match &channels {
-            Some(channels) => channels[0].clone(),
-            None => Medium::new(file.length, &file.extinction, &file.albedo)?,
-        };
-        let media: &[Medium] = match &channels {
-            Some(channels) => &channels[..],
-            None => std::slice::from_ref(&medium),
-        };
-        let majorant = Majorant::new_over(&file.majorant, media, "majorant")?;
-        let control = control_over(&file.control, media, "control")?;
+        let media = Media::new(file.length, &file.extinction, &file.albedo)?;
+        let majorant = Majorant::new_over(&file.majorant, media.as_slice(), "majorant")?;
+        let control = control_over(&file.control, media.as_slice(), "control")?;
         let light = file
             .light
             .as_ref()
@@ -177,8 +158,7 @@ impl Scene {
             .transpose()?;
         Ok(Self {
             file,
-            medium,
-            channels,
+            media,
             majorant,
             control,
             light,
@@ -187,15 +167,7 @@ impl Scene {
 
     /// Whether its media differ by channel.
     pub fn is_chromatic(&self) -> bool {
-        self.channels.is_some()
-    }
-
-    /// Its media: one for a grey scene, one per channel for a chromatic one.
-    pub fn media(&self) -> &[Medium] {
-        match &self.channels {
-            Some(channels) => &channels[..],
-            None => std::slice::from_ref(&self.medium),
-        }
+        self.media.is_chromatic()
     }
 
     /// Parses and checks a scene.
@@ -206,20 +178,12 @@ impl Scene {
     /// Prepares the scene for walks.
     pub fn setup(&self, options: &RunOptions) -> Result<Setup, MethodError> {
         crate::methods::check_settings(&options.settings)?;
-        let setup = match &self.channels {
-            Some(channels) => Setup::new_chromatic(
-                channels.as_ref().clone(),
-                &self.majorant,
-                self.control.clone(),
-                options,
-            ),
-            None => Setup::new(
-                self.medium.clone(),
-                &self.majorant,
-                self.control.clone(),
-                options,
-            ),
-        }?;
+        let setup = Setup::new(
+            self.media.clone(),
+            &self.majorant,
+            self.control.clone(),
+            options,
+        )?;
         Ok(setup.with_light(self.light.clone()))
     }
 

@@ -530,7 +530,7 @@ impl Accumulator {
 
     /// An empty accumulator for walks of `setup`, per channel for a chromatic medium.
     pub fn for_setup(setup: &Setup, bins: usize) -> Self {
-        let length = setup.medium.length();
+        let length = setup.length();
         let mut accumulator = Self::new(length, bins);
         if setup.is_chromatic() {
             accumulator.channels = Some(Box::new(ChannelAccumulator::new(length, bins)));

@@ -14,7 +14,7 @@ use serde::Serialize;
 
 use crate::cells::{GridFigures, GridSuggestion, suggest_grid};
 use crate::error::{MethodError, SceneError};
-use crate::majorant::{MajorantSpec, check_bound};
+use crate::majorant::{MajorantSpec, check_bound_over};
 use crate::methods::{Family, Method, RunOptions};
 use crate::report::run_report;
 use crate::scene::Scene;
@@ -217,12 +217,19 @@ pub fn sweep_point(
     };
     let crossings = if method.info().family == Family::FreePath {
         // A free path reaches the start of cell k with probability T(t_k).
+        // Over chromatic media, a walk per channel: the mean over the channels.
         let majorant = &scene.majorant.function;
-        let medium = &scene.medium;
-        majorant.edges()[..majorant.values().len()]
+        let media = scene.media.as_slice();
+        media
             .iter()
-            .map(|&t| (-medium.optical_depth_to(t)).exp())
-            .sum()
+            .map(|medium| {
+                majorant.edges()[..majorant.values().len()]
+                    .iter()
+                    .map(|&t| (-medium.optical_depth_to(t)).exp())
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            / media.len() as f64
     } else {
         cells as f64
     };
@@ -291,19 +298,20 @@ pub fn sweep(
         cells.push(point);
     }
     let current = GridFigures::of(
-        &scene.medium,
+        &scene.media,
         &scene.majorant.function,
-        check_bound(&scene.medium, &scene.majorant.function, false).bounding,
+        check_bound_over(scene.media.as_slice(), &scene.majorant.function, false).bounding,
         settings.crossing_weight,
     );
-    let loose_limit = scales
-        .iter()
-        .find(|point| point.scale == 1.0)
-        .and_then(|tight| loose_limit(method, tight, (-scene.medium.total_optical_depth()).exp()));
+    // The limit is ratio tracking's closed form, which a grey medium has (per channel, none).
+    let loose_limit = scene.media.grey().and_then(|medium| {
+        let tight = scales.iter().find(|point| point.scale == 1.0)?;
+        loose_limit(method, tight, (-medium.total_optical_depth()).exp())
+    });
     Ok(Sweep {
         loose_limit,
         current,
-        suggestion: suggest_grid(&scene.medium, settings.crossing_weight),
+        suggestion: suggest_grid(&scene.media, settings.crossing_weight),
         scene: scene.file.name.clone(),
         method: method.name(),
         walks: settings.walks,

@@ -118,7 +118,8 @@ fn walks_of_every_method_allocate_nothing_with_traces_off() {
                 preset.id
             );
             // The loop of each parallel chunk, accumulator included.
-            let mut accumulator = Accumulator::new(setup.medium.length(), 64);
+            let mut accumulator =
+                Accumulator::new(setup.media().grey().expect("a grey setup").length(), 64);
             let in_range = allocations_in(|| {
                 run_range(&prepared, 1, 0, WALKS, &mut accumulator, |_, sample| {
                     black_box(sample);

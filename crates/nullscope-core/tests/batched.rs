@@ -39,7 +39,11 @@ fn compare(method: Method, setup: &Arc<Setup>, seed: u64, first: u64, count: u64
     // A piecewise-linear medium is looked up as the walker looks it up: the same to the bit. An
     // expression is evaluated over lane vectors by its compiled program, within its tolerance of
     // exmex's value; a decision could flip only where `u μ̄` falls within that of `μt`.
-    let exact_lookups = setup.medium.is_piecewise_linear();
+    let exact_lookups = setup
+        .media()
+        .grey()
+        .expect("a grey setup")
+        .is_piecewise_linear();
     let prepared = prepare(method, setup);
     let mut collect = Collect {
         first,
@@ -153,7 +157,7 @@ fn lanes_match_walk_by_walk_to_the_bit() {
     for (name, scene) in scenes() {
         let setup = Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
         // Every expression of these scenes runs compiled in the kernel.
-        for component in setup.medium.components() {
+        for component in setup.media().grey().expect("a grey setup").components() {
             if let nullscope_core::medium::Component::Expression(expression) = component {
                 assert!(expression.is_compiled(), "{name}: {}", expression.text());
             }
@@ -270,7 +274,7 @@ fn grid_majorants_run_in_the_kernel_and_agree_with_the_exact_answers() {
         "no empty cell: {:?}",
         setup.majorant.values()
     );
-    let reference = nullscope_core::exact::Reference::new(&setup);
+    let reference = nullscope_core::exact::Reference::new(&setup).expect("a grey setup");
     let exact = reference.transmittance;
     let depth = setup.majorant.integral();
     let walks = 200_000;
@@ -279,7 +283,9 @@ fn grid_majorants_run_in_the_kernel_and_agree_with_the_exact_answers() {
             .setup(&RunOptions::default())
             .expect("setup"),
     );
-    let controlled_exact = nullscope_core::exact::Reference::new(&controlled).transmittance;
+    let controlled_exact = nullscope_core::exact::Reference::new(&controlled)
+        .expect("a grey setup")
+        .transmittance;
     let residual = batched(Method::ResidualRatio, &controlled, 29, walks)
         .expect("residual ratio on a grid takes the kernel");
     let mut estimate = Welford::default();
@@ -331,8 +337,9 @@ fn grid_majorants_run_in_the_kernel_and_agree_with_the_exact_answers() {
                     .all(|sample| !(1.0..2.0).contains(&sample.distance)),
                 "a real collision where μt = 0"
             );
-            let statistic =
-                ks_statistic(&samples, |t| nullscope_core::exact::cdf(&setup.medium, t));
+            let statistic = ks_statistic(&samples, |t| {
+                nullscope_core::exact::cdf(setup.media().grey().expect("a grey setup"), t)
+            });
             let critical = ks_critical(samples.len());
             assert!(
                 statistic < critical,

@@ -387,9 +387,11 @@ fn a_grey_scene_through_spectral_and_hero_tracking_is_delta_tracking() {
         assert_within_4_sigma(
             &format!("{method} on a grey scene"),
             &estimate,
-            Reference::new(&setup).transmittance,
+            Reference::new(&setup).expect("a grey setup").transmittance,
         );
-        let statistic = common::ks_statistic(&samples, |t| cdf(&setup.medium, t));
+        let statistic = common::ks_statistic(&samples, |t| {
+            cdf(setup.media().grey().expect("a grey setup"), t)
+        });
         assert!(
             statistic < ks_critical(samples.len()),
             "{method}: {statistic}"

@@ -40,7 +40,9 @@ fn ratio_raw_moments(
     majorant_of: impl Fn(f64) -> f64,
 ) -> [f64; 5] {
     let mut breaks: Vec<f64> = setup
-        .medium
+        .media()
+        .grey()
+        .expect("a grey setup")
         .linear_part()
         .segments()
         .iter()
@@ -48,7 +50,7 @@ fn ratio_raw_moments(
         .chain(setup.majorant.edges().iter().copied())
         .chain(Residual::new(setup).majorant.edges().iter().copied())
         .collect();
-    breaks.push(setup.medium.length());
+    breaks.push(setup.media().grey().expect("a grey setup").length());
     breaks.sort_by(f64::total_cmp);
     breaks.dedup();
     let mut moments = [1.0; 5];
@@ -84,8 +86,9 @@ fn delta_tracking_variance_is_t_times_one_minus_t() {
         .enumerate()
     {
         let setup = setup(&preset(id));
-        let reference = Reference::new(&setup);
-        let expected = prepare(Method::Delta, &setup).expected(&reference);
+        let reference = Reference::new(&setup).expect("a grey setup");
+        let expected =
+            prepare(Method::Delta, &setup).expected(&nullscope_core::References::Grey(reference));
         let p = reference.transmittance;
         assert_eq!(expected.variance, Some(p * (1.0 - p)));
         let detailed = run_detailed(Method::Delta, &setup, 40 + index as u64, WALKS);
@@ -113,8 +116,9 @@ fn ratio_tracking_variance_in_a_homogeneous_medium_falls_as_the_majorant_grows()
                 "majorant": {{"constant": {sigma_maj}}}}}"#
         ));
         let setup = setup(&scene);
-        let reference = Reference::new(&setup);
-        let expected = prepare(Method::Ratio, &setup).expected(&reference);
+        let reference = Reference::new(&setup).expect("a grey setup");
+        let expected =
+            prepare(Method::Ratio, &setup).expected(&nullscope_core::References::Grey(reference));
         // docs/theory.md §5: Var = T²(exp(μ²L/μ̄) − 1).
         let variance = transmittance * transmittance * ((mu * mu * length / sigma_maj).exp() - 1.0);
         let closed = expected.variance.expect("closed form");
@@ -152,12 +156,12 @@ fn ratio_and_residual_ratio_variances_match_the_general_closed_form() {
         .enumerate()
     {
         let setup = setup(&preset(id));
-        let reference = Reference::new(&setup);
+        let reference = Reference::new(&setup).expect("a grey setup");
 
-        let medium = &setup.medium;
+        let medium = setup.media().grey().expect("a grey setup");
         let m = ratio_raw_moments(&setup, |t| medium.sigma_t(t), |t| setup.majorant.eval(t));
         let variance = prepare(Method::Ratio, &setup)
-            .expected(&reference)
+            .expected(&nullscope_core::References::Grey(reference))
             .variance
             .expect("closed form");
         assert!((variance - (m[2] - m[1] * m[1])).abs() < 1e-10 * m[2]);
@@ -173,7 +177,7 @@ fn ratio_and_residual_ratio_variances_match_the_general_closed_form() {
         // distribution: the same moments, under a constant majorant (smooth-cloud) or a grid.
         let series = run_detailed(Method::PseriesRatio, &setup, 180 + index as u64, WALKS);
         let pseries_variance = prepare(Method::PseriesRatio, &setup)
-            .expected(&reference)
+            .expected(&nullscope_core::References::Grey(reference))
             .variance
             .expect("closed form");
         assert_eq!(pseries_variance, variance);
@@ -205,7 +209,7 @@ fn ratio_and_residual_ratio_variances_match_the_general_closed_form() {
             m[k] = (-(k as f64) * setup.control_depth()).exp() * r[k];
         }
         let variance = prepare(Method::ResidualRatio, &setup)
-            .expected(&reference)
+            .expected(&nullscope_core::References::Grey(reference))
             .variance
             .expect("closed form");
         assert!(
@@ -243,7 +247,7 @@ fn expected_costs_of_the_free_path_methods() {
     .enumerate()
     {
         let setup = setup(&preset(id));
-        let reference = Reference::new(&setup);
+        let reference = Reference::new(&setup).expect("a grey setup");
         for (offset, method) in [
             Method::Delta,
             Method::Decomposition,
@@ -257,7 +261,8 @@ fn expected_costs_of_the_free_path_methods() {
             if prepare(method, &setup).check().is_err() {
                 continue;
             }
-            let expected = prepare(method, &setup).expected(&reference);
+            let expected =
+                prepare(method, &setup).expected(&nullscope_core::References::Grey(reference));
             let detailed = run_detailed(
                 method,
                 &setup,
@@ -282,13 +287,13 @@ fn expected_costs_of_the_free_path_methods() {
 fn decomposition_saves_the_control_share_of_lookups() {
     // Delta tracking looks up ∫μ̄T on average; decomposition ∫μ̄r T, with μ̄r = μ̄ − μc.
     let setup = setup(&preset("loose-majorant"));
-    let reference = Reference::new(&setup);
+    let reference = Reference::new(&setup).expect("a grey setup");
     let delta = prepare(Method::Delta, &setup)
-        .expected(&reference)
+        .expected(&nullscope_core::References::Grey(reference))
         .lookups
         .expect("closed form");
     let decomposition = prepare(Method::Decomposition, &setup)
-        .expected(&reference)
+        .expected(&nullscope_core::References::Grey(reference))
         .lookups
         .expect("closed form");
     let saved = reference.control_times_transmittance;
@@ -306,22 +311,23 @@ fn delta_trackers_give_no_closed_forms_under_a_majorant_that_does_not_bound() {
     };
     let setup = std::sync::Arc::new(preset("non-bounding").setup(&options).expect("setup"));
     assert!(!setup.diagnostics().bound.bounding);
-    let reference = Reference::new(&setup);
+    let reference = Reference::new(&setup).expect("a grey setup");
     for method in [
         Method::Delta,
         Method::WeightedDelta,
         Method::NextFlightDelta,
     ] {
-        let expected = prepare(method, &setup).expected(&reference);
+        let expected =
+            prepare(method, &setup).expected(&nullscope_core::References::Grey(reference));
         assert_eq!(expected.tentative, None, "{method}");
         assert_eq!(expected.variance, None, "{method}");
     }
     // Under the bounding loose majorant the same methods do claim them.
     let bounding = setup_of("loose-majorant");
-    let reference = Reference::new(&bounding);
+    let reference = Reference::new(&bounding).expect("a grey setup");
     assert!(
         prepare(Method::Delta, &bounding)
-            .expected(&reference)
+            .expected(&nullscope_core::References::Grey(reference))
             .tentative
             .is_some()
     );
@@ -379,8 +385,9 @@ fn pseries_cumulative_moments_match_their_closed_form_in_a_homogeneous_medium() 
             moments.lookups,
         );
         // The method reports the closed form.
-        let reference = Reference::new(&setup);
-        let expected = prepare(Method::PseriesCumulative, &setup).expected(&reference);
+        let reference = Reference::new(&setup).expect("a grey setup");
+        let expected = prepare(Method::PseriesCumulative, &setup)
+            .expected(&nullscope_core::References::Grey(reference));
         assert_eq!(expected.variance, Some(variance), "{what}");
     }
     // Anything but one constant μt under one constant μ̄ has no closed form.

@@ -190,10 +190,11 @@ fn a_convergence_curve_follows_sigma_over_root_n_and_a_biased_one_levels_off() {
         .scene()
         .expect("scene");
     let setup = std::sync::Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
-    let reference = nullscope_core::Reference::new(&setup);
+    let references = nullscope_core::References::new(&setup);
+    let reference = references.grey().expect("a grey setup");
     let prepared = Method::Ratio.prepare(&setup).expect("ratio");
     let sigma = prepared
-        .expected(&reference)
+        .expected(&references)
         .variance
         .expect("closed form")
         .sqrt();
@@ -231,7 +232,7 @@ fn a_convergence_curve_follows_sigma_over_root_n_and_a_biased_one_levels_off() {
         .scene()
         .expect("scene");
     let setup = std::sync::Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
-    let reference = nullscope_core::Reference::new(&setup);
+    let reference = nullscope_core::Reference::new(&setup).expect("a grey setup");
     let prepared = Method::MarchedExp.prepare(&setup).expect("marched-exp");
     let points = convergence(
         &prepared,

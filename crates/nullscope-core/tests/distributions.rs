@@ -18,14 +18,16 @@ fn check_free_path(method: Method, setup: &std::sync::Arc<Setup>, seed: u64, lab
     let n = detailed.samples.len();
     assert_eq!(n as u64, WALKS);
     assert!(detailed.samples.iter().all(|s| s.weight == 1.0));
-    let statistic = ks_statistic(&detailed.samples, |t| cdf(&setup.medium, t));
+    let statistic = ks_statistic(&detailed.samples, |t| {
+        cdf(setup.media().grey().expect("a grey setup"), t)
+    });
     assert!(
         statistic < ks_critical(n),
         "{method} on {label}: KS statistic {statistic:.5} ≥ critical {:.5}",
         ks_critical(n)
     );
     // Escape mass: a binomial proportion, 4σ with σ² = T(1 − T)/N.
-    let transmittance = Reference::new(setup).transmittance;
+    let transmittance = Reference::new(setup).expect("a grey setup").transmittance;
     let escaped = detailed
         .samples
         .iter()
@@ -78,7 +80,9 @@ fn the_ks_test_can_fail() {
     let step = setup(&preset("step"));
     let other = setup(&preset("loose-majorant"));
     let detailed = run_detailed(Method::Delta, &step, 1, WALKS);
-    let statistic = ks_statistic(&detailed.samples, |t| cdf(&other.medium, t));
+    let statistic = ks_statistic(&detailed.samples, |t| {
+        cdf(other.media().grey().expect("a grey setup"), t)
+    });
     assert!(statistic > 10.0 * ks_critical(detailed.samples.len()));
 }
 
@@ -96,7 +100,9 @@ fn check_weighted(setup: &std::sync::Arc<Setup>, seed: u64, label: &str) {
         .map(|s| s.weight * s.weight)
         .sum::<f64>()
         / n as f64;
-    let statistic = weighted_ks_statistic(&detailed.samples, |t| cdf(&setup.medium, t));
+    let statistic = weighted_ks_statistic(&detailed.samples, |t| {
+        cdf(setup.media().grey().expect("a grey setup"), t)
+    });
     let critical = ks_critical(n) * mean_w2.sqrt().max(1.0);
     assert!(
         statistic < critical,
@@ -106,7 +112,7 @@ fn check_weighted(setup: &std::sync::Arc<Setup>, seed: u64, label: &str) {
     common::assert_within_4_sigma(
         &format!("weighted escape on {label}"),
         &detailed.estimate,
-        Reference::new(setup).transmittance,
+        Reference::new(setup).expect("a grey setup").transmittance,
     );
 }
 
@@ -129,7 +135,9 @@ fn weighted_delta_matches_the_exact_cdf_under_a_non_bounding_majorant() {
     check_weighted(&setup, 33, "non-bounding");
     // The unweighted samples of the same walks do not follow F: weights really matter.
     let detailed = run_detailed(Method::WeightedDelta, &setup, 33, WALKS);
-    let unweighted = ks_statistic(&detailed.samples, |t| cdf(&setup.medium, t));
+    let unweighted = ks_statistic(&detailed.samples, |t| {
+        cdf(setup.media().grey().expect("a grey setup"), t)
+    });
     assert!(unweighted > ks_critical(detailed.samples.len()));
     assert!(detailed.samples.iter().any(|s| s.weight < 0.0));
 
@@ -161,7 +169,7 @@ fn a_fine_grid_walked_by_searching_its_prefix_sums_keeps_the_exact_distribution(
     common::assert_within_4_sigma(
         "ratio on a 4096-cell grid",
         &accumulator.estimate,
-        Reference::new(&setup).transmittance,
+        Reference::new(&setup).expect("a grey setup").transmittance,
     );
 }
 

@@ -20,7 +20,7 @@ fn every_unbiased_method_matches_the_exact_transmittance_on_every_preset() {
     for (preset_index, entry) in PRESETS.iter().enumerate() {
         let scene = preset(entry.id);
         let setup = setup(&scene);
-        let exact = Reference::new(&setup).transmittance;
+        let exact = Reference::new(&setup).expect("a grey setup").transmittance;
         for (method_index, &method) in Method::ALL.iter().enumerate() {
             if !estimates_t(method) || prepare(method, &setup).check().is_err() {
                 continue;
@@ -71,7 +71,7 @@ fn the_methods_that_need_no_bound_stay_unbiased_under_a_non_bounding_grid() {
     );
     let setup = setup(&scene);
     assert!(!setup.diagnostics().bound.bounding);
-    let exact = Reference::new(&setup).transmittance;
+    let exact = Reference::new(&setup).expect("a grey setup").transmittance;
     for (index, method) in [
         Method::WeightedDelta,
         Method::Ratio,
@@ -110,7 +110,7 @@ fn per_cell_control_and_an_expression_medium() {
             "control": {"cells": [0.3, 0.19, 0.5, 0.15]}}"#,
     );
     let setup = setup(&scene);
-    let reference = Reference::new(&setup);
+    let reference = Reference::new(&setup).expect("a grey setup");
     for (index, method) in [
         Method::Delta,
         Method::Decomposition,
@@ -134,7 +134,7 @@ fn per_cell_control_and_an_expression_medium() {
 fn ray_marching_misses_the_thin_spike_while_delta_tracking_does_not() {
     let scene = preset("thin-spike");
     let setup = setup(&scene);
-    let exact = Reference::new(&setup).transmittance;
+    let exact = Reference::new(&setup).expect("a grey setup").transmittance;
     let marching = run(Method::RayMarching, &setup, 11, WALKS);
     let deviation = (marching.estimate.mean - exact).abs() / marching.estimate.std_error();
     assert!(
@@ -155,7 +155,7 @@ fn ray_marching_with_a_fine_step_converges_on_a_smooth_medium() {
         ..Default::default()
     };
     let setup = std::sync::Arc::new(scene.setup(&options).expect("setup"));
-    let exact = Reference::new(&setup).transmittance;
+    let exact = Reference::new(&setup).expect("a grey setup").transmittance;
     let accumulator = run(Method::RayMarching, &setup, 13, WALKS);
     assert_within_4_sigma("ray marching, fine step", &accumulator.estimate, exact);
 }

@@ -435,12 +435,12 @@ fn walk_every_method(file: SceneFile) -> Result<(), TestCaseError> {
         .setup(&options)
         .map_err(|error| TestCaseError::fail(format!("a valid scene does not set up: {error}")))?;
     let setup = std::sync::Arc::new(setup);
-    let reference = nullscope_core::Reference::new(&setup);
+    let reference = nullscope_core::References::new(&setup);
     prop_assert!(
-        (0.0..=1.0).contains(&reference.transmittance),
+        (0.0..=1.0).contains(&reference.transmittance()),
         "the exact T(L) of a valid scene is {} (τ = {})",
-        reference.transmittance,
-        reference.optical_depth
+        reference.transmittance(),
+        reference.optical_depth()
     );
     let mut walked = 0;
     for &method in Method::ALL {

@@ -92,7 +92,7 @@ fn check_method(
         .check()
         .unwrap_or_else(|error| panic!("{name} on {label}: {error}"));
     let accumulator = run_parallel(&prepared, seed, WALKS, 8);
-    let reference = Reference::new(setup);
+    let reference = Reference::new(setup).expect("a grey setup");
     let exact = reference.single_scattering.expect("a light");
     assert!(reference.single_scattering_error < 1e-9 * exact);
     assert_eq!(accumulator.capped, 0, "{name} on {label}");
@@ -268,7 +268,10 @@ fn a_drawn_pdf_with_a_hole_is_flagged_and_biased() {
         "{warnings:?}"
     );
     let accumulator = run_parallel(&prepared, 16_000, WALKS, 8);
-    let exact = Reference::new(&setup).single_scattering.expect("a light");
+    let exact = Reference::new(&setup)
+        .expect("a grey setup")
+        .single_scattering
+        .expect("a light");
     let deviation = (exact - accumulator.estimate.mean) / accumulator.estimate.std_error();
     assert!(deviation > 10.0, "biased low by only {deviation:.1}σ");
     // A pdf without a hole gives no warning.
@@ -369,6 +372,7 @@ fn every_step_from_the_equiangular_pdf_is_heavy_tailed_and_majorant_steps_are_no
         ..RunOptions::default()
     };
     let exact = Reference::new(&setup(&scene))
+        .expect("a grey setup")
         .single_scattering
         .expect("a light");
     assert!((exact - 3.847).abs() < 1e-3, "{exact}");

@@ -52,10 +52,7 @@ fn every_preset_round_trips_through_a_link() {
         // And the scene is the preset's, to the bit: the same exact T(L).
         let again = Scene::new(read.scene).expect("valid");
         let scene = preset.scene().unwrap();
-        assert_eq!(
-            again.medium.total_optical_depth(),
-            scene.medium.total_optical_depth()
-        );
+        assert_eq!(depths(&again.media), depths(&scene.media));
     }
 }
 
@@ -115,4 +112,13 @@ fn newer_damaged_and_oversized_links_are_refused_saying_why() {
     let mut link = link_of("step");
     link.scene.extinction = vec![nullscope_core::ComponentSpec::PiecewiseLinear(points)];
     assert!(matches!(link.payload(), Err(LinkError::TooLong { .. })));
+}
+
+/// The optical depth of each distinct medium: one for a grey scene, one per channel.
+fn depths(media: &nullscope_core::Media) -> Vec<f64> {
+    media
+        .as_slice()
+        .iter()
+        .map(nullscope_core::Medium::total_optical_depth)
+        .collect()
 }

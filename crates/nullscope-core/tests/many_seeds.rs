@@ -18,7 +18,7 @@ mod common;
 
 use std::sync::Arc;
 
-use nullscope_core::exact::Reference;
+use nullscope_core::exact::References;
 use nullscope_core::methods::{Family, Method, RunOptions};
 use nullscope_core::report::run_report;
 use nullscope_core::scene::{Preset, Scene};
@@ -181,8 +181,11 @@ pub fn runs(label: &str, scene: &Scene, method: Method, walks: u64) -> Option<Ru
     let prepared = method.prepare(&setup).ok()?;
     prepared.check().ok()?;
     // Light methods need a reference of L_ss; every method needs the exact mean.
-    let reference = Reference::new(&setup);
-    if info.family == Family::Light && reference.single_scattering.is_none() {
+    let references = References::new(&setup);
+    let single_scattering = references
+        .grey()
+        .and_then(|reference| reference.single_scattering);
+    if info.family == Family::Light && single_scattering.is_none() {
         return None;
     }
     let mut out = Runs {

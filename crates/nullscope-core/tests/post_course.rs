@@ -48,7 +48,7 @@ fn every_post_course_estimator_runs_on_every_grey_preset() {
 #[test]
 fn unbiased_ray_marching_has_zero_variance_in_a_homogeneous_medium() {
     let setup = setup(&preset("homogeneous"));
-    let reference = Reference::new(&setup);
+    let reference = Reference::new(&setup).expect("a grey setup");
     // A roulette that always corrects, so that the correction terms are there to vanish.
     let options = RunOptions {
         settings: MethodSettings::default()
@@ -71,7 +71,8 @@ fn unbiased_ray_marching_has_zero_variance_in_a_homogeneous_medium() {
             reference.transmittance
         );
         // Its closed forms: no variance, and M (1 + Σ P(N ≥ k)) lookups.
-        let expected = prepare(Method::UnbiasedRayMarching, &setup).expected(&reference);
+        let expected = prepare(Method::UnbiasedRayMarching, &setup)
+            .expected(&nullscope_core::References::Grey(reference));
         assert_eq!(expected.variance, Some(0.0));
         common::assert_within_4_sigma(
             "unbiased ray marching's lookups",
@@ -88,7 +89,7 @@ fn the_zeroth_order_is_biased_upwards_and_the_correction_removes_it() {
         .enumerate()
     {
         let setup = setup(&preset(id));
-        let exact = Reference::new(&setup).transmittance;
+        let exact = Reference::new(&setup).expect("a grey setup").transmittance;
         let zeroth = run(Method::MarchedExp, &setup, 40 + index as u64, WALKS);
         let bias = zeroth.estimate.mean - exact;
         assert!(
@@ -113,7 +114,7 @@ fn the_zeroth_order_is_biased_upwards_and_the_correction_removes_it() {
 #[test]
 fn a_finer_comb_is_unbiased_too_and_beats_ratio_tracking_on_the_smooth_cloud() {
     let setup = setup(&preset("smooth-cloud"));
-    let exact = Reference::new(&setup).transmittance;
+    let exact = Reference::new(&setup).expect("a grey setup").transmittance;
     let fine = setup_with(
         "smooth-cloud",
         &RunOptions {
@@ -138,7 +139,7 @@ fn a_finer_comb_is_unbiased_too_and_beats_ratio_tracking_on_the_smooth_cloud() {
 fn the_power_series_roulettes_stay_unbiased_on_a_loose_majorant() {
     // A loose majorant makes |W_k| ≥ 1 for many terms: the cumulative roulette takes them all.
     let setup = setup(&preset("loose-majorant"));
-    let exact = Reference::new(&setup).transmittance;
+    let exact = Reference::new(&setup).expect("a grey setup").transmittance;
     for (index, method) in [Method::PseriesCumulative, Method::PseriesCmf]
         .into_iter()
         .enumerate()

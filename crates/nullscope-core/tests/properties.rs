@@ -193,7 +193,7 @@ proptest! {
         let options = RunOptions { cap: 2_000, allow_bias, ..RunOptions::default() };
         let Ok(setup) = scene.setup(&options) else { return Ok(()); };
         let setup = std::sync::Arc::new(setup);
-        let reference = nullscope_core::exact::Reference::new(&setup);
+        let reference = nullscope_core::References::new(&setup);
         for &method in Method::ALL {
             let Ok(prepared) = method.prepare(&setup) else { continue; };
             let _ = prepared.expected(&reference);

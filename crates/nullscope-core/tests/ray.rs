@@ -123,14 +123,14 @@ fn gaps_overlaps_and_unsorted_segments_are_refused_naming_the_line() {
     assert!(error.contains("majorant.segments[2]"), "{error}");
     assert!(error.contains("gap [2, 2.5]"), "{error}");
     // And a majorant that does not bound is reported as any other.
+    let unit = Scene::parse(
+        r#"{"length": 4, "extinction": [{"homogeneous": 1}]}"#,
+        SceneFormat::Json,
+    )
+    .expect("valid");
     let low = Majorant::new(
         &MajorantSpec::Segments(vec![[0.0, 2.0, 0.5], [2.0, 4.0, 2.0]]),
-        &Scene::parse(
-            r#"{"length": 4, "extinction": [{"homogeneous": 1}]}"#,
-            SceneFormat::Json,
-        )
-        .expect("valid")
-        .medium,
+        unit.media.grey().expect("a grey scene"),
         "majorant",
     )
     .expect("a valid majorant");
@@ -150,7 +150,7 @@ fn a_grids_cells_give_their_efficiency_share_and_deficit_exactly() {
         .expect("a valid ray"),
     )
     .expect("valid");
-    let cells = cell_figures(&medium.medium, &medium.majorant.function).expect("three cells");
+    let cells = cell_figures(&medium.media, &medium.majorant.function).expect("three cells");
     assert_eq!(cells.len(), 3);
     let efficiencies: Vec<f64> = cells.iter().map(|cell| cell.efficiency.unwrap()).collect();
     let shares: Vec<f64> = cells.iter().map(|cell| cell.share).collect();
@@ -170,9 +170,13 @@ fn the_suggested_grid_trades_lookups_against_crossings() {
     use nullscope_core::cells::{SUGGESTED_CELLS, suggest_grid};
     let scene =
         Scene::new(ray_from_csv(DENSITY, SEGMENTS, &base()).expect("a valid ray")).expect("valid");
-    let depth = scene.medium.total_optical_depth();
+    let depth = scene
+        .media
+        .grey()
+        .expect("a grey scene")
+        .total_optical_depth();
     // Free crossings: the finest fit that wastes least; its cost is ∫μ̄ and cost/eff ∫μ̄²/∫μt.
-    let free = suggest_grid(&scene.medium, 0.0);
+    let free = suggest_grid(&scene.media, 0.0);
     assert_eq!(free.tried.len(), SUGGESTED_CELLS.len());
     assert!(
         free.tried
@@ -184,10 +188,10 @@ fn the_suggested_grid_trades_lookups_against_crossings() {
     assert!((free.best.cost_per_efficiency - integral * integral / depth).abs() < 1e-9);
     assert_eq!(free.values.len(), free.best.cells);
     // Costly crossings: one cell.
-    let costly = suggest_grid(&scene.medium, 1e6);
+    let costly = suggest_grid(&scene.media, 1e6);
     assert_eq!(costly.best.cells, 1);
     // In between, more cells than that and fewer than the finest.
-    let some = suggest_grid(&scene.medium, 0.05);
+    let some = suggest_grid(&scene.media, 0.05);
     assert!(
         some.best.cells > 1 && some.best.cells <= free.best.cells,
         "{}",
@@ -206,7 +210,7 @@ fn a_tight_grid_over_an_expression_has_no_deficit_in_any_cell() {
         scale: 1.0,
     };
     let scene = Scene::new(file).expect("valid");
-    let cells = cell_figures(&scene.medium, &scene.majorant.function).expect("16 cells");
+    let cells = cell_figures(&scene.media, &scene.majorant.function).expect("16 cells");
     assert!(cells.iter().all(|cell| cell.deficit == 0.0), "{cells:?}");
     assert!(cells.iter().all(|cell| cell.efficiency.unwrap() <= 1.0));
     // Scaled to 0.8 it fails to bound somewhere, and those cells say by how much.
@@ -216,6 +220,6 @@ fn a_tight_grid_over_an_expression_has_no_deficit_in_any_cell() {
         scale: 0.8,
     };
     let low = Scene::new(file).expect("valid");
-    let cells = cell_figures(&low.medium, &low.majorant.function).expect("16 cells");
+    let cells = cell_figures(&low.media, &low.majorant.function).expect("16 cells");
     assert!(cells.iter().any(|cell| cell.deficit > 0.0));
 }

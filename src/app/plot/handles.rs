@@ -43,7 +43,13 @@ pub(super) fn add_point(
 ) {
     let mut file = model.doc().file().clone();
     if edit::points(&file, component).is_none() {
-        file = edit::to_points(&file, &model.doc().derived().scene.medium, component);
+        file = edit::to_points(&file, &model.doc().derived().scene.media, component);
+        if edit::points(&file, component).is_none() {
+            model.notice = Some(Notice::info(format!(
+                "component {component} gives a value per channel: edit it in the scene panel"
+            )));
+            return;
+        }
         model.notice = Some(Notice::info(format!(
             "component {component} became points, so that it can be edited"
         )));

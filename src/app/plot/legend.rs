@@ -30,7 +30,7 @@ enum Glyph {
 /// method can record (shown before the first one appears, so that a student knows what to expect).
 pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
     let info = model.method.info();
-    let components = setup.medium.components().len();
+    let components = model.doc().file().extinction.len();
     let mut entries: Vec<(String, Color32, Glyph, Term)> = Vec::new();
     if setup.is_chromatic() {
         for channel in 0..3 {

@@ -110,7 +110,7 @@ impl PlotPanel {
             let setup = model.doc().setup();
             *cells = Some((
                 revision,
-                nullscope_core::cells::cell_figures(&setup.medium, &setup.majorant),
+                nullscope_core::cells::cell_figures(setup.media(), &setup.majorant),
             ));
         }
         let segments = matches!(
@@ -360,7 +360,7 @@ impl PlotPanel {
                 *painting = false;
                 *frozen_top = None;
                 let painted =
-                    edit::paint(&file, &model.doc().derived().scene.medium, active, stroke);
+                    edit::paint(&file, &model.doc().derived().scene.media, active, stroke);
                 stroke.clear();
                 if let Err(error) = model.edit(painted) {
                     model.notice = Some(Notice::error(error));

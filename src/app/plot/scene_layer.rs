@@ -11,11 +11,11 @@ use crate::app::edit;
 use crate::app::model::Model;
 use crate::app::palette::{self, MAJ};
 use nullscope_core::scene::SceneFile;
-use nullscope_core::{CHANNEL_NAMES, Medium, Setup};
+use nullscope_core::{CHANNEL_NAMES, Media, Medium, Setup};
 
 /// The top of the view: room above the highest curve for the legend.
 pub(super) fn view_top(setup: &Setup, shows_control: bool) -> f64 {
-    let length = setup.medium.length();
+    let length = setup.length();
     let mut top = setup.majorant.values().iter().copied().fold(0.0, f64::max);
     for medium in channel_media(setup) {
         for i in 0..=document::CURVE_SAMPLES {
@@ -51,12 +51,8 @@ pub(super) fn spike_cut(setup: &Setup, file: &SceneFile) -> Option<(f64, f64)> {
 const SPIKE_RATIO: f64 = 5.0;
 
 /// The media drawn: the one medium of a grey setup, or each channel's.
-fn channel_media(setup: &Setup) -> Vec<&Medium> {
-    if setup.is_chromatic() {
-        setup.channel_media().to_vec()
-    } else {
-        vec![&setup.medium]
-    }
+fn channel_media(setup: &Setup) -> &[Medium] {
+    setup.media().as_slice()
 }
 
 /// The legend's name of channel `channel`'s extinction curve.
@@ -125,9 +121,9 @@ pub(super) fn scene_layer_ui(
     hovered: Option<Handle>,
 ) {
     let look = palette::Look::of(plot_ui.ctx());
-    let medium = &setup.medium;
-    let length = medium.length();
-    let components = medium.components();
+    let length = setup.length();
+    // Every channel has the scene's components.
+    let components = model.doc().file().extinction.len();
     let ts = document::curve_ts(model.doc().file());
 
     // Red where the majorant does not bound: thin quads between μ̄ and μt (of each channel).
@@ -159,38 +155,41 @@ pub(super) fn scene_layer_ui(
         }
     }
 
-    if setup.is_chromatic() {
-        for (channel, medium) in setup.channel_media().iter().enumerate() {
+    match setup.media() {
+        Media::Rgb(channels) => {
+            for (channel, medium) in channels.iter().enumerate() {
+                plot_ui.line(
+                    Line::new(
+                        channel_curve_name(channel),
+                        curve(&ts, |t| medium.sigma_t(t)),
+                    )
+                    .color(palette::channel(channel))
+                    .width(look.line(2.5)),
+                );
+            }
+        }
+        Media::Grey(medium) => {
+            if components > 1 {
+                for (index, component) in medium.components().iter().enumerate() {
+                    let color = palette::component(index);
+                    let width = if index == active { 2.0 } else { 1.2 };
+                    plot_ui.line(
+                        Line::new(
+                            format!("component {index}"),
+                            curve(&ts, |t| component.sigma_t(t)),
+                        )
+                        .color(color.gamma_multiply(0.8))
+                        .width(look.line(width))
+                        .style(LineStyle::dashed_loose()),
+                    );
+                }
+            }
             plot_ui.line(
-                Line::new(
-                    channel_curve_name(channel),
-                    curve(&ts, |t| medium.sigma_t(t)),
-                )
-                .color(palette::channel(channel))
-                .width(look.line(2.5)),
+                Line::new("μt: extinction", curve(&ts, |t| medium.sigma_t(t)))
+                    .color(palette::SIGMA_T)
+                    .width(look.line(3.0)),
             );
         }
-    } else if components.len() > 1 {
-        for (index, component) in components.iter().enumerate() {
-            let color = palette::component(index);
-            let width = if index == active { 2.0 } else { 1.2 };
-            plot_ui.line(
-                Line::new(
-                    format!("component {index}"),
-                    curve(&ts, |t| component.sigma_t(t)),
-                )
-                .color(color.gamma_multiply(0.8))
-                .width(look.line(width))
-                .style(LineStyle::dashed_loose()),
-            );
-        }
-    }
-    if !setup.is_chromatic() {
-        plot_ui.line(
-            Line::new("μt: extinction", curve(&ts, |t| medium.sigma_t(t)))
-                .color(palette::SIGMA_T)
-                .width(look.line(3.0)),
-        );
     }
     // Each cell's level as its own segment: a thick polyline with right-angle corners draws
     // wedges between them.
@@ -230,7 +229,7 @@ pub(super) fn scene_layer_ui(
     let scale = [points_per_t, points_per_y];
     let file = model.doc().file();
     if let Some(points) = edit::points(file, active) {
-        let color = if components.len() > 1 {
+        let color = if components > 1 {
             palette::component(active)
         } else {
             palette::SIGMA_T

@@ -89,8 +89,7 @@ pub(super) fn strip_ui(
         Stroke::new(1.0, Color32::from_gray(180)),
         egui::StrokeKind::Inside,
     );
-    let medium = &setup.medium;
-    let length = medium.length();
+    let length = setup.length();
     let screen_x_from_t = |t: f64| screen_from_plot.position_from_point_x(t);
     for violation in &setup.diagnostics().bound.violations {
         let band = Rect::from_x_y_ranges(

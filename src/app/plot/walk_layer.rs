@@ -20,7 +20,7 @@ pub(super) fn walk_layer_ui(
     show_past: bool,
 ) {
     let look = palette::Look::of(plot_ui.ctx());
-    let length = setup.medium.length();
+    let length = setup.length();
     let weighted = info.weights_shown();
     let position = |event: &Event| -> [f64; 2] {
         match event.kind {
@@ -112,7 +112,7 @@ pub(super) fn walk_layer_ui(
                     format!("{label}: the shorter wins"),
                 )
                 .color(palette::CONTROL)
-                .anchor(label_anchor(event.t, setup.medium.length())),
+                .anchor(label_anchor(event.t, setup.length())),
             );
         }
         if event.kind == EventKind::Candidate {

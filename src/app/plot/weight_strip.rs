@@ -47,7 +47,7 @@ pub(super) fn weight_strip_ui(
     height: f32,
 ) {
     let look = palette::Look::of(ui.ctx());
-    let length = setup.medium.length();
+    let length = setup.length();
     let animation = &model.animation;
     let testing = animation.current().is_some_and(|(_, testing)| testing);
     let visible = animation.visible();

@@ -26,7 +26,7 @@ impl Tracker for Analytic {
     .with_events(&[ABSORPTION, SCATTERING, ESCAPE]);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
-        match setup.medium.homogeneous_value() {
+        match setup.medium().homogeneous_value() {
             Some(_) => Ok(Vec::new()),
             None => Err(MethodError::NotApplicable {
                 method: Self::INFO.name,
@@ -39,8 +39,8 @@ impl Tracker for Analytic {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let length = setup.medium.length();
-        let sigma_t = setup.medium.homogeneous_value().unwrap_or(0.0);
+        let length = setup.length();
+        let sigma_t = setup.medium().homogeneous_value().unwrap_or(0.0);
         let t = if sigma_t > 0.0 {
             unit_exponential(rng) / sigma_t
         } else {

@@ -80,7 +80,7 @@ impl Tracker for Decomposition {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let medium = &setup.medium;
+        let medium = setup.medium();
         let length = medium.length();
         let t_control = setup
             .control
@@ -161,7 +161,7 @@ impl Tracker for Decomposition {
         if !setup.diagnostics.bound.bounding || !setup.control_check.bounding {
             return Expected::default();
         }
-        let control_lookups = match setup.medium.albedo() {
+        let control_lookups = match setup.medium().albedo() {
             Albedo::Constant(_) => 0.0,
             Albedo::PerComponent(_) => reference.control_times_transmittance,
         };

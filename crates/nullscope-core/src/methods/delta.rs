@@ -110,7 +110,7 @@ pub(super) fn finish_free_path<R: Recorder>(
     rng: &mut WalkRng,
     recorder: &mut R,
 ) -> WalkResult {
-    let length = setup.medium.length();
+    let length = setup.length();
     let (distance, event) = match collision {
         Some(collision) => {
             let kind = match collision.scattering_probability {
@@ -166,9 +166,9 @@ impl Tracker for Delta {
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         let outcome = delta_walk(
-            &setup.medium,
+            setup.medium(),
             &setup.majorant,
-            setup.medium.length(),
+            setup.length(),
             setup.cap,
             None,
             rng,
@@ -269,14 +269,14 @@ pub(super) fn finish_free_path_lane(
     let LastTentative { t, sigma_t } = last;
     let stopped = end == WalkEnd::Stopped;
     let capped = end == WalkEnd::Capped;
-    let scatters = uniform(rng) < setup.medium.scattering_probability(t, sigma_t);
+    let scatters = uniform(rng) < setup.medium().scattering_probability(t, sigma_t);
     let real = if scatters {
         EventKind::Scattering
     } else {
         EventKind::Absorption
     };
     let event = if stopped { real } else { EventKind::Escape };
-    let distance = if stopped { t } else { setup.medium.length() };
+    let distance = if stopped { t } else { setup.length() };
     let escaped = !stopped && !capped;
     WalkResult {
         estimate: if escaped { weight } else { 0.0 },

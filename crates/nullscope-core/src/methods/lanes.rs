@@ -414,7 +414,7 @@ pub(super) fn run_method<H: LaneHandler>(
     walks: Walks,
     sink: &mut impl WalkSink,
 ) -> bool {
-    let Some(lane_majorant) = lane_majorant(majorant, setup.medium.length()) else {
+    let Some(lane_majorant) = lane_majorant(majorant, setup.length()) else {
         return false;
     };
     let cap = setup.cap;
@@ -424,12 +424,12 @@ pub(super) fn run_method<H: LaneHandler>(
         seed,
         walks,
     };
-    match setup.medium.linear_only().map(LinearProfile::kinded) {
+    match setup.medium().linear_only().map(LinearProfile::kinded) {
         Some(KindedLookup::Buckets(lookup)) => run.with(handler, &lookup, sink),
         Some(KindedLookup::Direct(lookup)) => run.with(handler, &lookup, sink),
         Some(KindedLookup::DirectOnGrid(lookup)) => run.with(handler, &lookup, sink),
         Some(KindedLookup::Warped(lookup)) => run.with(handler, &lookup, sink),
-        None => run.with(handler, &setup.medium, sink),
+        None => run.with(handler, setup.medium(), sink),
     }
     true
 }

@@ -56,8 +56,7 @@ impl Tracker for MarchedExp {
         let estimate = self.comb.depth(setup, 0, &mut lookups, rng, recorder).exp();
         if R::ENABLED {
             recorder.record(
-                Event::new(EventKind::Escape, setup.medium.length(), lookups)
-                    .weighted(estimate, estimate),
+                Event::new(EventKind::Escape, setup.length(), lookups).weighted(estimate, estimate),
             );
         }
         WalkResult {

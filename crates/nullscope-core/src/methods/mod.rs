@@ -48,7 +48,7 @@ pub use setup::{RunOptions, Setup, classify, sigma_t_rgb};
 pub use tracker::{Prepare, Stateless, Tracker, common_check};
 
 /// The exact integrals that the closed forms are made of, computed once per setup.
-pub use super::exact::Reference;
+pub use super::exact::{Reference, References};
 pub use control::Residual;
 
 /// Checks every setting against the method option that it names: a key that no method has, or a
@@ -83,6 +83,76 @@ macro_rules! methods {
             $($variant($handler),)*
         }
 
+        impl Data {
+            /// The method `method` prepared on `setup`.
+            fn prepare(method: Method, setup: &Setup) -> Result<Self, MethodError> {
+                Ok(match method {
+                    $(Method::$variant => Data::$variant(<$handler as Prepare>::prepare(setup)?),)*
+                })
+            }
+
+            /// [`Tracker::check`].
+            fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
+                match self {
+                    $(Data::$variant(method) => method.check(setup),)*
+                }
+            }
+
+            /// [`Tracker::walk`], through a grey `setup`.
+            #[inline]
+            fn walk<R: Recorder>(
+                &self,
+                setup: &Setup,
+                rng: &mut WalkRng,
+                recorder: &mut R,
+            ) -> WalkResult {
+                match self {
+                    $(Data::$variant(method) => method.walk(setup, rng, recorder),)*
+                }
+            }
+
+            /// [`Tracker::walk_spectral`].
+            #[inline]
+            fn walk_spectral<R: Recorder>(
+                &self,
+                setup: &Setup,
+                rng: &mut WalkRng,
+                recorder: &mut R,
+            ) -> SpectralWalk {
+                match self {
+                    $(Data::$variant(method) => method.walk_spectral(setup, rng, recorder),)*
+                }
+            }
+
+            /// [`Tracker::run_batch`], through a grey `setup`.
+            #[inline]
+            fn run_batch(
+                &self,
+                setup: &Setup,
+                seed: u64,
+                walks: Walks,
+                sink: &mut impl WalkSink,
+            ) -> bool {
+                match self {
+                    $(Data::$variant(method) => method.run_batch(setup, seed, walks, sink),)*
+                }
+            }
+
+            /// [`Tracker::prepared_note`].
+            fn prepared_note(&self, setup: &Setup) -> Option<String> {
+                match self {
+                    $(Data::$variant(method) => method.prepared_note(setup),)*
+                }
+            }
+
+            /// [`Tracker::expected`], through a grey `setup` whose references are `reference`.
+            fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
+                match self {
+                    $(Data::$variant(method) => method.expected(setup, reference),)*
+                }
+            }
+        }
+
         impl Method {
             /// All methods, in the order the command line lists them.
             pub const ALL: &'static [Method] = &[$(Method::$variant),*];
@@ -94,30 +164,6 @@ macro_rules! methods {
                 }
             }
 
-            /// The method prepared on `setup`, ready to walk; an error names a setting or part
-            /// of the scene that it cannot use.
-            pub fn prepare(self, setup: &Arc<Setup>) -> Result<Prepared, MethodError> {
-                check_settings(&setup.settings)?;
-                let data = match self {
-                    $(Method::$variant => Data::$variant(<$handler as Prepare>::prepare(setup)?),)*
-                };
-                // A method that carries one channel runs once per channel of a chromatic medium.
-                let channels = match &setup.channels {
-                    Some([red, green, blue]) if !self.is_spectral() => Some(Box::new([
-                        self.prepare(red)?,
-                        self.prepare(green)?,
-                        self.prepare(blue)?,
-                    ])),
-                    _ => None,
-                };
-                Ok(Prepared {
-                    method: self,
-                    setup: Arc::clone(setup),
-                    data,
-                    channels,
-                })
-            }
-
             /// Whether one walk carries every channel of a chromatic medium
             /// ([`Tracker::SPECTRAL`]); the others run once per channel.
             pub fn is_spectral(self) -> bool {
@@ -126,102 +172,112 @@ macro_rules! methods {
                 }
             }
         }
+    };
+}
 
-        impl Prepared {
-            /// Whether it can run: `Ok` with warnings, or an error that says why not. Run once
-            /// per channel, it is checked on each, and a warning names its channel.
-            pub fn check(&self) -> Result<Vec<String>, MethodError> {
-                if let Some(channels) = &self.channels {
-                    let mut warnings: Vec<String> = Vec::new();
-                    for (name, prepared) in CHANNEL_NAMES.iter().zip(channels.iter()) {
-                        for warning in prepared.check()? {
-                            let warning = format!("channel {name}: {warning}");
-                            if !warnings.contains(&warning) {
-                                warnings.push(warning);
-                            }
+impl Method {
+    /// The method prepared on `setup`, ready to walk; an error names a setting or part of the
+    /// scene that it cannot use.
+    pub fn prepare(self, setup: &Arc<Setup>) -> Result<Prepared, MethodError> {
+        check_settings(&setup.settings)?;
+        let body = match setup.channel_setups() {
+            // A method that carries one channel runs once per channel of chromatic media, each
+            // on its channel's own (grey) setup.
+            Some(channels) if !self.is_spectral() => {
+                let [red, green, blue] = channels.each_ref().map(|setup| {
+                    Ok::<_, MethodError>(OnChannel {
+                        data: Data::prepare(self, setup)?,
+                        setup: Arc::clone(setup),
+                    })
+                });
+                Body::PerChannel(Box::new([red?, green?, blue?]))
+            }
+            _ => Body::Own(Data::prepare(self, setup)?),
+        };
+        Ok(Prepared {
+            method: self,
+            setup: Arc::clone(setup),
+            body,
+        })
+    }
+}
+
+impl Prepared {
+    /// Whether it can run: `Ok` with warnings, or an error that says why not. Run once per
+    /// channel, it is checked on each, and a warning names its channel.
+    pub fn check(&self) -> Result<Vec<String>, MethodError> {
+        match &self.body {
+            Body::Own(data) => data.check(&self.setup),
+            Body::PerChannel(channels) => {
+                let mut warnings: Vec<String> = Vec::new();
+                for (name, channel) in CHANNEL_NAMES.iter().zip(channels.iter()) {
+                    for warning in channel.data.check(&channel.setup)? {
+                        let warning = format!("channel {name}: {warning}");
+                        if !warnings.contains(&warning) {
+                            warnings.push(warning);
                         }
                     }
-                    return Ok(warnings);
                 }
-                match &self.data {
-                    $(Data::$variant(method) => method.check(&self.setup),)*
-                }
-            }
-
-            /// One walk, recording its events into `recorder`. Through a chromatic medium it is
-            /// [`Prepared::walk_spectral`] summarised: the mean of the channels' estimates and
-            /// samples.
-            #[inline]
-            pub fn walk<R: Recorder>(&self, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-                if self.setup.channels.is_some() {
-                    return self.walk_spectral(rng, recorder).grey_summary();
-                }
-                self.walk_grey(rng, recorder)
-            }
-
-            /// One walk of the method's own through its setup's `medium`.
-            #[inline]
-            fn walk_grey<R: Recorder>(&self, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-                match &self.data {
-                    $(Data::$variant(method) => method.walk(&self.setup, rng, recorder),)*
-                }
-            }
-
-            /// One walk that carries every channel (docs/theory.md §4.4): a spectral method's
-            /// own, or, for a method of one channel through a chromatic medium, one walk per
-            /// channel, whose events name their channel.
-            #[inline]
-            pub fn walk_spectral<R: Recorder>(
-                &self,
-                rng: &mut WalkRng,
-                recorder: &mut R,
-            ) -> SpectralWalk {
-                if let Some(channels) = &self.channels {
-                    return per_channel_walk(channels, rng, recorder);
-                }
-                match &self.data {
-                    $(Data::$variant(method) => method.walk_spectral(&self.setup, rng, recorder),)*
-                }
-            }
-
-            /// [`Tracker::run_batch`]: `walks` in the method's batched kernel, if it has one.
-            #[inline]
-            pub fn run_batch(
-                &self,
-                seed: u64,
-                walks: std::ops::Range<u64>,
-                sink: &mut impl WalkSink,
-            ) -> bool {
-                if self.setup.channels.is_some() {
-                    return false;
-                }
-                match &self.data {
-                    $(Data::$variant(method) => method.run_batch(&self.setup, seed, walks, sink),)*
-                }
-            }
-
-            /// [`Tracker::prepared_note`]: what it chose for itself on its setup (on a
-            /// chromatic medium walked once per channel, the red channel's).
-            pub fn prepared_note(&self) -> Option<String> {
-                if let Some(channels) = &self.channels {
-                    return channels[0].prepared_note();
-                }
-                match &self.data {
-                    $(Data::$variant(method) => method.prepared_note(&self.setup),)*
-                }
-            }
-
-            /// Closed forms of its cost and variance (none through a chromatic medium).
-            pub fn expected(&self, reference: &Reference) -> Expected {
-                if self.setup.channels.is_some() {
-                    return Expected::default();
-                }
-                match &self.data {
-                    $(Data::$variant(method) => method.expected(&self.setup, reference),)*
-                }
+                Ok(warnings)
             }
         }
-    };
+    }
+
+    /// One walk, recording its events into `recorder`. Through chromatic media it is
+    /// [`Prepared::walk_spectral`] summarised: the mean of the channels' estimates and samples.
+    #[inline]
+    pub fn walk<R: Recorder>(&self, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
+        match &self.body {
+            Body::Own(data) if !self.setup.is_chromatic() => data.walk(&self.setup, rng, recorder),
+            Body::Own(data) => data
+                .walk_spectral(&self.setup, rng, recorder)
+                .grey_summary(),
+            Body::PerChannel(channels) => per_channel_walk(channels, rng, recorder).grey_summary(),
+        }
+    }
+
+    /// One walk that carries every channel (docs/theory.md §4.4): a spectral method's own, or,
+    /// for a method of one channel through a chromatic medium, one walk per channel, whose events
+    /// name their channel.
+    #[inline]
+    pub fn walk_spectral<R: Recorder>(&self, rng: &mut WalkRng, recorder: &mut R) -> SpectralWalk {
+        match &self.body {
+            Body::Own(data) => data.walk_spectral(&self.setup, rng, recorder),
+            Body::PerChannel(channels) => per_channel_walk(channels, rng, recorder),
+        }
+    }
+
+    /// [`Tracker::run_batch`]: `walks` in the method's batched kernel, if it has one (none
+    /// through chromatic media).
+    #[inline]
+    pub fn run_batch(&self, seed: u64, walks: Walks, sink: &mut impl WalkSink) -> bool {
+        match &self.body {
+            Body::Own(data) if !self.setup.is_chromatic() => {
+                data.run_batch(&self.setup, seed, walks, sink)
+            }
+            _ => false,
+        }
+    }
+
+    /// [`Tracker::prepared_note`]: what it chose for itself on its setup (on a chromatic medium
+    /// walked once per channel, the red channel's).
+    pub fn prepared_note(&self) -> Option<String> {
+        match &self.body {
+            Body::Own(data) => data.prepared_note(&self.setup),
+            Body::PerChannel(channels) => channels[0].data.prepared_note(&channels[0].setup),
+        }
+    }
+
+    /// Closed forms of its cost and variance, from its setup's `references` (none through
+    /// chromatic media).
+    pub fn expected(&self, references: &References) -> Expected {
+        match (&self.body, references.grey()) {
+            (Body::Own(data), Some(reference)) if !self.setup.is_chromatic() => {
+                data.expected(&self.setup, reference)
+            }
+            _ => Expected::default(),
+        }
+    }
 }
 
 /// A method prepared on a setup: the setup, shared, and what the method made of it for itself.
@@ -229,22 +285,42 @@ macro_rules! methods {
 pub struct Prepared {
     method: Method,
     setup: Arc<Setup>,
+    body: Body,
+}
+
+/// What a prepared method walks with.
+#[derive(Debug)]
+#[expect(
+    clippy::large_enum_variant,
+    reason = "a method's own data stays inline, where every walk reads it"
+)]
+enum Body {
+    /// Its own data on its setup: a grey setup, or chromatic media for a method whose one walk
+    /// carries every channel ([`Tracker::SPECTRAL`]).
+    Own(Data),
+    /// For a method of one channel through chromatic media: the method on each channel's setup.
+    PerChannel(Box<[OnChannel; CHANNELS]>),
+}
+
+/// A method of one channel prepared on one channel's setup (grey) of chromatic media.
+#[derive(Debug)]
+struct OnChannel {
+    setup: Arc<Setup>,
     data: Data,
-    /// For a method of one channel through a chromatic medium: the method on each channel.
-    channels: Option<Box<[Prepared; CHANNELS]>>,
 }
 
 /// One walk per channel of `channels`, one after the other on one generator, into one
 /// chromatic walk; each event names its channel.
 #[inline]
 fn per_channel_walk<R: Recorder>(
-    channels: &[Prepared; CHANNELS],
+    channels: &[OnChannel; CHANNELS],
     rng: &mut WalkRng,
     recorder: &mut R,
 ) -> SpectralWalk {
     let mut walk = SpectralWalk::default();
-    for (channel, prepared) in channels.iter().enumerate() {
-        let result = prepared.walk_grey(
+    for (channel, on_channel) in channels.iter().enumerate() {
+        let result = on_channel.data.walk(
+            &on_channel.setup,
             rng,
             &mut InChannel {
                 recorder: &mut *recorder,
@@ -303,13 +379,13 @@ impl SpectralWalk {
 }
 
 impl Prepared {
-    /// [`Prepared::check`], then the cost its closed forms give with `reference`: a method whose
+    /// [`Prepared::check`], then the cost its closed forms give with `references`: a method whose
     /// walks are expected to take more tentative collisions than the cap is refused, for every
     /// walk would stop at the cap (biased, and each after seconds). Methods that walk the whole
     /// ray are refused by `check` already, from `∫μ̄`; this catches delta tracking's `∫μ̄T`.
-    pub fn check_with(&self, reference: &Reference) -> Result<Vec<String>, MethodError> {
+    pub fn check_with(&self, references: &References) -> Result<Vec<String>, MethodError> {
         let warnings = self.check()?;
-        if let Some(expected) = self.expected(reference).tentative
+        if let Some(expected) = self.expected(references).tentative
             && (expected.is_nan() || expected > f64::from(self.setup.cap))
         {
             return Err(MethodError::TooCostly {

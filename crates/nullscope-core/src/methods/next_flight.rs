@@ -45,7 +45,7 @@ impl Tracker for NextFlightDelta {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let medium = &setup.medium;
+        let medium = setup.medium();
         let mut estimate = setup.majorant_transmittance_to_end(0.0, 0);
         let mut lookups: u32 = 0;
         let (end, tentative) = setup.sample_t_maj(rng, |tentative, rng| {
@@ -153,14 +153,7 @@ impl Tracker for NextFlightDelta {
                 capped: false,
             };
         }
-        finish_transmittance_spectral(
-            setup.medium.length(),
-            estimate,
-            tentative,
-            lookups,
-            end,
-            recorder,
-        )
+        finish_transmittance_spectral(setup.length(), estimate, tentative, lookups, end, recorder)
     }
 
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
@@ -183,7 +176,7 @@ impl Tracker for NextFlightRatio {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let medium = &setup.medium;
+        let medium = setup.medium();
         let mut weight = 1.0;
         let mut estimate = setup.majorant_transmittance_to_end(0.0, 0);
         let mut lookups: u32 = 0;
@@ -236,14 +229,7 @@ impl Tracker for NextFlightRatio {
             }
             ControlFlow::Continue(())
         });
-        finish_transmittance_spectral(
-            setup.medium.length(),
-            estimate,
-            tentative,
-            lookups,
-            end,
-            recorder,
-        )
+        finish_transmittance_spectral(setup.length(), estimate, tentative, lookups, end, recorder)
     }
 
     fn expected(&self, setup: &Setup, _reference: &Reference) -> Expected {

@@ -48,7 +48,7 @@ impl Prepare for Overlapping {
     fn prepare(setup: &Setup) -> Result<Self, MethodError> {
         let cells = setup.setting(&COMPONENT_CELLS);
         COMPONENT_CELLS.check(cells)?;
-        let medium = &setup.medium;
+        let medium = setup.medium();
         let components = (0..medium.components().len())
             .map(|index| {
                 let component = medium.component_medium(index);
@@ -117,7 +117,7 @@ impl Tracker for Overlapping {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let length = setup.medium.length();
+        let length = setup.length();
         let mut best: Option<(usize, Collision)> = None;
         let mut tentative: u32 = 0;
         let mut lookups: u32 = 0;
@@ -157,7 +157,7 @@ impl Tracker for Overlapping {
         }
         // The winner's kind is drawn with its own component's albedo: no lookup of the others.
         let collision = best.map(|(index, collision)| Collision {
-            scattering_probability: Some(setup.medium.component_albedo(index)),
+            scattering_probability: Some(setup.medium().component_albedo(index)),
             ..collision
         });
         finish_free_path(

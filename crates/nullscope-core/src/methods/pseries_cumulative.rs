@@ -104,7 +104,7 @@ pub struct SeriesMoments {
 /// `e^{−τ̄} Σ_{j≤k} R_j`. The moments are sums over `k` of `P(reach k)(1 − q_{k+1})` times a
 /// power of that estimate, to the last term whose probability is not below `1e−300`.
 pub fn homogeneous_moments(setup: &Setup) -> Option<SeriesMoments> {
-    let sigma_t = setup.medium.homogeneous_value()?;
+    let sigma_t = setup.medium().homogeneous_value()?;
     let majorant = &setup.majorant;
     if !majorant.is_constant() || setup.is_chromatic() {
         return None;
@@ -239,7 +239,7 @@ pub(super) fn sum_series<R: Recorder>(
     mut roulette: impl FnMut(u32, f64, &mut WalkRng) -> Option<f64>,
     when: Lookup,
 ) -> WalkResult {
-    let length = setup.medium.length();
+    let length = setup.length();
     let majorant = &setup.majorant;
     let tau_bar = setup.majorant_depth;
     let constant = majorant.is_constant().then(|| majorant.values()[0]);
@@ -263,7 +263,7 @@ pub(super) fn sum_series<R: Recorder>(
             break;
         }
         let (x, sigma_maj) = point_on_majorant(majorant, constant, tau_bar, length, rng);
-        let sigma_t = setup.medium.sigma_t(x);
+        let sigma_t = setup.medium().sigma_t(x);
         lookups += 1;
         term *= tau_bar * (1.0 - sigma_t / sigma_maj) / f64::from(k);
         if when == Lookup::Before {

@@ -59,7 +59,7 @@ impl Tracker for PseriesRatio {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let length = setup.medium.length();
+        let length = setup.length();
         let majorant = &setup.majorant;
         let tau_bar = setup.majorant_depth;
         // K by inversion of the Poisson CMF, at most `cap`: one uniform, K products.
@@ -85,7 +85,7 @@ impl Tracker for PseriesRatio {
         let mut estimate = 1.0;
         for j in 1..=count {
             let (x, sigma_maj) = point_on_majorant(majorant, constant, tau_bar, length, rng);
-            let sigma_t = setup.medium.sigma_t(x);
+            let sigma_t = setup.medium().sigma_t(x);
             estimate *= 1.0 - sigma_t / sigma_maj;
             if R::ENABLED {
                 recorder.record(

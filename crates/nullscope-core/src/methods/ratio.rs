@@ -135,14 +135,14 @@ pub(super) fn ratio_walk<R: Recorder, C: Control + ?Sized>(
     rng: &mut WalkRng,
     recorder: &mut R,
 ) -> WalkResult {
-    match setup.medium.linear_only() {
+    match setup.medium().linear_only() {
         Some(linear) => ratio_walk_with(majorant, control, start, setup, linear, rng, recorder),
         None => ratio_walk_with(
             majorant,
             control,
             start,
             setup,
-            &setup.medium,
+            setup.medium(),
             rng,
             recorder,
         ),
@@ -161,7 +161,7 @@ fn ratio_walk_with<R: Recorder, C: Control + ?Sized>(
     rng: &mut WalkRng,
     recorder: &mut R,
 ) -> WalkResult {
-    let length = setup.medium.length();
+    let length = setup.length();
     let mut step = RatioStep {
         lookup,
         control,
@@ -191,7 +191,7 @@ pub(super) fn ratio_walk_spectral<R: Recorder, C: Control + ?Sized>(
     recorder: &mut R,
 ) -> SpectralWalk {
     let media = setup.channel_media();
-    let length = setup.medium.length();
+    let length = setup.length();
     let mut estimate = [start; CHANNELS];
     let mut lookups: u32 = 0;
     let (end, tentative) = walk_majorant(
@@ -301,7 +301,7 @@ pub(super) fn ratio_lanes<C: Control + ?Sized>(
     let lane = RatioLane {
         control,
         start,
-        length: setup.medium.length(),
+        length: setup.length(),
     };
     lanes::run_method(&lane, setup, majorant, seed, walks, sink)
 }

@@ -58,7 +58,7 @@ impl Tracker for RayMarching {
     .with_options(&[STEP]);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
-        let steps = setup.medium.length() / self.step;
+        let steps = setup.length() / self.step;
         if steps > f64::from(setup.cap) {
             return Err(MethodError::TooCostly {
                 method: Self::INFO.name,
@@ -74,7 +74,7 @@ impl Tracker for RayMarching {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let length = setup.medium.length();
+        let length = setup.length();
         let step = self.step;
         let mut remaining = unit_exponential(rng);
         let mut lookups: u32 = 0;
@@ -85,7 +85,7 @@ impl Tracker for RayMarching {
                 break;
             }
             let t1 = (t0 + step).min(length);
-            let sigma_t = setup.medium.sigma_t(0.5 * (t0 + t1));
+            let sigma_t = setup.medium().sigma_t(0.5 * (t0 + t1));
             lookups += 1;
             let depth = sigma_t * (t1 - t0);
             if depth > remaining {

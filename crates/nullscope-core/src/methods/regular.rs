@@ -35,7 +35,7 @@ impl Tracker for Regular {
     ]);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
-        if setup.medium.is_piecewise_linear() {
+        if setup.medium().is_piecewise_linear() {
             Ok(Vec::new())
         } else {
             Err(MethodError::NotApplicable {
@@ -49,7 +49,7 @@ impl Tracker for Regular {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let profile = setup.medium.linear_part();
+        let profile = setup.medium().linear_part();
         let mut remaining = unit_exponential(rng);
         let mut lookups: u32 = 0;
         for segment in profile.segments() {
@@ -71,18 +71,18 @@ impl Tracker for Regular {
                 ));
             }
         }
-        let length = setup.medium.length();
+        let length = setup.length();
         analog_escape(length, profile.eval(length), lookups, recorder)
     }
 
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
         // Piece i is read whenever the free path reaches its start: probability T(t0_i).
         let lookups = setup
-            .medium
+            .medium()
             .linear_part()
             .segments()
             .iter()
-            .map(|segment| (-setup.medium.optical_depth_to(segment.t0)).exp())
+            .map(|segment| (-setup.medium().optical_depth_to(segment.t0)).exp())
             .sum();
         let transmittance = reference.transmittance;
         Expected {

@@ -9,9 +9,9 @@ use crate::describe::{MethodSettings, OptionSpec};
 use crate::error::MethodError;
 use crate::light::Light;
 use crate::majorant::{
-    BoundCheck, Majorant, MajorantDiagnostics, PiecewiseConstant, check_bound, check_bound_over,
+    BoundCheck, Majorant, MajorantDiagnostics, PiecewiseConstant, check_bound_over,
 };
-use crate::medium::Medium;
+use crate::medium::{Media, Medium};
 use crate::spectrum::{CHANNELS, Rgb};
 use crate::trace::EventKind;
 use crate::walker::{DEFAULT_WALK_CAP, Tentative, WalkEnd, WalkRng, sample_t_maj, uniform};
@@ -42,8 +42,8 @@ impl Default for RunOptions {
 /// method needs, it prepares itself ([`Prepare`](super::Prepare)).
 #[derive(Clone, Debug)]
 pub struct Setup {
-    /// The medium.
-    pub medium: Medium,
+    /// The media: grey, or one medium per channel.
+    media: Media,
     /// The majorant `μ̄`.
     pub majorant: PiecewiseConstant,
     /// Its diagnostics.
@@ -62,10 +62,10 @@ pub struct Setup {
     pub allow_bias: bool,
     /// The methods' settings.
     pub settings: MethodSettings,
-    /// For a chromatic medium, the setup of each channel: that channel's medium under the same
-    /// majorant and control. `None` for a grey medium. `medium` is then the red channel's, and
-    /// `diagnostics` and `control_check` are over all three.
-    pub channels: Option<[Arc<Setup>; CHANNELS]>,
+    /// For chromatic media, the setup of each channel: that channel's medium (grey) under the
+    /// same majorant and control; `diagnostics` and `control_check` are then over all three.
+    /// `None` for a grey medium.
+    channels: Option<[Arc<Setup>; CHANNELS]>,
     /// The point light beside the ray, for the single-scattering estimators.
     pub(crate) light: Option<Light>,
 }
@@ -104,11 +104,11 @@ impl Setup {
         self
     }
 
-    /// Prepares a medium, majorant and control for walks. Its settings are checked against the
-    /// methods' options where a method is prepared on it ([`crate::methods::check_settings`]),
-    /// and where a scene makes it.
+    /// Prepares media (a grey [`Medium`] or one per channel), a majorant and a control for walks.
+    /// Its settings are checked against the methods' options where a method is prepared on it
+    /// ([`crate::methods::check_settings`]), and where a scene makes it.
     pub fn new(
-        medium: Medium,
+        media: impl Into<Media>,
         majorant: &Majorant,
         control: PiecewiseConstant,
         options: &RunOptions,
@@ -119,61 +119,79 @@ impl Setup {
                 message: "the walk cap must be at least 1".into(),
             });
         }
-        let diagnostics = MajorantDiagnostics::new(&medium, majorant);
-        let control_check = check_bound(&medium, &control, true);
+        let media = media.into();
+        let channels = match &media {
+            Media::Grey(_) => None,
+            Media::Rgb(channels) => {
+                let channel = |medium: &Medium| -> Result<Arc<Self>, MethodError> {
+                    Ok(Arc::new(Self::new(
+                        medium.clone(),
+                        majorant,
+                        control.clone(),
+                        options,
+                    )?))
+                };
+                Some([
+                    channel(&channels[0])?,
+                    channel(&channels[1])?,
+                    channel(&channels[2])?,
+                ])
+            }
+        };
         Ok(Self {
-            control_check,
+            diagnostics: MajorantDiagnostics::over(media.as_slice(), majorant),
+            control_check: check_bound_over(media.as_slice(), &control, true),
             control_depth: control.integral(),
             majorant_depth: majorant.function.integral(),
             majorant: majorant.function.clone(),
-            diagnostics,
             control,
             cap: options.cap,
             allow_bias: options.allow_bias,
             settings: options.settings.clone(),
-            medium,
-            channels: None,
+            media,
+            channels,
             light: None,
         })
     }
 
-    /// Prepares a chromatic medium, one [`Medium`] per channel, under one majorant and control.
-    pub fn new_chromatic(
-        channels: [Medium; CHANNELS],
-        majorant: &Majorant,
-        control: PiecewiseConstant,
-        options: &RunOptions,
-    ) -> Result<Self, MethodError> {
-        let [red, green, blue] = channels;
-        let media = [red.clone(), green.clone(), blue.clone()];
-        let channel = |medium: Medium| -> Result<Arc<Self>, MethodError> {
-            Ok(Arc::new(Self::new(
-                medium,
-                majorant,
-                control.clone(),
-                options,
-            )?))
-        };
-        let channels = [channel(red)?, channel(green)?, channel(blue)?];
-        let mut setup = Self::new(media[0].clone(), majorant, control, options)?;
-        setup.diagnostics = MajorantDiagnostics::over(&media, majorant);
-        setup.control_check = check_bound_over(&media, &setup.control, true);
-        setup.channels = Some(channels);
-        Ok(setup)
+    /// Its media: grey, or one medium per channel.
+    pub fn media(&self) -> &Media {
+        &self.media
+    }
+
+    /// The medium that a method of one channel walks, which the registry runs only on a grey
+    /// setup (a grey scene's, or one channel's of a chromatic scene: [`Setup::channel_setups`]).
+    /// Code that may see chromatic media reads [`Setup::media`]; in debug builds this checks
+    /// that it is not asked of them.
+    #[inline(always)]
+    pub(crate) fn medium(&self) -> &Medium {
+        debug_assert!(
+            !self.media.is_chromatic(),
+            "a medium of one channel asked of a chromatic setup"
+        );
+        self.media.channel(0)
+    }
+
+    /// The length `L` of the ray.
+    #[inline(always)]
+    pub fn length(&self) -> f64 {
+        self.media.length()
+    }
+
+    /// For chromatic media, the setup of each channel (each grey); `None` for a grey medium.
+    pub fn channel_setups(&self) -> Option<&[Arc<Setup>; CHANNELS]> {
+        self.channels.as_ref()
     }
 
     /// Whether the medium differs by channel.
     pub fn is_chromatic(&self) -> bool {
-        self.channels.is_some()
+        self.media.is_chromatic()
     }
 
     /// The medium of each channel: the same grey medium three times for a grey setup.
     #[inline(always)]
     pub fn channel_media(&self) -> [&Medium; CHANNELS] {
-        match &self.channels {
-            Some([red, green, blue]) => [&red.medium, &green.medium, &blue.medium],
-            None => [&self.medium; CHANNELS],
-        }
+        self.media.channels()
     }
 
     /// Walks the tentative collisions of the whole ray `[0, L)` against `μ̄`, at most `cap` of
@@ -183,14 +201,7 @@ impl Setup {
     where
         H: FnMut(Tentative, &mut WalkRng) -> ControlFlow<()>,
     {
-        sample_t_maj(
-            &self.majorant,
-            0.0,
-            self.medium.length(),
-            rng,
-            self.cap,
-            handler,
-        )
+        sample_t_maj(&self.majorant, 0.0, self.length(), rng, self.cap, handler)
     }
 
     /// `T_μ̄(t, L) = exp(−∫_t^L μ̄)`, for `t` in majorant cell `segment`.
@@ -202,12 +213,12 @@ impl Setup {
     /// Draws absorption or scattering for a real collision at `t` where `μt = sigma_t`.
     #[inline(always)]
     pub fn real_event(&self, t: f64, sigma_t: f64, rng: &mut WalkRng) -> EventKind {
-        classify(&self.medium, t, sigma_t, rng)
+        classify(self.medium(), t, sigma_t, rng)
     }
 
     /// The value of `spec` on this ray: the one given, or its default.
     pub fn setting(&self, spec: &OptionSpec) -> f64 {
-        self.settings.value(spec, self.medium.length())
+        self.settings.value(spec, self.length())
     }
 }
 

@@ -219,7 +219,7 @@ impl Tracker for Spectral {
             }
         });
         finish(
-            setup.medium.length(),
+            setup.length(),
             collision,
             weights,
             tentative,
@@ -310,7 +310,7 @@ impl Tracker for Hero {
         });
         let weights = balance(ratios);
         finish(
-            setup.medium.length(),
+            setup.length(),
             collision,
             weights,
             tentative,

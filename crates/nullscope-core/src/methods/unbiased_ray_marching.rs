@@ -99,7 +99,7 @@ impl Comb {
         };
         Ok(Self {
             points,
-            spacing: setup.medium.length() / f64::from(points),
+            spacing: setup.length() / f64::from(points),
         })
     }
 
@@ -142,7 +142,7 @@ impl Comb {
         let mut sum = 0.0;
         for j in 0..self.points {
             let t = (offset + f64::from(j)) * self.spacing;
-            let sigma_t = setup.medium.sigma_t(t);
+            let sigma_t = setup.medium().sigma_t(t);
             sum += sigma_t;
             *lookups += 1;
             if R::ENABLED {
@@ -306,7 +306,7 @@ impl Tracker for UnbiasedRayMarching {
                 .depth(setup, index as u32, &mut lookups, rng, recorder);
         }
         let estimate = self.combine(&depths[..=order]);
-        let length = setup.medium.length();
+        let length = setup.length();
         let end = if capped {
             WalkEnd::Capped
         } else {
@@ -326,9 +326,9 @@ impl Tracker for UnbiasedRayMarching {
     fn expected(&self, setup: &Setup, _reference: &Reference) -> Expected {
         let lookups = f64::from(self.comb.points) * self.expected_combs();
         // Every comb of a homogeneous medium is −τ exactly.
-        let length = setup.medium.length();
-        let (max, exact) = setup.medium.max_on(0.0, length);
-        let homogeneous = exact && setup.medium.min_on(0.0, length) == max;
+        let length = setup.length();
+        let (max, exact) = setup.medium().max_on(0.0, length);
+        let homogeneous = exact && setup.medium().min_on(0.0, length) == max;
         Expected {
             tentative: Some(lookups),
             lookups: Some(lookups),

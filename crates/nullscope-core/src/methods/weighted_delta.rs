@@ -139,7 +139,7 @@ pub(super) fn weighted_delta_walk<R: Recorder>(
     rng: &mut WalkRng,
     recorder: &mut R,
 ) -> WeightedWalk {
-    let medium = &setup.medium;
+    let medium = setup.medium();
     let mut weight = 1.0;
     let mut lookups: u32 = 0;
     let mut collision = None;

@@ -51,7 +51,7 @@ pub(super) fn light_check(info: &MethodInfo, setup: &Setup) -> Result<Vec<String
         });
     }
     let mut warnings = common_check(info, setup)?;
-    if setup.medium.albedo() == &crate::medium::Albedo::Constant(0.0) {
+    if setup.medium().albedo() == &crate::medium::Albedo::Constant(0.0) {
         warnings.push("the albedo is 0: nothing scatters, so L_ss = 0".into());
     }
     Ok(warnings)
@@ -110,7 +110,7 @@ pub(super) fn ratio_to<R: Recorder>(
     rng: &mut WalkRng,
     recorder: &mut R,
 ) -> (f64, u32, u32, WalkEnd) {
-    let medium = &setup.medium;
+    let medium = setup.medium();
     let mut estimate = 1.0;
     let mut lookups: u32 = 0;
     let (end, tentative) = walk_majorant(
@@ -146,9 +146,9 @@ pub(super) fn free_path_toward<R: Recorder>(
     factor: impl FnOnce(f64, f64) -> f64,
 ) -> WalkResult {
     let outcome = delta_walk(
-        &setup.medium,
+        setup.medium(),
         &setup.majorant,
-        setup.medium.length(),
+        setup.length(),
         setup.cap,
         None,
         rng,
@@ -160,7 +160,7 @@ pub(super) fn free_path_toward<R: Recorder>(
     let y = collision.t;
     let weight = factor(y, collision.sigma_t);
     let score = weight
-        * setup.medium.scattering_probability(y, collision.sigma_t)
+        * setup.medium().scattering_probability(y, collision.sigma_t)
         * light.radiance_factor(y);
     record_score(
         recorder,
@@ -192,13 +192,13 @@ pub(super) fn equiangular_toward<R: Recorder>(
     let Some(light) = light_of(setup) else {
         return no_score(0, 0, false);
     };
-    let pdf = light.equiangular(0.0, setup.medium.length());
+    let pdf = light.equiangular(0.0, setup.length());
     let y = pdf.sample(uniform(rng));
     let (transmittance, tentative, lookups, end) = ratio_to(setup, y, rng, recorder);
-    let sigma_t = setup.medium.sigma_t(y);
+    let sigma_t = setup.medium().sigma_t(y);
     let lookups = lookups + 1;
     let weight = transmittance * factor(y, sigma_t, pdf.pdf(y));
-    let score = weight * sigma_s(&setup.medium, y, sigma_t) * light.radiance_factor(y);
+    let score = weight * sigma_s(setup.medium(), y, sigma_t) * light.radiance_factor(y);
     record_score(
         recorder,
         y,

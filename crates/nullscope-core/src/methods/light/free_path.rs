@@ -67,7 +67,7 @@ impl Tracker for LightWeightedDelta {
         };
         let t = collision.t;
         let score = walk.weight
-            * setup.medium.scattering_probability(t, collision.sigma_t)
+            * setup.medium().scattering_probability(t, collision.sigma_t)
             * light.radiance_factor(t);
         record_score(
             recorder,

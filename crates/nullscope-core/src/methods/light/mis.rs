@@ -75,7 +75,7 @@ impl Tracker for LightMis {
         let Some(light) = light_of(setup) else {
             return no_score(0, 0, false);
         };
-        let medium = &setup.medium;
+        let medium = setup.medium();
         let equiangular = light.equiangular(0.0, medium.length());
         // The free-path density μt T at y, exact in one dimension (a renderer would estimate it).
         let free_path_pdf = |y: f64, sigma_t: f64| sigma_t * (-medium.optical_depth_to(y)).exp();

@@ -107,7 +107,7 @@ impl LightTracking {
     #[inline(always)]
     fn step(&self, setup: &Setup, light: &Light, x: f64, rng: &mut WalkRng) -> Option<(f64, f64)> {
         let majorant = &setup.majorant;
-        let length = setup.medium.length();
+        let length = setup.length();
         match self.pdf {
             DistancePdf::Majorant => majorant_step(majorant, length, x, rng),
             DistancePdf::Equiangular | DistancePdf::Drawn => {
@@ -131,7 +131,7 @@ impl LightTracking {
         rng: &mut WalkRng,
         recorder: &mut R,
     ) -> WalkResult {
-        let medium = &setup.medium;
+        let medium = setup.medium();
         let mut x = 0.0;
         let mut weight = 1.0;
         let mut steps: u32 = 0;
@@ -186,7 +186,7 @@ impl LightTracking {
         rng: &mut WalkRng,
         recorder: &mut R,
     ) -> WalkResult {
-        let medium = &setup.medium;
+        let medium = setup.medium();
         let majorant = &setup.majorant;
         let length = medium.length();
         let mut x = 0.0;
@@ -331,7 +331,7 @@ impl Tracker for LightTracking {
 /// Warnings where the drawn pdf is zero on a cell in which the integrand `T μs f` is not: those
 /// cells are never sampled, and the estimate misses their share of `L_ss`.
 fn drawn_pdf_gaps(setup: &Setup, light: &Light) -> Option<String> {
-    let medium = &setup.medium;
+    let medium = setup.medium();
     let drawn = &light.drawn;
     let samples = crate::majorant::samples_per_cell(drawn.values().len(), 256);
     let gaps: Vec<String> = drawn
