@@ -5,6 +5,8 @@ the imports that close them.
     tools/import-graph.py crates/nullscope-core/src      # the core
     tools/import-graph.py src --skip bench.rs             # the app and the command line
     tools/import-graph.py crates/nullscope-core/src --check   # exit 1 on a circle or an import back up
+    tools/import-graph.py crates/nullscope-core/src --check --layers numerics,media,walk,services
+                                                          # and on a folder naming one after it
 
 A file is a node (`methods/delta.rs` is `methods::delta`; `mod.rs` and `lib.rs` are their folder's
 module). An edge runs from a file to each file whose items it names through `crate::…`,
@@ -209,6 +211,11 @@ def main():
     parser.add_argument("root")
     parser.add_argument("--skip", action="append", default=[], help="a file name to leave out")
     parser.add_argument("--check", action="store_true", help="exit 1 on any circle or import back up")
+    parser.add_argument(
+        "--layers",
+        help="the top folders in order, lowest first: a file may import from its own folder and "
+        "those before it, and a file outside them (the crate root, error.rs) from any",
+    )
     args = parser.parse_args()
     modules, edges = graph(args.root, set(args.skip))
     components = circles(edges)
@@ -246,7 +253,18 @@ def main():
     print(f"imports back up: {len(upward)}")
     for v, w in upward:
         print(f"    {name(v)} → {name(w)}")
-    if args.check and (loops or upward):
+    crossings = []
+    if args.layers:
+        order = args.layers.split(",")
+        rank = {folder: i for i, folder in enumerate(order)}
+        for v in sorted(modules):
+            for w in sorted(edges[v]):
+                if v and w and v[0] in rank and w[0] in rank and rank[w[0]] > rank[v[0]]:
+                    crossings.append((v, w))
+        print(f"layers {' < '.join(order)}: {len(crossings)} import(s) from a lower layer up")
+        for v, w in crossings:
+            print(f"    {name(v)} → {name(w)}")
+    if args.check and (loops or upward or crossings):
         sys.exit(1)
 
 

@@ -62,47 +62,33 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub mod cells;
-mod channels;
-pub mod compare;
-pub mod csv;
-pub mod describe;
+// The source is grouped by layer, each folder importing only from those above it in this list
+// (tools/import-graph.py --check shows it): the numerics; the media along the ray; the walk and
+// its methods; the services on top. The public paths stay flat: `nullscope_core::medium`, not
+// `nullscope_core::media::medium`.
+mod media;
+mod numerics;
+mod services;
+mod walk;
+
 pub mod error;
-pub mod exact;
-pub mod expression;
-mod fastmath;
-pub mod lesson;
-pub mod light;
-pub mod link;
-pub mod majorant;
-pub mod medium;
-pub mod methods;
-pub mod profile;
-mod program;
-pub mod quadrature;
-pub mod report;
-pub mod scene;
-pub mod spectrum;
-pub mod stats;
-pub mod sweep;
-pub mod trace;
-// The one module with unsafe code: the bounds-check-free lookups of the hot loop (a
-// piecewise-linear profile's segment, a grid majorant's cell) and a prefetch, whose every
-// invariant their constructors check; its tests run under Miri in CI. Every other module file starts with
-// `#![forbid(unsafe_code)]`; this crate root cannot (a `forbid` here would bind `unchecked` too),
-// and is held to the workspace's `unsafe_code = "deny"`, as is everything not marked otherwise.
-mod unchecked;
-pub mod walker;
+pub use media::{cells, expression, light, majorant, medium, profile, spectrum};
+pub use numerics::quadrature;
+pub use services::{compare, csv, lesson, link, report, scene, stats, sweep};
+pub use walk::{describe, exact, methods, trace, walker};
 
 pub use describe::{EventSpec, MethodSettings, OptionKind, OptionSpec};
 pub use error::{MethodError, SceneError};
 pub use exact::{Reference, References};
 pub use majorant::{ControlSpec, Majorant, MajorantDiagnostics, MajorantSpec, PiecewiseConstant};
 pub use medium::{AlbedoSpec, ComponentSpec, Media, Medium};
-pub use methods::{Family, Method, MethodInfo, Prepared, RunOptions, Setup, WalkResult};
+pub use methods::{
+    Family, Method, MethodInfo, Prepared, RunOptions, Setup, SpectralSample, SpectralWalk,
+    WalkResult,
+};
 pub use report::{Report, run_report};
 pub use scene::{CHROMATIC_PRESETS, PRESETS, Preset, Scene, SceneFile, SceneFormat, load_scene};
-pub use spectrum::{CHANNEL_NAMES, CHANNELS, Rgb, SpectralSample, SpectralWalk};
+pub use spectrum::{CHANNEL_NAMES, CHANNELS, Rgb};
 pub use stats::{Accumulator, Histogram, Welford};
 pub use trace::{Event, EventKind, NoTrace, Recorder};
 pub use walker::{WalkRng, walk_rng};

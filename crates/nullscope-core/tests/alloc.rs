@@ -5,7 +5,7 @@
 //! counted. A positive control (a walk that records its trace into a `Vec`) shows that the
 //! counter does count.
 
-// The only unsafe code outside `src/unchecked.rs`: a `GlobalAlloc` implementation must be an
+// The only unsafe code outside `src/numerics/unchecked.rs`: a `GlobalAlloc` implementation must be an
 // `unsafe impl`.
 // It forwards every call to the system allocator unchanged and only bumps a counter.
 #![allow(unsafe_code)]
