@@ -12,6 +12,11 @@ fn nullscope(args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
+/// A command line's words, as a shell splits one with no quotes.
+fn words(line: &str) -> Vec<&str> {
+    line.split_whitespace().collect()
+}
+
 fn stdout(output: &Output) -> String {
     String::from_utf8_lossy(&output.stdout).into_owned()
 }
@@ -42,17 +47,9 @@ fn json_report(args: &[&str]) -> serde_json::Value {
 
 #[test]
 fn json_report_has_the_documented_keys() {
-    let report = json_report(&[
-        "run",
-        "assets/scenes/step.json",
-        "--method",
-        "delta",
-        "--walks",
-        "20000",
-        "--seed",
-        "3",
-        "--json",
-    ]);
+    let report = json_report(&words(
+        "run assets/scenes/step.json --method delta --walks 20000 --seed 3 --json",
+    ));
     assert_eq!(report["scene"], "Step over fog");
     assert_eq!(report["method"], "delta");
     assert_eq!(report["walks"], 20000);
@@ -101,15 +98,9 @@ fn json_report_has_the_documented_keys() {
 
 #[test]
 fn exact_fields_are_null_without_a_closed_form() {
-    let report = json_report(&[
-        "run",
-        "assets/scenes/thin-spike.json",
-        "-m",
-        "ray-marching",
-        "-n",
-        "5000",
-        "--json",
-    ]);
+    let report = json_report(&words(
+        "run assets/scenes/thin-spike.json -m ray-marching -n 5000 --json",
+    ));
     assert!(report["variance"]["exact"].is_null());
     assert!(report["cost"]["expected_tentative_per_walk"].is_null());
     assert!(
@@ -181,15 +172,9 @@ fn samples_are_written_one_row_per_walk() {
         }
     }
     // The weighted escape rows are the report's T(L) estimate.
-    let report = json_report(&[
-        "run",
-        "assets/scenes/non-bounding.json",
-        "-m",
-        "weighted-delta",
-        "-n",
-        "3000",
-        "--json",
-    ]);
+    let report = json_report(&words(
+        "run assets/scenes/non-bounding.json -m weighted-delta -n 3000 --json",
+    ));
     let estimate = report["transmittance"]["estimate"]
         .as_f64()
         .expect("estimate");
@@ -267,15 +252,9 @@ fn ron_scenes_load_like_json() {
         "5000",
         "--json",
     ]);
-    let from_json = json_report(&[
-        "run",
-        "assets/scenes/step.json",
-        "-m",
-        "ratio",
-        "-n",
-        "5000",
-        "--json",
-    ]);
+    let from_json = json_report(&words(
+        "run assets/scenes/step.json -m ratio -n 5000 --json",
+    ));
     assert_eq!(from_ron["transmittance"], from_json["transmittance"]);
 }
 
@@ -349,40 +328,20 @@ fn bad_input_exits_with_status_2_and_one_line() {
         &["Cargo.toml", ".json or .ron"],
     );
     assert_bad_input(
-        &[
-            "run",
-            "assets/scenes/step.json",
-            "-m",
-            "ratio",
-            "--samples",
-            "x.csv",
-        ],
+        &words("run assets/scenes/step.json -m ratio --samples x.csv"),
         &["--samples", "ratio"],
     );
     assert_bad_input(
-        &[
-            "run",
-            "assets/scenes/step.json",
-            "-m",
-            "ray-marching",
-            "--step",
-            "0",
-        ],
+        &words("run assets/scenes/step.json -m ray-marching --step 0"),
         &["step", "must be > 0"],
     );
 }
 
 #[test]
 fn allow_bias_runs_with_a_warning() {
-    let output = nullscope(&[
-        "run",
-        "assets/scenes/non-bounding.json",
-        "-m",
-        "delta",
-        "-n",
-        "2000",
-        "--allow-bias",
-    ]);
+    let output = nullscope(&words(
+        "run assets/scenes/non-bounding.json -m delta -n 2000 --allow-bias",
+    ));
     assert!(output.status.success());
     assert!(
         stderr(&output)
@@ -475,27 +434,13 @@ fn every_method_setting_is_a_flag_of_run() {
     for flag in ["--step", "--component-cells"] {
         assert!(help.contains(flag), "`run --help` lacks {flag}:\n{help}");
     }
-    let fine = json_report(&[
-        "run",
-        "assets/scenes/overlapping.json",
-        "-m",
-        "overlapping",
-        "--component-cells",
-        "4",
-        "-n",
-        "20000",
-        "--json",
-    ]);
+    let fine = json_report(&words(
+        "run assets/scenes/overlapping.json -m overlapping --component-cells 4 -n 20000 --json",
+    ));
     let coarse_cost = fine["cost"]["tentative_per_walk"].as_f64().expect("cost");
-    let default = json_report(&[
-        "run",
-        "assets/scenes/overlapping.json",
-        "-m",
-        "overlapping",
-        "-n",
-        "20000",
-        "--json",
-    ]);
+    let default = json_report(&words(
+        "run assets/scenes/overlapping.json -m overlapping -n 20000 --json",
+    ));
     let default_cost = default["cost"]["tentative_per_walk"]
         .as_f64()
         .expect("cost");
@@ -505,14 +450,7 @@ fn every_method_setting_is_a_flag_of_run() {
         "4 cells: {coarse_cost}, default: {default_cost}"
     );
     assert_bad_input(
-        &[
-            "run",
-            "assets/scenes/overlapping.json",
-            "-m",
-            "overlapping",
-            "--component-cells",
-            "0",
-        ],
+        &words("run assets/scenes/overlapping.json -m overlapping --component-cells 0"),
         &["component-cells", "whole number between 1 and"],
     );
 }
@@ -521,14 +459,7 @@ fn every_method_setting_is_a_flag_of_run() {
 fn thread_counts_are_bounded() {
     let start = std::time::Instant::now();
     assert_bad_input(
-        &[
-            "run",
-            "assets/scenes/step.json",
-            "-m",
-            "delta",
-            "--threads",
-            "100000",
-        ],
+        &words("run assets/scenes/step.json -m delta --threads 100000"),
         &["--threads", "between 1 and 1024", "100000"],
     );
     assert!(
@@ -649,17 +580,9 @@ fn the_app_without_a_display_says_so_in_one_line() {
 
 #[test]
 fn chromatic_scenes_report_each_channel_next_to_its_exact_value() {
-    let report = json_report(&[
-        "run",
-        "assets/scenes/rgb-cloud.json",
-        "--method",
-        "spectral",
-        "--scheme",
-        "history",
-        "--walks",
-        "100000",
-        "--json",
-    ]);
+    let report = json_report(&words(
+        "run assets/scenes/rgb-cloud.json --method spectral --scheme history --walks 100000 --json",
+    ));
     let channels = report["channels"].as_array().expect("channels");
     assert_eq!(channels.len(), 3);
     let mut exact_mean = 0.0;
@@ -681,39 +604,23 @@ fn chromatic_scenes_report_each_channel_next_to_its_exact_value() {
     let mean = report["transmittance"]["exact"].as_f64().unwrap();
     assert!((mean - exact_mean).abs() < 1e-15);
     // The text form has a line per channel.
-    let output = nullscope(&[
-        "run",
-        "assets/scenes/rgb-cloud.json",
-        "--method",
-        "hero",
-        "--walks",
-        "2000",
-    ]);
+    let output = nullscope(&words(
+        "run assets/scenes/rgb-cloud.json --method hero --walks 2000",
+    ));
     assert!(output.status.success(), "{}", stderr(&output));
     let text = stdout(&output);
     for name in ["channel r", "channel g", "channel b"] {
         assert!(text.contains(name), "{text}");
     }
     // A grey report has no `channels` key: it stays as it was.
-    let grey = json_report(&[
-        "run",
-        "assets/scenes/step.json",
-        "--method",
-        "ratio",
-        "--walks",
-        "1000",
-        "--json",
-    ]);
+    let grey = json_report(&words(
+        "run assets/scenes/step.json --method ratio --walks 1000 --json",
+    ));
     assert!(grey.get("channels").is_none());
     // A bad scheme is refused, naming the choices.
-    let output = nullscope(&[
-        "run",
-        "assets/scenes/rgb-cloud.json",
-        "--method",
-        "spectral",
-        "--scheme",
-        "best",
-    ]);
+    let output = nullscope(&words(
+        "run assets/scenes/rgb-cloud.json --method spectral --scheme best",
+    ));
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("history"), "{}", stderr(&output));
 }
@@ -756,15 +663,9 @@ fn chromatic_samples_carry_a_weight_per_channel() {
 
 #[test]
 fn a_light_scene_reports_single_scattering_beside_its_exact_value() {
-    let report = json_report(&[
-        "run",
-        "assets/scenes/point-light.json",
-        "--method",
-        "equiangular",
-        "--walks",
-        "100000",
-        "--json",
-    ]);
+    let report = json_report(&words(
+        "run assets/scenes/point-light.json --method equiangular --walks 100000 --json",
+    ));
     let s = &report["single_scattering"];
     let (estimate, error, exact) = (
         s["estimate"].as_f64().expect("estimate"),
@@ -786,16 +687,9 @@ fn a_light_scene_reports_single_scattering_beside_its_exact_value() {
     assert!(report["transmittance"]["estimate"].is_null());
     assert!(report["transmittance"]["exact"].is_f64());
     // Settings of the light methods are flags; a scene without a light is refused in one line.
-    let output = nullscope(&[
-        "run",
-        "assets/scenes/point-light.json",
-        "--method",
-        "light-tracking",
-        "--pdf",
-        "drawn",
-        "--walks",
-        "2000",
-    ]);
+    let output = nullscope(&words(
+        "run assets/scenes/point-light.json --method light-tracking --pdf drawn --walks 2000",
+    ));
     assert!(output.status.success(), "{}", stderr(&output));
     assert!(stdout(&output).contains("L_ss"));
     let output = nullscope(&["run", "assets/scenes/step.json", "--method", "equiangular"]);
@@ -818,25 +712,16 @@ fn compare_prints_every_method_side_by_side() {
         .expect("delta");
     assert_eq!(delta["relative_efficiency"], 1.0);
     // The row is `nullscope run`'s.
-    let run = nullscope(&[
-        "run",
-        "assets/scenes/step.json",
-        "-m",
-        "delta",
-        "-n",
-        "5000",
-        "--json",
-    ]);
+    let run = nullscope(&words(
+        "run assets/scenes/step.json -m delta -n 5000 --json",
+    ));
     let run: serde_json::Value = serde_json::from_str(&stdout(&run)).expect("one JSON object");
     assert_eq!(delta["estimate"], run["transmittance"]["estimate"]);
     assert_eq!(delta["variance"], run["variance"]["estimate"]);
     // The text form: a header, a row per method, and the methods left out.
-    let text = stdout(&nullscope(&[
-        "compare",
-        "assets/scenes/step.json",
-        "-n",
-        "2000",
-    ]));
+    let text = stdout(&nullscope(&words(
+        "compare assets/scenes/step.json -n 2000",
+    )));
     assert!(text.contains("residual-ratio"), "{text}");
     assert!(text.contains("not run: analytic"), "{text}");
     // Bad input: status 2, one line.
@@ -845,15 +730,9 @@ fn compare_prints_every_method_side_by_side() {
 
 #[test]
 fn sweep_prints_the_scale_and_the_cell_sweeps() {
-    let output = nullscope(&[
-        "sweep",
-        "assets/scenes/step.json",
-        "--method",
-        "delta",
-        "-n",
-        "2000",
-        "--json",
-    ]);
+    let output = nullscope(&words(
+        "sweep assets/scenes/step.json --method delta -n 2000 --json",
+    ));
     assert!(output.status.success(), "{}", stderr(&output));
     let sweep: serde_json::Value = serde_json::from_str(&stdout(&output)).expect("one JSON object");
     assert_eq!(sweep["scales"].as_array().map(Vec::len), Some(13));
@@ -861,26 +740,13 @@ fn sweep_prints_the_scale_and_the_cell_sweeps() {
     // The best scale is the tight one.
     let best = sweep["best_scale"].as_u64().expect("a best point") as usize;
     assert_eq!(sweep["scales"][best]["scale"], 1.0);
-    let text = stdout(&nullscope(&[
-        "sweep",
-        "assets/scenes/step.json",
-        "-m",
-        "ratio",
-        "-n",
-        "2000",
-        "--crossing-weight",
-        "0.5",
-    ]));
+    let text = stdout(&nullscope(&words(
+        "sweep assets/scenes/step.json -m ratio -n 2000 --crossing-weight 0.5",
+    )));
     assert!(text.contains("majorant scale, at 1 cells"), "{text}");
     assert!(text.contains("<- best"), "{text}");
     assert_bad_input(
-        &[
-            "sweep",
-            "assets/scenes/step.json",
-            "-m",
-            "delta",
-            "--crossing-weight=-1",
-        ],
+        &words("sweep assets/scenes/step.json -m delta --crossing-weight=-1"),
         &["--crossing-weight", "≥ 0"],
     );
 }
@@ -932,14 +798,9 @@ fn a_renderers_majorant_segments_replace_the_scenes_majorant() {
 /// base it was given; bad input is refused with exit status 2.
 #[test]
 fn link_prints_a_link_that_restores_its_scene_and_method() {
-    let output = nullscope(&[
-        "link",
-        "step",
-        "--method",
-        "ratio",
-        "--base",
-        "https://example.org/nullscope/",
-    ]);
+    let output = nullscope(&words(
+        "link step --method ratio --base https://example.org/nullscope/",
+    ));
     assert!(output.status.success(), "{}", stderr(&output));
     let text = stdout(&output);
     assert_eq!(text.lines().count(), 1, "{text}");
@@ -1042,29 +903,18 @@ fn an_unreliable_variance_is_said_in_the_report_and_not_ranked_in_the_comparison
 
 #[test]
 fn the_sweep_of_ratio_tracking_says_why_its_efficiency_rises_with_the_scale() {
-    let output = nullscope(&[
-        "sweep",
-        "assets/scenes/homogeneous.json",
-        "--method",
-        "ratio",
-        "--walks",
-        "2000",
-    ]);
+    let output = nullscope(&words(
+        "sweep assets/scenes/homogeneous.json --method ratio --walks 2000",
+    ));
     assert!(output.status.success(), "{}", stderr(&output));
     let text = stdout(&output);
     assert!(
         text.contains("why efficiency rises with a looser majorant"),
         "{text}"
     );
-    let json = json_report(&[
-        "sweep",
-        "assets/scenes/homogeneous.json",
-        "--method",
-        "ratio",
-        "--walks",
-        "2000",
-        "--json",
-    ]);
+    let json = json_report(&words(
+        "sweep assets/scenes/homogeneous.json --method ratio --walks 2000 --json",
+    ));
     // Homogeneous, μt = 0.8 over L = 2: the limit is 1/(T τ)², and every efficiency of the
     // scale sweep at or above the tight fit rises toward it, below it.
     let limit = json["loose_limit"]["efficiency"].as_f64().expect("a limit");

@@ -6,10 +6,8 @@ use std::sync::Arc;
 
 use nullscope_core::exact::{Reference, References};
 use nullscope_core::methods::Expected;
-use nullscope_core::report::scene_warnings;
-use nullscope_core::{
-    CHANNEL_NAMES, Method, Prepared, Preset, RunOptions, Scene, SceneFile, Setup,
-};
+use nullscope_core::report::media_warnings;
+use nullscope_core::{Method, Prepared, Preset, RunOptions, Scene, SceneFile, Setup};
 
 /// How many undo steps are kept.
 const UNDO_DEPTH: usize = 200;
@@ -277,18 +275,7 @@ impl Document {
         let check = prepared
             .check_with(&self.derived.references)
             .map(|mut warnings| {
-                match &self.derived.references {
-                    References::Grey(reference) => warnings.extend(scene_warnings(reference)),
-                    References::Rgb(channels) => {
-                        for (name, reference) in CHANNEL_NAMES.iter().zip(channels.iter()) {
-                            warnings.extend(
-                                scene_warnings(reference)
-                                    .into_iter()
-                                    .map(|warning| format!("channel {name}: {warning}")),
-                            );
-                        }
-                    }
-                }
+                warnings.extend(media_warnings(&self.derived.references));
                 warnings
             })
             .map_err(|error| error.to_string());

@@ -19,7 +19,7 @@ use std::time::Duration;
 
 use web_time::Instant;
 
-use nullscope_core::stats::{run_range, run_range_spectral};
+use nullscope_core::stats::run_range_unkept;
 use nullscope_core::{Accumulator, Prepared};
 
 /// Histogram bins of the free-path distances.
@@ -94,25 +94,7 @@ pub fn run_slice(job: &Job, budget: Duration) -> Slice {
     loop {
         let batch_start = Instant::now();
         let first = job.next_walk.fetch_add(batch, Ordering::Relaxed);
-        if setup.is_chromatic() {
-            run_range_spectral(
-                &job.prepared,
-                job.seed,
-                first,
-                batch,
-                &mut accumulator,
-                |_, _| {},
-            );
-        } else {
-            run_range(
-                &job.prepared,
-                job.seed,
-                first,
-                batch,
-                &mut accumulator,
-                |_, _| {},
-            );
-        }
+        run_range_unkept(&job.prepared, job.seed, first, batch, &mut accumulator);
         let elapsed = start.elapsed();
         if elapsed >= budget {
             break;

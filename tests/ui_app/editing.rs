@@ -104,15 +104,7 @@ fn double_click_adds_a_point_and_right_click_removes_it() {
     harness.hover_at(at);
     // Let the clicks that loaded the preset age, or egui counts a triple click.
     harness.run_steps(40);
-    // All four in one frame, so that the two clicks are close enough in time.
-    for pressed in [true, false, true, false] {
-        harness.input_mut().events.push(egui::Event::PointerButton {
-            pos: at,
-            button: egui::PointerButton::Primary,
-            pressed,
-            modifiers: Modifiers::NONE,
-        });
-    }
+    queue_double_click(&mut harness, at);
     harness.step();
     harness.run_steps(3);
     let points = edit::points(harness.state().model.doc().file(), 0)

@@ -183,20 +183,8 @@ fn copy_link_restores_the_scene_method_settings_and_view_in_a_fresh_app() {
     assert_eq!(after.model.show_past_walks, before.model.show_past_walks);
     assert!(!after.model.show_past_walks);
     assert_eq!(
-        after
-            .model
-            .doc()
-            .derived()
-            .reference()
-            .expect("a grey scene")
-            .transmittance,
-        before
-            .model
-            .doc()
-            .derived()
-            .reference()
-            .expect("a grey scene")
-            .transmittance
+        after.model.doc().derived().exact_transmittance(),
+        before.model.doc().derived().exact_transmittance()
     );
 }
 
@@ -226,14 +214,7 @@ fn export_writes_the_figures_and_the_histogram_against_their_exact_values() {
     assert_eq!(lines.next(), Some("row,t_min,t_max,value,std_error,exact"));
     let rows: Vec<Vec<&str>> = lines.map(|line| line.split(',').collect()).collect();
     assert!(rows.iter().all(|row| row.len() == 6), "{rows:?}");
-    let exact = harness
-        .state()
-        .model
-        .doc()
-        .derived()
-        .reference()
-        .expect("a grey scene")
-        .transmittance;
+    let exact = harness.state().model.doc().derived().exact_transmittance();
     let transmittance = &rows[0];
     assert_eq!(transmittance[0], "T(L)");
     let value: f64 = transmittance[3].parse().unwrap();

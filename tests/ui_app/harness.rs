@@ -43,6 +43,19 @@ pub fn screen(harness: &Harness<'static, NullscopeApp>, t: f64, mu: f64) -> Pos2
     screen_from_plot.position_from_point(&PlotPoint::new(t, mu))
 }
 
+/// Queues a double click at `at`: both clicks in one frame, so that they are close enough in
+/// time for egui.
+pub fn queue_double_click(harness: &mut Harness<'static, NullscopeApp>, at: Pos2) {
+    for pressed in [true, false, true, false] {
+        harness.input_mut().events.push(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+    }
+}
+
 /// Presses at `from`, moves to `to` in a few steps, and releases there.
 pub fn drag(harness: &mut Harness<'static, NullscopeApp>, from: Pos2, to: Pos2) {
     harness.hover_at(from);

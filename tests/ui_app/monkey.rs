@@ -114,14 +114,7 @@ fn a_monkey_of_random_input_breaks_nothing() {
                 }
                 12 => {
                     let at = monkey.point(450.0, 1270.0, 200.0, 430.0);
-                    for pressed in [true, false, true, false] {
-                        harness.input_mut().events.push(egui::Event::PointerButton {
-                            pos: at,
-                            button: egui::PointerButton::Primary,
-                            pressed,
-                            modifiers: Modifiers::NONE,
-                        });
-                    }
+                    queue_double_click(&mut harness, at);
                 }
                 _ => {
                     let at = monkey.point(450.0, 1270.0, 200.0, 430.0);

@@ -23,14 +23,7 @@ fn starts_on_the_smooth_cloud_animating() {
     harness.run_steps(120);
     assert!(harness.state().model.animation.revealed > 0);
     // The status bar shows the exact transmittance from the core.
-    let exact = harness
-        .state()
-        .model
-        .doc()
-        .derived()
-        .reference()
-        .expect("a grey scene")
-        .transmittance;
+    let exact = harness.state().model.doc().derived().exact_transmittance();
     harness.get_by_label_contains(&format!("T(L) exact {exact:.5}"));
 }
 
@@ -95,12 +88,7 @@ fn running_many_walks_fills_the_histogram_and_an_edit_resets_it() {
     assert_eq!(histogram.samples, total.walks());
     assert!(histogram.weights.iter().filter(|&&w| w > 0.0).count() > 40);
     // The estimate agrees with the exact T(L).
-    let exact = model
-        .doc()
-        .derived()
-        .reference()
-        .expect("a grey scene")
-        .transmittance;
+    let exact = model.doc().derived().exact_transmittance();
     assert!((total.estimate.mean - exact).abs() < 5.0 * total.estimate.std_error());
     let walks_before = total.walks();
 
@@ -257,14 +245,7 @@ fn the_light_is_dragged_in_the_strip_and_the_pdf_panel_shows_its_estimators() {
     harness.get_by_label("Distance pdfs toward the light");
     harness.get_by_label_contains("L_ss exact");
     pause(&mut harness);
-    let before = harness
-        .state()
-        .model
-        .doc()
-        .file()
-        .light
-        .clone()
-        .expect("a light");
+    let before = scene_light(&harness);
     let from = harness
         .state()
         .plot_panel
@@ -273,14 +254,7 @@ fn the_light_is_dragged_in_the_strip_and_the_pdf_panel_shows_its_estimators() {
     // Half a unit along the ray, and away from it.
     let to_t = screen(&harness, before.at + 0.5, 0.0).x;
     drag(&mut harness, from, Pos2::new(to_t, from.y - 12.0));
-    let after = harness
-        .state()
-        .model
-        .doc()
-        .file()
-        .light
-        .clone()
-        .expect("a light");
+    let after = scene_light(&harness);
     assert!((after.at - (before.at + 0.5)).abs() < 0.05, "{after:?}");
     assert!(after.distance > before.distance, "{after:?}");
     // The exact L_ss follows the light; undo puts it back.
@@ -402,14 +376,7 @@ fn the_weight_strip_the_residual_strip_and_the_running_estimate_show() {
     // The exact bins integrate to 1 − T(L).
     let length = harness.state().model.doc().file().length;
     let mass: f64 = panel.exact_bins.iter().sum::<f64>() * length / panel.exact_bins.len() as f64;
-    let exact = harness
-        .state()
-        .model
-        .doc()
-        .derived()
-        .reference()
-        .expect("a grey scene")
-        .transmittance;
+    let exact = harness.state().model.doc().derived().exact_transmittance();
     assert!(
         (mass - (1.0 - exact)).abs() < 1e-9,
         "{mass} vs {}",
@@ -576,4 +543,16 @@ fn the_estimate_panel_and_the_status_bar_say_when_the_variance_cannot_be_trusted
             .count()
             >= 1
     );
+}
+
+/// The scene's light, which it must have.
+fn scene_light(harness: &Harness<'static, NullscopeApp>) -> nullscope_core::light::LightSpec {
+    harness
+        .state()
+        .model
+        .doc()
+        .file()
+        .light
+        .clone()
+        .expect("a light")
 }

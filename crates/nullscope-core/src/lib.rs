@@ -28,7 +28,7 @@
 //! - **A method** is a [`Method`] of the registry ([`Method::ALL`], [`MethodInfo`]: its family,
 //!   events, rule and settings). [`Method::prepare`] makes a [`Prepared`] tracker for a setup,
 //!   or a [`MethodError`] that says why it cannot run there. One walk gives a [`WalkResult`]
-//!   (a [`SpectralWalk`] on a chromatic scene); a [`Recorder`] sees its [`Event`]s
+//!   (a [`RgbWalk`] on a chromatic scene); a [`Recorder`] sees its [`Event`]s
 //!   ([`NoTrace`] records nothing). Walk `i` of a run draws from [`walk_rng`]`(seed, i)`.
 //! - **Many walks** accumulate in an [`Accumulator`] ([`stats`]: [`Welford`] moments with the
 //!   variance diagnostic, a [`Histogram`] of distances), on every core.
@@ -83,8 +83,7 @@ pub use exact::{Reference, References};
 pub use majorant::{ControlSpec, Majorant, MajorantDiagnostics, MajorantSpec, PiecewiseConstant};
 pub use medium::{AlbedoSpec, ComponentSpec, Media, Medium};
 pub use methods::{
-    Family, Method, MethodInfo, Prepared, RunOptions, Setup, SpectralSample, SpectralWalk,
-    WalkResult,
+    Family, Method, MethodInfo, Prepared, RgbSample, RgbWalk, RunOptions, Setup, WalkResult,
 };
 pub use report::{Report, run_report};
 pub use scene::{CHROMATIC_PRESETS, PRESETS, Preset, Scene, SceneFile, SceneFormat, load_scene};

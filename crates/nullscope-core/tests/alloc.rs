@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use std::hint::black_box;
 use std::sync::Arc;
 
-use nullscope_core::stats::{Accumulator, run_range, run_range_spectral};
+use nullscope_core::stats::{Accumulator, run_range, run_range_rgb};
 use nullscope_core::{
     CHROMATIC_PRESETS, Event, Family, Method, NoTrace, PRESETS, Preset, RunOptions, walk_rng,
 };
@@ -150,11 +150,11 @@ fn chromatic_walks_allocate_nothing_with_traces_off() {
             if prepared.check().is_err() {
                 continue;
             }
-            black_box(prepared.walk_spectral(&mut walk_rng(1, 0), &mut NoTrace));
+            black_box(prepared.walk_rgb(&mut walk_rng(1, 0), &mut NoTrace));
             let direct = allocations_in(|| {
                 for walk_index in 0..WALKS {
                     let mut rng = walk_rng(1, walk_index);
-                    black_box(prepared.walk_spectral(&mut rng, &mut NoTrace));
+                    black_box(prepared.walk_rgb(&mut rng, &mut NoTrace));
                 }
             });
             assert_eq!(
@@ -164,13 +164,13 @@ fn chromatic_walks_allocate_nothing_with_traces_off() {
             );
             let mut accumulator = Accumulator::for_setup(&setup, 64);
             let in_range = allocations_in(|| {
-                run_range_spectral(&prepared, 1, 0, WALKS, &mut accumulator, |_, sample| {
+                run_range_rgb(&prepared, 1, 0, WALKS, &mut accumulator, |_, sample| {
                     black_box(sample);
                 });
             });
             assert_eq!(
                 in_range, 0,
-                "{method} on {}: {in_range} allocation(s) in run_range_spectral",
+                "{method} on {}: {in_range} allocation(s) in run_range_rgb",
                 preset.id
             );
             assert_eq!(accumulator.walks(), WALKS);

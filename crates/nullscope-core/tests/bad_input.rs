@@ -19,6 +19,12 @@ fn ron_error(ron: &str) -> String {
     }
 }
 
+/// The setup, with the run's default options, of a scene that must be valid (`why` says why).
+fn json_setup(json: &str, why: &str) -> std::sync::Arc<nullscope_core::Setup> {
+    let scene = Scene::parse(json, SceneFormat::Json).expect(why);
+    std::sync::Arc::new(scene.setup(&RunOptions::default()).expect("setup"))
+}
+
 fn assert_message(message: &str, expected: &[&str]) {
     for part in expected {
         assert!(message.contains(part), "`{message}` lacks `{part}`");
@@ -68,12 +74,10 @@ fn nan_infinite_and_negative_extinction() {
 #[test]
 fn a_negative_null_density_is_not_an_input_error() {
     // μ̄ < μt somewhere gives μn < 0: a valid scene, which only some methods refuse.
-    let scene = Scene::parse(
+    let setup = json_setup(
         r#"{"length": 1.0, "extinction": [{"homogeneous": 2.0}], "majorant": {"constant": 1.0}}"#,
-        SceneFormat::Json,
-    )
-    .expect("a non-bounding majorant is a valid scene");
-    let setup = std::sync::Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
+        "a non-bounding majorant is a valid scene",
+    );
     assert!(!setup.diagnostics().bound.bounding);
     let prepared = Method::WeightedDelta.prepare(&setup).expect("prepared");
     assert!(prepared.check().is_ok());
@@ -117,12 +121,10 @@ fn zero_and_infinite_majorants() {
 
 #[test]
 fn a_zero_majorant_cell_under_matter_is_flagged_for_every_estimator() {
-    let scene = Scene::parse(
+    let setup = json_setup(
         r#"{"length": 2.0, "extinction": [{"homogeneous": 1}], "majorant": {"cells": [2.0, 0.0]}}"#,
-        SceneFormat::Json,
-    )
-    .expect("valid scene");
-    let setup = std::sync::Arc::new(scene.setup(&RunOptions::default()).expect("setup"));
+        "valid scene",
+    );
     assert_eq!(setup.diagnostics().empty_cells, vec![1]);
     let check = |method: Method| method.prepare(&setup).expect("prepared").check();
     let warnings = check(Method::Ratio).expect("ratio runs");

@@ -9,9 +9,9 @@ use std::sync::Arc;
 use common::{WALKS, assert_within_4_sigma, ks_critical, preset, scene_from_json, setup};
 use nullscope_core::describe::MethodSettings;
 use nullscope_core::exact::{Reference, cdf};
-use nullscope_core::methods::SpectralSample;
 use nullscope_core::methods::spectral::SCHEME;
 use nullscope_core::methods::{Family, Method, RunOptions, Setup};
+use nullscope_core::methods::{FreePathSample, RgbSample};
 use nullscope_core::scene::{Scene, SceneFile, SceneFormat};
 use nullscope_core::spectrum::{CHANNEL_NAMES, CHANNELS};
 use nullscope_core::stats::{Accumulator, Welford, run_parallel};
@@ -157,11 +157,11 @@ fn spectral_tracking_stays_unbiased_under_a_majorant_that_does_not_bound() {
 }
 
 /// Spectral tracking's walks, one by one, keeping every sample.
-fn spectral_samples(setup: &Arc<Setup>, seed: u64, walks: u64) -> Vec<SpectralSample> {
+fn spectral_samples(setup: &Arc<Setup>, seed: u64, walks: u64) -> Vec<RgbSample> {
     let prepared = Method::Spectral.prepare(setup).expect("prepares");
     (0..walks)
         .filter_map(|walk_index| {
-            let walk = prepared.walk_spectral(&mut walk_rng(seed, walk_index), &mut NoTrace);
+            let walk = prepared.walk_rgb(&mut walk_rng(seed, walk_index), &mut NoTrace);
             assert!(walk.samples[1].is_none() && walk.samples[2].is_none());
             walk.samples[0]
         })
@@ -170,28 +170,21 @@ fn spectral_samples(setup: &Arc<Setup>, seed: u64, walks: u64) -> Vec<SpectralSa
 
 /// `sup_t |F_w,λ(t) − F(t)|`, with `F_w,λ(t) = (1/N) Σ w_λ,i 1[x_i ≤ t]` over the real
 /// collisions, and `E[w_λ²]` of the samples.
-fn weighted_ks(samples: &[SpectralSample], channel: usize, cdf: impl Fn(f64) -> f64) -> (f64, f64) {
-    let mut real: Vec<(f64, f64)> = samples
+fn weighted_ks(samples: &[RgbSample], channel: usize, cdf: impl Fn(f64) -> f64) -> (f64, f64) {
+    let in_channel: Vec<FreePathSample> = samples
         .iter()
-        .filter(|sample| sample.event.is_real())
-        .map(|sample| (sample.distance, sample.weights[channel]))
+        .map(|sample| FreePathSample {
+            distance: sample.distance,
+            weight: sample.weights[channel],
+            event: sample.event,
+        })
         .collect();
-    real.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let n = samples.len() as f64;
-    let mut cumulative = 0.0;
-    let mut sup: f64 = 0.0;
-    for &(t, weight) in &real {
-        let f = cdf(t);
-        sup = sup.max((f - cumulative / n).abs());
-        cumulative += weight;
-        sup = sup.max((f - cumulative / n).abs());
-    }
-    let mean_w2 = samples
+    let mean_w2 = in_channel
         .iter()
-        .map(|sample| sample.weights[channel].powi(2))
+        .map(|sample| sample.weight.powi(2))
         .sum::<f64>()
-        / n;
-    (sup, mean_w2)
+        / samples.len() as f64;
+    (common::weighted_ks_statistic(&in_channel, cdf), mean_w2)
 }
 
 /// The bound on the weighted statistic. At each `t`, `F_w,λ(t)` is a mean of `N` i.i.d. terms
@@ -251,7 +244,7 @@ fn batched_variances(
     for batch in 0..batches {
         let mut estimate = [Welford::default(); CHANNELS];
         for walk_index in batch * walks_per_batch..(batch + 1) * walks_per_batch {
-            let walk = prepared.walk_spectral(&mut walk_rng(seed, walk_index), &mut NoTrace);
+            let walk = prepared.walk_rgb(&mut walk_rng(seed, walk_index), &mut NoTrace);
             for (welford, value) in estimate.iter_mut().zip(walk.estimate) {
                 welford.push(value);
             }
@@ -423,7 +416,7 @@ fn traced_chromatic_walks_show_their_weights_and_probabilities() {
     let setup = setup(&preset("rgb-cloud"));
     let prepared = Method::Spectral.prepare(&setup).unwrap();
     let mut events = Vec::new();
-    let walk = prepared.walk_spectral(&mut walk_rng(3, 1), &mut events);
+    let walk = prepared.walk_rgb(&mut walk_rng(3, 1), &mut events);
     assert!(!events.is_empty());
     for event in &events {
         assert!(event.weights.is_some(), "{event:?}");
@@ -442,7 +435,7 @@ fn traced_chromatic_walks_show_their_weights_and_probabilities() {
     // Per-channel delta tracking: three walks, each event tagged with its channel.
     let delta = Method::Delta.prepare(&setup).unwrap();
     let mut events = Vec::new();
-    delta.walk_spectral(&mut walk_rng(3, 1), &mut events);
+    delta.walk_rgb(&mut walk_rng(3, 1), &mut events);
     let channels: Vec<u8> = events.iter().filter_map(|event| event.channel).collect();
     assert_eq!(channels.len(), events.len());
     assert_eq!(channels.first(), Some(&0));

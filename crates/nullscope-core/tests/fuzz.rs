@@ -458,7 +458,7 @@ fn walk_every_method(file: SceneFile) -> Result<(), TestCaseError> {
         for walk_index in 0..4 {
             let walk = if setup.is_chromatic() {
                 prepared
-                    .walk_spectral(&mut walk_rng(3, walk_index), &mut NoTrace)
+                    .walk_rgb(&mut walk_rng(3, walk_index), &mut NoTrace)
                     .grey_summary()
             } else {
                 prepared.walk(&mut walk_rng(3, walk_index), &mut NoTrace)

@@ -143,12 +143,7 @@ fn the_weighted_forms_stay_unbiased_under_a_majorant_that_does_not_bound() {
         assert!(!setup.diagnostics().bound.bounding);
         if method.info().needs_bound {
             // Delta tracking in light-delta and light-mis: refused, naming the interval.
-            let error = method
-                .prepare(&setup)
-                .unwrap()
-                .check()
-                .unwrap_err()
-                .to_string();
+            let error = check_error(method, &setup);
             assert!(error.contains("bounding"), "{name}: {error}");
             continue;
         }
@@ -344,12 +339,7 @@ fn bad_lights_name_the_field() {
         .iter()
         .filter(|m| m.info().family == Family::Light)
     {
-        let error = method
-            .prepare(&setup)
-            .unwrap()
-            .check()
-            .unwrap_err()
-            .to_string();
+        let error = check_error(method, &setup);
         assert!(error.contains("\"light\""), "{method}: {error}");
     }
 }
@@ -430,4 +420,14 @@ fn every_step_from_the_equiangular_pdf_is_heavy_tailed_and_majorant_steps_are_no
             exact,
         );
     }
+}
+
+/// Why `method`, prepared on `setup`, refuses to run there (it must).
+fn check_error(method: Method, setup: &Arc<Setup>) -> String {
+    method
+        .prepare(setup)
+        .expect("prepared")
+        .check()
+        .expect_err("refused")
+        .to_string()
 }

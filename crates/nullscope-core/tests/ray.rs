@@ -36,26 +36,12 @@ fn a_renderers_ray_round_trips_through_a_scene_file() {
         assert_eq!(again.file, file);
         for method in [Method::Delta, Method::Ratio, Method::WeightedDelta] {
             let options = RunOptions::default();
-            let (a, _) = run_report(
-                &scene,
-                method,
-                &options,
-                20_000,
-                3,
-                None,
-                Default::default(),
-            )
-            .expect("runs");
-            let (b, _) = run_report(
-                &again,
-                method,
-                &options,
-                20_000,
-                3,
-                None,
-                Default::default(),
-            )
-            .expect("runs");
+            let report = |scene: &Scene| {
+                run_report(scene, method, &options, 20_000, 3, None, Default::default())
+                    .expect("runs")
+                    .0
+            };
+            let (a, b) = (report(&scene), report(&again));
             assert_eq!(a.transmittance, b.transmittance, "{method}");
             assert_eq!(a.cost, b.cost, "{method}");
         }
@@ -85,33 +71,25 @@ fn line_error(segments: &str) -> (usize, String) {
 
 #[test]
 fn gaps_overlaps_and_unsorted_segments_are_refused_naming_the_line() {
-    let (line, message) = line_error("t_min,t_max,sigma_maj\n0,1,2\n1.5,4,2\n");
-    assert_eq!(line, 3);
-    assert!(message.contains("gap [1, 1.5]"), "{message}");
-    let (line, message) = line_error("0,2,2\n1.5,4,2\n");
-    assert_eq!(line, 2);
-    assert!(message.contains("must not overlap"), "{message}");
-    let (line, message) = line_error("# a comment\n0,2,2\n2,4,2\n1,2,2\n");
-    assert_eq!(line, 4);
-    assert!(message.contains("sorted by t_min"), "{message}");
-    let (line, message) = line_error("0,1,2\n1,3,2\n");
-    assert_eq!(line, 2);
-    assert!(
-        message.contains("must end at the ray's length 4"),
-        "{message}"
-    );
-    let (line, message) = line_error("0.5,4,2\n");
-    assert_eq!(line, 1);
-    assert!(message.contains("must start at 0"), "{message}");
-    let (line, message) = line_error("0,2,2\n2,4,-1\n");
-    assert_eq!(line, 2);
-    assert!(message.contains("negative"), "{message}");
-    let (line, message) = line_error("0,2,2\n2,4,x\n");
-    assert_eq!(line, 2);
-    assert!(
-        message.contains("expected 3 numbers `t_min,t_max,sigma_maj`"),
-        "{message}"
-    );
+    // The rows, the line the error names, and what it says.
+    let cases = [
+        ("t_min,t_max,sigma_maj\n0,1,2\n1.5,4,2\n", 3, "gap [1, 1.5]"),
+        ("0,2,2\n1.5,4,2\n", 2, "must not overlap"),
+        ("# a comment\n0,2,2\n2,4,2\n1,2,2\n", 4, "sorted by t_min"),
+        ("0,1,2\n1,3,2\n", 2, "must end at the ray's length 4"),
+        ("0.5,4,2\n", 1, "must start at 0"),
+        ("0,2,2\n2,4,-1\n", 2, "negative"),
+        (
+            "0,2,2\n2,4,x\n",
+            2,
+            "expected 3 numbers `t_min,t_max,sigma_maj`",
+        ),
+    ];
+    for (rows, expected_line, expected) in cases {
+        let (line, message) = line_error(rows);
+        assert_eq!(line, expected_line, "{rows:?}: {message}");
+        assert!(message.contains(expected), "{rows:?}: {message}");
+    }
     // In a scene file, the field names the segment.
     let error = Scene::parse(
         r#"{"length": 4, "extinction": [{"homogeneous": 1}],

@@ -73,25 +73,21 @@ fn the_crossing_weight_moves_the_best_cell_count_down() {
     // The step profile is constant on [0, 1), [1, 2.5) and [2.5, 4]: 8 cells fit it as well as
     // any finer grid, so without a crossing cost the best is the first grid that tight.
     let scene = preset("step");
-    let free = sweep(
-        &scene,
-        Method::Delta,
-        &settings(0.0),
-        Default::default(),
-        |_, _| {},
-    )
-    .expect("sweeps");
+    let delta_sweep = |crossing_weight: f64| {
+        sweep(
+            &scene,
+            Method::Delta,
+            &settings(crossing_weight),
+            Default::default(),
+            |_, _| {},
+        )
+        .expect("sweeps")
+    };
+    let free = delta_sweep(0.0);
     let best_free = free.best_cells.expect("a best point");
     assert_eq!(free.cells[best_free].cells, 8, "{:?}", free.cells);
     // With each crossing costing a lookup, fewer cells win.
-    let costly = sweep(
-        &scene,
-        Method::Delta,
-        &settings(1.0),
-        Default::default(),
-        |_, _| {},
-    )
-    .expect("sweeps");
+    let costly = delta_sweep(1.0);
     let best_costly = costly.best_cells.expect("a best point");
     assert!(costly.cells[best_costly].cells < 8, "{:?}", costly.cells);
     // Crossings: a free path reaches each cell's start with probability T there.

@@ -150,20 +150,10 @@ pub(super) fn weight_strip_ui(
             && !testing
             && !shown.is_empty()
         {
-            plot_ui.points(
-                Points::new("", vec![*point])
-                    .radius(look.marker(6.0))
-                    .filled(false)
-                    .color(palette::TESTING),
-            );
+            testing_ring_ui(plot_ui, *point, look.marker(6.0));
         }
     });
-    crate::app::glossary::explain_rect(
-        ui,
-        response.response.rect,
-        "weight strip",
-        crate::app::glossary::Term::Weight,
-    );
+    explain_strip(ui, response.response.rect);
 }
 
 /// The strip of an estimator that looks `μt` up at points of its choosing, in no order along the
@@ -216,20 +206,10 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
             );
         }
         if let Some(event) = points.last() {
-            plot_ui.points(
-                Points::new("", vec![[event.t, event.weight]])
-                    .radius(look.marker(8.0))
-                    .filled(false)
-                    .color(palette::TESTING),
-            );
+            testing_ring_ui(plot_ui, [event.t, event.weight], look.marker(8.0));
         }
     });
-    crate::app::glossary::explain_rect(
-        ui,
-        response.response.rect,
-        "weight strip",
-        crate::app::glossary::Term::Weight,
-    );
+    explain_strip(ui, response.response.rect);
 }
 
 /// The strip's plot under the central one: `w` on the y axis, the t axis left to the plot above
@@ -246,4 +226,24 @@ fn weight_strip_plot(width: f32, height: f32) -> egui_plot::Plot<'static> {
         .show_axes([false, true])
         .show_x(false)
         .legend(small_legend())
+}
+
+/// The ring around the point under test.
+fn testing_ring_ui(plot_ui: &mut egui_plot::PlotUi<'_>, point: [f64; 2], radius: f32) {
+    plot_ui.points(
+        Points::new("", vec![point])
+            .radius(radius)
+            .filled(false)
+            .color(palette::TESTING),
+    );
+}
+
+/// The glossary's explanation of the weight strip, on hover over `rect`.
+fn explain_strip(ui: &egui::Ui, rect: egui::Rect) {
+    crate::app::glossary::explain_rect(
+        ui,
+        rect,
+        "weight strip",
+        crate::app::glossary::Term::Weight,
+    );
 }

@@ -1,12 +1,12 @@
 #![forbid(unsafe_code)]
 //! Chromatic values: three channels (red, green, blue) under one scalar majorant, a scene's value
 //! per channel, and the arithmetic of [`Rgb`] (docs/theory.md §4.4). What a walk through chromatic
-//! media gives back is a [`crate::walk::methods::SpectralWalk`].
+//! media gives back is a [`crate::walk::methods::RgbWalk`].
 //!
 //! A chromatic scene is three grey media, one per channel, built from the same components (a
 //! grey component is the same in every channel). Methods that carry every channel in one walk
 //! (spectral and hero-channel tracking, the ratio and next-flight estimators) read all three at
-//! each tentative collision; the others run once per channel ([`crate::Prepared::walk_spectral`]).
+//! each tentative collision; the others run once per channel ([`crate::Prepared::walk_rgb`]).
 
 use serde::{Deserialize, Serialize};
 

@@ -315,13 +315,7 @@ pub fn load_lesson(name: &str) -> Result<Lesson, LoadError> {
         });
     }
     let path = Path::new(name);
-    let format = SceneFormat::from_path(path).ok_or_else(|| LoadError::UnknownFormat {
-        path: path.to_owned(),
-    })?;
-    let text = std::fs::read_to_string(path).map_err(|reason| LoadError::Io {
-        path: path.to_owned(),
-        reason,
-    })?;
+    let (text, format) = crate::services::scene::read_text(path)?;
     Lesson::parse(name, &text, format).map_err(|reason| LoadError::Scene {
         path: path.to_owned(),
         reason,

@@ -191,6 +191,22 @@ pub struct Report {
     pub channels: Option<Vec<ChannelReport>>,
 }
 
+/// [`scene_warnings`] of each reference: a chromatic scene's name their channel.
+pub fn media_warnings(references: &References) -> Vec<String> {
+    match references {
+        References::Grey(reference) => scene_warnings(reference),
+        References::Rgb(channels) => CHANNEL_NAMES
+            .iter()
+            .zip(channels.iter())
+            .flat_map(|(name, reference)| {
+                scene_warnings(reference)
+                    .into_iter()
+                    .map(move |warning| format!("channel {name}: {warning}"))
+            })
+            .collect(),
+    }
+}
+
 /// Warnings about the scene itself, for every method: underflow of `T(L)`.
 pub fn scene_warnings(reference: &Reference) -> Vec<String> {
     let mut warnings = Vec::new();
@@ -218,18 +234,7 @@ pub fn run_report(
     let setup = prepared.setup();
     let references = References::new(setup);
     let mut warnings = prepared.check_with(&references)?;
-    match &references {
-        References::Rgb(channels) => {
-            for (name, reference) in CHANNEL_NAMES.iter().zip(channels.iter()) {
-                warnings.extend(
-                    scene_warnings(reference)
-                        .into_iter()
-                        .map(|warning| format!("channel {name}: {warning}")),
-                );
-            }
-        }
-        References::Grey(reference) => warnings.extend(scene_warnings(reference)),
-    }
+    warnings.extend(media_warnings(&references));
     let expected = prepared.expected(&references);
     let start = Instant::now();
     let accumulator =

@@ -223,8 +223,8 @@ pub enum LoadError {
     },
 }
 
-/// Reads, parses and checks a scene file; the format comes from the extension.
-pub fn load_scene(path: &Path) -> Result<Scene, LoadError> {
+/// The text of a scene or lesson file, and its format from the extension.
+pub(crate) fn read_text(path: &Path) -> Result<(String, SceneFormat), LoadError> {
     let format = SceneFormat::from_path(path).ok_or_else(|| LoadError::UnknownFormat {
         path: path.to_owned(),
     })?;
@@ -232,6 +232,12 @@ pub fn load_scene(path: &Path) -> Result<Scene, LoadError> {
         path: path.to_owned(),
         reason,
     })?;
+    Ok((text, format))
+}
+
+/// Reads, parses and checks a scene file; the format comes from the extension.
+pub fn load_scene(path: &Path) -> Result<Scene, LoadError> {
+    let (text, format) = read_text(path)?;
     Scene::parse(&text, format).map_err(|reason| LoadError::Scene {
         path: path.to_owned(),
         reason,

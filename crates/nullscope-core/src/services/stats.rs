@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use crate::media::spectrum::CHANNELS;
 use crate::walk::methods::{FreePathSample, Prepared, Setup, WalkResult, WalkSink};
-use crate::walk::methods::{SpectralSample, SpectralWalk};
+use crate::walk::methods::{RgbSample, RgbWalk};
 use crate::walk::trace::{EventKind, NoTrace};
 use crate::walk::walker::walk_rng;
 
@@ -46,8 +46,10 @@ type ChunkResult = (Accumulator, Kept);
 
 /// The samples a chunk kept, in walk order.
 enum Kept {
+    /// None: the run keeps no samples.
+    None,
     Grey(Vec<(u64, FreePathSample)>),
-    Spectral(Vec<(u64, SpectralSample)>),
+    Spectral(Vec<(u64, RgbSample)>),
 }
 
 /// A free-path sample as a [`SampleSink`] receives it: grey, or with a weight per channel.
@@ -56,7 +58,7 @@ pub enum Sample<'a> {
     /// A sample of a grey walk.
     Grey(&'a FreePathSample),
     /// A sample of a walk through a chromatic medium (one walk may give one per channel).
-    Spectral(&'a SpectralSample),
+    Spectral(&'a RgbSample),
 }
 
 /// How a long run shows progress and is stopped before its end.
@@ -386,7 +388,7 @@ impl Histogram {
     /// Adds the samples of a chromatic walk with their weights in `channel`: one sample of the
     /// histogram, whatever the number of the walk's samples.
     #[inline]
-    pub fn push_channel(&mut self, walk: &SpectralWalk, channel: usize) {
+    pub fn push_channel(&mut self, walk: &RgbWalk, channel: usize) {
         self.samples += 1;
         for sample in walk.samples.iter().flatten() {
             let weight = sample.weights[channel];
@@ -491,7 +493,7 @@ impl ChannelAccumulator {
     }
 
     #[inline]
-    fn push(&mut self, walk: &SpectralWalk) {
+    fn push(&mut self, walk: &RgbWalk) {
         let scattering = walk.scattering();
         for (channel, histogram) in self.histograms.iter_mut().enumerate() {
             histogram.push_channel(walk, channel);
@@ -542,7 +544,7 @@ impl Accumulator {
     /// Adds one walk through a chromatic medium, but not its grey estimate (the mean over the
     /// channels), which the caller sums.
     #[inline]
-    fn push_spectral_all_but_estimate(&mut self, walk: &SpectralWalk) {
+    fn push_spectral_all_but_estimate(&mut self, walk: &RgbWalk) {
         self.tentative += u64::from(walk.tentative);
         self.lookups += u64::from(walk.lookups);
         self.capped += u64::from(walk.capped);
@@ -648,21 +650,38 @@ pub fn run_range(
     sink.accumulator.estimate.merge(&welford);
 }
 
-/// [`run_range`] through a chromatic medium: every walk carries all channels
-/// ([`Prepared::walk_spectral`]), `accumulator` (made by [`Accumulator::for_setup`]) takes each
-/// channel's estimates and histogram, and `on_sample` each of a walk's samples.
-pub fn run_range_spectral(
+/// Runs walks `first .. first + count` into `accumulator`, keeping no sample: [`run_range`] on a
+/// grey setup, [`run_range_rgb`] on chromatic media.
+#[inline]
+pub fn run_range_unkept(
     prepared: &Prepared,
     seed: u64,
     first: u64,
     count: u64,
     accumulator: &mut Accumulator,
-    mut on_sample: impl FnMut(u64, &SpectralSample),
+) {
+    if prepared.setup().is_chromatic() {
+        run_range_rgb(prepared, seed, first, count, accumulator, |_, _| {});
+    } else {
+        run_range(prepared, seed, first, count, accumulator, |_, _| {});
+    }
+}
+
+/// [`run_range`] through a chromatic medium: every walk carries all channels
+/// ([`Prepared::walk_rgb`]), `accumulator` (made by [`Accumulator::for_setup`]) takes each
+/// channel's estimates and histogram, and `on_sample` each of a walk's samples.
+pub fn run_range_rgb(
+    prepared: &Prepared,
+    seed: u64,
+    first: u64,
+    count: u64,
+    accumulator: &mut Accumulator,
+    mut on_sample: impl FnMut(u64, &RgbSample),
 ) {
     let mut shifted = ShiftedSums::default();
     for walk_index in first..first + count {
         let mut rng = walk_rng(seed, walk_index);
-        let walk = prepared.walk_spectral(&mut rng, &mut NoTrace);
+        let walk = prepared.walk_rgb(&mut rng, &mut NoTrace);
         shifted.push(walk.mean_estimate());
         accumulator.push_spectral_all_but_estimate(&walk);
         for sample in walk.samples.iter().flatten() {
@@ -815,34 +834,16 @@ pub fn run_parallel_with_samples(
                         });
                         Kept::Grey(kept)
                     }
-                    (false, false) => {
-                        run_range(prepared, seed, first, count, &mut accumulator, |_, _| {});
-                        Kept::Grey(Vec::new())
-                    }
                     (true, true) => {
                         let mut kept = Vec::with_capacity(count as usize);
-                        run_range_spectral(
-                            prepared,
-                            seed,
-                            first,
-                            count,
-                            &mut accumulator,
-                            |i, s| {
-                                kept.push((i, *s));
-                            },
-                        );
+                        run_range_rgb(prepared, seed, first, count, &mut accumulator, |i, s| {
+                            kept.push((i, *s));
+                        });
                         Kept::Spectral(kept)
                     }
-                    (true, false) => {
-                        run_range_spectral(
-                            prepared,
-                            seed,
-                            first,
-                            count,
-                            &mut accumulator,
-                            |_, _| {},
-                        );
-                        Kept::Spectral(Vec::new())
+                    (_, false) => {
+                        run_range_unkept(prepared, seed, first, count, &mut accumulator);
+                        Kept::None
                     }
                 };
                 if let Some(progress) = control.progress {
@@ -857,6 +858,7 @@ pub fn run_parallel_with_samples(
             total.merge(accumulator);
             if let Some(sink) = samples.as_mut() {
                 match kept {
+                    Kept::None => {}
                     Kept::Grey(kept) => {
                         for (walk_index, sample) in kept {
                             sink(*walk_index, Sample::Grey(sample));

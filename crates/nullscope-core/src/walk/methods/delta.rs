@@ -50,6 +50,24 @@ pub(super) struct DeltaOutcome {
     pub capped: bool,
 }
 
+/// [`delta_walk`] of a grey setup's medium against its majorant over the whole ray.
+#[inline(always)]
+pub(super) fn delta_walk_of<R: Recorder>(
+    setup: &Setup,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> DeltaOutcome {
+    delta_walk(
+        setup.medium(),
+        &setup.majorant,
+        setup.length(),
+        setup.cap,
+        None,
+        rng,
+        recorder,
+    )
+}
+
 /// Delta tracking of `medium` against `majorant` up to `t_end`; null events are tagged
 /// `component`. The real collision is not recorded here: the caller classifies it.
 #[inline(always)]
@@ -165,15 +183,7 @@ impl Tracker for Delta {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        let outcome = delta_walk(
-            setup.medium(),
-            &setup.majorant,
-            setup.length(),
-            setup.cap,
-            None,
-            rng,
-            recorder,
-        );
+        let outcome = delta_walk_of(setup, rng, recorder);
         finish_free_path(
             setup,
             outcome.collision,

@@ -43,9 +43,7 @@ pub(crate) mod setup;
 mod tracker;
 
 pub use info::{Family, MethodInfo};
-pub use result::{
-    Expected, FreePathSample, SpectralSample, SpectralWalk, WalkResult, WalkSink, Walks,
-};
+pub use result::{Expected, FreePathSample, RgbSample, RgbWalk, WalkResult, WalkSink, Walks};
 pub use setup::{RunOptions, Setup, classify, sigma_t_rgb};
 pub use tracker::{Prepare, Stateless, Tracker, common_check};
 
@@ -113,16 +111,16 @@ macro_rules! methods {
                 }
             }
 
-            /// [`Tracker::walk_spectral`].
+            /// [`Tracker::walk_rgb`].
             #[inline]
-            fn walk_spectral<R: Recorder>(
+            fn walk_rgb<R: Recorder>(
                 &self,
                 setup: &Setup,
                 rng: &mut WalkRng,
                 recorder: &mut R,
-            ) -> SpectralWalk {
+            ) -> RgbWalk {
                 match self {
-                    $(Data::$variant(method) => method.walk_spectral(setup, rng, recorder),)*
+                    $(Data::$variant(method) => method.walk_rgb(setup, rng, recorder),)*
                 }
             }
 
@@ -226,14 +224,12 @@ impl Prepared {
     }
 
     /// One walk, recording its events into `recorder`. Through chromatic media it is
-    /// [`Prepared::walk_spectral`] summarised: the mean of the channels' estimates and samples.
+    /// [`Prepared::walk_rgb`] summarised: the mean of the channels' estimates and samples.
     #[inline]
     pub fn walk<R: Recorder>(&self, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         match &self.body {
             Body::Own(data) if !self.setup.is_chromatic() => data.walk(&self.setup, rng, recorder),
-            Body::Own(data) => data
-                .walk_spectral(&self.setup, rng, recorder)
-                .grey_summary(),
+            Body::Own(data) => data.walk_rgb(&self.setup, rng, recorder).grey_summary(),
             Body::PerChannel(channels) => per_channel_walk(channels, rng, recorder).grey_summary(),
         }
     }
@@ -242,9 +238,9 @@ impl Prepared {
     /// for a method of one channel through a chromatic medium, one walk per channel, whose events
     /// name their channel.
     #[inline]
-    pub fn walk_spectral<R: Recorder>(&self, rng: &mut WalkRng, recorder: &mut R) -> SpectralWalk {
+    pub fn walk_rgb<R: Recorder>(&self, rng: &mut WalkRng, recorder: &mut R) -> RgbWalk {
         match &self.body {
-            Body::Own(data) => data.walk_spectral(&self.setup, rng, recorder),
+            Body::Own(data) => data.walk_rgb(&self.setup, rng, recorder),
             Body::PerChannel(channels) => per_channel_walk(channels, rng, recorder),
         }
     }
@@ -318,8 +314,8 @@ fn per_channel_walk<R: Recorder>(
     channels: &[OnChannel; CHANNELS],
     rng: &mut WalkRng,
     recorder: &mut R,
-) -> SpectralWalk {
-    let mut walk = SpectralWalk::default();
+) -> RgbWalk {
+    let mut walk = RgbWalk::default();
     for (channel, on_channel) in channels.iter().enumerate() {
         let result = on_channel.data.walk(
             &on_channel.setup,
@@ -330,7 +326,7 @@ fn per_channel_walk<R: Recorder>(
             },
         );
         walk.estimate[channel] = result.estimate;
-        walk.samples[channel] = result.sample.map(|sample| SpectralSample {
+        walk.samples[channel] = result.sample.map(|sample| RgbSample {
             distance: sample.distance,
             weights: in_channel(channel, sample.weight),
             event: sample.event,
@@ -357,7 +353,7 @@ impl<R: Recorder> Recorder for InChannel<'_, R> {
     }
 }
 
-impl SpectralWalk {
+impl RgbWalk {
     /// A grey summary of the walk: the mean of the channels' estimates, and its first sample
     /// with the mean of its weights.
     pub fn grey_summary(&self) -> WalkResult {

@@ -11,7 +11,7 @@ use super::ratio::{
     check_whole_ray, finish_transmittance, finish_transmittance_spectral, ratio_info,
     spectral_weighted,
 };
-use super::result::SpectralWalk;
+use super::result::RgbWalk;
 use super::result::{Expected, WalkResult};
 use super::setup::{Setup, sigma_t_rgb};
 use super::tracker::{Stateless, Tracker};
@@ -95,12 +95,7 @@ impl Tracker for NextFlightDelta {
     /// probability `q = min(1, max_λ |μn,λ|/μ̄)`, and each channel's weight is multiplied by
     /// `(μn,λ/μ̄)/q`: for a grey medium that is delta tracking, with every weight 1.
     #[inline]
-    fn walk_spectral<R: Recorder>(
-        &self,
-        setup: &Setup,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> SpectralWalk {
+    fn walk_rgb<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> RgbWalk {
         let media = setup.channel_media();
         let mut weights = [1.0; CHANNELS];
         let mut estimate = [setup.majorant_transmittance_to_end(0.0, 0); CHANNELS];
@@ -146,7 +141,7 @@ impl Tracker for NextFlightDelta {
             }
         });
         if end == WalkEnd::Stopped {
-            return SpectralWalk {
+            return RgbWalk {
                 estimate,
                 samples: [None; CHANNELS],
                 tentative,
@@ -202,12 +197,7 @@ impl Tracker for NextFlightRatio {
     const SPECTRAL: bool = true;
 
     #[inline]
-    fn walk_spectral<R: Recorder>(
-        &self,
-        setup: &Setup,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> SpectralWalk {
+    fn walk_rgb<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> RgbWalk {
         let media = setup.channel_media();
         let mut weights = [1.0; CHANNELS];
         let mut estimate = [setup.majorant_transmittance_to_end(0.0, 0); CHANNELS];

@@ -6,7 +6,7 @@ use std::ops::ControlFlow;
 
 use super::info::MethodInfo;
 use super::lanes::{self, LaneHandler};
-use super::result::SpectralWalk;
+use super::result::RgbWalk;
 use super::result::{Expected, WalkResult, WalkSink, Walks};
 use super::setup::{Setup, sigma_t_rgb};
 use super::tracker::{Stateless, Tracker};
@@ -72,13 +72,8 @@ impl Tracker for Ratio {
     const SPECTRAL: bool = true;
 
     #[inline]
-    fn walk_spectral<R: Recorder>(
-        &self,
-        setup: &Setup,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> SpectralWalk {
-        ratio_walk_spectral(&setup.majorant, &NoControl, 1.0, setup, rng, recorder)
+    fn walk_rgb<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> RgbWalk {
+        ratio_walk_rgb(&setup.majorant, &NoControl, 1.0, setup, rng, recorder)
     }
 
     #[inline]
@@ -183,14 +178,14 @@ fn ratio_walk_with<R: Recorder, C: Control + ?Sized>(
 /// [`ratio_walk`] through every channel at once: one walk, one lookup of all channels per
 /// tentative collision, and a running estimate per channel.
 #[inline(always)]
-pub(super) fn ratio_walk_spectral<R: Recorder, C: Control + ?Sized>(
+pub(super) fn ratio_walk_rgb<R: Recorder, C: Control + ?Sized>(
     majorant: &PiecewiseConstant,
     control: &C,
     start: f64,
     setup: &Setup,
     rng: &mut WalkRng,
     recorder: &mut R,
-) -> SpectralWalk {
+) -> RgbWalk {
     let media = setup.channel_media();
     let length = setup.length();
     let mut estimate = [start; CHANNELS];
@@ -239,14 +234,14 @@ pub(super) fn finish_transmittance_spectral<R: Recorder>(
     lookups: u32,
     end: WalkEnd,
     recorder: &mut R,
-) -> SpectralWalk {
+) -> RgbWalk {
     if R::ENABLED {
         recorder.record(spectral_weighted(
             Event::new(EventKind::Escape, length, lookups),
             estimate,
         ));
     }
-    SpectralWalk {
+    RgbWalk {
         estimate,
         samples: [None; CHANNELS],
         tentative,

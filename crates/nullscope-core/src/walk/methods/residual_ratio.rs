@@ -4,8 +4,8 @@
 
 use super::control::Residual;
 use super::info::MethodInfo;
-use super::ratio::{check_whole_ray, ratio_lanes, ratio_walk, ratio_walk_spectral};
-use super::result::SpectralWalk;
+use super::ratio::{check_whole_ray, ratio_lanes, ratio_walk, ratio_walk_rgb};
+use super::result::RgbWalk;
 use super::result::{Expected, WalkResult, WalkSink, Walks};
 use super::setup::Setup;
 use super::tracker::{Prepare, Tracker};
@@ -72,13 +72,8 @@ impl Tracker for ResidualRatio {
     const SPECTRAL: bool = true;
 
     #[inline]
-    fn walk_spectral<R: Recorder>(
-        &self,
-        setup: &Setup,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> SpectralWalk {
-        ratio_walk_spectral(
+    fn walk_rgb<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> RgbWalk {
+        ratio_walk_rgb(
             &self.residual.majorant,
             self.residual.control.as_slice(),
             self.residual.control_transmittance,

@@ -1,7 +1,7 @@
 #![forbid(unsafe_code)]
 //! What a walk gives back: its estimate and free-path sample ([`WalkResult`]), the closed forms of
 //! its cost and variance ([`Expected`]), where a batched kernel hands its walks ([`WalkSink`]), and a
-//! walk through chromatic media ([`SpectralWalk`], [`SpectralSample`]).
+//! walk through chromatic media ([`RgbWalk`], [`RgbSample`]).
 
 use serde::Serialize;
 
@@ -36,11 +36,11 @@ pub struct WalkResult {
 
 impl WalkResult {
     /// This grey walk as a chromatic one whose channels are all the same.
-    pub fn broadcast(&self) -> SpectralWalk {
-        SpectralWalk {
+    pub fn broadcast(&self) -> RgbWalk {
+        RgbWalk {
             estimate: [self.estimate; CHANNELS],
             samples: [
-                self.sample.map(|sample| SpectralSample {
+                self.sample.map(|sample| RgbSample {
                     distance: sample.distance,
                     weights: [sample.weight; CHANNELS],
                     event: sample.event,
@@ -78,7 +78,7 @@ pub trait WalkSink {
 /// A free-path sample of a walk through a chromatic medium: where it ended, and its weight in
 /// each channel.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct SpectralSample {
+pub struct RgbSample {
     /// The distance of the real collision, or `L` on escape.
     pub distance: f64,
     /// The weight per channel: the sampled event's contribution to each channel's free-path
@@ -92,11 +92,11 @@ pub struct SpectralSample {
 /// What one walk through a chromatic medium produced. A method that carries every channel gives
 /// one sample; a method run once per channel gives one per channel.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct SpectralWalk {
+pub struct RgbWalk {
     /// The walk's estimate of `T_λ(L)` per channel.
     pub estimate: Rgb,
     /// Its free-path samples.
-    pub samples: [Option<SpectralSample>; CHANNELS],
+    pub samples: [Option<RgbSample>; CHANNELS],
     /// Tentative collisions, over all the walks it took.
     pub tentative: u32,
     /// Lookups of `μt`: one lookup reads every channel at a point.
@@ -105,7 +105,7 @@ pub struct SpectralWalk {
     pub capped: bool,
 }
 
-impl SpectralWalk {
+impl RgbWalk {
     /// The mean of the per-channel estimates: a chromatic walk's grey summary.
     pub fn mean_estimate(&self) -> f64 {
         self.estimate.iter().sum::<f64>() / CHANNELS as f64

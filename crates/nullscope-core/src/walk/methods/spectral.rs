@@ -10,7 +10,7 @@ use std::ops::ControlFlow;
 
 use super::info::MethodInfo;
 use super::result::WalkResult;
-use super::result::{SpectralSample, SpectralWalk};
+use super::result::{RgbSample, RgbWalk};
 use super::setup::{Setup, sigma_t_rgb};
 use super::tracker::{Prepare, Stateless, Tracker};
 use crate::error::MethodError;
@@ -108,7 +108,7 @@ fn finish<R: Recorder>(
     lookups: u32,
     end: WalkEnd,
     recorder: &mut R,
-) -> SpectralWalk {
+) -> RgbWalk {
     let capped = end == WalkEnd::Capped;
     let (distance, event) = collision.unwrap_or((length, EventKind::Escape));
     let estimate = if event == EventKind::Escape && !capped {
@@ -123,10 +123,10 @@ fn finish<R: Recorder>(
                 .weighted_rgb(weights),
         );
     }
-    SpectralWalk {
+    RgbWalk {
         estimate,
         samples: [
-            Some(SpectralSample {
+            Some(RgbSample {
                 distance,
                 weights,
                 event,
@@ -155,16 +155,11 @@ impl Tracker for Spectral {
     const SPECTRAL: bool = true;
 
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        self.walk_spectral(setup, rng, recorder).grey_summary()
+        self.walk_rgb(setup, rng, recorder).grey_summary()
     }
 
     #[inline]
-    fn walk_spectral<R: Recorder>(
-        &self,
-        setup: &Setup,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> SpectralWalk {
+    fn walk_rgb<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> RgbWalk {
         let media = setup.channel_media();
         let scheme = self.scheme;
         let mut weights = [1.0; CHANNELS];
@@ -252,16 +247,11 @@ impl Tracker for Hero {
     const SPECTRAL: bool = true;
 
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        self.walk_spectral(setup, rng, recorder).grey_summary()
+        self.walk_rgb(setup, rng, recorder).grey_summary()
     }
 
     #[inline]
-    fn walk_spectral<R: Recorder>(
-        &self,
-        setup: &Setup,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> SpectralWalk {
+    fn walk_rgb<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> RgbWalk {
         let media = setup.channel_media();
         let hero = ((uniform(rng) * CHANNELS as f64) as usize).min(CHANNELS - 1);
         // p_λ / p_hero: each channel's path density over the hero's, which is 1 for the hero.

@@ -3,7 +3,7 @@
 //! majorant shares ([`common_check`]).
 
 use super::info::MethodInfo;
-use super::result::SpectralWalk;
+use super::result::RgbWalk;
 use super::result::{Expected, WalkResult, WalkSink, Walks};
 use super::setup::Setup;
 use crate::error::MethodError;
@@ -38,7 +38,7 @@ pub trait Tracker: Prepare + Send + Sync + std::fmt::Debug {
         common_check(&Self::INFO, setup)
     }
 
-    /// Whether one walk carries every channel of a chromatic medium ([`Tracker::walk_spectral`]).
+    /// Whether one walk carries every channel of a chromatic medium ([`Tracker::walk_rgb`]).
     /// A method that does not runs once per channel there, on each channel's setup.
     const SPECTRAL: bool = false;
 
@@ -49,12 +49,7 @@ pub trait Tracker: Prepare + Send + Sync + std::fmt::Debug {
     /// with [`Tracker::SPECTRAL`] implement it; the default, for a grey setup, is the grey walk
     /// in every channel.
     #[inline]
-    fn walk_spectral<R: Recorder>(
-        &self,
-        setup: &Setup,
-        rng: &mut WalkRng,
-        recorder: &mut R,
-    ) -> SpectralWalk {
+    fn walk_rgb<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> RgbWalk {
         self.walk(setup, rng, recorder).broadcast()
     }
 

@@ -9,7 +9,7 @@ use crate::error::MethodError;
 use crate::media::light::Light;
 use crate::media::medium::Medium;
 use crate::walk::describe::{EventSpec, NULL, WEIGHTED};
-use crate::walk::methods::delta::delta_walk;
+use crate::walk::methods::delta::delta_walk_of;
 use crate::walk::methods::info::MethodInfo;
 use crate::walk::methods::result::WalkResult;
 use crate::walk::methods::setup::Setup;
@@ -145,15 +145,7 @@ pub(super) fn free_path_toward<R: Recorder>(
     recorder: &mut R,
     factor: impl FnOnce(f64, f64) -> f64,
 ) -> WalkResult {
-    let outcome = delta_walk(
-        setup.medium(),
-        &setup.majorant,
-        setup.length(),
-        setup.cap,
-        None,
-        rng,
-        recorder,
-    );
+    let outcome = delta_walk_of(setup, rng, recorder);
     let (Some(collision), Some(light)) = (outcome.collision, light_of(setup)) else {
         return no_score(outcome.tentative, outcome.lookups, outcome.capped);
     };
