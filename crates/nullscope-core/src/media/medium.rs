@@ -407,10 +407,9 @@ impl<const KIND: u8> SigmaT for crate::numerics::unchecked::OfKind<'_, KIND> {
 /// The media of a scene or setup: one grey medium for every channel, or one per channel. Code that
 /// means one channel says which: [`Media::grey`], [`Media::channel`], or a `match`.
 #[derive(Clone, Debug)]
-#[expect(
-    clippy::large_enum_variant,
-    reason = "the grey medium stays inline, where every walk reads it, as it was before Media"
-)]
+// The grey medium stays inline, where every walk reads it (an `allow`, not an `expect`: on
+// wasm32 the variants are closer in size).
+#[allow(clippy::large_enum_variant)]
 pub enum Media {
     /// One medium for every channel.
     Grey(Medium),
@@ -453,6 +452,7 @@ impl Media {
     }
 
     /// The grey medium; `None` for chromatic media.
+    #[inline(always)]
     pub fn grey(&self) -> Option<&Medium> {
         match self {
             Self::Grey(medium) => Some(medium),
@@ -462,6 +462,7 @@ impl Media {
 
     /// The medium of `channel` (0, 1, 2 for red, green, blue): the grey medium in every channel.
     /// A channel past the last is the last.
+    #[inline(always)]
     pub fn channel(&self, channel: usize) -> &Medium {
         match self {
             Self::Grey(medium) => medium,

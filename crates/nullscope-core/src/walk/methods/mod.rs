@@ -288,10 +288,9 @@ pub struct Prepared {
 
 /// What a prepared method walks with.
 #[derive(Debug)]
-#[expect(
-    clippy::large_enum_variant,
-    reason = "a method's own data stays inline, where every walk reads it"
-)]
+// A method's own data stays inline, where every walk reads it (an `allow`, not an `expect`: on
+// wasm32 the variants are closer in size).
+#[allow(clippy::large_enum_variant)]
 enum Body {
     /// Its own data on its setup: a grey setup, or chromatic media for a method whose one walk
     /// carries every channel ([`Tracker::SPECTRAL`]).

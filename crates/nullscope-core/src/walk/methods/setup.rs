@@ -44,6 +44,8 @@ impl Default for RunOptions {
 pub struct Setup {
     /// The media: grey, or one medium per channel.
     media: Media,
+    /// The length `L` of the ray.
+    length: f64,
     /// The majorant `μ̄`.
     pub majorant: PiecewiseConstant,
     /// Its diagnostics.
@@ -139,6 +141,7 @@ impl Setup {
             }
         };
         Ok(Self {
+            length: media.length(),
             diagnostics: MajorantDiagnostics::over(media.as_slice(), majorant),
             control_check: check_bound_over(media.as_slice(), &control, true),
             control_depth: control.integral(),
@@ -169,13 +172,16 @@ impl Setup {
             !self.media.is_chromatic(),
             "a medium of one channel asked of a chromatic setup"
         );
-        self.media.channel(0)
+        match &self.media {
+            Media::Grey(medium) => medium,
+            Media::Rgb(channels) => &channels[0],
+        }
     }
 
     /// The length `L` of the ray.
     #[inline(always)]
     pub fn length(&self) -> f64 {
-        self.media.length()
+        self.length
     }
 
     /// For chromatic media, the setup of each channel (each grey); `None` for a grey medium.
