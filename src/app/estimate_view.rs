@@ -68,6 +68,9 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
             half = 1e-3 * exact.abs().max(1e-300);
         }
     }
+    // Never below a billionth of the value: a spread under the value's last bits (an estimator of
+    // zero variance) would make the ends equal and every position on the axis 0/0.
+    half = half.max(1e-9 * exact.abs()).max(1e-300);
     let (lo, hi) = (exact - half, exact + half);
     // Three rows: the exact value's name, the axis with its ends, the estimate's name.
     let axis_y = rect.top() + 30.0;
@@ -286,7 +289,8 @@ pub fn convergence_ui(
             ui.label(
                 egui::RichText::new(format!(
                     "The running estimate of {name} against the walk count shows here once walks \
-                     accumulate, inside the band exact ± 2σ/√N that an unbiased estimator stays in."
+                     accumulate, beside the band exact ± 2σ/√N, in which an unbiased estimator \
+                     stays about 95 % of the time (σ: the standard deviation of one walk)."
                 ))
                 .small(),
             );

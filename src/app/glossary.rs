@@ -127,7 +127,7 @@ impl Term {
             Self::Photon => "the photon (black triangle)",
             Self::Handle => "drag handle (square)",
             Self::EarlierWalks => "earlier walks, faded",
-            Self::Frame => "frame (ui)",
+            Self::Frame => "frame",
             Self::WalkRate => "walks/s",
             Self::Paint => "Freehand paint",
         }
@@ -244,10 +244,10 @@ impl Term {
                  that their spread shows; the setting beside the legend turns them off."
             }
             Self::Frame => {
-                "frame: the time to draw the last frame; ui: the part of it spent laying out the \
-                 panels; accumulation: the share of the frame the app's own thread spent \
-                 collecting the accumulated walks (or running them, where there are no worker \
-                 threads). Under 16 ms keeps the app at 60 frames a second."
+                "frame: the time to draw the last frame, in milliseconds, and, while walks \
+                 accumulate, the share of it the app's own thread spent collecting them (or \
+                 running them, where there are no worker threads). Under 16 ms keeps the app at 60 \
+                 frames a second."
             }
             Self::WalkRate => {
                 "walks/s: the walks accumulated per second by every worker thread together; the \
@@ -308,7 +308,37 @@ impl GlossaryWindow {
                         });
                         ui.add_space(2.0);
                     }
+                    ui.separator();
+                    ui.label(egui::RichText::new("The methods").heading());
+                    for &method in nullscope_core::Method::ALL {
+                        let info = method.info();
+                        ui.horizontal_wrapped(|ui| {
+                            ui.label(egui::RichText::new(info.name).strong());
+                            ui.label(format!("{} ({})", info.summary, method_traits(info)));
+                        });
+                        ui.add_space(2.0);
+                    }
                 });
             });
     }
+}
+
+/// What kind of method it is, in a few words: its family, and whether it needs a bounding
+/// majorant or a control.
+fn method_traits(info: &nullscope_core::MethodInfo) -> String {
+    let mut traits = vec![match info.family {
+        nullscope_core::Family::FreePath => "samples free paths",
+        nullscope_core::Family::Transmittance => "estimates T(L) only",
+        nullscope_core::Family::Light => "estimates L_ss toward the light",
+    }];
+    if info.needs_bound {
+        traits.push("needs a bounding majorant");
+    }
+    if info.uses_control {
+        traits.push("uses the control μc");
+    }
+    if info.biased {
+        traits.push("biased");
+    }
+    traits.join(", ")
 }

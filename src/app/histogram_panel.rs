@@ -152,7 +152,7 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
     let total = model.engine.total();
     let walks = total.map_or(0, nullscope_core::Accumulator::walks);
     let channels = total.and_then(|total| total.channels.as_deref());
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.label(egui::RichText::new("Free-path distances, per channel").strong());
         let note = match (info.family, walks) {
             (Family::Transmittance, _) => {
@@ -161,7 +161,7 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
             (_, 0) => "press \"Run many walks\" to fill the histograms".to_owned(),
             _ => format!("{walks} walks, samples weighted per channel"),
         };
-        ui.label(note);
+        ui.add(egui::Label::new(egui::RichText::new(note).small()).wrap());
     });
     let densities: Option<[Vec<f64>; 3]> = channels
         .filter(|_| free_path && walks > 0)
@@ -238,68 +238,75 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
             }
         });
         let estimate_name = if free_path { "escaped" } else { "estimate" };
-        probability_plot([side_width, available.y.max(60.0)]).show(ui, |plot_ui| {
-            let bar_top = exact
-                .iter()
-                .copied()
-                .chain(
-                    estimates
-                        .iter()
-                        .flatten()
-                        .map(|(value, error)| value + error),
+        // What the bars are, above them: inside the plot it ran past a small one.
+        ui.vertical(|ui| {
+            ui.set_width(side_width);
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(format!("left: {estimate_name}, right: exact T(L)"))
+                        .small()
+                        .color(palette::EXACT),
                 )
-                .fold(0.05, f64::max)
-                * 1.35;
-            plot_ui.set_plot_bounds(PlotBounds::from_min_max([-0.6, 0.0], [5.6, bar_top]));
-            let mut bars = Vec::new();
-            for channel in 0..3 {
-                let x = 2.0 * channel as f64;
-                let color = palette::channel(channel);
-                bars.push(
-                    Bar::new(x + 0.9, exact[channel])
-                        .width(0.8)
-                        .fill(color.gamma_multiply(0.35))
-                        .name(format!(
-                            "exact T(L), {}",
-                            super::plot::CHANNEL_WORDS[channel]
-                        )),
-                );
-                if let Some(estimates) = &estimates {
-                    let (value, error) = estimates[channel];
+                .wrap(),
+            );
+            let bars_height = ui.available_height().max(60.0);
+            probability_plot([side_width, bars_height]).show(ui, |plot_ui| {
+                let bar_top = exact
+                    .iter()
+                    .copied()
+                    .chain(
+                        estimates
+                            .iter()
+                            .flatten()
+                            .map(|(value, error)| value + error),
+                    )
+                    .fold(0.05, f64::max)
+                    * 1.35;
+                plot_ui.set_plot_bounds(PlotBounds::from_min_max([-0.6, 0.0], [5.6, bar_top]));
+                let mut bars = Vec::new();
+                for channel in 0..3 {
+                    let x = 2.0 * channel as f64;
+                    let color = palette::channel(channel);
                     bars.push(
-                        Bar::new(x, value)
+                        Bar::new(x + 0.9, exact[channel])
                             .width(0.8)
-                            .fill(color.gamma_multiply(0.8))
-                            .name(estimate_name),
+                            .fill(color.gamma_multiply(0.35))
+                            .name(format!(
+                                "exact T(L), {}",
+                                super::plot::CHANNEL_WORDS[channel]
+                            )),
                     );
-                    if error > 0.0 {
-                        plot_ui.line(
-                            Line::new("", vec![[x, value - 2.0 * error], [x, value + 2.0 * error]])
+                    if let Some(estimates) = &estimates {
+                        let (value, error) = estimates[channel];
+                        bars.push(
+                            Bar::new(x, value)
+                                .width(0.8)
+                                .fill(color.gamma_multiply(0.8))
+                                .name(estimate_name),
+                        );
+                        if error > 0.0 {
+                            plot_ui.line(
+                                Line::new(
+                                    "",
+                                    vec![[x, value - 2.0 * error], [x, value + 2.0 * error]],
+                                )
                                 .color(palette::EXACT)
                                 .width(look.line(2.0)),
-                        );
+                            );
+                        }
                     }
+                    plot_ui.text(
+                        egui_plot::Text::new(
+                            "",
+                            egui_plot::PlotPoint::new(x + 0.45, bar_top * 0.97),
+                            CHANNEL_NAMES[channel],
+                        )
+                        .color(color)
+                        .anchor(egui::Align2::CENTER_TOP),
+                    );
                 }
-                plot_ui.text(
-                    egui_plot::Text::new(
-                        "",
-                        egui_plot::PlotPoint::new(x + 0.45, bar_top * 0.97),
-                        CHANNEL_NAMES[channel],
-                    )
-                    .color(color)
-                    .anchor(egui::Align2::CENTER_TOP),
-                );
-            }
-            plot_ui.bar_chart(BarChart::new("", bars));
-            plot_ui.text(
-                egui_plot::Text::new(
-                    "",
-                    egui_plot::PlotPoint::new(2.5, bar_top * 0.86),
-                    format!("left: {estimate_name}, right: exact T(L)"),
-                )
-                .color(palette::EXACT)
-                .anchor(egui::Align2::CENTER_TOP),
-            );
+                plot_ui.bar_chart(BarChart::new("", bars));
+            });
         });
     });
 }
@@ -353,7 +360,7 @@ impl HistogramPanel {
         let walks = total.map_or(0, nullscope_core::Accumulator::walks);
         let exact_variance = model.analysis().expected.variance;
 
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             let title = if free_path {
                 "Free-path distances"
             } else {
@@ -374,7 +381,7 @@ impl HistogramPanel {
                     "{walks} walks; under it, histogram − exact inside ±2σ of each bin (grey)"
                 ),
             };
-            ui.add(egui::Label::new(egui::RichText::new(note).small()).truncate());
+            ui.add(egui::Label::new(egui::RichText::new(note).small()).wrap());
         });
 
         let histogram = total

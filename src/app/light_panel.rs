@@ -124,7 +124,7 @@ fn light_panel_ui(
         .and_then(|reference| reference.single_scattering);
     let total = model.engine.total();
     let walks = total.map_or(0, nullscope_core::Accumulator::walks);
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.label(egui::RichText::new("Distance pdfs toward the light").strong());
         ui.label(
             egui::RichText::new(
@@ -133,6 +133,8 @@ fn light_panel_ui(
             .small(),
         );
     });
+    // Room for the top tick's label, which the plot draws half above its frame.
+    ui.add_space(6.0);
     let available = ui.available_size();
     let side_width = 250.0_f32.min(available.x * 0.35);
     let top = curves.top.max(1e-6) * 1.15;
@@ -191,56 +193,61 @@ fn light_panel_ui(
         }
         ui.vertical(|ui| {
             ui.set_width(side_width);
-            ui.label(egui::RichText::new("L_ss, the light scattered once").strong());
-            match exact {
-                Some(exact) => {
-                    ui.label(format!("exact {exact:.6}"));
-                }
-                None => {
-                    ui.label("no light in the scene");
-                }
-            }
-            match total.filter(|_| walks > 1) {
-                Some(total) => {
-                    let estimate = &total.estimate;
-                    let error = estimate.std_error();
-                    let variance = nullscope_core::report::VarianceReport::new(
-                        estimate,
-                        exact.unwrap_or(f64::NAN),
-                        None,
-                    );
-                    let sigmas = if exact.is_some() {
-                        estimate_view::sigmas_shown(&variance)
-                    } else {
-                        0.0
-                    };
-                    let color = if sigmas > 4.0 {
-                        palette::WARNING
-                    } else {
-                        ui.visuals().text_color()
-                    };
-                    ui.label(
-                        egui::RichText::new(format!(
-                            "estimate {:.6} ± {error:.2e} ({sigmas:.1}σ off)",
-                            estimate.mean
-                        ))
-                        .color(color),
-                    );
-                    ui.label(format!("variance per walk {:.3e}", estimate.variance()));
-                    estimate_view::variance_trust_ui(ui, &variance, true);
-                    if let Some(exact) = exact.filter(|exact| *exact > 0.0) {
-                        ui.label(format!(
-                            "relative error per walk σ/L_ss = {:.3}",
-                            estimate.variance().sqrt() / exact
-                        ));
+            // The figures scroll where the panel is shorter than they are.
+            egui::ScrollArea::vertical()
+                .id_salt("single scattering figures")
+                .max_height(available.y.max(60.0))
+                .show(ui, |ui| {
+                    ui.label(egui::RichText::new("L_ss, the light scattered once").strong());
+                    match exact {
+                        Some(exact) => {
+                            ui.label(format!("exact {exact:.6}"));
+                        }
+                        None => {
+                            ui.label("no light in the scene");
+                        }
                     }
-                    ui.label(format!("{walks} walks"));
-                }
-                None => {
-                    ui.label("press \"Run many walks\" to estimate it");
-                }
-            }
-            ui.add(
+                    match total.filter(|_| walks > 1) {
+                        Some(total) => {
+                            let estimate = &total.estimate;
+                            let error = estimate.std_error();
+                            let variance = nullscope_core::report::VarianceReport::new(
+                                estimate,
+                                exact.unwrap_or(f64::NAN),
+                                None,
+                            );
+                            let sigmas = if exact.is_some() {
+                                estimate_view::sigmas_shown(&variance)
+                            } else {
+                                0.0
+                            };
+                            let color = if sigmas > 4.0 {
+                                palette::WARNING
+                            } else {
+                                ui.visuals().text_color()
+                            };
+                            ui.label(
+                                egui::RichText::new(format!(
+                                    "estimate {:.6} ± {error:.2e} ({sigmas:.1}σ off)",
+                                    estimate.mean
+                                ))
+                                .color(color),
+                            );
+                            ui.label(format!("variance per walk {:.3e}", estimate.variance()));
+                            estimate_view::variance_trust_ui(ui, &variance, true);
+                            if let Some(exact) = exact.filter(|exact| *exact > 0.0) {
+                                ui.label(format!(
+                                    "relative error per walk σ/L_ss = {:.3}",
+                                    estimate.variance().sqrt() / exact
+                                ));
+                            }
+                            ui.label(format!("{walks} walks"));
+                        }
+                        None => {
+                            ui.label("press \"Run many walks\" to estimate it");
+                        }
+                    }
+                    ui.add(
                 egui::Label::new(
                     egui::RichText::new(
                         "The closer a pdf follows the integrand, the less the estimate varies. \
@@ -252,6 +259,7 @@ fn light_panel_ui(
                 )
                 .wrap(),
             );
+                });
         });
     });
     // Drawing: the cell under the pointer takes the pointer's height.

@@ -170,10 +170,15 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     });
     ui.label(
         egui::RichText::new(format!(
-            "walk #{} of the animation; {} of {} events shown",
+            "walk #{} of the animation: {} of its {} events shown{}",
             model.animation.walk_index,
             model.animation.revealed.min(model.animation.trace.len()),
-            model.animation.trace.len()
+            model.animation.trace.len(),
+            if model.show_past_walks {
+                " (earlier walks faded)"
+            } else {
+                ""
+            }
         ))
         .small(),
     );

@@ -130,6 +130,9 @@ pub struct NullscopeApp {
     scripted_png: Option<(std::path::PathBuf, f64)>,
     /// A zoom to set on the first frame (`nullscope open --zoom`).
     start_zoom: Option<f32>,
+    /// Whether the window is to fit its screen on the first frame that knows the screen's size
+    /// (a first start; later ones restore the size it was closed at).
+    fit_screen: bool,
     /// The browser build's own state: the picked file, the page's fragment and title.
     #[cfg(target_arch = "wasm32")]
     web: WebPage,
@@ -159,7 +162,13 @@ impl NullscopeApp {
     pub fn new(cc: &eframe::CreationContext<'_>, workers: Option<usize>) -> Self {
         setup_context(&cc.egui_ctx);
         let engine = workers.map_or_else(Engine::threaded, Engine::with_workers);
-        Self::with_state_file(persist::StateFile::default_location(), engine)
+        let mut app = Self::with_state_file(persist::StateFile::default_location(), engine);
+        // eframe keeps the window's place under this key once it has closed once; before that,
+        // the window fits the screen it opens on.
+        app.fit_screen = cc
+            .storage
+            .is_none_or(|storage| storage.get_string("window").is_none());
+        app
     }
 
     /// The app as the browser starts it: the state saved in the page's local storage, if any,
@@ -240,6 +249,7 @@ impl NullscopeApp {
             png: files::PngExport::default(),
             scripted_png: None,
             start_zoom: None,
+            fit_screen: false,
             #[cfg(target_arch = "wasm32")]
             web: WebPage::default(),
         }
@@ -315,9 +325,22 @@ impl NullscopeApp {
             png,
             scripted_png,
             start_zoom,
+            fit_screen,
             #[cfg(target_arch = "wasm32")]
                 web: _,
         } = self;
+        if *fit_screen && let Some(monitor) = ui.ctx().input(|input| input.viewport().monitor_size)
+        {
+            *fit_screen = false;
+            // Maximised where a window manager does it; the screen's size where none does (the
+            // monitor's size is in unzoomed points, the window's in zoomed ones).
+            let ctx = ui.ctx();
+            ctx.send_viewport_cmd(egui::ViewportCommand::OuterPosition(egui::Pos2::ZERO));
+            ctx.send_viewport_cmd(egui::ViewportCommand::InnerSize(
+                monitor / ctx.zoom_factor(),
+            ));
+            ctx.send_viewport_cmd(egui::ViewportCommand::Maximized(true));
+        }
         if let Some(result) = png.take_outcome() {
             if scripted_png.is_some() {
                 // `open --export-png`: done; the outcome goes to stderr and the window closes.
@@ -374,7 +397,16 @@ impl NullscopeApp {
         model.accumulation_held = compare_panel.is_running() || sweep_panel.is_running();
         egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
         let presenter = model.presenter;
-        if !presenter {
+        let screen = ui.ctx().content_rect().size();
+        model.compact = screen.x < model::COMPACT_SIZE.x || screen.y < model::COMPACT_SIZE.y;
+        let (show_controls, show_statistics) = match (presenter, model.compact) {
+            (true, _) => (false, false),
+            (false, true) => (model.show_controls, model.show_statistics),
+            (false, false) => (true, true),
+        };
+        // A lesson keeps its place in the side panel in every layout but the presenter's.
+        let show_lesson = !presenter && lesson_panel.is_open();
+        if show_controls || show_lesson {
             egui::Panel::left("controls")
                 .resizable(true)
                 .default_size(350.0)
@@ -383,8 +415,11 @@ impl NullscopeApp {
                     egui::ScrollArea::vertical().show(ui, |ui| {
                         // A lesson leads the side panel: its text, then the controls it names, and
                         // the plot keeps the whole width and height of the window's centre.
-                        if lesson_panel.is_open() {
+                        if show_lesson {
                             lesson_panel.ui(ui, model);
+                            if !show_controls {
+                                return;
+                            }
                             ui.separator();
                         }
                         scene_panel::preset_ui(ui, model);
@@ -398,12 +433,16 @@ impl NullscopeApp {
                 });
         }
         let central = egui::CentralPanel::default().show(ui, |ui| {
-            if !presenter {
-                let histogram_height = (ui.available_height() * 0.3).clamp(120.0, 215.0);
+            if show_statistics {
+                // The histogram takes what the plot, under its rows, can spare.
+                let spare =
+                    ui.available_height() - plot_panel.rows_height - plot::LEAST_PLOT_HEIGHT;
+                let largest = spare.clamp(130.0, 400.0);
+                let histogram_height = (ui.available_height() * 0.3).clamp(130.0, 215.0);
                 egui::Panel::bottom("histogram")
                     .resizable(true)
-                    .default_size(histogram_height)
-                    .min_size(110.0)
+                    .default_size(histogram_height.min(largest))
+                    .size_range(130.0..=largest)
                     .show(ui, |ui| histogram_panel.ui(ui, model));
             }
             plot_panel.ui(ui, model);

@@ -154,6 +154,14 @@ pub struct Model {
     /// The presenter layout: the editing panels and the histogram hidden, the plot, its caption
     /// and the status line left, for a projector.
     pub presenter: bool,
+    /// The compact layout, on a window under [`COMPACT_SIZE`] points (a small screen, or a
+    /// projector's zoom): the side panel and the statistics shown only on demand, so that the plot
+    /// keeps the room it needs. Set by the window's size each frame.
+    pub compact: bool,
+    /// In the compact layout: whether the side panel (scene, method, majorant) is shown.
+    pub show_controls: bool,
+    /// In the compact layout: whether the statistics under the plot are shown.
+    pub show_statistics: bool,
     /// The high-contrast look for a projector ([`super::palette::Look`]): thick lines, large markers,
     /// black text.
     pub high_contrast: bool,
@@ -161,6 +169,10 @@ pub struct Model {
     analysis_key: (u64, Method),
     engine_key: Option<(u64, Method)>,
 }
+
+/// The window size, in points, under which the layout is compact: the full layout needs about
+/// 1100 × 640 (the side panel's 280 beside a plot of 800, and the plot's rows over a histogram).
+pub const COMPACT_SIZE: egui::Vec2 = egui::Vec2::new(1100.0, 640.0);
 
 impl Model {
     /// A model on `doc` with `engine`.
@@ -181,6 +193,9 @@ impl Model {
             file_request: None,
             link_request: false,
             presenter: false,
+            compact: false,
+            show_controls: false,
+            show_statistics: false,
             high_contrast: false,
             analysis,
             analysis_key,

@@ -216,12 +216,14 @@ impl ScenePanel {
 /// The preset menu.
 pub fn preset_ui(ui: &mut egui::Ui, model: &mut Model) {
     let mut chosen = None;
-    ui.horizontal(|ui| {
-        let label = ui.label(egui::RichText::new("Preset").strong());
-        let width = (ui.available_width() - 8.0).max(120.0);
+    // The label above and the menu at the panel's width, its name wrapped rather than elided: a
+    // scene's name says what it shows.
+    let label = ui.label(egui::RichText::new("Preset").strong());
+    {
+        let width = ui.available_width();
         egui::ComboBox::from_id_salt("preset")
             .selected_text(model.doc().file().name.clone())
-            .truncate()
+            .wrap()
             .width(width)
             .height(600.0)
             .show_ui(ui, |ui| {
@@ -236,7 +238,7 @@ pub fn preset_ui(ui: &mut egui::Ui, model: &mut Model) {
             })
             .response
             .labelled_by(label.id);
-    });
+    }
     if let Some(id) = chosen {
         model.load_preset(id);
         model.active_component = 0;

@@ -46,16 +46,20 @@ impl StatusBar {
             ));
             explained(rate, Term::WalkRate);
             ui.separator();
-            // The frame's CPU time where the backend gives it, else the layout's alone.
-            let (frame_ms, ui_part) = if model.frame.cpu_ms.is_empty() {
-                (ui_ms, String::new())
+            // The frame's CPU time where the backend gives it, else the layout's alone; while
+            // walks accumulate, the share of it they took.
+            let frame_ms = if model.frame.cpu_ms.is_empty() {
+                ui_ms
             } else {
-                (cpu_ms, format!("ui {ui_ms:.1}, "))
+                cpu_ms
             };
-            let share = accumulation_share(model.engine.pump_ms(), frame_ms);
-            let frame = ui.label(format!(
-                "frame {frame_ms:.1} ms ({ui_part}accumulation {share})"
-            ));
+            let text = if model.accumulate {
+                let share = accumulation_share(model.engine.pump_ms(), frame_ms);
+                format!("frame {frame_ms:.1} ms (walks {share})")
+            } else {
+                format!("frame {frame_ms:.1} ms")
+            };
+            let frame = ui.label(text);
             explained(frame, Term::Frame);
             ui.separator();
             let light = analysis.method.info().family == nullscope_core::Family::Light;
@@ -148,15 +152,25 @@ impl StatusBar {
                 }
                 None => match derived.references.channels() {
                     Some(references) => {
+                        // One label, each channel's figure in its colour.
+                        let mut job = egui::text::LayoutJob::default();
+                        let format = |color| egui::TextFormat {
+                            font_id: egui::TextStyle::Body.resolve(ui.style()),
+                            color,
+                            ..Default::default()
+                        };
+                        job.append("T(L) exact:", 0.0, format(ui.visuals().text_color()));
                         for (channel, reference) in references.iter().enumerate() {
-                            ui.label(
-                                egui::RichText::new(format!(
-                                    "T(L) {} exact {:.5}",
+                            job.append(
+                                &format!(
+                                    " {} {:.5}",
                                     CHANNEL_WORDS[channel], reference.transmittance
-                                ))
-                                .color(palette::channel(channel)),
+                                ),
+                                0.0,
+                                format(palette::channel(channel)),
                             );
                         }
+                        explained(ui.label(job), Term::Transmittance);
                     }
                     None => {
                         explained(

@@ -65,13 +65,21 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3])
     // wrapped at a projector's zoom rather than run off the window.
     ui.horizontal_wrapped(|ui| {
         ui.heading("nullscope");
-        // The scene's name, cut to a width: the preset box and the window's title carry it too.
-        let name = &model.doc().file().name;
-        ui.scope(|ui| {
-            ui.set_max_width(150.0);
-            ui.add(egui::Label::new(egui::RichText::new(name).strong()).truncate())
-                .on_hover_text(name.as_str());
-        });
+        // A small window (or a projector's zoom) shows the side panel and the statistics on
+        // demand.
+        if model.compact && !model.presenter {
+            ui.toggle_value(&mut model.show_controls, "Controls")
+                .on_hover_text("Show the scene, method and majorant panel beside the plot");
+            ui.toggle_value(&mut model.show_statistics, "Statistics")
+                .on_hover_text("Show the histogram and the running estimate under the plot");
+            ui.separator();
+        }
+        // Without the side panel, the room reads the method and the scene here, in full.
+        // Otherwise the side panel's preset box and method menu carry them.
+        if model.presenter || (model.compact && !model.show_controls) {
+            let text = format!("{} on {}", model.method.name(), model.doc().file().name);
+            ui.add(egui::Label::new(egui::RichText::new(text).strong()).wrap());
+        }
         ui.separator();
         if ui
             .button("Open...")

@@ -5,6 +5,7 @@
 mod editing;
 mod files;
 mod harness;
+mod layout;
 mod monkey;
 mod walks;
 mod windows;

@@ -138,6 +138,18 @@ fn the_layout_holds_still_from_frame_to_frame() {
 }
 
 #[test]
+fn the_glossary_names_every_method() {
+    let mut harness = harness();
+    harness.get_by_label("Glossary").click();
+    harness.run_steps(2);
+    for &method in nullscope_core::Method::ALL {
+        let summary = method.info().summary;
+        // The method panel may show it too: at least the glossary's row.
+        assert!(harness.get_all_by_label_contains(summary).count() >= 1);
+    }
+}
+
+#[test]
 fn readme_gives_every_glossary_term_as_the_app_does() {
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/app.md"))
         .expect("docs/app.md");

@@ -5,6 +5,7 @@
 
 use egui::{Color32, Pos2, Rect, Stroke};
 
+use super::labels::Labels;
 use crate::app::model::Model;
 use crate::app::palette::{self, MAJ};
 use nullscope_core::{Event, EventKind};
@@ -119,6 +120,23 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         return;
     };
     let y_of = |share: f64| bar.bottom() - share as f32 * bar.height();
+    // The title, the bar and the marker's label are placed first; each part's label then takes
+    // the nearest free place beside its part, or none.
+    let mut labels = Labels::new(&painter, rect);
+    labels.reserve(Rect::from_min_max(
+        rect.left_top(),
+        Pos2::new(rect.right(), bar.top() - 2.0),
+    ));
+    labels.reserve(bar.expand(1.0));
+    if !testing {
+        labels.paint(
+            Pos2::new(bar.left() - 4.0, bar.bottom() + 1.0),
+            egui::Align2::LEFT_TOP,
+            &gauge.marker_label,
+            font.clone(),
+            Color32::BLACK,
+        );
+    }
     let mut below = 0.0;
     for (share, label, color) in &gauge.parts {
         let part = Rect::from_min_max(
@@ -126,8 +144,8 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
             Pos2::new(bar.right(), y_of(below)),
         );
         painter.rect_filled(part, 0.0, color.gamma_multiply(0.55));
-        if *share > 0.06 {
-            painter.text(
+        if *share > 0.0 {
+            labels.paint(
                 Pos2::new(bar.right() + 4.0, part.center().y),
                 egui::Align2::LEFT_CENTER,
                 palette::display(label),
@@ -146,13 +164,6 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
                 Pos2::new(bar.right() + 2.0, y),
             ],
             Stroke::new(2.5, Color32::BLACK),
-        );
-        painter.text(
-            Pos2::new(bar.left() - 4.0, bar.bottom() + 1.0),
-            egui::Align2::LEFT_TOP,
-            &gauge.marker_label,
-            font,
-            Color32::BLACK,
         );
     }
 }

@@ -134,9 +134,10 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
     // Laid out by hand: each entry (glyph and label) stays whole, and rows break between them.
     let font = egui::TextStyle::Small.resolve(ui.style());
     let text_color = ui.visuals().text_color();
-    let glyph_width = 22.0;
-    let gap = 14.0;
-    let row_height = 18.0;
+    // Tight enough that a 1280-point window holds the legend of most methods in two rows.
+    let glyph_width = 16.0;
+    let gap = 10.0;
+    let row_height = 17.0;
     let width = ui.available_width();
     let galleys: Vec<_> = entries
         .into_iter()
@@ -150,7 +151,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
     let mut rows: Vec<Vec<usize>> = vec![Vec::new()];
     let mut x = 0.0;
     for (index, (galley, ..)) in galleys.iter().enumerate() {
-        let entry_width = glyph_width + 4.0 + galley.size().x;
+        let entry_width = glyph_width + 3.0 + galley.size().x;
         if x > 0.0 && x + entry_width > width {
             rows.push(Vec::new());
             x = 0.0;
@@ -167,12 +168,12 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
         for index in row {
             let (galley, color, glyph, term, label) = &galleys[index];
             let glyph_rect = egui::Rect::from_min_size(
-                Pos2::new(x, rect.center().y - 7.0),
-                Vec2::new(glyph_width, 14.0),
+                Pos2::new(x, rect.center().y - 6.5),
+                Vec2::new(glyph_width, 13.0),
             );
             glyph_ui(&painter, glyph_rect, *color, *glyph);
             let text_at = Pos2::new(
-                glyph_rect.right() + 4.0,
+                glyph_rect.right() + 3.0,
                 rect.center().y - 0.5 * galley.size().y,
             );
             painter.galley(text_at, galley.clone(), text_color);

@@ -11,6 +11,7 @@ mod caption;
 mod cell_strip;
 mod gauge;
 mod handles;
+mod labels;
 mod legend;
 mod scene_layer;
 mod strip;
@@ -78,7 +79,14 @@ pub struct PlotPanel {
     /// The cells' figures of the scene revision they were computed for (`None` inside when the
     /// majorant has too many cells to draw).
     cells: Option<(u64, Option<Vec<nullscope_core::cells::CellFigure>>)>,
+    /// The height of the panel's rows above the plot (controls, caption, strip, legend) on the
+    /// last frame: the shell leaves the plot room under them.
+    pub rows_height: f32,
 }
+
+/// The least height of the plot and its weight strip: the shell shrinks the histogram below it
+/// before the plot.
+pub const LEAST_PLOT_HEIGHT: f32 = 240.0;
 
 impl PlotPanel {
     /// Draws the strip and the plot, and handles edits made in them.
@@ -98,7 +106,9 @@ impl PlotPanel {
             spike,
             show_cells,
             cells,
+            rows_height,
         } = self;
+        let panel_top = ui.cursor().top();
 
         let revision = model.doc().revision();
         if spike.is_none_or(|(cached, _)| cached != revision) {
@@ -216,6 +226,7 @@ impl PlotPanel {
         // The legend is a row of its own: inside a plot of this height it would hide the
         // collisions near L.
         legend_ui(ui, model, &setup);
+        *rows_height = ui.cursor().top() - panel_top;
         // The decision gauge sits beside the plot, so that the eye goes from the point to the rule.
         let gauge_width = 118.0;
         let plot_width = (ui.available_width() - gauge_width - 4.0).max(200.0);
@@ -233,8 +244,9 @@ impl PlotPanel {
         } else {
             0.0
         };
+        // The plot keeps at least two thirds of what is left.
         let strip_height = if weighted {
-            (ui.available_height() - 100.0 - cell_height - spacing)
+            ((ui.available_height() - cell_height - spacing) / 3.0)
                 .clamp(36.0, weight_strip::HEIGHT)
         } else {
             0.0

@@ -138,10 +138,15 @@ pub(super) fn walk_layer_ui(
                 Text::new(
                     "",
                     PlotPoint::new(point[0], point[1]),
-                    format!("w={}", nullscope_core::describe::number(event.weight)),
+                    format!(" w={} ", nullscope_core::describe::number(event.weight)),
                 )
                 .color(Color32::from_gray(50))
-                .anchor(egui::Align2::LEFT_BOTTOM),
+                // Toward the ray's inside near its end, clear of the plot's edge and of `L`.
+                .anchor(if point[0] > 0.75 * setup.length() {
+                    egui::Align2::RIGHT_BOTTOM
+                } else {
+                    egui::Align2::LEFT_BOTTOM
+                }),
             );
         }
     }

@@ -163,8 +163,8 @@ impl Comb {
 pub(super) const COMB_POINT: EventSpec = EventSpec::new(
     EventKind::Evaluation,
     "comb point",
-    "a point of comb i at (u_i + j)·L/M: μt there adds to the comb's depth X_i, and w is e^(X_i) \
-     so far",
+    "a point of comb i at (u_i + j)·L/M: (L/M)·μt there comes off X_i, the comb's estimate of −τ, \
+     and w = e^(X_i) so far falls",
 );
 
 /// Transmittance by unbiased ray marching.

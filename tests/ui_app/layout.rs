@@ -1,0 +1,356 @@
+//! The layout at the sizes a lecturer projects at: every text that egui paints (labels, buttons,
+//! the plots' ticks, titles and legends alike, read from the painted shapes) must lie inside the
+//! window, must not be cut off by its panel, must not be elided, and must not lie over another.
+//!
+//! The check runs on every preset, for one method of each family, and on every lesson step, at
+//! 1280×720, 1366×768 and 1920×1080, and at the projector's zoom of 1.5 and 2 on 1920×1080.
+
+use std::collections::BTreeSet;
+
+use egui::epaint::{ClippedShape, Shape};
+use egui::{Rect, Vec2};
+use egui_kittest::Harness;
+use nullscope::app::{DEFAULT_ZOOM, NullscopeApp, Startup, setup_context};
+use nullscope_core::Method;
+use nullscope_core::scene::Preset;
+
+/// A screen the app is shown on: its size in pixels and the app's zoom (its default, or a
+/// projector's `--zoom`).
+#[derive(Clone, Copy, Debug)]
+pub struct Screen {
+    /// Width and height in pixels.
+    pub pixels: [f32; 2],
+    /// The zoom of every text and line.
+    pub zoom: f32,
+}
+
+impl Screen {
+    fn name(self) -> String {
+        let [width, height] = self.pixels;
+        if (self.zoom - DEFAULT_ZOOM).abs() < 1e-6 {
+            format!("{width}×{height}")
+        } else {
+            format!("{width}×{height} at zoom {}", self.zoom)
+        }
+    }
+}
+
+/// The sizes the app is shown at.
+pub const SCREENS: [Screen; 5] = [
+    Screen {
+        pixels: [1280.0, 720.0],
+        zoom: DEFAULT_ZOOM,
+    },
+    Screen {
+        pixels: [1366.0, 768.0],
+        zoom: DEFAULT_ZOOM,
+    },
+    Screen {
+        pixels: [1920.0, 1080.0],
+        zoom: DEFAULT_ZOOM,
+    },
+    Screen {
+        pixels: [1920.0, 1080.0],
+        zoom: 1.5,
+    },
+    Screen {
+        pixels: [1920.0, 1080.0],
+        zoom: 2.0,
+    },
+];
+
+/// One text as egui painted it.
+#[derive(Clone, Debug)]
+pub struct PaintedText {
+    /// What it says.
+    pub text: String,
+    /// Where its glyphs are, in points.
+    pub rect: Rect,
+    /// Where each of its rows is: a wrapped text's first row may start after another text on its
+    /// line, beside which its bounding box runs.
+    pub rows: Vec<Rect>,
+    /// The clip rectangle it was painted under (its panel, scroll area or plot).
+    pub clip: Rect,
+    /// Whether egui elided it ("…") to fit.
+    pub elided: bool,
+}
+
+impl PaintedText {
+    /// The part that shows.
+    fn visible(&self) -> Rect {
+        self.rect.intersect(self.clip)
+    }
+
+    /// Whether a row of it lies over a row of `other`, where both show.
+    fn overlaps(&self, other: &PaintedText) -> bool {
+        let clip = self.clip.intersect(other.clip);
+        self.rows.iter().any(|a| {
+            other.rows.iter().any(|b| {
+                let overlap = a.intersect(*b).intersect(clip);
+                let lower = a.height().min(b.height());
+                overlap.width() > SLACK && overlap.height() > SLACK.max(0.25 * lower)
+            })
+        })
+    }
+
+    fn shows(&self) -> bool {
+        let visible = self.visible();
+        visible.width() > 0.5 && visible.height() > 0.5
+    }
+}
+
+/// Every text painted in the last frame.
+pub fn painted_texts(shapes: &[ClippedShape]) -> Vec<PaintedText> {
+    let mut texts = Vec::new();
+    for clipped in shapes {
+        collect(&clipped.shape, clipped.clip_rect, &mut texts);
+    }
+    texts
+}
+
+fn collect(shape: &Shape, clip: Rect, texts: &mut Vec<PaintedText>) {
+    match shape {
+        Shape::Vec(shapes) => {
+            for shape in shapes {
+                collect(shape, clip, texts);
+            }
+        }
+        Shape::Text(text) => {
+            let words = text.galley.job.text.trim();
+            if words.is_empty() || text.opacity_factor == 0.0 {
+                return;
+            }
+            let rect = shape.visual_bounding_rect();
+            let rows = if text.angle == 0.0 {
+                text.galley
+                    .rows
+                    .iter()
+                    .filter(|row| !row.row.glyphs.is_empty())
+                    // The ink of the row's glyphs, not its line's height.
+                    .map(|row| {
+                        row.row
+                            .visuals
+                            .mesh_bounds
+                            .translate(text.pos.to_vec2() + row.pos.to_vec2())
+                    })
+                    .collect()
+            } else {
+                vec![rect]
+            };
+            texts.push(PaintedText {
+                text: words.to_owned(),
+                rect,
+                rows,
+                clip,
+                elided: text.galley.elided,
+            });
+        }
+        _ => {}
+    }
+}
+
+/// How far, in points, a text may reach past an edge or into another before it counts: the
+/// glyphs' bounds include a little of the line's leading.
+const SLACK: f32 = 1.5;
+
+/// What is wrong with the texts on a screen of `screen` points: each as one line that names the
+/// text, without coordinates, so that a list of them compares across runs.
+pub fn problems(texts: &[PaintedText], screen: Rect) -> BTreeSet<String> {
+    let mut found = BTreeSet::new();
+    let shown: Vec<&PaintedText> = texts.iter().filter(|text| text.shows()).collect();
+    for text in &shown {
+        let name = short(&text.text);
+        // What shows of it: a scroll area hides the rest.
+        if !screen.expand(SLACK).contains_rect(text.visible()) {
+            found.insert(format!("outside the window: \"{name}\""));
+        }
+        // Cut off at the side by its panel (a scroll area cuts rows at its top and bottom, which
+        // the scroll bar shows).
+        if text.rect.min.x < text.clip.min.x - SLACK || text.rect.max.x > text.clip.max.x + SLACK {
+            found.insert(format!("cut off: \"{name}\""));
+        }
+        if text.elided {
+            found.insert(format!("elided: \"{name}\""));
+        }
+    }
+    for (i, a) in shown.iter().enumerate() {
+        for b in &shown[i + 1..] {
+            if a.overlaps(b) {
+                let (first, second) = {
+                    let (x, y) = (short(&a.text), short(&b.text));
+                    if x <= y { (x, y) } else { (y, x) }
+                };
+                let mut problem = format!("overlap: \"{first}\" and \"{second}\"");
+                if std::env::var_os("LAYOUT_RECTS").is_some() {
+                    problem.push_str(&format!(" at {:?} and {:?}", a.rect, b.rect));
+                }
+                found.insert(problem);
+            }
+        }
+    }
+    found
+}
+
+/// A text as a problem names it: its first line, at most 40 characters, with the digits of
+/// running figures masked, so that a count that moves does not make a new problem.
+fn short(text: &str) -> String {
+    let line = text.lines().next().unwrap_or_default();
+    let masked: String = line
+        .chars()
+        .map(|c| if c.is_ascii_digit() { '#' } else { c })
+        .collect();
+    let mut cut: String = masked.chars().take(40).collect();
+    if masked.chars().count() > 40 {
+        cut.push('…');
+    }
+    cut
+}
+
+/// The app at `screen`, walks on the UI thread.
+pub fn harness_at(screen: Screen) -> Harness<'static, NullscopeApp> {
+    let [width, height] = screen.pixels;
+    let zoom = screen.zoom;
+    let mut harness = Harness::builder()
+        .with_size(Vec2::new(width, height))
+        .with_step_dt(1.0 / 60.0)
+        .with_context_setup(move |ctx| {
+            setup_context(ctx);
+            ctx.set_zoom_factor(zoom);
+        })
+        .build_ui_state(
+            |ui, app: &mut NullscopeApp| app.ui_root(ui),
+            NullscopeApp::time_sliced(),
+        );
+    harness.run_steps(3);
+    harness
+}
+
+/// The problems of the frame on screen, each prefixed by where it was seen.
+fn frame_problems(harness: &Harness<'static, NullscopeApp>, place: &str) -> BTreeSet<String> {
+    let screen = harness.ctx.content_rect();
+    problems(&painted_texts(&harness.output().shapes), screen)
+        .into_iter()
+        .map(|problem| format!("{place}: {problem}"))
+        .collect()
+}
+
+/// The methods each scene is looked at with: one of each family, and those that draw a strip or a
+/// panel of their own (the weights, the points in no order, the light's pdfs, the channels).
+fn methods_for(preset: &str) -> Vec<Method> {
+    let mut methods = vec![
+        Method::Delta,
+        Method::Ratio,
+        Method::WeightedDelta,
+        Method::UnbiasedRayMarching,
+    ];
+    match preset {
+        "point-light" => methods.extend([Method::Equiangular, Method::LightTracking]),
+        "rgb-cloud" => methods.push(Method::Spectral),
+        "overlapping" => methods.push(Method::Overlapping),
+        "step" => methods.push(Method::Decomposition),
+        _ => {}
+    }
+    methods
+}
+
+/// Every problem of every scene, method and lesson step at `screen`.
+fn screen_problems(screen: Screen) -> BTreeSet<String> {
+    let size = screen.name();
+    let mut found = BTreeSet::new();
+    let mut harness = harness_at(screen);
+    for preset in Preset::all() {
+        for method in methods_for(preset.id) {
+            let app = harness.state_mut();
+            app.model.load_preset(preset.id);
+            app.model.set_method(method);
+            // The walk on screen, some of its events shown.
+            harness.run_steps(40);
+            let place = format!("{size}, {}, {}", preset.id, method.name());
+            found.extend(frame_problems(&harness, &place));
+            // Many walks: the histogram and the running estimate.
+            harness.state_mut().model.set_accumulate(true);
+            harness.run_steps(20);
+            found.extend(frame_problems(&harness, &format!("{place}, run many")));
+            harness.state_mut().model.set_accumulate(false);
+            harness.run_steps(1);
+        }
+    }
+    let lesson = nullscope_core::lesson::Lesson::find("course")
+        .expect("shipped")
+        .expect("valid");
+    let steps = lesson.steps.len();
+    harness.state_mut().start(&Startup {
+        lesson: Some(lesson),
+        ..Startup::default()
+    });
+    for step in 0..steps {
+        harness.state_mut().lesson_panel.go_to(step);
+        harness.run_steps(30);
+        found.extend(frame_problems(
+            &harness,
+            &format!("{size}, lesson step {}", step + 1),
+        ));
+    }
+    found
+}
+
+/// Every text fits, whole and alone, at every size, on every scene with each family's methods
+/// and on every lesson step. A failure lists every problem it saw, each with where.
+#[test]
+fn every_text_fits_whole_and_alone_at_every_size() {
+    let mut found = Vec::new();
+    for screen in SCREENS {
+        found.extend(screen_problems(screen));
+    }
+    assert!(
+        found.is_empty(),
+        "{} layout problem(s):\n{}",
+        found.len(),
+        found.join("\n")
+    );
+}
+
+/// The checker sees what it must: a text past the window, one cut off by its panel, an elided
+/// one, and two on top of each other, and nothing in a clean frame.
+#[test]
+fn the_layout_check_catches_cut_overlapping_and_elided_texts() {
+    let screen = Rect::from_min_size(egui::Pos2::ZERO, Vec2::new(200.0, 100.0));
+    let text = |text: &str, rect: Rect, clip: Rect, elided: bool| PaintedText {
+        text: text.to_owned(),
+        rect,
+        rows: vec![rect],
+        clip,
+        elided,
+    };
+    let at = |x: f32, y: f32| Rect::from_min_size(egui::Pos2::new(x, y), Vec2::new(40.0, 12.0));
+    let clean = [
+        text("a", at(0.0, 0.0), screen, false),
+        text("b", at(50.0, 0.0), screen, false),
+        text("c", at(0.0, 20.0), screen, false),
+    ];
+    assert!(
+        problems(&clean, screen).is_empty(),
+        "{:?}",
+        problems(&clean, screen)
+    );
+    let panel = Rect::from_min_max(egui::Pos2::ZERO, egui::Pos2::new(60.0, 100.0));
+    let bad = [
+        text("past", at(180.0, 0.0), Rect::EVERYTHING, false),
+        text("cut", at(40.0, 40.0), panel, false),
+        text("elid…", at(0.0, 80.0), screen, true),
+        text("one", at(100.0, 60.0), screen, false),
+        text("two", at(110.0, 62.0), screen, false),
+        // Scrolled out of its panel: not shown, not a problem.
+        text("hidden", at(100.0, 40.0), panel, false),
+    ];
+    let found: Vec<String> = problems(&bad, screen).into_iter().collect();
+    assert_eq!(
+        found,
+        [
+            "cut off: \"cut\"",
+            "elided: \"elid…\"",
+            "outside the window: \"past\"",
+            "overlap: \"one\" and \"two\"",
+        ],
+    );
+}
