@@ -117,6 +117,21 @@ pub fn run_slice(job: &Job, budget: Duration) -> Slice {
     }
 }
 
+/// Runs the next `walks` walks of `job` in one batch.
+fn run_counted(job: &Job, walks: u64) -> Slice {
+    let start = Instant::now();
+    let mut accumulator = Accumulator::for_setup(job.prepared.setup(), HISTOGRAM_BINS);
+    let first = job.next_walk.fetch_add(walks, Ordering::Relaxed);
+    run_range_unkept(&job.prepared, job.seed, first, walks, &mut accumulator);
+    let elapsed = start.elapsed();
+    Slice {
+        generation: job.generation,
+        accumulator,
+        elapsed,
+        busy: elapsed,
+    }
+}
+
 enum Command {
     /// Run a job.
     Start(Job),
@@ -131,7 +146,12 @@ enum Backend {
         slices: Receiver<Slice>,
     },
     /// The UI thread, one slice per frame.
-    Sliced { job: Option<Job> },
+    Sliced {
+        /// The job.
+        job: Option<Job>,
+        /// Walks per slice for a deterministic run (the tests'); `None`: a time budget.
+        walks: Option<u64>,
+    },
 }
 
 /// The running estimate after some number of walks: one point of the convergence plot.
@@ -201,7 +221,10 @@ impl Engine {
             commands.push(command_sender);
         }
         let backend = if commands.is_empty() {
-            Backend::Sliced { job: None }
+            Backend::Sliced {
+                job: None,
+                walks: None,
+            }
         } else {
             Backend::Threads { commands, slices }
         };
@@ -210,7 +233,19 @@ impl Engine {
 
     /// An engine that runs on the UI thread, a slice per [`Engine::pump`].
     pub fn time_sliced() -> Self {
-        Self::with_backend(Backend::Sliced { job: None })
+        Self::with_backend(Backend::Sliced {
+            job: None,
+            walks: None,
+        })
+    }
+
+    /// An engine that runs `walks` walks on the UI thread per [`Engine::pump`], whatever the time
+    /// they take: the same statistics on every run, for tests of what the screen shows.
+    pub fn counted(walks: u64) -> Self {
+        Self::with_backend(Backend::Sliced {
+            job: None,
+            walks: Some(walks.max(1)),
+        })
     }
 
     fn with_backend(backend: Backend) -> Self {
@@ -276,7 +311,7 @@ impl Engine {
                     let _ = worker.send(Command::Start(job.clone()));
                 }
             }
-            Backend::Sliced { job: sliced } => *sliced = Some(job.clone()),
+            Backend::Sliced { job: sliced, .. } => *sliced = Some(job.clone()),
         }
         self.job = Some(job);
     }
@@ -300,7 +335,7 @@ impl Engine {
                     let _ = worker.send(Command::Stop);
                 }
             }
-            Backend::Sliced { job } => *job = None,
+            Backend::Sliced { job, .. } => *job = None,
         }
     }
 
@@ -373,9 +408,12 @@ impl Engine {
                     slices.push(slice);
                 }
             }
-            Backend::Sliced { job } => {
+            Backend::Sliced { job, walks } => {
                 if let Some(job) = job {
-                    slices.push(run_slice(job, budget));
+                    slices.push(match walks {
+                        Some(walks) => run_counted(job, *walks),
+                        None => run_slice(job, budget),
+                    });
                 }
             }
         }

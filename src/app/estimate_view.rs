@@ -12,6 +12,7 @@ use nullscope_core::report::VarianceReport;
 use super::engine::ConvergencePoint;
 use super::glossary::{Term, explain_rect, explained};
 use super::palette;
+use super::plot::{Glyph, legend_rows_ui};
 
 /// What the number line shows.
 pub struct EstimateLine<'a> {
@@ -331,15 +332,39 @@ pub fn convergence_ui(
             }))
             .fold(1e-12 * exact.abs().max(1e-300), f64::max)
             * 1.2;
+    let legend_top = ui.cursor().top();
+    let mut entries = vec![
+        (
+            "running estimate".to_owned(),
+            palette::ESCAPE,
+            Glyph::Line,
+            None,
+        ),
+        (format!("exact {name}"), palette::EXACT, Glyph::Line, None),
+    ];
+    if sigma_one.is_some() {
+        entries.push((
+            "exact ± 2σ/√N (about 95 %)".to_owned(),
+            palette::EXACT.gamma_multiply(0.3),
+            Glyph::Band,
+            Some(Term::Sigma),
+        ));
+    }
+    legend_rows_ui(ui, entries);
+    let height = (size[1] - (ui.cursor().top() - legend_top)).max(60.0);
     let response = super::plot::still_plot(id.to_owned())
         .width(size[0])
-        .height(size[1])
+        .height(height)
         .x_grid_spacer(egui_plot::log_grid_spacer(10))
         .x_axis_formatter(walks_label)
         .y_axis_formatter(|mark, _| with_decimals(mark.value, mark.step_size.abs()))
         .x_axis_label("walks N (log scale)")
-        .y_axis_label(name.to_owned())
-        .legend(super::plot::small_legend())
+        // The legend names the axis too: on a short plot its ticks need the room.
+        .y_axis_label(if height < 140.0 {
+            String::new()
+        } else {
+            name.to_owned()
+        })
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
                 [first - 0.05, exact - spread],

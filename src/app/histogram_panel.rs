@@ -11,7 +11,7 @@ use super::glossary::{Term, explained};
 use super::light_panel::LightPanel;
 use super::model::Model;
 use super::palette;
-use super::plot::{DENSITY_SAMPLES, density_plot, probability_plot};
+use super::plot::{DENSITY_SAMPLES, Glyph, density_plot, legend_rows_ui, probability_plot};
 use nullscope_core::exact;
 use nullscope_core::{CHANNEL_NAMES, Family};
 
@@ -192,6 +192,20 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
             }
         })
     });
+    let mut entries = Vec::new();
+    for (channel, name) in super::plot::CHANNEL_WORDS.iter().enumerate() {
+        let color = palette::channel(channel);
+        if densities.is_some() {
+            entries.push((
+                format!("histogram, {name}"),
+                color.gamma_multiply(0.8),
+                Glyph::Line,
+                None,
+            ));
+        }
+        entries.push((format!("exact μt·T, {name}"), color, Glyph::Dashed, None));
+    }
+    legend_rows_ui(ui, entries);
     let available = ui.available_size();
     let side_width = 230.0_f32.min(available.x * 0.35);
     ui.horizontal(|ui| {
@@ -201,7 +215,6 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                 (available.x - side_width - 12.0).max(100.0),
                 available.y.max(60.0),
             ],
-            egui_plot::Corner::RightTop,
             "distance t of the real collision",
         )
         .show(ui, |plot_ui| {
@@ -449,11 +462,41 @@ impl HistogramPanel {
                     );
                     return;
                 }
+                let legend_top = ui.cursor().top();
+                legend_rows_ui(
+                    ui,
+                    vec![
+                        (
+                            "histogram of the samples".to_owned(),
+                            palette::HISTOGRAM,
+                            Glyph::Band,
+                            None,
+                        ),
+                        (
+                            "exact density μt·T".to_owned(),
+                            palette::EXACT,
+                            Glyph::Line,
+                            None,
+                        ),
+                        (
+                            "below: histogram − exact".to_owned(),
+                            palette::HISTOGRAM,
+                            Glyph::Line,
+                            None,
+                        ),
+                        (
+                            "±2σ of each bin".to_owned(),
+                            palette::EXACT.gamma_multiply(0.45),
+                            Glyph::Line,
+                            None,
+                        ),
+                    ],
+                );
+                let height = (height - (ui.cursor().top() - legend_top)).max(80.0);
                 let residual_height = (height * 0.4).clamp(56.0, 110.0);
                 density_plot(
                     "histogram",
                     [main_width, height - residual_height - 4.0],
-                    egui_plot::Corner::RightTop,
                     "",
                 )
                 .show_axes([false, true])

@@ -8,7 +8,7 @@ use egui_plot::{Line, PlotBounds};
 use super::estimate_view::{self};
 use super::model::Model;
 use super::palette;
-use super::plot::{DENSITY_SAMPLES, density_plot};
+use super::plot::{DENSITY_SAMPLES, Glyph, density_plot, legend_rows_ui};
 use nullscope_core::exact;
 
 /// The light panel's own state: its curves, computed once per scene, and the drawing gesture.
@@ -133,6 +133,35 @@ fn light_panel_ui(
             .small(),
         );
     });
+    legend_rows_ui(
+        ui,
+        vec![
+            (
+                "integrand T·μs·f (what L_ss sums)".to_owned(),
+                palette::EXACT,
+                Glyph::Line,
+                None,
+            ),
+            (
+                "free-path pdf μt·T".to_owned(),
+                palette::SIGMA_T,
+                Glyph::Line,
+                None,
+            ),
+            (
+                "equiangular pdf, proportional to 1/d²".to_owned(),
+                palette::LIGHT,
+                Glyph::Line,
+                None,
+            ),
+            (
+                "drawn pdf (drag to draw)".to_owned(),
+                palette::SCATTERING,
+                Glyph::Dashed,
+                None,
+            ),
+        ],
+    );
     // Room for the top tick's label, which the plot draws half above its frame.
     ui.add_space(6.0);
     let available = ui.available_size();
@@ -146,7 +175,6 @@ fn light_panel_ui(
                 (available.x - side_width - 12.0).max(100.0),
                 available.y.max(60.0),
             ],
-            egui_plot::Corner::LeftTop,
             "distance y along the ray",
         )
         .show(ui, |plot_ui| {

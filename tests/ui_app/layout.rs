@@ -10,6 +10,7 @@ use std::collections::BTreeSet;
 use egui::epaint::{ClippedShape, Shape};
 use egui::{Rect, Vec2};
 use egui_kittest::Harness;
+use nullscope::app::engine::Engine;
 use nullscope::app::{DEFAULT_ZOOM, NullscopeApp, Startup, setup_context};
 use nullscope_core::Method;
 use nullscope_core::scene::Preset;
@@ -156,6 +157,12 @@ const SLACK: f32 = 1.5;
 /// What is wrong with the texts on a screen of `screen` points: each as one line that names the
 /// text, without coordinates, so that a list of them compares across runs.
 pub fn problems(texts: &[PaintedText], screen: Rect) -> BTreeSet<String> {
+    problems_with(texts, screen, false)
+}
+
+/// [`problems`], with the rectangles of overlapping texts when `with_rects` (for working on the
+/// layout: `LAYOUT_RECTS=1`).
+fn problems_with(texts: &[PaintedText], screen: Rect, with_rects: bool) -> BTreeSet<String> {
     let mut found = BTreeSet::new();
     let shown: Vec<&PaintedText> = texts.iter().filter(|text| text.shows()).collect();
     for text in &shown {
@@ -181,7 +188,7 @@ pub fn problems(texts: &[PaintedText], screen: Rect) -> BTreeSet<String> {
                     if x <= y { (x, y) } else { (y, x) }
                 };
                 let mut problem = format!("overlap: \"{first}\" and \"{second}\"");
-                if std::env::var_os("LAYOUT_RECTS").is_some() {
+                if with_rects {
                     problem.push_str(&format!(" at {:?} and {:?}", a.rect, b.rect));
                 }
                 found.insert(problem);
@@ -217,9 +224,10 @@ pub fn harness_at(screen: Screen) -> Harness<'static, NullscopeApp> {
             setup_context(ctx);
             ctx.set_zoom_factor(zoom);
         })
+        // A fixed number of walks a frame, so that every run shows the same figures.
         .build_ui_state(
             |ui, app: &mut NullscopeApp| app.ui_root(ui),
-            NullscopeApp::time_sliced(),
+            NullscopeApp::with_saved(None, Engine::counted(20_000)),
         );
     harness.run_steps(3);
     harness
@@ -228,7 +236,8 @@ pub fn harness_at(screen: Screen) -> Harness<'static, NullscopeApp> {
 /// The problems of the frame on screen, each prefixed by where it was seen.
 fn frame_problems(harness: &Harness<'static, NullscopeApp>, place: &str) -> BTreeSet<String> {
     let screen = harness.ctx.content_rect();
-    problems(&painted_texts(&harness.output().shapes), screen)
+    let with_rects = std::env::var_os("LAYOUT_RECTS").is_some();
+    problems_with(&painted_texts(&harness.output().shapes), screen, with_rects)
         .into_iter()
         .map(|problem| format!("{place}: {problem}"))
         .collect()

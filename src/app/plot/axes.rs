@@ -65,13 +65,9 @@ pub(crate) fn small_legend() -> egui_plot::Legend {
         .text_style(egui::TextStyle::Small)
 }
 
-/// A fixed plot of densities along the ray, `size` points, with its legend in `corner`.
-pub(crate) fn density_plot(
-    id: &str,
-    size: [f32; 2],
-    corner: egui_plot::Corner,
-    x_label: &str,
-) -> egui_plot::Plot<'static> {
+/// A fixed plot of densities along the ray, `size` points. Its legend is a row of its own
+/// ([`super::legend_rows_ui`]), off the data.
+pub(crate) fn density_plot(id: &str, size: [f32; 2], x_label: &str) -> egui_plot::Plot<'static> {
     still_plot(id.to_owned())
         .y_grid_spacer(nice_grid_spacer())
         .y_axis_formatter(axis_label)
@@ -79,11 +75,6 @@ pub(crate) fn density_plot(
         .x_axis_formatter(axis_label)
         .width(size[0])
         .height(size[1])
-        .legend(
-            egui_plot::Legend::default()
-                .position(corner)
-                .text_style(egui::TextStyle::Small),
-        )
         .x_axis_label(x_label.to_owned())
         .y_axis_label("density")
 }

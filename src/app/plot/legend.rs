@@ -13,7 +13,7 @@ use nullscope_core::Setup;
 
 /// How a legend entry is drawn.
 #[derive(Clone, Copy, Debug)]
-enum Glyph {
+pub(crate) enum Glyph {
     /// A solid line.
     Line,
     /// A dashed line.
@@ -131,7 +131,23 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
             Term::EarlierWalks,
         ));
     }
-    // Laid out by hand: each entry (glyph and label) stays whole, and rows break between them.
+    legend_rows_ui(
+        ui,
+        entries
+            .into_iter()
+            .map(|(label, color, glyph, term)| (label, color, glyph, Some(term)))
+            .collect(),
+    );
+}
+
+/// A legend on wrapped rows, laid out by hand: each entry (its glyph, drawn as its item is: a line
+/// for a line, a band for a band, the marker for a marker, and its label) stays whole, rows break
+/// between entries, and an entry with a glossary term explains it on hover. Above or beside a
+/// plot, it never covers the data.
+pub(crate) fn legend_rows_ui(
+    ui: &mut egui::Ui,
+    entries: Vec<(String, Color32, Glyph, Option<Term>)>,
+) {
     let font = egui::TextStyle::Small.resolve(ui.style());
     let text_color = ui.visuals().text_color();
     // Tight enough that a 1280-point window holds the legend of most methods in two rows.
@@ -181,7 +197,9 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
                 Pos2::new(x, rect.top()),
                 Pos2::new(text_at.x + galley.size().x, rect.bottom()),
             );
-            explain_rect(ui, entry, label, *term);
+            if let Some(term) = term {
+                explain_rect(ui, entry, label, *term);
+            }
             x = text_at.x + galley.size().x + gap;
         }
     }

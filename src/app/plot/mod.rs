@@ -32,6 +32,7 @@ pub(crate) use axes::{
 };
 pub use gauge::{GaugeParts, gauge_parts};
 pub use handles::Handle;
+pub(crate) use legend::{Glyph, legend_rows_ui};
 pub use scene_layer::{CHANNEL_WORDS, shown_handles};
 
 use caption::{caption_ui, weights_row_ui};
@@ -251,7 +252,14 @@ impl PlotPanel {
         } else {
             0.0
         };
-        let plot_height = (ui.available_height() - strip_height - cell_height - spacing).max(100.0);
+        let strip_legend = if weighted {
+            weight_strip::LEGEND_HEIGHT
+        } else {
+            0.0
+        };
+        let plot_height =
+            (ui.available_height() - strip_height - strip_legend - cell_height - spacing)
+                .max(100.0);
         let (response, gauge_rect) = ui
             .horizontal(|ui| {
                 let response = still_plot("extinction")

@@ -6,8 +6,10 @@
 
 use egui_plot::{Line, LineStyle, PlotBounds, Points};
 
-use super::axes::{axis_label, nice_grid_spacer, small_legend, still_plot};
+use super::axes::{axis_label, nice_grid_spacer, still_plot};
+use super::legend::{Glyph, legend_rows_ui};
 use super::walk_layer::kind_color;
+use crate::app::glossary::Term;
 use crate::app::model::Model;
 use crate::app::palette;
 use nullscope_core::{Event, EventKind, Setup};
@@ -122,6 +124,31 @@ pub(super) fn weight_strip_ui(
         .fold(0.0, f64::min)
         .min(0.0)
         - 0.08 * top;
+    // The legend above the strip, each name once: off the steps it names.
+    let mut entries: Vec<(String, egui::Color32, Glyph, Option<Term>)> = Vec::new();
+    for (name, color, _) in &weight_steps {
+        if !entries.iter().any(|(shown, ..)| shown == name) {
+            entries.push((name.clone(), *color, Glyph::Line, Some(Term::Weight)));
+        }
+    }
+    if entries.is_empty() {
+        // Before the walk's first step: what the strip will show.
+        entries.push((
+            "w, the walk's weight".to_owned(),
+            palette::SIGMA_T,
+            Glyph::Line,
+            Some(Term::Weight),
+        ));
+    }
+    if !estimate_steps.is_empty() {
+        entries.push((
+            "running estimate".to_owned(),
+            palette::ESCAPE,
+            Glyph::Dashed,
+            None,
+        ));
+    }
+    let height = strip_legend_ui(ui, width, height, entries);
     let response = weight_strip_plot(width, height).show(ui, |plot_ui| {
         plot_ui.set_plot_bounds(PlotBounds::from_min_max(
             [-0.02 * length, bottom],
@@ -176,6 +203,25 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
         (low.min(v), high.max(v))
     });
     let span = (high - low).max(1e-12);
+    let height = strip_legend_ui(
+        ui,
+        width,
+        height,
+        vec![
+            (
+                "w at each evaluation point".to_owned(),
+                palette::NULL,
+                Glyph::Filled(egui_plot::MarkerShape::Circle),
+                Some(Term::Evaluation),
+            ),
+            (
+                "running estimate".to_owned(),
+                palette::ESCAPE,
+                Glyph::Dashed,
+                None,
+            ),
+        ],
+    );
     let response = weight_strip_plot(width, height).show(ui, |plot_ui| {
         plot_ui.set_plot_bounds(PlotBounds::from_min_max(
             [-0.02 * length, low - 0.08 * span],
@@ -213,7 +259,7 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
 }
 
 /// The strip's plot under the central one: `w` on the y axis, the t axis left to the plot above
-/// (its numbers there are enough), and a small legend.
+/// (its numbers there are enough); its legend is a row above it.
 fn weight_strip_plot(width: f32, height: f32) -> egui_plot::Plot<'static> {
     still_plot("weight strip")
         .width(width)
@@ -225,7 +271,26 @@ fn weight_strip_plot(width: f32, height: f32) -> egui_plot::Plot<'static> {
         .y_axis_label("w")
         .show_axes([false, true])
         .show_x(false)
-        .legend(small_legend())
+}
+
+/// The height the plot leaves for the strip's legend row, above the strip's own `height`.
+pub(super) const LEGEND_HEIGHT: f32 = 20.0;
+
+/// The strip's legend row, `width` wide, over the strip; returns the height of the strip's plot
+/// (`height`, less what a legend of more than one row takes past [`LEGEND_HEIGHT`]).
+fn strip_legend_ui(
+    ui: &mut egui::Ui,
+    width: f32,
+    height: f32,
+    entries: Vec<(String, egui::Color32, Glyph, Option<Term>)>,
+) -> f32 {
+    let top = ui.cursor().top();
+    ui.scope(|ui| {
+        ui.set_max_width(width);
+        legend_rows_ui(ui, entries);
+    });
+    let legend = ui.cursor().top() - top;
+    (height - (legend - LEGEND_HEIGHT).max(0.0)).max(36.0)
 }
 
 /// The ring around the point under test.
