@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
-# Screenshots of the app on every preset, under Xvfb: tools/screenshots.sh [OUT_DIR]
+# Screenshots of the app on every preset and every lesson step, under Xvfb:
+#   tools/screenshots.sh [OUT_DIR] [WIDTHxHEIGHT]
+# The window fits the screen (a first start), 1920x1080 by default; the classroom's sizes too:
+#   tools/screenshots.sh assets/screenshots/1280x720 1280x720
 # Needs: xvfb imagemagick (Debian packages) and a release build (cargo build --release).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-assets/screenshots}"
+size="${2:-1920x1080}"
 mkdir -p "$out"
 display=":97"
-Xvfb "$display" -screen 0 1280x800x24 -nolisten tcp >/dev/null 2>&1 &
+Xvfb "$display" -screen 0 "${size}x24" -nolisten tcp >/dev/null 2>&1 &
 xvfb=$!
 trap 'kill "$xvfb" 2>/dev/null || true' EXIT
 sleep 1
@@ -43,10 +47,9 @@ shot "point-light-pdfs" 10 point-light --method equiangular --run-many
 shot "residual-non-bounding" 12 non-bounding --method delta --run-many
 shot "weight-strip-ratio" 10 step --method ratio --run-many
 shot "thin-spike-zoom" 9 thin-spike --method ray-marching
-command=lesson shot "lesson-step-1" 8 course --step 1
-command=lesson shot "lesson-step-3" 12 course --step 3
-command=lesson shot "lesson-step-5" 10 course --step 5
-command=lesson shot "lesson-step-7" 10 course --step 7
+for step in 1 2 3 4 5 6 7 8 9 10 11; do
+  command=lesson shot "lesson-step-$step" 10 course --step "$step"
+done
 shot "compare" 45 step --compare
 shot "sweep" 40 step --method ratio --sweep
 shot "renderer-ray" 8 assets/rays/density.csv --majorant assets/rays/segments.csv --method ratio
