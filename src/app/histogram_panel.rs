@@ -463,35 +463,37 @@ impl HistogramPanel {
                     return;
                 }
                 let legend_top = ui.cursor().top();
-                legend_rows_ui(
-                    ui,
-                    vec![
+                // What is drawn, and only that: before any walk, the exact density alone.
+                let mut entries = vec![(
+                    "exact density μt·T".to_owned(),
+                    palette::EXACT,
+                    Glyph::Line,
+                    None,
+                )];
+                if histogram.is_some() {
+                    entries.insert(
+                        0,
                         (
                             "histogram of the samples".to_owned(),
                             palette::HISTOGRAM,
                             Glyph::Band,
                             None,
                         ),
-                        (
-                            "exact density μt·T".to_owned(),
-                            palette::EXACT,
-                            Glyph::Line,
-                            None,
-                        ),
-                        (
-                            "below: histogram − exact".to_owned(),
-                            palette::HISTOGRAM,
-                            Glyph::Line,
-                            None,
-                        ),
-                        (
-                            "±2σ of each bin".to_owned(),
-                            palette::EXACT.gamma_multiply(0.45),
-                            Glyph::Line,
-                            None,
-                        ),
-                    ],
-                );
+                    );
+                    entries.push((
+                        "below: histogram − exact".to_owned(),
+                        palette::HISTOGRAM,
+                        Glyph::Line,
+                        None,
+                    ));
+                    entries.push((
+                        "±2σ of each bin".to_owned(),
+                        palette::EXACT.gamma_multiply(0.45),
+                        Glyph::Line,
+                        None,
+                    ));
+                }
+                legend_rows_ui(ui, entries);
                 let height = (height - (ui.cursor().top() - legend_top)).max(80.0);
                 let residual_height = (height * 0.4).clamp(56.0, 110.0);
                 density_plot(

@@ -412,24 +412,30 @@ impl NullscopeApp {
                 .default_size(350.0)
                 .min_size(280.0)
                 .show(ui, |ui| {
-                    egui::ScrollArea::vertical().show(ui, |ui| {
-                        // A lesson leads the side panel: its text, then the controls it names, and
-                        // the plot keeps the whole width and height of the window's centre.
-                        if show_lesson {
-                            lesson_panel.ui(ui, model);
-                            if !show_controls {
-                                return;
+                    // The bar always drawn: a panel cut by the window's bottom must say it
+                    // scrolls.
+                    egui::ScrollArea::vertical()
+                        .scroll_bar_visibility(
+                            egui::scroll_area::ScrollBarVisibility::AlwaysVisible,
+                        )
+                        .show(ui, |ui| {
+                            // A lesson leads the side panel: its text, then the controls it names, and
+                            // the plot keeps the whole width and height of the window's centre.
+                            if show_lesson {
+                                lesson_panel.ui(ui, model);
+                                if !show_controls {
+                                    return;
+                                }
+                                ui.separator();
                             }
+                            scene_panel::preset_ui(ui, model);
                             ui.separator();
-                        }
-                        scene_panel::preset_ui(ui, model);
-                        ui.separator();
-                        method_panel.ui(ui, model);
-                        ui.separator();
-                        majorant_panel.ui(ui, model);
-                        ui.separator();
-                        scene_panel.ui(ui, model);
-                    });
+                            method_panel.ui(ui, model);
+                            ui.separator();
+                            majorant_panel.ui(ui, model);
+                            ui.separator();
+                            scene_panel.ui(ui, model);
+                        });
                 });
         }
         let central = egui::CentralPanel::default().show(ui, |ui| {

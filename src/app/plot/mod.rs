@@ -269,7 +269,7 @@ impl PlotPanel {
                     .y_axis_formatter(axis_label)
                     .x_grid_spacer(nice_grid_spacer())
                     .x_axis_formatter(axis_label)
-                    .x_axis_label("distance t along the ray")
+                    .x_axis_label("distance t along the ray, from 0 to its end L")
                     .y_axis_label(if plot_height < 170.0 {
                         "extinction"
                     } else {
