@@ -128,14 +128,16 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         Pos2::new(rect.right(), bar.top() - 2.0),
     ));
     labels.reserve(bar.expand(1.0));
+    // The marker's name has its own place under the bar, kept from the parts' labels.
     if !testing {
-        labels.paint(
-            Pos2::new(bar.left() - 4.0, bar.bottom() + 1.0),
+        let name = painter.text(
+            Pos2::new(bar.left() - 4.0, bar.bottom() + 2.0),
             egui::Align2::LEFT_TOP,
             &gauge.marker_label,
             font.clone(),
             Color32::BLACK,
         );
+        labels.reserve(name);
     }
     let mut below = 0.0;
     for (share, label, color) in &gauge.parts {

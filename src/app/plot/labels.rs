@@ -44,7 +44,9 @@ impl<'a> Labels<'a> {
         let galley = self.painter.layout_no_wrap(text.to_string(), font, color);
         let wanted = anchor.anchor_size(pos, galley.size());
         let step = galley.size().y * 0.5;
-        let rect = (0..40)
+        // At most a row and a half from where it was asked for: further, it would name
+        // something else.
+        let rect = (0..4)
             .flat_map(|k| [k as f32 * step, -(k as f32) * step])
             .map(|dy| wanted.translate(Vec2::new(0.0, dy)))
             .find(|rect| self.free(*rect))?;

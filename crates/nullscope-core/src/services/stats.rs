@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::media::spectrum::CHANNELS;
+use crate::media::spectrum::{CHANNELS, Rgb};
 use crate::walk::methods::{FreePathSample, Prepared, Setup, WalkResult, WalkSink};
 use crate::walk::methods::{RgbSample, RgbWalk};
 use crate::walk::trace::{EventKind, NoTrace};
@@ -385,13 +385,28 @@ impl Histogram {
         self.weights_squared[bin] += to_bin * to_bin;
     }
 
+    /// Adds the samples of a chromatic walk with the mean of their weights over the channels: one
+    /// sample of the histogram, which then estimates the mean of the channels' densities (a walk
+    /// per channel gives three samples, each weighted in its own channel).
+    #[inline]
+    pub fn push_mean(&mut self, walk: &RgbWalk) {
+        self.push_weighted(walk, crate::media::spectrum::mean);
+    }
+
     /// Adds the samples of a chromatic walk with their weights in `channel`: one sample of the
     /// histogram, whatever the number of the walk's samples.
     #[inline]
     pub fn push_channel(&mut self, walk: &RgbWalk, channel: usize) {
+        self.push_weighted(walk, |weights| weights[channel]);
+    }
+
+    /// Adds the samples of a chromatic walk, each with `weight` of its weights: one sample of the
+    /// histogram.
+    #[inline]
+    fn push_weighted(&mut self, walk: &RgbWalk, weight: impl Fn(Rgb) -> f64) {
         self.samples += 1;
         for sample in walk.samples.iter().flatten() {
-            let weight = sample.weights[channel];
+            let weight = weight(sample.weights);
             if weight == 0.0 {
                 continue;
             }
@@ -548,7 +563,6 @@ impl Accumulator {
         self.tentative += u64::from(walk.tentative);
         self.lookups += u64::from(walk.lookups);
         self.capped += u64::from(walk.capped);
-        let summary = walk.grey_summary();
         for sample in walk.samples.iter().flatten() {
             match sample.event {
                 EventKind::Absorption => self.absorptions += 1,
@@ -556,8 +570,8 @@ impl Accumulator {
                 _ => self.escapes += 1,
             }
         }
-        if let Some(sample) = &summary.sample {
-            self.histogram.push(sample);
+        if walk.samples.iter().any(Option::is_some) {
+            self.histogram.push_mean(walk);
         }
         if let Some(channels) = &mut self.channels {
             channels.push(walk);
