@@ -314,7 +314,11 @@ impl GlossaryWindow {
                         let info = method.info();
                         ui.horizontal_wrapped(|ui| {
                             ui.label(egui::RichText::new(info.name).strong());
-                            ui.label(format!("{} ({})", info.summary, method_traits(info)));
+                            ui.label(format!(
+                                "{} ({})",
+                                info.summary,
+                                method_tags(info).join(", ")
+                            ));
                         });
                         ui.add_space(2.0);
                     }
@@ -323,22 +327,27 @@ impl GlossaryWindow {
     }
 }
 
-/// What kind of method it is, in a few words: its family, and whether it needs a bounding
-/// majorant or a control.
-fn method_traits(info: &nullscope_core::MethodInfo) -> String {
-    let mut traits = vec![match info.family {
+/// What kind of method it is, in a few words each: its family, and whether it needs a bounding
+/// majorant, weights its samples, uses the control, or is biased by construction.
+pub fn method_tags(info: &nullscope_core::MethodInfo) -> Vec<&'static str> {
+    let mut tags = vec![match info.family {
         nullscope_core::Family::FreePath => "samples free paths",
         nullscope_core::Family::Transmittance => "estimates T(L) only",
-        nullscope_core::Family::Light => "estimates L_ss toward the light",
+        nullscope_core::Family::Light => {
+            "estimates L_ss, the light singly scattered toward the eye"
+        }
     }];
     if info.needs_bound {
-        traits.push("needs a bounding majorant");
+        tags.push("needs a bounding majorant");
+    }
+    if info.weighted {
+        tags.push("weighted samples");
     }
     if info.uses_control {
-        traits.push("uses the control μc");
+        tags.push("uses the control μc");
     }
     if info.biased {
-        traits.push("biased");
+        tags.push("biased by construction");
     }
-    traits.join(", ")
+    tags
 }

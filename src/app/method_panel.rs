@@ -54,24 +54,7 @@ impl MethodPanel {
         }
         let info = model.method.info();
         ui.label(egui::RichText::new(palette::display(info.summary)).italics());
-        let mut tags = vec![match info.family {
-            Family::FreePath => "samples free paths",
-            Family::Transmittance => "estimates T(L) only",
-            Family::Light => "estimates L_ss, the light singly scattered toward the eye",
-        }];
-        if info.needs_bound {
-            tags.push("needs a bounding majorant");
-        }
-        if info.weighted {
-            tags.push("weighted samples");
-        }
-        if info.uses_control {
-            tags.push("uses the control μc");
-        }
-        if info.biased {
-            tags.push("biased by construction");
-        }
-        ui.label(egui::RichText::new(tags.join(" · ")).small());
+        ui.label(egui::RichText::new(super::glossary::method_tags(info).join(" · ")).small());
         if let Err(error) = &model.analysis().check {
             ui.label(
                 egui::RichText::new(palette::display(&format!("cannot run: {error}")))
