@@ -216,9 +216,11 @@ impl Setup {
         (-(self.majorant_depth - self.majorant.integral_to_in(t, segment))).exp()
     }
 
-    /// Draws absorption or scattering for a real collision at `t` where `μt = sigma_t`.
+    /// Draws absorption or scattering for a real collision at `t` where `μt = sigma_t`, in the
+    /// medium of a grey setup (crate-private, as [`Setup::medium`] is: a chromatic setup has no
+    /// one medium to draw from).
     #[inline(always)]
-    pub fn real_event(&self, t: f64, sigma_t: f64, rng: &mut WalkRng) -> EventKind {
+    pub(crate) fn real_event(&self, t: f64, sigma_t: f64, rng: &mut WalkRng) -> EventKind {
         classify(self.medium(), t, sigma_t, rng)
     }
 
