@@ -99,15 +99,22 @@ fn json_report_has_the_documented_keys() {
 #[test]
 fn exact_fields_are_null_without_a_closed_form() {
     let report = json_report(&words(
-        "run assets/scenes/thin-spike.json -m ray-marching -n 5000 --json",
+        "run assets/scenes/thin-spike.json -m pseries-cumulative -n 5000 --json",
     ));
     assert!(report["variance"]["exact"].is_null());
     assert!(report["cost"]["expected_tentative_per_walk"].is_null());
+    // Ray marching has its own: its walks escape with probability exp(−Σ μt(midpoint)·h), whose
+    // variance is p(1 − p); its warning says by how much that is off T(L).
+    let report = json_report(&words(
+        "run assets/scenes/thin-spike.json -m ray-marching -n 5000 --json",
+    ));
+    assert!(report["variance"]["exact"].is_f64());
+    assert!(report["cost"]["expected_tentative_per_walk"].is_f64());
     assert!(
         report["warnings"][0]
             .as_str()
             .expect("warning")
-            .contains("biased")
+            .starts_with("ray marching is biased by")
     );
 }
 

@@ -52,6 +52,8 @@ for step in 1 2 3 4 5 6 7 8 9 10 11; do
 done
 shot "compare" 45 step --compare
 shot "sweep" 40 step --method ratio --sweep
+shot "side-by-side" 15 step --side-by-side
+shot "side-by-side-delta-ratio" 15 step --side-by-side delta-ratio
 shot "renderer-ray" 8 assets/rays/density.csv --majorant assets/rays/segments.csv --method ratio
 shot "unbiased-ray-marching" 7.3 smooth-cloud --method unbiased-ray-marching
 shot "pseries-cumulative" 9 step --method pseries-cumulative

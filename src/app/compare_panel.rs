@@ -3,6 +3,7 @@
 //! `nullscope compare` prints them. The runs go on a thread of their own, a row at a time, while
 //! the UI stays responsive; each row is exactly that method's `nullscope run`.
 
+use nullscope_core::Family;
 use nullscope_core::compare::{CompareRow, Comparison, VarianceSource, set_relative_efficiencies};
 use nullscope_core::methods::RunOptions;
 use nullscope_core::scene::Scene;
@@ -47,9 +48,22 @@ pub struct ComparePanel {
     pub revision: Option<u64>,
     /// Whether the rows are sorted by efficiency (else in the registry's order).
     pub sort_by_efficiency: bool,
-    /// The convergence plot under the table.
+    /// The convergence plot, the window's second view.
     pub convergence: ConvergencePanel,
+    /// Which of the window's two views is shown.
+    pub view: CompareView,
     running: Option<Running>,
+}
+
+/// The comparison window's two views: each gets the whole window, so that no row of the table
+/// hides under the plot.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CompareView {
+    /// The table, a row per method.
+    #[default]
+    Table,
+    /// The convergence of the picked methods' estimates.
+    Convergence,
 }
 
 impl Default for ComparePanel {
@@ -62,24 +76,29 @@ impl Default for ComparePanel {
             revision: None,
             sort_by_efficiency: false,
             convergence: ConvergencePanel::default(),
+            view: CompareView::default(),
             running: None,
         }
     }
 }
 
 impl ComparePanel {
-    /// The order the rows are shown in: the registry's, or each quantity's rows (T(L), then L_ss)
-    /// by relative efficiency, the most efficient first.
+    /// The order the rows are shown in: grouped by family (free-path samplers, then the T(L)
+    /// estimators, then L_ss), each group in the registry's order or by relative efficiency,
+    /// the most efficient first.
     pub fn order(&self) -> Vec<usize> {
         let mut order: Vec<usize> = (0..self.rows.len()).collect();
-        if self.sort_by_efficiency {
-            order.sort_by(|&a, &b| {
-                let (a, b) = (&self.rows[a], &self.rows[b]);
-                (a.quantity as u8)
-                    .cmp(&(b.quantity as u8))
-                    .then(rank_key(b).total_cmp(&rank_key(a)))
-            });
-        }
+        let sort = self.sort_by_efficiency;
+        // A stable sort: unsorted, each group keeps the registry's order.
+        order.sort_by(|&a, &b| {
+            let (a, b) = (&self.rows[a], &self.rows[b]);
+            let by_family = family_rank(a.family).cmp(&family_rank(b.family));
+            if sort {
+                by_family.then(rank_key(b).total_cmp(&rank_key(a)))
+            } else {
+                by_family
+            }
+        });
         order
     }
 
@@ -115,6 +134,8 @@ impl ComparePanel {
 
     /// Takes what the thread sent; stops a run whose scene has changed since.
     pub fn pump(&mut self, model: &Model) {
+        // The curves come in whichever view is shown.
+        self.convergence.pump(model);
         let Some(running) = &self.running else {
             return;
         };
@@ -151,14 +172,16 @@ impl ComparePanel {
     /// Draws the window when it is open.
     pub fn ui(&mut self, ctx: &egui::Context, model: &Model) {
         self.pump(model);
-        if self.is_running() {
+        if self.is_running() || self.convergence.is_running() {
             ctx.request_repaint();
         }
         let mut open = self.open;
+        // Most of the screen: the table's every row and column at 1920 × 1080, scrolled below.
+        let screen = ctx.content_rect().size();
         egui::Window::new("Compare methods")
             .open(&mut open)
-            .default_width(1180.0)
-            .default_height(600.0)
+            .default_width((screen.x - 60.0).clamp(400.0, 1560.0))
+            .default_height((screen.y - 120.0).clamp(300.0, 900.0))
             .show(ctx, |ui| self.contents_ui(ui, model));
         self.open = open;
     }
@@ -195,22 +218,39 @@ impl ComparePanel {
                 self.running = None;
             }
             ui.checkbox(&mut self.sort_by_efficiency, "sort by efficiency");
+            ui.separator();
+            ui.selectable_value(&mut self.view, CompareView::Table, "Table");
+            ui.selectable_value(&mut self.view, CompareView::Convergence, "Convergence plot")
+                .on_hover_text("how each picked method's error falls with the walks");
         });
-        ui.label(
-            egui::RichText::new(
-                "Each row is that method's nullscope run on this scene (seed 1). Efficiency is \
-                 1 / (variance × lookups per walk): the walks-per-lookup worth of one unit of \
-                 variance; the bar shows it relative to delta tracking (light-delta for L_ss), one \
-                 step per doubling.",
-            )
-            .small(),
-        );
         if stale && !self.rows.is_empty() {
             ui.label(
                 egui::RichText::new("The scene changed since this table: run again.")
                     .color(palette::WARNING),
             );
         }
+        if self.view == CompareView::Convergence {
+            let Self {
+                convergence,
+                rows,
+                walks,
+                ..
+            } = self;
+            convergence.ui(ui, model, rows, *walks);
+            return;
+        }
+        ui.label(
+            egui::RichText::new(
+                "Each row is that method's nullscope run on this scene (seed 1). σ is the \
+                 standard error of the estimate, √(variance / walks); variance is that of one \
+                 walk's estimate. Efficiency is 1 / (variance × lookups per walk), lookups being \
+                 the reads of μt; the bar shows it relative to delta tracking (light-delta for \
+                 L_ss), one step per doubling. Free-path samplers also give the distance of a \
+                 collision, so they are grouped apart from the estimators of T(L) alone. \
+                 (exp.) is the closed form.",
+            )
+            .small(),
+        );
         let order = self.order();
         // The exact values, once: every row of a quantity has the same.
         let mut exacts: Vec<(&str, f64)> = Vec::new();
@@ -227,9 +267,8 @@ impl ComparePanel {
                 .join(", ");
             ui.label(egui::RichText::new(text).strong());
         }
-        let table_height = (ui.available_height() - 300.0).clamp(120.0, 420.0);
         egui::ScrollArea::both()
-            .max_height(table_height)
+            .auto_shrink([false, false])
             .show(ui, |ui| {
                 egui::Grid::new("comparison")
                     .striped(true)
@@ -249,27 +288,98 @@ impl ComparePanel {
                             ui.label(egui::RichText::new(header).strong());
                         }
                         ui.end_row();
+                        let mut family = None;
                         for &index in &order {
-                            row_ui(ui, &self.rows[index]);
+                            let row = &self.rows[index];
+                            if family != Some(row.family) {
+                                family = Some(row.family);
+                                ui.label(
+                                    egui::RichText::new(family_heading(row.family))
+                                        .strong()
+                                        .color(palette::SIGMA_T),
+                                );
+                                ui.end_row();
+                            }
+                            row_ui(ui, row);
                             ui.end_row();
                         }
                     });
-                for (method, reason) in &self.skipped {
-                    ui.label(
-                        egui::RichText::new(format!("not run: {method}: {reason}"))
-                            .small()
-                            .color(ui.visuals().weak_text_color()),
-                    );
-                }
+                notes_ui(ui, &self.rows, &order, &self.skipped);
             });
-        ui.separator();
-        let Self {
-            convergence,
-            rows,
-            walks,
-            ..
-        } = self;
-        convergence.ui(ui, model, rows, *walks);
+    }
+}
+
+/// Where a family's group stands in the table.
+fn family_rank(family: Family) -> u8 {
+    match family {
+        Family::FreePath => 0,
+        Family::Transmittance => 1,
+        Family::Light => 2,
+    }
+}
+
+/// The heading of a family's group of rows.
+fn family_heading(family: Family) -> &'static str {
+    match family {
+        Family::FreePath => "free-path samplers (T(L) from their escapes)",
+        Family::Transmittance => "estimators of T(L) alone",
+        Family::Light => "estimators of L_ss toward the light",
+    }
+}
+
+/// Under the table, in words: why each red row is biased, why a variance is not trusted, and
+/// what was not run.
+fn notes_ui(ui: &mut egui::Ui, rows: &[CompareRow], order: &[usize], skipped: &[(String, String)]) {
+    let weak = ui.visuals().weak_text_color();
+    let mut any = false;
+    for &index in order {
+        let row = &rows[index];
+        if let Some(why) = &row.why_biased {
+            any = true;
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(palette::display(&format!(
+                        "{} in red: biased here, {why}",
+                        row.method
+                    )))
+                    .small()
+                    .color(palette::WARNING),
+                )
+                .wrap(),
+            );
+        }
+        if let Some(why) = &row.variance_unreliable {
+            any = true;
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(palette::display(&format!(
+                        "{}: sample variance marked ?, not trusted: {why}",
+                        row.method
+                    )))
+                    .small()
+                    .color(palette::WARNING),
+                )
+                .wrap(),
+            );
+        }
+    }
+    for (method, reason) in skipped {
+        any = true;
+        ui.add(
+            egui::Label::new(
+                egui::RichText::new(format!("not run: {method}: {reason}"))
+                    .small()
+                    .color(weak),
+            )
+            .wrap(),
+        );
+    }
+    if !any && !rows.is_empty() {
+        ui.label(
+            egui::RichText::new("every method ran, and none is biased on this scene")
+                .small()
+                .color(weak),
+        );
     }
 }
 
@@ -422,6 +532,7 @@ fn efficiency_bar_ui(ui: &mut egui::Ui, relative: Option<f64>, biased: bool) {
 
 #[cfg(test)]
 mod tests {
+    use nullscope_core::Family;
     use nullscope_core::compare::{CompareRow, Quantity, VarianceSource};
 
     use super::{ComparePanel, rank_key};
@@ -437,6 +548,10 @@ mod tests {
         CompareRow {
             method,
             quantity,
+            family: match quantity {
+                Quantity::Transmittance => Family::Transmittance,
+                Quantity::SingleScattering => Family::Light,
+            },
             estimate: 0.5,
             std_error: 0.01,
             exact: 0.5,
@@ -465,7 +580,7 @@ mod tests {
     }
 
     #[test]
-    fn rows_sort_by_quantity_then_efficiency_with_the_unranked_last() {
+    fn rows_group_by_family_then_sort_by_efficiency_with_the_unranked_last() {
         let mut panel = ComparePanel {
             sort_by_efficiency: true,
             ..ComparePanel::default()
@@ -478,6 +593,11 @@ mod tests {
             row("t-slow", Quantity::Transmittance, Some(0.5), 2.0),
             row("t-unranked", Quantity::Transmittance, None, f64::NAN),
             row("t-fast", Quantity::Transmittance, Some(4.0), 16.0),
+            // A free-path sampler, less efficient than t-fast: its group still comes first.
+            CompareRow {
+                family: Family::FreePath,
+                ..row("f-path", Quantity::Transmittance, Some(1.0), 4.0)
+            },
         ];
         let names: Vec<&str> = panel
             .order()
@@ -487,6 +607,7 @@ mod tests {
         assert_eq!(
             names,
             [
+                "f-path",
                 "t-fast",
                 "t-slow",
                 "t-unranked",
@@ -496,8 +617,8 @@ mod tests {
             ]
         );
         assert_eq!(rank_key(&panel.rows[1]), f64::NEG_INFINITY);
-        // Unsorted: the registry's order.
+        // Unsorted: the groups, each in the registry's order.
         panel.sort_by_efficiency = false;
-        assert_eq!(panel.order(), vec![0, 1, 2, 3, 4, 5]);
+        assert_eq!(panel.order(), vec![6, 3, 4, 5, 0, 1, 2]);
     }
 }

@@ -10,8 +10,10 @@ use nullscope_core::methods::{Method, RunOptions};
 use nullscope_core::scene::Scene;
 
 use super::background::BackgroundJob;
+use super::glossary::Term;
 use super::model::Model;
 use super::palette;
+use super::plot::{Glyph, legend_rows_ui};
 
 /// The colours of the curves, in the order the methods are picked.
 const COLORS: [egui::Color32; 6] = [
@@ -260,6 +262,22 @@ impl ConvergencePanel {
         } else {
             (-6.0, 0.0)
         };
+        // The legend, a row above the plot (off the data): each method's line, then what its
+        // dashed line is.
+        let mut entries: Vec<(String, egui::Color32, Glyph, Option<Term>)> = lines
+            .iter()
+            .filter(|(name, _, _, dashed)| !dashed && !name.is_empty())
+            .map(|(name, color, _, _)| (name.clone(), *color, Glyph::Line, None))
+            .collect();
+        if lines.iter().any(|(_, _, _, dashed)| *dashed) {
+            entries.push((
+                "dashed: that method's σ/√N".to_owned(),
+                palette::NULL,
+                Glyph::Dashed,
+                Some(Term::Sigma),
+            ));
+        }
+        legend_rows_ui(ui, entries);
         let response = super::plot::still_plot("convergence of the methods")
             .height(height)
             .x_grid_spacer(egui_plot::log_grid_spacer(10))
@@ -268,7 +286,6 @@ impl ConvergencePanel {
             .y_axis_formatter(|mark, _| super::estimate_view::power_of_ten_label(mark.value))
             .x_axis_label("walks N (log scale)")
             .y_axis_label("|estimate − exact| (log)")
-            .legend(super::plot::small_legend())
             .show(ui, |plot_ui| {
                 plot_ui.set_plot_bounds(PlotBounds::from_min_max(
                     [first - 0.05, low - 0.1],

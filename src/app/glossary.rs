@@ -351,3 +351,116 @@ pub fn method_tags(info: &nullscope_core::MethodInfo) -> Vec<&'static str> {
     }
     tags
 }
+
+/// What the symbols of a method's caption, settings and figures mean, in one or two sentences:
+/// shown under the method's name, where a student reads them.
+pub fn method_symbols(method: nullscope_core::Method) -> &'static str {
+    use nullscope_core::Method;
+    match method {
+        Method::Analytic => {
+            "u is a uniform number in [0, 1); in a homogeneous medium the free path is exactly \
+             t = −ln(1−u)/μt."
+        }
+        Method::Regular => {
+            "u is a uniform number in [0, 1); the walk adds ∫μt over each piece of the profile \
+             until it passes −ln(1−u), and solves for t inside that piece: exact, no majorant."
+        }
+        Method::RayMarching => {
+            "u is a uniform number in [0, 1); the walk adds μt at each step's midpoint times h \
+             until it passes −ln(1−u). What the midpoints miss between them is its bias."
+        }
+        Method::Delta => {
+            "A tentative collision lies a distance −ln(1−v)/μmaj further on; a second uniform \
+             u in [0, 1) makes it real if u·μmaj < μt, else null (μn = μmaj − μt). Each lookup \
+             reads μt once."
+        }
+        Method::WeightedDelta => {
+            "A tentative collision lies −ln(1−v)/μmaj further on; u in [0, 1) picks real with \
+             probability |μt|/(|μt|+|μn|), μn = μmaj − μt, and the weight w is multiplied by \
+             ±(|μt|+|μn|)/μmaj, the sign of the branch's μ. Where μmaj bounds μt, w stays 1."
+        }
+        Method::Decomposition => {
+            "μ = μc + μr: the control μc (constant per cell) gets an exact free path tc, the \
+             residual μr = μt − μc is delta-tracked under μ̄r = μmaj − μc (real if \
+             μc + u·μ̄r < μt), and the nearer of the two collisions is the walk's."
+        }
+        Method::Overlapping => {
+            "Each component (one term of the sum μt = μt,0 + μt,1 + …) is delta-tracked on its \
+             own majorant grid; the nearest real collision wins, so its kind is that component's."
+        }
+        Method::Ratio => {
+            "It draws tentative collisions at −ln(1−v)/μmaj and decides none: the weight w \
+             (its estimate of T(L)) is multiplied by 1 − μt/μmaj, the null probability, at each."
+        }
+        Method::ResidualRatio => {
+            "μc is a control, constant per cell: T(L) = exp(−∫μc) × the ratio-tracked \
+             transmittance of the residual μr = μt − μc under μ̄r; w starts at exp(−∫μc)."
+        }
+        Method::NextFlightDelta => {
+            "Next-flight: at the start and at each null collision t_i, it adds the majorant's \
+             own transmittance T_μmaj(t_i, L) = exp(−∫μmaj from t_i to L), weighted by the \
+             ratio so far. u, v as in delta tracking."
+        }
+        Method::NextFlightRatio => {
+            "Next-flight over ratio tracking: at the start and at each tentative collision t_i \
+             it adds w·T_μmaj(t_i, L), T_μmaj = exp(−∫μmaj from t_i to L), w the ratio weight."
+        }
+        Method::PseriesRatio => {
+            "τ̄ = ∫μmaj. It draws K ~ Poisson(τ̄) points x_j with density μmaj/τ̄ and multiplies \
+             (1 − μt(x_j)/μmaj) over them: ratio tracking written as a power series."
+        }
+        Method::PseriesCumulative => {
+            "τ̄ = ∫μmaj. T = e^(−τ̄) Σ_k W_k, W_k the k-th term of the series in (μmaj − μt); a \
+             Russian roulette stops the sum, each term divided by P(reach k) to stay unbiased."
+        }
+        Method::PseriesCmf => {
+            "τ̄ = ∫μmaj. Every term of the power series up to the CMF threshold (where the \
+             Poisson(τ̄) cumulative mass function reaches --cmf) is summed, then a roulette with \
+             survival τ̄/k goes on."
+        }
+        Method::UnbiasedRayMarching => {
+            "A comb is M evenly spaced points with one random offset; X_i = −(L/M) Σ μt at its \
+             points estimates −τ. N more combs (N = 0 with probability p_Z, past 2 a roulette \
+             of rate c) and the symmetric means m_k of their differences X_j − X_i remove \
+             e^X's bias."
+        }
+        Method::MarchedExp => {
+            "A comb is M evenly spaced points with one random offset; X = −(L/M) Σ μt at its \
+             points, and T ≈ e^X, biased upwards (E[e^X] ≥ e^(E[X]))."
+        }
+        Method::Spectral => {
+            "Per channel λ: μa,λ absorbing, μs,λ scattering, μn,λ = μmaj − μt,λ null. At each \
+             tentative collision one u picks a (absorption), s or n with probabilities \
+             P_a, P_s, P_n in proportion to the scheme's mix of μx (x = a, s, n): max over channels, average, or \
+             history (average of μx·w); each channel's weight w is × μx/(μmaj·P_x)."
+        }
+        Method::Hero => {
+            "The hero channel, drawn at random, is delta-tracked (u·μmaj < μt,hero is real); the \
+             other channels' weights follow by the balance heuristic over the three channels."
+        }
+        Method::LightDelta => {
+            "L_ss is the light scattered once toward the eye. Delta tracking finds a real \
+             collision y and scores α·f(y): α = μs/μt the albedo, f(y) = I/(4π r²) with r the \
+             distance from y to the light of intensity I (isotropic scattering)."
+        }
+        Method::LightWeightedDelta => {
+            "L_ss by weighted delta tracking: the score at the real collision y is w·α·f(y), \
+             α = μs/μt the albedo, f(y) = I/(4π r²), r the distance from y to the light."
+        }
+        Method::Equiangular => {
+            "y is drawn with p(y) proportional to 1/r², r its distance from the light, D the light's distance \
+             from the ray (the equiangular pdf); T(y) is ratio-tracked as T_est, and the score \
+             is T_est·μs(y)·f(y)/p(y), μs = α·μt, f(y) = I/(4π r²)."
+        }
+        Method::LightTracking => {
+            "The distance pdf p(y) (--pdf) is a free choice; the course's weighted tracking \
+             scores w·T_μmaj·μs·f/p at a point y drawn from p, μs = α·μt, f(y) = I/(4π r²), r \
+             the distance from y to the light."
+        }
+        Method::LightMis => {
+            "One sample of free-path or equiangular sampling, each with probability ½, weighted \
+             by the MIS heuristic over both pdfs: μs = α·μt, f(y) = I/(4π r²), r the distance \
+             from y to the light."
+        }
+    }
+}

@@ -77,12 +77,27 @@ fn residual_ui(
         })
         .collect();
     let lower: Vec<[f64; 2]> = upper.iter().map(|[t, y]| [*t, -y]).collect();
+    // Three ticks, −m, 0 and m, whatever the strip's height: its scale is always read.
+    let mark = nice_floor(extent / 1.15);
+    let widest_band = band
+        .iter()
+        .filter(|sigma| sigma.is_finite())
+        .fold(0.0, |widest: f64, sigma| widest.max(2.0 * sigma));
+    let thin_band = histogram.is_some() && widest_band < extent / 25.0;
     let response = super::plot::still_plot("residual")
         .width(size[0])
         .height(size[1])
         .x_grid_spacer(super::plot::nice_grid_spacer())
         .x_axis_formatter(super::plot::axis_label)
-        .y_grid_spacer(super::plot::nice_grid_spacer())
+        .y_grid_spacer(move |_input| {
+            [-mark, 0.0, mark]
+                .into_iter()
+                .map(|value| egui_plot::GridMark {
+                    value,
+                    step_size: mark,
+                })
+                .collect()
+        })
         .y_axis_formatter(super::plot::axis_label)
         .x_axis_label("distance t of the real collision")
         .y_axis_label("diff")
@@ -117,12 +132,44 @@ fn residual_ui(
                     .width(look.line(1.5))
                     .allow_band(false),
             );
+            if thin_band {
+                plot_ui.text(
+                    egui_plot::Text::new(
+                        "",
+                        egui_plot::PlotPoint::new(0.5 * length, -extent),
+                        format!(
+                            "the ±2σ band (±{}) is too thin to see at this scale: the \
+                             histogram is far outside it",
+                            nullscope_core::describe::number(widest_band)
+                        ),
+                    )
+                    .color(palette::WARNING)
+                    .anchor(egui::Align2::CENTER_BOTTOM),
+                );
+            }
         });
     response.response.on_hover_text(
         "Each bin's histogram minus the exact density there, inside the band of ±2 standard \
          errors of the bin: an unbiased method stays in the band (about 19 bins in 20), a biased \
          one leaves it where the bias is.",
     );
+}
+
+/// The largest 1–2–5 value at or below `value`.
+fn nice_floor(value: f64) -> f64 {
+    if !(value.is_finite() && value > 0.0) {
+        return 1.0;
+    }
+    let power = 10f64.powf(value.log10().floor());
+    let mantissa = value / power;
+    let lead = if mantissa >= 5.0 {
+        5.0
+    } else if mantissa >= 2.0 {
+        2.0
+    } else {
+        1.0
+    };
+    lead * power
 }
 
 /// The panel for a chromatic scene: each channel's weighted histogram (as steps) over its exact
@@ -495,7 +542,7 @@ impl HistogramPanel {
                 }
                 legend_rows_ui(ui, entries);
                 let height = (height - (ui.cursor().top() - legend_top)).max(80.0);
-                let residual_height = (height * 0.4).clamp(56.0, 110.0);
+                let residual_height = (height * 0.4).clamp(70.0, 110.0);
                 density_plot(
                     "histogram",
                     [main_width, height - residual_height - 4.0],

@@ -15,6 +15,8 @@ pub struct LessonPanel {
     pub step: usize,
     /// The step whose scene and method were last applied.
     pub applied: Option<usize>,
+    /// The steps whose task was seen done.
+    pub done_steps: std::collections::BTreeSet<usize>,
 }
 
 impl LessonPanel {
@@ -23,6 +25,7 @@ impl LessonPanel {
         self.lesson = Some(lesson);
         self.step = 0;
         self.applied = None;
+        self.done_steps.clear();
     }
 
     /// Whether a lesson is open.
@@ -52,6 +55,7 @@ impl LessonPanel {
             lesson,
             step,
             applied,
+            done_steps,
         } = self;
         let Some(current) = lesson.as_ref() else {
             return;
@@ -65,6 +69,11 @@ impl LessonPanel {
         let Some(shown) = current.steps.get(*step) else {
             return;
         };
+        if let Some(check) = &shown.check
+            && check_holds(check, model)
+        {
+            done_steps.insert(*step);
+        }
         let mut go = None;
         let mut close = false;
         ui.horizontal_wrapped(|ui| {
@@ -84,11 +93,23 @@ impl LessonPanel {
                 go = Some(*step + 1);
             }
             ui.separator();
+            // Each step's number, green once its task was done.
             for index in 0..count {
+                let done = done_steps.contains(&index);
                 let label = egui::RichText::new(format!("{}", index + 1)).small();
+                let label = if done {
+                    label.color(palette::ESCAPE).strong()
+                } else {
+                    label
+                };
+                let title = &current.steps[index].title;
                 if ui
                     .selectable_label(index == *step, label)
-                    .on_hover_text(&current.steps[index].title)
+                    .on_hover_text(if done {
+                        format!("{title} (done)")
+                    } else {
+                        title.clone()
+                    })
                     .clicked()
                 {
                     go = Some(index);
@@ -116,6 +137,29 @@ impl LessonPanel {
                     .color(color),
             );
         }
+        egui::CollapsingHeader::new(format!("all {count} steps"))
+            .id_salt("lesson steps")
+            .show(ui, |ui| {
+                for (index, listed) in current.steps.iter().enumerate() {
+                    let mark = if done_steps.contains(&index) {
+                        "done"
+                    } else if listed.check.is_some() {
+                        "to do"
+                    } else {
+                        "read"
+                    };
+                    let text = format!("{}. {} ({mark})", index + 1, listed.title);
+                    let text = egui::RichText::new(text).small();
+                    let text = if done_steps.contains(&index) {
+                        text.color(palette::ESCAPE)
+                    } else {
+                        text
+                    };
+                    if ui.selectable_label(index == *step, text).clicked() {
+                        go = Some(index);
+                    }
+                }
+            });
         if let Some(index) = go {
             *step = index;
         }

@@ -178,13 +178,18 @@ impl MajorantPanel {
             ui.spacing_mut().item_spacing.x = 0.0;
             super::glossary::term_ui(
                 ui,
-                format!("∫{MAJ} = {integral:.3} tentative collisions per crossing"),
+                format!(
+                    "∫{MAJ} = {integral:.3}: the mean tentative collisions of a walk that \
+                     crosses the whole ray"
+                ),
                 super::glossary::Term::PerCrossing,
             );
             ui.label("; ");
             super::glossary::term_ui(
                 ui,
-                format!("efficiency ∫μt/∫{MAJ} = {efficiency:.3}"),
+                format!(
+                    "efficiency ∫μt/∫{MAJ} = {efficiency:.3}, the share of them μt would make real"
+                ),
                 super::glossary::Term::Efficiency,
             );
         });

@@ -55,6 +55,15 @@ impl MethodPanel {
         let info = model.method.info();
         ui.label(egui::RichText::new(palette::display(info.summary)).italics());
         ui.label(egui::RichText::new(super::glossary::method_tags(info).join(" · ")).small());
+        ui.add(
+            egui::Label::new(
+                egui::RichText::new(palette::display(super::glossary::method_symbols(
+                    model.method,
+                )))
+                .small(),
+            )
+            .wrap(),
+        );
         if let Err(error) = &model.analysis().check {
             ui.label(
                 egui::RichText::new(palette::display(&format!("cannot run: {error}")))

@@ -31,6 +31,7 @@ pub mod persist;
 pub mod plot;
 pub mod scene_panel;
 pub mod share;
+pub mod side_by_side;
 pub mod startup;
 pub mod status_bar;
 pub mod sweep_panel;
@@ -116,6 +117,8 @@ pub struct NullscopeApp {
     pub compare_panel: compare_panel::ComparePanel,
     /// The majorant sweep window.
     pub sweep_panel: sweep_panel::SweepPanel,
+    /// The side-by-side window (A/B).
+    pub side_by_side: side_by_side::SideBySidePanel,
     /// Whether frame times are logged to stderr (`NULLSCOPE_FRAME_LOG=1`).
     log_frames: bool,
     /// Where the state is saved for the next start (none in tests).
@@ -243,6 +246,7 @@ impl NullscopeApp {
             glossary: Default::default(),
             compare_panel: Default::default(),
             sweep_panel: Default::default(),
+            side_by_side: Default::default(),
             log_frames: std::env::var_os("NULLSCOPE_FRAME_LOG").is_some(),
             state_file: None,
             last_link: None,
@@ -284,6 +288,10 @@ impl NullscopeApp {
             self.compare_panel.start(&self.model);
         }
         self.sweep_panel.open |= startup.sweep;
+        if let Some(sides) = startup.side_by_side {
+            self.side_by_side.open = true;
+            self.side_by_side.sides = sides;
+        }
         self.model.presenter |= startup.view.presenter;
         self.model.high_contrast |= startup.view.high_contrast;
         self.start_zoom = startup.view.zoom;
@@ -319,6 +327,7 @@ impl NullscopeApp {
             glossary,
             compare_panel,
             sweep_panel,
+            side_by_side,
             log_frames,
             state_file: _,
             last_link: _,
@@ -387,6 +396,7 @@ impl NullscopeApp {
                 [
                     &mut compare_panel.open,
                     &mut sweep_panel.open,
+                    &mut side_by_side.open,
                     &mut glossary.open,
                 ],
             );
@@ -394,7 +404,9 @@ impl NullscopeApp {
         glossary.ui(ui.ctx());
         compare_panel.ui(ui.ctx(), model);
         sweep_panel.ui(ui.ctx(), model);
-        model.accumulation_held = compare_panel.is_running() || sweep_panel.is_running();
+        side_by_side.ui(ui.ctx(), model);
+        model.accumulation_held =
+            compare_panel.is_running() || sweep_panel.is_running() || side_by_side.is_running();
         egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
         let presenter = model.presenter;
         let screen = ui.ctx().content_rect().size();

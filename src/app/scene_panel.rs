@@ -69,8 +69,28 @@ impl ScenePanel {
             WidgetEdit::of(&response)
         });
         model.edit_from_widgets(length.inner, file, "length");
+        ui.add(
+            egui::Label::new(
+                egui::RichText::new(
+                    "Lengths (t, L) are in one unit of your choice, μ in 1/unit: μ·t, the \
+                     optical depth, has none.",
+                )
+                .small(),
+            )
+            .wrap(),
+        );
 
         ui.label(egui::RichText::new("Extinction components (μt is their sum)").strong());
+        ui.add(
+            egui::Label::new(
+                egui::RichText::new(
+                    "A component is one term of μt: a profile of its own (points, a level, an \
+                     expression), and the components add up.",
+                )
+                .small(),
+            )
+            .wrap(),
+        );
         let count = model.doc().file().extinction.len();
         let mut remove = None;
         let mut convert = None;
@@ -385,7 +405,7 @@ fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
     let count = file.extinction.len();
     let mut widgets = WidgetEdit::default();
     ui.horizontal(|ui| {
-        ui.label(egui::RichText::new("Albedo").strong())
+        ui.label(egui::RichText::new("Albedo α").strong())
             .on_hover_text("The probability that a real collision scatters rather than absorbs");
         let mut per_component = matches!(
             file.albedo,
@@ -401,6 +421,16 @@ fn albedo_ui(ui: &mut egui::Ui, model: &mut Model) {
             widgets.changed = true;
         }
     });
+    ui.add(
+        egui::Label::new(
+            egui::RichText::new(
+                "α = μs/μt: a real collision scatters with probability α and is absorbed \
+                 otherwise (μs scatters, μa = μt − μs absorbs).",
+            )
+            .small(),
+        )
+        .wrap(),
+    );
     match &mut file.albedo {
         AlbedoSpec::Constant(value) => {
             widgets.add(&ui.add(egui::Slider::new(value, 0.0..=1.0).text("α")));

@@ -38,6 +38,8 @@ pub struct Startup {
     pub compare: bool,
     /// Whether to open the majorant sweep window.
     pub sweep: bool,
+    /// The two sides to open the A/B window with, if it opens.
+    pub side_by_side: Option<[super::side_by_side::Side; 2]>,
     /// A shared link to restore (scene, method, settings and view), over `scene` and `method`.
     pub link: Option<nullscope_core::link::SceneLink>,
     /// Write a PNG of the plot and the histogram here after `export_after` seconds, then close.

@@ -184,11 +184,13 @@ impl StatusBar {
             let lookups = total.map(nullscope_core::Accumulator::lookups_per_walk);
             let text = match (lookups, analysis.expected.lookups) {
                 (Some(measured), Some(expected)) if walks > 0 => {
-                    format!("lookups/walk {measured:.3} (expected {expected:.3})")
+                    format!("lookups of μt/walk {measured:.3} (expected {expected:.3})")
                 }
-                (Some(measured), None) if walks > 0 => format!("lookups/walk {measured:.3}"),
-                (_, Some(expected)) => format!("lookups/walk expected {expected:.3}"),
-                _ => "lookups/walk -".to_owned(),
+                (Some(measured), None) if walks > 0 => {
+                    format!("lookups of μt/walk {measured:.3}")
+                }
+                (_, Some(expected)) => format!("lookups of μt/walk expected {expected:.3}"),
+                _ => "lookups of μt/walk -".to_owned(),
             };
             explained(ui.label(text), Term::Lookup);
             ui.separator();

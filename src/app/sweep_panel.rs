@@ -7,7 +7,7 @@
 
 use std::sync::mpsc;
 
-use egui_plot::{Legend, Line, MarkerShape, Points, VLine};
+use egui_plot::{Line, MarkerShape, Points, VLine};
 use nullscope_core::Method;
 use nullscope_core::sweep::{SweepPoint, SweepSettings, best};
 
@@ -15,6 +15,7 @@ use super::background::BackgroundJob;
 use super::glossary::{Term, explained};
 use super::model::Model;
 use super::palette;
+use super::plot::{Glyph, legend_rows_ui};
 
 /// What the sweep thread sends: a point of the scale sweep (`true`) or of the cell sweep.
 type Message = (bool, SweepPoint);
@@ -160,8 +161,7 @@ impl SweepPanel {
             egui::RichText::new(
                 "Each curve is relative to the tight fit (scale 1): variance of one walk, cost \
                  (lookups + crossing weight × cells crossed) and efficiency 1/(variance × cost). \
-                 Red points: the majorant does not bound and the method is biased there. The ring \
-                 marks the best unbiased point.",
+                 The y axes are log scales.",
             )
             .small(),
         );
@@ -203,6 +203,37 @@ impl SweepPanel {
                 Term::VarianceTrust,
             );
         }
+        legend_rows_ui(
+            ui,
+            vec![
+                ("efficiency".to_owned(), palette::ESCAPE, Glyph::Line, None),
+                (
+                    "variance".to_owned(),
+                    palette::ABSORPTION,
+                    Glyph::Line,
+                    None,
+                ),
+                ("cost".to_owned(), palette::MAJORANT, Glyph::Line, None),
+                (
+                    "biased: the majorant does not bound there".to_owned(),
+                    palette::WARNING,
+                    Glyph::Filled(MarkerShape::Circle),
+                    None,
+                ),
+                (
+                    "the best unbiased point".to_owned(),
+                    palette::EXACT,
+                    Glyph::Hollow(MarkerShape::Circle),
+                    None,
+                ),
+                (
+                    "tight (scale 1)".to_owned(),
+                    palette::EXACT,
+                    Glyph::Dashed,
+                    None,
+                ),
+            ],
+        );
         let width = (ui.available_width() - 12.0) / 2.0;
         let height = (ui.available_height() - 8.0).max(160.0);
         ui.horizontal(|ui| {
@@ -221,11 +252,71 @@ impl SweepPanel {
                 [width, height],
                 &self.cells,
                 |point| (point.cells as f64).log2(),
-                "cells (log2: 0 is 1 cell, 8 is 256)",
+                "cells in the grid (log scale)",
                 false,
             );
         });
     }
+}
+
+/// A relative value's tick label on a log10 axis: 0.1, 0.5, 1, 2, 5, 10, 100.
+fn relative_tick(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
+    let value = 10f64.powf(mark.value);
+    let leading = value / 10f64.powf(mark.value.floor());
+    // Only the 1–2–5 marks of each decade, so that the labels never crowd.
+    if [1.0, 2.0, 5.0]
+        .iter()
+        .any(|nice| (leading - nice).abs() < 1e-6 * nice)
+    {
+        // As many decimals as the mark needs: 0.05, 0.5, 2, 50, 200.
+        let decimals = if value >= 1.0 {
+            0
+        } else {
+            (-value.log10()).ceil().clamp(0.0, 12.0) as usize
+        };
+        format!("{value:.decimals$}")
+    } else {
+        String::new()
+    }
+}
+
+/// Marks at the 1–2–5 values of every decade, on a log10 axis.
+fn relative_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    let (low, high) = input.bounds;
+    let mut marks = Vec::new();
+    let mut decade = low.floor() as i32 - 1;
+    while f64::from(decade) <= high + 1.0 && marks.len() < 64 {
+        for (nice, step) in [(1.0f64, 1.0), (2.0, 0.1), (5.0, 0.1)] {
+            let value = f64::from(decade) + nice.log10();
+            if value >= low && value <= high {
+                marks.push(egui_plot::GridMark {
+                    value,
+                    step_size: step,
+                });
+            }
+        }
+        decade += 1;
+    }
+    marks
+}
+
+/// Marks at every whole power of two of the cell count (x is log2 of the cells); the even
+/// powers count as a coarser step, so that their labels (1, 4, 16, 64, 256) show where the odd
+/// ones have no room.
+fn cell_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    let (low, high) = input.bounds;
+    (low.ceil() as i32..=high.floor() as i32)
+        .take(64)
+        .map(|power| egui_plot::GridMark {
+            value: f64::from(power),
+            step_size: if power % 2 == 0 { 2.0 } else { 1.0 },
+        })
+        .collect()
+}
+
+/// The cell count at a mark: 1, 2, 4, … 256.
+fn cell_tick(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
+    format!("{}", 2f64.powf(mark.value).round())
 }
 
 /// One sweep's plot: variance, cost and efficiency relative to the tight point's (for the cell
@@ -246,84 +337,92 @@ fn sweep_plot_ui(
         .find(|point| point.scale == 1.0 && !point.biased && !point.efficiency.is_nan())
         .or(points.iter().find(|point| !point.efficiency.is_nan()));
     let best_index = best(points);
-    super::plot::still_plot(id.to_owned())
+    let plot = super::plot::still_plot(id.to_owned())
         .width(size[0])
         .height(size[1])
         .x_axis_label(x_label.to_owned())
-        .x_grid_spacer(super::plot::nice_grid_spacer())
-        .x_axis_formatter(super::plot::axis_label)
-        .y_grid_spacer(super::plot::nice_grid_spacer())
-        .y_axis_formatter(super::plot::axis_label)
-        .y_axis_label("relative to tight")
-        .legend(Legend::default().text_style(egui::TextStyle::Small))
-        .show(ui, |plot_ui| {
-            let Some(reference) = reference else {
-                return;
-            };
-            let relative = |value: f64, base: f64| {
-                if base > 0.0 && base.is_finite() {
-                    value / base
-                } else {
-                    f64::NAN
-                }
-            };
-            for (name, color, value, base) in [
-                (
-                    "efficiency",
-                    palette::ESCAPE,
-                    (|point: &SweepPoint| point.efficiency) as fn(&SweepPoint) -> f64,
-                    reference.efficiency,
-                ),
-                (
-                    "variance",
-                    palette::ABSORPTION,
-                    |point| point.variance,
-                    reference.variance,
-                ),
-                (
-                    "cost",
-                    palette::MAJORANT,
-                    |point| point.cost,
-                    reference.cost,
-                ),
-            ] {
-                // A point whose variance cannot be trusted has no efficiency (NaN): left out.
-                let line: Vec<[f64; 2]> = points
-                    .iter()
-                    .map(|point| [x(point), relative(value(point), base)])
-                    .filter(|xy| !xy[1].is_nan())
-                    .collect();
-                plot_ui.line(Line::new(name, line.clone()).color(color).width(2.0));
-                let biased: Vec<[f64; 2]> = points
-                    .iter()
-                    .filter(|point| point.biased)
-                    .map(|point| [x(point), relative(value(point), base)])
-                    .filter(|xy| !xy[1].is_nan())
-                    .collect();
-                plot_ui.points(
-                    Points::new("", biased)
-                        .radius(4.0)
-                        .color(palette::WARNING)
-                        .shape(MarkerShape::Circle),
-                );
-                if name == "efficiency"
-                    && let Some(best) = best_index
-                {
-                    let point = &points[best];
-                    plot_ui.points(
-                        Points::new("best", vec![[x(point), relative(value(point), base)]])
-                            .radius(9.0)
-                            .filled(false)
-                            .color(palette::ESCAPE),
-                    );
-                }
-            }
-            if tight_line {
-                plot_ui.vline(
-                    VLine::new("tight (scale 1)", x(reference))
-                        .color(palette::EXACT)
-                        .style(egui_plot::LineStyle::dashed_dense()),
-                );
-            }
+        .y_grid_spacer(relative_marks)
+        .y_axis_formatter(relative_tick)
+        .y_axis_label(if tight_line {
+            "relative to tight (log scale)"
+        } else {
+            "relative to 1 cell (log scale)"
         });
+    let plot = if tight_line {
+        plot.x_grid_spacer(super::plot::nice_grid_spacer())
+            .x_axis_formatter(super::plot::axis_label)
+    } else {
+        plot.x_grid_spacer(cell_marks).x_axis_formatter(cell_tick)
+    };
+    plot.show(ui, |plot_ui| {
+        let Some(reference) = reference else {
+            return;
+        };
+        // On a log10 axis; a value of 0 (no variance) has no place on it and is left out.
+        let relative = |value: f64, base: f64| {
+            if base > 0.0 && base.is_finite() && value > 0.0 {
+                (value / base).log10()
+            } else {
+                f64::NAN
+            }
+        };
+        for (name, color, value, base) in [
+            (
+                "efficiency",
+                palette::ESCAPE,
+                (|point: &SweepPoint| point.efficiency) as fn(&SweepPoint) -> f64,
+                reference.efficiency,
+            ),
+            (
+                "variance",
+                palette::ABSORPTION,
+                |point| point.variance,
+                reference.variance,
+            ),
+            (
+                "cost",
+                palette::MAJORANT,
+                |point| point.cost,
+                reference.cost,
+            ),
+        ] {
+            // A point whose variance cannot be trusted has no efficiency (NaN): left out.
+            let line: Vec<[f64; 2]> = points
+                .iter()
+                .map(|point| [x(point), relative(value(point), base)])
+                .filter(|xy| !xy[1].is_nan())
+                .collect();
+            plot_ui.line(Line::new(name, line.clone()).color(color).width(2.0));
+            let biased: Vec<[f64; 2]> = points
+                .iter()
+                .filter(|point| point.biased)
+                .map(|point| [x(point), relative(value(point), base)])
+                .filter(|xy| !xy[1].is_nan())
+                .collect();
+            plot_ui.points(
+                Points::new("", biased)
+                    .radius(4.0)
+                    .color(palette::WARNING)
+                    .shape(MarkerShape::Circle),
+            );
+            if name == "efficiency"
+                && let Some(best) = best_index
+            {
+                let point = &points[best];
+                plot_ui.points(
+                    Points::new("best", vec![[x(point), relative(value(point), base)]])
+                        .radius(9.0)
+                        .filled(false)
+                        .color(palette::EXACT),
+                );
+            }
+        }
+        if tight_line {
+            plot_ui.vline(
+                VLine::new("tight (scale 1)", x(reference))
+                    .color(palette::EXACT)
+                    .style(egui_plot::LineStyle::dashed_dense()),
+            );
+        }
+    });
 }

@@ -59,8 +59,8 @@ pub fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut PlotP
 }
 
 /// The toolbar; `windows` are the open flags of the comparison, the sweep and the glossary.
-pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3]) {
-    let [compare, sweep, glossary] = windows;
+pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4]) {
+    let [compare, sweep, side_by_side, glossary] = windows;
     // One row at the default zoom on a 1280-point-wide window (the notice is in the status bar);
     // wrapped at a projector's zoom rather than run off the window.
     ui.horizontal_wrapped(|ui| {
@@ -208,6 +208,16 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 3])
             .clicked()
         {
             *sweep = !*sweep;
+        }
+        if ui
+            .selectable_label(*side_by_side, "A/B")
+            .on_hover_text(
+                "The scene under two majorants, or with two methods, side by side on the same \
+                 walks: each side's events, cost and estimate",
+            )
+            .clicked()
+        {
+            *side_by_side = !*side_by_side;
         }
         if ui
             .selectable_label(*glossary, "Glossary")

@@ -130,6 +130,10 @@ pub struct OpenArgs {
     /// Open the majorant sweep window on the method.
     #[arg(long)]
     pub sweep: bool,
+    /// Open the A/B window: the scene under two majorants or with two methods, side by side on
+    /// the same walks (`tight-loose`, the default, or `delta-ratio`).
+    #[arg(long, value_name = "PAIR", num_args = 0..=1, default_missing_value = "tight-loose")]
+    pub side_by_side: Option<String>,
     /// A renderer's majorant segments (a CSV of `t_min,t_max,sigma_maj` rows) in place of the
     /// scene's majorant.
     #[arg(long, value_name = "SEGMENTS.csv")]
@@ -172,6 +176,16 @@ impl OpenArgs {
             run_many: self.run_many,
             compare: self.compare,
             sweep: self.sweep,
+            side_by_side: match self.side_by_side.as_deref() {
+                None => None,
+                Some("tight-loose") => Some(crate::app::side_by_side::TIGHT_AGAINST_LOOSE),
+                Some("delta-ratio") => Some(crate::app::side_by_side::DELTA_AGAINST_RATIO),
+                Some(other) => {
+                    return Err(CliError::bad_input(anyhow::anyhow!(
+                        "--side-by-side: must be tight-loose or delta-ratio, got {other}"
+                    )));
+                }
+            },
             export_png: self.export_png.clone(),
             export_after: self.after,
             view: self.view()?,

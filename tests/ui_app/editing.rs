@@ -363,10 +363,11 @@ fn a_renderers_grid_shows_its_cells_and_a_better_grid_can_be_suggested_and_used(
     harness.run_steps(2);
     harness.get_by_label("cell strip");
     // Suggest a grid for a crossing weight of 0.5 lookups per cell, and use it.
-    harness.get_by_label("Suggest a grid").click();
+    // Through accesskit: the side panel may hold them below its scrolled view.
+    harness.get_by_label("Suggest a grid").click_accesskit();
     harness.run_steps(2);
     harness.state_mut().majorant_panel.crossing_weight = 0.5;
-    harness.get_by_label("Suggest").click();
+    harness.get_by_label("Suggest").click_accesskit();
     harness.run_steps(2);
     let (cells, best, current) = {
         let found = harness

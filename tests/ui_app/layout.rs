@@ -284,6 +284,35 @@ fn screen_problems(screen: Screen) -> BTreeSet<String> {
             harness.run_steps(1);
         }
     }
+    // A compact screen with the side panel and the statistics both shown (the toolbar's
+    // "Controls" and "Statistics"): the plot's room at its smallest.
+    if harness.state().model.compact {
+        let app = harness.state_mut();
+        app.model.show_controls = true;
+        app.model.show_statistics = true;
+        for preset in Preset::all() {
+            for method in [Method::Delta, Method::Ratio] {
+                let app = harness.state_mut();
+                app.model.load_preset(preset.id);
+                app.model.set_method(method);
+                harness.run_steps(40);
+                let place = format!(
+                    "{size}, controls and statistics shown, {}, {}",
+                    preset.id,
+                    method.name()
+                );
+                found.extend(frame_problems(&harness, &place));
+                harness.state_mut().model.set_accumulate(true);
+                harness.run_steps(20);
+                found.extend(frame_problems(&harness, &format!("{place}, run many")));
+                harness.state_mut().model.set_accumulate(false);
+                harness.run_steps(1);
+            }
+        }
+        let app = harness.state_mut();
+        app.model.show_controls = false;
+        app.model.show_statistics = false;
+    }
     let lesson = nullscope_core::lesson::Lesson::find("course")
         .expect("shipped")
         .expect("valid");

@@ -315,7 +315,9 @@ fn the_gauge_splits_at_mu_t_and_the_event_log_steps_to_a_row() {
     }
     let (event, _) = harness.state().model.animation.current().expect("an event");
     let event = *event;
-    let gauge = nullscope::app::plot::gauge_parts(&event).expect("a decided event");
+    let gauge =
+        nullscope::app::plot::gauge_parts(&event, &nullscope_core::describe::Decision::DELTA)
+            .expect("a decided event");
     let (sigma_t, height) = (event.sigma_t.expect("μt"), event.height.expect("u·μmaj"));
     // A bounding majorant: the real part is μt/μmaj, and u·μmaj sits at height/μmaj.
     assert!(

@@ -60,6 +60,10 @@ fn a_lesson_advances_sets_its_scene_and_checks_its_task() {
         Some(true)
     );
     harness.get_by_label_contains("done:");
+    // The step is marked done, and stays so in the list of every step.
+    harness.run_steps(1);
+    assert!(harness.state().lesson_panel.done_steps.contains(&tight));
+    harness.get_by_label(format!("all {} steps", steps.len()).as_str());
     // Back goes back one step.
     harness.get_by_label("< Back").click();
     harness.run_steps(3);
@@ -202,23 +206,49 @@ fn the_comparison_fills_in_and_sorts_by_efficiency() {
         .find(|row| row.method == "ratio")
         .expect("ratio");
     assert_eq!(ratio.estimate, report.transmittance.estimate);
-    // Sorted by efficiency, the most efficient first.
+    // Grouped by family, free-path samplers first, under a heading each.
+    assert!(harness.query_by_label("estimators of T(L) alone").is_some());
+    assert!(
+        harness
+            .query_by_label("free-path samplers (T(L) from their escapes)")
+            .is_some()
+    );
+    // Sorted by efficiency, the most efficient first, within each family.
     harness.get_by_label("sort by efficiency").click();
     harness.run_steps(1);
     let panel = &harness.state().compare_panel;
     let order = panel.order();
-    let key = |index: usize| nullscope::app::compare_panel::rank_key(&panel.rows[index]);
+    let family = |index: usize| panel.rows[index].family;
     assert!(
-        order.windows(2).all(|pair| key(pair[0]) >= key(pair[1])),
+        order.windows(2).all(|pair| {
+            family(pair[0]) == family(pair[1])
+                || family(pair[0]) == nullscope_core::Family::FreePath
+        }),
         "{order:?}"
     );
-    // A row without a trusted variance has no efficiency and comes after every ranked one.
+    let same_family: Vec<&[usize]> = order
+        .windows(2)
+        .filter(|pair| family(pair[0]) == family(pair[1]))
+        .collect();
+    let key = |index: usize| nullscope::app::compare_panel::rank_key(&panel.rows[index]);
+    assert!(
+        same_family.iter().all(|pair| key(pair[0]) >= key(pair[1])),
+        "{order:?}"
+    );
+    // A row without a trusted variance has no efficiency and comes after every ranked one of
+    // its family.
     let unranked = |index: usize| panel.rows[index].efficiency.is_nan();
     assert!(
-        order
-            .windows(2)
+        same_family
+            .iter()
             .all(|pair| !unranked(pair[0]) || unranked(pair[1])),
         "{order:?}"
+    );
+    // Ray marching is biased by construction, and the note under the table says by how much.
+    assert!(
+        harness
+            .query_by_label_contains("ray-marching in red: biased here")
+            .is_some()
     );
     // The convergence plot follows the table: the default methods' curves, up to the table's
     // walks, doubling from 16.
@@ -233,6 +263,9 @@ fn the_comparison_fills_in_and_sorts_by_efficiency() {
         }
     };
     wait_for_curves(&mut harness);
+    // The plot is the window's second view.
+    harness.get_by_label("Convergence plot").click();
+    harness.run_steps(2);
     let convergence = &harness.state().compare_panel.convergence;
     assert_eq!(
         convergence.picked,
@@ -282,7 +315,7 @@ fn the_comparison_fills_in_and_sorts_by_efficiency() {
     // An edit makes the table stale, and says so (the window, closed for the edit, reopened).
     harness.state_mut().compare_panel.open = false;
     harness.run_steps(2);
-    harness.get_by_label("Fit tight").click();
+    harness.get_by_label("Fit tight").click_accesskit();
     harness.run_steps(2);
     harness.state_mut().compare_panel.open = true;
     harness.run_steps(2);
@@ -417,4 +450,87 @@ fn the_high_contrast_look_thickens_lines_darkens_text_and_is_saved() {
         harness.ctx.global_style().visuals.weak_text_color(),
         egui::Visuals::light().weak_text_color()
     );
+}
+
+/// Waits for the A/B window's estimates.
+fn wait_for_sides(harness: &mut Harness<'static, NullscopeApp>) {
+    for _ in 0..3000 {
+        harness.run_steps(1);
+        if !harness.state().side_by_side.is_running() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    harness.run_steps(1);
+    assert!(!harness.state().side_by_side.is_running(), "the sides ran");
+}
+
+#[test]
+fn the_side_by_side_window_walks_both_sides_on_the_same_random_numbers() {
+    use nullscope::app::side_by_side::{DELTA_AGAINST_RATIO, SideMajorant, TIGHT_AGAINST_LOOSE};
+    let mut harness = harness();
+    load_preset(&mut harness, "Step over fog");
+    harness.get_by_label("A/B").click();
+    harness.run_steps(2);
+    wait_for_sides(&mut harness);
+    let panel = &harness.state().side_by_side;
+    assert_eq!(panel.sides, TIGHT_AGAINST_LOOSE);
+    let SideMajorant::Constant { scale } = panel.sides[1].majorant else {
+        panic!("B is a constant majorant");
+    };
+    let views = panel.views.as_ref().expect("both sides drawn");
+    let exact = harness.state().model.doc().derived().exact_transmittance();
+    let reports = [0, 1].map(|side| views[side].report.clone().expect("estimates in"));
+    for report in &reports {
+        // Unbiased on both sides: within 4σ of the exact T(L).
+        let transmittance = &report.transmittance;
+        assert!(
+            (transmittance.estimate - exact).abs() <= 4.0 * transmittance.std_error,
+            "{} ± {} against {exact}",
+            transmittance.estimate,
+            transmittance.std_error
+        );
+        assert_eq!(report.walks, panel.walks);
+    }
+    // Delta tracking's tentative collisions per walk are μ̄ ∫T(t) dt under a constant majorant:
+    // B's are `scale` times A's in expectation (to 3 % over 20 000 walks).
+    let cost_ratio = reports[1].cost.tentative_per_walk / reports[0].cost.tentative_per_walk;
+    assert!(
+        (cost_ratio / scale - 1.0).abs() < 0.03,
+        "B/A tentative = {cost_ratio}, scale {scale}"
+    );
+    // The same random numbers: B's first tentative collision of a walk is the same exponential
+    // draw over a majorant `scale` times larger, at a `scale`-th of A's distance.
+    let first = |side: usize| views[side].events.first().copied().expect("an event");
+    let (a, b) = (first(0), first(1));
+    assert_ne!(
+        a.kind,
+        nullscope_core::EventKind::Escape,
+        "walk 1 collides in A"
+    );
+    assert!(
+        (a.t - scale * b.t).abs() < 1e-9 * a.t,
+        "{} against {}",
+        a.t,
+        b.t
+    );
+    // The next walk on both sides; the estimates stand.
+    harness.get_by_label("Next walk").click();
+    harness.run_steps(2);
+    let panel = &harness.state().side_by_side;
+    assert_eq!(panel.walk_index, 1);
+    assert!(!panel.is_running());
+    // Delta against ratio: ratio tracking's variance is below delta tracking's on the same
+    // majorant, and it costs more lookups (it walks the whole ray).
+    harness.get_by_label("Delta against ratio").click();
+    harness.run_steps(2);
+    wait_for_sides(&mut harness);
+    let panel = &harness.state().side_by_side;
+    assert_eq!(panel.sides, DELTA_AGAINST_RATIO);
+    let views = panel.views.as_ref().expect("both sides drawn");
+    let reports = [0, 1].map(|side| views[side].report.clone().expect("estimates in"));
+    assert_eq!(reports[1].method, "ratio");
+    assert!(reports[1].variance.estimate < reports[0].variance.estimate);
+    assert!(reports[1].cost.lookups_per_walk > reports[0].cost.lookups_per_walk);
+    assert!(harness.query_by_label_contains("B against A").is_some());
 }

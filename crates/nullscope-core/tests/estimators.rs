@@ -145,6 +145,54 @@ fn ray_marching_misses_the_thin_spike_while_delta_tracking_does_not() {
     assert_within_4_sigma("delta on the thin spike", &delta.estimate, exact);
 }
 
+/// Ray marching's mean is its own escape probability, `exp(−Σ μt(midpoint)·h)`, which its
+/// closed forms give: on the thin spike its walks agree with it, to 4σ of its exact variance,
+/// and not with T(L); its lookups agree with their closed form too.
+#[test]
+fn ray_marching_has_the_mean_and_cost_of_its_closed_forms() {
+    let scene = preset("thin-spike");
+    let setup = setup(&scene);
+    let reference = Reference::new(&setup).expect("a grey setup");
+    let prepared = prepare(Method::RayMarching, &setup);
+    let expected = prepared.expected(&nullscope_core::References::Grey(reference));
+    let marched = 1.0 - expected.tentative.expect("a closed form");
+    let variance = expected.variance.expect("a closed form");
+    assert!((variance - marched * (1.0 - marched)).abs() < 1e-15);
+    let accumulator = run(Method::RayMarching, &setup, 11, WALKS);
+    let sigma = (variance / WALKS as f64).sqrt();
+    let mean = accumulator.estimate.mean;
+    assert!(
+        (mean - marched).abs() <= 4.0 * sigma,
+        "{mean} against the marched {marched} ± {sigma}"
+    );
+    assert!(
+        (marched - reference.transmittance).abs() > 10.0 * sigma,
+        "the bias {} is visible",
+        marched - reference.transmittance
+    );
+    let lookups = accumulator.lookups as f64 / WALKS as f64;
+    let expected_lookups = expected.lookups.expect("a closed form");
+    assert!(
+        (lookups / expected_lookups - 1.0).abs() < 0.01,
+        "{lookups} lookups per walk against {expected_lookups}"
+    );
+    // Its warning says by how much it is biased, and its note what its mean is.
+    let warnings = prepared.check().expect("runs");
+    assert!(
+        warnings
+            .iter()
+            .any(|warning| warning.starts_with("ray marching is biased by")),
+        "{warnings:?}"
+    );
+    assert!(
+        prepared
+            .prepared_note()
+            .is_some_and(|note| note.contains(&format!("{marched:.6e}"))),
+        "{:?}",
+        prepared.prepared_note()
+    );
+}
+
 #[test]
 fn ray_marching_with_a_fine_step_converges_on_a_smooth_medium() {
     // The midpoint rule has error O(h²) in τ: with h = L/4096 on a smooth cloud the bias is far

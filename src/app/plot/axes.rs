@@ -58,13 +58,6 @@ pub(crate) fn still_plot(id: impl egui::AsIdSalt) -> egui_plot::Plot<'static> {
         .allow_double_click_reset(false)
 }
 
-/// The legend of the app's small plots: in the top right corner, in small text.
-pub(crate) fn small_legend() -> egui_plot::Legend {
-    egui_plot::Legend::default()
-        .position(egui_plot::Corner::RightTop)
-        .text_style(egui::TextStyle::Small)
-}
-
 /// A fixed plot of densities along the ray, `size` points. Its legend is a row of its own
 /// ([`super::legend_rows_ui`]), off the data.
 pub(crate) fn density_plot(id: &str, size: [f32; 2], x_label: &str) -> egui_plot::Plot<'static> {

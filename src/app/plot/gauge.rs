@@ -7,7 +7,7 @@ use egui::{Color32, Pos2, Rect, Stroke};
 
 use super::labels::Labels;
 use crate::app::model::Model;
-use crate::app::palette::{self, MAJ};
+use crate::app::palette;
 use nullscope_core::{Event, EventKind};
 
 /// What the gauge shows of an event: its parts from the bottom, each a share of the whole with
@@ -22,8 +22,12 @@ pub struct GaugeParts {
     pub marker_label: String,
 }
 
-/// The gauge of `event`, when a uniform number decided it.
-pub fn gauge_parts(event: &Event) -> Option<GaugeParts> {
+/// The gauge of `event`, when a uniform number decided it; `decision` names the drawn height
+/// (`u·μmaj`, decomposition's `μc + u·μ̄r`, weighted tracking's `u·(|μt|+|μn|)`).
+pub fn gauge_parts(
+    event: &Event,
+    decision: &nullscope_core::describe::Decision,
+) -> Option<GaugeParts> {
     let height = event.height?;
     if let Some([p_a, p_s, p_n]) = event.probabilities {
         // Spectral tracking: the height is u·μmaj, so u is height/μmaj.
@@ -69,7 +73,7 @@ pub fn gauge_parts(event: &Event) -> Option<GaugeParts> {
             ),
         ],
         marker: (height / total).clamp(0.0, 1.0),
-        marker_label: format!("u·{MAJ}"),
+        marker_label: palette::display(decision.height),
     })
 }
 
@@ -103,7 +107,7 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
     let Some((event, testing)) = model.animation.current() else {
         return;
     };
-    let Some(gauge) = gauge_parts(event) else {
+    let Some(gauge) = gauge_parts(event, &model.method.info().decision) else {
         let note = if event.kind == EventKind::Null && event.height.is_none() {
             "no draw:\nthe weight\nis multiplied"
         } else {

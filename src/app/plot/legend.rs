@@ -60,8 +60,12 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
         }
     }
     entries.push((
-        format!("{MAJ}: majorant"),
-        palette::MAJORANT,
+        if info.uses_majorant {
+            format!("{MAJ}: majorant")
+        } else {
+            format!("{MAJ}: majorant, unused by this method")
+        },
+        super::scene_layer::majorant_color(info.uses_majorant),
         Glyph::Line,
         Term::Majorant,
     ));
@@ -73,7 +77,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
             Term::Control,
         ));
     }
-    if !setup.diagnostics().bound.violations.is_empty() {
+    if info.uses_majorant && !setup.diagnostics().bound.violations.is_empty() {
         entries.push((
             format!("{MAJ} < μt: not bounding"),
             palette::NOT_BOUNDING,

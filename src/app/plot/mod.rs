@@ -14,6 +14,7 @@ mod handles;
 mod labels;
 mod legend;
 mod scene_layer;
+mod sketch;
 mod strip;
 mod walk_layer;
 mod weight_strip;
@@ -27,13 +28,13 @@ use super::model::{Model, Notice};
 use super::palette;
 
 pub(crate) use axes::{
-    DENSITY_SAMPLES, axis_label, density_plot, nice_grid_spacer, probability_plot, small_legend,
-    still_plot,
+    DENSITY_SAMPLES, axis_label, density_plot, nice_grid_spacer, probability_plot, still_plot,
 };
 pub use gauge::{GaugeParts, gauge_parts};
 pub use handles::Handle;
 pub(crate) use legend::{Glyph, legend_rows_ui};
 pub use scene_layer::{CHANNEL_WORDS, shown_handles};
+pub(crate) use sketch::{sketch_top, walk_sketch_ui};
 
 use caption::{caption_ui, weights_row_ui};
 use handles::{add_point, drag_edit, find_handle, remove_point};

@@ -72,13 +72,20 @@ fn curve(ts: &[f64], f: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
 }
 
 /// The majorant: one thick segment per cell, thin risers between them.
-fn majorant_lines_ui(plot_ui: &mut egui_plot::PlotUi<'_>, edges: &[f64], values: &[f64]) {
+/// Faded for a method that does not walk against it.
+fn majorant_lines_ui(
+    plot_ui: &mut egui_plot::PlotUi<'_>,
+    edges: &[f64],
+    values: &[f64],
+    used: bool,
+) {
     let look = palette::Look::of(plot_ui.ctx());
     let name = format!("{MAJ}: majorant");
+    let color = majorant_color(used);
     if values.len() > 256 {
         plot_ui.line(
             Line::new(name, steps(edges, values))
-                .color(palette::MAJORANT)
+                .color(color)
                 .width(look.line(2.0))
                 .allow_band(false),
         );
@@ -87,16 +94,26 @@ fn majorant_lines_ui(plot_ui: &mut egui_plot::PlotUi<'_>, edges: &[f64], values:
     for (cell, (pair, value)) in edges.windows(2).zip(values).enumerate() {
         plot_ui.line(
             Line::new(name.clone(), vec![[pair[0], *value], [pair[1], *value]])
-                .color(palette::MAJORANT)
+                .color(color)
                 .width(look.line(2.5)),
         );
         if let Some(next) = values.get(cell + 1) {
             plot_ui.line(
                 Line::new(name.clone(), vec![[pair[1], *value], [pair[1], *next]])
-                    .color(palette::MAJORANT)
+                    .color(color)
                     .width(look.line(1.0)),
             );
         }
+    }
+}
+
+/// The majorant's colour: faded where the method does not use it (regular tracking, ray
+/// marching), so that it does not read as part of the walk.
+pub(super) fn majorant_color(used: bool) -> Color32 {
+    if used {
+        palette::MAJORANT
+    } else {
+        palette::MAJORANT.gamma_multiply(0.3)
     }
 }
 
@@ -126,8 +143,10 @@ pub(super) fn scene_layer_ui(
     let components = model.doc().file().extinction.len();
     let ts = document::curve_ts(model.doc().file());
 
-    // Red where the majorant does not bound: thin quads between μ̄ and μt (of each channel).
-    for medium in channel_media(setup) {
+    // Red where the majorant does not bound: thin quads between μ̄ and μt (of each channel);
+    // not for a method that does not walk against it, which the majorant cannot bias.
+    let uses_majorant = model.method.info().uses_majorant;
+    for medium in channel_media(setup).iter().filter(|_| uses_majorant) {
         for violation in &setup.diagnostics().bound.violations {
             let samples = 48;
             let ts: Vec<f64> = (0..=samples)
@@ -193,7 +212,12 @@ pub(super) fn scene_layer_ui(
     }
     // Each cell's level as its own segment: a thick polyline with right-angle corners draws
     // wedges between them.
-    majorant_lines_ui(plot_ui, setup.majorant.edges(), setup.majorant.values());
+    majorant_lines_ui(
+        plot_ui,
+        setup.majorant.edges(),
+        setup.majorant.values(),
+        uses_majorant,
+    );
     if show_control {
         plot_ui.line(
             Line::new(

@@ -48,6 +48,9 @@ pub struct CompareRow {
     pub method: &'static str,
     /// What it estimates.
     pub quantity: Quantity,
+    /// Which question it answers: free paths (whose escapes estimate `T(L)`), `T(L)` alone, or
+    /// `L_ss`.
+    pub family: Family,
     /// The mean of the per-walk estimates.
     pub estimate: f64,
     /// Its standard error.
@@ -190,6 +193,7 @@ pub fn row_from_report(method: Method, report: &Report, why_biased: Option<Strin
     CompareRow {
         method: method.name(),
         quantity,
+        family: method.info().family,
         estimate,
         std_error,
         exact,

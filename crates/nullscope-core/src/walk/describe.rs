@@ -243,6 +243,7 @@ pub fn number(value: f64) -> String {
 pub fn caption(
     events: &[EventSpec],
     weight_rule: Option<&str>,
+    decision: Decision,
     index: usize,
     event: &Event,
 ) -> String {
@@ -250,16 +251,33 @@ pub fn caption(
     if let Some(caption) = chromatic_caption(what, index, event) {
         return caption;
     }
+    let update = |kind: EventKind| match decision.update {
+        Some(update) if kind == EventKind::Null || kind.is_real() => {
+            format!("; {update}: w = {}", number(event.weight))
+        }
+        _ => String::new(),
+    };
     let rule = match (event.height, event.sigma_t) {
+        // A real collision no uniform number tested against a majorant: an analog method's,
+        // or decomposition's control collision.
+        _ if event.kind.is_real() && event.sigma_maj <= 0.0 => {
+            decision.untested.unwrap_or_default().to_owned()
+        }
         (Some(height), Some(sigma_t)) if event.kind == EventKind::Null => format!(
-            "u·μ̄ = {} ≥ μt = {}, so null: fly on",
+            "{} = {} ≥ {} = {}, so null: fly on{}",
+            decision.height,
             number(height),
-            number(sigma_t)
+            decision.against,
+            number(sigma_t),
+            update(event.kind)
         ),
         (Some(height), Some(sigma_t)) if event.kind.is_real() => format!(
-            "u·μ̄ = {} < μt = {}, so real",
+            "{} = {} < {} = {}, so real{}",
+            decision.height,
             number(height),
-            number(sigma_t)
+            decision.against,
+            number(sigma_t),
+            update(event.kind)
         ),
         (None, Some(sigma_t)) if event.kind == EventKind::Null => match weight_rule {
             Some(rule) => format!(
@@ -287,6 +305,31 @@ pub fn caption(
     } else {
         format!("Event {index} at t = {:.3}: {what}; {rule}", event.t)
     }
+}
+
+/// How a caption writes a method's test at a tentative collision: the drawn height against the
+/// extinction, and the weight's update where the method weights its samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Decision {
+    /// What the drawn height is, such as `u·μ̄`.
+    pub height: &'static str,
+    /// What it is compared with, such as `μt`.
+    pub against: &'static str,
+    /// The weight's update, such as `w × (|μt|+|μn|)/μ̄`, for a method that weights.
+    pub update: Option<&'static str>,
+    /// What decided a real collision that no number tested against a majorant, where the
+    /// method has such collisions and something to say of them.
+    pub untested: Option<&'static str>,
+}
+
+impl Decision {
+    /// Delta tracking's: `u·μ̄` against `μt`, no weight.
+    pub const DELTA: Self = Self {
+        height: "u·μ̄",
+        against: "μt",
+        update: None,
+        untested: None,
+    };
 }
 
 /// `[0.912, 0.520, 0.130]`.
@@ -413,7 +456,42 @@ mod tests {
         // Small weights keep their digits.
         assert!(residual.contains("4.00e-3"), "{residual}");
         let delta = Method::Delta.info().caption(3, &null_event(Some(2.0)));
-        assert!(delta.contains("≥ μt") && delta.contains("null"), "{delta}");
+        assert!(
+            delta.contains("u·μ̄ = 2.000 ≥ μt") && delta.contains("null"),
+            "{delta}"
+        );
+        // Decomposition's height is μc + u·μ̄r, and its control collision was tested by nothing.
+        let decomposition = Method::Decomposition.info();
+        let null = decomposition.caption(3, &null_event(Some(2.0)));
+        assert!(null.contains("μc + u·μ̄r = 2.000 ≥ μt"), "{null}");
+        let control = Event::new(EventKind::Scattering, 0.7, 0)
+            .looked_up(0.0, 0.0)
+            .at_height(Some(0.1));
+        let control = decomposition.caption(2, &control);
+        assert!(
+            control.contains("the control medium's collision tc came before")
+                && !control.contains("u·"),
+            "{control}"
+        );
+        // An analog method's real collision has no test to state.
+        let analog = Event::new(EventKind::Absorption, 0.7, 2)
+            .looked_up(0.6, 0.0)
+            .at_height(Some(0.6));
+        let regular = Method::Regular.info().caption(2, &analog);
+        assert!(
+            !regular.contains("u·") && !regular.contains("so real"),
+            "{regular}"
+        );
+        // Weighted delta tracking's height is u·(|μt|+|μn|), and its weight's update is stated.
+        let weighted = Method::WeightedDelta
+            .info()
+            .caption(3, &null_event(Some(2.0)));
+        assert!(
+            weighted.contains("u·(|μt|+|μn|) = 2.000 ≥ |μt|")
+                && weighted.contains("w × ±(|μt|+|μn|)/μ̄")
+                && weighted.contains("w = 4.00e-3"),
+            "{weighted}"
+        );
     }
 
     #[test]

@@ -13,7 +13,7 @@ use super::setup::Setup;
 use super::tracker::{Prepare, Tracker};
 use crate::error::MethodError;
 use crate::media::medium::Albedo;
-use crate::walk::describe::{ABSORPTION, ESCAPE, EventSpec, SCATTERING};
+use crate::walk::describe::{ABSORPTION, Decision, ESCAPE, EventSpec, SCATTERING};
 use crate::walk::exact::Reference;
 use crate::walk::trace::{Event, EventKind, Recorder};
 use crate::walk::walker::{WalkEnd, WalkRng, sample_t_maj, uniform, unit_exponential};
@@ -41,6 +41,12 @@ impl Tracker for Decomposition {
     .needing_bound()
     .on_majorant()
     .with_control()
+    .with_decision(Decision {
+        height: "μc + u·μ̄r",
+        against: "μt",
+        update: None,
+        untested: Some("the control medium's collision tc came before the residual's"),
+    })
     .with_events(&[
         EventSpec::new(
             EventKind::ControlSample,

@@ -43,6 +43,10 @@ pub struct MethodInfo {
     /// How its caption writes the weight update at a tentative collision that no uniform number
     /// decides (the ratio estimators), up to the majorant's value: `weight × (1 − μt/μ̄) with μ̄`.
     pub weight_rule: Option<&'static str>,
+    /// How its caption writes a uniform number's test at a tentative collision: what the drawn
+    /// height is (`u·μ̄` unless it says otherwise) and, for a method that weights its samples,
+    /// the weight's update.
+    pub decision: describe::Decision,
     /// Its settings, with their defaults and ranges.
     pub options: &'static [OptionSpec],
 }
@@ -76,6 +80,7 @@ impl MethodInfo {
             biased: false,
             events: &[],
             weight_rule: None,
+            decision: describe::Decision::DELTA,
             options: &[],
         }
     }
@@ -140,6 +145,12 @@ impl MethodInfo {
         }
     }
 
+    /// How its caption writes its test (see [`MethodInfo::decision`]).
+    #[must_use]
+    pub const fn with_decision(self, decision: describe::Decision) -> Self {
+        Self { decision, ..self }
+    }
+
     /// Its settings.
     #[must_use]
     pub const fn with_options(self, options: &'static [OptionSpec]) -> Self {
@@ -154,7 +165,7 @@ impl MethodInfo {
 
     /// The caption of event `index` (counted from 1) of one of its walks.
     pub fn caption(&self, index: usize, event: &Event) -> String {
-        describe::caption(self.events, self.weight_rule, index, event)
+        describe::caption(self.events, self.weight_rule, self.decision, index, event)
     }
 
     /// The event log's line on event `index` (counted from 0) of one of its walks.

@@ -5,11 +5,12 @@
 
 use super::info::MethodInfo;
 use super::regular::{analog_collision, analog_escape, analog_event};
-use super::result::WalkResult;
+use super::result::{Expected, WalkResult};
 use super::setup::Setup;
 use super::tracker::{Prepare, Tracker};
 use crate::error::MethodError;
 use crate::walk::describe::{ABSORPTION, ESCAPE, EventSpec, OptionKind, OptionSpec, SCATTERING};
+use crate::walk::exact::Reference;
 use crate::walk::trace::{EventKind, Recorder};
 use crate::walk::walker::{WalkRng, unit_exponential};
 
@@ -66,10 +67,37 @@ impl Tracker for RayMarching {
                 cap: u64::from(setup.cap),
             });
         }
+        let (marched, exact) = self.escape_probabilities(setup);
         Ok(vec![format!(
-            "ray marching is biased: features thinner than its step h = {:.4} are missed",
+            "ray marching is biased by {:+.2e} here (step h = {:.4}): features thinner than h \
+             are missed",
+            marched - exact,
             self.step
         )])
+    }
+
+    fn prepared_note(&self, setup: &Setup) -> Option<String> {
+        let (marched, exact) = self.escape_probabilities(setup);
+        Some(format!(
+            "its walks escape with probability exp(−Σ μt(midpoint)·h) = {marched:.6e}, its mean, \
+             where T(L) = {exact:.6e}"
+        ))
+    }
+
+    fn expected(&self, setup: &Setup, _reference: &Reference) -> Expected {
+        let depths = self.marched_depths(setup);
+        let marched = (-depths.last().copied().unwrap_or(0.0)).exp();
+        // Step k is looked up when the walk reaches its start: probability exp(−depth to it).
+        let lookups = std::iter::once(0.0)
+            .chain(depths.iter().copied())
+            .take(depths.len())
+            .map(|depth| (-depth).exp())
+            .sum();
+        Expected {
+            tentative: Some(1.0 - marched),
+            lookups: Some(lookups),
+            variance: Some(marched * (1.0 - marched)),
+        }
     }
 
     #[inline]
@@ -99,5 +127,34 @@ impl Tracker for RayMarching {
             step_index += 1;
         }
         analog_escape(length, 0.0, lookups, recorder)
+    }
+}
+
+impl RayMarching {
+    /// Its walks' escape probability, `exp(−Σ μt(midpoint)·h)` (they escape when the marched
+    /// depth stays below an exponential draw), which is its mean, and the exact `T(L)`.
+    fn escape_probabilities(&self, setup: &Setup) -> (f64, f64) {
+        let marched = (-self.marched_depths(setup).last().copied().unwrap_or(0.0)).exp();
+        let exact = (-setup.medium().optical_depth_to(setup.length())).exp();
+        (marched, exact)
+    }
+
+    /// The marched optical depth at the end of each step: the running sum of `μt` at the step's
+    /// midpoint times its length, as the walk adds it. Bounded by `check`'s cap on the steps.
+    fn marched_depths(&self, setup: &Setup) -> Vec<f64> {
+        let length = setup.length();
+        let mut depths = Vec::new();
+        let mut depth = 0.0;
+        // The walk's own loop, step for step.
+        for step_index in 0..setup.cap {
+            let t0 = f64::from(step_index) * self.step;
+            if t0 >= length {
+                break;
+            }
+            let t1 = (t0 + self.step).min(length);
+            depth += setup.medium().sigma_t(0.5 * (t0 + t1)) * (t1 - t0);
+            depths.push(depth);
+        }
+        depths
     }
 }

@@ -12,7 +12,7 @@ use super::lanes::{self, LaneHandler};
 use super::result::{Expected, WalkResult, WalkSink, Walks};
 use super::setup::Setup;
 use super::tracker::{Stateless, Tracker};
-use crate::walk::describe::FREE_PATH_EVENTS;
+use crate::walk::describe::{Decision, FREE_PATH_EVENTS};
 use crate::walk::exact::Reference;
 use crate::walk::trace::{Event, EventKind, Recorder};
 use crate::walk::walker::{Tentative, WalkEnd, WalkRng, uniform};
@@ -30,7 +30,13 @@ impl Tracker for WeightedDelta {
     )
     .on_majorant()
     .with_weights()
-    .with_events(FREE_PATH_EVENTS);
+    .with_events(FREE_PATH_EVENTS)
+    .with_decision(Decision {
+        height: "u·(|μt|+|μn|)",
+        against: "|μt|",
+        update: Some("w × ±(|μt|+|μn|)/μ̄, the sign of the branch's μt or μn"),
+        untested: None,
+    });
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
