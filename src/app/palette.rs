@@ -69,7 +69,9 @@ pub const MAJ: &str = "μmaj";
 /// Text from the core, made drawable: `μ̄` becomes [`MAJ`], and the majorant's optical depth
 /// `τ̄ = ∫μ̄` becomes `τmaj`.
 pub fn display(text: &str) -> String {
-    text.replace("μ\u{304}", MAJ).replace("τ\u{304}", "τmaj")
+    text.replace("μ\u{304}r", "μmaj,r")
+        .replace("μ\u{304}", MAJ)
+        .replace("τ\u{304}", "τmaj")
 }
 
 /// How thick lines and how large markers are drawn: as usual, or in the high-contrast look for

@@ -288,7 +288,7 @@ pub fn rate_text(walks_per_second: f64, workers: usize, threaded: bool, per_core
         format!("{total} walks/s (on the UI thread)")
     } else if workers > 1 {
         format!(
-            "{total} walks/s ({workers} cores, {} per core)",
+            "{total} walks/s ({workers} workers, {} each per CPU second)",
             si(per_core)
         )
     } else {
@@ -334,7 +334,7 @@ mod tests {
     fn the_rate_names_its_threads() {
         assert_eq!(
             super::rate_text(4.8e6, 2, true, 2.4e6),
-            "4.80 M walks/s (2 cores, 2.40 M per core)"
+            "4.80 M walks/s (2 workers, 2.40 M each per CPU second)"
         );
         assert_eq!(
             super::rate_text(3e6, 1, true, 3e6),

@@ -316,7 +316,7 @@ fn the_gauge_splits_at_mu_t_and_the_event_log_steps_to_a_row() {
     let (event, _) = harness.state().model.animation.current().expect("an event");
     let event = *event;
     let gauge =
-        nullscope::app::plot::gauge_parts(&event, &nullscope_core::describe::Decision::DELTA)
+        nullscope::app::plot::gauge_parts(&event, &nullscope_core::describe::Decision::DELTA, None)
             .expect("a decided event");
     let (sigma_t, height) = (event.sigma_t.expect("μt"), event.height.expect("u·μmaj"));
     // A bounding majorant: the real part is μt/μmaj, and u·μmaj sits at height/μmaj.
@@ -327,6 +327,22 @@ fn the_gauge_splits_at_mu_t_and_the_event_log_steps_to_a_row() {
     assert!((gauge.marker - height / event.sigma_maj).abs() < 1e-12);
     let total: f64 = gauge.parts.iter().map(|part| part.0).sum();
     assert!((total - 1.0).abs() < 1e-12);
+    // Decomposition tests μc + u·μ̄r against μt: the bar runs to μc + μ̄r, μc's share first.
+    let residual_test = nullscope_core::Event::new(nullscope_core::EventKind::Null, 1.5, 3).tested(
+        0.3 + 1.0,
+        3.2,
+        3.1,
+    );
+    let decomposition = nullscope_core::Method::Decomposition.info();
+    let gauge =
+        nullscope::app::plot::gauge_parts(&residual_test, &decomposition.decision, Some(0.3))
+            .expect("a decided event");
+    let shares: Vec<f64> = gauge.parts.iter().map(|part| part.0).collect();
+    for (share, exact) in shares.iter().zip([0.3 / 3.5, 2.8 / 3.5, 0.4 / 3.5]) {
+        assert!((share - exact).abs() < 1e-12, "{gauge:?}");
+    }
+    assert!((gauge.marker - 1.3 / 3.5).abs() < 1e-12);
+    assert_eq!(gauge.marker_label, "μc + u·μmaj,r");
     // The event log: one row per event shown; a click on the first steps back to it.
     harness.get_by_label("show the events of this walk").click();
     harness.run_steps(1);

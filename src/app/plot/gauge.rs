@@ -23,10 +23,13 @@ pub struct GaugeParts {
 }
 
 /// The gauge of `event`, when a uniform number decided it; `decision` names the drawn height
-/// (`u·μmaj`, decomposition's `μc + u·μ̄r`, weighted tracking's `u·(|μt|+|μn|)`).
+/// (`u·μmaj`, decomposition's `μc + u·μ̄r`, weighted tracking's `u·(|μt|+|μn|)`). `control` is
+/// `μc` at the event for a method that tests the residual above it (decomposition): the bar
+/// then runs from 0 to `μc + μ̄r`, with `μc`'s share at the bottom.
 pub fn gauge_parts(
     event: &Event,
     decision: &nullscope_core::describe::Decision,
+    control: Option<f64>,
 ) -> Option<GaugeParts> {
     let height = event.height?;
     if let Some([p_a, p_s, p_n]) = event.probabilities {
@@ -50,6 +53,36 @@ pub fn gauge_parts(
     let sigma_maj = event.sigma_maj;
     if sigma_maj <= 0.0 {
         return None;
+    }
+    if let Some(sigma_c) = control {
+        // The residual's test: μc + u·μ̄r against μt, on a bar of μc + μ̄r.
+        let total = sigma_c + sigma_maj;
+        let residual = (sigma_t - sigma_c).max(0.0);
+        let null = (total - sigma_t).max(0.0);
+        if total <= 0.0 {
+            return None;
+        }
+        return Some(GaugeParts {
+            parts: vec![
+                (
+                    sigma_c / total,
+                    format!("μc {}", short(sigma_c)),
+                    palette::CONTROL,
+                ),
+                (
+                    residual / total,
+                    format!("real μr {}", short(sigma_t - sigma_c)),
+                    palette::SIGMA_T,
+                ),
+                (
+                    null / total,
+                    format!("null μn {}", short(total - sigma_t)),
+                    palette::MAJORANT,
+                ),
+            ],
+            marker: (height / total).clamp(0.0, 1.0),
+            marker_label: palette::display(decision.height),
+        });
     }
     // |μt| + |μn|: μmaj itself wherever it bounds μt; more where it does not (weighted tracking
     // draws on that sum, and delta tracking finds every collision real there).
@@ -107,7 +140,10 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
     let Some((event, testing)) = model.animation.current() else {
         return;
     };
-    let Some(gauge) = gauge_parts(event, &model.method.info().decision) else {
+    let info = model.method.info();
+    let control = (info.uses_control && info.decision.height.starts_with("μc"))
+        .then(|| model.doc().setup().control.eval(event.t));
+    let Some(gauge) = gauge_parts(event, &info.decision, control) else {
         let note = if event.kind == EventKind::Null && event.height.is_none() {
             "no draw:\nthe weight\nis multiplied"
         } else {
