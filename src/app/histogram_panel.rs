@@ -34,6 +34,26 @@ pub struct HistogramPanel {
 /// The residual strip under the histogram: each bin's histogram minus its exact mean density,
 /// inside the band of ±2 standard errors of the bin. An unbiased method's residuals stay in the
 /// band (about 95% of bins); a biased one's leave it where the bias is.
+/// The residual strip's scale: the extent of its axis, the 1–2–5 value its ticks and legend
+/// name, and the widest ±2σ band.
+fn residual_scale(histogram: Option<&(Vec<f64>, Vec<f64>)>, exact_bins: &[f64]) -> [f64; 3] {
+    let Some((density, errors)) = histogram else {
+        return [1e-9, 1e-9, 0.0];
+    };
+    let largest = density
+        .iter()
+        .zip(exact_bins)
+        .map(|(measured, exact)| (measured - exact).abs())
+        .filter(|value| value.is_finite())
+        .fold(0.0, f64::max);
+    let widest_band = errors
+        .iter()
+        .filter(|sigma| sigma.is_finite())
+        .fold(0.0, |widest: f64, sigma| widest.max(2.0 * sigma));
+    let extent = largest.max(widest_band).max(1e-9) * 1.15;
+    [extent, nice_floor(extent / 1.15), widest_band]
+}
+
 fn residual_ui(
     ui: &mut egui::Ui,
     size: [f32; 2],
@@ -59,13 +79,7 @@ fn residual_ui(
         ),
         None => (Vec::new(), vec![0.0; bins]),
     };
-    let extent = residuals
-        .iter()
-        .map(|point| point[1].abs())
-        .chain(band.iter().map(|sigma| 2.0 * sigma))
-        .filter(|value| value.is_finite())
-        .fold(1e-9, f64::max)
-        * 1.15;
+    let [extent, mark, _] = residual_scale(histogram, exact_bins);
     let upper: Vec<[f64; 2]> = band
         .iter()
         .enumerate()
@@ -77,13 +91,7 @@ fn residual_ui(
         })
         .collect();
     let lower: Vec<[f64; 2]> = upper.iter().map(|[t, y]| [*t, -y]).collect();
-    // Three ticks, −m, 0 and m, whatever the strip's height: its scale is always read.
-    let mark = nice_floor(extent / 1.15);
-    let widest_band = band
-        .iter()
-        .filter(|sigma| sigma.is_finite())
-        .fold(0.0, |widest: f64, sigma| widest.max(2.0 * sigma));
-    let thin_band = histogram.is_some() && widest_band < extent / 25.0;
+    // Three ticks, −m, 0 and m, where the strip has room for them (the legend names m).
     let response = super::plot::still_plot("residual")
         .width(size[0])
         .height(size[1])
@@ -132,21 +140,6 @@ fn residual_ui(
                     .width(look.line(1.5))
                     .allow_band(false),
             );
-            if thin_band {
-                plot_ui.text(
-                    egui_plot::Text::new(
-                        "",
-                        egui_plot::PlotPoint::new(0.5 * length, -extent),
-                        format!(
-                            "the ±2σ band (±{}) is too thin to see at this scale: the \
-                             histogram is far outside it",
-                            nullscope_core::describe::number(widest_band)
-                        ),
-                    )
-                    .color(palette::WARNING)
-                    .anchor(egui::Align2::CENTER_BOTTOM),
-                );
-            }
         });
     response.response.on_hover_text(
         "Each bin's histogram minus the exact density there, inside the band of ±2 standard \
@@ -527,14 +520,26 @@ impl HistogramPanel {
                             None,
                         ),
                     );
+                    let [extent, mark, widest_band] =
+                        residual_scale(histogram.as_ref(), exact_bins);
                     entries.push((
-                        "below: histogram − exact".to_owned(),
+                        format!(
+                            "below: histogram − exact (its axis ±{})",
+                            nullscope_core::describe::number(mark)
+                        ),
                         palette::HISTOGRAM,
                         Glyph::Line,
                         None,
                     ));
                     entries.push((
-                        "±2σ of each bin".to_owned(),
+                        if widest_band < extent / 25.0 {
+                            format!(
+                                "±2σ of each bin (at most ±{}: too thin to see at this scale)",
+                                nullscope_core::describe::number(widest_band)
+                            )
+                        } else {
+                            "±2σ of each bin".to_owned()
+                        },
                         palette::EXACT.gamma_multiply(0.45),
                         Glyph::Line,
                         None,

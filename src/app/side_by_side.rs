@@ -475,12 +475,22 @@ fn side_ui(
             kind => format!("{} at t = {:.3}", kind.name(), event.t),
         });
     let (tentative, lookups) = view.walk_cost;
+    let info = prepared.info();
+    // A ratio estimator decides no collision: each one multiplies the walk's estimate.
+    let what = match info.weight_rule {
+        Some(rule) => {
+            let estimate = view.events.last().map_or(0.0, |event| event.estimate);
+            format!(
+                "each × {}; its estimate {}",
+                palette::display(rule.split(" with ").next().unwrap_or(rule)),
+                nullscope_core::describe::number(estimate)
+            )
+        }
+        None => format!("{} null; {end}", count(EventKind::Null)),
+    };
     small_ui(
         ui,
-        format!(
-            "this walk: {tentative} tentative collisions ({} null), {lookups} lookups of μt; {end}",
-            count(EventKind::Null)
-        ),
+        format!("this walk: {tentative} tentative collisions ({what}), {lookups} lookups of μt"),
         ui.visuals().text_color(),
     );
     match &view.report {
@@ -517,11 +527,14 @@ fn side_ui(
                 ),
                 ui.visuals().text_color(),
             );
+            let exact_variance = report.variance.exact.map_or(String::new(), |exact| {
+                format!(" (closed form {})", nullscope_core::describe::number(exact))
+            });
             small_ui(
                 ui,
                 format!(
                     "cost: {:.3} lookups of μt and {:.3} tentative collisions per walk; \
-                     variance of one walk {}",
+                     variance of one walk {}{exact_variance}",
                     report.cost.lookups_per_walk,
                     report.cost.tentative_per_walk,
                     nullscope_core::describe::number(report.variance.estimate),
@@ -547,8 +560,14 @@ fn comparison_ui(ui: &mut egui::Ui, views: &[SideView; 2]) {
             "—".to_owned()
         }
     };
-    let efficiency =
-        |report: &Report| 1.0 / (report.variance.estimate * report.cost.lookups_per_walk);
+    // The closed form where there is one, else the sample's, as the comparison table ranks.
+    let variance = |report: &Report| {
+        report
+            .variance
+            .trusted()
+            .unwrap_or(report.variance.estimate)
+    };
+    let efficiency = |report: &Report| 1.0 / (variance(report) * report.cost.lookups_per_walk);
     ui.separator();
     small_ui(
         ui,
@@ -556,7 +575,7 @@ fn comparison_ui(ui: &mut egui::Ui, views: &[SideView; 2]) {
             "B against A: {} the lookups, {} the variance, {} the efficiency 1/(variance × \
              lookups), on the same walks",
             ratio(b.cost.lookups_per_walk, a.cost.lookups_per_walk),
-            ratio(b.variance.estimate, a.variance.estimate),
+            ratio(variance(b), variance(a)),
             ratio(efficiency(b), efficiency(a)),
         ),
         ui.visuals().strong_text_color(),
