@@ -384,11 +384,19 @@ fn notes_ui(ui: &mut egui::Ui, rows: &[CompareRow], order: &[usize], skipped: &[
 }
 
 /// What a quantity's rows sort by, the largest first: the relative efficiency, else (when the
-/// quantity's baseline has none) the efficiency; a row whose variance is unreliable (no
-/// efficiency) sorts last.
+/// quantity's baseline has none) the efficiency; a biased row after the unbiased ones, and a row
+/// whose variance is unreliable (no efficiency) last.
 pub fn rank_key(row: &CompareRow) -> f64 {
     let key = row.relative_efficiency.unwrap_or(row.efficiency);
-    if key.is_nan() { f64::NEG_INFINITY } else { key }
+    if key.is_nan() {
+        f64::NEG_INFINITY
+    } else if row.biased {
+        // A biased estimate is not ranked by its variance: after every unbiased row, before the
+        // unreliable ones.
+        f64::MIN
+    } else {
+        key
+    }
 }
 
 /// `value (expected)`, or the value alone.
@@ -418,6 +426,9 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
                 .as_deref()
                 .unwrap_or("the sample variance cannot be trusted"),
         ));
+    } else if row.biased {
+        // Its variance says nothing of its error: no bar to rank it by.
+        ui.label(egui::RichText::new("— biased, not ranked").color(palette::WARNING));
     } else {
         efficiency_bar_ui(ui, row.relative_efficiency, row.biased);
     }

@@ -189,7 +189,7 @@ impl ConvergencePanel {
                 let response = ui
                     .add_enabled(!full, egui::Checkbox::new(&mut on, text))
                     .on_hover_text(format!(
-                        "plot {}'s error; its dashed σ/√N line takes σ of one walk {sigma}",
+                        "plot {}'s error; its dashed s/√N line takes s, the standard deviation of one walk, from {sigma}",
                         row.method
                     ))
                     .on_disabled_hover_text(format!("at most {MAX_CURVES} curves at once"));
@@ -210,7 +210,7 @@ impl ConvergencePanel {
         ui.label(
             egui::RichText::new(
                 "|estimate − exact| against the walks N, both on log scales, one solid line per \
-                 method; its dashed line is σ/√N, σ of one walk (the closed form where there is \
+                 method; its dashed line is s/√N, s the standard deviation of one walk (the closed form where there is \
                  one). An unbiased method's error follows its dashed line down at slope −1/2; a \
                  biased one levels off at its bias.",
             )
@@ -271,7 +271,7 @@ impl ConvergencePanel {
             .collect();
         if lines.iter().any(|(_, _, _, dashed)| *dashed) {
             entries.push((
-                "dashed: that method's σ/√N".to_owned(),
+                "dashed: that method's s/√N".to_owned(),
                 palette::NULL,
                 Glyph::Dashed,
                 Some(Term::Sigma),

@@ -202,11 +202,11 @@ pub fn estimate_figures_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, walks: u6
     let sigma = variance.estimate.sqrt();
     let text = match variance.exact {
         Some(exact) => format!(
-            "σ of one walk {} (closed form {})",
+            "s of one walk {} (closed form {})",
             with_decimals(sigma, sigma),
             with_decimals(exact.sqrt(), exact.sqrt())
         ),
-        None => format!("σ of one walk {}", with_decimals(sigma, sigma)),
+        None => format!("s of one walk {}", with_decimals(sigma, sigma)),
     };
     explained(ui.label(egui::RichText::new(text).small()), Term::Sigma);
     variance_trust_ui(ui, variance, true);
@@ -290,8 +290,8 @@ pub fn convergence_ui(
             ui.label(
                 egui::RichText::new(format!(
                     "The running estimate of {name} against the walk count shows here once walks \
-                     accumulate, beside the band exact ± 2σ/√N, in which an unbiased estimator \
-                     stays about 95 % of the time (σ: the standard deviation of one walk)."
+                     accumulate, beside the band exact ± 2s/√N, in which an unbiased estimator \
+                     stays about 95 % of the time (s: the standard deviation of one walk; s/√N is σ, the standard error)."
                 ))
                 .small(),
             );
@@ -344,7 +344,7 @@ pub fn convergence_ui(
     ];
     if sigma_one.is_some() {
         entries.push((
-            "exact ± 2σ/√N (about 95 %)".to_owned(),
+            "exact ± 2s/√N, s of one walk (about 95 %)".to_owned(),
             palette::EXACT.gamma_multiply(0.3),
             Glyph::Band,
             Some(Term::Sigma),
@@ -358,6 +358,8 @@ pub fn convergence_ui(
         .x_grid_spacer(egui_plot::log_grid_spacer(10))
         .x_axis_formatter(walks_label)
         .y_axis_formatter(|mark, _| with_decimals(mark.value, mark.step_size.abs()))
+        // Room for a tick such as 0.003350 beside the axis's name.
+        .y_axis_min_width(64.0)
         .x_axis_label("walks N (log scale)")
         // The legend names the axis too: on a short plot its ticks need the room.
         .y_axis_label(if height < 140.0 {
@@ -371,13 +373,23 @@ pub fn convergence_ui(
                 [last + 0.05, exact + spread],
             ));
             if sigma_one.is_some() {
-                let mut outline = upper.clone();
-                outline.extend(lower.iter().rev());
-                plot_ui.polygon(
-                    Polygon::new("exact ± 2σ/√N", outline)
-                        .fill_color(palette::EXACT.gamma_multiply(0.08))
-                        .stroke(Stroke::new(1.0, palette::EXACT.gamma_multiply(0.3))),
-                );
+                // One convex quad per step (a polygon's fill is only right when it is convex),
+                // then the band's two edges.
+                for (up, down) in upper.windows(2).zip(lower.windows(2)) {
+                    plot_ui.polygon(
+                        Polygon::new("exact ± 2s/√N", vec![up[0], up[1], down[1], down[0]])
+                            .fill_color(palette::EXACT.gamma_multiply(0.08))
+                            .stroke(Stroke::new(0.0, palette::EXACT.gamma_multiply(0.08))),
+                    );
+                }
+                for edge in [upper, lower] {
+                    plot_ui.line(
+                        Line::new("exact ± 2s/√N", edge)
+                            .color(palette::EXACT.gamma_multiply(0.3))
+                            .width(1.0)
+                            .allow_band(false),
+                    );
+                }
             }
             plot_ui.hline(
                 HLine::new(format!("exact {name}"), exact)

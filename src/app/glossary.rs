@@ -119,7 +119,7 @@ impl Term {
             Self::Escape => "escape",
             Self::Sigma => "σ, standard error",
             Self::VarianceTrust => "variance trusted / unreliable",
-            Self::Efficiency => "efficiency",
+            Self::Efficiency => "tightness",
             Self::PerCrossing => "tentative collisions per crossing",
             Self::ControlSample => "tc, control sample",
             Self::Step => "+ step",
@@ -211,8 +211,9 @@ impl Term {
                  σ then means nothing, and the comparison does not rank by it."
             }
             Self::Efficiency => {
-                "Efficiency ∫μt/∫μmaj: the share of tentative collisions that are real; 1 is a \
-                 tight majorant, and lower means lookups spent on null collisions."
+                "Tightness ∫μt/∫μmaj: the share of tentative collisions that are real; 1 is a \
+                 tight majorant, and lower means lookups spent on null collisions. (A method's \
+                 efficiency is another figure: 1/(variance × lookups).)"
             }
             Self::PerCrossing => {
                 "∫μmaj: the tentative collisions of a walk that crosses all of [0, L]; a walk that \
@@ -380,7 +381,7 @@ pub fn method_symbols(method: nullscope_core::Method) -> &'static str {
              ±(|μt|+|μn|)/μmaj, the sign of the branch's μ. Where μmaj bounds μt, w stays 1."
         }
         Method::Decomposition => {
-            "μ = μc + μr: the control μc (constant per cell) gets an exact free path tc, the \
+            "μt = μc + μr: the control μc (constant per cell) gets an exact free path tc, the \
              residual μr = μt − μc is delta-tracked under μ̄r = μmaj − μc (real if \
              μc + u·μ̄r < μt), and the nearer of the two collisions is the walk's."
         }
@@ -419,10 +420,11 @@ pub fn method_symbols(method: nullscope_core::Method) -> &'static str {
              survival τ̄/k goes on."
         }
         Method::UnbiasedRayMarching => {
-            "A comb is M evenly spaced points with one random offset; X_i = −(L/M) Σ μt at its \
-             points estimates −τ. N more combs (N = 0 with probability p_Z, past 2 a roulette \
-             of rate c) and the symmetric means m_k of their differences X_j − X_i remove \
-             e^X's bias."
+            "τ = ∫μt is the optical depth, T = e^(−τ). A comb is M evenly spaced points with one \
+             random offset; X_i = −(L/M) Σ μt at its points estimates −τ, but e^X is biased. N \
+             more combs remove the bias: N = 0 with probability p_Z, and past N = 2 a roulette \
+             goes on to comb k with probability c/k; the symmetric means m_k (averages of \
+             products of k of the differences X_j − X_i) weight them."
         }
         Method::MarchedExp => {
             "A comb is M evenly spaced points with one random offset; X = −(L/M) Σ μt at its \

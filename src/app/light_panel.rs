@@ -149,7 +149,7 @@ fn light_panel_ui(
                 None,
             ),
             (
-                "equiangular pdf, proportional to 1/d²".to_owned(),
+                "equiangular pdf, proportional to 1/r²".to_owned(),
                 palette::LIGHT,
                 Glyph::Line,
                 None,
@@ -197,7 +197,7 @@ fn light_panel_ui(
             );
             plot_ui.line(
                 Line::new(
-                    "equiangular pdf, proportional to 1/d²",
+                    "equiangular pdf, proportional to 1/r²",
                     curves.equiangular.clone(),
                 )
                 .color(palette::LIGHT)
@@ -265,7 +265,7 @@ fn light_panel_ui(
                             estimate_view::variance_trust_ui(ui, &variance, true);
                             if let Some(exact) = exact.filter(|exact| *exact > 0.0) {
                                 ui.label(format!(
-                                    "relative error per walk σ/L_ss = {:.3}",
+                                    "relative error per walk s/L_ss = {:.3} (s: one walk's standard deviation)",
                                     estimate.variance().sqrt() / exact
                                 ));
                             }

@@ -188,7 +188,7 @@ impl MajorantPanel {
             super::glossary::term_ui(
                 ui,
                 format!(
-                    "efficiency ∫μt/∫{MAJ} = {efficiency:.3}, the share of them μt would make real"
+                    "tightness ∫μt/∫{MAJ} = {efficiency:.3}, the share of them μt would make real"
                 ),
                 super::glossary::Term::Efficiency,
             );
@@ -329,7 +329,13 @@ fn suggestion_ui(
             egui::Grid::new("grid suggestion")
                 .striped(true)
                 .show(ui, |ui| {
-                    for header in ["", "cells", &format!("∫{MAJ}"), "efficiency", "cost / eff."] {
+                    for header in [
+                        "",
+                        "cells",
+                        &format!("∫{MAJ}"),
+                        "tightness",
+                        "cost / tightness",
+                    ] {
                         ui.label(egui::RichText::new(header).strong());
                     }
                     ui.end_row();

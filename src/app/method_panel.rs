@@ -162,8 +162,9 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     });
     ui.label(
         egui::RichText::new(format!(
-            "walk #{} of the animation: {} of its {} events shown{}",
-            model.animation.walk_index,
+            "walk #{} of the animation (apart from those accumulated): {} of its {} events \
+             shown{}",
+            model.animation.walk_index + 1,
             model.animation.revealed.min(model.animation.trace.len()),
             model.animation.trace.len(),
             if model.show_past_walks {

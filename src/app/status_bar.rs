@@ -193,10 +193,14 @@ impl StatusBar {
                 _ => "lookups of μt/walk -".to_owned(),
             };
             explained(ui.label(text), Term::Lookup);
+            // The majorant panel gives it too; a compact row keeps to one line without it.
+            if model.compact {
+                return;
+            }
             ui.separator();
             explained(
                 ui.label(format!(
-                    "efficiency ∫μt/∫{MAJ} = {:.3}",
+                    "tightness ∫μt/∫{MAJ} = {:.3}",
                     model.doc().setup().diagnostics().efficiency
                 )),
                 Term::Efficiency,
@@ -286,6 +290,8 @@ pub fn rate_text(walks_per_second: f64, workers: usize, threaded: bool, per_core
     let total = si(walks_per_second);
     if !threaded {
         format!("{total} walks/s (on the UI thread)")
+    } else if workers > 1 && per_core <= 0.0 {
+        format!("{total} walks/s ({workers} workers)")
     } else if workers > 1 {
         format!(
             "{total} walks/s ({workers} workers, {} each per CPU second)",
@@ -336,6 +342,8 @@ mod tests {
             super::rate_text(4.8e6, 2, true, 2.4e6),
             "4.80 M walks/s (2 workers, 2.40 M each per CPU second)"
         );
+        // Idle: no per-CPU figure to give.
+        assert_eq!(super::rate_text(0.0, 2, true, 0.0), "0 walks/s (2 workers)");
         assert_eq!(
             super::rate_text(3e6, 1, true, 3e6),
             "3.00 M walks/s (1 core)"

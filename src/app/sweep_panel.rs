@@ -203,37 +203,59 @@ impl SweepPanel {
                 Term::VarianceTrust,
             );
         }
-        legend_rows_ui(
-            ui,
-            vec![
-                ("efficiency".to_owned(), palette::ESCAPE, Glyph::Line, None),
-                (
-                    "variance".to_owned(),
-                    palette::ABSORPTION,
-                    Glyph::Line,
-                    None,
-                ),
-                ("cost".to_owned(), palette::MAJORANT, Glyph::Line, None),
-                (
-                    "biased: the majorant does not bound there".to_owned(),
-                    palette::WARNING,
-                    Glyph::Filled(MarkerShape::Circle),
-                    None,
-                ),
-                (
-                    "the best unbiased point".to_owned(),
-                    palette::EXACT,
-                    Glyph::Hollow(MarkerShape::Circle),
-                    None,
-                ),
-                (
-                    "tight (scale 1)".to_owned(),
-                    palette::EXACT,
-                    Glyph::Dashed,
-                    None,
-                ),
-            ],
+        // Below scale 1 the majorant does not bound μt: say what that does to this method.
+        let info = model.method.info();
+        ui.label(
+            egui::RichText::new(if info.needs_bound {
+                format!(
+                    "Below scale 1 the majorant does not bound μt: {} is biased there (red points).",
+                    info.name
+                )
+            } else {
+                format!(
+                    "Below scale 1 the majorant does not bound μt: {} needs no bound and stays \
+                     unbiased there.",
+                    info.name
+                )
+            })
+            .small(),
         );
+        let any_biased = self
+            .scales
+            .iter()
+            .chain(&self.cells)
+            .any(|point| point.biased);
+        let mut entries = vec![
+            ("efficiency".to_owned(), palette::ESCAPE, Glyph::Line, None),
+            (
+                "variance".to_owned(),
+                palette::ABSORPTION,
+                Glyph::Line,
+                None,
+            ),
+            ("cost".to_owned(), palette::MAJORANT, Glyph::Line, None),
+        ];
+        if any_biased {
+            entries.push((
+                "biased: the majorant does not bound there".to_owned(),
+                palette::WARNING,
+                Glyph::Filled(MarkerShape::Circle),
+                None,
+            ));
+        }
+        entries.push((
+            "the best unbiased point".to_owned(),
+            palette::EXACT,
+            Glyph::Hollow(MarkerShape::Circle),
+            None,
+        ));
+        entries.push((
+            "tight (scale 1)".to_owned(),
+            palette::EXACT,
+            Glyph::Dashed,
+            None,
+        ));
+        legend_rows_ui(ui, entries);
         let width = (ui.available_width() - 12.0) / 2.0;
         let height = (ui.available_height() - 8.0).max(160.0);
         ui.horizontal(|ui| {

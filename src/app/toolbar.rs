@@ -81,63 +81,12 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
             ui.add(egui::Label::new(egui::RichText::new(text).strong()).wrap());
         }
         ui.separator();
-        if ui
-            .button("Open...")
-            .on_hover_text("Open a JSON or RON scene file")
-            .clicked()
-        {
-            model.file_request = Some(FileRequest::Open);
+        // On a compact screen the file commands share one menu, so that the toolbar stays a row.
+        if model.compact {
+            ui.menu_button("File", |ui| file_ui(ui, model, true));
+        } else {
+            file_ui(ui, model, false);
         }
-        if ui
-            .button("Save...")
-            .on_hover_text("Save the scene as JSON or RON")
-            .clicked()
-        {
-            model.file_request = Some(FileRequest::Save);
-        }
-        ui.menu_button("Share", |ui| {
-            if ui
-                .button("Copy link")
-                .on_hover_text(
-                    "Copy a link that restores this scene, method, settings and view: `nullscope \
-                     open 'LINK'` opens it, and so will the web build",
-                )
-                .clicked()
-            {
-                model.link_request = true;
-                ui.close();
-            }
-            if ui
-                .button("Export PNG...")
-                .on_hover_text("The plot and the histogram as they are on screen, as a PNG image")
-                .clicked()
-            {
-                model.file_request = Some(FileRequest::ExportPng);
-                ui.close();
-            }
-            if ui
-                .button("Export plot data (CSV)...")
-                .on_hover_text(
-                    "The plot's curves (μt, μmaj and μc as drawn) and the events of the walk on \
-                     screen, as CSV rows curve,t,value,weight: for pgfplots, gnuplot or pandas",
-                )
-                .clicked()
-            {
-                model.file_request = Some(FileRequest::ExportPlotCsv);
-                ui.close();
-            }
-            if ui
-                .button("Export CSV...")
-                .on_hover_text(
-                    "The accumulated figures (T(L) ± σ, lookups and tentative collisions per walk, \
-                     with their exact values) and the histogram against its exact density, as CSV",
-                )
-                .clicked()
-            {
-                model.file_request = Some(FileRequest::ExportCsv);
-                ui.close();
-            }
-        });
         ui.menu_button("View", |ui| {
             ui.checkbox(&mut model.presenter, "Presenter layout")
                 .on_hover_text(
@@ -166,15 +115,6 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
                 }
             });
         });
-        if ui
-            .button("Import CSV...")
-            .on_hover_text(
-                "Load an extinction profile from a CSV of t,μ rows, as a renderer dumps it",
-            )
-            .clicked()
-        {
-            model.file_request = Some(FileRequest::ImportCsv);
-        }
         ui.separator();
         if ui
             .add_enabled(model.doc().can_undo(), egui::Button::new("Undo"))
@@ -227,4 +167,81 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
             *glossary = !*glossary;
         }
     });
+}
+
+/// The file commands: open, save, share and import. `in_menu`: they sit in the compact
+/// toolbar's "File" menu, which a click closes.
+fn file_ui(ui: &mut egui::Ui, model: &mut Model, in_menu: bool) {
+    let close = |ui: &mut egui::Ui| {
+        if in_menu {
+            ui.close();
+        }
+    };
+    if ui
+        .button("Open...")
+        .on_hover_text("Open a JSON or RON scene file")
+        .clicked()
+    {
+        model.file_request = Some(FileRequest::Open);
+        close(ui);
+    }
+    if ui
+        .button("Save...")
+        .on_hover_text("Save the scene as JSON or RON")
+        .clicked()
+    {
+        model.file_request = Some(FileRequest::Save);
+        close(ui);
+    }
+    ui.menu_button("Share", |ui| {
+        if ui
+            .button("Copy link")
+            .on_hover_text(
+                "Copy a link that restores this scene, method, settings and view: `nullscope \
+                 open 'LINK'` opens it, and so will the web build",
+            )
+            .clicked()
+        {
+            model.link_request = true;
+            ui.close();
+        }
+        if ui
+            .button("Export PNG...")
+            .on_hover_text("The plot and the histogram as they are on screen, as a PNG image")
+            .clicked()
+        {
+            model.file_request = Some(FileRequest::ExportPng);
+            ui.close();
+        }
+        if ui
+            .button("Export plot data (CSV)...")
+            .on_hover_text(
+                "The plot's curves (μt, μmaj and μc as drawn) and the events of the walk on \
+                 screen, as CSV rows curve,t,value,weight: for pgfplots, gnuplot or pandas",
+            )
+            .clicked()
+        {
+            model.file_request = Some(FileRequest::ExportPlotCsv);
+            ui.close();
+        }
+        if ui
+            .button("Export CSV...")
+            .on_hover_text(
+                "The accumulated figures (T(L) ± σ, lookups and tentative collisions per walk, \
+                 with their exact values) and the histogram against its exact density, as CSV",
+            )
+            .clicked()
+        {
+            model.file_request = Some(FileRequest::ExportCsv);
+            ui.close();
+        }
+    });
+    if ui
+        .button("Import CSV...")
+        .on_hover_text("Load an extinction profile from a CSV of t,μ rows, as a renderer dumps it")
+        .clicked()
+    {
+        model.file_request = Some(FileRequest::ImportCsv);
+        close(ui);
+    }
 }

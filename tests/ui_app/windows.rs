@@ -244,10 +244,25 @@ fn the_comparison_fills_in_and_sorts_by_efficiency() {
             .all(|pair| !unranked(pair[0]) || unranked(pair[1])),
         "{order:?}"
     );
-    // Ray marching is biased by construction, and the note under the table says by how much.
+    // Ray marching is biased by construction, but its closed form shows it exact on this
+    // piecewise-linear scene: not red. The zeroth order of unbiased ray marching is biased, and
+    // the note under the table says so; a biased row is not ranked.
+    let row = |name: &str| {
+        panel
+            .rows
+            .iter()
+            .find(|row| row.method == name)
+            .unwrap_or_else(|| panic!("{name}"))
+    };
+    assert!(!row("ray-marching").biased, "{:?}", row("ray-marching"));
+    assert!(row("marched-exp").biased);
+    assert_eq!(
+        nullscope::app::compare_panel::rank_key(row("marched-exp")),
+        f64::MIN
+    );
     assert!(
         harness
-            .query_by_label_contains("ray-marching in red: biased here")
+            .query_by_label_contains("marched-exp in red: biased here")
             .is_some()
     );
     // The convergence plot follows the table: the default methods' curves, up to the table's

@@ -193,6 +193,21 @@ fn ray_marching_has_the_mean_and_cost_of_its_closed_forms() {
     );
 }
 
+/// On a piecewise-linear profile whose kinks fall on the steps' edges, the midpoint rule is exact:
+/// ray marching says so rather than call itself biased.
+#[test]
+fn ray_marching_says_when_its_midpoints_are_exact() {
+    let scene = preset("step");
+    let setup = setup(&scene);
+    let warnings = prepare(Method::RayMarching, &setup).check().expect("runs");
+    assert!(
+        warnings
+            .iter()
+            .any(|warning| warning.starts_with("ray marching is exact here")),
+        "{warnings:?}"
+    );
+}
+
 #[test]
 fn ray_marching_with_a_fine_step_converges_on_a_smooth_medium() {
     // The midpoint rule has error O(h²) in τ: with h = L/4096 on a smooth cloud the bias is far

@@ -56,6 +56,9 @@ pub(crate) fn still_plot(id: impl egui::AsIdSalt) -> egui_plot::Plot<'static> {
         .allow_scroll(false)
         .allow_boxed_zoom(false)
         .allow_double_click_reset(false)
+        // No crosshair under a resting pointer: on a projected screen it reads as two stray
+        // grid lines.
+        .show_crosshair(false)
 }
 
 /// A fixed plot of densities along the ray, `size` points. Its legend is a row of its own

@@ -10,7 +10,13 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         "Paint mode: drag across the plot to draw the profile of the selected component.".to_owned()
     } else if let Some((event, testing)) = model.animation.current() {
         let index = model.animation.revealed;
-        if testing {
+        if testing && event.height.is_none() {
+            // A ratio estimator decides nothing: it reads μt and weighs the collision.
+            format!(
+                "Tentative collision {index} at t = {:.3}: reading μt to weigh it...",
+                event.t
+            )
+        } else if testing {
             format!(
                 "Tentative collision {index} at t = {:.3}: testing...",
                 event.t

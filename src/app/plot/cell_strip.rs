@@ -43,7 +43,7 @@ pub fn cell_text(index: usize, cell: &CellFigure) -> String {
         "bounds μt".to_owned()
     };
     format!(
-        "cell {index}: t in [{:.4}, {:.4}), μmaj = {:.4}\nlocal efficiency ∫μt/∫μmaj = {efficiency}\n\
+        "cell {index}: t in [{:.4}, {:.4}), μmaj = {:.4}\nlocal tightness ∫μt/∫μmaj = {efficiency}\n\
          share of a crossing's tentative collisions: {:.1}%\n{bound}",
         cell.t_min,
         cell.t_max,
@@ -134,7 +134,7 @@ pub(super) fn cell_strip_ui(
             .clone()
             .on_hover_text(cell_text(index, &cells[index]));
     }
-    let label = "cell strip: each cell's local efficiency ∫μt/∫μmaj (green is tight, white \
+    let label = "cell strip: each cell's local tightness ∫μt/∫μmaj (green is tight, white \
                  wasteful) and its share of the lookups of a crossing, red where the \
                  majorant does not bound, with its deficit −(max μt − μmaj)";
     response.widget_info(|| {

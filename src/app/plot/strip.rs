@@ -257,7 +257,8 @@ pub(super) fn strip_ui(
             palette::MAJORANT,
             Term::Fictitious,
         );
-        x -= 12.0;
+        // The density follows the comma at a word's space: the entry adds room for a marker.
+        x -= 26.0;
         entry(
             &mut x,
             &|_| {},

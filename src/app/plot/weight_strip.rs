@@ -142,7 +142,7 @@ pub(super) fn weight_strip_ui(
     }
     if !estimate_steps.is_empty() {
         entries.push((
-            "running estimate".to_owned(),
+            "this walk's estimate so far".to_owned(),
             palette::ESCAPE,
             Glyph::Dashed,
             None,
@@ -215,7 +215,7 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
                 Some(Term::Evaluation),
             ),
             (
-                "running estimate".to_owned(),
+                "this walk's estimate so far".to_owned(),
                 palette::ESCAPE,
                 Glyph::Dashed,
                 None,

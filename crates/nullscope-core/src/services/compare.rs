@@ -172,7 +172,13 @@ pub fn row_from_report(method: Method, report: &Report, why_biased: Option<Strin
         .iter()
         .find(|warning| warning.contains(" is biased"))
         .cloned()
-        .or(why_biased)
+        // Biased by construction, unless its own closed form shows it exact on this scene.
+        .or(why_biased.filter(|_| {
+            !report
+                .warnings
+                .iter()
+                .any(|warning| warning.contains(" is exact here"))
+        }))
         .or_else(|| {
             (report.capped_walks > 0).then(|| format!("{} walks hit the cap", report.capped_walks))
         });

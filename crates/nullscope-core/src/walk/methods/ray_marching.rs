@@ -68,6 +68,15 @@ impl Tracker for RayMarching {
             });
         }
         let (marched, exact) = self.escape_probabilities(setup);
+        if (marched - exact).abs() <= 1e-9 * exact.max(f64::MIN_POSITIVE) {
+            // A profile whose pieces the midpoints integrate exactly (linear between the steps'
+            // edges): no bias to speak of here.
+            return Ok(vec![format!(
+                "ray marching is exact here: its midpoint rule integrates this profile exactly \
+                 (step h = {:.4})",
+                self.step
+            )]);
+        }
         Ok(vec![format!(
             "ray marching is biased by {:+.2e} here (step h = {:.4}): features thinner than h \
              are missed",

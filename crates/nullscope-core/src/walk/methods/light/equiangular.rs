@@ -20,7 +20,7 @@ impl crate::walk::methods::tracker::Stateless for Equiangular {}
 impl Tracker for Equiangular {
     const INFO: MethodInfo = MethodInfo::light(
         "equiangular",
-        "single scattering by equiangular sampling: y with p(y) proportional to 1/d², T(y) by ratio \
+        "single scattering by equiangular sampling: y with p(y) proportional to 1/r², T(y) by ratio \
          tracking, score T_est(y)·μs(y)·f(y)/p(y)",
     )
     .on_majorant()

@@ -18,7 +18,7 @@ pub const PDF: OptionSpec = OptionSpec {
     key: "pdf",
     label: "distance pdf p(y)",
     help: "the pdf of the distance y scored toward the light: majorant (μ̄ T_μ̄, the step's own \
-           tentative collision), equiangular (proportional to 1/d² toward the light) or drawn (the \
+           tentative collision), equiangular (proportional to 1/r² toward the light) or drawn (the \
            scene's light.pdf, uniform by default)",
     kind: OptionKind::Choice {
         default: 1,
