@@ -262,6 +262,27 @@ fn methods_for(preset: &str) -> Vec<Method> {
     methods
 }
 
+/// The problems of `preset` walked by `method`: one walk with some of its events shown, then
+/// many walks (the histogram and the running estimate).
+fn scene_problems(
+    harness: &mut Harness<'static, NullscopeApp>,
+    preset: &str,
+    method: Method,
+    place: &str,
+) -> BTreeSet<String> {
+    let app = harness.state_mut();
+    app.model.load_preset(preset);
+    app.model.set_method(method);
+    harness.run_steps(40);
+    let mut found = frame_problems(harness, place);
+    harness.state_mut().model.set_accumulate(true);
+    harness.run_steps(20);
+    found.extend(frame_problems(harness, &format!("{place}, run many")));
+    harness.state_mut().model.set_accumulate(false);
+    harness.run_steps(1);
+    found
+}
+
 /// Every problem of every scene, method and lesson step at `screen`.
 fn screen_problems(screen: Screen) -> BTreeSet<String> {
     let size = screen.name();
@@ -269,19 +290,8 @@ fn screen_problems(screen: Screen) -> BTreeSet<String> {
     let mut harness = harness_at(screen);
     for preset in Preset::all() {
         for method in methods_for(preset.id) {
-            let app = harness.state_mut();
-            app.model.load_preset(preset.id);
-            app.model.set_method(method);
-            // The walk on screen, some of its events shown.
-            harness.run_steps(40);
             let place = format!("{size}, {}, {}", preset.id, method.name());
-            found.extend(frame_problems(&harness, &place));
-            // Many walks: the histogram and the running estimate.
-            harness.state_mut().model.set_accumulate(true);
-            harness.run_steps(20);
-            found.extend(frame_problems(&harness, &format!("{place}, run many")));
-            harness.state_mut().model.set_accumulate(false);
-            harness.run_steps(1);
+            found.extend(scene_problems(&mut harness, preset.id, method, &place));
         }
     }
     // A compact screen with the side panel and the statistics both shown (the toolbar's
@@ -292,21 +302,12 @@ fn screen_problems(screen: Screen) -> BTreeSet<String> {
         app.model.show_statistics = true;
         for preset in Preset::all() {
             for method in [Method::Delta, Method::Ratio] {
-                let app = harness.state_mut();
-                app.model.load_preset(preset.id);
-                app.model.set_method(method);
-                harness.run_steps(40);
                 let place = format!(
                     "{size}, controls and statistics shown, {}, {}",
                     preset.id,
                     method.name()
                 );
-                found.extend(frame_problems(&harness, &place));
-                harness.state_mut().model.set_accumulate(true);
-                harness.run_steps(20);
-                found.extend(frame_problems(&harness, &format!("{place}, run many")));
-                harness.state_mut().model.set_accumulate(false);
-                harness.run_steps(1);
+                found.extend(scene_problems(&mut harness, preset.id, method, &place));
             }
         }
         let app = harness.state_mut();

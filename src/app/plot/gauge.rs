@@ -54,57 +54,45 @@ pub fn gauge_parts(
     if sigma_maj <= 0.0 {
         return None;
     }
-    if let Some(sigma_c) = control {
-        // The residual's test: μc + u·μ̄r against μt, on a bar of μc + μ̄r.
-        let total = sigma_c + sigma_maj;
-        let residual = (sigma_t - sigma_c).max(0.0);
-        let null = (total - sigma_t).max(0.0);
-        if total <= 0.0 {
-            return None;
-        }
-        return Some(GaugeParts {
-            parts: vec![
-                (
-                    sigma_c / total,
-                    format!("μc {}", short(sigma_c)),
-                    palette::CONTROL,
-                ),
-                (
-                    residual / total,
-                    format!("real μr {}", short(sigma_t - sigma_c)),
-                    palette::SIGMA_T,
-                ),
-                (
-                    null / total,
-                    format!("null μn {}", short(total - sigma_t)),
-                    palette::MAJORANT,
-                ),
-            ],
-            marker: (height / total).clamp(0.0, 1.0),
-            marker_label: palette::display(decision.height),
-        });
-    }
-    // |μt| + |μn|: μmaj itself wherever it bounds μt; more where it does not (weighted tracking
-    // draws on that sum, and delta tracking finds every collision real there).
-    let real = sigma_t.abs();
-    let null = (sigma_maj - sigma_t).abs();
-    let total = real + null;
+    // The bar's parts from the bottom up: μc's share where the method tests the residual above
+    // it (decomposition: μc + u·μ̄r against μt, on a bar of μc + μ̄r), then the real part and the
+    // null part. Without a control the bar is |μt| + |μn|: μmaj itself wherever it bounds μt;
+    // more where it does not (weighted tracking draws on that sum, and delta tracking finds
+    // every collision real there).
+    let sigma_c = control.unwrap_or(0.0);
+    let (real, null, real_label) = match control {
+        Some(_) => (
+            (sigma_t - sigma_c).max(0.0),
+            (sigma_c + sigma_maj - sigma_t).max(0.0),
+            format!("real μr {}", short(sigma_t - sigma_c)),
+        ),
+        None => (
+            sigma_t.abs(),
+            (sigma_maj - sigma_t).abs(),
+            format!("real μt {}", short(sigma_t)),
+        ),
+    };
+    let total = sigma_c + real + null;
     if total <= 0.0 {
         return None;
     }
+    let null_label = format!("null μn {}", short(sigma_c + sigma_maj - sigma_t));
+    let parts = control
+        .map(|_| {
+            (
+                sigma_c / total,
+                format!("μc {}", short(sigma_c)),
+                palette::CONTROL,
+            )
+        })
+        .into_iter()
+        .chain([
+            (real / total, real_label, palette::SIGMA_T),
+            (null / total, null_label, palette::MAJORANT),
+        ])
+        .collect();
     Some(GaugeParts {
-        parts: vec![
-            (
-                real / total,
-                format!("real μt {}", short(sigma_t)),
-                palette::SIGMA_T,
-            ),
-            (
-                null / total,
-                format!("null μn {}", short(sigma_maj - sigma_t)),
-                palette::MAJORANT,
-            ),
-        ],
+        parts,
         marker: (height / total).clamp(0.0, 1.0),
         marker_label: palette::display(decision.height),
     })

@@ -5,7 +5,7 @@ use egui::{Color32, Pos2, Sense, Stroke, Vec2};
 use egui_plot::MarkerShape;
 
 use super::scene_layer::channel_curve_name;
-use super::walk_layer::{event_style, role_color};
+use super::walk_layer::{event_glyph, role_color};
 use crate::app::glossary::{Term, explain_rect};
 use crate::app::model::Model;
 use crate::app::palette::{self, MAJ};
@@ -93,12 +93,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
     ));
     // Every kind of event the method records, in its own words.
     for spec in info.events {
-        let style = event_style(spec.kind);
-        let glyph = if style.filled {
-            Glyph::Filled(style.shape)
-        } else {
-            Glyph::Hollow(style.shape)
-        };
+        let glyph = event_glyph(spec.kind);
         // Walked once per channel (or decided in one, for hero-channel tracking), a null
         // collision takes its channel's colour.
         let by_channel = !model.method.is_spectral()

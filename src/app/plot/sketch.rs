@@ -8,7 +8,7 @@ use nullscope_core::{Event, EventKind, MethodInfo, Setup};
 use super::axes::{axis_label, nice_grid_spacer, still_plot};
 use super::legend::{Glyph, legend_rows_ui};
 use super::scene_layer::majorant_color;
-use super::walk_layer::{event_style, kind_color};
+use super::walk_layer::{event_glyph, event_position, event_style, kind_color, role_color};
 use crate::app::palette::{self, MAJ};
 
 /// Samples of the extinction across the ray.
@@ -80,29 +80,15 @@ pub(crate) fn walk_sketch_ui(
     ];
     let kinds: Vec<EventKind> = info.events.iter().map(|spec| spec.kind).collect();
     for spec in info.events {
-        let style = event_style(spec.kind);
-        let glyph = if style.filled {
-            Glyph::Filled(style.shape)
-        } else {
-            Glyph::Hollow(style.shape)
-        };
         entries.push((
             spec.label.to_owned(),
-            super::walk_layer::role_color(spec.kind),
-            glyph,
+            role_color(spec.kind),
+            event_glyph(spec.kind),
             None,
         ));
     }
     legend_rows_ui(ui, entries);
-    let position = |event: &Event| -> [f64; 2] {
-        match event.kind {
-            EventKind::Escape => [length, 0.04 * top],
-            _ => [
-                event.t,
-                event.height.or(event.sigma_t).unwrap_or(0.0).max(0.0),
-            ],
-        }
-    };
+    let position = |event: &Event| event_position(event, length, top);
     still_plot(id)
         .width(size[0])
         .height(size[1])

@@ -22,15 +22,7 @@ pub(super) fn walk_layer_ui(
     let look = palette::Look::of(plot_ui.ctx());
     let length = setup.length();
     let weighted = info.weights_shown();
-    let position = |event: &Event| -> [f64; 2] {
-        match event.kind {
-            EventKind::Escape => [length, 0.04 * top],
-            _ => [
-                event.t,
-                event.height.or(event.sigma_t).unwrap_or(0.0).max(0.0),
-            ],
-        }
-    };
+    let position = |event: &Event| event_position(event, length, top);
 
     let past = animation.past.iter().filter(|_| show_past);
     for (age, trace) in past.enumerate() {
@@ -182,6 +174,28 @@ pub(super) struct EventStyle {
     pub(super) radius: f32,
     /// Filled (an outcome) or hollow (the walk goes on).
     pub(super) filled: bool,
+}
+
+/// Where an event is drawn in the rejection picture of a ray of `length` whose plot reaches
+/// `top`: at `(t, u·μ̄(t))`, or on `μt` where no number decided; an escape at `L`, just above 0.
+pub(super) fn event_position(event: &Event, length: f64, top: f64) -> [f64; 2] {
+    match event.kind {
+        EventKind::Escape => [length, 0.04 * top],
+        _ => [
+            event.t,
+            event.height.or(event.sigma_t).unwrap_or(0.0).max(0.0),
+        ],
+    }
+}
+
+/// The legend's glyph of an event of role `kind`: its marker, filled or hollow.
+pub(super) fn event_glyph(kind: EventKind) -> super::legend::Glyph {
+    let style = event_style(kind);
+    if style.filled {
+        super::legend::Glyph::Filled(style.shape)
+    } else {
+        super::legend::Glyph::Hollow(style.shape)
+    }
 }
 
 /// The marker of an event of role `kind`.
