@@ -5,7 +5,7 @@ use egui::{Color32, Pos2, Sense, Stroke, Vec2};
 use egui_plot::MarkerShape;
 
 use super::scene_layer::channel_curve_name;
-use super::walk_layer::{event_glyph, role_color};
+use super::walk_layer::{event_style, role_color};
 use crate::app::glossary::{Term, explain_rect};
 use crate::app::model::Model;
 use crate::app::palette::{self, MAJ};
@@ -201,6 +201,16 @@ pub(crate) fn legend_rows_ui(
             }
             x = text_at.x + galley.size().x + gap;
         }
+    }
+}
+
+/// The legend's glyph of an event of role `kind`: its marker, filled or hollow.
+pub(super) fn event_glyph(kind: nullscope_core::EventKind) -> Glyph {
+    let style = event_style(kind);
+    if style.filled {
+        Glyph::Filled(style.shape)
+    } else {
+        Glyph::Hollow(style.shape)
     }
 }
 

@@ -6,9 +6,9 @@ use egui_plot::{Line, PlotBounds, Points};
 use nullscope_core::{Event, EventKind, MethodInfo, Setup};
 
 use super::axes::{axis_label, nice_grid_spacer, still_plot};
-use super::legend::{Glyph, legend_rows_ui};
+use super::legend::{Glyph, event_glyph, legend_rows_ui};
 use super::scene_layer::majorant_color;
-use super::walk_layer::{event_glyph, event_position, event_style, kind_color, role_color};
+use super::walk_layer::{event_position, event_style, kind_color, role_color};
 use crate::app::palette::{self, MAJ};
 
 /// Samples of the extinction across the ray.

@@ -188,16 +188,6 @@ pub(super) fn event_position(event: &Event, length: f64, top: f64) -> [f64; 2] {
     }
 }
 
-/// The legend's glyph of an event of role `kind`: its marker, filled or hollow.
-pub(super) fn event_glyph(kind: EventKind) -> super::legend::Glyph {
-    let style = event_style(kind);
-    if style.filled {
-        super::legend::Glyph::Filled(style.shape)
-    } else {
-        super::legend::Glyph::Hollow(style.shape)
-    }
-}
-
 /// The marker of an event of role `kind`.
 pub(super) fn event_style(kind: EventKind) -> EventStyle {
     let (shape, radius, filled) = match kind {
