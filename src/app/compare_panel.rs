@@ -245,8 +245,9 @@ impl ComparePanel {
                  standard error of the estimate, √(variance / walks); variance is that of one \
                  walk's estimate. Efficiency is 1 / (variance × lookups per walk), lookups being \
                  the reads of μt; the bar shows it relative to delta tracking (light-delta for \
-                 L_ss), one step per doubling. Free-path samplers also give the distance of a \
-                 collision, so they are grouped apart from the estimators of T(L) alone. \
+                 L_ss), one step per doubling. It uses the closed-form variance (in parentheses) \
+                 where there is one, else the sample's. Free-path samplers also give the distance \
+                 of a collision, so they are grouped apart from the estimators of T(L) alone. \
                  (exp.) is the closed form.",
             )
             .small(),
@@ -279,7 +280,7 @@ impl ComparePanel {
                             "efficiency, relative",
                             "estimate ± σ",
                             "off",
-                            "variance (closed form)",
+                            "variance: sample (closed form)",
                             "lookups/walk (exp.)",
                             "tentative/walk (exp.)",
                             "1/(var × lookups)",

@@ -480,8 +480,14 @@ fn side_ui(
     let what = match info.weight_rule {
         Some(rule) => {
             let estimate = view.events.last().map_or(0.0, |event| event.estimate);
+            // Where μt reaches the majorant, a collision weighs 1 − μt/μmaj = 0.
+            let zero = if estimate == 0.0 {
+                " (a collision where μt = μmaj weighs 0)"
+            } else {
+                ""
+            };
             format!(
-                "each × {}; its estimate {}",
+                "each × {}; its estimate {}{zero}",
                 palette::display(rule.split(" with ").next().unwrap_or(rule)),
                 nullscope_core::describe::number(estimate)
             )
@@ -572,8 +578,8 @@ fn comparison_ui(ui: &mut egui::Ui, views: &[SideView; 2]) {
     small_ui(
         ui,
         format!(
-            "B against A: {} the lookups, {} the variance, {} the efficiency 1/(variance × \
-             lookups), on the same walks",
+            "B against A, on the same walks: {} the lookups, {} the variance (the closed form \
+             where there is one, else the sample's), {} the efficiency 1/(variance × lookups)",
             ratio(b.cost.lookups_per_walk, a.cost.lookups_per_walk),
             ratio(variance(b), variance(a)),
             ratio(efficiency(b), efficiency(a)),

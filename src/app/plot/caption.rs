@@ -25,7 +25,8 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
             palette::display(&model.method.info().caption(index, event))
         }
     } else if model.runnable() {
-        "The photon starts at t = 0. Space plays or pauses, the right arrow steps, N starts a new walk."
+        "The photon starts at t = 0. A tentative collision is drawn at its t and at height u·μmaj: \
+         real below μt, null above. Space plays or pauses, the right arrow steps, N a new walk."
             .to_owned()
     } else {
         "This method cannot run on this scene (see the side panel).".to_owned()
