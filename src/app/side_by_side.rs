@@ -356,7 +356,7 @@ impl SideBySidePanel {
                 });
             }
         });
-        comparison_ui(ui, views);
+        comparison_ui(ui, sides, views);
     }
 }
 
@@ -555,10 +555,14 @@ fn side_ui(
 }
 
 /// B against A, once both reports are in: the ratio of their costs, variances and efficiencies.
-fn comparison_ui(ui: &mut egui::Ui, views: &[SideView; 2]) {
+fn comparison_ui(ui: &mut egui::Ui, sides: &[Side; 2], views: &[SideView; 2]) {
     let (Some(a), Some(b)) = (&views[0].report, &views[1].report) else {
         return;
     };
+    // Each side as the comparison table's row of it: the same variance (the closed form where
+    // there is one, else the sample's, none when it cannot be trusted) and efficiency.
+    let [a, b] = [(sides[0], a), (sides[1], b)]
+        .map(|(side, report)| nullscope_core::compare::row_from_report(side.method, report, None));
     let ratio = |b: f64, a: f64| {
         if a > 0.0 && a.is_finite() && b.is_finite() {
             format!("{:.2}×", b / a)
@@ -566,23 +570,17 @@ fn comparison_ui(ui: &mut egui::Ui, views: &[SideView; 2]) {
             "—".to_owned()
         }
     };
-    // The closed form where there is one, else the sample's, as the comparison table ranks.
-    let variance = |report: &Report| {
-        report
-            .variance
-            .trusted()
-            .unwrap_or(report.variance.estimate)
-    };
-    let efficiency = |report: &Report| 1.0 / (variance(report) * report.cost.lookups_per_walk);
+    let variance =
+        |row: &nullscope_core::compare::CompareRow| row.exact_variance.unwrap_or(row.variance);
     ui.separator();
     small_ui(
         ui,
         format!(
             "B against A, on the same walks: {} the lookups, {} the variance (the closed form \
              where there is one, else the sample's), {} the efficiency 1/(variance × lookups)",
-            ratio(b.cost.lookups_per_walk, a.cost.lookups_per_walk),
-            ratio(variance(b), variance(a)),
-            ratio(efficiency(b), efficiency(a)),
+            ratio(b.lookups_per_walk, a.lookups_per_walk),
+            ratio(variance(&b), variance(&a)),
+            ratio(b.efficiency, a.efficiency),
         ),
         ui.visuals().strong_text_color(),
     );
