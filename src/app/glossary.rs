@@ -447,22 +447,24 @@ pub fn method_symbols(method: nullscope_core::Method) -> &'static str {
         }
         Method::LightWeightedDelta => {
             "L_ss by weighted delta tracking: the score at the real collision y is w·α·f(y), \
-             α = μs/μt the albedo, f(y) = I/(4π r²), r the distance from y to the light."
+             α = μs/μt the albedo, f(y) = I/(4π r²), I the light's intensity and r its distance \
+             from y."
         }
         Method::Equiangular => {
             "y is drawn with p(y) proportional to 1/r², r its distance from the light, D the light's distance \
              from the ray (the equiangular pdf); T(y) is ratio-tracked as T_est, and the score \
-             is T_est·μs(y)·f(y)/p(y), μs = α·μt, f(y) = I/(4π r²)."
+             is T_est·μs(y)·f(y)/p(y), μs = α·μt (α the albedo), f(y) = I/(4π r²), I the \
+             light's intensity."
         }
         Method::LightTracking => {
             "The distance pdf p(y) (--pdf) is a free choice; the course's weighted tracking \
-             scores w·T_μmaj·μs·f/p at a point y drawn from p, μs = α·μt, f(y) = I/(4π r²), r \
-             the distance from y to the light."
+             scores w·T_μmaj·μs·f/p at a point y drawn from p, μs = α·μt (α the albedo), f(y) = \
+             I/(4π r²), I the light's intensity and r its distance from y."
         }
         Method::LightMis => {
             "One sample of free-path or equiangular sampling, each with probability ½, weighted \
-             by the MIS heuristic over both pdfs: μs = α·μt, f(y) = I/(4π r²), r the distance \
-             from y to the light."
+             by the MIS heuristic over both pdfs: μs = α·μt (α the albedo), f(y) = I/(4π r²), I \
+             the light's intensity and r its distance from y."
         }
     }
 }

@@ -52,7 +52,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
     if components > 1 && !setup.is_chromatic() {
         for index in 0..components {
             entries.push((
-                format!("component {index}"),
+                format!("component {index} of μt"),
                 palette::component(index),
                 Glyph::Dashed,
                 Term::Component,
