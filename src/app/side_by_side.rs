@@ -270,6 +270,11 @@ impl SideBySidePanel {
     /// Draws the window when it is open.
     pub fn ui(&mut self, ctx: &egui::Context, model: &Model) {
         if !self.open {
+            // A closed window walks nothing: its job stops (it would hold run-many back), and
+            // its views are made again when it opens.
+            if self.running.take().is_some() {
+                self.key = None;
+            }
             return;
         }
         self.refresh(model);
