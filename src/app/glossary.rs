@@ -54,6 +54,8 @@ pub enum Term {
     Evaluation,
     /// The photon, the black triangle on the axis.
     Photon,
+    /// The point light of a light scene.
+    Light,
     /// A drag handle.
     Handle,
     /// Markers of earlier walks.
@@ -92,6 +94,7 @@ impl Term {
         Self::Step,
         Self::Evaluation,
         Self::Photon,
+        Self::Light,
         Self::Handle,
         Self::EarlierWalks,
         Self::Paint,
@@ -125,6 +128,7 @@ impl Term {
             Self::Step => "+ step",
             Self::Evaluation => "evaluation point",
             Self::Photon => "the photon (black triangle)",
+            Self::Light => "point light (star)",
             Self::Handle => "drag handle (square)",
             Self::EarlierWalks => "earlier walks, faded",
             Self::Frame => "frame",
@@ -236,6 +240,11 @@ impl Term {
             Self::Photon => {
                 "The photon: the black triangle on the t axis, where the walk has reached."
             }
+            Self::Light => {
+                "The point light: the star above the ray, at distance D from it, its foot on the \
+                 ray at t = t_l; the light's methods draw distances toward it and estimate L_ss, \
+                 its light scattered once along the ray toward t = 0. Drag the star to move it."
+            }
             Self::Handle => {
                 "A drag handle: a square on the majorant or a dot on μt; drag it to edit. Handles \
                  show only where they can be told apart (hover, or fewer points)."
@@ -252,8 +261,10 @@ impl Term {
             }
             Self::WalkRate => {
                 "walks/s: the walks accumulated per second by every worker thread together; the \
-                 figure per core is what one core does: a worker's walks per second of \
-                 its own CPU time. Run-many starts one worker per core."
+                 figure per CPU second is what one core does: a worker's walks per second of \
+                 its own CPU time. The workers share the cores with the app and the rest of the \
+                 machine, so the total is workers × that figure × the share of the time they \
+                 ran. Run-many starts one worker per core."
             }
             Self::Paint => {
                 "Freehand paint: when on, a drag across the plot draws the selected component's \
@@ -422,9 +433,11 @@ pub fn method_symbols(method: nullscope_core::Method) -> &'static str {
         Method::UnbiasedRayMarching => {
             "τ = ∫μt is the optical depth, T = e^(−τ). A comb is M evenly spaced points with one \
              random offset; X_i = −(L/M) Σ μt at its points estimates −τ, but e^X is biased. N \
-             more combs remove the bias: N = 0 with probability p_Z, and past N = 2 a roulette \
-             goes on to comb k with probability c/k; the symmetric means m_k (averages of \
-             products of k of the differences X_j − X_i) weight them."
+             more combs remove the bias: N = 0 with probability p_Z, else N is at least 2 (never \
+             1), and a roulette goes on to comb k ≥ 3 with probability min(1, c/k); the \
+             symmetric means m_k (averages of products of k of the differences X_j − X_i) \
+             weight them. M = 0 picks M from τc = ∫μc, the control's optical depth: the more \
+             depth, the more points a comb needs to resolve μt."
         }
         Method::MarchedExp => {
             "A comb is M evenly spaced points with one random offset; X = −(L/M) Σ μt at its \

@@ -9,7 +9,7 @@ use super::estimate_view::{self};
 use super::model::Model;
 use super::palette;
 use super::plot::{DENSITY_SAMPLES, Glyph, density_plot, legend_rows_ui};
-use nullscope_core::exact;
+use nullscope_core::{Method, exact};
 
 /// The light panel's own state: its curves, computed once per scene, and the drawing gesture.
 #[derive(Default)]
@@ -41,6 +41,8 @@ pub struct LightCurves {
     drawn: Vec<[f64; 2]>,
     /// The largest value of any curve.
     top: f64,
+    /// The exact variances per walk of free-path and equiangular sampling.
+    variances: Option<exact::LightVariances>,
 }
 
 /// Cells of a drawn pdf made in the app.
@@ -96,6 +98,7 @@ fn light_curves(model: &Model) -> LightCurves {
         equiangular,
         drawn,
         top,
+        variances: exact::light_variances(setup),
     }
 }
 
@@ -175,7 +178,7 @@ fn light_panel_ui(
                 (available.x - side_width - 12.0).max(100.0),
                 available.y.max(60.0),
             ],
-            "distance y along the ray",
+            "distance t along the ray",
         )
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
@@ -275,6 +278,9 @@ fn light_panel_ui(
                             ui.label("press \"Run many walks\" to estimate it");
                         }
                     }
+                    if let Some(variances) = &curves.variances {
+                        exact_variances_ui(ui, variances, model.method);
+                    }
                     ui.add(
                 egui::Label::new(
                     egui::RichText::new(
@@ -328,5 +334,52 @@ fn light_panel_ui(
             model.end_gesture();
         }
         None => {}
+    }
+}
+
+/// The exact variances per walk of the free-path baseline and of equiangular sampling, with their
+/// ratio: what the pdf toward the light buys on this scene, whichever method runs.
+fn exact_variances_ui(ui: &mut egui::Ui, variances: &exact::LightVariances, method: Method) {
+    ui.add_space(4.0);
+    ui.label(egui::RichText::new("Exact variance per walk").strong())
+        .on_hover_text(
+            "From the scene alone, by quadrature (docs/theory.md §7.2.1): free-path sampling \
+             (light-delta) against equiangular sampling with T by ratio tracking (equiangular).",
+        );
+    let row = |ui: &mut egui::Ui, name: &str, value: f64, this: bool| {
+        let text = format!(
+            "{name}: {value:.3e}{}",
+            if this { " (this method)" } else { "" }
+        );
+        let text = egui::RichText::new(text);
+        ui.label(if this { text.strong() } else { text });
+    };
+    row(
+        ui,
+        "free path (light-delta)",
+        variances.free_path,
+        method == Method::LightDelta,
+    );
+    row(
+        ui,
+        "equiangular",
+        variances.equiangular,
+        method == Method::Equiangular,
+    );
+    ui.add(
+        egui::Label::new(format!(
+            "equiangular with T known: {:.3e}",
+            variances.equiangular_known_t
+        ))
+        .wrap(),
+    );
+    if variances.equiangular > 0.0 {
+        ui.add(
+            egui::Label::new(format!(
+                "free path / equiangular = {:.2}",
+                variances.free_path / variances.equiangular
+            ))
+            .wrap(),
+        );
     }
 }

@@ -44,6 +44,20 @@ impl MajorantPanel {
             suggestion,
         } = self;
         ui.heading(format!("Majorant {MAJ}"));
+        let info = model.method.info();
+        if !info.uses_majorant {
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(format!(
+                        "{} walks no majorant: what follows is for the methods that do \
+                         (the tracking methods, ratio tracking, …).",
+                        info.name
+                    ))
+                    .color(ui.visuals().weak_text_color()),
+                )
+                .wrap(),
+            );
+        }
         let file = model.doc().file().clone();
         let setup = std::sync::Arc::clone(model.doc().setup());
         let kind = match &file.majorant {

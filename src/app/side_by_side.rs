@@ -58,9 +58,9 @@ impl SideMajorant {
             if scale == 1.0 {
                 "tight".to_owned()
             } else if scale > 1.0 {
-                format!("loose, {scale:.2}× the fit")
+                format!("loose, {scale:.2}× the max of μt")
             } else {
-                format!("{scale:.2}× the fit: does not bound")
+                format!("{scale:.2}× the max of μt: does not bound")
             }
         };
         match self {
@@ -392,6 +392,7 @@ fn side_ui(
         .strong(),
     );
     ui.horizontal_wrapped(|ui| {
+        ui.label("method");
         egui::ComboBox::from_id_salt(("side method", index))
             .selected_text(side.method.name())
             .show_ui(ui, |ui| {
@@ -414,9 +415,13 @@ fn side_ui(
             SideMajorant::Constant { scale } | SideMajorant::Grid { scale, .. } => scale,
         };
         let before = kind;
-        ui.selectable_value(&mut kind, 0, "scene's");
-        ui.selectable_value(&mut kind, 1, "constant");
-        ui.selectable_value(&mut kind, 2, "grid");
+        ui.label("majorant");
+        ui.selectable_value(&mut kind, 0, "the scene's")
+            .on_hover_text("The majorant the scene has, as the main window shows it");
+        ui.selectable_value(&mut kind, 1, "one constant")
+            .on_hover_text("One value over the whole ray: the maximum of μt, times the factor");
+        ui.selectable_value(&mut kind, 2, "a grid")
+            .on_hover_text("Cells of equal length, each at its maximum of μt times the factor");
         if kind != before {
             side.majorant = match kind {
                 0 => SideMajorant::Scene,
@@ -427,7 +432,7 @@ fn side_ui(
         if let SideMajorant::Constant { scale } | SideMajorant::Grid { scale, .. } =
             &mut side.majorant
         {
-            let label = ui.label("× fit");
+            let label = ui.label("height: max of μt ×");
             ui.add(
                 egui::DragValue::new(scale)
                     .range(0.25..=20.0)
@@ -443,7 +448,8 @@ fn side_ui(
         if let SideMajorant::Grid { cells, .. } = &mut side.majorant {
             let label = ui.label("cells");
             ui.add(egui::DragValue::new(cells).range(1..=256))
-                .labelled_by(label.id);
+                .labelled_by(label.id)
+                .on_hover_text("How many cells of equal length the grid has");
         }
     });
     let prepared = match &view.prepared {

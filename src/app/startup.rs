@@ -90,5 +90,8 @@ pub fn setup_context(ctx: &egui::Context) {
             FontId::new(14.0, FontFamily::Monospace),
         );
         style.spacing.item_spacing = egui::vec2(8.0, 5.0);
+        // Solid scroll bars beside the content, not thin ones floating over it: a panel cut by
+        // the window's edge must show at a glance that it scrolls.
+        style.spacing.scroll = egui::style::ScrollStyle::solid();
     });
 }

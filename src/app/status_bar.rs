@@ -190,11 +190,12 @@ impl StatusBar {
                     format!("lookups of μt/walk {measured:.3}")
                 }
                 (_, Some(expected)) => format!("lookups of μt/walk expected {expected:.3}"),
-                _ => "lookups of μt/walk -".to_owned(),
+                _ => "lookups of μt/walk: measured once walks run".to_owned(),
             };
             explained(ui.label(text), Term::Lookup);
-            // The majorant panel gives it too; a compact row keeps to one line without it.
-            if model.compact {
+            // The majorant panel gives it too; a compact row keeps to one line without it, and a
+            // method that walks no majorant has no use for it.
+            if model.compact || !model.method.info().uses_majorant {
                 return;
             }
             ui.separator();
@@ -293,9 +294,13 @@ pub fn rate_text(walks_per_second: f64, workers: usize, threaded: bool, per_core
     } else if workers > 1 && per_core <= 0.0 {
         format!("{total} walks/s ({workers} workers)")
     } else if workers > 1 {
+        // The workers share the cores with the app and the rest of the machine: the share of the
+        // time they ran makes the figures add up (total = workers × per CPU second × share).
+        let share = (walks_per_second / (workers as f64 * per_core)).clamp(0.0, 1.0);
         format!(
-            "{total} walks/s ({workers} workers, {} each per CPU second)",
-            si(per_core)
+            "{total} walks/s ({workers} workers × {} per CPU second, running {:.0}% of the time)",
+            si(per_core),
+            100.0 * share
         )
     } else {
         format!("{total} walks/s (1 core)")
@@ -340,7 +345,11 @@ mod tests {
     fn the_rate_names_its_threads() {
         assert_eq!(
             super::rate_text(4.8e6, 2, true, 2.4e6),
-            "4.80 M walks/s (2 workers, 2.40 M each per CPU second)"
+            "4.80 M walks/s (2 workers × 2.40 M per CPU second, running 100% of the time)"
+        );
+        assert_eq!(
+            super::rate_text(3.58e6, 2, true, 3.45e6),
+            "3.58 M walks/s (2 workers × 3.45 M per CPU second, running 52% of the time)"
         );
         // Idle: no per-CPU figure to give.
         assert_eq!(super::rate_text(0.0, 2, true, 0.0), "0 walks/s (2 workers)");

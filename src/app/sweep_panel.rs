@@ -258,6 +258,15 @@ impl SweepPanel {
         legend_rows_ui(ui, entries);
         let width = (ui.available_width() - 12.0) / 2.0;
         let height = (ui.available_height() - 8.0).max(160.0);
+        // Each sweep holds the other's variable still: the scales on the scene's grid of cells,
+        // the cells at the tight fit.
+        let scale_title = match self.scales.first() {
+            Some(point) => format!(
+                "majorant scale on the tight fit (a grid of {} cells)",
+                point.cells
+            ),
+            None => "majorant scale on the tight fit".to_owned(),
+        };
         ui.horizontal(|ui| {
             sweep_plot_ui(
                 ui,
@@ -265,7 +274,7 @@ impl SweepPanel {
                 [width, height],
                 &self.scales,
                 |point| point.scale,
-                "majorant scale on the tight fit",
+                &scale_title,
                 true,
             );
             sweep_plot_ui(
@@ -274,7 +283,7 @@ impl SweepPanel {
                 [width, height],
                 &self.cells,
                 |point| (point.cells as f64).log2(),
-                "cells in the grid (log scale)",
+                "cells of the grid, each tight (scale 1; log scale)",
                 false,
             );
         });

@@ -75,10 +75,14 @@ fn every_glossary_term_has_a_tooltip_on_screen() {
     use nullscope::app::glossary::Term;
     let mut harness = harness();
     let mut seen: Vec<String> = descriptions(&harness);
-    // The terms of other methods show with them: a weighted one, ray marching, decomposition
+    // The terms of other methods show with them: the light's, a weighted one, ray marching, decomposition
     // (its control, its residual and its control sample), overlapping volumes, and the evaluation
     // points of a power series.
     for (preset, method) in [
+        (
+            "Point light close to the ray, thin haze",
+            nullscope_core::Method::Equiangular,
+        ),
         ("Step over fog", nullscope_core::Method::Ratio),
         ("Step over fog", nullscope_core::Method::RayMarching),
         ("Step over fog", nullscope_core::Method::PseriesCmf),

@@ -245,6 +245,49 @@ fn free_path_sampling_loses_to_equiangular_as_the_light_nears_the_ray() {
 }
 
 #[test]
+fn the_exact_variances_of_free_path_and_equiangular_sampling_match_their_walks() {
+    // `exact::light_variances` against the sample variance of light-delta and equiangular, near
+    // and far lights, under a tight grid and a loose one (ratio tracking's noise in T(y) grows
+    // with the majorant). A sample variance s² has relative variance VOV (MCNP's variance of
+    // the variance), so |s² − exact| ≤ 4 s² √VOV.
+    let mut seed = 15_500;
+    for distance in [1.0, 0.3, 0.05] {
+        for majorant in [
+            r#"{"grid": {"cells": 16, "scale": 1.0}}"#,
+            r#"{"grid": {"cells": 4, "scale": 3.0}}"#,
+        ] {
+            let scene = light_scene(2.2, distance, majorant, "");
+            let setup = setup(&scene);
+            let exact = nullscope_core::exact::light_variances(&setup).expect("a grey light scene");
+            let reference = Reference::new(&setup).expect("grey");
+            let single_scattering = reference.single_scattering.expect("a light");
+            assert!(
+                (exact.single_scattering - single_scattering).abs() <= 1e-9 * single_scattering,
+                "{exact:?} against {single_scattering}"
+            );
+            // Ratio tracking's T̂ only adds variance to equiangular sampling's.
+            assert!(exact.equiangular > exact.equiangular_known_t, "{exact:?}");
+            for (name, method, variance) in [
+                ("light-delta", Method::LightDelta, exact.free_path),
+                ("equiangular", Method::Equiangular, exact.equiangular),
+            ] {
+                seed += 1;
+                let label = format!("D = {distance}, {majorant}");
+                let walks = check_method(&label, name, method, &setup, seed);
+                let sample = walks.estimate.variance();
+                let bound = 4.0 * sample * walks.estimate.variance_of_variance().sqrt();
+                eprintln!("{name} on {label}: variance {sample:.5e}, exact {variance:.5e}");
+                assert!(
+                    (sample - variance).abs() <= bound,
+                    "{name} on {label}: sample variance {sample:e}, exact {variance:e}, \
+                     bound {bound:e}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn a_drawn_pdf_with_a_hole_is_flagged_and_biased() {
     // The drawn pdf is 0 on [1, 3], where the light is: light-tracking never samples there.
     let scene = light_scene(2.0, 0.3, r#"{"constant": 1.0}"#, r#", "pdf": [1, 0, 0, 1]"#);

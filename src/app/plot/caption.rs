@@ -24,9 +24,14 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         } else {
             palette::display(&model.method.info().caption(index, event))
         }
-    } else if model.runnable() {
+    } else if model.runnable() && model.method.info().uses_majorant {
         "The photon starts at t = 0. A tentative collision is drawn at its t and at height u·μmaj: \
          real below μt, null above. Space plays or pauses, the right arrow steps, N a new walk."
+            .to_owned()
+    } else if model.runnable() {
+        "The walk starts at t = 0. This method draws no tentative collisions: it reads μt at the \
+         points it picks, drawn on the μt curve. Space plays or pauses, the right arrow steps, N \
+         a new walk."
             .to_owned()
     } else {
         "This method cannot run on this scene (see the side panel).".to_owned()
@@ -47,11 +52,20 @@ const CAPTION_HEIGHT: f32 = 38.0;
 /// as a bar and a number, and what the weight is.
 pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
     let current = model.animation.current().map(|(event, _)| event);
-    let weights = model
-        .animation
-        .current()
-        .filter(|(_, testing)| !testing)
-        .and_then(|(event, _)| event.weights);
+    // While an event is tested its outcome is hidden, and so is the weight it leaves: the row
+    // shows the weights the photon carries into it (those of the event before, 1 at the start).
+    let weights = match model.animation.current() {
+        Some((event, false)) => event.weights,
+        Some((_, true)) => model
+            .animation
+            .visible()
+            .iter()
+            .rev()
+            .skip(1)
+            .find_map(|event| event.weights)
+            .or(Some([1.0; 3])),
+        None => None,
+    };
     let (rect, response) = ui.allocate_exact_size(
         egui::Vec2::new(ui.available_width(), 20.0),
         egui::Sense::hover(),
@@ -64,7 +78,7 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
             nullscope_core::describe::number(weights[1]),
             nullscope_core::describe::number(weights[2])
         ),
-        None => "w per channel: none yet".to_owned(),
+        None => "w per channel: no walk yet".to_owned(),
     };
     response.widget_info(|| {
         egui::WidgetInfo::labeled(egui::accesskit::Role::Label, true, spoken.clone())

@@ -126,6 +126,19 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         egui::StrokeKind::Outside,
     );
     let Some((event, testing)) = model.animation.current() else {
+        // Before the first event: say what will show here.
+        let note = if model.method.info().uses_majorant {
+            "each tentative\ncollision's\ntest: real\nbelow μt,\nnull above"
+        } else {
+            "this method\ntests no\ncollision:\nit reads μt"
+        };
+        painter.text(
+            Pos2::new(bar.right() + 4.0, bar.center().y.max(rect.top() + 60.0)),
+            egui::Align2::LEFT_CENTER,
+            note,
+            font,
+            text,
+        );
         return;
     };
     let info = model.method.info();
@@ -134,8 +147,10 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
     let Some(gauge) = gauge_parts(event, &info.decision, control) else {
         let note = if event.kind == EventKind::Null && event.height.is_none() {
             "no draw:\nthe weight\nis multiplied"
+        } else if event.kind == EventKind::Evaluation || event.kind == EventKind::Step {
+            "no draw:\nμt is read\nhere, not\ntested"
         } else {
-            "no draw"
+            "no draw:\nnothing is\ntested here"
         };
         // Below the title however short the bar.
         painter.text(

@@ -236,10 +236,17 @@ pub(super) fn scene_layer_ui(
             .width(look.line(1.5))
             .style(LineStyle::dashed_loose()),
     );
+    // The ray's end, named at the top of its line, in the margin right of it where no label of
+    // an event reaches (those stay left of L); the x axis's title says what L is.
+    let top = plot_ui.plot_bounds().max()[1];
     plot_ui.text(
-        Text::new("", PlotPoint::new(length, 0.0), "L")
-            .color(Color32::from_gray(60))
-            .anchor(egui::Align2::LEFT_BOTTOM),
+        Text::new(
+            "",
+            PlotPoint::new(1.004 * length, top),
+            egui::RichText::new("L").size(16.0).strong(),
+        )
+        .color(Color32::from_gray(60))
+        .anchor(egui::Align2::LEFT_TOP),
     );
 
     // Handles of the active component and the majorant: all of them where they stand apart on

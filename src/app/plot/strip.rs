@@ -145,19 +145,27 @@ pub(super) fn strip_ui(
             [Pos2::new(screen_x_from_t(0.0), y), Pos2::new(x, y)],
             Stroke::new(2.0, Color32::from_gray(40)),
         );
-        for event in animation.visible() {
-            let color = kind_color(event);
+        let testing = animation.current().is_some_and(|(_, testing)| testing);
+        let visible = animation.visible();
+        for (index, event) in visible.iter().enumerate() {
             let at = Pos2::new(screen_x_from_t(event.t), y);
+            // The collision under test keeps its outcome hidden, as in the plot below.
+            if testing && index + 1 == visible.len() {
+                painter.circle_stroke(at, 6.0, Stroke::new(2.5, palette::TESTING));
+                continue;
+            }
+            let color = kind_color(event);
             if event.kind.is_real() {
                 painter.circle_filled(at, 6.0, color);
             } else if event.kind == EventKind::Null {
                 painter.circle_stroke(at, 4.0, Stroke::new(1.5, color));
             }
         }
-        painter.circle_filled(Pos2::new(x, y), 6.0, Color32::BLACK);
+        photon(&painter, Pos2::new(x, y), 6.0);
     }
-    // The light, a star above its foot, with the line to the ray.
-    if let Some(light) = &setup.light() {
+    // The light, a star above its foot, with the line to the ray; its position is in the legend.
+    let light = setup.light();
+    if let Some(light) = &light {
         let at = light_screen_position(inner, screen_from_plot, light.at, light.distance, length);
         let foot = Pos2::new(at.x, inner.center().y);
         painter.add(egui::Shape::dashed_line(
@@ -168,39 +176,6 @@ pub(super) fn strip_ui(
         ));
         star(&painter, at, 10.0, Color32::from_gray(40));
         star(&painter, at, 8.0, palette::LIGHT);
-        // The label on a plate at the strip's top, on the side away from the light.
-        let right = at.x < inner.center().x;
-        let text = format!(
-            "point light (drag it): foot t_l = {:.2}, distance D = {:.3}",
-            light.at, light.distance
-        );
-        let galley = painter.layout_no_wrap(
-            text,
-            egui::FontId::proportional(13.0),
-            Color32::from_gray(20),
-        );
-        let x = if right {
-            (at.x + 16.0).min(inner.right() - galley.size().x - 4.0)
-        } else {
-            (at.x - 16.0 - galley.size().x).max(inner.left() + 4.0)
-        };
-        let plate = Rect::from_min_size(Pos2::new(x, inner.top() + 3.0), galley.size()).expand(2.0);
-        painter.rect_filled(
-            plate,
-            3.0,
-            Color32::from_rgba_unmultiplied(255, 250, 235, 235),
-        );
-        painter.rect_stroke(
-            plate,
-            3.0,
-            Stroke::new(1.0, palette::LIGHT),
-            egui::StrokeKind::Inside,
-        );
-        painter.galley(
-            plate.min + egui::vec2(2.0, 2.0),
-            galley,
-            Color32::from_gray(20),
-        );
     }
     // The strip's legend, on a row above it.
     let font = egui::FontId::proportional(14.0);
@@ -269,13 +244,56 @@ pub(super) fn strip_ui(
     }
     entry(
         &mut x,
-        &|at| {
-            painter.circle_filled(at, 5.0, Color32::BLACK);
-        },
+        &|at| photon(&painter, at, 5.0),
         "the photon",
         Color32::BLACK,
         Term::Photon,
     );
+    if let Some(light) = &light {
+        // In full where the row has room, else shorter: the glossary says what t_l and D are.
+        let room = rect.right() - x - 13.0;
+        let text = [
+            format!(
+                "point light at t_l = {:.2}, distance D = {:.3} (drag it)",
+                light.at, light.distance
+            ),
+            format!("light: t_l = {:.2}, D = {:.3}", light.at, light.distance),
+            "light".to_owned(),
+        ]
+        .into_iter()
+        .find(|text| {
+            painter
+                .layout_no_wrap(text.clone(), font.clone(), Color32::BLACK)
+                .size()
+                .x
+                <= room
+        });
+        if let Some(text) = text {
+            entry(
+                &mut x,
+                &|at| {
+                    star(&painter, at, 7.0, Color32::from_gray(40));
+                    star(&painter, at, 5.5, palette::LIGHT);
+                },
+                &text,
+                Color32::from_gray(40),
+                Term::Light,
+            );
+        }
+    }
+}
+
+/// The photon: a black triangle, as in the plot's legend.
+fn photon(painter: &egui::Painter, centre: Pos2, radius: f32) {
+    painter.add(egui::Shape::convex_polygon(
+        vec![
+            centre + egui::vec2(0.0, -radius),
+            centre + egui::vec2(radius, radius),
+            centre + egui::vec2(-radius, radius),
+        ],
+        Color32::BLACK,
+        Stroke::new(1.0, Color32::WHITE),
+    ));
 }
 
 /// A filled five-pointed star.

@@ -144,8 +144,14 @@ const MOST_REPLICAS: usize = 1024;
 /// [`Index::Warped`] index: its bucket words and lines (48 bytes a segment) then take 384 KiB or
 /// more, most of a core's second-level cache (512 KiB on the machines this was measured on),
 /// and the warped index reads the lines alone, with a table of knot intervals an eighth of their
-/// size or less.
-const WARPED_SEGMENTS: usize = 8192;
+/// size or less. Under Miri, whose interpreter takes minutes over a profile of 8 192 points, the
+/// same index is built from 64 segments (the unchecked module's tests; the threshold is tuning,
+/// not a condition of its accesses).
+#[cfg(not(miri))]
+pub(crate) const WARPED_SEGMENTS: usize = 8192;
+/// See above: the threshold under Miri.
+#[cfg(miri)]
+pub(crate) const WARPED_SEGMENTS: usize = 64;
 
 /// Segments per knot of the [`Index::Warped`] indices tried, in order: 32 (for 100 000 points,
 /// 50 KB of knot intervals, 16 bytes each), then 4 for points whose density changes faster.

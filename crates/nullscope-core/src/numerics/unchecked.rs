@@ -882,7 +882,7 @@ impl<'a> GuidedCells<'a> {
 mod tests {
     use super::Index;
     use crate::media::majorant::PiecewiseConstant;
-    use crate::media::profile::{KindedLookup, LinearProfile, ProfilePoint};
+    use crate::media::profile::{KindedLookup, LinearProfile, ProfilePoint, WARPED_SEGMENTS};
 
     /// `count` points on `[0, 4]`, placed by `spread` on `[0, 1]`, with values that jump about.
     fn profile(count: usize, spread: impl Fn(f64) -> f64) -> LinearProfile {
@@ -993,7 +993,12 @@ mod tests {
             (profile(3, clustered), Index::Buckets, 1),
             (profile(200, clustered), Index::Buckets, 7),
             (profile(65, jittered), Index::Direct, 3),
-            (profile(8_200, graded), Index::Warped, 997),
+            // Past the warped index's threshold (8 192 segments, 64 under Miri).
+            (
+                profile(WARPED_SEGMENTS + 8, graded),
+                Index::Warped,
+                WARPED_SEGMENTS / 8 + 1,
+            ),
         ];
         for (profile, kind, stride) in &cases {
             let segments = profile.segments().len();

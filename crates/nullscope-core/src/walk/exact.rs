@@ -263,11 +263,9 @@ impl Reference {
     }
 }
 
-/// `L_ss = ∫_0^L T μs f` and a bound on its quadrature error. The integrand peaks at the light's
-/// foot with width `D`: the pieces are cut there and at `t_l ± 2^k D`, so that each is smooth.
-fn single_scattering(setup: &Setup, light: &Light, breaks: &[f64]) -> (f64, f64) {
-    let medium = setup.medium();
-    let length = medium.length();
+/// `breaks` with the light's foot and `t_l ± 2^k D`: an integrand of `L_ss` peaks at the foot with
+/// width `D`, and on these pieces it is smooth.
+fn light_cuts(length: f64, light: &Light, breaks: &[f64]) -> Vec<f64> {
     let mut cuts = breaks.to_vec();
     cuts.push(light.at);
     for k in 0..40 {
@@ -278,6 +276,102 @@ fn single_scattering(setup: &Setup, light: &Light, breaks: &[f64]) -> (f64, f64)
     cuts.retain(|t| (0.0..=length).contains(t));
     cuts.sort_by(f64::total_cmp);
     cuts.dedup();
+    cuts
+}
+
+/// The exact variance per walk of two estimators of `L_ss` (docs/theory.md §7.4): the free-path
+/// baseline against equiangular sampling, on the same scene.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LightVariances {
+    /// `L_ss`.
+    pub single_scattering: f64,
+    /// Free-path sampling by delta tracking (`light-delta`): a real collision drawn with density
+    /// `μt T` scores `(μs/μt) f`, so `E[X²] = ∫ T μs² f² / μt`. Exact under a bounding majorant.
+    pub free_path: f64,
+    /// Equiangular sampling with `T(y)` by ratio tracking (`equiangular`):
+    /// `E[X²] = ∫ E[T̂(y)²] (μs f)² / p(y) dy`, with ratio tracking's
+    /// `E[T̂(y)²] = exp(−∫_0^y (2μt − μt²/μmaj))`.
+    pub equiangular: f64,
+    /// Equiangular sampling had `T(y)` been known exactly: `∫ T² (μs f)² / p − L_ss²`, the part
+    /// of `equiangular` that the pdf alone decides.
+    pub equiangular_known_t: f64,
+}
+
+/// [`LightVariances`] of a grey `setup` with a light; `None` for a chromatic one or no light.
+/// Adaptive quadrature on the pieces of `L_ss`'s integral; ratio tracking's second-moment depth
+/// to each node is integrated on the node's piece from a running sum.
+pub fn light_variances(setup: &Setup) -> Option<LightVariances> {
+    if setup.is_chromatic() {
+        return None;
+    }
+    let light = setup.light.as_ref()?;
+    let medium = setup.medium();
+    let length = medium.length();
+    let residual = Residual::new(setup);
+    let cuts = light_cuts(length, light, &breaks(setup, &residual));
+    let pdf = light.equiangular(0.0, length);
+    let rules = (4 * REFERENCE_RULES / cuts.len().max(1)).max(8);
+    let sigma_s = |t: f64, sigma_t: f64| medium.scattering_probability(t, sigma_t) * sigma_t;
+    let second_moment_depth =
+        |t: f64| second_moment_integrand(medium.sigma_t(t), setup.majorant.eval(t));
+    let integral = |f: &dyn Fn(f64) -> f64, a: f64, b: f64| {
+        let scale = f(0.5 * (a + b)).abs().max(1e-300);
+        integrate_within(f, a, b, TOLERANCE * scale * (b - a), rules).value
+    };
+    let (mut single_scattering, mut free_path, mut equiangular, mut known_t) = (0.0, 0.0, 0.0, 0.0);
+    // ∫_0^a (2μt − μt²/μmaj), carried from piece to piece.
+    let mut depth_before = 0.0;
+    for pair in cuts.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        single_scattering += integral(&|t| single_scattering_density(medium, light, t), a, b);
+        free_path += integral(
+            &|t| {
+                let sigma_t = medium.sigma_t(t);
+                if sigma_t > 0.0 {
+                    let scattered = sigma_s(t, sigma_t) * light.radiance_factor(t);
+                    transmittance_at(medium, t) * scattered * scattered / sigma_t
+                } else {
+                    0.0
+                }
+            },
+            a,
+            b,
+        );
+        let scored = |y: f64| {
+            let scattered = sigma_s(y, medium.sigma_t(y)) * light.radiance_factor(y);
+            scattered * scattered / pdf.pdf(y)
+        };
+        equiangular += integral(
+            &|y| {
+                let depth = depth_before + integral(&second_moment_depth, a, y);
+                (-depth).exp() * scored(y)
+            },
+            a,
+            b,
+        );
+        known_t += integral(
+            &|y| {
+                let transmittance = transmittance_at(medium, y);
+                transmittance * transmittance * scored(y)
+            },
+            a,
+            b,
+        );
+        depth_before += integral(&second_moment_depth, a, b);
+    }
+    let squared = single_scattering * single_scattering;
+    Some(LightVariances {
+        single_scattering,
+        free_path: free_path - squared,
+        equiangular: equiangular - squared,
+        equiangular_known_t: known_t - squared,
+    })
+}
+
+/// `L_ss = ∫_0^L T μs f` and a bound on its quadrature error, on [`light_cuts`]' pieces.
+fn single_scattering(setup: &Setup, light: &Light, breaks: &[f64]) -> (f64, f64) {
+    let medium = setup.medium();
+    let cuts = light_cuts(medium.length(), light, breaks);
     let integrand = |t: f64| single_scattering_density(medium, light, t);
     let rules = (4 * REFERENCE_RULES / cuts.len().max(1)).max(8);
     cuts.windows(2)
