@@ -34,6 +34,9 @@ struct Running {
     job: BackgroundJob<Message>,
 }
 
+/// The id of the window's area ("Compare methods"), for the layout check of the tests.
+pub const WINDOW_ID: &str = "compare methods window";
+
 /// The comparison window's own state.
 pub struct ComparePanel {
     /// Whether the window is open.
@@ -179,6 +182,7 @@ impl ComparePanel {
         // Most of the screen: the table's every row and column at 1920 × 1080, scrolled below.
         let screen = ctx.content_rect().size();
         egui::Window::new("Compare methods")
+            .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
             .default_width((screen.x - 60.0).clamp(400.0, 1560.0))
             .default_height((screen.y - 120.0).clamp(300.0, 900.0))
@@ -275,15 +279,17 @@ impl ComparePanel {
                     .striped(true)
                     .spacing([14.0, 4.0])
                     .show(ui, |ui| {
+                        // Headers of two lines, so that the columns are as narrow as their
+                        // figures and the table fits a 1280-pixel screen.
                         for header in [
                             "method",
-                            "efficiency, relative",
+                            "efficiency,\nrelative",
                             "estimate ± σ",
                             "off",
-                            "variance: sample (closed form)",
-                            "lookups/walk (exp.)",
-                            "tentative/walk (exp.)",
-                            "1/(var × lookups)",
+                            "variance: sample\n(closed form)",
+                            "lookups/walk\n(exp.)",
+                            "tentative/walk\n(exp.)",
+                            "1/(var ×\nlookups)",
                             "ns/walk",
                         ] {
                             ui.label(egui::RichText::new(header).strong());
@@ -294,11 +300,13 @@ impl ComparePanel {
                             let row = &self.rows[index];
                             if family != Some(row.family) {
                                 family = Some(row.family);
+                                // The group's name in the method column, what it estimates
+                                // beside it: the method column stays as narrow as its names.
+                                let (name, what) = family_heading(row.family);
                                 ui.label(
-                                    egui::RichText::new(family_heading(row.family))
-                                        .strong()
-                                        .color(palette::SIGMA_T),
+                                    egui::RichText::new(name).strong().color(palette::SIGMA_T),
                                 );
+                                ui.label(egui::RichText::new(what).color(palette::SIGMA_T));
                                 ui.end_row();
                             }
                             row_ui(ui, row);
@@ -319,12 +327,12 @@ fn family_rank(family: Family) -> u8 {
     }
 }
 
-/// The heading of a family's group of rows.
-fn family_heading(family: Family) -> &'static str {
+/// The heading of a family's group of rows: its name, and what its rows estimate.
+fn family_heading(family: Family) -> (&'static str, &'static str) {
     match family {
-        Family::FreePath => "free-path samplers (T(L) from their escapes)",
-        Family::Transmittance => "estimators of T(L) alone",
-        Family::Light => "estimators of L_ss toward the light",
+        Family::FreePath => ("free-path samplers", "T(L) from their escapes"),
+        Family::Transmittance => ("T(L) estimators", "T(L) alone, no distance"),
+        Family::Light => ("light estimators", "L_ss toward the light"),
     }
 }
 

@@ -4,7 +4,7 @@
 //! (the closed-form σ where one exists). An unbiased method's error follows its line down at
 //! slope −1/2; a biased one levels off at its bias. The curves run on the background thread.
 
-use egui_plot::{Line, LineStyle, PlotBounds};
+use egui_plot::{Line, PlotBounds};
 use nullscope_core::compare::{CompareRow, ConvergencePoint, compare_options, convergence};
 use nullscope_core::methods::{Method, RunOptions};
 use nullscope_core::scene::Scene;
@@ -297,7 +297,7 @@ impl ConvergencePanel {
                         .width(if dashed { 1.2 } else { 2.2 })
                         .allow_band(false);
                     let line = if dashed {
-                        line.style(LineStyle::dashed_dense())
+                        line.style(crate::app::palette::dashed())
                     } else {
                         line
                     };

@@ -296,6 +296,9 @@ pub fn explain_rect(ui: &egui::Ui, rect: egui::Rect, label: &str, term: Term) ->
     explained(response, term)
 }
 
+/// The id of the window's area ("Glossary"), for the layout check of the tests.
+pub const WINDOW_ID: &str = "glossary window";
+
 /// The glossary window's state.
 #[derive(Default)]
 pub struct GlossaryWindow {
@@ -308,6 +311,7 @@ impl GlossaryWindow {
     pub fn ui(&mut self, ctx: &egui::Context) {
         let Self { open } = self;
         egui::Window::new("Glossary")
+            .id(egui::Id::unique(WINDOW_ID))
             .open(open)
             .default_width(520.0)
             .default_height(460.0)

@@ -286,7 +286,7 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                     Line::new(format!("exact μt·T, {name}"), curve.clone())
                         .color(color)
                         .width(look.line(2.5))
-                        .style(egui_plot::LineStyle::dashed_loose()),
+                        .style(crate::app::palette::dashed()),
                 );
             }
         });
@@ -296,9 +296,13 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
             ui.set_width(side_width);
             ui.add(
                 egui::Label::new(
-                    egui::RichText::new(format!("left: {estimate_name}, right: exact T(L)"))
-                        .small()
-                        .color(palette::EXACT),
+                    egui::RichText::new(if estimates.is_some() {
+                        format!("left: {estimate_name}, right: exact T(L)")
+                    } else {
+                        format!("exact T(L) per channel ({estimate_name} beside it once walks run)")
+                    })
+                    .small()
+                    .color(palette::EXACT),
                 )
                 .wrap(),
             );
@@ -315,7 +319,11 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                     )
                     .fold(0.05, f64::max)
                     * 1.35;
-                plot_ui.set_plot_bounds(PlotBounds::from_min_max([-0.6, 0.0], [5.6, bar_top]));
+                // A little below 0, so that the 0 tick's label is not cut by the frame.
+                plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                    [-0.6, -0.04 * bar_top],
+                    [5.6, bar_top],
+                ));
                 let mut bars = Vec::new();
                 for channel in 0..3 {
                     let x = 2.0 * channel as f64;

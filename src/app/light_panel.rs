@@ -211,7 +211,7 @@ fn light_panel_ui(
                     .color(palette::SCATTERING)
                     .width(look.line(2.0))
                     .allow_band(false)
-                    .style(egui_plot::LineStyle::dashed_dense()),
+                    .style(crate::app::palette::dashed()),
             );
             let pointer = plot_ui.pointer_coordinate();
             let down = plot_ui.response().is_pointer_button_down_on();

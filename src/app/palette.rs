@@ -157,3 +157,9 @@ impl Look {
         }
     }
 }
+
+/// The dash of every dashed line in a plot: dashes of 12 points, gaps of 7. Shorter ones (egui's
+/// 5-point "dense" dash) read as a dotted line on a projector.
+pub fn dashed() -> egui_plot::LineStyle {
+    egui_plot::LineStyle::Dashed { length: 12.0 }
+}

@@ -71,6 +71,9 @@ impl SideMajorant {
     }
 }
 
+/// The id of the window's area ("Side by side"), for the layout check of the tests.
+pub const WINDOW_ID: &str = "side by side window";
+
 /// One side's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Side {
@@ -284,6 +287,7 @@ impl SideBySidePanel {
         }
         let mut open = self.open;
         egui::Window::new("Side by side")
+            .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
             .default_width(1100.0)
             .default_height(560.0)

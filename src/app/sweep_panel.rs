@@ -20,6 +20,9 @@ use super::plot::{Glyph, legend_rows_ui};
 /// What the sweep thread sends: a point of the scale sweep (`true`) or of the cell sweep.
 type Message = (bool, SweepPoint);
 
+/// The id of the window's area ("Majorant sweep"), for the layout check of the tests.
+pub const WINDOW_ID: &str = "majorant sweep window";
+
 /// The sweep window's own state.
 pub struct SweepPanel {
     /// Whether the window is open.
@@ -122,6 +125,7 @@ impl SweepPanel {
         }
         let mut open = self.open;
         egui::Window::new("Majorant sweep")
+            .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
             .default_width(1000.0)
             .default_height(400.0)
@@ -452,7 +456,7 @@ fn sweep_plot_ui(
             plot_ui.vline(
                 VLine::new("tight (scale 1)", x(reference))
                     .color(palette::EXACT)
-                    .style(egui_plot::LineStyle::dashed_dense()),
+                    .style(crate::app::palette::dashed()),
             );
         }
     });

@@ -9,7 +9,7 @@ use std::collections::BTreeSet;
 
 use egui::epaint::{ClippedShape, Shape};
 use egui::{Rect, Vec2};
-use egui_kittest::Harness;
+use egui_kittest::{Harness, kittest::Queryable};
 use nullscope::app::engine::Engine;
 use nullscope::app::{DEFAULT_ZOOM, NullscopeApp, Startup, setup_context};
 use nullscope_core::Method;
@@ -344,6 +344,144 @@ fn every_text_fits_whole_and_alone_at_every_size() {
     assert!(
         found.is_empty(),
         "{} layout problem(s):\n{}",
+        found.len(),
+        found.join("\n")
+    );
+}
+
+/// The problems of the window whose area is `id`, open on screen: the texts painted inside it
+/// (a window's content is clipped to it; the panels beneath are clipped to themselves), each
+/// prefixed by where it was seen. A window past the screen's edge is a problem too.
+fn window_problems(
+    harness: &Harness<'static, NullscopeApp>,
+    id: &str,
+    place: &str,
+) -> BTreeSet<String> {
+    let screen = harness.ctx.content_rect();
+    let Some(window) = harness
+        .ctx
+        .memory(|memory| memory.area_rect(egui::Id::unique(id)))
+    else {
+        return BTreeSet::from([format!("{place}: the window is not on screen")]);
+    };
+    let mut found = BTreeSet::new();
+    if !screen.expand(SLACK).contains_rect(window) {
+        found.insert(format!(
+            "{place}: the window runs past the screen: {window:?}"
+        ));
+    }
+    // The window's layer is painted after the panels beneath it, starting with its frame: its
+    // texts are those after that frame, inside it.
+    let shapes = &harness.output().shapes;
+    let frame = shapes
+        .iter()
+        .position(|clipped| match &clipped.shape {
+            // Its title bar, or the whole frame: at the window's top left, as wide as it.
+            Shape::Rect(rect) => {
+                (rect.rect.min - window.min).length() < 3.0
+                    && (rect.rect.width() - window.width()).abs() < 3.0
+            }
+            _ => false,
+        })
+        .unwrap_or(0);
+    let inside: Vec<PaintedText> = painted_texts(&shapes[frame..])
+        .into_iter()
+        .filter(|text| {
+            window
+                .expand(SLACK)
+                .contains_rect(text.clip.intersect(screen))
+        })
+        .collect();
+    found.extend(
+        problems(&inside, screen)
+            .into_iter()
+            .map(|problem| format!("{place}: {problem}")),
+    );
+    found
+}
+
+/// Runs frames until `running` says the window's background work is done (at most about a
+/// minute).
+fn wait_until_done(
+    harness: &mut Harness<'static, NullscopeApp>,
+    running: impl Fn(&NullscopeApp) -> bool,
+) {
+    for _ in 0..20_000 {
+        harness.run_steps(1);
+        if !running(harness.state()) {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    harness.run_steps(2);
+}
+
+/// Every window (the comparison in both views, the sweep, the A/B view and the glossary) fits
+/// the screen, with its texts whole and alone, at every size.
+#[test]
+fn every_window_fits_whole_and_alone_at_every_size() {
+    use nullscope::app::{compare_panel, glossary, side_by_side, sweep_panel};
+    let mut found = BTreeSet::new();
+    for screen in SCREENS {
+        let size = screen.name();
+        let mut harness = harness_at(screen);
+        harness.state_mut().model.load_preset("step");
+        harness.run_steps(3);
+        // The comparison, filled in, in its table and its convergence plot.
+        let app = harness.state_mut();
+        app.compare_panel.walks = 2000;
+        app.compare_panel.open = true;
+        harness.run_steps(2);
+        harness.get_by_label("Run every method").click();
+        wait_until_done(&mut harness, |app| app.compare_panel.is_running());
+        found.extend(window_problems(
+            &harness,
+            compare_panel::WINDOW_ID,
+            &format!("{size}, compare, table"),
+        ));
+        harness.get_by_label("Convergence plot").click();
+        harness.run_steps(3);
+        found.extend(window_problems(
+            &harness,
+            compare_panel::WINDOW_ID,
+            &format!("{size}, compare, convergence"),
+        ));
+        harness.state_mut().compare_panel.open = false;
+        // The sweep of ratio tracking, whose note on the loose majorant is the longest.
+        let app = harness.state_mut();
+        app.model.set_method(Method::Ratio);
+        app.sweep_panel.walks = 1000;
+        app.sweep_panel.open = true;
+        wait_until_done(&mut harness, |app| {
+            app.sweep_panel.is_running() || app.sweep_panel.cells.len() < 9
+        });
+        found.extend(window_problems(
+            &harness,
+            sweep_panel::WINDOW_ID,
+            &format!("{size}, sweep"),
+        ));
+        harness.state_mut().sweep_panel.open = false;
+        // The A/B view, once both sides have their estimates.
+        harness.state_mut().side_by_side.open = true;
+        wait_until_done(&mut harness, |app| app.side_by_side.is_running());
+        found.extend(window_problems(
+            &harness,
+            side_by_side::WINDOW_ID,
+            &format!("{size}, side by side"),
+        ));
+        harness.state_mut().side_by_side.open = false;
+        harness.state_mut().glossary.open = true;
+        harness.run_steps(3);
+        found.extend(window_problems(
+            &harness,
+            glossary::WINDOW_ID,
+            &format!("{size}, glossary"),
+        ));
+    }
+    let found: Vec<String> = found.into_iter().collect();
+    assert!(
+        found.is_empty(),
+        "{} layout problem(s) in windows:\n{}",
         found.len(),
         found.join("\n")
     );

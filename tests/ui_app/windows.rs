@@ -211,12 +211,9 @@ fn the_comparison_fills_in_and_sorts_by_efficiency() {
         .expect("ratio");
     assert_eq!(ratio.estimate, report.transmittance.estimate);
     // Grouped by family, free-path samplers first, under a heading each.
-    assert!(harness.query_by_label("estimators of T(L) alone").is_some());
-    assert!(
-        harness
-            .query_by_label("free-path samplers (T(L) from their escapes)")
-            .is_some()
-    );
+    assert!(harness.query_by_label("T(L) estimators").is_some());
+    assert!(harness.query_by_label("free-path samplers").is_some());
+    assert!(harness.query_by_label("T(L) from their escapes").is_some());
     // Sorted by efficiency, the most efficient first, within each family.
     harness.get_by_label("sort by efficiency").click();
     harness.run_steps(1);

@@ -116,8 +116,26 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
         Glyph::Filled(MarkerShape::Up),
         Term::Photon,
     ));
+    // The handles: the points of the selected component of μt (where it is a polyline), and a
+    // square on each cell of the majorant.
+    if crate::app::edit::points(model.doc().file(), model.active_component).is_some() {
+        entries.push((
+            if components > 1 {
+                "point of the selected component (drag it)".to_owned()
+            } else {
+                "point of μt (drag it)".to_owned()
+            },
+            if components > 1 {
+                palette::component(model.active_component)
+            } else {
+                palette::SIGMA_T
+            },
+            Glyph::Filled(MarkerShape::Circle),
+            Term::Handle,
+        ));
+    }
     entries.push((
-        "drag handle".to_owned(),
+        format!("{MAJ} handle (drag it)"),
         palette::MAJORANT,
         Glyph::Filled(MarkerShape::Square),
         Term::Handle,
@@ -243,8 +261,8 @@ fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32, glyph: Gl
             painter.add(egui::Shape::dashed_line(
                 &[left, right],
                 Stroke::new(2.0, color),
+                7.0,
                 4.0,
-                3.0,
             ));
         }
         Glyph::Band => {

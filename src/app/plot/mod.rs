@@ -20,7 +20,7 @@ mod walk_layer;
 mod weight_strip;
 
 use egui::{Sense, Vec2};
-use egui_plot::{Line, LineStyle, PlotBounds, PlotTransform};
+use egui_plot::{Line, PlotBounds, PlotTransform};
 
 use super::edit;
 use super::glossary::{self, Term};
@@ -288,7 +288,7 @@ impl PlotPanel {
                                 Line::new("", stroke.clone())
                                     .color(palette::STROKE)
                                     .width(2.0)
-                                    .style(LineStyle::dashed_dense()),
+                                    .style(crate::app::palette::dashed()),
                             );
                         }
                         walk_layer_ui(

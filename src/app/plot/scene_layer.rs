@@ -3,7 +3,7 @@
 //! the non-bounding shading, and the handles of the active component and the majorant.
 
 use egui::{Color32, Stroke};
-use egui_plot::{Line, LineStyle, MarkerShape, PlotPoint, Points, Polygon, Text, VLine};
+use egui_plot::{Line, MarkerShape, PlotPoint, Points, Polygon, Text, VLine};
 
 use super::handles::Handle;
 use crate::app::document;
@@ -199,7 +199,7 @@ pub(super) fn scene_layer_ui(
                         )
                         .color(color.gamma_multiply(0.8))
                         .width(look.line(width))
-                        .style(LineStyle::dashed_loose()),
+                        .style(crate::app::palette::dashed()),
                     );
                 }
             }
@@ -227,14 +227,14 @@ pub(super) fn scene_layer_ui(
             .color(palette::CONTROL)
             .width(look.line(2.0))
             .allow_band(false)
-            .style(LineStyle::dashed_dense()),
+            .style(crate::app::palette::dashed()),
         );
     }
     plot_ui.vline(
         VLine::new("", length)
             .color(Color32::from_gray(90))
             .width(look.line(1.5))
-            .style(LineStyle::dashed_loose()),
+            .style(crate::app::palette::dashed()),
     );
     // The ray's end, named at the top of its line, in the margin right of it where no label of
     // an event reaches (those stay left of L); the x axis's title says what L is.

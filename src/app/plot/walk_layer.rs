@@ -3,7 +3,7 @@
 //! table of events, shared with the legend and the strip.
 
 use egui::Color32;
-use egui_plot::{LineStyle, MarkerShape, PlotPoint, Points, Text, VLine};
+use egui_plot::{MarkerShape, PlotPoint, Points, Text, VLine};
 
 use crate::app::animation::Animation;
 use crate::app::palette;
@@ -95,7 +95,7 @@ pub(super) fn walk_layer_ui(
                 VLine::new("", event.t)
                     .color(palette::CONTROL)
                     .width(look.line(1.5))
-                    .style(LineStyle::dashed_dense()),
+                    .style(crate::app::palette::dashed()),
             );
             plot_ui.text(
                 Text::new(

@@ -4,7 +4,7 @@
 //! falls by `(1 − μt/μmaj)` at each tentative collision; a next-flight estimator's running
 //! estimate, where it differs from the weight, is drawn beside it.
 
-use egui_plot::{Line, LineStyle, PlotBounds, Points};
+use egui_plot::{Line, PlotBounds, Points};
 
 use super::axes::{axis_label, nice_grid_spacer, still_plot};
 use super::legend::{Glyph, legend_rows_ui};
@@ -168,7 +168,7 @@ pub(super) fn weight_strip_ui(
                     .color(palette::ESCAPE)
                     .width(look.line(1.5))
                     .allow_band(false)
-                    .style(LineStyle::dashed_dense()),
+                    .style(crate::app::palette::dashed()),
             );
         }
         // The current value, ringed as the current event is in the plot above.
@@ -235,7 +235,7 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
             .color(palette::ESCAPE)
             .width(look.line(1.5))
             .allow_band(false)
-            .style(LineStyle::dashed_dense()),
+            .style(crate::app::palette::dashed()),
         );
         let count = points.len();
         for (index, event) in points.iter().enumerate() {
