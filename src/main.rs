@@ -9,7 +9,18 @@ fn main() -> std::process::ExitCode {
 
 #[cfg(target_arch = "wasm32")]
 fn main() {
-    nullscope::app::start_in_page();
+    // In a Web Worker (no window) the module only answers chunks of walks: `nullscope_worker`.
+    if nullscope::app::web_workers::in_page() {
+        nullscope::app::start_in_page();
+    }
+}
+
+/// A Web Worker's entry (`worker.js` calls it for each message): runs the chunk of walks that
+/// `request` asks for and returns `[header JSON, the accumulator's bytes]`.
+#[cfg(target_arch = "wasm32")]
+#[wasm_bindgen::prelude::wasm_bindgen]
+pub fn nullscope_worker(request: &str) -> wasm_bindgen::JsValue {
+    nullscope::app::web_workers::answer(request)
 }
 
 #[cfg(all(target_arch = "wasm32", not(feature = "gui")))]

@@ -916,7 +916,7 @@ fn the_sweep_of_ratio_tracking_says_why_its_efficiency_rises_with_the_scale() {
     assert!(output.status.success(), "{}", stderr(&output));
     let text = stdout(&output);
     assert!(
-        text.contains("why efficiency rises with a looser majorant"),
+        text.contains("Why efficiency rises with a looser majorant"),
         "{text}"
     );
     let json = json_report(&words(

@@ -7,12 +7,16 @@
 #   2. a `#scene=` link made by `nullscope link` restores its scene and method: the title names
 #      them;
 #   3. the state is kept in the page's local storage: the plain address, opened again in the same
-#      browser profile, comes back on the link's scene and method.
+#      browser profile, comes back on the link's scene and method;
+#   4. the walks run in the page's Web Workers and give `nullscope run`'s estimate: a link with
+#      `&walks=N` runs N walks, and the title gives their estimate, the same bits as native for
+#      ratio tracking, within a few ulps for next-flight ratio tracking (the platform's exp).
 # It prints the size of the .wasm, raw and gzipped, and how long each part took.
 #
 # Needs: the wasm32-unknown-unknown target, trunk or wasm-bindgen-cli (the version of the
-# wasm-bindgen crate in Cargo.lock), chromium, python3. ImageMagick's `convert`, when present,
-# counts the screenshot's colours.
+# wasm-bindgen crate in Cargo.lock), chromium, python3, and for the workers' check Xvfb and
+# xwininfo (Debian's xvfb and x11-utils). ImageMagick's `convert`, when present, counts the
+# screenshot's colours.
 #
 #   tools/web-test.sh                    build, serve and test
 #   NULLSCOPE_WEB_SKIP_BUILD=1 tools/web-test.sh   test the dist/ that is there
@@ -42,6 +46,7 @@ if [ "${NULLSCOPE_WEB_SKIP_BUILD:-0}" != 1 ]; then
     # trunk's link becomes the module script that trunk would write.
     sed 's|<link data-trunk rel="rust"[^>]*>|<script type="module">import init from "./nullscope.js"; init();</script>|' \
       index.html > dist/index.html
+    cp worker.js dist/
   fi
   echo "built dist/ after $(elapsed)"
 fi
@@ -141,4 +146,59 @@ if [ "$title" != "nullscope: Step over fog, ratio" ]; then
   echo "FAIL: the saved state was not restored (title \"$title\")" >&2
   exit 1
 fi
-echo "PASS: the web build starts, restores a link and keeps its state ($(elapsed) in all)"
+echo "== 4. the walks run in Web Workers and give the command line's numbers"
+# A link with `&walks=N` runs exactly N walks (seed 1) in the page's workers and puts their
+# estimate in the title. Ratio tracking uses only the core's own arithmetic: the same bits as
+# `nullscope run`. A method that calls the platform's exp (next-flight ratio tracking, through
+# the majorant's transmittance) may differ in its last bits between wasm and native: a few ulps.
+# Headless Chromium's virtual time does not wait for Web Workers, so these pages run in a
+# headful Chromium on a virtual display (Xvfb) for real time, and the test reads the window's
+# title (xwininfo, of x11-utils) until it gives the estimate, at most 90 s.
+windowed_title() {
+  local display=":${NULLSCOPE_WEB_DISPLAY:-93}" profile xvfb browser title="" _
+  profile=$(mktemp -d)
+  rm -f "/tmp/.X${display#:}-lock"
+  Xvfb "$display" -screen 0 1280x800x24 -nolisten tcp >/dev/null 2>&1 &
+  xvfb=$!
+  sleep 1
+  DISPLAY="$display" "$chromium_bin" --no-sandbox --disable-gpu --enable-unsafe-swiftshader \
+    --disable-quic --no-first-run --disable-background-networking --disable-component-update \
+    --disable-sync --user-data-dir="$profile" --window-size=1280,800 "$1" \
+    >/dev/null 2>>"$out/chromium.log" &
+  browser=$!
+  for _ in $(seq 90); do
+    sleep 1
+    title=$(DISPLAY="$display" xwininfo -root -tree 2>/dev/null \
+      | sed -n 's|.*"\(nullscope: [^"]*\) - Chromium".*|\1|p' | head -n 1)
+    case "$title" in *" walks: "*) break ;; esac
+  done
+  kill "$browser" 2>/dev/null || true
+  wait "$browser" 2>/dev/null || true
+  kill "$xvfb" 2>/dev/null || true
+  wait "$xvfb" 2>/dev/null || true
+  rm -rf "$profile"
+  printf '%s\n' "$title"
+}
+same_as_native() {
+  local method="$1" walks="$2" ulps="$3" link title web native
+  link=$("$bin" link step --method "$method" --base "http://127.0.0.1:$port/")
+  title=$(windowed_title "$link&walks=$walks")
+  echo "title: $title"
+  web=$(printf '%s\n' "$title" | sed -n "s|.* · $walks walks: \(.*\)$|\1|p")
+  [ -n "$web" ] || { echo "FAIL: $method: the page did not finish $walks walks in its workers" >&2; return 1; }
+  native=$("$bin" run assets/scenes/step.json --method "$method" --walks "$walks" --seed 1 --json \
+    | python3 -c 'import json, sys; print(repr(json.load(sys.stdin)["transmittance"]["estimate"]))')
+  python3 - "$method" "$web" "$native" "$ulps" <<'PY'
+import struct, sys
+method, web, native, ulps = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])
+bits = lambda x: struct.unpack("<q", struct.pack("<d", x))[0]
+apart = abs(bits(web) - bits(native))
+kind = "the same bits" if ulps == 0 else f"within {ulps} ulps"
+print(f"{method}: browser {web!r}, native {native!r}: {apart} ulps apart (expected: {kind})")
+sys.exit(0 if apart <= ulps else 1)
+PY
+}
+same_as_native ratio 40000 0 || { echo "FAIL: ratio tracking in the browser is not native's, bit for bit" >&2; exit 1; }
+same_as_native next-flight-ratio 40000 16 || { echo "FAIL: next-flight ratio tracking in the browser is more than a few ulps from native" >&2; exit 1; }
+
+echo "PASS: the web build starts, restores a link, keeps its state and runs native's walks in its workers ($(elapsed) in all)"

@@ -347,10 +347,13 @@ fn notes_ui(ui: &mut egui::Ui, rows: &[CompareRow], order: &[usize], skipped: &[
             any = true;
             ui.add(
                 egui::Label::new(
-                    egui::RichText::new(palette::display(&format!(
-                        "{} in red: biased here, {why}",
-                        row.method
-                    )))
+                    egui::RichText::new(palette::display(
+                        // The reason may say it already ("marched-exp is biased: …").
+                        &match why.strip_prefix(&format!("{} is biased", row.method)) {
+                            Some(rest) => format!("{}, in red, is biased{rest}", row.method),
+                            None => format!("{} in red: biased here, {why}", row.method),
+                        },
+                    ))
                     .small()
                     .color(palette::WARNING),
                 )

@@ -145,6 +145,9 @@ enum Backend {
         commands: Vec<Sender<Command>>,
         slices: Receiver<Slice>,
     },
+    /// The browser's Web Workers, a chunk of walks at a time, merged in chunk order.
+    #[cfg(target_arch = "wasm32")]
+    Workers(Box<WebWorkers>),
     /// The UI thread, one slice per frame.
     Sliced {
         /// The job.
@@ -152,6 +155,18 @@ enum Backend {
         /// Walks per slice for a deterministic run (the tests'); `None`: a time budget.
         walks: Option<u64>,
     },
+}
+
+/// The page's workers, and the chunks of the current accumulation.
+#[cfg(target_arch = "wasm32")]
+pub struct WebWorkers {
+    pool: super::web_workers::Pool,
+    /// The chunks handed out and merged, with each answer's time in its worker.
+    order: Option<super::walk_worker::InOrder<(Accumulator, Duration)>>,
+    /// What the workers prepare: [`super::walk_worker::recipe`].
+    recipe: String,
+    /// The accumulation stops after this many walks, when given.
+    limit: Option<u64>,
 }
 
 /// The running estimate after some number of walks: one point of the convergence plot.
@@ -199,9 +214,75 @@ pub fn default_workers() -> usize {
 
 impl Engine {
     /// An engine with a worker thread per core (or, if no thread can start, one on the UI
-    /// thread).
+    /// thread). In a browser, a Web Worker per core.
     pub fn threaded() -> Self {
-        Self::with_workers(default_workers())
+        #[cfg(target_arch = "wasm32")]
+        {
+            Self::web_workers()
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            Self::with_workers(default_workers())
+        }
+    }
+
+    /// An engine on the page's Web Workers, one per core; on the UI thread where none starts.
+    #[cfg(target_arch = "wasm32")]
+    pub fn web_workers() -> Self {
+        match super::web_workers::Pool::start() {
+            Some(pool) => Self::with_backend(Backend::Workers(Box::new(WebWorkers {
+                pool,
+                order: None,
+                recipe: String::new(),
+                limit: None,
+            }))),
+            None => Self::time_sliced(),
+        }
+    }
+
+    /// Whether the accumulation has every walk of its limit ([`Engine::set_walk_limit`]).
+    pub fn limit_reached(&self) -> bool {
+        #[cfg(target_arch = "wasm32")]
+        if let Backend::Workers(workers) = &self.backend {
+            return workers.order.as_ref().is_some_and(|order| order.done());
+        }
+        false
+    }
+
+    /// Whether the walks need a recipe to run ([`Engine::set_recipe`]): the Web Workers prepare
+    /// the method themselves.
+    pub fn wants_recipe(&self) -> bool {
+        #[cfg(target_arch = "wasm32")]
+        {
+            matches!(self.backend, Backend::Workers(_))
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            false
+        }
+    }
+
+    /// What the Web Workers prepare for the next start or resume: [`super::walk_worker::recipe`].
+    pub fn set_recipe(&mut self, recipe: String) {
+        #[cfg(target_arch = "wasm32")]
+        if let Backend::Workers(workers) = &mut self.backend {
+            workers.recipe = recipe;
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        let _ = recipe;
+    }
+
+    /// Stops the accumulation after exactly `limit` walks (a link's `walks=`): then its total is,
+    /// to the bit, what `nullscope run` gives for as many walks with the same seed. Only the Web
+    /// Workers count chunk by chunk; elsewhere it returns false and changes nothing.
+    pub fn set_walk_limit(&mut self, limit: Option<u64>) -> bool {
+        #[cfg(target_arch = "wasm32")]
+        if let Backend::Workers(workers) = &mut self.backend {
+            workers.limit = limit;
+            return true;
+        }
+        let _ = limit;
+        false
     }
 
     /// An engine with `workers` worker threads (at least one, at most [`MAX_WORKERS`]); if none
@@ -263,13 +344,20 @@ impl Engine {
 
     /// Whether the walks run on worker threads.
     pub fn is_threaded(&self) -> bool {
-        matches!(self.backend, Backend::Threads { .. })
+        match &self.backend {
+            Backend::Threads { .. } => true,
+            #[cfg(target_arch = "wasm32")]
+            Backend::Workers(_) => true,
+            Backend::Sliced { .. } => false,
+        }
     }
 
     /// How many threads run walks: the workers, or 1 for the UI thread.
     pub fn workers(&self) -> usize {
         match &self.backend {
             Backend::Threads { commands, .. } => commands.len(),
+            #[cfg(target_arch = "wasm32")]
+            Backend::Workers(workers) => workers.pool.len(),
             Backend::Sliced { .. } => 1,
         }
     }
@@ -277,6 +365,12 @@ impl Engine {
     /// Walks claimed so far by the current accumulation: every one of them is in
     /// [`Engine::total`] once its slice has been pumped in.
     pub fn claimed_walks(&self) -> u64 {
+        #[cfg(target_arch = "wasm32")]
+        if let Backend::Workers(workers) = &self.backend
+            && let Some(order) = &workers.order
+        {
+            return order.claimed_walks();
+        }
         self.next_walk
             .as_ref()
             .map_or(0, |next| next.load(Ordering::Relaxed))
@@ -311,6 +405,19 @@ impl Engine {
                     let _ = worker.send(Command::Start(job.clone()));
                 }
             }
+            #[cfg(target_arch = "wasm32")]
+            Backend::Workers(workers) => {
+                // Chunks go on from the last one handed out (after a pause), else from the walks
+                // merged.
+                if workers.order.is_none() {
+                    let chunk_walks = nullscope_core::stats::chunk_walks(&job.prepared);
+                    workers.order = Some(super::walk_worker::InOrder::new(
+                        chunk_walks,
+                        first_walk / chunk_walks,
+                        workers.limit,
+                    ));
+                }
+            }
             Backend::Sliced { job: sliced, .. } => *sliced = Some(job.clone()),
         }
         self.job = Some(job);
@@ -319,6 +426,10 @@ impl Engine {
     /// Stops accumulating and forgets the statistics (slices in flight are dropped).
     pub fn reset(&mut self) {
         self.pause();
+        #[cfg(target_arch = "wasm32")]
+        if let Backend::Workers(workers) = &mut self.backend {
+            workers.order = None;
+        }
         self.generation += 1;
         self.next_walk = None;
         self.total = None;
@@ -335,6 +446,9 @@ impl Engine {
                     let _ = worker.send(Command::Stop);
                 }
             }
+            // The chunks in flight still come and count; no new one goes out.
+            #[cfg(target_arch = "wasm32")]
+            Backend::Workers(_) => {}
             Backend::Sliced { job, .. } => *job = None,
         }
     }
@@ -400,6 +514,8 @@ impl Engine {
     fn collect(&mut self, budget: Duration) {
         let generation = self.generation;
         let mut slices = Vec::new();
+        #[cfg(target_arch = "wasm32")]
+        let mut failure: Option<String> = None;
         match &mut self.backend {
             Backend::Threads {
                 slices: receiver, ..
@@ -407,6 +523,12 @@ impl Engine {
                 while let Ok(slice) = receiver.try_recv() {
                     slices.push(slice);
                 }
+            }
+            #[cfg(target_arch = "wasm32")]
+            Backend::Workers(workers) => {
+                failure = workers
+                    .collect(generation, self.job.as_ref(), &mut slices)
+                    .err();
             }
             Backend::Sliced { job, walks } => {
                 if let Some(job) = job {
@@ -417,6 +539,11 @@ impl Engine {
                 }
             }
         }
+        #[cfg(target_arch = "wasm32")]
+        if let Some(failure) = failure {
+            log::warn!("nullscope: the walks go on on the page's thread: {failure}");
+            self.fall_back_to_page();
+        }
         for slice in slices {
             if slice.generation != generation {
                 continue;
@@ -425,6 +552,13 @@ impl Engine {
                 .add(slice.accumulator.walks(), slice.elapsed, slice.busy);
             if let Some(total) = &mut self.total {
                 total.merge(&slice.accumulator);
+                #[cfg(target_arch = "wasm32")]
+                if let Backend::Workers(workers) = &self.backend
+                    && workers.order.as_ref().is_some_and(|order| order.done())
+                {
+                    // The fixed number of walks is in: the accumulation is over.
+                    self.job = None;
+                }
                 let walks = total.walks();
                 let due = self
                     .history
@@ -438,6 +572,85 @@ impl Engine {
                     });
                 }
             }
+        }
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+impl WebWorkers {
+    /// Takes the workers' answers of `generation`, in chunk order, into `slices`, and hands the
+    /// next chunks of `job` to the idle workers. An error means the workers cannot go on (one did
+    /// not load, or answered what the page cannot read).
+    fn collect(
+        &mut self,
+        generation: u64,
+        job: Option<&Job>,
+        slices: &mut Vec<Slice>,
+    ) -> Result<(), String> {
+        if let Some(failure) = self.pool.take_failures().into_iter().next() {
+            return Err(failure);
+        }
+        for answer in self.pool.take_answers() {
+            if answer.header.generation != generation {
+                continue;
+            }
+            if let Some(error) = answer.header.error {
+                return Err(error);
+            }
+            let accumulator = Accumulator::from_bytes(&answer.bytes)
+                .ok_or("a worker's accumulator did not read back")?;
+            let elapsed = Duration::from_secs_f64(answer.header.elapsed_ms.max(0.0) / 1000.0);
+            let Some(order) = &mut self.order else {
+                continue;
+            };
+            for (accumulator, elapsed) in order.arrived(answer.header.chunk, (accumulator, elapsed))
+            {
+                slices.push(Slice {
+                    generation,
+                    accumulator,
+                    elapsed,
+                    busy: elapsed,
+                });
+            }
+        }
+        let (Some(job), Some(order)) = (job, &mut self.order) else {
+            return Ok(());
+        };
+        for index in self.pool.room() {
+            let Some((chunk, first, count)) = order.next_chunk() else {
+                break;
+            };
+            let request = super::walk_worker::ChunkRequest {
+                generation,
+                chunk,
+                first,
+                count,
+                seed: job.seed,
+                bins: HISTOGRAM_BINS,
+                recipe: (!self.pool.has_recipe(index, generation)).then(|| self.recipe.clone()),
+            };
+            if !self.pool.send(index, &request) {
+                return Err(format!("worker {index} refused a chunk"));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Engine {
+    /// Goes on with the walks on the page's thread, from the walks merged so far (the workers'
+    /// chunks in flight are dropped): where the workers cannot run.
+    #[cfg(target_arch = "wasm32")]
+    fn fall_back_to_page(&mut self) {
+        let job = self.job.take();
+        self.backend = Backend::Sliced {
+            job: None,
+            walks: None,
+        };
+        self.generation += 1;
+        self.next_walk = None;
+        if let Some(job) = job {
+            self.resume(job.prepared);
         }
     }
 }

@@ -261,7 +261,7 @@ impl Term {
             }
             Self::WalkRate => {
                 "walks/s: the walks accumulated per second by every worker thread together; the \
-                 figure per CPU second is what one core does: a worker's walks per second of \
+                 figure per CPU-second is what one core does: a worker's walks per second of \
                  its own CPU time. The workers share the cores with the app and the rest of the \
                  machine, so the total is workers × that figure × the share of the time they \
                  ran. Run-many starts one worker per core."

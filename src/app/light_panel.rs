@@ -125,8 +125,6 @@ fn light_panel_ui(
         .derived()
         .reference()
         .and_then(|reference| reference.single_scattering);
-    let total = model.engine.total();
-    let walks = total.map_or(0, nullscope_core::Accumulator::walks);
     ui.horizontal_wrapped(|ui| {
         ui.label(egui::RichText::new("Distance pdfs toward the light").strong());
         ui.label(
@@ -168,7 +166,7 @@ fn light_panel_ui(
     // Room for the top tick's label, which the plot draws half above its frame.
     ui.add_space(6.0);
     let available = ui.available_size();
-    let side_width = 250.0_f32.min(available.x * 0.35);
+    let side_width = 330.0_f32.min(available.x * 0.38);
     let top = curves.top.max(1e-6) * 1.15;
     let mut drawn_at = None;
     ui.horizontal(|ui| {
@@ -229,70 +227,7 @@ fn light_panel_ui(
                 .id_salt("single scattering figures")
                 .max_height(available.y.max(60.0))
                 .show(ui, |ui| {
-                    ui.label(egui::RichText::new("L_ss, the light scattered once").strong());
-                    match exact {
-                        Some(exact) => {
-                            ui.label(format!("exact {exact:.6}"));
-                        }
-                        None => {
-                            ui.label("no light in the scene");
-                        }
-                    }
-                    match total.filter(|_| walks > 1) {
-                        Some(total) => {
-                            let estimate = &total.estimate;
-                            let error = estimate.std_error();
-                            let variance = nullscope_core::report::VarianceReport::new(
-                                estimate,
-                                exact.unwrap_or(f64::NAN),
-                                None,
-                            );
-                            let sigmas = if exact.is_some() {
-                                estimate_view::sigmas_shown(&variance)
-                            } else {
-                                0.0
-                            };
-                            let color = if sigmas > 4.0 {
-                                palette::WARNING
-                            } else {
-                                ui.visuals().text_color()
-                            };
-                            ui.label(
-                                egui::RichText::new(format!(
-                                    "estimate {:.6} ± {error:.2e} ({sigmas:.1}σ off)",
-                                    estimate.mean
-                                ))
-                                .color(color),
-                            );
-                            ui.label(format!("variance per walk {:.3e}", estimate.variance()));
-                            estimate_view::variance_trust_ui(ui, &variance, true);
-                            if let Some(exact) = exact.filter(|exact| *exact > 0.0) {
-                                ui.label(format!(
-                                    "relative error per walk s/L_ss = {:.3} (s: one walk's standard deviation)",
-                                    estimate.variance().sqrt() / exact
-                                ));
-                            }
-                            ui.label(format!("{walks} walks"));
-                        }
-                        None => {
-                            ui.label("press \"Run many walks\" to estimate it");
-                        }
-                    }
-                    if let Some(variances) = &curves.variances {
-                        exact_variances_ui(ui, variances, model.method);
-                    }
-                    ui.add(
-                egui::Label::new(
-                    egui::RichText::new(
-                        "The closer a pdf follows the integrand, the less the estimate varies. \
-                         Drag the light (in the strip above the plot) toward the ray: the \
-                         integrand sharpens, free paths rarely land under it and their relative \
-                         error grows, while equiangular sampling follows it.",
-                    )
-                    .small(),
-                )
-                .wrap(),
-            );
+                    figures_ui(ui, model, curves, exact);
                 });
         });
     });
@@ -337,49 +272,93 @@ fn light_panel_ui(
     }
 }
 
+/// The figures beside the pdfs: `L_ss` exact and estimated, then the variance per walk, this
+/// run's against the exact ones of the free-path baseline and of equiangular sampling (from the
+/// scene alone, whichever method runs), then what to try. Each on a wrapped line of its own.
+fn figures_ui(ui: &mut egui::Ui, model: &Model, curves: &LightCurves, exact: Option<f64>) {
+    let line = |ui: &mut egui::Ui, text: egui::RichText| {
+        ui.add(egui::Label::new(text).wrap());
+    };
+    ui.label(egui::RichText::new("L_ss, the light scattered once").strong());
+    let Some(exact) = exact else {
+        ui.label("no light in the scene");
+        return;
+    };
+    let total = model.engine.total();
+    let walks = total.map_or(0, nullscope_core::Accumulator::walks);
+    match total.filter(|_| walks > 1) {
+        Some(total) => {
+            let estimate = &total.estimate;
+            let error = estimate.std_error();
+            let variance = nullscope_core::report::VarianceReport::new(estimate, exact, None);
+            let sigmas = estimate_view::sigmas_shown(&variance);
+            let color = if sigmas > 4.0 {
+                palette::WARNING
+            } else {
+                ui.visuals().text_color()
+            };
+            line(
+                ui,
+                egui::RichText::new(format!(
+                    "{:.6} ± {error:.1e} after {walks} walks (exact {exact:.6}, {sigmas:.1}σ off)",
+                    estimate.mean
+                ))
+                .color(color),
+            );
+            line(
+                ui,
+                egui::RichText::new(format!(
+                    "variance per walk {:.3e}; relative error per walk s/L_ss = {:.3} (s: one \
+                     walk's standard deviation)",
+                    estimate.variance(),
+                    estimate.variance().sqrt() / exact.max(f64::MIN_POSITIVE)
+                )),
+            );
+            estimate_view::variance_trust_ui(ui, &variance, true);
+        }
+        None => line(
+            ui,
+            egui::RichText::new(format!(
+                "exact {exact:.6}; press \"Run many walks\" to estimate it"
+            )),
+        ),
+    }
+    if let Some(variances) = &curves.variances {
+        exact_variances_ui(ui, variances, model.method);
+    }
+    line(
+        ui,
+        egui::RichText::new(
+            "The closer a pdf follows the integrand, the less the estimate varies. Drag the light \
+             (in the strip above the plot) toward the ray: the integrand sharpens, free paths \
+             rarely land under it and their variance grows, while equiangular sampling follows \
+             it.",
+        )
+        .small(),
+    );
+}
+
 /// The exact variances per walk of the free-path baseline and of equiangular sampling, with their
 /// ratio: what the pdf toward the light buys on this scene, whichever method runs.
 fn exact_variances_ui(ui: &mut egui::Ui, variances: &exact::LightVariances, method: Method) {
-    ui.add_space(4.0);
-    ui.label(egui::RichText::new("Exact variance per walk").strong())
-        .on_hover_text(
-            "From the scene alone, by quadrature (docs/theory.md §7.2.1): free-path sampling \
-             (light-delta) against equiangular sampling with T by ratio tracking (equiangular).",
-        );
-    let row = |ui: &mut egui::Ui, name: &str, value: f64, this: bool| {
-        let text = format!(
-            "{name}: {value:.3e}{}",
-            if this { " (this method)" } else { "" }
-        );
-        let text = egui::RichText::new(text);
-        ui.label(if this { text.strong() } else { text });
-    };
-    row(
-        ui,
-        "free path (light-delta)",
+    let mark = |this: Method| if method == this { " (this method)" } else { "" };
+    let mut text = format!(
+        "exact variance per walk: free path (light-delta) {:.3e}{}; equiangular {:.3e}{}",
         variances.free_path,
-        method == Method::LightDelta,
-    );
-    row(
-        ui,
-        "equiangular",
+        mark(Method::LightDelta),
         variances.equiangular,
-        method == Method::Equiangular,
-    );
-    ui.add(
-        egui::Label::new(format!(
-            "equiangular with T known: {:.3e}",
-            variances.equiangular_known_t
-        ))
-        .wrap(),
+        mark(Method::Equiangular),
     );
     if variances.equiangular > 0.0 {
-        ui.add(
-            egui::Label::new(format!(
-                "free path / equiangular = {:.2}",
-                variances.free_path / variances.equiangular
-            ))
-            .wrap(),
-        );
+        text.push_str(&format!(
+            "; free path / equiangular = {:.2} (equiangular with T(y) known: {:.3e})",
+            variances.free_path / variances.equiangular,
+            variances.equiangular_known_t
+        ));
     }
+    ui.add(egui::Label::new(text).wrap()).on_hover_text(
+        "From the scene alone, by quadrature (docs/theory.md §7.2.1): free-path sampling \
+         (light-delta) against equiangular sampling with T by ratio tracking (equiangular), \
+         whichever method runs.",
+    );
 }

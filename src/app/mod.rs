@@ -36,8 +36,11 @@ pub mod startup;
 pub mod status_bar;
 pub mod sweep_panel;
 pub mod toolbar;
+pub mod walk_worker;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
+#[cfg(target_arch = "wasm32")]
+pub mod web_workers;
 
 use web_time::Instant;
 
@@ -175,14 +178,15 @@ impl NullscopeApp {
     }
 
     /// The app as the browser starts it: the state saved in the page's local storage, if any,
-    /// else the default scene. Walks accumulate on the UI thread, in slices within the frame.
+    /// else the default scene. Walks accumulate in Web Workers, one per core (on the page's
+    /// thread, in slices within the frame, where none starts).
     #[cfg(target_arch = "wasm32")]
     pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
         setup_context(&cc.egui_ctx);
         let saved = cc
             .storage
             .and_then(|storage| eframe::get_value::<Saved>(storage, WEB_STATE_KEY));
-        Self::with_saved(saved, Engine::time_sliced())
+        Self::with_saved(saved, Engine::web_workers())
     }
 
     /// The app on the state in `state_file` (saved there again on exit), with `engine`. A state
@@ -582,6 +586,31 @@ impl NullscopeApp {
             .and_then(|link| self.apply_link(&link));
         if let Err(error) = opened {
             self.model.notice = Some(Notice::error(error));
+            return;
+        }
+        // `&walks=N` after the payload: run exactly N walks (seed 1, as `nullscope run`), and the
+        // page's title gives their estimate.
+        if let Some(walks) = fragment
+            .split('&')
+            .find_map(|parameter| parameter.strip_prefix("walks="))
+        {
+            match walks.parse::<u64>() {
+                Ok(walks) if walks > 0 => {
+                    // From the first walk, whatever ran before.
+                    self.model.engine.reset();
+                    if !self.model.engine.set_walk_limit(Some(walks)) {
+                        self.model.notice = Some(Notice::error(
+                            "the link's walks= needs the page's Web Workers, which did not start",
+                        ));
+                    }
+                    self.model.set_accumulate(true);
+                }
+                _ => {
+                    self.model.notice = Some(Notice::error(format!(
+                        "the link's walks={walks} is not a whole number of walks above 0"
+                    )));
+                }
+            }
         }
     }
 
@@ -591,11 +620,22 @@ impl NullscopeApp {
     fn web_frame(&mut self) {
         files::load_picked(&mut self.model, &self.web.picked);
         self.follow_page_link();
-        let title = format!(
+        let mut title = format!(
             "nullscope: {}, {}",
             self.model.doc().file().name,
             self.model.method.name()
         );
+        // A link's fixed number of walks, done: their estimate, every digit (the browser test
+        // compares it with `nullscope run`'s).
+        if self.model.engine.limit_reached()
+            && let Some(total) = self.model.engine.total()
+        {
+            title.push_str(&format!(
+                " · {} walks: {:?}",
+                total.walks(),
+                total.estimate.mean
+            ));
+        }
         if title != self.web.title {
             web::set_page_title(&title);
             self.web.title = title;

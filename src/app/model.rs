@@ -239,6 +239,10 @@ impl Model {
         }
         match runnable.filter(|_| self.accumulate && !self.accumulation_held) {
             Some(prepared) if !self.engine.is_running() => {
+                if self.engine.wants_recipe() {
+                    self.engine
+                        .set_recipe(super::walk_worker::recipe(&self.doc, self.method));
+                }
                 self.engine.resume(std::sync::Arc::clone(prepared));
             }
             None if self.engine.is_running() => self.engine.pause(),
@@ -488,6 +492,11 @@ impl Model {
             self.animation.advance(dt, prepared);
         }
         self.engine.pump(engine::UI_SLICE);
+        // A fixed number of walks (a link's `walks=`) is in: "Run many walks" is over.
+        if self.accumulate && self.engine.limit_reached() {
+            self.accumulate = false;
+            self.sync();
+        }
     }
 
     /// Whether the app moves on its own and must repaint (slices that the workers finish after

@@ -198,14 +198,25 @@ impl StatusBar {
             if model.compact || !model.method.info().uses_majorant {
                 return;
             }
-            ui.separator();
-            explained(
-                ui.label(format!(
-                    "tightness ∫μt/∫{MAJ} = {:.3}",
-                    model.doc().setup().diagnostics().efficiency
-                )),
-                Term::Efficiency,
+            // Only where the row has room for it: a second row would move the plot.
+            let text = format!(
+                "tightness ∫μt/∫{MAJ} = {:.3}",
+                model.doc().setup().diagnostics().efficiency
             );
+            let width = ui
+                .painter()
+                .layout_no_wrap(
+                    text.clone(),
+                    egui::TextStyle::Body.resolve(ui.style()),
+                    egui::Color32::BLACK,
+                )
+                .size()
+                .x;
+            if ui.available_width() < width + 3.0 * ui.spacing().item_spacing.x + 2.0 {
+                return;
+            }
+            ui.separator();
+            explained(ui.label(text), Term::Efficiency);
         });
         let mut warnings: Vec<String> = match &analysis.check {
             Ok(warnings) => warnings.clone(),
@@ -298,7 +309,7 @@ pub fn rate_text(walks_per_second: f64, workers: usize, threaded: bool, per_core
         // time they ran makes the figures add up (total = workers × per CPU second × share).
         let share = (walks_per_second / (workers as f64 * per_core)).clamp(0.0, 1.0);
         format!(
-            "{total} walks/s ({workers} workers × {} per CPU second, running {:.0}% of the time)",
+            "{total} walks/s ({workers} workers × {} per CPU-second × {:.0}% of the time)",
             si(per_core),
             100.0 * share
         )
@@ -345,11 +356,11 @@ mod tests {
     fn the_rate_names_its_threads() {
         assert_eq!(
             super::rate_text(4.8e6, 2, true, 2.4e6),
-            "4.80 M walks/s (2 workers × 2.40 M per CPU second, running 100% of the time)"
+            "4.80 M walks/s (2 workers × 2.40 M per CPU-second × 100% of the time)"
         );
         assert_eq!(
             super::rate_text(3.58e6, 2, true, 3.45e6),
-            "3.58 M walks/s (2 workers × 3.45 M per CPU second, running 52% of the time)"
+            "3.58 M walks/s (2 workers × 3.45 M per CPU-second × 52% of the time)"
         );
         // Idle: no per-CPU figure to give.
         assert_eq!(super::rate_text(0.0, 2, true, 0.0), "0 walks/s (2 workers)");

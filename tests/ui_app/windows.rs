@@ -263,7 +263,7 @@ fn the_comparison_fills_in_and_sorts_by_efficiency() {
     );
     assert!(
         harness
-            .query_by_label_contains("marched-exp in red: biased here")
+            .query_by_label_contains("marched-exp, in red, is biased: ")
             .is_some()
     );
     // The convergence plot follows the table: the default methods' curves, up to the table's

@@ -301,9 +301,10 @@ impl VarianceCheck {
         // A NaN statistic fails too (m2 and the mean are finite here, but m4 may not be).
         if variance_of_variance.is_nan() || variance_of_variance > MAX_VARIANCE_OF_VARIANCE {
             return unreliable(format!(
-                "VOV = Σd⁴/(Σd²)² − 1/N is {variance_of_variance:.3} > {MAX_VARIANCE_OF_VARIANCE}: \
-                 the variance rests on a few walks (a heavy tail, or a rare event seen too few \
-                 times)"
+                "VOV = Σd⁴/(Σd²)² − 1/N (d: a walk's estimate minus the mean; the sample \
+                 variance's own relative variance) is {variance_of_variance:.3} > \
+                 {MAX_VARIANCE_OF_VARIANCE}: the variance rests on a few walks (a heavy tail, or \
+                 a rare event seen too few times)"
             ));
         }
         if largest_share.is_nan() || largest_share > MAX_LARGEST_SHARE {
@@ -618,6 +619,88 @@ impl Accumulator {
         }
     }
 
+    /// The accumulator as bytes, every field's bits in little-endian words: what a browser's
+    /// Web Worker, which shares no memory with the page, posts back. [`Accumulator::from_bytes`]
+    /// reads them back bit for bit (NaNs and infinities included, which JSON cannot carry).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut words = Words::default();
+        words.welford(&self.estimate);
+        for count in [
+            self.tentative,
+            self.lookups,
+            self.capped,
+            self.absorptions,
+            self.scatterings,
+            self.escapes,
+        ] {
+            words.count(count);
+        }
+        words.histogram(&self.histogram);
+        match &self.channels {
+            Some(channels) => {
+                words.count(1);
+                for welford in channels.estimate.iter().chain(&channels.scattering) {
+                    words.welford(welford);
+                }
+                for histogram in &channels.histograms {
+                    words.histogram(histogram);
+                }
+            }
+            None => words.count(0),
+        }
+        words.bytes
+    }
+
+    /// The accumulator [`Accumulator::to_bytes`] wrote; `None` for bytes it did not write (cut
+    /// short, too long, or a histogram of an impossible size).
+    pub fn from_bytes(bytes: &[u8]) -> Option<Self> {
+        let mut read = Read { bytes };
+        let estimate = read.welford()?;
+        let mut counts = [0u64; 6];
+        for count in &mut counts {
+            *count = read.count()?;
+        }
+        let [
+            tentative,
+            lookups,
+            capped,
+            absorptions,
+            scatterings,
+            escapes,
+        ] = counts;
+        let histogram = read.histogram()?;
+        let channels = match read.count()? {
+            0 => None,
+            1 => {
+                let mut welfords = [Welford::default(); 2 * CHANNELS];
+                for welford in &mut welfords {
+                    *welford = read.welford()?;
+                }
+                let mut histograms = Vec::with_capacity(CHANNELS);
+                for _ in 0..CHANNELS {
+                    histograms.push(read.histogram()?);
+                }
+                Some(Box::new(ChannelAccumulator {
+                    estimate: std::array::from_fn(|channel| welfords[channel]),
+                    scattering: std::array::from_fn(|channel| welfords[CHANNELS + channel]),
+                    histograms: histograms.try_into().ok()?,
+                }))
+            }
+            _ => return None,
+        };
+        read.bytes.is_empty().then_some(Self {
+            estimate,
+            tentative,
+            lookups,
+            capped,
+            absorptions,
+            scatterings,
+            escapes,
+            histogram,
+            channels,
+        })
+    }
+
     /// Number of walks.
     pub fn walks(&self) -> u64 {
         self.estimate.count
@@ -797,6 +880,96 @@ impl ShiftedSums {
             min: self.min,
             max: self.max,
         }
+    }
+}
+
+/// The writer of [`Accumulator::to_bytes`]: 8-byte little-endian words.
+#[derive(Default)]
+struct Words {
+    bytes: Vec<u8>,
+}
+
+impl Words {
+    fn count(&mut self, value: u64) {
+        self.bytes.extend_from_slice(&value.to_le_bytes());
+    }
+
+    fn real(&mut self, value: f64) {
+        self.count(value.to_bits());
+    }
+
+    fn welford(&mut self, welford: &Welford) {
+        self.count(welford.count);
+        for value in [
+            welford.mean,
+            welford.m2,
+            welford.m3,
+            welford.m4,
+            welford.min,
+            welford.max,
+        ] {
+            self.real(value);
+        }
+    }
+
+    fn histogram(&mut self, histogram: &Histogram) {
+        self.real(histogram.length);
+        self.count(histogram.weights.len() as u64);
+        for &value in histogram.weights.iter().chain(&histogram.weights_squared) {
+            self.real(value);
+        }
+        self.real(histogram.escape);
+        self.count(histogram.samples);
+    }
+}
+
+/// The reader of [`Accumulator::from_bytes`].
+struct Read<'a> {
+    bytes: &'a [u8],
+}
+
+impl Read<'_> {
+    /// The most bins a histogram read back may have.
+    const MOST_BINS: u64 = 1 << 20;
+
+    fn count(&mut self) -> Option<u64> {
+        let (word, rest) = self.bytes.split_first_chunk::<8>()?;
+        self.bytes = rest;
+        Some(u64::from_le_bytes(*word))
+    }
+
+    fn real(&mut self) -> Option<f64> {
+        self.count().map(f64::from_bits)
+    }
+
+    fn welford(&mut self) -> Option<Welford> {
+        Some(Welford {
+            count: self.count()?,
+            mean: self.real()?,
+            m2: self.real()?,
+            m3: self.real()?,
+            m4: self.real()?,
+            min: self.real()?,
+            max: self.real()?,
+        })
+    }
+
+    fn histogram(&mut self) -> Option<Histogram> {
+        let length = self.real()?;
+        let bins = self.count()?;
+        if bins == 0 || bins > Self::MOST_BINS {
+            return None;
+        }
+        let mut histogram = Histogram::new(length, bins as usize);
+        for weight in &mut histogram.weights {
+            *weight = self.real()?;
+        }
+        for weight in &mut histogram.weights_squared {
+            *weight = self.real()?;
+        }
+        histogram.escape = self.real()?;
+        histogram.samples = self.count()?;
+        Some(histogram)
     }
 }
 
@@ -1115,6 +1288,38 @@ mod tests {
             (1, 2, 3)
         );
         assert_eq!((accumulator.tentative, accumulator.lookups), (12, 18));
+    }
+
+    #[test]
+    fn an_accumulator_comes_back_from_its_bytes_bit_for_bit() {
+        // A grey scene and a chromatic one (per-channel sums), walked; and an empty accumulator,
+        // whose extremes are infinite.
+        for (preset, method) in [("step", Method::Delta), ("rgb-cloud", Method::Spectral)] {
+            let scene = crate::services::scene::Preset::find(preset)
+                .unwrap()
+                .scene()
+                .unwrap();
+            let setup = scene
+                .setup(&crate::walk::methods::RunOptions::default())
+                .unwrap();
+            let prepared = method.prepare(&std::sync::Arc::new(setup)).unwrap();
+            let walked = run_parallel(&prepared, 3, 5000, 64);
+            let empty = Accumulator::for_setup(prepared.setup(), 64);
+            for accumulator in [walked, empty] {
+                let bytes = accumulator.to_bytes();
+                let back = Accumulator::from_bytes(&bytes).expect("its own bytes");
+                // Bit for bit: the same bytes again (== would call NaN unequal).
+                assert_eq!(back.to_bytes(), bytes, "{preset}");
+                assert_eq!(back.walks(), accumulator.walks(), "{preset}");
+                assert_eq!(back.channels.is_some(), accumulator.channels.is_some());
+                // Bytes it did not write are refused: cut short, or one word too many.
+                assert!(Accumulator::from_bytes(&bytes[..bytes.len() - 1]).is_none());
+                let mut longer = bytes.clone();
+                longer.extend_from_slice(&[0; 8]);
+                assert!(Accumulator::from_bytes(&longer).is_none());
+            }
+        }
+        assert!(Accumulator::from_bytes(&[]).is_none());
     }
 
     #[test]

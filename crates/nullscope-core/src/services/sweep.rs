@@ -135,11 +135,11 @@ pub fn loose_limit(method: Method, tight: &SweepPoint, transmittance: f64) -> Op
     Some(LooseLimit {
         efficiency,
         explanation: format!(
-            "why efficiency rises with a looser majorant: ratio tracking's variance \
-             T²(exp(∫μt²/μ̄) − 1) falls like 1/scale while its lookups ∫μ̄ grow like scale, so \
-             variance × lookups falls toward T²·∫μ̄·∫μt²/μ̄ (at scale 1) = {product:.4e}: the \
-             efficiency rises toward 1/that = {efficiency:.4e}, {times:.1}× the tight fit's, and \
-             never passes it (the cost of a walk grows without bound on the way)",
+            "Why efficiency rises with a looser majorant: ratio tracking's variance \
+             T²(exp(∫μt²/μ̄) − 1) falls about like 1/scale while its lookups ∫μ̄ grow like scale, \
+             so variance × lookups falls.\nIt falls toward a floor, T²·∫μ̄·∫μt²/μ̄ at scale 1 = \
+             {product:.4e}: the efficiency rises toward 1/floor = {efficiency:.4e}, {times:.1}× \
+             the tight fit's, and never passes it, while each walk costs ever more.",
             times = efficiency * tight.variance * tight.cost
         ),
     })
