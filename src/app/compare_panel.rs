@@ -247,9 +247,11 @@ impl ComparePanel {
             egui::RichText::new(
                 "Each row is that method's nullscope run on this scene (seed 1). σ is the \
                  standard error of the estimate, √(variance / walks); variance is that of one \
-                 walk's estimate. Efficiency is 1 / (variance × lookups per walk), lookups being \
+                 walk's estimate; off is |estimate − exact| in σ (the closed-form σ where there \
+                 is one). Efficiency is 1 / (variance × lookups per walk), lookups being \
                  the reads of μt; the bar shows it relative to delta tracking (light-delta for \
-                 L_ss), one step per doubling. It uses the closed-form variance (in parentheses) \
+                 L_ss, the light scattered once toward the eye), its length growing by one step \
+                 for each doubling. It uses the closed-form variance (in parentheses) \
                  where there is one, else the sample's. Free-path samplers also give the distance \
                  of a collision, so they are grouped apart from the estimators of T(L) alone. \
                  (exp.) is the closed form.",
@@ -379,7 +381,7 @@ fn notes_ui(ui: &mut egui::Ui, rows: &[CompareRow], order: &[usize], skipped: &[
         any = true;
         ui.add(
             egui::Label::new(
-                egui::RichText::new(format!("not run: {method}: {reason}"))
+                egui::RichText::new(format!("not run: {method}: {}", reason.replace('`', "")))
                     .small()
                     .color(weak),
             )
@@ -500,10 +502,20 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
         row.lookups_per_walk,
         row.expected_lookups_per_walk,
     ));
-    ui.label(with_expected(
-        row.tentative_per_walk,
-        row.expected_tentative_per_walk,
-    ));
+    // A method with no tentative collision among its events (regular tracking, ray marching)
+    // counts its steps there: it has none.
+    let tentative = nullscope_core::Method::from_name(row.method).is_ok_and(|method| {
+        method
+            .info()
+            .events
+            .iter()
+            .any(|spec| spec.kind == nullscope_core::EventKind::Null)
+    });
+    ui.label(if tentative {
+        with_expected(row.tentative_per_walk, row.expected_tentative_per_walk)
+    } else {
+        "none".to_owned()
+    });
     ui.label(if row.efficiency.is_nan() {
         "—".to_owned()
     } else if row.efficiency.is_finite() {

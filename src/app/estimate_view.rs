@@ -230,7 +230,7 @@ pub fn variance_trust_ui(ui: &mut egui::Ui, variance: &VarianceReport, show_trus
     let text = match &variance.reason {
         Some(_) => egui::RichText::new("variance unreliable").color(palette::WARNING),
         None => egui::RichText::new(format!(
-            "variance trusted (VOV {:.1e} ≤ 0.1)",
+            "variance trusted (VOV {:.1e})",
             variance.variance_of_variance
         ))
         .small()
@@ -289,8 +289,8 @@ pub fn convergence_ui(
             ui.set_min_size(Vec2::new(size[0], size[1]));
             ui.label(
                 egui::RichText::new(format!(
-                    "The running estimate of {name} against the walk count shows here once walks \
-                     accumulate, beside the band exact ± 2s/√N, in which an unbiased estimator \
+                    "Once walks accumulate, the running estimate of {name} against the walk count \
+                     shows here where the panel has room, beside the band exact ± 2s/√N, in which an unbiased estimator \
                      stays about 95 % of the time (s: the standard deviation of one walk; s/√N is σ, the standard error)."
                 ))
                 .small(),

@@ -433,7 +433,9 @@ impl HistogramPanel {
                      walks\""
                     .to_owned(),
                 (false, _) => format!("{walks} walks: the estimate against the walk count"),
-                (_, 0) => "press \"Run many walks\" to fill the histogram".to_owned(),
+                (_, 0) => "press \"Run many walks\" to fill the histogram; under it, diff is \
+                     histogram − exact"
+                    .to_owned(),
                 _ if info.weighted => format!(
                     "{walks} walks, each sample counted with its weight; under it, histogram − \
                      exact inside ±2σ of each bin (grey)"
@@ -556,38 +558,41 @@ impl HistogramPanel {
                 legend_rows_ui(ui, entries);
                 let height = (height - (ui.cursor().top() - legend_top)).max(80.0);
                 let residual_height = (height * 0.4).clamp(70.0, 110.0);
-                density_plot(
-                    "histogram",
-                    [main_width, height - residual_height - 4.0],
-                    "",
-                )
-                .show_axes([false, true])
-                .y_axis_min_width(DENSITY_AXIS_WIDTH)
-                .show(ui, |plot_ui| {
-                    plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                        [-0.02 * length, 0.0_f64.min(-0.02 * top)],
-                        [1.02 * length, top],
-                    ));
-                    if let Some((bins, _)) = &histogram {
-                        let width = length / bins.len().max(1) as f64;
-                        let bars = bins
-                            .iter()
-                            .enumerate()
-                            .map(|(i, value)| {
-                                Bar::new((i as f64 + 0.5) * width, *value).width(width)
-                            })
-                            .collect();
-                        plot_ui.bar_chart(
-                            BarChart::new("histogram of the samples", bars)
-                                .color(palette::HISTOGRAM),
+                let histogram_height = height - residual_height - 4.0;
+                density_plot("histogram", [main_width, histogram_height], "")
+                    // A short plot has no room for its rotated title: the legend above names it.
+                    .y_axis_label(if histogram_height < 70.0 {
+                        ""
+                    } else {
+                        "density"
+                    })
+                    .show_axes([false, true])
+                    .y_axis_min_width(DENSITY_AXIS_WIDTH)
+                    .show(ui, |plot_ui| {
+                        plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                            [-0.02 * length, 0.0_f64.min(-0.02 * top)],
+                            [1.02 * length, top],
+                        ));
+                        if let Some((bins, _)) = &histogram {
+                            let width = length / bins.len().max(1) as f64;
+                            let bars = bins
+                                .iter()
+                                .enumerate()
+                                .map(|(i, value)| {
+                                    Bar::new((i as f64 + 0.5) * width, *value).width(width)
+                                })
+                                .collect();
+                            plot_ui.bar_chart(
+                                BarChart::new("histogram of the samples", bars)
+                                    .color(palette::HISTOGRAM),
+                            );
+                        }
+                        plot_ui.line(
+                            Line::new("exact density μt·T", curve)
+                                .color(palette::EXACT)
+                                .width(look.line(2.0)),
                         );
-                    }
-                    plot_ui.line(
-                        Line::new("exact density μt·T", curve)
-                            .color(palette::EXACT)
-                            .width(look.line(2.0)),
-                    );
-                });
+                    });
                 residual_ui(
                     ui,
                     [main_width, residual_height],

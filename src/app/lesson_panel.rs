@@ -92,8 +92,14 @@ impl LessonPanel {
             {
                 go = Some(*step + 1);
             }
-            ui.separator();
-            // Each step's number, green once its task was done.
+            if ui.small_button("close the lesson").clicked() {
+                close = true;
+            }
+        });
+        // Each step's number on a row of its own (green once its task was done), so that the
+        // numbers wrap together, not one left behind after "Next >".
+        ui.horizontal_wrapped(|ui| {
+            ui.label(egui::RichText::new("steps:").small());
             for index in 0..count {
                 let done = done_steps.contains(&index);
                 let label = egui::RichText::new(format!("{}", index + 1)).small();
@@ -114,10 +120,6 @@ impl LessonPanel {
                 {
                     go = Some(index);
                 }
-            }
-            ui.separator();
-            if ui.small_button("close the lesson").clicked() {
-                close = true;
             }
         });
         ui.label(egui::RichText::new(format!("{}. {}", *step + 1, shown.title)).heading());

@@ -49,8 +49,8 @@ impl MajorantPanel {
             ui.add(
                 egui::Label::new(
                     egui::RichText::new(format!(
-                        "{} walks no majorant: what follows is for the methods that do \
-                         (the tracking methods, ratio tracking, …).",
+                        "{} does not use this majorant: what follows is for the methods that \
+                         do (the tracking methods, ratio tracking, …).",
                         info.name
                     ))
                     .color(ui.visuals().weak_text_color()),
@@ -130,7 +130,7 @@ impl MajorantPanel {
                         )
                         .labelled_by(label.id);
                     widgets.add(&response);
-                    let label = ui.label("scale");
+                    let label = ui.label("scale (× max of μt)");
                     let response = ui
                         .add(
                             egui::DragValue::new(scale)
@@ -175,14 +175,7 @@ impl MajorantPanel {
             }
         }
         model.edit_from_widgets(widgets, edited, "majorant");
-        if ui
-            .button("Fit tight")
-            .on_hover_text("Make the majorant the maximum of μt: as few null collisions as it can")
-            .clicked()
-        {
-            let fitted = edit::fit_tight(model.doc().file(), setup.media());
-            edit_or_notice(model, fitted);
-        }
+        fit_tight_ui(ui, model);
 
         let diagnostics = &model.doc().setup().diagnostics();
         let bound = &diagnostics.bound;
@@ -228,17 +221,19 @@ impl MajorantPanel {
         suggestion_ui(ui, model, crossing_weight, suggestion);
 
         let uses_control = model.method.info().uses_control;
-        let header = egui::CollapsingHeader::new("Control μc (decomposition, residual ratio)")
-            .default_open(uses_control)
-            .open(if uses_control { Some(true) } else { None })
-            .show(ui, |ui| {
-                super::glossary::term_ui(
-                    ui,
-                    "μr = μt − μc, the residual, is what these methods walk",
-                    super::glossary::Term::Residual,
-                );
-                control_ui(ui, model);
-            });
+        let header = egui::CollapsingHeader::new(
+            "Control μc, a known part of μt (decomposition, residual ratio)",
+        )
+        .default_open(uses_control)
+        .open(if uses_control { Some(true) } else { None })
+        .show(ui, |ui| {
+            super::glossary::term_ui(
+                ui,
+                "μr = μt − μc, the residual, is what these methods walk",
+                super::glossary::Term::Residual,
+            );
+            control_ui(ui, model);
+        });
         super::glossary::explained(header.header_response, super::glossary::Term::Control);
     }
 }
@@ -385,4 +380,17 @@ fn suggestion_ui(
                 edit_or_notice(model, edited);
             }
         });
+}
+
+/// "Fit tight": the majorant becomes the maximum of μt (here, and among a lesson's controls).
+pub(crate) fn fit_tight_ui(ui: &mut egui::Ui, model: &mut Model) {
+    if ui
+        .button("Fit tight")
+        .on_hover_text("Make the majorant the maximum of μt: as few null collisions as it can")
+        .clicked()
+    {
+        let setup = std::sync::Arc::clone(model.doc().setup());
+        let fitted = edit::fit_tight(model.doc().file(), setup.media());
+        edit_or_notice(model, fitted);
+    }
 }

@@ -18,7 +18,24 @@ impl MethodPanel {
     /// Draws the section.
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
         let Self { show_log } = self;
-        let mut method = model.method;
+        method_picker_ui(ui, model);
+        method_text_ui(ui, model, show_log);
+    }
+}
+
+/// A lesson's own controls, where the side panel's are hidden (a compact screen): the method, the
+/// walk's buttons and "Fit tight", which the steps' tasks name.
+pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
+    method_picker_ui(ui, model);
+    ui.label(egui::RichText::new(palette::display(model.method.info().summary)).italics());
+    walk_controls_ui(ui, model);
+    super::majorant_panel::fit_tight_ui(ui, model);
+}
+
+/// The method's heading and menu, one column per family.
+fn method_picker_ui(ui: &mut egui::Ui, model: &mut Model) {
+    let mut method = model.method;
+    {
         ui.horizontal(|ui| {
             let label = ui.heading("Method");
             egui::ComboBox::from_id_salt("method")
@@ -52,6 +69,12 @@ impl MethodPanel {
         if method != model.method {
             model.set_method(method);
         }
+    }
+}
+
+/// The method's summary, symbols, settings and walk controls, under its menu.
+fn method_text_ui(ui: &mut egui::Ui, model: &mut Model, show_log: &mut bool) {
+    {
         let info = model.method.info();
         ui.label(egui::RichText::new(palette::display(info.summary)).italics());
         ui.label(egui::RichText::new(super::glossary::method_tags(info).join(" · ")).small());

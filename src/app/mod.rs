@@ -440,6 +440,10 @@ impl NullscopeApp {
                             if show_lesson {
                                 lesson_panel.ui(ui, model);
                                 if !show_controls {
+                                    // The controls the step's task names, where the side
+                                    // panel's are hidden.
+                                    ui.separator();
+                                    method_panel::lesson_controls_ui(ui, model);
                                     return;
                                 }
                                 ui.separator();

@@ -336,7 +336,8 @@ impl SideBySidePanel {
             egui::Label::new(
                 egui::RichText::new(
                     "Both sides walk the scene on screen with the same random numbers: walk #k \
-                     of A and of B start from the same generator, as do their estimates' walks. \
+                     of A and walk #k of B start from the same generator, and so do the walks \
+                     behind each side's estimate. \
                      Hollow circles are null collisions (the walk flies on), filled marks real \
                      ones; a side's cost is its lookups of μt, its estimate that of T(L).",
                 )
@@ -492,28 +493,28 @@ fn side_ui(
     let (tentative, lookups) = view.walk_cost;
     let info = prepared.info();
     // A ratio estimator decides no collision: each one multiplies the walk's estimate.
-    let what = match info.weight_rule {
+    let text = match info.weight_rule {
         Some(rule) => {
             let estimate = view.events.last().map_or(0.0, |event| event.estimate);
             // Where μt reaches the majorant, a collision weighs 1 − μt/μmaj = 0.
             let zero = if estimate == 0.0 {
-                " (a collision where μt = μmaj weighs 0)"
+                ": one of them had μt = μmaj, which weighs 0"
             } else {
                 ""
             };
             format!(
-                "each × {}; its estimate {}{zero}",
+                "this walk: {tentative} tentative collisions, {lookups} lookups of μt. At each, the \
+                 weight becomes {}; the walk's estimate is {}{zero}.",
                 palette::display(rule.split(" with ").next().unwrap_or(rule)),
                 nullscope_core::describe::number(estimate)
             )
         }
-        None => format!("{} null; {end}", count(EventKind::Null)),
+        None => format!(
+            "this walk: {tentative} tentative collisions ({} null; {end}), {lookups} lookups of μt",
+            count(EventKind::Null)
+        ),
     };
-    small_ui(
-        ui,
-        format!("this walk: {tentative} tentative collisions ({what}), {lookups} lookups of μt"),
-        ui.visuals().text_color(),
-    );
+    small_ui(ui, text, ui.visuals().text_color());
     match &view.report {
         None => small_ui(
             ui,

@@ -36,7 +36,15 @@ impl StatusBar {
                 );
                 ui.separator();
             }
-            ui.label(format!("walks {walks}"));
+            // The walks run many (not the animated one); a compact row says it in fewer words.
+            ui.label(if model.compact {
+                format!("walks {walks}")
+            } else {
+                format!("walks accumulated {walks}")
+            })
+            .on_hover_text(
+                "the walks that \"Run many walks\" accumulated, apart from the one animated",
+            );
             ui.separator();
             let rate = ui.label(rate_text(
                 model.engine.walks_per_second(),
@@ -53,9 +61,10 @@ impl StatusBar {
             } else {
                 cpu_ms
             };
-            let text = if model.accumulate {
+            // A compact row keeps to one line: the share is in the frame's hover text.
+            let text = if model.accumulate && !model.compact {
                 let share = accumulation_share(model.engine.pump_ms(), frame_ms);
-                format!("frame {frame_ms:.1} ms (walks {share})")
+                format!("frame {frame_ms:.1} ms ({share} of it on walks)")
             } else {
                 format!("frame {frame_ms:.1} ms")
             };
@@ -152,29 +161,37 @@ impl StatusBar {
                 }
                 None => match derived.references.channels() {
                     Some(references) => {
-                        // One label, each channel's figure in its colour.
+                        // One label, each channel's name in its colour and its figure in the
+                        // text's (a red number would read as an error).
                         let mut job = egui::text::LayoutJob::default();
+                        let text_color = ui.visuals().text_color();
                         let format = |color| egui::TextFormat {
                             font_id: egui::TextStyle::Body.resolve(ui.style()),
                             color,
                             ..Default::default()
                         };
-                        job.append("T(L) exact:", 0.0, format(ui.visuals().text_color()));
+                        job.append(
+                            "transmittance T(L) exact, per channel:",
+                            0.0,
+                            format(text_color),
+                        );
                         for (channel, reference) in references.iter().enumerate() {
                             job.append(
-                                &format!(
-                                    " {} {:.5}",
-                                    CHANNEL_WORDS[channel], reference.transmittance
-                                ),
+                                &format!(" {}", CHANNEL_WORDS[channel]),
                                 0.0,
                                 format(palette::channel(channel)),
+                            );
+                            job.append(
+                                &format!(" {:.5}", reference.transmittance),
+                                0.0,
+                                format(text_color),
                             );
                         }
                         explained(ui.label(job), Term::Transmittance);
                     }
                     None => {
                         explained(
-                            ui.label(format!("T(L) exact {exact:.5}")),
+                            ui.label(format!("transmittance T(L) exact {exact:.5}")),
                             Term::Transmittance,
                         );
                     }

@@ -265,6 +265,9 @@ impl SweepPanel {
         // Each sweep holds the other's variable still: the scales on the scene's grid of cells,
         // the cells at the tight fit.
         let scale_title = match self.scales.first() {
+            Some(point) if point.cells == 1 => {
+                "majorant scale on the tight fit (one constant)".to_owned()
+            }
             Some(point) => format!(
                 "majorant scale on the tight fit (a grid of {} cells)",
                 point.cells

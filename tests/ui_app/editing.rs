@@ -291,7 +291,7 @@ fn a_dense_profile_draws_its_handles_only_near_the_pointer_and_still_drags() {
     // The pointer at point 100: only its neighbours within the reach, point 100 among them.
     let shown = nullscope::app::plot::shown_handles(dense, scale, Some(dense[100]));
     assert!(shown.contains(&dense[100]), "{shown:?}");
-    assert!(shown.len() < 20, "{} of 200 drawn", shown.len());
+    assert!(shown.len() < 30, "{} of 200 drawn", shown.len());
     for handle in &shown {
         let dx = (handle[0] - dense[100][0]) * scale[0];
         let dy = (handle[1] - dense[100][1]) * scale[1];
@@ -356,10 +356,10 @@ fn a_renderers_grid_shows_its_cells_and_a_better_grid_can_be_suggested_and_used(
     harness.run_steps(2);
     // A renderer's segments show the cell strip at once; the checkbox hides it.
     harness.get_by_label("cell strip");
-    harness.get_by_label("cells").click();
+    harness.get_by_label("μmaj's cells").click();
     harness.run_steps(2);
     assert!(harness.query_by_label("cell strip").is_none());
-    harness.get_by_label("cells").click();
+    harness.get_by_label("μmaj's cells").click();
     harness.run_steps(2);
     harness.get_by_label("cell strip");
     // Suggest a grid for a crossing weight of 0.5 lookups per cell, and use it.

@@ -293,7 +293,7 @@ fn a_chromatic_scene_runs_spectral_tracking_with_each_scheme() {
         }
     }
     // Each channel's exact T(L) is on screen before any walk.
-    for channel in ["T(L) exact: red 0.", " green 0.", " blue 0."] {
+    for channel in ["exact, per channel: red 0.", " green 0.", " blue 0."] {
         harness.get_by_label_contains(channel);
     }
     harness.get_by_label_contains("w per channel");

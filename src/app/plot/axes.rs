@@ -57,8 +57,11 @@ pub(crate) fn still_plot(id: impl egui::AsIdSalt) -> egui_plot::Plot<'static> {
         .allow_boxed_zoom(false)
         .allow_double_click_reset(false)
         // No crosshair under a resting pointer: on a projected screen it reads as two stray
-        // grid lines.
+        // grid lines; and no coordinates or dot on the nearest curve's point either, which a
+        // pointer left over a plot draws as a marker no legend explains.
         .show_crosshair(false)
+        .show_x(false)
+        .show_y(false)
 }
 
 /// A fixed plot of densities along the ray, `size` points. Its legend is a row of its own
@@ -88,3 +91,8 @@ pub(crate) fn probability_plot(size: [f32; 2]) -> egui_plot::Plot<'static> {
 
 /// Samples of an exact density along the ray, in the histogram and the light panel.
 pub(crate) const DENSITY_SAMPLES: usize = 300;
+
+/// The width of the y axis of the main plot and of the strips under it, in points: the same on
+/// each, so that their t axes line up (a collision and the weight it changes stand one above the
+/// other). Wide enough for the rotated title and ticks such as `0.05`.
+pub(crate) const T_AXIS_ALIGNED_WIDTH: f32 = 62.0;

@@ -24,14 +24,25 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         } else {
             palette::display(&model.method.info().caption(index, event))
         }
+    } else if model.runnable()
+        && model.method.info().uses_majorant
+        && !model
+            .method
+            .info()
+            .events
+            .iter()
+            .any(|spec| spec.kind.is_real())
+    {
+        "The photon starts at t = 0. None of its tentative collisions is tested: at each, μt is \
+         read and the weight w is multiplied (the strip below). Space plays, the right arrow steps."
+            .to_owned()
     } else if model.runnable() && model.method.info().uses_majorant {
         "The photon starts at t = 0. A tentative collision is drawn at its t and at height u·μmaj: \
          real below μt, null above. Space plays or pauses, the right arrow steps, N a new walk."
             .to_owned()
     } else if model.runnable() {
-        "The walk starts at t = 0. This method draws no tentative collisions: it reads μt at the \
-         points it picks, drawn on the μt curve. Space plays or pauses, the right arrow steps, N \
-         a new walk."
+        "The walk starts at t = 0. It draws no tentative collisions: it reads μt at the points it \
+         picks, drawn on the μt curve. Space plays or pauses, the right arrow steps."
             .to_owned()
     } else {
         "This method cannot run on this scene (see the side panel).".to_owned()

@@ -127,8 +127,13 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
     );
     let Some((event, testing)) = model.animation.current() else {
         // Before the first event: say what will show here.
-        let note = if model.method.info().uses_majorant {
+        let info = model.method.info();
+        // A method with no real collision among its events tests none: it weighs them.
+        let tests = info.events.iter().any(|spec| spec.kind.is_real());
+        let note = if info.uses_majorant && tests {
             "each tentative\ncollision's\ntest: real\nbelow μt,\nnull above"
+        } else if info.uses_majorant {
+            "this method\ntests no\ncollision:\nit weighs\neach one"
         } else {
             "this method\ntests no\ncollision:\nit reads μt"
         };

@@ -86,7 +86,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
         ));
     }
     entries.push((
-        "being tested".to_owned(),
+        "the current event".to_owned(),
         palette::TESTING,
         Glyph::Filled(MarkerShape::Circle),
         Term::Tentative,
@@ -121,9 +121,9 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
     if crate::app::edit::points(model.doc().file(), model.active_component).is_some() {
         entries.push((
             if components > 1 {
-                "point of the selected component (drag it)".to_owned()
+                "point to drag".to_owned()
             } else {
-                "point of μt (drag it)".to_owned()
+                "point of μt to drag".to_owned()
             },
             if components > 1 {
                 palette::component(model.active_component)
@@ -134,12 +134,14 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
             Term::Handle,
         ));
     }
-    entries.push((
-        format!("{MAJ} handle (drag it)"),
-        palette::MAJORANT,
-        Glyph::Filled(MarkerShape::Square),
-        Term::Handle,
-    ));
+    if info.uses_majorant {
+        entries.push((
+            format!("{MAJ} to drag"),
+            palette::MAJORANT,
+            Glyph::Filled(MarkerShape::Square),
+            Term::Handle,
+        ));
+    }
     if model.show_past_walks {
         entries.push((
             "earlier walks, faded".to_owned(),

@@ -150,7 +150,7 @@ impl PlotPanel {
                         *full_height = !zoom;
                     }
                     if several_cells {
-                        let response = ui.checkbox(&mut cells_shown, "cells").on_hover_text(
+                        let response = ui.checkbox(&mut cells_shown, "μmaj's cells").on_hover_text(
                             "The cell strip under the plot: each majorant cell's local efficiency \
                              ∫μt/∫μmaj, red where it does not bound",
                         );
@@ -268,11 +268,12 @@ impl PlotPanel {
                     .height(plot_height)
                     .y_grid_spacer(nice_grid_spacer())
                     .y_axis_formatter(axis_label)
+                    .y_axis_min_width(axes::T_AXIS_ALIGNED_WIDTH)
                     .x_grid_spacer(nice_grid_spacer())
                     .x_axis_formatter(axis_label)
                     .x_axis_label("distance t along the ray, from 0 to its end L")
                     .y_axis_label(if plot_height < 170.0 {
-                        "extinction"
+                        "μ (1/length)"
                     } else {
                         "extinction (1/length)"
                     })
@@ -303,14 +304,19 @@ impl PlotPanel {
                             plot_ui.text(
                                 egui_plot::Text::new(
                                     "",
-                                    egui_plot::PlotPoint::new(0.5 * length, 0.99 * top),
+                                    // In a corner, clear of a spike in the middle of the ray.
+                                    egui_plot::PlotPoint::new(0.01 * length, 0.99 * top),
                                     format!(
-                                        "zoomed: a spike of μt up to {} is cut at the top",
-                                        nullscope_core::describe::number(peak)
+                                        "zoomed: a spike of μt up to {} (1/length) is cut at the \
+                                         top",
+                                        // 60, not 60.000: three decimals read as thousands.
+                                        format!("{peak:.3}")
+                                            .trim_end_matches('0')
+                                            .trim_end_matches('.')
                                     ),
                                 )
                                 .color(palette::SIGMA_T)
-                                .anchor(egui::Align2::CENTER_TOP),
+                                .anchor(egui::Align2::LEFT_TOP),
                             );
                         }
                     });

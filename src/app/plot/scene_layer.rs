@@ -291,6 +291,10 @@ pub(super) fn scene_layer_ui(
         .zip(setup.majorant.values())
         .map(|(pair, value)| [0.5 * (pair[0] + pair[1]), *value])
         .collect();
+    // A method that walks no majorant has no use for its handles (the line stays, faded).
+    if !model.method.info().uses_majorant {
+        return;
+    }
     plot_ui.points(
         Points::new("", shown_handles(&majorant_handles, scale, pointer))
             .shape(MarkerShape::Square)

@@ -99,6 +99,7 @@ pub(crate) fn walk_sketch_ui(
         .y_grid_spacer(nice_grid_spacer())
         .y_axis_formatter(axis_label)
         .x_axis_label("distance t along the ray")
+        .y_axis_label("μ (1/length)")
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
                 [-0.02 * length, 0.0],

@@ -182,6 +182,15 @@ pub(super) fn strip_ui(
     let y = rect.top() + STRIP_LEGEND * 0.5;
     let mut x = inner.left();
     let entry = |x: &mut f32, marker: &dyn Fn(Pos2), text: &str, color: Color32, term: Term| {
+        // An entry the row has no room for is left out whole, not cut at the strip's edge.
+        let width = painter
+            .layout_no_wrap(text.to_owned(), font.clone(), color)
+            .size()
+            .x;
+        if *x + 13.0 + width > rect.right() {
+            *x = f32::INFINITY;
+            return;
+        }
         marker(Pos2::new(*x + 5.0, y));
         let drawn = painter.text(
             Pos2::new(*x + 13.0, y),

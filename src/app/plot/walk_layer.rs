@@ -130,7 +130,11 @@ pub(super) fn walk_layer_ui(
                 Text::new(
                     "",
                     PlotPoint::new(point[0], point[1]),
-                    format!(" w={} ", nullscope_core::describe::number(event.weight)),
+                    // Clear of the ring around the current event (about 12 points).
+                    format!(
+                        "      w={}      ",
+                        nullscope_core::describe::number(event.weight)
+                    ),
                 )
                 .color(Color32::from_gray(50))
                 // Toward the ray's inside near its end, clear of the plot's edge and of `L`.
@@ -142,8 +146,8 @@ pub(super) fn walk_layer_ui(
             );
         }
     }
-    // The photon, on the axis.
-    if !visible.is_empty() {
+    // The photon, on the axis (at t = 0 before the walk's first event).
+    if animation.result.is_some() {
         plot_ui.points(
             Points::new("", vec![[animation.photon_t(), 0.0]])
                 .shape(MarkerShape::Up)

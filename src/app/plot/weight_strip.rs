@@ -215,7 +215,9 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
                 Some(Term::Evaluation),
             ),
             (
-                "this walk's estimate so far".to_owned(),
+                // The points come in no order along t: the estimate is a level, not a curve.
+                "this walk's estimate after the points so far (a level across, not a curve in t)"
+                    .to_owned(),
                 palette::ESCAPE,
                 Glyph::Dashed,
                 None,
@@ -269,8 +271,8 @@ fn weight_strip_plot(width: f32, height: f32) -> egui_plot::Plot<'static> {
         .y_grid_spacer(nice_grid_spacer())
         .y_axis_formatter(axis_label)
         .y_axis_label("w")
+        .y_axis_min_width(super::axes::T_AXIS_ALIGNED_WIDTH)
         .show_axes([false, true])
-        .show_x(false)
 }
 
 /// The height the plot leaves for the strip's legend row, above the strip's own `height`.

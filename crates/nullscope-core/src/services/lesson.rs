@@ -73,7 +73,7 @@ pub enum Check {
     WalksAtLeast(u64),
     /// This method is picked.
     Method(String),
-    /// The majorant's efficiency `∫μt/∫μ̄` is at least this.
+    /// The majorant's tightness `∫μt/∫μ̄` is at least this.
     EfficiencyAtLeast(f64),
 }
 
@@ -86,7 +86,7 @@ impl Check {
             Self::WalksAtLeast(walks) => format!("at least {walks} walks are accumulated"),
             Self::Method(name) => format!("the method is {name}"),
             Self::EfficiencyAtLeast(value) => {
-                format!("the efficiency ∫μt/∫μmaj is at least {value}")
+                format!("the tightness ∫μt/∫μmaj is at least {value}")
             }
         }
     }

@@ -350,12 +350,13 @@ fn chromatic_caption(what: &str, index: usize, event: &Event) -> Option<String> 
     let head = format!("Event {index} at t = {:.3}: {what}", event.t);
     if let Some([p_a, p_s, p_n]) = event.probabilities {
         let drawn = match event.kind {
-            EventKind::Absorption => "a",
-            EventKind::Scattering => "s",
-            _ => "n",
+            EventKind::Absorption => "a, absorption",
+            EventKind::Scattering => "s, scattering",
+            _ => "n, a null collision",
         };
         return Some(format!(
-            "{head}; P_a = {}, P_s = {}, P_n = {}: drew {drawn}",
+            "{head}; u picks absorption, scattering or null with P_a = {}, P_s = {}, P_n = {}: \
+             drew {drawn}",
             number(p_a),
             number(p_s),
             number(p_n)
