@@ -16,6 +16,21 @@ trap 'kill "$xvfb" 2>/dev/null || true' EXIT
 sleep 1
 runtime="$(mktemp -d)"
 chmod 700 "$runtime"
+# The pointer to the screen's top right corner, over no widget: Xvfb starts it in the middle of
+# the screen, where egui would show the hover text of whatever lies under it.
+DISPLAY="$display" python3 - "${size%x*}" <<'PY' || true
+import ctypes, sys
+x11 = ctypes.cdll.LoadLibrary("libX11.so.6")
+x11.XOpenDisplay.restype = ctypes.c_void_p
+x11.XDefaultRootWindow.argtypes = [ctypes.c_void_p]
+x11.XDefaultRootWindow.restype = ctypes.c_ulong
+x11.XWarpPointer.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_ulong] + [ctypes.c_int] * 2 + [ctypes.c_uint] * 2 + [ctypes.c_int] * 2
+x11.XFlush.argtypes = [ctypes.c_void_p]
+display = x11.XOpenDisplay(None)
+if display:
+    x11.XWarpPointer(display, 0, x11.XDefaultRootWindow(display), 0, 0, 0, 0, int(sys.argv[1]) - 2, 1)
+    x11.XFlush(display)
+PY
 shot() {
   local name="$1" seconds="$2"
   shift 2

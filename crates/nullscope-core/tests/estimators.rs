@@ -187,7 +187,7 @@ fn ray_marching_has_the_mean_and_cost_of_its_closed_forms() {
     assert!(
         prepared
             .prepared_note()
-            .is_some_and(|note| note.contains(&format!("{marched:.6e}"))),
+            .is_some_and(|note| note.contains(&format!("{marched:.6}"))),
         "{:?}",
         prepared.prepared_note()
     );

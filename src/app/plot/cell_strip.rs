@@ -77,10 +77,16 @@ pub(super) fn cell_strip_ui(
             );
         }
         if cell.deficit > 0.0 && cell_rect.width() > 54.0 {
+            // How far μt rises above the majorant there.
+            let text = if cell_rect.width() > 110.0 {
+                format!("μt over μmaj by {:.3}", cell.deficit)
+            } else {
+                format!("over {:.3}", cell.deficit)
+            };
             painter.text(
                 cell_rect.center(),
                 egui::Align2::CENTER_CENTER,
-                format!("−{:.3}", cell.deficit),
+                text,
                 font.clone(),
                 Color32::WHITE,
             );
@@ -88,7 +94,12 @@ pub(super) fn cell_strip_ui(
             && let Some(efficiency) = cell.efficiency
         {
             // Its efficiency, and where there is room its share of the tentative collisions.
-            let text = if cell_rect.width() > 110.0 {
+            let text = if cell_rect.width() > 150.0 {
+                format!(
+                    "tightness {efficiency:.2} · {:.0}% of lookups",
+                    100.0 * cell.share
+                )
+            } else if cell_rect.width() > 110.0 {
                 format!("{efficiency:.2} · {:.0}% of lookups", 100.0 * cell.share)
             } else {
                 format!("{efficiency:.2}")
@@ -115,12 +126,12 @@ pub(super) fn cell_strip_ui(
         Stroke::new(1.0, Color32::from_gray(160)),
         egui::StrokeKind::Inside,
     );
-    // What the strip is, in the axis margin on its left.
+    // What the strip is, in the axis margin on its left: the cells, and what their figures are.
     painter.text(
         Pos2::new(inner.left() - 6.0, inner.center().y),
         egui::Align2::RIGHT_CENTER,
-        "cells",
-        egui::FontId::proportional(12.0),
+        "cells:\ntightness",
+        egui::FontId::proportional(10.0),
         Color32::from_gray(60),
     );
     if let Some((index, cell_rect)) = hovered {

@@ -28,7 +28,7 @@ pub(crate) enum Glyph {
 
 /// The legend of the plot, on one wrapped row above it: the curves, then every kind of event the
 /// method can record (shown before the first one appears, so that a student knows what to expect).
-pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
+pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_drawn: bool) {
     let info = model.method.info();
     let components = model.doc().file().extinction.len();
     let mut entries: Vec<(String, Color32, Glyph, Term)> = Vec::new();
@@ -118,7 +118,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup) {
     ));
     // The handles: the points of the selected component of μt (where it is a polyline), and a
     // square on each cell of the majorant.
-    if crate::app::edit::points(model.doc().file(), model.active_component).is_some() {
+    if points_drawn {
         entries.push((
             if components > 1 {
                 "point to drag".to_owned()

@@ -227,7 +227,18 @@ impl PlotPanel {
 
         // The legend is a row of its own: inside a plot of this height it would hide the
         // collisions near L.
-        legend_ui(ui, model, &setup);
+        // Whether the selected component's points are drawn with no pointer near (last frame's
+        // mapping; they stand apart on screen): the legend names only what is drawn.
+        let points_drawn = last_screen_from_plot.as_ref().is_some_and(|transform| {
+            edit::points(model.doc().file(), active).is_some_and(|points| {
+                let scale = [
+                    transform.dpos_dvalue_x().abs(),
+                    transform.dpos_dvalue_y().abs(),
+                ];
+                !shown_handles(points, scale, None).is_empty()
+            })
+        });
+        legend_ui(ui, model, &setup, points_drawn);
         *rows_height = ui.cursor().top() - panel_top;
         // The decision gauge sits beside the plot, so that the eye goes from the point to the rule.
         let gauge_width = 118.0;

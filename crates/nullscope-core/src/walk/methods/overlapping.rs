@@ -86,6 +86,13 @@ impl Tracker for Overlapping {
         SCATTERING,
         ESCAPE,
     ])
+    // Each component is tested on its own: its own majorant's height against its own μt.
+    .with_decision(crate::walk::describe::Decision {
+        height: "u·μmaj,k",
+        against: "μt,k (component k's)",
+        update: None,
+        untested: None,
+    })
     .with_options(&[COMPONENT_CELLS]);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {

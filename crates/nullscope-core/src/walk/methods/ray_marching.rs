@@ -43,7 +43,8 @@ impl Prepare for RayMarching {
 impl Tracker for RayMarching {
     const INFO: MethodInfo = MethodInfo::free_path(
         "ray-marching",
-        "free path by fixed steps h with midpoint quadrature (biased; h is --step, default L/64)",
+        "free path by fixed steps h with midpoint quadrature (biased; the step h is a setting, L/64 \
+         by default)",
     )
     .biased_by_construction()
     .with_events(&[
@@ -88,8 +89,8 @@ impl Tracker for RayMarching {
     fn prepared_note(&self, setup: &Setup) -> Option<String> {
         let (marched, exact) = self.escape_probabilities(setup);
         Some(format!(
-            "its walks escape with probability exp(−Σ μt(midpoint)·h) = {marched:.6e}, its mean, \
-             where T(L) = {exact:.6e}"
+            "its walks escape with probability exp(−Σ μt(midpoint)·h) = {marched:.6}, which is \
+             what its estimate converges to; the exact T(L) is {exact:.6}"
         ))
     }
 

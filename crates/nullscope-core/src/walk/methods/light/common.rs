@@ -8,7 +8,7 @@ use std::ops::ControlFlow;
 use crate::error::MethodError;
 use crate::media::light::Light;
 use crate::media::medium::Medium;
-use crate::walk::describe::{EventSpec, NULL, WEIGHTED};
+use crate::walk::describe::{EventSpec, NULL};
 use crate::walk::methods::delta::delta_walk_of;
 use crate::walk::methods::info::MethodInfo;
 use crate::walk::methods::result::WalkResult;
@@ -29,7 +29,14 @@ pub(super) const LIGHT_SAMPLE: EventSpec = EventSpec::new(
 pub(super) const FREE_PATH_LIGHT_EVENTS: &[EventSpec] = &[NULL, LIGHT_SAMPLE];
 
 /// The events of an estimator that draws `y` and estimates `T(y)` by ratio tracking.
-pub(super) const RATIO_LIGHT_EVENTS: &[EventSpec] = &[WEIGHTED, LIGHT_SAMPLE];
+pub(super) const RATIO_LIGHT_EVENTS: &[EventSpec] = &[RATIO_TO_Y, LIGHT_SAMPLE];
+
+/// A tentative collision of the ratio tracking that estimates `T(y)` toward the scored `y`.
+const RATIO_TO_Y: EventSpec = EventSpec::new(
+    EventKind::Null,
+    "tentative collision of T(y)'s ratio tracking",
+    "tentative collision of the ratio tracking that estimates T(y)",
+);
 
 /// The checks of every light method: a light, a grey medium, then the common checks.
 pub(super) fn light_check(info: &MethodInfo, setup: &Setup) -> Result<Vec<String>, MethodError> {
