@@ -10,9 +10,12 @@ out="${1:-assets/screenshots}"
 size="${2:-1920x1080}"
 mkdir -p "$out"
 display=":97"
+# A lock left by an earlier run's server (killed before it removed it) keeps a new one from
+# starting; the display is this script's own.
+pgrep -f "Xvfb $display" >/dev/null || rm -f "/tmp/.X${display#:}-lock"
 Xvfb "$display" -screen 0 "${size}x24" -nolisten tcp >/dev/null 2>&1 &
 xvfb=$!
-trap 'kill "$xvfb" 2>/dev/null || true' EXIT
+trap 'kill "$xvfb" 2>/dev/null || true; wait "$xvfb" 2>/dev/null || true' EXIT
 sleep 1
 runtime="$(mktemp -d)"
 chmod 700 "$runtime"
