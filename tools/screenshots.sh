@@ -13,14 +13,15 @@ display=":97"
 # A lock left by an earlier run's server (killed before it removed it) keeps a new one from
 # starting; the display is this script's own.
 pgrep -f "Xvfb $display" >/dev/null || rm -f "/tmp/.X${display#:}-lock"
-Xvfb "$display" -screen 0 "${size}x24" -nolisten tcp >/dev/null 2>&1 &
+Xvfb "$display" -screen 0 "${size}x24" -nolisten tcp -noreset >/dev/null 2>&1 &
 xvfb=$!
 trap 'kill "$xvfb" 2>/dev/null || true; wait "$xvfb" 2>/dev/null || true' EXIT
 sleep 1
 runtime="$(mktemp -d)"
 chmod 700 "$runtime"
 # The pointer to the screen's top right corner, over no widget: Xvfb starts it in the middle of
-# the screen, where egui would show the hover text of whatever lies under it.
+# the screen, where egui would show the hover text of whatever lies under it (`-noreset` keeps the
+# server, and the pointer where it is, from one app to the next).
 DISPLAY="$display" python3 - "${size%x*}" <<'PY' || true
 import ctypes, sys
 x11 = ctypes.cdll.LoadLibrary("libX11.so.6")

@@ -291,7 +291,6 @@ impl ComparePanel {
                             "variance: sample\n(closed form)",
                             "lookups/walk\n(exp.)",
                             "tentative/walk\n(exp.)",
-                            "1/(var ×\nlookups)",
                             "ns/walk",
                         ] {
                             ui.label(egui::RichText::new(header).strong());
@@ -444,7 +443,7 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
         // Its variance says nothing of its error: no bar to rank it by.
         ui.label(egui::RichText::new("— biased, not ranked").color(palette::WARNING));
     } else {
-        efficiency_bar_ui(ui, row.relative_efficiency, row.biased);
+        efficiency_bar_ui(ui, row.relative_efficiency, row.biased, row.efficiency);
     }
     let estimate = if row.quantity == nullscope_core::compare::Quantity::SingleScattering {
         format!(
@@ -516,20 +515,20 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
     } else {
         "none".to_owned()
     });
-    ui.label(if row.efficiency.is_nan() {
-        "—".to_owned()
-    } else if row.efficiency.is_finite() {
-        format!("{:.3e}", row.efficiency)
-    } else {
-        "∞ (no variance)".to_owned()
-    });
     ui.label(format!("{:.0}", row.nanoseconds_per_walk));
 }
 
 /// The relative efficiency as a number and a bar: 1 (the baseline) is a quarter of the bar's
 /// room, and each doubling adds a step.
-fn efficiency_bar_ui(ui: &mut egui::Ui, relative: Option<f64>, biased: bool) {
-    let (rect, _) = ui.allocate_exact_size(egui::Vec2::new(150.0, 16.0), egui::Sense::hover());
+fn efficiency_bar_ui(ui: &mut egui::Ui, relative: Option<f64>, biased: bool, efficiency: f64) {
+    let (rect, response) =
+        ui.allocate_exact_size(egui::Vec2::new(150.0, 16.0), egui::Sense::hover());
+    // The efficiency itself, 1/(variance × lookups), on hover: the table has no room for it.
+    if efficiency.is_finite() {
+        response.on_hover_text(format!(
+            "efficiency 1/(variance × lookups) = {efficiency:.3e}"
+        ));
+    }
     let painter = ui.painter_at(rect);
     let Some(relative) = relative.filter(|value| value.is_finite() && *value > 0.0) else {
         painter.text(
