@@ -231,26 +231,6 @@ pub(super) fn strip_ui(
             Term::Real,
         );
     }
-    if fictitious {
-        entry(
-            &mut x,
-            &|at| {
-                painter.circle_stroke(at, 3.5, Stroke::new(1.3, palette::MAJORANT));
-            },
-            "fictitious particles,",
-            palette::MAJORANT,
-            Term::Fictitious,
-        );
-        // The density follows the comma at a word's space: the entry adds room for a marker.
-        x -= 26.0;
-        entry(
-            &mut x,
-            &|_| {},
-            &format!("density μn = {MAJ} − μt"),
-            palette::MAJORANT,
-            Term::SigmaN,
-        );
-    }
     entry(
         &mut x,
         &|at| photon(&painter, at, 5.0),
@@ -289,6 +269,27 @@ pub(super) fn strip_ui(
                 Term::Light,
             );
         }
+    }
+    // Last, the longest entry: where the row is short, it is the one left out.
+    if fictitious {
+        entry(
+            &mut x,
+            &|at| {
+                painter.circle_stroke(at, 3.5, Stroke::new(1.3, palette::MAJORANT));
+            },
+            "fictitious particles,",
+            palette::MAJORANT,
+            Term::Fictitious,
+        );
+        // The density follows the comma at a word's space: the entry adds room for a marker.
+        x -= 26.0;
+        entry(
+            &mut x,
+            &|_| {},
+            &format!("density μn = {MAJ} − μt"),
+            palette::MAJORANT,
+            Term::SigmaN,
+        );
     }
 }
 

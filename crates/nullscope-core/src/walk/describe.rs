@@ -281,7 +281,7 @@ pub fn caption(
         ),
         (None, Some(sigma_t)) if event.kind == EventKind::Null => match weight_rule {
             Some(rule) => format!(
-                "μt = {}: {rule} = {}: {}",
+                "μt = {}: {rule} = {}, so w = {}",
                 number(sigma_t),
                 number(event.sigma_maj),
                 number(event.weight)
