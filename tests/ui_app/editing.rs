@@ -291,7 +291,17 @@ fn a_dense_profile_draws_its_handles_only_near_the_pointer_and_still_drags() {
     // The pointer at point 100: only its neighbours within the reach, point 100 among them.
     let shown = nullscope::app::plot::shown_handles(dense, scale, Some(dense[100]));
     assert!(shown.contains(&dense[100]), "{shown:?}");
-    assert!(shown.len() < 30, "{} of 200 drawn", shown.len());
+    // At most the handles within the reach along t (the reach is 40 points), a few of the 200.
+    let within_reach = dense
+        .iter()
+        .filter(|handle| ((handle[0] - dense[100][0]) * scale[0]).abs() < 40.0)
+        .count();
+    assert!(within_reach < 50, "{within_reach} of 200 within the reach");
+    assert!(
+        shown.len() <= within_reach,
+        "{} of 200 drawn, {within_reach} within the reach",
+        shown.len()
+    );
     for handle in &shown {
         let dx = (handle[0] - dense[100][0]) * scale[0];
         let dy = (handle[1] - dense[100][1]) * scale[1];
