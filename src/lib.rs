@@ -7,7 +7,6 @@
 //! throughput scenarios (`nullscope bench`, `cargo bench`), and the `app` module (feature `gui`)
 //! the egui explorer, which also runs in a browser (`wasm32`, without the command line).
 
-#[cfg(not(target_arch = "wasm32"))]
 pub mod bench;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;

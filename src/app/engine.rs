@@ -591,7 +591,7 @@ impl WebWorkers {
             return Err(failure);
         }
         for answer in self.pool.take_answers() {
-            if answer.header.generation != generation {
+            if answer.header.generation != generation || answer.header.skipped {
                 continue;
             }
             if let Some(error) = answer.header.error {

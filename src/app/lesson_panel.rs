@@ -42,6 +42,15 @@ impl LessonPanel {
         }
     }
 
+    /// Applies the step shown (its scene, method and settings) now, rather than on the bar's next
+    /// frame: what is set after it (a link's walks) then holds.
+    pub fn apply_step(&mut self, model: &mut Model) {
+        if let Some(lesson) = &self.lesson {
+            apply(lesson, self.step, model);
+            self.applied = Some(self.step);
+        }
+    }
+
     /// Whether the current step's check holds (`None` when it has none, or no lesson is open).
     pub fn done(&self, model: &Model) -> Option<bool> {
         let lesson = self.lesson.as_ref()?;

@@ -40,6 +40,8 @@ pub mod walk_worker;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
 #[cfg(target_arch = "wasm32")]
+pub mod web_bench;
+#[cfg(target_arch = "wasm32")]
 pub mod web_workers;
 
 use web_time::Instant;
@@ -155,6 +157,55 @@ struct WebPage {
     fragment: String,
     /// The page's title as last set.
     title: String,
+    /// A link's fixed number of walks (`&walks=N`): its frames and its pace, from its start.
+    fixed_run: Option<FixedRun>,
+}
+
+/// The frames drawn while a link's fixed number of walks accumulates, and how fast they came: the
+/// browser test reads them from the page's title (frames under 16 ms, the walks in all).
+#[cfg(target_arch = "wasm32")]
+struct FixedRun {
+    started: Instant,
+    frames: u32,
+    ms_sum: f64,
+    ms_max: f64,
+    /// Once every walk is in: ` · frames M ms, at most X (K) · R M walks/s`.
+    summary: Option<String>,
+}
+
+#[cfg(target_arch = "wasm32")]
+impl FixedRun {
+    fn new() -> Self {
+        Self {
+            started: Instant::now(),
+            frames: 0,
+            ms_sum: 0.0,
+            ms_max: 0.0,
+            summary: None,
+        }
+    }
+
+    /// One frame, `frame_ms` of the page's time (eframe's measure of the last frame), until the
+    /// run is `done` after `walks` walks.
+    fn frame(&mut self, frame_ms: Option<f64>, done: bool, walks: u64) {
+        if self.summary.is_some() {
+            return;
+        }
+        if done {
+            let seconds = self.started.elapsed().as_secs_f64();
+            let mean = self.ms_sum / f64::from(self.frames.max(1));
+            self.summary = Some(format!(
+                " · frames {mean:.1} ms, at most {:.1} ({}) · {:.2} M walks/s",
+                self.ms_max,
+                self.frames,
+                walks as f64 / seconds / 1e6
+            ));
+        } else if let Some(ms) = frame_ms {
+            self.frames += 1;
+            self.ms_sum += ms;
+            self.ms_max = self.ms_max.max(ms);
+        }
+    }
 }
 
 /// The key of the saved state in the browser's local storage.
@@ -575,29 +626,42 @@ impl eframe::App for NullscopeApp {
 
 #[cfg(target_arch = "wasm32")]
 impl NullscopeApp {
-    /// Opens the link in the page's address, if it has one and it is new.
+    /// Opens the link in the page's address, if it has one and it is new: a scene's link
+    /// (`#scene=…`), or a shipped lesson at one of its steps (`#lesson=course&step=5`), either
+    /// with `&walks=N` to run exactly N walks (seed 1, as `nullscope run`).
     pub fn follow_page_link(&mut self) {
         let fragment = web::page_fragment();
         if fragment == self.web.fragment {
             return;
         }
         self.web.fragment = fragment.clone();
-        if !fragment.contains(nullscope_core::link::LINK_KEY) {
+        let parameter = |name: &str| {
+            fragment
+                .trim_start_matches('#')
+                .split('&')
+                .find_map(|part| part.strip_prefix(name)?.strip_prefix('='))
+                .map(str::to_owned)
+        };
+        let lesson = parameter("lesson");
+        if fragment.contains(nullscope_core::link::LINK_KEY) {
+            let opened = nullscope_core::link::SceneLink::parse(&fragment)
+                .map_err(|error| format!("the page's link: {error}"))
+                .and_then(|link| self.apply_link(&link));
+            if let Err(error) = opened {
+                self.model.notice = Some(Notice::error(error));
+                return;
+            }
+        } else if let Some(name) = &lesson {
+            if let Err(error) = self.open_page_lesson(name, parameter("step").as_deref()) {
+                self.model.notice = Some(Notice::error(format!("the page's link: {error}")));
+                return;
+            }
+        } else {
             return;
         }
-        let opened = nullscope_core::link::SceneLink::parse(&fragment)
-            .map_err(|error| format!("the page's link: {error}"))
-            .and_then(|link| self.apply_link(&link));
-        if let Err(error) = opened {
-            self.model.notice = Some(Notice::error(error));
-            return;
-        }
-        // `&walks=N` after the payload: run exactly N walks (seed 1, as `nullscope run`), and the
-        // page's title gives their estimate.
-        if let Some(walks) = fragment
-            .split('&')
-            .find_map(|parameter| parameter.strip_prefix("walks="))
-        {
+        // `&walks=N`: run exactly N walks (seed 1, as `nullscope run`), and the page's title
+        // gives their estimate.
+        if let Some(walks) = parameter("walks") {
             match walks.parse::<u64>() {
                 Ok(walks) if walks > 0 => {
                     // From the first walk, whatever ran before.
@@ -608,6 +672,7 @@ impl NullscopeApp {
                         ));
                     }
                     self.model.set_accumulate(true);
+                    self.web.fixed_run = Some(FixedRun::new());
                 }
                 _ => {
                     self.model.notice = Some(Notice::error(format!(
@@ -616,6 +681,33 @@ impl NullscopeApp {
                 }
             }
         }
+    }
+
+    /// Opens the shipped lesson `name` at `step` (from 1; the first when not given), as
+    /// `nullscope lesson NAME --step K` does.
+    fn open_page_lesson(&mut self, name: &str, step: Option<&str>) -> Result<(), String> {
+        let lesson = nullscope_core::lesson::Lesson::find(name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = nullscope_core::lesson::LESSONS
+                    .iter()
+                    .map(|(id, _)| *id)
+                    .collect();
+                format!("no lesson `{name}` (there are: {})", names.join(", "))
+            })?
+            .map_err(|error| format!("the lesson `{name}`: {error}"))?;
+        let steps = lesson.steps.len();
+        let step = match step {
+            None => 1,
+            Some(text) => text
+                .parse::<usize>()
+                .ok()
+                .filter(|step| (1..=steps).contains(step))
+                .ok_or_else(|| format!("step={text}: the lesson has steps 1 to {steps}"))?,
+        };
+        self.lesson_panel.start(lesson);
+        self.lesson_panel.go_to(step - 1);
+        self.lesson_panel.apply_step(&mut self.model);
+        Ok(())
     }
 
     /// What the browser build does each frame, before the panels: a file the picker read is
@@ -629,11 +721,42 @@ impl NullscopeApp {
             self.model.doc().file().name,
             self.model.method.name()
         );
+        // The lesson's step, and whether its task is done (the browser test reads it).
+        if let Some(lesson) = &self.lesson_panel.lesson {
+            title.push_str(&format!(
+                " · lesson step {} of {}",
+                self.lesson_panel.step + 1,
+                lesson.steps.len()
+            ));
+            if let Some(done) = self.lesson_panel.done(&self.model) {
+                title.push_str(if done { ", done" } else { ", to do" });
+            }
+        }
         // A link's fixed number of walks, done: their estimate, every digit (the browser test
         // compares it with `nullscope run`'s).
+        if let Some(run) = &mut self.web.fixed_run {
+            let walks = self
+                .model
+                .engine
+                .total()
+                .map_or(0, nullscope_core::Accumulator::walks);
+            run.frame(
+                self.model.frame.cpu_ms.back().copied(),
+                self.model.engine.limit_reached(),
+                walks,
+            );
+        }
         if self.model.engine.limit_reached()
             && let Some(total) = self.model.engine.total()
         {
+            if let Some(summary) = self
+                .web
+                .fixed_run
+                .as_ref()
+                .and_then(|run| run.summary.as_ref())
+            {
+                title.push_str(summary);
+            }
             title.push_str(&format!(
                 " · {} walks: {:?}",
                 total.walks(),
@@ -651,6 +774,10 @@ impl NullscopeApp {
 /// address when it has one.
 #[cfg(target_arch = "wasm32")]
 pub fn start_in_page() {
+    if web::page_fragment() == web_bench::BENCH_FRAGMENT {
+        web::start(|cc| Box::new(web_bench::BenchApp::new(cc)));
+        return;
+    }
     web::start(|cc| {
         let mut app = NullscopeApp::new(cc);
         app.start(&Startup::default());

@@ -332,15 +332,34 @@ impl SideBySidePanel {
             )
             .labelled_by(label.id);
         });
+        // What the marks mean depends on the sides' methods: a ratio estimator decides no
+        // collision, and each of its tentative collisions (a hollow circle) weighs the walk.
+        let ratio_sides: Vec<&str> = ["A", "B"]
+            .into_iter()
+            .zip(sides.iter())
+            .filter(|(_, side)| side.method.info().weight_rule.is_some())
+            .map(|(name, _)| name)
+            .collect();
+        let marks = match ratio_sides.as_slice() {
+            [] => "Hollow circles are null collisions (the walk flies on), filled marks real ones"
+                .to_owned(),
+            [one] => format!(
+                "Hollow circles are null collisions (the walk flies on), filled marks real ones; \
+                 side {one}'s ratio estimator decides none: at each of its tentative collisions \
+                 (hollow) the walk flies on and its weight is multiplied"
+            ),
+            _ => "Both sides are ratio estimators: they decide no collision; at each tentative \
+                  collision (a hollow circle) the walk flies on and its weight is multiplied"
+                .to_owned(),
+        };
         ui.add(
             egui::Label::new(
-                egui::RichText::new(
+                egui::RichText::new(format!(
                     "Both sides walk the scene on screen with the same random numbers: walk #k \
                      of A and walk #k of B start from the same generator, and so do the walks \
-                     behind each side's estimate. \
-                     Hollow circles are null collisions (the walk flies on), filled marks real \
-                     ones; a side's cost is its lookups of μt, its estimate that of T(L).",
-                )
+                     behind each side's estimate. {marks}; a side's cost is its lookups of μt, \
+                     its estimate that of T(L)."
+                ))
                 .small(),
             )
             .wrap(),

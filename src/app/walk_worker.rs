@@ -52,6 +52,10 @@ pub struct ChunkHeader {
     /// Why the chunk did not run (then there are no bytes).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// The chunk was not run: its accumulation was dropped (a newer generation came first;
+    /// `worker.js` answers so). There are no bytes.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub skipped: bool,
 }
 
 /// The scene, method and method settings that a worker prepares for itself: the JSON of a
@@ -109,6 +113,7 @@ impl WorkerState {
                     chunk,
                     elapsed_ms: 0.0,
                     error: Some(error),
+                    skipped: false,
                 },
                 Vec::new(),
             )
@@ -149,6 +154,7 @@ impl WorkerState {
                 chunk: request.chunk,
                 elapsed_ms: now_ms() - started,
                 error: None,
+                skipped: false,
             },
             accumulator.to_bytes(),
         )
@@ -306,6 +312,47 @@ mod tests {
         };
         let (header, _) = worker.serve(&serde_json::to_string(&request).unwrap(), || 0.0);
         assert!(header.error.unwrap().contains("recipe"));
+    }
+
+    #[test]
+    fn a_skipped_chunk_as_worker_js_answers_it_reads_as_skipped() {
+        // worker.js writes this header for a chunk of a dropped accumulation.
+        let header: ChunkHeader =
+            serde_json::from_str(r#"{"generation":4,"chunk":17,"elapsed_ms":0,"skipped":true}"#)
+                .expect("reads");
+        assert!(header.skipped);
+        assert_eq!((header.generation, header.chunk), (4, 17));
+        assert_eq!(header.error, None);
+        // A worker's own header leaves the flag out, and reads back as not skipped.
+        let ran = ChunkHeader {
+            generation: 4,
+            chunk: 18,
+            elapsed_ms: 2.5,
+            error: None,
+            skipped: false,
+        };
+        let text = serde_json::to_string(&ran).expect("writes");
+        assert!(!text.contains("skipped"), "{text}");
+        assert_eq!(
+            serde_json::from_str::<ChunkHeader>(&text).expect("reads"),
+            ran
+        );
+        // worker.js reads a request's generation and chunk from the start of its JSON: they come
+        // first, before the recipe.
+        let request = ChunkRequest {
+            generation: 12,
+            chunk: 345,
+            first: 0,
+            count: 1,
+            seed: 1,
+            bins: 64,
+            recipe: Some("{\"generation\":99}".to_owned()),
+        };
+        let text = serde_json::to_string(&request).expect("writes");
+        assert!(
+            text.starts_with(r#"{"generation":12,"chunk":345,"#),
+            "{text}"
+        );
     }
 
     #[test]

@@ -22,9 +22,16 @@ pub const WORKER_SCRIPT: &str = "./worker.js";
 /// The most workers the page starts, whatever the browser reports.
 const MOST_WORKERS: usize = 16;
 
-/// Chunks queued in each worker: a worker that finishes one starts the next at once, without
-/// waiting for the page's next frame to be handed it (one chunk of fast walks takes a few ms).
-const QUEUED_PER_WORKER: usize = 4;
+/// Milliseconds of walks kept queued in each worker: a worker that finishes a chunk starts the
+/// next at once, and the queue outlasts the page's slowest frames (a chunk of fast walks takes a
+/// few ms; a frame drawn by a software WebGL, 50 ms or more). `worker.js` skips the chunks of a
+/// dropped accumulation, so a long queue does not delay the next one.
+const QUEUED_MS: f64 = 250.0;
+
+/// Chunks queued in each worker before their time is known, and the fewest and most after.
+const FIRST_QUEUED: usize = 4;
+const FEWEST_QUEUED: usize = 2;
+const MOST_QUEUED: usize = 256;
 
 /// One answer of a worker.
 pub struct Answer {
@@ -34,6 +41,8 @@ pub struct Answer {
     pub header: ChunkHeader,
     /// The chunk's accumulator, as bytes.
     pub bytes: Vec<u8>,
+    /// When the page got it.
+    pub arrived: web_time::Instant,
 }
 
 /// One worker and what the page knows of it.
@@ -53,6 +62,10 @@ pub struct Pool {
     slots: Vec<Slot>,
     answers: Rc<RefCell<VecDeque<Answer>>>,
     failures: Rc<RefCell<Vec<String>>>,
+    /// The mean milliseconds of the latest chunks in their workers (0 before the first).
+    chunk_ms: f64,
+    /// Milliseconds of walks to keep queued in each worker ([`QUEUED_MS`] unless set).
+    queued_ms: f64,
 }
 
 impl Pool {
@@ -101,6 +114,8 @@ impl Pool {
             slots,
             answers,
             failures,
+            chunk_ms: 0.0,
+            queued_ms: QUEUED_MS,
         })
     }
 
@@ -114,13 +129,30 @@ impl Pool {
         self.slots.is_empty()
     }
 
+    /// Keeps `ms` milliseconds of walks queued in each worker, for a page that draws less often
+    /// than [`QUEUED_MS`] (the bench).
+    pub fn set_queued_ms(&mut self, ms: f64) {
+        if ms.is_finite() && ms > 0.0 {
+            self.queued_ms = ms;
+        }
+    }
+
+    /// Chunks to keep queued in each worker: [`QUEUED_MS`] of them at the latest chunks' pace.
+    pub fn queue_depth(&self) -> usize {
+        if self.chunk_ms > 0.0 {
+            ((self.queued_ms / self.chunk_ms).ceil() as usize).clamp(FEWEST_QUEUED, MOST_QUEUED)
+        } else {
+            FIRST_QUEUED
+        }
+    }
+
     /// The workers with room for another chunk, once for each chunk of room, the emptiest first.
     pub fn room(&self) -> Vec<usize> {
+        let depth = self.queue_depth();
         let mut room = Vec::new();
-        for depth in 0..QUEUED_PER_WORKER {
-            room.extend((0..self.slots.len()).filter(|&index| self.slots[index].queued <= depth));
+        for level in 0..depth {
+            room.extend((0..self.slots.len()).filter(|&index| self.slots[index].queued <= level));
         }
-        room.truncate(self.slots.len() * QUEUED_PER_WORKER);
         room
     }
 
@@ -156,6 +188,16 @@ impl Pool {
             if let Some(slot) = self.slots.get_mut(answer.worker) {
                 slot.queued = slot.queued.saturating_sub(1);
             }
+            let ms = answer.header.elapsed_ms;
+            if !answer.header.skipped && answer.header.error.is_none() && ms.is_finite() && ms > 0.0
+            {
+                // A mean over about the last 16 chunks.
+                self.chunk_ms = if self.chunk_ms > 0.0 {
+                    self.chunk_ms + (ms - self.chunk_ms) / 16.0
+                } else {
+                    ms
+                };
+            }
         }
         answers
     }
@@ -183,6 +225,7 @@ fn read_answer(worker: usize, data: &JsValue) -> Option<Answer> {
         worker,
         header,
         bytes,
+        arrived: web_time::Instant::now(),
     })
 }
 

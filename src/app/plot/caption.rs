@@ -36,6 +36,11 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         "The photon starts at t = 0. None of its tentative collisions is tested: at each, μt is \
          read and the weight w is multiplied (the strip below). Space plays, the right arrow steps."
             .to_owned()
+    } else if model.runnable() && model.method.info().uses_majorant && model.method.is_spectral() {
+        "The photon starts at t = 0 with weight 1 in each channel (R, G, B). At each tentative \
+         collision it is absorbed, scattered or flies on with the probabilities of the scheme, and \
+         the weights change (the row below). Space plays or pauses, the right arrow steps."
+            .to_owned()
     } else if model.runnable() && model.method.info().uses_majorant {
         "The photon starts at t = 0. A tentative collision is drawn at its t and at height u·μmaj: \
          real below μt, null above. Space plays or pauses, the right arrow steps, N a new walk."

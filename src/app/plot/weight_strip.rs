@@ -149,6 +149,7 @@ pub(super) fn weight_strip_ui(
         ));
     }
     let height = strip_legend_ui(ui, width, height, entries);
+    let ui_text_color = ui.visuals().text_color();
     let response = weight_strip_plot(width, height).show(ui, |plot_ui| {
         plot_ui.set_plot_bounds(PlotBounds::from_min_max(
             [-0.02 * length, bottom],
@@ -169,6 +170,23 @@ pub(super) fn weight_strip_ui(
                     .width(look.line(1.5))
                     .allow_band(false)
                     .style(crate::app::palette::dashed()),
+            );
+        }
+        // Before the walk's first tentative collision: where its weight starts.
+        if weight_steps.is_empty() && !chromatic {
+            plot_ui.points(
+                Points::new("w = 1 at the start", vec![[0.0, 1.0]])
+                    .color(palette::SIGMA_T)
+                    .radius(look.marker(3.5)),
+            );
+            plot_ui.text(
+                egui_plot::Text::new(
+                    "start",
+                    egui_plot::PlotPoint::new(0.03 * length, 1.0),
+                    "w = 1 at t = 0: the walk starts with its whole weight",
+                )
+                .color(ui_text_color)
+                .anchor(egui::Align2::LEFT_CENTER),
             );
         }
         // The current value, ringed as the current event is in the plot above.
