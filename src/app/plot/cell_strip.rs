@@ -78,10 +78,12 @@ pub(super) fn cell_strip_ui(
         }
         if cell.deficit > 0.0 && cell_rect.width() > 54.0 {
             // How far μt rises above the majorant there.
-            let text = if cell_rect.width() > 110.0 {
-                format!("μt over μmaj by {:.3}", cell.deficit)
+            let text = if cell_rect.width() > 190.0 {
+                format!("μt above μmaj by {:.3} per length", cell.deficit)
+            } else if cell_rect.width() > 100.0 {
+                format!("μt > μmaj by {:.3}", cell.deficit)
             } else {
-                format!("over {:.3}", cell.deficit)
+                "μt > μmaj".to_owned()
             };
             painter.text(
                 cell_rect.center(),
