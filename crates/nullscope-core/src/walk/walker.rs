@@ -6,14 +6,74 @@
 
 use std::ops::ControlFlow;
 
-use rand::Rng;
-use rand_pcg::Pcg64Mcg;
-
 use crate::media::majorant::PiecewiseConstant;
 use crate::numerics::fastmath::neg_ln;
 
-/// The generator every walk draws from.
-pub type WalkRng = Pcg64Mcg;
+/// The generator every walk draws from: PCG's 128-bit multiplicative congruential generator with
+/// the XSL RR output, number for number `rand_pcg::Pcg64Mcg` (a test holds them together). It is
+/// the core's own so that its 128-bit multiply is written out where the target has no such
+/// instruction: on wasm32 the compiler's `u128` multiply is a call (`__multi3`) for every number,
+/// and four 32-bit products inline give the same bits in half the time
+/// under V8 (docs/web.md).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct WalkRng {
+    state: u128,
+}
+
+/// The multiplier of PCG's 128-bit generators.
+const PCG_MULTIPLIER: u128 = 0x2360_ED05_1FC6_5DA4_4385_DF64_9FCC_F645;
+
+impl WalkRng {
+    /// The generator on `state`, made odd as a multiplicative generator needs (as
+    /// `Pcg64Mcg::new` does).
+    #[inline(always)]
+    pub fn new(state: u128) -> Self {
+        Self { state: state | 1 }
+    }
+
+    /// The next 64 random bits.
+    #[inline(always)]
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = mul_u128(self.state, PCG_MULTIPLIER);
+        let rotation = (self.state >> 122) as u32;
+        let folded = ((self.state >> 64) as u64) ^ (self.state as u64);
+        folded.rotate_right(rotation)
+    }
+}
+
+/// `a · b` modulo 2^128: the machine's multiply, or on wasm32 [`mul_u128_by_halves`].
+#[inline(always)]
+fn mul_u128(a: u128, b: u128) -> u128 {
+    if cfg!(target_arch = "wasm32") {
+        mul_u128_by_halves(a, b)
+    } else {
+        a.wrapping_mul(b)
+    }
+}
+
+/// `a · b` modulo 2^128 from 64-bit halves: the low halves' full product (its high half from four
+/// 32-bit products), plus the cross products shifted up. The same bits as `a.wrapping_mul(b)`.
+#[inline(always)]
+fn mul_u128_by_halves(a: u128, b: u128) -> u128 {
+    let (a_low, a_high) = (a as u64, (a >> 64) as u64);
+    let (b_low, b_high) = (b as u64, (b >> 64) as u64);
+    let high = mul_high_u64(a_low, b_low)
+        .wrapping_add(a_low.wrapping_mul(b_high))
+        .wrapping_add(a_high.wrapping_mul(b_low));
+    (u128::from(high) << 64) | u128::from(a_low.wrapping_mul(b_low))
+}
+
+/// The high 64 bits of `a · b`, from 32-bit halves (no product overflows 64 bits).
+#[inline(always)]
+fn mul_high_u64(a: u64, b: u64) -> u64 {
+    let (a_low, a_high) = (a & 0xffff_ffff, a >> 32);
+    let (b_low, b_high) = (b & 0xffff_ffff, b >> 32);
+    let low_low = a_low * b_low;
+    let high_low = a_high * b_low;
+    let low_high = a_low * b_high;
+    let middle = (low_low >> 32) + (high_low & 0xffff_ffff) + low_high;
+    a_high * b_high + (high_low >> 32) + (middle >> 32)
+}
 
 /// The default cap on tentative collisions (or steps) per walk.
 pub const DEFAULT_WALK_CAP: u32 = 10_000_000;
@@ -333,6 +393,70 @@ impl<'a> Cursor<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Edge values and a SplitMix64 sequence of 128-bit numbers.
+    fn test_numbers() -> Vec<u128> {
+        let mut numbers = vec![
+            0,
+            1,
+            u128::from(u64::MAX),
+            u128::from(u64::MAX) << 64,
+            u128::MAX,
+            u128::MAX - 1,
+            PCG_MULTIPLIER,
+            1 << 127,
+            (1 << 64) | 1,
+        ];
+        let mut z = 0x1234_5678_9abc_def0;
+        for _ in 0..2000 {
+            z = split_mix(z);
+            let high = z;
+            z = split_mix(z);
+            numbers.push((u128::from(high) << 64) | u128::from(z));
+        }
+        numbers
+    }
+
+    #[test]
+    fn the_multiply_by_halves_is_the_machines_to_the_bit() {
+        let numbers = test_numbers();
+        for (index, &a) in numbers.iter().enumerate() {
+            for &b in numbers.iter().skip(index % 7).step_by(97) {
+                assert_eq!(
+                    mul_u128_by_halves(a, b),
+                    a.wrapping_mul(b),
+                    "{a:#x} · {b:#x}"
+                );
+            }
+            assert_eq!(
+                mul_high_u64(a as u64, (a >> 64) as u64),
+                ((u128::from(a as u64) * u128::from((a >> 64) as u64)) >> 64) as u64
+            );
+        }
+    }
+
+    #[test]
+    fn the_walk_generator_is_rand_pcgs_pcg64mcg_number_for_number() {
+        use rand::Rng as _;
+        for state in test_numbers().into_iter().step_by(50) {
+            let mut ours = WalkRng::new(state);
+            let mut theirs = rand_pcg::Pcg64Mcg::new(state);
+            for step in 0..5000 {
+                assert_eq!(
+                    ours.next_u64(),
+                    theirs.next_u64(),
+                    "state {state:#x}, number {step}"
+                );
+            }
+        }
+        // And the generators of walks as the walker seeds them.
+        let mut ours = walk_rng(1, 12_345);
+        let WalkRng { state } = ours.clone();
+        let mut theirs = rand_pcg::Pcg64Mcg::new(state);
+        for _ in 0..1000 {
+            assert_eq!(ours.next_u64(), theirs.next_u64());
+        }
+    }
 
     #[test]
     fn seeds_are_reproducible_and_distinct() {
