@@ -131,11 +131,22 @@ pub(super) fn weight_strip_ui(
             entries.push((name.clone(), *color, Glyph::Line, Some(Term::Weight)));
         }
     }
+    // Before the walk's first step: what the strip will show, one weight or one per channel.
+    let spectral = model.method.is_spectral();
+    let start_color = if spectral {
+        ui.visuals().text_color()
+    } else {
+        palette::SIGMA_T
+    };
     if entries.is_empty() {
-        // Before the walk's first step: what the strip will show.
+        let name = if spectral {
+            "wr, wg, wb: the walk's weight in each channel"
+        } else {
+            "w, the walk's weight"
+        };
         entries.push((
-            "w, the walk's weight".to_owned(),
-            palette::SIGMA_T,
+            name.to_owned(),
+            start_color,
             Glyph::Line,
             Some(Term::Weight),
         ));
@@ -176,14 +187,19 @@ pub(super) fn weight_strip_ui(
         if weight_steps.is_empty() && !chromatic {
             plot_ui.points(
                 Points::new("w = 1 at the start", vec![[0.0, 1.0]])
-                    .color(palette::SIGMA_T)
+                    .color(start_color)
                     .radius(look.marker(3.5)),
             );
+            let start = if spectral {
+                "wr = wg = wb = 1 at t = 0: the walk starts with its whole weight in each channel"
+            } else {
+                "w = 1 at t = 0: the walk starts with its whole weight"
+            };
             plot_ui.text(
                 egui_plot::Text::new(
                     "start",
                     egui_plot::PlotPoint::new(0.03 * length, 1.0),
-                    "w = 1 at t = 0: the walk starts with its whole weight",
+                    start,
                 )
                 .color(ui_text_color)
                 .anchor(egui::Align2::LEFT_CENTER),
