@@ -114,7 +114,7 @@ fn exact_fields_are_null_without_a_closed_form() {
         report["warnings"][0]
             .as_str()
             .expect("warning")
-            .starts_with("ray marching is biased by")
+            .starts_with("ray marching's T(L) is biased by")
     );
 }
 

@@ -115,13 +115,21 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
         text_color,
     );
     let Some((estimate, error)) = line.estimate else {
-        painter.text(
-            Pos2::new(exact_x, axis_y + 20.0),
-            egui::Align2::CENTER_TOP,
-            "no walks yet: press \"Run many walks\"",
-            font,
-            Color32::from_gray(90),
-        );
+        // Under the exact value where the line has room, else moved in from the edge (or
+        // shortened): never cut at the line's ends.
+        let gray = Color32::from_gray(90);
+        let galley = ["no walks yet: press \"Run many walks\"", "no walks yet"]
+            .into_iter()
+            .map(|text| painter.layout_no_wrap(text.to_owned(), font.clone(), gray))
+            .find(|galley| galley.size().x <= rect.width() - 4.0);
+        if let Some(galley) = galley {
+            let half_width = 0.5 * galley.size().x;
+            let x = exact_x.clamp(
+                rect.left() + 2.0 + half_width,
+                (rect.right() - 2.0 - half_width).max(rect.left() + 2.0 + half_width),
+            );
+            painter.galley(Pos2::new(x - half_width, axis_y + 20.0), galley, gray);
+        }
         return;
     };
     let off = line
@@ -164,10 +172,16 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
 /// The figures under the number line: the estimate ± σ, how many σ off (in the exact σ where
 /// the variance has a closed form), the standard deviation of one walk against its closed form,
 /// and whether the sample variance can be trusted, from the core's judgement in `line.variance`.
+/// In a short panel, the lines that fit, in this order (the figures under it are dropped, not
+/// cut).
 pub fn estimate_figures_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, walks: u64) {
     let Some((estimate, error)) = line.estimate else {
         return;
     };
+    let room = |ui: &egui::Ui| ui.available_height() >= FIGURE_ROW;
+    if !room(ui) {
+        return;
+    }
     let variance = line.variance;
     let off = variance.map_or_else(|| sigmas_off(estimate, error, line.exact), sigmas_shown);
     let color = if off > 4.0 {
@@ -192,6 +206,9 @@ pub fn estimate_figures_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, walks: u6
         ),
         term,
     );
+    if !room(ui) {
+        return;
+    }
     explained(
         ui.label(egui::RichText::new(format!("{off:.1}σ off, {walks} walks")).color(color)),
         Term::Sigma,
@@ -199,18 +216,36 @@ pub fn estimate_figures_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, walks: u6
     let Some(variance) = variance else {
         return;
     };
+    // Whether the variance can be trusted before the variance itself: a short panel keeps that.
+    if !room(ui) {
+        return;
+    }
+    variance_trust_ui(ui, variance, true);
+    if !room(ui) {
+        return;
+    }
     let sigma = variance.estimate.sqrt();
+    // The variance per walk, the figure the lessons and the comparison name, with its square
+    // root s (the spread of one walk) that the line above uses.
+    let number = nullscope_core::describe::number;
     let text = match variance.exact {
         Some(exact) => format!(
-            "s of one walk {} (closed form {})",
-            with_decimals(sigma, sigma),
-            with_decimals(exact.sqrt(), exact.sqrt())
+            "variance per walk s² {} (closed form {}), s {}",
+            number(variance.estimate),
+            number(exact),
+            with_decimals(sigma, sigma)
         ),
-        None => format!("s of one walk {}", with_decimals(sigma, sigma)),
+        None => format!(
+            "variance per walk s² {}, s {}",
+            number(variance.estimate),
+            with_decimals(sigma, sigma)
+        ),
     };
     explained(ui.label(egui::RichText::new(text).small()), Term::Sigma);
-    variance_trust_ui(ui, variance, true);
 }
+
+/// The height of a row of figures, in points, with its spacing.
+const FIGURE_ROW: f32 = 20.0;
 
 /// How many σ the estimate is off, as the app shows it: in the exact σ where the variance has a
 /// closed form (a heavy tail cannot shrink it), else in the sample's.

@@ -397,8 +397,8 @@ pub fn method_symbols(method: nullscope_core::Method) -> &'static str {
         }
         Method::Decomposition => {
             "μt = μc + μr: the control μc (constant per cell) gets an exact free path tc, the \
-             residual μr = μt − μc is delta-tracked under μ̄r = μmaj − μc (real if \
-             μc + u·μ̄r < μt), and the nearer of the two collisions is the walk's."
+             residual μr = μt − μc is delta-tracked under the residual majorant μmaj − μc (real if \
+             μc + u·(μmaj − μc) < μt), and the nearer of the two collisions is the walk's."
         }
         Method::Overlapping => {
             "Each component (one term of the sum μt = μt,0 + μt,1 + …) is delta-tracked on its \
@@ -410,7 +410,7 @@ pub fn method_symbols(method: nullscope_core::Method) -> &'static str {
         }
         Method::ResidualRatio => {
             "μc is a control, constant per cell: T(L) = exp(−∫μc) × the ratio-tracked \
-             transmittance of the residual μr = μt − μc under μ̄r; w starts at exp(−∫μc)."
+             transmittance of the residual μr = μt − μc under μmaj − μc; w starts at exp(−∫μc)."
         }
         Method::NextFlightDelta => {
             "Next-flight: at the start and at each null collision t_i, it adds the majorant's \
@@ -422,17 +422,17 @@ pub fn method_symbols(method: nullscope_core::Method) -> &'static str {
              it adds w·T_μmaj(t_i, L), T_μmaj = exp(−∫μmaj from t_i to L), w the ratio weight."
         }
         Method::PseriesRatio => {
-            "τ̄ = ∫μmaj. It draws K ~ Poisson(τ̄) points x_j with density μmaj/τ̄ and multiplies \
+            "τmaj = ∫μmaj. It draws K ~ Poisson(τmaj) points x_j with density μmaj/τmaj and multiplies \
              (1 − μt(x_j)/μmaj) over them: ratio tracking written as a power series."
         }
         Method::PseriesCumulative => {
-            "τ̄ = ∫μmaj. T = e^(−τ̄) Σ_k W_k, W_k the k-th term of the series in (μmaj − μt); a \
+            "τmaj = ∫μmaj. T = e^(−τmaj) Σ_k W_k, W_k the k-th term of the series in (μmaj − μt); a \
              Russian roulette stops the sum, each term divided by P(reach k) to stay unbiased."
         }
         Method::PseriesCmf => {
-            "τ̄ = ∫μmaj. Every term of the power series up to the CMF threshold (where the \
-             Poisson(τ̄) cumulative mass function reaches --cmf) is summed, then a roulette with \
-             survival τ̄/k goes on."
+            "τmaj = ∫μmaj. Every term of the power series up to the CMF threshold (where the \
+             Poisson(τmaj) cumulative mass function reaches --cmf) is summed, then a roulette with \
+             survival τmaj/k goes on."
         }
         Method::UnbiasedRayMarching => {
             "τ = ∫μt is the optical depth, T = e^(−τ). A comb is M evenly spaced points with one \

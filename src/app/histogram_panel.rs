@@ -421,6 +421,10 @@ impl HistogramPanel {
         let walks = total.map_or(0, nullscope_core::Accumulator::walks);
         let exact_variance = model.analysis().expected.variance;
 
+        // A short panel (a classroom's 720 rows with a lesson beside) has no room for the strip
+        // of differences under the histogram: the histogram takes it all and keeps its own t
+        // axis.
+        let with_residual = ui.available_height() >= 250.0;
         ui.horizontal_wrapped(|ui| {
             let title = if free_path {
                 "Free-path distances"
@@ -433,9 +437,16 @@ impl HistogramPanel {
                      walks\""
                     .to_owned(),
                 (false, _) => format!("{walks} walks: the estimate against the walk count"),
+                (_, 0) if !with_residual => {
+                    "press \"Run many walks\" to fill the histogram".to_owned()
+                }
                 (_, 0) => "press \"Run many walks\" to fill the histogram; under it, diff is \
                      histogram − exact"
                     .to_owned(),
+                _ if !with_residual && info.weighted => {
+                    format!("{walks} walks, each sample counted with its weight")
+                }
+                _ if !with_residual => format!("{walks} walks"),
                 _ if info.weighted => format!(
                     "{walks} walks, each sample counted with its weight; under it, histogram − \
                      exact inside ±2σ of each bin (grey)"
@@ -513,6 +524,7 @@ impl HistogramPanel {
                     return;
                 }
                 let legend_top = ui.cursor().top();
+
                 // What is drawn, and only that: before any walk, the exact density alone.
                 let mut entries = vec![(
                     "exact density μt·T".to_owned(),
@@ -530,6 +542,8 @@ impl HistogramPanel {
                             None,
                         ),
                     );
+                }
+                if histogram.is_some() && with_residual {
                     let [extent, mark, widest_band] =
                         residual_scale(histogram.as_ref(), exact_bins);
                     entries.push((
@@ -557,42 +571,57 @@ impl HistogramPanel {
                 }
                 legend_rows_ui(ui, entries);
                 let height = (height - (ui.cursor().top() - legend_top)).max(80.0);
-                let residual_height = (height * 0.4).clamp(70.0, 110.0);
+                let residual_height = if with_residual {
+                    (height * 0.4).clamp(70.0, 110.0)
+                } else {
+                    0.0
+                };
                 let histogram_height = height - residual_height - 4.0;
-                density_plot("histogram", [main_width, histogram_height], "")
-                    // A short plot has no room for its rotated title: the legend above names it.
-                    .y_axis_label(if histogram_height < 70.0 {
+                density_plot(
+                    "histogram",
+                    [main_width, histogram_height],
+                    if with_residual {
                         ""
                     } else {
-                        "density"
-                    })
-                    .show_axes([false, true])
-                    .y_axis_min_width(DENSITY_AXIS_WIDTH)
-                    .show(ui, |plot_ui| {
-                        plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                            [-0.02 * length, 0.0_f64.min(-0.02 * top)],
-                            [1.02 * length, top],
-                        ));
-                        if let Some((bins, _)) = &histogram {
-                            let width = length / bins.len().max(1) as f64;
-                            let bars = bins
-                                .iter()
-                                .enumerate()
-                                .map(|(i, value)| {
-                                    Bar::new((i as f64 + 0.5) * width, *value).width(width)
-                                })
-                                .collect();
-                            plot_ui.bar_chart(
-                                BarChart::new("histogram of the samples", bars)
-                                    .color(palette::HISTOGRAM),
-                            );
-                        }
-                        plot_ui.line(
-                            Line::new("exact density μt·T", curve)
-                                .color(palette::EXACT)
-                                .width(look.line(2.0)),
+                        "distance t of the real collision"
+                    },
+                )
+                // A short plot has no room for its rotated title: the legend above names it.
+                .y_axis_label(if histogram_height < 70.0 {
+                    ""
+                } else {
+                    "density"
+                })
+                .show_axes([!with_residual, true])
+                .y_axis_min_width(DENSITY_AXIS_WIDTH)
+                .show(ui, |plot_ui| {
+                    plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                        [-0.02 * length, 0.0_f64.min(-0.02 * top)],
+                        [1.02 * length, top],
+                    ));
+                    if let Some((bins, _)) = &histogram {
+                        let width = length / bins.len().max(1) as f64;
+                        let bars = bins
+                            .iter()
+                            .enumerate()
+                            .map(|(i, value)| {
+                                Bar::new((i as f64 + 0.5) * width, *value).width(width)
+                            })
+                            .collect();
+                        plot_ui.bar_chart(
+                            BarChart::new("histogram of the samples", bars)
+                                .color(palette::HISTOGRAM),
                         );
-                    });
+                    }
+                    plot_ui.line(
+                        Line::new("exact density μt·T", curve)
+                            .color(palette::EXACT)
+                            .width(look.line(2.0)),
+                    );
+                });
+                if !with_residual {
+                    return;
+                }
                 residual_ui(
                     ui,
                     [main_width, residual_height],
@@ -603,10 +632,13 @@ impl HistogramPanel {
             });
             ui.vertical(|ui| {
                 ui.set_width(side_width);
-                explained(
-                    ui.label(egui::RichText::new("T(L), the transmittance").strong()),
-                    Term::Transmittance,
-                );
+                // A short panel leaves out the heading: the line under it names T(L) too.
+                if ui.available_height() >= 170.0 {
+                    explained(
+                        ui.label(egui::RichText::new("T(L), the transmittance").strong()),
+                        Term::Transmittance,
+                    );
+                }
                 estimate_view::estimate_line_ui(ui, &line, 66.0);
                 estimate_view::estimate_figures_ui(ui, &line, walks);
                 let left = ui.available_height();

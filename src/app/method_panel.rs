@@ -25,11 +25,26 @@ impl MethodPanel {
 
 /// A lesson's own controls, where the side panel's are hidden (a compact screen): the method, the
 /// walk's buttons and "Fit tight", which the steps' tasks name.
+/// The tasks' controls come first, above the fold of a 720-row screen; the method's summary last.
 pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     method_picker_ui(ui, model);
-    ui.label(egui::RichText::new(palette::display(model.method.info().summary)).italics());
+    if model.method.info().uses_majorant {
+        ui.horizontal_wrapped(|ui| {
+            super::majorant_panel::fit_tight_ui(ui, model);
+            let text = format!(
+                "tightness ∫μt/∫{} = {:.3}",
+                palette::MAJ,
+                model.doc().setup().diagnostics().efficiency
+            );
+            super::glossary::explained(ui.label(text), super::glossary::Term::Efficiency);
+        });
+    }
+    // The method's settings (spectral tracking's scheme, ray marching's step), which tasks name.
+    for spec in model.method.info().options {
+        option_ui(ui, model, spec);
+    }
     walk_controls_ui(ui, model);
-    super::majorant_panel::fit_tight_ui(ui, model);
+    ui.label(egui::RichText::new(palette::display(model.method.info().summary)).italics());
 }
 
 /// The method's heading and menu, one column per family.

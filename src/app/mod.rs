@@ -511,18 +511,30 @@ impl NullscopeApp {
         }
         let central = egui::CentralPanel::default().show(ui, |ui| {
             if show_statistics {
+                let central_bottom = ui.available_rect_before_wrap().max.y;
                 // The histogram takes what the plot, under its rows, can spare.
                 let spare =
                     ui.available_height() - plot_panel.rows_height - plot::LEAST_PLOT_HEIGHT;
                 let largest = spare.clamp(130.0, 400.0);
                 let histogram_height = (ui.available_height() * 0.3).clamp(130.0, 215.0);
-                egui::Panel::bottom("histogram")
+                let histogram = egui::Panel::bottom("histogram")
                     .resizable(true)
                     .default_size(histogram_height.min(largest))
                     .size_range(130.0..=largest)
                     .show(ui, |ui| histogram_panel.ui(ui, model));
+                // The plot's rows lay out in what the histogram leaves above it, and no further
+                // (the panel's own rect, when its content ran past it, is shifted downward).
+                let mut above = ui.available_rect_before_wrap();
+                above.max.y = above
+                    .max
+                    .y
+                    .min(central_bottom - histogram.response.rect.height());
+                ui.scope_builder(egui::UiBuilder::new().max_rect(above), |ui| {
+                    plot_panel.ui(ui, model);
+                });
+            } else {
+                plot_panel.ui(ui, model);
             }
-            plot_panel.ui(ui, model);
         });
         png.region = Some(central.response.rect);
         if let Some(path) = png_due {

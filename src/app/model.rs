@@ -469,6 +469,11 @@ impl Model {
     /// Starts or stops accumulating walks ("run many").
     pub fn set_accumulate(&mut self, accumulate: bool) {
         self.accumulate = accumulate;
+        // Walks that run many go to the histogram and the estimates: a compact layout, which
+        // shows them on demand, shows them now.
+        if accumulate {
+            self.show_statistics = true;
+        }
         self.sync();
     }
 

@@ -46,12 +46,24 @@ impl StatusBar {
                 "the walks that \"Run many walks\" accumulated, apart from the one animated",
             );
             ui.separator();
-            let rate = ui.label(rate_text(
+            let full_rate = rate_text(
                 model.engine.walks_per_second(),
                 model.engine.workers(),
                 model.engine.is_threaded(),
                 model.engine.walks_per_second_per_core(),
-            ));
+            );
+            // A compact row gives the total and the workers; the per-core figure on hover.
+            let rate = if model.compact && model.engine.workers() > 1 {
+                ui.label(rate_text(
+                    model.engine.walks_per_second(),
+                    model.engine.workers(),
+                    model.engine.is_threaded(),
+                    0.0,
+                ))
+                .on_hover_text(full_rate)
+            } else {
+                ui.label(full_rate)
+            };
             explained(rate, Term::WalkRate);
             ui.separator();
             // The frame's CPU time where the backend gives it, else the layout's alone; while
@@ -93,7 +105,7 @@ impl StatusBar {
                     let variance = VarianceReport::new(&total.estimate, exact, None);
                     let sigmas = sigmas_shown(&variance);
                     let text = format!(
-                        "L_ss = {estimate:.6} ± {error:.2e} (exact {exact:.6}, {sigmas:.1}σ off)"
+                        "L_ss (light scattered once) = {estimate:.6} ± {error:.2e} (exact {exact:.6}, {sigmas:.1}σ off)"
                     );
                     let color = if sigmas > 4.0 {
                         palette::WARNING
@@ -108,7 +120,7 @@ impl StatusBar {
                         .reference()
                         .and_then(|reference| reference.single_scattering)
                         .unwrap_or(f64::NAN);
-                    ui.label(format!("L_ss exact {exact:.6}"));
+                    ui.label(format!("L_ss (light scattered once) exact {exact:.6}"));
                 }
                 Some(total) if total.channels.is_some() => {
                     if let (Some(channels), Some(references)) =
@@ -119,11 +131,23 @@ impl StatusBar {
                             let (estimate, error) = (welford.mean, welford.std_error());
                             let exact = references[channel].transmittance;
                             let sigmas = sigmas_off(estimate, error, exact);
-                            let text = format!(
-                                "T(L) {} {estimate:.5} ± {error:.5} (exact {exact:.5}, \
-                                 {sigmas:.1}σ)",
-                                CHANNEL_WORDS[channel]
-                            );
+                            // A compact row names T(L) once and gives each channel's
+                            // figures in four decimals.
+                            let text = match (model.compact, channel) {
+                                (false, _) => format!(
+                                    "T(L) {} {estimate:.5} ± {error:.5} (exact {exact:.5}, \
+                                     {sigmas:.1}σ)",
+                                    CHANNEL_WORDS[channel]
+                                ),
+                                (true, 0) => format!(
+                                    "T(L) {} {estimate:.4} ± {error:.4} (exact {exact:.4})",
+                                    CHANNEL_WORDS[channel]
+                                ),
+                                (true, _) => format!(
+                                    "{} {estimate:.4} ± {error:.4} (exact {exact:.4})",
+                                    CHANNEL_WORDS[channel]
+                                ),
+                            };
                             let color = if sigmas > 4.0 {
                                 palette::WARNING
                             } else {
@@ -171,7 +195,11 @@ impl StatusBar {
                             ..Default::default()
                         };
                         job.append(
-                            "transmittance T(L) exact, per channel:",
+                            if model.compact {
+                                "T(L) exact:"
+                            } else {
+                                "transmittance T(L) exact, per channel:"
+                            },
                             0.0,
                             format(text_color),
                         );
@@ -260,8 +288,13 @@ impl StatusBar {
             palette::WARNING
         };
         ui.horizontal(|ui| {
-            // The last load's or export's outcome first, cut to half the row, then the warnings.
-            if let Some(notice) = &model.notice {
+            // A warning first, with the row's room (it says what is wrong with the run); the last
+            // load's or export's outcome after it, in what is left. Without warnings, the outcome
+            // first, cut to half the row.
+            let notice_ui = |ui: &mut egui::Ui, share: f32| {
+                let Some(notice) = &model.notice else {
+                    return;
+                };
                 let color = if notice.error {
                     palette::WARNING
                 } else {
@@ -269,18 +302,45 @@ impl StatusBar {
                 };
                 let text = palette::display(&notice.text);
                 ui.scope(|ui| {
-                    ui.set_max_width(0.5 * ui.available_width());
+                    ui.set_max_width(share * ui.available_width());
                     ui.add(egui::Label::new(egui::RichText::new(&text).color(color)).truncate())
                         .on_hover_text(text.as_str());
                 });
-                ui.separator();
-            }
-            let response = ui.add(
-                egui::Label::new(egui::RichText::new(palette::display(&text)).color(color))
-                    .truncate(),
-            );
-            if warnings.len() > 1 {
-                response.on_hover_text(palette::display(&warnings.join("\n")));
+            };
+            let warnings_ui = |ui: &mut egui::Ui, width: f32| {
+                let text = palette::display(&text);
+                ui.scope(|ui| {
+                    ui.set_max_width(width);
+                    let response = ui
+                        .add(egui::Label::new(egui::RichText::new(&text).color(color)).truncate());
+                    if warnings.len() > 1 {
+                        response.on_hover_text(palette::display(&warnings.join("\n")));
+                    } else {
+                        response.on_hover_text(text.as_str());
+                    }
+                });
+            };
+            if warnings.is_empty() {
+                if model.notice.is_some() {
+                    notice_ui(ui, 0.5);
+                    ui.separator();
+                }
+                warnings_ui(ui, ui.available_width());
+            } else {
+                // The warning's own width, at most the row; the outcome only where a readable
+                // part of it fits.
+                let font = egui::TextStyle::Body.resolve(ui.style());
+                let width = ui
+                    .painter()
+                    .layout_no_wrap(palette::display(&text), font, color)
+                    .size()
+                    .x
+                    + 1.0;
+                warnings_ui(ui, width.min(ui.available_width()));
+                if model.notice.is_some() && ui.available_width() > 160.0 {
+                    ui.separator();
+                    notice_ui(ui, 1.0);
+                }
             }
         });
     }
@@ -326,7 +386,7 @@ pub fn rate_text(walks_per_second: f64, workers: usize, threaded: bool, per_core
         // time they ran makes the figures add up (total = workers × per CPU second × share).
         let share = (walks_per_second / (workers as f64 * per_core)).clamp(0.0, 1.0);
         format!(
-            "{total} walks/s ({workers} workers × {} per CPU-second × {:.0}% of the time)",
+            "{total} walks/s ({workers} workers × {} per CPU-second × busy {:.0}% of the wall time)",
             si(per_core),
             100.0 * share
         )
@@ -373,11 +433,11 @@ mod tests {
     fn the_rate_names_its_threads() {
         assert_eq!(
             super::rate_text(4.8e6, 2, true, 2.4e6),
-            "4.80 M walks/s (2 workers × 2.40 M per CPU-second × 100% of the time)"
+            "4.80 M walks/s (2 workers × 2.40 M per CPU-second × busy 100% of the wall time)"
         );
         assert_eq!(
             super::rate_text(3.58e6, 2, true, 3.45e6),
-            "3.58 M walks/s (2 workers × 3.45 M per CPU-second × 52% of the time)"
+            "3.58 M walks/s (2 workers × 3.45 M per CPU-second × busy 52% of the wall time)"
         );
         // Idle: no per-CPU figure to give.
         assert_eq!(super::rate_text(0.0, 2, true, 0.0), "0 walks/s (2 workers)");

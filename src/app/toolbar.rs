@@ -58,6 +58,10 @@ pub fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut PlotP
     }
 }
 
+/// The width, in points, of the toolbar's commands after the method and scene's name (File,
+/// View, Undo, Redo, Compare, Sweep, A/B, Glossary and their separators).
+const TOOLBAR_COMMANDS_WIDTH: f32 = 560.0;
+
 /// The toolbar; `windows` are the open flags of the comparison, the sweep and the glossary.
 pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4]) {
     let [compare, sweep, side_by_side, glossary] = windows;
@@ -77,8 +81,14 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
         // Without the side panel, the room reads the method and the scene here, in full.
         // Otherwise the side panel's preset box and method menu carry them.
         if model.presenter || (model.compact && !model.show_controls) {
+            // Cut (in full on hover) to what the row's other commands leave, about 560 points,
+            // so that the toolbar stays one row.
             let text = format!("{} on {}", model.method.name(), model.doc().file().name);
-            ui.add(egui::Label::new(egui::RichText::new(text).strong()).wrap());
+            ui.scope(|ui| {
+                ui.set_max_width((ui.available_width() - TOOLBAR_COMMANDS_WIDTH).max(160.0));
+                ui.add(egui::Label::new(egui::RichText::new(&text).strong()).truncate())
+                    .on_hover_text(text.as_str());
+            });
         }
         ui.separator();
         // On a compact screen the file commands share one menu, so that the toolbar stays a row.

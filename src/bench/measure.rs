@@ -433,7 +433,7 @@ fn targets(figures: &[Figure], limit_rates: &[f64], scaling: Option<&Scaling>) -
         let rate = reference.tentative_per_second;
         targets.push(Target {
             what:
-                "ratio tracking, constant μ̄, 8-point profile: M tentative collisions/s on one core"
+                "ratio tracking, constant μmaj, 8-point profile: M tentative collisions/s on one core"
                     .to_owned(),
             target: "≥ 50".to_owned(),
             measured: rate / 1e6,
@@ -442,7 +442,7 @@ fn targets(figures: &[Figure], limit_rates: &[f64], scaling: Option<&Scaling>) -
         let share = over_limit(REFERENCE_SCENARIO).unwrap_or(0.0);
         targets.push(Target {
             what:
-                "ratio tracking, constant μ̄, 8-point profile: tentative collisions/s over the bare \
+                "ratio tracking, constant μmaj, 8-point profile: tentative collisions/s over the bare \
                    loop's"
                     .to_owned(),
             target: "≥ 0.5".to_owned(),
@@ -453,7 +453,7 @@ fn targets(figures: &[Figure], limit_rates: &[f64], scaling: Option<&Scaling>) -
         if let Some(slowdown) = ratio(REFERENCE_SCENARIO, LONG_PROFILE_SCENARIO) {
             targets.push(Target {
                 what:
-                    "ratio tracking, constant μ̄: time per tentative collision, 100 000-point over \
+                    "ratio tracking, constant μmaj: time per tentative collision, 100 000-point over \
                        8-point profile"
                         .to_owned(),
                 target: "≤ 1.3".to_owned(),
@@ -466,13 +466,13 @@ fn targets(figures: &[Figure], limit_rates: &[f64], scaling: Option<&Scaling>) -
     for (name, what, at_least) in [
         (
             "delta/constant/8-point",
-            "delta tracking, constant μ̄, 8-point profile: tentative collisions/s over the bare \
+            "delta tracking, constant μmaj, 8-point profile: tentative collisions/s over the bare \
              loop's",
             0.35,
         ),
         (
             REFERENCE_SCENARIO,
-            "ratio tracking, constant μ̄, 8-point profile: tentative collisions/s over the bare \
+            "ratio tracking, constant μmaj, 8-point profile: tentative collisions/s over the bare \
              loop's (round two)",
             0.75,
         ),
@@ -495,7 +495,7 @@ fn targets(figures: &[Figure], limit_rates: &[f64], scaling: Option<&Scaling>) -
     if let Some(share) = ratio("ratio/grid-64/8-point", REFERENCE_SCENARIO) {
         targets.push(Target {
             what: "ratio tracking under a 64-cell grid: tentative collisions/s over the same \
-                   profile's under a constant μ̄"
+                   profile's under a constant μmaj"
                 .to_owned(),
             target: "≥ 0.5".to_owned(),
             measured: share,
@@ -504,7 +504,7 @@ fn targets(figures: &[Figure], limit_rates: &[f64], scaling: Option<&Scaling>) -
     }
     if let Some(slowdown) = ratio(REFERENCE_SCENARIO, "ratio/constant/100000-point-graded") {
         targets.push(Target {
-            what: "ratio tracking, constant μ̄: time per tentative collision, 100 000 unevenly \
+            what: "ratio tracking, constant μmaj: time per tentative collision, 100 000 unevenly \
                    spread points over 8 points"
                 .to_owned(),
             target: "≤ 1.5".to_owned(),
@@ -515,7 +515,7 @@ fn targets(figures: &[Figure], limit_rates: &[f64], scaling: Option<&Scaling>) -
     if let Some(scaling) = scaling {
         targets.push(Target {
             what: format!(
-                "ratio tracking, constant μ̄, 8-point profile: 2-thread speed-up, {} walks, \
+                "ratio tracking, constant μmaj, 8-point profile: 2-thread speed-up, {} walks, \
                  identical: {}",
                 scaling.walks, scaling.identical
             ),

@@ -57,7 +57,7 @@ impl Scenario {
 /// The ray length of the synthetic scenarios.
 const LENGTH: f64 = 4.0;
 
-/// The constant majorant of the synthetic scenarios: `∫μ̄ = 8` tentative collisions per walk.
+/// The constant majorant of the synthetic scenarios: `∫μmaj = 8` tentative collisions per walk.
 const MAJORANT: f64 = 2.0;
 
 /// The 8-point profile: a lumpy cloud between 0.2 and 1.8.
@@ -229,37 +229,37 @@ pub fn scenario_specs() -> Vec<ScenarioSpec> {
     vec![
         ScenarioSpec::new(
             "ratio/constant/homogeneous",
-            "ratio tracking, μ̄ = 2, homogeneous μt = 1, L = 4",
+            "ratio tracking, μmaj = 2, homogeneous μt = 1, L = 4",
             Method::Ratio,
             &homogeneous,
         ),
         ScenarioSpec::new(
             REFERENCE_SCENARIO,
-            "ratio tracking, μ̄ = 2, 8-point piecewise-linear μt, L = 4",
+            "ratio tracking, μmaj = 2, 8-point piecewise-linear μt, L = 4",
             Method::Ratio,
             &eight,
         ),
         ScenarioSpec::new(
             LONG_PROFILE_SCENARIO,
-            "ratio tracking, μ̄ = 2, 100 000-point piecewise-linear μt, L = 4",
+            "ratio tracking, μmaj = 2, 100 000-point piecewise-linear μt, L = 4",
             Method::Ratio,
             &long,
         ),
         ScenarioSpec::new(
             "ratio/constant/100000-point-graded",
-            "ratio tracking, μ̄ = 2, 100 000 unevenly spread points (the warped index), L = 4",
+            "ratio tracking, μmaj = 2, 100 000 unevenly spread points (the warped index), L = 4",
             Method::Ratio,
             &graded,
         ),
         ScenarioSpec::new(
             "ratio/constant/expression",
-            "ratio tracking, μ̄ = 2, μt = 1 + 0.8 sin(6t), L = 4",
+            "ratio tracking, μmaj = 2, μt = 1 + 0.8 sin(6t), L = 4",
             Method::Ratio,
             &expression,
         ),
         ScenarioSpec::new(
             "delta/constant/8-point",
-            "delta tracking, μ̄ = 2, 8-point piecewise-linear μt, L = 4 (the free-path method \
+            "delta tracking, μmaj = 2, 8-point piecewise-linear μt, L = 4 (the free-path method \
              users run most)",
             Method::Delta,
             &eight,
@@ -272,7 +272,7 @@ pub fn scenario_specs() -> Vec<ScenarioSpec> {
         ),
         ScenarioSpec::new(
             "delta/smooth-cloud",
-            "delta tracking on the smooth-cloud preset (expression, μ̄ = 2)",
+            "delta tracking on the smooth-cloud preset (expression, μmaj = 2)",
             Method::Delta,
             &cloud,
         ),
@@ -290,13 +290,13 @@ pub fn scenario_specs() -> Vec<ScenarioSpec> {
         ),
         ScenarioSpec::new(
             "decomposition/constant-control/8-point",
-            "decomposition tracking, μc = 0.2, μ̄ = 2, 8-point profile",
+            "decomposition tracking, μc = 0.2, μmaj = 2, 8-point profile",
             Method::Decomposition,
             &eight,
         ),
         ScenarioSpec::new(
             "residual-ratio/constant-control/8-point",
-            "residual ratio tracking, μc = 0.2, μ̄ = 2, 8-point profile",
+            "residual ratio tracking, μc = 0.2, μmaj = 2, 8-point profile",
             Method::ResidualRatio,
             &eight,
         ),

@@ -243,7 +243,7 @@ fn the_light_is_dragged_in_the_strip_and_the_pdf_panel_shows_its_estimators() {
     harness.run_steps(2);
     assert_eq!(harness.state().model.method.name(), "equiangular");
     harness.get_by_label("Distance pdfs toward the light");
-    harness.get_by_label_contains("L_ss exact");
+    harness.get_by_label_contains("L_ss (light scattered once) exact");
     pause(&mut harness);
     let before = scene_light(&harness);
     let from = harness

@@ -181,7 +181,7 @@ fn ray_marching_has_the_mean_and_cost_of_its_closed_forms() {
     assert!(
         warnings
             .iter()
-            .any(|warning| warning.starts_with("ray marching is biased by")),
+            .any(|warning| warning.starts_with("ray marching's T(L) is biased by")),
         "{warnings:?}"
     );
     assert!(

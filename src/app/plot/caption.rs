@@ -3,6 +3,7 @@
 
 use crate::app::model::Model;
 use crate::app::palette;
+use nullscope_core::EventKind;
 
 /// The line above the strip: what the current event is and how it was decided.
 pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
@@ -37,13 +38,29 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
          read and the weight w is multiplied (the strip below). Space plays, the right arrow steps."
             .to_owned()
     } else if model.runnable() && model.method.info().uses_majorant && model.method.is_spectral() {
-        "The photon starts at t = 0 with weight 1 in each channel (R, G, B). At each tentative \
-         collision it is absorbed, scattered or flies on with the probabilities of the scheme, and \
-         the weights change (the row below). Space plays or pauses, the right arrow steps."
+        "The photon starts at t = 0 with weight 1 per channel (R, G, B). Each tentative \
+         collision absorbs, scatters or is null with the scheme's probabilities; the weights \
+         change (the row below)."
             .to_owned()
     } else if model.runnable() && model.method.info().uses_majorant {
-        "The photon starts at t = 0. A tentative collision is drawn at its t and at height u·μmaj: \
-         real below μt, null above. Space plays or pauses, the right arrow steps, N a new walk."
+        // The height the method draws (u·μmaj; decomposition's μc + u·μmaj,r) decides.
+        format!(
+            "The photon starts at t = 0. A tentative collision is drawn at its t and at height \
+             {} (u uniform in [0, 1)): real below μt, null above. Space plays or pauses, the \
+             right arrow steps, N a new walk.",
+            palette::display(model.method.info().decision.height)
+        )
+    } else if model.runnable()
+        && !model
+            .method
+            .info()
+            .events
+            .iter()
+            .any(|spec| spec.kind == EventKind::Step)
+    {
+        "The walk starts at t = 0. It draws no tentative collisions and reads μt nowhere: in a \
+         homogeneous medium the free path is t = −ln(1 − u)/μt, u uniform in [0, 1). Space plays \
+         or pauses, N a new walk."
             .to_owned()
     } else if model.runnable() {
         "The walk starts at t = 0. It draws no tentative collisions: it reads μt at the points it \
@@ -80,7 +97,8 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
             .skip(1)
             .find_map(|event| event.weights)
             .or(Some([1.0; 3])),
-        None => None,
+        // Before a walk's first event its photon carries its whole weight in each channel.
+        None => model.runnable().then_some([1.0; 3]),
     };
     let (rect, response) = ui.allocate_exact_size(
         egui::Vec2::new(ui.available_width(), 20.0),
@@ -132,10 +150,27 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
         );
         return;
     }
+    // The rule in full where the row has room for it and the three weights (about 130 points
+    // each), else the name alone: the method's text in the side panel gives the rule.
+    let label = [
+        "w per channel (1 at t = 0, × μx/(μmaj P_x) at each event, x = a, s or n):",
+        "w per channel (1 at t = 0, × μx/(μmaj P_x) at each event):",
+        "w per channel:",
+    ]
+    .into_iter()
+    .find(|text| {
+        painter
+            .layout_no_wrap((*text).to_owned(), font.clone(), text_color)
+            .size()
+            .x
+            + 400.0
+            <= rect.width()
+    })
+    .unwrap_or("w per channel:");
     let label = painter.text(
         egui::Pos2::new(rect.left(), y),
         egui::Align2::LEFT_CENTER,
-        "w per channel (starts at 1, × μx/(μmaj P_x) at each event):",
+        label,
         font.clone(),
         text_color,
     );

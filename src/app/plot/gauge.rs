@@ -41,9 +41,17 @@ pub fn gauge_parts(
         };
         return Some(GaugeParts {
             parts: vec![
-                (p_a, format!("P_a {}", short(p_a)), palette::ABSORPTION),
-                (p_s, format!("P_s {}", short(p_s)), palette::SCATTERING),
-                (p_n, format!("P_n {}", short(p_n)), palette::NULL),
+                (
+                    p_a,
+                    format!("absorb P_a {}", short(p_a)),
+                    palette::ABSORPTION,
+                ),
+                (
+                    p_s,
+                    format!("scatter P_s {}", short(p_s)),
+                    palette::SCATTERING,
+                ),
+                (p_n, format!("null P_n {}", short(p_n)), palette::NULL),
             ],
             marker: marker.clamp(0.0, 1.0),
             marker_label: "u".to_owned(),
@@ -60,23 +68,27 @@ pub fn gauge_parts(
     // more where it does not (weighted tracking draws on that sum, and delta tracking finds
     // every collision real there).
     let sigma_c = control.unwrap_or(0.0);
+    // Overlapping volumes test one component against its own majorant: its μt,k and μn,k.
+    let of = event
+        .component
+        .map_or_else(String::new, |component| format!(",{component}"));
     let (real, null, real_label) = match control {
         Some(_) => (
             (sigma_t - sigma_c).max(0.0),
             (sigma_c + sigma_maj - sigma_t).max(0.0),
-            format!("real μr {}", short(sigma_t - sigma_c)),
+            format!("real μt−μc {}", short(sigma_t - sigma_c)),
         ),
         None => (
             sigma_t.abs(),
             (sigma_maj - sigma_t).abs(),
-            format!("real μt {}", short(sigma_t)),
+            format!("real μt{of} {}", short(sigma_t)),
         ),
     };
     let total = sigma_c + real + null;
     if total <= 0.0 {
         return None;
     }
-    let null_label = format!("null μn {}", short(sigma_c + sigma_maj - sigma_t));
+    let null_label = format!("null μn{of} {}", short(sigma_c + sigma_maj - sigma_t));
     let parts = control
         .map(|_| {
             (
@@ -134,8 +146,10 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
             "each tentative\ncollision's\ntest: real\nbelow μt,\nnull above"
         } else if info.uses_majorant {
             "this method\ntests no\ncollision:\nit weighs\neach one"
-        } else {
+        } else if info.events.iter().any(|spec| spec.kind == EventKind::Step) {
             "this method\ntests no\ncollision:\nit reads μt"
+        } else {
+            "this method\ntests no\ncollision:\nt = −ln(1−u)/μt"
         };
         painter.text(
             Pos2::new(bar.right() + 4.0, bar.center().y.max(rect.top() + 60.0)),

@@ -10,6 +10,7 @@ pub struct Labels<'a> {
     painter: &'a egui::Painter,
     bounds: Rect,
     taken: Vec<Rect>,
+    backdrop: Option<Color32>,
 }
 
 /// How far apart two labels stay, in points.
@@ -22,6 +23,15 @@ impl<'a> Labels<'a> {
             painter,
             bounds,
             taken: Vec::new(),
+            backdrop: None,
+        }
+    }
+
+    /// Labels painted on a patch of `fill` (over a plot's curves, which would cross the text).
+    pub fn with_backdrop(self, fill: Color32) -> Self {
+        Self {
+            backdrop: Some(fill),
+            ..self
         }
     }
 
@@ -51,6 +61,9 @@ impl<'a> Labels<'a> {
             .map(|dy| wanted.translate(Vec2::new(0.0, dy)))
             .find(|rect| self.free(*rect))?;
         self.taken.push(rect);
+        if let Some(fill) = self.backdrop {
+            self.painter.rect_filled(rect.expand(2.0), 3.0, fill);
+        }
         self.painter.galley(rect.min, galley, color);
         Some(rect)
     }

@@ -43,7 +43,11 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
         }
     } else {
         entries.push((
-            "μt: extinction".to_owned(),
+            if components > 1 && !setup.is_chromatic() {
+                "μt: extinction, the sum of its components".to_owned()
+            } else {
+                "μt: extinction".to_owned()
+            },
             palette::SIGMA_T,
             Glyph::Line,
             Term::SigmaT,
@@ -59,11 +63,19 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
             ));
         }
     }
+    for index in 0..super::scene_layer::component_majorants(model, setup).len() {
+        entries.push((
+            super::scene_layer::component_majorant_name(index),
+            palette::component(index),
+            Glyph::Line,
+            Term::Majorant,
+        ));
+    }
     entries.push((
         if info.uses_majorant {
             format!("{MAJ}: majorant")
         } else {
-            format!("{MAJ}: majorant, unused by this method")
+            format!("{MAJ}: majorant, a bound on μt for null-collision methods (not this one)")
         },
         super::scene_layer::majorant_color(info.uses_majorant),
         Glyph::Line,
@@ -144,7 +156,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
     }
     if model.show_past_walks {
         entries.push((
-            "earlier walks, faded".to_owned(),
+            "earlier walks: the same markers, faded".to_owned(),
             palette::NULL.gamma_multiply(0.45),
             Glyph::Hollow(MarkerShape::Circle),
             Term::EarlierWalks,

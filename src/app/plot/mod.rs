@@ -41,7 +41,7 @@ use handles::{add_point, drag_edit, find_handle, remove_point};
 use legend::legend_ui;
 use scene_layer::{scene_layer_ui, spike_cut, view_top};
 use strip::{light_from_screen, light_screen_position, strip_inner, strip_ui};
-use walk_layer::walk_layer_ui;
+use walk_layer::{PlotLabel, plot_labels_ui, walk_layer_ui};
 
 /// Height of the particle strip, in points.
 const STRIP_HEIGHT: f32 = 62.0;
@@ -84,6 +84,9 @@ pub struct PlotPanel {
     /// The height of the panel's rows above the plot (controls, caption, strip, legend) on the
     /// last frame: the shell leaves the plot room under them.
     pub rows_height: f32,
+    /// Whether the strip of particles was drawn on the last frame (a compact screen with the
+    /// statistics shown drops it before it squeezes the plot).
+    strip_drawn: bool,
 }
 
 /// The least height of the plot and its weight strip: the shell shrinks the histogram below it
@@ -109,8 +112,21 @@ impl PlotPanel {
             show_cells,
             cells,
             rows_height,
+            strip_drawn,
         } = self;
         let panel_top = ui.cursor().top();
+        // The rows above the plot without the strip, as laid out on the last frame: where they
+        // and the strip leave the plot less than its least height (a compact screen with the
+        // statistics under it), the strip is the row left out. A scene with a light keeps it:
+        // the light is dragged there.
+        let rows_without_strip = *rows_height
+            - if *strip_drawn {
+                STRIP_HEIGHT + ui.spacing().item_spacing.y
+            } else {
+                0.0
+            };
+        let show_strip = model.doc().file().light.is_some()
+            || ui.available_height() - rows_without_strip - STRIP_HEIGHT >= LEAST_PLOT_HEIGHT;
 
         let revision = model.doc().revision();
         if spike.is_none_or(|(cached, _)| cached != revision) {
@@ -150,7 +166,7 @@ impl PlotPanel {
                         *full_height = !zoom;
                     }
                     if several_cells {
-                        let response = ui.checkbox(&mut cells_shown, "μmaj's cells").on_hover_text(
+                        let response = ui.checkbox(&mut cells_shown, "tightness per cell").on_hover_text(
                             "The cell strip under the plot: each majorant cell's local efficiency \
                              ∫μt/∫μmaj, red where it does not bound",
                         );
@@ -167,9 +183,13 @@ impl PlotPanel {
             weights_row_ui(ui, model);
         }
         let (strip_rect, _) = ui.allocate_exact_size(
-            Vec2::new(ui.available_width(), STRIP_HEIGHT),
+            Vec2::new(
+                ui.available_width(),
+                if show_strip { STRIP_HEIGHT } else { 0.0 },
+            ),
             Sense::hover(),
         );
+        *strip_drawn = show_strip;
 
         let setup = std::sync::Arc::clone(model.doc().setup());
         let file = model.doc().file().clone();
@@ -303,7 +323,7 @@ impl PlotPanel {
                                     .style(crate::app::palette::dashed()),
                             );
                         }
-                        walk_layer_ui(
+                        let mut labels = walk_layer_ui(
                             plot_ui,
                             &model.animation,
                             info,
@@ -312,25 +332,29 @@ impl PlotPanel {
                             model.show_past_walks,
                         );
                         if let Some((_, peak)) = cut {
-                            plot_ui.text(
-                                egui_plot::Text::new(
-                                    "",
-                                    // In a corner, clear of a spike in the middle of the ray.
-                                    egui_plot::PlotPoint::new(0.01 * length, 0.99 * top),
-                                    format!(
-                                        "zoomed: a spike of μt up to {} (1/length) is cut at the \
-                                         top",
-                                        // 60, not 60.000: three decimals read as thousands.
-                                        format!("{peak:.3}")
-                                            .trim_end_matches('0')
-                                            .trim_end_matches('.')
-                                    ),
-                                )
-                                .color(palette::SIGMA_T)
-                                .anchor(egui::Align2::LEFT_TOP),
-                            );
+                            labels.push(PlotLabel {
+                                // In a corner, on its own patch: the spike may cross it.
+                                at: [0.0, top],
+                                offset: Vec2::new(4.0, 4.0),
+                                text: format!(
+                                    "zoomed: a spike of μt up to {} (1/length) is cut at the top",
+                                    // 60, not 60.000: three decimals read as thousands.
+                                    format!("{peak:.3}")
+                                        .trim_end_matches('0')
+                                        .trim_end_matches('.')
+                                ),
+                                color: palette::SIGMA_T,
+                                anchor: egui::Align2::LEFT_TOP,
+                            });
                         }
+                        labels
                     });
+                plot_labels_ui(
+                    ui,
+                    *response.transform.frame(),
+                    &response.transform,
+                    &response.inner,
+                );
                 let (gauge_rect, _) = ui.allocate_exact_size(
                     Vec2::new(gauge_width, response.response.rect.height()),
                     Sense::hover(),
@@ -438,9 +462,11 @@ impl PlotPanel {
             ui.set_cursor_icon(egui::CursorIcon::Grab);
         }
 
-        strip_ui(ui, strip_rect, &screen_from_plot, model, &setup);
+        if show_strip {
+            strip_ui(ui, strip_rect, &screen_from_plot, model, &setup);
+        }
         *last_screen_from_plot = Some(screen_from_plot);
-        *last_strip_rect = Some(strip_rect);
+        *last_strip_rect = show_strip.then_some(strip_rect);
     }
 
     /// Where the scene's light was drawn on the last frame, if it has one.

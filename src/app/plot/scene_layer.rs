@@ -10,8 +10,9 @@ use crate::app::document;
 use crate::app::edit;
 use crate::app::model::Model;
 use crate::app::palette::{self, MAJ};
+use nullscope_core::methods::overlapping::COMPONENT_CELLS;
 use nullscope_core::scene::SceneFile;
-use nullscope_core::{CHANNEL_NAMES, Media, Medium, Setup};
+use nullscope_core::{CHANNEL_NAMES, Majorant, Media, Medium, Method, PiecewiseConstant, Setup};
 
 /// The top of the view: room above the highest curve for the legend.
 pub(super) fn view_top(setup: &Setup, shows_control: bool) -> f64 {
@@ -95,7 +96,7 @@ fn majorant_lines_ui(
         plot_ui.line(
             Line::new(name.clone(), vec![[pair[0], *value], [pair[1], *value]])
                 .color(color)
-                .width(look.line(2.5)),
+                .width(look.line(4.5)),
         );
         if let Some(next) = values.get(cell + 1) {
             plot_ui.line(
@@ -115,6 +116,26 @@ pub(super) fn majorant_color(used: bool) -> Color32 {
     } else {
         palette::MAJORANT.gamma_multiply(0.3)
     }
+}
+
+/// The majorants of each component that overlapping volumes walk against (each component's own
+/// tight grid, as the method fits it), or none for every other method or a single component.
+pub(super) fn component_majorants(model: &Model, setup: &Setup) -> Vec<PiecewiseConstant> {
+    let Media::Grey(medium) = setup.media() else {
+        return Vec::new();
+    };
+    if model.method != Method::Overlapping || medium.components().len() < 2 {
+        return Vec::new();
+    }
+    let cells = setup.setting(&COMPONENT_CELLS) as usize;
+    (0..medium.components().len())
+        .map(|index| Majorant::fit(&medium.component_medium(index), cells, 1.0).function)
+        .collect()
+}
+
+/// The legend's and the plot's name of component `index`'s own majorant.
+pub(super) fn component_majorant_name(index: usize) -> String {
+    format!("{MAJ},{index}: component {index}'s own majorant")
 }
 
 /// The steps of a piecewise-constant function.
@@ -174,6 +195,14 @@ pub(super) fn scene_layer_ui(
         }
     }
 
+    // Each cell's level as its own segment: a thick polyline with right-angle corners draws
+    // wedges between them. Under μt and thicker than it: where the majorant is tight, both show.
+    majorant_lines_ui(
+        plot_ui,
+        setup.majorant.edges(),
+        setup.majorant.values(),
+        uses_majorant,
+    );
     match setup.media() {
         Media::Rgb(channels) => {
             for (channel, medium) in channels.iter().enumerate() {
@@ -210,14 +239,19 @@ pub(super) fn scene_layer_ui(
             );
         }
     }
-    // Each cell's level as its own segment: a thick polyline with right-angle corners draws
-    // wedges between them.
-    majorant_lines_ui(
-        plot_ui,
-        setup.majorant.edges(),
-        setup.majorant.values(),
-        uses_majorant,
-    );
+    // Overlapping volumes walk each component against its own tight grid: those are the
+    // majorants of the walk, drawn in the component's colour (the scene's is faded, unused).
+    for (index, majorant) in component_majorants(model, setup).iter().enumerate() {
+        plot_ui.line(
+            Line::new(
+                component_majorant_name(index),
+                steps(majorant.edges(), majorant.values()),
+            )
+            .color(palette::component(index))
+            .width(look.line(1.5))
+            .allow_band(false),
+        );
+    }
     if show_control {
         plot_ui.line(
             Line::new(
@@ -242,7 +276,7 @@ pub(super) fn scene_layer_ui(
     plot_ui.text(
         Text::new(
             "",
-            PlotPoint::new(1.004 * length, top),
+            PlotPoint::new(1.008 * length, top),
             egui::RichText::new("L").size(16.0).strong(),
         )
         .color(Color32::from_gray(60))
@@ -308,7 +342,7 @@ pub(super) fn scene_layer_ui(
 const HANDLE_REACH: f64 = 40.0;
 
 /// The closest two handles may stand, in points, to be all shown.
-const HANDLE_SPACING: f64 = 12.0;
+const HANDLE_SPACING: f64 = 18.0;
 
 /// The handles of `handles` (plot coordinates, sorted by `t`) that are drawn, with `scale` the
 /// screen points per unit of `t` and of `μ`: all of them where they stand apart on screen; where

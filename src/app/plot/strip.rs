@@ -243,7 +243,11 @@ pub(super) fn strip_ui(
         let room = rect.right() - x - 13.0;
         let text = [
             format!(
-                "point light at t_l = {:.2}, distance D = {:.3} (drag it)",
+                "point light beside t = t_l = {:.2}, at distance D = {:.3} off the ray (drag it)",
+                light.at, light.distance
+            ),
+            format!(
+                "light beside t_l = {:.2}, D = {:.3} off the ray",
                 light.at, light.distance
             ),
             format!("light: t_l = {:.2}, D = {:.3}", light.at, light.distance),
@@ -270,26 +274,46 @@ pub(super) fn strip_ui(
             );
         }
     }
-    // Last, the longest entry: where the row is short, it is the one left out.
+    // Last, the longest entry: where the row is short, it is the one shortened, then left out
+    // (never cut after its first half).
     if fictitious {
-        entry(
-            &mut x,
-            &|at| {
-                painter.circle_stroke(at, 3.5, Stroke::new(1.3, palette::MAJORANT));
-            },
-            "fictitious particles,",
-            palette::MAJORANT,
-            Term::Fictitious,
-        );
-        // The density follows the comma at a word's space: the entry adds room for a marker.
-        x -= 26.0;
-        entry(
-            &mut x,
-            &|_| {},
-            &format!("density μn = {MAJ} − μt"),
-            palette::MAJORANT,
-            Term::SigmaN,
-        );
+        let density = format!("density μn = {MAJ} − μt");
+        let short_density = format!("μn = {MAJ} − μt");
+        let width = |text: &str| {
+            painter
+                .layout_no_wrap(text.to_owned(), font.clone(), palette::MAJORANT)
+                .size()
+                .x
+        };
+        let forms: [(&str, &str); 3] = [
+            ("fictitious particles,", &density),
+            ("fictitious,", &short_density),
+            ("fictitious particles", ""),
+        ];
+        // The density follows the comma at a word's space: 5 px, not an entry's marker and gap.
+        let fits = |(name, density): &(&str, &str)| {
+            let extra = if density.is_empty() {
+                0.0
+            } else {
+                5.0 + width(density)
+            };
+            x + 13.0 + width(name) + extra <= rect.right()
+        };
+        if let Some((name, density)) = forms.iter().find(|form| fits(form)) {
+            entry(
+                &mut x,
+                &|at| {
+                    painter.circle_stroke(at, 3.5, Stroke::new(1.3, palette::MAJORANT));
+                },
+                name,
+                palette::MAJORANT,
+                Term::Fictitious,
+            );
+            if !density.is_empty() {
+                x -= 26.0;
+                entry(&mut x, &|_| {}, density, palette::MAJORANT, Term::SigmaN);
+            }
+        }
     }
 }
 

@@ -3,7 +3,7 @@
 //! table of events, shared with the legend and the strip.
 
 use egui::Color32;
-use egui_plot::{MarkerShape, PlotPoint, Points, Text, VLine};
+use egui_plot::{MarkerShape, PlotPoint, Points, VLine};
 
 use crate::app::animation::Animation;
 use crate::app::palette;
@@ -18,7 +18,7 @@ pub(super) fn walk_layer_ui(
     setup: &Setup,
     top: f64,
     show_past: bool,
-) {
+) -> Vec<PlotLabel> {
     let look = palette::Look::of(plot_ui.ctx());
     let length = setup.length();
     let weighted = info.weights_shown();
@@ -49,6 +49,18 @@ pub(super) fn walk_layer_ui(
         }
     }
 
+    // The photon, on the axis (at t = 0 before the walk's first event), under the events: a
+    // collision drawn near the axis stays visible on top of it.
+    if animation.result.is_some() {
+        plot_ui.points(
+            Points::new("", vec![[animation.photon_t(), 0.0]])
+                .shape(MarkerShape::Up)
+                .filled(true)
+                .radius(look.marker(8.0))
+                .color(Color32::BLACK),
+        );
+    }
+    let mut labels = Vec::new();
     let visible = animation.visible();
     let current = animation.current();
     let testing = current.is_some_and(|(_, testing)| testing);
@@ -97,26 +109,30 @@ pub(super) fn walk_layer_ui(
                     .width(look.line(1.5))
                     .style(crate::app::palette::dashed()),
             );
-            plot_ui.text(
-                Text::new(
-                    "",
-                    PlotPoint::new(event.t, 0.97 * top),
-                    format!("{label}: the shorter wins"),
-                )
-                .color(palette::CONTROL)
-                .anchor(label_anchor(event.t, setup.length())),
-            );
+            // Beside its line, not across it.
+            let right = event.t > 0.75 * setup.length();
+            labels.push(PlotLabel {
+                at: [event.t, 0.97 * top],
+                offset: egui::vec2(if right { -6.0 } else { 6.0 }, 0.0),
+                text: format!("{label}: the shorter wins"),
+                color: palette::CONTROL,
+                anchor: if right {
+                    egui::Align2::RIGHT_TOP
+                } else {
+                    egui::Align2::LEFT_TOP
+                },
+            });
         }
-        if event.kind == EventKind::Candidate {
-            plot_ui.text(
-                Text::new(
-                    "",
-                    PlotPoint::new(point[0], point[1]),
-                    format!("  component {} candidate", event.component.unwrap_or(0)),
-                )
-                .color(kind_color(event))
-                .anchor(egui::Align2::LEFT_CENTER),
-            );
+        // Named once its test is over (before, the outcome is not shown), above the marker and
+        // clear of the ring around the current event (about 13 points).
+        if event.kind == EventKind::Candidate && !(is_current && testing) {
+            labels.push(PlotLabel {
+                at: point,
+                offset: egui::vec2(0.0, -15.0),
+                text: format!("component {} candidate", event.component.unwrap_or(0)),
+                color: kind_color(event),
+                anchor: label_anchor(event.t, setup.length()).with_y(egui::Align::Max),
+            });
         }
         if event.weights.is_some() {
             // A chromatic walk: the row under the caption shows the weight per channel.
@@ -126,34 +142,59 @@ pub(super) fn walk_layer_ui(
         // and labels on neighbouring collisions would overlap.
         let show_weight = weighted && is_current && !testing;
         if show_weight {
-            plot_ui.text(
-                Text::new(
-                    "",
-                    PlotPoint::new(point[0], point[1]),
-                    // Clear of the ring around the current event (about 12 points).
-                    format!(
-                        "      w={}      ",
-                        nullscope_core::describe::number(event.weight)
-                    ),
-                )
-                .color(Color32::from_gray(50))
-                // Toward the ray's inside near its end, clear of the plot's edge and of `L`.
-                .anchor(if point[0] > 0.75 * setup.length() {
+            // Toward the ray's inside near its end, clear of the plot's edge and of `L`, and
+            // of the ring around the current event (about 13 points).
+            let right = point[0] > 0.75 * setup.length();
+            labels.push(PlotLabel {
+                at: point,
+                offset: egui::vec2(if right { -14.0 } else { 14.0 }, -6.0),
+                text: format!("w={}", nullscope_core::describe::number(event.weight)),
+                color: Color32::from_gray(50),
+                anchor: if right {
                     egui::Align2::RIGHT_BOTTOM
                 } else {
                     egui::Align2::LEFT_BOTTOM
-                }),
-            );
+                },
+            });
         }
     }
-    // The photon, on the axis (at t = 0 before the walk's first event).
-    if animation.result.is_some() {
-        plot_ui.points(
-            Points::new("", vec![[animation.photon_t(), 0.0]])
-                .shape(MarkerShape::Up)
-                .filled(true)
-                .radius(look.marker(8.0))
-                .color(Color32::BLACK),
+    labels
+}
+
+/// A label of the plot, painted over it after the plot (on a patch of the background, so that
+/// no curve crosses it): at `at` in plot coordinates, moved by `offset` screen points.
+pub(super) struct PlotLabel {
+    /// Where, in plot coordinates.
+    pub(super) at: [f64; 2],
+    /// How far from there, in screen points.
+    pub(super) offset: egui::Vec2,
+    /// What it says.
+    pub(super) text: String,
+    /// Its colour.
+    pub(super) color: Color32,
+    /// How it hangs from its place.
+    pub(super) anchor: egui::Align2,
+}
+
+/// Paints `labels` over the plot whose frame is `frame` and whose transform is `transform`,
+/// each on a patch of the window's background, none over another.
+pub(super) fn plot_labels_ui(
+    ui: &egui::Ui,
+    frame: egui::Rect,
+    transform: &egui_plot::PlotTransform,
+    labels: &[PlotLabel],
+) {
+    let painter = ui.painter_at(frame);
+    let backdrop = ui.visuals().extreme_bg_color.gamma_multiply(0.85);
+    let mut placed = super::labels::Labels::new(&painter, frame).with_backdrop(backdrop);
+    for label in labels {
+        let pos = transform.position_from_point(&PlotPoint::new(label.at[0], label.at[1]));
+        placed.paint(
+            pos + label.offset,
+            label.anchor,
+            &label.text,
+            egui::FontId::proportional(14.0),
+            label.color,
         );
     }
 }

@@ -79,8 +79,8 @@ impl Tracker for RayMarching {
             )]);
         }
         Ok(vec![format!(
-            "ray marching is biased by {:+.2e} here (step h = {:.4}): features thinner than h \
-             are missed",
+            "ray marching's T(L) is biased by {:+.2e} (marched − exact) here (step h = {:.4}): \
+             features thinner than h are missed",
             marched - exact,
             self.step
         )])
