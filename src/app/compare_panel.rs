@@ -279,7 +279,7 @@ impl ComparePanel {
             .show(ui, |ui| {
                 egui::Grid::new("comparison")
                     .striped(true)
-                    .spacing([14.0, 4.0])
+                    .spacing([10.0, 4.0])
                     .show(ui, |ui| {
                         // Headers of two lines, so that the columns are as narrow as their
                         // figures and the table fits a 1280-pixel screen.
@@ -304,9 +304,12 @@ impl ComparePanel {
                                 // The group's name in the method column, what it estimates
                                 // beside it: the method column stays as narrow as its names.
                                 let (name, what) = family_heading(row.family);
+                                // What it estimates under the estimates (the widest figures),
+                                // not under the bars, which stay as narrow as a bar.
                                 ui.label(
                                     egui::RichText::new(name).strong().color(palette::SIGMA_T),
                                 );
+                                ui.label("");
                                 ui.label(egui::RichText::new(what).color(palette::SIGMA_T));
                                 ui.end_row();
                             }

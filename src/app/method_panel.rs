@@ -45,6 +45,16 @@ pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     }
     walk_controls_ui(ui, model);
     ui.label(egui::RichText::new(palette::display(model.method.info().summary)).italics());
+    // Its symbols, which the side panel's method section gives where it shows.
+    ui.add(
+        egui::Label::new(
+            egui::RichText::new(palette::display(super::glossary::method_symbols(
+                model.method,
+            )))
+            .small(),
+        )
+        .wrap(),
+    );
 }
 
 /// The method's heading and menu, one column per family.

@@ -438,6 +438,9 @@ fn side_ui(
             SideMajorant::Scene => 1.0,
             SideMajorant::Constant { scale } | SideMajorant::Grid { scale, .. } => scale,
         };
+        // A row of its own for the majorant's kinds, and one for its height: the choices read
+        // as one group, not as the label of the field after them.
+        ui.end_row();
         let before = kind;
         ui.label("majorant");
         ui.selectable_value(&mut kind, 0, "the scene's")
@@ -456,6 +459,7 @@ fn side_ui(
         if let SideMajorant::Constant { scale } | SideMajorant::Grid { scale, .. } =
             &mut side.majorant
         {
+            ui.end_row();
             let label = ui.label("height: max of μt ×");
             ui.add(
                 egui::DragValue::new(scale)

@@ -124,10 +124,14 @@ impl SweepPanel {
             ctx.request_repaint();
         }
         let mut open = self.open;
+        // Under the toolbar and from the window's left edge: on a small screen it covers the
+        // plot whole, rather than leave a sliver of its axis beside its own.
+        let screen = ctx.content_rect().size();
         egui::Window::new("Majorant sweep")
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
-            .default_width(1000.0)
+            .default_pos([4.0, 44.0])
+            .default_width(1000.0_f32.min(screen.x - 24.0).max(300.0))
             .default_height(400.0)
             .show(ctx, |ui| self.contents_ui(ui, model));
         self.open = open;

@@ -28,6 +28,32 @@ pub(crate) fn axis_label(
     format!("{:.*}", decimals, mark.value)
 }
 
+/// [`axis_label`], in powers of ten where fixed decimals would run to more than three (`2e-4`,
+/// not `0.0002`): a strip's axis keeps the width of the plot's above it, so that their t axes
+/// line up.
+pub(crate) fn compact_axis_label(
+    mark: egui_plot::GridMark,
+    range: &std::ops::RangeInclusive<f64>,
+) -> String {
+    let step = mark.step_size.abs();
+    let decimals = (0..=9)
+        .find(|&decimals| {
+            let scaled = step * 10f64.powi(decimals);
+            (scaled - scaled.round()).abs() <= 1e-6 * scaled.max(1.0)
+        })
+        .unwrap_or(9);
+    let value = (mark.value / step).round() * step;
+    if decimals <= 3 || !value.is_finite() {
+        return axis_label(mark, range);
+    }
+    if value == 0.0 {
+        return "0".to_owned();
+    }
+    let exponent = value.abs().log10().floor() as i32;
+    let mantissa_decimals = (decimals + exponent).max(0) as usize;
+    format!("{value:.mantissa_decimals$e}")
+}
+
 /// The member of the 1–2–5 series nearest above `raw` (1 for a zero or non-finite `raw`).
 pub(crate) fn nice_step(raw: f64) -> f64 {
     if !(raw.is_finite() && raw > 0.0) {
@@ -96,3 +122,25 @@ pub(crate) const DENSITY_SAMPLES: usize = 300;
 /// each, so that their t axes line up (a collision and the weight it changes stand one above the
 /// other). Wide enough for the rotated title and ticks such as `0.05`.
 pub(crate) const T_AXIS_ALIGNED_WIDTH: f32 = 62.0;
+
+#[cfg(test)]
+mod tests {
+    use super::compact_axis_label;
+    use egui_plot::GridMark;
+
+    fn label(value: f64, step_size: f64) -> String {
+        compact_axis_label(GridMark { value, step_size }, &(0.0..=1.0))
+    }
+
+    #[test]
+    fn small_ticks_read_in_powers_of_ten_and_the_rest_in_decimals() {
+        assert_eq!(label(2e-4, 1e-4), "2e-4");
+        assert_eq!(label(2.5e-4, 5e-5), "2.5e-4");
+        // Float noise in the grid's value does not reach the label.
+        assert_eq!(label(3.0000000000000004e-4, 1e-4), "3e-4");
+        assert_eq!(label(0.0, 1e-4), "0");
+        assert_eq!(label(0.5, 0.5), "0.5");
+        assert_eq!(label(0.002, 0.001), "0.002");
+        assert_eq!(label(10.0, 5.0), "10");
+    }
+}

@@ -142,22 +142,41 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         let info = model.method.info();
         // A method with no real collision among its events tests none: it weighs them.
         let tests = info.events.iter().any(|spec| spec.kind.is_real());
-        let note = if info.uses_majorant && tests {
-            "each tentative\ncollision's\ntest: real\nbelow μt,\nnull above"
+        // In full, or in fewer lines where the gauge is short (a small plot): never cut.
+        let notes: [&str; 2] = if info.uses_majorant && tests {
+            [
+                "each tentative\ncollision's\ntest: real\nbelow μt,\nnull above",
+                "real below\nμt, null\nabove",
+            ]
         } else if info.uses_majorant {
-            "this method\ntests no\ncollision:\nit weighs\neach one"
+            [
+                "this method\ntests no\ncollision:\nit weighs\neach one",
+                "no test:\nit weighs\neach one",
+            ]
         } else if info.events.iter().any(|spec| spec.kind == EventKind::Step) {
-            "this method\ntests no\ncollision:\nit reads μt"
+            [
+                "this method\ntests no\ncollision:\nit reads μt",
+                "no test:\nit reads μt",
+            ]
         } else {
-            "this method\ntests no\ncollision:\nt = −ln(1−u)/μt"
+            [
+                "this method\ntests no\ncollision:\nt = −ln(1−u)/μt",
+                "no test:\nt = −ln(1−u)/μt",
+            ]
         };
-        painter.text(
-            Pos2::new(bar.right() + 4.0, bar.center().y.max(rect.top() + 60.0)),
-            egui::Align2::LEFT_CENTER,
-            note,
-            font,
-            text,
-        );
+        let room = rect.bottom() - (rect.top() + 22.0);
+        let galley = notes
+            .into_iter()
+            .map(|note| painter.layout_no_wrap(note.to_owned(), font.clone(), text))
+            .find(|galley| galley.size().y <= room);
+        if let Some(galley) = galley {
+            let half = 0.5 * galley.size().y;
+            let y = bar.center().y.clamp(
+                rect.top() + 22.0 + half,
+                (rect.bottom() - half).max(rect.top() + 22.0 + half),
+            );
+            painter.galley(Pos2::new(bar.right() + 4.0, y - half), galley, text);
+        }
         return;
     };
     let info = model.method.info();

@@ -105,6 +105,12 @@ pub(crate) fn walk_sketch_ui(
                 [-0.02 * length, 0.0],
                 [1.04 * length, top],
             ));
+            // The majorant under μt and thicker: where it is tight, both show.
+            plot_ui.line(
+                Line::new("", steps)
+                    .color(majorant_color(info.uses_majorant))
+                    .width(4.0),
+            );
             for (channel, curve) in curves.into_iter().enumerate() {
                 let color = if media.len() > 1 {
                     palette::channel(channel)
@@ -113,11 +119,6 @@ pub(crate) fn walk_sketch_ui(
                 };
                 plot_ui.line(Line::new("", curve).color(color).width(2.0));
             }
-            plot_ui.line(
-                Line::new("", steps)
-                    .color(majorant_color(info.uses_majorant))
-                    .width(2.0),
-            );
             for event in events {
                 if !kinds.contains(&event.kind) {
                     continue;

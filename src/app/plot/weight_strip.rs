@@ -90,7 +90,11 @@ pub(super) fn weight_strip_ui(
                 let color = channel.map_or(palette::SIGMA_T, |channel| {
                     palette::channel(usize::from(channel))
                 });
-                ("w, the walk's weight".to_owned(), color, walk)
+                (
+                    "w, the walk's weight (along t, as in the plot above)".to_owned(),
+                    color,
+                    walk,
+                )
             })
             .collect()
     };
@@ -140,9 +144,9 @@ pub(super) fn weight_strip_ui(
     };
     if entries.is_empty() {
         let name = if spectral {
-            "wr, wg, wb: the walk's weight in each channel"
+            "wr, wg, wb: the walk's weight in each channel (along t, as above)"
         } else {
-            "w, the walk's weight"
+            "w, the walk's weight (along t, as in the plot above)"
         };
         entries.push((
             name.to_owned(),
@@ -303,7 +307,7 @@ fn weight_strip_plot(width: f32, height: f32) -> egui_plot::Plot<'static> {
         .x_grid_spacer(nice_grid_spacer())
         .x_axis_formatter(axis_label)
         .y_grid_spacer(nice_grid_spacer())
-        .y_axis_formatter(axis_label)
+        .y_axis_formatter(super::axes::compact_axis_label)
         .y_axis_label("w")
         .y_axis_min_width(super::axes::T_AXIS_ALIGNED_WIDTH)
         .show_axes([false, true])

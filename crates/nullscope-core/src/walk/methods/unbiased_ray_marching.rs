@@ -163,8 +163,8 @@ impl Comb {
 pub(super) const COMB_POINT: EventSpec = EventSpec::new(
     EventKind::Evaluation,
     "comb point",
-    "a point of comb i at (u_i + j)·L/M: (L/M)·μt there comes off X_i, the comb's estimate of −τ, \
-     and w = e^(X_i) so far falls",
+    "point j of comb i (M evenly spaced points, shifted by a uniform u_i) at (u_i + j)·L/M: \
+     (L/M)·μt there comes off X_i, the comb's estimate of −τ = −∫μt, and w = e^(X_i) falls",
 );
 
 /// Transmittance by unbiased ray marching.
