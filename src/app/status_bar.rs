@@ -132,7 +132,7 @@ impl StatusBar {
                             let exact = references[channel].transmittance;
                             let sigmas = sigmas_off(estimate, error, exact);
                             // A compact row names T(L) once and gives each channel's
-                            // figures in four decimals.
+                            // figures in five decimals, its error in two digits.
                             let text = match (model.compact, channel) {
                                 (false, _) => format!(
                                     "T(L) {} {estimate:.5} ± {error:.5} (exact {exact:.5}, \
@@ -140,11 +140,11 @@ impl StatusBar {
                                     CHANNEL_WORDS[channel]
                                 ),
                                 (true, 0) => format!(
-                                    "T(L) {} {estimate:.4} ± {error:.4} (exact {exact:.4})",
+                                    "T(L) {} {estimate:.5} ± {error:.1e} (exact {exact:.5})",
                                     CHANNEL_WORDS[channel]
                                 ),
                                 (true, _) => format!(
-                                    "{} {estimate:.4} ± {error:.4} (exact {exact:.4})",
+                                    "{} {estimate:.5} ± {error:.1e} (exact {exact:.5})",
                                     CHANNEL_WORDS[channel]
                                 ),
                             };
@@ -337,7 +337,21 @@ impl StatusBar {
                     .x
                     + 1.0;
                 warnings_ui(ui, width.min(ui.available_width()));
-                if model.notice.is_some() && ui.available_width() > 160.0 {
+                // The outcome after it only where it fits whole (it is in the notice's hover
+                // and the toolbar's name otherwise).
+                let notice_width = model.notice.as_ref().map(|notice| {
+                    ui.painter()
+                        .layout_no_wrap(
+                            palette::display(&notice.text),
+                            egui::TextStyle::Body.resolve(ui.style()),
+                            color,
+                        )
+                        .size()
+                        .x
+                });
+                if notice_width.is_some_and(|notice_width| {
+                    ui.available_width() > notice_width + 2.0 * ui.spacing().item_spacing.x + 4.0
+                }) {
                     ui.separator();
                     notice_ui(ui, 1.0);
                 }

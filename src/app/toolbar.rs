@@ -60,7 +60,7 @@ pub fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut PlotP
 
 /// The width, in points, of the toolbar's commands after the method and scene's name (File,
 /// View, Undo, Redo, Compare, Sweep, A/B, Glossary and their separators).
-const TOOLBAR_COMMANDS_WIDTH: f32 = 560.0;
+const TOOLBAR_COMMANDS_WIDTH: f32 = 520.0;
 
 /// The toolbar; `windows` are the open flags of the comparison, the sweep and the glossary.
 pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4]) {
@@ -81,7 +81,7 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
         // Without the side panel, the room reads the method and the scene here, in full.
         // Otherwise the side panel's preset box and method menu carry them.
         if model.presenter || (model.compact && !model.show_controls) {
-            // Cut (in full on hover) to what the row's other commands leave, about 560 points,
+            // Cut (in full on hover) to what the row's other commands leave, about 520 points,
             // so that the toolbar stays one row.
             let text = format!("{} on {}", model.method.name(), model.doc().file().name);
             ui.scope(|ui| {

@@ -37,7 +37,11 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         "The photon starts at t = 0. None of its tentative collisions is tested: at each, μt is \
          read and the weight w is multiplied (the strip below). Space plays, the right arrow steps."
             .to_owned()
-    } else if model.runnable() && model.method.info().uses_majorant && model.method.is_spectral() {
+    } else if model.runnable()
+        && model.method.info().uses_majorant
+        && model.method.is_spectral()
+        && model.doc().setup().is_chromatic()
+    {
         "The photon starts at t = 0 with weight 1 per channel (R, G, B). Each tentative \
          collision absorbs, scatters or is null with the scheme's probabilities; the weights \
          change (the row below)."

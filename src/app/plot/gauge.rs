@@ -110,6 +110,31 @@ pub fn gauge_parts(
     })
 }
 
+/// The first of `notes` (in full, then shorter) that fits the gauge under its title, beside the
+/// bar at its middle; none where none fits: never cut.
+fn note_ui(
+    painter: &egui::Painter,
+    rect: Rect,
+    bar: Rect,
+    notes: &[&str],
+    font: egui::FontId,
+    color: Color32,
+) {
+    let top = rect.top() + 22.0;
+    let galley = notes
+        .iter()
+        .map(|note| painter.layout_no_wrap((*note).to_owned(), font.clone(), color))
+        .find(|galley| galley.size().y <= rect.bottom() - top);
+    if let Some(galley) = galley {
+        let half = 0.5 * galley.size().y;
+        let y = bar
+            .center()
+            .y
+            .clamp(top + half, (rect.bottom() - half).max(top + half));
+        painter.galley(Pos2::new(bar.right() + 4.0, y - half), galley, color);
+    }
+}
+
 fn short(value: f64) -> String {
     nullscope_core::describe::number(value)
 }
@@ -164,40 +189,27 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
                 "no test:\nt = −ln(1−u)/μt",
             ]
         };
-        let room = rect.bottom() - (rect.top() + 22.0);
-        let galley = notes
-            .into_iter()
-            .map(|note| painter.layout_no_wrap(note.to_owned(), font.clone(), text))
-            .find(|galley| galley.size().y <= room);
-        if let Some(galley) = galley {
-            let half = 0.5 * galley.size().y;
-            let y = bar.center().y.clamp(
-                rect.top() + 22.0 + half,
-                (rect.bottom() - half).max(rect.top() + 22.0 + half),
-            );
-            painter.galley(Pos2::new(bar.right() + 4.0, y - half), galley, text);
-        }
+        note_ui(&painter, rect, bar, &notes, font, text);
         return;
     };
     let info = model.method.info();
     let control = (info.uses_control && info.decision.height.starts_with("μc"))
         .then(|| model.doc().setup().control.eval(event.t));
     let Some(gauge) = gauge_parts(event, &info.decision, control) else {
-        let note = if event.kind == EventKind::Null && event.height.is_none() {
-            "no draw:\nthe weight\nis multiplied"
+        let notes: [&str; 2] = if event.kind == EventKind::Null && event.height.is_none() {
+            [
+                "no draw:\nthe weight\nis multiplied",
+                "no draw:\nw multiplied",
+            ]
         } else if event.kind == EventKind::Evaluation || event.kind == EventKind::Step {
-            "no draw:\nμt is read\nhere, not\ntested"
+            [
+                "no draw:\nμt is read\nhere, not\ntested",
+                "no draw:\nμt is read",
+            ]
         } else {
-            "no draw:\nnothing is\ntested here"
+            ["no draw:\nnothing is\ntested here", "no draw:\nno test"]
         };
-        // Below the title however short the bar.
-        painter.text(
-            Pos2::new(bar.right() + 4.0, bar.center().y.max(rect.top() + 50.0)),
-            egui::Align2::LEFT_CENTER,
-            note,
-            font,
-            text,
-        );
+        note_ui(&painter, rect, bar, &notes, font, text);
         return;
     };
     let y_of = |share: f64| bar.bottom() - share as f32 * bar.height();

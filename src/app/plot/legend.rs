@@ -63,7 +63,8 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
             ));
         }
     }
-    for index in 0..super::scene_layer::component_majorants(model, setup).len() {
+    let own_majorants = super::scene_layer::component_majorants(model, setup).len();
+    for index in 0..own_majorants {
         entries.push((
             super::scene_layer::component_majorant_name(index),
             palette::component(index),
@@ -74,8 +75,10 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
     entries.push((
         if info.uses_majorant {
             format!("{MAJ}: majorant")
+        } else if own_majorants > 0 {
+            format!("{MAJ}: the scene's majorant, unused: each component walks its own")
         } else {
-            format!("{MAJ}: majorant, a bound on μt for null-collision methods (not this one)")
+            format!("{MAJ}: majorant, a bound above μt (unused by this method)")
         },
         super::scene_layer::majorant_color(info.uses_majorant),
         Glyph::Line,
@@ -98,9 +101,9 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
         ));
     }
     entries.push((
-        "the current event".to_owned(),
+        "the current event (ringed)".to_owned(),
         palette::TESTING,
-        Glyph::Filled(MarkerShape::Circle),
+        Glyph::Hollow(MarkerShape::Circle),
         Term::Tentative,
     ));
     // Every kind of event the method records, in its own words.

@@ -89,6 +89,9 @@ pub struct PlotPanel {
     strip_drawn: bool,
 }
 
+/// The least height of the plot alone, for which a weight strip gives way.
+const LEAST_PLOT_WITHOUT_STRIP: f32 = 150.0;
+
 /// The least height of the plot and its weight strip: the shell shrinks the histogram below it
 /// before the plot.
 pub const LEAST_PLOT_HEIGHT: f32 = 240.0;
@@ -166,7 +169,7 @@ impl PlotPanel {
                         *full_height = !zoom;
                     }
                     if several_cells {
-                        let response = ui.checkbox(&mut cells_shown, "tightness per cell").on_hover_text(
+                        let response = ui.checkbox(&mut cells_shown, "tightness per piece").on_hover_text(
                             "The cell strip under the plot: each majorant cell's local efficiency \
                              ∫μt/∫μmaj, red where it does not bound",
                         );
@@ -201,7 +204,6 @@ impl PlotPanel {
             Some((top, _)) => top,
             None => view_top(&setup, info.uses_control),
         });
-        let bottom = -0.06 * top;
 
         // Decide on the press frame, with last frame's screen_from_plot: grab a handle, or start a
         // stroke.
@@ -264,7 +266,12 @@ impl PlotPanel {
         let gauge_width = 118.0;
         let plot_width = (ui.available_width() - gauge_width - 4.0).max(200.0);
         // A method that carries a weight gets the weight strip under the plot, on the same t axis.
-        let weighted = info.weights_shown() && model.runnable();
+        // Not where it would leave the plot too little (a compact screen with the statistics
+        // under it): the running estimate there says more than one walk's weight.
+        let weighted = info.weights_shown()
+            && model.runnable()
+            && ui.available_height() - 36.0 - weight_strip::LEGEND_HEIGHT - 12.0
+                >= LEAST_PLOT_WITHOUT_STRIP;
         // The strip takes what the plot can spare below its 100 points, up to its full height,
         // leaving room for the rows' spacing.
         let spacing = 2.0 * ui.spacing().item_spacing.y + 2.0;
@@ -292,6 +299,10 @@ impl PlotPanel {
         let plot_height =
             (ui.available_height() - strip_height - strip_legend - cell_height - spacing)
                 .max(100.0);
+        // Room under μ = 0 for the ring around an event there (14 points) whatever the plot's
+        // height: its frame is the plot's height less the t axis (about 45 points).
+        let frame_height = (plot_height - 45.0).max(20.0);
+        let bottom = -(0.06 * top).max(14.0 * top / f64::from((frame_height - 14.0).max(6.0)));
         let (response, gauge_rect) = ui
             .horizontal(|ui| {
                 let response = still_plot("extinction")
@@ -323,14 +334,24 @@ impl PlotPanel {
                                     .style(crate::app::palette::dashed()),
                             );
                         }
-                        let mut labels = walk_layer_ui(
+                        // The ray's end, named at the top of its line, just left of it (clear
+                        // of the frame and of the line), placed first: the walk's labels keep
+                        // off it. The x axis's title says what L is.
+                        let mut labels = vec![PlotLabel {
+                            at: [length, top],
+                            offset: Vec2::new(-3.0, 2.0),
+                            text: "L".to_owned(),
+                            color: egui::Color32::from_gray(60),
+                            anchor: egui::Align2::RIGHT_TOP,
+                        }];
+                        labels.extend(walk_layer_ui(
                             plot_ui,
                             &model.animation,
                             info,
                             &setup,
                             top,
                             model.show_past_walks,
-                        );
+                        ));
                         if let Some((_, peak)) = cut {
                             labels.push(PlotLabel {
                                 // In a corner, on its own patch: the spike may cross it.

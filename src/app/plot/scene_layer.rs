@@ -3,7 +3,7 @@
 //! the non-bounding shading, and the handles of the active component and the majorant.
 
 use egui::{Color32, Stroke};
-use egui_plot::{Line, MarkerShape, PlotPoint, Points, Polygon, Text, VLine};
+use egui_plot::{Line, MarkerShape, Points, Polygon, VLine};
 
 use super::handles::Handle;
 use crate::app::document;
@@ -270,18 +270,6 @@ pub(super) fn scene_layer_ui(
             .width(look.line(1.5))
             .style(crate::app::palette::dashed()),
     );
-    // The ray's end, named at the top of its line, in the margin right of it where no label of
-    // an event reaches (those stay left of L); the x axis's title says what L is.
-    let top = plot_ui.plot_bounds().max()[1];
-    plot_ui.text(
-        Text::new(
-            "",
-            PlotPoint::new(1.008 * length, top),
-            egui::RichText::new("L").size(16.0).strong(),
-        )
-        .color(Color32::from_gray(60))
-        .anchor(egui::Align2::LEFT_TOP),
-    );
 
     // Handles of the active component and the majorant: all of them where they stand apart on
     // screen; where they crowd (a renderer's 200-point profile, a 64-cell grid), only those near
@@ -329,8 +317,17 @@ pub(super) fn scene_layer_ui(
     if !model.method.info().uses_majorant {
         return;
     }
+    // On a white square: the handle stands out of the majorant's own thick line.
+    let handles = shown_handles(&majorant_handles, scale, pointer);
     plot_ui.points(
-        Points::new("", shown_handles(&majorant_handles, scale, pointer))
+        Points::new("", handles.clone())
+            .shape(MarkerShape::Square)
+            .filled(true)
+            .radius(look.marker(6.0))
+            .color(Color32::WHITE),
+    );
+    plot_ui.points(
+        Points::new("", handles)
             .shape(MarkerShape::Square)
             .filled(true)
             .radius(look.marker(4.0))

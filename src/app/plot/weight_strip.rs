@@ -136,7 +136,8 @@ pub(super) fn weight_strip_ui(
         }
     }
     // Before the walk's first step: what the strip will show, one weight or one per channel.
-    let spectral = model.method.is_spectral();
+    // One walk carries every channel only on a chromatic scene: a grey one has the one w.
+    let spectral = model.method.is_spectral() && setup.is_chromatic();
     let start_color = if spectral {
         ui.visuals().text_color()
     } else {
@@ -166,6 +167,7 @@ pub(super) fn weight_strip_ui(
     let height = strip_legend_ui(ui, width, height, entries);
     let ui_text_color = ui.visuals().text_color();
     let response = weight_strip_plot(width, height).show(ui, |plot_ui| {
+        let mut labels = Vec::new();
         plot_ui.set_plot_bounds(PlotBounds::from_min_max(
             [-0.02 * length, bottom],
             [1.02 * length, top],
@@ -195,19 +197,18 @@ pub(super) fn weight_strip_ui(
                     .radius(look.marker(3.5)),
             );
             let start = if spectral {
-                "wr = wg = wb = 1 at t = 0: the walk starts with its whole weight in each channel"
+                "wr = wg = wb = 1 at t = 0: the whole weight in each channel"
             } else {
                 "w = 1 at t = 0: the walk starts with its whole weight"
             };
-            plot_ui.text(
-                egui_plot::Text::new(
-                    "start",
-                    egui_plot::PlotPoint::new(0.03 * length, 1.0),
-                    start,
-                )
-                .color(ui_text_color)
-                .anchor(egui::Align2::LEFT_CENTER),
-            );
+            // Painted over the strip on a patch of background, so that no grid line crosses it.
+            labels.push(super::walk_layer::PlotLabel {
+                at: [0.0, 1.0],
+                offset: egui::vec2(12.0, 0.0),
+                text: start.to_owned(),
+                color: ui_text_color,
+                anchor: egui::Align2::LEFT_CENTER,
+            });
         }
         // The current value, ringed as the current event is in the plot above.
         if let Some((_, _, walk)) = weight_steps.last()
@@ -217,7 +218,14 @@ pub(super) fn weight_strip_ui(
         {
             testing_ring_ui(plot_ui, *point, look.marker(6.0));
         }
+        labels
     });
+    super::walk_layer::plot_labels_ui(
+        ui,
+        *response.transform.frame(),
+        &response.transform,
+        &response.inner,
+    );
     explain_strip(ui, response.response.rect);
 }
 
