@@ -254,7 +254,7 @@ impl ComparePanel {
                  for each doubling. It uses the closed-form variance (in parentheses) \
                  where there is one, else the sample's. Free-path samplers also give the distance \
                  of a collision, so they are grouped apart from the estimators of T(L) alone. \
-                 (exp.) is the closed form.",
+                 (exp.) is the closed form. Hover a method's name for what it does.",
             )
             .small(),
         );
@@ -430,9 +430,22 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
     } else {
         ui.visuals().text_color()
     };
+    // What the method is, on hover (the method menu says it too), and why it is biased here.
     let name = ui.label(egui::RichText::new(row.method).color(color).strong());
-    if let Some(why) = &row.why_biased {
-        name.on_hover_text(format!("biased here: {why}"));
+    let summary = nullscope_core::Method::from_name(row.method)
+        .ok()
+        .map(|method| palette::display(method.info().summary));
+    match (&row.why_biased, summary) {
+        (Some(why), Some(summary)) => {
+            name.on_hover_text(format!("{summary}\nbiased here: {why}"));
+        }
+        (Some(why), None) => {
+            name.on_hover_text(format!("biased here: {why}"));
+        }
+        (None, Some(summary)) => {
+            name.on_hover_text(summary);
+        }
+        (None, None) => {}
     }
     if row.efficiency_from == VarianceSource::Unreliable {
         // Not ranked: a sample variance that a few walks carry is no basis for one.

@@ -392,7 +392,7 @@ pub fn method_symbols(method: nullscope_core::Method) -> &'static str {
         }
         Method::WeightedDelta => {
             "A tentative collision lies −ln(1−v)/μmaj further on; u in [0, 1) picks real with \
-             probability |μt|/(|μt|+|μn|), μn = μmaj − μt, and the weight w is multiplied by \
+             probability |μt|/(|μt|+|μn|), μn = μmaj − μt (negative where μmaj < μt), and w is multiplied by \
              ±(|μt|+|μn|)/μmaj, the sign of the branch's μ. Where μmaj bounds μt, w stays 1."
         }
         Method::Decomposition => {

@@ -307,67 +307,74 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                 .wrap(),
             );
             let bars_height = ui.available_height().max(60.0);
-            probability_plot([side_width, bars_height]).show(ui, |plot_ui| {
-                let bar_top = exact
-                    .iter()
-                    .copied()
-                    .chain(
-                        estimates
-                            .iter()
-                            .flatten()
-                            .map(|(value, error)| value + error),
-                    )
-                    .fold(0.05, f64::max)
-                    * 1.35;
-                // A little below 0, so that the 0 tick's label is not cut by the frame.
-                plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                    [-0.6, -0.04 * bar_top],
-                    [5.6, bar_top],
-                ));
-                let mut bars = Vec::new();
-                for channel in 0..3 {
-                    let x = 2.0 * channel as f64;
-                    let color = palette::channel(channel);
-                    bars.push(
-                        Bar::new(x + 0.9, exact[channel])
-                            .width(0.8)
-                            .fill(color.gamma_multiply(0.35))
-                            .name(format!(
-                                "exact T(L), {}",
-                                super::plot::CHANNEL_WORDS[channel]
-                            )),
-                    );
-                    if let Some(estimates) = &estimates {
-                        let (value, error) = estimates[channel];
-                        bars.push(
-                            Bar::new(x, value)
-                                .width(0.8)
-                                .fill(color.gamma_multiply(0.8))
-                                .name(estimate_name),
-                        );
-                        if error > 0.0 {
-                            plot_ui.line(
-                                Line::new(
-                                    "",
-                                    vec![[x, value - 2.0 * error], [x, value + 2.0 * error]],
-                                )
-                                .color(palette::EXACT)
-                                .width(look.line(2.0)),
-                            );
-                        }
-                    }
-                    plot_ui.text(
-                        egui_plot::Text::new(
-                            "",
-                            egui_plot::PlotPoint::new(x + 0.45, bar_top * 0.97),
-                            CHANNEL_NAMES[channel],
+            probability_plot([side_width, bars_height])
+                // A short plot has no room for its rotated title: the note above names it.
+                .y_axis_label(if bars_height < 110.0 {
+                    ""
+                } else {
+                    "probability"
+                })
+                .show(ui, |plot_ui| {
+                    let bar_top = exact
+                        .iter()
+                        .copied()
+                        .chain(
+                            estimates
+                                .iter()
+                                .flatten()
+                                .map(|(value, error)| value + error),
                         )
-                        .color(color)
-                        .anchor(egui::Align2::CENTER_TOP),
-                    );
-                }
-                plot_ui.bar_chart(BarChart::new("", bars));
-            });
+                        .fold(0.05, f64::max)
+                        * 1.35;
+                    // A little below 0, so that the 0 tick's label is not cut by the frame.
+                    plot_ui.set_plot_bounds(PlotBounds::from_min_max(
+                        [-0.6, -0.04 * bar_top],
+                        [5.6, bar_top],
+                    ));
+                    let mut bars = Vec::new();
+                    for channel in 0..3 {
+                        let x = 2.0 * channel as f64;
+                        let color = palette::channel(channel);
+                        bars.push(
+                            Bar::new(x + 0.9, exact[channel])
+                                .width(0.8)
+                                .fill(color.gamma_multiply(0.35))
+                                .name(format!(
+                                    "exact T(L), {}",
+                                    super::plot::CHANNEL_WORDS[channel]
+                                )),
+                        );
+                        if let Some(estimates) = &estimates {
+                            let (value, error) = estimates[channel];
+                            bars.push(
+                                Bar::new(x, value)
+                                    .width(0.8)
+                                    .fill(color.gamma_multiply(0.8))
+                                    .name(estimate_name),
+                            );
+                            if error > 0.0 {
+                                plot_ui.line(
+                                    Line::new(
+                                        "",
+                                        vec![[x, value - 2.0 * error], [x, value + 2.0 * error]],
+                                    )
+                                    .color(palette::EXACT)
+                                    .width(look.line(2.0)),
+                                );
+                            }
+                        }
+                        plot_ui.text(
+                            egui_plot::Text::new(
+                                "",
+                                egui_plot::PlotPoint::new(x + 0.45, bar_top * 0.97),
+                                CHANNEL_NAMES[channel],
+                            )
+                            .color(color)
+                            .anchor(egui::Align2::CENTER_TOP),
+                        );
+                    }
+                    plot_ui.bar_chart(BarChart::new("", bars));
+                });
         });
     });
 }

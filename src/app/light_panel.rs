@@ -138,7 +138,8 @@ fn light_panel_ui(
         ui,
         vec![
             (
-                "integrand T·μs·f (what L_ss sums)".to_owned(),
+                "integrand T·μs·f (what L_ss sums; μs scattering, f = I/(4πr²) the light arriving)"
+                    .to_owned(),
                 palette::EXACT,
                 Glyph::Line,
                 None,
@@ -150,7 +151,7 @@ fn light_panel_ui(
                 None,
             ),
             (
-                "equiangular pdf, proportional to 1/r²".to_owned(),
+                "equiangular pdf, proportional to 1/r² (r: distance to the light)".to_owned(),
                 palette::LIGHT,
                 Glyph::Line,
                 None,
@@ -185,7 +186,7 @@ fn light_panel_ui(
             ));
             plot_ui.line(
                 Line::new(
-                    "integrand T·μs·f (what L_ss sums)",
+                    "integrand T·μs·f (what L_ss sums; μs scattering, f = I/(4πr²) the light arriving)",
                     curves.integrand.clone(),
                 )
                 .color(palette::EXACT)
@@ -198,7 +199,7 @@ fn light_panel_ui(
             );
             plot_ui.line(
                 Line::new(
-                    "equiangular pdf, proportional to 1/r²",
+                    "equiangular pdf, proportional to 1/r² (r: distance to the light)",
                     curves.equiangular.clone(),
                 )
                 .color(palette::LIGHT)

@@ -18,9 +18,12 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
                 event.t
             )
         } else if testing {
+            // Where it is drawn, and why there: the height the uniform number u gives it.
             format!(
-                "Tentative collision {index} at t = {:.3}: testing...",
-                event.t
+                "Tentative collision {index} at t = {:.3}, drawn at height {} = {}: testing...",
+                event.t,
+                palette::display(model.method.info().decision.height),
+                nullscope_core::describe::number(event.height.unwrap_or(0.0))
             )
         } else {
             palette::display(&model.method.info().caption(index, event))
@@ -48,11 +51,16 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
             .to_owned()
     } else if model.runnable() && model.method.info().uses_majorant {
         // The height the method draws (u·μmaj; decomposition's μc + u·μmaj,r) decides.
+        let height = palette::display(model.method.info().decision.height);
+        let height = if height.contains("μmaj,r") {
+            format!("{height} (μmaj,r = μmaj − μc)")
+        } else {
+            height
+        };
         format!(
             "The photon starts at t = 0. A tentative collision is drawn at its t and at height \
-             {} (u uniform in [0, 1)): real below μt, null above. Space plays or pauses, the \
+             {height} (u uniform in [0, 1)): real below μt, null above. Space plays or pauses, the \
              right arrow steps, N a new walk.",
-            palette::display(model.method.info().decision.height)
         )
     } else if model.runnable()
         && !model

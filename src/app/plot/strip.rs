@@ -240,7 +240,22 @@ pub(super) fn strip_ui(
     );
     if let Some(light) = &light {
         // In full where the row has room, else shorter: the glossary says what t_l and D are.
-        let room = rect.right() - x - 13.0;
+        // The fictitious particles' entry after it keeps room for its shortest form.
+        let fictitious_room = if fictitious {
+            painter
+                .layout_no_wrap(
+                    "fictitious particles".to_owned(),
+                    font.clone(),
+                    Color32::BLACK,
+                )
+                .size()
+                .x
+                + 13.0
+                + 18.0
+        } else {
+            0.0
+        };
+        let room = rect.right() - x - 13.0 - fictitious_room;
         let text = [
             format!(
                 "point light beside t = t_l = {:.2}, at distance D = {:.3} off the ray (drag it)",

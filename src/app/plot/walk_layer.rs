@@ -49,15 +49,19 @@ pub(super) fn walk_layer_ui(
         }
     }
 
-    // The photon, on the axis (at t = 0 before the walk's first event), under the events: a
+    // The photon, at the axis (at t = 0 before the walk's first event), under the events: a
     // collision drawn near the axis stays visible on top of it.
     if animation.result.is_some() {
         plot_ui.points(
-            Points::new("", vec![[animation.photon_t(), 0.0]])
-                .shape(MarkerShape::Up)
-                .filled(true)
-                .radius(look.marker(8.0))
-                .color(Color32::BLACK),
+            // In the margin under μ = 0, where no event is drawn, half over the axis.
+            Points::new(
+                "",
+                vec![[animation.photon_t(), 0.5 * plot_ui.plot_bounds().min()[1]]],
+            )
+            .shape(MarkerShape::Up)
+            .filled(true)
+            .radius(look.marker(8.0))
+            .color(Color32::BLACK),
         );
     }
     let mut labels = Vec::new();

@@ -43,8 +43,8 @@ pub(super) const TERM: EventSpec = EventSpec::new(
     EventKind::Evaluation,
     "term point x_k",
     "the next term's point x_k, drawn with density μ̄/τ̄ (τ̄ = ∫μ̄): the series' k-th term W_k = \
-     W_(k−1) · τ̄(1 − μt/μ̄)/k there, and the estimate w adds e^(−τ̄)·W_k / P(reach k), P(reach k) \
-     the chance that the roulette let the series reach term k",
+     W_(k−1) · τ̄(1 − μt/μ̄)/k there, and the estimate adds w = e^(−τ̄)·W_k / P(reach k), P(reach \
+     k) the chance that the roulette let the series reach term k",
 );
 
 /// The events of the power-series estimators that sum terms.
