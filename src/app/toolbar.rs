@@ -58,9 +58,29 @@ pub fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut PlotP
     }
 }
 
-/// The width, in points, of the toolbar's commands after the method and scene's name (File,
-/// View, Undo, Redo, Compare, Sweep, A/B, Glossary and their separators).
-const TOOLBAR_COMMANDS_WIDTH: f32 = 520.0;
+/// The width, in points, of the compact toolbar's commands after the method and scene's name
+/// (File, View, Undo, Redo, Compare, Sweep, A/B, Glossary and their separators), as this style
+/// lays them out, with a few points to spare.
+fn commands_width(ui: &egui::Ui) -> f32 {
+    let font = egui::TextStyle::Button.resolve(ui.style());
+    let spacing = ui.spacing();
+    let buttons: f32 = [
+        "File", "View", "Undo", "Redo", "Compare", "Sweep", "A/B", "Glossary",
+    ]
+    .iter()
+    .map(|text| {
+        ui.painter()
+            .layout_no_wrap((*text).to_owned(), font.clone(), egui::Color32::BLACK)
+            .size()
+            .x
+            + 2.0 * spacing.button_padding.x
+            + spacing.item_spacing.x
+    })
+    .sum();
+    // Three separators (each its own width and the spacing on either side).
+    let separators = 3.0 * (2.0 * spacing.item_spacing.x + 6.0);
+    buttons + separators + 12.0
+}
 
 /// The toolbar; `windows` are the open flags of the comparison, the sweep and the glossary.
 pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4]) {
@@ -68,7 +88,11 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
     // One row at the default zoom on a 1280-point-wide window (the notice is in the status bar);
     // wrapped at a projector's zoom rather than run off the window.
     ui.horizontal_wrapped(|ui| {
-        ui.heading("nullscope");
+        // The app's name where the row has room; a compact row gives it to the scene's name
+        // (the window's title has the app's).
+        if !model.compact {
+            ui.heading("nullscope");
+        }
         // A small window (or a projector's zoom) shows the side panel and the statistics on
         // demand.
         if model.compact && !model.presenter {
@@ -81,11 +105,12 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
         // Without the side panel, the room reads the method and the scene here, in full.
         // Otherwise the side panel's preset box and method menu carry them.
         if model.presenter || (model.compact && !model.show_controls) {
-            // Cut (in full on hover) to what the row's other commands leave, about 520 points,
+            // Cut (in full on hover) to what the row's other commands leave,
             // so that the toolbar stays one row.
             let text = format!("{} on {}", model.method.name(), model.doc().file().name);
+            let commands = commands_width(ui);
             ui.scope(|ui| {
-                ui.set_max_width((ui.available_width() - TOOLBAR_COMMANDS_WIDTH).max(160.0));
+                ui.set_max_width((ui.available_width() - commands).max(160.0));
                 ui.add(egui::Label::new(egui::RichText::new(&text).strong()).truncate())
                     .on_hover_text(text.as_str());
             });
