@@ -534,7 +534,7 @@ impl HistogramPanel {
 
                 // What is drawn, and only that: before any walk, the exact density alone.
                 let mut entries = vec![(
-                    "exact density μt·T".to_owned(),
+                    "exact density μt(t)·T(t), T(t) the transmittance to t".to_owned(),
                     palette::EXACT,
                     Glyph::Line,
                     None,
@@ -621,9 +621,12 @@ impl HistogramPanel {
                         );
                     }
                     plot_ui.line(
-                        Line::new("exact density μt·T", curve)
-                            .color(palette::EXACT)
-                            .width(look.line(2.0)),
+                        Line::new(
+                            "exact density μt(t)·T(t), T(t) the transmittance to t",
+                            curve,
+                        )
+                        .color(palette::EXACT)
+                        .width(look.line(2.0)),
                     );
                 });
                 if !with_residual {

@@ -189,7 +189,7 @@ fn apply(lesson: &Lesson, index: usize, model: &mut Model) {
     };
     model.load_file(
         Ok(step.scene.clone()),
-        &format!("lesson step {}", index + 1),
+        &format!("lesson step {} ({})", index + 1, step.scene.name),
     );
     let mut options = model.doc().options().clone();
     options.settings = step.settings.clone();

@@ -145,7 +145,7 @@ fn light_panel_ui(
                 None,
             ),
             (
-                "free-path pdf μt·T".to_owned(),
+                "free-path pdf μt(t)·T(t)".to_owned(),
                 palette::SIGMA_T,
                 Glyph::Line,
                 None,
@@ -193,7 +193,7 @@ fn light_panel_ui(
                 .width(look.line(3.0)),
             );
             plot_ui.line(
-                Line::new("free-path pdf μt·T", curves.free_path.clone())
+                Line::new("free-path pdf μt(t)·T(t)", curves.free_path.clone())
                     .color(palette::SIGMA_T)
                     .width(look.line(2.0)),
             );

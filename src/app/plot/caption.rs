@@ -22,7 +22,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
             format!(
                 "Tentative collision {index} at t = {:.3}, drawn at height {} = {}: testing...",
                 event.t,
-                palette::display(model.method.info().decision.height),
+                decision_height(model, event.component),
                 nullscope_core::describe::number(event.height.unwrap_or(0.0))
             )
         } else {
@@ -51,12 +51,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
             .to_owned()
     } else if model.runnable() && model.method.info().uses_majorant {
         // The height the method draws (u·μmaj; decomposition's μc + u·μmaj,r) decides.
-        let height = palette::display(model.method.info().decision.height);
-        let height = if height.contains("μmaj,r") {
-            format!("{height} (μmaj,r = μmaj − μc)")
-        } else {
-            height
-        };
+        let height = decision_height(model, None);
         format!(
             "The photon starts at t = 0. A tentative collision is drawn at its t and at height \
              {height} (u uniform in [0, 1)): real below μt, null above. Space plays or pauses, the \
@@ -88,6 +83,20 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         ui.set_min_size(egui::Vec2::new(width, CAPTION_HEIGHT));
         ui.add(egui::Label::new(egui::RichText::new(text).size(15.0)).wrap());
     });
+}
+
+/// The height the method draws a tentative collision at, as the caption names it: `u·μmaj`,
+/// decomposition's `μc + u·μmaj,r` with what `μmaj,r` is, overlapping volumes' `u·μmaj,k` with
+/// the component's number once it is known.
+fn decision_height(model: &Model, component: Option<u32>) -> String {
+    let height = palette::display(model.method.info().decision.height);
+    if height.contains("μmaj,r") {
+        format!("{height} (μmaj,r = μmaj − μc)")
+    } else if let Some(component) = component {
+        height.replace(",k", &format!(",{component}"))
+    } else {
+        height
+    }
 }
 
 /// The caption's height: two lines.

@@ -51,7 +51,7 @@ pub fn gauge_parts(
                     format!("scatter P_s {}", short(p_s)),
                     palette::SCATTERING,
                 ),
-                (p_n, format!("null P_n {}", short(p_n)), palette::NULL),
+                (p_n, format!("null P_n {}", short(p_n)), palette::MAJORANT),
             ],
             marker: marker.clamp(0.0, 1.0),
             marker_label: "u".to_owned(),
@@ -106,7 +106,13 @@ pub fn gauge_parts(
     Some(GaugeParts {
         parts,
         marker: (height / total).clamp(0.0, 1.0),
-        marker_label: palette::display(decision.height),
+        // Overlapping volumes: the component's own number for its k.
+        marker_label: match event.component {
+            Some(component) => {
+                palette::display(decision.height).replace(",k", &format!(",{component}"))
+            }
+            None => palette::display(decision.height),
+        },
     })
 }
 
@@ -168,7 +174,13 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         // A method with no real collision among its events tests none: it weighs them.
         let tests = info.events.iter().any(|spec| spec.kind.is_real());
         // In full, or in fewer lines where the gauge is short (a small plot): never cut.
-        let notes: [&str; 2] = if info.uses_majorant && tests {
+        let spectral = model.method.is_spectral() && model.doc().setup().is_chromatic();
+        let notes: [&str; 2] = if spectral {
+            [
+                "each tentative\ncollision:\nabsorbed,\nscattered\nor null",
+                "absorbed,\nscattered\nor null",
+            ]
+        } else if info.uses_majorant && tests {
             [
                 "each tentative\ncollision's\ntest: real\nbelow μt,\nnull above",
                 "real below\nμt, null\nabove",

@@ -101,7 +101,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
         ));
     }
     entries.push((
-        "the current event (ringed)".to_owned(),
+        "the current event (ringed; filled pale while tested)".to_owned(),
         palette::TESTING,
         Glyph::Hollow(MarkerShape::Circle),
         Term::Tentative,

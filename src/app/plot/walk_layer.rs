@@ -244,7 +244,7 @@ pub(super) fn event_style(kind: EventKind) -> EventStyle {
         EventKind::Absorption => (MarkerShape::Square, 8.0, true),
         EventKind::Scattering => (MarkerShape::Diamond, 8.0, true),
         EventKind::Escape => (MarkerShape::Right, 10.0, true),
-        EventKind::Step => (MarkerShape::Plus, 6.0, false),
+        EventKind::Step => (MarkerShape::Plus, 9.0, false),
         EventKind::ControlSample => (MarkerShape::Diamond, 8.0, true),
         EventKind::Candidate => (MarkerShape::Up, 8.0, true),
         EventKind::LightSample => (MarkerShape::Asterisk, 11.0, true),
