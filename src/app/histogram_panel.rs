@@ -431,7 +431,7 @@ impl HistogramPanel {
         // A short panel (a classroom's 720 rows with a lesson beside) has no room for the strip
         // of differences under the histogram: the histogram takes it all and keeps its own t
         // axis.
-        let with_residual = ui.available_height() >= 250.0;
+        let with_residual = ui.available_height() >= 180.0;
         ui.horizontal_wrapped(|ui| {
             let title = if free_path {
                 "Free-path distances"
