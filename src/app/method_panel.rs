@@ -46,6 +46,11 @@ pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     walk_controls_ui(ui, model);
     ui.label(egui::RichText::new(palette::display(model.method.info().summary)).italics());
     // Its symbols, which the side panel's method section gives where it shows.
+    method_symbols_ui(ui, model);
+}
+
+/// The method's symbols, in one small wrapped paragraph.
+fn method_symbols_ui(ui: &mut egui::Ui, model: &Model) {
     ui.add(
         egui::Label::new(
             egui::RichText::new(palette::display(super::glossary::method_symbols(
@@ -103,15 +108,7 @@ fn method_text_ui(ui: &mut egui::Ui, model: &mut Model, show_log: &mut bool) {
         let info = model.method.info();
         ui.label(egui::RichText::new(palette::display(info.summary)).italics());
         ui.label(egui::RichText::new(super::glossary::method_tags(info).join(" · ")).small());
-        ui.add(
-            egui::Label::new(
-                egui::RichText::new(palette::display(super::glossary::method_symbols(
-                    model.method,
-                )))
-                .small(),
-            )
-            .wrap(),
-        );
+        method_symbols_ui(ui, model);
         if let Err(error) = &model.analysis().check {
             ui.label(
                 egui::RichText::new(palette::display(&format!("cannot run: {error}")))

@@ -18,14 +18,21 @@ pub(crate) fn axis_label(
     mark: egui_plot::GridMark,
     _range: &std::ops::RangeInclusive<f64>,
 ) -> String {
-    let step = mark.step_size.abs();
-    let decimals = (0..=9)
+    format!(
+        "{:.*}",
+        step_decimals(mark.step_size.abs()) as usize,
+        mark.value
+    )
+}
+
+/// The decimals that a grid step of `step` needs (at most 9).
+fn step_decimals(step: f64) -> i32 {
+    (0..=9)
         .find(|&decimals| {
             let scaled = step * 10f64.powi(decimals);
             (scaled - scaled.round()).abs() <= 1e-6 * scaled.max(1.0)
         })
-        .unwrap_or(9) as usize;
-    format!("{:.*}", decimals, mark.value)
+        .unwrap_or(9)
 }
 
 /// [`axis_label`], in powers of ten where fixed decimals would run to more than three (`2e-4`,
@@ -36,12 +43,7 @@ pub(crate) fn compact_axis_label(
     range: &std::ops::RangeInclusive<f64>,
 ) -> String {
     let step = mark.step_size.abs();
-    let decimals = (0..=9)
-        .find(|&decimals| {
-            let scaled = step * 10f64.powi(decimals);
-            (scaled - scaled.round()).abs() <= 1e-6 * scaled.max(1.0)
-        })
-        .unwrap_or(9);
+    let decimals = step_decimals(step);
     let value = (mark.value / step).round() * step;
     if decimals <= 3 || !value.is_finite() {
         return axis_label(mark, range);
