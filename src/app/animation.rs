@@ -9,7 +9,9 @@ use std::collections::VecDeque;
 
 use std::sync::Arc;
 
-use nullscope_core::{Event, Method, Prepared, WalkResult, walk_rng};
+use nullscope_core::check::Trace;
+use nullscope_core::methods::FreePathSample;
+use nullscope_core::{Event, EventKind, Method, Prepared, Setup, WalkResult, walk_rng};
 
 /// Seed of the animated walks (the accumulation uses another).
 pub const ANIMATION_SEED: u64 = 2018;
@@ -41,8 +43,109 @@ pub struct Animation {
     pub phase: f64,
     /// Older walks, newest first.
     pub past: VecDeque<Vec<Event>>,
+    /// A user's walks played in place of the method's own (`nullscope open SCENE --trace`).
+    pub replay: Option<Replay>,
     /// The `(revision, method)` the walk belongs to.
     key: Option<(u64, Method)>,
+}
+
+/// A user's trace, played walk by walk as the app plays its own, with what the scene
+/// contradicts in each event.
+pub struct Replay {
+    /// Where it came from, as the controls name it.
+    pub source: String,
+    /// The trace as read.
+    pub trace: Trace,
+    /// Each walk's events, drawn as the core's (for the scene revision and method of the key).
+    walks: Vec<Vec<Event>>,
+    /// Each walk's events' contradictions, joined into one sentence (`None`: none).
+    flags: Vec<Vec<Option<String>>>,
+    /// Contradictions in all walks.
+    pub contradictions: usize,
+    /// Walks with one at least.
+    pub contradicted_walks: usize,
+}
+
+impl Replay {
+    /// The replay of `trace`, read from `source`; its events are made when the animation syncs.
+    pub fn new(trace: Trace, source: String) -> Self {
+        Self {
+            source,
+            trace,
+            walks: Vec::new(),
+            flags: Vec::new(),
+            contradictions: 0,
+            contradicted_walks: 0,
+        }
+    }
+
+    /// Makes the walks' events and contradictions against `setup`, under `method`'s weight rule.
+    fn prepare(&mut self, setup: &Setup, method: Method) {
+        if setup.is_chromatic() {
+            // A chromatic scene has a μt per channel: the trace is not replayed on it.
+            self.walks.clear();
+            self.flags.clear();
+            self.contradictions = 0;
+            self.contradicted_walks = 0;
+            return;
+        }
+        self.walks = self.trace.events_of(setup);
+        let found = self.trace.contradictions(setup, Some(method));
+        self.flags = self
+            .walks
+            .iter()
+            .map(|events| vec![None; events.len()])
+            .collect();
+        for contradiction in &found {
+            let flag = &mut self.flags[contradiction.walk][contradiction.event];
+            let text = format!("line {}: {}", contradiction.line, contradiction.message);
+            *flag = Some(match flag.take() {
+                Some(before) => format!("{before}; {text}"),
+                None => text,
+            });
+        }
+        self.contradictions = found.len();
+        self.contradicted_walks = self
+            .flags
+            .iter()
+            .filter(|flags| flags.iter().any(Option::is_some))
+            .count();
+    }
+
+    /// Walks in the trace.
+    pub fn walk_count(&self) -> usize {
+        self.trace.walks.len()
+    }
+
+    /// Whether its walks are played: not on a chromatic scene.
+    pub fn is_playing(&self) -> bool {
+        !self.walks.is_empty()
+    }
+
+    /// The result of replayed walk `index`, as the animation's controls read it: its end and
+    /// its weight there.
+    fn result(events: &[Event]) -> WalkResult {
+        let last = events.last();
+        let sample = last
+            .filter(|event| event.kind.is_real() || event.kind == EventKind::Escape)
+            .map(|event| FreePathSample {
+                distance: event.t,
+                weight: event.weight,
+                event: event.kind,
+            });
+        WalkResult {
+            estimate: last
+                .filter(|event| event.kind == EventKind::Escape)
+                .map_or(0.0, |event| event.weight),
+            sample,
+            tentative: events
+                .iter()
+                .filter(|event| event.kind != EventKind::Escape)
+                .count() as u32,
+            lookups: events.len() as u32,
+            capped: false,
+        }
+    }
 }
 
 impl Default for Animation {
@@ -56,6 +159,7 @@ impl Default for Animation {
             revealed: 0,
             phase: 0.0,
             past: VecDeque::new(),
+            replay: None,
             key: None,
         }
     }
@@ -72,6 +176,9 @@ impl Animation {
         self.key = key;
         self.past.clear();
         if let Some(prepared) = runnable {
+            if let Some(replay) = &mut self.replay {
+                replay.prepare(prepared.setup(), method);
+            }
             self.record(prepared);
         } else {
             self.trace.clear();
@@ -80,7 +187,39 @@ impl Animation {
         }
     }
 
+    /// Plays the trace's walks in place of the method's own; `None` goes back to the method's.
+    pub fn set_replay(&mut self, replay: Option<Replay>) {
+        self.replay = replay;
+        self.walk_index = 0;
+        // Re-synced on the next frame: the walk is re-recorded from the replay or the method.
+        self.key = None;
+    }
+
+    /// The contradiction of each event of the walk shown, when it is a replayed one.
+    pub fn flags(&self) -> Option<&[Option<String>]> {
+        let replay = self.replay.as_ref()?;
+        let count = replay.flags.len();
+        (count > 0).then(|| replay.flags[(self.walk_index % count as u64) as usize].as_slice())
+    }
+
+    /// The contradiction of the current event, if the walk is replayed and the scene
+    /// contradicts it.
+    pub fn current_flag(&self) -> Option<&str> {
+        let index = self.revealed.checked_sub(1)?;
+        self.flags()?.get(index)?.as_deref()
+    }
+
     fn record(&mut self, prepared: &Prepared) {
+        if let Some(replay) = &self.replay
+            && !replay.walks.is_empty()
+        {
+            let events = &replay.walks[(self.walk_index % replay.walks.len() as u64) as usize];
+            self.trace = events.clone();
+            self.result = Some(Replay::result(events));
+            self.revealed = 0;
+            self.phase = 0.0;
+            return;
+        }
         let mut rng = walk_rng(ANIMATION_SEED, self.walk_index);
         let mut trace = Vec::new();
         let result = prepared.walk(&mut rng, &mut trace);

@@ -60,6 +60,8 @@ pub enum Term {
     Handle,
     /// Markers of earlier walks.
     EarlierWalks,
+    /// An event of a replayed trace that the scene contradicts.
+    Contradicted,
     /// The frame time.
     Frame,
     /// The accumulation's rate, in total and per core.
@@ -97,6 +99,7 @@ impl Term {
         Self::Light,
         Self::Handle,
         Self::EarlierWalks,
+        Self::Contradicted,
         Self::Paint,
         Self::WalkRate,
         Self::Frame,
@@ -131,6 +134,7 @@ impl Term {
             Self::Light => "point light (star)",
             Self::Handle => "drag handle (square)",
             Self::EarlierWalks => "earlier walks, faded",
+            Self::Contradicted => "contradicted by the scene (red cross)",
             Self::Frame => "frame",
             Self::WalkRate => "walks/s",
             Self::Paint => "Freehand paint",
@@ -248,6 +252,13 @@ impl Term {
             Self::Handle => {
                 "A drag handle: a square on the majorant or a dot on μt; drag it to edit. Handles \
                  show only where they can be told apart (hover, or fewer points)."
+            }
+            Self::Contradicted => {
+                "A red cross on an event of a replayed trace (nullscope open SCENE --trace): the \
+                 scene contradicts what the user's code recorded there: a μt other than the \
+                 scene's (a lookup bug), a μmaj below μt, a decision its u makes impossible, a t \
+                 off the ray or behind the event before, a weight off the method's rule, or an \
+                 event after the walk ended. The caption says which."
             }
             Self::EarlierWalks => {
                 "Earlier walks, faded: the collisions of the last few walks, paler with age, so \

@@ -205,6 +205,46 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
             model.reset_walks();
         }
     });
+    let mut back_to_method = false;
+    if let Some(replay) = &model.animation.replay {
+        let count = replay.walk_count();
+        if !replay.is_playing() {
+            ui.label(
+                egui::RichText::new(format!(
+                    "{} is not replayed on a chromatic scene (its μt differs by channel): the \
+                     animation shows the method's own walks.",
+                    replay.source
+                ))
+                .color(crate::app::palette::WARNING),
+            );
+        } else {
+            ui.label(
+                egui::RichText::new(format!(
+                    "Replaying {}: walk {} of its {count}. The scene contradicts {} event(s) in {} \
+                 walk(s) (red crosses).",
+                    replay.source,
+                    model.animation.walk_index % count as u64 + 1,
+                    replay.contradictions,
+                    replay.contradicted_walks,
+                ))
+                .color(if replay.contradictions > 0 {
+                    crate::app::palette::WARNING
+                } else {
+                    ui.visuals().text_color()
+                }),
+            );
+        }
+        back_to_method = ui
+            .button("Back to the method's own walks")
+            .on_hover_text("Stop replaying the trace; the animation draws the method's walks again")
+            .clicked();
+    }
+    if back_to_method {
+        model.animation.set_replay(None);
+        model.notice = Some(crate::app::model::Notice::info(
+            "the trace's replay ended: the animation shows the method's own walks",
+        ));
+    }
     ui.label(
         egui::RichText::new(format!(
             "walk #{} of the animation (apart from those accumulated): {} of its {} events \

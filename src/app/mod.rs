@@ -338,6 +338,15 @@ impl NullscopeApp {
         if startup.run_many {
             model.set_accumulate(true);
         }
+        if let Some((trace, source)) = &startup.replay {
+            model
+                .animation
+                .set_replay(Some(animation::Replay::new(trace.clone(), source.clone())));
+            model.notice = Some(Notice::info(format!(
+                "replaying {source} ({} walks)",
+                trace.walks.len()
+            )));
+        }
         if startup.compare {
             self.compare_panel.open = true;
             self.compare_panel.start(&self.model);

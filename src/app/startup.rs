@@ -50,6 +50,9 @@ pub struct Startup {
     pub view: StartView,
     /// Worker threads for run-many (`nullscope open --workers`); `None`: one per core.
     pub workers: Option<usize>,
+    /// A user's trace to replay in the animation (`nullscope open SCENE --trace`), with where it
+    /// came from.
+    pub replay: Option<(nullscope_core::check::Trace, String)>,
 }
 
 /// The projector's settings the app starts with (`nullscope open --presenter --high-contrast

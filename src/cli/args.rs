@@ -44,6 +44,50 @@ pub enum Command {
     /// Print the shareable link of a scene (and a method): `nullscope open 'LINK'` opens it,
     /// and so does the web build at `--base`.
     Link(LinkArgs),
+    /// Judge another tracker's samples against the scene's exact answer, and name the bug when
+    /// they fail: exit status 0 on pass, 3 on fail.
+    Check(CheckArgs),
+}
+
+/// What `--quantity` names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum QuantityArg {
+    /// `T(L)`, the transmittance of the ray.
+    Transmittance,
+    /// `L_ss`, the light scattered once (scenes with a light).
+    Lss,
+}
+
+/// Arguments of `nullscope check`.
+#[derive(Debug, clap::Args)]
+pub struct CheckArgs {
+    /// The scene file (.json, .ron or a .csv of `t,μ` rows).
+    pub scene: PathBuf,
+    /// The samples: `distance,weight,event` rows, `walk,distance,weight_r,weight_g,weight_b,event`
+    /// rows for a chromatic medium, or one `estimate` per row (the forms `nullscope run
+    /// --samples` writes).
+    #[arg(required_unless_present_any = ["grade", "trace"])]
+    pub samples: Option<PathBuf>,
+    /// Check every .csv file in a folder, one row per file.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["samples", "trace"])]
+    pub grade: Option<PathBuf>,
+    /// Check a trace of walks, event by event (`walk,t,event[,u,sigma_maj,sigma_t,weight]` CSV,
+    /// or JSON lines): every event that the scene contradicts.
+    #[arg(long, value_name = "TRACE", conflicts_with = "samples")]
+    pub trace: Option<PathBuf>,
+    /// What `estimate` rows estimate (default: the method's quantity, else transmittance).
+    #[arg(long, value_enum)]
+    pub quantity: Option<QuantityArg>,
+    /// The method the samples follow: their variance is checked against its closed form.
+    #[arg(long, short)]
+    pub method: Option<String>,
+    /// A renderer's majorant segments (a CSV of `t_min,t_max,sigma_maj` rows) in place of the
+    /// scene's majorant.
+    #[arg(long, value_name = "SEGMENTS.csv")]
+    pub majorant: Option<PathBuf>,
+    /// Print exactly one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `nullscope sweep`.
@@ -142,6 +186,10 @@ pub struct OpenArgs {
     /// for slides from a script.
     #[arg(long, value_name = "OUT.png")]
     pub export_png: Option<PathBuf>,
+    /// Replay a trace of walks (`walk,t,event[,u,sigma_maj,sigma_t,weight]` CSV, or JSON
+    /// lines) in the animation, with what the scene contradicts marked.
+    #[arg(long, value_name = "TRACE")]
+    pub trace: Option<PathBuf>,
     /// Seconds before `--export-png` takes its picture.
     #[arg(long, default_value_t = 3.0, value_name = "SECONDS")]
     pub after: f64,
@@ -279,7 +327,9 @@ pub struct RunArgs {
     /// Print exactly one JSON object.
     #[arg(long)]
     pub json: bool,
-    /// Write one CSV row per walk, `distance,weight,event` (free-path methods).
+    /// Write one CSV row per walk: `distance,weight,event` for a free-path method
+    /// (`walk,distance,weight_r,weight_g,weight_b,event` on chromatic media), `estimate` for the
+    /// others; `nullscope check` reads both.
     #[arg(long, value_name = "FILE.csv")]
     pub samples: Option<PathBuf>,
     /// A renderer's majorant segments (a CSV of `t_min,t_max,sigma_maj` rows) in place of the

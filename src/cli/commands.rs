@@ -13,12 +13,14 @@ use nullscope_core::scene::{Preset, Scene, SceneFile};
 use nullscope_core::stats::{RunControl, Sample, SampleSink};
 
 use super::args::{
-    BenchArgs, CompareArgs, LessonArgs, LinkArgs, MAX_THREADS, OpenArgs, RunArgs, SweepArgs,
-    method_arg,
+    BenchArgs, CheckArgs, CompareArgs, LessonArgs, LinkArgs, MAX_THREADS, OpenArgs, QuantityArg,
+    RunArgs, SweepArgs, method_arg,
 };
-use super::error::{CliError, EXIT_INTERRUPTED};
+use super::error::{CliError, EXIT_CHECK_FAILED, EXIT_INTERRUPTED};
 use super::progress::{Progress, interrupt_flag};
-use super::text::{compare_text, report_text, sweep_text};
+use super::text::{
+    GradeRow, check_text, compare_text, grade_text, report_text, sweep_text, trace_text,
+};
 
 /// `nullscope` with no command: the app on the restored state.
 #[cfg(feature = "gui")]
@@ -57,7 +59,21 @@ pub fn link(args: &LinkArgs) -> Result<(), CliError> {
 #[cfg(feature = "gui")]
 pub fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
     use crate::app::Startup;
-    let startup = args.startup()?;
+    let mut startup = args.startup()?;
+    if let Some(path) = &args.trace {
+        let trace = std::fs::read_to_string(path)
+            .map_err(|error| format!("cannot read it: {error}"))
+            .and_then(|text| {
+                nullscope_core::check::Trace::parse(&text).map_err(|error| error.to_string())
+            })
+            .map_err(|error| CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display())))?;
+        // The file's name: the controls and the notice have room for it, not for a path.
+        let name = path.file_name().map_or_else(
+            || path.display().to_string(),
+            |name| name.to_string_lossy().into_owned(),
+        );
+        startup.replay = Some((trace, name));
+    }
     let path = std::path::Path::new(&args.scene);
     // A shared link (`nullscope:#scene=1.…`, or a web address with that fragment).
     if args.scene.contains(nullscope_core::link::LINK_KEY) && !path.exists() {
@@ -202,12 +218,6 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             "--walks: must be at least 1"
         )));
     }
-    if args.samples.is_some() && method.info().family != Family::FreePath {
-        return Err(CliError::bad_input(anyhow::anyhow!(
-            "--samples: method `{method}` estimates transmittance and samples no distance; use a \
-             free-path method"
-        )));
-    }
     let options = RunOptions {
         cap: args.cap,
         allow_bias: args.allow_bias,
@@ -218,7 +228,9 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             let file = File::create(path)
                 .with_context(|| format!("{}: cannot create the samples file", path.display()))?;
             let mut writer = BufWriter::new(file);
-            let header = if scene.is_chromatic() {
+            let header = if method.info().family != Family::FreePath {
+                "estimate"
+            } else if scene.is_chromatic() {
                 "walk,distance,weight_r,weight_g,weight_b,event"
             } else {
                 "distance,weight,event"
@@ -255,6 +267,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
                 sample.weights[2],
                 sample.event.name()
             ),
+            Sample::Estimate(estimate) => writeln!(writer, "{estimate}"),
         };
         if let Err(error) = written {
             write_error = Some(error);
@@ -411,6 +424,136 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
         );
     } else {
         print!("{}", sweep_text(&sweep));
+    }
+    Ok(())
+}
+
+/// `nullscope check`: one samples file against the scene, or with `--grade` every CSV of a
+/// folder.
+pub fn check(args: &CheckArgs) -> Result<(), CliError> {
+    use nullscope_core::check::{
+        CheckOptions, Quantity, Samples, Trace, Verdict, check_samples, check_trace,
+    };
+    let scene_path = args.scene.display().to_string();
+    let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
+        .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error:#}")))?;
+    let options = CheckOptions {
+        quantity: args.quantity.map(|quantity| match quantity {
+            QuantityArg::Transmittance => Quantity::Transmittance,
+            QuantityArg::Lss => Quantity::SingleScattering,
+        }),
+        method: args.method.as_deref().map(method_arg).transpose()?,
+        run: RunOptions {
+            allow_bias: true,
+            ..RunOptions::default()
+        },
+    };
+    let check_file =
+        |path: &std::path::Path| -> Result<nullscope_core::check::CheckReport, String> {
+            let text = std::fs::read_to_string(path)
+                .map_err(|error| format!("cannot read it: {error}"))?;
+            let samples = Samples::parse(&text).map_err(|error| error.to_string())?;
+            check_samples(&scene, &samples, &options).map_err(|error| error.to_string())
+        };
+    if let Some(path) = &args.trace {
+        let report = std::fs::read_to_string(path)
+            .map_err(|error| format!("cannot read it: {error}"))
+            .and_then(|text| Trace::parse(&text).map_err(|error| error.to_string()))
+            .and_then(|trace| {
+                check_trace(&scene, &trace, &options).map_err(|error| error.to_string())
+            })
+            .map_err(|error| CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display())))?;
+        if args.json {
+            println!(
+                "{}",
+                serde_json::to_string(&report).context("formatting the report")?
+            );
+        } else {
+            print!("{}", trace_text(&report));
+        }
+        if report.verdict == Verdict::Fail {
+            return Err(CliError {
+                status: EXIT_CHECK_FAILED,
+                error: anyhow::anyhow!(
+                    "{}: the scene contradicts {} event(s)",
+                    path.display(),
+                    report.contradictions.len()
+                ),
+            });
+        }
+        return Ok(());
+    }
+    if let Some(folder) = &args.grade {
+        let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(folder)
+            .with_context(|| format!("{}: cannot read the folder", folder.display()))
+            .map_err(CliError::bad_input)?
+            .filter_map(|entry| entry.ok().map(|entry| entry.path()))
+            .filter(|path| {
+                path.extension()
+                    .is_some_and(|extension| extension.eq_ignore_ascii_case("csv"))
+            })
+            .collect();
+        files.sort();
+        if files.is_empty() {
+            return Err(CliError::bad_input(anyhow::anyhow!(
+                "{}: no .csv file to grade",
+                folder.display()
+            )));
+        }
+        let rows: Vec<GradeRow> = files
+            .iter()
+            .map(|path| GradeRow {
+                file: path
+                    .file_name()
+                    .map_or_else(String::new, |name| name.to_string_lossy().into_owned()),
+                result: check_file(path),
+            })
+            .collect();
+        if args.json {
+            let table: Vec<serde_json::Value> = rows.iter().map(GradeRow::to_json).collect();
+            println!(
+                "{}",
+                serde_json::to_string(&serde_json::json!({ "files": table }))
+                    .context("formatting the grades")?
+            );
+        } else {
+            print!("{}", grade_text(&rows));
+        }
+        let failed = rows.iter().filter(|row| !row.passed()).count();
+        if failed > 0 {
+            return Err(CliError {
+                status: EXIT_CHECK_FAILED,
+                error: anyhow::anyhow!("{failed} of {} file(s) fail", rows.len()),
+            });
+        }
+        return Ok(());
+    }
+    let Some(path) = &args.samples else {
+        return Err(CliError::bad_input(anyhow::anyhow!(
+            "give a samples file, or --grade DIR"
+        )));
+    };
+    let report = check_file(path)
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display())))?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&report).context("formatting the report")?
+        );
+    } else {
+        print!("{}", check_text(&report));
+    }
+    if report.verdict == Verdict::Fail {
+        let failed = report.checks.iter().filter(|check| !check.passed).count();
+        return Err(CliError {
+            status: EXIT_CHECK_FAILED,
+            error: anyhow::anyhow!(
+                "{}: {failed} of {} check(s) fail",
+                path.display(),
+                report.checks.len()
+            ),
+        });
     }
     Ok(())
 }

@@ -7,6 +7,10 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 /// Exit status when a file cannot be written (or another failure that is not the input's).
 pub const EXIT_FAILURE: u8 = 1;
 
+/// Exit status of `nullscope check` when the samples fail a check (or, with `--grade`, when
+/// a file fails).
+pub const EXIT_CHECK_FAILED: u8 = 3;
+
 /// Exit status of a run stopped by Ctrl-C, after its partial result is printed.
 pub const EXIT_INTERRUPTED: u8 = 130;
 

@@ -1,6 +1,6 @@
 #![forbid(unsafe_code)]
-//! The command line: `nullscope run`, `methods`, `bench`, `open`, `lesson`, `compare`, `sweep`
-//! and `link`, and with no arguments the app. Its arguments are `args.rs`'s, the commands
+//! The command line: `nullscope run`, `methods`, `bench`, `open`, `lesson`, `compare`, `sweep`,
+//! `link` and `check`, and with no arguments the app. Its arguments are `args.rs`'s, the commands
 //! `commands.rs`'s, their text output `text.rs`'s, the progress bar and Ctrl-C `progress.rs`'s,
 //! and the exit statuses `error.rs`'s.
 
@@ -15,12 +15,14 @@ use std::process::ExitCode;
 use clap::FromArgMatches;
 
 pub use args::{
-    BenchArgs, Cli, Command, CompareArgs, LessonArgs, LinkArgs, MAX_THREADS, OpenArgs, RunArgs,
-    SweepArgs, command, method_settings_args,
+    BenchArgs, CheckArgs, Cli, Command, CompareArgs, LessonArgs, LinkArgs, MAX_THREADS, OpenArgs,
+    RunArgs, SweepArgs, command, method_settings_args,
 };
-pub use commands::{bench, compare, link, run, sweep};
-pub use error::{CliError, EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED};
-pub use text::{compare_text, methods_text, report_text, sweep_text};
+pub use commands::{bench, check, compare, link, run, sweep};
+pub use error::{CliError, EXIT_BAD_INPUT, EXIT_CHECK_FAILED, EXIT_FAILURE, EXIT_INTERRUPTED};
+pub use text::{
+    check_text, compare_text, grade_text, methods_text, report_text, sweep_text, trace_text,
+};
 
 use args::method_settings;
 use commands::{open_app, open_lesson, open_scene};
@@ -46,6 +48,7 @@ pub fn main() -> ExitCode {
         Some(Command::Compare(args)) => compare(&args),
         Some(Command::Sweep(args)) => sweep(&args),
         Some(Command::Link(args)) => link(&args),
+        Some(Command::Check(args)) => check(&args),
         None => open_app(),
     };
     match result {

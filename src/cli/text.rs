@@ -354,3 +354,203 @@ fn grey_report_text(report: &Report) -> String {
         report.seconds,
     )
 }
+
+/// One row of `nullscope check --grade`: a file and what checking it gave.
+pub struct GradeRow {
+    /// The file's name.
+    pub file: String,
+    /// Its report, or why it could not be checked.
+    pub result: Result<nullscope_core::check::CheckReport, String>,
+}
+
+impl GradeRow {
+    /// Whether the file passed.
+    pub fn passed(&self) -> bool {
+        self.result
+            .as_ref()
+            .is_ok_and(|report| report.verdict == nullscope_core::check::Verdict::Pass)
+    }
+
+    /// The verdict: `pass`, `fail`, or `error` for a file that could not be checked.
+    fn verdict(&self) -> &'static str {
+        match &self.result {
+            Ok(_) if self.passed() => "pass",
+            Ok(_) => "fail",
+            Err(_) => "error",
+        }
+    }
+
+    /// The first failing check, with its channel.
+    fn failing(&self) -> Option<String> {
+        let report = self.result.as_ref().ok()?;
+        let check = report.checks.iter().find(|check| !check.passed)?;
+        Some(match check.channel {
+            Some(channel) => format!("{} ({channel})", check.name),
+            None => check.name.clone(),
+        })
+    }
+
+    /// The diagnosis, or the error.
+    fn diagnosis(&self) -> Option<String> {
+        match &self.result {
+            Err(error) => Some(error.clone()),
+            Ok(report) => report.diagnosis.as_ref().map(|fit| {
+                if fit.fits {
+                    fit.name.clone()
+                } else {
+                    "no common bug fits".to_owned()
+                }
+            }),
+        }
+    }
+
+    /// The row as `--json` gives it.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "file": self.file,
+            "verdict": self.verdict(),
+            "failing_check": self.failing(),
+            "diagnosis": self.diagnosis(),
+            "report": self.result.as_ref().ok(),
+        })
+    }
+}
+
+/// The table of `nullscope check --grade`.
+pub fn grade_text(rows: &[GradeRow]) -> String {
+    let width = rows
+        .iter()
+        .map(|row| row.file.len())
+        .max()
+        .unwrap_or(4)
+        .max(4);
+    let mut text = format!("{:width$}  verdict  failing check / diagnosis\n", "file");
+    for row in rows {
+        let mut detail = row.failing().unwrap_or_default();
+        if let Some(diagnosis) = row.diagnosis() {
+            if !detail.is_empty() {
+                detail.push_str(" / ");
+            }
+            detail.push_str(&diagnosis);
+        }
+        text.push_str(&format!(
+            "{:width$}  {:7}  {detail}\n",
+            row.file,
+            row.verdict()
+        ));
+    }
+    let passed = rows.iter().filter(|row| row.passed()).count();
+    text.push_str(&format!("{passed} of {} file(s) pass\n", rows.len()));
+    text
+}
+
+/// The human-readable form of a check's report: each check, its statistic and bound, the
+/// verdict, and the diagnosis of a failure.
+pub fn check_text(report: &nullscope_core::check::CheckReport) -> String {
+    use nullscope_core::check::Verdict;
+    let mut text = format!(
+        "{} walks ({}), estimating {}\n",
+        report.walks,
+        report.form,
+        match report.quantity {
+            nullscope_core::check::Quantity::Transmittance => "T(L)",
+            nullscope_core::check::Quantity::SingleScattering => "L_ss",
+        }
+    );
+    for check in &report.checks {
+        let channel = check
+            .channel
+            .map(|channel| format!(" [{channel}]"))
+            .unwrap_or_default();
+        let verdict = if check.passed { "pass" } else { "FAIL" };
+        let relation = if check.passed { "≤" } else { ">" };
+        let detail = match (check.observed, check.exact) {
+            (Some(observed), Some(exact)) => format!(
+                "{observed:.6} against exact {exact:.6}: {:.2} standard errors off, {relation} {}",
+                check.statistic, check.bound
+            ),
+            _ if check.statistic.fract() == 0.0 && check.bound.fract() == 0.0 => format!(
+                "{} = {} {relation} {}",
+                check.statistic_name, check.statistic, check.bound
+            ),
+            _ => format!(
+                "{} = {:.4} {relation} {:.4}",
+                check.statistic_name, check.statistic, check.bound
+            ),
+        };
+        text.push_str(&format!("  {verdict}  {}{channel}: {detail}\n", check.name));
+    }
+    for warning in &report.warnings {
+        text.push_str(&format!("  note: {warning}\n"));
+    }
+    match report.verdict {
+        Verdict::Pass => text.push_str("verdict: pass\n"),
+        Verdict::Fail => {
+            text.push_str("verdict: fail\n");
+            match &report.diagnosis {
+                Some(fit) if fit.fits => text.push_str(&format!(
+                    "diagnosis: {}: {} (under that bug's distribution every check holds, the \
+                     largest at {:.2} of its bound)\n",
+                    fit.name, fit.explanation, fit.score
+                )),
+                Some(fit) => text.push_str(&format!(
+                    "diagnosis: no common bug fits. The closest is \"{}\", whose checks reach \
+                     {:.1}× their bounds\n",
+                    fit.name, fit.score
+                )),
+                None => {}
+            }
+            let others: Vec<String> = report
+                .alternatives
+                .iter()
+                .skip(1)
+                .take(4)
+                .map(|fit| format!("{} ({:.1}×)", fit.name, fit.score))
+                .collect();
+            if !others.is_empty() {
+                text.push_str(&format!("next closest: {}\n", others.join(", ")));
+            }
+        }
+    }
+    text
+}
+
+/// The most contradictions `nullscope check --trace` lists in its text (`--json` has all).
+const LISTED_CONTRADICTIONS: usize = 20;
+
+/// The human-readable form of a trace's check: the counts by kind, then each contradiction with
+/// its line.
+pub fn trace_text(report: &nullscope_core::check::TraceReport) -> String {
+    let mut text = format!(
+        "{} walk(s), {} event(s): the scene contradicts {}\n",
+        report.walks,
+        report.events,
+        match report.contradictions.len() {
+            0 => "none".to_owned(),
+            count => format!("{count} event(s)"),
+        }
+    );
+    for (kind, count) in &report.counts {
+        text.push_str(&format!("  {count:>6}  {}\n", kind.name()));
+    }
+    for contradiction in report.contradictions.iter().take(LISTED_CONTRADICTIONS) {
+        text.push_str(&format!(
+            "  line {} (walk {}, event {}): {}\n",
+            contradiction.line,
+            contradiction.walk,
+            contradiction.event + 1,
+            contradiction.message
+        ));
+    }
+    if report.contradictions.len() > LISTED_CONTRADICTIONS {
+        text.push_str(&format!(
+            "  … and {} more (--json lists them all)\n",
+            report.contradictions.len() - LISTED_CONTRADICTIONS
+        ));
+    }
+    text.push_str(match report.verdict {
+        nullscope_core::check::Verdict::Pass => "verdict: pass\n",
+        nullscope_core::check::Verdict::Fail => "verdict: fail\n",
+    });
+    text
+}

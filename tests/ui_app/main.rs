@@ -7,5 +7,6 @@ mod files;
 mod harness;
 mod layout;
 mod monkey;
+mod replay;
 mod walks;
 mod windows;

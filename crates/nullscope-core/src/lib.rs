@@ -74,7 +74,7 @@ mod walk;
 pub mod error;
 pub use media::{cells, expression, light, majorant, medium, profile, spectrum};
 pub use numerics::quadrature;
-pub use services::{compare, csv, lesson, link, report, scene, stats, sweep};
+pub use services::{check, compare, csv, lesson, link, report, scene, stats, sweep};
 pub use walk::{describe, exact, methods, trace, walker};
 
 pub use describe::{EventSpec, MethodSettings, OptionKind, OptionSpec};

@@ -121,8 +121,8 @@ fn walks_of_every_method_allocate_nothing_with_traces_off() {
             let mut accumulator =
                 Accumulator::new(setup.media().grey().expect("a grey setup").length(), 64);
             let in_range = allocations_in(|| {
-                run_range(&prepared, 1, 0, WALKS, &mut accumulator, |_, sample| {
-                    black_box(sample);
+                run_range(&prepared, 1, 0, WALKS, &mut accumulator, |_, result| {
+                    black_box(result);
                 });
             });
             assert_eq!(

@@ -76,12 +76,37 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
     } else {
         "This method cannot run on this scene (see the side panel).".to_owned()
     };
+    // A replayed event that the scene contradicts: what is wrong, in place of how it was
+    // decided (the red cross marks it).
+    let flag = (!paint)
+        .then(|| model.animation.current_flag())
+        .flatten()
+        .filter(|_| {
+            !model
+                .animation
+                .current()
+                .is_some_and(|(_, testing)| testing)
+        });
+    let (text, color) = match flag {
+        Some(flag) => (
+            format!(
+                "Event {} of this replayed walk: the scene contradicts it. {flag}",
+                model.animation.revealed
+            ),
+            Some(palette::WARNING),
+        ),
+        None => (text, None),
+    };
     // Wrapped, in a row two lines high whatever it says, so that the plot does not jump as the
     // caption grows and shrinks, and no part of the rule is cut off.
     let width = ui.available_width();
     ui.allocate_ui(egui::Vec2::new(width, CAPTION_HEIGHT), |ui| {
         ui.set_min_size(egui::Vec2::new(width, CAPTION_HEIGHT));
-        ui.add(egui::Label::new(egui::RichText::new(text).size(15.0)).wrap());
+        let mut rich = egui::RichText::new(text).size(15.0);
+        if let Some(color) = color {
+            rich = rich.color(color);
+        }
+        ui.add(egui::Label::new(rich).wrap());
     });
 }
 

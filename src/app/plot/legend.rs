@@ -157,6 +157,14 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
             Term::Handle,
         ));
     }
+    if model.animation.replay.is_some() {
+        entries.push((
+            "contradicted by the scene".to_owned(),
+            palette::WARNING,
+            Glyph::Filled(MarkerShape::Cross),
+            Term::Contradicted,
+        ));
+    }
     if model.show_past_walks {
         entries.push((
             "earlier walks: the same markers, faded".to_owned(),
@@ -317,6 +325,14 @@ fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32, glyph: Gl
                         let arm = Vec2::new(cos, sin) * (radius + 1.0);
                         painter.line_segment([centre - arm, centre + arm], stroke);
                     }
+                    return;
+                }
+                MarkerShape::Cross => {
+                    let stroke = Stroke::new(2.5, color);
+                    let arm = Vec2::splat(radius);
+                    painter.line_segment([centre - arm, centre + arm], stroke);
+                    let arm = Vec2::new(radius, -radius);
+                    painter.line_segment([centre - arm, centre + arm], stroke);
                     return;
                 }
                 MarkerShape::Plus => {

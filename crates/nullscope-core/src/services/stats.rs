@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::media::spectrum::{CHANNELS, Rgb};
-use crate::walk::methods::{FreePathSample, Prepared, Setup, WalkResult, WalkSink};
+use crate::walk::methods::{Family, FreePathSample, Prepared, Setup, WalkResult, WalkSink};
 use crate::walk::methods::{RgbSample, RgbWalk};
 use crate::walk::trace::{EventKind, NoTrace};
 use crate::walk::walker::walk_rng;
@@ -50,15 +50,21 @@ enum Kept {
     None,
     Grey(Vec<(u64, FreePathSample)>),
     Spectral(Vec<(u64, RgbSample)>),
+    /// The walks' estimates, for methods that sample no distance.
+    Estimates(Vec<(u64, f64)>),
 }
 
-/// A free-path sample as a [`SampleSink`] receives it: grey, or with a weight per channel.
+/// A walk's sample as a [`SampleSink`] receives it: a free path, grey or with a weight per
+/// channel, or the estimate of a method that samples no distance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Sample<'a> {
     /// A sample of a grey walk.
     Grey(&'a FreePathSample),
     /// A sample of a walk through a chromatic medium (one walk may give one per channel).
     Spectral(&'a RgbSample),
+    /// The walk's estimate (of `T(L)` or `L_ss`; for chromatic media, the channels' mean), for
+    /// a method that samples no distance.
+    Estimate(f64),
 }
 
 /// How a long run shows progress and is stopped before its end.
@@ -718,7 +724,7 @@ impl Accumulator {
 }
 
 /// Runs walks `first .. first + count` of `method` on one thread into `accumulator`, calling
-/// `on_sample` with each walk's index and free-path sample. No allocation per walk.
+/// `on_walk` with each walk's index and result. No allocation per walk.
 #[inline]
 pub fn run_range(
     prepared: &Prepared,
@@ -726,7 +732,7 @@ pub fn run_range(
     first: u64,
     count: u64,
     accumulator: &mut Accumulator,
-    mut on_sample: impl FnMut(u64, &FreePathSample),
+    mut on_walk: impl FnMut(u64, &WalkResult),
 ) {
     // The estimates are summed about a shift (the first one) and merged into the Welford
     // accumulator once at the end: Welford's update divides per value, on the loop's critical
@@ -734,7 +740,7 @@ pub fn run_range(
     let mut sink = RangeSink {
         shifted: ShiftedSums::default(),
         accumulator,
-        on_sample: &mut on_sample,
+        on_walk: &mut on_walk,
     };
     if !prepared.run_batch(seed, first..first + count, &mut sink) {
         for walk_index in first..first + count {
@@ -766,14 +772,14 @@ pub fn run_range_unkept(
 
 /// [`run_range`] through a chromatic medium: every walk carries all channels
 /// ([`Prepared::walk_rgb`]), `accumulator` (made by [`Accumulator::for_setup`]) takes each
-/// channel's estimates and histogram, and `on_sample` each of a walk's samples.
+/// channel's estimates and histogram, and `on_walk` each walk.
 pub fn run_range_rgb(
     prepared: &Prepared,
     seed: u64,
     first: u64,
     count: u64,
     accumulator: &mut Accumulator,
-    mut on_sample: impl FnMut(u64, &RgbSample),
+    mut on_walk: impl FnMut(u64, &RgbWalk),
 ) {
     let mut shifted = ShiftedSums::default();
     for walk_index in first..first + count {
@@ -781,9 +787,7 @@ pub fn run_range_rgb(
         let walk = prepared.walk_rgb(&mut rng, &mut NoTrace);
         shifted.push(walk.mean_estimate());
         accumulator.push_spectral_all_but_estimate(&walk);
-        for sample in walk.samples.iter().flatten() {
-            on_sample(walk_index, sample);
-        }
+        on_walk(walk_index, &walk);
     }
     accumulator.estimate.merge(&shifted.welford());
 }
@@ -792,17 +796,15 @@ pub fn run_range_rgb(
 struct RangeSink<'a, S> {
     shifted: ShiftedSums,
     accumulator: &'a mut Accumulator,
-    on_sample: &'a mut S,
+    on_walk: &'a mut S,
 }
 
-impl<S: FnMut(u64, &FreePathSample)> WalkSink for RangeSink<'_, S> {
+impl<S: FnMut(u64, &WalkResult)> WalkSink for RangeSink<'_, S> {
     #[inline(always)]
     fn walk_ended(&mut self, walk_index: u64, result: &WalkResult) {
         self.shifted.push(result.estimate);
         self.accumulator.push_all_but_estimate(result);
-        if let Some(sample) = &result.sample {
-            (self.on_sample)(walk_index, sample);
-        }
+        (self.on_walk)(walk_index, result);
     }
 }
 
@@ -978,7 +980,8 @@ pub fn run_parallel(prepared: &Prepared, seed: u64, walks: u64, bins: usize) -> 
     run_parallel_with_samples(prepared, seed, walks, bins, None, RunControl::default())
 }
 
-/// Like [`run_parallel`], hands every free-path sample, in walk order, to `samples`, and shows
+/// Like [`run_parallel`], hands every walk's sample, in walk order, to `samples` (its free-path
+/// samples for a free-path method, its estimate for the others), and shows
 /// progress and stops as `control` says. A stopped run's accumulator holds fewer walks.
 pub fn run_parallel_with_samples(
     prepared: &Prepared,
@@ -990,6 +993,7 @@ pub fn run_parallel_with_samples(
 ) -> Accumulator {
     let setup = prepared.setup();
     let chromatic = setup.is_chromatic();
+    let free_path = prepared.info().family == Family::FreePath;
     let chunk_walks = chunk_walks(prepared);
     let chunks = walks.div_ceil(chunk_walks);
     let done = AtomicU64::new(0);
@@ -1014,17 +1018,37 @@ pub fn run_parallel_with_samples(
                 let count = chunk_walks.min(walks - first);
                 let mut accumulator = Accumulator::for_setup(setup, bins);
                 let kept = match (chromatic, keep_samples) {
+                    (_, true) if !free_path => {
+                        let mut kept = Vec::with_capacity(count as usize);
+                        if chromatic {
+                            run_range_rgb(
+                                prepared,
+                                seed,
+                                first,
+                                count,
+                                &mut accumulator,
+                                |i, w| {
+                                    kept.push((i, w.mean_estimate()));
+                                },
+                            );
+                        } else {
+                            run_range(prepared, seed, first, count, &mut accumulator, |i, w| {
+                                kept.push((i, w.estimate));
+                            });
+                        }
+                        Kept::Estimates(kept)
+                    }
                     (false, true) => {
                         let mut kept = Vec::with_capacity(count as usize);
-                        run_range(prepared, seed, first, count, &mut accumulator, |i, s| {
-                            kept.push((i, *s));
+                        run_range(prepared, seed, first, count, &mut accumulator, |i, w| {
+                            kept.extend(w.sample.map(|sample| (i, sample)));
                         });
                         Kept::Grey(kept)
                     }
                     (true, true) => {
                         let mut kept = Vec::with_capacity(count as usize);
-                        run_range_rgb(prepared, seed, first, count, &mut accumulator, |i, s| {
-                            kept.push((i, *s));
+                        run_range_rgb(prepared, seed, first, count, &mut accumulator, |i, w| {
+                            kept.extend(w.samples.iter().flatten().map(|sample| (i, *sample)));
                         });
                         Kept::Spectral(kept)
                     }
@@ -1054,6 +1078,11 @@ pub fn run_parallel_with_samples(
                     Kept::Spectral(kept) => {
                         for (walk_index, sample) in kept {
                             sink(*walk_index, Sample::Spectral(sample));
+                        }
+                    }
+                    Kept::Estimates(kept) => {
+                        for &(walk_index, estimate) in kept {
+                            sink(walk_index, Sample::Estimate(estimate));
                         }
                     }
                 }

@@ -1,5 +1,7 @@
 //! The command line, run as a user would run it.
 
+mod check;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -333,10 +335,6 @@ fn bad_input_exits_with_status_2_and_one_line() {
     assert_bad_input(
         &["run", "Cargo.toml", "-m", "delta"],
         &["Cargo.toml", ".json or .ron"],
-    );
-    assert_bad_input(
-        &words("run assets/scenes/step.json -m ratio --samples x.csv"),
-        &["--samples", "ratio"],
     );
     assert_bad_input(
         &words("run assets/scenes/step.json -m ray-marching --step 0"),
