@@ -61,8 +61,7 @@ pub fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
     use crate::app::Startup;
     let mut startup = args.startup()?;
     if let Some(path) = &args.trace {
-        let trace = std::fs::read_to_string(path)
-            .map_err(|error| format!("cannot read it: {error}"))
+        let trace = read_bounded(path)
             .and_then(|text| {
                 nullscope_core::check::Trace::parse(&text).map_err(|error| error.to_string())
             })
@@ -451,14 +450,12 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
     };
     let check_file =
         |path: &std::path::Path| -> Result<nullscope_core::check::CheckReport, String> {
-            let text = std::fs::read_to_string(path)
-                .map_err(|error| format!("cannot read it: {error}"))?;
+            let text = read_bounded(path)?;
             let samples = Samples::parse(&text).map_err(|error| error.to_string())?;
             check_samples(&scene, &samples, &options).map_err(|error| error.to_string())
         };
     if let Some(path) = &args.trace {
-        let report = std::fs::read_to_string(path)
-            .map_err(|error| format!("cannot read it: {error}"))
+        let report = read_bounded(path)
             .and_then(|text| Trace::parse(&text).map_err(|error| error.to_string()))
             .and_then(|trace| {
                 check_trace(&scene, &trace, &options).map_err(|error| error.to_string())
@@ -556,4 +553,23 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
         });
     }
     Ok(())
+}
+
+/// The most bytes `check` and `open --trace` read from one file: 20 million rows of samples are
+/// under 1 GB.
+const MAX_FILE_BYTES: u64 = 1 << 30;
+
+/// A file's text, refused before it is read when it is larger than [`MAX_FILE_BYTES`].
+fn read_bounded(path: &std::path::Path) -> Result<String, String> {
+    let size = std::fs::metadata(path)
+        .map_err(|error| format!("cannot read it: {error}"))?
+        .len();
+    if size > MAX_FILE_BYTES {
+        return Err(format!(
+            "{} MB, more than the {} MB that one check reads: check a part of it",
+            size >> 20,
+            MAX_FILE_BYTES >> 20
+        ));
+    }
+    std::fs::read_to_string(path).map_err(|error| format!("cannot read it: {error}"))
 }

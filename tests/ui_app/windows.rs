@@ -104,6 +104,21 @@ fn every_glossary_term_has_a_tooltip_on_screen() {
         }
         seen.extend(descriptions(&harness));
     }
+    // A replayed trace's legend has the contradicted events' cross.
+    let trace = nullscope_core::check::Trace::parse("walk,t,event,sigma_t\n0,0.5,null,9\n")
+        .expect("a trace");
+    harness
+        .state_mut()
+        .model
+        .animation
+        .set_replay(Some(nullscope::app::animation::Replay::new(
+            trace,
+            "trace.csv".into(),
+        )));
+    harness.run_steps(2);
+    seen.extend(descriptions(&harness));
+    harness.state_mut().model.animation.set_replay(None);
+    harness.run_steps(2);
     // σ shows with the estimate, once walks have run.
     harness.get_by_label("Run many walks").click();
     harness.run_steps(20);

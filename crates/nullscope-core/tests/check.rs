@@ -198,7 +198,7 @@ fn false_alarms_stay_near_the_stated_level() {
         ("step", Method::Delta, 1000, 4000),
         ("non-bounding", Method::WeightedDelta, 300, 4000),
         ("rgb-cloud", Method::Spectral, 200, 4000),
-        ("step", Method::Ratio, 500, 4000),
+        ("step", Method::Ratio, 2000, 4000),
     ];
     for (id, method, files, walks) in cases {
         let scene = preset(id);
@@ -276,4 +276,40 @@ fn refuses_what_it_cannot_judge() {
     let grey = samples_of(&scene, Method::Delta, &RunOptions::default(), 3, 200);
     let error = check_samples(&preset("rgb-cloud"), &grey, &CheckOptions::default()).unwrap_err();
     assert!(error.to_string().contains("chromatic"), "{error}");
+}
+
+/// A rare escape in a thick medium (T(L) = 10⁻⁵, 1000 walks): no walk escapes, as is likely, and
+/// the file passes (the binomial count is judged exactly, not by a Gaussian of zero spread);
+/// likewise for the escape indicators as estimates.
+#[test]
+fn a_rare_event_unseen_is_no_failure() {
+    let scene = common::scene_from_json(
+        r#"{"name": "thick", "length": 1.0, "extinction": [{"homogeneous": 11.512925465}],
+            "albedo": 0.5, "majorant": {"constant": 12.0}}"#,
+    );
+    for seed in 0..20 {
+        let samples = samples_of(&scene, Method::Delta, &RunOptions::default(), seed, 1000);
+        let report = check(&scene, &samples, None);
+        assert_eq!(
+            report.verdict,
+            Verdict::Pass,
+            "seed {seed}: {:?}",
+            failures(&report)
+        );
+        let Samples::FreePath(rows) = samples else {
+            panic!("free paths")
+        };
+        let indicators = Samples::Estimates(
+            rows.iter()
+                .map(|row| f64::from(u8::from(row.event == EventKind::Escape)))
+                .collect(),
+        );
+        let report = check(&scene, &indicators, Some(Method::Delta));
+        assert_eq!(
+            report.verdict,
+            Verdict::Pass,
+            "seed {seed}: {:?}",
+            failures(&report)
+        );
+    }
 }

@@ -63,7 +63,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
             ));
         }
     }
-    let own_majorants = super::scene_layer::component_majorants(model, setup).len();
+    let own_majorants = super::scene_layer::component_majorants(model).len();
     for index in 0..own_majorants {
         entries.push((
             super::scene_layer::component_majorant_name(index),

@@ -10,9 +10,8 @@ use crate::app::document;
 use crate::app::edit;
 use crate::app::model::Model;
 use crate::app::palette::{self, MAJ};
-use nullscope_core::methods::overlapping::COMPONENT_CELLS;
 use nullscope_core::scene::SceneFile;
-use nullscope_core::{CHANNEL_NAMES, Majorant, Media, Medium, Method, PiecewiseConstant, Setup};
+use nullscope_core::{CHANNEL_NAMES, Media, Medium, PiecewiseConstant, Setup};
 
 /// The top of the view: room above the highest curve for the legend.
 pub(super) fn view_top(setup: &Setup, shows_control: bool) -> f64 {
@@ -119,18 +118,16 @@ pub(super) fn majorant_color(used: bool) -> Color32 {
 }
 
 /// The majorants of each component that overlapping volumes walk against (each component's own
-/// tight grid, as the method fits it), or none for every other method or a single component.
-pub(super) fn component_majorants(model: &Model, setup: &Setup) -> Vec<PiecewiseConstant> {
-    let Media::Grey(medium) = setup.media() else {
-        return Vec::new();
-    };
-    if model.method != Method::Overlapping || medium.components().len() < 2 {
-        return Vec::new();
-    }
-    let cells = setup.setting(&COMPONENT_CELLS) as usize;
-    (0..medium.components().len())
-        .map(|index| Majorant::fit(&medium.component_medium(index), cells, 1.0).function)
-        .collect()
+/// tight grid, as the prepared method fitted it), or none for every other method or a single
+/// component.
+pub(super) fn component_majorants(model: &Model) -> Vec<&PiecewiseConstant> {
+    model
+        .analysis()
+        .prepared
+        .as_deref()
+        .and_then(nullscope_core::Prepared::component_majorants)
+        .filter(|majorants| majorants.len() > 1)
+        .unwrap_or_default()
 }
 
 /// The legend's and the plot's name of component `index`'s own majorant.
@@ -241,7 +238,7 @@ pub(super) fn scene_layer_ui(
     }
     // Overlapping volumes walk each component against its own tight grid: those are the
     // majorants of the walk, drawn in the component's colour (the scene's is faded, unused).
-    for (index, majorant) in component_majorants(model, setup).iter().enumerate() {
+    for (index, majorant) in component_majorants(model).iter().enumerate() {
         plot_ui.line(
             Line::new(
                 component_majorant_name(index),

@@ -10,14 +10,11 @@ use crate::media::majorant::PiecewiseConstant;
 use crate::media::medium::Medium;
 use crate::numerics::quadrature::integrate_within;
 use crate::services::check::samples::Samples;
-use crate::services::check::{ChannelSamples, Quantity, SIGMAS, channel_setups, sigmas_off};
+use crate::services::check::significance;
+use crate::services::check::{ChannelSamples, GRID, Quantity, SIGMAS, channel_setups};
 use crate::services::stats::Welford;
 use crate::walk::methods::{Family, Method, Setup};
 use crate::walk::walker::{uniform, walk_rng};
-
-/// Grid intervals of a bug's tabulated CDF: the table's error is far below the KS bound of a
-/// million samples.
-const GRID: usize = 4096;
 
 /// Walks simulated for a bug with no closed form.
 const SIMULATED_WALKS: u64 = 400_000;
@@ -165,7 +162,6 @@ pub struct Fit {
 /// A bug's distribution in one channel: its CDF on `[0, L)` tabulated on [`GRID`] intervals,
 /// its escape and scattering probabilities, and the walks it was simulated from (0: exact).
 struct Law {
-    length: f64,
     cdf: Vec<f64>,
     escape: f64,
     scattering: f64,
@@ -173,16 +169,6 @@ struct Law {
 }
 
 impl Law {
-    fn cdf(&self, t: f64) -> f64 {
-        if t <= 0.0 {
-            return 0.0;
-        }
-        let x = (t / self.length * GRID as f64).min(GRID as f64);
-        let index = (x as usize).min(GRID - 1);
-        let fraction = x - index as f64;
-        self.cdf[index] + fraction * (self.cdf[index + 1] - self.cdf[index])
-    }
-
     /// The free paths of a process of collisions at `rate(t)`, each scattering with probability
     /// `scatter(t)`.
     fn of_rate(medium: &Medium, rate: impl Fn(f64) -> f64, scatter: impl Fn(f64) -> f64) -> Self {
@@ -203,7 +189,6 @@ impl Law {
             cdf.push(1.0 - after);
         }
         Self {
-            length,
             cdf,
             escape: (-depth).exp(),
             scattering,
@@ -227,7 +212,6 @@ impl Law {
             before = after;
         }
         Self {
-            length,
             cdf,
             escape: before,
             scattering,
@@ -251,9 +235,13 @@ impl Law {
         } else {
             1.0
         };
-        let ks = samples.ks(|t| self.cdf(t)) / (samples.ks_bound() * inflate);
+        // On the grid: the table's own resolution, and a time that does not grow with the
+        // samples.
+        let ks = samples.ks_on_grid(&self.cdf) / (samples.ks_bound() * inflate);
         let off = |scores: &Welford, p: f64| {
-            sigmas_off(scores.mean, p, samples.std_error(scores, p) * inflate) / SIGMAS
+            samples
+                .sigmas_off(scores, p)
+                .map_or(0.0, |off| off / (SIGMAS * inflate))
         };
         ks.max(off(&samples.escape, self.escape))
             .max(off(&samples.scattering, self.scattering))
@@ -309,7 +297,6 @@ fn local_step(medium: &Medium, majorant: &PiecewiseConstant) -> Law {
         cdf.push(below as f64 / n);
     }
     Law {
-        length,
         cdf,
         escape: escapes as f64 / n,
         scattering: scatterings as f64 / n,
@@ -317,8 +304,10 @@ fn local_step(medium: &Medium, majorant: &PiecewiseConstant) -> Law {
     }
 }
 
-/// The bugs that apply to a setup's channel, each with its law.
-fn laws(setup: &Setup) -> Vec<(Alternative, Law)> {
+/// The bugs that apply to a setup's channel, each with its law, in the same order for every
+/// channel: the scene's not-bounding majorant is among them when `scene_not_bounding` (in a
+/// channel that it bounds, its law is the exact one).
+fn laws(setup: &Setup, scene_not_bounding: bool) -> Vec<(Alternative, Law)> {
     let medium = setup.medium();
     let majorant = &setup.majorant;
     let mut laws = vec![
@@ -344,7 +333,7 @@ fn laws(setup: &Setup) -> Vec<(Alternative, Law)> {
             Law::exact_with_albedo(medium, |albedo| 1.0 - albedo),
         ),
     ];
-    if !setup.diagnostics.bound.bounding {
+    if scene_not_bounding {
         laws.push((
             Alternative::SceneMajorantNotBounding,
             Law::of_rate(
@@ -415,6 +404,7 @@ pub fn rank(
 ) -> Vec<Fit> {
     let setups = channel_setups(setup);
     let sigma_t_max = largest_sigma_t(&setups);
+    let scene_not_bounding = !setup.diagnostics.bound.bounding;
     let length = setup.length();
     let fit = |alternative: Alternative, score: f64| Fit {
         alternative,
@@ -433,7 +423,9 @@ pub fn rank(
             // One alternative's score is its worst channel's.
             let mut scores: Vec<(Alternative, f64)> = Vec::new();
             for (setup, samples) in setups.iter().zip(&channels) {
-                for (index, (alternative, law)) in laws(setup).iter().enumerate() {
+                for (index, (alternative, law)) in
+                    laws(setup, scene_not_bounding).iter().enumerate()
+                {
                     let score = law.score(samples);
                     match scores.get_mut(index) {
                         Some(entry) => entry.1 = entry.1.max(score),
@@ -473,10 +465,24 @@ pub fn rank(
                 .iter()
                 .for_each(|&estimate| welford.push(estimate));
             if quantity == Quantity::Transmittance {
-                let std_error = welford.std_error();
+                let count = estimates
+                    .iter()
+                    .all(|&estimate| estimate == 0.0 || estimate == 1.0)
+                    .then(|| {
+                        estimates
+                            .iter()
+                            .filter(|&&estimate| estimate == 1.0)
+                            .count() as u64
+                    });
+                let off = |p: f64, inflate: f64| {
+                    significance::sigmas_off(&welford, p, count, None)
+                        .map_or(f64::INFINITY, |off| off / (SIGMAS * inflate))
+                };
                 let escape_of = |laws: Vec<f64>| laws.iter().sum::<f64>() / laws.len() as f64;
-                let per_channel: Vec<Vec<(Alternative, Law)>> =
-                    setups.iter().map(|setup| laws(setup)).collect();
+                let per_channel: Vec<Vec<(Alternative, Law)>> = setups
+                    .iter()
+                    .map(|setup| laws(setup, scene_not_bounding))
+                    .collect();
                 for index in 0..per_channel[0].len() {
                     let alternative = per_channel[0][index].0;
                     // The albedo does not change T, and a fitted parameter fits any mean.
@@ -502,8 +508,7 @@ pub fn rank(
                     } else {
                         1.0
                     };
-                    let score = sigmas_off(welford.mean, escape, std_error * inflate) / SIGMAS;
-                    fits.push(fit(alternative, score));
+                    fits.push(fit(alternative, off(escape, inflate)));
                 }
                 let indicator_expected =
                     method.is_some_and(|method| method.info().family == Family::FreePath);
@@ -512,8 +517,7 @@ pub fn rank(
                     .all(|&estimate| estimate == 0.0 || estimate == 1.0);
                 if indicator_expected && !binary {
                     let exact = crate::walk::exact::References::new(setup).transmittance();
-                    let score = sigmas_off(welford.mean, exact, std_error) / SIGMAS;
-                    fits.push(fit(Alternative::TransmittanceReported, score));
+                    fits.push(fit(Alternative::TransmittanceReported, off(exact, 1.0)));
                 }
             }
         }

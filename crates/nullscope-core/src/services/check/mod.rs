@@ -6,6 +6,7 @@
 
 pub mod alternatives;
 pub mod samples;
+mod significance;
 pub mod trace;
 
 use serde::Serialize;
@@ -217,11 +218,18 @@ pub fn check_samples(
     Ok(report)
 }
 
+/// Grid intervals of `[0, L)` that the diagnosis compares distributions on: the tables of the
+/// bugs' CDFs, and the samples' weighted counts.
+pub(crate) const GRID: usize = 4096;
+
 /// The free-path statistics of one channel: the real collisions sorted by distance with their
-/// weights, and each walk's escape and scattering scores.
+/// weights, their weighted counts on the grid, and each walk's escape and scattering scores.
 pub(crate) struct ChannelSamples {
     /// `(distance, weight)` of every real collision, by distance.
     pub real: Vec<(f64, f64)>,
+    /// `Σ w 1[x ≤ kL/GRID]` for `k = 0 ..= GRID`: the weighted counts that the diagnosis
+    /// compares the bugs' CDFs with.
+    pub binned: Vec<f64>,
     /// Each walk's escape score `Σ w 1[escape]`.
     pub escape: Welford,
     /// Each walk's scattering score `Σ w 1[scattering]`.
@@ -232,6 +240,8 @@ pub(crate) struct ChannelSamples {
     pub unweighted: bool,
     /// The walks.
     pub walks: u64,
+    /// The ray's length.
+    pub length: f64,
     /// Real collisions past `L` or before 0.
     pub outside: u64,
 }
@@ -247,7 +257,8 @@ impl ChannelSamples {
         let mut square_weights = 0.0;
         let mut unweighted = true;
         let mut outside = 0;
-        let slack = 1e-9 * length;
+        // A float32 tracker's distances are off by a few ulps of float32.
+        let slack = 1e-6 * length;
         for group in sorted.chunk_by(|a, b| a.walk == b.walk) {
             let (mut escaped, mut scattered, mut absolute) = (0.0, 0.0, 0.0);
             for row in group {
@@ -279,18 +290,31 @@ impl ChannelSamples {
             square_weights += absolute * absolute;
         }
         real.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut binned = Vec::with_capacity(GRID + 1);
+        let (mut below, mut cumulative) = (0, 0.0);
+        for k in 0..=GRID {
+            let t = k as f64 * length / GRID as f64;
+            while below < real.len() && real[below].0 <= t {
+                cumulative += real[below].1;
+                below += 1;
+            }
+            binned.push(cumulative);
+        }
         Self {
             real,
+            binned,
             escape,
             scattering,
             mean_square_weight: square_weights / walks as f64,
             unweighted,
             walks,
+            length,
             outside,
         }
     }
 
-    /// `sup_{t<L} |(1/N) Σ wᵢ 1[xᵢ ≤ t] − F(t)|` over the real collisions.
+    /// `sup_{t<L} |(1/N) Σ wᵢ 1[xᵢ ≤ t] − F(t)|` over the real collisions, the limit `t → L⁻`
+    /// included.
     pub(crate) fn ks(&self, cdf: impl Fn(f64) -> f64) -> f64 {
         let n = self.walks as f64;
         let mut cumulative = 0.0;
@@ -301,7 +325,18 @@ impl ChannelSamples {
             cumulative += weight;
             sup = sup.max((f - cumulative / n).abs());
         }
-        sup
+        sup.max((cdf(self.length) - cumulative / n).abs())
+    }
+
+    /// [`Self::ks`] on the grid alone, against a CDF tabulated on it: what the diagnosis
+    /// compares, in time independent of the samples' number.
+    pub(crate) fn ks_on_grid(&self, cdf: &[f64]) -> f64 {
+        let n = self.walks as f64;
+        self.binned
+            .iter()
+            .zip(cdf)
+            .map(|(count, f)| (count / n - f).abs())
+            .fold(0.0, f64::max)
     }
 
     /// The bound of [`Self::ks`]: `1.95/√N` unweighted, `3.48 √(E[W²]/N)` weighted.
@@ -314,27 +349,14 @@ impl ChannelSamples {
         }
     }
 
-    /// The standard error of a mean score of these walks whose exact mean is `p`: exactly
-    /// `√(p(1 − p)/N)` for an unweighted tracker's indicator, the sample's otherwise.
-    pub(crate) fn std_error(&self, scores: &Welford, p: f64) -> f64 {
-        if self.unweighted {
-            (p * (1.0 - p)).max(0.0).sqrt() / (self.walks as f64).sqrt()
-        } else {
-            scores.std_error()
-        }
-    }
-}
-
-/// `|observed − exact|` in standard errors; 0 when both agree exactly, ∞ when they differ with
-/// no spread.
-pub(crate) fn sigmas_off(observed: f64, exact: f64, std_error: f64) -> f64 {
-    let difference = (observed - exact).abs();
-    if difference <= 1e-12 * exact.abs().max(1e-300) {
-        0.0
-    } else if std_error > 0.0 {
-        difference / std_error
-    } else {
-        f64::INFINITY
+    /// How many standard errors the mean of `scores` (the escape or the scattering scores) is
+    /// from `p`: for an unweighted tracker, a binomial count with its exact variance (exact
+    /// where it is rare); otherwise by the sample's standard error. `None`: not judged.
+    pub(crate) fn sigmas_off(&self, scores: &Welford, p: f64) -> Option<f64> {
+        let count = self
+            .unweighted
+            .then(|| (scores.mean * scores.count as f64).round() as u64);
+        significance::sigmas_off(scores, p, count, None)
     }
 }
 
@@ -384,17 +406,24 @@ fn check_free_paths(setup: &Setup, rows: &[FreePathRow], walks: u64, report: &mu
                 reference.scattering,
             ),
         ] {
-            let std_error = samples.std_error(scores, exact);
-            let off = sigmas_off(scores.mean, exact, std_error);
+            let off = samples.sigmas_off(scores, exact);
+            if off.is_none() {
+                report.warnings.push(format!(
+                    "{what}{}: every walk scores {}, and a weighted score has no known \
+                     variance: not judged (a rare event, unseen in {walks} walks)",
+                    name.map(|name| format!(" ({name})")).unwrap_or_default(),
+                    scores.mean
+                ));
+            }
             report.checks.push(Check {
                 name: what.into(),
                 channel: name,
                 statistic_name: "|mean − exact| / (σ/√N)".into(),
-                statistic: off,
+                statistic: off.unwrap_or(0.0),
                 bound: SIGMAS,
                 observed: Some(scores.mean),
                 exact: Some(exact),
-                passed: off <= SIGMAS,
+                passed: off.is_none_or(|off| off <= SIGMAS),
             });
         }
     }
@@ -482,7 +511,30 @@ fn check_estimates(
             "the sample variance cannot be trusted, and the mean's bound rests on it: {reason}"
         ));
     }
-    let off = sigmas_off(welford.mean, exact, welford.std_error());
+    // Indicators (every estimate 0 or 1) are a binomial count; a closed-form variance gives
+    // the mean's standard error exactly; else the sample's.
+    let count = estimates
+        .iter()
+        .all(|&estimate| estimate == 0.0 || estimate == 1.0)
+        .then(|| {
+            estimates
+                .iter()
+                .filter(|&&estimate| estimate == 1.0)
+                .count() as u64
+        });
+    let off = significance::sigmas_off(
+        &welford,
+        exact,
+        count.filter(|_| (0.0..=1.0).contains(&exact)),
+        variance.as_ref().map(|v| v.0),
+    );
+    if off.is_none() {
+        report.warnings.push(format!(
+            "every walk gave {}, and no closed-form variance is known: the mean is not judged \
+             (a rare event, unseen in {} walks)",
+            welford.mean, welford.count
+        ));
+    }
     report.checks.push(Check {
         name: match quantity {
             Quantity::Transmittance => "mean estimate is T(L)".into(),
@@ -490,23 +542,39 @@ fn check_estimates(
         },
         channel: None,
         statistic_name: "|mean − exact| / (σ/√N)".into(),
-        statistic: off,
+        statistic: off.unwrap_or(0.0),
         bound: SIGMAS,
         observed: Some(welford.mean),
         exact: Some(exact),
-        passed: off <= SIGMAS,
+        passed: off.is_none_or(|off| off <= SIGMAS),
     });
     match variance {
+        // Every walk the same: the sample has not seen the walks that differ (a rare event),
+        // and says nothing of the variance.
+        Some((_, what)) if welford.m2 <= 0.0 => report.warnings.push(format!(
+            "every walk gave {}: the variance is not checked against {what} (the walks that \
+             differ were not seen in {} walks)",
+            welford.mean, welford.count
+        )),
         Some((exact_variance, what)) => {
             let sample = welford.variance();
-            // The sample variance's standard error, from its own relative variance
-            // (`Welford::variance_of_variance`); with no spread, any exact spread is off.
-            let std_error = sample * welford.variance_of_variance().max(0.0).sqrt();
-            let off = sigmas_off(sample, exact_variance, std_error);
+            // On a log scale, where the sample variance's skewed spread (a few large walks
+            // raise it, and its own spread with it) is nearly symmetric: the relative variance
+            // of s² (`Welford::variance_of_variance`) is the variance of ln s². With no spread,
+            // any exact spread is off.
+            let relative = welford.variance_of_variance().max(0.0).sqrt();
+            let off = if (sample - exact_variance).abs() <= 1e-12 * exact_variance.abs().max(1e-300)
+            {
+                0.0
+            } else if sample > 0.0 && exact_variance > 0.0 && relative > 0.0 {
+                (sample / exact_variance).ln().abs() / relative
+            } else {
+                f64::INFINITY
+            };
             report.checks.push(Check {
                 name: format!("variance is {what}"),
                 channel: None,
-                statistic_name: "|s² − σ²| / SE(s²)".into(),
+                statistic_name: "|ln(s²/σ²)| / SE(ln s²)".into(),
                 statistic: off,
                 bound: SIGMAS,
                 observed: Some(sample),

@@ -151,16 +151,29 @@ impl Samples {
                     }),
                 }
             };
+            // An escape's distance may be +∞ (a free path to infinity), the rest finite.
+            let distance_at = |column: usize, event: EventKind| -> Result<f64, SamplesError> {
+                if event == EventKind::Escape && fields[column].parse::<f64>() == Ok(f64::INFINITY)
+                {
+                    Ok(f64::INFINITY)
+                } else {
+                    number_at(column, "distance")
+                }
+            };
             match expected {
                 1 => estimates.push(number_at(0, "estimate")?),
-                3 => free_paths.push(FreePathRow {
-                    walk: free_paths.len() as u64,
-                    distance: number_at(0, "distance")?,
-                    weights: [number_at(1, "weight")?, 0.0, 0.0],
-                    event: event_at(2)?,
-                }),
+                3 => {
+                    let event = event_at(2)?;
+                    free_paths.push(FreePathRow {
+                        walk: free_paths.len() as u64,
+                        distance: distance_at(0, event)?,
+                        weights: [number_at(1, "weight")?, 0.0, 0.0],
+                        event,
+                    });
+                }
                 6 => {
                     let walk = number_at(0, "walk")?;
+                    let event = event_at(5)?;
                     if walk < 0.0 || walk.fract() != 0.0 || walk > 2f64.powi(53) {
                         return Err(SamplesError {
                             line: number,
@@ -169,13 +182,13 @@ impl Samples {
                     }
                     free_paths.push(FreePathRow {
                         walk: walk as u64,
-                        distance: number_at(1, "distance")?,
+                        distance: distance_at(1, event)?,
                         weights: [
                             number_at(2, "weight_r")?,
                             number_at(3, "weight_g")?,
                             number_at(4, "weight_b")?,
                         ],
-                        event: event_at(5)?,
+                        event,
                     });
                 }
                 other => {

@@ -191,6 +191,7 @@ impl Trace {
             .is_some_and(|line| line.starts_with('{'));
         let mut columns: Option<Vec<String>> = None;
         let mut walks: Vec<TraceWalk> = Vec::new();
+        let mut positions: std::collections::HashMap<u64, usize> = std::collections::HashMap::new();
         let mut events = 0usize;
         for (index, line) in text.lines().enumerate() {
             let number = index + 1;
@@ -252,16 +253,13 @@ impl Trace {
                 sigma_t: row.sigma_t,
                 weight: row.weight,
             };
-            let position = match walks.iter().rposition(|w| w.walk == walk) {
-                Some(position) => position,
-                None => {
-                    walks.push(TraceWalk {
-                        walk,
-                        events: Vec::new(),
-                    });
-                    walks.len() - 1
-                }
-            };
+            let position = *positions.entry(walk).or_insert_with(|| {
+                walks.push(TraceWalk {
+                    walk,
+                    events: Vec::new(),
+                });
+                walks.len() - 1
+            });
             let events = &mut walks[position].events;
             // A tentative row and its outcome at the same t are one event.
             match events.last_mut() {
@@ -303,11 +301,12 @@ impl Trace {
     pub fn contradictions(&self, setup: &Setup, method: Option<Method>) -> Vec<Contradiction> {
         let medium = setup.medium();
         let length = setup.length();
-        let slack = 1e-9 * length;
+        // A float32 tracker's positions are off by a few of float32's ulps.
+        let slack = 1e-6 * length;
         let mut found = Vec::new();
         for (walk_index, walk) in self.walks.iter().enumerate() {
             let mut previous_t: Option<f64> = None;
-            let mut ended = false;
+            let mut ended: Option<&'static str> = None;
             let mut weight = 1.0;
             for (event_index, event) in walk.events.iter().enumerate() {
                 let mut push = |kind: ContradictionKind, message: String| {
@@ -320,20 +319,24 @@ impl Trace {
                     });
                 };
                 let t = event.t;
-                if ended {
+                if let Some(end) = ended {
                     push(
                         ContradictionKind::AfterEnd,
-                        format!(
-                            "an event at t = {t:.6} after the walk's {} ended it",
-                            walk.events[..event_index]
-                                .iter()
-                                .rev()
-                                .find(|e| e.kind.ends_walk())
-                                .map_or("end", |e| kind_word(e.kind))
-                        ),
+                        format!("an event at t = {t:.6} after the walk's {end} ended it"),
                     );
                 }
                 let tentative = event.kind != TraceEventKind::Escape;
+                // A tracker may log the tentative collision it drew past L before its escape.
+                let past_end_then_escape = tentative
+                    && t > length
+                    && matches!(event.kind, TraceEventKind::Tentative | TraceEventKind::Null)
+                    && walk
+                        .events
+                        .get(event_index + 1)
+                        .is_some_and(|next| next.kind == TraceEventKind::Escape);
+                if past_end_then_escape {
+                    continue;
+                }
                 if tentative && !(-slack..=length + slack).contains(&t) {
                     push(
                         ContradictionKind::OffRay,
@@ -350,7 +353,8 @@ impl Trace {
                     );
                 }
                 if let Some(before) = previous_t
-                    && t < before
+                    && tentative
+                    && t < before - slack
                 {
                     push(
                         ContradictionKind::Backwards,
@@ -396,7 +400,10 @@ impl Trace {
                             | TraceEventKind::Absorption
                             | TraceEventKind::Scattering
                     );
-                    if event.kind == TraceEventKind::Null && u < threshold {
+                    // A band of the lookup tolerance about the threshold: a u that close is
+                    // the rounding of their μt or μ̄, not a wrong decision.
+                    let band = LOOKUP_TOLERANCE * threshold.abs().max(1e-12);
+                    if event.kind == TraceEventKind::Null && u < threshold - band {
                         push(
                             ContradictionKind::Decision,
                             format!(
@@ -404,7 +411,7 @@ impl Trace {
                                  collision is real"
                             ),
                         );
-                    } else if real && u >= threshold {
+                    } else if real && u >= threshold + band {
                         push(
                             ContradictionKind::Decision,
                             format!(
@@ -414,34 +421,42 @@ impl Trace {
                         );
                     }
                 }
-                // The method's weight rule.
-                if let (Some(theirs), Some(method)) = (event.weight, method) {
-                    let expected = match method {
-                        Method::Delta | Method::Analytic | Method::Regular => Some(1.0),
-                        Method::Ratio if tentative => match (sigma_maj, sigma_t) {
-                            (Some(sigma_maj), Some(sigma_t)) if sigma_maj > 0.0 => {
-                                Some(weight * (1.0 - sigma_t / sigma_maj))
-                            }
-                            _ => None,
-                        },
-                        Method::Ratio => Some(weight),
+                // The method's weight rule: delta tracking's weight stays 1; ratio tracking's is
+                // multiplied by 1 − μt/μ̄ at every tentative collision, whether or not the row
+                // gives it, and checked where it does, against the weight before it.
+                let expected = match method {
+                    Some(Method::Delta | Method::Analytic | Method::Regular) => Some(1.0),
+                    Some(Method::Ratio) if tentative => match (sigma_maj, sigma_t) {
+                        (Some(sigma_maj), Some(sigma_t)) if sigma_maj > 0.0 => {
+                            Some(weight * (1.0 - sigma_t / sigma_maj))
+                        }
                         _ => None,
-                    };
-                    if let Some(expected) = expected
-                        && (theirs - expected).abs() > 1e-6 * expected.abs().max(1e-12)
-                    {
-                        push(
-                            ContradictionKind::Weight,
-                            format!(
-                                "weight {theirs:.6} at t = {t:.6}, where {method}'s rule gives \
-                                 {expected:.6}"
-                            ),
-                        );
-                    }
-                    weight = expected.unwrap_or(theirs);
+                    },
+                    Some(Method::Ratio) => Some(weight),
+                    _ => None,
+                };
+                if let (Some(theirs), Some(expected)) = (event.weight, expected)
+                    && (theirs - expected).abs()
+                        > LOOKUP_TOLERANCE * expected.abs().max(weight.abs()).max(1e-12)
+                {
+                    push(
+                        ContradictionKind::Weight,
+                        format!(
+                            "weight {theirs:.6} at t = {t:.6}, where {}'s rule gives \
+                             {expected:.6}",
+                            method.map_or("the method", Method::name)
+                        ),
+                    );
                 }
-                if event.kind.ends_walk() && method.is_none_or(|m| m != Method::Ratio) {
-                    ended = true;
+                // The walk goes on from their weight (one wrong weight is one contradiction).
+                weight = event.weight.or(expected).unwrap_or(weight);
+                // A free-path walk ends at its real collision; ratio tracking's at its escape.
+                let ends = match method {
+                    Some(Method::Ratio) => event.kind == TraceEventKind::Escape,
+                    _ => event.kind.ends_walk(),
+                };
+                if ends && ended.is_none() {
+                    ended = Some(kind_word(event.kind));
                 }
             }
         }
@@ -462,7 +477,12 @@ impl Trace {
                     .iter()
                     .enumerate()
                     .map(|(index, event)| {
-                        let t = event.t;
+                        // Drawn on the ray: an escape written at +∞ at L.
+                        let t = event.t.min(if event.kind == TraceEventKind::Escape {
+                            length
+                        } else {
+                            f64::MAX
+                        });
                         let on_ray = t.clamp(0.0, length);
                         let sigma_t = event.sigma_t.unwrap_or_else(|| medium.sigma_t(on_ray));
                         let sigma_maj = event
@@ -542,12 +562,19 @@ fn csv_row(names: &[String], fields: &[&str]) -> Result<(Row, TraceEventKind), S
         if field.is_empty() && !matches!(name.as_str(), "walk" | "t") {
             continue;
         }
+        // `t` may be +∞ (an escape written as a free path to infinity); the rest are finite.
         let value = field
             .parse::<f64>()
             .map_err(|_| format!("{name} `{field}` is not a number"))
-            .and_then(|value| finite(value, name))?;
+            .and_then(|value| {
+                if name == "t" && value == f64::INFINITY {
+                    Ok(value)
+                } else {
+                    finite(value, name)
+                }
+            })?;
         match name.as_str() {
-            "walk" => row.walk = value,
+            "walk" => row.walk = finite(value, name)?,
             "t" => row.t = value,
             "u" => row.u = Some(value),
             "sigma_maj" => row.sigma_maj = Some(value),
@@ -716,6 +743,36 @@ mod tests {
                 .iter()
                 .any(|c| c.kind == ContradictionKind::Weight)
         );
+    }
+
+    /// What a right tracker may write is no contradiction: a ratio weight given on the escape
+    /// row alone, the tentative collision drawn past L before the escape, float32 positions and
+    /// an escape at +∞.
+    #[test]
+    fn a_right_tracker_written_loosely_is_not_contradicted() {
+        let setup = step();
+        let at = |t: f64| sigma_t(t);
+        let w = (1.0 - at(0.5) / 3.5) * (1.0 - at(1.5) / 3.5);
+        let ratio = Trace::parse(&format!(
+            "walk,t,event,weight\n0,0.5,null,\n0,1.5,null,\n0,4.7,tentative,\n0,4,escape,{w}\n"
+        ))
+        .unwrap();
+        assert_eq!(ratio.contradictions(&setup, Some(Method::Ratio)), vec![]);
+        let float32 = Trace::parse(&format!(
+            "walk,t,event,u,sigma_t\n0,0.5,null,0.9,{}\n0,{},escape,,\n1,inf,escape,,\n",
+            at(0.5) as f32,
+            4.0f32 - f32::EPSILON * 2.0
+        ))
+        .unwrap();
+        assert_eq!(float32.contradictions(&setup, Some(Method::Delta)), vec![]);
+        // A u on the threshold, to float32's rounding, decides either way.
+        let threshold = at(1.5) / 3.5;
+        let edge = Trace::parse(&format!(
+            "walk,t,event,u\n0,1.5,null,{}\n",
+            threshold * (1.0 - 1e-6)
+        ))
+        .unwrap();
+        assert_eq!(edge.contradictions(&setup, Some(Method::Delta)), vec![]);
     }
 
     #[test]

@@ -32,6 +32,7 @@ use std::sync::Arc;
 use serde::Serialize;
 
 use crate::error::MethodError;
+use crate::media::majorant::PiecewiseConstant;
 use crate::media::spectrum::{CHANNEL_NAMES, CHANNELS, in_channel};
 use crate::walk::describe::{MethodSettings, OptionSpec};
 use crate::walk::trace::{Event, Recorder};
@@ -392,6 +393,21 @@ impl Prepared {
             });
         }
         Ok(warnings)
+    }
+
+    /// For overlapping volumes through a grey medium: each component's own majorant, the one
+    /// its walks use; `None` for every other method.
+    pub fn component_majorants(&self) -> Option<Vec<&PiecewiseConstant>> {
+        match &self.body {
+            Body::Own(Data::Overlapping(overlapping)) => Some(
+                overlapping
+                    .components
+                    .iter()
+                    .map(|component| &component.majorant.function)
+                    .collect(),
+            ),
+            _ => None,
+        }
     }
 
     /// The method.
