@@ -161,5 +161,13 @@ impl Look {
 /// The dash of every dashed line in a plot: dashes of 12 points, gaps of 7. Shorter ones (egui's
 /// 5-point "dense" dash) read as a dotted line on a projector.
 pub fn dashed() -> egui_plot::LineStyle {
-    egui_plot::LineStyle::Dashed { length: 12.0 }
+    egui_plot::LineStyle::Dashed { length: DASH }
 }
+
+/// The dash of [`dashed`] lines, in points; egui_plot leaves a gap of [`DASH_GAP`] after each, and
+/// the legends draw theirs the same.
+pub const DASH: f32 = 12.0;
+
+/// The gap after each dash of a [`dashed`] line: egui_plot's, `DASH` times the golden ratio's
+/// 0.618.
+pub const DASH_GAP: f32 = DASH * (std::f32::consts::GOLDEN_RATIO - 1.0);

@@ -61,6 +61,31 @@ pub fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut PlotP
 /// The width, in points, of the compact toolbar's commands after the method and scene's name
 /// (File, View, Undo, Redo, Compare, Sweep, A/B, Glossary and their separators), as this style
 /// lays them out, with a few points to spare.
+/// The toolbar's "method on scene" in `room` points: in full where it fits, else the scene's
+/// name up to its first comma (a preset's name says what it is first, then its detail), else
+/// its first three words, else the method alone (the full text is on hover).
+fn scene_label(ui: &egui::Ui, method: &str, name: &str, room: f32) -> String {
+    let font = egui::TextStyle::Body.resolve(ui.style());
+    let fits = |text: &str| {
+        ui.painter()
+            .layout_no_wrap(text.to_owned(), font.clone(), egui::Color32::BLACK)
+            .size()
+            .x
+            <= room
+    };
+    let before_comma = name.split(',').next().unwrap_or(name).trim();
+    let words: Vec<&str> = name.split_whitespace().take(3).collect();
+    let three_words = words.join(" ");
+    [
+        format!("{method} on {name}"),
+        format!("{method} on {before_comma}"),
+        format!("{method} on {}", three_words.trim_end_matches(',')),
+    ]
+    .into_iter()
+    .find(|text| fits(text))
+    .unwrap_or_else(|| method.to_owned())
+}
+
 fn commands_width(ui: &egui::Ui) -> f32 {
     let font = egui::TextStyle::Button.resolve(ui.style());
     let spacing = ui.spacing();
@@ -107,11 +132,14 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
         if model.presenter || (model.compact && !model.show_controls) {
             // Cut (in full on hover) to what the row's other commands leave,
             // so that the toolbar stays one row.
-            let text = format!("{} on {}", model.method.name(), model.doc().file().name);
-            let commands = commands_width(ui);
+            let method = model.method.name();
+            let name = &model.doc().file().name;
+            let text = format!("{method} on {name}");
+            let room = (ui.available_width() - commands_width(ui)).max(160.0);
+            let shown = scene_label(ui, method, name, room);
             ui.scope(|ui| {
-                ui.set_max_width((ui.available_width() - commands).max(160.0));
-                ui.add(egui::Label::new(egui::RichText::new(&text).strong()).truncate())
+                ui.set_max_width(room);
+                ui.add(egui::Label::new(egui::RichText::new(&shown).strong()).truncate())
                     .on_hover_text(text.as_str());
             });
         }

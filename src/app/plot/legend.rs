@@ -286,8 +286,8 @@ fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32, glyph: Gl
             painter.add(egui::Shape::dashed_line(
                 &[left, right],
                 Stroke::new(2.0, color),
-                7.0,
-                4.0,
+                palette::DASH,
+                palette::DASH_GAP,
             ));
         }
         Glyph::Band => {
