@@ -64,7 +64,7 @@ shot "rgb-cloud-spectral" 15.8 rgb-cloud --method spectral
 shot "rgb-cloud-spectral-run-many" 10 rgb-cloud --method spectral --run-many
 shot "point-light-pdfs" 10 point-light --method equiangular --run-many
 shot "residual-non-bounding" 12 non-bounding --method delta --run-many
-shot "replay" 9.3 assets/scenes/step.json --method delta --trace docs/examples/homework-trace.csv
+shot "replay" 11.6 assets/scenes/step.json --method delta --trace docs/examples/homework-trace.csv
 shot "weight-strip-ratio" 10 step --method ratio --run-many
 shot "thin-spike-zoom" 9 thin-spike --method ray-marching
 for step in 1 2 3 4 5 6 7 8 9 10 11; do

@@ -69,22 +69,6 @@ pub(super) fn walk_layer_ui(
     let current = animation.current();
     let testing = current.is_some_and(|(_, testing)| testing);
     let count = visible.len();
-    // A replayed walk's events that the scene contradicts: a red cross on each, once shown.
-    if let Some(flags) = animation.flags() {
-        let crossed: Vec<[f64; 2]> = visible
-            .iter()
-            .zip(flags)
-            .enumerate()
-            .filter(|&(index, (_, flag))| flag.is_some() && !(index + 1 == count && testing))
-            .map(|(_, (event, _))| position(event))
-            .collect();
-        plot_ui.points(
-            Points::new("contradicted by the scene", crossed)
-                .shape(MarkerShape::Cross)
-                .radius(look.marker(10.0))
-                .color(palette::WARNING),
-        );
-    }
     for (index, event) in visible.iter().enumerate() {
         let is_current = index + 1 == count;
         let point = position(event);
@@ -177,6 +161,23 @@ pub(super) fn walk_layer_ui(
                 },
             });
         }
+    }
+    // A replayed walk's events that the scene contradicts: a red cross on each, once shown, over
+    // its marker.
+    if let Some(flags) = animation.flags() {
+        let crossed: Vec<[f64; 2]> = visible
+            .iter()
+            .zip(flags)
+            .enumerate()
+            .filter(|&(index, (_, flag))| flag.is_some() && !(index + 1 == count && testing))
+            .map(|(_, (event, _))| position(event))
+            .collect();
+        plot_ui.points(
+            Points::new("contradicted by the scene", crossed)
+                .shape(MarkerShape::Cross)
+                .radius(look.marker(10.0))
+                .color(palette::WARNING),
+        );
     }
     labels
 }
