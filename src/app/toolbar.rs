@@ -62,24 +62,32 @@ pub fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut PlotP
 /// (File, View, Undo, Redo, Compare, Sweep, A/B, Glossary and their separators), as this style
 /// lays them out, with a few points to spare.
 /// The toolbar's "method on scene" in `room` points: in full where it fits, else the scene's
-/// name up to its first comma (a preset's name says what it is first, then its detail), else
-/// its first three words, else the method alone (the full text is on hover).
+/// name up to its first comma or parenthesis, else that part's first three words, else the
+/// method alone (the full text is on hover).
 fn scene_label(ui: &egui::Ui, method: &str, name: &str, room: f32) -> String {
-    let font = egui::TextStyle::Body.resolve(ui.style());
+    // Measured as the label lays it out (its font and style), with its spacing to the next item.
     let fits = |text: &str| {
-        ui.painter()
-            .layout_no_wrap(text.to_owned(), font.clone(), egui::Color32::BLACK)
+        egui::WidgetText::from(egui::RichText::new(text).strong())
+            .into_galley(
+                ui,
+                Some(egui::TextWrapMode::Extend),
+                f32::INFINITY,
+                egui::TextStyle::Body,
+            )
             .size()
             .x
+            + ui.spacing().item_spacing.x
             <= room
     };
-    let before_comma = name.split(',').next().unwrap_or(name).trim();
-    let words: Vec<&str> = name.split_whitespace().take(3).collect();
+    // A name's first part: before its first comma or parenthesis (a preset's name says what it
+    // is first, then its detail).
+    let first_part = name.split([',', '(']).next().unwrap_or(name).trim();
+    let words: Vec<&str> = first_part.split_whitespace().take(3).collect();
     let three_words = words.join(" ");
     [
         format!("{method} on {name}"),
-        format!("{method} on {before_comma}"),
-        format!("{method} on {}", three_words.trim_end_matches(',')),
+        format!("{method} on {first_part}"),
+        format!("{method} on {three_words}"),
     ]
     .into_iter()
     .find(|text| fits(text))
@@ -135,7 +143,9 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
             let method = model.method.name();
             let name = &model.doc().file().name;
             let text = format!("{method} on {name}");
-            let room = (ui.available_width() - commands_width(ui)).max(160.0);
+            // What is left of this row (a wrapping row's available width is the whole row's),
+            // less the commands after the label and a margin for their rounding to pixels.
+            let room = (ui.available_size_before_wrap().x - commands_width(ui) - 16.0).max(160.0);
             let shown = scene_label(ui, method, name, room);
             ui.scope(|ui| {
                 ui.set_max_width(room);

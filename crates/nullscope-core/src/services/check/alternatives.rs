@@ -11,7 +11,7 @@ use crate::media::medium::Medium;
 use crate::numerics::quadrature::integrate_within;
 use crate::services::check::samples::Samples;
 use crate::services::check::significance;
-use crate::services::check::{ChannelSamples, GRID, Quantity, SIGMAS, channel_setups};
+use crate::services::check::statistics::{ChannelSamples, GRID, Quantity, SIGMAS, channel_setups};
 use crate::services::stats::Welford;
 use crate::walk::methods::{Family, Method, Setup};
 use crate::walk::walker::{uniform, walk_rng};
