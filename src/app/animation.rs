@@ -98,7 +98,10 @@ impl Replay {
             .collect();
         for contradiction in &found {
             let flag = &mut self.flags[contradiction.walk][contradiction.event];
-            let text = format!("line {}: {}", contradiction.line, contradiction.message);
+            let text = format!(
+                "line {} of {}: {}",
+                contradiction.line, self.source, contradiction.message
+            );
             *flag = Some(match flag.take() {
                 Some(before) => format!("{before}; {text}"),
                 None => text,

@@ -247,8 +247,8 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     }
     ui.label(
         egui::RichText::new(format!(
-            "walk #{} of the animation (apart from those accumulated): {} of its {} events \
-             shown{}",
+            "animated walk #{}: {} of its {} event(s) shown{}; the animation's walks are not \
+             among the walks accumulated",
             model.animation.walk_index + 1,
             model.animation.revealed.min(model.animation.trace.len()),
             model.animation.trace.len(),
