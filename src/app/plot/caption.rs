@@ -29,6 +29,18 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
             palette::display(&model.method.info().caption(index, event))
         }
     } else if model.runnable()
+        && model
+            .method
+            .info()
+            .events
+            .iter()
+            .any(|spec| spec.kind == EventKind::Candidate)
+    {
+        "The photon starts at t = 0. Each component k draws tentative collisions against its own \
+         majorant μmaj,k, at height u·μmaj,k: real below μt,k, null above. The nearest real one \
+         wins."
+            .to_owned()
+    } else if model.runnable()
         && model.method.info().uses_majorant
         && !model
             .method

@@ -175,7 +175,17 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         let tests = info.events.iter().any(|spec| spec.kind.is_real());
         // In full, or in fewer lines where the gauge is short (a small plot): never cut.
         let spectral = model.method.is_spectral() && model.doc().setup().is_chromatic();
-        let notes: [&str; 2] = if spectral {
+        // Overlapping volumes walk each component against its own majorant.
+        let own_majorants = info
+            .events
+            .iter()
+            .any(|spec| spec.kind == EventKind::Candidate);
+        let notes: [&str; 2] = if own_majorants {
+            [
+                "each tentative\ncollision's\ntest: real\nbelow μt,k,\nnull above",
+                "real below\nμt,k, null\nabove",
+            ]
+        } else if spectral {
             [
                 "each tentative\ncollision:\nabsorbed,\nscattered\nor null",
                 "absorbed,\nscattered\nor null",
