@@ -461,14 +461,7 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
                 check_trace(&scene, &trace, &options).map_err(|error| error.to_string())
             })
             .map_err(|error| CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display())))?;
-        if args.json {
-            println!(
-                "{}",
-                serde_json::to_string(&report).context("formatting the report")?
-            );
-        } else {
-            print!("{}", trace_text(&report));
-        }
+        print_report(args.json, &report, trace_text)?;
         if report.verdict == Verdict::Fail {
             return Err(CliError {
                 status: EXIT_CHECK_FAILED,
@@ -533,14 +526,7 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
     };
     let report = check_file(path)
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display())))?;
-    if args.json {
-        println!(
-            "{}",
-            serde_json::to_string(&report).context("formatting the report")?
-        );
-    } else {
-        print!("{}", check_text(&report));
-    }
+    print_report(args.json, &report, check_text)?;
     if report.verdict == Verdict::Fail {
         let failed = report.checks.iter().filter(|check| !check.passed).count();
         return Err(CliError {
@@ -572,4 +558,21 @@ fn read_bounded(path: &std::path::Path) -> Result<String, String> {
         ));
     }
     std::fs::read_to_string(path).map_err(|error| format!("cannot read it: {error}"))
+}
+
+/// Prints a report: one JSON object with `--json`, else its text.
+fn print_report<T: serde::Serialize>(
+    json: bool,
+    report: &T,
+    text: impl FnOnce(&T) -> String,
+) -> Result<(), CliError> {
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string(report).context("formatting the report")?
+        );
+    } else {
+        print!("{}", text(report));
+    }
+    Ok(())
 }

@@ -11,7 +11,9 @@ use crate::media::medium::Medium;
 use crate::numerics::quadrature::integrate_within;
 use crate::services::check::samples::Samples;
 use crate::services::check::significance;
-use crate::services::check::statistics::{ChannelSamples, GRID, Quantity, SIGMAS, channel_setups};
+use crate::services::check::statistics::{
+    ChannelSamples, GRID, Quantity, SIGMAS, channel_setups, indicator_count,
+};
 use crate::services::stats::Welford;
 use crate::walk::methods::{Family, Method, Setup};
 use crate::walk::walker::{uniform, walk_rng};
@@ -465,15 +467,7 @@ pub fn rank(
                 .iter()
                 .for_each(|&estimate| welford.push(estimate));
             if quantity == Quantity::Transmittance {
-                let count = estimates
-                    .iter()
-                    .all(|&estimate| estimate == 0.0 || estimate == 1.0)
-                    .then(|| {
-                        estimates
-                            .iter()
-                            .filter(|&&estimate| estimate == 1.0)
-                            .count() as u64
-                    });
+                let count = indicator_count(estimates);
                 let off = |p: f64, inflate: f64| {
                     significance::sigmas_off(&welford, p, count, None)
                         .map_or(f64::INFINITY, |off| off / (SIGMAS * inflate))
@@ -512,10 +506,7 @@ pub fn rank(
                 }
                 let indicator_expected =
                     method.is_some_and(|method| method.info().family == Family::FreePath);
-                let binary = estimates
-                    .iter()
-                    .all(|&estimate| estimate == 0.0 || estimate == 1.0);
-                if indicator_expected && !binary {
+                if indicator_expected && count.is_none() {
                     let exact = crate::walk::exact::References::new(setup).transmittance();
                     fits.push(fit(Alternative::TransmittanceReported, off(exact, 1.0)));
                 }

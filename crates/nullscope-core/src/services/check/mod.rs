@@ -24,7 +24,7 @@ pub use samples::{FreePathRow, MAX_ROWS, Samples, SamplesError};
 pub use statistics::{KS_CRITICAL, MIN_WALKS, Quantity, SIGMAS, WEIGHTED_CRITICAL};
 pub use trace::{Contradiction, ContradictionKind, Trace};
 
-use statistics::{ChannelSamples, channel_setups};
+use statistics::{ChannelSamples, channel_setups, indicator_count};
 
 /// What the check is told about the samples beside the scene.
 #[derive(Clone, Debug, Default)]
@@ -290,9 +290,7 @@ fn exact_of_estimates(
             variance.map(|variance| (variance, format!("{method}'s closed form"))),
         ));
     }
-    let binary = estimates
-        .iter()
-        .all(|&estimate| estimate == 0.0 || estimate == 1.0);
+    let binary = indicator_count(estimates).is_some();
     if quantity == Quantity::Transmittance && binary && !setup.is_chromatic() {
         return Ok((
             exact,
@@ -328,15 +326,7 @@ fn check_estimates(
     }
     // Indicators (every estimate 0 or 1) are a binomial count; a closed-form variance gives
     // the mean's standard error exactly; else the sample's.
-    let count = estimates
-        .iter()
-        .all(|&estimate| estimate == 0.0 || estimate == 1.0)
-        .then(|| {
-            estimates
-                .iter()
-                .filter(|&&estimate| estimate == 1.0)
-                .count() as u64
-        });
+    let count = indicator_count(estimates);
     let off = significance::sigmas_off(
         &welford,
         exact,

@@ -197,3 +197,17 @@ impl ChannelSamples {
         significance::sigmas_off(scores, p, count, None)
     }
 }
+
+/// The number of 1s among `estimates` when every estimate is 0 or 1 (an indicator, a binomial
+/// count); `None` otherwise.
+pub(crate) fn indicator_count(estimates: &[f64]) -> Option<u64> {
+    estimates
+        .iter()
+        .all(|&estimate| estimate == 0.0 || estimate == 1.0)
+        .then(|| {
+            estimates
+                .iter()
+                .filter(|&&estimate| estimate == 1.0)
+                .count() as u64
+        })
+}
