@@ -435,24 +435,21 @@ pub fn rank(
                     }
                 }
             }
-            let not_bounding_score = |sigma_maj: f64| {
+            // A fitted bug's score at one value of its parameter: its worst channel's.
+            let worst = |law: &dyn Fn(&Medium) -> Law| {
                 setups
                     .iter()
                     .zip(&channels)
-                    .map(|(setup, samples)| not_bounding(setup.medium(), sigma_maj).score(samples))
+                    .map(|(setup, samples)| law(setup.medium()).score(samples))
                     .fold(0.0, f64::max)
             };
             if sigma_t_max > 0.0 {
+                let not_bounding_score =
+                    |sigma_maj: f64| worst(&|medium| not_bounding(medium, sigma_maj));
                 let (sigma_maj, score) = refine(not_bounding_score, sigma_t_max);
                 scores.push((Alternative::NotBounding(sigma_maj), score));
             }
-            let ray_marching_score = |step: f64| {
-                setups
-                    .iter()
-                    .zip(&channels)
-                    .map(|(setup, samples)| ray_marching(setup.medium(), step).score(samples))
-                    .fold(0.0, f64::max)
-            };
+            let ray_marching_score = |step: f64| worst(&|medium| ray_marching(medium, step));
             let (step, score) = best_step(ray_marching_score, length);
             scores.push((Alternative::RayMarching(step), score));
             fits.extend(
