@@ -254,7 +254,8 @@ impl ComparePanel {
                  for each doubling. It uses the closed-form variance (in parentheses) \
                  where there is one, else the sample's. Free-path samplers also give the distance \
                  of a collision, so they are grouped apart from the estimators of T(L) alone. \
-                 (exp.) is the closed form. Hover a method's name for what it does.",
+                 (exp.) is the closed form. Each method's name is explained on hover and in the \
+                 Glossary.",
             )
             .small(),
         );
@@ -279,7 +280,7 @@ impl ComparePanel {
             .show(ui, |ui| {
                 egui::Grid::new("comparison")
                     .striped(true)
-                    .spacing([10.0, 4.0])
+                    .spacing([8.0, 4.0])
                     .show(ui, |ui| {
                         // Headers of two lines, so that the columns are as narrow as their
                         // figures and the table fits a 1280-pixel screen.
@@ -334,8 +335,8 @@ fn family_rank(family: Family) -> u8 {
 /// The heading of a family's group of rows: its name, and what its rows estimate.
 fn family_heading(family: Family) -> (&'static str, &'static str) {
     match family {
-        Family::FreePath => ("free-path samplers", "T(L) from their escapes"),
-        Family::Transmittance => ("T(L) estimators", "T(L) alone, no distance"),
+        Family::FreePath => ("free-path samplers", "T(L) from escapes"),
+        Family::Transmittance => ("T(L) estimators", "T(L) alone"),
         Family::Light => ("light estimators", "L_ss toward the light"),
     }
 }
@@ -538,7 +539,7 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
 /// room, and each doubling adds a step.
 fn efficiency_bar_ui(ui: &mut egui::Ui, relative: Option<f64>, biased: bool, efficiency: f64) {
     let (rect, response) =
-        ui.allocate_exact_size(egui::Vec2::new(150.0, 16.0), egui::Sense::hover());
+        ui.allocate_exact_size(egui::Vec2::new(116.0, 16.0), egui::Sense::hover());
     // The efficiency itself, 1/(variance × lookups), on hover: the table has no room for it.
     if efficiency.is_finite() {
         response.on_hover_text(format!(
@@ -557,7 +558,7 @@ fn efficiency_bar_ui(ui: &mut egui::Ui, relative: Option<f64>, biased: bool, eff
         return;
     };
     let steps = (relative.log2() + 2.0).clamp(0.0, 8.0) as f32;
-    let width = 90.0 * steps / 8.0;
+    let width = 72.0 * steps / 8.0;
     let color = if biased {
         palette::WARNING
     } else {
@@ -572,7 +573,7 @@ fn efficiency_bar_ui(ui: &mut egui::Ui, relative: Option<f64>, biased: bool, eff
         color.gamma_multiply(0.7),
     );
     painter.text(
-        rect.left_center() + egui::vec2(96.0, 0.0),
+        rect.left_center() + egui::vec2(77.0, 0.0),
         egui::Align2::LEFT_CENTER,
         format!("{relative:.2}×"),
         egui::FontId::proportional(13.0),

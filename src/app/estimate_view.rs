@@ -160,7 +160,7 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
         ),
         egui::Align2::CENTER_TOP,
         format!(
-            "{} {} (bar ±2σ)",
+            "{} {} (bar ± 2σ)",
             line.estimate_name,
             with_decimals(estimate, half)
         ),
@@ -325,8 +325,9 @@ pub fn convergence_ui(
             ui.label(
                 egui::RichText::new(format!(
                     "Once walks accumulate, the running estimate of {name} against the walk count \
-                     shows here where the panel has room, beside the band exact ± 2s/√N, in which an unbiased estimator \
-                     stays about 95 % of the time (s: the standard deviation of one walk; s/√N is σ, the standard error)."
+                     shows here where the panel has room, beside the band exact ± 2σ, in which an unbiased \
+                     estimator stays about 95 % of the time (σ = s/√N, the standard error; s: the \
+                     standard deviation of one walk)."
                 ))
                 .small(),
             );
@@ -379,7 +380,7 @@ pub fn convergence_ui(
     ];
     if sigma_one.is_some() {
         entries.push((
-            "exact ± 2s/√N, s of one walk (about 95 %)".to_owned(),
+            "exact ± 2σ, σ = s/√N, s of one walk (about 95 %)".to_owned(),
             palette::EXACT.gamma_multiply(0.3),
             Glyph::Band,
             Some(Term::Sigma),
@@ -392,7 +393,17 @@ pub fn convergence_ui(
         .height(height)
         .x_grid_spacer(egui_plot::log_grid_spacer(10))
         .x_axis_formatter(walks_label)
-        .y_axis_formatter(|mark, _| with_decimals(mark.value, mark.step_size.abs()))
+        // Two ticks, near the bounds, each labelled: egui_plot's own spacing gives a short plot
+        // none, and a running estimate with no values on its axis reads as a shape alone.
+        .y_grid_spacer(move |_| {
+            [-0.7, 0.7]
+                .map(|side| egui_plot::GridMark {
+                    value: exact + side * spread,
+                    step_size: 2.0 * spread,
+                })
+                .to_vec()
+        })
+        .y_axis_formatter(move |mark, _| with_decimals(mark.value, 0.7 * spread))
         // Room for a tick such as 0.003350 beside the axis's name.
         .y_axis_min_width(64.0)
         .x_axis_label("walks N (log scale)")
@@ -412,14 +423,14 @@ pub fn convergence_ui(
                 // then the band's two edges.
                 for (up, down) in upper.windows(2).zip(lower.windows(2)) {
                     plot_ui.polygon(
-                        Polygon::new("exact ± 2s/√N", vec![up[0], up[1], down[1], down[0]])
+                        Polygon::new("exact ± 2σ", vec![up[0], up[1], down[1], down[0]])
                             .fill_color(palette::EXACT.gamma_multiply(0.08))
                             .stroke(Stroke::new(0.0, palette::EXACT.gamma_multiply(0.08))),
                     );
                 }
                 for edge in [upper, lower] {
                     plot_ui.line(
-                        Line::new("exact ± 2s/√N", edge)
+                        Line::new("exact ± 2σ", edge)
                             .color(palette::EXACT.gamma_multiply(0.3))
                             .width(1.0)
                             .allow_band(false),

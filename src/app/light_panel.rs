@@ -125,6 +125,8 @@ fn light_panel_ui(
         .derived()
         .reference()
         .and_then(|reference| reference.single_scattering);
+    // Clear of the panel's top edge, which is its handle.
+    ui.add_space(4.0);
     ui.horizontal_wrapped(|ui| {
         ui.label(egui::RichText::new("Distance pdfs toward the light").strong());
         ui.label(
@@ -134,35 +136,35 @@ fn light_panel_ui(
             .small(),
         );
     });
+    // A compact screen names the curves in one row; the side column says what the symbols
+    // are.
+    let names: [&str; 4] = if model.compact {
+        [
+            "integrand T·μs·f (what L_ss sums)",
+            "free-path pdf μt·T",
+            "equiangular pdf, proportional to 1/r²",
+            "drawn pdf (drag to draw)",
+        ]
+    } else {
+        [
+            "integrand T·μs·f (what L_ss sums; μs scattering, f = I/(4πr²) the light arriving)",
+            "free-path pdf μt(t)·T(t)",
+            "equiangular pdf, proportional to 1/r² (r: distance to the light)",
+            "drawn pdf (drag to draw)",
+        ]
+    };
+    let colors = [
+        palette::EXACT,
+        palette::SIGMA_T,
+        palette::LIGHT,
+        palette::SCATTERING,
+    ];
+    let glyphs = [Glyph::Line, Glyph::Line, Glyph::Line, Glyph::Dashed];
     legend_rows_ui(
         ui,
-        vec![
-            (
-                "integrand T·μs·f (what L_ss sums; μs scattering, f = I/(4πr²) the light arriving)"
-                    .to_owned(),
-                palette::EXACT,
-                Glyph::Line,
-                None,
-            ),
-            (
-                "free-path pdf μt(t)·T(t)".to_owned(),
-                palette::SIGMA_T,
-                Glyph::Line,
-                None,
-            ),
-            (
-                "equiangular pdf, proportional to 1/r² (r: distance to the light)".to_owned(),
-                palette::LIGHT,
-                Glyph::Line,
-                None,
-            ),
-            (
-                "drawn pdf (drag to draw)".to_owned(),
-                palette::SCATTERING,
-                Glyph::Dashed,
-                None,
-            ),
-        ],
+        (0..4)
+            .map(|k| (names[k].to_owned(), colors[k], glyphs[k], None))
+            .collect(),
     );
     // Room for the top tick's label, which the plot draws half above its frame.
     ui.add_space(6.0);
@@ -326,6 +328,16 @@ fn figures_ui(ui: &mut egui::Ui, model: &Model, curves: &LightCurves, exact: Opt
     }
     if let Some(variances) = &curves.variances {
         exact_variances_ui(ui, variances, model.method);
+    }
+    if model.compact {
+        line(
+            ui,
+            egui::RichText::new(
+                "T·μs·f is what L_ss sums: μs is the scattering coefficient, and f = I/(4πr²) the \
+                 light arriving from the point light at distance r.",
+            )
+            .small(),
+        );
     }
     line(
         ui,

@@ -521,12 +521,20 @@ impl NullscopeApp {
         let central = egui::CentralPanel::default().show(ui, |ui| {
             if show_statistics {
                 let central_bottom = ui.available_rect_before_wrap().max.y;
-                // The histogram takes what the plot, under its rows, can spare.
-                let spare =
-                    ui.available_height() - plot_panel.rows_height - plot::LEAST_PLOT_HEIGHT;
+                // The histogram takes what the plot, under its rows, can spare. A light method's
+                // pdfs panel takes more: its curves are the lesson, and its method draws no
+                // weight strip under the plot.
+                let light = model.method.info().family == nullscope_core::Family::Light;
+                let (least_plot, share, most) = if light {
+                    (plot::LEAST_PLOT_WITHOUT_STRIP - 20.0, 0.45, 300.0)
+                } else {
+                    (plot::LEAST_PLOT_HEIGHT, 0.3, 215.0)
+                };
+                let spare = ui.available_height() - plot_panel.rows_height - least_plot;
                 let largest = spare.clamp(130.0, 400.0);
-                let histogram_height = (ui.available_height() * 0.3).clamp(130.0, 215.0);
-                let histogram = egui::Panel::bottom("histogram")
+                let histogram_height = (ui.available_height() * share).clamp(130.0, most);
+                // Each its own panel, so that each keeps the height it was given or dragged to.
+                let histogram = egui::Panel::bottom(if light { "light pdfs" } else { "histogram" })
                     .resizable(true)
                     .default_size(histogram_height.min(largest))
                     .size_range(130.0..=largest)

@@ -18,8 +18,6 @@ impl StatusBar {
     /// Draws the bar.
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
         let Self {} = self;
-        let derived = model.doc().derived();
-        let exact = derived.exact_transmittance();
         let analysis = model.analysis();
         let total = model.engine.total();
         let walks = total.map_or(0, nullscope_core::Accumulator::walks);
@@ -83,149 +81,12 @@ impl StatusBar {
             let frame = ui.label(text);
             explained(frame, Term::Frame);
             ui.separator();
-            let light = analysis.method.info().family == nullscope_core::Family::Light;
-            // In the presenter layout the estimate against the exact answer is the result the
-            // room reads: it is drawn large.
-            let presenter = model.presenter;
-            let emphasis = |text: egui::RichText| {
-                if presenter {
-                    text.heading().strong()
-                } else {
-                    text
-                }
-            };
-            match total.filter(|total| total.walks() > 1) {
-                Some(total) if light => {
-                    let estimate = total.estimate.mean;
-                    let error = total.estimate.std_error();
-                    let exact = derived
-                        .reference()
-                        .and_then(|reference| reference.single_scattering)
-                        .unwrap_or(f64::NAN);
-                    let variance = VarianceReport::new(&total.estimate, exact, None);
-                    let sigmas = sigmas_shown(&variance);
-                    let text = format!(
-                        "L_ss (light scattered once) = {estimate:.6} ± {error:.2e} (exact {exact:.6}, {sigmas:.1}σ off)"
-                    );
-                    let color = if sigmas > 4.0 {
-                        palette::WARNING
-                    } else {
-                        ui.visuals().text_color()
-                    };
-                    ui.label(emphasis(egui::RichText::new(text).color(color)));
-                    variance_trust_ui(ui, &variance, false);
-                }
-                None if light => {
-                    let exact = derived
-                        .reference()
-                        .and_then(|reference| reference.single_scattering)
-                        .unwrap_or(f64::NAN);
-                    ui.label(format!("L_ss (light scattered once) exact {exact:.6}"));
-                }
-                Some(total) if total.channels.is_some() => {
-                    if let (Some(channels), Some(references)) =
-                        (&total.channels, derived.references.channels())
-                    {
-                        for channel in 0..3 {
-                            let welford = &channels.estimate[channel];
-                            let (estimate, error) = (welford.mean, welford.std_error());
-                            let exact = references[channel].transmittance;
-                            let sigmas = sigmas_off(estimate, error, exact);
-                            // A compact row names T(L) once and gives each channel's
-                            // figures in five decimals, its error in two digits.
-                            let text = match (model.compact, channel) {
-                                (false, _) => format!(
-                                    "T(L) {} {estimate:.5} ± {error:.5} (exact {exact:.5}, \
-                                     {sigmas:.1}σ)",
-                                    CHANNEL_WORDS[channel]
-                                ),
-                                (true, 0) => format!(
-                                    "T(L) {} {estimate:.5} ± {error:.1e} (exact {exact:.5})",
-                                    CHANNEL_WORDS[channel]
-                                ),
-                                (true, _) => format!(
-                                    "{} {estimate:.5} ± {error:.1e} (exact {exact:.5})",
-                                    CHANNEL_WORDS[channel]
-                                ),
-                            };
-                            let color = if sigmas > 4.0 {
-                                palette::WARNING
-                            } else {
-                                palette::channel(channel)
-                            };
-                            ui.label(emphasis(egui::RichText::new(text).color(color)));
-                        }
-                        // The run's estimate is the mean over the channels: its variance is
-                        // judged once.
-                        let exact = derived.exact_transmittance();
-                        variance_trust_ui(
-                            ui,
-                            &VarianceReport::new(&total.estimate, exact, None),
-                            false,
-                        );
-                    }
-                }
-                Some(total) => {
-                    let estimate = total.estimate.mean;
-                    let error = total.estimate.std_error();
-                    let variance =
-                        VarianceReport::new(&total.estimate, exact, analysis.expected.variance);
-                    let sigmas = sigmas_shown(&variance);
-                    let text = transmittance_text(estimate, error, exact, sigmas);
-                    let color = if sigmas > 4.0 {
-                        palette::WARNING
-                    } else {
-                        ui.visuals().text_color()
-                    };
-                    explained(
-                        ui.label(emphasis(egui::RichText::new(text).color(color))),
-                        Term::Sigma,
-                    );
-                    variance_trust_ui(ui, &variance, false);
-                }
-                None => match derived.references.channels() {
-                    Some(references) => {
-                        // One label, each channel's name in its colour and its figure in the
-                        // text's (a red number would read as an error).
-                        let mut job = egui::text::LayoutJob::default();
-                        let text_color = ui.visuals().text_color();
-                        let format = |color| egui::TextFormat {
-                            font_id: egui::TextStyle::Body.resolve(ui.style()),
-                            color,
-                            ..Default::default()
-                        };
-                        job.append(
-                            if model.compact {
-                                "T(L) exact:"
-                            } else {
-                                "transmittance T(L) exact, per channel:"
-                            },
-                            0.0,
-                            format(text_color),
-                        );
-                        for (channel, reference) in references.iter().enumerate() {
-                            job.append(
-                                &format!(" {}", CHANNEL_WORDS[channel]),
-                                0.0,
-                                format(palette::channel(channel)),
-                            );
-                            job.append(
-                                &format!(" {:.5}", reference.transmittance),
-                                0.0,
-                                format(text_color),
-                            );
-                        }
-                        explained(ui.label(job), Term::Transmittance);
-                    }
-                    None => {
-                        explained(
-                            ui.label(format!("transmittance T(L) exact {exact:.5}")),
-                            Term::Transmittance,
-                        );
-                    }
-                },
+            // A compact screen gives the estimate its own row, under this one, so that neither
+            // row wraps.
+            if !model.compact {
+                estimate_ui(ui, model);
+                ui.separator();
             }
-            ui.separator();
             let lookups = total.map(nullscope_core::Accumulator::lookups_per_walk);
             let text = match (lookups, analysis.expected.lookups) {
                 (Some(measured), Some(expected)) if walks > 0 => {
@@ -288,6 +149,10 @@ impl StatusBar {
             palette::WARNING
         };
         ui.horizontal(|ui| {
+            if model.compact {
+                estimate_ui(ui, model);
+                ui.separator();
+            }
             // A warning first, with the row's room (it says what is wrong with the run); the last
             // load's or export's outcome after it, in what is left. Without warnings, the outcome
             // first, cut to half the row.
@@ -360,6 +225,164 @@ impl StatusBar {
     }
 }
 
+/// The run's estimate against the exact answer (each channel's on a chromatic scene, `L_ss` for a
+/// light method), or the exact answer alone before walks run.
+fn estimate_ui(ui: &mut egui::Ui, model: &Model) {
+    let derived = model.doc().derived();
+    let exact = derived.exact_transmittance();
+    let analysis = model.analysis();
+    let total = model.engine.total();
+    let light = analysis.method.info().family == nullscope_core::Family::Light;
+    // In the presenter layout the estimate against the exact answer is the result the
+    // room reads: it is drawn large.
+    let presenter = model.presenter;
+    let emphasis = |text: egui::RichText| {
+        if presenter {
+            text.heading().strong()
+        } else {
+            text
+        }
+    };
+    match total.filter(|total| total.walks() > 1) {
+        Some(total) if light => {
+            let estimate = total.estimate.mean;
+            let error = total.estimate.std_error();
+            let exact = derived
+                .reference()
+                .and_then(|reference| reference.single_scattering)
+                .unwrap_or(f64::NAN);
+            let variance = VarianceReport::new(&total.estimate, exact, None);
+            let sigmas = sigmas_shown(&variance);
+            let text = format!(
+                "L_ss (light scattered once) = {estimate:.6} ± {error:.2e} (± σ, one standard \
+                 error; exact {exact:.6}, {sigmas:.1}σ off)"
+            );
+            let color = if sigmas > 4.0 {
+                palette::WARNING
+            } else {
+                ui.visuals().text_color()
+            };
+            ui.label(emphasis(egui::RichText::new(text).color(color)));
+            variance_trust_ui(ui, &variance, false);
+        }
+        None if light => {
+            let exact = derived
+                .reference()
+                .and_then(|reference| reference.single_scattering)
+                .unwrap_or(f64::NAN);
+            ui.label(format!("L_ss (light scattered once) exact {exact:.6}"));
+        }
+        Some(total) if total.channels.is_some() => {
+            if let (Some(channels), Some(references)) =
+                (&total.channels, derived.references.channels())
+            {
+                for channel in 0..3 {
+                    let welford = &channels.estimate[channel];
+                    let (estimate, error) = (welford.mean, welford.std_error());
+                    let exact = references[channel].transmittance;
+                    let sigmas = sigmas_off(estimate, error, exact);
+                    // A compact row names T(L) once and gives each channel's
+                    // figures in five decimals, its error in two digits.
+                    let text = match (model.compact, channel) {
+                        (false, _) => format!(
+                            "T(L) {} {estimate:.5} ± {error:.5} (exact {exact:.5}, \
+                             {sigmas:.1}σ)",
+                            CHANNEL_WORDS[channel]
+                        ),
+                        (true, 0) => format!(
+                            "T(L) {} {estimate:.5} ± {error:.1e} (exact {exact:.5})",
+                            CHANNEL_WORDS[channel]
+                        ),
+                        (true, _) => format!(
+                            "{} {estimate:.5} ± {error:.1e} (exact {exact:.5})",
+                            CHANNEL_WORDS[channel]
+                        ),
+                    };
+                    let color = if sigmas > 4.0 {
+                        palette::WARNING
+                    } else {
+                        palette::channel(channel)
+                    };
+                    ui.label(emphasis(egui::RichText::new(text).color(color)));
+                }
+                explained(
+                    ui.label(
+                        egui::RichText::new("(± σ, one standard error)")
+                            .color(ui.visuals().weak_text_color()),
+                    ),
+                    Term::Sigma,
+                );
+                // The run's estimate is the mean over the channels: its variance is
+                // judged once.
+                let exact = derived.exact_transmittance();
+                variance_trust_ui(
+                    ui,
+                    &VarianceReport::new(&total.estimate, exact, None),
+                    false,
+                );
+            }
+        }
+        Some(total) => {
+            let estimate = total.estimate.mean;
+            let error = total.estimate.std_error();
+            let variance = VarianceReport::new(&total.estimate, exact, analysis.expected.variance);
+            let sigmas = sigmas_shown(&variance);
+            let text = transmittance_text(estimate, error, exact, sigmas);
+            let color = if sigmas > 4.0 {
+                palette::WARNING
+            } else {
+                ui.visuals().text_color()
+            };
+            explained(
+                ui.label(emphasis(egui::RichText::new(text).color(color))),
+                Term::Sigma,
+            );
+            variance_trust_ui(ui, &variance, false);
+        }
+        None => match derived.references.channels() {
+            Some(references) => {
+                // One label, each channel's name in its colour and its figure in the
+                // text's (a red number would read as an error).
+                let mut job = egui::text::LayoutJob::default();
+                let text_color = ui.visuals().text_color();
+                let format = |color| egui::TextFormat {
+                    font_id: egui::TextStyle::Body.resolve(ui.style()),
+                    color,
+                    ..Default::default()
+                };
+                job.append(
+                    if model.compact {
+                        "T(L) exact:"
+                    } else {
+                        "transmittance T(L) exact, per channel:"
+                    },
+                    0.0,
+                    format(text_color),
+                );
+                for (channel, reference) in references.iter().enumerate() {
+                    job.append(
+                        &format!(" {}", CHANNEL_WORDS[channel]),
+                        0.0,
+                        format(palette::channel(channel)),
+                    );
+                    job.append(
+                        &format!(" {:.5}", reference.transmittance),
+                        0.0,
+                        format(text_color),
+                    );
+                }
+                explained(ui.label(job), Term::Transmittance);
+            }
+            None => {
+                explained(
+                    ui.label(format!("transmittance T(L) exact {exact:.5}")),
+                    Term::Transmittance,
+                );
+            }
+        },
+    }
+}
+
 /// `T(L) = estimate ± error (exact …, … σ off)` with as many decimals as two significant digits of
 /// the error need (at least 5, at most 12), so that a long run's small error does not read
 /// `0.00000`.
@@ -370,8 +393,8 @@ fn transmittance_text(estimate: f64, error: f64, exact: f64, sigmas: f64) -> Str
         5
     };
     format!(
-        "T(L) = {estimate:.decimals$} ± {error:.decimals$} (exact {exact:.decimals$}, \
-         {sigmas:.1}σ off)"
+        "T(L) = {estimate:.decimals$} ± {error:.decimals$} (± σ, one standard error; exact \
+         {exact:.decimals$}, {sigmas:.1}σ off)"
     )
 }
 
@@ -431,15 +454,15 @@ mod tests {
     fn small_errors_keep_two_significant_digits() {
         assert_eq!(
             transmittance_text(0.003_348_12, 2.8e-6, 0.003_345_97, 0.77),
-            "T(L) = 0.0033481 ± 0.0000028 (exact 0.0033460, 0.8σ off)"
+            "T(L) = 0.0033481 ± 0.0000028 (± σ, one standard error; exact 0.0033460, 0.8σ off)"
         );
         assert_eq!(
             transmittance_text(0.2018, 4.0e-4, 0.201_896, 0.24),
-            "T(L) = 0.20180 ± 0.00040 (exact 0.20190, 0.2σ off)"
+            "T(L) = 0.20180 ± 0.00040 (± σ, one standard error; exact 0.20190, 0.2σ off)"
         );
         assert_eq!(
             transmittance_text(0.5, 0.0, 0.5, 0.0),
-            "T(L) = 0.50000 ± 0.00000 (exact 0.50000, 0.0σ off)"
+            "T(L) = 0.50000 ± 0.00000 (± σ, one standard error; exact 0.50000, 0.0σ off)"
         );
     }
 

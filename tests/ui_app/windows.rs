@@ -228,7 +228,7 @@ fn the_comparison_fills_in_and_sorts_by_efficiency() {
     // Grouped by family, free-path samplers first, under a heading each.
     assert!(harness.query_by_label("T(L) estimators").is_some());
     assert!(harness.query_by_label("free-path samplers").is_some());
-    assert!(harness.query_by_label("T(L) from their escapes").is_some());
+    assert!(harness.query_by_label("T(L) from escapes").is_some());
     // Sorted by efficiency, the most efficient first, within each family.
     harness.get_by_label("sort by efficiency").click();
     harness.run_steps(1);

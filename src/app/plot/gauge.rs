@@ -20,6 +20,8 @@ pub struct GaugeParts {
     pub marker: f64,
     /// The label of the marker.
     pub marker_label: String,
+    /// What the whole bar spans, in words under it ("0 to μmaj").
+    pub span: &'static str,
 }
 
 /// The gauge of `event`, when a uniform number decided it; `decision` names the drawn height
@@ -55,6 +57,7 @@ pub fn gauge_parts(
             ],
             marker: marker.clamp(0.0, 1.0),
             marker_label: "u".to_owned(),
+            span: "bar: 0 to 1",
         });
     }
     let sigma_t = event.sigma_t?;
@@ -112,6 +115,14 @@ pub fn gauge_parts(
                 palette::display(decision.height).replace(",k", &format!(",{component}"))
             }
             None => palette::display(decision.height),
+        },
+        // Without a control the bar is |μt| + |μn|: μmaj wherever μmaj bounds μt.
+        span: if control.is_none() && sigma_t > sigma_maj {
+            "bar: 0 to |μt|+|μn|"
+        } else if event.component.is_some() {
+            "bar: 0 to μmaj,k"
+        } else {
+            "bar: 0 to μmaj"
         },
     })
 }
@@ -243,16 +254,25 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         Pos2::new(rect.right(), bar.top() - 2.0),
     ));
     labels.reserve(bar.expand(1.0));
-    // The marker's name has its own place under the bar, kept from the parts' labels.
+    // Under the bar, what it is: the range the drawn height falls in.
+    let footer = painter.text(
+        Pos2::new(bar.left() - 4.0, bar.bottom() + 2.0),
+        egui::Align2::LEFT_TOP,
+        gauge.span,
+        font.clone(),
+        ui.visuals().weak_text_color(),
+    );
+    labels.reserve(footer);
+    // The drawn number's name beside its tick, placed before the parts' labels, which make
+    // way for it.
     if !testing {
-        let name = painter.text(
-            Pos2::new(bar.left() - 4.0, bar.bottom() + 2.0),
-            egui::Align2::LEFT_TOP,
-            &gauge.marker_label,
+        labels.paint(
+            Pos2::new(bar.right() + 4.0, y_of(gauge.marker)),
+            egui::Align2::LEFT_CENTER,
+            gauge.marker_label.clone(),
             font.clone(),
             Color32::BLACK,
         );
-        labels.reserve(name);
     }
     let mut below = 0.0;
     for (share, label, color) in &gauge.parts {

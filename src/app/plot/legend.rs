@@ -28,7 +28,17 @@ pub(crate) enum Glyph {
 
 /// The legend of the plot, on one wrapped row above it: the curves, then every kind of event the
 /// method can record (shown before the first one appears, so that a student knows what to expect).
-pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_drawn: bool) {
+///
+/// With `rows`, it takes exactly that many rows (the rows it had when a drag began: an entry that
+/// the drag adds waits for the release, so that the plot never moves under the pointer); it
+/// returns how many it took.
+pub(super) fn legend_ui(
+    ui: &mut egui::Ui,
+    model: &Model,
+    setup: &Setup,
+    points_drawn: bool,
+    rows: Option<usize>,
+) -> usize {
     let info = model.method.info();
     let components = model.doc().file().extinction.len();
     let mut entries: Vec<(String, Color32, Glyph, Term)> = Vec::new();
@@ -44,7 +54,12 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
     } else {
         entries.push((
             if components > 1 && !setup.is_chromatic() {
-                "μt: extinction, the sum of its components".to_owned()
+                // The sum written out: it names each component's symbol.
+                let terms = (0..components)
+                    .map(|index| format!("μt,{index}"))
+                    .collect::<Vec<_>>()
+                    .join(" + ");
+                format!("μt = {terms}: extinction, the sum of its components")
             } else {
                 "μt: extinction".to_owned()
             },
@@ -56,7 +71,7 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
     if components > 1 && !setup.is_chromatic() {
         for index in 0..components {
             entries.push((
-                format!("component {index} of μt"),
+                format!("μt,{index}: component {index}"),
                 palette::component(index),
                 Glyph::Dashed,
                 Term::Component,
@@ -117,9 +132,17 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
                 .visible()
                 .iter()
                 .any(|event| event.channel.is_some());
+        let tests = info.events.iter().any(|spec| spec.kind.is_real());
         let label =
             if spec.kind == nullscope_core::EventKind::Null && setup.is_chromatic() && by_channel {
                 format!("{} (in its channel's colour)", palette::display(spec.label))
+            } else if spec.kind == nullscope_core::EventKind::Null && tests {
+                // Where the plot puts it: at the height drawn, not on μt.
+                format!(
+                    "{}, at its drawn height {}",
+                    palette::display(spec.label),
+                    palette::display(info.decision.height)
+                )
             } else {
                 palette::display(spec.label)
             };
@@ -173,13 +196,14 @@ pub(super) fn legend_ui(ui: &mut egui::Ui, model: &Model, setup: &Setup, points_
             Term::EarlierWalks,
         ));
     }
-    legend_rows_ui(
+    legend_rows_fixed_ui(
         ui,
         entries
             .into_iter()
             .map(|(label, color, glyph, term)| (label, color, glyph, Some(term)))
             .collect(),
-    );
+        rows,
+    )
 }
 
 /// A legend on wrapped rows, laid out by hand: each entry (its glyph, drawn as its item is: a line
@@ -190,6 +214,16 @@ pub(crate) fn legend_rows_ui(
     ui: &mut egui::Ui,
     entries: Vec<(String, Color32, Glyph, Option<Term>)>,
 ) {
+    legend_rows_fixed_ui(ui, entries, None);
+}
+
+/// [`legend_rows_ui`] on exactly `fixed_rows` rows where given (rows left empty, or entries past
+/// the last row left out); returns the rows taken.
+pub(crate) fn legend_rows_fixed_ui(
+    ui: &mut egui::Ui,
+    entries: Vec<(String, Color32, Glyph, Option<Term>)>,
+    fixed_rows: Option<usize>,
+) -> usize {
     let font = egui::TextStyle::Small.resolve(ui.style());
     let text_color = ui.visuals().text_color();
     // Tight enough that a 1280-point window holds the legend of most methods in two rows.
@@ -219,6 +253,10 @@ pub(crate) fn legend_rows_ui(
         }
         x += entry_width + gap;
     }
+    if let Some(fixed) = fixed_rows {
+        rows.resize(fixed.max(1), Vec::new());
+    }
+    let taken = rows.len();
     for row in rows {
         let (rect, _) = ui.allocate_exact_size(Vec2::new(width, row_height), Sense::hover());
         let painter = ui.painter_at(rect);
@@ -245,6 +283,7 @@ pub(crate) fn legend_rows_ui(
             x = text_at.x + galley.size().x + gap;
         }
     }
+    taken
 }
 
 /// The legend's glyph of an event of role `kind`: its marker, filled or hollow.

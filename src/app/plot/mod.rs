@@ -87,10 +87,12 @@ pub struct PlotPanel {
     /// Whether the strip of particles was drawn on the last frame (a compact screen with the
     /// statistics shown drops it before it squeezes the plot).
     strip_drawn: bool,
+    /// The rows the legend took on the last frame.
+    legend_rows: usize,
 }
 
 /// The least height of the plot alone, for which a weight strip gives way.
-const LEAST_PLOT_WITHOUT_STRIP: f32 = 150.0;
+pub const LEAST_PLOT_WITHOUT_STRIP: f32 = 150.0;
 
 /// The least height of the plot and its weight strip: the shell shrinks the histogram below it
 /// before the plot.
@@ -116,6 +118,7 @@ impl PlotPanel {
             cells,
             rows_height,
             strip_drawn,
+            legend_rows,
         } = self;
         let panel_top = ui.cursor().top();
         // The rows above the plot without the strip, as laid out on the last frame: where they
@@ -260,7 +263,12 @@ impl PlotPanel {
                 !shown_handles(points, scale, None).is_empty()
             })
         });
-        legend_ui(ui, model, &setup, points_drawn);
+        // While a handle is dragged or a stroke painted, the legend keeps the rows it had.
+        if drag.is_some() || *painting {
+            legend_ui(ui, model, &setup, points_drawn, Some(*legend_rows));
+        } else {
+            *legend_rows = legend_ui(ui, model, &setup, points_drawn, None);
+        }
         *rows_height = ui.cursor().top() - panel_top;
         // The decision gauge sits beside the plot, so that the eye goes from the point to the rule.
         let gauge_width = 118.0;

@@ -41,7 +41,7 @@ pub const MAX_SERIES_DEPTH: f64 = 700.0;
 /// The event of a power-series term: a uniform point where `μt` is looked up.
 pub(super) const TERM: EventSpec = EventSpec::new(
     EventKind::Evaluation,
-    "term point x_k",
+    "term point x_k: μt read for the k-th term",
     "the next term's point x_k, drawn with density μ̄/τ̄ (τ̄ = ∫μ̄): the series' k-th term W_k = \
      W_(k−1) · τ̄(1 − μt/μ̄)/k there, and the estimate adds w = e^(−τ̄)·W_k / P(reach k), P(reach \
      k) the chance that the roulette let the series reach term k",

@@ -28,7 +28,7 @@ impl Stateless for PseriesRatio {}
 /// The event of one of its points.
 const POINT: EventSpec = EventSpec::new(
     EventKind::Evaluation,
-    "point x_j ~ μ̄",
+    "point x_j, density μ̄/τ̄: μt read there",
     "point j of K ~ Poisson(τ̄), drawn with density μ̄/τ̄: the estimate × (1 − μt/μ̄) there",
 );
 

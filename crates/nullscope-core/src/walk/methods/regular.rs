@@ -26,7 +26,7 @@ impl Tracker for Regular {
     .with_events(&[
         EventSpec::new(
             EventKind::Step,
-            "piece boundary",
+            "piece boundary (where μt changes formula)",
             "crossed a piece boundary: the piece's optical depth is added",
         ),
         ABSORPTION,

@@ -162,7 +162,7 @@ impl Comb {
 /// The event of a comb's point.
 pub(super) const COMB_POINT: EventSpec = EventSpec::new(
     EventKind::Evaluation,
-    "comb point",
+    "comb point: μt read at M evenly spaced points",
     "point j of comb i (M evenly spaced points, shifted by a uniform u_i) at (u_i + j)·L/M: \
      (L/M)·μt there comes off X_i, the comb's estimate of −τ = −∫μt, and w = e^(X_i) falls",
 );
