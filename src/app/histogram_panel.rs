@@ -307,7 +307,34 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                 .wrap(),
             );
             let bars_height = ui.available_height().max(60.0);
+            let bar_top = exact
+                .iter()
+                .copied()
+                .chain(
+                    estimates
+                        .iter()
+                        .flatten()
+                        .map(|(value, error)| value + error),
+                )
+                .fold(0.05, f64::max)
+                * 1.35;
+            // Two labelled ticks, a round value near the tallest bar and its half: egui_plot's
+            // own spacing gives a short plot only its 0, which the frame cuts.
+            let round_top = {
+                let largest = bar_top / 1.35;
+                let magnitude = 10f64.powf(largest.log10().floor());
+                (largest / magnitude).floor() * magnitude
+            };
             probability_plot([side_width, bars_height])
+                .y_grid_spacer(move |_| {
+                    [0.5 * round_top, round_top]
+                        .map(|value| egui_plot::GridMark {
+                            value,
+                            step_size: bar_top,
+                        })
+                        .to_vec()
+                })
+                .y_axis_formatter(move |mark, _| nullscope_core::describe::number(mark.value))
                 // A short plot has no room for its rotated title: the note above names it.
                 .y_axis_label(if bars_height < 110.0 {
                     ""
@@ -315,17 +342,6 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                     "probability"
                 })
                 .show(ui, |plot_ui| {
-                    let bar_top = exact
-                        .iter()
-                        .copied()
-                        .chain(
-                            estimates
-                                .iter()
-                                .flatten()
-                                .map(|(value, error)| value + error),
-                        )
-                        .fold(0.05, f64::max)
-                        * 1.35;
                     // A little below 0, so that the 0 tick's label is not cut by the frame.
                     plot_ui.set_plot_bounds(PlotBounds::from_min_max(
                         [-0.6, -0.04 * bar_top],

@@ -201,7 +201,8 @@ fn apply(lesson: &Lesson, index: usize, model: &mut Model) {
     // A step about accumulated walks shows where they go, the histogram and the estimates (which
     // the compact layout shows only on demand); any other step gives the room to the plot and
     // its strip, until its walks run.
-    model.show_statistics = step.run_many || matches!(step.check, Some(Check::WalksAtLeast(_)));
+    model.show_statistics =
+        step.run_many || step.statistics || matches!(step.check, Some(Check::WalksAtLeast(_)));
 }
 
 /// Whether `check` holds on the model as it is.

@@ -334,7 +334,7 @@ fn figures_ui(ui: &mut egui::Ui, model: &Model, curves: &LightCurves, exact: Opt
             ui,
             egui::RichText::new(
                 "T·μs·f is what L_ss sums: μs is the scattering coefficient, and f = I/(4πr²) the \
-                 light arriving from the point light at distance r.",
+                 light arriving from the point light, of intensity I, at distance r.",
             )
             .small(),
         );

@@ -211,8 +211,10 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
     // The rule in full where the row has room for it and the three weights (about 130 points
     // each), else the name alone: the method's text in the side panel gives the rule.
     let label = [
-        "w per channel (1 at t = 0, × μx/(μmaj P_x) at each event, x = a, s or n):",
-        "w per channel (1 at t = 0, × μx/(μmaj P_x) at each event):",
+        "w per channel (1 at t = 0, × μx/(μmaj P_x) at each event; x: a absorb, s scatter, n \
+         null; P_x its probability):",
+        "w per channel (× μx/(μmaj P_x) at each event; x: a absorb, s scatter, n null):",
+        "w per channel (× μx/(μmaj P_x) at each event):",
         "w per channel:",
     ]
     .into_iter()

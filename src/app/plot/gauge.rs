@@ -266,13 +266,19 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
     // The drawn number's name beside its tick, placed before the parts' labels, which make
     // way for it.
     if !testing {
-        labels.paint(
-            Pos2::new(bar.right() + 4.0, y_of(gauge.marker)),
-            egui::Align2::LEFT_CENTER,
-            gauge.marker_label.clone(),
-            font.clone(),
-            Color32::BLACK,
-        );
+        // A long name (decomposition's μc + u·μmaj,r) in a smaller font where it does not fit.
+        for size in [12.0, 10.0] {
+            let placed = labels.paint(
+                Pos2::new(bar.right() + 4.0, y_of(gauge.marker)),
+                egui::Align2::LEFT_CENTER,
+                gauge.marker_label.clone(),
+                egui::FontId::proportional(size),
+                Color32::BLACK,
+            );
+            if placed.is_some() {
+                break;
+            }
+        }
     }
     let mut below = 0.0;
     for (share, label, color) in &gauge.parts {

@@ -115,8 +115,14 @@ pub(super) fn legend_ui(
             Term::Majorant,
         ));
     }
+    // "Tested" only where the method tests its collisions.
+    let tests = info.uses_majorant && info.events.iter().any(|spec| spec.kind.is_real());
     entries.push((
-        "the current event (ringed; filled pale while tested)".to_owned(),
+        if tests {
+            "the current event (ringed; filled pale while tested)".to_owned()
+        } else {
+            "the current event (ringed)".to_owned()
+        },
         palette::TESTING,
         Glyph::Hollow(MarkerShape::Circle),
         Term::Tentative,
@@ -132,7 +138,6 @@ pub(super) fn legend_ui(
                 .visible()
                 .iter()
                 .any(|event| event.channel.is_some());
-        let tests = info.events.iter().any(|spec| spec.kind.is_real());
         let label =
             if spec.kind == nullscope_core::EventKind::Null && setup.is_chromatic() && by_channel {
                 format!("{} (in its channel's colour)", palette::display(spec.label))

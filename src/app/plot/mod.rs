@@ -172,10 +172,13 @@ impl PlotPanel {
                         *full_height = !zoom;
                     }
                     if several_cells {
-                        let response = ui.checkbox(&mut cells_shown, "tightness per piece").on_hover_text(
-                            "The cell strip under the plot: each majorant cell's local efficiency \
-                             ∫μt/∫μmaj, red where it does not bound",
-                        );
+                        let response = ui
+                            .checkbox(&mut cells_shown, "tightness per cell")
+                            .on_hover_text(
+                                "The cell strip under the plot: for each cell of the majorant (a \
+                             stretch where μmaj is one constant), its local efficiency ∫μt/∫μmaj, \
+                             red where it does not bound",
+                            );
                         if response.changed() {
                             *show_cells = Some(cells_shown);
                         }
@@ -322,11 +325,8 @@ impl PlotPanel {
                     .x_grid_spacer(nice_grid_spacer())
                     .x_axis_formatter(axis_label)
                     .x_axis_label("distance t along the ray, from 0 to its end L")
-                    .y_axis_label(if plot_height < 170.0 {
-                        "μ (1/length)"
-                    } else {
-                        "extinction (1/length)"
-                    })
+                    // μt, μmaj and μc share the axis: one name for it, at every height.
+                    .y_axis_label("μ (1/length)")
                     .show_grid(true)
                     .show(ui, |plot_ui| {
                         plot_ui.set_plot_bounds(PlotBounds::from_min_max(

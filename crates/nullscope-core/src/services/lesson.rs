@@ -51,6 +51,10 @@ pub struct StepFile {
     /// Start accumulating walks when the step opens.
     #[serde(default)]
     pub run_many: bool,
+    /// Show the statistics under the plot when the step opens (a compact screen shows them only
+    /// on demand): for a step whose task reads them.
+    #[serde(default)]
+    pub statistics: bool,
 }
 
 /// A setting's value in a lesson file.
@@ -111,6 +115,8 @@ pub struct Step {
     pub check: Option<Check>,
     /// Whether walks accumulate when it opens.
     pub run_many: bool,
+    /// Whether the statistics show when it opens.
+    pub statistics: bool,
 }
 
 /// A checked lesson.
@@ -270,6 +276,7 @@ impl Lesson {
             task: step.task,
             check: step.check,
             run_many: step.run_many,
+            statistics: step.statistics,
         })
     }
 

@@ -21,7 +21,7 @@ impl Stateless for Regular {}
 impl Tracker for Regular {
     const INFO: MethodInfo = MethodInfo::free_path(
         "regular",
-        "free path by regular tracking through the pieces of a piecewise-linear medium",
+        "free path by regular tracking, piece by piece of the profile (μt linear on each piece)",
     )
     .with_events(&[
         EventSpec::new(

@@ -34,8 +34,9 @@ pub(super) const RATIO_LIGHT_EVENTS: &[EventSpec] = &[RATIO_TO_Y, LIGHT_SAMPLE];
 /// A tentative collision of the ratio tracking that estimates `T(y)` toward the scored `y`.
 const RATIO_TO_Y: EventSpec = EventSpec::new(
     EventKind::Null,
-    "tentative collision of T(y)'s ratio tracking",
-    "tentative collision of the ratio tracking that estimates T(y)",
+    "tentative collision of the ratio tracking of T(y), the transmittance from 0 to y",
+    "tentative collision of the ratio tracking that estimates T(y), the transmittance from the \
+     ray's start to y",
 );
 
 /// The checks of every light method: a light, a grey medium, then the common checks.
