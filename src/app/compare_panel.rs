@@ -275,6 +275,9 @@ impl ComparePanel {
                 .join(", ");
             ui.label(egui::RichText::new(text).strong());
         }
+        // A narrow window (a compact screen) leaves out the time per walk (it is on the
+        // method's hover) and writes the variances in three digits: the table then fits.
+        let narrow = ui.available_width() < 1150.0;
         egui::ScrollArea::both()
             .auto_shrink([false, false])
             .show(ui, |ui| {
@@ -284,7 +287,7 @@ impl ComparePanel {
                     .show(ui, |ui| {
                         // Headers of two lines, so that the columns are as narrow as their
                         // figures and the table fits a 1280-pixel screen.
-                        for header in [
+                        let headers = [
                             "method",
                             "efficiency,\nrelative",
                             "estimate ± σ",
@@ -293,8 +296,9 @@ impl ComparePanel {
                             "lookups/walk\n(exp.)",
                             "tentative/walk\n(exp.)",
                             "ns/walk",
-                        ] {
-                            ui.label(egui::RichText::new(header).strong());
+                        ];
+                        for header in &headers[..if narrow { 7 } else { 8 }] {
+                            ui.label(egui::RichText::new(*header).strong());
                         }
                         ui.end_row();
                         let mut family = None;
@@ -314,7 +318,7 @@ impl ComparePanel {
                                 ui.label(egui::RichText::new(what).color(palette::SIGMA_T));
                                 ui.end_row();
                             }
-                            row_ui(ui, row);
+                            row_ui(ui, row, narrow);
                             ui.end_row();
                         }
                     });
@@ -425,7 +429,7 @@ fn with_expected(value: f64, expected: Option<f64>) -> String {
 }
 
 /// One method's row.
-fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
+fn row_ui(ui: &mut egui::Ui, row: &CompareRow, narrow: bool) {
     let color = if row.biased {
         palette::WARNING
     } else {
@@ -436,17 +440,20 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
     let summary = nullscope_core::Method::from_name(row.method)
         .ok()
         .map(|method| palette::display(method.info().summary));
+    let time = format!("{:.0} ns per walk", row.nanoseconds_per_walk);
     match (&row.why_biased, summary) {
         (Some(why), Some(summary)) => {
-            name.on_hover_text(format!("{summary}\nbiased here: {why}"));
+            name.on_hover_text(format!("{summary}\nbiased here: {why}\n{time}"));
         }
         (Some(why), None) => {
-            name.on_hover_text(format!("biased here: {why}"));
+            name.on_hover_text(format!("biased here: {why}\n{time}"));
         }
         (None, Some(summary)) => {
-            name.on_hover_text(summary);
+            name.on_hover_text(format!("{summary}\n{time}"));
         }
-        (None, None) => {}
+        (None, None) => {
+            name.on_hover_text(time);
+        }
     }
     if row.efficiency_from == VarianceSource::Unreliable {
         // Not ranked: a sample variance that a few walks carry is no basis for one.
@@ -493,15 +500,18 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
             .as_deref()
             .map_or(String::new(), |why| format!("; biased here: {why}"))
     ));
+    let digits = if narrow { 2 } else { 3 };
     let variance = ui.label(match (row.exact_variance, &row.variance_unreliable) {
-        (Some(exact), None) => egui::RichText::new(format!("{:.3e} ({exact:.3e})", row.variance)),
+        (Some(exact), None) => {
+            egui::RichText::new(format!("{:.digits$e} ({exact:.digits$e})", row.variance))
+        }
         (Some(exact), Some(_)) => {
-            egui::RichText::new(format!("{:.3e}? ({exact:.3e})", row.variance))
+            egui::RichText::new(format!("{:.digits$e}? ({exact:.digits$e})", row.variance))
                 .color(palette::WARNING)
         }
-        (None, None) => egui::RichText::new(format!("{:.3e}", row.variance)),
+        (None, None) => egui::RichText::new(format!("{:.digits$e}", row.variance)),
         (None, Some(_)) => {
-            egui::RichText::new(format!("{:.3e}?", row.variance)).color(palette::WARNING)
+            egui::RichText::new(format!("{:.digits$e}?", row.variance)).color(palette::WARNING)
         }
     });
     if let Some(why) = &row.variance_unreliable {
@@ -532,7 +542,9 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow) {
     } else {
         "none".to_owned()
     });
-    ui.label(format!("{:.0}", row.nanoseconds_per_walk));
+    if !narrow {
+        ui.label(format!("{:.0}", row.nanoseconds_per_walk));
+    }
 }
 
 /// The relative efficiency as a number and a bar: 1 (the baseline) is a quarter of the bar's

@@ -148,7 +148,7 @@ fn method_text_ui(ui: &mut egui::Ui, model: &mut Model, show_log: &mut bool) {
 
 fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     let runnable = model.runnable();
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         let play = if model.animation.playing {
             "Pause (Space)"
         } else {

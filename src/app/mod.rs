@@ -483,40 +483,47 @@ impl NullscopeApp {
         // A lesson keeps its place in the side panel in every layout but the presenter's.
         let show_lesson = !presenter && lesson_panel.is_open();
         if show_controls || show_lesson {
-            egui::Panel::left("controls")
-                .resizable(true)
-                .default_size(350.0)
-                .min_size(280.0)
-                .show(ui, |ui| {
-                    // The bar always drawn: a panel cut by the window's bottom must say it
-                    // scrolls.
-                    egui::ScrollArea::vertical()
-                        .scroll_bar_visibility(
-                            egui::scroll_area::ScrollBarVisibility::AlwaysVisible,
-                        )
-                        .show(ui, |ui| {
-                            // A lesson leads the side panel: its text, then the controls it names, and
-                            // the plot keeps the whole width and height of the window's centre.
-                            if show_lesson {
-                                lesson_panel.ui(ui, model);
-                                if !show_controls {
-                                    // The controls the step's task names, where the side
-                                    // panel's are hidden.
-                                    ui.separator();
-                                    method_panel::lesson_controls_ui(ui, model);
-                                    return;
-                                }
+            // A compact screen keeps the side panel to a third of its width, the rest for the
+            // plot: its texts wrap, and the panel does not grow to a wide one.
+            let side = if model.compact {
+                egui::Panel::left("controls")
+                    .resizable(true)
+                    .default_size(330.0)
+                    .size_range(280.0..=(screen.x * 0.34).max(300.0))
+            } else {
+                egui::Panel::left("controls")
+                    .resizable(true)
+                    .default_size(350.0)
+                    .min_size(280.0)
+            };
+            side.show(ui, |ui| {
+                // The bar always drawn: a panel cut by the window's bottom must say it
+                // scrolls.
+                egui::ScrollArea::vertical()
+                    .scroll_bar_visibility(egui::scroll_area::ScrollBarVisibility::AlwaysVisible)
+                    .show(ui, |ui| {
+                        // A lesson leads the side panel: its text, then the controls it names, and
+                        // the plot keeps the whole width and height of the window's centre.
+                        if show_lesson {
+                            lesson_panel.ui(ui, model);
+                            if !show_controls {
+                                // The controls the step's task names, where the side
+                                // panel's are hidden.
                                 ui.separator();
+                                method_panel::lesson_controls_ui(ui, model);
+                                return;
                             }
-                            scene_panel::preset_ui(ui, model);
                             ui.separator();
-                            method_panel.ui(ui, model);
-                            ui.separator();
-                            majorant_panel.ui(ui, model);
-                            ui.separator();
-                            scene_panel.ui(ui, model);
-                        });
-                });
+                        }
+                        scene_panel::preset_ui(ui, model);
+                        ui.separator();
+                        method_panel.ui(ui, model);
+                        ui.separator();
+                        majorant_panel.ui(ui, model);
+                        ui.separator();
+                        scene_panel.ui(ui, model);
+                    });
+            });
         }
         let central = egui::CentralPanel::default().show(ui, |ui| {
             if show_statistics {

@@ -286,11 +286,16 @@ impl SideBySidePanel {
             ctx.request_repaint();
         }
         let mut open = self.open;
+        // Inside the screen at any zoom: what does not fit scrolls.
+        let screen = ctx.content_rect().size();
         egui::Window::new("Side by side")
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
-            .default_width(1100.0)
-            .default_height(560.0)
+            .default_width(1100.0_f32.min(screen.x - 20.0))
+            .default_height(560.0_f32.min(screen.y - 60.0))
+            .max_width(screen.x - 10.0)
+            .max_height(screen.y - 40.0)
+            .vscroll(true)
             .show(ctx, |ui| self.contents_ui(ui, model));
         self.open = open;
     }

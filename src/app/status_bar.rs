@@ -99,9 +99,25 @@ impl StatusBar {
                 _ => "lookups of μt/walk: measured once walks run".to_owned(),
             };
             explained(ui.label(text), Term::Lookup);
-            // The majorant panel gives it too; a compact row keeps to one line without it, and a
-            // method that walks no majorant has no use for it.
-            if model.compact || !model.method.info().uses_majorant {
+            // A compact screen: the last load's or export's outcome after it, where it fits whole
+            // (its words are in the toolbar's name and the notice's hover otherwise).
+            if model.compact {
+                if let Some(notice) = &model.notice {
+                    let color = if notice.error {
+                        palette::WARNING
+                    } else {
+                        ui.visuals().weak_text_color()
+                    };
+                    let text = palette::display(&notice.text);
+                    if fits_whole(ui, &text) {
+                        ui.separator();
+                        ui.label(egui::RichText::new(text).color(color));
+                    }
+                }
+                return;
+            }
+            // The majorant panel gives it too; a method that walks no majorant has no use for it.
+            if !model.method.info().uses_majorant {
                 return;
             }
             // Only where the row has room for it: a second row would move the plot.
@@ -148,11 +164,30 @@ impl StatusBar {
         } else {
             palette::WARNING
         };
-        ui.horizontal(|ui| {
-            if model.compact {
+        if model.compact {
+            // The estimate, then the warnings whole: on its row where they fit, else on a row of
+            // their own, wrapped.
+            let text = palette::display(&text);
+            let mut own_row = false;
+            ui.horizontal_wrapped(|ui| {
+                ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
                 estimate_ui(ui, model);
-                ui.separator();
+                if fits_whole(ui, &text) {
+                    ui.separator();
+                    warnings_label_ui(ui, &text, color, &warnings);
+                } else {
+                    own_row = true;
+                }
+            });
+            if own_row {
+                ui.scope(|ui| {
+                    ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Wrap);
+                    warnings_label_ui(ui, &text, color, &warnings);
+                });
             }
+            return;
+        }
+        ui.horizontal(|ui| {
             // A warning first, with the row's room (it says what is wrong with the run); the last
             // load's or export's outcome after it, in what is left. Without warnings, the outcome
             // first, cut to half the row.
@@ -222,6 +257,28 @@ impl StatusBar {
                 }
             }
         });
+    }
+}
+
+/// Whether `text` fits whole in what is left of the row, after a separator.
+fn fits_whole(ui: &egui::Ui, text: &str) -> bool {
+    let width = ui
+        .painter()
+        .layout_no_wrap(
+            text.to_owned(),
+            egui::TextStyle::Body.resolve(ui.style()),
+            egui::Color32::BLACK,
+        )
+        .size()
+        .x;
+    ui.available_size_before_wrap().x >= width + 3.0 * ui.spacing().item_spacing.x + 2.0
+}
+
+/// The warnings' line (or "no warnings"), with every warning on hover where there are several.
+fn warnings_label_ui(ui: &mut egui::Ui, text: &str, color: egui::Color32, warnings: &[String]) {
+    let response = ui.label(egui::RichText::new(text).color(color));
+    if warnings.len() > 1 {
+        response.on_hover_text(palette::display(&warnings.join("\n")));
     }
 }
 

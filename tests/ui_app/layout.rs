@@ -217,8 +217,11 @@ fn short(text: &str) -> String {
 pub fn harness_at(screen: Screen) -> Harness<'static, NullscopeApp> {
     let [width, height] = screen.pixels;
     let zoom = screen.zoom;
+    // egui_kittest gives the screen in points, where a window gives it in pixels: the points of
+    // a window of these pixels at this zoom.
     let mut harness = Harness::builder()
-        .with_size(Vec2::new(width, height))
+        .with_size(Vec2::new(width / zoom, height / zoom))
+        .with_pixels_per_point(zoom)
         .with_step_dt(1.0 / 60.0)
         .with_context_setup(move |ctx| {
             setup_context(ctx);
