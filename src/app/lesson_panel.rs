@@ -85,9 +85,13 @@ impl LessonPanel {
         }
         let mut go = None;
         let mut close = false;
+        // The lesson's name small, over its controls: a narrow panel keeps both on a row each.
+        ui.label(
+            egui::RichText::new(format!("Lesson: {}", current.name))
+                .small()
+                .strong(),
+        );
         ui.horizontal_wrapped(|ui| {
-            ui.label(egui::RichText::new(format!("Lesson: {}", current.name)).strong());
-            ui.separator();
             if ui
                 .add_enabled(*step > 0, egui::Button::new("< Back"))
                 .clicked()
@@ -108,6 +112,9 @@ impl LessonPanel {
         // Each step's number on a row of its own (green once its task was done), so that the
         // numbers wrap together, not one left behind after "Next >".
         ui.horizontal_wrapped(|ui| {
+            // Close together, so that the eleven numbers keep to one row of a narrow panel.
+            ui.spacing_mut().item_spacing.x = 2.0;
+            ui.spacing_mut().button_padding.x = 5.0;
             ui.label(egui::RichText::new("steps:").small());
             for index in 0..count {
                 let done = done_steps.contains(&index);

@@ -27,6 +27,8 @@ impl MethodPanel {
 /// walk's buttons and "Fit tight", which the steps' tasks name.
 /// The tasks' controls come first, above the fold of a 720-row screen; the method's summary last.
 pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
+    // What most tasks name first, at the top where the panel shows it without scrolling.
+    run_many_ui(ui, model);
     method_picker_ui(ui, model);
     if model.method.info().uses_majorant {
         ui.horizontal_wrapped(|ui| {
@@ -43,7 +45,7 @@ pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     for spec in model.method.info().options {
         option_ui(ui, model, spec);
     }
-    walk_controls_ui(ui, model);
+    walk_controls_ui(ui, model, false);
     ui.label(egui::RichText::new(palette::display(model.method.info().summary)).italics());
     // Its symbols, which the side panel's method section gives where it shows.
     method_symbols_ui(ui, model);
@@ -129,7 +131,7 @@ fn method_text_ui(ui: &mut egui::Ui, model: &mut Model, show_log: &mut bool) {
 
         ui.separator();
         ui.heading("Walks");
-        walk_controls_ui(ui, model);
+        walk_controls_ui(ui, model, true);
         ui.checkbox(show_log, "show the events of this walk");
         if *show_log {
             super::glossary::term_ui(
@@ -146,7 +148,39 @@ fn method_text_ui(ui: &mut egui::Ui, model: &mut Model, show_log: &mut bool) {
     }
 }
 
-fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
+/// The run-many button and the count of walks accumulated, with its reset.
+fn run_many_ui(ui: &mut egui::Ui, model: &mut Model) {
+    let runnable = model.runnable();
+    let label = if model.accumulate {
+        "Stop running many"
+    } else {
+        "Run many walks"
+    };
+    let button = egui::Button::new(egui::RichText::new(label).strong())
+        .selected(model.accumulate)
+        .min_size(egui::vec2(160.0, 0.0));
+    if ui
+        .add_enabled(runnable, button)
+        .on_hover_text("Accumulate thousands of walks per frame into the histogram and estimates")
+        .clicked()
+    {
+        model.set_accumulate(!model.accumulate);
+    }
+    let walks = model
+        .engine
+        .total()
+        .map_or(0, nullscope_core::Accumulator::walks);
+    ui.horizontal(|ui| {
+        ui.label(format!("{walks} walks accumulated"));
+        if ui.small_button("reset").clicked() {
+            model.reset_walks();
+        }
+    });
+}
+
+/// The animation's controls, then (with `with_run_many`) the run-many button and the count, then
+/// what the animated walk is.
+fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model, with_run_many: bool) {
     let runnable = model.runnable();
     ui.horizontal_wrapped(|ui| {
         let play = if model.animation.playing {
@@ -180,31 +214,9 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
             .text("events/s")
             .max_decimals(2),
     );
-    let label = if model.accumulate {
-        "Stop running many"
-    } else {
-        "Run many walks"
-    };
-    let button = egui::Button::new(egui::RichText::new(label).strong())
-        .selected(model.accumulate)
-        .min_size(egui::vec2(160.0, 0.0));
-    if ui
-        .add_enabled(runnable, button)
-        .on_hover_text("Accumulate thousands of walks per frame into the histogram and estimates")
-        .clicked()
-    {
-        model.set_accumulate(!model.accumulate);
+    if with_run_many {
+        run_many_ui(ui, model);
     }
-    let walks = model
-        .engine
-        .total()
-        .map_or(0, nullscope_core::Accumulator::walks);
-    ui.horizontal(|ui| {
-        ui.label(format!("{walks} walks accumulated"));
-        if ui.small_button("reset").clicked() {
-            model.reset_walks();
-        }
-    });
     let mut back_to_method = false;
     if let Some(replay) = &model.animation.replay {
         let count = replay.walk_count();
