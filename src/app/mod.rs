@@ -533,7 +533,7 @@ impl NullscopeApp {
                 // weight strip under the plot.
                 let light = model.method.info().family == nullscope_core::Family::Light;
                 let (least_plot, share, most) = if light {
-                    (plot::LEAST_PLOT_WITHOUT_STRIP - 20.0, 0.45, 300.0)
+                    (plot::LEAST_PLOT_WITHOUT_STRIP - 40.0, 0.5, 300.0)
                 } else {
                     (plot::LEAST_PLOT_HEIGHT, 0.3, 215.0)
                 };
