@@ -245,6 +245,15 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         note_ui(&painter, rect, bar, &notes, font, text);
         return;
     };
+    // A replayed trace's event carries the μt and μmaj that the user's code read: the gauge
+    // says so, since the plot's curve is the scene's.
+    let mut gauge = gauge;
+    if model.animation.replay.is_some() {
+        for (_, label, _) in &mut gauge.parts {
+            *label = label.replace("real μt", "trace μt");
+        }
+        gauge.span = "bar: the trace's μmaj";
+    }
     let y_of = |share: f64| bar.bottom() - share as f32 * bar.height();
     // The title, the bar and the marker's label are placed first; each part's label then takes
     // the nearest free place beside its part, or none.

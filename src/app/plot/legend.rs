@@ -101,7 +101,11 @@ pub(super) fn legend_ui(
     ));
     if info.uses_control {
         entries.push((
-            "μc: control".to_owned(),
+            if model.method == nullscope_core::Method::UnbiasedRayMarching {
+                "μc: control (its depth ∫μc sets M, the points per comb)".to_owned()
+            } else {
+                "μc: control, the part of μt handled exactly".to_owned()
+            },
             palette::CONTROL,
             Glyph::Dashed,
             Term::Control,

@@ -255,7 +255,8 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
         height,
         vec![
             (
-                "w at each evaluation point".to_owned(),
+                "w at each point where μt is read (a term's share, or its comb's e^X so far)"
+                    .to_owned(),
                 palette::NULL,
                 Glyph::Filled(egui_plot::MarkerShape::Circle),
                 Some(Term::Evaluation),
@@ -288,7 +289,7 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
         let count = points.len();
         for (index, event) in points.iter().enumerate() {
             let name = if index + 1 == count {
-                "w at each evaluation point"
+                "w at each point where μt is read"
             } else {
                 ""
             };
