@@ -182,6 +182,7 @@ impl ComparePanel {
         // Most of the screen: the table's every row and column at 1920 × 1080, scrolled below.
         let screen = ctx.content_rect().size();
         egui::Window::new("Compare methods")
+            .constrain_to(super::window_area::get(ctx))
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
             .default_width((screen.x - 60.0).clamp(400.0, 1560.0))
@@ -273,7 +274,8 @@ impl ComparePanel {
                 .map(|(name, exact)| format!("exact {name} = {exact:.6}"))
                 .collect::<Vec<_>>()
                 .join(", ");
-            ui.label(egui::RichText::new(text).strong());
+            let scene = &model.doc().file().name;
+            ui.label(egui::RichText::new(format!("{text} on \"{scene}\"")).strong());
         }
         // A narrow window (a compact screen) leaves out the time per walk (it is on the
         // method's hover) and writes the variances in three digits: the table then fits.

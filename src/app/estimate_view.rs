@@ -210,7 +210,21 @@ pub fn estimate_figures_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, walks: u6
         return;
     }
     explained(
-        ui.label(egui::RichText::new(format!("{off:.1}σ off, {walks} walks")).color(color)),
+        ui.add(
+            egui::Label::new(
+                egui::RichText::new(if (2.0..=4.0).contains(&off) {
+                    // Past the bar, and not yet a sign of bias: say how often that happens.
+                    format!(
+                        "{off:.1}σ off, {walks} walks (an unbiased run lands past 2σ about 1 \
+                         time in 20)"
+                    )
+                } else {
+                    format!("{off:.1}σ off, {walks} walks")
+                })
+                .color(color),
+            )
+            .wrap(),
+        ),
         Term::Sigma,
     );
     let Some(variance) = variance else {
@@ -325,7 +339,7 @@ pub fn convergence_ui(
             ui.label(
                 egui::RichText::new(format!(
                     "Once walks accumulate, the running estimate of {name} against the walk count \
-                     shows here where the panel has room, beside the band exact ± 2σ, in which an unbiased \
+                     shows here, beside the band exact ± 2σ, in which an unbiased \
                      estimator stays about 95 % of the time (σ = s/√N, the standard error; s: the \
                      standard deviation of one walk)."
                 ))

@@ -322,6 +322,7 @@ impl GlossaryWindow {
     pub fn ui(&mut self, ctx: &egui::Context) {
         let Self { open } = self;
         egui::Window::new("Glossary")
+            .constrain_to(super::window_area::get(ctx))
             .id(egui::Id::unique(WINDOW_ID))
             .open(open)
             .default_width(520.0)

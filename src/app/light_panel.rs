@@ -282,7 +282,11 @@ fn figures_ui(ui: &mut egui::Ui, model: &Model, curves: &LightCurves, exact: Opt
     let line = |ui: &mut egui::Ui, text: egui::RichText| {
         ui.add(egui::Label::new(text).wrap());
     };
-    ui.label(egui::RichText::new("L_ss, the light scattered once").strong());
+    // A compact screen gives the figures a few lines: the status bar names L_ss, and the
+    // relative error (which the lesson's task reads) comes first.
+    if !model.compact {
+        ui.label(egui::RichText::new("L_ss, the light scattered once").strong());
+    }
     let Some(exact) = exact else {
         ui.label("no light in the scene");
         return;
@@ -300,23 +304,43 @@ fn figures_ui(ui: &mut egui::Ui, model: &Model, curves: &LightCurves, exact: Opt
             } else {
                 ui.visuals().text_color()
             };
-            line(
-                ui,
-                egui::RichText::new(format!(
-                    "{:.6} ± {error:.1e} after {walks} walks (exact {exact:.6}, {sigmas:.1}σ off)",
-                    estimate.mean
-                ))
-                .color(color),
-            );
-            line(
-                ui,
-                egui::RichText::new(format!(
-                    "variance per walk {:.3e}; relative error per walk s/L_ss = {:.3} (s: one \
-                     walk's standard deviation)",
-                    estimate.variance(),
-                    estimate.variance().sqrt() / exact.max(f64::MIN_POSITIVE)
-                )),
-            );
+            let relative = estimate.variance().sqrt() / exact.max(f64::MIN_POSITIVE);
+            if model.compact {
+                line(
+                    ui,
+                    egui::RichText::new(format!(
+                        "relative error per walk s/L_ss = {relative:.3} (s: one walk's standard \
+                         deviation)"
+                    ))
+                    .strong(),
+                );
+                line(
+                    ui,
+                    egui::RichText::new(format!(
+                        "L_ss {:.6} ± {error:.1e} (exact {exact:.6}, {sigmas:.1}σ off)",
+                        estimate.mean
+                    ))
+                    .color(color),
+                );
+            } else {
+                line(
+                    ui,
+                    egui::RichText::new(format!(
+                        "{:.6} ± {error:.1e} after {walks} walks (exact {exact:.6}, {sigmas:.1}σ \
+                         off)",
+                        estimate.mean
+                    ))
+                    .color(color),
+                );
+                line(
+                    ui,
+                    egui::RichText::new(format!(
+                        "variance per walk {:.3e}; relative error per walk s/L_ss = {relative:.3} \
+                         (s: one walk's standard deviation)",
+                        estimate.variance(),
+                    )),
+                );
+            }
             estimate_view::variance_trust_ui(ui, &variance, true);
         }
         None => line(
@@ -325,9 +349,6 @@ fn figures_ui(ui: &mut egui::Ui, model: &Model, curves: &LightCurves, exact: Opt
                 "exact {exact:.6}; press \"Run many walks\" to estimate it"
             )),
         ),
-    }
-    if let Some(variances) = &curves.variances {
-        exact_variances_ui(ui, variances, model.method);
     }
     if model.compact {
         line(
@@ -338,6 +359,9 @@ fn figures_ui(ui: &mut egui::Ui, model: &Model, curves: &LightCurves, exact: Opt
             )
             .small(),
         );
+    }
+    if let Some(variances) = &curves.variances {
+        exact_variances_ui(ui, variances, model.method);
     }
     line(
         ui,

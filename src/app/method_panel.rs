@@ -278,7 +278,7 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model, with_run_many: bool) {
 fn option_ui(ui: &mut egui::Ui, model: &mut Model, spec: &OptionSpec) {
     let length = model.doc().file().length;
     let mut value = model.doc().setup().setting(spec);
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         let label = ui.label(spec.label).on_hover_text(spec.help);
         if !spec.choices().is_empty() {
             // A choice: one button per name.

@@ -43,6 +43,7 @@ pub mod web;
 pub mod web_bench;
 #[cfg(target_arch = "wasm32")]
 pub mod web_workers;
+pub mod window_area;
 
 use web_time::Instant;
 
@@ -453,7 +454,7 @@ impl NullscopeApp {
         toolbar::shortcuts_ui(ui, model, plot_panel);
         model.tick(dt);
 
-        egui::Panel::top("toolbar").show(ui, |ui| {
+        let toolbar = egui::Panel::top("toolbar").show(ui, |ui| {
             toolbar::toolbar_ui(
                 ui,
                 model,
@@ -465,6 +466,9 @@ impl NullscopeApp {
                 ],
             );
         });
+        let mut area = ui.ctx().content_rect();
+        area.min.y = toolbar.response.rect.bottom();
+        window_area::set(ui.ctx(), area);
         glossary.ui(ui.ctx());
         compare_panel.ui(ui.ctx(), model);
         sweep_panel.ui(ui.ctx(), model);

@@ -289,6 +289,7 @@ impl SideBySidePanel {
         // Inside the screen at any zoom: what does not fit scrolls.
         let screen = ctx.content_rect().size();
         egui::Window::new("Side by side")
+            .constrain_to(super::window_area::get(ctx))
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
             .default_width(1100.0_f32.min(screen.x - 20.0))

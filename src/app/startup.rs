@@ -96,5 +96,8 @@ pub fn setup_context(ctx: &egui::Context) {
         // Solid scroll bars beside the content, not thin ones floating over it: a panel cut by
         // the window's edge must show at a glance that it scrolls.
         style.spacing.scroll = egui::style::ScrollStyle::solid();
+        // No fade at a scrolled edge: its bar says that it scrolls, and a faded last row reads
+        // as a row greyed out.
+        style.spacing.scroll.fade.strength = 0.0;
     });
 }

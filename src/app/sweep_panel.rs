@@ -128,6 +128,7 @@ impl SweepPanel {
         // plot whole, rather than leave a sliver of its axis beside its own.
         let screen = ctx.content_rect().size();
         egui::Window::new("Majorant sweep")
+            .constrain_to(super::window_area::get(ctx))
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
             .default_pos([4.0, 44.0])
@@ -252,7 +253,7 @@ impl SweepPanel {
             ));
         }
         entries.push((
-            "the best unbiased point".to_owned(),
+            "the best unbiased point of the range swept".to_owned(),
             palette::EXACT,
             Glyph::Hollow(MarkerShape::Circle),
             None,

@@ -79,9 +79,9 @@ fn scene_label(ui: &egui::Ui, method: &str, name: &str, room: f32) -> String {
             + ui.spacing().item_spacing.x
             <= room
     };
-    // A name's first part: before its first comma or parenthesis (a preset's name says what it
+    // A name's first part: before its first comma, colon or parenthesis (a preset's name says what it
     // is first, then its detail).
-    let first_part = name.split([',', '(']).next().unwrap_or(name).trim();
+    let first_part = name.split([',', '(', ':']).next().unwrap_or(name).trim();
     let words: Vec<&str> = first_part.split_whitespace().take(3).collect();
     let three_words = words.join(" ");
     [

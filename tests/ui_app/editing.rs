@@ -96,7 +96,7 @@ fn undo_and_redo() {
 #[test]
 fn double_click_adds_a_point_and_right_click_removes_it() {
     let mut harness = harness();
-    load_preset(&mut harness, "Majorant that does not bound");
+    load_preset(&mut harness, "Non-bounding majorant");
     let count = edit::points(harness.state().model.doc().file(), 0)
         .expect("points")
         .len();

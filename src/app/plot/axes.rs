@@ -7,8 +7,22 @@
 pub(crate) fn nice_grid_spacer() -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     egui_plot::uniform_grid_spacer(|input| {
         let range = (input.bounds.1 - input.bounds.0).abs();
-        let large = nice_step(range / 4.0).max(input.base_step_size);
-        [large / 10.0, large / 2.0, large]
+        let points_per_unit = 8.0 / input.base_step_size.max(f64::MIN_POSITIVE);
+        // On a short axis, fewer and larger steps, at least 30 points apart (so that their labels
+        // show in full), while a larger one still fits in the range.
+        let mut large = nice_step(range / 4.0).max(input.base_step_size);
+        while large * points_per_unit < 30.0 && nice_step(large * 1.5) < range {
+            large = nice_step(large * 1.5);
+        }
+        // egui_plot fades a tick's label where its ticks stand 20 to 30 points apart: a half step
+        // that close is left out (its label would be a faint grey), so that every label shown
+        // is in full. `base_step_size` spans egui_plot's least grid spacing, 8 points.
+        let middle = if large / 2.0 * points_per_unit >= 30.0 {
+            large / 2.0
+        } else {
+            large / 10.0
+        };
+        [large / 10.0, middle, large]
     })
 }
 

@@ -50,7 +50,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
             .any(|spec| spec.kind.is_real())
     {
         "The photon starts at t = 0. None of its tentative collisions is tested: at each, μt is \
-         read and the weight w is multiplied (the strip below). Space plays, the right arrow steps."
+         read and the weight w is multiplied. Space plays, the right arrow steps."
             .to_owned()
     } else if model.runnable()
         && model.method.info().uses_majorant

@@ -225,6 +225,19 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         note_ui(&painter, rect, bar, &notes, font, text);
         return;
     };
+    // Overlapping volumes' winning collision was tested in its component: the candidate at the
+    // same t says which, so that the gauge names that component's μt,k and μmaj,k.
+    let mut event = *event;
+    if event.component.is_none() && event.kind.is_real() {
+        event.component = model
+            .animation
+            .visible()
+            .iter()
+            .rev()
+            .find(|other| other.kind == EventKind::Candidate && other.t == event.t)
+            .and_then(|candidate| candidate.component);
+    }
+    let event = &event;
     let info = model.method.info();
     let control = (info.uses_control && info.decision.height.starts_with("μc"))
         .then(|| model.doc().setup().control.eval(event.t));
@@ -248,6 +261,17 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
     // A replayed trace's event carries the μt and μmaj that the user's code read: the gauge
     // says so, since the plot's curve is the scene's.
     let mut gauge = gauge;
+    // A method walked once per channel tests against that channel's μt: its name and colour.
+    if let Some(channel) = event.channel.filter(|_| event.probabilities.is_none()) {
+        let channel = usize::from(channel) % 3;
+        let name = nullscope_core::CHANNEL_NAMES[channel];
+        for (_, label, color) in &mut gauge.parts {
+            if label.starts_with("real μt") {
+                *label = label.replacen("real μt", &format!("real μt,{name}"), 1);
+                *color = palette::channel(channel);
+            }
+        }
+    }
     if model.animation.replay.is_some() {
         for (_, label, _) in &mut gauge.parts {
             *label = label.replace("real μt", "trace μt");
@@ -297,13 +321,19 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         );
         painter.rect_filled(part, 0.0, color.gamma_multiply(0.55));
         if *share > 0.0 {
-            labels.paint(
-                Pos2::new(bar.right() + 4.0, part.center().y),
-                egui::Align2::LEFT_CENTER,
-                palette::display(label),
-                font.clone(),
-                *color,
-            );
+            // In a smaller font where the full size finds no free place beside its part.
+            for size in [12.0, 10.0] {
+                let placed = labels.paint(
+                    Pos2::new(bar.right() + 4.0, part.center().y),
+                    egui::Align2::LEFT_CENTER,
+                    palette::display(label),
+                    egui::FontId::proportional(size),
+                    *color,
+                );
+                if placed.is_some() {
+                    break;
+                }
+            }
         }
         below += share;
     }

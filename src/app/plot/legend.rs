@@ -89,7 +89,7 @@ pub(super) fn legend_ui(
     }
     entries.push((
         if info.uses_majorant {
-            format!("{MAJ}: majorant")
+            format!("{MAJ}: majorant, a bound above μt")
         } else if own_majorants > 0 {
             format!("{MAJ}: the scene's majorant, unused: each component walks its own")
         } else {
@@ -146,12 +146,17 @@ pub(super) fn legend_ui(
             if spec.kind == nullscope_core::EventKind::Null && setup.is_chromatic() && by_channel {
                 format!("{} (in its channel's colour)", palette::display(spec.label))
             } else if spec.kind == nullscope_core::EventKind::Null && tests {
-                // Where the plot puts it: at the height drawn, not on μt.
+                // What it does, and where the plot puts it: at the height drawn, not on μt.
                 format!(
-                    "{}, at its drawn height {}",
+                    "{} (flies on), at its height {}, u uniform in [0, 1)",
                     palette::display(spec.label),
                     palette::display(info.decision.height)
                 )
+            } else if spec.kind == nullscope_core::EventKind::Null
+                && info.uses_majorant
+                && spec.label == "tentative collision"
+            {
+                format!("{}, spaced at rate μmaj", palette::display(spec.label))
             } else {
                 palette::display(spec.label)
             };
