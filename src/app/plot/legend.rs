@@ -71,7 +71,10 @@ pub(super) fn legend_ui(
     if components > 1 && !setup.is_chromatic() {
         for index in 0..components {
             entries.push((
-                format!("μt,{index}: component {index}"),
+                format!(
+                    "μt,{index}: component {index}, {}",
+                    component_kind(&model.doc().file().extinction[index])
+                ),
                 palette::component(index),
                 Glyph::Dashed,
                 Term::Component,
@@ -421,5 +424,22 @@ fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32, glyph: Gl
                 painter.add(egui::Shape::closed_line(points, Stroke::new(1.5, color)));
             }
         }
+    }
+}
+
+/// What a component is, in a few words: which curve of the sum it is.
+fn component_kind(spec: &nullscope_core::ComponentSpec) -> String {
+    use nullscope_core::ComponentSpec;
+    match spec {
+        ComponentSpec::Homogeneous(value) => {
+            format!("constant {}", nullscope_core::describe::number(*value))
+        }
+        ComponentSpec::PiecewiseLinear(points) => format!("{} points", points.len()),
+        // A long one in words: the legend is no place for it.
+        ComponentSpec::Expression(text) if text.chars().count() <= 24 => text.clone(),
+        ComponentSpec::Expression(_) => "an expression in t".to_owned(),
+        ComponentSpec::HomogeneousRgb(_) => "constant per channel".to_owned(),
+        ComponentSpec::PiecewiseLinearRgb(points) => format!("{} points", points.len()),
+        ComponentSpec::ExpressionRgb(_) => "an expression per channel".to_owned(),
     }
 }

@@ -217,6 +217,17 @@ pub(super) fn weight_strip_ui(
             && !shown.is_empty()
         {
             testing_ring_ui(plot_ui, *point, look.marker(6.0));
+            // Its number beside it: a weight of 0.003 on an axis from 0 to 1 reads as 0. One
+            // walk per channel, or one weight for a grey walk.
+            if weight_steps.len() == 1 {
+                labels.push(super::walk_layer::PlotLabel {
+                    at: *point,
+                    offset: egui::vec2(10.0, -8.0),
+                    text: format!("w = {}", nullscope_core::describe::number(point[1])),
+                    color: ui_text_color,
+                    anchor: egui::Align2::LEFT_BOTTOM,
+                });
+            }
         }
         labels
     });
@@ -255,7 +266,8 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
         height,
         vec![
             (
-                "w at each point where μt is read (a term's share, or its comb's e^X so far)"
+                "w at each point where μt is read, along t as above (a term's share, or its comb's \
+                 e^X so far)"
                     .to_owned(),
                 palette::NULL,
                 Glyph::Filled(egui_plot::MarkerShape::Circle),
