@@ -299,14 +299,22 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                     egui::RichText::new(if estimates.is_some() {
                         format!("left: {estimate_name}, right: exact T(L)")
                     } else {
-                        format!("exact T(L) per channel ({estimate_name} beside it once walks run)")
+                        format!(
+                            "exact T(L) per channel; once walks run, {} stands beside each",
+                            if free_path {
+                                "the escaped fraction"
+                            } else {
+                                "the estimate"
+                            }
+                        )
                     })
                     .small()
                     .color(palette::EXACT),
                 )
                 .wrap(),
             );
-            let bars_height = ui.available_height().max(60.0);
+            // What the panel has left, and no more: a plot taller than that is cut at its foot.
+            let bars_height = ui.available_height().max(30.0);
             let bar_top = exact
                 .iter()
                 .copied()
