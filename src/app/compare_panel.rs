@@ -186,7 +186,7 @@ impl ComparePanel {
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
             .default_width((screen.x - 60.0).clamp(400.0, 1560.0))
-            .default_height((screen.y - 120.0).clamp(300.0, 900.0))
+            .default_height((super::window_area::get(ctx).height() - 40.0).clamp(300.0, 900.0))
             .show(ctx, |ui| self.contents_ui(ui, model));
         self.open = open;
     }
@@ -255,7 +255,11 @@ impl ComparePanel {
                  for each doubling. It uses the closed-form variance (in parentheses) \
                  where there is one, else the sample's. Free-path samplers also give the distance \
                  of a collision, so they are grouped apart from the estimators of T(L) alone. \
-                 (exp.) is the closed form. Each method's name is explained on hover and in the \
+                 (exp.) is the closed form; tentative counts the tentative collisions drawn \
+                 against the majorant. Every method runs the same seeded walks, so methods that \
+                 use a walk's random numbers alike give the same digits (regular and ray marching, \
+                 whose bias is below σ here; delta, weighted delta and spectral on a grey scene \
+                 that the majorant bounds). Each method's name is explained on hover and in the \
                  Glossary.",
             )
             .small(),

@@ -279,7 +279,7 @@ pub fn variance_trust_ui(ui: &mut egui::Ui, variance: &VarianceReport, show_trus
     let text = match &variance.reason {
         Some(_) => egui::RichText::new("variance unreliable").color(palette::WARNING),
         None => egui::RichText::new(format!(
-            "variance trusted (VOV {:.1e})",
+            "variance trusted (VOV, the variance of its variance, {:.1e})",
             variance.variance_of_variance
         ))
         .small()

@@ -417,6 +417,8 @@ impl HistogramPanel {
         // (so that rounding never makes it grow) and the rest is claimed (so that it never
         // shrinks to its content either).
         ui.set_min_height(ui.available_height());
+        // Clear of the panel's top edge, which is its handle: a heading there reads as struck.
+        ui.add_space(4.0);
         if model.method.info().family == Family::Light {
             light.ui(ui, model);
             return;

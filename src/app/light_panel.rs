@@ -125,8 +125,6 @@ fn light_panel_ui(
         .derived()
         .reference()
         .and_then(|reference| reference.single_scattering);
-    // Clear of the panel's top edge, which is its handle.
-    ui.add_space(4.0);
     ui.horizontal_wrapped(|ui| {
         ui.label(egui::RichText::new("Distance pdfs toward the light").strong());
         ui.label(
@@ -142,7 +140,7 @@ fn light_panel_ui(
         [
             "integrand T·μs·f (what L_ss sums)",
             "free-path pdf μt·T",
-            "equiangular pdf, proportional to 1/r²",
+            "equiangular pdf, proportional to 1/r², r the distance to the light",
             "drawn pdf (drag to draw)",
         ]
     } else {

@@ -30,6 +30,10 @@ pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
     // What most tasks name first, at the top where the panel shows it without scrolling.
     run_many_ui(ui, model);
     method_picker_ui(ui, model);
+    // The method's settings (spectral tracking's scheme, ray marching's step), which tasks name.
+    for spec in model.method.info().options {
+        option_ui(ui, model, spec);
+    }
     if model.method.info().uses_majorant {
         ui.horizontal_wrapped(|ui| {
             super::majorant_panel::fit_tight_ui(ui, model);
@@ -40,10 +44,6 @@ pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
             );
             super::glossary::explained(ui.label(text), super::glossary::Term::Efficiency);
         });
-    }
-    // The method's settings (spectral tracking's scheme, ray marching's step), which tasks name.
-    for spec in model.method.info().options {
-        option_ui(ui, model, spec);
     }
     walk_controls_ui(ui, model, false);
     ui.label(egui::RichText::new(palette::display(model.method.info().summary)).italics());

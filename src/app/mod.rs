@@ -475,7 +475,8 @@ impl NullscopeApp {
         side_by_side.ui(ui.ctx(), model);
         model.accumulation_held =
             compare_panel.is_running() || sweep_panel.is_running() || side_by_side.is_running();
-        egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
+        let status = egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
+        window_area::set_status_top(ui.ctx(), status.response.rect.top());
         let presenter = model.presenter;
         let screen = ui.ctx().content_rect().size();
         model.compact = screen.x < model::COMPACT_SIZE.x || screen.y < model::COMPACT_SIZE.y;

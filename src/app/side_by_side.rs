@@ -293,9 +293,9 @@ impl SideBySidePanel {
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
             .default_width(1100.0_f32.min(screen.x - 20.0))
-            .default_height(560.0_f32.min(screen.y - 60.0))
+            .default_height(560.0_f32.min(super::window_area::get(ctx).height() - 40.0))
             .max_width(screen.x - 10.0)
-            .max_height(screen.y - 40.0)
+            .max_height(super::window_area::get(ctx).height() - 30.0)
             .vscroll(true)
             .show(ctx, |ui| self.contents_ui(ui, model));
         self.open = open;

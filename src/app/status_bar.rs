@@ -36,7 +36,7 @@ impl StatusBar {
             }
             // The walks run many (not the animated one); a compact row says it in fewer words.
             ui.label(if model.compact {
-                format!("accumulated walks {walks}")
+                format!("run-many walks {walks}")
             } else {
                 format!("walks accumulated {walks}")
             })

@@ -51,7 +51,7 @@ fn a_replayed_trace_plays_its_walks_and_marks_what_the_scene_contradicts() {
     );
     let replay = animation.replay.as_ref().expect("a replay");
     assert_eq!(replay.contradicted_walks, 3);
-    harness.get_by_label_contains("contradicted by the scene");
+    harness.get_by_label_contains("contradicted: the trace's event");
     // The second walk: its second event is a lookup bug, its third an impossible null.
     harness.key_press(egui::Key::N);
     harness.run_steps(2);

@@ -128,7 +128,8 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
 fn decision_height(model: &Model, component: Option<u32>) -> String {
     let height = palette::display(model.method.info().decision.height);
     if height.contains("μmaj,r") {
-        format!("{height} (μmaj,r = μmaj − μc)")
+        // The residual majorant written out: its value follows the height.
+        height.replace("μmaj,r", "(μmaj − μc)")
     } else if let Some(component) = component {
         height.replace(",k", &format!(",{component}"))
     } else {

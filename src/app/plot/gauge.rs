@@ -21,7 +21,7 @@ pub struct GaugeParts {
     /// The label of the marker.
     pub marker_label: String,
     /// What the whole bar spans, in words under it ("0 to μmaj").
-    pub span: &'static str,
+    pub span: String,
 }
 
 /// The gauge of `event`, when a uniform number decided it; `decision` names the drawn height
@@ -57,7 +57,7 @@ pub fn gauge_parts(
             ],
             marker: marker.clamp(0.0, 1.0),
             marker_label: "u".to_owned(),
-            span: "bar: 0 to 1",
+            span: "bar: 0 to 1".to_owned(),
         });
     }
     let sigma_t = event.sigma_t?;
@@ -118,11 +118,11 @@ pub fn gauge_parts(
         },
         // Without a control the bar is |μt| + |μn|: μmaj wherever μmaj bounds μt.
         span: if control.is_none() && sigma_t > sigma_maj {
-            "bar: 0 to |μt|+|μn|"
-        } else if event.component.is_some() {
-            "bar: 0 to μmaj,k"
+            "bar: 0 to |μt|+|μn|".to_owned()
+        } else if let Some(component) = event.component {
+            format!("bar: 0 to μmaj,{component}")
         } else {
-            "bar: 0 to μmaj"
+            "bar: 0 to μmaj".to_owned()
         },
     })
 }
@@ -276,7 +276,7 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         for (_, label, _) in &mut gauge.parts {
             *label = label.replace("real μt", "trace μt");
         }
-        gauge.span = "bar: the trace's μmaj";
+        gauge.span = "bar: the trace's μmaj".to_owned();
     }
     let y_of = |share: f64| bar.bottom() - share as f32 * bar.height();
     // The title, the bar and the marker's label are placed first; each part's label then takes
@@ -291,7 +291,7 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
     let footer = painter.text(
         Pos2::new(bar.left() - 4.0, bar.bottom() + 2.0),
         egui::Align2::LEFT_TOP,
-        gauge.span,
+        &gauge.span,
         font.clone(),
         ui.visuals().weak_text_color(),
     );

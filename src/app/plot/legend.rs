@@ -91,7 +91,9 @@ pub(super) fn legend_ui(
         ));
     }
     entries.push((
-        if info.uses_majorant {
+        if info.uses_majorant && setup.majorant.values().len() > 1 {
+            format!("{MAJ}: majorant, a bound above μt, one constant per cell")
+        } else if info.uses_majorant {
             format!("{MAJ}: majorant, a bound above μt")
         } else if own_majorants > 0 {
             format!("{MAJ}: the scene's majorant, unused: each component walks its own")
@@ -199,7 +201,7 @@ pub(super) fn legend_ui(
     }
     if model.animation.replay.is_some() {
         entries.push((
-            "contradicted by the scene".to_owned(),
+            "contradicted: the trace's event breaks the scene's μt, μmaj or test".to_owned(),
             palette::WARNING,
             Glyph::Filled(MarkerShape::Cross),
             Term::Contradicted,
@@ -207,7 +209,7 @@ pub(super) fn legend_ui(
     }
     if model.show_past_walks {
         entries.push((
-            "earlier walks: the same markers, faded".to_owned(),
+            "earlier animated walks: the same markers, faded".to_owned(),
             palette::NULL.gamma_multiply(0.45),
             Glyph::Hollow(MarkerShape::Circle),
             Term::EarlierWalks,
@@ -434,12 +436,12 @@ fn component_kind(spec: &nullscope_core::ComponentSpec) -> String {
         ComponentSpec::Homogeneous(value) => {
             format!("constant {}", nullscope_core::describe::number(*value))
         }
-        ComponentSpec::PiecewiseLinear(points) => format!("{} points", points.len()),
+        ComponentSpec::PiecewiseLinear(_) => "piecewise linear".to_owned(),
         // A long one in words: the legend is no place for it.
         ComponentSpec::Expression(text) if text.chars().count() <= 24 => text.clone(),
         ComponentSpec::Expression(_) => "an expression in t".to_owned(),
         ComponentSpec::HomogeneousRgb(_) => "constant per channel".to_owned(),
-        ComponentSpec::PiecewiseLinearRgb(points) => format!("{} points", points.len()),
+        ComponentSpec::PiecewiseLinearRgb(_) => "piecewise linear".to_owned(),
         ComponentSpec::ExpressionRgb(_) => "an expression per channel".to_owned(),
     }
 }

@@ -63,7 +63,7 @@ pub(super) fn weight_strip_ui(
         .iter()
         .any(|event| event.kind == EventKind::Evaluation)
     {
-        scattered_strip_ui(ui, shown, length, width, height);
+        scattered_strip_ui(ui, model.method, shown, length, width, height);
         return;
     }
     let chromatic = shown.iter().any(|event| event.weights.is_some());
@@ -244,7 +244,14 @@ pub(super) fn weight_strip_ui(
 /// ray (the power series' terms, the combs of unbiased ray marching): each point's `w` (a term's
 /// contribution, a comb's `e^X` so far) as a dot at its `t`, in the colour the plot gives it, and
 /// the running estimate as a line across. A step plot would zigzag back and forth along `t`.
-fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f32, height: f32) {
+fn scattered_strip_ui(
+    ui: &mut egui::Ui,
+    method: nullscope_core::Method,
+    shown: &[Event],
+    length: f64,
+    width: f32,
+    height: f32,
+) {
     let look = palette::Look::of(ui.ctx());
     let points: Vec<&Event> = shown
         .iter()
@@ -266,17 +273,14 @@ fn scattered_strip_ui(ui: &mut egui::Ui, shown: &[Event], length: f64, width: f3
         height,
         vec![
             (
-                "w at each point where μt is read, along t as above (a term's share, or its comb's \
-                 e^X so far)"
-                    .to_owned(),
+                points_legend(method).to_owned(),
                 palette::NULL,
                 Glyph::Filled(egui_plot::MarkerShape::Circle),
                 Some(Term::Evaluation),
             ),
             (
                 // The points come in no order along t: the estimate is a level, not a curve.
-                "this walk's estimate after the points so far (a level across, not a curve in t)"
-                    .to_owned(),
+                "this walk's estimate so far (a level, not a curve in t)".to_owned(),
                 palette::ESCAPE,
                 Glyph::Dashed,
                 None,
@@ -372,4 +376,17 @@ fn explain_strip(ui: &egui::Ui, rect: egui::Rect) {
         "weight strip",
         crate::app::glossary::Term::Weight,
     );
+}
+
+/// What the dots of a strip of points stand for, by the method that drew them: each defines its
+/// words where a student reads them.
+fn points_legend(method: nullscope_core::Method) -> &'static str {
+    use nullscope_core::Method;
+    match method {
+        Method::UnbiasedRayMarching | Method::MarchedExp => {
+            "w at each comb point: e^X so far, X = −(L/M)·Σμt over a comb of M even points"
+        }
+        Method::PseriesRatio => "w at each point x_j: the product of (1 − μt/μmaj) so far",
+        _ => "w at each term point x_k: what the k-th term of T's power series adds",
+    }
 }
