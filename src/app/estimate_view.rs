@@ -394,7 +394,7 @@ pub fn convergence_ui(
     ];
     if sigma_one.is_some() {
         entries.push((
-            "exact ± 2σ, σ = s/√N, s of one walk (about 95 %)".to_owned(),
+            "exact ± 2σ, σ = s/√N, s of one walk, N walks (about 95 %)".to_owned(),
             palette::EXACT.gamma_multiply(0.3),
             Glyph::Band,
             Some(Term::Sigma),

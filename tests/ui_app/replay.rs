@@ -80,7 +80,7 @@ fn a_replayed_trace_plays_its_walks_and_marks_what_the_scene_contradicts() {
         flag.contains("line 5") && flag.contains("lookup bug"),
         "{flag}"
     );
-    harness.get_by_label_contains("the scene contradicts it. line 5 of homework.csv");
+    harness.get_by_label_contains("contradicts the scene. line 5 of homework.csv");
     harness.key_press(egui::Key::ArrowRight);
     harness.run_steps(1);
     let flag = harness

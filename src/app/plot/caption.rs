@@ -102,8 +102,9 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
     let (text, color) = match flag {
         Some(flag) => (
             format!(
-                "Event {} of this replayed walk: the scene contradicts it. {flag}",
-                model.animation.revealed
+                "Event {} of this replayed walk contradicts the scene. {}",
+                model.animation.revealed,
+                palette::display(flag)
             ),
             Some(palette::WARNING),
         ),
