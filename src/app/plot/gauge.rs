@@ -276,7 +276,10 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         for (_, label, _) in &mut gauge.parts {
             *label = label.replace("real μt", "trace μt");
         }
-        gauge.span = "bar: the trace's μmaj".to_owned();
+        // Where the trace's μt passes its μmaj, the bar spans |μt| + |μn|, as for the scene.
+        if !gauge.span.contains("|μt|") {
+            gauge.span = "bar: the trace's μmaj".to_owned();
+        }
     }
     let y_of = |share: f64| bar.bottom() - share as f32 * bar.height();
     // The title, the bar and the marker's label are placed first; each part's label then takes

@@ -74,7 +74,7 @@ impl Tracker for Overlapping {
     .with_events(&[
         EventSpec::new(
             EventKind::Null,
-            "null (per component)",
+            "null, in its component's colour",
             "tentative collision of one component against its own majorant",
         ),
         EventSpec::new(
