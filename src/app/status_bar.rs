@@ -125,16 +125,7 @@ impl StatusBar {
                 "tightness ∫μt/∫{MAJ} = {:.3}",
                 model.doc().setup().diagnostics().efficiency
             );
-            let width = ui
-                .painter()
-                .layout_no_wrap(
-                    text.clone(),
-                    egui::TextStyle::Body.resolve(ui.style()),
-                    egui::Color32::BLACK,
-                )
-                .size()
-                .x;
-            if ui.available_width() < width + 3.0 * ui.spacing().item_spacing.x + 2.0 {
+            if !fits_whole(ui, &text) {
                 return;
             }
             ui.separator();
