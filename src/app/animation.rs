@@ -271,8 +271,9 @@ impl Animation {
             .map(|event| (event, self.phase < 0.5 && event.is_tested()))
     }
 
-    /// Where the photon is: it flies from the previous event to the current one during the
-    /// first half of the slot.
+    /// Where the photon is: it flies from the previous event to the current one while that one
+    /// is tested (the first half of its slot), and is at once at an event that no test decides,
+    /// whose outcome the caption already names.
     pub fn photon_t(&self) -> f64 {
         let visible = self.visible();
         let flights: Vec<f64> = visible
@@ -284,7 +285,10 @@ impl Animation {
             return 0.0;
         };
         let from = flights.len().checked_sub(2).map_or(0.0, |i| flights[i]);
-        let progress = if visible.last().is_some_and(|event| event.kind.is_flight()) {
+        let progress = if visible
+            .last()
+            .is_some_and(|event| event.kind.is_flight() && event.is_tested())
+        {
             (self.phase / 0.5).clamp(0.0, 1.0)
         } else {
             1.0

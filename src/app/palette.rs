@@ -164,10 +164,6 @@ pub fn dashed() -> egui_plot::LineStyle {
     egui_plot::LineStyle::Dashed { length: DASH }
 }
 
-/// The dash of [`dashed`] lines, in points; egui_plot leaves a gap of [`DASH_GAP`] after each, and
-/// the legends draw theirs the same.
+/// The dash of [`dashed`] lines, in points (egui_plot leaves a gap of 0.618 of it after each). A
+/// legend's glyph, narrower than one such dash, draws three short dashes instead.
 pub const DASH: f32 = 12.0;
-
-/// The gap after each dash of a [`dashed`] line: egui_plot's, `DASH` times the golden ratio's
-/// 0.618.
-pub const DASH_GAP: f32 = DASH * (std::f32::consts::GOLDEN_RATIO - 1.0);

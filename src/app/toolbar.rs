@@ -58,13 +58,11 @@ pub fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut PlotP
     }
 }
 
-/// The width, in points, of the compact toolbar's commands after the method and scene's name
-/// (File, View, Undo, Redo, Compare, Sweep, A/B, Glossary and their separators), as this style
-/// lays them out, with a few points to spare.
-/// The toolbar's "method on scene" in `room` points: in full where it fits, else the scene's
-/// name up to its first comma or parenthesis, else that part's first three words, else the
-/// method alone (the full text is on hover).
-fn scene_label(ui: &egui::Ui, method: &str, name: &str, room: f32) -> String {
+/// The toolbar's "method on scene" in `room` points: the method's `title` and the scene's
+/// `name` in full where they fit, else the name up to its first comma or parenthesis, else that
+/// part's first three words; then the same with the method's command-line name (`method`); else
+/// the title alone, or the method's name (the full text is on hover).
+fn scene_label(ui: &egui::Ui, title: &str, method: &str, name: &str, room: f32) -> String {
     // Measured as the label lays it out (its font and style), with its spacing to the next item.
     let fits = |text: &str| {
         egui::WidgetText::from(egui::RichText::new(text).strong())
@@ -84,34 +82,55 @@ fn scene_label(ui: &egui::Ui, method: &str, name: &str, room: f32) -> String {
     let first_part = name.split([',', '(', ':']).next().unwrap_or(name).trim();
     let words: Vec<&str> = first_part.split_whitespace().take(3).collect();
     let three_words = words.join(" ");
-    [
-        format!("{method} on {name}"),
-        format!("{method} on {first_part}"),
-        format!("{method} on {three_words}"),
-    ]
-    .into_iter()
-    .find(|text| fits(text))
-    .unwrap_or_else(|| method.to_owned())
+    // The method's title ("delta tracking") first, then its command-line name ("delta"): the
+    // scene's name stays in the row as long as it can.
+    [title, method]
+        .iter()
+        .flat_map(|method| {
+            [
+                format!("{method} on {name}"),
+                format!("{method} on {first_part}"),
+                format!("{method} on {three_words}"),
+            ]
+        })
+        .chain([title.to_owned()])
+        .find(|text| fits(text))
+        .unwrap_or_else(|| method.to_owned())
 }
 
-fn commands_width(ui: &egui::Ui) -> f32 {
+/// The width, in points, of the toolbar's commands after the method and scene's name (File,
+/// View, Undo and Redo unless `compact`, Compare, Sweep, A/B, Glossary and their separators), as
+/// this style lays them out, with a few points to spare.
+fn commands_width(ui: &egui::Ui, compact: bool) -> f32 {
     let font = egui::TextStyle::Button.resolve(ui.style());
     let spacing = ui.spacing();
-    let buttons: f32 = [
-        "File", "View", "Undo", "Redo", "Compare", "Sweep", "A/B", "Glossary",
-    ]
-    .iter()
-    .map(|text| {
-        ui.painter()
-            .layout_no_wrap((*text).to_owned(), font.clone(), egui::Color32::BLACK)
-            .size()
-            .x
-            + 2.0 * spacing.button_padding.x
-            + spacing.item_spacing.x
-    })
-    .sum();
-    // Three separators (each its own width and the spacing on either side).
-    let separators = 3.0 * (2.0 * spacing.item_spacing.x + 6.0);
+    // A compact row keeps Undo and Redo in its File menu (and Ctrl+Z), and has one separator less.
+    let (buttons, separators): (&[&str], f32) = if compact {
+        (
+            &["File", "View", "Compare", "Sweep", "A/B", "Glossary"],
+            2.0,
+        )
+    } else {
+        (
+            &[
+                "File", "View", "Undo", "Redo", "Compare", "Sweep", "A/B", "Glossary",
+            ],
+            3.0,
+        )
+    };
+    let buttons: f32 = buttons
+        .iter()
+        .map(|text| {
+            ui.painter()
+                .layout_no_wrap((*text).to_owned(), font.clone(), egui::Color32::BLACK)
+                .size()
+                .x
+                + 2.0 * spacing.button_padding.x
+                + spacing.item_spacing.x
+        })
+        .sum();
+    // The separators (each its own width and the spacing on either side).
+    let separators = separators * (2.0 * spacing.item_spacing.x + 6.0);
     buttons + separators + 12.0
 }
 
@@ -141,12 +160,15 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
             // Cut (in full on hover) to what the row's other commands leave,
             // so that the toolbar stays one row.
             let method = model.method.name();
+            let title = model.method.info().title;
             let name = &model.doc().file().name;
-            let text = format!("{method} on {name}");
+            let text = format!("{title} ({method}) on {name}");
             // What is left of this row (a wrapping row's available width is the whole row's),
             // less the commands after the label and a margin for their rounding to pixels.
-            let room = (ui.available_size_before_wrap().x - commands_width(ui) - 16.0).max(160.0);
-            let shown = scene_label(ui, method, name, room);
+            let room =
+                (ui.available_size_before_wrap().x - commands_width(ui, model.compact) - 16.0)
+                    .max(160.0);
+            let shown = scene_label(ui, title, method, name, room);
             ui.scope(|ui| {
                 ui.set_max_width(room);
                 ui.add(egui::Label::new(egui::RichText::new(&shown).strong()).truncate())
@@ -189,21 +211,10 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
             });
         });
         ui.separator();
-        if ui
-            .add_enabled(model.doc().can_undo(), egui::Button::new("Undo"))
-            .on_hover_text("Ctrl+Z")
-            .clicked()
-        {
-            model.undo();
+        if !model.compact {
+            undo_redo_ui(ui, model, false);
+            ui.separator();
         }
-        if ui
-            .add_enabled(model.doc().can_redo(), egui::Button::new("Redo"))
-            .on_hover_text("Ctrl+Shift+Z")
-            .clicked()
-        {
-            model.redo();
-        }
-        ui.separator();
         if ui
             .selectable_label(*compare, "Compare")
             .on_hover_text(
@@ -242,8 +253,38 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
     });
 }
 
+/// Undo and Redo: toolbar buttons, or the compact toolbar's "File" menu items (`in_menu`), which
+/// name their keys.
+fn undo_redo_ui(ui: &mut egui::Ui, model: &mut Model, in_menu: bool) {
+    let [undo, redo] = if in_menu {
+        ["Undo (Ctrl+Z)", "Redo (Ctrl+Shift+Z)"]
+    } else {
+        ["Undo", "Redo"]
+    };
+    if ui
+        .add_enabled(model.doc().can_undo(), egui::Button::new(undo))
+        .on_hover_text("Ctrl+Z")
+        .clicked()
+    {
+        model.undo();
+        if in_menu {
+            ui.close();
+        }
+    }
+    if ui
+        .add_enabled(model.doc().can_redo(), egui::Button::new(redo))
+        .on_hover_text("Ctrl+Shift+Z")
+        .clicked()
+    {
+        model.redo();
+        if in_menu {
+            ui.close();
+        }
+    }
+}
+
 /// The file commands: open, save, share and import. `in_menu`: they sit in the compact
-/// toolbar's "File" menu, which a click closes.
+/// toolbar's "File" menu, which a click closes, with Undo and Redo.
 fn file_ui(ui: &mut egui::Ui, model: &mut Model, in_menu: bool) {
     let close = |ui: &mut egui::Ui| {
         if in_menu {
@@ -316,5 +357,9 @@ fn file_ui(ui: &mut egui::Ui, model: &mut Model, in_menu: bool) {
     {
         model.file_request = Some(FileRequest::ImportCsv);
         close(ui);
+    }
+    if in_menu {
+        ui.separator();
+        undo_redo_ui(ui, model, true);
     }
 }

@@ -435,6 +435,8 @@ fn an_estimator_of_evaluation_points_animates_them_and_tests_nothing() {
     // fictitious particles.
     assert!(harness.query_by_label("weight strip").is_some());
     assert!(harness.query_by_label("fictitious particles,").is_none());
+    // Nor a photon, in the legends or the strip: nothing flies along the ray.
+    assert!(harness.query_by_label_contains("the photon").is_none());
     // A power series draws its points from the majorant: the fictitious particles are back.
     harness.state_mut().model.set_method(Method::PseriesRatio);
     harness.run_steps(2);

@@ -289,3 +289,44 @@ fn a_row_whose_variance_cannot_be_trusted_is_not_ranked() {
     assert!(equiangular.efficiency.is_finite() && equiangular.efficiency > 0.0);
     assert_eq!(equiangular.relative_efficiency, None);
 }
+
+/// Through a grey medium spectral and hero-channel tracking are delta tracking (every weight
+/// stays 1), and they are ranked by the same closed forms: two rows whose walks agree to the digit
+/// do not rank 1.00× and 1.04× because one is ranked by its sample's variance.
+#[test]
+fn spectral_and_hero_tracking_through_a_grey_medium_rank_by_delta_trackings_closed_forms() {
+    let table = comparison("step");
+    let row = |name: &str| {
+        table
+            .rows
+            .iter()
+            .find(|row| row.method == name)
+            .unwrap_or_else(|| panic!("{name} has a row"))
+    };
+    let delta = row("delta");
+    for name in ["spectral", "hero"] {
+        let other = row(name);
+        assert_eq!(other.efficiency_from, VarianceSource::Exact, "{name}");
+        assert_eq!(other.exact_variance, delta.exact_variance, "{name}");
+        assert_eq!(
+            other.expected_lookups_per_walk, delta.expected_lookups_per_walk,
+            "{name}"
+        );
+        // The closed form holds for its own walks: within 4 standard errors of the sample's
+        // variance, whose relative error for a 0/1 score is about 1/√(N T).
+        let exact = other.exact_variance.expect("a closed form");
+        let relative = (other.variance / exact - 1.0).abs();
+        let transmittance = other.exact;
+        assert!(
+            relative <= 4.0 / (WALKS as f64 * transmittance).sqrt(),
+            "{name}: sample variance {} against {exact}",
+            other.variance
+        );
+    }
+    // Spectral tracking's walks are delta tracking's (its weights 1 to rounding, as μx/(μ̄ P_x)
+    // is computed): so are their costs and efficiencies.
+    let spectral = row("spectral");
+    assert!((spectral.estimate - delta.estimate).abs() <= 1e-12 * delta.estimate);
+    assert_eq!(spectral.lookups_per_walk, delta.lookups_per_walk);
+    assert_eq!(spectral.relative_efficiency, delta.relative_efficiency);
+}

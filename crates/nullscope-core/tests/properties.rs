@@ -215,3 +215,21 @@ proptest! {
         }
     }
 }
+
+/// Every method has a title that the app's toolbar shows, its own, and unlike its command-line
+/// name written out (with spaces) wherever the name is an abbreviation.
+#[test]
+fn every_method_has_its_own_title() {
+    let mut titles = std::collections::BTreeSet::new();
+    for &method in nullscope_core::methods::Method::ALL {
+        let info = method.info();
+        assert!(!info.title.trim().is_empty(), "{}", info.name);
+        assert!(
+            info.title.contains(' '),
+            "{}: the title {:?} is a word, not what it is",
+            info.name,
+            info.title
+        );
+        assert!(titles.insert(info.title), "{}: title repeated", info.name);
+    }
+}

@@ -11,16 +11,23 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         "Paint mode: drag across the plot to draw the profile of the selected component.".to_owned()
     } else if let Some((event, testing)) = model.animation.current() {
         let index = model.animation.revealed;
+        // While an event is tested the photon flies to it (the triangle on the axis and in the
+        // strip), and arrives as its outcome shows.
+        let lead = if model.method.info().flies() {
+            "Photon flying to tentative collision"
+        } else {
+            "Tentative collision"
+        };
         if testing && event.height.is_none() {
             // A ratio estimator decides nothing: it reads μt and weighs the collision.
             format!(
-                "Tentative collision {index} at t = {:.3}: reading μt to weigh it...",
+                "{lead} {index} at t = {:.3}: reading μt to weigh it...",
                 event.t
             )
         } else if testing {
             // Where it is drawn, and why there: the height the uniform number u gives it.
             format!(
-                "Tentative collision {index} at t = {:.3}, drawn at height {} = {}: testing...",
+                "{lead} {index} at t = {:.3}, drawn at height {} = {}: testing...",
                 event.t,
                 decision_height(model, event.component),
                 nullscope_core::describe::number(event.height.unwrap_or(0.0))
@@ -75,7 +82,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
             .info()
             .events
             .iter()
-            .any(|spec| spec.kind == EventKind::Step)
+            .any(|spec| matches!(spec.kind, EventKind::Step | EventKind::Evaluation))
     {
         "The walk starts at t = 0. It draws no tentative collisions and reads μt nowhere: in a \
          homogeneous medium the free path is t = −ln(1 − u)/μt, u uniform in [0, 1). Space plays \
@@ -133,6 +140,8 @@ fn decision_height(model: &Model, component: Option<u32>) -> String {
         height.replace("μmaj,r", "(μmaj − μc)")
     } else if let Some(component) = component {
         height.replace(",k", &format!(",{component}"))
+    } else if height.contains(",k") {
+        format!("{height} (μmaj,k: its component k's majorant)")
     } else {
         height
     }

@@ -211,7 +211,11 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
                 "this method\ntests no\ncollision:\nit weighs\neach one",
                 "no test:\nit weighs\neach one",
             ]
-        } else if info.events.iter().any(|spec| spec.kind == EventKind::Step) {
+        } else if info
+            .events
+            .iter()
+            .any(|spec| matches!(spec.kind, EventKind::Step | EventKind::Evaluation))
+        {
             [
                 "this method\ntests no\ncollision:\nit reads μt",
                 "no test:\nit reads μt",

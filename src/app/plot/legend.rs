@@ -155,7 +155,8 @@ pub(super) fn legend_ui(
                 format!(
                     "{} (flies on), at its height {}, u uniform in [0, 1)",
                     palette::display(spec.label),
-                    palette::display(info.decision.height)
+                    // Decomposition's residual majorant written out, as the caption writes it.
+                    palette::display(info.decision.height).replace("μmaj,r", "(μmaj − μc)")
                 )
             } else if spec.kind == nullscope_core::EventKind::Null
                 && info.uses_majorant
@@ -167,12 +168,14 @@ pub(super) fn legend_ui(
             };
         entries.push((label, role_color(spec.kind), glyph, event_term(spec.kind)));
     }
-    entries.push((
-        "the photon".to_owned(),
-        Color32::BLACK,
-        Glyph::Filled(MarkerShape::Up),
-        Term::Photon,
-    ));
+    if info.flies() {
+        entries.push((
+            "the photon".to_owned(),
+            Color32::BLACK,
+            Glyph::Filled(MarkerShape::Up),
+            Term::Photon,
+        ));
+    }
     // The handles: the points of the selected component of μt (where it is a polyline), and a
     // square on each cell of the majorant.
     if points_drawn {
@@ -331,7 +334,7 @@ fn event_term(kind: nullscope_core::EventKind) -> Term {
 }
 
 /// One legend glyph in `rect`.
-fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32, glyph: Glyph) {
+pub(super) fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32, glyph: Glyph) {
     let centre = rect.center();
     let left = Pos2::new(rect.left() + 1.0, centre.y);
     let right = Pos2::new(rect.right() - 1.0, centre.y);
@@ -341,11 +344,12 @@ fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32, glyph: Gl
             painter.line_segment([left, right], Stroke::new(3.0, color));
         }
         Glyph::Dashed => {
+            // Three short dashes: a glyph as narrow as the plot's dash would read as a solid line.
             painter.add(egui::Shape::dashed_line(
                 &[left, right],
-                Stroke::new(2.0, color),
-                palette::DASH,
-                palette::DASH_GAP,
+                Stroke::new(2.5, color),
+                0.25 * (right.x - left.x),
+                0.125 * (right.x - left.x),
             ));
         }
         Glyph::Band => {

@@ -136,15 +136,12 @@ pub(super) fn strip_ui(
             painter.circle_stroke(center, 2.8, Stroke::new(1.3, palette::MAJORANT));
         }
     }
-    // The photon and its path so far.
+    // The photon and the events of its walk so far.
     let animation = &model.animation;
-    if !animation.visible().is_empty() || animation.result.is_some() {
+    let flies = model.method.info().flies();
+    if flies && (!animation.visible().is_empty() || animation.result.is_some()) {
         let y = inner.center().y;
         let x = screen_x_from_t(animation.photon_t());
-        painter.line_segment(
-            [Pos2::new(screen_x_from_t(0.0), y), Pos2::new(x, y)],
-            Stroke::new(2.0, Color32::from_gray(40)),
-        );
         let testing = animation.current().is_some_and(|(_, testing)| testing);
         let visible = animation.visible();
         for (index, event) in visible.iter().enumerate() {
@@ -156,7 +153,14 @@ pub(super) fn strip_ui(
             }
             let color = kind_color(event);
             if event.kind.is_real() {
-                painter.circle_filled(at, 6.0, color);
+                // The plot's marker (absorption a square, scattering a diamond), not a dot like
+                // the particles'.
+                super::legend::glyph_ui(
+                    &painter,
+                    Rect::from_center_size(at, egui::Vec2::splat(13.0)),
+                    color,
+                    super::legend::event_glyph(event.kind),
+                );
             } else if event.kind == EventKind::Null {
                 painter.circle_stroke(at, 4.0, Stroke::new(1.5, color));
             }
@@ -231,15 +235,17 @@ pub(super) fn strip_ui(
             Term::Real,
         );
     }
-    entry(
-        &mut x,
-        &|at| photon(&painter, at, 5.0),
-        "the photon",
-        Color32::BLACK,
-        Term::Photon,
-    );
+    if flies {
+        entry(
+            &mut x,
+            &|at| photon(&painter, at, 5.0),
+            "the photon",
+            Color32::BLACK,
+            Term::Photon,
+        );
+    }
     if let Some(light) = &light {
-        // In full where the row has room, else shorter: the glossary says what t_l and D are.
+        // In full where the row has room, else shorter, with no symbol it does not define.
         // The fictitious particles' entry after it keeps room for its shortest form.
         let fictitious_room = if fictitious {
             painter
@@ -265,7 +271,11 @@ pub(super) fn strip_ui(
                 "light beside t_l = {:.2}, D = {:.3} off the ray",
                 light.at, light.distance
             ),
-            format!("light: t_l = {:.2}, D = {:.3}", light.at, light.distance),
+            // No symbol that the row has no room to define.
+            format!(
+                "light at t = {:.2}, {:.3} off the ray",
+                light.at, light.distance
+            ),
             "light".to_owned(),
         ]
         .into_iter()

@@ -51,7 +51,8 @@ pub(super) fn walk_layer_ui(
 
     // The photon, at the axis (at t = 0 before the walk's first event), under the events: a
     // collision drawn near the axis stays visible on top of it.
-    if animation.result.is_some() {
+    // A method that only reads μt at points it picks has no photon in flight.
+    if animation.result.is_some() && info.flies() {
         plot_ui.points(
             // In the margin under μ = 0, where no event is drawn, half over the axis.
             Points::new(
@@ -152,7 +153,18 @@ pub(super) fn walk_layer_ui(
             labels.push(PlotLabel {
                 at: point,
                 offset: egui::vec2(if right { -14.0 } else { 14.0 }, -6.0),
-                text: format!("w={}", nullscope_core::describe::number(event.weight)),
+                // A light method's sample at y adds its score; before it, its weight is the
+                // ratio-tracked transmittance so far.
+                text: if event.kind == EventKind::LightSample {
+                    format!("score {}", nullscope_core::describe::number(event.estimate))
+                } else if info.family == nullscope_core::Family::Light {
+                    format!(
+                        "T so far {}",
+                        nullscope_core::describe::number(event.weight)
+                    )
+                } else {
+                    format!("w={}", nullscope_core::describe::number(event.weight))
+                },
                 color: Color32::from_gray(50),
                 anchor: if right {
                     egui::Align2::RIGHT_BOTTOM

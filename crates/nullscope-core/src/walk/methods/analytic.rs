@@ -23,6 +23,7 @@ impl Tracker for Analytic {
         "analytic",
         "free path by analytic inversion, t = -ln(1-u)/μt (homogeneous media only)",
     )
+    .titled("analytic sampling")
     .with_events(&[ABSORPTION, SCATTERING, ESCAPE]);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {

@@ -38,6 +38,7 @@ impl Tracker for Decomposition {
         "decomposition",
         "decomposition tracking: analytic control μc + delta-tracked residual, the shorter wins",
     )
+    .titled("decomposition tracking")
     .needing_bound()
     .on_majorant()
     .with_control()

@@ -177,6 +177,7 @@ impl Tracker for Delta {
         "delta",
         "delta (Woodcock) tracking: real with probability μt/μ̄ (needs a bounding majorant)",
     )
+    .titled("delta tracking")
     .needing_bound()
     .on_majorant()
     .with_events(FREE_PATH_EVENTS);

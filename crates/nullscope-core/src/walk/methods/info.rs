@@ -23,6 +23,9 @@ pub enum Family {
 pub struct MethodInfo {
     /// The name used by the command line and the app, such as `weighted-delta`.
     pub name: &'static str,
+    /// What a lecturer calls it, such as "weighted delta tracking": the app's title and
+    /// toolbar. The name until [`MethodInfo::titled`] gives one.
+    pub title: &'static str,
     /// A one-line description.
     pub summary: &'static str,
     /// Free-path sampling or transmittance estimation.
@@ -71,6 +74,7 @@ impl MethodInfo {
     const fn new(name: &'static str, summary: &'static str, family: Family) -> Self {
         Self {
             name,
+            title: name,
             summary,
             family,
             needs_bound: false,
@@ -83,6 +87,12 @@ impl MethodInfo {
             decision: describe::Decision::DELTA,
             options: &[],
         }
+    }
+
+    /// What a lecturer calls it (the name until this is given).
+    #[must_use]
+    pub const fn titled(self, title: &'static str) -> Self {
+        Self { title, ..self }
     }
 
     /// It is biased unless the majorant bounds `μt`.
@@ -161,6 +171,15 @@ impl MethodInfo {
     /// estimator's running estimate.
     pub fn weights_shown(&self) -> bool {
         self.weighted || self.family != Family::FreePath
+    }
+
+    /// Whether its walk moves a photon along the ray, from one event to the next (tentative
+    /// collisions, steps, a light's sample). A method that only reads `μt` at points it picks
+    /// (the power series, unbiased ray marching) has no photon in flight.
+    pub fn flies(&self) -> bool {
+        self.events
+            .iter()
+            .any(|spec| spec.kind.is_flight() && spec.kind != EventKind::Escape)
     }
 
     /// The caption of event `index` (counted from 1) of one of its walks.

@@ -35,6 +35,7 @@ impl Tracker for MarchedExp {
         "T ≈ e^X of one comb's ray-marched depth X (biased upwards: E[e^X] ≥ e^E[X]; unbiased \
          ray marching's zeroth order)",
     )
+    .titled("e^X of a marched depth")
     .with_control()
     .with_weights()
     .biased_by_construction()

@@ -40,6 +40,7 @@ impl Tracker for NextFlightDelta {
         "next-flight-delta",
         "next-flight over delta tracking: T ≈ Σ T_μ̄(t_i, L) at the start and each null collision",
     )
+    .titled("next-flight delta tracking")
     .needing_bound()
     .on_majorant()
     .with_events(FREE_PATH_EVENTS);
@@ -164,7 +165,8 @@ impl Tracker for NextFlightRatio {
     const INFO: MethodInfo = ratio_info(
         "next-flight-ratio",
         "next-flight over ratio tracking: T ≈ Σ w_i T_μ̄(t_i, L), w_i the ratio weights",
-    );
+    )
+    .titled("next-flight ratio tracking");
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         check_whole_ray(&Self::INFO, setup, setup.majorant_depth)

@@ -70,6 +70,7 @@ impl Tracker for Overlapping {
         "overlapping",
         "overlapping volumes: one delta-tracked free path per component, the shortest wins",
     )
+    .titled("overlapping volumes")
     .needing_bound()
     .with_events(&[
         EventSpec::new(

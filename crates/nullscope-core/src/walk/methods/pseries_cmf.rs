@@ -107,6 +107,7 @@ impl Tracker for PseriesCmf {
         "pseries-cmf",
         "power series: every term up to the Poisson(τ̄) CMF threshold --cmf, then a roulette τ̄/k",
     )
+    .titled("power series to the CMF")
     .on_majorant()
     .with_weights()
     .with_events(SERIES_EVENTS)

@@ -56,6 +56,7 @@ impl Tracker for PseriesCumulative {
         "power series (Georgiev et al. 2019): T ≈ e^(−τ̄) Σ_k W_k / P(reach k), a roulette on \
          |W_k| / P(reach k−1)",
     )
+    .titled("power series with a roulette")
     .on_majorant()
     .with_weights()
     .with_events(SERIES_EVENTS);

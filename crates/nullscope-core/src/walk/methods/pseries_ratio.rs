@@ -37,6 +37,7 @@ impl Tracker for PseriesRatio {
         "pseries-ratio",
         "power-series ratio tracking: K ~ Poisson(τ̄) points x_j ~ μ̄, T ≈ Π(1 − μt/μ̄)",
     )
+    .titled("power-series ratio tracking")
     .on_majorant()
     .with_weights()
     .with_events(&[POINT, ESCAPE]);

@@ -58,7 +58,8 @@ impl Tracker for Ratio {
     const INFO: MethodInfo = ratio_info(
         "ratio",
         "ratio tracking: T ≈ Π(1 - μt/μ̄) over all tentative collisions in [0, L)",
-    );
+    )
+    .titled("ratio tracking");
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
         check_whole_ray(&Self::INFO, setup, setup.majorant_depth)

@@ -46,6 +46,7 @@ impl Tracker for RayMarching {
         "free path by fixed steps h with midpoint quadrature (biased; the step h is a setting, L/64 \
          by default)",
     )
+    .titled("ray marching")
     .biased_by_construction()
     .with_events(&[
         EventSpec::new(

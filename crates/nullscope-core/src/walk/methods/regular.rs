@@ -23,6 +23,7 @@ impl Tracker for Regular {
         "regular",
         "free path by regular tracking, piece by piece of the profile (μt linear on each piece)",
     )
+    .titled("regular tracking")
     .with_events(&[
         EventSpec::new(
             EventKind::Step,

@@ -35,6 +35,7 @@ impl Tracker for ResidualRatio {
         "residual-ratio",
         "residual ratio tracking: T ≈ exp(-∫μc) Π(1 - μr/μ̄r) with control μc",
     )
+    .titled("residual ratio tracking")
     .on_majorant()
     .with_control()
     .with_weights()

@@ -8,8 +8,9 @@
 
 use std::ops::ControlFlow;
 
+use super::delta::delta_expected;
 use super::info::MethodInfo;
-use super::result::WalkResult;
+use super::result::{Expected, WalkResult};
 use super::result::{RgbSample, RgbWalk};
 use super::setup::{Setup, sigma_t_rgb};
 use super::tracker::{Prepare, Stateless, Tracker};
@@ -17,6 +18,7 @@ use crate::error::MethodError;
 use crate::media::medium::Medium;
 use crate::media::spectrum::{CHANNELS, Rgb, mean};
 use crate::walk::describe::{FREE_PATH_EVENTS, OptionKind, OptionSpec};
+use crate::walk::exact::Reference;
 use crate::walk::trace::{Event, EventKind, Recorder};
 use crate::walk::walker::{WalkEnd, WalkRng, uniform};
 
@@ -147,6 +149,7 @@ impl Tracker for Spectral {
          scattering or null (x = a, s, n) with probability P_x, mixed over the channels by the \
          scheme, and the weights become w·μx/(μ̄ P_x)",
     )
+    .titled("spectral tracking")
     .on_majorant()
     .with_weights()
     .with_events(FREE_PATH_EVENTS)
@@ -156,6 +159,12 @@ impl Tracker for Spectral {
 
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         self.walk_rgb(setup, rng, recorder).grey_summary()
+    }
+
+    /// Through a grey medium every weight stays 1 and the walk is delta tracking's, with its
+    /// closed forms (none where the majorant does not bound).
+    fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
+        delta_expected(setup, reference)
     }
 
     #[inline]
@@ -239,6 +248,7 @@ impl Tracker for Hero {
         "hero-channel tracking: delta tracking in a channel drawn at random, every channel \
          weighted by the balance heuristic (needs a bounding majorant)",
     )
+    .titled("hero-channel tracking")
     .needing_bound()
     .on_majorant()
     .with_weights()
@@ -248,6 +258,12 @@ impl Tracker for Hero {
 
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
         self.walk_rgb(setup, rng, recorder).grey_summary()
+    }
+
+    /// Through a grey medium every weight stays 1 and the walk is delta tracking's, with its
+    /// closed forms (none where the majorant does not bound).
+    fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
+        delta_expected(setup, reference)
     }
 
     #[inline]

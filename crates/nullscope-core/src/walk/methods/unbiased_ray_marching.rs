@@ -263,6 +263,7 @@ impl Tracker for UnbiasedRayMarching {
         "unbiased ray marching (Kettunen et al. 2021): combs of M points, N more by a roulette, \
          and their symmetric means",
     )
+    .titled("unbiased ray marching")
     .with_control()
     .with_weights()
     .with_events(&[COMB_POINT, ESCAPE])

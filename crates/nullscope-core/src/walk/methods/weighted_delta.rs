@@ -28,6 +28,7 @@ impl Tracker for WeightedDelta {
         "weighted-delta",
         "weighted delta tracking, Pr = |μt|/(|μt|+|μn|): unbiased under any positive majorant",
     )
+    .titled("weighted delta tracking")
     .on_majorant()
     .with_weights()
     .with_events(FREE_PATH_EVENTS)

@@ -23,6 +23,7 @@ impl Tracker for Equiangular {
         "single scattering by equiangular sampling: y with p(y) proportional to 1/r², T(y) by ratio \
          tracking, score T_est(y)·μs(y)·f(y)/p(y)",
     )
+    .titled("equiangular sampling")
     .on_majorant()
     .with_weights()
     .with_events(RATIO_LIGHT_EVENTS)

@@ -24,6 +24,7 @@ impl Tracker for LightDelta {
         "single scattering by free-path sampling: delta tracking, scoring (μs/μt)·f at the real \
          collision (needs a bounding majorant)",
     )
+    .titled("free paths toward a light")
     .needing_bound()
     .on_majorant()
     .with_events(FREE_PATH_LIGHT_EVENTS);
@@ -50,6 +51,7 @@ impl Tracker for LightWeightedDelta {
         "single scattering by weighted delta tracking: score w·(μs/μt)·f at the real collision; \
          unbiased under any positive majorant",
     )
+    .titled("weighted free paths toward a light")
     .on_majorant()
     .with_weights()
     .with_events(FREE_PATH_LIGHT_EVENTS);

@@ -60,6 +60,7 @@ impl Tracker for LightMis {
          weighted by the balance (or power) heuristic of their densities (needs a bounding \
          majorant)",
     )
+    .titled("MIS toward a light")
     .needing_bound()
     .on_majorant()
     .with_weights()

@@ -284,6 +284,7 @@ impl Tracker for LightTracking {
          degree of freedom: majorant steps, each vertex scoring w·T_μ̄(x, y)·μs·f/p(y) at a y \
          from p; --steps pdf draws every step from p (heavy-tailed)",
     )
+    .titled("light tracking")
     .on_majorant()
     .with_weights()
     .with_events(&[
