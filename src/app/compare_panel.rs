@@ -284,9 +284,12 @@ impl ComparePanel {
         // A narrow window (a compact screen) leaves out the time per walk (it is on the
         // method's hover) and writes the variances in three digits: the table then fits.
         let narrow = ui.available_width() < 1150.0;
-        egui::ScrollArea::both()
-            .auto_shrink([false, false])
-            .show(ui, |ui| {
+        let room = ui.available_height();
+        crate::app::scroll_note::scroll_with_note_ui(
+            ui,
+            egui::ScrollArea::both().auto_shrink([false, false]),
+            room,
+            |ui| {
                 egui::Grid::new("comparison")
                     .striped(true)
                     .spacing([8.0, 4.0])
@@ -329,7 +332,8 @@ impl ComparePanel {
                         }
                     });
                 notes_ui(ui, &self.rows, &order, &self.skipped);
-            });
+            },
+        );
     }
 }
 

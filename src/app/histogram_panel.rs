@@ -238,8 +238,8 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
         if densities.is_some() {
             entries.push((
                 format!("histogram, {name}"),
-                color.gamma_multiply(0.8),
-                Glyph::Line,
+                color.gamma_multiply(0.3),
+                Glyph::Band,
                 None,
             ));
         }
@@ -257,6 +257,9 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
             ],
             "distance t of the real collision",
         )
+        // Its values on the short plot that three channels' panel leaves.
+        .y_grid_spacer(super::plot::two_ticks(top / 1.2))
+        .y_axis_formatter(|mark, _| nullscope_core::describe::number(mark.value))
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
                 [-0.02 * length, 0.0_f64.min(-0.02 * top)],
@@ -275,11 +278,14 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                             [[i as f64 * width, *value], [(i + 1) as f64 * width, *value]]
                         })
                         .collect();
+                    // Filled to 0, so that it does not read as a second curve beside the
+                    // exact one's dashes.
                     plot_ui.line(
                         Line::new(format!("histogram, {name}"), steps)
                             .color(color.gamma_multiply(0.8))
-                            .width(look.line(1.5))
-                            .allow_band(false),
+                            .fill(0.0)
+                            .fill_alpha(0.15)
+                            .width(look.line(1.5)),
                     );
                 }
                 plot_ui.line(
@@ -328,20 +334,8 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                 * 1.35;
             // Two labelled ticks, a round value near the tallest bar and its half: egui_plot's
             // own spacing gives a short plot only its 0, which the frame cuts.
-            let round_top = {
-                let largest = bar_top / 1.35;
-                let magnitude = 10f64.powf(largest.log10().floor());
-                (largest / magnitude).floor() * magnitude
-            };
             probability_plot([side_width, bars_height])
-                .y_grid_spacer(move |_| {
-                    [0.5 * round_top, round_top]
-                        .map(|value| egui_plot::GridMark {
-                            value,
-                            step_size: bar_top,
-                        })
-                        .to_vec()
-                })
+                .y_grid_spacer(super::plot::two_ticks(bar_top / 1.35))
                 .y_axis_formatter(move |mark, _| nullscope_core::describe::number(mark.value))
                 // A short plot has no room for its rotated title: the note above names it.
                 .y_axis_label(if bars_height < 110.0 {

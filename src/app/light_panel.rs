@@ -224,12 +224,12 @@ fn light_panel_ui(
         ui.vertical(|ui| {
             ui.set_width(side_width);
             // The figures scroll where the panel is shorter than they are.
-            egui::ScrollArea::vertical()
-                .id_salt("single scattering figures")
-                .max_height(available.y.max(60.0))
-                .show(ui, |ui| {
-                    figures_ui(ui, model, curves, exact);
-                });
+            crate::app::scroll_note::scroll_with_note_ui(
+                ui,
+                egui::ScrollArea::vertical().id_salt("single scattering figures"),
+                available.y.max(60.0),
+                |ui| figures_ui(ui, model, curves, exact),
+            );
         });
     });
     // Drawing: the cell under the pointer takes the pointer's height.

@@ -30,6 +30,7 @@ pub mod palette;
 pub mod persist;
 pub mod plot;
 pub mod scene_panel;
+pub mod scroll_note;
 pub mod share;
 pub mod side_by_side;
 pub mod startup;
@@ -504,9 +505,14 @@ impl NullscopeApp {
             side.show(ui, |ui| {
                 // The bar always drawn: a panel cut by the window's bottom must say it
                 // scrolls.
-                egui::ScrollArea::vertical()
-                    .scroll_bar_visibility(egui::scroll_area::ScrollBarVisibility::AlwaysVisible)
-                    .show(ui, |ui| {
+                let room = ui.available_height();
+                scroll_note::scroll_with_note_ui(
+                    ui,
+                    egui::ScrollArea::vertical().scroll_bar_visibility(
+                        egui::scroll_area::ScrollBarVisibility::AlwaysVisible,
+                    ),
+                    room,
+                    |ui| {
                         // A lesson leads the side panel: its text, then the controls it names, and
                         // the plot keeps the whole width and height of the window's centre.
                         if show_lesson {
@@ -527,7 +533,8 @@ impl NullscopeApp {
                         majorant_panel.ui(ui, model);
                         ui.separator();
                         scene_panel.ui(ui, model);
-                    });
+                    },
+                );
             });
         }
         let central = egui::CentralPanel::default().show(ui, |ui| {

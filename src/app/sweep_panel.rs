@@ -253,7 +253,12 @@ impl SweepPanel {
             ));
         }
         entries.push((
-            "the best unbiased point of the range swept".to_owned(),
+            // "Unbiased" only where some points are not.
+            if any_biased {
+                "the best unbiased point of the range swept".to_owned()
+            } else {
+                "the best point of the range swept".to_owned()
+            },
             palette::EXACT,
             Glyph::Hollow(MarkerShape::Circle),
             None,

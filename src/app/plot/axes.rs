@@ -120,6 +120,26 @@ pub(crate) fn density_plot(id: &str, size: [f32; 2], x_label: &str) -> egui_plot
         .y_axis_label("density")
 }
 
+/// Two labelled ticks for a short axis up to `largest`: a round value at or under it (one
+/// significant digit) and its half. egui_plot's own spacing gives a short plot only its 0, or
+/// none, and an axis with no values reads as a shape alone.
+pub(crate) fn two_ticks(largest: f64) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    let round = if largest > 0.0 && largest.is_finite() {
+        let magnitude = 10f64.powf(largest.log10().floor());
+        (largest / magnitude).floor() * magnitude
+    } else {
+        1.0
+    };
+    move |_| {
+        [0.5 * round, round]
+            .map(|value| egui_plot::GridMark {
+                value,
+                step_size: round,
+            })
+            .to_vec()
+    }
+}
+
 /// The fixed bar plot of probabilities beside a density plot: escape mass or estimate against
 /// the exact value.
 pub(crate) fn probability_plot(size: [f32; 2]) -> egui_plot::Plot<'static> {

@@ -32,6 +32,13 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
                 decision_height(model, event.component),
                 nullscope_core::describe::number(event.height.unwrap_or(0.0))
             )
+        } else if event.kind == EventKind::ControlSample && event.t >= model.doc().setup().length()
+        {
+            // The control's free path past L is drawn at L: say so, or it reads as a collision.
+            format!(
+                "Event {index}: the control sample tc lies past L (drawn at L), so only a real \
+                 collision of the residual μt − μc can end the walk before L."
+            )
         } else {
             palette::display(&model.method.info().caption(index, event))
         }

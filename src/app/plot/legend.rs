@@ -90,15 +90,21 @@ pub(super) fn legend_ui(
             Term::Majorant,
         ));
     }
+    // Through a chromatic medium the one majorant bounds every channel's μt.
+    let bounded = if setup.is_chromatic() {
+        "μt,r, μt,g and μt,b"
+    } else {
+        "μt"
+    };
     entries.push((
         if info.uses_majorant && setup.majorant.values().len() > 1 {
-            format!("{MAJ}: majorant, a bound above μt, one constant per cell")
+            format!("{MAJ}: majorant, a bound above {bounded}, one constant per cell of t")
         } else if info.uses_majorant {
-            format!("{MAJ}: majorant, a bound above μt")
+            format!("{MAJ}: majorant, a bound above {bounded}")
         } else if own_majorants > 0 {
             format!("{MAJ}: the scene's majorant, unused: each component walks its own")
         } else {
-            format!("{MAJ}: majorant, a bound above μt (unused by this method)")
+            format!("{MAJ}: majorant, a bound above {bounded} (unused by this method)")
         },
         super::scene_layer::majorant_color(info.uses_majorant),
         Glyph::Line,
@@ -210,9 +216,15 @@ pub(super) fn legend_ui(
             Term::Contradicted,
         ));
     }
+    // A method of one channel through a chromatic medium fades the channels walked before too.
+    let by_channel = setup.is_chromatic() && !model.method.is_spectral();
     if model.show_past_walks {
         entries.push((
-            "earlier animated walks: the same markers, faded".to_owned(),
+            if by_channel {
+                "earlier walks and channels: the same markers, faded".to_owned()
+            } else {
+                "earlier animated walks: the same markers, faded".to_owned()
+            },
             palette::NULL.gamma_multiply(0.45),
             Glyph::Hollow(MarkerShape::Circle),
             Term::EarlierWalks,

@@ -29,6 +29,7 @@ use super::palette;
 
 pub(crate) use axes::{
     DENSITY_SAMPLES, axis_label, density_plot, nice_grid_spacer, probability_plot, still_plot,
+    two_ticks,
 };
 pub use gauge::{GaugeParts, gauge_parts};
 pub use handles::Handle;

@@ -70,8 +70,13 @@ pub(super) fn walk_layer_ui(
     let current = animation.current();
     let testing = current.is_some_and(|(_, testing)| testing);
     let count = visible.len();
+    // A method of one channel walks red, then green, then blue: the channels walked before the
+    // current one's are faded, as past walks are, so that a red scattering does not read as part
+    // of the green walk that escaped.
+    let current_channel = visible.last().and_then(|event| event.channel);
     for (index, event) in visible.iter().enumerate() {
         let is_current = index + 1 == count;
+        let earlier_channel = event.channel.is_some() && event.channel != current_channel;
         let point = position(event);
         if is_current && testing {
             // Being tested: the outcome is not shown yet.
@@ -91,7 +96,11 @@ pub(super) fn walk_layer_ui(
                     .filled(style.filled)
                     .radius(look.marker(style.radius))
                     .shape(style.shape)
-                    .color(kind_color(event)),
+                    .color(if earlier_channel {
+                        kind_color(event).gamma_multiply(0.3)
+                    } else {
+                        kind_color(event)
+                    }),
             );
         }
         if is_current {
