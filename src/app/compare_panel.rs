@@ -246,7 +246,8 @@ impl ComparePanel {
         }
         ui.label(
             egui::RichText::new(
-                "Each row is that method's nullscope run on this scene (seed 1). σ is the \
+                "Each row runs one method on this scene, as the command line's run does (seed 1). \
+                 σ is the \
                  standard error of the estimate, √(variance / walks); variance is that of one \
                  walk's estimate; off is |estimate − exact| in σ (the closed-form σ where there \
                  is one). Efficiency is 1 / (variance × lookups per walk), lookups being \
@@ -258,9 +259,10 @@ impl ComparePanel {
                  (exp.) is the closed form; tentative counts the tentative collisions drawn \
                  against the majorant. Every method runs the same seeded walks, so methods that \
                  use a walk's random numbers alike give the same digits (regular and ray marching, \
-                 whose bias is below σ here; delta, weighted delta and spectral on a grey scene \
-                 that the majorant bounds). Each method's name is explained on hover and in the \
-                 Glossary.",
+                 whose bias is below σ here; delta, weighted delta and spectral on a scene of one \
+                 colour channel that the majorant bounds, where spectral and hero-channel \
+                 tracking are delta tracking and rank by its closed form). Each method's name is \
+                 explained on hover and in the Glossary.",
             )
             .small(),
         );

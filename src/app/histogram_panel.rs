@@ -259,7 +259,6 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
         )
         // Its values on the short plot that three channels' panel leaves.
         .y_grid_spacer(super::plot::two_ticks(top / 1.2))
-        .y_axis_formatter(|mark, _| nullscope_core::describe::number(mark.value))
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
                 [-0.02 * length, 0.0_f64.min(-0.02 * top)],
@@ -565,7 +564,7 @@ impl HistogramPanel {
                         (
                             "histogram of the samples".to_owned(),
                             palette::HISTOGRAM,
-                            Glyph::Band,
+                            Glyph::Bar,
                             None,
                         ),
                     );

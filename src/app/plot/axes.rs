@@ -132,9 +132,10 @@ pub(crate) fn two_ticks(largest: f64) -> impl Fn(egui_plot::GridInput) -> Vec<eg
     };
     move |_| {
         [0.5 * round, round]
+            // The step between them, so that `axis_label` gives both their decimals.
             .map(|value| egui_plot::GridMark {
                 value,
-                step_size: round,
+                step_size: 0.5 * round,
             })
             .to_vec()
     }

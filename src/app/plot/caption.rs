@@ -226,8 +226,9 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
         );
         return;
     }
-    // The rule in full where the row has room for it and the three weights (about 130 points
-    // each), else the name alone: the method's text in the side panel gives the rule.
+    // The rule in full where the row has room for it and the three weights (about 150 points
+    // each, with their tracks), else the name alone: the method's text in the side panel gives
+    // the rule.
     let label = [
         "w per channel (1 at t = 0, × μx/(μmaj P_x) at each event; x: a absorb, s scatter, n \
          null; P_x its probability):",
@@ -241,7 +242,7 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
             .layout_no_wrap((*text).to_owned(), font.clone(), text_color)
             .size()
             .x
-            + 400.0
+            + 460.0
             <= rect.width()
     })
     .unwrap_or("w per channel:");
@@ -271,12 +272,21 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
             font.clone(),
             color,
         );
+        // The bar in its track (0 to 2), so that a weight near 0 reads as a short bar, not as
+        // a stroke of the text; the number after the track.
+        let track = egui::Rect::from_min_size(bar.min, egui::Vec2::new(2.0 * unit as f32, 12.0));
+        painter.rect_stroke(
+            track,
+            2.0,
+            egui::Stroke::new(1.0, egui::Color32::from_gray(200)),
+            egui::StrokeKind::Inside,
+        );
         if length > 0.5 {
             painter.rect_filled(bar, 2.0, color.gamma_multiply(0.8));
         }
         let number = value.map_or("–".to_owned(), nullscope_core::describe::number);
         let drawn = painter.text(
-            egui::Pos2::new(bar.right() + 4.0, y),
+            egui::Pos2::new(track.right() + 4.0, y),
             egui::Align2::LEFT_CENTER,
             number,
             font.clone(),

@@ -179,7 +179,7 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         Stroke::new(1.0, Color32::from_gray(150)),
         egui::StrokeKind::Outside,
     );
-    let Some((event, testing)) = model.animation.current() else {
+    let Some((event, _)) = model.animation.current() else {
         // Before the first event: say what will show here.
         let info = model.method.info();
         // A method with no real collision among its events tests none: it weighs them.
@@ -295,29 +295,48 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
     ));
     labels.reserve(bar.expand(1.0));
     // Under the bar, what it is: the range the drawn height falls in.
+    // Where it fits, the sum the bar is made of, which defines μn where the strip is not shown.
+    let footer_at = Pos2::new(bar.left() - 4.0, bar.bottom() + 2.0);
+    let room = egui::Vec2::new(rect.right() - footer_at.x, rect.bottom() - footer_at.y);
+    let sums = if gauge.span == "bar: 0 to μmaj" {
+        vec![
+            format!("{} = μt + μn", gauge.span),
+            format!("{}\n= μt + μn", gauge.span),
+        ]
+    } else {
+        Vec::new()
+    };
+    let span = sums
+        .into_iter()
+        .find(|text| {
+            let size = painter
+                .layout_no_wrap(text.clone(), font.clone(), Color32::BLACK)
+                .size();
+            size.x <= room.x && size.y <= room.y
+        })
+        .unwrap_or_else(|| gauge.span.clone());
     let footer = painter.text(
-        Pos2::new(bar.left() - 4.0, bar.bottom() + 2.0),
+        footer_at,
         egui::Align2::LEFT_TOP,
-        &gauge.span,
+        span,
         font.clone(),
         ui.visuals().weak_text_color(),
     );
     labels.reserve(footer);
     // The drawn number's name beside its tick, placed before the parts' labels, which make
-    // way for it.
-    if !testing {
-        // A long name (decomposition's μc + u·μmaj,r) in a smaller font where it does not fit.
-        for size in [12.0, 10.0] {
-            let placed = labels.paint(
-                Pos2::new(bar.right() + 4.0, y_of(gauge.marker)),
-                egui::Align2::LEFT_CENTER,
-                gauge.marker_label.clone(),
-                egui::FontId::proportional(size),
-                Color32::BLACK,
-            );
-            if placed.is_some() {
-                break;
-            }
+    // way for it. Shown while the event is tested too: the caption gives its value and the plot
+    // its height then, and a gauge without it read as missing it.
+    // A long name (decomposition's μc + u·μmaj,r) in a smaller font where it does not fit.
+    for size in [12.0, 10.0] {
+        let placed = labels.paint(
+            Pos2::new(bar.right() + 4.0, y_of(gauge.marker)),
+            egui::Align2::LEFT_CENTER,
+            gauge.marker_label.clone(),
+            egui::FontId::proportional(size),
+            Color32::BLACK,
+        );
+        if placed.is_some() {
+            break;
         }
     }
     let mut below = 0.0;
@@ -344,15 +363,13 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         }
         below += share;
     }
-    // The uniform number, once the outcome is shown.
-    if !testing {
-        let y = y_of(gauge.marker);
-        painter.line_segment(
-            [
-                Pos2::new(bar.left() - 5.0, y),
-                Pos2::new(bar.right() + 2.0, y),
-            ],
-            Stroke::new(2.5, Color32::BLACK),
-        );
-    }
+    // The uniform number's height on the bar.
+    let y = y_of(gauge.marker);
+    painter.line_segment(
+        [
+            Pos2::new(bar.left() - 5.0, y),
+            Pos2::new(bar.right() + 2.0, y),
+        ],
+        Stroke::new(2.5, Color32::BLACK),
+    );
 }

@@ -20,6 +20,8 @@ pub(crate) enum Glyph {
     Dashed,
     /// A shaded band.
     Band,
+    /// A histogram's bar, as egui_plot draws one of `color`: a pale fill inside a line of it.
+    Bar,
     /// A filled marker.
     Filled(MarkerShape),
     /// A hollow marker.
@@ -363,6 +365,11 @@ pub(super) fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32
                 0.25 * (right.x - left.x),
                 0.125 * (right.x - left.x),
             ));
+        }
+        Glyph::Bar => {
+            let bar = rect.shrink(1.0);
+            painter.rect_filled(bar, 0.0, color.linear_multiply(0.2));
+            painter.rect_stroke(bar, 0.0, Stroke::new(1.0, color), egui::StrokeKind::Inside);
         }
         Glyph::Band => {
             painter.rect_filled(rect.shrink(1.0), 2.0, color.gamma_multiply(2.0));
