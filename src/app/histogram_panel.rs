@@ -113,8 +113,8 @@ fn residual_ui(
         .y_axis_min_width(DENSITY_AXIS_WIDTH)
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                [-0.02 * length, -extent],
-                [1.02 * length, extent],
+                [-super::plot::T_MARGIN * length, -extent],
+                [(1.0 + super::plot::T_MARGIN) * length, extent],
             ));
 
             plot_ui.line(
@@ -261,8 +261,8 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
         .y_grid_spacer(super::plot::two_ticks(top / 1.2))
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                [-0.02 * length, 0.0_f64.min(-0.02 * top)],
-                [1.02 * length, top],
+                [-super::plot::T_MARGIN * length, 0.0_f64.min(-0.02 * top)],
+                [(1.0 + super::plot::T_MARGIN) * length, top],
             ));
             for (channel, curve) in curves.iter().enumerate() {
                 let name = super::plot::CHANNEL_WORDS[channel];
@@ -622,8 +622,8 @@ impl HistogramPanel {
                 .y_axis_min_width(DENSITY_AXIS_WIDTH)
                 .show(ui, |plot_ui| {
                     plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                        [-0.02 * length, 0.0_f64.min(-0.02 * top)],
-                        [1.02 * length, top],
+                        [-super::plot::T_MARGIN * length, 0.0_f64.min(-0.02 * top)],
+                        [(1.0 + super::plot::T_MARGIN) * length, top],
                     ));
                     if let Some((bins, _)) = &histogram {
                         let width = length / bins.len().max(1) as f64;

@@ -181,8 +181,8 @@ fn light_panel_ui(
         )
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                [-0.02 * length, -0.02 * top],
-                [1.02 * length, top],
+                [-super::plot::T_MARGIN * length, -0.02 * top],
+                [(1.0 + super::plot::T_MARGIN) * length, top],
             ));
             plot_ui.line(
                 Line::new(

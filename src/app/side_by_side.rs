@@ -293,7 +293,9 @@ impl SideBySidePanel {
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
             .default_width(1100.0_f32.min(screen.x - 20.0))
-            .default_height(560.0_f32.min(super::window_area::get(ctx).height() - 40.0))
+            // As tall as the room between the toolbar and the status bar (less its title bar),
+            // so that no strip of the screen behind it shows under it.
+            .default_height(super::window_area::get(ctx).height() - 30.0)
             .max_width(screen.x - 10.0)
             .max_height(super::window_area::get(ctx).height() - 30.0)
             .vscroll(true)
@@ -506,7 +508,12 @@ fn side_ui(
         setup,
         prepared.info(),
         &view.events,
-        [width, 190.0],
+        // Shorter where the room between the toolbar and the status bar is short, so that the
+        // lines under it show without scrolling.
+        [
+            width,
+            (0.3 * super::window_area::get(ui.ctx()).height()).clamp(110.0, 190.0),
+        ],
         top,
     );
     let count = |kind: EventKind| view.events.iter().filter(|e| e.kind == kind).count();

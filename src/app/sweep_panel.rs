@@ -126,14 +126,17 @@ impl SweepPanel {
         let mut open = self.open;
         // Under the toolbar and from the window's left edge: on a small screen it covers the
         // plot whole, rather than leave a sliver of its axis beside its own.
+        // Its top edge on the toolbar's foot, so that it covers the rows under the toolbar whole
+        // rather than cut one through its middle.
         let screen = ctx.content_rect().size();
+        let area = super::window_area::get(ctx);
         egui::Window::new("Majorant sweep")
-            .constrain_to(super::window_area::get(ctx))
+            .constrain_to(area)
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
-            .default_pos([4.0, 44.0])
+            .default_pos(area.left_top() + egui::vec2(4.0, 0.0))
             .default_width(1000.0_f32.min(screen.x - 24.0).max(300.0))
-            .default_height(400.0)
+            .default_height((area.height() - 30.0).clamp(300.0, 560.0))
             .show(ctx, |ui| self.contents_ui(ui, model));
         self.open = open;
     }

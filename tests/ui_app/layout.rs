@@ -534,3 +534,28 @@ fn the_layout_check_catches_cut_overlapping_and_elided_texts() {
         ],
     );
 }
+
+/// At 1280 × 720 the compact toolbar names the method by its title and keeps the scene's name
+/// (Undo and Redo move into its File menu to make room), and a side panel taller than the screen
+/// says under it that more lies below.
+#[test]
+fn the_compact_toolbar_keeps_the_scene_and_a_cut_panel_says_it_scrolls() {
+    let mut harness = harness_at(SCREENS[0]);
+    harness.state_mut().model.load_preset("step");
+    harness.run_steps(3);
+    assert!(harness.state().model.compact);
+    harness.get_by_label("delta tracking on Step over fog");
+    assert!(
+        harness.query_by_label("Undo").is_none(),
+        "Undo is in the File menu"
+    );
+    harness.get_by_label("File").click();
+    harness.run_steps(2);
+    harness.get_by_label("Undo (Ctrl+Z)");
+    harness.key_press(egui::Key::Escape);
+    harness.run_steps(2);
+    // The side panel's controls run past the screen's foot.
+    harness.state_mut().model.show_controls = true;
+    harness.run_steps(3);
+    harness.get_by_label("more below: scroll, or drag the bar");
+}

@@ -98,6 +98,13 @@ fn overlapping_shows_one_candidate_per_component_that_collides() {
             let shortest = candidates.iter().map(|c| c.t).fold(f64::INFINITY, f64::min);
             assert_eq!(end.t, shortest);
             assert_eq!(result.sample.expect("sample").distance, shortest);
+            // The winner names the component whose candidate it is (the app's gauge shows that
+            // component's μt,k and μmaj,k).
+            let winner = candidates
+                .iter()
+                .find(|c| c.t == shortest)
+                .expect("a winner");
+            assert_eq!(end.component, winner.component, "walk {walk_index}");
         } else {
             assert!(candidates.is_empty());
         }

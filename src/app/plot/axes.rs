@@ -152,6 +152,10 @@ pub(crate) fn probability_plot(size: [f32; 2]) -> egui_plot::Plot<'static> {
         .y_axis_label("probability")
 }
 
+/// The margin on either side of `[0, L]` of every plot along t, as a share of `L`: room for the
+/// ring around an event at 0 or at L (13 points on a plot some 500 points wide).
+pub(crate) const T_MARGIN: f64 = 0.03;
+
 /// Samples of an exact density along the ray, in the histogram and the light panel.
 pub(crate) const DENSITY_SAMPLES: usize = 300;
 

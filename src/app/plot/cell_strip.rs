@@ -76,46 +76,54 @@ pub(super) fn cell_strip_ui(
                 Stroke::new(0.5, Color32::from_gray(150)),
             );
         }
-        if cell.deficit > 0.0 && cell_rect.width() > 54.0 {
-            // How far μt rises above the majorant there.
-            let text = if cell_rect.width() > 190.0 {
-                format!("μt above μmaj by {:.3} per length", cell.deficit)
-            } else if cell_rect.width() > 100.0 {
-                format!("μt > μmaj by {:.3}", cell.deficit)
-            } else {
-                "μt > μmaj".to_owned()
-            };
-            painter.text(
-                cell_rect.center(),
-                egui::Align2::CENTER_CENTER,
-                text,
-                font.clone(),
+        // Its efficiency (or how far μt rises above the majorant) and its share of the lookups,
+        // in the longest form that fits the cell: every cell that has room for a share shows it,
+        // so that the shares shown add up.
+        let share = 100.0 * cell.share;
+        let (texts, color) = if cell.deficit > 0.0 {
+            let deficit = cell.deficit;
+            (
+                vec![
+                    format!("μt above μmaj by {deficit:.3} per length · {share:.0}% of lookups"),
+                    format!("μt > μmaj by {deficit:.3} · {share:.0}% of lookups"),
+                    format!("μt > μmaj · {share:.0}% of lookups"),
+                    format!("μt > μmaj · {share:.0}%"),
+                    "μt > μmaj".to_owned(),
+                ],
                 Color32::WHITE,
-            );
-        } else if cell_rect.width() > 40.0
-            && let Some(efficiency) = cell.efficiency
-        {
-            // Its efficiency, and where there is room its share of the tentative collisions.
-            let text = if cell_rect.width() > 150.0 {
-                format!(
-                    "tightness {efficiency:.2} · {:.0}% of lookups",
-                    100.0 * cell.share
-                )
-            } else if cell_rect.width() > 110.0 {
-                format!("{efficiency:.2} · {:.0}% of lookups", 100.0 * cell.share)
-            } else {
-                format!("{efficiency:.2}")
-            };
-            painter.text(
-                cell_rect.center(),
-                egui::Align2::CENTER_CENTER,
-                text,
-                font.clone(),
+            )
+        } else if let Some(efficiency) = cell.efficiency {
+            (
+                vec![
+                    format!("tightness {efficiency:.2} · {share:.0}% of lookups"),
+                    format!("{efficiency:.2} · {share:.0}% of lookups"),
+                    format!("{efficiency:.2} · {share:.0}%"),
+                    format!("{efficiency:.2}"),
+                ],
                 if efficiency > 0.55 {
                     Color32::WHITE
                 } else {
                     Color32::from_gray(40)
                 },
+            )
+        } else {
+            (Vec::new(), Color32::WHITE)
+        };
+        let text = texts.into_iter().find(|text| {
+            painter
+                .layout_no_wrap(text.clone(), font.clone(), color)
+                .size()
+                .x
+                + 8.0
+                <= cell_rect.width()
+        });
+        if let Some(text) = text {
+            painter.text(
+                cell_rect.center(),
+                egui::Align2::CENTER_CENTER,
+                text,
+                font.clone(),
+                color,
             );
         }
         if pointer.is_some_and(|at| cell_rect.contains(at)) {

@@ -229,19 +229,6 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         note_ui(&painter, rect, bar, &notes, font, text);
         return;
     };
-    // Overlapping volumes' winning collision was tested in its component: the candidate at the
-    // same t says which, so that the gauge names that component's μt,k and μmaj,k.
-    let mut event = *event;
-    if event.component.is_none() && event.kind.is_real() {
-        event.component = model
-            .animation
-            .visible()
-            .iter()
-            .rev()
-            .find(|other| other.kind == EventKind::Candidate && other.t == event.t)
-            .and_then(|candidate| candidate.component);
-    }
-    let event = &event;
     let info = model.method.info();
     let control = (info.uses_control && info.decision.height.starts_with("μc"))
         .then(|| model.doc().setup().control.eval(event.t));

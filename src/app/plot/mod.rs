@@ -28,8 +28,8 @@ use super::model::{Model, Notice};
 use super::palette;
 
 pub(crate) use axes::{
-    DENSITY_SAMPLES, axis_label, density_plot, nice_grid_spacer, probability_plot, still_plot,
-    two_ticks,
+    DENSITY_SAMPLES, T_MARGIN, axis_label, density_plot, nice_grid_spacer, probability_plot,
+    still_plot, two_ticks,
 };
 pub use gauge::{GaugeParts, gauge_parts};
 pub use handles::Handle;
@@ -174,7 +174,7 @@ impl PlotPanel {
                     }
                     if several_cells {
                         let response = ui
-                            .checkbox(&mut cells_shown, "tightness per cell")
+                            .checkbox(&mut cells_shown, "∫μt/∫μmaj per cell")
                             .on_hover_text(
                                 "The cell strip under the plot: for each cell of the majorant (a \
                              stretch where μmaj is one constant), its local efficiency ∫μt/∫μmaj, \
@@ -331,8 +331,8 @@ impl PlotPanel {
                     .show_grid(true)
                     .show(ui, |plot_ui| {
                         plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                            [-0.02 * length, bottom],
-                            [1.02 * length, top],
+                            [-T_MARGIN * length, bottom],
+                            [(1.0 + T_MARGIN) * length, top],
                         ));
                         scene_layer_ui(plot_ui, model, &setup, info.uses_control, active, *hovered);
                         if *painting && stroke.len() > 1 {

@@ -67,7 +67,10 @@ pub(super) fn weight_strip_ui(
         return;
     }
     let chromatic = shown.iter().any(|event| event.weights.is_some());
-    let weight_steps: Vec<(String, egui::Color32, Vec<[f64; 2]>)> = if chromatic {
+    // Each line with its width: the channels' lines nested, red widest and blue thinnest, so
+    // that where weights agree all three show, one inside the other, instead of the last drawn
+    // hiding the others.
+    let weight_steps: Vec<(String, egui::Color32, Vec<[f64; 2]>, f32)> = if chromatic {
         (0..3)
             .flat_map(|channel| {
                 steps(shown, move |event| {
@@ -79,6 +82,7 @@ pub(super) fn weight_strip_ui(
                         format!("w{}", nullscope_core::CHANNEL_NAMES[channel]),
                         palette::channel(channel),
                         walk,
+                        [5.5, 3.5, 1.5][channel],
                     )
                 })
             })
@@ -94,6 +98,7 @@ pub(super) fn weight_strip_ui(
                     "w, the walk's weight (along t, as in the plot above)".to_owned(),
                     color,
                     walk,
+                    2.0,
                 )
             })
             .collect()
@@ -113,7 +118,7 @@ pub(super) fn weight_strip_ui(
     };
     let top = weight_steps
         .iter()
-        .map(|(_, _, walk)| walk)
+        .map(|(_, _, walk, _)| walk)
         .chain(&estimate_steps)
         .flatten()
         .map(|point| point[1].abs())
@@ -122,7 +127,7 @@ pub(super) fn weight_strip_ui(
         * 1.15;
     let bottom = weight_steps
         .iter()
-        .flat_map(|(_, _, walk)| walk)
+        .flat_map(|(_, _, walk, _)| walk)
         .map(|point| point[1])
         .filter(|value| value.is_finite())
         .fold(0.0, f64::min)
@@ -130,7 +135,7 @@ pub(super) fn weight_strip_ui(
         - 0.08 * top;
     // The legend above the strip, each name once: off the steps it names.
     let mut entries: Vec<(String, egui::Color32, Glyph, Option<Term>)> = Vec::new();
-    for (name, color, _) in &weight_steps {
+    for (name, color, _, _) in &weight_steps {
         if !entries.iter().any(|(shown, ..)| shown == name) {
             entries.push((name.clone(), *color, Glyph::Line, Some(Term::Weight)));
         }
@@ -169,14 +174,14 @@ pub(super) fn weight_strip_ui(
     let response = weight_strip_plot(width, height).show(ui, |plot_ui| {
         let mut labels = Vec::new();
         plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-            [-0.02 * length, bottom],
-            [1.02 * length, top],
+            [-super::T_MARGIN * length, bottom],
+            [(1.0 + super::T_MARGIN) * length, top],
         ));
-        for (name, color, walk) in &weight_steps {
+        for (name, color, walk, width) in &weight_steps {
             plot_ui.line(
                 Line::new(name.clone(), walk.clone())
                     .color(*color)
-                    .width(look.line(2.0))
+                    .width(look.line(*width))
                     .allow_band(false),
             );
         }
@@ -211,7 +216,7 @@ pub(super) fn weight_strip_ui(
             });
         }
         // The current value, ringed as the current event is in the plot above.
-        if let Some((_, _, walk)) = weight_steps.last()
+        if let Some((_, _, walk, _)) = weight_steps.last()
             && let Some(point) = walk.last()
             && !testing
             && !shown.is_empty()
@@ -289,8 +294,8 @@ fn scattered_strip_ui(
     );
     let response = weight_strip_plot(width, height).show(ui, |plot_ui| {
         plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-            [-0.02 * length, low - 0.08 * span],
-            [1.02 * length, high + 0.15 * span],
+            [-super::T_MARGIN * length, low - 0.08 * span],
+            [(1.0 + super::T_MARGIN) * length, high + 0.15 * span],
         ));
         plot_ui.line(
             Line::new(

@@ -116,6 +116,7 @@ impl Tracker for Decomposition {
                 if height < sigma_r {
                     collision = Some(Collision {
                         scattering_probability: None,
+                        component: None,
                         t: tentative.t,
                         sigma_t,
                         height: Some(height + residual_control[tentative.segment]),
@@ -146,6 +147,7 @@ impl Tracker for Decomposition {
             tentative += 1;
             collision = Some(Collision {
                 scattering_probability: None,
+                component: None,
                 t: t_control,
                 sigma_t,
                 height: Some(0.5 * setup.control.eval(t_control)),

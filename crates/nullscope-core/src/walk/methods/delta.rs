@@ -36,6 +36,8 @@ pub(super) struct Collision {
     /// The probability that it scatters, when the tracker knows it without a lookup (the
     /// winning component's albedo for overlapping volumes); `None` asks the medium.
     pub scattering_probability: Option<f64>,
+    /// The component whose own walk found it (overlapping volumes), which its event names.
+    pub component: Option<u32>,
 }
 
 /// The outcome of a delta-tracking walk over `[0, t_end)`.
@@ -94,6 +96,7 @@ pub(super) fn delta_walk<R: Recorder>(
                 sigma_t,
                 height: Some(height),
                 sigma_maj: tentative.sigma_maj,
+                component,
             });
             return ControlFlow::Break(());
         }
@@ -155,7 +158,8 @@ pub(super) fn finish_free_path<R: Recorder>(
         if let Some(collision) = collision {
             record = record
                 .looked_up(collision.sigma_t, collision.sigma_maj)
-                .at_height(collision.height);
+                .at_height(collision.height)
+                .in_component(collision.component);
         }
         recorder.record(record);
     }

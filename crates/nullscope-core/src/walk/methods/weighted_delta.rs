@@ -163,6 +163,7 @@ pub(super) fn weighted_delta_walk<R: Recorder>(
             weight *= factor.copysign(sigma_t);
             collision = Some(Collision {
                 scattering_probability: None,
+                component: None,
                 t: tentative.t,
                 sigma_t,
                 height: Some(height),
