@@ -242,7 +242,9 @@ impl Term {
                  ray-marching comb); drawn on the μt curve."
             }
             Self::Photon => {
-                "The photon: the black triangle on the t axis, where the walk has reached."
+                "The photon: the black triangle on the t axis, where the walk has reached. It \
+                 flies to each tentative collision while that one is tested. A method that only \
+                 reads μt at points it picks (a power series, unbiased ray marching) has none."
             }
             Self::Light => {
                 "The point light: the star above the ray, at distance D from it, its foot on the \

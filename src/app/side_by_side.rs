@@ -296,6 +296,7 @@ impl SideBySidePanel {
             // As tall as the room between the toolbar and the status bar (less its title bar),
             // so that no strip of the screen behind it shows under it.
             .default_height(super::window_area::get(ctx).height() - 30.0)
+            .min_height(super::window_area::get(ctx).height() - 40.0)
             .max_width(screen.x - 10.0)
             .max_height(super::window_area::get(ctx).height() - 30.0)
             .vscroll(true)
