@@ -328,8 +328,8 @@ fn scattered_strip_ui(
     explain_strip(ui, response.response.rect);
 }
 
-/// The strip's plot under the central one: `w` on the y axis, the t axis left to the plot above
-/// (its numbers there are enough); its legend is a row above it.
+/// The strip's plot under the central one: `w` on the y axis, and the t axis's numbers (without
+/// its name, which the plot above gives); its legend is a row above it.
 fn weight_strip_plot(width: f32, height: f32) -> egui_plot::Plot<'static> {
     still_plot("weight strip")
         .width(width)
@@ -340,7 +340,6 @@ fn weight_strip_plot(width: f32, height: f32) -> egui_plot::Plot<'static> {
         .y_axis_formatter(super::axes::compact_axis_label)
         .y_axis_label("w")
         .y_axis_min_width(super::axes::T_AXIS_ALIGNED_WIDTH)
-        .show_axes([false, true])
 }
 
 /// The height the plot leaves for the strip's legend row, above the strip's own `height`.
