@@ -400,7 +400,7 @@ fn estimate_ui(ui: &mut egui::Ui, model: &Model) {
                 };
                 job.append(
                     if model.compact {
-                        "T(L) exact:"
+                        "transmittance T(L) exact:"
                     } else {
                         "transmittance T(L) exact, per channel:"
                     },

@@ -92,21 +92,27 @@ pub(super) fn legend_ui(
             Term::Majorant,
         ));
     }
-    // Through a chromatic medium the one majorant bounds every channel's μt.
+    // Through a chromatic medium the one majorant bounds every channel's μt; where it does not
+    // bound, the legend does not say that it does.
     let bounded = if setup.is_chromatic() {
         "μt,r, μt,g and μt,b"
     } else {
         "μt"
     };
+    let bounds = if setup.diagnostics().bound.violations.is_empty() {
+        "a bound above"
+    } else {
+        "meant as a bound above"
+    };
     entries.push((
         if info.uses_majorant && setup.majorant.values().len() > 1 {
-            format!("{MAJ}: majorant, a bound above {bounded}, one constant per cell of t")
+            format!("{MAJ}: majorant, {bounds} {bounded}, one constant per cell of t")
         } else if info.uses_majorant {
-            format!("{MAJ}: majorant, a bound above {bounded}")
+            format!("{MAJ}: majorant, {bounds} {bounded}")
         } else if own_majorants > 0 {
             format!("{MAJ}: the scene's majorant, unused: each component walks its own")
         } else {
-            format!("{MAJ}: majorant, a bound above {bounded} (unused by this method)")
+            format!("{MAJ}: majorant, {bounds} {bounded} (unused by this method)")
         },
         super::scene_layer::majorant_color(info.uses_majorant),
         Glyph::Line,

@@ -162,15 +162,10 @@ pub(super) fn walk_layer_ui(
             labels.push(PlotLabel {
                 at: point,
                 offset: egui::vec2(if right { -14.0 } else { 14.0 }, -6.0),
-                // A light method's sample at y adds its score; before it, its weight is the
-                // ratio-tracked transmittance so far.
+                // A light method's sample at y adds its score; before it, its weight w is the
+                // caption's.
                 text: if event.kind == EventKind::LightSample {
                     format!("score {}", nullscope_core::describe::number(event.estimate))
-                } else if info.family == nullscope_core::Family::Light {
-                    format!(
-                        "T so far {}",
-                        nullscope_core::describe::number(event.weight)
-                    )
                 } else {
                     format!("w={}", nullscope_core::describe::number(event.weight))
                 },
