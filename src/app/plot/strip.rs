@@ -302,8 +302,14 @@ pub(super) fn strip_ui(
     // Last, the longest entry: where the row is short, it is the one shortened, then left out
     // (never cut after its first half).
     if fictitious {
-        let density = format!("density μn = {MAJ} − μt");
-        let short_density = format!("μn = {MAJ} − μt");
+        // Through a chromatic medium each site belongs to one channel: its own μt.
+        let sigma_t = if chromatic {
+            "μt of its channel"
+        } else {
+            "μt"
+        };
+        let density = format!("density μn = {MAJ} − {sigma_t}");
+        let short_density = format!("μn = {MAJ} − {sigma_t}");
         let width = |text: &str| {
             painter
                 .layout_no_wrap(text.to_owned(), font.clone(), palette::MAJORANT)
