@@ -102,7 +102,7 @@ pub(crate) fn walk_sketch_ui(
         .y_axis_label("μ (1/length)")
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                [-super::T_MARGIN * length, 0.0],
+                [-super::axes::T_MARGIN * length, 0.0],
                 [1.04 * length, top],
             ));
             // The majorant under μt and thicker: where it is tight, both show.

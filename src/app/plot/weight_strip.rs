@@ -174,8 +174,8 @@ pub(super) fn weight_strip_ui(
     let response = weight_strip_plot(width, height).show(ui, |plot_ui| {
         let mut labels = Vec::new();
         plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-            [-super::T_MARGIN * length, bottom],
-            [(1.0 + super::T_MARGIN) * length, top],
+            [-super::axes::T_MARGIN * length, bottom],
+            [(1.0 + super::axes::T_MARGIN) * length, top],
         ));
         for (name, color, walk, width) in &weight_steps {
             plot_ui.line(
@@ -294,8 +294,8 @@ fn scattered_strip_ui(
     );
     let response = weight_strip_plot(width, height).show(ui, |plot_ui| {
         plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-            [-super::T_MARGIN * length, low - 0.08 * span],
-            [(1.0 + super::T_MARGIN) * length, high + 0.15 * span],
+            [-super::axes::T_MARGIN * length, low - 0.08 * span],
+            [(1.0 + super::axes::T_MARGIN) * length, high + 0.15 * span],
         ));
         plot_ui.line(
             Line::new(
