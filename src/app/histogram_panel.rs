@@ -257,8 +257,6 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
             ],
             "distance t of the real collision",
         )
-        // Its values on the short plot that three channels' panel leaves.
-        .y_grid_spacer(super::plot::two_ticks(top / 1.2))
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
                 [-super::plot::T_MARGIN * length, 0.0_f64.min(-0.02 * top)],

@@ -122,7 +122,8 @@ pub(crate) fn density_plot(id: &str, size: [f32; 2], x_label: &str) -> egui_plot
 
 /// Two labelled ticks for a short axis up to `largest`: a round value at or under it (one
 /// significant digit) and its half. egui_plot's own spacing gives a short plot only its 0, or
-/// none, and an axis with no values reads as a shape alone.
+/// none, and an axis with no values reads as a shape alone. Its labels need a formatter of their
+/// value (the step it gives is the axis's size, not the ticks' spacing).
 pub(crate) fn two_ticks(largest: f64) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     let round = if largest > 0.0 && largest.is_finite() {
         let magnitude = 10f64.powf(largest.log10().floor());
@@ -132,10 +133,11 @@ pub(crate) fn two_ticks(largest: f64) -> impl Fn(egui_plot::GridInput) -> Vec<eg
     };
     move |_| {
         [0.5 * round, round]
-            // The step between them, so that `axis_label` gives both their decimals.
+            // A step as large as the axis: egui_plot hides the labels of a grid whose step is
+            // small on screen, and a short axis makes every step small.
             .map(|value| egui_plot::GridMark {
                 value,
-                step_size: 0.5 * round,
+                step_size: 1.35 * largest,
             })
             .to_vec()
     }
