@@ -260,9 +260,10 @@ impl ComparePanel {
                  against the majorant. Every method runs the same seeded walks, so methods that \
                  use a walk's random numbers alike give the same digits (regular and ray marching, \
                  whose bias is below σ here; delta, weighted delta and spectral on a scene of one \
-                 colour channel that the majorant bounds, where spectral and hero-channel \
-                 tracking are delta tracking and rank by its closed form). Each method's name is \
-                 explained on hover and in the Glossary.",
+                 colour channel that the majorant bounds). There spectral and hero-channel \
+                 tracking are delta tracking and rank by its closed form; hero draws one more \
+                 random number per walk (its channel), so its digits differ. Each method's name \
+                 is explained on hover and in the Glossary.",
             )
             .small(),
         );

@@ -178,7 +178,12 @@ pub fn estimate_figures_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, walks: u6
     let Some((estimate, error)) = line.estimate else {
         return;
     };
-    let room = |ui: &egui::Ui| ui.available_height() >= FIGURE_ROW;
+    // Room for a row, within what the panel shows too (its clip can end above the column's
+    // room).
+    let room = |ui: &egui::Ui| {
+        ui.available_height() >= FIGURE_ROW
+            && ui.cursor().top() + FIGURE_ROW <= ui.clip_rect().bottom()
+    };
     if !room(ui) {
         return;
     }
@@ -340,8 +345,8 @@ pub fn convergence_ui(
                 egui::RichText::new(format!(
                     "Once walks accumulate, the running estimate of {name} against the walk count \
                      shows here, beside the band exact ± 2σ, in which an unbiased \
-                     estimator stays about 95 % of the time (σ = s/√N, the standard error; s: the \
-                     standard deviation of one walk)."
+                     estimator stays about 95 % of the time (σ = s/√N, the standard error of N walks; s: \
+                     the standard deviation of one walk)."
                 ))
                 .small(),
             );

@@ -330,7 +330,9 @@ impl GlossaryWindow {
             .default_width(520.0)
             .default_height(460.0)
             .show(ctx, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
+                let room = ui.available_height();
+                let scroll = egui::ScrollArea::vertical().id_salt("glossary");
+                super::scroll_note::scroll_with_note_ui(ui, scroll, room, |ui| {
                     for &term in Term::ALL {
                         ui.horizontal_wrapped(|ui| {
                             ui.label(egui::RichText::new(term.name()).strong());

@@ -248,16 +248,21 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
     legend_rows_ui(ui, entries);
     let available = ui.available_size();
     let side_width = 230.0_f32.min(available.x * 0.35);
+    let plot_height = available.y.max(60.0);
+    let mut plot = density_plot(
+        "histogram",
+        [(available.x - side_width - 12.0).max(100.0), plot_height],
+        "distance t of the real collision",
+    );
+    // A short plot's axis still has a value: one round tick (two overlap there), where
+    // egui_plot's own spacing leaves it none.
+    if plot_height < 110.0 {
+        plot = plot
+            .y_grid_spacer(super::plot::one_tick(top / 1.2))
+            .y_axis_formatter(super::plot::round_tick_label);
+    }
     ui.horizontal(|ui| {
-        density_plot(
-            "histogram",
-            [
-                (available.x - side_width - 12.0).max(100.0),
-                available.y.max(60.0),
-            ],
-            "distance t of the real collision",
-        )
-        .show(ui, |plot_ui| {
+        plot.show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
                 [-super::plot::T_MARGIN * length, 0.0_f64.min(-0.02 * top)],
                 [(1.0 + super::plot::T_MARGIN) * length, top],
@@ -333,7 +338,7 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
             // own spacing gives a short plot only its 0, which the frame cuts.
             probability_plot([side_width, bars_height])
                 .y_grid_spacer(super::plot::two_ticks(bar_top / 1.35))
-                .y_axis_formatter(move |mark, _| nullscope_core::describe::number(mark.value))
+                .y_axis_formatter(super::plot::round_tick_label)
                 // A short plot has no room for its rotated title: the note above names it.
                 .y_axis_label(if bars_height < 110.0 {
                     ""

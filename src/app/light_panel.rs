@@ -175,9 +175,15 @@ fn light_panel_ui(
             "pdfs",
             [
                 (available.x - side_width - 12.0).max(100.0),
-                available.y.max(60.0),
+                available.y.max(20.0),
             ],
-            "distance t along the ray",
+            // A short plot keeps its frame and leaves out its axis's title (the main plot's
+            // names t above it).
+            if available.y < 90.0 {
+                ""
+            } else {
+                "distance t along the ray"
+            },
         )
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
@@ -223,11 +229,20 @@ fn light_panel_ui(
         }
         ui.vertical(|ui| {
             ui.set_width(side_width);
+            if available.y < 60.0 {
+                // No room for a row of figures and the note under it: say where they are.
+                ui.label(
+                    egui::RichText::new("figures: the status bar; more in a taller window")
+                        .small()
+                        .weak(),
+                );
+                return;
+            }
             // The figures scroll where the panel is shorter than they are.
             crate::app::scroll_note::scroll_with_note_ui(
                 ui,
                 egui::ScrollArea::vertical().id_salt("single scattering figures"),
-                available.y.max(60.0),
+                available.y,
                 |ui| figures_ui(ui, model, curves, exact),
             );
         });

@@ -341,7 +341,7 @@ fn event_log_ui(ui: &mut egui::Ui, model: &mut Model) {
                 // The event under test keeps its outcome to itself until the plot shows it.
                 let line = if testing && index + 1 == current {
                     format!(
-                        "{}. tentative collision at t = {:.3}: testing...",
+                        "{}. tentative collision at t = {:.3}: being tested",
                         index + 1,
                         event.t
                     )

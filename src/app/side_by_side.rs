@@ -286,21 +286,22 @@ impl SideBySidePanel {
             ctx.request_repaint();
         }
         let mut open = self.open;
-        // Inside the screen at any zoom: what does not fit scrolls.
-        let screen = ctx.content_rect().size();
+        // The whole room between the toolbar and the status bar, at any zoom: a view of its
+        // own, with no strip of the screen behind it showing under it (a window sized by its
+        // content left one). What does not fit scrolls.
+        let area = super::window_area::get(ctx);
         egui::Window::new("Side by side")
-            .constrain_to(super::window_area::get(ctx))
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
-            .default_width(1100.0_f32.min(screen.x - 20.0))
-            // As tall as the room between the toolbar and the status bar (less its title bar),
-            // so that no strip of the screen behind it shows under it.
-            .default_height(super::window_area::get(ctx).height() - 30.0)
-            .min_height(super::window_area::get(ctx).height() - 40.0)
-            .max_width(screen.x - 10.0)
-            .max_height(super::window_area::get(ctx).height() - 30.0)
-            .vscroll(true)
-            .show(ctx, |ui| self.contents_ui(ui, model));
+            .collapsible(false)
+            .fixed_rect(area.shrink(2.0))
+            .show(ctx, |ui| {
+                let room = ui.available_height();
+                let scroll = egui::ScrollArea::vertical().id_salt("side by side");
+                super::scroll_note::scroll_with_note_ui(ui, scroll, room, |ui| {
+                    self.contents_ui(ui, model);
+                });
+            });
         self.open = open;
     }
 
@@ -367,7 +368,8 @@ impl SideBySidePanel {
                     "Both sides walk the scene on screen with the same random numbers: walk #k \
                      of A and walk #k of B start from the same generator, and so do the walks \
                      behind each side's estimate. {marks}; a side's cost is its lookups of μt, \
-                     its estimate that of T(L)."
+                     its estimate that of T(L). The status bar speaks of the main screen, under the \
+                     scene's own majorant."
                 ))
                 .small(),
             )

@@ -144,6 +144,14 @@ impl StatusBar {
                 model.doc().options().cap
             ));
         }
+        if let Some(replay) = &model.animation.replay
+            && replay.contradictions > 0
+        {
+            warnings.push(format!(
+                "the replayed trace breaks this scene at {} event(s) in {} walk(s) (red crosses)",
+                replay.contradictions, replay.contradicted_walks
+            ));
+        }
         // One row, always: the layout above must not move while the user drags.
         let text = match warnings.as_slice() {
             [] => "no warnings".to_owned(),

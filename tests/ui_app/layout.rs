@@ -74,6 +74,9 @@ pub struct PaintedText {
     pub clip: Rect,
     /// Whether egui elided it ("…") to fit.
     pub elided: bool,
+    /// Whether a row of it that its clip's foot cuts in half is hidden: painted over, later in
+    /// the frame, by a filled rectangle (a scroll area covers the row its bottom edge cuts).
+    pub foot_covered: bool,
 }
 
 impl PaintedText {
@@ -103,18 +106,39 @@ impl PaintedText {
 /// Every text painted in the last frame.
 pub fn painted_texts(shapes: &[ClippedShape]) -> Vec<PaintedText> {
     let mut texts = Vec::new();
+    let mut covers = Vec::new();
     for clipped in shapes {
-        collect(&clipped.shape, clipped.clip_rect, &mut texts);
+        collect(&clipped.shape, clipped.clip_rect, &mut texts, &mut covers);
     }
-    texts
+    // Which rows cut by their clip's foot a later filled rectangle hides.
+    for (painted_at, text) in &mut texts {
+        let painted_at = *painted_at;
+        let cut = text.rows_cut_at_foot();
+        text.foot_covered = !cut.is_empty()
+            && cut.iter().all(|row| {
+                covers.iter().any(|(cover_at, cover): &(usize, Rect)| {
+                    *cover_at > painted_at && cover.expand(SLACK).contains_rect(*row)
+                })
+            });
+    }
+    texts.into_iter().map(|(_, text)| text).collect()
 }
 
-fn collect(shape: &Shape, clip: Rect, texts: &mut Vec<PaintedText>) {
+fn collect(
+    shape: &Shape,
+    clip: Rect,
+    texts: &mut Vec<(usize, PaintedText)>,
+    covers: &mut Vec<(usize, Rect)>,
+) {
+    let order = texts.len() + covers.len();
     match shape {
         Shape::Vec(shapes) => {
             for shape in shapes {
-                collect(shape, clip, texts);
+                collect(shape, clip, texts, covers);
             }
+        }
+        Shape::Rect(rect) if rect.fill.a() == 255 => {
+            covers.push((order, rect.rect.intersect(clip)));
         }
         Shape::Text(text) => {
             let words = text.galley.job.text.trim();
@@ -138,15 +162,31 @@ fn collect(shape: &Shape, clip: Rect, texts: &mut Vec<PaintedText>) {
             } else {
                 vec![rect]
             };
-            texts.push(PaintedText {
-                text: words.to_owned(),
-                rect,
-                rows,
-                clip,
-                elided: text.galley.elided,
-            });
+            texts.push((
+                order,
+                PaintedText {
+                    text: words.to_owned(),
+                    rect,
+                    rows,
+                    clip,
+                    elided: text.galley.elided,
+                    foot_covered: false,
+                },
+            ));
         }
         _ => {}
+    }
+}
+
+impl PaintedText {
+    /// The parts that show of its rows that its clip's bottom edge cuts in half.
+    fn rows_cut_at_foot(&self) -> Vec<Rect> {
+        let foot = self.clip.max.y;
+        self.rows
+            .iter()
+            .filter(|row| row.min.y < foot - SLACK && row.max.y > foot + SLACK)
+            .map(|row| row.intersect(self.clip))
+            .collect()
     }
 }
 
@@ -178,6 +218,14 @@ fn problems_with(texts: &[PaintedText], screen: Rect, with_rects: bool) -> BTree
         }
         if text.elided {
             found.insert(format!("elided: \"{name}\""));
+        }
+        // Cut in half by its scroll area's (or plot's) foot, where nothing hides the cut row.
+        if !text.foot_covered && !text.rows_cut_at_foot().is_empty() {
+            let mut problem = format!("cut at its area's foot: \"{name}\"");
+            if with_rects {
+                problem.push_str(&format!(" at {:?} under {:?}", text.rect, text.clip));
+            }
+            found.insert(problem);
         }
     }
     for (i, a) in shown.iter().enumerate() {
@@ -490,8 +538,9 @@ fn every_window_fits_whole_and_alone_at_every_size() {
     );
 }
 
-/// The checker sees what it must: a text past the window, one cut off by its panel, an elided
-/// one, and two on top of each other, and nothing in a clean frame.
+/// The checker sees what it must: a text past the window, one cut off by its panel, one cut in
+/// half by its scroll area's foot where nothing hides it, an elided one, and two on top of each
+/// other, and nothing in a clean frame.
 #[test]
 fn the_layout_check_catches_cut_overlapping_and_elided_texts() {
     let screen = Rect::from_min_size(egui::Pos2::ZERO, Vec2::new(200.0, 100.0));
@@ -501,6 +550,7 @@ fn the_layout_check_catches_cut_overlapping_and_elided_texts() {
         rows: vec![rect],
         clip,
         elided,
+        foot_covered: false,
     };
     let at = |x: f32, y: f32| Rect::from_min_size(egui::Pos2::new(x, y), Vec2::new(40.0, 12.0));
     let clean = [
@@ -514,6 +564,8 @@ fn the_layout_check_catches_cut_overlapping_and_elided_texts() {
         problems(&clean, screen)
     );
     let panel = Rect::from_min_max(egui::Pos2::ZERO, egui::Pos2::new(60.0, 100.0));
+    let scroll = Rect::from_min_max(egui::Pos2::new(130.0, 0.0), egui::Pos2::new(200.0, 50.0));
+    let other_scroll = Rect::from_min_max(egui::Pos2::new(60.0, 0.0), egui::Pos2::new(120.0, 50.0));
     let bad = [
         text("past", at(180.0, 0.0), Rect::EVERYTHING, false),
         text("cut", at(40.0, 40.0), panel, false),
@@ -522,11 +574,19 @@ fn the_layout_check_catches_cut_overlapping_and_elided_texts() {
         text("two", at(110.0, 62.0), screen, false),
         // Scrolled out of its panel: not shown, not a problem.
         text("hidden", at(100.0, 40.0), panel, false),
+        // Cut in half by its scroll area's foot, at y = 50.
+        text("half", at(140.0, 44.0), scroll, false),
+        // The same, with the cut row painted over: hidden, not a problem.
+        PaintedText {
+            foot_covered: true,
+            ..text("covered", at(65.0, 44.0), other_scroll, false)
+        },
     ];
     let found: Vec<String> = problems(&bad, screen).into_iter().collect();
     assert_eq!(
         found,
         [
+            "cut at its area's foot: \"half\"",
             "cut off: \"cut\"",
             "elided: \"elid…\"",
             "outside the window: \"past\"",

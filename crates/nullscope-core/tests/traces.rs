@@ -70,15 +70,25 @@ fn weighted_delta_shows_points_above_a_non_bounding_majorant() {
 
 #[test]
 fn decomposition_starts_with_its_control_sample() {
+    // The step's control is μc = 0.3 on [0, L = 4]: its sample lies past L with chance
+    // e^(−1.2) ≈ 0.30, and is then recorded at L, saying so.
+    let length = 4.0;
+    let mut past = 0;
     for walk_index in 0..100 {
         let (events, _) = trace(Method::Decomposition, "step", walk_index);
         assert_eq!(events[0].kind, EventKind::ControlSample);
         assert_eq!(events[0].lookups, 0);
+        assert_eq!(events[0].past_end, events[0].t == length, "{:?}", events[0]);
+        assert!(events[0].t <= length);
+        past += usize::from(events[0].past_end);
         let end = events.last().expect("end");
         if end.kind.is_real() {
             assert!(end.t <= events[0].t + 1e-12, "the shorter wins");
         }
+        assert!(events[1..].iter().all(|event| !event.past_end));
     }
+    // 30 expected of 100: 4 standard deviations (4.6) either side.
+    assert!((12..=48).contains(&past), "{past} control samples past L");
 }
 
 #[test]

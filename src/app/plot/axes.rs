@@ -125,6 +125,34 @@ pub(crate) fn density_plot(id: &str, size: [f32; 2], x_label: &str) -> egui_plot
 /// none, and an axis with no values reads as a shape alone. Its labels need a formatter of their
 /// value (the step it gives is the axis's size, not the ticks' spacing).
 pub(crate) fn two_ticks(largest: f64) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    round_ticks(largest, &[0.5, 1.0])
+}
+
+/// One labelled tick, a round value at or under `largest`, for an axis too short for two labels
+/// apart (two overlap there); as [`two_ticks`], its label needs a formatter of its value.
+pub(crate) fn one_tick(largest: f64) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    round_ticks(largest, &[1.0])
+}
+
+/// The label of a tick of [`one_tick`] or [`two_ticks`]: its value in its few digits (`0.4`,
+/// `0.25`, `2e-4`), which a label formatted by the grid's step gets wrong there.
+pub(crate) fn round_tick_label(
+    mark: egui_plot::GridMark,
+    _range: &std::ops::RangeInclusive<f64>,
+) -> String {
+    let value = mark.value;
+    if value != 0.0 && value.abs() < 1e-3 {
+        return format!("{value:e}");
+    }
+    let fixed = format!("{value:.6}");
+    fixed.trim_end_matches('0').trim_end_matches('.').to_owned()
+}
+
+/// Ticks at `shares` of a round value at or under `largest` (one significant digit).
+fn round_ticks(
+    largest: f64,
+    shares: &'static [f64],
+) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     let round = if largest > 0.0 && largest.is_finite() {
         let magnitude = 10f64.powf(largest.log10().floor());
         (largest / magnitude).floor() * magnitude
@@ -132,14 +160,15 @@ pub(crate) fn two_ticks(largest: f64) -> impl Fn(egui_plot::GridInput) -> Vec<eg
         1.0
     };
     move |_| {
-        [0.5 * round, round]
+        shares
+            .iter()
             // A step as large as the axis: egui_plot hides the labels of a grid whose step is
             // small on screen, and a short axis makes every step small.
-            .map(|value| egui_plot::GridMark {
-                value,
+            .map(|share| egui_plot::GridMark {
+                value: share * round,
                 step_size: 1.35 * largest,
             })
-            .to_vec()
+            .collect()
     }
 }
 
@@ -185,5 +214,38 @@ mod tests {
         assert_eq!(label(0.5, 0.5), "0.5");
         assert_eq!(label(0.002, 0.001), "0.002");
         assert_eq!(label(10.0, 5.0), "10");
+    }
+
+    #[test]
+    fn round_ticks_read_in_their_few_digits() {
+        let round = |value: f64| {
+            super::round_tick_label(
+                GridMark {
+                    value,
+                    step_size: 1.0,
+                },
+                &(0.0..=1.0),
+            )
+        };
+        assert_eq!(round(0.4), "0.4");
+        assert_eq!(round(0.25), "0.25");
+        assert_eq!(round(3.0), "3");
+        assert_eq!(round(20.0), "20");
+        assert_eq!(round(2e-4), "2e-4");
+        // The ticks of an axis up to 0.87: 0.8 and its half.
+        let marks = super::two_ticks(0.87)(egui_plot::GridInput {
+            bounds: (0.0, 1.0),
+            base_step_size: 0.01,
+        });
+        let values: Vec<f64> = marks.iter().map(|mark| mark.value).collect();
+        assert_eq!(values, [0.4, 0.8]);
+        assert_eq!(
+            super::one_tick(0.87)(egui_plot::GridInput {
+                bounds: (0.0, 1.0),
+                base_step_size: 0.01
+            })
+            .len(),
+            1
+        );
     }
 }

@@ -18,22 +18,26 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         } else {
             "Tentative collision"
         };
+        // What a tentative collision is, where the caption first names one; and what comes
+        // next, in a whole sentence (a trailing "testing..." read as a cut one).
         if testing && event.height.is_none() {
             // A ratio estimator decides nothing: it reads μt and weighs the collision.
             format!(
-                "{lead} {index} at t = {:.3}: reading μt to weigh it...",
+                "{lead} {index} at t = {:.3}{MAY_COLLIDE}: μt is read there next, to weigh the \
+                 walk.",
                 event.t
             )
         } else if testing {
             // Where it is drawn, and why there: the height the uniform number u gives it.
             format!(
-                "{lead} {index} at t = {:.3}, drawn at height {} = {}: testing...",
+                "{lead} {index} at t = {:.3}{MAY_COLLIDE}, drawn at height {} = {}: next, that \
+                 height is tested against {}.",
                 event.t,
                 decision_height(model, event.component),
-                nullscope_core::describe::number(event.height.unwrap_or(0.0))
+                nullscope_core::describe::number(event.height.unwrap_or(0.0)),
+                decision_against(model, event.component),
             )
-        } else if event.kind == EventKind::ControlSample && event.t >= model.doc().setup().length()
-        {
+        } else if event.kind == EventKind::ControlSample && event.past_end {
             // The control's free path past L is drawn at L: say so, or it reads as a collision.
             format!(
                 "Event {index}: the control sample tc lies past L (drawn at L), so only a real \
@@ -42,6 +46,11 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         } else {
             palette::display(&model.method.info().caption(index, event))
         }
+    } else if let Some(start) = model.method.info().start.filter(|_| model.runnable()) {
+        format!(
+            "{} Space plays, the right arrow steps.",
+            palette::display(start)
+        )
     } else if model.runnable()
         && model
             .method
@@ -115,27 +124,64 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         });
     let (text, color) = match flag {
         Some(flag) => (
-            format!(
-                "Event {} of this replayed walk contradicts the scene. {}",
-                model.animation.revealed,
-                palette::display(flag)
-            ),
+            {
+                // The crosses on earlier events of the walk are contradictions of their own.
+                let earlier = model.animation.flags().map_or(0, |flags| {
+                    flags
+                        .iter()
+                        .take(model.animation.revealed.saturating_sub(1))
+                        .filter(|flag| flag.is_some())
+                        .count()
+                });
+                let earlier = match earlier {
+                    0 => String::new(),
+                    1 => " (as does 1 earlier event, crossed)".to_owned(),
+                    more => format!(" (as do {more} earlier events, crossed)"),
+                };
+                format!(
+                    "Event {} of this replayed walk contradicts the scene{earlier}. {}",
+                    model.animation.revealed,
+                    palette::display(flag)
+                )
+            },
             Some(palette::WARNING),
         ),
         None => (text, None),
     };
     // Wrapped, in a row two lines high whatever it says, so that the plot does not jump as the
     // caption grows and shrinks, and no part of the rule is cut off.
+    // Where two lines do not hold it, the definition of a tentative collision goes first, then
+    // the font shrinks.
     let width = ui.available_width();
+    let color = color.unwrap_or_else(|| ui.visuals().text_color());
+    let fits = |text: &str, size: f32| {
+        let galley = ui.painter().layout(
+            text.to_owned(),
+            egui::FontId::proportional(size),
+            color,
+            width,
+        );
+        galley.size().y <= CAPTION_HEIGHT + 0.5
+    };
+    let shorter = text.replace(MAY_COLLIDE, "");
+    let (text, size) = [
+        (text.clone(), 15.0),
+        (shorter.clone(), 15.0),
+        (shorter, 13.0),
+    ]
+    .into_iter()
+    .find(|(text, size)| fits(text, *size))
+    .unwrap_or_else(|| (text.replace(MAY_COLLIDE, ""), 13.0));
     ui.allocate_ui(egui::Vec2::new(width, CAPTION_HEIGHT), |ui| {
         ui.set_min_size(egui::Vec2::new(width, CAPTION_HEIGHT));
-        let mut rich = egui::RichText::new(text).size(15.0);
-        if let Some(color) = color {
-            rich = rich.color(color);
-        }
+        let rich = egui::RichText::new(text).size(size).color(color);
         ui.add(egui::Label::new(rich).wrap());
     });
 }
+
+/// What a tentative collision is, where the caption names one: left out where two lines do not
+/// hold it.
+const MAY_COLLIDE: &str = " (a point where it may collide)";
 
 /// The height the method draws a tentative collision at, as the caption names it: `u·μmaj`,
 /// decomposition's `μc + u·μmaj,r` with what `μmaj,r` is, overlapping volumes' `u·μmaj,k` with
@@ -151,6 +197,18 @@ fn decision_height(model: &Model, component: Option<u32>) -> String {
         format!("{height} (μmaj,k: its component k's majorant)")
     } else {
         height
+    }
+}
+
+/// What the drawn height is tested against, as the caption names it: `μt`, a component's `μt,0`
+/// once the event records which.
+fn decision_against(model: &Model, component: Option<u32>) -> String {
+    let against = palette::display(model.method.info().decision.against);
+    match component {
+        Some(component) => against
+            .replace(" (component k's)", "")
+            .replace(",k", &format!(",{component}")),
+        None => against,
     }
 }
 
@@ -229,6 +287,16 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
     // The rule in full where the row has room for it and the three weights (about 150 points
     // each, with their tracks), else the name alone: the method's text in the side panel gives
     // the rule.
+    // Which scheme set the probabilities, where the method has schemes (the lesson's task
+    // switches them).
+    let scheme = model
+        .method
+        .info()
+        .options
+        .iter()
+        .find(|spec| spec.key == "scheme")
+        .and_then(|spec| spec.choice_name(model.doc().setup().setting(spec)))
+        .map_or_else(String::new, |name| format!("{name} scheme, "));
     let label = [
         "w per channel (1 at t = 0, × μx/(μmaj P_x) at each event; x: a absorb, s scatter, n \
          null; P_x its probability):",
@@ -236,16 +304,18 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
         "w per channel (× μx/(μmaj P_x) at each event):",
         "w per channel:",
     ]
+    .map(|text| format!("{scheme}{text}"))
     .into_iter()
+    .chain(["w per channel:".to_owned()])
     .find(|text| {
         painter
-            .layout_no_wrap((*text).to_owned(), font.clone(), text_color)
+            .layout_no_wrap(text.clone(), font.clone(), text_color)
             .size()
             .x
             + 460.0
             <= rect.width()
     })
-    .unwrap_or("w per channel:");
+    .unwrap_or_else(|| "w per channel:".to_owned());
     let label = painter.text(
         egui::Pos2::new(rect.left(), y),
         egui::Align2::LEFT_CENTER,

@@ -20,8 +20,43 @@ pub struct GaugeParts {
     pub marker: f64,
     /// The label of the marker.
     pub marker_label: String,
-    /// What the whole bar spans, in words under it ("0 to μmaj").
-    pub span: String,
+    /// What the whole bar spans, said under it.
+    pub span: GaugeSpan,
+}
+
+/// What a gauge's whole bar spans: the range its drawn height falls in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GaugeSpan {
+    /// Spectral tracking's probabilities, 0 to 1.
+    Probabilities,
+    /// 0 to the majorant, `μt + μn` (for overlapping volumes, component `k`'s own).
+    Majorant(Option<u32>),
+    /// 0 to `|μt| + |μn|`, where the majorant does not bound `μt`.
+    Magnitudes,
+    /// 0 to the majorant a replayed trace read.
+    TraceMajorant,
+}
+
+impl GaugeSpan {
+    /// The words under the bar.
+    pub fn words(self) -> String {
+        match self {
+            Self::Probabilities => "bar: 0 to 1".to_owned(),
+            Self::Majorant(None) => "bar: 0 to μmaj".to_owned(),
+            Self::Majorant(Some(k)) => format!("bar: 0 to μmaj,{k}"),
+            Self::Magnitudes => "bar: 0 to |μt|+|μn|".to_owned(),
+            Self::TraceMajorant => "bar: the trace's μmaj".to_owned(),
+        }
+    }
+
+    /// The sum the bar is made of, where it defines the null density `μn` (said where it fits).
+    pub fn sum(self) -> Option<String> {
+        match self {
+            Self::Majorant(None) => Some("= μt + μn".to_owned()),
+            Self::Majorant(Some(k)) => Some(format!("= μt,{k} + μn,{k}")),
+            _ => None,
+        }
+    }
 }
 
 /// The gauge of `event`, when a uniform number decided it; `decision` names the drawn height
@@ -57,7 +92,7 @@ pub fn gauge_parts(
             ],
             marker: marker.clamp(0.0, 1.0),
             marker_label: "u".to_owned(),
-            span: "bar: 0 to 1".to_owned(),
+            span: GaugeSpan::Probabilities,
         });
     }
     let sigma_t = event.sigma_t?;
@@ -118,11 +153,9 @@ pub fn gauge_parts(
         },
         // Without a control the bar is |μt| + |μn|: μmaj wherever μmaj bounds μt.
         span: if control.is_none() && sigma_t > sigma_maj {
-            "bar: 0 to |μt|+|μn|".to_owned()
-        } else if let Some(component) = event.component {
-            format!("bar: 0 to μmaj,{component}")
+            GaugeSpan::Magnitudes
         } else {
-            "bar: 0 to μmaj".to_owned()
+            GaugeSpan::Majorant(event.component)
         },
     })
 }
@@ -268,8 +301,8 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
             *label = label.replace("real μt", "trace μt");
         }
         // Where the trace's μt passes its μmaj, the bar spans |μt| + |μn|, as for the scene.
-        if !gauge.span.contains("|μt|") {
-            gauge.span = "bar: the trace's μmaj".to_owned();
+        if gauge.span != GaugeSpan::Magnitudes {
+            gauge.span = GaugeSpan::TraceMajorant;
         }
     }
     let y_of = |share: f64| bar.bottom() - share as f32 * bar.height();
@@ -285,14 +318,10 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
     // Where it fits, the sum the bar is made of, which defines μn where the strip is not shown.
     let footer_at = Pos2::new(bar.left() - 4.0, bar.bottom() + 2.0);
     let room = egui::Vec2::new(rect.right() - footer_at.x, rect.bottom() - footer_at.y);
-    let sums = if gauge.span == "bar: 0 to μmaj" {
-        vec![
-            format!("{} = μt + μn", gauge.span),
-            format!("{}\n= μt + μn", gauge.span),
-        ]
-    } else {
-        Vec::new()
-    };
+    let words = gauge.span.words();
+    let sums = gauge.span.sum().map_or_else(Vec::new, |sum| {
+        vec![format!("{words} {sum}"), format!("{words}\n{sum}")]
+    });
     let span = sums
         .into_iter()
         .find(|text| {
@@ -301,7 +330,7 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
                 .size();
             size.x <= room.x && size.y <= room.y
         })
-        .unwrap_or_else(|| gauge.span.clone());
+        .unwrap_or(words);
     let footer = painter.text(
         footer_at,
         egui::Align2::LEFT_TOP,

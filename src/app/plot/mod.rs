@@ -28,10 +28,10 @@ use super::model::{Model, Notice};
 use super::palette;
 
 pub(crate) use axes::{
-    DENSITY_SAMPLES, T_MARGIN, axis_label, density_plot, nice_grid_spacer, probability_plot,
-    still_plot, two_ticks,
+    DENSITY_SAMPLES, T_MARGIN, axis_label, density_plot, nice_grid_spacer, one_tick,
+    probability_plot, round_tick_label, still_plot, two_ticks,
 };
-pub use gauge::{GaugeParts, gauge_parts};
+pub use gauge::{GaugeParts, GaugeSpan, gauge_parts};
 pub use handles::Handle;
 pub(crate) use legend::{Glyph, legend_rows_ui};
 pub use scene_layer::{CHANNEL_WORDS, shown_handles};
@@ -140,7 +140,10 @@ impl PlotPanel {
             *spike = Some((revision, spike_cut(model.doc().setup(), model.doc().file())));
         }
         let spike = spike.and_then(|(_, cut)| cut);
-        let several_cells = model.doc().setup().majorant.values().len() > 1;
+        // The cells' tightness, where the method walks the majorant's cells (the legend then
+        // says what a cell is).
+        let several_cells =
+            model.doc().setup().majorant.values().len() > 1 && model.method.info().uses_majorant;
         if several_cells && cells.as_ref().is_none_or(|(cached, _)| *cached != revision) {
             let setup = model.doc().setup();
             *cells = Some((
@@ -326,8 +329,13 @@ impl PlotPanel {
                     .x_grid_spacer(nice_grid_spacer())
                     .x_axis_formatter(axis_label)
                     .x_axis_label("distance t along the ray, from 0 to its end L")
-                    // μt, μmaj and μc share the axis: one name for it, at every height.
-                    .y_axis_label("μ (1/length)")
+                    // μt, μmaj and μc share the axis: one name for it, at every height (its
+                    // symbol alone on a plot shorter than the name, which ran into the legend).
+                    .y_axis_label(if frame_height < 100.0 {
+                        "μ"
+                    } else {
+                        "μ (1/length)"
+                    })
                     .show_grid(true)
                     .show(ui, |plot_ui| {
                         plot_ui.set_plot_bounds(PlotBounds::from_min_max(

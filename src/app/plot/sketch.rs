@@ -98,7 +98,7 @@ pub(crate) fn walk_sketch_ui(
         .x_axis_formatter(axis_label)
         .y_grid_spacer(nice_grid_spacer())
         .y_axis_formatter(axis_label)
-        .x_axis_label("distance t along the ray")
+        .x_axis_label("distance t along the ray, 0 to L")
         .y_axis_label("μ (1/length)")
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(

@@ -346,6 +346,25 @@ pub(super) fn strip_ui(
             }
         }
     }
+    // The strip's scale, where the row has room for it: dots are drawn in proportion to μ, and
+    // a strip packed full would be μ = top (a thin spike's scene is sparse elsewhere).
+    let scale = format!(
+        "scale: a packed strip is μ = {}",
+        nullscope_core::describe::number(top)
+    );
+    let scale_width = painter
+        .layout_no_wrap(scale.clone(), font.clone(), Color32::BLACK)
+        .size()
+        .x;
+    if x + scale_width <= rect.right() {
+        painter.text(
+            Pos2::new(x, y),
+            egui::Align2::LEFT_CENTER,
+            scale,
+            font,
+            ui.visuals().weak_text_color(),
+        );
+    }
 }
 
 /// The photon: a black triangle, as in the plot's legend.

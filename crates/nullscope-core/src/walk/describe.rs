@@ -257,6 +257,15 @@ pub fn caption(
         }
         _ => String::new(),
     };
+    // Overlapping volumes test one component, named `k` in the method's words: once the event
+    // records which, its own number.
+    let named = |text: &str| match event.component {
+        Some(component) => text
+            .replace(" (component k's)", "")
+            .replace(",k", &format!(",{component}")),
+        None => text.to_owned(),
+    };
+    let (height_name, against_name) = (named(decision.height), named(decision.against));
     let rule = match (event.height, event.sigma_t) {
         // A real collision no uniform number tested against a majorant: an analog method's,
         // or decomposition's control collision.
@@ -265,17 +274,17 @@ pub fn caption(
         }
         (Some(height), Some(sigma_t)) if event.kind == EventKind::Null => format!(
             "{} = {} ≥ {} = {}, so null: fly on{}",
-            decision.height,
+            height_name,
             number(height),
-            decision.against,
+            against_name,
             number(sigma_t),
             update(event.kind)
         ),
         (Some(height), Some(sigma_t)) if event.kind.is_real() => format!(
             "{} = {} < {} = {}, so real{}",
-            decision.height,
+            height_name,
             number(height),
-            decision.against,
+            against_name,
             number(sigma_t),
             update(event.kind)
         ),
@@ -473,6 +482,18 @@ mod tests {
             control.contains("the control medium's collision tc came before")
                 && !control.contains("u·"),
             "{control}"
+        );
+        // Overlapping volumes name the component the event tested, once it is recorded.
+        let overlapping = Method::Overlapping.info();
+        let unnamed = overlapping.caption(3, &null_event(Some(2.0)));
+        assert!(
+            unnamed.contains("u·μmaj,k = 2.000 ≥ μt,k (component k's)"),
+            "{unnamed}"
+        );
+        let named = overlapping.caption(3, &null_event(Some(2.0)).in_component(Some(1)));
+        assert!(
+            named.contains("u·μmaj,1 = 2.000 ≥ μt,1 = ") && !named.contains(",k"),
+            "{named}"
         );
         // An analog method's real collision has no test to state.
         let analog = Event::new(EventKind::Absorption, 0.7, 2)

@@ -101,6 +101,9 @@ pub struct Event {
     /// The probabilities of absorption, scattering and a null collision that decided the event
     /// (`P_a`, `P_s`, `P_n`), for spectral tracking.
     pub probabilities: Option<Rgb>,
+    /// Whether the sample fell past the ray's end `L`, where it is recorded (at `t = L`): a
+    /// control sample of decomposition tracking beyond the ray.
+    pub past_end: bool,
 }
 
 impl Event {
@@ -132,7 +135,15 @@ impl Event {
             sigma_t_rgb: None,
             weights: None,
             probabilities: None,
+            past_end: false,
         }
+    }
+
+    /// A sample that fell past `L`, recorded at `L`.
+    #[inline(always)]
+    #[must_use]
+    pub const fn beyond_end(self, past_end: bool) -> Self {
+        Self { past_end, ..self }
     }
 
     /// Tested against the majorant `sigma_maj`: the point `height = u·μ̄` against `μt`.

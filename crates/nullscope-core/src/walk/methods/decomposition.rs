@@ -57,7 +57,7 @@ impl Tracker for Decomposition {
         EventSpec::new(
             EventKind::Null,
             "null",
-            "tentative collision of the residual μr",
+            "tentative collision of the residual μr = μt − μc under μ̄r = μ̄ − μc",
         ),
         ABSORPTION,
         SCATTERING,
@@ -96,7 +96,9 @@ impl Tracker for Decomposition {
         if R::ENABLED {
             let t = t_control.min(length);
             recorder.record(
-                Event::new(EventKind::ControlSample, t, 0).at_height(Some(setup.control.eval(t))),
+                Event::new(EventKind::ControlSample, t, 0)
+                    .at_height(Some(setup.control.eval(t)))
+                    .beyond_end(t_control > length),
             );
         }
         let mut lookups: u32 = 0;

@@ -52,6 +52,9 @@ pub struct MethodInfo {
     pub decision: describe::Decision,
     /// Its settings, with their defaults and ranges.
     pub options: &'static [OptionSpec],
+    /// What a walk does, in the words the animation's caption starts with, where the family's
+    /// words do not say it (the power series write their series out).
+    pub start: Option<&'static str>,
 }
 
 impl MethodInfo {
@@ -86,6 +89,7 @@ impl MethodInfo {
             weight_rule: None,
             decision: describe::Decision::DELTA,
             options: &[],
+            start: None,
         }
     }
 
@@ -93,6 +97,15 @@ impl MethodInfo {
     #[must_use]
     pub const fn titled(self, title: &'static str) -> Self {
         Self { title, ..self }
+    }
+
+    /// What a walk does, as the animation's caption says before its first event.
+    #[must_use]
+    pub const fn starting(self, start: &'static str) -> Self {
+        Self {
+            start: Some(start),
+            ..self
+        }
     }
 
     /// It is biased unless the majorant bounds `μt`.

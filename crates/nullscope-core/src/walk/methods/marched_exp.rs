@@ -10,10 +10,18 @@ use super::setup::Setup;
 use super::tracker::{Prepare, Tracker};
 use super::unbiased_ray_marching::{COMB_POINT, Comb, TUPLE};
 use crate::error::MethodError;
-use crate::walk::describe::ESCAPE;
+use crate::walk::describe::EventSpec;
 use crate::walk::exact::Reference;
 use crate::walk::trace::{Event, EventKind, Recorder};
 use crate::walk::walker::WalkRng;
+
+/// The walk's end: its estimate, and its bias.
+const ONE_COMB: EventSpec = EventSpec::new(
+    EventKind::Escape,
+    "escape at L",
+    "escaped at L. Its estimate is e^X of its one comb: biased high, since e^x is convex \
+     (Jensen); unbiased ray marching adds the combs that correct it",
+);
 
 /// Transmittance as the exponential of one comb's ray-marched optical depth (biased).
 #[derive(Clone, Copy, Debug)]
@@ -39,7 +47,7 @@ impl Tracker for MarchedExp {
     .with_control()
     .with_weights()
     .biased_by_construction()
-    .with_events(&[COMB_POINT, ESCAPE])
+    .with_events(&[COMB_POINT, ONE_COMB])
     .with_options(&[TUPLE]);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {

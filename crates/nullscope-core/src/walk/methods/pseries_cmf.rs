@@ -110,6 +110,11 @@ impl Tracker for PseriesCmf {
     .titled("power series to the CMF")
     .on_majorant()
     .with_weights()
+    .starting(
+        "The walk sums T = e^(−τ̄)·Σ_k W_k, τ̄ = ∫μ̄: at each term point x_k, drawn from μ̄, it \
+         reads μt and multiplies W by τ̄(1 − μt/μ̄)/k; it takes every term up to a \
+         threshold of Poisson(τ̄), then a roulette.",
+    )
     .with_events(SERIES_EVENTS)
     .with_options(&[CMF_THRESHOLD]);
 

@@ -59,6 +59,11 @@ impl Tracker for PseriesCumulative {
     .titled("power series with a roulette")
     .on_majorant()
     .with_weights()
+    .starting(
+        "The walk sums T = e^(−τ̄)·Σ_k W_k, τ̄ = ∫μ̄: at each term point x_k, drawn from μ̄, it \
+         reads μt and multiplies W by τ̄(1 − μt/μ̄)/k; a roulette on the terms' size ends \
+         the sum, and w is the estimate so far.",
+    )
     .with_events(SERIES_EVENTS);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {

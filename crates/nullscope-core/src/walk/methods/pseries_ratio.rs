@@ -40,6 +40,10 @@ impl Tracker for PseriesRatio {
     .titled("power-series ratio tracking")
     .on_majorant()
     .with_weights()
+    .starting(
+        "The walk draws K ~ Poisson(τ̄) points from μ̄, τ̄ = ∫μ̄, reads μt at each and multiplies w \
+         by 1 − μt/μ̄: ratio tracking's law, drawn as a series.",
+    )
     .with_events(&[POINT, ESCAPE]);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {

@@ -22,7 +22,7 @@ use super::result::{Expected, WalkResult};
 use super::setup::Setup;
 use super::tracker::{Prepare, Tracker};
 use crate::error::MethodError;
-use crate::walk::describe::{ESCAPE, EventSpec, OptionKind, OptionSpec};
+use crate::walk::describe::{EventSpec, OptionKind, OptionSpec};
 use crate::walk::exact::Reference;
 use crate::walk::trace::{Event, EventKind, Recorder};
 use crate::walk::walker::WalkEnd;
@@ -167,6 +167,14 @@ pub(super) const COMB_POINT: EventSpec = EventSpec::new(
      (L/M)·μt there comes off X_i, the comb's estimate of −τ = −∫μt, and w = e^(X_i) falls",
 );
 
+/// The walk's end: what the estimate does with the combs, and why it is not `e^X`'s bias.
+const COMBINED: EventSpec = EventSpec::new(
+    EventKind::Escape,
+    "escape at L",
+    "escaped at L. Its estimate: each comb's e^(X_i) times correction terms from the others, \
+     averaged; e^X alone is biased high (e^x is convex), the corrections undo that on average",
+);
+
 /// Transmittance by unbiased ray marching.
 #[derive(Clone, Debug)]
 pub struct UnbiasedRayMarching {
@@ -266,7 +274,7 @@ impl Tracker for UnbiasedRayMarching {
     .titled("unbiased ray marching")
     .with_control()
     .with_weights()
-    .with_events(&[COMB_POINT, ESCAPE])
+    .with_events(&[COMB_POINT, COMBINED])
     .with_options(&[TUPLE, P_ZERO, RATE]);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
