@@ -98,13 +98,14 @@ impl Replay {
             .collect();
         for contradiction in &found {
             let flag = &mut self.flags[contradiction.walk][contradiction.event];
-            let text = format!(
-                "line {} of {}: {}",
-                contradiction.line, self.source, contradiction.message
-            );
+            let place = format!("line {} of {}: ", contradiction.line, self.source);
             *flag = Some(match flag.take() {
-                Some(before) => format!("{before}; {text}"),
-                None => text,
+                // The same line named once, its contradictions after it.
+                Some(before) if before.starts_with(&place) => {
+                    format!("{before}; {}", contradiction.message)
+                }
+                Some(before) => format!("{before}; {place}{}", contradiction.message),
+                None => format!("{place}{}", contradiction.message),
             });
         }
         self.contradictions = found.len();

@@ -458,7 +458,7 @@ impl HistogramPanel {
             let title = if free_path {
                 "Free-path distances"
             } else {
-                "Running estimate of T(L)"
+                "Running estimate of the transmittance T(L)"
             };
             ui.label(egui::RichText::new(title).strong());
             let note = match (free_path, walks) {

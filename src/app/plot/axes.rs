@@ -134,13 +134,26 @@ pub(crate) fn one_tick(largest: f64) -> impl Fn(egui_plot::GridInput) -> Vec<egu
     round_ticks(largest, &[1.0])
 }
 
-/// The label of a tick of [`one_tick`] or [`two_ticks`]: its value in its few digits (`0.4`,
+/// Two labelled ticks, 0 and a round value at or under `largest`, for a short axis whose values
+/// need their zero read (weights that may fall below it); as [`two_ticks`], its labels need a
+/// formatter of their value.
+pub(crate) fn zero_and_round(
+    largest: f64,
+) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    round_ticks(largest, &[0.0, 1.0])
+}
+
+/// The label of a tick of [`one_tick`], [`two_ticks`] or [`zero_and_round`]: its value in its few digits (`0.4`,
 /// `0.25`, `2e-4`), which a label formatted by the grid's step gets wrong there.
 pub(crate) fn round_tick_label(
     mark: egui_plot::GridMark,
     _range: &std::ops::RangeInclusive<f64>,
 ) -> String {
-    let value = mark.value;
+    short_number(mark.value)
+}
+
+/// `value` in its few digits, up to six decimals: `0.4`, `3.5`, `2e-4`.
+pub(crate) fn short_number(value: f64) -> String {
     if value != 0.0 && value.abs() < 1e-3 {
         return format!("{value:e}");
     }

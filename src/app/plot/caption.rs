@@ -164,17 +164,20 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         galley.size().y <= CAPTION_HEIGHT + 0.5
     };
     let shorter = text.replace(MAY_COLLIDE, "");
-    let (text, size) = [
+    let shown = [
         (text.clone(), 15.0),
         (shorter.clone(), 15.0),
-        (shorter, 13.0),
+        (shorter.clone(), 13.0),
+        (shorter.clone(), 11.5),
     ]
     .into_iter()
-    .find(|(text, size)| fits(text, *size))
-    .unwrap_or_else(|| (text.replace(MAY_COLLIDE, ""), 13.0));
+    .find(|(text, size)| fits(text, *size));
+    // Past the smallest font (a narrow central panel, with both side panels shown), the row
+    // grows to hold the whole: never cut, never elided.
+    let (shown, size) = shown.unwrap_or((shorter, 11.5));
     ui.allocate_ui(egui::Vec2::new(width, CAPTION_HEIGHT), |ui| {
         ui.set_min_size(egui::Vec2::new(width, CAPTION_HEIGHT));
-        let rich = egui::RichText::new(text).size(size).color(color);
+        let rich = egui::RichText::new(shown).size(size).color(color);
         ui.add(egui::Label::new(rich).wrap());
     });
 }

@@ -349,8 +349,8 @@ pub(super) fn strip_ui(
     // The strip's scale, where the row has room for it: dots are drawn in proportion to μ, and
     // a strip packed full would be μ = top (a thin spike's scene is sparse elsewhere).
     let scale = format!(
-        "scale: a packed strip is μ = {}",
-        nullscope_core::describe::number(top)
+        "scale: a strip packed full of dots is μ = {}",
+        super::axes::short_number(top)
     );
     let scale_width = painter
         .layout_no_wrap(scale.clone(), font.clone(), Color32::BLACK)

@@ -292,7 +292,17 @@ fn scattered_strip_ui(
             ),
         ],
     );
-    let response = weight_strip_plot(width, height).show(ui, |plot_ui| {
+    // Its values: 0 and a round one near the highest (the 1–2–5 steps left only its 0 where
+    // the weights stay under 1).
+    let mut plot = weight_strip_plot(width, height);
+    // (Where 0 and that value lie far apart on the axis: a walk far below 0 keeps the 1–2–5
+    // steps.)
+    if high > 1e-3 && high / span >= 0.3 {
+        plot = plot
+            .y_grid_spacer(super::axes::zero_and_round(high))
+            .y_axis_formatter(super::axes::round_tick_label);
+    }
+    let response = plot.show(ui, |plot_ui| {
         plot_ui.set_plot_bounds(PlotBounds::from_min_max(
             [-super::axes::T_MARGIN * length, low - 0.08 * span],
             [(1.0 + super::axes::T_MARGIN) * length, high + 0.15 * span],

@@ -44,6 +44,10 @@ impl Tracker for MarchedExp {
          ray marching's zeroth order)",
     )
     .titled("e^X of a marched depth")
+    .starting(
+        "The walk reads μt on one comb of M evenly spaced points, shifted by a uniform u: \
+         X = −(L/M)·Σμt estimates −τ (τ = ∫μt), and its estimate is e^X.",
+    )
     .with_control()
     .with_weights()
     .biased_by_construction()

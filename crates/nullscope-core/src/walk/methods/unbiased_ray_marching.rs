@@ -272,6 +272,11 @@ impl Tracker for UnbiasedRayMarching {
          and their symmetric means",
     )
     .titled("unbiased ray marching")
+    .starting(
+        "The walk reads μt on combs of M evenly spaced points, each comb shifted by its own u: a \
+         comb's X = −(L/M)·Σμt estimates −τ (τ = ∫μt), w shows e^X so far, and a roulette adds N \
+         more combs, whose terms correct e^X's bias.",
+    )
     .with_control()
     .with_weights()
     .with_events(&[COMB_POINT, COMBINED])
