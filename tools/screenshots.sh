@@ -75,7 +75,7 @@ shot "sweep" 40 step --method ratio --sweep
 shot "side-by-side" 15 step --side-by-side
 shot "side-by-side-delta-ratio" 15 step --side-by-side delta-ratio
 shot "renderer-ray" 8 assets/rays/density.csv --majorant assets/rays/segments.csv --method ratio
-shot "unbiased-ray-marching" 7.3 smooth-cloud --method unbiased-ray-marching
+shot "unbiased-ray-marching" 9.5 smooth-cloud --method unbiased-ray-marching
 shot "pseries-cumulative" 9 step --method pseries-cumulative
 shot "presenter" 7 step --method ratio --presenter --zoom 1.5
 shot "projector" 7 step --method ratio --presenter --high-contrast --zoom 1.5 --run-many

@@ -56,14 +56,14 @@ pub fn scroll_with_note_ui<R>(
 /// frame). Returns the covered height.
 fn cover_cut_row(ui: &egui::Ui, inner: egui::Rect, first_shape: usize) -> f32 {
     let edge = inner.bottom();
-    let cut = |rect: egui::Rect| {
+    // What shows in the area, by rows: each row of text, and each widget of a row's height.
+    let inside = |rect: &egui::Rect| {
         rect.top() > inner.top() + 0.5
             && rect.top() < edge - 0.5
-            && rect.bottom() > edge + 0.5
             && rect.right() > inner.left()
             && rect.left() < inner.right()
     };
-    let mut cut_rects: Vec<egui::Rect> = Vec::new();
+    let mut rows: Vec<egui::Rect> = Vec::new();
     let layer = ui.layer_id();
     ui.ctx().graphics(|graphics| {
         let Some(list) = graphics.get(layer) else {
@@ -71,41 +71,57 @@ fn cover_cut_row(ui: &egui::Ui, inner: egui::Rect, first_shape: usize) -> f32 {
         };
         for clipped in list.all_entries().skip(first_shape) {
             text_rows(&clipped.shape, &mut |row| {
-                if cut(row) {
-                    cut_rects.push(row);
+                if inside(&row) {
+                    rows.push(row);
                 }
             });
         }
     });
     let tallest_row = ROW_SIZES * ui.spacing().interact_size.y;
     ui.ctx().viewport(|viewport| {
-        cut_rects.extend(
+        rows.extend(
             viewport
                 .this_pass
                 .widgets
                 .get_layer(layer)
                 .map(|widget| widget.rect)
-                .filter(|rect| rect.height() <= tallest_row && cut(*rect)),
+                .filter(|rect| rect.height() <= tallest_row && inside(rect)),
         );
     });
-    let Some(cut_top) = cut_rects.iter().map(|rect| rect.top()).reduce(f32::min) else {
+    // The rows that the edge cuts; then those that the cover's own top would cut (a column
+    // beside them whose row ends higher), until it cuts none.
+    let mut cut_top = edge;
+    let mut cut_right = inner.left();
+    loop {
+        let cut: Vec<&egui::Rect> = rows
+            .iter()
+            .filter(|row| row.top() < cut_top - 0.5 && row.bottom() > cut_top + 0.5)
+            .collect();
+        let higher = cut.iter().map(|row| row.top()).fold(cut_top, f32::min);
+        cut_right = cut.iter().map(|row| row.right()).fold(cut_right, f32::max);
+        if higher >= cut_top {
+            break;
+        }
+        cut_top = higher;
+    }
+    if cut_top >= edge {
         return 0.0;
-    };
-    let right = cut_rects
-        .iter()
-        .map(|rect| rect.right())
-        .fold(inner.left(), f32::max)
-        .min(inner.right());
+    }
     // A panel is drawn on the background layer, a window above it.
     let fill = if layer.order == egui::Order::Background {
         ui.visuals().panel_fill
     } else {
         ui.visuals().window_fill
     };
-    let cover = egui::Rect::from_min_max(
-        egui::pos2(inner.left(), cut_top - 1.0),
-        egui::pos2(right + 1.0, edge),
-    );
+    // Its whole width but the scroll bar's (so that it cuts no row at its side either), and
+    // under the bar too where a cut row runs there.
+    let scroll = &ui.spacing().scroll;
+    let bar = scroll.bar_width + scroll.bar_inner_margin + scroll.bar_outer_margin;
+    let right = (inner.right() - bar)
+        .max(cut_right + 1.0)
+        .min(inner.right());
+    let cover =
+        egui::Rect::from_min_max(egui::pos2(inner.left(), cut_top), egui::pos2(right, edge));
     ui.painter().rect_filled(cover, 0.0, fill);
     edge - cut_top
 }

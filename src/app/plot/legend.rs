@@ -465,6 +465,14 @@ fn component_kind(spec: &nullscope_core::ComponentSpec) -> String {
         ComponentSpec::Homogeneous(value) => {
             format!("constant {}", nullscope_core::describe::number(*value))
         }
+        // Linear pieces that are all flat (jumps between them, as a step) read as steps.
+        ComponentSpec::PiecewiseLinear(points)
+            if points
+                .windows(2)
+                .all(|pair| pair[0][0] == pair[1][0] || pair[0][1] == pair[1][1]) =>
+        {
+            "piecewise constant".to_owned()
+        }
         ComponentSpec::PiecewiseLinear(_) => "piecewise linear".to_owned(),
         // A long one in words: the legend is no place for it.
         ComponentSpec::Expression(text) if text.chars().count() <= 24 => text.clone(),

@@ -128,7 +128,10 @@ pub(super) fn walk_layer_ui(
             labels.push(PlotLabel {
                 at: [event.t, 0.97 * top],
                 offset: egui::vec2(if right { -6.0 } else { 6.0 }, 0.0),
-                text: format!("{label}: the walk ends here unless μr collides before"),
+                text: format!(
+                    "{}: the walk ends here unless μr = μt − μc collides before",
+                    label.split(" (").next().unwrap_or(label)
+                ),
                 color: palette::CONTROL,
                 anchor: if right {
                     egui::Align2::RIGHT_TOP
