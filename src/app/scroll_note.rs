@@ -53,7 +53,7 @@ pub fn scroll_with_note_ui<R>(
 /// Covers, in the background's colour, what the bottom edge of the scroll area at `inner` cuts
 /// in half: the rows of text painted since shape `first_shape` of the layer (a wrapped paragraph
 /// keeps its whole rows), and the widgets of a row's height (a button keeps no sliver of its
-/// frame). Returns the covered height.
+/// frame). Returns the tallest covered height.
 fn cover_cut_row(ui: &egui::Ui, inner: egui::Rect, first_shape: usize) -> f32 {
     let edge = inner.bottom();
     // What shows in the area, by rows: each row of text, and each widget of a row's height.
@@ -88,42 +88,27 @@ fn cover_cut_row(ui: &egui::Ui, inner: egui::Rect, first_shape: usize) -> f32 {
                 .filter(|rect| rect.height() <= tallest_row && inside(rect)),
         );
     });
-    // The rows that the edge cuts; then those that the cover's own top would cut (a column
-    // beside them whose row ends higher), until it cuts none.
-    let mut cut_top = edge;
-    let mut cut_right = inner.left();
-    loop {
-        let cut: Vec<&egui::Rect> = rows
-            .iter()
-            .filter(|row| row.top() < cut_top - 0.5 && row.bottom() > cut_top + 0.5)
-            .collect();
-        let higher = cut.iter().map(|row| row.top()).fold(cut_top, f32::min);
-        cut_right = cut.iter().map(|row| row.right()).fold(cut_right, f32::max);
-        if higher >= cut_top {
-            break;
-        }
-        cut_top = higher;
-    }
-    if cut_top >= edge {
-        return 0.0;
-    }
+    // Each row that the edge cuts, covered from its top to the edge over its own width: a
+    // column beside it, whose rows lie at other heights, keeps its rows whole.
+    let covers: Vec<egui::Rect> = rows
+        .iter()
+        .filter(|row| row.bottom() > edge + 0.5)
+        .map(|row| egui::Rect::from_min_max(row.min, egui::pos2(row.right() + 1.0, edge)))
+        .collect();
     // A panel is drawn on the background layer, a window above it.
     let fill = if layer.order == egui::Order::Background {
         ui.visuals().panel_fill
     } else {
         ui.visuals().window_fill
     };
-    // Its whole width but the scroll bar's (so that it cuts no row at its side either), and
-    // under the bar too where a cut row runs there.
-    let scroll = &ui.spacing().scroll;
-    let bar = scroll.bar_width + scroll.bar_inner_margin + scroll.bar_outer_margin;
-    let right = (inner.right() - bar)
-        .max(cut_right + 1.0)
-        .min(inner.right());
-    let cover =
-        egui::Rect::from_min_max(egui::pos2(inner.left(), cut_top), egui::pos2(right, edge));
-    ui.painter().rect_filled(cover, 0.0, fill);
-    edge - cut_top
+    let painter = ui.painter().with_clip_rect(inner);
+    for cover in &covers {
+        painter.rect_filled(*cover, 0.0, fill);
+    }
+    covers
+        .iter()
+        .map(|cover| cover.height())
+        .fold(0.0, f32::max)
 }
 
 /// Calls `row` with the rectangle, on screen, of each row of text in `shape`.
