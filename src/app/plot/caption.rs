@@ -90,7 +90,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         format!(
             "The photon starts at t = 0. A tentative collision is drawn at its t and at height \
              {height} (u uniform in [0, 1)): real below μt, null above. Space plays or pauses, the \
-             right arrow steps, N a new walk.",
+             right arrow steps, the N key a new walk.",
         )
     } else if model.runnable()
         && !model
@@ -102,7 +102,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
     {
         "The walk starts at t = 0. It draws no tentative collisions and reads μt nowhere: in a \
          homogeneous medium the free path is t = −ln(1 − u)/μt, u uniform in [0, 1). Space plays \
-         or pauses, N a new walk."
+         or pauses, the N key a new walk."
             .to_owned()
     } else if model.runnable() {
         "The walk starts at t = 0. It draws no tentative collisions: it reads μt at the points it \
