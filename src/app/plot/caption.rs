@@ -357,6 +357,16 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
         if length > 0.5 {
             painter.rect_filled(bar, 2.0, color.gamma_multiply(0.8));
         }
+        // The track's scale: a tick at w = 1, its middle (a bar that fills the track is 2 or
+        // more, and its number says how much).
+        let one = track.left() + unit as f32;
+        painter.line_segment(
+            [
+                egui::Pos2::new(one, track.top() - 2.0),
+                egui::Pos2::new(one, track.bottom() + 2.0),
+            ],
+            egui::Stroke::new(1.5, egui::Color32::from_gray(90)),
+        );
         let number = value.map_or("–".to_owned(), nullscope_core::describe::number);
         let drawn = painter.text(
             egui::Pos2::new(track.right() + 4.0, y),
