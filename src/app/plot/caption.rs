@@ -194,8 +194,8 @@ fn decision_height(model: &Model, component: Option<u32>) -> String {
     if height.contains("μmaj,r") {
         // The residual majorant written out: its value follows the height.
         height.replace("μmaj,r", "(μmaj − μc)")
-    } else if let Some(component) = component {
-        height.replace(",k", &format!(",{component}"))
+    } else if component.is_some() {
+        nullscope_core::describe::of_component(&height, component)
     } else if height.contains(",k") {
         format!("{height} (μmaj,k: its component k's majorant)")
     } else {
@@ -207,12 +207,7 @@ fn decision_height(model: &Model, component: Option<u32>) -> String {
 /// once the event records which.
 fn decision_against(model: &Model, component: Option<u32>) -> String {
     let against = palette::display(model.method.info().decision.against);
-    match component {
-        Some(component) => against
-            .replace(" (component k's)", "")
-            .replace(",k", &format!(",{component}")),
-        None => against,
-    }
+    nullscope_core::describe::of_component(&against, component)
 }
 
 /// The caption's height: two lines.

@@ -145,12 +145,10 @@ pub fn gauge_parts(
         parts,
         marker: (height / total).clamp(0.0, 1.0),
         // Overlapping volumes: the component's own number for its k.
-        marker_label: match event.component {
-            Some(component) => {
-                palette::display(decision.height).replace(",k", &format!(",{component}"))
-            }
-            None => palette::display(decision.height),
-        },
+        marker_label: nullscope_core::describe::of_component(
+            &palette::display(decision.height),
+            event.component,
+        ),
         // Without a control the bar is |μt| + |μn|: μmaj wherever μmaj bounds μt.
         span: if control.is_none() && sigma_t > sigma_maj {
             GaugeSpan::Magnitudes

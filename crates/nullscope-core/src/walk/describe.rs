@@ -257,15 +257,10 @@ pub fn caption(
         }
         _ => String::new(),
     };
-    // Overlapping volumes test one component, named `k` in the method's words: once the event
-    // records which, its own number.
-    let named = |text: &str| match event.component {
-        Some(component) => text
-            .replace(" (component k's)", "")
-            .replace(",k", &format!(",{component}")),
-        None => text.to_owned(),
-    };
-    let (height_name, against_name) = (named(decision.height), named(decision.against));
+    let (height_name, against_name) = (
+        of_component(decision.height, event.component),
+        of_component(decision.against, event.component),
+    );
     let rule = match (event.height, event.sigma_t) {
         // A real collision no uniform number tested against a majorant: an analog method's,
         // or decomposition's control collision.
@@ -431,6 +426,17 @@ pub fn log_line(events: &[EventSpec], weights_shown: bool, index: usize, event: 
         text.push_str(&format!(", w = {:.3}", event.weight));
     }
     text
+}
+
+/// A method's words for a symbol of component `k` (overlapping volumes' `u·μmaj,k`, `μt,k
+/// (component k's)`) with the component's own number, once an event records which.
+pub fn of_component(text: &str, component: Option<u32>) -> String {
+    match component {
+        Some(component) => text
+            .replace(" (component k's)", "")
+            .replace(",k", &format!(",{component}")),
+        None => text.to_owned(),
+    }
 }
 
 /// The method's words for events of `kind`.
