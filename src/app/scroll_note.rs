@@ -53,8 +53,8 @@ pub fn scroll_with_note_ui<R>(
 /// Covers, in the background's colour, what the bottom edge of the scroll area at `inner` cuts
 /// in half: the rows of text painted since shape `first_shape` of the layer (a wrapped paragraph
 /// keeps its whole rows), and the widgets of a row's height (a button keeps no sliver of its
-/// frame). Returns the tallest covered height.
-fn cover_cut_row(ui: &egui::Ui, inner: egui::Rect, first_shape: usize) -> f32 {
+/// frame).
+fn cover_cut_row(ui: &egui::Ui, inner: egui::Rect, first_shape: usize) {
     let edge = inner.bottom();
     // What shows in the area, by rows: each row of text, and each widget of a row's height.
     let inside = |rect: &egui::Rect| {
@@ -105,10 +105,6 @@ fn cover_cut_row(ui: &egui::Ui, inner: egui::Rect, first_shape: usize) -> f32 {
     for cover in &covers {
         painter.rect_filled(*cover, 0.0, fill);
     }
-    covers
-        .iter()
-        .map(|cover| cover.height())
-        .fold(0.0, f32::max)
 }
 
 /// Calls `row` with the rectangle, on screen, of each row of text in `shape`.
