@@ -183,6 +183,26 @@ impl ScenePanel {
                         ui.label(egui::RichText::new(format!("    μ{name} = {text}")).small());
                     }
                 }
+                ComponentSpec::PiecewiseCubic(rows) => {
+                    ui.label(
+                        egui::RichText::new(format!(
+                            "    {} cubic pieces: a density grid looked up trilinearly along \
+                             the ray (cubic between voxel-centre planes)",
+                            rows.len()
+                        ))
+                        .small(),
+                    );
+                }
+                ComponentSpec::PiecewiseCubicRgb(rows) => {
+                    ui.label(
+                        egui::RichText::new(format!(
+                            "    {} cubic pieces per channel r, g, b: a density grid looked up \
+                             trilinearly along the ray",
+                            rows.len()
+                        ))
+                        .small(),
+                    );
+                }
             }
         }
         if let Some(index) = convert {

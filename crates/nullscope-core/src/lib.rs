@@ -72,9 +72,9 @@ mod services;
 mod walk;
 
 pub mod error;
-pub use media::{cells, expression, light, majorant, medium, profile, spectrum};
+pub use media::{cells, cubic, expression, grid, light, majorant, medium, profile, spectrum};
 pub use numerics::quadrature;
-pub use services::{check, compare, csv, lesson, link, report, scene, stats, sweep};
+pub use services::{check, compare, csv, lesson, link, report, scene, stats, sweep, volume};
 pub use walk::{describe, exact, methods, trace, walker};
 
 pub use describe::{EventSpec, MethodSettings, OptionKind, OptionSpec};

@@ -480,5 +480,8 @@ fn component_kind(spec: &nullscope_core::ComponentSpec) -> String {
         ComponentSpec::HomogeneousRgb(_) => "constant per channel".to_owned(),
         ComponentSpec::PiecewiseLinearRgb(_) => "piecewise linear".to_owned(),
         ComponentSpec::ExpressionRgb(_) => "an expression per channel".to_owned(),
+        ComponentSpec::PiecewiseCubic(_) | ComponentSpec::PiecewiseCubicRgb(_) => {
+            "trilinear grid along the ray".to_owned()
+        }
     }
 }

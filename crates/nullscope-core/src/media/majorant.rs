@@ -648,13 +648,13 @@ pub fn check_bound(medium: &Medium, bound: &PiecewiseConstant, from_below: bool)
             deficit,
         });
     };
-    let guaranteed = medium.is_piecewise_linear();
+    let guaranteed = medium.is_exact();
     let edges = bound.edges();
     for (cell, pair) in edges.windows(2).enumerate() {
         let (a, b) = (pair[0], pair[1]);
         let level = bound.values()[cell];
         let tolerance = 1e-9 * level.abs().max(1.0);
-        if guaranteed {
+        if medium.is_piecewise_linear() {
             let profile = medium.linear_part();
             let first = profile.locate(a);
             for segment in &profile.segments()[first..] {
@@ -684,6 +684,27 @@ pub fn check_bound(medium: &Medium, bound: &PiecewiseConstant, from_below: bool)
                         push(cross, end, d_end);
                     }
                     (false, false) => {}
+                }
+            }
+        } else if let Some(cubic) = medium.cubic_profile() {
+            // Each piece's extreme on the cell is exact; a violation spans the piece's overlap.
+            for piece in &cubic.pieces()[cubic.locate(a)..] {
+                if piece.t0 >= b {
+                    break;
+                }
+                let start = a.max(piece.t0);
+                let end = b.min(piece.t1);
+                if end <= start {
+                    continue;
+                }
+                let (max, min) = piece.extrema_local(start - piece.t0, end - piece.t0);
+                let deficit = if from_below {
+                    -(min - level)
+                } else {
+                    max - level
+                };
+                if deficit > tolerance {
+                    push(start, end, deficit);
                 }
             }
         } else {

@@ -10,6 +10,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
+use crate::media::cubic::{CubicPiece, CubicProfile};
 use crate::media::expression::ExpressionProfile;
 use crate::media::profile::{KindedLookup, LinearProfile, ProfilePoint};
 use crate::media::spectrum::{CHANNEL_NAMES, CHANNELS, ChannelValue, Rgb, rgb_of};
@@ -32,7 +33,19 @@ pub enum ComponentSpec {
     PiecewiseLinearRgb(Vec<RgbPoint>),
     /// One expression per channel: `{"expression": ["1 + t", "2 + t", "4 + t"]}`.
     ExpressionRgb([String; CHANNELS]),
+    /// Cubic on contiguous pieces covering `[0, L]`, each row `[t0, t1, c0, c1, c2, c3]` for
+    /// `μ = c0 + c1·s + c2·s² + c3·s³` with `s = t − t0`: the density along a ray through a grid
+    /// that is looked up trilinearly (`crate::grid`).
+    PiecewiseCubic(Vec<CubicRow>),
+    /// Cubic pieces with coefficients per channel: rows `[t0, t1, [[c0, c1, c2, c3] × 3]]`.
+    PiecewiseCubicRgb(Vec<CubicRgbRow>),
 }
+
+/// A grey cubic piece as a file writes it: `[t0, t1, c0, c1, c2, c3]`.
+pub type CubicRow = [f64; 6];
+
+/// A chromatic cubic piece: `t0`, `t1` and the four coefficients of each channel.
+pub type CubicRgbRow = (f64, f64, [[f64; 4]; CHANNELS]);
 
 /// A point `(t, [r, g, b])` of a chromatic piecewise-linear profile.
 pub type RgbPoint = (f64, Rgb);
@@ -44,6 +57,15 @@ enum RawComponent {
     Homogeneous(ChannelValue),
     PiecewiseLinear(Vec<(f64, ChannelValue)>),
     Expression(RawExpression),
+    PiecewiseCubic(Vec<RawCubicRow>),
+}
+
+/// A cubic row, grey or chromatic.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+enum RawCubicRow {
+    Grey(CubicRow),
+    Channels(CubicRgbRow),
 }
 
 /// One expression, or one per channel.
@@ -101,6 +123,37 @@ impl TryFrom<RawComponent> for ComponentSpec {
                     )
                 }
             }
+            RawComponent::PiecewiseCubic(rows) => {
+                let chromatic = matches!(rows.first(), Some(RawCubicRow::Channels(_)));
+                let mixed = rows
+                    .iter()
+                    .position(|row| matches!(row, RawCubicRow::Channels(_)) != chromatic);
+                if let Some(index) = mixed {
+                    return Err(format!(
+                        "piecewise_cubic[{index}]: give every row as [t0, t1, c0, c1, c2, c3] \
+                         or every row as [t0, t1, [[c0, c1, c2, c3] for r, g and b]]"
+                    ));
+                }
+                if chromatic {
+                    Self::PiecewiseCubicRgb(
+                        rows.into_iter()
+                            .filter_map(|row| match row {
+                                RawCubicRow::Channels(row) => Some(row),
+                                RawCubicRow::Grey(_) => None,
+                            })
+                            .collect(),
+                    )
+                } else {
+                    Self::PiecewiseCubic(
+                        rows.into_iter()
+                            .filter_map(|row| match row {
+                                RawCubicRow::Grey(row) => Some(row),
+                                RawCubicRow::Channels(_) => None,
+                            })
+                            .collect(),
+                    )
+                }
+            }
             RawComponent::Expression(RawExpression::Grey(text)) => Self::Expression(text),
             RawComponent::Expression(RawExpression::Channels(texts)) => {
                 let count = texts.len();
@@ -138,6 +191,12 @@ impl From<ComponentSpec> for RawComponent {
             ComponentSpec::ExpressionRgb(texts) => {
                 Self::Expression(RawExpression::Channels(texts.to_vec()))
             }
+            ComponentSpec::PiecewiseCubic(rows) => {
+                Self::PiecewiseCubic(rows.into_iter().map(RawCubicRow::Grey).collect())
+            }
+            ComponentSpec::PiecewiseCubicRgb(rows) => {
+                Self::PiecewiseCubic(rows.into_iter().map(RawCubicRow::Channels).collect())
+            }
         }
     }
 }
@@ -152,6 +211,8 @@ impl ComponentSpec {
             Self::HomogeneousRgb(_) => "homogeneous RGB",
             Self::PiecewiseLinearRgb(_) => "piecewise linear RGB",
             Self::ExpressionRgb(_) => "expression RGB",
+            Self::PiecewiseCubic(_) => "piecewise cubic",
+            Self::PiecewiseCubicRgb(_) => "piecewise cubic RGB",
         }
     }
 
@@ -180,7 +241,10 @@ impl ComponentSpec {
     pub fn is_chromatic(&self) -> bool {
         matches!(
             self,
-            Self::HomogeneousRgb(_) | Self::PiecewiseLinearRgb(_) | Self::ExpressionRgb(_)
+            Self::HomogeneousRgb(_)
+                | Self::PiecewiseLinearRgb(_)
+                | Self::ExpressionRgb(_)
+                | Self::PiecewiseCubicRgb(_)
         )
     }
 
@@ -192,6 +256,14 @@ impl ComponentSpec {
                 Self::PiecewiseLinear(points.iter().map(|(t, rgb)| [*t, rgb[channel]]).collect())
             }
             Self::ExpressionRgb(texts) => Self::Expression(texts[channel].clone()),
+            Self::PiecewiseCubicRgb(rows) => Self::PiecewiseCubic(
+                rows.iter()
+                    .map(|(t0, t1, coefficients)| {
+                        let [c0, c1, c2, c3] = coefficients[channel];
+                        [*t0, *t1, c0, c1, c2, c3]
+                    })
+                    .collect(),
+            ),
             grey => grey.clone(),
         }
     }
@@ -244,6 +316,8 @@ pub enum Component {
     PiecewiseLinear(LinearProfile),
     /// Extinction from an expression.
     Expression(Box<ExpressionProfile>),
+    /// Piecewise-cubic extinction (a ray through a trilinear grid).
+    PiecewiseCubic(CubicProfile),
 }
 
 impl Component {
@@ -254,6 +328,27 @@ impl Component {
             Self::Homogeneous(mu) => *mu,
             Self::PiecewiseLinear(profile) => profile.eval(t),
             Self::Expression(expression) => expression.eval(t),
+            Self::PiecewiseCubic(profile) => profile.eval(t),
+        }
+    }
+
+    /// `τ(0, t)` of this component alone: exact but for an expression's quadrature.
+    pub fn optical_depth_to(&self, t: f64) -> f64 {
+        match self {
+            Self::Homogeneous(mu) => mu * t,
+            Self::PiecewiseLinear(profile) => profile.optical_depth_to(t),
+            Self::Expression(expression) => expression.optical_depth_to(t),
+            Self::PiecewiseCubic(profile) => profile.optical_depth_to(t),
+        }
+    }
+
+    /// `τ(0, L)` of this component alone.
+    pub fn total_optical_depth(&self, length: f64) -> f64 {
+        match self {
+            Self::Homogeneous(mu) => mu * length,
+            Self::PiecewiseLinear(profile) => profile.total_optical_depth(),
+            Self::Expression(expression) => expression.total_optical_depth(),
+            Self::PiecewiseCubic(profile) => profile.total_optical_depth(),
         }
     }
 }
@@ -269,8 +364,14 @@ pub struct Medium {
     components: Vec<Component>,
     /// Sum of the homogeneous and piecewise-linear components.
     linear: LinearProfile,
-    /// Indices into `components` of the expression components.
+    /// Indices into `components` of the components evaluated out of line: the expressions and
+    /// the piecewise-cubic ones.
     expression_indices: Vec<usize>,
+    /// Whether some component is an expression (its optical depth is a quadrature).
+    has_expression: bool,
+    /// All of `μt` as one piecewise-cubic profile, when some component is cubic and none is an
+    /// expression: its optical depth, inverse and extrema are then exact.
+    cubic: Option<CubicProfile>,
     albedo: Albedo,
 }
 
@@ -341,10 +442,17 @@ impl SigmaT for Medium {
             sigma_t = linear_lanes(&self.linear, ts);
         }
         for &index in &self.expression_indices {
-            if let Component::Expression(expression) = &self.components[index] {
-                let values = expression.eval_lanes(ts);
-                for lane in 0..N {
-                    sigma_t[lane] += values[lane];
+            match &self.components[index] {
+                Component::Expression(expression) => {
+                    let values = expression.eval_lanes(ts);
+                    for lane in 0..N {
+                        sigma_t[lane] += values[lane];
+                    }
+                }
+                component => {
+                    for lane in 0..N {
+                        sigma_t[lane] += component.sigma_t(ts[lane]);
+                    }
                 }
             }
         }
@@ -635,6 +743,24 @@ impl Medium {
                             .map_err(in_channel)?,
                     ))
                 }
+                ComponentSpec::PiecewiseCubic(rows) => {
+                    expression_indices.push(index);
+                    let pieces = rows
+                        .iter()
+                        .map(|&[t0, t1, c0, c1, c2, c3]| CubicPiece {
+                            t0,
+                            t1,
+                            coefficients: [c0, c1, c2, c3],
+                        })
+                        .collect();
+                    let profile = CubicProfile::new(length, pieces).map_err(|error| {
+                        in_channel(SceneError::invalid(
+                            format!("{}[{}]", named("piecewise_cubic"), error.index),
+                            error.message,
+                        ))
+                    })?;
+                    Component::PiecewiseCubic(profile)
+                }
                 chromatic_spec => {
                     return Err(SceneError::invalid(
                         field,
@@ -648,6 +774,18 @@ impl Medium {
             components.push(component);
         }
         let linear = LinearProfile::sum_of_points(length, &linear_points, homogeneous_sum);
+        let has_expression = components
+            .iter()
+            .any(|component| matches!(component, Component::Expression(_)));
+        let cubics: Vec<&CubicProfile> = components
+            .iter()
+            .filter_map(|component| match component {
+                Component::PiecewiseCubic(profile) => Some(profile),
+                _ => None,
+            })
+            .collect();
+        let cubic = (!has_expression && !cubics.is_empty())
+            .then(|| CubicProfile::sum(length, &linear, &cubics));
         let albedo = match albedo {
             AlbedoSpec::Constant(value) => {
                 check_albedo(*value, "albedo")?;
@@ -687,6 +825,8 @@ impl Medium {
             components,
             linear,
             expression_indices,
+            has_expression,
+            cubic,
             albedo,
         })
     }
@@ -697,17 +837,26 @@ impl Medium {
         let linear = match &component {
             Component::Homogeneous(mu) => LinearProfile::constant(self.length, *mu),
             Component::PiecewiseLinear(profile) => profile.clone(),
-            Component::Expression(_) => LinearProfile::constant(self.length, 0.0),
+            Component::Expression(_) | Component::PiecewiseCubic(_) => {
+                LinearProfile::constant(self.length, 0.0)
+            }
         };
         let expression_indices = match component {
-            Component::Expression(_) => vec![0],
+            Component::Expression(_) | Component::PiecewiseCubic(_) => vec![0],
             _ => Vec::new(),
+        };
+        let has_expression = matches!(component, Component::Expression(_));
+        let cubic = match &component {
+            Component::PiecewiseCubic(profile) => Some(profile.clone()),
+            _ => None,
         };
         Self {
             length: self.length,
             components: vec![component],
             linear,
             expression_indices,
+            has_expression,
+            cubic,
             albedo: Albedo::Constant(self.component_albedo(index)),
         }
     }
@@ -740,10 +889,22 @@ impl Medium {
         &self.linear
     }
 
-    /// Whether `μt` is piecewise linear (no expression component), so that its maxima, optical
-    /// depth and inverse are exact.
+    /// Whether `μt` is piecewise linear (no expression or cubic component), so that its maxima,
+    /// optical depth and inverse are exact and [`Medium::linear_part`] is all of it.
     pub fn is_piecewise_linear(&self) -> bool {
         self.expression_indices.is_empty()
+    }
+
+    /// Whether `μt`'s optical depth, inverse and extrema are exact: no expression component
+    /// (piecewise linear, or piecewise cubic with [`Medium::cubic_profile`]).
+    pub fn is_exact(&self) -> bool {
+        !self.has_expression
+    }
+
+    /// All of `μt` as one piecewise-cubic profile, when some component is cubic and none is an
+    /// expression.
+    pub fn cubic_profile(&self) -> Option<&CubicProfile> {
+        self.cubic.as_ref()
     }
 
     /// Whether `μt` is one constant (only homogeneous components).
@@ -775,14 +936,12 @@ impl Medium {
         }
     }
 
-    /// The sum of the expression components at `t`.
+    /// The sum of the components evaluated out of line (expressions and cubic pieces) at `t`.
     #[inline(never)]
     fn expression_sigma_t(&self, t: f64) -> f64 {
         let mut sigma_t = 0.0;
         for &index in &self.expression_indices {
-            if let Component::Expression(expression) = &self.components[index] {
-                sigma_t += expression.eval(t);
-            }
+            sigma_t += self.components[index].sigma_t(t);
         }
         sigma_t
     }
@@ -813,13 +972,12 @@ impl Medium {
         sigma_s / sigma_t
     }
 
-    /// `τ(0, t)`: exact for piecewise-linear parts, adaptive quadrature for expressions.
+    /// `τ(0, t)`: exact for piecewise-linear and cubic parts, adaptive quadrature for
+    /// expressions.
     pub fn optical_depth_to(&self, t: f64) -> f64 {
         let mut tau = self.linear.optical_depth_to(t);
         for &index in &self.expression_indices {
-            if let Component::Expression(expression) = &self.components[index] {
-                tau += expression.optical_depth_to(t);
-            }
+            tau += self.components[index].optical_depth_to(t);
         }
         tau
     }
@@ -833,9 +991,7 @@ impl Medium {
     pub fn total_optical_depth(&self) -> f64 {
         let mut tau = self.linear.total_optical_depth();
         for &index in &self.expression_indices {
-            if let Component::Expression(expression) = &self.components[index] {
-                tau += expression.total_optical_depth();
-            }
+            tau += self.components[index].total_optical_depth(self.length);
         }
         tau
     }
@@ -858,6 +1014,9 @@ impl Medium {
     pub fn invert_optical_depth(&self, r: f64) -> Option<f64> {
         if self.is_piecewise_linear() {
             return self.linear.invert_optical_depth(r);
+        }
+        if let Some(cubic) = &self.cubic {
+            return cubic.invert_optical_depth(r);
         }
         if r.is_nan() || r >= self.total_optical_depth() {
             return None;
@@ -902,6 +1061,9 @@ impl Medium {
         if self.is_piecewise_linear() {
             return (self.linear.max_on(a, b), true);
         }
+        if let Some(cubic) = &self.cubic {
+            return (cubic.max_on(a, b), true);
+        }
         let samples = samples.max(2);
         let mut max = f64::NEG_INFINITY;
         let mut largest_step: f64 = 0.0;
@@ -926,6 +1088,9 @@ impl Medium {
     pub fn min_on(&self, a: f64, b: f64) -> f64 {
         if self.is_piecewise_linear() {
             return self.linear.min_on(a, b);
+        }
+        if let Some(cubic) = &self.cubic {
+            return cubic.min_on(a, b);
         }
         let samples = 256;
         (0..=samples)

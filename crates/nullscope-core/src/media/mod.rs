@@ -4,7 +4,9 @@
 //! the point light beside the ray.
 
 pub mod cells;
+pub mod cubic;
 pub mod expression;
+pub mod grid;
 pub mod light;
 pub mod majorant;
 pub mod medium;

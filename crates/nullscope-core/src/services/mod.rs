@@ -11,3 +11,4 @@ pub mod report;
 pub mod scene;
 pub mod stats;
 pub mod sweep;
+pub mod volume;

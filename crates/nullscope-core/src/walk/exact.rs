@@ -403,11 +403,14 @@ fn breaks(setup: &Setup, residual: &Residual) -> Vec<f64> {
     let length = setup.medium().length();
     let mut breaks: Vec<f64> = Vec::new();
     breaks.extend(setup.medium().linear_part().segments().iter().map(|s| s.t0));
+    if let Some(cubic) = setup.medium().cubic_profile() {
+        breaks.extend(cubic.pieces().iter().map(|piece| piece.t0));
+    }
     let cells = |function: &PiecewiseConstant| function.edges().to_vec();
     breaks.extend(cells(&setup.majorant));
     breaks.extend(cells(&setup.control));
     breaks.extend(cells(&residual.majorant));
-    if !setup.medium().is_piecewise_linear() {
+    if !setup.medium().is_exact() {
         breaks.extend((0..=256).map(|i| length * f64::from(i) / 256.0));
     }
     // Where the optical depth reaches 2^k: T decays on that scale, which may be far finer than

@@ -1,12 +1,14 @@
 #![forbid(unsafe_code)]
-//! Regular tracking: add up the optical depth piece by piece of a piecewise-linear medium until it
-//! passes `−ln(1 − u)`, then solve exactly inside the last piece (docs/theory.md §2.2).
+//! Regular tracking: add up the optical depth piece by piece of a piecewise-linear (or cubic)
+//! medium until it passes `−ln(1 − u)`, then solve exactly inside the last piece
+//! (docs/theory.md §2.2).
 
 use super::info::MethodInfo;
 use super::result::{Expected, FreePathSample, WalkResult};
 use super::setup::Setup;
 use super::tracker::{Stateless, Tracker};
 use crate::error::MethodError;
+use crate::media::cubic::CubicProfile;
 use crate::walk::describe::{ABSORPTION, ESCAPE, EventSpec, SCATTERING};
 use crate::walk::exact::Reference;
 use crate::walk::trace::{Event, EventKind, Recorder};
@@ -36,13 +38,14 @@ impl Tracker for Regular {
     ]);
 
     fn check(&self, setup: &Setup) -> Result<Vec<String>, MethodError> {
-        if setup.medium().is_piecewise_linear() {
+        if setup.medium().is_exact() {
             Ok(Vec::new())
         } else {
             Err(MethodError::NotApplicable {
                 method: Self::INFO.name,
-                requirement: "needs a sum of homogeneous and piecewise-linear components; this \
-                              medium has an expression (use delta or ray-marching)"
+                requirement: "needs a sum of homogeneous, piecewise-linear and piecewise-cubic \
+                              components; this medium has an expression (use delta or \
+                              ray-marching)"
                     .into(),
             })
         }
@@ -50,6 +53,9 @@ impl Tracker for Regular {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
+        if let Some(cubic) = setup.medium().cubic_profile() {
+            return walk_cubic(setup, cubic, rng, recorder);
+        }
         let profile = setup.medium().linear_part();
         let mut remaining = unit_exponential(rng);
         let mut lookups: u32 = 0;
@@ -78,13 +84,17 @@ impl Tracker for Regular {
 
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
         // Piece i is read whenever the free path reaches its start: probability T(t0_i).
-        let lookups = setup
-            .medium()
-            .linear_part()
-            .segments()
-            .iter()
-            .map(|segment| (-setup.medium().optical_depth_to(segment.t0)).exp())
-            .sum();
+        let medium = setup.medium();
+        let reached = |t0: f64| (-medium.optical_depth_to(t0)).exp();
+        let lookups = match medium.cubic_profile() {
+            Some(cubic) => cubic.pieces().iter().map(|piece| reached(piece.t0)).sum(),
+            None => medium
+                .linear_part()
+                .segments()
+                .iter()
+                .map(|segment| reached(segment.t0))
+                .sum(),
+        };
         let transmittance = reference.transmittance;
         Expected {
             tentative: Some(1.0 - transmittance),
@@ -92,6 +102,39 @@ impl Tracker for Regular {
             variance: Some(transmittance * (1.0 - transmittance)),
         }
     }
+}
+
+/// Regular tracking piece by piece of a piecewise-cubic medium (a ray through a grid): each
+/// piece's optical depth is a quartic, solved for the free path where it reaches the drawn depth.
+fn walk_cubic<R: Recorder>(
+    setup: &Setup,
+    profile: &CubicProfile,
+    rng: &mut WalkRng,
+    recorder: &mut R,
+) -> WalkResult {
+    let mut remaining = unit_exponential(rng);
+    let mut lookups: u32 = 0;
+    for piece in profile.pieces() {
+        lookups = lookups.saturating_add(1);
+        let depth = piece.optical_depth();
+        if depth > remaining
+            && let Some(s) = piece.solve_depth(remaining)
+        {
+            let t = piece.t0 + s;
+            return analog_collision(setup, t, profile.eval(t), lookups, rng, recorder);
+        }
+        remaining -= depth;
+        if R::ENABLED {
+            recorder.record(analog_event(
+                piece.t1,
+                profile.eval(piece.t1),
+                EventKind::Step,
+                lookups,
+            ));
+        }
+    }
+    let length = setup.length();
+    analog_escape(length, profile.eval(length), lookups, recorder)
 }
 
 /// An event of an analog method, drawn on the `μt` curve.

@@ -1,0 +1,514 @@
+#![forbid(unsafe_code)]
+//! Density grids from the files renderers read, and the scene of a ray through one.
+//!
+//! Mitsuba's `.vol` (0.6, 2 and 3 read the same bytes): `VOL`, the version byte 3, an int32
+//! encoding (1 = float32), int32 `xres, yres, zres, channels`, six float32 of the bounding box
+//! (min xyz, max xyz), then the float32 values, x fastest: `((z·yres + y)·xres + x)·channels + c`.
+//! Everything is little-endian.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use thiserror::Error;
+
+use crate::media::grid::{DensityGrid, GridError, MajorantGrid, Ray};
+use crate::media::majorant::MajorantSpec;
+use crate::media::medium::{AlbedoSpec, ComponentSpec};
+use crate::services::scene::{Scene, SceneFile};
+
+/// The bytes of a `.vol` header.
+pub const VOL_HEADER_BYTES: usize = 48;
+
+/// The memory a grid may take unless the user allows more: 4 GiB of values.
+pub const DEFAULT_MAX_GRID_BYTES: u64 = 4 << 30;
+
+/// What is wrong with a volume file's bytes.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum VolumeError {
+    /// The file does not start with `VOL`.
+    #[error("not a Mitsuba .vol file: it starts with {found:?}, not the bytes `VOL`")]
+    Magic {
+        /// Its first bytes.
+        found: Vec<u8>,
+    },
+    /// A version other than 3.
+    #[error("version {0} of the .vol format; only version 3 is known")]
+    Version(u8),
+    /// An encoding other than float32.
+    #[error(
+        "encoding {0} ({name}); only encoding 1 (float32) is read",
+        name = encoding_name(*.0)
+    )]
+    Encoding(i32),
+    /// A negative size in the header.
+    #[error("the header gives {field} = {value}, which is negative")]
+    NegativeSize {
+        /// Which one.
+        field: &'static str,
+        /// Its value.
+        value: i32,
+    },
+    /// The file ends before its values do.
+    #[error("truncated: the header promises {expected} bytes of values, the file holds {found}")]
+    Truncated {
+        /// Bytes the header needs.
+        expected: u64,
+        /// Bytes found after the header.
+        found: u64,
+    },
+    /// More bytes after the values than the header accounts for.
+    #[error("{extra} bytes after the {expected} bytes of values that the header gives")]
+    Trailing {
+        /// Bytes of values.
+        expected: u64,
+        /// Bytes after them.
+        extra: u64,
+    },
+    /// The grid would take more memory than allowed.
+    #[error(
+        "the grid needs {needed} bytes, more than the {allowed} allowed (raise it with \
+         --max-grid-mb)"
+    )]
+    TooLarge {
+        /// Bytes the values need.
+        needed: u64,
+        /// Bytes allowed.
+        allowed: u64,
+    },
+    /// The sizes, the box or a value.
+    #[error(transparent)]
+    Grid(#[from] GridError),
+    /// Reading failed.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+}
+
+fn encoding_name(encoding: i32) -> &'static str {
+    match encoding {
+        1 => "float32",
+        2 => "float16",
+        3 => "uint8",
+        4 => "quantized directions",
+        _ => "unknown",
+    }
+}
+
+/// A volume file that could not be read: the file and what is wrong.
+#[derive(Debug, Error)]
+#[error("{path}: {reason}")]
+pub struct VolumeLoadError {
+    /// The file.
+    pub path: PathBuf,
+    /// What is wrong.
+    pub reason: VolumeError,
+}
+
+/// The sizes a `.vol` header gives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VolHeader {
+    /// Voxels per axis.
+    pub resolution: [usize; 3],
+    /// Values per voxel.
+    pub channels: usize,
+    /// The box's least corner.
+    pub min: DVec3,
+    /// The box's greatest corner.
+    pub max: DVec3,
+}
+
+impl VolHeader {
+    /// Reads and checks the 48 header bytes.
+    pub fn parse(bytes: &[u8]) -> Result<Self, VolumeError> {
+        if bytes.len() < VOL_HEADER_BYTES {
+            if !bytes.starts_with(&b"VOL"[..bytes.len().min(3)]) {
+                return Err(VolumeError::Magic {
+                    found: bytes[..bytes.len().min(3)].to_vec(),
+                });
+            }
+            return Err(VolumeError::Truncated {
+                expected: VOL_HEADER_BYTES as u64,
+                found: bytes.len() as u64,
+            });
+        }
+        if &bytes[..3] != b"VOL" {
+            return Err(VolumeError::Magic {
+                found: bytes[..3].to_vec(),
+            });
+        }
+        if bytes[3] != 3 {
+            return Err(VolumeError::Version(bytes[3]));
+        }
+        let int = |at: usize| {
+            i32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]])
+        };
+        let float = |at: usize| {
+            f64::from(f32::from_le_bytes([
+                bytes[at],
+                bytes[at + 1],
+                bytes[at + 2],
+                bytes[at + 3],
+            ]))
+        };
+        let encoding = int(4);
+        if encoding != 1 {
+            return Err(VolumeError::Encoding(encoding));
+        }
+        let size = |field: &'static str, at: usize| {
+            let value = int(at);
+            usize::try_from(value).map_err(|_| VolumeError::NegativeSize { field, value })
+        };
+        let resolution = [size("xres", 8)?, size("yres", 12)?, size("zres", 16)?];
+        let channels = size("channels", 20)?;
+        Ok(Self {
+            resolution,
+            channels,
+            min: DVec3::new(float(24), float(28), float(32)),
+            max: DVec3::new(float(36), float(40), float(44)),
+        })
+    }
+
+    /// The bytes of values that follow, checked against overflow and `max_bytes`.
+    pub fn data_bytes(&self, max_bytes: u64) -> Result<u64, VolumeError> {
+        let values = DensityGrid::value_count(self.resolution, self.channels)?;
+        let needed = (values as u64).saturating_mul(4);
+        if needed > max_bytes {
+            return Err(VolumeError::TooLarge {
+                needed,
+                allowed: max_bytes,
+            });
+        }
+        Ok(needed)
+    }
+}
+
+/// A grid from the bytes of a `.vol` file, taking at most `max_bytes` for its values.
+pub fn parse_vol(bytes: &[u8], max_bytes: u64) -> Result<DensityGrid, VolumeError> {
+    let header = VolHeader::parse(bytes)?;
+    let needed = header.data_bytes(max_bytes)?;
+    let found = (bytes.len() - VOL_HEADER_BYTES) as u64;
+    check_length(needed, found)?;
+    grid_of(&header, &bytes[VOL_HEADER_BYTES..])
+}
+
+fn check_length(expected: u64, found: u64) -> Result<(), VolumeError> {
+    if found < expected {
+        return Err(VolumeError::Truncated { expected, found });
+    }
+    if found > expected {
+        return Err(VolumeError::Trailing {
+            expected,
+            extra: found - expected,
+        });
+    }
+    Ok(())
+}
+
+fn grid_of(header: &VolHeader, values: &[u8]) -> Result<DensityGrid, VolumeError> {
+    let data: Vec<f32> = values
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    Ok(DensityGrid::new(
+        header.resolution,
+        header.channels,
+        header.min,
+        header.max,
+        data,
+    )?)
+}
+
+/// Reads a `.vol` file: its header first, so that a size the memory cannot hold is refused
+/// before anything is allocated.
+pub fn load_vol(path: &Path, max_bytes: u64) -> Result<DensityGrid, VolumeLoadError> {
+    let named = |reason: VolumeError| VolumeLoadError {
+        path: path.to_owned(),
+        reason,
+    };
+    let mut file = std::fs::File::open(path).map_err(|error| named(error.into()))?;
+    let file_bytes = file.metadata().map_err(|error| named(error.into()))?.len();
+    let mut head = Vec::with_capacity(VOL_HEADER_BYTES);
+    (&mut file)
+        .take(VOL_HEADER_BYTES as u64)
+        .read_to_end(&mut head)
+        .map_err(|error| named(error.into()))?;
+    let header = VolHeader::parse(&head).map_err(named)?;
+    let needed = header.data_bytes(max_bytes).map_err(named)?;
+    check_length(needed, file_bytes.saturating_sub(VOL_HEADER_BYTES as u64)).map_err(named)?;
+    let mut values = Vec::new();
+    values.try_reserve_exact(needed as usize).map_err(|_| {
+        named(VolumeError::TooLarge {
+            needed,
+            allowed: max_bytes,
+        })
+    })?;
+    file.take(needed)
+        .read_to_end(&mut values)
+        .map_err(|error| named(error.into()))?;
+    check_length(needed, values.len() as u64).map_err(named)?;
+    grid_of(&header, &values).map_err(named)
+}
+
+/// The bytes of `grid` as a `.vol` file (version 3, float32).
+pub fn vol_bytes(grid: &DensityGrid) -> Vec<u8> {
+    let mut bytes = Vec::with_capacity(VOL_HEADER_BYTES + 4 * grid.data().len());
+    bytes.extend_from_slice(b"VOL");
+    bytes.push(3);
+    let [nx, ny, nz] = grid.resolution();
+    for value in [1, nx, ny, nz, grid.channels()] {
+        let value = i32::try_from(value).unwrap_or(i32::MAX);
+        bytes.extend_from_slice(&value.to_le_bytes());
+    }
+    for value in grid
+        .min()
+        .to_array()
+        .into_iter()
+        .chain(grid.max().to_array())
+    {
+        bytes.extend_from_slice(&(value as f32).to_le_bytes());
+    }
+    for value in grid.data() {
+        bytes.extend_from_slice(&value.to_le_bytes());
+    }
+    bytes
+}
+
+/// Which majorant a ray through a grid gets, as renderers build them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VolumeMajorant {
+    /// The grid's largest value everywhere (Mitsuba 3's heterogeneous medium).
+    Global,
+    /// pbrt-v4's majorant grid of `N³` cells, walked by a 3D DDA along the ray.
+    Grid(usize),
+    /// The ray's own grid of equal cells along it, fitted to the density (nullscope's).
+    Fitted(usize),
+}
+
+impl VolumeMajorant {
+    /// A short name: `global`, `grid 16³`, `fitted 32`.
+    pub fn name(&self) -> String {
+        match self {
+            Self::Global => "global maximum".to_owned(),
+            Self::Grid(n) => format!("majorant grid {n}³"),
+            Self::Fitted(n) => format!("fitted along the ray, {n} cells"),
+        }
+    }
+}
+
+/// A ray through a grid as a scene: what the CLI's `--ray` and the app's volume view make.
+#[derive(Clone, Debug)]
+pub struct VolumeRay {
+    /// The scene along the ray: its extinction is the grid's density (times `scale`) as cubic
+    /// pieces, and its majorant the one asked for.
+    pub file: SceneFile,
+    /// The distance from the ray's start to where it enters the box.
+    pub t_entry: f64,
+    /// Cells of the majorant grid the ray crosses (one for the global maximum).
+    pub cells_crossed: usize,
+}
+
+/// The scene along `ray` through `grid`, its density times `scale`, under `majorant`, on the
+/// albedo of `base`.
+pub fn scene_of_ray(
+    grid: &DensityGrid,
+    ray: &Ray,
+    scale: f64,
+    majorant: VolumeMajorant,
+    base: &SceneFile,
+) -> Result<VolumeRay, GridError> {
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(GridError::Ray {
+            reason: format!("density scale {scale}: give a finite number above 0"),
+        });
+    }
+    let clipped = grid.clip(ray)?;
+    let breaks = grid.ray_breaks(&clipped);
+    let rows = |channel: usize| {
+        grid.ray_pieces(&clipped, &breaks, channel)
+            .into_iter()
+            .map(|piece| {
+                let [c0, c1, c2, c3] = piece.coefficients.map(|c| c * scale);
+                [piece.t0, piece.t1, c0, c1, c2, c3]
+            })
+            .collect::<Vec<_>>()
+    };
+    let extinction = if grid.channels() == 3 {
+        let [r, g, b] = [rows(0), rows(1), rows(2)];
+        ComponentSpec::PiecewiseCubicRgb(
+            r.iter()
+                .zip(&g)
+                .zip(&b)
+                .map(|((r, g), b)| {
+                    let coefficients = |row: &[f64; 6]| [row[2], row[3], row[4], row[5]];
+                    (
+                        r[0],
+                        r[1],
+                        [coefficients(r), coefficients(g), coefficients(b)],
+                    )
+                })
+                .collect(),
+        )
+    } else {
+        ComponentSpec::PiecewiseCubic(rows(0))
+    };
+    let (majorant_spec, cells_crossed) = match majorant {
+        VolumeMajorant::Global => (MajorantSpec::Constant(grid.max_value(None) * scale), 1),
+        VolumeMajorant::Grid(n) => {
+            let cells = MajorantGrid::new(grid, n, None)?.segments(&clipped);
+            let count = cells.len();
+            let segments = cells
+                .into_iter()
+                .map(|cell| [cell.t_min, cell.t_max, cell.sigma_maj * scale])
+                .collect();
+            (MajorantSpec::Segments(segments), count)
+        }
+        VolumeMajorant::Fitted(cells) => (MajorantSpec::Grid { cells, scale: 1.0 }, cells),
+    };
+    let mut file = base.clone();
+    file.name = format!("A ray through a density grid ({})", majorant.name());
+    file.length = clipped.length;
+    file.extinction = vec![extinction];
+    file.albedo = match &base.albedo {
+        AlbedoSpec::Constant(value) => AlbedoSpec::Constant(*value),
+        AlbedoSpec::PerComponent(values) => {
+            AlbedoSpec::Constant(values.first().copied().unwrap_or(1.0))
+        }
+        AlbedoSpec::PerComponentRgb(_) => AlbedoSpec::Constant(1.0),
+    };
+    file.majorant = majorant_spec;
+    file.control = Default::default();
+    // A light placed for another ray would be anywhere here.
+    file.light = None;
+    Scene::new(file.clone()).map_err(|error| GridError::Ray {
+        reason: format!("makes a scene that does not check: {error}"),
+    })?;
+    Ok(VolumeRay {
+        file,
+        t_entry: clipped.t_entry,
+        cells_crossed,
+    })
+}
+
+/// Whether `path` names a volume file by its extension (`.vol`).
+pub fn is_volume_path(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|extension| extension.eq_ignore_ascii_case("vol"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::services::scene::Preset;
+
+    fn small_grid(channels: usize) -> DensityGrid {
+        let [nx, ny, nz] = [4, 3, 5];
+        let data = (0..nx * ny * nz * channels)
+            .map(|i| 0.1 + ((i * 37) % 17) as f32 * 0.2)
+            .collect();
+        DensityGrid::new(
+            [nx, ny, nz],
+            channels,
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(2.0, 1.5, 2.5),
+            data,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_written_vol_reads_back_the_same_grid() {
+        for channels in [1, 3] {
+            let grid = small_grid(channels);
+            let bytes = vol_bytes(&grid);
+            assert_eq!(bytes.len(), VOL_HEADER_BYTES + 4 * 60 * channels);
+            assert_eq!(parse_vol(&bytes, DEFAULT_MAX_GRID_BYTES).unwrap(), grid);
+        }
+    }
+
+    #[test]
+    fn bad_files_get_one_clear_error_each() {
+        let good = vol_bytes(&small_grid(1));
+        let error = |bytes: &[u8]| {
+            parse_vol(bytes, DEFAULT_MAX_GRID_BYTES)
+                .unwrap_err()
+                .to_string()
+        };
+        let mut magic = good.clone();
+        magic[0] = b'X';
+        assert!(
+            error(&magic).contains("not a Mitsuba .vol"),
+            "{}",
+            error(&magic)
+        );
+        let mut version = good.clone();
+        version[3] = 2;
+        assert!(error(&version).contains("version 2"));
+        let mut encoding = good.clone();
+        encoding[4] = 3;
+        assert!(error(&encoding).contains("uint8"), "{}", error(&encoding));
+        assert!(error(&good[..good.len() - 4]).contains("truncated"));
+        assert!(error(&good[..20]).contains("truncated"));
+        let mut trailing = good.clone();
+        trailing.push(0);
+        assert!(error(&trailing).contains("after"));
+        let mut negative = good.clone();
+        negative[8..12].copy_from_slice(&(-4_i32).to_le_bytes());
+        assert!(error(&negative).contains("xres = -4"));
+        let mut huge = good.clone();
+        for at in [8, 12, 16] {
+            huge[at..at + 4].copy_from_slice(&i32::MAX.to_le_bytes());
+        }
+        assert!(error(&huge).contains("more than"), "{}", error(&huge));
+        let mut empty = good.clone();
+        empty[12..16].copy_from_slice(&0_i32.to_le_bytes());
+        assert!(error(&empty).contains("empty"));
+        let mut nan = good.clone();
+        nan[VOL_HEADER_BYTES + 8..VOL_HEADER_BYTES + 12].copy_from_slice(&f32::NAN.to_le_bytes());
+        assert!(error(&nan).contains("voxel (2, 0, 0)"), "{}", error(&nan));
+        let mut negative_density = good.clone();
+        negative_density[VOL_HEADER_BYTES..VOL_HEADER_BYTES + 4]
+            .copy_from_slice(&(-1.0_f32).to_le_bytes());
+        assert!(error(&negative_density).contains("negative"));
+        let mut inverted = good.clone();
+        inverted[36..40].copy_from_slice(&(-1.0_f32).to_le_bytes());
+        assert!(error(&inverted).contains("inverted"));
+        let limited = parse_vol(&good, 100).unwrap_err().to_string();
+        assert!(limited.contains("--max-grid-mb"), "{limited}");
+        assert!(error(b"").contains("not a Mitsuba") || error(b"").contains("truncated"));
+    }
+
+    #[test]
+    fn the_scene_of_a_ray_has_the_grid_exact_optical_depth() {
+        let base = Preset::default_file().unwrap();
+        let grid = small_grid(1);
+        let ray = Ray::parse("-0.5,0.2,0.3:2.5,1.3,2.2").unwrap();
+        for majorant in [
+            VolumeMajorant::Global,
+            VolumeMajorant::Grid(4),
+            VolumeMajorant::Fitted(16),
+        ] {
+            let volume = scene_of_ray(&grid, &ray, 2.0, majorant, &base).unwrap();
+            let scene = Scene::new(volume.file.clone()).unwrap();
+            let medium = scene.media.channel(0);
+            let clipped = grid.clip(&ray).unwrap();
+            let profile = grid.ray_profile(&clipped, 0).unwrap();
+            assert!(
+                (medium.total_optical_depth() - 2.0 * profile.total_optical_depth()).abs()
+                    <= 1e-12 * medium.total_optical_depth()
+            );
+            let diagnostics = crate::media::majorant::MajorantDiagnostics::over(
+                scene.media.as_slice(),
+                &scene.majorant,
+            );
+            assert!(
+                diagnostics.bound.bounding && diagnostics.bound.guaranteed,
+                "{majorant:?}"
+            );
+        }
+        let chromatic =
+            scene_of_ray(&small_grid(3), &ray, 1.0, VolumeMajorant::Grid(2), &base).unwrap();
+        assert!(chromatic.file.is_chromatic());
+        assert!(Scene::new(chromatic.file).unwrap().is_chromatic());
+    }
+}
