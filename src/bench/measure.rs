@@ -124,6 +124,8 @@ pub struct BenchReport {
     pub targets: Vec<Target>,
     /// Peak resident memory of this process (Linux `VmHWM`), in bytes.
     pub peak_rss_bytes: Option<u64>,
+    /// The volume figures (absent when a filter left them out).
+    pub volume: Option<super::volume::VolumeFigures>,
 }
 
 /// The CPU time this thread has run, from [`cpu_time::ThreadTime`]
@@ -404,7 +406,14 @@ pub fn run_bench(
         }
         None => None,
     };
-    let targets = targets(&figures, &limit_rates, scaling.as_ref());
+    let mut targets = targets(&figures, &limit_rates, scaling.as_ref());
+    let volume = filter
+        .is_none_or(|text| "volume".contains(text))
+        .then(super::volume::volume_figures)
+        .flatten();
+    if let Some(volume) = &volume {
+        targets.extend(volume_targets(volume));
+    }
     Ok(BenchReport {
         seconds_per_figure,
         clock: clock_name().to_owned(),
@@ -414,6 +423,7 @@ pub fn run_bench(
         scaling,
         targets,
         peak_rss_bytes: peak_rss_bytes(),
+        volume,
     })
 }
 
@@ -527,6 +537,34 @@ fn targets(figures: &[Figure], limit_rates: &[f64], scaling: Option<&Scaling>) -
     targets
 }
 
+/// The volume targets beside their figures.
+fn volume_targets(figures: &super::volume::VolumeFigures) -> Vec<Target> {
+    vec![
+        Target {
+            what: "volume: load a 256³ float .vol grid (64 MiB), seconds".to_owned(),
+            target: "< 1".to_owned(),
+            measured: figures.load_seconds,
+            met: figures.load_seconds < 1.0,
+        },
+        Target {
+            what: "volume: the exact profile of one ray through the 256³ grid, milliseconds"
+                .to_owned(),
+            target: "< 1".to_owned(),
+            measured: figures.ray_profile_milliseconds,
+            met: figures.ray_profile_milliseconds < 1.0,
+        },
+        Target {
+            what: format!(
+                "volume: cost map of 256² rays under a 16³ majorant grid on {} thread(s), seconds",
+                figures.threads
+            ),
+            target: "< 1".to_owned(),
+            measured: figures.cost_map_seconds,
+            met: figures.cost_map_seconds < 1.0,
+        },
+    ]
+}
+
 /// The human-readable form of a bench report.
 pub fn report_text(report: &BenchReport) -> String {
     let mut text = String::new();
@@ -577,6 +615,9 @@ pub fn report_text(report: &BenchReport) -> String {
             scaling.speedup,
             scaling.identical
         ));
+    }
+    if let Some(volume) = &report.volume {
+        text.push_str(&super::volume::volume_text(volume));
     }
     if let Some(bytes) = report.peak_rss_bytes {
         text.push_str(&format!(

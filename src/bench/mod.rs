@@ -14,3 +14,7 @@ pub use scenarios::*;
 mod measure;
 #[cfg(not(target_arch = "wasm32"))]
 pub use measure::*;
+#[cfg(not(target_arch = "wasm32"))]
+mod volume;
+#[cfg(not(target_arch = "wasm32"))]
+pub use volume::*;

@@ -61,7 +61,7 @@ pub enum QuantityArg {
 /// Arguments of `nullscope check`.
 #[derive(Debug, clap::Args)]
 pub struct CheckArgs {
-    /// The scene file (.json, .ron or a .csv of `t,μ` rows).
+    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol) with `--ray`).
     pub scene: PathBuf,
     /// The samples: `distance,weight,event` rows, `walk,distance,weight_r,weight_g,weight_b,event`
     /// rows for a chromatic medium, or one `estimate` per row (the forms `nullscope run
@@ -85,6 +85,9 @@ pub struct CheckArgs {
     /// scene's majorant.
     #[arg(long, value_name = "SEGMENTS.csv")]
     pub majorant: Option<PathBuf>,
+    /// A ray through a density grid, when the scene is a volume file (.vol).
+    #[command(flatten)]
+    pub volume: VolumeArgs,
     /// Print exactly one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -93,7 +96,7 @@ pub struct CheckArgs {
 /// Arguments of `nullscope sweep`.
 #[derive(Debug, clap::Args)]
 pub struct SweepArgs {
-    /// The scene file (.json, .ron or a .csv of `t,μ` rows).
+    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol) with `--ray`).
     pub scene: PathBuf,
     /// The method (see `nullscope methods`).
     #[arg(long, short)]
@@ -105,6 +108,9 @@ pub struct SweepArgs {
     /// scene's majorant.
     #[arg(long, value_name = "SEGMENTS.csv")]
     pub majorant: Option<PathBuf>,
+    /// A ray through a density grid, when the scene is a volume file (.vol).
+    #[command(flatten)]
+    pub volume: VolumeArgs,
 
     /// The cost of crossing a majorant cell, in lookups (a renderer's DDA step).
     #[arg(long, default_value_t = 0.0)]
@@ -120,7 +126,7 @@ pub struct SweepArgs {
 /// Arguments of `nullscope compare`.
 #[derive(Debug, clap::Args)]
 pub struct CompareArgs {
-    /// The scene file (.json, .ron or a .csv of `t,μ` rows).
+    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol) with `--ray`).
     pub scene: PathBuf,
     /// Walks per method.
     #[arg(long, short = 'n', default_value_t = 100_000)]
@@ -129,6 +135,9 @@ pub struct CompareArgs {
     /// scene's majorant.
     #[arg(long, value_name = "SEGMENTS.csv")]
     pub majorant: Option<PathBuf>,
+    /// A ray through a density grid, when the scene is a volume file (.vol).
+    #[command(flatten)]
+    pub volume: VolumeArgs,
 
     /// Seed; walk i of every method draws from a generator seeded by (seed, i), as `nullscope
     /// run` does, so that each row is that method's `nullscope run`.
@@ -140,6 +149,43 @@ pub struct CompareArgs {
     /// Print exactly one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A ray through a density grid: the scene, when it is a volume file (`.vol`), is the grid's
+/// density along the ray, exactly (cubic between voxel-centre planes).
+#[derive(Debug, Default, clap::Args)]
+pub struct VolumeArgs {
+    /// The ray through the grid, in the grid's world space: from the first point to the second,
+    /// clipped to the grid's box (`--ray X0,Y0,Z0:X1,Y1,Z1`).
+    #[arg(long, value_name = "X0,Y0,Z0:X1,Y1,Z1", allow_hyphen_values = true)]
+    pub ray: Option<String>,
+    /// The majorant along the ray, as renderers build it: `grid` (pbrt-v4's majorant grid of
+    /// N³ cells, walked by a DDA), `global` (the grid's largest value, as Mitsuba 3 uses) or
+    /// `fitted` (nullscope's own cells along the ray).
+    #[arg(long, value_enum, default_value_t = VolumeMajorantArg::Grid)]
+    pub volume_majorant: VolumeMajorantArg,
+    /// Cells per axis of the majorant grid (`--volume-majorant grid`), or cells along the ray
+    /// (`fitted`).
+    #[arg(long, value_name = "N", default_value_t = 16)]
+    pub majorant_grid: usize,
+    /// A factor on the grid's density (a renderer's `scale`).
+    #[arg(long, value_name = "S", default_value_t = 1.0)]
+    pub density_scale: f64,
+    /// The most memory the grid's values may take, in MiB.
+    #[arg(long, value_name = "MIB", default_value_t = 4096)]
+    pub max_grid_mb: u64,
+}
+
+/// What `--volume-majorant` names.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum VolumeMajorantArg {
+    /// pbrt-v4's majorant grid of N³ cells over the box, walked by a 3D DDA.
+    #[default]
+    Grid,
+    /// The grid's largest value along the whole ray (Mitsuba 3).
+    Global,
+    /// nullscope's grid of N equal cells along the ray, fitted to the density.
+    Fitted,
 }
 
 /// Arguments of `nullscope link`.
@@ -182,6 +228,9 @@ pub struct OpenArgs {
     /// scene's majorant.
     #[arg(long, value_name = "SEGMENTS.csv")]
     pub majorant: Option<PathBuf>,
+    /// A ray through a density grid, when the scene is a volume file (.vol).
+    #[command(flatten)]
+    pub volume: VolumeArgs,
     /// Write the plot and the histogram as a PNG after `--after` seconds, then close: a figure
     /// for slides from a script.
     #[arg(long, value_name = "OUT.png")]
@@ -300,7 +349,7 @@ pub struct BenchArgs {
 /// Arguments of `nullscope run`.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
-    /// The scene file (.json or .ron).
+    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol) with `--ray`).
     pub scene: PathBuf,
     /// The method (see `nullscope methods`).
     #[arg(long, short)]
@@ -336,6 +385,9 @@ pub struct RunArgs {
     /// scene's majorant.
     #[arg(long, value_name = "SEGMENTS.csv")]
     pub majorant: Option<PathBuf>,
+    /// A ray through a density grid, when the scene is a volume file (.vol).
+    #[command(flatten)]
+    pub volume: VolumeArgs,
 }
 
 /// The command line, with a flag for every method's every setting on `nullscope run`.

@@ -14,12 +14,13 @@ use nullscope_core::stats::{RunControl, Sample, SampleSink};
 
 use super::args::{
     BenchArgs, CheckArgs, CompareArgs, LessonArgs, LinkArgs, MAX_THREADS, OpenArgs, QuantityArg,
-    RunArgs, SweepArgs, method_arg,
+    RunArgs, SweepArgs, VolumeArgs, VolumeMajorantArg, method_arg,
 };
 use super::error::{CliError, EXIT_CHECK_FAILED, EXIT_INTERRUPTED};
 use super::progress::{Progress, interrupt_flag};
 use super::text::{
-    GradeRow, check_text, compare_text, grade_text, report_text, sweep_text, trace_text,
+    GradeRow, check_text, compare_text, grade_text, majorants_text, report_text, sweep_text,
+    trace_text,
 };
 
 /// `nullscope` with no command: the app on the restored state.
@@ -35,7 +36,7 @@ pub fn link(args: &LinkArgs) -> Result<(), CliError> {
         Some(preset) => preset
             .file()
             .map_err(|error| anyhow::anyhow!("{}: {error}", args.scene)),
-        None => load_with_majorant(path, None),
+        None => load_with_majorant(path, None, &VolumeArgs::default()),
     }
     .map_err(CliError::bad_input)?;
     Scene::new(file.clone())
@@ -94,8 +95,8 @@ pub fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
     let scene = if Preset::find(&args.scene).is_some() && !path.exists() {
         crate::app::StartScene::Preset(args.scene.clone())
     } else {
-        let file =
-            load_with_majorant(path, args.majorant.as_deref()).map_err(CliError::bad_input)?;
+        let file = load_with_majorant(path, args.majorant.as_deref(), &args.volume)
+            .map_err(CliError::bad_input)?;
         Scene::new(file.clone())
             .map_err(|error| CliError::bad_input(anyhow::anyhow!("{}: {error}", path.display())))?;
         crate::app::StartScene::File {
@@ -182,10 +183,48 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// A scene file (JSON or RON), or a CSV of `t,μ` rows on the default scene's other settings.
-fn load_scene_or_csv(path: &std::path::Path) -> anyhow::Result<SceneFile> {
+/// A scene file (JSON or RON), a CSV of `t,μ` rows on the default scene's other settings, or
+/// a ray through a density grid (`.vol` with `--ray`).
+fn load_scene_or_csv(path: &std::path::Path, volume: &VolumeArgs) -> anyhow::Result<SceneFile> {
     let base = Preset::default_file()?;
+    if nullscope_core::volume::is_volume_path(path) {
+        return load_volume_ray(path, volume, &base);
+    }
+    if volume.ray.is_some() {
+        anyhow::bail!(
+            "--ray: {} is not a density grid; --ray takes a ray through a volume file (.vol)",
+            path.display()
+        );
+    }
     Ok(nullscope_core::csv::load_scene_or_csv(path, &base)?)
+}
+
+/// The scene along `--ray` through the grid of a volume file.
+fn load_volume_ray(
+    path: &std::path::Path,
+    volume: &VolumeArgs,
+    base: &SceneFile,
+) -> anyhow::Result<SceneFile> {
+    use nullscope_core::volume::VolumeMajorant;
+    let Some(ray_text) = &volume.ray else {
+        anyhow::bail!(
+            "{}: a density grid needs a ray through it: --ray X0,Y0,Z0:X1,Y1,Z1 (in the grid's \
+             world space)",
+            path.display()
+        );
+    };
+    let ray = nullscope_core::grid::Ray::parse(ray_text).context("--ray")?;
+    let max_bytes = volume.max_grid_mb.saturating_mul(1 << 20);
+    let grid = nullscope_core::volume::load_vol(path, max_bytes)?;
+    let majorant = match volume.volume_majorant {
+        VolumeMajorantArg::Grid => VolumeMajorant::Grid(volume.majorant_grid),
+        VolumeMajorantArg::Global => VolumeMajorant::Global,
+        VolumeMajorantArg::Fitted => VolumeMajorant::Fitted(volume.majorant_grid),
+    };
+    let ray =
+        nullscope_core::volume::scene_of_ray(&grid, &ray, volume.density_scale, majorant, base)
+            .with_context(|| format!("{}", path.display()))?;
+    Ok(ray.file)
 }
 
 /// [`load_scene_or_csv`], with a renderer's majorant segments in place of the scene's majorant
@@ -193,8 +232,9 @@ fn load_scene_or_csv(path: &std::path::Path) -> anyhow::Result<SceneFile> {
 fn load_with_majorant(
     path: &std::path::Path,
     majorant: Option<&std::path::Path>,
+    volume: &VolumeArgs,
 ) -> anyhow::Result<SceneFile> {
-    let mut file = load_scene_or_csv(path)?;
+    let mut file = load_scene_or_csv(path, volume)?;
     if let Some(segments_path) = majorant {
         let text = std::fs::read_to_string(segments_path)
             .with_context(|| format!("--majorant: {}", segments_path.display()))?;
@@ -208,7 +248,7 @@ fn load_with_majorant(
 /// `nullscope run`.
 pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let scene_path = args.scene.display().to_string();
-    let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
+    let scene = load_with_majorant(&args.scene, args.majorant.as_deref(), &args.volume)
         .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
         .map_err(CliError::bad_input)?;
     let method = method_arg(&args.method)?;
@@ -341,7 +381,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
 /// `nullscope compare`.
 pub fn compare(args: &CompareArgs) -> Result<(), CliError> {
     let scene_path = args.scene.display().to_string();
-    let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
+    let scene = load_with_majorant(&args.scene, args.majorant.as_deref(), &args.volume)
         .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error:#}")))?;
     if args.walks == 0 {
@@ -366,13 +406,25 @@ pub fn compare(args: &CompareArgs) -> Result<(), CliError> {
                 eprintln!("{}: done", row.method);
             }
         });
+    let majorants = if nullscope_core::volume::is_volume_path(&args.scene) {
+        Some(volume_majorants(&args.scene, &args.volume).map_err(CliError::bad_input)?)
+    } else {
+        None
+    };
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string(&comparison).context("formatting the comparison")?
-        );
+        let mut value = serde_json::to_value(&comparison).context("formatting the comparison")?;
+        if let (Some(rows), Some(object)) = (&majorants, value.as_object_mut()) {
+            object.insert(
+                "majorants".to_owned(),
+                serde_json::to_value(rows).context("formatting the majorants")?,
+            );
+        }
+        println!("{value}");
     } else {
         print!("{}", compare_text(&comparison));
+        if let Some(rows) = &majorants {
+            print!("{}", majorants_text(rows));
+        }
     }
     if comparison.interrupted {
         return Err(CliError {
@@ -383,10 +435,38 @@ pub fn compare(args: &CompareArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The majorants renderers build along `--ray` through the grid of `path`, side by side: the
+/// global maximum, the majorant grid at `--majorant-grid` and at four times as many cells per
+/// axis, and the ray's own fitted cells.
+fn volume_majorants(
+    path: &std::path::Path,
+    volume: &VolumeArgs,
+) -> anyhow::Result<Vec<nullscope_core::volume::MajorantRow>> {
+    use nullscope_core::volume::VolumeMajorant;
+    let ray_text = volume.ray.as_deref().unwrap_or_default();
+    let ray = nullscope_core::grid::Ray::parse(ray_text).context("--ray")?;
+    let grid = nullscope_core::volume::load_vol(path, volume.max_grid_mb.saturating_mul(1 << 20))?;
+    let cells = volume.majorant_grid.max(1);
+    let finer = (cells * 4).min(nullscope_core::grid::MAX_MAJORANT_RESOLUTION);
+    let mut structures = vec![VolumeMajorant::Global, VolumeMajorant::Grid(cells)];
+    if finer > cells {
+        structures.push(VolumeMajorant::Grid(finer));
+    }
+    structures.push(VolumeMajorant::Fitted(32));
+    let base = Preset::default_file()?;
+    Ok(nullscope_core::volume::compare_majorants(
+        &grid,
+        &ray,
+        volume.density_scale,
+        &structures,
+        &base,
+    )?)
+}
+
 /// `nullscope sweep`.
 pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
     let scene_path = args.scene.display().to_string();
-    let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
+    let scene = load_with_majorant(&args.scene, args.majorant.as_deref(), &args.volume)
         .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error:#}")))?;
     let method = method_arg(&args.method)?;
@@ -434,7 +514,7 @@ pub fn check(args: &CheckArgs) -> Result<(), CliError> {
         CheckOptions, Quantity, Samples, Trace, Verdict, check_samples, check_trace,
     };
     let scene_path = args.scene.display().to_string();
-    let scene = load_with_majorant(&args.scene, args.majorant.as_deref())
+    let scene = load_with_majorant(&args.scene, args.majorant.as_deref(), &args.volume)
         .and_then(|file| Scene::new(file).map_err(anyhow::Error::from))
         .map_err(|error| CliError::bad_input(anyhow::anyhow!("{scene_path}: {error:#}")))?;
     let options = CheckOptions {

@@ -130,6 +130,42 @@ pub fn sweep_text(sweep: &nullscope_core::sweep::Sweep) -> String {
 
 /// The human-readable form of a comparison: one row per method, a bar of its efficiency
 /// relative to the baseline (one `#` per doubling above 1/16), and the methods left out.
+/// The majorant structures of a ray through a grid side by side (`nullscope compare` on a
+/// volume file): what each costs, from the closed forms.
+pub fn majorants_text(rows: &[nullscope_core::volume::MajorantRow]) -> String {
+    let mut text = String::from(
+        "\nMajorants along this ray, as renderers build them (closed forms, no walks; \
+         variance × lookups: lower is better)\n",
+    );
+    let methods: Vec<&str> = rows
+        .first()
+        .map(|row| row.methods.iter().map(|m| m.method).collect())
+        .unwrap_or_default();
+    text.push_str(&format!(
+        "{:<32} {:>9} {:>10} {:>6}",
+        "majorant", "∫μ̄", "efficiency", "cells"
+    ));
+    for method in &methods {
+        text.push_str(&format!(" {:>22}", format!("{method} var×lookups")));
+    }
+    text.push('\n');
+    for row in rows {
+        text.push_str(&format!(
+            "{:<32} {:>9.3} {:>10.3} {:>6}",
+            row.majorant, row.integral, row.efficiency, row.cells_crossed
+        ));
+        for method in &methods {
+            match row.methods.iter().find(|m| m.method == *method) {
+                Some(m) => text.push_str(&format!(" {:>22.4}", m.variance_times_cost)),
+                None => text.push_str(&format!(" {:>22}", "—")),
+            }
+        }
+        text.push('\n');
+    }
+    text
+}
+
+/// The comparison table of `nullscope compare`.
 pub fn compare_text(comparison: &nullscope_core::compare::Comparison) -> String {
     let mut text = format!(
         "{}: {} walks per method, seed {}\n",

@@ -1,11 +1,12 @@
 //! The command line, run as a user would run it.
 
 mod check;
+mod volume;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
-fn nullscope(args: &[&str]) -> Output {
+pub(crate) fn nullscope(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_nullscope"))
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -19,11 +20,11 @@ fn words(line: &str) -> Vec<&str> {
     line.split_whitespace().collect()
 }
 
-fn stdout(output: &Output) -> String {
+pub(crate) fn stdout(output: &Output) -> String {
     String::from_utf8_lossy(&output.stdout).into_owned()
 }
 
-fn stderr(output: &Output) -> String {
+pub(crate) fn stderr(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
 }
 
@@ -35,7 +36,7 @@ fn temp_file(name: &str, contents: &str) -> PathBuf {
     path
 }
 
-fn json_report(args: &[&str]) -> serde_json::Value {
+pub(crate) fn json_report(args: &[&str]) -> serde_json::Value {
     let output = nullscope(args);
     assert!(output.status.success(), "{}", stderr(&output));
     let text = stdout(&output);
@@ -48,7 +49,7 @@ fn json_report(args: &[&str]) -> serde_json::Value {
 }
 
 #[test]
-fn json_report_has_the_documented_keys() {
+pub(crate) fn json_report_has_the_documented_keys() {
     let report = json_report(&words(
         "run assets/scenes/step.json --method delta --walks 20000 --seed 3 --json",
     ));
@@ -268,7 +269,7 @@ fn ron_scenes_load_like_json() {
 }
 
 /// Bad input: exit status 2, and one line on stderr naming the file, the field and the problem.
-fn assert_bad_input(args: &[&str], expected: &[&str]) {
+pub(crate) fn assert_bad_input(args: &[&str], expected: &[&str]) {
     let output = nullscope(args);
     assert_eq!(
         output.status.code(),

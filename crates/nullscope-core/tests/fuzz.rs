@@ -597,3 +597,84 @@ fn a_walk_that_would_run_to_the_cap_every_time_is_refused_up_front() {
         start.elapsed()
     );
 }
+
+/// A small valid `.vol` file: 3×2×4 voxels of one channel over a box off the origin.
+fn small_vol() -> Vec<u8> {
+    use nullscope_core::grid::{DVec3, DensityGrid};
+    let data = (0..24).map(|i| 0.25 + (i % 5) as f32).collect();
+    let grid = DensityGrid::new(
+        [3, 2, 4],
+        1,
+        DVec3::new(-1.0, 0.0, 0.5),
+        DVec3::new(1.0, 1.0, 2.5),
+        data,
+    )
+    .expect("a valid grid");
+    nullscope_core::volume::vol_bytes(&grid)
+}
+
+/// A `.vol` file's bytes with a few of them changed, cut short or lengthened; or the header's
+/// sizes, encoding and box set to edge values.
+fn edited_vol() -> impl Strategy<Value = Vec<u8>> {
+    let good = small_vol();
+    let length = good.len();
+    prop_oneof![
+        prop::collection::vec((0..length, any::<u8>()), 1..6).prop_map({
+            let good = good.clone();
+            move |edits| {
+                let mut bytes = good.clone();
+                for (at, value) in edits {
+                    bytes[at] = value;
+                }
+                bytes
+            }
+        }),
+        (0..length + 8).prop_map({
+            let good = good.clone();
+            move |cut| {
+                let mut bytes = good.clone();
+                bytes.resize(cut, 0);
+                bytes
+            }
+        }),
+        (
+            prop::sample::select(vec![8usize, 12, 16, 20, 4]),
+            prop::sample::select(vec![0, -1, 1, 3, 65_536, i32::MAX, i32::MIN])
+        )
+            .prop_map(move |(at, value)| {
+                let mut bytes = good.clone();
+                bytes[at..at + 4].copy_from_slice(&value.to_le_bytes());
+                bytes
+            }),
+        prop::collection::vec(any::<u8>(), 0..80),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: cases(300),
+        rng_seed: RngSeed::Fixed(2026),
+        max_shrink_iters: 64,
+        ..ProptestConfig::default()
+    })]
+
+    /// The `.vol` reader ends every file in a grid or one line of error, within its memory bound,
+    /// and a grid it reads makes a ray's scene or a clear error.
+    #[test]
+    fn vol_files_end_in_a_grid_or_a_clear_error(bytes in edited_vol()) {
+        use nullscope_core::grid::Ray;
+        use nullscope_core::volume::{VolumeMajorant, parse_vol, scene_of_ray};
+        match parse_vol(&bytes, 1 << 20) {
+            Ok(grid) => {
+                let base = Preset::default_file().expect("the default scene");
+                let ray = Ray::parse("-2,0.3,0.7:2,0.6,2.2").expect("a ray");
+                for majorant in [VolumeMajorant::Global, VolumeMajorant::Grid(4)] {
+                    if let Err(error) = scene_of_ray(&grid, &ray, 1.0, majorant, &base) {
+                        assert_one_line(&error.to_string(), "a ray's scene")?;
+                    }
+                }
+            }
+            Err(error) => assert_one_line(&error.to_string(), "a .vol error")?,
+        }
+    }
+}

@@ -224,20 +224,7 @@ impl CubicProfile {
                 format!("the last piece ends at t = {expected_start}, not at L = {length}"),
             );
         }
-        let starts = pieces.iter().map(|piece| piece.t0).collect();
-        let mut tau_start = Vec::with_capacity(pieces.len() + 1);
-        let mut tau = 0.0;
-        for piece in &pieces {
-            tau_start.push(tau);
-            tau += piece.optical_depth().max(0.0);
-        }
-        tau_start.push(tau);
-        Ok(Self {
-            length,
-            pieces,
-            starts,
-            tau_start,
-        })
+        Ok(Self::indexed(length, pieces))
     }
 
     /// The sum of `linear` and of `cubics` (all on `[0, length]`), as one piecewise-cubic
@@ -270,6 +257,11 @@ impl CubicProfile {
                 coefficients,
             });
         }
+        Self::indexed(length, pieces)
+    }
+
+    /// The profile of checked `pieces`, with its starts and optical depths.
+    fn indexed(length: f64, pieces: Vec<CubicPiece>) -> Self {
         let starts = pieces.iter().map(|piece| piece.t0).collect();
         let mut tau_start = Vec::with_capacity(pieces.len() + 1);
         let mut tau = 0.0;

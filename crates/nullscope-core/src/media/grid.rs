@@ -11,7 +11,8 @@
 //! (Mitsuba 3) and pbrt-v4's majorant grid of `N³` cells, each the largest sample that its
 //! region's lookups can reach, walked by a 3D DDA ([`MajorantGrid::segments`]).
 
-use glam::{DVec3, IVec3};
+pub use glam::DVec3;
+use glam::IVec3;
 
 use crate::media::cubic::{CubicError, CubicPiece, CubicProfile};
 
@@ -325,6 +326,51 @@ impl DensityGrid {
         lerp(plane(z), plane(z + 1), fz)
     }
 
+    /// `∫μ` of `channel` along the whole box on the line parallel to `axis` through world point
+    /// `p` (its coordinate along `axis` is ignored): the lookup there is piecewise linear, through
+    /// the bilinear values at the voxel centres, so its integral is the trapezoid rule over them,
+    /// with the clamped half voxels at both ends. The same as [`DensityGrid::ray_profile`]'s
+    /// optical depth for that ray, in `O(res)` reads.
+    pub fn depth_along_axis(&self, p: DVec3, axis: usize, channel: usize) -> f64 {
+        let g = self.grid_coordinates(p);
+        let mut corner = [0i64; 3];
+        let mut fraction = [0.0; 3];
+        for other in (0..3).filter(|&other| other != axis) {
+            let top = (self.resolution[other] - 1) as f64;
+            let clamped = g[other].clamp(0.0, top);
+            let floor = clamped.floor().min((top - 1.0).max(0.0));
+            corner[other] = floor as i64;
+            fraction[other] = clamped - floor;
+        }
+        let [a, b] = match axis {
+            0 => [1, 2],
+            1 => [0, 2],
+            _ => [0, 1],
+        };
+        let bilinear = |k: i64| {
+            let at = |da: i64, db: i64| {
+                let mut index = corner;
+                index[a] += da;
+                index[b] += db;
+                index[axis] = k;
+                self.sample(index[0], index[1], index[2], channel)
+            };
+            let (fa, fb) = (fraction[a], fraction[b]);
+            let low = at(0, 0) + (at(1, 0) - at(0, 0)) * fa;
+            let high = at(0, 1) + (at(1, 1) - at(0, 1)) * fa;
+            low + (high - low) * fb
+        };
+        let n = self.resolution[axis] as i64;
+        let mut sum = 0.0;
+        for k in 0..n {
+            // Each centre carries one voxel of length: half toward each neighbour, and the ends'
+            // clamped half voxels outside the first and last centres.
+            sum += bilinear(k);
+        }
+        let voxel = (self.max[axis] - self.min[axis]) / n as f64;
+        sum * voxel
+    }
+
     /// The largest value of `channel` over the whole grid (or of every channel, with `None`).
     pub fn max_value(&self, channel: Option<usize>) -> f64 {
         let channels = self.channels;
@@ -341,7 +387,7 @@ impl DensityGrid {
     pub fn clip(&self, ray: &Ray) -> Result<ClippedRay, GridError> {
         let span = ray.to - ray.from;
         let full = span.length();
-        if !(full > 0.0) || !full.is_finite() {
+        if full.is_nan() || full <= 0.0 || full.is_infinite() {
             return Err(GridError::Ray {
                 reason: format!(
                     "{}: its two points are the same, so it has no direction",
@@ -367,7 +413,7 @@ impl DensityGrid {
             t_min = t_min.max(a);
             t_max = t_max.min(b);
         }
-        if !(t_max > t_min) {
+        if t_max.is_nan() || t_min.is_nan() || t_max <= t_min {
             return Err(GridError::Ray {
                 reason: format!(
                     "{} misses the grid's box {:?} to {:?} (or only touches it)",
@@ -724,6 +770,30 @@ mod tests {
     }
 
     #[test]
+    fn the_depth_along_an_axis_is_the_profile_depth_of_that_ray() {
+        for resolution in [[5, 4, 6], [1, 3, 2], [4, 1, 1]] {
+            let grid = grid(resolution);
+            for (axis, p) in [
+                (0, DVec3::new(0.0, 0.37, 2.61)),
+                (1, DVec3::new(-0.93, 0.0, 2.02)),
+                (2, DVec3::new(0.41, 2.95, 0.0)),
+            ] {
+                let mut from = p;
+                let mut to = p;
+                from[axis] = grid.min()[axis] - 1.0;
+                to[axis] = grid.max()[axis] + 1.0;
+                let clipped = grid.clip(&Ray { from, to }).unwrap();
+                let exact = grid.ray_profile(&clipped, 0).unwrap().total_optical_depth();
+                let fast = grid.depth_along_axis(p, axis, 0);
+                assert!(
+                    (exact - fast).abs() <= 1e-12 * exact,
+                    "{resolution:?} axis {axis}: {fast} against {exact}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn rays_that_miss_or_have_no_length_are_named() {
         let grid = grid([2, 2, 2]);
         let miss = grid.clip(&Ray::parse("5,5,5:6,6,6").unwrap()).unwrap_err();
@@ -773,31 +843,59 @@ mod tests {
 
     /// `∫ f` on `[a, b]` by adaptive Simpson, knowing nothing of where `f` has kinks.
     fn adaptive_simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tolerance: f64) -> f64 {
-        fn step(
-            f: &dyn Fn(f64) -> f64,
+        /// One interval `[a, b]` with `f` at its ends and middle, and its Simpson estimate.
+        struct Interval {
             a: f64,
             b: f64,
-            fa: f64,
-            fm: f64,
-            fb: f64,
+            values: [f64; 3],
             whole: f64,
-            tolerance: f64,
-            depth: u32,
-        ) -> f64 {
+        }
+        fn step(f: &dyn Fn(f64) -> f64, interval: Interval, tolerance: f64, depth: u32) -> f64 {
+            let Interval {
+                a,
+                b,
+                values,
+                whole,
+            } = interval;
+            let [fa, fm, fb] = values;
             let m = 0.5 * (a + b);
-            let (lm, rm) = (0.5 * (a + m), 0.5 * (m + b));
-            let (flm, frm) = (f(lm), f(rm));
+            let (flm, frm) = (f(0.5 * (a + m)), f(0.5 * (m + b)));
             let left = (m - a) / 6.0 * (fa + 4.0 * flm + fm);
             let right = (b - m) / 6.0 * (fm + 4.0 * frm + fb);
             if depth == 0 || (left + right - whole).abs() <= 15.0 * tolerance {
                 return left + right + (left + right - whole) / 15.0;
             }
-            step(f, a, m, fa, flm, fm, left, 0.5 * tolerance, depth - 1)
-                + step(f, m, b, fm, frm, fb, right, 0.5 * tolerance, depth - 1)
+            let half = |a, b, values, whole| Interval {
+                a,
+                b,
+                values,
+                whole,
+            };
+            step(
+                f,
+                half(a, m, [fa, flm, fm], left),
+                0.5 * tolerance,
+                depth - 1,
+            ) + step(
+                f,
+                half(m, b, [fm, frm, fb], right),
+                0.5 * tolerance,
+                depth - 1,
+            )
         }
-        let (fa, fm, fb) = (f(a), f(0.5 * (a + b)), f(b));
-        let whole = (b - a) / 6.0 * (fa + 4.0 * fm + fb);
-        step(f, a, b, fa, fm, fb, whole, tolerance, 60)
+        let values = [f(a), f(0.5 * (a + b)), f(b)];
+        let whole = (b - a) / 6.0 * (values[0] + 4.0 * values[1] + values[2]);
+        step(
+            f,
+            Interval {
+                a,
+                b,
+                values,
+                whole,
+            },
+            tolerance,
+            60,
+        )
     }
 
     #[test]

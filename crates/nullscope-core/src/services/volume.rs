@@ -390,6 +390,322 @@ pub fn scene_of_ray(
     })
 }
 
+/// One majorant structure on a ray through a grid, by the closed forms: what it costs the
+/// trackers that walk under it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct MajorantRow {
+    /// The structure ([`VolumeMajorant::name`]).
+    pub majorant: String,
+    /// `∫μ̄` along the ray: the expected tentative collisions of a walk that crosses it all.
+    pub integral: f64,
+    /// `∫μt / ∫μ̄`: the share of tentative collisions that are real.
+    pub efficiency: f64,
+    /// Cells of the structure the ray crosses (DDA steps of a walk that crosses it all).
+    pub cells_crossed: usize,
+    /// The estimators under it: variance, lookups and their product, from the closed forms.
+    pub methods: Vec<MajorantMethod>,
+}
+
+/// One estimator's closed-form variance and cost under one majorant structure.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct MajorantMethod {
+    /// The method's name.
+    pub method: &'static str,
+    /// The variance of one walk's estimate of `T(L)`.
+    pub variance: f64,
+    /// Expected lookups of `μt` per walk.
+    pub lookups: f64,
+    /// `variance × lookups`: lower is better.
+    pub variance_times_cost: f64,
+}
+
+/// The estimators [`compare_majorants`] weighs: delta tracking's escape indicator, ratio
+/// tracking and residual ratio tracking.
+pub const MAJORANT_METHODS: [crate::walk::methods::Method; 3] = [
+    crate::walk::methods::Method::Delta,
+    crate::walk::methods::Method::Ratio,
+    crate::walk::methods::Method::ResidualRatio,
+];
+
+/// The majorants `structures` side by side on `ray` through `grid` (density times `scale`):
+/// their `∫μ̄`, efficiency and cells crossed, and what [`MAJORANT_METHODS`] cost under each, from
+/// the closed forms (no walks). A chromatic grid is weighed on its densest channel's figures
+/// alone where a closed form is grey only: such methods are left out.
+pub fn compare_majorants(
+    grid: &DensityGrid,
+    ray: &Ray,
+    scale: f64,
+    structures: &[VolumeMajorant],
+    base: &SceneFile,
+) -> Result<Vec<MajorantRow>, GridError> {
+    use crate::walk::exact::References;
+    use crate::walk::methods::RunOptions;
+    let mut rows = Vec::with_capacity(structures.len());
+    for &structure in structures {
+        let volume = scene_of_ray(grid, ray, scale, structure, base)?;
+        let scene = Scene::new(volume.file).map_err(|error| GridError::Ray {
+            reason: error.to_string(),
+        })?;
+        let diagnostics = crate::media::majorant::MajorantDiagnostics::over(
+            scene.media.as_slice(),
+            &scene.majorant,
+        );
+        let options = RunOptions {
+            allow_bias: true,
+            ..RunOptions::default()
+        };
+        let mut methods = Vec::new();
+        if let Ok(setup) = scene.setup(&options) {
+            let setup = std::sync::Arc::new(setup);
+            let references = References::new(&setup);
+            for method in MAJORANT_METHODS {
+                let Ok(prepared) = method.prepare(&setup) else {
+                    continue;
+                };
+                let expected = prepared.expected(&references);
+                if let (Some(variance), Some(lookups)) = (expected.variance, expected.lookups) {
+                    methods.push(MajorantMethod {
+                        method: method.name(),
+                        variance,
+                        lookups,
+                        variance_times_cost: variance * lookups,
+                    });
+                }
+            }
+        }
+        rows.push(MajorantRow {
+            majorant: structure.name(),
+            integral: diagnostics.integral,
+            efficiency: diagnostics.efficiency,
+            cells_crossed: volume.cells_crossed,
+            methods,
+        });
+    }
+    Ok(rows)
+}
+
+/// An axis of the grid's world space.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Axis {
+    /// x.
+    X,
+    /// y.
+    Y,
+    /// z (the default view looks down it).
+    #[default]
+    Z,
+}
+
+impl Axis {
+    /// Its index: 0, 1 or 2.
+    pub fn index(self) -> usize {
+        match self {
+            Self::X => 0,
+            Self::Y => 1,
+            Self::Z => 2,
+        }
+    }
+
+    /// The two other axes, in order: the projection's horizontal and vertical.
+    pub fn others(self) -> [usize; 2] {
+        match self {
+            Self::X => [1, 2],
+            Self::Y => [0, 2],
+            Self::Z => [0, 1],
+        }
+    }
+
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        ["x", "y", "z"][self.index()]
+    }
+}
+
+/// How a projection folds the voxels along its axis.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fold {
+    /// The largest value along the axis.
+    #[default]
+    Max,
+    /// The sum of values times the voxel's length: the optical depth through voxel centres.
+    Sum,
+}
+
+/// The grid seen along one axis: one value per voxel column, the horizontal axis the first of
+/// [`Axis::others`], row 0 at its least coordinate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Projection {
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// `values[row·width + column]`.
+    pub values: Vec<f32>,
+    /// The largest value.
+    pub max: f32,
+}
+
+/// The grid seen along `axis`, each column folded by `fold`, over every channel's largest.
+pub fn projection(grid: &DensityGrid, axis: Axis, fold: Fold) -> Projection {
+    let resolution = grid.resolution();
+    let [u, v] = axis.others();
+    let (width, height, depth) = (resolution[u], resolution[v], resolution[axis.index()]);
+    let voxel = (grid.max()[axis.index()] - grid.min()[axis.index()]) / depth as f64;
+    let mut values = vec![0.0_f32; width * height];
+    for row in 0..height {
+        for column in 0..width {
+            let mut folded = 0.0_f64;
+            for k in 0..depth {
+                let mut index = [0i64; 3];
+                index[u] = column as i64;
+                index[v] = row as i64;
+                index[axis.index()] = k as i64;
+                let value = (0..grid.channels())
+                    .map(|c| grid.sample(index[0], index[1], index[2], c))
+                    .fold(0.0, f64::max);
+                folded = match fold {
+                    Fold::Max => folded.max(value),
+                    Fold::Sum => folded + value * voxel,
+                };
+            }
+            values[row * width + column] = folded as f32;
+        }
+    }
+    let max = values.iter().copied().fold(0.0, f32::max);
+    Projection {
+        width,
+        height,
+        values,
+        max,
+    }
+}
+
+/// The efficiency `∫μt / ∫μ̄` of one majorant structure for rays along an axis, one per pixel
+/// of the projection.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CostMap {
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// `efficiency[row·width + column]`; NaN where `∫μ̄ = 0` (nothing to walk).
+    pub efficiency: Vec<f32>,
+    /// `∫μt / ∫μ̄` over all the rays together: the share of all tentative collisions that are
+    /// real.
+    pub overall: f64,
+}
+
+/// The cost map of `structure` over `width × height` rays along `axis` through `grid` (each
+/// through its pixel's centre, the densest channel's density), on every core. `done` counts
+/// the rows finished, for a progress bar; `stop`, once set, ends it early with `None`.
+pub fn cost_map(
+    grid: &DensityGrid,
+    axis: Axis,
+    structure: VolumeMajorant,
+    size: [usize; 2],
+    done: &std::sync::atomic::AtomicUsize,
+    stop: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<Option<CostMap>, GridError> {
+    use rayon::prelude::*;
+    use std::sync::atomic::Ordering;
+    let [width, height] = size;
+    if width == 0 || height == 0 || width > 4096 || height > 4096 {
+        return Err(GridError::Ray {
+            reason: format!("cost map of {width}×{height} pixels: give 1 to 4096 each way"),
+        });
+    }
+    let majorant_grid = match structure {
+        VolumeMajorant::Grid(n) => Some(MajorantGrid::new(grid, n, None)?),
+        _ => None,
+    };
+    let global = grid.max_value(None);
+    let [u, v] = axis.others();
+    let a = axis.index();
+    let (min, max) = (grid.min(), grid.max());
+    let channel = densest_channel(grid);
+    let rows: Option<Vec<(Vec<f32>, f64, f64)>> = (0..height)
+        .into_par_iter()
+        .map(|row| {
+            if stop.is_some_and(|stop| stop.load(Ordering::Relaxed)) {
+                return None;
+            }
+            let mut efficiency = Vec::with_capacity(width);
+            let (mut real, mut tentative) = (0.0, 0.0);
+            for column in 0..width {
+                let mut entry = DVec3::ZERO;
+                entry[u] = min[u] + (max[u] - min[u]) * (column as f64 + 0.5) / width as f64;
+                entry[v] = min[v] + (max[v] - min[v]) * (row as f64 + 0.5) / height as f64;
+                entry[a] = min[a];
+                let mut direction = DVec3::ZERO;
+                direction[a] = 1.0;
+                let clipped = crate::media::grid::ClippedRay {
+                    entry,
+                    direction,
+                    t_entry: 0.0,
+                    length: max[a] - min[a],
+                };
+                let depth = grid.depth_along_axis(entry, a, channel);
+                let bound = match (structure, &majorant_grid) {
+                    (VolumeMajorant::Grid(_), Some(cells)) => cells
+                        .segments(&clipped)
+                        .iter()
+                        .map(|cell| cell.sigma_maj * (cell.t_max - cell.t_min))
+                        .sum(),
+                    (VolumeMajorant::Fitted(cells), _) => {
+                        let Ok(profile) = grid.ray_profile(&clipped, channel) else {
+                            efficiency.push(f32::NAN);
+                            continue;
+                        };
+                        let step = clipped.length / cells.max(1) as f64;
+                        (0..cells.max(1))
+                            .map(|k| {
+                                let t0 = step * k as f64;
+                                profile.max_on(t0, t0 + step) * step
+                            })
+                            .sum()
+                    }
+                    _ => global * clipped.length,
+                };
+                real += depth;
+                tentative += bound;
+                efficiency.push(if bound > 0.0 {
+                    (depth / bound) as f32
+                } else {
+                    f32::NAN
+                });
+            }
+            done.fetch_add(1, Ordering::Relaxed);
+            Some((efficiency, real, tentative))
+        })
+        .collect();
+    let Some(rows) = rows else {
+        return Ok(None);
+    };
+    let (real, tentative) = rows
+        .iter()
+        .fold((0.0, 0.0), |(r, t), row| (r + row.1, t + row.2));
+    Ok(Some(CostMap {
+        width,
+        height,
+        efficiency: rows.into_iter().flat_map(|row| row.0).collect(),
+        overall: if tentative > 0.0 {
+            real / tentative
+        } else {
+            f64::NAN
+        },
+    }))
+}
+
+/// The channel with the largest value (0 for a grey grid): the one a shared majorant bounds
+/// most tightly.
+fn densest_channel(grid: &DensityGrid) -> usize {
+    (0..grid.channels())
+        .max_by(|&a, &b| grid.max_value(Some(a)).total_cmp(&grid.max_value(Some(b))))
+        .unwrap_or(0)
+}
+
 /// Whether `path` names a volume file by its extension (`.vol`).
 pub fn is_volume_path(path: &Path) -> bool {
     path.extension()
@@ -510,5 +826,78 @@ mod tests {
             scene_of_ray(&small_grid(3), &ray, 1.0, VolumeMajorant::Grid(2), &base).unwrap();
         assert!(chromatic.file.is_chromatic());
         assert!(Scene::new(chromatic.file).unwrap().is_chromatic());
+    }
+
+    #[test]
+    fn the_cost_map_ranks_the_structures_and_stops_when_asked() {
+        use std::sync::atomic::{AtomicBool, AtomicUsize};
+        let grid = small_grid(1);
+        let done = AtomicUsize::new(0);
+        let map = |structure| {
+            cost_map(&grid, Axis::Z, structure, [12, 9], &done, None)
+                .unwrap()
+                .unwrap()
+        };
+        let (global, cells, fitted) = (
+            map(VolumeMajorant::Global),
+            map(VolumeMajorant::Grid(4)),
+            map(VolumeMajorant::Fitted(64)),
+        );
+        assert_eq!(global.efficiency.len(), 12 * 9);
+        for index in 0..global.efficiency.len() {
+            let (g, c, f) = (
+                global.efficiency[index],
+                cells.efficiency[index],
+                fitted.efficiency[index],
+            );
+            // Every structure bounds, so every efficiency is at most 1; a finer structure
+            // wastes less.
+            assert!(g > 0.0 && g <= c + 1e-6 && c <= 1.0 + 1e-6, "{g} {c}");
+            assert!(f <= 1.0 + 1e-6 && f > 0.0, "{f}");
+        }
+        assert!(global.overall < cells.overall);
+        assert_eq!(done.load(std::sync::atomic::Ordering::Relaxed), 27);
+        // One pixel's efficiency is the ray's own ∫μt / ∫μ̄ by the scene of that ray.
+        let base = Preset::default_file().unwrap();
+        let ray = Ray::parse(
+            "0.0833333333333333,0.0833333333333333,-1:0.0833333333333333,0.0833333333333333,3",
+        )
+        .unwrap();
+        let scene = Scene::new(
+            scene_of_ray(&grid, &ray, 1.0, VolumeMajorant::Grid(4), &base)
+                .unwrap()
+                .file,
+        )
+        .unwrap();
+        let diagnostics = crate::media::majorant::MajorantDiagnostics::over(
+            scene.media.as_slice(),
+            &scene.majorant,
+        );
+        assert!((f64::from(cells.efficiency[0]) - diagnostics.efficiency).abs() < 1e-6);
+        let stop = AtomicBool::new(true);
+        let stopped = cost_map(
+            &grid,
+            Axis::X,
+            VolumeMajorant::Global,
+            [4, 4],
+            &done,
+            Some(&stop),
+        )
+        .unwrap();
+        assert!(stopped.is_none());
+        assert!(cost_map(&grid, Axis::X, VolumeMajorant::Global, [0, 4], &done, None).is_err());
+    }
+
+    #[test]
+    fn projections_fold_each_column() {
+        let grid = small_grid(1);
+        let max = projection(&grid, Axis::Y, Fold::Max);
+        let sum = projection(&grid, Axis::Y, Fold::Sum);
+        assert_eq!((max.width, max.height), (4, 5));
+        let column: Vec<f64> = (0..3).map(|y| grid.sample(2, y, 3, 0)).collect();
+        let expected_max = column.iter().copied().fold(0.0, f64::max);
+        let expected_sum: f64 = column.iter().sum::<f64>() * 0.5;
+        assert!((f64::from(max.values[3 * 4 + 2]) - expected_max).abs() < 1e-6);
+        assert!((f64::from(sum.values[3 * 4 + 2]) - expected_sum).abs() < 1e-5);
     }
 }
