@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Writes the procedural cloud of assets/volumes: 64³ voxels of fBm value noise under a soft
 spherical falloff, over the box [-1, 1]³, as Mitsuba's .vol and (when Debian's python3-openvdb
 is installed) as OpenVDB's .vdb with a float grid named `density`.
@@ -96,13 +96,15 @@ def main():
               file=sys.stderr)
         return
     # OpenVDB indexes voxels [x, y, z]; the transform puts voxel centres where the .vol has them.
-    array = numpy.array(values, dtype=numpy.float32).reshape((n, n, n)).transpose(2, 1, 0)
+    array = numpy.ascontiguousarray(
+        numpy.array(values, dtype=numpy.float32).reshape((n, n, n)).transpose(2, 1, 0)
+    )
     grid = pyopenvdb.FloatGrid()
     grid.copyFromArray(array)
     grid.name = "density"
     voxel = 2.0 / n
     grid.transform = pyopenvdb.createLinearTransform(voxelSize=voxel)
-    grid.transform.postTranslate((-1.0 + 0.5 * voxel,) * 3)
+    grid.transform.translate((-1.0 + 0.5 * voxel,) * 3)
     pyopenvdb.write(args.out + ".vdb", grids=[grid])
     print("wrote %s.vdb" % args.out)
 

@@ -61,7 +61,7 @@ pub enum QuantityArg {
 /// Arguments of `nullscope check`.
 #[derive(Debug, clap::Args)]
 pub struct CheckArgs {
-    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol) with `--ray`).
+    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol, .vdb) with `--ray`).
     pub scene: PathBuf,
     /// The samples: `distance,weight,event` rows, `walk,distance,weight_r,weight_g,weight_b,event`
     /// rows for a chromatic medium, or one `estimate` per row (the forms `nullscope run
@@ -96,7 +96,7 @@ pub struct CheckArgs {
 /// Arguments of `nullscope sweep`.
 #[derive(Debug, clap::Args)]
 pub struct SweepArgs {
-    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol) with `--ray`).
+    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol, .vdb) with `--ray`).
     pub scene: PathBuf,
     /// The method (see `nullscope methods`).
     #[arg(long, short)]
@@ -126,7 +126,7 @@ pub struct SweepArgs {
 /// Arguments of `nullscope compare`.
 #[derive(Debug, clap::Args)]
 pub struct CompareArgs {
-    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol) with `--ray`).
+    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol, .vdb) with `--ray`).
     pub scene: PathBuf,
     /// Walks per method.
     #[arg(long, short = 'n', default_value_t = 100_000)]
@@ -151,7 +151,7 @@ pub struct CompareArgs {
     pub json: bool,
 }
 
-/// A ray through a density grid: the scene, when it is a volume file (`.vol`), is the grid's
+/// A ray through a density grid: the scene, when it is a volume file (`.vol`, `.vdb`), is the grid's
 /// density along the ray, exactly (cubic between voxel-centre planes).
 #[derive(Debug, Default, clap::Args)]
 pub struct VolumeArgs {
@@ -174,6 +174,9 @@ pub struct VolumeArgs {
     /// The most memory the grid's values may take, in MiB.
     #[arg(long, value_name = "MIB", default_value_t = 4096)]
     pub max_grid_mb: u64,
+    /// The float grid of an OpenVDB file to read (default `density`).
+    #[arg(long, value_name = "NAME")]
+    pub grid: Option<String>,
 }
 
 /// What `--volume-majorant` names.
@@ -349,7 +352,7 @@ pub struct BenchArgs {
 /// Arguments of `nullscope run`.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
-    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol) with `--ray`).
+    /// The scene file (.json, .ron, a .csv of `t,μ` rows, or a density grid (.vol, .vdb) with `--ray`).
     pub scene: PathBuf,
     /// The method (see `nullscope methods`).
     #[arg(long, short)]

@@ -192,7 +192,8 @@ fn load_scene_or_csv(path: &std::path::Path, volume: &VolumeArgs) -> anyhow::Res
     }
     if volume.ray.is_some() {
         anyhow::bail!(
-            "--ray: {} is not a density grid; --ray takes a ray through a volume file (.vol)",
+            "--ray: {} is not a density grid; --ray takes a ray through a volume file (.vol, \
+             .vdb)",
             path.display()
         );
     }
@@ -215,7 +216,8 @@ fn load_volume_ray(
     };
     let ray = nullscope_core::grid::Ray::parse(ray_text).context("--ray")?;
     let max_bytes = volume.max_grid_mb.saturating_mul(1 << 20);
-    let grid = nullscope_core::volume::load_vol(path, max_bytes)?;
+    let grid = nullscope_core::volume::load_volume(path, volume.grid.as_deref(), max_bytes)
+        .map_err(|error| anyhow::anyhow!("{error}"))?;
     let majorant = match volume.volume_majorant {
         VolumeMajorantArg::Grid => VolumeMajorant::Grid(volume.majorant_grid),
         VolumeMajorantArg::Global => VolumeMajorant::Global,
@@ -445,7 +447,9 @@ fn volume_majorants(
     use nullscope_core::volume::VolumeMajorant;
     let ray_text = volume.ray.as_deref().unwrap_or_default();
     let ray = nullscope_core::grid::Ray::parse(ray_text).context("--ray")?;
-    let grid = nullscope_core::volume::load_vol(path, volume.max_grid_mb.saturating_mul(1 << 20))?;
+    let max_bytes = volume.max_grid_mb.saturating_mul(1 << 20);
+    let grid = nullscope_core::volume::load_volume(path, volume.grid.as_deref(), max_bytes)
+        .map_err(|error| anyhow::anyhow!("{error}"))?;
     let cells = volume.majorant_grid.max(1);
     let finer = (cells * 4).min(nullscope_core::grid::MAX_MAJORANT_RESOLUTION);
     let mut structures = vec![VolumeMajorant::Global, VolumeMajorant::Grid(cells)];

@@ -170,3 +170,54 @@ fn bad_volume_files_and_rays_get_one_line_naming_what_is_wrong() {
         &["majorant grid of 0³"],
     );
 }
+
+#[test]
+fn the_cloud_as_openvdb_gives_the_same_exact_transmittance_as_its_vol() {
+    let exact = |file: &str| {
+        let report = json_report(&[
+            "run", file, "--ray", RAY, "-m", "ratio", "-n", "1000", "--json",
+        ]);
+        report["transmittance"]["exact"].as_f64().expect("exact")
+    };
+    let (vol, vdb) = (exact(CLOUD), exact("assets/volumes/cloud.vdb"));
+    // The .vdb keeps only the active voxels' box (padded by a voxel of background): the same
+    // density everywhere, so the same optical depth to rounding.
+    assert!((vol - vdb).abs() <= 1e-12 * vol, "{vol} against {vdb}");
+}
+
+#[test]
+fn bad_openvdb_files_get_one_line_naming_what_is_wrong() {
+    let dir = std::env::temp_dir().join(format!("nullscope-vdb-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let good = std::fs::read("assets/volumes/cloud.vdb").expect("the cloud's .vdb");
+    let write = |name: &str, bytes: &[u8]| {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).expect("write");
+        path.to_str().expect("path").to_owned()
+    };
+    let not_vdb = write("not.vdb", b"VOL\x03 and more");
+    assert_bad_input(
+        &["run", &not_vdb, "--ray", RAY, "-m", "delta"],
+        &["not.vdb", "not an OpenVDB file"],
+    );
+    assert_bad_input(
+        &[
+            "run",
+            "assets/volumes/cloud.vdb",
+            "--grid",
+            "smoke",
+            "--ray",
+            RAY,
+            "-m",
+            "delta",
+        ],
+        &["cloud.vdb", "no grid named `smoke`", "`density`"],
+    );
+    for cut in [20, good.len() / 3, good.len() - 10] {
+        let truncated = write("truncated.vdb", &good[..cut]);
+        assert_bad_input(
+            &["run", &truncated, "--ray", RAY, "-m", "delta"],
+            &["truncated.vdb", "OpenVDB reader"],
+        );
+    }
+}

@@ -274,6 +274,214 @@ pub fn vol_bytes(grid: &DensityGrid) -> Vec<u8> {
     bytes
 }
 
+/// OpenVDB's magic number, the first four bytes of every `.vdb` file (`0x56444220`, "VDB ").
+pub const VDB_MAGIC: [u8; 4] = [0x20, 0x42, 0x44, 0x56];
+
+/// What is wrong with an OpenVDB file.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum VdbError {
+    /// The file does not start with OpenVDB's magic number.
+    #[error("not an OpenVDB file: it starts with {found:?}, not OpenVDB's magic number")]
+    Magic {
+        /// Its first bytes.
+        found: Vec<u8>,
+    },
+    /// No grid of that name.
+    #[error("no grid named `{name}`; the file has {available} (pick one with --grid NAME)")]
+    NoGrid {
+        /// The name asked for.
+        name: String,
+        /// The grids it has, listed.
+        available: String,
+    },
+    /// A grid of values other than floats.
+    #[error("the grid `{name}` is a {grid_type}; only float grids (Tree_float_5_4_3) are read")]
+    NotFloat {
+        /// The grid.
+        name: String,
+        /// Its type.
+        grid_type: String,
+    },
+    /// The reader (vdb-rs) refused the file.
+    #[error("the OpenVDB reader could not read it: {0}")]
+    Reader(String),
+    /// The grid's dense box, padded by a voxel, is too large, or its values are not densities.
+    #[error(transparent)]
+    Volume(#[from] VolumeError),
+}
+
+/// Reads float grid `grid_name` (default `density`) of an OpenVDB file into a dense grid over
+/// its active voxels' box, padded by one voxel of background (0) on every side, so that the
+/// clamped trilinear lookup of [`DensityGrid`] is OpenVDB's background-0 lookup everywhere.
+/// Voxel `(i, j, k)`'s centre is at `transform(i, j, k)`, as in OpenVDB; scale-and-translate
+/// maps only (what vdb-rs reads). The reader's own panics on files it does not support are
+/// caught and said as errors (its panic message is kept out of the terminal while it reads).
+#[cfg(feature = "vdb")]
+pub fn load_vdb(
+    path: &Path,
+    grid_name: Option<&str>,
+    max_bytes: u64,
+) -> Result<DensityGrid, VdbLoadError> {
+    let named = |reason: VdbError| VdbLoadError {
+        path: path.to_owned(),
+        reason,
+    };
+    let mut head = [0u8; 4];
+    let mut file = std::fs::File::open(path)
+        .map_err(|error| named(VdbError::Volume(VolumeError::Io(error))))?;
+    let read = file
+        .read(&mut head)
+        .map_err(|error| named(VolumeError::Io(error).into()))?;
+    if read < 4 || head != VDB_MAGIC {
+        return Err(named(VdbError::Magic {
+            found: head[..read].to_vec(),
+        }));
+    }
+    let reader = std::io::BufReader::new(
+        std::fs::File::open(path).map_err(|error| named(VolumeError::Io(error).into()))?,
+    );
+    let name = grid_name.unwrap_or("density").to_owned();
+    let previous_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        read_vdb_grid(reader, &name, max_bytes)
+    }));
+    std::panic::set_hook(previous_hook);
+    match outcome {
+        Ok(result) => result.map_err(named),
+        Err(panic) => {
+            let message = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|text| (*text).to_owned()))
+                .unwrap_or_else(|| "it stopped on something it does not support".to_owned());
+            Err(named(VdbError::Reader(
+                message.lines().next().unwrap_or("").to_owned(),
+            )))
+        }
+    }
+}
+
+#[cfg(feature = "vdb")]
+fn read_vdb_grid(
+    reader: std::io::BufReader<std::fs::File>,
+    name: &str,
+    max_bytes: u64,
+) -> Result<DensityGrid, VdbError> {
+    let reader_error = |error: vdb_rs::ParseError| VdbError::Reader(error.to_string());
+    let mut vdb = vdb_rs::VdbReader::new(reader).map_err(reader_error)?;
+    let Some(descriptor) = vdb.grid_descriptors.get(name).cloned() else {
+        let mut available = vdb.available_grids();
+        available.sort();
+        return Err(VdbError::NoGrid {
+            name: name.to_owned(),
+            available: if available.is_empty() {
+                "no grids".to_owned()
+            } else {
+                available
+                    .iter()
+                    .map(|name| format!("`{name}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            },
+        });
+    };
+    if !descriptor.grid_type.starts_with("Tree_float_") {
+        return Err(VdbError::NotFloat {
+            name: name.to_owned(),
+            grid_type: descriptor.grid_type.clone(),
+        });
+    }
+    let bbox = |field: &str| match descriptor.meta_data.0.get(field) {
+        Some(vdb_rs::MetadataValue::Vec3i(v)) => Ok([v.x, v.y, v.z].map(i64::from)),
+        _ => Err(VdbError::Reader(format!("the grid has no {field}"))),
+    };
+    let (low, high) = (bbox("file_bbox_min")?, bbox("file_bbox_max")?);
+    // One voxel of background on every side.
+    let origin = low.map(|v| v - 1);
+    let mut resolution = [0usize; 3];
+    for axis in 0..3 {
+        let extent = high[axis] - low[axis] + 3;
+        resolution[axis] = usize::try_from(extent).map_err(|_| {
+            VdbError::Reader(format!("its bounding box is inverted along axis {axis}"))
+        })?;
+    }
+    let values = DensityGrid::value_count(resolution, 1).map_err(VolumeError::Grid)?;
+    let needed = (values as u64).saturating_mul(4);
+    if needed > max_bytes {
+        return Err(VolumeError::TooLarge {
+            needed,
+            allowed: max_bytes,
+        }
+        .into());
+    }
+    let grid = vdb.read_grid::<f32>(name).map_err(reader_error)?;
+    let (scale, translation) = match &grid.transform {
+        vdb_rs::Map::UniformScaleMap { scale_values, .. } => (*scale_values, [0.0; 3]),
+        vdb_rs::Map::ScaleTranslateMap {
+            scale_values,
+            translation,
+            ..
+        } => (*scale_values, [translation.x, translation.y, translation.z]),
+    };
+    let scale = [scale.x, scale.y, scale.z];
+    let mut data = vec![0.0_f32; values];
+    let [nx, ny, nz] = resolution;
+    let mut fill = |corner: [i64; 3], size: i64, value: f32| {
+        let local = |axis: usize, offset: i64| corner[axis] + offset - origin[axis];
+        for dz in 0..size {
+            let z = local(2, dz);
+            if z < 0 || z >= nz as i64 {
+                continue;
+            }
+            for dy in 0..size {
+                let y = local(1, dy);
+                if y < 0 || y >= ny as i64 {
+                    continue;
+                }
+                for dx in 0..size {
+                    let x = local(0, dx);
+                    if x < 0 || x >= nx as i64 {
+                        continue;
+                    }
+                    data[((z as usize * ny) + y as usize) * nx + x as usize] = value;
+                }
+            }
+        }
+    };
+    for (coord, value, level) in grid.iter() {
+        let corner = [coord.x, coord.y, coord.z].map(|c| c.round() as i64);
+        let size = match level {
+            vdb_rs::VdbLevel::Voxel => 1,
+            vdb_rs::VdbLevel::Node3 => 8,
+            vdb_rs::VdbLevel::Node4 => 128,
+        };
+        fill(corner, size, value);
+    }
+    // Voxel i's centre is at i·scale + translation; the box reaches half a voxel past the ends.
+    let corner = |index: [i64; 3], half: f64| {
+        DVec3::new(
+            (index[0] as f64 + half) * scale[0] + translation[0],
+            (index[1] as f64 + half) * scale[1] + translation[1],
+            (index[2] as f64 + half) * scale[2] + translation[2],
+        )
+    };
+    let end = [0, 1, 2].map(|axis| origin[axis] + resolution[axis] as i64 - 1);
+    let (a, b) = (corner(origin, -0.5), corner(end, 0.5));
+    Ok(DensityGrid::new(resolution, 1, a.min(b), a.max(b), data).map_err(VolumeError::Grid)?)
+}
+
+/// An OpenVDB file that could not be read: the file and what is wrong.
+#[derive(Debug, Error)]
+#[error("{path}: {reason}")]
+pub struct VdbLoadError {
+    /// The file.
+    pub path: PathBuf,
+    /// What is wrong.
+    pub reason: VdbError,
+}
+
 /// Which majorant a ray through a grid gets, as renderers build them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VolumeMajorant {
@@ -706,10 +914,38 @@ fn densest_channel(grid: &DensityGrid) -> usize {
         .unwrap_or(0)
 }
 
-/// Whether `path` names a volume file by its extension (`.vol`).
+/// Whether `path` names a volume file by its extension (`.vol` or `.vdb`).
 pub fn is_volume_path(path: &Path) -> bool {
+    path.extension().is_some_and(|extension| {
+        extension.eq_ignore_ascii_case("vol") || extension.eq_ignore_ascii_case("vdb")
+    })
+}
+
+/// Whether `path` names an OpenVDB file by its extension (`.vdb`).
+pub fn is_vdb_path(path: &Path) -> bool {
     path.extension()
-        .is_some_and(|extension| extension.eq_ignore_ascii_case("vol"))
+        .is_some_and(|extension| extension.eq_ignore_ascii_case("vdb"))
+}
+
+/// A density grid from a volume file: Mitsuba's `.vol`, or an OpenVDB `.vdb` (grid `grid_name`,
+/// default `density`) where this build reads them.
+pub fn load_volume(
+    path: &Path,
+    grid_name: Option<&str>,
+    max_bytes: u64,
+) -> Result<DensityGrid, Box<dyn std::error::Error + Send + Sync>> {
+    if is_vdb_path(path) {
+        #[cfg(feature = "vdb")]
+        return Ok(load_vdb(path, grid_name, max_bytes)?);
+        #[cfg(not(feature = "vdb"))]
+        return Err(format!(
+            "{}: this build reads no OpenVDB files (the native one does); convert it to .vol",
+            path.display()
+        )
+        .into());
+    }
+    let _ = grid_name;
+    Ok(load_vol(path, max_bytes)?)
 }
 
 #[cfg(test)]
