@@ -30,6 +30,11 @@ fn dialog(request: FileRequest) -> Dialog {
             filters: &[("Scene", &["json", "ron"])],
             file_name: None,
         },
+        FileRequest::OpenVolume => Dialog {
+            title: "Open a density grid",
+            filters: &[("Density grid", &["vol", "vdb"])],
+            file_name: None,
+        },
         FileRequest::ImportCsv => Dialog {
             title: "Import an extinction profile (CSV of t,μ)",
             filters: &[("t,μ pairs", &["csv", "txt"])],
@@ -143,6 +148,7 @@ pub fn run_dialog(request: FileRequest, model: &mut Model, png: &PngExport, ctx:
         FileRequest::ImportCsv => {
             model.import_csv_path(&path);
         }
+        FileRequest::OpenVolume => model.volume_request = Some(path),
         FileRequest::Save => {
             model.save_path(&path);
         }
@@ -189,6 +195,11 @@ pub fn run_dialog(
     };
     match request {
         FileRequest::Open | FileRequest::ImportCsv => pick_file(request, picked, ctx),
+        FileRequest::OpenVolume => {
+            model.notice = Some(Notice::info(
+                "the browser build opens the shipped cloud; open your own grid in the native app",
+            ));
+        }
         FileRequest::Save => {
             let name = format!("{}.json", file_stem(&model.doc().file().name));
             let text = model

@@ -37,6 +37,7 @@ pub mod startup;
 pub mod status_bar;
 pub mod sweep_panel;
 pub mod toolbar;
+pub mod volume_panel;
 pub mod walk_worker;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
@@ -56,7 +57,7 @@ pub use model::{
     FileRequest, FrameClock, Model, Notice, Saved, WidgetEdit, gesture_ended, log_frame,
 };
 pub use share::LINK_BASE;
-pub use startup::{DEFAULT_ZOOM, StartScene, StartView, Startup, setup_context};
+pub use startup::{DEFAULT_ZOOM, StartScene, StartView, StartVolume, Startup, setup_context};
 
 /// Opens the app window on the default or restored scene.
 #[cfg(not(target_arch = "wasm32"))]
@@ -126,6 +127,8 @@ pub struct NullscopeApp {
     pub sweep_panel: sweep_panel::SweepPanel,
     /// The side-by-side window (A/B).
     pub side_by_side: side_by_side::SideBySidePanel,
+    /// The volume window: a density grid and the ray through it.
+    pub volume_panel: volume_panel::VolumePanel,
     /// Whether frame times are logged to stderr (`NULLSCOPE_FRAME_LOG=1`).
     log_frames: bool,
     /// Where the state is saved for the next start (none in tests).
@@ -304,6 +307,7 @@ impl NullscopeApp {
             compare_panel: Default::default(),
             sweep_panel: Default::default(),
             side_by_side: Default::default(),
+            volume_panel: Default::default(),
             log_frames: std::env::var_os("NULLSCOPE_FRAME_LOG").is_some(),
             state_file: None,
             last_link: None,
@@ -326,6 +330,9 @@ impl NullscopeApp {
                 model.load_file(Ok(file.clone()), source);
             }
             None => {}
+        }
+        if let Some(volume) = &startup.volume {
+            self.volume_panel.start(&mut self.model, volume);
         }
         if let Some(link) = &startup.link
             && let Err(error) = self.apply_link(link)
@@ -394,6 +401,7 @@ impl NullscopeApp {
             compare_panel,
             sweep_panel,
             side_by_side,
+            volume_panel,
             log_frames,
             state_file: _,
             last_link: _,
@@ -464,6 +472,7 @@ impl NullscopeApp {
                     &mut sweep_panel.open,
                     &mut side_by_side.open,
                     &mut glossary.open,
+                    &mut volume_panel.open,
                 ],
             );
         });
@@ -474,6 +483,10 @@ impl NullscopeApp {
         compare_panel.ui(ui.ctx(), model);
         sweep_panel.ui(ui.ctx(), model);
         side_by_side.ui(ui.ctx(), model);
+        if let Some(path) = model.volume_request.take() {
+            volume_panel.open_path(model, &path);
+        }
+        volume_panel.ui(ui.ctx(), model);
         model.accumulation_held =
             compare_panel.is_running() || sweep_panel.is_running() || side_by_side.is_running();
         let status = egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));

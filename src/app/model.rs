@@ -149,6 +149,8 @@ pub struct Model {
     pub frame: FrameClock,
     /// A file dialog to open after this frame (never opened by tests).
     pub file_request: Option<FileRequest>,
+    /// A density grid the dialog picked, for the volume window to open on the next frame.
+    pub volume_request: Option<std::path::PathBuf>,
     /// "Copy link" was pressed: the link is made and copied at the end of the frame.
     pub link_request: bool,
     /// The presenter layout: the editing panels and the histogram hidden, the plot, its caption
@@ -191,6 +193,7 @@ impl Model {
             notice: None,
             frame: FrameClock::default(),
             file_request: None,
+            volume_request: None,
             link_request: false,
             presenter: false,
             compact: false,
@@ -538,6 +541,8 @@ pub enum FileRequest {
     ExportPlotCsv,
     /// Export the plot and the histogram as a PNG screenshot.
     ExportPng,
+    /// Open a density grid (`.vol`, `.vdb`) in the volume window.
+    OpenVolume,
 }
 
 /// Prints the frame timing and the accumulation's rate to stderr, once a second

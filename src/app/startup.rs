@@ -53,6 +53,26 @@ pub struct Startup {
     /// A user's trace to replay in the animation (`nullscope open SCENE --trace`), with where it
     /// came from.
     pub replay: Option<(nullscope_core::check::Trace, String)>,
+    /// A density grid and a ray through it (`nullscope open CLOUD.vol --ray …`): the volume
+    /// window opens on them, and the scene is the ray's.
+    pub volume: Option<StartVolume>,
+}
+
+/// A density grid the command line read, and the ray and majorant to open it with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StartVolume {
+    /// The grid.
+    pub grid: std::sync::Arc<nullscope_core::grid::DensityGrid>,
+    /// Its file's name.
+    pub name: String,
+    /// The ray through it.
+    pub ray: nullscope_core::grid::Ray,
+    /// The majorant along the ray.
+    pub majorant: nullscope_core::volume::VolumeMajorant,
+    /// A factor on the density.
+    pub scale: f64,
+    /// Whether the view starts on the cost map.
+    pub cost_map: bool,
 }
 
 /// The projector's settings the app starts with (`nullscope open --presenter --high-contrast

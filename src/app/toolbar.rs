@@ -134,9 +134,10 @@ fn commands_width(ui: &egui::Ui, compact: bool) -> f32 {
     buttons + separators + 12.0
 }
 
-/// The toolbar; `windows` are the open flags of the comparison, the sweep and the glossary.
-pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4]) {
-    let [compare, sweep, side_by_side, glossary] = windows;
+/// The toolbar; `windows` are the open flags of the comparison, the sweep, the A/B view, the
+/// glossary and the volume window.
+pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 5]) {
+    let [compare, sweep, side_by_side, glossary, volume] = windows;
     // One row at the default zoom on a 1280-point-wide window (the notice is in the status bar);
     // wrapped at a projector's zoom rather than run off the window.
     ui.horizontal_wrapped(|ui| {
@@ -192,6 +193,12 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 4])
                 .on_hover_text(
                     "For a projector: lines twice as thick, markers half again as large, black \
                      text on white",
+                );
+            ui.checkbox(volume, "Volume: a ray through a density grid")
+                .on_hover_text(
+                    "A density grid as renderers load it (Mitsuba's .vol, OpenVDB's .vdb, or the \
+                     shipped cloud), the ray through it drawn with ends that drag, and the cost \
+                     map of the majorants renderers build",
                 );
             ui.horizontal(|ui| {
                 let mut zoom = ui.ctx().zoom_factor();

@@ -245,6 +245,10 @@ pub struct OpenArgs {
     /// Seconds before `--export-png` takes its picture.
     #[arg(long, default_value_t = 3.0, value_name = "SECONDS")]
     pub after: f64,
+    /// With a density grid: start the volume window on its cost map (the tightness ∫μt/∫μmaj of
+    /// one ray per pixel) rather than its density.
+    #[arg(long)]
+    pub cost_map: bool,
     /// Start in the presenter layout (the plot, its caption and the status line only; F5).
     #[arg(long)]
     pub presenter: bool,

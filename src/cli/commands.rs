@@ -91,6 +91,20 @@ pub fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
         })
         .map_err(CliError::from);
     }
+    // A density grid: read and its ray checked here; the volume window opens on them.
+    if nullscope_core::volume::is_volume_path(path) {
+        let _checked =
+            load_with_majorant(path, args.majorant.as_deref(), &args.volume).map_err(|error| {
+                CliError::bad_input(anyhow::anyhow!("{}: {error:#}", path.display()))
+            })?;
+        let mut volume = start_volume(path, &args.volume).map_err(CliError::bad_input)?;
+        volume.cost_map = args.cost_map;
+        return crate::app::run_with(Startup {
+            volume: Some(volume),
+            ..startup
+        })
+        .map_err(CliError::from);
+    }
     // Read and checked here, once: bad input is refused before a window opens.
     let scene = if Preset::find(&args.scene).is_some() && !path.exists() {
         crate::app::StartScene::Preset(args.scene.clone())
@@ -206,7 +220,6 @@ fn load_volume_ray(
     volume: &VolumeArgs,
     base: &SceneFile,
 ) -> anyhow::Result<SceneFile> {
-    use nullscope_core::volume::VolumeMajorant;
     let Some(ray_text) = &volume.ray else {
         anyhow::bail!(
             "{}: a density grid needs a ray through it: --ray X0,Y0,Z0:X1,Y1,Z1 (in the grid's \
@@ -218,15 +231,46 @@ fn load_volume_ray(
     let max_bytes = volume.max_grid_mb.saturating_mul(1 << 20);
     let grid = nullscope_core::volume::load_volume(path, volume.grid.as_deref(), max_bytes)
         .map_err(|error| anyhow::anyhow!("{error}"))?;
-    let majorant = match volume.volume_majorant {
-        VolumeMajorantArg::Grid => VolumeMajorant::Grid(volume.majorant_grid),
-        VolumeMajorantArg::Global => VolumeMajorant::Global,
-        VolumeMajorantArg::Fitted => VolumeMajorant::Fitted(volume.majorant_grid),
-    };
+    let majorant = volume_majorant(volume);
     let ray =
         nullscope_core::volume::scene_of_ray(&grid, &ray, volume.density_scale, majorant, base)
             .with_context(|| format!("{}", path.display()))?;
     Ok(ray.file)
+}
+
+/// The grid of a volume file, with `--ray` and the majorant asked for, for the app's volume
+/// window.
+#[cfg(feature = "gui")]
+fn start_volume(
+    path: &std::path::Path,
+    volume: &VolumeArgs,
+) -> anyhow::Result<crate::app::StartVolume> {
+    let ray = nullscope_core::grid::Ray::parse(volume.ray.as_deref().unwrap_or_default())
+        .context("--ray")?;
+    let max_bytes = volume.max_grid_mb.saturating_mul(1 << 20);
+    let grid = nullscope_core::volume::load_volume(path, volume.grid.as_deref(), max_bytes)
+        .map_err(|error| anyhow::anyhow!("{error}"))?;
+    Ok(crate::app::StartVolume {
+        grid: std::sync::Arc::new(grid),
+        name: path.file_name().map_or_else(
+            || path.display().to_string(),
+            |name| name.to_string_lossy().into_owned(),
+        ),
+        ray,
+        majorant: volume_majorant(volume),
+        scale: volume.density_scale,
+        cost_map: false,
+    })
+}
+
+/// The majorant `--volume-majorant` and `--majorant-grid` name.
+fn volume_majorant(volume: &VolumeArgs) -> nullscope_core::volume::VolumeMajorant {
+    use nullscope_core::volume::VolumeMajorant;
+    match volume.volume_majorant {
+        VolumeMajorantArg::Grid => VolumeMajorant::Grid(volume.majorant_grid),
+        VolumeMajorantArg::Global => VolumeMajorant::Global,
+        VolumeMajorantArg::Fitted => VolumeMajorant::Fitted(volume.majorant_grid),
+    }
 }
 
 /// [`load_scene_or_csv`], with a renderer's majorant segments in place of the scene's majorant

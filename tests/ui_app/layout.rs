@@ -471,7 +471,7 @@ fn wait_until_done(
 /// the screen, with its texts whole and alone, at every size.
 #[test]
 fn every_window_fits_whole_and_alone_at_every_size() {
-    use nullscope::app::{compare_panel, glossary, side_by_side, sweep_panel};
+    use nullscope::app::{compare_panel, glossary, side_by_side, sweep_panel, volume_panel};
     let mut found = BTreeSet::new();
     for screen in SCREENS {
         let size = screen.name();
@@ -528,6 +528,27 @@ fn every_window_fits_whole_and_alone_at_every_size() {
             glossary::WINDOW_ID,
             &format!("{size}, glossary"),
         ));
+        harness.state_mut().glossary.open = false;
+        // The volume window on the shipped cloud: its density, then its cost map.
+        let app = harness.state_mut();
+        app.volume_panel.load_shipped_cloud(&mut app.model);
+        harness.run_steps(3);
+        found.extend(window_problems(
+            &harness,
+            volume_panel::WINDOW_ID,
+            &format!("{size}, volume, density"),
+        ));
+        harness.state_mut().volume_panel.overlay = volume_panel::Overlay::CostMap;
+        harness.run_steps(1);
+        wait_until_done(&mut harness, |app| {
+            app.volume_panel.is_running() || app.volume_panel.cost.is_none()
+        });
+        found.extend(window_problems(
+            &harness,
+            volume_panel::WINDOW_ID,
+            &format!("{size}, volume, cost map"),
+        ));
+        harness.state_mut().volume_panel.open = false;
     }
     let found: Vec<String> = found.into_iter().collect();
     assert!(

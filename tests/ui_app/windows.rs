@@ -565,3 +565,92 @@ fn the_side_by_side_window_walks_both_sides_on_the_same_random_numbers() {
     assert!(reports[1].cost.lookups_per_walk > reports[0].cost.lookups_per_walk);
     assert!(harness.query_by_label_contains("B against A").is_some());
 }
+
+#[test]
+fn the_volume_window_moves_the_ray_and_the_scene_follows() {
+    use nullscope::app::volume_panel::Overlay;
+    let mut harness = harness();
+    let app = harness.state_mut();
+    app.volume_panel.load_shipped_cloud(&mut app.model);
+    // The window settles its size over its first frames.
+    harness.run_steps(10);
+    let before = harness.state().model.doc().file().clone();
+    let exact_before = harness.state().model.doc().derived().exact_transmittance();
+    // The corner-to-corner ray of the shipped cloud: L is the cube's diagonal, 2√3.
+    assert!(
+        (before.length - 2.0 * 3.0_f64.sqrt()).abs() < 1e-9,
+        "{}",
+        before.length
+    );
+    assert!(before.name.contains("shipped cloud"));
+    let [_, b] = harness
+        .state()
+        .volume_panel
+        .last_ends
+        .expect("the ray was drawn");
+    // Drag B (the ray's end) down to the box's right edge, at a third of its height.
+    let [a, _] = harness.state().volume_panel.last_ends.expect("drawn");
+    let to = egui::pos2(b.x, a.y + (b.y - a.y) / 3.0);
+    drag(&mut harness, b, to);
+    let model = &harness.state().model;
+    let after = model.doc().file();
+    assert_ne!(after.length, before.length, "the scene follows the ray");
+    assert!(after.length > 0.0 && after.length < before.length);
+    let exact_after = model.doc().derived().exact_transmittance();
+    assert_ne!(exact_after, exact_before);
+    let ray = harness.state().volume_panel.ray;
+    assert!((ray.from - nullscope_core::grid::DVec3::splat(-1.0)).length() < 1e-12);
+    // z of B is kept (the view looks along z); x and y moved.
+    assert!((ray.to.z - 1.0).abs() < 1e-12);
+    assert!(
+        (ray.to.x - 1.0).abs() < 0.05 && ray.to.y < 0.0,
+        "{:?}",
+        ray.to
+    );
+    // One drag is one undo step.
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    harness.run_steps(2);
+    assert_eq!(harness.state().model.doc().file(), &before);
+    // The cost map: computed in the background, then drawn, with its legend.
+    harness.get_by_label("cost map").click();
+    harness.run_steps(1);
+    for _ in 0..2000 {
+        harness.run_steps(1);
+        let panel = &harness.state().volume_panel;
+        if !panel.is_running() && panel.cost.is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    harness.run_steps(2);
+    let panel = &harness.state().volume_panel;
+    assert_eq!(panel.overlay, Overlay::CostMap);
+    let (_, _, map) = panel.cost.as_ref().expect("the cost map was computed");
+    assert_eq!((map.width, map.height), (64, 64));
+    assert!(map.overall > 0.0 && map.overall < 1.0, "{}", map.overall);
+    harness.get_by_label_contains("all rays together");
+    // A coarser majorant grid wastes more: the map is made again and its total falls.
+    let overall = map.overall;
+    harness.state_mut().volume_panel.cells = 4;
+    harness.run_steps(1);
+    for _ in 0..2000 {
+        harness.run_steps(1);
+        let panel = &harness.state().volume_panel;
+        if !panel.is_running() && panel.cost.is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let (_, structure, map) = harness
+        .state()
+        .volume_panel
+        .cost
+        .as_ref()
+        .expect("the cost map again");
+    assert_eq!(*structure, nullscope_core::volume::VolumeMajorant::Grid(4));
+    assert!(
+        map.overall < overall,
+        "4³ cells: {} against 16³: {overall}",
+        map.overall
+    );
+}

@@ -1,0 +1,737 @@
+#![forbid(unsafe_code)]
+//! The volume window: a density grid as renderers load it, seen along one axis, with the ray
+//! drawn through it as a segment whose two ends drag. The rest of the screen (profile,
+//! majorant, animation, histograms) is the scene along that ray, exactly, and follows it as it
+//! moves. A cost map shows, for one ray per pixel along the view's axis, the efficiency
+//! `∫μt / ∫μmaj` of the majorant structure renderers build: where it wastes work.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use nullscope_core::grid::{DVec3, DensityGrid, Ray};
+use nullscope_core::volume::{
+    Axis, CostMap, Fold, VolumeMajorant, cost_map, projection, scene_of_ray,
+};
+
+use super::background::BackgroundJob;
+use super::model::{Model, Notice};
+use super::palette;
+
+/// The id of the window's area, for the layout check of the tests.
+pub const WINDOW_ID: &str = "volume window";
+
+/// The shipped procedural cloud (`tools/make-cloud.py`): 64³ voxels over `[-1, 1]³`.
+pub const SHIPPED_CLOUD: &[u8] = include_bytes!("../../assets/volumes/cloud.vol");
+
+/// The shipped cloud's preset ray: corner to corner.
+pub const SHIPPED_RAY: &str = "-1,-1,-1:1,1,1";
+
+/// What the image shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Overlay {
+    /// The density folded along the axis.
+    #[default]
+    Density,
+    /// The efficiency of the chosen majorant structure, one ray per pixel.
+    CostMap,
+}
+
+/// The kind of majorant structure, without its size.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum StructureKind {
+    /// The grid's largest value.
+    Global,
+    /// pbrt-v4's majorant grid.
+    #[default]
+    Grid,
+    /// The ray's own fitted cells.
+    Fitted,
+}
+
+/// A loaded grid and where it came from.
+pub struct VolumeSource {
+    /// The grid.
+    pub grid: Arc<DensityGrid>,
+    /// Its name, for the window's title and the notice.
+    pub name: String,
+}
+
+/// Which end of the ray a drag holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum End {
+    From,
+    To,
+}
+
+/// A cost map being computed, and the rows done so far.
+struct CostJob {
+    job: Option<BackgroundJob<Option<CostMap>>>,
+    done: Arc<AtomicUsize>,
+    rows: usize,
+}
+
+/// The volume window's own state.
+pub struct VolumePanel {
+    /// Whether the window is open.
+    pub open: bool,
+    /// The grid, once one is loaded.
+    pub source: Option<VolumeSource>,
+    /// The ray through it, in the grid's world space.
+    pub ray: Ray,
+    /// The majorant structure along the ray.
+    pub kind: StructureKind,
+    /// Cells per axis of the majorant grid, or cells along the ray when fitted.
+    pub cells: usize,
+    /// A factor on the grid's density.
+    pub scale: f64,
+    /// The axis the view looks along.
+    pub axis: Axis,
+    /// How the density view folds each column.
+    pub fold: Fold,
+    /// What the image shows.
+    pub overlay: Overlay,
+    /// The distance from the ray's start to the box, and the cells it crosses, of the scene on
+    /// screen.
+    pub crossing: Option<(f64, usize)>,
+    /// The last cost map and what it is of.
+    pub cost: Option<(Axis, VolumeMajorant, CostMap)>,
+    /// Where the ray's ends A and B were drawn on the last frame, in points.
+    pub last_ends: Option<[egui::Pos2; 2]>,
+    texture: Option<((Axis, Fold, Overlay, usize), egui::TextureHandle)>,
+    /// The largest value the texture shows (the colour bar's bright end).
+    texture_max: f32,
+    running: Option<CostJob>,
+    dragging: Option<End>,
+}
+
+impl Default for VolumePanel {
+    fn default() -> Self {
+        Self {
+            open: false,
+            source: None,
+            ray: Ray::parse(SHIPPED_RAY).unwrap_or(Ray {
+                from: DVec3::splat(-1.0),
+                to: DVec3::splat(1.0),
+            }),
+            kind: StructureKind::Grid,
+            cells: 16,
+            scale: 1.0,
+            axis: Axis::Z,
+            fold: Fold::Max,
+            overlay: Overlay::Density,
+            crossing: None,
+            cost: None,
+            last_ends: None,
+            texture: None,
+            texture_max: 0.0,
+            running: None,
+            dragging: None,
+        }
+    }
+}
+
+impl VolumePanel {
+    /// The structure the controls name.
+    pub fn structure(&self) -> VolumeMajorant {
+        match self.kind {
+            StructureKind::Global => VolumeMajorant::Global,
+            StructureKind::Grid => VolumeMajorant::Grid(self.cells),
+            StructureKind::Fitted => VolumeMajorant::Fitted(self.cells),
+        }
+    }
+
+    /// Whether a cost map is being computed.
+    pub fn is_running(&self) -> bool {
+        self.running.is_some()
+    }
+
+    /// Opens the window on `grid` and `ray`, and the scene along the ray (one undo step).
+    pub fn load(&mut self, model: &mut Model, source: VolumeSource, ray: Ray) {
+        self.ray = ray;
+        self.source = Some(source);
+        self.texture = None;
+        self.cost = None;
+        self.running = None;
+        self.open = true;
+        self.apply(model, None);
+    }
+
+    /// Opens the window on what the command line read (`nullscope open CLOUD.vol --ray …`).
+    pub fn start(&mut self, model: &mut Model, start: &super::startup::StartVolume) {
+        (self.kind, self.cells) = match start.majorant {
+            VolumeMajorant::Global => (StructureKind::Global, self.cells),
+            VolumeMajorant::Grid(cells) => (StructureKind::Grid, cells),
+            VolumeMajorant::Fitted(cells) => (StructureKind::Fitted, cells),
+        };
+        self.scale = start.scale;
+        if start.cost_map {
+            self.overlay = Overlay::CostMap;
+        }
+        let source = VolumeSource {
+            grid: Arc::clone(&start.grid),
+            name: start.name.clone(),
+        };
+        self.load(model, source, start.ray);
+    }
+
+    /// Opens the window on the grid of a volume file, with the ray kept if it hits the new box,
+    /// else the box's diagonal. A file that cannot be read changes nothing and says why.
+    pub fn open_path(&mut self, model: &mut Model, path: &std::path::Path) {
+        match nullscope_core::volume::load_volume(
+            path,
+            None,
+            nullscope_core::volume::DEFAULT_MAX_GRID_BYTES,
+        ) {
+            Ok(grid) => {
+                let ray = if grid.clip(&self.ray).is_ok() {
+                    self.ray
+                } else {
+                    Ray {
+                        from: grid.min(),
+                        to: grid.max(),
+                    }
+                };
+                let name = path.file_name().map_or_else(
+                    || path.display().to_string(),
+                    |name| name.to_string_lossy().into_owned(),
+                );
+                self.load(
+                    model,
+                    VolumeSource {
+                        grid: Arc::new(grid),
+                        name,
+                    },
+                    ray,
+                );
+            }
+            Err(error) => model.notice = Some(Notice::error(error.to_string())),
+        }
+    }
+
+    /// Opens the window on the shipped cloud and its preset ray.
+    pub fn load_shipped_cloud(&mut self, model: &mut Model) {
+        match nullscope_core::volume::parse_vol(SHIPPED_CLOUD, u64::MAX) {
+            Ok(grid) => {
+                let ray = Ray::parse(SHIPPED_RAY).unwrap_or(self.ray);
+                let source = VolumeSource {
+                    grid: Arc::new(grid),
+                    name: "the shipped cloud (64³)".to_owned(),
+                };
+                self.load(model, source, ray);
+            }
+            Err(error) => model.notice = Some(Notice::error(format!("the cloud: {error}"))),
+        }
+    }
+
+    /// Puts the scene along the current ray on screen: a new undo step, or one within the
+    /// `gesture` of a drag. A ray that misses the box changes nothing and says why.
+    fn apply(&mut self, model: &mut Model, gesture: Option<&str>) {
+        let Some(source) = &self.source else {
+            return;
+        };
+        let base = model.doc().file().clone();
+        match scene_of_ray(&source.grid, &self.ray, self.scale, self.structure(), &base) {
+            Ok(volume) => {
+                self.crossing = Some((volume.t_entry, volume.cells_crossed));
+                let mut file = volume.file;
+                file.name = format!("A ray through {}", source.name);
+                let result = match gesture {
+                    Some(gesture) => model.edit_in_gesture(file, gesture),
+                    None => model.edit(file),
+                };
+                if let Err(error) = result {
+                    model.notice = Some(Notice::error(error));
+                }
+            }
+            Err(error) => model.notice = Some(Notice::error(format!("the ray {error}"))),
+        }
+    }
+
+    /// Draws the window when it is open.
+    pub fn ui(&mut self, ctx: &egui::Context, model: &mut Model) {
+        if !self.open {
+            self.running = None;
+            return;
+        }
+        self.pump();
+        if self.is_running() {
+            ctx.request_repaint();
+        }
+        let mut open = self.open;
+        let area = super::window_area::get(ctx);
+        let screen = ctx.content_rect().size();
+        egui::Window::new("Volume: a ray through a density grid")
+            .constrain_to(area)
+            .id(egui::Id::unique(WINDOW_ID))
+            .open(&mut open)
+            .default_pos(area.right_top() - egui::vec2(520.0_f32.min(screen.x - 24.0), 0.0))
+            .default_width(500.0_f32.min(screen.x - 24.0).max(300.0))
+            .default_height((area.height() - 30.0).clamp(300.0, 640.0))
+            .show(ctx, |ui| self.contents_ui(ui, model));
+        self.open = open;
+    }
+
+    /// Takes a finished cost map.
+    fn pump(&mut self) {
+        let Some(running) = &self.running else {
+            return;
+        };
+        let Some(job) = &running.job else {
+            self.running = None;
+            return;
+        };
+        match job.try_recv() {
+            Ok(Some(map)) => {
+                self.cost = Some((self.axis, self.structure(), map));
+                self.texture = None;
+                self.running = None;
+            }
+            Ok(None) | Err(std::sync::mpsc::TryRecvError::Disconnected) => self.running = None,
+            Err(std::sync::mpsc::TryRecvError::Empty) => {}
+        }
+    }
+
+    /// Starts the cost map of the current axis and structure.
+    fn start_cost_map(&mut self) {
+        let Some(source) = &self.source else {
+            return;
+        };
+        let grid = Arc::clone(&source.grid);
+        let (axis, structure) = (self.axis, self.structure());
+        let [u, v] = axis.others();
+        let size = [grid.resolution()[u], grid.resolution()[v]];
+        let done = Arc::new(AtomicUsize::new(0));
+        let counter = Arc::clone(&done);
+        let job = BackgroundJob::spawn("nullscope-cost-map", move |control, sender| {
+            let map = cost_map(&grid, axis, structure, size, &counter, control.stop);
+            let _ = sender.send(map.ok().flatten());
+        });
+        self.running = Some(CostJob {
+            job,
+            done,
+            rows: size[1],
+        });
+    }
+
+    fn contents_ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
+        if self.source.is_none() {
+            ui.label(
+                "No density grid is loaded. Open a Mitsuba .vol or an OpenVDB .vdb file from \
+                 the command line (nullscope open CLOUD.vol --ray X0,Y0,Z0:X1,Y1,Z1), or take \
+                 the shipped cloud:",
+            );
+            ui.horizontal_wrapped(|ui| {
+                if ui.button("Open the shipped cloud").clicked() {
+                    self.load_shipped_cloud(model);
+                }
+                if ui.button("Open a .vol or .vdb file...").clicked() {
+                    model.file_request = Some(super::model::FileRequest::OpenVolume);
+                }
+            });
+            return;
+        }
+        self.controls_ui(ui, model);
+        // The texts under the view laid out first, so that the view takes the room they leave.
+        let width = ui.available_width();
+        let galley = |ui: &egui::Ui, text: String| {
+            egui::WidgetText::from(egui::RichText::new(text).small()).into_galley(
+                ui,
+                Some(egui::TextWrapMode::Wrap),
+                width,
+                egui::TextStyle::Small,
+            )
+        };
+        let legend = galley(ui, self.legend_text());
+        let figures = galley(ui, self.figures_text(model));
+        let below =
+            legend.size().y + figures.size().y + COLOUR_BAR + 3.0 * ui.spacing().item_spacing.y;
+        self.view_ui(ui, model, below);
+        colour_bar_ui(ui);
+        ui.label(legend);
+        ui.label(figures);
+    }
+
+    fn controls_ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
+        let before = (self.kind, self.cells, self.scale.to_bits());
+        ui.horizontal_wrapped(|ui| {
+            ui.label("look along");
+            for axis in [Axis::X, Axis::Y, Axis::Z] {
+                ui.selectable_value(&mut self.axis, axis, axis.name());
+            }
+            ui.separator();
+            ui.label("show");
+            ui.selectable_value(&mut self.overlay, Overlay::Density, "density")
+                .on_hover_text("The density μt of the grid, folded along the axis");
+            ui.selectable_value(&mut self.overlay, Overlay::CostMap, "cost map")
+                .on_hover_text(
+                    "For one ray per pixel along the axis: ∫μt / ∫μmaj, the share of tentative \
+                     collisions that are real under the majorant below",
+                );
+            if self.overlay == Overlay::Density {
+                ui.separator();
+                ui.label("fold");
+                ui.selectable_value(&mut self.fold, Fold::Max, "max")
+                    .on_hover_text("The largest density along the column");
+                ui.selectable_value(&mut self.fold, Fold::Sum, "sum")
+                    .on_hover_text("The optical depth through the column, ∫μt along the axis");
+            }
+        });
+        ui.horizontal_wrapped(|ui| {
+            ui.label("majorant μmaj");
+            egui::ComboBox::from_id_salt("volume majorant")
+                .selected_text(match self.kind {
+                    StructureKind::Global => "global maximum",
+                    StructureKind::Grid => "majorant grid",
+                    StructureKind::Fitted => "fitted along the ray",
+                })
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut self.kind, StructureKind::Global, "global maximum")
+                        .on_hover_text("The grid's largest value everywhere (Mitsuba 3)");
+                    ui.selectable_value(&mut self.kind, StructureKind::Grid, "majorant grid")
+                        .on_hover_text(
+                            "pbrt-v4's grid of N³ cells over the box, each the largest density \
+                             its lookups reach, walked along the ray by a 3D DDA",
+                        );
+                    ui.selectable_value(
+                        &mut self.kind,
+                        StructureKind::Fitted,
+                        "fitted along the ray",
+                    )
+                    .on_hover_text("N equal cells along this ray, each its largest μt");
+                });
+            if self.kind != StructureKind::Global {
+                let label = ui.label(if self.kind == StructureKind::Grid {
+                    "N (cells per axis)"
+                } else {
+                    "N (cells)"
+                });
+                ui.add(egui::DragValue::new(&mut self.cells).range(1..=256))
+                    .labelled_by(label.id);
+            }
+            let label = ui.label("density ×");
+            ui.add(
+                egui::DragValue::new(&mut self.scale)
+                    .range(0.01..=100.0)
+                    .speed(0.02),
+            )
+            .labelled_by(label.id)
+            .on_hover_text("A factor on the grid's density, as a renderer's `scale`");
+        });
+        if before != (self.kind, self.cells, self.scale.to_bits()) {
+            self.apply(model, None);
+            self.cost = None;
+            self.texture = None;
+        }
+        let wanted = self.overlay == Overlay::CostMap
+            && !self.is_running()
+            && self.cost.as_ref().is_none_or(|(axis, structure, _)| {
+                (*axis, *structure) != (self.axis, self.structure())
+            });
+        if wanted {
+            self.start_cost_map();
+        }
+    }
+
+    /// The image with the ray on it; its two ends drag.
+    fn view_ui(&mut self, ui: &mut egui::Ui, model: &mut Model, below: f32) {
+        let Some(source) = &self.source else {
+            return;
+        };
+        let grid = Arc::clone(&source.grid);
+        let [u, v] = self.axis.others();
+        let (min, max) = (grid.min(), grid.max());
+        let extent = max - min;
+        // The box with a margin, so that the ray's ends can lie outside it.
+        let margin = 0.12;
+        let room = ui.available_size() - egui::vec2(0.0, below);
+        let aspect = extent[u] / extent[v];
+        let side = (f64::from(room.x) / (aspect * (1.0 + 2.0 * margin)))
+            .min(f64::from(room.y) / (1.0 + 2.0 * margin))
+            .max(80.0);
+        let size = egui::vec2(
+            (side * aspect * (1.0 + 2.0 * margin)) as f32,
+            (side * (1.0 + 2.0 * margin)) as f32,
+        );
+        let (response, painter) = ui.allocate_painter(size, egui::Sense::click_and_drag());
+        let outer = response.rect;
+        let inset = egui::vec2(
+            (f64::from(outer.width()) * margin / (1.0 + 2.0 * margin)) as f32,
+            (f64::from(outer.height()) * margin / (1.0 + 2.0 * margin)) as f32,
+        );
+        let image_rect = outer.shrink2(inset);
+        let to_screen = |p: DVec3| {
+            egui::pos2(
+                image_rect.left() + ((p[u] - min[u]) / extent[u]) as f32 * image_rect.width(),
+                image_rect.bottom() - ((p[v] - min[v]) / extent[v]) as f32 * image_rect.height(),
+            )
+        };
+        let to_world = |screen: egui::Pos2, keep: DVec3| {
+            let mut p = keep;
+            p[u] =
+                min[u] + f64::from((screen.x - image_rect.left()) / image_rect.width()) * extent[u];
+            p[v] = min[v]
+                + f64::from((image_rect.bottom() - screen.y) / image_rect.height()) * extent[v];
+            p
+        };
+        painter.rect_filled(outer, 0.0, ui.visuals().extreme_bg_color);
+        let texture = self.texture_for(ui.ctx(), &grid);
+        if let Some(texture) = texture {
+            painter.image(
+                texture.id(),
+                image_rect,
+                egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+                egui::Color32::WHITE,
+            );
+        }
+        painter.rect_stroke(
+            image_rect,
+            0.0,
+            egui::Stroke::new(1.0, palette::STROKE),
+            egui::StrokeKind::Outside,
+        );
+        // Axis names at the box's corners.
+        let small = egui::TextStyle::Small.resolve(ui.style());
+        painter.text(
+            image_rect.right_bottom() + egui::vec2(0.0, 2.0),
+            egui::Align2::RIGHT_TOP,
+            format!("{} to the right", ["x", "y", "z"][u]),
+            small.clone(),
+            palette::STROKE,
+        );
+        painter.text(
+            image_rect.left_top() - egui::vec2(0.0, 2.0),
+            egui::Align2::LEFT_BOTTOM,
+            format!("{} up", ["x", "y", "z"][v]),
+            small.clone(),
+            palette::STROKE,
+        );
+        // The ray, and its ends A (start) and B (end).
+        let (a, b) = (to_screen(self.ray.from), to_screen(self.ray.to));
+        self.last_ends = Some([a, b]);
+        painter.line_segment([a, b], egui::Stroke::new(3.0, egui::Color32::WHITE));
+        painter.line_segment([a, b], egui::Stroke::new(1.5, palette::TESTING));
+        let handle = 7.0;
+        for (point, name) in [(a, "A"), (b, "B")] {
+            painter.circle(
+                point,
+                handle,
+                palette::TESTING,
+                egui::Stroke::new(1.5, egui::Color32::WHITE),
+            );
+            painter.text(
+                point + egui::vec2(handle + 2.0, -handle - 2.0),
+                egui::Align2::LEFT_BOTTOM,
+                name,
+                egui::TextStyle::Body.resolve(ui.style()),
+                palette::TESTING,
+            );
+        }
+        // Where the press began: a drag starts only once the pointer has moved some way.
+        let pressed_at = ui.input(|input| input.pointer.press_origin());
+        if response.drag_started()
+            && let Some(pointer) = pressed_at.or(response.interact_pointer_pos())
+        {
+            let (da, db) = (pointer.distance(a), pointer.distance(b));
+            self.dragging = if da.min(db) <= 3.0 * handle {
+                Some(if da <= db { End::From } else { End::To })
+            } else {
+                None
+            };
+        }
+        if let (Some(end), Some(pointer)) = (self.dragging, response.interact_pointer_pos())
+            && response.dragged()
+        {
+            let pointer = pointer.clamp(outer.min, outer.max);
+            let moved = match end {
+                End::From => to_world(pointer, self.ray.from),
+                End::To => to_world(pointer, self.ray.to),
+            };
+            let previous = self.ray;
+            match end {
+                End::From => self.ray.from = moved,
+                End::To => self.ray.to = moved,
+            }
+            if self.ray != previous {
+                if grid.clip(&self.ray).is_ok() {
+                    self.apply(model, Some("move the ray"));
+                } else {
+                    // A ray that leaves the box is not taken: the end stays where it last hit.
+                    self.ray = previous;
+                }
+            }
+        }
+        if response.drag_stopped() {
+            self.dragging = None;
+            model.end_gesture();
+        }
+        let hovered_end = response
+            .hover_pos()
+            .is_some_and(|pointer| pointer.distance(a).min(pointer.distance(b)) <= 3.0 * handle);
+        if hovered_end || self.dragging.is_some() {
+            ui.ctx().set_cursor_icon(egui::CursorIcon::Grab);
+        }
+        response.on_hover_text(
+            "Drag A (where the ray starts) or B (where it ends) to move the ray; the plot and \
+             the walks follow it",
+        );
+    }
+
+    /// The image's texture, made again when what it shows has changed.
+    fn texture_for(
+        &mut self,
+        ctx: &egui::Context,
+        grid: &DensityGrid,
+    ) -> Option<egui::TextureHandle> {
+        let cost_id = self
+            .cost
+            .as_ref()
+            .map_or(0, |(_, _, map)| map.efficiency.len());
+        let key = (self.axis, self.fold, self.overlay, cost_id);
+        if let Some((made, texture)) = &self.texture
+            && *made == key
+        {
+            return Some(texture.clone());
+        }
+        let image = match self.overlay {
+            Overlay::Density => {
+                let folded = projection(grid, self.axis, self.fold);
+                self.texture_max = folded.max;
+                let scale = if folded.max > 0.0 {
+                    1.0 / folded.max
+                } else {
+                    0.0
+                };
+                colour_image(folded.width, folded.height, &folded.values, |value| {
+                    viridis(value * scale)
+                })
+            }
+            Overlay::CostMap => {
+                let (axis, _, map) = self.cost.as_ref()?;
+                if *axis != self.axis {
+                    return None;
+                }
+                self.texture_max = 1.0;
+                colour_image(map.width, map.height, &map.efficiency, |value| {
+                    if value.is_nan() {
+                        egui::Color32::from_gray(235)
+                    } else {
+                        viridis(value)
+                    }
+                })
+            }
+        };
+        let texture = ctx.load_texture("volume view", image, egui::TextureOptions::NEAREST);
+        self.texture = Some((key, texture.clone()));
+        Some(texture)
+    }
+
+    /// What the colours of the view mean, or how far the cost map has come.
+    fn legend_text(&self) -> String {
+        let axis = self.axis.name();
+        let max = nullscope_core::describe::number(f64::from(self.texture_max));
+        match self.overlay {
+            Overlay::Density => match self.fold {
+                Fold::Max => format!(
+                    "colour: the largest density μt along {axis}, from 0 (dark) to {max} \
+                     (bright), per unit length"
+                ),
+                Fold::Sum => format!(
+                    "colour: the optical depth ∫μt along {axis} through the box, from 0 (dark) \
+                     to {max} (bright)"
+                ),
+            },
+            Overlay::CostMap => match (&self.running, &self.cost) {
+                (Some(running), _) => format!(
+                    "computing the cost map: {} of {} rows",
+                    running.done.load(Ordering::Relaxed),
+                    running.rows
+                ),
+                (None, Some((_, structure, map))) => format!(
+                    "colour: tightness ∫μt / ∫μmaj of one ray along {axis} per pixel under the \
+                     {}, from 0 (dark: every tentative collision null, work wasted) to 1 \
+                     (bright: every one real); all rays together {:.2}; grey: no density on the \
+                     ray",
+                    structure.name(),
+                    map.overall
+                ),
+                (None, None) => "the cost map could not be computed".to_owned(),
+            },
+        }
+    }
+
+    /// The figures of the ray on screen.
+    fn figures_text(&self, model: &Model) -> String {
+        let number = nullscope_core::describe::number;
+        let derived = model.doc().derived();
+        let diagnostics = model.doc().setup().diagnostics();
+        let (t_entry, cells) = self.crossing.unwrap_or((0.0, 0));
+        let transmittance = derived.exact_transmittance();
+        format!(
+            "The ray from A to B, in world units: L = {} inside the box (it enters {} after A); \
+             τ = ∫μt = {}, T(L) = e^(−τ) = {}; ∫μmaj = {} under the {} (tightness ∫μt/∫μmaj = \
+             {:.2}; {} cell(s) crossed).",
+            number(derived.scene.file.length),
+            number(t_entry),
+            number(-transmittance.ln()),
+            number(transmittance),
+            number(diagnostics.integral),
+            self.structure().name(),
+            diagnostics.efficiency,
+            cells
+        )
+    }
+}
+
+/// The height of the colour bar.
+const COLOUR_BAR: f32 = 8.0;
+
+/// A horizontal bar of the colour map, dark (0) to bright (1).
+fn colour_bar_ui(ui: &mut egui::Ui) {
+    let (rect, _) = ui.allocate_exact_size(
+        egui::vec2(ui.available_width().min(240.0), COLOUR_BAR),
+        egui::Sense::hover(),
+    );
+    let steps = 48;
+    for k in 0..steps {
+        let x0 = rect.left() + rect.width() * k as f32 / steps as f32;
+        let x1 = rect.left() + rect.width() * (k + 1) as f32 / steps as f32;
+        ui.painter().rect_filled(
+            egui::Rect::from_x_y_ranges(x0..=x1, rect.y_range()),
+            0.0,
+            viridis(k as f32 / (steps - 1) as f32),
+        );
+    }
+}
+
+/// An image of `width × height` values, row 0 at the bottom (the least coordinate).
+fn colour_image(
+    width: usize,
+    height: usize,
+    values: &[f32],
+    colour: impl Fn(f32) -> egui::Color32,
+) -> egui::ColorImage {
+    let mut pixels = Vec::with_capacity(width * height);
+    for row in (0..height).rev() {
+        for column in 0..width {
+            pixels.push(colour(values[row * width + column]));
+        }
+    }
+    egui::ColorImage::new([width, height], pixels)
+}
+
+/// A perceptually even colour map from dark violet (0) to yellow (1), viridis's five stops.
+pub fn viridis(value: f32) -> egui::Color32 {
+    const STOPS: [[f32; 3]; 5] = [
+        [68.0, 1.0, 84.0],
+        [59.0, 82.0, 139.0],
+        [33.0, 145.0, 140.0],
+        [94.0, 201.0, 98.0],
+        [253.0, 231.0, 37.0],
+    ];
+    let x = value.clamp(0.0, 1.0) * 4.0;
+    let index = (x.floor() as usize).min(3);
+    let f = x - index as f32;
+    let [a, b] = [STOPS[index], STOPS[index + 1]];
+    let channel = |k: usize| (a[k] + (b[k] - a[k]) * f).round() as u8;
+    egui::Color32::from_rgb(channel(0), channel(1), channel(2))
+}
