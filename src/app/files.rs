@@ -148,7 +148,9 @@ pub fn run_dialog(request: FileRequest, model: &mut Model, png: &PngExport, ctx:
         FileRequest::ImportCsv => {
             model.import_csv_path(&path);
         }
-        FileRequest::OpenVolume => model.volume_request = Some(path),
+        FileRequest::OpenVolume => {
+            model.volume_request = Some(super::model::VolumeRequest::File(path));
+        }
         FileRequest::Save => {
             model.save_path(&path);
         }

@@ -205,6 +205,9 @@ fn apply(lesson: &Lesson, index: usize, model: &mut Model) {
     }
     model.set_method(step.method);
     model.set_accumulate(step.run_many);
+    if step.volume {
+        model.volume_request = Some(super::model::VolumeRequest::ShippedCloud);
+    }
     // A step about accumulated walks shows where they go, the histogram and the estimates (which
     // the compact layout shows only on demand); any other step gives the room to the plot and
     // its strip, until its walks run.

@@ -483,8 +483,10 @@ impl NullscopeApp {
         compare_panel.ui(ui.ctx(), model);
         sweep_panel.ui(ui.ctx(), model);
         side_by_side.ui(ui.ctx(), model);
-        if let Some(path) = model.volume_request.take() {
-            volume_panel.open_path(model, &path);
+        match model.volume_request.take() {
+            Some(model::VolumeRequest::File(path)) => volume_panel.open_path(model, &path),
+            Some(model::VolumeRequest::ShippedCloud) => volume_panel.show_shipped_cloud(model),
+            None => {}
         }
         volume_panel.ui(ui.ctx(), model);
         model.accumulation_held =

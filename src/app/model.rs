@@ -149,8 +149,8 @@ pub struct Model {
     pub frame: FrameClock,
     /// A file dialog to open after this frame (never opened by tests).
     pub file_request: Option<FileRequest>,
-    /// A density grid the dialog picked, for the volume window to open on the next frame.
-    pub volume_request: Option<std::path::PathBuf>,
+    /// A density grid for the volume window to open on the next frame.
+    pub volume_request: Option<VolumeRequest>,
     /// "Copy link" was pressed: the link is made and copied at the end of the frame.
     pub link_request: bool,
     /// The presenter layout: the editing panels and the histogram hidden, the plot, its caption
@@ -524,6 +524,15 @@ impl Model {
             high_contrast: self.high_contrast,
         }
     }
+}
+
+/// A density grid for the volume window to open.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum VolumeRequest {
+    /// A file the dialog picked.
+    File(std::path::PathBuf),
+    /// The shipped cloud, on the scene of its preset ray already on screen (a lesson's step).
+    ShippedCloud,
 }
 
 /// A file operation the toolbar asked for; the native dialog runs outside the panels.

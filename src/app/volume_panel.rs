@@ -20,11 +20,7 @@ use super::palette;
 /// The id of the window's area, for the layout check of the tests.
 pub const WINDOW_ID: &str = "volume window";
 
-/// The shipped procedural cloud (`tools/make-cloud.py`): 64³ voxels over `[-1, 1]³`.
-pub const SHIPPED_CLOUD: &[u8] = include_bytes!("../../assets/volumes/cloud.vol");
-
-/// The shipped cloud's preset ray: corner to corner.
-pub const SHIPPED_RAY: &str = "-1,-1,-1:1,1,1";
+use nullscope_core::volume::{SHIPPED_CLOUD_NAME, SHIPPED_RAY};
 
 /// What the image shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -208,18 +204,44 @@ impl VolumePanel {
         }
     }
 
-    /// Opens the window on the shipped cloud and its preset ray.
+    /// Opens the window on the shipped cloud and its preset ray (one undo step).
     pub fn load_shipped_cloud(&mut self, model: &mut Model) {
-        match nullscope_core::volume::parse_vol(SHIPPED_CLOUD, u64::MAX) {
-            Ok(grid) => {
-                let ray = Ray::parse(SHIPPED_RAY).unwrap_or(self.ray);
-                let source = VolumeSource {
-                    grid: Arc::new(grid),
-                    name: "the shipped cloud (64³)".to_owned(),
-                };
-                self.load(model, source, ray);
+        if let Some(source) = self.shipped_source(model) {
+            let ray = Ray::parse(SHIPPED_RAY).unwrap_or(self.ray);
+            self.load(model, source, ray);
+        }
+    }
+
+    /// Opens the window on the shipped cloud, its preset ray and pbrt's 16³ grid, leaving the
+    /// scene alone: a lesson's step has put that ray's scene on screen.
+    pub fn show_shipped_cloud(&mut self, model: &mut Model) {
+        let Some(source) = self.shipped_source(model) else {
+            return;
+        };
+        self.ray = Ray::parse(SHIPPED_RAY).unwrap_or(self.ray);
+        (self.kind, self.cells, self.scale) = (StructureKind::Grid, 16, 1.0);
+        let base = model.doc().file().clone();
+        self.crossing = scene_of_ray(&source.grid, &self.ray, 1.0, self.structure(), &base)
+            .ok()
+            .map(|volume| (volume.t_entry, volume.cells_crossed));
+        self.source = Some(source);
+        self.texture = None;
+        self.cost = None;
+        self.running = None;
+        self.open = true;
+    }
+
+    /// The shipped cloud, or a notice of why it could not be read.
+    fn shipped_source(&self, model: &mut Model) -> Option<VolumeSource> {
+        match nullscope_core::volume::shipped_cloud() {
+            Ok(grid) => Some(VolumeSource {
+                grid: Arc::new(grid),
+                name: "the shipped cloud (64³)".to_owned(),
+            }),
+            Err(error) => {
+                model.notice = Some(Notice::error(format!("the shipped cloud: {error}")));
+                None
             }
-            Err(error) => model.notice = Some(Notice::error(format!("the cloud: {error}"))),
         }
     }
 
@@ -234,7 +256,11 @@ impl VolumePanel {
             Ok(volume) => {
                 self.crossing = Some((volume.t_entry, volume.cells_crossed));
                 let mut file = volume.file;
-                file.name = format!("A ray through {}", source.name);
+                file.name = if source.name.starts_with("the shipped cloud") {
+                    SHIPPED_CLOUD_NAME.to_owned()
+                } else {
+                    format!("A ray through {}", source.name)
+                };
                 let result = match gesture {
                     Some(gesture) => model.edit_in_gesture(file, gesture),
                     None => model.edit(file),

@@ -284,14 +284,48 @@ pub fn harness_at(screen: Screen) -> Harness<'static, NullscopeApp> {
     harness
 }
 
-/// The problems of the frame on screen, each prefixed by where it was seen.
+/// The problems of the frame on screen, each prefixed by where it was seen. A window open over
+/// the panels (a lesson's step opens the volume window) hides the texts beneath it: those are
+/// left out, and the window's own texts are checked with the rest.
 fn frame_problems(harness: &Harness<'static, NullscopeApp>, place: &str) -> BTreeSet<String> {
     let screen = harness.ctx.content_rect();
     let with_rects = std::env::var_os("LAYOUT_RECTS").is_some();
-    problems_with(&painted_texts(&harness.output().shapes), screen, with_rects)
+    let shapes = &harness.output().shapes;
+    let texts = match window_frame(harness, nullscope::app::volume_panel::WINDOW_ID) {
+        Some((window, frame)) => {
+            let mut texts: Vec<PaintedText> = painted_texts(&shapes[..frame])
+                .into_iter()
+                .filter(|text| !text.visible().intersects(window))
+                .collect();
+            texts.extend(painted_texts(&shapes[frame..]));
+            texts
+        }
+        None => painted_texts(shapes),
+    };
+    problems_with(&texts, screen, with_rects)
         .into_iter()
         .map(|problem| format!("{place}: {problem}"))
         .collect()
+}
+
+/// The rect of the window whose area is `id` and the index of the shape that starts its frame,
+/// when it is on screen this frame.
+fn window_frame(harness: &Harness<'static, NullscopeApp>, id: &str) -> Option<(Rect, usize)> {
+    let window = harness
+        .ctx
+        .memory(|memory| memory.area_rect(egui::Id::unique(id)))?;
+    let frame = harness
+        .output()
+        .shapes
+        .iter()
+        .position(|clipped| match &clipped.shape {
+            Shape::Rect(rect) => {
+                (rect.rect.min - window.min).length() < 3.0
+                    && (rect.rect.width() - window.width()).abs() < 3.0
+            }
+            _ => false,
+        })?;
+    Some((window, frame))
 }
 
 /// The methods each scene is looked at with: one of each family, and those that draw a strip or a

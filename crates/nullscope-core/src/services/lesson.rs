@@ -55,6 +55,10 @@ pub struct StepFile {
     /// on demand): for a step whose task reads them.
     #[serde(default)]
     pub statistics: bool,
+    /// The step is a ray through the shipped cloud: its scene is the cloud's preset ray (give no
+    /// preset or scene), and the volume window opens on the cloud.
+    #[serde(default)]
+    pub volume: bool,
 }
 
 /// A setting's value in a lesson file.
@@ -117,6 +121,8 @@ pub struct Step {
     pub run_many: bool,
     /// Whether the statistics show when it opens.
     pub statistics: bool,
+    /// Whether the volume window opens on the shipped cloud.
+    pub volume: bool,
 }
 
 /// A checked lesson.
@@ -189,6 +195,11 @@ impl Lesson {
             return Err(SceneError::invalid("title", "a step needs a title"));
         }
         let scene = match (step.preset, step.scene) {
+            (None, None) if step.volume => {
+                crate::services::volume::shipped_cloud_scene(&Preset::default_file()?).map_err(
+                    |error| SceneError::invalid("volume", format!("the shipped cloud: {error}")),
+                )?
+            }
             (Some(id), None) => Preset::find(&id)
                 .ok_or_else(|| {
                     SceneError::invalid(
@@ -277,6 +288,7 @@ impl Lesson {
             check: step.check,
             run_many: step.run_many,
             statistics: step.statistics,
+            volume: step.volume,
         })
     }
 

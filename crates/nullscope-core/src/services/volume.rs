@@ -17,6 +17,31 @@ use crate::media::majorant::MajorantSpec;
 use crate::media::medium::{AlbedoSpec, ComponentSpec};
 use crate::services::scene::{Scene, SceneFile};
 
+/// The shipped procedural cloud (`assets/volumes/cloud.vol`, written by `tools/make-cloud.py`):
+/// 64³ voxels of fBm under a soft falloff over `[-1, 1]³`, densities up to 6.
+pub const SHIPPED_CLOUD: &[u8] = include_bytes!("../../../../assets/volumes/cloud.vol");
+
+/// The shipped cloud's preset ray: corner to corner, `L = 2√3`.
+pub const SHIPPED_RAY: &str = "-1,-1,-1:1,1,1";
+
+/// The shipped cloud as a grid.
+pub fn shipped_cloud() -> Result<DensityGrid, VolumeError> {
+    parse_vol(SHIPPED_CLOUD, u64::MAX)
+}
+
+/// The scene along the shipped cloud's preset ray, under pbrt's 16³ majorant grid, on the
+/// settings of `base`.
+pub fn shipped_cloud_scene(base: &SceneFile) -> Result<SceneFile, VolumeError> {
+    let grid = shipped_cloud()?;
+    let ray = Ray::parse(SHIPPED_RAY)?;
+    let mut file = scene_of_ray(&grid, &ray, 1.0, VolumeMajorant::Grid(16), base)?.file;
+    file.name = SHIPPED_CLOUD_NAME.to_owned();
+    Ok(file)
+}
+
+/// The shipped cloud's scene's name.
+pub const SHIPPED_CLOUD_NAME: &str = "A ray through the shipped cloud (64³)";
+
 /// The bytes of a `.vol` header.
 pub const VOL_HEADER_BYTES: usize = 48;
 
