@@ -10,6 +10,8 @@
 pub mod bench;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod vdb_child;
 
 #[cfg(feature = "gui")]
 pub mod app;

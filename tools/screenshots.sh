@@ -67,7 +67,7 @@ shot "residual-non-bounding" 12 non-bounding --method delta --run-many
 shot "replay" 11.6 assets/scenes/step.json --method delta --trace docs/examples/homework-trace.csv
 shot "weight-strip-ratio" 10 step --method ratio --run-many
 shot "thin-spike-zoom" 9 thin-spike --method ray-marching
-for step in 1 2 3 4 5 6 7 8 9 10 11; do
+for step in 1 2 3 4 5 6 7 8 9 10 11 12; do
   command=lesson shot "lesson-step-$step" 10 course --step "$step"
 done
 shot "compare" 45 step --compare
@@ -75,6 +75,8 @@ shot "sweep" 40 step --method ratio --sweep
 shot "side-by-side" 15 step --side-by-side
 shot "side-by-side-delta-ratio" 15 step --side-by-side delta-ratio
 shot "renderer-ray" 8 assets/rays/density.csv --majorant assets/rays/segments.csv --method ratio
+shot "volume" 8 assets/volumes/cloud.vol --ray -1,-1,-1:1,1,1 --method ratio
+shot "volume-cost-map" 9 assets/volumes/cloud.vol --ray -1,-1,-1:1,1,1 --method ratio --cost-map
 shot "unbiased-ray-marching" 9.5 smooth-cloud --method unbiased-ray-marching
 shot "pseries-cumulative" 9 step --method pseries-cumulative
 shot "presenter" 7 step --method ratio --presenter --zoom 1.5

@@ -8,9 +8,9 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use nullscope_core::grid::{DVec3, DensityGrid, Ray};
+use nullscope_core::grid::{DVec3, DensityGrid, MajorantGrid, Ray};
 use nullscope_core::volume::{
-    Axis, CostMap, Fold, VolumeMajorant, cost_map, projection, scene_of_ray,
+    Axis, CostMap, Fold, VolumeMajorant, cost_map, projection, scene_of_ray, scene_of_ray_with,
 };
 
 use super::background::BackgroundJob;
@@ -50,6 +50,25 @@ pub struct VolumeSource {
     pub grid: Arc<DensityGrid>,
     /// Its name, for the window's title and the notice.
     pub name: String,
+}
+
+impl VolumeSource {
+    /// pbrt's majorant grid of `cells`³ over it, kept from the last call with the same size: a
+    /// drag re-derives the ray's profile alone.
+    fn majorant_grid(
+        &self,
+        cache: &mut Option<Arc<MajorantGrid>>,
+        cells: usize,
+    ) -> Option<Arc<MajorantGrid>> {
+        if let Some(grid) = cache
+            && grid.resolution() == cells
+        {
+            return Some(Arc::clone(grid));
+        }
+        let grid = Arc::new(MajorantGrid::new(&self.grid, cells, None).ok()?);
+        *cache = Some(Arc::clone(&grid));
+        Some(grid)
+    }
 }
 
 /// Which end of the ray a drag holds.
@@ -96,6 +115,12 @@ pub struct VolumePanel {
     texture: Option<((Axis, Fold, Overlay, usize), egui::TextureHandle)>,
     /// The largest value the texture shows (the colour bar's bright end).
     texture_max: f32,
+    /// pbrt's majorant grid over the grid, as last built.
+    majorant_cache: Option<Arc<MajorantGrid>>,
+    /// Whether the majorants renderers build are set side by side under the view.
+    pub show_majorants: bool,
+    /// Those majorants on the ray on screen, and what they are of (the ray, scale and N).
+    pub majorants: Option<(String, Vec<nullscope_core::volume::MajorantRow>)>,
     running: Option<CostJob>,
     dragging: Option<End>,
 }
@@ -120,6 +145,9 @@ impl Default for VolumePanel {
             last_ends: None,
             texture: None,
             texture_max: 0.0,
+            majorant_cache: None,
+            show_majorants: false,
+            majorants: None,
             running: None,
             dragging: None,
         }
@@ -145,6 +173,7 @@ impl VolumePanel {
     pub fn load(&mut self, model: &mut Model, source: VolumeSource, ray: Ray) {
         self.ray = ray;
         self.source = Some(source);
+        self.majorant_cache = None;
         self.texture = None;
         self.cost = None;
         self.running = None;
@@ -173,11 +202,18 @@ impl VolumePanel {
     /// Opens the window on the grid of a volume file, with the ray kept if it hits the new box,
     /// else the box's diagonal. A file that cannot be read changes nothing and says why.
     pub fn open_path(&mut self, model: &mut Model, path: &std::path::Path) {
-        match nullscope_core::volume::load_volume(
-            path,
-            None,
-            nullscope_core::volume::DEFAULT_MAX_GRID_BYTES,
-        ) {
+        let max_bytes = nullscope_core::volume::DEFAULT_MAX_GRID_BYTES;
+        // A `.vdb` is read in a child process, so that a damaged file cannot bring the app down.
+        #[cfg(not(target_arch = "wasm32"))]
+        let loaded = if nullscope_core::volume::is_vdb_path(path) {
+            crate::vdb_child::load_vdb_isolated(path, None, max_bytes)
+        } else {
+            nullscope_core::volume::load_vol(path, max_bytes).map_err(|error| error.to_string())
+        };
+        #[cfg(target_arch = "wasm32")]
+        let loaded = nullscope_core::volume::load_volume(path, None, max_bytes)
+            .map_err(|error| error.to_string());
+        match loaded {
             Ok(grid) => {
                 let ray = if grid.clip(&self.ray).is_ok() {
                     self.ray
@@ -225,6 +261,7 @@ impl VolumePanel {
             .ok()
             .map(|volume| (volume.t_entry, volume.cells_crossed));
         self.source = Some(source);
+        self.majorant_cache = None;
         self.texture = None;
         self.cost = None;
         self.running = None;
@@ -252,7 +289,19 @@ impl VolumePanel {
             return;
         };
         let base = model.doc().file().clone();
-        match scene_of_ray(&source.grid, &self.ray, self.scale, self.structure(), &base) {
+        let cells = match self.structure() {
+            VolumeMajorant::Grid(cells) => source.majorant_grid(&mut self.majorant_cache, cells),
+            _ => None,
+        };
+        let scene = scene_of_ray_with(
+            &source.grid,
+            cells.as_deref(),
+            &self.ray,
+            self.scale,
+            self.structure(),
+            &base,
+        );
+        match scene {
             Ok(volume) => {
                 self.crossing = Some((volume.t_entry, volume.cells_crossed));
                 let mut file = volume.file;
@@ -286,12 +335,15 @@ impl VolumePanel {
         let mut open = self.open;
         let area = super::window_area::get(ctx);
         let screen = ctx.content_rect().size();
-        egui::Window::new("Volume: a ray through a density grid")
+        let width = (screen.x * 0.34).clamp(300.0, 520.0);
+        egui::Window::new("A ray through a density grid")
             .constrain_to(area)
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
-            .default_pos(area.right_top() - egui::vec2(520.0_f32.min(screen.x - 24.0), 0.0))
-            .default_width(500.0_f32.min(screen.x - 24.0).max(300.0))
+            // At the screen's right, a third of it wide at most: the plot beside it keeps the
+            // profile that follows the ray in sight.
+            .default_pos(area.right_top() - egui::vec2(width + 16.0, 0.0))
+            .default_width(width)
             .default_height((area.height() - 30.0).clamp(300.0, 640.0))
             .show(ctx, |ui| self.contents_ui(ui, model));
         self.open = open;
@@ -369,12 +421,23 @@ impl VolumePanel {
         };
         let legend = galley(ui, self.legend_text());
         let figures = galley(ui, self.figures_text(model));
-        let below =
-            legend.size().y + figures.size().y + COLOUR_BAR + 3.0 * ui.spacing().item_spacing.y;
+        let table = self
+            .show_majorants
+            .then(|| galley(ui, self.majorants_text(model)));
+        let below = legend.size().y
+            + figures.size().y
+            + table
+                .as_ref()
+                .map_or(0.0, |table| table.size().y + ui.spacing().item_spacing.y)
+            + COLOUR_BAR
+            + 3.0 * ui.spacing().item_spacing.y;
         self.view_ui(ui, model, below);
         colour_bar_ui(ui);
         ui.label(legend);
         ui.label(figures);
+        if let Some(table) = table {
+            ui.label(table);
+        }
     }
 
     fn controls_ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
@@ -442,6 +505,12 @@ impl VolumePanel {
             )
             .labelled_by(label.id)
             .on_hover_text("A factor on the grid's density, as a renderer's `scale`");
+            ui.toggle_value(&mut self.show_majorants, "side by side")
+                .on_hover_text(
+                    "The majorants renderers build on this ray, side by side by the closed \
+                     forms: ∫μmaj, tightness, cells crossed, and each estimator's variance × \
+                     lookups",
+                );
         });
         if before != (self.kind, self.cells, self.scale.to_bits()) {
             self.apply(model, None);
@@ -683,6 +752,55 @@ impl VolumePanel {
                 (None, None) => "the cost map could not be computed".to_owned(),
             },
         }
+    }
+
+    /// The majorants renderers build on the ray on screen, side by side (made again once the ray
+    /// rests, not while it is dragged).
+    fn majorants_text(&mut self, model: &Model) -> String {
+        let Some(source) = &self.source else {
+            return String::new();
+        };
+        let key = format!("{} {} {}", self.ray.to_text(), self.scale, self.cells);
+        let stale = self.majorants.as_ref().is_none_or(|(made, _)| *made != key);
+        if stale && self.dragging.is_none() {
+            let cells = self.cells.max(1);
+            let finer = (cells * 4).min(nullscope_core::grid::MAX_MAJORANT_RESOLUTION);
+            let structures = [
+                VolumeMajorant::Global,
+                VolumeMajorant::Grid(cells),
+                VolumeMajorant::Grid(finer),
+                VolumeMajorant::Fitted(cells.max(2) * 2),
+            ];
+            let rows = nullscope_core::volume::compare_majorants(
+                &source.grid,
+                &self.ray,
+                self.scale,
+                &structures,
+                model.doc().file(),
+            )
+            .unwrap_or_default();
+            self.majorants = Some((key, rows));
+        }
+        let Some((_, rows)) = &self.majorants else {
+            return String::new();
+        };
+        let mut text = String::from(
+            "On this ray, by the closed forms (variance of one walk × its lookups of μt: lower is \
+             better):",
+        );
+        for row in rows {
+            text.push_str(&format!(
+                "\n{}: ∫μmaj = {:.2}, tightness {:.2}, {} cell(s) crossed",
+                row.majorant, row.integral, row.efficiency, row.cells_crossed
+            ));
+            for method in &row.methods {
+                text.push_str(&format!(
+                    "; {} {:.3}",
+                    method.method, method.variance_times_cost
+                ));
+            }
+        }
+        text
     }
 
     /// The figures of the ray on screen.

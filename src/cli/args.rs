@@ -47,6 +47,25 @@ pub enum Command {
     /// Judge another tracker's samples against the scene's exact answer, and name the bug when
     /// they fail: exit status 0 on pass, 3 on fail.
     Check(CheckArgs),
+    /// Read an OpenVDB file and write its grid as a Mitsuba `.vol` (the child process that reads
+    /// `.vdb` files for the others, so that a damaged file cannot bring them down).
+    #[command(hide = true)]
+    VdbToVol(VdbToVolArgs),
+}
+
+/// Arguments of `nullscope vdb-to-vol`.
+#[derive(Debug, clap::Args)]
+pub struct VdbToVolArgs {
+    /// The OpenVDB file.
+    pub input: PathBuf,
+    /// The `.vol` to write.
+    pub output: PathBuf,
+    /// The float grid to read (default `density`).
+    #[arg(long)]
+    pub grid: Option<String>,
+    /// The most bytes the grid's values may take.
+    #[arg(long)]
+    pub max_bytes: u64,
 }
 
 /// What `--quantity` names.

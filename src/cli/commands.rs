@@ -214,6 +214,20 @@ fn load_scene_or_csv(path: &std::path::Path, volume: &VolumeArgs) -> anyhow::Res
     Ok(nullscope_core::csv::load_scene_or_csv(path, &base)?)
 }
 
+/// The grid of a volume file: a `.vdb` read in a child process ([`crate::vdb_child`]), a
+/// `.vol` here.
+pub(crate) fn load_grid(
+    path: &std::path::Path,
+    grid_name: Option<&str>,
+    max_bytes: u64,
+) -> anyhow::Result<nullscope_core::grid::DensityGrid> {
+    if nullscope_core::volume::is_vdb_path(path) {
+        return crate::vdb_child::load_vdb_isolated(path, grid_name, max_bytes)
+            .map_err(|error| anyhow::anyhow!(error));
+    }
+    Ok(nullscope_core::volume::load_vol(path, max_bytes)?)
+}
+
 /// The scene along `--ray` through the grid of a volume file.
 fn load_volume_ray(
     path: &std::path::Path,
@@ -229,8 +243,7 @@ fn load_volume_ray(
     };
     let ray = nullscope_core::grid::Ray::parse(ray_text).context("--ray")?;
     let max_bytes = volume.max_grid_mb.saturating_mul(1 << 20);
-    let grid = nullscope_core::volume::load_volume(path, volume.grid.as_deref(), max_bytes)
-        .map_err(|error| anyhow::anyhow!("{error}"))?;
+    let grid = load_grid(path, volume.grid.as_deref(), max_bytes)?;
     let majorant = volume_majorant(volume);
     let ray =
         nullscope_core::volume::scene_of_ray(&grid, &ray, volume.density_scale, majorant, base)
@@ -248,8 +261,7 @@ fn start_volume(
     let ray = nullscope_core::grid::Ray::parse(volume.ray.as_deref().unwrap_or_default())
         .context("--ray")?;
     let max_bytes = volume.max_grid_mb.saturating_mul(1 << 20);
-    let grid = nullscope_core::volume::load_volume(path, volume.grid.as_deref(), max_bytes)
-        .map_err(|error| anyhow::anyhow!("{error}"))?;
+    let grid = load_grid(path, volume.grid.as_deref(), max_bytes)?;
     Ok(crate::app::StartVolume {
         grid: std::sync::Arc::new(grid),
         name: path.file_name().map_or_else(
@@ -492,8 +504,7 @@ fn volume_majorants(
     let ray_text = volume.ray.as_deref().unwrap_or_default();
     let ray = nullscope_core::grid::Ray::parse(ray_text).context("--ray")?;
     let max_bytes = volume.max_grid_mb.saturating_mul(1 << 20);
-    let grid = nullscope_core::volume::load_volume(path, volume.grid.as_deref(), max_bytes)
-        .map_err(|error| anyhow::anyhow!("{error}"))?;
+    let grid = load_grid(path, volume.grid.as_deref(), max_bytes)?;
     let cells = volume.majorant_grid.max(1);
     let finer = (cells * 4).min(nullscope_core::grid::MAX_MAJORANT_RESOLUTION);
     let mut structures = vec![VolumeMajorant::Global, VolumeMajorant::Grid(cells)];

@@ -49,6 +49,13 @@ pub fn main() -> ExitCode {
         Some(Command::Sweep(args)) => sweep(&args),
         Some(Command::Link(args)) => link(&args),
         Some(Command::Check(args)) => check(&args),
+        Some(Command::VdbToVol(args)) => crate::vdb_child::vdb_to_vol(
+            &args.input,
+            &args.output,
+            args.grid.as_deref(),
+            args.max_bytes,
+        )
+        .map_err(|error| CliError::bad_input(anyhow::anyhow!(error))),
         None => open_app(),
     };
     match result {

@@ -135,7 +135,7 @@ pub fn sweep_text(sweep: &nullscope_core::sweep::Sweep) -> String {
 pub fn majorants_text(rows: &[nullscope_core::volume::MajorantRow]) -> String {
     let mut text = String::from(
         "\nMajorants along this ray, as renderers build them (closed forms, no walks; \
-         variance × lookups: lower is better)\n",
+         tightness ∫μt/∫μ̄; variance × lookups: lower is better)\n",
     );
     let methods: Vec<&str> = rows
         .first()
@@ -143,7 +143,7 @@ pub fn majorants_text(rows: &[nullscope_core::volume::MajorantRow]) -> String {
         .unwrap_or_default();
     text.push_str(&format!(
         "{:<32} {:>9} {:>10} {:>6}",
-        "majorant", "∫μ̄", "efficiency", "cells"
+        "majorant", "∫μ̄", "tightness", "cells"
     ));
     for method in &methods {
         text.push_str(&format!(" {:>22}", format!("{method} var×lookups")));

@@ -221,3 +221,52 @@ fn bad_openvdb_files_get_one_line_naming_what_is_wrong() {
         );
     }
 }
+
+/// Damaged `.vdb` files, 60 of them (bytes changed, or the file cut short, by a fixed seed):
+/// each ends in a run or in one line naming the file, with status 2. The OpenVDB reader runs in a
+/// child process; a file that makes it abort (an allocation of a size read from the file) is one
+/// of these lines too, not a crash of `nullscope`.
+#[test]
+fn damaged_openvdb_files_end_in_a_run_or_one_line() {
+    let dir = std::env::temp_dir().join(format!("nullscope-vdb-fuzz-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let good = std::fs::read("assets/volumes/cloud.vdb").expect("the cloud's .vdb");
+    let mut state = 0x2026_1225_u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let (mut runs, mut refused) = (0, 0);
+    for case in 0..60 {
+        let mut bytes = good.clone();
+        if case % 4 == 3 {
+            bytes.truncate((next() % good.len() as u64) as usize);
+        } else {
+            for _ in 0..1 + next() % 3 {
+                let at = (next() % bytes.len() as u64) as usize;
+                bytes[at] = next() as u8;
+            }
+        }
+        let path = dir.join(format!("case-{case}.vdb"));
+        std::fs::write(&path, &bytes).expect("write");
+        let path = path.to_str().expect("path").to_owned();
+        let output = nullscope(&["run", &path, "--ray", RAY, "-m", "delta", "-n", "100"]);
+        match output.status.code() {
+            Some(0) => runs += 1,
+            Some(2) => {
+                let message = stderr(&output);
+                assert_eq!(
+                    message.trim_end().lines().count(),
+                    1,
+                    "case {case}: {message}"
+                );
+                assert!(message.contains(&format!("case-{case}.vdb")), "{message}");
+                refused += 1;
+            }
+            other => panic!("case {case}: status {other:?}: {}", stderr(&output)),
+        }
+    }
+    assert_eq!(runs + refused, 60);
+}

@@ -572,7 +572,9 @@ fn every_window_fits_whole_and_alone_at_every_size() {
             volume_panel::WINDOW_ID,
             &format!("{size}, volume, density"),
         ));
-        harness.state_mut().volume_panel.overlay = volume_panel::Overlay::CostMap;
+        let panel = &mut harness.state_mut().volume_panel;
+        panel.overlay = volume_panel::Overlay::CostMap;
+        panel.show_majorants = true;
         harness.run_steps(1);
         wait_until_done(&mut harness, |app| {
             app.volume_panel.is_running() || app.volume_panel.cost.is_none()
@@ -580,7 +582,7 @@ fn every_window_fits_whole_and_alone_at_every_size() {
         found.extend(window_problems(
             &harness,
             volume_panel::WINDOW_ID,
-            &format!("{size}, volume, cost map"),
+            &format!("{size}, volume, cost map and the majorants side by side"),
         ));
         harness.state_mut().volume_panel.open = false;
     }

@@ -611,6 +611,18 @@ fn the_volume_window_moves_the_ray_and_the_scene_follows() {
     harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     harness.run_steps(2);
     assert_eq!(harness.state().model.doc().file(), &before);
+    // The majorants side by side on this ray: the finer, the less ∫μmaj.
+    harness.get_by_label("side by side").click();
+    harness.run_steps(2);
+    let (_, rows) = harness
+        .state()
+        .volume_panel
+        .majorants
+        .clone()
+        .expect("the majorants side by side");
+    assert_eq!(rows.len(), 4);
+    assert!(rows[0].integral > rows[1].integral && rows[1].integral > rows[2].integral);
+    harness.get_by_label_contains("majorant grid 64³: ∫μmaj");
     // The cost map: computed in the background, then drawn, with its legend.
     harness.get_by_label("cost map").click();
     harness.run_steps(1);

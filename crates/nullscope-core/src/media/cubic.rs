@@ -1,6 +1,6 @@
 #![forbid(unsafe_code)]
 //! Piecewise-cubic extinction along `[0, L]`: the density a trilinear lookup gives along a
-//! straight ray through a grid (docs/theory.md §9), with its exact optical depth (a quartic per
+//! straight ray through a grid (docs/theory.md §10), with its exact optical depth (a quartic per
 //! piece), its inverse, and its exact extrema.
 
 use crate::media::profile::LinearProfile;

@@ -1,5 +1,5 @@
 #![forbid(unsafe_code)]
-//! A density grid as renderers load it, and a straight ray through it (docs/theory.md §9).
+//! A density grid as renderers load it, and a straight ray through it (docs/theory.md §10).
 //!
 //! The grid holds values at voxel centres and is looked up trilinearly, clamped at the faces, as
 //! Mitsuba 3's `gridvolume` and pbrt-v4's `SampledGrid` do: a world point `p` maps to

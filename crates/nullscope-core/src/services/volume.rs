@@ -342,6 +342,10 @@ pub enum VdbError {
 /// Voxel `(i, j, k)`'s centre is at `transform(i, j, k)`, as in OpenVDB; scale-and-translate
 /// maps only (what vdb-rs reads). The reader's own panics on files it does not support are
 /// caught and said as errors (its panic message is kept out of the terminal while it reads).
+///
+/// vdb-rs allocates what a damaged block's header says before it reads the block, which can abort
+/// the process, and decodes Blosc blocks in C: read untrusted files in a process of their own
+/// (`nullscope vdb-to-vol`, which the command line and the app run).
 #[cfg(feature = "vdb")]
 pub fn load_vdb(
     path: &Path,
@@ -550,6 +554,20 @@ pub fn scene_of_ray(
     majorant: VolumeMajorant,
     base: &SceneFile,
 ) -> Result<VolumeRay, GridError> {
+    scene_of_ray_with(grid, None, ray, scale, majorant, base)
+}
+
+/// [`scene_of_ray`] with pbrt's majorant grid already built (`cells`, when its resolution is the
+/// one `majorant` names): a ray that moves every frame then costs its own profile and DDA
+/// alone, not a pass over every voxel.
+pub fn scene_of_ray_with(
+    grid: &DensityGrid,
+    cells: Option<&MajorantGrid>,
+    ray: &Ray,
+    scale: f64,
+    majorant: VolumeMajorant,
+    base: &SceneFile,
+) -> Result<VolumeRay, GridError> {
     if !(scale.is_finite() && scale > 0.0) {
         return Err(GridError::Ray {
             reason: format!("density scale {scale}: give a finite number above 0"),
@@ -588,7 +606,15 @@ pub fn scene_of_ray(
     let (majorant_spec, cells_crossed) = match majorant {
         VolumeMajorant::Global => (MajorantSpec::Constant(grid.max_value(None) * scale), 1),
         VolumeMajorant::Grid(n) => {
-            let cells = MajorantGrid::new(grid, n, None)?.segments(&clipped);
+            let built;
+            let majorant_grid = match cells {
+                Some(cells) if cells.resolution() == n => cells,
+                _ => {
+                    built = MajorantGrid::new(grid, n, None)?;
+                    &built
+                }
+            };
+            let cells = majorant_grid.segments(&clipped);
             let count = cells.len();
             let segments = cells
                 .into_iter()
@@ -953,7 +979,8 @@ pub fn is_vdb_path(path: &Path) -> bool {
 }
 
 /// A density grid from a volume file: Mitsuba's `.vol`, or an OpenVDB `.vdb` (grid `grid_name`,
-/// default `density`) where this build reads them.
+/// default `density`) where this build reads them, in this process ([`load_vdb`]: a damaged
+/// `.vdb` may abort it; the command line and the app read them in a child process).
 pub fn load_volume(
     path: &Path,
     grid_name: Option<&str>,
