@@ -979,8 +979,9 @@ pub fn is_vdb_path(path: &Path) -> bool {
 }
 
 /// A density grid from a volume file: Mitsuba's `.vol`, or an OpenVDB `.vdb` (grid `grid_name`,
-/// default `density`) where this build reads them, in this process ([`load_vdb`]: a damaged
-/// `.vdb` may abort it; the command line and the app read them in a child process).
+/// default `density`) where this build reads them, in this process (`load_vdb`, with the `vdb`
+/// feature: a damaged `.vdb` may abort it; the command line and the app read them in a child
+/// process).
 pub fn load_volume(
     path: &Path,
     grid_name: Option<&str>,
