@@ -308,7 +308,7 @@ impl VolumePanel {
                 file.name = if source.name.starts_with("the shipped cloud") {
                     SHIPPED_CLOUD_NAME.to_owned()
                 } else {
-                    format!("A ray through {}", source.name)
+                    format!("the ray through {}", source.name)
                 };
                 let result = match gesture {
                     Some(gesture) => model.edit_in_gesture(file, gesture),
@@ -336,16 +336,30 @@ impl VolumePanel {
         let area = super::window_area::get(ctx);
         let screen = ctx.content_rect().size();
         let width = (screen.x * 0.34).clamp(300.0, 520.0);
+        // In the screen's bottom right corner, a third of it wide at most and, on a small
+        // screen, three fifths of it high: the plot above keeps the profile that follows the ray
+        // in sight.
+        let height = if model.compact {
+            (area.height() * 0.6).max(260.0)
+        } else {
+            (area.height() - 30.0).clamp(300.0, 640.0)
+        };
         egui::Window::new("A ray through a density grid")
             .constrain_to(area)
             .id(egui::Id::unique(WINDOW_ID))
             .open(&mut open)
-            // At the screen's right, a third of it wide at most: the plot beside it keeps the
-            // profile that follows the ray in sight.
-            .default_pos(area.right_top() - egui::vec2(width + 16.0, 0.0))
+            .pivot(egui::Align2::RIGHT_BOTTOM)
+            .default_pos(area.right_bottom() - egui::vec2(8.0, 8.0))
             .default_width(width)
-            .default_height((area.height() - 30.0).clamp(300.0, 640.0))
-            .show(ctx, |ui| self.contents_ui(ui, model));
+            .default_height(height)
+            .show(ctx, |ui| {
+                // A window too small for the view and its figures scrolls, and says so.
+                let room = ui.available_height();
+                let scroll = egui::ScrollArea::vertical().id_salt("volume window");
+                super::scroll_note::scroll_with_note_ui(ui, scroll, room, |ui| {
+                    self.contents_ui(ui, model);
+                });
+            });
         self.open = open;
     }
 
@@ -432,7 +446,7 @@ impl VolumePanel {
             + COLOUR_BAR
             + 3.0 * ui.spacing().item_spacing.y;
         self.view_ui(ui, model, below);
-        colour_bar_ui(ui);
+        colour_bar_ui(ui, self.overlay == Overlay::CostMap);
         ui.label(legend);
         ui.label(figures);
         if let Some(table) = table {
@@ -537,23 +551,21 @@ impl VolumePanel {
         let (min, max) = (grid.min(), grid.max());
         let extent = max - min;
         // The box with a margin, so that the ray's ends can lie outside it.
-        let margin = 0.12;
+        // A margin round the box, room for the axes' names and for the ray's ends outside it.
+        let small_height = ui.text_style_height(&egui::TextStyle::Small);
+        let margin = (small_height + 6.0).max(16.0);
         let room = ui.available_size() - egui::vec2(0.0, below);
-        let aspect = extent[u] / extent[v];
-        let side = (f64::from(room.x) / (aspect * (1.0 + 2.0 * margin)))
-            .min(f64::from(room.y) / (1.0 + 2.0 * margin))
-            .max(80.0);
+        let aspect = (extent[u] / extent[v]) as f32;
+        let image_height = ((room.x - 2.0 * margin) / aspect)
+            .min(room.y - 2.0 * margin)
+            .max(60.0);
         let size = egui::vec2(
-            (side * aspect * (1.0 + 2.0 * margin)) as f32,
-            (side * (1.0 + 2.0 * margin)) as f32,
+            image_height * aspect + 2.0 * margin,
+            image_height + 2.0 * margin,
         );
         let (response, painter) = ui.allocate_painter(size, egui::Sense::click_and_drag());
         let outer = response.rect;
-        let inset = egui::vec2(
-            (f64::from(outer.width()) * margin / (1.0 + 2.0 * margin)) as f32,
-            (f64::from(outer.height()) * margin / (1.0 + 2.0 * margin)) as f32,
-        );
-        let image_rect = outer.shrink2(inset);
+        let image_rect = outer.shrink(margin);
         let to_screen = |p: DVec3| {
             egui::pos2(
                 image_rect.left() + ((p[u] - min[u]) / extent[u]) as f32 * image_rect.width(),
@@ -589,37 +601,56 @@ impl VolumePanel {
         painter.text(
             image_rect.right_bottom() + egui::vec2(0.0, 2.0),
             egui::Align2::RIGHT_TOP,
-            format!("{} to the right", ["x", "y", "z"][u]),
+            ["x", "y", "z"][u],
             small.clone(),
             palette::STROKE,
         );
         painter.text(
             image_rect.left_top() - egui::vec2(0.0, 2.0),
             egui::Align2::LEFT_BOTTOM,
-            format!("{} up", ["x", "y", "z"][v]),
+            ["x", "y", "z"][v],
             small.clone(),
             palette::STROKE,
         );
         // The ray, and its ends A (start) and B (end).
         let (a, b) = (to_screen(self.ray.from), to_screen(self.ray.to));
         self.last_ends = Some([a, b]);
-        painter.line_segment([a, b], egui::Stroke::new(3.0, egui::Color32::WHITE));
-        painter.line_segment([a, b], egui::Stroke::new(1.5, palette::TESTING));
+        // Black under white: seen on the colour map's dark and bright ends alike.
+        painter.line_segment([a, b], egui::Stroke::new(4.0, egui::Color32::BLACK));
+        painter.line_segment([a, b], egui::Stroke::new(2.0, egui::Color32::WHITE));
         let handle = 7.0;
         for (point, name) in [(a, "A"), (b, "B")] {
             painter.circle(
                 point,
                 handle,
-                palette::TESTING,
-                egui::Stroke::new(1.5, egui::Color32::WHITE),
+                egui::Color32::WHITE,
+                egui::Stroke::new(2.0, egui::Color32::BLACK),
             );
-            painter.text(
-                point + egui::vec2(handle + 2.0, -handle - 2.0),
-                egui::Align2::LEFT_BOTTOM,
-                name,
+            // The end's name on a white patch, off the line, on the side of the view's middle
+            // so that it stays inside the view.
+            let label = painter.layout_no_wrap(
+                name.to_owned(),
                 egui::TextStyle::Body.resolve(ui.style()),
-                palette::TESTING,
+                egui::Color32::BLACK,
             );
+            let size = label.size();
+            let dx = if point.x > outer.center().x {
+                -handle - 2.0 - size.x
+            } else {
+                handle + 2.0
+            };
+            let dy = if point.y > outer.center().y {
+                -handle - 2.0 - size.y
+            } else {
+                handle + 2.0
+            };
+            let at = egui::Rect::from_min_size(point + egui::vec2(dx, dy), size);
+            let at = at.translate(egui::vec2(
+                (outer.left() - at.left()).max(0.0) + (outer.right() - at.right()).min(0.0),
+                (outer.top() - at.top()).max(0.0) + (outer.bottom() - at.bottom()).min(0.0),
+            ));
+            painter.rect_filled(at.expand(1.5), 2.0, egui::Color32::WHITE);
+            painter.galley(at.min, label, egui::Color32::BLACK);
         }
         // Where the press began: a drag starts only once the pointer has moved some way.
         let pressed_at = ui.input(|input| input.pointer.press_origin());
@@ -706,11 +737,12 @@ impl VolumePanel {
                     return None;
                 }
                 self.texture_max = 1.0;
+                // A cost map: bright where work is wasted (tightness 0), dark where none is.
                 colour_image(map.width, map.height, &map.efficiency, |value| {
                     if value.is_nan() {
                         egui::Color32::from_gray(235)
                     } else {
-                        viridis(value)
+                        viridis(1.0 - value)
                     }
                 })
             }
@@ -742,10 +774,10 @@ impl VolumePanel {
                     running.rows
                 ),
                 (None, Some((_, structure, map))) => format!(
-                    "colour: tightness ∫μt / ∫μmaj of one ray along {axis} per pixel under the \
-                     {}, from 0 (dark: every tentative collision null, work wasted) to 1 \
-                     (bright: every one real); all rays together {:.2}; grey: no density on the \
-                     ray",
+                    "colour: the cost of each pixel's own ray, straight along {axis} (not the ray \
+                     A to B): bright where its tightness ∫μt / ∫μmaj under the {} is 0 (every \
+                     tentative collision null, work wasted), dark where it is 1 (every one real); \
+                     all these rays together {:.2}; grey: no density on the ray",
                     structure.name(),
                     map.overall
                 ),
@@ -810,8 +842,24 @@ impl VolumePanel {
         let diagnostics = model.doc().setup().diagnostics();
         let (t_entry, cells) = self.crossing.unwrap_or((0.0, 0));
         let transmittance = derived.exact_transmittance();
+        let [u, v] = self.axis.others();
+        let names = ["x", "y", "z"];
+        let view = self.source.as_ref().map_or(String::new(), |source| {
+            let (min, max) = (source.grid.min(), source.grid.max());
+            format!(
+                "The view looks along {}: {} from {} to {} to the right, {} from {} to {} upward. ",
+                self.axis.name(),
+                names[u],
+                short_number(min[u]),
+                short_number(max[u]),
+                names[v],
+                short_number(min[v]),
+                short_number(max[v])
+            )
+        });
         format!(
-            "The ray from A to B, in world units: L = {} inside the box (it enters {} after A); \
+            "{view}The ray from A to B in 3D (the view does not show its part along the axis), in world \
+             units: L = {} inside the box (it enters the box {} after A); \
              τ = ∫μt = {}, T(L) = e^(−τ) = {}; ∫μmaj = {} under the {} (tightness ∫μt/∫μmaj = \
              {:.2}; {} cell(s) crossed).",
             number(derived.scene.file.length),
@@ -829,8 +877,20 @@ impl VolumePanel {
 /// The height of the colour bar.
 const COLOUR_BAR: f32 = 8.0;
 
-/// A horizontal bar of the colour map, dark (0) to bright (1).
-fn colour_bar_ui(ui: &mut egui::Ui) {
+/// A coordinate in a few characters: `-1`, `0.25`, `1.333`.
+fn short_number(value: f64) -> String {
+    let text = format!("{value:.3}");
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    if text == "-0" {
+        "0".to_owned()
+    } else {
+        text.to_owned()
+    }
+}
+
+/// A horizontal bar of the colour map, dark (0) to bright (1), or bright to dark (`reversed`,
+/// the cost map's: tightness 0 to 1 from left to right either way).
+fn colour_bar_ui(ui: &mut egui::Ui, reversed: bool) {
     let (rect, _) = ui.allocate_exact_size(
         egui::vec2(ui.available_width().min(240.0), COLOUR_BAR),
         egui::Sense::hover(),
@@ -842,7 +902,11 @@ fn colour_bar_ui(ui: &mut egui::Ui) {
         ui.painter().rect_filled(
             egui::Rect::from_x_y_ranges(x0..=x1, rect.y_range()),
             0.0,
-            viridis(k as f32 / (steps - 1) as f32),
+            viridis(if reversed {
+                1.0 - k as f32 / (steps - 1) as f32
+            } else {
+                k as f32 / (steps - 1) as f32
+            }),
         );
     }
 }

@@ -640,7 +640,7 @@ fn the_volume_window_moves_the_ray_and_the_scene_follows() {
     let (_, _, map) = panel.cost.as_ref().expect("the cost map was computed");
     assert_eq!((map.width, map.height), (64, 64));
     assert!(map.overall > 0.0 && map.overall < 1.0, "{}", map.overall);
-    harness.get_by_label_contains("all rays together");
+    harness.get_by_label_contains("all these rays together");
     // A coarser majorant grid wastes more: the map is made again and its total falls.
     let overall = map.overall;
     harness.state_mut().volume_panel.cells = 4;

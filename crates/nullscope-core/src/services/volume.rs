@@ -40,7 +40,7 @@ pub fn shipped_cloud_scene(base: &SceneFile) -> Result<SceneFile, VolumeError> {
 }
 
 /// The shipped cloud's scene's name.
-pub const SHIPPED_CLOUD_NAME: &str = "A ray through the shipped cloud (64³)";
+pub const SHIPPED_CLOUD_NAME: &str = "the ray through the shipped cloud (64³)";
 
 /// The bytes of a `.vol` header.
 pub const VOL_HEADER_BYTES: usize = 48;
@@ -625,7 +625,7 @@ pub fn scene_of_ray_with(
         VolumeMajorant::Fitted(cells) => (MajorantSpec::Grid { cells, scale: 1.0 }, cells),
     };
     let mut file = base.clone();
-    file.name = format!("A ray through a density grid ({})", majorant.name());
+    file.name = format!("the ray through a density grid ({})", majorant.name());
     file.length = clipped.length;
     file.extinction = vec![extinction];
     file.albedo = match &base.albedo {
