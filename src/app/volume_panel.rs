@@ -172,13 +172,19 @@ impl VolumePanel {
     /// Opens the window on `grid` and `ray`, and the scene along the ray (one undo step).
     pub fn load(&mut self, model: &mut Model, source: VolumeSource, ray: Ray) {
         self.ray = ray;
+        self.show(source);
+        self.apply(model, None);
+    }
+
+    /// Opens the window on `source`, with nothing kept of the grid before.
+    fn show(&mut self, source: VolumeSource) {
         self.source = Some(source);
         self.majorant_cache = None;
+        self.majorants = None;
         self.texture = None;
         self.cost = None;
         self.running = None;
         self.open = true;
-        self.apply(model, None);
     }
 
     /// Opens the window on what the command line read (`nullscope open CLOUD.vol --ray …`).
@@ -260,12 +266,7 @@ impl VolumePanel {
         self.crossing = scene_of_ray(&source.grid, &self.ray, 1.0, self.structure(), &base)
             .ok()
             .map(|volume| (volume.t_entry, volume.cells_crossed));
-        self.source = Some(source);
-        self.majorant_cache = None;
-        self.texture = None;
-        self.cost = None;
-        self.running = None;
-        self.open = true;
+        self.show(source);
     }
 
     /// The shipped cloud, or a notice of why it could not be read.

@@ -268,5 +268,7 @@ fn damaged_openvdb_files_end_in_a_run_or_one_line() {
             other => panic!("case {case}: status {other:?}: {}", stderr(&output)),
         }
     }
-    assert_eq!(runs + refused, 60);
+    // Both ends are seen: damage the reader passes over (a value in a tile), and damage it
+    // refuses.
+    assert!(runs > 0 && refused > 0, "{runs} runs, {refused} refused");
 }

@@ -319,6 +319,7 @@ fn window_frame(harness: &Harness<'static, NullscopeApp>, id: &str) -> Option<(R
         .shapes
         .iter()
         .position(|clipped| match &clipped.shape {
+            // Its title bar, or the whole frame: at the window's top left, as wide as it.
             Shape::Rect(rect) => {
                 (rect.rect.min - window.min).length() < 3.0
                     && (rect.rect.width() - window.width()).abs() < 3.0
@@ -458,17 +459,7 @@ fn window_problems(
     // The window's layer is painted after the panels beneath it, starting with its frame: its
     // texts are those after that frame, inside it.
     let shapes = &harness.output().shapes;
-    let frame = shapes
-        .iter()
-        .position(|clipped| match &clipped.shape {
-            // Its title bar, or the whole frame: at the window's top left, as wide as it.
-            Shape::Rect(rect) => {
-                (rect.rect.min - window.min).length() < 3.0
-                    && (rect.rect.width() - window.width()).abs() < 3.0
-            }
-            _ => false,
-        })
-        .unwrap_or(0);
+    let frame = window_frame(harness, id).map_or(0, |(_, frame)| frame);
     let inside: Vec<PaintedText> = painted_texts(&shapes[frame..])
         .into_iter()
         .filter(|text| {

@@ -626,14 +626,7 @@ fn the_volume_window_moves_the_ray_and_the_scene_follows() {
     // The cost map: computed in the background, then drawn, with its legend.
     harness.get_by_label("cost map").click();
     harness.run_steps(1);
-    for _ in 0..2000 {
-        harness.run_steps(1);
-        let panel = &harness.state().volume_panel;
-        if !panel.is_running() && panel.cost.is_some() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
+    wait_for_cost_map(&mut harness);
     harness.run_steps(2);
     let panel = &harness.state().volume_panel;
     assert_eq!(panel.overlay, Overlay::CostMap);
@@ -645,14 +638,7 @@ fn the_volume_window_moves_the_ray_and_the_scene_follows() {
     let overall = map.overall;
     harness.state_mut().volume_panel.cells = 4;
     harness.run_steps(1);
-    for _ in 0..2000 {
-        harness.run_steps(1);
-        let panel = &harness.state().volume_panel;
-        if !panel.is_running() && panel.cost.is_some() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
+    wait_for_cost_map(&mut harness);
     let (_, structure, map) = harness
         .state()
         .volume_panel
@@ -665,4 +651,16 @@ fn the_volume_window_moves_the_ray_and_the_scene_follows() {
         "4³ cells: {} against 16³: {overall}",
         map.overall
     );
+}
+
+/// Runs frames until the volume window's cost map is made (at most a few seconds).
+fn wait_for_cost_map(harness: &mut Harness<'static, NullscopeApp>) {
+    for _ in 0..2000 {
+        harness.run_steps(1);
+        let panel = &harness.state().volume_panel;
+        if !panel.is_running() && panel.cost.is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
 }
