@@ -843,6 +843,15 @@ impl VolumePanel {
         let diagnostics = model.doc().setup().diagnostics();
         let (t_entry, cells) = self.crossing.unwrap_or((0.0, 0));
         let transmittance = derived.exact_transmittance();
+        // τ of each channel's medium, from the core (one for a grey grid).
+        let optical_depths = derived
+            .scene
+            .media
+            .as_slice()
+            .iter()
+            .map(|medium| number(medium.total_optical_depth()))
+            .collect::<Vec<_>>()
+            .join(" / ");
         let [u, v] = self.axis.others();
         let names = ["x", "y", "z"];
         let view = self.source.as_ref().map_or(String::new(), |source| {
@@ -861,11 +870,16 @@ impl VolumePanel {
         format!(
             "{view}The ray from A to B in 3D (the view does not show its part along the axis), in world \
              units: L = {} inside the box (it enters the box {} after A); \
-             τ = ∫μt = {}, T(L) = e^(−τ) = {}; ∫μmaj = {} under the {} (tightness ∫μt/∫μmaj = \
-             {:.2}; {} cell(s) crossed).",
+             τ = ∫μt = {}, {} = {}; ∫μmaj = {} under the {} (tightness ∫μt/∫μmaj = {:.2}; {} \
+             cell(s) crossed).",
             number(derived.scene.file.length),
             number(t_entry),
-            number(-transmittance.ln()),
+            optical_depths,
+            if derived.scene.media.is_chromatic() {
+                "T(L), the mean of e^(−τ) over r, g and b,"
+            } else {
+                "T(L) = e^(−τ)"
+            },
             number(transmittance),
             number(diagnostics.integral),
             self.structure().name(),

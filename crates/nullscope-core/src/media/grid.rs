@@ -603,7 +603,7 @@ impl MajorantGrid {
             })
             .collect();
         // The largest over x of each (y, z) row first, then over y and z per cell.
-        let [nx, ny, nz] = grid.resolution();
+        let [_, ny, nz] = grid.resolution();
         let mut row_max = vec![0.0_f64; n * ny * nz];
         for z in 0..nz {
             for y in 0..ny {
@@ -618,7 +618,6 @@ impl MajorantGrid {
                 }
             }
         }
-        let _ = nx;
         for cz in 0..n {
             let (z_first, z_last) = ranges[2][cz];
             for cy in 0..n {
@@ -807,12 +806,12 @@ mod tests {
     }
 
     #[test]
-    fn the_majorant_grid_bounds_the_lookup_and_is_the_brute_force_maximum() {
+    fn the_majorant_grid_bounds_every_lookup_in_its_cell() {
         let grid = grid([7, 5, 9]);
         for n in [1, 2, 3, 4, 16] {
             let majorant = MajorantGrid::new(&grid, n, Some(0)).unwrap();
-            // Brute force: the largest sample among the lookups' corners over many points of
-            // each cell, which can only fall short of the grid's value.
+            // The largest lookup at 9³ points of each cell (its corners among them), which the
+            // cell's value must bound.
             for cz in 0..n {
                 for cy in 0..n {
                     for cx in 0..n {

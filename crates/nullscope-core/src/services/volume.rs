@@ -688,8 +688,8 @@ pub const MAJORANT_METHODS: [crate::walk::methods::Method; 3] = [
 
 /// The majorants `structures` side by side on `ray` through `grid` (density times `scale`):
 /// their `∫μ̄`, efficiency and cells crossed, and what [`MAJORANT_METHODS`] cost under each, from
-/// the closed forms (no walks). A chromatic grid is weighed on its densest channel's figures
-/// alone where a closed form is grey only: such methods are left out.
+/// the closed forms (no walks). The estimators' closed forms are grey only: on a chromatic grid
+/// each row's list of methods is empty.
 pub fn compare_majorants(
     grid: &DensityGrid,
     ray: &Ray,

@@ -8,7 +8,8 @@ use super::result::{Expected, FreePathSample, WalkResult};
 use super::setup::Setup;
 use super::tracker::{Stateless, Tracker};
 use crate::error::MethodError;
-use crate::media::cubic::CubicProfile;
+use crate::media::cubic::CubicPiece;
+use crate::media::profile::LinearSegment;
 use crate::walk::describe::{ABSORPTION, ESCAPE, EventSpec, SCATTERING};
 use crate::walk::exact::Reference;
 use crate::walk::trace::{Event, EventKind, Recorder};
@@ -53,33 +54,20 @@ impl Tracker for Regular {
 
     #[inline]
     fn walk<R: Recorder>(&self, setup: &Setup, rng: &mut WalkRng, recorder: &mut R) -> WalkResult {
-        if let Some(cubic) = setup.medium().cubic_profile() {
-            return walk_cubic(setup, cubic, rng, recorder);
-        }
-        let profile = setup.medium().linear_part();
-        let mut remaining = unit_exponential(rng);
-        let mut lookups: u32 = 0;
-        for segment in profile.segments() {
-            lookups += 1;
-            let depth = segment.optical_depth();
-            if depth > remaining
-                && let Some(s) = segment.solve_depth(remaining)
-            {
-                let t = segment.t0 + s;
-                return analog_collision(setup, t, segment.eval(t), lookups, rng, recorder);
-            }
-            remaining -= depth;
-            if R::ENABLED {
-                recorder.record(analog_event(
-                    segment.t1,
-                    segment.mu1,
-                    EventKind::Step,
-                    lookups,
-                ));
-            }
-        }
         let length = setup.length();
-        analog_escape(length, profile.eval(length), lookups, recorder)
+        match setup.medium().cubic_profile() {
+            Some(cubic) => walk_pieces(setup, cubic.pieces(), cubic.eval(length), rng, recorder),
+            None => {
+                let profile = setup.medium().linear_part();
+                walk_pieces(
+                    setup,
+                    profile.segments(),
+                    profile.eval(length),
+                    rng,
+                    recorder,
+                )
+            }
+        }
     }
 
     fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
@@ -104,37 +92,100 @@ impl Tracker for Regular {
     }
 }
 
-/// Regular tracking piece by piece of a piecewise-cubic medium (a ray through a grid): each
-/// piece's optical depth is a quartic, solved for the free path where it reaches the drawn depth.
-fn walk_cubic<R: Recorder>(
+/// A piece of a profile that regular tracking walks: linear, or cubic (a ray through a grid).
+trait Piece {
+    /// Where it starts and ends.
+    fn span(&self) -> (f64, f64);
+    /// Its whole optical depth.
+    fn optical_depth(&self) -> f64;
+    /// The distance from its start at which its optical depth reaches `r`, if it does.
+    fn solve_depth(&self, r: f64) -> Option<f64>;
+    /// `μt` at `t` inside it.
+    fn value(&self, t: f64) -> f64;
+    /// `μt` just left of its end.
+    fn end_value(&self) -> f64;
+}
+
+impl Piece for LinearSegment {
+    #[inline(always)]
+    fn span(&self) -> (f64, f64) {
+        (self.t0, self.t1)
+    }
+    #[inline(always)]
+    fn optical_depth(&self) -> f64 {
+        LinearSegment::optical_depth(self)
+    }
+    #[inline(always)]
+    fn solve_depth(&self, r: f64) -> Option<f64> {
+        LinearSegment::solve_depth(self, r)
+    }
+    #[inline(always)]
+    fn value(&self, t: f64) -> f64 {
+        self.eval(t)
+    }
+    #[inline(always)]
+    fn end_value(&self) -> f64 {
+        self.mu1
+    }
+}
+
+impl Piece for CubicPiece {
+    #[inline(always)]
+    fn span(&self) -> (f64, f64) {
+        (self.t0, self.t1)
+    }
+    #[inline(always)]
+    fn optical_depth(&self) -> f64 {
+        CubicPiece::optical_depth(self)
+    }
+    #[inline(always)]
+    fn solve_depth(&self, r: f64) -> Option<f64> {
+        CubicPiece::solve_depth(self, r)
+    }
+    /// Never below 0, as `CubicProfile::eval`.
+    #[inline(always)]
+    fn value(&self, t: f64) -> f64 {
+        self.eval(t).max(0.0)
+    }
+    #[inline(always)]
+    fn end_value(&self) -> f64 {
+        self.eval(self.t1).max(0.0)
+    }
+}
+
+/// Regular tracking over `pieces`: add up their optical depths until the drawn depth is passed,
+/// then solve inside the last piece; `escape_value` is `μt(L)`, where an escape is drawn.
+#[inline(always)]
+fn walk_pieces<P: Piece, R: Recorder>(
     setup: &Setup,
-    profile: &CubicProfile,
+    pieces: &[P],
+    escape_value: f64,
     rng: &mut WalkRng,
     recorder: &mut R,
 ) -> WalkResult {
     let mut remaining = unit_exponential(rng);
     let mut lookups: u32 = 0;
-    for piece in profile.pieces() {
+    for piece in pieces {
         lookups = lookups.saturating_add(1);
         let depth = piece.optical_depth();
+        let (t0, t1) = piece.span();
         if depth > remaining
             && let Some(s) = piece.solve_depth(remaining)
         {
-            let t = piece.t0 + s;
-            return analog_collision(setup, t, profile.eval(t), lookups, rng, recorder);
+            let t = t0 + s;
+            return analog_collision(setup, t, piece.value(t), lookups, rng, recorder);
         }
         remaining -= depth;
         if R::ENABLED {
             recorder.record(analog_event(
-                piece.t1,
-                profile.eval(piece.t1),
+                t1,
+                piece.end_value(),
                 EventKind::Step,
                 lookups,
             ));
         }
     }
-    let length = setup.length();
-    analog_escape(length, profile.eval(length), lookups, recorder)
+    analog_escape(setup.length(), escape_value, lookups, recorder)
 }
 
 /// An event of an analog method, drawn on the `μt` curve.
