@@ -220,11 +220,11 @@ pub fn estimate_figures_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, walks: u6
                 egui::RichText::new(if (2.0..=4.0).contains(&off) {
                     // Past the bar, and not yet a sign of bias: say how often that happens.
                     format!(
-                        "{off:.1}σ off, {walks} walks (an unbiased run lands past 2σ about 1 \
+                        "{off:.1}σ\u{a0}off, {walks} walks (an unbiased run lands past 2σ about 1 \
                          time in 20)"
                     )
                 } else {
-                    format!("{off:.1}σ off, {walks} walks")
+                    format!("{off:.1}σ\u{a0}off, {walks} walks")
                 })
                 .color(color),
             )
@@ -412,15 +412,21 @@ pub fn convergence_ui(
         .height(height)
         .x_grid_spacer(egui_plot::log_grid_spacer(10))
         .x_axis_formatter(walks_label)
-        // Two ticks, near the bounds, each labelled: egui_plot's own spacing gives a short plot
-        // none, and a running estimate with no values on its axis reads as a shape alone.
-        .y_grid_spacer(move |_| {
-            [-0.7, 0.7]
+        // Three ticks, near the bounds and at the exact value, each labelled: egui_plot's own
+        // spacing gives a short plot none, and a running estimate with no values on its axis
+        // reads as a shape alone.
+        .y_grid_spacer(move |input| {
+            // The exact value's tick only where it stands clear of the other two.
+            let points_per_unit = 8.0 / input.base_step_size.max(f64::MIN_POSITIVE);
+            let middle = 0.7 * spread * points_per_unit >= 18.0;
+            [-0.7, 0.0, 0.7]
+                .into_iter()
+                .filter(|&side| side != 0.0 || middle)
                 .map(|side| egui_plot::GridMark {
                     value: exact + side * spread,
                     step_size: 2.0 * spread,
                 })
-                .to_vec()
+                .collect()
         })
         .y_axis_formatter(move |mark, _| with_decimals(mark.value, 0.7 * spread))
         // Room for a tick such as 0.003350 beside the axis's name.

@@ -137,7 +137,7 @@ impl Term {
             Self::Contradicted => "contradicted by the scene (red cross)",
             Self::Frame => "frame",
             Self::WalkRate => "walks/s",
-            Self::Paint => "Freehand paint",
+            Self::Paint => "paint μt freehand",
         }
     }
 
@@ -145,7 +145,7 @@ impl Term {
     pub fn meaning(self) -> &'static str {
         match self {
             Self::U => {
-                "u: a uniform random number in [0, 1), drawn afresh at each tentative collision; \
+                "u: a uniform random number in [0,\u{a0}1), drawn afresh at each tentative collision; \
                  the collision is real when u·μmaj < μt, null otherwise."
             }
             Self::SigmaT => {
@@ -207,7 +207,7 @@ impl Term {
                  walks that escape estimates T(L)."
             }
             Self::Sigma => {
-                "σ, one standard error of the mean, √(variance / walks). \"σ off\" counts it in \
+                "σ, one standard error of the mean, √(variance / walks). \"σ\u{a0}off\" counts it in \
                  the exact σ where the variance has a closed form, else in the sample's: an \
                  estimate more than 4σ from the exact answer is almost surely biased."
             }
@@ -280,7 +280,7 @@ impl Term {
                  ran. Run-many starts one worker per core."
             }
             Self::Paint => {
-                "Freehand paint: when on, a drag across the plot draws the selected component's \
+                "paint μt freehand: when on, a drag across the plot draws the selected component's \
                  profile as a freehand curve."
             }
         }
@@ -390,26 +390,26 @@ pub fn method_symbols(method: nullscope_core::Method) -> &'static str {
     use nullscope_core::Method;
     match method {
         Method::Analytic => {
-            "u is a uniform number in [0, 1); in a homogeneous medium the free path is exactly \
+            "u is a uniform number in [0,\u{a0}1); in a homogeneous medium the free path is exactly \
              t = −ln(1−u)/μt."
         }
         Method::Regular => {
-            "u is a uniform number in [0, 1); the walk adds ∫μt over each piece of the profile \
+            "u is a uniform number in [0,\u{a0}1); the walk adds ∫μt over each piece of the profile \
              until it passes −ln(1−u), and solves for t inside that piece: exact, no majorant."
         }
         Method::RayMarching => {
-            "u is a uniform number in [0, 1); the walk adds μt at each step's midpoint times h \
+            "u is a uniform number in [0,\u{a0}1); the walk adds μt at each step's midpoint times h \
              until it passes −ln(1−u). What the midpoints miss between them is its bias."
         }
         Method::Delta => {
             "A tentative collision lies a distance −ln(1−v)/μmaj further on; a second uniform \
-             u in [0, 1) makes it real if u·μmaj < μt, else null (μn = μmaj − μt). Each lookup \
+             u in [0,\u{a0}1) makes it real if u·μmaj < μt, else null (μn = μmaj − μt). Each lookup \
              reads μt once."
         }
         Method::WeightedDelta => {
-            "A tentative collision lies −ln(1−v)/μmaj further on; u in [0, 1) picks real with \
-             probability |μt|/(|μt|+|μn|), μn = μmaj − μt (negative where μmaj < μt), and w is multiplied by \
-             ±(|μt|+|μn|)/μmaj, the sign of the branch's μ. Where μmaj bounds μt, w stays 1."
+            "A tentative collision lies −ln(1−v)/μmaj further on; u in [0,\u{a0}1) picks real with \
+             probability μt/(μt+|μn|), μn = μmaj − μt (negative where μmaj < μt), and w is multiplied by \
+             ±(μt+|μn|)/μmaj, the sign of the branch's μ. Where μmaj bounds μt, w stays 1."
         }
         Method::Decomposition => {
             "μt = μc + μr: the control μc (constant per cell) gets an exact free path tc, the \

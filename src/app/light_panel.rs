@@ -330,7 +330,7 @@ fn figures_ui(ui: &mut egui::Ui, model: &Model, curves: &LightCurves, exact: Opt
                 line(
                     ui,
                     egui::RichText::new(format!(
-                        "L_ss {:.6} ± {error:.1e} (exact {exact:.6}, {sigmas:.1}σ off)",
+                        "L_ss {:.6} ± {error:.1e} (exact {exact:.6}, {sigmas:.1}σ\u{a0}off)",
                         estimate.mean
                     ))
                     .color(color),

@@ -127,7 +127,7 @@ pub struct NullscopeApp {
     pub sweep_panel: sweep_panel::SweepPanel,
     /// The side-by-side window (A/B).
     pub side_by_side: side_by_side::SideBySidePanel,
-    /// The volume window: a density grid and the ray through it.
+    /// The volume panel: a density grid and the ray through it.
     pub volume_panel: volume_panel::VolumePanel,
     /// Whether frame times are logged to stderr (`NULLSCOPE_FRAME_LOG=1`).
     log_frames: bool,
@@ -488,7 +488,6 @@ impl NullscopeApp {
             Some(model::VolumeRequest::ShippedCloud) => volume_panel.show_shipped_cloud(model),
             None => {}
         }
-        volume_panel.ui(ui.ctx(), model);
         model.accumulation_held =
             compare_panel.is_running() || sweep_panel.is_running() || side_by_side.is_running();
         let status = egui::Panel::bottom("status").show(ui, |ui| status_bar.ui(ui, model));
@@ -496,6 +495,8 @@ impl NullscopeApp {
         let presenter = model.presenter;
         let screen = ui.ctx().content_rect().size();
         model.compact = screen.x < model::COMPACT_SIZE.x || screen.y < model::COMPACT_SIZE.y;
+        // Docked at the right, between the toolbar and the status bar.
+        volume_panel.ui(ui, model);
         let (show_controls, show_statistics) = match (presenter, model.compact) {
             (true, _) => (false, false),
             (false, true) => (model.show_controls, model.show_statistics),
@@ -506,7 +507,14 @@ impl NullscopeApp {
         if show_controls || show_lesson {
             // A compact screen keeps the side panel to a third of its width, the rest for the
             // plot: its texts wrap, and the panel does not grow to a wide one.
-            let side = if model.compact {
+            let side = if model.compact && volume_panel.open {
+                // Beside the docked volume panel, narrower: the plot between them keeps half
+                // the screen.
+                egui::Panel::left("controls")
+                    .resizable(true)
+                    .default_size(270.0)
+                    .size_range(250.0..=290.0)
+            } else if model.compact {
                 egui::Panel::left("controls")
                     .resizable(true)
                     .default_size(330.0)

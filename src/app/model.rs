@@ -149,7 +149,7 @@ pub struct Model {
     pub frame: FrameClock,
     /// A file dialog to open after this frame (never opened by tests).
     pub file_request: Option<FileRequest>,
-    /// A density grid for the volume window to open on the next frame.
+    /// A density grid for the volume panel to open on the next frame.
     pub volume_request: Option<VolumeRequest>,
     /// "Copy link" was pressed: the link is made and copied at the end of the frame.
     pub link_request: bool,
@@ -526,7 +526,7 @@ impl Model {
     }
 }
 
-/// A density grid for the volume window to open.
+/// A density grid for the volume panel to open.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum VolumeRequest {
     /// A file the dialog picked.
@@ -550,7 +550,7 @@ pub enum FileRequest {
     ExportPlotCsv,
     /// Export the plot and the histogram as a PNG screenshot.
     ExportPng,
-    /// Open a density grid (`.vol`, `.vdb`) in the volume window.
+    /// Open a density grid (`.vol`, `.vdb`) in the volume panel.
     OpenVolume,
 }
 

@@ -33,6 +33,8 @@ pub const TESTING: Color32 = Color32::from_rgb(240, 180, 0);
 pub const HISTOGRAM: Color32 = Color32::from_rgb(31, 100, 190);
 /// The exact density `μt T`.
 pub const EXACT: Color32 = Color32::from_rgb(20, 20, 20);
+/// A plot's reference level (a ratio of 1, the sweep's reference point).
+pub const REFERENCE_LEVEL: Color32 = Color32::from_gray(110);
 /// A painted stroke being drawn.
 pub const STROKE: Color32 = Color32::from_rgb(40, 40, 40);
 

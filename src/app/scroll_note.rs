@@ -25,8 +25,12 @@ pub fn scroll_with_note_ui<R>(
         .graphics(|graphics| graphics.get(layer).map_or(0, |list| list.next_idx().0));
     // The note's row and the spacing above it fit in `room` with the area.
     let note_room = NOTE_HEIGHT + ui.spacing().item_spacing.y;
+    // Never taller than that: egui's least scrolled height (64 points) would push the note
+    // past `room` in a short panel.
+    let height = (room - note_room).max(NOTE_HEIGHT);
     let output = scroll
-        .max_height((room - note_room).max(NOTE_HEIGHT))
+        .min_scrolled_height(height.min(64.0))
+        .max_height(height)
         .show(ui, add_contents);
     let hidden_below =
         output.content_size.y - output.state.clamped_offset().y - output.inner_rect.height();

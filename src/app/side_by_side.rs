@@ -351,15 +351,15 @@ impl SideBySidePanel {
             .map(|(name, _)| name)
             .collect();
         let marks = match ratio_sides.as_slice() {
-            [] => "Hollow circles are null collisions (the walk flies on), filled marks real ones"
+            [] => "Hollow circles are null collisions (the walk flies\u{a0}on), filled marks real ones"
                 .to_owned(),
             [one] => format!(
-                "Hollow circles are null collisions (the walk flies on), filled marks real ones; \
+                "Hollow circles are null collisions (the walk flies\u{a0}on), filled marks real ones; \
                  side {one}'s ratio estimator decides none: at each of its tentative collisions \
-                 (hollow) the walk flies on and its weight is multiplied"
+                 (hollow) the walk flies\u{a0}on and its weight is multiplied"
             ),
             _ => "Both sides are ratio estimators: they decide no collision; at each tentative \
-                  collision (a hollow circle) the walk flies on and its weight is multiplied"
+                  collision (a hollow circle) the walk flies\u{a0}on and its weight is multiplied"
                 .to_owned(),
         };
         ui.add(

@@ -90,13 +90,13 @@ impl StatusBar {
             let lookups = total.map(nullscope_core::Accumulator::lookups_per_walk);
             let text = match (lookups, analysis.expected.lookups) {
                 (Some(measured), Some(expected)) if walks > 0 => {
-                    format!("lookups of μt/walk {measured:.3} (expected {expected:.3})")
+                    format!("lookups of μt per walk {measured:.3} (expected {expected:.3})")
                 }
                 (Some(measured), None) if walks > 0 => {
-                    format!("lookups of μt/walk {measured:.3}")
+                    format!("lookups of μt per walk {measured:.3}")
                 }
-                (_, Some(expected)) => format!("lookups of μt/walk expected {expected:.3}"),
-                _ => "lookups of μt/walk: measured once walks run".to_owned(),
+                (_, Some(expected)) => format!("lookups of μt per walk expected {expected:.3}"),
+                _ => "lookups of μt per walk: measured once walks run".to_owned(),
             };
             explained(ui.label(text), Term::Lookup);
             // A compact screen: the last load's or export's outcome after it, where it fits whole
@@ -311,7 +311,7 @@ fn estimate_ui(ui: &mut egui::Ui, model: &Model) {
             let sigmas = sigmas_shown(&variance);
             let text = format!(
                 "L_ss (light scattered once) = {estimate:.6} ± {error:.2e} (± σ, one standard \
-                 error; exact {exact:.6}, {sigmas:.1}σ off)"
+                 error; exact {exact:.6}, {sigmas:.1}σ\u{a0}off)"
             );
             let color = if sigmas > 4.0 {
                 palette::WARNING
@@ -450,7 +450,7 @@ fn transmittance_text(estimate: f64, error: f64, exact: f64, sigmas: f64) -> Str
     };
     format!(
         "T(L) = {estimate:.decimals$} ± {error:.decimals$} (± σ, one standard error; exact \
-         {exact:.decimals$}, {sigmas:.1}σ off)"
+         {exact:.decimals$}, {sigmas:.1}σ\u{a0}off)"
     )
 }
 
@@ -510,15 +510,15 @@ mod tests {
     fn small_errors_keep_two_significant_digits() {
         assert_eq!(
             transmittance_text(0.003_348_12, 2.8e-6, 0.003_345_97, 0.77),
-            "T(L) = 0.0033481 ± 0.0000028 (± σ, one standard error; exact 0.0033460, 0.8σ off)"
+            "T(L) = 0.0033481 ± 0.0000028 (± σ, one standard error; exact 0.0033460, 0.8σ\u{a0}off)"
         );
         assert_eq!(
             transmittance_text(0.2018, 4.0e-4, 0.201_896, 0.24),
-            "T(L) = 0.20180 ± 0.00040 (± σ, one standard error; exact 0.20190, 0.2σ off)"
+            "T(L) = 0.20180 ± 0.00040 (± σ, one standard error; exact 0.20190, 0.2σ\u{a0}off)"
         );
         assert_eq!(
             transmittance_text(0.5, 0.0, 0.5, 0.0),
-            "T(L) = 0.50000 ± 0.00000 (± σ, one standard error; exact 0.50000, 0.0σ off)"
+            "T(L) = 0.50000 ± 0.00000 (± σ, one standard error; exact 0.50000, 0.0σ\u{a0}off)"
         );
     }
 

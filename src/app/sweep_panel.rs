@@ -272,6 +272,12 @@ impl SweepPanel {
             Glyph::Dashed,
             None,
         ));
+        entries.push((
+            "1: the same as the reference (tight; one cell)".to_owned(),
+            palette::REFERENCE_LEVEL,
+            Glyph::Line,
+            None,
+        ));
         legend_rows_ui(ui, entries);
         let width = (ui.available_width() - 12.0) / 2.0;
         let height = (ui.available_height() - 8.0).max(160.0);
@@ -356,11 +362,15 @@ fn relative_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
 /// ones have no room.
 fn cell_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     let (low, high) = input.bounds;
+    // Every power labelled where they stand 30 points apart or more (egui_plot fades closer
+    // labels); else the even ones.
+    let points_per_unit = 8.0 / input.base_step_size.max(f64::MIN_POSITIVE);
+    let all = points_per_unit >= 30.0;
     (low.ceil() as i32..=high.floor() as i32)
         .take(64)
         .map(|power| egui_plot::GridMark {
             value: f64::from(power),
-            step_size: if power % 2 == 0 { 2.0 } else { 1.0 },
+            step_size: if all || power % 2 == 0 { 2.0 } else { 1.0 },
         })
         .collect()
 }
@@ -468,6 +478,12 @@ fn sweep_plot_ui(
                 );
             }
         }
+        // The reference's level, 1 (0 on the log axis), named in the legend.
+        plot_ui.hline(
+            egui_plot::HLine::new("", 0.0)
+                .color(palette::REFERENCE_LEVEL)
+                .width(1.0),
+        );
         if tight_line {
             plot_ui.vline(
                 VLine::new("tight (scale 1)", x(reference))

@@ -135,7 +135,7 @@ fn commands_width(ui: &egui::Ui, compact: bool) -> f32 {
 }
 
 /// The toolbar; `windows` are the open flags of the comparison, the sweep, the A/B view, the
-/// glossary and the volume window.
+/// glossary and the volume panel.
 pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 5]) {
     let [compare, sweep, side_by_side, glossary, volume] = windows;
     // One row at the default zoom on a 1280-point-wide window (the notice is in the status bar);

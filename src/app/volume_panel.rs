@@ -1,5 +1,5 @@
 #![forbid(unsafe_code)]
-//! The volume window: a density grid as renderers load it, seen along one axis, with the ray
+//! The volume panel: a density grid as renderers load it, seen along one axis, with the ray
 //! drawn through it as a segment whose two ends drag. The rest of the screen (profile,
 //! majorant, animation, histograms) is the scene along that ray, exactly, and follows it as it
 //! moves. A cost map shows, for one ray per pixel along the view's axis, the efficiency
@@ -17,8 +17,8 @@ use super::background::BackgroundJob;
 use super::model::{Model, Notice};
 use super::palette;
 
-/// The id of the window's area, for the layout check of the tests.
-pub const WINDOW_ID: &str = "volume window";
+/// The id of the docked panel.
+pub const WINDOW_ID: &str = "volume panel";
 
 use nullscope_core::volume::{SHIPPED_CLOUD_NAME, SHIPPED_RAY};
 
@@ -48,7 +48,7 @@ pub enum StructureKind {
 pub struct VolumeSource {
     /// The grid.
     pub grid: Arc<DensityGrid>,
-    /// Its name, for the window's title and the notice.
+    /// Its name, for the panel's heading and the notice.
     pub name: String,
 }
 
@@ -85,9 +85,9 @@ struct CostJob {
     rows: usize,
 }
 
-/// The volume window's own state.
+/// The volume panel's own state.
 pub struct VolumePanel {
-    /// Whether the window is open.
+    /// Whether the panel is open.
     pub open: bool,
     /// The grid, once one is loaded.
     pub source: Option<VolumeSource>,
@@ -169,14 +169,14 @@ impl VolumePanel {
         self.running.is_some()
     }
 
-    /// Opens the window on `grid` and `ray`, and the scene along the ray (one undo step).
+    /// Opens the panel on `grid` and `ray`, and the scene along the ray (one undo step).
     pub fn load(&mut self, model: &mut Model, source: VolumeSource, ray: Ray) {
         self.ray = ray;
         self.show(source);
         self.apply(model, None);
     }
 
-    /// Opens the window on `source`, with nothing kept of the grid before.
+    /// Opens the panel on `source`, with nothing kept of the grid before.
     fn show(&mut self, source: VolumeSource) {
         self.source = Some(source);
         self.majorant_cache = None;
@@ -187,7 +187,7 @@ impl VolumePanel {
         self.open = true;
     }
 
-    /// Opens the window on what the command line read (`nullscope open CLOUD.vol --ray …`).
+    /// Opens the panel on what the command line read (`nullscope open CLOUD.vol --ray …`).
     pub fn start(&mut self, model: &mut Model, start: &super::startup::StartVolume) {
         (self.kind, self.cells) = match start.majorant {
             VolumeMajorant::Global => (StructureKind::Global, self.cells),
@@ -205,7 +205,7 @@ impl VolumePanel {
         self.load(model, source, start.ray);
     }
 
-    /// Opens the window on the grid of a volume file, with the ray kept if it hits the new box,
+    /// Opens the panel on the grid of a volume file, with the ray kept if it hits the new box,
     /// else the box's diagonal. A file that cannot be read changes nothing and says why.
     pub fn open_path(&mut self, model: &mut Model, path: &std::path::Path) {
         let max_bytes = nullscope_core::volume::DEFAULT_MAX_GRID_BYTES;
@@ -246,7 +246,7 @@ impl VolumePanel {
         }
     }
 
-    /// Opens the window on the shipped cloud and its preset ray (one undo step).
+    /// Opens the panel on the shipped cloud and its preset ray (one undo step).
     pub fn load_shipped_cloud(&mut self, model: &mut Model) {
         if let Some(source) = self.shipped_source(model) {
             let ray = Ray::parse(SHIPPED_RAY).unwrap_or(self.ray);
@@ -254,7 +254,7 @@ impl VolumePanel {
         }
     }
 
-    /// Opens the window on the shipped cloud, its preset ray and pbrt's 16³ grid, leaving the
+    /// Opens the panel on the shipped cloud, its preset ray and pbrt's 16³ grid, leaving the
     /// scene alone: a lesson's step has put that ray's scene on screen.
     pub fn show_shipped_cloud(&mut self, model: &mut Model) {
         let Some(source) = self.shipped_source(model) else {
@@ -323,45 +323,70 @@ impl VolumePanel {
         }
     }
 
-    /// Draws the window when it is open.
-    pub fn ui(&mut self, ctx: &egui::Context, model: &mut Model) {
+    /// Draws the panel, docked at the screen's right, when it is open: the plot beside it keeps
+    /// the profile that follows the ray in sight, with nothing drawn over it.
+    pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
         if !self.open {
             self.running = None;
             return;
         }
         self.pump();
         if self.is_running() {
-            ctx.request_repaint();
+            ui.ctx().request_repaint();
         }
-        let mut open = self.open;
-        let area = super::window_area::get(ctx);
-        let screen = ctx.content_rect().size();
-        let width = (screen.x * 0.34).clamp(300.0, 520.0);
-        // In the screen's bottom right corner, a third of it wide at most and, on a small
-        // screen, three fifths of it high: the plot above keeps the profile that follows the ray
-        // in sight.
-        let height = if model.compact {
-            (area.height() * 0.6).max(260.0)
+        let screen = ui.ctx().content_rect().size();
+        // A third of the screen on a wide one; on a compact one, what the plot can spare.
+        let (width, most) = if model.compact {
+            ((screen.x * 0.26).max(250.0), (screen.x * 0.4).max(300.0))
         } else {
-            (area.height() - 30.0).clamp(300.0, 640.0)
+            (
+                (screen.x * 0.3).clamp(300.0, 520.0),
+                (screen.x * 0.45).max(320.0),
+            )
         };
-        egui::Window::new("A ray through a density grid")
-            .constrain_to(area)
-            .id(egui::Id::unique(WINDOW_ID))
-            .open(&mut open)
-            .pivot(egui::Align2::RIGHT_BOTTOM)
-            .default_pos(area.right_bottom() - egui::vec2(8.0, 8.0))
-            .default_width(width)
-            .default_height(height)
-            .show(ctx, |ui| {
-                // A window too small for the view and its figures scrolls, and says so.
+        egui::Panel::right(WINDOW_ID)
+            .resizable(true)
+            .default_size(width)
+            .size_range(250.0..=most)
+            .show(ui, |ui| {
+                // The close button at the right, the title wrapping in what it leaves.
+                egui::containers::Sides::new()
+                    .shrink_left()
+                    .wrap_mode(egui::TextWrapMode::Wrap)
+                    .show(
+                        ui,
+                        |ui| {
+                            ui.label(
+                                egui::RichText::new("A ray through a density grid")
+                                    .heading()
+                                    .size(18.0),
+                            );
+                        },
+                        |ui| {
+                            if ui
+                                .button("close")
+                                .on_hover_text(
+                                    "Close the volume panel (View, Volume opens it again)",
+                                )
+                                .clicked()
+                            {
+                                self.open = false;
+                            }
+                        },
+                    );
+                ui.separator();
+                // A panel too small for the view and its figures scrolls, and says so.
                 let room = ui.available_height();
-                let scroll = egui::ScrollArea::vertical().id_salt("volume window");
+                // Its bar inside the panel's width: a bar beside the content grew the panel
+                // by its width each frame.
+                let bar = ui.spacing().scroll.allocated_width();
+                let scroll = egui::ScrollArea::vertical()
+                    .id_salt("volume panel")
+                    .max_width(ui.available_width() - bar);
                 super::scroll_note::scroll_with_note_ui(ui, scroll, room, |ui| {
                     self.contents_ui(ui, model);
                 });
             });
-        self.open = open;
     }
 
     /// Takes a finished cost map.
@@ -439,8 +464,22 @@ impl VolumePanel {
         let table = self
             .show_majorants
             .then(|| galley(ui, self.majorants_text(model)));
+        // The ray's figures fold away, folded at first on a compact screen: the view then keeps
+        // the room.
+        let figures_state = egui::collapsing_header::CollapsingState::load_with_default_open(
+            ui.ctx(),
+            ui.make_persistent_id("volume figures"),
+            !model.compact,
+        );
+        // Its header, and its body where open, each with the spacing after it.
+        let header = ui.spacing().interact_size.y + ui.spacing().item_spacing.y;
+        let figures_height = if figures_state.is_open() {
+            header + figures.size().y + 2.0 * ui.spacing().item_spacing.y
+        } else {
+            header
+        };
         let below = legend.size().y
-            + figures.size().y
+            + figures_height
             + table
                 .as_ref()
                 .map_or(0.0, |table| table.size().y + ui.spacing().item_spacing.y)
@@ -449,7 +488,11 @@ impl VolumePanel {
         self.view_ui(ui, model, below);
         colour_bar_ui(ui, self.overlay == Overlay::CostMap);
         ui.label(legend);
-        ui.label(figures);
+        figures_state
+            .show_header(ui, |ui| {
+                ui.label("the ray's figures: L, τ, T(L), ∫μmaj, tightness");
+            })
+            .body(|ui| ui.label(figures));
         if let Some(table) = table {
             ui.label(table);
         }
@@ -457,30 +500,42 @@ impl VolumePanel {
 
     fn controls_ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
         let before = (self.kind, self.cells, self.scale.to_bits());
-        ui.horizontal_wrapped(|ui| {
+        let axis_name = self.axis.name();
+        ui.horizontal(|ui| {
             ui.label("look along");
             for axis in [Axis::X, Axis::Y, Axis::Z] {
                 ui.selectable_value(&mut self.axis, axis, axis.name());
             }
-            ui.separator();
+        });
+        ui.horizontal(|ui| {
             ui.label("show");
             ui.selectable_value(&mut self.overlay, Overlay::Density, "density")
-                .on_hover_text("The density μt of the grid, folded along the axis");
+                .on_hover_text(
+                    "The grid's density: μt per unit length (times the factor below), seen \
+                     along the axis",
+                );
             ui.selectable_value(&mut self.overlay, Overlay::CostMap, "cost map")
                 .on_hover_text(
                     "For one ray per pixel along the axis: ∫μt / ∫μmaj, the share of tentative \
                      collisions that are real under the majorant below",
                 );
-            if self.overlay == Overlay::Density {
-                ui.separator();
-                ui.label("fold");
-                ui.selectable_value(&mut self.fold, Fold::Max, "max")
-                    .on_hover_text("The largest density along the column");
-                ui.selectable_value(&mut self.fold, Fold::Sum, "sum")
-                    .on_hover_text("The optical depth through the column, ∫μt along the axis");
-            }
         });
-        ui.horizontal_wrapped(|ui| {
+        if self.overlay == Overlay::Density {
+            ui.horizontal(|ui| {
+                ui.label("each pixel:").on_hover_text(format!(
+                    "What each pixel shows of its column of voxels along {axis_name}"
+                ));
+                ui.selectable_value(&mut self.fold, Fold::Max, "largest μt")
+                    .on_hover_text(format!(
+                        "The largest density along the pixel's column along {axis_name}"
+                    ));
+                ui.selectable_value(&mut self.fold, Fold::Sum, "∫μt")
+                    .on_hover_text(format!(
+                        "The optical depth through the pixel's column, ∫μt along {axis_name}"
+                    ));
+            });
+        }
+        ui.horizontal(|ui| {
             ui.label("majorant μmaj");
             egui::ComboBox::from_id_salt("volume majorant")
                 .selected_text(match self.kind {
@@ -503,14 +558,18 @@ impl VolumePanel {
                     )
                     .on_hover_text("N equal cells along this ray, each its largest μt");
                 });
+        });
+        ui.horizontal(|ui| {
             if self.kind != StructureKind::Global {
                 let label = ui.label(if self.kind == StructureKind::Grid {
-                    "N (cells per axis)"
+                    "N³ cells, N"
                 } else {
-                    "N (cells)"
+                    "N cells, N"
                 });
                 ui.add(egui::DragValue::new(&mut self.cells).range(1..=256))
-                    .labelled_by(label.id);
+                    .labelled_by(label.id)
+                    .on_hover_text("The majorant's cells: N per axis for the grid");
+                ui.separator();
             }
             let label = ui.label("density ×");
             ui.add(
@@ -520,13 +579,15 @@ impl VolumePanel {
             )
             .labelled_by(label.id)
             .on_hover_text("A factor on the grid's density, as a renderer's `scale`");
-            ui.toggle_value(&mut self.show_majorants, "side by side")
-                .on_hover_text(
-                    "The majorants renderers build on this ray, side by side by the closed \
-                     forms: ∫μmaj, tightness, cells crossed, and each estimator's variance × \
-                     lookups",
-                );
         });
+        ui.checkbox(
+            &mut self.show_majorants,
+            "compare four majorants on this ray",
+        )
+        .on_hover_text(
+            "The majorants renderers build on this ray, side by side by the closed forms: \
+                 ∫μmaj, tightness, cells crossed, and each estimator's variance × lookups",
+        );
         if before != (self.kind, self.cells, self.scale.to_bits()) {
             self.apply(model, None);
             self.cost = None;

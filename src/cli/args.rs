@@ -264,7 +264,7 @@ pub struct OpenArgs {
     /// Seconds before `--export-png` takes its picture.
     #[arg(long, default_value_t = 3.0, value_name = "SECONDS")]
     pub after: f64,
-    /// With a density grid: start the volume window on its cost map (the tightness ∫μt/∫μmaj of
+    /// With a density grid: start the volume panel on its cost map (the tightness ∫μt/∫μmaj of
     /// one ray per pixel) rather than its density.
     #[arg(long)]
     pub cost_map: bool,

@@ -91,7 +91,7 @@ pub fn open_scene(args: &OpenArgs) -> Result<(), CliError> {
         })
         .map_err(CliError::from);
     }
-    // A density grid: read and its ray checked here; the volume window opens on them.
+    // A density grid: read and its ray checked here; the volume panel opens on them.
     if nullscope_core::volume::is_volume_path(path) {
         let _checked =
             load_with_majorant(path, args.majorant.as_deref(), &args.volume).map_err(|error| {

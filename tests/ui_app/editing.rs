@@ -199,7 +199,7 @@ fn a_failed_load_changes_nothing_and_says_why() {
 fn freehand_paint_draws_the_profile() {
     let mut harness = harness();
     // The default cloud is an expression; painting turns it into points.
-    harness.get_by_label("Freehand paint").click();
+    harness.get_by_label("paint μt freehand").click();
     harness.run_steps(1);
     assert!(harness.state().plot_panel.paint);
     let from = screen(&harness, 1.0, 0.9);
@@ -366,10 +366,10 @@ fn a_renderers_grid_shows_its_cells_and_a_better_grid_can_be_suggested_and_used(
     harness.run_steps(2);
     // A renderer's segments show the cell strip at once; the checkbox hides it.
     harness.get_by_label("cell strip");
-    harness.get_by_label("∫μt/∫μmaj per cell").click();
+    harness.get_by_label("cell strip: ∫μt/∫μmaj").click();
     harness.run_steps(2);
     assert!(harness.query_by_label("cell strip").is_none());
-    harness.get_by_label("∫μt/∫μmaj per cell").click();
+    harness.get_by_label("cell strip: ∫μt/∫μmaj").click();
     harness.run_steps(2);
     harness.get_by_label("cell strip");
     // Suggest a grid for a crossing weight of 0.5 lookups per cell, and use it.

@@ -284,24 +284,12 @@ pub fn harness_at(screen: Screen) -> Harness<'static, NullscopeApp> {
     harness
 }
 
-/// The problems of the frame on screen, each prefixed by where it was seen. A window open over
-/// the panels (a lesson's step opens the volume window) hides the texts beneath it: those are
-/// left out, and the window's own texts are checked with the rest.
+/// The problems of the frame on screen, each prefixed by where it was seen. The volume panel,
+/// docked at the right, is checked with the rest.
 fn frame_problems(harness: &Harness<'static, NullscopeApp>, place: &str) -> BTreeSet<String> {
     let screen = harness.ctx.content_rect();
     let with_rects = std::env::var_os("LAYOUT_RECTS").is_some();
-    let shapes = &harness.output().shapes;
-    let texts = match window_frame(harness, nullscope::app::volume_panel::WINDOW_ID) {
-        Some((window, frame)) => {
-            let mut texts: Vec<PaintedText> = painted_texts(&shapes[..frame])
-                .into_iter()
-                .filter(|text| !text.visible().intersects(window))
-                .collect();
-            texts.extend(painted_texts(&shapes[frame..]));
-            texts
-        }
-        None => painted_texts(shapes),
-    };
+    let texts = painted_texts(&harness.output().shapes);
     problems_with(&texts, screen, with_rects)
         .into_iter()
         .map(|problem| format!("{place}: {problem}"))
@@ -554,13 +542,12 @@ fn every_window_fits_whole_and_alone_at_every_size() {
             &format!("{size}, glossary"),
         ));
         harness.state_mut().glossary.open = false;
-        // The volume window on the shipped cloud: its density, then its cost map.
+        // The volume panel on the shipped cloud: its density, then its cost map.
         let app = harness.state_mut();
         app.volume_panel.load_shipped_cloud(&mut app.model);
         harness.run_steps(3);
-        found.extend(window_problems(
+        found.extend(frame_problems(
             &harness,
-            volume_panel::WINDOW_ID,
             &format!("{size}, volume, density"),
         ));
         let panel = &mut harness.state_mut().volume_panel;
@@ -570,9 +557,8 @@ fn every_window_fits_whole_and_alone_at_every_size() {
         wait_until_done(&mut harness, |app| {
             app.volume_panel.is_running() || app.volume_panel.cost.is_none()
         });
-        found.extend(window_problems(
+        found.extend(frame_problems(
             &harness,
-            volume_panel::WINDOW_ID,
             &format!("{size}, volume, cost map and the majorants side by side"),
         ));
         harness.state_mut().volume_panel.open = false;

@@ -177,7 +177,8 @@ fn readme_gives_every_glossary_term_as_the_app_does() {
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/app.md"))
         .expect("docs/app.md");
     for term in nullscope::app::glossary::Term::ALL {
-        let line = format!("- **{}**: {}", term.name(), term.meaning());
+        // The app's no-break spaces (which keep "[0, 1)" on one line) are plain in the docs.
+        let line = format!("- **{}**: {}", term.name(), term.meaning()).replace('\u{a0}', " ");
         assert!(readme.contains(&line), "docs/app.md lacks: {line}");
     }
 }
@@ -567,12 +568,12 @@ fn the_side_by_side_window_walks_both_sides_on_the_same_random_numbers() {
 }
 
 #[test]
-fn the_volume_window_moves_the_ray_and_the_scene_follows() {
+fn the_volume_panel_moves_the_ray_and_the_scene_follows() {
     use nullscope::app::volume_panel::Overlay;
     let mut harness = harness();
     let app = harness.state_mut();
     app.volume_panel.load_shipped_cloud(&mut app.model);
-    // The window settles its size over its first frames.
+    // The panel settles its size over its first frames.
     harness.run_steps(10);
     let before = harness.state().model.doc().file().clone();
     let exact_before = harness.state().model.doc().derived().exact_transmittance();
@@ -612,7 +613,9 @@ fn the_volume_window_moves_the_ray_and_the_scene_follows() {
     harness.run_steps(2);
     assert_eq!(harness.state().model.doc().file(), &before);
     // The majorants side by side on this ray: the finer, the less ∫μmaj.
-    harness.get_by_label("side by side").click();
+    harness
+        .get_by_label("compare four majorants on this ray")
+        .click();
     harness.run_steps(2);
     let (_, rows) = harness
         .state()
@@ -653,7 +656,7 @@ fn the_volume_window_moves_the_ray_and_the_scene_follows() {
     );
 }
 
-/// Runs frames until the volume window's cost map is made (at most a few seconds).
+/// Runs frames until the volume panel's cost map is made (at most a few seconds).
 fn wait_for_cost_map(harness: &mut Harness<'static, NullscopeApp>) {
     for _ in 0..2000 {
         harness.run_steps(1);

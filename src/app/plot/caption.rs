@@ -89,7 +89,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         let height = decision_height(model, None);
         format!(
             "The photon starts at t = 0. A tentative collision is drawn at its t and at height \
-             {height} (u uniform in [0, 1)): real below μt, null above. Space plays or pauses, the \
+             {height} (u uniform in [0,\u{a0}1)): real below μt, null above. Space plays or pauses, the \
              right arrow steps, the N key a new walk.",
         )
     } else if model.runnable()
@@ -101,7 +101,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
             .any(|spec| matches!(spec.kind, EventKind::Step | EventKind::Evaluation))
     {
         "The walk starts at t = 0. It draws no tentative collisions and reads μt nowhere: in a \
-         homogeneous medium the free path is t = −ln(1 − u)/μt, u uniform in [0, 1). Space plays \
+         homogeneous medium the free path is t = −ln(1 − u)/μt, u uniform in [0,\u{a0}1). Space plays \
          or pauses, the N key a new walk."
             .to_owned()
     } else if model.runnable() {
@@ -258,16 +258,26 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
         let text = match current.and_then(|event| event.channel) {
             Some(channel) => {
                 let channel = usize::from(channel) % 3;
-                painter.text(
-                    egui::Pos2::new(rect.left(), y),
-                    egui::Align2::LEFT_CENTER,
-                    format!(
-                        "This method carries one channel: it walks red, then green, then blue. \
-                         Now: {}.",
-                        super::scene_layer::CHANNEL_WORDS[channel]
-                    ),
-                    font,
-                    palette::channel(channel),
+                // The sentence in the text's colour, the channel's name alone in its own.
+                let mut job = egui::text::LayoutJob::default();
+                let format = |color| egui::TextFormat::simple(font.clone(), color);
+                job.append(
+                    "This method carries one channel: it walks red, then green, then blue. \
+                     This walk: the ",
+                    0.0,
+                    format(text_color),
+                );
+                job.append(
+                    super::scene_layer::CHANNEL_WORDS[channel],
+                    0.0,
+                    format(palette::channel(channel)),
+                );
+                job.append(" channel.", 0.0, format(text_color));
+                let galley = painter.layout_job(job);
+                painter.galley(
+                    egui::Pos2::new(rect.left(), y - galley.size().y / 2.0),
+                    galley,
+                    text_color,
                 );
                 return;
             }

@@ -44,7 +44,7 @@ impl GaugeSpan {
             Self::Probabilities => "bar: 0 to 1".to_owned(),
             Self::Majorant(None) => "bar: 0 to μmaj".to_owned(),
             Self::Majorant(Some(k)) => format!("bar: 0 to μmaj,{k}"),
-            Self::Magnitudes => "bar: 0 to |μt|+|μn|".to_owned(),
+            Self::Magnitudes => "bar: 0 to μt+|μn|".to_owned(),
             Self::TraceMajorant => "bar: the trace's μmaj".to_owned(),
         }
     }
@@ -126,7 +126,13 @@ pub fn gauge_parts(
     if total <= 0.0 {
         return None;
     }
-    let null_label = format!("null μn{of} {}", short(sigma_c + sigma_maj - sigma_t));
+    // A negative μn (μmaj below μt) takes its magnitude on the bar, and the label says so.
+    let sigma_n = sigma_c + sigma_maj - sigma_t;
+    let null_label = if sigma_n < 0.0 {
+        format!("null |μn{of}| {} (μn < 0)", short(-sigma_n))
+    } else {
+        format!("null μn{of} {}", short(sigma_n))
+    };
     let parts = control
         .map(|_| {
             (
@@ -204,12 +210,8 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         Pos2::new(rect.left() + 6.0, rect.top() + 22.0),
         Pos2::new(rect.left() + 26.0, rect.bottom() - 20.0),
     );
-    painter.rect_stroke(
-        bar,
-        2.0,
-        Stroke::new(1.0, Color32::from_gray(150)),
-        egui::StrokeKind::Outside,
-    );
+    // Where nothing is drawn against a bar, no empty bar: the note takes its place.
+    let no_bar = Rect::from_x_y_ranges(bar.left() - 4.0..=bar.left() - 4.0, bar.y_range());
     let Some((event, _)) = model.animation.current() else {
         // Before the first event: say what will show here.
         let info = model.method.info();
@@ -257,7 +259,7 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
                 "no test:\nt = −ln(1−u)/μt",
             ]
         };
-        note_ui(&painter, rect, bar, &notes, font, text);
+        note_ui(&painter, rect, no_bar, &notes, font, text);
         return;
     };
     let info = model.method.info();
@@ -277,9 +279,15 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         } else {
             ["no draw:\nnothing is\ntested here", "no draw:\nno test"]
         };
-        note_ui(&painter, rect, bar, &notes, font, text);
+        note_ui(&painter, rect, no_bar, &notes, font, text);
         return;
     };
+    painter.rect_stroke(
+        bar,
+        2.0,
+        Stroke::new(1.0, Color32::from_gray(150)),
+        egui::StrokeKind::Outside,
+    );
     // A replayed trace's event carries the μt and μmaj that the user's code read: the gauge
     // says so, since the plot's curve is the scene's.
     let mut gauge = gauge;

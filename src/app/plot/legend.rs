@@ -61,7 +61,7 @@ pub(super) fn legend_ui(
                     .map(|index| format!("μt,{index}"))
                     .collect::<Vec<_>>()
                     .join(" + ");
-                format!("μt = {terms}: extinction, the sum of its components")
+                format!("μt = {terms}: extinction, the sum of {components} media (dashed)")
             } else {
                 "μt: extinction".to_owned()
             },
@@ -104,20 +104,21 @@ pub(super) fn legend_ui(
     } else {
         "meant as a bound above"
     };
-    entries.push((
-        if info.uses_majorant && setup.majorant.values().len() > 1 {
-            format!("{MAJ}: majorant, {bounds} {bounded}, one constant per cell of t")
-        } else if info.uses_majorant {
-            format!("{MAJ}: majorant, {bounds} {bounded}")
-        } else if own_majorants > 0 {
-            format!("{MAJ}: the scene's majorant, unused: each component walks its own")
-        } else {
-            format!("{MAJ}: majorant, {bounds} {bounded} (unused by this method)")
-        },
-        super::scene_layer::majorant_color(info.uses_majorant),
-        Glyph::Line,
-        Term::Majorant,
-    ));
+    // A method that walks no majorant of the scene's is drawn without it (see the scene layer).
+    if info.uses_majorant {
+        entries.push((
+            if setup.majorant.values().len() > 1 {
+                format!(
+                    "{MAJ}: majorant, {bounds} {bounded}, one constant per cell (a stretch of t)"
+                )
+            } else {
+                format!("{MAJ}: majorant, {bounds} {bounded}")
+            },
+            palette::MAJORANT,
+            Glyph::Line,
+            Term::Majorant,
+        ));
+    }
     if info.uses_control {
         entries.push((
             if model.method == nullscope_core::Method::UnbiasedRayMarching {
@@ -167,7 +168,7 @@ pub(super) fn legend_ui(
             } else if spec.kind == nullscope_core::EventKind::Null && tests {
                 // What it does, and where the plot puts it: at the height drawn, not on μt.
                 format!(
-                    "{} (flies on), at its height {}, u uniform in [0, 1)",
+                    "{} (flies\u{a0}on), at its height {}, u uniform in [0,\u{a0}1)",
                     palette::display(spec.label),
                     // Decomposition's residual majorant written out, as the caption writes it.
                     palette::display(info.decision.height).replace("μmaj,r", "(μmaj − μc)")
@@ -276,9 +277,13 @@ pub(crate) fn legend_rows_fixed_ui(
     let galleys: Vec<_> = entries
         .into_iter()
         .map(|(label, color, glyph, term)| {
-            let galley = ui
-                .painter()
-                .layout_no_wrap(label.clone(), font.clone(), text_color);
+            // An entry wider than the whole row wraps within it, rather than run past the edge.
+            let galley = ui.painter().layout(
+                label.clone(),
+                font.clone(),
+                text_color,
+                (width - glyph_width - 3.0).max(40.0),
+            );
             (galley, color, glyph, term, label)
         })
         .collect();
@@ -300,7 +305,13 @@ pub(crate) fn legend_rows_fixed_ui(
     }
     let taken = rows.len();
     for row in rows {
-        let (rect, _) = ui.allocate_exact_size(Vec2::new(width, row_height), Sense::hover());
+        let tallest = row
+            .iter()
+            // A wrapped entry makes its row taller; a row of one-line entries keeps its height.
+            .filter(|&&index| galleys[index].0.rows.len() > 1)
+            .map(|&index| galleys[index].0.size().y + 3.0)
+            .fold(row_height, f32::max);
+        let (rect, _) = ui.allocate_exact_size(Vec2::new(width, tallest), Sense::hover());
         let painter = ui.painter_at(rect);
         let mut x = rect.left();
         for index in row {

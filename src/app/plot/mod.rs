@@ -156,12 +156,16 @@ impl PlotPanel {
             nullscope_core::MajorantSpec::Segments(_)
         );
         let mut cells_shown = several_cells && show_cells.unwrap_or(segments);
-        // The view's settings in a column on the left, the caption beside them (two lines).
-        ui.horizontal(|ui| {
+        // The view's settings in a column on the left, the caption beside them (two lines); on a
+        // narrow plot (beside the docked volume panel) the caption under them, whole width.
+        let narrow = ui.available_width() < 560.0;
+        // Returns whether paint mode is on, as the caption says.
+        let mut settings_ui = |ui: &mut egui::Ui, model: &mut Model| {
             ui.vertical(|ui| {
                 ui.spacing_mut().item_spacing.y = 0.0;
-                glossary::explained(ui.checkbox(paint, "Freehand paint"), Term::Paint);
-                ui.horizontal(|ui| {
+                glossary::explained(ui.checkbox(paint, "paint μt freehand"), Term::Paint);
+                // Wrapped: beside a docked panel, the plot can be narrower than the row.
+                ui.horizontal_wrapped(|ui| {
                     glossary::explained(
                         ui.checkbox(&mut model.show_past_walks, "earlier walks"),
                         Term::EarlierWalks,
@@ -177,7 +181,7 @@ impl PlotPanel {
                     }
                     if several_cells {
                         let response = ui
-                            .checkbox(&mut cells_shown, "∫μt/∫μmaj per cell")
+                            .checkbox(&mut cells_shown, "cell strip: ∫μt/∫μmaj")
                             .on_hover_text(
                                 "The cell strip under the plot: for each cell of the majorant (a \
                              stretch where μmaj is one constant), its local efficiency ∫μt/∫μmaj, \
@@ -189,9 +193,18 @@ impl PlotPanel {
                     }
                 });
             });
-            ui.separator();
-            caption_ui(ui, model, *paint);
-        });
+            *paint
+        };
+        if narrow {
+            let painting = settings_ui(ui, model);
+            caption_ui(ui, model, painting);
+        } else {
+            ui.horizontal(|ui| {
+                let painting = settings_ui(ui, model);
+                ui.separator();
+                caption_ui(ui, model, painting);
+            });
+        }
         if model.doc().setup().is_chromatic() {
             weights_row_ui(ui, model);
         }
@@ -328,11 +341,18 @@ impl PlotPanel {
                     .y_axis_min_width(axes::T_AXIS_ALIGNED_WIDTH)
                     .x_grid_spacer(nice_grid_spacer())
                     .x_axis_formatter(axis_label)
-                    .x_axis_label("distance t along the ray, from 0 to its end L")
-                    // μt, μmaj and μc share the axis: one name for it, at every height (its
-                    // symbol alone on a plot shorter than the name, which ran into the legend).
-                    .y_axis_label(if frame_height < 100.0 {
+                    // A narrow plot (beside a docked panel) keeps the title whole, shorter.
+                    .x_axis_label(if plot_width < 430.0 {
+                        "distance t along the ray, 0 to L"
+                    } else {
+                        "distance t along the ray, from 0 to its end L"
+                    })
+                    // μt, μmaj and μc share the axis: one name for it, at every height (shorter
+                    // on a plot shorter than the name, which ran into the legend).
+                    .y_axis_label(if frame_height < 70.0 {
                         "μ"
+                    } else if frame_height < 110.0 {
+                        "μ (1/len)"
                     } else {
                         "μ (1/length)"
                     })
@@ -356,8 +376,8 @@ impl PlotPanel {
                         // off it. The x axis's title says what L is.
                         let mut labels = vec![PlotLabel {
                             at: [length, top],
-                            offset: Vec2::new(-3.0, 2.0),
-                            text: "L".to_owned(),
+                            offset: Vec2::new(-6.0, 6.0),
+                            text: "end L".to_owned(),
                             color: egui::Color32::from_gray(60),
                             anchor: egui::Align2::RIGHT_TOP,
                         }];

@@ -72,16 +72,10 @@ fn curve(ts: &[f64], f: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
 }
 
 /// The majorant: one thick segment per cell, thin risers between them.
-/// Faded for a method that does not walk against it.
-fn majorant_lines_ui(
-    plot_ui: &mut egui_plot::PlotUi<'_>,
-    edges: &[f64],
-    values: &[f64],
-    used: bool,
-) {
+fn majorant_lines_ui(plot_ui: &mut egui_plot::PlotUi<'_>, edges: &[f64], values: &[f64]) {
     let look = palette::Look::of(plot_ui.ctx());
     let name = format!("{MAJ}: majorant");
-    let color = majorant_color(used);
+    let color = palette::MAJORANT;
     if values.len() > 256 {
         plot_ui.line(
             Line::new(name, steps(edges, values))
@@ -104,16 +98,6 @@ fn majorant_lines_ui(
                     .width(look.line(1.0)),
             );
         }
-    }
-}
-
-/// The majorant's colour: faded where the method does not use it (regular tracking, ray
-/// marching), so that it does not read as part of the walk.
-pub(super) fn majorant_color(used: bool) -> Color32 {
-    if used {
-        palette::MAJORANT
-    } else {
-        palette::MAJORANT.gamma_multiply(0.3)
     }
 }
 
@@ -194,12 +178,10 @@ pub(super) fn scene_layer_ui(
 
     // Each cell's level as its own segment: a thick polyline with right-angle corners draws
     // wedges between them. Under μt and thicker than it: where the majorant is tight, both show.
-    majorant_lines_ui(
-        plot_ui,
-        setup.majorant.edges(),
-        setup.majorant.values(),
-        uses_majorant,
-    );
+    // Only where the method walks it: a faded, unused majorant read as part of the walk.
+    if uses_majorant {
+        majorant_lines_ui(plot_ui, setup.majorant.edges(), setup.majorant.values());
+    }
     match setup.media() {
         Media::Rgb(channels) => {
             for (channel, medium) in channels.iter().enumerate() {
@@ -237,7 +219,7 @@ pub(super) fn scene_layer_ui(
         }
     }
     // Overlapping volumes walk each component against its own tight grid: those are the
-    // majorants of the walk, drawn in the component's colour (the scene's is faded, unused).
+    // majorants of the walk, drawn in the component's colour (the scene's is not drawn).
     for (index, majorant) in component_majorants(model).iter().enumerate() {
         plot_ui.line(
             Line::new(
@@ -310,18 +292,19 @@ pub(super) fn scene_layer_ui(
         .zip(setup.majorant.values())
         .map(|(pair, value)| [0.5 * (pair[0] + pair[1]), *value])
         .collect();
-    // A method that walks no majorant has no use for its handles (the line stays, faded).
+    // A method that walks no majorant has no use for its handles (nor is the line drawn).
     if !model.method.info().uses_majorant {
         return;
     }
-    // On a white square: the handle stands out of the majorant's own thick line.
+    // A knob with a dark rim: it stands out of the majorant's own thick line without cutting
+    // a gap in it (a white rim made the line read as dashed).
     let handles = shown_handles(&majorant_handles, scale, pointer);
     plot_ui.points(
         Points::new("", handles.clone())
             .shape(MarkerShape::Square)
             .filled(true)
-            .radius(look.marker(6.0))
-            .color(Color32::WHITE),
+            .radius(look.marker(5.5))
+            .color(palette::STROKE),
     );
     plot_ui.points(
         Points::new("", handles)

@@ -7,7 +7,6 @@ use nullscope_core::{Event, EventKind, MethodInfo, Setup};
 
 use super::axes::{axis_label, nice_grid_spacer, still_plot};
 use super::legend::{Glyph, event_glyph, legend_rows_ui};
-use super::scene_layer::majorant_color;
 use super::walk_layer::{event_position, event_style, kind_color, role_color};
 use crate::app::palette::{self, MAJ};
 
@@ -64,20 +63,21 @@ pub(crate) fn walk_sketch_ui(
         .zip(values)
         .flat_map(|(pair, value)| [[pair[0], *value], [pair[1], *value]])
         .collect();
-    let mut entries = vec![
-        (
-            "μt: extinction".to_owned(),
-            palette::SIGMA_T,
-            Glyph::Line,
-            None,
-        ),
-        (
+    let mut entries = vec![(
+        "μt: extinction".to_owned(),
+        palette::SIGMA_T,
+        Glyph::Line,
+        None,
+    )];
+    // A method that walks no majorant is drawn without one.
+    if info.uses_majorant {
+        entries.push((
             format!("{MAJ}: majorant"),
-            majorant_color(info.uses_majorant),
+            palette::MAJORANT,
             Glyph::Line,
             None,
-        ),
-    ];
+        ));
+    }
     let kinds: Vec<EventKind> = info.events.iter().map(|spec| spec.kind).collect();
     for spec in info.events {
         entries.push((
@@ -106,11 +106,9 @@ pub(crate) fn walk_sketch_ui(
                 [1.04 * length, top],
             ));
             // The majorant under μt and thicker: where it is tight, both show.
-            plot_ui.line(
-                Line::new("", steps)
-                    .color(majorant_color(info.uses_majorant))
-                    .width(4.0),
-            );
+            if info.uses_majorant {
+                plot_ui.line(Line::new("", steps).color(palette::MAJORANT).width(4.0));
+            }
             for (channel, curve) in curves.into_iter().enumerate() {
                 let color = if media.len() > 1 {
                     palette::channel(channel)

@@ -54,14 +54,15 @@ pub(super) fn walk_layer_ui(
     // A method that only reads μt at points it picks has no photon in flight.
     if animation.result.is_some() && info.flies() {
         plot_ui.points(
-            // In the margin under μ = 0, where no event is drawn, half over the axis.
+            // Low in the margin under μ = 0, where no event is drawn, and small: clear of the
+            // markers of events drawn near the axis.
             Points::new(
                 "",
-                vec![[animation.photon_t(), 0.5 * plot_ui.plot_bounds().min()[1]]],
+                vec![[animation.photon_t(), 0.72 * plot_ui.plot_bounds().min()[1]]],
             )
             .shape(MarkerShape::Up)
             .filled(true)
-            .radius(look.marker(8.0))
+            .radius(look.marker(6.0))
             .color(Color32::BLACK),
         );
     }

@@ -56,7 +56,7 @@ pub struct StepFile {
     #[serde(default)]
     pub statistics: bool,
     /// The step is a ray through the shipped cloud: its scene is the cloud's preset ray (give no
-    /// preset or scene), and the volume window opens on the cloud.
+    /// preset or scene), and the volume panel opens on the cloud.
     #[serde(default)]
     pub volume: bool,
 }
@@ -121,7 +121,7 @@ pub struct Step {
     pub run_many: bool,
     /// Whether the statistics show when it opens.
     pub statistics: bool,
-    /// Whether the volume window opens on the shipped cloud.
+    /// Whether the volume panel opens on the shipped cloud.
     pub volume: bool,
 }
 

@@ -510,13 +510,13 @@ mod tests {
             !regular.contains("u·") && !regular.contains("so real"),
             "{regular}"
         );
-        // Weighted delta tracking's height is u·(|μt|+|μn|), and its weight's update is stated.
+        // Weighted delta tracking's height is u·(μt+|μn|), and its weight's update is stated.
         let weighted = Method::WeightedDelta
             .info()
             .caption(3, &null_event(Some(2.0)));
         assert!(
-            weighted.contains("u·(|μt|+|μn|) = 2.000 ≥ |μt|")
-                && weighted.contains("w × ±(|μt|+|μn|)/μ̄")
+            weighted.contains("u·(μt+|μn|) = 2.000 ≥ μt")
+                && weighted.contains("w × ±(μt+|μn|)/μ̄")
                 && weighted.contains("w = 4.00e-3"),
             "{weighted}"
         );

@@ -26,16 +26,16 @@ impl Stateless for WeightedDelta {}
 impl Tracker for WeightedDelta {
     const INFO: MethodInfo = MethodInfo::free_path(
         "weighted-delta",
-        "weighted delta tracking, Pr = |μt|/(|μt|+|μn|): unbiased under any positive majorant",
+        "weighted delta tracking, Pr = μt/(μt+|μn|): unbiased under any positive majorant",
     )
     .titled("weighted delta tracking")
     .on_majorant()
     .with_weights()
     .with_events(FREE_PATH_EVENTS)
     .with_decision(Decision {
-        height: "u·(|μt|+|μn|)",
-        against: "|μt|",
-        update: Some("w × ±(|μt|+|μn|)/μ̄, the sign of the branch's μt or μn"),
+        height: "u·(μt+|μn|)",
+        against: "μt",
+        update: Some("w × ±(μt+|μn|)/μ̄, the sign of the branch's μt or μn"),
         untested: None,
     });
 
