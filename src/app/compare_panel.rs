@@ -244,7 +244,21 @@ impl ComparePanel {
             convergence.ui(ui, model, rows, *walks);
             return;
         }
+        // Two lines always; the rest folds away, so that the rows keep the window.
         ui.label(
+            egui::RichText::new(
+                "Each row runs one method on this scene with the same seeded walks (seed 1). \
+                 Efficiency = 1 / (variance × lookups of μt per walk), its bar relative to delta \
+                 tracking (log scale: a step per doubling); σ is the standard error, off is \
+                 |estimate − exact| in σ. Hover a method's name for what it is.",
+            )
+            .small(),
+        );
+        egui::CollapsingHeader::new("how to read the table, in full")
+            .id_salt("compare notes")
+            .default_open(false)
+            .show(ui, |ui| {
+                ui.label(
             egui::RichText::new(
                 "Each row runs one method on this scene, as the command line's run does (seed 1). \
                  σ is the \
@@ -267,6 +281,7 @@ impl ComparePanel {
             )
             .small(),
         );
+            });
         let order = self.order();
         // The exact values, once: every row of a quantity has the same.
         let mut exacts: Vec<(&str, f64)> = Vec::new();
@@ -301,7 +316,7 @@ impl ComparePanel {
                         // figures and the table fits a 1280-pixel screen.
                         let headers = [
                             "method",
-                            "efficiency,\nrelative",
+                            "efficiency,\nrelative (log)",
                             "estimate ± σ",
                             "off",
                             "variance: sample\n(closed form)",
@@ -323,11 +338,19 @@ impl ComparePanel {
                                 let (name, what) = family_heading(row.family);
                                 // What it estimates under the estimates (the widest figures),
                                 // not under the bars, which stay as narrow as a bar.
-                                ui.label(
-                                    egui::RichText::new(name).strong().color(palette::SIGMA_T),
-                                );
-                                ui.label("");
-                                ui.label(egui::RichText::new(what).color(palette::SIGMA_T));
+                                // Both in the method column, the second under the first: a
+                                // heading in a data column read as a figure.
+                                ui.vertical(|ui| {
+                                    ui.spacing_mut().item_spacing.y = 0.0;
+                                    ui.label(
+                                        egui::RichText::new(name).strong().color(palette::SIGMA_T),
+                                    );
+                                    ui.label(
+                                        egui::RichText::new(format!("({what})"))
+                                            .small()
+                                            .color(palette::SIGMA_T),
+                                    );
+                                });
                                 ui.end_row();
                             }
                             row_ui(ui, row, narrow);
@@ -522,7 +545,7 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow, narrow: bool) {
             egui::RichText::new(format!("{:.digits$e}? ({exact:.digits$e})", row.variance))
                 .color(palette::WARNING)
         }
-        (None, None) => egui::RichText::new(format!("{:.digits$e}", row.variance)),
+        (None, None) => egui::RichText::new(format!("{:.digits$e} (none)", row.variance)),
         (None, Some(_)) => {
             egui::RichText::new(format!("{:.digits$e}?", row.variance)).color(palette::WARNING)
         }

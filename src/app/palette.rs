@@ -38,10 +38,11 @@ pub const REFERENCE_LEVEL: Color32 = Color32::from_gray(110);
 /// A painted stroke being drawn.
 pub const STROKE: Color32 = Color32::from_rgb(40, 40, 40);
 
-/// Colours of the components of an overlapping medium, in order.
+/// Colours of the components of an overlapping medium, in order: none μt's blue or the
+/// majorant's orange, so that a component's curve and its own majorant read as its own.
 pub const COMPONENTS: [Color32; 4] = [
-    Color32::from_rgb(0, 120, 200),
-    Color32::from_rgb(200, 80, 0),
+    Color32::from_rgb(150, 90, 30),
+    Color32::from_rgb(110, 125, 0),
     Color32::from_rgb(0, 150, 90),
     Color32::from_rgb(150, 0, 150),
 ];

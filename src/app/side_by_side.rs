@@ -454,11 +454,11 @@ fn side_ui(
         ui.end_row();
         let before = kind;
         ui.label("majorant");
-        ui.selectable_value(&mut kind, 0, "the scene's")
+        ui.radio_value(&mut kind, 0, "the scene's")
             .on_hover_text("The majorant the scene has, as the main window shows it");
-        ui.selectable_value(&mut kind, 1, "one constant")
+        ui.radio_value(&mut kind, 1, "one constant")
             .on_hover_text("One value over the whole ray: the maximum of μt, times the factor");
-        ui.selectable_value(&mut kind, 2, "a grid")
+        ui.radio_value(&mut kind, 2, "a grid")
             .on_hover_text("Cells of equal length, each at its maximum of μt times the factor");
         if kind != before {
             side.majorant = match kind {

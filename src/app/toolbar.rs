@@ -99,7 +99,7 @@ fn scene_label(ui: &egui::Ui, title: &str, method: &str, name: &str, room: f32) 
 }
 
 /// The width, in points, of the toolbar's commands after the method and scene's name (File,
-/// View, Undo and Redo unless `compact`, Compare, Sweep, A/B, Glossary and their separators), as
+/// View, Undo and Redo unless `compact`, Compare, Sweep, Side by side, Glossary and their separators), as
 /// this style lays them out, with a few points to spare.
 fn commands_width(ui: &egui::Ui, compact: bool) -> f32 {
     let font = egui::TextStyle::Button.resolve(ui.style());
@@ -107,13 +107,27 @@ fn commands_width(ui: &egui::Ui, compact: bool) -> f32 {
     // A compact row keeps Undo and Redo in its File menu (and Ctrl+Z), and has one separator less.
     let (buttons, separators): (&[&str], f32) = if compact {
         (
-            &["File", "View", "Compare", "Sweep", "A/B", "Glossary"],
+            &[
+                "File",
+                "View",
+                "Compare",
+                "Sweep",
+                "Side by side",
+                "Glossary",
+            ],
             2.0,
         )
     } else {
         (
             &[
-                "File", "View", "Undo", "Redo", "Compare", "Sweep", "A/B", "Glossary",
+                "File",
+                "View",
+                "Undo",
+                "Redo",
+                "Compare",
+                "Sweep",
+                "Side by side",
+                "Glossary",
             ],
             3.0,
         )
@@ -241,7 +255,7 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 5])
             *sweep = !*sweep;
         }
         if ui
-            .selectable_label(*side_by_side, "A/B")
+            .selectable_label(*side_by_side, "Side by side")
             .on_hover_text(
                 "The scene under two majorants, or with two methods, side by side on the same \
                  walks: each side's events, cost and estimate",

@@ -229,7 +229,7 @@ fn the_comparison_fills_in_and_sorts_by_efficiency() {
     // Grouped by family, free-path samplers first, under a heading each.
     assert!(harness.query_by_label("T(L) estimators").is_some());
     assert!(harness.query_by_label("free-path samplers").is_some());
-    assert!(harness.query_by_label("T(L) from escapes").is_some());
+    assert!(harness.query_by_label("(T(L) from escapes)").is_some());
     // Sorted by efficiency, the most efficient first, within each family.
     harness.get_by_label("sort by efficiency").click();
     harness.run_steps(1);
@@ -502,7 +502,7 @@ fn the_side_by_side_window_walks_both_sides_on_the_same_random_numbers() {
     use nullscope::app::side_by_side::{DELTA_AGAINST_RATIO, SideMajorant, TIGHT_AGAINST_LOOSE};
     let mut harness = harness();
     load_preset(&mut harness, "Step over fog");
-    harness.get_by_label("A/B").click();
+    harness.get_by_label("Side by side").click();
     harness.run_steps(2);
     wait_for_sides(&mut harness);
     let panel = &harness.state().side_by_side;

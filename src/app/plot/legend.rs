@@ -196,7 +196,7 @@ pub(super) fn legend_ui(
     if points_drawn {
         entries.push((
             if components > 1 {
-                "point to drag".to_owned()
+                format!("point of μt,{} to drag", model.active_component)
             } else {
                 "point of μt to drag".to_owned()
             },

@@ -291,7 +291,12 @@ impl PlotPanel {
         }
         *rows_height = ui.cursor().top() - panel_top;
         // The decision gauge sits beside the plot, so that the eye goes from the point to the rule.
-        let gauge_width = 118.0;
+        // Narrower beside the docked volume panel, where the plot needs the room.
+        let gauge_width = if ui.available_width() < 520.0 {
+            100.0
+        } else {
+            118.0
+        };
         let plot_width = (ui.available_width() - gauge_width - 4.0).max(200.0);
         // A method that carries a weight gets the weight strip under the plot, on the same t axis.
         // Not where it would leave the plot too little (a compact screen with the statistics
@@ -401,7 +406,8 @@ impl PlotPanel {
                                         .trim_end_matches('0')
                                         .trim_end_matches('.')
                                 ),
-                                color: palette::SIGMA_T,
+                                // Grey: in μt's blue it read as a legend entry.
+                                color: egui::Color32::from_gray(70),
                                 anchor: egui::Align2::LEFT_TOP,
                             });
                         }

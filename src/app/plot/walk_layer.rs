@@ -281,7 +281,8 @@ pub(super) fn event_style(kind: EventKind) -> EventStyle {
         EventKind::Absorption => (MarkerShape::Square, 8.0, true),
         EventKind::Scattering => (MarkerShape::Diamond, 8.0, true),
         EventKind::Escape => (MarkerShape::Right, 10.0, true),
-        EventKind::Step => (MarkerShape::Plus, 9.0, false),
+        // Small: the marks of short steps stay apart rather than join into a line over μt.
+        EventKind::Step => (MarkerShape::Plus, 5.0, false),
         EventKind::ControlSample => (MarkerShape::Diamond, 8.0, true),
         // Hollow and larger: the winner's real collision, drawn at the same point, shows inside.
         EventKind::Candidate => (MarkerShape::Up, 11.0, false),

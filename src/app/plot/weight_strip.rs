@@ -148,14 +148,23 @@ pub(super) fn weight_strip_ui(
     } else {
         palette::SIGMA_T
     };
-    if entries.is_empty() {
-        let name = if spectral {
-            "wr, wg, wb: the walk's weight in each channel (along t, as above)"
-        } else {
-            "w, the walk's weight (along t, as in the plot above)"
-        };
+    if entries.is_empty() && spectral {
+        // One entry per channel, each in its colour.
+        for (channel, name) in ["wr", "wg", "wb"].into_iter().enumerate() {
+            entries.push((
+                if channel == 2 {
+                    format!("{name}: the walk's weight in each channel (along t, as above)")
+                } else {
+                    name.to_owned()
+                },
+                palette::channel(channel),
+                Glyph::Line,
+                Some(Term::Weight),
+            ));
+        }
+    } else if entries.is_empty() {
         entries.push((
-            name.to_owned(),
+            "w, the walk's weight (along t, as in the plot above)".to_owned(),
             start_color,
             Glyph::Line,
             Some(Term::Weight),

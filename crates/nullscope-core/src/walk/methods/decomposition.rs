@@ -51,7 +51,7 @@ impl Tracker for Decomposition {
     .with_events(&[
         EventSpec::new(
             EventKind::ControlSample,
-            "control sample tc (free path in μc alone)",
+            "control sample tc (free path in μc alone; its dashed line)",
             "control sample tc (the shorter of tc and the residual's collision wins)",
         ),
         EventSpec::new(
