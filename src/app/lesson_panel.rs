@@ -33,6 +33,16 @@ impl LessonPanel {
         self.lesson.is_some()
     }
 
+    /// Whether the step shown asks for a method that is not yet picked: the lesson's controls
+    /// then put the method menu first, in sight.
+    pub fn asks_for_a_method(&self, model: &Model) -> bool {
+        self.lesson
+            .as_ref()
+            .and_then(|lesson| lesson.steps.get(self.step))
+            .and_then(|step| step.check.as_ref())
+            .is_some_and(|check| matches!(check, Check::Method(_)) && !check_holds(check, model))
+    }
+
     /// Shows step `step`, if the lesson has it.
     pub fn go_to(&mut self, step: usize) {
         if let Some(lesson) = &self.lesson

@@ -26,10 +26,16 @@ impl MethodPanel {
 /// A lesson's own controls, where the side panel's are hidden (a compact screen): the method, the
 /// walk's buttons and "Fit tight", which the steps' tasks name.
 /// The tasks' controls come first, above the fold of a 720-row screen; the method's summary last.
-pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model) {
-    // What most tasks name first, at the top where the panel shows it without scrolling.
-    run_many_ui(ui, model);
-    method_picker_ui(ui, model);
+pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model, method_first: bool) {
+    // What the task names first, at the top where the panel shows it without scrolling: the
+    // method menu while the step asks for a method, else "Run many walks".
+    if method_first {
+        method_picker_ui(ui, model);
+        run_many_ui(ui, model);
+    } else {
+        run_many_ui(ui, model);
+        method_picker_ui(ui, model);
+    }
     // The method's settings (spectral tracking's scheme, ray marching's step), which tasks name.
     for spec in model.method.info().options {
         option_ui(ui, model, spec);

@@ -544,7 +544,8 @@ impl NullscopeApp {
                                 // The controls the step's task names, where the side
                                 // panel's are hidden.
                                 ui.separator();
-                                method_panel::lesson_controls_ui(ui, model);
+                                let method_first = lesson_panel.asks_for_a_method(model);
+                                method_panel::lesson_controls_ui(ui, model, method_first);
                                 return;
                             }
                             ui.separator();

@@ -152,7 +152,7 @@ impl StatusBar {
             && replay.contradictions > 0
         {
             warnings.push(format!(
-                "the replayed trace breaks this scene at {} event(s) in {} walk(s) (red crosses)",
+                "the replayed trace breaks this scene at {} event(s) in {} walk(s) (red crosses, walk by walk)",
                 replay.contradictions, replay.contradicted_walks
             ));
         }

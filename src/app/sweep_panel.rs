@@ -143,8 +143,9 @@ impl SweepPanel {
 
     fn contents_ui(&mut self, ui: &mut egui::Ui, model: &Model) {
         ui.horizontal(|ui| {
-            ui.label(egui::RichText::new(model.method.name()).strong());
-            let label = ui.label("crossing weight");
+            ui.label(format!("method: {}", model.method.name()));
+            ui.separator();
+            let label = ui.label("cost of a cell crossing, in lookups");
             ui.add(
                 egui::DragValue::new(&mut self.crossing_weight)
                     .range(0.0..=100.0)

@@ -321,7 +321,7 @@ fn a_trace_gets_every_contradiction_with_its_line() {
     let output = nullscope(&["check", STEP, "--trace", path_str(&trace), "-m", "delta"]);
     let text = stdout(&output);
     assert!(
-        text.contains("line 3 (walk 0, event 2): μt = 3.100000"),
+        text.contains("line 3 (walk 0, event 2): μt = 3.1 "),
         "{text}"
     );
     assert!(text.contains("verdict: fail"), "{text}");

@@ -90,7 +90,7 @@ fn a_replayed_trace_plays_its_walks_and_marks_what_the_scene_contradicts() {
         .current_flag()
         .expect("contradicted")
         .to_owned();
-    assert!(flag.contains("u = 0.100000 < μt/μ̄"), "{flag}");
+    assert!(flag.contains("u = 0.1 < μt/μ̄"), "{flag}");
     // The third and fourth walks: every other kind, each on its event.
     for (events, words) in [
         (
@@ -98,7 +98,7 @@ fn a_replayed_trace_plays_its_walks_and_marks_what_the_scene_contradicts() {
             vec![
                 "is below μt",
                 "behind the event before",
-                "weight 0.500000",
+                "weight 0.5 ",
                 "off the ray",
             ],
         ),

@@ -11,6 +11,8 @@ pub struct Labels<'a> {
     bounds: Rect,
     taken: Vec<Rect>,
     backdrop: Option<Color32>,
+    /// Curves (screen polylines) a label keeps off where a free place nearby allows.
+    curves: Vec<Vec<Pos2>>,
 }
 
 /// How far apart two labels stay, in points.
@@ -24,7 +26,15 @@ impl<'a> Labels<'a> {
             bounds,
             taken: Vec::new(),
             backdrop: None,
+            curves: Vec::new(),
         }
+    }
+
+    /// Labels that keep off `curves` (a plot's μt and majorant, in screen points) where a place
+    /// up to two and a half rows away is clear of them; else they may cross a curve, on their
+    /// backdrop, rather than be dropped.
+    pub fn avoiding(self, curves: Vec<Vec<Pos2>>) -> Self {
+        Self { curves, ..self }
     }
 
     /// Labels painted on a patch of `fill` (over a plot's curves, which would cross the text).
@@ -54,18 +64,37 @@ impl<'a> Labels<'a> {
         let galley = self.painter.layout_no_wrap(text.to_string(), font, color);
         let wanted = anchor.anchor_size(pos, galley.size());
         let step = galley.size().y * 0.5;
-        // At most a row and a half from where it was asked for: further, it would name
-        // something else.
-        let rect = (0..4)
-            .flat_map(|k| [k as f32 * step, -(k as f32) * step])
-            .map(|dy| wanted.translate(Vec2::new(0.0, dy)))
-            .find(|rect| self.free(*rect))?;
+        let place = |rows: usize| {
+            (0..rows)
+                .flat_map(|k| [k as f32 * step, -(k as f32) * step])
+                .map(|dy| wanted.translate(Vec2::new(0.0, dy)))
+        };
+        // Clear of the curves within two and a half rows; else at most a row and a half from
+        // where it was asked for (further, it would name something else).
+        let rect = place(6)
+            .find(|rect| self.free(*rect) && !self.crosses_a_curve(*rect))
+            .or_else(|| place(4).find(|rect| self.free(*rect)))?;
         self.taken.push(rect);
         if let Some(fill) = self.backdrop {
             self.painter.rect_filled(rect.expand(2.0), 3.0, fill);
         }
         self.painter.galley(rect.min, galley, color);
         Some(rect)
+    }
+
+    /// Whether a curve passes through `rect` (each segment tested at points a point apart).
+    fn crosses_a_curve(&self, rect: Rect) -> bool {
+        let rect = rect.expand(2.0);
+        self.curves.iter().any(|curve| {
+            curve.windows(2).any(|pair| {
+                let (a, b) = (pair[0], pair[1]);
+                if !Rect::from_two_pos(a, b).intersects(rect) {
+                    return false;
+                }
+                let steps = (a.distance(b).ceil() as usize).clamp(1, 4096);
+                (0..=steps).any(|k| rect.contains(a.lerp(b, k as f32 / steps as f32)))
+            })
+        })
     }
 
     /// Whether `rect` lies in the region and clear of every label and reserved rectangle.

@@ -418,6 +418,7 @@ impl PlotPanel {
                     *response.transform.frame(),
                     &response.transform,
                     &response.inner,
+                    &label_curves(&setup, info.uses_majorant),
                 );
                 let (gauge_rect, _) = ui.allocate_exact_size(
                     Vec2::new(gauge_width, response.response.rect.height()),
@@ -553,4 +554,36 @@ impl PlotPanel {
             remove_point(model, handle, &mut self.selected);
         }
     }
+}
+
+/// The curves a plot label keeps off: each channel's μt, sampled across the ray, and the
+/// majorant's steps where the method walks it.
+fn label_curves(setup: &nullscope_core::Setup, uses_majorant: bool) -> Vec<Vec<[f64; 2]>> {
+    let length = setup.length();
+    let samples = 256;
+    let mut curves: Vec<Vec<[f64; 2]>> = setup
+        .media()
+        .as_slice()
+        .iter()
+        .map(|medium| {
+            (0..=samples)
+                .map(|k| {
+                    let t = length * k as f64 / samples as f64;
+                    [t, medium.sigma_t(t)]
+                })
+                .collect()
+        })
+        .collect();
+    if uses_majorant {
+        let edges = setup.majorant.edges();
+        let values = setup.majorant.values();
+        curves.push(
+            edges
+                .windows(2)
+                .zip(values)
+                .flat_map(|(pair, value)| [[pair[0], *value], [pair[1], *value]])
+                .collect(),
+        );
+    }
+    curves
 }

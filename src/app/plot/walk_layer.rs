@@ -127,7 +127,8 @@ pub(super) fn walk_layer_ui(
             // Beside its line, not across it.
             let right = event.t > 0.75 * setup.length();
             labels.push(PlotLabel {
-                at: [event.t, 0.97 * top],
+                // Under the row of the end L label at the top.
+                at: [event.t, 0.88 * top],
                 offset: egui::vec2(if right { -6.0 } else { 6.0 }, 0.0),
                 text: format!(
                     "{}: the walk ends here unless μr = μt − μc collides before",
@@ -224,10 +225,22 @@ pub(super) fn plot_labels_ui(
     frame: egui::Rect,
     transform: &egui_plot::PlotTransform,
     labels: &[PlotLabel],
+    curves: &[Vec<[f64; 2]>],
 ) {
     let painter = ui.painter_at(frame);
     let backdrop = ui.visuals().extreme_bg_color.gamma_multiply(0.85);
-    let mut placed = super::labels::Labels::new(&painter, frame).with_backdrop(backdrop);
+    let on_screen = curves
+        .iter()
+        .map(|curve| {
+            curve
+                .iter()
+                .map(|point| transform.position_from_point(&PlotPoint::new(point[0], point[1])))
+                .collect()
+        })
+        .collect();
+    let mut placed = super::labels::Labels::new(&painter, frame)
+        .with_backdrop(backdrop)
+        .avoiding(on_screen);
     for label in labels {
         let pos = transform.position_from_point(&PlotPoint::new(label.at[0], label.at[1]));
         placed.paint(

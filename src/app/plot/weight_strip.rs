@@ -215,13 +215,13 @@ pub(super) fn weight_strip_ui(
             } else {
                 "w = 1 at t = 0: the walk starts with its whole weight"
             };
-            // Painted over the strip on a patch of background, so that no grid line crosses it.
+            // Under the level 1, on a patch of background, so that no grid line crosses it.
             labels.push(super::walk_layer::PlotLabel {
                 at: [0.0, 1.0],
-                offset: egui::vec2(12.0, 0.0),
+                offset: egui::vec2(12.0, 4.0),
                 text: start.to_owned(),
                 color: ui_text_color,
-                anchor: egui::Align2::LEFT_CENTER,
+                anchor: egui::Align2::LEFT_TOP,
             });
         }
         // The current value, ringed as the current event is in the plot above.
@@ -245,11 +245,17 @@ pub(super) fn weight_strip_ui(
         }
         labels
     });
+    let curves: Vec<Vec<[f64; 2]>> = weight_steps
+        .iter()
+        .map(|(_, _, walk, _)| walk.clone())
+        .chain(estimate_steps.iter().cloned())
+        .collect();
     super::walk_layer::plot_labels_ui(
         ui,
         *response.transform.frame(),
         &response.transform,
         &response.inner,
+        &curves,
     );
     explain_strip(ui, response.response.rect);
 }

@@ -322,7 +322,10 @@ impl Trace {
                 if let Some(end) = ended {
                     push(
                         ContradictionKind::AfterEnd,
-                        format!("an event at t = {t:.6} after the walk's {end} ended it"),
+                        format!(
+                            "an event at t = {t} after the walk's {end} ended it",
+                            t = Figure(t)
+                        ),
                     );
                 }
                 let tentative = event.kind != TraceEventKind::Escape;
@@ -340,15 +343,21 @@ impl Trace {
                 if tentative && !(-slack..=length + slack).contains(&t) {
                     push(
                         ContradictionKind::OffRay,
-                        format!("a tentative collision at t = {t:.6}, off the ray [0, {length}]"),
+                        format!(
+                            "a tentative collision at t = {t}, off the ray [0, {length}]",
+                            t = Figure(t),
+                            length = Figure(length)
+                        ),
                     );
                 }
                 if event.kind == TraceEventKind::Escape && t < length - slack {
                     push(
                         ContradictionKind::OffRay,
                         format!(
-                            "an escape at t = {t:.6}, before the ray's end L = {length}: the \
-                             walk stopped inside the medium"
+                            "an escape at t = {t}, before the ray's end L = {length}: the \
+                             walk stopped inside the medium",
+                            t = Figure(t),
+                            length = Figure(length)
                         ),
                     );
                 }
@@ -358,7 +367,11 @@ impl Trace {
                 {
                     push(
                         ContradictionKind::Backwards,
-                        format!("t = {t:.6} is behind the event before, at {before:.6}"),
+                        format!(
+                            "t = {t} is behind the event before, at {before}",
+                            t = Figure(t),
+                            before = Figure(before)
+                        ),
                     );
                 }
                 previous_t = Some(t);
@@ -371,8 +384,11 @@ impl Trace {
                     push(
                         ContradictionKind::Lookup,
                         format!(
-                            "μt = {theirs:.6} at t = {t:.6}, where the scene's μt is \
-                             {scene:.6}: a lookup bug"
+                            "μt = {theirs} at t = {t}, where the scene's μt is \
+                             {scene}: a lookup bug",
+                            theirs = Figure(theirs),
+                            t = Figure(t),
+                            scene = Figure(scene)
                         ),
                     );
                 }
@@ -385,8 +401,11 @@ impl Trace {
                     push(
                         ContradictionKind::MajorantBelow,
                         format!(
-                            "μ̄ = {sigma_maj:.6} is below μt = {sigma_t:.6} at t = {t:.6}: the \
-                             majorant does not bound, and delta tracking is biased"
+                            "μ̄ = {sigma_maj} is below μt = {sigma_t} at t = {t}: the \
+                             majorant does not bound, and delta tracking is biased",
+                            sigma_maj = Figure(sigma_maj),
+                            sigma_t = Figure(sigma_t),
+                            t = Figure(t)
                         ),
                     );
                 }
@@ -407,16 +426,22 @@ impl Trace {
                         push(
                             ContradictionKind::Decision,
                             format!(
-                                "null at t = {t:.6}, but u = {u:.6} < μt/μ̄ = {threshold:.6}: the \
-                                 collision is real"
+                                "null at t = {t}, but u = {u} < μt/μ̄ = {threshold}: the \
+                                 collision is real",
+                                t = Figure(t),
+                                u = Figure(u),
+                                threshold = Figure(threshold)
                             ),
                         );
                     } else if real && u >= threshold + band {
                         push(
                             ContradictionKind::Decision,
                             format!(
-                                "real at t = {t:.6}, but u = {u:.6} ≥ μt/μ̄ = {threshold:.6}: \
-                                 the collision is null"
+                                "real at t = {t}, but u = {u} ≥ μt/μ̄ = {threshold}: \
+                                 the collision is null",
+                                t = Figure(t),
+                                u = Figure(u),
+                                threshold = Figure(threshold)
                             ),
                         );
                     }
@@ -442,8 +467,8 @@ impl Trace {
                     push(
                         ContradictionKind::Weight,
                         format!(
-                            "weight {theirs:.6} at t = {t:.6}, where {}'s rule gives \
-                             {expected:.6}",
+                            "weight {theirs} at t = {t}, where {}'s rule gives \
+                             {expected}",
                             method.map_or("the method", Method::name)
                         ),
                     );
@@ -784,5 +809,21 @@ mod tests {
         assert_eq!(walks[0][0].kind, EventKind::Null);
         assert!((walks[0][0].height.unwrap() - 0.9 * 3.5).abs() < 1e-12);
         assert_eq!(walks[0][1].kind, EventKind::Absorption);
+    }
+}
+
+/// A figure of a contradiction's message: six decimals at most, trailing zeros dropped
+/// (`6.2`, not `6.200000`; `0.885714`, not every digit of the double).
+struct Figure(f64);
+
+impl std::fmt::Display for Figure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let text = format!("{:.6}", self.0);
+        let text = if text.contains('.') {
+            text.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            &text
+        };
+        f.write_str(if text == "-0" { "0" } else { text })
     }
 }
