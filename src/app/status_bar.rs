@@ -90,7 +90,7 @@ impl StatusBar {
             let lookups = total.map(nullscope_core::Accumulator::lookups_per_walk);
             let text = match (lookups, analysis.expected.lookups) {
                 // Analytic sampling inverts τ in closed form: it reads no μt at points.
-                (_, Some(expected)) if expected == 0.0 => {
+                (_, Some(0.0)) => {
                     "lookups of μt per walk: none (τ is inverted in closed form)".to_owned()
                 }
                 (Some(measured), Some(expected)) if walks > 0 => {

@@ -651,6 +651,22 @@ fn json_row(line: &str) -> Result<(Row, TraceEventKind), String> {
     ))
 }
 
+/// A figure of a contradiction's message: six decimals at most, trailing zeros dropped
+/// (`6.2`, not `6.200000`; `0.885714`, not every digit of the double).
+struct Figure(f64);
+
+impl std::fmt::Display for Figure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let text = format!("{:.6}", self.0);
+        let text = if text.contains('.') {
+            text.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            &text
+        };
+        f.write_str(if text == "-0" { "0" } else { text })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -809,21 +825,5 @@ mod tests {
         assert_eq!(walks[0][0].kind, EventKind::Null);
         assert!((walks[0][0].height.unwrap() - 0.9 * 3.5).abs() < 1e-12);
         assert_eq!(walks[0][1].kind, EventKind::Absorption);
-    }
-}
-
-/// A figure of a contradiction's message: six decimals at most, trailing zeros dropped
-/// (`6.2`, not `6.200000`; `0.885714`, not every digit of the double).
-struct Figure(f64);
-
-impl std::fmt::Display for Figure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let text = format!("{:.6}", self.0);
-        let text = if text.contains('.') {
-            text.trim_end_matches('0').trim_end_matches('.')
-        } else {
-            &text
-        };
-        f.write_str(if text == "-0" { "0" } else { text })
     }
 }
