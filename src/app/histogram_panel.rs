@@ -12,8 +12,8 @@ use super::light_panel::LightPanel;
 use super::model::Model;
 use super::palette;
 use super::plot::{DENSITY_SAMPLES, Glyph, density_plot, legend_rows_ui, probability_plot};
+use nullscope_core::Family;
 use nullscope_core::exact;
-use nullscope_core::{CHANNEL_NAMES, Family};
 
 /// The width kept for the y axis of the histogram and of the residual strip under it, in points.
 const DENSITY_AXIS_WIDTH: f32 = 44.0;
@@ -333,11 +333,11 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                         .map(|(value, error)| value + error),
                 )
                 .fold(0.05, f64::max)
-                * 1.35;
+                * 1.6;
             // Two labelled ticks, a round value near the tallest bar and its half: egui_plot's
             // own spacing gives a short plot only its 0, which the frame cuts.
             probability_plot([side_width, bars_height])
-                .y_grid_spacer(super::plot::two_ticks(bar_top / 1.35))
+                .y_grid_spacer(super::plot::two_ticks(bar_top / 1.6))
                 .y_axis_formatter(super::plot::round_tick_label)
                 // A short plot has no room for its rotated title: the note above names it.
                 .y_axis_label(if bars_height < 110.0 {
@@ -387,7 +387,8 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                             egui_plot::Text::new(
                                 "",
                                 egui_plot::PlotPoint::new(x + 0.45, bar_top * 0.97),
-                                CHANNEL_NAMES[channel],
+                                // Room above the tallest bar (a 1.6 headroom) for the name.
+                                super::plot::CHANNEL_WORDS[channel],
                             )
                             .color(color)
                             .anchor(egui::Align2::CENTER_TOP),

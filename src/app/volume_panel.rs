@@ -484,9 +484,18 @@ impl VolumePanel {
                 .as_ref()
                 .map_or(0.0, |table| table.size().y + ui.spacing().item_spacing.y)
             + COLOUR_BAR
+            + ui.text_style_height(&egui::TextStyle::Small)
             + 3.0 * ui.spacing().item_spacing.y;
         self.view_ui(ui, model, below);
-        colour_bar_ui(ui, self.overlay == Overlay::CostMap);
+        let ends = match self.overlay {
+            Overlay::Density => [
+                "0".to_owned(),
+                nullscope_core::describe::number(f64::from(self.texture_max)),
+            ],
+            // Reversed: bright (left) where the tightness is 0, work wasted; dark where it is 1.
+            Overlay::CostMap => ["tightness 0".to_owned(), "1".to_owned()],
+        };
+        colour_bar_ui(ui, self.overlay == Overlay::CostMap, &ends);
         ui.label(legend);
         figures_state
             .show_header(ui, |ui| {
@@ -966,10 +975,29 @@ fn short_number(value: f64) -> String {
 
 /// A horizontal bar of the colour map, dark (0) to bright (1), or bright to dark (`reversed`,
 /// the cost map's: tightness 0 to 1 from left to right either way).
-fn colour_bar_ui(ui: &mut egui::Ui, reversed: bool) {
-    let (rect, _) = ui.allocate_exact_size(
-        egui::vec2(ui.available_width().min(240.0), COLOUR_BAR),
+fn colour_bar_ui(ui: &mut egui::Ui, reversed: bool, ends: &[String; 2]) {
+    let small = egui::TextStyle::Small.resolve(ui.style());
+    let text_height = ui.text_style_height(&egui::TextStyle::Small);
+    let (whole, _) = ui.allocate_exact_size(
+        egui::vec2(ui.available_width().min(240.0), COLOUR_BAR + text_height),
         egui::Sense::hover(),
+    );
+    let rect = egui::Rect::from_min_size(whole.min, egui::vec2(whole.width(), COLOUR_BAR));
+    // The values at its two ends, under them.
+    let color = ui.visuals().text_color();
+    ui.painter().text(
+        rect.left_bottom(),
+        egui::Align2::LEFT_TOP,
+        &ends[0],
+        small.clone(),
+        color,
+    );
+    ui.painter().text(
+        rect.right_bottom(),
+        egui::Align2::RIGHT_TOP,
+        &ends[1],
+        small,
+        color,
     );
     let steps = 48;
     for k in 0..steps {

@@ -172,13 +172,26 @@ fn round_ticks(
     } else {
         1.0
     };
-    move |_| {
-        shares
-            .iter()
+    move |input| {
+        // From the largest down, each tick at least 16 points from the one kept above it: two
+        // labels closer than that overlap on a short axis.
+        let points_per_unit = 8.0 / input.base_step_size.max(f64::MIN_POSITIVE);
+        let mut kept: Vec<f64> = Vec::new();
+        for share in shares.iter().rev() {
+            let value = share * round;
+            if kept
+                .last()
+                .is_none_or(|above| (above - value) * points_per_unit >= 16.0)
+            {
+                kept.push(value);
+            }
+        }
+        kept.reverse();
+        kept.into_iter()
             // A step as large as the axis: egui_plot hides the labels of a grid whose step is
             // small on screen, and a short axis makes every step small.
-            .map(|share| egui_plot::GridMark {
-                value: share * round,
+            .map(|value| egui_plot::GridMark {
+                value,
                 step_size: 1.35 * largest,
             })
             .collect()

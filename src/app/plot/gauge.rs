@@ -234,6 +234,16 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
                 "each tentative\ncollision:\nabsorbed,\nscattered\nor null",
                 "absorbed,\nscattered\nor null",
             ]
+        } else if info.uses_majorant && tests && info.decision.height != "u·μ̄" {
+            // A rule other than delta tracking's (weighted tracking's, decomposition's): its
+            // height, written out.
+            let rule = format!(
+                "each tentative\ncollision: real\nif the height\n{}\n< {}, else null",
+                palette::display(info.decision.height),
+                palette::display(info.decision.against)
+            );
+            note_ui(&painter, rect, no_bar, &[&rule, "real or null"], font, text);
+            return;
         } else if info.uses_majorant && tests {
             [
                 "each tentative\ncollision's\ntest: real\nbelow μt,\nnull above",

@@ -26,18 +26,22 @@ pub(super) fn walk_layer_ui(
 
     let past = animation.past.iter().filter(|_| show_past);
     for (age, trace) in past.enumerate() {
-        let fade = 0.45 / (age as f32 + 1.0);
-        let nulls: Vec<[f64; 2]> = trace
-            .iter()
-            .filter(|event| matches!(event.kind, EventKind::Null | EventKind::Evaluation))
-            .map(position)
-            .collect();
-        plot_ui.points(
-            Points::new("", nulls)
-                .filled(false)
-                .radius(look.marker(4.0))
-                .color(look.null().gamma_multiply(fade)),
-        );
+        // Faint and small: told apart at a glance from the walk being shown.
+        let fade = 0.3 / (age as f32 + 1.0);
+        // Each kind with the fill it has in the walk shown: hollow nulls, filled term points.
+        for (kind, filled) in [(EventKind::Null, false), (EventKind::Evaluation, true)] {
+            let points: Vec<[f64; 2]> = trace
+                .iter()
+                .filter(|event| event.kind == kind)
+                .map(position)
+                .collect();
+            plot_ui.points(
+                Points::new("", points)
+                    .filled(filled)
+                    .radius(look.marker(3.5))
+                    .color(look.null().gamma_multiply(fade)),
+            );
+        }
         for event in trace.iter().filter(|event| event.kind.is_real()) {
             plot_ui.points(
                 Points::new("", vec![position(event)])
