@@ -248,8 +248,9 @@ impl ComparePanel {
         ui.label(
             egui::RichText::new(
                 "Each row runs one method on this scene with the same seeded walks (seed 1). \
-                 Efficiency = 1 / (variance × lookups of μt per walk), its bar relative to delta \
-                 tracking (log scale: a step per doubling); σ is the standard error, off is \
+                 Efficiency = 1 / (variance × lookups of μt per walk), from the closed forms (in \
+                 parentheses) where there are, else from the sample; its bar is relative to delta \
+                 tracking (log scale: a step per doubling). σ is the standard error, off is \
                  |estimate − exact| in σ. Hover a method's name for what it is.",
             )
             .small(),
@@ -270,7 +271,7 @@ impl ComparePanel {
                  for each doubling. It uses the closed-form variance (in parentheses) \
                  where there is one, else the sample's. Free-path samplers also give the distance \
                  of a collision, so they are grouped apart from the estimators of T(L) alone. \
-                 (exp.) is the closed form; tentative counts the tentative collisions drawn \
+                 (expected) is the closed form; tentative counts the tentative collisions drawn \
                  against the majorant. Every method runs the same seeded walks, so methods that \
                  use a walk's random numbers alike give the same digits (regular and ray marching, \
                  whose bias is below σ here; delta, weighted delta and spectral on a scene of one \
@@ -320,8 +321,8 @@ impl ComparePanel {
                             "estimate ± σ",
                             "off",
                             "variance: sample\n(closed form)",
-                            "lookups/walk\n(exp.)",
-                            "tentative/walk\n(exp.)",
+                            "lookups/walk\n(expected)",
+                            "tentative/walk\n(expected)",
                             "ns/walk",
                         ];
                         for header in &headers[..if narrow { 7 } else { 8 }] {

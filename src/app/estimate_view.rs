@@ -341,15 +341,35 @@ pub fn convergence_ui(
     if history.is_empty() {
         ui.allocate_ui(Vec2::new(size[0], size[1]), |ui| {
             ui.set_min_size(Vec2::new(size[0], size[1]));
-            ui.label(
-                egui::RichText::new(format!(
+            // In full where the room holds it, else shorter: never cut at the foot.
+            let texts = [
+                format!(
                     "Once walks accumulate, the running estimate of {name} against the walk count \
                      shows here, beside the band exact ± 2σ, in which an unbiased \
                      estimator stays about 95 % of the time (σ = s/√N, the standard error of N walks; s: \
                      the standard deviation of one walk)."
-                ))
-                .small(),
-            );
+                ),
+                format!(
+                    "Once walks accumulate, the running estimate of {name} against the walk count \
+                     shows here, with the band exact ± 2σ."
+                ),
+                format!("The running estimate of {name} shows here once walks run."),
+            ];
+            let fits = |text: &String| {
+                egui::WidgetText::from(egui::RichText::new(text.as_str()).small())
+                    .into_galley(
+                        ui,
+                        Some(egui::TextWrapMode::Wrap),
+                        size[0],
+                        egui::TextStyle::Small,
+                    )
+                    .size()
+                    .y
+                    <= size[1]
+            };
+            if let Some(text) = texts.iter().find(|text| fits(text)) {
+                ui.label(egui::RichText::new(text.as_str()).small());
+            }
         });
         return;
     }

@@ -254,17 +254,18 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
         [(available.x - side_width - 12.0).max(100.0), plot_height],
         "distance t of the real collision",
     );
-    // A short plot's axis still has a value: one round tick (two overlap there), where
-    // egui_plot's own spacing leaves it none.
+    // A short plot's axis still has values: 0 and one round tick (the 0 dropped where the two
+    // would overlap), where egui_plot's own spacing leaves it none.
     if plot_height < 110.0 {
         plot = plot
-            .y_grid_spacer(super::plot::one_tick(top / 1.2))
+            .y_grid_spacer(super::plot::zero_and_round(top / 1.2))
             .y_axis_formatter(super::plot::round_tick_label);
     }
     ui.horizontal(|ui| {
         plot.show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                [-super::plot::T_MARGIN * length, 0.0_f64.min(-0.02 * top)],
+                // Room under 0 for its tick's label, which the frame would cut.
+                [-super::plot::T_MARGIN * length, 0.0_f64.min(-0.08 * top)],
                 [(1.0 + super::plot::T_MARGIN) * length, top],
             ));
             for (channel, curve) in curves.iter().enumerate() {
@@ -337,18 +338,20 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
             // Two labelled ticks, a round value near the tallest bar and its half: egui_plot's
             // own spacing gives a short plot only its 0, which the frame cuts.
             probability_plot([side_width, bars_height])
-                .y_grid_spacer(super::plot::two_ticks(bar_top / 1.6))
-                .y_axis_formatter(super::plot::round_tick_label)
-                // A short plot has no room for its rotated title: the note above names it.
-                .y_axis_label(if bars_height < 110.0 {
-                    ""
+                // Its 0 too where the plot is tall enough for it to clear the frame.
+                .y_grid_spacer(if bars_height < 60.0 {
+                    Box::new(super::plot::one_tick(bar_top / 1.6))
+                        as Box<dyn Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark>>
                 } else {
-                    "probability"
+                    Box::new(super::plot::zero_and_round(bar_top / 1.6))
                 })
+                .y_axis_formatter(super::plot::round_tick_label)
+                // Its name, short enough for a short plot: what the bars are.
+                .y_axis_label(if bars_height < 50.0 { "" } else { "T(L)" })
                 .show(ui, |plot_ui| {
                     // A little below 0, so that the 0 tick's label is not cut by the frame.
                     plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                        [-0.6, -0.04 * bar_top],
+                        [-0.6, -0.12 * bar_top],
                         [5.6, bar_top],
                     ));
                     let mut bars = Vec::new();
@@ -626,7 +629,8 @@ impl HistogramPanel {
                 .y_axis_min_width(DENSITY_AXIS_WIDTH)
                 .show(ui, |plot_ui| {
                     plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                        [-super::plot::T_MARGIN * length, 0.0_f64.min(-0.02 * top)],
+                        // Room under 0 for its tick's label, which the frame would cut.
+                        [-super::plot::T_MARGIN * length, 0.0_f64.min(-0.08 * top)],
                         [(1.0 + super::plot::T_MARGIN) * length, top],
                     ));
                     if let Some((bins, _)) = &histogram {

@@ -149,10 +149,12 @@ impl LessonPanel {
             }
         });
         ui.label(egui::RichText::new(format!("{}. {}", *step + 1, shown.title)).heading());
-        ui.add(egui::Label::new(palette::display(&shown.text)).wrap());
+        // An equation stays on one line: no row breaks at its "=".
+        let glued = |text: &str| palette::display(text).replace(" = ", "\u{a0}=\u{a0}");
+        ui.add(egui::Label::new(glued(&shown.text)).wrap());
         ui.horizontal_wrapped(|ui| {
             ui.label(egui::RichText::new("Try:").strong());
-            ui.add(egui::Label::new(palette::display(&shown.task)).wrap());
+            ui.add(egui::Label::new(glued(&shown.task)).wrap());
         });
         if let Some(check) = &shown.check {
             let (mark, color) = if check_holds(check, model) {

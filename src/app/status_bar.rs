@@ -91,7 +91,8 @@ impl StatusBar {
             let text = match (lookups, analysis.expected.lookups) {
                 // Analytic sampling inverts τ in closed form: it reads no μt at points.
                 (_, Some(0.0)) => {
-                    "lookups of μt per walk: none (τ is inverted in closed form)".to_owned()
+                    "lookups of μt per walk: none (the free path is inverted in closed form)"
+                        .to_owned()
                 }
                 (Some(measured), Some(expected)) if walks > 0 => {
                     format!("lookups of μt per walk {measured:.3} (expected {expected:.3})")
@@ -157,15 +158,23 @@ impl StatusBar {
             ));
         }
         // One row, always: the layout above must not move while the user drags.
+        // A method that stays unbiased where the majorant does not bound (weighted tracking,
+        // ratio tracking) gets a note in the text's colour: the red of a warning said it was wrong.
+        let serious = warnings
+            .iter()
+            .any(|warning| !warning.contains("stays unbiased"));
+        let word = if serious { "warning" } else { "note" };
         let text = match warnings.as_slice() {
             [] => "no warnings".to_owned(),
-            [only] => format!("warning: {only}"),
-            [first, rest @ ..] => format!("warning: {first} (and {} more: hover)", rest.len()),
+            [only] => format!("{word}: {only}"),
+            [first, rest @ ..] => format!("{word}: {first} (and {} more: hover)", rest.len()),
         };
         let color = if warnings.is_empty() {
             ui.visuals().weak_text_color()
-        } else {
+        } else if serious {
             palette::WARNING
+        } else {
+            ui.visuals().text_color()
         };
         if model.compact {
             // The estimate, then the warnings whole: on its row where they fit, else on a row of

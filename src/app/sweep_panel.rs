@@ -173,7 +173,7 @@ impl SweepPanel {
         ui.label(
             egui::RichText::new(
                 "Each curve is relative to the tight fit (scale 1): variance of one walk, cost \
-                 (lookups + crossing weight × cells crossed) and efficiency 1/(variance × cost). \
+                 (lookups + the cost of a crossing × cells crossed) and efficiency 1/(variance × cost). \
                  The y axes are log scales.",
             )
             .small(),

@@ -58,10 +58,10 @@ pub fn shortcuts_ui(ui: &mut egui::Ui, model: &mut Model, plot_panel: &mut PlotP
     }
 }
 
-/// The toolbar's "method on scene" in `room` points: the method's `title` and the scene's
-/// `name` in full where they fit, else the name up to its first comma or parenthesis, else that
-/// part's first three words; then the same with the method's command-line name (`method`); else
-/// the title alone, or the method's name (the full text is on hover).
+/// The toolbar's "method on scene" in `room` points: the scene's `name` in full after the
+/// method's `title`, else after its command-line name (`method`); then the same with the name up
+/// to its first comma or parenthesis, then with that part's first three words; else the title
+/// alone, or the method's name (the full text is on hover).
 fn scene_label(ui: &egui::Ui, title: &str, method: &str, name: &str, room: f32) -> String {
     // Measured as the label lays it out (its font and style), with its spacing to the next item.
     let fits = |text: &str| {
@@ -82,15 +82,14 @@ fn scene_label(ui: &egui::Ui, title: &str, method: &str, name: &str, room: f32) 
     let first_part = name.split([',', '(', ':']).next().unwrap_or(name).trim();
     let words: Vec<&str> = first_part.split_whitespace().take(3).collect();
     let three_words = words.join(" ");
-    // The method's title ("delta tracking") first, then its command-line name ("delta"): the
-    // scene's name stays in the row as long as it can.
-    [title, method]
+    // The scene's whole name with either name of the method before any cut of it: a name cut
+    // to three words ("the ray through") reads as cut off.
+    [name, first_part, three_words.as_str()]
         .iter()
-        .flat_map(|method| {
+        .flat_map(|scene| {
             [
-                format!("{method} on {name}"),
-                format!("{method} on {first_part}"),
-                format!("{method} on {three_words}"),
+                format!("{title} on {scene}"),
+                format!("{method} on {scene}"),
             ]
         })
         .chain([title.to_owned()])

@@ -120,30 +120,24 @@ pub(crate) fn density_plot(id: &str, size: [f32; 2], x_label: &str) -> egui_plot
         .y_axis_label("density")
 }
 
-/// Two labelled ticks for a short axis up to `largest`: a round value at or under it (one
-/// significant digit) and its half. egui_plot's own spacing gives a short plot only its 0, or
-/// none, and an axis with no values reads as a shape alone. Its labels need a formatter of their
-/// value (the step it gives is the axis's size, not the ticks' spacing).
-pub(crate) fn two_ticks(largest: f64) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
-    round_ticks(largest, &[0.5, 1.0])
-}
-
 /// One labelled tick, a round value at or under `largest`, for an axis too short for two labels
-/// apart (two overlap there); as [`two_ticks`], its label needs a formatter of its value.
+/// apart; as [`zero_and_round`], its label needs a formatter of its value.
 pub(crate) fn one_tick(largest: f64) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     round_ticks(largest, &[1.0])
 }
 
-/// Two labelled ticks, 0 and a round value at or under `largest`, for a short axis whose values
-/// need their zero read (weights that may fall below it); as [`two_ticks`], its labels need a
-/// formatter of their value.
+/// Two labelled ticks for a short axis up to `largest`: 0 and a round value at or under it (one
+/// significant digit), the 0 left out where the two would overlap. egui_plot's own spacing gives
+/// a short plot only its 0, or none, and an axis with no values reads as a shape alone. Its
+/// labels need a formatter of their value (the step it gives is the axis's size, not the ticks'
+/// spacing).
 pub(crate) fn zero_and_round(
     largest: f64,
 ) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     round_ticks(largest, &[0.0, 1.0])
 }
 
-/// The label of a tick of [`one_tick`], [`two_ticks`] or [`zero_and_round`]: its value in its few digits (`0.4`,
+/// The label of a tick of [`one_tick`] or [`zero_and_round`]: its value in its few digits (`0.4`,
 /// `0.25`, `2e-4`), which a label formatted by the grid's step gets wrong there.
 pub(crate) fn round_tick_label(
     mark: egui_plot::GridMark,
@@ -258,20 +252,18 @@ mod tests {
         assert_eq!(round(3.0), "3");
         assert_eq!(round(20.0), "20");
         assert_eq!(round(2e-4), "2e-4");
-        // The ticks of an axis up to 0.87: 0.8 and its half.
-        let marks = super::two_ticks(0.87)(egui_plot::GridInput {
-            bounds: (0.0, 1.0),
-            base_step_size: 0.01,
-        });
-        let values: Vec<f64> = marks.iter().map(|mark| mark.value).collect();
-        assert_eq!(values, [0.4, 0.8]);
-        assert_eq!(
-            super::one_tick(0.87)(egui_plot::GridInput {
+        // The ticks of an axis up to 0.87: 0 and 0.8, both where they stand apart, and 0.8
+        // alone on an axis too short for two labels.
+        let ticks = |base_step_size: f64| -> Vec<f64> {
+            super::zero_and_round(0.87)(egui_plot::GridInput {
                 bounds: (0.0, 1.0),
-                base_step_size: 0.01
+                base_step_size,
             })
-            .len(),
-            1
-        );
+            .iter()
+            .map(|mark| mark.value)
+            .collect()
+        };
+        assert_eq!(ticks(0.01), [0.0, 0.8]);
+        assert_eq!(ticks(1.0), [0.8]);
     }
 }

@@ -148,6 +148,8 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         ),
         None => (text, None),
     };
+    // An equation stays on one line: no row breaks at its "=".
+    let text = text.replace(" = ", "\u{a0}=\u{a0}");
     // Wrapped, in a row two lines high whatever it says, so that the plot does not jump as the
     // caption grows and shrinks, and no part of the rule is cut off.
     // Where two lines do not hold it, the definition of a tentative collision goes first, then

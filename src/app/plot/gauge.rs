@@ -193,111 +193,117 @@ fn short(value: f64) -> String {
     nullscope_core::describe::number(value)
 }
 
+/// The gauge's title and note where the method draws nothing against a bar (or before the first
+/// event): what it decides, in full and then shorter.
+fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
+    let info = model.method.info();
+    // A method with no real collision among its events tests none: it weighs them.
+    let tests = info.events.iter().any(|spec| spec.kind.is_real());
+    let spectral = model.method.is_spectral() && model.doc().setup().is_chromatic();
+    // Overlapping volumes walk each component against its own majorant.
+    let own_majorants = info
+        .events
+        .iter()
+        .any(|spec| spec.kind == EventKind::Candidate);
+    let notes: Vec<String> = if own_majorants {
+        vec![
+            "each tentative\ncollision's\ntest: real\nbelow μt,k,\nnull above".to_owned(),
+            "real below\nμt,k, null\nabove".to_owned(),
+        ]
+    } else if spectral {
+        vec![
+            "each tentative\ncollision:\nabsorbed,\nscattered\nor null, by\nthe scheme's\nP_a, P_s, P_n"
+                .to_owned(),
+            "absorbed,\nscattered\nor null".to_owned(),
+        ]
+    } else if info.uses_majorant && tests && info.decision.height != "u·μ̄" {
+        // A rule other than delta tracking's (weighted tracking's, decomposition's): its
+        // height, written out.
+        vec![
+            format!(
+                "each tentative\ncollision: real\nif the height\n{}\n< {}, else null",
+                palette::display(info.decision.height),
+                palette::display(info.decision.against)
+            ),
+            "real or null".to_owned(),
+        ]
+    } else if info.uses_majorant && tests {
+        vec![
+            "each tentative\ncollision's\ntest: real\nbelow μt,\nnull above".to_owned(),
+            "real below\nμt, null\nabove".to_owned(),
+        ]
+    } else if info
+        .events
+        .iter()
+        .any(|spec| matches!(spec.kind, EventKind::Step | EventKind::Evaluation))
+    {
+        return (
+            "no test",
+            vec![
+                "at each point\nμt is read".to_owned(),
+                "μt is read".to_owned(),
+            ],
+        );
+    } else if info.uses_majorant {
+        return (
+            "no test",
+            vec![
+                "at each\ntentative\ncollision\nthe weight is\nmultiplied".to_owned(),
+                "w multiplied".to_owned(),
+            ],
+        );
+    } else {
+        return (
+            "no test",
+            vec![
+                "the free path\nis drawn at\nonce:\nt = −ln(1−u)/μt".to_owned(),
+                "t = −ln(1−u)/μt".to_owned(),
+            ],
+        );
+    };
+    ("decision", notes)
+}
+
 /// Draws the gauge of the current event in `rect`.
 pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
     crate::app::glossary::explain_rect(ui, rect, "decision gauge", crate::app::glossary::Term::U);
     let painter = ui.painter_at(rect);
     let text = ui.visuals().text_color();
     let font = egui::FontId::proportional(12.0);
-    painter.text(
-        Pos2::new(rect.center().x, rect.top() + 2.0),
-        egui::Align2::CENTER_TOP,
-        "decision",
-        egui::FontId::proportional(13.0),
-        text,
-    );
+    let title = |title: &str| {
+        painter.text(
+            Pos2::new(rect.center().x, rect.top() + 2.0),
+            egui::Align2::CENTER_TOP,
+            title,
+            egui::FontId::proportional(13.0),
+            text,
+        );
+    };
     let bar = Rect::from_min_max(
         Pos2::new(rect.left() + 6.0, rect.top() + 22.0),
         Pos2::new(rect.left() + 26.0, rect.bottom() - 20.0),
     );
-    // Where nothing is drawn against a bar, no empty bar: the note takes its place.
+    // Where nothing is drawn against a bar, no empty bar: the note takes its place, under the
+    // same title, and the same note before and during the walk.
     let no_bar = Rect::from_x_y_ranges(bar.left() - 4.0..=bar.left() - 4.0, bar.y_range());
+    let method_note = || {
+        let (heading, notes) = method_notes(model);
+        title(heading);
+        let notes: Vec<&str> = notes.iter().map(String::as_str).collect();
+        note_ui(&painter, rect, no_bar, &notes, font.clone(), text);
+    };
     let Some((event, _)) = model.animation.current() else {
-        // Before the first event: say what will show here.
-        let info = model.method.info();
-        // A method with no real collision among its events tests none: it weighs them.
-        let tests = info.events.iter().any(|spec| spec.kind.is_real());
-        // In full, or in fewer lines where the gauge is short (a small plot): never cut.
-        let spectral = model.method.is_spectral() && model.doc().setup().is_chromatic();
-        // Overlapping volumes walk each component against its own majorant.
-        let own_majorants = info
-            .events
-            .iter()
-            .any(|spec| spec.kind == EventKind::Candidate);
-        let notes: [&str; 2] = if own_majorants {
-            [
-                "each tentative\ncollision's\ntest: real\nbelow μt,k,\nnull above",
-                "real below\nμt,k, null\nabove",
-            ]
-        } else if spectral {
-            [
-                "each tentative\ncollision:\nabsorbed,\nscattered\nor null",
-                "absorbed,\nscattered\nor null",
-            ]
-        } else if info.uses_majorant && tests && info.decision.height != "u·μ̄" {
-            // A rule other than delta tracking's (weighted tracking's, decomposition's): its
-            // height, written out.
-            let rule = format!(
-                "each tentative\ncollision: real\nif the height\n{}\n< {}, else null",
-                palette::display(info.decision.height),
-                palette::display(info.decision.against)
-            );
-            note_ui(&painter, rect, no_bar, &[&rule, "real or null"], font, text);
-            return;
-        } else if info.uses_majorant && tests {
-            [
-                "each tentative\ncollision's\ntest: real\nbelow μt,\nnull above",
-                "real below\nμt, null\nabove",
-            ]
-        } else if info.uses_majorant {
-            [
-                "this method\ntests no\ncollision:\nit weighs\neach one",
-                "no test:\nit weighs\neach one",
-            ]
-        } else if info
-            .events
-            .iter()
-            .any(|spec| matches!(spec.kind, EventKind::Step | EventKind::Evaluation))
-        {
-            [
-                "this method\ntests no\ncollision:\nit reads μt",
-                "no test:\nit reads μt",
-            ]
-        } else {
-            [
-                "this method\ntests no\ncollision:\nt = −ln(1−u)/μt",
-                "no test:\nt = −ln(1−u)/μt",
-            ]
-        };
-        note_ui(&painter, rect, no_bar, &notes, font, text);
+        method_note();
         return;
     };
     let info = model.method.info();
     let control = (info.uses_control && info.decision.height.starts_with("μc"))
         .then(|| model.doc().setup().control.eval(event.t));
     let Some(gauge) = gauge_parts(event, &info.decision, control) else {
-        let notes: [&str; 2] = if event.kind == EventKind::Null && event.height.is_none() {
-            [
-                "no draw:\nthe weight\nis multiplied",
-                "no draw:\nw multiplied",
-            ]
-        } else if event.kind == EventKind::Evaluation || event.kind == EventKind::Step {
-            [
-                "no draw:\nμt is read\nhere, not\ntested",
-                "no draw:\nμt is read",
-            ]
-        } else {
-            ["no draw:\nnothing is\ntested here", "no draw:\nno test"]
-        };
-        note_ui(&painter, rect, no_bar, &notes, font, text);
+        method_note();
         return;
     };
-    painter.rect_stroke(
-        bar,
-        2.0,
-        Stroke::new(1.0, Color32::from_gray(150)),
-        egui::StrokeKind::Outside,
-    );
+    title("decision");
     // A replayed trace's event carries the μt and μmaj that the user's code read: the gauge
     // says so, since the plot's curve is the scene's.
     let mut gauge = gauge;

@@ -61,7 +61,7 @@ pub(super) fn legend_ui(
                     .map(|index| format!("μt,{index}"))
                     .collect::<Vec<_>>()
                     .join(" + ");
-                format!("μt = {terms}: extinction, the sum of {components} media (dashed)")
+                format!("μt = {terms}: extinction, the sum of the {components} dashed components")
             } else {
                 "μt: extinction".to_owned()
             },
@@ -122,7 +122,17 @@ pub(super) fn legend_ui(
     if info.uses_control {
         entries.push((
             if model.method == nullscope_core::Method::UnbiasedRayMarching {
-                "μc: control (its depth ∫μc sets M, the points per comb)".to_owned()
+                // The comb's size, as the method chose it on this scene.
+                let note = model
+                    .analysis()
+                    .prepared
+                    .as_ref()
+                    .and_then(|prepared| prepared.prepared_note())
+                    .and_then(|note| note.split(';').next().map(str::to_owned));
+                match note {
+                    Some(note) => format!("μc: control, whose depth ∫μc sets the comb: {note}"),
+                    None => "μc: control (its depth ∫μc sets M, the points per comb)".to_owned(),
+                }
             } else {
                 "μc: control, the part of μt handled exactly".to_owned()
             },
@@ -168,7 +178,7 @@ pub(super) fn legend_ui(
             } else if spec.kind == nullscope_core::EventKind::Null && tests {
                 // What it does, and where the plot puts it: at the height drawn, not on μt.
                 format!(
-                    "{} (flies\u{a0}on), at its height {}, u uniform in [0,\u{a0}1)",
+                    "{} (flies\u{a0}on); null and real at height {}, u in [0,\u{a0}1)",
                     palette::display(spec.label),
                     // Decomposition's residual majorant written out, as the caption writes it.
                     palette::display(info.decision.height).replace("μmaj,r", "(μmaj − μc)")
@@ -177,7 +187,19 @@ pub(super) fn legend_ui(
                 && info.uses_majorant
                 && spec.label == "tentative collision"
             {
-                format!("{}, spaced at rate μmaj", palette::display(spec.label))
+                format!(
+                    "{}, spaced at rate μmaj, drawn on μt",
+                    palette::display(spec.label)
+                )
+            } else if spec.kind.is_real()
+                && !tests
+                && !info
+                    .events
+                    .iter()
+                    .any(|spec| spec.kind == nullscope_core::EventKind::Candidate)
+            {
+                // No height decided it: the plot puts it on μt.
+                format!("{} (drawn on μt)", palette::display(spec.label))
             } else {
                 palette::display(spec.label)
             };

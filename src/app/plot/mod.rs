@@ -29,7 +29,7 @@ use super::palette;
 
 pub(crate) use axes::{
     DENSITY_SAMPLES, T_MARGIN, axis_label, density_plot, nice_grid_spacer, one_tick,
-    probability_plot, round_tick_label, still_plot, two_ticks,
+    probability_plot, round_tick_label, still_plot, zero_and_round,
 };
 pub use gauge::{GaugeParts, GaugeSpan, gauge_parts};
 pub use handles::Handle;
@@ -347,17 +347,16 @@ impl PlotPanel {
                     .x_grid_spacer(nice_grid_spacer())
                     .x_axis_formatter(axis_label)
                     // A narrow plot (beside a docked panel) keeps the title whole, shorter.
-                    .x_axis_label(if plot_width < 430.0 {
-                        "distance t along the ray, 0 to L"
+                    // Lengths have no unit of their own: the scene's, whatever it is.
+                    .x_axis_label(if plot_width < 600.0 {
+                        "distance t, 0 to L (scene units)"
                     } else {
-                        "distance t along the ray, from 0 to its end L"
+                        "distance t along the ray (in scene units), from 0 to its end L"
                     })
-                    // μt, μmaj and μc share the axis: one name for it, at every height (shorter
-                    // on a plot shorter than the name, which ran into the legend).
-                    .y_axis_label(if frame_height < 70.0 {
+                    // μt, μmaj and μc share the axis: one name for it, at every height (its
+                    // symbol alone on a plot shorter than the name, which ran into the legend).
+                    .y_axis_label(if frame_height < 90.0 {
                         "μ"
-                    } else if frame_height < 110.0 {
-                        "μ (1/len)"
                     } else {
                         "μ (1/length)"
                     })
