@@ -27,6 +27,16 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
                  walk.",
                 event.t
             )
+        } else if testing && event.probabilities.is_some() {
+            // Spectral tracking: u picks the outcome by the scheme's probabilities, not by a
+            // height against one channel's μt.
+            format!(
+                "{lead} {index} at t = {:.3}{MAY_COLLIDE}, drawn at height u·μmaj = {}: next, u \
+                 picks absorption, scattering or null by the scheme's P_a, P_s, P_n (the bar at \
+                 the right).",
+                event.t,
+                nullscope_core::describe::number(event.height.unwrap_or(0.0)),
+            )
         } else if testing {
             // Where it is drawn, and why there: the height the uniform number u gives it.
             format!(
@@ -307,11 +317,14 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
         .find(|spec| spec.key == "scheme")
         .and_then(|spec| spec.choice_name(model.doc().setup().setting(spec)))
         .map_or_else(String::new, |name| format!("{name} scheme, "));
+    // The bars' scale too (0 to 2, the tick at 1): without it they read as sliders.
     let label = [
         "w per channel (1 at t = 0, × μx/(μmaj P_x) at each event; x: a absorb, s scatter, n \
-         null; P_x its probability):",
-        "w per channel (× μx/(μmaj P_x) at each event; x: a absorb, s scatter, n null):",
-        "w per channel (× μx/(μmaj P_x) at each event):",
+         null; P_x its probability; bars 0 to 2, tick at 1):",
+        "w per channel (× μx/(μmaj P_x) at each event; x: a absorb, s scatter, n null; bars 0 \
+         to 2, tick at 1):",
+        "w per channel (× μx/(μmaj P_x) at each event; bars 0 to 2, tick at 1):",
+        "w per channel (bars 0 to 2, tick at 1):",
         "w per channel:",
     ]
     .map(|text| format!("{scheme}{text}"))

@@ -418,6 +418,7 @@ impl PlotPanel {
                     &response.transform,
                     &response.inner,
                     &label_curves(&setup, info.uses_majorant),
+                    &label_markers(model, length, top),
                 );
                 let (gauge_rect, _) = ui.allocate_exact_size(
                     Vec2::new(gauge_width, response.response.rect.height()),
@@ -585,4 +586,14 @@ fn label_curves(setup: &nullscope_core::Setup, uses_majorant: bool) -> Vec<Vec<[
         );
     }
     curves
+}
+
+/// The markers a plot label keeps off: the current event's ring (about 12 points round it).
+fn label_markers(model: &Model, length: f64, top: f64) -> Vec<([f64; 2], f32)> {
+    model
+        .animation
+        .current()
+        .map(|(event, _)| (walk_layer::event_position(event, length, top), 12.0))
+        .into_iter()
+        .collect()
 }

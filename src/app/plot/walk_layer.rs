@@ -230,6 +230,7 @@ pub(super) fn plot_labels_ui(
     transform: &egui_plot::PlotTransform,
     labels: &[PlotLabel],
     curves: &[Vec<[f64; 2]>],
+    markers: &[([f64; 2], f32)],
 ) {
     let painter = ui.painter_at(frame);
     let backdrop = ui.visuals().extreme_bg_color.gamma_multiply(0.85);
@@ -245,6 +246,14 @@ pub(super) fn plot_labels_ui(
     let mut placed = super::labels::Labels::new(&painter, frame)
         .with_backdrop(backdrop)
         .avoiding(on_screen);
+    // The markers (each with its radius, in points) stay uncovered: a label moves off them.
+    for (at, radius) in markers {
+        let centre = transform.position_from_point(&PlotPoint::new(at[0], at[1]));
+        placed.reserve(egui::Rect::from_center_size(
+            centre,
+            egui::Vec2::splat(2.0 * radius),
+        ));
+    }
     for label in labels {
         let pos = transform.position_from_point(&PlotPoint::new(label.at[0], label.at[1]));
         placed.paint(

@@ -256,6 +256,7 @@ pub(super) fn weight_strip_ui(
         &response.transform,
         &response.inner,
         &curves,
+        &[],
     );
     explain_strip(ui, response.response.rect);
 }
