@@ -251,7 +251,8 @@ impl ComparePanel {
                  Efficiency = 1 / (variance × lookups of μt per walk), from the closed forms (in \
                  parentheses) where there are, else from the sample; its bar is relative to delta \
                  tracking (log scale: a step per doubling). σ is the standard error, off is \
-                 |estimate − exact| in σ. Hover a method's name for what it is.",
+                 |estimate − exact| in σ. Hover a method's name for what it is. The status bar \
+                 speaks of the main screen's walks, not of these.",
             )
             .small(),
         );

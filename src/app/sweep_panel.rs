@@ -174,7 +174,8 @@ impl SweepPanel {
             egui::RichText::new(
                 "Each curve is relative to the tight fit (scale 1): variance of one walk, cost \
                  (lookups + the cost of a crossing × cells crossed) and efficiency 1/(variance × cost). \
-                 The y axes are log scales.",
+                 The y axes are log scales. The status bar speaks of the main screen's walks, \
+                 not of these.",
             )
             .small(),
         );

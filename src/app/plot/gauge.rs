@@ -222,13 +222,16 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
         vec![
             format!(
                 "each tentative\ncollision: real\nif the height\n{}\n< {}, else null",
-                palette::display(info.decision.height),
+                // Decomposition's residual majorant written out, as the legend writes it.
+                palette::display(info.decision.height).replace("μmaj,r", "(μmaj − μc)"),
                 palette::display(info.decision.against)
             ),
             "real or null".to_owned(),
         ]
     } else if info.uses_majorant && tests {
         vec![
+            "each tentative\ncollision's\ntest, as a bar\nonce the walk\nstarts: real\nbelow μt,\nnull above"
+                .to_owned(),
             "each tentative\ncollision's\ntest: real\nbelow μt,\nnull above".to_owned(),
             "real below\nμt, null\nabove".to_owned(),
         ]
@@ -237,16 +240,24 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
         .iter()
         .any(|spec| matches!(spec.kind, EventKind::Step | EventKind::Evaluation))
     {
+        // Regular tracking reads μt once per piece it enters; the others at points.
         return (
-            "no test",
-            vec![
-                "at each point\nμt is read".to_owned(),
-                "μt is read".to_owned(),
-            ],
+            "decision: none",
+            if model.method == nullscope_core::Method::Regular {
+                vec![
+                    "μt is read\nonce per piece\nit enters".to_owned(),
+                    "μt read\nper piece".to_owned(),
+                ]
+            } else {
+                vec![
+                    "at each point\nμt is read".to_owned(),
+                    "μt is read".to_owned(),
+                ]
+            },
         );
     } else if info.uses_majorant {
         return (
-            "no test",
+            "decision: none",
             vec![
                 "at each\ntentative\ncollision\nthe weight is\nmultiplied".to_owned(),
                 "w multiplied".to_owned(),
@@ -254,7 +265,7 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
         );
     } else {
         return (
-            "no test",
+            "decision: none",
             vec![
                 "the free path\nis drawn at\nonce:\nt = −ln(1−u)/μt".to_owned(),
                 "t = −ln(1−u)/μt".to_owned(),

@@ -560,7 +560,8 @@ impl PlotPanel {
 /// majorant's steps where the method walks it.
 fn label_curves(setup: &nullscope_core::Setup, uses_majorant: bool) -> Vec<Vec<[f64; 2]>> {
     let length = setup.length();
-    let samples = 256;
+    // Fine enough for a thin spike (a few samples across one of a hundredth of L).
+    let samples = 2048;
     let mut curves: Vec<Vec<[f64; 2]>> = setup
         .media()
         .as_slice()

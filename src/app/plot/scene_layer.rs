@@ -303,14 +303,14 @@ pub(super) fn scene_layer_ui(
         Points::new("", handles.clone())
             .shape(MarkerShape::Square)
             .filled(true)
-            .radius(look.marker(5.5))
+            .radius(look.marker(4.5))
             .color(palette::STROKE),
     );
     plot_ui.points(
         Points::new("", handles)
             .shape(MarkerShape::Square)
             .filled(true)
-            .radius(look.marker(4.0))
+            .radius(look.marker(3.0))
             .color(palette::MAJORANT),
     );
 }

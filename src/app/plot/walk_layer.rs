@@ -233,7 +233,8 @@ pub(super) fn plot_labels_ui(
     markers: &[([f64; 2], f32)],
 ) {
     let painter = ui.painter_at(frame);
-    let backdrop = ui.visuals().extreme_bg_color.gamma_multiply(0.85);
+    // Opaque: a curve under a label (a spike through the zoom note) must not strike it out.
+    let backdrop = ui.visuals().extreme_bg_color;
     let on_screen = curves
         .iter()
         .map(|curve| {

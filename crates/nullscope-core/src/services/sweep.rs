@@ -137,7 +137,7 @@ pub fn loose_limit(method: Method, tight: &SweepPoint, transmittance: f64) -> Op
         explanation: format!(
             "Why efficiency rises with a looser majorant (left): ratio tracking's variance \
              T²(exp(∫μt²/μ̄) − 1), with T = T(L), falls faster than 1/scale while its lookups ∫μ̄ grow only like \
-             scale, so variance × lookups falls.\nIt falls toward a floor, T²·∫μ̄·∫μt²/μ̄ at \
+             scale, so variance × lookups falls.\nVariance × lookups falls toward a floor, T²·∫μ̄·∫μt²/μ̄ at \
              scale 1 = {product:.4e}: the efficiency rises toward 1/floor = {efficiency:.4e}, \
              {times:.1}× the tight fit's, and never passes it, while each walk costs ever more.\n\
              The same reason on the right: finer tight cells bring μ̄ down to μt, so the lookups \

@@ -276,11 +276,22 @@ pub fn caption(
             update(event.kind)
         ),
         (Some(height), Some(sigma_t)) if event.kind.is_real() => format!(
-            "{} = {} < {} = {}, so real{}",
+            "{} = {} < {} = {}, so real{}{}",
             height_name,
             number(height),
             against_name,
             number(sigma_t),
+            // What picked the real collision's kind: a second uniform number, by the albedo.
+            match event.kind {
+                _ if event.probabilities.is_some() => "",
+                EventKind::Scattering =>
+                    " (scattering rather than absorption, with probability \
+                                          the albedo μs/μt)",
+                EventKind::Absorption =>
+                    " (absorption rather than scattering, with probability \
+                                          1 − the albedo μs/μt)",
+                _ => "",
+            },
             update(event.kind)
         ),
         (None, Some(sigma_t)) if event.kind == EventKind::Null => match weight_rule {
