@@ -22,6 +22,9 @@ pub struct GaugeParts {
     pub marker_label: String,
     /// What the whole bar spans, said under it.
     pub span: GaugeSpan,
+    /// The bar's whole length in units of μ (the plot's y axis), where it is one; `None` for
+    /// probabilities.
+    pub total: Option<f64>,
 }
 
 /// What a gauge's whole bar spans: the range its drawn height falls in.
@@ -93,6 +96,7 @@ pub fn gauge_parts(
             marker: marker.clamp(0.0, 1.0),
             marker_label: "u".to_owned(),
             span: GaugeSpan::Probabilities,
+            total: None,
         });
     }
     let sigma_t = event.sigma_t?;
@@ -161,6 +165,7 @@ pub fn gauge_parts(
         } else {
             GaugeSpan::Majorant(event.component)
         },
+        total: Some(total),
     })
 }
 
@@ -276,7 +281,14 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
 }
 
 /// Draws the gauge of the current event in `rect`.
-pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
+/// `screen_y` maps a value of μ to the plot's screen height: a bar in units of μ stands on the
+/// plot's μ = 0 and reaches its total's height, level with the event's marker in the plot.
+pub(super) fn gauge_ui(
+    ui: &egui::Ui,
+    rect: Rect,
+    model: &Model,
+    screen_y: impl Fn(f64) -> f32,
+) {
     crate::app::glossary::explain_rect(ui, rect, "decision gauge", crate::app::glossary::Term::U);
     let painter = ui.painter_at(rect);
     let text = ui.visuals().text_color();
@@ -315,6 +327,25 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model) {
         return;
     };
     title("decision");
+    // In units of μ, on the plot's scale where it fits the gauge: the u·μmaj tick then lies
+    // level with the event's marker. Probabilities keep the gauge's own height.
+    let bar = match gauge.total {
+        Some(total) if total > 0.0 => {
+            let (bottom, top) = (screen_y(0.0), screen_y(total));
+            if top >= bar.top() && bottom <= rect.bottom() - 14.0 && bottom - top >= 12.0 {
+                Rect::from_x_y_ranges(bar.x_range(), top..=bottom)
+            } else {
+                bar
+            }
+        }
+        _ => bar,
+    };
+    painter.rect_stroke(
+        bar,
+        2.0,
+        Stroke::new(1.0, Color32::from_gray(150)),
+        egui::StrokeKind::Outside,
+    );
     // A replayed trace's event carries the μt and μmaj that the user's code read: the gauge
     // says so, since the plot's curve is the scene's.
     let mut gauge = gauge;

@@ -427,7 +427,12 @@ impl PlotPanel {
                 (response, gauge_rect)
             })
             .inner;
-        gauge::gauge_ui(ui, gauge_rect, model);
+        let transform = response.transform;
+        gauge::gauge_ui(ui, gauge_rect, model, |mu| {
+            transform
+                .position_from_point(&egui_plot::PlotPoint::new(0.0, mu))
+                .y
+        });
         if weighted {
             weight_strip::weight_strip_ui(ui, model, &setup, plot_width, strip_height);
         }
