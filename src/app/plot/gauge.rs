@@ -280,15 +280,10 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
     ("decision", notes)
 }
 
-/// Draws the gauge of the current event in `rect`.
-/// `screen_y` maps a value of μ to the plot's screen height: a bar in units of μ stands on the
-/// plot's μ = 0 and reaches its total's height, level with the event's marker in the plot.
-pub(super) fn gauge_ui(
-    ui: &egui::Ui,
-    rect: Rect,
-    model: &Model,
-    screen_y: impl Fn(f64) -> f32,
-) {
+/// Draws the gauge of the current event in `rect`. `screen_y` maps a value of μ to the plot's
+/// screen height: a bar in units of μ stands on the plot's μ = 0 and reaches its total's height,
+/// level with the event's marker in the plot.
+pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model, screen_y: impl Fn(f64) -> f32) {
     crate::app::glossary::explain_rect(ui, rect, "decision gauge", crate::app::glossary::Term::U);
     let painter = ui.painter_at(rect);
     let text = ui.visuals().text_color();
