@@ -564,32 +564,10 @@ impl PlotPanel {
 /// The curves a plot label keeps off: each channel's μt, sampled across the ray, and the
 /// majorant's steps where the method walks it.
 fn label_curves(setup: &nullscope_core::Setup, uses_majorant: bool) -> Vec<Vec<[f64; 2]>> {
-    let length = setup.length();
     // Fine enough for a thin spike (a few samples across one of a hundredth of L).
-    let samples = 2048;
-    let mut curves: Vec<Vec<[f64; 2]>> = setup
-        .media()
-        .as_slice()
-        .iter()
-        .map(|medium| {
-            (0..=samples)
-                .map(|k| {
-                    let t = length * k as f64 / samples as f64;
-                    [t, medium.sigma_t(t)]
-                })
-                .collect()
-        })
-        .collect();
+    let mut curves = sketch::sigma_t_curves(setup, 2048);
     if uses_majorant {
-        let edges = setup.majorant.edges();
-        let values = setup.majorant.values();
-        curves.push(
-            edges
-                .windows(2)
-                .zip(values)
-                .flat_map(|(pair, value)| [[pair[0], *value], [pair[1], *value]])
-                .collect(),
-        );
+        curves.push(sketch::majorant_steps(setup));
     }
     curves
 }

@@ -13,6 +13,35 @@ use crate::app::palette::{self, MAJ};
 /// Samples of the extinction across the ray.
 const SAMPLES: usize = 400;
 
+/// Each channel's `μt` at `samples + 1` equally spaced points from 0 to L.
+pub(super) fn sigma_t_curves(setup: &Setup, samples: usize) -> Vec<Vec<[f64; 2]>> {
+    let length = setup.length();
+    setup
+        .media()
+        .as_slice()
+        .iter()
+        .map(|medium| {
+            (0..=samples)
+                .map(|k| {
+                    let t = length * k as f64 / samples as f64;
+                    [t, medium.sigma_t(t)]
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The majorant as a polyline of its cells' levels, two points per cell.
+pub(super) fn majorant_steps(setup: &Setup) -> Vec<[f64; 2]> {
+    setup
+        .majorant
+        .edges()
+        .windows(2)
+        .zip(setup.majorant.values())
+        .flat_map(|(pair, value)| [[pair[0], *value], [pair[1], *value]])
+        .collect()
+}
+
 /// The top of a sketch's y axis that holds the extinction, the majorant and the events' heights
 /// of `setup` and `events`: sides drawn together share the largest.
 pub(crate) fn sketch_top(setup: &Setup, events: &[Event]) -> f64 {
@@ -45,24 +74,8 @@ pub(crate) fn walk_sketch_ui(
 ) {
     let length = setup.length();
     let media = setup.media().as_slice();
-    let curves: Vec<Vec<[f64; 2]>> = media
-        .iter()
-        .map(|medium| {
-            (0..=SAMPLES)
-                .map(|k| {
-                    let t = length * k as f64 / SAMPLES as f64;
-                    [t, medium.sigma_t(t)]
-                })
-                .collect()
-        })
-        .collect();
-    let edges = setup.majorant.edges();
-    let values = setup.majorant.values();
-    let steps: Vec<[f64; 2]> = edges
-        .windows(2)
-        .zip(values)
-        .flat_map(|(pair, value)| [[pair[0], *value], [pair[1], *value]])
-        .collect();
+    let curves = sigma_t_curves(setup, SAMPLES);
+    let steps = majorant_steps(setup);
     let mut entries = vec![(
         "μt: extinction".to_owned(),
         palette::SIGMA_T,
