@@ -160,9 +160,12 @@ impl StatusBar {
         // One row, always: the layout above must not move while the user drags.
         // A method that stays unbiased where the majorant does not bound (weighted tracking,
         // ratio tracking) gets a note in the text's colour: the red of a warning said it was wrong.
-        let serious = warnings
-            .iter()
-            .any(|warning| !warning.contains("stays unbiased"));
+        // That is the core's one warning then, by its own diagnostics; any other makes it serious.
+        let info = model.method.info();
+        let unbiased_without_bound = info.uses_majorant
+            && !info.needs_bound
+            && !model.doc().setup().diagnostics().bound.bounding;
+        let serious = !(warnings.len() == 1 && analysis.check.is_ok() && unbiased_without_bound);
         let word = if serious { "warning" } else { "note" };
         let text = match warnings.as_slice() {
             [] => "no warnings".to_owned(),

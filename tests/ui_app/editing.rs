@@ -416,3 +416,30 @@ fn a_renderers_grid_shows_its_cells_and_a_better_grid_can_be_suggested_and_used(
     // A suggestion of an earlier scene says so.
     harness.get_by_label_contains("The scene changed: suggest again.");
 }
+
+/// Where the majorant does not bound, the status bar warns in red of a method it biases (delta
+/// tracking) and only notes it for one that stays unbiased (weighted delta tracking).
+#[test]
+fn a_majorant_that_does_not_bound_warns_of_bias_and_notes_the_rest() {
+    let mut harness = harness();
+    harness.state_mut().model.load_preset("non-bounding");
+    harness
+        .state_mut()
+        .model
+        .set_method(nullscope_core::Method::Delta);
+    harness.run_steps(3);
+    harness.get_by_label_contains("warning: majorant does not bound on [");
+    assert!(harness.query_by_label_contains("note: majorant").is_none());
+    harness
+        .state_mut()
+        .model
+        .set_method(nullscope_core::Method::WeightedDelta);
+    harness.run_steps(3);
+    harness.get_by_label_contains("note: majorant does not bound on [");
+    harness.get_by_label_contains("stays unbiased");
+    assert!(
+        harness
+            .query_by_label_contains("warning: majorant")
+            .is_none()
+    );
+}

@@ -221,7 +221,10 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
                 .to_owned(),
             "absorbed,\nscattered\nor null".to_owned(),
         ]
-    } else if info.uses_majorant && tests && info.decision.height != "u·μ̄" {
+    } else if info.uses_majorant
+        && tests
+        && info.decision.height != nullscope_core::describe::Decision::DELTA.height
+    {
         // A rule other than delta tracking's (weighted tracking's, decomposition's): its
         // height, written out.
         vec![

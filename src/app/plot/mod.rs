@@ -82,6 +82,9 @@ pub struct PlotPanel {
     /// The cells' figures of the scene revision they were computed for (`None` inside when the
     /// majorant has too many cells to draw).
     cells: Option<(u64, Option<Vec<nullscope_core::cells::CellFigure>>)>,
+    /// The curves the walk's labels keep off, for the scene revision and method (whether it
+    /// walks the majorant) they were sampled for.
+    label_curves: Option<(u64, bool, Polylines)>,
     /// The height of the panel's rows above the plot (controls, caption, strip, legend) on the
     /// last frame: the shell leaves the plot room under them.
     pub rows_height: f32,
@@ -98,6 +101,9 @@ pub const LEAST_PLOT_WITHOUT_STRIP: f32 = 150.0;
 /// The least height of the plot and its weight strip: the shell shrinks the histogram below it
 /// before the plot.
 pub const LEAST_PLOT_HEIGHT: f32 = 240.0;
+
+/// Curves in plot coordinates, each a polyline.
+type Polylines = Vec<Vec<[f64; 2]>>;
 
 impl PlotPanel {
     /// Draws the strip and the plot, and handles edits made in them.
@@ -117,6 +123,7 @@ impl PlotPanel {
             spike,
             show_cells,
             cells,
+            label_curves: curves_cache,
             rows_height,
             strip_drawn,
             legend_rows,
@@ -417,7 +424,21 @@ impl PlotPanel {
                     *response.transform.frame(),
                     &response.transform,
                     &response.inner,
-                    &label_curves(&setup, info.uses_majorant),
+                    {
+                        let fresh = curves_cache.as_ref().is_none_or(|(made, uses, _)| {
+                            (*made, *uses) != (revision, info.uses_majorant)
+                        });
+                        if fresh {
+                            *curves_cache = Some((
+                                revision,
+                                info.uses_majorant,
+                                label_curves(&setup, info.uses_majorant),
+                            ));
+                        }
+                        curves_cache
+                            .as_ref()
+                            .map_or(&[][..], |(_, _, curves)| curves)
+                    },
                     &label_markers(model, length, top),
                 );
                 let (gauge_rect, _) = ui.allocate_exact_size(
@@ -563,7 +584,7 @@ impl PlotPanel {
 
 /// The curves a plot label keeps off: each channel's μt, sampled across the ray, and the
 /// majorant's steps where the method walks it.
-fn label_curves(setup: &nullscope_core::Setup, uses_majorant: bool) -> Vec<Vec<[f64; 2]>> {
+fn label_curves(setup: &nullscope_core::Setup, uses_majorant: bool) -> Polylines {
     // Fine enough for a thin spike (a few samples across one of a hundredth of L).
     let mut curves = sketch::sigma_t_curves(setup, 2048);
     if uses_majorant {
