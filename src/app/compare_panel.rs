@@ -18,6 +18,38 @@ use super::palette;
 /// Walks per method, at first.
 const DEFAULT_WALKS: u64 = 100_000;
 
+/// The few words under a method's name wrap at the table's room less this, in points: about
+/// what the columns after the method's take on a narrow window (where the time per walk is left
+/// out), with some to spare, so that the table still fits.
+const OTHER_COLUMNS: f32 = 780.0;
+
+/// The least and the most width the few words under a method's name wrap at, in points: under
+/// the longest name's (which sets the column's least width), and one line for the longest
+/// few words.
+const GIST_WIDTHS: [f32; 2] = [100.0, 250.0];
+
+/// The room of an efficiency bar, in points, before its figure.
+const BAR_ROOM: f32 = 64.0;
+
+/// How to read the table, in full: folded under the window's two lines.
+const COMPARE_NOTES: &str = "Each row runs one method on this scene, as the command line's run \
+     does (seed 1). σ is the standard error of the estimate, √(variance / walks); variance is \
+     that of one walk's estimate; off is |estimate − exact| in σ (the closed-form σ where there \
+     is one). Efficiency is 1 / (variance × lookups per walk), lookups being the reads of μt; \
+     the bar shows it relative to delta tracking (light-delta for L_ss, the light scattered \
+     once toward the eye), its length growing by one step for each doubling. It uses the \
+     closed-form variance (in parentheses) where there is one, else the sample's. Free-path \
+     samplers also give the distance of a collision, so they are grouped apart from the \
+     estimators of T(L) alone. (expected) is the closed form; tentative counts the tentative \
+     collisions drawn against the majorant. Every method runs the same seeded walks, so \
+     methods that use a walk's random numbers alike give the same digits: regular tracking and \
+     ray marching where ray marching's bias is nil or below σ (its row then says so), and \
+     delta, weighted delta and spectral tracking on a scene of one colour channel that the \
+     majorant bounds. There spectral and hero-channel tracking are delta tracking and rank by \
+     its closed form; hero draws one more random number per walk (its channel), so its digits \
+     differ. The words under a method's name say what it does; its name's hover and the \
+     Glossary say it in full. The status bar speaks of the main screen's walks, not of these.";
+
 /// What the comparison thread sends.
 enum Message {
     /// A method's row is done.
@@ -244,45 +276,22 @@ impl ComparePanel {
             convergence.ui(ui, model, rows, *walks);
             return;
         }
-        // Two lines always; the rest folds away, so that the rows keep the window.
-        ui.label(
-            egui::RichText::new(
-                "Each row runs one method on this scene with the same seeded walks (seed 1). \
-                 Efficiency = 1 / (variance × lookups of μt per walk), from the closed forms (in \
-                 parentheses) where there are, else from the sample; its bar is relative to delta \
-                 tracking (log scale: a step per doubling). σ is the standard error, off is \
-                 |estimate − exact| in σ. Hover a method's name for what it is. The status bar \
-                 speaks of the main screen's walks, not of these.",
+        // Two lines always, in the body's size; the rest folds away, so that the rows keep the
+        // window.
+        ui.add(
+            egui::Label::new(
+                "Each row runs one method on this scene, every row on the same random numbers \
+                 (seed 1). The bar is its efficiency relative to delta tracking: longer is \
+                 better. σ is the standard error; off is how far the estimate lies from the \
+                 exact value, in σ.",
             )
-            .small(),
+            .wrap(),
         );
         egui::CollapsingHeader::new("how to read the table, in full")
             .id_salt("compare notes")
             .default_open(false)
             .show(ui, |ui| {
-                ui.label(
-            egui::RichText::new(
-                "Each row runs one method on this scene, as the command line's run does (seed 1). \
-                 σ is the \
-                 standard error of the estimate, √(variance / walks); variance is that of one \
-                 walk's estimate; off is |estimate − exact| in σ (the closed-form σ where there \
-                 is one). Efficiency is 1 / (variance × lookups per walk), lookups being \
-                 the reads of μt; the bar shows it relative to delta tracking (light-delta for \
-                 L_ss, the light scattered once toward the eye), its length growing by one step \
-                 for each doubling. It uses the closed-form variance (in parentheses) \
-                 where there is one, else the sample's. Free-path samplers also give the distance \
-                 of a collision, so they are grouped apart from the estimators of T(L) alone. \
-                 (expected) is the closed form; tentative counts the tentative collisions drawn \
-                 against the majorant. Every method runs the same seeded walks, so methods that \
-                 use a walk's random numbers alike give the same digits (regular and ray marching, \
-                 whose bias is below σ here; delta, weighted delta and spectral on a scene of one \
-                 colour channel that the majorant bounds). There spectral and hero-channel \
-                 tracking are delta tracking and rank by its closed form; hero draws one more \
-                 random number per walk (its channel), so its digits differ. Each method's name \
-                 is explained on hover and in the Glossary.",
-            )
-            .small(),
-        );
+                ui.add(egui::Label::new(COMPARE_NOTES).wrap());
             });
         let order = self.order();
         // The exact values, once: every row of a quantity has the same.
@@ -304,6 +313,10 @@ impl ComparePanel {
         // A narrow window (a compact screen) leaves out the time per walk (it is on the
         // method's hover) and writes the variances in three digits: the table then fits.
         let narrow = ui.available_width() < 1150.0;
+        // The method column as wide as the table's room leaves it, between a name's width and
+        // one line of the longest few words.
+        let gist_width =
+            (ui.available_width() - OTHER_COLUMNS).clamp(GIST_WIDTHS[0], GIST_WIDTHS[1]);
         let room = ui.available_height();
         crate::app::scroll_note::scroll_with_note_ui(
             ui,
@@ -349,14 +362,26 @@ impl ComparePanel {
                                     );
                                     ui.label(
                                         egui::RichText::new(format!("({what})"))
-                                            .small()
                                             .color(palette::SIGMA_T),
                                     );
                                 });
                                 ui.end_row();
                             }
-                            row_ui(ui, row, narrow);
+                            row_ui(ui, row, narrow, gist_width);
                             ui.end_row();
+                            // Where ray marching's row reads as regular tracking's, a note says
+                            // why, right under it.
+                            if let Some(note) = ray_marching_note(row, &self.rows) {
+                                // Green where it is unbiased here; in the text's colour where
+                                // its bias is too small to see (the row itself is red).
+                                let color = if row.biased {
+                                    ui.visuals().text_color()
+                                } else {
+                                    palette::ESCAPE
+                                };
+                                row_note_ui(ui, &note, color);
+                                ui.end_row();
+                            }
                         }
                     });
                 notes_ui(ui, &self.rows, &order, &self.skipped);
@@ -383,8 +408,8 @@ fn family_heading(family: Family) -> (&'static str, &'static str) {
     }
 }
 
-/// Under the table, in words: why each red row is biased, why a variance is not trusted, and
-/// what was not run.
+/// Under the table, in words and in the body's size: why each red row is biased, why a variance
+/// is not trusted, and what was not run.
 fn notes_ui(ui: &mut egui::Ui, rows: &[CompareRow], order: &[usize], skipped: &[(String, String)]) {
     let weak = ui.visuals().weak_text_color();
     let mut any = false;
@@ -392,54 +417,115 @@ fn notes_ui(ui: &mut egui::Ui, rows: &[CompareRow], order: &[usize], skipped: &[
         let row = &rows[index];
         if let Some(why) = &row.why_biased {
             any = true;
-            ui.add(
-                egui::Label::new(
-                    egui::RichText::new(palette::display(
-                        // The reason may say it already ("marched-exp is biased: …").
-                        &match why.strip_prefix(&format!("{} is biased", row.method)) {
-                            Some(rest) => format!("{}, in red, is biased{rest}", row.method),
-                            None => format!("{} in red: biased here, {why}", row.method),
-                        },
-                    ))
-                    .small()
-                    .color(palette::WARNING),
-                )
-                .wrap(),
+            note_ui(
+                ui,
+                &palette::display(
+                    // The reason may say it already ("marched-exp is biased: …").
+                    &match why.strip_prefix(&format!("{} is biased", row.method)) {
+                        Some(rest) => format!("{}, in red, is biased{rest}", row.method),
+                        None => format!("{} in red: biased here, {why}", row.method),
+                    },
+                ),
+                palette::WARNING,
             );
         }
         if let Some(why) = &row.variance_unreliable {
             any = true;
-            ui.add(
-                egui::Label::new(
-                    egui::RichText::new(palette::display(&format!(
-                        "{}: sample variance marked ?, not trusted: {why}",
-                        row.method
-                    )))
-                    .small()
-                    .color(palette::WARNING),
-                )
-                .wrap(),
+            note_ui(
+                ui,
+                &palette::display(&format!(
+                    "{}: sample variance marked ?, not trusted: {why}",
+                    row.method
+                )),
+                palette::WARNING,
             );
         }
     }
     for (method, reason) in skipped {
         any = true;
-        ui.add(
-            egui::Label::new(
-                egui::RichText::new(format!("not run: {method}: {}", reason.replace('`', "")))
-                    .small()
-                    .color(weak),
-            )
-            .wrap(),
+        note_ui(
+            ui,
+            &format!("not run: {method}: {}", reason.replace('`', "")),
+            weak,
         );
     }
     if !any && !rows.is_empty() {
-        ui.label(
-            egui::RichText::new("every method ran, and none is biased on this scene")
-                .small()
-                .color(weak),
+        note_ui(
+            ui,
+            "every method ran, and none is biased on this scene",
+            weak,
         );
     }
+}
+
+/// A note under the table: wrapped, in the body's size and `color`.
+fn note_ui(ui: &mut egui::Ui, text: &str, color: egui::Color32) {
+    ui.add(egui::Label::new(egui::RichText::new(text).color(color)).wrap());
+}
+
+/// A note across the table, in a row of its own under a method's: its first cell takes no
+/// width, so that the note wraps at the table's visible width instead of widening the method
+/// column. The note is laid out in a child `Ui` that the grid does not measure; the cell keeps
+/// only its height.
+fn row_note_ui(ui: &mut egui::Ui, text: &str, color: egui::Color32) {
+    let top_left = ui.available_rect_before_wrap().left_top();
+    let right = ui.clip_rect().right() - ui.spacing().item_spacing.x;
+    let width = (right - top_left.x).max(200.0);
+    let mut note = ui.new_child(
+        egui::UiBuilder::new()
+            .max_rect(egui::Rect::from_min_size(
+                top_left,
+                egui::vec2(width, 10_000.0),
+            ))
+            .layout(egui::Layout::top_down(egui::Align::Min)),
+    );
+    note_ui(&mut note, text, color);
+    let height = note.min_rect().height();
+    ui.allocate_exact_size(egui::vec2(0.0, height), egui::Sense::hover());
+}
+
+/// Ray marching's exact bias on the scene, `T_marched − T(L)`, from its row's closed forms: a
+/// ray-marching walk collides once or escapes, so its expected collisions per walk are
+/// `1 − T_marched`, the probability that the marched depth stops it.
+fn ray_marching_bias(row: &CompareRow) -> Option<f64> {
+    let collisions = row.expected_tentative_per_walk?;
+    let bias = (1.0 - collisions) - row.exact;
+    bias.is_finite().then_some(bias)
+}
+
+/// What ray marching's row needs said where its figures would mislead, right after a lesson
+/// called it biased: that it is unbiased on this scene (the core's closed form finds its midpoint
+/// rule exact here, and the row is not red), or that its exact bias lies below the standard error
+/// of these walks. Either way its digits may be regular tracking's, which the note then says.
+/// `None` for any other row, and for a bias the walks can see (the red note under the table
+/// gives it).
+fn ray_marching_note(row: &CompareRow, rows: &[CompareRow]) -> Option<String> {
+    if row.method != nullscope_core::Method::RayMarching.name() {
+        return None;
+    }
+    let regular = nullscope_core::Method::Regular.name();
+    let same = if rows
+        .iter()
+        .any(|other| other.method == regular && other.estimate == row.estimate)
+    {
+        ", so its walks escape exactly when regular tracking's do: the same digits"
+    } else {
+        ""
+    };
+    if !row.biased {
+        return Some(format!(
+            "ray-marching is unbiased here: each step h lies inside one piece of μt, where its \
+             midpoint rule is exact{same}."
+        ));
+    }
+    let bias = ray_marching_bias(row)?;
+    (bias.abs() < row.std_error).then(|| {
+        format!(
+            "ray-marching's exact bias here, {bias:+.1e}, is below its σ of {:.1e}: {} walks \
+             cannot show it{same}.",
+            row.std_error, row.walks
+        )
+    })
 }
 
 /// What a quantity's rows sort by, the largest first: the relative efficiency, else (when the
@@ -466,18 +552,66 @@ fn with_expected(value: f64, expected: Option<f64>) -> String {
     }
 }
 
-/// One method's row.
-fn row_ui(ui: &mut egui::Ui, row: &CompareRow, narrow: bool) {
+/// A few words on what `method` does, under its name in the table, for a student who never
+/// met the name; its summary (on the name's hover, and in the Glossary) says it in full.
+pub fn method_gist(method: nullscope_core::Method) -> &'static str {
+    use nullscope_core::Method;
+    match method {
+        Method::Analytic => "exact formula, constant μt",
+        Method::Regular => "exact, piece by piece of μt",
+        Method::RayMarching => "fixed steps h: approximate",
+        Method::Delta => "real or null; stops when real",
+        Method::WeightedDelta => "weighted: any majorant works",
+        Method::Decomposition => "control μc exact, rest tracked",
+        Method::Overlapping => "a delta walk per component",
+        Method::Ratio => "weights instead of stopping",
+        Method::ResidualRatio => "ratio tracking of μt − μc only",
+        Method::NextFlightDelta => "delta; each collision scores T to L",
+        Method::NextFlightRatio => "ratio; each collision scores T to L",
+        Method::PseriesRatio => "ratio tracking as a series",
+        Method::PseriesCumulative => "series ended by a roulette",
+        Method::PseriesCmf => "first terms, then a roulette",
+        Method::UnbiasedRayMarching => "random combs of μt, unbiased",
+        Method::MarchedExp => "e^X of one comb: biased",
+        Method::Spectral => "one walk for all channels",
+        Method::Hero => "a random channel leads",
+        Method::LightDelta => "delta, scoring at the collision",
+        Method::LightWeightedDelta => "weighted delta, scoring there",
+        Method::Equiangular => "points drawn toward the light",
+        Method::LightTracking => "weighted steps, points from p",
+        Method::LightMis => "free path or toward the light",
+    }
+}
+
+/// One method's row; the few words under its name wrap at `gist_width`.
+fn row_ui(ui: &mut egui::Ui, row: &CompareRow, narrow: bool, gist_width: f32) {
     let color = if row.biased {
         palette::WARNING
     } else {
         ui.visuals().text_color()
     };
-    // What the method is, on hover (the method menu says it too), and why it is biased here.
-    let name = ui.label(egui::RichText::new(row.method).color(color).strong());
-    let summary = nullscope_core::Method::from_name(row.method)
-        .ok()
-        .map(|method| palette::display(method.info().summary));
+    let method = nullscope_core::Method::from_name(row.method).ok();
+    // The name, and under it, weaker, a few words on what the method does: a student who never
+    // met its name reads it there.
+    let name = ui
+        .vertical(|ui| {
+            ui.spacing_mut().item_spacing.y = 0.0;
+            ui.set_max_width(gist_width);
+            let name = ui.add(
+                egui::Label::new(egui::RichText::new(row.method).color(color).strong()).extend(),
+            );
+            if let Some(method) = method {
+                let weak = ui.visuals().weak_text_color();
+                ui.add(
+                    egui::Label::new(egui::RichText::new(method_gist(method)).color(weak)).wrap(),
+                );
+            }
+            name
+        })
+        .inner;
+    // What the method is in full, on hover (the method menu says it too), and why it is biased
+    // here.
+    let summary = method.map(|method| palette::display(method.info().summary));
     let time = format!("{:.0} ns per walk", row.nanoseconds_per_walk);
     match (&row.why_biased, summary) {
         (Some(why), Some(summary)) => {
@@ -585,11 +719,29 @@ fn row_ui(ui: &mut egui::Ui, row: &CompareRow, narrow: bool) {
     }
 }
 
-/// The relative efficiency as a number and a bar: 1 (the baseline) is a quarter of the bar's
-/// room, and each doubling adds a step.
+/// The relative efficiency as a bar and a number, in the body's size: 1 (the baseline) is a
+/// quarter of the bar's room, and each doubling adds a step.
 fn efficiency_bar_ui(ui: &mut egui::Ui, relative: Option<f64>, biased: bool, efficiency: f64) {
-    let (rect, response) =
-        ui.allocate_exact_size(egui::Vec2::new(116.0, 16.0), egui::Sense::hover());
+    let relative = relative.filter(|value| value.is_finite() && *value > 0.0);
+    let font = egui::TextStyle::Body.resolve(ui.style());
+    let text_color = ui.visuals().text_color();
+    let figure = ui.painter().layout_no_wrap(
+        relative.map_or("—".to_owned(), |relative| format!("{relative:.2}×")),
+        font,
+        text_color,
+    );
+    // The figure after the bar's room (or alone, with no bar), a point to spare around it so
+    // that nothing of its glyphs is clipped.
+    let figure_left = if relative.is_some() {
+        BAR_ROOM + 5.0
+    } else {
+        0.0
+    };
+    let size = egui::vec2(
+        figure_left + figure.size().x + 2.0,
+        figure.size().y.max(16.0) + 2.0,
+    );
+    let (rect, response) = ui.allocate_exact_size(size, egui::Sense::hover());
     // The efficiency itself, 1/(variance × lookups), on hover: the table has no room for it.
     if efficiency.is_finite() {
         response.on_hover_text(format!(
@@ -597,18 +749,17 @@ fn efficiency_bar_ui(ui: &mut egui::Ui, relative: Option<f64>, biased: bool, eff
         ));
     }
     let painter = ui.painter_at(rect);
-    let Some(relative) = relative.filter(|value| value.is_finite() && *value > 0.0) else {
-        painter.text(
-            rect.left_center(),
-            egui::Align2::LEFT_CENTER,
-            "—",
-            egui::FontId::proportional(13.0),
-            ui.visuals().text_color(),
-        );
+    let figure_top = rect.center().y - 0.5 * figure.size().y;
+    painter.galley(
+        egui::pos2(rect.left() + figure_left + 1.0, figure_top),
+        figure,
+        text_color,
+    );
+    let Some(relative) = relative else {
         return;
     };
     let steps = (relative.log2() + 2.0).clamp(0.0, 8.0) as f32;
-    let width = 72.0 * steps / 8.0;
+    let width = BAR_ROOM * steps / 8.0;
     let color = if biased {
         palette::WARNING
     } else {
@@ -616,18 +767,11 @@ fn efficiency_bar_ui(ui: &mut egui::Ui, relative: Option<f64>, biased: bool, eff
     };
     painter.rect_filled(
         egui::Rect::from_min_size(
-            rect.left_top() + egui::vec2(0.0, 3.0),
+            egui::pos2(rect.left(), rect.center().y - 5.0),
             egui::vec2(width.max(1.0), 10.0),
         ),
         2.0,
         color.gamma_multiply(0.7),
-    );
-    painter.text(
-        rect.left_center() + egui::vec2(77.0, 0.0),
-        egui::Align2::LEFT_CENTER,
-        format!("{relative:.2}×"),
-        egui::FontId::proportional(13.0),
-        ui.visuals().text_color(),
     );
 }
 

@@ -27,6 +27,9 @@ pub struct EstimateLine<'a> {
     /// The core's judgement of the run (how many σ off, in which σ, and whether the sample
     /// variance can be trusted), once walks have run.
     pub variance: Option<&'a VarianceReport>,
+    /// The value a biased method's estimate converges to (ray marching's), marked on the line
+    /// from the start: its bias is known before any walk.
+    pub converges_to: Option<f64>,
 }
 
 /// `value` with the decimals that `scale` needs to show two significant digits of it.
@@ -69,6 +72,10 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
             half = 1e-3 * exact.abs().max(1e-300);
         }
     }
+    // A biased method's limit lies on the line, near its end.
+    if let Some(limit) = line.converges_to {
+        half = half.max(1.05 * (limit - exact).abs());
+    }
     // Never below a billionth of the value: a spread under the value's last bits (an estimator of
     // zero variance) would make the ends equal and every position on the axis 0/0.
     half = half.max(1e-9 * exact.abs()).max(1e-300);
@@ -83,19 +90,45 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
         [Pos2::new(left, axis_y), Pos2::new(right, axis_y)],
         Stroke::new(1.0, Color32::from_gray(120)),
     );
-    // Ends of the span, labelled.
-    for (value, align) in [(lo, egui::Align2::LEFT_TOP), (hi, egui::Align2::RIGHT_TOP)] {
+    // Ends of the span, labelled; on a biased method's side, its limit's label in their place.
+    let limit_side = line.converges_to.map(|limit| limit > exact);
+    for (value, align, high) in [
+        (lo, egui::Align2::LEFT_TOP, false),
+        (hi, egui::Align2::RIGHT_TOP, true),
+    ] {
         let x = x_of(value);
         painter.line_segment(
             [Pos2::new(x, axis_y - 3.0), Pos2::new(x, axis_y + 3.0)],
             Stroke::new(1.0, Color32::from_gray(120)),
         );
+        if limit_side != Some(high) {
+            painter.text(
+                Pos2::new(x, axis_y + 5.0),
+                align,
+                with_decimals(value, half),
+                egui::FontId::proportional(11.0),
+                Color32::from_gray(90),
+            );
+        }
+    }
+    if let Some(limit) = line.converges_to {
+        let x = x_of(limit);
+        painter.line_segment(
+            [Pos2::new(x, axis_y - 8.0), Pos2::new(x, axis_y + 8.0)],
+            Stroke::new(2.0, palette::WARNING),
+        );
+        let high = limit > exact;
         painter.text(
-            Pos2::new(x, axis_y + 5.0),
-            align,
-            with_decimals(value, half),
+            // Beside its tick, toward the exact value: never across the tick.
+            Pos2::new(if high { x - 5.0 } else { x + 5.0 }, axis_y + 5.0),
+            if high {
+                egui::Align2::RIGHT_TOP
+            } else {
+                egui::Align2::LEFT_TOP
+            },
+            format!("biased: converges to {}", with_decimals(limit, half)),
             egui::FontId::proportional(11.0),
-            Color32::from_gray(90),
+            palette::WARNING,
         );
     }
     // The exact value: a black tick across the axis, named above it.

@@ -199,7 +199,7 @@ pub fn run_dialog(
         FileRequest::Open | FileRequest::ImportCsv => pick_file(request, picked, ctx),
         FileRequest::OpenVolume => {
             model.notice = Some(Notice::info(
-                "the browser build opens the shipped cloud; open your own grid in the native app",
+                "the browser build opens the example cloud (cloud.vol); open your own grid in the native app",
             ));
         }
         FileRequest::Save => {

@@ -466,8 +466,8 @@ pub fn method_symbols(method: nullscope_core::Method) -> &'static str {
         Method::Spectral => {
             "Per channel λ: μa,λ absorbing, μs,λ scattering, μn,λ = μmaj − μt,λ null. At each \
              tentative collision one u picks a (absorption), s or n with probabilities \
-             P_a, P_s, P_n in proportion to the scheme's mix of μx (x = a, s, n): max over channels, average, or \
-             history (average of μx·w); each channel's weight w is × μx/(μmaj·P_x)."
+             P(a), P(s), P(n) in proportion to the scheme's mix of μx (x = a, s, n): max over channels, average, or \
+             history (average of μx·w); each channel's weight w is × μx/(μmaj·P(x))."
         }
         Method::Hero => {
             "The hero channel, drawn at random, is delta-tracked (u·μmaj < μt,hero is real); the \

@@ -107,7 +107,7 @@ fn residual_ui(
                 .collect()
         })
         .y_axis_formatter(super::plot::axis_label)
-        .x_axis_label("distance t of the real collision")
+        .x_axis_label("distance t where the walk collides (its free path)")
         .y_axis_label("diff")
         // The same axis width as the histogram above, so that the t axes line up.
         .y_axis_min_width(DENSITY_AXIS_WIDTH)
@@ -252,7 +252,7 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
     let mut plot = density_plot(
         "histogram",
         [(available.x - side_width - 12.0).max(100.0), plot_height],
-        "distance t of the real collision",
+        "distance t where the walk collides (its free path)",
     );
     // A short plot's axis still has values: 0 and one round tick (the 0 dropped where the two
     // would overlap), where egui_plot's own spacing leaves it none.
@@ -339,7 +339,7 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
             // own spacing gives a short plot only its 0, which the frame cuts.
             probability_plot([side_width, bars_height])
                 // Its 0 too where the plot is tall enough for it to clear the frame.
-                .y_grid_spacer(if bars_height < 60.0 {
+                .y_grid_spacer(if bars_height < 36.0 {
                     Box::new(super::plot::one_tick(bar_top / 1.6))
                         as Box<dyn Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark>>
                 } else {
@@ -347,11 +347,13 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                 })
                 .y_axis_formatter(super::plot::round_tick_label)
                 // Its name, short enough for a short plot: what the bars are.
-                .y_axis_label(if bars_height < 50.0 { "" } else { "T(L)" })
+                .y_axis_label(if bars_height < 36.0 { "" } else { "T(L)" })
                 .show(ui, |plot_ui| {
-                    // A little below 0, so that the 0 tick's label is not cut by the frame.
+                    // Below 0 by at least 12 points, so that the 0 tick's label is not cut by
+                    // the frame.
+                    let below = f64::from((12.0 / (bars_height - 12.0).max(1.0)).max(0.12));
                     plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                        [-0.6, -0.12 * bar_top],
+                        [-0.6, -below * bar_top],
                         [5.6, bar_top],
                     ));
                     let mut bars = Vec::new();
@@ -466,9 +468,10 @@ impl HistogramPanel {
             };
             ui.label(egui::RichText::new(title).strong());
             let note = match (free_path, walks) {
-                (false, 0) => "it estimates T(L) and samples no distances; press \"Run many \
-                     walks\""
-                    .to_owned(),
+                (false, 0) => {
+                    "it estimates T(L) and samples no distances; press \"Run\u{a0}many\u{a0}walks\""
+                        .to_owned()
+                }
                 (false, _) => format!("{walks} walks: the estimate against the walk count"),
                 (_, 0) if !with_residual => {
                     "press \"Run many walks\" to fill the histogram".to_owned()
@@ -524,6 +527,11 @@ impl HistogramPanel {
             estimate,
             estimate_name: if free_path { "escaped" } else { "estimate" },
             variance: variance.as_ref(),
+            converges_to: model
+                .analysis()
+                .prepared
+                .as_ref()
+                .and_then(|prepared| prepared.converges_to()),
         };
         let per_walk_sigma = variance.as_ref().map(|variance| variance.estimate.sqrt());
         let exact_sigma = exact_variance.map(f64::sqrt);
@@ -616,7 +624,7 @@ impl HistogramPanel {
                     if with_residual {
                         ""
                     } else {
-                        "distance t of the real collision"
+                        "distance t where the walk collides (its free path)"
                     },
                 )
                 // A short plot has no room for its rotated title: the legend above names it.

@@ -1,10 +1,11 @@
 #![forbid(unsafe_code)]
-//! The lesson bar: a lesson's steps one at a time, above the plot. Each step opens its scene and
-//! method, says a few sentences, gives one thing to do, and says when it is done.
+//! The lesson panel: a lesson's steps one at a time, at the top of the side panel. Each step opens
+//! its scene and method, says a few sentences, gives one thing to do with the controls it names
+//! right under it (in sight without scrolling), and says when it is done.
 
 use super::model::{Model, Notice};
 use super::palette;
-use nullscope_core::lesson::{Check, Lesson};
+use nullscope_core::lesson::{Check, Lesson, Step};
 
 /// The lesson being followed, if any, and where in it.
 #[derive(Default)]
@@ -68,8 +69,15 @@ impl LessonPanel {
         Some(check_holds(check, model))
     }
 
-    /// Applies the step shown when it changed, then draws the bar.
-    pub fn ui(&mut self, ui: &mut egui::Ui, model: &mut Model) {
+    /// Applies the step shown when it changed, then draws the panel. `controls` draws the
+    /// controls the step's task names (where the side panel's own are hidden), right under its
+    /// task, in sight without scrolling.
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        model: &mut Model,
+        controls: impl FnOnce(&mut egui::Ui, &mut Model),
+    ) {
         let Self {
             lesson,
             step,
@@ -115,39 +123,10 @@ impl LessonPanel {
             {
                 go = Some(*step + 1);
             }
-            if ui.small_button("close the lesson").clicked() {
-                close = true;
-            }
         });
-        // Each step's number on a row of its own (green once its task was done), so that the
-        // numbers wrap together, not one left behind after "Next >".
-        ui.horizontal_wrapped(|ui| {
-            // Close together, so that the eleven numbers keep to one row of a narrow panel.
-            ui.spacing_mut().item_spacing.x = 2.0;
-            ui.spacing_mut().button_padding.x = 5.0;
-            ui.label(egui::RichText::new("steps:").small());
-            for index in 0..count {
-                let done = done_steps.contains(&index);
-                let label = egui::RichText::new(format!("{}", index + 1)).small();
-                let label = if done {
-                    label.color(palette::ESCAPE).strong()
-                } else {
-                    label
-                };
-                let title = &current.steps[index].title;
-                if ui
-                    .selectable_label(index == *step, label)
-                    .on_hover_text(if done {
-                        format!("{title} (done)")
-                    } else {
-                        title.clone()
-                    })
-                    .clicked()
-                {
-                    go = Some(index);
-                }
-            }
-        });
+        if let Some(index) = step_numbers_ui(ui, current, *step, done_steps) {
+            go = Some(index);
+        }
         ui.label(egui::RichText::new(format!("{}. {}", *step + 1, shown.title)).heading());
         // An equation stays on one line: no row breaks at its "=".
         let glued = |text: &str| palette::display(text).replace(" = ", "\u{a0}=\u{a0}");
@@ -167,6 +146,7 @@ impl LessonPanel {
                     .color(color),
             );
         }
+        controls(ui, model);
         egui::CollapsingHeader::new(format!("all {count} steps"))
             .id_salt("lesson steps")
             .show(ui, |ui| {
@@ -190,6 +170,10 @@ impl LessonPanel {
                     }
                 }
             });
+        // Below the steps' list, out of the way of the step's own rows.
+        if ui.small_button("close the lesson").clicked() {
+            close = true;
+        }
         if let Some(index) = go {
             *step = index;
         }
@@ -223,8 +207,95 @@ fn apply(lesson: &Lesson, index: usize, model: &mut Model) {
     // A step about accumulated walks shows where they go, the histogram and the estimates (which
     // the compact layout shows only on demand); any other step gives the room to the plot and
     // its strip, until its walks run.
-    model.show_statistics =
-        step.run_many || step.statistics || matches!(step.check, Some(Check::WalksAtLeast(_)));
+    model.show_statistics = is_about_many_walks(step);
+}
+
+/// Whether `step` is about accumulated walks: it runs them when it opens, reads their statistics,
+/// or checks their count. Its controls then have "Run many walks".
+fn is_about_many_walks(step: &Step) -> bool {
+    step.run_many || step.statistics || matches!(step.check, Some(Check::WalksAtLeast(_)))
+}
+
+/// The row of the steps' numbers (green once a step's task was done); returns the step clicked.
+/// The numbers stay on one row where they fit, else on as few even rows as fit: never one left
+/// alone on a row.
+fn step_numbers_ui(
+    ui: &mut egui::Ui,
+    lesson: &Lesson,
+    shown: usize,
+    done_steps: &std::collections::BTreeSet<usize>,
+) -> Option<usize> {
+    let mut go = None;
+    ui.scope(|ui| {
+        // Close together, so that a narrow panel keeps all the numbers on one row.
+        ui.spacing_mut().item_spacing.x = 2.0;
+        ui.spacing_mut().button_padding.x = 4.0;
+        let labels: Vec<egui::RichText> = (0..lesson.steps.len())
+            .map(|index| {
+                let label = egui::RichText::new(format!("{}", index + 1)).small();
+                if done_steps.contains(&index) {
+                    label.color(palette::ESCAPE).strong()
+                } else {
+                    label
+                }
+            })
+            .collect();
+        let widths: Vec<f32> = labels
+            .iter()
+            .map(|label| {
+                egui::WidgetText::from(label.clone())
+                    .into_galley(
+                        ui,
+                        Some(egui::TextWrapMode::Extend),
+                        f32::INFINITY,
+                        egui::TextStyle::Button,
+                    )
+                    .size()
+                    .x
+                    + 2.0 * ui.spacing().button_padding.x
+            })
+            // Whole points, and a little room to spare: the buttons' rects are rounded to pixels.
+            .map(f32::ceil)
+            .collect();
+        let room = ui.available_width() - 2.0;
+        let per_row = numbers_per_row(&widths, ui.spacing().item_spacing.x, room);
+        let indices: Vec<usize> = (0..labels.len()).collect();
+        for row in indices.chunks(per_row) {
+            ui.horizontal(|ui| {
+                for &index in row {
+                    let title = &lesson.steps[index].title;
+                    let hover = if done_steps.contains(&index) {
+                        format!("{title} (done)")
+                    } else {
+                        title.clone()
+                    };
+                    if ui
+                        .selectable_label(index == shown, labels[index].clone())
+                        .on_hover_text(hover)
+                        .clicked()
+                    {
+                        go = Some(index);
+                    }
+                }
+            });
+        }
+    });
+    go
+}
+
+/// How many of the buttons `widths` wide go on a row `room` wide, `spacing` apart: all of them
+/// where they fit, else as many as an even split into the fewest rows that fit allows (at least
+/// one).
+fn numbers_per_row(widths: &[f32], spacing: f32, room: f32) -> usize {
+    let fits = |per_row: usize| {
+        widths.chunks(per_row).all(|row| {
+            row.iter().sum::<f32>() + spacing * row.len().saturating_sub(1) as f32 <= room
+        })
+    };
+    (1..=widths.len())
+        .map(|rows| widths.len().div_ceil(rows))
+        .find(|&per_row| fits(per_row))
+        .unwrap_or(1)
 }
 
 /// Whether `check` holds on the model as it is.
@@ -241,5 +312,25 @@ pub fn check_holds(check: &Check, model: &Model) -> bool {
         }
         Check::Method(name) => model.method.name() == name.as_str(),
         Check::EfficiencyAtLeast(value) => setup.diagnostics().efficiency >= *value,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::numbers_per_row;
+
+    #[test]
+    fn the_step_numbers_split_into_even_rows_only_where_one_row_does_not_fit() {
+        // Nine one-digit numbers and three two-digit ones, as the course's twelve steps.
+        let widths: Vec<f32> = [[15.0; 9].as_slice(), [22.0; 3].as_slice()].concat();
+        // 9 × 15 + 3 × 22 + 11 × 2 = 223: one row where that fits.
+        assert_eq!(numbers_per_row(&widths, 2.0, 223.0), 12);
+        // Else two rows of six, never eleven and one left alone.
+        assert_eq!(numbers_per_row(&widths, 2.0, 200.0), 6);
+        // Three rows of four where two do not fit either (15 × 3 + 22 × 3 + 2 × 5 = 121 > 100).
+        assert_eq!(numbers_per_row(&widths, 2.0, 100.0), 4);
+        // One a row at the narrowest.
+        assert_eq!(numbers_per_row(&widths, 2.0, 10.0), 1);
+        assert_eq!(numbers_per_row(&[], 2.0, 100.0), 1);
     }
 }

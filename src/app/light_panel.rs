@@ -177,10 +177,12 @@ fn light_panel_ui(
                 (available.x - side_width - 12.0).max(100.0),
                 available.y.max(20.0),
             ],
-            // A short plot keeps its frame and leaves out its axis's title (the main plot's
-            // names t above it).
-            if available.y < 90.0 {
+            // A short plot keeps its frame and a shorter axis title; only one too short for
+            // both leaves the title out.
+            if available.y < 60.0 {
                 ""
+            } else if available.y < 90.0 {
+                "distance t"
             } else {
                 "distance t along the ray"
             },

@@ -239,7 +239,7 @@ fn walk_controls_ui(ui: &mut egui::Ui, model: &mut Model, with_run_many: bool) {
             ui.label(
                 egui::RichText::new(format!(
                     "Replaying {}: walk {} of its {count}. The scene contradicts {} event(s) in {} \
-                 walk(s) (red crosses).",
+                 walk(s) (a red cross on each, as its walk plays).",
                     replay.source,
                     model.animation.walk_index % count as u64 + 1,
                     replay.contradictions,

@@ -539,13 +539,17 @@ impl NullscopeApp {
                         // A lesson leads the side panel: its text, then the controls it names, and
                         // the plot keeps the whole width and height of the window's centre.
                         if show_lesson {
-                            lesson_panel.ui(ui, model);
+                            // The controls the step's task names, under it, where the side
+                            // panel's are hidden.
+                            let method_first = lesson_panel.asks_for_a_method(model);
+                            lesson_panel.ui(ui, model, |ui, model| {
+                                if !show_controls {
+                                    ui.separator();
+                                    method_panel::lesson_controls_ui(ui, model, method_first);
+                                    ui.separator();
+                                }
+                            });
                             if !show_controls {
-                                // The controls the step's task names, where the side
-                                // panel's are hidden.
-                                ui.separator();
-                                let method_first = lesson_panel.asks_for_a_method(model);
-                                method_panel::lesson_controls_ui(ui, model, method_first);
                                 return;
                             }
                             ui.separator();

@@ -350,31 +350,43 @@ impl SideBySidePanel {
             .filter(|(_, side)| side.method.info().weight_rule.is_some())
             .map(|(name, _)| name)
             .collect();
+        // What the marks mean, in a line of the body's size; how the two sides are walked, at
+        // length, folds away.
         let marks = match ratio_sides.as_slice() {
-            [] => "Hollow circles are null collisions (the walk flies\u{a0}on), filled marks real ones"
+            [] => "Hollow circles are null collisions (the walk flies\u{a0}on), filled marks real \
+                   ones."
                 .to_owned(),
             [one] => format!(
-                "Hollow circles are null collisions (the walk flies\u{a0}on), filled marks real ones; \
-                 side {one}'s ratio estimator decides none: at each of its tentative collisions \
-                 (hollow) the walk flies\u{a0}on and its weight is multiplied"
+                "Hollow circles are null collisions (the walk flies\u{a0}on), filled marks real \
+                 ones; side {one}'s ratio estimator decides none: at each hollow circle its \
+                 weight is multiplied."
             ),
             _ => "Both sides are ratio estimators: they decide no collision; at each tentative \
-                  collision (a hollow circle) the walk flies\u{a0}on and its weight is multiplied"
+                  collision (a hollow circle) the walk flies\u{a0}on and its weight is multiplied."
                 .to_owned(),
         };
         ui.add(
-            egui::Label::new(
-                egui::RichText::new(format!(
-                    "Both sides walk the scene on screen with the same random numbers: walk #k \
-                     of A and walk #k of B start from the same generator, and so do the walks \
-                     behind each side's estimate. {marks}; a side's cost is its lookups of μt, \
-                     its estimate that of T(L). The status bar speaks of the main screen, under the \
-                     scene's own majorant."
-                ))
-                .small(),
-            )
+            egui::Label::new(format!(
+                "Both sides use the same random numbers: walk #k of A and of B start alike. \
+                 {marks}"
+            ))
             .wrap(),
         );
+        egui::CollapsingHeader::new("how the two sides are walked")
+            .id_salt("side by side notes")
+            .default_open(false)
+            .show(ui, |ui| {
+                ui.add(
+                    egui::Label::new(
+                        "Walk #k of A and walk #k of B start from the same generator, and so do \
+                         the walks behind each side's estimate: what differs between the sides \
+                         is the method or the majorant alone. A side's cost is its lookups of \
+                         μt, its estimate that of T(L). The status bar speaks of the main \
+                         screen, under the scene's own majorant.",
+                    )
+                    .wrap(),
+                );
+            });
         let Some(views) = views else {
             return;
         };
@@ -542,8 +554,8 @@ fn side_ui(
                 ""
             };
             format!(
-                "this walk: {tentative} tentative collisions, {lookups} lookups of μt. At each, the \
-                 weight becomes {}; the walk's estimate is {}{zero}.",
+                "this walk: {tentative} tentative collisions, {lookups} lookups of μt; at each, \
+                 the weight becomes {}; its estimate is {}{zero}.",
                 palette::display(rule.split(" with ").next().unwrap_or(rule)),
                 nullscope_core::describe::number(estimate)
             )
@@ -553,9 +565,9 @@ fn side_ui(
             count(EventKind::Null)
         ),
     };
-    small_ui(ui, text, ui.visuals().text_color());
+    line_ui(ui, text, ui.visuals().text_color());
     match &view.report {
-        None => small_ui(
+        None => line_ui(
             ui,
             "walking the estimate...".to_owned(),
             ui.visuals().weak_text_color(),
@@ -577,7 +589,7 @@ fn side_ui(
                 .single_scattering
                 .as_ref()
                 .map_or(exact, |single| single.exact);
-            small_ui(
+            line_ui(
                 ui,
                 format!(
                     "{} walks: {quantity} ≈ {} ± {} (σ, the standard error; exact {})",
@@ -591,7 +603,7 @@ fn side_ui(
             let exact_variance = report.variance.exact.map_or(String::new(), |exact| {
                 format!(" (closed form {})", nullscope_core::describe::number(exact))
             });
-            small_ui(
+            line_ui(
                 ui,
                 format!(
                     "cost: {:.3} lookups of μt and {:.3} tentative collisions per walk; \
@@ -603,7 +615,7 @@ fn side_ui(
                 ui.visuals().text_color(),
             );
             if let Some(warning) = report.warnings.iter().find(|w| w.contains(" is biased")) {
-                small_ui(ui, palette::display(warning), palette::WARNING);
+                line_ui(ui, palette::display(warning), palette::WARNING);
             }
         }
     }
@@ -628,20 +640,22 @@ fn comparison_ui(ui: &mut egui::Ui, sides: &[Side; 2], views: &[SideView; 2]) {
     let variance =
         |row: &nullscope_core::compare::CompareRow| row.exact_variance.unwrap_or(row.variance);
     ui.separator();
-    small_ui(
-        ui,
-        format!(
-            "B against A, on the same walks: {} the lookups, {} the variance (the closed form \
-             where there is one, else the sample's), {} the efficiency 1/(variance × lookups)",
-            ratio(b.lookups_per_walk, a.lookups_per_walk),
-            ratio(variance(&b), variance(&a)),
-            ratio(b.efficiency, a.efficiency),
-        ),
-        ui.visuals().strong_text_color(),
+    let text = format!(
+        "B against A, on the same walks: {} the lookups, {} the variance, {} the efficiency \
+         1/(variance × lookups)",
+        ratio(b.lookups_per_walk, a.lookups_per_walk),
+        ratio(variance(&b), variance(&a)),
+        ratio(b.efficiency, a.efficiency),
     );
+    let color = ui.visuals().strong_text_color();
+    // Which variance, on hover: the line stays short.
+    let which = "The variance is the closed form where there is one, else the sample's; the \
+                 efficiency is made of the same";
+    ui.add(egui::Label::new(egui::RichText::new(text).color(color)).wrap())
+        .on_hover_text(which);
 }
 
-/// A line of small text, wrapped.
-fn small_ui(ui: &mut egui::Ui, text: String, color: egui::Color32) {
-    ui.add(egui::Label::new(egui::RichText::new(text).small().color(color)).wrap());
+/// A line of text in the body's size and `color`, wrapped.
+fn line_ui(ui: &mut egui::Ui, text: String, color: egui::Color32) {
+    ui.add(egui::Label::new(egui::RichText::new(text).color(color)).wrap());
 }

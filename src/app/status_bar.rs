@@ -153,7 +153,7 @@ impl StatusBar {
             && replay.contradictions > 0
         {
             warnings.push(format!(
-                "the replayed trace breaks this scene at {} event(s) in {} walk(s) (red crosses, walk by walk)",
+                "the replayed trace breaks this scene at {} event(s) in {} walk(s) (a red cross on each, as its walk plays)",
                 replay.contradictions, replay.contradicted_walks
             ));
         }

@@ -170,34 +170,64 @@ impl SweepPanel {
                 ui.label("running...");
             }
         });
-        ui.label(
-            egui::RichText::new(
-                "Each curve is relative to the tight fit (scale 1): variance of one walk, cost \
-                 (lookups + the cost of a crossing × cells crossed) and efficiency 1/(variance × cost). \
-                 The y axes are log scales. The status bar speaks of the main screen's walks, \
-                 not of these.",
+        // A line of what the curves are, in the body's size; their definitions fold away.
+        ui.add(
+            egui::Label::new(
+                "Each curve is relative to the tight fit (scale 1), on a log scale: higher \
+                 efficiency is better.",
             )
-            .small(),
+            .wrap(),
         );
         // Why ratio tracking's efficiency rises with the scale, from the core's closed forms
-        // at the tight point: read cold, the rising curve looks like a bug.
+        // at the tight point: read cold, the rising curve looks like a bug. A line says it; the
+        // reason in full, with its formulas, folds away with the definitions.
         let tight = self.scales.iter().find(|point| point.scale == 1.0);
-        if let Some(limit) = tight.and_then(|tight| {
+        let limit = tight.and_then(|tight| {
             nullscope_core::sweep::loose_limit(
                 model.method,
                 tight,
                 model.doc().derived().exact_transmittance(),
             )
-        }) {
+            .map(|limit| (limit, tight))
+        });
+        if let Some((limit, tight)) = &limit {
             ui.add(
                 egui::Label::new(
-                    egui::RichText::new(palette::display(&limit.explanation))
-                        .small()
-                        .color(palette::ESCAPE),
+                    egui::RichText::new(format!(
+                        "Efficiency rises with a looser majorant (the left plot, scale > 1): {}'s variance falls \
+                         faster than its lookups grow. As the scale grows past this \
+                         range it tends to {:.1}× the tight fit's, never more.",
+                        model.method.info().title,
+                        limit.efficiency * tight.variance * tight.cost
+                    ))
+                    .color(palette::ESCAPE),
                 )
                 .wrap(),
             );
         }
+        egui::CollapsingHeader::new("the curves, in full")
+            .id_salt("sweep notes")
+            .default_open(false)
+            .show(ui, |ui| {
+                ui.add(
+                    egui::Label::new(
+                        "Variance is that of one walk; cost is the lookups of μt plus the cost \
+                         of a crossing × the cells crossed; efficiency is 1/(variance × cost). \
+                         Each is divided by its value at the tight fit (on the right, at one \
+                         cell). The status bar speaks of the main screen's walks, not of these.",
+                    )
+                    .wrap(),
+                );
+                if let Some((limit, _)) = &limit {
+                    ui.add(
+                        egui::Label::new(
+                            egui::RichText::new(palette::display(&limit.explanation))
+                                .color(palette::ESCAPE),
+                        )
+                        .wrap(),
+                    );
+                }
+            });
         let unreliable = self
             .scales
             .iter()
@@ -206,21 +236,23 @@ impl SweepPanel {
             .count();
         if unreliable > 0 {
             explained(
-                ui.label(
-                    egui::RichText::new(format!(
-                        "{unreliable} point(s) left out of the efficiency curve: their sample \
-                         variance is unreliable and there is no closed form"
-                    ))
-                    .small()
-                    .color(palette::WARNING),
+                ui.add(
+                    egui::Label::new(
+                        egui::RichText::new(format!(
+                            "{unreliable} point(s) left out of the efficiency curve: their \
+                             sample variance is unreliable and there is no closed form"
+                        ))
+                        .color(palette::WARNING),
+                    )
+                    .wrap(),
                 ),
                 Term::VarianceTrust,
             );
         }
         // Below scale 1 the majorant does not bound μt: say what that does to this method.
         let info = model.method.info();
-        ui.label(
-            egui::RichText::new(if info.needs_bound {
+        ui.add(
+            egui::Label::new(if info.needs_bound {
                 format!(
                     "Below scale 1 the majorant does not bound μt: {} is biased there (red points).",
                     info.name
@@ -232,7 +264,7 @@ impl SweepPanel {
                     info.name
                 )
             })
-            .small(),
+            .wrap(),
         );
         let any_biased = self
             .scales

@@ -210,7 +210,7 @@ pub fn toolbar_ui(ui: &mut egui::Ui, model: &mut Model, windows: [&mut bool; 5])
             ui.checkbox(volume, "Volume: a ray through a density grid")
                 .on_hover_text(
                     "A density grid as renderers load it (Mitsuba's .vol, OpenVDB's .vdb, or the \
-                     shipped cloud), the ray through it drawn with ends that drag, and the cost \
+                     example cloud, cloud.vol), the ray through it drawn with ends that drag, and the cost \
                      map of the majorants renderers build",
                 );
             ui.horizontal(|ui| {

@@ -22,6 +22,10 @@ pub const WINDOW_ID: &str = "volume panel";
 
 use nullscope_core::volume::{SHIPPED_CLOUD_NAME, SHIPPED_RAY};
 
+/// The example cloud's name as a source (the scene along a ray through it is
+/// [`SHIPPED_CLOUD_NAME`]).
+const EXAMPLE_CLOUD_SOURCE: &str = "the example cloud (cloud.vol, 64³)";
+
 /// What the image shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Overlay {
@@ -269,15 +273,16 @@ impl VolumePanel {
         self.show(source);
     }
 
-    /// The shipped cloud, or a notice of why it could not be read.
+    /// The shipped cloud (the example cloud, to the user), or a notice of why it could not be
+    /// read.
     fn shipped_source(&self, model: &mut Model) -> Option<VolumeSource> {
         match nullscope_core::volume::shipped_cloud() {
             Ok(grid) => Some(VolumeSource {
                 grid: Arc::new(grid),
-                name: "the shipped cloud (64³)".to_owned(),
+                name: EXAMPLE_CLOUD_SOURCE.to_owned(),
             }),
             Err(error) => {
-                model.notice = Some(Notice::error(format!("the shipped cloud: {error}")));
+                model.notice = Some(Notice::error(format!("the example cloud: {error}")));
                 None
             }
         }
@@ -306,7 +311,7 @@ impl VolumePanel {
             Ok(volume) => {
                 self.crossing = Some((volume.t_entry, volume.cells_crossed));
                 let mut file = volume.file;
-                file.name = if source.name.starts_with("the shipped cloud") {
+                file.name = if source.name == EXAMPLE_CLOUD_SOURCE {
                     SHIPPED_CLOUD_NAME.to_owned()
                 } else {
                     format!("the ray through {}", source.name)
@@ -436,10 +441,10 @@ impl VolumePanel {
             ui.label(
                 "No density grid is loaded. Open a Mitsuba .vol or an OpenVDB .vdb file from \
                  the command line (nullscope open CLOUD.vol --ray X0,Y0,Z0:X1,Y1,Z1), or take \
-                 the shipped cloud:",
+                 the example cloud that comes with nullscope (cloud.vol, 64³):",
             );
             ui.horizontal_wrapped(|ui| {
-                if ui.button("Open the shipped cloud").clicked() {
+                if ui.button("Open the example cloud").clicked() {
                     self.load_shipped_cloud(model);
                 }
                 if ui.button("Open a .vol or .vdb file...").clicked() {
@@ -451,57 +456,90 @@ impl VolumePanel {
         self.controls_ui(ui, model);
         // The texts under the view laid out first, so that the view takes the room they leave.
         let width = ui.available_width();
-        let galley = |ui: &egui::Ui, text: String| {
-            egui::WidgetText::from(egui::RichText::new(text).small()).into_galley(
+        let galley_at =
+            |ui: &egui::Ui, text: String, style: egui::TextStyle, width: f32| {
+                egui::WidgetText::from(egui::RichText::new(text).text_style(style.clone()))
+                    .into_galley(ui, Some(egui::TextWrapMode::Wrap), width, style)
+            };
+        let spacing = ui.spacing().item_spacing.y;
+        let indent = ui.spacing().indent;
+        let legend = galley_at(ui, self.legend_text(), egui::TextStyle::Small, width);
+        // The ray's figures at the body's size, for a projector: a few short lines, and their
+        // detail folded under them. Each as wide as its header's indented body.
+        let figures = galley_at(
+            ui,
+            self.figures_text(model),
+            egui::TextStyle::Body,
+            (width - indent).max(80.0),
+        );
+        let detail = galley_at(
+            ui,
+            self.figures_detail(model),
+            egui::TextStyle::Body,
+            (width - 2.0 * indent).max(80.0),
+        );
+        let table = self.show_majorants.then(|| {
+            galley_at(
                 ui,
-                Some(egui::TextWrapMode::Wrap),
-                width,
+                self.majorants_text(model),
                 egui::TextStyle::Small,
+                width,
             )
-        };
-        let legend = galley(ui, self.legend_text());
-        let figures = galley(ui, self.figures_text(model));
-        let table = self
-            .show_majorants
-            .then(|| galley(ui, self.majorants_text(model)));
+        });
         // The ray's figures fold away, folded at first on a compact screen: the view then keeps
-        // the room.
+        // the room. Their detail is folded at first everywhere.
         let figures_state = egui::collapsing_header::CollapsingState::load_with_default_open(
             ui.ctx(),
             ui.make_persistent_id("volume figures"),
             !model.compact,
         );
-        // Its header, and its body where open, each with the spacing after it.
-        let header = ui.spacing().interact_size.y + ui.spacing().item_spacing.y;
+        let detail_state = egui::collapsing_header::CollapsingState::load_with_default_open(
+            ui.ctx(),
+            ui.make_persistent_id("volume figures detail"),
+            false,
+        );
+        // A header, and a body where open, each with the spacing after it.
+        let header = ui.spacing().interact_size.y + spacing;
         let figures_height = if figures_state.is_open() {
-            header + figures.size().y + 2.0 * ui.spacing().item_spacing.y
+            let detail_height = if detail_state.is_open() {
+                detail.size().y + spacing
+            } else {
+                0.0
+            };
+            header + figures.size().y + spacing + header + detail_height + spacing
         } else {
             header
         };
         let below = legend.size().y
             + figures_height
-            + table
-                .as_ref()
-                .map_or(0.0, |table| table.size().y + ui.spacing().item_spacing.y)
+            + table.as_ref().map_or(0.0, |table| table.size().y + spacing)
             + COLOUR_BAR
             + ui.text_style_height(&egui::TextStyle::Small)
-            + 3.0 * ui.spacing().item_spacing.y;
+            + 3.0 * spacing;
         self.view_ui(ui, model, below);
+        // Both bars dark at the left and bright at the right: the density map's brightest is
+        // the densest, the cost map's the most wasted work (tightness 0), as its ends say.
         let ends = match self.overlay {
             Overlay::Density => [
                 "0".to_owned(),
                 nullscope_core::describe::number(f64::from(self.texture_max)),
             ],
-            // Reversed: bright (left) where the tightness is 0, work wasted; dark where it is 1.
-            Overlay::CostMap => ["tightness 0".to_owned(), "1".to_owned()],
+            Overlay::CostMap => ["tight (1)".to_owned(), "wasted work (0)".to_owned()],
         };
-        colour_bar_ui(ui, self.overlay == Overlay::CostMap, &ends);
+        colour_bar_ui(ui, &ends);
         ui.label(legend);
         figures_state
             .show_header(ui, |ui| {
-                ui.label("the ray's figures: L, τ, T(L), ∫μmaj, tightness");
+                ui.label("the ray's figures");
             })
-            .body(|ui| ui.label(figures));
+            .body(|ui| {
+                ui.label(figures);
+                detail_state
+                    .show_header(ui, |ui| {
+                        ui.label("more detail");
+                    })
+                    .body(|ui| ui.label(detail));
+            });
         if let Some(table) = table {
             ui.label(table);
         }
@@ -845,10 +883,10 @@ impl VolumePanel {
                     running.rows
                 ),
                 (None, Some((_, structure, map))) => format!(
-                    "colour: the cost of each pixel's own ray, straight along {axis} (not the ray \
-                     A to B): bright where its tightness ∫μt / ∫μmaj under the {} is 0 (every \
-                     tentative collision null, work wasted), dark where it is 1 (every one real); \
-                     all these rays together {:.2}; grey: no density on the ray",
+                    "colour: the tightness ∫μt / ∫μmaj of each pixel's own ray, straight along \
+                     {axis} (not the ray A to B), under the {}: bright where work is wasted \
+                     (0: every tentative collision null), dark where it is tight (1: every one \
+                     real); all these rays together {:.2}; grey: no density on the ray",
                     structure.name(),
                     map.overall
                 ),
@@ -906,29 +944,37 @@ impl VolumePanel {
         text
     }
 
-    /// The figures of the ray on screen.
+    /// The ray's main figures, one short line each: its length in the box, its transmittance
+    /// and optical depth, its majorant's tightness and integral ([`Self::figures_detail`] says
+    /// what they are).
     fn figures_text(&self, model: &Model) -> String {
         let number = nullscope_core::describe::number;
         let derived = model.doc().derived();
         let diagnostics = model.doc().setup().diagnostics();
+        format!(
+            "L = {} inside the box\nT(L) = {} (τ = {})\ntightness {:.2} (∫μmaj = {})",
+            number(derived.scene.file.length),
+            number(derived.exact_transmittance()),
+            optical_depths(model),
+            diagnostics.efficiency,
+            number(diagnostics.integral),
+        )
+    }
+
+    /// The detail of the ray's figures, folded under them: what the view shows of the box and
+    /// the ray, and what each figure is.
+    fn figures_detail(&self, model: &Model) -> String {
+        let number = nullscope_core::describe::number;
+        let derived = model.doc().derived();
         let (t_entry, cells) = self.crossing.unwrap_or((0.0, 0));
-        let transmittance = derived.exact_transmittance();
-        // τ of each channel's medium, from the core (one for a grey grid).
-        let optical_depths = derived
-            .scene
-            .media
-            .as_slice()
-            .iter()
-            .map(|medium| number(medium.total_optical_depth()))
-            .collect::<Vec<_>>()
-            .join(" / ");
+        let axis = self.axis.name();
         let [u, v] = self.axis.others();
         let names = ["x", "y", "z"];
         let view = self.source.as_ref().map_or(String::new(), |source| {
             let (min, max) = (source.grid.min(), source.grid.max());
             format!(
-                "The view looks along {}: {} from {} to {} to the right, {} from {} to {} upward. ",
-                self.axis.name(),
+                "The view looks along {axis}: {} from {} to {} to the right, {} from {} to {} \
+                 upward. ",
                 names[u],
                 short_number(min[u]),
                 short_number(max[u]),
@@ -937,30 +983,40 @@ impl VolumePanel {
                 short_number(max[v])
             )
         });
+        let transmittance = if derived.scene.media.is_chromatic() {
+            "T(L) is the mean of e^(−τ) over r, g and b (τ for each, in that order)"
+        } else {
+            "T(L) = e^(−τ)"
+        };
         format!(
-            "{view}The ray from A to B in 3D (the view does not show its part along the axis), in world \
-             units: L = {} inside the box (it enters the box {} after A); \
-             τ = ∫μt = {}, {} = {}; ∫μmaj = {} under the {} (tightness ∫μt/∫μmaj = {:.2}; {} \
-             cell(s) crossed).",
-            number(derived.scene.file.length),
+            "{view}The ray from A to B is in 3D: the view does not show its part along {axis}. \
+             In world units, it enters the box {} after A, and L is its length inside the box. \
+             τ = ∫μt along it, and {transmittance}. The majorant μmaj is the {}, {cells} \
+             cell(s) crossed; the tightness is ∫μt/∫μmaj, the share of tentative collisions \
+             that are real.",
             number(t_entry),
-            optical_depths,
-            if derived.scene.media.is_chromatic() {
-                "T(L), the mean of e^(−τ) over r, g and b,"
-            } else {
-                "T(L) = e^(−τ)"
-            },
-            number(transmittance),
-            number(diagnostics.integral),
             self.structure().name(),
-            diagnostics.efficiency,
-            cells
         )
     }
 }
 
 /// The height of the colour bar.
 const COLOUR_BAR: f32 = 8.0;
+
+/// τ of each channel's medium of the scene on screen, from the core (one for a grey grid), as
+/// `2.09 / 2.1 / 2.2`.
+fn optical_depths(model: &Model) -> String {
+    model
+        .doc()
+        .derived()
+        .scene
+        .media
+        .as_slice()
+        .iter()
+        .map(|medium| nullscope_core::describe::number(medium.total_optical_depth()))
+        .collect::<Vec<_>>()
+        .join(" / ")
+}
 
 /// A coordinate in a few characters: `-1`, `0.25`, `1.333`.
 fn short_number(value: f64) -> String {
@@ -973,9 +1029,10 @@ fn short_number(value: f64) -> String {
     }
 }
 
-/// A horizontal bar of the colour map, dark (0) to bright (1), or bright to dark (`reversed`,
-/// the cost map's: tightness 0 to 1 from left to right either way).
-fn colour_bar_ui(ui: &mut egui::Ui, reversed: bool, ends: &[String; 2]) {
+/// A horizontal bar of the colour map, dark at the left to bright at the right (for either
+/// map: the density's 0 to its largest, the cost map's tight to wasted work), with what its
+/// two ends mean under them.
+fn colour_bar_ui(ui: &mut egui::Ui, ends: &[String; 2]) {
     let small = egui::TextStyle::Small.resolve(ui.style());
     let text_height = ui.text_style_height(&egui::TextStyle::Small);
     let (whole, _) = ui.allocate_exact_size(
@@ -1006,11 +1063,7 @@ fn colour_bar_ui(ui: &mut egui::Ui, reversed: bool, ends: &[String; 2]) {
         ui.painter().rect_filled(
             egui::Rect::from_x_y_ranges(x0..=x1, rect.y_range()),
             0.0,
-            viridis(if reversed {
-                1.0 - k as f32 / (steps - 1) as f32
-            } else {
-                k as f32 / (steps - 1) as f32
-            }),
+            viridis(k as f32 / (steps - 1) as f32),
         );
     }
 }

@@ -583,7 +583,7 @@ fn the_volume_panel_moves_the_ray_and_the_scene_follows() {
         "{}",
         before.length
     );
-    assert!(before.name.contains("shipped cloud"));
+    assert!(before.name.contains("example cloud"));
     let [_, b] = harness
         .state()
         .volume_panel

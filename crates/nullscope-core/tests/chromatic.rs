@@ -421,11 +421,11 @@ fn traced_chromatic_walks_show_their_weights_and_probabilities() {
     for event in &events {
         assert!(event.weights.is_some(), "{event:?}");
         if event.kind != EventKind::Escape {
-            let [p_a, p_s, p_n] = event.probabilities.expect("P_a, P_s, P_n");
+            let [p_a, p_s, p_n] = event.probabilities.expect("P(a), P(s), P(n)");
             assert!((p_a + p_s + p_n - 1.0).abs() < 1e-12);
             let caption = Method::Spectral.info().caption(1, event);
             assert!(
-                caption.contains("P_s") && caption.contains("P_n"),
+                caption.contains("P(s)") && caption.contains("P(n)"),
                 "{caption}"
             );
         }

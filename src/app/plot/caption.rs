@@ -32,7 +32,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
             // height against one channel's μt.
             format!(
                 "{lead} {index} at t = {:.3}{MAY_COLLIDE}, drawn at height u·μmaj = {}: next, u \
-                 picks absorption, scattering or null by the scheme's P_a, P_s, P_n (the bar at \
+                 picks absorption, scattering or null by the scheme's P(a), P(s), P(n) (the bar at \
                  the right).",
                 event.t,
                 nullscope_core::describe::number(event.height.unwrap_or(0.0)),
@@ -54,7 +54,8 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
                  collision of the residual μt − μc can end the walk before L."
             )
         } else {
-            palette::display(&model.method.info().caption(index, event))
+            let caption = palette::display(&model.method.info().caption(index, event));
+            with_albedo_value(caption, model, event)
         }
     } else if let Some(start) = model.method.info().start.filter(|_| model.runnable()) {
         format!(
@@ -110,13 +111,13 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
             .iter()
             .any(|spec| matches!(spec.kind, EventKind::Step | EventKind::Evaluation))
     {
-        "The walk starts at t = 0. It draws no tentative collisions and reads μt nowhere: in a \
+        "The walk starts at t = 0 and reads μt nowhere: in a \
          homogeneous medium the free path is t = −ln(1 − u)/μt, u uniform in [0,\u{a0}1). Space plays \
          or pauses, the N key a new walk."
             .to_owned()
     } else if model.runnable() {
-        "The walk starts at t = 0. It draws no tentative collisions: it reads μt at the points it \
-         picks, drawn on the μt curve. Space plays or pauses, the right arrow steps."
+        "The walk starts at t = 0 and reads μt at the points it picks, drawn on the μt curve; it \
+         needs no bound above μt. Space plays or pauses, the right arrow steps."
             .to_owned()
     } else {
         "This method cannot run on this scene (see the side panel).".to_owned()
@@ -244,8 +245,14 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
         // Before a walk's first event its photon carries its whole weight in each channel.
         None => model.runnable().then_some([1.0; 3]),
     };
+    // Spectral tracking's bars have their scale (0, 1, 2) printed under them: a row of 32.
+    let height = if model.method.is_spectral() {
+        32.0
+    } else {
+        20.0
+    };
     let (rect, response) = ui.allocate_exact_size(
-        egui::Vec2::new(ui.available_width(), 20.0),
+        egui::Vec2::new(ui.available_width(), height),
         egui::Sense::hover(),
     );
     // What the row says, for screen readers (and the UI tests).
@@ -304,6 +311,8 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
         );
         return;
     }
+    // The bars' line, with their scale under them.
+    let y = rect.top() + 10.0;
     // The rule in full where the row has room for it and the three weights (about 150 points
     // each, with their tracks), else the name alone: the method's text in the side panel gives
     // the rule.
@@ -317,14 +326,12 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
         .find(|spec| spec.key == "scheme")
         .and_then(|spec| spec.choice_name(model.doc().setup().setting(spec)))
         .map_or_else(String::new, |name| format!("{name} scheme, "));
-    // The bars' scale too (0 to 2, the tick at 1): without it they read as sliders.
+    // The bars' scale is under them (0, 1, 2): without it they read as sliders.
     let label = [
-        "w per channel (1 at t = 0, × μx/(μmaj P_x) at each event; x: a absorb, s scatter, n \
-         null; P_x its probability; bars 0 to 2, tick at 1):",
-        "w per channel (× μx/(μmaj P_x) at each event; x: a absorb, s scatter, n null; bars 0 \
-         to 2, tick at 1):",
-        "w per channel (× μx/(μmaj P_x) at each event; bars 0 to 2, tick at 1):",
-        "w per channel (bars 0 to 2, tick at 1):",
+        "w per channel (1 at t = 0, × μx/(μmaj·P(x)) at each event; x: a absorb, s scatter, n \
+         null; P(x) its probability):",
+        "w per channel (× μx/(μmaj·P(x)) at each event; x: a absorb, s scatter, n null):",
+        "w per channel (× μx/(μmaj·P(x)) at each event):",
         "w per channel:",
     ]
     .map(|text| format!("{scheme}{text}"))
@@ -387,6 +394,17 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
             ],
             egui::Stroke::new(1.5, egui::Color32::from_gray(90)),
         );
+        // The track's values, as a gauge's: 0, 1 and 2 under its start, tick and end.
+        let scale_font = egui::FontId::proportional(11.0);
+        for (value, at) in [("0", track.left()), ("1", one), ("2", track.right())] {
+            painter.text(
+                egui::Pos2::new(at, track.bottom() + 1.0),
+                egui::Align2::CENTER_TOP,
+                value,
+                scale_font.clone(),
+                ui.visuals().weak_text_color(),
+            );
+        }
         let number = value.map_or("–".to_owned(), nullscope_core::describe::number);
         let drawn = painter.text(
             egui::Pos2::new(track.right() + 4.0, y),
@@ -397,4 +415,24 @@ pub(super) fn weights_row_ui(ui: &mut egui::Ui, model: &Model) {
         );
         x = (drawn.right() + 12.0).max(x + 22.0 + 2.0 * unit as f32 + 50.0);
     }
+}
+
+/// A real collision's caption says that the albedo μs/μt picked scattering or absorption: with
+/// its value there, the channel's where the walk is one channel's.
+fn with_albedo_value(caption: String, model: &Model, event: &nullscope_core::Event) -> String {
+    const NAME: &str = "the albedo μs/μt";
+    if !event.kind.is_real() || event.probabilities.is_some() || !caption.contains(NAME) {
+        return caption;
+    }
+    let setup = model.doc().setup();
+    let media = setup.channel_media();
+    let medium = media[event
+        .channel
+        .map_or(0, |channel| usize::from(channel) % media.len())];
+    let albedo = medium.scattering_probability(event.t, medium.sigma_t(event.t));
+    caption.replacen(
+        NAME,
+        &format!("{NAME} = {} here", nullscope_core::describe::number(albedo)),
+        1,
+    )
 }

@@ -83,15 +83,15 @@ pub fn gauge_parts(
             parts: vec![
                 (
                     p_a,
-                    format!("absorb P_a {}", short(p_a)),
+                    format!("absorb P(a) {}", short(p_a)),
                     palette::ABSORPTION,
                 ),
                 (
                     p_s,
-                    format!("scatter P_s {}", short(p_s)),
+                    format!("scatter P(s) {}", short(p_s)),
                     palette::SCATTERING,
                 ),
-                (p_n, format!("null P_n {}", short(p_n)), palette::MAJORANT),
+                (p_n, format!("null P(n) {}", short(p_n)), palette::MAJORANT),
             ],
             marker: marker.clamp(0.0, 1.0),
             marker_label: "u".to_owned(),
@@ -159,8 +159,10 @@ pub fn gauge_parts(
             &palette::display(decision.height),
             event.component,
         ),
-        // Without a control the bar is |μt| + |μn|: μmaj wherever μmaj bounds μt.
-        span: if control.is_none() && sigma_t > sigma_maj {
+        // Without a control the bar is |μt| + |μn|: μmaj wherever μmaj bounds μt. A method that
+        // draws on that sum (weighted tracking) has it said under the bar everywhere, so that the
+        // bar and the drawn height are written alike.
+        span: if control.is_none() && (sigma_t > sigma_maj || decision.height.contains("|μn|")) {
             GaugeSpan::Magnitudes
         } else {
             GaugeSpan::Majorant(event.component)
@@ -169,8 +171,8 @@ pub fn gauge_parts(
     })
 }
 
-/// The first of `notes` (in full, then shorter) that fits the gauge under its title, beside the
-/// bar at its middle; none where none fits: never cut.
+/// The first of `notes` (in full, then shorter) that fits the gauge under its title (which ends at
+/// `top`), beside the bar at its middle; none where none fits: never cut.
 fn note_ui(
     painter: &egui::Painter,
     rect: Rect,
@@ -178,8 +180,8 @@ fn note_ui(
     notes: &[&str],
     font: egui::FontId,
     color: Color32,
+    top: f32,
 ) {
-    let top = rect.top() + 22.0;
     let galley = notes
         .iter()
         .map(|note| painter.layout_no_wrap((*note).to_owned(), font.clone(), color))
@@ -217,7 +219,7 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
         ]
     } else if spectral {
         vec![
-            "each tentative\ncollision:\nabsorbed,\nscattered\nor null, by\nthe scheme's\nP_a, P_s, P_n"
+            "each tentative\ncollision:\nabsorbed,\nscattered\nor null, by\nthe scheme's\nP(a), P(s), P(n)"
                 .to_owned(),
             "absorbed,\nscattered\nor null".to_owned(),
         ]
@@ -250,7 +252,7 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
     {
         // Regular tracking reads μt once per piece it enters; the others at points.
         return (
-            "decision: none",
+            NO_TEST,
             if model.method == nullscope_core::Method::Regular {
                 vec![
                     "μt is read\nonce per piece\nit enters".to_owned(),
@@ -265,7 +267,7 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
         );
     } else if info.uses_majorant {
         return (
-            "decision: none",
+            NO_TEST,
             vec![
                 "at each\ntentative\ncollision\nthe weight is\nmultiplied".to_owned(),
                 "w multiplied".to_owned(),
@@ -273,15 +275,22 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
         );
     } else {
         return (
-            "decision: none",
+            NO_TEST,
             vec![
                 "the free path\nis drawn at\nonce:\nt = −ln(1−u)/μt".to_owned(),
                 "t = −ln(1−u)/μt".to_owned(),
             ],
         );
     };
-    ("decision", notes)
+    (if spectral { OUTCOME } else { TESTED }, notes)
 }
+
+/// The gauge's title where a uniform number tests each tentative collision.
+const TESTED: &str = "real or null?";
+/// Spectral tracking's title: one uniform number picks one of three outcomes.
+const OUTCOME: &str = "which outcome?";
+/// The title where the method tests nothing (its events are what it reads or weighs).
+const NO_TEST: &str = "no collision\ntest";
 
 /// Draws the gauge of the current event in `rect`. `screen_y` maps a value of μ to the plot's
 /// screen height: a bar in units of μ stands on the plot's μ = 0 and reaches its total's height,
@@ -291,14 +300,17 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model, screen_y: impl 
     let painter = ui.painter_at(rect);
     let text = ui.visuals().text_color();
     let font = egui::FontId::proportional(12.0);
+    // The title, centred on one or two lines; it returns where it ends.
     let title = |title: &str| {
-        painter.text(
-            Pos2::new(rect.center().x, rect.top() + 2.0),
-            egui::Align2::CENTER_TOP,
-            title,
-            egui::FontId::proportional(13.0),
-            text,
-        );
+        painter
+            .text(
+                Pos2::new(rect.center().x, rect.top() + 2.0),
+                egui::Align2::CENTER_TOP,
+                title,
+                egui::FontId::proportional(13.0),
+                text,
+            )
+            .bottom()
     };
     let bar = Rect::from_min_max(
         Pos2::new(rect.left() + 6.0, rect.top() + 22.0),
@@ -309,9 +321,9 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model, screen_y: impl 
     let no_bar = Rect::from_x_y_ranges(bar.left() - 4.0..=bar.left() - 4.0, bar.y_range());
     let method_note = || {
         let (heading, notes) = method_notes(model);
-        title(heading);
+        let top = title(heading).max(rect.top() + 20.0) + 2.0;
         let notes: Vec<&str> = notes.iter().map(String::as_str).collect();
-        note_ui(&painter, rect, no_bar, &notes, font.clone(), text);
+        note_ui(&painter, rect, no_bar, &notes, font.clone(), text, top);
     };
     let Some((event, _)) = model.animation.current() else {
         method_note();
@@ -324,7 +336,11 @@ pub(super) fn gauge_ui(ui: &egui::Ui, rect: Rect, model: &Model, screen_y: impl 
         method_note();
         return;
     };
-    title("decision");
+    title(if event.probabilities.is_some() {
+        OUTCOME
+    } else {
+        TESTED
+    });
     // In units of μ, on the plot's scale where it fits the gauge: the u·μmaj tick then lies
     // level with the event's marker. Probabilities keep the gauge's own height.
     let bar = match gauge.total {

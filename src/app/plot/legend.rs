@@ -134,7 +134,15 @@ pub(super) fn legend_ui(
                     None => "μc: control (its depth ∫μc sets M, the points per comb)".to_owned(),
                 }
             } else {
-                "μc: control, the part of μt handled exactly".to_owned()
+                // Its level where it is one (the lesson's), which tells it from a component's.
+                let values = setup.control.values();
+                match values.first() {
+                    Some(&first) if values.iter().all(|&value| value == first) => format!(
+                        "μc = {}: control, the part of μt handled exactly (not a component)",
+                        nullscope_core::describe::number(first)
+                    ),
+                    _ => "μc: control, the part of μt handled exactly".to_owned(),
+                }
             },
             palette::CONTROL,
             Glyph::Dashed,
@@ -437,6 +445,11 @@ pub(super) fn glyph_ui(painter: &egui::Painter, rect: egui::Rect, color: Color32
                     centre + Vec2::new(0.0, -radius),
                     centre + Vec2::new(radius, radius),
                     centre + Vec2::new(-radius, radius),
+                ],
+                MarkerShape::Down => vec![
+                    centre + Vec2::new(-radius, -radius),
+                    centre + Vec2::new(radius, -radius),
+                    centre + Vec2::new(0.0, radius),
                 ],
                 MarkerShape::Asterisk => {
                     let stroke = Stroke::new(2.0, color);

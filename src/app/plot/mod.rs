@@ -362,8 +362,10 @@ impl PlotPanel {
                     })
                     // μt, μmaj and μc share the axis: one name for it, at every height (its
                     // symbol alone on a plot shorter than the name, which ran into the legend).
-                    .y_axis_label(if frame_height < 90.0 {
+                    .y_axis_label(if frame_height < 60.0 {
                         "μ"
+                    } else if frame_height < 90.0 {
+                        "μ (1/len)"
                     } else {
                         "μ (1/length)"
                     })

@@ -111,6 +111,11 @@ pub(super) fn strip_ui(
             f64::max,
         )
         .max(1e-9);
+    // Under the dots, the density itself: each column of pixels tinted by the largest μt/top it
+    // holds, so that a spike thinner than the dots' spacing still shows as a dark line.
+    if !chromatic {
+        density_tint_ui(&painter, inner, screen_from_plot, media[0], top);
+    }
     // Candidate sites at a fixed rate; each is real with probability μt/top and fictitious with
     // probability μn/top, as in the course's figure.
     let sites = ((inner.width() * inner.height()) / 40.0).clamp(50.0, 1500.0) as u64;
@@ -133,7 +138,14 @@ pub(super) fn strip_ui(
             };
             painter.circle_filled(center, 2.8, color);
         } else if fictitious && u < sigma_maj {
-            painter.circle_stroke(center, 2.8, Stroke::new(1.3, palette::MAJORANT));
+            // Through a chromatic medium a fictitious particle is of its site's channel too: a
+            // ring in that channel's colour.
+            let color = if chromatic {
+                palette::channel(channel)
+            } else {
+                palette::MAJORANT
+            };
+            painter.circle_stroke(center, 2.8, Stroke::new(1.3, color));
         }
     }
     // The photon and the events of its walk so far.
@@ -180,6 +192,23 @@ pub(super) fn strip_ui(
         ));
         star(&painter, at, 10.0, Color32::from_gray(40));
         star(&painter, at, 8.0, palette::LIGHT);
+        // Its distance off the ray beside it, on the strip itself: the strip's height is that
+        // distance, so the star's value is said where the star is dragged.
+        let galley = painter.layout_no_wrap(
+            format!("D = {:.3}", light.distance),
+            egui::FontId::proportional(12.0),
+            Color32::from_gray(40),
+        );
+        let size = galley.size();
+        let left = if at.x + 12.0 + size.x <= inner.right() - 2.0 {
+            at.x + 12.0
+        } else {
+            at.x - 12.0 - size.x
+        };
+        let y = (at.y - 0.5 * size.y).clamp(inner.top() + 1.0, inner.bottom() - 1.0 - size.y);
+        let label = Rect::from_min_size(Pos2::new(left, y), size);
+        painter.rect_filled(label.expand(1.0), 2.0, Color32::from_white_alpha(220));
+        painter.galley(label.min, galley, Color32::from_gray(40));
     }
     // The strip's legend, on a row above it.
     let font = egui::FontId::proportional(14.0);
@@ -243,6 +272,22 @@ pub(super) fn strip_ui(
             Color32::BLACK,
             Term::Photon,
         );
+        // The walk's null collisions so far, small grey rings on the strip's middle line.
+        if animation
+            .visible()
+            .iter()
+            .any(|event| event.kind == EventKind::Null)
+        {
+            entry(
+                &mut x,
+                &|at| {
+                    painter.circle_stroke(at, 4.0, Stroke::new(1.5, palette::NULL));
+                },
+                "its null collisions",
+                Color32::from_gray(60),
+                Term::Null,
+            );
+        }
     }
     if let Some(light) = &light {
         // In full where the row has room, else shorter, with no symbol it does not define.
@@ -276,6 +321,7 @@ pub(super) fn strip_ui(
                 "light at t = {:.2}, {:.3} off the ray",
                 light.at, light.distance
             ),
+            "light, D off the ray".to_owned(),
             "light".to_owned(),
         ]
         .into_iter()
@@ -302,9 +348,10 @@ pub(super) fn strip_ui(
     // Last, the longest entry: where the row is short, it is the one shortened, then left out
     // (never cut after its first half).
     if fictitious {
-        // Through a chromatic medium each site belongs to one channel: its own μt.
+        // Through a chromatic medium each site belongs to one channel, drawn in its colour: its
+        // own μt.
         let sigma_t = if chromatic {
-            "μt of its channel"
+            "μt of the ring's channel"
         } else {
             "μt"
         };
@@ -334,7 +381,12 @@ pub(super) fn strip_ui(
             entry(
                 &mut x,
                 &|at| {
-                    painter.circle_stroke(at, 3.5, Stroke::new(1.3, palette::MAJORANT));
+                    let color = if chromatic {
+                        Color32::from_gray(90)
+                    } else {
+                        palette::MAJORANT
+                    };
+                    painter.circle_stroke(at, 3.5, Stroke::new(1.3, color));
                 },
                 name,
                 palette::MAJORANT,
@@ -348,22 +400,72 @@ pub(super) fn strip_ui(
     }
     // The strip's scale, where the row has room for it: dots are drawn in proportion to μ, and
     // a strip packed full would be μ = top (a thin spike's scene is sparse elsewhere).
-    let scale = format!(
-        "scale: a strip packed full of dots is μ = {}",
-        super::axes::short_number(top)
-    );
-    let scale_width = painter
-        .layout_no_wrap(scale.clone(), font.clone(), Color32::BLACK)
-        .size()
-        .x;
-    if x + scale_width <= rect.right() {
-        painter.text(
-            Pos2::new(x, y),
-            egui::Align2::LEFT_CENTER,
-            scale,
-            font,
-            ui.visuals().weak_text_color(),
-        );
+    let top_value = nullscope_core::describe::number(top);
+    let scale = format!("scale: tint and dots grow with μ; a strip packed full is μ = {top_value}");
+    let medium_scale = format!("tint, dots grow with μ; full strip: μ = {top_value}");
+    // Shorter where the row is short; on the strip's own top right where the row has no room.
+    let short_scale = format!("full strip: μ = {top_value}");
+    let width = |text: &str| {
+        painter
+            .layout_no_wrap(text.to_owned(), font.clone(), Color32::BLACK)
+            .size()
+            .x
+    };
+    let weak = ui.visuals().weak_text_color();
+    if let Some(text) = [scale, medium_scale, short_scale.clone()]
+        .into_iter()
+        .find(|text| x + width(text) <= rect.right())
+    {
+        painter.text(Pos2::new(x, y), egui::Align2::LEFT_CENTER, text, font, weak);
+    } else {
+        let small = egui::FontId::proportional(12.0);
+        let galley = painter.layout_no_wrap(short_scale, small, weak);
+        let at = Pos2::new(inner.right() - 4.0 - galley.size().x, inner.top() + 1.0);
+        let backdrop = Rect::from_min_size(at, galley.size()).expand(1.0);
+        painter.rect_filled(backdrop, 2.0, Color32::from_white_alpha(230));
+        painter.galley(at, galley, weak);
+    }
+}
+
+/// The strip's tint of `medium`'s density: each column of pixels of `inner` in the colour of
+/// μt, as opaque as the largest μt/`top` of four points across it, in runs of one shade.
+fn density_tint_ui(
+    painter: &egui::Painter,
+    inner: Rect,
+    screen_from_plot: &PlotTransform,
+    medium: &nullscope_core::Medium,
+    top: f64,
+) {
+    const SHADES: f64 = 24.0;
+    const MOST: f64 = 70.0;
+    let t_of_x = |x: f32| screen_from_plot.value_from_position(Pos2::new(x, 0.0)).x;
+    let length = medium.length();
+    let shade = |x: f32| -> u8 {
+        let largest = (0..4)
+            .map(|k| t_of_x(x + k as f32 / 4.0).clamp(0.0, length))
+            .map(|t| medium.sigma_t(t))
+            .fold(0.0, f64::max);
+        ((largest / top).clamp(0.0, 1.0) * SHADES).round() as u8
+    };
+    let (left, right) = (inner.left().floor(), inner.right().ceil());
+    let mut start = left;
+    let mut current = shade(left);
+    let mut x = left + 1.0;
+    while x <= right {
+        let next = if x < right { shade(x) } else { u8::MAX };
+        if next != current {
+            if current > 0 {
+                let alpha = (f64::from(current) / SHADES * MOST).round() as u8;
+                painter.rect_filled(
+                    Rect::from_x_y_ranges(start..=x, inner.y_range().shrink(1.0)),
+                    0.0,
+                    palette::SIGMA_T.gamma_multiply_u8(alpha),
+                );
+            }
+            start = x;
+            current = next;
+        }
+        x += 1.0;
     }
 }
 

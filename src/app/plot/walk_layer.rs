@@ -313,7 +313,7 @@ pub(super) fn event_style(kind: EventKind) -> EventStyle {
         EventKind::ControlSample => (MarkerShape::Diamond, 8.0, true),
         // Hollow and larger: the winner's real collision, drawn at the same point, shows inside.
         EventKind::Candidate => (MarkerShape::Up, 11.0, false),
-        EventKind::LightSample => (MarkerShape::Asterisk, 11.0, true),
+        EventKind::LightSample => (MarkerShape::Down, 11.0, true),
         EventKind::Evaluation => (MarkerShape::Circle, 5.0, true),
     };
     EventStyle {

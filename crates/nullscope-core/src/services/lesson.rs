@@ -195,11 +195,12 @@ impl Lesson {
             return Err(SceneError::invalid("title", "a step needs a title"));
         }
         let scene = match (step.preset, step.scene) {
-            (None, None) if step.volume => {
-                crate::services::volume::shipped_cloud_scene(&Preset::default_file()?).map_err(
-                    |error| SceneError::invalid("volume", format!("the shipped cloud: {error}")),
-                )?
-            }
+            (None, None) if step.volume => crate::services::volume::shipped_cloud_scene(
+                &Preset::default_file()?,
+            )
+            .map_err(|error| {
+                SceneError::invalid("volume", format!("the example cloud (cloud.vol): {error}"))
+            })?,
             (Some(id), None) => Preset::find(&id)
                 .ok_or_else(|| {
                     SceneError::invalid(

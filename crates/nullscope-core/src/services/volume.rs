@@ -40,7 +40,7 @@ pub fn shipped_cloud_scene(base: &SceneFile) -> Result<SceneFile, VolumeError> {
 }
 
 /// The shipped cloud's scene's name.
-pub const SHIPPED_CLOUD_NAME: &str = "the ray through the shipped cloud (64³)";
+pub const SHIPPED_CLOUD_NAME: &str = "the ray through the example cloud (cloud.vol, 64³)";
 
 /// The bytes of a `.vol` header.
 pub const VOL_HEADER_BYTES: usize = 48;

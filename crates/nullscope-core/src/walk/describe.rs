@@ -251,10 +251,11 @@ pub fn caption(
     if let Some(caption) = chromatic_caption(what, index, event) {
         return caption;
     }
-    let update = |kind: EventKind| match decision.update {
-        Some(update) if kind == EventKind::Null || kind.is_real() => {
+    let update = |kind: EventKind| match (decision.update, decision.update_null) {
+        (_, Some(update)) | (Some(update), None) if kind == EventKind::Null => {
             format!("; {update}: w = {}", number(event.weight))
         }
+        (Some(update), _) if kind.is_real() => format!("; {update}: w = {}", number(event.weight)),
         _ => String::new(),
     };
     let (height_name, against_name) = (
@@ -330,8 +331,11 @@ pub struct Decision {
     pub height: &'static str,
     /// What it is compared with, such as `μt`.
     pub against: &'static str,
-    /// The weight's update, such as `w × (|μt|+|μn|)/μ̄`, for a method that weights.
+    /// The weight's update at a real collision, such as `w × (μt+|μn|)/μ̄`, for a method that
+    /// weights.
     pub update: Option<&'static str>,
+    /// The weight's update at a null collision, where it differs from the real one's.
+    pub update_null: Option<&'static str>,
     /// What decided a real collision that no number tested against a majorant, where the
     /// method has such collisions and something to say of them.
     pub untested: Option<&'static str>,
@@ -343,6 +347,7 @@ impl Decision {
         height: "u·μ̄",
         against: "μt",
         update: None,
+        update_null: None,
         untested: None,
     };
 }
@@ -370,8 +375,8 @@ fn chromatic_caption(what: &str, index: usize, event: &Event) -> Option<String> 
             _ => "n, a null collision",
         };
         return Some(format!(
-            "{head}; u picks absorption, scattering or null with P_a = {}, P_s = {}, P_n = {}: \
-             drew {drawn}",
+            "{head}; u picks absorption, scattering or null with P(a) = {}, P(s) = {}, P(n) = {}: \
+             drew {drawn} (the bar on the right decides; the point's height only shows u)",
             number(p_a),
             number(p_s),
             number(p_n)
@@ -414,7 +419,7 @@ pub fn log_line(events: &[EventSpec], weights_shown: bool, index: usize, event: 
         ));
     }
     if let Some([p_a, p_s, p_n]) = event.probabilities {
-        text.push_str(&format!(", P_a {p_a:.2} P_s {p_s:.2} P_n {p_n:.2}"));
+        text.push_str(&format!(", P(a) {p_a:.2} P(s) {p_s:.2} P(n) {p_n:.2}"));
     } else if let Some(sigma_t) = event.sigma_t_rgb {
         text.push_str(&format!(", μt = {}", rgb_text(sigma_t)));
     } else if let (Some(height), Some(sigma_t)) = (event.height, event.sigma_t) {
@@ -527,9 +532,20 @@ mod tests {
             .caption(3, &null_event(Some(2.0)));
         assert!(
             weighted.contains("u·(μt+|μn|) = 2.000 ≥ μt")
-                && weighted.contains("w × ±(μt+|μn|)/μ̄")
+                && weighted.contains("w × sign(μn)·(μt+|μn|)/μ̄")
                 && weighted.contains("w = 4.00e-3"),
             "{weighted}"
+        );
+        // Its real branch's update has no sign to state.
+        let real = Event::new(EventKind::Scattering, 1.5, 3)
+            .weighted(0.004, 0.004)
+            .tested(0.2, 3.2, 0.5);
+        let weighted_real = Method::WeightedDelta.info().caption(3, &real);
+        assert!(
+            weighted_real.contains("so real")
+                && weighted_real.contains("w × (μt+|μn|)/μ̄: w = 4.00e-3")
+                && !weighted_real.contains("sign("),
+            "{weighted_real}"
         );
     }
 

@@ -46,6 +46,7 @@ impl Tracker for Decomposition {
         height: "μc + u·μ̄r",
         against: "μt",
         update: None,
+        update_null: None,
         untested: Some("the control medium's collision tc came before the residual's"),
     })
     .with_events(&[

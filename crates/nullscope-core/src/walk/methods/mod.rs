@@ -146,6 +146,13 @@ macro_rules! methods {
                 }
             }
 
+            /// [`Tracker::converges_to`].
+            fn converges_to(&self, setup: &Setup) -> Option<f64> {
+                match self {
+                    $(Data::$variant(method) => method.converges_to(setup),)*
+                }
+            }
+
             /// [`Tracker::expected`], through a grey `setup` whose references are `reference`.
             fn expected(&self, setup: &Setup, reference: &Reference) -> Expected {
                 match self {
@@ -264,6 +271,15 @@ impl Prepared {
         match &self.body {
             Body::Own(data) => data.prepared_note(&self.setup),
             Body::PerChannel(channels) => channels[0].data.prepared_note(&channels[0].setup),
+        }
+    }
+
+    /// [`Tracker::converges_to`]: the value its estimate converges to where that is not the
+    /// exact answer (on a grey setup; `None` through chromatic media, walked per channel).
+    pub fn converges_to(&self) -> Option<f64> {
+        match &self.body {
+            Body::Own(data) if !self.setup.is_chromatic() => data.converges_to(&self.setup),
+            _ => None,
         }
     }
 

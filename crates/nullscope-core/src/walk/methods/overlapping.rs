@@ -92,6 +92,7 @@ impl Tracker for Overlapping {
         height: "u·μmaj,k",
         against: "μt,k (component k's)",
         update: None,
+        update_null: None,
         untested: None,
     })
     .with_options(&[COMPONENT_CELLS]);

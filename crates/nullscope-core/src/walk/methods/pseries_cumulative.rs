@@ -61,9 +61,10 @@ impl Tracker for PseriesCumulative {
     .on_majorant()
     .with_weights()
     .starting(
-        "The walk sums T = e^(−τ̄)·Σ_k W_k, τ̄ = ∫μ̄: at each term point x_k, drawn from μ̄, it \
-         reads μt and multiplies W by τ̄(1 − μt/μ̄)/k; a roulette on the terms' size ends \
-         the sum, and w is the estimate so far.",
+        "T = e^(−τ̄)·e^(∫(μ̄ − μt)), τ̄ = ∫μ̄: the walk sums the second factor's series Σ_k W_k \
+         term by term. At a point x_k drawn from μ̄ it reads μt and multiplies W by \
+         τ̄(1 − μt/μ̄)/k, the k-th term in expectation; a roulette ends the sum, and dividing by \
+         P(reach k) keeps it unbiased. w is the estimate so far.",
     )
     .with_events(SERIES_EVENTS);
 

@@ -52,7 +52,7 @@ impl Tracker for RayMarching {
         EventSpec::new(
             EventKind::Step,
             "march step h",
-            "marched one step h: μt at its midpoint times h is added",
+            "marched one step h: μt at its midpoint times h is added to the optical depth (a collision once it passes −ln(1−u))",
         ),
         ABSORPTION,
         SCATTERING,
@@ -93,6 +93,11 @@ impl Tracker for RayMarching {
             "its walks escape with probability exp(−Σ μt(midpoint)·h) = {marched:.6}, which is \
              what its estimate converges to; the exact T(L) is {exact:.6}"
         ))
+    }
+
+    fn converges_to(&self, setup: &Setup) -> Option<f64> {
+        let (marched, exact) = self.escape_probabilities(setup);
+        (marched != exact).then_some(marched)
     }
 
     fn expected(&self, setup: &Setup, _reference: &Reference) -> Expected {

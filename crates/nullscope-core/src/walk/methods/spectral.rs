@@ -37,7 +37,7 @@ pub enum Scheme {
 pub const SCHEME: OptionSpec = OptionSpec {
     key: "scheme",
     label: "scheme",
-    help: "collision probabilities: max (P_x from the largest μx over channels), average (from their \
+    help: "collision probabilities: max (P(x) from the largest μx over channels), average (from their \
            mean), or history (from the mean of μx·w, the weights so far)",
     kind: OptionKind::Choice {
         default: 2,
@@ -146,8 +146,8 @@ impl Tracker for Spectral {
     const INFO: MethodInfo = MethodInfo::free_path(
         "spectral",
         "spectral tracking: one walk for all channels; each tentative collision is absorption, \
-         scattering or null (x = a, s, n) with probability P_x, mixed over the channels by the \
-         scheme, and the weights become w·μx/(μ̄ P_x)",
+         scattering or null (x = a, s, n) with probability P(x), mixed over the channels by the \
+         scheme, and the weights become w·μx/(μ̄·P(x))",
     )
     .titled("spectral tracking")
     .on_majorant()

@@ -78,6 +78,12 @@ pub trait Tracker: Prepare + Send + Sync + std::fmt::Debug {
     fn prepared_note(&self, _setup: &Setup) -> Option<String> {
         None
     }
+
+    /// The exact value its estimate converges to on this setup, where that is not the exact
+    /// answer (ray marching's marched transmittance); `None` for an unbiased method.
+    fn converges_to(&self, _setup: &Setup) -> Option<f64> {
+        None
+    }
 }
 
 /// The checks shared by all methods that walk the majorant: bounding, empty cells, sampled fits.

@@ -273,9 +273,10 @@ impl Tracker for UnbiasedRayMarching {
     )
     .titled("unbiased ray marching")
     .starting(
-        "The walk reads μt on combs of M evenly spaced points, each comb shifted by its own u: a \
-         comb's X = −(L/M)·Σμt estimates −τ (τ = ∫μt), w shows e^X so far, and a roulette adds N \
-         more combs, whose terms correct e^X's bias.",
+        "The walk reads μt on combs of M evenly spaced points (M set by ∫μc), each shifted by \
+         its own u: X = −(L/M)·Σμt estimates −τ, but e^X alone is biased (E[e^X] ≠ e^E[X]). A \
+         roulette adds N more combs (none with probability p_Z), whose differences correct \
+         that bias exactly; w is the estimate so far.",
     )
     .with_control()
     .with_weights()

@@ -35,7 +35,8 @@ impl Tracker for WeightedDelta {
     .with_decision(Decision {
         height: "u·(μt+|μn|)",
         against: "μt",
-        update: Some("w × ±(μt+|μn|)/μ̄, the sign of the branch's μt or μn"),
+        update: Some("w × (μt+|μn|)/μ̄"),
+        update_null: Some("w × sign(μn)·(μt+|μn|)/μ̄, negative where μ̄ < μt"),
         untested: None,
     });
 

@@ -20,7 +20,7 @@ use crate::walk::walker::{WalkEnd, WalkRng, uniform, walk_majorant};
 /// The distance at which a walk scores the light.
 pub(super) const LIGHT_SAMPLE: EventSpec = EventSpec::new(
     EventKind::LightSample,
-    "y: scored toward the light",
+    "y: the distance along the ray scored toward the light",
     "the light's contribution scored at y",
 );
 
