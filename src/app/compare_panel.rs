@@ -281,8 +281,8 @@ impl ComparePanel {
         ui.add(
             egui::Label::new(
                 "Each row runs one method on this scene, every row on the same random numbers \
-                 (seed 1). The bar is its efficiency relative to delta tracking: longer is \
-                 better. σ is the standard error; off is how far the estimate lies from the \
+                 (seed 1). The bar is its efficiency, 1/(variance × lookups of μt per walk), \
+                 relative to delta tracking: longer is better. σ is the standard error; off is how far the estimate lies from the \
                  exact value, in σ.",
             )
             .wrap(),
@@ -371,7 +371,9 @@ impl ComparePanel {
                             ui.end_row();
                             // Where ray marching's row reads as regular tracking's, a note says
                             // why, right under it.
-                            if let Some(note) = ray_marching_note(row, &self.rows) {
+                            if let Some(note) = ray_marching_note(row, &self.rows)
+                                .or_else(|| same_walks_note(row, &self.rows))
+                            {
                                 // Green where it is unbiased here; in the text's colour where
                                 // its bias is too small to see (the row itself is red).
                                 let color = if row.biased {
@@ -526,6 +528,25 @@ fn ray_marching_note(row: &CompareRow, rows: &[CompareRow]) -> Option<String> {
             row.std_error, row.walks
         )
     })
+}
+
+/// Under weighted delta's and spectral tracking's rows, where they give delta tracking's digits:
+/// why (they draw the same numbers, and where the majorant bounds μt their weights stay 1).
+fn same_walks_note(row: &CompareRow, rows: &[CompareRow]) -> Option<String> {
+    use nullscope_core::Method;
+    let delta = Method::Delta.name();
+    if ![Method::WeightedDelta.name(), Method::Spectral.name()].contains(&row.method)
+        || !rows
+            .iter()
+            .any(|other| other.method == delta && other.estimate == row.estimate)
+    {
+        return None;
+    }
+    Some(format!(
+        "{} gives delta's digits here: it draws the same random numbers, and where the majorant \
+         bounds μt (on one colour channel) its weights stay 1, so its walks are delta's.",
+        row.method
+    ))
 }
 
 /// What a quantity's rows sort by, the largest first: the relative efficiency, else (when the

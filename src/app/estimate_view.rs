@@ -90,8 +90,43 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
         [Pos2::new(left, axis_y), Pos2::new(right, axis_y)],
         Stroke::new(1.0, Color32::from_gray(120)),
     );
-    // Ends of the span, labelled; on a biased method's side, its limit's label in their place.
-    let limit_side = line.converges_to.map(|limit| limit > exact);
+    // A biased method's limit: a red tick, named above the axis beside it (toward the exact
+    // value) where that clears the exact value's tick, else in place of its end's label.
+    let exact_x = x_of(exact);
+    let exact_text = format!("exact {} = {}", line.name, with_decimals(exact, half));
+    let exact_size = painter
+        .layout_no_wrap(exact_text.clone(), font.clone(), text_color)
+        .size();
+    let exact_label = egui::Rect::from_center_size(
+        Pos2::new(exact_x, rect.top() + 1.0 + 0.5 * exact_size.y),
+        exact_size,
+    );
+    let limit_label = line.converges_to.map(|limit| {
+        let x = x_of(limit);
+        let high = limit > exact;
+        let galley = painter.layout_no_wrap(
+            format!("biased limit {}", with_decimals(limit, half)),
+            egui::FontId::proportional(11.0),
+            palette::WARNING,
+        );
+        let size = galley.size();
+        let left = if high { x - 5.0 - size.x } else { x + 5.0 };
+        let above = egui::Rect::from_min_size(Pos2::new(left, axis_y - 3.0 - size.y), size);
+        let clears = above.left() > rect.left()
+            && above.right() < rect.right()
+            && !above
+                .expand2(Vec2::new(4.0, 0.0))
+                .x_range()
+                .contains(exact_x)
+            && !above.expand(1.0).intersects(exact_label);
+        let at = if clears {
+            above
+        } else {
+            egui::Rect::from_min_size(Pos2::new(left, axis_y + 5.0), size)
+        };
+        (x, high, clears, at, galley)
+    });
+    // Ends of the span, labelled (but where the limit's label took an end's place).
     for (value, align, high) in [
         (lo, egui::Align2::LEFT_TOP, false),
         (hi, egui::Align2::RIGHT_TOP, true),
@@ -101,7 +136,10 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
             [Pos2::new(x, axis_y - 3.0), Pos2::new(x, axis_y + 3.0)],
             Stroke::new(1.0, Color32::from_gray(120)),
         );
-        if limit_side != Some(high) {
+        let taken = limit_label
+            .as_ref()
+            .is_some_and(|(_, limit_high, clears, _, _)| !clears && *limit_high == high);
+        if !taken {
             painter.text(
                 Pos2::new(x, axis_y + 5.0),
                 align,
@@ -111,28 +149,14 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
             );
         }
     }
-    if let Some(limit) = line.converges_to {
-        let x = x_of(limit);
+    if let Some((x, _, _, at, galley)) = limit_label {
         painter.line_segment(
             [Pos2::new(x, axis_y - 8.0), Pos2::new(x, axis_y + 8.0)],
             Stroke::new(2.0, palette::WARNING),
         );
-        let high = limit > exact;
-        painter.text(
-            // Beside its tick, toward the exact value: never across the tick.
-            Pos2::new(if high { x - 5.0 } else { x + 5.0 }, axis_y + 5.0),
-            if high {
-                egui::Align2::RIGHT_TOP
-            } else {
-                egui::Align2::LEFT_TOP
-            },
-            format!("biased: converges to {}", with_decimals(limit, half)),
-            egui::FontId::proportional(11.0),
-            palette::WARNING,
-        );
+        painter.galley(at.min, galley, palette::WARNING);
     }
     // The exact value: a black tick across the axis, named above it.
-    let exact_x = x_of(exact);
     painter.line_segment(
         [
             Pos2::new(exact_x, axis_y - 12.0),
@@ -143,7 +167,7 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
     painter.text(
         Pos2::new(exact_x, rect.top() + 1.0),
         egui::Align2::CENTER_TOP,
-        format!("exact {} = {}", line.name, with_decimals(exact, half)),
+        exact_text,
         font.clone(),
         text_color,
     );

@@ -281,14 +281,14 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                             [[i as f64 * width, *value], [(i + 1) as f64 * width, *value]]
                         })
                         .collect();
-                    // Filled to 0, so that it does not read as a second curve beside the
-                    // exact one's dashes.
+                    // Steps in a solid line beside the exact one's dashes, barely filled: three
+                    // fills on top of each other blended into one grey mass.
                     plot_ui.line(
                         Line::new(format!("histogram, {name}"), steps)
-                            .color(color.gamma_multiply(0.8))
+                            .color(color)
                             .fill(0.0)
-                            .fill_alpha(0.15)
-                            .width(look.line(1.5)),
+                            .fill_alpha(0.05)
+                            .width(look.line(2.0)),
                     );
                 }
                 plot_ui.line(

@@ -187,9 +187,22 @@ fn light_panel_ui(
                 "distance t along the ray"
             },
         )
+        // A short plot's axis still has values: 0 and one round tick, as the histogram's.
+        .y_grid_spacer(if available.y < 110.0 {
+            Box::new(super::plot::zero_and_round(top / 1.15))
+                as Box<dyn Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark>>
+        } else {
+            Box::new(super::plot::nice_grid_spacer())
+        })
+        .y_axis_formatter(if available.y < 110.0 {
+            super::plot::round_tick_label
+        } else {
+            super::plot::axis_label
+        })
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds(PlotBounds::from_min_max(
-                [-super::plot::T_MARGIN * length, -0.02 * top],
+                // Room under 0 for its tick's label, which the frame would cut.
+                [-super::plot::T_MARGIN * length, -0.08 * top],
                 [(1.0 + super::plot::T_MARGIN) * length, top],
             ));
             plot_ui.line(

@@ -145,7 +145,7 @@ impl SweepPanel {
         ui.horizontal(|ui| {
             ui.label(format!("method: {}", model.method.name()));
             ui.separator();
-            let label = ui.label("cost of a cell crossing, in lookups");
+            let label = ui.label("cost of crossing one majorant cell, in lookups of μt");
             ui.add(
                 egui::DragValue::new(&mut self.crossing_weight)
                     .range(0.0..=100.0)

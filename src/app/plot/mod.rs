@@ -556,7 +556,13 @@ impl PlotPanel {
         }
 
         if show_strip {
-            strip_ui(ui, strip_rect, &screen_from_plot, model, &setup);
+            // The density's samples of the labels' curves (this revision's), for the tint.
+            let samples = curves_cache
+                .as_ref()
+                .and_then(|(made, _, curves)| (*made == revision).then(|| curves.first()))
+                .flatten()
+                .map(Vec::as_slice);
+            strip_ui(ui, strip_rect, &screen_from_plot, model, &setup, samples);
         }
         *last_screen_from_plot = Some(screen_from_plot);
         *last_strip_rect = show_strip.then_some(strip_rect);

@@ -79,6 +79,7 @@ pub(super) fn strip_ui(
     screen_from_plot: &PlotTransform,
     model: &Model,
     setup: &Setup,
+    sigma_t_samples: Option<&[[f64; 2]]>,
 ) {
     let painter = ui.painter_at(rect);
     let inner = strip_inner(rect, screen_from_plot);
@@ -113,8 +114,8 @@ pub(super) fn strip_ui(
         .max(1e-9);
     // Under the dots, the density itself: each column of pixels tinted by the largest μt/top it
     // holds, so that a spike thinner than the dots' spacing still shows as a dark line.
-    if !chromatic {
-        density_tint_ui(&painter, inner, screen_from_plot, media[0], top);
+    if !chromatic && let Some(samples) = sigma_t_samples {
+        density_tint_ui(&painter, inner, screen_from_plot, samples, top);
     }
     // Candidate sites at a fixed rate; each is real with probability μt/top and fictitious with
     // probability μn/top, as in the course's figure.
@@ -427,45 +428,51 @@ pub(super) fn strip_ui(
     }
 }
 
-/// The strip's tint of `medium`'s density: each column of pixels of `inner` in the colour of
-/// μt, as opaque as the largest μt/`top` of four points across it, in runs of one shade.
+/// The strip's tint of the density sampled at `samples` (`[t, μt]`, in order along t): each
+/// column of pixels of `inner` in the colour of μt, as opaque as the largest μt/`top` of the
+/// samples and the segments between them that fall in it, in runs of one shade.
 fn density_tint_ui(
     painter: &egui::Painter,
     inner: Rect,
     screen_from_plot: &PlotTransform,
-    medium: &nullscope_core::Medium,
+    samples: &[[f64; 2]],
     top: f64,
 ) {
     const SHADES: f64 = 24.0;
     const MOST: f64 = 70.0;
-    let t_of_x = |x: f32| screen_from_plot.value_from_position(Pos2::new(x, 0.0)).x;
-    let length = medium.length();
-    let shade = |x: f32| -> u8 {
-        let largest = (0..4)
-            .map(|k| t_of_x(x + k as f32 / 4.0).clamp(0.0, length))
-            .map(|t| medium.sigma_t(t))
-            .fold(0.0, f64::max);
-        ((largest / top).clamp(0.0, 1.0) * SHADES).round() as u8
+    let left = inner.left().floor();
+    let columns = (inner.right().ceil() - left).max(0.0) as usize;
+    let mut largest = vec![0.0_f64; columns];
+    let column = |t: f64| {
+        let x = screen_from_plot.position_from_point_x(t) - left;
+        (x.max(0.0) as usize).min(columns.saturating_sub(1))
     };
-    let (left, right) = (inner.left().floor(), inner.right().ceil());
-    let mut start = left;
-    let mut current = shade(left);
-    let mut x = left + 1.0;
-    while x <= right {
-        let next = if x < right { shade(x) } else { u8::MAX };
-        if next != current {
-            if current > 0 {
-                let alpha = (f64::from(current) / SHADES * MOST).round() as u8;
-                painter.rect_filled(
-                    Rect::from_x_y_ranges(start..=x, inner.y_range().shrink(1.0)),
-                    0.0,
-                    palette::SIGMA_T.gamma_multiply_u8(alpha),
-                );
-            }
-            start = x;
-            current = next;
+    for pair in samples.windows(2) {
+        let (a, b) = (column(pair[0][0]), column(pair[1][0]));
+        let value = pair[0][1].max(pair[1][1]);
+        for slot in &mut largest[a.min(b)..=a.max(b).min(columns.saturating_sub(1))] {
+            *slot = slot.max(value);
         }
-        x += 1.0;
+    }
+    let shade = |value: f64| ((value / top).clamp(0.0, 1.0) * SHADES).round() as u8;
+    let mut start = 0;
+    for end in 1..=columns {
+        let current = shade(largest[start]);
+        if end < columns && shade(largest[end]) == current {
+            continue;
+        }
+        if current > 0 {
+            let alpha = (f64::from(current) / SHADES * MOST).round() as u8;
+            painter.rect_filled(
+                Rect::from_x_y_ranges(
+                    left + start as f32..=left + end as f32,
+                    inner.y_range().shrink(1.0),
+                ),
+                0.0,
+                palette::SIGMA_T.gamma_multiply_u8(alpha),
+            );
+        }
+        start = end;
     }
 }
 

@@ -42,10 +42,9 @@ pub const MAX_SERIES_DEPTH: f64 = 700.0;
 pub(super) const TERM: EventSpec = EventSpec::new(
     EventKind::Evaluation,
     "term point x_k: μt read for the k-th term",
-    "the next term's point x_k, drawn anywhere on [0, L] with density μ̄/τ̄ (τ̄ = ∫μ̄; the points \
-     come in no order along t, no photon flies): the series' k-th term W_k = \
-     W_(k−1) · τ̄(1 − μt/μ̄)/k there, and the estimate adds w = e^(−τ̄)·W_k / P(reach k), P(reach \
-     k) the chance that the roulette let the series reach term k",
+    "term point x_k, drawn anywhere on [0, L] from μ̄ (no photon flies): W_k = \
+     W_(k−1)·τ̄(1 − μt/μ̄)/k, and w adds e^(−τ̄)·W_k / P(reach k), the roulette's chance of \
+     getting this far",
 );
 
 /// The events of the power-series estimators that sum terms.

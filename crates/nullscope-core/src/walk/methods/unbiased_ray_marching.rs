@@ -163,8 +163,8 @@ impl Comb {
 pub(super) const COMB_POINT: EventSpec = EventSpec::new(
     EventKind::Evaluation,
     "comb point: μt read at M evenly spaced points",
-    "point j of comb i (M evenly spaced points, shifted by a uniform u_i) at (u_i + j)·L/M: \
-     (L/M)·μt there comes off X_i, the comb's estimate of −τ = −∫μt, and w = e^(X_i) falls",
+    "a comb point: a comb is M points L/M apart, all shifted by one uniform u; each subtracts \
+     (L/M)·μt there from X, the comb's estimate of −τ = −∫μt, and w = e^X falls",
 );
 
 /// The walk's end: what the estimate does with the combs, and why it is not `e^X`'s bias.
