@@ -544,7 +544,7 @@ fn same_walks_note(row: &CompareRow, rows: &[CompareRow]) -> Option<String> {
     }
     Some(format!(
         "{} gives delta's digits here: it draws the same random numbers, and where the majorant \
-         bounds μt (on one colour channel) its weights stay 1, so its walks are delta's.",
+         bounds μt its weights stay 1, so its walks are delta's.",
         row.method
     ))
 }

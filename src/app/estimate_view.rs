@@ -32,6 +32,20 @@ pub struct EstimateLine<'a> {
     pub converges_to: Option<f64>,
 }
 
+/// A count of walks with its digits in groups of three, `130 723 376`: a projected screen's
+/// long numbers read at a glance (the groups kept together by no-break spaces).
+pub fn grouped(count: u64) -> String {
+    let digits = count.to_string();
+    let mut text = String::with_capacity(digits.len() + digits.len() / 3 * 2);
+    for (index, digit) in digits.chars().enumerate() {
+        if index > 0 && (digits.len() - index).is_multiple_of(3) {
+            text.push('\u{a0}');
+        }
+        text.push(digit);
+    }
+    text
+}
+
 /// `value` with the decimals that `scale` needs to show two significant digits of it.
 pub fn with_decimals(value: f64, scale: f64) -> String {
     if !(scale.is_finite() && scale > 0.0) {
@@ -72,9 +86,9 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
             half = 1e-3 * exact.abs().max(1e-300);
         }
     }
-    // A biased method's limit lies on the line, near its end.
+    // A biased method's limit lies on the line: at its end before any walk.
     if let Some(limit) = line.converges_to {
-        half = half.max(1.05 * (limit - exact).abs());
+        half = half.max((limit - exact).abs());
     }
     // Never below a billionth of the value: a spread under the value's last bits (an estimator of
     // zero variance) would make the ends equal and every position on the axis 0/0.
@@ -93,7 +107,13 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
     // A biased method's limit: a red tick, named above the axis beside it (toward the exact
     // value) where that clears the exact value's tick, else in place of its end's label.
     let exact_x = x_of(exact);
-    let exact_text = format!("exact {} = {}", line.name, with_decimals(exact, half));
+    // Never rounder than about three significant digits, however wide the line (a biased limit
+    // widens it).
+    let exact_text = format!(
+        "exact {} = {}",
+        line.name,
+        with_decimals(exact, half.min(0.01 * exact.abs()))
+    );
     let exact_size = painter
         .layout_no_wrap(exact_text.clone(), font.clone(), text_color)
         .size();
@@ -119,9 +139,12 @@ pub fn estimate_line_ui(ui: &mut egui::Ui, line: &EstimateLine<'_>, height: f32)
                 .x_range()
                 .contains(exact_x)
             && !above.expand(1.0).intersects(exact_label);
+        // Else under the axis, in its end's place: before walks the limit is the end itself,
+        // so that end's value is the limit's.
         let at = if clears {
             above
         } else {
+            let left = if high { x - size.x } else { x };
             egui::Rect::from_min_size(Pos2::new(left, axis_y + 5.0), size)
         };
         (x, high, clears, at, galley)
@@ -551,4 +574,17 @@ pub fn convergence_ui(
             );
         });
     explain_rect(ui, response.response.rect, "convergence plot", Term::Sigma);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::grouped;
+
+    #[test]
+    fn walk_counts_are_grouped_by_three_digits() {
+        assert_eq!(grouped(0), "0");
+        assert_eq!(grouped(999), "999");
+        assert_eq!(grouped(1000), "1\u{a0}000");
+        assert_eq!(grouped(130_723_376), "130\u{a0}723\u{a0}376");
+    }
 }

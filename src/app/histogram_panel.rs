@@ -191,6 +191,7 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
     let free_path = info.family == Family::FreePath;
     let total = model.engine.total();
     let walks = total.map_or(0, nullscope_core::Accumulator::walks);
+    let walks_text = super::estimate_view::grouped(walks);
     let channels = total.and_then(|total| total.channels.as_deref());
     ui.horizontal_wrapped(|ui| {
         ui.label(egui::RichText::new("Free-path distances, per channel").strong());
@@ -199,7 +200,7 @@ fn chromatic_ui(ui: &mut egui::Ui, model: &Model, cache: &mut Option<(u64, [Vec<
                 "this method estimates T(L) per channel only: it samples no distances".to_owned()
             }
             (_, 0) => "press \"Run many walks\" to fill the histograms".to_owned(),
-            _ => format!("{walks} walks, samples weighted per channel"),
+            _ => format!("{walks_text} walks, samples weighted per channel"),
         };
         ui.add(egui::Label::new(egui::RichText::new(note).small()).wrap());
     });
@@ -454,6 +455,7 @@ impl HistogramPanel {
         let free_path = info.family == Family::FreePath;
         let total = model.engine.total();
         let walks = total.map_or(0, nullscope_core::Accumulator::walks);
+        let walks_text = super::estimate_view::grouped(walks);
         let exact_variance = model.analysis().expected.variance;
 
         // A short panel (a classroom's 720 rows with a lesson beside) has no room for the strip
@@ -472,7 +474,7 @@ impl HistogramPanel {
                     "it estimates T(L) and samples no distances; press \"Run\u{a0}many\u{a0}walks\""
                         .to_owned()
                 }
-                (false, _) => format!("{walks} walks: the estimate against the walk count"),
+                (false, _) => format!("{walks_text} walks: the estimate against the walk count"),
                 (_, 0) if !with_residual => {
                     "press \"Run many walks\" to fill the histogram".to_owned()
                 }
@@ -480,15 +482,15 @@ impl HistogramPanel {
                      histogram − exact"
                     .to_owned(),
                 _ if !with_residual && info.weighted => {
-                    format!("{walks} walks, each sample counted with its weight")
+                    format!("{walks_text} walks, each sample counted with its weight")
                 }
-                _ if !with_residual => format!("{walks} walks"),
+                _ if !with_residual => format!("{walks_text} walks"),
                 _ if info.weighted => format!(
-                    "{walks} walks, each sample counted with its weight; under it, histogram − \
+                    "{walks_text} walks, each sample counted with its weight; under it, histogram − \
                      exact inside ±2σ of each bin (grey)"
                 ),
                 _ => format!(
-                    "{walks} walks; under it, histogram − exact inside ±2σ of each bin (grey)"
+                    "{walks_text} walks; under it, histogram − exact inside ±2σ of each bin (grey)"
                 ),
             };
             ui.add(egui::Label::new(egui::RichText::new(note).small()).wrap());

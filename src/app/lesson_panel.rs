@@ -37,11 +37,28 @@ impl LessonPanel {
     /// Whether the step shown asks for a method that is not yet picked: the lesson's controls
     /// then put the method menu first, in sight.
     pub fn asks_for_a_method(&self, model: &Model) -> bool {
+        self.shown_step()
+            .and_then(|step| step.check.as_ref())
+            .is_some_and(|check| matches!(check, Check::Method(_)) && !check_holds(check, model))
+    }
+
+    /// Whether the step shown is about accumulated walks (its controls then lead with "Run many
+    /// walks"; else with the walk's own buttons).
+    pub fn is_about_many_walks(&self) -> bool {
+        self.shown_step().is_some_and(is_about_many_walks)
+    }
+
+    /// Whether the step shown asks for a tightness (its controls then have "Fit tight").
+    pub fn asks_for_tightness(&self) -> bool {
+        self.shown_step()
+            .is_some_and(|step| matches!(step.check, Some(Check::EfficiencyAtLeast(_))))
+    }
+
+    /// The step shown, if any.
+    fn shown_step(&self) -> Option<&Step> {
         self.lesson
             .as_ref()
             .and_then(|lesson| lesson.steps.get(self.step))
-            .and_then(|step| step.check.as_ref())
-            .is_some_and(|check| matches!(check, Check::Method(_)) && !check_holds(check, model))
     }
 
     /// Shows step `step`, if the lesson has it.

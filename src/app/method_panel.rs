@@ -23,13 +23,28 @@ impl MethodPanel {
     }
 }
 
+/// What a lesson's step asks of its controls: which leads, and whether "Fit tight" shows.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LessonAsks {
+    /// The step asks for a method: the method menu leads.
+    pub(crate) method: bool,
+    /// The step is about accumulated walks: "Run many walks" leads; else the walk's buttons.
+    pub(crate) many_walks: bool,
+    /// The step asks for a tightness: "Fit tight" shows, with the tightness.
+    pub(crate) tightness: bool,
+}
+
 /// A lesson's own controls, where the side panel's are hidden (a compact screen): the method, the
 /// walk's buttons and "Fit tight", which the steps' tasks name.
 /// The tasks' controls come first, above the fold of a 720-row screen; the method's summary last.
-pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model, method_first: bool) {
+pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model, asks: LessonAsks) {
     // What the task names first, at the top where the panel shows it without scrolling: the
-    // method menu while the step asks for a method, else "Run many walks".
-    if method_first {
+    // method menu while the step asks for a method, "Run many walks" on a step about many walks,
+    // else the walk's own buttons (Step, New walk).
+    if !asks.many_walks {
+        walk_controls_ui(ui, model, false);
+    }
+    if asks.method {
         method_picker_ui(ui, model);
         run_many_ui(ui, model);
     } else {
@@ -40,7 +55,9 @@ pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model, method_fi
     for spec in model.method.info().options {
         option_ui(ui, model, spec);
     }
-    if model.method.info().uses_majorant {
+    // "Fit tight" where the step asks for a tightness: before the lesson defines it, it is a
+    // word with no meaning yet.
+    if asks.tightness && model.method.info().uses_majorant {
         ui.horizontal_wrapped(|ui| {
             super::majorant_panel::fit_tight_ui(ui, model);
             let text = format!(
@@ -51,7 +68,9 @@ pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model, method_fi
             super::glossary::explained(ui.label(text), super::glossary::Term::Efficiency);
         });
     }
-    walk_controls_ui(ui, model, false);
+    if asks.many_walks {
+        walk_controls_ui(ui, model, false);
+    }
     ui.label(egui::RichText::new(palette::display(model.method.info().summary)).italics());
     // Its symbols, which the side panel's method section gives where it shows.
     method_symbols_ui(ui, model);

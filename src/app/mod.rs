@@ -541,11 +541,15 @@ impl NullscopeApp {
                         if show_lesson {
                             // The controls the step's task names, under it, where the side
                             // panel's are hidden.
-                            let method_first = lesson_panel.asks_for_a_method(model);
+                            let asks = method_panel::LessonAsks {
+                                method: lesson_panel.asks_for_a_method(model),
+                                many_walks: lesson_panel.is_about_many_walks(),
+                                tightness: lesson_panel.asks_for_tightness(),
+                            };
                             lesson_panel.ui(ui, model, |ui, model| {
                                 if !show_controls {
                                     ui.separator();
-                                    method_panel::lesson_controls_ui(ui, model, method_first);
+                                    method_panel::lesson_controls_ui(ui, model, asks);
                                     ui.separator();
                                 }
                             });

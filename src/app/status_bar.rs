@@ -36,9 +36,9 @@ impl StatusBar {
             }
             // The walks run many (not the animated one); a compact row says it in fewer words.
             ui.label(if model.compact {
-                format!("run-many walks {walks}")
+                format!("run-many walks {}", super::estimate_view::grouped(walks))
             } else {
-                format!("walks accumulated {walks}")
+                format!("walks accumulated {}", super::estimate_view::grouped(walks))
             })
             .on_hover_text(
                 "the walks that \"Run many walks\" accumulated, apart from the one animated",

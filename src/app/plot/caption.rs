@@ -23,7 +23,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
         if testing && event.height.is_none() {
             // A ratio estimator decides nothing: it reads μt and weighs the collision.
             format!(
-                "{lead} {index} at t = {:.3}{MAY_COLLIDE}: μt is read there next, to weigh the \
+                "{lead} {index} at t = {:.3} (a point where μt is read): μt is read there next, to weigh the \
                  walk.",
                 event.t
             )
@@ -116,8 +116,7 @@ pub(super) fn caption_ui(ui: &mut egui::Ui, model: &Model, paint: bool) {
          or pauses, the N key a new walk."
             .to_owned()
     } else if model.runnable() {
-        "The walk starts at t = 0 and reads μt at the points it picks, drawn on the μt curve; it \
-         needs no bound above μt. Space plays or pauses, the right arrow steps."
+        "The walk starts at t = 0 and reads μt at the points it picks, drawn on the μt curve. Space plays or pauses, the right arrow steps."
             .to_owned()
     } else {
         "This method cannot run on this scene (see the side panel).".to_owned()

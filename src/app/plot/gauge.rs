@@ -289,8 +289,8 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
 const TESTED: &str = "real or null?";
 /// Spectral tracking's title: one uniform number picks one of three outcomes.
 const OUTCOME: &str = "which outcome?";
-/// The title where the method tests nothing (its events are what it reads or weighs).
-const NO_TEST: &str = "no collision\ntest";
+/// The title where the method draws no height to test (its note says what it does instead).
+const NO_TEST: &str = "how it\nsamples";
 
 /// Draws the gauge of the current event in `rect`. `screen_y` maps a value of μ to the plot's
 /// screen height: a bar in units of μ stands on the plot's μ = 0 and reaches its total's height,

@@ -82,9 +82,10 @@ impl<'a> Labels<'a> {
         Some(rect)
     }
 
-    /// Whether a curve passes through `rect` (each segment tested at points a point apart).
+    /// Whether a curve passes through `rect` or within a few points of it, where a label would
+    /// read as the curve's (each segment tested at points a point apart).
     fn crosses_a_curve(&self, rect: Rect) -> bool {
-        let rect = rect.expand(2.0);
+        let rect = rect.expand(5.0);
         self.curves.iter().any(|curve| {
             curve.windows(2).any(|pair| {
                 let (a, b) = (pair[0], pair[1]);

@@ -352,7 +352,7 @@ pub(super) fn strip_ui(
         // Through a chromatic medium each site belongs to one channel, drawn in its colour: its
         // own μt.
         let sigma_t = if chromatic {
-            "μt of the ring's channel"
+            "μt of the channel in the ring's colour"
         } else {
             "μt"
         };
@@ -402,10 +402,11 @@ pub(super) fn strip_ui(
     // The strip's scale, where the row has room for it: dots are drawn in proportion to μ, and
     // a strip packed full would be μ = top (a thin spike's scene is sparse elsewhere).
     let top_value = nullscope_core::describe::number(top);
-    let scale = format!("scale: tint and dots grow with μ; a strip packed full is μ = {top_value}");
-    let medium_scale = format!("tint, dots grow with μ; full strip: μ = {top_value}");
+    let scale =
+        format!("strip scale: tint for μt, dots for μt and μn; packed full is μ = {top_value}");
+    let medium_scale = format!("strip scale: packed full is μ = {top_value}");
     // Shorter where the row is short; on the strip's own top right where the row has no room.
-    let short_scale = format!("full strip: μ = {top_value}");
+    let short_scale = format!("packed full: μ = {top_value}");
     let width = |text: &str| {
         painter
             .layout_no_wrap(text.to_owned(), font.clone(), Color32::BLACK)

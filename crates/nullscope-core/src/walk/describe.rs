@@ -376,7 +376,7 @@ fn chromatic_caption(what: &str, index: usize, event: &Event) -> Option<String> 
         };
         return Some(format!(
             "{head}; u picks absorption, scattering or null with P(a) = {}, P(s) = {}, P(n) = {}: \
-             drew {drawn} (the bar on the right decides; the point's height only shows u)",
+             drew {drawn} (the bar on the right decides; the point's height u·μ̄ only shows u)",
             number(p_a),
             number(p_s),
             number(p_n)
