@@ -46,14 +46,15 @@ pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model, asks: Les
     }
     if asks.method {
         method_picker_ui(ui, model);
-        run_many_ui(ui, model);
-    } else {
-        run_many_ui(ui, model);
-        method_picker_ui(ui, model);
     }
-    // The method's settings (spectral tracking's scheme, ray marching's step), which tasks name.
+    run_many_ui(ui, model);
+    // The method's settings (spectral tracking's scheme, ray marching's step), which tasks name,
+    // above the method menu where the step does not ask for a method.
     for spec in model.method.info().options {
         option_ui(ui, model, spec);
+    }
+    if !asks.method {
+        method_picker_ui(ui, model);
     }
     // "Fit tight" where the step asks for a tightness: before the lesson defines it, it is a
     // word with no meaning yet.

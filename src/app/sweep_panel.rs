@@ -196,7 +196,8 @@ impl SweepPanel {
                     egui::RichText::new(format!(
                         "Efficiency rises with a looser majorant (the left plot, scale > 1): {}'s variance falls \
                          faster than its lookups grow. As the scale grows past this \
-                         range it tends to {:.1}× the tight fit's, never more.",
+                         range it tends to {:.1}× the tight fit's, never more. A finer grid \
+                         (right) is a tighter majorant: the same trade, the other way.",
                         model.method.info().title,
                         limit.efficiency * tight.variance * tight.cost
                     ))
