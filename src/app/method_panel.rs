@@ -38,7 +38,20 @@ pub(crate) struct LessonAsks {
 /// walk's buttons and "Fit tight", which the steps' tasks name.
 /// The tasks' controls come first, above the fold of a 720-row screen; the method's summary last.
 pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model, asks: LessonAsks) {
-    // What the task names first, at the top where the panel shows it without scrolling: the
+    // "Fit tight" first where the step asks for a tightness (its task); elsewhere not at all:
+    // before the lesson defines it, it is a word with no meaning yet.
+    if asks.tightness && model.method.info().uses_majorant {
+        ui.horizontal_wrapped(|ui| {
+            super::majorant_panel::fit_tight_ui(ui, model);
+            let text = format!(
+                "tightness ∫μt/∫{} = {:.3}",
+                palette::MAJ,
+                model.doc().setup().diagnostics().efficiency
+            );
+            super::glossary::explained(ui.label(text), super::glossary::Term::Efficiency);
+        });
+    }
+    // Then what the task names, at the top where the panel shows it without scrolling: the
     // method menu while the step asks for a method, "Run many walks" on a step about many walks,
     // else the walk's own buttons (Step, New walk).
     if !asks.many_walks {
@@ -55,19 +68,6 @@ pub(crate) fn lesson_controls_ui(ui: &mut egui::Ui, model: &mut Model, asks: Les
     }
     if !asks.method {
         method_picker_ui(ui, model);
-    }
-    // "Fit tight" where the step asks for a tightness: before the lesson defines it, it is a
-    // word with no meaning yet.
-    if asks.tightness && model.method.info().uses_majorant {
-        ui.horizontal_wrapped(|ui| {
-            super::majorant_panel::fit_tight_ui(ui, model);
-            let text = format!(
-                "tightness ∫μt/∫{} = {:.3}",
-                palette::MAJ,
-                model.doc().setup().diagnostics().efficiency
-            );
-            super::glossary::explained(ui.label(text), super::glossary::Term::Efficiency);
-        });
     }
     if asks.many_walks {
         walk_controls_ui(ui, model, false);

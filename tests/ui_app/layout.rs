@@ -653,3 +653,52 @@ fn the_compact_toolbar_keeps_the_scene_and_a_cut_panel_says_it_scrolls() {
     harness.run_steps(3);
     harness.get_by_label("more below: scroll, or drag the bar");
 }
+
+/// On the smallest classroom screen, a lesson step's controls sit in sight under its task, led by
+/// the ones it names: the walk's buttons on a step of one walk, "Run many walks" on a step about
+/// many walks; "Fit tight" only on the step that asks for a tightness.
+#[test]
+fn a_lesson_step_shows_the_controls_its_task_names_without_scrolling() {
+    let mut harness = harness_at(SCREENS[0]);
+    let lesson = nullscope_core::lesson::Lesson::find("course")
+        .expect("shipped")
+        .expect("valid");
+    let steps = lesson.steps.clone();
+    harness.state_mut().start(&Startup {
+        lesson: Some(lesson),
+        ..Startup::default()
+    });
+    let window_bottom = SCREENS[0].pixels[1] / SCREENS[0].zoom;
+    let in_sight = |harness: &Harness<'static, NullscopeApp>, label: &str, step: usize| {
+        let rect = harness.get_by_label(label).rect();
+        assert!(
+            rect.bottom() < window_bottom - 60.0,
+            "step {}: \"{label}\" at {rect:?}, below the fold of a {window_bottom}-point window",
+            step + 1
+        );
+    };
+    for (index, step) in steps.iter().enumerate() {
+        harness.state_mut().lesson_panel.go_to(index);
+        harness.run_steps(10);
+        assert!(!harness.state().model.show_controls, "a compact screen");
+        let tightness = matches!(
+            step.check,
+            Some(nullscope_core::lesson::Check::EfficiencyAtLeast(_))
+        );
+        assert_eq!(
+            harness.query_by_label("Fit tight").is_some(),
+            tightness,
+            "step {}",
+            index + 1
+        );
+        if tightness {
+            in_sight(&harness, "Fit tight", index);
+        }
+        if step.task.contains("Step (Right)") {
+            in_sight(&harness, "Step (Right)", index);
+        }
+        if step.task.contains("Run\u{a0}many\u{a0}walks") || step.task.contains("Run many walks") {
+            in_sight(&harness, "Run many walks", index);
+        }
+    }
+}

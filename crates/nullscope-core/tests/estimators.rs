@@ -191,6 +191,17 @@ fn ray_marching_has_the_mean_and_cost_of_its_closed_forms() {
         "{:?}",
         prepared.prepared_note()
     );
+    // The value the app marks on its T(L) line before any walk: the walks' own mean, checked
+    // above within 4σ.
+    let limit = prepared
+        .converges_to()
+        .expect("ray marching is biased here");
+    assert!(
+        (limit - marched).abs() <= 1e-14 * marched,
+        "{limit} against {marched}"
+    );
+    // An unbiased method converges to the exact answer: it names no other value.
+    assert_eq!(prepare(Method::Delta, &setup).converges_to(), None);
 }
 
 /// On a piecewise-linear profile whose kinks fall on the steps' edges, the midpoint rule is exact:
@@ -199,12 +210,22 @@ fn ray_marching_has_the_mean_and_cost_of_its_closed_forms() {
 fn ray_marching_says_when_its_midpoints_are_exact() {
     let scene = preset("step");
     let setup = setup(&scene);
-    let warnings = prepare(Method::RayMarching, &setup).check().expect("runs");
+    let prepared = prepare(Method::RayMarching, &setup);
+    let warnings = prepared.check().expect("runs");
     assert!(
         warnings
             .iter()
             .any(|warning| warning.starts_with("ray marching is exact here")),
         "{warnings:?}"
+    );
+    // Exact here: no other value to converge to, or a value within rounding of the exact one.
+    let exact = Reference::new(&setup).expect("a grey setup").transmittance;
+    assert!(
+        prepared
+            .converges_to()
+            .is_none_or(|limit| (limit - exact).abs() <= 1e-12 * exact),
+        "{:?} against {exact}",
+        prepared.converges_to()
     );
 }
 
