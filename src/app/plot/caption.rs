@@ -429,9 +429,20 @@ fn with_albedo_value(caption: String, model: &Model, event: &nullscope_core::Eve
         .channel
         .map_or(0, |channel| usize::from(channel) % media.len())];
     let albedo = medium.scattering_probability(event.t, medium.sigma_t(event.t));
-    caption.replacen(
-        NAME,
-        &format!("{NAME} = {} here", nullscope_core::describe::number(albedo)),
-        1,
-    )
+    let number = nullscope_core::describe::number;
+    // Absorption's probability is 1 − the albedo: both numbers, so that neither reads as the
+    // other.
+    const ONE_MINUS: &str = "1 − the albedo μs/μt";
+    if caption.contains(ONE_MINUS) {
+        return caption.replacen(
+            ONE_MINUS,
+            &format!(
+                "{ONE_MINUS} = {} here (albedo {})",
+                number(1.0 - albedo),
+                number(albedo)
+            ),
+            1,
+        );
+    }
+    caption.replacen(NAME, &format!("{NAME} = {} here", number(albedo)), 1)
 }

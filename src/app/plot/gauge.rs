@@ -266,13 +266,18 @@ fn method_notes(model: &Model) -> (&'static str, Vec<String>) {
             },
         );
     } else if info.uses_majorant {
-        return (
-            NO_TEST,
-            vec![
-                "at each\ntentative\ncollision\nthe weight is\nmultiplied".to_owned(),
-                "w multiplied".to_owned(),
-            ],
-        );
+        // The factor itself where the method has one rule (ratio tracking's 1 − μt/μmaj).
+        let factor = info.weight_rule.map(|rule| {
+            palette::display(rule.split(" with ").next().unwrap_or(rule)).replace(" × ", " ×\n")
+        });
+        let mut notes = Vec::new();
+        if let Some(factor) = &factor {
+            notes.push(format!("at each\ntentative\ncollision:\n{factor}"));
+            notes.push(factor.clone());
+        }
+        notes.push("at each\ntentative\ncollision\nthe weight is\nmultiplied".to_owned());
+        notes.push("w multiplied".to_owned());
+        return (NO_TEST, notes);
     } else {
         return (
             NO_TEST,

@@ -402,8 +402,12 @@ pub(super) fn strip_ui(
     // The strip's scale, where the row has room for it: dots are drawn in proportion to μ, and
     // a strip packed full would be μ = top (a thin spike's scene is sparse elsewhere).
     let top_value = nullscope_core::describe::number(top);
-    let scale =
-        format!("strip scale: tint for μt, dots for μt and μn; packed full is μ = {top_value}");
+    let dots = if fictitious {
+        "dots for μt and μn"
+    } else {
+        "dots for μt"
+    };
+    let scale = format!("strip scale: tint for μt, {dots}; packed full is μ = {top_value}");
     let medium_scale = format!("strip scale: packed full is μ = {top_value}");
     // Shorter where the row is short; on the strip's own top right where the row has no room.
     let short_scale = format!("packed full: μ = {top_value}");
